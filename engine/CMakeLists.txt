@@ -1,0 +1,30 @@
+# vida_engine: pure numerics. Links Eigen and the standard library, nothing else.
+add_library(vida_engine
+  model/structure.cc
+  motion/record.cc
+  motion/spectrum.cc
+  motion/target_spectrum.cc
+  motion/synthetic.cc
+  dynamics/oscillator.cc
+  dynamics/impact_law.cc
+  dynamics/exact_integrator.cc
+  dynamics/newmark_integrator.cc
+  dynamics/simulate.cc
+)
+target_include_directories(vida_engine PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(vida_engine PUBLIC Eigen3::Eigen)
+target_compile_definitions(vida_engine PUBLIC EIGEN_MPL2_ONLY)
+
+if(VIDA_BUILD_TESTS)
+  set(engine_tests
+    model/structure_test.cc
+    motion/spectrum_test.cc
+    motion/synthetic_test.cc
+    dynamics/oscillator_test.cc
+    dynamics/exact_integrator_test.cc
+    dynamics/newmark_integrator_test.cc
+  )
+  add_executable(vida_engine_tests ${engine_tests} testing/test_models.cc)
+  target_link_libraries(vida_engine_tests PRIVATE vida_engine GTest::gtest_main)
+  gtest_discover_tests(vida_engine_tests DISCOVERY_TIMEOUT 60)
+endif()

@@ -1,0 +1,42 @@
+// The `newmark` baseline (PHYSICS.md par. 6): average-acceleration Newmark (Newmark 1959,
+// beta = 1/4, gamma = 1/2) with a fixed step, as in the paper (1e-5 s). A crossing of the
+// bumper is located inside the step by cubic Hermite interpolation of the node's motion,
+// the step is redone up to it, and the same impact law as the exact integrator is applied.
+// Below v_min the node is held and the constrained system (Eq. 13) is stepped until the
+// contact force (Eq. 12) would pull, located by linear interpolation within the step.
+//
+// Energies use the trapezoidal work increments, for which average-acceleration Newmark
+// satisfies the discrete energy balance of a linear system exactly.
+//
+// Thread-safety: immutable after construction; Run() may be called from several threads.
+#pragma once
+
+#include "engine/common/eigen.h"
+#include "engine/dynamics/simulation.h"
+
+namespace vida::model {
+class Structure;
+}
+
+namespace vida::dynamics {
+
+class NewmarkIntegrator final : public Integrator {
+ public:
+  explicit NewmarkIntegrator(const model::Structure& structure);
+
+  IntegratorKind kind() const override { return IntegratorKind::kNewmark; }
+  SimulationResult Run(const motion::Record& record, const SimulationOptions& options,
+                       const HistorySink& history) const override;
+
+ private:
+  friend class NewmarkRun;
+  const model::Structure& s_;
+  Mat m_, c_, k_;
+  Vec mr_;
+  Index g_;
+  double v_min_;
+  Eigen::LDLT<Mat> m_ldlt_;
+  Vec impact_dir_[2];
+};
+
+}  // namespace vida::dynamics

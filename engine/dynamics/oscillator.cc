@@ -1,0 +1,127 @@
+#include "engine/dynamics/oscillator.h"
+
+#include <cmath>
+#include <complex>
+
+#include "engine/common/check.h"
+
+namespace vida::dynamics {
+
+namespace {
+
+using Complex = std::complex<double>;
+
+// (e^{mu t} - 1) / mu, accurate for small |mu t|; t when mu = 0.
+double ExpIntegral(double mu, double t) {
+  if (mu == 0.0) return t;
+  return std::expm1(mu * t) / mu;
+}
+
+Complex ExpIntegral(Complex mu, double t) {
+  if (mu == Complex(0.0, 0.0)) return {t, 0.0};
+  const double x = mu.real() * t, y = mu.imag() * t;
+  const double s = std::sin(0.5 * y);
+  const Complex em1(std::expm1(x) * std::cos(y) - 2.0 * s * s, std::exp(x) * std::sin(y));
+  return em1 / mu;
+}
+
+constexpr double kCriticalBand = 1e-4;
+
+}  // namespace
+
+Oscillator::Oscillator(double omega, double zeta) : omega_(omega), zeta_(zeta) {
+  VIDA_CHECK(omega > 0 && zeta >= 0, "oscillator needs omega > 0, zeta >= 0");
+  if (std::abs(zeta_ - 1.0) < kCriticalBand) zeta_ = zeta_ < 1.0 ? 1.0 - kCriticalBand : 1.0 + kCriticalBand;
+  sigma_ = zeta_ * omega_;
+  under_ = zeta_ < 1.0;
+  if (under_) {
+    wd_ = omega_ * std::sqrt(1.0 - zeta_ * zeta_);
+  } else {
+    wr_ = omega_ * std::sqrt(zeta_ * zeta_ - 1.0);
+  }
+}
+
+Transition Oscillator::At(double t) const {
+  Transition r;
+  const double w2 = omega_ * omega_;
+  double c;  // e^{-sigma t} cos(wd t)  or  e^{-sigma t} cosh(wr t)
+  if (under_) {
+    const double e = std::exp(-sigma_ * t);
+    c = e * std::cos(wd_ * t);
+    r.t12 = e * std::sin(wd_ * t) / wd_;
+  } else {
+    const double l1 = -sigma_ + wr_, l2 = -sigma_ - wr_;
+    const double e1 = std::exp(l1 * t), e2 = std::exp(l2 * t);
+    const double x = 2.0 * wr_ * t;
+    // e1 - e2 without cancellation for small wr t.
+    const double diff = x < 30.0 ? e2 * std::expm1(x) : e1 - e2;
+    r.t12 = diff / (2.0 * wr_);
+    c = e2 + wr_ * r.t12;  // (e1 + e2) / 2
+  }
+  r.t11 = c + sigma_ * r.t12;
+  r.t22 = c - sigma_ * r.t12;
+  r.t21 = -w2 * r.t12;
+  return r;
+}
+
+Transition Oscillator::AtWithIntegrals(double t) const {
+  Transition r = At(t);
+  const double w2 = omega_ * omega_;
+  if (under_) {
+    // z = e^{lambda t}, lambda = -sigma + i wd. T12 = Im z / wd, T11 = Re z + sigma Im z / wd,
+    // T22 = Re z - sigma Im z / wd, T21 = -w^2 Im z / wd.
+    const Complex lambda(-sigma_, wd_);
+    const Complex ez = ExpIntegral(lambda, t);
+    const double int_re = ez.real(), int_im = ez.imag();
+    r.j2 = int_im / wd_;
+    r.j1 = int_re + sigma_ * r.j2;
+    // int Re^2, Im^2, Re Im from |z|^2 = e^{-2 sigma t} and z^2 = e^{2 lambda t}.
+    const double abs2 = ExpIntegral(-2.0 * sigma_, t);
+    const Complex z2 = ExpIntegral(2.0 * lambda, t);
+    const double pp = 0.5 * (abs2 + z2.real());  // int Re^2
+    const double qq = 0.5 * (abs2 - z2.real());  // int Im^2
+    const double rq = 0.5 * z2.imag();           // int Re Im
+    const double k = sigma_ / wd_;
+    r.g11 = w2 * w2 / (wd_ * wd_) * qq;
+    r.g12 = -w2 / wd_ * (rq - k * qq);
+    r.g22 = pp - 2.0 * k * rq + k * k * qq;
+  } else {
+    const double l1 = -sigma_ + wr_, l2 = -sigma_ - wr_;
+    const double E1 = ExpIntegral(l1, t), E2 = ExpIntegral(l2, t);
+    const double E11 = ExpIntegral(2 * l1, t), E12 = ExpIntegral(l1 + l2, t),
+                 E22 = ExpIntegral(2 * l2, t);
+    const double d = 2.0 * wr_;
+    r.j2 = (E1 - E2) / d;
+    r.j1 = 0.5 * (E1 + E2) + sigma_ * r.j2;
+    const double inv = 1.0 / (d * d);
+    r.g11 = w2 * w2 * inv * (E11 - 2 * E12 + E22);
+    r.g12 = -w2 * inv * (l1 * E11 - (l1 + l2) * E12 + l2 * E22);
+    r.g22 = inv * (l1 * l1 * E11 - 2 * l1 * l2 * E12 + l2 * l2 * E22);
+  }
+  return r;
+}
+
+namespace {
+double IntPow(double x, int k) {
+  double r = 1.0;
+  for (int i = 0; i < k; ++i) r *= x;
+  return r;
+}
+}  // namespace
+
+double Oscillator::DerivativeBound(double u0, double v0, int k, double a) const {
+  // Under-damped: q_h = R e^{-sigma t} cos(wd t - theta), whose k-th derivative has
+  // amplitude R w^k e^{-sigma t}. Over-damped: q_h = A e^{l1 t} + B e^{l2 t}.
+  if (under_) {
+    const double b = (v0 + sigma_ * u0) / wd_;
+    const double decay = a > 0 ? std::exp(-sigma_ * a) : 1.0;
+    return IntPow(omega_, k) * std::sqrt(u0 * u0 + b * b) * decay;
+  }
+  const double l1 = -sigma_ + wr_, l2 = -sigma_ - wr_;
+  const double d = l1 - l2;
+  const double ca = std::abs((v0 - l2 * u0) / d), cb = std::abs((l1 * u0 - v0) / d);
+  const double e1 = a > 0 ? std::exp(l1 * a) : 1.0, e2 = a > 0 ? std::exp(l2 * a) : 1.0;
+  return ca * IntPow(std::abs(l1), k) * e1 + cb * IntPow(std::abs(l2), k) * e2;
+}
+
+}  // namespace vida::dynamics

@@ -1,0 +1,61 @@
+#include "engine/testing/test_models.h"
+
+#include <filesystem>
+
+#include "engine/motion/synthetic.h"
+
+namespace vida::testing {
+
+model::ModelSpec SpringsOnlyModel() {
+  model::ModelSpec s;
+  s.pipe.outer_diameter = 0.2731;
+  s.pipe.inner_diameter = 0.2639;
+  s.pipe.inertia = 3.4977e-5;
+  s.pipe.youngs_modulus = 200.0e9;
+  s.pipe.density = 7800;
+  s.pipe.span = 12.0;
+  s.pipe.elements = 8;
+  s.supports = {{1, 8.95e6}, {9, 8.95e6}};
+  s.damping.ratio = 0.02;
+  s.damping.mode_a = 1;
+  s.damping.mode_b = 3;
+  s.bumper.node = 5;
+  s.bumper.v_min = 1e-4;
+  return s;
+}
+
+model::ModelSpec PaperModel() {
+  model::ModelSpec s = SpringsOnlyModel();
+  for (auto& sp : s.supports) sp.mass = 11440;
+  return s;
+}
+
+model::ModelSpec PinnedModel(double k) {
+  model::ModelSpec s = SpringsOnlyModel();
+  for (auto& sp : s.supports) sp.stiffness = k;
+  return s;
+}
+
+motion::Record SyntheticRecord(double duration, unsigned seed, double dt) {
+  motion::NtcParameters p;
+  p.ag_g = 0.551;
+  p.f0 = 2.339;
+  p.tc_star = 0.547;
+  motion::SyntheticOptions o;
+  o.duration = duration;
+  o.dt = dt;
+  o.seed = seed;
+  o.iterations = 6;
+  return motion::GenerateSynthetic(motion::TargetSpectrum::Ntc(p).value(), o).record;
+}
+
+std::string SharedDir() {
+#ifdef VIDA_SHARED_DIR
+  const std::filesystem::path p(VIDA_SHARED_DIR);
+#else
+  const std::filesystem::path p("../shared");
+#endif
+  return std::filesystem::exists(p / "records" / "index.json") ? p.string() : "";
+}
+
+}  // namespace vida::testing

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages vida builds and tests with. Safe to re-run.
+set -euo pipefail
+packages=(
+  build-essential cmake ninja-build git pkg-config
+  libeigen3-dev            # engine: linear algebra
+  libcli11-dev             # cli: subcommands
+  nlohmann-json3-dev       # cli/proto: JSON
+  libyaml-cpp-dev          # config: YAML
+  libsqlite3-dev sqlite3   # store
+  libzmq3-dev cppzmq-dev   # transport
+  liblbfgspp-dev           # surrogate: likelihood optimisation
+  libgtest-dev libgmock-dev libbenchmark-dev
+  python3
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
