@@ -72,10 +72,11 @@ class NewmarkRun {
   double xg() const { return side_ * o_.gap; }
 
   // Consistent acceleration from the equation of motion at time t.
-  Vec Acceleration(double t) const {
+  Vec Acceleration(double t) const { return Acceleration(t, x_, v_); }
+  Vec Acceleration(double t, const Vec& x, const Vec& v) const {
     const double ag = Ground(t);
-    if (!contact_) return in_.m_ldlt_.solve(-in_.mr_ * ag - in_.c_ * v_ - in_.k_ * x_);
-    const Vec xf = x_(sel_), vf = v_(sel_);
+    if (!contact_) return in_.m_ldlt_.solve(-in_.mr_ * ag - in_.c_ * v - in_.k_ * x);
+    const Vec xf = x(sel_), vf = v(sel_);
     const Vec rhs = -in_.mr_(sel_) * ag - cff_ * vf - kff_ * xf - in_.k_(sel_, in_.g_) * xg();
     Vec a = Vec::Zero(x_.size());
     const Vec af = mff_ldlt_.solve(rhs);
@@ -93,7 +94,8 @@ class NewmarkRun {
   void Trial(double t, double h, Vec& x1, Vec& v1, Vec& a1) {
     Stepper* st = contact_ ? &held_ : &full_;
     Stepper tmp;
-    if (std::abs(h - st->dt) > 1e-15 * h) {
+    const bool sub_step = std::abs(h - st->dt) > 1e-15 * h;
+    if (sub_step) {
       if (contact_) tmp.Set(mff_, cff_, kff_, h); else tmp.Set(in_.m_, in_.c_, in_.k_, h);
       st = &tmp;
     }
@@ -119,6 +121,9 @@ class NewmarkRun {
       a1(in_.g_) = 0;
       v1(in_.g_) = 0;
     }
+    // On a short sub-step a1 = c0 (x1 - x) - ... loses digits to cancellation; the
+    // equation of motion gives it directly.
+    if (sub_step) a1 = Acceleration(t + h, x1, v1);
   }
 
   void Commit(double t, double h, const Vec& x1, const Vec& v1, const Vec& a1) {
@@ -199,6 +204,7 @@ class NewmarkRun {
 // Advances from t by h, handling any impact, contact or separation inside.
 bool NewmarkRun::Advance(double t, double h) {
   long events = 0;
+  int flips = 0;  // contact <-> free switches in a row without time advancing
   Vec x1, v1, a1;
   while (h > 1e-15) {
     if (++events > o_.max_events_per_step) return false;
@@ -218,10 +224,13 @@ bool NewmarkRun::Advance(double t, double h) {
       }
       const double f0 = hit * x_(g) - o_.gap, f1 = hit * x1(g) - o_.gap;
       const double s = HermiteRoot(f0, hit * v_(g) * h, f1, hit * v1(g) * h);
-      const double h1 = s * h;
-      if (s > 0) {
+      const double h1 = s * h < 1e-6 * o_.newmark_dt ? 0.0 : s * h;
+      if (h1 > 0) {
         if (s < 1.0) Trial(t, h1, x1, v1, a1);
         Commit(t, h1, x1, v1, a1);
+        flips = 0;
+      } else {
+        ++flips;
       }
       t += h1;
       h -= h1;
@@ -245,20 +254,28 @@ bool NewmarkRun::Advance(double t, double h) {
     } else {
       const double r0 = side_ * ContactForce(t, x_, v_, a_);
       const double r1 = side_ * ContactForce(t + h, x1, v1, a1);
-      if (r0 >= 0) {  // pulls already: release
+      // Pulls already: release. A node that the free step at once sends back into the
+      // bumper (the two disagree only by the step's truncation error) stays held.
+      const bool may_release = flips < 4;
+      if (r0 >= 0 && may_release) {
+        ++flips;
         contact_ = false;
         Log(ImpactEvent::Kind::kSeparation, t, side_, 0, 0);
         a_ = Acceleration(t);
         continue;
       }
-      if (r1 < 0) {
+      if (r1 < 0 || !may_release) {
         Commit(t, h, x1, v1, a1);
         return true;
       }
-      const double h1 = h * (-r0) / (r1 - r0);
-      if (h1 > 1e-15) {
+      double h1 = h * (-r0) / (r1 - r0);
+      if (h1 < 1e-6 * o_.newmark_dt) h1 = 0;
+      if (h1 > 0) {
         Trial(t, h1, x1, v1, a1);
         Commit(t, h1, x1, v1, a1);
+        flips = 0;
+      } else {
+        ++flips;
       }
       t += h1;
       h -= h1;

@@ -1,0 +1,254 @@
+#include "engine/dynamics/exact_integrator.h"
+
+#include <cmath>
+#include <complex>
+#include <numbers>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <unsupported/Eigen/MatrixFunctions>
+
+#include "engine/dynamics/simulate.h"
+#include "engine/motion/spectrum.h"
+#include "engine/model/structure.h"
+#include "engine/testing/test_models.h"
+
+namespace vida::dynamics {
+namespace {
+
+model::Structure Paper() { return model::Structure::Build(testing::PaperModel()).value(); }
+
+SimulationOptions NoBumper() {
+  SimulationOptions o;
+  o.gap = 1e3;
+  o.free_decay = false;
+  return o;
+}
+
+std::vector<HistorySample> RunWithHistory(const Integrator& in, const motion::Record& r,
+                                          const SimulationOptions& o, SimulationResult* out = nullptr) {
+  std::vector<HistorySample> h;
+  SimulationResult res = in.Run(r, o, [&](const HistorySample& s) { h.push_back(s); });
+  if (out) *out = res;
+  return h;
+}
+
+TEST(ExactIntegrator, WithoutBumperMatchesModalClosedFormForAStepLoad) {
+  const model::Structure s = Paper();
+  motion::Record r;
+  r.dt = 0.005;
+  r.accel.assign(601, 2.0);  // constant ground acceleration (exactly piecewise linear)
+  const ExactIntegrator in(s);
+  const auto h = RunWithHistory(in, r, NoBumper());
+  const model::Modes& m = s.modes();
+  const Index g = s.bumper_dof();
+  for (size_t k = 0; k < h.size(); k += 37) {
+    const double t = h[k].t;
+    double x = 0;
+    for (Index i = 0; i < m.omega.size(); ++i) {
+      // z' = A z + b with z = [q, qd], b = [0, -Gamma a]: z(t) = (e^{At} - I) A^-1 b.
+      Eigen::Matrix2d a;
+      a << 0, 1, -m.omega(i) * m.omega(i), -2 * m.zeta(i) * m.omega(i);
+      const Eigen::Vector2d b(0, -m.participation(i) * 2.0);
+      const Eigen::Vector2d z = ((a * t).exp() - Eigen::Matrix2d::Identity()) * a.inverse() * b;
+      x += m.phi(g, i) * z(0);
+    }
+    EXPECT_NEAR(h[k].disp, x, 1e-9 * std::abs(x) + 1e-15) << "t=" << t;
+  }
+}
+
+TEST(ExactIntegrator, HarmonicSteadyStateMatchesPhysicalFrequencyResponse) {
+  const model::Structure s = Paper();
+  const double f = 3.0, a = 1.0, w = 2 * std::numbers::pi * f;
+  const motion::Record r = motion::Harmonic(a, f, 40.0, 1.0 / (f * 400));
+  const ExactIntegrator in(s);
+  const auto h = RunWithHistory(in, r, NoBumper());
+  // (K - W^2 M + i W C) X = -M r A, solved on the physical matrices (no modes involved).
+  using CMat = Eigen::MatrixXcd;
+  const CMat dyn = s.stiffness().cast<std::complex<double>>() -
+                   (w * w) * s.mass().cast<std::complex<double>>() +
+                   std::complex<double>(0, w) * s.damping().cast<std::complex<double>>();
+  const Eigen::VectorXcd rhs = (-(s.mass() * s.influence()) * a).cast<std::complex<double>>();
+  const double amp = std::abs(dyn.partialPivLu().solve(rhs)(s.bumper_dof()));
+  double peak = 0;
+  for (const auto& x : h)
+    if (x.t > 30) peak = std::max(peak, std::abs(x.disp));
+  EXPECT_NEAR(peak / amp, 1.0, 2e-4);
+}
+
+TEST(ExactIntegrator, CorOneWithoutDampingLosesNoEnergy) {
+  model::ModelSpec spec = testing::PaperModel();
+  spec.damping.kind = model::DampingSpec::Kind::kCoefficients;
+  spec.damping.alpha = spec.damping.beta = 0;
+  const model::Structure s = model::Structure::Build(spec).value();
+  const motion::Record r = testing::SyntheticRecord(10.0, 2);
+  SimulationOptions o;
+  o.gap = 0.02;
+  o.cor = 1.0;
+  o.free_decay = false;
+  const auto rep = Simulate(s, r, Intensity{1.0, 1, {}}, o);
+  ASSERT_TRUE(rep) << rep.error();
+  const SimulationResult& res = rep->result;
+  ASSERT_TRUE(res.ok) << res.message;
+  EXPECT_GT(res.n_imp, 20);
+  EXPECT_EQ(res.e_dam, 0.0);
+  EXPECT_LT(std::abs(res.e_imp), 1e-10 * res.e_in);
+  EXPECT_NEAR((res.e_kin + res.e_strain) / res.e_in, 1.0, 1e-9);
+}
+
+class EnergyBalance : public ::testing::TestWithParam<std::tuple<double, double>> {};
+
+TEST_P(EnergyBalance, ClosesToRoundOff) {
+  const auto [gap, cor] = GetParam();
+  const model::Structure s = Paper();
+  const motion::Record r = testing::SyntheticRecord(20.0, 9);
+  SimulationOptions o;
+  o.gap = gap;
+  o.cor = cor;
+  const auto rep = Simulate(s, r, Intensity{2.0, 1, {}}, o);
+  ASSERT_TRUE(rep) << rep.error();
+  const SimulationResult& res = rep->result;
+  ASSERT_TRUE(res.ok) << res.message;
+  EXPECT_GT(res.n_imp + res.n_contacts, 0);
+  EXPECT_LT(std::abs(res.energy_balance_residual), 1e-6);
+  // At rest all input has been dissipated: Eq. (16).
+  EXPECT_NEAR(res.e_tot / res.e_in, 1.0, 2e-6);
+  EXPECT_GT(res.e_imp, 0);
+  EXPECT_LE(res.max_abs_disp, gap * (1 + 1e-9));
+}
+
+INSTANTIATE_TEST_SUITE_P(DesignPoints, EnergyBalance,
+                         ::testing::Values(std::make_tuple(0.04, 0.01), std::make_tuple(0.064, 0.49),
+                                           std::make_tuple(0.08, 0.99), std::make_tuple(0.05, 0.0)));
+
+class Restitution : public ::testing::TestWithParam<double> {};
+
+TEST_P(Restitution, MeasuredEqualsGiven) {
+  const double cor = GetParam();
+  const model::Structure s = Paper();
+  const motion::Record r = testing::SyntheticRecord(10.0, 5);
+  SimulationOptions o;
+  o.gap = 0.05;
+  o.cor = cor;
+  o.keep_events = true;
+  const auto rep = Simulate(s, r, Intensity{2.0, 1, {}}, o);
+  ASSERT_TRUE(rep);
+  const SimulationResult& res = rep->result;
+  ASSERT_TRUE(res.ok) << res.message;
+  // e_g^T M^-1 e_g: the node's flexibility to an impulse.
+  Vec e = Vec::Zero(s.dofs());
+  e(s.bumper_dof()) = 1;
+  const double w = e.dot(s.mass().ldlt().solve(e));
+  long impacts = 0;
+  double loss = 0;
+  for (const ImpactEvent& ev : res.events) {
+    if (ev.kind == ImpactEvent::Kind::kImpact) {
+      ++impacts;
+      EXPECT_NEAR(-ev.v_after / ev.v_before, cor, 1e-9);
+      EXPECT_GE(std::abs(ev.v_before), s.spec().bumper.v_min);
+      loss += 0.5 * (1 - cor * cor) * ev.v_before * ev.v_before / w;
+    } else if (ev.kind == ImpactEvent::Kind::kContact) {
+      EXPECT_NEAR(ev.v_after, 0.0, 1e-12);
+      loss += 0.5 * ev.v_before * ev.v_before / w;
+    }
+  }
+  EXPECT_EQ(impacts, res.n_imp);
+  EXPECT_GT(res.n_imp, 5);
+  if (cor == 0.0) EXPECT_GT(res.n_contacts, 0);  // a plastic impact leaves the node held
+  // Eq. (15) summed over the impacts equals the closed-form loss per impact.
+  EXPECT_NEAR(res.e_imp, loss, 1e-9 * (loss + res.e_in));
+}
+
+INSTANTIATE_TEST_SUITE_P(Cors, Restitution, ::testing::Values(0.0, 0.25, 0.5, 0.75, 1.0));
+
+// Resamples a piecewise-linear record at dt / k: the same ground motion, finer samples.
+motion::Record Refined(const motion::Record& r, int k) {
+  motion::Record f = r;
+  f.dt = r.dt / k;
+  f.accel.clear();
+  for (size_t i = 0; i + 1 < r.accel.size(); ++i)
+    for (int j = 0; j < k; ++j)
+      f.accel.push_back(r.accel[i] + (r.accel[i + 1] - r.accel[i]) * j / k);
+  f.accel.push_back(r.accel.back());
+  return f;
+}
+
+TEST(ExactIntegrator, ImpactCountDoesNotDependOnTheRecordStep) {
+  const model::Structure s = Paper();
+  const motion::Record r = testing::SyntheticRecord(8.0, 3);
+  const double scale = 1.3 * motion::kStandardGravity /
+                       motion::PseudoSpectralAcceleration(r, s.t1());
+  SimulationOptions o;
+  o.gap = 0.064;
+  o.cor = 0.49;
+  o.free_decay = false;
+  const ExactIntegrator in(s);
+  const SimulationResult a = in.Run(motion::Scaled(r, scale), o, {});
+  const SimulationResult b = in.Run(motion::Scaled(Refined(r, 4), scale), o, {});
+  ASSERT_GT(a.n_imp, 5);
+  EXPECT_EQ(a.n_imp, b.n_imp);
+  EXPECT_EQ(a.n_contacts, b.n_contacts);
+  EXPECT_NEAR(a.e_imp / b.e_imp, 1.0, 1e-6);
+}
+
+TEST(ExactIntegrator, GrazingInsideOneRecordStepIsNotMissed) {
+  const model::Structure s = Paper();
+  // A coarse record step: the node's excursion peaks between samples.
+  motion::Record r = motion::Harmonic(1.0, 4.3, 3.0, 0.02);
+  const ExactIntegrator in(s);
+  SimulationOptions free = NoBumper();
+  double coarse = 0, fine = 0;
+  for (const auto& x : RunWithHistory(in, r, free)) coarse = std::max(coarse, std::abs(x.disp));
+  for (const auto& x : RunWithHistory(in, Refined(r, 200), free)) fine = std::max(fine, std::abs(x.disp));
+  ASSERT_GT(fine, coarse * (1 + 1e-4));  // the true peak lies between the coarse samples
+  SimulationOptions o = free;
+  o.gap = 0.5 * (coarse + fine);  // both ends of every coarse step stay inside the gap
+  o.cor = 0.5;
+  o.keep_events = true;
+  const SimulationResult a = in.Run(r, o, {});
+  const SimulationResult b = in.Run(Refined(r, 200), o, {});
+  ASSERT_FALSE(a.events.empty());
+  ASSERT_FALSE(b.events.empty());
+  EXPECT_NEAR(a.events.front().t, b.events.front().t, 1e-9);
+  EXPECT_EQ(a.n_imp + a.n_contacts, b.n_imp + b.n_contacts);
+}
+
+TEST(ExactIntegrator, ConcurrentRunsGiveTheSameResults) {
+  const model::Structure s = Paper();
+  const ExactIntegrator in(s);
+  const motion::Record r = motion::Scaled(testing::SyntheticRecord(10.0, 8), 1.5);
+  SimulationOptions o;
+  o.gap = 0.05;
+  o.cor = 0.3;
+  const SimulationResult serial = in.Run(r, o, {});
+  std::vector<SimulationResult> par(4);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 4; ++i) threads.emplace_back([&, i] { par[i] = in.Run(r, o, {}); });
+  for (auto& t : threads) t.join();
+  for (const auto& p : par) {
+    EXPECT_EQ(p.n_imp, serial.n_imp);
+    EXPECT_EQ(p.e_imp, serial.e_imp);
+    EXPECT_EQ(p.e_in, serial.e_in);
+  }
+}
+
+TEST(ExactIntegrator, NodalVelocityLawIsAvailableAndItsEnergyIsAccounted) {
+  const model::Structure s = Paper();
+  const motion::Record r = testing::SyntheticRecord(10.0, 4);
+  SimulationOptions o;
+  o.gap = 0.05;
+  o.cor = 0.5;
+  o.impact_law = ImpactLawKind::kNodalVelocity;
+  o.keep_events = true;
+  const auto rep = Simulate(s, r, Intensity{2.0, 1, {}}, o);
+  ASSERT_TRUE(rep);
+  ASSERT_TRUE(rep->result.ok);
+  EXPECT_GT(rep->result.n_imp, 0);
+  for (const auto& ev : rep->result.events) {
+    if (ev.kind == ImpactEvent::Kind::kImpact) EXPECT_NEAR(-ev.v_after / ev.v_before, 0.5, 1e-9);
+  }
+  EXPECT_LT(std::abs(rep->result.energy_balance_residual), 1e-6);
+}
+
+}  // namespace
+}  // namespace vida::dynamics
