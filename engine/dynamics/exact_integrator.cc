@@ -45,6 +45,23 @@ Mat Selector(Index n, Index g) {
   return s;
 }
 
+// Weights below 1e-12 of the largest are rounding noise of exact zeros (symmetry): they are
+// set to zero, and the modes left with no weight are dropped from the probes.
+void SelectProbeModes(ExactIntegrator::ModeSet& s) {
+  s.probe_modes.clear();
+  for (Index i = 0; i < s.w_q.size(); ++i) {
+    // Compare each weight with the largest of its own kind scaled to the mode (the three
+    // kinds have different units).
+    bool any = false;
+    for (Vec* w : {&s.w_q, &s.w_qd, &s.w_qdd}) {
+      const double m = w->cwiseAbs().maxCoeff();
+      if (std::abs((*w)(i)) <= 1e-12 * m) (*w)(i) = 0.0;
+      any = any || (*w)(i) != 0.0;
+    }
+    if (any) s.probe_modes.push_back(static_cast<int>(i));
+  }
+}
+
 std::vector<Oscillator> MakeOscillators(const Vec& omega, double alpha, double beta) {
   std::vector<Oscillator> osc;
   for (Index i = 0; i < omega.size(); ++i) {
@@ -92,6 +109,8 @@ ExactIntegrator::ExactIntegrator(const model::Structure& s)
   held_.w_qdd = psi.transpose() * mfg;
   mr_g_ = mr(g_);
   k_gg_ = k(g_, g_);
+  SelectProbeModes(free_);
+  SelectProbeModes(held_);
 
   const Mat sf = Selector(n, g_);
   to_held_ = psi.transpose() * mff * sf * modes.phi;
@@ -135,7 +154,7 @@ class ExactRun {
   double Bound(const Probe& pr, int k, double a) const;
   double SafeStart(const Probe& pr, double len) const;
   double FindFirst(const Probe& pr, double a, double b) const;
-  double Refine(const Probe& pr, double a, double b) const;
+  double Refine(const Probe& pr, double a, double fa, double b, double fb) const;
   void AdvanceTo(double t, const Transition* cached);
   bool Step(double h, double a0, double slope);
   double EndDisplacement(double len, const Transition* cached) const;
@@ -170,12 +189,21 @@ class ExactRun {
   std::vector<ModalSegment> seg_;
   std::vector<double> p0_, p1_;
   std::vector<Transition> cache_free_, cache_held_;  // for the record step
+  struct Term {
+    double amp, base, rate, w0, w1, w2;
+    double coef = 0;
+  };
+  mutable std::vector<Term> terms_;  // derivative-bound terms of the current segment
+  mutable bool terms_valid_ = false;
+  double h_ = 0;                            // record step
+  const Transition* seg_cache_ = nullptr;  // T(h) of the current set, when the segment is h long
   double t_ = 0, tau_ = 0;  // start of the current step, time into it (for the event log)
 };
 
 void ExactRun::BeginSegment(double a0, double slope) {
   a0_ = a0;
   slope_ = slope;
+  terms_valid_ = false;
   const ModeSet& s = set();
   const size_t m = s.osc.size();
   seg_.resize(m);
@@ -192,9 +220,9 @@ void ExactRun::BeginSegment(double a0, double slope) {
 ExactRun::ProbeValue ExactRun::Eval(const Probe& pr, double t) const {
   const ModeSet& s = set();
   double f = pr.k0 + pr.k1 * t, df = pr.k1, d2f = 0, d3f = 0;
-  for (size_t i = 0; i < s.osc.size(); ++i) {
+  for (const int i : s.probe_modes) {
     const Oscillator& o = s.osc[i];
-    const Transition tr = o.At(t);
+    const Transition tr = t == 0 ? Transition{} : (seg_cache_ && t == h_ ? seg_cache_[i] : o.At(t));
     const ModalSegment& sg = seg_[i];
     const double q = tr.t11 * sg.u0 + tr.t12 * sg.v0 + sg.c0 + sg.c1 * t;
     const double qd = tr.t21 * sg.u0 + tr.t22 * sg.v0 + sg.c1;
@@ -213,16 +241,29 @@ ExactRun::ProbeValue ExactRun::Eval(const Probe& pr, double t) const {
 
 double ExactRun::Bound(const Probe&, int k, double a) const {
   // |f^(k)| <= sum |w| |q_h^(k + order)|: the particular part is linear in t, so for k >= 2
-  // only the homogeneous part contributes.
+  // only the homogeneous part contributes. Terms too small to matter are not decayed (an
+  // upper bound still), which saves their exponentials.
   const ModeSet& s = set();
-  double b = 0;
-  for (size_t i = 0; i < s.osc.size(); ++i) {
-    const Oscillator& o = s.osc[i];
-    const ModalSegment& sg = seg_[i];
-    if (s.w_q(i) != 0) b += std::abs(s.w_q(i)) * o.DerivativeBound(sg.u0, sg.v0, k, a);
-    if (s.w_qd(i) != 0) b += std::abs(s.w_qd(i)) * o.DerivativeBound(sg.u0, sg.v0, k + 1, a);
-    if (s.w_qdd(i) != 0) b += std::abs(s.w_qdd(i)) * o.DerivativeBound(sg.u0, sg.v0, k + 2, a);
+  if (!terms_valid_) {
+    terms_.clear();
+    for (const int i : s.probe_modes) {
+      const Oscillator::BoundTerms bt = s.osc[i].Terms(seg_[i].u0, seg_[i].v0);
+      for (int j = 0; j < bt.n; ++j)
+        terms_.push_back({bt.amp[j], bt.base[j], bt.rate[j], std::abs(s.w_q(i)),
+                          std::abs(s.w_qd(i)), std::abs(s.w_qdd(i))});
+    }
+    terms_valid_ = true;
   }
+  double total = 0;
+  for (Term& t : terms_) {
+    double p = 1.0;
+    for (int j = 0; j < k; ++j) p *= t.base;
+    t.coef = t.amp * p * (t.w0 + t.base * (t.w1 + t.base * t.w2));
+    total += t.coef;
+  }
+  if (a <= 0) return total * (1.0 + 1e-12) + 1e-300;
+  double b = 0;
+  for (const Term& t : terms_) b += t.coef < 1e-6 * total ? t.coef : t.coef * std::exp(-t.rate * a);
   return b * (1.0 + 1e-12) + 1e-300;
 }
 
@@ -242,25 +283,26 @@ double ExactRun::SafeStart(const Probe& pr, double len) const {
   return std::min(0.5 * t, len);
 }
 
-double ExactRun::Refine(const Probe& pr, double a, double b) const {
-  // Illinois (modified regula falsi) on f(a) < 0 <= f(b); returns the end with f >= 0.
-  double fa = Eval(pr, a).f, fb = Eval(pr, b).f;
-  int side = 0;
-  for (int it = 0; it < 200 && b - a > 1e-14; ++it) {
-    double c = (a * fb - b * fa) / (fb - fa);
-    if (!(c > a && c < b)) c = 0.5 * (a + b);
-    const double fc = Eval(pr, c).f;
-    if (fc >= 0) {
-      b = c;
-      fb = fc;
-      if (side == -1) fa *= 0.5;
-      side = -1;
+double ExactRun::Refine(const Probe& pr, double a, double fa, double b, double fb) const {
+  // Safeguarded Newton on f(a) < 0 <= f(b), started from the secant point, with bisection
+  // when a step leaves the bracket. Returns a time with f >= 0 within 1e-14 s of the root.
+  constexpr double kTol = 1e-14;
+  double x = fb > fa ? a + (b - a) * (-fa) / (fb - fa) : 0.5 * (a + b);
+  if (!(x > a && x < b)) x = 0.5 * (a + b);
+  for (int it = 0; it < 100 && b - a > kTol; ++it) {
+    const ProbeValue v = Eval(pr, x);
+    const double dx = v.df > 0 ? v.f / v.df : kInf;  // distance to the root, s
+    if (v.f >= 0) {
+      b = x;
+      if (dx < kTol) return x;
     } else {
-      a = c;
-      fa = fc;
-      if (side == +1) fb *= 0.5;
-      side = +1;
+      a = x;
     }
+    if (b - a <= kTol) break;
+    double nx = x - dx;
+    if (v.f < 0 && -dx < kTol) nx = x - 2 * dx + 0.1 * kTol;  // just across the root
+    if (!(nx > a && nx < b)) nx = 0.5 * (a + b);
+    x = nx;
   }
   return b;
 }
@@ -280,7 +322,7 @@ double ExactRun::FindFirst(const Probe& pr, double a, double b) const {
     const double bound = Bound(pr, 2, iv.a);
     if (std::max(iv.fa, iv.fb) + bound * w * w / 8.0 < 0) continue;  // no crossing possible
     const bool monotone = std::abs(iv.dfa) > bound * w;
-    if (iv.fb >= 0 && (monotone || w < t_min)) return Refine(pr, iv.a, iv.b);
+    if (iv.fb >= 0 && (monotone || w < t_min)) return Refine(pr, iv.a, iv.fa, iv.b, iv.fb);
     if (monotone || w < t_min) continue;  // monotone with both ends below, or below resolution
     const double m = 0.5 * (iv.a + iv.b);
     const ProbeValue vm = Eval(pr, m);
@@ -368,7 +410,7 @@ void ExactRun::Separate() {
 double ExactRun::EndDisplacement(double len, const Transition* cached) const {
   if (!cached) return Eval(FreeProbe(1), len).f + o_.gap;
   double g = 0;
-  for (size_t i = 0; i < seg_.size(); ++i) {
+  for (const int i : in_.free_.probe_modes) {
     const ModalSegment& sg = seg_[i];
     g += in_.free_.w_q(i) * (cached[i].t11 * sg.u0 + cached[i].t12 * sg.v0 + sg.c0 + sg.c1 * len);
   }
@@ -382,6 +424,7 @@ bool ExactRun::Step(double h, double a0, double slope) {
   while (true) {
     const double len = h - tau;
     BeginSegment(a0 + slope * tau, slope);
+    seg_cache_ = CacheFor(tau);
     double t_event = kInf;
     int event_side = 0;
     if (!contact_) {
@@ -390,11 +433,20 @@ bool ExactRun::Step(double h, double a0, double slope) {
         // Cheap exclusion for both bumpers at once: |g| <= max(|g0|,|g1|) + B h^2/8.
         const double g0 = std::abs(in_.free_.w_q.dot(q_));
         const double g1 = std::abs(EndDisplacement(len, CacheFor(tau)));
-        const double b = Bound(FreeProbe(1), 2, 0.0);
+        double b = 0;
+        for (const int i : in_.free_.probe_modes)
+          b += std::abs(in_.free_.w_q(i)) * in_.free_.osc[i].SecondDerivativeBound(seg_[i].u0, seg_[i].v0);
         may_hit = std::max(g0, g1) + b * len * len / 8.0 >= o_.gap;
       }
       if (may_hit) {
+        // |g(t) - g0 - g0' t| <= B t^2 / 2: rules a bumper out without evaluating anything.
+        const double g0 = in_.free_.w_q.dot(q_), v0 = in_.free_.w_q.dot(qd_);
+        double b2 = 0;
+        for (const int i : in_.free_.probe_modes)
+          b2 += std::abs(in_.free_.w_q(i)) * in_.free_.osc[i].SecondDerivativeBound(seg_[i].u0, seg_[i].v0);
+        const double reach = std::abs(v0) * len + 0.5 * b2 * len * len;
         for (int side : {1, -1}) {
+          if (!(fresh_ && side == side_) && side * g0 + reach < o_.gap) continue;
           const Probe pr = FreeProbe(side);
           double start = 0;
           if (fresh_ && side == side_) {
@@ -439,8 +491,7 @@ bool ExactRun::Step(double h, double a0, double slope) {
     if (contact_) {
       Separate();
     } else {
-      BeginSegment(a0 + slope * tau, slope);
-      const double v_in = std::max(0.0, Eval(FreeProbe(event_side), 0).df);
+      const double v_in = std::max(0.0, event_side * in_.free_.w_q.dot(qd_));
       if (v_in >= in_.v_min_) {
         Impact(event_side, v_in);
       } else {
@@ -474,6 +525,7 @@ SimulationResult ExactRun::Go(const motion::Record& rec, const HistorySink& hist
   q_ = Vec::Zero(n);
   qd_ = Vec::Zero(n);
   const double h = rec.dt;
+  h_ = h;
   for (const Oscillator& o : in_.free_.osc) cache_free_.push_back(o.AtWithIntegrals(h));
   for (const Oscillator& o : in_.held_.osc) cache_held_.push_back(o.AtWithIntegrals(h));
 

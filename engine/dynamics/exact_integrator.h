@@ -40,6 +40,9 @@ class ExactIntegrator final : public Integrator {
     // Weights of the probe: free set, bumper displacement = w_q . q;
     // contact set, contact force R = w_qdd . qdd + w_qd . qd + w_q . q + mr_g a + k_gg x_g.
     Vec w_q, w_qd, w_qdd;
+    // Modes with a non-zero probe weight (the others, e.g. the modes antisymmetric about a
+    // midspan bumper, do not move the node and are left out of event location).
+    std::vector<int> probe_modes;
   };
 
  private:

@@ -154,7 +154,9 @@ TEST_P(Restitution, MeasuredEqualsGiven) {
   }
   EXPECT_EQ(impacts, res.n_imp);
   EXPECT_GT(res.n_imp, 5);
-  if (cor == 0.0) EXPECT_GT(res.n_contacts, 0);  // a plastic impact leaves the node held
+  if (cor == 0.0) {
+    EXPECT_GT(res.n_contacts, 0);  // a plastic impact leaves the node held
+  }
   // Eq. (15) summed over the impacts equals the closed-form loss per impact.
   EXPECT_NEAR(res.e_imp, loss, 1e-9 * (loss + res.e_in));
 }
@@ -245,7 +247,9 @@ TEST(ExactIntegrator, NodalVelocityLawIsAvailableAndItsEnergyIsAccounted) {
   ASSERT_TRUE(rep->result.ok);
   EXPECT_GT(rep->result.n_imp, 0);
   for (const auto& ev : rep->result.events) {
-    if (ev.kind == ImpactEvent::Kind::kImpact) EXPECT_NEAR(-ev.v_after / ev.v_before, 0.5, 1e-9);
+    if (ev.kind == ImpactEvent::Kind::kImpact) {
+      EXPECT_NEAR(-ev.v_after / ev.v_before, 0.5, 1e-9);
+    }
   }
   EXPECT_LT(std::abs(rep->result.energy_balance_residual), 1e-6);
 }

@@ -36,9 +36,12 @@ Oscillator::Oscillator(double omega, double zeta) : omega_(omega), zeta_(zeta) {
   under_ = zeta_ < 1.0;
   if (under_) {
     wd_ = omega_ * std::sqrt(1.0 - zeta_ * zeta_);
+    inv_wd_ = 1.0 / wd_;
   } else {
     wr_ = omega_ * std::sqrt(zeta_ * zeta_ - 1.0);
+    inv_d_ = 1.0 / (2.0 * wr_);
   }
+  inv_w2_ = 1.0 / (omega_ * omega_);
 }
 
 Transition Oscillator::At(double t) const {
@@ -109,19 +112,35 @@ double IntPow(double x, int k) {
 }
 }  // namespace
 
-double Oscillator::DerivativeBound(double u0, double v0, int k, double a) const {
+Oscillator::BoundTerms Oscillator::Terms(double u0, double v0) const {
   // Under-damped: q_h = R e^{-sigma t} cos(wd t - theta), whose k-th derivative has
   // amplitude R w^k e^{-sigma t}. Over-damped: q_h = A e^{l1 t} + B e^{l2 t}.
+  BoundTerms b;
   if (under_) {
-    const double b = (v0 + sigma_ * u0) / wd_;
-    const double decay = a > 0 ? std::exp(-sigma_ * a) : 1.0;
-    return IntPow(omega_, k) * std::sqrt(u0 * u0 + b * b) * decay;
+    const double c = (v0 + sigma_ * u0) / wd_;
+    b.n = 1;
+    b.amp[0] = std::sqrt(u0 * u0 + c * c);
+    b.base[0] = omega_;
+    b.rate[0] = sigma_;
+    return b;
   }
-  const double l1 = -sigma_ + wr_, l2 = -sigma_ - wr_;
-  const double d = l1 - l2;
-  const double ca = std::abs((v0 - l2 * u0) / d), cb = std::abs((l1 * u0 - v0) / d);
-  const double e1 = a > 0 ? std::exp(l1 * a) : 1.0, e2 = a > 0 ? std::exp(l2 * a) : 1.0;
-  return ca * IntPow(std::abs(l1), k) * e1 + cb * IntPow(std::abs(l2), k) * e2;
+  const double l1 = -sigma_ + wr_, l2 = -sigma_ - wr_, d = l1 - l2;
+  b.n = 2;
+  b.amp[0] = std::abs((v0 - l2 * u0) / d);
+  b.amp[1] = std::abs((l1 * u0 - v0) / d);
+  b.base[0] = -l1;
+  b.base[1] = -l2;
+  b.rate[0] = -l1;
+  b.rate[1] = -l2;
+  return b;
+}
+
+double Oscillator::DerivativeBound(double u0, double v0, int k, double a) const {
+  const BoundTerms b = Terms(u0, v0);
+  double r = 0;
+  for (int j = 0; j < b.n; ++j)
+    r += b.amp[j] * IntPow(b.base[j], k) * (a > 0 ? std::exp(-b.rate[j] * a) : 1.0);
+  return r;
 }
 
 }  // namespace vida::dynamics

@@ -11,6 +11,8 @@
 // Thread-safety: immutable value type.
 #pragma once
 
+#include <cmath>
+
 namespace vida::dynamics {
 
 // T(t) and the integrals over [0, t] needed for exact energies:
@@ -30,6 +32,13 @@ class Oscillator {
   Oscillator(double omega, double zeta);
 
   double omega() const { return omega_; }
+  double inv_omega2() const { return inv_w2_; }
+  // A cheap upper bound of |q_h''| for t >= 0 (no square root, no exponential).
+  double SecondDerivativeBound(double u0, double v0) const {
+    if (under_) return omega_ * omega_ * (std::abs(u0) + std::abs(v0 + sigma_ * u0) * inv_wd_);
+    const double l1 = -sigma_ + wr_, l2 = -sigma_ - wr_;
+    return (std::abs(v0 - l2 * u0) * l1 * l1 + std::abs(l1 * u0 - v0) * l2 * l2) * inv_d_;
+  }
   double zeta() const { return zeta_; }   // possibly nudged off critical
   double sigma() const { return sigma_; } // zeta * omega, 1/s
 
@@ -37,6 +46,15 @@ class Oscillator {
   Transition At(double t) const;
   // T(t) and the energy integrals.
   Transition AtWithIntegrals(double t) const;
+
+  // The homogeneous solution with initial values (u0, v0) as at most two terms whose k-th
+  // derivatives are bounded by amp * base^k * e^{-rate t}: under-damped, one term
+  // (amplitude R, base omega, rate sigma); over-damped, e^{l1 t} and e^{l2 t}.
+  struct BoundTerms {
+    int n = 0;
+    double amp[2] = {0, 0}, base[2] = {0, 0}, rate[2] = {0, 0};
+  };
+  BoundTerms Terms(double u0, double v0) const;
 
   // An upper bound of |d^k q_h / dt^k| for all t >= a, for the homogeneous solution with
   // initial values (u0, v0) at t = 0. k >= 0.
@@ -47,6 +65,7 @@ class Oscillator {
   bool under_ = true;
   double wd_ = 1;  // damped frequency (under-damped)
   double wr_ = 0;  // sqrt(zeta^2 - 1) omega (over-damped)
+  double inv_w2_ = 1, inv_wd_ = 1, inv_d_ = 0;
 };
 
 // The particular solution and homogeneous initial values of one mode over one segment.
@@ -56,10 +75,9 @@ struct ModalSegment {
 };
 
 inline ModalSegment MakeSegment(const Oscillator& o, double q, double qd, double p0, double p1) {
-  const double w2 = o.omega() * o.omega();
   ModalSegment s;
-  s.c1 = p1 / w2;
-  s.c0 = (p0 - 2.0 * o.sigma() * s.c1) / w2;
+  s.c1 = p1 * o.inv_omega2();
+  s.c0 = (p0 - 2.0 * o.sigma() * s.c1) * o.inv_omega2();
   s.u0 = q - s.c0;
   s.v0 = qd - s.c1;
   return s;

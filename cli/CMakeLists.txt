@@ -1,0 +1,9 @@
+add_executable(vida
+  main.cc
+  common.cc
+  cmd_model.cc
+  cmd_records.cc
+  cmd_simulate.cc
+)
+target_include_directories(vida PRIVATE ${CMAKE_SOURCE_DIR})
+target_link_libraries(vida PRIVATE vida_engine vida_config CLI11::CLI11 nlohmann_json::nlohmann_json)

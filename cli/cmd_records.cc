@@ -1,0 +1,182 @@
+// vida records inspect FILE... ; vida records generate
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/commands.h"
+#include "cli/common.h"
+#include "config/model_config.h"
+#include "config/record_io.h"
+#include "engine/model/structure.h"
+#include "engine/motion/spectrum.h"
+#include "engine/motion/synthetic.h"
+
+namespace vida::cli {
+
+namespace {
+
+struct InspectOptions {
+  std::vector<std::string> files;
+  bool json = false;
+  std::string periods = "0.2,0.5,1.0";
+  std::string model;
+  RecordOptions rec;
+};
+
+void Inspect(const InspectOptions& o) {
+  std::vector<double> periods = ParseList(o.periods, "--periods");
+  for (double t : periods)
+    if (!(t >= 0)) BadInput("--periods: periods must be >= 0 s");
+  if (!o.model.empty()) {
+    auto spec = config::LoadModelConfig(o.model);
+    if (!spec) BadInput(spec.error());
+    auto s = model::Structure::Build(*spec);
+    if (!s) BadInput(o.model + ": " + s.error());
+    periods.insert(periods.begin(), s->t1());
+  }
+  const config::RecordFormat fmt = o.rec.Format();
+  nlohmann::json out = nlohmann::json::array();
+  if (!o.json) {
+    std::printf("%-40s %9s %8s %10s %8s", "file", "dt (s)", "npts", "dur (s)", "PGA (g)");
+    for (double t : periods) std::printf("  Sa(%.3g)", t);
+    std::printf("\n");
+  }
+  for (const std::string& f : o.files) {
+    auto r = config::ReadRecord(f, fmt);
+    if (!r) BadInput(r.error());
+    const std::vector<double> sa = motion::ResponseSpectrum(*r, periods);
+    if (o.json) {
+      nlohmann::json sa_g = nlohmann::json::object();
+      for (size_t i = 0; i < periods.size(); ++i)
+        sa_g[Num(periods[i])] = sa[i] / motion::kStandardGravity;
+      out.push_back({{"file", f},
+                     {"dt", r->dt},
+                     {"npts", r->accel.size()},
+                     {"duration_s", motion::Duration(*r)},
+                     {"pga_g", motion::PgaG(*r)},
+                     {"sa_g", sa_g},
+                     {"description", r->description}});
+    } else {
+      std::string name = f.size() > 40 ? "..." + f.substr(f.size() - 37) : f;
+      std::printf("%-40s %9.5g %8zu %10.3f %8.4f", name.c_str(), r->dt, r->accel.size(),
+                  motion::Duration(*r), motion::PgaG(*r));
+      for (double v : sa) std::printf("  %7.4f", v / motion::kStandardGravity);
+      std::printf("\n");
+    }
+  }
+  if (o.json) std::cout << out.dump(2) << "\n";
+  else if (!periods.empty()) std::printf("(Sa in g, 5 %% damping%s)\n", o.model.empty() ? "" : "; first column at T1 of the model");
+}
+
+struct GenerateOptions {
+  std::string out = "records";
+  int count = 3;
+  unsigned long seed = 1;
+  double duration = 40;
+  double dt = 0.005;
+  double ag = 0.551, f0 = 2.339, tc = 0.547;
+  char soil = 'A';
+  int topography = 1;
+  std::string target_table;
+  std::string prefix = "synthetic";
+  bool json = false;
+};
+
+motion::TargetSpectrum Target(const GenerateOptions& o) {
+  if (!o.target_table.empty()) {
+    std::vector<double> t, sa;
+    std::ifstream in(o.target_table);
+    if (!in) BadInput(o.target_table + ": cannot be opened");
+    std::string line;
+    int n = 0;
+    while (std::getline(in, line)) {
+      ++n;
+      if (line.empty() || line[0] == '#' || line[0] == '%') continue;
+      const auto v = ParseList(line, o.target_table + ":" + std::to_string(n));
+      if (v.empty()) continue;
+      if (v.size() < 2) BadInput(o.target_table + ":" + std::to_string(n) + ": expected 'T Sa'");
+      t.push_back(v[0]);
+      sa.push_back(v[1]);
+    }
+    auto ts = motion::TargetSpectrum::FromTable(t, sa);
+    if (!ts) BadInput(o.target_table + ": " + ts.error());
+    return *ts;
+  }
+  auto ts = motion::TargetSpectrum::Ntc({o.ag, o.f0, o.tc, o.soil, o.topography, 0.05});
+  if (!ts) BadInput(ts.error());
+  return *ts;
+}
+
+void Generate(const GenerateOptions& o) {
+  if (o.count < 1) BadInput("--count: must be >= 1");
+  if (!(o.duration > 0) || !(o.dt > 0)) BadInput("--duration and --dt must be > 0");
+  const motion::TargetSpectrum target = Target(o);
+  std::error_code ec;
+  std::filesystem::create_directories(o.out, ec);
+  if (ec) BadInput(o.out + ": cannot create: " + ec.message());
+  nlohmann::json out = nlohmann::json::array();
+  for (int i = 0; i < o.count; ++i) {
+    motion::SyntheticOptions so;
+    so.duration = o.duration;
+    so.dt = o.dt;
+    so.seed = o.seed + static_cast<unsigned long>(i);
+    const motion::SyntheticResult r = motion::GenerateSynthetic(target, so);
+    char name[256];
+    std::snprintf(name, sizeof name, "%s-%03d.AT2", o.prefix.c_str(), i + 1);
+    const std::string path = (std::filesystem::path(o.out) / name).string();
+    if (auto w = config::WriteAt2(path, r.record); !w) BadInput(w.error());
+    out.push_back({{"file", path}, {"seed", so.seed}, {"pga_g", motion::PgaG(r.record)},
+                   {"mean_misfit", r.mean_misfit}, {"max_misfit", r.max_misfit}});
+    if (!o.json)
+      std::printf("%s  seed %lu  PGA %.3f g  spectral misfit mean %.1f %%, max %.1f %%\n",
+                  path.c_str(), static_cast<unsigned long>(so.seed), motion::PgaG(r.record),
+                  100 * r.mean_misfit, 100 * r.max_misfit);
+  }
+  if (o.json) std::cout << out.dump(2) << "\n";
+}
+
+}  // namespace
+
+void AddRecordsCommands(CLI::App& app, int& exit_code) {
+  CLI::App* records = app.add_subcommand("records", "read, inspect and generate ground motions");
+  records->require_subcommand(1);
+
+  CLI::App* inspect = records->add_subcommand("inspect", "dt, npts, duration, PGA and Sa of records");
+  auto io = std::make_shared<InspectOptions>();
+  inspect->add_option("FILE", io->files, "record files")->required();
+  inspect->add_flag("--json", io->json, "print JSON");
+  inspect->add_option("--periods", io->periods, "periods for Sa, s (comma-separated)")->capture_default_str();
+  inspect->add_option("--model", io->model, "also report Sa at T1 of this model");
+  io->rec.Add(inspect);
+  inspect->callback([io, &exit_code] {
+    Inspect(*io);
+    exit_code = kOk;
+  });
+
+  CLI::App* gen = records->add_subcommand(
+      "generate", "synthetic spectrum-compatible accelerograms (PEER .AT2 files)");
+  auto go = std::make_shared<GenerateOptions>();
+  gen->add_option("--out", go->out, "output folder")->capture_default_str();
+  gen->add_option("--count", go->count, "number of records")->capture_default_str();
+  gen->add_option("--seed", go->seed, "seed of the first record (then seed+1, ...)")->capture_default_str();
+  gen->add_option("--duration", go->duration, "s")->capture_default_str();
+  gen->add_option("--dt", go->dt, "s")->capture_default_str();
+  gen->add_option("--ag", go->ag, "NTC target: ag on rock, g")->capture_default_str();
+  gen->add_option("--f0", go->f0, "NTC target: F0")->capture_default_str();
+  gen->add_option("--tc", go->tc, "NTC target: Tc*, s")->capture_default_str();
+  gen->add_option("--soil", go->soil, "NTC target: soil category A-E")->capture_default_str();
+  gen->add_option("--topography", go->topography, "NTC target: topography 1-4")->capture_default_str();
+  gen->add_option("--target-table", go->target_table, "target spectrum file: lines 'T Sa_g'");
+  gen->add_option("--prefix", go->prefix, "file name prefix")->capture_default_str();
+  gen->add_flag("--json", go->json, "print JSON");
+  gen->callback([go, &exit_code] {
+    Generate(*go);
+    exit_code = kOk;
+  });
+}
+
+}  // namespace vida::cli

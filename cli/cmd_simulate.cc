@@ -1,0 +1,148 @@
+// vida simulate: one span, one record, one design point.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/commands.h"
+#include "cli/common.h"
+#include "config/model_config.h"
+#include "config/record_io.h"
+#include "engine/dynamics/simulate.h"
+#include "engine/model/structure.h"
+
+namespace vida::cli {
+
+namespace {
+
+struct SimulateOptions {
+  std::string model, record, harmonic, history, integrator = "exact", impact_law = "mass_impulse";
+  double gap = 0, cor = -1;
+  std::optional<double> sa, scale, period, dt, sample_dt;
+  bool no_decay = false;
+  RecordOptions rec;
+};
+
+motion::Record HarmonicRecord(const std::string& spec, std::optional<double> sample_dt) {
+  const std::vector<double> v = ParseList(spec, "--harmonic");
+  if (v.size() != 3) BadInput("--harmonic: expected AMP_MS2,FREQ_HZ,DURATION_S");
+  const double amp = v[0], f = v[1], dur = v[2];
+  if (!(f > 0) || !(dur > 0)) BadInput("--harmonic: frequency and duration must be > 0");
+  const double dt = sample_dt.value_or(std::min(1e-3, 1.0 / (200.0 * f)));
+  if (!(dt > 0)) BadInput("--sample-dt: must be > 0");
+  return motion::Harmonic(amp, f, dur, dt);
+}
+
+void Simulate(const SimulateOptions& o, int& exit_code) {
+  auto spec = config::LoadModelConfig(o.model);
+  if (!spec) BadInput(spec.error());
+  auto structure = model::Structure::Build(*spec);
+  if (!structure) BadInput(o.model + ": " + structure.error());
+  if (o.record.empty() == o.harmonic.empty()) BadInput("give exactly one of --record and --harmonic");
+  motion::Record record;
+  if (!o.harmonic.empty()) {
+    record = HarmonicRecord(o.harmonic, o.sample_dt);
+  } else {
+    auto r = config::ReadRecord(o.record, o.rec.Format());
+    if (!r) BadInput(r.error());
+    record = std::move(r).value();
+  }
+  dynamics::SimulationOptions so;
+  so.gap = o.gap;
+  so.cor = o.cor;
+  if (o.integrator == "exact") so.integrator = dynamics::IntegratorKind::kExact;
+  else if (o.integrator == "newmark") so.integrator = dynamics::IntegratorKind::kNewmark;
+  else BadInput("--integrator: must be exact or newmark");
+  if (o.impact_law == "mass_impulse") so.impact_law = dynamics::ImpactLawKind::kMassImpulse;
+  else if (o.impact_law == "nodal_velocity") so.impact_law = dynamics::ImpactLawKind::kNodalVelocity;
+  else BadInput("--impact-law: must be mass_impulse or nodal_velocity");
+  if (o.dt) so.newmark_dt = *o.dt;
+  so.free_decay = !o.no_decay;
+  if (auto v = dynamics::Validate(so); !v) BadInput("--" + v.error());
+  dynamics::Intensity in;
+  if (o.sa && o.scale) BadInput("give one of --sa and --scale");
+  if (o.sa) in.sa_g = *o.sa;
+  else in.scale = o.scale.value_or(1.0);
+  in.period = o.period;
+
+  std::ofstream hist;
+  dynamics::HistorySink sink;
+  if (!o.history.empty()) {
+    hist.open(o.history);
+    if (!hist) BadInput(o.history + ": cannot be opened for writing");
+    hist << "t_s,disp_m,vel_ms,e_in_j,e_dam_j,e_imp_j,e_kin_j,e_strain_j,contact\n";
+    hist.precision(10);
+    sink = [&hist](const dynamics::HistorySample& s) {
+      hist << s.t << ',' << s.disp << ',' << s.vel << ',' << s.e_in << ',' << s.e_dam << ','
+           << s.e_imp << ',' << s.e_kin << ',' << s.e_strain << ',' << (s.in_contact ? 1 : 0) << '\n';
+    };
+  }
+  auto rep = dynamics::Simulate(*structure, record, in, so, sink);
+  if (!rep) BadInput(rep.error());
+  const dynamics::SimulationResult& r = rep->result;
+  nlohmann::json j = {
+      {"ok", r.ok},
+      {"integrator", dynamics::Name(so.integrator)},
+      {"record", o.harmonic.empty() ? o.record : "harmonic:" + o.harmonic},
+      {"gap", so.gap},
+      {"cor", so.cor},
+      {"n_imp", r.n_imp},
+      {"n_contacts", r.n_contacts},
+      {"contact_time", r.contact_time},
+      {"e_in", r.e_in},
+      {"e_dam", r.e_dam},
+      {"e_imp", r.e_imp},
+      {"e_tot", r.e_tot},
+      {"e_kin_end", r.e_kin},
+      {"e_strain_end", r.e_strain},
+      {"o1", r.o1},
+      {"max_abs_disp", r.max_abs_disp},
+      {"energy_balance_residual", r.energy_balance_residual},
+      {"t1", rep->t1},
+      {"period", rep->period},
+      {"sa_record", rep->sa_record_g},
+      {"sa_target", rep->sa_target_g},
+      {"scale_factor", rep->scale_factor},
+      {"duration", r.duration},
+      {"decay_time", r.decay_time},
+      {"steps", r.steps},
+      {"cpu_seconds", r.cpu_seconds},
+  };
+  if (so.integrator == dynamics::IntegratorKind::kNewmark) j["dt"] = so.newmark_dt;
+  if (!r.ok) j["message"] = r.message;
+  std::cout << j.dump(2) << "\n";
+  if (hist.is_open()) {
+    hist.flush();
+    if (!hist) BadInput(o.history + ": write failed");
+  }
+  exit_code = r.ok ? kOk : kRunFailed;
+  if (!r.ok) std::cerr << "vida: simulation failed: " << r.message << "\n";
+}
+
+}  // namespace
+
+void AddSimulateCommand(CLI::App& app, int& exit_code) {
+  CLI::App* sim = app.add_subcommand("simulate", "simulate one span with its bumper under one record");
+  auto o = std::make_shared<SimulateOptions>();
+  sim->add_option("--model", o->model, "YAML file with a model: section")->required();
+  sim->add_option("--record", o->record, "ground-motion record file");
+  sim->add_option("--harmonic", o->harmonic, "AMP_MS2,FREQ_HZ,DURATION_S: harmonic ground acceleration");
+  sim->add_option("--gap", o->gap, "clearance to each bumper, m")->required();
+  sim->add_option("--cor", o->cor, "coefficient of restitution, [0, 1]")->required();
+  sim->add_option("--sa", o->sa, "target Sa(T1), g (5 % damping)");
+  sim->add_option("--scale", o->scale, "plain scale factor on the record");
+  sim->add_option("--period", o->period, "period of the intensity measure, s (default T1)");
+  sim->add_option("--integrator", o->integrator, "exact or newmark")->capture_default_str();
+  sim->add_option("--impact-law", o->impact_law, "mass_impulse or nodal_velocity")->capture_default_str();
+  sim->add_option("--dt", o->dt, "Newmark step, s (default 1e-5)");
+  sim->add_option("--sample-dt", o->sample_dt, "sampling of --harmonic, s");
+  sim->add_flag("--no-decay", o->no_decay, "stop at the end of the record (no free decay)");
+  sim->add_option("--history", o->history, "write a CSV time history of the bumper node");
+  o->rec.Add(sim);
+  sim->callback([o, &exit_code] { Simulate(*o, exit_code); });
+}
+
+}  // namespace vida::cli

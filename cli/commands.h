@@ -1,0 +1,13 @@
+// The subcommands of `vida`. Each Add* registers its commands on `app`; a command's callback
+// sets `exit_code` or throws CommandError.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace vida::cli {
+
+void AddModelCommands(CLI::App& app, int& exit_code);
+void AddRecordsCommands(CLI::App& app, int& exit_code);
+void AddSimulateCommand(CLI::App& app, int& exit_code);
+
+}  // namespace vida::cli

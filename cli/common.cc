@@ -1,0 +1,55 @@
+#include "cli/common.h"
+
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+
+namespace vida::cli {
+
+void RecordOptions::Add(CLI::App* app) {
+  app->add_option("--format", format, "record format: auto, peer, esm, text")->capture_default_str();
+  app->add_option("--record-dt", dt, "sampling interval for text records, s");
+  app->add_option("--units", units, "units of text records: g, m/s2, cm/s2, mm/s2, ft/s2");
+  app->add_option("--header-lines", header_lines, "lines to skip before the data (text)");
+  app->add_option("--column", column, "1-based column of the acceleration (text); 0 = every value");
+  app->add_option("--time-column", time_column, "1-based time column; dt from it (text)");
+  app->add_option("--fixed-width", fixed_width, "width of fixed-width fields (0 = whitespace)");
+}
+
+config::RecordFormat RecordOptions::Format() const {
+  config::RecordFormat f;
+  auto kind = config::ParseFormatKind(format);
+  if (!kind) BadInput("--format: " + kind.error());
+  f.kind = *kind;
+  f.dt = dt;
+  f.units = units;
+  f.header_lines = header_lines;
+  f.column = column;
+  f.time_column = time_column;
+  f.fixed_width = fixed_width;
+  return f;
+}
+
+std::vector<double> ParseList(const std::string& text, const std::string& what) {
+  std::vector<double> out;
+  std::string t = text;
+  for (char& c : t)
+    if (c == ',' || c == ';') c = ' ';
+  std::istringstream in(t);
+  std::string tok;
+  while (in >> tok) {
+    char* end = nullptr;
+    const double v = std::strtod(tok.c_str(), &end);
+    if (end == tok.c_str() || *end != '\0') BadInput(what + ": '" + tok + "' is not a number");
+    out.push_back(v);
+  }
+  return out;
+}
+
+std::string Num(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  return buf;
+}
+
+}  // namespace vida::cli

@@ -1,0 +1,45 @@
+// Shared pieces of the vida command line: exit codes, error reporting, record options.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "config/record_io.h"
+
+namespace vida::cli {
+
+// Exit codes (DESIGN.md): 0 success, 1 a run that failed, 2 bad usage or bad input.
+inline constexpr int kOk = 0;
+inline constexpr int kRunFailed = 1;
+inline constexpr int kBadInput = 2;
+
+// Thrown by command handlers; main() prints it and exits with `code`.
+struct CommandError {
+  int code;
+  std::string message;
+};
+[[noreturn]] inline void BadInput(const std::string& message) { throw CommandError{kBadInput, message}; }
+
+// Record-format options a command can attach (--format, --record-dt, --units, ...).
+struct RecordOptions {
+  std::string format = "auto";
+  std::optional<double> dt;
+  std::optional<std::string> units;
+  int header_lines = 0;
+  int column = 1;
+  std::optional<int> time_column;
+  int fixed_width = 0;
+  void Add(CLI::App* app);
+  config::RecordFormat Format() const;
+};
+
+// Parses "0.2,0.5,1" (commas or spaces).
+std::vector<double> ParseList(const std::string& text, const std::string& what);
+
+// Formats a double for JSON-ish tables with %.6g.
+std::string Num(double v, int digits = 6);
+
+}  // namespace vida::cli

@@ -1,0 +1,34 @@
+// vida: incremental dynamic analysis of pipes with vibro-impact bumpers.
+#include <cstdio>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "cli/commands.h"
+#include "cli/common.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"vida: IDA campaigns for pipelines on pipe racks protected by vibro-impact bumpers"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("vida 0.1.0"));
+  int exit_code = vida::cli::kOk;
+  vida::cli::AddModelCommands(app, exit_code);
+  vida::cli::AddRecordsCommands(app, exit_code);
+  vida::cli::AddSimulateCommand(app, exit_code);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return vida::cli::kBadInput;
+  } catch (const vida::cli::CommandError& e) {
+    std::cerr << "vida: error: " << e.message << "\n";
+    return e.code;
+  }
+  return exit_code;
+}

@@ -1,0 +1,7 @@
+# vida_config: files -> validated option structs (YAML, record formats).
+add_library(vida_config
+  yaml_reader.cc
+  model_config.cc
+  record_io.cc
+)
+target_link_libraries(vida_config PUBLIC vida_engine yaml-cpp)

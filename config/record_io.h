@@ -1,0 +1,49 @@
+// Reading ground-motion records from the formats engineers have, and writing them back.
+// Every fault is an error naming the file and, where it has one, the line.
+//
+//   peer  PEER NGA .AT2: 4 header lines, units on line 3, NPTS and DT on line 4 (NGA-West2
+//         "NPTS= n, DT= x SEC", and the legacy "n x NPTS, DT" layout); values in g.
+//   esm   ESM / ITACA ASCII and their re-formatted variants: "KEY: value" header lines
+//         (NDATA or "Number of Data", SAMPLING_INTERVAL_S or "Time Increment (s)", UNITS),
+//         then the samples, whitespace-separated or in fixed-width fields that touch.
+//   text  generic columns: dt, units, header lines, column, fixed width, comment prefix,
+//         optional time column - all from options.
+// Line endings may be LF, CRLF or CR.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "engine/common/expected.h"
+#include "engine/motion/record.h"
+
+namespace vida::config {
+
+struct RecordFormat {
+  enum class Kind { kAuto, kPeer, kEsm, kText };
+  Kind kind = Kind::kAuto;
+  // Options of `text` (and overrides for the others where they make sense).
+  std::optional<double> dt;             // s
+  std::optional<std::string> units;     // g, m/s2, cm/s2, mm/s2, gal, ft/s2, in/s2
+  int header_lines = 0;                 // lines skipped before the data
+  int column = 1;                       // 1-based column of the acceleration; 0 = every
+                                        // value on a line is a sample, in order
+  std::optional<int> time_column;       // 1-based; dt from the times (must be uniform)
+  int fixed_width = 0;                  // > 0: fields of this many characters
+  std::string comment = "#%";           // lines starting with any of these are skipped
+  std::optional<long> npts;             // expected number of samples
+  double scale = 1.0;                   // extra factor on the samples
+};
+
+// "peer" | "esm" | "text" | "auto" -> kind.
+Expected<RecordFormat::Kind> ParseFormatKind(const std::string& name);
+
+// Multiplier from the named unit to m/s^2.
+Expected<double> UnitToSi(const std::string& units);
+
+Expected<motion::Record> ReadRecord(const std::string& path, const RecordFormat& format = {});
+
+// Writes a PEER-style .AT2 file (values in g) that ReadRecord reads back.
+Expected<bool> WriteAt2(const std::string& path, const motion::Record& record);
+
+}  // namespace vida::config

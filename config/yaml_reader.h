@@ -1,0 +1,68 @@
+// Reading YAML into plain option structs with errors that name the file, line and key path
+// ("configs/demo.yaml:12: model.pipe.span: must be > 0"). Unknown keys are errors.
+//
+// Inside config/ a fault throws ConfigError; the public Load* functions catch it and return
+// an Expected, so nothing above config/ sees an exception.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+namespace vida::config {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// A YAML map under a key path. Each accessor marks its key as used; Finish() rejects the
+// keys nobody asked for.
+class MapReader {
+ public:
+  MapReader(const YAML::Node& node, std::string path, std::string file);
+
+  bool Has(const std::string& key) const;
+  double Number(const std::string& key) const;
+  double Number(const std::string& key, double fallback) const;
+  int Integer(const std::string& key) const;
+  int Integer(const std::string& key, int fallback) const;
+  bool Bool(const std::string& key, bool fallback) const;
+  std::string String(const std::string& key) const;
+  std::string String(const std::string& key, const std::string& fallback) const;
+  std::vector<double> Numbers(const std::string& key) const;
+  MapReader Map(const std::string& key) const;
+  // Calls `each` with a reader and key path for every element of a sequence of maps.
+  void EachMap(const std::string& key, const std::function<void(const MapReader&)>& each) const;
+  // The raw node (marks the key used).
+  YAML::Node Node(const std::string& key) const;
+
+  // Throws a ConfigError for `key` (or for this map when key is empty).
+  [[noreturn]] void Fail(const std::string& key, const std::string& message) const;
+  // Throws a ConfigError at a dotted sub-path such as "supports[1].node", with the line of
+  // the deepest part of it that exists.
+  [[noreturn]] void FailAt(const std::string& subpath, const std::string& message) const;
+  void Finish() const;
+
+  const std::string& path() const { return path_; }
+  const std::string& file() const { return file_; }
+
+ private:
+  YAML::Node Child(const std::string& key) const;
+  std::string KeyPath(const std::string& key) const;
+  std::string Where(const YAML::Node& n) const;
+
+  YAML::Node node_;
+  std::string path_, file_;
+  mutable std::set<std::string> used_;
+};
+
+// Loads a YAML file; throws ConfigError naming the file (and line) when it cannot.
+YAML::Node LoadYamlFile(const std::string& path);
+
+}  // namespace vida::config

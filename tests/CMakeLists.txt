@@ -1,0 +1,15 @@
+# Tests above the engine: config and record readers, the CLI end to end.
+add_executable(vida_tests
+  record_io_test.cc
+  model_config_test.cc
+  spectrum_real_record_test.cc
+)
+target_include_directories(vida_tests PRIVATE ${CMAKE_SOURCE_DIR})
+target_link_libraries(vida_tests PRIVATE vida_config nlohmann_json::nlohmann_json GTest::gtest_main)
+target_compile_definitions(vida_tests PRIVATE
+  VIDA_SHARED_DIR="${VIDA_SHARED_DIR}"
+  VIDA_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+gtest_discover_tests(vida_tests DISCOVERY_TIMEOUT 60)
+
+add_test(NAME cli_end_to_end
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})

@@ -1,0 +1,108 @@
+#!/usr/bin/env bash
+# End-to-end checks of the vida command line: outputs, JSON shapes, exit codes, bad inputs.
+# Usage: cli_test.sh VIDA_BINARY SOURCE_DIR
+set -u
+vida=$1
+src=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+pass=0
+fail=0
+ok() { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
+
+# expect CODE PATTERN -- command...: exit code and a pattern in stdout+stderr
+expect() {
+  local code=$1 pattern=$2
+  shift 2
+  local out rc
+  out=$("$@" 2>&1)
+  rc=$?
+  if [ "$rc" -ne "$code" ]; then bad "exit $rc, expected $code: $*"; echo "$out" | head -5; return; fi
+  if ! grep -qE -- "$pattern" <<<"$out"; then bad "no /$pattern/ in output of: $*"; echo "$out" | head -5; return; fi
+  ok
+}
+
+json_get() { python3 -c "import json,sys; d=json.load(sys.stdin); print(eval('d'+sys.argv[1]))" "$1"; }
+
+# model info
+expect 0 "T1 = 0.229" "$vida" model info "$src/configs/paper.yaml"
+out=$("$vida" model info "$src/configs/paper.yaml" --json)
+t1=$(json_get '["t1_s"]' <<<"$out")
+python3 -c "assert abs($t1 - 0.2296) < 5e-4, $t1" && ok || bad "t1_s = $t1"
+keys=$(json_get '["modes"][0].keys()' <<<"$out")
+for k in frequency_hz period_s damping_ratio participation effective_mass_kg; do
+  grep -q "$k" <<<"$keys" && ok || bad "modes[0] lacks $k"
+done
+
+# records generate + inspect
+expect 0 "misfit" "$vida" records generate --out "$tmp/rec" --count 2 --duration 12 --seed 3
+[ -f "$tmp/rec/synthetic-001.AT2" ] && [ -f "$tmp/rec/synthetic-002.AT2" ] && ok || bad "generated files missing"
+out=$("$vida" records inspect "$tmp/rec/synthetic-001.AT2" --json --periods 0.2,0.5)
+n=$(json_get '[0]["npts"]' <<<"$out")
+[ "$n" = "2401" ] && ok || bad "npts $n"
+for k in file dt npts duration_s pga_g sa_g; do
+  json_get "[0]['$k']" <<<"$out" >/dev/null 2>&1 && ok || bad "inspect JSON lacks $k"
+done
+expect 0 "Sa\(0.2\)" "$vida" records inspect "$tmp/rec/synthetic-001.AT2" "$tmp/rec/synthetic-002.AT2" --periods 0.2,0.5
+
+# simulate
+out=$("$vida" simulate --model "$src/configs/paper.yaml" --record "$tmp/rec/synthetic-001.AT2" \
+      --gap 0.064 --cor 0.49 --sa 1.3 --history "$tmp/h.csv")
+rc=$?
+[ $rc -eq 0 ] && ok || bad "simulate exit $rc"
+for k in n_imp e_in e_dam e_imp e_tot o1 max_abs_disp energy_balance_residual t1 sa_target \
+         scale_factor duration cpu_seconds integrator; do
+  json_get "['$k']" <<<"$out" >/dev/null 2>&1 && ok || bad "simulate JSON lacks $k"
+done
+python3 - "$out" <<'PY' && ok || bad "simulate numbers"
+import json, sys
+d = json.loads(sys.argv[1])
+assert abs(d["sa_target"] - 1.3) < 1e-9, d["sa_target"]
+assert abs(d["energy_balance_residual"]) < 1e-6, d
+assert d["n_imp"] > 0 and 0 < d["o1"] < 1, d
+assert abs(d["e_tot"] / d["e_in"] - 1) < 1e-4, d
+PY
+head -1 "$tmp/h.csv" | grep -q "t_s,disp_m,vel_ms" && ok || bad "history header"
+[ "$(wc -l < "$tmp/h.csv")" -gt 2400 ] && ok || bad "history rows"
+expect 0 '"integrator": "exact"' "$vida" simulate --model "$src/configs/paper.yaml" \
+  --harmonic 2.0,4.4,2.0 --gap 0.03 --cor 0.5 --scale 1
+expect 0 '"integrator": "newmark"' "$vida" simulate --model "$src/configs/paper.yaml" \
+  --harmonic 2.0,4.4,0.5 --gap 0.03 --cor 0.5 --scale 1 --integrator newmark --dt 1e-4 --no-decay
+
+# bad inputs: exit 2 and a message naming the fault
+printf 'PEER\nx\nUNITS OF G\nNPTS=   3, DT= .01 SEC\n1 nan 3\n' > "$tmp/nan.AT2"
+printf 'PEER\nx\nUNITS OF G\nNPTS=   4, DT= .01 SEC\n1 2 3\n' > "$tmp/short.AT2"
+printf 'PEER\nx\nUNITS OF G\nNPTS=   2, DT= .01 SEC\n1 2 3\n' > "$tmp/long.AT2"
+printf 'PEER\nx\nUNITS OF G\nNPTS=   3, DT= 0 SEC\n1 2 3\n' > "$tmp/dt.AT2"
+printf 'PEER\nx\nIN FURLONGS\nNPTS=   3, DT= .01 SEC\n1 2 3\n' > "$tmp/units.AT2"
+: > "$tmp/empty.AT2"
+expect 2 "nan.AT2:5: value is NaN" "$vida" records inspect "$tmp/nan.AT2"
+expect 2 "short.AT2:5: has 3 values, fewer than NPTS = 4" "$vida" records inspect "$tmp/short.AT2"
+expect 2 "long.AT2:5: has more values than NPTS = 2" "$vida" records inspect "$tmp/long.AT2"
+expect 2 "dt.AT2:4: DT must be > 0" "$vida" records inspect "$tmp/dt.AT2"
+expect 2 "units.AT2:3: cannot tell the units" "$vida" records inspect "$tmp/units.AT2"
+expect 2 "empty.AT2: is empty" "$vida" records inspect "$tmp/empty.AT2"
+expect 2 "missing.AT2: no such file" "$vida" records inspect "$tmp/missing.AT2"
+printf '0.1\n0.2\n' > "$tmp/plain.txt"
+expect 2 "unknown units 'parsecs'" "$vida" records inspect "$tmp/plain.txt" --format text --record-dt 0.01 --units parsecs
+chmod 000 "$tmp/plain.txt"
+if [ "$(id -u)" -ne 0 ]; then
+  expect 2 "cannot be opened" "$vida" records inspect "$tmp/plain.txt" --format text --record-dt 0.01 --units g
+fi
+chmod 644 "$tmp/plain.txt"
+sed 's/node: 5,/node: 12,/' "$src/configs/paper.yaml" > "$tmp/badnode.yaml"
+expect 2 "badnode.yaml:[0-9]+: model.bumper.node: 12 does not exist" "$vida" model info "$tmp/badnode.yaml"
+expect 2 "cor: must be in \[0, 1\]" "$vida" simulate --model "$src/configs/paper.yaml" \
+  --record "$tmp/rec/synthetic-001.AT2" --gap 0.05 --cor 1.5 --sa 1
+expect 2 "gap: must be > 0" "$vida" simulate --model "$src/configs/paper.yaml" \
+  --record "$tmp/rec/synthetic-001.AT2" --gap -0.05 --cor 0.5 --sa 1
+expect 2 "sa: must be > 0" "$vida" simulate --model "$src/configs/paper.yaml" \
+  --record "$tmp/rec/synthetic-001.AT2" --gap 0.05 --cor 0.5 --sa -1
+expect 2 "nan.AT2:5" "$vida" simulate --model "$src/configs/paper.yaml" --record "$tmp/nan.AT2" \
+  --gap 0.05 --cor 0.5 --sa 1
+expect 2 "required|Expected" "$vida" simulate --model "$src/configs/paper.yaml"
+expect 2 "" "$vida" no-such-command
+
+echo "cli_test: $pass passed, $fail failed"
+[ "$fail" -eq 0 ]

@@ -1,0 +1,94 @@
+#include "config/model_config.h"
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "engine/model/structure.h"
+
+namespace vida::config {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string WriteYaml(const std::string& name, const std::string& text) {
+  const fs::path p = fs::temp_directory_path() / ("vida-cfg-" + std::to_string(::getpid()) + "-" + name);
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+const char* kModel = R"(model:
+  pipe: {outer_diameter: 0.2731, inner_diameter: 0.2639, inertia: 3.4977e-5,
+         youngs_modulus: 200.0e9, density: 7800, span: 12.0, elements: 8}
+  supports:
+    - {node: 1, stiffness: 8.95e6, mass: 11440}
+    - {node: 9, stiffness: 8.95e6, mass: 11440}
+  damping: {rayleigh: {ratio: 0.02, modes: [1, 3]}}
+  bumper: {node: 5, v_min: 1.0e-4}
+)";
+
+TEST(ModelConfig, PaperConfigLoads) {
+  auto s = LoadModelConfig(std::string(VIDA_SOURCE_DIR) + "/configs/paper.yaml");
+  ASSERT_TRUE(s) << s.error();
+  EXPECT_EQ(s->supports.size(), 2u);
+  EXPECT_EQ(s->supports[1].mass, 11440);
+  EXPECT_EQ(s->bumper.node, 5);
+  auto st = model::Structure::Build(*s);
+  ASSERT_TRUE(st);
+  EXPECT_NEAR(st->t1(), 0.2296, 5e-4);
+}
+
+TEST(ModelConfig, SpringsOnlyByOmittingMass) {
+  std::string text = kModel;
+  for (auto p = text.find(", mass: 11440"); p != std::string::npos; p = text.find(", mass: 11440"))
+    text.erase(p, std::string(", mass: 11440").size());
+  auto s = LoadModelConfig(WriteYaml("springs.yaml", text));
+  ASSERT_TRUE(s) << s.error();
+  EXPECT_EQ(s->supports[0].mass, 0.0);
+  EXPECT_NEAR(model::Structure::Build(*s)->t1(), 0.19, 0.01);
+}
+
+struct Bad {
+  std::string name, from, to, expect;
+  friend void PrintTo(const Bad& b, std::ostream* os) { *os << b.name; }
+};
+class BadModel : public ::testing::TestWithParam<Bad> {};
+
+TEST_P(BadModel, NamesKeyAndLine) {
+  std::string text = kModel;
+  const Bad& b = GetParam();
+  const auto p = text.find(b.from);
+  ASSERT_NE(p, std::string::npos);
+  text.replace(p, b.from.size(), b.to);
+  const std::string path = WriteYaml(b.name + ".yaml", text);
+  auto s = LoadModelConfig(path);
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().find(path), std::string::npos) << s.error();
+  EXPECT_NE(s.error().find(b.expect), std::string::npos) << s.error();
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Faults, BadModel,
+    ::testing::Values(
+        Bad{"unknown", "span: 12.0", "span: 12.0, colour: red", ":3: model.pipe.colour: unknown key"},
+        Bad{"type", "span: 12.0", "span: twelve", "model.pipe.span: must be a number"},
+        Bad{"negative", "span: 12.0", "span: -12.0", ":3: model.pipe.span: must be > 0"},
+        Bad{"bumper", "node: 5,", "node: 12,", ":8: model.bumper.node: 12 does not exist"},
+        Bad{"support", "node: 9,", "node: 10,", ":6: model.supports[1].node: 10 does not exist"},
+        Bad{"ratio", "ratio: 0.02", "ratio: 1.5", "model.damping.rayleigh.ratio: must be in [0, 1)"},
+        Bad{"modes", "modes: [1, 3]", "modes: [1, 30]", "model.damping.rayleigh.modes"},
+        Bad{"missing", "youngs_modulus: 200.0e9,", "", "model.pipe.youngs_modulus: is required"},
+        Bad{"yaml", "bumper: {node: 5", "bumper: {node: [5", "invalid YAML"}),
+    [](const auto& i) { return i.param.name; });
+
+TEST(ModelConfig, MissingFile) {
+  auto s = LoadModelConfig("/nonexistent/model.yaml");
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().find("no such file"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace vida::config

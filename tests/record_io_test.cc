@@ -1,0 +1,194 @@
+#include "config/record_io.h"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "engine/motion/record.h"
+
+namespace vida::config {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kShared = VIDA_SHARED_DIR;
+
+// Writes `text` to a temporary file and returns its path.
+class TempFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("vida-rec-" + std::to_string(::getpid()) + "-" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string Write(const std::string& name, const std::string& text) {
+    const std::string p = (dir_ / name).string();
+    std::ofstream(p, std::ios::binary) << text;
+    return p;
+  }
+  fs::path dir_;
+};
+
+TEST(SharedRecords, EveryIndexedRecordParsesWithItsNptsDtAndPga) {
+  const fs::path index = fs::path(kShared) / "records" / "index.json";
+  if (!fs::exists(index)) GTEST_SKIP() << "../shared/records is absent: shared records not checked";
+  const nlohmann::json j = nlohmann::json::parse(std::ifstream(index));
+  int checked = 0;
+  for (const auto& e : j) {
+    const std::string file = (fs::path(kShared) / "records" / e["file"].get<std::string>()).string();
+    const std::string fmt = e["format"];
+    std::vector<int> columns{1};
+    RecordFormat f;
+    if (fmt == "peer-at2") {
+      f.kind = RecordFormat::Kind::kPeer;
+    } else if (fmt == "smtk-cor-acc") {
+      f.kind = RecordFormat::Kind::kEsm;
+    } else if (fmt == "two-component") {
+      f.kind = RecordFormat::Kind::kText;
+      f.units = e["units"].get<std::string>();
+      f.dt = e["dt"].get<double>();
+      columns = {1, 2};
+    } else {
+      FAIL() << "unknown format " << fmt;
+    }
+    for (int c : columns) {
+      f.column = c;
+      auto r = ReadRecord(file, f);
+      ASSERT_TRUE(r) << r.error();
+      EXPECT_EQ(static_cast<long>(r->accel.size()), e["npts"].get<long>()) << file;
+      EXPECT_NEAR(r->dt, e["dt"].get<double>(), 1e-12) << file;
+      double pga = e["pga_g"].get<double>();
+      if (e.contains("pga_g_per_column")) pga = e["pga_g_per_column"][c - 1].get<double>();
+      EXPECT_NEAR(motion::PgaG(*r), pga, 5.01e-5) << file << " column " << c;  // index: 4 decimals
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 36);
+}
+
+TEST_F(TempFiles, PeerLayoutsAndLineEndings) {
+  const std::string body = "  .1000000E-01  -.2000000E-01   .3000000E-01\n  -.4000000E-01\n";
+  for (const std::string eol : {"\n", "\r\n", "\r"}) {
+    std::string text = "PEER NGA STRONG MOTION DATABASE RECORD" + eol + "Test, 1/1/2000, X, 0" + eol +
+                       "ACCELERATION TIME SERIES IN UNITS OF G" + eol +
+                       "NPTS=      4, DT=   .0100 SEC,  filter text" + eol;
+    std::string b = body;
+    for (size_t p = b.find('\n'); p != std::string::npos; p = b.find('\n', p + eol.size()))
+      b.replace(p, 1, eol);
+    auto r = ReadRecord(Write("a.AT2", text + b));
+    ASSERT_TRUE(r) << r.error();
+    ASSERT_EQ(r->accel.size(), 4u);
+    EXPECT_NEAR(r->accel[3], -0.04 * motion::kStandardGravity, 1e-12);
+    EXPECT_EQ(r->dt, 0.01);
+    EXPECT_EQ(r->description, "Test, 1/1/2000, X, 0");
+  }
+  // Legacy layout "n dt NPTS, DT".
+  auto r = ReadRecord(Write("b.AT2", "PEER\nx\nACCELERATION IN UNITS OF G\n   3   0.02   NPTS, DT\n1 2 3\n"));
+  ASSERT_TRUE(r) << r.error();
+  EXPECT_EQ(r->accel.size(), 3u);
+  EXPECT_EQ(r->dt, 0.02);
+}
+
+TEST_F(TempFiles, EsmKeyValueHeaderAndTouchingFields) {
+  const std::string esm =
+      "EVENT_NAME: TEST\nSTATION_CODE: ABC\nNDATA: 4\nSAMPLING_INTERVAL_S: 0.010000\n"
+      "UNITS: cm/s^2\nUSER5:\n1.5\n-2.5\n3.0\n4.0\n";
+  auto r = ReadRecord(Write("a.ASC", esm));
+  ASSERT_TRUE(r) << r.error();
+  EXPECT_EQ(r->accel.size(), 4u);
+  EXPECT_NEAR(r->accel[1], -0.025, 1e-15);
+  EXPECT_NE(r->description.find("TEST"), std::string::npos);
+  const std::string itaca =
+      "Time Increment (s)            : 0.005\nNumber of Data                : 3\n"
+      "Accelaration time series in m/s/s\n-1.0000000E-07-2.0000000E-07 3.0000000E-07\n";
+  r = ReadRecord(Write("b.acc", itaca));
+  ASSERT_TRUE(r) << r.error();
+  ASSERT_EQ(r->accel.size(), 3u);
+  EXPECT_NEAR(r->accel[1], -2e-7, 1e-20);
+}
+
+TEST_F(TempFiles, TextColumnsTimeColumnAndFixedWidth) {
+  RecordFormat f;
+  f.kind = RecordFormat::Kind::kText;
+  f.units = "g";
+  f.time_column = 1;
+  f.column = 2;
+  auto r = ReadRecord(Write("t.txt", "# t a\n0.0 0.1\n0.01 0.2\n0.02 -0.1\n"), f);
+  ASSERT_TRUE(r) << r.error();
+  EXPECT_NEAR(r->dt, 0.01, 1e-12);
+  EXPECT_NEAR(r->accel[2], -0.1 * motion::kStandardGravity, 1e-12);
+  RecordFormat w;
+  w.kind = RecordFormat::Kind::kText;
+  w.units = "m/s2";
+  w.dt = 0.005;
+  w.fixed_width = 6;
+  w.column = 0;  // every field is a sample, in order
+  w.header_lines = 1;
+  r = ReadRecord(Write("w.txt", "HEADER\n  1.00 -2.00  3.00\n"), w);
+  ASSERT_TRUE(r) << r.error();
+  EXPECT_EQ(r->accel, (std::vector<double>{1, -2, 3}));
+}
+
+TEST_F(TempFiles, WrittenAt2ReadsBack) {
+  motion::Record rec;
+  rec.dt = 0.005;
+  rec.description = "round trip";
+  for (int i = 0; i < 23; ++i) rec.accel.push_back(std::sin(0.3 * i) * 3.0);
+  const std::string p = (dir_ / "rt.AT2").string();
+  ASSERT_TRUE(WriteAt2(p, rec));
+  auto r = ReadRecord(p);
+  ASSERT_TRUE(r) << r.error();
+  ASSERT_EQ(r->accel.size(), rec.accel.size());
+  for (size_t i = 0; i < rec.accel.size(); ++i) EXPECT_NEAR(r->accel[i], rec.accel[i], 1e-9);
+  EXPECT_EQ(r->dt, rec.dt);
+}
+
+struct BadCase {
+  std::string name, text, expect;
+  friend void PrintTo(const BadCase& c, std::ostream* os) { *os << c.name; }
+};
+
+class BadRecords : public TempFiles, public ::testing::WithParamInterface<BadCase> {};
+
+TEST_P(BadRecords, FailWithFileAndLine) {
+  const BadCase& c = GetParam();
+  const std::string p = Write("bad.AT2", c.text);
+  auto r = ReadRecord(p);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().find(p), std::string::npos) << r.error();
+  EXPECT_NE(r.error().find(c.expect), std::string::npos) << r.error();
+}
+
+const std::string kHead = "PEER\nx\nUNITS OF G\nNPTS=   3, DT= .0100 SEC\n";
+INSTANTIATE_TEST_SUITE_P(
+    Faults, BadRecords,
+    ::testing::Values(BadCase{"empty", "", "is empty"},
+                      BadCase{"nan", kHead + "1 nan 3\n", ":5: value is NaN"},
+                      BadCase{"inf", kHead + "1 2\n3 inf\n", ":6: value is NaN"},
+                      BadCase{"fewer", kHead + "1 2\n", "fewer than NPTS = 3"},
+                      BadCase{"more", kHead + "1 2 3\n4\n", ":6: has more values than NPTS"},
+                      BadCase{"garbage", kHead + "1 2 x3\n", ":5: not a number"},
+                      BadCase{"dt0", "PEER\nx\nUNITS OF G\nNPTS=   3, DT= 0.0 SEC\n1 2 3\n", ":4: DT must be > 0"},
+                      BadCase{"dtneg", "PEER\nx\nUNITS OF G\nNPTS=   3, DT= -0.01 SEC\n1 2 3\n", ":4:"},
+                      BadCase{"units", "PEER\nx\nIN FURLONGS\nNPTS=   3, DT= .01 SEC\n1 2 3\n", ":3: cannot tell the units"},
+                      BadCase{"header", "PEER\nx\nUNITS OF G\nno header here\n1 2 3\n", ":4: expected 'NPTS"}),
+    [](const auto& info) { return info.param.name; });
+
+TEST(Records, MissingFileAndUnknownUnits) {
+  auto r = ReadRecord("/nonexistent/x.AT2");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().find("no such file"), std::string::npos);
+  EXPECT_FALSE(UnitToSi("furlongs/fortnight2"));
+  EXPECT_NEAR(*UnitToSi("cm/s^2"), 0.01, 1e-15);
+  EXPECT_NEAR(*UnitToSi("m/s/s"), 1.0, 1e-15);
+  EXPECT_NEAR(*UnitToSi("G"), motion::kStandardGravity, 1e-15);
+}
+
+}  // namespace
+}  // namespace vida::config
