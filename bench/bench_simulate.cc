@@ -2,7 +2,7 @@
 // milliseconds, not the paper's 32 s").
 //
 // Input: a 100 s record at dt = 0.005 s (synthetic, spectrum-compatible, fixed seed, or the
-// file given as argv[1]) scaled to Sa(T1) = 2.0 g, gap 64 mm, COR 0.49, with free decay.
+// file given as argv[1]) scaled to Sa(T1) = 1.3 g (the paper's example intensity; --sa to change), gap 64 mm, COR 0.49, with free decay.
 // Baselines: the `newmark` integrator at 1e-5 s on the same input, and the paper's MATLAB
 // time for a 100 s event (Table 3: 32.1 s, 3 GHz, 4 cores).
 //
@@ -35,7 +35,7 @@ model::ModelSpec PaperModel() {
 
 int main(int argc, char** argv) {
   std::string file;
-  double sa = 2.0;
+  double sa = 1.3;
   int repeat = 21;
   bool newmark = true;
   for (int i = 1; i < argc; ++i) {

@@ -311,10 +311,11 @@ double ExactRun::Refine(const Probe& pr, double a, double fa, double b, double f
 double ExactRun::FindFirst(const Probe& pr, double a, double b) const {
   struct Interval {
     double a, fa, dfa, b, fb;
+    double d2fa = 0;
   };
   const double t_min = std::max(1e-13, 1e-10 * (b - a));
   const ProbeValue va = Eval(pr, a), vb = Eval(pr, b);
-  std::vector<Interval> stack{{a, va.f, va.df, b, vb.f}};
+  std::vector<Interval> stack{{a, va.f, va.df, b, vb.f, va.d2f}};
   while (!stack.empty()) {
     const Interval iv = stack.back();
     stack.pop_back();
@@ -324,10 +325,27 @@ double ExactRun::FindFirst(const Probe& pr, double a, double b) const {
     const bool monotone = std::abs(iv.dfa) > bound * w;
     if (iv.fb >= 0 && (monotone || w < t_min)) return Refine(pr, iv.a, iv.fa, iv.b, iv.fb);
     if (monotone || w < t_min) continue;  // monotone with both ends below, or below resolution
-    const double m = 0.5 * (iv.a + iv.b);
+    // Split where the local Taylor model f + f' t + f'' t^2 / 2 predicts the crossing (a bit
+    // after it), so that the left part is small; the midpoint when it predicts none nearby.
+    double m = 0.5 * (iv.a + iv.b);
+    {
+      const double c2 = 0.5 * iv.d2fa, c1 = iv.dfa, c0 = iv.fa;
+      double t = kInf;
+      if (c2 != 0) {
+        const double disc = c1 * c1 - 4 * c2 * c0;
+        if (disc >= 0) {
+          const double r = std::sqrt(disc);
+          for (double x : {(-c1 - r) / (2 * c2), (-c1 + r) / (2 * c2)})
+            if (x > 0) t = std::min(t, x);
+        }
+      } else if (c1 > 0) {
+        t = -c0 / c1;
+      }
+      if (t < 0.4 * w) m = iv.a + std::max(1.25 * t, w / 64);
+    }
     const ProbeValue vm = Eval(pr, m);
-    stack.push_back({m, vm.f, vm.df, iv.b, iv.fb});
-    stack.push_back({iv.a, iv.fa, iv.dfa, m, vm.f});  // left half first
+    stack.push_back({m, vm.f, vm.df, iv.b, iv.fb, vm.d2f});
+    stack.push_back({iv.a, iv.fa, iv.dfa, m, vm.f, iv.d2fa});  // left part first
   }
   return kInf;
 }
@@ -428,23 +446,20 @@ bool ExactRun::Step(double h, double a0, double slope) {
     double t_event = kInf;
     int event_side = 0;
     if (!contact_) {
+      // B bounds |g''| over the segment; g0, v0: the node's displacement and velocity now.
+      double b2 = 0;
+      for (const int i : in_.free_.probe_modes)
+        b2 += std::abs(in_.free_.w_q(i)) * in_.free_.osc[i].SecondDerivativeBound(seg_[i].u0, seg_[i].v0);
+      const double g0 = in_.free_.w_q.dot(q_);
       bool may_hit = true;
       if (!fresh_) {
-        // Cheap exclusion for both bumpers at once: |g| <= max(|g0|,|g1|) + B h^2/8.
-        const double g0 = std::abs(in_.free_.w_q.dot(q_));
-        const double g1 = std::abs(EndDisplacement(len, CacheFor(tau)));
-        double b = 0;
-        for (const int i : in_.free_.probe_modes)
-          b += std::abs(in_.free_.w_q(i)) * in_.free_.osc[i].SecondDerivativeBound(seg_[i].u0, seg_[i].v0);
-        may_hit = std::max(g0, g1) + b * len * len / 8.0 >= o_.gap;
+        // Both bumpers at once: |g| <= max(|g(0)|, |g(len)|) + B len^2 / 8.
+        const double g1 = EndDisplacement(len, CacheFor(tau));
+        may_hit = std::max(std::abs(g0), std::abs(g1)) + b2 * len * len / 8.0 >= o_.gap;
       }
       if (may_hit) {
-        // |g(t) - g0 - g0' t| <= B t^2 / 2: rules a bumper out without evaluating anything.
-        const double g0 = in_.free_.w_q.dot(q_), v0 = in_.free_.w_q.dot(qd_);
-        double b2 = 0;
-        for (const int i : in_.free_.probe_modes)
-          b2 += std::abs(in_.free_.w_q(i)) * in_.free_.osc[i].SecondDerivativeBound(seg_[i].u0, seg_[i].v0);
-        const double reach = std::abs(v0) * len + 0.5 * b2 * len * len;
+        // |g(t) - g0 - v0 t| <= B t^2 / 2 rules a bumper out without evaluating anything.
+        const double reach = std::abs(in_.free_.w_q.dot(qd_)) * len + 0.5 * b2 * len * len;
         for (int side : {1, -1}) {
           if (!(fresh_ && side == side_) && side * g0 + reach < o_.gap) continue;
           const Probe pr = FreeProbe(side);
