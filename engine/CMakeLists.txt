@@ -24,7 +24,11 @@ if(VIDA_BUILD_TESTS)
     dynamics/exact_integrator_test.cc
     dynamics/newmark_integrator_test.cc
   )
-  add_executable(vida_engine_tests ${engine_tests} testing/test_models.cc)
-  target_link_libraries(vida_engine_tests PRIVATE vida_engine GTest::gtest_main)
+  # Models, records and brute-force references shared by the tests.
+  add_library(vida_engine_testing testing/test_models.cc testing/brute_force.cc)
+  target_link_libraries(vida_engine_testing PUBLIC vida_engine)
+  target_compile_definitions(vida_engine_testing PRIVATE VIDA_SHARED_DIR="${VIDA_SHARED_DIR}")
+  add_executable(vida_engine_tests ${engine_tests})
+  target_link_libraries(vida_engine_tests PRIVATE vida_engine_testing GTest::gtest_main)
   gtest_discover_tests(vida_engine_tests DISCOVERY_TIMEOUT 60)
 endif()

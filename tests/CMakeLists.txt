@@ -5,7 +5,8 @@ add_executable(vida_tests
   spectrum_real_record_test.cc
 )
 target_include_directories(vida_tests PRIVATE ${CMAKE_SOURCE_DIR})
-target_link_libraries(vida_tests PRIVATE vida_config nlohmann_json::nlohmann_json GTest::gtest_main)
+target_link_libraries(vida_tests PRIVATE vida_config vida_engine_testing nlohmann_json::nlohmann_json
+  GTest::gtest_main)
 target_compile_definitions(vida_tests PRIVATE
   VIDA_SHARED_DIR="${VIDA_SHARED_DIR}"
   VIDA_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

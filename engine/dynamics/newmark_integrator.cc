@@ -182,6 +182,20 @@ class NewmarkRun {
   }
 
   bool Advance(double t, double h);
+  // Moves (t, h) forward by h1 <= h to an event inside the step, redoing the trial step unless
+  // it already spans h1. An h1 below 1e-6 of the step counts as "now" and bumps `flips`.
+  void StepToEvent(double& t, double& h, double h1, bool trial_is_full_step, Vec& x1, Vec& v1,
+                   Vec& a1, int& flips) {
+    if (h1 < 1e-6 * o_.newmark_dt) {
+      ++flips;
+      return;
+    }
+    if (!trial_is_full_step) Trial(t, h1, x1, v1, a1);
+    Commit(t, h1, x1, v1, a1);
+    flips = 0;
+    t += h1;
+    h -= h1;
+  }
   void Log(ImpactEvent::Kind kind, double t, int side, double v0, double v1) {
     if (o_.keep_events) res_.events.push_back({kind, t, side, v0, v1});
   }
@@ -224,16 +238,7 @@ bool NewmarkRun::Advance(double t, double h) {
       }
       const double f0 = hit * x_(g) - o_.gap, f1 = hit * x1(g) - o_.gap;
       const double s = HermiteRoot(f0, hit * v_(g) * h, f1, hit * v1(g) * h);
-      const double h1 = s * h < 1e-6 * o_.newmark_dt ? 0.0 : s * h;
-      if (h1 > 0) {
-        if (s < 1.0) Trial(t, h1, x1, v1, a1);
-        Commit(t, h1, x1, v1, a1);
-        flips = 0;
-      } else {
-        ++flips;
-      }
-      t += h1;
-      h -= h1;
+      StepToEvent(t, h, s * h, /*trial_is_full_step=*/s >= 1.0, x1, v1, a1, flips);
       const double v_in = hit * v_(g);
       const double v_before = v_(g);
       if (v_in >= in_.v_min_) {
@@ -268,17 +273,7 @@ bool NewmarkRun::Advance(double t, double h) {
         Commit(t, h, x1, v1, a1);
         return true;
       }
-      double h1 = h * (-r0) / (r1 - r0);
-      if (h1 < 1e-6 * o_.newmark_dt) h1 = 0;
-      if (h1 > 0) {
-        Trial(t, h1, x1, v1, a1);
-        Commit(t, h1, x1, v1, a1);
-        flips = 0;
-      } else {
-        ++flips;
-      }
-      t += h1;
-      h -= h1;
+      StepToEvent(t, h, h * (-r0) / (r1 - r0), /*trial_is_full_step=*/false, x1, v1, a1, flips);
       contact_ = false;
       Log(ImpactEvent::Kind::kSeparation, t, side_, 0, 0);
       a_ = Acceleration(t);

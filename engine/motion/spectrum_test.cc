@@ -8,36 +8,11 @@
 
 #include "engine/motion/record.h"
 #include "engine/motion/target_spectrum.h"
+#include "engine/testing/brute_force.h"
 #include "engine/testing/test_models.h"
 
 namespace vida::motion {
 namespace {
-
-// Brute-force reference: RK4 with many sub-steps on the same piecewise-linear input.
-double BruteForcePsa(const Record& r, double period, double zeta, int sub) {
-  const double w = 2 * std::numbers::pi / period;
-  auto acc = [&](size_t k, double s) { return r.accel[k] + s * (r.accel[k + 1] - r.accel[k]); };
-  double u = 0, v = 0, peak = 0;
-  const double h = r.dt / sub;
-  for (size_t k = 0; k + 1 < r.accel.size(); ++k) {
-    for (int j = 0; j < sub; ++j) {
-      auto f = [&](double s, double uu, double vv, double& du, double& dv) {
-        du = vv;
-        dv = -acc(k, s) - 2 * zeta * w * vv - w * w * uu;
-      };
-      const double s0 = static_cast<double>(j) / sub, s1 = (j + 0.5) / sub, s2 = (j + 1.0) / sub;
-      double k1u, k1v, k2u, k2v, k3u, k3v, k4u, k4v;
-      f(s0, u, v, k1u, k1v);
-      f(s1, u + 0.5 * h * k1u, v + 0.5 * h * k1v, k2u, k2v);
-      f(s1, u + 0.5 * h * k2u, v + 0.5 * h * k2v, k3u, k3v);
-      f(s2, u + h * k3u, v + h * k3v, k4u, k4v);
-      u += h / 6 * (k1u + 2 * k2u + 2 * k3u + k4u);
-      v += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
-    }
-    peak = std::max(peak, std::abs(u));
-  }
-  return w * w * peak;
-}
 
 TEST(Spectrum, HarmonicInputMatchesClosedForm) {
   // u'' + 2 z w u' + w^2 u = -A sin(W t) from rest: steady state plus free transient.
@@ -82,7 +57,7 @@ TEST(Spectrum, MatchesBruteForceIntegration) {
   const Record r = testing::SyntheticRecord(10.0, 3);
   for (double period : {0.05, 0.23, 0.6, 2.0}) {
     const double nj = PseudoSpectralAcceleration(r, period);
-    const double bf = BruteForcePsa(r, period, 0.05, 40);
+    const double bf = testing::BruteForcePsa(r, period, 0.05, 40);
     EXPECT_NEAR(nj / bf, 1.0, 1e-8) << "T=" << period;
   }
 }
