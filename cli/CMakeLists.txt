@@ -4,6 +4,8 @@ add_executable(vida
   cmd_model.cc
   cmd_records.cc
   cmd_simulate.cc
+  cmd_campaign.cc
 )
 target_include_directories(vida PRIVATE ${CMAKE_SOURCE_DIR})
-target_link_libraries(vida PRIVATE vida_engine vida_config CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(vida PRIVATE vida_engine vida_config vida_scheduler vida_worker CLI11::CLI11
+  nlohmann_json::nlohmann_json)

@@ -9,5 +9,6 @@ namespace vida::cli {
 void AddModelCommands(CLI::App& app, int& exit_code);
 void AddRecordsCommands(CLI::App& app, int& exit_code);
 void AddSimulateCommand(CLI::App& app, int& exit_code);
+void AddCampaignCommands(CLI::App& app, int& exit_code);
 
 }  // namespace vida::cli

@@ -3,5 +3,6 @@ add_library(vida_config
   yaml_reader.cc
   model_config.cc
   record_io.cc
+  campaign_config.cc
 )
 target_link_libraries(vida_config PUBLIC vida_engine yaml-cpp)

@@ -10,6 +10,7 @@ add_library(vida_engine
   dynamics/exact_integrator.cc
   dynamics/newmark_integrator.cc
   dynamics/simulate.cc
+  design/design.cc
 )
 target_include_directories(vida_engine PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida_engine PUBLIC Eigen3::Eigen)
@@ -23,6 +24,7 @@ if(VIDA_BUILD_TESTS)
     dynamics/oscillator_test.cc
     dynamics/exact_integrator_test.cc
     dynamics/newmark_integrator_test.cc
+    design/design_test.cc
   )
   # Models, records and brute-force references shared by the tests.
   add_library(vida_engine_testing testing/test_models.cc testing/brute_force.cc)

@@ -1,0 +1,330 @@
+// vida run | scheduler | worker | status: campaigns end to end.
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/commands.h"
+#include "cli/common.h"
+#include "config/campaign_config.h"
+#include "scheduler/campaign.h"
+#include "scheduler/scheduler.h"
+#include "store/store.h"
+#include "worker/worker.h"
+
+namespace vida::cli {
+
+namespace {
+
+// The one scheduler or worker a signal should reach (set while it runs).
+std::atomic<scheduler::Scheduler*> g_scheduler{nullptr};
+std::atomic<worker::Worker*> g_worker{nullptr};
+
+extern "C" void OnSignal(int) {
+  if (auto* s = g_scheduler.load()) s->RequestStop();
+  if (auto* w = g_worker.load()) w->RequestDrain();
+}
+
+void InstallSignals() {
+  struct sigaction sa {};
+  sa.sa_handler = OnSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+}
+
+std::mutex g_log_mu;
+void LogLine(const std::string& who, const std::string& line) {
+  std::lock_guard<std::mutex> l(g_log_mu);
+  std::fprintf(stderr, "vida %s: %s\n", who.c_str(), line.c_str());
+}
+
+std::string Clock(double s) {
+  if (!(s >= 0) || s > 1e7) return "--:--";
+  const long t = std::lround(s);
+  char b[32];
+  if (t >= 3600) std::snprintf(b, sizeof b, "%ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
+  else std::snprintf(b, sizeof b, "%ld:%02ld", t / 60, t % 60);
+  return b;
+}
+
+// Progress: a bar on a terminal, a plain line every few seconds otherwise.
+class ProgressView {
+ public:
+  ProgressView() : tty_(isatty(1)) {}
+  void Show(const scheduler::Progress& p, bool final) {
+    const long finished = p.done + p.failed;
+    const double eta = p.jobs_per_s > 0 ? (p.total - finished) / p.jobs_per_s : -1;
+    if (tty_) {
+      const int width = 30;
+      const int fill = p.total > 0 ? static_cast<int>(width * finished / p.total) : width;
+      std::string bar(fill, '=');
+      if (fill < width) bar += '>' + std::string(width - fill - 1, ' ');
+      std::printf("\r[%s] %ld/%ld done, %ld failed, %ld running | %d worker(s) | %.1f jobs/s | ETA %s   ",
+                  bar.c_str(), p.done, p.total, p.failed, p.running, p.workers, p.jobs_per_s,
+                  Clock(eta).c_str());
+      if (final) std::printf("\n");
+      std::fflush(stdout);
+      return;
+    }
+    if (!final && p.elapsed_s - last_ < 2.0) return;
+    last_ = p.elapsed_s;
+    std::printf("%s %ld/%ld done, %ld failed, %ld running, %d worker(s), %.1f jobs/s, ETA %s\n",
+                Clock(p.elapsed_s).c_str(), p.done, p.total, p.failed, p.running, p.workers,
+                p.jobs_per_s, Clock(eta).c_str());
+    std::fflush(stdout);
+  }
+
+ private:
+  bool tty_;
+  double last_ = -1e9;
+};
+
+struct Opened {
+  scheduler::PreparedCampaign campaign;
+  std::unique_ptr<store::Store> store;
+};
+
+// Loads and validates the config (exit 2 on any fault, before the database is touched), then
+// opens the database and installs the campaign.
+Opened Open(const std::string& config, const std::string& db, const std::string& records_root) {
+  config::CampaignOverrides ov;
+  if (!records_root.empty()) ov.records_root = records_root;
+  auto spec = config::LoadCampaign(config, ov);
+  if (!spec) BadInput(spec.error());
+  auto prepared = scheduler::Prepare(*spec);
+  if (!prepared) BadInput(prepared.error());
+  auto st = store::Store::Open(db);
+  if (!st) BadInput(st.error());
+  auto added = scheduler::Install(**st, *prepared);
+  if (!added) BadInput(added.error());
+  LogLine("scheduler", "campaign '" + prepared->row.name + "': " + std::to_string(prepared->job_count) +
+                           " jobs (" + std::to_string(*added) + " new), T1 = " +
+                           std::to_string(prepared->row.t1_s) + " s, database " + db);
+  return {std::move(prepared).value(), std::move(st).value()};
+}
+
+scheduler::SchedulerOptions Options(const scheduler::PreparedCampaign& c, const std::string& bind) {
+  scheduler::SchedulerOptions o;
+  o.bind = bind;
+  o.execution = c.spec.execution;
+  o.campaign_name = c.row.name;
+  o.model_json = c.model_json;
+  o.integrator_json = c.integrator_json;
+  o.prefetch_per_thread = c.benchmark ? 256 : 2;
+  const config::DesignSpec d = c.spec.design;
+  const std::set<long> poison(d.benchmark_poison.begin(), d.benchmark_poison.end());
+  const std::set<long> fail(d.benchmark_fail.begin(), d.benchmark_fail.end());
+  o.make_job = [d, poison, fail](const store::JobRow& r) {
+    proto::Job j;
+    j.id = r.id;
+    j.kind = r.kind;
+    j.record = r.record_hash;
+    j.gap = r.gap_m;
+    j.cor = r.cor;
+    j.sa = r.sa_g;
+    j.scale = r.scale_factor;
+    if (r.kind == "benchmark") {
+      j.work_s = d.benchmark_work_s;
+      j.poison = poison.count(r.design_point) > 0;
+      j.fail = fail.count(r.design_point) > 0;
+    }
+    return j;
+  };
+  o.log = [](const std::string& s) { LogLine("scheduler", s); };
+  return o;
+}
+
+int Finish(store::Store& st, const Expected<bool>& run) {
+  if (!run) {
+    LogLine("scheduler", "stopped: " + run.error());
+    return kRunFailed;
+  }
+  auto c = st.Counts();
+  if (!c) {
+    LogLine("scheduler", c.error());
+    return kRunFailed;
+  }
+  std::printf("%ld jobs: %ld done, %ld failed, %ld pending; %ld duplicate result(s) ignored\n",
+              c->total, c->done, c->failed, c->pending + c->leased, c->duplicates);
+  return kOk;
+}
+
+struct RunOptions {
+  std::string config, db, records;
+  int workers = 0;
+};
+
+int Run(const RunOptions& o) {
+  const std::string db = o.db.empty() ? std::filesystem::path(o.config).stem().string() + ".db" : o.db;
+  Opened op = Open(o.config, db, o.records);
+  const int n = o.workers > 0 ? o.workers : std::max(1u, std::thread::hardware_concurrency());
+  zmq::context_t ctx(1);
+  const std::string endpoint = "inproc://vida-run";
+  std::vector<std::unique_ptr<worker::Worker>> workers;
+  std::vector<std::thread> threads;
+  scheduler::SchedulerOptions so = Options(op.campaign, endpoint);
+  ProgressView view;
+  so.on_progress = [&view](const scheduler::Progress& p) { view.Show(p, false); };
+  so.on_bound = [&] {
+    for (int i = 0; i < n; ++i) {
+      worker::WorkerOptions wo;
+      wo.endpoint = endpoint;
+      wo.threads = 1;
+      wo.name = "local-" + std::to_string(i + 1);
+      workers.push_back(std::make_unique<worker::Worker>(ctx, wo));
+      threads.emplace_back([w = workers.back().get()] { w->Run(); });
+    }
+  };
+  so.log = [](const std::string& s) { if (std::getenv("VIDA_DEBUG")) LogLine("scheduler", s); };
+  scheduler::Scheduler s(ctx, *op.store, so);
+  g_scheduler.store(&s);
+  InstallSignals();
+  const auto run = s.Run();
+  g_scheduler.store(nullptr);
+  view.Show(s.progress(), true);
+  for (auto& w : workers) w->RequestDrain();
+  for (auto& t : threads) t.join();
+  return Finish(*op.store, run);
+}
+
+struct SchedulerCmd {
+  std::string config, db, bind = "tcp://127.0.0.1:5555", records;
+  bool quiet = false;
+};
+
+int RunScheduler(const SchedulerCmd& o) {
+  if (o.db.empty()) BadInput("--db: the campaign database file is required");
+  Opened op = Open(o.config, o.db, o.records);
+  zmq::context_t ctx(1);
+  scheduler::SchedulerOptions so = Options(op.campaign, o.bind);
+  ProgressView view;
+  if (!o.quiet) so.on_progress = [&view](const scheduler::Progress& p) { view.Show(p, false); };
+  so.on_bound = [&] { LogLine("scheduler", "listening on " + o.bind); };
+  scheduler::Scheduler s(ctx, *op.store, so);
+  g_scheduler.store(&s);
+  InstallSignals();
+  const auto run = s.Run();
+  g_scheduler.store(nullptr);
+  if (!o.quiet) view.Show(s.progress(), true);
+  return Finish(*op.store, run);
+}
+
+struct WorkerCmd {
+  std::string connect, name;
+  int threads = 0;
+};
+
+int RunWorker(const WorkerCmd& o) {
+  worker::WorkerOptions wo;
+  wo.endpoint = o.connect;
+  wo.threads = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
+  wo.name = o.name;
+  wo.log = [](const std::string& s) { LogLine("worker", s); };
+  zmq::context_t ctx(1);
+  worker::Worker w(ctx, wo);
+  g_worker.store(&w);
+  InstallSignals();
+  const int code = w.Run();
+  g_worker.store(nullptr);
+  LogLine("worker", std::to_string(w.completed()) + " job(s) completed");
+  return code;
+}
+
+int Status(const std::string& db, bool json) {
+  if (!std::filesystem::exists(db)) BadInput(db + ": no such file");
+  auto st = store::Store::OpenReadOnly(db);
+  if (!st) BadInput(st.error());
+  auto camp = (*st)->Campaign();
+  if (!camp || !*camp) BadInput(db + ": holds no campaign");
+  auto c = (*st)->Counts();
+  if (!c) BadInput(c.error());
+  auto q = [&](const std::string& sql) {
+    auto r = (*st)->Query(sql);
+    if (!r) BadInput(r.error());
+    return *r;
+  };
+  const auto workers = q("SELECT worker, host, threads, status, jobs_done, round(coalesce(jobs_per_s, 0), 2),"
+                         " datetime(last_seen, 'unixepoch') FROM worker_throughput ORDER BY worker");
+  const auto failures = q("SELECT job_id, coalesce(record, ''), gap, cor, sa, attempts, coalesce(error, '') FROM failures LIMIT 20");
+  const auto cpu = q("SELECT coalesce(sum(cpu_s), 0), coalesce(avg(cpu_s), 0), coalesce(max(received_at) - min(received_at), 0) FROM results");
+  if (json) {
+    nlohmann::json j = {{"campaign", (*camp)->name}, {"t1_s", (*camp)->t1_s},
+                        {"jobs", {{"total", c->total}, {"pending", c->pending}, {"leased", c->leased},
+                                  {"done", c->done}, {"failed", c->failed}}},
+                        {"duplicates", c->duplicates}, {"workers", nlohmann::json::array()},
+                        {"failures", nlohmann::json::array()}};
+    for (const auto& w : workers)
+      j["workers"].push_back({{"worker", w[0]}, {"host", w[1]}, {"threads", std::stoi(w[2])}, {"status", w[3]},
+                              {"jobs_done", std::stol(w[4])}, {"jobs_per_s", std::stod(w[5])}, {"last_seen", w[6]}});
+    for (const auto& f : failures)
+      j["failures"].push_back({{"job", f[0]}, {"record", f[1]}, {"attempts", std::stoi(f[5])}, {"error", f[6]}});
+    std::cout << j.dump(2) << "\n";
+    return kOk;
+  }
+  std::printf("campaign %s (%s), T1 = %.4f s\n", (*camp)->name.c_str(), db.c_str(), (*camp)->t1_s);
+  std::printf("jobs: %ld total, %ld done, %ld failed, %ld running, %ld pending (%.1f %% finished)\n",
+              c->total, c->done, c->failed, c->leased, c->pending,
+              c->total ? 100.0 * (c->done + c->failed) / c->total : 0.0);
+  std::printf("duplicate results ignored: %ld; CPU %.2f s in all, %.4f s per job; results over %.1f s\n",
+              c->duplicates, std::stod(cpu[0][0]), std::stod(cpu[0][1]), std::stod(cpu[0][2]));
+  if (!workers.empty()) {
+    std::printf("\n%-28s %-16s %7s %-9s %9s %9s  %s\n", "worker", "host", "threads", "status", "done", "jobs/s", "last seen (UTC)");
+    for (const auto& w : workers)
+      std::printf("%-28s %-16s %7s %-9s %9s %9s  %s\n", w[0].c_str(), w[1].c_str(), w[2].c_str(), w[3].c_str(),
+                  w[4].c_str(), w[5].c_str(), w[6].c_str());
+  }
+  if (!failures.empty()) {
+    std::printf("\nfailed jobs (first 20):\n");
+    for (const auto& f : failures)
+      std::printf("  %s  %s gap %s cor %s sa %s, %s attempt(s): %s\n", f[0].substr(0, 12).c_str(), f[1].c_str(),
+                  f[2].c_str(), f[3].c_str(), f[4].c_str(), f[5].c_str(), f[6].c_str());
+  }
+  return kOk;
+}
+
+}  // namespace
+
+void AddCampaignCommands(CLI::App& app, int& exit_code) {
+  CLI::App* run = app.add_subcommand("run", "run a campaign here: scheduler and local workers in one process");
+  auto ro = std::make_shared<RunOptions>();
+  run->add_option("CONFIG", ro->config, "campaign YAML file")->required();
+  run->add_option("--db", ro->db, "campaign database (default: CONFIG's name with .db)");
+  run->add_option("--workers", ro->workers, "local workers (default: the number of cores)");
+  run->add_option("--records", ro->records, "folder the config's record files are relative to");
+  run->callback([ro, &exit_code] { exit_code = Run(*ro); });
+
+  CLI::App* sch = app.add_subcommand("scheduler", "serve a campaign's jobs to `vida worker` processes");
+  auto so = std::make_shared<SchedulerCmd>();
+  sch->add_option("CONFIG", so->config, "campaign YAML file")->required();
+  sch->add_option("--db", so->db, "campaign database")->required();
+  sch->add_option("--bind", so->bind, "ZeroMQ endpoint to listen on")->capture_default_str();
+  sch->add_option("--records", so->records, "folder the config's record files are relative to");
+  sch->add_flag("--quiet", so->quiet, "no progress output");
+  sch->callback([so, &exit_code] { exit_code = RunScheduler(*so); });
+
+  CLI::App* wk = app.add_subcommand("worker", "run jobs for a scheduler");
+  auto wo = std::make_shared<WorkerCmd>();
+  wk->add_option("--connect", wo->connect, "the scheduler's endpoint, e.g. tcp://host:5555")->required();
+  wk->add_option("--threads", wo->threads, "compute threads (default: the number of cores)");
+  wk->add_option("--name", wo->name, "worker name (default host:pid)");
+  wk->callback([wo, &exit_code] { exit_code = RunWorker(*wo); });
+
+  CLI::App* status = app.add_subcommand("status", "summarise a campaign database, live or not");
+  auto st = std::make_shared<std::pair<std::string, bool>>();
+  status->add_option("--db", st->first, "campaign database")->required();
+  status->add_flag("--json", st->second, "print JSON");
+  status->callback([st, &exit_code] { exit_code = Status(st->first, st->second); });
+}
+
+}  // namespace vida::cli

@@ -1,0 +1,323 @@
+#include "config/campaign_config.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "config/model_config.h"
+#include "config/yaml_reader.h"
+#include "engine/model/structure.h"
+
+namespace vida::config {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+RecordFormat ParseFormat(const MapReader& m) {
+  RecordFormat f;
+  auto kind = ParseFormatKind(m.String("format", "auto"));
+  if (!kind) m.Fail("format", kind.error());
+  f.kind = *kind;
+  if (m.Has("dt")) {
+    f.dt = m.Number("dt");
+    if (!(*f.dt > 0)) m.Fail("dt", "must be > 0 (s)");
+  }
+  if (m.Has("units")) {
+    f.units = m.String("units");
+    if (auto u = UnitToSi(*f.units); !u) m.Fail("units", u.error());
+  }
+  f.header_lines = m.Integer("header_lines", 0);
+  f.column = m.Integer("column", 1);
+  if (m.Has("time_column")) f.time_column = m.Integer("time_column");
+  f.fixed_width = m.Integer("fixed_width", 0);
+  f.comment = m.String("comment", "#%");
+  f.scale = m.Number("scale", 1.0);
+  return f;
+}
+
+std::vector<double> ValuesOrRange(const MapReader& m, const std::string& key) {
+  const YAML::Node n = m.Node(key);
+  if (!n.IsDefined()) m.Fail(key, "is required");
+  if (n.IsSequence()) return m.Numbers(key);
+  if (n.IsScalar()) return {m.Number(key)};
+  const MapReader r(n, m.path() + "." + key, m.file());
+  const double from = r.Number("from"), to = r.Number("to");
+  const int count = r.Integer("count");
+  r.Finish();
+  if (count < 1) r.Fail("count", "must be >= 1");
+  std::vector<double> v;
+  for (int i = 0; i < count; ++i) v.push_back(count == 1 ? from : from + (to - from) * i / (count - 1));
+  return v;
+}
+
+design::Bounds ParseBounds(const MapReader& f, const std::string& key) {
+  const auto v = f.Numbers(key);
+  if (v.size() != 2 || !(v[0] < v[1])) f.Fail(key, "must be [lower, upper] with lower < upper");
+  return {v[0], v[1]};
+}
+
+void CheckFactor(const MapReader& m, const std::string& key, double v) {
+  if (key == "gap" && !(v > 0)) m.Fail(key, "gap values must be > 0 (m), got " + std::to_string(v));
+  if (key == "cor" && !(v >= 0 && v <= 1)) m.Fail(key, "COR must be in [0, 1], got " + std::to_string(v));
+  if (key == "sa" && !(v > 0)) m.Fail(key, "Sa must be > 0 (g), got " + std::to_string(v));
+}
+
+void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverrides& ov,
+                  RecordsSpec& out) {
+  if (r.Has("synthetic")) {
+    const MapReader s = r.Map("synthetic");
+    SyntheticRecords syn;
+    syn.count = s.Integer("count", 4);
+    if (syn.count < 1) s.Fail("count", "must be >= 1");
+    const double seed = s.Number("seed", 1);
+    if (seed < 0) s.Fail("seed", "must be >= 0");
+    syn.seed = static_cast<std::uint64_t>(seed);
+    syn.duration = s.Number("duration", 30.0);
+    if (!(syn.duration > 0)) s.Fail("duration", "must be > 0 (s)");
+    syn.dt = s.Number("dt", 0.005);
+    if (!(syn.dt > 0)) s.Fail("dt", "must be > 0 (s)");
+    if (s.Has("target")) {
+      const MapReader t = s.Map("target");
+      const MapReader n = t.Map("ntc");
+      syn.target.ag_g = n.Number("ag", syn.target.ag_g);
+      syn.target.f0 = n.Number("f0", syn.target.f0);
+      syn.target.tc_star = n.Number("tc_star", syn.target.tc_star);
+      const std::string soil = n.String("soil", "A");
+      syn.target.soil = soil.size() == 1 ? soil[0] : '?';
+      syn.target.topography = n.Integer("topography", 1);
+      n.Finish();
+      t.Finish();
+      if (auto ts = motion::TargetSpectrum::Ntc(syn.target); !ts) n.Fail("", ts.error());
+    }
+    s.Finish();
+    out.synthetic = syn;
+  }
+  fs::path root = base;
+  if (r.Has("root")) root = base / r.String("root");
+  if (ov.records_root) root = *ov.records_root;
+  RecordFormat shared;
+  if (r.Has("format")) {
+    const MapReader f = r.Map("format");
+    shared = ParseFormat(f);
+    f.Finish();
+  } else {
+    r.Node("format");
+  }
+  if (r.Has("folder")) {
+    const fs::path folder = root / r.String("folder");
+    const std::string pattern = r.String("pattern", "*");
+    if (!fs::is_directory(folder)) r.Fail("folder", folder.string() + ": no such folder");
+    std::vector<std::string> found;
+    const std::string ext = pattern.rfind("*", 0) == 0 ? pattern.substr(1) : pattern;
+    for (const auto& e : fs::directory_iterator(folder)) {
+      if (!e.is_regular_file()) continue;
+      const std::string name = e.path().filename().string();
+      if (ext.empty() || (name.size() >= ext.size() && name.compare(name.size() - ext.size(), ext.size(), ext) == 0))
+        found.push_back(e.path().string());
+    }
+    std::sort(found.begin(), found.end());
+    if (found.empty()) r.Fail("folder", folder.string() + ": no record files match '" + pattern + "'");
+    for (const auto& f : found) out.files.push_back({f, shared});
+  } else {
+    r.Node("pattern");
+  }
+  if (r.Has("files")) {
+    const YAML::Node files = r.Node("files");
+    if (!files.IsSequence()) r.Fail("files", "must be a list of paths or {path: ..., format options}");
+    for (size_t i = 0; i < files.size(); ++i) {
+      const std::string key = r.path() + ".files[" + std::to_string(i) + "]";
+      if (files[i].IsScalar()) {
+        out.files.push_back({(root / files[i].Scalar()).string(), shared});
+      } else {
+        const MapReader f(files[i], key, r.file());
+        RecordFormat fmt = shared;
+        const RecordFormat own = ParseFormat(f);
+        // Options given on the entry override the shared ones.
+        for (const char* k : {"format", "dt", "units", "header_lines", "column", "time_column",
+                              "fixed_width", "comment", "scale"}) {
+          if (!f.Has(k)) continue;
+          const std::string s = k;
+          if (s == "format") fmt.kind = own.kind;
+          if (s == "dt") fmt.dt = own.dt;
+          if (s == "units") fmt.units = own.units;
+          if (s == "header_lines") fmt.header_lines = own.header_lines;
+          if (s == "column") fmt.column = own.column;
+          if (s == "time_column") fmt.time_column = own.time_column;
+          if (s == "fixed_width") fmt.fixed_width = own.fixed_width;
+          if (s == "comment") fmt.comment = own.comment;
+          if (s == "scale") fmt.scale = own.scale;
+        }
+        out.files.push_back({(root / f.String("path")).string(), fmt});
+        f.Finish();
+      }
+    }
+  }
+  r.Finish();
+  if (out.files.empty() && !out.synthetic)
+    r.Fail("", "give files, a folder, or synthetic generation settings");
+  // Every file must exist and parse before anything runs.
+  for (size_t i = 0; i < out.files.size(); ++i) {
+    auto rec = ReadRecord(out.files[i].path, out.files[i].format);
+    if (!rec) throw ConfigError(r.file() + ": " + r.path() + ": " + rec.error());
+  }
+}
+
+void ParseDesign(const MapReader& d, DesignSpec& out) {
+  const std::string type = d.String("type", "ccd");
+  if (type == "ccd") {
+    out.kind = DesignSpec::Kind::kCcd;
+    const std::string variant = d.String("variant", "face_centered");
+    if (variant == "face_centered" || variant == "face_centred" || variant == "ccf") {
+      out.variant = design::CcdVariant::kFaceCentred;
+    } else if (variant == "circumscribed" || variant == "ccc") {
+      out.variant = design::CcdVariant::kCircumscribed;
+    } else if (variant == "inscribed" || variant == "cci") {
+      out.variant = design::CcdVariant::kInscribed;
+    } else {
+      d.Fail("variant", "must be face_centered, circumscribed or inscribed");
+    }
+    out.alpha = d.Number("alpha", 0.0);
+    if (out.alpha < 0) d.Fail("alpha", "must be > 0");
+    out.center_points = d.Integer("center_points", 1);
+    if (out.center_points < 0) d.Fail("center_points", "must be >= 0");
+    const MapReader f = d.Map("factors");
+    out.gap = ParseBounds(f, "gap");
+    out.cor = ParseBounds(f, "cor");
+    out.sa = ParseBounds(f, "sa");
+    f.Finish();
+    for (const design::Point& p : design::CentralComposite(out.gap, out.cor, out.sa, out.variant,
+                                                           out.alpha, out.center_points)) {
+      CheckFactor(f, "gap", p.gap);
+      CheckFactor(f, "cor", p.cor);
+      CheckFactor(f, "sa", p.sa);
+    }
+  } else if (type == "grid") {
+    out.kind = DesignSpec::Kind::kGrid;
+    const MapReader f = d.Map("factors");
+    out.gap_values = ValuesOrRange(f, "gap");
+    out.cor_values = ValuesOrRange(f, "cor");
+    out.sa_values = ValuesOrRange(f, "sa");
+    f.Finish();
+    for (double v : out.gap_values) CheckFactor(f, "gap", v);
+    for (double v : out.cor_values) CheckFactor(f, "cor", v);
+    for (double v : out.sa_values) CheckFactor(f, "sa", v);
+  } else if (type == "benchmark") {
+    out.kind = DesignSpec::Kind::kBenchmark;
+    out.benchmark_jobs = d.Integer("jobs");
+    if (out.benchmark_jobs < 1) d.Fail("jobs", "must be >= 1");
+    out.benchmark_work_s = d.Number("work_s", 0.0);
+    if (out.benchmark_work_s < 0) d.Fail("work_s", "must be >= 0");
+    if (d.Has("poison"))
+      for (double v : d.Numbers("poison")) out.benchmark_poison.push_back(static_cast<long>(v));
+    if (d.Has("fail"))
+      for (double v : d.Numbers("fail")) out.benchmark_fail.push_back(static_cast<long>(v));
+  } else {
+    d.Fail("type", "must be ccd, grid or benchmark");
+  }
+  d.Finish();
+}
+
+}  // namespace
+
+dynamics::SimulationOptions SimulationOptionsFor(const IntegratorSpec& s, double gap, double cor) {
+  dynamics::SimulationOptions o;
+  o.gap = gap;
+  o.cor = cor;
+  o.integrator = s.kind;
+  o.impact_law = s.impact_law;
+  o.newmark_dt = s.newmark_dt;
+  o.free_decay = s.free_decay;
+  o.rest_fraction = s.rest_fraction;
+  o.max_free_decay = s.max_free_decay;
+  return o;
+}
+
+Expected<CampaignSpec> LoadCampaign(const std::string& path, const CampaignOverrides& ov) {
+  try {
+    CampaignSpec c;
+    c.path = path;
+    const YAML::Node root = LoadYamlFile(path);
+    {
+      std::ifstream in(path, std::ios::binary);
+      std::ostringstream ss;
+      ss << in.rdbuf();
+      c.config_text = ss.str();
+    }
+    const MapReader top(root, "", path);
+    const fs::path base = fs::path(path).parent_path();
+    if (top.Has("campaign")) {
+      const MapReader m = top.Map("campaign");
+      c.name = m.String("name", "");
+      m.Finish();
+    } else {
+      top.Node("campaign");
+    }
+    if (c.name.empty()) c.name = fs::path(path).stem().string();
+    c.model = ParseModel(top.Map("model"));
+    ParseRecords(top.Map("records"), base, ov, c.records);
+    if (top.Has("intensity")) {
+      const MapReader i = top.Map("intensity");
+      const std::string measure = i.String("measure", "sa_t1");
+      if (measure != "sa_t1" && measure != "sa") i.Fail("measure", "must be sa_t1 or sa");
+      if (i.Has("period")) {
+        c.intensity_period = i.Number("period");
+        if (!(*c.intensity_period > 0)) i.Fail("period", "must be > 0 (s)");
+      } else if (measure == "sa") {
+        i.Fail("period", "is required when measure is sa");
+      }
+      const double damping = i.Number("damping", 0.05);
+      if (damping != 0.05) i.Fail("damping", "only 5 % damping (0.05) is supported");
+      i.Finish();
+    } else {
+      top.Node("intensity");
+    }
+    ParseDesign(top.Map("design"), c.design);
+    if (top.Has("integrator")) {
+      const MapReader g = top.Map("integrator");
+      const std::string type = g.String("type", "exact");
+      if (type == "exact") c.integrator.kind = dynamics::IntegratorKind::kExact;
+      else if (type == "newmark") c.integrator.kind = dynamics::IntegratorKind::kNewmark;
+      else g.Fail("type", "must be exact or newmark");
+      const std::string law = g.String("impact_law", "mass_impulse");
+      if (law == "mass_impulse") c.integrator.impact_law = dynamics::ImpactLawKind::kMassImpulse;
+      else if (law == "nodal_velocity") c.integrator.impact_law = dynamics::ImpactLawKind::kNodalVelocity;
+      else g.Fail("impact_law", "must be mass_impulse or nodal_velocity");
+      c.integrator.newmark_dt = g.Number("dt", 1e-5);
+      if (!(c.integrator.newmark_dt > 0)) g.Fail("dt", "must be > 0 (s)");
+      c.integrator.free_decay = g.Bool("free_decay", true);
+      c.integrator.rest_fraction = g.Number("rest_fraction", 1e-6);
+      if (!(c.integrator.rest_fraction > 0 && c.integrator.rest_fraction < 1))
+        g.Fail("rest_fraction", "must be in (0, 1)");
+      c.integrator.max_free_decay = g.Number("max_free_decay", 120.0);
+      if (!(c.integrator.max_free_decay >= 0)) g.Fail("max_free_decay", "must be >= 0 (s)");
+      g.Finish();
+    } else {
+      top.Node("integrator");
+    }
+    if (top.Has("execution")) {
+      const MapReader e = top.Map("execution");
+      ExecutionSpec& x = c.execution;
+      x.heartbeat_s = e.Number("heartbeat_s", 1.0);
+      if (!(x.heartbeat_s > 0)) e.Fail("heartbeat_s", "must be > 0 (s)");
+      x.liveness = e.Integer("liveness", 3);
+      if (x.liveness < 1) e.Fail("liveness", "must be >= 1");
+      x.lease_s = e.Number("lease_s", 3600.0);
+      if (!(x.lease_s > 0)) e.Fail("lease_s", "must be > 0 (s)");
+      x.max_attempts = e.Integer("max_attempts", 3);
+      if (x.max_attempts < 1) e.Fail("max_attempts", "must be >= 1");
+      x.batch_size = e.Integer("batch_size", 256);
+      if (x.batch_size < 1) e.Fail("batch_size", "must be >= 1");
+      e.Finish();
+    } else {
+      top.Node("execution");
+    }
+    top.Finish();
+    return c;
+  } catch (const ConfigError& e) {
+    return Error{e.what()};
+  }
+}
+
+}  // namespace vida::config

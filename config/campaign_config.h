@@ -1,0 +1,90 @@
+// A campaign YAML file -> CampaignSpec: model, records, intensity, design, integrator,
+// execution. Every fault names the file, line and key path; nothing is run or stored
+// before the whole file (records included) is valid.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "config/record_io.h"
+#include "engine/common/expected.h"
+#include "engine/design/design.h"
+#include "engine/dynamics/simulation.h"
+#include "engine/model/model_spec.h"
+#include "engine/motion/target_spectrum.h"
+
+namespace vida::config {
+
+struct RecordFile {
+  std::string path;      // resolved (relative paths are taken from the config's folder)
+  RecordFormat format;
+};
+
+struct SyntheticRecords {
+  int count = 4;
+  std::uint64_t seed = 1;
+  double duration = 30.0;   // s
+  double dt = 0.005;        // s
+  motion::NtcParameters target{0.551, 2.339, 0.547, 'A', 1, 0.05};  // Priolo Gargallo, 2475 yr
+};
+
+struct RecordsSpec {
+  std::vector<RecordFile> files;
+  std::optional<SyntheticRecords> synthetic;
+};
+
+struct DesignSpec {
+  enum class Kind { kCcd, kGrid, kBenchmark };
+  Kind kind = Kind::kCcd;
+  design::CcdVariant variant = design::CcdVariant::kFaceCentred;
+  double alpha = 0;          // 0: 1 for face-centred, rotatable otherwise
+  int center_points = 1;
+  design::Bounds gap{0.040, 0.080}, cor{0.01, 0.99}, sa{0.6, 3.4};  // Table 1
+  std::vector<double> gap_values, cor_values, sa_values;             // grid
+  long benchmark_jobs = 0;   // benchmark: jobs that do no simulation
+  double benchmark_work_s = 0;          // benchmark: seconds each job sleeps
+  std::vector<long> benchmark_poison;   // benchmark: job indices that kill their worker
+  std::vector<long> benchmark_fail;     // benchmark: job indices that fail permanently
+};
+
+struct IntegratorSpec {
+  dynamics::IntegratorKind kind = dynamics::IntegratorKind::kExact;
+  dynamics::ImpactLawKind impact_law = dynamics::ImpactLawKind::kMassImpulse;
+  double newmark_dt = 1e-5;
+  bool free_decay = true;
+  double rest_fraction = 1e-6;
+  double max_free_decay = 120.0;
+};
+
+struct ExecutionSpec {
+  double heartbeat_s = 1.0;   // interval of heartbeats both ways
+  int liveness = 3;           // heartbeats missed before a peer is declared lost
+  double lease_s = 3600.0;    // a job not renewed for this long is leased again
+  int max_attempts = 3;       // attempts before a job is marked failed
+  int batch_size = 256;       // results per database transaction (at most)
+};
+
+struct CampaignSpec {
+  std::string name;
+  std::string path;           // the YAML file
+  std::string config_text;    // its exact text, stored with the campaign
+  model::ModelSpec model;
+  RecordsSpec records;
+  std::optional<double> intensity_period;  // s; empty = T1 of the model
+  DesignSpec design;
+  IntegratorSpec integrator;
+  ExecutionSpec execution;
+};
+
+struct CampaignOverrides {
+  std::optional<std::string> records_root;  // replaces records.root (folder of the files)
+};
+
+Expected<CampaignSpec> LoadCampaign(const std::string& path, const CampaignOverrides& overrides = {});
+
+// dynamics::SimulationOptions for a design point under this integrator spec.
+dynamics::SimulationOptions SimulationOptionsFor(const IntegratorSpec& spec, double gap, double cor);
+
+}  // namespace vida::config

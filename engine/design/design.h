@@ -1,0 +1,37 @@
+// Designs of experiments over (gap, COR, Sa): the central composite design of the paper
+// (Fig. 5, Table 1) and full-factorial grids.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace vida::design {
+
+struct Point {
+  double gap = 0, cor = 0, sa = 0;  // m, -, g
+  std::string kind;                 // factorial, axial, center, grid
+};
+
+struct Bounds {
+  double lo = 0, hi = 0;
+};
+
+enum class CcdVariant {
+  kFaceCentred,    // axial points on the faces (alpha = 1); all points inside the bounds
+  kCircumscribed,  // factorial points on the bounds, axial points at +-alpha beyond them
+  kInscribed,      // axial points on the bounds, factorial points at +-1/alpha inside
+};
+
+// Rotatable alpha for k factors: (2^k)^(1/4).
+double RotatableAlpha(int factors);
+
+// 2^3 factorial + 6 axial + `center_points` centre points, in the order factorial, axial,
+// centre. `alpha` <= 0 means: 1 for face-centred, rotatable otherwise.
+std::vector<Point> CentralComposite(const Bounds& gap, const Bounds& cor, const Bounds& sa,
+                                    CcdVariant variant, double alpha, int center_points);
+
+// Every combination of the given values (gap slowest, Sa fastest).
+std::vector<Point> Grid(const std::vector<double>& gap, const std::vector<double>& cor,
+                        const std::vector<double>& sa);
+
+}  // namespace vida::design

@@ -1,0 +1,192 @@
+#include "proto/messages.h"
+
+#include <cmath>
+#include <cstring>
+
+namespace vida::proto {
+
+namespace {
+
+constexpr Type kAll[] = {Type::kHello, Type::kWelcome, Type::kRefuse, Type::kCredit, Type::kJob,
+                         Type::kRecordRequest, Type::kRecord, Type::kResult, Type::kFailure,
+                         Type::kHeartbeat, Type::kDrain, Type::kBye};
+
+// Fields every message of a type must carry, and their JSON kinds.
+struct Field {
+  const char* name;
+  nlohmann::json::value_t kind;
+};
+using V = nlohmann::json::value_t;
+
+std::vector<Field> Required(Type t) {
+  switch (t) {
+    case Type::kHello: return {{"worker", V::string}, {"host", V::string}, {"pid", V::number_unsigned}, {"threads", V::number_unsigned}};
+    case Type::kWelcome: return {{"campaign", V::string}, {"heartbeat_s", V::number_float}, {"liveness", V::number_unsigned}, {"prefetch_per_thread", V::number_unsigned}, {"model", V::object}, {"integrator", V::object}};
+    case Type::kRefuse: return {{"reason", V::string}};
+    case Type::kCredit: return {{"credit", V::number_unsigned}};
+    case Type::kJob: return {{"jobs", V::array}};
+    case Type::kRecordRequest: return {{"hash", V::string}};
+    case Type::kRecord: return {{"hash", V::string}, {"dt", V::number_float}, {"name", V::string}};
+    case Type::kResult: return {{"results", V::array}, {"credit", V::number_unsigned}};
+    case Type::kFailure: return {{"job", V::string}, {"retryable", V::boolean}, {"message", V::string}, {"credit", V::number_unsigned}};
+    case Type::kHeartbeat: return {};
+    case Type::kDrain: return {{"returned", V::array}};
+    case Type::kBye: return {{"reason", V::string}};
+  }
+  return {};
+}
+
+bool KindMatches(const nlohmann::json& v, V want) {
+  if (want == V::number_float) return v.is_number();
+  if (want == V::number_unsigned) return v.is_number_integer() && v.get<long long>() >= 0;
+  return v.type() == want;
+}
+
+}  // namespace
+
+const char* Name(Type t) {
+  switch (t) {
+    case Type::kHello: return "HELLO";
+    case Type::kWelcome: return "WELCOME";
+    case Type::kRefuse: return "REFUSE";
+    case Type::kCredit: return "CREDIT";
+    case Type::kJob: return "JOB";
+    case Type::kRecordRequest: return "RECORD_REQUEST";
+    case Type::kRecord: return "RECORD";
+    case Type::kResult: return "RESULT";
+    case Type::kFailure: return "FAILURE";
+    case Type::kHeartbeat: return "HEARTBEAT";
+    case Type::kDrain: return "DRAIN";
+    case Type::kBye: return "BYE";
+  }
+  return "?";
+}
+
+std::vector<std::string> Encode(const Message& m) {
+  std::vector<std::string> f;
+  f.push_back(std::string(kProtocol) + "/" + std::to_string(kVersion) + " " + Name(m.type));
+  f.push_back(m.body.dump());
+  if (m.type == Type::kRecord) {
+    std::string raw(m.samples.size() * sizeof(double), '\0');
+    if (!m.samples.empty()) std::memcpy(raw.data(), m.samples.data(), raw.size());
+    f.push_back(std::move(raw));
+  }
+  return f;
+}
+
+Expected<Message> Decode(const std::vector<std::string>& frames) {
+  if (frames.size() < 2) return Error{"message has " + std::to_string(frames.size()) + " frames, needs 2"};
+  size_t total = 0;
+  for (const auto& fr : frames) total += fr.size();
+  if (total > kMaxMessageBytes) return Error{"message of " + std::to_string(total) + " bytes is too large"};
+  const std::string& h = frames[0];
+  const std::string prefix = std::string(kProtocol) + "/";
+  if (h.rfind(prefix, 0) != 0) return Error{"not a vida message (header '" + h.substr(0, 32) + "')"};
+  const auto space = h.find(' ');
+  if (space == std::string::npos) return Error{"header without a message type"};
+  const std::string version = h.substr(prefix.size(), space - prefix.size());
+  if (version != std::to_string(kVersion))
+    return Error{"protocol version " + version.substr(0, 16) + " is not supported (this is version " +
+                 std::to_string(kVersion) + ")"};
+  const std::string type = h.substr(space + 1);
+  Message m;
+  bool known = false;
+  for (Type t : kAll)
+    if (type == Name(t)) {
+      m.type = t;
+      known = true;
+    }
+  if (!known) return Error{"unknown message type '" + type.substr(0, 32) + "'"};
+  const size_t want_frames = m.type == Type::kRecord ? 3 : 2;
+  if (frames.size() != want_frames)
+    return Error{std::string(Name(m.type)) + " needs " + std::to_string(want_frames) + " frames, got " +
+                 std::to_string(frames.size())};
+  m.body = nlohmann::json::parse(frames[1], nullptr, /*allow_exceptions=*/false);
+  if (m.body.is_discarded() || !m.body.is_object())
+    return Error{std::string(Name(m.type)) + ": body is not a JSON object"};
+  for (const Field& f : Required(m.type)) {
+    const auto it = m.body.find(f.name);
+    if (it == m.body.end()) return Error{std::string(Name(m.type)) + ": missing field '" + f.name + "'"};
+    if (!KindMatches(*it, f.kind)) return Error{std::string(Name(m.type)) + ": field '" + f.name + "' has the wrong type"};
+  }
+  if (m.type == Type::kRecord) {
+    if (frames[2].size() % sizeof(double) != 0) return Error{"RECORD: samples frame is not float64"};
+    m.samples.resize(frames[2].size() / sizeof(double));
+    if (!m.samples.empty()) std::memcpy(m.samples.data(), frames[2].data(), frames[2].size());
+  }
+  return m;
+}
+
+nlohmann::json ToJson(const Job& j) {
+  nlohmann::json o = {{"id", j.id}, {"kind", j.kind}, {"gap", j.gap}, {"cor", j.cor}, {"sa", j.sa},
+                      {"scale", j.scale}};
+  if (!j.record.empty()) o["record"] = j.record;
+  if (j.work_s > 0) o["work_s"] = j.work_s;
+  if (j.poison) o["poison"] = true;
+  if (j.fail) o["fail"] = true;
+  return o;
+}
+
+Expected<Job> JobFromJson(const nlohmann::json& o) {
+  if (!o.is_object()) return Error{"job is not an object"};
+  Job j;
+  auto str = [&](const char* k, std::string& out, bool required) -> bool {
+    const auto it = o.find(k);
+    if (it == o.end()) return !required;
+    if (!it->is_string()) return false;
+    out = it->get<std::string>();
+    return true;
+  };
+  auto num = [&](const char* k, double& out, bool required) -> bool {
+    const auto it = o.find(k);
+    if (it == o.end()) return !required;
+    if (!it->is_number()) return false;
+    out = it->get<double>();
+    return std::isfinite(out);
+  };
+  if (!str("id", j.id, true) || !str("kind", j.kind, true) || !str("record", j.record, false) ||
+      !num("gap", j.gap, true) || !num("cor", j.cor, true) || !num("sa", j.sa, true) ||
+      !num("scale", j.scale, true) || !num("work_s", j.work_s, false))
+    return Error{"job: missing or malformed field"};
+  if (j.kind != "simulation" && j.kind != "benchmark") return Error{"job: unknown kind '" + j.kind + "'"};
+  if (j.kind == "simulation" && j.record.empty()) return Error{"job: simulation without a record"};
+  j.poison = o.value("poison", false);
+  j.fail = o.value("fail", false);
+  return j;
+}
+
+nlohmann::json ToJson(const Result& r) {
+  return {{"job", r.job}, {"n_imp", r.n_imp}, {"n_contacts", r.n_contacts}, {"e_in", r.e_in},
+          {"e_dam", r.e_dam}, {"e_imp", r.e_imp}, {"e_tot", r.e_tot}, {"o1", r.o1},
+          {"max_abs_disp", r.max_abs_disp}, {"energy_balance_residual", r.energy_balance_residual},
+          {"contact_time", r.contact_time}, {"decay_time", r.decay_time}, {"cpu_s", r.cpu_s}};
+}
+
+Expected<Result> ResultFromJson(const nlohmann::json& o) {
+  if (!o.is_object()) return Error{"result is not an object"};
+  Result r;
+  const auto job = o.find("job");
+  if (job == o.end() || !job->is_string()) return Error{"result: missing job id"};
+  r.job = job->get<std::string>();
+  struct {
+    const char* k;
+    double* d;
+  } reals[] = {{"e_in", &r.e_in}, {"e_dam", &r.e_dam}, {"e_imp", &r.e_imp}, {"e_tot", &r.e_tot},
+               {"o1", &r.o1}, {"max_abs_disp", &r.max_abs_disp},
+               {"energy_balance_residual", &r.energy_balance_residual},
+               {"contact_time", &r.contact_time}, {"decay_time", &r.decay_time}, {"cpu_s", &r.cpu_s}};
+  for (auto& f : reals) {
+    const auto it = o.find(f.k);
+    if (it == o.end() || !it->is_number()) return Error{std::string("result: missing or malformed '") + f.k + "'"};
+    *f.d = it->get<double>();
+    if (!std::isfinite(*f.d)) return Error{std::string("result: '") + f.k + "' is not finite"};
+  }
+  for (auto [k, p] : {std::pair<const char*, long*>{"n_imp", &r.n_imp}, {"n_contacts", &r.n_contacts}}) {
+    const auto it = o.find(k);
+    if (it == o.end() || !it->is_number_integer()) return Error{std::string("result: missing or malformed '") + k + "'"};
+    *p = it->get<long>();
+  }
+  return r;
+}
+
+}  // namespace vida::proto

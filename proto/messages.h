@@ -1,0 +1,78 @@
+// The wire contract between scheduler and workers (DESIGN.md): multipart ZeroMQ messages.
+//
+//   frame 1  header  "vida/1 TYPE"        protocol name, version, message type
+//   frame 2  body    JSON object          fields per type, below
+//   frame 3  samples little-endian float64 (RECORD only)
+//
+//   HELLO          w->s {worker, host, pid, threads}
+//   WELCOME        s->w {campaign, heartbeat_s, liveness, prefetch_per_thread, model, integrator}
+//   REFUSE         s->w {reason}                      wrong version or not admitted
+//   CREDIT         w->s {credit}                      more jobs the worker can take
+//   JOB            s->w {jobs: [Job...]}
+//   RECORD_REQUEST w->s {hash}
+//   RECORD         s->w {hash, dt, name} + samples
+//   RESULT         w->s {results: [Result...], credit}
+//   FAILURE        w->s {job, retryable, message, credit}
+//   HEARTBEAT      both {running: [job ids]} (worker) / {} (scheduler)
+//   DRAIN          w->s {returned: [job ids]}         the worker is leaving after its jobs
+//   BYE            both {reason}
+//
+// A message of another version, an unknown type, a body that is not a JSON object or lacks a
+// field of its type is an error (Decode returns it); nothing here throws.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/common/expected.h"
+
+namespace vida::proto {
+
+inline constexpr const char* kProtocol = "vida";
+inline constexpr int kVersion = 1;
+
+enum class Type {
+  kHello, kWelcome, kRefuse, kCredit, kJob, kRecordRequest, kRecord, kResult, kFailure,
+  kHeartbeat, kDrain, kBye,
+};
+const char* Name(Type t);
+
+struct Message {
+  Type type = Type::kHeartbeat;
+  nlohmann::json body = nlohmann::json::object();
+  std::vector<double> samples;  // RECORD only
+};
+
+// Largest message a peer accepts, in bytes (a 2^20-sample record is 8 MiB).
+inline constexpr size_t kMaxMessageBytes = 64u << 20;
+
+std::vector<std::string> Encode(const Message& m);
+Expected<Message> Decode(const std::vector<std::string>& frames);
+
+// One job as sent to a worker.
+struct Job {
+  std::string id;
+  std::string kind = "simulation";  // simulation | benchmark
+  std::string record;               // record hash (simulation)
+  double gap = 0, cor = 0, sa = 0, scale = 1;
+  double work_s = 0;                // benchmark: seconds to sleep
+  bool poison = false;              // benchmark: the worker process dies running it
+  bool fail = false;                // benchmark: fails permanently
+};
+nlohmann::json ToJson(const Job& j);
+Expected<Job> JobFromJson(const nlohmann::json& j);
+
+// One result as sent back.
+struct Result {
+  std::string job;
+  long n_imp = 0, n_contacts = 0;
+  double e_in = 0, e_dam = 0, e_imp = 0, e_tot = 0, o1 = 0, max_abs_disp = 0;
+  double energy_balance_residual = 0, contact_time = 0, decay_time = 0, cpu_s = 0;
+};
+nlohmann::json ToJson(const Result& r);
+// Fails on missing fields and on numbers that are not finite.
+Expected<Result> ResultFromJson(const nlohmann::json& j);
+
+}  // namespace vida::proto

@@ -1,0 +1,95 @@
+#include "proto/model_json.h"
+
+namespace vida::proto {
+
+using nlohmann::json;
+
+json ModelToJson(const model::ModelSpec& m) {
+  json supports = json::array();
+  for (const auto& s : m.supports)
+    supports.push_back({{"node", s.node}, {"stiffness", s.stiffness},
+                        {"rotational_stiffness", s.rotational_stiffness}, {"mass", s.mass},
+                        {"fix_translation", s.fix_translation}, {"fix_rotation", s.fix_rotation}});
+  const auto& p = m.pipe;
+  const auto& d = m.damping;
+  return {{"pipe", {{"outer_diameter", p.outer_diameter}, {"inner_diameter", p.inner_diameter},
+                    {"area", p.area}, {"inertia", p.inertia}, {"youngs_modulus", p.youngs_modulus},
+                    {"density", p.density}, {"added_mass_per_length", p.added_mass_per_length},
+                    {"span", p.span}, {"elements", p.elements}}},
+          {"supports", supports},
+          {"damping", {{"kind", static_cast<int>(d.kind)}, {"ratio", d.ratio}, {"mode_a", d.mode_a},
+                       {"mode_b", d.mode_b}, {"frequency_a_hz", d.frequency_a_hz},
+                       {"frequency_b_hz", d.frequency_b_hz}, {"alpha", d.alpha}, {"beta", d.beta}}},
+          {"bumper", {{"node", m.bumper.node}, {"v_min", m.bumper.v_min}}}};
+}
+
+Expected<model::ModelSpec> ModelFromJson(const json& j) {
+  try {
+    model::ModelSpec m;
+    const json& p = j.at("pipe");
+    m.pipe.outer_diameter = p.at("outer_diameter");
+    m.pipe.inner_diameter = p.at("inner_diameter");
+    m.pipe.area = p.at("area");
+    m.pipe.inertia = p.at("inertia");
+    m.pipe.youngs_modulus = p.at("youngs_modulus");
+    m.pipe.density = p.at("density");
+    m.pipe.added_mass_per_length = p.at("added_mass_per_length");
+    m.pipe.span = p.at("span");
+    m.pipe.elements = p.at("elements");
+    for (const json& s : j.at("supports")) {
+      model::SupportSpec x;
+      x.node = s.at("node");
+      x.stiffness = s.at("stiffness");
+      x.rotational_stiffness = s.at("rotational_stiffness");
+      x.mass = s.at("mass");
+      x.fix_translation = s.at("fix_translation");
+      x.fix_rotation = s.at("fix_rotation");
+      m.supports.push_back(x);
+    }
+    const json& d = j.at("damping");
+    const int kind = d.at("kind");
+    if (kind < 0 || kind > 2) return Error{"model: unknown damping kind"};
+    m.damping.kind = static_cast<model::DampingSpec::Kind>(kind);
+    m.damping.ratio = d.at("ratio");
+    m.damping.mode_a = d.at("mode_a");
+    m.damping.mode_b = d.at("mode_b");
+    m.damping.frequency_a_hz = d.at("frequency_a_hz");
+    m.damping.frequency_b_hz = d.at("frequency_b_hz");
+    m.damping.alpha = d.at("alpha");
+    m.damping.beta = d.at("beta");
+    m.bumper.node = j.at("bumper").at("node");
+    m.bumper.v_min = j.at("bumper").at("v_min");
+    return m;
+  } catch (const json::exception& e) {
+    return Error{std::string("model: ") + e.what()};
+  }
+}
+
+json IntegratorToJson(const dynamics::SimulationOptions& o) {
+  return {{"integrator", dynamics::Name(o.integrator)}, {"impact_law", dynamics::Name(o.impact_law)},
+          {"newmark_dt", o.newmark_dt}, {"free_decay", o.free_decay},
+          {"rest_fraction", o.rest_fraction}, {"max_free_decay", o.max_free_decay}};
+}
+
+Expected<dynamics::SimulationOptions> IntegratorFromJson(const json& j) {
+  try {
+    dynamics::SimulationOptions o;
+    const std::string kind = j.at("integrator");
+    if (kind == "exact") o.integrator = dynamics::IntegratorKind::kExact;
+    else if (kind == "newmark") o.integrator = dynamics::IntegratorKind::kNewmark;
+    else return Error{"integrator: unknown kind '" + kind + "'"};
+    const std::string law = j.at("impact_law");
+    if (law == "mass_impulse") o.impact_law = dynamics::ImpactLawKind::kMassImpulse;
+    else if (law == "nodal_velocity") o.impact_law = dynamics::ImpactLawKind::kNodalVelocity;
+    else return Error{"integrator: unknown impact law '" + law + "'"};
+    o.newmark_dt = j.at("newmark_dt");
+    o.free_decay = j.at("free_decay");
+    o.rest_fraction = j.at("rest_fraction");
+    o.max_free_decay = j.at("max_free_decay");
+    return o;
+  } catch (const json::exception& e) {
+    return Error{std::string("integrator: ") + e.what()};
+  }
+}
+
+}  // namespace vida::proto

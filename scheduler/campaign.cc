@@ -1,0 +1,166 @@
+#include "scheduler/campaign.h"
+
+#include <cstdio>
+#include <filesystem>
+
+#include "config/record_io.h"
+#include "engine/model/structure.h"
+#include "engine/motion/spectrum.h"
+#include "engine/motion/synthetic.h"
+#include "proto/hash.h"
+#include "proto/model_json.h"
+
+namespace vida::scheduler {
+
+namespace {
+
+std::string G17(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+LoadedRecord Describe(motion::Record rec, const std::string& source, double period) {
+  LoadedRecord l;
+  l.row.hash = proto::RecordHash(rec.dt, rec.accel);
+  l.row.name = rec.name;
+  l.row.source = source;
+  l.row.description = rec.description;
+  l.row.dt_s = rec.dt;
+  l.row.npts = static_cast<long>(rec.accel.size());
+  l.row.duration_s = motion::Duration(rec);
+  l.row.pga_g = motion::PgaG(rec);
+  l.row.sa_period_g = motion::PseudoSpectralAcceleration(rec, period) / motion::kStandardGravity;
+  l.record = std::move(rec);
+  return l;
+}
+
+}  // namespace
+
+Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec) {
+  PreparedCampaign c;
+  c.spec = spec;
+  auto structure = model::Structure::Build(spec.model);
+  if (!structure) return Error{spec.path + ": model: " + structure.error()};
+  c.benchmark = spec.design.kind == config::DesignSpec::Kind::kBenchmark;
+  c.model_json = proto::ModelToJson(spec.model);
+  c.integrator_json = proto::IntegratorToJson(config::SimulationOptionsFor(spec.integrator, 1, 0));
+  c.row.name = spec.name;
+  c.row.config_path = spec.path;
+  c.row.config_text = spec.config_text;
+  c.row.config_hash = proto::Sha256Hex(spec.config_text);
+  c.row.model_json = c.model_json.dump();
+  c.row.integrator_json = c.integrator_json.dump();
+  c.row.model_hash = proto::Sha256Hex(c.row.model_json);
+  c.row.engine_version = kEngineVersion;
+  c.row.t1_s = structure->t1();
+  c.row.period_s = spec.intensity_period.value_or(c.row.t1_s);
+  if (c.benchmark) {
+    c.job_count = spec.design.benchmark_jobs;
+    return c;
+  }
+  for (const config::RecordFile& f : spec.records.files) {
+    auto r = config::ReadRecord(f.path, f.format);
+    if (!r) return Error{r.error()};
+    c.records.push_back(Describe(std::move(r).value(), f.path, c.row.period_s));
+  }
+  if (spec.records.synthetic) {
+    const config::SyntheticRecords& s = *spec.records.synthetic;
+    auto target = motion::TargetSpectrum::Ntc(s.target);
+    if (!target) return Error{spec.path + ": records.synthetic.target: " + target.error()};
+    for (int i = 0; i < s.count; ++i) {
+      motion::SyntheticOptions o;
+      o.duration = s.duration;
+      o.dt = s.dt;
+      o.seed = s.seed + static_cast<std::uint64_t>(i);
+      motion::SyntheticResult g = motion::GenerateSynthetic(*target, o);
+      c.records.push_back(Describe(std::move(g.record), "synthetic seed " + std::to_string(o.seed), c.row.period_s));
+    }
+  }
+  for (const LoadedRecord& r : c.records) {
+    if (!(r.row.sa_period_g > 0))
+      return Error{r.row.source + ": zero spectral acceleration at T = " + G17(c.row.period_s) +
+                   " s: it cannot be scaled"};
+  }
+  const config::DesignSpec& d = spec.design;
+  c.points = d.kind == config::DesignSpec::Kind::kCcd
+                 ? design::CentralComposite(d.gap, d.cor, d.sa, d.variant, d.alpha, d.center_points)
+                 : design::Grid(d.gap_values, d.cor_values, d.sa_values);
+  c.job_count = static_cast<long>(c.points.size() * c.records.size());
+  return c;
+}
+
+void ForEachJobChunk(const PreparedCampaign& c, size_t chunk,
+                     const std::function<void(std::vector<store::JobRow>&)>& sink) {
+  std::vector<store::JobRow> buf;
+  buf.reserve(chunk);
+  auto push = [&](store::JobRow j) {
+    buf.push_back(std::move(j));
+    if (buf.size() >= chunk) {
+      sink(buf);
+      buf.clear();
+    }
+  };
+  const std::string common = std::string("vida-job/1|") + kEngineVersion + "|" + c.row.model_hash +
+                             "|" + proto::Sha256Hex(c.row.integrator_json);
+  if (c.benchmark) {
+    for (long i = 0; i < c.job_count; ++i) {
+      store::JobRow j;
+      j.kind = "benchmark";
+      j.design_point = i;
+      j.point_kind = "benchmark";
+      j.id = proto::Sha256Hex(common + "|benchmark|" + c.row.name + "|" + std::to_string(i)).substr(0, 32);
+      push(std::move(j));
+    }
+  } else {
+    for (size_t p = 0; p < c.points.size(); ++p) {
+      const design::Point& pt = c.points[p];
+      for (const LoadedRecord& r : c.records) {
+        store::JobRow j;
+        j.design_point = static_cast<long>(p);
+        j.point_kind = pt.kind;
+        j.record_hash = r.row.hash;
+        j.gap_m = pt.gap;
+        j.cor = pt.cor;
+        j.sa_g = pt.sa;
+        j.scale_factor = pt.sa / r.row.sa_period_g;
+        j.id = proto::Sha256Hex(common + "|" + j.stage + "|" + r.row.hash + "|" + G17(j.gap_m) + "|" +
+                                G17(j.cor) + "|" + G17(j.sa_g) + "|" + G17(j.scale_factor) + "|" +
+                                G17(c.row.period_s))
+                   .substr(0, 32);
+        push(std::move(j));
+      }
+    }
+  }
+  if (!buf.empty()) sink(buf);
+}
+
+Expected<long> Install(store::Store& st, const PreparedCampaign& c) {
+  auto existing = st.Campaign();
+  if (!existing) return Error{existing.error()};
+  if (*existing) {
+    const store::CampaignRow& e = **existing;
+    if (e.model_hash != c.row.model_hash)
+      return Error{st.path() + ": holds campaign '" + e.name +
+                   "' with another model; give another --db to run this one"};
+    if (e.engine_version != c.row.engine_version)
+      return Error{st.path() + ": was written by " + e.engine_version + ", this is " + kEngineVersion};
+  } else if (auto r = st.CreateCampaign(c.row); !r) {
+    return Error{r.error()};
+  }
+  for (const LoadedRecord& r : c.records)
+    if (auto p = st.PutRecord(r.row, r.record.accel); !p) return Error{p.error()};
+  long added = 0;
+  std::string error;
+  ForEachJobChunk(c, 10000, [&](std::vector<store::JobRow>& jobs) {
+    if (!error.empty()) return;
+    auto n = st.InsertJobs(jobs);
+    if (!n) error = n.error();
+    else added += *n;
+  });
+  if (!error.empty()) return Error{error};
+  if (auto f = st.Flush(); !f) return Error{f.error()};
+  return added;
+}
+
+}  // namespace vida::scheduler

@@ -1,0 +1,429 @@
+#include "scheduler/scheduler.h"
+
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+
+namespace vida::scheduler {
+
+namespace {
+
+constexpr size_t kJobsPerMessage = 256;
+constexpr size_t kLowWater = 4096, kRefill = 8192;
+
+double WallClock() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+Scheduler::Scheduler(zmq::context_t& ctx, store::Store& store, SchedulerOptions options)
+    : ctx_(ctx), store_(store), o_(std::move(options)) {}
+
+Scheduler::~Scheduler() = default;
+
+double Scheduler::Now() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+void Scheduler::Log(const std::string& line) const {
+  if (o_.log) o_.log(line);
+}
+
+void Scheduler::Send(const std::string& identity, const proto::Message& m) {
+  const std::vector<std::string> frames = proto::Encode(m);
+  try {
+    sock_->send(zmq::buffer(identity), zmq::send_flags::sndmore);
+    for (size_t i = 0; i < frames.size(); ++i)
+      sock_->send(zmq::buffer(frames[i]), i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none);
+  } catch (const zmq::error_t& e) {
+    // The peer has gone (ROUTER_MANDATORY): liveness will notice.
+    Log(std::string("cannot send ") + proto::Name(m.type) + " to a worker: " + e.what());
+  }
+}
+
+Progress Scheduler::progress() const {
+  Progress p;
+  p.total = total_;
+  p.done = done_;
+  p.failed = failed_;
+  p.running = static_cast<long>(leases_.size());
+  p.pending = std::max(0L, total_ - done_ - failed_ - p.running);
+  p.duplicates = duplicates_;
+  p.workers = static_cast<int>(peers_.size());
+  p.elapsed_s = Now() - started_;
+  if (rate_.size() >= 2 && rate_.back().first > rate_.front().first)
+    p.jobs_per_s = (rate_.back().second - rate_.front().second) / (rate_.back().first - rate_.front().first);
+  return p;
+}
+
+void Scheduler::Report(bool force) {
+  const double now = Now();
+  if (!force && now - last_report_ < 0.5) return;
+  last_report_ = now;
+  rate_.emplace_back(now, done_ + failed_);
+  while (rate_.size() > 2 && now - rate_.front().first > 5.0) rate_.pop_front();
+  if (o_.on_progress) o_.on_progress(progress());
+}
+
+Expected<bool> Scheduler::Refill() {
+  if (store_exhausted_ || queue_.size() >= kLowWater) return true;
+  auto jobs = store_.PendingJobs(window_, static_cast<int>(kRefill));
+  if (!jobs) return Error{jobs.error()};
+  for (store::JobRow& j : jobs.value()) {
+    window_ = j.rowid;
+    queue_.push_back(std::move(j));
+  }
+  if (jobs->size() < kRefill) store_exhausted_ = true;
+  return true;
+}
+
+Expected<bool> Scheduler::Dispatch(Peer& p) {
+  if (p.draining) return true;
+  std::vector<proto::Job> batch;
+  auto flush = [&] {
+    if (batch.empty()) return;
+    proto::Message m;
+    m.type = proto::Type::kJob;
+    m.body["jobs"] = nlohmann::json::array();
+    for (const proto::Job& j : batch) m.body["jobs"].push_back(proto::ToJson(j));
+    Send(p.identity, m);
+    batch.clear();
+  };
+  const double wall = WallClock();
+  while (p.credit > 0) {
+    if (queue_.empty()) {
+      if (auto r = Refill(); !r) return r;
+      if (queue_.empty()) break;
+    }
+    store::JobRow job = std::move(queue_.front());
+    queue_.pop_front();
+    if (done_while_queued_.erase(job.id)) continue;
+    int attempts = job.attempts;
+    if (auto it = attempts_.find(job.id); it != attempts_.end()) attempts = it->second;
+    ++attempts;
+    if (auto r = store_.Lease(job.id, p.name, wall + o_.execution.lease_s, attempts); !r) return r;
+    batch.push_back(o_.make_job(job));
+    p.jobs.insert(job.id);
+    const std::string id = job.id;  // (the right side of = is evaluated first)
+    leases_[id] = Lease{p.identity, Now() + o_.execution.lease_s, attempts, std::move(job)};
+    --p.credit;
+    if (batch.size() >= kJobsPerMessage) flush();
+  }
+  flush();
+  return true;
+}
+
+Expected<bool> Scheduler::Requeue(const std::string& job, const std::string& reason, bool count_attempt) {
+  auto it = leases_.find(job);
+  if (it == leases_.end()) return true;
+  Lease l = std::move(it->second);
+  leases_.erase(it);
+  if (auto p = peers_.find(l.worker); p != peers_.end()) p->second.jobs.erase(job);
+  const int attempts = count_attempt ? l.attempts : std::max(0, l.attempts - 1);
+  if (count_attempt && attempts >= o_.execution.max_attempts) {
+    const std::string why = reason + " (attempt " + std::to_string(attempts) + " of " +
+                            std::to_string(o_.execution.max_attempts) + ")";
+    if (auto r = store_.Fail(job, attempts, why); !r) return r;
+    attempts_.erase(job);
+    ++failed_;
+    Log("job " + job.substr(0, 12) + " failed: " + why);
+    return true;
+  }
+  if (auto r = store_.Requeue(job, attempts, reason); !r) return r;
+  attempts_[job] = attempts;
+  l.job.attempts = attempts;
+  queue_.push_front(std::move(l.job));
+  return true;
+}
+
+Expected<bool> Scheduler::LosePeer(const std::string& identity, const std::string& why) {
+  auto it = peers_.find(identity);
+  if (it == peers_.end()) return true;
+  const bool left = why == "left";
+  const std::vector<std::string> jobs(it->second.jobs.begin(), it->second.jobs.end());
+  const std::string name = it->second.name;
+  for (const std::string& j : jobs)
+    if (auto r = Requeue(j, "worker " + name + " " + why, /*count_attempt=*/!left); !r) return r;
+  if (auto r = store_.TouchWorker(name, left ? "left" : "lost"); !r) return r;
+  peers_.erase(it);
+  Log("worker " + name + (left ? " left" : " lost (" + why + ")") +
+      (jobs.empty() ? "" : ": " + std::to_string(jobs.size()) + " job(s) re-queued"));
+  return true;
+}
+
+Expected<bool> Scheduler::Handle(const std::string& identity, const proto::Message& m) {
+  auto pit = peers_.find(identity);
+  if (pit == peers_.end() && m.type != proto::Type::kHello) {
+    if (m.type == proto::Type::kResult) stale_ += static_cast<long>(m.body["results"].size());
+    if (m.type != proto::Type::kBye) {
+      proto::Message bye{proto::Type::kBye, {{"reason", "unknown session: say HELLO again"}}, {}};
+      Send(identity, bye);
+    }
+    return true;
+  }
+  const double now = Now();
+  if (pit != peers_.end()) pit->second.last_seen = now;
+  switch (m.type) {
+    case proto::Type::kHello: {
+      if (pit != peers_.end()) {  // the same socket says HELLO again: a fresh session
+        if (auto r = LosePeer(identity, "reconnected"); !r) return r;
+      }
+      const long threads = m.body["threads"].get<long>();
+      if (threads < 1 || threads > 4096) {
+        Send(identity, {proto::Type::kRefuse, {{"reason", "threads must be in 1..4096"}}, {}});
+        return true;
+      }
+      Peer p;
+      p.identity = identity;
+      p.name = m.body["worker"].get<std::string>();
+      p.host = m.body["host"].get<std::string>();
+      p.threads = static_cast<int>(threads);
+      p.last_seen = now;
+      if (auto r = store_.UpsertWorker(p.name, p.host, m.body["pid"].get<long>(), p.threads, "active"); !r) return r;
+      Log("worker " + p.name + " joined (" + std::to_string(p.threads) + " threads)");
+      peers_[identity] = std::move(p);
+      proto::Message w{proto::Type::kWelcome,
+                       {{"campaign", o_.campaign_name},
+                        {"heartbeat_s", o_.execution.heartbeat_s},
+                        {"liveness", o_.execution.liveness},
+                        {"prefetch_per_thread", o_.prefetch_per_thread},
+                        {"model", o_.model_json},
+                        {"integrator", o_.integrator_json}},
+                       {}};
+      Send(identity, w);
+      return true;
+    }
+    case proto::Type::kCredit: {
+      pit->second.credit += m.body["credit"].get<long>();
+      return Dispatch(pit->second);
+    }
+    case proto::Type::kResult: {
+      Peer& p = pit->second;
+      for (const nlohmann::json& jr : m.body["results"]) {
+        auto r = proto::ResultFromJson(jr);
+        if (!r) {
+          const std::string id = jr.is_object() && jr.contains("job") && jr["job"].is_string() ? jr["job"].get<std::string>() : "";
+          Log("worker " + p.name + " sent a bad result (" + r.error() + ")");
+          if (!id.empty() && leases_.count(id))
+            if (auto q = Requeue(id, "bad result from " + p.name + ": " + r.error(), true); !q) return q;
+          continue;
+        }
+        int attempts = 1;
+        if (auto l = leases_.find(r->job); l != leases_.end()) {
+          attempts = l->second.attempts;
+          if (auto owner = peers_.find(l->second.worker); owner != peers_.end()) owner->second.jobs.erase(r->job);
+          leases_.erase(l);
+        } else if (auto a = attempts_.find(r->job); a != attempts_.end()) {
+          attempts = a->second;
+          done_while_queued_.insert(r->job);
+        }
+        store::ResultRow row;
+        row.job_id = r->job;
+        row.n_imp = r->n_imp;
+        row.n_contacts = r->n_contacts;
+        row.e_in = r->e_in;
+        row.e_dam = r->e_dam;
+        row.e_imp = r->e_imp;
+        row.e_tot = r->e_tot;
+        row.o1 = r->o1;
+        row.max_abs_disp = r->max_abs_disp;
+        row.energy_balance_residual = r->energy_balance_residual;
+        row.contact_time = r->contact_time;
+        row.decay_time = r->decay_time;
+        row.cpu_s = r->cpu_s;
+        row.worker = p.name;
+        row.attempts = attempts;
+        auto stored = store_.Complete(row);
+        if (!stored) return Error{stored.error()};
+        if (*stored) {
+          ++done_;
+          attempts_.erase(r->job);
+        } else {
+          ++duplicates_;
+          done_while_queued_.erase(r->job);
+        }
+      }
+      p.credit += m.body["credit"].get<long>();
+      return Dispatch(p);
+    }
+    case proto::Type::kFailure: {
+      Peer& p = pit->second;
+      const std::string job = m.body["job"].get<std::string>();
+      const std::string msg = m.body["message"].get<std::string>();
+      if (auto l = leases_.find(job); l != leases_.end()) {
+        if (m.body["retryable"].get<bool>()) {
+          if (auto r = Requeue(job, msg, true); !r) return r;
+        } else {
+          const int attempts = l->second.attempts;
+          p.jobs.erase(job);
+          leases_.erase(l);
+          if (auto r = store_.Fail(job, attempts, msg); !r) return r;
+          ++failed_;
+          Log("job " + job.substr(0, 12) + " failed: " + msg);
+        }
+      }
+      p.credit += m.body["credit"].get<long>();
+      return Dispatch(p);
+    }
+    case proto::Type::kHeartbeat: {
+      if (m.body.contains("running") && m.body["running"].is_array()) {
+        for (const auto& id : m.body["running"]) {
+          if (!id.is_string()) continue;
+          auto l = leases_.find(id.get<std::string>());
+          if (l != leases_.end() && l->second.worker == identity) l->second.deadline = now + o_.execution.lease_s;
+        }
+      }
+      return true;
+    }
+    case proto::Type::kRecordRequest: {
+      const std::string hash = m.body["hash"].get<std::string>();
+      proto::Message rec{proto::Type::kRecord, {}, {}};
+      double dt = 0;
+      std::string name;
+      auto found = store_.RecordSamples(hash, &dt, &rec.samples, &name);
+      if (!found) return Error{found.error()};
+      if (!*found) {
+        Log("worker " + pit->second.name + " asked for an unknown record " + hash.substr(0, 12));
+        return true;
+      }
+      rec.body = {{"hash", hash}, {"dt", dt}, {"name", name}};
+      Send(identity, rec);
+      return true;
+    }
+    case proto::Type::kDrain: {
+      Peer& p = pit->second;
+      p.draining = true;
+      p.credit = 0;
+      long n = 0;
+      for (const auto& id : m.body["returned"])
+        if (id.is_string() && p.jobs.count(id.get<std::string>())) {
+          if (auto r = Requeue(id.get<std::string>(), "handed back by draining worker " + p.name, false); !r) return r;
+          ++n;
+        }
+      if (auto r = store_.TouchWorker(p.name, "draining"); !r) return r;
+      Log("worker " + p.name + " is draining (" + std::to_string(n) + " job(s) handed back)");
+      return true;
+    }
+    case proto::Type::kBye:
+      return LosePeer(identity, "left");
+    default:
+      Log("unexpected " + std::string(proto::Name(m.type)) + " from worker " + pit->second.name);
+      return true;
+  }
+}
+
+Expected<bool> Scheduler::Tick() {
+  const double now = Now();
+  const double lost_after = o_.execution.heartbeat_s * o_.execution.liveness;
+  std::vector<std::string> lost;
+  for (auto& [id, p] : peers_) {
+    if (now - p.last_seen > lost_after) lost.push_back(id);
+  }
+  for (const std::string& id : lost) {
+    char why[96];
+    std::snprintf(why, sizeof why, "no heartbeat for %.1f s", now - peers_[id].last_seen);
+    if (auto r = LosePeer(id, why); !r) return r;
+  }
+  std::vector<std::string> expired;
+  for (const auto& [job, l] : leases_)
+    if (l.deadline < now) expired.push_back(job);
+  for (const std::string& j : expired)
+    if (auto r = Requeue(j, "lease expired", true); !r) return r;
+  const proto::Message hb{proto::Type::kHeartbeat, nlohmann::json::object(), {}};
+  for (auto& [id, p] : peers_) {
+    Send(id, hb);
+    if (auto r = store_.TouchWorker(p.name, p.draining ? "draining" : "active"); !r) return r;
+  }
+  // Jobs may have come back while every worker was busy.
+  for (auto& [id, p] : peers_)
+    if (auto r = Dispatch(p); !r) return r;
+  return true;
+}
+
+bool Scheduler::Finished() const { return queue_.empty() && leases_.empty() && store_exhausted_; }
+
+Expected<bool> Scheduler::Run() {
+  started_ = Now();
+  sock_ = std::make_unique<zmq::socket_t>(ctx_, zmq::socket_type::router);
+  sock_->set(zmq::sockopt::router_mandatory, 1);
+  sock_->set(zmq::sockopt::maxmsgsize, static_cast<int64_t>(proto::kMaxMessageBytes));
+  sock_->set(zmq::sockopt::linger, 500);
+  sock_->set(zmq::sockopt::sndhwm, 100000);
+  sock_->set(zmq::sockopt::rcvhwm, 100000);
+  try {
+    sock_->bind(o_.bind);
+  } catch (const zmq::error_t& e) {
+    return Error{"cannot bind " + o_.bind + ": " + e.what()};
+  }
+  if (o_.on_bound) o_.on_bound();
+  auto reset = store_.ResetLeases();
+  if (!reset) return Error{reset.error()};
+  if (*reset > 0) Log(std::to_string(*reset) + " job(s) leased by a previous run are pending again");
+  auto counts = store_.Counts();
+  if (!counts) return Error{counts.error()};
+  total_ = counts->total;
+  done_ = counts->done;
+  failed_ = counts->failed;
+  duplicates_ = 0;
+  if (auto r = Refill(); !r) return r;
+  last_tick_ = last_flush_ = Now();
+  Report(true);
+  std::vector<zmq::message_t> parts;
+  std::vector<std::string> frames;
+  while (!stop_.load()) {
+    if (o_.exit_when_done && Finished()) break;
+    zmq::pollitem_t item{sock_->handle(), 0, ZMQ_POLLIN, 0};
+    const long timeout_ms = std::max(1L, std::lround(std::min(0.05, o_.execution.heartbeat_s / 4) * 1000));
+    try {
+      zmq::poll(&item, 1, std::chrono::milliseconds(timeout_ms));
+    } catch (const zmq::error_t& e) {
+      if (e.num() == EINTR) continue;  // a signal: the loop checks stop_
+      return Error{std::string("polling: ") + e.what()};
+    }
+    for (int n = 0; n < 4096 && (item.revents & ZMQ_POLLIN); ++n) {
+      parts.clear();
+      const auto got = zmq::recv_multipart(*sock_, std::back_inserter(parts), zmq::recv_flags::dontwait);
+      if (!got) break;
+      if (parts.size() < 2) continue;
+      const std::string identity = parts[0].to_string();
+      frames.clear();
+      for (size_t i = 1; i < parts.size(); ++i) frames.push_back(parts[i].to_string());
+      auto msg = proto::Decode(frames);
+      if (!msg) {
+        auto p = peers_.find(identity);
+        Log("refused a message from " + (p != peers_.end() ? "worker " + p->second.name : std::string("an unknown peer")) +
+            ": " + msg.error());
+        if (msg.error().find("protocol version") != std::string::npos)
+          Send(identity, {proto::Type::kRefuse, {{"reason", msg.error()}}, {}});
+        continue;
+      }
+      if (auto r = Handle(identity, *msg); !r) return r;
+    }
+    const double now = Now();
+    if (store_.pending_writes() >= o_.execution.batch_size || now - last_flush_ > 0.05) {
+      if (auto f = store_.Flush(); !f) return f;
+      last_flush_ = now;
+    }
+    if (now - last_tick_ >= o_.execution.heartbeat_s) {
+      last_tick_ = now;
+      if (auto r = Tick(); !r) return r;
+    }
+    Report(false);
+  }
+  if (auto f = store_.Flush(); !f) return f;
+  Report(true);
+  if (Finished()) {
+    const proto::Message bye{proto::Type::kBye, {{"reason", "campaign complete"}}, {}};
+    for (auto& [id, p] : peers_) {
+      Send(id, bye);
+      if (auto r = store_.TouchWorker(p.name, "finished"); !r) return r;
+    }
+    if (auto f = store_.Flush(); !f) return f;
+    if (stale_ > 0) Log(std::to_string(stale_) + " stale result(s) from lost sessions were dropped");
+  }
+  sock_.reset();
+  return true;
+}
+
+}  // namespace vida::scheduler

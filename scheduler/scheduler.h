@@ -1,0 +1,113 @@
+// The scheduler: one event loop on one thread that owns a ZeroMQ ROUTER socket and the
+// campaign database (DESIGN.md; the ZeroMQ guide's Paranoid Pirate pattern).
+//
+// Workers say HELLO, get the model in WELCOME, and ask for jobs with credit. Each job handed
+// out is leased; a worker that misses `liveness` heartbeats is lost and its jobs go back to
+// the queue; a lease not renewed by heartbeats for lease_s expires likewise. A job that
+// loses its worker, or fails with a retryable error, is tried up to max_attempts times and
+// then marked failed with the reason. Results are persisted as they arrive, keyed by job id:
+// a late or duplicate result is counted and not stored twice. Restarting on the same
+// database resumes where it stopped.
+//
+// Not thread-safe except RequestStop(), which a signal handler may call.
+#pragma once
+
+#include <atomic>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+#include <zmq.hpp>
+#include <zmq_addon.hpp>
+
+#include "config/campaign_config.h"
+#include "proto/messages.h"
+#include "store/store.h"
+
+namespace vida::scheduler {
+
+struct Progress {
+  long total = 0, done = 0, failed = 0, running = 0, pending = 0, duplicates = 0;
+  int workers = 0;
+  double elapsed_s = 0;
+  double jobs_per_s = 0;  // results stored per second over the last few seconds
+};
+
+struct SchedulerOptions {
+  std::string bind = "tcp://127.0.0.1:5555";
+  config::ExecutionSpec execution;
+  std::string campaign_name;
+  nlohmann::json model_json, integrator_json;
+  int prefetch_per_thread = 2;
+  // Turns a stored job into the message a worker runs (benchmark options included).
+  std::function<proto::Job(const store::JobRow&)> make_job;
+  bool exit_when_done = true;
+  std::function<void(const Progress&)> on_progress;  // called about twice a second
+  std::function<void(const std::string&)> log;       // one line, no newline
+  std::function<void()> on_bound;                    // after the socket is bound
+};
+
+class Scheduler {
+ public:
+  Scheduler(zmq::context_t& ctx, store::Store& store, SchedulerOptions options);
+  ~Scheduler();
+
+  // Runs until every job is done or failed (or RequestStop). Returns an error when the
+  // socket cannot be bound or the database fails (disk full, read-only): the loop stops,
+  // nothing stored is lost, and a restart resumes.
+  Expected<bool> Run();
+  void RequestStop() { stop_.store(true); }
+  Progress progress() const;
+
+ private:
+  struct Lease {
+    std::string worker;  // routing identity
+    double deadline = 0;
+    int attempts = 0;
+    store::JobRow job;
+  };
+  struct Peer {
+    std::string identity, name, host;
+    int threads = 1;
+    long credit = 0;
+    double last_seen = 0;
+    bool draining = false;
+    std::unordered_set<std::string> jobs;
+  };
+
+  double Now() const;
+  void Log(const std::string& line) const;
+  void Send(const std::string& identity, const proto::Message& m);
+  Expected<bool> Handle(const std::string& identity, const proto::Message& m);
+  Expected<bool> Dispatch(Peer& p);
+  Expected<bool> Refill();
+  Expected<bool> Requeue(const std::string& job, const std::string& reason, bool count_attempt);
+  Expected<bool> LosePeer(const std::string& identity, const std::string& why);
+  Expected<bool> Tick();
+  bool Finished() const;
+  void Report(bool force);
+
+  zmq::context_t& ctx_;
+  store::Store& store_;
+  SchedulerOptions o_;
+  std::unique_ptr<zmq::socket_t> sock_;
+  std::atomic<bool> stop_{false};
+
+  std::deque<store::JobRow> queue_;                 // ready to hand out
+  long window_ = 0;                                 // highest rowid read from the store
+  bool store_exhausted_ = false;
+  std::unordered_map<std::string, Lease> leases_;   // job id -> lease
+  std::map<std::string, Peer> peers_;               // routing identity -> worker
+  std::unordered_map<std::string, int> attempts_;   // attempts of jobs re-queued in memory
+  std::unordered_set<std::string> done_while_queued_;  // completed by a late result
+  long total_ = 0, done_ = 0, failed_ = 0, duplicates_ = 0, stale_ = 0;
+  double started_ = 0, last_flush_ = 0, last_tick_ = 0, last_report_ = 0;
+  std::deque<std::pair<double, long>> rate_;        // (time, done) samples
+};
+
+}  // namespace vida::scheduler

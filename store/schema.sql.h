@@ -1,0 +1,115 @@
+// The schema of a campaign database, version 1. docs/schema.md explains every column.
+#pragma once
+
+namespace vida::store {
+
+inline constexpr const char* kSchemaSql = R"SQL(
+CREATE TABLE IF NOT EXISTS meta (
+  key   TEXT PRIMARY KEY,
+  value TEXT NOT NULL
+);
+CREATE TABLE IF NOT EXISTS campaign (
+  id              INTEGER PRIMARY KEY CHECK (id = 1),
+  name            TEXT NOT NULL,
+  config_path     TEXT NOT NULL,
+  config_text     TEXT NOT NULL,
+  config_hash     TEXT NOT NULL,
+  model_hash      TEXT NOT NULL,
+  model_json      TEXT NOT NULL,
+  integrator_json TEXT NOT NULL,
+  engine_version  TEXT NOT NULL,
+  t1_s            REAL NOT NULL,
+  period_s        REAL NOT NULL,
+  duplicates      INTEGER NOT NULL DEFAULT 0,
+  created_at      REAL NOT NULL DEFAULT ((julianday('now') - 2440587.5) * 86400.0)
+);
+CREATE TABLE IF NOT EXISTS records (
+  hash        TEXT PRIMARY KEY,
+  name        TEXT NOT NULL,
+  source      TEXT NOT NULL,
+  description TEXT NOT NULL,
+  dt_s        REAL NOT NULL,
+  npts        INTEGER NOT NULL,
+  duration_s  REAL NOT NULL,
+  pga_g       REAL NOT NULL,
+  sa_period_g REAL NOT NULL,
+  samples     BLOB NOT NULL
+);
+CREATE TABLE IF NOT EXISTS jobs (
+  id             TEXT PRIMARY KEY,
+  stage          TEXT NOT NULL,
+  kind           TEXT NOT NULL,
+  design_point   INTEGER NOT NULL,
+  point_kind     TEXT NOT NULL,
+  record_hash    TEXT REFERENCES records(hash),
+  gap_m          REAL NOT NULL,
+  cor            REAL NOT NULL,
+  sa_g           REAL NOT NULL,
+  scale_factor   REAL NOT NULL,
+  status         TEXT NOT NULL DEFAULT 'pending'
+                 CHECK (status IN ('pending', 'leased', 'done', 'failed')),
+  attempts       INTEGER NOT NULL DEFAULT 0,
+  worker         TEXT,
+  lease_deadline REAL,
+  error          TEXT,
+  updated_at     REAL
+);
+CREATE INDEX IF NOT EXISTS jobs_status ON jobs(status);
+CREATE INDEX IF NOT EXISTS jobs_point ON jobs(stage, design_point);
+CREATE TABLE IF NOT EXISTS results (
+  job_id                  TEXT PRIMARY KEY REFERENCES jobs(id),
+  n_imp                   INTEGER NOT NULL,
+  n_contacts              INTEGER NOT NULL,
+  e_in_j                  REAL NOT NULL,
+  e_dam_j                 REAL NOT NULL,
+  e_imp_j                 REAL NOT NULL,
+  e_tot_j                 REAL NOT NULL,
+  o1                      REAL NOT NULL,
+  max_abs_disp_m          REAL NOT NULL,
+  energy_balance_residual REAL NOT NULL,
+  contact_time_s          REAL NOT NULL,
+  decay_time_s            REAL NOT NULL,
+  cpu_s                   REAL NOT NULL,
+  worker                  TEXT NOT NULL,
+  received_at             REAL NOT NULL DEFAULT ((julianday('now') - 2440587.5) * 86400.0)
+);
+CREATE TABLE IF NOT EXISTS workers (
+  id           TEXT PRIMARY KEY,
+  host         TEXT NOT NULL,
+  pid          INTEGER NOT NULL,
+  threads      INTEGER NOT NULL,
+  status       TEXT NOT NULL,
+  connected_at REAL NOT NULL DEFAULT ((julianday('now') - 2440587.5) * 86400.0),
+  last_seen    REAL NOT NULL DEFAULT ((julianday('now') - 2440587.5) * 86400.0)
+);
+
+CREATE VIEW IF NOT EXISTS results_view AS
+  SELECT j.id AS job_id, j.stage, j.design_point, j.point_kind,
+         j.gap_m AS gap, j.cor, j.sa_g AS sa, j.scale_factor,
+         rec.name AS record, j.record_hash,
+         r.n_imp, r.n_contacts, r.e_in_j AS e_in, r.e_dam_j AS e_dam, r.e_imp_j AS e_imp,
+         r.e_tot_j AS e_tot, r.o1, r.n_imp AS o2, r.max_abs_disp_m AS max_abs_disp,
+         r.energy_balance_residual, r.cpu_s, r.worker, j.attempts
+  FROM results r JOIN jobs j ON j.id = r.job_id LEFT JOIN records rec ON rec.hash = j.record_hash;
+
+CREATE VIEW IF NOT EXISTS design_means AS
+  SELECT stage, design_point, point_kind, gap, cor, sa,
+         count(*) AS records, avg(o1) AS mean_o1, avg(n_imp) AS mean_n_imp,
+         avg(max_abs_disp) AS mean_max_abs_disp, min(n_imp) AS min_n_imp, max(n_imp) AS max_n_imp
+  FROM results_view GROUP BY stage, design_point;
+
+CREATE VIEW IF NOT EXISTS failures AS
+  SELECT j.id AS job_id, j.stage, j.gap_m AS gap, j.cor, j.sa_g AS sa, rec.name AS record,
+         j.attempts, j.error, j.worker, j.updated_at
+  FROM jobs j LEFT JOIN records rec ON rec.hash = j.record_hash WHERE j.status = 'failed';
+
+CREATE VIEW IF NOT EXISTS worker_throughput AS
+  SELECT w.id AS worker, w.host, w.threads, w.status, count(r.job_id) AS jobs_done,
+         sum(r.cpu_s) AS cpu_s,
+         CASE WHEN max(r.received_at) > min(r.received_at)
+              THEN (count(r.job_id) - 1) / (max(r.received_at) - min(r.received_at)) END AS jobs_per_s,
+         w.last_seen
+  FROM workers w LEFT JOIN results r ON r.worker = w.id GROUP BY w.id;
+)SQL";
+
+}  // namespace vida::store

@@ -1,0 +1,394 @@
+#include "store/store.h"
+
+#include <sqlite3.h>
+
+#include <chrono>
+#include <cstring>
+
+#include "store/schema.sql.h"
+
+namespace vida::store {
+
+namespace {
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+class Bind {
+ public:
+  explicit Bind(sqlite3_stmt* s) : s_(s) { sqlite3_reset(s_); sqlite3_clear_bindings(s_); }
+  Bind& Text(const std::string& v) {
+    sqlite3_bind_text(s_, ++i_, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
+    return *this;
+  }
+  Bind& Real(double v) { sqlite3_bind_double(s_, ++i_, v); return *this; }
+  Bind& Int(long v) { sqlite3_bind_int64(s_, ++i_, v); return *this; }
+  Bind& Null() { sqlite3_bind_null(s_, ++i_); return *this; }
+  Bind& Blob(const void* p, size_t n) {
+    sqlite3_bind_blob64(s_, ++i_, p, n, SQLITE_TRANSIENT);
+    return *this;
+  }
+
+ private:
+  sqlite3_stmt* s_;
+  int i_ = 0;
+};
+
+std::string Col(sqlite3_stmt* s, int i) {
+  const unsigned char* t = sqlite3_column_text(s, i);
+  return t ? reinterpret_cast<const char*>(t) : "";
+}
+
+}  // namespace
+
+Error Store::Fault(const std::string& what) const {
+  return Error{path_ + ": database error while " + what + ": " + (db_ ? sqlite3_errmsg(db_) : "not open")};
+}
+
+Expected<std::unique_ptr<Store>> Store::Open(const std::string& path) {
+  std::unique_ptr<Store> s(new Store());
+  s->path_ = path;
+  if (sqlite3_open_v2(path.c_str(), &s->db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) != SQLITE_OK)
+    return s->Fault("opening");
+  sqlite3_busy_timeout(s->db_, 5000);
+  {
+    // Refuse to add vida's tables to somebody else's database.
+    auto t = s->Query("SELECT count(*), coalesce(sum(name = 'campaign'), 0) FROM sqlite_master WHERE type = 'table'");
+    if (!t) return Error{t.error()};
+    if ((*t)[0][0] != "0" && (*t)[0][1] == "0") return Error{path + ": is an SQLite database, but not a vida campaign"};
+  }
+  for (const char* pragma : {"PRAGMA journal_mode=WAL", "PRAGMA synchronous=NORMAL",
+                             "PRAGMA foreign_keys=ON"}) {
+    if (auto r = s->Exec(pragma); !r) return Error{r.error()};
+  }
+  int have = 0;
+  auto has_meta = s->Query("SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'meta'");
+  if (!has_meta) return Error{has_meta.error()};
+  if ((*has_meta)[0][0] != "0") {
+    auto version = s->Query("SELECT value FROM meta WHERE key = 'schema_version'");
+    if (!version) return Error{version.error()};
+    if (!version->empty()) have = std::stoi((*version)[0][0]);
+  }
+  if (have > kSchemaVersion)
+    return Error{path + ": database schema version " + std::to_string(have) +
+                 " is newer than this vida understands (" + std::to_string(kSchemaVersion) + ")"};
+  if (auto r = s->Exec(kSchemaSql); !r) return Error{r.error()};
+  if (auto r = s->Exec("INSERT OR IGNORE INTO meta(key, value) VALUES ('schema_version', '" +
+                       std::to_string(kSchemaVersion) + "')");
+      !r)
+    return Error{r.error()};
+  return s;
+}
+
+Expected<std::unique_ptr<Store>> Store::OpenReadOnly(const std::string& path) {
+  std::unique_ptr<Store> s(new Store());
+  s->path_ = path;
+  if (sqlite3_open_v2(path.c_str(), &s->db_, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK)
+    return s->Fault("opening");
+  sqlite3_busy_timeout(s->db_, 5000);
+  auto t = s->Query("SELECT count(*) FROM sqlite_master WHERE name = 'campaign'");
+  if (!t) return Error{t.error()};
+  if ((*t)[0][0] != "1") return Error{path + ": not a vida campaign database"};
+  return s;
+}
+
+Store::~Store() {
+  if (in_tx_) sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr);
+  for (auto& [sql, st] : cache_) sqlite3_finalize(st);
+  if (db_) sqlite3_close(db_);
+}
+
+Expected<bool> Store::Exec(const std::string& sql) {
+  char* err = nullptr;
+  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
+    std::string m = err ? err : "?";
+    sqlite3_free(err);
+    return Error{path_ + ": database error: " + m};
+  }
+  return true;
+}
+
+Expected<sqlite3_stmt*> Store::Prepare(const std::string& sql) {
+  for (auto& [s, st] : cache_)
+    if (s == sql) return st;
+  sqlite3_stmt* st = nullptr;
+  if (sqlite3_prepare_v3(db_, sql.c_str(), -1, SQLITE_PREPARE_PERSISTENT, &st, nullptr) != SQLITE_OK)
+    return Fault("preparing '" + sql.substr(0, 40) + "'");
+  cache_.emplace_back(sql, st);
+  return st;
+}
+
+Expected<bool> Store::Begin() {
+  if (in_tx_) return true;
+  if (auto r = Exec("BEGIN IMMEDIATE"); !r) return r;
+  in_tx_ = true;
+  return true;
+}
+
+Expected<bool> Store::Flush() {
+  if (!in_tx_) return true;
+  if (sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr) != SQLITE_OK) {
+    Error e = Fault("committing");
+    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    in_tx_ = false;
+    writes_ = 0;
+    return e;
+  }
+  in_tx_ = false;
+  writes_ = 0;
+  return true;
+}
+
+#define VIDA_STEP(stmt, what)                                        \
+  do {                                                               \
+    const int rc_ = sqlite3_step(stmt);                              \
+    if (rc_ != SQLITE_DONE && rc_ != SQLITE_ROW) return Fault(what); \
+  } while (0)
+
+Expected<std::optional<CampaignRow>> Store::Campaign() {
+  auto st = Prepare(
+      "SELECT name, config_path, config_text, config_hash, model_hash, model_json, integrator_json,"
+      " engine_version, t1_s, period_s FROM campaign WHERE id = 1");
+  if (!st) return Error{st.error()};
+  sqlite3_reset(*st);
+  const int rc = sqlite3_step(*st);
+  if (rc == SQLITE_DONE) return std::optional<CampaignRow>();
+  if (rc != SQLITE_ROW) return Fault("reading the campaign");
+  CampaignRow c;
+  c.name = Col(*st, 0);
+  c.config_path = Col(*st, 1);
+  c.config_text = Col(*st, 2);
+  c.config_hash = Col(*st, 3);
+  c.model_hash = Col(*st, 4);
+  c.model_json = Col(*st, 5);
+  c.integrator_json = Col(*st, 6);
+  c.engine_version = Col(*st, 7);
+  c.t1_s = sqlite3_column_double(*st, 8);
+  c.period_s = sqlite3_column_double(*st, 9);
+  sqlite3_reset(*st);
+  return std::optional<CampaignRow>(c);
+}
+
+Expected<bool> Store::CreateCampaign(const CampaignRow& c) {
+  if (auto b = Begin(); !b) return b;
+  auto st = Prepare(
+      "INSERT INTO campaign (id, name, config_path, config_text, config_hash, model_hash, model_json,"
+      " integrator_json, engine_version, t1_s, period_s) VALUES (1, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  if (!st) return Error{st.error()};
+  Bind(*st).Text(c.name).Text(c.config_path).Text(c.config_text).Text(c.config_hash).Text(c.model_hash)
+      .Text(c.model_json).Text(c.integrator_json).Text(c.engine_version).Real(c.t1_s).Real(c.period_s);
+  VIDA_STEP(*st, "creating the campaign");
+  return true;
+}
+
+Expected<bool> Store::PutRecord(const RecordRow& r, const std::vector<double>& samples) {
+  if (auto b = Begin(); !b) return b;
+  auto st = Prepare(
+      "INSERT OR IGNORE INTO records (hash, name, source, description, dt_s, npts, duration_s, pga_g,"
+      " sa_period_g, samples) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  if (!st) return Error{st.error()};
+  Bind(*st).Text(r.hash).Text(r.name).Text(r.source).Text(r.description).Real(r.dt_s).Int(r.npts)
+      .Real(r.duration_s).Real(r.pga_g).Real(r.sa_period_g)
+      .Blob(samples.data(), samples.size() * sizeof(double));
+  VIDA_STEP(*st, "storing a record");
+  ++writes_;
+  return true;
+}
+
+Expected<bool> Store::RecordSamples(const std::string& hash, double* dt, std::vector<double>* samples,
+                                    std::string* name) {
+  auto st = Prepare("SELECT dt_s, samples, name FROM records WHERE hash = ?");
+  if (!st) return Error{st.error()};
+  Bind(*st).Text(hash);
+  const int rc = sqlite3_step(*st);
+  if (rc == SQLITE_DONE) return false;
+  if (rc != SQLITE_ROW) return Fault("reading a record");
+  *dt = sqlite3_column_double(*st, 0);
+  const int bytes = sqlite3_column_bytes(*st, 1);
+  samples->resize(static_cast<size_t>(bytes) / sizeof(double));
+  if (bytes > 0) std::memcpy(samples->data(), sqlite3_column_blob(*st, 1), static_cast<size_t>(bytes));
+  if (name) *name = Col(*st, 2);
+  sqlite3_reset(*st);
+  return true;
+}
+
+Expected<long> Store::InsertJobs(const std::vector<JobRow>& jobs) {
+  if (auto b = Begin(); !b) return Error{b.error()};
+  auto st = Prepare(
+      "INSERT OR IGNORE INTO jobs (id, stage, kind, design_point, point_kind, record_hash, gap_m, cor,"
+      " sa_g, scale_factor, status, attempts) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 'pending', 0)");
+  if (!st) return Error{st.error()};
+  long added = 0;
+  for (const JobRow& j : jobs) {
+    Bind b(*st);
+    b.Text(j.id).Text(j.stage).Text(j.kind).Int(j.design_point).Text(j.point_kind);
+    if (j.record_hash.empty()) b.Null(); else b.Text(j.record_hash);
+    b.Real(j.gap_m).Real(j.cor).Real(j.sa_g).Real(j.scale_factor);
+    VIDA_STEP(*st, "inserting jobs");
+    added += sqlite3_changes(db_);
+  }
+  return added;
+}
+
+Expected<long> Store::ResetLeases() {
+  if (auto b = Begin(); !b) return Error{b.error()};
+  // The interrupted attempt was not the job's fault: give it back.
+  if (auto r = Exec("UPDATE jobs SET status = 'pending', attempts = max(attempts - 1, 0), worker = NULL,"
+                    " lease_deadline = NULL WHERE status = 'leased'");
+      !r)
+    return Error{r.error()};
+  const long n = sqlite3_changes(db_);
+  if (auto f = Flush(); !f) return Error{f.error()};
+  return n;
+}
+
+Expected<std::vector<JobRow>> Store::PendingJobs(long after, int limit) {
+  auto st = Prepare(
+      "SELECT rowid, id, stage, kind, design_point, point_kind, coalesce(record_hash, ''), gap_m, cor,"
+      " sa_g, scale_factor, attempts FROM jobs WHERE status = 'pending' AND rowid > ? ORDER BY rowid"
+      " LIMIT ?");
+  if (!st) return Error{st.error()};
+  Bind(*st).Int(after).Int(limit);
+  std::vector<JobRow> out;
+  while (true) {
+    const int rc = sqlite3_step(*st);
+    if (rc == SQLITE_DONE) break;
+    if (rc != SQLITE_ROW) return Fault("reading pending jobs");
+    JobRow j;
+    j.rowid = sqlite3_column_int64(*st, 0);
+    j.id = Col(*st, 1);
+    j.stage = Col(*st, 2);
+    j.kind = Col(*st, 3);
+    j.design_point = sqlite3_column_int64(*st, 4);
+    j.point_kind = Col(*st, 5);
+    j.record_hash = Col(*st, 6);
+    j.gap_m = sqlite3_column_double(*st, 7);
+    j.cor = sqlite3_column_double(*st, 8);
+    j.sa_g = sqlite3_column_double(*st, 9);
+    j.scale_factor = sqlite3_column_double(*st, 10);
+    j.attempts = sqlite3_column_int(*st, 11);
+    out.push_back(std::move(j));
+  }
+  return out;
+}
+
+Expected<bool> Store::Lease(const std::string& job, const std::string& worker, double deadline,
+                            int attempts) {
+  if (auto b = Begin(); !b) return b;
+  auto st = Prepare("UPDATE jobs SET status = 'leased', worker = ?, lease_deadline = ?, attempts = ?,"
+                    " updated_at = ? WHERE id = ? AND status != 'done'");
+  if (!st) return Error{st.error()};
+  Bind(*st).Text(worker).Real(deadline).Int(attempts).Real(Now()).Text(job);
+  VIDA_STEP(*st, "leasing a job");
+  ++writes_;
+  return true;
+}
+
+Expected<bool> Store::Requeue(const std::string& job, int attempts, const std::string& reason) {
+  if (auto b = Begin(); !b) return b;
+  auto st = Prepare("UPDATE jobs SET status = 'pending', worker = NULL, lease_deadline = NULL,"
+                    " attempts = ?, error = ?, updated_at = ? WHERE id = ? AND status = 'leased'");
+  if (!st) return Error{st.error()};
+  Bind(*st).Int(attempts).Text(reason).Real(Now()).Text(job);
+  VIDA_STEP(*st, "re-queuing a job");
+  ++writes_;
+  return true;
+}
+
+Expected<bool> Store::Complete(const ResultRow& r) {
+  if (auto b = Begin(); !b) return b;
+  auto ins = Prepare(
+      "INSERT OR IGNORE INTO results (job_id, n_imp, n_contacts, e_in_j, e_dam_j, e_imp_j, e_tot_j, o1,"
+      " max_abs_disp_m, energy_balance_residual, contact_time_s, decay_time_s, cpu_s, worker, received_at)"
+      " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  if (!ins) return Error{ins.error()};
+  Bind(*ins).Text(r.job_id).Int(r.n_imp).Int(r.n_contacts).Real(r.e_in).Real(r.e_dam).Real(r.e_imp)
+      .Real(r.e_tot).Real(r.o1).Real(r.max_abs_disp).Real(r.energy_balance_residual)
+      .Real(r.contact_time).Real(r.decay_time).Real(r.cpu_s).Text(r.worker).Real(Now());
+  VIDA_STEP(*ins, "storing a result");
+  ++writes_;
+  if (sqlite3_changes(db_) == 0) {
+    if (auto d = Exec("UPDATE campaign SET duplicates = duplicates + 1"); !d) return d;
+    return false;
+  }
+  auto up = Prepare("UPDATE jobs SET status = 'done', attempts = ?, worker = ?, lease_deadline = NULL,"
+                    " error = NULL, updated_at = ? WHERE id = ?");
+  if (!up) return Error{up.error()};
+  Bind(*up).Int(r.attempts).Text(r.worker).Real(Now()).Text(r.job_id);
+  VIDA_STEP(*up, "marking a job done");
+  return true;
+}
+
+Expected<bool> Store::Fail(const std::string& job, int attempts, const std::string& reason) {
+  if (auto b = Begin(); !b) return b;
+  auto st = Prepare("UPDATE jobs SET status = 'failed', attempts = ?, error = ?, lease_deadline = NULL,"
+                    " updated_at = ? WHERE id = ? AND status != 'done'");
+  if (!st) return Error{st.error()};
+  Bind(*st).Int(attempts).Text(reason).Real(Now()).Text(job);
+  VIDA_STEP(*st, "marking a job failed");
+  ++writes_;
+  return true;
+}
+
+Expected<bool> Store::UpsertWorker(const std::string& id, const std::string& host, long pid,
+                                   int threads, const std::string& status) {
+  if (auto b = Begin(); !b) return b;
+  auto st = Prepare("INSERT INTO workers (id, host, pid, threads, status, connected_at, last_seen)"
+                    " VALUES (?, ?, ?, ?, ?, ?, ?) ON CONFLICT(id) DO UPDATE SET status = excluded.status,"
+                    " last_seen = excluded.last_seen");
+  if (!st) return Error{st.error()};
+  const double now = Now();
+  Bind(*st).Text(id).Text(host).Int(pid).Int(threads).Text(status).Real(now).Real(now);
+  VIDA_STEP(*st, "recording a worker");
+  ++writes_;
+  return true;
+}
+
+Expected<bool> Store::TouchWorker(const std::string& id, const std::string& status) {
+  if (auto b = Begin(); !b) return b;
+  auto st = Prepare("UPDATE workers SET status = ?, last_seen = ? WHERE id = ?");
+  if (!st) return Error{st.error()};
+  Bind(*st).Text(status).Real(Now()).Text(id);
+  VIDA_STEP(*st, "updating a worker");
+  ++writes_;
+  return true;
+}
+
+Expected<StatusCounts> Store::Counts() {
+  auto rows = Query(
+      "SELECT count(*), coalesce(sum(status = 'pending'), 0), coalesce(sum(status = 'leased'), 0),"
+      " coalesce(sum(status = 'done'), 0), coalesce(sum(status = 'failed'), 0),"
+      " (SELECT coalesce(max(duplicates), 0) FROM campaign) FROM jobs");
+  if (!rows) return Error{rows.error()};
+  const auto& r = (*rows)[0];
+  return StatusCounts{std::stol(r[0]), std::stol(r[1]), std::stol(r[2]), std::stol(r[3]),
+                      std::stol(r[4]), std::stol(r[5])};
+}
+
+Expected<bool> Store::IntegrityOk() {
+  auto rows = Query("PRAGMA integrity_check");
+  if (!rows) return Error{rows.error()};
+  return !rows->empty() && (*rows)[0][0] == "ok";
+}
+
+Expected<std::vector<std::vector<std::string>>> Store::Query(const std::string& sql) {
+  sqlite3_stmt* st = nullptr;
+  if (sqlite3_prepare_v2(db_, sql.c_str(), -1, &st, nullptr) != SQLITE_OK) return Fault("querying");
+  std::vector<std::vector<std::string>> out;
+  while (true) {
+    const int rc = sqlite3_step(st);
+    if (rc == SQLITE_DONE) break;
+    if (rc != SQLITE_ROW) {
+      sqlite3_finalize(st);
+      return Fault("querying");
+    }
+    std::vector<std::string> row;
+    for (int i = 0; i < sqlite3_column_count(st); ++i) row.push_back(Col(st, i));
+    out.push_back(std::move(row));
+  }
+  sqlite3_finalize(st);
+  return out;
+}
+
+}  // namespace vida::store

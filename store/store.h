@@ -1,0 +1,133 @@
+// The campaign database (SQLite, WAL): one file per campaign, written only by the scheduler,
+// read by anyone. docs/schema.md documents every table and column.
+//
+// Writes go into an open transaction that Flush() commits (the scheduler flushes every
+// batch_size writes or every few tens of milliseconds), so persisting a result costs a few
+// prepared-statement steps. Not thread-safe: one owner thread.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/common/expected.h"
+
+struct sqlite3;
+struct sqlite3_stmt;
+
+namespace vida::store {
+
+inline constexpr int kSchemaVersion = 1;
+
+struct CampaignRow {
+  std::string name;
+  std::string config_path;
+  std::string config_text;
+  std::string config_hash;
+  std::string model_hash;
+  std::string model_json;
+  std::string integrator_json;
+  std::string engine_version;
+  double t1_s = 0;
+  double period_s = 0;  // where the intensity is measured
+};
+
+struct RecordRow {
+  std::string hash;
+  std::string name;
+  std::string source;       // file path or generator
+  std::string description;
+  double dt_s = 0;
+  long npts = 0;
+  double duration_s = 0;
+  double pga_g = 0;
+  double sa_period_g = 0;   // Sa(period) of the unscaled record, 5 %
+};
+
+struct JobRow {
+  std::string id;
+  std::string stage = "campaign";
+  std::string kind = "simulation";   // simulation | benchmark
+  long design_point = 0;             // index in the stage's design
+  std::string point_kind;            // factorial, axial, center, grid, benchmark
+  std::string record_hash;           // empty for benchmark jobs
+  double gap_m = 0, cor = 0, sa_g = 0, scale_factor = 1;
+  std::string status = "pending";
+  int attempts = 0;
+  long rowid = 0;                    // filled by reads
+};
+
+struct ResultRow {
+  std::string job_id;
+  long n_imp = 0, n_contacts = 0;
+  double e_in = 0, e_dam = 0, e_imp = 0, e_tot = 0, o1 = 0;
+  double max_abs_disp = 0, energy_balance_residual = 0, contact_time = 0, decay_time = 0;
+  double cpu_s = 0;
+  std::string worker;
+  int attempts = 0;
+};
+
+struct StatusCounts {
+  long total = 0, pending = 0, leased = 0, done = 0, failed = 0, duplicates = 0;
+};
+
+class Store {
+ public:
+  // Opens (creating when absent) a campaign database. ":memory:" for tests.
+  static Expected<std::unique_ptr<Store>> Open(const std::string& path);
+  // Opens an existing database read-only (vida status).
+  static Expected<std::unique_ptr<Store>> OpenReadOnly(const std::string& path);
+  ~Store();
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+
+  const std::string& path() const { return path_; }
+
+  Expected<std::optional<CampaignRow>> Campaign();
+  Expected<bool> CreateCampaign(const CampaignRow& c);
+
+  Expected<bool> PutRecord(const RecordRow& r, const std::vector<double>& samples);
+  Expected<bool> RecordSamples(const std::string& hash, double* dt, std::vector<double>* samples,
+                               std::string* name);
+
+  // Inserts the jobs that are not there yet (by id); returns how many were new.
+  Expected<long> InsertJobs(const std::vector<JobRow>& jobs);
+  // After a scheduler restart: leases held by the previous run are void.
+  Expected<long> ResetLeases();
+  // Up to `limit` pending jobs with rowid > after, by rowid.
+  Expected<std::vector<JobRow>> PendingJobs(long after, int limit);
+
+  // Batched writes (committed by Flush).
+  Expected<bool> Lease(const std::string& job, const std::string& worker, double deadline, int attempts);
+  Expected<bool> Requeue(const std::string& job, int attempts, const std::string& reason);
+  // Stores a result exactly once: returns false (and counts a duplicate) when the job has one.
+  Expected<bool> Complete(const ResultRow& r);
+  Expected<bool> Fail(const std::string& job, int attempts, const std::string& reason);
+  Expected<bool> UpsertWorker(const std::string& id, const std::string& host, long pid, int threads,
+                              const std::string& status);
+  Expected<bool> TouchWorker(const std::string& id, const std::string& status);
+  Expected<bool> Flush();
+  int pending_writes() const { return writes_; }
+
+  Expected<StatusCounts> Counts();
+  Expected<bool> IntegrityOk();
+
+  // Runs SQL and returns rows as strings (for vida status and tests).
+  Expected<std::vector<std::vector<std::string>>> Query(const std::string& sql);
+
+ private:
+  Store() = default;
+  Expected<bool> Exec(const std::string& sql);
+  Expected<sqlite3_stmt*> Prepare(const std::string& sql);
+  Expected<bool> Begin();
+  Error Fault(const std::string& what) const;
+
+  sqlite3* db_ = nullptr;
+  std::string path_;
+  bool in_tx_ = false;
+  int writes_ = 0;
+  std::vector<std::pair<std::string, sqlite3_stmt*>> cache_;  // prepared statements
+};
+
+}  // namespace vida::store

@@ -1,0 +1,446 @@
+#include "worker/worker.h"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <condition_variable>
+#include <cstdlib>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <random>
+#include <thread>
+#include <unordered_set>
+#include <vector>
+
+#include "engine/dynamics/simulation.h"
+#include "engine/model/structure.h"
+#include "engine/motion/record.h"
+#include "proto/hash.h"
+#include "proto/messages.h"
+
+#include <zmq_addon.hpp>
+#include "proto/model_json.h"
+
+namespace vida::worker {
+
+namespace {
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+std::string HostName() {
+  char buf[256] = {0};
+  if (gethostname(buf, sizeof buf - 1) != 0) return "unknown";
+  return buf;
+}
+
+// What the compute threads need from the WELCOME: immutable, shared.
+struct Engine {
+  model::Structure structure;
+  std::unique_ptr<dynamics::Integrator> integrator;
+  dynamics::SimulationOptions options;
+};
+
+struct Task {
+  long session = 0;
+  proto::Job job;
+  std::shared_ptr<const Engine> engine;
+  std::shared_ptr<const motion::Record> record;
+};
+
+}  // namespace
+
+struct Worker::Impl {
+  Worker& w;
+  zmq::context_t& ctx;
+  const WorkerOptions& o;
+  std::string name, host;
+  std::string results_endpoint;
+
+  std::mutex mu;
+  std::condition_variable cv;
+  std::deque<Task> queue;       // guarded by mu
+  bool stopping = false;        // guarded by mu
+  std::atomic<int> running{0};
+  std::vector<std::thread> threads;
+
+  // I/O thread state.
+  std::unique_ptr<zmq::socket_t> dealer;
+  zmq::socket_t pull;
+  long session = 0;
+  enum class State { kIdle, kHello, kActive } state = State::kIdle;
+  double last_recv = 0, last_hb = 0, next_connect = 0, backoff = 0.25;
+  double heartbeat_s = 1.0;
+  int liveness = 3;
+  int prefetch = 2;
+  std::shared_ptr<const Engine> engine;
+  std::string engine_key;
+  std::map<std::string, std::shared_ptr<const motion::Record>> records;
+  std::map<std::string, std::vector<proto::Job>> parked;   // waiting for a record
+  std::unordered_set<std::string> held;                    // job ids queued or running
+  std::vector<nlohmann::json> results;                     // to send
+  long freed = 0;                                          // credit to give back
+  bool draining = false;
+
+  Impl(Worker& wk, zmq::context_t& c, const WorkerOptions& opt)
+      : w(wk), ctx(c), o(opt), pull(c, zmq::socket_type::pull) {
+    host = HostName();
+    name = o.name.empty() ? host + ":" + std::to_string(getpid()) : o.name;
+    results_endpoint = "inproc://vida-worker-results-" + std::to_string(reinterpret_cast<uintptr_t>(this));
+    pull.bind(results_endpoint);
+    for (int i = 0; i < o.threads; ++i) threads.emplace_back([this] { Compute(); });
+  }
+
+  ~Impl() {
+    {
+      std::lock_guard<std::mutex> l(mu);
+      stopping = true;
+      queue.clear();
+    }
+    cv.notify_all();
+    for (auto& t : threads) t.join();
+  }
+
+  void Log(const std::string& s) const {
+    if (o.log) o.log(s);
+  }
+
+  // ---- compute threads ----
+  void Compute() {
+    zmq::socket_t push(ctx, zmq::socket_type::push);
+    push.set(zmq::sockopt::linger, 0);
+    push.connect(results_endpoint);
+    while (true) {
+      Task t;
+      {
+        std::unique_lock<std::mutex> l(mu);
+        cv.wait(l, [&] { return stopping || !queue.empty(); });
+        if (stopping) return;
+        t = std::move(queue.front());
+        queue.pop_front();
+        running.fetch_add(1);
+      }
+      nlohmann::json out = Run(t);
+      out["session"] = t.session;
+      const std::string s = out.dump();
+      push.send(zmq::buffer(s), zmq::send_flags::none);
+      running.fetch_sub(1);
+    }
+  }
+
+  static nlohmann::json Failure(const std::string& job, bool retryable, const std::string& msg) {
+    return {{"failure", {{"job", job}, {"retryable", retryable}, {"message", msg}}}};
+  }
+
+  nlohmann::json Run(const Task& t) {
+    const proto::Job& j = t.job;
+    try {
+      if (j.kind == "benchmark") {
+        if (j.poison) {
+          std::fprintf(stderr, "vida worker: job %s is poison: the worker dies\n", j.id.c_str());
+          std::_Exit(99);
+        }
+        if (j.work_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(j.work_s));
+        if (j.fail) return Failure(j.id, false, "benchmark job fails by design");
+        proto::Result r;
+        r.job = j.id;
+        return {{"result", proto::ToJson(r)}};
+      }
+      const auto start = std::chrono::steady_clock::now();
+      dynamics::SimulationOptions opt = t.engine->options;
+      opt.gap = j.gap;
+      opt.cor = j.cor;
+      const dynamics::SimulationResult s =
+          t.engine->integrator->Run(motion::Scaled(*t.record, j.scale), opt, {});
+      if (!s.ok) return Failure(j.id, false, "simulation failed: " + s.message);
+      proto::Result r;
+      r.job = j.id;
+      r.n_imp = s.n_imp;
+      r.n_contacts = s.n_contacts;
+      r.e_in = s.e_in;
+      r.e_dam = s.e_dam;
+      r.e_imp = s.e_imp;
+      r.e_tot = s.e_tot;
+      r.o1 = s.o1;
+      r.max_abs_disp = s.max_abs_disp;
+      r.energy_balance_residual = s.energy_balance_residual;
+      r.contact_time = s.contact_time;
+      r.decay_time = s.decay_time;
+      r.cpu_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      return {{"result", proto::ToJson(r)}};
+    } catch (const std::exception& e) {
+      return Failure(j.id, true, std::string("worker error: ") + e.what());
+    }
+  }
+
+  // ---- I/O thread ----
+  void Send(const proto::Message& m) {
+    if (!dealer) return;
+    const auto frames = proto::Encode(m);
+    for (size_t i = 0; i < frames.size(); ++i)
+      dealer->send(zmq::buffer(frames[i]), i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none);
+  }
+
+  void Connect() {
+    ++session;
+    dealer = std::make_unique<zmq::socket_t>(ctx, zmq::socket_type::dealer);
+    dealer->set(zmq::sockopt::linger, 0);
+    dealer->set(zmq::sockopt::maxmsgsize, static_cast<int64_t>(proto::kMaxMessageBytes));
+    dealer->set(zmq::sockopt::sndhwm, 100000);
+    dealer->set(zmq::sockopt::rcvhwm, 100000);
+    std::random_device rd;
+    const std::string identity = name + "#" + std::to_string(session) + "-" + std::to_string(rd());
+    dealer->set(zmq::sockopt::routing_id, identity);
+    dealer->connect(o.endpoint);
+    state = State::kHello;
+    last_recv = Now();
+    Send({proto::Type::kHello,
+          {{"worker", name}, {"host", host}, {"pid", static_cast<long>(getpid())}, {"threads", o.threads}},
+          {}});
+  }
+
+  // Forget the session: queued jobs are dropped, running ones finish but their results are
+  // discarded (the scheduler re-leases them).
+  void Disconnect(const std::string& why) {
+    Log("disconnected from " + o.endpoint + ": " + why);
+    {
+      std::lock_guard<std::mutex> l(mu);
+      queue.clear();
+    }
+    dealer.reset();
+    parked.clear();
+    held.clear();
+    results.clear();
+    freed = 0;
+    state = State::kIdle;
+    next_connect = Now() + backoff;
+    backoff = std::min(backoff * 2, o.max_backoff_s);
+  }
+
+  long Capacity() const {
+    long c = static_cast<long>(prefetch) * o.threads - static_cast<long>(held.size());
+    return std::max(0L, c);
+  }
+
+  void Enqueue(const proto::Job& j) {
+    Task t;
+    t.session = session;
+    t.job = j;
+    t.engine = engine;
+    if (j.kind == "simulation") t.record = records.at(j.record);
+    {
+      std::lock_guard<std::mutex> l(mu);
+      queue.push_back(std::move(t));
+    }
+    cv.notify_one();
+  }
+
+  bool OnWelcome(const proto::Message& m) {
+    heartbeat_s = m.body["heartbeat_s"].get<double>();
+    liveness = static_cast<int>(m.body["liveness"].get<long>());
+    prefetch = static_cast<int>(std::max(1L, m.body["prefetch_per_thread"].get<long>()));
+    const std::string key = m.body["model"].dump() + m.body["integrator"].dump();
+    if (key != engine_key) {
+      auto spec = proto::ModelFromJson(m.body["model"]);
+      auto opt = proto::IntegratorFromJson(m.body["integrator"]);
+      if (!spec || !opt) {
+        Log("WELCOME carries a model this worker cannot read: " + (spec ? opt.error() : spec.error()));
+        return false;
+      }
+      auto s = model::Structure::Build(*spec);
+      if (!s) {
+        Log("WELCOME carries an invalid model: " + s.error());
+        return false;
+      }
+      auto e = std::make_shared<Engine>(Engine{std::move(s).value(), nullptr, *opt});
+      e->integrator = dynamics::MakeIntegrator(e->structure, opt->integrator);
+      engine = std::move(e);
+      engine_key = key;
+    }
+    state = State::kActive;
+    backoff = 0.25;
+    Log("connected to " + o.endpoint + " (campaign " + m.body["campaign"].get<std::string>() + ")");
+    if (!draining) Send({proto::Type::kCredit, {{"credit", Capacity()}}, {}});
+    return true;
+  }
+
+  void OnJobs(const proto::Message& m) {
+    for (const auto& jj : m.body["jobs"]) {
+      auto j = proto::JobFromJson(jj);
+      if (!j) {
+        Log("ignored a malformed job: " + j.error());
+        continue;
+      }
+      held.insert(j->id);
+      if (j->kind == "simulation" && !records.count(j->record)) {
+        auto& waiting = parked[j->record];
+        if (waiting.empty()) Send({proto::Type::kRecordRequest, {{"hash", j->record}}, {}});
+        waiting.push_back(*j);
+        continue;
+      }
+      Enqueue(*j);
+    }
+  }
+
+  void OnRecord(const proto::Message& m) {
+    const std::string hash = m.body["hash"].get<std::string>();
+    const double dt = m.body["dt"].get<double>();
+    if (proto::RecordHash(dt, m.samples) != hash) {
+      Log("record " + hash.substr(0, 12) + " arrived corrupted; asking again");
+      Send({proto::Type::kRecordRequest, {{"hash", hash}}, {}});
+      return;
+    }
+    auto r = std::make_shared<motion::Record>();
+    r->dt = dt;
+    r->name = m.body["name"].get<std::string>();
+    r->accel = m.samples;
+    records[hash] = std::move(r);
+    auto it = parked.find(hash);
+    if (it == parked.end()) return;
+    for (const proto::Job& j : it->second) Enqueue(j);
+    parked.erase(it);
+  }
+
+  void OnComputed(const std::string& text) {
+    const nlohmann::json out = nlohmann::json::parse(text);
+    if (out["session"].get<long>() != session || state != State::kActive) return;  // stale
+    if (out.contains("result")) {
+      held.erase(out["result"]["job"].get<std::string>());
+      results.push_back(out["result"]);
+      ++freed;
+      w.completed_.fetch_add(1);
+    } else {
+      const auto& f = out["failure"];
+      held.erase(f["job"].get<std::string>());
+      Send({proto::Type::kFailure,
+            {{"job", f["job"]}, {"retryable", f["retryable"]}, {"message", f["message"]},
+             {"credit", draining ? 0 : 1}},
+            {}});
+    }
+  }
+
+  void FlushResults() {
+    if (results.empty() || state != State::kActive) return;
+    proto::Message m{proto::Type::kResult, {{"results", results}, {"credit", draining ? 0 : freed}}, {}};
+    Send(m);
+    results.clear();
+    freed = 0;
+  }
+
+  void StartDrain() {
+    draining = true;
+    std::vector<std::string> returned;
+    {
+      std::lock_guard<std::mutex> l(mu);
+      for (const Task& t : queue) returned.push_back(t.job.id);
+      queue.clear();
+    }
+    for (auto& [hash, jobs] : parked)
+      for (const auto& j : jobs) returned.push_back(j.id);
+    parked.clear();
+    for (const auto& id : returned) held.erase(id);
+    Send({proto::Type::kDrain, {{"returned", returned}}, {}});
+    Log("draining: " + std::to_string(returned.size()) + " job(s) handed back, " +
+        std::to_string(held.size()) + " to finish");
+  }
+
+  int Loop() {
+    next_connect = Now();
+    while (true) {
+      const double now = Now();
+      if (w.drain_.load() && !draining) {
+        if (state != State::kActive) return 0;  // nothing held: just go
+        StartDrain();
+      }
+      if (draining && held.empty() && running.load() == 0) {
+        FlushResults();
+        Send({proto::Type::kBye, {{"reason", "drained"}}, {}});
+        Log("drained; leaving");
+        return 0;
+      }
+      if (state == State::kIdle) {
+        if (draining) return 0;
+        if (now >= next_connect) Connect();
+      }
+      zmq::pollitem_t items[2] = {{pull.handle(), 0, ZMQ_POLLIN, 0},
+                                  {dealer ? dealer->handle() : nullptr, 0, ZMQ_POLLIN, 0}};
+      const int n = dealer ? 2 : 1;
+      try {
+        zmq::poll(items, n, std::chrono::milliseconds(20));
+      } catch (const zmq::error_t& e) {
+        if (e.num() != EINTR) throw;
+        continue;  // a signal (SIGTERM: drain), checked at the top of the loop
+      }
+      // Results first, so that a batch goes out with its credit.
+      for (int k = 0; k < 100000; ++k) {
+        zmq::message_t msg;
+        if (!pull.recv(msg, zmq::recv_flags::dontwait)) break;
+        OnComputed(msg.to_string());
+        if (results.size() >= 512) FlushResults();
+      }
+      FlushResults();
+      if (dealer) {
+        for (int k = 0; k < 1000; ++k) {
+          std::vector<zmq::message_t> parts;
+          if (!zmq::recv_multipart(*dealer, std::back_inserter(parts), zmq::recv_flags::dontwait)) break;
+          std::vector<std::string> frames;
+          for (auto& p : parts) frames.push_back(p.to_string());
+          auto m = proto::Decode(frames);
+          last_recv = Now();
+          if (!m) {
+            Log("ignored a bad message from the scheduler: " + m.error());
+            continue;
+          }
+          switch (m->type) {
+            case proto::Type::kWelcome:
+              if (!OnWelcome(*m)) return 1;
+              break;
+            case proto::Type::kRefuse:
+              Log("the scheduler refused this worker: " + m->body["reason"].get<std::string>());
+              return 1;
+            case proto::Type::kJob: OnJobs(*m); break;
+            case proto::Type::kRecord: OnRecord(*m); break;
+            case proto::Type::kHeartbeat: break;
+            case proto::Type::kBye: {
+              const std::string reason = m->body["reason"].get<std::string>();
+              if (reason == "campaign complete") {
+                Log("campaign complete");
+                return 0;
+              }
+              Disconnect("scheduler said: " + reason);
+              next_connect = Now();
+              break;
+            }
+            default:
+              Log(std::string("ignored an unexpected ") + proto::Name(m->type));
+          }
+          if (!dealer) break;
+        }
+      }
+      const double t = Now();
+      if (dealer && t - last_hb >= heartbeat_s) {
+        last_hb = t;
+        Send({proto::Type::kHeartbeat, {{"running", std::vector<std::string>(held.begin(), held.end())}}, {}});
+      }
+      if (dealer && t - last_recv > heartbeat_s * liveness) {
+        char why[64];
+        std::snprintf(why, sizeof why, "no word from the scheduler for %.1f s", t - last_recv);
+        Disconnect(why);
+      }
+    }
+  }
+};
+
+Worker::Worker(zmq::context_t& ctx, WorkerOptions options) : ctx_(ctx), o_(std::move(options)) {}
+Worker::~Worker() = default;
+
+int Worker::Run() {
+  Impl impl(*this, ctx_, o_);
+  return impl.Loop();
+}
+
+}  // namespace vida::worker

@@ -1,0 +1,46 @@
+// A worker: one I/O thread that owns the DEALER socket (heartbeats, credit, records, results)
+// and N compute threads that run the engine. Compute threads never touch the socket, so a
+// long simulation cannot starve the heartbeats. The worker reconnects with back-off when the
+// scheduler goes silent, drops the results of a session the scheduler has forgotten, and on a
+// drain request (SIGTERM) hands back the jobs it has not started, finishes the others and
+// leaves with BYE.
+//
+// Not thread-safe: Run() on one thread; RequestDrain() from anywhere (a signal handler too).
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <string>
+
+#include <zmq.hpp>
+
+namespace vida::worker {
+
+struct WorkerOptions {
+  std::string endpoint = "tcp://127.0.0.1:5555";
+  int threads = 1;
+  std::string name;                 // default host:pid
+  double max_backoff_s = 8.0;       // reconnect back-off cap
+  std::function<void(const std::string&)> log;
+};
+
+class Worker {
+ public:
+  Worker(zmq::context_t& ctx, WorkerOptions options);
+  ~Worker();
+  // Returns the process exit code: 0 when the campaign completed or the worker drained,
+  // 1 when the scheduler refused it.
+  int Run();
+  void RequestDrain() { drain_.store(true); }
+  // Jobs this worker has completed (results sent).
+  long completed() const { return completed_.load(); }
+
+ private:
+  struct Impl;
+  zmq::context_t& ctx_;
+  WorkerOptions o_;
+  std::atomic<bool> drain_{false};
+  std::atomic<long> completed_{0};
+};
+
+}  // namespace vida::worker
