@@ -3,9 +3,12 @@ add_executable(vida_tests
   record_io_test.cc
   model_config_test.cc
   spectrum_real_record_test.cc
+  proto_test.cc
+  store_test.cc
+  campaign_config_test.cc
 )
 target_include_directories(vida_tests PRIVATE ${CMAKE_SOURCE_DIR})
-target_link_libraries(vida_tests PRIVATE vida_config vida_engine_testing nlohmann_json::nlohmann_json
+target_link_libraries(vida_tests PRIVATE vida_config vida_scheduler vida_engine_testing nlohmann_json::nlohmann_json
   GTest::gtest_main)
 target_compile_definitions(vida_tests PRIVATE
   VIDA_SHARED_DIR="${VIDA_SHARED_DIR}"

@@ -1,0 +1,2 @@
+vida/1 BYE
+{"reason": "campaign complete"}

@@ -1,0 +1,2 @@
+vida/1 CREDIT
+{"credit": 32}

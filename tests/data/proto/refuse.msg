@@ -1,0 +1,2 @@
+vida/1 REFUSE
+{"reason": "protocol version 2 is not supported (this is version 1)"}

@@ -1,0 +1,138 @@
+#include "proto/messages.h"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "proto/hash.h"
+#include "proto/model_json.h"
+#include "engine/testing/test_models.h"
+
+namespace vida::proto {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(Proto, EveryTypeRoundTrips) {
+  Job j;
+  j.id = "abc";
+  j.record = "deadbeef";
+  j.gap = 0.064;
+  j.cor = 0.49;
+  j.sa = 1.3;
+  j.scale = 2.5;
+  Result r;
+  r.job = "abc";
+  r.n_imp = 12;
+  r.e_in = 1.5;
+  r.o1 = 0.25;
+  const std::vector<Message> msgs = {
+      {Type::kHello, {{"worker", "w"}, {"host", "h"}, {"pid", 12}, {"threads", 4}}, {}},
+      {Type::kCredit, {{"credit", 8}}, {}},
+      {Type::kJob, {{"jobs", {ToJson(j)}}}, {}},
+      {Type::kRecord, {{"hash", "x"}, {"dt", 0.005}, {"name", "r"}}, {1.0, -2.5, 3.25}},
+      {Type::kResult, {{"results", {ToJson(r)}}, {"credit", 1}}, {}},
+      {Type::kFailure, {{"job", "abc"}, {"retryable", true}, {"message", "m"}, {"credit", 1}}, {}},
+      {Type::kHeartbeat, {{"running", {"abc"}}}, {}},
+      {Type::kDrain, {{"returned", {"abc"}}}, {}},
+      {Type::kBye, {{"reason", "campaign complete"}}, {}},
+  };
+  for (const Message& m : msgs) {
+    auto d = Decode(Encode(m));
+    ASSERT_TRUE(d) << Name(m.type) << ": " << d.error();
+    EXPECT_EQ(d->type, m.type);
+    EXPECT_EQ(d->body, m.body);
+    EXPECT_EQ(d->samples, m.samples);
+  }
+  auto jj = JobFromJson(ToJson(j));
+  ASSERT_TRUE(jj);
+  EXPECT_EQ(jj->record, "deadbeef");
+  EXPECT_EQ(jj->scale, 2.5);
+  auto rr = ResultFromJson(ToJson(r));
+  ASSERT_TRUE(rr);
+  EXPECT_EQ(rr->n_imp, 12);
+}
+
+TEST(Proto, RefusesMalformedMessages) {
+  const std::vector<std::pair<std::vector<std::string>, std::string>> bad = {
+      {{"vida/1 HELLO"}, "frames"},
+      {{"http/1 GET", "{}"}, "not a vida message"},
+      {{"vida/2 HELLO", "{}"}, "protocol version 2 is not supported"},
+      {{"vida/1 NONSENSE", "{}"}, "unknown message type"},
+      {{"vida/1 CREDIT", "{\"credit\": "}, "not a JSON object"},
+      {{"vida/1 CREDIT", "[1, 2]"}, "not a JSON object"},
+      {{"vida/1 CREDIT", "{}"}, "missing field 'credit'"},
+      {{"vida/1 CREDIT", "{\"credit\": -3}"}, "wrong type"},
+      {{"vida/1 RECORD", "{\"hash\": \"x\", \"dt\": 0.1, \"name\": \"n\"}", "abc"}, "not float64"},
+      {{"vida/1 RECORD", "{\"hash\": \"x\", \"dt\": 0.1, \"name\": \"n\"}"}, "needs 3 frames"},
+  };
+  for (const auto& [frames, expect] : bad) {
+    auto d = Decode(frames);
+    ASSERT_FALSE(d) << frames[0];
+    EXPECT_NE(d.error().find(expect), std::string::npos) << d.error();
+  }
+  nlohmann::json r = ToJson(Result{"j"});
+  r["o1"] = std::nan("");
+  EXPECT_FALSE(ResultFromJson(r));  // not finite: a failed attempt, never stored
+  r = ToJson(Result{"j"});
+  r.erase("e_in");
+  EXPECT_FALSE(ResultFromJson(r));
+}
+
+// tests/data/proto/*.msg: recorded messages, one frame per line (the RECORD samples frame as
+// hex). Each must decode, and encode back to the same frames.
+TEST(Proto, RecordedMessagesDecodeAndReencode) {
+  const fs::path dir = fs::path(VIDA_SOURCE_DIR) / "tests/data/proto";
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().extension() != ".msg") continue;
+    std::ifstream in(e.path());
+    std::vector<std::string> frames;
+    std::string line;
+    while (std::getline(in, line)) frames.push_back(line);
+    if (frames.size() == 3) {  // hex samples
+      std::string raw;
+      for (size_t i = 0; i + 1 < frames[2].size(); i += 2) raw.push_back(static_cast<char>(std::stoi(frames[2].substr(i, 2), nullptr, 16)));
+      frames[2] = raw;
+    }
+    auto m = Decode(frames);
+    ASSERT_TRUE(m) << e.path() << ": " << m.error();
+    const auto again = Encode(*m);
+    ASSERT_EQ(again.size(), frames.size()) << e.path();
+    EXPECT_EQ(again[0], frames[0]) << e.path();
+    EXPECT_EQ(nlohmann::json::parse(again[1]), nlohmann::json::parse(frames[1])) << e.path();
+    if (frames.size() == 3) {
+      EXPECT_EQ(again[2], frames[2]);
+    }
+    ++n;
+  }
+  EXPECT_GE(n, 10);
+}
+
+TEST(ModelJson, RoundTripsExactly) {
+  const model::ModelSpec m = testing::PaperModel();
+  auto back = ModelFromJson(nlohmann::json::parse(ModelToJson(m).dump()));
+  ASSERT_TRUE(back) << back.error();
+  EXPECT_EQ(ModelToJson(*back), ModelToJson(m));
+  EXPECT_EQ(back->supports[1].mass, 11440);
+  dynamics::SimulationOptions o;
+  o.integrator = dynamics::IntegratorKind::kNewmark;
+  o.newmark_dt = 2e-5;
+  auto oi = IntegratorFromJson(IntegratorToJson(o));
+  ASSERT_TRUE(oi);
+  EXPECT_EQ(oi->integrator, dynamics::IntegratorKind::kNewmark);
+  EXPECT_EQ(oi->newmark_dt, 2e-5);
+  EXPECT_FALSE(ModelFromJson({{"pipe", 1}}));
+}
+
+TEST(Hash, Sha256KnownAnswerAndRecordHash) {
+  EXPECT_EQ(Sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(RecordHash(0.01, {1, 2}), RecordHash(0.01, {1, 2}));
+  EXPECT_NE(RecordHash(0.01, {1, 2}), RecordHash(0.02, {1, 2}));
+  EXPECT_NE(RecordHash(0.01, {1, 2}), RecordHash(0.01, {1, 2.0000001}));
+}
+
+}  // namespace
+}  // namespace vida::proto
