@@ -121,7 +121,8 @@ scheduler::SchedulerOptions Options(const scheduler::PreparedCampaign& c, const 
   o.campaign_name = c.row.name;
   o.model_json = c.model_json;
   o.integrator_json = c.integrator_json;
-  o.prefetch_per_thread = c.benchmark ? 256 : 2;
+  // Trivial jobs need a deep pipeline; real ones are spread thinly for balance.
+  o.prefetch_per_thread = c.benchmark && c.spec.design.benchmark_work_s == 0 ? 256 : 2;
   const config::DesignSpec d = c.spec.design;
   const std::set<long> poison(d.benchmark_poison.begin(), d.benchmark_poison.end());
   const std::set<long> fail(d.benchmark_fail.begin(), d.benchmark_fail.end());

@@ -1,11 +1,28 @@
 #include "proto/messages.h"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 namespace vida::proto {
 
 namespace {
+
+// Text of a peer's bytes fit for a log line: printable ASCII kept, the rest as \xNN.
+std::string Printable(const std::string& s, size_t max = 32) {
+  std::string out;
+  for (size_t i = 0; i < s.size() && i < max; ++i) {
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    if (c >= 32 && c < 127) {
+      out.push_back(static_cast<char>(c));
+    } else {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\x%02x", c);
+      out += b;
+    }
+  }
+  return out;
+}
 
 constexpr Type kAll[] = {Type::kHello, Type::kWelcome, Type::kRefuse, Type::kCredit, Type::kJob,
                          Type::kRecordRequest, Type::kRecord, Type::kResult, Type::kFailure,
@@ -81,12 +98,12 @@ Expected<Message> Decode(const std::vector<std::string>& frames) {
   if (total > kMaxMessageBytes) return Error{"message of " + std::to_string(total) + " bytes is too large"};
   const std::string& h = frames[0];
   const std::string prefix = std::string(kProtocol) + "/";
-  if (h.rfind(prefix, 0) != 0) return Error{"not a vida message (header '" + h.substr(0, 32) + "')"};
+  if (h.rfind(prefix, 0) != 0) return Error{"not a vida message (header '" + Printable(h) + "')"};
   const auto space = h.find(' ');
   if (space == std::string::npos) return Error{"header without a message type"};
   const std::string version = h.substr(prefix.size(), space - prefix.size());
   if (version != std::to_string(kVersion))
-    return Error{"protocol version " + version.substr(0, 16) + " is not supported (this is version " +
+    return Error{"protocol version " + Printable(version, 16) + " is not supported (this is version " +
                  std::to_string(kVersion) + ")"};
   const std::string type = h.substr(space + 1);
   Message m;
@@ -96,7 +113,7 @@ Expected<Message> Decode(const std::vector<std::string>& frames) {
       m.type = t;
       known = true;
     }
-  if (!known) return Error{"unknown message type '" + type.substr(0, 32) + "'"};
+  if (!known) return Error{"unknown message type '" + Printable(type) + "'"};
   const size_t want_frames = m.type == Type::kRecord ? 3 : 2;
   if (frames.size() != want_frames)
     return Error{std::string(Name(m.type)) + " needs " + std::to_string(want_frames) + " frames, got " +

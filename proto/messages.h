@@ -13,7 +13,7 @@
 //   RECORD         s->w {hash, dt, name} + samples
 //   RESULT         w->s {results: [Result...], credit}
 //   FAILURE        w->s {job, retryable, message, credit}
-//   HEARTBEAT      both {running: [job ids]} (worker) / {} (scheduler)
+//   HEARTBEAT      both {held: [job ids], running: [job ids]} (worker) / {} (scheduler)
 //   DRAIN          w->s {returned: [job ids]}         the worker is leaving after its jobs
 //   BYE            both {reason}
 //

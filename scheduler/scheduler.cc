@@ -105,6 +105,13 @@ Expected<bool> Scheduler::Dispatch(Peer& p) {
     if (auto r = store_.Lease(job.id, p.name, wall + o_.execution.lease_s, attempts); !r) return r;
     batch.push_back(o_.make_job(job));
     p.jobs.insert(job.id);
+    p.order.push_back(job.id);
+    if (p.order.size() > 2 * p.jobs.size() + 64) {  // prune ids no longer held
+      std::deque<std::string> kept;
+      for (auto& id : p.order)
+        if (p.jobs.count(id)) kept.push_back(std::move(id));
+      p.order.swap(kept);
+    }
     const std::string id = job.id;  // (the right side of = is evaluated first)
     leases_[id] = Lease{p.identity, Now() + o_.execution.lease_s, attempts, std::move(job)};
     --p.credit;
@@ -133,7 +140,10 @@ Expected<bool> Scheduler::Requeue(const std::string& job, const std::string& rea
   if (auto r = store_.Requeue(job, attempts, reason); !r) return r;
   attempts_[job] = attempts;
   l.job.attempts = attempts;
-  queue_.push_front(std::move(l.job));
+  // A job charged an attempt goes to the back, so that a poison job does not keep landing in
+  // front of the same innocent neighbours; one handed back uncharged goes first.
+  if (count_attempt) queue_.push_back(std::move(l.job));
+  else queue_.push_front(std::move(l.job));
   return true;
 }
 
@@ -141,14 +151,27 @@ Expected<bool> Scheduler::LosePeer(const std::string& identity, const std::strin
   auto it = peers_.find(identity);
   if (it == peers_.end()) return true;
   const bool left = why == "left";
-  const std::vector<std::string> jobs(it->second.jobs.begin(), it->second.jobs.end());
+  // Only jobs that may have been running are charged an attempt (a job that kills its
+  // worker is among them; the ones queued behind it are not): those its last heartbeat said
+  // were running or, when it said none, the first `threads` it held (it runs them in the
+  // order it got them).
+  std::vector<std::string> held;
+  for (const std::string& id : it->second.order)
+    if (it->second.jobs.count(id)) held.push_back(id);
   const std::string name = it->second.name;
-  for (const std::string& j : jobs)
-    if (auto r = Requeue(j, "worker " + name + " " + why, /*count_attempt=*/!left); !r) return r;
+  std::unordered_set<std::string> charged;
+  for (const std::string& id : it->second.running)
+    if (it->second.jobs.count(id)) charged.insert(id);
+  for (size_t i = 0; charged.empty() && i < held.size() && i < static_cast<size_t>(it->second.threads); ++i)
+    charged.insert(held[i]);
+  for (const std::string& id : held) {
+    const std::string reason = left ? "worker " + name + " left" : "worker " + name + " lost (" + why + ")";
+    if (auto r = Requeue(id, reason, !left && charged.count(id)); !r) return r;
+  }
   if (auto r = store_.TouchWorker(name, left ? "left" : "lost"); !r) return r;
   peers_.erase(it);
   Log("worker " + name + (left ? " left" : " lost (" + why + ")") +
-      (jobs.empty() ? "" : ": " + std::to_string(jobs.size()) + " job(s) re-queued"));
+      (held.empty() ? "" : ": " + std::to_string(held.size()) + " job(s) re-queued"));
   return true;
 }
 
@@ -267,12 +290,19 @@ Expected<bool> Scheduler::Handle(const std::string& identity, const proto::Messa
       return Dispatch(p);
     }
     case proto::Type::kHeartbeat: {
-      if (m.body.contains("running") && m.body["running"].is_array()) {
-        for (const auto& id : m.body["running"]) {
+      // "held": every job the worker has (renews their leases); "running": those started.
+      Peer& p = pit->second;
+      if (m.body.contains("held") && m.body["held"].is_array()) {
+        for (const auto& id : m.body["held"]) {
           if (!id.is_string()) continue;
           auto l = leases_.find(id.get<std::string>());
           if (l != leases_.end() && l->second.worker == identity) l->second.deadline = now + o_.execution.lease_s;
         }
+      }
+      if (m.body.contains("running") && m.body["running"].is_array()) {
+        p.running.clear();
+        for (const auto& id : m.body["running"])
+          if (id.is_string() && p.jobs.count(id.get<std::string>())) p.running.insert(id.get<std::string>());
       }
       return true;
     }

@@ -77,7 +77,9 @@ class Scheduler {
     long credit = 0;
     double last_seen = 0;
     bool draining = false;
-    std::unordered_set<std::string> jobs;
+    std::unordered_set<std::string> jobs;  // leased to this worker
+    std::deque<std::string> order;         // the same, in the order they were sent (lazily pruned)
+    std::unordered_set<std::string> running;  // running at the last heartbeat
   };
 
   double Now() const;

@@ -10,8 +10,9 @@ packages=(
   libsqlite3-dev sqlite3   # store
   libzmq3-dev cppzmq-dev   # transport
   liblbfgspp-dev           # surrogate: likelihood optimisation
+  libssl-dev               # proto: SHA-256 content hashes
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3
+  python3 python3-zmq    # tests: multi-process campaigns, raw protocol peers
 )
 missing=()
 for p in "${packages[@]}"; do

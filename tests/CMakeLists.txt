@@ -17,3 +17,8 @@ gtest_discover_tests(vida_tests DISCOVERY_TIMEOUT 60)
 
 add_test(NAME cli_end_to_end
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+
+# Multi-process campaigns on loopback (Debian's python3 with python3-zmq).
+add_test(NAME campaign_end_to_end
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/campaign_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(campaign_end_to_end PROPERTIES TIMEOUT 600)

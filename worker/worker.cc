@@ -65,6 +65,7 @@ struct Worker::Impl {
   std::condition_variable cv;
   std::deque<Task> queue;       // guarded by mu
   bool stopping = false;        // guarded by mu
+  std::unordered_set<std::string> started;  // guarded by mu: jobs a compute thread has begun
   std::atomic<int> running{0};
   std::vector<std::thread> threads;
 
@@ -122,6 +123,7 @@ struct Worker::Impl {
         if (stopping) return;
         t = std::move(queue.front());
         queue.pop_front();
+        started.insert(t.job.id);
         running.fetch_add(1);
       }
       nlohmann::json out = Run(t);
@@ -140,11 +142,11 @@ struct Worker::Impl {
     const proto::Job& j = t.job;
     try {
       if (j.kind == "benchmark") {
+        if (j.work_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(j.work_s));
         if (j.poison) {
           std::fprintf(stderr, "vida worker: job %s is poison: the worker dies\n", j.id.c_str());
           std::_Exit(99);
         }
-        if (j.work_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(j.work_s));
         if (j.fail) return Failure(j.id, false, "benchmark job fails by design");
         proto::Result r;
         r.job = j.id;
@@ -210,6 +212,7 @@ struct Worker::Impl {
     {
       std::lock_guard<std::mutex> l(mu);
       queue.clear();
+      started.clear();
     }
     dealer.reset();
     parked.clear();
@@ -307,6 +310,11 @@ struct Worker::Impl {
 
   void OnComputed(const std::string& text) {
     const nlohmann::json out = nlohmann::json::parse(text);
+    {
+      const auto& j = out.contains("result") ? out["result"]["job"] : out["failure"]["job"];
+      std::lock_guard<std::mutex> l(mu);
+      started.erase(j.get<std::string>());
+    }
     if (out["session"].get<long>() != session || state != State::kActive) return;  // stale
     if (out.contains("result")) {
       held.erase(out["result"]["job"].get<std::string>());
@@ -424,7 +432,15 @@ struct Worker::Impl {
       const double t = Now();
       if (dealer && t - last_hb >= heartbeat_s) {
         last_hb = t;
-        Send({proto::Type::kHeartbeat, {{"running", std::vector<std::string>(held.begin(), held.end())}}, {}});
+        std::vector<std::string> now_running;
+        {
+          std::lock_guard<std::mutex> l(mu);
+          for (const auto& id : started)
+            if (held.count(id)) now_running.push_back(id);
+        }
+        Send({proto::Type::kHeartbeat,
+              {{"held", std::vector<std::string>(held.begin(), held.end())}, {"running", now_running}},
+              {}});
       }
       if (dealer && t - last_recv > heartbeat_s * liveness) {
         char why[64];

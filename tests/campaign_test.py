@@ -1,0 +1,298 @@
+#!/usr/bin/python3
+"""End-to-end campaign tests: embedded vs distributed, killed workers, a killed scheduler,
+poison jobs, bad configs, and protocol garbage. Loopback only.
+
+Usage: campaign_test.py VIDA_BINARY SOURCE_DIR
+"""
+import hashlib
+import os
+import signal
+import socket
+import sqlite3
+import subprocess
+import sys
+import tempfile
+import time
+import traceback
+
+VIDA, SRC = sys.argv[1], sys.argv[2]
+TMP = tempfile.mkdtemp(prefix="vida-campaign-test-")
+MODEL = open(os.path.join(SRC, "configs", "demo.yaml")).read().split("model:")[1].split("records:")[0]
+
+
+def free_port():
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def write(name, text):
+    path = os.path.join(TMP, name)
+    with open(path, "w") as f:
+        f.write(text)
+    return path
+
+
+def sim_config(name):
+    return write(name + ".yaml", f"""campaign: {{name: {name}}}
+model:{MODEL}records:
+  synthetic: {{count: 2, seed: 5, duration: 8, dt: 0.005}}
+design:
+  type: grid
+  factors: {{gap: [0.04, 0.06], cor: [0.3, 0.7], sa: [1.5, 2.5]}}
+execution: {{heartbeat_s: 0.2, liveness: 3, max_attempts: 3}}
+""")
+
+
+def bench_config(name, jobs, work_s, extra=""):
+    return write(name + ".yaml", f"""campaign: {{name: {name}}}
+model:{MODEL}records:
+  synthetic: {{count: 1, duration: 2}}
+design: {{type: benchmark, jobs: {jobs}, work_s: {work_s}{extra}}}
+execution: {{heartbeat_s: 0.2, liveness: 3, max_attempts: 3}}
+""")
+
+
+def db(path):
+    return sqlite3.connect(path, timeout=10)
+
+
+def rows(path, sql):
+    with db(path) as c:
+        return c.execute(sql).fetchall()
+
+
+def scheduler(config, dbfile, port, log):
+    return subprocess.Popen([VIDA, "scheduler", config, "--db", dbfile, "--bind", f"tcp://127.0.0.1:{port}", "--quiet"],
+                            stdout=log, stderr=subprocess.STDOUT)
+
+
+def worker(port, threads, log, name):
+    return subprocess.Popen([VIDA, "worker", "--connect", f"tcp://127.0.0.1:{port}", "--threads", str(threads),
+                             "--name", name], stdout=log, stderr=subprocess.STDOUT)
+
+
+def wait(proc, timeout, what):
+    try:
+        return proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        raise AssertionError(f"{what} did not finish within {timeout} s")
+
+
+def wait_for(predicate, timeout, what):
+    end = time.time() + timeout
+    while time.time() < end:
+        try:
+            if predicate():
+                return
+        except sqlite3.Error:
+            pass
+        time.sleep(0.05)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def one_row_per_job(dbfile):
+    total = rows(dbfile, "SELECT count(*) FROM jobs")[0][0]
+    results = rows(dbfile, "SELECT count(*), count(DISTINCT job_id) FROM results")[0]
+    done = rows(dbfile, "SELECT count(*) FROM jobs WHERE status = 'done'")[0][0]
+    integrity = rows(dbfile, "PRAGMA integrity_check")[0][0]
+    return total, results, done, integrity
+
+
+def test_embedded_equals_distributed():
+    cfg = sim_config("same")
+    a = os.path.join(TMP, "embedded.db")
+    r = subprocess.run([VIDA, "run", cfg, "--db", a, "--workers", "2"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    b = os.path.join(TMP, "distributed.db")
+    port = free_port()
+    with open(os.path.join(TMP, "same.log"), "w") as log:
+        s = scheduler(cfg, b, port, log)
+        ws = [worker(port, 1, log, f"w{i}") for i in range(2)]
+        assert wait(s, 120, "scheduler") == 0
+        for w in ws:
+            assert wait(w, 30, "worker") == 0
+    q = ("SELECT job_id, n_imp, n_contacts, e_in_j, e_dam_j, e_imp_j, o1, max_abs_disp_m,"
+         " energy_balance_residual FROM results ORDER BY job_id")
+    ra, rb = rows(a, q), rows(b, q)
+    assert len(ra) == 16, len(ra)
+    assert ra == rb, "embedded and distributed results differ"
+    assert rows(a, "SELECT id FROM jobs ORDER BY id") == rows(b, "SELECT id FROM jobs ORDER BY id")
+    workers = rows(b, "SELECT count(*) FROM workers WHERE status = 'finished'")[0][0]
+    assert workers == 2, workers
+    # The question users ask, in one query.
+    means = rows(a, "SELECT gap, cor, avg(o1), avg(n_imp) FROM results_view WHERE abs(sa - 1.5) < 1e-9 GROUP BY gap, cor")
+    assert len(means) == 4 and all(0 <= m[2] <= 1 for m in means), means
+    st = subprocess.run([VIDA, "status", "--db", b], capture_output=True, text=True)
+    assert st.returncode == 0 and "16 done" in st.stdout, st.stdout
+
+
+def test_kill_worker():
+    cfg = bench_config("killw", 40, 0.1)
+    dbf = os.path.join(TMP, "killw.db")
+    port = free_port()
+    with open(os.path.join(TMP, "killw.log"), "w") as log:
+        s = scheduler(cfg, dbf, port, log)
+        victim = worker(port, 1, log, "victim")
+        other = worker(port, 1, log, "other")
+        wait_for(lambda: rows(dbf, "SELECT count(*) FROM results WHERE worker = 'victim'")[0][0] >= 2, 30, "victim to work")
+        victim.send_signal(signal.SIGKILL)
+        victim.wait()
+        assert wait(s, 60, "scheduler") == 0
+        assert wait(other, 30, "worker") == 0
+    total, (n, distinct), done, integrity = one_row_per_job(dbf)
+    assert total == 40 and n == 40 and distinct == 40 and done == 40 and integrity == "ok", (total, n, done, integrity)
+    twice = rows(dbf, "SELECT count(*) FROM jobs WHERE attempts = 2")[0][0]
+    assert twice >= 1, "the victim's job should show 2 attempts"
+    assert rows(dbf, "SELECT max(attempts) FROM jobs")[0][0] == 2
+
+
+def test_kill_scheduler_and_restart():
+    cfg = bench_config("kills", 80, 0.05)
+    dbf = os.path.join(TMP, "kills.db")
+    port = free_port()
+    with open(os.path.join(TMP, "kills.log"), "w") as log:
+        s = scheduler(cfg, dbf, port, log)
+        ws = [worker(port, 2, log, f"k{i}") for i in range(2)]
+        wait_for(lambda: rows(dbf, "SELECT count(*) FROM results")[0][0] >= 15, 30, "some results")
+        s.send_signal(signal.SIGKILL)
+        s.wait()
+        before = dict(rows(dbf, "SELECT job_id, received_at FROM results"))
+        assert 0 < len(before) < 80, len(before)
+        s = scheduler(cfg, dbf, port, log)
+        assert wait(s, 60, "restarted scheduler") == 0
+        for w in ws:
+            assert wait(w, 30, "worker") == 0
+    total, (n, distinct), done, integrity = one_row_per_job(dbf)
+    assert total == 80 and n == 80 and distinct == 80 and done == 80 and integrity == "ok", (total, n, done, integrity)
+    after = dict(rows(dbf, "SELECT job_id, received_at FROM results"))
+    assert all(after[j] == t for j, t in before.items()), "a stored result was rewritten"
+    assert rows(dbf, "SELECT duplicates FROM campaign")[0][0] == 0, "a stored result was recomputed"
+
+
+def test_poison_job():
+    cfg = bench_config("poison", 12, 0.3, ", poison: [3]")
+    dbf = os.path.join(TMP, "poison.db")
+    port = free_port()
+    spawned = 0
+    with open(os.path.join(TMP, "poison.log"), "w") as log:
+        s = scheduler(cfg, dbf, port, log)
+        live = []
+        end = time.time() + 90
+        while s.poll() is None and time.time() < end:
+            live = [w for w in live if w.poll() is None]
+            while len(live) < 2 and spawned < 10:
+                live.append(worker(port, 1, log, f"p{spawned}"))
+                spawned += 1
+            time.sleep(0.1)
+        assert s.poll() == 0, "scheduler did not finish"
+        for w in live:
+            wait(w, 30, "worker")
+    failed = rows(dbf, "SELECT design_point, attempts, error FROM jobs WHERE status = 'failed'")
+    assert len(failed) == 1 and failed[0][0] == 3 and failed[0][1] == 3, failed
+    assert "lost" in failed[0][2], failed[0][2]
+    assert rows(dbf, "SELECT count(*) FROM jobs WHERE status = 'done'")[0][0] == 11
+    assert rows(dbf, "SELECT count(*) FROM failures")[0][0] == 1
+
+
+def sha(path):
+    h = hashlib.sha256()
+    for p in (path, path + "-wal"):
+        if os.path.exists(p):
+            h.update(open(p, "rb").read())
+    return h.hexdigest()
+
+
+def test_bad_configs_leave_db_untouched():
+    dbf = os.path.join(TMP, "keep.db")
+    good = sim_config("keep")
+    r = subprocess.run([VIDA, "run", good, "--db", dbf, "--workers", "1"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    text = open(good).read()
+    cases = [
+        ("cor: [0.3, 0.7]", "cor: [0.3, 1.7]", "design.factors.cor"),
+        ("gap: [0.04, 0.06]", "gap: [0, 0.06]", "design.factors.gap"),
+        ("sa: [1.5, 2.5]", "sa: [-1.5, 2.5]", "design.factors.sa"),
+        ("max_attempts: 3", "max_attempts: many", "execution.max_attempts"),
+        ("bumper: {node: 5,", "bumper: {node: 42,", "model.bumper.node"),
+        ("liveness: 3", "liveness: 3, colour: blue", "execution.colour: unknown key"),
+        ("synthetic: {count: 2", "files: [missing.AT2]\n  synthetic: {count: 2", "missing.AT2: no such file"),
+    ]
+    before = sha(dbf)
+    for old, new, key in cases:
+        assert old in text, old
+        bad = write("bad.yaml", text.replace(old, new))
+        r = subprocess.run([VIDA, "run", bad, "--db", dbf], capture_output=True, text=True, timeout=60)
+        assert r.returncode == 2, (key, r.returncode, r.stderr)
+        assert key in r.stderr and "bad.yaml" in r.stderr, (key, r.stderr)
+        assert sha(dbf) == before, f"the database changed after a bad config ({key})"
+    # A database of another campaign is refused too, untouched.
+    other = write("other.yaml", text.replace("name: keep", "name: other").replace("mass: 11440", "mass: 5000"))
+    r = subprocess.run([VIDA, "run", other, "--db", dbf], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "another model" in r.stderr, r.stderr
+    assert sha(dbf) == before
+
+
+def test_protocol_garbage_is_refused():
+    import zmq
+    cfg = bench_config("garbage", 20, 0)
+    dbf = os.path.join(TMP, "garbage.db")
+    port = free_port()
+    logpath = os.path.join(TMP, "garbage.log")
+    with open(logpath, "w") as log:
+        s = scheduler(cfg, dbf, port, log)
+        ctx = zmq.Context()
+        d = ctx.socket(zmq.DEALER)
+        d.setsockopt(zmq.LINGER, 0)
+        d.connect(f"tcp://127.0.0.1:{port}")
+        time.sleep(0.3)
+        for frames in ([b"junk"], [b"vida/1 HELLO", b"not json"], [b"vida/1 HELLO", b"{}"],
+                       [b"vida/1 HELLO"], [b"vida/1 UNKNOWN", b"{}"], [b"\xff\xfe", b"\x00" * 100],
+                       [b"vida/1 RESULT", b'{"results": [{"job": "x"}], "credit": 1}'],
+                       [b"vida/1 CREDIT", b'{"credit": "lots"}']):
+            d.send_multipart(frames)
+        d.send_multipart([b"vida/9 HELLO", b"{}"])
+        poller = zmq.Poller()
+        poller.register(d, zmq.POLLIN)
+        got = []
+        end = time.time() + 5
+        while time.time() < end and not any(b"REFUSE" in f[0] for f in got):
+            if poller.poll(200):
+                got.append(d.recv_multipart())
+        assert any(f[0] == b"vida/1 REFUSE" and b"version 9" in f[1] for f in got), got
+        assert any(f[0] == b"vida/1 BYE" for f in got), got  # results from an unknown session
+        assert s.poll() is None, "the scheduler died on garbage"
+        w = worker(port, 1, log, "honest")
+        assert wait(s, 60, "scheduler") == 0
+        assert wait(w, 30, "worker") == 0
+        d.close()
+        ctx.term()
+    text = open(logpath, errors="replace").read()
+    assert text.count("refused a message") >= 5, text
+    assert rows(dbf, "SELECT count(*) FROM results")[0][0] == 20
+
+
+TESTS = [test_embedded_equals_distributed, test_kill_worker, test_kill_scheduler_and_restart,
+         test_poison_job, test_bad_configs_leave_db_untouched, test_protocol_garbage_is_refused]
+
+if __name__ == "__main__":
+    only = os.environ.get("VIDA_TEST")
+    passed = failed = 0
+    for t in TESTS:
+        if only and only not in t.__name__:
+            continue
+        start = time.time()
+        try:
+            t()
+            passed += 1
+            print(f"ok   {t.__name__} ({time.time() - start:.1f} s)")
+        except Exception:
+            failed += 1
+            print(f"FAIL {t.__name__} ({time.time() - start:.1f} s)")
+            traceback.print_exc()
+        sys.stdout.flush()
+    print(f"{passed} passed, {failed} failed")
+    sys.exit(1 if failed else 0)
