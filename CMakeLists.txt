@@ -14,6 +14,10 @@ option(VIDA_BUILD_BENCH "Build the benchmarks" ON)
 option(VIDA_ENGINE_ONLY "Build only the pure-numerics engine (no ZeroMQ, SQLite, YAML)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 reports false -Wrestrict positives inside libstdc++'s std::string (GCC bug 105329).
+  add_compile_options(-Wno-restrict)
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 

@@ -71,7 +71,7 @@ Expected<bool> Scheduler::Refill() {
   auto jobs = store_.PendingJobs(window_, static_cast<int>(kRefill));
   if (!jobs) return Error{jobs.error()};
   for (store::JobRow& j : jobs.value()) {
-    window_ = j.rowid;
+    window_ = j.seq;
     queue_.push_back(std::move(j));
   }
   if (jobs->size() < kRefill) store_exhausted_ = true;
@@ -102,7 +102,7 @@ Expected<bool> Scheduler::Dispatch(Peer& p) {
     int attempts = job.attempts;
     if (auto it = attempts_.find(job.id); it != attempts_.end()) attempts = it->second;
     ++attempts;
-    if (auto r = store_.Lease(job.id, p.name, wall + o_.execution.lease_s, attempts); !r) return r;
+    if (auto r = store_.Lease(job.seq, p.name, wall + o_.execution.lease_s, attempts); !r) return r;
     batch.push_back(o_.make_job(job));
     p.jobs.insert(job.id);
     p.order.push_back(job.id);
@@ -131,13 +131,13 @@ Expected<bool> Scheduler::Requeue(const std::string& job, const std::string& rea
   if (count_attempt && attempts >= o_.execution.max_attempts) {
     const std::string why = reason + " (attempt " + std::to_string(attempts) + " of " +
                             std::to_string(o_.execution.max_attempts) + ")";
-    if (auto r = store_.Fail(job, attempts, why); !r) return r;
+    if (auto r = store_.Fail(l.job.seq, attempts, why); !r) return r;
     attempts_.erase(job);
     ++failed_;
     Log("job " + job.substr(0, 12) + " failed: " + why);
     return true;
   }
-  if (auto r = store_.Requeue(job, attempts, reason); !r) return r;
+  if (auto r = store_.Requeue(l.job.seq, attempts, reason); !r) return r;
   attempts_[job] = attempts;
   l.job.attempts = attempts;
   // A job charged an attempt goes to the back, so that a poison job does not keep landing in
@@ -233,15 +233,27 @@ Expected<bool> Scheduler::Handle(const std::string& identity, const proto::Messa
           continue;
         }
         int attempts = 1;
+        long seq = -1;
         if (auto l = leases_.find(r->job); l != leases_.end()) {
           attempts = l->second.attempts;
+          seq = l->second.job.seq;
           if (auto owner = peers_.find(l->second.worker); owner != peers_.end()) owner->second.jobs.erase(r->job);
           leases_.erase(l);
         } else if (auto a = attempts_.find(r->job); a != attempts_.end()) {
           attempts = a->second;
           done_while_queued_.insert(r->job);
         }
+        if (seq < 0) {  // a late result: find the job
+          auto found = store_.JobSeq(r->job);
+          if (!found) return Error{found.error()};
+          seq = *found;
+          if (seq < 0) {
+            Log("worker " + p.name + " sent a result for an unknown job " + r->job.substr(0, 12));
+            continue;
+          }
+        }
         store::ResultRow row;
+        row.job_seq = seq;
         row.job_id = r->job;
         row.n_imp = r->n_imp;
         row.n_contacts = r->n_contacts;
@@ -279,9 +291,10 @@ Expected<bool> Scheduler::Handle(const std::string& identity, const proto::Messa
           if (auto r = Requeue(job, msg, true); !r) return r;
         } else {
           const int attempts = l->second.attempts;
+          const long seq = l->second.job.seq;
           p.jobs.erase(job);
           leases_.erase(l);
-          if (auto r = store_.Fail(job, attempts, msg); !r) return r;
+          if (auto r = store_.Fail(seq, attempts, msg); !r) return r;
           ++failed_;
           Log("job " + job.substr(0, 12) + " failed: " + msg);
         }

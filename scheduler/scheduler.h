@@ -101,7 +101,7 @@ class Scheduler {
   std::atomic<bool> stop_{false};
 
   std::deque<store::JobRow> queue_;                 // ready to hand out
-  long window_ = 0;                                 // highest rowid read from the store
+  long window_ = 0;                                 // highest seq read from the store
   bool store_exhausted_ = false;
   std::unordered_map<std::string, Lease> leases_;   // job id -> lease
   std::map<std::string, Peer> peers_;               // routing identity -> worker

@@ -36,7 +36,8 @@ CREATE TABLE IF NOT EXISTS records (
   samples     BLOB NOT NULL
 );
 CREATE TABLE IF NOT EXISTS jobs (
-  id             TEXT PRIMARY KEY,
+  seq            INTEGER PRIMARY KEY,
+  id             TEXT NOT NULL UNIQUE,
   stage          TEXT NOT NULL,
   kind           TEXT NOT NULL,
   design_point   INTEGER NOT NULL,
@@ -57,7 +58,8 @@ CREATE TABLE IF NOT EXISTS jobs (
 CREATE INDEX IF NOT EXISTS jobs_status ON jobs(status);
 CREATE INDEX IF NOT EXISTS jobs_point ON jobs(stage, design_point);
 CREATE TABLE IF NOT EXISTS results (
-  job_id                  TEXT PRIMARY KEY REFERENCES jobs(id),
+  job_seq                 INTEGER PRIMARY KEY REFERENCES jobs(seq),
+  job_id                  TEXT NOT NULL,
   n_imp                   INTEGER NOT NULL,
   n_contacts              INTEGER NOT NULL,
   e_in_j                  REAL NOT NULL,
@@ -90,7 +92,7 @@ CREATE VIEW IF NOT EXISTS results_view AS
          r.n_imp, r.n_contacts, r.e_in_j AS e_in, r.e_dam_j AS e_dam, r.e_imp_j AS e_imp,
          r.e_tot_j AS e_tot, r.o1, r.n_imp AS o2, r.max_abs_disp_m AS max_abs_disp,
          r.energy_balance_residual, r.cpu_s, r.worker, j.attempts
-  FROM results r JOIN jobs j ON j.id = r.job_id LEFT JOIN records rec ON rec.hash = j.record_hash;
+  FROM results r JOIN jobs j ON j.seq = r.job_seq LEFT JOIN records rec ON rec.hash = j.record_hash;
 
 CREATE VIEW IF NOT EXISTS design_means AS
   SELECT stage, design_point, point_kind, gap, cor, sa,

@@ -245,8 +245,8 @@ Expected<long> Store::ResetLeases() {
 
 Expected<std::vector<JobRow>> Store::PendingJobs(long after, int limit) {
   auto st = Prepare(
-      "SELECT rowid, id, stage, kind, design_point, point_kind, coalesce(record_hash, ''), gap_m, cor,"
-      " sa_g, scale_factor, attempts FROM jobs WHERE status = 'pending' AND rowid > ? ORDER BY rowid"
+      "SELECT seq, id, stage, kind, design_point, point_kind, coalesce(record_hash, ''), gap_m, cor,"
+      " sa_g, scale_factor, attempts FROM jobs WHERE status = 'pending' AND seq > ? ORDER BY seq"
       " LIMIT ?");
   if (!st) return Error{st.error()};
   Bind(*st).Int(after).Int(limit);
@@ -256,7 +256,7 @@ Expected<std::vector<JobRow>> Store::PendingJobs(long after, int limit) {
     if (rc == SQLITE_DONE) break;
     if (rc != SQLITE_ROW) return Fault("reading pending jobs");
     JobRow j;
-    j.rowid = sqlite3_column_int64(*st, 0);
+    j.seq = sqlite3_column_int64(*st, 0);
     j.id = Col(*st, 1);
     j.stage = Col(*st, 2);
     j.kind = Col(*st, 3);
@@ -273,24 +273,35 @@ Expected<std::vector<JobRow>> Store::PendingJobs(long after, int limit) {
   return out;
 }
 
-Expected<bool> Store::Lease(const std::string& job, const std::string& worker, double deadline,
-                            int attempts) {
+Expected<long> Store::JobSeq(const std::string& id) {
+  auto st = Prepare("SELECT seq FROM jobs WHERE id = ?");
+  if (!st) return Error{st.error()};
+  Bind(*st).Text(id);
+  const int rc = sqlite3_step(*st);
+  if (rc == SQLITE_DONE) return -1L;
+  if (rc != SQLITE_ROW) return Fault("finding a job");
+  const long seq = sqlite3_column_int64(*st, 0);
+  sqlite3_reset(*st);
+  return seq;
+}
+
+Expected<bool> Store::Lease(long job, const std::string& worker, double deadline, int attempts) {
   if (auto b = Begin(); !b) return b;
   auto st = Prepare("UPDATE jobs SET status = 'leased', worker = ?, lease_deadline = ?, attempts = ?,"
-                    " updated_at = ? WHERE id = ? AND status != 'done'");
+                    " updated_at = ? WHERE seq = ? AND status != 'done'");
   if (!st) return Error{st.error()};
-  Bind(*st).Text(worker).Real(deadline).Int(attempts).Real(Now()).Text(job);
+  Bind(*st).Text(worker).Real(deadline).Int(attempts).Real(Now()).Int(job);
   VIDA_STEP(*st, "leasing a job");
   ++writes_;
   return true;
 }
 
-Expected<bool> Store::Requeue(const std::string& job, int attempts, const std::string& reason) {
+Expected<bool> Store::Requeue(long job, int attempts, const std::string& reason) {
   if (auto b = Begin(); !b) return b;
   auto st = Prepare("UPDATE jobs SET status = 'pending', worker = NULL, lease_deadline = NULL,"
-                    " attempts = ?, error = ?, updated_at = ? WHERE id = ? AND status = 'leased'");
+                    " attempts = ?, error = ?, updated_at = ? WHERE seq = ? AND status = 'leased'");
   if (!st) return Error{st.error()};
-  Bind(*st).Int(attempts).Text(reason).Real(Now()).Text(job);
+  Bind(*st).Int(attempts).Text(reason).Real(Now()).Int(job);
   VIDA_STEP(*st, "re-queuing a job");
   ++writes_;
   return true;
@@ -299,11 +310,11 @@ Expected<bool> Store::Requeue(const std::string& job, int attempts, const std::s
 Expected<bool> Store::Complete(const ResultRow& r) {
   if (auto b = Begin(); !b) return b;
   auto ins = Prepare(
-      "INSERT OR IGNORE INTO results (job_id, n_imp, n_contacts, e_in_j, e_dam_j, e_imp_j, e_tot_j, o1,"
-      " max_abs_disp_m, energy_balance_residual, contact_time_s, decay_time_s, cpu_s, worker, received_at)"
-      " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+      "INSERT OR IGNORE INTO results (job_seq, job_id, n_imp, n_contacts, e_in_j, e_dam_j, e_imp_j,"
+      " e_tot_j, o1, max_abs_disp_m, energy_balance_residual, contact_time_s, decay_time_s, cpu_s, worker,"
+      " received_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   if (!ins) return Error{ins.error()};
-  Bind(*ins).Text(r.job_id).Int(r.n_imp).Int(r.n_contacts).Real(r.e_in).Real(r.e_dam).Real(r.e_imp)
+  Bind(*ins).Int(r.job_seq).Text(r.job_id).Int(r.n_imp).Int(r.n_contacts).Real(r.e_in).Real(r.e_dam).Real(r.e_imp)
       .Real(r.e_tot).Real(r.o1).Real(r.max_abs_disp).Real(r.energy_balance_residual)
       .Real(r.contact_time).Real(r.decay_time).Real(r.cpu_s).Text(r.worker).Real(Now());
   VIDA_STEP(*ins, "storing a result");
@@ -313,19 +324,19 @@ Expected<bool> Store::Complete(const ResultRow& r) {
     return false;
   }
   auto up = Prepare("UPDATE jobs SET status = 'done', attempts = ?, worker = ?, lease_deadline = NULL,"
-                    " error = NULL, updated_at = ? WHERE id = ?");
+                    " error = NULL, updated_at = ? WHERE seq = ?");
   if (!up) return Error{up.error()};
-  Bind(*up).Int(r.attempts).Text(r.worker).Real(Now()).Text(r.job_id);
+  Bind(*up).Int(r.attempts).Text(r.worker).Real(Now()).Int(r.job_seq);
   VIDA_STEP(*up, "marking a job done");
   return true;
 }
 
-Expected<bool> Store::Fail(const std::string& job, int attempts, const std::string& reason) {
+Expected<bool> Store::Fail(long job, int attempts, const std::string& reason) {
   if (auto b = Begin(); !b) return b;
   auto st = Prepare("UPDATE jobs SET status = 'failed', attempts = ?, error = ?, lease_deadline = NULL,"
-                    " updated_at = ? WHERE id = ? AND status != 'done'");
+                    " updated_at = ? WHERE seq = ? AND status != 'done'");
   if (!st) return Error{st.error()};
-  Bind(*st).Int(attempts).Text(reason).Real(Now()).Text(job);
+  Bind(*st).Int(attempts).Text(reason).Real(Now()).Int(job);
   VIDA_STEP(*st, "marking a job failed");
   ++writes_;
   return true;

@@ -55,10 +55,11 @@ struct JobRow {
   double gap_m = 0, cor = 0, sa_g = 0, scale_factor = 1;
   std::string status = "pending";
   int attempts = 0;
-  long rowid = 0;                    // filled by reads
+  long seq = 0;                      // the job's row number (filled by reads)
 };
 
 struct ResultRow {
+  long job_seq = 0;
   std::string job_id;
   long n_imp = 0, n_contacts = 0;
   double e_in = 0, e_dam = 0, e_imp = 0, e_tot = 0, o1 = 0;
@@ -95,15 +96,18 @@ class Store {
   Expected<long> InsertJobs(const std::vector<JobRow>& jobs);
   // After a scheduler restart: leases held by the previous run are void.
   Expected<long> ResetLeases();
-  // Up to `limit` pending jobs with rowid > after, by rowid.
+  // Up to `limit` pending jobs with seq > after, by seq.
   Expected<std::vector<JobRow>> PendingJobs(long after, int limit);
+  // The seq of a job id, or -1.
+  Expected<long> JobSeq(const std::string& id);
 
-  // Batched writes (committed by Flush).
-  Expected<bool> Lease(const std::string& job, const std::string& worker, double deadline, int attempts);
-  Expected<bool> Requeue(const std::string& job, int attempts, const std::string& reason);
+  // Batched writes (committed by Flush). Jobs are addressed by seq (an integer key keeps the
+  // writes local in the table; the content-hash ids are random).
+  Expected<bool> Lease(long job, const std::string& worker, double deadline, int attempts);
+  Expected<bool> Requeue(long job, int attempts, const std::string& reason);
   // Stores a result exactly once: returns false (and counts a duplicate) when the job has one.
   Expected<bool> Complete(const ResultRow& r);
-  Expected<bool> Fail(const std::string& job, int attempts, const std::string& reason);
+  Expected<bool> Fail(long job, int attempts, const std::string& reason);
   Expected<bool> UpsertWorker(const std::string& id, const std::string& host, long pid, int threads,
                               const std::string& status);
   Expected<bool> TouchWorker(const std::string& id, const std::string& status);

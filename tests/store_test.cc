@@ -42,6 +42,7 @@ std::unique_ptr<Store> Fresh() {
 
 ResultRow Result(const std::string& job, long n_imp, double o1) {
   ResultRow r;
+  r.job_seq = std::stol(job.substr(3)) + 1;  // jobN was inserted N-th
   r.job_id = job;
   r.n_imp = n_imp;
   r.o1 = o1;
@@ -52,7 +53,7 @@ ResultRow Result(const std::string& job, long n_imp, double o1) {
 
 TEST(Store, ResultsAreStoredExactlyOnceAndDuplicatesCounted) {
   auto s = Fresh();
-  ASSERT_TRUE(s->Lease("job0", "w", 1e12, 1));
+  ASSERT_TRUE(s->Lease(1, "w", 1e12, 1));
   EXPECT_TRUE(*s->Complete(Result("job0", 10, 0.5)));
   EXPECT_FALSE(*s->Complete(Result("job0", 99, 0.9)));  // late duplicate: ignored, counted
   ASSERT_TRUE(s->Flush());
@@ -69,7 +70,7 @@ TEST(Store, ResultsAreStoredExactlyOnceAndDuplicatesCounted) {
 
 TEST(Store, LeasesResetOnRestartWithoutChargingTheAttempt) {
   auto s = Fresh();
-  ASSERT_TRUE(s->Lease("job1", "w", 1e12, 2));
+  ASSERT_TRUE(s->Lease(2, "w", 1e12, 2));
   ASSERT_TRUE(s->Flush());
   EXPECT_EQ(*s->ResetLeases(), 1);
   auto rows = s->Query("SELECT status, attempts FROM jobs WHERE id = 'job1'");
@@ -82,9 +83,11 @@ TEST(Store, PendingWindowFailuresAndMeans) {
   auto first = s->PendingJobs(0, 3);
   ASSERT_TRUE(first);
   ASSERT_EQ(first->size(), 3u);
-  auto rest = s->PendingJobs(first->back().rowid, 10);
+  auto rest = s->PendingJobs(first->back().seq, 10);
+  EXPECT_EQ(*s->JobSeq("job4"), 5);
+  EXPECT_EQ(*s->JobSeq("nope"), -1);
   ASSERT_EQ(rest->size(), 2u);
-  ASSERT_TRUE(s->Fail("job4", 3, "worker lost (attempt 3 of 3)"));
+  ASSERT_TRUE(s->Fail(5, 3, "worker lost (attempt 3 of 3)"));
   for (int i = 0; i < 4; ++i) ASSERT_TRUE(s->Complete(Result("job" + std::to_string(i), i, 0.1 * i)));
   ASSERT_TRUE(s->Flush());
   auto f = s->Query("SELECT job_id, attempts, error FROM failures");
