@@ -173,6 +173,26 @@ def test_kill_scheduler_and_restart():
     assert rows(dbf, "SELECT duplicates FROM campaign")[0][0] == 0, "a stored result was recomputed"
 
 
+def test_sigterm_drains_a_worker():
+    cfg = bench_config("drain", 30, 0.1)
+    dbf = os.path.join(TMP, "drain.db")
+    port = free_port()
+    with open(os.path.join(TMP, "drain.log"), "w") as log:
+        s = scheduler(cfg, dbf, port, log)
+        leaver = worker(port, 2, log, "leaver")
+        wait_for(lambda: rows(dbf, "SELECT count(*) FROM results WHERE worker = 'leaver'")[0][0] >= 3, 30, "leaver to work")
+        leaver.send_signal(signal.SIGTERM)
+        assert wait(leaver, 30, "draining worker") == 0, "a drained worker exits 0"
+        stayer = worker(port, 2, log, "stayer")
+        assert wait(s, 60, "scheduler") == 0
+        assert wait(stayer, 30, "worker") == 0
+    total, (n, distinct), done, integrity = one_row_per_job(dbf)
+    assert total == n == distinct == done == 30 and integrity == "ok", (total, n, done)
+    # Nothing the leaver handed back or finished was charged twice.
+    assert rows(dbf, "SELECT max(attempts) FROM jobs")[0][0] == 1
+    assert rows(dbf, "SELECT status FROM workers WHERE id = 'leaver'")[0][0] == "left"
+
+
 def test_poison_job():
     cfg = bench_config("poison", 12, 0.3, ", poison: [3]")
     dbf = os.path.join(TMP, "poison.db")
@@ -276,7 +296,7 @@ def test_protocol_garbage_is_refused():
 
 
 TESTS = [test_embedded_equals_distributed, test_kill_worker, test_kill_scheduler_and_restart,
-         test_poison_job, test_bad_configs_leave_db_untouched, test_protocol_garbage_is_refused]
+         test_sigterm_drains_a_worker, test_poison_job, test_bad_configs_leave_db_untouched, test_protocol_garbage_is_refused]
 
 if __name__ == "__main__":
     only = os.environ.get("VIDA_TEST")
