@@ -1,4 +1,5 @@
-# vida_engine: pure numerics. Links Eigen and the standard library, nothing else.
+# vida_engine: pure numerics. Links Eigen and the standard library, nothing else (LBFGSpp,
+# used by the likelihood fits, is a header-only Eigen library).
 add_library(vida_engine
   model/structure.cc
   motion/record.cc
@@ -11,6 +12,9 @@ add_library(vida_engine
   dynamics/newmark_integrator.cc
   dynamics/simulate.cc
   design/design.cc
+  surrogate/kriging.cc
+  analysis/pareto.cc
+  analysis/fragility.cc
 )
 target_include_directories(vida_engine PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida_engine PUBLIC Eigen3::Eigen)
@@ -25,6 +29,9 @@ if(VIDA_BUILD_TESTS)
     dynamics/exact_integrator_test.cc
     dynamics/newmark_integrator_test.cc
     design/design_test.cc
+    surrogate/kriging_test.cc
+    analysis/pareto_test.cc
+    analysis/fragility_test.cc
   )
   # Models, records and brute-force references shared by the tests.
   add_library(vida_engine_testing testing/test_models.cc testing/brute_force.cc)
