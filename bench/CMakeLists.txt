@@ -1,3 +1,6 @@
 add_executable(bench_simulate bench_simulate.cc)
 target_include_directories(bench_simulate PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(bench_simulate PRIVATE vida_engine vida_config)
+
+add_executable(bench_surrogate bench_surrogate.cc)
+target_link_libraries(bench_surrogate PRIVATE vida_engine)
