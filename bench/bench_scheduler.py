@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Scheduler overhead with every result persisted: N trivial jobs (the benchmark job kind,
+"""Scheduler overhead with every result persisted, and the whole workflow: N trivial jobs (the benchmark job kind,
 no simulation) through two `vida worker` processes over TCP on loopback. Prints jobs/s
 (target >= 30,000 on 2 cores), the scheduler's RSS as the campaign passes 10 %, 50 % and 100 %
 (flat is the target), the database size; then the paper's 15 x 12 CCD (configs/paper.yaml)
@@ -96,7 +96,17 @@ if os.path.exists(os.path.join(src, "..", "shared", "records", "index.json")):
     t = time.time() - t0
     pc = sqlite3.connect(pdb)
     done, cpu = pc.execute("SELECT count(*), sum(cpu_s) FROM results").fetchone()
-    print(f"paper CCD: {done} simulations (15 points x 12 records) in {t:.2f} s wall on {os.cpu_count()} cores, "
-          f"{cpu:.2f} s CPU; the paper's MATLAB would need ~{180 * 20:.0f} s (12 records at ~20 s, Table 3)")
+    ccd = pc.execute("SELECT count(*) FROM jobs WHERE stage = 'campaign'").fetchone()[0]
+    ida = pc.execute("SELECT count(*) FROM jobs WHERE stage = 'ida'").fetchone()[0]
+    chosen = pc.execute("SELECT gap, cor, volume FROM design_choice WHERE chosen = 1").fetchone()
+    print(f"paper workflow (configs/paper.yaml through vida run): {ccd} CCD + {ida} IDA simulations, surrogate, "
+          f"Pareto, fragility in {t:.2f} s wall on {os.cpu_count()} cores ({cpu:.2f} s CPU)   target < 120 s -> "
+          f"{'met' if t < 120 else 'NOT MET'}; chosen design gap {chosen[0]} m, COR {chosen[1]} (volume {chosen[2]:.0f})")
+    print(f"  the paper's MATLAB: ~20 s per simulation (Table 3) -> ~{(ccd + ida) * 20 / 3600:.1f} h for the same runs")
 else:
-    print("paper CCD: skipped (../shared/records is absent)")
+    print("paper workflow: skipped (../shared/records is absent)")
+ddb = os.path.join(tmp, "demo.db")
+t0 = time.time()
+r = subprocess.run([vida, "run", os.path.join(src, "configs", "demo.yaml"), "--db", ddb], capture_output=True, text=True)
+t = time.time() - t0
+print(f"demo workflow (configs/demo.yaml, every stage): {t:.2f} s wall   target < 30 s -> {'met' if t < 30 else 'NOT MET'}")

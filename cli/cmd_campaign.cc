@@ -18,6 +18,8 @@
 #include "config/campaign_config.h"
 #include "scheduler/campaign.h"
 #include "scheduler/scheduler.h"
+#include "scheduler/stages.h"
+#include "proto/model_json.h"
 #include "store/store.h"
 #include "worker/worker.h"
 
@@ -161,6 +163,35 @@ int Finish(store::Store& st, const Expected<bool>& run) {
   return kOk;
 }
 
+// The campaign, then the stages its config asks for: surrogate, Pareto, IDA jobs through the
+// same scheduler and workers, fragility.
+Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st, const config::StagesSpec& stages) {
+  auto r = s.Run(/*final=*/!stages.ida);
+  if (!r) return r;
+  const scheduler::Progress p = s.progress();
+  if (p.done + p.failed < p.total) return true;  // stopped early: the stages wait
+  auto step = [](const std::string& name, Expected<bool> e) -> Expected<bool> {
+    if (!e) return Error{name + ": " + e.error()};
+    LogLine("stages", name + " done");
+    return true;
+  };
+  if (stages.surrogate)
+    if (auto e = step("surrogate", scheduler::RunSurrogate(st, stages)); !e) return e;
+  if (stages.pareto)
+    if (auto e = step("pareto", scheduler::RunPareto(st, stages)); !e) return e;
+  if (stages.ida) {
+    auto n = scheduler::PlanIda(st, stages);
+    if (!n) return Error{"ida: " + n.error()};
+    LogLine("stages", "ida: " + std::to_string(*n) + " new job(s)");
+    if (auto e = s.Run(/*final=*/true); !e) return e;
+    const scheduler::Progress q = s.progress();
+    if (q.done + q.failed < q.total) return true;
+  }
+  if (stages.fragility)
+    if (auto e = step("fragility", scheduler::RunFragility(st, stages)); !e) return e;
+  return true;
+}
+
 struct RunOptions {
   std::string config, db, records;
   int workers = 0;
@@ -191,7 +222,7 @@ int Run(const RunOptions& o) {
   scheduler::Scheduler s(ctx, *op.store, so);
   g_scheduler.store(&s);
   InstallSignals();
-  const auto run = s.Run();
+  const auto run = Pipeline(s, *op.store, op.campaign.spec.stages);
   g_scheduler.store(nullptr);
   view.Show(s.progress(), true);
   for (auto& w : workers) w->RequestDrain();
@@ -215,7 +246,7 @@ int RunScheduler(const SchedulerCmd& o) {
   scheduler::Scheduler s(ctx, *op.store, so);
   g_scheduler.store(&s);
   InstallSignals();
-  const auto run = s.Run();
+  const auto run = Pipeline(s, *op.store, op.campaign.spec.stages);
   g_scheduler.store(nullptr);
   if (!o.quiet) view.Show(s.progress(), true);
   return Finish(*op.store, run);
@@ -294,9 +325,93 @@ int Status(const std::string& db, bool json) {
   return kOk;
 }
 
+struct StageCmd {
+  std::string db;
+  int workers = 0;
+};
+
+// A stage on an existing campaign database, with the stages of its stored config.
+int Stage(const std::string& which, const StageCmd& o) {
+  if (!std::filesystem::exists(o.db)) BadInput(o.db + ": no such file");
+  auto st = store::Store::Open(o.db);
+  if (!st) BadInput(st.error());
+  auto camp = (*st)->Campaign();
+  if (!camp || !*camp) BadInput(o.db + ": holds no campaign");
+  auto stages = config::StagesFromText((*camp)->config_text, (*camp)->config_path);
+  if (!stages) BadInput(stages.error());
+  Expected<bool> r = true;
+  if (which == "surrogate") {
+    r = scheduler::RunSurrogate(**st, *stages);
+  } else if (which == "pareto") {
+    r = scheduler::RunPareto(**st, *stages);
+  } else if (which == "fragility") {
+    if (!stages->fragility) BadInput((*camp)->config_path + ": stages.fragility: is not configured");
+    r = scheduler::RunFragility(**st, *stages);
+  } else {  // ida: plan, then run the jobs here with local workers
+    if (!stages->ida) BadInput((*camp)->config_path + ": stages.ida: is not configured");
+    auto n = scheduler::PlanIda(**st, *stages);
+    if (!n) BadInput(n.error());
+    LogLine("stages", "ida: " + std::to_string(*n) + " new job(s)");
+    zmq::context_t ctx(1);
+    const std::string endpoint = "inproc://vida-stage";
+    scheduler::SchedulerOptions so;
+    so.bind = endpoint;
+    so.campaign_name = (*camp)->name;
+    so.model_json = nlohmann::json::parse((*camp)->model_json);
+    so.integrator_json = nlohmann::json::parse((*camp)->integrator_json);
+    so.make_job = [](const store::JobRow& j) {
+      proto::Job x;
+      x.id = j.id;
+      x.kind = j.kind;
+      x.record = j.record_hash;
+      x.gap = j.gap_m;
+      x.cor = j.cor;
+      x.sa = j.sa_g;
+      x.scale = j.scale_factor;
+      return x;
+    };
+    ProgressView view;
+    so.on_progress = [&view](const scheduler::Progress& p) { view.Show(p, false); };
+    std::vector<std::unique_ptr<worker::Worker>> workers;
+    std::vector<std::thread> threads;
+    const int nw = o.workers > 0 ? o.workers : std::max(1u, std::thread::hardware_concurrency());
+    so.on_bound = [&] {
+      for (int i = 0; i < nw; ++i) {
+        worker::WorkerOptions wo;
+        wo.endpoint = endpoint;
+        wo.name = "local-" + std::to_string(i + 1);
+        workers.push_back(std::make_unique<worker::Worker>(ctx, wo));
+        threads.emplace_back([w = workers.back().get()] { w->Run(); });
+      }
+    };
+    scheduler::Scheduler s(ctx, **st, so);
+    g_scheduler.store(&s);
+    InstallSignals();
+    r = s.Run(true);
+    g_scheduler.store(nullptr);
+    view.Show(s.progress(), true);
+    for (auto& w : workers) w->RequestDrain();
+    for (auto& t : threads) t.join();
+  }
+  if (!r) {
+    LogLine(which, r.error());
+    return kRunFailed;
+  }
+  LogLine(which, "done: " + o.db);
+  return kOk;
+}
+
 }  // namespace
 
 void AddCampaignCommands(CLI::App& app, int& exit_code) {
+  for (const std::string which : {"surrogate", "pareto", "ida", "fragility"}) {
+    CLI::App* c = app.add_subcommand(which, "re-run the " + which + " stage on a campaign database");
+    auto so = std::make_shared<StageCmd>();
+    c->add_option("--db", so->db, "campaign database")->required();
+    if (which == "ida") c->add_option("--workers", so->workers, "local workers (default: the number of cores)");
+    c->callback([which, so, &exit_code] { exit_code = Stage(which, *so); });
+  }
+
   CLI::App* run = app.add_subcommand("run", "run a campaign here: scheduler and local workers in one process");
   auto ro = std::make_shared<RunOptions>();
   run->add_option("CONFIG", ro->config, "campaign YAML file")->required();

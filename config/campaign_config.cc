@@ -219,7 +219,90 @@ void ParseDesign(const MapReader& d, DesignSpec& out) {
   d.Finish();
 }
 
+StagesSpec ParseStages(const MapReader& st) {
+  StagesSpec s;
+  if (st.Has("surrogate")) {
+    const MapReader m = st.Map("surrogate");
+    s.surrogate = true;
+    s.trend = m.String("trend", "quadratic");
+    if (s.trend != "constant" && s.trend != "linear" && s.trend != "quadratic")
+      m.Fail("trend", "must be constant, linear or quadratic");
+    s.kernel = m.String("kernel", "gaussian");
+    if (s.kernel != "gaussian" && s.kernel != "exponential" && s.kernel != "matern32" && s.kernel != "matern52")
+      m.Fail("kernel", "must be gaussian, exponential, matern32 or matern52");
+    s.nugget = m.Bool("nugget", false);
+    s.starts = m.Integer("starts", 8);
+    if (s.starts < 1) m.Fail("starts", "must be >= 1");
+    m.Finish();
+  }
+  if (st.Has("pareto")) {
+    const MapReader m = st.Map("pareto");
+    s.pareto = true;
+    s.grid = m.Integer("grid", 41);
+    if (s.grid < 2 || s.grid > 201) m.Fail("grid", "must be in 2..201");
+    if (m.Has("sa_levels")) s.sa_levels = m.Numbers("sa_levels");
+    for (double v : s.sa_levels) CheckFactor(m, "sa_levels", v);
+    m.Finish();
+    if (!s.surrogate) st.Fail("pareto", "needs the surrogate stage");
+  }
+  if (st.Has("ida")) {
+    const MapReader m = st.Map("ida");
+    s.ida = true;
+    s.pick = m.Integer("pick", 3);
+    if (s.pick < 1) m.Fail("pick", "must be >= 1");
+    if (m.Has("designs")) {
+      const YAML::Node d = m.Node("designs");
+      if (!d.IsSequence()) m.Fail("designs", "must be a list of [gap, COR]");
+      for (const auto& e : d) {
+        if (!e.IsSequence() || e.size() != 2) m.Fail("designs", "each design is [gap, COR]");
+        const double gap = e[0].as<double>(), cor = e[1].as<double>();
+        CheckFactor(m, "designs", gap);
+        if (!(cor >= 0 && cor <= 1)) m.Fail("designs", "COR must be in [0, 1]");
+        s.designs.emplace_back(gap, cor);
+      }
+    }
+    if (m.Has("records")) {
+      const YAML::Node r = m.Node("records");
+      if (!r.IsSequence()) m.Fail("records", "must be a list of record names");
+      for (const auto& e : r) s.ida_records.push_back(e.as<std::string>());
+    }
+    s.ida_sa = ValuesOrRange(m, "sa");
+    for (double v : s.ida_sa) CheckFactor(m, "sa", v);
+    m.Finish();
+    if (s.designs.empty() && !s.pareto) st.Fail("ida", "needs designs: or the pareto stage to pick from");
+  }
+  if (st.Has("fragility")) {
+    const MapReader m = st.Map("fragility");
+    s.fragility = true;
+    s.edp = m.String("edp", "n_imp");
+    if (s.edp != "n_imp" && s.edp != "max_abs_disp" && s.edp != "o1") m.Fail("edp", "must be n_imp, max_abs_disp or o1");
+    s.window = m.Integer("window", 3);
+    if (s.window < 1) m.Fail("window", "must be >= 1");
+    s.thresholds = ValuesOrRange(m, "thresholds");
+    if (s.thresholds.size() < 2) m.Fail("thresholds", "give at least 2 thresholds");
+    s.method = m.String("method", "moments");
+    if (s.method != "moments" && s.method != "mle") m.Fail("method", "must be moments or mle");
+    m.Finish();
+    if (!s.ida) st.Fail("fragility", "needs the ida stage");
+  }
+  st.Finish();
+  return s;
+}
+
 }  // namespace
+
+Expected<StagesSpec> StagesFromText(const std::string& text, const std::string& where) {
+  try {
+    const YAML::Node root = YAML::Load(text);
+    if (!root.IsMap() || !root["stages"]) return StagesSpec{};
+    const MapReader top(root, "", where);
+    return ParseStages(top.Map("stages"));
+  } catch (const ConfigError& e) {
+    return Error{e.what()};
+  } catch (const YAML::Exception& e) {
+    return Error{where + ": invalid YAML: " + e.what()};
+  }
+}
 
 dynamics::SimulationOptions SimulationOptionsFor(const IntegratorSpec& s, double gap, double cor) {
   dynamics::SimulationOptions o;
@@ -313,6 +396,8 @@ Expected<CampaignSpec> LoadCampaign(const std::string& path, const CampaignOverr
     } else {
       top.Node("execution");
     }
+    if (top.Has("stages")) c.stages = ParseStages(top.Map("stages"));
+    else top.Node("stages");
     top.Finish();
     return c;
   } catch (const ConfigError& e) {

@@ -66,6 +66,28 @@ struct ExecutionSpec {
   int batch_size = 256;       // results per database transaction (at most)
 };
 
+// The analysis stages after the campaign (PHYSICS.md par. 7-8). Each is optional.
+struct StagesSpec {
+  bool surrogate = false;
+  std::string trend = "quadratic";   // constant | linear | quadratic
+  std::string kernel = "gaussian";   // gaussian | exponential | matern32 | matern52
+  bool nugget = false;
+  int starts = 8;
+  bool pareto = false;
+  int grid = 41;                     // points per factor of the prediction grid
+  std::vector<double> sa_levels;     // per-Sa fronts; empty: 5 levels across the Sa range
+  bool ida = false;
+  int pick = 3;                      // designs spread along the global front...
+  std::vector<std::pair<double, double>> designs;  // ...or these (gap, COR)
+  std::vector<std::string> ida_records;            // record names; empty: all campaign records
+  std::vector<double> ida_sa;        // Sa levels, g
+  bool fragility = false;
+  std::string edp = "n_imp";         // n_imp | max_abs_disp | o1
+  int window = 3;                    // moving average
+  std::vector<double> thresholds;    // EDP thresholds
+  std::string method = "moments";    // moments | mle
+};
+
 struct CampaignSpec {
   std::string name;
   std::string path;           // the YAML file
@@ -76,6 +98,7 @@ struct CampaignSpec {
   DesignSpec design;
   IntegratorSpec integrator;
   ExecutionSpec execution;
+  StagesSpec stages;
 };
 
 struct CampaignOverrides {
@@ -83,6 +106,9 @@ struct CampaignOverrides {
 };
 
 Expected<CampaignSpec> LoadCampaign(const std::string& path, const CampaignOverrides& overrides = {});
+
+// The `stages:` section of a campaign's stored config text (standalone stage commands).
+Expected<StagesSpec> StagesFromText(const std::string& text, const std::string& where);
 
 // dynamics::SimulationOptions for a design point under this integrator spec.
 dynamics::SimulationOptions SimulationOptionsFor(const IntegratorSpec& spec, double gap, double cor);

@@ -34,3 +34,15 @@ design:
 integrator: {type: exact}
 
 execution: {heartbeat_s: 1.0, liveness: 3, lease_s: 600, max_attempts: 3, batch_size: 256}
+
+stages:
+  surrogate: {trend: quadratic, kernel: gaussian, starts: 8}
+  pareto: {grid: 41, sa_levels: [0.6, 1.3, 2.0, 2.7, 3.4]}
+  ida:
+    pick: 3                           # designs spread along the global front
+    sa: {from: 0.25, to: 4.0, count: 12}
+  fragility:
+    edp: n_imp
+    window: 3                         # moving average over Sa levels
+    thresholds: {from: 50, to: 1000, count: 20}
+    method: moments                   # or mle (records that never reach a threshold censored)

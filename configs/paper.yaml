@@ -47,3 +47,16 @@ design:
     sa: [0.6, 3.4]        # g
 
 integrator: {type: exact}
+
+stages:
+  surrogate: {trend: quadratic, kernel: gaussian, starts: 8}   # the paper's UQLab settings
+  pareto: {grid: 41, sa_levels: [0.6, 1.3, 2.0, 2.7, 3.4]}      # Figs. 9-13
+  ida:
+    pick: 3                                                     # three designs from the front
+    records: [RSN1084_NORTHR_SCS052.AT2, RSN125_FRIULI.A_A-TMZ000.AT2, RSN181_IMPVALL.H_H-E06140.AT2, 16833_H1.cor.acc, RSN879_LANDERS_LCN260.AT2, RSN171_IMPVALL.H_H-EMO000.AT2, 16837_H1.cor.acc, 16833_H2.cor.acc]  # the 8 marked * in Table 2
+    sa: {from: 0.25, to: 7.5, count: 30}
+  fragility:
+    edp: n_imp
+    window: 3
+    thresholds: {from: 100, to: 3000, count: 30}
+    method: moments                                             # Eqs. (21)-(22)

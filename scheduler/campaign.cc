@@ -37,6 +37,17 @@ LoadedRecord Describe(motion::Record rec, const std::string& source, double peri
 
 }  // namespace
 
+std::string JobIdPrefix(const store::CampaignRow& row) {
+  return std::string("vida-job/1|") + kEngineVersion + "|" + row.model_hash + "|" +
+         proto::Sha256Hex(row.integrator_json);
+}
+
+std::string SimulationJobId(const std::string& prefix, const store::JobRow& j, double period_s) {
+  return proto::Sha256Hex(prefix + "|" + j.stage + "|" + j.record_hash + "|" + G17(j.gap_m) + "|" +
+                          G17(j.cor) + "|" + G17(j.sa_g) + "|" + G17(j.scale_factor) + "|" + G17(period_s))
+      .substr(0, 32);
+}
+
 Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec) {
   PreparedCampaign c;
   c.spec = spec;
@@ -101,8 +112,7 @@ void ForEachJobChunk(const PreparedCampaign& c, size_t chunk,
       buf.clear();
     }
   };
-  const std::string common = std::string("vida-job/1|") + kEngineVersion + "|" + c.row.model_hash +
-                             "|" + proto::Sha256Hex(c.row.integrator_json);
+  const std::string common = JobIdPrefix(c.row);
   if (c.benchmark) {
     for (long i = 0; i < c.job_count; ++i) {
       store::JobRow j;
@@ -124,10 +134,7 @@ void ForEachJobChunk(const PreparedCampaign& c, size_t chunk,
         j.cor = pt.cor;
         j.sa_g = pt.sa;
         j.scale_factor = pt.sa / r.row.sa_period_g;
-        j.id = proto::Sha256Hex(common + "|" + j.stage + "|" + r.row.hash + "|" + G17(j.gap_m) + "|" +
-                                G17(j.cor) + "|" + G17(j.sa_g) + "|" + G17(j.scale_factor) + "|" +
-                                G17(c.row.period_s))
-                   .substr(0, 32);
+        j.id = SimulationJobId(common, j, c.row.period_s);
         push(std::move(j));
       }
     }

@@ -35,6 +35,11 @@ struct PreparedCampaign {
 // Loads and checks everything; writes nothing. Errors are bad input (exit 2).
 Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec);
 
+// The content that every job id of a campaign shares (engine, model, integrator).
+std::string JobIdPrefix(const store::CampaignRow& row);
+// The id of a simulation job (32 hex digits of a SHA-256 of its content).
+std::string SimulationJobId(const std::string& prefix, const store::JobRow& job, double period_s);
+
 // Calls `sink` with the campaign's jobs in chunks (streamed: 100k jobs never sit in memory).
 void ForEachJobChunk(const PreparedCampaign& c, size_t chunk,
                      const std::function<void(std::vector<store::JobRow>&)>& sink);

@@ -386,20 +386,28 @@ Expected<bool> Scheduler::Tick() {
 
 bool Scheduler::Finished() const { return queue_.empty() && leases_.empty() && store_exhausted_; }
 
-Expected<bool> Scheduler::Run() {
+Expected<bool> Scheduler::Run(bool final) {
   started_ = Now();
-  sock_ = std::make_unique<zmq::socket_t>(ctx_, zmq::socket_type::router);
-  sock_->set(zmq::sockopt::router_mandatory, 1);
-  sock_->set(zmq::sockopt::maxmsgsize, static_cast<int64_t>(proto::kMaxMessageBytes));
-  sock_->set(zmq::sockopt::linger, 500);
-  sock_->set(zmq::sockopt::sndhwm, 100000);
-  sock_->set(zmq::sockopt::rcvhwm, 100000);
-  try {
-    sock_->bind(o_.bind);
-  } catch (const zmq::error_t& e) {
-    return Error{"cannot bind " + o_.bind + ": " + e.what()};
+  if (!sock_) {
+    sock_ = std::make_unique<zmq::socket_t>(ctx_, zmq::socket_type::router);
+    sock_->set(zmq::sockopt::router_mandatory, 1);
+    sock_->set(zmq::sockopt::maxmsgsize, static_cast<int64_t>(proto::kMaxMessageBytes));
+    sock_->set(zmq::sockopt::linger, 500);
+    sock_->set(zmq::sockopt::sndhwm, 100000);
+    sock_->set(zmq::sockopt::rcvhwm, 100000);
+    try {
+      sock_->bind(o_.bind);
+    } catch (const zmq::error_t& e) {
+      sock_.reset();
+      return Error{"cannot bind " + o_.bind + ": " + e.what()};
+    }
+    if (o_.on_bound) o_.on_bound();
   }
-  if (o_.on_bound) o_.on_bound();
+  // (Re)read the queue: a later stage may have added jobs.
+  queue_.clear();
+  window_ = 0;
+  store_exhausted_ = false;
+  rate_.clear();
   auto reset = store_.ResetLeases();
   if (!reset) return Error{reset.error()};
   if (*reset > 0) Log(std::to_string(*reset) + " job(s) leased by a previous run are pending again");
@@ -410,6 +418,8 @@ Expected<bool> Scheduler::Run() {
   failed_ = counts->failed;
   duplicates_ = 0;
   if (auto r = Refill(); !r) return r;
+  for (auto& [id, p] : peers_)
+    if (auto r = Dispatch(p); !r) return r;
   last_tick_ = last_flush_ = Now();
   Report(true);
   std::vector<zmq::message_t> parts;
@@ -456,6 +466,10 @@ Expected<bool> Scheduler::Run() {
   }
   if (auto f = store_.Flush(); !f) return f;
   Report(true);
+  if (Finished() && !final) {
+    // Idle workers ask for nothing more; hand them credit again when the next stage starts.
+    return true;
+  }
   if (Finished()) {
     const proto::Message bye{proto::Type::kBye, {{"reason", "campaign complete"}}, {}};
     for (auto& [id, p] : peers_) {

@@ -60,7 +60,10 @@ class Scheduler {
   // Runs until every job is done or failed (or RequestStop). Returns an error when the
   // socket cannot be bound or the database fails (disk full, read-only): the loop stops,
   // nothing stored is lost, and a restart resumes.
-  Expected<bool> Run();
+  //
+  // With final = false the socket stays open and the workers are not dismissed, so that a
+  // later stage can add jobs and Run() again; the last Run(true) says BYE.
+  Expected<bool> Run(bool final = true);
   void RequestStop() { stop_.store(true); }
   Progress progress() const;
 

@@ -112,6 +112,55 @@ CREATE VIEW IF NOT EXISTS worker_throughput AS
               THEN (count(r.job_id) - 1) / (max(r.received_at) - min(r.received_at)) END AS jobs_per_s,
          w.last_seen
   FROM workers w LEFT JOIN results r ON r.worker = w.id GROUP BY w.id;
+
+CREATE TABLE IF NOT EXISTS surrogate_models (
+  output             TEXT PRIMARY KEY,
+  trend              TEXT NOT NULL,
+  kernel             TEXT NOT NULL,
+  theta_json         TEXT NOT NULL,
+  nugget             REAL NOT NULL,
+  sigma2             REAL NOT NULL,
+  beta_json          TEXT NOT NULL,
+  lower_json         TEXT NOT NULL,
+  upper_json         TEXT NOT NULL,
+  inputs_json        TEXT NOT NULL,
+  outputs_json       TEXT NOT NULL,
+  neg_log_likelihood REAL NOT NULL,
+  loo_mse            REAL NOT NULL,
+  q2                 REAL NOT NULL,
+  points             INTEGER NOT NULL,
+  created_at         REAL NOT NULL DEFAULT ((julianday('now') - 2440587.5) * 86400.0)
+);
+CREATE TABLE IF NOT EXISTS pareto_grid (
+  gap REAL NOT NULL, cor REAL NOT NULL, sa REAL NOT NULL,
+  o1 REAL NOT NULL, o2 REAL NOT NULL, o1_var REAL NOT NULL, o2_var REAL NOT NULL
+);
+CREATE TABLE IF NOT EXISTS pareto_front (
+  front TEXT NOT NULL CHECK (front IN ('global', 'sa')),
+  sa_level REAL,
+  rank INTEGER NOT NULL,
+  gap REAL NOT NULL, cor REAL NOT NULL, sa REAL NOT NULL, o1 REAL NOT NULL, o2 REAL NOT NULL
+);
+CREATE TABLE IF NOT EXISTS ida_designs (
+  design INTEGER PRIMARY KEY, gap REAL NOT NULL, cor REAL NOT NULL, source TEXT NOT NULL
+);
+CREATE VIEW IF NOT EXISTS ida_curves AS
+  SELECT j.design_point AS design, d.gap, d.cor, rec.name AS record, j.record_hash, j.sa_g AS sa,
+         r.n_imp, r.max_abs_disp_m AS max_abs_disp, r.o1, j.id AS job_id
+  FROM jobs j JOIN results r ON r.job_seq = j.seq JOIN ida_designs d ON d.design = j.design_point
+       LEFT JOIN records rec ON rec.hash = j.record_hash
+  WHERE j.stage = 'ida';
+CREATE TABLE IF NOT EXISTS fragility (
+  design INTEGER NOT NULL, threshold REAL NOT NULL, method TEXT NOT NULL, median_sa REAL,
+  beta REAL, used INTEGER NOT NULL, censored INTEGER NOT NULL, PRIMARY KEY (design, threshold)
+);
+CREATE TABLE IF NOT EXISTS fragility_surface (
+  design INTEGER NOT NULL, threshold REAL NOT NULL, sa REAL NOT NULL, probability REAL NOT NULL
+);
+CREATE TABLE IF NOT EXISTS design_choice (
+  design INTEGER PRIMARY KEY, gap REAL NOT NULL, cor REAL NOT NULL, volume REAL NOT NULL,
+  chosen INTEGER NOT NULL
+);
 )SQL";
 
 }  // namespace vida::store

@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "engine/common/expected.h"
@@ -116,6 +117,10 @@ class Store {
 
   Expected<StatusCounts> Counts();
   Expected<bool> IntegrityOk();
+
+  // One statement with bound parameters, inside the open transaction (stage tables).
+  using Value = std::variant<std::monostate, long, double, std::string>;
+  Expected<bool> Execute(const std::string& sql, const std::vector<Value>& params = {});
 
   // Runs SQL and returns rows as strings (for vida status and tests).
   Expected<std::vector<std::vector<std::string>>> Query(const std::string& sql);

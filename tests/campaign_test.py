@@ -130,6 +130,40 @@ def test_embedded_equals_distributed():
     assert st.returncode == 0 and "16 done" in st.stdout, st.stdout
 
 
+def test_stages_end_to_end_on_demo():
+    dbf = os.path.join(TMP, "stages.db")
+    t0 = time.time()
+    r = subprocess.run([VIDA, "run", os.path.join(SRC, "configs", "demo.yaml"), "--db", dbf, "--workers", "2"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    elapsed = time.time() - t0
+    assert rows(dbf, "SELECT count(*) FROM surrogate_models")[0][0] == 2
+    assert rows(dbf, "SELECT count(*) FROM pareto_grid")[0][0] == 41 ** 3
+    nfront = rows(dbf, "SELECT count(*) FROM pareto_front WHERE front = 'global'")[0][0]
+    assert nfront > 0
+    dominated = rows(dbf, "SELECT count(*) FROM pareto_front f JOIN pareto_grid g ON g.o1 >= f.o1 AND g.o2 <= f.o2"
+                          " AND (g.o1 > f.o1 OR g.o2 < f.o2) WHERE f.front = 'global'")[0][0]
+    assert dominated == 0, f"{dominated} grid points dominate a front point"
+    assert rows(dbf, "SELECT count(DISTINCT sa_level) FROM pareto_front WHERE front = 'sa'")[0][0] == 5
+    assert rows(dbf, "SELECT count(*) FROM ida_designs")[0][0] == 3
+    assert rows(dbf, "SELECT count(*), sum(status = 'done') FROM jobs WHERE stage = 'ida'")[0] == (144, 144)
+    assert rows(dbf, "SELECT count(*) FROM ida_curves")[0][0] == 144
+    assert rows(dbf, "SELECT count(*) FROM fragility")[0][0] == 3 * 20
+    assert rows(dbf, "SELECT count(*) FROM fragility_surface")[0][0] == 3 * 20 * 12
+    assert rows(dbf, "SELECT count(*) FROM fragility_surface WHERE probability < 0 OR probability > 1")[0][0] == 0
+    choice = rows(dbf, "SELECT design, volume, chosen FROM design_choice ORDER BY volume")
+    assert len(choice) == 3 and choice[0][2] == 1 and sum(c[2] for c in choice) == 1, choice
+    # Every stage re-runs alone without repeating a simulation, to the same tables.
+    before = rows(dbf, "SELECT * FROM design_choice ORDER BY design")
+    for stage in ("surrogate", "pareto", "ida", "fragility"):
+        r = subprocess.run([VIDA, stage, "--db", dbf], capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, (stage, r.stderr)
+    assert rows(dbf, "SELECT count(*) FROM results")[0][0] == 204
+    assert rows(dbf, "SELECT duplicates FROM campaign")[0][0] == 0
+    assert rows(dbf, "SELECT * FROM design_choice ORDER BY design") == before
+    print(f"     (demo.yaml with every stage: {elapsed:.1f} s wall)")
+
+
 def test_kill_worker():
     cfg = bench_config("killw", 40, 0.1)
     dbf = os.path.join(TMP, "killw.db")
@@ -295,7 +329,7 @@ def test_protocol_garbage_is_refused():
     assert rows(dbf, "SELECT count(*) FROM results")[0][0] == 20
 
 
-TESTS = [test_embedded_equals_distributed, test_kill_worker, test_kill_scheduler_and_restart,
+TESTS = [test_embedded_equals_distributed, test_stages_end_to_end_on_demo, test_kill_worker, test_kill_scheduler_and_restart,
          test_sigterm_drains_a_worker, test_poison_job, test_bad_configs_leave_db_untouched, test_protocol_garbage_is_refused]
 
 if __name__ == "__main__":

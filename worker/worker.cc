@@ -180,11 +180,20 @@ struct Worker::Impl {
   }
 
   // ---- I/O thread ----
+  // Never blocks: with no scheduler to take it (gone, or not there yet) a message is dropped;
+  // the heartbeat logic notices the silence and reconnects.
   void Send(const proto::Message& m) {
     if (!dealer) return;
     const auto frames = proto::Encode(m);
-    for (size_t i = 0; i < frames.size(); ++i)
-      dealer->send(zmq::buffer(frames[i]), i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none);
+    try {
+      for (size_t i = 0; i < frames.size(); ++i) {
+        const auto flags = (i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none) |
+                           zmq::send_flags::dontwait;
+        if (!dealer->send(zmq::buffer(frames[i]), flags)) return;
+      }
+    } catch (const zmq::error_t& e) {
+      Log(std::string("cannot send ") + proto::Name(m.type) + ": " + e.what());
+    }
   }
 
   void Connect() {

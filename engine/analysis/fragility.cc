@@ -106,6 +106,8 @@ Expected<LognormalFit> FitMaximumLikelihood(const std::vector<Capacity>& caps) {
 
 double FragilityAt(const LognormalFit& f, double im) {
   if (!(im > 0)) return 0.0;
+  // All capacities equal (beta = 0, common on a coarse IM grid): a step at the median.
+  if (!(f.beta > 0)) return im >= f.median ? 1.0 : 0.0;
   return Phi(std::log(im / f.median) / f.beta);
 }
 

@@ -34,7 +34,7 @@ Expected<LognormalFit> FitMoments(const std::vector<Capacity>& caps);
 // censored ones the probability of surviving their largest IM (Baker 2015).
 Expected<LognormalFit> FitMaximumLikelihood(const std::vector<Capacity>& caps);
 
-// P[EDP >= edp | IM = im] for the fit: Phi(ln(im / X_m) / beta).
+// P[EDP >= edp | IM = im] for the fit: Phi(ln(im / X_m) / beta); a step at X_m when beta = 0.
 double FragilityAt(const LognormalFit& f, double im);
 
 // Volume under a surface F(im_i, edp_j) on a rectangular grid (trapezoidal rule), Eq. (23).
