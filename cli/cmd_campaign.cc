@@ -180,12 +180,17 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st, const config:
   if (stages.pareto)
     if (auto e = step("pareto", scheduler::RunPareto(st, stages)); !e) return e;
   if (stages.ida) {
-    auto n = scheduler::PlanIda(st, stages);
-    if (!n) return Error{"ida: " + n.error()};
-    LogLine("stages", "ida: " + std::to_string(*n) + " new job(s)");
+    // A fixed grid plans every job at once; hunt-and-fill one run per record per round.
+    for (int round = 1;; ++round) {
+      auto n = scheduler::PlanIda(st, stages);
+      if (!n) return Error{"ida: " + n.error()};
+      if (*n == 0) break;
+      LogLine("stages", "ida round " + std::to_string(round) + ": " + std::to_string(*n) + " new job(s)");
+      if (auto e = s.Run(/*final=*/false); !e) return e;
+      const scheduler::Progress q = s.progress();
+      if (q.done + q.failed < q.total) return true;  // stopped early
+    }
     if (auto e = s.Run(/*final=*/true); !e) return e;
-    const scheduler::Progress q = s.progress();
-    if (q.done + q.failed < q.total) return true;
   }
   if (stages.fragility)
     if (auto e = step("fragility", scheduler::RunFragility(st, stages)); !e) return e;
@@ -349,9 +354,6 @@ int Stage(const std::string& which, const StageCmd& o) {
     r = scheduler::RunFragility(**st, *stages);
   } else {  // ida: plan, then run the jobs here with local workers
     if (!stages->ida) BadInput((*camp)->config_path + ": stages.ida: is not configured");
-    auto n = scheduler::PlanIda(**st, *stages);
-    if (!n) BadInput(n.error());
-    LogLine("stages", "ida: " + std::to_string(*n) + " new job(s)");
     zmq::context_t ctx(1);
     const std::string endpoint = "inproc://vida-stage";
     scheduler::SchedulerOptions so;
@@ -387,7 +389,16 @@ int Stage(const std::string& which, const StageCmd& o) {
     scheduler::Scheduler s(ctx, **st, so);
     g_scheduler.store(&s);
     InstallSignals();
-    r = s.Run(true);
+    for (int round = 1; r; ++round) {
+      auto n = scheduler::PlanIda(**st, *stages);
+      if (!n) BadInput(n.error());
+      if (*n == 0) break;
+      LogLine("stages", "ida round " + std::to_string(round) + ": " + std::to_string(*n) + " new job(s)");
+      r = s.Run(false);
+      const scheduler::Progress q = s.progress();
+      if (q.done + q.failed < q.total) break;  // stopped early
+    }
+    if (r) r = s.Run(true);
     g_scheduler.store(nullptr);
     view.Show(s.progress(), true);
     for (auto& w : workers) w->RequestDrain();

@@ -61,7 +61,8 @@ design::Bounds ParseBounds(const MapReader& f, const std::string& key) {
 void CheckFactor(const MapReader& m, const std::string& key, double v) {
   if (key == "gap" && !(v > 0)) m.Fail(key, "gap values must be > 0 (m), got " + std::to_string(v));
   if (key == "cor" && !(v >= 0 && v <= 1)) m.Fail(key, "COR must be in [0, 1], got " + std::to_string(v));
-  if (key == "sa" && !(v > 0)) m.Fail(key, "Sa must be > 0 (g), got " + std::to_string(v));
+  if ((key == "sa" || key == "start" || key == "sa_levels") && !(v > 0))
+    m.Fail(key, "Sa must be > 0 (g), got " + std::to_string(v));
 }
 
 void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverrides& ov,
@@ -266,8 +267,25 @@ StagesSpec ParseStages(const MapReader& st) {
       if (!r.IsSequence()) m.Fail("records", "must be a list of record names");
       for (const auto& e : r) s.ida_records.push_back(e.as<std::string>());
     }
-    s.ida_sa = ValuesOrRange(m, "sa");
-    for (double v : s.ida_sa) CheckFactor(m, "sa", v);
+    if (m.Has("sa") == m.Has("hunt_fill")) m.Fail("", "give sa: (a fixed grid) or hunt_fill: (adaptive), one of them");
+    if (m.Has("sa")) {
+      s.ida_sa = ValuesOrRange(m, "sa");
+      for (double v : s.ida_sa) CheckFactor(m, "sa", v);
+    } else {
+      const MapReader h = m.Map("hunt_fill");
+      s.hunt_fill = true;
+      s.hunt.budget = h.Integer("budget", 12);
+      if (s.hunt.budget < 2) h.Fail("budget", "must be >= 2 runs per record");
+      s.hunt.start = h.Number("start", 0.25);
+      CheckFactor(h, "start", s.hunt.start);
+      s.hunt.step = h.Number("step", 0.5);
+      if (!(s.hunt.step > 0)) h.Fail("step", "must be > 0 (g)");
+      s.hunt.growth = h.Number("growth", 0.25);
+      if (!(s.hunt.growth >= 0)) h.Fail("growth", "must be >= 0 (g)");
+      s.hunt.target = h.Number("target");
+      s.hunt.resolution = h.Number("resolution", 1e-3);
+      h.Finish();
+    }
     m.Finish();
     if (s.designs.empty() && !s.pareto) st.Fail("ida", "needs designs: or the pareto stage to pick from");
   }

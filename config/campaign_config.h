@@ -10,6 +10,7 @@
 
 #include "config/record_io.h"
 #include "engine/common/expected.h"
+#include "engine/analysis/ida.h"
 #include "engine/design/design.h"
 #include "engine/dynamics/simulation.h"
 #include "engine/model/model_spec.h"
@@ -80,7 +81,9 @@ struct StagesSpec {
   int pick = 3;                      // designs spread along the global front...
   std::vector<std::pair<double, double>> designs;  // ...or these (gap, COR)
   std::vector<std::string> ida_records;            // record names; empty: all campaign records
-  std::vector<double> ida_sa;        // Sa levels, g
+  std::vector<double> ida_sa;        // Sa levels, g (a fixed grid)...
+  bool hunt_fill = false;            // ...or hunt-and-fill per record (Vamvatsikos & Cornell 2002)
+  analysis::HuntFill hunt;
   bool fragility = false;
   std::string edp = "n_imp";         // n_imp | max_abs_disp | o1
   int window = 3;                    // moving average

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/analysis/fragility.h"
+#include "engine/analysis/ida.h"
 #include "engine/analysis/pareto.h"
 #include "scheduler/campaign.h"
 
@@ -168,17 +169,34 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
   if (auto r = st.Execute("DELETE FROM ida_designs"); !r) return Error{r.error()};
   std::vector<store::JobRow> jobs;
   const std::string prefix = JobIdPrefix(**camp);
+  const std::string edp = s.fragility ? s.edp : "n_imp";
   for (size_t d = 0; d < designs.size(); ++d) {
     if (auto r = st.Execute("INSERT INTO ida_designs VALUES (?, ?, ?, ?)",
                             {static_cast<long>(d), designs[d].first, designs[d].second, source});
         !r)
       return Error{r.error()};
-    for (const auto& rec : chosen)
-      for (double sa : s.ida_sa) {
+    for (const auto& rec : chosen) {
+      std::vector<double> levels = s.ida_sa;
+      if (s.hunt_fill) {
+        // One more run per record and round, from what this record's curve shows so far;
+        // nothing while one of its runs is still pending.
+        auto open = Q(st, "SELECT count(*) FROM jobs WHERE stage = 'ida' AND status IN ('pending', 'leased')"
+                          " AND design_point = " + std::to_string(d) + " AND record_hash = '" + rec[0] + "'");
+        if (!open) return Error{open.error()};
+        if ((*open)[0][0] != "0") continue;
+        auto runs = Q(st, "SELECT sa, " + edp + " FROM ida_curves WHERE design = " + std::to_string(d) +
+                              " AND record_hash = '" + rec[0] + "'");
+        if (!runs) return Error{runs.error()};
+        std::vector<std::pair<double, double>> pts;
+        for (const auto& r : *runs) pts.emplace_back(std::stod(r[0]), std::stod(r[1]));
+        levels.clear();
+        if (auto next = analysis::NextIntensity(pts, s.hunt)) levels.push_back(*next);
+      }
+      for (double sa : levels) {
         store::JobRow j;
         j.stage = "ida";
         j.design_point = static_cast<long>(d);
-        j.point_kind = "ida";
+        j.point_kind = s.hunt_fill ? "hunt_fill" : "ida";
         j.record_hash = rec[0];
         j.gap_m = designs[d].first;
         j.cor = designs[d].second;
@@ -187,6 +205,7 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
         j.id = SimulationJobId(prefix, j, (*camp)->period_s);
         jobs.push_back(std::move(j));
       }
+    }
   }
   auto added = st.InsertJobs(jobs);
   if (!added) return added;

@@ -164,6 +164,21 @@ def test_stages_end_to_end_on_demo():
     print(f"     (demo.yaml with every stage: {elapsed:.1f} s wall)")
 
 
+def test_hunt_and_fill_ida():
+    text = open(os.path.join(SRC, "configs", "demo.yaml")).read()
+    old = "    sa: {from: 0.25, to: 4.0, count: 12}"
+    assert old in text
+    cfg = write("huntfill.yaml", text.replace(old, "    hunt_fill: {budget: 6, start: 0.3, step: 0.5, growth: 0.25, target: 500}"))
+    dbf = os.path.join(TMP, "huntfill.db")
+    r = subprocess.run([VIDA, "run", cfg, "--db", dbf, "--workers", "2"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    per = rows(dbf, "SELECT design, record_hash, count(*), count(DISTINCT sa), min(sa) FROM ida_curves GROUP BY 1, 2")
+    assert len(per) == 3 * 4, per
+    assert all(n == 6 and d == 6 and abs(lo - 0.3) < 1e-12 for _, _, n, d, lo in per), per
+    assert rows(dbf, "SELECT count(*) FROM jobs WHERE stage = 'ida' AND point_kind = 'hunt_fill'")[0][0] == 72
+    assert rows(dbf, "SELECT sum(chosen) FROM design_choice")[0][0] == 1
+
+
 def test_kill_worker():
     cfg = bench_config("killw", 40, 0.1)
     dbf = os.path.join(TMP, "killw.db")
@@ -329,7 +344,7 @@ def test_protocol_garbage_is_refused():
     assert rows(dbf, "SELECT count(*) FROM results")[0][0] == 20
 
 
-TESTS = [test_embedded_equals_distributed, test_stages_end_to_end_on_demo, test_kill_worker, test_kill_scheduler_and_restart,
+TESTS = [test_embedded_equals_distributed, test_stages_end_to_end_on_demo, test_hunt_and_fill_ida, test_kill_worker, test_kill_scheduler_and_restart,
          test_sigterm_drains_a_worker, test_poison_job, test_bad_configs_leave_db_untouched, test_protocol_garbage_is_refused]
 
 if __name__ == "__main__":
