@@ -92,6 +92,33 @@ class ProgressView {
   double last_ = -1e9;
 };
 
+// N one-thread workers on threads of this process, for embedded runs.
+class LocalWorkers {
+ public:
+  void Start(zmq::context_t& ctx, const std::string& endpoint, int n) {
+    for (int i = 0; i < n; ++i) {
+      worker::WorkerOptions wo;
+      wo.endpoint = endpoint;
+      wo.threads = 1;
+      wo.name = "local-" + std::to_string(i + 1);
+      workers_.push_back(std::make_unique<worker::Worker>(ctx, wo));
+      threads_.emplace_back([w = workers_.back().get()] { w->Run(); });
+    }
+  }
+  void Stop() {
+    for (auto& w : workers_) w->RequestDrain();
+    for (auto& t : threads_) t.join();
+    threads_.clear();
+  }
+  ~LocalWorkers() { Stop(); }
+
+ private:
+  std::vector<std::unique_ptr<worker::Worker>> workers_;
+  std::vector<std::thread> threads_;
+};
+
+int DefaultWorkers(int n) { return n > 0 ? n : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
+
 struct Opened {
   scheduler::PreparedCampaign campaign;
   std::unique_ptr<store::Store> store;
@@ -129,14 +156,7 @@ scheduler::SchedulerOptions Options(const scheduler::PreparedCampaign& c, const 
   const std::set<long> poison(d.benchmark_poison.begin(), d.benchmark_poison.end());
   const std::set<long> fail(d.benchmark_fail.begin(), d.benchmark_fail.end());
   o.make_job = [d, poison, fail](const store::JobRow& r) {
-    proto::Job j;
-    j.id = r.id;
-    j.kind = r.kind;
-    j.record = r.record_hash;
-    j.gap = r.gap_m;
-    j.cor = r.cor;
-    j.sa = r.sa_g;
-    j.scale = r.scale_factor;
+    proto::Job j = scheduler::JobMessage(r);
     if (r.kind == "benchmark") {
       j.work_s = d.benchmark_work_s;
       j.poison = poison.count(r.design_point) > 0;
@@ -205,24 +225,13 @@ struct RunOptions {
 int Run(const RunOptions& o) {
   const std::string db = o.db.empty() ? std::filesystem::path(o.config).stem().string() + ".db" : o.db;
   Opened op = Open(o.config, db, o.records);
-  const int n = o.workers > 0 ? o.workers : std::max(1u, std::thread::hardware_concurrency());
   zmq::context_t ctx(1);
   const std::string endpoint = "inproc://vida-run";
-  std::vector<std::unique_ptr<worker::Worker>> workers;
-  std::vector<std::thread> threads;
+  LocalWorkers workers;
   scheduler::SchedulerOptions so = Options(op.campaign, endpoint);
   ProgressView view;
   so.on_progress = [&view](const scheduler::Progress& p) { view.Show(p, false); };
-  so.on_bound = [&] {
-    for (int i = 0; i < n; ++i) {
-      worker::WorkerOptions wo;
-      wo.endpoint = endpoint;
-      wo.threads = 1;
-      wo.name = "local-" + std::to_string(i + 1);
-      workers.push_back(std::make_unique<worker::Worker>(ctx, wo));
-      threads.emplace_back([w = workers.back().get()] { w->Run(); });
-    }
-  };
+  so.on_bound = [&] { workers.Start(ctx, endpoint, DefaultWorkers(o.workers)); };
   so.log = [](const std::string& s) { if (std::getenv("VIDA_DEBUG")) LogLine("scheduler", s); };
   scheduler::Scheduler s(ctx, *op.store, so);
   g_scheduler.store(&s);
@@ -230,8 +239,7 @@ int Run(const RunOptions& o) {
   const auto run = Pipeline(s, *op.store, op.campaign.spec.stages);
   g_scheduler.store(nullptr);
   view.Show(s.progress(), true);
-  for (auto& w : workers) w->RequestDrain();
-  for (auto& t : threads) t.join();
+  workers.Stop();
   return Finish(*op.store, run);
 }
 
@@ -265,7 +273,7 @@ struct WorkerCmd {
 int RunWorker(const WorkerCmd& o) {
   worker::WorkerOptions wo;
   wo.endpoint = o.connect;
-  wo.threads = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
+  wo.threads = DefaultWorkers(o.threads);
   wo.name = o.name;
   wo.log = [](const std::string& s) { LogLine("worker", s); };
   zmq::context_t ctx(1);
@@ -361,31 +369,11 @@ int Stage(const std::string& which, const StageCmd& o) {
     so.campaign_name = (*camp)->name;
     so.model_json = nlohmann::json::parse((*camp)->model_json);
     so.integrator_json = nlohmann::json::parse((*camp)->integrator_json);
-    so.make_job = [](const store::JobRow& j) {
-      proto::Job x;
-      x.id = j.id;
-      x.kind = j.kind;
-      x.record = j.record_hash;
-      x.gap = j.gap_m;
-      x.cor = j.cor;
-      x.sa = j.sa_g;
-      x.scale = j.scale_factor;
-      return x;
-    };
+    so.make_job = scheduler::JobMessage;
     ProgressView view;
     so.on_progress = [&view](const scheduler::Progress& p) { view.Show(p, false); };
-    std::vector<std::unique_ptr<worker::Worker>> workers;
-    std::vector<std::thread> threads;
-    const int nw = o.workers > 0 ? o.workers : std::max(1u, std::thread::hardware_concurrency());
-    so.on_bound = [&] {
-      for (int i = 0; i < nw; ++i) {
-        worker::WorkerOptions wo;
-        wo.endpoint = endpoint;
-        wo.name = "local-" + std::to_string(i + 1);
-        workers.push_back(std::make_unique<worker::Worker>(ctx, wo));
-        threads.emplace_back([w = workers.back().get()] { w->Run(); });
-      }
-    };
+    LocalWorkers workers;
+    so.on_bound = [&] { workers.Start(ctx, endpoint, DefaultWorkers(o.workers)); };
     scheduler::Scheduler s(ctx, **st, so);
     g_scheduler.store(&s);
     InstallSignals();
@@ -401,8 +389,7 @@ int Stage(const std::string& which, const StageCmd& o) {
     if (r) r = s.Run(true);
     g_scheduler.store(nullptr);
     view.Show(s.progress(), true);
-    for (auto& w : workers) w->RequestDrain();
-    for (auto& t : threads) t.join();
+    workers.Stop();
   }
   if (!r) {
     LogLine(which, r.error());

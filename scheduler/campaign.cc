@@ -48,6 +48,18 @@ std::string SimulationJobId(const std::string& prefix, const store::JobRow& j, d
       .substr(0, 32);
 }
 
+proto::Job JobMessage(const store::JobRow& r) {
+  proto::Job j;
+  j.id = r.id;
+  j.kind = r.kind;
+  j.record = r.record_hash;
+  j.gap = r.gap_m;
+  j.cor = r.cor;
+  j.sa = r.sa_g;
+  j.scale = r.scale_factor;
+  return j;
+}
+
 Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec) {
   PreparedCampaign c;
   c.spec = spec;

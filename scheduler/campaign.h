@@ -11,6 +11,7 @@
 
 #include "config/campaign_config.h"
 #include "engine/motion/record.h"
+#include "proto/messages.h"
 #include "store/store.h"
 
 namespace vida::scheduler {
@@ -39,6 +40,9 @@ Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec);
 std::string JobIdPrefix(const store::CampaignRow& row);
 // The id of a simulation job (32 hex digits of a SHA-256 of its content).
 std::string SimulationJobId(const std::string& prefix, const store::JobRow& job, double period_s);
+
+// A stored job as the message a worker runs (benchmark options left at their defaults).
+proto::Job JobMessage(const store::JobRow& job);
 
 // Calls `sink` with the campaign's jobs in chunks (streamed: 100k jobs never sit in memory).
 void ForEachJobChunk(const PreparedCampaign& c, size_t chunk,

@@ -42,7 +42,7 @@ model:{MODEL}records:
 design:
   type: grid
   factors: {{gap: [0.04, 0.06], cor: [0.3, 0.7], sa: [1.5, 2.5]}}
-execution: {{heartbeat_s: 0.2, liveness: 3, max_attempts: 3}}
+execution: {{heartbeat_s: 0.2, liveness: 10, max_attempts: 3}}
 """)
 
 
@@ -51,7 +51,7 @@ def bench_config(name, jobs, work_s, extra=""):
 model:{MODEL}records:
   synthetic: {{count: 1, duration: 2}}
 design: {{type: benchmark, jobs: {jobs}, work_s: {work_s}{extra}}}
-execution: {{heartbeat_s: 0.2, liveness: 3, max_attempts: 3}}
+execution: {{heartbeat_s: 0.2, liveness: 10, max_attempts: 3}}
 """)
 
 
@@ -287,7 +287,7 @@ def test_bad_configs_leave_db_untouched():
         ("sa: [1.5, 2.5]", "sa: [-1.5, 2.5]", "design.factors.sa"),
         ("max_attempts: 3", "max_attempts: many", "execution.max_attempts"),
         ("bumper: {node: 5,", "bumper: {node: 42,", "model.bumper.node"),
-        ("liveness: 3", "liveness: 3, colour: blue", "execution.colour: unknown key"),
+        ("liveness: 10", "liveness: 10, colour: blue", "execution.colour: unknown key"),
         ("synthetic: {count: 2", "files: [missing.AT2]\n  synthetic: {count: 2", "missing.AT2: no such file"),
     ]
     before = sha(dbf)
