@@ -5,6 +5,7 @@ add_executable(vida
   cmd_records.cc
   cmd_simulate.cc
   cmd_campaign.cc
+  cmd_waves.cc
 )
 target_include_directories(vida PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida PRIVATE vida_engine vida_config vida_scheduler vida_worker CLI11::CLI11

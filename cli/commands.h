@@ -10,5 +10,6 @@ void AddModelCommands(CLI::App& app, int& exit_code);
 void AddRecordsCommands(CLI::App& app, int& exit_code);
 void AddSimulateCommand(CLI::App& app, int& exit_code);
 void AddCampaignCommands(CLI::App& app, int& exit_code);
+void AddWavesCommands(CLI::App& app, int& exit_code);
 
 }  // namespace vida::cli

@@ -16,6 +16,7 @@ add_library(vida_engine
   analysis/pareto.cc
   analysis/fragility.cc
   analysis/ida.cc
+  waves/dispersion.cc
 )
 target_include_directories(vida_engine PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida_engine PUBLIC Eigen3::Eigen)
@@ -34,6 +35,7 @@ if(VIDA_BUILD_TESTS)
     analysis/pareto_test.cc
     analysis/fragility_test.cc
     analysis/ida_test.cc
+    waves/dispersion_test.cc
   )
   # Models, records and brute-force references shared by the tests.
   add_library(vida_engine_testing testing/test_models.cc testing/brute_force.cc)

@@ -70,6 +70,21 @@ expect 0 '"integrator": "exact"' "$vida" simulate --model "$src/configs/paper.ya
 expect 0 '"integrator": "newmark"' "$vida" simulate --model "$src/configs/paper.yaml" \
   --harmonic 2.0,4.4,0.5 --gap 0.03 --cor 0.5 --scale 1 --integrator newmark --dt 1e-4 --no-decay
 
+# dispersion
+out=$("$vida" dispersion "$src/configs/paper.yaml" --json --fmax 90)
+python3 - "$out" <<'PY' && ok || bad "dispersion JSON"
+import json, sys
+d = json.loads(sys.argv[1])
+e = d["ppr_r"]["band_edges_hz"]
+paper = [5.25, 11.94, 21.01, 32.79, 47.27, 64.30, 84.03]
+assert len(e) == 7 and all(abs(a / b - 1) < 0.005 for a, b in zip(e, paper)), e
+assert abs(d["ppr_f"]["rack_frequency_hz"] - 4.45) < 0.01
+assert len(d["ppr_f"]["band_edges_hz"]) > len(e), d["ppr_f"]
+PY
+expect 0 "PPR_r bandgaps" "$vida" dispersion "$src/configs/paper.yaml" --fmax 50 --csv "$tmp/mu.csv"
+[ "$(wc -l < "$tmp/mu.csv")" -gt 2000 ] && ok || bad "dispersion csv rows"
+expect 2 "damping: must be internal or external" "$vida" dispersion "$src/configs/paper.yaml" --damping viscous
+
 # bad inputs: exit 2 and a message naming the fault
 printf 'PEER\nx\nUNITS OF G\nNPTS=   3, DT= .01 SEC\n1 nan 3\n' > "$tmp/nan.AT2"
 printf 'PEER\nx\nUNITS OF G\nNPTS=   4, DT= .01 SEC\n1 2 3\n' > "$tmp/short.AT2"

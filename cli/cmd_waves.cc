@@ -1,0 +1,112 @@
+// vida dispersion CONFIG: propagation constants of the periodic pipe on rigid (PPR_r) and rack
+// (PPR_f) supports, undamped and damped, with the band edges.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/commands.h"
+#include "cli/common.h"
+#include "config/model_config.h"
+#include "engine/model/structure.h"
+#include "engine/waves/dispersion.h"
+
+namespace vida::cli {
+
+namespace {
+
+struct DispersionOptions {
+  std::string config, csv, damping = "internal", zetas = "0,0.01,0.05";
+  double f_max = 100, df = 0.02;
+  bool json = false;
+};
+
+void Dispersion(const DispersionOptions& o) {
+  auto spec = config::LoadModelConfig(o.config);
+  if (!spec) BadInput(spec.error());
+  auto s = model::Structure::Build(*spec);
+  if (!s) BadInput(o.config + ": " + s.error());
+  if (!(o.f_max > 0) || !(o.df > 0) || o.df > o.f_max) BadInput("--fmax and --df must be > 0, df <= fmax");
+  waves::Damping kind;
+  if (o.damping == "internal") kind = waves::Damping::kInternal;
+  else if (o.damping == "external") kind = waves::Damping::kExternal;
+  else BadInput("--damping: must be internal or external");
+  const std::vector<double> zetas = ParseList(o.zetas, "--zeta");
+  for (double z : zetas)
+    if (!(z >= 0 && z < 1)) BadInput("--zeta: ratios must be in [0, 1)");
+  waves::PipeCell c;
+  c.ej = spec->pipe.youngs_modulus * s->section_inertia();
+  c.rho_a = s->mass_per_length();
+  c.span = spec->pipe.span;
+  // The repetitive unit's rack: all of the span's support springs and masses together.
+  for (const auto& sp : spec->supports) {
+    c.k_support += sp.stiffness;
+    c.m_support += sp.mass;
+  }
+  const auto rigid = waves::RigidBandEdges(c, o.f_max, o.df);
+  std::vector<double> flexible;
+  if (c.k_support > 0 && c.m_support > 0) flexible = waves::FlexibleBandEdges(c, o.f_max, o.df);
+  if (!o.csv.empty()) {
+    std::ofstream out(o.csv);
+    if (!out) BadInput(o.csv + ": cannot be opened for writing");
+    out << "f_hz";
+    for (double z : zetas)
+      out << ",zeta" << z << "_ppr_r_re,zeta" << z << "_ppr_r_im,zeta" << z << "_ppr_f1_re,zeta" << z
+          << "_ppr_f1_im,zeta" << z << "_ppr_f2_re,zeta" << z << "_ppr_f2_im";
+    out << "\n";
+    out.precision(10);
+    for (double f = o.df; f <= o.f_max + 1e-12; f += o.df) {
+      out << f;
+      for (double z : zetas) {
+        const auto d = z > 0 ? kind : waves::Damping::kNone;
+        const auto r = waves::RigidMu(c, f, d, z);
+        const auto [m1, m2] = waves::FlexibleMu(c, f, d, z);
+        out << ',' << r.real() << ',' << r.imag() << ',' << m1.real() << ',' << m1.imag() << ','
+            << m2.real() << ',' << m2.imag();
+      }
+      out << "\n";
+    }
+  }
+  const double f_rack = c.m_support > 0 ? std::sqrt(c.k_support / c.m_support) / (2 * M_PI) : 0;
+  if (o.json) {
+    nlohmann::json j = {{"ppr_r", {{"band_edges_hz", rigid}}},
+                        {"ppr_f", {{"band_edges_hz", flexible}, {"rack_frequency_hz", f_rack}}},
+                        {"pinned_frequency_hz", waves::PinnedOmega(c) / (2 * M_PI)}};
+    std::cout << j.dump(2) << "\n";
+    return;
+  }
+  auto show = [](const char* name, const std::vector<double>& e) {
+    std::printf("%s bandgaps (Hz): [0.00-%.2f]", name, e.empty() ? 0.0 : e[0]);
+    for (size_t i = 1; i + 1 < e.size(); i += 2) std::printf(" [%.2f-%.2f]", e[i], e[i + 1]);
+    if (e.size() % 2 == 0 && !e.empty()) std::printf(" [%.2f-...]", e.back());
+    std::printf("\n");
+  };
+  std::printf("span %.2f m, EJ %.4g N m2, rho A %.4g kg/m; rack k_v %.4g N/m, m_pr %.4g kg (%.3f Hz)\n",
+              c.span, c.ej, c.rho_a, c.k_support, c.m_support, f_rack);
+  show("PPR_r", rigid);
+  if (!flexible.empty()) show("PPR_f", flexible);
+  if (!o.csv.empty()) std::printf("mu(f) for zeta = %s (%s damping) written to %s\n", o.zetas.c_str(), o.damping.c_str(), o.csv.c_str());
+}
+
+}  // namespace
+
+void AddWavesCommands(CLI::App& app, int& exit_code) {
+  CLI::App* d = app.add_subcommand("dispersion", "dispersion and band gaps of the periodically supported pipe");
+  auto o = std::make_shared<DispersionOptions>();
+  d->add_option("CONFIG", o->config, "YAML file with a model: section")->required();
+  d->add_option("--fmax", o->f_max, "highest frequency, Hz")->capture_default_str();
+  d->add_option("--df", o->df, "frequency step, Hz")->capture_default_str();
+  d->add_option("--zeta", o->zetas, "damping ratios (comma-separated)")->capture_default_str();
+  d->add_option("--damping", o->damping, "internal (Eqs. 3, 6) or external (Eqs. 4, 7)")->capture_default_str();
+  d->add_option("--csv", o->csv, "write mu(f) for every zeta");
+  d->add_flag("--json", o->json, "print JSON");
+  d->callback([o, &exit_code] {
+    Dispersion(*o);
+    exit_code = kOk;
+  });
+}
+
+}  // namespace vida::cli
