@@ -13,6 +13,7 @@
 #include "config/model_config.h"
 #include "engine/model/structure.h"
 #include "engine/waves/dispersion.h"
+#include "engine/waves/frf.h"
 
 namespace vida::cli {
 
@@ -24,11 +25,64 @@ struct DispersionOptions {
   bool json = false;
 };
 
-void Dispersion(const DispersionOptions& o) {
-  auto spec = config::LoadModelConfig(o.config);
+// The periodic cell of a model: its pipe, and all of its supports' springs and masses as the
+// rack of the repetitive unit.
+waves::PipeCell CellOf(const std::string& path) {
+  auto spec = config::LoadModelConfig(path);
   if (!spec) BadInput(spec.error());
   auto s = model::Structure::Build(*spec);
-  if (!s) BadInput(o.config + ": " + s.error());
+  if (!s) BadInput(path + ": " + s.error());
+  waves::PipeCell c;
+  c.ej = spec->pipe.youngs_modulus * s->section_inertia();
+  c.rho_a = s->mass_per_length();
+  c.span = spec->pipe.span;
+  for (const auto& sp : spec->supports) {
+    c.k_support += sp.stiffness;
+    c.m_support += sp.mass;
+  }
+  return c;
+}
+
+struct FrfCmd {
+  std::string config, csv;
+  int spans = 40, elements = 8;
+  bool rack = false, json = false;
+  double zeta = 0.01, f_max = 100, df = 0.05;
+};
+
+void FrfCommand(const FrfCmd& o) {
+  const waves::PipeCell c = CellOf(o.config);
+  if (o.spans < 1 || o.elements < 1) BadInput("--spans and --elements must be >= 1");
+  if (!(o.f_max > 0) || !(o.df > 0) || o.df > o.f_max) BadInput("--fmax and --df must be > 0, df <= fmax");
+  if (!(o.zeta >= 0 && o.zeta < 1)) BadInput("--zeta: must be in [0, 1)");
+  if (o.rack && !(c.k_support > 0 && c.m_support > 0)) BadInput(o.config + ": --rack needs supports with stiffness and mass");
+  std::vector<double> f;
+  for (double x = o.df; x <= o.f_max + 1e-12; x += o.df) f.push_back(x);
+  waves::FrfOptions fo;
+  fo.spans = o.spans;
+  fo.elements_per_span = o.elements;
+  fo.rigid = !o.rack;
+  fo.zeta = o.zeta;
+  const std::vector<double> db = waves::Frf(c, f, fo);
+  if (!o.csv.empty()) {
+    std::ofstream out(o.csv);
+    if (!out) BadInput(o.csv + ": cannot be opened for writing");
+    out << "f_hz,frf_db\n";
+    for (size_t i = 0; i < f.size(); ++i) out << f[i] << ',' << db[i] << '\n';
+  }
+  if (o.json) {
+    std::cout << nlohmann::json({{"f_hz", f}, {"frf_db", db}, {"spans", o.spans}, {"supports", o.rack ? "rack" : "rigid"}}).dump() << "\n";
+    return;
+  }
+  double lo = 1e300, hi = -1e300;
+  for (double v : db) lo = std::min(lo, v), hi = std::max(hi, v);
+  std::printf("%d-span FRF (%s supports, zeta %.3g): %zu frequencies to %.1f Hz, %.1f to %.1f dB%s%s\n",
+              o.spans, o.rack ? "rack" : "rigid", o.zeta, f.size(), o.f_max, lo, hi,
+              o.csv.empty() ? "" : "; written to ", o.csv.c_str());
+}
+
+void Dispersion(const DispersionOptions& o) {
+  const waves::PipeCell c = CellOf(o.config);
   if (!(o.f_max > 0) || !(o.df > 0) || o.df > o.f_max) BadInput("--fmax and --df must be > 0, df <= fmax");
   waves::Damping kind;
   if (o.damping == "internal") kind = waves::Damping::kInternal;
@@ -37,15 +91,6 @@ void Dispersion(const DispersionOptions& o) {
   const std::vector<double> zetas = ParseList(o.zetas, "--zeta");
   for (double z : zetas)
     if (!(z >= 0 && z < 1)) BadInput("--zeta: ratios must be in [0, 1)");
-  waves::PipeCell c;
-  c.ej = spec->pipe.youngs_modulus * s->section_inertia();
-  c.rho_a = s->mass_per_length();
-  c.span = spec->pipe.span;
-  // The repetitive unit's rack: all of the span's support springs and masses together.
-  for (const auto& sp : spec->supports) {
-    c.k_support += sp.stiffness;
-    c.m_support += sp.mass;
-  }
   const auto rigid = waves::RigidBandEdges(c, o.f_max, o.df);
   std::vector<double> flexible;
   if (c.k_support > 0 && c.m_support > 0) flexible = waves::FlexibleBandEdges(c, o.f_max, o.df);
@@ -94,6 +139,22 @@ void Dispersion(const DispersionOptions& o) {
 }  // namespace
 
 void AddWavesCommands(CLI::App& app, int& exit_code) {
+  CLI::App* fr = app.add_subcommand("frf", "FRF (Eq. 9) of a finite periodic pipe: rotation out / rotation in, dB");
+  auto fo = std::make_shared<FrfCmd>();
+  fr->add_option("CONFIG", fo->config, "YAML file with a model: section")->required();
+  fr->add_option("--spans", fo->spans, "spans")->capture_default_str();
+  fr->add_option("--elements", fo->elements, "elements per span")->capture_default_str();
+  fr->add_flag("--rack", fo->rack, "rack supports (spring + mass) instead of rigid ones");
+  fr->add_option("--zeta", fo->zeta, "internal damping ratio")->capture_default_str();
+  fr->add_option("--fmax", fo->f_max, "highest frequency, Hz")->capture_default_str();
+  fr->add_option("--df", fo->df, "frequency step, Hz")->capture_default_str();
+  fr->add_option("--csv", fo->csv, "write f, FRF");
+  fr->add_flag("--json", fo->json, "print JSON");
+  fr->callback([fo, &exit_code] {
+    FrfCommand(*fo);
+    exit_code = kOk;
+  });
+
   CLI::App* d = app.add_subcommand("dispersion", "dispersion and band gaps of the periodically supported pipe");
   auto o = std::make_shared<DispersionOptions>();
   d->add_option("CONFIG", o->config, "YAML file with a model: section")->required();

@@ -17,6 +17,7 @@ add_library(vida_engine
   analysis/fragility.cc
   analysis/ida.cc
   waves/dispersion.cc
+  waves/frf.cc
 )
 target_include_directories(vida_engine PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida_engine PUBLIC Eigen3::Eigen)
@@ -36,6 +37,7 @@ if(VIDA_BUILD_TESTS)
     analysis/fragility_test.cc
     analysis/ida_test.cc
     waves/dispersion_test.cc
+    waves/frf_test.cc
   )
   # Models, records and brute-force references shared by the tests.
   add_library(vida_engine_testing testing/test_models.cc testing/brute_force.cc)

@@ -83,6 +83,8 @@ assert len(d["ppr_f"]["band_edges_hz"]) > len(e), d["ppr_f"]
 PY
 expect 0 "PPR_r bandgaps" "$vida" dispersion "$src/configs/paper.yaml" --fmax 50 --csv "$tmp/mu.csv"
 [ "$(wc -l < "$tmp/mu.csv")" -gt 2000 ] && ok || bad "dispersion csv rows"
+expect 0 "40-span FRF" "$vida" frf "$src/configs/paper.yaml" --spans 40 --fmax 30 --df 0.5 --csv "$tmp/frf.csv"
+[ "$(wc -l < "$tmp/frf.csv")" -eq 61 ] && ok || bad "frf csv rows"
 expect 2 "damping: must be internal or external" "$vida" dispersion "$src/configs/paper.yaml" --damping viscous
 
 # bad inputs: exit 2 and a message naming the fault
