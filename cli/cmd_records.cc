@@ -1,6 +1,7 @@
 // vida records inspect FILE... ; vida records generate
 #include <cstdio>
 #include <filesystem>
+#include <cmath>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -10,6 +11,7 @@
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "config/model_config.h"
+#include "config/hazard_io.h"
 #include "config/record_io.h"
 #include "engine/model/structure.h"
 #include "engine/motion/spectrum.h"
@@ -111,6 +113,95 @@ motion::TargetSpectrum Target(const GenerateOptions& o) {
   return *ts;
 }
 
+struct SpectrumOptions {
+  std::vector<std::string> files;
+  GenerateOptions target;   // the target-spectrum options of `generate`
+  std::string site, hazard;
+  double tr = 2475;
+  std::string periods;      // default: 50 log-spaced periods 0.02-4 s
+  std::string csv;
+  bool json = false;
+  RecordOptions rec;
+};
+
+void Spectrum(const SpectrumOptions& o) {
+  GenerateOptions t = o.target;
+  if (!o.site.empty()) {
+    const std::vector<double> ll = ParseList(o.site, "--site");
+    if (ll.size() != 2) BadInput("--site: expected LAT,LON in degrees");
+    if (o.hazard.empty()) BadInput("--site needs --hazard FILE (the NTC grid, Allegato B)");
+    auto grid = config::ReadHazardGrid(o.hazard);
+    if (!grid) BadInput(grid.error());
+    auto v = motion::HazardAt(*grid, ll[0], ll[1], o.tr);
+    if (!v) BadInput("--site/--tr: " + v.error());
+    t.ag = v->ag_g;
+    t.f0 = v->f0;
+    t.tc = v->tc_star;
+  }
+  const motion::TargetSpectrum target = Target(t);
+  std::vector<double> periods;
+  if (o.periods.empty()) {
+    for (int i = 0; i < 50; ++i) periods.push_back(0.02 * std::pow(200.0, i / 49.0));
+  } else {
+    periods = ParseList(o.periods, "--periods");
+  }
+  for (double p : periods)
+    if (!(p > 0)) BadInput("--periods: periods must be > 0 s");
+  std::vector<std::vector<double>> sa;  // per record, g
+  std::vector<std::string> names;
+  for (const std::string& f : o.files) {
+    auto r = config::ReadRecord(f, o.rec.Format());
+    if (!r) BadInput(r.error());
+    std::vector<double> s = motion::ResponseSpectrum(*r, periods);
+    for (double& v : s) v /= motion::kStandardGravity;
+    sa.push_back(std::move(s));
+    names.push_back(r->name);
+  }
+  std::vector<double> mean(periods.size(), 0), sd(periods.size(), 0), tgt;
+  for (double p : periods) tgt.push_back(target.SaG(p));
+  if (!sa.empty()) {
+    for (size_t k = 0; k < periods.size(); ++k) {
+      for (const auto& s : sa) mean[k] += s[k] / sa.size();
+      for (const auto& s : sa) sd[k] += (s[k] - mean[k]) * (s[k] - mean[k]);
+      sd[k] = sa.size() > 1 ? std::sqrt(sd[k] / (sa.size() - 1)) : 0.0;
+    }
+  }
+  if (!o.csv.empty()) {
+    std::ofstream out(o.csv);
+    if (!out) BadInput(o.csv + ": cannot be opened for writing");
+    out << "period_s,target_g";
+    for (const auto& n : names) out << ",sa_g:" << n;
+    if (!sa.empty()) out << ",mean_g,mean_minus_sd_g,mean_plus_sd_g";
+    out << "\n";
+    out.precision(8);
+    for (size_t k = 0; k < periods.size(); ++k) {
+      out << periods[k] << ',' << tgt[k];
+      for (const auto& s : sa) out << ',' << s[k];
+      if (!sa.empty()) out << ',' << mean[k] << ',' << mean[k] - sd[k] << ',' << mean[k] + sd[k];
+      out << "\n";
+    }
+  }
+  if (o.json) {
+    nlohmann::json j = {{"target", {{"label", target.label()}, {"ag_g", t.ag}, {"f0", t.f0}, {"tc_star_s", t.tc}}},
+                        {"periods_s", periods}, {"target_g", tgt}};
+    if (!sa.empty()) {
+      j["records"] = names;
+      j["mean_g"] = mean;
+      j["sd_g"] = sd;
+    }
+    std::cout << j.dump(2) << "\n";
+    return;
+  }
+  std::printf("target: %s, ag %.4f g, F0 %.4f, Tc* %.4f s, soil %c, T%d\n", target.label().c_str(), t.ag, t.f0,
+              t.tc, t.soil, t.topography);
+  std::printf("%10s %10s%s\n", "T (s)", "target (g)", sa.empty() ? "" : "   mean (g)     sd (g)");
+  for (size_t k = 0; k < periods.size(); ++k) {
+    std::printf("%10.4f %10.4f", periods[k], tgt[k]);
+    if (!sa.empty()) std::printf(" %10.4f %10.4f", mean[k], sd[k]);
+    std::printf("\n");
+  }
+}
+
 void Generate(const GenerateOptions& o) {
   if (o.count < 1) BadInput("--count: must be >= 1");
   if (!(o.duration > 0) || !(o.dt > 0)) BadInput("--duration and --dt must be > 0");
@@ -154,6 +245,28 @@ void AddRecordsCommands(CLI::App& app, int& exit_code) {
   io->rec.Add(inspect);
   inspect->callback([io, &exit_code] {
     Inspect(*io);
+    exit_code = kOk;
+  });
+
+  CLI::App* spec = records->add_subcommand(
+      "spectrum", "target spectrum (NTC from ag/F0/Tc*, a site of the hazard grid, or a table) and record spectra");
+  auto so = std::make_shared<SpectrumOptions>();
+  spec->add_option("FILE", so->files, "records (optional): their spectra, mean and mean +- sd");
+  spec->add_option("--ag", so->target.ag, "NTC target: ag on rock, g")->capture_default_str();
+  spec->add_option("--f0", so->target.f0, "NTC target: F0")->capture_default_str();
+  spec->add_option("--tc", so->target.tc, "NTC target: Tc*, s")->capture_default_str();
+  spec->add_option("--soil", so->target.soil, "NTC target: soil category A-E")->capture_default_str();
+  spec->add_option("--topography", so->target.topography, "NTC target: topography 1-4")->capture_default_str();
+  spec->add_option("--target-table", so->target.target_table, "target spectrum file: lines 'T Sa_g'");
+  spec->add_option("--site", so->site, "LAT,LON: take ag, F0, Tc* from the hazard grid");
+  spec->add_option("--tr", so->tr, "return period, years (with --site)")->capture_default_str();
+  spec->add_option("--hazard", so->hazard, "the NTC hazard grid file (Allegato B)");
+  spec->add_option("--periods", so->periods, "periods, s (comma-separated)");
+  spec->add_option("--csv", so->csv, "write the spectra for plotting");
+  spec->add_flag("--json", so->json, "print JSON");
+  so->rec.Add(spec);
+  spec->callback([so, &exit_code] {
+    Spectrum(*so);
     exit_code = kOk;
   });
 

@@ -4,5 +4,6 @@ add_library(vida_config
   model_config.cc
   record_io.cc
   campaign_config.cc
+  hazard_io.cc
 )
 target_link_libraries(vida_config PUBLIC vida_engine yaml-cpp)

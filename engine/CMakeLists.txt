@@ -6,6 +6,7 @@ add_library(vida_engine
   motion/spectrum.cc
   motion/target_spectrum.cc
   motion/synthetic.cc
+  motion/hazard.cc
   dynamics/oscillator.cc
   dynamics/impact_law.cc
   dynamics/exact_integrator.cc

@@ -6,6 +6,7 @@ add_executable(vida_tests
   proto_test.cc
   store_test.cc
   campaign_config_test.cc
+  hazard_test.cc
 )
 target_include_directories(vida_tests PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida_tests PRIVATE vida_config vida_scheduler vida_engine_testing nlohmann_json::nlohmann_json
@@ -21,4 +22,5 @@ add_test(NAME cli_end_to_end
 # Multi-process campaigns on loopback (Debian's python3 with python3-zmq).
 add_test(NAME campaign_end_to_end
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/campaign_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
-set_tests_properties(campaign_end_to_end PROPERTIES TIMEOUT 600)
+# Timing-sensitive (heartbeats, kills): never beside the CPU-heavy engine tests.
+set_tests_properties(campaign_end_to_end PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)

@@ -70,6 +70,22 @@ expect 0 '"integrator": "exact"' "$vida" simulate --model "$src/configs/paper.ya
 expect 0 '"integrator": "newmark"' "$vida" simulate --model "$src/configs/paper.yaml" \
   --harmonic 2.0,4.4,0.5 --gap 0.03 --cor 0.5 --scale 1 --integrator newmark --dt 1e-4 --no-decay
 
+# target spectrum from the hazard grid
+if [ -f "$src/../shared/hazard/AllegatoB.txt" ]; then
+  out=$("$vida" records spectrum --site 37.1567,15.1878 --tr 2475 --hazard "$src/../shared/hazard/AllegatoB.txt" --json --periods 0.3 "$tmp/rec/synthetic-001.AT2")
+  python3 - "$out" <<'PY' && ok || bad "records spectrum JSON"
+import json, sys
+d = json.loads(sys.argv[1])
+t = d["target"]
+assert abs(t["ag_g"] - 0.551) < 0.002 and abs(t["f0"] - 2.339) < 0.003 and abs(t["tc_star_s"] - 0.547) < 0.002, t
+assert abs(d["target_g"][0] - 0.551 * 2.339) < 0.01, d["target_g"]   # on the plateau
+assert len(d["mean_g"]) == 1
+PY
+fi
+expect 0 "mean" "$vida" records spectrum "$tmp/rec/synthetic-001.AT2" "$tmp/rec/synthetic-002.AT2" --csv "$tmp/spec.csv"
+head -1 "$tmp/spec.csv" | grep -q "mean_plus_sd_g" && ok || bad "spectrum csv header"
+expect 2 "needs --hazard" "$vida" records spectrum --site 37.1,15.2
+
 # dispersion
 out=$("$vida" dispersion "$src/configs/paper.yaml" --json --fmax 90)
 python3 - "$out" <<'PY' && ok || bad "dispersion JSON"
