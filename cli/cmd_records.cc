@@ -14,6 +14,7 @@
 #include "config/hazard_io.h"
 #include "config/record_io.h"
 #include "engine/model/structure.h"
+#include "engine/motion/selection.h"
 #include "engine/motion/spectrum.h"
 #include "engine/motion/synthetic.h"
 
@@ -124,7 +125,8 @@ struct SpectrumOptions {
   RecordOptions rec;
 };
 
-void Spectrum(const SpectrumOptions& o) {
+// The target options with ag, F0, Tc* taken from the hazard grid when a site is given.
+GenerateOptions Resolve(const SpectrumOptions& o) {
   GenerateOptions t = o.target;
   if (!o.site.empty()) {
     const std::vector<double> ll = ParseList(o.site, "--site");
@@ -138,6 +140,75 @@ void Spectrum(const SpectrumOptions& o) {
     t.f0 = v->f0;
     t.tc = v->tc_star;
   }
+  return t;
+}
+
+void AddTargetOptions(CLI::App* app, SpectrumOptions& so) {
+  app->add_option("--ag", so.target.ag, "NTC target: ag on rock, g")->capture_default_str();
+  app->add_option("--f0", so.target.f0, "NTC target: F0")->capture_default_str();
+  app->add_option("--tc", so.target.tc, "NTC target: Tc*, s")->capture_default_str();
+  app->add_option("--soil", so.target.soil, "NTC target: soil category A-E")->capture_default_str();
+  app->add_option("--topography", so.target.topography, "NTC target: topography 1-4")->capture_default_str();
+  app->add_option("--target-table", so.target.target_table, "target spectrum file: lines 'T Sa_g'");
+  app->add_option("--site", so.site, "LAT,LON: take ag, F0, Tc* from the hazard grid");
+  app->add_option("--tr", so.tr, "return period, years (with --site)")->capture_default_str();
+  app->add_option("--hazard", so.hazard, "the NTC hazard grid file (Allegato B)");
+  so.rec.Add(app);
+}
+
+struct SelectOptions {
+  SpectrumOptions base;
+  int count = 7;
+  double t_min = 0.1, t_max = 2.0;
+  int nperiods = 30;
+  std::string write;
+};
+
+void Select(const SelectOptions& o) {
+  const GenerateOptions t = Resolve(o.base);
+  const motion::TargetSpectrum target = Target(t);
+  if (!(o.t_min > 0 && o.t_max > o.t_min) || o.nperiods < 2) BadInput("--tmin, --tmax, --nperiods: need 0 < tmin < tmax, 2+ periods");
+  std::vector<double> periods, tgt;
+  for (int i = 0; i < o.nperiods; ++i) {
+    periods.push_back(o.t_min * std::pow(o.t_max / o.t_min, static_cast<double>(i) / (o.nperiods - 1)));
+    tgt.push_back(target.SaG(periods.back()));
+  }
+  std::vector<std::vector<double>> sa;
+  for (const std::string& f : o.base.files) {
+    auto r = config::ReadRecord(f, o.base.rec.Format());
+    if (!r) BadInput(r.error());
+    std::vector<double> v = motion::ResponseSpectrum(*r, periods);
+    for (double& x : v) x /= motion::kStandardGravity;
+    sa.push_back(std::move(v));
+  }
+  motion::SelectionOptions so;
+  so.count = o.count;
+  auto sel = motion::SelectRecords(sa, tgt, so);
+  if (!sel) BadInput(sel.error());
+  const double rms = std::sqrt(sel->misfit / periods.size());
+  if (o.base.json) {
+    nlohmann::json files = nlohmann::json::array();
+    for (int i : sel->chosen) files.push_back(o.base.files[static_cast<size_t>(i)]);
+    std::cout << nlohmann::json({{"chosen", files}, {"misfit_g2", sel->misfit}, {"rms_g", rms},
+                                 {"exhaustive", sel->exhaustive}, {"subsets", sel->subsets},
+                                 {"evaluated", sel->evaluated}}).dump(2) << "\n";
+  } else {
+    std::printf("chose %d of %zu records (%s, %ld of %.0f subsets evaluated); misfit %.4g g^2 over %d periods "
+                "%.3g-%.3g s (rms %.4f g):\n", o.count, o.base.files.size(),
+                sel->exhaustive ? "exhaustive: the optimum" : "swap search from greedy and random starts: best found",
+                sel->evaluated, sel->subsets, sel->misfit, o.nperiods, o.t_min, o.t_max, rms);
+    for (int i : sel->chosen) std::printf("  %s\n", o.base.files[static_cast<size_t>(i)].c_str());
+  }
+  if (!o.write.empty()) {
+    std::ofstream out(o.write);
+    if (!out) BadInput(o.write + ": cannot be opened for writing");
+    out << "# written by vida records select: paste under a campaign's `records:`\nfiles:\n";
+    for (int i : sel->chosen) out << "  - " << std::filesystem::absolute(o.base.files[static_cast<size_t>(i)]).string() << "\n";
+  }
+}
+
+void Spectrum(const SpectrumOptions& o) {
+  const GenerateOptions t = Resolve(o);
   const motion::TargetSpectrum target = Target(t);
   std::vector<double> periods;
   if (o.periods.empty()) {
@@ -252,19 +323,26 @@ void AddRecordsCommands(CLI::App& app, int& exit_code) {
       "spectrum", "target spectrum (NTC from ag/F0/Tc*, a site of the hazard grid, or a table) and record spectra");
   auto so = std::make_shared<SpectrumOptions>();
   spec->add_option("FILE", so->files, "records (optional): their spectra, mean and mean +- sd");
-  spec->add_option("--ag", so->target.ag, "NTC target: ag on rock, g")->capture_default_str();
-  spec->add_option("--f0", so->target.f0, "NTC target: F0")->capture_default_str();
-  spec->add_option("--tc", so->target.tc, "NTC target: Tc*, s")->capture_default_str();
-  spec->add_option("--soil", so->target.soil, "NTC target: soil category A-E")->capture_default_str();
-  spec->add_option("--topography", so->target.topography, "NTC target: topography 1-4")->capture_default_str();
-  spec->add_option("--target-table", so->target.target_table, "target spectrum file: lines 'T Sa_g'");
-  spec->add_option("--site", so->site, "LAT,LON: take ag, F0, Tc* from the hazard grid");
-  spec->add_option("--tr", so->tr, "return period, years (with --site)")->capture_default_str();
-  spec->add_option("--hazard", so->hazard, "the NTC hazard grid file (Allegato B)");
+  AddTargetOptions(spec, *so);
   spec->add_option("--periods", so->periods, "periods, s (comma-separated)");
   spec->add_option("--csv", so->csv, "write the spectra for plotting");
   spec->add_flag("--json", so->json, "print JSON");
-  so->rec.Add(spec);
+
+  CLI::App* sel = records->add_subcommand(
+      "select", "choose the records whose mean spectrum best matches a target (Eq. 19)");
+  auto se = std::make_shared<SelectOptions>();
+  sel->add_option("FILE", se->base.files, "candidate records")->required();
+  sel->add_option("--count", se->count, "records to choose (n_s)")->capture_default_str();
+  sel->add_option("--tmin", se->t_min, "shortest period matched, s")->capture_default_str();
+  sel->add_option("--tmax", se->t_max, "longest period matched, s")->capture_default_str();
+  sel->add_option("--nperiods", se->nperiods, "log-spaced periods matched")->capture_default_str();
+  sel->add_option("--write", se->write, "write the chosen files as a campaign `records:` list");
+  sel->add_flag("--json", se->base.json, "print JSON");
+  AddTargetOptions(sel, se->base);
+  sel->callback([se, &exit_code] {
+    Select(*se);
+    exit_code = kOk;
+  });
   spec->callback([so, &exit_code] {
     Spectrum(*so);
     exit_code = kOk;

@@ -7,6 +7,7 @@ add_library(vida_engine
   motion/target_spectrum.cc
   motion/synthetic.cc
   motion/hazard.cc
+  motion/selection.cc
   dynamics/oscillator.cc
   dynamics/impact_law.cc
   dynamics/exact_integrator.cc
@@ -29,6 +30,7 @@ if(VIDA_BUILD_TESTS)
     model/structure_test.cc
     motion/spectrum_test.cc
     motion/synthetic_test.cc
+    motion/selection_test.cc
     dynamics/oscillator_test.cc
     dynamics/exact_integrator_test.cc
     dynamics/newmark_integrator_test.cc

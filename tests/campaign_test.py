@@ -258,7 +258,11 @@ def test_poison_job():
                 spawned += 1
             time.sleep(0.1)
         assert s.poll() == 0, "scheduler did not finish"
+        # A worker spawned as the campaign ended may have missed the BYE and be waiting for a
+        # scheduler to come back: SIGTERM lets it go.
         for w in live:
+            if w.poll() is None:
+                w.send_signal(signal.SIGTERM)
             wait(w, 30, "worker")
     failed = rows(dbf, "SELECT design_point, attempts, error FROM jobs WHERE status = 'failed'")
     assert len(failed) == 1 and failed[0][0] == 3 and failed[0][1] == 3, failed

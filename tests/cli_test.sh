@@ -86,6 +86,17 @@ expect 0 "mean" "$vida" records spectrum "$tmp/rec/synthetic-001.AT2" "$tmp/rec/
 head -1 "$tmp/spec.csv" | grep -q "mean_plus_sd_g" && ok || bad "spectrum csv header"
 expect 2 "needs --hazard" "$vida" records spectrum --site 37.1,15.2
 
+# record selection (Eq. 19)
+"$vida" records generate --out "$tmp/pool" --count 6 --duration 8 --seed 20 > /dev/null
+out=$("$vida" records select "$tmp"/pool/*.AT2 --count 3 --json --write "$tmp/chosen.yaml")
+python3 - "$out" <<'PY' && ok || bad "records select JSON"
+import json, sys
+d = json.loads(sys.argv[1])
+assert len(d["chosen"]) == 3 and d["exhaustive"] and d["evaluated"] == 20, d
+PY
+grep -q "^files:" "$tmp/chosen.yaml" && [ "$(grep -c '  - ' "$tmp/chosen.yaml")" -eq 3 ] && ok || bad "select --write"
+expect 2 "count must be in 1..6" "$vida" records select "$tmp"/pool/*.AT2 --count 9
+
 # dispersion
 out=$("$vida" dispersion "$src/configs/paper.yaml" --json --fmax 90)
 python3 - "$out" <<'PY' && ok || bad "dispersion JSON"
