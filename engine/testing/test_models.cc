@@ -1,6 +1,7 @@
 #include "engine/testing/test_models.h"
 
 #include <filesystem>
+#include <numbers>
 
 #include "engine/motion/synthetic.h"
 
@@ -34,6 +35,16 @@ model::ModelSpec PinnedModel(double k) {
   model::ModelSpec s = SpringsOnlyModel();
   for (auto& sp : s.supports) sp.stiffness = k;
   return s;
+}
+
+waves::PipeCell PaperCell() {
+  waves::PipeCell c;
+  c.ej = 200e9 * 3.4977e-5;
+  c.rho_a = 7800 * std::numbers::pi / 4 * (0.2731 * 0.2731 - 0.2639 * 0.2639);
+  c.span = 12.0;
+  c.k_support = 17.9e6;
+  c.m_support = 22880;
+  return c;
 }
 
 motion::Record SyntheticRecord(double duration, unsigned seed, double dt) {

@@ -5,18 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include "engine/testing/test_models.h"
+
 namespace vida::waves {
 namespace {
 
-PipeCell Paper() {
-  PipeCell c;
-  c.ej = 200e9 * 3.4977e-5;
-  c.rho_a = 7800 * std::numbers::pi / 4 * (0.2731 * 0.2731 - 0.2639 * 0.2639);
-  c.span = 12.0;
-  c.k_support = 17.9e6;
-  c.m_support = 22880;
-  return c;
-}
+PipeCell Paper() { return testing::PaperCell(); }
 
 TEST(Frf, FortySpansAreFortyDecibelsDownInTheGapsNotInThePassbands) {
   const PipeCell c = Paper();
