@@ -20,9 +20,11 @@ add_library(vida_engine
   analysis/ida.cc
   waves/dispersion.cc
   waves/frf.cc
+  chaos/chaos.cc
 )
 target_include_directories(vida_engine PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(vida_engine PUBLIC Eigen3::Eigen)
+find_package(Threads REQUIRED)
+target_link_libraries(vida_engine PUBLIC Eigen3::Eigen Threads::Threads)
 target_compile_definitions(vida_engine PUBLIC EIGEN_MPL2_ONLY)
 
 if(VIDA_BUILD_TESTS)
@@ -41,6 +43,7 @@ if(VIDA_BUILD_TESTS)
     analysis/ida_test.cc
     waves/dispersion_test.cc
     waves/frf_test.cc
+    chaos/chaos_test.cc
   )
   # Models, records and brute-force references shared by the tests.
   add_library(vida_engine_testing testing/test_models.cc testing/brute_force.cc)

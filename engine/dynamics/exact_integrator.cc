@@ -125,6 +125,12 @@ ExactIntegrator::ExactIntegrator(const model::Structure& s)
   }
 }
 
+Vec ExactIntegrator::FreeOmega() const {
+  Vec w(free_.osc.size());
+  for (size_t i = 0; i < free_.osc.size(); ++i) w(static_cast<Index>(i)) = free_.osc[i].omega();
+  return w;
+}
+
 // The state and bookkeeping of one run. Not shared between threads.
 class ExactRun {
  public:
@@ -133,7 +139,14 @@ class ExactRun {
   SimulationResult Go(const motion::Record& rec, const HistorySink& history);
 
  private:
+  friend class ExactTrajectory;
   using ModeSet = ExactIntegrator::ModeSet;
+
+  // Zero state and the cached transitions for steps of length h.
+  void Start(double h);
+  void CacheStep(double h);
+  // Modal accelerations of the current set at (q, qd) under ground acceleration a.
+  Vec Acceleration(const Vec& q, const Vec& qd, double a) const;
 
   // Values of a probe function f and its first two derivatives at one time.
   struct ProbeValue {
@@ -195,6 +208,10 @@ class ExactRun {
   };
   mutable std::vector<Term> terms_;  // derivative-bound terms of the current segment
   mutable bool terms_valid_ = false;
+  // Tangent vectors (columns) in the current set's modal coordinates, when tangent_.
+  bool tangent_ = false;
+  Mat dq_, dqd_;
+  double a_now_ = 0;                        // ground acceleration at the current instant
   double h_ = 0;                            // record step
   const Transition* seg_cache_ = nullptr;  // T(h) of the current set, when the segment is h long
   double t_ = 0, tau_ = 0;  // start of the current step, time into it (for the event log)
@@ -366,7 +383,26 @@ void ExactRun::AdvanceTo(double t, const Transition* cached) {
     res_.e_dam += 2 * s.osc[i].sigma() * int_qd2;
     q_(i) = q1;
     qd_(i) = vh + sg.c1;
+    if (tangent_) {  // the variational flow: the homogeneous transition of each mode
+      const Index r = static_cast<Index>(i);
+      for (Index c = 0; c < dq_.cols(); ++c) {
+        const double u = dq_(r, c), v = dqd_(r, c);
+        dq_(r, c) = tr.t11 * u + tr.t12 * v;
+        dqd_(r, c) = tr.t21 * u + tr.t22 * v;
+      }
+    }
   }
+}
+
+Vec ExactRun::Acceleration(const Vec& q, const Vec& qd, double a) const {
+  const ModeSet& s = set();
+  const double x = contact_ ? xg() : 0.0;
+  Vec acc(q.size());
+  for (Index i = 0; i < q.size(); ++i) {
+    const Oscillator& o = s.osc[static_cast<size_t>(i)];
+    acc(i) = -s.gamma(i) * a - s.load(i) * x - 2 * o.sigma() * qd(i) - o.omega() * o.omega() * q(i);
+  }
+  return acc;
 }
 
 double ExactRun::Displacement() const {
@@ -390,8 +426,23 @@ void ExactRun::Impact(int side, double v_in) {
   // v_in > 0: speed towards bumper `side`. Node velocity goes from side*v_in to -cor*side*v_in.
   const double ke0 = 0.5 * qd_.squaredNorm();
   const Vec& dir = in_.impulse_dir_[static_cast<int>(o_.impact_law)];
+  const Vec qd_before = qd_;
   qd_ += dir * (-(1.0 + o_.cor) * side * v_in);
   res_.e_imp += ke0 - 0.5 * qd_.squaredNorm();  // Eq. (15), as a positive loss
+  if (tangent_) {
+    // Saltation (Mueller 1995): d+ = R d + (f+ - R f-) (n.d) / (n.f-), with the reset
+    // Jacobian R: dqd -> dqd - (1 + e) dir w.dqd, the surface normal n = side (w, 0) and the
+    // vector fields f = (qd, qdd) on either side.
+    const Vec& w = in_.free_.w_q;
+    const Vec acc_before = Acceleration(q_, qd_before, a_now_);
+    const Vec top = qd_ - qd_before;
+    const Vec bottom = Acceleration(q_, qd_, a_now_) - acc_before + (1.0 + o_.cor) * w.dot(acc_before) * dir;
+    const double v = w.dot(qd_before);
+    const Eigen::RowVectorXd c = (w.transpose() * dq_) / v;
+    dqd_ -= (1.0 + o_.cor) * dir * (w.transpose() * dqd_);
+    dq_ += top * c;
+    dqd_ += bottom * c;
+  }
   ++res_.n_imp;
   Log(ImpactEvent::Kind::kImpact, side, side * v_in, in_.free_.w_q.dot(qd_));
   side_ = side;
@@ -400,16 +451,38 @@ void ExactRun::Impact(int side, double v_in) {
 
 void ExactRun::EnterContact(int side) {
   // Plastic impulse (COR = 0, not counted as an impact), then hold the node.
-  const double v = in_.free_.w_q.dot(qd_);
+  const Vec& w = in_.free_.w_q;
+  const Vec& dir = in_.impulse_dir_[static_cast<int>(o_.impact_law)];
+  const double v = w.dot(qd_);
   const double ke0 = 0.5 * qd_.squaredNorm();
-  qd_ += in_.impulse_dir_[static_cast<int>(o_.impact_law)] * (-v);
+  const Vec qd_before = qd_;
+  qd_ += dir * (-v);
   res_.e_imp += ke0 - 0.5 * qd_.squaredNorm();
-  Log(ImpactEvent::Kind::kContact, side, v, in_.free_.w_q.dot(qd_));
+  Log(ImpactEvent::Kind::kContact, side, v, w.dot(qd_));
   Vec qc = in_.to_held_ * q_, qdc = in_.to_held_ * qd_;
+  Vec acc_before;
+  if (tangent_) acc_before = Acceleration(q_, qd_before, a_now_);
   q_ = std::move(qc);
   qd_ = std::move(qdc);
   contact_ = true;
   side_ = side;
+  if (tangent_) {
+    // The reset x -> (H q, H (qd - dir w.qd)) into the held coordinates, with the saltation
+    // term (f+ - R f-) (w.dq) / v; f+ is the held flow. A zero incoming speed (a release that
+    // turns straight back) has no crossing time to perturb: the reset alone.
+    const Mat& h = in_.to_held_;
+    Mat dq = h * dq_;
+    Mat dqd = h * (dqd_ - dir * (w.transpose() * dqd_));
+    if (v != 0) {
+      const Vec top = qd_ - h * qd_before;
+      const Vec bottom = Acceleration(q_, qd_, a_now_) - h * (acc_before - w.dot(acc_before) * dir);
+      const Eigen::RowVectorXd c = (w.transpose() * dq_) / v;
+      dq += top * c;
+      dqd += bottom * c;
+    }
+    dq_ = std::move(dq);
+    dqd_ = std::move(dqd);
+  }
   fresh_ = false;
   ++res_.n_contacts;
 }
@@ -421,6 +494,11 @@ void ExactRun::Separate() {
   qd_ = std::move(qd);
   contact_ = false;
   fresh_ = true;
+  if (tangent_) {  // the contact force is zero here: the two flows agree, no saltation term
+    Mat dq = in_.to_free_ * dq_, dqd = in_.to_free_ * dqd_;
+    dq_ = std::move(dq);
+    dqd_ = std::move(dqd);
+  }
   Log(ImpactEvent::Kind::kSeparation, side_, 0.0, in_.free_.w_q.dot(qd_));
 }
 
@@ -503,6 +581,7 @@ bool ExactRun::Step(double h, double a0, double slope) {
       tau += t_event;
     }
     tau_ = tau;
+    a_now_ = a0 + slope * tau;
     if (contact_) {
       Separate();
     } else {
@@ -534,15 +613,25 @@ void ExactRun::Emit(double t, const HistorySink& history) {
   history(s);
 }
 
-SimulationResult ExactRun::Go(const motion::Record& rec, const HistorySink& history) {
-  const auto start = std::chrono::steady_clock::now();
-  const Index n = in_.free_.osc.size();
-  q_ = Vec::Zero(n);
-  qd_ = Vec::Zero(n);
-  const double h = rec.dt;
+void ExactRun::CacheStep(double h) {
   h_ = h;
+  cache_free_.clear();
+  cache_held_.clear();
   for (const Oscillator& o : in_.free_.osc) cache_free_.push_back(o.AtWithIntegrals(h));
   for (const Oscillator& o : in_.held_.osc) cache_held_.push_back(o.AtWithIntegrals(h));
+}
+
+void ExactRun::Start(double h) {
+  const Index n = static_cast<Index>(in_.free_.osc.size());
+  q_ = Vec::Zero(n);
+  qd_ = Vec::Zero(n);
+  CacheStep(h);
+}
+
+SimulationResult ExactRun::Go(const motion::Record& rec, const HistorySink& history) {
+  const auto start = std::chrono::steady_clock::now();
+  const double h = rec.dt;
+  Start(h);
 
   res_.duration = motion::Duration(rec);
   Emit(0.0, history);
@@ -596,5 +685,88 @@ SimulationResult ExactIntegrator::Run(const motion::Record& record,
   ExactRun run(*this, options);
   return run.Go(record, history);
 }
+
+}  // namespace vida::dynamics
+
+namespace vida::dynamics {
+
+ExactTrajectory::ExactTrajectory(const ExactIntegrator& integrator, const SimulationOptions& options)
+    : options_(options), run_(std::make_unique<ExactRun>(integrator, options_)) {
+  run_->Start(1.0);
+}
+
+ExactTrajectory::~ExactTrajectory() = default;
+
+bool ExactTrajectory::Step(double h, double a0, double slope) {
+  ExactRun& r = *run_;
+  if (h != r.h_) r.CacheStep(h);
+  if (!r.Step(h, a0, slope)) return false;
+  r.t_ += h;
+  ++r.res_.steps;
+  r.res_.max_abs_disp = std::max(r.res_.max_abs_disp, std::abs(r.Displacement()));
+  return true;
+}
+
+double ExactTrajectory::time() const { return run_->t_; }
+bool ExactTrajectory::in_contact() const { return run_->contact_; }
+double ExactTrajectory::displacement() const { return run_->Displacement(); }
+double ExactTrajectory::velocity() const { return run_->Velocity(); }
+
+void ExactTrajectory::GetState(Vec* q, Vec* qd) const {
+  const ExactRun& r = *run_;
+  if (r.contact_) {
+    *q = r.in_.to_free_ * r.q_ + r.in_.from_gap_ * r.xg();
+    *qd = r.in_.to_free_ * r.qd_;
+  } else {
+    *q = r.q_;
+    *qd = r.qd_;
+  }
+}
+
+void ExactTrajectory::SetState(const Vec& q, const Vec& qd) {
+  ExactRun& r = *run_;
+  VIDA_CHECK(q.size() == r.q_.size() || r.contact_, "state of the wrong size");
+  VIDA_CHECK(std::abs(r.in_.free_.w_q.dot(q)) < options_.gap, "state beyond a bumper");
+  if (r.contact_ && r.tangent_) {  // the tangent goes back to free coordinates too
+    Mat dq = r.in_.to_free_ * r.dq_, dqd = r.in_.to_free_ * r.dqd_;
+    r.dq_ = std::move(dq);
+    r.dqd_ = std::move(dqd);
+  }
+  r.q_ = q;
+  r.qd_ = qd;
+  r.contact_ = false;
+  r.fresh_ = false;
+}
+
+void ExactTrajectory::SetTangent(const Mat& d) {
+  ExactRun& r = *run_;
+  const Index n = static_cast<Index>(r.in_.free_.osc.size());
+  VIDA_CHECK(d.rows() == 2 * n, "tangent of the wrong size");
+  r.tangent_ = true;
+  if (r.contact_) {
+    r.dq_ = r.in_.to_held_ * d.topRows(n);
+    r.dqd_ = r.in_.to_held_ * d.bottomRows(n);
+  } else {
+    r.dq_ = d.topRows(n);
+    r.dqd_ = d.bottomRows(n);
+  }
+}
+
+Mat ExactTrajectory::Tangent() const {
+  const ExactRun& r = *run_;
+  if (!r.tangent_) return {};
+  const Index n = static_cast<Index>(r.in_.free_.osc.size());
+  Mat d(2 * n, r.dq_.cols());
+  if (r.contact_) {
+    d.topRows(n) = r.in_.to_free_ * r.dq_;
+    d.bottomRows(n) = r.in_.to_free_ * r.dqd_;
+  } else {
+    d.topRows(n) = r.dq_;
+    d.bottomRows(n) = r.dqd_;
+  }
+  return d;
+}
+
+const SimulationResult& ExactTrajectory::totals() const { return run_->res_; }
 
 }  // namespace vida::dynamics

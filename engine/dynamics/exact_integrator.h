@@ -12,6 +12,7 @@
 // Thread-safety: immutable after construction; Run() may be called from several threads.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "engine/common/eigen.h"
@@ -31,6 +32,12 @@ class ExactIntegrator final : public Integrator {
   IntegratorKind kind() const override { return IntegratorKind::kExact; }
   SimulationResult Run(const motion::Record& record, const SimulationOptions& options,
                        const HistorySink& history) const override;
+
+  // Circular frequencies of the free span's modes (rad/s): the weights of the energy norm
+  // ||(omega q, qdot)|| in modal coordinates.
+  Vec FreeOmega() const;
+  // The bumper node's displacement for modal coordinates q of the free span.
+  double BumperDisplacement(const Vec& q) const { return free_.w_q.dot(q); }
 
   // A set of decoupled modes: the free span, or the span with the bumper node held.
   struct ModeSet {
@@ -55,6 +62,47 @@ class ExactIntegrator final : public Integrator {
   Vec impulse_dir_[2]; // modal velocity change per unit node-velocity change, per impact law
   double mr_g_ = 0, k_gg_ = 0;
   friend class ExactRun;
+  friend class ExactTrajectory;
+};
+
+class ExactRun;
+
+// A trajectory the caller advances step by step (engine/chaos): its state open in the free
+// span's modal coordinates, optionally with tangent vectors carried through the linearised
+// flow (exact between events: the modal transition matrices) and through the saltation
+// matrix of every event (Mueller 1995): an impact, the entry into sustained contact, and a
+// separation (where the contact force is zero, so the saltation is the change of coordinates).
+//
+// Not thread-safe; the integrator it was made from must outlive it.
+class ExactTrajectory {
+ public:
+  ExactTrajectory(const ExactIntegrator& integrator, const SimulationOptions& options);
+  ~ExactTrajectory();
+  ExactTrajectory(const ExactTrajectory&) = delete;
+  ExactTrajectory& operator=(const ExactTrajectory&) = delete;
+
+  // One step of length h under the ground acceleration a0 + slope * t. False on an event
+  // cascade (SimulationOptions::max_events_per_step).
+  bool Step(double h, double a0, double slope);
+
+  double time() const;
+  bool in_contact() const;
+  double displacement() const;  // bumper node, m
+  double velocity() const;      // bumper node, m/s
+  // The state in the free span's modal coordinates (held states are mapped).
+  void GetState(Vec* q, Vec* qd) const;
+  // Puts the span in free flight at (q, qd). REQUIRES |bumper displacement| < gap.
+  void SetState(const Vec& q, const Vec& qd);
+  // Tangent vectors: the columns of [dq; dqd] (2n x k), free modal coordinates. While the node
+  // is held, the component that would move it is dropped (the held flow cannot carry it).
+  void SetTangent(const Mat& d);
+  Mat Tangent() const;
+  // Energies and counts since the start.
+  const SimulationResult& totals() const;
+
+ private:
+  SimulationOptions options_;
+  std::unique_ptr<ExactRun> run_;
 };
 
 }  // namespace vida::dynamics
