@@ -6,6 +6,7 @@ add_executable(vida
   cmd_simulate.cc
   cmd_campaign.cc
   cmd_waves.cc
+  cmd_chaos.cc
 )
 target_include_directories(vida PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida PRIVATE vida_engine vida_config vida_scheduler vida_worker CLI11::CLI11

@@ -11,5 +11,6 @@ void AddRecordsCommands(CLI::App& app, int& exit_code);
 void AddSimulateCommand(CLI::App& app, int& exit_code);
 void AddCampaignCommands(CLI::App& app, int& exit_code);
 void AddWavesCommands(CLI::App& app, int& exit_code);
+void AddChaosCommands(CLI::App& app, int& exit_code);
 
 }  // namespace vida::cli

@@ -214,11 +214,57 @@ void ParseDesign(const MapReader& d, DesignSpec& out) {
       for (double v : d.Numbers("poison")) out.benchmark_poison.push_back(static_cast<long>(v));
     if (d.Has("fail"))
       for (double v : d.Numbers("fail")) out.benchmark_fail.push_back(static_cast<long>(v));
+  } else if (type == "bifurcation") {
+    out.kind = DesignSpec::Kind::kBifurcation;
+    BifurcationSpec& b = out.bifurcation;
+    b.gap = d.Number("gap");
+    if (!(b.gap > 0)) d.Fail("gap", "must be > 0 (m)");
+    b.cor = d.Number("cor");
+    if (!(b.cor >= 0 && b.cor <= 1)) d.Fail("cor", "must be in [0, 1]");
+    const std::string sweep = d.String("sweep", "frequency");
+    if (sweep != "frequency" && sweep != "amplitude") d.Fail("sweep", "must be frequency or amplitude");
+    b.sweep_frequency = sweep == "frequency";
+    const std::string swept = b.sweep_frequency ? "frequency" : "amplitude";
+    const std::string fixed = b.sweep_frequency ? "amplitude" : "frequency";
+    const std::vector<double> range = d.Numbers(swept);
+    if (range.size() != 2) d.Fail(swept, "must be [from, to] when it is swept");
+    b.from = range[0];
+    b.to = range[1];
+    const double f = d.Number(fixed);
+    if (b.sweep_frequency) b.amplitude = f;
+    else b.frequency = f;
+    b.points = d.Integer("points", 200);
+    if (b.points < 1) d.Fail("points", "must be >= 1");
+    b.samples_per_period = d.Integer("samples_per_period", 256);
+    if (b.samples_per_period < 8) d.Fail("samples_per_period", "must be >= 8");
+    b.periods.transient_periods = d.Integer("transient_periods", 100);
+    if (b.periods.transient_periods < 0) d.Fail("transient_periods", "must be >= 0");
+    b.periods.kept_periods = d.Integer("kept_periods", 100);
+    if (b.periods.kept_periods < 1) d.Fail("kept_periods", "must be >= 1");
+    for (int i = 0; i < b.points; ++i) {
+      if (auto v = chaos::Validate(b.Point(i)); !v) {
+        const std::string key = v.error().substr(0, v.error().find(':'));
+        d.Fail(key == swept || key == fixed ? key : swept, v.error().substr(v.error().find(':') + 2));
+      }
+    }
   } else {
-    d.Fail("type", "must be ccd, grid or benchmark");
+    d.Fail("type", "must be ccd, grid, bifurcation or benchmark");
   }
   d.Finish();
 }
+
+}  // namespace
+
+chaos::Harmonic BifurcationSpec::Point(int i) const {
+  const double x = points > 1 ? from + (to - from) * i / (points - 1) : from;
+  chaos::Harmonic h;
+  h.amplitude = sweep_frequency ? amplitude : x;
+  h.frequency = sweep_frequency ? x : frequency;
+  h.samples_per_period = samples_per_period;
+  return h;
+}
+
+namespace {
 
 StagesSpec ParseStages(const MapReader& st) {
   StagesSpec s;
@@ -357,7 +403,13 @@ Expected<CampaignSpec> LoadCampaign(const std::string& path, const CampaignOverr
     }
     if (c.name.empty()) c.name = fs::path(path).stem().string();
     c.model = ParseModel(top.Map("model"));
-    ParseRecords(top.Map("records"), base, ov, c.records);
+    ParseDesign(top.Map("design"), c.design);
+    if (c.design.kind == DesignSpec::Kind::kBifurcation) {
+      // Harmonic excitation: no records (a records: section would be silently unused).
+      if (top.Has("records")) top.Fail("records", "a bifurcation design runs no records; remove this section");
+    } else {
+      ParseRecords(top.Map("records"), base, ov, c.records);
+    }
     if (top.Has("intensity")) {
       const MapReader i = top.Map("intensity");
       const std::string measure = i.String("measure", "sa_t1");
@@ -374,7 +426,6 @@ Expected<CampaignSpec> LoadCampaign(const std::string& path, const CampaignOverr
     } else {
       top.Node("intensity");
     }
-    ParseDesign(top.Map("design"), c.design);
     if (top.Has("integrator")) {
       const MapReader g = top.Map("integrator");
       const std::string type = g.String("type", "exact");
@@ -394,6 +445,8 @@ Expected<CampaignSpec> LoadCampaign(const std::string& path, const CampaignOverr
       c.integrator.max_free_decay = g.Number("max_free_decay", 120.0);
       if (!(c.integrator.max_free_decay >= 0)) g.Fail("max_free_decay", "must be >= 0 (s)");
       g.Finish();
+      if (c.design.kind == DesignSpec::Kind::kBifurcation && c.integrator.kind != dynamics::IntegratorKind::kExact)
+        g.Fail("type", "a bifurcation design needs the exact integrator (it follows tangents and stroboscopic times)");
     } else {
       top.Node("integrator");
     }
@@ -414,8 +467,13 @@ Expected<CampaignSpec> LoadCampaign(const std::string& path, const CampaignOverr
     } else {
       top.Node("execution");
     }
-    if (top.Has("stages")) c.stages = ParseStages(top.Map("stages"));
-    else top.Node("stages");
+    if (top.Has("stages")) {
+      if (c.design.kind == DesignSpec::Kind::kBifurcation)
+        top.Fail("stages", "the analysis stages need a seismic design, not a bifurcation sweep");
+      c.stages = ParseStages(top.Map("stages"));
+    } else {
+      top.Node("stages");
+    }
     top.Finish();
     return c;
   } catch (const ConfigError& e) {

@@ -11,6 +11,7 @@
 #include "config/record_io.h"
 #include "engine/common/expected.h"
 #include "engine/analysis/ida.h"
+#include "engine/chaos/chaos.h"
 #include "engine/design/design.h"
 #include "engine/dynamics/simulation.h"
 #include "engine/model/model_spec.h"
@@ -36,8 +37,22 @@ struct RecordsSpec {
   std::optional<SyntheticRecords> synthetic;
 };
 
+// Harmonic sweeps for bifurcation diagrams (PHYSICS.md par. 10): one job per excitation.
+struct BifurcationSpec {
+  double gap = 0.02, cor = 0.6;          // the bumper design of every run
+  bool sweep_frequency = true;           // sweep the frequency (else the amplitude)
+  double from = 3.5, to = 5.5;           // the swept range (Hz or m/s^2)
+  int points = 200;
+  double amplitude = 1.0;                // m/s^2, when the frequency is swept
+  double frequency = 4.0;                // Hz, when the amplitude is swept
+  int samples_per_period = 256;
+  chaos::PoincareOptions periods;        // transient and kept forcing periods
+  // The excitation of point i (evenly spaced from `from` to `to`).
+  chaos::Harmonic Point(int i) const;
+};
+
 struct DesignSpec {
-  enum class Kind { kCcd, kGrid, kBenchmark };
+  enum class Kind { kCcd, kGrid, kBenchmark, kBifurcation };
   Kind kind = Kind::kCcd;
   design::CcdVariant variant = design::CcdVariant::kFaceCentred;
   double alpha = 0;          // 0: 1 for face-centred, rotatable otherwise
@@ -48,6 +63,7 @@ struct DesignSpec {
   double benchmark_work_s = 0;          // benchmark: seconds each job sleeps
   std::vector<long> benchmark_poison;   // benchmark: job indices that kill their worker
   std::vector<long> benchmark_fail;     // benchmark: job indices that fail permanently
+  BifurcationSpec bifurcation;          // bifurcation
 };
 
 struct IntegratorSpec {

@@ -141,6 +141,12 @@ nlohmann::json ToJson(const Job& j) {
   if (j.work_s > 0) o["work_s"] = j.work_s;
   if (j.poison) o["poison"] = true;
   if (j.fail) o["fail"] = true;
+  if (j.harmonic) {
+    o["harmonic"] = {{"amplitude", j.harmonic->amplitude}, {"frequency", j.harmonic->frequency},
+                     {"samples_per_period", j.harmonic->samples_per_period},
+                     {"transient_periods", j.harmonic->transient_periods},
+                     {"kept_periods", j.harmonic->kept_periods}};
+  }
   return o;
 }
 
@@ -165,18 +171,48 @@ Expected<Job> JobFromJson(const nlohmann::json& o) {
       !num("gap", j.gap, true) || !num("cor", j.cor, true) || !num("sa", j.sa, true) ||
       !num("scale", j.scale, true) || !num("work_s", j.work_s, false))
     return Error{"job: missing or malformed field"};
-  if (j.kind != "simulation" && j.kind != "benchmark") return Error{"job: unknown kind '" + j.kind + "'"};
+  if (j.kind != "simulation" && j.kind != "harmonic" && j.kind != "benchmark")
+    return Error{"job: unknown kind '" + j.kind + "'"};
   if (j.kind == "simulation" && j.record.empty()) return Error{"job: simulation without a record"};
+  if (j.kind == "harmonic") {
+    const auto h = o.find("harmonic");
+    if (h == o.end() || !h->is_object()) return Error{"job: harmonic without its excitation"};
+    HarmonicSpec s;
+    auto real = [&](const char* k, double& out) {
+      const auto it = h->find(k);
+      if (it == h->end() || !it->is_number()) return false;
+      out = it->get<double>();
+      return std::isfinite(out);
+    };
+    auto integer = [&](const char* k, int& out, int lo) {
+      const auto it = h->find(k);
+      if (it == h->end() || !it->is_number_integer()) return false;
+      const long v = it->get<long>();
+      if (v < lo || v > 100000000) return false;
+      out = static_cast<int>(v);
+      return true;
+    };
+    if (!real("amplitude", s.amplitude) || !real("frequency", s.frequency) || !(s.frequency > 0) ||
+        s.amplitude < 0 || !integer("samples_per_period", s.samples_per_period, 8) ||
+        !integer("transient_periods", s.transient_periods, 0) || !integer("kept_periods", s.kept_periods, 1))
+      return Error{"job: malformed harmonic excitation"};
+    j.harmonic = s;
+  }
   j.poison = o.value("poison", false);
   j.fail = o.value("fail", false);
   return j;
 }
 
 nlohmann::json ToJson(const Result& r) {
-  return {{"job", r.job}, {"n_imp", r.n_imp}, {"n_contacts", r.n_contacts}, {"e_in", r.e_in},
+  nlohmann::json o = {{"job", r.job}, {"n_imp", r.n_imp}, {"n_contacts", r.n_contacts}, {"e_in", r.e_in},
           {"e_dam", r.e_dam}, {"e_imp", r.e_imp}, {"e_tot", r.e_tot}, {"o1", r.o1},
           {"max_abs_disp", r.max_abs_disp}, {"energy_balance_residual", r.energy_balance_residual},
           {"contact_time", r.contact_time}, {"decay_time", r.decay_time}, {"cpu_s", r.cpu_s}};
+  if (r.harmonic) {
+    o["harmonic"] = {{"orbit_period", r.harmonic->orbit_period}, {"n_imp_kept", r.harmonic->n_imp_kept},
+                     {"poincare", r.harmonic->poincare}};
+  }
+  return o;
 }
 
 Expected<Result> ResultFromJson(const nlohmann::json& o) {
@@ -202,6 +238,22 @@ Expected<Result> ResultFromJson(const nlohmann::json& o) {
     const auto it = o.find(k);
     if (it == o.end() || !it->is_number_integer()) return Error{std::string("result: missing or malformed '") + k + "'"};
     *p = it->get<long>();
+  }
+  if (const auto h = o.find("harmonic"); h != o.end()) {
+    if (!h->is_object()) return Error{"result: 'harmonic' is not an object"};
+    Result::Harmonic out;
+    const auto period = h->find("orbit_period"), kept = h->find("n_imp_kept"), pc = h->find("poincare");
+    if (period == h->end() || !period->is_number_integer() || kept == h->end() ||
+        !kept->is_number_integer() || pc == h->end() || !pc->is_array() || pc->size() % 2 != 0)
+      return Error{"result: malformed 'harmonic'"};
+    out.orbit_period = period->get<int>();
+    out.n_imp_kept = kept->get<long>();
+    out.poincare.reserve(pc->size());
+    for (const auto& v : *pc) {
+      if (!v.is_number() || !std::isfinite(v.get<double>())) return Error{"result: 'poincare' holds a value that is not a finite number"};
+      out.poincare.push_back(v.get<double>());
+    }
+    r.harmonic = std::move(out);
   }
   return r;
 }

@@ -21,6 +21,7 @@
 // field of its type is an error (Decode returns it); nothing here throws.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -51,15 +52,24 @@ inline constexpr size_t kMaxMessageBytes = 64u << 20;
 std::vector<std::string> Encode(const Message& m);
 Expected<Message> Decode(const std::vector<std::string>& frames);
 
+// The excitation of a harmonic job (bifurcation diagrams): a(t) = amplitude sin(2 pi f t).
+struct HarmonicSpec {
+  double amplitude = 0;             // m/s^2
+  double frequency = 0;             // Hz
+  int samples_per_period = 256;
+  int transient_periods = 0, kept_periods = 0;
+};
+
 // One job as sent to a worker.
 struct Job {
   std::string id;
-  std::string kind = "simulation";  // simulation | benchmark
+  std::string kind = "simulation";  // simulation | harmonic | benchmark
   std::string record;               // record hash (simulation)
   double gap = 0, cor = 0, sa = 0, scale = 1;
   double work_s = 0;                // benchmark: seconds to sleep
   bool poison = false;              // benchmark: the worker process dies running it
   bool fail = false;                // benchmark: fails permanently
+  std::optional<HarmonicSpec> harmonic;  // harmonic
 };
 nlohmann::json ToJson(const Job& j);
 Expected<Job> JobFromJson(const nlohmann::json& j);
@@ -70,6 +80,14 @@ struct Result {
   long n_imp = 0, n_contacts = 0;
   double e_in = 0, e_dam = 0, e_imp = 0, e_tot = 0, o1 = 0, max_abs_disp = 0;
   double energy_balance_residual = 0, contact_time = 0, decay_time = 0, cpu_s = 0;
+  // Harmonic jobs: the orbit's period (0: none found), impacts while sampled, and the
+  // stroboscopic samples (disp_m, vel_ms) pairs.
+  struct Harmonic {
+    int orbit_period = 0;
+    long n_imp_kept = 0;
+    std::vector<double> poincare;
+  };
+  std::optional<Harmonic> harmonic;
 };
 nlohmann::json ToJson(const Result& r);
 // Fails on missing fields and on numbers that are not finite.

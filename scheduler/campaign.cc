@@ -57,6 +57,11 @@ proto::Job JobMessage(const store::JobRow& r) {
   j.cor = r.cor;
   j.sa = r.sa_g;
   j.scale = r.scale_factor;
+  if (r.harmonic) {
+    j.harmonic = proto::HarmonicSpec{r.harmonic->amplitude_ms2, r.harmonic->frequency_hz,
+                                     r.harmonic->samples_per_period, r.harmonic->transient_periods,
+                                     r.harmonic->kept_periods};
+  }
   return j;
 }
 
@@ -80,6 +85,11 @@ Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec) {
   c.row.period_s = spec.intensity_period.value_or(c.row.t1_s);
   if (c.benchmark) {
     c.job_count = spec.design.benchmark_jobs;
+    return c;
+  }
+  if (spec.design.kind == config::DesignSpec::Kind::kBifurcation) {
+    c.harmonic = true;
+    c.job_count = spec.design.bifurcation.points;
     return c;
   }
   for (const config::RecordFile& f : spec.records.files) {
@@ -132,6 +142,28 @@ void ForEachJobChunk(const PreparedCampaign& c, size_t chunk,
       j.design_point = i;
       j.point_kind = "benchmark";
       j.id = proto::Sha256Hex(common + "|benchmark|" + c.row.name + "|" + std::to_string(i)).substr(0, 32);
+      push(std::move(j));
+    }
+  } else if (c.harmonic) {
+    const config::BifurcationSpec& b = c.spec.design.bifurcation;
+    for (int i = 0; i < b.points; ++i) {
+      const chaos::Harmonic h = b.Point(i);
+      store::JobRow j;
+      j.kind = "harmonic";
+      j.design_point = i;
+      j.point_kind = "bifurcation";
+      j.gap_m = b.gap;
+      j.cor = b.cor;
+      j.sa_g = 0;
+      j.scale_factor = 1;
+      j.harmonic = store::HarmonicJob{h.amplitude, h.frequency, h.samples_per_period,
+                                      b.periods.transient_periods, b.periods.kept_periods};
+      j.id = proto::Sha256Hex(common + "|harmonic|" + G17(b.gap) + "|" + G17(b.cor) + "|" +
+                              G17(h.amplitude) + "|" + G17(h.frequency) + "|" +
+                              std::to_string(h.samples_per_period) + "|" +
+                              std::to_string(b.periods.transient_periods) + "|" +
+                              std::to_string(b.periods.kept_periods))
+                 .substr(0, 32);
       push(std::move(j));
     }
   } else {

@@ -31,6 +31,7 @@ struct PreparedCampaign {
   nlohmann::json model_json, integrator_json;
   long job_count = 0;
   bool benchmark = false;
+  bool harmonic = false;               // a bifurcation design: harmonic jobs, no records
 };
 
 // Loads and checks everything; writes nothing. Errors are bad input (exit 2).

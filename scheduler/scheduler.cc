@@ -269,6 +269,10 @@ Expected<bool> Scheduler::Handle(const std::string& identity, const proto::Messa
         row.cpu_s = r->cpu_s;
         row.worker = p.name;
         row.attempts = attempts;
+        if (r->harmonic) {
+          row.harmonic = store::HarmonicOutcome{r->harmonic->orbit_period, r->harmonic->n_imp_kept,
+                                                std::move(r->harmonic->poincare)};
+        }
         auto stored = store_.Complete(row);
         if (!stored) return Error{stored.error()};
         if (*stored) {

@@ -75,6 +75,26 @@ CREATE TABLE IF NOT EXISTS results (
   worker                  TEXT NOT NULL,
   received_at             REAL NOT NULL DEFAULT ((julianday('now') - 2440587.5) * 86400.0)
 );
+CREATE TABLE IF NOT EXISTS harmonic_jobs (
+  job_seq            INTEGER PRIMARY KEY REFERENCES jobs(seq),
+  amplitude_ms2      REAL NOT NULL,
+  frequency_hz       REAL NOT NULL,
+  samples_per_period INTEGER NOT NULL,
+  transient_periods  INTEGER NOT NULL,
+  kept_periods       INTEGER NOT NULL
+);
+CREATE TABLE IF NOT EXISTS harmonic_results (
+  job_seq      INTEGER PRIMARY KEY REFERENCES jobs(seq),
+  orbit_period INTEGER NOT NULL,
+  n_imp_kept   INTEGER NOT NULL
+);
+CREATE TABLE IF NOT EXISTS poincare (
+  job_seq INTEGER NOT NULL REFERENCES jobs(seq),
+  k       INTEGER NOT NULL,
+  disp_m  REAL NOT NULL,
+  vel_ms  REAL NOT NULL,
+  PRIMARY KEY (job_seq, k)
+) WITHOUT ROWID;
 CREATE TABLE IF NOT EXISTS workers (
   id           TEXT PRIMARY KEY,
   host         TEXT NOT NULL,
@@ -93,6 +113,13 @@ CREATE VIEW IF NOT EXISTS results_view AS
          r.e_tot_j AS e_tot, r.o1, r.n_imp AS o2, r.max_abs_disp_m AS max_abs_disp,
          r.energy_balance_residual, r.cpu_s, r.worker, j.attempts
   FROM results r JOIN jobs j ON j.seq = r.job_seq LEFT JOIN records rec ON rec.hash = j.record_hash;
+
+CREATE VIEW IF NOT EXISTS bifurcation AS
+  SELECT j.design_point AS point, h.amplitude_ms2 AS amplitude, h.frequency_hz AS frequency,
+         j.gap_m AS gap, j.cor, p.k, p.disp_m AS disp, p.vel_ms AS vel, hr.orbit_period,
+         hr.n_imp_kept, j.id AS job_id
+  FROM poincare p JOIN jobs j ON j.seq = p.job_seq JOIN harmonic_jobs h ON h.job_seq = p.job_seq
+       LEFT JOIN harmonic_results hr ON hr.job_seq = p.job_seq;
 
 CREATE VIEW IF NOT EXISTS design_means AS
   SELECT stage, design_point, point_kind, gap, cor, sa,

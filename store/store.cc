@@ -226,7 +226,18 @@ Expected<long> Store::InsertJobs(const std::vector<JobRow>& jobs) {
     if (j.record_hash.empty()) b.Null(); else b.Text(j.record_hash);
     b.Real(j.gap_m).Real(j.cor).Real(j.sa_g).Real(j.scale_factor);
     VIDA_STEP(*st, "inserting jobs");
-    added += sqlite3_changes(db_);
+    const int changed = sqlite3_changes(db_);
+    added += changed;
+    if (changed && j.harmonic) {
+      auto h = Prepare(
+          "INSERT INTO harmonic_jobs (job_seq, amplitude_ms2, frequency_hz, samples_per_period,"
+          " transient_periods, kept_periods) VALUES (?, ?, ?, ?, ?, ?)");
+      if (!h) return Error{h.error()};
+      Bind(*h).Int(static_cast<long>(sqlite3_last_insert_rowid(db_))).Real(j.harmonic->amplitude_ms2)
+          .Real(j.harmonic->frequency_hz).Int(j.harmonic->samples_per_period)
+          .Int(j.harmonic->transient_periods).Int(j.harmonic->kept_periods);
+      VIDA_STEP(*h, "inserting harmonic jobs");
+    }
   }
   return added;
 }
@@ -246,8 +257,9 @@ Expected<long> Store::ResetLeases() {
 Expected<std::vector<JobRow>> Store::PendingJobs(long after, int limit) {
   auto st = Prepare(
       "SELECT seq, id, stage, kind, design_point, point_kind, coalesce(record_hash, ''), gap_m, cor,"
-      " sa_g, scale_factor, attempts FROM jobs WHERE status = 'pending' AND seq > ? ORDER BY seq"
-      " LIMIT ?");
+      " sa_g, scale_factor, attempts, h.amplitude_ms2, h.frequency_hz, h.samples_per_period,"
+      " h.transient_periods, h.kept_periods FROM jobs LEFT JOIN harmonic_jobs h ON h.job_seq = seq"
+      " WHERE status = 'pending' AND seq > ? ORDER BY seq LIMIT ?");
   if (!st) return Error{st.error()};
   Bind(*st).Int(after).Int(limit);
   std::vector<JobRow> out;
@@ -268,6 +280,15 @@ Expected<std::vector<JobRow>> Store::PendingJobs(long after, int limit) {
     j.sa_g = sqlite3_column_double(*st, 9);
     j.scale_factor = sqlite3_column_double(*st, 10);
     j.attempts = sqlite3_column_int(*st, 11);
+    if (sqlite3_column_type(*st, 12) != SQLITE_NULL) {
+      HarmonicJob h;
+      h.amplitude_ms2 = sqlite3_column_double(*st, 12);
+      h.frequency_hz = sqlite3_column_double(*st, 13);
+      h.samples_per_period = sqlite3_column_int(*st, 14);
+      h.transient_periods = sqlite3_column_int(*st, 15);
+      h.kept_periods = sqlite3_column_int(*st, 16);
+      j.harmonic = h;
+    }
     out.push_back(std::move(j));
   }
   return out;
@@ -328,6 +349,19 @@ Expected<bool> Store::Complete(const ResultRow& r) {
   if (!up) return Error{up.error()};
   Bind(*up).Int(r.attempts).Text(r.worker).Real(Now()).Int(r.job_seq);
   VIDA_STEP(*up, "marking a job done");
+  if (r.harmonic) {
+    auto hr = Prepare("INSERT INTO harmonic_results (job_seq, orbit_period, n_imp_kept) VALUES (?, ?, ?)");
+    if (!hr) return Error{hr.error()};
+    Bind(*hr).Int(r.job_seq).Int(r.harmonic->orbit_period).Int(r.harmonic->n_imp_kept);
+    VIDA_STEP(*hr, "storing a harmonic result");
+    auto pc = Prepare("INSERT INTO poincare (job_seq, k, disp_m, vel_ms) VALUES (?, ?, ?, ?)");
+    if (!pc) return Error{pc.error()};
+    const std::vector<double>& v = r.harmonic->poincare;
+    for (size_t k = 0; k + 1 < v.size(); k += 2) {
+      Bind(*pc).Int(r.job_seq).Int(static_cast<long>(k / 2)).Real(v[k]).Real(v[k + 1]);
+      VIDA_STEP(*pc, "storing stroboscopic samples");
+    }
+  }
   return true;
 }
 

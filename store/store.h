@@ -46,10 +46,23 @@ struct RecordRow {
   double sa_period_g = 0;   // Sa(period) of the unscaled record, 5 %
 };
 
+// The excitation of a harmonic (bifurcation) job.
+struct HarmonicJob {
+  double amplitude_ms2 = 0, frequency_hz = 0;
+  int samples_per_period = 256, transient_periods = 0, kept_periods = 0;
+};
+
+// What a harmonic job returns beyond the common result.
+struct HarmonicOutcome {
+  int orbit_period = 0;          // in forcing periods; 0: not periodic
+  long n_imp_kept = 0;           // impacts during the kept periods
+  std::vector<double> poincare;  // disp_m, vel_ms, disp_m, vel_ms, ... one pair per kept period
+};
+
 struct JobRow {
   std::string id;
   std::string stage = "campaign";
-  std::string kind = "simulation";   // simulation | benchmark
+  std::string kind = "simulation";   // simulation | harmonic | benchmark
   long design_point = 0;             // index in the stage's design
   std::string point_kind;            // factorial, axial, center, grid, benchmark
   std::string record_hash;           // empty for benchmark jobs
@@ -57,6 +70,7 @@ struct JobRow {
   std::string status = "pending";
   int attempts = 0;
   long seq = 0;                      // the job's row number (filled by reads)
+  std::optional<HarmonicJob> harmonic;  // harmonic jobs
 };
 
 struct ResultRow {
@@ -68,6 +82,7 @@ struct ResultRow {
   double cpu_s = 0;
   std::string worker;
   int attempts = 0;
+  std::optional<HarmonicOutcome> harmonic;  // harmonic jobs
 };
 
 struct StatusCounts {

@@ -148,5 +148,60 @@ expect 2 "nan.AT2:5" "$vida" simulate --model "$src/configs/paper.yaml" --record
 expect 2 "required|Expected" "$vida" simulate --model "$src/configs/paper.yaml"
 expect 2 "" "$vida" no-such-command
 
+# bifurcation and lyapunov (PHYSICS.md par. 10)
+bif="$tmp/bif.yaml"
+sed -e 's/points: 200/points: 6/' -e 's/transient_periods: 100/transient_periods: 30/' \
+    -e 's/kept_periods: 100/kept_periods: 12/' -e 's/frequency: \[3.5, 5.5\]/frequency: [3.9, 4.1]/' \
+    "$src/configs/bifurcation.yaml" > "$bif"
+expect 0 "6 jobs: 6 done, 0 failed" "$vida" run "$bif" --db "$tmp/bif.db"
+rows=$(python3 -c "import sqlite3; print(sqlite3.connect('$tmp/bif.db').execute('select count(*), count(distinct point) from bifurcation').fetchone())")
+[ "$rows" = "(72, 6)" ] && ok || bad "bifurcation view rows: $rows"
+expect 0 "6 points \(frequency sweep\)" "$vida" bifurcation --db "$tmp/bif.db" --csv "$tmp/db.csv" --svg "$tmp/bif.svg"
+grep -q "<svg" "$tmp/bif.svg" && grep -q "excitation frequency, Hz" "$tmp/bif.svg" && ok || bad "no SVG diagram"
+# The same sweep computed here equals what the campaign's workers stored.
+expect 0 "6 points" "$vida" bifurcation "$src/configs/bifurcation.yaml" --gap 0.02 --cor 0.6 --amplitude 1 \
+  --frequency 3.9:4.1 --points 6 --transient 30 --keep 12 --csv "$tmp/direct.csv"
+python3 - "$tmp/db.csv" "$tmp/direct.csv" <<'PY' && ok || bad "campaign and direct bifurcation samples differ"
+import csv, sys
+a, b = (list(csv.DictReader(open(f))) for f in sys.argv[1:3])
+assert len(a) == len(b) == 72, (len(a), len(b))
+for x, y in zip(a, b):
+    assert abs(float(x["disp_m"]) - float(y["disp_m"])) <= 1e-12 * max(1, abs(float(x["disp_m"]))), (x, y)
+    assert x["orbit_period"] == y["orbit_period"]
+PY
+out=$("$vida" lyapunov "$src/configs/bifurcation.yaml" --gap 0.02 --cor 0.6 --amplitude 1 --frequency 4.0 \
+  --transient 100 --periods 300 --json)
+python3 -c "
+import json, sys
+d = json.loads(sys.argv[1])
+assert set(['lle_variational', 'lle_twin', 'n_imp']) <= d.keys(), d.keys()
+assert d['lle_variational'] > 0.5 and d['lle_twin'] > 0.5, d
+assert abs(d['lle_twin'] - d['lle_variational']) < 0.1 * d['lle_variational'], d
+assert d['n_imp'] > 0
+" "$out" && ok || bad "lyapunov --json: $out"
+expect 0 "non-positive" "$vida" lyapunov "$src/configs/bifurcation.yaml" --gap 1 --cor 0.6 --amplitude 0.5 \
+  --frequency 4.0 --transient 50 --periods 100 --history "$tmp/lle.csv"
+head -1 "$tmp/lle.csv" | grep -q "t_s,lle_variational,lle_twin" && [ "$(wc -l < "$tmp/lle.csv")" -eq 101 ] && ok || bad "lyapunov --history"
+expect 2 "--gap: must be > 0" "$vida" lyapunov "$src/configs/bifurcation.yaml" --gap -1 --cor 0.6 --amplitude 1 --frequency 4
+expect 2 "--frequency: must be > 0" "$vida" lyapunov "$src/configs/bifurcation.yaml" --gap 0.02 --cor 0.6 --amplitude 1 --frequency 0
+expect 2 "give either --db FILE or MODEL" "$vida" bifurcation
+expect 2 "sweep one of --amplitude and --frequency" "$vida" bifurcation "$src/configs/bifurcation.yaml" \
+  --gap 0.02 --cor 0.6 --amplitude 1 --frequency 4
+python3 - "$bif" "$tmp/bench.yaml" <<'PY'
+import re, sys
+text = open(sys.argv[1]).read()
+text = re.sub(r"design:\n(  .*\n)+", "design: {type: benchmark, jobs: 3}\nrecords: {synthetic: {count: 1, duration: 2}}\n", text)
+open(sys.argv[2], "w").write(text)
+PY
+expect 0 "3 jobs: 3 done" "$vida" run "$tmp/bench.yaml" --db "$tmp/bench.db"
+expect 2 "holds no stroboscopic samples" "$vida" bifurcation --db "$tmp/bench.db"
+{ cat "$bif"; printf 'records:\n  synthetic: {count: 1}\n'; } > "$tmp/bif-records.yaml"
+expect 2 "bif-records.yaml:[0-9]+: records: a bifurcation design runs no records" "$vida" run "$tmp/bif-records.yaml" --db "$tmp/x.db"
+sed 's/cor: 0.6/cor: 1.6/' "$bif" > "$tmp/bif-cor.yaml"
+expect 2 "bif-cor.yaml:[0-9]+: design.cor: must be in \[0, 1\]" "$vida" run "$tmp/bif-cor.yaml" --db "$tmp/y.db"
+sed 's/frequency: \[3.9, 4.1\]/frequency: [-1, 4.1]/' "$bif" > "$tmp/bif-f.yaml"
+expect 2 "bif-f.yaml:[0-9]+: design.frequency: must be > 0" "$vida" run "$tmp/bif-f.yaml" --db "$tmp/z.db"
+[ ! -e "$tmp/x.db" ] && [ ! -e "$tmp/y.db" ] && [ ! -e "$tmp/z.db" ] && ok || bad "a bad bifurcation config left a database"
+
 echo "cli_test: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

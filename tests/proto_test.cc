@@ -73,12 +73,45 @@ TEST(Proto, RefusesMalformedMessages) {
     ASSERT_FALSE(d) << frames[0];
     EXPECT_NE(d.error().find(expect), std::string::npos) << d.error();
   }
-  nlohmann::json r = ToJson(Result{"j"});
+  Result plain;
+  plain.job = "j";
+  nlohmann::json r = ToJson(plain);
   r["o1"] = std::nan("");
   EXPECT_FALSE(ResultFromJson(r));  // not finite: a failed attempt, never stored
-  r = ToJson(Result{"j"});
+  r = ToJson(plain);
   r.erase("e_in");
   EXPECT_FALSE(ResultFromJson(r));
+}
+
+TEST(Proto, HarmonicJobAndResultRoundTrip) {
+  Job j;
+  j.id = "h1";
+  j.kind = "harmonic";
+  j.gap = 0.02;
+  j.cor = 0.6;
+  j.harmonic = HarmonicSpec{1.5, 4.25, 128, 50, 20};
+  auto back = JobFromJson(ToJson(j));
+  ASSERT_TRUE(back.ok()) << back.error();
+  ASSERT_TRUE(back->harmonic.has_value());
+  EXPECT_EQ(back->harmonic->frequency, 4.25);
+  EXPECT_EQ(back->harmonic->kept_periods, 20);
+  nlohmann::json bad = ToJson(j);
+  bad["harmonic"]["samples_per_period"] = 2;
+  EXPECT_FALSE(JobFromJson(bad));
+  bad.erase("harmonic");
+  EXPECT_FALSE(JobFromJson(bad));  // a harmonic job must say its excitation
+
+  Result r;
+  r.job = "h1";
+  r.harmonic = Result::Harmonic{2, 7, {0.01, -0.2, 0.012, 0.3}};
+  auto rb = ResultFromJson(ToJson(r));
+  ASSERT_TRUE(rb.ok()) << rb.error();
+  ASSERT_TRUE(rb->harmonic.has_value());
+  EXPECT_EQ(rb->harmonic->orbit_period, 2);
+  EXPECT_EQ(rb->harmonic->poincare, r.harmonic->poincare);
+  nlohmann::json odd = ToJson(r);
+  odd["harmonic"]["poincare"].push_back(1.0);  // an unpaired sample
+  EXPECT_FALSE(ResultFromJson(odd));
 }
 
 // tests/data/proto/*.msg: recorded messages, one frame per line (the RECORD samples frame as

@@ -105,6 +105,47 @@ TEST(Store, PendingWindowFailuresAndMeans) {
   EXPECT_FALSE(*s->RecordSamples("nope", &dt, &samples, &name));
 }
 
+TEST(Store, HarmonicJobsKeepTheirExcitationAndSamplesOnce) {
+  auto s = Fresh();
+  JobRow j;
+  j.id = "harm0";
+  j.kind = "harmonic";
+  j.point_kind = "bifurcation";
+  j.gap_m = 0.02;
+  j.cor = 0.6;
+  j.harmonic = HarmonicJob{1.0, 4.25, 128, 30, 3};
+  ASSERT_EQ(*s->InsertJobs({j}), 1);
+  ASSERT_EQ(*s->InsertJobs({j}), 0);
+  ASSERT_TRUE(s->Flush());
+  auto pending = s->PendingJobs(5, 10);  // after the five seismic jobs
+  ASSERT_TRUE(pending);
+  ASSERT_EQ(pending->size(), 1u);
+  const JobRow& got = pending->front();
+  ASSERT_TRUE(got.harmonic.has_value());
+  EXPECT_EQ(got.harmonic->frequency_hz, 4.25);
+  EXPECT_EQ(got.harmonic->samples_per_period, 128);
+  EXPECT_EQ(got.harmonic->kept_periods, 3);
+  auto seismic = s->PendingJobs(0, 1);
+  ASSERT_FALSE(seismic->front().harmonic.has_value());
+
+  ResultRow r;
+  r.job_seq = got.seq;
+  r.job_id = got.id;
+  r.worker = "w";
+  r.attempts = 1;
+  r.harmonic = HarmonicOutcome{1, 12, {0.01, 0.1, 0.011, 0.12, 0.012, 0.13}};
+  EXPECT_TRUE(*s->Complete(r));
+  EXPECT_FALSE(*s->Complete(r));  // a duplicate adds no samples
+  ASSERT_TRUE(s->Flush());
+  auto rows = s->Query("SELECT frequency, k, disp, vel, orbit_period, n_imp_kept FROM bifurcation ORDER BY k");
+  ASSERT_TRUE(rows);
+  ASSERT_EQ(rows->size(), 3u);
+  EXPECT_EQ((*rows)[2][1], "2");
+  EXPECT_DOUBLE_EQ(std::stod((*rows)[2][2]), 0.012);
+  EXPECT_EQ((*rows)[0][4], "1");
+  EXPECT_EQ((*rows)[0][5], "12");
+}
+
 TEST(Store, RefusesForeignDatabases) {
   const std::string p = ::testing::TempDir() + "/foreign.db";
   std::remove(p.c_str());

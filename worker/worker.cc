@@ -10,11 +10,14 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <thread>
 #include <unordered_set>
 #include <vector>
 
+#include "engine/chaos/chaos.h"
+#include "engine/dynamics/exact_integrator.h"
 #include "engine/dynamics/simulation.h"
 #include "engine/model/structure.h"
 #include "engine/motion/record.h"
@@ -156,10 +159,31 @@ struct Worker::Impl {
       dynamics::SimulationOptions opt = t.engine->options;
       opt.gap = j.gap;
       opt.cor = j.cor;
-      const dynamics::SimulationResult s =
-          t.engine->integrator->Run(motion::Scaled(*t.record, j.scale), opt, {});
-      if (!s.ok) return Failure(j.id, false, "simulation failed: " + s.message);
+      dynamics::SimulationResult s;
+      std::optional<proto::Result::Harmonic> harmonic;
+      if (j.kind == "harmonic") {
+        const auto* exact = dynamic_cast<const dynamics::ExactIntegrator*>(t.engine->integrator.get());
+        if (!exact) return Failure(j.id, false, "harmonic jobs need the exact integrator");
+        const proto::HarmonicSpec& h = *j.harmonic;
+        const chaos::Harmonic ex{h.amplitude, h.frequency, h.samples_per_period};
+        if (auto v = chaos::Validate(ex); !v) return Failure(j.id, false, "harmonic job: " + v.error());
+        chaos::PoincareResult p = chaos::Stroboscopic(*exact, opt, ex, {h.transient_periods, h.kept_periods});
+        if (!p.ok) return Failure(j.id, false, "simulation failed: " + p.message);
+        s = p.totals;
+        proto::Result::Harmonic out;
+        out.orbit_period = p.period;
+        out.n_imp_kept = p.n_imp;
+        for (size_t k = 0; k < p.disp.size(); ++k) {
+          out.poincare.push_back(p.disp[k]);
+          out.poincare.push_back(p.vel[k]);
+        }
+        harmonic = std::move(out);
+      } else {
+        s = t.engine->integrator->Run(motion::Scaled(*t.record, j.scale), opt, {});
+        if (!s.ok) return Failure(j.id, false, "simulation failed: " + s.message);
+      }
       proto::Result r;
+      r.harmonic = std::move(harmonic);
       r.job = j.id;
       r.n_imp = s.n_imp;
       r.n_contacts = s.n_contacts;

@@ -59,25 +59,18 @@ bool HarmonicDriver::Period(dynamics::ExactTrajectory& t) const {
   return true;
 }
 
-int OrbitPeriod(const std::vector<double>& disp, const std::vector<double>& vel, double tol, int max_p) {
+int OrbitPeriod(const std::vector<double>& disp, const std::vector<double>& vel, double tol_disp,
+                double tol_vel, int max_p) {
   VIDA_CHECK(disp.size() == vel.size(), "sample vectors of different lengths");
-  if (disp.empty()) return 0;
-  // Scales: the largest magnitude of each coordinate (a fixed point at rest is period 1).
-  auto scale = [](const std::vector<double>& v) {
-    double m = 0;
-    for (double x : v) m = std::max(m, std::abs(x));
-    return std::max(m, 1e-12);
-  };
-  const double sd = scale(disp), sv = scale(vel);
   const size_t n = disp.size();
+  if (n == 0) return 0;
   for (int p = 1; p <= max_p && static_cast<size_t>(p) < n; ++p) {
     bool same = true;
-    for (size_t k = 0; k + static_cast<size_t>(p) < n && same; ++k) {
-      same = std::abs(disp[k + p] - disp[k]) <= tol * sd && std::abs(vel[k + p] - vel[k]) <= tol * sv;
-    }
+    for (size_t k = 0; k + static_cast<size_t>(p) < n && same; ++k)
+      same = std::abs(disp[k + p] - disp[k]) <= tol_disp && std::abs(vel[k + p] - vel[k]) <= tol_vel;
     if (same) return p;
   }
-  return 0;
+  return n == 1 ? 1 : 0;
 }
 
 PoincareResult Stroboscopic(const dynamics::ExactIntegrator& integrator,
@@ -89,7 +82,15 @@ PoincareResult Stroboscopic(const dynamics::ExactIntegrator& integrator,
   long n_before = 0;
   for (int p = 0; p < po.transient_periods + po.kept_periods; ++p) {
     if (p == po.transient_periods) n_before = traj.totals().n_imp;
-    if (!drive.Period(traj)) {
+    bool ok = true;
+    for (long k = 0; k < drive.steps_per_period() && ok; ++k) {
+      ok = drive.Step(traj, k);
+      if (p >= po.transient_periods) {
+        r.amplitude_disp = std::max(r.amplitude_disp, std::abs(traj.displacement()));
+        r.amplitude_vel = std::max(r.amplitude_vel, std::abs(traj.velocity()));
+      }
+    }
+    if (!ok) {
       r.ok = false;
       r.message = "event cascade in forcing period " + std::to_string(p) + " (chatter without end)";
       break;
@@ -104,7 +105,11 @@ PoincareResult Stroboscopic(const dynamics::ExactIntegrator& integrator,
   r.totals.duration = traj.time();
   r.totals.e_tot = r.totals.e_dam + r.totals.e_imp;
   r.totals.o1 = r.totals.e_tot > 0 ? r.totals.e_imp / r.totals.e_tot : 0.0;
-  if (r.ok) r.period = OrbitPeriod(r.disp, r.vel, 1e-6, static_cast<int>(r.disp.size() / 2));
+  if (r.ok) {
+    r.period = OrbitPeriod(r.disp, r.vel, kOrbitTolerance * std::max(r.amplitude_disp, 1e-300),
+                           kOrbitTolerance * std::max(r.amplitude_vel, 1e-300),
+                           static_cast<int>(r.disp.size() / 2));
+  }
   return r;
 }
 

@@ -60,6 +60,7 @@ struct PoincareResult {
   std::vector<double> disp, vel;   // bumper node at t = k T after the transient, m and m/s
   long n_imp = 0;                  // impacts during the kept periods
   int period = 0;                  // the orbit's period in forcing periods, 0 if not periodic
+  double amplitude_disp = 0, amplitude_vel = 0;  // largest |disp|, |vel| over the kept periods
   dynamics::SimulationResult totals;  // energies and counts of the whole run
 };
 
@@ -68,9 +69,14 @@ PoincareResult Stroboscopic(const dynamics::ExactIntegrator& integrator,
                             const dynamics::SimulationOptions& options, const Harmonic& h,
                             const PoincareOptions& po);
 
-// The smallest p <= max_p with |x_{k+p} - x_k| <= tol * max_k |x_k| for every k and both
-// coordinates (displacement, velocity), or 0.
-int OrbitPeriod(const std::vector<double>& disp, const std::vector<double>& vel, double tol, int max_p);
+// The smallest p <= max_p with |d_{k+p} - d_k| <= tol_disp and |v_{k+p} - v_k| <= tol_vel for
+// every k, or 0.
+int OrbitPeriod(const std::vector<double>& disp, const std::vector<double>& vel, double tol_disp,
+                double tol_vel, int max_p);
+
+// Samples closer than this fraction of the motion's amplitude (the largest |displacement| and
+// |velocity| of the node over the kept periods) are the same point of an orbit.
+inline constexpr double kOrbitTolerance = 1e-5;
 
 // Runs Stroboscopic for each excitation on `threads` threads (results in order).
 std::vector<PoincareResult> Sweep(const dynamics::ExactIntegrator& integrator,

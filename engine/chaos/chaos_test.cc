@@ -172,11 +172,12 @@ TEST(Stroboscopic, LinearResponseIsPeriodOne) {
 
 TEST(OrbitPeriod, FindsThePeriodOfASequence) {
   const std::vector<double> d{1, 2, 3, 1, 2, 3, 1, 2, 3}, v{0, 1, 0, 0, 1, 0, 0, 1, 0};
-  EXPECT_EQ(OrbitPeriod(d, v, 1e-9, 4), 3);
-  EXPECT_EQ(OrbitPeriod(d, v, 1e-9, 2), 0);
+  EXPECT_EQ(OrbitPeriod(d, v, 1e-9, 1e-9, 4), 3);
+  EXPECT_EQ(OrbitPeriod(d, v, 1e-9, 1e-9, 2), 0);
   const std::vector<double> z(5, 0.0);
-  EXPECT_EQ(OrbitPeriod(z, z, 1e-9, 2), 1);
-  EXPECT_EQ(OrbitPeriod({1, 1.1, 1.2, 1.3}, {0, 0, 0, 0}, 1e-3, 2), 0);
+  EXPECT_EQ(OrbitPeriod(z, z, 0, 0, 2), 1);
+  EXPECT_EQ(OrbitPeriod({1, 1.1, 1.2, 1.3}, {0, 0, 0, 0}, 1e-3, 1e-3, 2), 0);
+  EXPECT_EQ(OrbitPeriod({1, 1.1, 1.2, 1.3}, {0, 0, 0, 0}, 0.11, 1e-3, 2), 1);
 }
 
 TEST(Harmonic, RejectsBadExcitation) {
