@@ -4,3 +4,6 @@ target_link_libraries(bench_simulate PRIVATE vida_engine vida_config)
 
 add_executable(bench_surrogate bench_surrogate.cc)
 target_link_libraries(bench_surrogate PRIVATE vida_engine)
+
+add_executable(bench_dispersion bench_dispersion.cc)
+target_link_libraries(bench_dispersion PRIVATE vida_engine_testing)
