@@ -124,23 +124,29 @@ struct Opened {
   std::unique_ptr<store::Store> store;
 };
 
-// Loads and validates the config (exit 2 on any fault, before the database is touched), then
-// opens the database and installs the campaign.
-Opened Open(const std::string& config, const std::string& db, const std::string& records_root) {
+// Loads and validates the config, records included (exit 2 on any fault).
+scheduler::PreparedCampaign Check(const std::string& config, const std::string& records_root) {
   config::CampaignOverrides ov;
   if (!records_root.empty()) ov.records_root = records_root;
   auto spec = config::LoadCampaign(config, ov);
   if (!spec) BadInput(spec.error());
   auto prepared = scheduler::Prepare(*spec);
   if (!prepared) BadInput(prepared.error());
+  return std::move(prepared).value();
+}
+
+// Loads and validates the config (before the database is touched), then opens the database
+// and installs the campaign.
+Opened Open(const std::string& config, const std::string& db, const std::string& records_root) {
+  auto prepared = Check(config, records_root);
   auto st = store::Store::Open(db);
   if (!st) BadInput(st.error());
-  auto added = scheduler::Install(**st, *prepared);
+  auto added = scheduler::Install(**st, prepared);
   if (!added) BadInput(added.error());
-  LogLine("scheduler", "campaign '" + prepared->row.name + "': " + std::to_string(prepared->job_count) +
+  LogLine("scheduler", "campaign '" + prepared.row.name + "': " + std::to_string(prepared.job_count) +
                            " jobs (" + std::to_string(*added) + " new), T1 = " +
-                           std::to_string(prepared->row.t1_s) + " s, database " + db);
-  return {std::move(prepared).value(), std::move(st).value()};
+                           std::to_string(prepared.row.t1_s) + " s, database " + db);
+  return {std::move(prepared), std::move(st).value()};
 }
 
 scheduler::SchedulerOptions Options(const scheduler::PreparedCampaign& c, const std::string& bind) {
@@ -417,6 +423,17 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   run->add_option("--workers", ro->workers, "local workers (default: the number of cores)");
   run->add_option("--records", ro->records, "folder the config's record files are relative to");
   run->callback([ro, &exit_code] { exit_code = Run(*ro); });
+
+  CLI::App* check = app.add_subcommand("check", "validate a campaign file (records included) without running it");
+  auto co = std::make_shared<std::pair<std::string, std::string>>();
+  check->add_option("CONFIG", co->first, "campaign YAML file")->required();
+  check->add_option("--records", co->second, "folder the config's record files are relative to");
+  check->callback([co, &exit_code] {
+    const scheduler::PreparedCampaign c = Check(co->first, co->second);
+    std::printf("%s: campaign '%s' is valid: %ld jobs, %zu records, T1 = %.6g s, Sa measured at %.6g s\n",
+                co->first.c_str(), c.row.name.c_str(), c.job_count, c.records.size(), c.row.t1_s, c.row.period_s);
+    exit_code = kOk;
+  });
 
   CLI::App* sch = app.add_subcommand("scheduler", "serve a campaign's jobs to `vida worker` processes");
   auto so = std::make_shared<SchedulerCmd>();

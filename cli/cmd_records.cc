@@ -162,6 +162,12 @@ struct SelectOptions {
   double t_min = 0.1, t_max = 2.0;
   int nperiods = 30;
   std::string write;
+  std::optional<double> plus_sigma;  // mean + sd target = this x target
+  double sigma_weight = 1.0;
+  bool scale = false;
+  double scale_min = 0.5, scale_max = 2.0;
+  double exhaustive_limit = 2e6;
+  int restarts = 32;
 };
 
 void Select(const SelectOptions& o) {
@@ -183,27 +189,64 @@ void Select(const SelectOptions& o) {
   }
   motion::SelectionOptions so;
   so.count = o.count;
+  so.exhaustive_limit = o.exhaustive_limit;
+  so.restarts = o.restarts;
+  if (o.plus_sigma) {
+    if (!(*o.plus_sigma > 0)) BadInput("--plus-sigma: must be > 0 (a factor on the target)");
+    for (double v : tgt) so.plus_sigma_target.push_back(*o.plus_sigma * v);
+    so.sigma_weight = o.sigma_weight;
+    if (!(o.sigma_weight >= 0)) BadInput("--sigma-weight: must be >= 0");
+  }
+  so.scale = o.scale;
+  so.scale_min = o.scale_min;
+  so.scale_max = o.scale_max;
+  if (o.scale && !(o.scale_min > 0 && o.scale_max >= o.scale_min))
+    BadInput("--scale-min, --scale-max: need 0 < min <= max");
   auto sel = motion::SelectRecords(sa, tgt, so);
   if (!sel) BadInput(sel.error());
-  const double rms = std::sqrt(sel->misfit / periods.size());
+  const double rms = std::sqrt(sel->mean_misfit / periods.size());
   if (o.base.json) {
+    nlohmann::json chosen = nlohmann::json::array();
+    for (size_t j = 0; j < sel->chosen.size(); ++j)
+      chosen.push_back({{"file", o.base.files[static_cast<size_t>(sel->chosen[j])]}, {"scale", sel->scale[j]}});
     nlohmann::json files = nlohmann::json::array();
     for (int i : sel->chosen) files.push_back(o.base.files[static_cast<size_t>(i)]);
-    std::cout << nlohmann::json({{"chosen", files}, {"misfit_g2", sel->misfit}, {"rms_g", rms},
-                                 {"exhaustive", sel->exhaustive}, {"subsets", sel->subsets},
-                                 {"evaluated", sel->evaluated}}).dump(2) << "\n";
+    std::cout << nlohmann::json({{"chosen", files}, {"records", chosen}, {"misfit_g2", sel->misfit},
+                                 {"mean_misfit_g2", sel->mean_misfit}, {"sigma_misfit_g2", sel->sigma_misfit},
+                                 {"rms_g", rms}, {"exhaustive", sel->exhaustive}, {"subsets", sel->subsets},
+                                 {"evaluated", sel->evaluated}, {"lower_bound_g2", sel->lower_bound},
+                                 {"optimality_gap", sel->optimality_gap}, {"starts_at_best", sel->starts_at_best}})
+                     .dump(2)
+              << "\n";
   } else {
     std::printf("chose %d of %zu records (%s, %ld of %.0f subsets evaluated); misfit %.4g g^2 over %d periods "
-                "%.3g-%.3g s (rms %.4f g):\n", o.count, o.base.files.size(),
+                "%.3g-%.3g s (mean rms %.4f g)\n", o.count, o.base.files.size(),
                 sel->exhaustive ? "exhaustive: the optimum" : "swap search from greedy and random starts: best found",
                 sel->evaluated, sel->subsets, sel->misfit, o.nperiods, o.t_min, o.t_max, rms);
-    for (int i : sel->chosen) std::printf("  %s\n", o.base.files[static_cast<size_t>(i)].c_str());
+    if (o.plus_sigma)
+      std::printf("  mean term %.4g g^2, mean + sd term %.4g g^2 (weight %g, target %g x spectrum)\n",
+                  sel->mean_misfit, sel->sigma_misfit, o.sigma_weight, *o.plus_sigma);
+    if (!sel->exhaustive)
+      std::printf("  optimality: every subset has misfit >= %.4g g^2 (convex relaxation%s), so this one is at most "
+                  "%.1f %% above the optimum; %d of %d starts reached it\n",
+                  sel->lower_bound, o.plus_sigma ? " of the mean term" : "",
+                  sel->lower_bound > 0 ? 100 * (sel->misfit / sel->lower_bound - 1) : INFINITY,
+                  sel->starts_at_best, o.restarts);
+    for (size_t j = 0; j < sel->chosen.size(); ++j) {
+      const std::string& f = o.base.files[static_cast<size_t>(sel->chosen[j])];
+      if (o.scale) std::printf("  %-60s x %.4f\n", f.c_str(), sel->scale[j]);
+      else std::printf("  %s\n", f.c_str());
+    }
   }
   if (!o.write.empty()) {
     std::ofstream out(o.write);
     if (!out) BadInput(o.write + ": cannot be opened for writing");
     out << "# written by vida records select: paste under a campaign's `records:`\nfiles:\n";
-    for (int i : sel->chosen) out << "  - " << std::filesystem::absolute(o.base.files[static_cast<size_t>(i)]).string() << "\n";
+    for (size_t j = 0; j < sel->chosen.size(); ++j) {
+      const std::string path = std::filesystem::absolute(o.base.files[static_cast<size_t>(sel->chosen[j])]).string();
+      if (o.scale) out << "  - {path: " << path << ", scale: " << Num(sel->scale[j], 10) << "}\n";
+      else out << "  - " << path << "\n";
+    }
   }
 }
 
@@ -337,6 +380,14 @@ void AddRecordsCommands(CLI::App& app, int& exit_code) {
   sel->add_option("--tmax", se->t_max, "longest period matched, s")->capture_default_str();
   sel->add_option("--nperiods", se->nperiods, "log-spaced periods matched")->capture_default_str();
   sel->add_option("--write", se->write, "write the chosen files as a campaign `records:` list");
+  sel->add_option("--plus-sigma", se->plus_sigma, "also match mean + sd to FACTOR x the target");
+  sel->add_option("--sigma-weight", se->sigma_weight, "weight of the mean + sd term")->capture_default_str();
+  sel->add_flag("--scale", se->scale, "scale each record to fit the target, within bounds");
+  sel->add_option("--scale-min", se->scale_min, "smallest scale factor")->capture_default_str();
+  sel->add_option("--scale-max", se->scale_max, "largest scale factor")->capture_default_str();
+  sel->add_option("--exhaustive-limit", se->exhaustive_limit, "most subsets enumerated before searching")
+      ->capture_default_str();
+  sel->add_option("--restarts", se->restarts, "search starts (greedy + random)")->capture_default_str();
   sel->add_flag("--json", se->base.json, "print JSON");
   AddTargetOptions(sel, se->base);
   sel->callback([se, &exit_code] {

@@ -96,6 +96,23 @@ assert len(d["chosen"]) == 3 and d["exhaustive"] and d["evaluated"] == 20, d
 PY
 grep -q "^files:" "$tmp/chosen.yaml" && [ "$(grep -c '  - ' "$tmp/chosen.yaml")" -eq 3 ] && ok || bad "select --write"
 expect 2 "count must be in 1..6" "$vida" records select "$tmp"/pool/*.AT2 --count 9
+# scale factors within bounds, mean + sd, the search with its optimality bound
+out=$("$vida" records select "$tmp"/pool/*.AT2 --count 3 --json --scale --scale-min 0.8 --scale-max 1.25 \
+  --plus-sigma 1.2 --exhaustive-limit 0 --write "$tmp/scaled.yaml")
+python3 - "$out" <<'PY' && ok || bad "records select --scale --plus-sigma JSON"
+import json, sys
+d = json.loads(sys.argv[1])
+assert not d["exhaustive"] and len(d["records"]) == 3, d
+assert all(0.8 <= r["scale"] <= 1.25 for r in d["records"]), d
+assert 0 < d["lower_bound_g2"] <= d["misfit_g2"] and 0 <= d["optimality_gap"] < 1, d
+assert abs(d["mean_misfit_g2"] + d["sigma_misfit_g2"] - d["misfit_g2"]) < 1e-12 * d["misfit_g2"], d
+PY
+[ "$(grep -c 'scale: ' "$tmp/scaled.yaml")" -eq 3 ] && ok || bad "select --scale --write lacks scale factors"
+{ sed -n '/^campaign:/,/^records:/p' "$src/configs/demo.yaml" | sed '$d'; echo "records:"; sed -n '/^files:/,$p' "$tmp/scaled.yaml" | sed 's/^/  /';
+  sed -n '/^intensity:/,/^integrator:/p' "$src/configs/demo.yaml"; } > "$tmp/scaled-campaign.yaml"
+expect 0 "is valid: 45 jobs, 3 records" "$vida" check "$tmp/scaled-campaign.yaml"
+expect 2 "scale-min, --scale-max" "$vida" records select "$tmp"/pool/*.AT2 --count 3 --scale --scale-min 2 --scale-max 1
+expect 2 "--plus-sigma: must be > 0" "$vida" records select "$tmp"/pool/*.AT2 --count 3 --plus-sigma -1
 
 # dispersion
 out=$("$vida" dispersion "$src/configs/paper.yaml" --json --fmax 90)
