@@ -28,6 +28,13 @@ class ChaosTest : public ::testing::Test {
   std::unique_ptr<model::Structure> structure_;
   std::unique_ptr<dynamics::ExactIntegrator> integrator_;
   dynamics::SimulationOptions options_;
+
+  LyapunovResult Lyapunov(const Harmonic& h, int transient, int periods) const {
+    LyapunovOptions lo;
+    lo.transient_periods = transient;
+    lo.periods = periods;
+    return LargestLyapunov(*integrator_, options_, h, lo);
+  }
 };
 
 TEST_F(ChaosTest, WithoutImpactsTheExponentIsTheFirstModesDecayRate) {
@@ -36,10 +43,7 @@ TEST_F(ChaosTest, WithoutImpactsTheExponentIsTheFirstModesDecayRate) {
   const model::Rayleigh& ray = structure_->rayleigh();
   const double zeta_w = ray.alpha / 2 + ray.beta * w1 * w1 / 2;  // zeta_1 omega_1
   ASSERT_NEAR(zeta_w / w1, 0.02, 1e-9);
-  LyapunovOptions lo;
-  lo.transient_periods = 50;
-  lo.periods = 300;
-  const LyapunovResult r = LargestLyapunov(*integrator_, options_, {0.5, 4.0, 128}, lo);
+  const LyapunovResult r = Lyapunov({0.5, 4.0, 128}, 50, 300);
   ASSERT_TRUE(r.ok) << r.message;
   EXPECT_EQ(r.n_imp, 0);
   EXPECT_NEAR(r.lle_variational, -zeta_w, 0.02 * zeta_w);
@@ -60,10 +64,7 @@ TEST_F(ChaosTest, PeriodOneImpactingOrbitCollapsesAndHasANegativeExponent) {
     scale = std::max(scale, std::abs(p.disp[k]));
   }
   EXPECT_LT(spread, 1e-6 * scale);
-  LyapunovOptions lo;
-  lo.transient_periods = 200;
-  lo.periods = 400;
-  const LyapunovResult r = LargestLyapunov(*integrator_, options_, h, lo);
+  const LyapunovResult r = Lyapunov(h, 200, 400);
   ASSERT_TRUE(r.ok) << r.message;
   EXPECT_GT(r.n_imp, 400);
   EXPECT_LT(r.lle_variational, 0);
@@ -75,10 +76,7 @@ TEST_F(ChaosTest, ChaoticCaseBothMethodsPositiveAndAgree) {
   const PoincareResult p = Stroboscopic(*integrator_, options_, h, {200, 60});
   ASSERT_TRUE(p.ok) << p.message;
   EXPECT_EQ(p.period, 0);  // no period up to 30 forcing periods
-  LyapunovOptions lo;
-  lo.transient_periods = 200;
-  lo.periods = 800;
-  const LyapunovResult r = LargestLyapunov(*integrator_, options_, h, lo);
+  const LyapunovResult r = Lyapunov(h, 200, 800);
   ASSERT_TRUE(r.ok) << r.message;
   EXPECT_GT(r.lle_variational, 0.5);
   EXPECT_GT(r.lle_twin, 0.5);

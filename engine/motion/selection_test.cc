@@ -1,6 +1,7 @@
 #include "engine/motion/selection.h"
 
 #include <cmath>
+#include <functional>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -18,6 +19,25 @@ void Pool(int n, int periods, unsigned seed, std::vector<std::vector<double>>& s
     for (int k = 0; k < periods; ++k) row[k] = t[k] * g(rng);
 }
 
+// The best k-subset of n by enumerating bitmasks, under any misfit.
+std::pair<double, std::vector<int>> BruteForce(int n, int k,
+                                               const std::function<double(const std::vector<int>&)>& misfit) {
+  double best = 1e300;
+  std::vector<int> arg;
+  for (unsigned mask = 0; mask < (1u << n); ++mask) {
+    if (__builtin_popcount(mask) != k) continue;
+    std::vector<int> sub;
+    for (int i = 0; i < n; ++i)
+      if (mask & (1u << i)) sub.push_back(i);
+    const double f = misfit(sub);
+    if (f < best) {
+      best = f;
+      arg = sub;
+    }
+  }
+  return {best, arg};
+}
+
 TEST(Selection, ExhaustiveEqualsBruteForceOverBitmasks) {
   std::vector<std::vector<double>> s;
   std::vector<double> t;
@@ -28,19 +48,7 @@ TEST(Selection, ExhaustiveEqualsBruteForceOverBitmasks) {
   ASSERT_TRUE(sel) << sel.error();
   EXPECT_TRUE(sel->exhaustive);
   EXPECT_EQ(sel->evaluated, 792);  // C(12, 5)
-  double best = 1e300;
-  std::vector<int> arg;
-  for (unsigned mask = 0; mask < (1u << 12); ++mask) {
-    if (__builtin_popcount(mask) != 5) continue;
-    std::vector<int> sub;
-    for (int i = 0; i < 12; ++i)
-      if (mask & (1u << i)) sub.push_back(i);
-    const double f = SubsetMisfit(s, t, sub);
-    if (f < best) {
-      best = f;
-      arg = sub;
-    }
-  }
+  const auto [best, arg] = BruteForce(12, 5, [&](const std::vector<int>& sub) { return SubsetMisfit(s, t, sub); });
   EXPECT_EQ(sel->chosen, arg);
   EXPECT_DOUBLE_EQ(sel->misfit, best);
 }
@@ -95,19 +103,9 @@ TEST(Selection, MeanPlusSigmaExhaustiveEqualsBruteForce) {
   o.sigma_weight = 3.0;
   auto sel = SelectRecords(s, t, o);
   ASSERT_TRUE(sel) << sel.error();
-  double best = 1e300;
-  std::vector<int> arg;
-  for (unsigned mask = 0; mask < (1u << 11); ++mask) {
-    if (__builtin_popcount(mask) != 4) continue;
-    std::vector<int> sub;
-    for (int i = 0; i < 11; ++i)
-      if (mask & (1u << i)) sub.push_back(i);
-    const double f = BruteMisfit(s, t, o.plus_sigma_target, o.sigma_weight, sub);
-    if (f < best) {
-      best = f;
-      arg = sub;
-    }
-  }
+  const auto [best, arg] = BruteForce(11, 4, [&](const std::vector<int>& sub) {
+    return BruteMisfit(s, t, o.plus_sigma_target, o.sigma_weight, sub);
+  });
   EXPECT_EQ(sel->chosen, arg);
   EXPECT_NEAR(sel->misfit, best, 1e-12 * best);
   EXPECT_NEAR(sel->mean_misfit + o.sigma_weight * sel->sigma_misfit, sel->misfit, 1e-12 * best);
