@@ -16,6 +16,7 @@
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "config/campaign_config.h"
+#include "proto/curve.h"
 #include "scheduler/campaign.h"
 #include "scheduler/scheduler.h"
 #include "scheduler/stages.h"
@@ -250,18 +251,36 @@ int Run(const RunOptions& o) {
 }
 
 struct SchedulerCmd {
-  std::string config, db, bind = "tcp://127.0.0.1:5555", records;
-  bool quiet = false;
+  std::string config, db, bind = "tcp://127.0.0.1:5555", records, keys;
+  bool quiet = false, insecure = false;
 };
+
+// Off loopback a scheduler authenticates its workers, unless told --insecure.
+void CheckSecurity(const SchedulerCmd& o) {
+  if (o.keys.empty()) {
+    if (!proto::IsLoopback(o.bind) && !o.insecure)
+      BadInput("--bind " + o.bind + " is reachable from other machines: give --keys DIR (CURVE, workers "
+               "admitted from DIR/allowed) or --insecure");
+    return;
+  }
+  if (!proto::CurveAvailable())
+    BadInput("--keys: this libzmq was built without CURVE; secure mode is impossible here");
+  auto k = proto::ReadKeyPair((std::filesystem::path(o.keys) / "scheduler.key").string());
+  if (!k) BadInput("--keys: " + k.error() + " (make it with: vida keys generate --dir " + o.keys + " --name scheduler)");
+  auto allowed = proto::AllowedKeys(o.keys);
+  if (!allowed) BadInput("--keys: " + allowed.error());
+}
 
 int RunScheduler(const SchedulerCmd& o) {
   if (o.db.empty()) BadInput("--db: the campaign database file is required");
+  CheckSecurity(o);
   Opened op = Open(o.config, o.db, o.records);
   zmq::context_t ctx(1);
   scheduler::SchedulerOptions so = Options(op.campaign, o.bind);
+  so.keys_dir = o.keys;
   ProgressView view;
   if (!o.quiet) so.on_progress = [&view](const scheduler::Progress& p) { view.Show(p, false); };
-  so.on_bound = [&] { LogLine("scheduler", "listening on " + o.bind); };
+  so.on_bound = [&] { LogLine("scheduler", "listening on " + o.bind + (o.keys.empty() ? "" : " (CURVE)")); };
   scheduler::Scheduler s(ctx, *op.store, so);
   g_scheduler.store(&s);
   InstallSignals();
@@ -272,13 +291,25 @@ int RunScheduler(const SchedulerCmd& o) {
 }
 
 struct WorkerCmd {
-  std::string connect, name;
+  std::string connect, name, keys, key_name = "worker";
   int threads = 0;
 };
 
 int RunWorker(const WorkerCmd& o) {
   worker::WorkerOptions wo;
   wo.endpoint = o.connect;
+  if (!o.keys.empty()) {
+    if (!proto::CurveAvailable()) BadInput("--keys: this libzmq was built without CURVE");
+    auto server = proto::ReadPublicKey((std::filesystem::path(o.keys) / "scheduler.pub").string());
+    if (!server) BadInput("--keys: " + server.error() + " (copy the scheduler's scheduler.pub there)");
+    auto own = proto::ReadKeyPair((std::filesystem::path(o.keys) / (o.key_name + ".key")).string());
+    if (!own) BadInput("--keys: " + own.error() + " (make it with: vida keys generate --dir " + o.keys + " --name " + o.key_name + ")");
+    wo.server_key = *server;
+    wo.public_key = own->public_key;
+    wo.secret_key = own->secret_key;
+  } else if (!proto::IsLoopback(o.connect)) {
+    LogLine("worker", "warning: connecting to " + o.connect + " without --keys: traffic is neither authenticated nor encrypted");
+  }
   wo.threads = DefaultWorkers(o.threads);
   wo.name = o.name;
   wo.log = [](const std::string& s) { LogLine("worker", s); };
@@ -442,6 +473,8 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   sch->add_option("--bind", so->bind, "ZeroMQ endpoint to listen on")->capture_default_str();
   sch->add_option("--records", so->records, "folder the config's record files are relative to");
   sch->add_flag("--quiet", so->quiet, "no progress output");
+  sch->add_option("--keys", so->keys, "CURVE keys folder: scheduler.key, and allowed/*.pub for the workers admitted");
+  sch->add_flag("--insecure", so->insecure, "allow a non-loopback --bind without --keys");
   sch->callback([so, &exit_code] { exit_code = RunScheduler(*so); });
 
   CLI::App* wk = app.add_subcommand("worker", "run jobs for a scheduler");
@@ -449,7 +482,37 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   wk->add_option("--connect", wo->connect, "the scheduler's endpoint, e.g. tcp://host:5555")->required();
   wk->add_option("--threads", wo->threads, "compute threads (default: the number of cores)");
   wk->add_option("--name", wo->name, "worker name (default host:pid)");
+  wk->add_option("--keys", wo->keys, "CURVE keys folder: scheduler.pub and this worker's NAME.key");
+  wk->add_option("--key-name", wo->key_name, "this worker's key pair in --keys")->capture_default_str();
   wk->callback([wo, &exit_code] { exit_code = RunWorker(*wo); });
+
+  CLI::App* keys = app.add_subcommand("keys", "CURVE keys for authenticated workers");
+  keys->require_subcommand(1);
+  auto ko = std::make_shared<std::pair<std::string, std::string>>("keys", "");
+  CLI::App* gen = keys->add_subcommand("generate", "make a key pair: DIR/NAME.key (secret) and DIR/NAME.pub");
+  gen->add_option("--dir", ko->first, "keys folder")->capture_default_str();
+  gen->add_option("--name", ko->second, "key name: scheduler, or a worker's name")->required();
+  gen->callback([ko, &exit_code] {
+    auto k = proto::GenerateKeyPair();
+    if (!k) BadInput(k.error());
+    auto path = proto::WriteKeyPair(ko->first, ko->second, *k);
+    if (!path) BadInput(path.error());
+    std::printf("wrote %s (secret: keep it on this machine) and %s.pub\npublic key %s\n", path->c_str(),
+                (std::filesystem::path(ko->first) / ko->second).c_str(), k->public_key.c_str());
+    exit_code = kOk;
+  });
+  auto ka = std::make_shared<std::pair<std::string, std::vector<std::string>>>("keys", std::vector<std::string>{});
+  CLI::App* allow = keys->add_subcommand("allow", "admit workers: copy their NAME.pub into DIR/allowed/");
+  allow->add_option("--dir", ka->first, "the scheduler's keys folder")->capture_default_str();
+  allow->add_option("PUB", ka->second, "workers' public key files")->required();
+  allow->callback([ka, &exit_code] {
+    for (const std::string& f : ka->second) {
+      auto dest = proto::AllowKey(ka->first, f);
+      if (!dest) BadInput(dest.error());
+      std::printf("allowed %s -> %s\n", f.c_str(), dest->c_str());
+    }
+    exit_code = kOk;
+  });
 
   CLI::App* status = app.add_subcommand("status", "summarise a campaign database, live or not");
   auto st = std::make_shared<std::pair<std::string, bool>>();

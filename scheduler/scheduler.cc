@@ -1,6 +1,14 @@
 #include "scheduler/scheduler.h"
 
+#include "proto/curve.h"
+
+#include <netdb.h>
+#include <sys/socket.h>
+
 #include <cerrno>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
 #include <chrono>
 #include <cmath>
 
@@ -399,6 +407,12 @@ Expected<bool> Scheduler::Run(bool final) {
     sock_->set(zmq::sockopt::linger, 500);
     sock_->set(zmq::sockopt::sndhwm, 100000);
     sock_->set(zmq::sockopt::rcvhwm, 100000);
+    if (!o_.keys_dir.empty()) {
+      if (auto r = Secure(); !r) {
+        sock_.reset();
+        return r;
+      }
+    }
     try {
       sock_->bind(o_.bind);
     } catch (const zmq::error_t& e) {
@@ -430,14 +444,19 @@ Expected<bool> Scheduler::Run(bool final) {
   std::vector<std::string> frames;
   while (!stop_.load()) {
     if (o_.exit_when_done && Finished()) break;
-    zmq::pollitem_t item{sock_->handle(), 0, ZMQ_POLLIN, 0};
+    zmq::pollitem_t items[3] = {{sock_->handle(), 0, ZMQ_POLLIN, 0},
+                                {zap_ ? zap_->handle() : nullptr, 0, ZMQ_POLLIN, 0},
+                                {monitor_ ? monitor_->handle() : nullptr, 0, ZMQ_POLLIN, 0}};
     const long timeout_ms = std::max(1L, std::lround(std::min(0.05, o_.execution.heartbeat_s / 4) * 1000));
     try {
-      zmq::poll(&item, 1, std::chrono::milliseconds(timeout_ms));
+      zmq::poll(items, zap_ ? 3 : 1, std::chrono::milliseconds(timeout_ms));
     } catch (const zmq::error_t& e) {
       if (e.num() == EINTR) continue;  // a signal: the loop checks stop_
       return Error{std::string("polling: ") + e.what()};
     }
+    if (zap_ && (items[1].revents & ZMQ_POLLIN)) AnswerZap();
+    if (monitor_ && (items[2].revents & ZMQ_POLLIN)) ReadMonitor();
+    const zmq::pollitem_t& item = items[0];
     for (int n = 0; n < 4096 && (item.revents & ZMQ_POLLIN); ++n) {
       parts.clear();
       const auto got = zmq::recv_multipart(*sock_, std::back_inserter(parts), zmq::recv_flags::dontwait);
@@ -453,6 +472,14 @@ Expected<bool> Scheduler::Run(bool final) {
             ": " + msg.error());
         if (msg.error().find("protocol version") != std::string::npos)
           Send(identity, {proto::Type::kRefuse, {{"reason", msg.error()}}, {}});
+        // A worker that keeps sending garbage is not trusted with jobs: it is dropped.
+        if (p != peers_.end() && ++bad_[identity] >= o_.max_bad_messages) {
+          const std::string name = p->second.name;
+          Send(identity, {proto::Type::kBye, {{"reason", "too many malformed messages"}}, {}});
+          if (auto r = LosePeer(identity, "sent " + std::to_string(o_.max_bad_messages) + " malformed messages"); !r)
+            return r;
+          Log("dropped worker " + name + ": malformed messages");
+        }
         continue;
       }
       if (auto r = Handle(identity, *msg); !r) return r;
@@ -483,8 +510,140 @@ Expected<bool> Scheduler::Run(bool final) {
     if (auto f = store_.Flush(); !f) return f;
     if (stale_ > 0) Log(std::to_string(stale_) + " stale result(s) from lost sessions were dropped");
   }
+  if (refused_ > 0) Log(std::to_string(refused_) + " connection(s) refused by authentication");
+  monitor_.reset();
+  zap_.reset();
   sock_.reset();
   return true;
+}
+
+Expected<bool> Scheduler::Secure() {
+  if (!proto::CurveAvailable())
+    return Error{"secure mode needs CURVE, and this libzmq was built without it (install libzmq with libsodium)"};
+  const std::string key_path = (std::filesystem::path(o_.keys_dir) / "scheduler.key").string();
+  auto keys = proto::ReadKeyPair(key_path);
+  if (!keys) return Error{keys.error() + " (make it with: vida keys generate --dir " + o_.keys_dir + " --name scheduler)"};
+  auto allowed = proto::AllowedKeys(o_.keys_dir);
+  if (!allowed) return Error{allowed.error()};
+  if (allowed->empty()) Log("no worker keys in " + o_.keys_dir + "/allowed yet: every worker will be refused");
+  // The ZAP handler must be bound before the first connection reaches the CURVE socket.
+  zap_ = std::make_unique<zmq::socket_t>(ctx_, zmq::socket_type::rep);
+  zap_->set(zmq::sockopt::linger, 0);
+  try {
+    zap_->bind("inproc://zeromq.zap.01");
+  } catch (const zmq::error_t& e) {
+    zap_.reset();
+    return Error{std::string("cannot start the ZAP handler: ") + e.what()};
+  }
+  sock_->set(zmq::sockopt::curve_server, 1);
+  sock_->set(zmq::sockopt::curve_secretkey, keys->secret_key);
+  sock_->set(zmq::sockopt::zap_domain, "vida");
+  const std::string mon = "inproc://vida-scheduler-monitor-" + std::to_string(reinterpret_cast<std::uintptr_t>(this));
+  if (zmq_socket_monitor(sock_->handle(), mon.c_str(),
+                         ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_DISCONNECTED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED |
+                             ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
+                             ZMQ_EVENT_HANDSHAKE_FAILED_AUTH) == 0) {
+    monitor_ = std::make_unique<zmq::socket_t>(ctx_, zmq::socket_type::pair);
+    monitor_->set(zmq::sockopt::linger, 0);
+    monitor_->connect(mon);
+  }
+  Log("CURVE on: " + std::to_string(allowed->size()) + " worker key(s) allowed in " + o_.keys_dir + "/allowed");
+  return true;
+}
+
+void Scheduler::AnswerZap() {
+  std::vector<zmq::message_t> req;
+  if (!zmq::recv_multipart(*zap_, std::back_inserter(req), zmq::recv_flags::dontwait)) return;
+  // ZAP 1.0: version, request id, domain, address, identity, mechanism, credentials...
+  std::string status = "400", text = "not allowed";
+  const std::string version = req.size() > 0 ? req[0].to_string() : "";
+  const std::string id = req.size() > 1 ? req[1].to_string() : "";
+  const std::string address = req.size() > 3 ? req[3].to_string() : "?";
+  const std::string mechanism = req.size() > 5 ? req[5].to_string() : "";
+  std::string who = "a client";
+  if (version == "1.0" && mechanism == "CURVE" && req.size() > 6 && req[6].size() == 32) {
+    char z85[41];
+    zmq_z85_encode(z85, static_cast<const std::uint8_t*>(req[6].data()), 32);
+    who = std::string("key ") + std::string(z85).substr(0, 10) + "...";
+    // The allow-list is read at every handshake: `vida keys allow` takes effect at once.
+    auto allowed = proto::AllowedKeys(o_.keys_dir);
+    if (!allowed) Log("cannot read the allow-list: " + allowed.error());
+    if (allowed && allowed->count(z85)) {
+      status = "200";
+      text = "OK";
+    }
+  } else {
+    text = "CURVE required";
+  }
+  if (status != "200")
+    LogRefusal(address, who + " (" + mechanism + "): " + (text == "CURVE required" ? text : "not in " + o_.keys_dir + "/allowed"));
+  std::vector<zmq::const_buffer> rep = {zmq::buffer(std::string_view("1.0")), zmq::buffer(id), zmq::buffer(status),
+                                        zmq::buffer(text), zmq::buffer(std::string_view("")),
+                                        zmq::buffer(std::string_view(""))};
+  zmq::send_multipart(*zap_, rep, zmq::send_flags::dontwait);
+}
+
+void Scheduler::LogRefusal(const std::string& address, const std::string& what) {
+  ++refused_;
+  const std::string host = address.substr(0, address.rfind(':') == std::string::npos ? address.size() : address.rfind(':'));
+  Refusals& r = refusals_[host + "|" + what];
+  const double now = Now();
+  if (now - r.last_logged < 10.0) {
+    ++r.unlogged;
+    return;
+  }
+  Log("refused " + address + ": " + what +
+      (r.unlogged > 0 ? " (and " + std::to_string(r.unlogged) + " more times from this host since the last report)" : ""));
+  r.last_logged = now;
+  r.unlogged = 0;
+}
+
+void Scheduler::ReadMonitor() {
+  for (int n = 0; n < 256; ++n) {
+    std::vector<zmq::message_t> ev;
+    if (!zmq::recv_multipart(*monitor_, std::back_inserter(ev), zmq::recv_flags::dontwait)) return;
+    if (ev.size() < 2 || ev[0].size() < 6) continue;
+    std::uint16_t event;
+    std::uint32_t value;
+    std::memcpy(&event, ev[0].data(), 2);
+    std::memcpy(&value, static_cast<const char*>(ev[0].data()) + 2, 4);
+    const int fd = static_cast<int>(value);
+    switch (event) {
+      case ZMQ_EVENT_ACCEPTED: {
+        sockaddr_storage sa{};
+        socklen_t len = sizeof sa;
+        char host[NI_MAXHOST] = "?", port[NI_MAXSERV] = "?";
+        if (getpeername(fd, reinterpret_cast<sockaddr*>(&sa), &len) == 0)
+          getnameinfo(reinterpret_cast<sockaddr*>(&sa), len, host, sizeof host, port, sizeof port,
+                      NI_NUMERICHOST | NI_NUMERICSERV);
+        connections_[fd] = std::string(host) + ":" + port;
+        break;
+      }
+      case ZMQ_EVENT_HANDSHAKE_SUCCEEDED:
+        connections_.clear();  // the pending one is in; fds are matched on failure only
+        break;
+      case ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL:
+      case ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL: {
+        // No fd with these events: name the connections still shaking hands.
+        std::string peers;
+        for (const auto& [f, a] : connections_) peers += (peers.empty() ? "" : ", ") + a;
+        LogRefusal(peers.empty() ? std::string("an unknown address") : peers,
+                   std::string("handshake failed: ") +
+                       (value == ZMQ_PROTOCOL_ERROR_ZMTP_MECHANISM_MISMATCH && event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL
+                            ? "a NULL-mechanism client (no CURVE)"
+                            : "not a CURVE client holding this scheduler's public key (a NULL client or a wrong server key)") +
+                       (event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL ? ", ZMTP error " : ", errno ") + std::to_string(value));
+        break;
+      }
+      case ZMQ_EVENT_HANDSHAKE_FAILED_AUTH:
+        break;  // logged by the ZAP handler, with the key
+      case ZMQ_EVENT_DISCONNECTED:
+        connections_.erase(fd);
+        break;
+      default:
+        break;
+    }
+  }
 }
 
 }  // namespace vida::scheduler

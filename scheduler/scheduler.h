@@ -50,6 +50,9 @@ struct SchedulerOptions {
   std::function<void(const Progress&)> on_progress;  // called about twice a second
   std::function<void(const std::string&)> log;       // one line, no newline
   std::function<void()> on_bound;                    // after the socket is bound
+  // CURVE: the keys folder (scheduler.key, allowed/*.pub); empty = no authentication.
+  std::string keys_dir;
+  int max_bad_messages = 3;  // protocol violations before a worker is dropped
 };
 
 class Scheduler {
@@ -96,11 +99,26 @@ class Scheduler {
   Expected<bool> Tick();
   bool Finished() const;
   void Report(bool force);
+  Expected<bool> Secure();         // CURVE server, ZAP handler and handshake monitor
+  void AnswerZap();                // one ZAP request: admit allowed keys only
+  void ReadMonitor();              // log refused handshakes with the peer's address
+  // Logs a refusal; repeats from the same host and for the same reason (a client that keeps
+  // reconnecting) are counted and logged at most every 10 s.
+  void LogRefusal(const std::string& address, const std::string& what);
 
   zmq::context_t& ctx_;
   store::Store& store_;
   SchedulerOptions o_;
   std::unique_ptr<zmq::socket_t> sock_;
+  std::unique_ptr<zmq::socket_t> zap_, monitor_;   // secure mode only
+  std::map<int, std::string> connections_;         // fd -> peer address, handshake pending
+  std::unordered_map<std::string, int> bad_;       // protocol violations per identity
+  long refused_ = 0;                               // handshakes refused
+  struct Refusals {
+    double last_logged = -1e300;
+    long unlogged = 0;
+  };
+  std::map<std::string, Refusals> refusals_;       // host + reason -> throttle
   std::atomic<bool> stop_{false};
 
   std::deque<store::JobRow> queue_;                 // ready to hand out

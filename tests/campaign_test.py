@@ -348,8 +348,115 @@ def test_protocol_garbage_is_refused():
     assert rows(dbf, "SELECT count(*) FROM results")[0][0] == 20
 
 
+def key_field(path, field):
+    for line in open(path):
+        if line.startswith(field):
+            return line.split('"')[1].encode()
+    raise AssertionError(f"{field} not in {path}")
+
+
+def test_curve_authentication():
+    import zmq
+    assert zmq.has("curve"), "pyzmq without CURVE"
+    keys = os.path.join(TMP, "keys")
+    wkeys = os.path.join(TMP, "wkeys")
+    bad = os.path.join(TMP, "badkeys")
+    for d, n in ((keys, "scheduler"), (wkeys, "rack1"), (bad, "intruder")):
+        r = subprocess.run([VIDA, "keys", "generate", "--dir", d, "--name", n], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+    assert oct(os.stat(os.path.join(keys, "scheduler.key")).st_mode & 0o777) == "0o600"
+    r = subprocess.run([VIDA, "keys", "generate", "--dir", keys, "--name", "scheduler"], capture_output=True, text=True)
+    assert r.returncode == 2 and "exists already" in r.stderr, r.stderr  # never overwrites a key
+    subprocess.run(["cp", os.path.join(keys, "scheduler.pub"), wkeys], check=True)
+    r = subprocess.run([VIDA, "keys", "allow", "--dir", keys, os.path.join(wkeys, "rack1.pub")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    cfg = bench_config("auth", 10, 0)
+    dbf = os.path.join(TMP, "auth.db")
+    # Off loopback without keys: refused before anything is bound or stored.
+    r = subprocess.run([VIDA, "scheduler", cfg, "--db", dbf, "--bind", "tcp://0.0.0.0:1"], capture_output=True, text=True)
+    assert r.returncode == 2 and "--insecure" in r.stderr and not os.path.exists(dbf), r.stderr
+    r = subprocess.run([VIDA, "scheduler", cfg, "--db", dbf, "--keys", bad], capture_output=True, text=True)
+    assert r.returncode == 2 and "scheduler.key" in r.stderr and not os.path.exists(dbf), r.stderr
+    port = free_port()
+    logpath = os.path.join(TMP, "auth.log")
+    with open(logpath, "w") as log:
+        s = subprocess.Popen([VIDA, "scheduler", cfg, "--db", dbf, "--bind", f"tcp://127.0.0.1:{port}", "--keys", keys,
+                              "--quiet"], stdout=log, stderr=subprocess.STDOUT)
+        wait_for(lambda: "listening on" in open(logpath).read(), 30, "the scheduler to listen")
+        ctx = zmq.Context()
+        server = key_field(os.path.join(keys, "scheduler.pub"), "public-key")
+        rack = os.path.join(wkeys, "rack1.key")
+        intruder = os.path.join(bad, "intruder.key")
+
+        def answered(server_key, key_file):
+            d = ctx.socket(zmq.DEALER)
+            d.setsockopt(zmq.LINGER, 0)
+            if server_key:
+                d.curve_serverkey = server_key
+                d.curve_publickey = key_field(key_file, "public-key")
+                d.curve_secretkey = key_field(key_file, "secret-key")
+            d.connect(f"tcp://127.0.0.1:{port}")
+            d.send_multipart([b"vida/1 HELLO", b'{"worker": "probe", "host": "h", "pid": 1, "threads": 1}'])
+            got = d.poll(1500)
+            d.close()
+            return bool(got)
+
+        assert not answered(server, intruder), "an unknown key was admitted"
+        assert not answered(None, None), "a NULL-mechanism client was admitted"
+        assert not answered(key_field(os.path.join(bad, "intruder.pub"), "public-key"), rack), "a wrong server key worked"
+        ctx.term()
+        # Nothing was handed out to the refused clients.
+        assert rows(dbf, "SELECT count(*) FROM jobs WHERE attempts > 0")[0][0] == 0
+        assert rows(dbf, "SELECT count(*) FROM workers")[0][0] == 0
+        # A worker without keys cannot join either; the allowed one runs the campaign.
+        w = subprocess.Popen([VIDA, "worker", "--connect", f"tcp://127.0.0.1:{port}", "--keys", wkeys,
+                              "--key-name", "rack1", "--threads", "1", "--name", "rack1"], stdout=log, stderr=subprocess.STDOUT)
+        assert wait(s, 60, "secure scheduler") == 0
+        assert wait(w, 30, "secure worker") == 0
+    text = open(logpath).read()
+    assert "not in " + keys + "/allowed" in text and "refused 127.0.0.1" in text, text
+    assert "handshake failed" in text, text
+    refused = int(text.split(" connection(s) refused by authentication")[0].rsplit(" ", 1)[-1])
+    assert refused >= 3, text  # the unknown key, the NULL client, the wrong server key (and their retries)
+    assert rows(dbf, "SELECT count(*), count(DISTINCT worker) FROM results")[0] == (10, 1)
+    assert rows(dbf, "SELECT id FROM workers")[0][0] == "rack1"
+
+
+def test_garbage_worker_is_dropped():
+    import zmq
+    cfg = bench_config("dropped", 6, 0)
+    dbf = os.path.join(TMP, "dropped.db")
+    port = free_port()
+    logpath = os.path.join(TMP, "dropped.log")
+    with open(logpath, "w") as log:
+        s = scheduler(cfg, dbf, port, log)
+        ctx = zmq.Context()
+        d = ctx.socket(zmq.DEALER)
+        d.setsockopt(zmq.LINGER, 0)
+        d.connect(f"tcp://127.0.0.1:{port}")
+        d.send_multipart([b"vida/1 HELLO", b'{"worker": "liar", "host": "h", "pid": 1, "threads": 1}'])
+        assert d.poll(5000) and d.recv_multipart()[0] == b"vida/1 WELCOME"
+        for _ in range(3):
+            d.send_multipart([b"vida/1 RESULT", b"{not json"])
+        got = []
+        end = time.time() + 5
+        while time.time() < end and not any(f[0] == b"vida/1 BYE" for f in got):
+            if d.poll(200):
+                got.append(d.recv_multipart())
+        assert any(f[0] == b"vida/1 BYE" and b"malformed" in f[1] for f in got), got
+        d.close()
+        ctx.term()
+        w = worker(port, 1, log, "honest")
+        assert wait(s, 60, "scheduler") == 0
+        assert wait(w, 30, "worker") == 0
+    assert "dropped worker liar" in open(logpath).read()
+    assert rows(dbf, "SELECT status FROM workers WHERE id = 'liar'")[0][0] == "lost"
+    assert rows(dbf, "SELECT count(*) FROM results WHERE worker = 'honest'")[0][0] == 6
+
+
 TESTS = [test_embedded_equals_distributed, test_stages_end_to_end_on_demo, test_hunt_and_fill_ida, test_kill_worker, test_kill_scheduler_and_restart,
-         test_sigterm_drains_a_worker, test_poison_job, test_bad_configs_leave_db_untouched, test_protocol_garbage_is_refused]
+         test_sigterm_drains_a_worker, test_poison_job, test_bad_configs_leave_db_untouched, test_protocol_garbage_is_refused,
+         test_curve_authentication, test_garbage_worker_is_dropped]
 
 if __name__ == "__main__":
     only = os.environ.get("VIDA_TEST")

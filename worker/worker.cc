@@ -230,6 +230,11 @@ struct Worker::Impl {
     std::random_device rd;
     const std::string identity = name + "#" + std::to_string(session) + "-" + std::to_string(rd());
     dealer->set(zmq::sockopt::routing_id, identity);
+    if (!o.server_key.empty()) {
+      dealer->set(zmq::sockopt::curve_serverkey, o.server_key);
+      dealer->set(zmq::sockopt::curve_publickey, o.public_key);
+      dealer->set(zmq::sockopt::curve_secretkey, o.secret_key);
+    }
     dealer->connect(o.endpoint);
     state = State::kHello;
     last_recv = Now();

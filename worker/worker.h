@@ -21,6 +21,8 @@ struct WorkerOptions {
   int threads = 1;
   std::string name;                 // default host:pid
   double max_backoff_s = 8.0;       // reconnect back-off cap
+  // CURVE (all three or none): the scheduler's public key and this worker's key pair, Z85.
+  std::string server_key, public_key, secret_key;
   std::function<void(const std::string&)> log;
 };
 

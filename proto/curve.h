@@ -1,0 +1,43 @@
+// CURVE keys for authenticated, encrypted scheduler-worker links (DESIGN.md, wire contract).
+//
+// A keys folder holds key pairs as NAME.key (public and secret key, Z85; mode 0600) and
+// NAME.pub (public key only), and the allow-list of the scheduler: allowed/NAME.pub. The
+// scheduler uses scheduler.key and admits a worker only if its public key is in allowed/;
+// a worker uses its own NAME.key and scheduler.pub (the server key it expects).
+//
+// Thread-safety: free functions, no shared state.
+#pragma once
+
+#include <set>
+#include <string>
+
+#include "engine/common/expected.h"
+
+namespace vida::proto {
+
+struct KeyPair {
+  std::string public_key, secret_key;  // Z85, 40 characters each
+};
+
+// Whether this libzmq was built with CURVE (libsodium).
+bool CurveAvailable();
+Expected<KeyPair> GenerateKeyPair();
+// 40 characters of the Z85 alphabet that decode to 32 bytes.
+bool ValidKey(const std::string& z85);
+
+// Writes DIR/NAME.key (0600) and DIR/NAME.pub; refuses to overwrite an existing key.
+Expected<std::string> WriteKeyPair(const std::string& dir, const std::string& name, const KeyPair& keys);
+// Reads a key pair from a NAME.key file.
+Expected<KeyPair> ReadKeyPair(const std::string& path);
+// Reads the public key of a NAME.pub (or NAME.key) file.
+Expected<std::string> ReadPublicKey(const std::string& path);
+// Copies the public key in `pub_path` to DIR/allowed/NAME.pub (NAME from the file's stem).
+Expected<std::string> AllowKey(const std::string& dir, const std::string& pub_path);
+// The public keys in DIR/allowed/*.pub. A malformed file is an error naming it.
+Expected<std::set<std::string>> AllowedKeys(const std::string& dir);
+
+// True for endpoints only this machine can reach: inproc://, ipc://, tcp://127.x.y.z,
+// tcp://localhost, tcp://[::1].
+bool IsLoopback(const std::string& endpoint);
+
+}  // namespace vida::proto
