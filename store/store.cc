@@ -43,7 +43,10 @@ std::string Col(sqlite3_stmt* s, int i) {
 }  // namespace
 
 Error Store::Fault(const std::string& what) const {
-  return Error{path_ + ": database error while " + what + ": " + (db_ ? sqlite3_errmsg(db_) : "not open")};
+  std::string m = path_ + ": database error while " + what + ": " + (db_ ? sqlite3_errmsg(db_) : "not open");
+  // The operating system's reason, when there is one (EPERM of an immutable file, EROFS, ...).
+  if (const int e = db_ ? sqlite3_system_errno(db_) : 0; e != 0) m += std::string(" (") + std::strerror(e) + ")";
+  return Error{m};
 }
 
 Expected<std::unique_ptr<Store>> Store::Open(const std::string& path) {

@@ -24,3 +24,9 @@ add_test(NAME campaign_end_to_end
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/campaign_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 # Timing-sensitive (heartbeats, kills): never beside the CPU-heavy engine tests.
 set_tests_properties(campaign_end_to_end PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+
+# Fault injection (issue 6): kills, frozen workers, network namespaces, disk faults. Needs root
+# (namespaces, a loop-mounted file system); prints the table of docs/reliability.md.
+add_test(NAME fault_injection
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fault_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(fault_injection PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
