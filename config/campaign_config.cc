@@ -47,6 +47,7 @@ std::vector<double> ValuesOrRange(const MapReader& m, const std::string& key) {
   const int count = r.Integer("count");
   r.Finish();
   if (count < 1) r.Fail("count", "must be >= 1");
+  if (count > 100000) r.Fail("count", "at most 100000 values");
   std::vector<double> v;
   for (int i = 0; i < count; ++i) v.push_back(count == 1 ? from : from + (to - from) * i / (count - 1));
   return v;
@@ -72,6 +73,7 @@ void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverri
     SyntheticRecords syn;
     syn.count = s.Integer("count", 4);
     if (syn.count < 1) s.Fail("count", "must be >= 1");
+    if (syn.count > 10000) s.Fail("count", "at most 10000 synthetic records");
     const double seed = s.Number("seed", 1);
     if (seed < 0) s.Fail("seed", "must be >= 0");
     syn.seed = static_cast<std::uint64_t>(seed);
@@ -79,6 +81,7 @@ void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverri
     if (!(syn.duration > 0)) s.Fail("duration", "must be > 0 (s)");
     syn.dt = s.Number("dt", 0.005);
     if (!(syn.dt > 0)) s.Fail("dt", "must be > 0 (s)");
+    if (syn.duration / syn.dt > 16777216.0) s.Fail("duration", "more than 2^24 samples at this dt");
     if (s.Has("target")) {
       const MapReader t = s.Map("target");
       const MapReader n = t.Map("ntc");
@@ -201,13 +204,15 @@ void ParseDesign(const MapReader& d, DesignSpec& out) {
     out.cor_values = ValuesOrRange(f, "cor");
     out.sa_values = ValuesOrRange(f, "sa");
     f.Finish();
+    if (static_cast<double>(out.gap_values.size()) * out.cor_values.size() * out.sa_values.size() > 1e7)
+      d.Fail("factors", "more than 10^7 grid points");
     for (double v : out.gap_values) CheckFactor(f, "gap", v);
     for (double v : out.cor_values) CheckFactor(f, "cor", v);
     for (double v : out.sa_values) CheckFactor(f, "sa", v);
   } else if (type == "benchmark") {
     out.kind = DesignSpec::Kind::kBenchmark;
     out.benchmark_jobs = d.Integer("jobs");
-    if (out.benchmark_jobs < 1) d.Fail("jobs", "must be >= 1");
+    if (out.benchmark_jobs < 1 || out.benchmark_jobs > 100000000) d.Fail("jobs", "must be in 1..100000000");
     out.benchmark_work_s = d.Number("work_s", 0.0);
     if (out.benchmark_work_s < 0) d.Fail("work_s", "must be >= 0");
     if (d.Has("poison"))
@@ -234,13 +239,14 @@ void ParseDesign(const MapReader& d, DesignSpec& out) {
     if (b.sweep_frequency) b.amplitude = f;
     else b.frequency = f;
     b.points = d.Integer("points", 200);
-    if (b.points < 1) d.Fail("points", "must be >= 1");
+    if (b.points < 1 || b.points > 1000000) d.Fail("points", "must be in 1..1000000");
     b.samples_per_period = d.Integer("samples_per_period", 256);
-    if (b.samples_per_period < 8) d.Fail("samples_per_period", "must be >= 8");
+    if (b.samples_per_period < 8 || b.samples_per_period > 65536) d.Fail("samples_per_period", "must be in 8..65536");
     b.periods.transient_periods = d.Integer("transient_periods", 100);
-    if (b.periods.transient_periods < 0) d.Fail("transient_periods", "must be >= 0");
+    if (b.periods.transient_periods < 0 || b.periods.transient_periods > 1000000)
+      d.Fail("transient_periods", "must be in 0..1000000");
     b.periods.kept_periods = d.Integer("kept_periods", 100);
-    if (b.periods.kept_periods < 1) d.Fail("kept_periods", "must be >= 1");
+    if (b.periods.kept_periods < 1 || b.periods.kept_periods > 100000) d.Fail("kept_periods", "must be in 1..100000");
     for (int i = 0; i < b.points; ++i) {
       if (auto v = chaos::Validate(b.Point(i)); !v) {
         const std::string key = v.error().substr(0, v.error().find(':'));
@@ -382,16 +388,22 @@ dynamics::SimulationOptions SimulationOptionsFor(const IntegratorSpec& s, double
 }
 
 Expected<CampaignSpec> LoadCampaign(const std::string& path, const CampaignOverrides& ov) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return Error{path + ": no such file"};
+  if (!fs::is_regular_file(path, ec)) return Error{path + ": not a regular file"};
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{path + ": cannot be opened for reading"};
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ParseCampaign(ss.str(), path, ov);
+}
+
+Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string& path, const CampaignOverrides& ov) {
   try {
     CampaignSpec c;
     c.path = path;
-    const YAML::Node root = LoadYamlFile(path);
-    {
-      std::ifstream in(path, std::ios::binary);
-      std::ostringstream ss;
-      ss << in.rdbuf();
-      c.config_text = ss.str();
-    }
+    const YAML::Node root = LoadYamlText(text, path);
+    c.config_text = text;
     const MapReader top(root, "", path);
     const fs::path base = fs::path(path).parent_path();
     if (top.Has("campaign")) {

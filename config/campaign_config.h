@@ -125,6 +125,9 @@ struct CampaignOverrides {
 };
 
 Expected<CampaignSpec> LoadCampaign(const std::string& path, const CampaignOverrides& overrides = {});
+// The same for the file's text already in memory (`path` names it and anchors relative paths).
+Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string& path,
+                                     const CampaignOverrides& overrides = {});
 
 // The `stages:` section of a campaign's stored config text (standalone stage commands).
 Expected<StagesSpec> StagesFromText(const std::string& text, const std::string& where);

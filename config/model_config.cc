@@ -18,6 +18,7 @@ model::ModelSpec ParseModel(const MapReader& m) {
     s.pipe.added_mass_per_length = p.Number("added_mass_per_length", 0.0);
     s.pipe.span = p.Number("span");
     s.pipe.elements = p.Integer("elements", 8);
+    if (s.pipe.elements > 500) p.Fail("elements", "at most 500 (the span's matrices are dense)");
     p.Finish();
   }
   m.EachMap("supports", [&](const MapReader& sp) {

@@ -159,6 +159,12 @@ Expected<std::string> ReadAll(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) return Error{path + ": no such file"};
   if (std::filesystem::is_directory(path, ec)) return Error{path + ": is a directory, not a record"};
+  // A device or a pipe (/dev/zero, a FIFO) would be read forever: records are regular files.
+  if (!std::filesystem::is_regular_file(path, ec)) return Error{path + ": not a regular file"};
+  const auto size = std::filesystem::file_size(path, ec);
+  if (!ec && size > kMaxRecordFileBytes)
+    return Error{path + ": " + std::to_string(size >> 20) + " MiB is larger than a record file may be (" +
+                 std::to_string(kMaxRecordFileBytes >> 20) + " MiB)"};
   std::ifstream in(path, std::ios::binary);
   if (!in) return Error{path + ": cannot be opened for reading"};
   std::ostringstream ss;
@@ -209,7 +215,8 @@ Expected<motion::Record> ReadPeer(const Source& src, const std::vector<std::stri
   long npts;
   double dt;
   if (std::regex_search(lines[3], m, kNga) || std::regex_search(lines[3], m, kLegacy)) {
-    npts = std::stol(m[1]);
+    // strtol saturates (no exception) on a count too long to be one; CheckCount then says so.
+    npts = std::strtol(m[1].str().c_str(), nullptr, 10);
     dt = std::strtod(m[2].str().c_str(), nullptr);
   } else {
     return src.At(4, "expected 'NPTS= n, DT= x' on line 4, found '" + Trim(lines[3]) + "'");
@@ -352,6 +359,11 @@ Expected<double> UnitToSi(const std::string& units) {
 Expected<motion::Record> ReadRecord(const std::string& path, const RecordFormat& f) {
   auto text = ReadAll(path);
   if (!text) return Error{text.error()};
+  return ParseRecord(*text, path, f);
+}
+
+Expected<motion::Record> ParseRecord(const std::string& content, const std::string& path, const RecordFormat& f) {
+  const std::string* text = &content;
   const Source src(path);
   if (text->empty()) return src.Whole("is empty");
   const std::vector<std::string> lines = SplitLines(*text);

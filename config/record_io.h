@@ -11,6 +11,8 @@
 // Line endings may be LF, CRLF or CR.
 #pragma once
 
+#include <cstdint>
+
 #include <optional>
 #include <string>
 
@@ -18,6 +20,9 @@
 #include "engine/motion/record.h"
 
 namespace vida::config {
+
+// The largest record file read (a 2^24-sample record in text is ~300 MiB).
+inline constexpr std::uintmax_t kMaxRecordFileBytes = std::uintmax_t{1} << 30;
 
 struct RecordFormat {
   enum class Kind { kAuto, kPeer, kEsm, kText };
@@ -42,6 +47,9 @@ Expected<RecordFormat::Kind> ParseFormatKind(const std::string& name);
 Expected<double> UnitToSi(const std::string& units);
 
 Expected<motion::Record> ReadRecord(const std::string& path, const RecordFormat& format = {});
+// The same for a file's content already in memory; `path` names it in errors and its
+// extension helps tell the format.
+Expected<motion::Record> ParseRecord(const std::string& text, const std::string& path, const RecordFormat& format = {});
 
 // Writes a PEER-style .AT2 file (values in g) that ReadRecord reads back.
 Expected<bool> WriteAt2(const std::string& path, const motion::Record& record);

@@ -156,6 +156,16 @@ void MapReader::Finish() const {
   }
 }
 
+YAML::Node LoadYamlText(const std::string& text, const std::string& path) {
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ": invalid YAML: " + e.msg);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(path + ": cannot read: " + e.msg);
+  }
+}
+
 YAML::Node LoadYamlFile(const std::string& path) {
   if (!std::filesystem::exists(path)) throw ConfigError(path + ": no such file");
   try {

@@ -64,5 +64,7 @@ class MapReader {
 
 // Loads a YAML file; throws ConfigError naming the file (and line) when it cannot.
 YAML::Node LoadYamlFile(const std::string& path);
+// Parses YAML text; `path` names it in errors.
+YAML::Node LoadYamlText(const std::string& text, const std::string& path);
 
 }  // namespace vida::config

@@ -105,12 +105,12 @@ TEST(CampaignConfig, BifurcationFaultsNameTheirKeys) {
   struct Case {
     std::string from, to, expect;
   };
-  for (const Case& c : {Case{"points: 200", "points: 0", "design.points: must be >= 1"},
+  for (const Case& c : {Case{"points: 200", "points: 0", "design.points: must be in 1..1000000"},
                         Case{"gap: 0.02 ", "gap: 0 ", "design.gap: must be > 0"},
                         Case{"sweep: frequency ", "sweep: phase ", "design.sweep: must be frequency or amplitude"},
                         Case{"frequency: [3.5, 5.5]", "frequency: 4", "design.frequency: must be a list"},
-                        Case{"samples_per_period: 256", "samples_per_period: 4", "design.samples_per_period: must be >= 8"},
-                        Case{"kept_periods: 100", "kept_periods: 0", "design.kept_periods: must be >= 1"},
+                        Case{"samples_per_period: 256", "samples_per_period: 4", "design.samples_per_period: must be in 8..65536"},
+                        Case{"kept_periods: 100", "kept_periods: 0", "design.kept_periods: must be in 1..100000"},
                         Case{"integrator: {type: exact}", "integrator: {type: newmark}", "integrator.type: a bifurcation design needs the exact"},
                         Case{"execution:", "stages: {surrogate: {}}\nexecution:", "stages: the analysis stages need a seismic design"}}) {
     std::string text = base;
