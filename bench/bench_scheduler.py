@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Scheduler overhead with every result persisted, and the whole workflow: N trivial jobs (the benchmark job kind,
-no simulation) through two `vida worker` processes over TCP on loopback. Prints jobs/s
+no simulation) through 2 and then 8 `vida worker` processes over TCP on loopback. Prints jobs/s
 (target >= 30,000 on 2 cores), the scheduler's RSS as the campaign passes 10 %, 50 % and 100 %
 (flat is the target), the database size; then the paper's 15 x 12 CCD (configs/paper.yaml)
 embedded, wall time against the paper's hour of MATLAB.
@@ -29,8 +29,6 @@ model:{model}records:
 design: {{type: benchmark, jobs: {jobs}}}
 execution: {{heartbeat_s: 1.0, liveness: 5, batch_size: 4096}}
 """)
-db = os.path.join(tmp, "bench.db")
-s = socket.socket(); s.bind(("127.0.0.1", 0)); port = s.getsockname()[1]; s.close()
 
 
 def rss_mb(pid):
@@ -40,53 +38,70 @@ def rss_mb(pid):
     return float("nan")
 
 
-log = open(os.path.join(tmp, "bench.log"), "w")
-t_setup = time.time()
-sched = subprocess.Popen([vida, "scheduler", cfg, "--db", db, "--bind", f"tcp://127.0.0.1:{port}", "--quiet"],
-                         stdout=log, stderr=log)
-# Wait until the jobs are in the database and the socket listens.
-while True:
-    time.sleep(0.05)
-    if "listening on" in open(os.path.join(tmp, "bench.log")).read():
-        break
-    if sched.poll() is not None:
-        sys.exit("scheduler failed: " + open(os.path.join(tmp, "bench.log")).read())
-setup_s = time.time() - t_setup
-workers = [subprocess.Popen([vida, "worker", "--connect", f"tcp://127.0.0.1:{port}", "--threads", "1",
-                             "--name", f"b{i}"], stdout=log, stderr=log) for i in range(2)]
-marks = {int(jobs * f): None for f in (0.1, 0.5, 1.0)}
-last_rss = float("nan")
-conn = sqlite3.connect(db, timeout=30)
-start = time.time()
-while sched.poll() is None:
-    try:
-        done = conn.execute("SELECT count(*) FROM results").fetchone()[0]
-    except sqlite3.Error:
-        done = 0
-    try:
-        last_rss = rss_mb(sched.pid)
-    except OSError:
-        break
-    for m in marks:
-        if marks[m] is None and done >= m:
+def load(nworkers):
+    """The campaign through `nworkers` worker processes (one thread each)."""
+    db = os.path.join(tmp, f"bench-{nworkers}.db")
+    s = socket.socket(); s.bind(("127.0.0.1", 0)); port = s.getsockname()[1]; s.close()
+    logpath = os.path.join(tmp, f"bench-{nworkers}.log")
+    log = open(logpath, "w")
+    t_setup = time.time()
+    sched = subprocess.Popen([vida, "scheduler", cfg, "--db", db, "--bind", f"tcp://127.0.0.1:{port}", "--quiet"],
+                             stdout=log, stderr=log)
+    # Wait until the jobs are in the database and the socket listens.
+    while True:
+        time.sleep(0.05)
+        if "listening on" in open(logpath).read():
+            break
+        if sched.poll() is not None:
+            sys.exit("scheduler failed: " + open(logpath).read())
+    setup_s = time.time() - t_setup
+    workers = [subprocess.Popen([vida, "worker", "--connect", f"tcp://127.0.0.1:{port}", "--threads", "1",
+                                 "--name", f"b{i}"], stdout=log, stderr=log) for i in range(nworkers)]
+    marks = {int(jobs * f): None for f in (0.1, 0.5, 1.0)}
+    last_rss = float("nan")
+    conn = sqlite3.connect(db, timeout=30)
+    start = time.time()
+    while sched.poll() is None:
+        try:
+            done = conn.execute("SELECT count(*) FROM results").fetchone()[0]
+        except sqlite3.Error:
+            done = 0
+        try:
+            r = rss_mb(sched.pid)  # nan once the scheduler is a zombie
+        except OSError:
+            break
+        if r == r:
+            last_rss = r
+        for m in marks:
+            if marks[m] is None and done >= m:
+                marks[m] = last_rss
+        time.sleep(0.1)
+    wall = time.time() - start
+    for m in marks:  # the scheduler exits at 100 %: its last reading stands for it
+        if marks[m] is None:
             marks[m] = last_rss
-    time.sleep(0.1)
-wall = time.time() - start
-for m in marks:  # the scheduler exits at 100 %: its last reading stands for it
-    if marks[m] is None:
-        marks[m] = last_rss
-for w in workers:
-    w.wait()
-first, last, n = conn.execute("SELECT min(received_at), max(received_at), count(*) FROM results").fetchone()
-rate = (n - 1) / (last - first) if last > first else float("nan")
-size_mb = sum(os.path.getsize(p) for p in (db, db + "-wal") if os.path.exists(p)) / 2**20
-print(f"bench_scheduler: {n} trivial jobs, 2 worker processes over TCP loopback, results persisted (WAL)")
-print(f"  setup (expand + insert {jobs} jobs): {setup_s:.2f} s")
-print(f"  throughput: {rate:,.0f} jobs/s first-to-last result ({wall:.2f} s wall)   target >= 30,000 -> "
-      f"{'met' if rate >= 30000 else 'NOT MET'}")
-print(f"  vs Dask distributed (~500 tasks/s): {rate / 500:.0f} x;  vs bare ROUTER/DEALER (~80,000/s): {rate / 80000:.2f} x")
-print("  scheduler RSS: " + ", ".join(f"{m:,} jobs {v:.1f} MB" for m, v in marks.items() if v is not None))
-print(f"  database: {size_mb:.1f} MB ({size_mb * 2**20 / max(n, 1):.0f} bytes per job)")
+    for w in workers:
+        w.wait()
+    first, last, n = conn.execute("SELECT min(received_at), max(received_at), count(*) FROM results").fetchone()
+    distinct = conn.execute("SELECT count(DISTINCT job_seq) FROM results").fetchone()[0]
+    rate = (n - 1) / (last - first) if last > first else float("nan")
+    size_mb = sum(os.path.getsize(p) for p in (db, db + "-wal") if os.path.exists(p)) / 2**20
+    print(f"bench_scheduler: {n} trivial jobs ({distinct} distinct), {nworkers} worker processes over TCP loopback, "
+          f"results persisted (WAL)")
+    print(f"  setup (expand + insert {jobs} jobs): {setup_s:.2f} s")
+    cores = os.cpu_count()
+    if nworkers <= cores:
+        verdict = f"target >= 30,000 -> {'met' if rate >= 30000 else 'NOT MET'}"
+    else:
+        verdict = f"({nworkers} worker processes and the scheduler share {cores} cores: oversubscribed, no target)"
+    print(f"  throughput: {rate:,.0f} jobs/s first-to-last result ({wall:.2f} s wall)   {verdict}")
+    print(f"  vs Dask distributed (~500 tasks/s): {rate / 500:.0f} x;  vs bare ROUTER/DEALER (~80,000/s): {rate / 80000:.2f} x")
+    print("  scheduler RSS: " + ", ".join(f"{m:,} jobs {v:.1f} MB" for m, v in marks.items() if v is not None))
+    print(f"  database: {size_mb:.1f} MB ({size_mb * 2**20 / max(n, 1):.0f} bytes per job)")
+
+
+for nw in (2, 8):
+    load(nw)
 
 paper = os.path.join(src, "configs", "paper.yaml")
 if os.path.exists(os.path.join(src, "..", "shared", "records", "index.json")):

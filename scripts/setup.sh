@@ -13,6 +13,8 @@ packages=(
   libssl-dev               # proto: SHA-256 content hashes
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-zmq    # tests: multi-process campaigns, raw protocol peers
+  clang libclang-rt-14-dev # fuzzing: libFuzzer, ASan, UBSan
+  iproute2 e2fsprogs       # fault injection: network namespaces, a loop-mounted ext4, chattr
 )
 missing=()
 for p in "${packages[@]}"; do
