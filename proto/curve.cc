@@ -137,8 +137,17 @@ Expected<std::set<std::string>> AllowedKeys(const std::string& dir) {
 bool IsLoopback(const std::string& e) {
   if (e.rfind("inproc://", 0) == 0 || e.rfind("ipc://", 0) == 0) return true;
   if (e.rfind("tcp://", 0) != 0) return false;
-  const std::string host = e.substr(6, e.rfind(':') == std::string::npos ? std::string::npos : e.rfind(':') - 6);
-  return host.rfind("127.", 0) == 0 || host == "localhost" || host == "[::1]";
+  const size_t colon = e.rfind(':');
+  const std::string host = e.substr(6, colon == std::string::npos || colon < 6 ? std::string::npos : colon - 6);
+  if (host == "localhost" || host == "[::1]") return true;
+  // 127.a.b.c written as numbers (a name that merely starts with "127." resolves anywhere).
+  if (host.rfind("127.", 0) != 0) return false;
+  int dots = 0;
+  for (char c : host) {
+    if (c == '.') ++dots;
+    else if (c < '0' || c > '9') return false;
+  }
+  return dots == 3;
 }
 
 }  // namespace vida::proto

@@ -301,6 +301,22 @@ def case_poison_duplicates_late():
         fake.send_multipart([b"vida/1 RESULT", result])
         fake.send_multipart([b"vida/1 RESULT", result])
         wait_for(lambda: rows(dbf, "SELECT duplicates FROM campaign")[0][0] == 1, 10, "the duplicate to be counted")
+        # A result whose numbers are not finite: a failed attempt, the job handed out again.
+        fake.send_multipart([b"vida/1 CREDIT", b'{"credit": 1}'])
+        job2 = None
+        end = time.time() + 10
+        while job2 is None and time.time() < end:
+            if fake.poll(200):
+                f = fake.recv_multipart()
+                if f[0] == b"vida/1 JOB":
+                    import json
+                    job2 = json.loads(f[1])["jobs"][0]["id"]
+        assert job2, "the fake worker got no second job"
+        fake.send_multipart([b"vida/1 RESULT", result.replace(job.encode(), job2.encode()).replace(b'"e_in": 0', b'"e_in": 1e999')])
+        # JSON cannot carry inf or NaN: 1e999 makes the message malformed, refused and counted
+        # against the worker; the job goes back to the queue when the worker is dropped or lost.
+        wait_for(lambda: "refused a message from worker twice" in open(os.path.join(TMP, "poisond.log")).read(), 10,
+                 "the non-finite result to be refused")
         live, spawned = [], 0
         end = time.time() + 120
         while s.poll() is None and time.time() < end:
@@ -329,8 +345,9 @@ def case_poison_duplicates_late():
     ctx.term()
     failed = rows(dbf, "SELECT design_point, attempts FROM jobs WHERE status = 'failed'")
     assert failed == [(3, 3)], failed
-    tally("poison job, duplicate and late results", dbf, 3, expect_failed=1,
-          note="poison failed after 3 attempts; 1 duplicate ignored")
+    assert rows(dbf, f"SELECT status, attempts FROM jobs WHERE id = '{job2}'")[0] == ("done", 2)
+    tally("poison, duplicate, non-finite and late results", dbf, 4, expect_failed=1,
+          note="poison failed after 3 attempts; 1 duplicate ignored; inf refused")
 
 
 # ---- the disk ----
