@@ -15,6 +15,7 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
+#include "cli/status_server.h"
 #include "config/campaign_config.h"
 #include "proto/curve.h"
 #include "scheduler/campaign.h"
@@ -225,13 +226,18 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st, const config:
 }
 
 struct RunOptions {
-  std::string config, db, records;
+  std::string config, db, records, http;
   int workers = 0;
 };
 
 int Run(const RunOptions& o) {
   const std::string db = o.db.empty() ? std::filesystem::path(o.config).stem().string() + ".db" : o.db;
   Opened op = Open(o.config, db, o.records);
+  std::unique_ptr<StatusServer> http;
+  if (!o.http.empty()) {
+    http = std::make_unique<StatusServer>(o.http, db, false);
+    LogLine("run", "live status at " + http->url());
+  }
   zmq::context_t ctx(1);
   const std::string endpoint = "inproc://vida-run";
   LocalWorkers workers;
@@ -251,7 +257,7 @@ int Run(const RunOptions& o) {
 }
 
 struct SchedulerCmd {
-  std::string config, db, bind = "tcp://127.0.0.1:5555", records, keys;
+  std::string config, db, bind = "tcp://127.0.0.1:5555", records, keys, http;
   bool quiet = false, insecure = false;
 };
 
@@ -275,6 +281,11 @@ int RunScheduler(const SchedulerCmd& o) {
   if (o.db.empty()) BadInput("--db: the campaign database file is required");
   CheckSecurity(o);
   Opened op = Open(o.config, o.db, o.records);
+  std::unique_ptr<StatusServer> http;
+  if (!o.http.empty()) {
+    http = std::make_unique<StatusServer>(o.http, o.db, o.insecure);
+    LogLine("scheduler", "live status at " + http->url());
+  }
   zmq::context_t ctx(1);
   scheduler::SchedulerOptions so = Options(op.campaign, o.bind);
   so.keys_dir = o.keys;
@@ -453,6 +464,7 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   run->add_option("--db", ro->db, "campaign database (default: CONFIG's name with .db)");
   run->add_option("--workers", ro->workers, "local workers (default: the number of cores)");
   run->add_option("--records", ro->records, "folder the config's record files are relative to");
+  run->add_option("--http", ro->http, "serve the live status page and JSON API on HOST:PORT (loopback)");
   run->callback([ro, &exit_code] { exit_code = Run(*ro); });
 
   CLI::App* check = app.add_subcommand("check", "validate a campaign file (records included) without running it");
@@ -474,7 +486,8 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   sch->add_option("--records", so->records, "folder the config's record files are relative to");
   sch->add_flag("--quiet", so->quiet, "no progress output");
   sch->add_option("--keys", so->keys, "CURVE keys folder: scheduler.key, and allowed/*.pub for the workers admitted");
-  sch->add_flag("--insecure", so->insecure, "allow a non-loopback --bind without --keys");
+  sch->add_flag("--insecure", so->insecure, "allow a non-loopback --bind without --keys (and --http)");
+  sch->add_option("--http", so->http, "serve the live status page and JSON API on HOST:PORT");
   sch->callback([so, &exit_code] { exit_code = RunScheduler(*so); });
 
   CLI::App* wk = app.add_subcommand("worker", "run jobs for a scheduler");

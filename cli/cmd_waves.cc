@@ -32,15 +32,7 @@ waves::PipeCell CellOf(const std::string& path) {
   if (!spec) BadInput(spec.error());
   auto s = model::Structure::Build(*spec);
   if (!s) BadInput(path + ": " + s.error());
-  waves::PipeCell c;
-  c.ej = spec->pipe.youngs_modulus * s->section_inertia();
-  c.rho_a = s->mass_per_length();
-  c.span = spec->pipe.span;
-  for (const auto& sp : spec->supports) {
-    c.k_support += sp.stiffness;
-    c.m_support += sp.mass;
-  }
-  return c;
+  return waves::CellOf(*spec, *s);
 }
 
 struct FrfCmd {

@@ -12,5 +12,6 @@ void AddSimulateCommand(CLI::App& app, int& exit_code);
 void AddCampaignCommands(CLI::App& app, int& exit_code);
 void AddWavesCommands(CLI::App& app, int& exit_code);
 void AddChaosCommands(CLI::App& app, int& exit_code);
+void AddReportCommand(CLI::App& app, int& exit_code);
 
 }  // namespace vida::cli

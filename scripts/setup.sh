@@ -11,6 +11,8 @@ packages=(
   libzmq3-dev cppzmq-dev   # transport
   liblbfgspp-dev           # surrogate: likelihood optimisation
   libssl-dev               # proto: SHA-256 content hashes
+  libcpp-httplib-dev       # cli: the live status page
+  npm chromium             # report: plotly.js and playwright-core from npm; the browser tests
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-zmq    # tests: multi-process campaigns, raw protocol peers
   clang libclang-rt-14-dev # fuzzing: libFuzzer, ASan, UBSan
@@ -24,4 +26,8 @@ if [ ${#missing[@]} -gt 0 ]; then
   SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+# The report's front end from the npm registry, pinned by report/package-lock.json.
+if [ ! -f report/node_modules/plotly.js-dist-min/plotly.min.js ] || [ ! -d report/node_modules/playwright-core ]; then
+  (cd "$(dirname "$0")/../report" && npm ci --no-audit --no-fund --loglevel=error)
 fi

@@ -31,3 +31,8 @@ set_tests_properties(campaign_end_to_end PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 add_test(NAME fault_injection
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fault_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 set_tests_properties(fault_injection PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+
+# The report and the live page in headless Chromium (Debian's chromium, playwright-core from npm).
+add_test(NAME report_in_chromium
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(report_in_chromium PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)

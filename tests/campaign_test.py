@@ -375,9 +375,42 @@ def test_garbage_worker_is_dropped():
     assert rows(dbf, "SELECT count(*) FROM results WHERE worker = 'honest'")[0][0] == 6
 
 
+def test_status_api_is_consistent_while_running():
+    import json
+    import urllib.request
+    cfg = bench_config("api", 120, 0.05)
+    dbf = os.path.join(TMP, "api.db")
+    port, http = free_port(), free_port()
+    logpath = os.path.join(TMP, "api.log")
+    with open(logpath, "w") as log:
+        s = subprocess.Popen([VIDA, "scheduler", cfg, "--db", dbf, "--bind", f"tcp://127.0.0.1:{port}", "--quiet",
+                              "--http", f"127.0.0.1:{http}"], stdout=log, stderr=subprocess.STDOUT)
+        wait_for(lambda: "live status at" in open(logpath).read(), 30, "the status server")
+        ws = [worker(port, 2, log, f"api{i}") for i in range(2)]
+        seen, last_done = [], -1
+        while s.poll() is None:
+            try:
+                st = json.load(urllib.request.urlopen(f"http://127.0.0.1:{http}/api/status", timeout=5))
+            except OSError:
+                break  # the scheduler has finished and closed the server
+            j = st["jobs"]
+            assert j["total"] == 120 and j["pending"] + j["leased"] + j["done"] + j["failed"] == j["total"], j
+            assert j["done"] >= last_done, (j, last_done)
+            last_done = j["done"]
+            seen.append(j["done"])
+            assert all(w["host"] and w["threads"] == 2 for w in st["workers"]), st["workers"]
+            time.sleep(0.1)
+        assert wait(s, 60, "scheduler") == 0
+        for w in ws:
+            wait(w, 30, "worker")
+    assert len(seen) >= 5 and len(set(seen)) >= 3, seen  # it was watched while it ran
+    page = subprocess.run([VIDA, "scheduler", cfg, "--db", dbf, "--http", "0.0.0.0:1"], capture_output=True, text=True)
+    assert page.returncode == 2 and "--insecure" in page.stderr, page.stderr
+
+
 TESTS = [test_embedded_equals_distributed, test_stages_end_to_end_on_demo, test_hunt_and_fill_ida, test_kill_worker, test_kill_scheduler_and_restart,
          test_sigterm_drains_a_worker, test_poison_job, test_bad_configs_leave_db_untouched, test_protocol_garbage_is_refused,
-         test_curve_authentication, test_garbage_worker_is_dropped]
+         test_curve_authentication, test_garbage_worker_is_dropped, test_status_api_is_consistent_while_running]
 
 if __name__ == "__main__":
     only = os.environ.get("VIDA_TEST")

@@ -7,7 +7,22 @@
 #include <Eigen/Dense>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "engine/model/structure.h"
+
 namespace vida::waves {
+
+PipeCell CellOf(const model::ModelSpec& spec, const model::Structure& s) {
+  PipeCell c;
+  c.ej = spec.pipe.youngs_modulus * s.section_inertia();
+  c.rho_a = s.mass_per_length();
+  c.span = spec.pipe.span;
+  for (const auto& sp : spec.supports) {
+    c.k_support += sp.stiffness;
+    c.m_support += sp.mass;
+  }
+  return c;
+}
+
 
 namespace {
 

@@ -15,6 +15,11 @@
 #include <complex>
 #include <vector>
 
+namespace vida::model {
+struct ModelSpec;
+class Structure;
+}  // namespace vida::model
+
 namespace vida::waves {
 
 using Complex = std::complex<double>;
@@ -28,6 +33,10 @@ struct PipeCell {
 };
 
 enum class Damping { kNone, kInternal, kExternal };
+
+// The periodic cell of a span model: its pipe, and all its supports' springs and masses as
+// the rack of the repetitive unit.
+PipeCell CellOf(const model::ModelSpec& spec, const model::Structure& structure);
 
 // First pinned-pinned circular frequency of the span, rad/s.
 double PinnedOmega(const PipeCell& c);

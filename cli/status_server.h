@@ -1,0 +1,31 @@
+// The live status page of a running campaign (`--http HOST:PORT`): GET / is the report page in
+// live mode (it polls the API), GET /api/status the job counts, workers and failures as JSON,
+// GET /api/report the whole report's data. Reads the database through its own read-only
+// connections; serves on its own thread until destroyed.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <thread>
+
+namespace httplib {
+class Server;
+}
+
+namespace vida::cli {
+
+class StatusServer {
+ public:
+  // Binds host:port (exit 2 when it cannot, or when the host is not loopback and
+  // allow_remote is false).
+  StatusServer(const std::string& address, const std::string& db, bool allow_remote);
+  ~StatusServer();
+  const std::string& url() const { return url_; }
+
+ private:
+  std::unique_ptr<httplib::Server> server_;
+  std::thread thread_;
+  std::string url_;
+};
+
+}  // namespace vida::cli

@@ -1,0 +1,285 @@
+// vida's report and live status page. Draws window.VIDA_DATA (see report/report_data.h) with
+// plotly.js (inlined in the page; nothing is fetched). In live mode (window.VIDA_LIVE) it polls
+// /api/status every second and /api/report every ten.
+"use strict";
+
+(function () {
+  const CONFIG = { responsive: true, displaylogo: false };
+  const BASE = { margin: { t: 40, r: 20, b: 50, l: 60 }, height: 420, font: { size: 12 }, hovermode: "closest" };
+
+  function el(tag, attrs, ...children) {
+    const e = document.createElement(tag);
+    for (const [k, v] of Object.entries(attrs || {})) {
+      if (k === "class") e.className = v;
+      else e.setAttribute(k, v);
+    }
+    for (const c of children) e.append(c instanceof Node ? c : document.createTextNode(String(c)));
+    return e;
+  }
+
+  function fmt(x, d = 4) {
+    if (x === null || x === undefined || Number.isNaN(x)) return "–";
+    return typeof x === "number" ? Number(x.toPrecision(d)).toString() : String(x);
+  }
+
+  function section(id, title, what) {
+    const s = el("section", { id: "sec-" + id }, el("h2", {}, title));
+    if (what) s.append(el("p", { class: "what" }, what));
+    return s;
+  }
+
+  function empty(sec, why) {
+    sec.append(el("p", { class: "empty" }, "Nothing to show: " + why + "."));
+  }
+
+  function plot(sec, traces, layout) {
+    const div = el("div", { class: "plot" });
+    sec.append(div);
+    Plotly.newPlot(div, traces, Object.assign({}, BASE, layout), CONFIG);
+    return div;
+  }
+
+  function table(head, rows) {
+    const t = el("table", {}, el("thead", {}, el("tr", {}, ...head.map((h) => el("th", {}, h)))));
+    const b = el("tbody");
+    for (const r of rows) b.append(el("tr", {}, ...r.map((c) => el("td", {}, c))));
+    t.append(b);
+    return t;
+  }
+
+  // ---- status ----
+  function statusBlock(s) {
+    const wrap = el("div", { id: "status" });
+    const j = s.jobs || { total: 0, pending: 0, leased: 0, done: 0, failed: 0 };
+    const frac = j.total ? (j.done + j.failed) / j.total : 0;
+    const bar = el("div", { class: "bar" }, el("div", { class: "fill", style: `width:${(100 * frac).toFixed(1)}%` }));
+    wrap.append(bar,
+      el("p", { class: "counts" },
+        `${j.done} done, ${j.failed} failed, ${j.leased} running, ${j.pending} pending of ${j.total} jobs` +
+        (s.timing && s.timing.jobs_per_s ? ` — ${fmt(s.timing.jobs_per_s, 3)} jobs/s` : "") +
+        (s.duplicates ? ` — ${s.duplicates} duplicate result(s) ignored` : "")));
+    if (s.timing) {
+      const t = s.timing;
+      const span = t.first_result && t.last_result ? t.last_result - t.first_result : null;
+      wrap.append(el("p", {}, `Worker CPU ${fmt(t.worker_cpu_s, 3)} s for ${t.results} results` +
+        (span !== null ? `; first to last result ${fmt(span, 3)} s` : "")));
+    }
+    const ws = s.workers || [];
+    wrap.append(el("h3", {}, `Workers (${ws.length})`));
+    if (ws.length)
+      wrap.append(table(["worker", "host", "threads", "status", "jobs done", "jobs/s", "CPU s", "last heartbeat"],
+        ws.map((w) => [w.id, w.host, w.threads, w.status, w.jobs_done, fmt(w.jobs_per_s, 3), fmt(w.cpu_s, 3),
+          `${fmt(w.last_seen_s_ago, 2)} s ago`])));
+    else wrap.append(el("p", { class: "empty" }, "No worker has joined."));
+    const fs = s.failures || [];
+    wrap.append(el("h3", {}, `Failures (${fs.length})`));
+    if (fs.length)
+      wrap.append(table(["job", "stage", "gap m", "COR", "Sa g", "record", "attempts", "why"],
+        fs.map((f) => [f.job, f.stage, fmt(f.gap), fmt(f.cor), fmt(f.sa), f.record, f.attempts, f.error])));
+    else wrap.append(el("p", {}, "No job has failed."));
+    return wrap;
+  }
+
+  // ---- sections ----
+  function design(d) {
+    const sec = section("design", "Design points and record-to-record spread",
+      "The design (gap, COR, Sa(T1)) and, per point, the records' O1 = E_imp/E_tot and impact counts.");
+    if (d.empty) return empty(sec, d.empty), sec;
+    const p = d.points;
+    plot(sec, [{
+      type: "scatter", mode: "markers", x: p.map((q) => q.gap * 1e3), y: p.map((q) => q.cor),
+      text: p.map((q) => `${q.kind}, Sa ${fmt(q.sa)} g`), marker: { size: p.map((q) => 6 + 4 * q.sa), color: p.map((q) => q.sa),
+        colorscale: "Viridis", showscale: true, colorbar: { title: "Sa g" } }, name: "design points",
+    }], { title: "Design points (marker size and colour: Sa)", xaxis: { title: "gap, mm" }, yaxis: { title: "COR" } });
+    const label = (q) => `#${q.point} ${fmt(q.gap * 1e3, 3)} mm, ${fmt(q.cor, 2)}, ${fmt(q.sa, 2)} g`;
+    plot(sec, p.map((q) => ({ type: "box", y: q.o1, name: label(q), boxpoints: "all", jitter: 0.4, pointpos: 0 })),
+      { title: "O1 across records, per design point", showlegend: false, yaxis: { title: "O1" }, xaxis: { tickangle: -45 },
+        margin: { b: 140, l: 60, t: 40, r: 20 }, height: 480 });
+    plot(sec, p.map((q) => ({ type: "box", y: q.n_imp, name: label(q), boxpoints: "all", jitter: 0.4, pointpos: 0 })),
+      { title: "Impacts across records, per design point", showlegend: false, yaxis: { title: "n_imp" },
+        xaxis: { tickangle: -45 }, margin: { b: 140, l: 60, t: 40, r: 20 }, height: 480 });
+    return sec;
+  }
+
+  function surfaces(d) {
+    const sec = section("surfaces", "Response surfaces over (gap, COR)",
+      "Kriging means of O1 and n_imp at three Sa levels, with that level's Pareto points (max O1, min n_imp).");
+    if (d.empty) return empty(sec, d.empty), sec;
+    for (const lv of d.levels) {
+      for (const [key, name] of [["o1", "O1"], ["o2", "n_imp"]]) {
+        const traces = [{ type: "contour", x: lv.gap.map((g) => g * 1e3), y: lv.cor, z: lv[key], colorscale: "Viridis",
+          colorbar: { title: name }, contours: { coloring: "heatmap", showlabels: true }, name }];
+        if (lv.pareto.length)
+          traces.push({ type: "scatter", mode: "markers", x: lv.pareto.map((q) => q[0] * 1e3), y: lv.pareto.map((q) => q[1]),
+            marker: { color: "red", size: 8, line: { color: "white", width: 1 } }, name: "Pareto points" });
+        plot(sec, traces, { title: `${name} at Sa = ${fmt(lv.sa, 3)} g`, xaxis: { title: "gap, mm" }, yaxis: { title: "COR" } });
+      }
+    }
+    return sec;
+  }
+
+  function fronts(d) {
+    const sec = section("fronts", "Pareto fronts", "Non-dominated designs (max O1, min n_imp), globally and per Sa level.");
+    if (d.empty) return empty(sec, d.empty), sec;
+    plot(sec, d.fronts.map((f) => ({
+      type: "scatter", mode: "lines+markers", x: f.o2, y: f.o1,
+      text: f.gap.map((g, i) => `gap ${fmt(g * 1e3, 3)} mm, COR ${fmt(f.cor[i], 3)}, Sa ${fmt(f.sa[i], 3)} g`),
+      name: f.front === "global" ? "global front" : `Sa = ${fmt(f.sa_level, 3)} g`,
+    })), { title: "Pareto fronts", xaxis: { title: "n_imp (minimise)" }, yaxis: { title: "O1 (maximise)" } });
+    return sec;
+  }
+
+  function smooth(v, w) {
+    if (w <= 1) return v.slice();
+    const h = Math.floor(w / 2);
+    return v.map((_, i) => {
+      const a = Math.max(0, i - h), b = Math.min(v.length, i + h + 1);
+      let s = 0;
+      for (let k = a; k < b; ++k) s += v[k];
+      return s / (b - a);
+    });
+  }
+
+  function ida(d) {
+    const sec = section("ida", "IDA curves", `Impacts against Sa(T1) per record (thin) and moving averages over ${d.window} levels (thick), per design.`);
+    if (d.empty) return empty(sec, d.empty), sec;
+    const designs = [...new Set(d.curves.map((c) => c.design))];
+    for (const des of designs) {
+      const cs = d.curves.filter((c) => c.design === des);
+      const traces = [];
+      cs.forEach((c, i) => {
+        traces.push({ type: "scatter", mode: "lines+markers", x: c.n_imp, y: c.sa, name: c.record, legendgroup: c.record,
+          line: { width: 1 }, marker: { size: 4 }, opacity: 0.6 });
+        traces.push({ type: "scatter", mode: "lines", x: smooth(c.n_imp, d.window), y: c.sa, name: c.record + " (smoothed)",
+          legendgroup: c.record, showlegend: false, line: { width: 3 } });
+      });
+      plot(sec, traces, { title: `Design ${des}: gap ${fmt(cs[0].gap * 1e3, 3)} mm, COR ${fmt(cs[0].cor, 3)}`,
+        xaxis: { title: "n_imp" }, yaxis: { title: "Sa(T1), g" } });
+    }
+    return sec;
+  }
+
+  function erf(x) {  // Abramowitz & Stegun 7.1.26
+    const s = Math.sign(x), a = Math.abs(x), t = 1 / (1 + 0.3275911 * a);
+    const y = 1 - (((((1.061405429 * t - 1.453152027) * t) + 1.421413741) * t - 0.284496736) * t + 0.254829592) * t * Math.exp(-a * a);
+    return s * y;
+  }
+
+  function fragility(d) {
+    const sec = section("fragility", "Fragility", "Lognormal fragility curves P[EDP ≥ threshold | Sa], the fragility surface per design, and the volume under it (Eq. 23; the smallest is chosen).");
+    if (d.empty) return empty(sec, d.empty), sec;
+    const designs = [...new Set(d.fits.map((f) => f.design))];
+    for (const des of designs) {
+      const fits = d.fits.filter((f) => f.design === des && f.median_sa !== null && f.beta > 0);
+      const sas = Array.from({ length: 80 }, (_, i) => 0.05 + (6 - 0.05) * i / 79);
+      const pick = fits.filter((_, i) => i % Math.max(1, Math.floor(fits.length / 6)) === 0);
+      plot(sec, pick.map((f) => ({ type: "scatter", mode: "lines", x: sas,
+        y: sas.map((s) => 0.5 * (1 + erf(Math.log(s / f.median_sa) / (f.beta * Math.SQRT2)))),
+        name: `EDP ≥ ${fmt(f.threshold, 4)} (Xm ${fmt(f.median_sa, 3)} g, β ${fmt(f.beta, 3)})` })),
+        { title: `Design ${des}: fragility curves (${fits.length ? fits[0].method : ""})`, xaxis: { title: "Sa(T1), g" },
+          yaxis: { title: "probability", range: [0, 1] } });
+      const surf = d.surface.find((s) => s.design === des);
+      if (surf)
+        plot(sec, [{ type: "heatmap", x: surf.sa, y: surf.threshold, z: surf.p, colorscale: "YlOrRd", zmin: 0, zmax: 1,
+          colorbar: { title: "P" } }], { title: `Design ${des}: fragility surface`, xaxis: { title: "Sa(T1), g" },
+          yaxis: { title: "EDP threshold" } });
+    }
+    if (d.volumes.length)
+      plot(sec, [{ type: "bar", x: d.volumes.map((v) => `#${v.design}: ${fmt(v.gap * 1e3, 3)} mm, COR ${fmt(v.cor, 3)}`),
+        y: d.volumes.map((v) => v.volume), marker: { color: d.volumes.map((v) => (v.chosen ? "#c0392b" : "#1f3b73")) } }],
+        { title: "Volume under each fragility surface (red: chosen)", yaxis: { title: "volume, g × EDP" } });
+    return sec;
+  }
+
+  function spectra(d) {
+    const sec = section("spectra", "Record spectra", "5 %-damped pseudo-spectral acceleration of each record, their mean ± σ, and the target when the campaign has one.");
+    if (d.empty) return empty(sec, d.empty), sec;
+    const n = d.records.length, traces = [];
+    for (const r of d.records)
+      traces.push({ type: "scatter", mode: "lines", x: d.periods, y: r.sa_g, name: r.name, line: { width: 1, color: "#9aa5b8" }, showlegend: false });
+    const mean = d.periods.map((_, k) => d.records.reduce((s, r) => s + r.sa_g[k], 0) / n);
+    const sd = d.periods.map((_, k) => n > 1 ? Math.sqrt(d.records.reduce((s, r) => s + (r.sa_g[k] - mean[k]) ** 2, 0) / (n - 1)) : 0);
+    traces.push({ type: "scatter", mode: "lines", x: d.periods, y: mean, name: "mean", line: { width: 3, color: "#1f3b73" } });
+    traces.push({ type: "scatter", mode: "lines", x: d.periods, y: mean.map((m, k) => m + sd[k]), name: "mean ± σ", line: { dash: "dash", color: "#1f3b73" } });
+    traces.push({ type: "scatter", mode: "lines", x: d.periods, y: mean.map((m, k) => Math.max(m - sd[k], 1e-4)), showlegend: false, line: { dash: "dash", color: "#1f3b73" } });
+    if (d.target) traces.push({ type: "scatter", mode: "lines", x: d.periods, y: d.target.sa_g, name: d.target.name, line: { width: 3, color: "#c0392b" } });
+    plot(sec, traces, { title: `${n} records (T1 = ${fmt(d.t1, 4)} s)`, xaxis: { title: "period, s", type: "log" },
+      yaxis: { title: "Sa, g", type: "log" }, shapes: [{ type: "line", x0: d.t1, x1: d.t1, yref: "paper", y0: 0, y1: 1, line: { dash: "dot" } }] });
+    return sec;
+  }
+
+  function waves(d) {
+    const sec = section("waves", "Dispersion and FRF of the periodic pipe", "Attenuation per span Re μ on rigid supports (PPR_r, Eq. 8) and rack supports (PPR_f, Eq. 5, both roots), undamped and with internal damping; the 40-span FRF (Eq. 9).");
+    if (d.empty) return empty(sec, d.empty), sec;
+    const traces = [];
+    for (const [z, v] of Object.entries(d.ppr_r)) traces.push({ type: "scatter", mode: "lines", x: d.f_hz, y: v, name: `PPR_r ζ=${z}` });
+    plot(sec, traces, { title: "PPR_r: attenuation per span", xaxis: { title: "frequency, Hz" }, yaxis: { title: "Re μ" } });
+    const tf = [];
+    for (const [z, v] of Object.entries(d.ppr_f1)) tf.push({ type: "scatter", mode: "lines", x: d.f_hz, y: v, name: `PPR_f μ1 ζ=${z}` });
+    for (const [z, v] of Object.entries(d.ppr_f2)) tf.push({ type: "scatter", mode: "lines", x: d.f_hz, y: v, name: `PPR_f μ2 ζ=${z}`, line: { dash: "dot" } });
+    plot(sec, tf, { title: "PPR_f: attenuation per span (both roots)", xaxis: { title: "frequency, Hz" }, yaxis: { title: "Re μ" } });
+    plot(sec, [{ type: "scatter", mode: "lines", x: d.frf.f_hz, y: d.frf.db, name: "FRF" }],
+      { title: `FRF of ${d.frf.spans} spans, rigid supports, ζ = ${d.frf.zeta}`, xaxis: { title: "frequency, Hz" }, yaxis: { title: "dB" } });
+    return sec;
+  }
+
+  function bifurcation(d) {
+    const sec = section("bifurcation", "Bifurcation diagram", "Stroboscopic displacement of the bumper node, one sample per forcing period after the transient (dark: periodic columns).");
+    if (d.empty) return empty(sec, d.empty), sec;
+    const byFreq = d.sweep === "frequency";
+    const xs = [], ys = [], cs = [];
+    for (const p of d.points)
+      for (const v of p.disp) {
+        xs.push(byFreq ? p.frequency : p.amplitude);
+        ys.push(v * 1e3);
+        cs.push(p.period > 0 ? "#1f3b73" : "#c0392b");
+      }
+    plot(sec, [{ type: "scatter", mode: "markers", x: xs, y: ys, marker: { size: 3, color: cs }, name: "samples" }],
+      { title: `gap ${fmt(d.gap * 1e3, 3)} mm, COR ${fmt(d.cor, 3)}`, xaxis: { title: byFreq ? "frequency, Hz" : "amplitude, m/s²" },
+        yaxis: { title: "displacement, mm" },
+        shapes: [1, -1].map((s) => ({ type: "line", xref: "paper", x0: 0, x1: 1, y0: s * d.gap * 1e3, y1: s * d.gap * 1e3, line: { dash: "dash", color: "#888" } })) });
+    return sec;
+  }
+
+  function campaign(c) {
+    const sec = section("campaign", "Campaign configuration", `${c.config_path} — ${c.engine}; database ${c.database}`);
+    sec.append(el("pre", { class: "config" }, c.config_text));
+    return sec;
+  }
+
+  function render(data) {
+    const root = document.getElementById("vida");
+    root.replaceChildren();
+    document.getElementById("title").textContent = `vida — ${data.campaign.name}`;
+    const s = section("status", "Progress, workers, failures and timings");
+    s.append(statusBlock(data.status));
+    root.append(s);
+    const builders = [["design", design], ["surfaces", surfaces], ["fronts", fronts], ["ida", ida], ["fragility", fragility],
+      ["spectra", spectra], ["waves", waves], ["bifurcation", bifurcation]];
+    for (const [key, f] of builders) {
+      try {
+        root.append(f(data[key]));
+      } catch (e) {
+        const sec = section(key, key);
+        sec.append(el("p", { class: "error" }, "This section could not be drawn: " + e));
+        root.append(sec);
+        console.error(e);
+      }
+    }
+    root.append(campaign(data.campaign));
+  }
+
+  function live() {
+    let data = window.VIDA_DATA;
+    const refreshStatus = () => fetch("/api/status").then((r) => r.json()).then((s) => {
+      const old = document.getElementById("status");
+      if (old) old.replaceWith(statusBlock(s));
+    }).catch(() => {});
+    const refreshReport = () => fetch("/api/report").then((r) => r.json()).then((d) => { data = d; render(d); }).catch(() => {});
+    render(data);
+    setInterval(refreshStatus, 1000);
+    setInterval(refreshReport, 10000);
+  }
+
+  window.addEventListener("DOMContentLoaded", () => (window.VIDA_LIVE ? live() : render(window.VIDA_DATA)));
+})();

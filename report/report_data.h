@@ -1,0 +1,32 @@
+// What the HTML report and the live status page show, read from a campaign database as one
+// JSON document (the front end in report/report.js draws it). Every section is present; a
+// section without data in the database says why in its "empty" field.
+//
+// Thread-safety: each call opens its own read-only connection; safe beside a running
+// scheduler (WAL readers see a consistent snapshot).
+#pragma once
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/common/expected.h"
+
+namespace vida::report {
+
+struct ReportOptions {
+  bool waves = true;  // compute dispersion and the 40-span FRF from the campaign's model
+};
+
+// The whole report: campaign, status, design, surfaces, fronts, ida, fragility, spectra,
+// waves, bifurcation.
+Expected<nlohmann::json> BuildReport(const std::string& db_path, const ReportOptions& o = {});
+
+// The live part only: job counts (one snapshot), workers, failures, throughput.
+Expected<nlohmann::json> BuildStatus(const std::string& db_path);
+
+// A self-contained HTML page: plotly.js, the renderer and `data` inlined; `live` makes it poll
+// /api/status and /api/report instead.
+std::string RenderHtml(const nlohmann::json& data, bool live);
+
+}  // namespace vida::report
