@@ -12,7 +12,9 @@ packages=(
   liblbfgspp-dev           # surrogate: likelihood optimisation
   libssl-dev               # proto: SHA-256 content hashes
   libcpp-httplib-dev       # cli: the live status page
-  npm chromium             # report: plotly.js and playwright-core from npm; the browser tests
+  chromium                 # report: the browser tests (playwright-core drives it)
+  slurmctld slurmd slurm-client munge   # deploy: the one-node Slurm test
+  systemd                  # deploy: systemd-analyze verify
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-zmq    # tests: multi-process campaigns, raw protocol peers
   clang libclang-rt-14-dev # fuzzing: libFuzzer, ASan, UBSan
@@ -22,12 +24,16 @@ missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+# npm (plotly.js and playwright-core for the report): Debian's, unless a node with its own npm
+# is installed already.
+command -v npm > /dev/null || missing+=(npm)
 if [ ${#missing[@]} -gt 0 ]; then
   SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 # The report's front end from the npm registry, pinned by report/package-lock.json.
-if [ ! -f report/node_modules/plotly.js-dist-min/plotly.min.js ] || [ ! -d report/node_modules/playwright-core ]; then
-  (cd "$(dirname "$0")/../report" && npm ci --no-audit --no-fund --loglevel=error)
+root="$(cd "$(dirname "$0")/.." && pwd)"
+if [ ! -f "$root/report/node_modules/plotly.js-dist-min/plotly.min.js" ] || [ ! -d "$root/report/node_modules/playwright-core" ]; then
+  (cd "$root/report" && npm ci --no-audit --no-fund --loglevel=error)
 fi

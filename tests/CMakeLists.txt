@@ -36,3 +36,12 @@ set_tests_properties(fault_injection PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
 add_test(NAME report_in_chromium
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(report_in_chromium PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+# deploy/systemd units through systemd-analyze verify.
+add_test(NAME systemd_units
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/systemd_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+
+# A one-node Slurm cluster on loopback running deploy/slurm (needs root, slurmctld, slurmd, munge).
+add_test(NAME slurm_one_node
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(slurm_one_node PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
