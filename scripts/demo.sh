@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what is needed, builds vida, and runs the demo campaign embedded: configs/demo.yaml
 # (the paper's span, a 15-point CCD over the paper's bounds, 4 records that vida synthesises -
-# no external data), then shows the campaign status and the mean O1 and n_imp per design point.
+# no external data), then shows the campaign status, the mean O1 and n_imp per design point,
+# and writes the HTML report demo/report.html.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
@@ -18,3 +19,6 @@ sqlite3 -header -column demo/demo.db \
   "SELECT design_point AS point, point_kind AS kind, gap, cor, sa, records,
           round(mean_o1, 4) AS mean_o1, round(mean_n_imp, 1) AS mean_n_imp
    FROM design_means ORDER BY design_point"
+echo
+"$vida" report --db demo/demo.db -o demo/report.html
+echo "open demo/report.html in a browser (it works offline) for the plots"
