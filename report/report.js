@@ -147,11 +147,13 @@
     for (const des of designs) {
       const cs = d.curves.filter((c) => c.design === des);
       const traces = [];
+      const palette = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"];
       cs.forEach((c, i) => {
+        const color = palette[i % palette.length];
         traces.push({ type: "scatter", mode: "lines+markers", x: c.n_imp, y: c.sa, name: c.record, legendgroup: c.record,
-          line: { width: 1 }, marker: { size: 4 }, opacity: 0.6 });
+          line: { width: 1, color }, marker: { size: 4, color }, opacity: 0.5 });
         traces.push({ type: "scatter", mode: "lines", x: smooth(c.n_imp, d.window), y: c.sa, name: c.record + " (smoothed)",
-          legendgroup: c.record, showlegend: false, line: { width: 3 } });
+          legendgroup: c.record, showlegend: false, line: { width: 3, color } });
       });
       plot(sec, traces, { title: `Design ${des}: gap ${fmt(cs[0].gap * 1e3, 3)} mm, COR ${fmt(cs[0].cor, 3)}`,
         xaxis: { title: "n_imp" }, yaxis: { title: "Sa(T1), g" } });
