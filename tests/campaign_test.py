@@ -352,11 +352,7 @@ def test_garbage_worker_is_dropped():
     with open(logpath, "w") as log:
         s = scheduler(cfg, dbf, port, log)
         ctx = zmq.Context()
-        d = ctx.socket(zmq.DEALER)
-        d.setsockopt(zmq.LINGER, 0)
-        d.connect(f"tcp://127.0.0.1:{port}")
-        d.send_multipart([b"vida/1 HELLO", b'{"worker": "liar", "host": "h", "pid": 1, "threads": 1}'])
-        assert d.poll(5000) and d.recv_multipart()[0] == b"vida/1 WELCOME"
+        d = harness.fake_worker(ctx, port, "liar")
         for _ in range(3):
             d.send_multipart([b"vida/1 RESULT", b"{not json"])
         got = []
@@ -413,20 +409,6 @@ TESTS = [test_embedded_equals_distributed, test_stages_end_to_end_on_demo, test_
          test_curve_authentication, test_garbage_worker_is_dropped, test_status_api_is_consistent_while_running]
 
 if __name__ == "__main__":
-    only = os.environ.get("VIDA_TEST")
-    passed = failed = 0
-    for t in TESTS:
-        if only and only not in t.__name__:
-            continue
-        start = time.time()
-        try:
-            t()
-            passed += 1
-            print(f"ok   {t.__name__} ({time.time() - start:.1f} s)")
-        except Exception:
-            failed += 1
-            print(f"FAIL {t.__name__} ({time.time() - start:.1f} s)")
-            traceback.print_exc()
-        sys.stdout.flush()
+    passed, failed = harness.run(TESTS, os.environ.get("VIDA_TEST"))
     print(f"{passed} passed, {failed} failed")
     sys.exit(1 if failed else 0)

@@ -277,44 +277,21 @@ def case_poison_duplicates_late():
     dbf = os.path.join(TMP, "poisond.db")
     port = free_port()
     ctx = zmq.Context()
-    fake = ctx.socket(zmq.DEALER)
-    fake.setsockopt(zmq.LINGER, 0)
     with open(os.path.join(TMP, "poisond.log"), "w") as log:
         s = scheduler(cfg, dbf, port, log)
         # A worker that answers one job twice.
-        fake.connect(f"tcp://127.0.0.1:{port}")
-        fake.send_multipart([b"vida/1 HELLO", b'{"worker": "twice", "host": "h", "pid": 1, "threads": 1}'])
-        assert fake.poll(5000) and fake.recv_multipart()[0] == b"vida/1 WELCOME"
-        fake.send_multipart([b"vida/1 CREDIT", b'{"credit": 1}'])
-        job = None
-        end = time.time() + 10
-        while job is None and time.time() < end:
-            if fake.poll(200):
-                f = fake.recv_multipart()
-                if f[0] == b"vida/1 JOB":
-                    import json
-                    job = json.loads(f[1])["jobs"][0]["id"]
-        assert job, "the fake worker got no job"
+        fake = harness.fake_worker(ctx, port, "twice")
+        job = harness.take_job(fake)
         result = ('{"results": [{"job": "%s", "n_imp": 0, "n_contacts": 0, "e_in": 0, "e_dam": 0, "e_imp": 0,'
                   ' "e_tot": 0, "o1": 0, "max_abs_disp": 0, "energy_balance_residual": 0, "contact_time": 0,'
                   ' "decay_time": 0, "cpu_s": 0}], "credit": 0}' % job).encode()
         fake.send_multipart([b"vida/1 RESULT", result])
         fake.send_multipart([b"vida/1 RESULT", result])
         wait_for(lambda: rows(dbf, "SELECT duplicates FROM campaign")[0][0] == 1, 10, "the duplicate to be counted")
-        # A result whose numbers are not finite: a failed attempt, the job handed out again.
-        fake.send_multipart([b"vida/1 CREDIT", b'{"credit": 1}'])
-        job2 = None
-        end = time.time() + 10
-        while job2 is None and time.time() < end:
-            if fake.poll(200):
-                f = fake.recv_multipart()
-                if f[0] == b"vida/1 JOB":
-                    import json
-                    job2 = json.loads(f[1])["jobs"][0]["id"]
-        assert job2, "the fake worker got no second job"
+        # A result with a number JSON cannot hold (1e999): the message is malformed, refused and
+        # counted against the worker; the job goes back when the worker is dropped or lost.
+        job2 = harness.take_job(fake)
         fake.send_multipart([b"vida/1 RESULT", result.replace(job.encode(), job2.encode()).replace(b'"e_in": 0', b'"e_in": 1e999')])
-        # JSON cannot carry inf or NaN: 1e999 makes the message malformed, refused and counted
-        # against the worker; the job goes back to the queue when the worker is dropped or lost.
         wait_for(lambda: "refused a message from worker twice" in open(os.path.join(TMP, "poisond.log")).read(), 10,
                  "the non-finite result to be refused")
         live, spawned = [], 0
@@ -435,20 +412,7 @@ CASES = [case_kill_workers, case_kill_scheduler, case_frozen_worker, case_hosts_
          case_poison_duplicates_late, case_disk_full, case_read_only]
 
 if __name__ == "__main__":
-    passed = failed = 0
-    for c in CASES:
-        if ONLY and ONLY not in c.__name__:
-            continue
-        start = time.time()
-        try:
-            c()
-            passed += 1
-            print(f"ok   {c.__name__} ({time.time() - start:.1f} s)")
-        except Exception:
-            failed += 1
-            print(f"FAIL {c.__name__} ({time.time() - start:.1f} s)")
-            traceback.print_exc()
-        sys.stdout.flush()
+    passed, failed = harness.run(CASES, ONLY)
     print()
     print(f"{'case':46} {'trials':>6} {'jobs':>6} {'lost':>5} {'dup':>5} {'recovered':>9}  note")
     for case, trials, jobs, lost, dup, rec, note in TABLE:

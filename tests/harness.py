@@ -4,7 +4,9 @@ import os
 import socket
 import sqlite3
 import subprocess
+import sys
 import time
+import traceback
 
 VIDA = SRC = TMP = MODEL = None
 
@@ -95,3 +97,47 @@ def one_row_per_job(dbfile):
     done = rows(dbfile, "SELECT count(*) FROM jobs WHERE status = 'done'")[0][0]
     integrity = rows(dbfile, "PRAGMA integrity_check")[0][0]
     return total, results, done, integrity
+
+
+def fake_worker(ctx, port, name):
+    """A raw DEALER that has said HELLO and got WELCOME: a worker the test controls."""
+    import zmq
+    d = ctx.socket(zmq.DEALER)
+    d.setsockopt(zmq.LINGER, 0)
+    d.connect(f"tcp://127.0.0.1:{port}")
+    d.send_multipart([b"vida/1 HELLO", ('{"worker": "%s", "host": "h", "pid": 1, "threads": 1}' % name).encode()])
+    assert d.poll(5000) and d.recv_multipart()[0] == b"vida/1 WELCOME", "no WELCOME"
+    return d
+
+
+def take_job(d, timeout=10):
+    """Asks a fake worker's scheduler for one job and returns its id."""
+    import json
+    d.send_multipart([b"vida/1 CREDIT", b'{"credit": 1}'])
+    end = time.time() + timeout
+    while time.time() < end:
+        if d.poll(200):
+            f = d.recv_multipart()
+            if f[0] == b"vida/1 JOB":
+                return json.loads(f[1])["jobs"][0]["id"]
+    raise AssertionError("the fake worker got no job")
+
+
+def run(tests, only):
+    """Runs the test functions whose names contain `only`; prints one line each. Returns the
+    number that failed."""
+    passed = failed = 0
+    for t in tests:
+        if only and only not in t.__name__:
+            continue
+        start = time.time()
+        try:
+            t()
+            passed += 1
+            print(f"ok   {t.__name__} ({time.time() - start:.1f} s)")
+        except Exception:
+            failed += 1
+            print(f"FAIL {t.__name__} ({time.time() - start:.1f} s)")
+            traceback.print_exc()
+        sys.stdout.flush()
+    return passed, failed
