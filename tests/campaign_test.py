@@ -167,24 +167,9 @@ def test_poison_job():
     cfg = bench_config("poison", 12, 0.3, ", poison: [3]")
     dbf = os.path.join(TMP, "poison.db")
     port = free_port()
-    spawned = 0
     with open(os.path.join(TMP, "poison.log"), "w") as log:
         s = scheduler(cfg, dbf, port, log)
-        live = []
-        end = time.time() + 90
-        while s.poll() is None and time.time() < end:
-            live = [w for w in live if w.poll() is None]
-            while len(live) < 2 and spawned < 10:
-                live.append(worker(port, 1, log, f"p{spawned}"))
-                spawned += 1
-            time.sleep(0.1)
-        assert s.poll() == 0, "scheduler did not finish"
-        # A worker spawned as the campaign ended may have missed the BYE and be waiting for a
-        # scheduler to come back: SIGTERM lets it go.
-        for w in live:
-            if w.poll() is None:
-                w.send_signal(signal.SIGTERM)
-            wait(w, 30, "worker")
+        harness.keep_workers_until_done(s, port, log, 90)
     failed = rows(dbf, "SELECT design_point, attempts, error FROM jobs WHERE status = 'failed'")
     assert len(failed) == 1 and failed[0][0] == 3 and failed[0][1] == 3, failed
     assert "lost" in failed[0][2], failed[0][2]

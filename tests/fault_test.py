@@ -294,19 +294,7 @@ def case_poison_duplicates_late():
         fake.send_multipart([b"vida/1 RESULT", result.replace(job.encode(), job2.encode()).replace(b'"e_in": 0', b'"e_in": 1e999')])
         wait_for(lambda: "refused a message from worker twice" in open(os.path.join(TMP, "poisond.log")).read(), 10,
                  "the non-finite result to be refused")
-        live, spawned = [], 0
-        end = time.time() + 120
-        while s.poll() is None and time.time() < end:
-            live = [w for w in live if w.poll() is None]
-            while len(live) < 2 and spawned < 10:
-                live.append(worker(port, 1, log, f"p{spawned}"))
-                spawned += 1
-            time.sleep(0.1)
-        assert s.poll() == 0, "scheduler did not finish"
-        for w in live:
-            if w.poll() is None:
-                w.send_signal(signal.SIGTERM)
-            wait(w, 30, "worker")
+        harness.keep_workers_until_done(s, port, log, 120)
         # After the end: the same result again to the closed endpoint, and a scheduler restarted
         # on the finished campaign: nothing changes.
         before = sha(dbf)

@@ -141,3 +141,24 @@ def run(tests, only):
             traceback.print_exc()
         sys.stdout.flush()
     return passed, failed
+
+
+def keep_workers_until_done(sched, port, log, timeout, most=10):
+    """Keeps two workers alive (replacing those a poison job kills) until the scheduler exits;
+    then lets go of the ones left (a worker spawned as the campaign ended may wait for a
+    scheduler to come back: SIGTERM). Returns how many were spawned."""
+    import signal
+    live, spawned = [], 0
+    end = time.time() + timeout
+    while sched.poll() is None and time.time() < end:
+        live = [w for w in live if w.poll() is None]
+        while len(live) < 2 and spawned < most:
+            live.append(worker(port, 1, log, f"p{spawned}"))
+            spawned += 1
+        time.sleep(0.1)
+    assert sched.poll() == 0, "scheduler did not finish"
+    for w in live:
+        if w.poll() is None:
+            w.send_signal(signal.SIGTERM)
+        wait(w, 30, "worker")
+    return spawned
