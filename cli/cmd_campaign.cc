@@ -232,12 +232,11 @@ struct RunOptions {
 
 int Run(const RunOptions& o) {
   const std::string db = o.db.empty() ? std::filesystem::path(o.config).stem().string() + ".db" : o.db;
-  Opened op = Open(o.config, db, o.records);
+  // The status server first: a bad --http is bad input, before the database is touched.
   std::unique_ptr<StatusServer> http;
-  if (!o.http.empty()) {
-    http = std::make_unique<StatusServer>(o.http, db, false);
-    LogLine("run", "live status at " + http->url());
-  }
+  if (!o.http.empty()) http = std::make_unique<StatusServer>(o.http, db, false);
+  Opened op = Open(o.config, db, o.records);
+  if (http) LogLine("run", "live status at " + http->url());
   zmq::context_t ctx(1);
   const std::string endpoint = "inproc://vida-run";
   LocalWorkers workers;
@@ -280,12 +279,10 @@ void CheckSecurity(const SchedulerCmd& o) {
 int RunScheduler(const SchedulerCmd& o) {
   if (o.db.empty()) BadInput("--db: the campaign database file is required");
   CheckSecurity(o);
-  Opened op = Open(o.config, o.db, o.records);
   std::unique_ptr<StatusServer> http;
-  if (!o.http.empty()) {
-    http = std::make_unique<StatusServer>(o.http, o.db, o.insecure);
-    LogLine("scheduler", "live status at " + http->url());
-  }
+  if (!o.http.empty()) http = std::make_unique<StatusServer>(o.http, o.db, o.insecure);
+  Opened op = Open(o.config, o.db, o.records);
+  if (http) LogLine("scheduler", "live status at " + http->url());
   zmq::context_t ctx(1);
   scheduler::SchedulerOptions so = Options(op.campaign, o.bind);
   so.keys_dir = o.keys;

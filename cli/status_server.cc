@@ -21,7 +21,8 @@ StatusServer::StatusServer(const std::string& address, const std::string& db, bo
   }
   if (port < 1 || port > 65535) BadInput("--http: port must be in 1..65535");
   if (!allow_remote && !proto::IsLoopback("tcp://" + host + ":" + std::to_string(port)))
-    BadInput("--http " + address + " would show the campaign to other machines: bind 127.0.0.1, or add --insecure");
+    BadInput("--http " + address + " would show the campaign to other machines: bind 127.0.0.1 (vida scheduler "
+             "also takes --insecure)");
   auto json_reply = [](httplib::Response& res, const Expected<nlohmann::json>& j) {
     if (!j) {
       res.status = 503;

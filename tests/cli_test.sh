@@ -220,5 +220,23 @@ sed 's/frequency: \[3.9, 4.1\]/frequency: [-1, 4.1]/' "$bif" > "$tmp/bif-f.yaml"
 expect 2 "bif-f.yaml:[0-9]+: design.frequency: must be > 0" "$vida" run "$tmp/bif-f.yaml" --db "$tmp/z.db"
 [ ! -e "$tmp/x.db" ] && [ ! -e "$tmp/y.db" ] && [ ! -e "$tmp/z.db" ] && ok || bad "a bad bifurcation config left a database"
 
+# report
+expect 0 "wrote .*bif.html: campaign 'bifurcation', 6 of 6 jobs done" "$vida" report --db "$tmp/bif.db" -o "$tmp/bif.html"
+grep -q "Plotly" "$tmp/bif.html" && ! grep -qE "<script[^>]+src=" "$tmp/bif.html" && ok || bad "report is not self-contained"
+"$vida" report --db "$tmp/bif.db" -o "$tmp/bif.json" --json --no-waves > /dev/null
+python3 - "$tmp/bif.json" <<'PY' && ok || bad "report --json sections"
+import json, sys
+d = json.load(open(sys.argv[1]))
+for k in ("campaign", "status", "design", "surfaces", "fronts", "ida", "fragility", "spectra", "waves", "bifurcation"):
+    assert k in d, k
+assert len(d["bifurcation"]["points"]) == 6 and "empty" not in d["bifurcation"], d["bifurcation"].keys()
+assert "empty" in d["design"] and "empty" in d["ida"]
+assert d["status"]["jobs"] == {"total": 6, "pending": 0, "leased": 0, "done": 6, "failed": 0}, d["status"]["jobs"]
+PY
+expect 2 "missing.db: database error while opening" "$vida" report --db "$tmp/missing.db" -o "$tmp/r.html"
+expect 2 "would show the campaign to other machines" "$vida" run "$bif" --db "$tmp/http.db" --http 0.0.0.0:9
+[ ! -e "$tmp/http.db" ] && ok || bad "a bad --http left a database"
+expect 2 "--http: expected HOST:PORT" "$vida" run "$bif" --db "$tmp/http.db" --http 8080
+
 echo "cli_test: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]
