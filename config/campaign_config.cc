@@ -66,6 +66,21 @@ void CheckFactor(const MapReader& m, const std::string& key, double v) {
     m.Fail(key, "Sa must be > 0 (g), got " + std::to_string(v));
 }
 
+// `target: {ntc: {ag, f0, tc_star, soil, topography}}`, missing values from `defaults`.
+motion::NtcParameters ParseNtcTarget(const MapReader& t, motion::NtcParameters p) {
+  const MapReader n = t.Map("ntc");
+  p.ag_g = n.Number("ag", p.ag_g);
+  p.f0 = n.Number("f0", p.f0);
+  p.tc_star = n.Number("tc_star", p.tc_star);
+  const std::string soil = n.String("soil", "A");
+  p.soil = soil.size() == 1 ? soil[0] : '?';
+  p.topography = n.Integer("topography", 1);
+  n.Finish();
+  t.Finish();
+  if (auto ts = motion::TargetSpectrum::Ntc(p); !ts) n.Fail("", ts.error());
+  return p;
+}
+
 void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverrides& ov,
                   RecordsSpec& out) {
   if (r.Has("synthetic")) {
@@ -82,22 +97,12 @@ void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverri
     syn.dt = s.Number("dt", 0.005);
     if (!(syn.dt > 0)) s.Fail("dt", "must be > 0 (s)");
     if (syn.duration / syn.dt > 16777216.0) s.Fail("duration", "more than 2^24 samples at this dt");
-    if (s.Has("target")) {
-      const MapReader t = s.Map("target");
-      const MapReader n = t.Map("ntc");
-      syn.target.ag_g = n.Number("ag", syn.target.ag_g);
-      syn.target.f0 = n.Number("f0", syn.target.f0);
-      syn.target.tc_star = n.Number("tc_star", syn.target.tc_star);
-      const std::string soil = n.String("soil", "A");
-      syn.target.soil = soil.size() == 1 ? soil[0] : '?';
-      syn.target.topography = n.Integer("topography", 1);
-      n.Finish();
-      t.Finish();
-      if (auto ts = motion::TargetSpectrum::Ntc(syn.target); !ts) n.Fail("", ts.error());
-    }
+    if (s.Has("target")) syn.target = ParseNtcTarget(s.Map("target"), syn.target);
     s.Finish();
     out.synthetic = syn;
   }
+  // The spectrum real records were selected for (shown against theirs in the report).
+  if (r.Has("target")) out.target = ParseNtcTarget(r.Map("target"), motion::NtcParameters{0.551, 2.339, 0.547, 'A', 1, 0.05});
   fs::path root = base;
   if (r.Has("root")) root = base / r.String("root");
   if (ov.records_root) root = *ov.records_root;

@@ -35,6 +35,7 @@ struct SyntheticRecords {
 struct RecordsSpec {
   std::vector<RecordFile> files;
   std::optional<SyntheticRecords> synthetic;
+  std::optional<motion::NtcParameters> target;  // what real records were selected for
 };
 
 // Harmonic sweeps for bifurcation diagrams (PHYSICS.md par. 10): one job per excitation.

@@ -21,6 +21,8 @@ model:
 
 records:
   root: ../../shared/records    # relative to this file; --records overrides it
+  # The spectrum the set stands for (Priolo Gargallo, 2475 years, rock): drawn in the report.
+  target: {ntc: {ag: 0.551, f0: 2.339, tc_star: 0.547, soil: A}}
   files:
     - Victoria_Mexico_1980/RSN265_1.AT2   # 1. Victoria Mexico
     - Loma_Prieta_1989/RSN753_LOMAP_CLS000.AT2   # 2. Loma Prieta

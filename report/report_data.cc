@@ -219,13 +219,14 @@ json Spectra(store::Store& st, const std::string& config_text, const std::string
   out["t1"] = t1;
   // The target, when the campaign synthesised its records to one.
   auto spec = config::ParseCampaign(config_text, config_path);
-  if (spec && spec->records.synthetic) {
-    auto target = motion::TargetSpectrum::Ntc(spec->records.synthetic->target);
-    if (target) {
+  std::optional<motion::NtcParameters> ntc;
+  if (spec && spec->records.target) ntc = spec->records.target;
+  else if (spec && spec->records.synthetic) ntc = spec->records.synthetic->target;
+  if (ntc) {
+    if (auto target = motion::TargetSpectrum::Ntc(*ntc); target) {
       std::vector<double> t;
       for (double p : periods) t.push_back(target->SaG(p));
-      out["target"] = {{"name", "NTC 2018 (ag " + std::to_string(spec->records.synthetic->target.ag_g).substr(0, 5) + " g)"},
-                       {"sa_g", t}};
+      out["target"] = {{"name", "NTC 2018 target (ag " + std::to_string(ntc->ag_g).substr(0, 5) + " g)"}, {"sa_g", t}};
     }
   }
   if (recs.empty()) out["empty"] = "no records in this database (a bifurcation or benchmark campaign)";
