@@ -6,6 +6,7 @@ Usage: campaign_test.py VIDA_BINARY SOURCE_DIR
 """
 import hashlib
 import os
+import shutil
 import signal
 import socket
 import sqlite3
@@ -311,6 +312,15 @@ def test_curve_authentication():
         assert not answered(None, None), "a NULL-mechanism client was admitted"
         assert not answered(key_field(os.path.join(bad, "intruder.pub"), "public-key"), rack), "a wrong server key worked"
         ctx.term()
+        # A vida worker with an unlisted key says why it gets nowhere.
+        shutil.copy(os.path.join(keys, "scheduler.pub"), bad)
+        try:
+            subprocess.run([VIDA, "worker", "--connect", f"tcp://127.0.0.1:{port}", "--keys", bad, "--key-name", "intruder",
+                            "--threads", "1"], capture_output=True, text=True, timeout=3)
+            raise AssertionError("the refused worker exited")
+        except subprocess.TimeoutExpired as e:
+            said = (e.stderr or b"").decode() + (e.stdout or b"").decode()
+        assert "refused this worker's key" in said, said
         # Nothing was handed out to the refused clients.
         assert rows(dbf, "SELECT count(*) FROM jobs WHERE attempts > 0")[0][0] == 0
         assert rows(dbf, "SELECT count(*) FROM workers")[0][0] == 0

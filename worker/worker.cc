@@ -6,6 +6,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdlib>
+#include <cstring>
 #include <deque>
 #include <map>
 #include <memory>
@@ -74,6 +75,8 @@ struct Worker::Impl {
 
   // I/O thread state.
   std::unique_ptr<zmq::socket_t> dealer;
+  std::unique_ptr<zmq::socket_t> monitor;  // CURVE handshake events (secure mode)
+  bool handshake_reported = false;
   zmq::socket_t pull;
   long session = 0;
   enum class State { kIdle, kHello, kActive } state = State::kIdle;
@@ -235,6 +238,18 @@ struct Worker::Impl {
       dealer->set(zmq::sockopt::curve_publickey, o.public_key);
       dealer->set(zmq::sockopt::curve_secretkey, o.secret_key);
     }
+    if (!o.server_key.empty()) {
+      // Watch the CURVE handshake: a refusal would otherwise look like a silent scheduler.
+      const std::string mon = "inproc://vida-worker-monitor-" + std::to_string(session);
+      monitor.reset();
+      if (zmq_socket_monitor(dealer->handle(), mon.c_str(),
+                             ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
+                                 ZMQ_EVENT_HANDSHAKE_FAILED_AUTH) == 0) {
+        monitor = std::make_unique<zmq::socket_t>(ctx, zmq::socket_type::pair);
+        monitor->set(zmq::sockopt::linger, 0);
+        monitor->connect(mon);
+      }
+    }
     dealer->connect(o.endpoint);
     state = State::kHello;
     last_recv = Now();
@@ -245,6 +260,23 @@ struct Worker::Impl {
 
   // Forget the session: queued jobs are dropped, running ones finish but their results are
   // discarded (the scheduler re-leases them).
+  // Handshake failures of the CURVE link, said once per session with what to check.
+  void ReadMonitor() {
+    std::vector<zmq::message_t> ev;
+    while (monitor && zmq::recv_multipart(*monitor, std::back_inserter(ev), zmq::recv_flags::dontwait)) {
+      if (!ev.empty() && ev[0].size() >= 6 && !handshake_reported) {
+        std::uint16_t event;
+        std::memcpy(&event, ev[0].data(), 2);
+        Log(event == ZMQ_EVENT_HANDSHAKE_FAILED_AUTH
+                ? "the scheduler refused this worker's key: ask for it to be allowed (vida keys allow on the scheduler)"
+                : "the CURVE handshake with " + o.endpoint +
+                      " failed: check that --keys holds the scheduler's own scheduler.pub and that the scheduler runs with --keys");
+        handshake_reported = true;
+      }
+      ev.clear();
+    }
+  }
+
   void Disconnect(const std::string& why) {
     Log("disconnected from " + o.endpoint + ": " + why);
     {
@@ -253,6 +285,7 @@ struct Worker::Impl {
       started.clear();
     }
     dealer.reset();
+    monitor.reset();
     parked.clear();
     held.clear();
     results.clear();
@@ -429,6 +462,7 @@ struct Worker::Impl {
         if (results.size() >= 512) FlushResults();
       }
       FlushResults();
+      if (monitor) ReadMonitor();
       if (dealer) {
         for (int k = 0; k < 1000; ++k) {
           std::vector<zmq::message_t> parts;
