@@ -64,6 +64,12 @@
       wrap.append(el("p", {}, `Worker CPU ${fmt(t.worker_cpu_s, 3)} s for ${t.results} results` +
         (span !== null ? `; first to last result ${fmt(span, 3)} s` : "")));
     }
+    const st = s.stages || [];
+    if (st.length) {
+      wrap.append(el("h3", {}, "Timings per stage"));
+      wrap.append(table(["stage", "results", "worker CPU s", "first to last result, s", "CPU per result, ms", "impacts simulated"],
+        st.map((x) => [x.stage, x.results, fmt(x.cpu_s, 4), fmt(x.wall_s, 4), fmt(1e3 * x.cpu_s / Math.max(1, x.results), 3), x.impacts])));
+    }
     const ws = s.workers || [];
     wrap.append(el("h3", {}, `Workers (${ws.length})`));
     if (ws.length)

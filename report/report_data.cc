@@ -57,6 +57,13 @@ json Status(store::Store& st) {
                    {"created_at", camp.empty() ? json(nullptr) : NumOrNull(camp[0][0])}, {"now", now}};
   }
   s["duplicates"] = camp.empty() ? 0L : std::stol(camp[0][1]);
+  json stages = json::array();
+  for (const auto& r : Q(st, "SELECT j.stage, count(*), coalesce(sum(r.cpu_s), 0), min(r.received_at), max(r.received_at),"
+                             " coalesce(sum(r.n_imp), 0) FROM results r JOIN jobs j ON j.seq = r.job_seq"
+                             " GROUP BY j.stage ORDER BY min(r.received_at)"))
+    stages.push_back({{"stage", r[0]}, {"results", std::stol(r[1])}, {"cpu_s", Num(r[2])},
+                      {"wall_s", Num(r[4]) - Num(r[3])}, {"impacts", std::stol(r[5])}});
+  s["stages"] = stages;
   json workers = json::array();
   for (const auto& r : Q(st, "SELECT w.id, w.host, w.threads, w.status, w.last_seen, coalesce(t.jobs_done, 0),"
                              " t.jobs_per_s, coalesce(t.cpu_s, 0) FROM workers w"
