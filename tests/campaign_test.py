@@ -4,20 +4,17 @@ poison jobs, bad configs, and protocol garbage. Loopback only.
 
 Usage: campaign_test.py VIDA_BINARY SOURCE_DIR
 """
-import hashlib
 import os
 import shutil
 import signal
-import socket
-import sqlite3
 import subprocess
 import sys
 import tempfile
 import time
-import traceback
 
 import harness
-from harness import bench_config, free_port, one_row_per_job, rows, scheduler, sim_config, wait, wait_for, worker, write
+from harness import (bench_config, free_port, one_row_per_job, rows, scheduler, sha, sim_config, wait, wait_for, worker,
+                     write)
 
 VIDA, SRC = sys.argv[1], sys.argv[2]
 TMP = tempfile.mkdtemp(prefix="vida-campaign-test-")
@@ -176,14 +173,6 @@ def test_poison_job():
     assert "lost" in failed[0][2], failed[0][2]
     assert rows(dbf, "SELECT count(*) FROM jobs WHERE status = 'done'")[0][0] == 11
     assert rows(dbf, "SELECT count(*) FROM failures")[0][0] == 1
-
-
-def sha(path):
-    h = hashlib.sha256()
-    for p in (path, path + "-wal"):
-        if os.path.exists(p):
-            h.update(open(p, "rb").read())
-    return h.hexdigest()
 
 
 def test_bad_configs_leave_db_untouched():

@@ -8,7 +8,6 @@ lost and PRAGMA integrity_check ok, and the suite prints a table of what happene
 Needs root for the namespaces and the loop-mounted file system (CI runs as root).
 Usage: fault_test.py VIDA_BINARY SOURCE_DIR [CASE-SUBSTRING]
 """
-import hashlib
 import os
 import random
 import shutil
@@ -17,10 +16,9 @@ import subprocess
 import sys
 import tempfile
 import time
-import traceback
 
 import harness
-from harness import bench_config, free_port, rows, scheduler, wait, wait_for, worker
+from harness import bench_config, free_port, rows, scheduler, sha, wait, wait_for, worker
 
 VIDA, SRC = sys.argv[1], sys.argv[2]
 ONLY = sys.argv[3] if len(sys.argv) > 3 else os.environ.get("VIDA_TEST", "")
@@ -260,14 +258,6 @@ def case_slow_worker():
     assert rows(dbf, "SELECT max(attempts) FROM jobs")[0][0] == 1, "a 30 s job was handed out twice"
     assert rows(dbf, "SELECT status FROM workers WHERE id = 'slow'")[0][0] == "finished"
     tally("30 s jobs, 1 s heartbeats", dbf, 1)
-
-
-def sha(path):
-    h = hashlib.sha256()
-    for p in (path, path + "-wal"):
-        if os.path.exists(p):
-            h.update(open(p, "rb").read())
-    return h.hexdigest()
 
 
 def case_poison_duplicates_late():

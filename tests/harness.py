@@ -1,5 +1,6 @@
 """Helpers shared by the multi-process tests (campaign_test.py, fault_test.py): configs,
 processes, database queries. Loopback (or the test's own network namespaces) only."""
+import hashlib
 import os
 import socket
 import sqlite3
@@ -50,6 +51,15 @@ model:{MODEL}records:
 design: {{type: benchmark, jobs: {jobs}, work_s: {work_s}{extra}}}
 execution: {{{execution}}}
 """)
+
+
+def sha(path):
+    """A database's content, WAL included: to check that nothing touched it."""
+    h = hashlib.sha256()
+    for p in (path, path + "-wal"):
+        if os.path.exists(p):
+            h.update(open(p, "rb").read())
+    return h.hexdigest()
 
 
 def db(path):
