@@ -170,6 +170,12 @@ class ExactRun {
   double Refine(const Probe& pr, double a, double fa, double b, double fb) const;
   void AdvanceTo(double t, const Transition* cached);
   bool Step(double h, double a0, double slope);
+  // After a step of length h: the clock, the step count, the peak displacement.
+  void EndStep(double h) {
+    t_ += h;
+    ++res_.steps;
+    res_.max_abs_disp = std::max(res_.max_abs_disp, std::abs(Displacement()));
+  }
   double EndDisplacement(double len, const Transition* cached) const;
   const Transition* CacheFor(double tau) const {
     if (tau != 0) return nullptr;
@@ -636,18 +642,14 @@ SimulationResult ExactRun::Go(const motion::Record& rec, const HistorySink& hist
   res_.duration = motion::Duration(rec);
   Emit(0.0, history);
   const std::vector<double>& a = rec.accel;
-  double t = 0;
   for (size_t k = 0; k + 1 < a.size(); ++k) {
     if (!Step(h, a[k], (a[k + 1] - a[k]) / h)) {
       res_.ok = false;
-      res_.message = "event cascade at t = " + std::to_string(t) + " s (chatter without end)";
+      res_.message = "event cascade at t = " + std::to_string(t_) + " s (chatter without end)";
       break;
     }
-    t += h;
-    t_ = t;
-    ++res_.steps;
-    res_.max_abs_disp = std::max(res_.max_abs_disp, std::abs(Displacement()));
-    Emit(t, history);
+    EndStep(h);
+    Emit(t_, history);
   }
   if (res_.ok && o_.free_decay) {
     // Free vibration until rest: Eq. (16) holds when the mechanical energy is gone.
@@ -659,11 +661,8 @@ SimulationResult ExactRun::Go(const motion::Record& rec, const HistorySink& hist
         break;
       }
       decay += h;
-      t += h;
-      t_ = t;
-      ++res_.steps;
-      res_.max_abs_disp = std::max(res_.max_abs_disp, std::abs(Displacement()));
-      Emit(t, history);
+      EndStep(h);
+      Emit(t_, history);
     }
     res_.decay_time = decay;
   }
@@ -701,9 +700,7 @@ bool ExactTrajectory::Step(double h, double a0, double slope) {
   ExactRun& r = *run_;
   if (h != r.h_) r.CacheStep(h);
   if (!r.Step(h, a0, slope)) return false;
-  r.t_ += h;
-  ++r.res_.steps;
-  r.res_.max_abs_disp = std::max(r.res_.max_abs_disp, std::abs(r.Displacement()));
+  r.EndStep(h);
   return true;
 }
 
@@ -725,7 +722,8 @@ void ExactTrajectory::GetState(Vec* q, Vec* qd) const {
 
 void ExactTrajectory::SetState(const Vec& q, const Vec& qd) {
   ExactRun& r = *run_;
-  VIDA_CHECK(q.size() == r.q_.size() || r.contact_, "state of the wrong size");
+  const Index n = static_cast<Index>(r.in_.free_.osc.size());
+  VIDA_CHECK(q.size() == n && qd.size() == n, "state of the wrong size");
   VIDA_CHECK(std::abs(r.in_.free_.w_q.dot(q)) < options_.gap, "state beyond a bumper");
   if (r.contact_ && r.tangent_) {  // the tangent goes back to free coordinates too
     Mat dq = r.in_.to_free_ * r.dq_, dqd = r.in_.to_free_ * r.dqd_;
