@@ -3,11 +3,13 @@
 #include <sys/stat.h>
 
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include <zmq.h>
+#include <zmq_addon.hpp>
 
 namespace vida::proto {
 
@@ -132,6 +134,29 @@ Expected<std::set<std::string>> AllowedKeys(const std::string& dir) {
     keys.insert(*k);
   }
   return keys;
+}
+
+std::unique_ptr<zmq::socket_t> MonitorSocket(zmq::context_t& ctx, zmq::socket_t& socket, const std::string& name,
+                                             int events) {
+  const std::string endpoint = "inproc://" + name;
+  if (zmq_socket_monitor(socket.handle(), endpoint.c_str(), events) != 0) return nullptr;
+  auto m = std::make_unique<zmq::socket_t>(ctx, zmq::socket_type::pair);
+  m->set(zmq::sockopt::linger, 0);
+  m->connect(endpoint);
+  return m;
+}
+
+std::optional<SocketEvent> NextEvent(zmq::socket_t& monitor) {
+  // Two frames: 2 bytes of event and 4 of value, then the endpoint.
+  while (true) {
+    std::vector<zmq::message_t> ev;
+    if (!zmq::recv_multipart(monitor, std::back_inserter(ev), zmq::recv_flags::dontwait)) return std::nullopt;
+    if (ev.empty() || ev[0].size() < 6) continue;
+    SocketEvent e;
+    std::memcpy(&e.event, ev[0].data(), 2);
+    std::memcpy(&e.value, static_cast<const char*>(ev[0].data()) + 2, 4);
+    return e;
+  }
 }
 
 bool IsLoopback(const std::string& e) {

@@ -8,8 +8,13 @@
 // Thread-safety: free functions, no shared state.
 #pragma once
 
+#include <cstdint>
+#include <memory>
+#include <optional>
 #include <set>
 #include <string>
+
+#include <zmq.hpp>
 
 #include "engine/common/expected.h"
 
@@ -39,5 +44,17 @@ Expected<std::set<std::string>> AllowedKeys(const std::string& dir);
 // True for endpoints only this machine can reach: inproc://, ipc://, tcp://127.x.y.z,
 // tcp://localhost, tcp://[::1].
 bool IsLoopback(const std::string& endpoint);
+
+// Socket events (zmq_socket_monitor), which tell how a CURVE handshake went.
+struct SocketEvent {
+  std::uint16_t event = 0;  // ZMQ_EVENT_*
+  std::uint32_t value = 0;  // a file descriptor, an errno or a ZMTP error code, by event
+};
+// A PAIR socket that receives the `events` of `socket` (`name` unique in the context), or
+// null when libzmq cannot monitor it.
+std::unique_ptr<zmq::socket_t> MonitorSocket(zmq::context_t& ctx, zmq::socket_t& socket, const std::string& name,
+                                             int events);
+// The next event on a monitor socket, without waiting.
+std::optional<SocketEvent> NextEvent(zmq::socket_t& monitor);
 
 }  // namespace vida::proto

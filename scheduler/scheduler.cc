@@ -7,7 +7,6 @@
 
 #include <cerrno>
 #include <cstdint>
-#include <cstring>
 #include <filesystem>
 #include <chrono>
 #include <cmath>
@@ -178,6 +177,7 @@ Expected<bool> Scheduler::LosePeer(const std::string& identity, const std::strin
   }
   if (auto r = store_.TouchWorker(name, left ? "left" : "lost"); !r) return r;
   peers_.erase(it);
+  bad_.erase(identity);
   Log("worker " + name + (left ? " left" : " lost (" + why + ")") +
       (held.empty() ? "" : ": " + std::to_string(held.size()) + " job(s) re-queued"));
   return true;
@@ -538,15 +538,11 @@ Expected<bool> Scheduler::Secure() {
   sock_->set(zmq::sockopt::curve_server, 1);
   sock_->set(zmq::sockopt::curve_secretkey, keys->secret_key);
   sock_->set(zmq::sockopt::zap_domain, "vida");
-  const std::string mon = "inproc://vida-scheduler-monitor-" + std::to_string(reinterpret_cast<std::uintptr_t>(this));
-  if (zmq_socket_monitor(sock_->handle(), mon.c_str(),
-                         ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_DISCONNECTED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED |
-                             ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
-                             ZMQ_EVENT_HANDSHAKE_FAILED_AUTH) == 0) {
-    monitor_ = std::make_unique<zmq::socket_t>(ctx_, zmq::socket_type::pair);
-    monitor_->set(zmq::sockopt::linger, 0);
-    monitor_->connect(mon);
-  }
+  monitor_ = proto::MonitorSocket(ctx_, *sock_,
+                                  "vida-scheduler-monitor-" + std::to_string(reinterpret_cast<std::uintptr_t>(this)),
+                                  ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_DISCONNECTED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED |
+                                      ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
+                                      ZMQ_EVENT_HANDSHAKE_FAILED_AUTH);
   Log("CURVE on: " + std::to_string(allowed->size()) + " worker key(s) allowed in " + o_.keys_dir + "/allowed");
   return true;
 }
@@ -600,13 +596,10 @@ void Scheduler::LogRefusal(const std::string& address, const std::string& what) 
 
 void Scheduler::ReadMonitor() {
   for (int n = 0; n < 256; ++n) {
-    std::vector<zmq::message_t> ev;
-    if (!zmq::recv_multipart(*monitor_, std::back_inserter(ev), zmq::recv_flags::dontwait)) return;
-    if (ev.size() < 2 || ev[0].size() < 6) continue;
-    std::uint16_t event;
-    std::uint32_t value;
-    std::memcpy(&event, ev[0].data(), 2);
-    std::memcpy(&value, static_cast<const char*>(ev[0].data()) + 2, 4);
+    const std::optional<proto::SocketEvent> ev = proto::NextEvent(*monitor_);
+    if (!ev) return;
+    const std::uint16_t event = ev->event;
+    const std::uint32_t value = ev->value;
     const int fd = static_cast<int>(value);
     switch (event) {
       case ZMQ_EVENT_ACCEPTED: {

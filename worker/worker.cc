@@ -6,7 +6,6 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdlib>
-#include <cstring>
 #include <deque>
 #include <map>
 #include <memory>
@@ -22,6 +21,7 @@
 #include "engine/dynamics/simulation.h"
 #include "engine/model/structure.h"
 #include "engine/motion/record.h"
+#include "proto/curve.h"
 #include "proto/hash.h"
 #include "proto/messages.h"
 
@@ -240,15 +240,9 @@ struct Worker::Impl {
     }
     if (!o.server_key.empty()) {
       // Watch the CURVE handshake: a refusal would otherwise look like a silent scheduler.
-      const std::string mon = "inproc://vida-worker-monitor-" + std::to_string(session);
-      monitor.reset();
-      if (zmq_socket_monitor(dealer->handle(), mon.c_str(),
-                             ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
-                                 ZMQ_EVENT_HANDSHAKE_FAILED_AUTH) == 0) {
-        monitor = std::make_unique<zmq::socket_t>(ctx, zmq::socket_type::pair);
-        monitor->set(zmq::sockopt::linger, 0);
-        monitor->connect(mon);
-      }
+      monitor = proto::MonitorSocket(ctx, *dealer, "vida-worker-monitor-" + std::to_string(session),
+                                     ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
+                                         ZMQ_EVENT_HANDSHAKE_FAILED_AUTH);
     }
     dealer->connect(o.endpoint);
     state = State::kHello;
@@ -262,18 +256,16 @@ struct Worker::Impl {
   // discarded (the scheduler re-leases them).
   // Handshake failures of the CURVE link, said once per session with what to check.
   void ReadMonitor() {
-    std::vector<zmq::message_t> ev;
-    while (monitor && zmq::recv_multipart(*monitor, std::back_inserter(ev), zmq::recv_flags::dontwait)) {
-      if (!ev.empty() && ev[0].size() >= 6 && !handshake_reported) {
-        std::uint16_t event;
-        std::memcpy(&event, ev[0].data(), 2);
-        Log(event == ZMQ_EVENT_HANDSHAKE_FAILED_AUTH
+    while (monitor) {
+      const std::optional<proto::SocketEvent> ev = proto::NextEvent(*monitor);
+      if (!ev) return;
+      if (!handshake_reported) {
+        Log(ev->event == ZMQ_EVENT_HANDSHAKE_FAILED_AUTH
                 ? "the scheduler refused this worker's key: ask for it to be allowed (vida keys allow on the scheduler)"
                 : "the CURVE handshake with " + o.endpoint +
                       " failed: check that --keys holds the scheduler's own scheduler.pub and that the scheduler runs with --keys");
         handshake_reported = true;
       }
-      ev.clear();
     }
   }
 
