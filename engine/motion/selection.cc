@@ -22,14 +22,15 @@ namespace {
 class Problem {
  public:
   Problem(const std::vector<std::vector<double>>& s, const std::vector<double>& t, const SelectionOptions& o)
-      : t_(t), t1_(o.plus_sigma_target.empty() ? nullptr : &o.plus_sigma_target), w_(o.sigma_weight) {
-    spectra_ = s;
+      : spectra_(&s), t_(t), t1_(o.plus_sigma_target.empty() ? nullptr : &o.plus_sigma_target), w_(o.sigma_weight) {
     scale_.assign(s.size(), 1.0);
-    if (o.scale) {
+    if (o.scale) {  // the scaled spectra (without scaling the caller's are used as they are)
+      scaled_ = s;
       for (size_t i = 0; i < s.size(); ++i) {
         scale_[i] = FitScale(s[i], t, o.scale_min, o.scale_max);
-        for (double& v : spectra_[i]) v *= scale_[i];
+        for (double& v : scaled_[i]) v *= scale_[i];
       }
+      spectra_ = &scaled_;
     }
   }
 
@@ -39,7 +40,7 @@ class Problem {
     for (size_t k = 0; k < t_.size(); ++k) {
       double sum = 0, sum2 = 0;
       for (int i : sub) {
-        const double v = spectra_[static_cast<size_t>(i)][k];
+        const double v = (*spectra_)[static_cast<size_t>(i)][k];
         sum += v;
         sum2 += v * v;
       }
@@ -56,12 +57,13 @@ class Problem {
     return m + w_ * sg;
   }
 
-  const std::vector<std::vector<double>>& spectra() const { return spectra_; }
+  const std::vector<std::vector<double>>& spectra() const { return *spectra_; }
   const std::vector<double>& target() const { return t_; }
   double scale(int i) const { return scale_[static_cast<size_t>(i)]; }
 
  private:
-  std::vector<std::vector<double>> spectra_;
+  const std::vector<std::vector<double>>* spectra_;
+  std::vector<std::vector<double>> scaled_;
   const std::vector<double>& t_;
   const std::vector<double>* t1_;
   double w_;
