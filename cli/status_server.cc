@@ -9,7 +9,7 @@
 namespace vida::cli {
 
 StatusServer::StatusServer(const std::string& address, const std::string& db, bool allow_remote)
-    : server_(std::make_unique<httplib::Server>()) {
+    : db_(db), server_(std::make_unique<httplib::Server>()) {
   const size_t colon = address.rfind(':');
   if (colon == std::string::npos) BadInput("--http: expected HOST:PORT, e.g. 127.0.0.1:8080");
   const std::string host = address.substr(0, colon);
@@ -35,11 +35,11 @@ StatusServer::StatusServer(const std::string& address, const std::string& db, bo
   server_->Get("/api/status", [db, json_reply](const httplib::Request&, httplib::Response& res) {
     json_reply(res, report::BuildStatus(db));
   });
-  server_->Get("/api/report", [db, json_reply](const httplib::Request&, httplib::Response& res) {
-    json_reply(res, report::BuildReport(db));
+  server_->Get("/api/report", [this, json_reply](const httplib::Request&, httplib::Response& res) {
+    json_reply(res, Report());
   });
-  server_->Get("/", [db](const httplib::Request&, httplib::Response& res) {
-    auto data = report::BuildReport(db);
+  server_->Get("/", [this](const httplib::Request&, httplib::Response& res) {
+    auto data = Report();
     if (!data) {
       res.status = 503;
       res.set_content("vida: " + data.error() + "\n", "text/plain");
@@ -52,6 +52,20 @@ StatusServer::StatusServer(const std::string& address, const std::string& db, bo
   if (!server_->bind_to_port(host.c_str(), port)) BadInput("--http: cannot listen on " + address);
   url_ = "http://" + address + "/";
   thread_ = std::thread([this] { server_->listen_after_bind(); });
+}
+
+Expected<nlohmann::json> StatusServer::Report() {
+  report::ReportOptions o;
+  {
+    std::lock_guard<std::mutex> l(mu_);
+    o.waves_data = waves_;
+  }
+  auto data = report::BuildReport(db_, o);
+  if (data && !o.waves_data) {
+    std::lock_guard<std::mutex> l(mu_);
+    waves_ = (*data)["waves"];
+  }
+  return data;
 }
 
 StatusServer::~StatusServer() {

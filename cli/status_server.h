@@ -5,8 +5,14 @@
 #pragma once
 
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/common/expected.h"
 
 namespace httplib {
 class Server;
@@ -23,6 +29,13 @@ class StatusServer {
   const std::string& url() const { return url_; }
 
  private:
+  // The report's data; the dispersion and FRF plots (the model's, which never changes) are
+  // computed for the first page and reused by every refresh.
+  Expected<nlohmann::json> Report();
+
+  std::string db_;
+  std::mutex mu_;
+  std::optional<nlohmann::json> waves_;
   std::unique_ptr<httplib::Server> server_;
   std::thread thread_;
   std::string url_;

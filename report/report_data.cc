@@ -329,7 +329,7 @@ Expected<nlohmann::json> BuildReport(const std::string& db_path, const ReportOpt
   r["ida"] = Ida(st, window);
   r["fragility"] = Fragility(st);
   r["spectra"] = Spectra(st, c[0][2], c[0][1], Num(c[0][3]));
-  r["waves"] = o.waves ? Waves(c[0][6]) : json{{"empty", "not computed"}};
+  r["waves"] = o.waves_data ? *o.waves_data : o.waves ? Waves(c[0][6]) : json{{"empty", "not computed"}};
   r["bifurcation"] = Bifurcation(st);
   return r;
 }
