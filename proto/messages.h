@@ -90,7 +90,15 @@ struct Result {
   std::optional<Harmonic> harmonic;
 };
 nlohmann::json ToJson(const Result& r);
-// Fails on missing fields and on numbers that are not finite.
+// Fails on missing fields, on numbers that are not finite and on values outside their physical
+// range: negative counts, times or dissipated energies, o1 outside [0, 1], an energy beyond
+// kMaxEnergyJ, an input energy below zero by more than round-off (kEnergyRoundOff of e_tot).
 Expected<Result> ResultFromJson(const nlohmann::json& j);
+// No pipe on a rack takes a terajoule (a kiloton of TNT is 4.2e12 J): a larger energy is a
+// corrupt or forged number, not physics.
+inline constexpr double kMaxEnergyJ = 1e12;
+// How far below zero, relative to e_tot, a valid input energy may end: the exact integrator
+// closes the balance to ~1e-6 (PHYSICS.md section 5); 1e-3 leaves room for the Newmark reference.
+inline constexpr double kEnergyRoundOff = 1e-3;
 
 }  // namespace vida::proto

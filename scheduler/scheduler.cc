@@ -17,6 +17,18 @@ namespace {
 
 constexpr size_t kJobsPerMessage = 256;
 constexpr size_t kLowWater = 4096, kRefill = 8192;
+// Completed jobs a session remembers, to tell its duplicates from stale results.
+constexpr size_t kRecentResults = 1024;
+// Sessions that never said HELLO and were sent a BYE in the last heartbeat interval; beyond
+// this many (a flood of identities) no more BYEs go out until Tick forgets the old ones.
+constexpr size_t kMaxByes = 4096;
+// Messages read from the socket before the loop looks at stop_, the store and the clock.
+constexpr int kMessagesPerPoll = 4096;
+// The longest legitimate message a worker sends: header, body (RECORD: samples), plus the
+// routing identity the ROUTER prepends.
+constexpr size_t kMaxFrames = 4;
+// Drops of messages to a full pipe are logged at most this often (s).
+constexpr double kDropLogEvery = 10.0;
 
 double WallClock() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -37,16 +49,100 @@ void Scheduler::Log(const std::string& line) const {
   if (o_.log) o_.log(line);
 }
 
-void Scheduler::Send(const std::string& identity, const proto::Message& m) {
+bool Scheduler::Send(const std::string& identity, const proto::Message& m) {
   const std::vector<std::string> frames = proto::Encode(m);
+  bool sent = false;
   try {
-    sock_->send(zmq::buffer(identity), zmq::send_flags::sndmore);
-    for (size_t i = 0; i < frames.size(); ++i)
-      sock_->send(zmq::buffer(frames[i]), i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none);
-  } catch (const zmq::error_t& e) {
-    // The peer has gone (ROUTER_MANDATORY): liveness will notice.
-    Log(std::string("cannot send ") + proto::Name(m.type) + " to a worker: " + e.what());
+    // With ROUTER_MANDATORY a full pipe says EAGAIN on the identity frame (an empty result
+    // here) instead of blocking; once that frame is in, the pipe takes the whole message
+    // (its high-water mark counts messages).
+    if (sock_->send(zmq::buffer(identity), zmq::send_flags::sndmore | zmq::send_flags::dontwait)) {
+      for (size_t i = 0; i < frames.size(); ++i)
+        sock_->send(zmq::buffer(frames[i]),
+                    (i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none) | zmq::send_flags::dontwait);
+      sent = true;
+    }
+  } catch (const zmq::error_t&) {
+    // EHOSTUNREACH: the peer has gone; liveness will notice.
   }
+  if (!sent) {
+    auto p = peers_.find(identity);
+    ++(p != peers_.end() ? p->second.dropped : unknown_dropped_);
+  }
+  return sent;
+}
+
+void Scheduler::ByeUnknown(const std::string& identity) {
+  const double now = Now();
+  auto it = byes_.find(identity);
+  if (it != byes_.end() && now - it->second < o_.execution.heartbeat_s) return;
+  if (it == byes_.end() && byes_.size() >= kMaxByes) return;
+  byes_[identity] = now;
+  Send(identity, {proto::Type::kBye, {{"reason", "unknown session: say HELLO again"}}, {}});
+}
+
+void Scheduler::LogDrops(double now) {
+  if (now - last_drop_log_ < kDropLogEvery) return;
+  bool logged = false;
+  for (auto& [id, p] : peers_) {
+    if (p.dropped == p.dropped_logged) continue;
+    Log(std::to_string(p.dropped - p.dropped_logged) + " message(s) to worker " + p.name +
+        " dropped: it does not read them (its pipe is full)");
+    p.dropped_logged = p.dropped;
+    logged = true;
+  }
+  if (unknown_dropped_ != unknown_dropped_logged_) {
+    Log(std::to_string(unknown_dropped_ - unknown_dropped_logged_) +
+        " message(s) to sessions that have gone or do not read were dropped");
+    unknown_dropped_logged_ = unknown_dropped_;
+    logged = true;
+  }
+  if (logged) last_drop_log_ = now;
+}
+
+bool Scheduler::Receive(std::string* identity, std::vector<std::string>* frames, bool* oversized) {
+  zmq::message_t part;
+  if (!sock_->recv(part, zmq::recv_flags::dontwait)) return false;
+  // ZeroMQ delivers a message whole: once its first frame is here, the others are too.
+  *identity = part.to_string();
+  frames->clear();
+  *oversized = false;
+  size_t bytes = part.size(), count = 1;
+  while (part.more()) {
+    if (!sock_->recv(part, zmq::recv_flags::none)) break;
+    bytes += part.size();
+    if (++count > kMaxFrames || bytes > proto::kMaxMessageBytes) *oversized = true;
+    if (!*oversized) frames->push_back(part.to_string());
+  }
+  if (*oversized) frames->clear();
+  return true;
+}
+
+Expected<bool> Scheduler::Violation(const std::string& identity, const std::string& what) {
+  auto p = peers_.find(identity);
+  if (p == peers_.end() || ++bad_[identity] < o_.max_bad_messages) return false;
+  // A worker that keeps breaking the protocol is not trusted with jobs: it is dropped.
+  const std::string name = p->second.name;
+  Send(identity, {proto::Type::kBye, {{"reason", "too many malformed messages"}}, {}});
+  if (auto r = LosePeer(identity, "sent " + std::to_string(o_.max_bad_messages) + " malformed messages"); !r)
+    return Error{r.error()};
+  Log("dropped worker " + name + ": malformed messages (the last: " + what + ")");
+  return true;
+}
+
+void Scheduler::AddCredit(Peer& p, long credit) {
+  // The worker's own window is threads x prefetch_per_thread jobs in hand (WELCOME says so); a
+  // claim beyond it would let one peer hoard the queue.
+  const long window = static_cast<long>(p.threads) * std::max(1, o_.prefetch_per_thread);
+  const long room = std::max(0L, window - static_cast<long>(p.jobs.size()) - p.credit);
+  if (credit > room) {
+    if (!p.credit_capped)
+      Log("worker " + p.name + " asked for more jobs than its " + std::to_string(window) +
+          " (threads x prefetch_per_thread): its credit is capped");
+    p.credit_capped = true;
+    credit = room;
+  }
+  p.credit += credit;
 }
 
 Progress Scheduler::progress() const {
@@ -88,14 +184,21 @@ Expected<bool> Scheduler::Refill() {
 Expected<bool> Scheduler::Dispatch(Peer& p) {
   if (p.draining) return true;
   std::vector<proto::Job> batch;
-  auto flush = [&] {
-    if (batch.empty()) return;
+  auto flush = [&]() -> Expected<bool> {
+    if (batch.empty()) return true;
     proto::Message m;
     m.type = proto::Type::kJob;
     m.body["jobs"] = nlohmann::json::array();
     for (const proto::Job& j : batch) m.body["jobs"].push_back(proto::ToJson(j));
-    Send(p.identity, m);
+    if (!Send(p.identity, m)) {
+      // It does not read (its pipe is full): the jobs never left, so they go back uncharged,
+      // and it gets no more until it asks again.
+      p.credit = 0;
+      for (const proto::Job& j : batch)
+        if (auto r = Requeue(j.id, "worker " + p.name + " does not read its messages", false); !r) return r;
+    }
     batch.clear();
+    return true;
   };
   const double wall = WallClock();
   while (p.credit > 0) {
@@ -105,7 +208,6 @@ Expected<bool> Scheduler::Dispatch(Peer& p) {
     }
     store::JobRow job = std::move(queue_.front());
     queue_.pop_front();
-    if (done_while_queued_.erase(job.id)) continue;
     int attempts = job.attempts;
     if (auto it = attempts_.find(job.id); it != attempts_.end()) attempts = it->second;
     ++attempts;
@@ -122,10 +224,10 @@ Expected<bool> Scheduler::Dispatch(Peer& p) {
     const std::string id = job.id;  // (the right side of = is evaluated first)
     leases_[id] = Lease{p.identity, Now() + o_.execution.lease_s, attempts, std::move(job)};
     --p.credit;
-    if (batch.size() >= kJobsPerMessage) flush();
+    if (batch.size() >= kJobsPerMessage)
+      if (auto r = flush(); !r) return r;
   }
-  flush();
-  return true;
+  return flush();
 }
 
 Expected<bool> Scheduler::Requeue(const std::string& job, const std::string& reason, bool count_attempt) {
@@ -187,10 +289,7 @@ Expected<bool> Scheduler::Handle(const std::string& identity, const proto::Messa
   auto pit = peers_.find(identity);
   if (pit == peers_.end() && m.type != proto::Type::kHello) {
     if (m.type == proto::Type::kResult) stale_ += static_cast<long>(m.body["results"].size());
-    if (m.type != proto::Type::kBye) {
-      proto::Message bye{proto::Type::kBye, {{"reason", "unknown session: say HELLO again"}}, {}};
-      Send(identity, bye);
-    }
+    if (m.type != proto::Type::kBye) ByeUnknown(identity);
     return true;
   }
   const double now = Now();
@@ -226,94 +325,13 @@ Expected<bool> Scheduler::Handle(const std::string& identity, const proto::Messa
       return true;
     }
     case proto::Type::kCredit: {
-      pit->second.credit += m.body["credit"].get<long>();
+      AddCredit(pit->second, m.body["credit"].get<long>());
       return Dispatch(pit->second);
     }
-    case proto::Type::kResult: {
-      Peer& p = pit->second;
-      for (const nlohmann::json& jr : m.body["results"]) {
-        auto r = proto::ResultFromJson(jr);
-        if (!r) {
-          const std::string id = jr.is_object() && jr.contains("job") && jr["job"].is_string() ? jr["job"].get<std::string>() : "";
-          Log("worker " + p.name + " sent a bad result (" + r.error() + ")");
-          if (!id.empty() && leases_.count(id))
-            if (auto q = Requeue(id, "bad result from " + p.name + ": " + r.error(), true); !q) return q;
-          continue;
-        }
-        int attempts = 1;
-        long seq = -1;
-        if (auto l = leases_.find(r->job); l != leases_.end()) {
-          attempts = l->second.attempts;
-          seq = l->second.job.seq;
-          if (auto owner = peers_.find(l->second.worker); owner != peers_.end()) owner->second.jobs.erase(r->job);
-          leases_.erase(l);
-        } else if (auto a = attempts_.find(r->job); a != attempts_.end()) {
-          attempts = a->second;
-          done_while_queued_.insert(r->job);
-        }
-        if (seq < 0) {  // a late result: find the job
-          auto found = store_.JobSeq(r->job);
-          if (!found) return Error{found.error()};
-          seq = *found;
-          if (seq < 0) {
-            Log("worker " + p.name + " sent a result for an unknown job " + r->job.substr(0, 12));
-            continue;
-          }
-        }
-        store::ResultRow row;
-        row.job_seq = seq;
-        row.job_id = r->job;
-        row.n_imp = r->n_imp;
-        row.n_contacts = r->n_contacts;
-        row.e_in = r->e_in;
-        row.e_dam = r->e_dam;
-        row.e_imp = r->e_imp;
-        row.e_tot = r->e_tot;
-        row.o1 = r->o1;
-        row.max_abs_disp = r->max_abs_disp;
-        row.energy_balance_residual = r->energy_balance_residual;
-        row.contact_time = r->contact_time;
-        row.decay_time = r->decay_time;
-        row.cpu_s = r->cpu_s;
-        row.worker = p.name;
-        row.attempts = attempts;
-        if (r->harmonic) {
-          row.harmonic = store::HarmonicOutcome{r->harmonic->orbit_period, r->harmonic->n_imp_kept,
-                                                std::move(r->harmonic->poincare)};
-        }
-        auto stored = store_.Complete(row);
-        if (!stored) return Error{stored.error()};
-        if (*stored) {
-          ++done_;
-          attempts_.erase(r->job);
-        } else {
-          ++duplicates_;
-          done_while_queued_.erase(r->job);
-        }
-      }
-      p.credit += m.body["credit"].get<long>();
-      return Dispatch(p);
-    }
-    case proto::Type::kFailure: {
-      Peer& p = pit->second;
-      const std::string job = m.body["job"].get<std::string>();
-      const std::string msg = m.body["message"].get<std::string>();
-      if (auto l = leases_.find(job); l != leases_.end()) {
-        if (m.body["retryable"].get<bool>()) {
-          if (auto r = Requeue(job, msg, true); !r) return r;
-        } else {
-          const int attempts = l->second.attempts;
-          const long seq = l->second.job.seq;
-          p.jobs.erase(job);
-          leases_.erase(l);
-          if (auto r = store_.Fail(seq, attempts, msg); !r) return r;
-          ++failed_;
-          Log("job " + job.substr(0, 12) + " failed: " + msg);
-        }
-      }
-      p.credit += m.body["credit"].get<long>();
-      return Dispatch(p);
-    }
+    case proto::Type::kResult:
+      return HandleResults(pit->second, m);
+    case proto::Type::kFailure:
+      return HandleFailure(pit->second, m);
     case proto::Type::kHeartbeat: {
       // "held": every job the worker has (renews their leases); "running": those started.
       Peer& p = pit->second;
@@ -368,6 +386,108 @@ Expected<bool> Scheduler::Handle(const std::string& identity, const proto::Messa
   }
 }
 
+namespace {
+
+store::ResultRow Row(const proto::Result& r, long seq, int attempts, const std::string& worker) {
+  store::ResultRow row;
+  row.job_seq = seq;
+  row.job_id = r.job;
+  row.n_imp = r.n_imp;
+  row.n_contacts = r.n_contacts;
+  row.e_in = r.e_in;
+  row.e_dam = r.e_dam;
+  row.e_imp = r.e_imp;
+  row.e_tot = r.e_tot;
+  row.o1 = r.o1;
+  row.max_abs_disp = r.max_abs_disp;
+  row.energy_balance_residual = r.energy_balance_residual;
+  row.contact_time = r.contact_time;
+  row.decay_time = r.decay_time;
+  row.cpu_s = r.cpu_s;
+  row.worker = worker;
+  row.attempts = attempts;
+  if (r.harmonic) {
+    row.harmonic = store::HarmonicOutcome{r.harmonic->orbit_period, r.harmonic->n_imp_kept,
+                                          r.harmonic->poincare};
+  }
+  return row;
+}
+
+}  // namespace
+
+Expected<bool> Scheduler::HandleResults(Peer& p, const proto::Message& m) {
+  const std::string identity = p.identity;  // p is gone if the peer is dropped
+  for (const nlohmann::json& jr : m.body["results"]) {
+    auto r = proto::ResultFromJson(jr);
+    if (!r) {
+      const std::string id = jr.is_object() && jr.contains("job") && jr["job"].is_string() ? jr["job"].get<std::string>() : "";
+      Log("worker " + p.name + " sent a bad result (" + r.error() + ")");
+      // Only its own job is charged: a peer cannot burn the attempts of another's.
+      if (auto l = leases_.find(id); l != leases_.end() && l->second.worker == identity)
+        if (auto q = Requeue(id, "bad result from " + p.name + ": " + r.error(), true); !q) return q;
+      auto dropped = Violation(identity, "bad result: " + r.error());
+      if (!dropped) return dropped;
+      if (*dropped) return true;
+      continue;
+    }
+    auto l = leases_.find(r->job);
+    if (l == leases_.end() || l->second.worker != identity) {
+      // Not this session's job. Its own second answer to a job it completed is a duplicate
+      // (the store counts it and keeps the first); anything else is stale or forged: dropped.
+      auto done = p.completed.find(r->job);
+      if (done == p.completed.end()) {
+        ++stale_;
+        continue;
+      }
+      auto stored = store_.Complete(Row(*r, done->second, 1, p.name));
+      if (!stored) return Error{stored.error()};
+      ++(*stored ? done_ : duplicates_);
+      continue;
+    }
+    const int attempts = l->second.attempts;
+    const long seq = l->second.job.seq;
+    p.jobs.erase(r->job);
+    leases_.erase(l);
+    auto stored = store_.Complete(Row(*r, seq, attempts, p.name));
+    if (!stored) return Error{stored.error()};
+    if (*stored) {
+      ++done_;
+      attempts_.erase(r->job);
+    } else {
+      ++duplicates_;
+    }
+    p.completed.emplace(r->job, seq);
+    p.completed_order.push_back(r->job);
+    if (p.completed_order.size() > kRecentResults) {
+      p.completed.erase(p.completed_order.front());
+      p.completed_order.pop_front();
+    }
+  }
+  AddCredit(p, m.body["credit"].get<long>());
+  return Dispatch(p);
+}
+
+Expected<bool> Scheduler::HandleFailure(Peer& p, const proto::Message& m) {
+  const std::string job = m.body["job"].get<std::string>();
+  const std::string msg = m.body["message"].get<std::string>();
+  auto l = leases_.find(job);
+  if (l == leases_.end() || l->second.worker != p.identity) {
+    ++stale_;  // not its job: a failure counts only from the session holding the lease
+  } else if (m.body["retryable"].get<bool>()) {
+    if (auto r = Requeue(job, msg, true); !r) return r;
+  } else {
+    const int attempts = l->second.attempts;
+    const long seq = l->second.job.seq;
+    p.jobs.erase(job);
+    leases_.erase(l);
+    if (auto r = store_.Fail(seq, attempts, msg); !r) return r;
+    ++failed_;
+    Log("job " + job.substr(0, 12) + " failed: " + msg);
+  }
+  AddCredit(p, m.body["credit"].get<long>());
+  return Dispatch(p);
+}
+
 Expected<bool> Scheduler::Tick() {
   const double now = Now();
   const double lost_after = o_.execution.heartbeat_s * o_.execution.liveness;
@@ -385,6 +505,9 @@ Expected<bool> Scheduler::Tick() {
     if (l.deadline < now) expired.push_back(job);
   for (const std::string& j : expired)
     if (auto r = Requeue(j, "lease expired", true); !r) return r;
+  for (auto it = byes_.begin(); it != byes_.end();)
+    it = now - it->second >= o_.execution.heartbeat_s ? byes_.erase(it) : std::next(it);
+  LogDrops(now);
   const proto::Message hb{proto::Type::kHeartbeat, nlohmann::json::object(), {}};
   for (auto& [id, p] : peers_) {
     Send(id, hb);
@@ -440,7 +563,6 @@ Expected<bool> Scheduler::Run(bool final) {
     if (auto r = Dispatch(p); !r) return r;
   last_tick_ = last_flush_ = Now();
   Report(true);
-  std::vector<zmq::message_t> parts;
   std::vector<std::string> frames;
   while (!stop_.load()) {
     if (o_.exit_when_done && Finished()) break;
@@ -457,29 +579,26 @@ Expected<bool> Scheduler::Run(bool final) {
     if (zap_ && (items[1].revents & ZMQ_POLLIN)) AnswerZap();
     if (monitor_ && (items[2].revents & ZMQ_POLLIN)) ReadMonitor();
     const zmq::pollitem_t& item = items[0];
-    for (int n = 0; n < 4096 && (item.revents & ZMQ_POLLIN); ++n) {
-      parts.clear();
-      const auto got = zmq::recv_multipart(*sock_, std::back_inserter(parts), zmq::recv_flags::dontwait);
-      if (!got) break;
-      if (parts.size() < 2) continue;
-      const std::string identity = parts[0].to_string();
-      frames.clear();
-      for (size_t i = 1; i < parts.size(); ++i) frames.push_back(parts[i].to_string());
+    std::string identity;
+    bool oversized = false;
+    // stop_ is looked at between messages: a flood cannot keep SIGTERM waiting.
+    for (int n = 0; n < kMessagesPerPoll && (item.revents & ZMQ_POLLIN) && !stop_.load(); ++n) {
+      if (!Receive(&identity, &frames, &oversized)) break;
+      auto p = peers_.find(identity);
+      const std::string who = p != peers_.end() ? "worker " + p->second.name : std::string("an unknown peer");
+      if (oversized) {
+        Log("discarded a message from " + who + ": more than " + std::to_string(kMaxFrames - 1) + " frames or " +
+            std::to_string(proto::kMaxMessageBytes) + " bytes");
+        if (auto r = Violation(identity, "an oversized message"); !r) return Error{r.error()};
+        continue;
+      }
+      if (frames.empty()) continue;
       auto msg = proto::Decode(frames);
       if (!msg) {
-        auto p = peers_.find(identity);
-        Log("refused a message from " + (p != peers_.end() ? "worker " + p->second.name : std::string("an unknown peer")) +
-            ": " + msg.error());
+        Log("refused a message from " + who + ": " + msg.error());
         if (msg.error().find("protocol version") != std::string::npos)
           Send(identity, {proto::Type::kRefuse, {{"reason", msg.error()}}, {}});
-        // A worker that keeps sending garbage is not trusted with jobs: it is dropped.
-        if (p != peers_.end() && ++bad_[identity] >= o_.max_bad_messages) {
-          const std::string name = p->second.name;
-          Send(identity, {proto::Type::kBye, {{"reason", "too many malformed messages"}}, {}});
-          if (auto r = LosePeer(identity, "sent " + std::to_string(o_.max_bad_messages) + " malformed messages"); !r)
-            return r;
-          Log("dropped worker " + name + ": malformed messages");
-        }
+        if (auto r = Violation(identity, msg.error()); !r) return Error{r.error()};
         continue;
       }
       if (auto r = Handle(identity, *msg); !r) return r;
@@ -508,7 +627,8 @@ Expected<bool> Scheduler::Run(bool final) {
       if (auto r = store_.TouchWorker(p.name, "finished"); !r) return r;
     }
     if (auto f = store_.Flush(); !f) return f;
-    if (stale_ > 0) Log(std::to_string(stale_) + " stale result(s) from lost sessions were dropped");
+    if (stale_ > 0)
+      Log(std::to_string(stale_) + " stale result(s) or failure(s) from sessions not holding the job were dropped");
   }
   if (refused_ > 0) Log(std::to_string(refused_) + " connection(s) refused by authentication");
   monitor_.reset();

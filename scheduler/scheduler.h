@@ -6,8 +6,14 @@
 // the queue; a lease not renewed by heartbeats for lease_s expires likewise. A job that
 // loses its worker, or fails with a retryable error, is tried up to max_attempts times and
 // then marked failed with the reason. Results are persisted as they arrive, keyed by job id:
-// a late or duplicate result is counted and not stored twice. Restarting on the same
-// database resumes where it stopped.
+// a duplicate result is counted and not stored twice. Restarting on the same database resumes
+// where it stopped.
+//
+// Trust (DESIGN.md): a result or failure counts only from the session that holds the job's
+// lease (one from a session whose lease expired or went to another worker is stale: counted and
+// dropped); credit never exceeds threads x prefetch_per_thread jobs in hand; a heartbeat renews
+// only the session's own leases; a result out of its physical range is a bad result. Sends
+// never block the loop: a message to a peer whose pipe is full is dropped and counted.
 //
 // Not thread-safe except RequestStop(), which a signal handler may call.
 #pragma once
@@ -86,11 +92,31 @@ class Scheduler {
     std::unordered_set<std::string> jobs;  // leased to this worker
     std::deque<std::string> order;         // the same, in the order they were sent (lazily pruned)
     std::unordered_set<std::string> running;  // running at the last heartbeat
+    // The last jobs this session completed (job id -> seq), so that a result it sends twice
+    // is counted as a duplicate rather than as stale; bounded by kRecentResults.
+    std::unordered_map<std::string, long> completed;
+    std::deque<std::string> completed_order;
+    bool credit_capped = false;  // logged once per session
+    long dropped = 0, dropped_logged = 0;  // messages to it dropped (full pipe), and reported
   };
 
   double Now() const;
   void Log(const std::string& line) const;
-  void Send(const std::string& identity, const proto::Message& m);
+  // Never blocks: false (and counted against the peer) when its pipe is full or it has gone.
+  bool Send(const std::string& identity, const proto::Message& m);
+  // BYE to a session that never said HELLO, at most once per identity per heartbeat interval.
+  void ByeUnknown(const std::string& identity);
+  void LogDrops(double now);
+  // One message from the socket, frame by frame; false when none is waiting. A message of more
+  // frames or bytes than any legitimate one is read to its end and discarded (`oversized`).
+  bool Receive(std::string* identity, std::vector<std::string>* frames, bool* oversized);
+  // Counts a protocol violation of a worker; at max_bad_messages it is dropped (BYE, its jobs
+  // re-queued). Returns true when it was dropped.
+  Expected<bool> Violation(const std::string& identity, const std::string& what);
+  // Adds a worker's credit, capped so that it never holds more than threads x prefetch jobs.
+  void AddCredit(Peer& p, long credit);
+  Expected<bool> HandleResults(Peer& p, const proto::Message& m);
+  Expected<bool> HandleFailure(Peer& p, const proto::Message& m);
   Expected<bool> Handle(const std::string& identity, const proto::Message& m);
   Expected<bool> Dispatch(Peer& p);
   Expected<bool> Refill();
@@ -127,7 +153,9 @@ class Scheduler {
   std::unordered_map<std::string, Lease> leases_;   // job id -> lease
   std::map<std::string, Peer> peers_;               // routing identity -> worker
   std::unordered_map<std::string, int> attempts_;   // attempts of jobs re-queued in memory
-  std::unordered_set<std::string> done_while_queued_;  // completed by a late result
+  std::unordered_map<std::string, double> byes_;    // unknown identity -> last BYE (pruned by Tick)
+  long unknown_dropped_ = 0, unknown_dropped_logged_ = 0;  // sends to sessions gone or unknown
+  double last_drop_log_ = -1e300;
   long total_ = 0, done_ = 0, failed_ = 0, duplicates_ = 0, stale_ = 0;
   double started_ = 0, last_flush_ = 0, last_tick_ = 0, last_report_ = 0;
   std::deque<std::pair<double, long>> rate_;        // (time, done) samples
