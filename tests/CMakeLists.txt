@@ -45,3 +45,9 @@ add_test(NAME systemd_units
 add_test(NAME slurm_one_node
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 set_tests_properties(slurm_one_node PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+
+# Hostile peers (issue 11): forged results and failures, hoarded credit, out-of-range values, a
+# flood from a peer that never reads, idle connections before the CURVE handshake.
+add_test(NAME attack_hostile_peers
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/attack_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(attack_hostile_peers PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
