@@ -3,6 +3,7 @@
 #include "proto/curve.h"
 
 #include <netdb.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 
 #include <cerrno>
@@ -29,6 +30,32 @@ constexpr int kMessagesPerPoll = 4096;
 constexpr size_t kMaxFrames = 4;
 // Drops of messages to a full pipe are logged at most this often (s).
 constexpr double kDropLogEvery = 10.0;
+// A connection that has not completed its ZMTP/CURVE handshake in this time is closed (ms):
+// an idle connection holds a file descriptor and nothing else until then.
+constexpr int kHandshakeMs = 5000;
+// Open connections one host may hold with CURVE on; its handshakes beyond are refused. A
+// machine runs one worker process (one connection) with many threads.
+constexpr int kMaxConnectionsPerHost = 64;
+// Refusal throttles remembered (one per host and reason); beyond, the stale ones are forgotten.
+constexpr size_t kMaxRefusalKeys = 1024;
+constexpr double kRefusalLogEvery = 10.0;
+
+// Raises the soft limit on open files to the hard one: each connection, idle ones included,
+// holds a descriptor, and at the soft limit (often 1024) accept() fails and libzmq's listener
+// spins on the pending connection. Returns a line for the log, empty when nothing changed.
+std::string RaiseFileLimit() {
+  rlimit lim{};
+  if (getrlimit(RLIMIT_NOFILE, &lim) != 0 || lim.rlim_cur >= lim.rlim_max) return "";
+  const rlim_t before = lim.rlim_cur;
+  lim.rlim_cur = lim.rlim_max == RLIM_INFINITY ? std::max<rlim_t>(before, 1 << 20) : lim.rlim_max;
+  if (setrlimit(RLIMIT_NOFILE, &lim) != 0) return "";
+  return "open-file limit raised from " + std::to_string(before) + " to " + std::to_string(lim.rlim_cur);
+}
+
+std::string HostOf(const std::string& address) {
+  const auto colon = address.rfind(':');
+  return colon == std::string::npos ? address : address.substr(0, colon);
+}
 
 double WallClock() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -530,6 +557,8 @@ Expected<bool> Scheduler::Run(bool final) {
     sock_->set(zmq::sockopt::linger, 500);
     sock_->set(zmq::sockopt::sndhwm, 100000);
     sock_->set(zmq::sockopt::rcvhwm, 100000);
+    sock_->set(zmq::sockopt::handshake_ivl, kHandshakeMs);
+    if (const std::string raised = RaiseFileLimit(); !raised.empty()) Log(raised);
     if (!o_.keys_dir.empty()) {
       if (auto r = Secure(); !r) {
         sock_.reset();
@@ -684,7 +713,9 @@ void Scheduler::AnswerZap() {
     // The allow-list is read at every handshake: `vida keys allow` takes effect at once.
     auto allowed = proto::AllowedKeys(o_.keys_dir);
     if (!allowed) Log("cannot read the allow-list: " + allowed.error());
-    if (allowed && allowed->count(z85)) {
+    if (ConnectionsFrom(address) > kMaxConnectionsPerHost) {
+      text = "more than " + std::to_string(kMaxConnectionsPerHost) + " connections from this host";
+    } else if (allowed && allowed->count(z85)) {
       status = "200";
       text = "OK";
     }
@@ -692,26 +723,35 @@ void Scheduler::AnswerZap() {
     text = "CURVE required";
   }
   if (status != "200")
-    LogRefusal(address, who + " (" + mechanism + "): " + (text == "CURVE required" ? text : "not in " + o_.keys_dir + "/allowed"));
+    LogRefusal(address, who + " (" + mechanism + "): " +
+                            (text == "not allowed" ? "not in " + o_.keys_dir + "/allowed" : text));
   std::vector<zmq::const_buffer> rep = {zmq::buffer(std::string_view("1.0")), zmq::buffer(id), zmq::buffer(status),
                                         zmq::buffer(text), zmq::buffer(std::string_view("")),
                                         zmq::buffer(std::string_view(""))};
   zmq::send_multipart(*zap_, rep, zmq::send_flags::dontwait);
 }
 
-void Scheduler::LogRefusal(const std::string& address, const std::string& what) {
+void Scheduler::LogRefusal(const std::string& host, const std::string& what, const std::string& detail) {
   ++refused_;
-  const std::string host = address.substr(0, address.rfind(':') == std::string::npos ? address.size() : address.rfind(':'));
-  Refusals& r = refusals_[host + "|" + what];
   const double now = Now();
-  if (now - r.last_logged < 10.0) {
+  if (refusals_.size() >= kMaxRefusalKeys)  // many hosts: forget those not heard of lately
+    for (auto it = refusals_.begin(); it != refusals_.end();)
+      it = now - it->second.last_logged >= kRefusalLogEvery ? refusals_.erase(it) : std::next(it);
+  Refusals& r = refusals_[host + "|" + what];
+  if (now - r.last_logged < kRefusalLogEvery) {
     ++r.unlogged;
     return;
   }
-  Log("refused " + address + ": " + what +
+  Log("refused " + host + detail + ": " + what +
       (r.unlogged > 0 ? " (and " + std::to_string(r.unlogged) + " more times from this host since the last report)" : ""));
   r.last_logged = now;
   r.unlogged = 0;
+}
+
+int Scheduler::ConnectionsFrom(const std::string& host) const {
+  int n = 0;
+  for (const auto& [fd, address] : connections_) n += HostOf(address) == host;
+  return n;
 }
 
 void Scheduler::ReadMonitor() {
@@ -732,20 +772,22 @@ void Scheduler::ReadMonitor() {
         connections_[fd] = std::string(host) + ":" + port;
         break;
       }
-      case ZMQ_EVENT_HANDSHAKE_SUCCEEDED:
-        connections_.clear();  // the pending one is in; fds are matched on failure only
-        break;
       case ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL:
       case ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL: {
-        // No fd with these events: name the connections still shaking hands.
-        std::string peers;
-        for (const auto& [f, a] : connections_) peers += (peers.empty() ? "" : ", ") + a;
-        LogRefusal(peers.empty() ? std::string("an unknown address") : peers,
+        // These events carry no fd: the host is named when every open connection is from one
+        // host, and the throttle keys on the host (or on "unidentified") and the reason.
+        std::set<std::string> hosts;
+        for (const auto& [f, a] : connections_) hosts.insert(HostOf(a));
+        LogRefusal(hosts.size() == 1 ? *hosts.begin() : std::string("a host not identified"),
                    std::string("handshake failed: ") +
                        (value == ZMQ_PROTOCOL_ERROR_ZMTP_MECHANISM_MISMATCH && event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL
                             ? "a NULL-mechanism client (no CURVE)"
+                        : event == ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL && value == EAGAIN
+                            ? "no handshake within " + std::to_string(kHandshakeMs / 1000) + " s (an idle connection, closed)"
                             : "not a CURVE client holding this scheduler's public key (a NULL client or a wrong server key)") +
-                       (event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL ? ", ZMTP error " : ", errno ") + std::to_string(value));
+                       (event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL ? ", ZMTP error " : ", errno ") + std::to_string(value),
+                   hosts.size() == 1 ? "" : " (one of " + std::to_string(connections_.size()) + " connections from " +
+                                                std::to_string(hosts.size()) + " hosts)");
         break;
       }
       case ZMQ_EVENT_HANDSHAKE_FAILED_AUTH:

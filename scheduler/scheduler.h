@@ -23,6 +23,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <unordered_map>
 #include <unordered_set>
@@ -129,15 +130,17 @@ class Scheduler {
   void AnswerZap();                // one ZAP request: admit allowed keys only
   void ReadMonitor();              // log refused handshakes with the peer's address
   // Logs a refusal; repeats from the same host and for the same reason (a client that keeps
-  // reconnecting) are counted and logged at most every 10 s.
-  void LogRefusal(const std::string& address, const std::string& what);
+  // reconnecting, or many connections of one host) are counted and logged at most every 10 s.
+  // `detail` is shown, not part of the throttle's key.
+  void LogRefusal(const std::string& host, const std::string& what, const std::string& detail = "");
+  int ConnectionsFrom(const std::string& host) const;  // open connections, by the monitor
 
   zmq::context_t& ctx_;
   store::Store& store_;
   SchedulerOptions o_;
   std::unique_ptr<zmq::socket_t> sock_;
   std::unique_ptr<zmq::socket_t> zap_, monitor_;   // secure mode only
-  std::map<int, std::string> connections_;         // fd -> peer address, handshake pending
+  std::map<int, std::string> connections_;         // fd -> peer address, open connections
   std::unordered_map<std::string, int> bad_;       // protocol violations per identity
   long refused_ = 0;                               // handshakes refused
   struct Refusals {

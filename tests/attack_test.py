@@ -17,7 +17,33 @@ import tempfile
 import time
 
 import harness
-from harness import bench_config, free_port, rows, scheduler, wait, wait_for, worker
+from harness import bench_config, free_port, rows, wait, wait_for
+
+STARTED = []  # processes of the current case, killed when it ends (a failed case leaves none)
+
+
+def scheduler(*args, **kwargs):
+    STARTED.append(harness.scheduler(*args, **kwargs))
+    return STARTED[-1]
+
+
+def worker(*args, **kwargs):
+    STARTED.append(harness.worker(*args, **kwargs))
+    return STARTED[-1]
+
+
+def cleaned(test):
+    def run():
+        try:
+            test()
+        finally:
+            for p in STARTED:
+                if p.poll() is None:
+                    p.kill()
+                    p.wait()
+            STARTED.clear()
+    run.__name__ = test.__name__
+    return run
 
 VIDA, SRC = sys.argv[1], sys.argv[2]
 ONLY = sys.argv[3] if len(sys.argv) > 3 else os.environ.get("VIDA_TEST", "")
@@ -247,6 +273,7 @@ def curve_keys(tag):
 
 
 def test_idle_connections_before_the_curve_handshake():
+    import zmq
     keys, wkeys = curve_keys("idle")
     cfg = bench_config("idle", 10, 0.2)
     dbf = os.path.join(TMP, "idle.db")
@@ -254,21 +281,45 @@ def test_idle_connections_before_the_curve_handshake():
     logpath = os.path.join(TMP, "idle.log")
     idle = []
     with open(logpath, "w") as log:
-        s = scheduler(cfg, dbf, port, log, extra=("--keys", keys))
+        # The soft open-file limit of a service by default is 1024 (here 256, below the 300
+        # connections below); the hard limit is higher.
+        s = scheduler(cfg, dbf, port, log, extra=("--keys", keys), prefix=("prlimit", "--nofile=256:4096"))
         wait_for(lambda: "listening on" in open(logpath).read(), 30, "the scheduler to listen")
-        for _ in range(200):
-            idle.append(socket.create_connection(("127.0.0.1", port)))
+        # Another host on loopback (127.0.0.2) holds 300 connections that never shake hands.
+        for _ in range(300):
+            idle.append(socket.create_connection(("127.0.0.1", port), source_address=("127.0.0.2", 0)))
         w = worker(port, 1, log, "rack1", extra=("--keys", wkeys, "--key-name", "rack1"))
-        wait_for(lambda: rows(dbf, "SELECT count(*) FROM results")[0][0] >= 1, 30, "the allowed worker to get in")
+        wait_for(lambda: rows(dbf, "SELECT count(*) FROM results")[0][0] >= 1, 15, "the allowed worker to get in")
+        # From that host even an allowed key is refused now: it holds too many connections.
+        ctx = zmq.Context()
+        probe = ctx.socket(zmq.DEALER)
+        probe.setsockopt(zmq.LINGER, 0)
+        probe.curve_serverkey = key_of(os.path.join(keys, "scheduler.pub"), "public-key")
+        probe.curve_publickey = key_of(os.path.join(wkeys, "rack1.key"), "public-key")
+        probe.curve_secretkey = key_of(os.path.join(wkeys, "rack1.key"), "secret-key")
+        probe.connect(f"tcp://127.0.0.2:0;127.0.0.1:{port}")
+        probe.send_multipart([b"vida/1 HELLO", b'{"worker": "crowd", "host": "h", "pid": 1, "threads": 1}'])
+        assert not probe.poll(1500), "a host past its connection bound was admitted"
+        probe.close()
+        ctx.term()
         # Every idle connection goes away before its handshake: each is a failed handshake.
         for c in idle:
             c.close()
         assert wait(s, 60, "secure scheduler") == 0
         assert wait(w, 30, "worker") == 0
-    lines = [l for l in open(logpath, errors="replace") if "refused" in l or "handshake" in l]
-    assert len(lines) <= 5, f"{len(lines)} log lines for 200 connections from one host:\n" + "".join(lines[:5])
+    text = open(logpath, errors="replace").read()
+    lines = [l for l in text.splitlines() if "refused" in l or "handshake" in l]
+    assert len(lines) <= 6, f"{len(lines)} log lines for 300 connections from one host:\n" + "\n".join(lines[:6])
     assert all(len(l) < 400 for l in lines), max(lines, key=len)
+    assert "more than 64 connections from this host" in text, text
     assert rows(dbf, "SELECT count(*) FROM results WHERE worker = 'rack1'")[0][0] == 10
+
+
+def key_of(path, field):
+    for line in open(path):
+        if line.startswith(field):
+            return line.split('"')[1].encode()
+    raise AssertionError(f"{field} not in {path}")
 
 
 TESTS = [test_result_or_failure_from_another_session_is_dropped, test_credit_is_capped_by_threads_and_prefetch,
@@ -276,7 +327,7 @@ TESTS = [test_result_or_failure_from_another_session_is_dropped, test_credit_is_
          test_idle_connections_before_the_curve_handshake]
 
 if __name__ == "__main__":
-    passed, failed = harness.run(TESTS, ONLY)
+    passed, failed = harness.run([cleaned(t) for t in TESTS], ONLY)
     print(f"{passed} passed, {failed} failed")
     shutil.rmtree(TMP, ignore_errors=True)
     sys.exit(1 if failed else 0)
