@@ -22,6 +22,7 @@
 #include "scheduler/scheduler.h"
 #include "scheduler/stages.h"
 #include "proto/model_json.h"
+#include "store/lock.h"
 #include "store/store.h"
 #include "worker/worker.h"
 
@@ -32,8 +33,11 @@ namespace {
 // The one scheduler or worker a signal should reach (set while it runs).
 std::atomic<scheduler::Scheduler*> g_scheduler{nullptr};
 std::atomic<worker::Worker*> g_worker{nullptr};
+// A stop was asked for: a run that ends with jobs pending then exits kInterrupted.
+std::atomic<bool> g_interrupted{false};
 
 extern "C" void OnSignal(int) {
+  g_interrupted.store(true);
   if (auto* s = g_scheduler.load()) s->RequestStop();
   if (auto* w = g_worker.load()) w->RequestDrain();
 }
@@ -122,9 +126,31 @@ class LocalWorkers {
 int DefaultWorkers(int n) { return n > 0 ? n : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
 
 struct Opened {
+  std::unique_ptr<store::DatabaseLock> lock;  // held as long as the store is written
   scheduler::PreparedCampaign campaign;
   std::unique_ptr<store::Store> store;
 };
+
+// A store failure at start: bad input (exit 2) or the system's (exit 1: a full disk, I/O).
+[[noreturn]] void OpenFailed(store::OpenFailure kind, const std::string& message) {
+  if (kind == store::OpenFailure::kBadInput) BadInput(message);
+  RunFailed(message);
+}
+
+// The one-writer lock of `db` for `holder` ("vida scheduler"), before anything is written.
+std::unique_ptr<store::DatabaseLock> LockDatabase(const std::string& db, const std::string& holder) {
+  store::OpenFailure kind = store::OpenFailure::kSystem;
+  auto lock = store::DatabaseLock::Acquire(db, holder, &kind);
+  if (!lock) OpenFailed(kind, lock.error());
+  return std::move(lock).value();
+}
+
+std::unique_ptr<store::Store> OpenStore(const std::string& db) {
+  store::OpenFailure kind = store::OpenFailure::kSystem;
+  auto st = store::Store::Open(db, &kind);
+  if (!st) OpenFailed(kind, st.error());
+  return std::move(st).value();
+}
 
 // Loads and validates the config, records included (exit 2 on any fault).
 scheduler::PreparedCampaign Check(const std::string& config, const std::string& records_root) {
@@ -137,18 +163,43 @@ scheduler::PreparedCampaign Check(const std::string& config, const std::string& 
   return std::move(prepared).value();
 }
 
-// Loads and validates the config (before the database is touched), then opens the database
-// and installs the campaign.
-Opened Open(const std::string& config, const std::string& db, const std::string& records_root) {
+// Loads and validates the config (before the database is touched), locks the database, opens
+// it and installs the campaign. A database holding a campaign whose results would differ is
+// refused with what differs, or, with `new_campaign`, kept whole under a new name while a
+// fresh one starts in its place.
+Opened Open(const std::string& config, const std::string& db, const std::string& records_root,
+            const std::string& holder, bool new_campaign) {
   auto prepared = Check(config, records_root);
-  auto st = store::Store::Open(db);
-  if (!st) BadInput(st.error());
-  auto added = scheduler::Install(**st, prepared);
-  if (!added) BadInput(added.error());
+  auto lock = LockDatabase(db, holder);
+  auto st = OpenStore(db);
+  auto differences = scheduler::DifferencesFromStored(*st, prepared);
+  if (!differences) RunFailed(differences.error());
+  if (!differences->empty()) {
+    if (!new_campaign) {
+      std::string m = db + " holds a campaign computed with other inputs than " + config +
+                      "; running this one there would mix their results:";
+      for (const std::string& d : *differences) m += "\n  " + d;
+      BadInput(m + "\nrun it with --new-campaign to keep " + db + " intact under a new name and start afresh, "
+               "or give another --db");
+    }
+    st.reset();
+    auto moved = store::Store::Archive(db);
+    if (!moved) RunFailed(moved.error());
+    LogLine("scheduler", db + " holds another campaign: kept as " + *moved + "; starting a new one in " + db);
+    st = OpenStore(db);
+  }
+  auto added = scheduler::Install(*st, prepared);
+  if (!added) RunFailed(added.error());
+  // Workers run what the database's campaign was computed with (the same as the config's,
+  // by the identity check; the stored row is what every earlier result used).
+  auto stored = st->Campaign();
+  if (!stored || !*stored) RunFailed(stored ? db + ": holds no campaign" : stored.error());
+  prepared.model_json = nlohmann::json::parse((*stored)->model_json);
+  prepared.integrator_json = nlohmann::json::parse((*stored)->integrator_json);
   LogLine("scheduler", "campaign '" + prepared.row.name + "': " + std::to_string(prepared.job_count) +
                            " jobs (" + std::to_string(*added) + " new), T1 = " +
                            std::to_string(prepared.row.t1_s) + " s, database " + db);
-  return {std::move(prepared), std::move(st).value()};
+  return {std::move(lock), std::move(prepared), std::move(st)};
 }
 
 scheduler::SchedulerOptions Options(const scheduler::PreparedCampaign& c, const std::string& bind) {
@@ -188,6 +239,11 @@ int Finish(store::Store& st, const Expected<bool>& run) {
   }
   std::printf("%ld jobs: %ld done, %ld failed, %ld pending; %ld duplicate result(s) ignored\n",
               c->total, c->done, c->failed, c->pending + c->leased, c->duplicates);
+  if (g_interrupted.load() && c->pending + c->leased > 0) {
+    LogLine("scheduler", "interrupted with " + std::to_string(c->pending + c->leased) +
+                             " job(s) pending; every result so far is stored: run the same command again to resume");
+    return kInterrupted;
+  }
   return kOk;
 }
 
@@ -228,6 +284,7 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st, const config:
 struct RunOptions {
   std::string config, db, records, http;
   int workers = 0;
+  bool new_campaign = false;
 };
 
 int Run(const RunOptions& o) {
@@ -235,7 +292,7 @@ int Run(const RunOptions& o) {
   // The status server first: a bad --http is bad input, before the database is touched.
   std::unique_ptr<StatusServer> http;
   if (!o.http.empty()) http = std::make_unique<StatusServer>(o.http, db, false);
-  Opened op = Open(o.config, db, o.records);
+  Opened op = Open(o.config, db, o.records, "vida run", o.new_campaign);
   if (http) LogLine("run", "live status at " + http->url());
   zmq::context_t ctx(1);
   const std::string endpoint = "inproc://vida-run";
@@ -257,7 +314,7 @@ int Run(const RunOptions& o) {
 
 struct SchedulerCmd {
   std::string config, db, bind = "tcp://127.0.0.1:5555", records, keys, http;
-  bool quiet = false, insecure = false;
+  bool quiet = false, insecure = false, new_campaign = false;
 };
 
 // Off loopback a scheduler authenticates its workers, unless told --insecure.
@@ -281,7 +338,7 @@ int RunScheduler(const SchedulerCmd& o) {
   CheckSecurity(o);
   std::unique_ptr<StatusServer> http;
   if (!o.http.empty()) http = std::make_unique<StatusServer>(o.http, o.db, o.insecure);
-  Opened op = Open(o.config, o.db, o.records);
+  Opened op = Open(o.config, o.db, o.records, "vida scheduler", o.new_campaign);
   if (http) LogLine("scheduler", "live status at " + http->url());
   zmq::context_t ctx(1);
   scheduler::SchedulerOptions so = Options(op.campaign, o.bind);
@@ -391,20 +448,20 @@ struct StageCmd {
 // A stage on an existing campaign database, with the stages of its stored config.
 int Stage(const std::string& which, const StageCmd& o) {
   if (!std::filesystem::exists(o.db)) BadInput(o.db + ": no such file");
-  auto st = store::Store::Open(o.db);
-  if (!st) BadInput(st.error());
-  auto camp = (*st)->Campaign();
+  const auto lock = LockDatabase(o.db, "vida " + which);
+  const std::unique_ptr<store::Store> st = OpenStore(o.db);
+  auto camp = st->Campaign();
   if (!camp || !*camp) BadInput(o.db + ": holds no campaign");
   auto stages = config::StagesFromText((*camp)->config_text, (*camp)->config_path);
   if (!stages) BadInput(stages.error());
   Expected<bool> r = true;
   if (which == "surrogate") {
-    r = scheduler::RunSurrogate(**st, *stages);
+    r = scheduler::RunSurrogate(*st, *stages);
   } else if (which == "pareto") {
-    r = scheduler::RunPareto(**st, *stages);
+    r = scheduler::RunPareto(*st, *stages);
   } else if (which == "fragility") {
     if (!stages->fragility) BadInput((*camp)->config_path + ": stages.fragility: is not configured");
-    r = scheduler::RunFragility(**st, *stages);
+    r = scheduler::RunFragility(*st, *stages);
   } else {  // ida: plan, then run the jobs here with local workers
     if (!stages->ida) BadInput((*camp)->config_path + ": stages.ida: is not configured");
     zmq::context_t ctx(1);
@@ -419,11 +476,11 @@ int Stage(const std::string& which, const StageCmd& o) {
     so.on_progress = [&view](const scheduler::Progress& p) { view.Show(p, false); };
     LocalWorkers workers;
     so.on_bound = [&] { workers.Start(ctx, endpoint, DefaultWorkers(o.workers)); };
-    scheduler::Scheduler s(ctx, **st, so);
+    scheduler::Scheduler s(ctx, *st, so);
     g_scheduler.store(&s);
     InstallSignals();
     for (int round = 1; r; ++round) {
-      auto n = scheduler::PlanIda(**st, *stages);
+      auto n = scheduler::PlanIda(*st, *stages);
       if (!n) BadInput(n.error());
       if (*n == 0) break;
       LogLine("stages", "ida round " + std::to_string(round) + ": " + std::to_string(*n) + " new job(s)");
@@ -440,9 +497,18 @@ int Stage(const std::string& which, const StageCmd& o) {
     LogLine(which, r.error());
     return kRunFailed;
   }
+  if (which == "ida" && g_interrupted.load()) return Finish(*st, r);
   LogLine(which, "done: " + o.db);
   return kOk;
 }
+
+constexpr const char* kNewCampaignHelp =
+    "when --db holds a campaign computed with other inputs (model, integrator, records, ...), keep it "
+    "whole as DB-stem.N.db and start this campaign afresh (without it: refused, exit 2)";
+constexpr const char* kCampaignExitCodes =
+    "Exit codes: 0 the campaign is complete; 1 the run failed (a database write, the disk); 2 bad input, "
+    "or --db is in use by another vida process, or holds a campaign with other inputs; 3 interrupted "
+    "(SIGINT, SIGTERM) with jobs pending: every result is stored, run the same command again to resume.";
 
 }  // namespace
 
@@ -462,6 +528,8 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   run->add_option("--workers", ro->workers, "local workers (default: the number of cores)");
   run->add_option("--records", ro->records, "folder the config's record files are relative to");
   run->add_option("--http", ro->http, "serve the live status page and JSON API on HOST:PORT (loopback)");
+  run->add_flag("--new-campaign", ro->new_campaign, kNewCampaignHelp);
+  run->footer(kCampaignExitCodes);
   run->callback([ro, &exit_code] { exit_code = Run(*ro); });
 
   CLI::App* check = app.add_subcommand("check", "validate a campaign file (records included) without running it");
@@ -485,6 +553,8 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   sch->add_option("--keys", so->keys, "CURVE keys folder: scheduler.key, and allowed/*.pub for the workers admitted");
   sch->add_flag("--insecure", so->insecure, "allow a non-loopback --bind without --keys (and --http)");
   sch->add_option("--http", so->http, "serve the live status page and JSON API on HOST:PORT");
+  sch->add_flag("--new-campaign", so->new_campaign, kNewCampaignHelp);
+  sch->footer(kCampaignExitCodes);
   sch->callback([so, &exit_code] { exit_code = RunScheduler(*so); });
 
   CLI::App* wk = app.add_subcommand("worker", "run jobs for a scheduler");

@@ -11,10 +11,13 @@
 
 namespace vida::cli {
 
-// Exit codes (DESIGN.md): 0 success, 1 a run that failed, 2 bad usage or bad input.
+// Exit codes (DESIGN.md): 0 success, 1 a run that failed, 2 bad usage or bad input, 3 a
+// campaign interrupted (SIGINT, SIGTERM) with jobs still pending: resumable by running the
+// same command again (deploy/slurm relies on it).
 inline constexpr int kOk = 0;
 inline constexpr int kRunFailed = 1;
 inline constexpr int kBadInput = 2;
+inline constexpr int kInterrupted = 3;
 
 // Thrown by command handlers; main() prints it and exits with `code`.
 struct CommandError {
@@ -22,6 +25,7 @@ struct CommandError {
   std::string message;
 };
 [[noreturn]] inline void BadInput(const std::string& message) { throw CommandError{kBadInput, message}; }
+[[noreturn]] inline void RunFailed(const std::string& message) { throw CommandError{kRunFailed, message}; }
 
 // Record-format options a command can attach (--format, --record-dt, --units, ...).
 struct RecordOptions {

@@ -11,6 +11,8 @@ int main(int argc, char** argv) {
   CLI::App app{"vida: IDA campaigns for pipelines on pipe racks protected by vibro-impact bumpers"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("vida 0.1.0"));
+  app.footer("Exit codes: 0 success, 1 a failed run, 2 bad usage or bad input, 3 a campaign interrupted "
+             "with jobs pending (resumable).");
   int exit_code = vida::cli::kOk;
   vida::cli::AddModelCommands(app, exit_code);
   vida::cli::AddRecordsCommands(app, exit_code);

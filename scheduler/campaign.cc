@@ -1,5 +1,6 @@
 #include "scheduler/campaign.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
@@ -186,16 +187,105 @@ void ForEachJobChunk(const PreparedCampaign& c, size_t chunk,
   if (!buf.empty()) sink(buf);
 }
 
+nlohmann::json Identity(const PreparedCampaign& c) {
+  nlohmann::json records = nlohmann::json::object();
+  for (const LoadedRecord& r : c.records) records[r.row.hash] = r.row.name;
+  return {{"engine", c.row.engine_version},
+          {"model", c.model_json},
+          {"integrator", c.integrator_json},
+          {"intensity", {{"period_s", c.row.period_s}}},
+          {"records", records}};
+}
+
+Expected<nlohmann::json> StoredIdentity(store::Store& st) {
+  auto row = st.Campaign();
+  if (!row) return Error{row.error()};
+  if (!*row) return nlohmann::json();
+  auto recs = st.Query("SELECT hash, name FROM records");
+  if (!recs) return Error{recs.error()};
+  nlohmann::json records = nlohmann::json::object();
+  for (const auto& r : *recs) records[r[0]] = r[1];
+  const store::CampaignRow& c = **row;
+  try {
+    return nlohmann::json{{"engine", c.engine_version},
+                          {"model", nlohmann::json::parse(c.model_json)},
+                          {"integrator", nlohmann::json::parse(c.integrator_json)},
+                          {"intensity", {{"period_s", c.period_s}}},
+                          {"records", records}};
+  } catch (const nlohmann::json::exception& e) {
+    return Error{st.path() + ": the stored campaign is damaged: " + e.what()};
+  }
+}
+
+namespace {
+
+std::string Shown(const nlohmann::json& v) {
+  if (v.is_null()) return "(absent)";
+  return v.is_string() ? v.get<std::string>() : v.dump();
+}
+
+// "records: 2 only in paper.db (a.AT2, b.AT2), 1 only in paper.yaml (c.AT2)": the record sets
+// by content; a renamed file with the same samples is the same record.
+std::string RecordDifference(const nlohmann::json& a, const nlohmann::json& b, const std::string& a_name,
+                             const std::string& b_name) {
+  auto only = [](const nlohmann::json& x, const nlohmann::json& y, const std::string& where) {
+    std::vector<std::string> names;
+    for (auto it = x.begin(); it != x.end(); ++it)
+      if (!y.contains(it.key())) names.push_back(it.value().get<std::string>() + " " + it.key().substr(0, 8));
+    if (names.empty()) return std::string();
+    std::string s = std::to_string(names.size()) + " only in " + where + " (";
+    for (size_t i = 0; i < names.size() && i < 4; ++i) s += (i ? ", " : "") + names[i];
+    return s + (names.size() > 4 ? ", ...)" : ")");
+  };
+  const std::string x = only(a, b, a_name), y = only(b, a, b_name);
+  if (x.empty() && y.empty()) return "";
+  return "records (by content): " + x + (x.empty() || y.empty() ? "" : ", ") + y;
+}
+
+}  // namespace
+
+std::vector<std::string> IdentityDifferences(const nlohmann::json& stored, const nlohmann::json& wanted,
+                                             const std::string& stored_name, const std::string& wanted_name) {
+  std::vector<std::string> out;
+  nlohmann::json a = stored, b = wanted;
+  const nlohmann::json ra = a.value("records", nlohmann::json::object());
+  const nlohmann::json rb = b.value("records", nlohmann::json::object());
+  a.erase("records");
+  b.erase("records");
+  // JSON Patch (RFC 6902) from one to the other: each operation is one differing value.
+  for (const nlohmann::json& op : nlohmann::json::diff(a, b)) {
+    const nlohmann::json::json_pointer at(op["path"].get<std::string>());
+    std::string key = at.to_string().substr(1);
+    std::replace(key.begin(), key.end(), '/', '.');
+    const nlohmann::json before = a.contains(at) ? a[at] : nlohmann::json();
+    const nlohmann::json after = b.contains(at) ? b[at] : nlohmann::json();
+    out.push_back(key + ": " + Shown(before) + " in " + stored_name + ", " + Shown(after) + " in " + wanted_name);
+  }
+  if (const std::string r = RecordDifference(ra, rb, stored_name, wanted_name); !r.empty()) out.push_back(r);
+  return out;
+}
+
+Expected<std::vector<std::string>> DifferencesFromStored(store::Store& st, const PreparedCampaign& c) {
+  auto stored = StoredIdentity(st);
+  if (!stored) return Error{stored.error()};
+  if (stored->is_null()) return std::vector<std::string>();
+  const std::string db = std::filesystem::path(st.path()).filename().string();
+  const std::string config = std::filesystem::path(c.spec.path).filename().string();
+  return IdentityDifferences(*stored, Identity(c), db, config.empty() ? "the config" : config);
+}
+
 Expected<long> Install(store::Store& st, const PreparedCampaign& c) {
   auto existing = st.Campaign();
   if (!existing) return Error{existing.error()};
   if (*existing) {
-    const store::CampaignRow& e = **existing;
-    if (e.model_hash != c.row.model_hash)
-      return Error{st.path() + ": holds campaign '" + e.name +
-                   "' with another model; give another --db to run this one"};
-    if (e.engine_version != c.row.engine_version)
-      return Error{st.path() + ": was written by " + e.engine_version + ", this is " + kEngineVersion};
+    auto differences = DifferencesFromStored(st, c);
+    if (!differences) return Error{differences.error()};
+    if (!differences->empty()) {
+      std::string m = st.path() + ": holds campaign '" + (*existing)->name + "' computed with other inputs than " +
+                      c.spec.path + "; its results would mix with this one's:";
+      for (const std::string& d : *differences) m += "\n  " + d;
+      return Error{m};
+    }
   } else if (auto r = st.CreateCampaign(c.row); !r) {
     return Error{r.error()};
   }

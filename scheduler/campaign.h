@@ -49,8 +49,29 @@ proto::Job JobMessage(const store::JobRow& job);
 void ForEachJobChunk(const PreparedCampaign& c, size_t chunk,
                      const std::function<void(std::vector<store::JobRow>&)>& sink);
 
-// Writes the campaign, its records and its jobs to the store, or checks that the store holds
-// this campaign already (a restart). Returns the number of jobs that were new.
+// A campaign's identity: everything that changes a result, and nothing that does not. In it:
+// the engine version, the model (bumper v_min included), the integrator options (impact law,
+// Newmark dt, free decay, rest fraction, ...), the period Sa is measured at, and the content
+// hashes of the records (each job's scale follows from them, the period and its Sa). Not in
+// it: the design's extent (a grid may grow), stages, execution settings, the campaign's name
+// and comments. As JSON: {"engine", "model", "integrator", "intensity": {"period_s"},
+// "records": {hash: name}} (the names only label differences; they do not count).
+nlohmann::json Identity(const PreparedCampaign& c);
+// The identity of the campaign a store holds, from its campaign row and records; null when the
+// store holds no campaign.
+Expected<nlohmann::json> StoredIdentity(store::Store& store);
+// What differs between two identities, one line each, with both sides named:
+// "integrator.impact_law: mass_impulse in paper.db, nodal_velocity in paper.yaml". Empty when
+// results computed under one are results of the other.
+std::vector<std::string> IdentityDifferences(const nlohmann::json& stored, const nlohmann::json& wanted,
+                                             const std::string& stored_name, const std::string& wanted_name);
+// The differences between the campaign `store` holds and `c` (empty when it holds none).
+Expected<std::vector<std::string>> DifferencesFromStored(store::Store& store, const PreparedCampaign& c);
+
+// Writes the campaign, its records and its jobs to the store, or, when the store holds a
+// campaign already (a restart, or a grown design), checks that its identity is this one's and
+// adds the jobs that are new. A store holding a campaign of another identity is refused with
+// the differences: its results would mix with this one's. Returns the number of new jobs.
 Expected<long> Install(store::Store& store, const PreparedCampaign& c);
 
 }  // namespace vida::scheduler

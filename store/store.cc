@@ -3,7 +3,10 @@
 #include <sqlite3.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstring>
+#include <ctime>
+#include <filesystem>
 
 #include "store/schema.sql.h"
 
@@ -49,51 +52,142 @@ Error Store::Fault(const std::string& what) const {
   return Error{m};
 }
 
-Expected<std::unique_ptr<Store>> Store::Open(const std::string& path) {
+OpenFailure Store::Classify() const {
+  // A file that is not a database, or a damaged one, is the user's input; everything else that
+  // SQLite reports while opening (SQLITE_FULL, SQLITE_IOERR, SQLITE_CANTOPEN, SQLITE_READONLY,
+  // ...) is the system's, unless the folder named does not exist.
+  const int code = db_ ? sqlite3_errcode(db_) : SQLITE_CANTOPEN;
+  if (code == SQLITE_NOTADB || code == SQLITE_CORRUPT) return OpenFailure::kBadInput;
+  const std::filesystem::path folder = std::filesystem::path(path_).parent_path();
+  std::error_code ec;
+  if (code == SQLITE_CANTOPEN && !folder.empty() && !std::filesystem::is_directory(folder, ec))
+    return OpenFailure::kBadInput;
+  return OpenFailure::kSystem;
+}
+
+Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailure* failure) {
   std::unique_ptr<Store> s(new Store());
   s->path_ = path;
+  auto fail = [&](OpenFailure kind, Error e) {
+    if (failure) *failure = kind;
+    return e;
+  };
+  // A fault of SQLite's, classified; a fault of the file's content is bad input.
+  auto sqlite_fail = [&](Error e) { return fail(s->Classify(), std::move(e)); };
   if (sqlite3_open_v2(path.c_str(), &s->db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) != SQLITE_OK)
-    return s->Fault("opening");
+    return sqlite_fail(s->Fault("opening"));
   sqlite3_busy_timeout(s->db_, 5000);
   {
     // Refuse to add vida's tables to somebody else's database.
     auto t = s->Query("SELECT count(*), coalesce(sum(name = 'campaign'), 0) FROM sqlite_master WHERE type = 'table'");
-    if (!t) return Error{t.error()};
-    if ((*t)[0][0] != "0" && (*t)[0][1] == "0") return Error{path + ": is an SQLite database, but not a vida campaign"};
+    if (!t) return sqlite_fail(Error{t.error()});
+    if ((*t)[0][0] != "0" && (*t)[0][1] == "0")
+      return fail(OpenFailure::kBadInput, Error{path + ": is an SQLite database, but not a vida campaign"});
   }
   for (const char* pragma : {"PRAGMA journal_mode=WAL", "PRAGMA synchronous=NORMAL",
                              "PRAGMA foreign_keys=ON"}) {
-    if (auto r = s->Exec(pragma); !r) return Error{r.error()};
+    if (auto r = s->Exec(pragma); !r) return sqlite_fail(Error{r.error()});
   }
   int have = 0;
   auto has_meta = s->Query("SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'meta'");
-  if (!has_meta) return Error{has_meta.error()};
+  if (!has_meta) return sqlite_fail(Error{has_meta.error()});
   if ((*has_meta)[0][0] != "0") {
     auto version = s->Query("SELECT value FROM meta WHERE key = 'schema_version'");
-    if (!version) return Error{version.error()};
+    if (!version) return sqlite_fail(Error{version.error()});
     if (!version->empty()) have = std::stoi((*version)[0][0]);
   }
   if (have > kSchemaVersion)
-    return Error{path + ": database schema version " + std::to_string(have) +
-                 " is newer than this vida understands (" + std::to_string(kSchemaVersion) + ")"};
-  if (auto r = s->Exec(kSchemaSql); !r) return Error{r.error()};
+    return fail(OpenFailure::kBadInput,
+                Error{path + ": database schema version " + std::to_string(have) +
+                      " is newer than this vida understands (" + std::to_string(kSchemaVersion) + ")"});
+  if (auto r = s->Exec(kSchemaSql); !r) return sqlite_fail(Error{r.error()});
   if (auto r = s->Exec("INSERT OR IGNORE INTO meta(key, value) VALUES ('schema_version', '" +
                        std::to_string(kSchemaVersion) + "')");
       !r)
-    return Error{r.error()};
+    return sqlite_fail(Error{r.error()});
+  s->in_place_at_ = Now();
   return s;
 }
 
-Expected<std::unique_ptr<Store>> Store::OpenReadOnly(const std::string& path) {
+namespace {
+
+// A path as the path part of an SQLite file: URI (RFC 3986 percent-encoding of what would
+// end it or be decoded).
+std::string UriPath(const std::string& path) {
+  std::string out;
+  for (const char ch : path) {
+    if (ch == '%' || ch == '?' || ch == '#') {
+      char b[4];
+      std::snprintf(b, sizeof b, "%%%02X", static_cast<unsigned char>(ch));
+      out += b;
+    } else {
+      out += ch;
+    }
+  }
+  return out;
+}
+
+std::uintmax_t FileSize(const std::string& path) {
+  std::error_code ec;
+  const std::uintmax_t n = std::filesystem::file_size(path, ec);
+  return ec ? 0 : n;
+}
+
+}  // namespace
+
+Expected<std::unique_ptr<Store>> Store::OpenReader(const std::string& path, bool immutable) {
   std::unique_ptr<Store> s(new Store());
   s->path_ = path;
-  if (sqlite3_open_v2(path.c_str(), &s->db_, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK)
+  const std::string name = immutable ? "file:" + UriPath(path) + "?immutable=1" : path;
+  if (sqlite3_open_v2(name.c_str(), &s->db_, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, nullptr) != SQLITE_OK)
     return s->Fault("opening");
   sqlite3_busy_timeout(s->db_, 5000);
+  // The first read is where a WAL database needs its -shm.
   auto t = s->Query("SELECT count(*) FROM sqlite_master WHERE name = 'campaign'");
   if (!t) return Error{t.error()};
   if ((*t)[0][0] != "1") return Error{path + ": not a vida campaign database"};
   return s;
+}
+
+Expected<std::unique_ptr<Store>> Store::OpenReadOnly(const std::string& path) {
+  auto plain = OpenReader(path, /*immutable=*/false);
+  if (plain || plain.error().find("unable to open database file") == std::string::npos) return plain;
+  // SQLite could not make the WAL index DB-shm (a read-only folder or file system). Without
+  // it only the main file can be read, which is the whole database when DB-wal is empty.
+  if (FileSize(path + "-wal") > 0)
+    return Error{path + ": cannot be read here: " + path + "-wal holds results not yet in " + path +
+                 ", and SQLite cannot create " + path + "-shm beside it to read them (a read-only folder?);"
+                 " copy the database with its -wal file to a writable folder"};
+  return OpenReader(path, /*immutable=*/true);
+}
+
+Expected<std::string> Store::Archive(const std::string& path) {
+  {
+    auto s = Open(path);
+    if (!s) return Error{s.error()};
+    // Everything into the main file, and the WAL truncated, so the file moves whole.
+    auto r = (*s)->Query("PRAGMA wal_checkpoint(TRUNCATE)");
+    if (!r) return Error{r.error()};
+    if (r->empty() || (*r)[0][0] != "0")
+      return Error{path + ": its WAL could not be checkpointed (a reader holds it?); nothing was moved"};
+  }
+  if (FileSize(path + "-wal") > 0)
+    return Error{path + "-wal: still holds data after a checkpoint (another process has " + path +
+                 " open?); nothing was moved"};
+  const std::filesystem::path p(path);
+  for (int n = 1;; ++n) {
+    std::filesystem::path to = p;
+    to.replace_filename(p.stem().string() + "." + std::to_string(n) + p.extension().string());
+    std::error_code ec;
+    if (std::filesystem::exists(to, ec) || std::filesystem::exists(to.string() + "-wal", ec)) continue;
+    std::filesystem::rename(p, to, ec);
+    if (ec) return Error{path + ": cannot be renamed to " + to.string() + ": " + ec.message()};
+    // An empty WAL and its index may be left by a reader; they go with the file, so that the
+    // new database never meets them.
+    for (const char* side : {"-wal", "-shm"})
+      if (std::filesystem::exists(path + side, ec)) std::filesystem::rename(path + side, to.string() + side, ec);
+    return to.string();
+  }
 }
 
 Store::~Store() {
@@ -129,7 +223,30 @@ Expected<bool> Store::Begin() {
   return true;
 }
 
+Expected<bool> Store::CheckInPlace() {
+  int moved = 0;
+  // SQLITE_NOTFOUND: not a file (":memory:").
+  if (sqlite3_file_control(db_, "main", SQLITE_FCNTL_HAS_MOVED, &moved) != SQLITE_OK) return true;
+  if (moved) {
+    const std::time_t since = static_cast<std::time_t>(in_place_at_);
+    std::tm tm{};
+    gmtime_r(&since, &tm);
+    char when[40];
+    std::strftime(when, sizeof when, "%Y-%m-%d %H:%M:%S UTC", &tm);
+    return Error{"the database file " + path_ + " was moved or deleted while the campaign ran; results since " +
+                 when + " are not on disk"};
+  }
+  in_place_at_ = Now();
+  return true;
+}
+
 Expected<bool> Store::Flush() {
+  if (auto here = CheckInPlace(); !here) {
+    if (in_tx_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    in_tx_ = false;
+    writes_ = 0;
+    return here;
+  }
   if (!in_tx_) return true;
   if (sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr) != SQLITE_OK) {
     Error e = Fault("committing");

@@ -89,12 +89,26 @@ struct StatusCounts {
   long total = 0, pending = 0, leased = 0, done = 0, failed = 0, duplicates = 0;
 };
 
+// Why opening a database failed: the file is not a usable campaign database, or somebody
+// else writes it (bad input: exit 2), or the system failed (disk full, I/O error, no
+// permission: a runtime failure, exit 1).
+enum class OpenFailure { kBadInput, kSystem };
+
 class Store {
  public:
-  // Opens (creating when absent) a campaign database. ":memory:" for tests.
-  static Expected<std::unique_ptr<Store>> Open(const std::string& path);
-  // Opens an existing database read-only (vida status).
+  // Opens (creating when absent) a campaign database. ":memory:" for tests. On failure
+  // `*failure` (when given) says which kind it was.
+  static Expected<std::unique_ptr<Store>> Open(const std::string& path, OpenFailure* failure = nullptr);
+  // Opens an existing database read-only (vida status, vida report): it never writes, and it
+  // works where the folder is read-only. A WAL database read-only needs DB-shm, which SQLite
+  // cannot create there; then, when DB-wal is absent or empty (the main file is the whole
+  // database), the file is opened immutable (file:DB?immutable=1). A DB-wal with content in
+  // such a folder is an error that says to copy the files to a writable folder.
   static Expected<std::unique_ptr<Store>> OpenReadOnly(const std::string& path);
+  // Moves a campaign database out of the way, results intact: its WAL checkpointed into it
+  // first, then DB renamed to the first free DB-stem.N.ext (paper.db -> paper.1.db). Returns the
+  // new name. REQUIRES: no Store of this process has `path` open; the caller holds its lock.
+  static Expected<std::string> Archive(const std::string& path);
   ~Store();
   Store(const Store&) = delete;
   Store& operator=(const Store&) = delete;
@@ -127,6 +141,9 @@ class Store {
   Expected<bool> UpsertWorker(const std::string& id, const std::string& host, long pid, int threads,
                               const std::string& status);
   Expected<bool> TouchWorker(const std::string& id, const std::string& status);
+  // Commits the open transaction. First checks that the database file is still where it was
+  // opened (SQLITE_FCNTL_HAS_MOVED: one stat): a file deleted or renamed under a running
+  // campaign would take every later commit with it, so that is an error.
   Expected<bool> Flush();
   int pending_writes() const { return writes_; }
 
@@ -146,11 +163,15 @@ class Store {
   Expected<sqlite3_stmt*> Prepare(const std::string& sql);
   Expected<bool> Begin();
   Error Fault(const std::string& what) const;
+  OpenFailure Classify() const;
+  Expected<bool> CheckInPlace();
+  static Expected<std::unique_ptr<Store>> OpenReader(const std::string& path, bool immutable);
 
   sqlite3* db_ = nullptr;
   std::string path_;
   bool in_tx_ = false;
   int writes_ = 0;
+  double in_place_at_ = 0;  // s since the epoch: when the file was last seen where it was opened
   std::vector<std::pair<std::string, sqlite3_stmt*>> cache_;  // prepared statements
 };
 
