@@ -26,6 +26,13 @@ add_test(NAME campaign_end_to_end
 # Timing-sensitive (heartbeats, kills): never beside the CPU-heavy engine tests.
 set_tests_properties(campaign_end_to_end PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 
+# One campaign per database, one writer (issue 11): changed inputs refused or kept apart
+# (--new-campaign), a second scheduler refused, a database deleted or moved mid-run, exit code 3
+# on an interrupt, readers on a read-only folder (a bind mount in a private namespace: root).
+add_test(NAME identity_end_to_end
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/identity_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(identity_end_to_end PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
 # Fault injection (issue 6): kills, frozen workers, network namespaces, disk faults. Needs root
 # (namespaces, a loop-mounted file system); prints the table of docs/reliability.md.
 add_test(NAME fault_injection
