@@ -107,7 +107,8 @@ class Store {
   static Expected<std::unique_ptr<Store>> OpenReadOnly(const std::string& path);
   // Moves a campaign database out of the way, results intact: its WAL checkpointed into it
   // first, then DB renamed to the first free DB-stem.N.ext (paper.db -> paper.1.db). Returns the
-  // new name. REQUIRES: no Store of this process has `path` open; the caller holds its lock.
+  // new name; an empty -wal and the -shm that a reader kept open go with it. REQUIRES: the
+  // caller holds the database's lock (no writer has it open).
   static Expected<std::string> Archive(const std::string& path);
   ~Store();
   Store(const Store&) = delete;

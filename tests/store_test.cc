@@ -2,6 +2,16 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "scheduler/campaign.h"
+#include "store/lock.h"
+
 namespace vida::store {
 namespace {
 
@@ -158,6 +168,217 @@ TEST(Store, RefusesForeignDatabases) {
   auto again = Store::Open(p);
   ASSERT_FALSE(again);
   EXPECT_NE(again.error().find("not a vida campaign"), std::string::npos);
+}
+
+// A fresh folder under the test's temporary directory.
+std::string Folder(const std::string& name) {
+  const std::string d = ::testing::TempDir() + "/" + name;
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+// A campaign database on disk, closed (its WAL checkpointed and removed by SQLite).
+std::string OnDisk(const std::string& folder) {
+  const std::string p = folder + "/c.db";
+  auto s = Store::Open(p);
+  EXPECT_TRUE(s) << s.error();
+  CampaignRow c;
+  c.name = "disk";
+  c.model_json = c.integrator_json = "{}";
+  EXPECT_TRUE((*s)->CreateCampaign(c));
+  EXPECT_TRUE((*s)->Flush());
+  return p;
+}
+
+TEST(Store, ReadsWhereTheWalIndexCannotBeCreated) {
+  const std::string p = OnDisk(Folder("ro"));
+  ASSERT_FALSE(std::filesystem::exists(p + "-wal"));
+  // A directory where SQLite wants to create c.db-shm: it cannot, as on a read-only folder,
+  // and that holds for root too (a chmod would not).
+  std::filesystem::create_directory(p + "-shm");
+  auto s = Store::OpenReadOnly(p);
+  ASSERT_TRUE(s) << s.error();
+  auto c = (*s)->Campaign();
+  ASSERT_TRUE(c && *c);
+  EXPECT_EQ((*c)->name, "disk");
+}
+
+TEST(Store, ReadsAWalWhoseIndexCannotBeCreated) {
+  const std::string a = Folder("wal-a"), b = Folder("wal-b");
+  auto s = Store::Open(a + "/c.db");
+  ASSERT_TRUE(s);
+  CampaignRow c;
+  c.name = "in the wal";
+  c.model_json = c.integrator_json = "{}";
+  ASSERT_TRUE((*s)->CreateCampaign(c));
+  ASSERT_TRUE((*s)->Flush());  // committed to c.db-wal, not yet checkpointed
+  for (const char* f : {"/c.db", "/c.db-wal"}) std::filesystem::copy_file(a + f, b + f);
+  std::filesystem::create_directory(b + "/c.db-shm");
+  // Not immutable: that would read c.db alone and miss the campaign in c.db-wal.
+  auto r = Store::OpenReadOnly(b + "/c.db");
+  ASSERT_TRUE(r) << r.error();
+  auto read = (*r)->Campaign();
+  ASSERT_TRUE(read && *read);
+  EXPECT_EQ((*read)->name, "in the wal");
+}
+
+TEST(Store, FlushFailsOnceTheFileIsDeletedOrMoved) {
+  for (const bool move : {false, true}) {
+    const std::string p = Folder(move ? "moved" : "deleted") + "/c.db";
+    auto s = Store::Open(p);
+    ASSERT_TRUE(s);
+    CampaignRow c;
+    c.model_json = c.integrator_json = "{}";
+    ASSERT_TRUE((*s)->CreateCampaign(c));
+    ASSERT_TRUE((*s)->Flush());
+    if (move) std::filesystem::rename(p, p + ".elsewhere");
+    else std::filesystem::remove(p);
+    ASSERT_TRUE((*s)->Execute("UPDATE campaign SET duplicates = 1"));
+    auto f = (*s)->Flush();
+    ASSERT_FALSE(f);
+    EXPECT_NE(f.error().find("the database file " + p + " was moved or deleted while the campaign ran; results since"),
+              std::string::npos)
+        << f.error();
+  }
+}
+
+TEST(Store, OpenSaysWhetherTheFileOrTheSystemIsAtFault) {
+  const std::string d = Folder("faults");
+  OpenFailure kind = OpenFailure::kSystem;
+  {
+    std::FILE* f = std::fopen((d + "/text.db").c_str(), "w");
+    std::fputs("this is not a database, but it is long enough to have a header of sorts........\n", f);
+    std::fclose(f);
+  }
+  EXPECT_FALSE(Store::Open(d + "/text.db", &kind));
+  EXPECT_EQ(kind, OpenFailure::kBadInput);
+  kind = OpenFailure::kSystem;
+  EXPECT_FALSE(Store::Open(d + "/no/such/folder/c.db", &kind));
+  EXPECT_EQ(kind, OpenFailure::kBadInput);
+  // A folder SQLite cannot create files in (a directory in the database's place): the system's.
+  std::filesystem::create_directory(d + "/dir.db");
+  kind = OpenFailure::kBadInput;
+  EXPECT_FALSE(Store::Open(d + "/dir.db", &kind));
+  EXPECT_EQ(kind, OpenFailure::kSystem);
+}
+
+TEST(Store, ArchiveKeepsEveryResultUnderTheNextFreeName) {
+  const std::string d = Folder("archive");
+  const std::string p = OnDisk(d);
+  {
+    auto s = Store::Open(p);
+    ASSERT_TRUE(s);
+    ASSERT_TRUE((*s)->Execute("UPDATE campaign SET duplicates = 7"));
+    ASSERT_TRUE((*s)->Flush());
+    std::FILE* f = std::fopen((d + "/c.1.db").c_str(), "w");  // taken: the next free is c.2.db
+    std::fclose(f);
+    auto moved = Store::Archive(p);  // while this connection still has it open
+    ASSERT_TRUE(moved) << moved.error();
+    EXPECT_EQ(*moved, d + "/c.2.db");
+  }
+  EXPECT_FALSE(std::filesystem::exists(p));
+  EXPECT_FALSE(std::filesystem::exists(p + "-wal"));
+  auto kept = Store::OpenReadOnly(d + "/c.2.db");
+  ASSERT_TRUE(kept) << kept.error();
+  EXPECT_EQ((*(*kept)->Query("SELECT duplicates, name FROM campaign"))[0], (std::vector<std::string>{"7", "disk"}));
+}
+
+TEST(DatabaseLock, OneHolderNamedToTheNextAndReleasedWithIt) {
+  const std::string p = Folder("lock") + "/c.db";
+  auto first = DatabaseLock::Acquire(p, "vida scheduler");
+  ASSERT_TRUE(first) << first.error();
+  OpenFailure kind = OpenFailure::kSystem;
+  auto second = DatabaseLock::Acquire(p, "vida run", &kind);  // another open file: flock refuses it
+  ASSERT_FALSE(second);
+  EXPECT_EQ(kind, OpenFailure::kBadInput);
+  EXPECT_NE(second.error().find(p + " is in use by vida scheduler pid " + std::to_string(getpid()) + " (started 20"),
+            std::string::npos)
+      << second.error();
+  first = Error{"released"};
+  EXPECT_TRUE(DatabaseLock::Acquire(p, "vida run"));
+  EXPECT_TRUE(DatabaseLock::Acquire(":memory:", "vida run"));
+}
+
+// The identity of a small prepared campaign, as the scheduler computes it.
+scheduler::PreparedCampaign Prepared() {
+  scheduler::PreparedCampaign c;
+  c.spec.path = "paper.yaml";
+  c.row.engine_version = scheduler::kEngineVersion;
+  c.row.period_s = 0.23;
+  c.model_json = {{"bumper", {{"node", 5}, {"v_min", 1e-4}}}};
+  c.integrator_json = {{"integrator", "exact"}, {"impact_law", "mass_impulse"}, {"newmark_dt", 1e-5}};
+  c.row.model_json = c.model_json.dump();
+  c.row.integrator_json = c.integrator_json.dump();
+  scheduler::LoadedRecord r;
+  r.row.hash = "aaaaaaaaaaaaaaaa";
+  r.row.name = "a.AT2";
+  r.row.sa_period_g = 0.5;
+  r.record.dt = 0.01;
+  r.record.accel = {0.0, 1.0, 0.0};
+  c.records.push_back(r);
+  return c;
+}
+
+TEST(CampaignIdentity, NamesEachInputThatDiffersAndIgnoresTheRest) {
+  const auto base = Prepared();
+  EXPECT_TRUE(scheduler::IdentityDifferences(scheduler::Identity(base), scheduler::Identity(base), "paper.db",
+                                             "paper.yaml").empty());
+  auto renamed = base;  // a name, stages, execution, the design's extent: not in it
+  renamed.row.name = "other";
+  renamed.records[0].row.name = "renamed.AT2";
+  renamed.spec.execution.heartbeat_s = 7;
+  renamed.spec.stages.surrogate = true;
+  renamed.points.resize(40);
+  EXPECT_TRUE(scheduler::IdentityDifferences(scheduler::Identity(base), scheduler::Identity(renamed), "paper.db",
+                                             "paper.yaml").empty());
+  auto other = base;
+  other.integrator_json["impact_law"] = "nodal_velocity";
+  other.model_json["bumper"]["v_min"] = 2e-4;
+  other.row.period_s = 0.5;
+  other.records[0].row.hash = "bbbbbbbbbbbbbbbb";
+  other.records[0].row.name = "b.AT2";
+  const auto d = scheduler::IdentityDifferences(scheduler::Identity(base), scheduler::Identity(other), "paper.db",
+                                                "paper.yaml");
+  ASSERT_EQ(d.size(), 4u);
+  EXPECT_EQ(d[0], "integrator.impact_law: mass_impulse in paper.db, nodal_velocity in paper.yaml");
+  EXPECT_EQ(d[1], "intensity.period_s: 0.23 in paper.db, 0.5 in paper.yaml");
+  EXPECT_EQ(d[2], "model.bumper.v_min: 0.0001 in paper.db, 0.0002 in paper.yaml");
+  EXPECT_EQ(d[3], "records (by content): 1 only in paper.db (a.AT2 aaaaaaaa), 1 only in paper.yaml (b.AT2 bbbbbbbb)");
+}
+
+TEST(CampaignIdentity, InstallRefusesAStoreOfAnotherIdentityAndGrowsItsOwn) {
+  auto s = Store::Open(":memory:");
+  ASSERT_TRUE(s);
+  auto base = Prepared();
+  base.points = {{0.04, 0.5, 1.0, "grid"}};
+  auto first = scheduler::Install(**s, base);
+  ASSERT_TRUE(first) << first.error();
+  EXPECT_EQ(*first, 1);
+  auto stored = scheduler::StoredIdentity(**s);
+  ASSERT_TRUE(stored);
+  EXPECT_EQ(*stored, scheduler::Identity(base));  // what is stored is what was prepared
+  auto grown = base;
+  grown.points.push_back({0.06, 0.5, 1.0, "grid"});
+  auto added = scheduler::Install(**s, grown);
+  ASSERT_TRUE(added) << added.error();
+  EXPECT_EQ(*added, 1);  // the first point's job is the same job
+  auto other = grown;
+  other.integrator_json["impact_law"] = "nodal_velocity";
+  other.row.integrator_json = other.integrator_json.dump();
+  auto refused = scheduler::Install(**s, other);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().find("integrator.impact_law: mass_impulse in :memory:, nodal_velocity in paper.yaml"),
+            std::string::npos)
+      << refused.error();
+  EXPECT_EQ(*(*s)->Query("SELECT count(*) FROM jobs"), (std::vector<std::vector<std::string>>{{"2"}}));
+  // Belt and braces: the integrator is in every job id, so the two laws never share a job.
+  std::vector<std::string> a, b;
+  scheduler::ForEachJobChunk(grown, 10, [&](std::vector<JobRow>& j) { for (auto& x : j) a.push_back(x.id); });
+  scheduler::ForEachJobChunk(other, 10, [&](std::vector<JobRow>& j) { for (auto& x : j) b.push_back(x.id); });
+  ASSERT_EQ(a.size(), 2u);
+  EXPECT_NE(a[0], b[0]);
+  EXPECT_NE(a[1], b[1]);
 }
 
 }  // namespace

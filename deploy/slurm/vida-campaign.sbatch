@@ -9,7 +9,10 @@
 # allowed/worker.pub; shared by the nodes) turns CURVE on; without it the scheduler listens
 # --insecure on the allocation's network. VIDA (path of the binary, default `vida`) and
 # VIDA_PORT (default 5555) may be set in the environment. The job's exit code is the
-# scheduler's: 0 when the campaign completed.
+# scheduler's: 0 when the campaign completed, 3 when it was interrupted (scancel, the time
+# limit, preemption: Slurm's SIGTERM) with jobs pending. Every result is in DB then: submit the
+# same command again to resume (the log says "interrupted, resumable"). 1: the run failed;
+# 2: bad input, or DB is in use by another scheduler, or holds a campaign with other inputs.
 #SBATCH --job-name=vida
 #SBATCH --ntasks-per-node=1
 #SBATCH --output=vida-%j.out
@@ -43,8 +46,19 @@ srun --ntasks="$SLURM_NTASKS" --cpus-per-task="$threads" --kill-on-bad-exit=0 \
   "$vida" worker --connect "tcp://$head:$port" --threads "$threads" "${worker_auth[@]}" &
 workers=$!
 set +e
-wait "$scheduler"
-code=$?
+# A SIGTERM to this script (scancel --batch, preemption) goes on to the scheduler, which stores
+# what it has and exits 3; `wait` returns early on a trapped signal, so wait until it is gone.
+trap 'kill -TERM "$scheduler" 2>/dev/null' TERM INT
+while :; do
+  wait "$scheduler"
+  code=$?
+  kill -0 "$scheduler" 2>/dev/null || break
+done
+# Complete: the scheduler said BYE and the workers are leaving. Otherwise nobody will: drain them.
+[ "$code" -eq 0 ] || kill -TERM "$workers" 2>/dev/null
 wait "$workers"
 rm -f "$log"
+if [ "$code" -eq 3 ]; then
+  echo "vida: campaign interrupted, resumable: every result so far is in $db; submit the same command again to resume" >&2
+fi
 exit $code
