@@ -1,11 +1,16 @@
 #include "proto/curve.h"
 
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include <zmq.h>
@@ -34,6 +39,101 @@ std::string Field(const std::string& text, const std::string& name) {
     return v;
   }
   return "";
+}
+
+std::string Errno(const std::string& path) { return path + ": " + std::strerror(errno); }
+
+// "0755" for an st_mode.
+std::string Mode(mode_t m) {
+  char buf[8];
+  std::snprintf(buf, sizeof buf, "%04o", static_cast<unsigned>(m & 07777));
+  return buf;
+}
+
+// Creates `dir` (and its parents) if missing; the folder itself gets 0700 whatever the umask
+// (parents keep the umask's mode, as mkdir -p does). An existing folder is left as it is.
+std::optional<Error> MakePrivateDir(const fs::path& dir) {
+  std::error_code ec;
+  if (fs::exists(fs::symlink_status(dir, ec))) return std::nullopt;
+  if (dir.has_parent_path()) fs::create_directories(dir.parent_path(), ec);
+  if (ec) return Error{dir.parent_path().string() + ": " + ec.message()};
+  if (::mkdir(dir.c_str(), 0700) != 0 && errno != EEXIST) return Error{Errno(dir.string())};
+  if (::chmod(dir.c_str(), 0700) != 0) return Error{Errno(dir.string())};
+  return std::nullopt;
+}
+
+// Refuses a keys folder others could write into (they could swap keys or the allow-list) and
+// a symbolic link to it that someone else owns (they could point it anywhere).
+std::optional<Error> CheckKeysDir(const fs::path& dir) {
+  struct stat st {};
+  if (::lstat(dir.c_str(), &st) != 0) return Error{Errno(dir.string())};
+  if (S_ISLNK(st.st_mode) && st.st_uid != ::geteuid() && st.st_uid != 0)
+    return Error{dir.string() + ": a symbolic link owned by another user (uid " + std::to_string(st.st_uid) +
+                 "): refusing to trust the keys behind it"};
+  if (::stat(dir.c_str(), &st) != 0) return Error{Errno(dir.string())};
+  if (!S_ISDIR(st.st_mode)) return Error{dir.string() + ": not a folder"};
+  if ((st.st_mode & 022) != 0)
+    return Error{dir.string() + ": writable by group or others (mode " + Mode(st.st_mode) +
+                 "), so anyone could replace its keys: chmod 700 " + dir.string()};
+  return std::nullopt;
+}
+
+// Writes `text` to a new file created with `mode` (not following a symbolic link, never
+// replacing anything: a secret must not land where a planted link points).
+std::optional<Error> WriteNewFile(const fs::path& path, const std::string& text, mode_t mode) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, mode);
+  if (fd < 0) {
+    if (errno == EEXIST) {
+      std::error_code ec;
+      const bool link = fs::is_symlink(fs::symlink_status(path, ec));
+      return Error{path.string() + (link ? ": is a symbolic link (remove it; a key is never written through one)"
+                                         : ": exists already (delete it to make a new key)")};
+    }
+    return Error{Errno(path.string())};
+  }
+  // The umask can only have narrowed `mode`; set it exactly.
+  bool ok = ::fchmod(fd, mode) == 0;
+  for (size_t done = 0; ok && done < text.size();) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    ok = n > 0;
+    if (ok) done += static_cast<size_t>(n);
+  }
+  ok = ::fsync(fd) == 0 && ok;
+  const std::string why = ok ? "" : Errno(path.string());
+  ok = ::close(fd) == 0 && ok;
+  if (!ok) {
+    ::unlink(path.c_str());
+    return Error{why.empty() ? Errno(path.string()) : why};
+  }
+  return std::nullopt;
+}
+
+// Writes `path` whole through a new temporary file renamed over it: a symbolic link at `path`
+// is replaced, not followed.
+std::optional<Error> ReplaceFile(const fs::path& path, const std::string& text, mode_t mode) {
+  const fs::path tmp = path.string() + ".tmp-" + std::to_string(::getpid());
+  ::unlink(tmp.c_str());
+  if (auto e = WriteNewFile(tmp, text, mode)) return e;
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string why = Errno(path.string());
+    ::unlink(tmp.c_str());
+    return Error{why};
+  }
+  return std::nullopt;
+}
+
+// A secret key file must be a regular file of this user (or root) that nobody else can read.
+std::optional<Error> CheckSecretFile(const fs::path& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return Error{path.string() + ": cannot be read (" + std::strerror(errno) + ")"};
+  if (!S_ISREG(st.st_mode)) return Error{path.string() + ": not a regular file"};
+  if (st.st_uid != ::geteuid() && st.st_uid != 0)
+    return Error{path.string() + ": owned by another user (uid " + std::to_string(st.st_uid) + "), not trusted as a secret key"};
+  if ((st.st_mode & 077) != 0)
+    return Error{path.string() + ": readable or writable by group or others (mode " + Mode(st.st_mode) +
+                 "), so the secret key may be known: chmod 600 " + path.string() + " (or make a new key)"};
+  return std::nullopt;
 }
 
 Expected<std::string> Slurp(const std::string& path) {
@@ -68,26 +168,22 @@ bool ValidKey(const std::string& z85) {
 Expected<std::string> WriteKeyPair(const std::string& dir, const std::string& name, const KeyPair& k) {
   if (name.empty() || name.find('/') != std::string::npos || name[0] == '.')
     return Error{"key name '" + name + "': must be a plain file name"};
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) return Error{dir + ": " + ec.message()};
+  if (auto e = MakePrivateDir(dir)) return *e;
+  if (auto e = CheckKeysDir(dir)) return *e;
   const fs::path secret = fs::path(dir) / (name + ".key"), pub = fs::path(dir) / (name + ".pub");
-  if (fs::exists(secret)) return Error{secret.string() + ": exists already (delete it to make a new key)"};
-  {
-    // Created 0600 before the secret is written into it.
-    const mode_t old = umask(077);
-    std::ofstream out(secret);
-    umask(old);
-    if (!out) return Error{secret.string() + ": cannot be written"};
-    out << "# vida CURVE key pair of '" << name << "': keep this file secret\n"
-        << "public-key = \"" << k.public_key << "\"\nsecret-key = \"" << k.secret_key << "\"\n";
-  }
-  fs::permissions(secret, fs::perms::owner_read | fs::perms::owner_write, ec);
-  std::ofstream(pub) << PublicText(name, k.public_key);
+  if (auto e = WriteNewFile(secret,
+                            "# vida CURVE key pair of '" + name + "': keep this file secret\npublic-key = \"" +
+                                k.public_key + "\"\nsecret-key = \"" + k.secret_key + "\"\n",
+                            0600))
+    return *e;
+  if (auto e = ReplaceFile(pub, PublicText(name, k.public_key), 0644)) return *e;
   return secret.string();
 }
 
 Expected<KeyPair> ReadKeyPair(const std::string& path) {
+  const fs::path dir = fs::path(path).parent_path().empty() ? fs::path(".") : fs::path(path).parent_path();
+  if (auto e = CheckKeysDir(dir)) return *e;
+  if (auto e = CheckSecretFile(path)) return *e;
   auto text = Slurp(path);
   if (!text) return Error{text.error()};
   KeyPair k{Field(*text, "public-key"), Field(*text, "secret-key")};
@@ -112,13 +208,11 @@ Expected<std::string> AllowKey(const std::string& dir, const std::string& pub_pa
   if (!k) return Error{k.error()};
   const std::string name = fs::path(pub_path).stem().string();
   const fs::path allowed = fs::path(dir) / "allowed";
-  std::error_code ec;
-  fs::create_directories(allowed, ec);
-  if (ec) return Error{allowed.string() + ": " + ec.message()};
+  if (auto e = MakePrivateDir(dir)) return *e;
+  if (auto e = MakePrivateDir(allowed)) return *e;
+  if (auto e = CheckKeysDir(allowed)) return *e;
   const fs::path dest = allowed / (name + ".pub");
-  std::ofstream out(dest);
-  if (!out) return Error{dest.string() + ": cannot be written"};
-  out << PublicText(name, *k);
+  if (auto e = ReplaceFile(dest, PublicText(name, *k), 0644)) return *e;
   return dest.string();
 }
 
@@ -127,6 +221,8 @@ Expected<std::set<std::string>> AllowedKeys(const std::string& dir) {
   const fs::path allowed = fs::path(dir) / "allowed";
   std::error_code ec;
   if (!fs::is_directory(allowed, ec)) return keys;
+  // Whoever can write the allow-list admits workers.
+  if (auto e = CheckKeysDir(allowed)) return *e;
   for (const auto& e : fs::directory_iterator(allowed, ec)) {
     if (e.path().extension() != ".pub") continue;
     auto k = ReadPublicKey(e.path().string());

@@ -5,6 +5,12 @@
 // scheduler uses scheduler.key and admits a worker only if its public key is in allowed/;
 // a worker uses its own NAME.key and scheduler.pub (the server key it expects).
 //
+// Like ssh with ~/.ssh, the files are trusted only when nobody else could have read or planted
+// them: a folder vida creates is 0700 whatever the umask, a secret is created 0600 with
+// O_EXCL|O_NOFOLLOW (never written through a symbolic link or over a file), and reading a
+// secret or the allow-list refuses a folder writable by group or others, a symbolic link to
+// it owned by another user, and a NAME.key that group or others can read.
+//
 // Thread-safety: free functions, no shared state.
 #pragma once
 
@@ -30,15 +36,17 @@ Expected<KeyPair> GenerateKeyPair();
 // 40 characters of the Z85 alphabet that decode to 32 bytes.
 bool ValidKey(const std::string& z85);
 
-// Writes DIR/NAME.key (0600) and DIR/NAME.pub; refuses to overwrite an existing key.
+// Writes DIR/NAME.key (0600) and DIR/NAME.pub (0644), creating DIR 0700 if missing; refuses
+// an existing NAME.key or a symbolic link there, and a DIR writable by group or others.
 Expected<std::string> WriteKeyPair(const std::string& dir, const std::string& name, const KeyPair& keys);
-// Reads a key pair from a NAME.key file.
+// Reads a key pair from a NAME.key file, refusing one others could read or have planted.
 Expected<KeyPair> ReadKeyPair(const std::string& path);
 // Reads the public key of a NAME.pub (or NAME.key) file.
 Expected<std::string> ReadPublicKey(const std::string& path);
 // Copies the public key in `pub_path` to DIR/allowed/NAME.pub (NAME from the file's stem).
 Expected<std::string> AllowKey(const std::string& dir, const std::string& pub_path);
-// The public keys in DIR/allowed/*.pub. A malformed file is an error naming it.
+// The public keys in DIR/allowed/*.pub. A malformed file, or an allowed/ writable by group or
+// others, is an error naming it.
 Expected<std::set<std::string>> AllowedKeys(const std::string& dir);
 
 // True for endpoints only this machine can reach: inproc://, ipc://, tcp://127.x.y.z,

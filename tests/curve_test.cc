@@ -44,6 +44,7 @@ TEST(Curve, KeyFilesRoundTripAndAreNeverOverwritten) {
   // A key pair whose halves do not belong together, and junk, are refused.
   auto other = GenerateKeyPair();
   std::ofstream(dir / "mixed.key") << "public-key = \"" << other->public_key << "\"\nsecret-key = \"" << k->secret_key << "\"\n";
+  fs::permissions(dir / "mixed.key", fs::perms::owner_read | fs::perms::owner_write);
   auto mixed = ReadKeyPair((dir / "mixed.key").string());
   ASSERT_FALSE(mixed);
   EXPECT_NE(mixed.error().find("does not belong"), std::string::npos) << mixed.error();
@@ -52,6 +53,88 @@ TEST(Curve, KeyFilesRoundTripAndAreNeverOverwritten) {
   ASSERT_FALSE(bad);
   EXPECT_NE(bad.error().find("junk.pub"), std::string::npos) << bad.error();
   fs::remove_all(dir);
+}
+
+fs::perms Perms(const fs::path& p) { return fs::symlink_status(p).permissions() & fs::perms::mask; }
+
+TEST(Curve, SecretIsNeverWrittenThroughASymbolicLink) {
+  if (!CurveAvailable()) GTEST_SKIP() << "libzmq without CURVE";
+  const fs::path dir = Scratch("link");
+  fs::create_directory(dir);
+  fs::permissions(dir, fs::perms::owner_all);
+  // A dangling link planted where the secret goes: following it would put the secret at its target.
+  fs::create_symlink(dir / "stolen", dir / "rack1.key");
+  auto path = WriteKeyPair(dir.string(), "rack1", *GenerateKeyPair());
+  ASSERT_FALSE(path);
+  EXPECT_NE(path.error().find("rack1.key: is a symbolic link"), std::string::npos) << path.error();
+  EXPECT_FALSE(fs::exists(dir / "stolen"));
+  // The public half is replaced, not written through a link either.
+  fs::remove(dir / "rack1.key");
+  fs::create_symlink(dir / "stolen.pub", dir / "rack1.pub");
+  ASSERT_TRUE(WriteKeyPair(dir.string(), "rack1", *GenerateKeyPair()));
+  EXPECT_FALSE(fs::exists(dir / "stolen.pub"));
+  EXPECT_FALSE(fs::is_symlink(dir / "rack1.pub"));
+  fs::remove_all(dir);
+}
+
+TEST(Curve, KeysFolderIsPrivateWhateverTheUmask) {
+  if (!CurveAvailable()) GTEST_SKIP() << "libzmq without CURVE";
+  const fs::path dir = Scratch("umask") / "keys";
+  const mode_t old = ::umask(0);
+  auto path = WriteKeyPair(dir.string(), "scheduler", *GenerateKeyPair());
+  auto allowed = AllowKey((Scratch("umask2") / "keys").string(), (dir / "scheduler.pub").string());
+  ::umask(old);
+  ASSERT_TRUE(path) << path.error();
+  ASSERT_TRUE(allowed) << allowed.error();
+  EXPECT_EQ(Perms(dir), fs::perms::owner_all);
+  EXPECT_EQ(Perms(dir / "scheduler.key"), fs::perms::owner_read | fs::perms::owner_write);
+  EXPECT_EQ(Perms(fs::path(*allowed).parent_path()), fs::perms::owner_all);
+  EXPECT_EQ(Perms(fs::path(*allowed).parent_path().parent_path()), fs::perms::owner_all);
+  fs::remove_all(dir.parent_path());
+  fs::remove_all(Scratch("umask2"));
+}
+
+TEST(Curve, ExposedSecretsAndWritableFoldersAreRefused) {
+  if (!CurveAvailable()) GTEST_SKIP() << "libzmq without CURVE";
+  const fs::path dir = Scratch("exposed");
+  auto path = WriteKeyPair(dir.string(), "w1", *GenerateKeyPair());
+  ASSERT_TRUE(path) << path.error();
+  ASSERT_TRUE(AllowKey(dir.string(), (dir / "w1.pub").string()));
+  ASSERT_TRUE(ReadKeyPair(*path));
+  ASSERT_TRUE(AllowedKeys(dir.string()));
+  fs::permissions(*path, fs::perms::group_read | fs::perms::others_read, fs::perm_options::add);
+  auto readable = ReadKeyPair(*path);
+  ASSERT_FALSE(readable);
+  EXPECT_NE(readable.error().find("w1.key: readable or writable by group or others (mode 0644)"), std::string::npos)
+      << readable.error();
+  fs::permissions(*path, fs::perms::owner_read | fs::perms::owner_write);
+  fs::permissions(dir, fs::perms::all);
+  auto open_dir = ReadKeyPair(*path);
+  ASSERT_FALSE(open_dir);
+  EXPECT_NE(open_dir.error().find("writable by group or others (mode 0777)"), std::string::npos) << open_dir.error();
+  EXPECT_FALSE(WriteKeyPair(dir.string(), "w2", *GenerateKeyPair()));
+  fs::permissions(dir, fs::perms::owner_all);
+  fs::permissions(dir / "allowed", fs::perms::group_write, fs::perm_options::add);
+  auto list = AllowedKeys(dir.string());
+  ASSERT_FALSE(list);
+  EXPECT_NE(list.error().find("allowed: writable by group or others"), std::string::npos) << list.error();
+  fs::remove_all(dir);
+}
+
+TEST(Curve, KeysFolderBehindAnotherUsersLinkIsRefused) {
+  if (!CurveAvailable()) GTEST_SKIP() << "libzmq without CURVE";
+  if (::geteuid() != 0) GTEST_SKIP() << "needs root to make a link owned by another user (CI runs as root)";
+  const fs::path real = Scratch("real"), link = Scratch("link-keys");
+  auto path = WriteKeyPair(real.string(), "w1", *GenerateKeyPair());
+  ASSERT_TRUE(path) << path.error();
+  fs::create_directory_symlink(real, link);
+  ASSERT_TRUE(ReadKeyPair((link / "w1.key").string()));  // root's own link is trusted
+  ASSERT_EQ(::lchown(link.c_str(), 65534, 65534), 0);
+  auto k = ReadKeyPair((link / "w1.key").string());
+  ASSERT_FALSE(k);
+  EXPECT_NE(k.error().find("a symbolic link owned by another user (uid 65534)"), std::string::npos) << k.error();
+  fs::remove(link);
+  fs::remove_all(real);
 }
 
 TEST(Curve, LoopbackEndpoints) {
