@@ -1,5 +1,11 @@
 #include "cli/status_server.h"
 
+#include <arpa/inet.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+
 #include <httplib.h>
 
 #include "cli/common.h"
@@ -8,11 +14,51 @@
 
 namespace vida::cli {
 
+namespace {
+
+std::string Lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
+  return s;
+}
+
+// An IPv4 literal or a bracketed IPv6 one: a name no DNS answer can stand behind.
+bool IpLiteral(const std::string& host) {
+  unsigned char buf[16];
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']')
+    return inet_pton(AF_INET6, host.substr(1, host.size() - 2).c_str(), buf) == 1;
+  return inet_pton(AF_INET, host.c_str(), buf) == 1;
+}
+
+}  // namespace
+
+// DNS rebinding: a web page the user opens re-points its own name at 127.0.0.1 and reads the
+// status page through the browser; only the Host header shows it. So the page answers only to
+// the names it was bound under (RFC 9110 §7.4: others get 421 Misdirected Request).
+bool StatusServer::HostAllowed(const std::string& header) const {
+  const std::string h = Lower(header);
+  // host[:port], host possibly [IPv6]; no port means HTTP's 80.
+  const size_t colon = h.rfind(':'), bracket = h.rfind(']');
+  const bool has_port = colon != std::string::npos && (bracket == std::string::npos || colon > bracket);
+  const std::string host = has_port ? h.substr(0, colon) : h;
+  if ((has_port ? h.substr(colon + 1) : "80") != std::to_string(port_)) return false;
+  if (host == Lower(host_)) return true;
+  if (loopback_) return host == "localhost" || host == "127.0.0.1" || host == "[::1]";
+  if (host_ == "0.0.0.0" || host_ == "::" || host_ == "[::]" || host_ == "*") {
+    // Bound to every interface: any address of this machine, and its own name.
+    char name[256] = {};
+    return IpLiteral(host) || host == "localhost" ||
+           (::gethostname(name, sizeof name - 1) == 0 && host == Lower(name));
+  }
+  return false;
+}
+
 StatusServer::StatusServer(const std::string& address, const std::string& db, bool allow_remote)
     : db_(db), server_(std::make_unique<httplib::Server>()) {
+  // host_, port_ and loopback_ are set here, before any request can arrive.
   const size_t colon = address.rfind(':');
   if (colon == std::string::npos) BadInput("--http: expected HOST:PORT, e.g. 127.0.0.1:8080");
   const std::string host = address.substr(0, colon);
+  host_ = host;
   int port = 0;
   try {
     port = std::stoi(address.substr(colon + 1));
@@ -20,7 +66,9 @@ StatusServer::StatusServer(const std::string& address, const std::string& db, bo
     BadInput("--http: the port of '" + address + "' is not a number");
   }
   if (port < 1 || port > 65535) BadInput("--http: port must be in 1..65535");
-  if (!allow_remote && !proto::IsLoopback("tcp://" + host + ":" + std::to_string(port)))
+  port_ = port;
+  loopback_ = proto::IsLoopback("tcp://" + host + ":" + std::to_string(port));
+  if (!allow_remote && !loopback_)
     BadInput("--http " + address + " would show the campaign to other machines: bind 127.0.0.1 (vida scheduler "
              "also takes --insecure)");
   auto json_reply = [](httplib::Response& res, const Expected<nlohmann::json>& j) {
@@ -32,6 +80,12 @@ StatusServer::StatusServer(const std::string& address, const std::string& db, bo
     res.set_header("Cache-Control", "no-store");
     res.set_content(j->dump(-1, ' ', false, nlohmann::json::error_handler_t::replace), "application/json");
   };
+  server_->set_pre_routing_handler([this, address](const httplib::Request& req, httplib::Response& res) {
+    if (HostAllowed(req.get_header_value("Host"))) return httplib::Server::HandlerResponse::Unhandled;
+    res.status = 421;
+    res.set_content("vida: this status page answers only to Host " + address + "\n", "text/plain");
+    return httplib::Server::HandlerResponse::Handled;
+  });
   server_->Get("/api/status", [db, json_reply](const httplib::Request&, httplib::Response& res) {
     json_reply(res, report::BuildStatus(db));
   });

@@ -1,7 +1,9 @@
 // The live status page of a running campaign (`--http HOST:PORT`): GET / is the report page in
 // live mode (it polls the API), GET /api/status the job counts, workers and failures as JSON,
 // GET /api/report the whole report's data. Reads the database through its own read-only
-// connections; serves on its own thread until destroyed.
+// connections; serves on its own thread until destroyed. A request whose Host header is not
+// the bound HOST:PORT (or, bound to loopback, localhost/127.0.0.1/[::1] with that port; bound
+// to every interface, an IP address or this machine's name) gets 421: DNS rebinding.
 #pragma once
 
 #include <memory>
@@ -32,8 +34,13 @@ class StatusServer {
   // The report's data; the dispersion and FRF plots (the model's, which never changes) are
   // computed for the first page and reused by every refresh.
   Expected<nlohmann::json> Report();
+  // Whether a request's Host header names this server (see the top of the file).
+  bool HostAllowed(const std::string& header) const;
 
   std::string db_;
+  std::string host_;  // as bound, e.g. 127.0.0.1 or 0.0.0.0
+  int port_ = 0;
+  bool loopback_ = false;
   std::mutex mu_;
   std::optional<nlohmann::json> waves_;
   std::unique_ptr<httplib::Server> server_;

@@ -388,9 +388,40 @@ def test_status_api_is_consistent_while_running():
     assert page.returncode == 2 and "--insecure" in page.stderr, page.stderr
 
 
+def test_status_page_answers_only_to_its_own_host():
+    """DNS rebinding: a page under an attacker's name pointed at 127.0.0.1 must not read the API."""
+    import http.client
+    cfg = bench_config("host", 4, 0.01)
+    dbf = os.path.join(TMP, "host.db")
+    port, web = free_port(), free_port()
+    logpath = os.path.join(TMP, "host.log")
+    with open(logpath, "w") as log:
+        s = scheduler(cfg, dbf, port, log, extra=("--http", f"127.0.0.1:{web}"))
+        try:
+            wait_for(lambda: "live status at" in open(logpath).read(), 30, "the status server")
+
+            def get(host):
+                c = http.client.HTTPConnection("127.0.0.1", web, timeout=10)
+                c.request("GET", "/api/status", headers={"Host": host})
+                r = c.getresponse()
+                body = r.read().decode()
+                c.close()
+                return r.status, body
+            for host in (f"127.0.0.1:{web}", f"localhost:{web}", f"LOCALHOST:{web}", f"[::1]:{web}"):
+                status, body = get(host)
+                assert status == 200 and '"jobs"' in body, (host, status, body)
+            for host in (f"evil.example:{web}", f"127.0.0.1.evil.example:{web}", f"127.0.0.1:{web + 1}", "127.0.0.1", ""):
+                status, body = get(host)
+                assert status == 421 and f"answers only to Host 127.0.0.1:{web}" in body, (host, status, body)
+        finally:
+            s.terminate()
+            wait(s, 30, "scheduler")
+
+
 TESTS = [test_embedded_equals_distributed, test_stages_end_to_end_on_demo, test_hunt_and_fill_ida, test_kill_worker, test_kill_scheduler_and_restart,
          test_sigterm_drains_a_worker, test_poison_job, test_bad_configs_leave_db_untouched, test_protocol_garbage_is_refused,
-         test_curve_authentication, test_garbage_worker_is_dropped, test_status_api_is_consistent_while_running]
+         test_curve_authentication, test_garbage_worker_is_dropped, test_status_api_is_consistent_while_running,
+         test_status_page_answers_only_to_its_own_host]
 
 if __name__ == "__main__":
     passed, failed = harness.run(TESTS, os.environ.get("VIDA_TEST"))

@@ -238,5 +238,14 @@ expect 2 "would show the campaign to other machines" "$vida" run "$bif" --db "$t
 [ ! -e "$tmp/http.db" ] && ok || bad "a bad --http left a database"
 expect 2 "--http: expected HOST:PORT" "$vida" run "$bif" --db "$tmp/http.db" --http 8080
 
+# vida keys: a secret is never written through a planted symbolic link; a new folder is 0700
+# whatever the umask.
+mkdir -m 700 "$tmp/k"
+ln -s "$tmp/stolen" "$tmp/k/w1.key"
+expect 2 "w1.key: is a symbolic link" "$vida" keys generate --dir "$tmp/k" --name w1
+[ ! -e "$tmp/stolen" ] && ok || bad "the secret was written through the link"
+(umask 000 && "$vida" keys generate --dir "$tmp/k0/keys" --name w1 > /dev/null) && ok || bad "keys generate under umask 000"
+[ "$(stat -c %a "$tmp/k0/keys")" = 700 ] && [ "$(stat -c %a "$tmp/k0/keys/w1.key")" = 600 ] && ok || bad "keys folder $(stat -c %a "$tmp/k0/keys")"
+
 echo "cli_test: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]
