@@ -40,6 +40,7 @@ TEST(ExactIntegrator, WithoutBumperMatchesModalClosedFormForAStepLoad) {
   r.accel.assign(601, 2.0);  // constant ground acceleration (exactly piecewise linear)
   const ExactIntegrator in(s);
   const auto h = RunWithHistory(in, r, NoBumper());
+  ASSERT_EQ(h.size(), r.accel.size());  // one sample per record step: the loop below runs
   const model::Modes& m = s.modes();
   const Index g = s.bumper_dof();
   for (size_t k = 0; k < h.size(); k += 37) {
@@ -53,7 +54,7 @@ TEST(ExactIntegrator, WithoutBumperMatchesModalClosedFormForAStepLoad) {
       const Eigen::Vector2d z = ((a * t).exp() - Eigen::Matrix2d::Identity()) * a.inverse() * b;
       x += m.phi(g, i) * z(0);
     }
-    EXPECT_NEAR(h[k].disp, x, 1e-9 * std::abs(x) + 1e-15) << "t=" << t;
+    EXPECT_NEAR(h[k].disp, x, 1e-11 * std::abs(x) + 1e-15) << "t=" << t;  // measured 6.5e-13 |x|
   }
 }
 
@@ -73,7 +74,7 @@ TEST(ExactIntegrator, HarmonicSteadyStateMatchesPhysicalFrequencyResponse) {
   double peak = 0;
   for (const auto& x : h)
     if (x.t > 30) peak = std::max(peak, std::abs(x.disp));
-  EXPECT_NEAR(peak / amp, 1.0, 2e-4);
+  EXPECT_NEAR(peak / amp, 1.0, 2e-4);  // measured 2.1e-5: the peak between samples (400 per cycle)
 }
 
 TEST(ExactIntegrator, CorOneWithoutDampingLosesNoEnergy) {
@@ -92,8 +93,8 @@ TEST(ExactIntegrator, CorOneWithoutDampingLosesNoEnergy) {
   ASSERT_TRUE(res.ok) << res.message;
   EXPECT_GT(res.n_imp, 20);
   EXPECT_EQ(res.e_dam, 0.0);
-  EXPECT_LT(std::abs(res.e_imp), 1e-10 * res.e_in);
-  EXPECT_NEAR((res.e_kin + res.e_strain) / res.e_in, 1.0, 1e-9);
+  EXPECT_LT(std::abs(res.e_imp), 2e-14 * res.e_in);                 // measured 1.8e-15
+  EXPECT_NEAR((res.e_kin + res.e_strain) / res.e_in, 1.0, 4e-13);  // measured 4.0e-14
 }
 
 class EnergyBalance : public ::testing::TestWithParam<std::tuple<double, double>> {};
@@ -110,11 +111,13 @@ TEST_P(EnergyBalance, ClosesToRoundOff) {
   const SimulationResult& res = rep->result;
   ASSERT_TRUE(res.ok) << res.message;
   EXPECT_GT(res.n_imp + res.n_contacts, 0);
-  EXPECT_LT(std::abs(res.energy_balance_residual), 1e-6);
-  // At rest all input has been dissipated: Eq. (16).
-  EXPECT_NEAR(res.e_tot / res.e_in, 1.0, 2e-6);
+  EXPECT_LT(std::abs(res.energy_balance_residual), 1e-13);  // measured <= 6.8e-15
+  // At rest all input has been dissipated, Eq. (16), but for the mechanical energy left when
+  // the free decay stops (below rest_fraction of e_in: measured 1 - e_tot/e_in = 9.9e-7).
+  EXPECT_GE(1 - res.e_tot / res.e_in, -1e-13);
+  EXPECT_LE(1 - res.e_tot / res.e_in, o.rest_fraction + 1e-13);
   EXPECT_GT(res.e_imp, 0);
-  EXPECT_LE(res.max_abs_disp, gap * (1 + 1e-9));
+  EXPECT_LE(res.max_abs_disp, gap * (1 + 2e-12));  // measured overshoot 2.2e-13
 }
 
 INSTANTIATE_TEST_SUITE_P(DesignPoints, EnergyBalance,
@@ -144,11 +147,11 @@ TEST_P(Restitution, MeasuredEqualsGiven) {
   for (const ImpactEvent& ev : res.events) {
     if (ev.kind == ImpactEvent::Kind::kImpact) {
       ++impacts;
-      EXPECT_NEAR(-ev.v_after / ev.v_before, cor, 1e-9);
+      EXPECT_NEAR(-ev.v_after / ev.v_before, cor, 7e-11);  // measured <= 7.4e-12 (26,588 impacts at COR 1)
       EXPECT_GE(std::abs(ev.v_before), s.spec().bumper.v_min);
       loss += 0.5 * (1 - cor * cor) * ev.v_before * ev.v_before / w;
     } else if (ev.kind == ImpactEvent::Kind::kContact) {
-      EXPECT_NEAR(ev.v_after, 0.0, 1e-12);
+      EXPECT_NEAR(ev.v_after, 0.0, 4e-15);  // measured <= 4.3e-16 m/s
       loss += 0.5 * ev.v_before * ev.v_before / w;
     }
   }
@@ -158,7 +161,7 @@ TEST_P(Restitution, MeasuredEqualsGiven) {
     EXPECT_GT(res.n_contacts, 0);  // a plastic impact leaves the node held
   }
   // Eq. (15) summed over the impacts equals the closed-form loss per impact.
-  EXPECT_NEAR(res.e_imp, loss, 1e-9 * (loss + res.e_in));
+  EXPECT_NEAR(res.e_imp, loss, 1e-14 * (loss + res.e_in));  // measured <= 9.7e-16
 }
 
 INSTANTIATE_TEST_SUITE_P(Cors, Restitution, ::testing::Values(0.0, 0.25, 0.5, 0.75, 1.0));
@@ -190,7 +193,7 @@ TEST(ExactIntegrator, ImpactCountDoesNotDependOnTheRecordStep) {
   ASSERT_GT(a.n_imp, 5);
   EXPECT_EQ(a.n_imp, b.n_imp);
   EXPECT_EQ(a.n_contacts, b.n_contacts);
-  EXPECT_NEAR(a.e_imp / b.e_imp, 1.0, 1e-6);
+  EXPECT_NEAR(a.e_imp / b.e_imp, 1.0, 1.5e-11);  // measured 1.5e-12
 }
 
 TEST(ExactIntegrator, GrazingInsideOneRecordStepIsNotMissed) {
@@ -211,7 +214,7 @@ TEST(ExactIntegrator, GrazingInsideOneRecordStepIsNotMissed) {
   const SimulationResult b = in.Run(Refined(r, 200), o, {});
   ASSERT_FALSE(a.events.empty());
   ASSERT_FALSE(b.events.empty());
-  EXPECT_NEAR(a.events.front().t, b.events.front().t, 1e-9);
+  EXPECT_NEAR(a.events.front().t, b.events.front().t, 2e-11);  // measured 1.8e-12 s
   EXPECT_EQ(a.n_imp + a.n_contacts, b.n_imp + b.n_contacts);
 }
 
@@ -234,6 +237,29 @@ TEST(ExactIntegrator, ConcurrentRunsGiveTheSameResults) {
   }
 }
 
+TEST(ExactIntegrator, OneGrazingImpactIsCountedOnceWithTheGivenRestitution) {
+  const testing::SingleImpactCase c = testing::SingleImpact();
+  const model::Structure s = model::Structure::Build(c.spec).value();
+  for (double cor : {0.1, 0.25, 0.5}) {  // (at 0.8 the rebound comes back fast enough to count)
+    SimulationOptions o;
+    o.gap = c.gap;
+    o.cor = cor;
+    o.free_decay = false;
+    o.keep_events = true;
+    const SimulationResult res = ExactIntegrator(s).Run(c.record, o, {});
+    ASSERT_TRUE(res.ok) << res.message;
+    EXPECT_EQ(res.n_imp, 1) << "COR " << cor;
+    EXPECT_EQ(res.n_contacts, 1) << "COR " << cor;
+    ASSERT_FALSE(res.events.empty());
+    const ImpactEvent& ev = res.events.front();
+    ASSERT_EQ(ev.kind, ImpactEvent::Kind::kImpact);
+    EXPECT_EQ(ev.side, 1);
+    EXPECT_NEAR(ev.v_before, 0.2229, 1e-4);
+    // Measured |v_after + COR v_before| <= 1.1e-16 m/s (round-off).
+    EXPECT_NEAR(ev.v_after, -cor * ev.v_before, 1e-15) << "COR " << cor;
+  }
+}
+
 TEST(ExactIntegrator, NodalVelocityLawIsAvailableAndItsEnergyIsAccounted) {
   const model::Structure s = Paper();
   const motion::Record r = testing::SyntheticRecord(10.0, 4);
@@ -248,10 +274,10 @@ TEST(ExactIntegrator, NodalVelocityLawIsAvailableAndItsEnergyIsAccounted) {
   EXPECT_GT(rep->result.n_imp, 0);
   for (const auto& ev : rep->result.events) {
     if (ev.kind == ImpactEvent::Kind::kImpact) {
-      EXPECT_NEAR(-ev.v_after / ev.v_before, 0.5, 1e-9);
+      EXPECT_NEAR(-ev.v_after / ev.v_before, 0.5, 4e-11);  // measured <= 3.7e-12
     }
   }
-  EXPECT_LT(std::abs(rep->result.energy_balance_residual), 1e-6);
+  EXPECT_LT(std::abs(rep->result.energy_balance_residual), 2e-13);  // measured 1.4e-14
 }
 
 }  // namespace

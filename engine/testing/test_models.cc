@@ -60,6 +60,18 @@ motion::Record SyntheticRecord(double duration, unsigned seed, double dt) {
   return motion::GenerateSynthetic(motion::TargetSpectrum::Ntc(p).value(), o).record;
 }
 
+SingleImpactCase SingleImpact() {
+  SingleImpactCase c;
+  c.spec = PaperModel();
+  c.spec.bumper.v_min = 0.05;
+  c.record.name = "pulse";
+  c.record.dt = 0.001;
+  c.record.accel.assign(1001, 0.0);
+  for (int i = 1; i < 100; ++i) c.record.accel[i] = 5.0;
+  c.gap = 0.051;
+  return c;
+}
+
 std::string SharedDir() {
 #ifdef VIDA_SHARED_DIR
   const std::filesystem::path p(VIDA_SHARED_DIR);

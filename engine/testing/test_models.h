@@ -17,6 +17,17 @@ model::ModelSpec PinnedModel(double stiffness = 1e13);
 waves::PipeCell PaperCell();
 // A synthetic 5 %-spectrum-compatible record (NTC, Priolo parameters), fixed seed.
 motion::Record SyntheticRecord(double duration = 20.0, unsigned seed = 7, double dt = 0.005);
+// One impact and nothing else counted, for exact impact-count and restitution tests: the
+// paper's span with bumper v_min = 5 cm/s under a rectangular 5 m/s^2 ground pulse of 0.1 s
+// (then 0.9 s of rest), whose response without bumpers peaks at 0.05156 m at t = 0.459 s. The
+// bumper at 0.051 m is hit once at ~0.21 m/s; the span's inertia brings the node back at
+// < 5 cm/s (a held contact, not an impact) and its later swings stay inside the gap.
+struct SingleImpactCase {
+  model::ModelSpec spec;
+  motion::Record record;
+  double gap = 0;  // m
+};
+SingleImpactCase SingleImpact();
 // Path of ../shared, or "" when it is absent.
 std::string SharedDir();
 
