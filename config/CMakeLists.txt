@@ -3,6 +3,7 @@ add_library(vida_config
   yaml_reader.cc
   model_config.cc
   record_io.cc
+  text_scan.cc
   campaign_config.cc
   hazard_io.cc
 )

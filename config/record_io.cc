@@ -9,42 +9,30 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
-#include <sstream>
+#include <string_view>
 #include <vector>
+
+#include "config/text_scan.h"
 
 namespace vida::config {
 
 namespace {
+
+// Header lines are short; only this much of one is looked at, so a file without line breaks
+// is not copied or searched whole as if it were a header.
+constexpr std::size_t kHeaderChars = 512;
+// The widest table a text record may have (a column beyond it is a typo, not a file).
+constexpr int kMaxColumn = 10000;
 
 std::string Lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
   return s;
 }
 
-std::string Trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t");
-  return s.substr(b, e - b + 1);
-}
+std::string Trim(const std::string& s) { return std::string(TrimBlanks(s)); }
 
-// Splits on LF, CRLF or CR.
-std::vector<std::string> SplitLines(const std::string& text) {
-  std::vector<std::string> lines;
-  std::string cur;
-  for (size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
-    if (c == '\n' || c == '\r') {
-      lines.push_back(cur);
-      cur.clear();
-      if (c == '\r' && i + 1 < text.size() && text[i + 1] == '\n') ++i;
-    } else {
-      cur.push_back(c);
-    }
-  }
-  if (!cur.empty()) lines.push_back(cur);
-  return lines;
-}
+// The part of a header line that is looked at, trimmed.
+std::string Head(std::string_view line) { return std::string(TrimBlanks(line.substr(0, kHeaderChars))); }
 
 class Source {
  public:
@@ -59,99 +47,146 @@ class Source {
   std::string path_;
 };
 
-// Parses every number on a line, numbers may touch ("-1.0E-07-2.0E-07"). Returns false on a
-// token that is not a number.
-bool ScanNumbers(const std::string& line, std::vector<double>& out, std::string& bad) {
-  const char* p = line.c_str();
-  const char* end = p + line.size();
-  while (p < end) {
-    while (p < end && (std::isspace(static_cast<unsigned char>(*p)) || *p == ',')) ++p;
-    if (p >= end) break;
-    char* q = nullptr;
-    errno = 0;
-    const double v = std::strtod(p, &q);
-    if (q == p) {
-      const char* e = p;
-      while (e < end && !std::isspace(static_cast<unsigned char>(*e))) ++e;
-      bad.assign(p, e);
-      return false;
-    }
-    out.push_back(v);
-    p = q;
-  }
-  return true;
+bool IsSeparator(char c) { return std::isspace(static_cast<unsigned char>(c)) || c == ','; }
+
+// The token at `pos` up to the next blank, for an error message (at most 40 characters).
+std::string TokenAt(std::string_view s, size_t pos) {
+  size_t e = pos;
+  while (e < s.size() && !std::isspace(static_cast<unsigned char>(s[e]))) ++e;
+  return std::string(s.substr(pos, std::min<size_t>(e - pos, 40)));
 }
 
-bool FixedFields(const std::string& line, int width, std::vector<double>& out, std::string& bad) {
-  for (size_t i = 0; i < line.size(); i += static_cast<size_t>(width)) {
-    const std::string field = Trim(line.substr(i, static_cast<size_t>(width)));
-    if (field.empty()) continue;
-    char* q = nullptr;
-    const double v = std::strtod(field.c_str(), &q);
-    if (q == field.c_str() || *q != '\0') {
-      bad = field;
-      return false;
-    }
+// The message for a token ScanNumber did not accept.
+std::string Rejected(NumberScan r, const std::string& token) {
+  switch (r) {
+    case NumberScan::kNonFinite: return "value is NaN or infinite";
+    case NumberScan::kOutOfRange: return "value is out of the range of a double: '" + token + "'";
+    default: return "not a number: '" + token + "'";
+  }
+}
+
+// Appends every number on a data line to `out`; numbers may touch ("-1.0E-07-2.0E-07") and
+// are separated by blanks or commas. On a token that is not a finite number, the message.
+std::optional<std::string> ScanRow(std::string_view line, std::vector<double>& out) {
+  size_t p = 0;
+  while (true) {
+    while (p < line.size() && IsSeparator(line[p])) ++p;
+    if (p >= line.size()) return std::nullopt;
+    double v = 0;
+    const NumberScan r = ScanNumber(line, p, v);
+    if (r != NumberScan::kOk) return Rejected(r, TokenAt(line, p));
     out.push_back(v);
   }
-  return true;
 }
+
+// The same for fields of `width` characters (blank fields are skipped).
+std::optional<std::string> ScanFixedRow(std::string_view line, int width, std::vector<double>& out) {
+  for (size_t i = 0; i < line.size(); i += static_cast<size_t>(width)) {
+    const std::string_view field = TrimBlanks(line.substr(i, static_cast<size_t>(width)));
+    if (field.empty()) continue;
+    size_t p = 0;
+    double v = 0;
+    const NumberScan r = ScanNumber(field, p, v);
+    if (r != NumberScan::kOk || p != field.size())
+      return Rejected(r == NumberScan::kOk ? NumberScan::kNotNumber : r, std::string(field));
+    out.push_back(v);
+  }
+  return std::nullopt;
+}
+
+// A header scan's test for the first data line: only numbers (finite or not) on it.
+bool IsNumericLine(std::string_view t) {
+  size_t p = 0;
+  bool any = false;
+  while (true) {
+    while (p < t.size() && IsSeparator(t[p])) ++p;
+    if (p >= t.size()) return any;
+    double v = 0;
+    const NumberScan r = ScanNumber(t, p, v);
+    if (r == NumberScan::kNotNumber) return false;
+    if (r != NumberScan::kOk)  // NaN, Inf, 1e999: data, which ReadData then rejects by line
+      while (p < t.size() && !IsSeparator(t[p])) ++p;
+    any = true;
+  }
+}
+
+struct DataLayout {
+  int fixed_width = 0;       // > 0: fields of this many characters
+  std::string_view comment;  // lines starting with any of these are skipped
+  int column = 0;            // 1-based; 0 = every value on a line is a sample
+  std::optional<int> time_column;
+};
 
 struct Samples {
   std::vector<double> values;
-  std::vector<size_t> line_of;  // line number (1-based) of each value
+  std::vector<double> times;   // with a time column, one per value
+  size_t last_line = 0;        // line of the last value
+  size_t mark_line = 0;        // line of value number `mark` (0-based), if there is one
 };
 
-// Reads data lines [first, end) into values; all-numeric check, NaN/Inf check.
-Expected<Samples> ReadData(const Source& src, const std::vector<std::string>& lines, size_t first,
-                           int fixed_width, const std::string& comment, int column,
-                           std::optional<int> time_column, std::vector<double>* times) {
+// Reads the data lines from `lines` to the end: all numeric, all finite. The values go straight
+// into one vector (no copy per line); `reserve` is a hint of their count. `mark` asks for the
+// line of one value, for messages.
+Expected<Samples> ReadData(const Source& src, LineCursor lines, const DataLayout& d,
+                           std::optional<size_t> mark, size_t reserve) {
   Samples s;
+  s.values.reserve(reserve);
+  if (d.time_column) s.times.reserve(reserve);
   std::vector<double> row;
-  std::string bad;
-  for (size_t i = first; i < lines.size(); ++i) {
-    const std::string t = Trim(lines[i]);
+  std::string_view line;
+  while (lines.Next(line)) {
+    const std::string_view t = TrimBlanks(line);
     if (t.empty()) continue;
-    if (!comment.empty() && comment.find(t[0]) != std::string::npos) continue;
+    if (d.comment.find(t[0]) != std::string_view::npos) continue;
+    std::vector<double>& out = d.column == 0 ? s.values : row;
     row.clear();
-    const bool ok = fixed_width > 0 ? FixedFields(lines[i], fixed_width, row, bad)
-                                    : ScanNumbers(lines[i], row, bad);
-    if (!ok) return src.At(i + 1, "not a number: '" + bad + "'");
-    for (double v : row)
-      if (!std::isfinite(v)) return src.At(i + 1, "value is NaN or infinite");
-    if (column == 0) {  // every value on the line is a sample (PEER, ESM)
-      for (double v : row) {
-        s.values.push_back(v);
-        s.line_of.push_back(i + 1);
+    const size_t before = s.values.size();
+    const auto bad = d.fixed_width > 0 ? ScanFixedRow(line, d.fixed_width, out) : ScanRow(line, out);
+    if (bad) return src.At(lines.number(), *bad);
+    if (d.column != 0) {
+      if (static_cast<int>(row.size()) < d.column)
+        return src.At(lines.number(), "has " + std::to_string(row.size()) + " columns, column " +
+                                          std::to_string(d.column) + " was asked for");
+      if (d.time_column) {
+        if (static_cast<int>(row.size()) < *d.time_column)
+          return src.At(lines.number(), "has no time column " + std::to_string(*d.time_column));
+        s.times.push_back(row[static_cast<size_t>(*d.time_column - 1)]);
       }
-      continue;
+      s.values.push_back(row[static_cast<size_t>(d.column - 1)]);
     }
-    if (static_cast<int>(row.size()) < column)
-      return src.At(i + 1, "has " + std::to_string(row.size()) + " columns, column " +
-                               std::to_string(column) + " was asked for");
-    s.values.push_back(row[static_cast<size_t>(column - 1)]);
-    s.line_of.push_back(i + 1);
-    if (time_column) {
-      if (static_cast<int>(row.size()) < *time_column)
-        return src.At(i + 1, "has no time column " + std::to_string(*time_column));
-      times->push_back(row[static_cast<size_t>(*time_column - 1)]);
-    }
+    if (s.values.size() == before) continue;
+    if (mark && *mark >= before && *mark < s.values.size()) s.mark_line = lines.number();
+    s.last_line = lines.number();
   }
   if (s.values.empty()) return src.Whole("no samples (the file has no data lines)");
   return s;
 }
 
-Expected<bool> CheckCount(const Source& src, const Samples& s, long npts, size_t header_line,
-                          size_t last_line) {
+// Room for the declared count, but never more than the text could hold (a value takes at least
+// two characters), so a false count in a header cannot make the reader ask for gigabytes.
+size_t ReserveFor(std::optional<long> npts, const LineCursor& lines) {
+  if (!npts || *npts <= 0) return 0;
+  return std::min(static_cast<size_t>(*npts), lines.rest().size() / 2 + 1);
+}
+
+// Room for one value per line left (a bound for a column of a table), so the vectors never grow
+// by copying; pages reserved but not filled cost no memory.
+size_t ReserveForRows(const LineCursor& lines) {
+  const std::string_view rest = lines.rest();
+  const auto lf = static_cast<size_t>(std::count(rest.begin(), rest.end(), '\n'));
+  return (lf ? lf : static_cast<size_t>(std::count(rest.begin(), rest.end(), '\r'))) + 1;
+}
+
+// REQUIRES: npts >= 0 and the samples were read with mark = npts.
+Expected<bool> CheckCount(const Source& src, const Samples& s, long npts, size_t header_line) {
   const long n = static_cast<long>(s.values.size());
+  const std::string declared =
+      "NPTS = " + std::to_string(npts) + (header_line ? " (line " + std::to_string(header_line) + ")" : "");
   if (n < npts)
-    return src.At(last_line, "has " + std::to_string(n) + " values, fewer than NPTS = " +
-                                 std::to_string(npts) + " (line " + std::to_string(header_line) + ")");
+    return src.At(s.last_line, "has " + std::to_string(n) + " values, fewer than " + declared);
   if (n > npts)
-    return src.At(s.line_of[static_cast<size_t>(npts)],
-                  "has more values than NPTS = " + std::to_string(npts) + " (line " +
-                      std::to_string(header_line) + "): value " + std::to_string(npts + 1) +
-                      " is here");
+    return src.At(s.mark_line, "has more values than " + declared + ": value " + std::to_string(npts + 1) +
+                                   " is here");
   return true;
 }
 
@@ -162,15 +197,17 @@ Expected<std::string> ReadAll(const std::string& path) {
   // A device or a pipe (/dev/zero, a FIFO) would be read forever: records are regular files.
   if (!std::filesystem::is_regular_file(path, ec)) return Error{path + ": not a regular file"};
   const auto size = std::filesystem::file_size(path, ec);
-  if (!ec && size > kMaxRecordFileBytes)
+  if (ec) return Error{path + ": cannot tell its size: " + ec.message()};
+  if (size > kMaxRecordFileBytes)
     return Error{path + ": " + std::to_string(size >> 20) + " MiB is larger than a record file may be (" +
                  std::to_string(kMaxRecordFileBytes >> 20) + " MiB)"};
   std::ifstream in(path, std::ios::binary);
   if (!in) return Error{path + ": cannot be opened for reading"};
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) return Error{path + ": read error"};
-  return ss.str();
+  // One buffer of the file's size, filled in place: the only copy of the text.
+  std::string text(static_cast<size_t>(size), '\0');
+  in.read(text.data(), static_cast<std::streamsize>(size));
+  if (in.bad() || static_cast<std::uintmax_t>(in.gcount()) != size) return Error{path + ": read error"};
+  return text;
 }
 
 Expected<motion::Record> Finish(const Source& src, motion::Record rec, double dt, size_t dt_line,
@@ -185,145 +222,212 @@ Expected<motion::Record> Finish(const Source& src, motion::Record rec, double dt
   return rec;
 }
 
-Expected<motion::Record> ReadPeer(const Source& src, const std::vector<std::string>& lines,
-                                  const RecordFormat& f) {
-  if (lines.size() < 4) return src.Whole("a PEER .AT2 file needs 4 header lines");
+// Units named on line 3 of a PEER file.
+Expected<double> PeerUnits(const Source& src, std::string_view line3) {
+  const std::string l3 = Lower(Head(line3));
+  if (l3.find("units of g") != std::string::npos || l3.find("(g)") != std::string::npos ||
+      std::regex_search(l3, std::regex("\\bin g\\b")))
+    return motion::kStandardGravity;
+  if (l3.find("cm/s") != std::string::npos || l3.find("gal") != std::string::npos) return 0.01;
+  if (l3.find("m/s") != std::string::npos) return 1.0;
+  return src.At(3, "cannot tell the units (expected e.g. 'UNITS OF G'): '" + Head(line3) + "'");
+}
+
+Expected<motion::Record> ReadPeer(const Source& src, LineCursor lines, const RecordFormat& f) {
+  std::string_view head[4];
+  for (std::string_view& h : head)
+    if (!lines.Next(h)) return src.Whole("a PEER .AT2 file needs 4 header lines");
   motion::Record rec;
-  rec.description = Trim(lines[1]);
+  rec.description = Head(head[1]);
   double to_si;
   if (f.units) {
     auto u = UnitToSi(*f.units);
     if (!u) return src.Whole(u.error());
     to_si = *u;
   } else {
-    const std::string l3 = Lower(lines[2]);
-    if (l3.find("units of g") != std::string::npos || l3.find("(g)") != std::string::npos ||
-        std::regex_search(l3, std::regex("\\bin g\\b"))) {
-      to_si = motion::kStandardGravity;
-    } else if (l3.find("cm/s") != std::string::npos || l3.find("gal") != std::string::npos) {
-      to_si = 0.01;
-    } else if (l3.find("m/s") != std::string::npos) {
-      to_si = 1.0;
-    } else {
-      return src.At(3, "cannot tell the units (expected e.g. 'UNITS OF G'): '" + Trim(lines[2]) + "'");
-    }
+    auto u = PeerUnits(src, head[2]);
+    if (!u) return Error{u.error()};
+    to_si = *u;
   }
   static const std::regex kNga(R"(NPTS\s*=\s*(\d+)\s*,?\s*DT\s*=\s*([-+0-9.EeDd]+))",
                                std::regex::icase);
-  static const std::regex kLegacy(R"(^\s*(\d+)\s+([-+0-9.Ee]+)\s+NPTS)", std::regex::icase);
+  static const std::regex kLegacy(R"(^\s*(\d+)\s+([-+0-9.EeDd]+)\s+NPTS)", std::regex::icase);
+  const std::string l4 = Head(head[3]);
   std::smatch m;
-  long npts;
-  double dt;
-  if (std::regex_search(lines[3], m, kNga) || std::regex_search(lines[3], m, kLegacy)) {
-    // strtol saturates (no exception) on a count too long to be one; CheckCount then says so.
-    npts = std::strtol(m[1].str().c_str(), nullptr, 10);
-    dt = std::strtod(m[2].str().c_str(), nullptr);
-  } else {
-    return src.At(4, "expected 'NPTS= n, DT= x' on line 4, found '" + Trim(lines[3]) + "'");
-  }
-  if (!(dt > 0)) return src.At(4, "DT must be > 0, not " + m[2].str());
-  if (f.dt) dt = *f.dt;
-  auto s = ReadData(src, lines, 4, f.fixed_width, "", 0, std::nullopt, nullptr);
+  if (!std::regex_search(l4, m, kNga) && !std::regex_search(l4, m, kLegacy))
+    return src.At(4, "expected 'NPTS= n, DT= x' on line 4, found '" + l4 + "'");
+  const std::optional<long> npts = ParseCount(m[1].str());
+  if (!npts) return src.At(4, "NPTS = " + m[1].str() + " is too large to be a count");
+  const std::optional<double> header_dt = ParseNumber(m[2].str());
+  if (!header_dt) return src.At(4, "DT is not a number: '" + m[2].str() + "'");
+  if (!(*header_dt > 0)) return src.At(4, "DT must be > 0, not " + m[2].str());
+  const double dt = f.dt.value_or(*header_dt);
+  auto s = ReadData(src, lines, DataLayout{f.fixed_width, "", 0, std::nullopt},
+                    static_cast<size_t>(*npts), ReserveFor(npts, lines));
   if (!s) return Error{s.error()};
-  if (auto c = CheckCount(src, *s, npts, 4, s->line_of.back()); !c) return Error{c.error()};
+  if (auto c = CheckCount(src, *s, *npts, 4); !c) return Error{c.error()};
   rec.accel = std::move(s->values);
   return Finish(src, std::move(rec), dt, 4, to_si, f.scale);
 }
 
-std::string NormKey(const std::string& k) {
+std::string NormKey(std::string_view k) {
   std::string r;
-  for (char c : k)
+  for (char c : k.substr(0, kHeaderChars))
     if (std::isalnum(static_cast<unsigned char>(c))) r.push_back(static_cast<char>(std::toupper(static_cast<unsigned char>(c))));
   return r;
 }
 
-Expected<motion::Record> ReadEsm(const Source& src, const std::vector<std::string>& lines,
-                                 const RecordFormat& f) {
+// An ESM / ITACA header: "KEY: value" lines up to the first line of numbers.
+struct EsmHeader {
   std::optional<long> npts;
   std::optional<double> dt;
-  std::optional<std::string> units = f.units;
-  size_t npts_line = 0, dt_line = 0, first = 0;
+  std::optional<std::string> units;
+  size_t npts_line = 0, dt_line = 0;
   std::string description;
-  std::vector<double> probe;
-  std::string bad;
-  for (size_t i = 0; i < lines.size(); ++i) {
-    const std::string t = Trim(lines[i]);
-    probe.clear();
-    if (!t.empty() && ScanNumbers(t, probe, bad) && !probe.empty() && t.find(':') == std::string::npos) {
-      first = i;
-      break;
+  LineCursor data{std::string_view{}};  // at the first data line
+};
+
+Expected<EsmHeader> ReadEsmHeader(const Source& src, LineCursor lines, const RecordFormat& f) {
+  EsmHeader h;
+  h.units = f.units;
+  std::string_view line;
+  for (LineCursor before = lines; lines.Next(line); before = lines) {
+    const std::string_view t = TrimBlanks(line);
+    if (!t.empty() && t.find(':') == std::string_view::npos && IsNumericLine(t)) {
+      h.data = before;
+      return h;
     }
-    first = i + 1;
+    const size_t n = lines.number();
     const auto colon = t.find(':');
-    if (colon == std::string::npos) {
-      const std::string l = Lower(t);
-      if (!units) {
-        if (l.find("m/s/s") != std::string::npos || l.find("m/s^2") != std::string::npos ||
-            l.find("m/s2") != std::string::npos)
-          units = l.find("cm/s") != std::string::npos ? "cm/s2" : "m/s2";
-      }
+    if (colon == std::string_view::npos) {
+      const std::string l = Lower(Head(t));
+      if (!h.units && (l.find("m/s/s") != std::string::npos || l.find("m/s^2") != std::string::npos ||
+                       l.find("m/s2") != std::string::npos))
+        h.units = l.find("cm/s") != std::string::npos ? "cm/s2" : "m/s2";
       continue;
     }
-    const std::string key = NormKey(t.substr(0, colon));
-    const std::string val = Trim(t.substr(colon + 1));
+    const std::string name = Head(t.substr(0, colon));
+    const std::string key = NormKey(name);
+    const std::string val = Head(t.substr(colon + 1));
     if (key == "NDATA" || key == "NUMBEROFDATA" || key == "NPTS") {
-      npts = std::strtol(val.c_str(), nullptr, 10);
-      npts_line = i + 1;
+      h.npts = ParseCount(val);
+      if (!h.npts) return src.At(n, name + " is not a whole number: '" + val + "'");
+      if (*h.npts < 0) return src.At(n, name + " must be >= 0, not " + val);
+      h.npts_line = n;
     } else if (key == "SAMPLINGINTERVALS" || key == "TIMEINCREMENTS" || key == "DT") {
-      dt = std::strtod(val.c_str(), nullptr);
-      dt_line = i + 1;
+      h.dt = ParseNumber(val);
+      if (!h.dt) return src.At(n, name + " is not a number: '" + val + "'");
+      h.dt_line = n;
     } else if (key == "UNITS" && !f.units) {
-      units = val;
+      h.units = val;
     } else if (key == "EVENTNAME" || key == "STATIONCODE" || key == "STATIONCODENAME" ||
                key == "STREAM" || key == "ORIENTATION" || key == "EVENTDATETIME") {
-      description += (description.empty() ? "" : ", ") + val;
+      h.description += (h.description.empty() ? "" : ", ") + val;
     }
   }
-  if (f.dt) dt = f.dt;
-  if (!dt) return src.Whole("no sampling interval in the header (SAMPLING_INTERVAL_S or 'Time Increment (s)')");
-  if (!units) return src.Whole("no units in the header (UNITS) and none given");
-  auto to_si = UnitToSi(*units);
-  if (!to_si) return src.At(dt_line ? dt_line : 1, to_si.error());
-  auto s = ReadData(src, lines, first, f.fixed_width, "", 0, std::nullopt, nullptr);
-  if (!s) return Error{s.error()};
-  if (npts) {
-    if (auto c = CheckCount(src, *s, *npts, npts_line, s->line_of.back()); !c) return Error{c.error()};
-  }
-  motion::Record rec;
-  rec.description = description;
-  rec.accel = std::move(s->values);
-  return Finish(src, std::move(rec), *dt, dt_line, *to_si, f.scale);
+  h.data = lines;  // no data lines
+  return h;
 }
 
-Expected<motion::Record> ReadText(const Source& src, const std::vector<std::string>& lines,
-                                  const RecordFormat& f) {
+Expected<motion::Record> ReadEsm(const Source& src, LineCursor lines, const RecordFormat& f) {
+  auto h = ReadEsmHeader(src, lines, f);
+  if (!h) return Error{h.error()};
+  if (f.dt) h->dt = f.dt;
+  if (!h->dt) return src.Whole("no sampling interval in the header (SAMPLING_INTERVAL_S or 'Time Increment (s)')");
+  if (!h->units) return src.Whole("no units in the header (UNITS) and none given");
+  auto to_si = UnitToSi(*h->units);
+  if (!to_si) return src.At(h->dt_line ? h->dt_line : 1, to_si.error());
+  std::optional<size_t> mark;
+  if (h->npts) mark = static_cast<size_t>(*h->npts);
+  auto s = ReadData(src, h->data, DataLayout{f.fixed_width, "", 0, std::nullopt}, mark,
+                    ReserveFor(h->npts, h->data));
+  if (!s) return Error{s.error()};
+  if (h->npts) {
+    if (auto c = CheckCount(src, *s, *h->npts, h->npts_line); !c) return Error{c.error()};
+  }
+  motion::Record rec;
+  rec.description = h->description;
+  rec.accel = std::move(s->values);
+  return Finish(src, std::move(rec), *h->dt, h->dt_line, *to_si, f.scale);
+}
+
+// The options of a text record that do not depend on the file; messages name the option.
+Expected<bool> CheckTextOptions(const Source& src, const RecordFormat& f) {
+  if (f.column < 0 || f.column > kMaxColumn)
+    return src.Whole("column must be 1.." + std::to_string(kMaxColumn) + " (or 0 for every value), not " +
+                     std::to_string(f.column));
+  if (f.time_column) {
+    if (*f.time_column < 1 || *f.time_column > kMaxColumn)
+      return src.Whole("time_column must be 1.." + std::to_string(kMaxColumn) + ", not " +
+                       std::to_string(*f.time_column));
+    if (f.column == 0) return src.Whole("column 0 (every value) excludes a time column");
+    if (*f.time_column == f.column) return src.Whole("time_column and column are the same column");
+  }
+  if (f.header_lines < 0) return src.Whole("header_lines must be >= 0, not " + std::to_string(f.header_lines));
+  if (f.npts && *f.npts < 0) return src.Whole("npts must be >= 0, not " + std::to_string(*f.npts));
+  return true;
+}
+
+// dt from a time column, which must step uniformly.
+Expected<double> DtFromTimes(const Source& src, LineCursor data, const DataLayout& d, const Samples& s) {
+  const std::vector<double>& times = s.times;
+  if (times.size() < 2) return src.Whole("needs at least 2 samples");
+  const double dt = (times.back() - times.front()) / static_cast<double>(times.size() - 1);
+  for (size_t i = 1; i < times.size(); ++i) {
+    if (std::abs(times[i] - times[i - 1] - dt) > 1e-6 * std::max(dt, 1e-12) + 1e-9) {
+      // Lines are not kept: read again up to row i to name its line.
+      auto again = ReadData(src, data, d, i, 0);
+      return src.At(again ? again->mark_line : 0, "time step is not uniform (vida needs uniform sampling)");
+    }
+  }
+  return dt;
+}
+
+Expected<motion::Record> ReadText(const Source& src, LineCursor lines, const RecordFormat& f) {
+  if (auto c = CheckTextOptions(src, f); !c) return Error{c.error()};
   if (!f.units) return src.Whole("text records need their units (g, m/s2, cm/s2, ...)");
   auto to_si = UnitToSi(*f.units);
   if (!to_si) return src.Whole(to_si.error());
   if (!f.dt && !f.time_column) return src.Whole("text records need dt or a time column");
-  if (f.column < 0) return src.Whole("column must be >= 1 (or 0 for every value)");
-  if (f.column == 0 && f.time_column) return src.Whole("column 0 (every value) excludes a time column");
-  if (f.header_lines < 0 || static_cast<size_t>(f.header_lines) > lines.size())
-    return src.Whole("header_lines " + std::to_string(f.header_lines) + " is beyond the end of the file");
-  std::vector<double> times;
-  auto s = ReadData(src, lines, static_cast<size_t>(f.header_lines), f.fixed_width, f.comment,
-                    f.column, f.time_column, &times);
+  std::string_view skipped;
+  for (int i = 0; i < f.header_lines; ++i)
+    if (!lines.Next(skipped))
+      return src.Whole("header_lines " + std::to_string(f.header_lines) + " is beyond the end of the file");
+  const DataLayout d{f.fixed_width, f.comment, f.column, f.time_column};
+  std::optional<size_t> mark;
+  if (f.npts) mark = static_cast<size_t>(*f.npts);
+  auto s = ReadData(src, lines, d, mark, f.column == 0 ? ReserveFor(f.npts, lines) : ReserveForRows(lines));
   if (!s) return Error{s.error()};
   double dt = f.dt.value_or(0.0);
   if (f.time_column) {
-    if (times.size() < 2) return src.Whole("needs at least 2 samples");
-    dt = (times.back() - times.front()) / static_cast<double>(times.size() - 1);
-    for (size_t i = 1; i < times.size(); ++i) {
-      if (std::abs(times[i] - times[i - 1] - dt) > 1e-6 * std::max(dt, 1e-12) + 1e-9)
-        return src.At(s->line_of[i], "time step is not uniform (vida needs uniform sampling)");
-    }
+    auto t = DtFromTimes(src, lines, d, *s);
+    if (!t) return Error{t.error()};
+    dt = *t;
   }
   if (f.npts) {
-    if (auto c = CheckCount(src, *s, *f.npts, 0, s->line_of.back()); !c) return Error{c.error()};
+    if (auto c = CheckCount(src, *s, *f.npts, 0); !c) return Error{c.error()};
   }
   motion::Record rec;
   rec.accel = std::move(s->values);
   return Finish(src, std::move(rec), dt, 0, *to_si, f.scale);
+}
+
+// PEER, ESM or text, from the extension and the first lines.
+Expected<RecordFormat::Kind> DetectKind(const Source& src, LineCursor lines, const RecordFormat& f) {
+  const std::string ext = Lower(std::filesystem::path(src.path()).extension().string());
+  std::string_view line, head4;
+  bool keyed = false;
+  for (int i = 0; i < 70 && lines.Next(line); ++i) {
+    if (i == 3) head4 = line.substr(0, kHeaderChars);
+    const auto colon = line.find(':');
+    if (colon == std::string_view::npos) continue;
+    const std::string k = NormKey(line.substr(0, colon));
+    if (k == "NDATA" || k == "NUMBEROFDATA" || k == "SAMPLINGINTERVALS" || k == "TIMEINCREMENTS") keyed = true;
+  }
+  if (ext == ".at2" || Lower(std::string(head4)).find("npts") != std::string::npos) return RecordFormat::Kind::kPeer;
+  if (keyed) return RecordFormat::Kind::kEsm;
+  if (f.dt || f.time_column) return RecordFormat::Kind::kText;
+  return src.Whole("cannot tell the format: give format (peer, esm, text) and, for text, dt and units");
 }
 
 }  // namespace
@@ -362,33 +466,15 @@ Expected<motion::Record> ReadRecord(const std::string& path, const RecordFormat&
   return ParseRecord(*text, path, f);
 }
 
-Expected<motion::Record> ParseRecord(const std::string& content, const std::string& path, const RecordFormat& f) {
-  const std::string* text = &content;
+Expected<motion::Record> ParseRecord(const std::string& text, const std::string& path, const RecordFormat& f) {
   const Source src(path);
-  if (text->empty()) return src.Whole("is empty");
-  const std::vector<std::string> lines = SplitLines(*text);
+  if (text.empty()) return src.Whole("is empty");
+  const LineCursor lines(text);
   RecordFormat::Kind kind = f.kind;
   if (kind == RecordFormat::Kind::kAuto) {
-    const std::string ext = Lower(std::filesystem::path(path).extension().string());
-    const std::string head = lines.size() >= 4 ? lines[3] : "";
-    if (ext == ".at2" || std::regex_search(head, std::regex("NPTS", std::regex::icase))) {
-      kind = RecordFormat::Kind::kPeer;
-    } else {
-      bool keyed = false;
-      for (size_t i = 0; i < std::min<size_t>(lines.size(), 70); ++i) {
-        const std::string k = NormKey(lines[i].substr(0, lines[i].find(':')));
-        if (lines[i].find(':') != std::string::npos &&
-            (k == "NDATA" || k == "NUMBEROFDATA" || k == "SAMPLINGINTERVALS" || k == "TIMEINCREMENTS"))
-          keyed = true;
-      }
-      if (keyed) {
-        kind = RecordFormat::Kind::kEsm;
-      } else if (f.dt || f.time_column) {
-        kind = RecordFormat::Kind::kText;
-      } else {
-        return src.Whole("cannot tell the format: give format (peer, esm, text) and, for text, dt and units");
-      }
-    }
+    auto k = DetectKind(src, lines, f);
+    if (!k) return Error{k.error()};
+    kind = *k;
   }
   switch (kind) {
     case RecordFormat::Kind::kPeer: return ReadPeer(src, lines, f);

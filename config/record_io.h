@@ -8,7 +8,9 @@
 //         then the samples, whitespace-separated or in fixed-width fields that touch.
 //   text  generic columns: dt, units, header lines, column, fixed width, comment prefix,
 //         optional time column - all from options.
-// Line endings may be LF, CRLF or CR.
+// Line endings may be LF, CRLF, CR or CR CR LF (every CR ends a line). Numbers may use Fortran's
+// D exponent (.1000D-01 = 0.01), in headers and data. The file is read into one buffer and
+// scanned in place: memory is the file plus the samples.
 #pragma once
 
 #include <cstdint>

@@ -1,6 +1,7 @@
 # Tests above the engine: config and record readers, the CLI end to end.
 add_executable(vida_tests
   record_io_test.cc
+  text_scan_test.cc
   model_config_test.cc
   spectrum_real_record_test.cc
   proto_test.cc

@@ -1,10 +1,13 @@
 #include "config/record_io.h"
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -74,7 +77,7 @@ TEST(SharedRecords, EveryIndexedRecordParsesWithItsNptsDtAndPga) {
 
 TEST_F(TempFiles, PeerLayoutsAndLineEndings) {
   const std::string body = "  .1000000E-01  -.2000000E-01   .3000000E-01\n  -.4000000E-01\n";
-  for (const std::string eol : {"\n", "\r\n", "\r"}) {
+  for (const std::string eol : {"\n", "\r\n", "\r", "\r\r\n"}) {
     std::string text = "PEER NGA STRONG MOTION DATABASE RECORD" + eol + "Test, 1/1/2000, X, 0" + eol +
                        "ACCELERATION TIME SERIES IN UNITS OF G" + eol +
                        "NPTS=      4, DT=   .0100 SEC,  filter text" + eol;
@@ -147,6 +150,147 @@ TEST_F(TempFiles, WrittenAt2ReadsBack) {
   ASSERT_EQ(r->accel.size(), rec.accel.size());
   for (size_t i = 0; i < rec.accel.size(); ++i) EXPECT_NEAR(r->accel[i], rec.accel[i], 1e-9);
   EXPECT_EQ(r->dt, rec.dt);
+}
+
+// Files converted to DOS endings twice end their lines in CR CR LF: every CR ends a line, so
+// they read as the LF file does, and errors name the same lines.
+TEST_F(TempFiles, CrCrLfFilesReadAsTheirLfOriginal) {
+  const std::string lf =
+      "EVENT_NAME: TEST\nNDATA: 4\nSAMPLING_INTERVAL_S: 0.01\nUNITS: cm/s^2\n1.5 -2.5\n3.0\n4.0\n";
+  std::string crcrlf;
+  for (char c : lf) crcrlf += c == '\n' ? std::string("\r\r\n") : std::string(1, c);
+  auto a = ReadRecord(Write("lf.ASC", lf));
+  auto b = ReadRecord(Write("crcrlf.ASC", crcrlf));
+  ASSERT_TRUE(a) << a.error();
+  ASSERT_TRUE(b) << b.error();
+  EXPECT_EQ(b->accel, a->accel);
+  EXPECT_EQ(b->dt, a->dt);
+  std::string bad = "PEER\r\r\nx\r\r\nUNITS OF G\r\r\nNPTS=   3, DT= .0100 SEC\r\r\n1 2\r\r\n3 x\r\r\n";
+  auto r = ReadRecord(Write("bad.AT2", bad));
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().find("bad.AT2:6: not a number: 'x'"), std::string::npos) << r.error();
+}
+
+// Fortran writes double precision with a D exponent: .1000D-01 is 0.01, never 0.1.
+TEST_F(TempFiles, FortranDExponentsInHeadersAndData) {
+  auto r = ReadRecord(Write("d.AT2", "PEER\nx\nUNITS OF G\nNPTS=    3, DT= .1000D-01 SEC\n"
+                                     "  .1000D+01  -.2000D+00\n  .3000d-01\n"));
+  ASSERT_TRUE(r) << r.error();
+  EXPECT_DOUBLE_EQ(r->dt, 0.01);
+  ASSERT_EQ(r->accel.size(), 3u);
+  EXPECT_NEAR(r->accel[1], -0.2 * motion::kStandardGravity, 1e-12);
+  EXPECT_NEAR(r->accel[2], 0.03 * motion::kStandardGravity, 1e-12);
+  r = ReadRecord(Write("d.ASC", "NDATA: 2\nSAMPLING_INTERVAL_S: 0.5D-02\nUNITS: m/s^2\n1.0D-07-2.0D-07\n"));
+  ASSERT_TRUE(r) << r.error();
+  EXPECT_DOUBLE_EQ(r->dt, 0.005);
+  EXPECT_EQ(r->accel, (std::vector<double>{1e-7, -2e-7}));
+  RecordFormat w;
+  w.kind = RecordFormat::Kind::kText;
+  w.units = "m/s2";
+  w.dt = 0.01;
+  w.fixed_width = 10;
+  w.column = 0;
+  r = ReadRecord(Write("d.txt", " 0.125D+01-0.500D-01\n"), w);
+  ASSERT_TRUE(r) << r.error();
+  EXPECT_EQ(r->accel, (std::vector<double>{1.25, -0.05}));
+}
+
+// A negative count in an ESM header once indexed before the samples (the line printed was
+// garbage, ASan saw the overflow): it is an error at its line.
+TEST_F(TempFiles, EsmCountMustBeAWholeNumberAtLeastZero) {
+  const std::string tail = "SAMPLING_INTERVAL_S: 0.01\nUNITS: g\n1 2 3\n";
+  for (const std::string ndata : {"-1", "-3", "-9223372036854775808"}) {
+    auto r = ReadRecord(Write("neg.ASC", "EVENT_NAME: X\nNDATA: " + ndata + "\n" + tail));
+    ASSERT_FALSE(r);
+    EXPECT_NE(r.error().find("neg.ASC:2: NDATA must be >= 0, not " + ndata), std::string::npos) << r.error();
+  }
+  auto r = ReadRecord(Write("big.ASC", "NDATA: 99999999999999999999\n" + tail));
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().find("big.ASC:1: NDATA is not a whole number"), std::string::npos) << r.error();
+  r = ReadRecord(Write("zero.ASC", "NDATA: 0\n" + tail));
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().find("zero.ASC:4: has more values than NPTS = 0 (line 1): value 1 is here"),
+            std::string::npos) << r.error();
+}
+
+// Column options out of range are the reader's errors, naming the option, never an index.
+TEST_F(TempFiles, TextColumnOptionsOutOfRangeNameTheOption) {
+  const std::string p = Write("t.txt", "0.0 0.1\n0.01 0.2\n0.02 -0.1\n");
+  struct Case {
+    int column;
+    std::optional<int> time_column;
+    std::string expect;
+  };
+  for (const Case& c : {Case{2, 0, "time_column must be 1..10000, not 0"},
+                        Case{2, -100000000, "time_column must be 1..10000, not -100000000"},
+                        Case{2, 100000000, "time_column must be 1..10000, not 100000000"},
+                        Case{-1, std::nullopt, "column must be 1..10000 (or 0 for every value), not -1"},
+                        Case{100000000, std::nullopt, "column must be 1..10000"},
+                        Case{2, 2, "time_column and column are the same column"},
+                        Case{0, 1, "column 0 (every value) excludes a time column"}}) {
+    RecordFormat f;
+    f.kind = RecordFormat::Kind::kText;
+    f.units = "g";
+    f.dt = 0.01;
+    f.column = c.column;
+    f.time_column = c.time_column;
+    auto r = ReadRecord(p, f);
+    ASSERT_FALSE(r) << c.expect;
+    EXPECT_NE(r.error().find(p + ": " + c.expect), std::string::npos) << r.error();
+  }
+}
+
+// Peak resident memory of the process so far, bytes (Linux reports KiB).
+long PeakRssBytes() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss * 1024L;
+}
+
+// Resident memory now, bytes.
+long RssBytes() {
+  long pages = 0, resident = 0;
+  std::ifstream("/proc/self/statm") >> pages >> resident;
+  return resident * ::sysconf(_SC_PAGESIZE);
+}
+
+// A large record is read without a string per line: the peak grows by the file (one buffer)
+// and the samples, well under 4x the file (one string per line cost 25x). The bound holds even
+// if an earlier test raised the peak: growth is measured from the resident size before.
+TEST_F(TempFiles, LargeFileReadsWithinFourTimesItsSize) {
+  const std::string p = (dir_ / "big.txt").string();
+  long rows = 0;
+  {
+    std::ofstream out(p, std::ios::binary);
+    char line[64];
+    std::string chunk;
+    for (; static_cast<long>(out.tellp()) < 50L << 20; ++rows) {
+      std::snprintf(line, sizeof line, "%.3f %.6E\n", 0.005 * static_cast<double>(rows),
+                    std::sin(0.01 * static_cast<double>(rows)));
+      chunk += line;
+      if (chunk.size() > (1 << 16)) {
+        out << chunk;
+        chunk.clear();
+      }
+    }
+    out << chunk;
+  }
+  const long size = static_cast<long>(fs::file_size(p));
+  RecordFormat f;
+  f.kind = RecordFormat::Kind::kText;
+  f.units = "g";
+  f.time_column = 1;
+  f.column = 2;
+  const long before = RssBytes();
+  auto r = ReadRecord(p, f);
+  const long growth = PeakRssBytes() - before;
+  ASSERT_TRUE(r) << r.error();
+  EXPECT_EQ(static_cast<long>(r->accel.size()), rows);
+  EXPECT_NEAR(r->dt, 0.005, 1e-9);
+  EXPECT_LT(growth, 4 * size) << "peak grew by " << growth / (1 << 20) << " MiB for a " << (size >> 20)
+                              << " MiB file";
+  std::printf("peak RSS growth %.2f x the file (%ld MiB)\n", static_cast<double>(growth) / static_cast<double>(size),
+              size >> 20);
 }
 
 struct BadCase {
