@@ -62,8 +62,8 @@ std::optional<Error> MakePrivateDir(const fs::path& dir) {
   return std::nullopt;
 }
 
-// Refuses a keys folder others could write into (they could swap keys or the allow-list) and
-// a symbolic link to it that someone else owns (they could point it anywhere).
+// Refuses a keys folder others could write into or own (they could swap keys or the
+// allow-list) and a symbolic link to it that someone else owns (they could point it anywhere).
 std::optional<Error> CheckKeysDir(const fs::path& dir) {
   struct stat st {};
   if (::lstat(dir.c_str(), &st) != 0) return Error{Errno(dir.string())};
@@ -72,6 +72,8 @@ std::optional<Error> CheckKeysDir(const fs::path& dir) {
                  "): refusing to trust the keys behind it"};
   if (::stat(dir.c_str(), &st) != 0) return Error{Errno(dir.string())};
   if (!S_ISDIR(st.st_mode)) return Error{dir.string() + ": not a folder"};
+  if (st.st_uid != ::geteuid() && st.st_uid != 0)
+    return Error{dir.string() + ": owned by another user (uid " + std::to_string(st.st_uid) + "), not trusted as a keys folder"};
   if ((st.st_mode & 022) != 0)
     return Error{dir.string() + ": writable by group or others (mode " + Mode(st.st_mode) +
                  "), so anyone could replace its keys: chmod 700 " + dir.string()};

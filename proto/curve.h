@@ -8,8 +8,8 @@
 // Like ssh with ~/.ssh, the files are trusted only when nobody else could have read or planted
 // them: a folder vida creates is 0700 whatever the umask, a secret is created 0600 with
 // O_EXCL|O_NOFOLLOW (never written through a symbolic link or over a file), and reading a
-// secret or the allow-list refuses a folder writable by group or others, a symbolic link to
-// it owned by another user, and a NAME.key that group or others can read.
+// secret or the allow-list refuses a folder that another user owns or that group or others
+// can write, a symbolic link to it owned by another user, and a NAME.key others can read.
 //
 // Thread-safety: free functions, no shared state.
 #pragma once

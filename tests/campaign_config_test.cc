@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "scheduler/campaign.h"
+#include "tests/shared_data.h"
 
 namespace vida::config {
 namespace {
@@ -47,7 +48,7 @@ TEST(CampaignConfig, DemoLoadsAndExpandsToStableIds) {
 
 TEST(CampaignConfig, PaperConfigNamesTwelveRecords) {
   auto c = LoadCampaign(Source("configs/paper.yaml"));
-  if (!fs::exists(std::string(VIDA_SHARED_DIR) + "/records/index.json")) GTEST_SKIP() << "no ../shared";
+  VIDA_REQUIRE_SHARED(std::string(VIDA_SHARED_DIR) + "/records/index.json");
   ASSERT_TRUE(c) << c.error();
   EXPECT_EQ(c->records.files.size(), 12u);
   EXPECT_EQ(c->design.kind, DesignSpec::Kind::kCcd);

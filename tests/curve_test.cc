@@ -133,6 +133,12 @@ TEST(Curve, KeysFolderBehindAnotherUsersLinkIsRefused) {
   auto k = ReadKeyPair((link / "w1.key").string());
   ASSERT_FALSE(k);
   EXPECT_NE(k.error().find("a symbolic link owned by another user (uid 65534)"), std::string::npos) << k.error();
+  // Nor a folder someone else owns (they could swap the files in it).
+  ASSERT_EQ(::chown(real.c_str(), 65534, 65534), 0);
+  auto theirs = ReadKeyPair(*path);
+  ASSERT_FALSE(theirs);
+  EXPECT_NE(theirs.error().find("owned by another user (uid 65534), not trusted as a keys folder"), std::string::npos)
+      << theirs.error();
   fs::remove(link);
   fs::remove_all(real);
 }

@@ -1,15 +1,32 @@
 #include "config/hazard_io.h"
 
+#include <cstdlib>
 #include <filesystem>
+#include <string>
 
+#include <gtest/gtest-spi.h>
 #include <gtest/gtest.h>
+
+#include "tests/shared_data.h"
 
 namespace vida::config {
 namespace {
 
+void RequireAbsentShared() { VIDA_REQUIRE_SHARED("/nonexistent/vida-shared/records/index.json"); }
+
+TEST(SharedData, AbsentInCiIsAFailureNotASkip) {
+  const char* old = std::getenv("CI");
+  const std::string saved = old ? old : "";
+  ::setenv("CI", "true", 1);
+  EXPECT_FATAL_FAILURE(RequireAbsentShared(), "is absent and CI is set");
+  ::setenv("CI", "false", 1);
+  EXPECT_FALSE(vida::testing::InCi());
+  if (old) ::setenv("CI", saved.c_str(), 1); else ::unsetenv("CI");
+}
+
 TEST(Hazard, PrioloGargalloAt2475Years) {
   const std::string p = std::string(VIDA_SHARED_DIR) + "/hazard/AllegatoB.txt";
-  if (!std::filesystem::exists(p)) GTEST_SKIP() << "../shared/hazard is absent";
+  VIDA_REQUIRE_SHARED(p);
   auto g = ReadHazardGrid(p);
   ASSERT_TRUE(g) << g.error();
   EXPECT_EQ(g->return_periods.size(), 9u);

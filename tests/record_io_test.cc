@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/motion/record.h"
+#include "tests/shared_data.h"
 
 namespace vida::config {
 namespace {
@@ -37,7 +38,7 @@ class TempFiles : public ::testing::Test {
 
 TEST(SharedRecords, EveryIndexedRecordParsesWithItsNptsDtAndPga) {
   const fs::path index = fs::path(kShared) / "records" / "index.json";
-  if (!fs::exists(index)) GTEST_SKIP() << "../shared/records is absent: shared records not checked";
+  VIDA_REQUIRE_SHARED(index);
   const nlohmann::json j = nlohmann::json::parse(std::ifstream(index));
   int checked = 0;
   for (const auto& e : j) {

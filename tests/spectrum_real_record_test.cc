@@ -7,6 +7,7 @@
 #include "config/record_io.h"
 #include "engine/motion/spectrum.h"
 #include "engine/testing/brute_force.h"
+#include "tests/shared_data.h"
 
 namespace vida {
 namespace {
@@ -14,7 +15,7 @@ namespace {
 TEST(SpectrumOnRealRecord, NigamJenningsEqualsBruteForce) {
   const std::filesystem::path f =
       std::filesystem::path(VIDA_SHARED_DIR) / "records/Loma_Prieta_1989/RSN753_LOMAP_CLS000.AT2";
-  if (!std::filesystem::exists(f)) GTEST_SKIP() << "../shared/records is absent";
+  VIDA_REQUIRE_SHARED(f);
   auto r = config::ReadRecord(f.string());
   ASSERT_TRUE(r) << r.error();
   for (double t : {0.05, 0.2296, 0.5, 1.0, 3.0}) {
