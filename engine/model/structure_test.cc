@@ -18,8 +18,9 @@ TEST(Structure, PinnedPinnedFirstFrequencyMatchesBeamTheory) {
   const double f1 = std::numbers::pi / (2 * 12.0 * 12.0) * std::sqrt(ei / mu);
   EXPECT_NEAR(f1, 5.244, 0.001);
   const double f = s->modes().omega(0) / (2 * std::numbers::pi);
-  EXPECT_NEAR(f / f1, 1.0, 1e-3);
-  // Second and third pinned-pinned modes are 4x and 9x the first.
+  EXPECT_NEAR(f / f1, 1.0, 2e-4);  // measured 1.6e-5 (8 cubic elements)
+  // Second and third pinned-pinned modes are 4x and 9x the first (the 8-element mesh is
+  // measured 9.7e-4 and 1.1e-2 stiff: the discretisation error grows with the mode).
   EXPECT_NEAR(s->modes().omega(1) / s->modes().omega(0), 4.0, 4e-3);
   EXPECT_NEAR(s->modes().omega(2) / s->modes().omega(0), 9.0, 2e-2);
 }
@@ -47,13 +48,13 @@ TEST(Structure, ModesAreMassOrthonormalAndParticipationSumsToTotalMass) {
     ASSERT_TRUE(s) << s.error();
     const Mat& phi = s->modes().phi;
     const Mat id = phi.transpose() * s->mass() * phi;
-    EXPECT_LT((id - Mat::Identity(id.rows(), id.cols())).cwiseAbs().maxCoeff(), 1e-10);
+    EXPECT_LT((id - Mat::Identity(id.rows(), id.cols())).cwiseAbs().maxCoeff(), 2e-14);  // measured 2e-15
     const Mat kk = phi.transpose() * s->stiffness() * phi;
     const Mat w2 = s->modes().omega.cwiseAbs2().asDiagonal();
-    EXPECT_LT((kk - w2).cwiseAbs().maxCoeff() / w2.maxCoeff(), 1e-10);
+    EXPECT_LT((kk - w2).cwiseAbs().maxCoeff() / w2.maxCoeff(), 5e-15);  // measured 5.2e-16
     // Sum of effective masses = r^T M r (total translating mass).
     const double total = s->influence().dot(s->mass() * s->influence());
-    EXPECT_NEAR(s->modes().effective_mass.sum() / total, 1.0, 1e-10);
+    EXPECT_NEAR(s->modes().effective_mass.sum() / total, 1.0, 2e-15);  // measured 2.2e-16
   }
 }
 
@@ -66,7 +67,8 @@ TEST(Structure, PaperModelPeriodAndRackFrequency) {
   EXPECT_NEAR(springs->t1(), 0.19, 0.01);
   // Total mass: pipe + two half rack units.
   const double total = s->influence().dot(s->mass() * s->influence());
-  EXPECT_NEAR(total, 30.266 * 12 + 2 * 11440, 1.0);
+  const double mu = 7800 * std::numbers::pi / 4 * (0.2731 * 0.2731 - 0.2639 * 0.2639);  // 30.266 kg/m
+  EXPECT_NEAR(total / (mu * 12 + 2 * 11440), 1.0, 1e-14);
 }
 
 TEST(Structure, RayleighMatchesRatioAtTheTwoModes) {
