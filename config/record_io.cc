@@ -21,8 +21,7 @@ namespace {
 // Header lines are short; only this much of one is looked at, so a file without line breaks
 // is not copied or searched whole as if it were a header.
 constexpr std::size_t kHeaderChars = 512;
-// The widest table a text record may have (a column beyond it is a typo, not a file).
-constexpr int kMaxColumn = 10000;
+constexpr int kMaxColumn = kMaxRecordColumn;
 
 std::string Lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
@@ -364,6 +363,7 @@ Expected<bool> CheckTextOptions(const Source& src, const RecordFormat& f) {
     if (*f.time_column == f.column) return src.Whole("time_column and column are the same column");
   }
   if (f.header_lines < 0) return src.Whole("header_lines must be >= 0, not " + std::to_string(f.header_lines));
+  if (f.fixed_width < 0) return src.Whole("fixed_width must be >= 0, not " + std::to_string(f.fixed_width));
   if (f.npts && *f.npts < 0) return src.Whole("npts must be >= 0, not " + std::to_string(*f.npts));
   return true;
 }

@@ -25,6 +25,8 @@ namespace vida::config {
 
 // The largest record file read (a 2^24-sample record in text is ~300 MiB).
 inline constexpr std::uintmax_t kMaxRecordFileBytes = std::uintmax_t{1} << 30;
+// The widest table a text record may have: a column beyond it is a typo, not a file.
+inline constexpr int kMaxRecordColumn = 10000;
 
 struct RecordFormat {
   enum class Kind { kAuto, kPeer, kEsm, kText };
@@ -35,8 +37,10 @@ struct RecordFormat {
   int header_lines = 0;                 // lines skipped before the data
   int column = 1;                       // 1-based column of the acceleration; 0 = every
                                         // value on a line is a sample, in order
-  std::optional<int> time_column;       // 1-based; dt from the times (must be uniform)
-  int fixed_width = 0;                  // > 0: fields of this many characters
+                                        // (0..kMaxRecordColumn)
+  std::optional<int> time_column;       // 1-based, != column; dt from the times (must be
+                                        // uniform) (1..kMaxRecordColumn)
+  int fixed_width = 0;                  // > 0: fields of this many characters; 0: blanks
   std::string comment = "#%";           // lines starting with any of these are skipped
   std::optional<long> npts;             // expected number of samples
   double scale = 1.0;                   // extra factor on the samples

@@ -147,6 +147,16 @@ expect 2 "empty.AT2: is empty" "$vida" records inspect "$tmp/empty.AT2"
 expect 2 "missing.AT2: no such file" "$vida" records inspect "$tmp/missing.AT2"
 printf '0.1\n0.2\n' > "$tmp/plain.txt"
 expect 2 "unknown units 'parsecs'" "$vida" records inspect "$tmp/plain.txt" --format text --record-dt 0.01 --units parsecs
+# Record options out of range are usage errors naming the option (time column -100000000 crashed).
+printf '0.0 0.1\n0.01 0.2\n0.02 -0.1\n' > "$tmp/two.txt"
+expect 2 "--time-column: Value -100000000 not in range 1 to 10000" "$vida" records inspect "$tmp/two.txt" --format text --units g --column 2 --time-column -100000000
+expect 2 "--time-column: Value 0 not in range 1 to 10000" "$vida" records inspect "$tmp/two.txt" --format text --units g --column 2 --time-column 0
+expect 2 "--column: Value -1 not in range 0 to 10000" "$vida" records inspect "$tmp/two.txt" --format text --units g --record-dt 0.01 --column -1
+expect 2 "--header-lines: must be >= 0, not -3" "$vida" records inspect "$tmp/two.txt" --format text --units g --record-dt 0.01 --header-lines -3
+expect 2 "--fixed-width: must be >= 0, not -2" "$vida" records inspect "$tmp/two.txt" --format text --units g --record-dt 0.01 --fixed-width -2
+expect 2 "--record-dt: must be > 0, not -0.01" "$vida" records inspect "$tmp/two.txt" --format text --units g --record-dt -0.01
+expect 2 "two.txt: time_column and column are the same column" "$vida" records inspect "$tmp/two.txt" --format text --units g --column 2 --time-column 2
+expect 0 "two.txt +0.01 +3 " "$vida" records inspect "$tmp/two.txt" --format text --units g --column 2 --time-column 1
 chmod 000 "$tmp/plain.txt"
 if [ "$(id -u)" -ne 0 ]; then
   expect 2 "cannot be opened" "$vida" records inspect "$tmp/plain.txt" --format text --record-dt 0.01 --units g
