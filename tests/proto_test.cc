@@ -83,6 +83,39 @@ TEST(Proto, RefusesMalformedMessages) {
   EXPECT_FALSE(ResultFromJson(r));
 }
 
+// A result's numbers must lie in their physical range (PHYSICS.md 4-5): a forged or corrupt
+// value is a bad result, never stored.
+TEST(Proto, RefusesResultValuesOutsideTheirRange) {
+  Result honest;
+  honest.job = "j";
+  honest.n_imp = 948;
+  honest.e_in = 22399.5;
+  honest.e_dam = 22302.7;
+  honest.e_imp = 96.72;
+  honest.e_tot = 22399.42;
+  honest.o1 = 1.0;  // every joule dissipated by impacts: the upper end is allowed
+  ASSERT_TRUE(ResultFromJson(ToJson(honest)));
+  const std::vector<std::pair<std::string, nlohmann::json>> bad = {
+      {"n_imp", -1}, {"n_contacts", -3}, {"e_dam", -1e-3}, {"e_imp", -5.0}, {"e_tot", -1.0},
+      {"e_in", -100.0}, {"e_in", 1e300}, {"e_dam", 2e12}, {"o1", -0.01}, {"o1", 1.01},
+      {"cpu_s", -1.0}, {"max_abs_disp", -0.1}, {"contact_time", -1.0}, {"decay_time", -2.0},
+  };
+  for (const auto& [field, value] : bad) {
+    nlohmann::json r = ToJson(honest);
+    r[field] = value;
+    EXPECT_FALSE(ResultFromJson(r)) << field << " = " << value.dump();
+  }
+  // Round-off below zero in the input energy of a result that dissipated almost nothing passes.
+  Result quiet;
+  quiet.job = "q";
+  quiet.e_in = -1e-12;
+  EXPECT_TRUE(ResultFromJson(ToJson(quiet)));
+  Result h;
+  h.job = "h";
+  h.harmonic = Result::Harmonic{-1, 0, {}};
+  EXPECT_FALSE(ResultFromJson(ToJson(h)));
+}
+
 TEST(Proto, HarmonicJobAndResultRoundTrip) {
   Job j;
   j.id = "h1";
