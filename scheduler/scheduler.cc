@@ -749,9 +749,14 @@ void Scheduler::LogRefusal(const std::string& host, const std::string& what, con
 }
 
 int Scheduler::ConnectionsFrom(const std::string& host) const {
-  int n = 0;
-  for (const auto& [fd, address] : connections_) n += HostOf(address) == host;
-  return n;
+  const auto it = per_host_.find(host);
+  return it == per_host_.end() ? 0 : it->second;
+}
+
+void Scheduler::Forget(std::map<int, std::string>::iterator connection) {
+  auto host = per_host_.find(HostOf(connection->second));
+  if (host != per_host_.end() && --host->second <= 0) per_host_.erase(host);
+  connections_.erase(connection);
 }
 
 void Scheduler::ReadMonitor() {
@@ -769,16 +774,16 @@ void Scheduler::ReadMonitor() {
         if (getpeername(fd, reinterpret_cast<sockaddr*>(&sa), &len) == 0)
           getnameinfo(reinterpret_cast<sockaddr*>(&sa), len, host, sizeof host, port, sizeof port,
                       NI_NUMERICHOST | NI_NUMERICSERV);
+        if (auto old = connections_.find(fd); old != connections_.end()) Forget(old);  // a missed DISCONNECTED
         connections_[fd] = std::string(host) + ":" + port;
+        ++per_host_[host];
         break;
       }
       case ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL:
       case ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL: {
         // These events carry no fd: the host is named when every open connection is from one
         // host, and the throttle keys on the host (or on "unidentified") and the reason.
-        std::set<std::string> hosts;
-        for (const auto& [f, a] : connections_) hosts.insert(HostOf(a));
-        LogRefusal(hosts.size() == 1 ? *hosts.begin() : std::string("a host not identified"),
+        LogRefusal(per_host_.size() == 1 ? per_host_.begin()->first : std::string("a host not identified"),
                    std::string("handshake failed: ") +
                        (value == ZMQ_PROTOCOL_ERROR_ZMTP_MECHANISM_MISMATCH && event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL
                             ? "a NULL-mechanism client (no CURVE)"
@@ -786,14 +791,14 @@ void Scheduler::ReadMonitor() {
                             ? "no handshake within " + std::to_string(kHandshakeMs / 1000) + " s (an idle connection, closed)"
                             : "not a CURVE client holding this scheduler's public key (a NULL client or a wrong server key)") +
                        (event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL ? ", ZMTP error " : ", errno ") + std::to_string(value),
-                   hosts.size() == 1 ? "" : " (one of " + std::to_string(connections_.size()) + " connections from " +
-                                                std::to_string(hosts.size()) + " hosts)");
+                   per_host_.size() == 1 ? "" : " (one of " + std::to_string(connections_.size()) + " connections from " +
+                                                    std::to_string(per_host_.size()) + " hosts)");
         break;
       }
       case ZMQ_EVENT_HANDSHAKE_FAILED_AUTH:
         break;  // logged by the ZAP handler, with the key
       case ZMQ_EVENT_DISCONNECTED:
-        connections_.erase(fd);
+        if (auto it = connections_.find(fd); it != connections_.end()) Forget(it);
         break;
       default:
         break;

@@ -23,7 +23,6 @@
 #include <functional>
 #include <map>
 #include <memory>
-#include <set>
 #include <string>
 #include <unordered_map>
 #include <unordered_set>
@@ -134,6 +133,7 @@ class Scheduler {
   // `detail` is shown, not part of the throttle's key.
   void LogRefusal(const std::string& host, const std::string& what, const std::string& detail = "");
   int ConnectionsFrom(const std::string& host) const;  // open connections, by the monitor
+  void Forget(std::map<int, std::string>::iterator connection);  // a connection has closed
 
   zmq::context_t& ctx_;
   store::Store& store_;
@@ -141,6 +141,7 @@ class Scheduler {
   std::unique_ptr<zmq::socket_t> sock_;
   std::unique_ptr<zmq::socket_t> zap_, monitor_;   // secure mode only
   std::map<int, std::string> connections_;         // fd -> peer address, open connections
+  std::unordered_map<std::string, int> per_host_;  // host -> open connections (of connections_)
   std::unordered_map<std::string, int> bad_;       // protocol violations per identity
   long refused_ = 0;                               // handshakes refused
   struct Refusals {
