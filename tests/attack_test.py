@@ -247,7 +247,7 @@ def test_a_flood_from_a_peer_that_never_reads():
         s = scheduler(cfg, dbf, port, log)
         wait_for(lambda: "listening on" in open(os.path.join(TMP, "floodterm.log")).read(), 30, "the scheduler")
         d = never_reading_dealer(ctx, port)
-        assert flood(d, 200000, 20) == 200000, "the scheduler stopped reading"
+        assert flood(d, 400000, 20) == 400000, "the scheduler stopped reading"
         s.send_signal(signal.SIGTERM)
         end = time.time() + 5
         while s.poll() is None and time.time() < end:
