@@ -194,9 +194,10 @@ std::string OnDisk(const std::string& folder) {
 TEST(Store, ReadsWhereTheWalIndexCannotBeCreated) {
   const std::string p = OnDisk(Folder("ro"));
   ASSERT_FALSE(std::filesystem::exists(p + "-wal"));
-  // A directory where SQLite wants to create c.db-shm: it cannot, as on a read-only folder,
-  // and that holds for root too (a chmod would not).
-  std::filesystem::create_directory(p + "-shm");
+  // A symbolic link where SQLite wants to create c.db-shm: it opens it with O_NOFOLLOW, so it
+  // can neither open nor create it, as on a read-only folder; that holds for root too (a chmod
+  // of the folder would not).
+  std::filesystem::create_symlink("/nonexistent/vida-test-shm", p + "-shm");
   auto s = Store::OpenReadOnly(p);
   ASSERT_TRUE(s) << s.error();
   auto c = (*s)->Campaign();
@@ -204,7 +205,7 @@ TEST(Store, ReadsWhereTheWalIndexCannotBeCreated) {
   EXPECT_EQ((*c)->name, "disk");
 }
 
-TEST(Store, ReadsAWalWhoseIndexCannotBeCreated) {
+TEST(Store, RefusesToReadAroundAWalItCannotIndex) {
   const std::string a = Folder("wal-a"), b = Folder("wal-b");
   auto s = Store::Open(a + "/c.db");
   ASSERT_TRUE(s);
@@ -214,13 +215,11 @@ TEST(Store, ReadsAWalWhoseIndexCannotBeCreated) {
   ASSERT_TRUE((*s)->CreateCampaign(c));
   ASSERT_TRUE((*s)->Flush());  // committed to c.db-wal, not yet checkpointed
   for (const char* f : {"/c.db", "/c.db-wal"}) std::filesystem::copy_file(a + f, b + f);
-  std::filesystem::create_directory(b + "/c.db-shm");
-  // Not immutable: that would read c.db alone and miss the campaign in c.db-wal.
+  std::filesystem::create_symlink("/nonexistent/vida-test-shm", b + "/c.db-shm");
+  // Immutable would read c.db alone and miss the campaign in c.db-wal: an error that says so.
   auto r = Store::OpenReadOnly(b + "/c.db");
-  ASSERT_TRUE(r) << r.error();
-  auto read = (*r)->Campaign();
-  ASSERT_TRUE(read && *read);
-  EXPECT_EQ((*read)->name, "in the wal");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().find("c.db-wal holds results not yet in"), std::string::npos) << r.error();
 }
 
 TEST(Store, FlushFailsOnceTheFileIsDeletedOrMoved) {
