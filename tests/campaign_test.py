@@ -201,7 +201,7 @@ def test_bad_configs_leave_db_untouched():
     # A database of another campaign is refused too, untouched.
     other = write("other.yaml", text.replace("name: keep", "name: other").replace("mass: 11440", "mass: 5000"))
     r = subprocess.run([VIDA, "run", other, "--db", dbf], capture_output=True, text=True, timeout=60)
-    assert r.returncode == 2 and "another model" in r.stderr, r.stderr
+    assert r.returncode == 2 and "model.supports.0.mass: " in r.stderr, r.stderr
     assert sha(dbf) == before
 
 
