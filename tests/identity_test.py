@@ -193,10 +193,35 @@ def test_status_and_report_on_a_read_only_folder():
     assert sorted(os.listdir(folder)) == ["ro.db", "ro.db.lock"], os.listdir(folder)
 
 
+def test_disk_full_at_start_is_a_runtime_failure():
+    img, mnt = os.path.join(TMP, "full.img"), os.path.join(TMP, "full")
+    os.makedirs(mnt)
+    subprocess.run(["truncate", "-s", "4M", img], check=True)
+    subprocess.run(["mkfs.ext4", "-q", "-F", img], check=True, capture_output=True)
+    m = subprocess.run(["mount", "-o", "loop", img, mnt], capture_output=True, text=True)
+    assert m.returncode == 0, "cannot loop-mount a file system (needs root and a loop device): " + m.stderr
+    try:
+        dbf = os.path.join(mnt, "full.db")
+        with open(dbf + ".lock", "w") as f:  # as a run before this one left it: SQLite meets the full disk
+            f.write("x")
+        with open(os.path.join(mnt, "filler"), "wb") as f:
+            try:
+                while True:
+                    f.write(b"\0" * 65536)
+                    f.flush()
+            except OSError:
+                pass
+        r = vida("run", sim("full"), "--db", dbf, "--workers", "1")
+        assert r.returncode == 1, (r.returncode, r.stderr)  # the disk's fault, not the config's
+        assert "full" in r.stderr, r.stderr
+    finally:
+        subprocess.run(["umount", mnt], capture_output=True)
+
+
 TESTS = [test_changed_inputs_are_refused_and_a_grown_design_resumes, test_new_campaign_keeps_the_old_database,
          test_interrupted_run_exits_3_and_resumes, test_second_writer_is_refused_with_the_holders_pid,
          test_database_deleted_mid_run_stops_with_exit_1, test_database_moved_mid_run_stops_with_exit_1,
-         test_status_and_report_on_a_read_only_folder]
+         test_status_and_report_on_a_read_only_folder, test_disk_full_at_start_is_a_runtime_failure]
 
 if __name__ == "__main__":
     passed, failed = harness.run(TESTS, os.environ.get("VIDA_TEST"))
