@@ -2,7 +2,8 @@
 # A one-node Slurm cluster on loopback (Debian's slurmctld, slurmd and munge, with a config
 # written here), the deploy/slurm/vida-campaign.sbatch script submitted for configs/demo.yaml,
 # and the campaign's database checked complete. Then vida-workers.sbatch adds a worker to a
-# scheduler running outside Slurm. Needs root. Usage: slurm_test.sh VIDA_BINARY SOURCE_DIR
+# scheduler running outside Slurm, and a campaign cancelled mid-way says it is resumable and
+# completes when submitted again. Needs root. Usage: slurm_test.sh VIDA_BINARY SOURCE_DIR
 set -euo pipefail
 vida=$(readlink -f "$1")
 src=$(readlink -f "$2")
@@ -109,5 +110,32 @@ done_n=$(python3 -c "import sqlite3,sys; print(sqlite3.connect(sys.argv[1]).exec
 workers=$(python3 -c "import sqlite3,sys; print(sqlite3.connect(sys.argv[1]).execute('SELECT count(*) FROM workers').fetchone()[0])" "$tmp/outside.db")
 [ "$workers" -ge 1 ] && ok || bad "no array worker joined"
 scancel "$arr" 2>/dev/null || true
+
+# 3. A campaign cancelled mid-way (Slurm's SIGTERM) ends "interrupted, resumable" with its
+# results stored; submitted again, it completes.
+printf 'campaign: {name: halt}\nmodel:%s\nrecords:\n  synthetic: {count: 1, duration: 2}\ndesign: {type: benchmark, jobs: 400, work_s: 0.05}\nexecution: {heartbeat_s: 0.2, liveness: 10}\n' \
+  "$model" > "$tmp/halt.yaml"
+halt_done() { python3 -c "import sqlite3,sys; print(sqlite3.connect(sys.argv[1], timeout=10).execute('SELECT count(*) FROM results').fetchone()[0])" "$tmp/halt.db" 2>/dev/null || echo 0; }
+job_state() { scontrol show job "$1" 2>/dev/null | grep -o "JobState=[A-Z]*" | cut -d= -f2; }
+submit_halt() {
+  VIDA="$vida" VIDA_PORT=$(free_port) sbatch --parsable --nodes=1 --ntasks=1 --cpus-per-task=1 \
+    --output="$tmp/halt-%j.out" "$src/deploy/slurm/vida-campaign.sbatch" "$tmp/halt.yaml" "$tmp/halt.db"
+}
+job=$(submit_halt)
+for _ in $(seq 600); do [ "$(halt_done)" -ge 10 ] && break; sleep 0.1; done
+scancel "$job"
+for _ in $(seq 300); do grep -q "interrupted, resumable" "$tmp/halt-$job.out" 2>/dev/null && break; sleep 0.1; done
+grep -q "interrupted, resumable" "$tmp/halt-$job.out" && ok || { bad "a cancelled campaign did not say it is resumable"; cat "$tmp/halt-$job.out"; }
+stored=$(halt_done)
+[ "$stored" -ge 10 ] && [ "$stored" -lt 400 ] && ok || bad "cancelled campaign: $stored of 400 stored"
+# The cancelled scheduler is gone when its lock on halt.db is free.
+for _ in $(seq 300); do flock -n "$tmp/halt.db.lock" true && break; sleep 0.1; done
+job=$(submit_halt)
+for _ in $(seq 1200); do
+  state=$(job_state "$job")
+  case "$state" in COMPLETED|FAILED|CANCELLED|TIMEOUT|NODE_FAIL|OUT_OF_MEMORY) break ;; esac
+  sleep 0.5
+done
+[ "$state" = "COMPLETED" ] && [ "$(halt_done)" = "400" ] && ok || { bad "resumed campaign ended $state, $(halt_done) of 400"; cat "$tmp/halt-$job.out"; }
 echo "slurm_test: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]
