@@ -69,13 +69,20 @@ Expected<bool> CheckRanges(const Result& r) {
   const struct {
     const char* name;
     double value;
-  } non_negative[] = {{"e_dam", r.e_dam}, {"e_imp", r.e_imp}, {"e_tot", r.e_tot}, {"max_abs_disp", r.max_abs_disp},
-                      {"contact_time", r.contact_time}, {"decay_time", r.decay_time}, {"cpu_s", r.cpu_s}};
+  } non_negative[] = {{"e_dam", r.e_dam},
+                      {"e_imp", r.e_imp},
+                      {"e_tot", r.e_tot},
+                      {"max_abs_disp", r.max_abs_disp},
+                      {"contact_time", r.contact_time},
+                      {"decay_time", r.decay_time},
+                      {"cpu_s", r.cpu_s}};
   for (const auto& f : non_negative)
     if (f.value < 0) return Error{std::string("result: '") + f.name + "' is negative"};
-  if (r.e_in < -(kEnergyRoundOff * r.e_tot + 1e-9)) return Error{"result: 'e_in' is negative beyond round-off"};
+  if (r.e_in < -(kEnergyRoundOff * r.e_tot + 1e-9))
+    return Error{"result: 'e_in' is negative beyond round-off"};
   for (double e : {r.e_in, r.e_dam, r.e_imp, r.e_tot})
-    if (std::abs(e) > kMaxEnergyJ) return Error{"result: an energy beyond " + std::to_string(kMaxEnergyJ) + " J"};
+    if (std::abs(e) > kMaxEnergyJ)
+      return Error{"result: an energy beyond " + std::to_string(kMaxEnergyJ) + " J"};
   if (r.o1 < 0 || r.o1 > 1 + 1e-12) return Error{"result: 'o1' is outside [0, 1]"};
   return true;
 }
@@ -270,7 +277,8 @@ Expected<Result> ResultFromJson(const nlohmann::json& o) {
       return Error{"result: malformed 'harmonic'"};
     out.orbit_period = period->get<int>();
     out.n_imp_kept = kept->get<long>();
-    if (out.orbit_period < 0 || out.n_imp_kept < 0) return Error{"result: negative count in 'harmonic'"};
+    if (out.orbit_period < 0 || out.n_imp_kept < 0)
+      return Error{"result: negative count in 'harmonic'"};
     out.poincare.reserve(pc->size());
     for (const auto& v : *pc) {
       if (!v.is_number() || !std::isfinite(v.get<double>())) return Error{"result: 'poincare' holds a value that is not a finite number"};

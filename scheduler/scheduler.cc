@@ -1,16 +1,16 @@
 #include "scheduler/scheduler.h"
 
-#include "proto/curve.h"
-
 #include <netdb.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
 
 #include <cerrno>
-#include <cstdint>
-#include <filesystem>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <filesystem>
+
+#include "proto/curve.h"
 
 namespace vida::scheduler {
 
@@ -49,7 +49,8 @@ std::string RaiseFileLimit() {
   const rlim_t before = lim.rlim_cur;
   lim.rlim_cur = lim.rlim_max == RLIM_INFINITY ? std::max<rlim_t>(before, 1 << 20) : lim.rlim_max;
   if (setrlimit(RLIMIT_NOFILE, &lim) != 0) return "";
-  return "open-file limit raised from " + std::to_string(before) + " to " + std::to_string(lim.rlim_cur);
+  return "open-file limit raised from " + std::to_string(before) + " to " +
+         std::to_string(lim.rlim_cur);
 }
 
 std::string HostOf(const std::string& address) {
@@ -86,7 +87,8 @@ bool Scheduler::Send(const std::string& identity, const proto::Message& m) {
     if (sock_->send(zmq::buffer(identity), zmq::send_flags::sndmore | zmq::send_flags::dontwait)) {
       for (size_t i = 0; i < frames.size(); ++i)
         sock_->send(zmq::buffer(frames[i]),
-                    (i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none) | zmq::send_flags::dontwait);
+                    (i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none) |
+                        zmq::send_flags::dontwait);
       sent = true;
     }
   } catch (const zmq::error_t&) {
@@ -151,7 +153,9 @@ Expected<bool> Scheduler::Violation(const std::string& identity, const std::stri
   // A worker that keeps breaking the protocol is not trusted with jobs: it is dropped.
   const std::string name = p->second.name;
   Send(identity, {proto::Type::kBye, {{"reason", "too many malformed messages"}}, {}});
-  if (auto r = LosePeer(identity, "sent " + std::to_string(o_.max_bad_messages) + " malformed messages"); !r)
+  if (auto r =
+          LosePeer(identity, "sent " + std::to_string(o_.max_bad_messages) + " malformed messages");
+      !r)
     return Error{r.error()};
   Log("dropped worker " + name + ": malformed messages (the last: " + what + ")");
   return true;
@@ -222,7 +226,8 @@ Expected<bool> Scheduler::Dispatch(Peer& p) {
       // and it gets no more until it asks again.
       p.credit = 0;
       for (const proto::Job& j : batch)
-        if (auto r = Requeue(j.id, "worker " + p.name + " does not read its messages", false); !r) return r;
+        if (auto r = Requeue(j.id, "worker " + p.name + " does not read its messages", false); !r)
+          return r;
     }
     batch.clear();
     return true;
@@ -447,11 +452,14 @@ Expected<bool> Scheduler::HandleResults(Peer& p, const proto::Message& m) {
   for (const nlohmann::json& jr : m.body["results"]) {
     auto r = proto::ResultFromJson(jr);
     if (!r) {
-      const std::string id = jr.is_object() && jr.contains("job") && jr["job"].is_string() ? jr["job"].get<std::string>() : "";
+      const std::string id = jr.is_object() && jr.contains("job") && jr["job"].is_string()
+                                 ? jr["job"].get<std::string>()
+                                 : "";
       Log("worker " + p.name + " sent a bad result (" + r.error() + ")");
       // Only its own job is charged: a peer cannot burn the attempts of another's.
       if (auto l = leases_.find(id); l != leases_.end() && l->second.worker == identity)
-        if (auto q = Requeue(id, "bad result from " + p.name + ": " + r.error(), true); !q) return q;
+        if (auto q = Requeue(id, "bad result from " + p.name + ": " + r.error(), true); !q)
+          return q;
       auto dropped = Violation(identity, "bad result: " + r.error());
       if (!dropped) return dropped;
       if (*dropped) return true;
@@ -614,10 +622,11 @@ Expected<bool> Scheduler::Run(bool final) {
     for (int n = 0; n < kMessagesPerPoll && (item.revents & ZMQ_POLLIN) && !stop_.load(); ++n) {
       if (!Receive(&identity, &frames, &oversized)) break;
       auto p = peers_.find(identity);
-      const std::string who = p != peers_.end() ? "worker " + p->second.name : std::string("an unknown peer");
+      const std::string who =
+          p != peers_.end() ? "worker " + p->second.name : std::string("an unknown peer");
       if (oversized) {
-        Log("discarded a message from " + who + ": more than " + std::to_string(kMaxFrames - 1) + " frames or " +
-            std::to_string(proto::kMaxMessageBytes) + " bytes");
+        Log("discarded a message from " + who + ": more than " + std::to_string(kMaxFrames - 1) +
+            " frames or " + std::to_string(proto::kMaxMessageBytes) + " bytes");
         if (auto r = Violation(identity, "an oversized message"); !r) return Error{r.error()};
         continue;
       }
@@ -657,7 +666,8 @@ Expected<bool> Scheduler::Run(bool final) {
     }
     if (auto f = store_.Flush(); !f) return f;
     if (stale_ > 0)
-      Log(std::to_string(stale_) + " stale result(s) or failure(s) from sessions not holding the job were dropped");
+      Log(std::to_string(stale_) +
+          " stale result(s) or failure(s) from sessions not holding the job were dropped");
   }
   if (refused_ > 0) Log(std::to_string(refused_) + " connection(s) refused by authentication");
   monitor_.reset();
@@ -731,7 +741,8 @@ void Scheduler::AnswerZap() {
   zmq::send_multipart(*zap_, rep, zmq::send_flags::dontwait);
 }
 
-void Scheduler::LogRefusal(const std::string& host, const std::string& what, const std::string& detail) {
+void Scheduler::LogRefusal(const std::string& host, const std::string& what,
+                           const std::string& detail) {
   ++refused_;
   const double now = Now();
   if (refusals_.size() >= kMaxRefusalKeys)  // many hosts: forget those not heard of lately
@@ -743,7 +754,9 @@ void Scheduler::LogRefusal(const std::string& host, const std::string& what, con
     return;
   }
   Log("refused " + host + detail + ": " + what +
-      (r.unlogged > 0 ? " (and " + std::to_string(r.unlogged) + " more times from this host since the last report)" : ""));
+      (r.unlogged > 0 ? " (and " + std::to_string(r.unlogged) +
+                            " more times from this host since the last report)"
+                      : ""));
   r.last_logged = now;
   r.unlogged = 0;
 }
@@ -774,7 +787,8 @@ void Scheduler::ReadMonitor() {
         if (getpeername(fd, reinterpret_cast<sockaddr*>(&sa), &len) == 0)
           getnameinfo(reinterpret_cast<sockaddr*>(&sa), len, host, sizeof host, port, sizeof port,
                       NI_NUMERICHOST | NI_NUMERICSERV);
-        if (auto old = connections_.find(fd); old != connections_.end()) Forget(old);  // a missed DISCONNECTED
+        if (auto old = connections_.find(fd); old != connections_.end())
+          Forget(old);  // a missed DISCONNECTED
         connections_[fd] = std::string(host) + ":" + port;
         ++per_host_[host];
         break;
@@ -783,16 +797,23 @@ void Scheduler::ReadMonitor() {
       case ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL: {
         // These events carry no fd: the host is named when every open connection is from one
         // host, and the throttle keys on the host (or on "unidentified") and the reason.
-        LogRefusal(per_host_.size() == 1 ? per_host_.begin()->first : std::string("a host not identified"),
-                   std::string("handshake failed: ") +
-                       (value == ZMQ_PROTOCOL_ERROR_ZMTP_MECHANISM_MISMATCH && event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL
-                            ? "a NULL-mechanism client (no CURVE)"
-                        : event == ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL && value == EAGAIN
-                            ? "no handshake within " + std::to_string(kHandshakeMs / 1000) + " s (an idle connection, closed)"
-                            : "not a CURVE client holding this scheduler's public key (a NULL client or a wrong server key)") +
-                       (event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL ? ", ZMTP error " : ", errno ") + std::to_string(value),
-                   per_host_.size() == 1 ? "" : " (one of " + std::to_string(connections_.size()) + " connections from " +
-                                                    std::to_string(per_host_.size()) + " hosts)");
+        LogRefusal(
+            per_host_.size() == 1 ? per_host_.begin()->first : std::string("a host not identified"),
+            std::string("handshake failed: ") +
+                (value == ZMQ_PROTOCOL_ERROR_ZMTP_MECHANISM_MISMATCH &&
+                         event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL
+                     ? "a NULL-mechanism client (no CURVE)"
+                 : event == ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL && value == EAGAIN
+                     ? "no handshake within " + std::to_string(kHandshakeMs / 1000) +
+                           " s (an idle connection, closed)"
+                     : "not a CURVE client holding this scheduler's public key (a NULL client or a "
+                       "wrong server key)") +
+                (event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL ? ", ZMTP error " : ", errno ") +
+                std::to_string(value),
+            per_host_.size() == 1
+                ? ""
+                : " (one of " + std::to_string(connections_.size()) + " connections from " +
+                      std::to_string(per_host_.size()) + " hosts)");
         break;
       }
       case ZMQ_EVENT_HANDSHAKE_FAILED_AUTH:

@@ -96,7 +96,7 @@ class Scheduler {
     // is counted as a duplicate rather than as stale; bounded by kRecentResults.
     std::unordered_map<std::string, long> completed;
     std::deque<std::string> completed_order;
-    bool credit_capped = false;  // logged once per session
+    bool credit_capped = false;            // logged once per session
     long dropped = 0, dropped_logged = 0;  // messages to it dropped (full pipe), and reported
   };
 
@@ -132,7 +132,7 @@ class Scheduler {
   // reconnecting, or many connections of one host) are counted and logged at most every 10 s.
   // `detail` is shown, not part of the throttle's key.
   void LogRefusal(const std::string& host, const std::string& what, const std::string& detail = "");
-  int ConnectionsFrom(const std::string& host) const;  // open connections, by the monitor
+  int ConnectionsFrom(const std::string& host) const;            // open connections, by the monitor
   void Forget(std::map<int, std::string>::iterator connection);  // a connection has closed
 
   zmq::context_t& ctx_;

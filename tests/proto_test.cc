@@ -96,9 +96,10 @@ TEST(Proto, RefusesResultValuesOutsideTheirRange) {
   honest.o1 = 1.0;  // every joule dissipated by impacts: the upper end is allowed
   ASSERT_TRUE(ResultFromJson(ToJson(honest)));
   const std::vector<std::pair<std::string, nlohmann::json>> bad = {
-      {"n_imp", -1}, {"n_contacts", -3}, {"e_dam", -1e-3}, {"e_imp", -5.0}, {"e_tot", -1.0},
-      {"e_in", -100.0}, {"e_in", 1e300}, {"e_dam", 2e12}, {"o1", -0.01}, {"o1", 1.01},
-      {"cpu_s", -1.0}, {"max_abs_disp", -0.1}, {"contact_time", -1.0}, {"decay_time", -2.0},
+      {"n_imp", -1},          {"n_contacts", -3},   {"e_dam", -1e-3}, {"e_imp", -5.0},
+      {"e_tot", -1.0},        {"e_in", -100.0},     {"e_in", 1e300},  {"e_dam", 2e12},
+      {"o1", -0.01},          {"o1", 1.01},         {"cpu_s", -1.0},  {"max_abs_disp", -0.1},
+      {"contact_time", -1.0}, {"decay_time", -2.0},
   };
   for (const auto& [field, value] : bad) {
     nlohmann::json r = ToJson(honest);
