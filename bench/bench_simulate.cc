@@ -6,7 +6,10 @@
 // Baselines: the `newmark` integrator at 1e-5 s on the same input, and the paper's MATLAB
 // time for a 100 s event (Table 3: 32.1 s, 3 GHz, 4 cores).
 //
-// Usage: bench_simulate [RECORD] [--sa G] [--repeat N] [--skip-newmark]
+// With --deadline S every run has a time limit S seconds away, as a worker's jobs do (the
+// integrators then read the clock every kDeadlineStride steps).
+//
+// Usage: bench_simulate [RECORD] [--sa G] [--repeat N] [--skip-newmark] [--deadline S]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -38,10 +41,12 @@ int main(int argc, char** argv) {
   double sa = 1.3;
   int repeat = 21;
   bool newmark = true;
+  double deadline_s = 0;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--sa") && i + 1 < argc) sa = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--skip-newmark")) newmark = false;
+    else if (!std::strcmp(argv[i], "--deadline") && i + 1 < argc) deadline_s = std::atof(argv[++i]);
     else file = argv[i];
   }
   const model::Structure s = model::Structure::Build(PaperModel()).value();
@@ -73,7 +78,13 @@ int main(int argc, char** argv) {
               file.empty() ? "synthetic seed 2023" : file.c_str(), motion::Duration(rec), rec.dt, sa);
   std::vector<double> times;
   dynamics::SimulationReport exact;
+  const auto limit = [&] {
+    if (deadline_s > 0)
+      opt.deadline = std::chrono::steady_clock::now() +
+                     std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(deadline_s));
+  };
   for (int i = 0; i < repeat; ++i) {
+    limit();
     exact = dynamics::Simulate(s, rec, in, opt).value();
     times.push_back(exact.result.cpu_seconds);
   }
@@ -88,6 +99,7 @@ int main(int argc, char** argv) {
   if (newmark) {
     opt.integrator = dynamics::IntegratorKind::kNewmark;
     opt.newmark_dt = 1e-5;
+    limit();
     const auto nm = dynamics::Simulate(s, rec, in, opt).value();
     const auto& n = nm.result;
     std::printf("newmark : %8.2f s  (dt = 1e-5 s)      n_imp %ld  contacts %ld  O1 %.4f  balance %.1e\n",

@@ -80,8 +80,15 @@ PoincareResult Stroboscopic(const dynamics::ExactIntegrator& integrator,
   dynamics::ExactTrajectory traj(integrator, options);
   const HarmonicDriver drive(h);
   long n_before = 0;
+  bool timed_out = false;
   for (int p = 0; p < po.transient_periods + po.kept_periods; ++p) {
     if (p == po.transient_periods) n_before = traj.totals().n_imp;
+    if (dynamics::PastDeadline(options)) {  // once per forcing period: off the step path
+      r.ok = false;
+      timed_out = true;
+      r.message = "stopped at its deadline in forcing period " + std::to_string(p);
+      break;
+    }
     bool ok = true;
     for (long k = 0; k < drive.steps_per_period() && ok; ++k) {
       ok = drive.Step(traj, k);
@@ -102,6 +109,7 @@ PoincareResult Stroboscopic(const dynamics::ExactIntegrator& integrator,
   }
   r.n_imp = traj.totals().n_imp - n_before;
   r.totals = traj.totals();
+  r.totals.timed_out = timed_out;
   r.totals.duration = traj.time();
   r.totals.e_tot = r.totals.e_dam + r.totals.e_imp;
   r.totals.o1 = r.totals.e_tot > 0 ? r.totals.e_imp / r.totals.e_tot : 0.0;

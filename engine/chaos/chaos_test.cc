@@ -185,5 +185,15 @@ TEST(Harmonic, RejectsBadExcitation) {
   EXPECT_TRUE(Validate(Harmonic{1.0, 4.0, 8}).ok());
 }
 
+TEST_F(ChaosTest, PassedDeadlineStopsTheStroboscopicRunAtOnce) {
+  dynamics::SimulationOptions o = options_;
+  o.deadline = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+  const PoincareResult p = Stroboscopic(*integrator_, o, {kAmp, kPeriodicHz, 256}, {30, 10});
+  EXPECT_FALSE(p.ok);
+  EXPECT_TRUE(p.totals.timed_out);
+  EXPECT_TRUE(p.disp.empty());
+  EXPECT_NE(p.message.find("deadline in forcing period 0"), std::string::npos) << p.message;
+}
+
 }  // namespace
 }  // namespace vida::chaos

@@ -142,6 +142,8 @@ class ExactRun {
   friend class ExactTrajectory;
   using ModeSet = ExactIntegrator::ModeSet;
 
+  // Ends the run as timed out (SimulationOptions::deadline), saying where it was.
+  void StopAtDeadline(const std::string& where);
   // Zero state and the cached transitions for steps of length h.
   void Start(double h);
   void CacheStep(double h);
@@ -634,6 +636,12 @@ void ExactRun::Start(double h) {
   CacheStep(h);
 }
 
+void ExactRun::StopAtDeadline(const std::string& where) {
+  res_.ok = false;
+  res_.timed_out = true;
+  res_.message = "stopped at its deadline at t = " + std::to_string(t_) + " s " + where;
+}
+
 SimulationResult ExactRun::Go(const motion::Record& rec, const HistorySink& history) {
   const auto start = std::chrono::steady_clock::now();
   const double h = rec.dt;
@@ -643,6 +651,10 @@ SimulationResult ExactRun::Go(const motion::Record& rec, const HistorySink& hist
   Emit(0.0, history);
   const std::vector<double>& a = rec.accel;
   for (size_t k = 0; k + 1 < a.size(); ++k) {
+    if (k % kDeadlineStride == 0 && PastDeadline(o_)) {
+      StopAtDeadline("of the record");
+      break;
+    }
     if (!Step(h, a[k], (a[k + 1] - a[k]) / h)) {
       res_.ok = false;
       res_.message = "event cascade at t = " + std::to_string(t_) + " s (chatter without end)";
@@ -654,7 +666,11 @@ SimulationResult ExactRun::Go(const motion::Record& rec, const HistorySink& hist
   if (res_.ok && o_.free_decay) {
     // Free vibration until rest: Eq. (16) holds when the mechanical energy is gone.
     double decay = 0;
-    while (decay < o_.max_free_decay && Mechanical() > o_.rest_fraction * std::abs(res_.e_in)) {
+    for (long k = 0; decay < o_.max_free_decay && Mechanical() > o_.rest_fraction * std::abs(res_.e_in); ++k) {
+      if (k % kDeadlineStride == 0 && PastDeadline(o_)) {
+        StopAtDeadline("in the free decay");
+        break;
+      }
       if (!Step(h, 0.0, 0.0)) {
         res_.ok = false;
         res_.message = "event cascade in the free decay";

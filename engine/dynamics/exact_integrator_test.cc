@@ -1,6 +1,7 @@
 #include "engine/dynamics/exact_integrator.h"
 
 #include <cmath>
+#include <chrono>
 #include <complex>
 #include <numbers>
 #include <thread>
@@ -252,6 +253,42 @@ TEST(ExactIntegrator, NodalVelocityLawIsAvailableAndItsEnergyIsAccounted) {
     }
   }
   EXPECT_LT(std::abs(rep->result.energy_balance_residual), 1e-6);
+}
+
+// A run whose deadline has already passed does no step at all and says why, with either
+// integrator; the check sits outside the per-step path (every kDeadlineStride steps).
+TEST(Deadline, PassedDeadlineStopsBothIntegratorsAtOnce) {
+  const model::Structure s = Paper();
+  const motion::Record r = motion::Harmonic(2.0, 4.0, 10.0, 0.005);
+  SimulationOptions o;
+  o.gap = 0.02;
+  o.deadline = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+  for (IntegratorKind kind : {IntegratorKind::kExact, IntegratorKind::kNewmark}) {
+    const SimulationResult res = MakeIntegrator(s, kind)->Run(r, o);
+    EXPECT_FALSE(res.ok) << Name(kind);
+    EXPECT_TRUE(res.timed_out) << Name(kind);
+    EXPECT_EQ(res.steps, 0) << Name(kind);
+    EXPECT_NE(res.message.find("deadline at t = 0"), std::string::npos) << res.message;
+  }
+}
+
+// A deadline that falls in the free decay stops the decay there (a 3600 s tail at 5 ms steps
+// would run for seconds).
+TEST(Deadline, StopsTheFreeDecay) {
+  const model::Structure s = Paper();
+  const motion::Record r = motion::Harmonic(2.0, 4.0, 0.5, 0.005);
+  SimulationOptions o;
+  o.gap = 1e3;
+  o.rest_fraction = 1e-300;  // never at rest: the tail runs to max_free_decay
+  o.max_free_decay = 3600;
+  const auto start = std::chrono::steady_clock::now();
+  o.deadline = start + std::chrono::milliseconds(30);
+  const SimulationResult res = ExactIntegrator(s).Run(r, o, {});
+  EXPECT_TRUE(res.timed_out);
+  EXPECT_FALSE(res.ok);
+  EXPECT_NE(res.message.find("in the free decay"), std::string::npos) << res.message;
+  EXPECT_LT(res.decay_time, 3600);
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(2));
 }
 
 }  // namespace

@@ -307,7 +307,16 @@ SimulationResult NewmarkRun::Go(const HistorySink& history) {
   };
   emit(0);
   double t = 0;
+  auto stop_at_deadline = [&](const char* where) {
+    res_.ok = false;
+    res_.timed_out = true;
+    res_.message = "stopped at its deadline at t = " + std::to_string(t) + " s " + where;
+  };
   for (long i = 0; i < steps; ++i) {
+    if (i % kDeadlineStride == 0 && PastDeadline(o_)) {
+      stop_at_deadline("of the record");
+      break;
+    }
     const double hi = std::min(h, r_end_ - t);
     if (!Advance(t, hi)) {
       res_.ok = false;
@@ -322,6 +331,10 @@ SimulationResult NewmarkRun::Go(const HistorySink& history) {
     double decay = 0;
     long k = 0;
     while (decay < o_.max_free_decay) {
+      if (k % kDeadlineStride == 0 && PastDeadline(o_)) {
+        stop_at_deadline("in the free decay");
+        break;
+      }
       if (k++ % 100 == 0 && Mechanical() <= o_.rest_fraction * std::abs(res_.e_in)) break;
       if (!Advance(t, h)) {
         res_.ok = false;

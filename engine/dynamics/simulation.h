@@ -1,6 +1,7 @@
 // What one simulation of a span with its bumper takes and returns, whatever the integrator.
 #pragma once
 
+#include <chrono>
 #include <functional>
 #include <memory>
 #include <string>
@@ -36,7 +37,20 @@ struct SimulationOptions {
   double max_free_decay = 120.0; // s, cap on the free-decay tail
   long max_events_per_step = 200000;  // guard against an event cascade
   bool keep_events = false;      // fill SimulationResult::events
+  // Cooperative time limit (wall clock): a run still going at this instant stops, not ok,
+  // with SimulationResult::timed_out. max() is none.
+  std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
 };
+
+// Integrators look at the deadline once every this many steps, so the clock read stays off
+// the per-step path (a step costs ~100 ns; a clock read ~20 ns).
+inline constexpr long kDeadlineStride = 256;
+
+// True when `o` has a deadline and it has passed.
+inline bool PastDeadline(const SimulationOptions& o) {
+  return o.deadline != std::chrono::steady_clock::time_point::max() &&
+         std::chrono::steady_clock::now() >= o.deadline;
+}
 
 // One discrete event at the bumper node (kept when SimulationOptions::keep_events).
 struct ImpactEvent {
@@ -60,6 +74,7 @@ using HistorySink = std::function<void(const HistorySample&)>;
 struct SimulationResult {
   bool ok = true;
   std::string message;            // why it failed, when !ok
+  bool timed_out = false;         // stopped at SimulationOptions::deadline (then !ok)
   long n_imp = 0;                 // impacts with incoming speed >= v_min
   long n_contacts = 0;            // sustained-contact phases entered
   double contact_time = 0;        // s spent held on a bumper
