@@ -1,6 +1,7 @@
 #include "config/campaign_config.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -8,12 +9,20 @@
 #include "config/model_config.h"
 #include "config/yaml_reader.h"
 #include "engine/model/structure.h"
+#include "engine/motion/synthetic.h"
 
 namespace vida::config {
 
 namespace fs = std::filesystem;
 
 namespace {
+
+// Sane bounds of the physical inputs: beyond them a run is a typo, not a study, and an
+// unbounded value can make a job run for ever.
+constexpr double kMaxGap = 10.0;        // m
+constexpr double kMaxSa = 20.0;         // g
+constexpr double kMaxDuration = 3600.0; // s, of a record or a free-decay tail
+constexpr double kMaxDay = 86400.0;     // s, of heartbeats, leases and job time limits
 
 RecordFormat ParseFormat(const MapReader& m) {
   RecordFormat f;
@@ -22,18 +31,25 @@ RecordFormat ParseFormat(const MapReader& m) {
   f.kind = *kind;
   if (m.Has("dt")) {
     f.dt = m.Number("dt");
-    if (!(*f.dt > 0)) m.Fail("dt", "must be > 0 (s)");
+    if (!(*f.dt > 0 && *f.dt <= 1)) m.Fail("dt", "must be in (0, 1] s");
   }
   if (m.Has("units")) {
     f.units = m.String("units");
     if (auto u = UnitToSi(*f.units); !u) m.Fail("units", u.error());
   }
   f.header_lines = m.Integer("header_lines", 0);
+  m.CheckRange("header_lines", f.header_lines, 0, 1000000, "lines");
   f.column = m.Integer("column", 1);
-  if (m.Has("time_column")) f.time_column = m.Integer("time_column");
+  if (f.column < 0 || f.column > 1000) m.Fail("column", "must be in 1..1000 (1-based), or 0 for every value on a line");
+  if (m.Has("time_column")) {
+    f.time_column = m.Integer("time_column");
+    if (*f.time_column < 1 || *f.time_column > 1000) m.Fail("time_column", "must be in 1..1000 (1-based)");
+  }
   f.fixed_width = m.Integer("fixed_width", 0);
+  m.CheckRange("fixed_width", f.fixed_width, 0, 1000, "characters");
   f.comment = m.String("comment", "#%");
   f.scale = m.Number("scale", 1.0);
+  if (f.scale == 0 || std::abs(f.scale) > 1e6) m.Fail("scale", "must be non-zero and at most 1e6 in size");
   return f;
 }
 
@@ -59,11 +75,19 @@ design::Bounds ParseBounds(const MapReader& f, const std::string& key) {
   return {v[0], v[1]};
 }
 
+// What is wrong with a design factor's value (`kind` is gap, cor or sa), or "".
+std::string FactorProblem(const std::string& kind, double v) {
+  if (kind == "gap" && !(v > 0)) return "gap values must be > 0 (m), got " + std::to_string(v);
+  if (kind == "gap" && !(v <= kMaxGap)) return "gap values must be at most 10 m, got " + std::to_string(v);
+  if (kind == "cor" && !(v >= 0 && v <= 1)) return "COR must be in [0, 1], got " + std::to_string(v);
+  if (kind == "sa" && !(v > 0)) return "Sa must be > 0 (g), got " + std::to_string(v);
+  if (kind == "sa" && !(v <= kMaxSa)) return "Sa must be at most 20 g, got " + std::to_string(v);
+  return "";
+}
+
 void CheckFactor(const MapReader& m, const std::string& key, double v) {
-  if (key == "gap" && !(v > 0)) m.Fail(key, "gap values must be > 0 (m), got " + std::to_string(v));
-  if (key == "cor" && !(v >= 0 && v <= 1)) m.Fail(key, "COR must be in [0, 1], got " + std::to_string(v));
-  if ((key == "sa" || key == "start" || key == "sa_levels") && !(v > 0))
-    m.Fail(key, "Sa must be > 0 (g), got " + std::to_string(v));
+  const std::string p = FactorProblem(key == "start" || key == "sa_levels" ? "sa" : key, v);
+  if (!p.empty()) m.Fail(key, p);
 }
 
 // `target: {ntc: {ag, f0, tc_star, soil, topography}}`, missing values from `defaults`.
@@ -90,12 +114,12 @@ void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverri
     if (syn.count < 1) s.Fail("count", "must be >= 1");
     if (syn.count > 10000) s.Fail("count", "at most 10000 synthetic records");
     const double seed = s.Number("seed", 1);
-    if (seed < 0) s.Fail("seed", "must be >= 0");
+    if (seed < 0 || seed > 9007199254740992.0 || seed != std::floor(seed)) s.Fail("seed", "must be an integer in 0..2^53");
     syn.seed = static_cast<std::uint64_t>(seed);
     syn.duration = s.Number("duration", 30.0);
-    if (!(syn.duration > 0)) s.Fail("duration", "must be > 0 (s)");
+    if (!(syn.duration > 0 && syn.duration <= kMaxDuration)) s.Fail("duration", "must be in (0, 3600] s");
     syn.dt = s.Number("dt", 0.005);
-    if (!(syn.dt > 0)) s.Fail("dt", "must be > 0 (s)");
+    if (!(syn.dt > 0 && syn.dt <= 1)) s.Fail("dt", "must be in (0, 1] s");
     if (syn.duration / syn.dt > 16777216.0) s.Fail("duration", "more than 2^24 samples at this dt");
     if (s.Has("target")) syn.target = ParseNtcTarget(s.Map("target"), syn.target);
     s.Finish();
@@ -117,11 +141,14 @@ void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverri
   if (r.Has("folder")) {
     const fs::path folder = root / r.String("folder");
     const std::string pattern = r.String("pattern", "*");
-    if (!fs::is_directory(folder)) r.Fail("folder", folder.string() + ": no such folder");
+    std::error_code ec;
+    if (!fs::is_directory(folder, ec)) r.Fail("folder", folder.string() + ": no such folder" + (ec ? " (" + ec.message() + ")" : ""));
     std::vector<std::string> found;
     const std::string ext = pattern.rfind("*", 0) == 0 ? pattern.substr(1) : pattern;
-    for (const auto& e : fs::directory_iterator(folder)) {
-      if (!e.is_regular_file()) continue;
+    const fs::directory_iterator listing(folder, ec);
+    if (ec) r.Fail("folder", folder.string() + ": cannot be listed: " + ec.message());
+    for (const auto& e : listing) {
+      if (!e.is_regular_file(ec)) continue;
       const std::string name = e.path().filename().string();
       if (ext.empty() || (name.size() >= ext.size() && name.compare(name.size() - ext.size(), ext.size(), ext) == 0))
         found.push_back(e.path().string());
@@ -170,7 +197,11 @@ void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverri
   for (size_t i = 0; i < out.files.size(); ++i) {
     auto rec = ReadRecord(out.files[i].path, out.files[i].format);
     if (!rec) throw ConfigError(r.file() + ": " + r.path() + ": " + rec.error());
+    out.names.push_back(rec->name);
   }
+  // The generator's names ("synthetic-<seed>"), as scheduler::Prepare will store them.
+  for (int i = 0; out.synthetic && i < out.synthetic->count; ++i)
+    out.names.push_back(motion::SyntheticName(out.synthetic->seed + static_cast<std::uint64_t>(i)));
 }
 
 void ParseDesign(const MapReader& d, DesignSpec& out) {
@@ -188,9 +219,9 @@ void ParseDesign(const MapReader& d, DesignSpec& out) {
       d.Fail("variant", "must be face_centered, circumscribed or inscribed");
     }
     out.alpha = d.Number("alpha", 0.0);
-    if (out.alpha < 0) d.Fail("alpha", "must be > 0");
+    if (out.alpha < 0 || out.alpha > 10) d.Fail("alpha", "must be in [0, 10] (0: the variant's own)");
     out.center_points = d.Integer("center_points", 1);
-    if (out.center_points < 0) d.Fail("center_points", "must be >= 0");
+    if (out.center_points < 0 || out.center_points > 1000) d.Fail("center_points", "must be >= 0 and at most 1000");
     const MapReader f = d.Map("factors");
     out.gap = ParseBounds(f, "gap");
     out.cor = ParseBounds(f, "cor");
@@ -219,16 +250,21 @@ void ParseDesign(const MapReader& d, DesignSpec& out) {
     out.benchmark_jobs = d.Integer("jobs");
     if (out.benchmark_jobs < 1 || out.benchmark_jobs > 100000000) d.Fail("jobs", "must be in 1..100000000");
     out.benchmark_work_s = d.Number("work_s", 0.0);
-    if (out.benchmark_work_s < 0) d.Fail("work_s", "must be >= 0");
-    if (d.Has("poison"))
-      for (double v : d.Numbers("poison")) out.benchmark_poison.push_back(static_cast<long>(v));
-    if (d.Has("fail"))
-      for (double v : d.Numbers("fail")) out.benchmark_fail.push_back(static_cast<long>(v));
+    d.CheckRange("work_s", out.benchmark_work_s, 0, kMaxDay, "s");
+    for (const char* key : {"poison", "fail"}) {
+      if (!d.Has(key)) continue;
+      std::vector<long>& out_list = std::string(key) == "poison" ? out.benchmark_poison : out.benchmark_fail;
+      for (double v : d.Numbers(key)) {
+        if (v < 0 || v != std::floor(v) || v >= out.benchmark_jobs) d.Fail(key, "job indices must be integers in 0..jobs-1");
+        out_list.push_back(static_cast<long>(v));
+      }
+    }
   } else if (type == "bifurcation") {
     out.kind = DesignSpec::Kind::kBifurcation;
     BifurcationSpec& b = out.bifurcation;
     b.gap = d.Number("gap");
     if (!(b.gap > 0)) d.Fail("gap", "must be > 0 (m)");
+    if (!(b.gap <= kMaxGap)) d.Fail("gap", "must be at most 10 m");
     b.cor = d.Number("cor");
     if (!(b.cor >= 0 && b.cor <= 1)) d.Fail("cor", "must be in [0, 1]");
     const std::string sweep = d.String("sweep", "frequency");
@@ -277,7 +313,23 @@ chaos::Harmonic BifurcationSpec::Point(int i) const {
 
 namespace {
 
-StagesSpec ParseStages(const MapReader& st) {
+// `name`, or the names of `records` it could have meant: "no record 'x' in the campaign (it has ...)".
+std::string UnknownRecord(const std::string& name, const std::vector<std::string>& records) {
+  std::string best;
+  size_t best_d = 3;
+  for (const std::string& r : records) {
+    const size_t d = EditDistance(name, r);
+    if (d < best_d) best = r, best_d = d;
+  }
+  std::string m = "no record named '" + name + "' in the campaign";
+  if (!best.empty()) return m + ", did you mean '" + best + "'?";
+  m += " (it has ";
+  for (size_t i = 0; i < records.size() && i < 5; ++i) m += (i ? ", " : "") + records[i];
+  return m + (records.size() > 5 ? ", ...)" : ")");
+}
+
+// `records`: the campaign's record names, to check stages.ida.records against (null: unchecked).
+StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* records) {
   StagesSpec s;
   if (st.Has("surrogate")) {
     const MapReader m = st.Map("surrogate");
@@ -290,7 +342,7 @@ StagesSpec ParseStages(const MapReader& st) {
       m.Fail("kernel", "must be gaussian, exponential, matern32 or matern52");
     s.nugget = m.Bool("nugget", false);
     s.starts = m.Integer("starts", 8);
-    if (s.starts < 1) m.Fail("starts", "must be >= 1");
+    if (s.starts < 1 || s.starts > 1000) m.Fail("starts", "must be >= 1 and at most 1000");
     m.Finish();
   }
   if (st.Has("pareto")) {
@@ -307,22 +359,25 @@ StagesSpec ParseStages(const MapReader& st) {
     const MapReader m = st.Map("ida");
     s.ida = true;
     s.pick = m.Integer("pick", 3);
-    if (s.pick < 1) m.Fail("pick", "must be >= 1");
+    if (s.pick < 1 || s.pick > 1000) m.Fail("pick", "must be >= 1 and at most 1000");
     if (m.Has("designs")) {
-      const YAML::Node d = m.Node("designs");
-      if (!d.IsSequence()) m.Fail("designs", "must be a list of [gap, COR]");
-      for (const auto& e : d) {
-        if (!e.IsSequence() || e.size() != 2) m.Fail("designs", "each design is [gap, COR]");
-        const double gap = e[0].as<double>(), cor = e[1].as<double>();
-        CheckFactor(m, "designs", gap);
-        if (!(cor >= 0 && cor <= 1)) m.Fail("designs", "COR must be in [0, 1]");
-        s.designs.emplace_back(gap, cor);
+      const auto rows = m.NumberRows("designs", 2, "[gap, COR]");
+      for (size_t i = 0; i < rows.size(); ++i) {
+        const std::string at = "designs[" + std::to_string(i) + "]";
+        if (auto p = FactorProblem("gap", rows[i][0]); !p.empty()) m.FailAt(at + "[0]", p);
+        if (auto p = FactorProblem("cor", rows[i][1]); !p.empty()) m.FailAt(at + "[1]", p);
+        s.designs.emplace_back(rows[i][0], rows[i][1]);
       }
     }
     if (m.Has("records")) {
-      const YAML::Node r = m.Node("records");
-      if (!r.IsSequence()) m.Fail("records", "must be a list of record names");
-      for (const auto& e : r) s.ida_records.push_back(e.as<std::string>());
+      s.ida_records = m.Strings("records");
+      for (size_t i = 0; i < s.ida_records.size(); ++i)
+        if (std::find(s.ida_records.begin(), s.ida_records.begin() + i, s.ida_records[i]) != s.ida_records.begin() + i)
+          m.FailAt("records[" + std::to_string(i) + "]", "'" + s.ida_records[i] + "' is listed twice");
+      for (size_t i = 0; records && i < s.ida_records.size(); ++i) {
+        if (std::find(records->begin(), records->end(), s.ida_records[i]) == records->end())
+          m.FailAt("records[" + std::to_string(i) + "]", UnknownRecord(s.ida_records[i], *records));
+      }
     }
     if (m.Has("sa") == m.Has("hunt_fill")) m.Fail("", "give sa: (a fixed grid) or hunt_fill: (adaptive), one of them");
     if (m.Has("sa")) {
@@ -332,15 +387,17 @@ StagesSpec ParseStages(const MapReader& st) {
       const MapReader h = m.Map("hunt_fill");
       s.hunt_fill = true;
       s.hunt.budget = h.Integer("budget", 12);
-      if (s.hunt.budget < 2) h.Fail("budget", "must be >= 2 runs per record");
+      if (s.hunt.budget < 2 || s.hunt.budget > 1000) h.Fail("budget", "must be >= 2 runs per record and at most 1000");
       s.hunt.start = h.Number("start", 0.25);
       CheckFactor(h, "start", s.hunt.start);
       s.hunt.step = h.Number("step", 0.5);
-      if (!(s.hunt.step > 0)) h.Fail("step", "must be > 0 (g)");
+      if (!(s.hunt.step > 0 && s.hunt.step <= kMaxSa)) h.Fail("step", "must be in (0, 20] g");
       s.hunt.growth = h.Number("growth", 0.25);
-      if (!(s.hunt.growth >= 0)) h.Fail("growth", "must be >= 0 (g)");
+      h.CheckRange("growth", s.hunt.growth, 0, kMaxSa, "g");
       s.hunt.target = h.Number("target");
+      if (!(s.hunt.target > 0)) h.Fail("target", "must be > 0 (the EDP that ends the hunt)");
       s.hunt.resolution = h.Number("resolution", 1e-3);
+      if (!(s.hunt.resolution > 0 && s.hunt.resolution <= 1)) h.Fail("resolution", "must be in (0, 1] g");
       h.Finish();
     }
     m.Finish();
@@ -352,7 +409,7 @@ StagesSpec ParseStages(const MapReader& st) {
     s.edp = m.String("edp", "n_imp");
     if (s.edp != "n_imp" && s.edp != "max_abs_disp" && s.edp != "o1") m.Fail("edp", "must be n_imp, max_abs_disp or o1");
     s.window = m.Integer("window", 3);
-    if (s.window < 1) m.Fail("window", "must be >= 1");
+    if (s.window < 1 || s.window > 1000) m.Fail("window", "must be >= 1 and at most 1000");
     s.thresholds = ValuesOrRange(m, "thresholds");
     if (s.thresholds.size() < 2) m.Fail("thresholds", "give at least 2 thresholds");
     s.method = m.String("method", "moments");
@@ -371,7 +428,7 @@ Expected<StagesSpec> StagesFromText(const std::string& text, const std::string& 
     const YAML::Node root = YAML::Load(text);
     if (!root.IsMap() || !root["stages"]) return StagesSpec{};
     const MapReader top(root, "", where);
-    return ParseStages(top.Map("stages"));
+    return ParseStages(top.Map("stages"), nullptr);
   } catch (const ConfigError& e) {
     return Error{e.what()};
   } catch (const YAML::Exception& e) {
@@ -433,7 +490,7 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
       if (measure != "sa_t1" && measure != "sa") i.Fail("measure", "must be sa_t1 or sa");
       if (i.Has("period")) {
         c.intensity_period = i.Number("period");
-        if (!(*c.intensity_period > 0)) i.Fail("period", "must be > 0 (s)");
+        if (!(*c.intensity_period > 0 && *c.intensity_period <= 10)) i.Fail("period", "must be in (0, 10] s");
       } else if (measure == "sa") {
         i.Fail("period", "is required when measure is sa");
       }
@@ -454,13 +511,13 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
       else if (law == "nodal_velocity") c.integrator.impact_law = dynamics::ImpactLawKind::kNodalVelocity;
       else g.Fail("impact_law", "must be mass_impulse or nodal_velocity");
       c.integrator.newmark_dt = g.Number("dt", 1e-5);
-      if (!(c.integrator.newmark_dt > 0)) g.Fail("dt", "must be > 0 (s)");
+      if (!(c.integrator.newmark_dt >= 1e-7 && c.integrator.newmark_dt <= 0.1)) g.Fail("dt", "must be in [1e-7, 0.1] s");
       c.integrator.free_decay = g.Bool("free_decay", true);
       c.integrator.rest_fraction = g.Number("rest_fraction", 1e-6);
       if (!(c.integrator.rest_fraction > 0 && c.integrator.rest_fraction < 1))
         g.Fail("rest_fraction", "must be in (0, 1)");
       c.integrator.max_free_decay = g.Number("max_free_decay", 120.0);
-      if (!(c.integrator.max_free_decay >= 0)) g.Fail("max_free_decay", "must be >= 0 (s)");
+      g.CheckRange("max_free_decay", c.integrator.max_free_decay, 0, kMaxDuration, "s");
       g.Finish();
       if (c.design.kind == DesignSpec::Kind::kBifurcation && c.integrator.kind != dynamics::IntegratorKind::kExact)
         g.Fail("type", "a bifurcation design needs the exact integrator (it follows tangents and stroboscopic times)");
@@ -471,15 +528,17 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
       const MapReader e = top.Map("execution");
       ExecutionSpec& x = c.execution;
       x.heartbeat_s = e.Number("heartbeat_s", 1.0);
-      if (!(x.heartbeat_s > 0)) e.Fail("heartbeat_s", "must be > 0 (s)");
+      if (!(x.heartbeat_s > 0 && x.heartbeat_s <= 60)) e.Fail("heartbeat_s", "must be in (0, 60] s");
       x.liveness = e.Integer("liveness", 3);
-      if (x.liveness < 1) e.Fail("liveness", "must be >= 1");
+      if (x.liveness < 1 || x.liveness > 1000) e.Fail("liveness", "must be >= 1 and at most 1000");
       x.lease_s = e.Number("lease_s", 3600.0);
-      if (!(x.lease_s > 0)) e.Fail("lease_s", "must be > 0 (s)");
+      if (!(x.lease_s > 0 && x.lease_s <= kMaxDay)) e.Fail("lease_s", "must be in (0, 86400] s");
       x.max_attempts = e.Integer("max_attempts", 3);
-      if (x.max_attempts < 1) e.Fail("max_attempts", "must be >= 1");
+      if (x.max_attempts < 1 || x.max_attempts > 100) e.Fail("max_attempts", "must be >= 1 and at most 100");
       x.batch_size = e.Integer("batch_size", 256);
-      if (x.batch_size < 1) e.Fail("batch_size", "must be >= 1");
+      if (x.batch_size < 1 || x.batch_size > 1000000) e.Fail("batch_size", "must be >= 1 and at most 1000000");
+      x.job_timeout_s = e.Number("job_timeout_s", x.job_timeout_s);
+      if (!(x.job_timeout_s > 0 && x.job_timeout_s <= kMaxDay)) e.Fail("job_timeout_s", "must be in (0, 86400] s");
       e.Finish();
     } else {
       top.Node("execution");
@@ -487,7 +546,7 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
     if (top.Has("stages")) {
       if (c.design.kind == DesignSpec::Kind::kBifurcation)
         top.Fail("stages", "the analysis stages need a seismic design, not a bifurcation sweep");
-      c.stages = ParseStages(top.Map("stages"));
+      c.stages = ParseStages(top.Map("stages"), &c.records.names);
     } else {
       top.Node("stages");
     }
@@ -495,6 +554,11 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
     return c;
   } catch (const ConfigError& e) {
     return Error{e.what()};
+  } catch (const YAML::Exception& e) {
+    // An accessor that forgot its keyed check: still bad input, at the line yaml-cpp marks.
+    return Error{path + (e.mark.is_null() ? "" : ":" + std::to_string(e.mark.line + 1)) + ": " + e.msg};
+  } catch (const fs::filesystem_error& e) {
+    return Error{path + ": " + e.what()};
   }
 }
 

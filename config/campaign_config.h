@@ -36,6 +36,8 @@ struct RecordsSpec {
   std::vector<RecordFile> files;
   std::optional<SyntheticRecords> synthetic;
   std::optional<motion::NtcParameters> target;  // what real records were selected for
+  // Every record's name as the campaign stores it (files in order, then the synthetic ones).
+  std::vector<std::string> names;
 };
 
 // Harmonic sweeps for bifurcation diagrams (PHYSICS.md par. 10): one job per excitation.
@@ -82,6 +84,7 @@ struct ExecutionSpec {
   double lease_s = 3600.0;    // a job not renewed for this long is leased again
   int max_attempts = 3;       // attempts before a job is marked failed
   int batch_size = 256;       // results per database transaction (at most)
+  double job_timeout_s = 600; // a job still running after this long fails (not retried)
 };
 
 // The analysis stages after the campaign (PHYSICS.md par. 7-8). Each is optional.

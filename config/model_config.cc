@@ -42,6 +42,8 @@ model::ModelSpec ParseModel(const MapReader& m) {
     if (freqs) {
       const auto f = r.Numbers("frequencies");
       if (f.size() != 2) r.Fail("frequencies", "must be two frequencies in Hz");
+      for (double v : f)
+        if (!(v > 0 && v <= 10000)) r.Fail("frequencies", "frequencies must be in (0, 10000] Hz");
       s.damping.kind = model::DampingSpec::Kind::kFrequencies;
       s.damping.frequency_a_hz = f[0];
       s.damping.frequency_b_hz = f[1];
@@ -52,6 +54,8 @@ model::ModelSpec ParseModel(const MapReader& m) {
     } else if (modes) {
       const auto md = r.Numbers("modes");
       if (md.size() != 2) r.Fail("modes", "must be two mode numbers");
+      for (double v : md)
+        if (v < 1 || v > 1000 || v != static_cast<int>(v)) r.Fail("modes", "mode numbers are integers in 1..1000");
       s.damping.mode_a = static_cast<int>(md[0]);
       s.damping.mode_b = static_cast<int>(md[1]);
     }

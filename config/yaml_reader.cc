@@ -1,9 +1,36 @@
 #include "config/yaml_reader.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 namespace vida::config {
+
+namespace {
+
+std::string Show(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.10g", v);
+  return b;
+}
+
+}  // namespace
+
+size_t EditDistance(const std::string& a, const std::string& b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diag = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
 
 MapReader::MapReader(const YAML::Node& node, std::string path, std::string file)
     : node_(node), path_(std::move(path)), file_(std::move(file)) {
@@ -55,7 +82,10 @@ void MapReader::FailAt(const std::string& subpath, const std::string& message) c
   throw ConfigError(Where(n) + KeyPath(subpath) + ": " + message);
 }
 
-bool MapReader::Has(const std::string& key) const { return node_[key].IsDefined(); }
+bool MapReader::Has(const std::string& key) const {
+  known_.insert(key);
+  return node_[key].IsDefined();
+}
 
 YAML::Node MapReader::Child(const std::string& key) const {
   used_.insert(key);
@@ -64,9 +94,29 @@ YAML::Node MapReader::Child(const std::string& key) const {
 
 YAML::Node MapReader::Node(const std::string& key) const { return Child(key); }
 
+std::string MapReader::Nearest(const std::string& key, const std::set<std::string>& candidates) const {
+  std::string best;
+  size_t best_d = 3;
+  for (const std::string& c : candidates) {
+    const size_t d = EditDistance(key, c);
+    if (d > 0 && d < best_d) best = c, best_d = d;
+  }
+  return best;
+}
+
+void MapReader::Missing(const std::string& key) const {
+  std::set<std::string> given;
+  for (const auto& kv : node_)
+    if (kv.first.IsScalar() && !used_.count(kv.first.Scalar())) given.insert(kv.first.Scalar());
+  const std::string near = Nearest(key, given);
+  if (near.empty()) Fail(key, "is required");
+  FailAt(near, "unknown key, did you mean `" + key + "`? (" + KeyPath(key) + " is required)");
+}
+
+// Every number read from YAML passes here, so no key can let an infinity or a NaN through.
 double MapReader::Number(const std::string& key) const {
   const YAML::Node n = Child(key);
-  if (!n.IsDefined()) Fail(key, "is required");
+  if (!n.IsDefined()) Missing(key);
   if (!n.IsScalar()) Fail(key, "must be a number");
   double v;
   try {
@@ -74,7 +124,7 @@ double MapReader::Number(const std::string& key) const {
   } catch (const YAML::Exception&) {
     Fail(key, "must be a number, not '" + n.Scalar() + "'");
   }
-  if (!std::isfinite(v)) Fail(key, "must be finite");
+  if (!std::isfinite(v)) Fail(key, "must be finite, not '" + n.Scalar() + "'");
   return v;
 }
 
@@ -95,6 +145,7 @@ int MapReader::Integer(const std::string& key, int fallback) const {
 bool MapReader::Bool(const std::string& key, bool fallback) const {
   if (!Has(key)) return used_.insert(key), fallback;
   const YAML::Node n = Child(key);
+  if (!n.IsScalar()) Fail(key, "must be true or false");
   try {
     return n.as<bool>();
   } catch (const YAML::Exception&) {
@@ -104,7 +155,7 @@ bool MapReader::Bool(const std::string& key, bool fallback) const {
 
 std::string MapReader::String(const std::string& key) const {
   const YAML::Node n = Child(key);
-  if (!n.IsDefined()) Fail(key, "is required");
+  if (!n.IsDefined()) Missing(key);
   if (!n.IsScalar()) Fail(key, "must be a string");
   return n.Scalar();
 }
@@ -115,22 +166,74 @@ std::string MapReader::String(const std::string& key, const std::string& fallbac
 
 std::vector<double> MapReader::Numbers(const std::string& key) const {
   const YAML::Node n = Child(key);
-  if (!n.IsDefined()) Fail(key, "is required");
+  if (!n.IsDefined()) Missing(key);
   if (!n.IsSequence()) Fail(key, "must be a list of numbers");
   std::vector<double> out;
-  for (const auto& e : n) {
+  for (size_t i = 0; i < n.size(); ++i) {
+    const std::string at = key + "[" + std::to_string(i) + "]";
+    if (!n[i].IsScalar()) FailAt(at, "must be a number");
+    double v;
     try {
-      out.push_back(e.as<double>());
+      v = n[i].as<double>();
     } catch (const YAML::Exception&) {
-      Fail(key, "must be a list of numbers");
+      FailAt(at, "must be a number, not '" + n[i].Scalar() + "'");
     }
+    if (!std::isfinite(v)) FailAt(at, "must be finite, not '" + n[i].Scalar() + "'");
+    out.push_back(v);
   }
   return out;
 }
 
+std::vector<std::vector<double>> MapReader::NumberRows(const std::string& key, size_t width,
+                                                       const std::string& what) const {
+  const YAML::Node n = Child(key);
+  if (!n.IsDefined()) Missing(key);
+  if (!n.IsSequence()) Fail(key, "must be a list of " + what);
+  std::vector<std::vector<double>> out;
+  for (size_t i = 0; i < n.size(); ++i) {
+    const std::string at = key + "[" + std::to_string(i) + "]";
+    if (!n[i].IsSequence() || n[i].size() != width) FailAt(at, "must be " + what);
+    std::vector<double> r;
+    for (size_t k = 0; k < width; ++k) {
+      const YAML::Node e = n[i][k];
+      const std::string ek = at + "[" + std::to_string(k) + "]";
+      if (!e.IsScalar()) FailAt(ek, "must be a number (each element is " + what + ")");
+      double v;
+      try {
+        v = e.as<double>();
+      } catch (const YAML::Exception&) {
+        FailAt(ek, "must be a number, not '" + e.Scalar() + "'");
+      }
+      if (!std::isfinite(v)) FailAt(ek, "must be finite, not '" + e.Scalar() + "'");
+      r.push_back(v);
+    }
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+std::vector<std::string> MapReader::Strings(const std::string& key) const {
+  const YAML::Node n = Child(key);
+  if (!n.IsDefined()) Missing(key);
+  if (!n.IsSequence()) Fail(key, "must be a list of names");
+  std::vector<std::string> out;
+  for (size_t i = 0; i < n.size(); ++i) {
+    if (!n[i].IsScalar()) FailAt(key + "[" + std::to_string(i) + "]", "must be a name, not a list or a mapping");
+    out.push_back(n[i].Scalar());
+  }
+  return out;
+}
+
+void MapReader::CheckRange(const std::string& key, double v, double lo, double hi,
+                           const std::string& unit) const {
+  if (v >= lo && v <= hi) return;
+  Fail(key, "must be in [" + Show(lo) + ", " + Show(hi) + "]" + (unit.empty() ? "" : " " + unit) +
+                ", got " + Show(v));
+}
+
 MapReader MapReader::Map(const std::string& key) const {
   const YAML::Node n = Child(key);
-  if (!n.IsDefined()) Fail(key, "is required");
+  if (!n.IsDefined()) Missing(key);
   if (!n.IsMap()) Fail(key, "must be a mapping of keys to values");
   return MapReader(n, KeyPath(key), file_);
 }
@@ -138,7 +241,7 @@ MapReader MapReader::Map(const std::string& key) const {
 void MapReader::EachMap(const std::string& key,
                         const std::function<void(const MapReader&)>& each) const {
   const YAML::Node n = Child(key);
-  if (!n.IsDefined()) Fail(key, "is required");
+  if (!n.IsDefined()) Missing(key);
   if (!n.IsSequence()) Fail(key, "must be a list");
   for (size_t i = 0; i < n.size(); ++i) {
     const std::string p = KeyPath(key) + "[" + std::to_string(i) + "]";
@@ -148,11 +251,15 @@ void MapReader::EachMap(const std::string& key,
 }
 
 void MapReader::Finish() const {
+  std::set<std::string> known = used_;
+  known.insert(known_.begin(), known_.end());
   for (const auto& kv : node_) {
+    if (!kv.first.IsScalar()) throw ConfigError(Where(kv.first) + KeyPath("") + ": keys must be plain names");
     const std::string k = kv.first.Scalar();
-    if (!used_.count(k)) {
-      throw ConfigError(Where(kv.first) + KeyPath(k) + ": unknown key");
-    }
+    if (used_.count(k)) continue;
+    const std::string near = Nearest(k, known);
+    throw ConfigError(Where(kv.first) + KeyPath(k) + ": unknown key" +
+                      (near.empty() ? "" : ", did you mean `" + near + "`?"));
   }
 }
 

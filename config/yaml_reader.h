@@ -27,6 +27,7 @@ class MapReader {
  public:
   MapReader(const YAML::Node& node, std::string path, std::string file);
 
+  // Whether `key` is given; it counts as a known key for Finish's suggestions.
   bool Has(const std::string& key) const;
   double Number(const std::string& key) const;
   double Number(const std::string& key, double fallback) const;
@@ -35,7 +36,16 @@ class MapReader {
   bool Bool(const std::string& key, bool fallback) const;
   std::string String(const std::string& key) const;
   std::string String(const std::string& key, const std::string& fallback) const;
+  // Every number is finite; an element that is not a number is named by its index.
   std::vector<double> Numbers(const std::string& key) const;
+  // A list of lists of `width` numbers each, such as [[gap, COR], ...]; `what` names one
+  // ("[gap, COR]") in errors.
+  std::vector<std::vector<double>> NumberRows(const std::string& key, size_t width,
+                                              const std::string& what) const;
+  // A list of strings (scalars).
+  std::vector<std::string> Strings(const std::string& key) const;
+  // `v` must lie in [lo, hi]; else a keyed error "must be in [lo, hi] <unit>, got v".
+  void CheckRange(const std::string& key, double v, double lo, double hi, const std::string& unit) const;
   MapReader Map(const std::string& key) const;
   // Calls `each` with a reader and key path for every element of a sequence of maps.
   void EachMap(const std::string& key, const std::function<void(const MapReader&)>& each) const;
@@ -47,6 +57,8 @@ class MapReader {
   // Throws a ConfigError at a dotted sub-path such as "supports[1].node", with the line of
   // the deepest part of it that exists.
   [[noreturn]] void FailAt(const std::string& subpath, const std::string& message) const;
+  // Rejects every key nobody asked for, suggesting the nearest known one ("unknown key,
+  // did you mean `records`?").
   void Finish() const;
 
   const std::string& path() const { return path_; }
@@ -56,14 +68,22 @@ class MapReader {
   YAML::Node Child(const std::string& key) const;
   std::string KeyPath(const std::string& key) const;
   std::string Where(const YAML::Node& n) const;
+  // Throws "is required", naming a given key that looks like a misspelling of it.
+  [[noreturn]] void Missing(const std::string& key) const;
+  // The given or asked-for key nearest to `key` (edit distance <= 2), or "".
+  std::string Nearest(const std::string& key, const std::set<std::string>& candidates) const;
 
   YAML::Node node_;
   std::string path_, file_;
-  mutable std::set<std::string> used_;
+  mutable std::set<std::string> used_;   // keys read
+  mutable std::set<std::string> known_;  // keys asked about with Has()
 };
 
 // Loads a YAML file; throws ConfigError naming the file (and line) when it cannot.
 YAML::Node LoadYamlFile(const std::string& path);
+// Levenshtein distance between two keys (for "did you mean").
+size_t EditDistance(const std::string& a, const std::string& b);
+
 // Parses YAML text; `path` names it in errors.
 YAML::Node LoadYamlText(const std::string& text, const std::string& path);
 

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "config/yaml_reader.h"
 #include "scheduler/campaign.h"
 
 namespace vida::config {
@@ -125,6 +126,31 @@ TEST(CampaignConfig, BifurcationFaultsNameTheirKeys) {
   }
 }
 
+TEST(CampaignConfig, IdaRecordsAndJobTimeout) {
+  std::string text = Read(Source("configs/demo.yaml"));
+  const std::string pick = "    pick: 3 ";
+  text.replace(text.find(pick), pick.size(), "    records: [synthetic-2, synthetic-4]\n    pick: 3 ");
+  const std::string exec = "batch_size: 256}";
+  text.replace(text.find(exec), exec.size(), "batch_size: 256, job_timeout_s: 0.5}");
+  auto c = LoadCampaign(Write("ida-records.yaml", text));
+  ASSERT_TRUE(c) << c.error();
+  EXPECT_EQ(c->stages.ida_records, (std::vector<std::string>{"synthetic-2", "synthetic-4"}));
+  EXPECT_EQ(c->execution.job_timeout_s, 0.5);
+  EXPECT_EQ(LoadCampaign(Source("configs/demo.yaml"))->execution.job_timeout_s, 600);
+  // The names the config checked against are the names the campaign stores.
+  auto p = scheduler::Prepare(*c);
+  ASSERT_TRUE(p) << p.error();
+  ASSERT_EQ(p->records.size(), c->records.names.size());
+  for (size_t i = 0; i < p->records.size(); ++i) EXPECT_EQ(p->records[i].row.name, c->records.names[i]);
+}
+
+TEST(CampaignConfig, EditDistance) {
+  EXPECT_EQ(EditDistance("recods", "records"), 1u);
+  EXPECT_EQ(EditDistance("spn", "span"), 1u);
+  EXPECT_EQ(EditDistance("", "abc"), 3u);
+  EXPECT_EQ(EditDistance("kitten", "sitting"), 3u);
+}
+
 struct Bad {
   std::string name, from, to, expect;
   friend void PrintTo(const Bad& b, std::ostream* os) { *os << b.name; }
@@ -161,7 +187,36 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"records", "  synthetic:\n", "  nothing: 1\n  synthetic:\n", "records.nothing: unknown key"},
         Bad{"missing_record", "  synthetic:\n", "  files: [/nonexistent/x.AT2]\n  synthetic:\n", "no such file"},
         Bad{"integrator", "{type: exact}", "{type: rk4}", "integrator.type: must be exact or newmark"},
-        Bad{"circumscribed", "variant: face_centered", "variant: circumscribed", "design.factors.cor: COR must be in [0, 1]"}),
+        Bad{"circumscribed", "variant: face_centered", "variant: circumscribed", "design.factors.cor: COR must be in [0, 1]"},
+        // Issue 11 item 9: values of the wrong shape are keyed errors, not aborts.
+        Bad{"designs_word", "    pick: 3                           # designs spread along the global front", "    designs: [[abc, 0.5]]", "stages.ida.designs[0][0]: must be a number, not 'abc'"},
+        Bad{"designs_nested", "    pick: 3                           # designs spread along the global front", "    designs: [[[1], 0.5]]", "stages.ida.designs[0][0]: must be a number"},
+        Bad{"designs_flat", "    pick: 3                           # designs spread along the global front", "    designs: [0.05, 0.5]", "stages.ida.designs[0]: must be [gap, COR]"},
+        Bad{"records_map", "    pick: 3                           # designs spread along the global front", "    records: [{a: 1}]\n    pick: 3", "stages.ida.records[0]: must be a name"},
+        Bad{"time_column_zero", "  synthetic:\n", "  format: {time_column: 0}\n  synthetic:\n", "records.format.time_column: must be in 1..1000 (1-based)"},
+        Bad{"time_column_huge", "  synthetic:\n", "  files: [{path: x.txt, time_column: -100000000}]\n  synthetic:\n", "records.files[0].time_column: must be in 1..1000"},
+        Bad{"column_negative", "  synthetic:\n", "  format: {column: -1}\n  synthetic:\n", "records.format.column: must be in 1..1000"},
+        Bad{"header_lines", "  synthetic:\n", "  format: {header_lines: -2}\n  synthetic:\n", "records.format.header_lines: must be in [0, 1000000]"},
+        Bad{"bool_list", "{type: exact}", "{type: exact, free_decay: [1]}", "integrator.free_decay: must be true or false"},
+        // Item 10: every number finite and in range, so that no job can run for ever.
+        Bad{"gap_inf", "gap: [0.040, 0.080]", "gap: [0.04, .inf]", "design.factors.gap[1]: must be finite, not '.inf'"},
+        Bad{"cor_nan", "cor: [0.01, 0.99]", "cor: [0.01, .nan]", "design.factors.cor[1]: must be finite"},
+        Bad{"gap_huge", "gap: [0.040, 0.080]", "gap: [0.04, 50]", "design.factors.gap: gap values must be at most 10 m"},
+        Bad{"designs_inf", "    pick: 3                           # designs spread along the global front", "    designs: [[.inf, 0.5]]", "stages.ida.designs[0][0]: must be finite"},
+        Bad{"designs_cor", "    pick: 3                           # designs spread along the global front", "    designs: [[0.05, 1.5]]", "stages.ida.designs[0][1]: COR must be in [0, 1]"},
+        Bad{"sa_levels_inf", "sa_levels: [0.6, 1.3, 2.0, 2.7, 3.4]", "sa_levels: [.inf]", "stages.pareto.sa_levels[0]: must be finite"},
+        Bad{"ida_sa_huge", "sa: {from: 0.25, to: 4.0, count: 12}", "sa: [1.0e300]", "stages.ida.sa: Sa must be at most 20 g"},
+        Bad{"heartbeat_inf", "heartbeat_s: 1.0", "heartbeat_s: .inf", "execution.heartbeat_s: must be finite"},
+        Bad{"lease_huge", "lease_s: 600", "lease_s: 1e9", "execution.lease_s: must be in (0, 86400] s"},
+        Bad{"job_timeout", "batch_size: 256", "batch_size: 256, job_timeout_s: 0", "execution.job_timeout_s: must be in (0, 86400] s"},
+        Bad{"duration", "duration: 30 ", "duration: 1e7 ", "records.synthetic.duration: must be in (0, 3600] s"},
+        // Item 12: misspellings are named with what was meant; record names are checked at load.
+        Bad{"recods", "    pick: 3                           # designs spread along the global front", "    recods: [synthetic-1]\n    pick: 3", "stages.ida.recods: unknown key, did you mean `records`?"},
+        Bad{"spn", "span: 12.0", "spn: 12.0", "model.pipe.spn: unknown key, did you mean `span`?"},
+        Bad{"no_such_record", "    pick: 3                           # designs spread along the global front", "    records: [no-such-record]\n    pick: 3",
+            "stages.ida.records[0]: no record named 'no-such-record' in the campaign (it has synthetic-1, synthetic-2, synthetic-3, synthetic-4)"},
+        Bad{"near_record", "    pick: 3                           # designs spread along the global front", "    records: [synthetic-9]\n    pick: 3", "did you mean 'synthetic-1'?"},
+        Bad{"record_twice", "    pick: 3                           # designs spread along the global front", "    records: [synthetic-1, synthetic-1]\n    pick: 3", "stages.ida.records[1]: 'synthetic-1' is listed twice"}),
     [](const auto& i) { return i.param.name; });
 
 }  // namespace

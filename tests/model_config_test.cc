@@ -81,7 +81,11 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"ratio", "ratio: 0.02", "ratio: 1.5", "model.damping.rayleigh.ratio: must be in [0, 1)"},
         Bad{"modes", "modes: [1, 3]", "modes: [1, 30]", "model.damping.rayleigh.modes"},
         Bad{"missing", "youngs_modulus: 200.0e9,", "", "model.pipe.youngs_modulus: is required"},
-        Bad{"yaml", "bumper: {node: 5", "bumper: {node: [5", "invalid YAML"}),
+        Bad{"yaml", "bumper: {node: 5", "bumper: {node: [5", "invalid YAML"},
+        Bad{"infinite", "span: 12.0", "span: .inf", ":3: model.pipe.span: must be finite, not '.inf'"},
+        Bad{"misspelt", "span: 12.0", "spn: 12.0", ":3: model.pipe.spn: unknown key, did you mean `span`?"},
+        Bad{"mode_fraction", "modes: [1, 3]", "modes: [1, 2.5]", "model.damping.rayleigh.modes: mode numbers are integers"},
+        Bad{"mode_inf", "modes: [1, 3]", "modes: [1, .inf]", "model.damping.rayleigh.modes[1]: must be finite"}),
     [](const auto& i) { return i.param.name; });
 
 TEST(ModelConfig, MissingFile) {

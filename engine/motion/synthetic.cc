@@ -23,6 +23,8 @@ double Envelope(double t, const SyntheticOptions& o) {
 
 }  // namespace
 
+std::string SyntheticName(std::uint64_t seed) { return "synthetic-" + std::to_string(seed); }
+
 SyntheticResult GenerateSynthetic(const TargetSpectrum& target, const SyntheticOptions& o) {
   VIDA_CHECK(o.duration > 0 && o.dt > 0 && o.components > 0, "bad synthetic options");
   const double pi = std::numbers::pi;
@@ -51,7 +53,7 @@ SyntheticResult GenerateSynthetic(const TargetSpectrum& target, const SyntheticO
 
   Record rec;
   rec.dt = o.dt;
-  rec.name = "synthetic-" + std::to_string(o.seed);
+  rec.name = SyntheticName(o.seed);
   rec.description = "synthetic, spectrum-compatible with " + target.label() + ", seed " +
                     std::to_string(o.seed);
   SyntheticResult out;

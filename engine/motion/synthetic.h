@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 
 #include "engine/motion/record.h"
 #include "engine/motion/target_spectrum.h"
@@ -32,5 +33,8 @@ struct SyntheticResult {
 };
 
 SyntheticResult GenerateSynthetic(const TargetSpectrum& target, const SyntheticOptions& options);
+
+// The name GenerateSynthetic gives the record of `seed` ("synthetic-7").
+std::string SyntheticName(std::uint64_t seed);
 
 }  // namespace vida::motion
