@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <tuple>
 
 namespace vida::proto {
 
@@ -167,10 +168,12 @@ Expected<Job> JobFromJson(const nlohmann::json& o) {
     out = it->get<double>();
     return std::isfinite(out);
   };
-  if (!str("id", j.id, true) || !str("kind", j.kind, true) || !str("record", j.record, false) ||
-      !num("gap", j.gap, true) || !num("cor", j.cor, true) || !num("sa", j.sa, true) ||
-      !num("scale", j.scale, true) || !num("work_s", j.work_s, false))
+  if (!str("id", j.id, true) || !str("kind", j.kind, true) || !str("record", j.record, false))
     return Error{"job: missing or malformed field"};
+  // JSON has no infinity: a non-finite number arrives as null, and is named here.
+  for (auto [key, out, required] : {std::tuple{"gap", &j.gap, true}, {"cor", &j.cor, true}, {"sa", &j.sa, true},
+                                    {"scale", &j.scale, true}, {"work_s", &j.work_s, false}})
+    if (!num(key, *out, required)) return Error{std::string("job: ") + key + " is missing or not a finite number"};
   if (j.kind != "simulation" && j.kind != "harmonic" && j.kind != "benchmark")
     return Error{"job: unknown kind '" + j.kind + "'"};
   if (j.kind == "simulation" && j.record.empty()) return Error{"job: simulation without a record"};

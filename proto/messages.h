@@ -5,7 +5,8 @@
 //   frame 3  samples little-endian float64 (RECORD only)
 //
 //   HELLO          w->s {worker, host, pid, threads}
-//   WELCOME        s->w {campaign, heartbeat_s, liveness, prefetch_per_thread, model, integrator}
+//   WELCOME        s->w {campaign, heartbeat_s, liveness, job_timeout_s, prefetch_per_thread, model,
+//                        integrator}  (job_timeout_s: optional, default 600)
 //   REFUSE         s->w {reason}                      wrong version or not admitted
 //   CREDIT         w->s {credit}                      more jobs the worker can take
 //   JOB            s->w {jobs: [Job...]}

@@ -218,6 +218,7 @@ Expected<bool> Scheduler::Handle(const std::string& identity, const proto::Messa
                        {{"campaign", o_.campaign_name},
                         {"heartbeat_s", o_.execution.heartbeat_s},
                         {"liveness", o_.execution.liveness},
+                        {"job_timeout_s", o_.execution.job_timeout_s},
                         {"prefetch_per_thread", o_.prefetch_per_thread},
                         {"model", o_.model_json},
                         {"integrator", o_.integrator_json}},

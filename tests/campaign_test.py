@@ -388,9 +388,63 @@ def test_status_api_is_consistent_while_running():
     assert page.returncode == 2 and "--insecure" in page.stderr, page.stderr
 
 
+def test_malformed_job_is_failed_not_dropped():
+    """A job the worker cannot read (a gap that was infinite arrives as JSON null) is answered
+    with a permanent FAILURE naming the field, not dropped to wait out its lease (issue 11)."""
+    import json
+    import zmq
+    ctx = zmq.Context()
+    # A real scheduler's WELCOME (model and integrator), replayed by the fake one below.
+    cfg = bench_config("malformed", 1, 0)
+    port = free_port()
+    with open(os.path.join(TMP, "malformed-sched.log"), "w") as log:
+        s = scheduler(cfg, os.path.join(TMP, "malformed.db"), port, log)
+        d = ctx.socket(zmq.DEALER)
+        d.setsockopt(zmq.LINGER, 0)
+        d.connect(f"tcp://127.0.0.1:{port}")
+        d.send_multipart([b"vida/1 HELLO", b'{"worker": "probe", "host": "h", "pid": 1, "threads": 1}'])
+        assert d.poll(10000), "no WELCOME"
+        welcome = d.recv_multipart()
+        assert welcome[0] == b"vida/1 WELCOME", welcome
+        d.close()
+        s.kill()
+        s.wait()
+    router = ctx.socket(zmq.ROUTER)
+    router.setsockopt(zmq.LINGER, 0)
+    port = free_port()
+    router.bind(f"tcp://127.0.0.1:{port}")
+    with open(os.path.join(TMP, "malformed-worker.log"), "w") as log:
+        w = worker(port, 1, log, "reader")
+        try:
+            assert router.poll(10000), "the worker said nothing"
+            ident, header, _ = router.recv_multipart()
+            assert header == b"vida/1 HELLO", header
+            router.send_multipart([ident, *welcome])
+            job = {"id": "j-null-gap", "kind": "benchmark", "gap": None, "cor": 0.5, "sa": 1.0, "scale": 1.0}
+            router.send_multipart([ident, b"vida/1 JOB", json.dumps({"jobs": [job]}).encode()])
+            failure = None
+            end = time.time() + 10
+            while failure is None and time.time() < end:
+                if router.poll(200):
+                    f = router.recv_multipart()
+                    if f[1] == b"vida/1 FAILURE":
+                        failure = json.loads(f[2])
+            assert failure is not None, "the malformed job was dropped without a word"
+            assert failure["job"] == "j-null-gap" and failure["retryable"] is False, failure
+            assert "gap is missing or not a finite number" in failure["message"], failure
+            router.send_multipart([ident, b"vida/1 BYE", b'{"reason": "campaign complete"}'])
+            assert wait(w, 30, "worker") == 0
+        finally:
+            if w.poll() is None:
+                w.kill()
+            router.close()
+            ctx.term()
+
+
 TESTS = [test_embedded_equals_distributed, test_stages_end_to_end_on_demo, test_hunt_and_fill_ida, test_kill_worker, test_kill_scheduler_and_restart,
          test_sigterm_drains_a_worker, test_poison_job, test_bad_configs_leave_db_untouched, test_protocol_garbage_is_refused,
-         test_curve_authentication, test_garbage_worker_is_dropped, test_status_api_is_consistent_while_running]
+         test_curve_authentication, test_garbage_worker_is_dropped, test_status_api_is_consistent_while_running,
+         test_malformed_job_is_failed_not_dropped]
 
 if __name__ == "__main__":
     passed, failed = harness.run(TESTS, os.environ.get("VIDA_TEST"))

@@ -2,9 +2,12 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
+#include <cstdio>
 #include <cstdlib>
 #include <deque>
 #include <map>
@@ -36,6 +39,13 @@ double Now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+// Seconds as the user wrote them ("0.5", "600").
+std::string Seconds(double s) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", s);
+  return b;
+}
+
 std::string HostName() {
   char buf[256] = {0};
   if (gethostname(buf, sizeof buf - 1) != 0) return "unknown";
@@ -54,9 +64,28 @@ struct Task {
   proto::Job job;
   std::shared_ptr<const Engine> engine;
   std::shared_ptr<const motion::Record> record;
+  double timeout_s = 600;  // the campaign's execution.job_timeout_s
 };
 
 }  // namespace
+
+Expected<bool> CheckEndpoint(const std::string& e) {
+  if (e.find("://") == std::string::npos) {
+    const bool host_port = e.find(':') != std::string::npos;
+    return Error{"'" + e + "' names no transport" +
+                 (host_port ? ": did you mean tcp://" + e + "?" : ": give tcp://HOST:PORT")};
+  }
+  // libzmq parses it: a trial connect on a throwaway socket refuses what the worker's would.
+  try {
+    zmq::context_t ctx(1);
+    zmq::socket_t probe(ctx, zmq::socket_type::dealer);
+    probe.set(zmq::sockopt::linger, 0);
+    probe.connect(e);
+  } catch (const zmq::error_t& err) {
+    return Error{"'" + e + "': " + err.what() + " (expected tcp://HOST:PORT)"};
+  }
+  return true;
+}
 
 struct Worker::Impl {
   Worker& w;
@@ -84,6 +113,7 @@ struct Worker::Impl {
   double heartbeat_s = 1.0;
   int liveness = 3;
   int prefetch = 2;
+  double job_timeout_s = 600;
   std::shared_ptr<const Engine> engine;
   std::string engine_key;
   std::map<std::string, std::shared_ptr<const motion::Record>> records;
@@ -146,9 +176,12 @@ struct Worker::Impl {
 
   nlohmann::json Run(const Task& t) {
     const proto::Job& j = t.job;
+    const std::string over = "time limit of " + Seconds(t.timeout_s) + " s exceeded";
     try {
       if (j.kind == "benchmark") {
-        if (j.work_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(j.work_s));
+        // The benchmark's work is a sleep, cut short at the time limit like a simulation.
+        if (j.work_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(std::min(j.work_s, t.timeout_s)));
+        if (j.work_s > t.timeout_s) return Failure(j.id, false, over + " (benchmark work of " + Seconds(j.work_s) + " s)");
         if (j.poison) {
           std::fprintf(stderr, "vida worker: job %s is poison: the worker dies\n", j.id.c_str());
           std::_Exit(99);
@@ -162,6 +195,8 @@ struct Worker::Impl {
       dynamics::SimulationOptions opt = t.engine->options;
       opt.gap = j.gap;
       opt.cor = j.cor;
+      opt.deadline = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                 std::chrono::duration<double>(t.timeout_s));
       dynamics::SimulationResult s;
       std::optional<proto::Result::Harmonic> harmonic;
       if (j.kind == "harmonic") {
@@ -171,6 +206,7 @@ struct Worker::Impl {
         const chaos::Harmonic ex{h.amplitude, h.frequency, h.samples_per_period};
         if (auto v = chaos::Validate(ex); !v) return Failure(j.id, false, "harmonic job: " + v.error());
         chaos::PoincareResult p = chaos::Stroboscopic(*exact, opt, ex, {h.transient_periods, h.kept_periods});
+        if (p.totals.timed_out) return Failure(j.id, false, over + " (" + p.message + ")");
         if (!p.ok) return Failure(j.id, false, "simulation failed: " + p.message);
         s = p.totals;
         proto::Result::Harmonic out;
@@ -183,6 +219,7 @@ struct Worker::Impl {
         harmonic = std::move(out);
       } else {
         s = t.engine->integrator->Run(motion::Scaled(*t.record, j.scale), opt, {});
+        if (s.timed_out) return Failure(j.id, false, over + " (" + s.message + ")");
         if (!s.ok) return Failure(j.id, false, "simulation failed: " + s.message);
       }
       proto::Result r;
@@ -203,6 +240,8 @@ struct Worker::Impl {
       return {{"result", proto::ToJson(r)}};
     } catch (const std::exception& e) {
       return Failure(j.id, true, std::string("worker error: ") + e.what());
+    } catch (...) {
+      return Failure(j.id, true, "worker error: an exception that is not a std::exception");
     }
   }
 
@@ -297,6 +336,7 @@ struct Worker::Impl {
     t.session = session;
     t.job = j;
     t.engine = engine;
+    t.timeout_s = job_timeout_s;
     if (j.kind == "simulation") t.record = records.at(j.record);
     {
       std::lock_guard<std::mutex> l(mu);
@@ -309,6 +349,10 @@ struct Worker::Impl {
     heartbeat_s = m.body["heartbeat_s"].get<double>();
     liveness = static_cast<int>(m.body["liveness"].get<long>());
     prefetch = static_cast<int>(std::max(1L, m.body["prefetch_per_thread"].get<long>()));
+    // A scheduler from before job time limits sends none: keep the default.
+    if (const auto it = m.body.find("job_timeout_s"); it != m.body.end() && it->is_number() &&
+        it->get<double>() > 0 && std::isfinite(it->get<double>()))
+      job_timeout_s = it->get<double>();
     const std::string key = m.body["model"].dump() + m.body["integrator"].dump();
     if (key != engine_key) {
       auto spec = proto::ModelFromJson(m.body["model"]);
@@ -338,7 +382,14 @@ struct Worker::Impl {
     for (const auto& jj : m.body["jobs"]) {
       auto j = proto::JobFromJson(jj);
       if (!j) {
-        Log("ignored a malformed job: " + j.error());
+        // Said back, not dropped: a silent drop would hold the job until its lease ran out.
+        Log("refused a malformed job: " + j.error());
+        const auto id = jj.find("id");
+        if (id != jj.end() && id->is_string())
+          Send({proto::Type::kFailure,
+                {{"job", *id}, {"retryable", false}, {"message", "malformed job: " + j.error()},
+                 {"credit", draining ? 0 : 1}},
+                {}});
         continue;
       }
       held.insert(j->id);
