@@ -126,6 +126,26 @@ struct Opened {
   std::unique_ptr<store::Store> store;
 };
 
+// What `vida check` says of the IDA stage's jobs: designs x records x Sa levels, exact for a
+// fixed Sa grid, an upper bound for hunt-and-fill (a record's hunt may stop before its budget)
+// and for designs still to be picked from the Pareto front.
+std::string IdaJobs(const scheduler::PreparedCampaign& c) {
+  const config::StagesSpec& s = c.spec.stages;
+  const bool picked = s.designs.empty();
+  const long designs = picked ? s.pick : static_cast<long>(s.designs.size());
+  const long records = s.ida_records.empty() ? static_cast<long>(c.records.size()) : static_cast<long>(s.ida_records.size());
+  const long levels = s.hunt_fill ? s.hunt.budget : static_cast<long>(s.ida_sa.size());
+  const bool bound = picked || s.hunt_fill;
+  std::string why;
+  if (picked) why += "designs picked from the Pareto front";
+  if (s.hunt_fill) why += std::string(why.empty() ? "" : ", ") + "hunt-and-fill may stop a record before its budget";
+  return std::string("  IDA stage: ") + (bound ? "at most " : "") + std::to_string(designs * records * levels) +
+         " jobs (" + std::to_string(designs) + " design(s) x " + std::to_string(records) + " record(s) x " +
+         std::to_string(levels) + (s.hunt_fill ? " runs of hunt-and-fill budget" : " Sa levels") + ")" +
+         (bound ? ", an upper bound: " + why : "") + "; " + (bound ? "at most " : "") +
+         std::to_string(c.job_count + designs * records * levels) + " jobs in all";
+}
+
 // Loads and validates the config, records included (exit 2 on any fault).
 scheduler::PreparedCampaign Check(const std::string& config, const std::string& records_root) {
   config::CampaignOverrides ov;
@@ -304,6 +324,7 @@ struct WorkerCmd {
 };
 
 int RunWorker(const WorkerCmd& o) {
+  if (auto e = worker::CheckEndpoint(o.connect); !e) BadInput("--connect: " + e.error());
   worker::WorkerOptions wo;
   wo.endpoint = o.connect;
   if (!o.keys.empty()) {
@@ -472,6 +493,7 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
     const scheduler::PreparedCampaign c = Check(co->first, co->second);
     std::printf("%s: campaign '%s' is valid: %ld jobs, %zu records, T1 = %.6g s, Sa measured at %.6g s\n",
                 co->first.c_str(), c.row.name.c_str(), c.job_count, c.records.size(), c.row.t1_s, c.row.period_s);
+    if (c.spec.stages.ida) std::printf("%s\n", IdaJobs(c).c_str());
     exit_code = kOk;
   });
 
@@ -490,7 +512,7 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   CLI::App* wk = app.add_subcommand("worker", "run jobs for a scheduler");
   auto wo = std::make_shared<WorkerCmd>();
   wk->add_option("--connect", wo->connect, "the scheduler's endpoint, e.g. tcp://host:5555")->required();
-  wk->add_option("--threads", wo->threads, "compute threads (default: the number of cores)");
+  wk->add_option("--threads", wo->threads, "compute threads (default: the number of cores)")->check(Within(0, 4096));
   wk->add_option("--name", wo->name, "worker name (default host:pid)");
   wk->add_option("--keys", wo->keys, "CURVE keys folder: scheduler.pub and this worker's NAME.key");
   wk->add_option("--key-name", wo->key_name, "this worker's key pair in --keys")->capture_default_str();

@@ -47,12 +47,13 @@ struct ExcitationOptions {
   int samples_per_period = 256;
   void Add(CLI::App* c) {
     c->add_option("MODEL", model, "YAML file with a model: section")->required();
-    c->add_option("--gap", gap, "bumper gap, m")->required();
-    c->add_option("--cor", cor, "coefficient of restitution")->required();
+    c->add_option("--gap", gap, "bumper gap, m")->required()->check(Positive(10, "m"));
+    c->add_option("--cor", cor, "coefficient of restitution")->required()->check(Within(0, 1));
     c->add_option("--amplitude", amplitude, "ground acceleration amplitude, m/s^2")->required();
     c->add_option("--frequency", frequency, "excitation frequency, Hz")->required();
     c->add_option("--samples-per-period", samples_per_period, "linear pieces of the sine per period")
-        ->capture_default_str();
+        ->capture_default_str()
+        ->check(Within(8, 65536));
   }
 };
 
@@ -356,16 +357,17 @@ void AddChaosCommands(CLI::App& app, int& exit_code) {
   CLI::App* b = app.add_subcommand("bifurcation", "bifurcation diagram under harmonic excitation (stroboscopic samples)");
   b->add_option("MODEL", bo->e.model, "YAML file with a model: section (omit with --db)");
   b->add_option("--db", bo->db, "read the diagram of a bifurcation campaign database");
-  b->add_option("--gap", bo->e.gap, "bumper gap, m");
-  b->add_option("--cor", bo->e.cor, "coefficient of restitution");
+  b->add_option("--gap", bo->e.gap, "bumper gap, m")->check(Positive(10, "m"));
+  b->add_option("--cor", bo->e.cor, "coefficient of restitution")->check(Within(0, 1));
   b->add_option("--amplitude", bo->e.amplitude, "ground acceleration amplitude, m/s^2 (FROM:TO to sweep it)");
   b->add_option("--frequency", bo->e.frequency, "excitation frequency, Hz (FROM:TO to sweep it)");
   b->add_option("--samples-per-period", bo->e.samples_per_period, "linear pieces of the sine per period")
-      ->capture_default_str();
-  b->add_option("--points", bo->points, "swept values")->capture_default_str();
-  b->add_option("--transient", bo->transient, "forcing periods discarded")->capture_default_str();
-  b->add_option("--keep", bo->keep, "forcing periods sampled")->capture_default_str();
-  b->add_option("--threads", bo->threads, "threads (0: all cores)")->capture_default_str();
+      ->capture_default_str()
+      ->check(Within(8, 65536));
+  b->add_option("--points", bo->points, "swept values")->capture_default_str()->check(Within(1, 1000000));
+  b->add_option("--transient", bo->transient, "forcing periods discarded")->capture_default_str()->check(Within(0, 1000000));
+  b->add_option("--keep", bo->keep, "forcing periods sampled")->capture_default_str()->check(Within(1, 100000));
+  b->add_option("--threads", bo->threads, "threads (0: all cores)")->capture_default_str()->check(Within(0, 4096));
   b->add_option("--csv", bo->csv, "write the samples as CSV");
   b->add_option("--svg", bo->svg, "write the diagram as an SVG plot");
   b->add_flag("--json", bo->json, "print JSON");
@@ -374,10 +376,13 @@ void AddChaosCommands(CLI::App& app, int& exit_code) {
   auto lo = std::make_shared<LyapunovCmd>();
   CLI::App* l = app.add_subcommand("lyapunov", "largest Lyapunov exponent of a harmonic trajectory (two methods)");
   lo->e.Add(l);
-  l->add_option("--transient", lo->lo.transient_periods, "forcing periods before measuring")->capture_default_str();
-  l->add_option("--periods", lo->lo.periods, "forcing periods measured")->capture_default_str();
+  l->add_option("--transient", lo->lo.transient_periods, "forcing periods before measuring")
+      ->capture_default_str()
+      ->check(Within(0, 1000000));
+  l->add_option("--periods", lo->lo.periods, "forcing periods measured")->capture_default_str()->check(Within(1, 1000000));
   l->add_option("--twin-distance", lo->lo.twin_distance, "twin offset, relative to the state's energy norm")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(Positive(1e-2));
   l->add_option("--seed", lo->lo.seed, "seed of the initial directions")->capture_default_str();
   l->add_option("--history", lo->history, "write the running estimates as CSV");
   l->add_flag("--json", lo->json, "print JSON {lle_variational, lle_twin, n_imp, ...} (1/s)");

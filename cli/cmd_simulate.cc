@@ -30,7 +30,9 @@ motion::Record HarmonicRecord(const std::string& spec, std::optional<double> sam
   const std::vector<double> v = ParseList(spec, "--harmonic");
   if (v.size() != 3) BadInput("--harmonic: expected AMP_MS2,FREQ_HZ,DURATION_S");
   const double amp = v[0], f = v[1], dur = v[2];
-  if (!(f > 0) || !(dur > 0)) BadInput("--harmonic: frequency and duration must be > 0");
+  if (!(std::abs(amp) <= 1000)) BadInput("--harmonic: the amplitude must be at most 1000 m/s^2");
+  if (!(f > 0 && f <= 1000) || !(dur > 0 && dur <= 3600))
+    BadInput("--harmonic: the frequency must be in (0, 1000] Hz and the duration in (0, 3600] s");
   const double dt = sample_dt.value_or(std::min(1e-3, 1.0 / (200.0 * f)));
   if (!(dt > 0)) BadInput("--sample-dt: must be > 0");
   return motion::Harmonic(amp, f, dur, dt);
@@ -130,15 +132,15 @@ void AddSimulateCommand(CLI::App& app, int& exit_code) {
   sim->add_option("--model", o->model, "YAML file with a model: section")->required();
   sim->add_option("--record", o->record, "ground-motion record file");
   sim->add_option("--harmonic", o->harmonic, "AMP_MS2,FREQ_HZ,DURATION_S: harmonic ground acceleration");
-  sim->add_option("--gap", o->gap, "clearance to each bumper, m")->required();
-  sim->add_option("--cor", o->cor, "coefficient of restitution, [0, 1]")->required();
-  sim->add_option("--sa", o->sa, "target Sa(T1), g (5 % damping)");
-  sim->add_option("--scale", o->scale, "plain scale factor on the record");
-  sim->add_option("--period", o->period, "period of the intensity measure, s (default T1)");
+  sim->add_option("--gap", o->gap, "clearance to each bumper, m")->required()->check(Positive(10, "m"));
+  sim->add_option("--cor", o->cor, "coefficient of restitution, [0, 1]")->required()->check(Within(0, 1));
+  sim->add_option("--sa", o->sa, "target Sa(T1), g (5 % damping)")->check(Positive(20, "g"));
+  sim->add_option("--scale", o->scale, "plain scale factor on the record")->check(Positive(1e6));
+  sim->add_option("--period", o->period, "period of the intensity measure, s (default T1)")->check(Positive(10, "s"));
   sim->add_option("--integrator", o->integrator, "exact or newmark")->capture_default_str();
   sim->add_option("--impact-law", o->impact_law, "mass_impulse or nodal_velocity")->capture_default_str();
-  sim->add_option("--dt", o->dt, "Newmark step, s (default 1e-5)");
-  sim->add_option("--sample-dt", o->sample_dt, "sampling of --harmonic, s");
+  sim->add_option("--dt", o->dt, "Newmark step, s (default 1e-5)")->check(Within(1e-7, 0.1, "s"));
+  sim->add_option("--sample-dt", o->sample_dt, "sampling of --harmonic, s")->check(Positive(1, "s"));
   sim->add_flag("--no-decay", o->no_decay, "stop at the end of the record (no free decay)");
   sim->add_option("--history", o->history, "write a CSV time history of the bumper node");
   o->rec.Add(sim);

@@ -46,6 +46,7 @@ void FrfCommand(const FrfCmd& o) {
   const waves::PipeCell c = CellOf(o.config);
   if (o.spans < 1 || o.elements < 1) BadInput("--spans and --elements must be >= 1");
   if (!(o.f_max > 0) || !(o.df > 0) || o.df > o.f_max) BadInput("--fmax and --df must be > 0, df <= fmax");
+  if (o.f_max / o.df > 1e6) BadInput("--df: at most 10^6 frequencies up to --fmax");
   if (!(o.zeta >= 0 && o.zeta < 1)) BadInput("--zeta: must be in [0, 1)");
   if (o.rack && !(c.k_support > 0 && c.m_support > 0)) BadInput(o.config + ": --rack needs supports with stiffness and mass");
   std::vector<double> f;
@@ -76,6 +77,7 @@ void FrfCommand(const FrfCmd& o) {
 void Dispersion(const DispersionOptions& o) {
   const waves::PipeCell c = CellOf(o.config);
   if (!(o.f_max > 0) || !(o.df > 0) || o.df > o.f_max) BadInput("--fmax and --df must be > 0, df <= fmax");
+  if (o.f_max / o.df > 1e6) BadInput("--df: at most 10^6 frequencies up to --fmax");
   waves::Damping kind;
   if (o.damping == "internal") kind = waves::Damping::kInternal;
   else if (o.damping == "external") kind = waves::Damping::kExternal;
@@ -134,12 +136,12 @@ void AddWavesCommands(CLI::App& app, int& exit_code) {
   CLI::App* fr = app.add_subcommand("frf", "FRF (Eq. 9) of a finite periodic pipe: rotation out / rotation in, dB");
   auto fo = std::make_shared<FrfCmd>();
   fr->add_option("CONFIG", fo->config, "YAML file with a model: section")->required();
-  fr->add_option("--spans", fo->spans, "spans")->capture_default_str();
-  fr->add_option("--elements", fo->elements, "elements per span")->capture_default_str();
+  fr->add_option("--spans", fo->spans, "spans")->capture_default_str()->check(Within(1, 10000));
+  fr->add_option("--elements", fo->elements, "elements per span")->capture_default_str()->check(Within(1, 500));
   fr->add_flag("--rack", fo->rack, "rack supports (spring + mass) instead of rigid ones");
-  fr->add_option("--zeta", fo->zeta, "internal damping ratio")->capture_default_str();
-  fr->add_option("--fmax", fo->f_max, "highest frequency, Hz")->capture_default_str();
-  fr->add_option("--df", fo->df, "frequency step, Hz")->capture_default_str();
+  fr->add_option("--zeta", fo->zeta, "internal damping ratio")->capture_default_str()->check(Within(0, 0.999));
+  fr->add_option("--fmax", fo->f_max, "highest frequency, Hz")->capture_default_str()->check(Positive(10000, "Hz"));
+  fr->add_option("--df", fo->df, "frequency step, Hz")->capture_default_str()->check(Positive(10000, "Hz"));
   fr->add_option("--csv", fo->csv, "write f, FRF");
   fr->add_flag("--json", fo->json, "print JSON");
   fr->callback([fo, &exit_code] {
@@ -150,8 +152,8 @@ void AddWavesCommands(CLI::App& app, int& exit_code) {
   CLI::App* d = app.add_subcommand("dispersion", "dispersion and band gaps of the periodically supported pipe");
   auto o = std::make_shared<DispersionOptions>();
   d->add_option("CONFIG", o->config, "YAML file with a model: section")->required();
-  d->add_option("--fmax", o->f_max, "highest frequency, Hz")->capture_default_str();
-  d->add_option("--df", o->df, "frequency step, Hz")->capture_default_str();
+  d->add_option("--fmax", o->f_max, "highest frequency, Hz")->capture_default_str()->check(Positive(10000, "Hz"));
+  d->add_option("--df", o->df, "frequency step, Hz")->capture_default_str()->check(Positive(10000, "Hz"));
   d->add_option("--zeta", o->zetas, "damping ratios (comma-separated)")->capture_default_str();
   d->add_option("--damping", o->damping, "internal (Eqs. 3, 6) or external (Eqs. 4, 7)")->capture_default_str();
   d->add_option("--csv", o->csv, "write mu(f) for every zeta");

@@ -1,5 +1,6 @@
 #include "cli/common.h"
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
@@ -41,9 +42,26 @@ std::vector<double> ParseList(const std::string& text, const std::string& what) 
     char* end = nullptr;
     const double v = std::strtod(tok.c_str(), &end);
     if (end == tok.c_str() || *end != '\0') BadInput(what + ": '" + tok + "' is not a number");
+    if (!std::isfinite(v)) BadInput(what + ": '" + tok + "' is not a finite number");
     out.push_back(v);
   }
   return out;
+}
+
+CLI::Validator Within(double lo, double hi, const std::string& unit, bool lo_open) {
+  const std::string want = (lo_open ? "must be > " + Num(lo) + " and <= " + Num(hi)
+                                    : "must be in [" + Num(lo) + ", " + Num(hi) + "]") +
+                           (unit.empty() ? "" : " " + unit);
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0') return "must be a number, not '" + text + "'";
+        if (!std::isfinite(v)) return "must be a finite number, not '" + text + "'";
+        if (!(lo_open ? v > lo : v >= lo) || !(v <= hi)) return want + ", got " + text;
+        return "";
+      },
+      want);
 }
 
 std::string Num(double v, int digits) {

@@ -36,8 +36,14 @@ struct RecordOptions {
   config::RecordFormat Format() const;
 };
 
-// Parses "0.2,0.5,1" (commas or spaces).
+// Parses "0.2,0.5,1" (commas or spaces); every value must be finite.
 std::vector<double> ParseList(const std::string& text, const std::string& what);
+
+// A check for a numeric option (CLI11 `->check(...)`): finite and in [lo, hi], or in (lo, hi]
+// when `lo_open`, else "--gap: must be > 0 and <= 10 m, got inf" (exit 2).
+CLI::Validator Within(double lo, double hi, const std::string& unit = "", bool lo_open = false);
+// The same for (0, hi].
+inline CLI::Validator Positive(double hi, const std::string& unit = "") { return Within(0, hi, unit, true); }
 
 // Formats a double for JSON-ish tables with %.6g.
 std::string Num(double v, int digits = 6);

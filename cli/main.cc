@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include <CLI/CLI.hpp>
+#include <yaml-cpp/exceptions.h>
 
 #include "cli/commands.h"
 #include "cli/common.h"
@@ -33,6 +34,17 @@ int main(int argc, char** argv) {
   } catch (const vida::cli::CommandError& e) {
     std::cerr << "vida: error: " << e.message << "\n";
     return e.code;
+  } catch (const YAML::Exception& e) {
+    // Config readers turn YAML faults into keyed errors; one that escapes is still bad input,
+    // and its mark says where.
+    std::cerr << "vida: error: YAML";
+    if (!e.mark.is_null()) std::cerr << " at line " << e.mark.line + 1 << ", column " << e.mark.column + 1;
+    std::cerr << ": " << e.msg << "\n";
+    return vida::cli::kBadInput;
+  } catch (const std::exception& e) {
+    // A fault nobody planned for: say so (not an abort with a core dump) and fail the run.
+    std::cerr << "vida: internal error: " << e.what() << "\n";
+    return vida::cli::kRunFailed;
   }
   return exit_code;
 }

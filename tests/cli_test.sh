@@ -238,5 +238,78 @@ expect 2 "would show the campaign to other machines" "$vida" run "$bif" --db "$t
 [ ! -e "$tmp/http.db" ] && ok || bad "a bad --http left a database"
 expect 2 "--http: expected HOST:PORT" "$vida" run "$bif" --db "$tmp/http.db" --http 8080
 
+# Issue 11, items 9, 10, 12: malformed, infinite or out-of-range input is a keyed error (exit 2),
+# never an abort; `vida check` names misspellings and counts the IDA jobs.
+# edit_demo OUT FROM TO: configs/demo.yaml with the first FROM replaced by TO.
+edit_demo() {
+  python3 - "$src/configs/demo.yaml" "$@" <<'PY'
+import sys
+text = open(sys.argv[1]).read()
+assert sys.argv[3] in text, sys.argv[3]
+open(sys.argv[2], "w").write(text.replace(sys.argv[3], sys.argv[4].replace("\\n", "\n"), 1))
+PY
+}
+pick='    pick: 3 '
+edit_demo "$tmp/d-abc.yaml" "$pick" '    designs: [[abc, 0.5]]\n    pick: 3 '
+expect 2 "d-abc.yaml:[0-9]+: stages.ida.designs\[0\]\[0\]: must be a number, not 'abc'" "$vida" check "$tmp/d-abc.yaml"
+edit_demo "$tmp/d-nest.yaml" "$pick" '    designs: [[[1], 0.5]]\n    pick: 3 '
+expect 2 "stages.ida.designs\[0\]\[0\]: must be a number" "$vida" check "$tmp/d-nest.yaml"
+edit_demo "$tmp/d-recmap.yaml" "$pick" '    records: [{a: 1}]\n    pick: 3 '
+expect 2 "stages.ida.records\[0\]: must be a name" "$vida" check "$tmp/d-recmap.yaml"
+edit_demo "$tmp/d-tcol.yaml" "  synthetic:" '  format: {time_column: 0}\n  synthetic:'
+expect 2 "records.format.time_column: must be in 1..1000" "$vida" check "$tmp/d-tcol.yaml"
+edit_demo "$tmp/d-gapinf.yaml" "gap: [0.040, 0.080]" "gap: [0.04, .inf]"
+expect 2 "d-gapinf.yaml:[0-9]+: design.factors.gap\[1\]: must be finite" "$vida" check "$tmp/d-gapinf.yaml"
+edit_demo "$tmp/d-desinf.yaml" "$pick" '    designs: [[.inf, 0.5]]\n    pick: 3 '
+expect 2 "stages.ida.designs\[0\]\[0\]: must be finite" "$vida" check "$tmp/d-desinf.yaml"
+edit_demo "$tmp/d-lvlinf.yaml" "sa_levels: [0.6, 1.3, 2.0, 2.7, 3.4]" "sa_levels: [.inf]"
+expect 2 "stages.pareto.sa_levels\[0\]: must be finite" "$vida" check "$tmp/d-lvlinf.yaml"
+edit_demo "$tmp/d-sa300.yaml" "sa: {from: 0.25, to: 4.0, count: 12}" "sa: [1.0e300]"
+expect 2 "stages.ida.sa: Sa must be at most 20 g" "$vida" check "$tmp/d-sa300.yaml"
+edit_demo "$tmp/d-norec.yaml" "$pick" '    records: [no-such-record]\n    pick: 3 '
+expect 2 "stages.ida.records\[0\]: no record named 'no-such-record' in the campaign" "$vida" check "$tmp/d-norec.yaml"
+edit_demo "$tmp/d-recods.yaml" "$pick" '    recods: [synthetic-1]\n    pick: 3 '
+expect 2 'stages.ida.recods: unknown key, did you mean `records`\?' "$vida" check "$tmp/d-recods.yaml"
+expect 0 "IDA stage: at most 144 jobs \(3 design\(s\) x 4 record\(s\) x 12 Sa levels\), an upper bound: designs picked from the Pareto front; at most 204 jobs in all$" \
+  "$vida" check "$src/configs/demo.yaml"
+edit_demo "$tmp/d-fixed.yaml" "$pick" '    designs: [[0.05, 0.5], [0.07, 0.3]]\n    records: [synthetic-1, synthetic-3, synthetic-4]\n    pick: 3 '
+expect 0 "IDA stage: 72 jobs \(2 design\(s\) x 3 record\(s\) x 12 Sa levels\); 132 jobs in all$" "$vida" check "$tmp/d-fixed.yaml"
+edit_demo "$tmp/d-hunt.yaml" "sa: {from: 0.25, to: 4.0, count: 12}" "hunt_fill: {budget: 10, target: 500}"
+expect 0 "IDA stage: at most 120 jobs \(3 design\(s\) x 4 record\(s\) x 10 runs of hunt-and-fill budget\).*hunt-and-fill may stop" \
+  "$vida" check "$tmp/d-hunt.yaml"
+# numeric CLI options: finite and in range
+expect 2 "--gap: must be a finite number, not 'inf'" "$vida" simulate --model "$src/configs/paper.yaml" \
+  --record "$tmp/rec/synthetic-001.AT2" --gap inf --cor 0.5 --sa 1
+expect 2 "--sa: must be > 0 and <= 20 g, got 1e300" "$vida" simulate --model "$src/configs/paper.yaml" \
+  --record "$tmp/rec/synthetic-001.AT2" --gap 0.05 --cor 0.5 --sa 1e300
+expect 2 "--cor: must be a finite number, not 'nan'" "$vida" lyapunov "$src/configs/bifurcation.yaml" --gap 0.02 --cor nan \
+  --amplitude 1 --frequency 4
+expect 2 "--fmax: must be > 0 and <= 10000 Hz" "$vida" dispersion "$src/configs/paper.yaml" --fmax 1e300
+# the worker's endpoint needs its transport
+expect 2 "--connect: '127.0.0.1:5555' names no transport: did you mean tcp://127.0.0.1:5555\?" \
+  "$vida" worker --connect 127.0.0.1:5555
+expect 2 "--connect: 'tcp://127.0.0.1:port'" "$vida" worker --connect tcp://127.0.0.1:port
+# main's catch-all: an exception no command planned for (here a hand-edited database that
+# `vida status` reads) is reported, exit 1, not an abort.
+"$vida" run "$tmp/bench.yaml" --db "$tmp/edited.db" > /dev/null 2>&1
+python3 -c "import sqlite3; c = sqlite3.connect('$tmp/edited.db'); c.execute(\"UPDATE workers SET threads = 'many'\"); c.commit()"
+expect 1 "^vida: internal error: stoi" "$vida" status --db "$tmp/edited.db" --json
+# execution.job_timeout_s: a job running past it is FAILED with the reason, and not retried.
+sed 's/design: {type: benchmark, jobs: 3}/design: {type: benchmark, jobs: 2, work_s: 5}/' "$tmp/bench.yaml" \
+  | sed 's/^execution: {\(.*\)}/execution: {\1, job_timeout_s: 0.2}/' > "$tmp/timeout.yaml"
+grep -q "job_timeout_s: 0.2" "$tmp/timeout.yaml" && grep -q "work_s: 5" "$tmp/timeout.yaml" && ok || bad "timeout.yaml not made"
+start=$(date +%s)
+"$vida" run "$tmp/timeout.yaml" --db "$tmp/timeout.db" > "$tmp/timeout.out" 2>&1
+[ $(( $(date +%s) - start )) -lt 5 ] && ok || bad "timed-out jobs were not stopped at their limit"
+rows=$(python3 -c "import sqlite3; print(sqlite3.connect('$tmp/timeout.db').execute(\"SELECT status, attempts, error FROM jobs\").fetchall())")
+python3 - "$rows" <<'PY' && ok || bad "timed-out jobs: $rows"
+import ast, sys
+rows = ast.literal_eval(sys.argv[1])
+assert len(rows) == 2, rows
+for status, attempts, error in rows:
+    assert status == "failed" and attempts == 1, rows
+    assert error.startswith("time limit of 0.2 s exceeded"), rows
+PY
+
 echo "cli_test: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]
