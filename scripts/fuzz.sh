@@ -1,18 +1,21 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets with clang (ASan + UBSan) into build-fuzz/ and runs each for a
-# bounded time (default 30 s) on a scratch copy of its seed corpus. A crash input is copied
-# to fuzz/regressions/TARGET/ (replayed by ctest from then on) and the script fails.
+# Exploratory fuzzing: runs each libFuzzer target (clang, ASan + UBSan; scripts/fuzz_build.sh)
+# for a bounded time (default 30 s) from a scratch copy of its seed corpus, with a random seed,
+# so each run tries different inputs. It never writes into the source tree: crash inputs stay
+# in build-fuzz/crashes/TARGET/ and the script fails and prints the `cp` that keeps one as a
+# regression in fuzz/regressions/TARGET/ (replayed by ctest and scripts/fuzz_ci.sh from then
+# on); do that once the bug is fixed. CI runs the deterministic scripts/fuzz_ci.sh instead.
 # Usage: scripts/fuzz.sh [SECONDS_PER_TARGET]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-30}
-cmake -S . -B build-fuzz -G Ninja -DVIDA_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo > /dev/null
-cmake --build build-fuzz --parallel "$(nproc)" --target fuzz_decode fuzz_campaign fuzz_records
+./scripts/fuzz_build.sh
 status=0
 for t in fuzz_decode fuzz_campaign fuzz_records; do
   work=$(mktemp -d)
   cp -r "fuzz/corpus/$t/." "$work/"
-  crashes=$(mktemp -d)
+  crashes=build-fuzz/crashes/$t
+  mkdir -p "$crashes"
   echo "== $t: ${seconds} s"
   if ! ./build-fuzz/fuzz/$t "$work" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=2048 \
        -timeout=10 -artifact_prefix="$crashes/" -print_final_stats=1 2> "$crashes/log"; then
@@ -20,13 +23,12 @@ for t in fuzz_decode fuzz_campaign fuzz_records; do
     tail -40 "$crashes/log"
     for f in "$crashes"/crash-* "$crashes"/leak-* "$crashes"/timeout-* "$crashes"/oom-*; do
       [ -e "$f" ] || continue
-      cp "$f" "fuzz/regressions/$t/"
-      echo "kept $(basename "$f") in fuzz/regressions/$t/"
+      echo "found $f; once fixed, keep it: cp $f fuzz/regressions/$t/"
     done
   else
     grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "$crashes/log" | tr '\n' ' '
     echo
   fi
-  rm -rf "$work" "$crashes"
+  rm -rf "$work"
 done
 exit $status

@@ -5,5 +5,7 @@ cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 ./scripts/build.sh
 ctest --test-dir build --output-on-failure -j "$(nproc 2>/dev/null || echo 2)"
-# Fuzz each target for a bounded time (ASan + UBSan); a crash fails the run and is kept.
-./scripts/fuzz.sh "${VIDA_FUZZ_SECONDS:-20}"
+# The readers and decoders under ASan + UBSan: the seed corpora and kept crash inputs replayed,
+# then a fixed-seed, fixed-count libFuzzer pass per target. Deterministic: the same code gives
+# the same verdict; crash inputs go to build-fuzz/crashes/, never into the tree.
+./scripts/fuzz_ci.sh ${VIDA_FUZZ_RUNS:+"$VIDA_FUZZ_RUNS"}
