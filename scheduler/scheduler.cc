@@ -1,5 +1,6 @@
 #include "scheduler/scheduler.h"
 
+#include <linux/tcp.h>
 #include <netdb.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
@@ -39,6 +40,15 @@ constexpr int kMaxConnectionsPerHost = 64;
 // Refusal throttles remembered (one per host and reason); beyond, the stale ones are forgotten.
 constexpr size_t kMaxRefusalKeys = 1024;
 constexpr double kRefusalLogEvery = 10.0;
+// libzmq delivers a message only when its last frame has arrived and bounds frames, not
+// messages: a peer sending frames marked MORE forever grows the scheduler without limit, out of
+// sight of the loop. So the loop compares, per connection, the bytes TCP has received with the
+// bytes of the messages it has read (ZMQ_SRCFD names their connection); beyond the largest
+// message plus framing and buffers, the connection is cut (shutdown(2): libzmq closes it and
+// frees what it held).
+constexpr unsigned long long kFrameOverhead = 64;        // ZMTP header + CURVE box, per frame
+constexpr unsigned long long kInFlightBytes = 16u << 20;  // kernel and libzmq buffers, handshake
+constexpr double kHeldCheckEvery = 0.05;                  // s
 
 // Raises the soft limit on open files to the hard one: each connection, idle ones included,
 // holds a descriptor, and at the soft limit (often 1024) accept() fails and libzmq's listener
@@ -136,14 +146,20 @@ bool Scheduler::Receive(std::string* identity, std::vector<std::string>* frames,
   *identity = part.to_string();
   frames->clear();
   *oversized = false;
-  size_t bytes = part.size(), count = 1;
+  size_t bytes = 0, count = 1;  // the identity frame is the ROUTER's, not the peer's
+  int fd = -1;
   while (part.more()) {
     if (!sock_->recv(part, zmq::recv_flags::none)) break;
+    if (fd < 0) fd = zmq_msg_get(part.handle(), ZMQ_SRCFD);  // -1 off TCP (inproc, embedded)
     bytes += part.size();
     if (++count > kMaxFrames || bytes > proto::kMaxMessageBytes) *oversized = true;
     if (!*oversized) frames->push_back(part.to_string());
   }
   if (*oversized) frames->clear();
+  if (auto in = inbound_.find(fd); in != inbound_.end()) {
+    in->second.read += bytes;
+    in->second.frames += static_cast<long>(count - 1);
+  }
   return true;
 }
 
@@ -572,6 +588,11 @@ Expected<bool> Scheduler::Run(bool final) {
         sock_.reset();
         return r;
       }
+    } else {
+      // Connections and their file descriptors, for CutHoarders.
+      monitor_ = proto::MonitorSocket(ctx_, *sock_,
+                                      "vida-scheduler-monitor-" + std::to_string(reinterpret_cast<std::uintptr_t>(this)),
+                                      ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_DISCONNECTED);
     }
     try {
       sock_->bind(o_.bind);
@@ -603,24 +624,30 @@ Expected<bool> Scheduler::Run(bool final) {
   std::vector<std::string> frames;
   while (!stop_.load()) {
     if (o_.exit_when_done && Finished()) break;
+    // The monitor exists whenever the ZAP handler does (secure mode); absent sockets are left
+    // out of the poll (a null socket would mean file descriptor 0).
     zmq::pollitem_t items[3] = {{sock_->handle(), 0, ZMQ_POLLIN, 0},
-                                {zap_ ? zap_->handle() : nullptr, 0, ZMQ_POLLIN, 0},
-                                {monitor_ ? monitor_->handle() : nullptr, 0, ZMQ_POLLIN, 0}};
+                                {monitor_ ? monitor_->handle() : nullptr, 0, ZMQ_POLLIN, 0},
+                                {zap_ ? zap_->handle() : nullptr, 0, ZMQ_POLLIN, 0}};
     const long timeout_ms = std::max(1L, std::lround(std::min(0.05, o_.execution.heartbeat_s / 4) * 1000));
     try {
-      zmq::poll(items, zap_ ? 3 : 1, std::chrono::milliseconds(timeout_ms));
+      zmq::poll(items, zap_ ? 3 : monitor_ ? 2 : 1, std::chrono::milliseconds(timeout_ms));
     } catch (const zmq::error_t& e) {
       if (e.num() == EINTR) continue;  // a signal: the loop checks stop_
       return Error{std::string("polling: ") + e.what()};
     }
-    if (zap_ && (items[1].revents & ZMQ_POLLIN)) AnswerZap();
-    if (monitor_ && (items[2].revents & ZMQ_POLLIN)) ReadMonitor();
+    if (zap_ && (items[2].revents & ZMQ_POLLIN)) AnswerZap();
+    if (monitor_ && (items[1].revents & ZMQ_POLLIN)) ReadMonitor();
     const zmq::pollitem_t& item = items[0];
     std::string identity;
     bool oversized = false;
+    bool drained = !(item.revents & ZMQ_POLLIN);  // every complete message read
     // stop_ is looked at between messages: a flood cannot keep SIGTERM waiting.
     for (int n = 0; n < kMessagesPerPoll && (item.revents & ZMQ_POLLIN) && !stop_.load(); ++n) {
-      if (!Receive(&identity, &frames, &oversized)) break;
+      if (!Receive(&identity, &frames, &oversized)) {
+        drained = true;
+        break;
+      }
       auto p = peers_.find(identity);
       const std::string who =
           p != peers_.end() ? "worker " + p->second.name : std::string("an unknown peer");
@@ -642,6 +669,12 @@ Expected<bool> Scheduler::Run(bool final) {
       if (auto r = Handle(identity, *msg); !r) return r;
     }
     const double now = Now();
+    // Only once the complete messages are read does a connection's surplus mean a message
+    // that never ends.
+    if (drained && now - last_held_check_ >= kHeldCheckEvery) {
+      CutHoarders();
+      last_held_check_ = now;
+    }
     if (store_.pending_writes() >= o_.execution.batch_size || now - last_flush_ > 0.05) {
       if (auto f = store_.Flush(); !f) return f;
       last_flush_ = now;
@@ -761,6 +794,24 @@ void Scheduler::LogRefusal(const std::string& host, const std::string& what,
   r.unlogged = 0;
 }
 
+void Scheduler::CutHoarders() {
+  for (auto& [fd, in] : inbound_) {
+    if (in.cut) continue;
+    tcp_info ti{};
+    socklen_t len = sizeof ti;
+    if (getsockopt(fd, IPPROTO_TCP, TCP_INFO, &ti, &len) != 0 || len < sizeof ti) continue;
+    const unsigned long long allowed = in.read + kFrameOverhead * static_cast<unsigned long long>(in.frames) +
+                                       kInFlightBytes + proto::kMaxMessageBytes;
+    if (ti.tcpi_bytes_received <= allowed) continue;
+    in.cut = true;
+    shutdown(fd, SHUT_RDWR);
+    const auto c = connections_.find(fd);
+    LogRefusal(c != connections_.end() ? HostOf(c->second) : std::string("a host not identified"),
+               "cut a connection holding a message larger than " + std::to_string(proto::kMaxMessageBytes) +
+                   " bytes (frames that never end)");
+  }
+}
+
 int Scheduler::ConnectionsFrom(const std::string& host) const {
   const auto it = per_host_.find(host);
   return it == per_host_.end() ? 0 : it->second;
@@ -791,6 +842,7 @@ void Scheduler::ReadMonitor() {
           Forget(old);  // a missed DISCONNECTED
         connections_[fd] = std::string(host) + ":" + port;
         ++per_host_[host];
+        inbound_[fd] = Inbound{};
         break;
       }
       case ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL:
@@ -820,6 +872,7 @@ void Scheduler::ReadMonitor() {
         break;  // logged by the ZAP handler, with the key
       case ZMQ_EVENT_DISCONNECTED:
         if (auto it = connections_.find(fd); it != connections_.end()) Forget(it);
+        inbound_.erase(fd);
         break;
       default:
         break;

@@ -134,6 +134,10 @@ class Scheduler {
   void LogRefusal(const std::string& host, const std::string& what, const std::string& detail = "");
   int ConnectionsFrom(const std::string& host) const;            // open connections, by the monitor
   void Forget(std::map<int, std::string>::iterator connection);  // a connection has closed
+  // Cuts each TCP connection that has sent more than the loop has read from it by over one
+  // maximal message (plus framing and buffers): a message whose frames never end, which
+  // libzmq would hold in memory without limit (it delivers only whole messages).
+  void CutHoarders();
 
   zmq::context_t& ctx_;
   store::Store& store_;
@@ -142,6 +146,13 @@ class Scheduler {
   std::unique_ptr<zmq::socket_t> zap_, monitor_;   // secure mode only
   std::map<int, std::string> connections_;         // fd -> peer address, open connections
   std::unordered_map<std::string, int> per_host_;  // host -> open connections (of connections_)
+  struct Inbound {
+    unsigned long long read = 0;  // bytes of the frames read from the connection
+    long frames = 0;
+    bool cut = false;
+  };
+  std::unordered_map<int, Inbound> inbound_;        // fd -> what the loop read from it
+  double last_held_check_ = 0;
   std::unordered_map<std::string, int> bad_;       // protocol violations per identity
   long refused_ = 0;                               // handshakes refused
   struct Refusals {

@@ -11,6 +11,7 @@ import os
 import shutil
 import signal
 import socket
+import struct
 import subprocess
 import sys
 import tempfile
@@ -258,6 +259,58 @@ def test_a_flood_from_a_peer_that_never_reads():
     ctx.term()
 
 
+# ---- item 4: a message that never ends ----
+
+def zmtp_dealer(port):
+    """A plain TCP socket that speaks ZMTP 3.0 as a DEALER (NULL mechanism): it can send frames
+    that libzmq itself would hold back until their message is complete."""
+    s = socket.create_connection(("127.0.0.1", port), timeout=10)
+    s.sendall(b"\xff" + b"\0" * 8 + b"\x7f" + b"\x03\x00" + b"NULL".ljust(20, b"\0") + b"\0" + b"\0" * 31)
+    greeting = b""
+    while len(greeting) < 64:
+        got = s.recv(64 - len(greeting))
+        assert got, "the scheduler closed the connection during the greeting"
+        greeting += got
+    ready = b"\x05READY" + b"\x0bSocket-Type" + struct.pack(">I", 6) + b"DEALER"
+    s.sendall(b"\x04" + bytes([len(ready)]) + ready)
+    return s
+
+
+def memory_mb(pid, field):
+    for line in open(f"/proc/{pid}/status"):
+        if line.startswith(field + ":"):
+            return int(line.split()[1]) / 1024
+    raise AssertionError(f"no {field} for {pid}")
+
+
+def test_a_message_whose_frames_never_end():
+    cfg = bench_config("endless", 20, 0.05)
+    dbf = os.path.join(TMP, "endless.db")
+    port = free_port()
+    logpath = os.path.join(TMP, "endless.log")
+    with open(logpath, "w") as log:
+        s = scheduler(cfg, dbf, port, log)
+        wait_for(lambda: "listening on" in open(logpath).read(), 30, "the scheduler to listen")
+        before = memory_mb(s.pid, "VmRSS")
+        c = zmtp_dealer(port)
+        c.settimeout(3)
+        frame = b"\x03" + struct.pack(">Q", 1 << 20) + b"x" * (1 << 20)  # 1 MiB, MORE | LONG
+        sent, end = 0, time.time() + 20
+        while sent < 300 and time.time() < end:
+            try:
+                c.sendall(frame)
+                sent += 1
+            except OSError:  # reset by the scheduler (or, once cut, no longer read: a timeout)
+                break
+        c.close()
+        peak = memory_mb(s.pid, "VmHWM") - before
+        # The largest message is 64 MiB; 16 MiB of buffers; what arrives in a 50 ms check.
+        assert sent < 300 and peak < 160, f"{sent} MiB of one message taken, the scheduler grew by {peak:.0f} MB"
+        wait_for(lambda: "frames that never end" in open(logpath).read(), 10, "the connection to be cut")
+        finish_with_honest_worker(s, port, log)
+    assert rows(dbf, "SELECT count(*) FROM results WHERE worker = 'honest'")[0][0] == 20
+
+
 # ---- item 5: idle connections before authentication ----
 
 def curve_keys(tag):
@@ -324,7 +377,7 @@ def key_of(path, field):
 
 TESTS = [test_result_or_failure_from_another_session_is_dropped, test_credit_is_capped_by_threads_and_prefetch,
          test_out_of_range_results_are_bad_results, test_a_flood_from_a_peer_that_never_reads,
-         test_idle_connections_before_the_curve_handshake]
+         test_a_message_whose_frames_never_end, test_idle_connections_before_the_curve_handshake]
 
 if __name__ == "__main__":
     passed, failed = harness.run([cleaned(t) for t in TESTS], ONLY)
