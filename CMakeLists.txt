@@ -19,7 +19,9 @@ if(VIDA_FUZZ)
   endif()
   set(VIDA_BUILD_TESTS OFF CACHE BOOL "" FORCE)
   set(VIDA_BUILD_BENCH OFF CACHE BOOL "" FORCE)
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -g)
+  # UBSan would print and go on; aborting makes undefined behaviour a crash libFuzzer reports.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

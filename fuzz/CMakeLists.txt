@@ -1,6 +1,7 @@
 # Fuzz targets. With VIDA_FUZZ=ON (clang): libFuzzer executables fuzz_decode, fuzz_campaign,
-# fuzz_records, instrumented with ASan and UBSan (run them with scripts/fuzz.sh). In every
-# build: fuzz_*_replay, which ctest runs over the seed corpus and the kept crash inputs.
+# fuzz_records, instrumented with ASan and UBSan (UBSan aborts): scripts/fuzz_ci.sh runs them
+# deterministically in CI, scripts/fuzz.sh for exploration. In every other build: fuzz_*_replay,
+# which ctest (fuzz_*_regressions) runs over the seed corpus and the kept crash inputs.
 set(fuzz_targets fuzz_decode fuzz_campaign fuzz_records)
 set(fuzz_libs_fuzz_decode vida_proto)
 set(fuzz_libs_fuzz_campaign vida_config)

@@ -21,8 +21,13 @@ int main(int argc, char** argv) {
         if (e.is_regular_file()) files.push_back(e.path());
     } else if (fs::exists(argv[i])) {
       files.push_back(argv[i]);
+    } else {  // a wrong path must not make the replay pass on nothing
+      std::fprintf(stderr, "%s: no such file or folder\n", argv[i]);
+      return 2;
     }
     for (const fs::path& p : files) {
+      // Named before it runs: if it crashes, ctest's output ends with the culprit.
+      std::fprintf(stderr, "replaying %s\n", p.c_str());
       std::ifstream in(p, std::ios::binary);
       const std::string s((std::istreambuf_iterator<char>(in)), {});
       LLVMFuzzerTestOneInput(reinterpret_cast<const std::uint8_t*>(s.data()), s.size());
