@@ -263,17 +263,12 @@ TEST_F(TempFiles, LargeFileReadsWithinFourTimesItsSize) {
   {
     std::ofstream out(p, std::ios::binary);
     char line[64];
-    std::string chunk;
-    for (; static_cast<long>(out.tellp()) < 50L << 20; ++rows) {
-      std::snprintf(line, sizeof line, "%.3f %.6E\n", 0.005 * static_cast<double>(rows),
-                    std::sin(0.01 * static_cast<double>(rows)));
-      chunk += line;
-      if (chunk.size() > (1 << 16)) {
-        out << chunk;
-        chunk.clear();
-      }
+    for (long bytes = 0; bytes < 50L << 20; ++rows) {
+      const int n = std::snprintf(line, sizeof line, "%.3f %.6E\n", 0.005 * static_cast<double>(rows),
+                                  std::sin(0.01 * static_cast<double>(rows)));
+      out.write(line, n);
+      bytes += n;
     }
-    out << chunk;
   }
   const long size = static_cast<long>(fs::file_size(p));
   RecordFormat f;
