@@ -21,7 +21,6 @@ namespace {
 // Header lines are short; only this much of one is looked at, so a file without line breaks
 // is not copied or searched whole as if it were a header.
 constexpr std::size_t kHeaderChars = 512;
-constexpr int kMaxColumn = kMaxRecordColumn;
 
 std::string Lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
@@ -352,12 +351,12 @@ Expected<motion::Record> ReadEsm(const Source& src, LineCursor lines, const Reco
 
 // The options of a text record that do not depend on the file; messages name the option.
 Expected<bool> CheckTextOptions(const Source& src, const RecordFormat& f) {
-  if (f.column < 0 || f.column > kMaxColumn)
-    return src.Whole("column must be 1.." + std::to_string(kMaxColumn) + " (or 0 for every value), not " +
+  if (f.column < 0 || f.column > kMaxRecordColumn)
+    return src.Whole("column must be 1.." + std::to_string(kMaxRecordColumn) + " (or 0 for every value), not " +
                      std::to_string(f.column));
   if (f.time_column) {
-    if (*f.time_column < 1 || *f.time_column > kMaxColumn)
-      return src.Whole("time_column must be 1.." + std::to_string(kMaxColumn) + ", not " +
+    if (*f.time_column < 1 || *f.time_column > kMaxRecordColumn)
+      return src.Whole("time_column must be 1.." + std::to_string(kMaxRecordColumn) + ", not " +
                        std::to_string(*f.time_column));
     if (f.column == 0) return src.Whole("column 0 (every value) excludes a time column");
     if (*f.time_column == f.column) return src.Whole("time_column and column are the same column");
