@@ -8,6 +8,7 @@
 # Usage: scripts/fuzz.sh [SECONDS_PER_TARGET]
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source scripts/fuzz_lib.sh
 seconds=${1:-30}
 ./scripts/fuzz_build.sh
 status=0
@@ -17,18 +18,7 @@ for t in fuzz_decode fuzz_campaign fuzz_records; do
   crashes=build-fuzz/crashes/$t
   mkdir -p "$crashes"
   echo "== $t: ${seconds} s"
-  if ! ./build-fuzz/fuzz/$t "$work" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=2048 \
-       -timeout=10 -artifact_prefix="$crashes/" -print_final_stats=1 2> "$crashes/log"; then
-    status=1
-    tail -40 "$crashes/log"
-    for f in "$crashes"/crash-* "$crashes"/leak-* "$crashes"/timeout-* "$crashes"/oom-*; do
-      [ -e "$f" ] || continue
-      echo "found $f; once fixed, keep it: cp $f fuzz/regressions/$t/"
-    done
-  else
-    grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "$crashes/log" | tr '\n' ' '
-    echo
-  fi
+  fuzz_pass "$t" "$crashes" "once fixed, keep it" "$work" -max_total_time="$seconds" -timeout=10 || status=1
   rm -rf "$work"
 done
 exit $status

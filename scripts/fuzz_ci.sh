@@ -12,14 +12,15 @@
 # cores; seed: VIDA_FUZZ_SEED, default 1)
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source scripts/fuzz_lib.sh
 declare -A runs=([fuzz_decode]=200000 [fuzz_campaign]=40000 [fuzz_records]=200000)
 seed=${VIDA_FUZZ_SEED:-1}
 ./scripts/fuzz_build.sh
 # No address randomisation where the kernel allows it (setarch -R); else say so and go on.
-norandom=(setarch "$(uname -m)" -R)
-if ! "${norandom[@]}" true 2> /dev/null; then
+FUZZ_PREFIX=(setarch "$(uname -m)" -R)
+if ! "${FUZZ_PREFIX[@]}" true 2> /dev/null; then
   echo "fuzz_ci: cannot turn address randomisation off; the fuzz pass may vary between runs"
-  norandom=()
+  FUZZ_PREFIX=()
 fi
 status=0
 for t in fuzz_decode fuzz_campaign fuzz_records; do
@@ -39,18 +40,7 @@ for t in fuzz_decode fuzz_campaign fuzz_records; do
     fi
   done
   echo "== $t: $n runs from seed $seed"
-  if ! "${norandom[@]}" "$bin" "$work" "fuzz/corpus/$t" "fuzz/regressions/$t" -seed="$seed" -runs="$n" -reload=0 \
-       -max_len=65536 -rss_limit_mb=2048 -timeout=60 -artifact_prefix="$crashes/" \
-       -print_final_stats=1 > "$crashes/fuzz.log" 2>&1; then
-    status=1
-    tail -40 "$crashes/fuzz.log"
-    for f in "$crashes"/crash-* "$crashes"/leak-* "$crashes"/timeout-* "$crashes"/oom-*; do
-      [ -e "$f" ] || continue
-      echo "FAIL: $t crashes on $f (keep it as a regression: cp $f fuzz/regressions/$t/)"
-    done
-  else
-    grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "$crashes/fuzz.log" | tr '\n' ' '
-    echo
-  fi
+  fuzz_pass "$t" "$crashes" "keep it as a regression" "$work" "fuzz/corpus/$t" "fuzz/regressions/$t" \
+    -seed="$seed" -runs="$n" -reload=0 -timeout=60 || status=1
 done
 exit $status
