@@ -62,8 +62,10 @@ bool KindMatches(const nlohmann::json& v, V want) {
 
 // The physical range of each value of a result (PHYSICS.md, sections 4-5); a peer's numbers
 // outside it are a bad result, never stored.
-Expected<bool> CheckRanges(const Result& r) {
+Expected<bool> CheckRanges(const Result& r, bool harmonic) {
   if (r.n_imp < 0 || r.n_contacts < 0) return Error{"result: negative impact or contact count"};
+  if (r.n_imp > kMaxCount || r.n_contacts > kMaxCount)
+    return Error{"result: an impact or contact count beyond " + std::to_string(kMaxCount)};
   // Dissipated energies and the mechanical extremes are non-negative by definition. The input
   // energy may dip below zero while a record plays, but a result is taken after the free decay,
   // when E_in = E_dam + E_imp + E_kin + E_strain >= 0: only round-off may take it below.
@@ -85,6 +87,12 @@ Expected<bool> CheckRanges(const Result& r) {
     if (std::abs(e) > kMaxEnergyJ)
       return Error{"result: an energy beyond " + std::to_string(kMaxEnergyJ) + " J"};
   if (r.o1 < 0 || r.o1 > 1 + 1e-12) return Error{"result: 'o1' is outside [0, 1]"};
+  if (r.max_abs_disp > kMaxDispM) return Error{"result: 'max_abs_disp' beyond 1 km"};
+  if (std::abs(r.energy_balance_residual) > kMaxBalanceResidual)
+    return Error{"result: 'energy_balance_residual' beyond 1e3"};
+  if (r.decay_time > kMaxDurationS) return Error{"result: 'decay_time' beyond 3600 s"};
+  if (!harmonic && r.contact_time > 2 * kMaxDurationS)
+    return Error{"result: 'contact_time' beyond the record and its free decay (7200 s)"};
   return true;
 }
 
@@ -270,7 +278,7 @@ Expected<Result> ResultFromJson(const nlohmann::json& o) {
     if (it == o.end() || !it->is_number_integer()) return Error{std::string("result: missing or malformed '") + k + "'"};
     *p = it->get<long>();
   }
-  if (auto range = CheckRanges(r); !range) return Error{range.error()};
+  if (auto range = CheckRanges(r, o.contains("harmonic")); !range) return Error{range.error()};
   if (const auto h = o.find("harmonic"); h != o.end()) {
     if (!h->is_object()) return Error{"result: 'harmonic' is not an object"};
     Result::Harmonic out;

@@ -100,6 +100,11 @@ TEST(Proto, RefusesResultValuesOutsideTheirRange) {
       {"e_tot", -1.0},        {"e_in", -100.0},     {"e_in", 1e300},  {"e_dam", 2e12},
       {"o1", -0.01},          {"o1", 1.01},         {"cpu_s", -1.0},  {"max_abs_disp", -0.1},
       {"contact_time", -1.0}, {"decay_time", -2.0},
+      {"max_abs_disp", 1e300}, {"max_abs_disp", 1001.0},
+      {"energy_balance_residual", 1e299}, {"energy_balance_residual", -1e4},
+      {"n_imp", 9000000000000000000}, {"n_contacts", 9000000000000000000},
+      {"n_imp", 1000000000001},
+      {"decay_time", 3601.0}, {"contact_time", 7201.0}, {"contact_time", 1e300},
   };
   for (const auto& [field, value] : bad) {
     nlohmann::json r = ToJson(honest);
@@ -111,6 +116,19 @@ TEST(Proto, RefusesResultValuesOutsideTheirRange) {
   quiet.job = "q";
   quiet.e_in = -1e-12;
   EXPECT_TRUE(ResultFromJson(ToJson(quiet)));
+  // The upper ends themselves are honest: a long chattering record, a diverging Newmark balance.
+  Result loud = honest;
+  loud.n_imp = loud.n_contacts = kMaxCount;
+  loud.max_abs_disp = kMaxDispM;
+  loud.energy_balance_residual = -kMaxBalanceResidual;
+  loud.decay_time = kMaxDurationS;
+  loud.contact_time = 2 * kMaxDurationS;
+  EXPECT_TRUE(ResultFromJson(ToJson(loud)));
+  // A harmonic job's contact time spans its forcing periods, not a record.
+  Result slow = honest;
+  slow.contact_time = 1e5;
+  slow.harmonic = Result::Harmonic{1, 0, {}};
+  EXPECT_TRUE(ResultFromJson(ToJson(slow)));
   Result h;
   h.job = "h";
   h.harmonic = Result::Harmonic{-1, 0, {}};
