@@ -47,7 +47,14 @@ constexpr double kRefusalLogEvery = 10.0;
 // message plus framing and buffers, the connection is cut (shutdown(2): libzmq closes it and
 // frees what it held).
 constexpr unsigned long long kFrameOverhead = 64;        // ZMTP header + CURVE box, per frame
-constexpr unsigned long long kInFlightBytes = 16u << 20;  // kernel and libzmq buffers, handshake
+constexpr unsigned long long kInFlightBytes = 4u << 20;   // kernel and libzmq buffers, handshake
+// The largest message a worker sends (proto::kMaxMessageBytes also covers the RECORDs the
+// scheduler sends): a RESULT batch, which the worker flushes at 1 MiB, plus one harmonic
+// result of up to 100000 kept periods (2e5 samples, ~5 MB of JSON); a HEARTBEAT lists at most
+// threads x prefetch job ids (4096 x 2 x 35 B x 2). Each frame in libzmq's pipe costs a msg_t
+// (64 B) whatever its size, so a peer sending empty frames (2 B on the wire) holds up to 32x
+// (kInFlightBytes + kMaxInboundBytes) before it is cut: ~0.4 GB per connection.
+constexpr unsigned long long kMaxInboundBytes = 8u << 20;
 constexpr double kHeldCheckEvery = 0.05;                  // s
 
 // Raises the soft limit on open files to the hard one: each connection, idle ones included,
@@ -802,13 +809,13 @@ void Scheduler::CutHoarders() {
     socklen_t len = sizeof ti;
     if (getsockopt(fd, IPPROTO_TCP, TCP_INFO, &ti, &len) != 0 || len < sizeof ti) continue;
     const unsigned long long allowed = in.read + kFrameOverhead * static_cast<unsigned long long>(in.frames) +
-                                       kInFlightBytes + proto::kMaxMessageBytes;
+                                       kInFlightBytes + kMaxInboundBytes;
     if (ti.tcpi_bytes_received <= allowed) continue;
     in.cut = true;
     shutdown(fd, SHUT_RDWR);
     const auto c = connections_.find(fd);
     LogRefusal(c != connections_.end() ? HostOf(c->second) : std::string("a host not identified"),
-               "cut a connection holding a message larger than " + std::to_string(proto::kMaxMessageBytes) +
+               "cut a connection holding a message larger than " + std::to_string(kMaxInboundBytes) +
                    " bytes (frames that never end)");
   }
 }

@@ -304,8 +304,38 @@ def test_a_message_whose_frames_never_end():
                 break
         c.close()
         peak = memory_mb(s.pid, "VmHWM") - before
-        # The largest message is 64 MiB; 16 MiB of buffers; what arrives in a 50 ms check.
+        # The largest inbound message is 8 MiB; 4 MiB of buffers; what arrives in a 50 ms check.
         assert sent < 300 and peak < 160, f"{sent} MiB of one message taken, the scheduler grew by {peak:.0f} MB"
+        wait_for(lambda: "frames that never end" in open(logpath).read(), 10, "the connection to be cut")
+        finish_with_honest_worker(s, port, log)
+    assert rows(dbf, "SELECT count(*) FROM results WHERE worker = 'honest'")[0][0] == 20
+
+
+def test_a_message_of_empty_frames_that_never_ends():
+    cfg = bench_config("empty", 20, 0.05)
+    dbf = os.path.join(TMP, "empty.db")
+    port = free_port()
+    logpath = os.path.join(TMP, "empty.log")
+    with open(logpath, "w") as log:
+        s = scheduler(cfg, dbf, port, log)
+        wait_for(lambda: "listening on" in open(logpath).read(), 30, "the scheduler to listen")
+        before = memory_mb(s.pid, "VmRSS")
+        c = zmtp_dealer(port)
+        c.settimeout(3)
+        # Empty frames marked MORE, 2 bytes each on the wire: each costs libzmq a 64 B msg_t.
+        chunk = b"\x01\x00" * (1 << 15)  # 64 KiB
+        sent, limit, end = 0, 20 << 20, time.time() + 15
+        while sent < limit and time.time() < end:
+            try:
+                c.sendall(chunk)
+                sent += len(chunk)
+            except OSError:
+                break
+        c.close()
+        peak = memory_mb(s.pid, "VmHWM") - before
+        # Cut beyond 12 MiB on the wire (inbound message bound and buffers): ~32x that in frames
+        # (~400 MB measured), plus what arrives in a 50 ms check.
+        assert sent < limit and peak < 600, f"{sent >> 20} MiB of empty frames taken, the scheduler grew by {peak:.0f} MB"
         wait_for(lambda: "frames that never end" in open(logpath).read(), 10, "the connection to be cut")
         finish_with_honest_worker(s, port, log)
     assert rows(dbf, "SELECT count(*) FROM results WHERE worker = 'honest'")[0][0] == 20
@@ -377,7 +407,8 @@ def key_of(path, field):
 
 TESTS = [test_result_or_failure_from_another_session_is_dropped, test_credit_is_capped_by_threads_and_prefetch,
          test_out_of_range_results_are_bad_results, test_a_flood_from_a_peer_that_never_reads,
-         test_a_message_whose_frames_never_end, test_idle_connections_before_the_curve_handshake]
+         test_a_message_whose_frames_never_end, test_a_message_of_empty_frames_that_never_ends,
+         test_idle_connections_before_the_curve_handshake]
 
 if __name__ == "__main__":
     passed, failed = harness.run([cleaned(t) for t in TESTS], ONLY)

@@ -120,6 +120,7 @@ struct Worker::Impl {
   std::map<std::string, std::vector<proto::Job>> parked;   // waiting for a record
   std::unordered_set<std::string> held;                    // job ids queued or running
   std::vector<nlohmann::json> results;                     // to send
+  size_t results_bytes = 0;                                // their size, about (JSON)
   long freed = 0;                                          // credit to give back
   bool draining = false;
 
@@ -320,6 +321,7 @@ struct Worker::Impl {
     parked.clear();
     held.clear();
     results.clear();
+    results_bytes = 0;
     freed = 0;
     state = State::kIdle;
     next_connect = Now() + backoff;
@@ -433,6 +435,7 @@ struct Worker::Impl {
     if (out.contains("result")) {
       held.erase(out["result"]["job"].get<std::string>());
       results.push_back(out["result"]);
+      results_bytes += text.size();
       ++freed;
       w.completed_.fetch_add(1);
     } else {
@@ -450,6 +453,7 @@ struct Worker::Impl {
     proto::Message m{proto::Type::kResult, {{"results", results}, {"credit", draining ? 0 : freed}}, {}};
     Send(m);
     results.clear();
+    results_bytes = 0;
     freed = 0;
   }
 
@@ -502,7 +506,9 @@ struct Worker::Impl {
         zmq::message_t msg;
         if (!pull.recv(msg, zmq::recv_flags::dontwait)) break;
         OnComputed(msg.to_string());
-        if (results.size() >= 512) FlushResults();
+        // The scheduler cuts an inbound message beyond 8 MiB: a batch goes at 1 MiB (a harmonic
+        // result with many kept periods is ~5 MB on its own).
+        if (results.size() >= 512 || results_bytes >= (1u << 20)) FlushResults();
       }
       FlushResults();
       if (monitor) ReadMonitor();
