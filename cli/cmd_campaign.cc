@@ -126,7 +126,7 @@ class LocalWorkers {
 int DefaultWorkers(int n) { return n > 0 ? n : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
 
 struct Opened {
-  std::unique_ptr<store::DatabaseLock> lock;  // held as long as the store is written
+  std::unique_ptr<store::DatabaseLock> lock;  // first: destroyed after the store (see store/lock.h)
   scheduler::PreparedCampaign campaign;
   std::unique_ptr<store::Store> store;
 };
@@ -205,6 +205,9 @@ Opened Open(const std::string& config, const std::string& db, const std::string&
     st.reset();
     auto moved = store::Store::Archive(db);
     if (!moved) RunFailed(moved.error());
+    // The lock went with the file: a new one on the fresh file at `db`, then the archived
+    // one's released (no store has that open any more).
+    lock = LockDatabase(db, holder);
     LogLine("scheduler", db + " holds another campaign: kept as " + *moved + "; starting a new one in " + db);
     st = OpenStore(db);
   }

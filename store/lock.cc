@@ -40,32 +40,41 @@ Expected<std::unique_ptr<DatabaseLock>> DatabaseLock::Acquire(const std::string&
     return Error{std::move(message)};
   };
   if (db_path == ":memory:") return std::unique_ptr<DatabaseLock>(new DatabaseLock(-1));
-  const std::string path = db_path + ".lock";
-  const int fd = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  // The database file itself (made empty if new: SQLite takes an empty file for a new
+  // database), so that a symlink, a hard link or a moved DB.lock all meet the same lock.
+  const int fd = open(db_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd < 0) {
     const int e = errno;
-    return fail(e == ENOENT ? OpenFailure::kBadInput : OpenFailure::kSystem,
-                path + ": cannot create the lock file of " + db_path + ": " + std::strerror(e));
+    return fail(e == ENOENT || e == EISDIR ? OpenFailure::kBadInput : OpenFailure::kSystem,
+                db_path + ": cannot open it to lock it: " + std::strerror(e));
   }
+  const std::string path = db_path + ".lock";
   if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
     const int e = errno;
-    const std::string who = e == EWOULDBLOCK ? ReadHolder(fd) : "";
-    close(fd);
-    if (e != EWOULDBLOCK) return fail(OpenFailure::kSystem, path + ": cannot lock: " + std::strerror(e));
+    close(fd);  // SQLite has not opened the file yet: no fcntl lock of this process to lose
+    if (e != EWOULDBLOCK) return fail(OpenFailure::kSystem, db_path + ": cannot lock: " + std::strerror(e));
+    const int note = open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    const std::string who = note >= 0 ? ReadHolder(note) : "";
+    if (note >= 0) close(note);
     return fail(OpenFailure::kBadInput, db_path + " is in use by " + (who.empty() ? "another vida process" : who) +
                                             "; a campaign database has one writer (stop it first, or give another --db)");
   }
   const std::string line = holder + " pid " + std::to_string(getpid()) + " (started " + UtcNow() + ")\n";
-  if (ftruncate(fd, 0) != 0 || pwrite(fd, line.data(), line.size(), 0) != static_cast<ssize_t>(line.size())) {
+  const int note = open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (note < 0 || write(note, line.data(), line.size()) != static_cast<ssize_t>(line.size())) {
     const int e = errno;
+    if (note >= 0) close(note);
     close(fd);
-    return fail(OpenFailure::kSystem, path + ": cannot write the lock file: " + std::strerror(e));
+    return fail(OpenFailure::kSystem, path + ": cannot write the holder's name: " + std::strerror(e));
   }
+  close(note);
   return std::unique_ptr<DatabaseLock>(new DatabaseLock(fd));
 }
 
 DatabaseLock::~DatabaseLock() {
-  if (fd_ >= 0) close(fd_);  // releases the flock
+  // Releases the flock. Closing any fd of a file drops this process's fcntl locks on it, SQLite's
+  // too: the lock goes after the Store that has the file open.
+  if (fd_ >= 0) close(fd_);
 }
 
 }  // namespace vida::store

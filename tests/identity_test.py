@@ -92,6 +92,18 @@ def test_new_campaign_keeps_the_old_database():
     new = results(dbf)
     assert len(new) == 16 and {j for j, *_ in new}.isdisjoint({j for j, *_ in first}), "job ids shared across laws"
     assert [n for _, n, _ in new] != [n for _, n, _ in first], "the other law gave the same impacts"
+    # The lock goes to the fresh file, not with the archived one: a second writer is refused.
+    logpath = os.path.join(TMP, "keep.log")
+    with open(logpath, "w") as log:
+        s = subprocess.Popen([VIDA, "scheduler", sim("keep"), "--db", dbf, "--new-campaign",
+                              "--bind", f"tcp://127.0.0.1:{free_port()}"], stdout=log, stderr=subprocess.STDOUT)
+        wait_for(listening(logpath), 30, "the scheduler of a new campaign to listen")
+        assert os.path.exists(os.path.join(TMP, "keep.2.db")), os.listdir(TMP)
+        r = vida("run", sim("keep"), "--db", dbf, "--workers", "2")
+        assert r.returncode == 2 and f"keep.db is in use by vida scheduler pid {s.pid}" in r.stderr, \
+            (r.returncode, r.stderr)
+        s.send_signal(signal.SIGTERM)
+        assert wait(s, 30, "the scheduler of a new campaign") == 3
 
 
 def test_interrupted_run_exits_3_and_resumes():
@@ -135,6 +147,22 @@ def test_second_writer_is_refused_with_the_holders_pid():
             assert r.returncode == 2, (args, r.returncode, r.stderr)
             assert re.search(rf"twice.db is in use by vida scheduler pid {first.pid} \(started 20\d\d-", r.stderr), \
                 (args, r.stderr)
+        # The lock is on the file, not its name: a symlink, a hard link, and twice.db itself
+        # after its lock file was moved away are all refused (without the note: no pid).
+        sym, hard, note = (os.path.join(TMP, n) for n in ("twice-sym.db", "twice-hard.db", "twice-moved.lock"))
+        for p in (sym, hard, sym + ".lock", hard + ".lock", note):
+            if os.path.lexists(p):
+                os.remove(p)
+        os.symlink(dbf, sym)
+        os.link(dbf, hard)
+        for db in (sym, hard):
+            r = vida("run", cfg, "--db", db)
+            assert r.returncode == 2, (db, r.returncode, r.stderr)
+            assert "is in use by another vida process" in r.stderr, (db, r.stderr)
+        os.rename(dbf + ".lock", note)
+        r = vida("run", cfg, "--db", dbf)
+        assert r.returncode == 2 and "twice.db is in use by another vida process" in r.stderr, (r.returncode, r.stderr)
+        os.rename(note, dbf + ".lock")
         assert rows(dbf, "SELECT count(*) FROM workers")[0][0] == 0
         st = vida("status", "--db", dbf)  # readers need no lock
         assert st.returncode == 0 and "100 pending" in st.stdout, st.stdout + st.stderr

@@ -129,7 +129,7 @@ grep -q "interrupted, resumable" "$tmp/halt-$job.out" && ok || { bad "a cancelle
 stored=$(halt_done)
 [ "$stored" -ge 10 ] && [ "$stored" -lt 400 ] && ok || bad "cancelled campaign: $stored of 400 stored"
 # The cancelled scheduler is gone when its lock on halt.db is free.
-for _ in $(seq 300); do flock -n "$tmp/halt.db.lock" true && break; sleep 0.1; done
+for _ in $(seq 300); do flock -n "$tmp/halt.db" true && break; sleep 0.1; done
 job=$(submit_halt)
 for _ in $(seq 1200); do
   state=$(job_state "$job")

@@ -4,7 +4,9 @@
 
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 
 #include <nlohmann/json.hpp>
@@ -297,6 +299,27 @@ TEST(DatabaseLock, OneHolderNamedToTheNextAndReleasedWithIt) {
   first = Error{"released"};
   EXPECT_TRUE(DatabaseLock::Acquire(p, "vida run"));
   EXPECT_TRUE(DatabaseLock::Acquire(":memory:", "vida run"));
+}
+
+// The lock is on the database file, not its name: a hard link meets it, and so does the
+// original after DB.lock has been moved away (the refusal then names no holder).
+TEST(DatabaseLock, FollowsTheFileThroughAHardLinkAndAMovedLockFile) {
+  const std::string d = Folder("lock-link");
+  std::fclose(std::fopen((d + "/a.db").c_str(), "w"));
+  auto first = DatabaseLock::Acquire(d + "/a.db", "vida scheduler");
+  ASSERT_TRUE(first) << first.error();
+  ASSERT_EQ(link((d + "/a.db").c_str(), (d + "/hard.db").c_str()), 0) << std::strerror(errno);
+  OpenFailure kind = OpenFailure::kSystem;
+  auto hard = DatabaseLock::Acquire(d + "/hard.db", "vida run", &kind);
+  ASSERT_FALSE(hard);
+  EXPECT_EQ(kind, OpenFailure::kBadInput);
+  EXPECT_NE(hard.error().find(d + "/hard.db is in use by another vida process"), std::string::npos) << hard.error();
+  std::filesystem::rename(d + "/a.db.lock", d + "/moved");
+  auto again = DatabaseLock::Acquire(d + "/a.db", "vida run");
+  ASSERT_FALSE(again);
+  EXPECT_NE(again.error().find("is in use by another vida process"), std::string::npos) << again.error();
+  first = Error{"released"};
+  EXPECT_TRUE(DatabaseLock::Acquire(d + "/hard.db", "vida run"));
 }
 
 // The identity of a small prepared campaign, as the scheduler computes it.
