@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 
 namespace vida::config {
 
@@ -37,6 +38,18 @@ MapReader::MapReader(const YAML::Node& node, std::string path, std::string file)
   if (!node_.IsMap()) {
     throw ConfigError(Where(node_) + (path_.empty() ? "top level" : path_) +
                       ": must be a mapping of keys to values");
+  }
+  // yaml-cpp keeps a repeated key and lookups see only the first, so a second `integrator:`
+  // would be ignored without a word. Every map is read through here.
+  std::map<std::string, int> seen;  // key -> 1-based line
+  for (const auto& kv : node_) {
+    if (!kv.first.IsScalar()) continue;  // Finish() names it
+    const int line = kv.first.Mark().line + 1;
+    const auto [it, fresh] = seen.emplace(kv.first.Scalar(), line);
+    if (!fresh) {
+      throw ConfigError(Where(kv.first) + KeyPath(kv.first.Scalar()) + ": duplicate key (given at lines " +
+                        std::to_string(it->second) + " and " + std::to_string(line) + ")");
+    }
   }
 }
 

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "config/model_config.h"
 #include "config/yaml_reader.h"
 #include "scheduler/campaign.h"
 #include "tests/shared_data.h"
@@ -145,6 +146,18 @@ TEST(CampaignConfig, IdaRecordsAndJobTimeout) {
   for (size_t i = 0; i < p->records.size(); ++i) EXPECT_EQ(p->records[i].row.name, c->records.names[i]);
 }
 
+TEST(CampaignConfig, ModelFileDuplicateKeyNamesBothLines) {
+  const std::string path = Write("model-twice.yaml",
+                                 "model:\n  pipe: {outer_diameter: 0.2731, inner_diameter: 0.2639, inertia: 3.4977e-5,\n"
+                                 "         youngs_modulus: 200.0e9, density: 7800, span: 12.0, elements: 8}\n"
+                                 "  supports:\n    - {node: 1, stiffness: 8.95e6, mass: 11440}\n"
+                                 "    - {node: 9, stiffness: 8.95e6, mass: 11440, node: 5}\n");
+  auto m = LoadModelConfig(path);
+  ASSERT_FALSE(m);
+  EXPECT_NE(m.error().find(path + ":6: model.supports[1].node: duplicate key (given at lines 6 and 6)"), std::string::npos)
+      << m.error();
+}
+
 TEST(CampaignConfig, EditDistance) {
   EXPECT_EQ(EditDistance("recods", "records"), 1u);
   EXPECT_EQ(EditDistance("spn", "span"), 1u);
@@ -217,6 +230,12 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"no_such_record", "    pick: 3                           # designs spread along the global front", "    records: [no-such-record]\n    pick: 3",
             "stages.ida.records[0]: no record named 'no-such-record' in the campaign (it has synthetic-1, synthetic-2, synthetic-3, synthetic-4)"},
         Bad{"near_record", "    pick: 3                           # designs spread along the global front", "    records: [synthetic-9]\n    pick: 3", "did you mean 'synthetic-1'?"},
+        // A key given twice at any level is an error naming both lines, not the first one silently.
+        Bad{"integrator_twice", "integrator: {type: exact}", "integrator: {type: exact}\nintegrator: {type: newmark}",
+            "integrator: duplicate key (given at lines 34 and 35)"},
+        Bad{"campaign_twice", "campaign: {name: demo}", "campaign: {name: demo}\ncampaign: {name: other}", "campaign: duplicate key (given at lines 4 and 5)"},
+        Bad{"type_twice", "{type: exact}", "{type: exact, type: newmark}", "integrator.type: duplicate key (given at lines 34 and 34)"},
+        Bad{"span_twice", "span: 12.0, elements: 8}", "span: 12.0, elements: 8,\n         span: 9.0}", "model.pipe.span: duplicate key (given at lines 8 and 9)"},
         Bad{"record_twice", "    pick: 3                           # designs spread along the global front", "    records: [synthetic-1, synthetic-1]\n    pick: 3", "stages.ida.records[1]: 'synthetic-1' is listed twice"}),
     [](const auto& i) { return i.param.name; });
 
