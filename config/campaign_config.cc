@@ -527,18 +527,24 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
     if (top.Has("execution")) {
       const MapReader e = top.Map("execution");
       ExecutionSpec& x = c.execution;
+      // Lower bounds too: these periods drive the scheduler's and the workers' loops, and a
+      // heartbeat of 1e-300 s would make them spin without progress.
       x.heartbeat_s = e.Number("heartbeat_s", 1.0);
-      if (!(x.heartbeat_s > 0 && x.heartbeat_s <= 60)) e.Fail("heartbeat_s", "must be in (0, 60] s");
+      e.CheckRange("heartbeat_s", x.heartbeat_s, 0.01, 60, "s");
       x.liveness = e.Integer("liveness", 3);
       if (x.liveness < 1 || x.liveness > 1000) e.Fail("liveness", "must be >= 1 and at most 1000");
       x.lease_s = e.Number("lease_s", 3600.0);
-      if (!(x.lease_s > 0 && x.lease_s <= kMaxDay)) e.Fail("lease_s", "must be in (0, 86400] s");
+      e.CheckRange("lease_s", x.lease_s, 1, kMaxDay, "s");
+      // Heartbeats renew a lease; one shorter than the liveness window expires under a live worker.
+      if (x.lease_s < x.heartbeat_s * x.liveness)
+        e.Fail("lease_s", "must be at least heartbeat_s x liveness (" + std::to_string(x.heartbeat_s * x.liveness) +
+                              " s), or leases expire between the heartbeats that renew them");
       x.max_attempts = e.Integer("max_attempts", 3);
       if (x.max_attempts < 1 || x.max_attempts > 100) e.Fail("max_attempts", "must be >= 1 and at most 100");
       x.batch_size = e.Integer("batch_size", 256);
       if (x.batch_size < 1 || x.batch_size > 1000000) e.Fail("batch_size", "must be >= 1 and at most 1000000");
       x.job_timeout_s = e.Number("job_timeout_s", x.job_timeout_s);
-      if (!(x.job_timeout_s > 0 && x.job_timeout_s <= kMaxDay)) e.Fail("job_timeout_s", "must be in (0, 86400] s");
+      e.CheckRange("job_timeout_s", x.job_timeout_s, 0.01, kMaxDay, "s");
       e.Finish();
     } else {
       top.Node("execution");

@@ -221,8 +221,14 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"sa_levels_inf", "sa_levels: [0.6, 1.3, 2.0, 2.7, 3.4]", "sa_levels: [.inf]", "stages.pareto.sa_levels[0]: must be finite"},
         Bad{"ida_sa_huge", "sa: {from: 0.25, to: 4.0, count: 12}", "sa: [1.0e300]", "stages.ida.sa: Sa must be at most 20 g"},
         Bad{"heartbeat_inf", "heartbeat_s: 1.0", "heartbeat_s: .inf", "execution.heartbeat_s: must be finite"},
-        Bad{"lease_huge", "lease_s: 600", "lease_s: 1e9", "execution.lease_s: must be in (0, 86400] s"},
-        Bad{"job_timeout", "batch_size: 256", "batch_size: 256, job_timeout_s: 0", "execution.job_timeout_s: must be in (0, 86400] s"},
+        Bad{"lease_huge", "lease_s: 600", "lease_s: 1e9", "execution.lease_s: must be in [1, 86400] s, got 1000000000"},
+        Bad{"job_timeout", "batch_size: 256", "batch_size: 256, job_timeout_s: 0", "execution.job_timeout_s: must be in [0.01, 86400] s, got 0"},
+        // ... and none so small that the loops they drive spin without progress.
+        Bad{"heartbeat_tiny", "heartbeat_s: 1.0", "heartbeat_s: 1.0e-300", "execution.heartbeat_s: must be in [0.01, 60] s, got 1e-300"},
+        Bad{"heartbeat_zero", "heartbeat_s: 1.0", "heartbeat_s: 0", "execution.heartbeat_s: must be in [0.01, 60] s, got 0"},
+        Bad{"lease_tiny", "lease_s: 600", "lease_s: 1.0e-300", "execution.lease_s: must be in [1, 86400] s, got 1e-300"},
+        Bad{"lease_short", "lease_s: 600", "lease_s: 2", "execution.lease_s: must be at least heartbeat_s x liveness (3.0"},
+        Bad{"job_timeout_tiny", "batch_size: 256", "batch_size: 256, job_timeout_s: 1.0e-300", "execution.job_timeout_s: must be in [0.01, 86400] s"},
         Bad{"duration", "duration: 30 ", "duration: 1e7 ", "records.synthetic.duration: must be in (0, 3600] s"},
         // Item 12: misspellings are named with what was meant; record names are checked at load.
         Bad{"recods", "    pick: 3                           # designs spread along the global front", "    recods: [synthetic-1]\n    pick: 3", "stages.ida.recods: unknown key, did you mean `records`?"},
