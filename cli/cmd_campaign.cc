@@ -108,8 +108,22 @@ class LocalWorkers {
       wo.threads = 1;
       wo.name = "local-" + std::to_string(i + 1);
       workers_.push_back(std::make_unique<worker::Worker>(ctx, wo));
-      threads_.emplace_back([w = workers_.back().get()] { w->Run(); });
+      threads_.emplace_back([this, w = workers_.back().get()] {
+        // A worker that cannot make its sockets (too many open files) stops the run cleanly.
+        try {
+          w->Run();
+        } catch (const std::exception& e) {
+          std::lock_guard<std::mutex> l(mu_);
+          if (error_.empty()) error_ = std::string("a local worker failed: ") + e.what();
+          if (auto* s = g_scheduler.load()) s->RequestStop();
+        }
+      });
     }
+  }
+  // After Stop(): why a worker failed, or "".
+  std::string error() {
+    std::lock_guard<std::mutex> l(mu_);
+    return error_;
   }
   void Stop() {
     for (auto& w : workers_) w->RequestDrain();
@@ -121,6 +135,8 @@ class LocalWorkers {
  private:
   std::vector<std::unique_ptr<worker::Worker>> workers_;
   std::vector<std::thread> threads_;
+  std::mutex mu_;
+  std::string error_;  // guarded by mu_
 };
 
 int DefaultWorkers(int n) { return n > 0 ? n : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
@@ -329,6 +345,7 @@ int Run(const RunOptions& o) {
   g_scheduler.store(nullptr);
   view.Show(s.progress(), true);
   workers.Stop();
+  if (!workers.error().empty()) RunFailed(workers.error());
   return Finish(*op.store, run);
 }
 
@@ -513,6 +530,7 @@ int Stage(const std::string& which, const StageCmd& o) {
     g_scheduler.store(nullptr);
     view.Show(s.progress(), true);
     workers.Stop();
+    if (!workers.error().empty()) RunFailed(workers.error());
   }
   if (!r) {
     LogLine(which, r.error());
@@ -522,6 +540,28 @@ int Stage(const std::string& which, const StageCmd& o) {
   LogLine(which, "done: " + o.db);
   return kOk;
 }
+
+// --bind and --connect: a transport (worker::CheckEndpoint's "did you mean tcp://...?") and, for
+// tcp, a port in 1..65535 (libzmq would take 70000 as 4464). A --connect is also parsed by libzmq.
+CLI::Validator Endpoint(bool bind) {
+  return CLI::Validator(
+      [bind](std::string& e) -> std::string {
+        if (e.find("://") == std::string::npos || !bind)
+          if (auto ok = worker::CheckEndpoint(e); !ok) return ok.error();
+        if (e.rfind("tcp://", 0) != 0) return "";
+        const std::string port = e.substr(e.rfind(':') + 1);
+        const bool digits = !port.empty() && port.size() <= 5 &&
+                            std::all_of(port.begin(), port.end(), [](char c) { return c >= '0' && c <= '9'; });
+        if (digits && std::stoi(port) >= 1 && std::stoi(port) <= 65535) return "";
+        return "'" + e + "': the port must be in 1..65535, not '" + port + "'";
+      },
+      "ENDPOINT");
+}
+
+// Local workers: each is two threads and three ZeroMQ sockets of one context (1023 at most).
+constexpr int kMaxLocalWorkers = 256;
+// Compute threads of one worker (0: the number of cores): a socket and a file descriptor each.
+constexpr int kMaxThreads = 512;
 
 constexpr const char* kNewCampaignHelp =
     "when --db holds a campaign computed with other inputs (model, integrator, records, ...), keep it "
@@ -538,7 +578,8 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
     CLI::App* c = app.add_subcommand(which, "re-run the " + which + " stage on a campaign database");
     auto so = std::make_shared<StageCmd>();
     c->add_option("--db", so->db, "campaign database")->required();
-    if (which == "ida") c->add_option("--workers", so->workers, "local workers (default: the number of cores)");
+    if (which == "ida")
+      c->add_option("--workers", so->workers, "local workers (default: the number of cores)")->check(Within(1, kMaxLocalWorkers));
     c->callback([which, so, &exit_code] { exit_code = Stage(which, *so); });
   }
 
@@ -546,7 +587,7 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   auto ro = std::make_shared<RunOptions>();
   run->add_option("CONFIG", ro->config, "campaign YAML file")->required();
   run->add_option("--db", ro->db, "campaign database (default: CONFIG's name with .db)");
-  run->add_option("--workers", ro->workers, "local workers (default: the number of cores)");
+  run->add_option("--workers", ro->workers, "local workers (default: the number of cores)")->check(Within(1, kMaxLocalWorkers));
   run->add_option("--records", ro->records, "folder the config's record files are relative to");
   run->add_option("--http", ro->http, "serve the live status page and JSON API on HOST:PORT (loopback)");
   run->add_flag("--new-campaign", ro->new_campaign, kNewCampaignHelp);
@@ -569,7 +610,7 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   auto so = std::make_shared<SchedulerCmd>();
   sch->add_option("CONFIG", so->config, "campaign YAML file")->required();
   sch->add_option("--db", so->db, "campaign database")->required();
-  sch->add_option("--bind", so->bind, "ZeroMQ endpoint to listen on")->capture_default_str();
+  sch->add_option("--bind", so->bind, "ZeroMQ endpoint to listen on")->capture_default_str()->check(Endpoint(true));
   sch->add_option("--records", so->records, "folder the config's record files are relative to");
   sch->add_flag("--quiet", so->quiet, "no progress output");
   sch->add_option("--keys", so->keys, "CURVE keys folder: scheduler.key, and allowed/*.pub for the workers admitted");
@@ -581,8 +622,8 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
 
   CLI::App* wk = app.add_subcommand("worker", "run jobs for a scheduler");
   auto wo = std::make_shared<WorkerCmd>();
-  wk->add_option("--connect", wo->connect, "the scheduler's endpoint, e.g. tcp://host:5555")->required();
-  wk->add_option("--threads", wo->threads, "compute threads (default: the number of cores)")->check(Within(0, 4096));
+  wk->add_option("--connect", wo->connect, "the scheduler's endpoint, e.g. tcp://host:5555")->required()->check(Endpoint(false));
+  wk->add_option("--threads", wo->threads, "compute threads (default: the number of cores)")->check(Within(0, kMaxThreads));
   wk->add_option("--name", wo->name, "worker name (default host:pid)");
   wk->add_option("--keys", wo->keys, "CURVE keys folder: scheduler.pub and this worker's NAME.key");
   wk->add_option("--key-name", wo->key_name, "this worker's key pair in --keys")->capture_default_str();

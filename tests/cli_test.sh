@@ -307,6 +307,21 @@ expect 2 "--fmax: must be > 0 and <= 10000 Hz" "$vida" dispersion "$src/configs/
 expect 2 "--connect: '127.0.0.1:5555' names no transport: did you mean tcp://127.0.0.1:5555\?" \
   "$vida" worker --connect 127.0.0.1:5555
 expect 2 "--connect: 'tcp://127.0.0.1:port'" "$vida" worker --connect tcp://127.0.0.1:port
+# ... and so does the scheduler's; a tcp port is in 1..65535 (libzmq would bind 70000 as 4464)
+expect 2 "--bind: '127.0.0.1:5555' names no transport: did you mean tcp://127.0.0.1:5555\?" \
+  "$vida" scheduler "$src/configs/demo.yaml" --db "$tmp/bind.db" --bind 127.0.0.1:5555
+expect 2 "--bind: 'tcp://127.0.0.1:70000': the port must be in 1..65535, not '70000'" \
+  "$vida" scheduler "$src/configs/demo.yaml" --db "$tmp/bind.db" --bind tcp://127.0.0.1:70000
+expect 2 "--connect: 'tcp://127.0.0.1:0': the port must be in 1..65535" "$vida" worker --connect tcp://127.0.0.1:0
+expect 2 "--connect: 'tcp://127.0.0.1:65536': the port must be in 1..65535" "$vida" worker --connect tcp://127.0.0.1:65536
+[ ! -e "$tmp/bind.db" ] && ok || bad "a refused --bind made its database"
+# local workers and threads are bounded (each is sockets and file descriptors), and a worker
+# that cannot make its sockets ends the run with exit 1, not an abort
+expect 2 "--workers: must be in \[1, 256\], got 100000" "$vida" run "$src/configs/demo.yaml" --db "$tmp/many.db" --workers 100000
+expect 2 "--workers: must be in \[1, 256\], got -1" "$vida" run "$src/configs/demo.yaml" --db "$tmp/many.db" --workers -1
+expect 2 "--threads: must be in \[0, 512\], got 100000" "$vida" worker --connect tcp://127.0.0.1:5555 --threads 100000
+expect 1 "vida: error: a local worker failed: Too many open files" \
+  bash -c 'ulimit -n 64 && exec "$0" run "$1" --db "$2" --workers 200' "$vida" "$src/configs/demo.yaml" "$tmp/fds.db"
 # main's catch-all: an exception no command planned for (here a hand-edited database that
 # `vida status` reads) is reported, exit 1, not an abort.
 "$vida" run "$tmp/bench.yaml" --db "$tmp/edited.db" > /dev/null 2>&1

@@ -129,7 +129,15 @@ struct Worker::Impl {
     name = o.name.empty() ? host + ":" + std::to_string(getpid()) : o.name;
     results_endpoint = "inproc://vida-worker-results-" + std::to_string(reinterpret_cast<uintptr_t>(this));
     pull.bind(results_endpoint);
-    for (int i = 0; i < o.threads; ++i) threads.emplace_back([this] { Compute(); });
+    // Every socket made here, before any thread starts: a failure (too many open files) is an
+    // exception out of Run(), not a std::terminate on a compute thread.
+    std::vector<zmq::socket_t> pushes;
+    for (int i = 0; i < o.threads; ++i) {
+      zmq::socket_t& push = pushes.emplace_back(ctx, zmq::socket_type::push);
+      push.set(zmq::sockopt::linger, 0);
+      push.connect(results_endpoint);
+    }
+    for (zmq::socket_t& push : pushes) threads.emplace_back([this, p = std::move(push)]() mutable { Compute(p); });
   }
 
   ~Impl() {
@@ -147,10 +155,7 @@ struct Worker::Impl {
   }
 
   // ---- compute threads ----
-  void Compute() {
-    zmq::socket_t push(ctx, zmq::socket_type::push);
-    push.set(zmq::sockopt::linger, 0);
-    push.connect(results_endpoint);
+  void Compute(zmq::socket_t& push) {
     while (true) {
       Task t;
       {
