@@ -55,6 +55,7 @@ std::string Mode(mode_t m) {
 std::optional<Error> MakePrivateDir(const fs::path& dir) {
   std::error_code ec;
   if (fs::exists(fs::symlink_status(dir, ec))) return std::nullopt;
+  ec.clear();  // a missing `dir` sets it; a relative "keys" has no parent to make
   if (dir.has_parent_path()) fs::create_directories(dir.parent_path(), ec);
   if (ec) return Error{dir.parent_path().string() + ": " + ec.message()};
   if (::mkdir(dir.c_str(), 0700) != 0 && errno != EEXIST) return Error{Errno(dir.string())};

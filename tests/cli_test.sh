@@ -255,6 +255,8 @@ ln -s "$tmp/stolen" "$tmp/k/w1.key"
 expect 2 "w1.key: is a symbolic link" "$vida" keys generate --dir "$tmp/k" --name w1
 [ ! -e "$tmp/stolen" ] && ok || bad "the secret was written through the link"
 (umask 000 && "$vida" keys generate --dir "$tmp/k0/keys" --name w1 > /dev/null) && ok || bad "keys generate under umask 000"
+# a relative folder that does not exist yet is made (it has no parent path to make first)
+expect 0 "wrote fresh/a.key" bash -c 'cd "$1" && exec "$0" keys generate --dir fresh --name a' "$vida" "$tmp"
 [ "$(stat -c %a "$tmp/k0/keys")" = 700 ] && [ "$(stat -c %a "$tmp/k0/keys/w1.key")" = 600 ] && ok || bad "keys folder $(stat -c %a "$tmp/k0/keys")"
 # Issue 11, items 9, 10, 12: malformed, infinite or out-of-range input is a keyed error (exit 2),
 # never an abort; `vida check` names misspellings and counts the IDA jobs.

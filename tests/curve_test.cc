@@ -77,6 +77,21 @@ TEST(Curve, SecretIsNeverWrittenThroughASymbolicLink) {
   fs::remove_all(dir);
 }
 
+TEST(Curve, RelativeNewKeysFolderIsMade) {
+  if (!CurveAvailable()) GTEST_SKIP() << "libzmq without CURVE";
+  const fs::path here = Scratch("relative");
+  fs::create_directories(here);
+  const fs::path old = fs::current_path();
+  fs::current_path(here);
+  auto path = WriteKeyPair("fresh", "a", *GenerateKeyPair());
+  fs::current_path(old);
+  ASSERT_TRUE(path) << path.error();
+  EXPECT_EQ(*path, "fresh/a.key");
+  EXPECT_TRUE(fs::exists(here / "fresh" / "a.pub"));
+  EXPECT_EQ(Perms(here / "fresh"), fs::perms::owner_all);
+  fs::remove_all(here);
+}
+
 TEST(Curve, KeysFolderIsPrivateWhateverTheUmask) {
   if (!CurveAvailable()) GTEST_SKIP() << "libzmq without CURVE";
   const fs::path dir = Scratch("umask") / "keys";
