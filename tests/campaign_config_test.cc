@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "config/model_config.h"
 #include "config/yaml_reader.h"
 #include "scheduler/campaign.h"
 #include "tests/shared_data.h"
@@ -145,6 +146,18 @@ TEST(CampaignConfig, IdaRecordsAndJobTimeout) {
   for (size_t i = 0; i < p->records.size(); ++i) EXPECT_EQ(p->records[i].row.name, c->records.names[i]);
 }
 
+TEST(CampaignConfig, ModelFileDuplicateKeyNamesBothLines) {
+  const std::string path = Write("model-twice.yaml",
+                                 "model:\n  pipe: {outer_diameter: 0.2731, inner_diameter: 0.2639, inertia: 3.4977e-5,\n"
+                                 "         youngs_modulus: 200.0e9, density: 7800, span: 12.0, elements: 8}\n"
+                                 "  supports:\n    - {node: 1, stiffness: 8.95e6, mass: 11440}\n"
+                                 "    - {node: 9, stiffness: 8.95e6, mass: 11440, node: 5}\n");
+  auto m = LoadModelConfig(path);
+  ASSERT_FALSE(m);
+  EXPECT_NE(m.error().find(path + ":6: model.supports[1].node: duplicate key (given at lines 6 and 6)"), std::string::npos)
+      << m.error();
+}
+
 TEST(CampaignConfig, EditDistance) {
   EXPECT_EQ(EditDistance("recods", "records"), 1u);
   EXPECT_EQ(EditDistance("spn", "span"), 1u);
@@ -208,8 +221,14 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"sa_levels_inf", "sa_levels: [0.6, 1.3, 2.0, 2.7, 3.4]", "sa_levels: [.inf]", "stages.pareto.sa_levels[0]: must be finite"},
         Bad{"ida_sa_huge", "sa: {from: 0.25, to: 4.0, count: 12}", "sa: [1.0e300]", "stages.ida.sa: Sa must be at most 20 g"},
         Bad{"heartbeat_inf", "heartbeat_s: 1.0", "heartbeat_s: .inf", "execution.heartbeat_s: must be finite"},
-        Bad{"lease_huge", "lease_s: 600", "lease_s: 1e9", "execution.lease_s: must be in (0, 86400] s"},
-        Bad{"job_timeout", "batch_size: 256", "batch_size: 256, job_timeout_s: 0", "execution.job_timeout_s: must be in (0, 86400] s"},
+        Bad{"lease_huge", "lease_s: 600", "lease_s: 1e9", "execution.lease_s: must be in [1, 86400] s, got 1000000000"},
+        Bad{"job_timeout", "batch_size: 256", "batch_size: 256, job_timeout_s: 0", "execution.job_timeout_s: must be in [0.01, 86400] s, got 0"},
+        // ... and none so small that the loops they drive spin without progress.
+        Bad{"heartbeat_tiny", "heartbeat_s: 1.0", "heartbeat_s: 1.0e-300", "execution.heartbeat_s: must be in [0.01, 60] s, got 1e-300"},
+        Bad{"heartbeat_zero", "heartbeat_s: 1.0", "heartbeat_s: 0", "execution.heartbeat_s: must be in [0.01, 60] s, got 0"},
+        Bad{"lease_tiny", "lease_s: 600", "lease_s: 1.0e-300", "execution.lease_s: must be in [1, 86400] s, got 1e-300"},
+        Bad{"lease_short", "lease_s: 600", "lease_s: 2", "execution.lease_s: must be at least heartbeat_s x liveness (3.0"},
+        Bad{"job_timeout_tiny", "batch_size: 256", "batch_size: 256, job_timeout_s: 1.0e-300", "execution.job_timeout_s: must be in [0.01, 86400] s"},
         Bad{"duration", "duration: 30 ", "duration: 1e7 ", "records.synthetic.duration: must be in (0, 3600] s"},
         // Item 12: misspellings are named with what was meant; record names are checked at load.
         Bad{"recods", "    pick: 3                           # designs spread along the global front", "    recods: [synthetic-1]\n    pick: 3", "stages.ida.recods: unknown key, did you mean `records`?"},
@@ -217,6 +236,12 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"no_such_record", "    pick: 3                           # designs spread along the global front", "    records: [no-such-record]\n    pick: 3",
             "stages.ida.records[0]: no record named 'no-such-record' in the campaign (it has synthetic-1, synthetic-2, synthetic-3, synthetic-4)"},
         Bad{"near_record", "    pick: 3                           # designs spread along the global front", "    records: [synthetic-9]\n    pick: 3", "did you mean 'synthetic-1'?"},
+        // A key given twice at any level is an error naming both lines, not the first one silently.
+        Bad{"integrator_twice", "integrator: {type: exact}", "integrator: {type: exact}\nintegrator: {type: newmark}",
+            "integrator: duplicate key (given at lines 34 and 35)"},
+        Bad{"campaign_twice", "campaign: {name: demo}", "campaign: {name: demo}\ncampaign: {name: other}", "campaign: duplicate key (given at lines 4 and 5)"},
+        Bad{"type_twice", "{type: exact}", "{type: exact, type: newmark}", "integrator.type: duplicate key (given at lines 34 and 34)"},
+        Bad{"span_twice", "span: 12.0, elements: 8}", "span: 12.0, elements: 8,\n         span: 9.0}", "model.pipe.span: duplicate key (given at lines 8 and 9)"},
         Bad{"record_twice", "    pick: 3                           # designs spread along the global front", "    records: [synthetic-1, synthetic-1]\n    pick: 3", "stages.ida.records[1]: 'synthetic-1' is listed twice"}),
     [](const auto& i) { return i.param.name; });
 
