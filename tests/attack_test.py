@@ -283,62 +283,48 @@ def memory_mb(pid, field):
     raise AssertionError(f"no {field} for {pid}")
 
 
-def test_a_message_whose_frames_never_end():
-    cfg = bench_config("endless", 20, 0.05)
-    dbf = os.path.join(TMP, "endless.db")
+def endless_message(tag, chunk, limit_bytes, seconds, max_growth_mb, what):
+    """Sends `chunk` (frames marked MORE) over raw ZMTP until limit_bytes, a cut or `seconds`;
+    the scheduler must cut the connection before the limit, grow by less than max_growth_mb,
+    and still finish a campaign with an honest worker."""
+    cfg = bench_config(tag, 20, 0.05)
+    dbf = os.path.join(TMP, tag + ".db")
     port = free_port()
-    logpath = os.path.join(TMP, "endless.log")
+    logpath = os.path.join(TMP, tag + ".log")
     with open(logpath, "w") as log:
         s = scheduler(cfg, dbf, port, log)
         wait_for(lambda: "listening on" in open(logpath).read(), 30, "the scheduler to listen")
         before = memory_mb(s.pid, "VmRSS")
         c = zmtp_dealer(port)
         c.settimeout(3)
-        frame = b"\x03" + struct.pack(">Q", 1 << 20) + b"x" * (1 << 20)  # 1 MiB, MORE | LONG
-        sent, end = 0, time.time() + 20
-        while sent < 300 and time.time() < end:
+        sent, end = 0, time.time() + seconds
+        while sent < limit_bytes and time.time() < end:
             try:
-                c.sendall(frame)
-                sent += 1
+                c.sendall(chunk)
+                sent += len(chunk)
             except OSError:  # reset by the scheduler (or, once cut, no longer read: a timeout)
                 break
         c.close()
         peak = memory_mb(s.pid, "VmHWM") - before
-        # The largest inbound message is 8 MiB; 4 MiB of buffers; what arrives in a 50 ms check.
-        assert sent < 300 and peak < 160, f"{sent} MiB of one message taken, the scheduler grew by {peak:.0f} MB"
+        assert sent < limit_bytes and peak < max_growth_mb, \
+            f"{sent >> 20} MiB of {what} taken, the scheduler grew by {peak:.0f} MB"
         wait_for(lambda: "frames that never end" in open(logpath).read(), 10, "the connection to be cut")
         finish_with_honest_worker(s, port, log)
     assert rows(dbf, "SELECT count(*) FROM results WHERE worker = 'honest'")[0][0] == 20
+
+
+def test_a_message_whose_frames_never_end():
+    # 1 MiB frames, MORE | LONG. The largest inbound message is 8 MiB; 4 MiB of buffers; what
+    # arrives in a 50 ms check.
+    frame = b"\x03" + struct.pack(">Q", 1 << 20) + b"x" * (1 << 20)
+    endless_message("endless", frame, 300 * len(frame), 20, 160, "one message")
 
 
 def test_a_message_of_empty_frames_that_never_ends():
-    cfg = bench_config("empty", 20, 0.05)
-    dbf = os.path.join(TMP, "empty.db")
-    port = free_port()
-    logpath = os.path.join(TMP, "empty.log")
-    with open(logpath, "w") as log:
-        s = scheduler(cfg, dbf, port, log)
-        wait_for(lambda: "listening on" in open(logpath).read(), 30, "the scheduler to listen")
-        before = memory_mb(s.pid, "VmRSS")
-        c = zmtp_dealer(port)
-        c.settimeout(3)
-        # Empty frames marked MORE, 2 bytes each on the wire: each costs libzmq a 64 B msg_t.
-        chunk = b"\x01\x00" * (1 << 15)  # 64 KiB
-        sent, limit, end = 0, 20 << 20, time.time() + 15
-        while sent < limit and time.time() < end:
-            try:
-                c.sendall(chunk)
-                sent += len(chunk)
-            except OSError:
-                break
-        c.close()
-        peak = memory_mb(s.pid, "VmHWM") - before
-        # Cut beyond 12 MiB on the wire (inbound message bound and buffers): ~32x that in frames
-        # (~400 MB measured), plus what arrives in a 50 ms check.
-        assert sent < limit and peak < 600, f"{sent >> 20} MiB of empty frames taken, the scheduler grew by {peak:.0f} MB"
-        wait_for(lambda: "frames that never end" in open(logpath).read(), 10, "the connection to be cut")
-        finish_with_honest_worker(s, port, log)
-    assert rows(dbf, "SELECT count(*) FROM results WHERE worker = 'honest'")[0][0] == 20
+    # Empty frames marked MORE, 2 bytes each on the wire: each costs libzmq a 64 B msg_t. Cut
+    # beyond 12 MiB on the wire (inbound message bound and buffers): ~32x that in frames (~400 MB
+    # measured), plus what arrives in a 50 ms check.
+    endless_message("empty", b"\x01\x00" * (1 << 15), 20 << 20, 15, 600, "empty frames")
 
 
 # ---- item 5: idle connections before authentication ----
