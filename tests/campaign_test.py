@@ -29,8 +29,10 @@ def test_embedded_equals_distributed():
     b = os.path.join(TMP, "distributed.db")
     port = free_port()
     with open(os.path.join(TMP, "same.log"), "w") as log:
-        s = scheduler(cfg, b, port, log)
+        # The workers first: both are connecting when the scheduler binds, so both join before
+        # 16 short jobs are done (a worker that joins a finished campaign is never answered).
         ws = [worker(port, 1, log, f"w{i}") for i in range(2)]
+        s = scheduler(cfg, b, port, log)
         assert wait(s, 120, "scheduler") == 0
         for w in ws:
             assert wait(w, 30, "worker") == 0
