@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+#include "tests/shared_data.h"
 
 namespace vida::proto {
 namespace {
@@ -20,7 +21,7 @@ fs::path Scratch(const std::string& name) {
 }
 
 TEST(Curve, KeyFilesRoundTripAndAreNeverOverwritten) {
-  if (!CurveAvailable()) GTEST_SKIP() << "libzmq without CURVE";
+  VIDA_REQUIRE(CurveAvailable(), "CURVE in libzmq is absent");
   const fs::path dir = Scratch("keys");
   auto k = GenerateKeyPair();
   ASSERT_TRUE(k) << k.error();
@@ -58,7 +59,7 @@ TEST(Curve, KeyFilesRoundTripAndAreNeverOverwritten) {
 fs::perms Perms(const fs::path& p) { return fs::symlink_status(p).permissions() & fs::perms::mask; }
 
 TEST(Curve, SecretIsNeverWrittenThroughASymbolicLink) {
-  if (!CurveAvailable()) GTEST_SKIP() << "libzmq without CURVE";
+  VIDA_REQUIRE(CurveAvailable(), "CURVE in libzmq is absent");
   const fs::path dir = Scratch("link");
   fs::create_directory(dir);
   fs::permissions(dir, fs::perms::owner_all);
@@ -78,7 +79,7 @@ TEST(Curve, SecretIsNeverWrittenThroughASymbolicLink) {
 }
 
 TEST(Curve, RelativeNewKeysFolderIsMade) {
-  if (!CurveAvailable()) GTEST_SKIP() << "libzmq without CURVE";
+  VIDA_REQUIRE(CurveAvailable(), "CURVE in libzmq is absent");
   const fs::path here = Scratch("relative");
   fs::create_directories(here);
   const fs::path old = fs::current_path();
@@ -93,7 +94,7 @@ TEST(Curve, RelativeNewKeysFolderIsMade) {
 }
 
 TEST(Curve, KeysFolderIsPrivateWhateverTheUmask) {
-  if (!CurveAvailable()) GTEST_SKIP() << "libzmq without CURVE";
+  VIDA_REQUIRE(CurveAvailable(), "CURVE in libzmq is absent");
   const fs::path dir = Scratch("umask") / "keys";
   const mode_t old = ::umask(0);
   auto path = WriteKeyPair(dir.string(), "scheduler", *GenerateKeyPair());
@@ -110,7 +111,7 @@ TEST(Curve, KeysFolderIsPrivateWhateverTheUmask) {
 }
 
 TEST(Curve, ExposedSecretsAndWritableFoldersAreRefused) {
-  if (!CurveAvailable()) GTEST_SKIP() << "libzmq without CURVE";
+  VIDA_REQUIRE(CurveAvailable(), "CURVE in libzmq is absent");
   const fs::path dir = Scratch("exposed");
   auto path = WriteKeyPair(dir.string(), "w1", *GenerateKeyPair());
   ASSERT_TRUE(path) << path.error();
@@ -137,8 +138,8 @@ TEST(Curve, ExposedSecretsAndWritableFoldersAreRefused) {
 }
 
 TEST(Curve, KeysFolderBehindAnotherUsersLinkIsRefused) {
-  if (!CurveAvailable()) GTEST_SKIP() << "libzmq without CURVE";
-  if (::geteuid() != 0) GTEST_SKIP() << "needs root to make a link owned by another user (CI runs as root)";
+  VIDA_REQUIRE(CurveAvailable(), "CURVE in libzmq is absent");
+  VIDA_REQUIRE(::geteuid() == 0, "root (to make a link owned by another user) is absent");
   const fs::path real = Scratch("real"), link = Scratch("link-keys");
   auto path = WriteKeyPair(real.string(), "w1", *GenerateKeyPair());
   ASSERT_TRUE(path) << path.error();

@@ -19,14 +19,17 @@ inline bool InCi() {
 
 }  // namespace vida::testing
 
-// Skips (locally) or fails (in CI) the current test when `file` does not exist.
-#define VIDA_REQUIRE_SHARED(file)                                                              \
-  do {                                                                                         \
-    const std::filesystem::path vida_shared_path_(file);                                       \
-    if (!std::filesystem::exists(vida_shared_path_)) {                                         \
-      if (::vida::testing::InCi())                                                             \
-        FAIL() << vida_shared_path_.string() << " is absent and CI is set: ../shared must be " \
-               << "present in CI (a skipped check is a missing check)";                       \
-      GTEST_SKIP() << vida_shared_path_.string() << " is absent (../shared): not checked";    \
-    }                                                                                          \
+// Skips (locally) or fails (in CI) the current test unless `condition` holds; `missing` says
+// what is not there ("X is absent"). In CI a skip would hide a missing input as a pass.
+#define VIDA_REQUIRE(condition, missing)                                                     \
+  do {                                                                                       \
+    if (!(condition)) {                                                                      \
+      if (::vida::testing::InCi())                                                           \
+        FAIL() << missing << " and CI is set: a skipped check is a missing check";            \
+      GTEST_SKIP() << missing << ": not checked";                                             \
+    }                                                                                        \
   } while (0)
+
+// The same for a file of ../shared, which CI must have.
+#define VIDA_REQUIRE_SHARED(file) \
+  VIDA_REQUIRE(std::filesystem::exists(std::filesystem::path(file)), std::filesystem::path(file).string() << " is absent")
