@@ -597,7 +597,7 @@ Expected<bool> Scheduler::Run(bool final) {
         return r;
       }
     } else {
-      // Connections and their file descriptors, for CutHoarders.
+      // Connections and their file descriptors, for CutEndlessMessages.
       monitor_ = proto::MonitorSocket(ctx_, *sock_,
                                       "vida-scheduler-monitor-" + std::to_string(reinterpret_cast<std::uintptr_t>(this)),
                                       ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_DISCONNECTED);
@@ -680,7 +680,7 @@ Expected<bool> Scheduler::Run(bool final) {
     // Only once the complete messages are read does a connection's surplus mean a message
     // that never ends.
     if (drained && now - last_held_check_ >= kHeldCheckEvery) {
-      CutHoarders();
+      CutEndlessMessages();
       last_held_check_ = now;
     }
     if (store_.pending_writes() >= o_.execution.batch_size || now - last_flush_ > 0.05) {
@@ -802,7 +802,7 @@ void Scheduler::LogRefusal(const std::string& host, const std::string& what,
   r.unlogged = 0;
 }
 
-void Scheduler::CutHoarders() {
+void Scheduler::CutEndlessMessages() {
   for (auto& [fd, in] : inbound_) {
     if (in.cut) continue;
     tcp_info ti{};

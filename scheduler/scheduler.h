@@ -137,7 +137,7 @@ class Scheduler {
   // Cuts each TCP connection that has sent more than the loop has read from it by over one
   // maximal message (plus framing and buffers): a message whose frames never end, which
   // libzmq would hold in memory without limit (it delivers only whole messages).
-  void CutHoarders();
+  void CutEndlessMessages();
 
   zmq::context_t& ctx_;
   store::Store& store_;
