@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstring>
 #include <tuple>
+#include <type_traits>
 
 namespace vida::proto {
 
@@ -60,39 +61,65 @@ bool KindMatches(const nlohmann::json& v, V want) {
   return v.type() == want;
 }
 
-// The physical range of each value of a result (PHYSICS.md, sections 4-5); a peer's numbers
-// outside it are a bad result, never stored.
+std::string Number(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
+// Why `v`, the value of output `name` of result `r`, lies outside `range`, or "" (PHYSICS.md,
+// sections 4-5). `harmonic`: the result of a harmonic job.
+std::string OutOfRange(const std::string& name, dynamics::Range range, double v, const Result& r,
+                       bool harmonic) {
+  using dynamics::Range;
+  const std::string what = "result: '" + name + "'";
+  if (range == Range::kCount) {
+    // The phrase the attack tests and the operators' greps know.
+    if (v < 0) return "result: negative impact or contact count '" + name + "'";
+    if (v > kMaxCount) return what + " is an impact or contact count beyond " + std::to_string(kMaxCount);
+    return "";
+  }
+  if (range == Range::kInputEnergy) {
+    if (v < -(kEnergyRoundOff * r.e_tot + 1e-9)) return what + " is negative beyond round-off";
+  } else if (range != Range::kResidual && v < 0) {
+    return what + " is negative";
+  }
+  switch (range) {
+    case Range::kInputEnergy:
+    case Range::kEnergy:
+      if (std::abs(v) > kMaxEnergyJ) return what + " is an energy beyond " + Number(kMaxEnergyJ) + " J";
+      break;
+    case Range::kFraction:
+      if (v > 1 + 1e-12) return what + " is outside [0, 1]";
+      break;
+    case Range::kDisplacement:
+      if (v > kMaxDispM) return what + " is beyond " + Number(kMaxDispM) + " m";
+      break;
+    case Range::kResidual:
+      if (std::abs(v) > kMaxBalanceResidual) return what + " is beyond " + Number(kMaxBalanceResidual) + " in size";
+      break;
+    case Range::kDuration:
+      if (v > kMaxDurationS) return what + " is beyond " + Number(kMaxDurationS) + " s";
+      break;
+    case Range::kHeldTime:
+      if (!harmonic && v > 2 * kMaxDurationS)
+        return what + " is beyond the record and its free decay (" + Number(2 * kMaxDurationS) + " s)";
+      break;
+    case Range::kCount:
+      break;
+  }
+  return "";
+}
+
+// Every value of a result in its physical range; a peer's numbers outside it are a bad result,
+// never stored.
 Expected<bool> CheckRanges(const Result& r, bool harmonic) {
-  if (r.n_imp < 0 || r.n_contacts < 0) return Error{"result: negative impact or contact count"};
-  if (r.n_imp > kMaxCount || r.n_contacts > kMaxCount)
-    return Error{"result: an impact or contact count beyond " + std::to_string(kMaxCount)};
-  // Dissipated energies and the mechanical extremes are non-negative by definition. The input
-  // energy may dip below zero while a record plays, but a result is taken after the free decay,
-  // when E_in = E_dam + E_imp + E_kin + E_strain >= 0: only round-off may take it below.
-  const struct {
-    const char* name;
-    double value;
-  } non_negative[] = {{"e_dam", r.e_dam},
-                      {"e_imp", r.e_imp},
-                      {"e_tot", r.e_tot},
-                      {"max_abs_disp", r.max_abs_disp},
-                      {"contact_time", r.contact_time},
-                      {"decay_time", r.decay_time},
-                      {"cpu_s", r.cpu_s}};
-  for (const auto& f : non_negative)
-    if (f.value < 0) return Error{std::string("result: '") + f.name + "' is negative"};
-  if (r.e_in < -(kEnergyRoundOff * r.e_tot + 1e-9))
-    return Error{"result: 'e_in' is negative beyond round-off"};
-  for (double e : {r.e_in, r.e_dam, r.e_imp, r.e_tot})
-    if (std::abs(e) > kMaxEnergyJ)
-      return Error{"result: an energy beyond " + std::to_string(kMaxEnergyJ) + " J"};
-  if (r.o1 < 0 || r.o1 > 1 + 1e-12) return Error{"result: 'o1' is outside [0, 1]"};
-  if (r.max_abs_disp > kMaxDispM) return Error{"result: 'max_abs_disp' beyond 1 km"};
-  if (std::abs(r.energy_balance_residual) > kMaxBalanceResidual)
-    return Error{"result: 'energy_balance_residual' beyond 1e3"};
-  if (r.decay_time > kMaxDurationS) return Error{"result: 'decay_time' beyond 3600 s"};
-  if (!harmonic && r.contact_time > 2 * kMaxDurationS)
-    return Error{"result: 'contact_time' beyond the record and its free decay (7200 s)"};
+  std::string bad;
+  dynamics::ForEachOutput([&](const auto& f) {
+    if (bad.empty()) bad = OutOfRange(f.name, f.range, static_cast<double>(r.*f.member), r, harmonic);
+  });
+  if (!bad.empty()) return Error{bad};
+  if (r.cpu_s < 0) return Error{"result: 'cpu_s' is negative"};
   return true;
 }
 
@@ -243,10 +270,8 @@ Expected<Job> JobFromJson(const nlohmann::json& o) {
 }
 
 nlohmann::json ToJson(const Result& r) {
-  nlohmann::json o = {{"job", r.job}, {"n_imp", r.n_imp}, {"n_contacts", r.n_contacts}, {"e_in", r.e_in},
-          {"e_dam", r.e_dam}, {"e_imp", r.e_imp}, {"e_tot", r.e_tot}, {"o1", r.o1},
-          {"max_abs_disp", r.max_abs_disp}, {"energy_balance_residual", r.energy_balance_residual},
-          {"contact_time", r.contact_time}, {"decay_time", r.decay_time}, {"cpu_s", r.cpu_s}};
+  nlohmann::json o = {{"job", r.job}, {"cpu_s", r.cpu_s}};
+  dynamics::ForEachOutput([&](const auto& f) { o[f.name] = r.*f.member; });
   if (r.harmonic) {
     o["harmonic"] = {{"orbit_period", r.harmonic->orbit_period}, {"n_imp_kept", r.harmonic->n_imp_kept},
                      {"poincare", r.harmonic->poincare}};
@@ -254,30 +279,35 @@ nlohmann::json ToJson(const Result& r) {
   return o;
 }
 
+namespace {
+
+// Reads `key` of `o` into `*out`: an integer for a count, a finite number for a real.
+template <typename T>
+Expected<bool> ReadNumber(const nlohmann::json& o, const char* key, T* out) {
+  const auto it = o.find(key);
+  const bool kind_ok = it != o.end() && (std::is_integral_v<T> ? it->is_number_integer() : it->is_number());
+  if (!kind_ok) return Error{std::string("result: missing or malformed '") + key + "'"};
+  *out = it->get<T>();
+  if constexpr (std::is_floating_point_v<T>)
+    if (!std::isfinite(*out)) return Error{std::string("result: '") + key + "' is not finite"};
+  return true;
+}
+
+}  // namespace
+
 Expected<Result> ResultFromJson(const nlohmann::json& o) {
   if (!o.is_object()) return Error{"result is not an object"};
   Result r;
   const auto job = o.find("job");
   if (job == o.end() || !job->is_string()) return Error{"result: missing job id"};
   r.job = job->get<std::string>();
-  struct {
-    const char* k;
-    double* d;
-  } reals[] = {{"e_in", &r.e_in}, {"e_dam", &r.e_dam}, {"e_imp", &r.e_imp}, {"e_tot", &r.e_tot},
-               {"o1", &r.o1}, {"max_abs_disp", &r.max_abs_disp},
-               {"energy_balance_residual", &r.energy_balance_residual},
-               {"contact_time", &r.contact_time}, {"decay_time", &r.decay_time}, {"cpu_s", &r.cpu_s}};
-  for (auto& f : reals) {
-    const auto it = o.find(f.k);
-    if (it == o.end() || !it->is_number()) return Error{std::string("result: missing or malformed '") + f.k + "'"};
-    *f.d = it->get<double>();
-    if (!std::isfinite(*f.d)) return Error{std::string("result: '") + f.k + "' is not finite"};
-  }
-  for (auto [k, p] : {std::pair<const char*, long*>{"n_imp", &r.n_imp}, {"n_contacts", &r.n_contacts}}) {
-    const auto it = o.find(k);
-    if (it == o.end() || !it->is_number_integer()) return Error{std::string("result: missing or malformed '") + k + "'"};
-    *p = it->get<long>();
-  }
+  std::string bad;
+  dynamics::ForEachOutput([&](const auto& f) {
+    if (!bad.empty()) return;
+    if (auto read = ReadNumber(o, f.name, &(r.*f.member)); !read) bad = read.error();
+  });
+  if (!bad.empty()) return Error{bad};
+  if (auto read = ReadNumber(o, "cpu_s", &r.cpu_s); !read) return Error{read.error()};
   if (auto range = CheckRanges(r, o.contains("harmonic")); !range) return Error{range.error()};
   if (const auto h = o.find("harmonic"); h != o.end()) {
     if (!h->is_object()) return Error{"result: 'harmonic' is not an object"};

@@ -29,6 +29,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/common/expected.h"
+#include "engine/dynamics/result_schema.h"
 
 namespace vida::proto {
 
@@ -75,12 +76,11 @@ struct Job {
 nlohmann::json ToJson(const Job& j);
 Expected<Job> JobFromJson(const nlohmann::json& j);
 
-// One result as sent back.
-struct Result {
+// One result as sent back: the engine's outputs (engine/dynamics/result_schema.h, one JSON key
+// each, named as the member) and what only the worker knows.
+struct Result : dynamics::Outputs {
   std::string job;
-  long n_imp = 0, n_contacts = 0;
-  double e_in = 0, e_dam = 0, e_imp = 0, e_tot = 0, o1 = 0, max_abs_disp = 0;
-  double energy_balance_residual = 0, contact_time = 0, decay_time = 0, cpu_s = 0;
+  double cpu_s = 0;  // s, wall time the worker spent on the job (the engine does not see it)
   // Harmonic jobs: the orbit's period (0: none found), impacts while sampled, and the
   // stroboscopic samples (disp_m, vel_ms) pairs.
   struct Harmonic {
@@ -92,29 +92,18 @@ struct Result {
 };
 nlohmann::json ToJson(const Result& r);
 // Fails on missing fields, on numbers that are not finite and on values outside their physical
-// range: negative counts, times or dissipated energies, o1 outside [0, 1], an energy beyond
-// kMaxEnergyJ, an input energy below zero by more than round-off (kEnergyRoundOff of e_tot),
-// a count beyond kMaxCount, a displacement beyond kMaxDispM, a residual beyond
-// kMaxBalanceResidual, a decay beyond kMaxDurationS or a contact time beyond two of them.
+// range (dynamics::Range of each output, result_schema.h): negative counts, times or dissipated
+// energies, o1 outside [0, 1], an energy beyond kMaxEnergyJ, an input energy below zero by more
+// than round-off (kEnergyRoundOff of e_tot), a count beyond kMaxCount, a displacement beyond
+// kMaxDispM, a residual beyond kMaxBalanceResidual, a decay beyond kMaxDurationS or a contact
+// time beyond two of them (unless the job is harmonic).
 Expected<Result> ResultFromJson(const nlohmann::json& j);
-// No pipe on a rack takes a terajoule (a kiloton of TNT is 4.2e12 J): a larger energy is a
-// corrupt or forged number, not physics.
-inline constexpr double kMaxEnergyJ = 1e12;
-// How far below zero, relative to e_tot, a valid input energy may end: the exact integrator
-// closes the balance to ~1e-6 (PHYSICS.md section 5); 1e-3 leaves room for the Newmark reference.
-inline constexpr double kEnergyRoundOff = 1e-3;
-// Every impact or contact costs the solver well over 100 ns, and a job stops at its time limit
-// (job_timeout_s <= 86400 s): 1e12 events would take more than a day of one core, and the sum
-// of a campaign's counts stays far from overflow.
-inline constexpr long kMaxCount = 1'000'000'000'000;
-// A bumper node 1 km from rest is not a pipe on a rack (gaps are centimetres).
-inline constexpr double kMaxDispM = 1e3;
-// energy_balance_residual is relative to e_in: the exact integrator closes it to ~1e-6 and a
-// diverging Newmark run to O(1); beyond 1e3 the balance means nothing.
-inline constexpr double kMaxBalanceResidual = 1e3;
-// The longest record and the longest free-decay tail a configuration accepts (s); time held on
-// a bumper is at most both together. A harmonic job's contact time spans its forcing periods
-// and has no such bound.
-inline constexpr double kMaxDurationS = 3600.0;
+// The bounds of the physical ranges, defined with the outputs.
+using dynamics::kEnergyRoundOff;
+using dynamics::kMaxBalanceResidual;
+using dynamics::kMaxCount;
+using dynamics::kMaxDispM;
+using dynamics::kMaxDurationS;
+using dynamics::kMaxEnergyJ;
 
 }  // namespace vida::proto

@@ -446,19 +446,9 @@ namespace {
 
 store::ResultRow Row(const proto::Result& r, long seq, int attempts, const std::string& worker) {
   store::ResultRow row;
+  static_cast<dynamics::Outputs&>(row) = r;  // every engine output (result_schema.h)
   row.job_seq = seq;
   row.job_id = r.job;
-  row.n_imp = r.n_imp;
-  row.n_contacts = r.n_contacts;
-  row.e_in = r.e_in;
-  row.e_dam = r.e_dam;
-  row.e_imp = r.e_imp;
-  row.e_tot = r.e_tot;
-  row.o1 = r.o1;
-  row.max_abs_disp = r.max_abs_disp;
-  row.energy_balance_residual = r.energy_balance_residual;
-  row.contact_time = r.contact_time;
-  row.decay_time = r.decay_time;
   row.cpu_s = r.cpu_s;
   row.worker = worker;
   row.attempts = attempts;

@@ -1,4 +1,11 @@
 find_package(SQLite3 REQUIRED)
-add_library(vida_store store.cc lock.cc)
+add_library(vida_store store.cc lock.cc results_table.cc)
 target_include_directories(vida_store PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida_store PUBLIC vida_engine SQLite::SQLite3)
+
+# docs/schema.md's results table, written from the engine's output table (result_schema.h).
+add_executable(vida_schema_doc schema_doc_main.cc)
+target_link_libraries(vida_schema_doc PRIVATE vida_store)
+add_custom_target(schema_doc
+  COMMAND vida_schema_doc ${CMAKE_SOURCE_DIR}/docs/schema.md
+  COMMENT "Writing the results table of docs/schema.md")

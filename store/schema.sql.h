@@ -1,9 +1,11 @@
-// The schema of a campaign database, version 1. docs/schema.md explains every column.
+// The schema of a campaign database, version 1. docs/schema.md explains every column. Store::Open
+// runs kSchemaSqlBeforeResults, ResultsTableSql() (store/results_table.h), kSchemaSqlAfterResults.
 #pragma once
 
 namespace vida::store {
 
-inline constexpr const char* kSchemaSql = R"SQL(
+// Up to the results table.
+inline constexpr const char* kSchemaSqlBeforeResults = R"SQL(
 CREATE TABLE IF NOT EXISTS meta (
   key   TEXT PRIMARY KEY,
   value TEXT NOT NULL
@@ -57,24 +59,10 @@ CREATE TABLE IF NOT EXISTS jobs (
 );
 CREATE INDEX IF NOT EXISTS jobs_status ON jobs(status);
 CREATE INDEX IF NOT EXISTS jobs_point ON jobs(stage, design_point);
-CREATE TABLE IF NOT EXISTS results (
-  job_seq                 INTEGER PRIMARY KEY REFERENCES jobs(seq),
-  job_id                  TEXT NOT NULL,
-  n_imp                   INTEGER NOT NULL,
-  n_contacts              INTEGER NOT NULL,
-  e_in_j                  REAL NOT NULL,
-  e_dam_j                 REAL NOT NULL,
-  e_imp_j                 REAL NOT NULL,
-  e_tot_j                 REAL NOT NULL,
-  o1                      REAL NOT NULL,
-  max_abs_disp_m          REAL NOT NULL,
-  energy_balance_residual REAL NOT NULL,
-  contact_time_s          REAL NOT NULL,
-  decay_time_s            REAL NOT NULL,
-  cpu_s                   REAL NOT NULL,
-  worker                  TEXT NOT NULL,
-  received_at             REAL NOT NULL DEFAULT ((julianday('now') - 2440587.5) * 86400.0)
-);
+)SQL";
+
+// After the results table.
+inline constexpr const char* kSchemaSqlAfterResults = R"SQL(
 CREATE TABLE IF NOT EXISTS harmonic_jobs (
   job_seq            INTEGER PRIMARY KEY REFERENCES jobs(seq),
   amplitude_ms2      REAL NOT NULL,

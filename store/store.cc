@@ -7,7 +7,9 @@
 #include <cstring>
 #include <ctime>
 #include <filesystem>
+#include <type_traits>
 
+#include "store/results_table.h"
 #include "store/schema.sql.h"
 
 namespace vida::store {
@@ -100,7 +102,8 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
     return fail(OpenFailure::kBadInput,
                 Error{path + ": database schema version " + std::to_string(have) +
                       " is newer than this vida understands (" + std::to_string(kSchemaVersion) + ")"});
-  if (auto r = s->Exec(kSchemaSql); !r) return sqlite_fail(Error{r.error()});
+  const std::string schema = kSchemaSqlBeforeResults + ResultsTableSql() + kSchemaSqlAfterResults;
+  if (auto r = s->Exec(schema); !r) return sqlite_fail(Error{r.error()});
   if (auto r = s->Exec("INSERT OR IGNORE INTO meta(key, value) VALUES ('schema_version', '" +
                        std::to_string(kSchemaVersion) + "')");
       !r)
@@ -450,14 +453,17 @@ Expected<bool> Store::Requeue(long job, int attempts, const std::string& reason)
 
 Expected<bool> Store::Complete(const ResultRow& r) {
   if (auto b = Begin(); !b) return b;
-  auto ins = Prepare(
-      "INSERT OR IGNORE INTO results (job_seq, job_id, n_imp, n_contacts, e_in_j, e_dam_j, e_imp_j,"
-      " e_tot_j, o1, max_abs_disp_m, energy_balance_residual, contact_time_s, decay_time_s, cpu_s, worker,"
-      " received_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  static const std::string kInsert = ResultsInsertSql();
+  auto ins = Prepare(kInsert);
   if (!ins) return Error{ins.error()};
-  Bind(*ins).Int(r.job_seq).Text(r.job_id).Int(r.n_imp).Int(r.n_contacts).Real(r.e_in).Real(r.e_dam).Real(r.e_imp)
-      .Real(r.e_tot).Real(r.o1).Real(r.max_abs_disp).Real(r.energy_balance_residual)
-      .Real(r.contact_time).Real(r.decay_time).Real(r.cpu_s).Text(r.worker).Real(Now());
+  // In the column order of ResultColumns().
+  Bind bind(*ins);
+  bind.Int(r.job_seq).Text(r.job_id);
+  dynamics::ForEachOutput([&](const auto& f) {
+    if constexpr (std::is_integral_v<typename std::decay_t<decltype(f)>::Type>) bind.Int(r.*f.member);
+    else bind.Real(r.*f.member);
+  });
+  bind.Real(r.cpu_s).Text(r.worker).Real(Now());
   VIDA_STEP(*ins, "storing a result");
   ++writes_;
   if (sqlite3_changes(db_) == 0) {

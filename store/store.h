@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "engine/common/expected.h"
+#include "engine/dynamics/result_schema.h"
 
 struct sqlite3;
 struct sqlite3_stmt;
@@ -73,13 +74,12 @@ struct JobRow {
   std::optional<HarmonicJob> harmonic;  // harmonic jobs
 };
 
-struct ResultRow {
+// One row of the results table: the engine's outputs (engine/dynamics/result_schema.h, one
+// column each) and the job's bookkeeping.
+struct ResultRow : dynamics::Outputs {
   long job_seq = 0;
   std::string job_id;
-  long n_imp = 0, n_contacts = 0;
-  double e_in = 0, e_dam = 0, e_imp = 0, e_tot = 0, o1 = 0;
-  double max_abs_disp = 0, energy_balance_residual = 0, contact_time = 0, decay_time = 0;
-  double cpu_s = 0;
+  double cpu_s = 0;  // s, the worker's time on the job
   std::string worker;
   int attempts = 0;
   std::optional<HarmonicOutcome> harmonic;  // harmonic jobs

@@ -196,6 +196,21 @@ TEST(Proto, RecordedMessagesDecodeAndReencode) {
   EXPECT_GE(n, 10);
 }
 
+// The worker's bytes: a recorded RESULT parsed and written back is the same JSON, key for key
+// and value for value, so the wire stays version 1.
+TEST(Proto, RecordedResultEncodesToTheSameBytes) {
+  std::ifstream in(fs::path(VIDA_SOURCE_DIR) / "tests/data/proto/result.msg");
+  std::string header, body;
+  std::getline(in, header);
+  std::getline(in, body);
+  const nlohmann::json recorded = nlohmann::json::parse(body)["results"][0];
+  auto r = ResultFromJson(recorded);
+  ASSERT_TRUE(r) << r.error();
+  EXPECT_EQ(r->n_imp, 948);
+  EXPECT_EQ(r->cpu_s, 0.0092);
+  EXPECT_EQ(ToJson(*r).dump(), recorded.dump());
+}
+
 TEST(ModelJson, RoundTripsExactly) {
   const model::ModelSpec m = testing::PaperModel();
   auto back = ModelFromJson(nlohmann::json::parse(ModelToJson(m).dump()));

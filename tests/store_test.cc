@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <type_traits>
 
 #include <nlohmann/json.hpp>
 
@@ -61,6 +62,35 @@ ResultRow Result(const std::string& job, long n_imp, double o1) {
   r.worker = "w";
   r.attempts = 1;
   return r;
+}
+
+// Each output lands in its own column (engine/dynamics/result_schema.h), and the job's fields
+// in theirs: a value of its own per column shows a column bound to the wrong value.
+TEST(Store, CompleteStoresEveryOutputInItsColumn) {
+  auto s = Fresh();
+  ResultRow r = Result("job2", 0, 0);
+  r.cpu_s = 0.75;
+  r.worker = "w7";
+  int i = 0;
+  dynamics::ForEachOutput([&](const auto& f) {
+    using T = typename std::decay_t<decltype(f)>::Type;
+    r.*f.member = std::is_integral_v<T> ? T(100 + i) : T(0.5 + 0.25 * i);  // exact in text
+    ++i;
+  });
+  ASSERT_TRUE(*s->Complete(r));
+  ASSERT_TRUE(s->Flush());
+  dynamics::ForEachOutput([&](const auto& f) {
+    auto got = s->Query(std::string("SELECT ") + f.column + ", typeof(" + f.column +
+                        ") FROM results WHERE job_id = 'job2'");
+    ASSERT_TRUE(got) << got.error();
+    ASSERT_EQ(got->size(), 1u);
+    EXPECT_EQ(std::stod((*got)[0][0]), static_cast<double>(r.*f.member)) << f.column;
+    using T = typename std::decay_t<decltype(f)>::Type;
+    EXPECT_EQ((*got)[0][1], std::is_integral_v<T> ? "integer" : "real") << f.column;
+  });
+  auto rest = s->Query("SELECT job_seq, cpu_s, worker FROM results WHERE job_id = 'job2'");
+  ASSERT_TRUE(rest);
+  EXPECT_EQ((*rest)[0], (std::vector<std::string>{"3", "0.75", "w7"}));
 }
 
 TEST(Store, ResultsAreStoredExactlyOnceAndDuplicatesCounted) {

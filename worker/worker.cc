@@ -231,17 +231,7 @@ struct Worker::Impl {
       proto::Result r;
       r.harmonic = std::move(harmonic);
       r.job = j.id;
-      r.n_imp = s.n_imp;
-      r.n_contacts = s.n_contacts;
-      r.e_in = s.e_in;
-      r.e_dam = s.e_dam;
-      r.e_imp = s.e_imp;
-      r.e_tot = s.e_tot;
-      r.o1 = s.o1;
-      r.max_abs_disp = s.max_abs_disp;
-      r.energy_balance_residual = s.energy_balance_residual;
-      r.contact_time = s.contact_time;
-      r.decay_time = s.decay_time;
+      static_cast<dynamics::Outputs&>(r) = s;  // every engine output (result_schema.h)
       r.cpu_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       return {{"result", proto::ToJson(r)}};
     } catch (const std::exception& e) {

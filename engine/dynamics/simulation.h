@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "engine/common/eigen.h"
+#include "engine/dynamics/result_schema.h"
 #include "engine/motion/record.h"
 
 namespace vida::model {
@@ -71,24 +72,15 @@ struct HistorySample {
 };
 using HistorySink = std::function<void(const HistorySample&)>;
 
-struct SimulationResult {
+// The outputs (result_schema.h: n_imp, e_in, o1, ...) and the run's bookkeeping, which stays in
+// the engine (not on the wire, not stored).
+struct SimulationResult : Outputs {
   bool ok = true;
   std::string message;            // why it failed, when !ok
   bool timed_out = false;         // stopped at SimulationOptions::deadline (then !ok)
-  long n_imp = 0;                 // impacts with incoming speed >= v_min
-  long n_contacts = 0;            // sustained-contact phases entered
-  double contact_time = 0;        // s spent held on a bumper
-  double e_in = 0;                // J, input energy  -int xdot^T M r a dt
-  double e_dam = 0;               // J, viscous dissipation  int xdot^T C xdot dt
-  double e_imp = 0;               // J, dissipated by impacts (positive)
   double e_kin = 0, e_strain = 0; // J, at the end of the run
-  double e_tot = 0;               // J, e_dam + e_imp (Eq. 16)
-  double o1 = 0;                  // e_imp / e_tot (Eq. 17)
-  double max_abs_disp = 0;        // m, bumper node
-  double energy_balance_residual = 0;  // (e_in - e_dam - e_imp - e_kin - e_strain) / e_in
   double duration = 0;            // s, record length
-  double decay_time = 0;          // s, free decay simulated after the record
-  double cpu_seconds = 0;
+  double cpu_seconds = 0;         // s, wall time of Run (the worker times a whole job: cpu_s)
   long steps = 0;
   std::vector<ImpactEvent> events;  // when SimulationOptions::keep_events
 };

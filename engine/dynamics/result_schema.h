@@ -1,0 +1,116 @@
+// The outputs of one simulation, listed once: the engine's result (SimulationResult), the wire
+// message (proto::Result), the database row and its SQL columns (store::ResultRow, the results
+// table) and the results table of docs/schema.md are all made from VIDA_RESULT_OUTPUTS.
+//
+// Adding an output is one entry in VIDA_RESULT_OUTPUTS: the integrators then fill it, the
+// worker sends it, the scheduler checks its range and stores it, and docs/schema.md shows it
+// once regenerated (`cmake --build build --target schema_doc`; a test fails until then).
+#pragma once
+
+#include <tuple>
+
+namespace vida::dynamics {
+
+// Bounds of the physical ranges (PHYSICS.md sections 4-5). A value a peer reports outside its
+// range is a corrupt or forged number, never stored.
+//
+// No pipe on a rack takes a terajoule (a kiloton of TNT is 4.2e12 J).
+inline constexpr double kMaxEnergyJ = 1e12;
+// How far below zero, relative to e_tot, a valid input energy may end: the exact integrator
+// closes the balance to ~1e-6 (PHYSICS.md section 5); 1e-3 leaves room for the Newmark reference.
+inline constexpr double kEnergyRoundOff = 1e-3;
+// Every impact or contact costs the solver well over 100 ns, and a job stops at its time limit
+// (job_timeout_s <= 86400 s): 1e12 events would take more than a day of one core, and the sum
+// of a campaign's counts stays far from overflow.
+inline constexpr long kMaxCount = 1'000'000'000'000;
+// A bumper node 1 km from rest is not a pipe on a rack (gaps are centimetres).
+inline constexpr double kMaxDispM = 1e3;
+// energy_balance_residual is relative to e_in: the exact integrator closes it to ~1e-6 and a
+// diverging Newmark run to O(1); beyond 1e3 the balance means nothing.
+inline constexpr double kMaxBalanceResidual = 1e3;
+// The longest record and the longest free-decay tail a configuration accepts (s).
+inline constexpr double kMaxDurationS = 3600.0;
+
+// The physical range of an output.
+enum class Range {
+  kCount,         // 0 .. kMaxCount
+  kInputEnergy,   // |e| <= kMaxEnergyJ; below zero by at most kEnergyRoundOff of e_tot: a result
+                  // is taken after the free decay, when E_in = E_dam + E_imp + E_kin + E_strain
+  kEnergy,        // 0 .. kMaxEnergyJ: dissipated, non-negative by definition
+  kFraction,      // 0 .. 1
+  kDisplacement,  // 0 .. kMaxDispM: an extreme of |x|
+  kResidual,      // -kMaxBalanceResidual .. kMaxBalanceResidual
+  kDuration,      // 0 .. kMaxDurationS
+  kHeldTime,      // 0 .. 2 kMaxDurationS (the record and its free decay); a harmonic job's spans
+                  // its forcing periods and has no upper bound
+};
+
+// clang-format off
+// One entry per output: X(C++ type, name, SQL column, unit, range, doc).
+//   type    long for a count, double for a real
+//   name    the member of Outputs, and the key of the wire message (JSON)
+//   column  the column of the results table (SI unit as its suffix)
+//   unit    as docs/schema.md shows it; "" for a pure number
+//   doc     one line for docs/schema.md (markdown)
+// The order is the column order of the results table: new outputs go at the end.
+#define VIDA_RESULT_OUTPUTS(X)                                                                    \
+  X(long, n_imp, "n_imp", "", kCount,                                                             \
+    "impacts with incoming speed ≥ v_min (O2, Eq. 18)")                                           \
+  X(long, n_contacts, "n_contacts", "", kCount,                                                   \
+    "sustained-contact phases (incoming speed < v_min)")                                          \
+  X(double, e_in, "e_in_j", "J", kInputEnergy,                                                    \
+    "input energy −∫ẋᵀMr·üg dt")                                                                  \
+  X(double, e_dam, "e_dam_j", "J", kEnergy,                                                       \
+    "viscous dissipation ∫ẋᵀCẋ dt (Eq. 14)")                                                      \
+  X(double, e_imp, "e_imp_j", "J", kEnergy,                                                       \
+    "dissipated by impacts (Eq. 15, positive)")                                                   \
+  X(double, e_tot, "e_tot_j", "J", kEnergy,                                                       \
+    "e_dam + e_imp (Eq. 16)")                                                                     \
+  X(double, o1, "o1", "", kFraction,                                                              \
+    "e_imp / e_tot (Eq. 17)")                                                                     \
+  X(double, max_abs_disp, "max_abs_disp_m", "m", kDisplacement,                                   \
+    "largest |displacement| of the bumper node")                                                  \
+  X(double, energy_balance_residual, "energy_balance_residual", "", kResidual,                    \
+    "(e_in − e_dam − e_imp − e_kin − e_strain) / e_in at the end")                                \
+  X(double, contact_time, "contact_time_s", "s", kHeldTime,                                       \
+    "time held on a bumper")                                                                      \
+  X(double, decay_time, "decay_time_s", "s", kDuration,                                           \
+    "free vibration simulated after the record")
+// clang-format on
+
+// What every simulation reports, whatever the integrator (SimulationResult adds the run's
+// bookkeeping). Plain data; zero until the integrator fills it.
+struct Outputs {
+#define VIDA_OUTPUT_MEMBER(type, name, column, unit, range, doc) type name = 0;
+  VIDA_RESULT_OUTPUTS(VIDA_OUTPUT_MEMBER)
+#undef VIDA_OUTPUT_MEMBER
+};
+
+// One output's description. T is long or double.
+template <typename T>
+struct OutputField {
+  using Type = T;
+  T Outputs::*member;
+  const char* name;
+  const char* column;
+  const char* unit;
+  Range range;
+  const char* doc;
+};
+
+// Every output's description, in table order.
+#define VIDA_OUTPUT_FIELD(type, name, column, unit, range, doc) \
+  std::tuple{OutputField<type>{&Outputs::name, #name, column, unit, Range::range, doc}},
+inline constexpr auto kOutputFields = std::tuple_cat(VIDA_RESULT_OUTPUTS(VIDA_OUTPUT_FIELD) std::tuple<>{});
+#undef VIDA_OUTPUT_FIELD
+
+inline constexpr int kOutputCount = static_cast<int>(std::tuple_size_v<decltype(kOutputFields)>);
+
+// Calls f(field) for each output's OutputField<T>, in table order: the loops that map the
+// outputs to JSON, SQL and docs are generic lambdas over it.
+template <typename F>
+constexpr void ForEachOutput(F&& f) {
+  std::apply([&](const auto&... field) { (f(field), ...); }, kOutputFields);
+}
+
+}  // namespace vida::dynamics
