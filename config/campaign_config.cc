@@ -37,18 +37,18 @@ RecordFormat ParseFormat(const MapReader& m) {
     f.units = m.String("units");
     if (auto u = UnitToSi(*f.units); !u) m.Fail("units", u.error());
   }
-  f.header_lines = m.Integer("header_lines", 0);
+  f.header_lines = m.Integer("header_lines", f.header_lines);
   m.CheckRange("header_lines", f.header_lines, 0, 1000000, "lines");
-  f.column = m.Integer("column", 1);
+  f.column = m.Integer("column", f.column);
   if (f.column < 0 || f.column > 1000) m.Fail("column", "must be in 1..1000 (1-based), or 0 for every value on a line");
   if (m.Has("time_column")) {
     f.time_column = m.Integer("time_column");
     if (*f.time_column < 1 || *f.time_column > 1000) m.Fail("time_column", "must be in 1..1000 (1-based)");
   }
-  f.fixed_width = m.Integer("fixed_width", 0);
+  f.fixed_width = m.Integer("fixed_width", f.fixed_width);
   m.CheckRange("fixed_width", f.fixed_width, 0, 1000, "characters");
-  f.comment = m.String("comment", "#%");
-  f.scale = m.Number("scale", 1.0);
+  f.comment = m.String("comment", f.comment);
+  f.scale = m.Number("scale", f.scale);
   if (f.scale == 0 || std::abs(f.scale) > 1e6) m.Fail("scale", "must be non-zero and at most 1e6 in size");
   return f;
 }
@@ -96,9 +96,9 @@ motion::NtcParameters ParseNtcTarget(const MapReader& t, motion::NtcParameters p
   p.ag_g = n.Number("ag", p.ag_g);
   p.f0 = n.Number("f0", p.f0);
   p.tc_star = n.Number("tc_star", p.tc_star);
-  const std::string soil = n.String("soil", "A");
+  const std::string soil = n.String("soil", std::string(1, p.soil));
   p.soil = soil.size() == 1 ? soil[0] : '?';
-  p.topography = n.Integer("topography", 1);
+  p.topography = n.Integer("topography", p.topography);
   n.Finish();
   t.Finish();
   if (auto ts = motion::TargetSpectrum::Ntc(p); !ts) n.Fail("", ts.error());
@@ -110,15 +110,15 @@ void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverri
   if (r.Has("synthetic")) {
     const MapReader s = r.Map("synthetic");
     SyntheticRecords syn;
-    syn.count = s.Integer("count", 4);
+    syn.count = s.Integer("count", syn.count);
     if (syn.count < 1) s.Fail("count", "must be >= 1");
     if (syn.count > 10000) s.Fail("count", "at most 10000 synthetic records");
-    const double seed = s.Number("seed", 1);
+    const double seed = s.Number("seed", static_cast<double>(syn.seed));
     if (seed < 0 || seed > 9007199254740992.0 || seed != std::floor(seed)) s.Fail("seed", "must be an integer in 0..2^53");
     syn.seed = static_cast<std::uint64_t>(seed);
-    syn.duration = s.Number("duration", 30.0);
+    syn.duration = s.Number("duration", syn.duration);
     if (!(syn.duration > 0 && syn.duration <= kMaxDuration)) s.Fail("duration", "must be in (0, 3600] s");
-    syn.dt = s.Number("dt", 0.005);
+    syn.dt = s.Number("dt", syn.dt);
     if (!(syn.dt > 0 && syn.dt <= 1)) s.Fail("dt", "must be in (0, 1] s");
     if (syn.duration / syn.dt > 16777216.0) s.Fail("duration", "more than 2^24 samples at this dt");
     if (s.Has("target")) syn.target = ParseNtcTarget(s.Map("target"), syn.target);
@@ -126,7 +126,7 @@ void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverri
     out.synthetic = syn;
   }
   // The spectrum real records were selected for (shown against theirs in the report).
-  if (r.Has("target")) out.target = ParseNtcTarget(r.Map("target"), motion::NtcParameters{0.551, 2.339, 0.547, 'A', 1, 0.05});
+  if (r.Has("target")) out.target = ParseNtcTarget(r.Map("target"), SyntheticRecords{}.target);
   fs::path root = base;
   if (r.Has("root")) root = base / r.String("root");
   if (ov.records_root) root = *ov.records_root;
@@ -208,19 +208,21 @@ void ParseDesign(const MapReader& d, DesignSpec& out) {
   const std::string type = d.String("type", "ccd");
   if (type == "ccd") {
     out.kind = DesignSpec::Kind::kCcd;
-    const std::string variant = d.String("variant", "face_centered");
-    if (variant == "face_centered" || variant == "face_centred" || variant == "ccf") {
-      out.variant = design::CcdVariant::kFaceCentred;
-    } else if (variant == "circumscribed" || variant == "ccc") {
-      out.variant = design::CcdVariant::kCircumscribed;
-    } else if (variant == "inscribed" || variant == "cci") {
-      out.variant = design::CcdVariant::kInscribed;
-    } else {
-      d.Fail("variant", "must be face_centered, circumscribed or inscribed");
+    if (d.Has("variant")) {  // else DesignSpec's own
+      const std::string variant = d.String("variant");
+      if (variant == "face_centered" || variant == "face_centred" || variant == "ccf") {
+        out.variant = design::CcdVariant::kFaceCentred;
+      } else if (variant == "circumscribed" || variant == "ccc") {
+        out.variant = design::CcdVariant::kCircumscribed;
+      } else if (variant == "inscribed" || variant == "cci") {
+        out.variant = design::CcdVariant::kInscribed;
+      } else {
+        d.Fail("variant", "must be face_centered, circumscribed or inscribed");
+      }
     }
-    out.alpha = d.Number("alpha", 0.0);
+    out.alpha = d.Number("alpha", out.alpha);
     if (out.alpha < 0 || out.alpha > 10) d.Fail("alpha", "must be in [0, 10] (0: the variant's own)");
-    out.center_points = d.Integer("center_points", 1);
+    out.center_points = d.Integer("center_points", out.center_points);
     if (out.center_points < 0 || out.center_points > 1000) d.Fail("center_points", "must be >= 0 and at most 1000");
     const MapReader f = d.Map("factors");
     out.gap = ParseBounds(f, "gap");
@@ -249,7 +251,7 @@ void ParseDesign(const MapReader& d, DesignSpec& out) {
     out.kind = DesignSpec::Kind::kBenchmark;
     out.benchmark_jobs = d.Integer("jobs");
     if (out.benchmark_jobs < 1 || out.benchmark_jobs > 100000000) d.Fail("jobs", "must be in 1..100000000");
-    out.benchmark_work_s = d.Number("work_s", 0.0);
+    out.benchmark_work_s = d.Number("work_s", out.benchmark_work_s);
     d.CheckRange("work_s", out.benchmark_work_s, 0, kMaxDay, "s");
     for (const char* key : {"poison", "fail"}) {
       if (!d.Has(key)) continue;
@@ -267,7 +269,7 @@ void ParseDesign(const MapReader& d, DesignSpec& out) {
     if (!(b.gap <= kMaxGap)) d.Fail("gap", "must be at most 10 m");
     b.cor = d.Number("cor");
     if (!(b.cor >= 0 && b.cor <= 1)) d.Fail("cor", "must be in [0, 1]");
-    const std::string sweep = d.String("sweep", "frequency");
+    const std::string sweep = d.String("sweep", b.sweep_frequency ? "frequency" : "amplitude");
     if (sweep != "frequency" && sweep != "amplitude") d.Fail("sweep", "must be frequency or amplitude");
     b.sweep_frequency = sweep == "frequency";
     const std::string swept = b.sweep_frequency ? "frequency" : "amplitude";
@@ -279,14 +281,14 @@ void ParseDesign(const MapReader& d, DesignSpec& out) {
     const double f = d.Number(fixed);
     if (b.sweep_frequency) b.amplitude = f;
     else b.frequency = f;
-    b.points = d.Integer("points", 200);
+    b.points = d.Integer("points", b.points);
     if (b.points < 1 || b.points > 1000000) d.Fail("points", "must be in 1..1000000");
-    b.samples_per_period = d.Integer("samples_per_period", 256);
+    b.samples_per_period = d.Integer("samples_per_period", b.samples_per_period);
     if (b.samples_per_period < 8 || b.samples_per_period > 65536) d.Fail("samples_per_period", "must be in 8..65536");
-    b.periods.transient_periods = d.Integer("transient_periods", 100);
+    b.periods.transient_periods = d.Integer("transient_periods", b.periods.transient_periods);
     if (b.periods.transient_periods < 0 || b.periods.transient_periods > 1000000)
       d.Fail("transient_periods", "must be in 0..1000000");
-    b.periods.kept_periods = d.Integer("kept_periods", 100);
+    b.periods.kept_periods = d.Integer("kept_periods", b.periods.kept_periods);
     if (b.periods.kept_periods < 1 || b.periods.kept_periods > 100000) d.Fail("kept_periods", "must be in 1..100000");
     for (int i = 0; i < b.points; ++i) {
       if (auto v = chaos::Validate(b.Point(i)); !v) {
@@ -334,21 +336,21 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
   if (st.Has("surrogate")) {
     const MapReader m = st.Map("surrogate");
     s.surrogate = true;
-    s.trend = m.String("trend", "quadratic");
+    s.trend = m.String("trend", s.trend);
     if (s.trend != "constant" && s.trend != "linear" && s.trend != "quadratic")
       m.Fail("trend", "must be constant, linear or quadratic");
-    s.kernel = m.String("kernel", "gaussian");
+    s.kernel = m.String("kernel", s.kernel);
     if (s.kernel != "gaussian" && s.kernel != "exponential" && s.kernel != "matern32" && s.kernel != "matern52")
       m.Fail("kernel", "must be gaussian, exponential, matern32 or matern52");
-    s.nugget = m.Bool("nugget", false);
-    s.starts = m.Integer("starts", 8);
+    s.nugget = m.Bool("nugget", s.nugget);
+    s.starts = m.Integer("starts", s.starts);
     if (s.starts < 1 || s.starts > 1000) m.Fail("starts", "must be >= 1 and at most 1000");
     m.Finish();
   }
   if (st.Has("pareto")) {
     const MapReader m = st.Map("pareto");
     s.pareto = true;
-    s.grid = m.Integer("grid", 41);
+    s.grid = m.Integer("grid", s.grid);
     if (s.grid < 2 || s.grid > 201) m.Fail("grid", "must be in 2..201");
     if (m.Has("sa_levels")) s.sa_levels = m.Numbers("sa_levels");
     for (double v : s.sa_levels) CheckFactor(m, "sa_levels", v);
@@ -358,7 +360,7 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
   if (st.Has("ida")) {
     const MapReader m = st.Map("ida");
     s.ida = true;
-    s.pick = m.Integer("pick", 3);
+    s.pick = m.Integer("pick", s.pick);
     if (s.pick < 1 || s.pick > 1000) m.Fail("pick", "must be >= 1 and at most 1000");
     if (m.Has("designs")) {
       const auto rows = m.NumberRows("designs", 2, "[gap, COR]");
@@ -386,17 +388,17 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
     } else {
       const MapReader h = m.Map("hunt_fill");
       s.hunt_fill = true;
-      s.hunt.budget = h.Integer("budget", 12);
+      s.hunt.budget = h.Integer("budget", s.hunt.budget);
       if (s.hunt.budget < 2 || s.hunt.budget > 1000) h.Fail("budget", "must be >= 2 runs per record and at most 1000");
-      s.hunt.start = h.Number("start", 0.25);
+      s.hunt.start = h.Number("start", s.hunt.start);
       CheckFactor(h, "start", s.hunt.start);
-      s.hunt.step = h.Number("step", 0.5);
+      s.hunt.step = h.Number("step", s.hunt.step);
       if (!(s.hunt.step > 0 && s.hunt.step <= kMaxSa)) h.Fail("step", "must be in (0, 20] g");
-      s.hunt.growth = h.Number("growth", 0.25);
+      s.hunt.growth = h.Number("growth", s.hunt.growth);
       h.CheckRange("growth", s.hunt.growth, 0, kMaxSa, "g");
       s.hunt.target = h.Number("target");
       if (!(s.hunt.target > 0)) h.Fail("target", "must be > 0 (the EDP that ends the hunt)");
-      s.hunt.resolution = h.Number("resolution", 1e-3);
+      s.hunt.resolution = h.Number("resolution", s.hunt.resolution);
       if (!(s.hunt.resolution > 0 && s.hunt.resolution <= 1)) h.Fail("resolution", "must be in (0, 1] g");
       h.Finish();
     }
@@ -406,13 +408,13 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
   if (st.Has("fragility")) {
     const MapReader m = st.Map("fragility");
     s.fragility = true;
-    s.edp = m.String("edp", "n_imp");
+    s.edp = m.String("edp", s.edp);
     if (s.edp != "n_imp" && s.edp != "max_abs_disp" && s.edp != "o1") m.Fail("edp", "must be n_imp, max_abs_disp or o1");
-    s.window = m.Integer("window", 3);
+    s.window = m.Integer("window", s.window);
     if (s.window < 1 || s.window > 1000) m.Fail("window", "must be >= 1 and at most 1000");
     s.thresholds = ValuesOrRange(m, "thresholds");
     if (s.thresholds.size() < 2) m.Fail("thresholds", "give at least 2 thresholds");
-    s.method = m.String("method", "moments");
+    s.method = m.String("method", s.method);
     if (s.method != "moments" && s.method != "mle") m.Fail("method", "must be moments or mle");
     m.Finish();
     if (!s.ida) st.Fail("fragility", "needs the ida stage");
@@ -502,21 +504,21 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
     }
     if (top.Has("integrator")) {
       const MapReader g = top.Map("integrator");
-      const std::string type = g.String("type", "exact");
+      const std::string type = g.String("type", dynamics::Name(c.integrator.kind));
       if (type == "exact") c.integrator.kind = dynamics::IntegratorKind::kExact;
       else if (type == "newmark") c.integrator.kind = dynamics::IntegratorKind::kNewmark;
       else g.Fail("type", "must be exact or newmark");
-      const std::string law = g.String("impact_law", "mass_impulse");
+      const std::string law = g.String("impact_law", dynamics::Name(c.integrator.impact_law));
       if (law == "mass_impulse") c.integrator.impact_law = dynamics::ImpactLawKind::kMassImpulse;
       else if (law == "nodal_velocity") c.integrator.impact_law = dynamics::ImpactLawKind::kNodalVelocity;
       else g.Fail("impact_law", "must be mass_impulse or nodal_velocity");
-      c.integrator.newmark_dt = g.Number("dt", 1e-5);
+      c.integrator.newmark_dt = g.Number("dt", c.integrator.newmark_dt);
       if (!(c.integrator.newmark_dt >= 1e-7 && c.integrator.newmark_dt <= 0.1)) g.Fail("dt", "must be in [1e-7, 0.1] s");
-      c.integrator.free_decay = g.Bool("free_decay", true);
-      c.integrator.rest_fraction = g.Number("rest_fraction", 1e-6);
+      c.integrator.free_decay = g.Bool("free_decay", c.integrator.free_decay);
+      c.integrator.rest_fraction = g.Number("rest_fraction", c.integrator.rest_fraction);
       if (!(c.integrator.rest_fraction > 0 && c.integrator.rest_fraction < 1))
         g.Fail("rest_fraction", "must be in (0, 1)");
-      c.integrator.max_free_decay = g.Number("max_free_decay", 120.0);
+      c.integrator.max_free_decay = g.Number("max_free_decay", c.integrator.max_free_decay);
       g.CheckRange("max_free_decay", c.integrator.max_free_decay, 0, kMaxDuration, "s");
       g.Finish();
       if (c.design.kind == DesignSpec::Kind::kBifurcation && c.integrator.kind != dynamics::IntegratorKind::kExact)
@@ -529,19 +531,19 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
       ExecutionSpec& x = c.execution;
       // Lower bounds too: these periods drive the scheduler's and the workers' loops, and a
       // heartbeat of 1e-300 s would make them spin without progress.
-      x.heartbeat_s = e.Number("heartbeat_s", 1.0);
+      x.heartbeat_s = e.Number("heartbeat_s", x.heartbeat_s);
       e.CheckRange("heartbeat_s", x.heartbeat_s, 0.01, 60, "s");
-      x.liveness = e.Integer("liveness", 3);
+      x.liveness = e.Integer("liveness", x.liveness);
       if (x.liveness < 1 || x.liveness > 1000) e.Fail("liveness", "must be >= 1 and at most 1000");
-      x.lease_s = e.Number("lease_s", 3600.0);
+      x.lease_s = e.Number("lease_s", x.lease_s);
       e.CheckRange("lease_s", x.lease_s, 1, kMaxDay, "s");
       // Heartbeats renew a lease; one shorter than the liveness window expires under a live worker.
       if (x.lease_s < x.heartbeat_s * x.liveness)
         e.Fail("lease_s", "must be at least heartbeat_s x liveness (" + std::to_string(x.heartbeat_s * x.liveness) +
                               " s), or leases expire between the heartbeats that renew them");
-      x.max_attempts = e.Integer("max_attempts", 3);
+      x.max_attempts = e.Integer("max_attempts", x.max_attempts);
       if (x.max_attempts < 1 || x.max_attempts > 100) e.Fail("max_attempts", "must be >= 1 and at most 100");
-      x.batch_size = e.Integer("batch_size", 256);
+      x.batch_size = e.Integer("batch_size", x.batch_size);
       if (x.batch_size < 1 || x.batch_size > 1000000) e.Fail("batch_size", "must be >= 1 and at most 1000000");
       x.job_timeout_s = e.Number("job_timeout_s", x.job_timeout_s);
       e.CheckRange("job_timeout_s", x.job_timeout_s, 0.01, kMaxDay, "s");

@@ -69,13 +69,15 @@ struct DesignSpec {
   BifurcationSpec bifurcation;          // bifurcation
 };
 
+// The integrator options a campaign sets; each default is SimulationOptions' own
+// (engine/dynamics/simulation.h documents them), and so is what the YAML leaves out.
 struct IntegratorSpec {
-  dynamics::IntegratorKind kind = dynamics::IntegratorKind::kExact;
-  dynamics::ImpactLawKind impact_law = dynamics::ImpactLawKind::kMassImpulse;
-  double newmark_dt = 1e-5;
-  bool free_decay = true;
-  double rest_fraction = 1e-6;
-  double max_free_decay = 120.0;
+  dynamics::IntegratorKind kind = dynamics::SimulationOptions{}.integrator;
+  dynamics::ImpactLawKind impact_law = dynamics::SimulationOptions{}.impact_law;
+  double newmark_dt = dynamics::SimulationOptions{}.newmark_dt;
+  bool free_decay = dynamics::SimulationOptions{}.free_decay;
+  double rest_fraction = dynamics::SimulationOptions{}.rest_fraction;
+  double max_free_decay = dynamics::SimulationOptions{}.max_free_decay;
 };
 
 struct ExecutionSpec {
@@ -111,6 +113,8 @@ struct StagesSpec {
   std::string method = "moments";    // moments | mle
 };
 
+// Every key the YAML leaves out takes the default member initialiser of its struct above (or of
+// the engine's options struct it mirrors): each default is written once, there.
 struct CampaignSpec {
   std::string name;
   std::string path;           // the YAML file

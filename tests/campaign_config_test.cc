@@ -48,6 +48,46 @@ TEST(CampaignConfig, DemoLoadsAndExpandsToStableIds) {
   EXPECT_EQ(std::set<std::string>(a.begin(), a.end()).size(), 60u);
 }
 
+// Each default is written once, in the options structs: an empty section gives exactly their
+// values.
+TEST(CampaignConfig, EmptySectionsTakeTheOptionsStructsDefaults) {
+  std::string text = Read(Source("configs/demo.yaml"));
+  const auto swap = [&](const std::string& from, const std::string& to) {
+    const size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  };
+  swap("integrator: {type: exact}", "integrator: {}");
+  swap("execution: {heartbeat_s: 1.0, liveness: 3, lease_s: 600, max_attempts: 3, batch_size: 256}",
+       "execution: {}");
+  auto c = ParseCampaign(text, Source("configs/demo.yaml"));
+  ASSERT_TRUE(c) << c.error();
+  const dynamics::SimulationOptions want;
+  const dynamics::SimulationOptions got = SimulationOptionsFor(c->integrator, want.gap, want.cor);
+  EXPECT_EQ(got.integrator, want.integrator);
+  EXPECT_EQ(got.impact_law, want.impact_law);
+  EXPECT_EQ(got.newmark_dt, want.newmark_dt);
+  EXPECT_EQ(got.free_decay, want.free_decay);
+  EXPECT_EQ(got.rest_fraction, want.rest_fraction);
+  EXPECT_EQ(got.max_free_decay, want.max_free_decay);
+  EXPECT_EQ(got.max_events_per_step, want.max_events_per_step);
+  EXPECT_EQ(got.keep_events, want.keep_events);
+  const ExecutionSpec x;
+  EXPECT_EQ(c->execution.heartbeat_s, x.heartbeat_s);
+  EXPECT_EQ(c->execution.liveness, x.liveness);
+  EXPECT_EQ(c->execution.lease_s, x.lease_s);
+  EXPECT_EQ(c->execution.max_attempts, x.max_attempts);
+  EXPECT_EQ(c->execution.batch_size, x.batch_size);
+  EXPECT_EQ(c->execution.job_timeout_s, x.job_timeout_s);
+  // And a section that sets a value still wins over the default.
+  swap("integrator: {}", "integrator: {type: newmark, dt: 2.0e-5}");
+  c = ParseCampaign(text, Source("configs/demo.yaml"));
+  ASSERT_TRUE(c) << c.error();
+  EXPECT_EQ(c->integrator.kind, dynamics::IntegratorKind::kNewmark);
+  EXPECT_EQ(c->integrator.newmark_dt, 2.0e-5);
+  EXPECT_EQ(c->integrator.rest_fraction, want.rest_fraction);
+}
+
 TEST(CampaignConfig, PaperConfigNamesTwelveRecords) {
   auto c = LoadCampaign(Source("configs/paper.yaml"));
   VIDA_REQUIRE_SHARED(std::string(VIDA_SHARED_DIR) + "/records/index.json");
