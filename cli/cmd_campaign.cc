@@ -2,8 +2,11 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -23,6 +26,7 @@
 #include "scheduler/stages.h"
 #include "proto/model_json.h"
 #include "store/lock.h"
+#include "store/reads.h"
 #include "store/store.h"
 #include "worker/worker.h"
 
@@ -429,54 +433,85 @@ int RunWorker(const WorkerCmd& o) {
   return code;
 }
 
+// A number as `vida status` has always printed it: as SQLite renders a REAL ("%!.15g": 15
+// significant digits, and a ".0" where printf would show none).
+std::string SqlReal(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.15g", v);
+  std::string s = b;
+  if (s.find_first_of(".en") == std::string::npos) s += ".0";
+  else if (const size_t e = s.find('e'); e != std::string::npos && s.find('.') == std::string::npos) s.insert(e, ".0");
+  return s;
+}
+
+// SQLite's round(v, 2): printf's rounding to two decimals, read back.
+double Round2(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.2f", v);
+  return std::strtod(b, nullptr);
+}
+
+// SQLite's datetime(t, 'unixepoch'): UTC, to the second (t rounded to the millisecond first).
+std::string UtcTime(double t) {
+  const std::time_t s = static_cast<std::time_t>(std::floor(std::floor(t * 1000.0 + 0.5) / 1000.0));
+  std::tm tm{};
+  gmtime_r(&s, &tm);
+  char b[32];
+  std::strftime(b, sizeof b, "%Y-%m-%d %H:%M:%S", &tm);
+  return b;
+}
+
 int Status(const std::string& db, bool json) {
   if (!std::filesystem::exists(db)) BadInput(db + ": no such file");
   auto st = store::Store::OpenReadOnly(db);
   if (!st) BadInput(st.error());
   auto camp = (*st)->Campaign();
-  if (!camp || !*camp) BadInput(db + ": holds no campaign");
+  if (!camp) BadInput(camp.error());
+  if (!*camp) BadInput(db + ": holds no campaign");
   auto c = (*st)->Counts();
   if (!c) BadInput(c.error());
-  auto q = [&](const std::string& sql) {
-    auto r = (*st)->Query(sql);
-    if (!r) BadInput(r.error());
-    return *r;
-  };
-  const auto workers = q("SELECT worker, host, threads, status, jobs_done, round(coalesce(jobs_per_s, 0), 2),"
-                         " datetime(last_seen, 'unixepoch') FROM worker_throughput ORDER BY worker");
-  const auto failures = q("SELECT job_id, coalesce(record, ''), gap, cor, sa, attempts, coalesce(error, '') FROM failures LIMIT 20");
-  const auto cpu = q("SELECT coalesce(sum(cpu_s), 0), coalesce(avg(cpu_s), 0), coalesce(max(received_at) - min(received_at), 0) FROM results");
+  auto workers = store::Workers(**st);
+  if (!workers) BadInput(workers.error());
+  auto failures = store::Failures(**st, 20);
+  if (!failures) BadInput(failures.error());
+  auto totals = store::Totals(**st);
+  if (!totals) BadInput(totals.error());
   if (json) {
     nlohmann::json j = {{"campaign", (*camp)->name}, {"t1_s", (*camp)->t1_s},
                         {"jobs", {{"total", c->total}, {"pending", c->pending}, {"leased", c->leased},
                                   {"done", c->done}, {"failed", c->failed}}},
                         {"duplicates", c->duplicates}, {"workers", nlohmann::json::array()},
                         {"failures", nlohmann::json::array()}};
-    for (const auto& w : workers)
-      j["workers"].push_back({{"worker", w[0]}, {"host", w[1]}, {"threads", std::stoi(w[2])}, {"status", w[3]},
-                              {"jobs_done", std::stol(w[4])}, {"jobs_per_s", std::stod(w[5])}, {"last_seen", w[6]}});
-    for (const auto& f : failures)
-      j["failures"].push_back({{"job", f[0]}, {"record", f[1]}, {"attempts", std::stoi(f[5])}, {"error", f[6]}});
+    for (const store::WorkerStatus& w : *workers)
+      j["workers"].push_back({{"worker", w.id}, {"host", w.host}, {"threads", w.threads}, {"status", w.status},
+                              {"jobs_done", w.jobs_done}, {"jobs_per_s", Round2(w.jobs_per_s.value_or(0))},
+                              {"last_seen", UtcTime(w.last_seen_s)}});
+    for (const store::FailedJob& f : *failures)
+      j["failures"].push_back({{"job", f.job_id}, {"record", f.record.value_or("")}, {"attempts", f.attempts},
+                               {"error", f.error.value_or("")}});
     std::cout << j.dump(2) << "\n";
     return kOk;
   }
+  const long n = totals->results;
+  const double span = n ? *totals->last_received_s - *totals->first_received_s : 0.0;
   std::printf("campaign %s (%s), T1 = %.4f s\n", (*camp)->name.c_str(), db.c_str(), (*camp)->t1_s);
   std::printf("jobs: %ld total, %ld done, %ld failed, %ld running, %ld pending (%.1f %% finished)\n",
               c->total, c->done, c->failed, c->leased, c->pending,
               c->total ? 100.0 * (c->done + c->failed) / c->total : 0.0);
   std::printf("duplicate results ignored: %ld; CPU %.2f s in all, %.4f s per job; results over %.1f s\n",
-              c->duplicates, std::stod(cpu[0][0]), std::stod(cpu[0][1]), std::stod(cpu[0][2]));
-  if (!workers.empty()) {
+              c->duplicates, totals->cpu_s, n ? totals->cpu_s / n : 0.0, span);
+  if (!workers->empty()) {
     std::printf("\n%-28s %-16s %7s %-9s %9s %9s  %s\n", "worker", "host", "threads", "status", "done", "jobs/s", "last seen (UTC)");
-    for (const auto& w : workers)
-      std::printf("%-28s %-16s %7s %-9s %9s %9s  %s\n", w[0].c_str(), w[1].c_str(), w[2].c_str(), w[3].c_str(),
-                  w[4].c_str(), w[5].c_str(), w[6].c_str());
+    for (const store::WorkerStatus& w : *workers)
+      std::printf("%-28s %-16s %7ld %-9s %9ld %9s  %s\n", w.id.c_str(), w.host.c_str(), w.threads, w.status.c_str(),
+                  w.jobs_done, SqlReal(Round2(w.jobs_per_s.value_or(0))).c_str(), UtcTime(w.last_seen_s).c_str());
   }
-  if (!failures.empty()) {
+  if (!failures->empty()) {
     std::printf("\nfailed jobs (first 20):\n");
-    for (const auto& f : failures)
-      std::printf("  %s  %s gap %s cor %s sa %s, %s attempt(s): %s\n", f[0].substr(0, 12).c_str(), f[1].c_str(),
-                  f[2].c_str(), f[3].c_str(), f[4].c_str(), f[5].c_str(), f[6].c_str());
+    for (const store::FailedJob& f : *failures)
+      std::printf("  %s  %s gap %s cor %s sa %s, %ld attempt(s): %s\n", f.job_id.substr(0, 12).c_str(),
+                  f.record.value_or("").c_str(), SqlReal(f.gap_m).c_str(), SqlReal(f.cor).c_str(),
+                  SqlReal(f.sa_g).c_str(), f.attempts, f.error.value_or("").c_str());
   }
   return kOk;
 }

@@ -18,6 +18,7 @@
 #include "config/model_config.h"
 #include "engine/chaos/chaos.h"
 #include "engine/model/structure.h"
+#include "store/reads.h"
 #include "store/store.h"
 
 namespace vida::cli {
@@ -208,23 +209,22 @@ struct BifurcationCmd {
 Diagram FromDatabase(const std::string& path) {
   auto st = store::Store::OpenReadOnly(path);
   if (!st) BadInput(st.error());
-  auto rows = (*st)->Query(
-      "SELECT point, amplitude, frequency, gap, cor, k, disp, vel, coalesce(orbit_period, 0),"
-      " coalesce(n_imp_kept, 0) FROM bifurcation ORDER BY point, k");
-  if (!rows) BadInput(path + ": " + rows.error());
+  auto rows = store::BifurcationSamples(**st);
+  if (!rows) BadInput(rows.error());
   if (rows->empty()) BadInput(path + ": holds no stroboscopic samples (not a bifurcation campaign, or none done yet)");
   Diagram d;
   std::map<long, DiagramPoint> by_point;
-  for (const auto& r : *rows) {
-    DiagramPoint& p = by_point[std::stol(r[0])];
-    p.amplitude = std::stod(r[1]);
-    p.frequency = std::stod(r[2]);
-    d.gap = std::stod(r[3]);
-    d.cor = std::stod(r[4]);
-    p.disp.push_back(std::stod(r[6]));
-    p.vel.push_back(std::stod(r[7]));
-    p.period = std::stoi(r[8]);
-    p.n_imp = std::stol(r[9]);
+  for (const store::BifurcationSample& r : *rows) {
+    DiagramPoint& p = by_point[r.point];
+    p.amplitude = r.amplitude_ms2;
+    p.frequency = r.frequency_hz;
+    d.gap = r.gap_m;
+    d.cor = r.cor;
+    p.disp.push_back(r.disp_m);
+    p.vel.push_back(r.vel_ms);
+    // A point whose result is not stored yet shows as not periodic, without impacts.
+    p.period = static_cast<int>(r.orbit_period.value_or(0));
+    p.n_imp = r.n_imp_kept.value_or(0);
   }
   for (auto& [i, p] : by_point) d.points.push_back(std::move(p));
   // The swept parameter is the one that varies.

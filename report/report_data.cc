@@ -12,6 +12,8 @@
 #include "engine/waves/dispersion.h"
 #include "engine/waves/frf.h"
 #include "proto/model_json.h"
+#include "store/reads.h"
+#include "store/stage_tables.h"
 #include "store/store.h"
 
 namespace vida::report {
@@ -19,79 +21,73 @@ namespace vida::report {
 namespace {
 
 using nlohmann::json;
-using Rows = std::vector<std::vector<std::string>>;
 
-double Num(const std::string& s) { return s.empty() ? NAN : std::stod(s); }
-json NumOrNull(const std::string& s) { return s.empty() ? json(nullptr) : json(std::stod(s)); }
-
-Rows Q(store::Store& st, const std::string& sql) {
-  auto r = st.Query(sql);
-  return r ? std::move(r).value() : Rows{};
-}
-
-bool HasTable(store::Store& st, const std::string& name) {
-  return !Q(st, "SELECT 1 FROM sqlite_master WHERE name = '" + name + "'").empty();
+template <typename T>
+json OrNull(const std::optional<T>& v) {
+  return v ? json(*v) : json(nullptr);
 }
 
 double Now() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
-json Status(store::Store& st) {
+Expected<json> Status(store::Store& st) {
   json s;
   // One statement: the counts are one snapshot and add up.
-  const Rows c = Q(st, "SELECT count(*), coalesce(sum(status = 'pending'), 0), coalesce(sum(status = 'leased'), 0),"
-                       " coalesce(sum(status = 'done'), 0), coalesce(sum(status = 'failed'), 0) FROM jobs");
-  if (!c.empty())
-    s["jobs"] = {{"total", std::stol(c[0][0])}, {"pending", std::stol(c[0][1])}, {"leased", std::stol(c[0][2])},
-                 {"done", std::stol(c[0][3])}, {"failed", std::stol(c[0][4])}};
-  const Rows t = Q(st, "SELECT min(received_at), max(received_at), coalesce(sum(cpu_s), 0), count(*) FROM results");
-  const Rows camp = Q(st, "SELECT created_at, duplicates FROM campaign");
+  auto c = st.Counts();
+  if (!c) return Error{c.error()};
+  s["jobs"] = {{"total", c->total}, {"pending", c->pending}, {"leased", c->leased}, {"done", c->done},
+               {"failed", c->failed}};
+  auto t = store::Totals(st);
+  if (!t) return Error{t.error()};
+  auto created = store::CampaignCreatedAt(st);
+  if (!created) return Error{created.error()};
   const double now = Now();
-  if (!t.empty()) {
-    const double first = Num(t[0][0]), last = Num(t[0][1]);
-    const long n = std::stol(t[0][3]);
-    s["timing"] = {{"first_result", NumOrNull(t[0][0])}, {"last_result", NumOrNull(t[0][1])},
-                   {"worker_cpu_s", Num(t[0][2])}, {"results", n},
-                   {"jobs_per_s", n > 1 && last > first ? json((n - 1) / (last - first)) : json(nullptr)},
-                   {"created_at", camp.empty() ? json(nullptr) : NumOrNull(camp[0][0])}, {"now", now}};
-  }
-  s["duplicates"] = camp.empty() ? 0L : std::stol(camp[0][1]);
+  const long n = t->results;
+  const bool spread = n > 1 && t->first_received_s && t->last_received_s && *t->last_received_s > *t->first_received_s;
+  s["timing"] = {{"first_result", OrNull(t->first_received_s)}, {"last_result", OrNull(t->last_received_s)},
+                 {"worker_cpu_s", t->cpu_s}, {"results", n},
+                 {"jobs_per_s", spread ? json((n - 1) / (*t->last_received_s - *t->first_received_s)) : json(nullptr)},
+                 {"created_at", OrNull(*created)}, {"now", now}};
+  s["duplicates"] = c->duplicates;
+  auto stage_totals = store::StageTotals(st);
+  if (!stage_totals) return Error{stage_totals.error()};
   json stages = json::array();
-  for (const auto& r : Q(st, "SELECT j.stage, count(*), coalesce(sum(r.cpu_s), 0), min(r.received_at), max(r.received_at),"
-                             " coalesce(sum(r.n_imp), 0) FROM results r JOIN jobs j ON j.seq = r.job_seq"
-                             " GROUP BY j.stage ORDER BY min(r.received_at)"))
-    stages.push_back({{"stage", r[0]}, {"results", std::stol(r[1])}, {"cpu_s", Num(r[2])},
-                      {"wall_s", Num(r[4]) - Num(r[3])}, {"impacts", std::stol(r[5])}});
+  for (const store::StageTotal& r : *stage_totals)
+    stages.push_back({{"stage", r.stage}, {"results", r.results}, {"cpu_s", r.cpu_s},
+                      {"wall_s", r.last_received_s - r.first_received_s}, {"impacts", r.impacts}});
   s["stages"] = stages;
+  auto worker_rows = store::Workers(st);
+  if (!worker_rows) return Error{worker_rows.error()};
   json workers = json::array();
-  for (const auto& r : Q(st, "SELECT w.id, w.host, w.threads, w.status, w.last_seen, coalesce(t.jobs_done, 0),"
-                             " t.jobs_per_s, coalesce(t.cpu_s, 0) FROM workers w"
-                             " LEFT JOIN worker_throughput t ON t.worker = w.id ORDER BY w.id"))
-    workers.push_back({{"id", r[0]}, {"host", r[1]}, {"threads", std::stol(r[2])}, {"status", r[3]},
-                       {"last_seen_s_ago", now - Num(r[4])}, {"jobs_done", std::stol(r[5])},
-                       {"jobs_per_s", NumOrNull(r[6])}, {"cpu_s", Num(r[7])}});
+  for (const store::WorkerStatus& w : *worker_rows)
+    workers.push_back({{"id", w.id}, {"host", w.host}, {"threads", w.threads}, {"status", w.status},
+                       {"last_seen_s_ago", now - w.last_seen_s}, {"jobs_done", w.jobs_done},
+                       {"jobs_per_s", OrNull(w.jobs_per_s)}, {"cpu_s", w.cpu_s}});
   s["workers"] = workers;
+  auto failed = store::Failures(st, 500);
+  if (!failed) return Error{failed.error()};
   json failures = json::array();
-  for (const auto& r : Q(st, "SELECT job_id, stage, gap, cor, sa, coalesce(record, ''), attempts, coalesce(error, '')"
-                             " FROM failures ORDER BY updated_at LIMIT 500"))
-    failures.push_back({{"job", r[0].substr(0, 12)}, {"stage", r[1]}, {"gap", Num(r[2])}, {"cor", Num(r[3])},
-                        {"sa", Num(r[4])}, {"record", r[5]}, {"attempts", std::stol(r[6])}, {"error", r[7]}});
+  for (const store::FailedJob& f : *failed)
+    failures.push_back({{"job", f.job_id.substr(0, 12)}, {"stage", f.stage}, {"gap", f.gap_m}, {"cor", f.cor},
+                        {"sa", f.sa_g}, {"record", f.record.value_or("")}, {"attempts", f.attempts},
+                        {"error", f.error.value_or("")}});
   s["failures"] = failures;
   return s;
 }
 
-json Design(store::Store& st) {
+Expected<json> Design(store::Store& st) {
+  auto rows = store::StageResults(st, "campaign");
+  if (!rows) return Error{rows.error()};
   std::map<long, json> pts;
-  for (const auto& r : Q(st, "SELECT design_point, point_kind, gap, cor, sa, coalesce(record, ''), o1, n_imp FROM results_view"
-                             " WHERE stage = 'campaign' AND point_kind != 'bifurcation' AND point_kind != 'benchmark'"
-                             " ORDER BY design_point, record")) {
-    json& p = pts[std::stol(r[0])];
-    if (p.is_null()) p = {{"point", std::stol(r[0])}, {"kind", r[1]}, {"gap", Num(r[2])}, {"cor", Num(r[3])},
-                          {"sa", Num(r[4])}, {"records", json::array()}, {"o1", json::array()}, {"n_imp", json::array()}};
-    p["records"].push_back(r[5]);
-    p["o1"].push_back(Num(r[6]));
-    p["n_imp"].push_back(std::stol(r[7]));
+  for (const store::PointResult& r : *rows) {
+    if (r.point_kind == "bifurcation" || r.point_kind == "benchmark") continue;
+    json& p = pts[r.design_point];
+    if (p.is_null()) p = {{"point", r.design_point}, {"kind", r.point_kind}, {"gap", r.gap_m}, {"cor", r.cor},
+                          {"sa", r.sa_g}, {"records", json::array()}, {"o1", json::array()}, {"n_imp", json::array()}};
+    p["records"].push_back(r.record.value_or(""));
+    p["o1"].push_back(r.o1);
+    p["n_imp"].push_back(r.n_imp);
   }
   json out = {{"points", json::array()}};
   for (auto& [k, p] : pts) out["points"].push_back(std::move(p));
@@ -99,26 +95,36 @@ json Design(store::Store& st) {
   return out;
 }
 
-json Surfaces(store::Store& st) {
+Expected<json> Surfaces(store::Store& st) {
   json out = {{"levels", json::array()}};
-  if (!HasTable(st, "pareto_grid") || Q(st, "SELECT 1 FROM pareto_grid LIMIT 1").empty()) {
+  auto grid = store::ParetoGrid(st);
+  if (!grid) return Error{grid.error()};
+  if (grid->empty()) {
     out["empty"] = "no surrogate predictions: the pareto stage has not run";
     return out;
   }
-  std::vector<double> sas;
-  for (const auto& r : Q(st, "SELECT DISTINCT sa FROM pareto_grid ORDER BY sa")) sas.push_back(Num(r[0]));
+  auto fronts = store::ParetoFronts(st);
+  if (!fronts) return Error{fronts.error()};
+  std::vector<double> sas;  // the distinct levels of the grid (ParetoGrid orders by Sa)
+  for (const store::ParetoGridRow& r : *grid)
+    if (sas.empty() || sas.back() != r.sa_g) sas.push_back(r.sa_g);
   std::vector<double> chosen{sas.front(), sas[sas.size() / 2], sas.back()};
   chosen.erase(std::unique(chosen.begin(), chosen.end()), chosen.end());
+  const double step = sas.size() > 1 ? sas[1] - sas[0] : 1.0;
   for (double sa : chosen) {
-    char where[96];
-    std::snprintf(where, sizeof where, "abs(sa - %.17g) < 1e-12", sa);
+    std::vector<store::ParetoGridRow> at;
+    for (const store::ParetoGridRow& r : *grid)
+      if (std::abs(r.sa_g - sa) < 1e-12) at.push_back(r);
+    std::stable_sort(at.begin(), at.end(), [](const auto& a, const auto& b) {
+      return std::pair(a.gap_m, a.cor) < std::pair(b.gap_m, b.cor);
+    });
     std::vector<double> gaps, cors;
     std::map<std::pair<double, double>, std::pair<double, double>> val;
-    for (const auto& r : Q(st, std::string("SELECT gap, cor, o1, o2 FROM pareto_grid WHERE ") + where + " ORDER BY gap, cor")) {
-      const double g = Num(r[0]), c = Num(r[1]);
+    for (const store::ParetoGridRow& r : at) {
+      const double g = r.gap_m, c = r.cor;
       if (gaps.empty() || gaps.back() != g) gaps.push_back(g);
       if (std::find(cors.begin(), cors.end(), c) == cors.end()) cors.push_back(c);
-      val[{g, c}] = {Num(r[2]), Num(r[3])};
+      val[{g, c}] = {r.o1, r.o2};
     }
     std::sort(cors.begin(), cors.end());
     json o1 = json::array(), o2 = json::array();  // rows: COR, columns: gap
@@ -131,45 +137,58 @@ json Surfaces(store::Store& st) {
       o1.push_back(a);
       o2.push_back(b);
     }
+    // The per-Sa front nearest this level (within half a grid step), by rank.
+    std::vector<store::ParetoFrontRow> near;
+    for (const store::ParetoFrontRow& r : *fronts)
+      if (r.front == store::FrontKind::kSa && r.sa_level && std::abs(*r.sa_level - sa) < 0.5 * step) near.push_back(r);
+    std::stable_sort(near.begin(), near.end(), [](const auto& a, const auto& b) { return a.rank < b.rank; });
     json front = json::array();
-    char near[128];
-    std::snprintf(near, sizeof near, "front = 'sa' AND abs(sa_level - %.17g) < 0.5 * %.17g", sa, sas.size() > 1 ? sas[1] - sas[0] : 1.0);
-    for (const auto& r : Q(st, std::string("SELECT gap, cor, o1, o2 FROM pareto_front WHERE ") + near + " ORDER BY rank"))
-      front.push_back({Num(r[0]), Num(r[1]), Num(r[2]), Num(r[3])});
+    for (const store::ParetoFrontRow& r : near) front.push_back({r.gap_m, r.cor, r.o1, r.o2});
     out["levels"].push_back({{"sa", sa}, {"gap", gaps}, {"cor", cors}, {"o1", o1}, {"o2", o2}, {"pareto", front}});
   }
   return out;
 }
 
-json Fronts(store::Store& st) {
-  std::map<std::string, json> fronts;
-  for (const auto& r : Q(st, "SELECT front, coalesce(sa_level, ''), gap, cor, sa, o1, o2 FROM pareto_front ORDER BY front, sa_level, rank")) {
-    const std::string key = r[0] == "global" ? "global" : r[1];
-    json& f = fronts[key];
-    if (f.is_null()) f = {{"front", r[0]}, {"sa_level", NumOrNull(r[1])}, {"gap", json::array()}, {"cor", json::array()},
-                          {"sa", json::array()}, {"o1", json::array()}, {"o2", json::array()}};
-    f["gap"].push_back(Num(r[2]));
-    f["cor"].push_back(Num(r[3]));
-    f["sa"].push_back(Num(r[4]));
-    f["o1"].push_back(Num(r[5]));
-    f["o2"].push_back(Num(r[6]));
+Expected<json> Fronts(store::Store& st) {
+  auto rows = store::ParetoFronts(st);
+  if (!rows) return Error{rows.error()};
+  // The per-Sa fronts by level, then the global one (ParetoFronts orders each by rank).
+  std::vector<json> sa_fronts;
+  json global;
+  std::optional<double> level;
+  for (const store::ParetoFrontRow& r : *rows) {
+    const bool is_global = r.front == store::FrontKind::kGlobal;
+    if (!is_global && (sa_fronts.empty() || r.sa_level != level)) sa_fronts.emplace_back();
+    level = r.sa_level;
+    json& f = is_global ? global : sa_fronts.back();
+    if (f.is_null()) f = {{"front", is_global ? "global" : "sa"}, {"sa_level", is_global ? json(nullptr) : OrNull(r.sa_level)},
+                          {"gap", json::array()}, {"cor", json::array()}, {"sa", json::array()},
+                          {"o1", json::array()}, {"o2", json::array()}};
+    f["gap"].push_back(r.gap_m);
+    f["cor"].push_back(r.cor);
+    f["sa"].push_back(r.sa_g);
+    f["o1"].push_back(r.o1);
+    f["o2"].push_back(r.o2);
   }
   json out = {{"fronts", json::array()}};
-  for (auto& [k, f] : fronts) out["fronts"].push_back(std::move(f));
-  if (fronts.empty()) out["empty"] = "no Pareto fronts: the pareto stage has not run";
+  for (json& f : sa_fronts) out["fronts"].push_back(std::move(f));
+  if (!global.is_null()) out["fronts"].push_back(std::move(global));
+  if (out["fronts"].empty()) out["empty"] = "no Pareto fronts: the pareto stage has not run";
   return out;
 }
 
-json Ida(store::Store& st, int window) {
+Expected<json> Ida(store::Store& st, int window) {
+  auto rows = store::IdaCurves(st);
+  if (!rows) return Error{rows.error()};
   std::map<std::pair<long, std::string>, json> curves;
-  for (const auto& r : Q(st, "SELECT design, gap, cor, coalesce(record, record_hash), sa, n_imp, max_abs_disp FROM ida_curves"
-                             " ORDER BY design, record, sa")) {
-    json& c = curves[{std::stol(r[0]), r[3]}];
-    if (c.is_null()) c = {{"design", std::stol(r[0])}, {"gap", Num(r[1])}, {"cor", Num(r[2])}, {"record", r[3]},
+  for (const store::IdaPoint& r : *rows) {
+    const std::string record = r.record.value_or(r.record_hash);
+    json& c = curves[{r.design, record}];
+    if (c.is_null()) c = {{"design", r.design}, {"gap", r.gap_m}, {"cor", r.cor}, {"record", record},
                           {"sa", json::array()}, {"n_imp", json::array()}, {"max_abs_disp", json::array()}};
-    c["sa"].push_back(Num(r[4]));
-    c["n_imp"].push_back(std::stol(r[5]));
-    c["max_abs_disp"].push_back(Num(r[6]));
+    c["sa"].push_back(r.sa_g);
+    c["n_imp"].push_back(r.n_imp);
+    c["max_abs_disp"].push_back(r.max_abs_disp_m);
   }
   json out = {{"curves", json::array()}, {"window", window}};
   for (auto& [k, c] : curves) out["curves"].push_back(std::move(c));
@@ -177,49 +196,66 @@ json Ida(store::Store& st, int window) {
   return out;
 }
 
-json Fragility(store::Store& st) {
+Expected<json> Fragility(store::Store& st) {
+  auto designs = store::IdaDesigns(st);
+  if (!designs) return Error{designs.error()};
+  auto fits = store::FragilityFits(st);
+  if (!fits) return Error{fits.error()};
+  auto surface = store::FragilitySurface(st);
+  if (!surface) return Error{surface.error()};
+  auto choices = store::DesignChoices(st);
+  if (!choices) return Error{choices.error()};
+  std::map<long, const store::IdaDesignRow*> design;
+  for (const store::IdaDesignRow& d : *designs) design[d.design] = &d;
   json out = {{"fits", json::array()}, {"surface", json::array()}, {"volumes", json::array()}};
-  for (const auto& r : Q(st, "SELECT f.design, d.gap, d.cor, f.threshold, f.method, f.median_sa, f.beta, f.used, f.censored"
-                             " FROM fragility f LEFT JOIN ida_designs d ON d.design = f.design ORDER BY f.design, f.threshold"))
-    out["fits"].push_back({{"design", std::stol(r[0])}, {"gap", NumOrNull(r[1])}, {"cor", NumOrNull(r[2])},
-                           {"threshold", Num(r[3])}, {"method", r[4]}, {"median_sa", NumOrNull(r[5])},
-                           {"beta", NumOrNull(r[6])}, {"used", std::stol(r[7])}, {"censored", std::stol(r[8])}});
+  for (const store::FragilityRow& f : *fits) {
+    const auto d = design.find(f.design);
+    const bool known = d != design.end();
+    out["fits"].push_back({{"design", f.design}, {"gap", known ? json(d->second->gap_m) : json(nullptr)},
+                           {"cor", known ? json(d->second->cor) : json(nullptr)}, {"threshold", f.threshold},
+                           {"method", f.method}, {"median_sa", OrNull(f.median_sa)}, {"beta", OrNull(f.beta)},
+                           {"used", f.used}, {"censored", f.censored}});
+  }
   std::map<long, json> surf;
-  for (const auto& r : Q(st, "SELECT design, threshold, sa, probability FROM fragility_surface ORDER BY design, threshold, sa")) {
-    json& s = surf[std::stol(r[0])];
-    if (s.is_null()) s = {{"design", std::stol(r[0])}, {"threshold", json::array()}, {"sa", json::array()}, {"p", json::array()}};
-    const double th = Num(r[1]), sa = Num(r[2]);
-    if (s["threshold"].empty() || s["threshold"].back().get<double>() != th) {
-      s["threshold"].push_back(th);
+  for (const store::FragilitySurfaceRow& r : *surface) {
+    json& s = surf[r.design];
+    if (s.is_null()) s = {{"design", r.design}, {"threshold", json::array()}, {"sa", json::array()}, {"p", json::array()}};
+    if (s["threshold"].empty() || s["threshold"].back().get<double>() != r.threshold) {
+      s["threshold"].push_back(r.threshold);
       s["p"].push_back(json::array());
     }
-    if (s["threshold"].size() == 1) s["sa"].push_back(sa);
-    s["p"].back().push_back(Num(r[3]));
+    if (s["threshold"].size() == 1) s["sa"].push_back(r.sa_g);
+    s["p"].back().push_back(r.probability);
   }
   for (auto& [k, s] : surf) out["surface"].push_back(std::move(s));
-  for (const auto& r : Q(st, "SELECT design, gap, cor, volume, chosen FROM design_choice ORDER BY design"))
-    out["volumes"].push_back({{"design", std::stol(r[0])}, {"gap", Num(r[1])}, {"cor", Num(r[2])}, {"volume", Num(r[3])},
-                              {"chosen", r[4] == "1"}});
+  for (const store::DesignChoiceRow& r : *choices)
+    out["volumes"].push_back({{"design", r.design}, {"gap", r.gap_m}, {"cor", r.cor}, {"volume", r.volume},
+                              {"chosen", r.chosen}});
   if (out["fits"].empty()) out["empty"] = "no fragility fits: the fragility stage has not run";
   return out;
 }
 
-json Spectra(store::Store& st, const std::string& config_text, const std::string& config_path, double t1) {
+Expected<json> Spectra(store::Store& st, const std::string& config_text, const std::string& config_path,
+                       double t1) {
   json out;
   std::vector<double> periods;
   for (int i = 0; i < 60; ++i) periods.push_back(0.02 * std::pow(4.0 / 0.02, i / 59.0));
+  auto records = store::Records(st);
+  if (!records) return Error{records.error()};
   json recs = json::array();
-  for (const auto& r : Q(st, "SELECT hash, name FROM records ORDER BY name")) {
+  for (const store::RecordRow& r : *records) {
     double dt = 0;
     std::vector<double> samples;
     std::string name;
-    if (!st.RecordSamples(r[0], &dt, &samples, &name) || samples.empty()) continue;
+    auto found = st.RecordSamples(r.hash, &dt, &samples, &name);
+    if (!found) return Error{found.error()};
+    if (!*found || samples.empty()) continue;
     motion::Record rec;
     rec.dt = dt;
     rec.accel = std::move(samples);
     std::vector<double> sa = motion::ResponseSpectrum(rec, periods);
     for (double& v : sa) v /= motion::kStandardGravity;
-    recs.push_back({{"name", r[1]}, {"sa_g", sa}});
+    recs.push_back({{"name", r.name}, {"sa_g", sa}});
   }
   out["periods"] = periods;
   out["records"] = recs;
@@ -277,21 +313,21 @@ json Waves(const std::string& model_json) {
   return out;
 }
 
-json Bifurcation(store::Store& st) {
+Expected<json> Bifurcation(store::Store& st) {
   json out = {{"points", json::array()}};
-  if (!HasTable(st, "poincare")) {
-    out["empty"] = "no bifurcation runs in this database";
-    return out;
-  }
+  auto samples = store::BifurcationSamples(st);
+  if (!samples) return Error{samples.error()};
   std::map<long, json> pts;
-  for (const auto& r : Q(st, "SELECT point, amplitude, frequency, gap, cor, disp, coalesce(orbit_period, 0) FROM bifurcation ORDER BY point, k")) {
-    json& p = pts[std::stol(r[0])];
+  for (const store::BifurcationSample& r : *samples) {
+    json& p = pts[r.point];
     if (p.is_null()) {
-      p = {{"amplitude", Num(r[1])}, {"frequency", Num(r[2])}, {"period", std::stol(r[6])}, {"disp", json::array()}};
-      out["gap"] = Num(r[3]);
-      out["cor"] = Num(r[4]);
+      // "period" 0 is the page's "not periodic", which a point without its result yet is.
+      p = {{"amplitude", r.amplitude_ms2}, {"frequency", r.frequency_hz}, {"period", r.orbit_period.value_or(0)},
+           {"disp", json::array()}};
+      out["gap"] = r.gap_m;
+      out["cor"] = r.cor;
     }
-    p["disp"].push_back(Num(r[5]));
+    p["disp"].push_back(r.disp_m);
   }
   bool freq = false;
   for (auto& [k, p] : pts) {
@@ -315,22 +351,30 @@ Expected<nlohmann::json> BuildReport(const std::string& db_path, const ReportOpt
   auto opened = store::Store::OpenReadOnly(db_path);
   if (!opened) return Error{opened.error()};
   store::Store& st = **opened;
-  const Rows c = Q(st, "SELECT name, config_path, config_text, t1_s, period_s, engine_version, model_json FROM campaign");
-  if (c.empty()) return Error{db_path + ": holds no campaign"};
+  auto camp = st.Campaign();
+  if (!camp) return Error{camp.error()};
+  if (!*camp) return Error{db_path + ": holds no campaign"};
+  const store::CampaignRow& c = **camp;
   json r;
-  r["campaign"] = {{"name", c[0][0]}, {"config_path", c[0][1]}, {"config_text", c[0][2]}, {"t1_s", Num(c[0][3])},
-                   {"period_s", Num(c[0][4])}, {"engine", c[0][5]}, {"database", db_path}};
-  r["status"] = Status(st);
+  r["campaign"] = {{"name", c.name}, {"config_path", c.config_path}, {"config_text", c.config_text}, {"t1_s", c.t1_s},
+                   {"period_s", c.period_s}, {"engine", c.engine_version}, {"database", db_path}};
   int window = 3;
-  if (auto stages = config::StagesFromText(c[0][2], c[0][1]); stages) window = stages->window;
-  r["design"] = Design(st);
-  r["surfaces"] = Surfaces(st);
-  r["fronts"] = Fronts(st);
-  r["ida"] = Ida(st, window);
-  r["fragility"] = Fragility(st);
-  r["spectra"] = Spectra(st, c[0][2], c[0][1], Num(c[0][3]));
-  r["waves"] = o.waves_data ? *o.waves_data : o.waves ? Waves(c[0][6]) : json{{"empty", "not computed"}};
-  r["bifurcation"] = Bifurcation(st);
+  if (auto stages = config::StagesFromText(c.config_text, c.config_path); stages) window = stages->window;
+  const std::pair<const char*, Expected<json>> sections[] = {
+      {"status", Status(st)},
+      {"design", Design(st)},
+      {"surfaces", Surfaces(st)},
+      {"fronts", Fronts(st)},
+      {"ida", Ida(st, window)},
+      {"fragility", Fragility(st)},
+      {"spectra", Spectra(st, c.config_text, c.config_path, c.t1_s)},
+      {"bifurcation", Bifurcation(st)},
+  };
+  for (const auto& [name, section] : sections) {
+    if (!section) return Error{section.error()};
+    r[name] = *section;
+  }
+  r["waves"] = o.waves_data ? *o.waves_data : o.waves ? Waves(c.model_json) : json{{"empty", "not computed"}};
   return r;
 }
 

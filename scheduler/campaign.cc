@@ -10,6 +10,7 @@
 #include "engine/motion/synthetic.h"
 #include "proto/hash.h"
 #include "proto/model_json.h"
+#include "store/reads.h"
 
 namespace vida::scheduler {
 
@@ -201,10 +202,10 @@ Expected<nlohmann::json> StoredIdentity(store::Store& st) {
   auto row = st.Campaign();
   if (!row) return Error{row.error()};
   if (!*row) return nlohmann::json();
-  auto recs = st.Query("SELECT hash, name FROM records");
+  auto recs = store::Records(st);
   if (!recs) return Error{recs.error()};
   nlohmann::json records = nlohmann::json::object();
-  for (const auto& r : *recs) records[r[0]] = r[1];
+  for (const store::RecordRow& r : *recs) records[r.hash] = r.name;
   const store::CampaignRow& c = **row;
   try {
     return nlohmann::json{{"engine", c.engine_version},

@@ -520,22 +520,6 @@ Expected<bool> Store::TouchWorker(const std::string& id, const std::string& stat
   return true;
 }
 
-Expected<bool> Store::Execute(const std::string& sql, const std::vector<Value>& params) {
-  if (auto b = Begin(); !b) return b;
-  auto st = Prepare(sql);
-  if (!st) return Error{st.error()};
-  Bind b(*st);
-  for (const Value& v : params) {
-    if (std::holds_alternative<std::monostate>(v)) b.Null();
-    else if (const long* i = std::get_if<long>(&v)) b.Int(*i);
-    else if (const double* d = std::get_if<double>(&v)) b.Real(*d);
-    else b.Text(std::get<std::string>(v));
-  }
-  VIDA_STEP(*st, "writing a stage table");
-  ++writes_;
-  return true;
-}
-
 Expected<StatusCounts> Store::Counts() {
   auto rows = Query(
       "SELECT count(*), coalesce(sum(status = 'pending'), 0), coalesce(sum(status = 'leased'), 0),"

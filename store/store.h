@@ -9,7 +9,6 @@
 #include <memory>
 #include <optional>
 #include <string>
-#include <variant>
 #include <vector>
 
 #include "engine/common/expected.h"
@@ -151,15 +150,14 @@ class Store {
   Expected<StatusCounts> Counts();
   Expected<bool> IntegrityOk();
 
-  // One statement with bound parameters, inside the open transaction (stage tables).
-  using Value = std::variant<std::monostate, long, double, std::string>;
-  Expected<bool> Execute(const std::string& sql, const std::vector<Value>& params = {});
-
-  // Runs SQL and returns rows as strings (for vida status and tests).
-  Expected<std::vector<std::vector<std::string>>> Query(const std::string& sql);
-
  private:
+  // The typed reads and writes of store/reads.h and store/stage_tables.h prepare their
+  // statements through it.
+  friend class Statement;
+
   Store() = default;
+  // Rows as strings, for the checks of Open() and Archive() only.
+  Expected<std::vector<std::vector<std::string>>> Query(const std::string& sql);
   Expected<bool> Exec(const std::string& sql);
   Expected<sqlite3_stmt*> Prepare(const std::string& sql);
   Expected<bool> Begin();

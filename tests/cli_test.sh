@@ -324,11 +324,11 @@ expect 2 "--workers: must be in \[1, 256\], got -1" "$vida" run "$src/configs/de
 expect 2 "--threads: must be in \[0, 512\], got 100000" "$vida" worker --connect tcp://127.0.0.1:5555 --threads 100000
 expect 1 "vida: error: a local worker failed: Too many open files" \
   bash -c 'ulimit -n 64 && exec "$0" run "$1" --db "$2" --workers 200' "$vida" "$src/configs/demo.yaml" "$tmp/fds.db"
-# main's catch-all: an exception no command planned for (here a hand-edited database that
-# `vida status` reads) is reported, exit 1, not an abort.
+# A hand-edited database that `vida status` reads: the typed read names the column at fault
+# (exit 2), never reads it as 0.
 "$vida" run "$tmp/bench.yaml" --db "$tmp/edited.db" > /dev/null 2>&1
 python3 -c "import sqlite3; c = sqlite3.connect('$tmp/edited.db'); c.execute(\"UPDATE workers SET threads = 'many'\"); c.commit()"
-expect 1 "^vida: internal error: stoi" "$vida" status --db "$tmp/edited.db" --json
+expect 2 "edited.db: reading the workers: column 'threads' holds 'many', not an integer" "$vida" status --db "$tmp/edited.db" --json
 # execution.job_timeout_s: a job running past it is FAILED with the reason, and not retried.
 sed 's/design: {type: benchmark, jobs: 3}/design: {type: benchmark, jobs: 2, work_s: 5}/' "$tmp/bench.yaml" \
   | sed 's/^execution: {\(.*\)}/execution: {\1, job_timeout_s: 0.2}/' > "$tmp/timeout.yaml"

@@ -13,6 +13,8 @@
 
 #include "scheduler/campaign.h"
 #include "store/lock.h"
+#include "store/reads.h"
+#include "tests/raw_sql.h"
 
 namespace vida::store {
 namespace {
@@ -74,9 +76,10 @@ TEST(Store, ResultsAreStoredExactlyOnceAndDuplicatesCounted) {
   EXPECT_EQ(c->done, 1);
   EXPECT_EQ(c->pending, 4);
   EXPECT_EQ(c->duplicates, 1);
-  auto rows = s->Query("SELECT n_imp, o1 FROM results_view WHERE job_id = 'job0'");
+  auto rows = StageResults(*s, "campaign");
   ASSERT_TRUE(rows);
-  EXPECT_EQ((*rows)[0][0], "10");
+  ASSERT_EQ(rows->size(), 1u);
+  EXPECT_EQ((*rows)[0].n_imp, 10);
   EXPECT_TRUE(*s->IntegrityOk());
 }
 
@@ -85,9 +88,11 @@ TEST(Store, LeasesResetOnRestartWithoutChargingTheAttempt) {
   ASSERT_TRUE(s->Lease(2, "w", 1e12, 2));
   ASSERT_TRUE(s->Flush());
   EXPECT_EQ(*s->ResetLeases(), 1);
-  auto rows = s->Query("SELECT status, attempts FROM jobs WHERE id = 'job1'");
-  EXPECT_EQ((*rows)[0][0], "pending");
-  EXPECT_EQ((*rows)[0][1], "1");
+  auto rows = s->PendingJobs(1, 1);
+  ASSERT_TRUE(rows);
+  ASSERT_EQ(rows->size(), 1u);
+  EXPECT_EQ((*rows)[0].id, "job1");  // pending again
+  EXPECT_EQ((*rows)[0].attempts, 1);
 }
 
 TEST(Store, PendingWindowFailuresAndMeans) {
@@ -102,13 +107,13 @@ TEST(Store, PendingWindowFailuresAndMeans) {
   ASSERT_TRUE(s->Fail(5, 3, "worker lost (attempt 3 of 3)"));
   for (int i = 0; i < 4; ++i) ASSERT_TRUE(s->Complete(Result("job" + std::to_string(i), i, 0.1 * i)));
   ASSERT_TRUE(s->Flush());
-  auto f = s->Query("SELECT job_id, attempts, error FROM failures");
+  auto f = Failures(*s, 10);
   ASSERT_EQ(f->size(), 1u);
-  EXPECT_EQ((*f)[0][2], "worker lost (attempt 3 of 3)");
-  auto m = s->Query("SELECT design_point, records, mean_n_imp FROM design_means ORDER BY design_point");
+  EXPECT_EQ((*f)[0].error, "worker lost (attempt 3 of 3)");
+  auto m = DesignMeans(*s, "campaign");
   ASSERT_EQ(m->size(), 2u);
-  EXPECT_EQ((*m)[0][1], "2");             // jobs 0 and 2
-  EXPECT_EQ(std::stod((*m)[0][2]), 1.0);  // (0 + 2) / 2
+  EXPECT_EQ((*m)[0].records, 2);        // jobs 0 and 2
+  EXPECT_EQ((*m)[0].mean_n_imp, 1.0);  // (0 + 2) / 2
   double dt = 0;
   std::vector<double> samples;
   std::string name;
@@ -149,24 +154,20 @@ TEST(Store, HarmonicJobsKeepTheirExcitationAndSamplesOnce) {
   EXPECT_TRUE(*s->Complete(r));
   EXPECT_FALSE(*s->Complete(r));  // a duplicate adds no samples
   ASSERT_TRUE(s->Flush());
-  auto rows = s->Query("SELECT frequency, k, disp, vel, orbit_period, n_imp_kept FROM bifurcation ORDER BY k");
+  auto rows = BifurcationSamples(*s);
   ASSERT_TRUE(rows);
   ASSERT_EQ(rows->size(), 3u);
-  EXPECT_EQ((*rows)[2][1], "2");
-  EXPECT_DOUBLE_EQ(std::stod((*rows)[2][2]), 0.012);
-  EXPECT_EQ((*rows)[0][4], "1");
-  EXPECT_EQ((*rows)[0][5], "12");
+  EXPECT_EQ((*rows)[2].k, 2);
+  EXPECT_EQ((*rows)[2].disp_m, 0.012);
+  EXPECT_EQ((*rows)[0].orbit_period, 1);
+  EXPECT_EQ((*rows)[0].n_imp_kept, 12);
 }
 
 TEST(Store, RefusesForeignDatabases) {
   const std::string p = ::testing::TempDir() + "/foreign.db";
   std::remove(p.c_str());
-  {
-    auto s = Store::Open(p);
-    ASSERT_TRUE(s);
-    ASSERT_TRUE((*s)->Query("DROP TABLE campaign"));
-    ASSERT_TRUE((*s)->Query("CREATE TABLE other (x)"));
-  }
+  ASSERT_TRUE(Store::Open(p));
+  ASSERT_EQ(testing::RawSql(p, "DROP TABLE campaign; CREATE TABLE other (x)"), "");
   auto again = Store::Open(p);
   ASSERT_FALSE(again);
   EXPECT_NE(again.error().find("not a vida campaign"), std::string::npos);
@@ -235,7 +236,7 @@ TEST(Store, FlushFailsOnceTheFileIsDeletedOrMoved) {
     ASSERT_TRUE((*s)->Flush());
     if (move) std::filesystem::rename(p, p + ".elsewhere");
     else std::filesystem::remove(p);
-    ASSERT_TRUE((*s)->Execute("UPDATE campaign SET duplicates = 1"));
+    ASSERT_TRUE((*s)->UpsertWorker("w", "h", 1, 1, "connected"));
     auto f = (*s)->Flush();
     ASSERT_FALSE(f);
     EXPECT_NE(f.error().find("the database file " + p + " was moved or deleted while the campaign ran; results since"),
@@ -270,7 +271,7 @@ TEST(Store, ArchiveKeepsEveryResultUnderTheNextFreeName) {
   {
     auto s = Store::Open(p);
     ASSERT_TRUE(s);
-    ASSERT_TRUE((*s)->Execute("UPDATE campaign SET duplicates = 7"));
+    ASSERT_TRUE((*s)->UpsertWorker("w7", "h", 7, 1, "connected"));
     ASSERT_TRUE((*s)->Flush());
     std::FILE* f = std::fopen((d + "/c.1.db").c_str(), "w");  // taken: the next free is c.2.db
     std::fclose(f);
@@ -282,7 +283,11 @@ TEST(Store, ArchiveKeepsEveryResultUnderTheNextFreeName) {
   EXPECT_FALSE(std::filesystem::exists(p + "-wal"));
   auto kept = Store::OpenReadOnly(d + "/c.2.db");
   ASSERT_TRUE(kept) << kept.error();
-  EXPECT_EQ((*(*kept)->Query("SELECT duplicates, name FROM campaign"))[0], (std::vector<std::string>{"7", "disk"}));
+  auto workers = Workers(**kept);
+  ASSERT_TRUE(workers) << workers.error();
+  ASSERT_EQ(workers->size(), 1u);
+  EXPECT_EQ((*workers)[0].id, "w7");
+  EXPECT_EQ((*(*kept)->Campaign())->name, "disk");
 }
 
 TEST(DatabaseLock, OneHolderNamedToTheNextAndReleasedWithIt) {
@@ -393,7 +398,7 @@ TEST(CampaignIdentity, InstallRefusesAStoreOfAnotherIdentityAndGrowsItsOwn) {
   EXPECT_NE(refused.error().find("integrator.impact_law: mass_impulse in :memory:, nodal_velocity in paper.yaml"),
             std::string::npos)
       << refused.error();
-  EXPECT_EQ(*(*s)->Query("SELECT count(*) FROM jobs"), (std::vector<std::vector<std::string>>{{"2"}}));
+  EXPECT_EQ((*s)->Counts()->total, 2);
   // Belt and braces: the integrator is in every job id, so the two laws never share a job.
   std::vector<std::string> a, b;
   scheduler::ForEachJobChunk(grown, 10, [&](std::vector<JobRow>& j) { for (auto& x : j) a.push_back(x.id); });

@@ -1,0 +1,125 @@
+// Typed reads of a campaign database: what the stages, `vida report` and `vida status` read,
+// as structs. Every statement is prepared with bound parameters; a column that may be NULL is
+// a std::optional (never 0 for "no data"); every failure is returned, never an empty result.
+// The stage tables (surrogate models, fronts, fragility, ...) are in store/stage_tables.h.
+//
+// Not thread-safe: a Store belongs to one thread. Units as in docs/schema.md.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "store/store.h"
+
+namespace vida::store {
+
+// One row of the design_means view: the record means of a design point.
+struct DesignMean {
+  long design_point = 0;
+  std::string point_kind;
+  double gap_m = 0, cor = 0, sa_g = 0;
+  long records = 0;  // results averaged
+  double mean_o1 = 0, mean_n_imp = 0, mean_max_abs_disp_m = 0;
+  long min_n_imp = 0, max_n_imp = 0;
+};
+// The means of one stage's design points, by design point.
+Expected<std::vector<DesignMean>> DesignMeans(Store& st, const std::string& stage);
+
+// One stored result of a stage with its design point (results_view).
+struct PointResult {
+  long design_point = 0;
+  std::string point_kind;
+  double gap_m = 0, cor = 0, sa_g = 0;
+  std::optional<std::string> record;  // the record's name; none for harmonic or benchmark jobs
+  double o1 = 0;
+  long n_imp = 0;
+  double max_abs_disp_m = 0;
+};
+// By design point, then record name.
+Expected<std::vector<PointResult>> StageResults(Store& st, const std::string& stage);
+
+// The stored records (metadata only; RecordSamples() reads the samples), by name.
+Expected<std::vector<RecordRow>> Records(Store& st);
+
+// One run of the ida_curves view: a design under one record scaled to one Sa.
+struct IdaPoint {
+  long design = 0;
+  double gap_m = 0, cor = 0;
+  std::optional<std::string> record;  // the record's name, when the record is stored
+  std::string record_hash;
+  double sa_g = 0;
+  long n_imp = 0;
+  double max_abs_disp_m = 0, o1 = 0;
+};
+// Every IDA run, by design, record name and Sa.
+Expected<std::vector<IdaPoint>> IdaCurves(Store& st);
+// The runs of one design under one record, by Sa.
+Expected<std::vector<IdaPoint>> IdaCurve(Store& st, long design, const std::string& record_hash);
+// Jobs of `stage` at one design point and record still pending or leased.
+Expected<long> OpenJobs(Store& st, const std::string& stage, long design_point,
+                        const std::string& record_hash);
+
+// One stroboscopic sample of a harmonic job (the bifurcation view).
+struct BifurcationSample {
+  long point = 0;  // design point
+  double amplitude_ms2 = 0, frequency_hz = 0, gap_m = 0, cor = 0;
+  long k = 0;  // kept period
+  double disp_m = 0, vel_ms = 0;
+  std::optional<long> orbit_period;  // none until the job's result is stored
+  std::optional<long> n_imp_kept;
+};
+// By point, then k.
+Expected<std::vector<BifurcationSample>> BifurcationSamples(Store& st);
+
+// ---- status: job counts are Store::Counts() ----
+
+// All stored results: how many, their CPU time, when the first and last arrived.
+struct ResultTotals {
+  long results = 0;
+  double cpu_s = 0;                          // worker CPU seconds, summed
+  std::optional<double> first_received_s;    // s since the epoch; none without results
+  std::optional<double> last_received_s;
+};
+Expected<ResultTotals> Totals(Store& st);
+
+// The results of one stage.
+struct StageTotal {
+  std::string stage;
+  long results = 0;
+  double cpu_s = 0;
+  double first_received_s = 0, last_received_s = 0;  // s since the epoch
+  long impacts = 0;                                   // n_imp, summed
+};
+// By the arrival of each stage's first result.
+Expected<std::vector<StageTotal>> StageTotals(Store& st);
+
+// A worker with its throughput (the worker_throughput view).
+struct WorkerStatus {
+  std::string id, host;
+  long threads = 0;
+  std::string status;
+  long jobs_done = 0;
+  std::optional<double> jobs_per_s;  // none until two of its results arrived at different times
+  double cpu_s = 0;
+  double last_seen_s = 0;  // s since the epoch
+};
+// By id.
+Expected<std::vector<WorkerStatus>> Workers(Store& st);
+
+// A failed job (the failures view).
+struct FailedJob {
+  std::string job_id, stage;
+  double gap_m = 0, cor = 0, sa_g = 0;
+  std::optional<std::string> record;
+  long attempts = 0;
+  std::optional<std::string> error, worker;
+  std::optional<double> updated_at_s;
+};
+// The first `limit` failures, oldest first.
+Expected<std::vector<FailedJob>> Failures(Store& st, long limit);
+
+// When the campaign row was made (s since the epoch); none without a campaign.
+Expected<std::optional<double>> CampaignCreatedAt(Store& st);
+
+}  // namespace vida::store

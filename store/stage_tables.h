@@ -1,0 +1,96 @@
+// The tables the analysis stages write and `vida report` reads (scheduler/stages.h says which
+// stage writes which), as structs. Each Replace* rewrites its whole table inside the store's
+// open transaction (committed by Store::Flush), so a stage re-run alone leaves no stale rows;
+// each read returns every row in a stated order, or the error.
+//
+// Not thread-safe: a Store belongs to one thread. Units as in docs/schema.md.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "store/store.h"
+
+namespace vida::store {
+
+// A fitted Kriging model of one output (surrogate_models), enough to rebuild it.
+struct SurrogateModelRow {
+  std::string output;  // o1 | o2
+  std::string trend, kernel;
+  std::vector<double> theta;
+  double nugget = 0, sigma2 = 0;
+  std::vector<double> beta;
+  std::vector<double> lower, upper;        // the input box
+  std::vector<std::vector<double>> inputs;  // one (gap, COR, Sa) per design point
+  std::vector<double> outputs;
+  double neg_log_likelihood = 0, loo_mse = 0, q2 = 0;
+  long points = 0;
+};
+Expected<bool> ReplaceSurrogateModels(Store& st, const std::vector<SurrogateModelRow>& models);
+// The model of `output`, or none when the surrogate stage has not stored one.
+Expected<std::optional<SurrogateModelRow>> SurrogateModel(Store& st, const std::string& output);
+
+// A surrogate prediction on the Pareto stage's grid.
+struct ParetoGridRow {
+  double gap_m = 0, cor = 0, sa_g = 0;
+  double o1 = 0, o2 = 0, o1_var = 0, o2_var = 0;
+};
+Expected<bool> ReplaceParetoGrid(Store& st, const std::vector<ParetoGridRow>& rows);
+// By Sa, gap, COR.
+Expected<std::vector<ParetoGridRow>> ParetoGrid(Store& st);
+
+enum class FrontKind { kGlobal, kSa };  // over the whole grid | at one Sa level
+
+struct ParetoFrontRow {
+  FrontKind front = FrontKind::kGlobal;
+  std::optional<double> sa_level;  // g; kSa fronts only
+  long rank = 0;                   // along the front, by O1
+  double gap_m = 0, cor = 0, sa_g = 0, o1 = 0, o2 = 0;
+};
+Expected<bool> ReplaceParetoFronts(Store& st, const std::vector<ParetoFrontRow>& rows);
+// The global front first, then the per-Sa fronts by level; each by rank.
+Expected<std::vector<ParetoFrontRow>> ParetoFronts(Store& st);
+
+// A design the IDA stage runs.
+struct IdaDesignRow {
+  long design = 0;
+  double gap_m = 0, cor = 0;
+  std::string source;  // "config" | "pareto front"
+};
+Expected<bool> ReplaceIdaDesigns(Store& st, const std::vector<IdaDesignRow>& rows);
+// By design.
+Expected<std::vector<IdaDesignRow>> IdaDesigns(Store& st);
+
+// A lognormal fragility fit of one design at one EDP threshold.
+struct FragilityRow {
+  long design = 0;
+  double threshold = 0;
+  std::string method;               // moments | mle
+  std::optional<double> median_sa;  // g; none: fewer than two records reach the threshold
+  std::optional<double> beta;
+  long used = 0, censored = 0;      // records
+};
+Expected<bool> ReplaceFragilityFits(Store& st, const std::vector<FragilityRow>& rows);
+// By design, threshold.
+Expected<std::vector<FragilityRow>> FragilityFits(Store& st);
+
+struct FragilitySurfaceRow {
+  long design = 0;
+  double threshold = 0, sa_g = 0, probability = 0;
+};
+Expected<bool> ReplaceFragilitySurface(Store& st, const std::vector<FragilitySurfaceRow>& rows);
+// By design, threshold, Sa.
+Expected<std::vector<FragilitySurfaceRow>> FragilitySurface(Store& st);
+
+// A design's fragility volume; the chosen one has the least.
+struct DesignChoiceRow {
+  long design = 0;
+  double gap_m = 0, cor = 0, volume = 0;
+  bool chosen = false;
+};
+Expected<bool> ReplaceDesignChoice(Store& st, const std::vector<DesignChoiceRow>& rows);
+// By design.
+Expected<std::vector<DesignChoiceRow>> DesignChoices(Store& st);
+
+}  // namespace vida::store
