@@ -59,3 +59,7 @@ set_tests_properties(slurm_one_node PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 add_test(NAME attack_hostile_peers
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/attack_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 set_tests_properties(attack_hostile_peers PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+# No SQL text outside store/ (issue 12, item 4): fails naming file:line of each statement.
+add_test(NAME sql_outside_store
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sql_outside_store_test.py ${CMAKE_SOURCE_DIR})
