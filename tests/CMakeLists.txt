@@ -6,6 +6,7 @@ add_executable(vida_tests
   spectrum_real_record_test.cc
   proto_test.cc
   store_test.cc
+  store_reads_test.cc
   campaign_config_test.cc
   hazard_test.cc
   curve_test.cc

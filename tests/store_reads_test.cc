@@ -1,0 +1,512 @@
+// The typed reads (store/reads.h) and stage tables (store/stage_tables.h) on small databases
+// built through the store's own writers: values round-trip, NULL stays std::nullopt, and a
+// failing read (a dropped table, a damaged value, a write to a read-only database) is an
+// error, never an empty result.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <functional>
+
+#include "store/reads.h"
+#include "store/stage_tables.h"
+#include "store/store.h"
+#include "tests/raw_sql.h"
+
+namespace vida::store {
+namespace {
+
+// A campaign with two records (b.AT2 stored first, so "by name" is not insertion order).
+std::unique_ptr<Store> Campaign(const std::string& path = ":memory:") {
+  auto s = Store::Open(path);
+  EXPECT_TRUE(s) << s.error();
+  CampaignRow c;
+  c.name = "reads";
+  c.model_json = c.integrator_json = "{}";
+  c.t1_s = c.period_s = 0.23;
+  EXPECT_TRUE((*s)->CreateCampaign(c));
+  EXPECT_TRUE((*s)->PutRecord({"hb", "b.AT2", "b.txt", "second", 0.01, 3, 0.02, 0.3, 0.6}, {1, 2, 3}));
+  EXPECT_TRUE((*s)->PutRecord({"ha", "a.AT2", "a.txt", "first", 0.005, 4, 0.015, 0.2, 0.4}, {1, 2, 3, 4}));
+  EXPECT_TRUE((*s)->Flush());
+  return std::move(s).value();
+}
+
+JobRow Job(const std::string& id, const std::string& stage, long point, const std::string& record, double gap,
+           double cor, double sa) {
+  JobRow j;
+  j.id = id;
+  j.stage = stage;
+  j.design_point = point;
+  j.point_kind = stage == "ida" ? "ida" : "factorial";
+  j.record_hash = record;
+  j.gap_m = gap;
+  j.cor = cor;
+  j.sa_g = sa;
+  return j;
+}
+
+// Inserts the job and stores its result; returns its seq.
+long Done(Store& st, const JobRow& j, long n_imp, double o1, double disp, double cpu, const std::string& worker) {
+  EXPECT_EQ(*st.InsertJobs({j}), 1);
+  const long seq = *st.JobSeq(j.id);
+  ResultRow r;
+  r.job_seq = seq;
+  r.job_id = j.id;
+  r.n_imp = n_imp;
+  r.o1 = o1;
+  r.max_abs_disp = disp;
+  r.cpu_s = cpu;
+  r.worker = worker;
+  r.attempts = 1;
+  EXPECT_TRUE(*st.Complete(r));
+  EXPECT_TRUE(st.Flush());
+  return seq;
+}
+
+// A fresh database file for the cases that need a second connection (to damage it).
+std::string File(const std::string& name) {
+  const std::string d = ::testing::TempDir() + "/store_reads_" + name;
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d + "/c.db";
+}
+
+TEST(StoreReads, DesignMeansAndResultsRoundTrip) {
+  auto s = Campaign();
+  Done(*s, Job("j0", "campaign", 0, "ha", 0.04, 0.5, 1.3), 10, 0.25, 0.01, 0.1, "w");
+  Done(*s, Job("j1", "campaign", 0, "hb", 0.04, 0.5, 1.3), 20, 0.75, 0.03, 0.1, "w");
+  Done(*s, Job("j2", "campaign", 1, "ha", 0.06, 0.3, 2.0), 5, 0.5, 0.02, 0.1, "w");
+  Done(*s, Job("j3", "ida", 0, "ha", 0.06, 0.3, 2.0), 99, 0.9, 0.09, 0.1, "w");  // another stage
+  auto m = DesignMeans(*s, "campaign");
+  ASSERT_TRUE(m) << m.error();
+  ASSERT_EQ(m->size(), 2u);
+  const DesignMean& p0 = (*m)[0];
+  EXPECT_EQ(p0.design_point, 0);
+  EXPECT_EQ(p0.point_kind, "factorial");
+  EXPECT_EQ(p0.gap_m, 0.04);
+  EXPECT_EQ(p0.cor, 0.5);
+  EXPECT_EQ(p0.sa_g, 1.3);
+  EXPECT_EQ(p0.records, 2);
+  EXPECT_EQ(p0.mean_o1, 0.5);
+  EXPECT_EQ(p0.mean_n_imp, 15.0);
+  EXPECT_DOUBLE_EQ(p0.mean_max_abs_disp_m, 0.02);
+  EXPECT_EQ(p0.min_n_imp, 10);
+  EXPECT_EQ(p0.max_n_imp, 20);
+  EXPECT_EQ((*m)[1].design_point, 1);
+  auto r = StageResults(*s, "campaign");
+  ASSERT_TRUE(r) << r.error();
+  ASSERT_EQ(r->size(), 3u);
+  EXPECT_EQ((*r)[0].record, "a.AT2");  // by design point, then record name
+  EXPECT_EQ((*r)[1].record, "b.AT2");
+  EXPECT_EQ((*r)[1].n_imp, 20);
+  EXPECT_EQ((*r)[1].o1, 0.75);
+  EXPECT_EQ((*r)[1].max_abs_disp_m, 0.03);
+  EXPECT_EQ((*r)[2].design_point, 1);
+}
+
+TEST(StoreReads, AResultWithoutARecordHasNoRecordName) {
+  auto s = Campaign();
+  JobRow b = Job("bench", "campaign", 0, "", 0, 0, 0);
+  b.kind = "benchmark";
+  b.point_kind = "benchmark";
+  Done(*s, b, 0, 0, 0, 0.2, "w");
+  auto r = StageResults(*s, "campaign");
+  ASSERT_TRUE(r) << r.error();
+  ASSERT_EQ(r->size(), 1u);
+  EXPECT_EQ((*r)[0].record, std::nullopt);
+}
+
+TEST(StoreReads, RecordsByNameWithTheirMetadata) {
+  auto s = Campaign();
+  auto r = Records(*s);
+  ASSERT_TRUE(r) << r.error();
+  ASSERT_EQ(r->size(), 2u);
+  const RecordRow& a = (*r)[0];
+  EXPECT_EQ(a.hash, "ha");
+  EXPECT_EQ(a.name, "a.AT2");
+  EXPECT_EQ(a.source, "a.txt");
+  EXPECT_EQ(a.description, "first");
+  EXPECT_EQ(a.dt_s, 0.005);
+  EXPECT_EQ(a.npts, 4);
+  EXPECT_EQ(a.duration_s, 0.015);
+  EXPECT_EQ(a.pga_g, 0.2);
+  EXPECT_EQ(a.sa_period_g, 0.4);
+  EXPECT_EQ((*r)[1].name, "b.AT2");
+}
+
+TEST(StoreReads, IdaCurvesAndOpenJobs) {
+  auto s = Campaign();
+  ASSERT_TRUE(ReplaceIdaDesigns(*s, {{0, 0.05, 0.4, "config"}, {1, 0.07, 0.2, "config"}}));
+  Done(*s, Job("i2", "ida", 0, "ha", 0.05, 0.4, 2.0), 7, 0.7, 0.07, 0.1, "w");
+  Done(*s, Job("i1", "ida", 0, "ha", 0.05, 0.4, 1.0), 3, 0.3, 0.03, 0.1, "w");
+  Done(*s, Job("i3", "ida", 0, "hb", 0.05, 0.4, 1.0), 4, 0.4, 0.04, 0.1, "w");
+  Done(*s, Job("i4", "ida", 1, "ha", 0.07, 0.2, 1.0), 1, 0.1, 0.01, 0.1, "w");
+  ASSERT_EQ(*s->InsertJobs({Job("open", "ida", 0, "ha", 0.05, 0.4, 3.0), Job("other", "ida", 1, "hb", 0.07, 0.2, 3.0)}), 2);
+  ASSERT_TRUE(s->Lease(*s->JobSeq("other"), "w", 1e12, 1));
+  ASSERT_TRUE(s->Flush());
+  auto all = IdaCurves(*s);
+  ASSERT_TRUE(all) << all.error();
+  ASSERT_EQ(all->size(), 4u);  // done runs only
+  EXPECT_EQ((*all)[0].sa_g, 1.0);  // design 0, a.AT2, by Sa
+  EXPECT_EQ((*all)[1].sa_g, 2.0);
+  EXPECT_EQ((*all)[1].n_imp, 7);
+  EXPECT_EQ((*all)[1].o1, 0.7);
+  EXPECT_EQ((*all)[1].max_abs_disp_m, 0.07);
+  EXPECT_EQ((*all)[1].gap_m, 0.05);
+  EXPECT_EQ((*all)[1].cor, 0.4);
+  EXPECT_EQ((*all)[2].record, "b.AT2");
+  EXPECT_EQ((*all)[2].record_hash, "hb");
+  EXPECT_EQ((*all)[3].design, 1);
+  auto one = IdaCurve(*s, 0, "ha");
+  ASSERT_TRUE(one) << one.error();
+  ASSERT_EQ(one->size(), 2u);
+  EXPECT_EQ((*one)[0].n_imp, 3);
+  EXPECT_EQ((*one)[1].n_imp, 7);
+  EXPECT_EQ(*OpenJobs(*s, "ida", 0, "ha"), 1);  // pending
+  EXPECT_EQ(*OpenJobs(*s, "ida", 1, "hb"), 1);  // leased
+  EXPECT_EQ(*OpenJobs(*s, "ida", 0, "hb"), 0);  // done only
+  EXPECT_EQ(*OpenJobs(*s, "campaign", 0, "ha"), 0);
+}
+
+TEST(StoreReads, BifurcationSamples) {
+  auto s = Campaign();
+  JobRow j = Job("h0", "campaign", 4, "", 0.02, 0.6, 0);
+  j.kind = "harmonic";
+  j.point_kind = "bifurcation";
+  j.harmonic = HarmonicJob{1.5, 4.25, 128, 30, 2};
+  ASSERT_EQ(*s->InsertJobs({j}), 1);
+  ResultRow r;
+  r.job_seq = *s->JobSeq("h0");
+  r.job_id = "h0";
+  r.worker = "w";
+  r.attempts = 1;
+  r.harmonic = HarmonicOutcome{2, 9, {0.01, 0.1, -0.02, -0.2}};
+  ASSERT_TRUE(*s->Complete(r));
+  ASSERT_TRUE(s->Flush());
+  auto b = BifurcationSamples(*s);
+  ASSERT_TRUE(b) << b.error();
+  ASSERT_EQ(b->size(), 2u);
+  const BifurcationSample& x = (*b)[1];
+  EXPECT_EQ(x.point, 4);
+  EXPECT_EQ(x.amplitude_ms2, 1.5);
+  EXPECT_EQ(x.frequency_hz, 4.25);
+  EXPECT_EQ(x.gap_m, 0.02);
+  EXPECT_EQ(x.cor, 0.6);
+  EXPECT_EQ(x.k, 1);
+  EXPECT_EQ(x.disp_m, -0.02);
+  EXPECT_EQ(x.vel_ms, -0.2);
+  EXPECT_EQ(x.orbit_period, 2);
+  EXPECT_EQ(x.n_imp_kept, 9);
+}
+
+TEST(StoreReads, StatusWithoutResultsHasNoTimes) {
+  auto s = Store::Open(":memory:");
+  ASSERT_TRUE(s);
+  auto created = CampaignCreatedAt(**s);
+  ASSERT_TRUE(created) << created.error();
+  EXPECT_EQ(*created, std::nullopt);  // no campaign yet
+  auto t = Totals(**s);
+  ASSERT_TRUE(t) << t.error();
+  EXPECT_EQ(t->results, 0);
+  EXPECT_EQ(t->cpu_s, 0.0);
+  EXPECT_EQ(t->first_received_s, std::nullopt);
+  EXPECT_EQ(t->last_received_s, std::nullopt);
+  EXPECT_TRUE(StageTotals(**s)->empty());
+  ASSERT_TRUE((*s)->UpsertWorker("idle", "host-1", 42, 8, "connected"));
+  ASSERT_TRUE((*s)->Flush());
+  auto w = Workers(**s);
+  ASSERT_TRUE(w) << w.error();
+  ASSERT_EQ(w->size(), 1u);
+  EXPECT_EQ((*w)[0].jobs_done, 0);
+  EXPECT_EQ((*w)[0].jobs_per_s, std::nullopt);
+  EXPECT_EQ((*w)[0].cpu_s, 0.0);
+}
+
+TEST(StoreReads, StatusTotalsWorkersAndFailures) {
+  auto s = Campaign();
+  ASSERT_TRUE(s->UpsertWorker("w1", "rack-01", 7, 16, "connected"));
+  ASSERT_TRUE(s->UpsertWorker("w0", "rack-00", 6, 4, "left"));
+  Done(*s, Job("a", "campaign", 0, "ha", 0.04, 0.5, 1.3), 10, 0, 0, 0.25, "w1");
+  Done(*s, Job("b", "campaign", 1, "ha", 0.04, 0.5, 1.3), 20, 0, 0, 0.5, "w1");
+  Done(*s, Job("c", "ida", 0, "hb", 0.04, 0.5, 1.3), 3, 0, 0, 1.0, "w0");
+  std::vector<JobRow> failing;
+  for (const char* id : {"f0", "f1", "f2"}) failing.push_back(Job(id, "campaign", 5, "hb", 0.08, 0.1, 2.5));
+  failing[0].record_hash.clear();
+  ASSERT_EQ(*s->InsertJobs(failing), 3);
+  for (const char* id : {"f0", "f1", "f2"})
+    ASSERT_TRUE(s->Fail(*s->JobSeq(id), 3, std::string("lost ") + id));
+  ASSERT_TRUE(s->Flush());
+  auto t = Totals(*s);
+  ASSERT_TRUE(t) << t.error();
+  EXPECT_EQ(t->results, 3);
+  EXPECT_EQ(t->cpu_s, 1.75);
+  ASSERT_TRUE(t->first_received_s && t->last_received_s);
+  EXPECT_LE(*t->first_received_s, *t->last_received_s);
+  auto stages = StageTotals(*s);
+  ASSERT_TRUE(stages) << stages.error();
+  ASSERT_EQ(stages->size(), 2u);
+  EXPECT_EQ((*stages)[0].stage, "campaign");  // its first result came first
+  EXPECT_EQ((*stages)[0].results, 2);
+  EXPECT_EQ((*stages)[0].cpu_s, 0.75);
+  EXPECT_EQ((*stages)[0].impacts, 30);
+  EXPECT_EQ((*stages)[1].impacts, 3);
+  auto w = Workers(*s);
+  ASSERT_TRUE(w) << w.error();
+  ASSERT_EQ(w->size(), 2u);
+  EXPECT_EQ((*w)[0].id, "w0");  // by id
+  EXPECT_EQ((*w)[0].host, "rack-00");
+  EXPECT_EQ((*w)[0].threads, 4);
+  EXPECT_EQ((*w)[0].status, "left");
+  EXPECT_EQ((*w)[0].jobs_done, 1);
+  EXPECT_EQ((*w)[0].jobs_per_s, std::nullopt);  // one result: no rate
+  EXPECT_EQ((*w)[0].cpu_s, 1.0);
+  EXPECT_EQ((*w)[1].jobs_done, 2);
+  EXPECT_EQ((*w)[1].cpu_s, 0.75);
+  EXPECT_GT((*w)[1].last_seen_s, 1.7e9);  // s since the epoch
+  auto f = Failures(*s, 2);
+  ASSERT_TRUE(f) << f.error();
+  ASSERT_EQ(f->size(), 2u);  // the limit
+  auto all = Failures(*s, 10);
+  ASSERT_EQ(all->size(), 3u);
+  for (size_t i = 1; i < all->size(); ++i) EXPECT_LE(*(*all)[i - 1].updated_at_s, *(*all)[i].updated_at_s);
+  for (const FailedJob& x : *all) {
+    EXPECT_EQ(x.stage, "campaign");
+    EXPECT_EQ(x.gap_m, 0.08);
+    EXPECT_EQ(x.cor, 0.1);
+    EXPECT_EQ(x.sa_g, 2.5);
+    EXPECT_EQ(x.attempts, 3);
+    EXPECT_EQ(x.error, "lost " + x.job_id);
+    EXPECT_EQ(x.worker, std::nullopt);  // never leased
+    EXPECT_EQ(x.record, x.job_id == "f0" ? std::nullopt : std::optional<std::string>("b.AT2"));
+  }
+  auto created = CampaignCreatedAt(*s);
+  ASSERT_TRUE(created && *created);
+  EXPECT_GT(**created, 1.7e9);
+}
+
+TEST(StageTables, SurrogateModelRoundTripsExactly) {
+  auto s = Campaign();
+  SurrogateModelRow m;
+  m.output = "o1";
+  m.trend = "linear";
+  m.kernel = "gauss";
+  m.theta = {0.1, 1.0 / 3.0, 7e-9};
+  m.nugget = 1e-10;
+  m.sigma2 = 2.5;
+  m.beta = {1.0, -0.2};
+  m.lower = {0.04, 0.1, 0.25};
+  m.upper = {0.08, 0.9, 4.0};
+  m.inputs = {{0.04, 0.1, 0.25}, {0.08, 0.9, 4.0}};
+  m.outputs = {0.1 + 0.2, 0.7};
+  m.neg_log_likelihood = -12.5;
+  m.loo_mse = 0.003;
+  m.q2 = 0.97;
+  m.points = 2;
+  SurrogateModelRow other = m;
+  other.output = "o2";
+  ASSERT_TRUE(ReplaceSurrogateModels(*s, {m, other}));
+  ASSERT_TRUE(s->Flush());
+  auto got = SurrogateModel(*s, "o1");
+  ASSERT_TRUE(got) << got.error();
+  ASSERT_TRUE(got->has_value());
+  const SurrogateModelRow& g = **got;
+  EXPECT_EQ(g.output, "o1");
+  EXPECT_EQ(g.trend, "linear");
+  EXPECT_EQ(g.kernel, "gauss");
+  EXPECT_EQ(g.theta, m.theta);  // bit for bit: JSON keeps 17 digits
+  EXPECT_EQ(g.nugget, m.nugget);
+  EXPECT_EQ(g.sigma2, m.sigma2);
+  EXPECT_EQ(g.beta, m.beta);
+  EXPECT_EQ(g.lower, m.lower);
+  EXPECT_EQ(g.upper, m.upper);
+  EXPECT_EQ(g.inputs, m.inputs);
+  EXPECT_EQ(g.outputs, m.outputs);
+  EXPECT_EQ(g.neg_log_likelihood, m.neg_log_likelihood);
+  EXPECT_EQ(g.loo_mse, m.loo_mse);
+  EXPECT_EQ(g.q2, m.q2);
+  EXPECT_EQ(g.points, 2);
+  // A re-run replaces the table: o2 is gone.
+  ASSERT_TRUE(ReplaceSurrogateModels(*s, {m}));
+  ASSERT_TRUE(s->Flush());
+  auto gone = SurrogateModel(*s, "o2");
+  ASSERT_TRUE(gone) << gone.error();
+  EXPECT_FALSE(gone->has_value());
+}
+
+TEST(StageTables, ParetoGridAndFronts) {
+  auto s = Campaign();
+  ASSERT_TRUE(ReplaceParetoGrid(*s, {{0.08, 0.1, 2.0, 1, 2, 0.1, 0.2}, {0.04, 0.9, 0.5, 3, 4, 0.3, 0.4},
+                                     {0.04, 0.1, 2.0, 5, 6, 0.5, 0.6}}));
+  ASSERT_TRUE(ReplaceParetoFronts(*s, {{FrontKind::kSa, 2.0, 1, 0.08, 0.1, 2.0, 1, 2},
+                                       {FrontKind::kSa, 2.0, 0, 0.04, 0.1, 2.0, 5, 6},
+                                       {FrontKind::kSa, 0.5, 0, 0.04, 0.9, 0.5, 3, 4},
+                                       {FrontKind::kGlobal, std::nullopt, 0, 0.04, 0.9, 0.5, 3, 4}}));
+  ASSERT_TRUE(s->Flush());
+  auto g = ParetoGrid(*s);
+  ASSERT_TRUE(g) << g.error();
+  ASSERT_EQ(g->size(), 3u);
+  EXPECT_EQ((*g)[0].sa_g, 0.5);  // by Sa, gap, COR
+  EXPECT_EQ((*g)[1].gap_m, 0.04);
+  EXPECT_EQ((*g)[2].gap_m, 0.08);
+  EXPECT_EQ((*g)[1].o1, 5);
+  EXPECT_EQ((*g)[1].o2, 6);
+  EXPECT_EQ((*g)[1].o1_var, 0.5);
+  EXPECT_EQ((*g)[1].o2_var, 0.6);
+  auto f = ParetoFronts(*s);
+  ASSERT_TRUE(f) << f.error();
+  ASSERT_EQ(f->size(), 4u);
+  EXPECT_EQ((*f)[0].front, FrontKind::kGlobal);
+  EXPECT_EQ((*f)[0].sa_level, std::nullopt);
+  EXPECT_EQ((*f)[1].front, FrontKind::kSa);
+  EXPECT_EQ((*f)[1].sa_level, 0.5);
+  EXPECT_EQ((*f)[2].sa_level, 2.0);
+  EXPECT_EQ((*f)[2].rank, 0);
+  EXPECT_EQ((*f)[2].o1, 5);
+  EXPECT_EQ((*f)[3].rank, 1);
+  EXPECT_EQ((*f)[3].gap_m, 0.08);
+  ASSERT_TRUE(ReplaceParetoFronts(*s, {}));
+  EXPECT_TRUE(ParetoFronts(*s)->empty());
+}
+
+TEST(StageTables, IdaDesignsFragilityAndChoice) {
+  auto s = Campaign();
+  ASSERT_TRUE(ReplaceIdaDesigns(*s, {{1, 0.07, 0.2, "pareto front"}, {0, 0.05, 0.4, "pareto front"}}));
+  ASSERT_TRUE(ReplaceFragilityFits(*s, {{0, 200, "mle", 1.25, 0.4, 4, 0}, {0, 100, "mle", 0.75, 0.3, 4, 0},
+                                        {1, 100, "mle", std::nullopt, std::nullopt, 1, 3}}));
+  ASSERT_TRUE(ReplaceFragilitySurface(*s, {{0, 100, 2.0, 0.9}, {0, 100, 1.0, 0.4}, {1, 100, 1.0, 0.0}}));
+  ASSERT_TRUE(ReplaceDesignChoice(*s, {{0, 0.05, 0.4, 1.5, false}, {1, 0.07, 0.2, 0.5, true}}));
+  ASSERT_TRUE(s->Flush());
+  auto d = IdaDesigns(*s);
+  ASSERT_TRUE(d) << d.error();
+  ASSERT_EQ(d->size(), 2u);
+  EXPECT_EQ((*d)[0].design, 0);
+  EXPECT_EQ((*d)[0].gap_m, 0.05);
+  EXPECT_EQ((*d)[0].cor, 0.4);
+  EXPECT_EQ((*d)[0].source, "pareto front");
+  auto fits = FragilityFits(*s);
+  ASSERT_TRUE(fits) << fits.error();
+  ASSERT_EQ(fits->size(), 3u);
+  EXPECT_EQ((*fits)[0].threshold, 100);  // by design, threshold
+  EXPECT_EQ((*fits)[0].method, "mle");
+  EXPECT_EQ((*fits)[0].median_sa, 0.75);
+  EXPECT_EQ((*fits)[0].beta, 0.3);
+  EXPECT_EQ((*fits)[0].used, 4);
+  EXPECT_EQ((*fits)[1].threshold, 200);
+  EXPECT_EQ((*fits)[2].median_sa, std::nullopt);  // no fit: NULL, not 0
+  EXPECT_EQ((*fits)[2].beta, std::nullopt);
+  EXPECT_EQ((*fits)[2].used, 1);
+  EXPECT_EQ((*fits)[2].censored, 3);
+  auto surface = FragilitySurface(*s);
+  ASSERT_TRUE(surface) << surface.error();
+  ASSERT_EQ(surface->size(), 3u);
+  EXPECT_EQ((*surface)[0].sa_g, 1.0);  // by design, threshold, Sa
+  EXPECT_EQ((*surface)[0].probability, 0.4);
+  EXPECT_EQ((*surface)[2].design, 1);
+  auto choice = DesignChoices(*s);
+  ASSERT_TRUE(choice) << choice.error();
+  ASSERT_EQ(choice->size(), 2u);
+  EXPECT_FALSE((*choice)[0].chosen);
+  EXPECT_TRUE((*choice)[1].chosen);
+  EXPECT_EQ((*choice)[1].volume, 0.5);
+  EXPECT_EQ((*choice)[1].gap_m, 0.07);
+}
+
+TEST(StoreReads, ASampleWithoutItsOrbitRowHasNoPeriod) {
+  // Only a second connection can part them (Complete writes both in one transaction).
+  const std::string p = File("orbit");
+  auto s = Campaign(p);
+  JobRow j = Job("h0", "campaign", 0, "", 0.02, 0.6, 0);
+  j.kind = "harmonic";
+  j.harmonic = HarmonicJob{1.5, 4.25, 128, 30, 1};
+  ASSERT_EQ(*s->InsertJobs({j}), 1);
+  ResultRow r;
+  r.job_seq = *s->JobSeq("h0");
+  r.job_id = "h0";
+  r.worker = "w";
+  r.harmonic = HarmonicOutcome{1, 3, {0.01, 0.1}};
+  ASSERT_TRUE(*s->Complete(r));
+  ASSERT_TRUE(s->Flush());
+  ASSERT_EQ(testing::RawSql(p, "DELETE FROM harmonic_results"), "");
+  auto b = BifurcationSamples(*s);
+  ASSERT_TRUE(b) << b.error();
+  ASSERT_EQ(b->size(), 1u);
+  EXPECT_EQ((*b)[0].orbit_period, std::nullopt);
+  EXPECT_EQ((*b)[0].n_imp_kept, std::nullopt);
+  EXPECT_EQ((*b)[0].disp_m, 0.01);
+}
+
+TEST(StoreReadErrors, ADroppedTableIsAnErrorNotAnEmptyResult) {
+  const std::string p = File("dropped");
+  auto s = Campaign(p);
+  ASSERT_TRUE(ReplaceIdaDesigns(*s, {{0, 0.05, 0.4, "config"}}));
+  ASSERT_TRUE(s->Flush());
+  ASSERT_EQ(testing::RawSql(p, "DROP TABLE poincare; DROP TABLE results; DROP TABLE records; DROP TABLE workers;"
+                               " DROP TABLE surrogate_models; DROP TABLE pareto_grid; DROP TABLE pareto_front;"
+                               " DROP TABLE ida_designs; DROP TABLE fragility; DROP TABLE fragility_surface;"
+                               " DROP TABLE design_choice; DROP TABLE harmonic_results; DROP TABLE harmonic_jobs;"
+                               " DROP TABLE jobs; DROP TABLE campaign"),
+            "");
+  const std::vector<std::pair<const char*, std::function<std::string()>>> reads = {
+      {"DesignMeans", [&] { auto r = DesignMeans(*s, "campaign"); return r ? "" : r.error(); }},
+      {"StageResults", [&] { auto r = StageResults(*s, "campaign"); return r ? "" : r.error(); }},
+      {"Records", [&] { auto r = Records(*s); return r ? "" : r.error(); }},
+      {"IdaCurves", [&] { auto r = IdaCurves(*s); return r ? "" : r.error(); }},
+      {"IdaCurve", [&] { auto r = IdaCurve(*s, 0, "ha"); return r ? "" : r.error(); }},
+      {"OpenJobs", [&] { auto r = OpenJobs(*s, "ida", 0, "ha"); return r ? "" : r.error(); }},
+      {"BifurcationSamples", [&] { auto r = BifurcationSamples(*s); return r ? "" : r.error(); }},
+      {"Totals", [&] { auto r = Totals(*s); return r ? "" : r.error(); }},
+      {"StageTotals", [&] { auto r = StageTotals(*s); return r ? "" : r.error(); }},
+      {"Workers", [&] { auto r = Workers(*s); return r ? "" : r.error(); }},
+      {"Failures", [&] { auto r = Failures(*s, 10); return r ? "" : r.error(); }},
+      {"CampaignCreatedAt", [&] { auto r = CampaignCreatedAt(*s); return r ? "" : r.error(); }},
+      {"SurrogateModel", [&] { auto r = SurrogateModel(*s, "o1"); return r ? "" : r.error(); }},
+      {"ParetoGrid", [&] { auto r = ParetoGrid(*s); return r ? "" : r.error(); }},
+      {"ParetoFronts", [&] { auto r = ParetoFronts(*s); return r ? "" : r.error(); }},
+      {"IdaDesigns", [&] { auto r = IdaDesigns(*s); return r ? "" : r.error(); }},
+      {"FragilityFits", [&] { auto r = FragilityFits(*s); return r ? "" : r.error(); }},
+      {"FragilitySurface", [&] { auto r = FragilitySurface(*s); return r ? "" : r.error(); }},
+      {"DesignChoices", [&] { auto r = DesignChoices(*s); return r ? "" : r.error(); }},
+  };
+  for (const auto& [name, read] : reads) {
+    const std::string e = read();
+    EXPECT_NE(e.find(p + ": database error while"), std::string::npos) << name << ": " << e;
+    EXPECT_NE(e.find("no such table"), std::string::npos) << name << ": " << e;
+  }
+}
+
+TEST(StoreReadErrors, AValueOfTheWrongTypeIsAnErrorNamingItsColumn) {
+  const std::string p = File("damaged");
+  auto s = Campaign(p);
+  ASSERT_TRUE(s->UpsertWorker("w", "h", 1, 4, "connected"));
+  ASSERT_TRUE(ReplaceSurrogateModels(*s, {SurrogateModelRow{"o1", "linear", "gauss"}}));
+  ASSERT_TRUE(s->Flush());
+  ASSERT_TRUE(SurrogateModel(*s, "o1"));
+  ASSERT_EQ(testing::RawSql(p, "UPDATE workers SET threads = 'many'; UPDATE surrogate_models SET theta_json = '[1, \"x\"]'"),
+            "");
+  auto w = Workers(*s);
+  ASSERT_FALSE(w);
+  EXPECT_EQ(w.error(), p + ": reading the workers: column 'threads' holds 'many', not an integer");
+  auto m = SurrogateModel(*s, "o1");
+  ASSERT_FALSE(m);
+  EXPECT_NE(m.error().find("surrogate_models.theta_json is not a list of numbers"), std::string::npos) << m.error();
+}
+
+TEST(StoreReadErrors, AStageTableWriteToAReadOnlyDatabaseFails) {
+  const std::string p = File("readonly");
+  {
+    auto s = Campaign(p);
+    ASSERT_TRUE(ReplaceIdaDesigns(*s, {{0, 0.05, 0.4, "config"}}));
+    ASSERT_TRUE(s->Flush());
+  }
+  auto ro = Store::OpenReadOnly(p);
+  ASSERT_TRUE(ro) << ro.error();
+  auto w = ReplaceIdaDesigns(**ro, {{1, 0.07, 0.2, "config"}});
+  ASSERT_FALSE(w);
+  EXPECT_NE(w.error().find("readonly"), std::string::npos) << w.error();
+  auto kept = IdaDesigns(**ro);
+  ASSERT_TRUE(kept) << kept.error();
+  ASSERT_EQ(kept->size(), 1u);
+  EXPECT_EQ((*kept)[0].design, 0);
+}
+
+}  // namespace
+}  // namespace vida::store
