@@ -329,6 +329,9 @@ expect 1 "vida: error: a local worker failed: Too many open files" \
 "$vida" run "$tmp/bench.yaml" --db "$tmp/edited.db" > /dev/null 2>&1
 python3 -c "import sqlite3; c = sqlite3.connect('$tmp/edited.db'); c.execute(\"UPDATE workers SET threads = 'many'\"); c.commit()"
 expect 2 "edited.db: reading the workers: column 'threads' holds 'many', not an integer" "$vida" status --db "$tmp/edited.db" --json
+# ... and a table the report reads gone is an error naming the database, not an empty plot.
+python3 -c "import sqlite3; c = sqlite3.connect('$tmp/edited.db'); c.executescript('UPDATE workers SET threads = 1; DROP TABLE fragility_surface')"
+expect 2 "edited.db: database error while preparing .*no such table: fragility_surface" "$vida" report --db "$tmp/edited.db" -o "$tmp/edited.html"
 # execution.job_timeout_s: a job running past it is FAILED with the reason, and not retried.
 sed 's/design: {type: benchmark, jobs: 3}/design: {type: benchmark, jobs: 2, work_s: 5}/' "$tmp/bench.yaml" \
   | sed 's/^execution: {\(.*\)}/execution: {\1, job_timeout_s: 0.2}/' > "$tmp/timeout.yaml"
