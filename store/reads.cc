@@ -6,24 +6,26 @@
 namespace vida::store {
 
 Expected<std::vector<DesignMean>> DesignMeans(Store& st, const std::string& stage) {
-  auto s = Statement::Read(st,
-                           "SELECT design_point, point_kind, gap, cor, sa, records, mean_o1, mean_n_imp,"
-                           " mean_max_abs_disp, min_n_imp, max_n_imp FROM design_means WHERE stage = ?"
-                           " ORDER BY design_point",
-                           "reading the design means");
+  auto s =
+      Statement::Read(st,
+                      "SELECT design_point, point_kind, gap, cor, sa, records, mean_o1, mean_n_imp,"
+                      " mean_max_abs_disp, min_n_imp, max_n_imp FROM design_means WHERE stage = ?"
+                      " ORDER BY design_point",
+                      "reading the design means");
   if (!s) return Error{s.error()};
   s->Bind(stage);
   return AllRows(s.value(), [](Statement& r) {
-    return DesignMean{r.Int(0),  r.Text(1), r.Real(2), r.Real(3),  r.Real(4), r.Int(5),
-                      r.Real(6), r.Real(7), r.Real(8), r.Int(9), r.Int(10)};
+    return DesignMean{r.Int(0),  r.Text(1), r.Real(2), r.Real(3), r.Real(4), r.Int(5),
+                      r.Real(6), r.Real(7), r.Real(8), r.Int(9),  r.Int(10)};
   });
 }
 
 Expected<std::vector<PointResult>> StageResults(Store& st, const std::string& stage) {
-  auto s = Statement::Read(st,
-                           "SELECT design_point, point_kind, gap, cor, sa, record, o1, n_imp, max_abs_disp"
-                           " FROM results_view WHERE stage = ? ORDER BY design_point, record",
-                           "reading the results");
+  auto s = Statement::Read(
+      st,
+      "SELECT design_point, point_kind, gap, cor, sa, record, o1, n_imp, max_abs_disp"
+      " FROM results_view WHERE stage = ? ORDER BY design_point, record",
+      "reading the results");
   if (!s) return Error{s.error()};
   s->Bind(stage);
   return AllRows(s.value(), [](Statement& r) {
@@ -54,19 +56,21 @@ IdaPoint ReadIdaPoint(Statement& r) {
 }  // namespace
 
 Expected<std::vector<IdaPoint>> IdaCurves(Store& st) {
-  auto s = Statement::Read(st,
-                           "SELECT design, gap, cor, record, record_hash, sa, n_imp, max_abs_disp, o1"
-                           " FROM ida_curves ORDER BY design, record, record_hash, sa",
-                           "reading the IDA curves");
+  auto s =
+      Statement::Read(st,
+                      "SELECT design, gap, cor, record, record_hash, sa, n_imp, max_abs_disp, o1"
+                      " FROM ida_curves ORDER BY design, record, record_hash, sa",
+                      "reading the IDA curves");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), ReadIdaPoint);
 }
 
 Expected<std::vector<IdaPoint>> IdaCurve(Store& st, long design, const std::string& record_hash) {
-  auto s = Statement::Read(st,
-                           "SELECT design, gap, cor, record, record_hash, sa, n_imp, max_abs_disp, o1"
-                           " FROM ida_curves WHERE design = ? AND record_hash = ? ORDER BY sa",
-                           "reading an IDA curve");
+  auto s =
+      Statement::Read(st,
+                      "SELECT design, gap, cor, record, record_hash, sa, n_imp, max_abs_disp, o1"
+                      " FROM ida_curves WHERE design = ? AND record_hash = ? ORDER BY sa",
+                      "reading an IDA curve");
   if (!s) return Error{s.error()};
   s->Bind(design, record_hash);
   return AllRows(s.value(), ReadIdaPoint);
@@ -86,10 +90,11 @@ Expected<long> OpenJobs(Store& st, const std::string& stage, long design_point,
 }
 
 Expected<std::vector<BifurcationSample>> BifurcationSamples(Store& st) {
-  auto s = Statement::Read(st,
-                           "SELECT point, amplitude, frequency, gap, cor, k, disp, vel, orbit_period,"
-                           " n_imp_kept FROM bifurcation ORDER BY point, k",
-                           "reading the stroboscopic samples");
+  auto s =
+      Statement::Read(st,
+                      "SELECT point, amplitude, frequency, gap, cor, k, disp, vel, orbit_period,"
+                      " n_imp_kept FROM bifurcation ORDER BY point, k",
+                      "reading the stroboscopic samples");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
     return BifurcationSample{r.Int(0), r.Real(1), r.Real(2), r.Real(3),   r.Real(4),
@@ -98,10 +103,11 @@ Expected<std::vector<BifurcationSample>> BifurcationSamples(Store& st) {
 }
 
 Expected<ResultTotals> Totals(Store& st) {
-  auto s = Statement::Read(st,
-                           "SELECT count(*), coalesce(sum(cpu_s), 0), min(received_at), max(received_at)"
-                           " FROM results",
-                           "reading the result totals");
+  auto s =
+      Statement::Read(st,
+                      "SELECT count(*), coalesce(sum(cpu_s), 0), min(received_at), max(received_at)"
+                      " FROM results",
+                      "reading the result totals");
   if (!s) return Error{s.error()};
   auto t = FirstRow(s.value(), [](Statement& r) {
     return ResultTotals{r.Int(0), r.Real(1), r.OptReal(2), r.OptReal(3)};
@@ -111,11 +117,12 @@ Expected<ResultTotals> Totals(Store& st) {
 }
 
 Expected<std::vector<StageTotal>> StageTotals(Store& st) {
-  auto s = Statement::Read(st,
-                           "SELECT j.stage, count(*), coalesce(sum(r.cpu_s), 0), min(r.received_at),"
-                           " max(r.received_at), coalesce(sum(r.n_imp), 0) FROM results r"
-                           " JOIN jobs j ON j.seq = r.job_seq GROUP BY j.stage ORDER BY min(r.received_at)",
-                           "reading the stage totals");
+  auto s = Statement::Read(
+      st,
+      "SELECT j.stage, count(*), coalesce(sum(r.cpu_s), 0), min(r.received_at),"
+      " max(r.received_at), coalesce(sum(r.n_imp), 0) FROM results r"
+      " JOIN jobs j ON j.seq = r.job_seq GROUP BY j.stage ORDER BY min(r.received_at)",
+      "reading the stage totals");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
     return StageTotal{r.Text(0), r.Int(1), r.Real(2), r.Real(3), r.Real(4), r.Int(5)};
@@ -123,11 +130,12 @@ Expected<std::vector<StageTotal>> StageTotals(Store& st) {
 }
 
 Expected<std::vector<WorkerStatus>> Workers(Store& st) {
-  auto s = Statement::Read(st,
-                           "SELECT w.id, w.host, w.threads, w.status, coalesce(t.jobs_done, 0), t.jobs_per_s,"
-                           " coalesce(t.cpu_s, 0), w.last_seen FROM workers w"
-                           " LEFT JOIN worker_throughput t ON t.worker = w.id ORDER BY w.id",
-                           "reading the workers");
+  auto s = Statement::Read(
+      st,
+      "SELECT w.id, w.host, w.threads, w.status, coalesce(t.jobs_done, 0), t.jobs_per_s,"
+      " coalesce(t.cpu_s, 0), w.last_seen FROM workers w"
+      " LEFT JOIN worker_throughput t ON t.worker = w.id ORDER BY w.id",
+      "reading the workers");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
     return WorkerStatus{r.Text(0), r.Text(1),    r.Int(2),  r.Text(3),
@@ -136,20 +144,22 @@ Expected<std::vector<WorkerStatus>> Workers(Store& st) {
 }
 
 Expected<std::vector<FailedJob>> Failures(Store& st, long limit) {
-  auto s = Statement::Read(st,
-                           "SELECT job_id, stage, gap, cor, sa, record, attempts, error, worker, updated_at"
-                           " FROM failures ORDER BY updated_at, job_id LIMIT ?",
-                           "reading the failures");
+  auto s = Statement::Read(
+      st,
+      "SELECT job_id, stage, gap, cor, sa, record, attempts, error, worker, updated_at"
+      " FROM failures ORDER BY updated_at, job_id LIMIT ?",
+      "reading the failures");
   if (!s) return Error{s.error()};
   s->Bind(limit);
   return AllRows(s.value(), [](Statement& r) {
-    return FailedJob{r.Text(0),    r.Text(1),    r.Real(2),    r.Real(3),   r.Real(4),
-                     r.OptText(5), r.Int(6),     r.OptText(7), r.OptText(8), r.OptReal(9)};
+    return FailedJob{r.Text(0),    r.Text(1), r.Real(2),    r.Real(3),    r.Real(4),
+                     r.OptText(5), r.Int(6),  r.OptText(7), r.OptText(8), r.OptReal(9)};
   });
 }
 
 Expected<std::optional<double>> CampaignCreatedAt(Store& st) {
-  auto s = Statement::Read(st, "SELECT created_at FROM campaign WHERE id = 1", "reading the campaign");
+  auto s =
+      Statement::Read(st, "SELECT created_at FROM campaign WHERE id = 1", "reading the campaign");
   if (!s) return Error{s.error()};
   return FirstRow(s.value(), [](Statement& r) { return r.Real(0); });
 }

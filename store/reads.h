@@ -77,8 +77,8 @@ Expected<std::vector<BifurcationSample>> BifurcationSamples(Store& st);
 // All stored results: how many, their CPU time, when the first and last arrived.
 struct ResultTotals {
   long results = 0;
-  double cpu_s = 0;                          // worker CPU seconds, summed
-  std::optional<double> first_received_s;    // s since the epoch; none without results
+  double cpu_s = 0;                        // worker CPU seconds, summed
+  std::optional<double> first_received_s;  // s since the epoch; none without results
   std::optional<double> last_received_s;
 };
 Expected<ResultTotals> Totals(Store& st);
@@ -89,7 +89,7 @@ struct StageTotal {
   long results = 0;
   double cpu_s = 0;
   double first_received_s = 0, last_received_s = 0;  // s since the epoch
-  long impacts = 0;                                   // n_imp, summed
+  long impacts = 0;                                  // n_imp, summed
 };
 // By the arrival of each stage's first result.
 Expected<std::vector<StageTotal>> StageTotals(Store& st);

@@ -41,23 +41,25 @@ Expected<T> FromJson(const Store& st, const std::string& text, const char* colum
 }  // namespace
 
 Expected<bool> ReplaceSurrogateModels(Store& st, const std::vector<SurrogateModelRow>& models) {
-  return Replace(st, "DELETE FROM surrogate_models",
-                 "INSERT INTO surrogate_models (output, trend, kernel, theta_json, nugget, sigma2,"
-                 " beta_json, lower_json, upper_json, inputs_json, outputs_json, neg_log_likelihood,"
-                 " loo_mse, q2, points) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                 "writing the surrogate models", models, [](Statement& s, const SurrogateModelRow& m) {
-                   s.Bind(m.output, m.trend, m.kernel, Json(m.theta), m.nugget, m.sigma2, Json(m.beta),
-                          Json(m.lower), Json(m.upper), nlohmann::json(m.inputs).dump(), Json(m.outputs),
-                          m.neg_log_likelihood, m.loo_mse, m.q2, m.points);
-                 });
+  return Replace(
+      st, "DELETE FROM surrogate_models",
+      "INSERT INTO surrogate_models (output, trend, kernel, theta_json, nugget, sigma2,"
+      " beta_json, lower_json, upper_json, inputs_json, outputs_json, neg_log_likelihood,"
+      " loo_mse, q2, points) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+      "writing the surrogate models", models, [](Statement& s, const SurrogateModelRow& m) {
+        s.Bind(m.output, m.trend, m.kernel, Json(m.theta), m.nugget, m.sigma2, Json(m.beta),
+               Json(m.lower), Json(m.upper), nlohmann::json(m.inputs).dump(), Json(m.outputs),
+               m.neg_log_likelihood, m.loo_mse, m.q2, m.points);
+      });
 }
 
 Expected<std::optional<SurrogateModelRow>> SurrogateModel(Store& st, const std::string& output) {
-  auto s = Statement::Read(st,
-                           "SELECT output, trend, kernel, theta_json, nugget, sigma2, beta_json, lower_json,"
-                           " upper_json, inputs_json, outputs_json, neg_log_likelihood, loo_mse, q2, points"
-                           " FROM surrogate_models WHERE output = ?",
-                           "reading a surrogate model");
+  auto s = Statement::Read(
+      st,
+      "SELECT output, trend, kernel, theta_json, nugget, sigma2, beta_json, lower_json,"
+      " upper_json, inputs_json, outputs_json, neg_log_likelihood, loo_mse, q2, points"
+      " FROM surrogate_models WHERE output = ?",
+      "reading a surrogate model");
   if (!s) return Error{s.error()};
   s->Bind(output);
   struct Raw {
@@ -87,10 +89,11 @@ Expected<std::optional<SurrogateModelRow>> SurrogateModel(Store& st, const std::
   if (!*raw) return std::optional<SurrogateModelRow>();
   Raw& x = raw.value().value();
   using Numbers = std::vector<double>;
-  for (auto [text, to, column] :
-       {std::tuple{&x.theta, &x.m.theta, "theta_json"}, {&x.beta, &x.m.beta, "beta_json"},
-        {&x.lower, &x.m.lower, "lower_json"}, {&x.upper, &x.m.upper, "upper_json"},
-        {&x.outputs, &x.m.outputs, "outputs_json"}}) {
+  for (auto [text, to, column] : {std::tuple{&x.theta, &x.m.theta, "theta_json"},
+                                  {&x.beta, &x.m.beta, "beta_json"},
+                                  {&x.lower, &x.m.lower, "lower_json"},
+                                  {&x.upper, &x.m.upper, "upper_json"},
+                                  {&x.outputs, &x.m.outputs, "outputs_json"}}) {
     auto v = FromJson<Numbers>(st, *text, column);
     if (!v) return Error{v.error()};
     *to = std::move(v).value();
@@ -117,7 +120,8 @@ Expected<std::vector<ParetoGridRow>> ParetoGrid(Store& st) {
                            "reading the Pareto grid");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
-    return ParetoGridRow{r.Real(0), r.Real(1), r.Real(2), r.Real(3), r.Real(4), r.Real(5), r.Real(6)};
+    return ParetoGridRow{r.Real(0), r.Real(1), r.Real(2), r.Real(3),
+                         r.Real(4), r.Real(5), r.Real(6)};
   });
 }
 
@@ -126,16 +130,17 @@ Expected<bool> ReplaceParetoFronts(Store& st, const std::vector<ParetoFrontRow>&
                  "INSERT INTO pareto_front (front, sa_level, rank, gap, cor, sa, o1, o2)"
                  " VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
                  "writing the Pareto fronts", rows, [](Statement& s, const ParetoFrontRow& r) {
-                   s.Bind(std::string(r.front == FrontKind::kGlobal ? "global" : "sa"), r.sa_level, r.rank,
-                          r.gap_m, r.cor, r.sa_g, r.o1, r.o2);
+                   s.Bind(std::string(r.front == FrontKind::kGlobal ? "global" : "sa"), r.sa_level,
+                          r.rank, r.gap_m, r.cor, r.sa_g, r.o1, r.o2);
                  });
 }
 
 Expected<std::vector<ParetoFrontRow>> ParetoFronts(Store& st) {
-  auto s = Statement::Read(st,
-                           "SELECT front = 'sa', sa_level, rank, gap, cor, sa, o1, o2 FROM pareto_front"
-                           " ORDER BY front, sa_level, rank",
-                           "reading the Pareto fronts");
+  auto s =
+      Statement::Read(st,
+                      "SELECT front = 'sa', sa_level, rank, gap, cor, sa, o1, o2 FROM pareto_front"
+                      " ORDER BY front, sa_level, rank",
+                      "reading the Pareto fronts");
   if (!s) return Error{s.error()};
   // The table's CHECK allows 'global' and 'sa' only.
   return AllRows(s.value(), [](Statement& r) {
@@ -153,43 +158,50 @@ Expected<std::vector<ParetoFrontRow>> ParetoFronts(Store& st) {
 Expected<bool> ReplaceIdaDesigns(Store& st, const std::vector<IdaDesignRow>& rows) {
   return Replace(st, "DELETE FROM ida_designs",
                  "INSERT INTO ida_designs (design, gap, cor, source) VALUES (?, ?, ?, ?)",
-                 "writing the IDA designs", rows,
-                 [](Statement& s, const IdaDesignRow& r) { s.Bind(r.design, r.gap_m, r.cor, r.source); });
+                 "writing the IDA designs", rows, [](Statement& s, const IdaDesignRow& r) {
+                   s.Bind(r.design, r.gap_m, r.cor, r.source);
+                 });
 }
 
 Expected<std::vector<IdaDesignRow>> IdaDesigns(Store& st) {
   auto s = Statement::Read(st, "SELECT design, gap, cor, source FROM ida_designs ORDER BY design",
                            "reading the IDA designs");
   if (!s) return Error{s.error()};
-  return AllRows(s.value(), [](Statement& r) { return IdaDesignRow{r.Int(0), r.Real(1), r.Real(2), r.Text(3)}; });
+  return AllRows(s.value(), [](Statement& r) {
+    return IdaDesignRow{r.Int(0), r.Real(1), r.Real(2), r.Text(3)};
+  });
 }
 
 Expected<bool> ReplaceFragilityFits(Store& st, const std::vector<FragilityRow>& rows) {
-  return Replace(st, "DELETE FROM fragility",
-                 "INSERT INTO fragility (design, threshold, method, median_sa, beta, used, censored)"
-                 " VALUES (?, ?, ?, ?, ?, ?, ?)",
-                 "writing the fragility fits", rows, [](Statement& s, const FragilityRow& r) {
-                   s.Bind(r.design, r.threshold, r.method, r.median_sa, r.beta, r.used, r.censored);
-                 });
+  return Replace(
+      st, "DELETE FROM fragility",
+      "INSERT INTO fragility (design, threshold, method, median_sa, beta, used, censored)"
+      " VALUES (?, ?, ?, ?, ?, ?, ?)",
+      "writing the fragility fits", rows, [](Statement& s, const FragilityRow& r) {
+        s.Bind(r.design, r.threshold, r.method, r.median_sa, r.beta, r.used, r.censored);
+      });
 }
 
 Expected<std::vector<FragilityRow>> FragilityFits(Store& st) {
-  auto s = Statement::Read(st,
-                           "SELECT design, threshold, method, median_sa, beta, used, censored FROM fragility"
-                           " ORDER BY design, threshold",
-                           "reading the fragility fits");
+  auto s = Statement::Read(
+      st,
+      "SELECT design, threshold, method, median_sa, beta, used, censored FROM fragility"
+      " ORDER BY design, threshold",
+      "reading the fragility fits");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
-    return FragilityRow{r.Int(0), r.Real(1), r.Text(2), r.OptReal(3), r.OptReal(4), r.Int(5), r.Int(6)};
+    return FragilityRow{r.Int(0),     r.Real(1), r.Text(2), r.OptReal(3),
+                        r.OptReal(4), r.Int(5),  r.Int(6)};
   });
 }
 
 Expected<bool> ReplaceFragilitySurface(Store& st, const std::vector<FragilitySurfaceRow>& rows) {
-  return Replace(st, "DELETE FROM fragility_surface",
-                 "INSERT INTO fragility_surface (design, threshold, sa, probability) VALUES (?, ?, ?, ?)",
-                 "writing the fragility surface", rows, [](Statement& s, const FragilitySurfaceRow& r) {
-                   s.Bind(r.design, r.threshold, r.sa_g, r.probability);
-                 });
+  return Replace(
+      st, "DELETE FROM fragility_surface",
+      "INSERT INTO fragility_surface (design, threshold, sa, probability) VALUES (?, ?, ?, ?)",
+      "writing the fragility surface", rows, [](Statement& s, const FragilitySurfaceRow& r) {
+        s.Bind(r.design, r.threshold, r.sa_g, r.probability);
+      });
 }
 
 Expected<std::vector<FragilitySurfaceRow>> FragilitySurface(Store& st) {
@@ -204,16 +216,18 @@ Expected<std::vector<FragilitySurfaceRow>> FragilitySurface(Store& st) {
 }
 
 Expected<bool> ReplaceDesignChoice(Store& st, const std::vector<DesignChoiceRow>& rows) {
-  return Replace(st, "DELETE FROM design_choice",
-                 "INSERT INTO design_choice (design, gap, cor, volume, chosen) VALUES (?, ?, ?, ?, ?)",
-                 "writing the design choice", rows, [](Statement& s, const DesignChoiceRow& r) {
-                   s.Bind(r.design, r.gap_m, r.cor, r.volume, r.chosen ? 1L : 0L);
-                 });
+  return Replace(
+      st, "DELETE FROM design_choice",
+      "INSERT INTO design_choice (design, gap, cor, volume, chosen) VALUES (?, ?, ?, ?, ?)",
+      "writing the design choice", rows, [](Statement& s, const DesignChoiceRow& r) {
+        s.Bind(r.design, r.gap_m, r.cor, r.volume, r.chosen ? 1L : 0L);
+      });
 }
 
 Expected<std::vector<DesignChoiceRow>> DesignChoices(Store& st) {
-  auto s = Statement::Read(st, "SELECT design, gap, cor, volume, chosen FROM design_choice ORDER BY design",
-                           "reading the design choice");
+  auto s = Statement::Read(
+      st, "SELECT design, gap, cor, volume, chosen FROM design_choice ORDER BY design",
+      "reading the design choice");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
     return DesignChoiceRow{r.Int(0), r.Real(1), r.Real(2), r.Real(3), r.Int(4) != 0};

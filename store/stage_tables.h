@@ -21,7 +21,7 @@ struct SurrogateModelRow {
   std::vector<double> theta;
   double nugget = 0, sigma2 = 0;
   std::vector<double> beta;
-  std::vector<double> lower, upper;        // the input box
+  std::vector<double> lower, upper;         // the input box
   std::vector<std::vector<double>> inputs;  // one (gap, COR, Sa) per design point
   std::vector<double> outputs;
   double neg_log_likelihood = 0, loo_mse = 0, q2 = 0;
@@ -69,7 +69,7 @@ struct FragilityRow {
   std::string method;               // moments | mle
   std::optional<double> median_sa;  // g; none: fewer than two records reach the threshold
   std::optional<double> beta;
-  long used = 0, censored = 0;      // records
+  long used = 0, censored = 0;  // records
 };
 Expected<bool> ReplaceFragilityFits(Store& st, const std::vector<FragilityRow>& rows);
 // By design, threshold.

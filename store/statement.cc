@@ -32,8 +32,10 @@ void Statement::BindOne(const std::string& v) {
   sqlite3_bind_text(s_, ++bound_, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
 }
 void Statement::BindOne(const std::optional<double>& v) {
-  if (v) BindOne(*v);
-  else sqlite3_bind_null(s_, ++bound_);
+  if (v)
+    BindOne(*v);
+  else
+    sqlite3_bind_null(s_, ++bound_);
 }
 
 Expected<bool> Statement::Next() {
@@ -61,7 +63,8 @@ void Statement::Bad(int col, const char* wanted) {
     bad_ += std::string("is NULL where ") + wanted + " must be";
   } else {
     const unsigned char* t = sqlite3_column_text(s_, col);
-    bad_ += std::string("holds '") + (t ? reinterpret_cast<const char*>(t) : "") + "', not " + wanted;
+    bad_ +=
+        std::string("holds '") + (t ? reinterpret_cast<const char*>(t) : "") + "', not " + wanted;
   }
 }
 
@@ -88,7 +91,8 @@ std::string Statement::Text(int col) {
     return {};
   }
   const unsigned char* t = sqlite3_column_text(s_, col);
-  return std::string(reinterpret_cast<const char*>(t), static_cast<size_t>(sqlite3_column_bytes(s_, col)));
+  return std::string(reinterpret_cast<const char*>(t),
+                     static_cast<size_t>(sqlite3_column_bytes(s_, col)));
 }
 
 std::optional<long> Statement::OptInt(int col) {

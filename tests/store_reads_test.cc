@@ -24,14 +24,16 @@ std::unique_ptr<Store> Campaign(const std::string& path = ":memory:") {
   c.model_json = c.integrator_json = "{}";
   c.t1_s = c.period_s = 0.23;
   EXPECT_TRUE((*s)->CreateCampaign(c));
-  EXPECT_TRUE((*s)->PutRecord({"hb", "b.AT2", "b.txt", "second", 0.01, 3, 0.02, 0.3, 0.6}, {1, 2, 3}));
-  EXPECT_TRUE((*s)->PutRecord({"ha", "a.AT2", "a.txt", "first", 0.005, 4, 0.015, 0.2, 0.4}, {1, 2, 3, 4}));
+  EXPECT_TRUE(
+      (*s)->PutRecord({"hb", "b.AT2", "b.txt", "second", 0.01, 3, 0.02, 0.3, 0.6}, {1, 2, 3}));
+  EXPECT_TRUE(
+      (*s)->PutRecord({"ha", "a.AT2", "a.txt", "first", 0.005, 4, 0.015, 0.2, 0.4}, {1, 2, 3, 4}));
   EXPECT_TRUE((*s)->Flush());
   return std::move(s).value();
 }
 
-JobRow Job(const std::string& id, const std::string& stage, long point, const std::string& record, double gap,
-           double cor, double sa) {
+JobRow Job(const std::string& id, const std::string& stage, long point, const std::string& record,
+           double gap, double cor, double sa) {
   JobRow j;
   j.id = id;
   j.stage = stage;
@@ -45,7 +47,8 @@ JobRow Job(const std::string& id, const std::string& stage, long point, const st
 }
 
 // Inserts the job and stores its result; returns its seq.
-long Done(Store& st, const JobRow& j, long n_imp, double o1, double disp, double cpu, const std::string& worker) {
+long Done(Store& st, const JobRow& j, long n_imp, double o1, double disp, double cpu,
+          const std::string& worker) {
   EXPECT_EQ(*st.InsertJobs({j}), 1);
   const long seq = *st.JobSeq(j.id);
   ResultRow r;
@@ -140,12 +143,14 @@ TEST(StoreReads, IdaCurvesAndOpenJobs) {
   Done(*s, Job("i1", "ida", 0, "ha", 0.05, 0.4, 1.0), 3, 0.3, 0.03, 0.1, "w");
   Done(*s, Job("i3", "ida", 0, "hb", 0.05, 0.4, 1.0), 4, 0.4, 0.04, 0.1, "w");
   Done(*s, Job("i4", "ida", 1, "ha", 0.07, 0.2, 1.0), 1, 0.1, 0.01, 0.1, "w");
-  ASSERT_EQ(*s->InsertJobs({Job("open", "ida", 0, "ha", 0.05, 0.4, 3.0), Job("other", "ida", 1, "hb", 0.07, 0.2, 3.0)}), 2);
+  ASSERT_EQ(*s->InsertJobs({Job("open", "ida", 0, "ha", 0.05, 0.4, 3.0),
+                            Job("other", "ida", 1, "hb", 0.07, 0.2, 3.0)}),
+            2);
   ASSERT_TRUE(s->Lease(*s->JobSeq("other"), "w", 1e12, 1));
   ASSERT_TRUE(s->Flush());
   auto all = IdaCurves(*s);
   ASSERT_TRUE(all) << all.error();
-  ASSERT_EQ(all->size(), 4u);  // done runs only
+  ASSERT_EQ(all->size(), 4u);      // done runs only
   EXPECT_EQ((*all)[0].sa_g, 1.0);  // design 0, a.AT2, by Sa
   EXPECT_EQ((*all)[1].sa_g, 2.0);
   EXPECT_EQ((*all)[1].n_imp, 7);
@@ -229,7 +234,8 @@ TEST(StoreReads, StatusTotalsWorkersAndFailures) {
   Done(*s, Job("b", "campaign", 1, "ha", 0.04, 0.5, 1.3), 20, 0, 0, 0.5, "w1");
   Done(*s, Job("c", "ida", 0, "hb", 0.04, 0.5, 1.3), 3, 0, 0, 1.0, "w0");
   std::vector<JobRow> failing;
-  for (const char* id : {"f0", "f1", "f2"}) failing.push_back(Job(id, "campaign", 5, "hb", 0.08, 0.1, 2.5));
+  for (const char* id : {"f0", "f1", "f2"})
+    failing.push_back(Job(id, "campaign", 5, "hb", 0.08, 0.1, 2.5));
   failing[0].record_hash.clear();
   ASSERT_EQ(*s->InsertJobs(failing), 3);
   for (const char* id : {"f0", "f1", "f2"})
@@ -267,7 +273,8 @@ TEST(StoreReads, StatusTotalsWorkersAndFailures) {
   ASSERT_EQ(f->size(), 2u);  // the limit
   auto all = Failures(*s, 10);
   ASSERT_EQ(all->size(), 3u);
-  for (size_t i = 1; i < all->size(); ++i) EXPECT_LE(*(*all)[i - 1].updated_at_s, *(*all)[i].updated_at_s);
+  for (size_t i = 1; i < all->size(); ++i)
+    EXPECT_LE(*(*all)[i - 1].updated_at_s, *(*all)[i].updated_at_s);
   for (const FailedJob& x : *all) {
     EXPECT_EQ(x.stage, "campaign");
     EXPECT_EQ(x.gap_m, 0.08);
@@ -334,12 +341,14 @@ TEST(StageTables, SurrogateModelRoundTripsExactly) {
 
 TEST(StageTables, ParetoGridAndFronts) {
   auto s = Campaign();
-  ASSERT_TRUE(ReplaceParetoGrid(*s, {{0.08, 0.1, 2.0, 1, 2, 0.1, 0.2}, {0.04, 0.9, 0.5, 3, 4, 0.3, 0.4},
+  ASSERT_TRUE(ReplaceParetoGrid(*s, {{0.08, 0.1, 2.0, 1, 2, 0.1, 0.2},
+                                     {0.04, 0.9, 0.5, 3, 4, 0.3, 0.4},
                                      {0.04, 0.1, 2.0, 5, 6, 0.5, 0.6}}));
-  ASSERT_TRUE(ReplaceParetoFronts(*s, {{FrontKind::kSa, 2.0, 1, 0.08, 0.1, 2.0, 1, 2},
-                                       {FrontKind::kSa, 2.0, 0, 0.04, 0.1, 2.0, 5, 6},
-                                       {FrontKind::kSa, 0.5, 0, 0.04, 0.9, 0.5, 3, 4},
-                                       {FrontKind::kGlobal, std::nullopt, 0, 0.04, 0.9, 0.5, 3, 4}}));
+  ASSERT_TRUE(
+      ReplaceParetoFronts(*s, {{FrontKind::kSa, 2.0, 1, 0.08, 0.1, 2.0, 1, 2},
+                               {FrontKind::kSa, 2.0, 0, 0.04, 0.1, 2.0, 5, 6},
+                               {FrontKind::kSa, 0.5, 0, 0.04, 0.9, 0.5, 3, 4},
+                               {FrontKind::kGlobal, std::nullopt, 0, 0.04, 0.9, 0.5, 3, 4}}));
   ASSERT_TRUE(s->Flush());
   auto g = ParetoGrid(*s);
   ASSERT_TRUE(g) << g.error();
@@ -369,10 +378,13 @@ TEST(StageTables, ParetoGridAndFronts) {
 
 TEST(StageTables, IdaDesignsFragilityAndChoice) {
   auto s = Campaign();
-  ASSERT_TRUE(ReplaceIdaDesigns(*s, {{1, 0.07, 0.2, "pareto front"}, {0, 0.05, 0.4, "pareto front"}}));
-  ASSERT_TRUE(ReplaceFragilityFits(*s, {{0, 200, "mle", 1.25, 0.4, 4, 0}, {0, 100, "mle", 0.75, 0.3, 4, 0},
+  ASSERT_TRUE(
+      ReplaceIdaDesigns(*s, {{1, 0.07, 0.2, "pareto front"}, {0, 0.05, 0.4, "pareto front"}}));
+  ASSERT_TRUE(ReplaceFragilityFits(*s, {{0, 200, "mle", 1.25, 0.4, 4, 0},
+                                        {0, 100, "mle", 0.75, 0.3, 4, 0},
                                         {1, 100, "mle", std::nullopt, std::nullopt, 1, 3}}));
-  ASSERT_TRUE(ReplaceFragilitySurface(*s, {{0, 100, 2.0, 0.9}, {0, 100, 1.0, 0.4}, {1, 100, 1.0, 0.0}}));
+  ASSERT_TRUE(
+      ReplaceFragilitySurface(*s, {{0, 100, 2.0, 0.9}, {0, 100, 1.0, 0.4}, {1, 100, 1.0, 0.0}}));
   ASSERT_TRUE(ReplaceDesignChoice(*s, {{0, 0.05, 0.4, 1.5, false}, {1, 0.07, 0.2, 0.5, true}}));
   ASSERT_TRUE(s->Flush());
   auto d = IdaDesigns(*s);
@@ -439,32 +451,110 @@ TEST(StoreReadErrors, ADroppedTableIsAnErrorNotAnEmptyResult) {
   auto s = Campaign(p);
   ASSERT_TRUE(ReplaceIdaDesigns(*s, {{0, 0.05, 0.4, "config"}}));
   ASSERT_TRUE(s->Flush());
-  ASSERT_EQ(testing::RawSql(p, "DROP TABLE poincare; DROP TABLE results; DROP TABLE records; DROP TABLE workers;"
-                               " DROP TABLE surrogate_models; DROP TABLE pareto_grid; DROP TABLE pareto_front;"
-                               " DROP TABLE ida_designs; DROP TABLE fragility; DROP TABLE fragility_surface;"
-                               " DROP TABLE design_choice; DROP TABLE harmonic_results; DROP TABLE harmonic_jobs;"
-                               " DROP TABLE jobs; DROP TABLE campaign"),
+  ASSERT_EQ(testing::RawSql(
+                p,
+                "DROP TABLE poincare; DROP TABLE results; DROP TABLE records; DROP TABLE workers;"
+                " DROP TABLE surrogate_models; DROP TABLE pareto_grid; DROP TABLE pareto_front;"
+                " DROP TABLE ida_designs; DROP TABLE fragility; DROP TABLE fragility_surface;"
+                " DROP TABLE design_choice; DROP TABLE harmonic_results; DROP TABLE harmonic_jobs;"
+                " DROP TABLE jobs; DROP TABLE campaign"),
             "");
   const std::vector<std::pair<const char*, std::function<std::string()>>> reads = {
-      {"DesignMeans", [&] { auto r = DesignMeans(*s, "campaign"); return r ? "" : r.error(); }},
-      {"StageResults", [&] { auto r = StageResults(*s, "campaign"); return r ? "" : r.error(); }},
-      {"Records", [&] { auto r = Records(*s); return r ? "" : r.error(); }},
-      {"IdaCurves", [&] { auto r = IdaCurves(*s); return r ? "" : r.error(); }},
-      {"IdaCurve", [&] { auto r = IdaCurve(*s, 0, "ha"); return r ? "" : r.error(); }},
-      {"OpenJobs", [&] { auto r = OpenJobs(*s, "ida", 0, "ha"); return r ? "" : r.error(); }},
-      {"BifurcationSamples", [&] { auto r = BifurcationSamples(*s); return r ? "" : r.error(); }},
-      {"Totals", [&] { auto r = Totals(*s); return r ? "" : r.error(); }},
-      {"StageTotals", [&] { auto r = StageTotals(*s); return r ? "" : r.error(); }},
-      {"Workers", [&] { auto r = Workers(*s); return r ? "" : r.error(); }},
-      {"Failures", [&] { auto r = Failures(*s, 10); return r ? "" : r.error(); }},
-      {"CampaignCreatedAt", [&] { auto r = CampaignCreatedAt(*s); return r ? "" : r.error(); }},
-      {"SurrogateModel", [&] { auto r = SurrogateModel(*s, "o1"); return r ? "" : r.error(); }},
-      {"ParetoGrid", [&] { auto r = ParetoGrid(*s); return r ? "" : r.error(); }},
-      {"ParetoFronts", [&] { auto r = ParetoFronts(*s); return r ? "" : r.error(); }},
-      {"IdaDesigns", [&] { auto r = IdaDesigns(*s); return r ? "" : r.error(); }},
-      {"FragilityFits", [&] { auto r = FragilityFits(*s); return r ? "" : r.error(); }},
-      {"FragilitySurface", [&] { auto r = FragilitySurface(*s); return r ? "" : r.error(); }},
-      {"DesignChoices", [&] { auto r = DesignChoices(*s); return r ? "" : r.error(); }},
+      {"DesignMeans",
+       [&] {
+         auto r = DesignMeans(*s, "campaign");
+         return r ? "" : r.error();
+       }},
+      {"StageResults",
+       [&] {
+         auto r = StageResults(*s, "campaign");
+         return r ? "" : r.error();
+       }},
+      {"Records",
+       [&] {
+         auto r = Records(*s);
+         return r ? "" : r.error();
+       }},
+      {"IdaCurves",
+       [&] {
+         auto r = IdaCurves(*s);
+         return r ? "" : r.error();
+       }},
+      {"IdaCurve",
+       [&] {
+         auto r = IdaCurve(*s, 0, "ha");
+         return r ? "" : r.error();
+       }},
+      {"OpenJobs",
+       [&] {
+         auto r = OpenJobs(*s, "ida", 0, "ha");
+         return r ? "" : r.error();
+       }},
+      {"BifurcationSamples",
+       [&] {
+         auto r = BifurcationSamples(*s);
+         return r ? "" : r.error();
+       }},
+      {"Totals",
+       [&] {
+         auto r = Totals(*s);
+         return r ? "" : r.error();
+       }},
+      {"StageTotals",
+       [&] {
+         auto r = StageTotals(*s);
+         return r ? "" : r.error();
+       }},
+      {"Workers",
+       [&] {
+         auto r = Workers(*s);
+         return r ? "" : r.error();
+       }},
+      {"Failures",
+       [&] {
+         auto r = Failures(*s, 10);
+         return r ? "" : r.error();
+       }},
+      {"CampaignCreatedAt",
+       [&] {
+         auto r = CampaignCreatedAt(*s);
+         return r ? "" : r.error();
+       }},
+      {"SurrogateModel",
+       [&] {
+         auto r = SurrogateModel(*s, "o1");
+         return r ? "" : r.error();
+       }},
+      {"ParetoGrid",
+       [&] {
+         auto r = ParetoGrid(*s);
+         return r ? "" : r.error();
+       }},
+      {"ParetoFronts",
+       [&] {
+         auto r = ParetoFronts(*s);
+         return r ? "" : r.error();
+       }},
+      {"IdaDesigns",
+       [&] {
+         auto r = IdaDesigns(*s);
+         return r ? "" : r.error();
+       }},
+      {"FragilityFits",
+       [&] {
+         auto r = FragilityFits(*s);
+         return r ? "" : r.error();
+       }},
+      {"FragilitySurface",
+       [&] {
+         auto r = FragilitySurface(*s);
+         return r ? "" : r.error();
+       }},
+      {"DesignChoices",
+       [&] {
+         auto r = DesignChoices(*s);
+         return r ? "" : r.error();
+       }},
   };
   for (const auto& [name, read] : reads) {
     const std::string e = read();
@@ -480,14 +570,18 @@ TEST(StoreReadErrors, AValueOfTheWrongTypeIsAnErrorNamingItsColumn) {
   ASSERT_TRUE(ReplaceSurrogateModels(*s, {SurrogateModelRow{"o1", "linear", "gauss"}}));
   ASSERT_TRUE(s->Flush());
   ASSERT_TRUE(SurrogateModel(*s, "o1"));
-  ASSERT_EQ(testing::RawSql(p, "UPDATE workers SET threads = 'many'; UPDATE surrogate_models SET theta_json = '[1, \"x\"]'"),
+  ASSERT_EQ(testing::RawSql(p,
+                            "UPDATE workers SET threads = 'many'; UPDATE surrogate_models SET "
+                            "theta_json = '[1, \"x\"]'"),
             "");
   auto w = Workers(*s);
   ASSERT_FALSE(w);
   EXPECT_EQ(w.error(), p + ": reading the workers: column 'threads' holds 'many', not an integer");
   auto m = SurrogateModel(*s, "o1");
   ASSERT_FALSE(m);
-  EXPECT_NE(m.error().find("surrogate_models.theta_json is not a list of numbers"), std::string::npos) << m.error();
+  EXPECT_NE(m.error().find("surrogate_models.theta_json is not a list of numbers"),
+            std::string::npos)
+      << m.error();
 }
 
 TEST(StoreReadErrors, AStageTableWriteToAReadOnlyDatabaseFails) {
