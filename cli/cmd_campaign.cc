@@ -439,8 +439,10 @@ std::string SqlReal(double v) {
   char b[40];
   std::snprintf(b, sizeof b, "%.15g", v);
   std::string s = b;
-  if (s.find_first_of(".en") == std::string::npos) s += ".0";
-  else if (const size_t e = s.find('e'); e != std::string::npos && s.find('.') == std::string::npos) s.insert(e, ".0");
+  if (s.find_first_of(".en") == std::string::npos)
+    s += ".0";
+  else if (const size_t e = s.find('e'); e != std::string::npos && s.find('.') == std::string::npos)
+    s.insert(e, ".0");
   return s;
 }
 
@@ -483,11 +485,17 @@ int Status(const std::string& db, bool json) {
                         {"duplicates", c->duplicates}, {"workers", nlohmann::json::array()},
                         {"failures", nlohmann::json::array()}};
     for (const store::WorkerStatus& w : *workers)
-      j["workers"].push_back({{"worker", w.id}, {"host", w.host}, {"threads", w.threads}, {"status", w.status},
-                              {"jobs_done", w.jobs_done}, {"jobs_per_s", Round2(w.jobs_per_s.value_or(0))},
+      j["workers"].push_back({{"worker", w.id},
+                              {"host", w.host},
+                              {"threads", w.threads},
+                              {"status", w.status},
+                              {"jobs_done", w.jobs_done},
+                              {"jobs_per_s", Round2(w.jobs_per_s.value_or(0))},
                               {"last_seen", UtcTime(w.last_seen_s)}});
     for (const store::FailedJob& f : *failures)
-      j["failures"].push_back({{"job", f.job_id}, {"record", f.record.value_or("")}, {"attempts", f.attempts},
+      j["failures"].push_back({{"job", f.job_id},
+                               {"record", f.record.value_or("")},
+                               {"attempts", f.attempts},
                                {"error", f.error.value_or("")}});
     std::cout << j.dump(2) << "\n";
     return kOk;
@@ -498,20 +506,23 @@ int Status(const std::string& db, bool json) {
   std::printf("jobs: %ld total, %ld done, %ld failed, %ld running, %ld pending (%.1f %% finished)\n",
               c->total, c->done, c->failed, c->leased, c->pending,
               c->total ? 100.0 * (c->done + c->failed) / c->total : 0.0);
-  std::printf("duplicate results ignored: %ld; CPU %.2f s in all, %.4f s per job; results over %.1f s\n",
-              c->duplicates, totals->cpu_s, n ? totals->cpu_s / n : 0.0, span);
+  std::printf(
+      "duplicate results ignored: %ld; CPU %.2f s in all, %.4f s per job; results over %.1f s\n",
+      c->duplicates, totals->cpu_s, n ? totals->cpu_s / n : 0.0, span);
   if (!workers->empty()) {
     std::printf("\n%-28s %-16s %7s %-9s %9s %9s  %s\n", "worker", "host", "threads", "status", "done", "jobs/s", "last seen (UTC)");
     for (const store::WorkerStatus& w : *workers)
-      std::printf("%-28s %-16s %7ld %-9s %9ld %9s  %s\n", w.id.c_str(), w.host.c_str(), w.threads, w.status.c_str(),
-                  w.jobs_done, SqlReal(Round2(w.jobs_per_s.value_or(0))).c_str(), UtcTime(w.last_seen_s).c_str());
+      std::printf("%-28s %-16s %7ld %-9s %9ld %9s  %s\n", w.id.c_str(), w.host.c_str(), w.threads,
+                  w.status.c_str(), w.jobs_done, SqlReal(Round2(w.jobs_per_s.value_or(0))).c_str(),
+                  UtcTime(w.last_seen_s).c_str());
   }
   if (!failures->empty()) {
     std::printf("\nfailed jobs (first 20):\n");
     for (const store::FailedJob& f : *failures)
-      std::printf("  %s  %s gap %s cor %s sa %s, %ld attempt(s): %s\n", f.job_id.substr(0, 12).c_str(),
-                  f.record.value_or("").c_str(), SqlReal(f.gap_m).c_str(), SqlReal(f.cor).c_str(),
-                  SqlReal(f.sa_g).c_str(), f.attempts, f.error.value_or("").c_str());
+      std::printf("  %s  %s gap %s cor %s sa %s, %ld attempt(s): %s\n",
+                  f.job_id.substr(0, 12).c_str(), f.record.value_or("").c_str(),
+                  SqlReal(f.gap_m).c_str(), SqlReal(f.cor).c_str(), SqlReal(f.sa_g).c_str(),
+                  f.attempts, f.error.value_or("").c_str());
   }
   return kOk;
 }

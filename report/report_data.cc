@@ -36,7 +36,10 @@ Expected<json> Status(store::Store& st) {
   // One statement: the counts are one snapshot and add up.
   auto c = st.Counts();
   if (!c) return Error{c.error()};
-  s["jobs"] = {{"total", c->total}, {"pending", c->pending}, {"leased", c->leased}, {"done", c->done},
+  s["jobs"] = {{"total", c->total},
+               {"pending", c->pending},
+               {"leased", c->leased},
+               {"done", c->done},
                {"failed", c->failed}};
   auto t = store::Totals(st);
   if (!t) return Error{t.error()};
@@ -44,33 +47,52 @@ Expected<json> Status(store::Store& st) {
   if (!created) return Error{created.error()};
   const double now = Now();
   const long n = t->results;
-  const bool spread = n > 1 && t->first_received_s && t->last_received_s && *t->last_received_s > *t->first_received_s;
-  s["timing"] = {{"first_result", OrNull(t->first_received_s)}, {"last_result", OrNull(t->last_received_s)},
-                 {"worker_cpu_s", t->cpu_s}, {"results", n},
-                 {"jobs_per_s", spread ? json((n - 1) / (*t->last_received_s - *t->first_received_s)) : json(nullptr)},
-                 {"created_at", OrNull(*created)}, {"now", now}};
+  const bool spread = n > 1 && t->first_received_s && t->last_received_s &&
+                      *t->last_received_s > *t->first_received_s;
+  s["timing"] = {
+      {"first_result", OrNull(t->first_received_s)},
+      {"last_result", OrNull(t->last_received_s)},
+      {"worker_cpu_s", t->cpu_s},
+      {"results", n},
+      {"jobs_per_s",
+       spread ? json((n - 1) / (*t->last_received_s - *t->first_received_s)) : json(nullptr)},
+      {"created_at", OrNull(*created)},
+      {"now", now}};
   s["duplicates"] = c->duplicates;
   auto stage_totals = store::StageTotals(st);
   if (!stage_totals) return Error{stage_totals.error()};
   json stages = json::array();
   for (const store::StageTotal& r : *stage_totals)
-    stages.push_back({{"stage", r.stage}, {"results", r.results}, {"cpu_s", r.cpu_s},
-                      {"wall_s", r.last_received_s - r.first_received_s}, {"impacts", r.impacts}});
+    stages.push_back({{"stage", r.stage},
+                      {"results", r.results},
+                      {"cpu_s", r.cpu_s},
+                      {"wall_s", r.last_received_s - r.first_received_s},
+                      {"impacts", r.impacts}});
   s["stages"] = stages;
   auto worker_rows = store::Workers(st);
   if (!worker_rows) return Error{worker_rows.error()};
   json workers = json::array();
   for (const store::WorkerStatus& w : *worker_rows)
-    workers.push_back({{"id", w.id}, {"host", w.host}, {"threads", w.threads}, {"status", w.status},
-                       {"last_seen_s_ago", now - w.last_seen_s}, {"jobs_done", w.jobs_done},
-                       {"jobs_per_s", OrNull(w.jobs_per_s)}, {"cpu_s", w.cpu_s}});
+    workers.push_back({{"id", w.id},
+                       {"host", w.host},
+                       {"threads", w.threads},
+                       {"status", w.status},
+                       {"last_seen_s_ago", now - w.last_seen_s},
+                       {"jobs_done", w.jobs_done},
+                       {"jobs_per_s", OrNull(w.jobs_per_s)},
+                       {"cpu_s", w.cpu_s}});
   s["workers"] = workers;
   auto failed = store::Failures(st, 500);
   if (!failed) return Error{failed.error()};
   json failures = json::array();
   for (const store::FailedJob& f : *failed)
-    failures.push_back({{"job", f.job_id.substr(0, 12)}, {"stage", f.stage}, {"gap", f.gap_m}, {"cor", f.cor},
-                        {"sa", f.sa_g}, {"record", f.record.value_or("")}, {"attempts", f.attempts},
+    failures.push_back({{"job", f.job_id.substr(0, 12)},
+                        {"stage", f.stage},
+                        {"gap", f.gap_m},
+                        {"cor", f.cor},
+                        {"sa", f.sa_g},
+                        {"record", f.record.value_or("")},
+                        {"attempts", f.attempts},
                         {"error", f.error.value_or("")}});
   s["failures"] = failures;
   return s;
@@ -83,8 +105,15 @@ Expected<json> Design(store::Store& st) {
   for (const store::PointResult& r : *rows) {
     if (r.point_kind == "bifurcation" || r.point_kind == "benchmark") continue;
     json& p = pts[r.design_point];
-    if (p.is_null()) p = {{"point", r.design_point}, {"kind", r.point_kind}, {"gap", r.gap_m}, {"cor", r.cor},
-                          {"sa", r.sa_g}, {"records", json::array()}, {"o1", json::array()}, {"n_imp", json::array()}};
+    if (p.is_null())
+      p = {{"point", r.design_point},
+           {"kind", r.point_kind},
+           {"gap", r.gap_m},
+           {"cor", r.cor},
+           {"sa", r.sa_g},
+           {"records", json::array()},
+           {"o1", json::array()},
+           {"n_imp", json::array()}};
     p["records"].push_back(r.record.value_or(""));
     p["o1"].push_back(r.o1);
     p["n_imp"].push_back(r.n_imp);
@@ -140,8 +169,10 @@ Expected<json> Surfaces(store::Store& st) {
     // The per-Sa front nearest this level (within half a grid step), by rank.
     std::vector<store::ParetoFrontRow> near;
     for (const store::ParetoFrontRow& r : *fronts)
-      if (r.front == store::FrontKind::kSa && r.sa_level && std::abs(*r.sa_level - sa) < 0.5 * step) near.push_back(r);
-    std::stable_sort(near.begin(), near.end(), [](const auto& a, const auto& b) { return a.rank < b.rank; });
+      if (r.front == store::FrontKind::kSa && r.sa_level && std::abs(*r.sa_level - sa) < 0.5 * step)
+        near.push_back(r);
+    std::stable_sort(near.begin(), near.end(),
+                     [](const auto& a, const auto& b) { return a.rank < b.rank; });
     json front = json::array();
     for (const store::ParetoFrontRow& r : near) front.push_back({r.gap_m, r.cor, r.o1, r.o2});
     out["levels"].push_back({{"sa", sa}, {"gap", gaps}, {"cor", cors}, {"o1", o1}, {"o2", o2}, {"pareto", front}});
@@ -161,9 +192,14 @@ Expected<json> Fronts(store::Store& st) {
     if (!is_global && (sa_fronts.empty() || r.sa_level != level)) sa_fronts.emplace_back();
     level = r.sa_level;
     json& f = is_global ? global : sa_fronts.back();
-    if (f.is_null()) f = {{"front", is_global ? "global" : "sa"}, {"sa_level", is_global ? json(nullptr) : OrNull(r.sa_level)},
-                          {"gap", json::array()}, {"cor", json::array()}, {"sa", json::array()},
-                          {"o1", json::array()}, {"o2", json::array()}};
+    if (f.is_null())
+      f = {{"front", is_global ? "global" : "sa"},
+           {"sa_level", is_global ? json(nullptr) : OrNull(r.sa_level)},
+           {"gap", json::array()},
+           {"cor", json::array()},
+           {"sa", json::array()},
+           {"o1", json::array()},
+           {"o2", json::array()}};
     f["gap"].push_back(r.gap_m);
     f["cor"].push_back(r.cor);
     f["sa"].push_back(r.sa_g);
@@ -184,8 +220,14 @@ Expected<json> Ida(store::Store& st, int window) {
   for (const store::IdaPoint& r : *rows) {
     const std::string record = r.record.value_or(r.record_hash);
     json& c = curves[{r.design, record}];
-    if (c.is_null()) c = {{"design", r.design}, {"gap", r.gap_m}, {"cor", r.cor}, {"record", record},
-                          {"sa", json::array()}, {"n_imp", json::array()}, {"max_abs_disp", json::array()}};
+    if (c.is_null())
+      c = {{"design", r.design},
+           {"gap", r.gap_m},
+           {"cor", r.cor},
+           {"record", record},
+           {"sa", json::array()},
+           {"n_imp", json::array()},
+           {"max_abs_disp", json::array()}};
     c["sa"].push_back(r.sa_g);
     c["n_imp"].push_back(r.n_imp);
     c["max_abs_disp"].push_back(r.max_abs_disp_m);
@@ -211,15 +253,24 @@ Expected<json> Fragility(store::Store& st) {
   for (const store::FragilityRow& f : *fits) {
     const auto d = design.find(f.design);
     const bool known = d != design.end();
-    out["fits"].push_back({{"design", f.design}, {"gap", known ? json(d->second->gap_m) : json(nullptr)},
-                           {"cor", known ? json(d->second->cor) : json(nullptr)}, {"threshold", f.threshold},
-                           {"method", f.method}, {"median_sa", OrNull(f.median_sa)}, {"beta", OrNull(f.beta)},
-                           {"used", f.used}, {"censored", f.censored}});
+    out["fits"].push_back({{"design", f.design},
+                           {"gap", known ? json(d->second->gap_m) : json(nullptr)},
+                           {"cor", known ? json(d->second->cor) : json(nullptr)},
+                           {"threshold", f.threshold},
+                           {"method", f.method},
+                           {"median_sa", OrNull(f.median_sa)},
+                           {"beta", OrNull(f.beta)},
+                           {"used", f.used},
+                           {"censored", f.censored}});
   }
   std::map<long, json> surf;
   for (const store::FragilitySurfaceRow& r : *surface) {
     json& s = surf[r.design];
-    if (s.is_null()) s = {{"design", r.design}, {"threshold", json::array()}, {"sa", json::array()}, {"p", json::array()}};
+    if (s.is_null())
+      s = {{"design", r.design},
+           {"threshold", json::array()},
+           {"sa", json::array()},
+           {"p", json::array()}};
     if (s["threshold"].empty() || s["threshold"].back().get<double>() != r.threshold) {
       s["threshold"].push_back(r.threshold);
       s["p"].push_back(json::array());
@@ -229,14 +280,17 @@ Expected<json> Fragility(store::Store& st) {
   }
   for (auto& [k, s] : surf) out["surface"].push_back(std::move(s));
   for (const store::DesignChoiceRow& r : *choices)
-    out["volumes"].push_back({{"design", r.design}, {"gap", r.gap_m}, {"cor", r.cor}, {"volume", r.volume},
+    out["volumes"].push_back({{"design", r.design},
+                              {"gap", r.gap_m},
+                              {"cor", r.cor},
+                              {"volume", r.volume},
                               {"chosen", r.chosen}});
   if (out["fits"].empty()) out["empty"] = "no fragility fits: the fragility stage has not run";
   return out;
 }
 
-Expected<json> Spectra(store::Store& st, const std::string& config_text, const std::string& config_path,
-                       double t1) {
+Expected<json> Spectra(store::Store& st, const std::string& config_text,
+                       const std::string& config_path, double t1) {
   json out;
   std::vector<double> periods;
   for (int i = 0; i < 60; ++i) periods.push_back(0.02 * std::pow(4.0 / 0.02, i / 59.0));
@@ -322,7 +376,9 @@ Expected<json> Bifurcation(store::Store& st) {
     json& p = pts[r.point];
     if (p.is_null()) {
       // "period" 0 is the page's "not periodic", which a point without its result yet is.
-      p = {{"amplitude", r.amplitude_ms2}, {"frequency", r.frequency_hz}, {"period", r.orbit_period.value_or(0)},
+      p = {{"amplitude", r.amplitude_ms2},
+           {"frequency", r.frequency_hz},
+           {"period", r.orbit_period.value_or(0)},
            {"disp", json::array()}};
       out["gap"] = r.gap_m;
       out["cor"] = r.cor;
@@ -356,10 +412,13 @@ Expected<nlohmann::json> BuildReport(const std::string& db_path, const ReportOpt
   if (!*camp) return Error{db_path + ": holds no campaign"};
   const store::CampaignRow& c = **camp;
   json r;
-  r["campaign"] = {{"name", c.name}, {"config_path", c.config_path}, {"config_text", c.config_text}, {"t1_s", c.t1_s},
-                   {"period_s", c.period_s}, {"engine", c.engine_version}, {"database", db_path}};
+  r["campaign"] = {
+      {"name", c.name},     {"config_path", c.config_path}, {"config_text", c.config_text},
+      {"t1_s", c.t1_s},     {"period_s", c.period_s},       {"engine", c.engine_version},
+      {"database", db_path}};
   int window = 3;
-  if (auto stages = config::StagesFromText(c.config_text, c.config_path); stages) window = stages->window;
+  if (auto stages = config::StagesFromText(c.config_text, c.config_path); stages)
+    window = stages->window;
   const std::pair<const char*, Expected<json>> sections[] = {
       {"status", Status(st)},
       {"design", Design(st)},
@@ -374,7 +433,9 @@ Expected<nlohmann::json> BuildReport(const std::string& db_path, const ReportOpt
     if (!section) return Error{section.error()};
     r[name] = *section;
   }
-  r["waves"] = o.waves_data ? *o.waves_data : o.waves ? Waves(c.model_json) : json{{"empty", "not computed"}};
+  r["waves"] = o.waves_data ? *o.waves_data
+               : o.waves    ? Waves(c.model_json)
+                            : json{{"empty", "not computed"}};
   return r;
 }
 

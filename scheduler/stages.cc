@@ -17,7 +17,9 @@ namespace vida::scheduler {
 namespace {
 
 std::vector<double> Std(const Vec& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
-Vec FromStd(const std::vector<double>& v) { return Eigen::Map<const Vec>(v.data(), static_cast<Index>(v.size())); }
+Vec FromStd(const std::vector<double>& v) {
+  return Eigen::Map<const Vec>(v.data(), static_cast<Index>(v.size()));
+}
 
 // The engineering demand parameter named by stages.fragility.edp (validated by config/).
 double Edp(const store::IdaPoint& p, const std::string& edp) {
@@ -79,14 +81,16 @@ Expected<surrogate::KrigingModel> LoadSurrogate(store::Store& st, const std::str
   const store::SurrogateModelRow& r = **row;
   Mat x(static_cast<Index>(r.inputs.size()), 3);
   for (size_t i = 0; i < r.inputs.size(); ++i) {
-    if (r.inputs[i].size() != 3) return Error{st.path() + ": surrogate_models: an input that is not (gap, COR, Sa)"};
+    if (r.inputs[i].size() != 3)
+      return Error{st.path() + ": surrogate_models: an input that is not (gap, COR, Sa)"};
     x.row(static_cast<Index>(i)) = FromStd(r.inputs[i]).transpose();
   }
   auto trend = surrogate::TrendFromName(r.trend);
   auto kernel = surrogate::KernelFromName(r.kernel);
   if (!trend || !kernel) return Error{"surrogate_models: unknown trend or kernel"};
-  return surrogate::KrigingModel::WithHyperparameters(x, FromStd(r.outputs), *trend, *kernel, FromStd(r.theta),
-                                                      r.nugget, FromStd(r.lower), FromStd(r.upper));
+  return surrogate::KrigingModel::WithHyperparameters(x, FromStd(r.outputs), *trend, *kernel,
+                                                      FromStd(r.theta), r.nugget, FromStd(r.lower),
+                                                      FromStd(r.upper));
 }
 
 Expected<bool> RunPareto(store::Store& st, const config::StagesSpec& s) {
@@ -114,8 +118,8 @@ Expected<bool> RunPareto(store::Store& st, const config::StagesSpec& s) {
   const auto front = analysis::ParetoFront(o1, o2);
   for (size_t r = 0; r < front.size(); ++r) {
     const Vec& p = pts[front[r]];
-    fronts.push_back({store::FrontKind::kGlobal, std::nullopt, static_cast<long>(r), p(0), p(1), p(2),
-                      o1[front[r]], o2[front[r]]});
+    fronts.push_back({store::FrontKind::kGlobal, std::nullopt, static_cast<long>(r), p(0), p(1),
+                      p(2), o1[front[r]], o2[front[r]]});
   }
   std::vector<double> levels = s.sa_levels;
   if (levels.empty())
@@ -132,7 +136,8 @@ Expected<bool> RunPareto(store::Store& st, const config::StagesSpec& s) {
       }
     const auto f = analysis::ParetoFront(a, b);
     for (size_t r = 0; r < f.size(); ++r)
-      fronts.push_back({store::FrontKind::kSa, sa, static_cast<long>(r), q[f[r]](0), q[f[r]](1), sa, a[f[r]], b[f[r]]});
+      fronts.push_back({store::FrontKind::kSa, sa, static_cast<long>(r), q[f[r]](0), q[f[r]](1), sa,
+                        a[f[r]], b[f[r]]});
   }
   if (auto r = store::ReplaceParetoGrid(st, grid); !r) return r;
   if (auto r = store::ReplaceParetoFronts(st, fronts); !r) return r;
@@ -165,7 +170,8 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
   if (!recs) return Error{recs.error()};
   std::vector<store::RecordRow> chosen;
   for (const store::RecordRow& r : *recs)
-    if (s.ida_records.empty() || std::find(s.ida_records.begin(), s.ida_records.end(), r.name) != s.ida_records.end())
+    if (s.ida_records.empty() ||
+        std::find(s.ida_records.begin(), s.ida_records.end(), r.name) != s.ida_records.end())
       chosen.push_back(r);
   if (chosen.empty()) return Error{"ida: none of the records named in stages.ida.records is in the campaign"};
   std::vector<store::IdaDesignRow> design_rows;
@@ -232,7 +238,8 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
       per_record[p.record_hash].second.push_back(Edp(p, s.edp));
       levels.insert(p.sa_g);
     }
-    if (per_record.empty()) return Error{"fragility: design " + std::to_string(d.design) + " has no IDA results"};
+    if (per_record.empty())
+      return Error{"fragility: design " + std::to_string(d.design) + " has no IDA results"};
     const std::vector<double> sa(levels.begin(), levels.end());
     std::vector<std::vector<double>> surface;
     for (double t : thr) {
@@ -242,7 +249,8 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
       int censored = 0;
       for (const auto& c : caps) censored += c.censored;
       std::vector<double> row(sa.size(), 0.0);
-      store::FragilityRow f{d.design, t, s.method, std::nullopt, std::nullopt, 0, static_cast<long>(censored)};
+      store::FragilityRow f{
+          d.design, t, s.method, std::nullopt, std::nullopt, 0, static_cast<long>(censored)};
       if (fit) {
         f.median_sa = fit->median;
         f.beta = fit->beta;
@@ -263,7 +271,8 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
   std::vector<store::DesignChoiceRow> choice;
   for (size_t i = 0; i < volumes.size(); ++i) {
     const store::IdaDesignRow& d = (*designs)[i];
-    choice.push_back({volumes[i].second, d.gap_m, d.cor, volumes[i].first, volumes[i].second == best});
+    choice.push_back(
+        {volumes[i].second, d.gap_m, d.cor, volumes[i].first, volumes[i].second == best});
   }
   if (auto r = store::ReplaceFragilityFits(st, fits); !r) return r;
   if (auto r = store::ReplaceFragilitySurface(st, surface_rows); !r) return r;

@@ -567,7 +567,9 @@ TEST(StoreReadErrors, AValueOfTheWrongTypeIsAnErrorNamingItsColumn) {
   const std::string p = File("damaged");
   auto s = Campaign(p);
   ASSERT_TRUE(s->UpsertWorker("w", "h", 1, 4, "connected"));
-  ASSERT_TRUE(ReplaceSurrogateModels(*s, {SurrogateModelRow{"o1", "linear", "gauss"}}));
+  SurrogateModelRow model;
+  model.output = "o1";
+  ASSERT_TRUE(ReplaceSurrogateModels(*s, {model}));
   ASSERT_TRUE(s->Flush());
   ASSERT_TRUE(SurrogateModel(*s, "o1"));
   ASSERT_EQ(testing::RawSql(p,

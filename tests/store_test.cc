@@ -112,7 +112,7 @@ TEST(Store, PendingWindowFailuresAndMeans) {
   EXPECT_EQ((*f)[0].error, "worker lost (attempt 3 of 3)");
   auto m = DesignMeans(*s, "campaign");
   ASSERT_EQ(m->size(), 2u);
-  EXPECT_EQ((*m)[0].records, 2);        // jobs 0 and 2
+  EXPECT_EQ((*m)[0].records, 2);       // jobs 0 and 2
   EXPECT_EQ((*m)[0].mean_n_imp, 1.0);  // (0 + 2) / 2
   double dt = 0;
   std::vector<double> samples;
