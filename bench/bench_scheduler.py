@@ -45,7 +45,7 @@ def load(nworkers):
     logpath = os.path.join(tmp, f"bench-{nworkers}.log")
     log = open(logpath, "w")
     t_setup = time.time()
-    sched = subprocess.Popen([vida, "scheduler", cfg, "--db", db, "--bind", f"tcp://127.0.0.1:{port}", "--quiet"],
+    sched = subprocess.Popen([vida, "scheduler", "--allow-test-jobs", cfg, "--db", db, "--bind", f"tcp://127.0.0.1:{port}", "--quiet"],
                              stdout=log, stderr=log)
     # Wait until the jobs are in the database and the socket listens.
     while True:
@@ -55,7 +55,7 @@ def load(nworkers):
         if sched.poll() is not None:
             sys.exit("scheduler failed: " + open(logpath).read())
     setup_s = time.time() - t_setup
-    workers = [subprocess.Popen([vida, "worker", "--connect", f"tcp://127.0.0.1:{port}", "--threads", "1",
+    workers = [subprocess.Popen([vida, "worker", "--allow-test-jobs", "--connect", f"tcp://127.0.0.1:{port}", "--threads", "1",
                                  "--name", f"b{i}"], stdout=log, stderr=log) for i in range(nworkers)]
     marks = {int(jobs * f): None for f in (0.1, 0.5, 1.0)}
     last_rss = float("nan")

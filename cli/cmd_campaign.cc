@@ -101,11 +101,12 @@ class ProgressView {
 // N one-thread workers on threads of this process, for embedded runs.
 class LocalWorkers {
  public:
-  void Start(zmq::context_t& ctx, const std::string& endpoint, int n) {
+  void Start(zmq::context_t& ctx, const std::string& endpoint, int n, bool allow_test_jobs) {
     for (int i = 0; i < n; ++i) {
       worker::WorkerOptions wo;
       wo.endpoint = endpoint;
       wo.threads = 1;
+      wo.allow_test_jobs = allow_test_jobs;
       wo.name = "local-" + std::to_string(i + 1);
       workers_.push_back(std::make_unique<worker::Worker>(ctx, wo));
       threads_.emplace_back([this, w = workers_.back().get()] {
@@ -204,8 +205,13 @@ scheduler::PreparedCampaign Check(const std::string& config, const std::string& 
 // refused with what differs, or, with `new_campaign`, kept whole under a new name while a
 // fresh one starts in its place.
 Opened Open(const std::string& config, const std::string& db, const std::string& records_root,
-            const std::string& holder, bool new_campaign) {
+            const std::string& holder, bool new_campaign, bool allow_test_jobs) {
   auto prepared = Check(config, records_root);
+  // Benchmark jobs are test hooks (a sleep; poison kills its worker, fail fails): a campaign file
+  // cannot ask for them on its own, the person starting the run must say so.
+  if (prepared.benchmark && !allow_test_jobs)
+    BadInput(config + ": design.type: benchmark makes test jobs (no simulation; its poison and fail "
+             "jobs kill or fail on purpose): pass --allow-test-jobs to run them");
   auto lock = LockDatabase(db, holder);
   auto st = OpenStore(db);
   auto differences = scheduler::DifferencesFromStored(*st, prepared);
@@ -323,7 +329,7 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st, const config:
 struct RunOptions {
   std::string config, db, records, http;
   int workers = 0;
-  bool new_campaign = false;
+  bool new_campaign = false, allow_test_jobs = false;
 };
 
 int Run(const RunOptions& o) {
@@ -331,7 +337,7 @@ int Run(const RunOptions& o) {
   // The status server first: a bad --http is bad input, before the database is touched.
   std::unique_ptr<StatusServer> http;
   if (!o.http.empty()) http = std::make_unique<StatusServer>(o.http, db, false);
-  Opened op = Open(o.config, db, o.records, "vida run", o.new_campaign);
+  Opened op = Open(o.config, db, o.records, "vida run", o.new_campaign, o.allow_test_jobs);
   if (http) LogLine("run", "live status at " + http->url());
   zmq::context_t ctx(1);
   const std::string endpoint = "inproc://vida-run";
@@ -339,7 +345,7 @@ int Run(const RunOptions& o) {
   scheduler::SchedulerOptions so = Options(op.campaign, endpoint);
   ProgressView view;
   so.on_progress = [&view](const scheduler::Progress& p) { view.Show(p, false); };
-  so.on_bound = [&] { workers.Start(ctx, endpoint, DefaultWorkers(o.workers)); };
+  so.on_bound = [&] { workers.Start(ctx, endpoint, DefaultWorkers(o.workers), o.allow_test_jobs); };
   so.log = [](const std::string& s) { if (std::getenv("VIDA_DEBUG")) LogLine("scheduler", s); };
   scheduler::Scheduler s(ctx, *op.store, so);
   g_scheduler.store(&s);
@@ -354,7 +360,7 @@ int Run(const RunOptions& o) {
 
 struct SchedulerCmd {
   std::string config, db, bind = "tcp://127.0.0.1:5555", records, keys, http;
-  bool quiet = false, insecure = false, new_campaign = false;
+  bool quiet = false, insecure = false, new_campaign = false, allow_test_jobs = false;
 };
 
 // Off loopback a scheduler authenticates its workers, unless told --insecure.
@@ -378,7 +384,7 @@ int RunScheduler(const SchedulerCmd& o) {
   CheckSecurity(o);
   std::unique_ptr<StatusServer> http;
   if (!o.http.empty()) http = std::make_unique<StatusServer>(o.http, o.db, o.insecure);
-  Opened op = Open(o.config, o.db, o.records, "vida scheduler", o.new_campaign);
+  Opened op = Open(o.config, o.db, o.records, "vida scheduler", o.new_campaign, o.allow_test_jobs);
   if (http) LogLine("scheduler", "live status at " + http->url());
   zmq::context_t ctx(1);
   scheduler::SchedulerOptions so = Options(op.campaign, o.bind);
@@ -398,6 +404,7 @@ int RunScheduler(const SchedulerCmd& o) {
 struct WorkerCmd {
   std::string connect, name, keys, key_name = "worker";
   int threads = 0;
+  bool allow_test_jobs = false;
 };
 
 int RunWorker(const WorkerCmd& o) {
@@ -418,6 +425,7 @@ int RunWorker(const WorkerCmd& o) {
   }
   wo.threads = DefaultWorkers(o.threads);
   wo.name = o.name;
+  wo.allow_test_jobs = o.allow_test_jobs;
   wo.log = [](const std::string& s) { LogLine("worker", s); };
   zmq::context_t ctx(1);
   worker::Worker w(ctx, wo);
@@ -516,7 +524,7 @@ int Stage(const std::string& which, const StageCmd& o) {
     ProgressView view;
     so.on_progress = [&view](const scheduler::Progress& p) { view.Show(p, false); };
     LocalWorkers workers;
-    so.on_bound = [&] { workers.Start(ctx, endpoint, DefaultWorkers(o.workers)); };
+    so.on_bound = [&] { workers.Start(ctx, endpoint, DefaultWorkers(o.workers), /*allow_test_jobs=*/false); };
     scheduler::Scheduler s(ctx, *st, so);
     g_scheduler.store(&s);
     InstallSignals();
@@ -569,6 +577,9 @@ constexpr int kMaxThreads = 512;
 constexpr const char* kNewCampaignHelp =
     "when --db holds a campaign computed with other inputs (model, integrator, records, ...), keep it "
     "whole as DB-stem.N.db and start this campaign afresh (without it: refused, exit 2)";
+constexpr const char* kAllowTestJobsHelp =
+    "run a `design: {type: benchmark}` campaign: test jobs that do no simulation (a sleep; its poison "
+    "and fail jobs kill or fail their worker on purpose). A campaign file cannot ask for them alone";
 constexpr const char* kCampaignExitCodes =
     "Exit codes: 0 the campaign is complete; 1 the run failed (a database write, the disk); 2 bad input, "
     "or --db is in use by another vida process, or holds a campaign with other inputs; 3 interrupted "
@@ -594,6 +605,7 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   run->add_option("--records", ro->records, "folder the config's record files are relative to");
   run->add_option("--http", ro->http, "serve the live status page and JSON API on HOST:PORT (loopback)");
   run->add_flag("--new-campaign", ro->new_campaign, kNewCampaignHelp);
+  run->add_flag("--allow-test-jobs", ro->allow_test_jobs, kAllowTestJobsHelp);
   run->footer(kCampaignExitCodes);
   run->callback([ro, &exit_code] { exit_code = Run(*ro); });
 
@@ -620,6 +632,7 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   sch->add_flag("--insecure", so->insecure, "allow a non-loopback --bind without --keys (and --http)");
   sch->add_option("--http", so->http, "serve the live status page and JSON API on HOST:PORT");
   sch->add_flag("--new-campaign", so->new_campaign, kNewCampaignHelp);
+  sch->add_flag("--allow-test-jobs", so->allow_test_jobs, kAllowTestJobsHelp);
   sch->footer(kCampaignExitCodes);
   sch->callback([so, &exit_code] { exit_code = RunScheduler(*so); });
 
@@ -630,6 +643,9 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   wk->add_option("--name", wo->name, "worker name (default host:pid)");
   wk->add_option("--keys", wo->keys, "CURVE keys folder: scheduler.pub and this worker's NAME.key");
   wk->add_option("--key-name", wo->key_name, "this worker's key pair in --keys")->capture_default_str();
+  wk->add_flag("--allow-test-jobs", wo->allow_test_jobs,
+              "run benchmark (test) jobs, including the poison job that kills this process; "
+              "without it they fail");
   wk->callback([wo, &exit_code] { exit_code = RunWorker(*wo); });
 
   CLI::App* keys = app.add_subcommand("keys", "CURVE keys for authenticated workers");

@@ -177,6 +177,28 @@ def test_poison_job():
     assert rows(dbf, "SELECT count(*) FROM failures")[0][0] == 1
 
 
+def test_test_jobs_need_the_flag():
+    """Benchmark jobs (and their poison job, which kills its worker) are test hooks: a campaign
+    file alone cannot start them, and a worker not told --allow-test-jobs fails them instead."""
+    cfg = bench_config("hooks", 4, 0, ", poison: [1]")
+    dbf = os.path.join(TMP, "hooks.db")
+    for cmd in (["run", cfg, "--db", dbf], ["scheduler", cfg, "--db", dbf]):
+        r = subprocess.run([VIDA, *cmd], capture_output=True, text=True, timeout=60)
+        assert r.returncode == 2 and "design.type: benchmark" in r.stderr and "--allow-test-jobs" in r.stderr, \
+            (cmd, r.returncode, r.stderr)
+        assert not os.path.exists(dbf), "a refused campaign created its database"
+    port = free_port()
+    with open(os.path.join(TMP, "hooks.log"), "w") as log:
+        s = scheduler(cfg, dbf, port, log)  # told --allow-test-jobs (harness)
+        w = subprocess.Popen([VIDA, "worker", "--connect", f"tcp://127.0.0.1:{port}", "--threads", "1",
+                              "--name", "production"], stdout=log, stderr=subprocess.STDOUT)
+        assert wait(s, 60, "the scheduler") == 0
+        assert wait(w, 30, "the production worker") == 0, "the worker did not leave normally (a poison job ran?)"
+    failed = rows(dbf, "SELECT attempts, error FROM jobs WHERE status = 'failed'")
+    assert len(failed) == 4 and all(a == 1 and "test job refused" in e and "--allow-test-jobs" in e
+                                    for a, e in failed), failed
+
+
 def test_bad_configs_leave_db_untouched():
     dbf = os.path.join(TMP, "keep.db")
     good = sim_config("keep")
@@ -278,7 +300,7 @@ def test_curve_authentication():
     port = free_port()
     logpath = os.path.join(TMP, "auth.log")
     with open(logpath, "w") as log:
-        s = subprocess.Popen([VIDA, "scheduler", cfg, "--db", dbf, "--bind", f"tcp://127.0.0.1:{port}", "--keys", keys,
+        s = subprocess.Popen([VIDA, "scheduler", "--allow-test-jobs", cfg, "--db", dbf, "--bind", f"tcp://127.0.0.1:{port}", "--keys", keys,
                               "--quiet"], stdout=log, stderr=subprocess.STDOUT)
         wait_for(lambda: "listening on" in open(logpath).read(), 30, "the scheduler to listen")
         ctx = zmq.Context()
@@ -306,7 +328,7 @@ def test_curve_authentication():
         # A vida worker with an unlisted key says why it gets nowhere.
         shutil.copy(os.path.join(keys, "scheduler.pub"), bad)
         try:
-            subprocess.run([VIDA, "worker", "--connect", f"tcp://127.0.0.1:{port}", "--keys", bad, "--key-name", "intruder",
+            subprocess.run([VIDA, "worker", "--allow-test-jobs", "--connect", f"tcp://127.0.0.1:{port}", "--keys", bad, "--key-name", "intruder",
                             "--threads", "1"], capture_output=True, text=True, timeout=3)
             raise AssertionError("the refused worker exited")
         except subprocess.TimeoutExpired as e:
@@ -316,7 +338,7 @@ def test_curve_authentication():
         assert rows(dbf, "SELECT count(*) FROM jobs WHERE attempts > 0")[0][0] == 0
         assert rows(dbf, "SELECT count(*) FROM workers")[0][0] == 0
         # A worker without keys cannot join either; the allowed one runs the campaign.
-        w = subprocess.Popen([VIDA, "worker", "--connect", f"tcp://127.0.0.1:{port}", "--keys", wkeys,
+        w = subprocess.Popen([VIDA, "worker", "--allow-test-jobs", "--connect", f"tcp://127.0.0.1:{port}", "--keys", wkeys,
                               "--key-name", "rack1", "--threads", "1", "--name", "rack1"], stdout=log, stderr=subprocess.STDOUT)
         assert wait(s, 60, "secure scheduler") == 0
         assert wait(w, 30, "secure worker") == 0
@@ -365,7 +387,7 @@ def test_status_api_is_consistent_while_running():
     port, http = free_port(), free_port()
     logpath = os.path.join(TMP, "api.log")
     with open(logpath, "w") as log:
-        s = subprocess.Popen([VIDA, "scheduler", cfg, "--db", dbf, "--bind", f"tcp://127.0.0.1:{port}", "--quiet",
+        s = subprocess.Popen([VIDA, "scheduler", "--allow-test-jobs", cfg, "--db", dbf, "--bind", f"tcp://127.0.0.1:{port}", "--quiet",
                               "--http", f"127.0.0.1:{http}"], stdout=log, stderr=subprocess.STDOUT)
         wait_for(lambda: "live status at" in open(logpath).read(), 30, "the status server")
         ws = [worker(port, 2, log, f"api{i}") for i in range(2)]
@@ -471,7 +493,7 @@ def test_malformed_job_is_failed_not_dropped():
             ctx.term()
 
 
-TESTS = [test_embedded_equals_distributed, test_stages_end_to_end_on_demo, test_hunt_and_fill_ida, test_kill_worker, test_kill_scheduler_and_restart,
+TESTS = [test_embedded_equals_distributed, test_stages_end_to_end_on_demo, test_hunt_and_fill_ida, test_kill_worker, test_kill_scheduler_and_restart, test_test_jobs_need_the_flag,
          test_sigterm_drains_a_worker, test_poison_job, test_bad_configs_leave_db_untouched, test_protocol_garbage_is_refused,
          test_curve_authentication, test_garbage_worker_is_dropped, test_status_api_is_consistent_while_running,
          test_status_page_answers_only_to_its_own_host,

@@ -220,7 +220,7 @@ text = open(sys.argv[1]).read()
 text = re.sub(r"design:\n(  .*\n)+", "design: {type: benchmark, jobs: 3}\nrecords: {synthetic: {count: 1, duration: 2}}\n", text)
 open(sys.argv[2], "w").write(text)
 PY
-expect 0 "3 jobs: 3 done" "$vida" run "$tmp/bench.yaml" --db "$tmp/bench.db"
+expect 0 "3 jobs: 3 done" "$vida" run --allow-test-jobs "$tmp/bench.yaml" --db "$tmp/bench.db"
 expect 2 "holds no stroboscopic samples" "$vida" bifurcation --db "$tmp/bench.db"
 { cat "$bif"; printf 'records:\n  synthetic: {count: 1}\n'; } > "$tmp/bif-records.yaml"
 expect 2 "bif-records.yaml:[0-9]+: records: a bifurcation design runs no records" "$vida" run "$tmp/bif-records.yaml" --db "$tmp/x.db"
@@ -326,7 +326,7 @@ expect 1 "vida: error: a local worker failed: Too many open files" \
   bash -c 'ulimit -n 64 && exec "$0" run "$1" --db "$2" --workers 200' "$vida" "$src/configs/demo.yaml" "$tmp/fds.db"
 # main's catch-all: an exception no command planned for (here a hand-edited database that
 # `vida status` reads) is reported, exit 1, not an abort.
-"$vida" run "$tmp/bench.yaml" --db "$tmp/edited.db" > /dev/null 2>&1
+"$vida" run --allow-test-jobs "$tmp/bench.yaml" --db "$tmp/edited.db" > /dev/null 2>&1
 python3 -c "import sqlite3; c = sqlite3.connect('$tmp/edited.db'); c.execute(\"UPDATE workers SET threads = 'many'\"); c.commit()"
 expect 1 "^vida: internal error: stoi" "$vida" status --db "$tmp/edited.db" --json
 # execution.job_timeout_s: a job running past it is FAILED with the reason, and not retried.
@@ -334,7 +334,7 @@ sed 's/design: {type: benchmark, jobs: 3}/design: {type: benchmark, jobs: 2, wor
   | sed 's/^execution: {\(.*\)}/execution: {\1, job_timeout_s: 0.2}/' > "$tmp/timeout.yaml"
 grep -q "job_timeout_s: 0.2" "$tmp/timeout.yaml" && grep -q "work_s: 5" "$tmp/timeout.yaml" && ok || bad "timeout.yaml not made"
 start=$(date +%s)
-"$vida" run "$tmp/timeout.yaml" --db "$tmp/timeout.db" > "$tmp/timeout.out" 2>&1
+"$vida" run --allow-test-jobs "$tmp/timeout.yaml" --db "$tmp/timeout.db" > "$tmp/timeout.out" 2>&1
 [ $(( $(date +%s) - start )) -lt 5 ] && ok || bad "timed-out jobs were not stopped at their limit"
 rows=$(python3 -c "import sqlite3; print(sqlite3.connect('$tmp/timeout.db').execute(\"SELECT status, attempts, error FROM jobs\").fetchall())")
 python3 - "$rows" <<'PY' && ok || bad "timed-out jobs: $rows"

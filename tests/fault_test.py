@@ -289,7 +289,7 @@ def case_poison_duplicates_late():
         # on the finished campaign: nothing changes.
         before = sha(dbf)
         fake.send_multipart([b"vida/1 RESULT", result])
-        r = subprocess.run([VIDA, "scheduler", cfg, "--db", dbf, "--bind", f"tcp://127.0.0.1:{port}", "--quiet"],
+        r = subprocess.run([VIDA, "scheduler", "--allow-test-jobs", cfg, "--db", dbf, "--bind", f"tcp://127.0.0.1:{port}", "--quiet"],
                            capture_output=True, text=True, timeout=60)
         assert r.returncode == 0, r.stderr
         fake.send_multipart([b"vida/1 RESULT", result])

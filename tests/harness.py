@@ -71,14 +71,18 @@ def rows(path, sql):
         return c.execute(sql).fetchall()
 
 
+# The suites run benchmark (test) jobs, which vida runs only when told so on the command line.
+TEST_JOBS = "--allow-test-jobs"
+
+
 def scheduler(config, dbfile, port, log, host="127.0.0.1", extra=(), prefix=()):
     return subprocess.Popen([*prefix, VIDA, "scheduler", config, "--db", dbfile, "--bind", f"tcp://{host}:{port}",
-                             "--quiet", *extra], stdout=log, stderr=subprocess.STDOUT)
+                             "--quiet", TEST_JOBS, *extra], stdout=log, stderr=subprocess.STDOUT)
 
 
 def worker(port, threads, log, name, host="127.0.0.1", extra=(), prefix=()):
     return subprocess.Popen([*prefix, VIDA, "worker", "--connect", f"tcp://{host}:{port}", "--threads", str(threads),
-                             "--name", name, *extra], stdout=log, stderr=subprocess.STDOUT)
+                             "--name", name, TEST_JOBS, *extra], stdout=log, stderr=subprocess.STDOUT)
 
 
 def wait(proc, timeout, what):

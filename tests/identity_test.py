@@ -120,7 +120,7 @@ def test_interrupted_run_exits_3_and_resumes():
         assert 20 <= done < 200, done
         # Half a campaign, re-run with another impact law: refused, nothing mixed.
         changed = write("halt2.yaml", open(cfg).read() + "integrator: {impact_law: nodal_velocity}\n")
-        r = vida("scheduler", changed, "--db", dbf, "--bind", f"tcp://127.0.0.1:{free_port()}", "--quiet")
+        r = vida("scheduler", "--allow-test-jobs", changed, "--db", dbf, "--bind", f"tcp://127.0.0.1:{free_port()}", "--quiet")
         assert r.returncode == 2 and "integrator.impact_law: mass_impulse in halt.db, nodal_velocity in halt2.yaml" \
             in r.stderr, r.stderr
         s = scheduler(cfg, dbf, port, log)
@@ -138,11 +138,11 @@ def test_second_writer_is_refused_with_the_holders_pid():
     dbf = os.path.join(TMP, "twice.db")
     logpath = os.path.join(TMP, "twice.log")
     with open(logpath, "w") as log:
-        first = subprocess.Popen([VIDA, "scheduler", cfg, "--db", dbf, "--bind", f"tcp://127.0.0.1:{free_port()}"],
+        first = subprocess.Popen([VIDA, "scheduler", "--allow-test-jobs", cfg, "--db", dbf, "--bind", f"tcp://127.0.0.1:{free_port()}"],
                                  stdout=log, stderr=subprocess.STDOUT)
         wait_for(listening(logpath), 30, "the first scheduler to listen")
-        for args in (["scheduler", cfg, "--db", dbf, "--bind", f"tcp://127.0.0.1:{free_port()}"],
-                     ["run", cfg, "--db", dbf], ["surrogate", "--db", dbf]):
+        for args in (["scheduler", "--allow-test-jobs", cfg, "--db", dbf, "--bind", f"tcp://127.0.0.1:{free_port()}"],
+                     ["run", "--allow-test-jobs", cfg, "--db", dbf], ["surrogate", "--db", dbf]):
             r = vida(*args)
             assert r.returncode == 2, (args, r.returncode, r.stderr)
             assert re.search(rf"twice.db is in use by vida scheduler pid {first.pid} \(started 20\d\d-", r.stderr), \
@@ -156,11 +156,11 @@ def test_second_writer_is_refused_with_the_holders_pid():
         os.symlink(dbf, sym)
         os.link(dbf, hard)
         for db in (sym, hard):
-            r = vida("run", cfg, "--db", db)
+            r = vida("run", "--allow-test-jobs", cfg, "--db", db)
             assert r.returncode == 2, (db, r.returncode, r.stderr)
             assert "is in use by another vida process" in r.stderr, (db, r.stderr)
         os.rename(dbf + ".lock", note)
-        r = vida("run", cfg, "--db", dbf)
+        r = vida("run", "--allow-test-jobs", cfg, "--db", dbf)
         assert r.returncode == 2 and "twice.db is in use by another vida process" in r.stderr, (r.returncode, r.stderr)
         os.rename(note, dbf + ".lock")
         assert rows(dbf, "SELECT count(*) FROM workers")[0][0] == 0
@@ -170,7 +170,7 @@ def test_second_writer_is_refused_with_the_holders_pid():
         first.kill()
         first.wait()
         assert os.path.exists(dbf + ".lock")
-        second = subprocess.Popen([VIDA, "scheduler", cfg, "--db", dbf, "--bind", f"tcp://127.0.0.1:{free_port()}"],
+        second = subprocess.Popen([VIDA, "scheduler", "--allow-test-jobs", cfg, "--db", dbf, "--bind", f"tcp://127.0.0.1:{free_port()}"],
                                   stdout=log, stderr=subprocess.STDOUT)
         wait_for(lambda: open(logpath).read().count("listening on") == 2, 30, "a scheduler after kill -9")
         second.send_signal(signal.SIGTERM)

@@ -22,11 +22,11 @@ printf 'campaign: {name: live}\nmodel:%s\nrecords:\n  synthetic: {count: 1, dura
   "$model" > "$tmp/live.yaml"
 port=$(python3 -c "import socket; s=socket.socket(); s.bind(('127.0.0.1', 0)); print(s.getsockname()[1])")
 zport=$(python3 -c "import socket; s=socket.socket(); s.bind(('127.0.0.1', 0)); print(s.getsockname()[1])")
-"$vida" scheduler "$tmp/live.yaml" --db "$tmp/live.db" --bind "tcp://127.0.0.1:$zport" --http "127.0.0.1:$port" --quiet \
+"$vida" scheduler --allow-test-jobs "$tmp/live.yaml" --db "$tmp/live.db" --bind "tcp://127.0.0.1:$zport" --http "127.0.0.1:$port" --quiet \
   > "$tmp/live.log" 2>&1 &
 pids+=($!)
 for _ in $(seq 100); do grep -q "listening on" "$tmp/live.log" && break; sleep 0.1; done
-"$vida" worker --connect "tcp://127.0.0.1:$zport" --threads 1 --name live-1 > /dev/null 2>&1 &
+"$vida" worker --allow-test-jobs --connect "tcp://127.0.0.1:$zport" --threads 1 --name live-1 > /dev/null 2>&1 &
 pids+=($!)
 node "$src/tests/report_test.mjs" "$tmp/demo.html" "$tmp/bif.html" --live "http://127.0.0.1:$port/" \
   --shot "$build/report-screenshot.png"

@@ -97,10 +97,10 @@ zport=$(free_port)
 model=$(python3 -c "import sys; print(open(sys.argv[1]).read().split('model:')[1].split('records:')[0])" "$src/configs/demo.yaml")
 printf 'campaign: {name: outside}\nmodel:%s\nrecords:\n  synthetic: {count: 1, duration: 2}\ndesign: {type: benchmark, jobs: 40, work_s: 0.05}\nexecution: {heartbeat_s: 0.2, liveness: 10}\n' \
   "$model" > "$tmp/outside.yaml"
-"$vida" scheduler "$tmp/outside.yaml" --db "$tmp/outside.db" --bind "tcp://127.0.0.1:$zport" --quiet > "$tmp/outside.log" 2>&1 &
+"$vida" scheduler --allow-test-jobs "$tmp/outside.yaml" --db "$tmp/outside.db" --bind "tcp://127.0.0.1:$zport" --quiet > "$tmp/outside.log" 2>&1 &
 sched=$!
 pids+=($sched)
-arr=$(VIDA="$vida" sbatch --parsable --array=0-1 --cpus-per-task=1 --output="$tmp/workers-%A_%a.out" \
+arr=$(VIDA="$vida" VIDA_WORKER_ARGS=--allow-test-jobs sbatch --parsable --array=0-1 --cpus-per-task=1 --output="$tmp/workers-%A_%a.out" \
   "$src/deploy/slurm/vida-workers.sbatch" "tcp://127.0.0.1:$zport")
 code=0
 wait "$sched" || code=$?
@@ -118,7 +118,7 @@ printf 'campaign: {name: halt}\nmodel:%s\nrecords:\n  synthetic: {count: 1, dura
 halt_done() { python3 -c "import sqlite3,sys; print(sqlite3.connect(sys.argv[1], timeout=10).execute('SELECT count(*) FROM results').fetchone()[0])" "$tmp/halt.db" 2>/dev/null || echo 0; }
 job_state() { scontrol show job "$1" 2>/dev/null | grep -o "JobState=[A-Z]*" | cut -d= -f2; }
 submit_halt() {
-  VIDA="$vida" VIDA_PORT=$(free_port) sbatch --parsable --nodes=1 --ntasks=1 --cpus-per-task=1 \
+  VIDA="$vida" VIDA_SCHEDULER_ARGS=--allow-test-jobs VIDA_WORKER_ARGS=--allow-test-jobs VIDA_PORT=$(free_port) sbatch --parsable --nodes=1 --ntasks=1 --cpus-per-task=1 \
     --output="$tmp/halt-%j.out" "$src/deploy/slurm/vida-campaign.sbatch" "$tmp/halt.yaml" "$tmp/halt.db"
 }
 job=$(submit_halt)

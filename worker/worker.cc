@@ -185,6 +185,10 @@ struct Worker::Impl {
     const std::string over = "time limit of " + Seconds(t.timeout_s) + " s exceeded";
     try {
       if (j.kind == "benchmark") {
+        if (!o.allow_test_jobs)
+          return Failure(j.id, false,
+                         "test job refused: this worker runs benchmark jobs only when started "
+                         "with --allow-test-jobs");
         // The benchmark's work is a sleep, cut short at the time limit like a simulation.
         if (j.work_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(std::min(j.work_s, t.timeout_s)));
         if (j.work_s > t.timeout_s) return Failure(j.id, false, over + " (benchmark work of " + Seconds(j.work_s) + " s)");

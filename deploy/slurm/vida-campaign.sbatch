@@ -8,7 +8,8 @@
 # KEYS (a folder as `vida keys` makes it: scheduler.key, scheduler.pub, worker.key and
 # allowed/worker.pub; shared by the nodes) turns CURVE on; without it the scheduler listens
 # --insecure on the allocation's network. VIDA (path of the binary, default `vida`) and
-# VIDA_PORT (default 5555) may be set in the environment. The job's exit code is the
+# VIDA_PORT (default 5555) may be set in the environment, and VIDA_SCHEDULER_ARGS and
+# VIDA_WORKER_ARGS: more options for `vida scheduler` and `vida worker` (split on spaces). The job's exit code is the
 # scheduler's: 0 when the campaign completed, 3 when it was interrupted (scancel, the time
 # limit, preemption: Slurm's SIGTERM) with jobs pending. Every result is in DB then: submit the
 # same command again to resume (the log says "interrupted, resumable"). 1: the run failed;
@@ -34,7 +35,9 @@ fi
 bind="tcp://0.0.0.0:$port"
 if [ "$SLURM_JOB_NUM_NODES" = "1" ]; then bind="tcp://127.0.0.1:$port"; head=127.0.0.1; auth=(); fi
 log=$(mktemp)
-"$vida" scheduler "$config" --db "$db" --bind "$bind" "${auth[@]}" --quiet > >(tee "$log") 2>&1 &
+read -r -a scheduler_args <<< "${VIDA_SCHEDULER_ARGS:-}"
+read -r -a worker_args <<< "${VIDA_WORKER_ARGS:-}"
+"$vida" scheduler "$config" --db "$db" --bind "$bind" "${auth[@]}" "${scheduler_args[@]}" --quiet > >(tee "$log") 2>&1 &
 scheduler=$!
 for _ in $(seq 600); do
   grep -q "listening on" "$log" && break
@@ -43,7 +46,7 @@ for _ in $(seq 600); do
 done
 # One worker per task; they leave when the scheduler says the campaign is complete.
 srun --ntasks="$SLURM_NTASKS" --cpus-per-task="$threads" --kill-on-bad-exit=0 \
-  "$vida" worker --connect "tcp://$head:$port" --threads "$threads" "${worker_auth[@]}" &
+  "$vida" worker --connect "tcp://$head:$port" --threads "$threads" "${worker_auth[@]}" "${worker_args[@]}" &
 workers=$!
 set +e
 # A SIGTERM to this script (scancel --batch, preemption) goes on to the scheduler, which stores
