@@ -18,6 +18,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-zmq    # tests: multi-process campaigns, raw protocol peers
   clang libclang-rt-14-dev # fuzzing: libFuzzer, ASan, UBSan
+  clang-format             # the source format (scripts/format.sh, ctest clang_format)
   iproute2 e2fsprogs       # fault injection: network namespaces, a loop-mounted ext4, chattr
 )
 missing=()
