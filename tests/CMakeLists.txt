@@ -65,3 +65,7 @@ set_tests_properties(attack_hostile_peers PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
 # No SQL text outside store/ (issue 12, item 4): fails naming file:line of each statement.
 add_test(NAME sql_outside_store
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sql_outside_store_test.py ${CMAKE_SOURCE_DIR})
+
+# The C++ sources match .clang-format (scripts/format.sh formats them).
+add_test(NAME clang_format COMMAND ${CMAKE_SOURCE_DIR}/scripts/format.sh --check)
+set_tests_properties(clang_format PROPERTIES SKIP_RETURN_CODE 77)
