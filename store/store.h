@@ -156,7 +156,8 @@ class Store {
   friend class Statement;
 
   Store() = default;
-  // Rows as strings, for the checks of Open() and Archive() only.
+  // Rows as strings, for Open(), Archive(), Counts() and IntegrityOk() only; every other read is
+  // a typed function of store/reads.h or store/stage_tables.h.
   Expected<std::vector<std::vector<std::string>>> Query(const std::string& sql);
   Expected<bool> Exec(const std::string& sql);
   Expected<sqlite3_stmt*> Prepare(const std::string& sql);
