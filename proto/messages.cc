@@ -76,7 +76,8 @@ std::string OutOfRange(const std::string& name, dynamics::Range range, double v,
   if (range == Range::kCount) {
     // The phrase the attack tests and the operators' greps know.
     if (v < 0) return "result: negative impact or contact count '" + name + "'";
-    if (v > kMaxCount) return what + " is an impact or contact count beyond " + std::to_string(kMaxCount);
+    if (v > kMaxCount)
+      return what + " is an impact or contact count beyond " + std::to_string(kMaxCount);
     return "";
   }
   if (range == Range::kInputEnergy) {
@@ -87,7 +88,8 @@ std::string OutOfRange(const std::string& name, dynamics::Range range, double v,
   switch (range) {
     case Range::kInputEnergy:
     case Range::kEnergy:
-      if (std::abs(v) > kMaxEnergyJ) return what + " is an energy beyond " + Number(kMaxEnergyJ) + " J";
+      if (std::abs(v) > kMaxEnergyJ)
+        return what + " is an energy beyond " + Number(kMaxEnergyJ) + " J";
       break;
     case Range::kFraction:
       if (v > 1 + 1e-12) return what + " is outside [0, 1]";
@@ -96,14 +98,16 @@ std::string OutOfRange(const std::string& name, dynamics::Range range, double v,
       if (v > kMaxDispM) return what + " is beyond " + Number(kMaxDispM) + " m";
       break;
     case Range::kResidual:
-      if (std::abs(v) > kMaxBalanceResidual) return what + " is beyond " + Number(kMaxBalanceResidual) + " in size";
+      if (std::abs(v) > kMaxBalanceResidual)
+        return what + " is beyond " + Number(kMaxBalanceResidual) + " in size";
       break;
     case Range::kDuration:
       if (v > kMaxDurationS) return what + " is beyond " + Number(kMaxDurationS) + " s";
       break;
     case Range::kHeldTime:
       if (!harmonic && v > 2 * kMaxDurationS)
-        return what + " is beyond the record and its free decay (" + Number(2 * kMaxDurationS) + " s)";
+        return what + " is beyond the record and its free decay (" + Number(2 * kMaxDurationS) +
+               " s)";
       break;
     case Range::kCount:
       break;
@@ -116,7 +120,8 @@ std::string OutOfRange(const std::string& name, dynamics::Range range, double v,
 Expected<bool> CheckRanges(const Result& r, bool harmonic) {
   std::string bad;
   dynamics::ForEachOutput([&](const auto& f) {
-    if (bad.empty()) bad = OutOfRange(f.name, f.range, static_cast<double>(r.*f.member), r, harmonic);
+    if (bad.empty())
+      bad = OutOfRange(f.name, f.range, static_cast<double>(r.*f.member), r, harmonic);
   });
   if (!bad.empty()) return Error{bad};
   if (r.cpu_s < 0) return Error{"result: 'cpu_s' is negative"};
@@ -285,7 +290,8 @@ namespace {
 template <typename T>
 Expected<bool> ReadNumber(const nlohmann::json& o, const char* key, T* out) {
   const auto it = o.find(key);
-  const bool kind_ok = it != o.end() && (std::is_integral_v<T> ? it->is_number_integer() : it->is_number());
+  const bool kind_ok =
+      it != o.end() && (std::is_integral_v<T> ? it->is_number_integer() : it->is_number());
   if (!kind_ok) return Error{std::string("result: missing or malformed '") + key + "'"};
   *out = it->get<T>();
   if constexpr (std::is_floating_point_v<T>)

@@ -19,7 +19,8 @@ std::vector<ResultColumn> MakeColumns() {
   };
   dynamics::ForEachOutput([&](const auto& f) {
     using T = typename std::decay_t<decltype(f)>::Type;
-    c.push_back({f.column, std::is_integral_v<T> ? "INTEGER NOT NULL" : "REAL NOT NULL", f.unit, f.doc});
+    c.push_back(
+        {f.column, std::is_integral_v<T> ? "INTEGER NOT NULL" : "REAL NOT NULL", f.unit, f.doc});
   });
   c.push_back({"cpu_s", "REAL NOT NULL", "s", "time the worker spent on the job (wall clock)"});
   c.push_back({"worker", "TEXT NOT NULL", "", "worker name"});
@@ -51,7 +52,8 @@ std::string ResultsTableSql() {
   std::string sql = "CREATE TABLE IF NOT EXISTS results (\n";
   const auto& columns = ResultColumns();
   for (size_t i = 0; i < columns.size(); ++i) {
-    sql += "  " + columns[i].name + std::string(width + 1 - columns[i].name.size(), ' ') + columns[i].sql;
+    sql += "  " + columns[i].name + std::string(width + 1 - columns[i].name.size(), ' ') +
+           columns[i].sql;
     sql += i + 1 < columns.size() ? ",\n" : "\n";
   }
   return sql + ");\n";
@@ -69,7 +71,8 @@ std::string ResultsInsertSql() {
 std::string ResultsTableMarkdown() {
   std::string md = "| column | unit | meaning |\n|---|---|---|\n";
   for (const ResultColumn& c : ResultColumns())
-    md += "| " + c.name + " | " + (c.unit.empty() ? "" : Cell(c.unit) + " ") + "| " + Cell(c.doc) + " |\n";
+    md += "| " + c.name + " | " + (c.unit.empty() ? "" : Cell(c.unit) + " ") + "| " + Cell(c.doc) +
+          " |\n";
   return md;
 }
 

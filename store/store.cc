@@ -460,8 +460,10 @@ Expected<bool> Store::Complete(const ResultRow& r) {
   Bind bind(*ins);
   bind.Int(r.job_seq).Text(r.job_id);
   dynamics::ForEachOutput([&](const auto& f) {
-    if constexpr (std::is_integral_v<typename std::decay_t<decltype(f)>::Type>) bind.Int(r.*f.member);
-    else bind.Real(r.*f.member);
+    if constexpr (std::is_integral_v<typename std::decay_t<decltype(f)>::Type>)
+      bind.Int(r.*f.member);
+    else
+      bind.Real(r.*f.member);
   });
   bind.Real(r.cpu_s).Text(r.worker).Real(Now());
   VIDA_STEP(*ins, "storing a result");

@@ -2,12 +2,12 @@
 // message, the database's columns and docs/schema.md.
 #include "engine/dynamics/result_schema.h"
 
+#include <gtest/gtest.h>
+
 #include <fstream>
 #include <map>
 #include <sstream>
 #include <type_traits>
-
-#include <gtest/gtest.h>
 
 #include "proto/messages.h"
 #include "store/results_table.h"
@@ -62,14 +62,22 @@ std::vector<double> Outside(dynamics::Range range) {
   using dynamics::Range;
   constexpr double kUp = 1 + 1e-9;
   switch (range) {
-    case Range::kCount: return {-1, dynamics::kMaxCount + 1.0};
-    case Range::kInputEnergy: return {-1e-8, -kUp * dynamics::kMaxEnergyJ, kUp * dynamics::kMaxEnergyJ};
-    case Range::kEnergy: return {-1e-300, kUp * dynamics::kMaxEnergyJ};
-    case Range::kFraction: return {-1e-300, kUp};
-    case Range::kDisplacement: return {-1e-300, kUp * dynamics::kMaxDispM};
-    case Range::kResidual: return {-kUp * dynamics::kMaxBalanceResidual, kUp * dynamics::kMaxBalanceResidual};
-    case Range::kDuration: return {-1e-300, kUp * dynamics::kMaxDurationS};
-    case Range::kHeldTime: return {-1e-300, kUp * 2 * dynamics::kMaxDurationS};
+    case Range::kCount:
+      return {-1, dynamics::kMaxCount + 1.0};
+    case Range::kInputEnergy:
+      return {-1e-8, -kUp * dynamics::kMaxEnergyJ, kUp * dynamics::kMaxEnergyJ};
+    case Range::kEnergy:
+      return {-1e-300, kUp * dynamics::kMaxEnergyJ};
+    case Range::kFraction:
+      return {-1e-300, kUp};
+    case Range::kDisplacement:
+      return {-1e-300, kUp * dynamics::kMaxDispM};
+    case Range::kResidual:
+      return {-kUp * dynamics::kMaxBalanceResidual, kUp * dynamics::kMaxBalanceResidual};
+    case Range::kDuration:
+      return {-1e-300, kUp * dynamics::kMaxDurationS};
+    case Range::kHeldTime:
+      return {-1e-300, kUp * 2 * dynamics::kMaxDurationS};
   }
   return {};
 }
@@ -123,7 +131,7 @@ TEST(ResultSchema, DocsAndDatabaseColumnsAgree) {
   std::istringstream lines(doc.substr(doc.find("### `results`")));
   std::string line;
   while (std::getline(lines, line) && !line.starts_with("|")) {
-  }  // the heading and its note
+  }                                                             // the heading and its note
   std::vector<std::pair<std::string, std::string>> documented;  // name, unit
   for (; !line.empty() && line[0] == '|'; std::getline(lines, line)) {
     const auto cells = Cells(line);
@@ -155,7 +163,8 @@ TEST(ResultSchema, DocsAndDatabaseColumnsAgree) {
   // The section is exactly what the generator writes.
   auto regenerated = store::WithResultsTable(doc);
   ASSERT_TRUE(regenerated) << regenerated.error();
-  EXPECT_TRUE(*regenerated == doc) << "docs/schema.md is stale: cmake --build build --target schema_doc";
+  EXPECT_TRUE(*regenerated == doc)
+      << "docs/schema.md is stale: cmake --build build --target schema_doc";
 }
 
 }  // namespace

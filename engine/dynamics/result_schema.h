@@ -53,28 +53,28 @@ enum class Range {
 //   unit    as docs/schema.md shows it; "" for a pure number
 //   doc     one line for docs/schema.md (markdown)
 // The order is the column order of the results table: new outputs go at the end.
-#define VIDA_RESULT_OUTPUTS(X)                                                                    \
-  X(long, n_imp, "n_imp", "", kCount,                                                             \
-    "impacts with incoming speed ≥ v_min (O2, Eq. 18)")                                           \
-  X(long, n_contacts, "n_contacts", "", kCount,                                                   \
-    "sustained-contact phases (incoming speed < v_min)")                                          \
-  X(double, e_in, "e_in_j", "J", kInputEnergy,                                                    \
-    "input energy −∫ẋᵀMr·üg dt")                                                                  \
-  X(double, e_dam, "e_dam_j", "J", kEnergy,                                                       \
-    "viscous dissipation ∫ẋᵀCẋ dt (Eq. 14)")                                                      \
-  X(double, e_imp, "e_imp_j", "J", kEnergy,                                                       \
-    "dissipated by impacts (Eq. 15, positive)")                                                   \
-  X(double, e_tot, "e_tot_j", "J", kEnergy,                                                       \
-    "e_dam + e_imp (Eq. 16)")                                                                     \
-  X(double, o1, "o1", "", kFraction,                                                              \
-    "e_imp / e_tot (Eq. 17)")                                                                     \
-  X(double, max_abs_disp, "max_abs_disp_m", "m", kDisplacement,                                   \
-    "largest |displacement| of the bumper node")                                                  \
-  X(double, energy_balance_residual, "energy_balance_residual", "", kResidual,                    \
-    "(e_in − e_dam − e_imp − e_kin − e_strain) / e_in at the end")                                \
-  X(double, contact_time, "contact_time_s", "s", kHeldTime,                                       \
-    "time held on a bumper")                                                                      \
-  X(double, decay_time, "decay_time_s", "s", kDuration,                                           \
+#define VIDA_RESULT_OUTPUTS(X)                                                                     \
+  X(long, n_imp, "n_imp", "", kCount,                                                              \
+    "impacts with incoming speed ≥ v_min (O2, Eq. 18)")                                            \
+  X(long, n_contacts, "n_contacts", "", kCount,                                                    \
+    "sustained-contact phases (incoming speed < v_min)")                                           \
+  X(double, e_in, "e_in_j", "J", kInputEnergy,                                                     \
+    "input energy −∫ẋᵀMr·üg dt")                                                                   \
+  X(double, e_dam, "e_dam_j", "J", kEnergy,                                                        \
+    "viscous dissipation ∫ẋᵀCẋ dt (Eq. 14)")                                                       \
+  X(double, e_imp, "e_imp_j", "J", kEnergy,                                                        \
+    "dissipated by impacts (Eq. 15, positive)")                                                    \
+  X(double, e_tot, "e_tot_j", "J", kEnergy,                                                        \
+    "e_dam + e_imp (Eq. 16)")                                                                      \
+  X(double, o1, "o1", "", kFraction,                                                               \
+    "e_imp / e_tot (Eq. 17)")                                                                      \
+  X(double, max_abs_disp, "max_abs_disp_m", "m", kDisplacement,                                    \
+    "largest |displacement| of the bumper node")                                                   \
+  X(double, energy_balance_residual, "energy_balance_residual", "", kResidual,                     \
+    "(e_in − e_dam − e_imp − e_kin − e_strain) / e_in at the end")                                 \
+  X(double, contact_time, "contact_time_s", "s", kHeldTime,                                        \
+    "time held on a bumper")                                                                       \
+  X(double, decay_time, "decay_time_s", "s", kDuration,                                            \
     "free vibration simulated after the record")
 // clang-format on
 
@@ -101,7 +101,8 @@ struct OutputField {
 // Every output's description, in table order.
 #define VIDA_OUTPUT_FIELD(type, name, column, unit, range, doc) \
   std::tuple{OutputField<type>{&Outputs::name, #name, column, unit, Range::range, doc}},
-inline constexpr auto kOutputFields = std::tuple_cat(VIDA_RESULT_OUTPUTS(VIDA_OUTPUT_FIELD) std::tuple<>{});
+inline constexpr auto kOutputFields =
+    std::tuple_cat(VIDA_RESULT_OUTPUTS(VIDA_OUTPUT_FIELD) std::tuple<>{});
 #undef VIDA_OUTPUT_FIELD
 
 inline constexpr int kOutputCount = static_cast<int>(std::tuple_size_v<decltype(kOutputFields)>);
