@@ -62,16 +62,14 @@ TEST(CampaignConfig, EmptySectionsTakeTheOptionsStructsDefaults) {
        "execution: {}");
   auto c = ParseCampaign(text, Source("configs/demo.yaml"));
   ASSERT_TRUE(c) << c.error();
+  // Every option the integrator section sets (gap and COR come from the design point).
   const dynamics::SimulationOptions want;
-  const dynamics::SimulationOptions got = SimulationOptionsFor(c->integrator, want.gap, want.cor);
-  EXPECT_EQ(got.integrator, want.integrator);
-  EXPECT_EQ(got.impact_law, want.impact_law);
-  EXPECT_EQ(got.newmark_dt, want.newmark_dt);
-  EXPECT_EQ(got.free_decay, want.free_decay);
-  EXPECT_EQ(got.rest_fraction, want.rest_fraction);
-  EXPECT_EQ(got.max_free_decay, want.max_free_decay);
-  EXPECT_EQ(got.max_events_per_step, want.max_events_per_step);
-  EXPECT_EQ(got.keep_events, want.keep_events);
+  EXPECT_EQ(c->integrator.kind, want.integrator);
+  EXPECT_EQ(c->integrator.impact_law, want.impact_law);
+  EXPECT_EQ(c->integrator.newmark_dt, want.newmark_dt);
+  EXPECT_EQ(c->integrator.free_decay, want.free_decay);
+  EXPECT_EQ(c->integrator.rest_fraction, want.rest_fraction);
+  EXPECT_EQ(c->integrator.max_free_decay, want.max_free_decay);
   const ExecutionSpec x;
   EXPECT_EQ(c->execution.heartbeat_s, x.heartbeat_s);
   EXPECT_EQ(c->execution.liveness, x.liveness);
