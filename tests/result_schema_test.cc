@@ -12,6 +12,7 @@
 #include "proto/messages.h"
 #include "store/results_table.h"
 #include "store/store.h"
+#include "tests/raw_sql.h"
 
 namespace vida {
 namespace {
@@ -139,12 +140,14 @@ TEST(ResultSchema, DocsAndDatabaseColumnsAgree) {
     if (cells[0] == "column" || cells[0].starts_with("---")) continue;
     documented.emplace_back(cells[0], cells[1]);
   }
-  auto s = store::Store::Open(":memory:");
-  ASSERT_TRUE(s) << s.error();
-  auto info = (*s)->Query("PRAGMA table_info(results)");
-  ASSERT_TRUE(info) << info.error();
+  const std::string path = ::testing::TempDir() + "/schema-columns.db";
+  std::remove(path.c_str());
+  ASSERT_TRUE(store::Store::Open(path));
+  std::string error;
+  const auto info = vida::testing::RawRows(path, "PRAGMA table_info(results)", &error);
+  ASSERT_EQ(error, "");
   std::vector<std::string> columns;
-  for (const auto& row : *info) columns.push_back(row[1]);
+  for (const auto& row : info) columns.push_back(row[1]);
   std::vector<std::string> names;
   for (const auto& [name, unit] : documented) names.push_back(name);
   EXPECT_EQ(names, columns) << "docs/schema.md is stale: cmake --build build --target schema_doc";
@@ -154,7 +157,7 @@ TEST(ResultSchema, DocsAndDatabaseColumnsAgree) {
   for (const auto& [name, unit] : documented) EXPECT_EQ(unit, unit_of[name]) << name;
   // And the SQL type is the output's C++ type.
   std::map<std::string, std::string> type_of;
-  for (const auto& row : *info) type_of[row[1]] = row[2];
+  for (const auto& row : info) type_of[row[1]] = row[2];
   dynamics::ForEachOutput([&](const auto& f) {
     using T = typename std::decay_t<decltype(f)>::Type;
     EXPECT_EQ(type_of[f.column], std::is_integral_v<T> ? "INTEGER" : "REAL") << f.column;

@@ -20,8 +20,8 @@
 namespace vida::store {
 namespace {
 
-std::unique_ptr<Store> Fresh() {
-  auto s = Store::Open(":memory:");
+std::unique_ptr<Store> Fresh(const std::string& path = ":memory:") {
+  auto s = Store::Open(path);
   EXPECT_TRUE(s) << s.error();
   CampaignRow c;
   c.name = "t";
@@ -69,7 +69,9 @@ ResultRow Result(const std::string& job, long n_imp, double o1) {
 // Each output lands in its own column (engine/dynamics/result_schema.h), and the job's fields
 // in theirs: a value of its own per column shows a column bound to the wrong value.
 TEST(Store, CompleteStoresEveryOutputInItsColumn) {
-  auto s = Fresh();
+  const std::string path = ::testing::TempDir() + "/every-output.db";
+  std::remove(path.c_str());
+  auto s = Fresh(path);
   ResultRow r = Result("job2", 0, 0);
   r.cpu_s = 0.75;
   r.worker = "w7";
@@ -82,17 +84,20 @@ TEST(Store, CompleteStoresEveryOutputInItsColumn) {
   ASSERT_TRUE(*s->Complete(r));
   ASSERT_TRUE(s->Flush());
   dynamics::ForEachOutput([&](const auto& f) {
-    auto got = s->Query(std::string("SELECT ") + f.column + ", typeof(" + f.column +
-                        ") FROM results WHERE job_id = 'job2'");
-    ASSERT_TRUE(got) << got.error();
-    ASSERT_EQ(got->size(), 1u);
-    EXPECT_EQ(std::stod((*got)[0][0]), static_cast<double>(r.*f.member)) << f.column;
+    std::string error;
+    auto got = testing::RawRows(path, std::string("SELECT ") + f.column + ", typeof(" + f.column +
+                                ") FROM results WHERE job_id = 'job2'", &error);
+    ASSERT_EQ(error, "");
+    ASSERT_EQ(got.size(), 1u);
+    EXPECT_EQ(std::stod(got[0][0]), static_cast<double>(r.*f.member)) << f.column;
     using T = typename std::decay_t<decltype(f)>::Type;
-    EXPECT_EQ((*got)[0][1], std::is_integral_v<T> ? "integer" : "real") << f.column;
+    EXPECT_EQ(got[0][1], std::is_integral_v<T> ? "integer" : "real") << f.column;
   });
-  auto rest = s->Query("SELECT job_seq, cpu_s, worker FROM results WHERE job_id = 'job2'");
-  ASSERT_TRUE(rest);
-  EXPECT_EQ((*rest)[0], (std::vector<std::string>{"3", "0.75", "w7"}));
+  std::string error;
+  auto rest = testing::RawRows(path, "SELECT job_seq, cpu_s, worker FROM results WHERE job_id = 'job2'", &error);
+  ASSERT_EQ(error, "");
+  ASSERT_EQ(rest.size(), 1u);
+  EXPECT_EQ(rest[0], (std::vector<std::string>{"3", "0.75", "w7"}));
 }
 
 TEST(Store, ResultsAreStoredExactlyOnceAndDuplicatesCounted) {
