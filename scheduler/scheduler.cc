@@ -75,20 +75,19 @@ std::string HostOf(const std::string& address) {
   return colon == std::string::npos ? address : address.substr(0, colon);
 }
 
-double WallClock() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
 }  // namespace
 
 Scheduler::Scheduler(zmq::context_t& ctx, store::Store& store, SchedulerOptions options)
-    : ctx_(ctx), store_(store), o_(std::move(options)) {}
+    : ctx_(ctx),
+      store_(store),
+      o_(std::move(options)),
+      clock_(o_.clock ? *o_.clock : SystemClock::Default()) {}
 
 Scheduler::~Scheduler() = default;
 
-double Scheduler::Now() const {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+double Scheduler::Now() const { return clock_.Monotonic(); }
+
+double Scheduler::Wall() const { return clock_.Wall(); }
 
 void Scheduler::Log(const std::string& line) const {
   if (o_.log) o_.log(line);
@@ -255,7 +254,7 @@ Expected<bool> Scheduler::Dispatch(Peer& p) {
     batch.clear();
     return true;
   };
-  const double wall = WallClock();
+  const double wall = Wall();
   while (p.credit > 0) {
     if (queue_.empty()) {
       if (auto r = Refill(); !r) return r;

@@ -32,6 +32,7 @@
 #include <zmq_addon.hpp>
 
 #include "config/campaign_config.h"
+#include "engine/common/clock.h"
 #include "proto/messages.h"
 #include "store/store.h"
 
@@ -59,6 +60,8 @@ struct SchedulerOptions {
   // CURVE: the keys folder (scheduler.key, allowed/*.pub); empty = no authentication.
   std::string keys_dir;
   int max_bad_messages = 3;  // protocol violations before a worker is dropped
+  // The time (leases, liveness, throttles); null = the machine's. Must outlive the scheduler.
+  const Clock* clock = nullptr;
 };
 
 class Scheduler {
@@ -100,7 +103,8 @@ class Scheduler {
     long dropped = 0, dropped_logged = 0;  // messages to it dropped (full pipe), and reported
   };
 
-  double Now() const;
+  double Now() const;   // monotonic s
+  double Wall() const;  // s since the epoch (lease deadlines as stored)
   void Log(const std::string& line) const;
   // Never blocks: false (and counted against the peer) when its pipe is full or it has gone.
   bool Send(const std::string& identity, const proto::Message& m);
@@ -142,6 +146,7 @@ class Scheduler {
   zmq::context_t& ctx_;
   store::Store& store_;
   SchedulerOptions o_;
+  const Clock& clock_;
   std::unique_ptr<zmq::socket_t> sock_;
   std::unique_ptr<zmq::socket_t> zap_, monitor_;   // secure mode only
   std::map<int, std::string> connections_;         // fd -> peer address, open connections

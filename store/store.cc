@@ -2,21 +2,19 @@
 
 #include <sqlite3.h>
 
-#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
 
+#include "engine/common/clock.h"
 #include "store/schema.sql.h"
 
 namespace vida::store {
 
 namespace {
 
-double Now() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
+double Now() { return SystemClock::Default().Wall(); }
 
 class Bind {
  public:

@@ -35,10 +35,6 @@ namespace vida::worker {
 
 namespace {
 
-double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
 // Seconds as the user wrote them ("0.5", "600").
 std::string Seconds(double s) {
   char b[32];
@@ -91,6 +87,7 @@ struct Worker::Impl {
   Worker& w;
   zmq::context_t& ctx;
   const WorkerOptions& o;
+  const Clock& clock;
   std::string name, host;
   std::string results_endpoint;
 
@@ -125,7 +122,11 @@ struct Worker::Impl {
   bool draining = false;
 
   Impl(Worker& wk, zmq::context_t& c, const WorkerOptions& opt)
-      : w(wk), ctx(c), o(opt), pull(c, zmq::socket_type::pull) {
+      : w(wk),
+        ctx(c),
+        o(opt),
+        clock(opt.clock ? *opt.clock : SystemClock::Default()),
+        pull(c, zmq::socket_type::pull) {
     host = HostName();
     name = o.name.empty() ? host + ":" + std::to_string(getpid()) : o.name;
     results_endpoint = "inproc://vida-worker-results-" + std::to_string(reinterpret_cast<uintptr_t>(this));
@@ -154,6 +155,8 @@ struct Worker::Impl {
   void Log(const std::string& s) const {
     if (o.log) o.log(s);
   }
+
+  double Now() const { return clock.Monotonic(); }
 
   // ---- compute threads ----
   void Compute(zmq::socket_t& push) {

@@ -14,6 +14,7 @@
 
 #include <zmq.hpp>
 
+#include "engine/common/clock.h"
 #include "engine/common/expected.h"
 
 namespace vida::worker {
@@ -30,6 +31,8 @@ struct WorkerOptions {
   // CURVE (all three or none): the scheduler's public key and this worker's key pair, Z85.
   std::string server_key, public_key, secret_key;
   std::function<void(const std::string&)> log;
+  // The time (heartbeats, liveness, back-off); null = the machine's. Must outlive the worker.
+  const Clock* clock = nullptr;
 };
 
 class Worker {
