@@ -17,10 +17,6 @@ namespace vida::scheduler {
 
 namespace {
 
-constexpr size_t kJobsPerMessage = 256;
-constexpr size_t kLowWater = 4096, kRefill = 8192;
-// Completed jobs a session remembers, to tell its duplicates from stale results.
-constexpr size_t kRecentResults = 1024;
 // Sessions that never said HELLO and were sent a BYE in the last heartbeat interval; beyond
 // this many (a flood of identities) no more BYEs go out until Tick forgets the old ones.
 constexpr size_t kMaxByes = 4096;
@@ -81,7 +77,10 @@ Scheduler::Scheduler(zmq::context_t& ctx, store::Store& store, SchedulerOptions 
     : ctx_(ctx),
       store_(store),
       o_(std::move(options)),
-      clock_(o_.clock ? *o_.clock : SystemClock::Default()) {}
+      clock_(o_.clock ? *o_.clock : SystemClock::Default()),
+      book_(BookOptions{o_.execution.lease_s, o_.execution.heartbeat_s, o_.execution.liveness,
+                        o_.execution.max_attempts, o_.prefetch_per_thread},
+            [this](size_t max) { return ReadPending(max); }) {}
 
 Scheduler::~Scheduler() = default;
 
@@ -111,8 +110,8 @@ bool Scheduler::Send(const std::string& identity, const proto::Message& m) {
     // EHOSTUNREACH: the peer has gone; liveness will notice.
   }
   if (!sent) {
-    auto p = peers_.find(identity);
-    ++(p != peers_.end() ? p->second.dropped : unknown_dropped_);
+    auto l = links_.find(identity);
+    ++(l != links_.end() ? l->second.dropped : unknown_dropped_);
   }
   return sent;
 }
@@ -129,7 +128,7 @@ void Scheduler::ByeUnknown(const std::string& identity) {
 void Scheduler::LogDrops(double now) {
   if (now - last_drop_log_ < kDropLogEvery) return;
   bool logged = false;
-  for (auto& [id, p] : peers_) {
+  for (auto& [id, p] : links_) {
     if (p.dropped == p.dropped_logged) continue;
     Log(std::to_string(p.dropped - p.dropped_logged) + " message(s) to worker " + p.name +
         " dropped: it does not read them (its pipe is full)");
@@ -170,32 +169,16 @@ bool Scheduler::Receive(std::string* identity, std::vector<std::string>* frames,
 }
 
 Expected<bool> Scheduler::Violation(const std::string& identity, const std::string& what) {
-  auto p = peers_.find(identity);
-  if (p == peers_.end() || ++bad_[identity] < o_.max_bad_messages) return false;
+  const JobBook::Peer* p = book_.peer(identity);
+  if (!p || ++bad_[identity] < o_.max_bad_messages) return false;
   // A worker that keeps breaking the protocol is not trusted with jobs: it is dropped.
-  const std::string name = p->second.name;
+  const std::string name = p->name;
   Send(identity, {proto::Type::kBye, {{"reason", "too many malformed messages"}}, {}});
-  if (auto r =
-          LosePeer(identity, "sent " + std::to_string(o_.max_bad_messages) + " malformed messages");
-      !r)
-    return Error{r.error()};
+  Effects fx;
+  book_.Lose(identity, "sent " + std::to_string(o_.max_bad_messages) + " malformed messages", &fx);
+  if (auto r = Apply(fx); !r) return Error{r.error()};
   Log("dropped worker " + name + ": malformed messages (the last: " + what + ")");
   return true;
-}
-
-void Scheduler::AddCredit(Peer& p, long credit) {
-  // The worker's own window is threads x prefetch_per_thread jobs in hand (WELCOME says so); a
-  // claim beyond it would let one peer hoard the queue.
-  const long window = static_cast<long>(p.threads) * std::max(1, o_.prefetch_per_thread);
-  const long room = std::max(0L, window - static_cast<long>(p.jobs.size()) - p.credit);
-  if (credit > room) {
-    if (!p.credit_capped)
-      Log("worker " + p.name + " asked for more jobs than its " + std::to_string(window) +
-          " (threads x prefetch_per_thread): its credit is capped");
-    p.credit_capped = true;
-    credit = room;
-  }
-  p.credit += credit;
 }
 
 Progress Scheduler::progress() const {
@@ -203,10 +186,10 @@ Progress Scheduler::progress() const {
   p.total = total_;
   p.done = done_;
   p.failed = failed_;
-  p.running = static_cast<long>(leases_.size());
+  p.running = static_cast<long>(book_.leased());
   p.pending = std::max(0L, total_ - done_ - failed_ - p.running);
   p.duplicates = duplicates_;
-  p.workers = static_cast<int>(peers_.size());
+  p.workers = static_cast<int>(book_.peers().size());
   p.elapsed_s = Now() - started_;
   if (rate_.size() >= 2 && rate_.back().first > rate_.front().first)
     p.jobs_per_s = (rate_.back().second - rate_.front().second) / (rate_.back().first - rate_.front().first);
@@ -222,151 +205,41 @@ void Scheduler::Report(bool force) {
   if (o_.on_progress) o_.on_progress(progress());
 }
 
-Expected<bool> Scheduler::Refill() {
-  if (store_exhausted_ || queue_.size() >= kLowWater) return true;
-  auto jobs = store_.PendingJobs(window_, static_cast<int>(kRefill));
-  if (!jobs) return Error{jobs.error()};
-  for (store::JobRow& j : jobs.value()) {
-    window_ = j.seq;
-    queue_.push_back(std::move(j));
+std::vector<store::JobRow> Scheduler::ReadPending(size_t max) {
+  auto jobs = store_.PendingJobs(window_, static_cast<int>(max));
+  if (!jobs) {
+    source_error_ = Error{jobs.error()};
+    return {};
   }
-  if (jobs->size() < kRefill) store_exhausted_ = true;
-  return true;
-}
-
-Expected<bool> Scheduler::Dispatch(Peer& p) {
-  if (p.draining) return true;
-  std::vector<proto::Job> batch;
-  auto flush = [&]() -> Expected<bool> {
-    if (batch.empty()) return true;
-    proto::Message m;
-    m.type = proto::Type::kJob;
-    m.body["jobs"] = nlohmann::json::array();
-    for (const proto::Job& j : batch) m.body["jobs"].push_back(proto::ToJson(j));
-    if (!Send(p.identity, m)) {
-      // It does not read (its pipe is full): the jobs never left, so they go back uncharged,
-      // and it gets no more until it asks again.
-      p.credit = 0;
-      for (const proto::Job& j : batch)
-        if (auto r = Requeue(j.id, "worker " + p.name + " does not read its messages", false); !r)
-          return r;
-    }
-    batch.clear();
-    return true;
-  };
-  const double wall = Wall();
-  while (p.credit > 0) {
-    if (queue_.empty()) {
-      if (auto r = Refill(); !r) return r;
-      if (queue_.empty()) break;
-    }
-    store::JobRow job = std::move(queue_.front());
-    queue_.pop_front();
-    int attempts = job.attempts;
-    if (auto it = attempts_.find(job.id); it != attempts_.end()) attempts = it->second;
-    ++attempts;
-    if (auto r = store_.Lease(job.seq, p.name, wall + o_.execution.lease_s, attempts); !r) return r;
-    batch.push_back(o_.make_job(job));
-    p.jobs.insert(job.id);
-    p.order.push_back(job.id);
-    if (p.order.size() > 2 * p.jobs.size() + 64) {  // prune ids no longer held
-      std::deque<std::string> kept;
-      for (auto& id : p.order)
-        if (p.jobs.count(id)) kept.push_back(std::move(id));
-      p.order.swap(kept);
-    }
-    const std::string id = job.id;  // (the right side of = is evaluated first)
-    leases_[id] = Lease{p.identity, Now() + o_.execution.lease_s, attempts, std::move(job)};
-    --p.credit;
-    if (batch.size() >= kJobsPerMessage)
-      if (auto r = flush(); !r) return r;
-  }
-  return flush();
-}
-
-Expected<bool> Scheduler::Requeue(const std::string& job, const std::string& reason, bool count_attempt) {
-  auto it = leases_.find(job);
-  if (it == leases_.end()) return true;
-  Lease l = std::move(it->second);
-  leases_.erase(it);
-  if (auto p = peers_.find(l.worker); p != peers_.end()) p->second.jobs.erase(job);
-  const int attempts = count_attempt ? l.attempts : std::max(0, l.attempts - 1);
-  if (count_attempt && attempts >= o_.execution.max_attempts) {
-    const std::string why = reason + " (attempt " + std::to_string(attempts) + " of " +
-                            std::to_string(o_.execution.max_attempts) + ")";
-    if (auto r = store_.Fail(l.job.seq, attempts, why); !r) return r;
-    attempts_.erase(job);
-    ++failed_;
-    Log("job " + job.substr(0, 12) + " failed: " + why);
-    return true;
-  }
-  if (auto r = store_.Requeue(l.job.seq, attempts, reason); !r) return r;
-  attempts_[job] = attempts;
-  l.job.attempts = attempts;
-  // A job charged an attempt goes to the back, so that a poison job does not keep landing in
-  // front of the same innocent neighbours; one handed back uncharged goes first.
-  if (count_attempt) queue_.push_back(std::move(l.job));
-  else queue_.push_front(std::move(l.job));
-  return true;
-}
-
-Expected<bool> Scheduler::LosePeer(const std::string& identity, const std::string& why) {
-  auto it = peers_.find(identity);
-  if (it == peers_.end()) return true;
-  const bool left = why == "left";
-  // Only jobs that may have been running are charged an attempt (a job that kills its
-  // worker is among them; the ones queued behind it are not): those its last heartbeat said
-  // were running or, when it said none, the first `threads` it held (it runs them in the
-  // order it got them).
-  std::vector<std::string> held;
-  for (const std::string& id : it->second.order)
-    if (it->second.jobs.count(id)) held.push_back(id);
-  const std::string name = it->second.name;
-  std::unordered_set<std::string> charged;
-  for (const std::string& id : it->second.running)
-    if (it->second.jobs.count(id)) charged.insert(id);
-  for (size_t i = 0; charged.empty() && i < held.size() && i < static_cast<size_t>(it->second.threads); ++i)
-    charged.insert(held[i]);
-  for (const std::string& id : held) {
-    const std::string reason = left ? "worker " + name + " left" : "worker " + name + " lost (" + why + ")";
-    if (auto r = Requeue(id, reason, !left && charged.count(id)); !r) return r;
-  }
-  if (auto r = store_.TouchWorker(name, left ? "left" : "lost"); !r) return r;
-  peers_.erase(it);
-  bad_.erase(identity);
-  Log("worker " + name + (left ? " left" : " lost (" + why + ")") +
-      (held.empty() ? "" : ": " + std::to_string(held.size()) + " job(s) re-queued"));
-  return true;
+  if (!jobs->empty()) window_ = jobs->back().seq;
+  return std::move(jobs).value();
 }
 
 Expected<bool> Scheduler::Handle(const std::string& identity, const proto::Message& m) {
-  auto pit = peers_.find(identity);
-  if (pit == peers_.end() && m.type != proto::Type::kHello) {
-    if (m.type == proto::Type::kResult) stale_ += static_cast<long>(m.body["results"].size());
+  if (!book_.peer(identity) && m.type != proto::Type::kHello) {
+    if (m.type == proto::Type::kResult) book_.CountStale(static_cast<long>(m.body["results"].size()));
     if (m.type != proto::Type::kBye) ByeUnknown(identity);
     return true;
   }
   const double now = Now();
-  if (pit != peers_.end()) pit->second.last_seen = now;
+  book_.Seen(identity, now);
+  Effects fx;
   switch (m.type) {
     case proto::Type::kHello: {
-      if (pit != peers_.end()) {  // the same socket says HELLO again: a fresh session
-        if (auto r = LosePeer(identity, "reconnected"); !r) return r;
-      }
+      const std::string name = m.body["worker"].get<std::string>();
       const long threads = m.body["threads"].get<long>();
-      if (threads < 1 || threads > 4096) {
-        Send(identity, {proto::Type::kRefuse, {{"reason", "threads must be in 1..4096"}}, {}});
+      const auto refused = book_.Hello(identity, name, threads, now, &fx);
+      if (auto r = Apply(fx); !r) return r;
+      if (refused) {
+        Send(identity, {proto::Type::kRefuse, {{"reason", *refused}}, {}});
         return true;
       }
-      Peer p;
-      p.identity = identity;
-      p.name = m.body["worker"].get<std::string>();
-      p.host = m.body["host"].get<std::string>();
-      p.threads = static_cast<int>(threads);
-      p.last_seen = now;
-      if (auto r = store_.UpsertWorker(p.name, p.host, m.body["pid"].get<long>(), p.threads, "active"); !r) return r;
-      Log("worker " + p.name + " joined (" + std::to_string(p.threads) + " threads)");
-      peers_[identity] = std::move(p);
+      if (auto r = store_.UpsertWorker(name, m.body["host"].get<std::string>(),
+                                       m.body["pid"].get<long>(), static_cast<int>(threads),
+                                       "active");
+          !r)
+        return r;
+      links_[identity] = Link{name};
       proto::Message w{proto::Type::kWelcome,
                        {{"campaign", o_.campaign_name},
                         {"heartbeat_s", o_.execution.heartbeat_s},
@@ -379,29 +252,24 @@ Expected<bool> Scheduler::Handle(const std::string& identity, const proto::Messa
       Send(identity, w);
       return true;
     }
-    case proto::Type::kCredit: {
-      AddCredit(pit->second, m.body["credit"].get<long>());
-      return Dispatch(pit->second);
-    }
+    case proto::Type::kCredit:
+      book_.Credit(identity, m.body["credit"].get<long>(), now, &fx);
+      return Apply(fx);
     case proto::Type::kResult:
-      return HandleResults(pit->second, m);
+      return HandleResults(identity, m);
     case proto::Type::kFailure:
-      return HandleFailure(pit->second, m);
+      return HandleFailure(identity, m);
     case proto::Type::kHeartbeat: {
       // "held": every job the worker has (renews their leases); "running": those started.
-      Peer& p = pit->second;
-      if (m.body.contains("held") && m.body["held"].is_array()) {
-        for (const auto& id : m.body["held"]) {
-          if (!id.is_string()) continue;
-          auto l = leases_.find(id.get<std::string>());
-          if (l != leases_.end() && l->second.worker == identity) l->second.deadline = now + o_.execution.lease_s;
-        }
-      }
-      if (m.body.contains("running") && m.body["running"].is_array()) {
-        p.running.clear();
-        for (const auto& id : m.body["running"])
-          if (id.is_string() && p.jobs.count(id.get<std::string>())) p.running.insert(id.get<std::string>());
-      }
+      std::vector<std::string> held, running;
+      const auto strings = [](const nlohmann::json& a, std::vector<std::string>* out) {
+        for (const auto& id : a)
+          if (id.is_string()) out->push_back(id.get<std::string>());
+      };
+      if (m.body.contains("held") && m.body["held"].is_array()) strings(m.body["held"], &held);
+      const bool has_running = m.body.contains("running") && m.body["running"].is_array();
+      if (has_running) strings(m.body["running"], &running);
+      book_.Heartbeat(identity, held, has_running ? &running : nullptr, now);
       return true;
     }
     case proto::Type::kRecordRequest: {
@@ -412,7 +280,7 @@ Expected<bool> Scheduler::Handle(const std::string& identity, const proto::Messa
       auto found = store_.RecordSamples(hash, &dt, &rec.samples, &name);
       if (!found) return Error{found.error()};
       if (!*found) {
-        Log("worker " + pit->second.name + " asked for an unknown record " + hash.substr(0, 12));
+        Log("worker " + book_.peer(identity)->name + " asked for an unknown record " + hash.substr(0, 12));
         return true;
       }
       rec.body = {{"hash", hash}, {"dt", dt}, {"name", name}};
@@ -420,23 +288,17 @@ Expected<bool> Scheduler::Handle(const std::string& identity, const proto::Messa
       return true;
     }
     case proto::Type::kDrain: {
-      Peer& p = pit->second;
-      p.draining = true;
-      p.credit = 0;
-      long n = 0;
+      std::vector<std::string> returned;
       for (const auto& id : m.body["returned"])
-        if (id.is_string() && p.jobs.count(id.get<std::string>())) {
-          if (auto r = Requeue(id.get<std::string>(), "handed back by draining worker " + p.name, false); !r) return r;
-          ++n;
-        }
-      if (auto r = store_.TouchWorker(p.name, "draining"); !r) return r;
-      Log("worker " + p.name + " is draining (" + std::to_string(n) + " job(s) handed back)");
-      return true;
+        if (id.is_string()) returned.push_back(id.get<std::string>());
+      book_.Drain(identity, returned, &fx);
+      return Apply(fx);
     }
     case proto::Type::kBye:
-      return LosePeer(identity, "left");
+      book_.Leave(identity, &fx);
+      return Apply(fx);
     default:
-      Log("unexpected " + std::string(proto::Name(m.type)) + " from worker " + pit->second.name);
+      Log("unexpected " + std::string(proto::Name(m.type)) + " from worker " + book_.peer(identity)->name);
       return true;
   }
 }
@@ -470,114 +332,113 @@ store::ResultRow Row(const proto::Result& r, long seq, int attempts, const std::
 
 }  // namespace
 
-Expected<bool> Scheduler::HandleResults(Peer& p, const proto::Message& m) {
-  const std::string identity = p.identity;  // p is gone if the peer is dropped
+Expected<bool> Scheduler::Apply(Effects& fx, const std::vector<proto::Result>* results) {
+  const double wall = Wall();
+  for (const StoreWrite& w : fx.writes) {
+    switch (w.kind) {
+      case StoreWrite::Kind::kLease:
+        if (auto r = store_.Lease(w.seq, w.worker, wall + o_.execution.lease_s, w.attempts); !r)
+          return r;
+        break;
+      case StoreWrite::Kind::kRequeue:
+        if (auto r = store_.Requeue(w.seq, w.attempts, w.reason); !r) return r;
+        break;
+      case StoreWrite::Kind::kFail:
+        if (auto r = store_.Fail(w.seq, w.attempts, w.reason); !r) return r;
+        ++failed_;
+        break;
+      case StoreWrite::Kind::kComplete: {
+        VIDA_CHECK(results && w.item < results->size(), "a completion without its result");
+        auto stored = store_.Complete(Row((*results)[w.item], w.seq, w.attempts, w.worker));
+        if (!stored) return Error{stored.error()};
+        ++(*stored ? done_ : duplicates_);
+        break;
+      }
+      case StoreWrite::Kind::kWorker:
+        if (auto r = store_.TouchWorker(w.worker, w.status); !r) return r;
+        break;
+    }
+  }
+  for (const std::string& line : fx.logs) Log(line);
+  for (const std::string& id : fx.gone) {
+    links_.erase(id);
+    bad_.erase(id);
+  }
+  if (source_error_) {
+    Error e = std::move(*source_error_);
+    source_error_.reset();
+    return e;
+  }
+  for (const Effects::Jobs& batch : fx.sends) {
+    proto::Message m;
+    m.type = proto::Type::kJob;
+    m.body["jobs"] = nlohmann::json::array();
+    for (const std::string& id : batch.ids) {
+      // Leased by this call; skipped if the same call took the lease back (the peer was lost).
+      const JobBook::Lease* l = book_.lease(id);
+      if (l && l->identity == batch.identity) m.body["jobs"].push_back(proto::ToJson(o_.make_job(l->job)));
+    }
+    if (m.body["jobs"].empty() || Send(batch.identity, m)) continue;
+    // It does not read (its pipe is full): the jobs never left, so they go back uncharged, and
+    // it gets no more until it asks again.
+    Effects back;
+    book_.Unsent(batch.identity, batch.ids, &back);
+    if (auto r = Apply(back); !r) return r;
+  }
+  return true;
+}
+
+Expected<bool> Scheduler::HandleResults(const std::string& identity, const proto::Message& m) {
+  std::vector<proto::Result> good;
+  good.reserve(m.body["results"].size());
+  Effects fx;
   for (const nlohmann::json& jr : m.body["results"]) {
     auto r = proto::ResultFromJson(jr);
     if (!r) {
       const std::string id = jr.is_object() && jr.contains("job") && jr["job"].is_string()
                                  ? jr["job"].get<std::string>()
                                  : "";
-      Log("worker " + p.name + " sent a bad result (" + r.error() + ")");
-      // Only its own job is charged: a peer cannot burn the attempts of another's.
-      if (auto l = leases_.find(id); l != leases_.end() && l->second.worker == identity)
-        if (auto q = Requeue(id, "bad result from " + p.name + ": " + r.error(), true); !q)
-          return q;
+      book_.BadResult(identity, id, r.error(), &fx);
+      if (auto a = Apply(fx, &good); !a) return a;
+      fx = Effects{};
       auto dropped = Violation(identity, "bad result: " + r.error());
       if (!dropped) return dropped;
       if (*dropped) return true;
       continue;
     }
-    auto l = leases_.find(r->job);
-    if (l == leases_.end() || l->second.worker != identity) {
-      // Not this session's job. Its own second answer to a job it completed is a duplicate
-      // (the store counts it and keeps the first); anything else is stale or forged: dropped.
-      auto done = p.completed.find(r->job);
-      if (done == p.completed.end()) {
-        ++stale_;
-        continue;
-      }
-      auto stored = store_.Complete(Row(*r, done->second, 1, p.name));
-      if (!stored) return Error{stored.error()};
-      ++(*stored ? done_ : duplicates_);
-      continue;
-    }
-    const int attempts = l->second.attempts;
-    const long seq = l->second.job.seq;
-    p.jobs.erase(r->job);
-    leases_.erase(l);
-    auto stored = store_.Complete(Row(*r, seq, attempts, p.name));
-    if (!stored) return Error{stored.error()};
-    if (*stored) {
-      ++done_;
-      attempts_.erase(r->job);
-    } else {
-      ++duplicates_;
-    }
-    p.completed.emplace(r->job, seq);
-    p.completed_order.push_back(r->job);
-    if (p.completed_order.size() > kRecentResults) {
-      p.completed.erase(p.completed_order.front());
-      p.completed_order.pop_front();
-    }
+    good.push_back(std::move(r).value());
+    book_.Result(identity, good.back().job, good.size() - 1, &fx);
   }
-  AddCredit(p, m.body["credit"].get<long>());
-  return Dispatch(p);
+  book_.Credit(identity, m.body["credit"].get<long>(), Now(), &fx);
+  return Apply(fx, &good);
 }
 
-Expected<bool> Scheduler::HandleFailure(Peer& p, const proto::Message& m) {
-  const std::string job = m.body["job"].get<std::string>();
-  const std::string msg = m.body["message"].get<std::string>();
-  auto l = leases_.find(job);
-  if (l == leases_.end() || l->second.worker != p.identity) {
-    ++stale_;  // not its job: a failure counts only from the session holding the lease
-  } else if (m.body["retryable"].get<bool>()) {
-    if (auto r = Requeue(job, msg, true); !r) return r;
-  } else {
-    const int attempts = l->second.attempts;
-    const long seq = l->second.job.seq;
-    p.jobs.erase(job);
-    leases_.erase(l);
-    if (auto r = store_.Fail(seq, attempts, msg); !r) return r;
-    ++failed_;
-    Log("job " + job.substr(0, 12) + " failed: " + msg);
-  }
-  AddCredit(p, m.body["credit"].get<long>());
-  return Dispatch(p);
+Expected<bool> Scheduler::HandleFailure(const std::string& identity, const proto::Message& m) {
+  Effects fx;
+  book_.Failure(identity, m.body["job"].get<std::string>(), m.body["retryable"].get<bool>(),
+                m.body["message"].get<std::string>(), &fx);
+  book_.Credit(identity, m.body["credit"].get<long>(), Now(), &fx);
+  return Apply(fx);
 }
 
 Expected<bool> Scheduler::Tick() {
   const double now = Now();
-  const double lost_after = o_.execution.heartbeat_s * o_.execution.liveness;
-  std::vector<std::string> lost;
-  for (auto& [id, p] : peers_) {
-    if (now - p.last_seen > lost_after) lost.push_back(id);
-  }
-  for (const std::string& id : lost) {
-    char why[96];
-    std::snprintf(why, sizeof why, "no heartbeat for %.1f s", now - peers_[id].last_seen);
-    if (auto r = LosePeer(id, why); !r) return r;
-  }
-  std::vector<std::string> expired;
-  for (const auto& [job, l] : leases_)
-    if (l.deadline < now) expired.push_back(job);
-  for (const std::string& j : expired)
-    if (auto r = Requeue(j, "lease expired", true); !r) return r;
+  Effects fx;
+  book_.Tick(now, &fx);
+  if (auto r = Apply(fx); !r) return r;
   for (auto it = byes_.begin(); it != byes_.end();)
     it = now - it->second >= o_.execution.heartbeat_s ? byes_.erase(it) : std::next(it);
   LogDrops(now);
   const proto::Message hb{proto::Type::kHeartbeat, nlohmann::json::object(), {}};
-  for (auto& [id, p] : peers_) {
+  for (const auto& [id, p] : book_.peers()) {
     Send(id, hb);
     if (auto r = store_.TouchWorker(p.name, p.draining ? "draining" : "active"); !r) return r;
   }
   // Jobs may have come back while every worker was busy.
-  for (auto& [id, p] : peers_)
-    if (auto r = Dispatch(p); !r) return r;
-  return true;
+  Effects more;
+  book_.DispatchAll(now, &more);
+  return Apply(more);
 }
-
-bool Scheduler::Finished() const { return queue_.empty() && leases_.empty() && store_exhausted_; }
 
 Expected<bool> Scheduler::Run(bool final) {
   started_ = Now();
@@ -610,9 +471,7 @@ Expected<bool> Scheduler::Run(bool final) {
     if (o_.on_bound) o_.on_bound();
   }
   // (Re)read the queue: a later stage may have added jobs.
-  queue_.clear();
   window_ = 0;
-  store_exhausted_ = false;
   rate_.clear();
   auto reset = store_.ResetLeases();
   if (!reset) return Error{reset.error()};
@@ -623,14 +482,17 @@ Expected<bool> Scheduler::Run(bool final) {
   done_ = counts->done;
   failed_ = counts->failed;
   duplicates_ = 0;
-  if (auto r = Refill(); !r) return r;
-  for (auto& [id, p] : peers_)
-    if (auto r = Dispatch(p); !r) return r;
+  {
+    Effects fx;
+    book_.Restart();
+    book_.DispatchAll(Now(), &fx);
+    if (auto r = Apply(fx); !r) return r;
+  }
   last_tick_ = last_flush_ = Now();
   Report(true);
   std::vector<std::string> frames;
   while (!stop_.load()) {
-    if (o_.exit_when_done && Finished()) break;
+    if (o_.exit_when_done && book_.Finished()) break;
     // The monitor exists whenever the ZAP handler does (secure mode); absent sockets are left
     // out of the poll (a null socket would mean file descriptor 0).
     zmq::pollitem_t items[3] = {{sock_->handle(), 0, ZMQ_POLLIN, 0},
@@ -655,9 +517,8 @@ Expected<bool> Scheduler::Run(bool final) {
         drained = true;
         break;
       }
-      auto p = peers_.find(identity);
-      const std::string who =
-          p != peers_.end() ? "worker " + p->second.name : std::string("an unknown peer");
+      const JobBook::Peer* p = book_.peer(identity);
+      const std::string who = p ? "worker " + p->name : std::string("an unknown peer");
       if (oversized) {
         Log("discarded a message from " + who + ": more than " + std::to_string(kMaxFrames - 1) +
             " frames or " + std::to_string(proto::kMaxMessageBytes) + " bytes");
@@ -694,19 +555,19 @@ Expected<bool> Scheduler::Run(bool final) {
   }
   if (auto f = store_.Flush(); !f) return f;
   Report(true);
-  if (Finished() && !final) {
+  if (book_.Finished() && !final) {
     // Idle workers ask for nothing more; hand them credit again when the next stage starts.
     return true;
   }
-  if (Finished()) {
+  if (book_.Finished()) {
     const proto::Message bye{proto::Type::kBye, {{"reason", "campaign complete"}}, {}};
-    for (auto& [id, p] : peers_) {
+    for (const auto& [id, p] : book_.peers()) {
       Send(id, bye);
       if (auto r = store_.TouchWorker(p.name, "finished"); !r) return r;
     }
     if (auto f = store_.Flush(); !f) return f;
-    if (stale_ > 0)
-      Log(std::to_string(stale_) +
+    if (book_.stale() > 0)
+      Log(std::to_string(book_.stale()) +
           " stale result(s) or failure(s) from sessions not holding the job were dropped");
   }
   if (refused_ > 0) Log(std::to_string(refused_) + " connection(s) refused by authentication");

@@ -23,6 +23,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <unordered_set>
@@ -34,6 +35,7 @@
 #include "config/campaign_config.h"
 #include "engine/common/clock.h"
 #include "proto/messages.h"
+#include "scheduler/job_book.h"
 #include "store/store.h"
 
 namespace vida::scheduler {
@@ -80,26 +82,9 @@ class Scheduler {
   Progress progress() const;
 
  private:
-  struct Lease {
-    std::string worker;  // routing identity
-    double deadline = 0;
-    int attempts = 0;
-    store::JobRow job;
-  };
-  struct Peer {
-    std::string identity, name, host;
-    int threads = 1;
-    long credit = 0;
-    double last_seen = 0;
-    bool draining = false;
-    std::unordered_set<std::string> jobs;  // leased to this worker
-    std::deque<std::string> order;         // the same, in the order they were sent (lazily pruned)
-    std::unordered_set<std::string> running;  // running at the last heartbeat
-    // The last jobs this session completed (job id -> seq), so that a result it sends twice
-    // is counted as a duplicate rather than as stale; bounded by kRecentResults.
-    std::unordered_map<std::string, long> completed;
-    std::deque<std::string> completed_order;
-    bool credit_capped = false;            // logged once per session
+  // What the shell keeps of a peer the book knows: for logging drops of messages to it.
+  struct Link {
+    std::string name;
     long dropped = 0, dropped_logged = 0;  // messages to it dropped (full pipe), and reported
   };
 
@@ -117,17 +102,16 @@ class Scheduler {
   // Counts a protocol violation of a worker; at max_bad_messages it is dropped (BYE, its jobs
   // re-queued). Returns true when it was dropped.
   Expected<bool> Violation(const std::string& identity, const std::string& what);
-  // Adds a worker's credit, capped so that it never holds more than threads x prefetch jobs.
-  void AddCredit(Peer& p, long credit);
-  Expected<bool> HandleResults(Peer& p, const proto::Message& m);
-  Expected<bool> HandleFailure(Peer& p, const proto::Message& m);
+  // Makes the book's decisions happen: store writes in order (`results` holds the results its
+  // kComplete writes name), log lines, then the JOB messages (those that cannot be sent go
+  // back to the book). Fails when the store does.
+  Expected<bool> Apply(Effects& fx, const std::vector<proto::Result>* results = nullptr);
+  // The book's source: the store's pending jobs after window_ (an error is kept for Apply).
+  std::vector<store::JobRow> ReadPending(size_t max);
+  Expected<bool> HandleResults(const std::string& identity, const proto::Message& m);
+  Expected<bool> HandleFailure(const std::string& identity, const proto::Message& m);
   Expected<bool> Handle(const std::string& identity, const proto::Message& m);
-  Expected<bool> Dispatch(Peer& p);
-  Expected<bool> Refill();
-  Expected<bool> Requeue(const std::string& job, const std::string& reason, bool count_attempt);
-  Expected<bool> LosePeer(const std::string& identity, const std::string& why);
   Expected<bool> Tick();
-  bool Finished() const;
   void Report(bool force);
   Expected<bool> Secure();         // CURVE server, ZAP handler and handshake monitor
   void AnswerZap();                // one ZAP request: admit allowed keys only
@@ -167,16 +151,14 @@ class Scheduler {
   std::map<std::string, Refusals> refusals_;       // host + reason -> throttle
   std::atomic<bool> stop_{false};
 
-  std::deque<store::JobRow> queue_;                 // ready to hand out
+  JobBook book_;                                    // peers, queue, leases: every decision
   long window_ = 0;                                 // highest seq read from the store
-  bool store_exhausted_ = false;
-  std::unordered_map<std::string, Lease> leases_;   // job id -> lease
-  std::map<std::string, Peer> peers_;               // routing identity -> worker
-  std::unordered_map<std::string, int> attempts_;   // attempts of jobs re-queued in memory
+  std::optional<Error> source_error_;               // the last failed read of ReadPending
+  std::map<std::string, Link> links_;               // identity -> peer the book knows
   std::unordered_map<std::string, double> byes_;    // unknown identity -> last BYE (pruned by Tick)
   long unknown_dropped_ = 0, unknown_dropped_logged_ = 0;  // sends to sessions gone or unknown
   double last_drop_log_ = -1e300;
-  long total_ = 0, done_ = 0, failed_ = 0, duplicates_ = 0, stale_ = 0;
+  long total_ = 0, done_ = 0, failed_ = 0, duplicates_ = 0;
   double started_ = 0, last_flush_ = 0, last_tick_ = 0, last_report_ = 0;
   std::deque<std::pair<double, long>> rate_;        // (time, done) samples
 };

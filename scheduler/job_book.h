@@ -1,0 +1,175 @@
+// JobBook: every decision the scheduler makes about workers and jobs, as a pure state machine
+// (issue 12; the Paranoid Pirate pattern of the ZeroMQ guide without the sockets). It holds the
+// peers (their threads, credit and leases), the ready queue, the leases and the attempts; it
+// never reads a clock, a socket or the database: each call takes the time (`now`, monotonic
+// seconds) and appends what must follow to an Effects value, which the caller (the ZeroMQ shell,
+// scheduler.cc, or a test) applies: store writes, jobs to send, log lines, peers gone.
+//
+// The rules (DESIGN.md, docs/reliability.md):
+//  - credit: a peer never holds more than threads x prefetch_per_thread jobs (leased + credit);
+//  - a lease ends at now + lease_s and is renewed only by its holder's heartbeat `held` list;
+//  - a peer silent for more than heartbeat_s x liveness is lost; of its jobs, only those that may
+//    have been running are charged an attempt (its last heartbeat's `running`, else the first
+//    `threads` it held in the order they were sent); the others go back uncharged;
+//  - a job charged max_attempts times is failed with the reason and "(attempt N of M)"; one
+//    charged less goes to the back of the queue, one handed back uncharged to the front;
+//  - a result or failure counts only from the session holding the lease (else stale: counted,
+//    dropped), except a session's own second answer to a job it completed: a duplicate, which
+//    the store counts and does not store twice.
+//
+// Jobs come from a Source (the store's pending rows, in order), read when the queue runs low;
+// a restart reads them again (leases of a previous run are void: the store made them pending).
+//
+// Not thread-safe: one event loop owns it.
+#pragma once
+
+#include <deque>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+#include "store/store.h"
+
+namespace vida::scheduler {
+
+struct BookOptions {
+  double lease_s = 3600.0;      // a lease not renewed for this long expires (s)
+  double heartbeat_s = 1.0;     // heartbeat interval (s)
+  int liveness = 3;             // heartbeats missed before a peer is lost
+  int max_attempts = 3;         // attempts before a job is failed
+  int prefetch_per_thread = 2;  // jobs in hand per worker thread (values below 1 count as 1)
+};
+
+// A store write the book has decided; the shell makes it, in order.
+struct StoreWrite {
+  enum class Kind {
+    kLease,     // seq leased to `worker` with `attempts`; deadline: wall time + lease_s
+    kRequeue,   // seq pending again with `attempts`, `reason`
+    kFail,      // seq failed after `attempts`, `reason`
+    kComplete,  // result number `item` of the call for seq, by `worker`, with `attempts`
+    kWorker,    // worker `worker` now has `status` (left, lost, draining)
+  };
+  Kind kind = Kind::kLease;
+  long seq = 0;
+  int attempts = 0;
+  std::string worker, reason, status;
+  size_t item = 0;
+  bool duplicate = false;  // kComplete: the session's second answer (the store keeps the first)
+};
+
+struct Effects {
+  struct Jobs {
+    std::string identity;          // to this peer
+    std::vector<std::string> ids;  // one JOB message: these leased jobs (JobBook::lease)
+  };
+  std::vector<StoreWrite> writes;
+  std::vector<Jobs> sends;
+  std::vector<std::string> logs;  // one line each
+  std::vector<std::string> gone;  // identities of peers removed (left, lost, dropped)
+};
+
+class JobBook {
+ public:
+  // Up to `max` more pending jobs after those already returned (fewer: no more for now).
+  using Source = std::function<std::vector<store::JobRow>(size_t max)>;
+  // Jobs per JOB message, and the queue's refill thresholds.
+  static constexpr size_t kJobsPerMessage = 256;
+  static constexpr size_t kLowWater = 4096, kRefill = 8192;
+  // Completed jobs a session remembers, to tell its duplicates from stale results.
+  static constexpr size_t kRecentResults = 1024;
+
+  struct Peer {
+    std::string identity, name;
+    int threads = 1;
+    long credit = 0;
+    double last_seen = 0;
+    bool draining = false;
+    std::unordered_set<std::string> jobs;  // leased to this peer
+    std::deque<std::string> order;         // the same, in the order sent (lazily pruned)
+    std::unordered_set<std::string> running;  // running at its last heartbeat
+    // Its last completed jobs (id -> seq), bounded by kRecentResults.
+    std::unordered_map<std::string, long> completed;
+    std::deque<std::string> completed_order;
+    bool credit_capped = false;  // logged once per session
+  };
+  struct Lease {
+    std::string identity;  // the holder
+    double deadline = 0;   // monotonic s
+    int attempts = 0;      // this one included
+    store::JobRow job;
+  };
+
+  JobBook(BookOptions options, Source source);
+
+  // Forgets the queue and where the source ended, then reads it again (Run after a restart or
+  // between stages). Leases in memory stay.
+  void Restart();
+  // Reads the source when the queue is below kLowWater.
+  void Refill();
+
+  // A HELLO. A peer of the same identity is lost first ("reconnected"). Returns the refusal
+  // reason when it cannot join (threads outside 1..4096), else nullopt.
+  std::optional<std::string> Hello(const std::string& identity, const std::string& name,
+                                   long threads, double now, Effects* fx);
+  // Any message from a known peer: it is alive.
+  void Seen(const std::string& identity, double now);
+  // More credit (capped), then jobs to it.
+  void Credit(const std::string& identity, long credit, double now, Effects* fx);
+  // One good result of a RESULT message, `item` its index there.
+  void Result(const std::string& identity, const std::string& job, size_t item, Effects* fx);
+  // A result that failed validation: its job is charged only when this peer holds it.
+  void BadResult(const std::string& identity, const std::string& job, const std::string& why,
+                 Effects* fx);
+  void Failure(const std::string& identity, const std::string& job, bool retryable,
+               const std::string& message, Effects* fx);
+  // `held` renews the peer's own leases; `running` says which may be running.
+  void Heartbeat(const std::string& identity, const std::vector<std::string>& held,
+                 const std::vector<std::string>* running, double now);
+  // The peer leaves after its jobs: no more credit; `returned` go back uncharged, in front.
+  void Drain(const std::string& identity, const std::vector<std::string>& returned,
+             Effects* fx);
+  // BYE from the peer: its jobs go back uncharged.
+  void Leave(const std::string& identity, Effects* fx);
+  // The peer is gone (`why` is logged); the jobs that may have run are charged.
+  void Lose(const std::string& identity, const std::string& why, Effects* fx);
+  // Jobs of a JOB message that could not be sent (the peer's pipe is full): back uncharged,
+  // and the peer gets no more until it asks again.
+  void Unsent(const std::string& identity, const std::vector<std::string>& ids, Effects* fx);
+  // Peers silent too long are lost; expired leases are charged and re-queued.
+  void Tick(double now, Effects* fx);
+  // Jobs to every peer with credit (some may have come back).
+  void DispatchAll(double now, Effects* fx);
+  // Results from sessions the book does not know (they never said HELLO).
+  void CountStale(long n) { stale_ += n; }
+
+  // Nothing queued, leased or left in the source.
+  bool Finished() const { return queue_.empty() && leases_.empty() && exhausted_; }
+  const Peer* peer(const std::string& identity) const;
+  const std::map<std::string, Peer>& peers() const { return peers_; }
+  const Lease* lease(const std::string& job) const;
+  size_t leased() const { return leases_.size(); }
+  size_t queued() const { return queue_.size(); }
+  long stale() const { return stale_; }
+  long duplicates() const { return duplicates_; }
+
+ private:
+  void AddCredit(Peer& p, long credit, Effects* fx);
+  void Dispatch(Peer& p, double now, Effects* fx);
+  void Requeue(const std::string& job, const std::string& reason, bool charge, Effects* fx);
+  void Remove(const std::string& identity, bool left, const std::string& why, Effects* fx);
+
+  BookOptions o_;
+  Source source_;
+  bool exhausted_ = false;
+  std::deque<store::JobRow> queue_;                // ready to hand out
+  std::unordered_map<std::string, Lease> leases_;  // job id -> lease
+  std::map<std::string, Peer> peers_;              // identity -> peer (ordered: stable ticks)
+  std::unordered_map<std::string, int> attempts_;  // attempts of jobs re-queued in memory
+  long stale_ = 0, duplicates_ = 0;
+};
+
+}  // namespace vida::scheduler
