@@ -18,6 +18,12 @@ target_compile_definitions(vida_tests PRIVATE
   VIDA_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(vida_tests DISCOVERY_TIMEOUT 60)
 
+# The scheduler's decisions (scheduler/job_book) with a fake clock: milliseconds, no root.
+add_executable(job_book_test job_book_test.cc)
+target_include_directories(job_book_test PRIVATE ${CMAKE_SOURCE_DIR})
+target_link_libraries(job_book_test PRIVATE vida_scheduler GTest::gtest_main)
+gtest_discover_tests(job_book_test TEST_PREFIX "job_book." DISCOVERY_TIMEOUT 60)
+
 add_test(NAME cli_end_to_end
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 

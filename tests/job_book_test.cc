@@ -1,0 +1,349 @@
+// The scheduler's decisions without sockets, database or sleeps: a JobBook driven by a FakeClock
+// (docs/reliability.md states each rule; the multi-process suites test them end to end).
+#include "scheduler/job_book.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/common/clock.h"
+
+namespace vida::scheduler {
+namespace {
+
+using Kind = StoreWrite::Kind;
+
+class JobBookTest : public ::testing::Test {
+ protected:
+  // n pending jobs j0..j{n-1} (seq 1..n), each with `attempts` made by an earlier run.
+  void Jobs(int n, int attempts = 0) {
+    for (int i = 0; i < n; ++i) {
+      store::JobRow r;
+      r.id = "j" + std::to_string(i);
+      r.seq = i + 1;
+      r.attempts = attempts;
+      rows_.push_back(r);
+    }
+  }
+  JobBook& Book() {
+    if (!book_) {
+      book_ = std::make_unique<JobBook>(o_, [this](size_t max) {
+        std::vector<store::JobRow> out;
+        while (next_ < rows_.size() && out.size() < max) out.push_back(rows_[next_++]);
+        return out;
+      });
+      book_->Restart();
+    }
+    return *book_;
+  }
+  double Now() const { return clock_.Monotonic(); }
+  // A worker joins with `threads` threads and asks for `credit` jobs; returns the ids sent.
+  std::vector<std::string> Join(const std::string& who, int threads, long credit) {
+    Effects fx;
+    EXPECT_FALSE(Book().Hello(who, who, threads, Now(), &fx));
+    Book().Credit(who, credit, Now(), &fx);
+    return Sent(fx, who);
+  }
+  static std::vector<std::string> Sent(const Effects& fx, const std::string& who) {
+    std::vector<std::string> ids;
+    for (const auto& s : fx.sends)
+      if (s.identity == who) ids.insert(ids.end(), s.ids.begin(), s.ids.end());
+    return ids;
+  }
+  static std::vector<StoreWrite> Writes(const Effects& fx, Kind kind) {
+    std::vector<StoreWrite> out;
+    for (const auto& w : fx.writes)
+      if (w.kind == kind) out.push_back(w);
+    return out;
+  }
+  static bool Logged(const Effects& fx, const std::string& text) {
+    return std::any_of(fx.logs.begin(), fx.logs.end(),
+                       [&](const std::string& l) { return l.find(text) != std::string::npos; });
+  }
+  // The queue's order: the ids a fresh worker gets, one by one.
+  std::vector<std::string> NextJobs(int n) { return Join("next", n, n); }
+  void Beat(const std::string& who, std::vector<std::string> held,
+            std::vector<std::string> running = {}) {
+    Book().Seen(who, Now());
+    Book().Heartbeat(who, held, &running, Now());
+  }
+
+  BookOptions o_{/*lease_s=*/60, /*heartbeat_s=*/1, /*liveness=*/3, /*max_attempts=*/3,
+                 /*prefetch_per_thread=*/2};
+  FakeClock clock_;
+  std::vector<store::JobRow> rows_;
+  size_t next_ = 0;
+  std::unique_ptr<JobBook> book_;
+};
+
+TEST_F(JobBookTest, LeaseExpiresWhenNotRenewedAndIsChargedAndQueuedAgain) {
+  Jobs(1);
+  ASSERT_EQ(Join("a", 1, 1), std::vector<std::string>{"j0"});
+  clock_.Advance(59);
+  Beat("a", {});  // alive, but not renewing j0
+  Effects fx;
+  Book().Tick(Now(), &fx);
+  EXPECT_TRUE(fx.writes.empty());
+  clock_.Advance(2);  // 61 s after the lease
+  Beat("a", {});
+  Book().Tick(Now(), &fx);
+  const auto requeued = Writes(fx, Kind::kRequeue);
+  ASSERT_EQ(requeued.size(), 1u);
+  EXPECT_EQ(requeued[0].seq, 1);
+  EXPECT_EQ(requeued[0].attempts, 1);
+  EXPECT_EQ(requeued[0].reason, "lease expired");
+  EXPECT_EQ(Book().lease("j0"), nullptr);
+  EXPECT_EQ(Book().queued(), 1u);
+}
+
+TEST_F(JobBookTest, HeartbeatRenewsOnlyItsOwnLeases) {
+  Jobs(2);
+  Join("a", 1, 1);  // j0
+  Join("b", 1, 1);  // j1
+  clock_.Advance(50);
+  Beat("a", {"j0", "j1"});  // a claims b's job too
+  Beat("b", {});
+  EXPECT_DOUBLE_EQ(Book().lease("j0")->deadline, Now() + 60);
+  EXPECT_DOUBLE_EQ(Book().lease("j1")->deadline, Now() - 50 + 60);
+  clock_.Advance(11);
+  Beat("a", {"j0"});
+  Beat("b", {});
+  Effects fx;
+  Book().Tick(Now(), &fx);
+  ASSERT_EQ(Writes(fx, Kind::kRequeue).size(), 1u);
+  EXPECT_EQ(Writes(fx, Kind::kRequeue)[0].seq, 2);  // j1 expired; j0 still a's
+  EXPECT_NE(Book().lease("j0"), nullptr);
+}
+
+TEST_F(JobBookTest, WorkerLostAfterHeartbeatTimesLivenessOfSilenceAndNotBefore) {
+  Jobs(1);
+  Join("a", 1, 1);
+  Effects fx;
+  clock_.Advance(3.0);  // exactly heartbeat_s x liveness: not yet
+  Book().Tick(Now(), &fx);
+  EXPECT_NE(Book().peer("a"), nullptr);
+  EXPECT_TRUE(fx.gone.empty());
+  clock_.Advance(0.2);
+  Book().Tick(Now(), &fx);
+  EXPECT_EQ(Book().peer("a"), nullptr);
+  EXPECT_EQ(fx.gone, std::vector<std::string>{"a"});
+  EXPECT_TRUE(Logged(fx, "worker a lost (no heartbeat for 3.2 s): 1 job(s) re-queued"));
+  const auto lost = Writes(fx, Kind::kWorker);
+  ASSERT_EQ(lost.size(), 1u);
+  EXPECT_EQ(lost[0].status, "lost");
+}
+
+TEST_F(JobBookTest, AMessageKeepsAWorkerAlive) {
+  Join("a", 1, 0);
+  Effects fx;
+  for (int i = 0; i < 10; ++i) {
+    clock_.Advance(2.5);
+    Book().Seen("a", Now());
+    Book().Tick(Now(), &fx);
+  }
+  EXPECT_NE(Book().peer("a"), nullptr);
+}
+
+TEST_F(JobBookTest, LostWorkerChargesOnlyTheJobsItsHeartbeatSaidWereRunning) {
+  Jobs(4);
+  ASSERT_EQ(Join("a", 2, 4).size(), 4u);  // j0..j3
+  Beat("a", {"j0", "j1", "j2", "j3"}, {"j2"});
+  Effects fx;
+  Book().Lose("a", "test", &fx);
+  for (const auto& w : Writes(fx, Kind::kRequeue))
+    EXPECT_EQ(w.attempts, w.seq == 3 ? 1 : 0) << "seq " << w.seq;
+  EXPECT_EQ(Writes(fx, Kind::kRequeue).size(), 4u);
+  EXPECT_TRUE(Logged(fx, "worker a lost (test): 4 job(s) re-queued"));
+}
+
+TEST_F(JobBookTest, LostWorkerWithoutRunningListChargesTheFirstThreadsJobsSent) {
+  Jobs(4);
+  Join("a", 2, 4);
+  Effects fx;
+  Book().Lose("a", "test", &fx);
+  for (const auto& w : Writes(fx, Kind::kRequeue))
+    EXPECT_EQ(w.attempts, w.seq <= 2 ? 1 : 0) << "seq " << w.seq;
+  // Uncharged jobs go in front, charged ones to the back.
+  EXPECT_EQ(NextJobs(4), (std::vector<std::string>{"j3", "j2", "j0", "j1"}));
+}
+
+TEST_F(JobBookTest, MaxAttemptsFailsTheJobWithTheReason) {
+  Jobs(1);
+  for (int attempt = 1; attempt <= 3; ++attempt) {
+    const std::string who = "w" + std::to_string(attempt);
+    ASSERT_EQ(Join(who, 1, 1), std::vector<std::string>{"j0"}) << attempt;
+    EXPECT_EQ(Book().lease("j0")->attempts, attempt);
+    Effects fx;
+    Book().Lose(who, "killed", &fx);
+    if (attempt < 3) {
+      ASSERT_EQ(Writes(fx, Kind::kRequeue).size(), 1u);
+      continue;
+    }
+    const auto failed = Writes(fx, Kind::kFail);
+    ASSERT_EQ(failed.size(), 1u);
+    EXPECT_EQ(failed[0].attempts, 3);
+    EXPECT_EQ(failed[0].reason, "worker w3 lost (killed) (attempt 3 of 3)");
+    EXPECT_TRUE(Logged(fx, "job j0 failed: worker w3 lost (killed) (attempt 3 of 3)"));
+  }
+  EXPECT_TRUE(Book().Finished());
+}
+
+TEST_F(JobBookTest, RetryableFailureIsChargedPermanentOneFailsAtOnce) {
+  Jobs(2);
+  Join("a", 2, 2);
+  Effects fx;
+  Book().Failure("a", "j0", /*retryable=*/true, "worker error: x", &fx);
+  Book().Failure("a", "j1", /*retryable=*/false, "simulation failed: y", &fx);
+  ASSERT_EQ(Writes(fx, Kind::kRequeue).size(), 1u);
+  EXPECT_EQ(Writes(fx, Kind::kRequeue)[0].attempts, 1);
+  ASSERT_EQ(Writes(fx, Kind::kFail).size(), 1u);
+  EXPECT_EQ(Writes(fx, Kind::kFail)[0].reason, "simulation failed: y");
+}
+
+TEST_F(JobBookTest, DrainHandsBackUnchargedAndInFront) {
+  Jobs(5);
+  Join("a", 1, 2);  // j0, j1
+  Effects fx;
+  Book().Drain("a", {"j1", "j4"}, &fx);  // j4 is not its job: ignored
+  const auto back = Writes(fx, Kind::kRequeue);
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_EQ(back[0].seq, 2);
+  EXPECT_EQ(back[0].attempts, 0);
+  EXPECT_EQ(back[0].reason, "handed back by draining worker a");
+  EXPECT_TRUE(Logged(fx, "worker a is draining (1 job(s) handed back)"));
+  Book().Credit("a", 1, Now(), &fx);
+  EXPECT_TRUE(Sent(fx, "a").empty());  // draining: no more jobs
+  EXPECT_EQ(NextJobs(2), (std::vector<std::string>{"j1", "j2"}));
+}
+
+TEST_F(JobBookTest, ResultsOfAnotherSessionAreStaleAndDropped) {
+  Jobs(1);
+  Join("a", 1, 1);
+  Join("b", 1, 1);  // nothing left for b
+  Effects fx;
+  Book().Result("b", "j0", 0, &fx);
+  Book().Failure("b", "j0", false, "forged", &fx);
+  EXPECT_TRUE(fx.writes.empty());
+  EXPECT_EQ(Book().stale(), 2);
+  EXPECT_NE(Book().lease("j0"), nullptr);
+}
+
+TEST_F(JobBookTest, ResultAfterTheLeaseExpiredAndWentElsewhereIsStale) {
+  Jobs(1);
+  Join("a", 1, 1);
+  clock_.Advance(61);
+  Beat("a", {});
+  Effects fx;
+  Book().Tick(Now(), &fx);
+  ASSERT_EQ(Join("b", 1, 1), std::vector<std::string>{"j0"});
+  Effects late;
+  Book().Result("a", "j0", 0, &late);
+  EXPECT_TRUE(late.writes.empty());
+  EXPECT_EQ(Book().stale(), 1);
+  Book().Result("b", "j0", 0, &late);
+  const auto done = Writes(late, Kind::kComplete);
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_EQ(done[0].worker, "b");
+  EXPECT_EQ(done[0].attempts, 2);
+  EXPECT_FALSE(done[0].duplicate);
+}
+
+TEST_F(JobBookTest, ASessionsSecondAnswerIsADuplicateNotStoredTwice) {
+  Jobs(1);
+  Join("a", 1, 1);
+  Effects fx;
+  Book().Result("a", "j0", 0, &fx);
+  Book().Result("a", "j0", 1, &fx);
+  const auto done = Writes(fx, Kind::kComplete);
+  ASSERT_EQ(done.size(), 2u);
+  EXPECT_FALSE(done[0].duplicate);
+  EXPECT_TRUE(done[1].duplicate);  // the store keeps the first
+  EXPECT_EQ(done[1].seq, done[0].seq);
+  EXPECT_EQ(Book().duplicates(), 1);
+  EXPECT_EQ(Book().stale(), 0);
+  EXPECT_TRUE(Book().Finished());
+}
+
+TEST_F(JobBookTest, BadResultChargesOnlyTheSendersOwnJob) {
+  Jobs(2);
+  Join("a", 1, 1);  // j0
+  Join("b", 1, 1);  // j1
+  Effects fx;
+  Book().BadResult("a", "j1", "result: 'o1' is outside [0, 1]", &fx);
+  EXPECT_TRUE(fx.writes.empty());
+  Book().BadResult("a", "j0", "result: 'o1' is outside [0, 1]", &fx);
+  ASSERT_EQ(Writes(fx, Kind::kRequeue).size(), 1u);
+  EXPECT_EQ(Writes(fx, Kind::kRequeue)[0].reason,
+            "bad result from a: result: 'o1' is outside [0, 1]");
+}
+
+TEST_F(JobBookTest, RestartResumesStoredPendingJobsWithTheirAttempts) {
+  Jobs(2, /*attempts=*/2);  // two attempts made by a previous run
+  ASSERT_EQ(Join("a", 2, 2).size(), 2u);
+  const auto* lease = Book().lease("j0");
+  ASSERT_NE(lease, nullptr);
+  EXPECT_EQ(lease->attempts, 3);
+  Effects fx;
+  Book().Lose("a", "killed", &fx);  // both were running (2 threads): charged
+  EXPECT_EQ(Writes(fx, Kind::kFail).size(), 2u);
+  EXPECT_TRUE(Book().Finished());
+  // A later stage adds jobs: Restart reads the source again.
+  Jobs(1);
+  rows_.back().id = "k";
+  Book().Restart();
+  EXPECT_FALSE(Book().Finished());
+  EXPECT_EQ(NextJobs(1), std::vector<std::string>{"k"});
+}
+
+TEST_F(JobBookTest, CreditIsCappedAtThreadsTimesPrefetch) {
+  Jobs(100);
+  Effects fx;
+  ASSERT_FALSE(Book().Hello("a", "a", 3, Now(), &fx));
+  Book().Credit("a", 50, Now(), &fx);
+  EXPECT_EQ(Sent(fx, "a").size(), 6u);  // 3 threads x 2
+  EXPECT_TRUE(Logged(fx, "worker a asked for more jobs than its 6 (threads x prefetch_per_thread)"));
+  Effects more;
+  Book().Credit("a", 1, Now(), &more);
+  EXPECT_TRUE(Sent(more, "a").empty());
+  Book().Result("a", "j0", 0, &more);
+  Book().Credit("a", 5, Now(), &more);
+  EXPECT_EQ(Sent(more, "a"), std::vector<std::string>{"j6"});
+}
+
+TEST_F(JobBookTest, HelloRefusesThreadsOutOfRangeAndReplacesTheSameIdentity) {
+  Jobs(1);
+  Effects fx;
+  EXPECT_EQ(Book().Hello("a", "a", 0, Now(), &fx), "threads must be in 1..4096");
+  EXPECT_EQ(Book().peer("a"), nullptr);
+  Join("a", 1, 1);
+  Effects again;
+  EXPECT_FALSE(Book().Hello("a", "a", 1, Now(), &again));
+  EXPECT_TRUE(Logged(again, "worker a lost (reconnected): 1 job(s) re-queued"));
+}
+
+TEST_F(JobBookTest, UnsentJobsGoBackUnchargedAndTheCreditIsCut) {
+  Jobs(3);
+  const auto ids = Join("a", 2, 2);
+  Effects fx;
+  Book().Unsent("a", ids, &fx);
+  for (const auto& w : Writes(fx, Kind::kRequeue)) EXPECT_EQ(w.attempts, 0);
+  EXPECT_EQ(Book().peer("a")->credit, 0);
+  EXPECT_EQ(Book().leased(), 0u);
+}
+
+TEST_F(JobBookTest, JobsGoInMessagesOfAtMost256) {
+  Jobs(600);
+  Effects fx;
+  ASSERT_FALSE(Book().Hello("a", "a", 300, Now(), &fx));
+  Book().Credit("a", 600, Now(), &fx);
+  ASSERT_EQ(fx.sends.size(), 3u);
+  EXPECT_EQ(fx.sends[0].ids.size(), 256u);
+  EXPECT_EQ(fx.sends[2].ids.size(), 88u);
+  EXPECT_EQ(Writes(fx, Kind::kLease).size(), 600u);
+}
+
+}  // namespace
+}  // namespace vida::scheduler
