@@ -16,11 +16,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   auto m = vida::proto::Decode(frames);
   if (!m) return 0;
-  // Whatever decodes must encode again, and its jobs and results must parse or fail cleanly.
+  // Whatever decodes (its jobs and results parsed by Decode itself) must encode again.
   (void)vida::proto::Encode(*m);
-  if (m->type == vida::proto::Type::kJob && m->body["jobs"].is_array())
-    for (const auto& j : m->body["jobs"]) (void)vida::proto::JobFromJson(j);
-  if (m->type == vida::proto::Type::kResult && m->body["results"].is_array())
-    for (const auto& r : m->body["results"]) (void)vida::proto::ResultFromJson(r);
   return 0;
 }

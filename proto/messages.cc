@@ -116,59 +116,225 @@ const char* Name(Type t) {
   return "?";
 }
 
+const char* ByeText(ByeReason reason) {
+  switch (reason) {
+    case ByeReason::kCampaignComplete: return "campaign complete";
+    case ByeReason::kUnknownSession: return "unknown session: say HELLO again";
+    case ByeReason::kMalformed: return "too many malformed messages";
+    case ByeReason::kDrained: return "drained";
+    case ByeReason::kOther: return "";
+  }
+  return "";
+}
+
+Bye MakeBye(ByeReason reason) { return Bye{reason, ByeText(reason)}; }
+
+Type TypeOf(const Message& m) { return static_cast<Type>(m.index()); }
+
+namespace {
+
+// The body of each message as JSON (nlohmann orders keys, so the bytes depend on the values
+// only). Integers stay integers and reals reals: 1 and 1.0 are different bytes.
+struct BodyOf {
+  nlohmann::json operator()(const Hello& m) const {
+    return {{"worker", m.worker}, {"host", m.host}, {"pid", m.pid}, {"threads", m.threads}};
+  }
+  nlohmann::json operator()(const Welcome& m) const {
+    nlohmann::json o = {{"campaign", m.campaign},
+                        {"heartbeat_s", m.heartbeat_s},
+                        {"liveness", m.liveness},
+                        {"prefetch_per_thread", m.prefetch_per_thread},
+                        {"model", m.model},
+                        {"integrator", m.integrator}};
+    if (m.job_timeout_s) o["job_timeout_s"] = *m.job_timeout_s;
+    return o;
+  }
+  nlohmann::json operator()(const Refuse& m) const { return {{"reason", m.reason}}; }
+  nlohmann::json operator()(const Credit& m) const { return {{"credit", m.credit}}; }
+  nlohmann::json operator()(const Jobs& m) const {
+    nlohmann::json jobs = nlohmann::json::array();
+    for (const Job& j : m.jobs) jobs.push_back(ToJson(j));
+    return {{"jobs", std::move(jobs)}};
+  }
+  nlohmann::json operator()(const RecordRequest& m) const { return {{"hash", m.hash}}; }
+  nlohmann::json operator()(const Record& m) const {
+    return {{"hash", m.hash}, {"dt", m.dt}, {"name", m.name}};
+  }
+  nlohmann::json operator()(const Results& m) const {
+    nlohmann::json results = nlohmann::json::array();
+    for (const Result& r : m.results) results.push_back(ToJson(r));
+    return {{"results", std::move(results)}, {"credit", m.credit}};
+  }
+  nlohmann::json operator()(const Failure& m) const {
+    return {{"job", m.job},
+            {"retryable", m.kind == FailureKind::kRetryable},
+            {"message", m.message},
+            {"credit", m.credit}};
+  }
+  nlohmann::json operator()(const Heartbeat& m) const {
+    nlohmann::json o = nlohmann::json::object();
+    if (m.held) o["held"] = *m.held;
+    if (m.running) o["running"] = *m.running;
+    return o;
+  }
+  nlohmann::json operator()(const Drain& m) const { return {{"returned", m.returned}}; }
+  nlohmann::json operator()(const Bye& m) const {
+    return {{"reason", m.reason == ByeReason::kOther ? m.text : ByeText(m.reason)}};
+  }
+};
+
+// The strings of a JSON array; other elements are skipped (a peer's junk is not an error here).
+std::vector<std::string> Strings(const nlohmann::json& a) {
+  std::vector<std::string> out;
+  if (!a.is_array()) return out;
+  out.reserve(a.size());
+  for (const auto& v : a)
+    if (v.is_string()) out.push_back(v.get<std::string>());
+  return out;
+}
+
+std::optional<std::vector<std::string>> OptionalStrings(const nlohmann::json& body,
+                                                        const char* key) {
+  const auto it = body.find(key);
+  if (it == body.end() || !it->is_array()) return std::nullopt;
+  return Strings(*it);
+}
+
+// The typed message of a body already checked against Required(type).
+Message FromBody(Type type, const nlohmann::json& b, std::vector<double> samples) {
+  switch (type) {
+    case Type::kHello:
+      return Hello{b["worker"].get<std::string>(), b["host"].get<std::string>(),
+                   b["pid"].get<long>(), b["threads"].get<long>()};
+    case Type::kWelcome: {
+      Welcome w;
+      w.campaign = b["campaign"].get<std::string>();
+      w.heartbeat_s = b["heartbeat_s"].get<double>();
+      w.liveness = b["liveness"].get<long>();
+      w.prefetch_per_thread = b["prefetch_per_thread"].get<long>();
+      if (const auto it = b.find("job_timeout_s"); it != b.end() && it->is_number())
+        w.job_timeout_s = it->get<double>();
+      w.model = b["model"];
+      w.integrator = b["integrator"];
+      return w;
+    }
+    case Type::kRefuse: return Refuse{b["reason"].get<std::string>()};
+    case Type::kCredit: return Credit{b["credit"].get<long>()};
+    case Type::kJob: {
+      Jobs m;
+      for (const auto& jj : b["jobs"]) {
+        auto j = JobFromJson(jj);
+        if (j) {
+          m.jobs.push_back(std::move(j).value());
+          continue;
+        }
+        const auto id = jj.is_object() ? jj.find("id") : jj.end();
+        m.bad.push_back(
+            {id != jj.end() && id->is_string() ? id->get<std::string>() : "", j.error()});
+      }
+      return m;
+    }
+    case Type::kRecordRequest: return RecordRequest{b["hash"].get<std::string>()};
+    case Type::kRecord:
+      return Record{b["hash"].get<std::string>(), b["dt"].get<double>(),
+                    b["name"].get<std::string>(), std::move(samples)};
+    case Type::kResult: {
+      Results m;
+      m.credit = b["credit"].get<long>();
+      size_t position = 0;
+      for (const auto& jr : b["results"]) {
+        auto r = ResultFromJson(jr);
+        if (r) {
+          m.results.push_back(std::move(r).value());
+        } else {
+          const auto job = jr.is_object() ? jr.find("job") : jr.end();
+          m.bad.push_back({position, job != jr.end() && job->is_string() ? job->get<std::string>() : "",
+                           r.error()});
+        }
+        ++position;
+      }
+      return m;
+    }
+    case Type::kFailure:
+      return Failure{b["job"].get<std::string>(),
+                     b["retryable"].get<bool>() ? FailureKind::kRetryable : FailureKind::kPermanent,
+                     b["message"].get<std::string>(), b["credit"].get<long>()};
+    case Type::kHeartbeat:
+      return Heartbeat{OptionalStrings(b, "held"), OptionalStrings(b, "running")};
+    case Type::kDrain: return Drain{Strings(b["returned"])};
+    case Type::kBye: {
+      Bye m;
+      m.text = b["reason"].get<std::string>();
+      for (ByeReason r : {ByeReason::kCampaignComplete, ByeReason::kUnknownSession,
+                          ByeReason::kMalformed, ByeReason::kDrained})
+        if (m.text == ByeText(r)) m.reason = r;
+      return m;
+    }
+  }
+  return Heartbeat{};
+}
+
+Error Malformed(std::string message) { return Error{std::move(message), ErrorCode::kMalformedMessage}; }
+
+}  // namespace
+
 std::vector<std::string> Encode(const Message& m) {
+  const Type type = TypeOf(m);
   std::vector<std::string> f;
-  f.push_back(std::string(kProtocol) + "/" + std::to_string(kVersion) + " " + Name(m.type));
-  f.push_back(m.body.dump());
-  if (m.type == Type::kRecord) {
-    std::string raw(m.samples.size() * sizeof(double), '\0');
-    if (!m.samples.empty()) std::memcpy(raw.data(), m.samples.data(), raw.size());
+  f.push_back(std::string(kProtocol) + "/" + std::to_string(kVersion) + " " + Name(type));
+  f.push_back(std::visit(BodyOf{}, m).dump());
+  if (const auto* rec = std::get_if<Record>(&m)) {
+    std::string raw(rec->samples.size() * sizeof(double), '\0');
+    if (!rec->samples.empty()) std::memcpy(raw.data(), rec->samples.data(), raw.size());
     f.push_back(std::move(raw));
   }
   return f;
 }
 
 Expected<Message> Decode(const std::vector<std::string>& frames) {
-  if (frames.size() < 2) return Error{"message has " + std::to_string(frames.size()) + " frames, needs 2"};
+  if (frames.size() < 2) return Malformed("message has " + std::to_string(frames.size()) + " frames, needs 2");
   size_t total = 0;
   for (const auto& fr : frames) total += fr.size();
-  if (total > kMaxMessageBytes) return Error{"message of " + std::to_string(total) + " bytes is too large"};
+  if (total > kMaxMessageBytes) return Malformed("message of " + std::to_string(total) + " bytes is too large");
   const std::string& h = frames[0];
   const std::string prefix = std::string(kProtocol) + "/";
-  if (h.rfind(prefix, 0) != 0) return Error{"not a vida message (header '" + Printable(h) + "')"};
+  if (h.rfind(prefix, 0) != 0) return Malformed("not a vida message (header '" + Printable(h) + "')");
   const auto space = h.find(' ');
-  if (space == std::string::npos) return Error{"header without a message type"};
+  if (space == std::string::npos) return Malformed("header without a message type");
   const std::string version = h.substr(prefix.size(), space - prefix.size());
   if (version != std::to_string(kVersion))
     return Error{"protocol version " + Printable(version, 16) + " is not supported (this is version " +
-                 std::to_string(kVersion) + ")"};
-  const std::string type = h.substr(space + 1);
-  Message m;
+                     std::to_string(kVersion) + ")",
+                 ErrorCode::kProtocolVersion};
+  const std::string name = h.substr(space + 1);
+  Type type = Type::kHeartbeat;
   bool known = false;
   for (Type t : kAll)
-    if (type == Name(t)) {
-      m.type = t;
+    if (name == Name(t)) {
+      type = t;
       known = true;
     }
-  if (!known) return Error{"unknown message type '" + Printable(type) + "'"};
-  const size_t want_frames = m.type == Type::kRecord ? 3 : 2;
+  if (!known) return Malformed("unknown message type '" + Printable(name) + "'");
+  const size_t want_frames = type == Type::kRecord ? 3 : 2;
   if (frames.size() != want_frames)
-    return Error{std::string(Name(m.type)) + " needs " + std::to_string(want_frames) + " frames, got " +
-                 std::to_string(frames.size())};
-  m.body = nlohmann::json::parse(frames[1], nullptr, /*allow_exceptions=*/false);
-  if (m.body.is_discarded() || !m.body.is_object())
-    return Error{std::string(Name(m.type)) + ": body is not a JSON object"};
-  for (const Field& f : Required(m.type)) {
-    const auto it = m.body.find(f.name);
-    if (it == m.body.end()) return Error{std::string(Name(m.type)) + ": missing field '" + f.name + "'"};
-    if (!KindMatches(*it, f.kind)) return Error{std::string(Name(m.type)) + ": field '" + f.name + "' has the wrong type"};
+    return Malformed(std::string(Name(type)) + " needs " + std::to_string(want_frames) + " frames, got " +
+                     std::to_string(frames.size()));
+  const nlohmann::json body = nlohmann::json::parse(frames[1], nullptr, /*allow_exceptions=*/false);
+  if (body.is_discarded() || !body.is_object())
+    return Malformed(std::string(Name(type)) + ": body is not a JSON object");
+  for (const Field& f : Required(type)) {
+    const auto it = body.find(f.name);
+    if (it == body.end()) return Malformed(std::string(Name(type)) + ": missing field '" + f.name + "'");
+    if (!KindMatches(*it, f.kind))
+      return Malformed(std::string(Name(type)) + ": field '" + f.name + "' has the wrong type");
   }
-  if (m.type == Type::kRecord) {
-    if (frames[2].size() % sizeof(double) != 0) return Error{"RECORD: samples frame is not float64"};
-    m.samples.resize(frames[2].size() / sizeof(double));
-    if (!m.samples.empty()) std::memcpy(m.samples.data(), frames[2].data(), frames[2].size());
+  std::vector<double> samples;
+  if (type == Type::kRecord) {
+    if (frames[2].size() % sizeof(double) != 0) return Malformed("RECORD: samples frame is not float64");
+    samples.resize(frames[2].size() / sizeof(double));
+    if (!samples.empty()) std::memcpy(samples.data(), frames[2].data(), frames[2].size());
   }
-  return m;
+  return FromBody(type, body, std::move(samples));
 }
 
 nlohmann::json ToJson(const Job& j) {

@@ -18,12 +18,14 @@
 //   DRAIN          w->s {returned: [job ids]}         the worker is leaving after its jobs
 //   BYE            both {reason}
 //
-// A message of another version, an unknown type, a body that is not a JSON object or lacks a
-// field of its type is an error (Decode returns it); nothing here throws.
+// Each type is a struct below (Hello ... Bye); Message is their variant. A message of another
+// version, an unknown type, a body that is not a JSON object or lacks a field of its type is an
+// error (Decode returns it, with its ErrorCode); nothing here throws.
 #pragma once
 
 #include <optional>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -41,17 +43,8 @@ enum class Type {
 };
 const char* Name(Type t);
 
-struct Message {
-  Type type = Type::kHeartbeat;
-  nlohmann::json body = nlohmann::json::object();
-  std::vector<double> samples;  // RECORD only
-};
-
 // Largest message a peer accepts, in bytes (a 2^20-sample record is 8 MiB).
 inline constexpr size_t kMaxMessageBytes = 64u << 20;
-
-std::vector<std::string> Encode(const Message& m);
-Expected<Message> Decode(const std::vector<std::string>& frames);
 
 // The excitation of a harmonic job (bifurcation diagrams): a(t) = amplitude sin(2 pi f t).
 struct HarmonicSpec {
@@ -116,5 +109,95 @@ inline constexpr double kMaxBalanceResidual = 1e3;
 // a bumper is at most both together. A harmonic job's contact time spans its forcing periods
 // and has no such bound.
 inline constexpr double kMaxDurationS = 3600.0;
+
+// ---- The messages, one struct each (the table at the top of this file). ----
+
+struct Hello {  // w->s
+  std::string worker, host;
+  long pid = 0;
+  long threads = 1;
+};
+struct Welcome {  // s->w
+  std::string campaign;
+  double heartbeat_s = 1.0;
+  long liveness = 3;
+  std::optional<double> job_timeout_s;  // absent from schedulers before job time limits
+  long prefetch_per_thread = 2;
+  nlohmann::json model = nlohmann::json::object(), integrator = nlohmann::json::object();
+};
+struct Refuse {  // s->w
+  std::string reason;
+};
+struct Credit {  // w->s
+  long credit = 0;
+};
+struct Jobs {  // s->w (JOB)
+  std::vector<Job> jobs;
+  // Jobs that JobFromJson refused: the worker says so (FAILURE) rather than dropping them.
+  struct Bad {
+    std::string id;  // empty when the job has no string id
+    std::string error;
+  };
+  std::vector<Bad> bad;
+};
+struct RecordRequest {  // w->s
+  std::string hash;
+};
+struct Record {  // s->w
+  std::string hash;
+  double dt = 0;  // s
+  std::string name;
+  std::vector<double> samples;  // m/s^2, the third frame
+};
+struct Results {  // w->s (RESULT)
+  std::vector<Result> results;
+  // Results that ResultFromJson refused, with their place in the message's list (so that the
+  // scheduler handles them in the order sent).
+  struct Bad {
+    size_t position = 0;
+    std::string job;  // empty when the result has no string job id
+    std::string error;
+  };
+  std::vector<Bad> bad;
+  long credit = 0;
+};
+// Whether trying a failed job again makes sense (on the wire: "retryable").
+enum class FailureKind { kRetryable, kPermanent };
+struct Failure {  // w->s
+  std::string job;
+  FailureKind kind = FailureKind::kPermanent;
+  std::string message;
+  long credit = 0;
+};
+struct Heartbeat {  // both; the scheduler's carries neither list
+  std::optional<std::vector<std::string>> held, running;
+};
+struct Drain {  // w->s
+  std::vector<std::string> returned;
+};
+// Why a peer says BYE. The wire carries the text (ByeText); a text not listed is kOther.
+enum class ByeReason {
+  kCampaignComplete,  // "campaign complete": the worker exits
+  kUnknownSession,    // "unknown session: say HELLO again": the worker reconnects
+  kMalformed,         // "too many malformed messages": dropped by the scheduler
+  kDrained,           // "drained": a worker leaving after its jobs
+  kOther,             // any other text (Bye::text)
+};
+struct Bye {
+  ByeReason reason = ByeReason::kOther;
+  std::string text;  // kOther: the peer's text; otherwise ByeText(reason)
+};
+Bye MakeBye(ByeReason reason);
+const char* ByeText(ByeReason reason);  // kOther: ""
+
+using Message = std::variant<Hello, Welcome, Refuse, Credit, Jobs, RecordRequest, Record,
+                             Results, Failure, Heartbeat, Drain, Bye>;
+Type TypeOf(const Message& m);
+
+// The frames of a message; Decode(Encode(m)) gives m back.
+std::vector<std::string> Encode(const Message& m);
+// Fails with ErrorCode::kProtocolVersion for another protocol version, kMalformedMessage for
+// anything else wrong (frames, header, body, a field missing or of the wrong type).
+Expected<Message> Decode(const std::vector<std::string>& frames);
 
 }  // namespace vida::proto

@@ -122,7 +122,7 @@ void Scheduler::ByeUnknown(const std::string& identity) {
   if (it != byes_.end() && now - it->second < o_.execution.heartbeat_s) return;
   if (it == byes_.end() && byes_.size() >= kMaxByes) return;
   byes_[identity] = now;
-  Send(identity, {proto::Type::kBye, {{"reason", "unknown session: say HELLO again"}}, {}});
+  Send(identity, proto::MakeBye(proto::ByeReason::kUnknownSession));
 }
 
 void Scheduler::LogDrops(double now) {
@@ -173,10 +173,10 @@ Expected<bool> Scheduler::Violation(const std::string& identity, const std::stri
   if (!p || ++bad_[identity] < o_.max_bad_messages) return false;
   // A worker that keeps breaking the protocol is not trusted with jobs: it is dropped.
   const std::string name = p->name;
-  Send(identity, {proto::Type::kBye, {{"reason", "too many malformed messages"}}, {}});
+  Send(identity, proto::MakeBye(proto::ByeReason::kMalformed));
   Effects fx;
   book_.Lose(identity, "sent " + std::to_string(o_.max_bad_messages) + " malformed messages", &fx);
-  if (auto r = Apply(fx); !r) return Error{r.error()};
+  if (auto r = Apply(fx); !r) return r.as_error();
   Log("dropped worker " + name + ": malformed messages (the last: " + what + ")");
   return true;
 }
@@ -215,92 +215,106 @@ std::vector<store::JobRow> Scheduler::ReadPending(size_t max) {
   return std::move(jobs).value();
 }
 
-Expected<bool> Scheduler::Handle(const std::string& identity, const proto::Message& m) {
-  if (!book_.peer(identity) && m.type != proto::Type::kHello) {
-    if (m.type == proto::Type::kResult) book_.CountStale(static_cast<long>(m.body["results"].size()));
-    if (m.type != proto::Type::kBye) ByeUnknown(identity);
-    return true;
+namespace {
+
+// std::visit over lambdas, one per message type.
+template <class... F>
+struct Overloaded : F... {
+  using F::operator()...;
+};
+template <class... F>
+Overloaded(F...) -> Overloaded<F...>;
+
+}  // namespace
+
+Status Scheduler::Handle(const std::string& identity, const proto::Message& m) {
+  if (!book_.peer(identity) && !std::holds_alternative<proto::Hello>(m)) {
+    if (const auto* r = std::get_if<proto::Results>(&m))
+      book_.CountStale(static_cast<long>(r->results.size() + r->bad.size()));
+    if (!std::holds_alternative<proto::Bye>(m)) ByeUnknown(identity);
+    return Status::Ok();
   }
   const double now = Now();
   book_.Seen(identity, now);
+  return std::visit(
+      Overloaded{
+          [&](const proto::Hello& h) { return OnHello(identity, h, now); },
+          [&](const proto::Credit& c) { return OnCredit(identity, c, now); },
+          [&](const proto::Results& r) { return OnResults(identity, r, now); },
+          [&](const proto::Failure& f) { return OnFailure(identity, f, now); },
+          [&](const proto::Heartbeat& h) { return OnHeartbeat(identity, h, now); },
+          [&](const proto::RecordRequest& r) { return OnRecordRequest(identity, r); },
+          [&](const proto::Drain& d) { return OnDrain(identity, d); },
+          [&](const proto::Bye&) { return OnBye(identity); },
+          [&](const auto&) {  // a message only the scheduler sends
+            Log("unexpected " + std::string(proto::Name(proto::TypeOf(m))) + " from worker " +
+                book_.peer(identity)->name);
+            return Status::Ok();
+          },
+      },
+      m);
+}
+
+Status Scheduler::OnHello(const std::string& identity, const proto::Hello& m, double now) {
   Effects fx;
-  switch (m.type) {
-    case proto::Type::kHello: {
-      const std::string name = m.body["worker"].get<std::string>();
-      const long threads = m.body["threads"].get<long>();
-      const auto refused = book_.Hello(identity, name, threads, now, &fx);
-      if (auto r = Apply(fx); !r) return r;
-      if (refused) {
-        Send(identity, {proto::Type::kRefuse, {{"reason", *refused}}, {}});
-        return true;
-      }
-      if (auto r = store_.UpsertWorker(name, m.body["host"].get<std::string>(),
-                                       m.body["pid"].get<long>(), static_cast<int>(threads),
-                                       "active");
-          !r)
-        return r;
-      links_[identity] = Link{name};
-      proto::Message w{proto::Type::kWelcome,
-                       {{"campaign", o_.campaign_name},
-                        {"heartbeat_s", o_.execution.heartbeat_s},
-                        {"liveness", o_.execution.liveness},
-                        {"job_timeout_s", o_.execution.job_timeout_s},
-                        {"prefetch_per_thread", o_.prefetch_per_thread},
-                        {"model", o_.model_json},
-                        {"integrator", o_.integrator_json}},
-                       {}};
-      Send(identity, w);
-      return true;
-    }
-    case proto::Type::kCredit:
-      book_.Credit(identity, m.body["credit"].get<long>(), now, &fx);
-      return Apply(fx);
-    case proto::Type::kResult:
-      return HandleResults(identity, m);
-    case proto::Type::kFailure:
-      return HandleFailure(identity, m);
-    case proto::Type::kHeartbeat: {
-      // "held": every job the worker has (renews their leases); "running": those started.
-      std::vector<std::string> held, running;
-      const auto strings = [](const nlohmann::json& a, std::vector<std::string>* out) {
-        for (const auto& id : a)
-          if (id.is_string()) out->push_back(id.get<std::string>());
-      };
-      if (m.body.contains("held") && m.body["held"].is_array()) strings(m.body["held"], &held);
-      const bool has_running = m.body.contains("running") && m.body["running"].is_array();
-      if (has_running) strings(m.body["running"], &running);
-      book_.Heartbeat(identity, held, has_running ? &running : nullptr, now);
-      return true;
-    }
-    case proto::Type::kRecordRequest: {
-      const std::string hash = m.body["hash"].get<std::string>();
-      proto::Message rec{proto::Type::kRecord, {}, {}};
-      double dt = 0;
-      std::string name;
-      auto found = store_.RecordSamples(hash, &dt, &rec.samples, &name);
-      if (!found) return Error{found.error()};
-      if (!*found) {
-        Log("worker " + book_.peer(identity)->name + " asked for an unknown record " + hash.substr(0, 12));
-        return true;
-      }
-      rec.body = {{"hash", hash}, {"dt", dt}, {"name", name}};
-      Send(identity, rec);
-      return true;
-    }
-    case proto::Type::kDrain: {
-      std::vector<std::string> returned;
-      for (const auto& id : m.body["returned"])
-        if (id.is_string()) returned.push_back(id.get<std::string>());
-      book_.Drain(identity, returned, &fx);
-      return Apply(fx);
-    }
-    case proto::Type::kBye:
-      book_.Leave(identity, &fx);
-      return Apply(fx);
-    default:
-      Log("unexpected " + std::string(proto::Name(m.type)) + " from worker " + book_.peer(identity)->name);
-      return true;
+  const auto refused = book_.Hello(identity, m.worker, m.threads, now, &fx);
+  if (auto r = Apply(fx); !r) return r;
+  if (refused) {
+    Send(identity, proto::Refuse{*refused});
+    return Status::Ok();
   }
+  if (auto r = store_.UpsertWorker(m.worker, m.host, m.pid, static_cast<int>(m.threads), "active");
+      !r)
+    return r;
+  links_[identity] = Link{m.worker};
+  proto::Welcome w;
+  w.campaign = o_.campaign_name;
+  w.heartbeat_s = o_.execution.heartbeat_s;
+  w.liveness = o_.execution.liveness;
+  w.job_timeout_s = o_.execution.job_timeout_s;
+  w.prefetch_per_thread = o_.prefetch_per_thread;
+  w.model = o_.model_json;
+  w.integrator = o_.integrator_json;
+  Send(identity, w);
+  return Status::Ok();
+}
+
+Status Scheduler::OnCredit(const std::string& identity, const proto::Credit& m, double now) {
+  Effects fx;
+  book_.Credit(identity, m.credit, now, &fx);
+  return Apply(fx);
+}
+
+Status Scheduler::OnHeartbeat(const std::string& identity, const proto::Heartbeat& m, double now) {
+  // "held": every job the worker has (renews their leases); "running": those started.
+  static const std::vector<std::string> kNone;
+  book_.Heartbeat(identity, m.held ? *m.held : kNone, m.running ? &*m.running : nullptr, now);
+  return Status::Ok();
+}
+
+Status Scheduler::OnRecordRequest(const std::string& identity, const proto::RecordRequest& m) {
+  proto::Record rec;
+  rec.hash = m.hash;
+  auto found = store_.RecordSamples(m.hash, &rec.dt, &rec.samples, &rec.name);
+  if (!found) return Status(found);
+  if (!*found) {
+    Log("worker " + book_.peer(identity)->name + " asked for an unknown record " + m.hash.substr(0, 12));
+    return Status::Ok();
+  }
+  Send(identity, rec);
+  return Status::Ok();
+}
+
+Status Scheduler::OnDrain(const std::string& identity, const proto::Drain& m) {
+  Effects fx;
+  book_.Drain(identity, m.returned, &fx);
+  return Apply(fx);
+}
+
+Status Scheduler::OnBye(const std::string& identity) {
+  Effects fx;
+  book_.Leave(identity, &fx);
+  return Apply(fx);
 }
 
 namespace {
@@ -332,7 +346,7 @@ store::ResultRow Row(const proto::Result& r, long seq, int attempts, const std::
 
 }  // namespace
 
-Expected<bool> Scheduler::Apply(Effects& fx, const std::vector<proto::Result>* results) {
+Status Scheduler::Apply(Effects& fx, const std::vector<proto::Result>* results) {
   const double wall = Wall();
   for (const StoreWrite& w : fx.writes) {
     switch (w.kind) {
@@ -370,58 +384,53 @@ Expected<bool> Scheduler::Apply(Effects& fx, const std::vector<proto::Result>* r
     return e;
   }
   for (const Effects::Jobs& batch : fx.sends) {
-    proto::Message m;
-    m.type = proto::Type::kJob;
-    m.body["jobs"] = nlohmann::json::array();
+    proto::Jobs m;
+    m.jobs.reserve(batch.ids.size());
     for (const std::string& id : batch.ids) {
       // Leased by this call; skipped if the same call took the lease back (the peer was lost).
       const JobBook::Lease* l = book_.lease(id);
-      if (l && l->identity == batch.identity) m.body["jobs"].push_back(proto::ToJson(o_.make_job(l->job)));
+      if (l && l->identity == batch.identity) m.jobs.push_back(o_.make_job(l->job));
     }
-    if (m.body["jobs"].empty() || Send(batch.identity, m)) continue;
+    if (m.jobs.empty() || Send(batch.identity, m)) continue;
     // It does not read (its pipe is full): the jobs never left, so they go back uncharged, and
     // it gets no more until it asks again.
     Effects back;
     book_.Unsent(batch.identity, batch.ids, &back);
     if (auto r = Apply(back); !r) return r;
   }
-  return true;
+  return Status::Ok();
 }
 
-Expected<bool> Scheduler::HandleResults(const std::string& identity, const proto::Message& m) {
-  std::vector<proto::Result> good;
-  good.reserve(m.body["results"].size());
+Status Scheduler::OnResults(const std::string& identity, const proto::Results& m, double now) {
   Effects fx;
-  for (const nlohmann::json& jr : m.body["results"]) {
-    auto r = proto::ResultFromJson(jr);
-    if (!r) {
-      const std::string id = jr.is_object() && jr.contains("job") && jr["job"].is_string()
-                                 ? jr["job"].get<std::string>()
-                                 : "";
-      book_.BadResult(identity, id, r.error(), &fx);
-      if (auto a = Apply(fx, &good); !a) return a;
+  // In the order sent: a bad result may get the peer dropped, and what follows it is not read.
+  size_t good = 0, bad = 0;
+  for (size_t pos = 0; pos < m.results.size() + m.bad.size(); ++pos) {
+    if (bad < m.bad.size() && m.bad[bad].position == pos) {
+      const proto::Results::Bad& b = m.bad[bad++];
+      book_.BadResult(identity, b.job, b.error, &fx);
+      if (auto a = Apply(fx, &m.results); !a) return a;
       fx = Effects{};
-      auto dropped = Violation(identity, "bad result: " + r.error());
-      if (!dropped) return dropped;
-      if (*dropped) return true;
+      auto dropped = Violation(identity, "bad result: " + b.error);
+      if (!dropped) return Status(dropped);
+      if (*dropped) return Status::Ok();
       continue;
     }
-    good.push_back(std::move(r).value());
-    book_.Result(identity, good.back().job, good.size() - 1, &fx);
+    book_.Result(identity, m.results[good].job, good, &fx);
+    ++good;
   }
-  book_.Credit(identity, m.body["credit"].get<long>(), Now(), &fx);
-  return Apply(fx, &good);
+  book_.Credit(identity, m.credit, now, &fx);
+  return Apply(fx, &m.results);
 }
 
-Expected<bool> Scheduler::HandleFailure(const std::string& identity, const proto::Message& m) {
+Status Scheduler::OnFailure(const std::string& identity, const proto::Failure& m, double now) {
   Effects fx;
-  book_.Failure(identity, m.body["job"].get<std::string>(), m.body["retryable"].get<bool>(),
-                m.body["message"].get<std::string>(), &fx);
-  book_.Credit(identity, m.body["credit"].get<long>(), Now(), &fx);
+  book_.Failure(identity, m.job, m.kind == proto::FailureKind::kRetryable, m.message, &fx);
+  book_.Credit(identity, m.credit, now, &fx);
   return Apply(fx);
 }
 
-Expected<bool> Scheduler::Tick() {
+Status Scheduler::Tick() {
   const double now = Now();
   Effects fx;
   book_.Tick(now, &fx);
@@ -429,7 +438,7 @@ Expected<bool> Scheduler::Tick() {
   for (auto it = byes_.begin(); it != byes_.end();)
     it = now - it->second >= o_.execution.heartbeat_s ? byes_.erase(it) : std::next(it);
   LogDrops(now);
-  const proto::Message hb{proto::Type::kHeartbeat, nlohmann::json::object(), {}};
+  const proto::Message hb = proto::Heartbeat{};
   for (const auto& [id, p] : book_.peers()) {
     Send(id, hb);
     if (auto r = store_.TouchWorker(p.name, p.draining ? "draining" : "active"); !r) return r;
@@ -486,7 +495,7 @@ Expected<bool> Scheduler::Run(bool final) {
     Effects fx;
     book_.Restart();
     book_.DispatchAll(Now(), &fx);
-    if (auto r = Apply(fx); !r) return r;
+    if (auto r = Apply(fx); !r) return r.as_error();
   }
   last_tick_ = last_flush_ = Now();
   Report(true);
@@ -529,12 +538,11 @@ Expected<bool> Scheduler::Run(bool final) {
       auto msg = proto::Decode(frames);
       if (!msg) {
         Log("refused a message from " + who + ": " + msg.error());
-        if (msg.error().find("protocol version") != std::string::npos)
-          Send(identity, {proto::Type::kRefuse, {{"reason", msg.error()}}, {}});
+        if (msg.code() == ErrorCode::kProtocolVersion) Send(identity, proto::Refuse{msg.error()});
         if (auto r = Violation(identity, msg.error()); !r) return Error{r.error()};
         continue;
       }
-      if (auto r = Handle(identity, *msg); !r) return r;
+      if (auto r = Handle(identity, *msg); !r) return r.as_error();
     }
     const double now = Now();
     // Only once the complete messages are read does a connection's surplus mean a message
@@ -549,7 +557,7 @@ Expected<bool> Scheduler::Run(bool final) {
     }
     if (now - last_tick_ >= o_.execution.heartbeat_s) {
       last_tick_ = now;
-      if (auto r = Tick(); !r) return r;
+      if (auto r = Tick(); !r) return r.as_error();
     }
     Report(false);
   }
@@ -560,7 +568,7 @@ Expected<bool> Scheduler::Run(bool final) {
     return true;
   }
   if (book_.Finished()) {
-    const proto::Message bye{proto::Type::kBye, {{"reason", "campaign complete"}}, {}};
+    const proto::Message bye = proto::MakeBye(proto::ByeReason::kCampaignComplete);
     for (const auto& [id, p] : book_.peers()) {
       Send(id, bye);
       if (auto r = store_.TouchWorker(p.name, "finished"); !r) return r;

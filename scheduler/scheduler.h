@@ -15,6 +15,10 @@
 // only the session's own leases; a result out of its physical range is a bad result. Sends
 // never block the loop: a message to a peer whose pipe is full is dropped and counted.
 //
+// The decisions (peers, credit, leases, attempts, liveness, stale and duplicate results) are the
+// JobBook's (scheduler/job_book.h); this class is the shell around it: the socket, CURVE, the
+// connection monitor, the store and the clock.
+//
 // Not thread-safe except RequestStop(), which a signal handler may call.
 #pragma once
 
@@ -105,13 +109,21 @@ class Scheduler {
   // Makes the book's decisions happen: store writes in order (`results` holds the results its
   // kComplete writes name), log lines, then the JOB messages (those that cannot be sent go
   // back to the book). Fails when the store does.
-  Expected<bool> Apply(Effects& fx, const std::vector<proto::Result>* results = nullptr);
+  Status Apply(Effects& fx, const std::vector<proto::Result>* results = nullptr);
   // The book's source: the store's pending jobs after window_ (an error is kept for Apply).
   std::vector<store::JobRow> ReadPending(size_t max);
-  Expected<bool> HandleResults(const std::string& identity, const proto::Message& m);
-  Expected<bool> HandleFailure(const std::string& identity, const proto::Message& m);
-  Expected<bool> Handle(const std::string& identity, const proto::Message& m);
-  Expected<bool> Tick();
+  // One decoded message: a visit over the On* below (each asks the book, then applies).
+  Status Handle(const std::string& identity, const proto::Message& m);
+  Status OnHello(const std::string& identity, const proto::Hello& m, double now);
+  Status OnCredit(const std::string& identity, const proto::Credit& m, double now);
+  Status OnResults(const std::string& identity, const proto::Results& m, double now);
+  Status OnFailure(const std::string& identity, const proto::Failure& m, double now);
+  Status OnHeartbeat(const std::string& identity, const proto::Heartbeat& m, double now);
+  Status OnRecordRequest(const std::string& identity, const proto::RecordRequest& m);
+  Status OnDrain(const std::string& identity, const proto::Drain& m);
+  Status OnBye(const std::string& identity);
+  // Liveness and leases (the book), heartbeats out, jobs to whoever has credit.
+  Status Tick();
   void Report(bool force);
   Expected<bool> Secure();         // CURVE server, ZAP handler and handshake monitor
   void AnswerZap();                // one ZAP request: admit allowed keys only

@@ -28,24 +28,36 @@ TEST(Proto, EveryTypeRoundTrips) {
   r.n_imp = 12;
   r.e_in = 1.5;
   r.o1 = 0.25;
+  Heartbeat hb;
+  hb.running = std::vector<std::string>{"abc"};
   const std::vector<Message> msgs = {
-      {Type::kHello, {{"worker", "w"}, {"host", "h"}, {"pid", 12}, {"threads", 4}}, {}},
-      {Type::kCredit, {{"credit", 8}}, {}},
-      {Type::kJob, {{"jobs", {ToJson(j)}}}, {}},
-      {Type::kRecord, {{"hash", "x"}, {"dt", 0.005}, {"name", "r"}}, {1.0, -2.5, 3.25}},
-      {Type::kResult, {{"results", {ToJson(r)}}, {"credit", 1}}, {}},
-      {Type::kFailure, {{"job", "abc"}, {"retryable", true}, {"message", "m"}, {"credit", 1}}, {}},
-      {Type::kHeartbeat, {{"running", {"abc"}}}, {}},
-      {Type::kDrain, {{"returned", {"abc"}}}, {}},
-      {Type::kBye, {{"reason", "campaign complete"}}, {}},
+      Hello{"w", "h", 12, 4},
+      Welcome{"c", 0.5, 3, 600.0, 2, {{"pipe", {{"span", 12.0}}}}, {{"integrator", "exact"}}},
+      Refuse{"threads must be in 1..4096"},
+      Credit{8},
+      Jobs{{j}, {}},
+      RecordRequest{"x"},
+      Record{"x", 0.005, "r", {1.0, -2.5, 3.25}},
+      Results{{r}, {}, 1},
+      Failure{"abc", FailureKind::kRetryable, "m", 1},
+      hb,
+      Heartbeat{},
+      Drain{{"abc"}},
+      MakeBye(ByeReason::kCampaignComplete),
+      Bye{ByeReason::kOther, "something else"},
   };
   for (const Message& m : msgs) {
-    auto d = Decode(Encode(m));
-    ASSERT_TRUE(d) << Name(m.type) << ": " << d.error();
-    EXPECT_EQ(d->type, m.type);
-    EXPECT_EQ(d->body, m.body);
-    EXPECT_EQ(d->samples, m.samples);
+    const auto frames = Encode(m);
+    auto d = Decode(frames);
+    ASSERT_TRUE(d) << frames[0] << ": " << d.error();
+    EXPECT_EQ(TypeOf(*d), TypeOf(m));
+    EXPECT_EQ(Encode(*d), frames) << frames[0];
   }
+  const auto rec = std::get<Record>(Decode(Encode(msgs[6])).value());
+  EXPECT_EQ(rec.samples, (std::vector<double>{1.0, -2.5, 3.25}));
+  EXPECT_EQ(std::get<Failure>(Decode(Encode(msgs[8])).value()).kind, FailureKind::kRetryable);
+  EXPECT_FALSE(std::get<Heartbeat>(Decode(Encode(Heartbeat{})).value()).held);
+  EXPECT_EQ(std::get<Bye>(Decode(Encode(msgs[13])).value()).text, "something else");
   auto jj = JobFromJson(ToJson(j));
   ASSERT_TRUE(jj);
   EXPECT_EQ(jj->record, "deadbeef");
@@ -72,6 +84,11 @@ TEST(Proto, RefusesMalformedMessages) {
     auto d = Decode(frames);
     ASSERT_FALSE(d) << frames[0];
     EXPECT_NE(d.error().find(expect), std::string::npos) << d.error();
+    // Only a version mismatch is answered with REFUSE: callers tell it by its code.
+    EXPECT_EQ(d.code() == ErrorCode::kProtocolVersion, frames[0] == "vida/2 HELLO") << d.error();
+    if (d.code() != ErrorCode::kProtocolVersion) {
+      EXPECT_EQ(d.code(), ErrorCode::kMalformedMessage);
+    }
   }
   Result plain;
   plain.job = "j";
@@ -194,6 +211,54 @@ TEST(Proto, RecordedMessagesDecodeAndReencode) {
     ++n;
   }
   EXPECT_GE(n, 10);
+}
+
+// The bytes a peer of today sends and expects: typed messages must not change them.
+TEST(Proto, WireBytesAndReasonsAreUnchanged) {
+  EXPECT_EQ(Encode(MakeBye(ByeReason::kCampaignComplete)),
+            (std::vector<std::string>{"vida/1 BYE", R"({"reason":"campaign complete"})"}));
+  EXPECT_EQ(Encode(MakeBye(ByeReason::kUnknownSession))[1],
+            R"({"reason":"unknown session: say HELLO again"})");
+  EXPECT_EQ(Encode(MakeBye(ByeReason::kMalformed))[1], R"({"reason":"too many malformed messages"})");
+  EXPECT_EQ(Encode(MakeBye(ByeReason::kDrained))[1], R"({"reason":"drained"})");
+  for (ByeReason r : {ByeReason::kCampaignComplete, ByeReason::kUnknownSession,
+                      ByeReason::kMalformed, ByeReason::kDrained}) {
+    const auto d = Decode({"vida/1 BYE", nlohmann::json{{"reason", ByeText(r)}}.dump()});
+    ASSERT_TRUE(d);
+    EXPECT_EQ(std::get<Bye>(*d).reason, r) << ByeText(r);
+  }
+  EXPECT_EQ(Encode(Welcome{"c", 1.0, 3, 600.0, 2, nlohmann::json::object(),
+                           nlohmann::json::object()})[1],
+            R"({"campaign":"c","heartbeat_s":1.0,"integrator":{},"job_timeout_s":600.0,)"
+            R"("liveness":3,"model":{},"prefetch_per_thread":2})");
+  EXPECT_EQ(Encode(Failure{"j", FailureKind::kPermanent, "m", 0})[1],
+            R"({"credit":0,"job":"j","message":"m","retryable":false})");
+  Heartbeat hb{std::vector<std::string>{"a"}, std::vector<std::string>{}};
+  EXPECT_EQ(Encode(hb)[1], R"({"held":["a"],"running":[]})");
+  EXPECT_EQ(Encode(Heartbeat{})[1], "{}");
+}
+
+// A bad job or result in a batch is kept with its id, not a reason to refuse the whole message.
+TEST(Proto, BadEntriesOfABatchAreKeptApart) {
+  Result good;
+  good.job = "ok";
+  nlohmann::json bad = ToJson(good);
+  bad["job"] = "bad";
+  bad["o1"] = 7;
+  const auto d = Decode({"vida/1 RESULT",
+                         nlohmann::json{{"results", {bad, ToJson(good)}}, {"credit", 2}}.dump()});
+  ASSERT_TRUE(d);
+  const auto& r = std::get<Results>(*d);
+  ASSERT_EQ(r.results.size(), 1u);
+  EXPECT_EQ(r.results[0].job, "ok");
+  ASSERT_EQ(r.bad.size(), 1u);
+  EXPECT_EQ(r.bad[0].position, 0u);
+  EXPECT_EQ(r.bad[0].job, "bad");
+  EXPECT_EQ(r.credit, 2);
+  const auto j = Decode({"vida/1 JOB", R"({"jobs":[{"id":"x","kind":"nonsense"}]})"});
+  ASSERT_TRUE(j);
+  ASSERT_EQ(std::get<Jobs>(*j).bad.size(), 1u);
+  EXPECT_EQ(std::get<Jobs>(*j).bad[0].id, "x");
 }
 
 TEST(ModelJson, RoundTripsExactly) {

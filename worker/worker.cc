@@ -35,6 +35,14 @@ namespace vida::worker {
 
 namespace {
 
+// std::visit over lambdas, one per message type.
+template <class... F>
+struct Overloaded : F... {
+  using F::operator()...;
+};
+template <class... F>
+Overloaded(F...) -> Overloaded<F...>;
+
 // Seconds as the user wrote them ("0.5", "600").
 std::string Seconds(double s) {
   char b[32];
@@ -116,7 +124,7 @@ struct Worker::Impl {
   std::map<std::string, std::shared_ptr<const motion::Record>> records;
   std::map<std::string, std::vector<proto::Job>> parked;   // waiting for a record
   std::unordered_set<std::string> held;                    // job ids queued or running
-  std::vector<nlohmann::json> results;                     // to send
+  std::vector<proto::Result> results;                      // to send
   size_t results_bytes = 0;                                // their size, about (JSON)
   long freed = 0;                                          // credit to give back
   bool draining = false;
@@ -267,7 +275,7 @@ struct Worker::Impl {
         if (!dealer->send(zmq::buffer(frames[i]), flags)) return;
       }
     } catch (const zmq::error_t& e) {
-      Log(std::string("cannot send ") + proto::Name(m.type) + ": " + e.what());
+      Log(std::string("cannot send ") + proto::Name(proto::TypeOf(m)) + ": " + e.what());
     }
   }
 
@@ -295,9 +303,7 @@ struct Worker::Impl {
     dealer->connect(o.endpoint);
     state = State::kHello;
     last_recv = Now();
-    Send({proto::Type::kHello,
-          {{"worker", name}, {"host", host}, {"pid", static_cast<long>(getpid())}, {"threads", o.threads}},
-          {}});
+    Send(proto::Hello{name, host, static_cast<long>(getpid()), o.threads});
   }
 
   // Forget the session: queued jobs are dropped, running ones finish but their results are
@@ -355,18 +361,17 @@ struct Worker::Impl {
     cv.notify_one();
   }
 
-  bool OnWelcome(const proto::Message& m) {
-    heartbeat_s = m.body["heartbeat_s"].get<double>();
-    liveness = static_cast<int>(m.body["liveness"].get<long>());
-    prefetch = static_cast<int>(std::max(1L, m.body["prefetch_per_thread"].get<long>()));
+  bool OnWelcome(const proto::Welcome& m) {
+    heartbeat_s = m.heartbeat_s;
+    liveness = static_cast<int>(m.liveness);
+    prefetch = static_cast<int>(std::max(1L, m.prefetch_per_thread));
     // A scheduler from before job time limits sends none: keep the default.
-    if (const auto it = m.body.find("job_timeout_s"); it != m.body.end() && it->is_number() &&
-        it->get<double>() > 0 && std::isfinite(it->get<double>()))
-      job_timeout_s = it->get<double>();
-    const std::string key = m.body["model"].dump() + m.body["integrator"].dump();
+    if (m.job_timeout_s && *m.job_timeout_s > 0 && std::isfinite(*m.job_timeout_s))
+      job_timeout_s = *m.job_timeout_s;
+    const std::string key = m.model.dump() + m.integrator.dump();
     if (key != engine_key) {
-      auto spec = proto::ModelFromJson(m.body["model"]);
-      auto opt = proto::IntegratorFromJson(m.body["integrator"]);
+      auto spec = proto::ModelFromJson(m.model);
+      auto opt = proto::IntegratorFromJson(m.integrator);
       if (!spec || !opt) {
         Log("WELCOME carries a model this worker cannot read: " + (spec ? opt.error() : spec.error()));
         return false;
@@ -383,47 +388,41 @@ struct Worker::Impl {
     }
     state = State::kActive;
     backoff = 0.25;
-    Log("connected to " + o.endpoint + " (campaign " + m.body["campaign"].get<std::string>() + ")");
-    if (!draining) Send({proto::Type::kCredit, {{"credit", Capacity()}}, {}});
+    Log("connected to " + o.endpoint + " (campaign " + m.campaign + ")");
+    if (!draining) Send(proto::Credit{Capacity()});
     return true;
   }
 
-  void OnJobs(const proto::Message& m) {
-    for (const auto& jj : m.body["jobs"]) {
-      auto j = proto::JobFromJson(jj);
-      if (!j) {
-        // Said back, not dropped: a silent drop would hold the job until its lease ran out.
-        Log("refused a malformed job: " + j.error());
-        const auto id = jj.find("id");
-        if (id != jj.end() && id->is_string())
-          Send({proto::Type::kFailure,
-                {{"job", *id}, {"retryable", false}, {"message", "malformed job: " + j.error()},
-                 {"credit", draining ? 0 : 1}},
-                {}});
+  void OnJobs(const proto::Jobs& m) {
+    for (const proto::Jobs::Bad& bad : m.bad) {
+      // Said back, not dropped: a silent drop would hold the job until its lease ran out.
+      Log("refused a malformed job: " + bad.error);
+      if (!bad.id.empty())
+        Send(proto::Failure{bad.id, proto::FailureKind::kPermanent, "malformed job: " + bad.error,
+                            draining ? 0 : 1});
+    }
+    for (const proto::Job& j : m.jobs) {
+      held.insert(j.id);
+      if (j.kind == "simulation" && !records.count(j.record)) {
+        auto& waiting = parked[j.record];
+        if (waiting.empty()) Send(proto::RecordRequest{j.record});
+        waiting.push_back(j);
         continue;
       }
-      held.insert(j->id);
-      if (j->kind == "simulation" && !records.count(j->record)) {
-        auto& waiting = parked[j->record];
-        if (waiting.empty()) Send({proto::Type::kRecordRequest, {{"hash", j->record}}, {}});
-        waiting.push_back(*j);
-        continue;
-      }
-      Enqueue(*j);
+      Enqueue(j);
     }
   }
 
-  void OnRecord(const proto::Message& m) {
-    const std::string hash = m.body["hash"].get<std::string>();
-    const double dt = m.body["dt"].get<double>();
-    if (proto::RecordHash(dt, m.samples) != hash) {
+  void OnRecord(const proto::Record& m) {
+    const std::string& hash = m.hash;
+    if (proto::RecordHash(m.dt, m.samples) != hash) {
       Log("record " + hash.substr(0, 12) + " arrived corrupted; asking again");
-      Send({proto::Type::kRecordRequest, {{"hash", hash}}, {}});
+      Send(proto::RecordRequest{hash});
       return;
     }
     auto r = std::make_shared<motion::Record>();
-    r->dt = dt;
-    r->name = m.body["name"].get<std::string>();
+    r->dt = m.dt;
+    r->name = m.name;
     r->accel = m.samples;
     records[hash] = std::move(r);
     auto it = parked.find(hash);
@@ -441,25 +440,33 @@ struct Worker::Impl {
     }
     if (out["session"].get<long>() != session || state != State::kActive) return;  // stale
     if (out.contains("result")) {
-      held.erase(out["result"]["job"].get<std::string>());
-      results.push_back(out["result"]);
+      const std::string job = out["result"]["job"].get<std::string>();
+      held.erase(job);
+      auto r = proto::ResultFromJson(out["result"]);
+      if (!r) {
+        // Out of its physical range: said as a retryable failure (the scheduler charges an
+        // attempt), not sent as a result the scheduler would count against this worker.
+        Send(proto::Failure{job, proto::FailureKind::kRetryable, "bad result: " + r.error(),
+                            draining ? 0 : 1});
+        return;
+      }
+      results.push_back(std::move(r).value());
       results_bytes += text.size();
       ++freed;
       w.completed_.fetch_add(1);
     } else {
       const auto& f = out["failure"];
       held.erase(f["job"].get<std::string>());
-      Send({proto::Type::kFailure,
-            {{"job", f["job"]}, {"retryable", f["retryable"]}, {"message", f["message"]},
-             {"credit", draining ? 0 : 1}},
-            {}});
+      Send(proto::Failure{f["job"].get<std::string>(),
+                          f["retryable"].get<bool>() ? proto::FailureKind::kRetryable
+                                                     : proto::FailureKind::kPermanent,
+                          f["message"].get<std::string>(), draining ? 0 : 1});
     }
   }
 
   void FlushResults() {
     if (results.empty() || state != State::kActive) return;
-    proto::Message m{proto::Type::kResult, {{"results", results}, {"credit", draining ? 0 : freed}}, {}};
-    Send(m);
+    Send(proto::Results{std::move(results), {}, draining ? 0 : freed});
     results.clear();
     results_bytes = 0;
     freed = 0;
@@ -477,7 +484,7 @@ struct Worker::Impl {
       for (const auto& j : jobs) returned.push_back(j.id);
     parked.clear();
     for (const auto& id : returned) held.erase(id);
-    Send({proto::Type::kDrain, {{"returned", returned}}, {}});
+    Send(proto::Drain{returned});
     Log("draining: " + std::to_string(returned.size()) + " job(s) handed back, " +
         std::to_string(held.size()) + " to finish");
   }
@@ -492,7 +499,7 @@ struct Worker::Impl {
       }
       if (draining && held.empty() && running.load() == 0) {
         FlushResults();
-        Send({proto::Type::kBye, {{"reason", "drained"}}, {}});
+        Send(proto::MakeBye(proto::ByeReason::kDrained));
         Log("drained; leaving");
         return 0;
       }
@@ -532,29 +539,42 @@ struct Worker::Impl {
             Log("ignored a bad message from the scheduler: " + m.error());
             continue;
           }
-          switch (m->type) {
-            case proto::Type::kWelcome:
-              if (!OnWelcome(*m)) return 1;
-              break;
-            case proto::Type::kRefuse:
-              Log("the scheduler refused this worker: " + m->body["reason"].get<std::string>());
-              return 1;
-            case proto::Type::kJob: OnJobs(*m); break;
-            case proto::Type::kRecord: OnRecord(*m); break;
-            case proto::Type::kHeartbeat: break;
-            case proto::Type::kBye: {
-              const std::string reason = m->body["reason"].get<std::string>();
-              if (reason == "campaign complete") {
-                Log("campaign complete");
-                return 0;
-              }
-              Disconnect("scheduler said: " + reason);
-              next_connect = Now();
-              break;
-            }
-            default:
-              Log(std::string("ignored an unexpected ") + proto::Name(m->type));
-          }
+          // Each type has its handler; false: leave with that exit code.
+          const std::optional<int> exit = std::visit(
+              Overloaded{
+                  [&](const proto::Welcome& w) -> std::optional<int> {
+                    if (!OnWelcome(w)) return 1;
+                    return std::nullopt;
+                  },
+                  [&](const proto::Refuse& r) -> std::optional<int> {
+                    Log("the scheduler refused this worker: " + r.reason);
+                    return 1;
+                  },
+                  [&](const proto::Jobs& j) -> std::optional<int> {
+                    OnJobs(j);
+                    return std::nullopt;
+                  },
+                  [&](const proto::Record& r) -> std::optional<int> {
+                    OnRecord(r);
+                    return std::nullopt;
+                  },
+                  [&](const proto::Heartbeat&) -> std::optional<int> { return std::nullopt; },
+                  [&](const proto::Bye& bye) -> std::optional<int> {
+                    if (bye.reason == proto::ByeReason::kCampaignComplete) {
+                      Log("campaign complete");
+                      return 0;
+                    }
+                    Disconnect("scheduler said: " + bye.text);
+                    next_connect = Now();
+                    return std::nullopt;
+                  },
+                  [&](const auto&) -> std::optional<int> {  // a message only workers send
+                    Log(std::string("ignored an unexpected ") + proto::Name(proto::TypeOf(*m)));
+                    return std::nullopt;
+                  },
+              },
+              *m);
+          if (exit) return *exit;
           if (!dealer) break;
         }
       }
@@ -567,9 +587,8 @@ struct Worker::Impl {
           for (const auto& id : started)
             if (held.count(id)) now_running.push_back(id);
         }
-        Send({proto::Type::kHeartbeat,
-              {{"held", std::vector<std::string>(held.begin(), held.end())}, {"running", now_running}},
-              {}});
+        Send(proto::Heartbeat{std::vector<std::string>(held.begin(), held.end()),
+                              std::move(now_running)});
       }
       if (dealer && t - last_recv > heartbeat_s * liveness) {
         char why[64];

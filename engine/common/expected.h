@@ -1,7 +1,12 @@
-// Expected<T>: a value or an error message, for the failures a caller must handle
-// (bad input files, invalid options, a simulation that cannot meet its tolerance).
+// Expected<T>: a value or an error, for the failures a caller must handle (bad input files,
+// invalid options, a simulation that cannot meet its tolerance). Status: the same for an
+// operation without a value (LevelDB's Status), in place of Expected<bool>.
+//
+// An Error carries a message for people and a code for programs: a caller that must tell one
+// failure from another tests the code, never the text.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <utility>
 #include <variant>
@@ -10,8 +15,15 @@
 
 namespace vida {
 
+enum class ErrorCode {
+  kUnspecified,             // the message says it all; nobody branches on it
+  kProtocolVersion,         // a peer speaks another version of the wire protocol
+  kMalformedMessage,        // a peer's message breaks the protocol (frames, header, body)
+};
+
 struct Error {
   std::string message;
+  ErrorCode code = ErrorCode::kUnspecified;
 };
 
 template <typename T>
@@ -45,9 +57,46 @@ class Expected {
     VIDA_CHECK(!ok(), "error() on a value");
     return std::get<Error>(v_).message;
   }
+  ErrorCode code() const {
+    VIDA_CHECK(!ok(), "code() on a value");
+    return std::get<Error>(v_).code;
+  }
 
  private:
   std::variant<T, Error> v_;
+};
+
+class Status {
+ public:
+  Status() = default;  // success
+  Status(Error error) : error_(std::move(error)) {}  // NOLINT: implicit by design
+  // The outcome of an operation whose value is not needed here (the value is dropped).
+  template <typename T>
+  Status(const Expected<T>& e) {  // NOLINT: implicit by design
+    if (!e) error_ = Error{e.error(), e.code()};
+  }
+  static Status Ok() { return Status(); }
+
+  bool ok() const { return !error_.has_value(); }
+  explicit operator bool() const { return ok(); }
+
+  // REQUIRES: !ok().
+  const std::string& error() const {
+    VIDA_CHECK(!ok(), "error() on success");
+    return error_->message;
+  }
+  ErrorCode code() const {
+    VIDA_CHECK(!ok(), "code() on success");
+    return error_->code;
+  }
+  // REQUIRES: !ok(). The error, to return as an Expected<T>.
+  const Error& as_error() const {
+    VIDA_CHECK(!ok(), "as_error() on success");
+    return *error_;
+  }
+
+ private:
+  std::optional<Error> error_;
 };
 
 }  // namespace vida
