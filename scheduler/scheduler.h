@@ -15,6 +15,10 @@
 // only the session's own leases; a result out of its physical range is a bad result. Sends
 // never block the loop: a message to a peer whose pipe is full is dropped and counted.
 //
+// The decisions (peers, credit, leases, attempts, liveness, stale and duplicate results) are the
+// JobBook's (scheduler/job_book.h); this class is the shell around it: the socket, CURVE, the
+// connection monitor, the store and the clock.
+//
 // Not thread-safe except RequestStop(), which a signal handler may call.
 #pragma once
 
@@ -23,6 +27,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <unordered_set>
@@ -32,7 +37,9 @@
 #include <zmq_addon.hpp>
 
 #include "config/campaign_config.h"
+#include "engine/common/clock.h"
 #include "proto/messages.h"
+#include "scheduler/job_book.h"
 #include "store/store.h"
 
 namespace vida::scheduler {
@@ -59,6 +66,8 @@ struct SchedulerOptions {
   // CURVE: the keys folder (scheduler.key, allowed/*.pub); empty = no authentication.
   std::string keys_dir;
   int max_bad_messages = 3;  // protocol violations before a worker is dropped
+  // The time (leases, liveness, throttles); null = the machine's. Must outlive the scheduler.
+  const Clock* clock = nullptr;
 };
 
 class Scheduler {
@@ -77,30 +86,14 @@ class Scheduler {
   Progress progress() const;
 
  private:
-  struct Lease {
-    std::string worker;  // routing identity
-    double deadline = 0;
-    int attempts = 0;
-    store::JobRow job;
-  };
-  struct Peer {
-    std::string identity, name, host;
-    int threads = 1;
-    long credit = 0;
-    double last_seen = 0;
-    bool draining = false;
-    std::unordered_set<std::string> jobs;  // leased to this worker
-    std::deque<std::string> order;         // the same, in the order they were sent (lazily pruned)
-    std::unordered_set<std::string> running;  // running at the last heartbeat
-    // The last jobs this session completed (job id -> seq), so that a result it sends twice
-    // is counted as a duplicate rather than as stale; bounded by kRecentResults.
-    std::unordered_map<std::string, long> completed;
-    std::deque<std::string> completed_order;
-    bool credit_capped = false;            // logged once per session
+  // What the shell keeps of a peer the book knows: for logging drops of messages to it.
+  struct Link {
+    std::string name;
     long dropped = 0, dropped_logged = 0;  // messages to it dropped (full pipe), and reported
   };
 
-  double Now() const;
+  double Now() const;   // monotonic s
+  double Wall() const;  // s since the epoch (lease deadlines as stored)
   void Log(const std::string& line) const;
   // Never blocks: false (and counted against the peer) when its pipe is full or it has gone.
   bool Send(const std::string& identity, const proto::Message& m);
@@ -113,17 +106,24 @@ class Scheduler {
   // Counts a protocol violation of a worker; at max_bad_messages it is dropped (BYE, its jobs
   // re-queued). Returns true when it was dropped.
   Expected<bool> Violation(const std::string& identity, const std::string& what);
-  // Adds a worker's credit, capped so that it never holds more than threads x prefetch jobs.
-  void AddCredit(Peer& p, long credit);
-  Expected<bool> HandleResults(Peer& p, const proto::Message& m);
-  Expected<bool> HandleFailure(Peer& p, const proto::Message& m);
-  Expected<bool> Handle(const std::string& identity, const proto::Message& m);
-  Expected<bool> Dispatch(Peer& p);
-  Expected<bool> Refill();
-  Expected<bool> Requeue(const std::string& job, const std::string& reason, bool count_attempt);
-  Expected<bool> LosePeer(const std::string& identity, const std::string& why);
-  Expected<bool> Tick();
-  bool Finished() const;
+  // Makes the book's decisions happen: store writes in order (`results` holds the results its
+  // kComplete writes name), log lines, then the JOB messages (those that cannot be sent go
+  // back to the book). Fails when the store does.
+  Status Apply(Effects& fx, const std::vector<proto::Result>* results = nullptr);
+  // The book's source: the store's pending jobs after window_ (an error is kept for Apply).
+  std::vector<store::JobRow> ReadPending(size_t max);
+  // One decoded message: a visit over the On* below (each asks the book, then applies).
+  Status Handle(const std::string& identity, const proto::Message& m);
+  Status OnHello(const std::string& identity, const proto::Hello& m, double now);
+  Status OnCredit(const std::string& identity, const proto::Credit& m, double now);
+  Status OnResults(const std::string& identity, const proto::Results& m, double now);
+  Status OnFailure(const std::string& identity, const proto::Failure& m, double now);
+  Status OnHeartbeat(const std::string& identity, const proto::Heartbeat& m, double now);
+  Status OnRecordRequest(const std::string& identity, const proto::RecordRequest& m);
+  Status OnDrain(const std::string& identity, const proto::Drain& m);
+  Status OnBye(const std::string& identity);
+  // Liveness and leases (the book), heartbeats out, jobs to whoever has credit.
+  Status Tick();
   void Report(bool force);
   Expected<bool> Secure();         // CURVE server, ZAP handler and handshake monitor
   void AnswerZap();                // one ZAP request: admit allowed keys only
@@ -142,6 +142,7 @@ class Scheduler {
   zmq::context_t& ctx_;
   store::Store& store_;
   SchedulerOptions o_;
+  const Clock& clock_;
   std::unique_ptr<zmq::socket_t> sock_;
   std::unique_ptr<zmq::socket_t> zap_, monitor_;   // secure mode only
   std::map<int, std::string> connections_;         // fd -> peer address, open connections
@@ -162,16 +163,14 @@ class Scheduler {
   std::map<std::string, Refusals> refusals_;       // host + reason -> throttle
   std::atomic<bool> stop_{false};
 
-  std::deque<store::JobRow> queue_;                 // ready to hand out
+  JobBook book_;                                    // peers, queue, leases: every decision
   long window_ = 0;                                 // highest seq read from the store
-  bool store_exhausted_ = false;
-  std::unordered_map<std::string, Lease> leases_;   // job id -> lease
-  std::map<std::string, Peer> peers_;               // routing identity -> worker
-  std::unordered_map<std::string, int> attempts_;   // attempts of jobs re-queued in memory
+  std::optional<Error> source_error_;               // the last failed read of ReadPending
+  std::map<std::string, Link> links_;               // identity -> peer the book knows
   std::unordered_map<std::string, double> byes_;    // unknown identity -> last BYE (pruned by Tick)
   long unknown_dropped_ = 0, unknown_dropped_logged_ = 0;  // sends to sessions gone or unknown
   double last_drop_log_ = -1e300;
-  long total_ = 0, done_ = 0, failed_ = 0, duplicates_ = 0, stale_ = 0;
+  long total_ = 0, done_ = 0, failed_ = 0, duplicates_ = 0;
   double started_ = 0, last_flush_ = 0, last_tick_ = 0, last_report_ = 0;
   std::deque<std::pair<double, long>> rate_;        // (time, done) samples
 };

@@ -2,13 +2,13 @@
 
 #include <sqlite3.h>
 
-#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <type_traits>
 
+#include "engine/common/clock.h"
 #include "store/results_table.h"
 #include "store/schema.sql.h"
 
@@ -16,9 +16,7 @@ namespace vida::store {
 
 namespace {
 
-double Now() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
+double Now() { return SystemClock::Default().Wall(); }
 
 class Bind {
  public:

@@ -14,6 +14,7 @@
 
 #include <zmq.hpp>
 
+#include "engine/common/clock.h"
 #include "engine/common/expected.h"
 
 namespace vida::worker {
@@ -35,6 +36,8 @@ struct WorkerOptions {
   // production worker can never be killed by a job.
   bool allow_test_jobs = false;
   std::function<void(const std::string&)> log;
+  // The time (heartbeats, liveness, back-off); null = the machine's. Must outlive the worker.
+  const Clock* clock = nullptr;
 };
 
 class Worker {
