@@ -43,8 +43,12 @@ void ModelInfo(const std::string& path, bool json) {
   }
   std::printf("model %s: %ld DOFs, %d nodes, span %.3f m, mass %.1f kg (translating)\n",
               path.c_str(), static_cast<long>(s->dofs()), s->nodes(), spec->pipe.span, total);
-  std::printf("T1 = %.5f s   Rayleigh alpha = %.6g 1/s, beta = %.6g s   bumper at node %d\n\n",
-              s->t1(), s->rayleigh().alpha, s->rayleigh().beta, spec->bumper.node);
+  std::string nodes;
+  for (const model::BumperSpec& b : spec->bumpers)
+    nodes += (nodes.empty() ? "" : ", ") + std::to_string(b.node);
+  std::printf("T1 = %.5f s   Rayleigh alpha = %.6g 1/s, beta = %.6g s   %s %s\n\n", s->t1(),
+              s->rayleigh().alpha, s->rayleigh().beta,
+              spec->bumpers.size() == 1 ? "bumper at node" : "bumpers at nodes", nodes.c_str());
   std::printf("%4s %12s %10s %9s %12s %14s %8s\n", "mode", "freq (Hz)", "T (s)", "zeta",
               "Gamma", "M_eff (kg)", "M_eff %");
   for (Index i = 0; i < m.omega.size(); ++i) {

@@ -19,7 +19,8 @@ namespace vida::cli {
 namespace {
 
 struct SimulateOptions {
-  std::string model, record, harmonic, history, integrator = "exact", impact_law = "mass_impulse";
+  std::string model, record, harmonic, history, integrator = "exact",
+      impact_law = dynamics::DefaultImpactLaw().name();
   double gap = 0, cor = -1;
   std::optional<double> sa, scale, period, dt, sample_dt;
   bool no_decay = false;
@@ -58,9 +59,9 @@ void Simulate(const SimulateOptions& o, int& exit_code) {
   if (o.integrator == "exact") so.integrator = dynamics::IntegratorKind::kExact;
   else if (o.integrator == "newmark") so.integrator = dynamics::IntegratorKind::kNewmark;
   else BadInput("--integrator: must be exact or newmark");
-  if (o.impact_law == "mass_impulse") so.impact_law = dynamics::ImpactLawKind::kMassImpulse;
-  else if (o.impact_law == "nodal_velocity") so.impact_law = dynamics::ImpactLawKind::kNodalVelocity;
-  else BadInput("--impact-law: must be mass_impulse or nodal_velocity");
+  const auto law = dynamics::MakeImpactLaw(o.impact_law);
+  if (!law) BadInput("--impact-law: " + law.error());
+  so.impact_law = *law;
   if (o.dt) so.newmark_dt = *o.dt;
   so.free_decay = !o.no_decay;
   if (auto v = dynamics::Validate(so); !v) BadInput("--" + v.error());
@@ -113,6 +114,13 @@ void Simulate(const SimulateOptions& o, int& exit_code) {
       {"steps", r.steps},
       {"cpu_seconds", r.cpu_seconds},
   };
+  // Per bumper, in the model's order (their sums and maximum are the totals above).
+  nlohmann::json bumpers = nlohmann::json::array();
+  for (const dynamics::BumperTally& b : r.bumpers)
+    bumpers.push_back({{"node", b.node}, {"n_imp", b.n_imp}, {"n_contacts", b.n_contacts},
+                       {"contact_time", b.contact_time}, {"e_imp", b.e_imp},
+                       {"max_abs_disp", b.max_abs_disp}});
+  j["bumpers"] = bumpers;
   if (so.integrator == dynamics::IntegratorKind::kNewmark) j["dt"] = so.newmark_dt;
   if (!r.ok) j["message"] = r.message;
   std::cout << j.dump(2) << "\n";
@@ -127,7 +135,7 @@ void Simulate(const SimulateOptions& o, int& exit_code) {
 }  // namespace
 
 void AddSimulateCommand(CLI::App& app, int& exit_code) {
-  CLI::App* sim = app.add_subcommand("simulate", "simulate one span with its bumper under one record");
+  CLI::App* sim = app.add_subcommand("simulate", "simulate one span with its bumpers under one record");
   auto o = std::make_shared<SimulateOptions>();
   sim->add_option("--model", o->model, "YAML file with a model: section")->required();
   sim->add_option("--record", o->record, "ground-motion record file");
@@ -138,11 +146,11 @@ void AddSimulateCommand(CLI::App& app, int& exit_code) {
   sim->add_option("--scale", o->scale, "plain scale factor on the record")->check(Positive(1e6));
   sim->add_option("--period", o->period, "period of the intensity measure, s (default T1)")->check(Positive(10, "s"));
   sim->add_option("--integrator", o->integrator, "exact or newmark")->capture_default_str();
-  sim->add_option("--impact-law", o->impact_law, "mass_impulse or nodal_velocity")->capture_default_str();
+  sim->add_option("--impact-law", o->impact_law, "one of " + dynamics::ImpactLawList())->capture_default_str();
   sim->add_option("--dt", o->dt, "Newmark step, s (default 1e-5)")->check(Within(1e-7, 0.1, "s"));
   sim->add_option("--sample-dt", o->sample_dt, "sampling of --harmonic, s")->check(Positive(1, "s"));
   sim->add_flag("--no-decay", o->no_decay, "stop at the end of the record (no free decay)");
-  sim->add_option("--history", o->history, "write a CSV time history of the bumper node");
+  sim->add_option("--history", o->history, "write a CSV time history of the (first) bumper node");
   o->rec.Add(sim);
   sim->callback([o, &exit_code] { Simulate(*o, exit_code); });
 }

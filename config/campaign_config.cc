@@ -506,10 +506,9 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
       if (type == "exact") c.integrator.kind = dynamics::IntegratorKind::kExact;
       else if (type == "newmark") c.integrator.kind = dynamics::IntegratorKind::kNewmark;
       else g.Fail("type", "must be exact or newmark");
-      const std::string law = g.String("impact_law", "mass_impulse");
-      if (law == "mass_impulse") c.integrator.impact_law = dynamics::ImpactLawKind::kMassImpulse;
-      else if (law == "nodal_velocity") c.integrator.impact_law = dynamics::ImpactLawKind::kNodalVelocity;
-      else g.Fail("impact_law", "must be mass_impulse or nodal_velocity");
+      const auto law = dynamics::MakeImpactLaw(g.String("impact_law", dynamics::DefaultImpactLaw().name()));
+      if (!law) g.Fail("impact_law", law.error());
+      c.integrator.impact_law = *law;
       c.integrator.newmark_dt = g.Number("dt", 1e-5);
       if (!(c.integrator.newmark_dt >= 1e-7 && c.integrator.newmark_dt <= 0.1)) g.Fail("dt", "must be in [1e-7, 0.1] s");
       c.integrator.free_decay = g.Bool("free_decay", true);

@@ -71,7 +71,7 @@ struct DesignSpec {
 
 struct IntegratorSpec {
   dynamics::IntegratorKind kind = dynamics::IntegratorKind::kExact;
-  dynamics::ImpactLawKind impact_law = dynamics::ImpactLawKind::kMassImpulse;
+  const dynamics::ImpactLaw* impact_law = &dynamics::DefaultImpactLaw();
   double newmark_dt = 1e-5;
   bool free_decay = true;
   double rest_fraction = 1e-6;

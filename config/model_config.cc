@@ -62,17 +62,32 @@ model::ModelSpec ParseModel(const MapReader& m) {
     r.Finish();
     d.Finish();
   }
-  {
-    const MapReader b = m.Map("bumper");
-    s.bumper.node = b.Integer("node");
-    s.bumper.v_min = b.Number("v_min", 1.0e-4);
+  // `bumper: {...}` (one) or `bumpers: [{...}, ...]`; the one-bumper form is the list of one.
+  const bool one = m.Has("bumper"), many = m.Has("bumpers");
+  if (one && many) m.Fail("bumpers", "give either bumper (one bumper) or bumpers (a list), not both");
+  auto read_bumper = [](const MapReader& b) {
+    model::BumperSpec x;
+    x.node = b.Integer("node");
+    x.v_min = b.Number("v_min", 1.0e-4);
+    if (b.Has("gap")) x.gap = b.Number("gap");
+    if (b.Has("cor")) x.cor = b.Number("cor");
     b.Finish();
+    return x;
+  };
+  s.bumpers.clear();
+  if (many) {
+    m.EachMap("bumpers", [&](const MapReader& b) { s.bumpers.push_back(read_bumper(b)); });
+  } else {
+    s.bumpers.push_back(read_bumper(m.Map("bumper")));
   }
   m.Finish();
   // Semantic checks (nodes exist, positive sizes, ...) with the same key paths.
   auto built = model::Structure::Build(s);
   if (!built) {
-    const std::string& e = built.error();
+    std::string e = built.error();
+    // The engine names bumpers[i]; the one-bumper form was written as `bumper`.
+    const std::string first = "bumpers[0]";
+    if (!many && e.compare(0, first.size(), first) == 0) e = "bumper" + e.substr(first.size());
     const auto colon = e.find(": ");
     if (colon != std::string::npos && e.find(' ') > colon) m.FailAt(e.substr(0, colon), e.substr(colon + 2));
     m.Fail("", e);

@@ -36,6 +36,8 @@ if(VIDA_BUILD_TESTS)
     dynamics/oscillator_test.cc
     dynamics/exact_integrator_test.cc
     dynamics/newmark_integrator_test.cc
+    dynamics/impact_law_test.cc
+    dynamics/bumpers_test.cc
     design/design_test.cc
     surrogate/kriging_test.cc
     analysis/pareto_test.cc

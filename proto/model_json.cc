@@ -4,6 +4,37 @@ namespace vida::proto {
 
 using nlohmann::json;
 
+namespace {
+
+// One bumper that takes the design's gap and COR is written as it always was ("bumper":
+// {"node", "v_min"}), so that the campaign identity and the job ids of existing databases
+// do not change; anything else as "bumpers": [...].
+bool LegacyBumper(const model::ModelSpec& m) {
+  return m.bumpers.size() == 1 && !m.bumpers[0].gap && !m.bumpers[0].cor;
+}
+
+json BumpersToJson(const model::ModelSpec& m) {
+  json list = json::array();
+  for (const model::BumperSpec& b : m.bumpers) {
+    json x = {{"node", b.node}, {"v_min", b.v_min}};
+    if (b.gap) x["gap"] = *b.gap;
+    if (b.cor) x["cor"] = *b.cor;
+    list.push_back(x);
+  }
+  return list;
+}
+
+model::BumperSpec BumperFromJson(const json& j) {
+  model::BumperSpec b;
+  b.node = j.at("node");
+  b.v_min = j.at("v_min");
+  if (j.contains("gap")) b.gap = j.at("gap").get<double>();
+  if (j.contains("cor")) b.cor = j.at("cor").get<double>();
+  return b;
+}
+
+}  // namespace
+
 json ModelToJson(const model::ModelSpec& m) {
   json supports = json::array();
   for (const auto& s : m.supports)
@@ -12,15 +43,20 @@ json ModelToJson(const model::ModelSpec& m) {
                         {"fix_translation", s.fix_translation}, {"fix_rotation", s.fix_rotation}});
   const auto& p = m.pipe;
   const auto& d = m.damping;
-  return {{"pipe", {{"outer_diameter", p.outer_diameter}, {"inner_diameter", p.inner_diameter},
+  json j = {{"pipe", {{"outer_diameter", p.outer_diameter}, {"inner_diameter", p.inner_diameter},
                     {"area", p.area}, {"inertia", p.inertia}, {"youngs_modulus", p.youngs_modulus},
                     {"density", p.density}, {"added_mass_per_length", p.added_mass_per_length},
                     {"span", p.span}, {"elements", p.elements}}},
           {"supports", supports},
           {"damping", {{"kind", static_cast<int>(d.kind)}, {"ratio", d.ratio}, {"mode_a", d.mode_a},
                        {"mode_b", d.mode_b}, {"frequency_a_hz", d.frequency_a_hz},
-                       {"frequency_b_hz", d.frequency_b_hz}, {"alpha", d.alpha}, {"beta", d.beta}}},
-          {"bumper", {{"node", m.bumper.node}, {"v_min", m.bumper.v_min}}}};
+                       {"frequency_b_hz", d.frequency_b_hz}, {"alpha", d.alpha}, {"beta", d.beta}}}};
+  if (LegacyBumper(m)) {
+    j["bumper"] = {{"node", m.bumpers[0].node}, {"v_min", m.bumpers[0].v_min}};
+  } else {
+    j["bumpers"] = BumpersToJson(m);
+  }
+  return j;
 }
 
 Expected<model::ModelSpec> ModelFromJson(const json& j) {
@@ -57,8 +93,12 @@ Expected<model::ModelSpec> ModelFromJson(const json& j) {
     m.damping.frequency_b_hz = d.at("frequency_b_hz");
     m.damping.alpha = d.at("alpha");
     m.damping.beta = d.at("beta");
-    m.bumper.node = j.at("bumper").at("node");
-    m.bumper.v_min = j.at("bumper").at("v_min");
+    m.bumpers.clear();
+    if (j.contains("bumpers")) {
+      for (const json& b : j.at("bumpers")) m.bumpers.push_back(BumperFromJson(b));
+    } else {
+      m.bumpers.push_back(BumperFromJson(j.at("bumper")));
+    }
     return m;
   } catch (const json::exception& e) {
     return Error{std::string("model: ") + e.what()};
@@ -66,7 +106,7 @@ Expected<model::ModelSpec> ModelFromJson(const json& j) {
 }
 
 json IntegratorToJson(const dynamics::SimulationOptions& o) {
-  return {{"integrator", dynamics::Name(o.integrator)}, {"impact_law", dynamics::Name(o.impact_law)},
+  return {{"integrator", dynamics::Name(o.integrator)}, {"impact_law", o.impact_law->name()},
           {"newmark_dt", o.newmark_dt}, {"free_decay", o.free_decay},
           {"rest_fraction", o.rest_fraction}, {"max_free_decay", o.max_free_decay}};
 }
@@ -78,10 +118,9 @@ Expected<dynamics::SimulationOptions> IntegratorFromJson(const json& j) {
     if (kind == "exact") o.integrator = dynamics::IntegratorKind::kExact;
     else if (kind == "newmark") o.integrator = dynamics::IntegratorKind::kNewmark;
     else return Error{"integrator: unknown kind '" + kind + "'"};
-    const std::string law = j.at("impact_law");
-    if (law == "mass_impulse") o.impact_law = dynamics::ImpactLawKind::kMassImpulse;
-    else if (law == "nodal_velocity") o.impact_law = dynamics::ImpactLawKind::kNodalVelocity;
-    else return Error{"integrator: unknown impact law '" + law + "'"};
+    const auto law = dynamics::MakeImpactLaw(j.at("impact_law").get<std::string>());
+    if (!law) return Error{"integrator: " + law.error()};
+    o.impact_law = *law;
     o.newmark_dt = j.at("newmark_dt");
     o.free_decay = j.at("free_decay");
     o.rest_fraction = j.at("rest_fraction");

@@ -35,7 +35,8 @@ TEST(ModelConfig, PaperConfigLoads) {
   ASSERT_TRUE(s) << s.error();
   EXPECT_EQ(s->supports.size(), 2u);
   EXPECT_EQ(s->supports[1].mass, 11440);
-  EXPECT_EQ(s->bumper.node, 5);
+  ASSERT_EQ(s->bumpers.size(), 1u);
+  EXPECT_EQ(s->bumpers[0].node, 5);
   auto st = model::Structure::Build(*s);
   ASSERT_TRUE(st);
   EXPECT_NEAR(st->t1(), 0.2296, 5e-4);

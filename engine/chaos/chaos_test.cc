@@ -140,7 +140,7 @@ TEST_F(ChaosTest, TangentMatchesFiniteDifferenceOfTheFlowThroughEvents) {
 // scales the whole motion: the stroboscopic samples scale exactly.
 TEST_F(ChaosTest, ScalingGapAndAmplitudeTogetherScalesTheSamples) {
   model::ModelSpec spec = testing::PaperModel();
-  spec.bumper.v_min *= 2;
+  spec.bumpers[0].v_min *= 2;
   auto s2 = model::Structure::Build(spec);
   ASSERT_TRUE(s2.ok());
   dynamics::ExactIntegrator in2(*s2);

@@ -1,5 +1,6 @@
 #include "engine/dynamics/exact_integrator.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -13,42 +14,53 @@ namespace vida::dynamics {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// A free node this close to its gap (relative to the gap) and closing on it when another node
+// strikes its bumper is struck at the same instant; one that close after leaving it still
+// starts on it (ExactRun::fresh_).
+constexpr double kSimultaneous = 1e-9;
 
-// Symmetric submatrix without row/column g.
-Mat Without(const Mat& a, Index g) {
-  const Index n = a.rows();
-  Mat r(n - 1, n - 1);
-  for (Index i = 0, ii = 0; i < n; ++i) {
-    if (i == g) continue;
-    for (Index j = 0, jj = 0; j < n; ++j) {
-      if (j == g) continue;
-      r(ii, jj++) = a(i, j);
-    }
-    ++ii;
-  }
+// The DOFs of an n-DOF span that move when the DOFs `held` are held, ascending.
+std::vector<Index> Moving(Index n, const std::vector<Index>& held) {
+  std::vector<Index> r;
+  for (Index i = 0; i < n; ++i)
+    if (std::find(held.begin(), held.end(), i) == held.end()) r.push_back(i);
   return r;
 }
 
-// Column g of a without row g.
-Vec ColumnWithout(const Mat& a, Index g) {
-  Vec r(a.rows() - 1);
-  for (Index i = 0, ii = 0; i < a.rows(); ++i)
-    if (i != g) r(ii++) = a(i, g);
+// The submatrix of rows `rows` and columns `cols`.
+Mat Sub(const Mat& a, const std::vector<Index>& rows, const std::vector<Index>& cols) {
+  Mat r(static_cast<Index>(rows.size()), static_cast<Index>(cols.size()));
+  for (size_t i = 0; i < rows.size(); ++i)
+    for (size_t j = 0; j < cols.size(); ++j)
+      r(static_cast<Index>(i), static_cast<Index>(j)) = a(rows[i], cols[j]);
   return r;
 }
 
-// Selection S_f (n-1 x n) removing DOF g.
-Mat Selector(Index n, Index g) {
-  Mat s = Mat::Zero(n - 1, n);
-  for (Index i = 0, ii = 0; i < n; ++i)
-    if (i != g) s(ii++, i) = 1.0;
+// Column g of a on the rows `rows`.
+Vec Column(const Mat& a, const std::vector<Index>& rows, Index g) {
+  Vec r(static_cast<Index>(rows.size()));
+  for (size_t i = 0; i < rows.size(); ++i) r(static_cast<Index>(i)) = a(rows[i], g);
+  return r;
+}
+
+// Selection (|to| x |from|): picks the DOFs `to` out of a vector on the DOFs `from`.
+Mat Selector(const std::vector<Index>& to, const std::vector<Index>& from) {
+  Mat s = Mat::Zero(static_cast<Index>(to.size()), static_cast<Index>(from.size()));
+  for (size_t i = 0; i < to.size(); ++i)
+    for (size_t j = 0; j < from.size(); ++j)
+      if (to[i] == from[j]) s(static_cast<Index>(i), static_cast<Index>(j)) = 1.0;
   return s;
+}
+
+Index Position(const std::vector<Index>& v, Index x) {
+  const auto it = std::find(v.begin(), v.end(), x);
+  return it == v.end() ? -1 : static_cast<Index>(it - v.begin());
 }
 
 // Weights below 1e-12 of the largest are rounding noise of exact zeros (symmetry): they are
 // set to zero, and the modes left with no weight are dropped from the probes.
-void SelectProbeModes(ExactIntegrator::ModeSet& s) {
-  s.probe_modes.clear();
+void SelectProbeModes(ExactIntegrator::ProbeWeights& s) {
+  s.modes.clear();
   for (Index i = 0; i < s.w_q.size(); ++i) {
     // Compare each weight with the largest of its own kind scaled to the mode (the three
     // kinds have different units).
@@ -58,7 +70,7 @@ void SelectProbeModes(ExactIntegrator::ModeSet& s) {
       if (std::abs((*w)(i)) <= 1e-12 * m) (*w)(i) = 0.0;
       any = any || (*w)(i) != 0.0;
     }
-    if (any) s.probe_modes.push_back(static_cast<int>(i));
+    if (any) s.modes.push_back(static_cast<int>(i));
   }
 }
 
@@ -73,74 +85,135 @@ std::vector<Oscillator> MakeOscillators(const Vec& omega, double alpha, double b
 
 }  // namespace
 
-ExactIntegrator::ExactIntegrator(const model::Structure& s)
-    : v_min_(s.spec().bumper.v_min), g_(s.bumper_dof()) {
+ExactIntegrator::ExactIntegrator(const model::Structure& s) : dof_(s.bumper_dofs()) {
   const Mat& m = s.mass();
   const Mat& k = s.stiffness();
   const Index n = m.rows();
   const model::Rayleigh& ray = s.rayleigh();
   const model::Modes& modes = s.modes();
-  const Vec mr = m * s.influence();
+  const size_t nb = dof_.size();
+  VIDA_CHECK(nb >= 1 && nb <= static_cast<size_t>(model::kMaxBumpers), "number of bumpers");
+  for (const model::BumperSpec& b : s.spec().bumpers) {
+    v_min_.push_back(b.v_min);
+    node_.push_back(b.node);
+    gap_.push_back(b.gap);
+    cor_.push_back(b.cor);
+  }
+  mr_ = m * s.influence();
+  k_ = k;
+  const Vec& mr = mr_;
 
-  free_.osc = MakeOscillators(modes.omega, ray.alpha, ray.beta);
-  free_.gamma = modes.participation;
-  free_.load = Vec::Zero(n);
-  free_.w_q = modes.phi.row(g_).transpose();
-  free_.w_qd = Vec::Zero(n);
-  free_.w_qdd = Vec::Zero(n);
-
-  // The constrained system: node g held. Same Rayleigh coefficients, its own real modes.
-  const Mat mff = Without(m, g_), kff = Without(k, g_);
-  Eigen::GeneralizedSelfAdjointEigenSolver<Mat> es(kff, mff);
-  VIDA_CHECK(es.info() == Eigen::Success, "constrained modal analysis failed");
-  VIDA_CHECK(es.eigenvalues()(0) > 0, "constrained system has a mechanism");
-  const Mat& psi = es.eigenvectors();
-  const Vec wc = es.eigenvalues().cwiseSqrt();
-  const Vec mfg = ColumnWithout(m, g_), kfg = ColumnWithout(k, g_);
-  const Vec cfg = ray.alpha * mfg + ray.beta * kfg;
-  Vec mr_f(n - 1);
-  for (Index i = 0, ii = 0; i < n; ++i)
-    if (i != g_) mr_f(ii++) = mr(i);
-  held_.osc = MakeOscillators(wc, ray.alpha, ray.beta);
-  held_.gamma = psi.transpose() * mr_f;
-  held_.load = psi.transpose() * kfg;
-  held_.w_q = held_.load;
-  held_.w_qd = psi.transpose() * cfg;
-  held_.w_qdd = psi.transpose() * mfg;
-  mr_g_ = mr(g_);
-  k_gg_ = k(g_, g_);
-  SelectProbeModes(free_);
-  SelectProbeModes(held_);
-
-  const Mat sf = Selector(n, g_);
-  to_held_ = psi.transpose() * mff * sf * modes.phi;
-  to_free_ = modes.phi.transpose() * m * sf.transpose() * psi;
-  Vec eg = Vec::Zero(n);
-  eg(g_) = 1.0;
-  from_gap_ = modes.phi.transpose() * m * eg;
-  for (ImpactLawKind law : {ImpactLawKind::kMassImpulse, ImpactLawKind::kNodalVelocity}) {
-    const Vec d = ImpactDirection(m, g_, law);
-    // Modal velocity change per unit change of the node's velocity.
-    impulse_dir_[static_cast<int>(law)] = modes.phi.transpose() * m * d / d(g_);
+  // One mode set per subset of held bumper nodes; the empty set is the free span, whose modes
+  // the structure has. Same Rayleigh coefficients throughout, each set its own real modes.
+  const unsigned n_sets = 1u << nb;
+  sets_.resize(n_sets);
+  std::vector<std::vector<Index>> moving(n_sets);
+  for (unsigned mask = 0; mask < n_sets; ++mask) {
+    ModeSet& st = sets_[mask];
+    st.held = mask;
+    std::vector<Index> held;
+    for (size_t b = 0; b < nb; ++b)
+      if (mask & (1u << b)) held.push_back(dof_[b]);
+    moving[mask] = Moving(n, held);
+    const std::vector<Index>& f = moving[mask];
+    const Index nf = static_cast<Index>(f.size());
+    st.load.assign(nb, Vec());
+    st.probe.assign(nb, ProbeWeights());
+    st.local.assign(nb, -1);
+    if (mask == 0) {
+      st.osc = MakeOscillators(modes.omega, ray.alpha, ray.beta);
+      st.gamma = modes.participation;
+      st.psi = modes.phi;
+      st.mass = m;
+    } else {
+      const Mat mff = Sub(m, f, f), kff = Sub(k, f, f);
+      Eigen::GeneralizedSelfAdjointEigenSolver<Mat> es(kff, mff);
+      VIDA_CHECK(es.info() == Eigen::Success, "constrained modal analysis failed");
+      VIDA_CHECK(es.eigenvalues()(0) > 0, "constrained system has a mechanism");
+      st.psi = es.eigenvectors();
+      st.mass = mff;
+      const Vec wc = es.eigenvalues().cwiseSqrt();
+      Vec mr_f(nf);
+      for (Index i = 0; i < nf; ++i) mr_f(i) = mr(f[static_cast<size_t>(i)]);
+      st.osc = MakeOscillators(wc, ray.alpha, ray.beta);
+      st.gamma = st.psi.transpose() * mr_f;
+    }
+    for (size_t b = 0; b < nb; ++b) {
+      ProbeWeights& pw = st.probe[b];
+      if (mask & (1u << b)) {
+        const Vec mfg = Column(m, f, dof_[b]), kfg = Column(k, f, dof_[b]);
+        const Vec cfg = ray.alpha * mfg + ray.beta * kfg;
+        st.load[b] = st.psi.transpose() * kfg;
+        pw.w_q = st.load[b];
+        pw.w_qd = st.psi.transpose() * cfg;
+        pw.w_qdd = st.psi.transpose() * mfg;
+      } else {
+        st.local[b] = Position(f, dof_[b]);
+        pw.w_q = st.psi.row(st.local[b]).transpose();
+        pw.w_qd = Vec::Zero(nf);
+        pw.w_qdd = Vec::Zero(nf);
+      }
+      SelectProbeModes(pw);
+    }
+  }
+  // The changes of coordinates between sets that differ by one node: holding a node drops it
+  // from the moving DOFs; releasing it adds it back at its held displacement.
+  for (unsigned mask = 0; mask < n_sets; ++mask) {
+    ModeSet& st = sets_[mask];
+    st.to_held.assign(nb, Mat());
+    st.to_free.assign(nb, Mat());
+    st.from_gap.assign(nb, Vec());
+    for (size_t b = 0; b < nb; ++b) {
+      const unsigned bit = 1u << b;
+      if (!(mask & bit)) {
+        const ModeSet& to = sets_[mask | bit];
+        const Mat sf = Selector(moving[mask | bit], moving[mask]);
+        st.to_held[b] = to.psi.transpose() * to.mass * sf * st.psi;
+      } else {
+        const ModeSet& to = sets_[mask & ~bit];
+        const Mat sf = Selector(moving[mask], moving[mask & ~bit]);
+        st.to_free[b] = to.psi.transpose() * to.mass * sf.transpose() * st.psi;
+        Vec eg = Vec::Zero(to.mass.rows());
+        eg(to.local[b]) = 1.0;
+        st.from_gap[b] = to.psi.transpose() * to.mass * eg;
+      }
+    }
   }
 }
 
 Vec ExactIntegrator::FreeOmega() const {
-  Vec w(free_.osc.size());
-  for (size_t i = 0; i < free_.osc.size(); ++i) w(static_cast<Index>(i)) = free_.osc[i].omega();
+  const ModeSet& free = sets_[0];
+  Vec w(free.osc.size());
+  for (size_t i = 0; i < free.osc.size(); ++i) w(static_cast<Index>(i)) = free.osc[i].omega();
   return w;
 }
 
 // The state and bookkeeping of one run. Not shared between threads.
 class ExactRun {
  public:
-  ExactRun(const ExactIntegrator& in, const SimulationOptions& o) : in_(in), o_(o) {}
+  ExactRun(const ExactIntegrator& in, const SimulationOptions& o) : in_(in), o_(o) {
+    const size_t nb = in_.dof_.size();
+    side_.assign(nb, 0);
+    first_.resize(nb);
+    gap_.resize(nb);
+    cor_.resize(nb);
+    for (size_t b = 0; b < nb; ++b) {
+      gap_[b] = in_.gap_[b].value_or(o_.gap);
+      cor_[b] = in_.cor_[b].value_or(o_.cor);
+    }
+    res_.bumpers.resize(nb);
+    for (size_t b = 0; b < nb; ++b) res_.bumpers[b].node = in_.node_[b];
+    terms_.resize(nb);
+    cache_.resize(in_.sets_.size());
+    dir_.resize(in_.sets_.size() * nb);
+  }
 
   SimulationResult Go(const motion::Record& rec, const HistorySink& history);
 
  private:
   friend class ExactTrajectory;
   using ModeSet = ExactIntegrator::ModeSet;
+  using ProbeWeights = ExactIntegrator::ProbeWeights;
 
   // Ends the run as timed out (SimulationOptions::deadline), saying where it was.
   void StopAtDeadline(const std::string& where);
@@ -154,15 +227,25 @@ class ExactRun {
   struct ProbeValue {
     double f, df, d2f, d3f;
   };
-  // f(t) = side * (w_q.q + w_qd.qd + w_qdd.qdd + k0 + k1 t) - offset. Free flight: bumper
-  // displacement minus the gap; held: the contact force's pulling component.
+  // f(t) = side * (w_q.q + w_qd.qd + w_qdd.qdd + k0 + k1 t) - offset, with the weights of
+  // bumper b in the current set. Free node: its displacement minus the gap; held: the
+  // contact force's pulling component.
   struct Probe {
+    size_t b = 0;
     double side = 1.0;
     double k0 = 0, k1 = 0;
     double offset = 0;
   };
+  // A located event: bumper b at time t into the segment (side: the bumper's side).
+  struct Event {
+    double t = kInf;
+    size_t b = 0;
+    int side = 0;
+  };
 
-  const ModeSet& set() const { return contact_ ? in_.held_ : in_.free_; }
+  size_t bumpers() const { return in_.dof_.size(); }
+  bool held(size_t b) const { return held_ & (1u << b); }
+  const ModeSet& set() const { return in_.sets_[held_]; }
 
   void BeginSegment(double a0, double slope);
   ProbeValue Eval(const Probe& pr, double t) const;
@@ -172,50 +255,87 @@ class ExactRun {
   double Refine(const Probe& pr, double a, double fa, double b, double fb) const;
   void AdvanceTo(double t, const Transition* cached);
   bool Step(double h, double a0, double slope);
-  // After a step of length h: the clock, the step count, the peak displacement.
+  // After a step of length h: the clock, the step count, the peak displacements.
   void EndStep(double h) {
     t_ += h;
     ++res_.steps;
-    res_.max_abs_disp = std::max(res_.max_abs_disp, std::abs(Displacement()));
+    TrackPeaks();
   }
-  double EndDisplacement(double len, const Transition* cached) const;
-  const Transition* CacheFor(double tau) const {
+  void TrackPeaks() {
+    for (size_t b = 0; b < bumpers(); ++b) {
+      const double x = std::abs(Displacement(b));
+      res_.max_abs_disp = std::max(res_.max_abs_disp, x);
+      res_.bumpers[b].max_abs_disp = std::max(res_.bumpers[b].max_abs_disp, x);
+    }
+  }
+  // The first event of bumper b in this segment (free: an impact on either side; held: the
+  // release), into `ev`; ev.t stays +inf when there is none.
+  void LocateFree(size_t b, double len, const Transition* cached, Event& ev);
+  void LocateHeld(size_t b, double len, Event& ev);
+  void AddContactTime(double t) {
+    for (size_t b = 0; b < bumpers(); ++b) {
+      if (!held(b)) continue;
+      res_.contact_time += t;
+      res_.bumpers[b].contact_time += t;
+    }
+  }
+  double EndDisplacement(size_t b, double len, const Transition* cached) const;
+  const Transition* CacheFor(double tau) {
     if (tau != 0) return nullptr;
-    return contact_ ? cache_held_.data() : cache_free_.data();
+    std::vector<Transition>& c = cache_[held_];
+    if (c.empty())
+      for (const Oscillator& o : set().osc) c.push_back(o.AtWithIntegrals(h_));
+    return c.data();
   }
   double Mechanical() const;
-  double Displacement() const;
-  double Velocity() const;
-  void Impact(int side, double v_in);
-  void EnterContact(int side);
-  void Separate();
-  void Log(ImpactEvent::Kind kind, int side, double v0, double v1) {
-    if (o_.keep_events) res_.events.push_back({kind, t_ + tau_, side, v0, v1});
+  double Displacement(size_t b) const;
+  double Velocity(size_t b) const;
+  // Modal velocity change per unit change of bumper b's node velocity (b free), per run.
+  const Vec& Direction(size_t b);
+  // Free bumper b struck on `side` at speed v_in >= v_min: a rebound with its COR.
+  void Impact(size_t b, int side, double v_in);
+  // Free bumper b met at v_in < v_min: a plastic impulse, then the node is held.
+  void EnterContact(size_t b, int side);
+  // Several free bumpers struck at once (ascending): one jump that gives each its rebound,
+  // or the plastic stop of those below v_min, which are then held. No tangents.
+  void Strike(const std::vector<size_t>& group, const std::vector<int>& sides,
+              const std::vector<double>& v_in);
+  void Separate(size_t b);
+  void Log(ImpactEvent::Kind kind, size_t b, int side, double v0, double v1, double de = 0) {
+    if (o_.keep_events) res_.events.push_back({kind, t_ + tau_, side, v0, v1, in_.node_[b], de});
   }
-  Probe FreeProbe(int side) const { return {static_cast<double>(side), 0, 0, o_.gap}; }
-  Probe HeldProbe() const {
-    return {static_cast<double>(side_), in_.mr_g_ * a0_ + in_.k_gg_ * xg(), in_.mr_g_ * slope_, 0};
+  Probe FreeProbe(size_t b, int side) const { return {b, static_cast<double>(side), 0, 0, gap_[b]}; }
+  Probe HeldProbe(size_t b) const {
+    double kx = 0;  // sum over the held nodes of K_bk x_k
+    for (size_t k = 0; k < bumpers(); ++k)
+      if (held(k)) kx += in_.k_(in_.dof_[b], in_.dof_[k]) * xg(k);
+    const double mr = in_.mr_(in_.dof_[b]);
+    return {b, static_cast<double>(side_[b]), mr * a0_ + kx, mr * slope_, 0};
   }
-  double xg() const { return side_ * o_.gap; }
+  double xg(size_t b) const { return side_[b] * gap_[b]; }
   void Emit(double t_abs, const HistorySink& h);
 
   const ExactIntegrator& in_;
   const SimulationOptions& o_;
   SimulationResult res_;
-  bool contact_ = false;
-  int side_ = 0;          // bumper held (contact) or last touched (free flight)
-  bool fresh_ = false;    // the segment starts on the bumper `side_` (just after an event)
-  Vec q_, qd_;            // modal state of the current set
+  unsigned held_ = 0;       // bit b: bumper b's node is held (the current mode set)
+  std::vector<int> side_;   // per bumper: side held (contact) or last touched (free flight)
+  unsigned fresh_ = 0;      // bit b: the segment starts on bumper b's side_ (just after an event)
+  std::vector<double> gap_, cor_;  // per bumper: its own or the design's
+  Vec q_, qd_;              // modal state of the current set
   double a0_ = 0, slope_ = 0;
   std::vector<ModalSegment> seg_;
   std::vector<double> p0_, p1_;
-  std::vector<Transition> cache_free_, cache_held_;  // for the record step
+  std::vector<std::vector<Transition>> cache_;  // per set, for the record step (lazily)
+  std::vector<Vec> dir_;    // per set and bumper (lazily): see Direction()
+  std::vector<Event> first_;  // per bumper, the first event of the current segment
   struct Term {
     double amp, base, rate, w0, w1, w2;
     double coef = 0;
   };
-  mutable std::vector<Term> terms_;  // derivative-bound terms of the current segment
-  mutable bool terms_valid_ = false;
+  // Derivative-bound terms of the current segment, per bumper probe.
+  mutable std::vector<std::vector<Term>> terms_;
+  mutable unsigned terms_valid_ = 0;
   // Tangent vectors (columns) in the current set's modal coordinates, when tangent_.
   bool tangent_ = false;
   Mat dq_, dqd_;
@@ -228,15 +348,17 @@ class ExactRun {
 void ExactRun::BeginSegment(double a0, double slope) {
   a0_ = a0;
   slope_ = slope;
-  terms_valid_ = false;
+  terms_valid_ = 0;
   const ModeSet& s = set();
   const size_t m = s.osc.size();
   seg_.resize(m);
   p0_.resize(m);
   p1_.resize(m);
-  const double x = contact_ ? xg() : 0.0;
   for (size_t i = 0; i < m; ++i) {
-    p0_[i] = -s.gamma(i) * a0 - s.load(i) * x;
+    double lx = 0;  // the held nodes' displacements load the moving modes
+    for (size_t b = 0; b < bumpers(); ++b)
+      if (held(b)) lx += s.load[b](i) * xg(b);
+    p0_[i] = -s.gamma(i) * a0 - lx;
     p1_[i] = -s.gamma(i) * slope;
     seg_[i] = MakeSegment(s.osc[i], q_(i), qd_(i), p0_[i], p1_[i]);
   }
@@ -244,8 +366,9 @@ void ExactRun::BeginSegment(double a0, double slope) {
 
 ExactRun::ProbeValue ExactRun::Eval(const Probe& pr, double t) const {
   const ModeSet& s = set();
+  const ProbeWeights& w = s.probe[pr.b];
   double f = pr.k0 + pr.k1 * t, df = pr.k1, d2f = 0, d3f = 0;
-  for (const int i : s.probe_modes) {
+  for (const int i : w.modes) {
     const Oscillator& o = s.osc[i];
     const Transition tr = t == 0 ? Transition{} : (seg_cache_ && t == h_ ? seg_cache_[i] : o.At(t));
     const ModalSegment& sg = seg_[i];
@@ -256,31 +379,33 @@ ExactRun::ProbeValue ExactRun::Eval(const Probe& pr, double t) const {
     const double q3 = p1_[i] - ts * q2 - w2 * qd;
     const double q4 = -ts * q3 - w2 * q2;
     const double q5 = -ts * q4 - w2 * q3;
-    f += s.w_q(i) * q + s.w_qd(i) * qd + s.w_qdd(i) * q2;
-    df += s.w_q(i) * qd + s.w_qd(i) * q2 + s.w_qdd(i) * q3;
-    d2f += s.w_q(i) * q2 + s.w_qd(i) * q3 + s.w_qdd(i) * q4;
-    d3f += s.w_q(i) * q3 + s.w_qd(i) * q4 + s.w_qdd(i) * q5;
+    f += w.w_q(i) * q + w.w_qd(i) * qd + w.w_qdd(i) * q2;
+    df += w.w_q(i) * qd + w.w_qd(i) * q2 + w.w_qdd(i) * q3;
+    d2f += w.w_q(i) * q2 + w.w_qd(i) * q3 + w.w_qdd(i) * q4;
+    d3f += w.w_q(i) * q3 + w.w_qd(i) * q4 + w.w_qdd(i) * q5;
   }
   return {pr.side * f - pr.offset, pr.side * df, pr.side * d2f, pr.side * d3f};
 }
 
-double ExactRun::Bound(const Probe&, int k, double a) const {
+double ExactRun::Bound(const Probe& pr, int k, double a) const {
   // |f^(k)| <= sum |w| |q_h^(k + order)|: the particular part is linear in t, so for k >= 2
   // only the homogeneous part contributes. Terms too small to matter are not decayed (an
   // upper bound still), which saves their exponentials.
   const ModeSet& s = set();
-  if (!terms_valid_) {
-    terms_.clear();
-    for (const int i : s.probe_modes) {
+  std::vector<Term>& terms = terms_[pr.b];
+  if (!(terms_valid_ & (1u << pr.b))) {
+    const ProbeWeights& w = s.probe[pr.b];
+    terms.clear();
+    for (const int i : w.modes) {
       const Oscillator::BoundTerms bt = s.osc[i].Terms(seg_[i].u0, seg_[i].v0);
       for (int j = 0; j < bt.n; ++j)
-        terms_.push_back({bt.amp[j], bt.base[j], bt.rate[j], std::abs(s.w_q(i)),
-                          std::abs(s.w_qd(i)), std::abs(s.w_qdd(i))});
+        terms.push_back({bt.amp[j], bt.base[j], bt.rate[j], std::abs(w.w_q(i)),
+                         std::abs(w.w_qd(i)), std::abs(w.w_qdd(i))});
     }
-    terms_valid_ = true;
+    terms_valid_ |= 1u << pr.b;
   }
   double total = 0;
-  for (Term& t : terms_) {
+  for (Term& t : terms) {
     double p = 1.0;
     for (int j = 0; j < k; ++j) p *= t.base;
     t.coef = t.amp * p * (t.w0 + t.base * (t.w1 + t.base * t.w2));
@@ -288,10 +413,9 @@ double ExactRun::Bound(const Probe&, int k, double a) const {
   }
   if (a <= 0) return total * (1.0 + 1e-12) + 1e-300;
   double b = 0;
-  for (const Term& t : terms_) b += t.coef < 1e-6 * total ? t.coef : t.coef * std::exp(-t.rate * a);
+  for (const Term& t : terms) b += t.coef < 1e-6 * total ? t.coef : t.coef * std::exp(-t.rate * a);
   return b * (1.0 + 1e-12) + 1e-300;
 }
-
 // After an event the probe starts at f ~ 0. Returns a time up to which f < 0 is guaranteed
 // by a Taylor bound on the first derivative of f that does not vanish (a rebound moves away
 // at first order; a release from sustained contact at second or third order), or 0 when the
@@ -404,20 +528,22 @@ void ExactRun::AdvanceTo(double t, const Transition* cached) {
 
 Vec ExactRun::Acceleration(const Vec& q, const Vec& qd, double a) const {
   const ModeSet& s = set();
-  const double x = contact_ ? xg() : 0.0;
   Vec acc(q.size());
   for (Index i = 0; i < q.size(); ++i) {
     const Oscillator& o = s.osc[static_cast<size_t>(i)];
-    acc(i) = -s.gamma(i) * a - s.load(i) * x - 2 * o.sigma() * qd(i) - o.omega() * o.omega() * q(i);
+    double lx = 0;
+    for (size_t b = 0; b < bumpers(); ++b)
+      if (held(b)) lx += s.load[b](i) * xg(b);
+    acc(i) = -s.gamma(i) * a - lx - 2 * o.sigma() * qd(i) - o.omega() * o.omega() * q(i);
   }
   return acc;
 }
 
-double ExactRun::Displacement() const {
-  return contact_ ? xg() : in_.free_.w_q.dot(q_);
+double ExactRun::Displacement(size_t b) const {
+  return held(b) ? xg(b) : set().probe[b].w_q.dot(q_);
 }
 
-double ExactRun::Velocity() const { return contact_ ? 0.0 : in_.free_.w_q.dot(qd_); }
+double ExactRun::Velocity(size_t b) const { return held(b) ? 0.0 : set().probe[b].w_q.dot(qd_); }
 
 double ExactRun::Mechanical() const {
   const ModeSet& s = set();
@@ -426,59 +552,89 @@ double ExactRun::Mechanical() const {
     const double w = s.osc[i].omega();
     e += 0.5 * (qd_(i) * qd_(i) + w * w * q_(i) * q_(i));
   }
-  if (contact_) e += xg() * in_.held_.load.dot(q_) + 0.5 * in_.k_gg_ * xg() * xg();
+  if (held_) {
+    // The strain energy the held displacements add: x_H^T K_Hf x_f + 1/2 x_H^T K_HH x_H.
+    double lin = 0, quad = 0;
+    for (size_t b = 0; b < bumpers(); ++b) {
+      if (!held(b)) continue;
+      lin += xg(b) * s.load[b].dot(q_);
+      for (size_t k = 0; k < bumpers(); ++k)
+        if (held(k)) quad += 0.5 * in_.k_(in_.dof_[b], in_.dof_[k]) * xg(b) * xg(k);
+    }
+    e += lin + quad;
+  }
   return e;
 }
 
-void ExactRun::Impact(int side, double v_in) {
+const Vec& ExactRun::Direction(size_t b) {
+  Vec& d = dir_[held_ * bumpers() + b];
+  if (d.size() == 0) {
+    // The law's jump on the moving DOFs of this set (the held nodes' reactions keep them
+    // still), in modal coordinates.
+    const ModeSet& s = set();
+    const Index g = s.local[b];
+    const Vec jump = o_.impact_law->Direction(s.mass, g);
+    d = s.psi.transpose() * s.mass * jump / jump(g);
+  }
+  return d;
+}
+
+void ExactRun::Impact(size_t b, int side, double v_in) {
   // v_in > 0: speed towards bumper `side`. Node velocity goes from side*v_in to -cor*side*v_in.
+  const double cor = cor_[b];
   const double ke0 = 0.5 * qd_.squaredNorm();
-  const Vec& dir = in_.impulse_dir_[static_cast<int>(o_.impact_law)];
+  const Vec& dir = Direction(b);
   const Vec qd_before = qd_;
-  qd_ += dir * (-(1.0 + o_.cor) * side * v_in);
-  res_.e_imp += ke0 - 0.5 * qd_.squaredNorm();  // Eq. (15), as a positive loss
+  qd_ += dir * (-(1.0 + cor) * side * v_in);
+  const double loss = ke0 - 0.5 * qd_.squaredNorm();  // Eq. (15), as a positive loss
+  res_.e_imp += loss;
+  res_.bumpers[b].e_imp += loss;
+  const Vec& w = set().probe[b].w_q;
   if (tangent_) {
     // Saltation (Mueller 1995): d+ = R d + (f+ - R f-) (n.d) / (n.f-), with the reset
     // Jacobian R: dqd -> dqd - (1 + e) dir w.dqd, the surface normal n = side (w, 0) and the
     // vector fields f = (qd, qdd) on either side.
-    const Vec& w = in_.free_.w_q;
     const Vec acc_before = Acceleration(q_, qd_before, a_now_);
     const Vec top = qd_ - qd_before;
-    const Vec bottom = Acceleration(q_, qd_, a_now_) - acc_before + (1.0 + o_.cor) * w.dot(acc_before) * dir;
+    const Vec bottom = Acceleration(q_, qd_, a_now_) - acc_before + (1.0 + cor) * w.dot(acc_before) * dir;
     const double v = w.dot(qd_before);
     const Eigen::RowVectorXd c = (w.transpose() * dq_) / v;
-    dqd_ -= (1.0 + o_.cor) * dir * (w.transpose() * dqd_);
+    dqd_ -= (1.0 + cor) * dir * (w.transpose() * dqd_);
     dq_ += top * c;
     dqd_ += bottom * c;
   }
   ++res_.n_imp;
-  Log(ImpactEvent::Kind::kImpact, side, side * v_in, in_.free_.w_q.dot(qd_));
-  side_ = side;
-  fresh_ = true;
+  ++res_.bumpers[b].n_imp;
+  Log(ImpactEvent::Kind::kImpact, b, side, side * v_in, w.dot(qd_), -loss);
+  side_[b] = side;
+  fresh_ |= 1u << b;
 }
 
-void ExactRun::EnterContact(int side) {
+void ExactRun::EnterContact(size_t b, int side) {
   // Plastic impulse (COR = 0, not counted as an impact), then hold the node.
-  const Vec& w = in_.free_.w_q;
-  const Vec& dir = in_.impulse_dir_[static_cast<int>(o_.impact_law)];
+  const ModeSet& from = set();
+  const Vec& w = from.probe[b].w_q;
+  const Vec& dir = Direction(b);
   const double v = w.dot(qd_);
   const double ke0 = 0.5 * qd_.squaredNorm();
   const Vec qd_before = qd_;
   qd_ += dir * (-v);
-  res_.e_imp += ke0 - 0.5 * qd_.squaredNorm();
-  Log(ImpactEvent::Kind::kContact, side, v, w.dot(qd_));
-  Vec qc = in_.to_held_ * q_, qdc = in_.to_held_ * qd_;
+  const double loss = ke0 - 0.5 * qd_.squaredNorm();
+  res_.e_imp += loss;
+  res_.bumpers[b].e_imp += loss;
+  Log(ImpactEvent::Kind::kContact, b, side, v, w.dot(qd_), -loss);
+  const Mat& h = from.to_held[b];
+  Vec qc = h * q_, qdc = h * qd_;
   Vec acc_before;
   if (tangent_) acc_before = Acceleration(q_, qd_before, a_now_);
   q_ = std::move(qc);
   qd_ = std::move(qdc);
-  contact_ = true;
-  side_ = side;
+  held_ |= 1u << b;
+  side_[b] = side;
   if (tangent_) {
     // The reset x -> (H q, H (qd - dir w.qd)) into the held coordinates, with the saltation
     // term (f+ - R f-) (w.dq) / v; f+ is the held flow. A zero incoming speed (a release that
     // turns straight back) has no crossing time to perturb: the reset alone.
-    const Mat& h = in_.to_held_;
     Mat dq = h * dq_;
     Mat dqd = h * (dqd_ - dir * (w.transpose() * dqd_));
     if (v != 0) {
@@ -491,37 +647,145 @@ void ExactRun::EnterContact(int side) {
     dq_ = std::move(dq);
     dqd_ = std::move(dqd);
   }
-  fresh_ = false;
+  fresh_ &= ~(1u << b);
   ++res_.n_contacts;
+  ++res_.bumpers[b].n_contacts;
 }
 
-void ExactRun::Separate() {
-  Vec q = in_.to_free_ * q_ + in_.from_gap_ * xg();
-  Vec qd = in_.to_free_ * qd_;
+void ExactRun::Strike(const std::vector<size_t>& group, const std::vector<int>& sides,
+                      const std::vector<double>& v_in) {
+  // One jump for all: xdot+ = xdot- + sum_j dir_j s_j with the s_j that give every struck
+  // node at once its target velocity: -cor side v_in on a rebound, 0 on a contact entry.
+  // Each node's velocity changes by sum_j (w_c . dir_j) s_j, so s solves A s = target - v.
+  const ModeSet& s = set();
+  const Index k = static_cast<Index>(group.size());
+  Mat a(k, k);
+  Vec rhs(k), v(k);
+  std::vector<bool> hold(group.size());
+  for (Index c = 0; c < k; ++c) {
+    const size_t b = group[static_cast<size_t>(c)];
+    hold[static_cast<size_t>(c)] = v_in[static_cast<size_t>(c)] < in_.v_min_[b];
+    v(c) = s.probe[b].w_q.dot(qd_);
+    for (Index j = 0; j < k; ++j) a(c, j) = s.probe[b].w_q.dot(Direction(group[static_cast<size_t>(j)]));
+    rhs(c) = hold[static_cast<size_t>(c)] ? -v(c)
+                                           : -(1.0 + cor_[b]) * sides[static_cast<size_t>(c)] *
+                                                 v_in[static_cast<size_t>(c)];
+  }
+  const Vec sol = a.partialPivLu().solve(rhs);
+  const double ke0 = 0.5 * qd_.squaredNorm();
+  const Vec qd_before = qd_;
+  for (Index j = 0; j < k; ++j) qd_ += Direction(group[static_cast<size_t>(j)]) * sol(j);
+  res_.e_imp += ke0 - 0.5 * qd_.squaredNorm();
+  // Each node's share of the change: the work of its own impulse, s_j dir_j . (qd- + qd+) / 2
+  // (the shares add up to the total).
+  const Vec mean = 0.5 * (qd_before + qd_);
+  for (Index c = 0; c < k; ++c) {
+    const size_t b = group[static_cast<size_t>(c)];
+    const double de = sol(c) * Direction(b).dot(mean);
+    res_.bumpers[b].e_imp -= de;
+    const int side = sides[static_cast<size_t>(c)];
+    side_[b] = side;
+    if (hold[static_cast<size_t>(c)]) {
+      Log(ImpactEvent::Kind::kContact, b, side, v(c), s.probe[b].w_q.dot(qd_), de);
+    } else {
+      ++res_.n_imp;
+      ++res_.bumpers[b].n_imp;
+      Log(ImpactEvent::Kind::kImpact, b, side, side * v_in[static_cast<size_t>(c)],
+          s.probe[b].w_q.dot(qd_), de);
+      fresh_ |= 1u << b;
+    }
+  }
+  for (size_t c = 0; c < group.size(); ++c) {
+    if (!hold[c]) continue;
+    const size_t b = group[c];
+    const Mat& h = set().to_held[b];
+    Vec qc = h * q_, qdc = h * qd_;
+    q_ = std::move(qc);
+    qd_ = std::move(qdc);
+    held_ |= 1u << b;
+    fresh_ &= ~(1u << b);
+    ++res_.n_contacts;
+    ++res_.bumpers[b].n_contacts;
+  }
+}
+
+void ExactRun::Separate(size_t b) {
+  const ModeSet& from = set();
+  Vec q = from.to_free[b] * q_ + from.from_gap[b] * xg(b);
+  Vec qd = from.to_free[b] * qd_;
   q_ = std::move(q);
   qd_ = std::move(qd);
-  contact_ = false;
-  fresh_ = true;
+  held_ &= ~(1u << b);
+  fresh_ |= 1u << b;
   if (tangent_) {  // the contact force is zero here: the two flows agree, no saltation term
-    Mat dq = in_.to_free_ * dq_, dqd = in_.to_free_ * dqd_;
+    Mat dq = from.to_free[b] * dq_, dqd = from.to_free[b] * dqd_;
     dq_ = std::move(dq);
     dqd_ = std::move(dqd);
   }
-  Log(ImpactEvent::Kind::kSeparation, side_, 0.0, in_.free_.w_q.dot(qd_));
+  Log(ImpactEvent::Kind::kSeparation, b, side_[b], 0.0, set().probe[b].w_q.dot(qd_));
 }
 
-// Advances one record (or decay) step of length h. Returns false on an event cascade.
-double ExactRun::EndDisplacement(double len, const Transition* cached) const {
-  if (!cached) return Eval(FreeProbe(1), len).f + o_.gap;
+double ExactRun::EndDisplacement(size_t b, double len, const Transition* cached) const {
+  if (!cached) return Eval(FreeProbe(b, 1), len).f + gap_[b];
+  const ProbeWeights& w = set().probe[b];
   double g = 0;
-  for (const int i : in_.free_.probe_modes) {
+  for (const int i : w.modes) {
     const ModalSegment& sg = seg_[i];
-    g += in_.free_.w_q(i) * (cached[i].t11 * sg.u0 + cached[i].t12 * sg.v0 + sg.c0 + sg.c1 * len);
+    g += w.w_q(i) * (cached[i].t11 * sg.u0 + cached[i].t12 * sg.v0 + sg.c0 + sg.c1 * len);
   }
   return g;
 }
 
+void ExactRun::LocateFree(size_t b, double len, const Transition* cached, Event& ev) {
+  const ModeSet& s = set();
+  const ProbeWeights& w = s.probe[b];
+  const bool fresh = fresh_ & (1u << b);
+  // B bounds |g''| over the segment; g0, v0: the node's displacement and velocity now.
+  double b2 = 0;
+  for (const int i : w.modes)
+    b2 += std::abs(w.w_q(i)) * s.osc[i].SecondDerivativeBound(seg_[i].u0, seg_[i].v0);
+  const double g0 = w.w_q.dot(q_);
+  if (!fresh) {
+    // Both sides at once: |g| <= max(|g(0)|, |g(len)|) + B len^2 / 8.
+    const double g1 = EndDisplacement(b, len, cached);
+    if (std::max(std::abs(g0), std::abs(g1)) + b2 * len * len / 8.0 < gap_[b]) return;
+  }
+  // |g(t) - g0 - v0 t| <= B t^2 / 2 rules a side out without evaluating anything.
+  const double reach = std::abs(w.w_q.dot(qd_)) * len + 0.5 * b2 * len * len;
+  for (int side : {1, -1}) {
+    const bool here = fresh && side == side_[b];
+    if (!here && side * g0 + reach < gap_[b]) continue;
+    const Probe pr = FreeProbe(b, side);
+    double start = 0;
+    if (here) {
+      start = SafeStart(pr, len);
+      if (start <= 0) {  // heading into the bumper already
+        ev = {0, b, side};
+        continue;
+      }
+    }
+    const double t = FindFirst(pr, start, len);
+    if (t < ev.t) ev = {t, b, side};
+  }
+}
+
+void ExactRun::LocateHeld(size_t b, double len, Event& ev) {
+  const Probe pr = HeldProbe(b);
+  const double f0 = Eval(pr, 0).f;
+  double t = kInf;
+  if (f0 >= 0) {
+    t = 0;
+  } else {
+    const double f1 = Eval(pr, len).f;
+    const double bound = Bound(pr, 2, 0.0);
+    if (std::max(f0, f1) + bound * len * len / 8.0 >= 0) t = FindFirst(pr, 0, len);
+  }
+  ev = {t, b, side_[b]};
+}
+
+// Advances one record (or decay) step of length h. Returns false on an event cascade.
 bool ExactRun::Step(double h, double a0, double slope) {
+  const size_t nb = bumpers();
   double tau = 0;
   tau_ = 0;
   long events = 0;
@@ -529,78 +793,77 @@ bool ExactRun::Step(double h, double a0, double slope) {
     const double len = h - tau;
     BeginSegment(a0 + slope * tau, slope);
     seg_cache_ = CacheFor(tau);
-    double t_event = kInf;
-    int event_side = 0;
-    if (!contact_) {
-      // B bounds |g''| over the segment; g0, v0: the node's displacement and velocity now.
-      double b2 = 0;
-      for (const int i : in_.free_.probe_modes)
-        b2 += std::abs(in_.free_.w_q(i)) * in_.free_.osc[i].SecondDerivativeBound(seg_[i].u0, seg_[i].v0);
-      const double g0 = in_.free_.w_q.dot(q_);
-      bool may_hit = true;
-      if (!fresh_) {
-        // Both bumpers at once: |g| <= max(|g(0)|, |g(len)|) + B len^2 / 8.
-        const double g1 = EndDisplacement(len, CacheFor(tau));
-        may_hit = std::max(std::abs(g0), std::abs(g1)) + b2 * len * len / 8.0 >= o_.gap;
-      }
-      if (may_hit) {
-        // |g(t) - g0 - v0 t| <= B t^2 / 2 rules a bumper out without evaluating anything.
-        const double reach = std::abs(in_.free_.w_q.dot(qd_)) * len + 0.5 * b2 * len * len;
-        for (int side : {1, -1}) {
-          if (!(fresh_ && side == side_) && side * g0 + reach < o_.gap) continue;
-          const Probe pr = FreeProbe(side);
-          double start = 0;
-          if (fresh_ && side == side_) {
-            start = SafeStart(pr, len);
-            if (start <= 0) {  // heading into the bumper already
-              t_event = 0;
-              event_side = side;
-              continue;
-            }
-          }
-          const double t = FindFirst(pr, start, len);
-          if (t < t_event) {
-            t_event = t;
-            event_side = side;
-          }
-        }
-      }
-    } else {
-      const Probe pr = HeldProbe();
-      const double f0 = Eval(pr, 0).f;
-      if (f0 >= 0) {
-        t_event = 0;
+    // The first event of each bumper, and the first of all (the lowest bumper on a tie).
+    Event ev;
+    for (size_t b = 0; b < nb; ++b) {
+      Event& mine = first_[b];
+      mine = Event{kInf, b, 0};
+      if (held(b)) {
+        LocateHeld(b, len, mine);
       } else {
-        const double f1 = Eval(pr, len).f;
-        const double b = Bound(pr, 2, 0.0);
-        if (std::max(f0, f1) + b * len * len / 8.0 >= 0) t_event = FindFirst(pr, 0, len);
+        LocateFree(b, len, CacheFor(tau), mine);
       }
+      if (mine.t < ev.t) ev = mine;
     }
-    if (!(t_event <= len)) {  // no event in this segment
+    if (!(ev.t <= len)) {  // no event in this segment
       AdvanceTo(len, CacheFor(tau));
-      if (contact_) res_.contact_time += len;
-      fresh_ = false;
+      AddContactTime(len);
+      fresh_ = 0;
       return true;
     }
     if (++events > o_.max_events_per_step) return false;
-    if (t_event > 0) {
-      AdvanceTo(t_event, nullptr);
-      if (contact_) res_.contact_time += t_event;
-      tau += t_event;
+    if (ev.t > 0) {
+      AdvanceTo(ev.t, nullptr);
+      AddContactTime(ev.t);
+      tau += ev.t;
+      // A node that left its bumper just before (another node's event came within a few
+      // 1e-15 s, e.g. the second of two symmetric releases) still starts on it.
+      for (size_t b = 0; b < nb; ++b) {
+        const bool on = !held(b) && std::abs(side_[b] * Displacement(b) - gap_[b]) <=
+                                        kSimultaneous * gap_[b];
+        if (!on) fresh_ &= ~(1u << b);
+      }
     }
     tau_ = tau;
     a_now_ = a0 + slope * tau;
-    if (contact_) {
-      Separate();
-    } else {
-      const double v_in = std::max(0.0, event_side * in_.free_.w_q.dot(qd_));
-      if (v_in >= in_.v_min_) {
-        Impact(event_side, v_in);
-      } else {
-        EnterContact(event_side);
+    // Free nodes that are within kSimultaneous of their gap and closing when the first one
+    // strikes are struck with it, as one event: symmetric spans reach symmetric bumpers at
+    // the same instant to rounding, and one impulse after the other would break the symmetry
+    // through their coupling. Tangents follow one event at a time. Releases stay one by one:
+    // each node leaves when its own contact force vanishes.
+    std::vector<size_t> group{ev.b};
+    if (!tangent_ && !held(ev.b)) {
+      for (size_t b = 0; b < nb; ++b) {
+        if (b == ev.b || held(b)) continue;
+        const double x = Displacement(b), v = Velocity(b);
+        const int side = x > 0 ? 1 : -1;
+        if (side * x >= gap_[b] * (1.0 - kSimultaneous) && side * v > 0) {
+          group.push_back(b);
+          first_[b].side = side;
+        }
       }
+      std::sort(group.begin(), group.end());
     }
-    res_.max_abs_disp = std::max(res_.max_abs_disp, std::abs(Displacement()));
+    if (held(ev.b)) {
+      Separate(ev.b);
+    } else if (group.size() == 1) {
+      const double v_in = std::max(0.0, ev.side * Velocity(ev.b));
+      if (v_in >= in_.v_min_[ev.b]) {
+        Impact(ev.b, ev.side, v_in);
+      } else {
+        EnterContact(ev.b, ev.side);
+      }
+    } else {
+      std::vector<int> sides;
+      std::vector<double> v_in;
+      for (const size_t b : group) {
+        const int side = first_[b].side;
+        sides.push_back(side);
+        v_in.push_back(std::max(0.0, side * Velocity(b)));
+      }
+      Strike(group, sides, v_in);
+    }
+    TrackPeaks();
     if (tau >= h) return true;
   }
 }
@@ -609,28 +872,25 @@ void ExactRun::Emit(double t, const HistorySink& history) {
   if (!history) return;
   HistorySample s;
   s.t = t;
-  s.disp = Displacement();
-  s.vel = Velocity();
+  s.disp = Displacement(0);
+  s.vel = Velocity(0);
   s.e_in = res_.e_in;
   s.e_dam = res_.e_dam;
   s.e_imp = res_.e_imp;
   const double mech = Mechanical();
   s.e_kin = 0.5 * qd_.squaredNorm();
   s.e_strain = mech - s.e_kin;
-  s.in_contact = contact_;
+  s.in_contact = held(0);
   history(s);
 }
 
 void ExactRun::CacheStep(double h) {
   h_ = h;
-  cache_free_.clear();
-  cache_held_.clear();
-  for (const Oscillator& o : in_.free_.osc) cache_free_.push_back(o.AtWithIntegrals(h));
-  for (const Oscillator& o : in_.held_.osc) cache_held_.push_back(o.AtWithIntegrals(h));
+  for (std::vector<Transition>& c : cache_) c.clear();
 }
 
 void ExactRun::Start(double h) {
-  const Index n = static_cast<Index>(in_.free_.osc.size());
+  const Index n = static_cast<Index>(in_.sets_[0].osc.size());
   q_ = Vec::Zero(n);
   qd_ = Vec::Zero(n);
   CacheStep(h);
@@ -721,15 +981,43 @@ bool ExactTrajectory::Step(double h, double a0, double slope) {
 }
 
 double ExactTrajectory::time() const { return run_->t_; }
-bool ExactTrajectory::in_contact() const { return run_->contact_; }
-double ExactTrajectory::displacement() const { return run_->Displacement(); }
-double ExactTrajectory::velocity() const { return run_->Velocity(); }
+bool ExactTrajectory::in_contact() const { return run_->held(0); }
+double ExactTrajectory::displacement() const { return run_->Displacement(0); }
+double ExactTrajectory::velocity() const { return run_->Velocity(0); }
+
+namespace {
+
+// Maps modal coordinates x of the set `held` (columns: states or tangents) to the free span's,
+// releasing the held nodes one by one; `gap_term` adds their held displacements (states only).
+template <typename X>
+Mat ToFreeSet(const ExactIntegrator::ModeSet* sets, unsigned held, X x, const std::vector<double>& xg,
+              bool gap_term) {
+  Mat r = x;
+  for (size_t b = 0; held; ++b) {
+    if (!(held & (1u << b))) continue;
+    const ExactIntegrator::ModeSet& s = sets[held];
+    Mat next = s.to_free[b] * r;
+    if (gap_term) next.col(0) += s.from_gap[b] * xg[b];
+    r = std::move(next);
+    held &= ~(1u << b);
+  }
+  return r;
+}
+
+}  // namespace
 
 void ExactTrajectory::GetState(Vec* q, Vec* qd) const {
   const ExactRun& r = *run_;
-  if (r.contact_) {
-    *q = r.in_.to_free_ * r.q_ + r.in_.from_gap_ * r.xg();
-    *qd = r.in_.to_free_ * r.qd_;
+  if (r.held_) {
+    std::vector<double> xg(r.bumpers());
+    for (size_t b = 0; b < xg.size(); ++b) xg[b] = r.xg(b);
+    if (r.held_ == 1u) {  // the one-bumper case, as it always was
+      *q = r.set().to_free[0] * r.q_ + r.set().from_gap[0] * r.xg(0);
+      *qd = r.set().to_free[0] * r.qd_;
+      return;
+    }
+    *q = ToFreeSet(r.in_.sets_.data(), r.held_, r.q_, xg, true).col(0);
+    *qd = ToFreeSet(r.in_.sets_.data(), r.held_, r.qd_, xg, false).col(0);
   } else {
     *q = r.q_;
     *qd = r.qd_;
@@ -738,42 +1026,53 @@ void ExactTrajectory::GetState(Vec* q, Vec* qd) const {
 
 void ExactTrajectory::SetState(const Vec& q, const Vec& qd) {
   ExactRun& r = *run_;
-  const Index n = static_cast<Index>(r.in_.free_.osc.size());
+  const ExactIntegrator::ModeSet& free = r.in_.sets_[0];
+  const Index n = static_cast<Index>(free.osc.size());
   VIDA_CHECK(q.size() == n && qd.size() == n, "state of the wrong size");
-  VIDA_CHECK(std::abs(r.in_.free_.w_q.dot(q)) < options_.gap, "state beyond a bumper");
-  if (r.contact_ && r.tangent_) {  // the tangent goes back to free coordinates too
-    Mat dq = r.in_.to_free_ * r.dq_, dqd = r.in_.to_free_ * r.dqd_;
+  for (size_t b = 0; b < r.bumpers(); ++b)
+    VIDA_CHECK(std::abs(free.probe[b].w_q.dot(q)) < r.gap_[b], "state beyond a bumper");
+  if (r.held_ && r.tangent_) {  // the tangent goes back to free coordinates too
+    const std::vector<double> none(r.bumpers(), 0.0);
+    Mat dq = ToFreeSet(r.in_.sets_.data(), r.held_, r.dq_, none, false);
+    Mat dqd = ToFreeSet(r.in_.sets_.data(), r.held_, r.dqd_, none, false);
     r.dq_ = std::move(dq);
     r.dqd_ = std::move(dqd);
   }
   r.q_ = q;
   r.qd_ = qd;
-  r.contact_ = false;
-  r.fresh_ = false;
+  r.held_ = 0;
+  r.fresh_ = 0;
 }
 
 void ExactTrajectory::SetTangent(const Mat& d) {
   ExactRun& r = *run_;
-  const Index n = static_cast<Index>(r.in_.free_.osc.size());
+  const Index n = static_cast<Index>(r.in_.sets_[0].osc.size());
   VIDA_CHECK(d.rows() == 2 * n, "tangent of the wrong size");
   r.tangent_ = true;
-  if (r.contact_) {
-    r.dq_ = r.in_.to_held_ * d.topRows(n);
-    r.dqd_ = r.in_.to_held_ * d.bottomRows(n);
-  } else {
-    r.dq_ = d.topRows(n);
-    r.dqd_ = d.bottomRows(n);
+  Mat dq = d.topRows(n), dqd = d.bottomRows(n);
+  // Into the held set: hold its nodes one by one from the free span.
+  unsigned at = 0;
+  for (size_t b = 0; b < r.bumpers(); ++b) {
+    if (!r.held(b)) continue;
+    const Mat& h = r.in_.sets_[at].to_held[b];
+    Mat a = h * dq, c = h * dqd;
+    dq = std::move(a);
+    dqd = std::move(c);
+    at |= 1u << b;
   }
+  r.dq_ = std::move(dq);
+  r.dqd_ = std::move(dqd);
 }
 
 Mat ExactTrajectory::Tangent() const {
   const ExactRun& r = *run_;
   if (!r.tangent_) return {};
-  const Index n = static_cast<Index>(r.in_.free_.osc.size());
+  const Index n = static_cast<Index>(r.in_.sets_[0].osc.size());
   Mat d(2 * n, r.dq_.cols());
-  if (r.contact_) {
-    d.topRows(n) = r.in_.to_free_ * r.dq_;
-    d.bottomRows(n) = r.in_.to_free_ * r.dqd_;
+  if (r.held_) {
+    const std::vector<double> none(r.bumpers(), 0.0);
+    d.topRows(n) = ToFreeSet(r.in_.sets_.data(), r.held_, r.dq_, none, false);
+    d.bottomRows(n) = ToFreeSet(r.in_.sets_.data(), r.held_, r.dqd_, none, false);
   } else {
     d.topRows(n) = r.dq_;
     d.bottomRows(n) = r.dqd_;

@@ -1,7 +1,7 @@
 // The event-driven `exact` integrator (PHYSICS.md par. 6, notes/exact-integrator.md).
 //
 // Between events the span moves in its real modes, each integrated exactly for the
-// piecewise-linear ground acceleration (Nigam & Jennings 1969). The bumper node's
+// piecewise-linear ground acceleration (Nigam & Jennings 1969). Each bumper node's
 // displacement is a closed form inside a step; impacts are located by bisection guided by a
 // rigorous bound on the second derivative (so two crossings inside one step - grazing - are
 // never missed) and refined by the Illinois method to ~1e-14 s. An impact is an impulse
@@ -9,10 +9,20 @@
 // v_min the node is held on the bumper and the span moves in the modes of the constrained
 // system (Eq. 13) until the contact force (node row of Eq. 12) would have to pull.
 //
+// Several bumpers: the span moves in the modes of the set of nodes held at the moment. The
+// integrator precomputes one mode set per subset of held bumper nodes (2^n sets, n <=
+// model::kMaxBumpers; the free span is the empty set) and the changes of coordinates between
+// sets that differ by one node. Every step looks for the first event over every free bumper
+// node's two gap functions and every held node's contact force. Events at the same instant
+// (within the ~1e-14 s location tolerance) are handled one after the other in bumper list
+// order, the second with the velocities the first left: deterministic, but for the
+// mass_impulse law not the simultaneous (LCP) solution.
+//
 // Thread-safety: immutable after construction; Run() may be called from several threads.
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "engine/common/eigen.h"
@@ -36,31 +46,43 @@ class ExactIntegrator final : public Integrator {
   // Circular frequencies of the free span's modes (rad/s): the weights of the energy norm
   // ||(omega q, qdot)|| in modal coordinates.
   Vec FreeOmega() const;
-  // The bumper node's displacement for modal coordinates q of the free span.
-  double BumperDisplacement(const Vec& q) const { return free_.w_q.dot(q); }
+  // The first bumper's displacement for modal coordinates q of the free span.
+  double BumperDisplacement(const Vec& q) const { return sets_[0].probe[0].w_q.dot(q); }
 
-  // A set of decoupled modes: the free span, or the span with the bumper node held.
-  struct ModeSet {
-    std::vector<Oscillator> osc;
-    Vec gamma;   // modal forcing p_i = -gamma_i a(t) - load_i x_g
-    Vec load;    // per unit held displacement (contact set); zero for the free set
-    // Weights of the probe: free set, bumper displacement = w_q . q;
-    // contact set, contact force R = w_qdd . qdd + w_qd . qd + w_q . q + mr_g a + k_gg x_g.
+  // What event location reads of one bumper in one mode set. Free node: its displacement
+  // x_b = w_q . q. Held node: its contact force (node row of Eq. 12)
+  // R_b = w_qdd . qdd + w_qd . qd + w_q . q + mr_b a + sum_{k held} K_bk x_k.
+  struct ProbeWeights {
     Vec w_q, w_qd, w_qdd;
-    // Modes with a non-zero probe weight (the others, e.g. the modes antisymmetric about a
-    // midspan bumper, do not move the node and are left out of event location).
-    std::vector<int> probe_modes;
+    // Modes with a non-zero weight (the others, e.g. the modes antisymmetric about a midspan
+    // bumper, do not move the node and are left out of event location).
+    std::vector<int> modes;
+  };
+
+  // A set of decoupled modes: the span with the bumper nodes of `held` held (bit b: bumper b).
+  struct ModeSet {
+    unsigned held = 0;
+    std::vector<Oscillator> osc;
+    Vec gamma;   // modal forcing p_i = -gamma_i a(t) - sum_{b held} load[b]_i x_b
+    std::vector<Vec> load;  // per bumper, per unit held displacement; empty Vec when free
+    std::vector<ProbeWeights> probe;  // per bumper
+    Mat psi;                // mode shapes on the set's moving DOFs (Psi^T M_S Psi = I)
+    Mat mass;               // M_S, the mass matrix of the moving DOFs
+    std::vector<Index> local;  // per bumper: its DOF among the moving ones, -1 when held
+    // Per bumper b free here: q_{S+b} = to_held[b] q. Per bumper b held here:
+    // q_{S-b} = to_free[b] q + from_gap[b] x_b. Empty for the other case.
+    std::vector<Mat> to_held, to_free;
+    std::vector<Vec> from_gap;
   };
 
  private:
-  double v_min_;
-  Index g_;            // bumper DOF
-  ModeSet free_, held_;
-  Mat to_held_;        // q_c = to_held_ q          (free -> held modal coordinates)
-  Mat to_free_;        // q = to_free_ q_c + from_gap_ x_g
-  Vec from_gap_;
-  Vec impulse_dir_[2]; // modal velocity change per unit node-velocity change, per impact law
-  double mr_g_ = 0, k_gg_ = 0;
+  std::vector<double> v_min_;  // per bumper
+  std::vector<Index> dof_;     // per bumper: its DOF in the span
+  std::vector<int> node_;      // per bumper: its node (1-based)
+  std::vector<std::optional<double>> gap_, cor_;  // per bumper: its own, if the model fixes it
+  std::vector<ModeSet> sets_;  // indexed by the held set's bits; sets_[0] is the free span
+  Vec mr_;                     // M r
+  Mat k_;                      // stiffness of the span (the K_bk of held nodes)
   friend class ExactRun;
   friend class ExactTrajectory;
 };
@@ -85,13 +107,15 @@ class ExactTrajectory {
   // cascade (SimulationOptions::max_events_per_step).
   bool Step(double h, double a0, double slope);
 
+  // engine/chaos follows the first bumper: in_contact(), displacement() and velocity() are
+  // its; the state and tangents are the whole span's.
   double time() const;
-  bool in_contact() const;
-  double displacement() const;  // bumper node, m
-  double velocity() const;      // bumper node, m/s
+  bool in_contact() const;      // the first bumper's node is held
+  double displacement() const;  // first bumper's node, m
+  double velocity() const;      // first bumper's node, m/s
   // The state in the free span's modal coordinates (held states are mapped).
   void GetState(Vec* q, Vec* qd) const;
-  // Puts the span in free flight at (q, qd). REQUIRES |bumper displacement| < gap.
+  // Puts the span in free flight at (q, qd). REQUIRES |displacement| < gap at every bumper.
   void SetState(const Vec& q, const Vec& qd);
   // Tangent vectors: the columns of [dq; dqd] (2n x k), free modal coordinates. While the node
   // is held, the component that would move it is dropped (the held flow cannot carry it).

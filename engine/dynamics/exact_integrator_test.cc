@@ -149,7 +149,7 @@ TEST_P(Restitution, MeasuredEqualsGiven) {
     if (ev.kind == ImpactEvent::Kind::kImpact) {
       ++impacts;
       EXPECT_NEAR(-ev.v_after / ev.v_before, cor, 7e-11);  // measured <= 7.4e-12 (26,588 impacts at COR 1)
-      EXPECT_GE(std::abs(ev.v_before), s.spec().bumper.v_min);
+      EXPECT_GE(std::abs(ev.v_before), s.spec().bumpers[0].v_min);
       loss += 0.5 * (1 - cor * cor) * ev.v_before * ev.v_before / w;
     } else if (ev.kind == ImpactEvent::Kind::kContact) {
       EXPECT_NEAR(ev.v_after, 0.0, 4e-15);  // measured <= 4.3e-16 m/s
@@ -267,7 +267,7 @@ TEST(ExactIntegrator, NodalVelocityLawIsAvailableAndItsEnergyIsAccounted) {
   SimulationOptions o;
   o.gap = 0.05;
   o.cor = 0.5;
-  o.impact_law = ImpactLawKind::kNodalVelocity;
+  o.impact_law = *MakeImpactLaw("nodal_velocity");
   o.keep_events = true;
   const auto rep = Simulate(s, r, Intensity{2.0, 1, {}}, o);
   ASSERT_TRUE(rep);

@@ -5,11 +5,20 @@
 // Below v_min the node is held and the constrained system (Eq. 13) is stepped until the
 // contact force (Eq. 12) would pull, located by linear interpolation within the step.
 //
+// Several bumpers: each node is watched on its own (crossing or release) and the first event
+// of the step is handled. Free nodes as far past their gap as the struck one (to 1e-9 of the
+// gap) and closing on it are struck with it: one velocity jump for all, as in the exact
+// integrator; releases stay one by one. The systems with nodes held are factorised per run
+// when first needed.
+//
 // Energies use the trapezoidal work increments, for which average-acceleration Newmark
 // satisfies the discrete energy balance of a linear system exactly.
 //
 // Thread-safety: immutable after construction; Run() may be called from several threads.
 #pragma once
+
+#include <optional>
+#include <vector>
 
 #include "engine/common/eigen.h"
 #include "engine/dynamics/simulation.h"
@@ -33,10 +42,11 @@ class NewmarkIntegrator final : public Integrator {
   const model::Structure& s_;
   Mat m_, c_, k_;
   Vec mr_;
-  Index g_;
-  double v_min_;
+  std::vector<Index> dof_;     // per bumper: its DOF
+  std::vector<double> v_min_;  // per bumper
+  std::vector<int> node_;      // per bumper: its node (1-based)
+  std::vector<std::optional<double>> gap_, cor_;  // per bumper: its own, if the model fixes it
   Eigen::LDLT<Mat> m_ldlt_;
-  Vec impact_dir_[2];
 };
 
 }  // namespace vida::dynamics

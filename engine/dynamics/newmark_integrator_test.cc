@@ -63,7 +63,7 @@ TEST_P(ShortImpactCase, AgreesWithExactOnImpactCountAndEnergy) {
   // (v_min = 1 cm/s ends each chatter sequence before flights get shorter than a few steps).
   const auto [gap, cor] = GetParam();
   model::ModelSpec spec = testing::PaperModel();
-  spec.bumper.v_min = 0.01;
+  spec.bumpers[0].v_min = 0.01;
   const model::Structure s = model::Structure::Build(spec).value();
   const motion::Record r = motion::Harmonic(3.0, 4.2, 1.2, 0.001);
   SimulationOptions o;

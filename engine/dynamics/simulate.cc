@@ -2,14 +2,33 @@
 
 #include <cmath>
 
+#include "engine/dynamics/exact_integrator.h"
+#include "engine/dynamics/newmark_integrator.h"
 #include "engine/model/structure.h"
 #include "engine/motion/spectrum.h"
 
 namespace vida::dynamics {
 
+const char* Name(IntegratorKind k) {
+  switch (k) {
+    case IntegratorKind::kExact: return "exact";
+    case IntegratorKind::kNewmark: return "newmark";
+  }
+  return "?";
+}
+
+std::unique_ptr<Integrator> MakeIntegrator(const model::Structure& s, IntegratorKind kind) {
+  switch (kind) {
+    case IntegratorKind::kExact: return std::make_unique<ExactIntegrator>(s);
+    case IntegratorKind::kNewmark: return std::make_unique<NewmarkIntegrator>(s);
+  }
+  return nullptr;
+}
+
 Expected<bool> Validate(const SimulationOptions& o) {
   if (!(std::isfinite(o.gap) && o.gap > 0)) return Error{"gap: must be > 0 (m)"};
   if (!(o.cor >= 0 && o.cor <= 1)) return Error{"cor: must be in [0, 1]"};
+  if (o.impact_law == nullptr) return Error{"impact_law: must be one of " + ImpactLawList()};
   if (!(o.newmark_dt > 0)) return Error{"newmark dt: must be > 0 (s)"};
   if (!(o.rest_fraction > 0 && o.rest_fraction < 1)) return Error{"rest_fraction: must be in (0, 1)"};
   if (!(o.max_free_decay >= 0)) return Error{"max_free_decay: must be >= 0 (s)"};

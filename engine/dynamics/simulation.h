@@ -1,4 +1,4 @@
-// What one simulation of a span with its bumper takes and returns, whatever the integrator.
+// What one simulation of a span with its bumpers takes and returns, whatever the integrator.
 #pragma once
 
 #include <chrono>
@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "engine/common/eigen.h"
+#include "engine/dynamics/impact_law.h"
 #include "engine/motion/record.h"
 
 namespace vida::model {
@@ -19,18 +20,15 @@ namespace vida::dynamics {
 enum class IntegratorKind { kExact, kNewmark };
 const char* Name(IntegratorKind k);
 
-// How an impact changes the velocities (PHYSICS.md par. 4).
-enum class ImpactLawKind {
-  kMassImpulse,    // impulse through the mass matrix: dissipative by construction (default)
-  kNodalVelocity,  // only the bumper node's velocity jumps (paper comparison; may add energy)
-};
-const char* Name(ImpactLawKind k);
-
 struct SimulationOptions {
-  double gap = 0.064;            // m, clearance to each of the two bumpers (> 0)
-  double cor = 0.5;              // coefficient of restitution, [0, 1]
+  // The design point: clearance to both sides of each bumper (> 0, m) and coefficient of
+  // restitution ([0, 1]), for every bumper that does not fix its own (model::BumperSpec).
+  double gap = 0.064;
+  double cor = 0.5;
   IntegratorKind integrator = IntegratorKind::kExact;
-  ImpactLawKind impact_law = ImpactLawKind::kMassImpulse;
+  // How an impact changes the velocities; one of the registry's laws (MakeImpactLaw), which
+  // live for the whole program. Never null.
+  const ImpactLaw* impact_law = &DefaultImpactLaw();
   double newmark_dt = 1.0e-5;    // s, fixed step of the Newmark baseline
   bool free_decay = true;        // run free vibration after the record until rest
   double rest_fraction = 1.0e-6; // rest = mechanical energy below this fraction of E_in
@@ -52,22 +50,36 @@ inline bool PastDeadline(const SimulationOptions& o) {
          std::chrono::steady_clock::now() >= o.deadline;
 }
 
-// One discrete event at the bumper node (kept when SimulationOptions::keep_events).
+// One discrete event at a bumper node (kept when SimulationOptions::keep_events).
 struct ImpactEvent {
   enum class Kind { kImpact, kContact, kSeparation };
   Kind kind = Kind::kImpact;
   double t = 0;         // s
-  int side = 0;         // +1 upper bumper, -1 lower
+  int side = 0;         // +1 upper side of the bumper, -1 lower
   double v_before = 0;  // m/s, node velocity just before
   double v_after = 0;   // m/s, just after
+  int node = 0;         // the bumper's node (1-based, model::BumperSpec::node)
+  // J, kinetic-energy change T+ - T- of the velocity jump (impacts and contact entries; 0 for
+  // a separation). Positive: the impact law added energy (nodal_velocity can).
+  double energy_change = 0;
+};
+
+// What one bumper saw in a run (engine only; the wire result carries the totals).
+struct BumperTally {
+  int node = 0;               // 1-based
+  long n_imp = 0;             // impacts with incoming speed >= v_min
+  long n_contacts = 0;        // sustained-contact phases entered
+  double contact_time = 0;    // s held on this bumper
+  double e_imp = 0;           // J, dissipated by this bumper's impacts (positive)
+  double max_abs_disp = 0;    // m, this node
 };
 
 // One row of the time history (every record step and the free-decay steps).
 struct HistorySample {
   double t = 0;               // s
-  double disp = 0, vel = 0;   // bumper node, m and m/s
+  double disp = 0, vel = 0;   // the first bumper's node, m and m/s
   double e_in = 0, e_dam = 0, e_imp = 0, e_kin = 0, e_strain = 0;  // J
-  bool in_contact = false;
+  bool in_contact = false;    // the first bumper's node is held
 };
 using HistorySink = std::function<void(const HistorySample&)>;
 
@@ -75,22 +87,23 @@ struct SimulationResult {
   bool ok = true;
   std::string message;            // why it failed, when !ok
   bool timed_out = false;         // stopped at SimulationOptions::deadline (then !ok)
-  long n_imp = 0;                 // impacts with incoming speed >= v_min
-  long n_contacts = 0;            // sustained-contact phases entered
-  double contact_time = 0;        // s spent held on a bumper
+  long n_imp = 0;                 // impacts with incoming speed >= v_min (all bumpers)
+  long n_contacts = 0;            // sustained-contact phases entered (all bumpers)
+  double contact_time = 0;        // s spent held, summed over the bumpers
   double e_in = 0;                // J, input energy  -int xdot^T M r a dt
   double e_dam = 0;               // J, viscous dissipation  int xdot^T C xdot dt
   double e_imp = 0;               // J, dissipated by impacts (positive)
   double e_kin = 0, e_strain = 0; // J, at the end of the run
   double e_tot = 0;               // J, e_dam + e_imp (Eq. 16)
   double o1 = 0;                  // e_imp / e_tot (Eq. 17)
-  double max_abs_disp = 0;        // m, bumper node
+  double max_abs_disp = 0;        // m, the largest over the bumper nodes
   double energy_balance_residual = 0;  // (e_in - e_dam - e_imp - e_kin - e_strain) / e_in
   double duration = 0;            // s, record length
   double decay_time = 0;          // s, free decay simulated after the record
   double cpu_seconds = 0;
   long steps = 0;
   std::vector<ImpactEvent> events;  // when SimulationOptions::keep_events
+  std::vector<BumperTally> bumpers;  // per bumper, in model::ModelSpec::bumpers order
 };
 
 // An integrator runs one model on one record. Implementations hold only immutable data
@@ -105,9 +118,5 @@ class Integrator {
 };
 
 std::unique_ptr<Integrator> MakeIntegrator(const model::Structure& structure, IntegratorKind kind);
-
-// The velocity-change direction d of an impact law: after the impact xdot+ = xdot- + d * s,
-// with s chosen so that the bumper node's velocity is -COR times its incoming value.
-Vec ImpactDirection(const Mat& mass, Index bumper_dof, ImpactLawKind law);
 
 }  // namespace vida::dynamics

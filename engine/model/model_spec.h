@@ -2,6 +2,7 @@
 // SI units throughout. Node numbers are 1-based, as users write them.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -44,17 +45,27 @@ struct DampingSpec {
   double beta = 0.0;                   // s (kCoefficients)
 };
 
-// The two-sided rigid bumper acting on one node's translation.
+// A two-sided rigid bumper acting on one node's translation. The gap and COR of a design
+// (SimulationOptions::gap/cor, the campaign's gap x COR grid) apply to every bumper that does
+// not fix its own here.
 struct BumperSpec {
   int node = 5;
   double v_min = 1.0e-4;               // m/s: below this incoming speed the node stays in contact
+  std::optional<double> gap;           // m, clearance to each side; empty = the design's gap
+  std::optional<double> cor;           // coefficient of restitution; empty = the design's COR
 };
+
+// The exact integrator precomputes the modes of the span for every subset of held bumper
+// nodes (2^n sets), which bounds the number of bumpers.
+inline constexpr int kMaxBumpers = 6;
 
 struct ModelSpec {
   PipeSpec pipe;
   std::vector<SupportSpec> supports;
   DampingSpec damping;
-  BumperSpec bumper;
+  // The bumpers, in the order results list them (engine/chaos follows the first). Distinct
+  // nodes, 1..kMaxBumpers of them.
+  std::vector<BumperSpec> bumpers{BumperSpec{}};
 };
 
 }  // namespace vida::model

@@ -62,6 +62,9 @@ Expected<Modes> ComputeModes(const Mat& k, const Mat& m, const Vec& r) {
 namespace {
 
 std::string NodeKey(int i) { return "supports[" + std::to_string(i) + "]"; }
+// The key path of bumper i: "bumpers[i]" (config/ maps it back to "bumper" for the one-bumper
+// form of the YAML).
+std::string BumperKey(size_t i) { return "bumpers[" + std::to_string(i) + "]"; }
 
 Expected<bool> Validate(const ModelSpec& s) {
   const PipeSpec& p = s.pipe;
@@ -88,13 +91,27 @@ Expected<bool> Validate(const ModelSpec& s) {
     if (!(sp.rotational_stiffness >= 0)) return Error{key + ".rotational_stiffness: must be >= 0"};
     if (!(sp.mass >= 0)) return Error{key + ".mass: must be >= 0"};
   }
-  if (s.bumper.node < 1 || s.bumper.node > nodes)
-    return Error{"bumper.node: " + std::to_string(s.bumper.node) + " does not exist (nodes are 1.." +
-                 std::to_string(nodes) + ")"};
-  if (!(s.bumper.v_min > 0)) return Error{"bumper.v_min: must be > 0"};
-  for (const SupportSpec& sp : s.supports)
-    if (sp.node == s.bumper.node && sp.fix_translation)
-      return Error{"bumper.node: the bumper node's translation is fixed by a support"};
+  if (s.bumpers.empty()) return Error{"bumpers: needs at least one bumper"};
+  if (s.bumpers.size() > static_cast<size_t>(kMaxBumpers))
+    return Error{"bumpers: at most " + std::to_string(kMaxBumpers) + " bumpers (got " +
+                 std::to_string(s.bumpers.size()) + ")"};
+  for (size_t i = 0; i < s.bumpers.size(); ++i) {
+    const BumperSpec& b = s.bumpers[i];
+    const std::string key = BumperKey(i);
+    if (b.node < 1 || b.node > nodes)
+      return Error{key + ".node: " + std::to_string(b.node) + " does not exist (nodes are 1.." +
+                   std::to_string(nodes) + ")"};
+    for (size_t j = 0; j < i; ++j)
+      if (s.bumpers[j].node == b.node)
+        return Error{key + ".node: " + std::to_string(b.node) + " has a bumper already (" +
+                     BumperKey(j) + ")"};
+    if (!(b.v_min > 0)) return Error{key + ".v_min: must be > 0"};
+    if (b.gap && !(std::isfinite(*b.gap) && *b.gap > 0)) return Error{key + ".gap: must be > 0"};
+    if (b.cor && !(*b.cor >= 0 && *b.cor <= 1)) return Error{key + ".cor: must be in [0, 1]"};
+    for (const SupportSpec& sp : s.supports)
+      if (sp.node == b.node && sp.fix_translation)
+        return Error{key + ".node: the bumper node's translation is fixed by a support"};
+  }
   const DampingSpec& d = s.damping;
   if (!(d.ratio >= 0 && d.ratio < 1)) return Error{"damping.rayleigh.ratio: must be in [0, 1)"};
   if (d.kind == DampingSpec::Kind::kFrequencies &&
@@ -186,7 +203,11 @@ Expected<Structure> Structure::Build(const ModelSpec& spec) {
     const double w = s.modes_.omega(i);
     s.modes_.zeta(i) = s.rayleigh_.alpha / (2 * w) + s.rayleigh_.beta * w / 2;
   }
-  if (s.bumper_dof() < 0) return Error{"bumper.node: its translation is constrained"};
+  for (size_t i = 0; i < spec.bumpers.size(); ++i) {
+    const Index dof = s.TranslationDof(spec.bumpers[i].node);
+    if (dof < 0) return Error{BumperKey(i) + ".node: its translation is constrained"};
+    s.bumper_dofs_.push_back(dof);
+  }
   return s;
 }
 

@@ -52,7 +52,9 @@ class Structure {
   Index TranslationDof(int node) const;
   Index RotationDof(int node) const;
   int nodes() const { return spec_.pipe.elements + 1; }
-  Index bumper_dof() const { return TranslationDof(spec_.bumper.node); }
+  // The free DOF of each bumper's translation, in ModelSpec::bumpers order.
+  const std::vector<Index>& bumper_dofs() const { return bumper_dofs_; }
+  Index bumper_dof() const { return bumper_dofs_.front(); }  // the first bumper's
 
   double section_area() const { return area_; }
   double section_inertia() const { return inertia_; }
@@ -62,6 +64,7 @@ class Structure {
   ModelSpec spec_;
   double area_ = 0, inertia_ = 0, mass_per_length_ = 0;
   std::vector<Index> full_to_free_;  // full DOF (2 per node) -> free DOF or -1
+  std::vector<Index> bumper_dofs_;
   Mat m_, k_, c_;
   Vec r_;
   Rayleigh rayleigh_;

@@ -28,7 +28,7 @@ TEST(Structure, PinnedPinnedFirstFrequencyMatchesBeamTheory) {
 TEST(Structure, CantileverTipDeflectionIsExact) {
   ModelSpec spec = testing::SpringsOnlyModel();
   spec.supports = {{1, 0, 0, 0, true, true}};  // clamped at node 1, free at node 9
-  spec.bumper.node = 9;
+  spec.bumpers[0].node = 9;
   auto s = Structure::Build(spec);
   ASSERT_TRUE(s) << s.error();
   const double p = 1000.0, l = 12.0, ei = 200e9 * 3.4977e-5;
@@ -89,10 +89,10 @@ TEST(Structure, RayleighMatchesRatioAtTheTwoModes) {
 
 TEST(Structure, InvalidSpecsAreErrorsNamingTheKey) {
   ModelSpec spec = testing::PaperModel();
-  spec.bumper.node = 12;
+  spec.bumpers[0].node = 12;
   auto s = Structure::Build(spec);
   ASSERT_FALSE(s);
-  EXPECT_NE(s.error().find("bumper.node"), std::string::npos);
+  EXPECT_NE(s.error().find("bumpers[0].node"), std::string::npos);
   spec = testing::PaperModel();
   spec.supports.clear();
   s = Structure::Build(spec);

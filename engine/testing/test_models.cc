@@ -20,8 +20,7 @@ model::ModelSpec SpringsOnlyModel() {
   s.damping.ratio = 0.02;
   s.damping.mode_a = 1;
   s.damping.mode_b = 3;
-  s.bumper.node = 5;
-  s.bumper.v_min = 1e-4;
+  s.bumpers = {{5, 1e-4}};
   return s;
 }
 
@@ -63,7 +62,7 @@ motion::Record SyntheticRecord(double duration, unsigned seed, double dt) {
 SingleImpactCase SingleImpact() {
   SingleImpactCase c;
   c.spec = PaperModel();
-  c.spec.bumper.v_min = 0.05;
+  c.spec.bumpers[0].v_min = 0.05;
   c.record.name = "pulse";
   c.record.dt = 0.001;
   c.record.accel.assign(1001, 0.0);
