@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "engine/model/structure.h"
+#include "proto/model_json.h"
 
 namespace vida::config {
 namespace {
@@ -86,8 +87,67 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"infinite", "span: 12.0", "span: .inf", ":3: model.pipe.span: must be finite, not '.inf'"},
         Bad{"misspelt", "span: 12.0", "spn: 12.0", ":3: model.pipe.spn: unknown key, did you mean `span`?"},
         Bad{"mode_fraction", "modes: [1, 3]", "modes: [1, 2.5]", "model.damping.rayleigh.modes: mode numbers are integers"},
-        Bad{"mode_inf", "modes: [1, 3]", "modes: [1, .inf]", "model.damping.rayleigh.modes[1]: must be finite"}),
+        Bad{"mode_inf", "modes: [1, 3]", "modes: [1, .inf]", "model.damping.rayleigh.modes[1]: must be finite"},
+        Bad{"both_forms", "bumper: {node: 5, v_min: 1.0e-4}",
+            "bumper: {node: 5, v_min: 1.0e-4}\n  bumpers: [{node: 3}]",
+            "model.bumpers: give either bumper (one bumper) or bumpers (a list), not both"},
+        Bad{"duplicate", "bumper: {node: 5, v_min: 1.0e-4}", "bumpers: [{node: 3}, {node: 3}]",
+            ":8: model.bumpers[1].node: 3 has a bumper already (bumpers[0])"},
+        Bad{"out_of_range", "bumper: {node: 5, v_min: 1.0e-4}", "bumpers: [{node: 3}, {node: 12}]",
+            ":8: model.bumpers[1].node: 12 does not exist (nodes are 1..9)"},
+        Bad{"own_cor", "bumper: {node: 5, v_min: 1.0e-4}", "bumpers: [{node: 3, cor: 1.5}]",
+            "model.bumpers[0].cor: must be in [0, 1]"},
+        Bad{"bumper_key", "bumper: {node: 5, v_min: 1.0e-4}", "bumpers: [{node: 3, gapp: 0.1}]",
+            "model.bumpers[0].gapp: unknown key, did you mean `gap`?"}),
     [](const auto& i) { return i.param.name; });
+
+TEST(ModelConfig, BumpersListWithOwnGapAndCor) {
+  std::string text = kModel;
+  const std::string one = "bumper: {node: 5, v_min: 1.0e-4}";
+  text.replace(text.find(one), one.size(),
+               "bumpers: [{node: 3}, {node: 7, v_min: 2.0e-4, gap: 0.05, cor: 0.3}]");
+  auto s = LoadModelConfig(WriteYaml("two.yaml", text));
+  ASSERT_TRUE(s) << s.error();
+  ASSERT_EQ(s->bumpers.size(), 2u);
+  EXPECT_EQ(s->bumpers[0].node, 3);
+  EXPECT_EQ(s->bumpers[0].v_min, 1.0e-4);
+  EXPECT_FALSE(s->bumpers[0].gap);
+  EXPECT_FALSE(s->bumpers[0].cor);
+  EXPECT_EQ(s->bumpers[1].node, 7);
+  EXPECT_EQ(s->bumpers[1].v_min, 2.0e-4);
+  EXPECT_EQ(s->bumpers[1].gap, 0.05);
+  EXPECT_EQ(s->bumpers[1].cor, 0.3);
+  // Several bumpers travel as a list and come back the same.
+  const nlohmann::json j = proto::ModelToJson(*s);
+  EXPECT_FALSE(j.contains("bumper"));
+  EXPECT_EQ(j.at("bumpers").dump(),
+            R"([{"node":3,"v_min":0.0001},{"cor":0.3,"gap":0.05,"node":7,"v_min":0.0002}])");
+  const auto back = proto::ModelFromJson(j);
+  ASSERT_TRUE(back) << back.error();
+  EXPECT_EQ(proto::ModelToJson(*back), j);
+}
+
+TEST(ModelConfig, OneBumperSerialisesAsItAlwaysDid) {
+  // The campaign identity and the job ids hash this text: existing databases must resume.
+  auto s = LoadModelConfig(std::string(VIDA_SOURCE_DIR) + "/configs/paper.yaml");
+  ASSERT_TRUE(s) << s.error();
+  EXPECT_EQ(proto::ModelToJson(*s).dump(),
+            R"({"bumper":{"node":5,"v_min":0.0001},"damping":{"alpha":0.0,"beta":0.0,)"
+            R"("frequency_a_hz":0.0,"frequency_b_hz":0.0,"kind":0,"mode_a":1,"mode_b":3,)"
+            R"("ratio":0.02},"pipe":{"added_mass_per_length":0.0,"area":0.0,"density":7800.0,)"
+            R"("elements":8,"inertia":3.4977e-05,"inner_diameter":0.2639,"outer_diameter":0.2731,)"
+            R"("span":12.0,"youngs_modulus":200000000000.0},"supports":[{"fix_rotation":false,)"
+            R"("fix_translation":false,"mass":11440.0,"node":1,"rotational_stiffness":0.0,)"
+            R"("stiffness":8950000.0},{"fix_rotation":false,"fix_translation":false,"mass":11440.0,)"
+            R"("node":9,"rotational_stiffness":0.0,"stiffness":8950000.0}]})");
+  // The same one bumper written as a list is the same model, and the same text.
+  std::string text = kModel;
+  const std::string one = "bumper: {node: 5, v_min: 1.0e-4}";
+  text.replace(text.find(one), one.size(), "bumpers: [{node: 5}]");
+  auto list = LoadModelConfig(WriteYaml("list.yaml", text));
+  ASSERT_TRUE(list) << list.error();
+  EXPECT_EQ(proto::ModelToJson(*list), proto::ModelToJson(*s));
+}
 
 TEST(ModelConfig, MissingFile) {
   auto s = LoadModelConfig("/nonexistent/model.yaml");
