@@ -23,6 +23,9 @@ struct Golden {
   long n_imp, n_contacts;
   double contact_time, e_in, e_dam, e_imp, e_kin, e_strain, max_abs_disp;
   long steps;
+  friend void PrintTo(const Golden& g, std::ostream* os) {
+    *os << g.record << "/" << g.integrator << "/" << g.law;
+  }
 };
 constexpr Golden kGolden[] = {
     {"synthetic", "exact", "mass_impulse", 149, 13, 0x1.31e3db577766bp-3, 0x1.59096807ef9fap+14, 0x1.54e4a4578d3ddp+14, 0x1.092b4fe83606fp+8, 0x1.4b0c1f2757c9ap-6, 0x1.bfff9cd88d59p-10, 0x1.0624dd2f1aabap-4, 3012},
@@ -88,6 +91,7 @@ model::Structure SymmetricPair() {
 struct PairCase {
   IntegratorKind integrator;
   const char* law;
+  friend void PrintTo(const PairCase& c, std::ostream* os) { *os << Name(c.integrator) << "/" << c.law; }
 };
 
 class SymmetricPairOfBumpers : public ::testing::TestWithParam<PairCase> {};

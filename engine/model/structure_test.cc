@@ -87,12 +87,38 @@ TEST(Structure, RayleighMatchesRatioAtTheTwoModes) {
   EXPECT_NEAR(f->rayleigh().alpha / (2 * wa) + f->rayleigh().beta * wa / 2, 0.02, 1e-12);
 }
 
+TEST(Structure, BumperDofsFollowTheList) {
+  ModelSpec spec = testing::PaperModel();
+  spec.bumpers = {{7, 1e-4}, {3, 1e-4}};
+  const Structure s = Structure::Build(spec).value();
+  ASSERT_EQ(s.bumper_dofs().size(), 2u);
+  EXPECT_EQ(s.bumper_dofs()[0], s.TranslationDof(7));
+  EXPECT_EQ(s.bumper_dofs()[1], s.TranslationDof(3));
+  EXPECT_EQ(s.bumper_dof(), s.TranslationDof(7));
+}
+
 TEST(Structure, InvalidSpecsAreErrorsNamingTheKey) {
   ModelSpec spec = testing::PaperModel();
   spec.bumpers[0].node = 12;
   auto s = Structure::Build(spec);
   ASSERT_FALSE(s);
   EXPECT_NE(s.error().find("bumpers[0].node"), std::string::npos);
+  spec = testing::PaperModel();
+  spec.bumpers = {{3, 1e-4}, {7, 1e-4}, {3, 1e-4}};
+  s = Structure::Build(spec);
+  ASSERT_FALSE(s);
+  EXPECT_EQ(s.error(), "bumpers[2].node: 3 has a bumper already (bumpers[0])");
+  spec.bumpers.assign(kMaxBumpers + 1, BumperSpec{});
+  for (int i = 0; i <= kMaxBumpers; ++i) spec.bumpers[i].node = i + 2;
+  s = Structure::Build(spec);
+  ASSERT_FALSE(s);
+  EXPECT_EQ(s.error(), "bumpers: at most 6 bumpers (got 7)");
+  spec.bumpers.clear();
+  EXPECT_FALSE(Structure::Build(spec));
+  spec.bumpers = {{3, 1e-4, /*gap=*/-0.1, std::nullopt}};
+  s = Structure::Build(spec);
+  ASSERT_FALSE(s);
+  EXPECT_EQ(s.error(), "bumpers[0].gap: must be > 0");
   spec = testing::PaperModel();
   spec.supports.clear();
   s = Structure::Build(spec);
