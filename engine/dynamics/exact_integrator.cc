@@ -272,6 +272,14 @@ class ExactRun {
   // release), into `ev`; ev.t stays +inf when there is none.
   void LocateFree(size_t b, double len, const Transition* cached, Event& ev);
   void LocateHeld(size_t b, double len, Event& ev);
+  // Keeps fresh_ only for the free nodes still within kSimultaneous of their gap.
+  void ClearFreshOffBumpers() {
+    for (size_t b = 0; b < bumpers(); ++b) {
+      const bool on = !held(b) && std::abs(side_[b] * Displacement(b) - gap_[b]) <=
+                                      kSimultaneous * gap_[b];
+      if (!on) fresh_ &= ~(1u << b);
+    }
+  }
   void AddContactTime(double t) {
     for (size_t b = 0; b < bumpers(); ++b) {
       if (!held(b)) continue;
@@ -808,7 +816,15 @@ bool ExactRun::Step(double h, double a0, double slope) {
     if (!(ev.t <= len)) {  // no event in this segment
       AdvanceTo(len, CacheFor(tau));
       AddContactTime(len);
-      fresh_ = 0;
+      // With one bumper the next step starts afresh, as it always did (its results stay bit
+      // for bit). With several, a node still on its bumper stays fresh: a rounding-level
+      // f >= 0 there would otherwise be taken for a new contact at one of two symmetric
+      // nodes and not at the other.
+      if (nb == 1) {
+        fresh_ = 0;
+      } else {
+        ClearFreshOffBumpers();
+      }
       return true;
     }
     if (++events > o_.max_events_per_step) return false;
@@ -818,11 +834,7 @@ bool ExactRun::Step(double h, double a0, double slope) {
       tau += ev.t;
       // A node that left its bumper just before (another node's event came within a few
       // 1e-15 s, e.g. the second of two symmetric releases) still starts on it.
-      for (size_t b = 0; b < nb; ++b) {
-        const bool on = !held(b) && std::abs(side_[b] * Displacement(b) - gap_[b]) <=
-                                        kSimultaneous * gap_[b];
-        if (!on) fresh_ &= ~(1u << b);
-      }
+      ClearFreshOffBumpers();
     }
     tau_ = tau;
     a_now_ = a0 + slope * tau;
@@ -831,13 +843,17 @@ bool ExactRun::Step(double h, double a0, double slope) {
     // the same instant to rounding, and one impulse after the other would break the symmetry
     // through their coupling. Tangents follow one event at a time. Releases stay one by one:
     // each node leaves when its own contact force vanishes.
+    // When the first is a contact entry, a node on its gap that leaves slower than v_min
+    // is stopped and held with it too (if it pulls, it is released at once).
     std::vector<size_t> group{ev.b};
     if (!tangent_ && !held(ev.b)) {
+      const bool entry = std::max(0.0, ev.side * Velocity(ev.b)) < in_.v_min_[ev.b];
       for (size_t b = 0; b < nb; ++b) {
         if (b == ev.b || held(b)) continue;
         const double x = Displacement(b), v = Velocity(b);
         const int side = x > 0 ? 1 : -1;
-        if (side * x >= gap_[b] * (1.0 - kSimultaneous) && side * v > 0) {
+        const bool closing = side * v > 0 || (entry && std::abs(v) < in_.v_min_[b]);
+        if (side * x >= gap_[b] * (1.0 - kSimultaneous) && closing) {
           group.push_back(b);
           first_[b].side = side;
         }
