@@ -466,13 +466,17 @@ bool NewmarkRun::Advance(double t, double h) {
     // Free nodes as far past (or short of) their gap as this one, to 1e-9 of the gap, and
     // closing on it are struck with it as one event: symmetric spans reach symmetric bumpers
     // at once to rounding. Releases stay one by one (each when its own force vanishes).
+    // When the first is a contact entry, a node there that leaves slower than v_min is
+    // stopped and held with it too (if it pulls, it is released at once).
     std::vector<size_t> group{first};
     const double f_first = ev.side * x_(in_.dof_[first]) - gap_[first];
+    const bool entry = ev.side * v_(in_.dof_[first]) < in_.v_min_[first];
     for (size_t b = 0; b < nb; ++b) {
       if (b == first || held(b)) continue;
       const Index g = in_.dof_[b];
       const int side = x_(g) > 0 ? 1 : -1;
-      if (std::abs(side * x_(g) - gap_[b] - f_first) <= 1e-9 * gap_[b] && side * v_(g) > 0) {
+      const bool closing = side * v_(g) > 0 || (entry && std::abs(v_(g)) < in_.v_min_[b]);
+      if (std::abs(side * x_(g) - gap_[b] - f_first) <= 1e-9 * gap_[b] && closing) {
         group.push_back(b);
         hits_[b].side = side;
       }
