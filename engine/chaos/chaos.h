@@ -4,6 +4,9 @@
 // event (Mueller 1995) and, independently, from two nearby trajectories renormalised every
 // forcing period (Benettin et al. 1980).
 //
+// With several bumpers (model::ModelSpec::bumpers) the samples are those of the first
+// bumper's node; every bumper acts on the trajectory, its events one at a time.
+//
 // The forcing a(t) = A sin(2 pi f t) is sampled N times per period and linear in between,
 // which the exact integrator integrates without error. The sampled forcing is exactly
 // periodic, so the stroboscopic map is well defined; its deviation from the sine is at most

@@ -11,12 +11,16 @@
 //
 // Several bumpers: the span moves in the modes of the set of nodes held at the moment. The
 // integrator precomputes one mode set per subset of held bumper nodes (2^n sets, n <=
-// model::kMaxBumpers; the free span is the empty set) and the changes of coordinates between
-// sets that differ by one node. Every step looks for the first event over every free bumper
-// node's two gap functions and every held node's contact force. Events at the same instant
-// (within the ~1e-14 s location tolerance) are handled one after the other in bumper list
-// order, the second with the velocities the first left: deterministic, but for the
-// mass_impulse law not the simultaneous (LCP) solution.
+// model::kMaxBumpers = 6; the free span is the empty set) and the changes of coordinates
+// between sets that differ by one node. Every step looks for the first event over every free
+// bumper node's two gap functions and every held node's contact force (the lowest bumper in
+// list order wins a tie). Simultaneous impacts are handled deterministically: the free nodes
+// that are within 1e-9 of their gap and closing on it when the first one strikes are struck
+// with it as one velocity jump, the combination of the law's directions that gives every
+// struck node its rebound (-COR v) at once - or, below v_min, its plastic stop, after which
+// those nodes are held; a symmetric span with symmetric bumpers stays symmetric. Releases are
+// one node at a time, each when its own contact force vanishes. With tangents on
+// (ExactTrajectory) events are handled one at a time.
 //
 // Thread-safety: immutable after construction; Run() may be called from several threads.
 #pragma once
