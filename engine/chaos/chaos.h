@@ -5,7 +5,8 @@
 // forcing period (Benettin et al. 1980).
 //
 // With several bumpers (model::ModelSpec::bumpers) the samples are those of the first
-// bumper's node; every bumper acts on the trajectory, its events one at a time.
+// bumper's node; every bumper acts on the trajectory (while tangents are carried, its events
+// one at a time).
 //
 // The forcing a(t) = A sin(2 pi f t) is sampled N times per period and linear in between,
 // which the exact integrator integrates without error. The sampled forcing is exactly
