@@ -73,7 +73,7 @@ struct DesignSpec {
 // (engine/dynamics/simulation.h documents them), and so is what the YAML leaves out.
 struct IntegratorSpec {
   dynamics::IntegratorKind kind = dynamics::SimulationOptions{}.integrator;
-  dynamics::ImpactLawKind impact_law = dynamics::SimulationOptions{}.impact_law;
+  const dynamics::ImpactLaw* impact_law = dynamics::SimulationOptions{}.impact_law;
   double newmark_dt = dynamics::SimulationOptions{}.newmark_dt;
   bool free_decay = dynamics::SimulationOptions{}.free_decay;
   double rest_fraction = dynamics::SimulationOptions{}.rest_fraction;

@@ -55,9 +55,9 @@ enum class Range {
 // The order is the column order of the results table: new outputs go at the end.
 #define VIDA_RESULT_OUTPUTS(X)                                                                     \
   X(long, n_imp, "n_imp", "", kCount,                                                              \
-    "impacts with incoming speed ≥ v_min (O2, Eq. 18)")                                            \
+    "impacts with incoming speed ≥ v_min, all bumpers (O2, Eq. 18)")                               \
   X(long, n_contacts, "n_contacts", "", kCount,                                                    \
-    "sustained-contact phases (incoming speed < v_min)")                                           \
+    "sustained-contact phases (incoming speed < v_min), all bumpers")                              \
   X(double, e_in, "e_in_j", "J", kInputEnergy,                                                     \
     "input energy −∫ẋᵀMr·üg dt")                                                                   \
   X(double, e_dam, "e_dam_j", "J", kEnergy,                                                        \
@@ -69,11 +69,11 @@ enum class Range {
   X(double, o1, "o1", "", kFraction,                                                               \
     "e_imp / e_tot (Eq. 17)")                                                                      \
   X(double, max_abs_disp, "max_abs_disp_m", "m", kDisplacement,                                    \
-    "largest |displacement| of the bumper node")                                                   \
+    "largest |displacement| over the bumper nodes")                                                \
   X(double, energy_balance_residual, "energy_balance_residual", "", kResidual,                     \
     "(e_in − e_dam − e_imp − e_kin − e_strain) / e_in at the end")                                 \
   X(double, contact_time, "contact_time_s", "s", kHeldTime,                                        \
-    "time held on a bumper")                                                                       \
+    "time held on the bumpers, summed over them")                                                  \
   X(double, decay_time, "decay_time_s", "s", kDuration,                                            \
     "free vibration simulated after the record")
 // clang-format on
