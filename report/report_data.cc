@@ -239,16 +239,16 @@ Expected<json> Ida(store::Store& st, int window) {
 }
 
 Expected<json> Fragility(store::Store& st) {
-  auto designs = store::IdaDesigns(st);
-  if (!designs) return Error{designs.error()};
   auto fits = store::FragilityFits(st);
   if (!fits) return Error{fits.error()};
   auto surface = store::FragilitySurface(st);
   if (!surface) return Error{surface.error()};
   auto choices = store::DesignChoices(st);
   if (!choices) return Error{choices.error()};
-  std::map<long, const store::IdaDesignRow*> design;
-  for (const store::IdaDesignRow& d : *designs) design[d.design] = &d;
+  // The fits' (gap, COR) from design_choice, which the fragility stage writes with them:
+  // ida_designs may have been replanned since, and renumbers its designs when it is.
+  std::map<long, const store::DesignChoiceRow*> design;
+  for (const store::DesignChoiceRow& d : *choices) design[d.design] = &d;
   json out = {{"fits", json::array()}, {"surface", json::array()}, {"volumes", json::array()}};
   for (const store::FragilityRow& f : *fits) {
     const auto d = design.find(f.design);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <set>
 
@@ -174,6 +175,16 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
         std::find(s.ida_records.begin(), s.ida_records.end(), r.name) != s.ida_records.end())
       chosen.push_back(r);
   if (chosen.empty()) return Error{"ida: none of the records named in stages.ida.records is in the campaign"};
+  // A design is its (gap, COR): ida_curves joins the runs to ida_designs on it, so one listed
+  // twice would show each run twice.
+  std::set<std::pair<double, double>> distinct;
+  for (const auto& d : designs) {
+    if (distinct.insert(d).second) continue;
+    char b[96];
+    std::snprintf(b, sizeof b, "ida: the design gap %g m, COR %g is listed twice", d.first,
+                  d.second);
+    return Error{b};
+  }
   std::vector<store::IdaDesignRow> design_rows;
   for (size_t d = 0; d < designs.size(); ++d)
     design_rows.push_back({static_cast<long>(d), designs[d].first, designs[d].second, source});
@@ -187,10 +198,10 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
       if (s.hunt_fill) {
         // One more run per record and round, from what this record's curve shows so far;
         // nothing while one of its runs is still pending.
-        auto open = store::OpenJobs(st, "ida", static_cast<long>(d), rec.hash);
+        auto open = store::OpenIdaJobs(st, designs[d].first, designs[d].second, rec.hash);
         if (!open) return Error{open.error()};
         if (*open != 0) continue;
-        auto runs = store::IdaCurve(st, static_cast<long>(d), rec.hash);
+        auto runs = store::IdaCurve(st, designs[d].first, designs[d].second, rec.hash);
         if (!runs) return Error{runs.error()};
         std::vector<std::pair<double, double>> pts;
         for (const store::IdaPoint& p : *runs) pts.emplace_back(p.sa_g, Edp(p, edp));
@@ -200,6 +211,8 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
       for (double sa : levels) {
         store::JobRow j;
         j.stage = "ida";
+        // Informative only: a stored job keeps the number it was first planned under, and the
+        // design is identified by (gap, COR) (store/schema.sql.h, ida_curves).
         j.design_point = static_cast<long>(d);
         j.point_kind = s.hunt_fill ? "hunt_fill" : "ida";
         j.record_hash = rec.hash;

@@ -65,25 +65,25 @@ Expected<std::vector<IdaPoint>> IdaCurves(Store& st) {
   return AllRows(s.value(), ReadIdaPoint);
 }
 
-Expected<std::vector<IdaPoint>> IdaCurve(Store& st, long design, const std::string& record_hash) {
-  auto s =
-      Statement::Read(st,
-                      "SELECT design, gap, cor, record, record_hash, sa, n_imp, max_abs_disp, o1"
-                      " FROM ida_curves WHERE design = ? AND record_hash = ? ORDER BY sa",
-                      "reading an IDA curve");
+Expected<std::vector<IdaPoint>> IdaCurve(Store& st, double gap_m, double cor,
+                                         const std::string& record_hash) {
+  auto s = Statement::Read(
+      st,
+      "SELECT design, gap, cor, record, record_hash, sa, n_imp, max_abs_disp, o1"
+      " FROM ida_curves WHERE gap = ? AND cor = ? AND record_hash = ? ORDER BY sa",
+      "reading an IDA curve");
   if (!s) return Error{s.error()};
-  s->Bind(design, record_hash);
+  s->Bind(gap_m, cor, record_hash);
   return AllRows(s.value(), ReadIdaPoint);
 }
 
-Expected<long> OpenJobs(Store& st, const std::string& stage, long design_point,
-                        const std::string& record_hash) {
+Expected<long> OpenIdaJobs(Store& st, double gap_m, double cor, const std::string& record_hash) {
   auto s = Statement::Read(st,
-                           "SELECT count(*) FROM jobs WHERE stage = ? AND design_point = ? AND"
-                           " record_hash = ? AND status IN ('pending', 'leased')",
-                           "counting open jobs");
+                           "SELECT count(*) FROM jobs WHERE stage = 'ida' AND gap_m = ? AND"
+                           " cor = ? AND record_hash = ? AND status IN ('pending', 'leased')",
+                           "counting open IDA jobs");
   if (!s) return Error{s.error()};
-  s->Bind(stage, design_point, record_hash);
+  s->Bind(gap_m, cor, record_hash);
   auto n = FirstRow(s.value(), [](Statement& r) { return r.Int(0); });
   if (!n) return Error{n.error()};
   return n->value_or(0);

@@ -42,9 +42,10 @@ Expected<std::vector<PointResult>> StageResults(Store& st, const std::string& st
 // The stored records (metadata only; RecordSamples() reads the samples), by name.
 Expected<std::vector<RecordRow>> Records(Store& st);
 
-// One run of the ida_curves view: a design under one record scaled to one Sa.
+// One run of the ida_curves view: a design under one record scaled to one Sa. Only the runs
+// of the designs now in ida_designs, matched by (gap, COR).
 struct IdaPoint {
-  long design = 0;
+  long design = 0;  // the design's number in ida_designs now
   double gap_m = 0, cor = 0;
   std::optional<std::string> record;  // the record's name, when the record is stored
   std::string record_hash;
@@ -52,13 +53,14 @@ struct IdaPoint {
   long n_imp = 0;
   double max_abs_disp_m = 0, o1 = 0;
 };
-// Every IDA run, by design, record name and Sa.
+// Every IDA run of the current designs, by design, record name and Sa.
 Expected<std::vector<IdaPoint>> IdaCurves(Store& st);
-// The runs of one design under one record, by Sa.
-Expected<std::vector<IdaPoint>> IdaCurve(Store& st, long design, const std::string& record_hash);
-// Jobs of `stage` at one design point and record still pending or leased.
-Expected<long> OpenJobs(Store& st, const std::string& stage, long design_point,
-                        const std::string& record_hash);
+// The runs of the design (gap_m, cor) under one record, by Sa; none unless the design is in
+// ida_designs.
+Expected<std::vector<IdaPoint>> IdaCurve(Store& st, double gap_m, double cor,
+                                         const std::string& record_hash);
+// IDA jobs of the design (gap_m, cor) under one record still pending or leased.
+Expected<long> OpenIdaJobs(Store& st, double gap_m, double cor, const std::string& record_hash);
 
 // One stroboscopic sample of a harmonic job (the bifurcation view).
 struct BifurcationSample {

@@ -1,5 +1,6 @@
 // The schema of a campaign database, version 1. docs/schema.md explains every column. Store::Open
-// runs kSchemaSqlBeforeResults, ResultsTableSql() (store/results_table.h), kSchemaSqlAfterResults.
+// runs kSchemaSqlBeforeResults, ResultsTableSql() (store/results_table.h), kSchemaSqlAfterResults,
+// then kIdaCurvesView.
 #pragma once
 
 namespace vida::store {
@@ -159,12 +160,6 @@ CREATE TABLE IF NOT EXISTS pareto_front (
 CREATE TABLE IF NOT EXISTS ida_designs (
   design INTEGER PRIMARY KEY, gap REAL NOT NULL, cor REAL NOT NULL, source TEXT NOT NULL
 );
-CREATE VIEW IF NOT EXISTS ida_curves AS
-  SELECT j.design_point AS design, d.gap, d.cor, rec.name AS record, j.record_hash, j.sa_g AS sa,
-         r.n_imp, r.max_abs_disp_m AS max_abs_disp, r.o1, j.id AS job_id
-  FROM jobs j JOIN results r ON r.job_seq = j.seq JOIN ida_designs d ON d.design = j.design_point
-       LEFT JOIN records rec ON rec.hash = j.record_hash
-  WHERE j.stage = 'ida';
 CREATE TABLE IF NOT EXISTS fragility (
   design INTEGER NOT NULL, threshold REAL NOT NULL, method TEXT NOT NULL, median_sa REAL,
   beta REAL, used INTEGER NOT NULL, censored INTEGER NOT NULL, PRIMARY KEY (design, threshold)
@@ -177,5 +172,20 @@ CREATE TABLE IF NOT EXISTS design_choice (
   chosen INTEGER NOT NULL
 );
 )SQL";
+
+// The IDA runs of the current designs. A design is its (gap, COR), never its position in
+// ida_designs: the positions are renumbered whenever the designs change, and the jobs keep the
+// number they were planned under (jobs.design_point), so a join on it would give a new design 0
+// the runs of an old one. The jobs copy gap and COR from ida_designs, so equality is exact.
+// Store::Open creates the view when the database's differs from this text (SQLite keeps the
+// CREATE statement as written), which replaces the position join of databases made before it
+// and leaves a current database's file untouched.
+inline constexpr const char* kIdaCurvesView = R"SQL(CREATE VIEW ida_curves AS
+  SELECT d.design, d.gap, d.cor, rec.name AS record, j.record_hash, j.sa_g AS sa,
+         r.n_imp, r.max_abs_disp_m AS max_abs_disp, r.o1, j.id AS job_id
+  FROM jobs j JOIN results r ON r.job_seq = j.seq
+       JOIN ida_designs d ON d.gap = j.gap_m AND d.cor = j.cor
+       LEFT JOIN records rec ON rec.hash = j.record_hash
+  WHERE j.stage = 'ida')SQL";
 
 }  // namespace vida::store

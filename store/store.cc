@@ -102,6 +102,16 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
                       " is newer than this vida understands (" + std::to_string(kSchemaVersion) + ")"});
   const std::string schema = kSchemaSqlBeforeResults + ResultsTableSql() + kSchemaSqlAfterResults;
   if (auto r = s->Exec(schema); !r) return sqlite_fail(Error{r.error()});
+  // ida_curves as this vida defines it (store/schema.sql.h), in one transaction so that no
+  // reader finds it missing; a database that has it already is not written.
+  auto view = s->Query("SELECT sql FROM sqlite_master WHERE type = 'view' AND name = 'ida_curves'");
+  if (!view) return sqlite_fail(Error{view.error()});
+  if (view->empty() || (*view)[0][0] != kIdaCurvesView) {
+    if (auto r = s->Exec(std::string("BEGIN; DROP VIEW IF EXISTS ida_curves; ") + kIdaCurvesView +
+                         "; COMMIT");
+        !r)
+      return sqlite_fail(Error{r.error()});
+  }
   if (auto r = s->Exec("INSERT OR IGNORE INTO meta(key, value) VALUES ('schema_version', '" +
                        std::to_string(kSchemaVersion) + "')");
       !r)

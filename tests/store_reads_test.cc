@@ -8,7 +8,9 @@
 #include <functional>
 
 #include "store/reads.h"
+#include "store/rows.h"
 #include "store/stage_tables.h"
+#include "store/statement.h"
 #include "store/store.h"
 #include "tests/raw_sql.h"
 
@@ -161,15 +163,105 @@ TEST(StoreReads, IdaCurvesAndOpenJobs) {
   EXPECT_EQ((*all)[2].record, "b.AT2");
   EXPECT_EQ((*all)[2].record_hash, "hb");
   EXPECT_EQ((*all)[3].design, 1);
-  auto one = IdaCurve(*s, 0, "ha");
+  auto one = IdaCurve(*s, 0.05, 0.4, "ha");
   ASSERT_TRUE(one) << one.error();
   ASSERT_EQ(one->size(), 2u);
   EXPECT_EQ((*one)[0].n_imp, 3);
   EXPECT_EQ((*one)[1].n_imp, 7);
-  EXPECT_EQ(*OpenJobs(*s, "ida", 0, "ha"), 1);  // pending
-  EXPECT_EQ(*OpenJobs(*s, "ida", 1, "hb"), 1);  // leased
-  EXPECT_EQ(*OpenJobs(*s, "ida", 0, "hb"), 0);  // done only
-  EXPECT_EQ(*OpenJobs(*s, "campaign", 0, "ha"), 0);
+  EXPECT_EQ(*OpenIdaJobs(*s, 0.05, 0.4, "ha"), 1);  // pending
+  EXPECT_EQ(*OpenIdaJobs(*s, 0.07, 0.2, "hb"), 1);  // leased
+  EXPECT_EQ(*OpenIdaJobs(*s, 0.05, 0.4, "hb"), 0);  // done only
+  ASSERT_EQ(*s->InsertJobs({Job("camp", "campaign", 0, "ha", 0.05, 0.4, 3.0)}), 1);
+  EXPECT_EQ(*OpenIdaJobs(*s, 0.05, 0.4, "ha"), 1);  // a campaign job is not an IDA job
+}
+
+// A design is its (gap, COR), not its position: after the designs are replaced, the runs of
+// the old design planned at the same position (design_point 0) are not in the new curves, and
+// a kept design that moved to another position brings its own runs with it.
+TEST(StoreReads, IdaCurvesFollowTheDesignsByGapAndCor) {
+  auto s = Campaign();
+  ASSERT_TRUE(ReplaceIdaDesigns(*s, {{0, 0.05, 0.4, "config"}, {1, 0.07, 0.2, "config"}}));
+  Done(*s, Job("old0", "ida", 0, "ha", 0.05, 0.4, 1.0), 11, 0.1, 0.01, 0.1, "w");
+  Done(*s, Job("old1", "ida", 1, "ha", 0.07, 0.2, 1.0), 12, 0.1, 0.01, 0.1, "w");
+  ASSERT_TRUE(*s->InsertJobs({Job("oldopen", "ida", 0, "hb", 0.05, 0.4, 2.0)}));
+  // The new designs: the old design 1 moves to position 0, a new design takes position 1.
+  ASSERT_TRUE(ReplaceIdaDesigns(*s, {{0, 0.07, 0.2, "config"}, {1, 0.09, 0.6, "config"}}));
+  Done(*s, Job("new1", "ida", 1, "ha", 0.09, 0.6, 1.0), 21, 0.2, 0.02, 0.1, "w");
+  ASSERT_TRUE(s->Flush());
+  auto all = IdaCurves(*s);
+  ASSERT_TRUE(all) << all.error();
+  ASSERT_EQ(all->size(), 2u);  // old0 belongs to no current design
+  EXPECT_EQ((*all)[0].design, 0);
+  EXPECT_EQ((*all)[0].gap_m, 0.07);
+  EXPECT_EQ((*all)[0].cor, 0.2);
+  EXPECT_EQ((*all)[0].n_imp, 12);  // planned as design 1, now design 0
+  EXPECT_EQ((*all)[1].design, 1);
+  EXPECT_EQ((*all)[1].gap_m, 0.09);
+  EXPECT_EQ((*all)[1].n_imp, 21);
+  auto old = IdaCurve(*s, 0.05, 0.4, "ha");
+  ASSERT_TRUE(old) << old.error();
+  EXPECT_TRUE(old->empty());  // not a current design
+  auto kept = IdaCurve(*s, 0.07, 0.2, "ha");
+  ASSERT_TRUE(kept) << kept.error();
+  ASSERT_EQ(kept->size(), 1u);
+  EXPECT_EQ((*kept)[0].n_imp, 12);
+  EXPECT_EQ(*OpenIdaJobs(*s, 0.07, 0.2, "hb"), 0);  // old design 0's open job is not this one's
+  EXPECT_EQ(*OpenIdaJobs(*s, 0.05, 0.4, "hb"), 1);
+}
+
+// A database made before designs were matched by (gap, COR) holds the view below (as main's
+// vida wrote it, schema_version 1). Opening it read-write replaces the view; the stored jobs,
+// results and designs stay, and a new design 0 no longer shows the old design 0's runs.
+TEST(StoreReads, OpenReplacesThePositionJoinOfAnOlderDatabase) {
+  const std::string p = File("old_ida_view");
+  {
+    auto s = Campaign(p);
+    ASSERT_TRUE(ReplaceIdaDesigns(*s, {{0, 0.05, 0.4, "config"}}));
+    Done(*s, Job("old", "ida", 0, "ha", 0.05, 0.4, 1.0), 11, 0.1, 0.01, 0.1, "w");
+    ASSERT_TRUE(ReplaceIdaDesigns(*s, {{0, 0.09, 0.6, "config"}}));
+    Done(*s, Job("new", "ida", 0, "ha", 0.09, 0.6, 1.0), 21, 0.2, 0.02, 0.1, "w");
+    ASSERT_TRUE(s->Flush());
+  }
+  ASSERT_EQ(testing::RawSql(p, R"SQL(DROP VIEW ida_curves;
+CREATE VIEW ida_curves AS
+  SELECT j.design_point AS design, d.gap, d.cor, rec.name AS record, j.record_hash, j.sa_g AS sa,
+         r.n_imp, r.max_abs_disp_m AS max_abs_disp, r.o1, j.id AS job_id
+  FROM jobs j JOIN results r ON r.job_seq = j.seq JOIN ida_designs d ON d.design = j.design_point
+       LEFT JOIN records rec ON rec.hash = j.record_hash
+  WHERE j.stage = 'ida')SQL"),
+            "");
+  {
+    auto old = Store::OpenReadOnly(p);
+    ASSERT_TRUE(old) << old.error();
+    auto mixed = IdaCurves(**old);
+    ASSERT_TRUE(mixed) << mixed.error();
+    EXPECT_EQ(mixed->size(), 2u);  // the bug, as the old view has it
+  }
+  auto s = Store::Open(p);
+  ASSERT_TRUE(s) << s.error();
+  auto all = IdaCurves(**s);
+  ASSERT_TRUE(all) << all.error();
+  ASSERT_EQ(all->size(), 1u);
+  EXPECT_EQ((*all)[0].gap_m, 0.09);
+  EXPECT_EQ((*all)[0].n_imp, 21);
+  auto designs = IdaDesigns(**s);
+  ASSERT_TRUE(designs) << designs.error();
+  ASSERT_EQ(designs->size(), 1u);
+  auto counts = (*s)->Counts();
+  ASSERT_TRUE(counts) << counts.error();
+  EXPECT_EQ(counts->done, 2);  // both runs kept: a return to the old design reuses its run
+  // Once migrated, an open writes nothing: SQLite's schema cookie stays.
+  auto cookie = [](Store& st) {
+    auto q = Statement::Read(st, "PRAGMA schema_version", "reading the schema cookie");
+    EXPECT_TRUE(q) << q.error();
+    return FirstRow(q.value(), [](Statement& r) { return r.Int(0); }).value().value_or(-1);
+  };
+  const long migrated = cookie(**s);
+  s->reset();
+  auto reopened = Store::Open(p);
+  ASSERT_TRUE(reopened) << reopened.error();
+  EXPECT_EQ(cookie(**reopened), migrated);
+  EXPECT_EQ(IdaCurves(**reopened)->size(), 1u);
 }
 
 TEST(StoreReads, BifurcationSamples) {
@@ -482,12 +574,12 @@ TEST(StoreReadErrors, ADroppedTableIsAnErrorNotAnEmptyResult) {
        }},
       {"IdaCurve",
        [&] {
-         auto r = IdaCurve(*s, 0, "ha");
+         auto r = IdaCurve(*s, 0.05, 0.4, "ha");
          return r ? "" : r.error();
        }},
-      {"OpenJobs",
+      {"OpenIdaJobs",
        [&] {
-         auto r = OpenJobs(*s, "ida", 0, "ha");
+         auto r = OpenIdaJobs(*s, 0.05, 0.4, "ha");
          return r ? "" : r.error();
        }},
       {"BifurcationSamples",
