@@ -5,6 +5,7 @@ poison jobs, bad configs, and protocol garbage. Loopback only.
 Usage: campaign_test.py VIDA_BINARY SOURCE_DIR
 """
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -493,7 +494,61 @@ def test_malformed_job_is_failed_not_dropped():
             ctx.term()
 
 
-TESTS = [test_embedded_equals_distributed, test_stages_end_to_end_on_demo, test_hunt_and_fill_ida, test_kill_worker, test_kill_scheduler_and_restart, test_test_jobs_need_the_flag,
+def test_ida_rerun_with_other_designs():
+    # Issue 13 item 5: IDA designs are identified by (gap, COR). A re-run with other designs on
+    # the same database computes only the new designs' runs, and its curves and fragility are
+    # those of a fresh database: no old design's runs, whatever position it had.
+    text = open(os.path.join(SRC, "configs", "demo.yaml")).read()
+    for old, new in (("    pick: 3                           # designs spread along the global front",
+                      "    designs: DESIGNS"),
+                     ("    sa: {from: 0.25, to: 4.0, count: 12}", "    sa: {from: 0.25, to: 4.0, count: 6}")):
+        assert old in text, old
+        text = text.replace(old, new)
+    a = write("ida-a.yaml", text.replace("DESIGNS", "[[0.05, 0.3], [0.07, 0.6]]"))
+    # The kept design (0.07, 0.6) moves from position 1 to 0; two new ones take 1 and 2.
+    b = write("ida-b.yaml", text.replace("DESIGNS", "[[0.07, 0.6], [0.06, 0.5], [0.045, 0.8]]"))
+    dbf, fresh = os.path.join(TMP, "ida-rerun.db"), os.path.join(TMP, "ida-fresh.db")
+
+    def run(*args):
+        r = subprocess.run([VIDA, *args, "--workers", "2"], capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, (args, r.stderr)
+        return r.stderr
+
+    def ida_rounds(log):
+        return [int(n) for n in re.findall(r"ida round \d+: (\d+) new job", log)]
+
+    per_design = "SELECT design, gap, cor, count(*), count(DISTINCT record_hash) FROM ida_curves GROUP BY 1 ORDER BY 1"
+    fragility = ("SELECT d.design, d.gap, d.cor, f.threshold, f.median_sa, f.beta, f.used, f.censored FROM fragility f"
+                 " JOIN design_choice d ON d.design = f.design ORDER BY 1, 4")
+    choice = "SELECT design, gap, cor, volume, chosen FROM design_choice ORDER BY design"
+
+    assert ida_rounds(run("run", a, "--db", dbf)) == [2 * 4 * 6]
+    a_choice, a_fragility = rows(dbf, choice), rows(dbf, fragility)
+    assert rows(dbf, per_design) == [(0, 0.05, 0.3, 24, 4), (1, 0.07, 0.6, 24, 4)]
+    # Other designs: only the two new ones are computed.
+    assert ida_rounds(run("run", b, "--db", dbf)) == [2 * 4 * 6]
+    assert ida_rounds(run("run", b, "--db", fresh)) == [3 * 4 * 6]
+    expected = [(0, 0.07, 0.6, 24, 4), (1, 0.06, 0.5, 24, 4), (2, 0.045, 0.8, 24, 4)]
+    assert rows(dbf, per_design) == expected, rows(dbf, per_design)
+    assert rows(fresh, per_design) == expected
+    assert rows(dbf, choice) == rows(fresh, choice), (rows(dbf, choice), rows(fresh, choice))
+    assert rows(dbf, fragility) == rows(fresh, fragility)
+    assert rows(dbf, "SELECT count(*) FROM jobs WHERE stage = 'ida'")[0][0] == 4 * 4 * 6
+    # The same designs again: nothing is recomputed.
+    assert ida_rounds(run("run", b, "--db", dbf)) == []
+    assert rows(dbf, choice) == rows(fresh, choice)
+    # `vida ida --db` plans the stored config's designs (a's) again: stored runs only, and the
+    # fragility of a's designs is what it was.
+    assert ida_rounds(run("ida", "--db", dbf)) == []
+    subprocess.run([VIDA, "fragility", "--db", dbf], check=True, capture_output=True, timeout=120)
+    assert rows(dbf, per_design) == [(0, 0.05, 0.3, 24, 4), (1, 0.07, 0.6, 24, 4)]
+    assert rows(dbf, choice) == a_choice
+    assert rows(dbf, fragility) == a_fragility
+    assert rows(dbf, "SELECT count(*) FROM results")[0][0] == 60 + 4 * 4 * 6
+
+
+TESTS = [test_embedded_equals_distributed, test_stages_end_to_end_on_demo, test_hunt_and_fill_ida,
+         test_ida_rerun_with_other_designs, test_kill_worker, test_kill_scheduler_and_restart, test_test_jobs_need_the_flag,
          test_sigterm_drains_a_worker, test_poison_job, test_bad_configs_leave_db_untouched, test_protocol_garbage_is_refused,
          test_curve_authentication, test_garbage_worker_is_dropped, test_status_api_is_consistent_while_running,
          test_status_page_answers_only_to_its_own_host,
