@@ -67,11 +67,11 @@ Expected<std::vector<IdaPoint>> IdaCurves(Store& st) {
 
 Expected<std::vector<IdaPoint>> IdaCurve(Store& st, double gap_m, double cor,
                                          const std::string& record_hash) {
-  auto s = Statement::Read(
-      st,
-      "SELECT design, gap, cor, record, record_hash, sa, n_imp, max_abs_disp, o1"
-      " FROM ida_curves WHERE gap = ? AND cor = ? AND record_hash = ? ORDER BY sa",
-      "reading an IDA curve");
+  auto s =
+      Statement::Read(st,
+                      "SELECT design, gap, cor, record, record_hash, sa, n_imp, max_abs_disp, o1"
+                      " FROM ida_curves WHERE gap = ? AND cor = ? AND record_hash = ? ORDER BY sa",
+                      "reading an IDA curve");
   if (!s) return Error{s.error()};
   s->Bind(gap_m, cor, record_hash);
   return AllRows(s.value(), ReadIdaPoint);
