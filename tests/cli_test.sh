@@ -111,6 +111,27 @@ PY
 { sed -n '/^campaign:/,/^records:/p' "$src/configs/demo.yaml" | sed '$d'; echo "records:"; sed -n '/^files:/,$p' "$tmp/scaled.yaml" | sed 's/^/  /';
   sed -n '/^intensity:/,/^integrator:/p' "$src/configs/demo.yaml"; } > "$tmp/scaled-campaign.yaml"
 expect 0 "is valid: 45 jobs, 3 records" "$vida" check "$tmp/scaled-campaign.yaml"
+
+# configs/paper-nodal.yaml: the paper's campaign under the nodal-velocity law and nothing else
+# changed; it validates (with the real records of ../shared: skipped locally without them, a
+# failure in CI), and a misspelled law in it is refused.
+python3 - "$src/configs/paper.yaml" "$src/configs/paper-nodal.yaml" <<'PY' && ok || bad "paper-nodal.yaml is not paper.yaml with impact_law: nodal_velocity"
+import sys, yaml
+a, b = (yaml.safe_load(open(f)) for f in sys.argv[1:])
+assert b["integrator"].pop("impact_law") == "nodal_velocity", b["integrator"]
+del a["campaign"]["name"], b["campaign"]["name"]
+assert a == b, [k for k in set(a) | set(b) if a.get(k) != b.get(k)]
+PY
+if [ -d "$src/../shared/records" ]; then
+  expect 0 "campaign 'paper-nodal' is valid: 180 jobs, 12 records" "$vida" check "$src/configs/paper-nodal.yaml"
+  sed 's/impact_law: nodal_velocity/impact_law: nodal/' "$src/configs/paper-nodal.yaml" > "$tmp/nodal-typo.yaml"
+  expect 2 "nodal-typo.yaml:[0-9]+: integrator.impact_law: must be mass_impulse or nodal_velocity" \
+    "$vida" check "$tmp/nodal-typo.yaml" --records "$src/../shared/records"
+elif [ -n "${CI:-}" ] && [ "$CI" != false ] && [ "$CI" != 0 ]; then
+  bad "../shared/records is absent and CI is set: configs/paper-nodal.yaml not checked"
+else
+  echo "SKIP: ../shared/records is absent: configs/paper-nodal.yaml not checked"
+fi
 expect 2 "scale-min, --scale-max" "$vida" records select "$tmp"/pool/*.AT2 --count 3 --scale --scale-min 2 --scale-max 1
 expect 2 "--plus-sigma: must be > 0" "$vida" records select "$tmp"/pool/*.AT2 --count 3 --plus-sigma -1
 
