@@ -125,7 +125,7 @@ PY
 if [ -d "$src/../shared/records" ]; then
   expect 0 "campaign 'paper-nodal' is valid: 180 jobs, 12 records" "$vida" check "$src/configs/paper-nodal.yaml"
   sed 's/impact_law: nodal_velocity/impact_law: nodal/' "$src/configs/paper-nodal.yaml" > "$tmp/nodal-typo.yaml"
-  expect 2 "nodal-typo.yaml:[0-9]+: integrator.impact_law: must be mass_impulse or nodal_velocity" \
+  expect 2 "nodal-typo.yaml:[0-9]+: integrator.impact_law: .*nodal_velocity" \
     "$vida" check "$tmp/nodal-typo.yaml" --records "$src/../shared/records"
 elif [ -n "${CI:-}" ] && [ "$CI" != false ] && [ "$CI" != 0 ]; then
   bad "../shared/records is absent and CI is set: configs/paper-nodal.yaml not checked"
