@@ -35,7 +35,8 @@ int main() {
   const auto edges_r = waves::RigidBandEdges(cell, 100.0, 0.01);
   const auto edges_f = waves::FlexibleBandEdges(cell, 100.0, 0.01);
   const double se = std::chrono::duration<double>(Clock::now() - t1).count();
-  std::printf("bench_dispersion: PPR_r and PPR_f (both roots), %d frequencies x 7 damping values\n", n);
+  std::printf("bench_dispersion: PPR_r and PPR_f (both roots), %d frequencies x 7 damping values\n",
+              n);
   std::printf("  mu(f): %.3f s   target < 1 s -> %s   (ratio to target %.3f; checksum %.6g)\n", s,
               s < 1 ? "met" : "NOT MET", s / 1.0, checksum);
   std::printf("  band edges to 100 Hz (scan 0.01 Hz + bisection): %.3f s, %zu + %zu edges\n", se,

@@ -2,9 +2,9 @@
 // milliseconds, not the paper's 32 s").
 //
 // Input: a 100 s record at dt = 0.005 s (synthetic, spectrum-compatible, fixed seed, or the
-// file given as argv[1]) scaled to Sa(T1) = 1.3 g (the paper's example intensity; --sa to change), gap 64 mm, COR 0.49, with free decay.
-// Baselines: the `newmark` integrator at 1e-5 s on the same input, and the paper's MATLAB
-// time for a 100 s event (Table 3: 32.1 s, 3 GHz, 4 cores).
+// file given as argv[1]) scaled to Sa(T1) = 1.3 g (the paper's example intensity; --sa to change),
+// gap 64 mm, COR 0.49, with free decay. Baselines: the `newmark` integrator at 1e-5 s on the same
+// input, and the paper's MATLAB time for a 100 s event (Table 3: 32.1 s, 3 GHz, 4 cores).
 //
 // With --deadline S every run has a time limit S seconds away, as a worker's jobs do (the
 // integrators then read the clock every kDeadlineStride steps).
@@ -43,11 +43,16 @@ int main(int argc, char** argv) {
   bool newmark = true;
   double deadline_s = 0;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--sa") && i + 1 < argc) sa = std::atof(argv[++i]);
-    else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = std::atoi(argv[++i]);
-    else if (!std::strcmp(argv[i], "--skip-newmark")) newmark = false;
-    else if (!std::strcmp(argv[i], "--deadline") && i + 1 < argc) deadline_s = std::atof(argv[++i]);
-    else file = argv[i];
+    if (!std::strcmp(argv[i], "--sa") && i + 1 < argc)
+      sa = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc)
+      repeat = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--skip-newmark"))
+      newmark = false;
+    else if (!std::strcmp(argv[i], "--deadline") && i + 1 < argc)
+      deadline_s = std::atof(argv[++i]);
+    else
+      file = argv[i];
   }
   const model::Structure s = model::Structure::Build(PaperModel()).value();
   motion::Record rec;
@@ -74,14 +79,16 @@ int main(int argc, char** argv) {
   dynamics::Intensity in;
   in.sa_g = sa;
 
-  std::printf("bench_simulate: paper model (18 DOFs), record %s: %.1f s at dt = %.4g s, Sa(T1) = %.2f g\n",
-              file.empty() ? "synthetic seed 2023" : file.c_str(), motion::Duration(rec), rec.dt, sa);
+  std::printf(
+      "bench_simulate: paper model (18 DOFs), record %s: %.1f s at dt = %.4g s, Sa(T1) = %.2f g\n",
+      file.empty() ? "synthetic seed 2023" : file.c_str(), motion::Duration(rec), rec.dt, sa);
   std::vector<double> times;
   dynamics::SimulationReport exact;
   const auto limit = [&] {
     if (deadline_s > 0)
       opt.deadline = std::chrono::steady_clock::now() +
-                     std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(deadline_s));
+                     std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                         std::chrono::duration<double>(deadline_s));
   };
   for (int i = 0; i < repeat; ++i) {
     limit();
@@ -91,10 +98,10 @@ int main(int argc, char** argv) {
   std::sort(times.begin(), times.end());
   const double t_exact = times[times.size() / 2];
   const auto& e = exact.result;
-  std::printf("exact   : %8.2f ms (median of %d)  n_imp %ld  contacts %ld  O1 %.4f  "
-              "free decay %.1f s  balance %.1e\n",
-              1e3 * t_exact, repeat, e.n_imp, e.n_contacts, e.o1, e.decay_time,
-              e.energy_balance_residual);
+  std::printf(
+      "exact   : %8.2f ms (median of %d)  n_imp %ld  contacts %ld  O1 %.4f  "
+      "free decay %.1f s  balance %.1e\n",
+      1e3 * t_exact, repeat, e.n_imp, e.n_contacts, e.o1, e.decay_time, e.energy_balance_residual);
   std::printf("          target: < 50 ms -> %s\n", t_exact < 0.050 ? "met" : "NOT MET");
   if (newmark) {
     opt.integrator = dynamics::IntegratorKind::kNewmark;
@@ -102,8 +109,9 @@ int main(int argc, char** argv) {
     limit();
     const auto nm = dynamics::Simulate(s, rec, in, opt).value();
     const auto& n = nm.result;
-    std::printf("newmark : %8.2f s  (dt = 1e-5 s)      n_imp %ld  contacts %ld  O1 %.4f  balance %.1e\n",
-                n.cpu_seconds, n.n_imp, n.n_contacts, n.o1, n.energy_balance_residual);
+    std::printf(
+        "newmark : %8.2f s  (dt = 1e-5 s)      n_imp %ld  contacts %ld  O1 %.4f  balance %.1e\n",
+        n.cpu_seconds, n.n_imp, n.n_contacts, n.o1, n.energy_balance_residual);
     std::printf("ratio newmark / exact : %8.0f x   (target >= 300 x -> %s)\n",
                 n.cpu_seconds / t_exact, n.cpu_seconds / t_exact >= 300 ? "met" : "NOT MET");
   }

@@ -30,9 +30,11 @@ int main() {
   for (int r = 1; r < reps; ++r) m1 = surrogate::KrigingModel::Fit(x, o1, opt).value();
   const double fit_ms = 1e3 * std::chrono::duration<double>(Clock::now() - t0).count() / reps;
   const surrogate::KrigingModel m2 = surrogate::KrigingModel::Fit(x, o2, opt).value();
-  std::printf("bench_surrogate: 15-point universal Kriging (quadratic trend, Gaussian, %d starts)\n", opt.starts);
-  std::printf("  fit: %.2f ms (mean of %d)   target < 50 ms -> %s   (LOO Q2 = %.3f)\n", fit_ms, reps,
-              fit_ms < 50 ? "met" : "NOT MET", m1.q2());
+  std::printf(
+      "bench_surrogate: 15-point universal Kriging (quadratic trend, Gaussian, %d starts)\n",
+      opt.starts);
+  std::printf("  fit: %.2f ms (mean of %d)   target < 50 ms -> %s   (LOO Q2 = %.3f)\n", fit_ms,
+              reps, fit_ms < 50 ? "met" : "NOT MET", m1.q2());
   const int g = 41;
   t0 = Clock::now();
   std::vector<double> p1, p2;
@@ -41,7 +43,9 @@ int main() {
   for (int i = 0; i < g; ++i)
     for (int j = 0; j < g; ++j)
       for (int k = 0; k < g; ++k) {
-        const Vec p = (Vec(3) << 0.04 + 0.04 * i / (g - 1), 0.01 + 0.98 * j / (g - 1), 0.6 + 2.8 * k / (g - 1)).finished();
+        const Vec p = (Vec(3) << 0.04 + 0.04 * i / (g - 1), 0.01 + 0.98 * j / (g - 1),
+                       0.6 + 2.8 * k / (g - 1))
+                          .finished();
         p1.push_back(m1.Predict(p).mean);
         p2.push_back(m2.Predict(p).mean);
       }
@@ -58,7 +62,9 @@ int main() {
     per_sa += analysis::ParetoFront(a, b).size();
   }
   const double grid_s = std::chrono::duration<double>(Clock::now() - t0).count();
-  std::printf("  predict 41^3 = %d points (mean and variance, O1 and O2) + global front (%zu points) + %d per-Sa fronts (%zu points): %.3f s   target < 1 s -> %s\n",
-              g * g * g, front.size(), g, per_sa, grid_s, grid_s < 1 ? "met" : "NOT MET");
+  std::printf(
+      "  predict 41^3 = %d points (mean and variance, O1 and O2) + global front (%zu points) + %d "
+      "per-Sa fronts (%zu points): %.3f s   target < 1 s -> %s\n",
+      g * g * g, front.size(), g, per_sa, grid_s, grid_s < 1 ? "met" : "NOT MET");
   return 0;
 }

@@ -11,20 +11,19 @@
 #include <iostream>
 #include <memory>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <thread>
-
-#include <nlohmann/json.hpp>
 
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "cli/status_server.h"
 #include "config/campaign_config.h"
 #include "proto/curve.h"
+#include "proto/model_json.h"
 #include "scheduler/campaign.h"
 #include "scheduler/scheduler.h"
 #include "scheduler/stages.h"
-#include "proto/model_json.h"
 #include "store/lock.h"
 #include "store/reads.h"
 #include "store/store.h"
@@ -65,8 +64,10 @@ std::string Clock(double s) {
   if (!(s >= 0) || s > 1e7) return "--:--";
   const long t = std::lround(s);
   char b[32];
-  if (t >= 3600) std::snprintf(b, sizeof b, "%ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
-  else std::snprintf(b, sizeof b, "%ld:%02ld", t / 60, t % 60);
+  if (t >= 3600)
+    std::snprintf(b, sizeof b, "%ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
+  else
+    std::snprintf(b, sizeof b, "%ld:%02ld", t / 60, t % 60);
   return b;
 }
 
@@ -82,9 +83,10 @@ class ProgressView {
       const int fill = p.total > 0 ? static_cast<int>(width * finished / p.total) : width;
       std::string bar(fill, '=');
       if (fill < width) bar += '>' + std::string(width - fill - 1, ' ');
-      std::printf("\r[%s] %ld/%ld done, %ld failed, %ld running | %d worker(s) | %.1f jobs/s | ETA %s   ",
-                  bar.c_str(), p.done, p.total, p.failed, p.running, p.workers, p.jobs_per_s,
-                  Clock(eta).c_str());
+      std::printf(
+          "\r[%s] %ld/%ld done, %ld failed, %ld running | %d worker(s) | %.1f jobs/s | ETA %s   ",
+          bar.c_str(), p.done, p.total, p.failed, p.running, p.workers, p.jobs_per_s,
+          Clock(eta).c_str());
       if (final) std::printf("\n");
       std::fflush(stdout);
       return;
@@ -144,7 +146,9 @@ class LocalWorkers {
   std::string error_;  // guarded by mu_
 };
 
-int DefaultWorkers(int n) { return n > 0 ? n : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
+int DefaultWorkers(int n) {
+  return n > 0 ? n : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
 
 struct Opened {
   std::unique_ptr<store::DatabaseLock> lock;  // first: destroyed after the store (see store/lock.h)
@@ -159,7 +163,8 @@ struct Opened {
 }
 
 // The one-writer lock of `db` for `holder` ("vida scheduler"), before anything is written.
-std::unique_ptr<store::DatabaseLock> LockDatabase(const std::string& db, const std::string& holder) {
+std::unique_ptr<store::DatabaseLock> LockDatabase(const std::string& db,
+                                                  const std::string& holder) {
   store::OpenFailure kind = store::OpenFailure::kSystem;
   auto lock = store::DatabaseLock::Acquire(db, holder, &kind);
   if (!lock) OpenFailed(kind, lock.error());
@@ -180,15 +185,19 @@ std::string IdaJobs(const scheduler::PreparedCampaign& c) {
   const config::StagesSpec& s = c.spec.stages;
   const bool picked = s.designs.empty();
   const long designs = picked ? s.pick : static_cast<long>(s.designs.size());
-  const long records = s.ida_records.empty() ? static_cast<long>(c.records.size()) : static_cast<long>(s.ida_records.size());
+  const long records = s.ida_records.empty() ? static_cast<long>(c.records.size())
+                                             : static_cast<long>(s.ida_records.size());
   const long levels = s.hunt_fill ? s.hunt.budget : static_cast<long>(s.ida_sa.size());
   const bool bound = picked || s.hunt_fill;
   std::string why;
   if (picked) why += "designs picked from the Pareto front";
-  if (s.hunt_fill) why += std::string(why.empty() ? "" : ", ") + "hunt-and-fill may stop a record before its budget";
-  return std::string("  IDA stage: ") + (bound ? "at most " : "") + std::to_string(designs * records * levels) +
-         " jobs (" + std::to_string(designs) + " design(s) x " + std::to_string(records) + " record(s) x " +
-         std::to_string(levels) + (s.hunt_fill ? " runs of hunt-and-fill budget" : " Sa levels") + ")" +
+  if (s.hunt_fill)
+    why +=
+        std::string(why.empty() ? "" : ", ") + "hunt-and-fill may stop a record before its budget";
+  return std::string("  IDA stage: ") + (bound ? "at most " : "") +
+         std::to_string(designs * records * levels) + " jobs (" + std::to_string(designs) +
+         " design(s) x " + std::to_string(records) + " record(s) x " + std::to_string(levels) +
+         (s.hunt_fill ? " runs of hunt-and-fill budget" : " Sa levels") + ")" +
          (bound ? ", an upper bound: " + why : "") + "; " + (bound ? "at most " : "") +
          std::to_string(c.job_count + designs * records * levels) + " jobs in all";
 }
@@ -214,7 +223,8 @@ Opened Open(const std::string& config, const std::string& db, const std::string&
   // Benchmark jobs are test hooks (a sleep; poison kills its worker, fail fails): a campaign file
   // cannot ask for them on its own, the person starting the run must say so.
   if (prepared.benchmark && !allow_test_jobs)
-    BadInput(config + ": design.type: benchmark makes test jobs (no simulation; its poison and fail "
+    BadInput(config +
+             ": design.type: benchmark makes test jobs (no simulation; its poison and fail "
              "jobs kill or fail on purpose): pass --allow-test-jobs to run them");
   auto lock = LockDatabase(db, holder);
   auto st = OpenStore(db);
@@ -225,7 +235,8 @@ Opened Open(const std::string& config, const std::string& db, const std::string&
       std::string m = db + " holds a campaign computed with other inputs than " + config +
                       "; running this one there would mix their results:";
       for (const std::string& d : *differences) m += "\n  " + d;
-      BadInput(m + "\nrun it with --new-campaign to keep " + db + " intact under a new name and start afresh, "
+      BadInput(m + "\nrun it with --new-campaign to keep " + db +
+               " intact under a new name and start afresh, "
                "or give another --db");
     }
     st.reset();
@@ -234,7 +245,8 @@ Opened Open(const std::string& config, const std::string& db, const std::string&
     // The lock went with the file: a new one on the fresh file at `db`, then the archived
     // one's released (no store has that open any more).
     lock = LockDatabase(db, holder);
-    LogLine("scheduler", db + " holds another campaign: kept as " + *moved + "; starting a new one in " + db);
+    LogLine("scheduler",
+            db + " holds another campaign: kept as " + *moved + "; starting a new one in " + db);
     st = OpenStore(db);
   }
   auto added = scheduler::Install(*st, prepared);
@@ -245,9 +257,10 @@ Opened Open(const std::string& config, const std::string& db, const std::string&
   if (!stored || !*stored) RunFailed(stored ? db + ": holds no campaign" : stored.error());
   prepared.model_json = nlohmann::json::parse((*stored)->model_json);
   prepared.integrator_json = nlohmann::json::parse((*stored)->integrator_json);
-  LogLine("scheduler", "campaign '" + prepared.row.name + "': " + std::to_string(prepared.job_count) +
-                           " jobs (" + std::to_string(*added) + " new), T1 = " +
-                           std::to_string(prepared.row.t1_s) + " s, database " + db);
+  LogLine("scheduler",
+          "campaign '" + prepared.row.name + "': " + std::to_string(prepared.job_count) +
+              " jobs (" + std::to_string(*added) +
+              " new), T1 = " + std::to_string(prepared.row.t1_s) + " s, database " + db);
   return {std::move(lock), std::move(prepared), std::move(st)};
 }
 
@@ -289,8 +302,10 @@ int Finish(store::Store& st, const Expected<bool>& run) {
   std::printf("%ld jobs: %ld done, %ld failed, %ld pending; %ld duplicate result(s) ignored\n",
               c->total, c->done, c->failed, c->pending + c->leased, c->duplicates);
   if (g_interrupted.load() && c->pending + c->leased > 0) {
-    LogLine("scheduler", "interrupted with " + std::to_string(c->pending + c->leased) +
-                             " job(s) pending; every result so far is stored: run the same command again to resume");
+    LogLine(
+        "scheduler",
+        "interrupted with " + std::to_string(c->pending + c->leased) +
+            " job(s) pending; every result so far is stored: run the same command again to resume");
     return kInterrupted;
   }
   return kOk;
@@ -298,7 +313,8 @@ int Finish(store::Store& st, const Expected<bool>& run) {
 
 // The campaign, then the stages its config asks for: surrogate, Pareto, IDA jobs through the
 // same scheduler and workers, fragility.
-Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st, const config::StagesSpec& stages) {
+Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st,
+                        const config::StagesSpec& stages) {
   auto r = s.Run(/*final=*/!stages.ida);
   if (!r) return r;
   const scheduler::Progress p = s.progress();
@@ -318,7 +334,8 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st, const config:
       auto n = scheduler::PlanIda(st, stages);
       if (!n) return Error{"ida: " + n.error()};
       if (*n == 0) break;
-      LogLine("stages", "ida round " + std::to_string(round) + ": " + std::to_string(*n) + " new job(s)");
+      LogLine("stages",
+              "ida round " + std::to_string(round) + ": " + std::to_string(*n) + " new job(s)");
       if (auto e = s.Run(/*final=*/false); !e) return e;
       const scheduler::Progress q = s.progress();
       if (q.done + q.failed < q.total) return true;  // stopped early
@@ -337,7 +354,8 @@ struct RunOptions {
 };
 
 int Run(const RunOptions& o) {
-  const std::string db = o.db.empty() ? std::filesystem::path(o.config).stem().string() + ".db" : o.db;
+  const std::string db =
+      o.db.empty() ? std::filesystem::path(o.config).stem().string() + ".db" : o.db;
   // The status server first: a bad --http is bad input, before the database is touched.
   std::unique_ptr<StatusServer> http;
   if (!o.http.empty()) http = std::make_unique<StatusServer>(o.http, db, false);
@@ -350,7 +368,9 @@ int Run(const RunOptions& o) {
   ProgressView view;
   so.on_progress = [&view](const scheduler::Progress& p) { view.Show(p, false); };
   so.on_bound = [&] { workers.Start(ctx, endpoint, DefaultWorkers(o.workers), o.allow_test_jobs); };
-  so.log = [](const std::string& s) { if (std::getenv("VIDA_DEBUG")) LogLine("scheduler", s); };
+  so.log = [](const std::string& s) {
+    if (std::getenv("VIDA_DEBUG")) LogLine("scheduler", s);
+  };
   scheduler::Scheduler s(ctx, *op.store, so);
   g_scheduler.store(&s);
   InstallSignals();
@@ -371,14 +391,17 @@ struct SchedulerCmd {
 void CheckSecurity(const SchedulerCmd& o) {
   if (o.keys.empty()) {
     if (!proto::IsLoopback(o.bind) && !o.insecure)
-      BadInput("--bind " + o.bind + " is reachable from other machines: give --keys DIR (CURVE, workers "
+      BadInput("--bind " + o.bind +
+               " is reachable from other machines: give --keys DIR (CURVE, workers "
                "admitted from DIR/allowed) or --insecure");
     return;
   }
   if (!proto::CurveAvailable())
     BadInput("--keys: this libzmq was built without CURVE; secure mode is impossible here");
   auto k = proto::ReadKeyPair((std::filesystem::path(o.keys) / "scheduler.key").string());
-  if (!k) BadInput("--keys: " + k.error() + " (make it with: vida keys generate --dir " + o.keys + " --name scheduler)");
+  if (!k)
+    BadInput("--keys: " + k.error() + " (make it with: vida keys generate --dir " + o.keys +
+             " --name scheduler)");
   auto allowed = proto::AllowedKeys(o.keys);
   if (!allowed) BadInput("--keys: " + allowed.error());
 }
@@ -395,7 +418,9 @@ int RunScheduler(const SchedulerCmd& o) {
   so.keys_dir = o.keys;
   ProgressView view;
   if (!o.quiet) so.on_progress = [&view](const scheduler::Progress& p) { view.Show(p, false); };
-  so.on_bound = [&] { LogLine("scheduler", "listening on " + o.bind + (o.keys.empty() ? "" : " (CURVE)")); };
+  so.on_bound = [&] {
+    LogLine("scheduler", "listening on " + o.bind + (o.keys.empty() ? "" : " (CURVE)"));
+  };
   scheduler::Scheduler s(ctx, *op.store, so);
   g_scheduler.store(&s);
   InstallSignals();
@@ -418,14 +443,18 @@ int RunWorker(const WorkerCmd& o) {
   if (!o.keys.empty()) {
     if (!proto::CurveAvailable()) BadInput("--keys: this libzmq was built without CURVE");
     auto server = proto::ReadPublicKey((std::filesystem::path(o.keys) / "scheduler.pub").string());
-    if (!server) BadInput("--keys: " + server.error() + " (copy the scheduler's scheduler.pub there)");
+    if (!server)
+      BadInput("--keys: " + server.error() + " (copy the scheduler's scheduler.pub there)");
     auto own = proto::ReadKeyPair((std::filesystem::path(o.keys) / (o.key_name + ".key")).string());
-    if (!own) BadInput("--keys: " + own.error() + " (make it with: vida keys generate --dir " + o.keys + " --name " + o.key_name + ")");
+    if (!own)
+      BadInput("--keys: " + own.error() + " (make it with: vida keys generate --dir " + o.keys +
+               " --name " + o.key_name + ")");
     wo.server_key = *server;
     wo.public_key = own->public_key;
     wo.secret_key = own->secret_key;
   } else if (!proto::IsLoopback(o.connect)) {
-    LogLine("worker", "warning: connecting to " + o.connect + " without --keys: traffic is neither authenticated nor encrypted");
+    LogLine("worker", "warning: connecting to " + o.connect +
+                          " without --keys: traffic is neither authenticated nor encrypted");
   }
   wo.threads = DefaultWorkers(o.threads);
   wo.name = o.name;
@@ -487,10 +516,16 @@ int Status(const std::string& db, bool json) {
   auto totals = store::Totals(**st);
   if (!totals) BadInput(totals.error());
   if (json) {
-    nlohmann::json j = {{"campaign", (*camp)->name}, {"t1_s", (*camp)->t1_s},
-                        {"jobs", {{"total", c->total}, {"pending", c->pending}, {"leased", c->leased},
-                                  {"done", c->done}, {"failed", c->failed}}},
-                        {"duplicates", c->duplicates}, {"workers", nlohmann::json::array()},
+    nlohmann::json j = {{"campaign", (*camp)->name},
+                        {"t1_s", (*camp)->t1_s},
+                        {"jobs",
+                         {{"total", c->total},
+                          {"pending", c->pending},
+                          {"leased", c->leased},
+                          {"done", c->done},
+                          {"failed", c->failed}}},
+                        {"duplicates", c->duplicates},
+                        {"workers", nlohmann::json::array()},
                         {"failures", nlohmann::json::array()}};
     for (const store::WorkerStatus& w : *workers)
       j["workers"].push_back({{"worker", w.id},
@@ -511,14 +546,16 @@ int Status(const std::string& db, bool json) {
   const long n = totals->results;
   const double span = n ? *totals->last_received_s - *totals->first_received_s : 0.0;
   std::printf("campaign %s (%s), T1 = %.4f s\n", (*camp)->name.c_str(), db.c_str(), (*camp)->t1_s);
-  std::printf("jobs: %ld total, %ld done, %ld failed, %ld running, %ld pending (%.1f %% finished)\n",
-              c->total, c->done, c->failed, c->leased, c->pending,
-              c->total ? 100.0 * (c->done + c->failed) / c->total : 0.0);
+  std::printf(
+      "jobs: %ld total, %ld done, %ld failed, %ld running, %ld pending (%.1f %% finished)\n",
+      c->total, c->done, c->failed, c->leased, c->pending,
+      c->total ? 100.0 * (c->done + c->failed) / c->total : 0.0);
   std::printf(
       "duplicate results ignored: %ld; CPU %.2f s in all, %.4f s per job; results over %.1f s\n",
       c->duplicates, totals->cpu_s, n ? totals->cpu_s / n : 0.0, span);
   if (!workers->empty()) {
-    std::printf("\n%-28s %-16s %7s %-9s %9s %9s  %s\n", "worker", "host", "threads", "status", "done", "jobs/s", "last seen (UTC)");
+    std::printf("\n%-28s %-16s %7s %-9s %9s %9s  %s\n", "worker", "host", "threads", "status",
+                "done", "jobs/s", "last seen (UTC)");
     for (const store::WorkerStatus& w : *workers)
       std::printf("%-28s %-16s %7ld %-9s %9ld %9s  %s\n", w.id.c_str(), w.host.c_str(), w.threads,
                   w.status.c_str(), w.jobs_done, SqlReal(Round2(w.jobs_per_s.value_or(0))).c_str(),
@@ -555,7 +592,8 @@ int Stage(const std::string& which, const StageCmd& o) {
   } else if (which == "pareto") {
     r = scheduler::RunPareto(*st, *stages);
   } else if (which == "fragility") {
-    if (!stages->fragility) BadInput((*camp)->config_path + ": stages.fragility: is not configured");
+    if (!stages->fragility)
+      BadInput((*camp)->config_path + ": stages.fragility: is not configured");
     r = scheduler::RunFragility(*st, *stages);
   } else {  // ida: plan, then run the jobs here with local workers
     if (!stages->ida) BadInput((*camp)->config_path + ": stages.ida: is not configured");
@@ -570,7 +608,9 @@ int Stage(const std::string& which, const StageCmd& o) {
     ProgressView view;
     so.on_progress = [&view](const scheduler::Progress& p) { view.Show(p, false); };
     LocalWorkers workers;
-    so.on_bound = [&] { workers.Start(ctx, endpoint, DefaultWorkers(o.workers), /*allow_test_jobs=*/false); };
+    so.on_bound = [&] {
+      workers.Start(ctx, endpoint, DefaultWorkers(o.workers), /*allow_test_jobs=*/false);
+    };
     scheduler::Scheduler s(ctx, *st, so);
     g_scheduler.store(&s);
     InstallSignals();
@@ -578,7 +618,8 @@ int Stage(const std::string& which, const StageCmd& o) {
       auto n = scheduler::PlanIda(*st, *stages);
       if (!n) BadInput(n.error());
       if (*n == 0) break;
-      LogLine("stages", "ida round " + std::to_string(round) + ": " + std::to_string(*n) + " new job(s)");
+      LogLine("stages",
+              "ida round " + std::to_string(round) + ": " + std::to_string(*n) + " new job(s)");
       r = s.Run(false);
       const scheduler::Progress q = s.progress();
       if (q.done + q.failed < q.total) break;  // stopped early
@@ -607,8 +648,9 @@ CLI::Validator Endpoint(bool bind) {
           if (auto ok = worker::CheckEndpoint(e); !ok) return ok.error();
         if (e.rfind("tcp://", 0) != 0) return "";
         const std::string port = e.substr(e.rfind(':') + 1);
-        const bool digits = !port.empty() && port.size() <= 5 &&
-                            std::all_of(port.begin(), port.end(), [](char c) { return c >= '0' && c <= '9'; });
+        const bool digits =
+            !port.empty() && port.size() <= 5 &&
+            std::all_of(port.begin(), port.end(), [](char c) { return c >= '0' && c <= '9'; });
         if (digits && std::stoi(port) >= 1 && std::stoi(port) <= 65535) return "";
         return "'" + e + "': the port must be in 1..65535, not '" + port + "'";
       },
@@ -621,61 +663,80 @@ constexpr int kMaxLocalWorkers = 256;
 constexpr int kMaxThreads = 512;
 
 constexpr const char* kNewCampaignHelp =
-    "when --db holds a campaign computed with other inputs (model, integrator, records, ...), keep it "
+    "when --db holds a campaign computed with other inputs (model, integrator, records, ...), keep "
+    "it "
     "whole as DB-stem.N.db and start this campaign afresh (without it: refused, exit 2)";
 constexpr const char* kAllowTestJobsHelp =
-    "run a `design: {type: benchmark}` campaign: test jobs that do no simulation (a sleep; its poison "
-    "and fail jobs kill or fail their worker on purpose). A campaign file cannot ask for them alone";
+    "run a `design: {type: benchmark}` campaign: test jobs that do no simulation (a sleep; its "
+    "poison "
+    "and fail jobs kill or fail their worker on purpose). A campaign file cannot ask for them "
+    "alone";
 constexpr const char* kCampaignExitCodes =
-    "Exit codes: 0 the campaign is complete; 1 the run failed (a database write, the disk); 2 bad input, "
-    "or --db is in use by another vida process, or holds a campaign with other inputs; 3 interrupted "
-    "(SIGINT, SIGTERM) with jobs pending: every result is stored, run the same command again to resume.";
+    "Exit codes: 0 the campaign is complete; 1 the run failed (a database write, the disk); 2 bad "
+    "input, "
+    "or --db is in use by another vida process, or holds a campaign with other inputs; 3 "
+    "interrupted "
+    "(SIGINT, SIGTERM) with jobs pending: every result is stored, run the same command again to "
+    "resume.";
 
 }  // namespace
 
 void AddCampaignCommands(CLI::App& app, int& exit_code) {
   for (const std::string which : {"surrogate", "pareto", "ida", "fragility"}) {
-    CLI::App* c = app.add_subcommand(which, "re-run the " + which + " stage on a campaign database");
+    CLI::App* c =
+        app.add_subcommand(which, "re-run the " + which + " stage on a campaign database");
     auto so = std::make_shared<StageCmd>();
     c->add_option("--db", so->db, "campaign database")->required();
     if (which == "ida")
-      c->add_option("--workers", so->workers, "local workers (default: the number of cores)")->check(Within(1, kMaxLocalWorkers));
+      c->add_option("--workers", so->workers, "local workers (default: the number of cores)")
+          ->check(Within(1, kMaxLocalWorkers));
     c->callback([which, so, &exit_code] { exit_code = Stage(which, *so); });
   }
 
-  CLI::App* run = app.add_subcommand("run", "run a campaign here: scheduler and local workers in one process");
+  CLI::App* run =
+      app.add_subcommand("run", "run a campaign here: scheduler and local workers in one process");
   auto ro = std::make_shared<RunOptions>();
   run->add_option("CONFIG", ro->config, "campaign YAML file")->required();
   run->add_option("--db", ro->db, "campaign database (default: CONFIG's name with .db)");
-  run->add_option("--workers", ro->workers, "local workers (default: the number of cores)")->check(Within(1, kMaxLocalWorkers));
+  run->add_option("--workers", ro->workers, "local workers (default: the number of cores)")
+      ->check(Within(1, kMaxLocalWorkers));
   run->add_option("--records", ro->records, "folder the config's record files are relative to");
-  run->add_option("--http", ro->http, "serve the live status page and JSON API on HOST:PORT (loopback)");
+  run->add_option("--http", ro->http,
+                  "serve the live status page and JSON API on HOST:PORT (loopback)");
   run->add_flag("--new-campaign", ro->new_campaign, kNewCampaignHelp);
   run->add_flag("--allow-test-jobs", ro->allow_test_jobs, kAllowTestJobsHelp);
   run->footer(kCampaignExitCodes);
   run->callback([ro, &exit_code] { exit_code = Run(*ro); });
 
-  CLI::App* check = app.add_subcommand("check", "validate a campaign file (records included) without running it");
+  CLI::App* check =
+      app.add_subcommand("check", "validate a campaign file (records included) without running it");
   auto co = std::make_shared<std::pair<std::string, std::string>>();
   check->add_option("CONFIG", co->first, "campaign YAML file")->required();
   check->add_option("--records", co->second, "folder the config's record files are relative to");
   check->callback([co, &exit_code] {
     const scheduler::PreparedCampaign c = Check(co->first, co->second);
-    std::printf("%s: campaign '%s' is valid: %ld jobs, %zu records, T1 = %.6g s, Sa measured at %.6g s\n",
-                co->first.c_str(), c.row.name.c_str(), c.job_count, c.records.size(), c.row.t1_s, c.row.period_s);
+    std::printf(
+        "%s: campaign '%s' is valid: %ld jobs, %zu records, T1 = %.6g s, Sa measured at %.6g s\n",
+        co->first.c_str(), c.row.name.c_str(), c.job_count, c.records.size(), c.row.t1_s,
+        c.row.period_s);
     if (c.spec.stages.ida) std::printf("%s\n", IdaJobs(c).c_str());
     exit_code = kOk;
   });
 
-  CLI::App* sch = app.add_subcommand("scheduler", "serve a campaign's jobs to `vida worker` processes");
+  CLI::App* sch =
+      app.add_subcommand("scheduler", "serve a campaign's jobs to `vida worker` processes");
   auto so = std::make_shared<SchedulerCmd>();
   sch->add_option("CONFIG", so->config, "campaign YAML file")->required();
   sch->add_option("--db", so->db, "campaign database")->required();
-  sch->add_option("--bind", so->bind, "ZeroMQ endpoint to listen on")->capture_default_str()->check(Endpoint(true));
+  sch->add_option("--bind", so->bind, "ZeroMQ endpoint to listen on")
+      ->capture_default_str()
+      ->check(Endpoint(true));
   sch->add_option("--records", so->records, "folder the config's record files are relative to");
   sch->add_flag("--quiet", so->quiet, "no progress output");
-  sch->add_option("--keys", so->keys, "CURVE keys folder: scheduler.key, and allowed/*.pub for the workers admitted");
-  sch->add_flag("--insecure", so->insecure, "allow a non-loopback --bind without --keys (and --http)");
+  sch->add_option("--keys", so->keys,
+                  "CURVE keys folder: scheduler.key, and allowed/*.pub for the workers admitted");
+  sch->add_flag("--insecure", so->insecure,
+                "allow a non-loopback --bind without --keys (and --http)");
   sch->add_option("--http", so->http, "serve the live status page and JSON API on HOST:PORT");
   sch->add_flag("--new-campaign", so->new_campaign, kNewCampaignHelp);
   sch->add_flag("--allow-test-jobs", so->allow_test_jobs, kAllowTestJobsHelp);
@@ -684,20 +745,25 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
 
   CLI::App* wk = app.add_subcommand("worker", "run jobs for a scheduler");
   auto wo = std::make_shared<WorkerCmd>();
-  wk->add_option("--connect", wo->connect, "the scheduler's endpoint, e.g. tcp://host:5555")->required()->check(Endpoint(false));
-  wk->add_option("--threads", wo->threads, "compute threads (default: the number of cores)")->check(Within(0, kMaxThreads));
+  wk->add_option("--connect", wo->connect, "the scheduler's endpoint, e.g. tcp://host:5555")
+      ->required()
+      ->check(Endpoint(false));
+  wk->add_option("--threads", wo->threads, "compute threads (default: the number of cores)")
+      ->check(Within(0, kMaxThreads));
   wk->add_option("--name", wo->name, "worker name (default host:pid)");
   wk->add_option("--keys", wo->keys, "CURVE keys folder: scheduler.pub and this worker's NAME.key");
-  wk->add_option("--key-name", wo->key_name, "this worker's key pair in --keys")->capture_default_str();
+  wk->add_option("--key-name", wo->key_name, "this worker's key pair in --keys")
+      ->capture_default_str();
   wk->add_flag("--allow-test-jobs", wo->allow_test_jobs,
-              "run benchmark (test) jobs, including the poison job that kills this process; "
-              "without it they fail");
+               "run benchmark (test) jobs, including the poison job that kills this process; "
+               "without it they fail");
   wk->callback([wo, &exit_code] { exit_code = RunWorker(*wo); });
 
   CLI::App* keys = app.add_subcommand("keys", "CURVE keys for authenticated workers");
   keys->require_subcommand(1);
   auto ko = std::make_shared<std::pair<std::string, std::string>>("keys", "");
-  CLI::App* gen = keys->add_subcommand("generate", "make a key pair: DIR/NAME.key (secret) and DIR/NAME.pub");
+  CLI::App* gen =
+      keys->add_subcommand("generate", "make a key pair: DIR/NAME.key (secret) and DIR/NAME.pub");
   gen->add_option("--dir", ko->first, "keys folder")->capture_default_str();
   gen->add_option("--name", ko->second, "key name: scheduler, or a worker's name")->required();
   gen->callback([ko, &exit_code] {
@@ -705,12 +771,15 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
     if (!k) BadInput(k.error());
     auto path = proto::WriteKeyPair(ko->first, ko->second, *k);
     if (!path) BadInput(path.error());
-    std::printf("wrote %s (secret: keep it on this machine) and %s.pub\npublic key %s\n", path->c_str(),
-                (std::filesystem::path(ko->first) / ko->second).c_str(), k->public_key.c_str());
+    std::printf("wrote %s (secret: keep it on this machine) and %s.pub\npublic key %s\n",
+                path->c_str(), (std::filesystem::path(ko->first) / ko->second).c_str(),
+                k->public_key.c_str());
     exit_code = kOk;
   });
-  auto ka = std::make_shared<std::pair<std::string, std::vector<std::string>>>("keys", std::vector<std::string>{});
-  CLI::App* allow = keys->add_subcommand("allow", "admit workers: copy their NAME.pub into DIR/allowed/");
+  auto ka = std::make_shared<std::pair<std::string, std::vector<std::string>>>(
+      "keys", std::vector<std::string>{});
+  CLI::App* allow =
+      keys->add_subcommand("allow", "admit workers: copy their NAME.pub into DIR/allowed/");
   allow->add_option("--dir", ka->first, "the scheduler's keys folder")->capture_default_str();
   allow->add_option("PUB", ka->second, "workers' public key files")->required();
   allow->callback([ka, &exit_code] {

@@ -9,9 +9,8 @@
 #include <fstream>
 #include <iostream>
 #include <map>
-#include <thread>
-
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "cli/commands.h"
 #include "cli/common.h"
@@ -37,7 +36,9 @@ struct Diagram {
   bool sweep_frequency = true;
   double gap = 0, cor = 0;
   std::vector<DiagramPoint> points;
-  double Parameter(const DiagramPoint& p) const { return sweep_frequency ? p.frequency : p.amplitude; }
+  double Parameter(const DiagramPoint& p) const {
+    return sweep_frequency ? p.frequency : p.amplitude;
+  }
   const char* ParameterName() const { return sweep_frequency ? "frequency_hz" : "amplitude_ms2"; }
 };
 
@@ -52,7 +53,8 @@ struct ExcitationOptions {
     c->add_option("--cor", cor, "coefficient of restitution")->required()->check(Within(0, 1));
     c->add_option("--amplitude", amplitude, "ground acceleration amplitude, m/s^2")->required();
     c->add_option("--frequency", frequency, "excitation frequency, Hz")->required();
-    c->add_option("--samples-per-period", samples_per_period, "linear pieces of the sine per period")
+    c->add_option("--samples-per-period", samples_per_period,
+                  "linear pieces of the sine per period")
         ->capture_default_str()
         ->check(Within(8, 65536));
   }
@@ -62,7 +64,8 @@ struct ExcitationOptions {
 std::vector<double> ValueOrRange(const std::string& text, const std::string& what) {
   const size_t colon = text.find(':');
   if (colon == std::string::npos) return ParseList(text, what);
-  const std::vector<double> a = ParseList(text.substr(0, colon), what), b = ParseList(text.substr(colon + 1), what);
+  const std::vector<double> a = ParseList(text.substr(0, colon), what),
+                            b = ParseList(text.substr(colon + 1), what);
   if (a.size() != 1 || b.size() != 1) BadInput(what + ": expected FROM:TO");
   return {a[0], b[0]};
 }
@@ -107,9 +110,15 @@ void WriteCsv(const Diagram& d, const std::string& path) {
 nlohmann::json ToJson(const Diagram& d) {
   nlohmann::json pts = nlohmann::json::array();
   for (const DiagramPoint& p : d.points)
-    pts.push_back({{"amplitude_ms2", p.amplitude}, {"frequency_hz", p.frequency}, {"orbit_period", p.period},
-                   {"n_imp_kept", p.n_imp}, {"disp_m", p.disp}, {"vel_ms", p.vel}});
-  return {{"sweep", d.sweep_frequency ? "frequency" : "amplitude"}, {"gap_m", d.gap}, {"cor", d.cor},
+    pts.push_back({{"amplitude_ms2", p.amplitude},
+                   {"frequency_hz", p.frequency},
+                   {"orbit_period", p.period},
+                   {"n_imp_kept", p.n_imp},
+                   {"disp_m", p.disp},
+                   {"vel_ms", p.vel}});
+  return {{"sweep", d.sweep_frequency ? "frequency" : "amplitude"},
+          {"gap_m", d.gap},
+          {"cor", d.cor},
           {"points", pts}};
 }
 
@@ -148,10 +157,12 @@ void WriteSvg(const Diagram& d, const std::string& path) {
   auto Y = [&](double y) { return h - mb - (y - y0) / (y1 - y0) * (h - mt - mb); };
   char buf[1024];
   out << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << h
-      << "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  std::snprintf(buf, sizeof buf,
-                "<text x=\"%g\" y=\"22\" font-size=\"15\">Bifurcation diagram: gap %.4g m, COR %.3g</text>\n",
-                ml, d.gap, d.cor);
+      << "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" "
+         "fill=\"white\"/>\n";
+  std::snprintf(
+      buf, sizeof buf,
+      "<text x=\"%g\" y=\"22\" font-size=\"15\">Bifurcation diagram: gap %.4g m, COR %.3g</text>\n",
+      ml, d.gap, d.cor);
   out << buf;
   const double sx = TickStep(x0, x1, 8), sy = TickStep(y0, y1, 8);
   for (double t = std::ceil(x0 / sx) * sx; t <= x1 + 1e-9 * sx; t += sx) {
@@ -170,7 +181,8 @@ void WriteSvg(const Diagram& d, const std::string& path) {
   }
   for (double g : {d.gap * 1e3, -d.gap * 1e3}) {
     std::snprintf(buf, sizeof buf,
-                  "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#888\" stroke-dasharray=\"6 4\"/>\n",
+                  "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#888\" "
+                  "stroke-dasharray=\"6 4\"/>\n",
                   X(x0), Y(g), X(x1), Y(g));
     out << buf;
   }
@@ -182,13 +194,15 @@ void WriteSvg(const Diagram& d, const std::string& path) {
       out << buf;
     }
   }
-  std::snprintf(buf, sizeof buf,
-                "<rect x=\"%g\" y=\"%g\" width=\"%g\" height=\"%g\" fill=\"none\" stroke=\"black\"/>\n"
-                "<text x=\"%g\" y=\"%g\" text-anchor=\"middle\">%s</text>\n"
-                "<text transform=\"translate(18 %g) rotate(-90)\" text-anchor=\"middle\">"
-                "stroboscopic displacement of the bumper node, mm</text>\n",
-                ml, mt, w - ml - mr, h - mt - mb, (ml + w - mr) / 2, h - 16,
-                d.sweep_frequency ? "excitation frequency, Hz" : "excitation amplitude, m/s^2", (mt + h - mb) / 2);
+  std::snprintf(
+      buf, sizeof buf,
+      "<rect x=\"%g\" y=\"%g\" width=\"%g\" height=\"%g\" fill=\"none\" stroke=\"black\"/>\n"
+      "<text x=\"%g\" y=\"%g\" text-anchor=\"middle\">%s</text>\n"
+      "<text transform=\"translate(18 %g) rotate(-90)\" text-anchor=\"middle\">"
+      "stroboscopic displacement of the bumper node, mm</text>\n",
+      ml, mt, w - ml - mr, h - mt - mb, (ml + w - mr) / 2, h - 16,
+      d.sweep_frequency ? "excitation frequency, Hz" : "excitation amplitude, m/s^2",
+      (mt + h - mb) / 2);
   out << buf;
   std::snprintf(buf, sizeof buf,
                 "<text x=\"%g\" y=\"%g\" fill=\"#1f3b73\">periodic</text><text x=\"%g\" y=\"%g\" "
@@ -211,7 +225,9 @@ Diagram FromDatabase(const std::string& path) {
   if (!st) BadInput(st.error());
   auto rows = store::BifurcationSamples(**st);
   if (!rows) BadInput(rows.error());
-  if (rows->empty()) BadInput(path + ": holds no stroboscopic samples (not a bifurcation campaign, or none done yet)");
+  if (rows->empty())
+    BadInput(path +
+             ": holds no stroboscopic samples (not a bifurcation campaign, or none done yet)");
   Diagram d;
   std::map<long, DiagramPoint> by_point;
   for (const store::BifurcationSample& r : *rows) {
@@ -229,15 +245,18 @@ Diagram FromDatabase(const std::string& path) {
   for (auto& [i, p] : by_point) d.points.push_back(std::move(p));
   // The swept parameter is the one that varies.
   bool freq_varies = false;
-  for (const DiagramPoint& p : d.points) freq_varies = freq_varies || p.frequency != d.points[0].frequency;
+  for (const DiagramPoint& p : d.points)
+    freq_varies = freq_varies || p.frequency != d.points[0].frequency;
   d.sweep_frequency = freq_varies || d.points.size() == 1;
   return d;
 }
 
 Diagram Compute(const BifurcationCmd& o) {
   const Loaded l = Load(o.e);
-  const std::vector<double> a = ValueOrRange(o.e.amplitude, "--amplitude"), f = ValueOrRange(o.e.frequency, "--frequency");
-  if (a.size() + f.size() != 3) BadInput("sweep one of --amplitude and --frequency (FROM:TO), give the other as a value");
+  const std::vector<double> a = ValueOrRange(o.e.amplitude, "--amplitude"),
+                            f = ValueOrRange(o.e.frequency, "--frequency");
+  if (a.size() + f.size() != 3)
+    BadInput("sweep one of --amplitude and --frequency (FROM:TO), give the other as a value");
   if (o.points < 1) BadInput("--points: must be >= 1");
   if (o.transient < 0 || o.keep < 1) BadInput("--transient must be >= 0 and --keep >= 1");
   Diagram d;
@@ -247,21 +266,26 @@ Diagram Compute(const BifurcationCmd& o) {
   const std::vector<double>& range = d.sweep_frequency ? f : a;
   std::vector<chaos::Harmonic> pts;
   for (int i = 0; i < o.points; ++i) {
-    const double x = o.points > 1 ? range[0] + (range[1] - range[0]) * i / (o.points - 1) : range[0];
-    chaos::Harmonic h{d.sweep_frequency ? a[0] : x, d.sweep_frequency ? x : f[0], o.e.samples_per_period};
+    const double x =
+        o.points > 1 ? range[0] + (range[1] - range[0]) * i / (o.points - 1) : range[0];
+    chaos::Harmonic h{d.sweep_frequency ? a[0] : x, d.sweep_frequency ? x : f[0],
+                      o.e.samples_per_period};
     if (auto v = chaos::Validate(h); !v) BadInput("--" + v.error());
     pts.push_back(h);
   }
-  const int threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = o.threads > 0
+                          ? o.threads
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const std::vector<chaos::PoincareResult> res =
       chaos::Sweep(*l.integrator, l.options, pts, {o.transient, o.keep}, threads);
   for (size_t i = 0; i < pts.size(); ++i) {
     if (!res[i].ok) {
-      std::fprintf(stderr, "vida bifurcation: point %zu (%g m/s^2, %g Hz): %s\n", i, pts[i].amplitude,
-                   pts[i].frequency, res[i].message.c_str());
+      std::fprintf(stderr, "vida bifurcation: point %zu (%g m/s^2, %g Hz): %s\n", i,
+                   pts[i].amplitude, pts[i].frequency, res[i].message.c_str());
       continue;
     }
-    d.points.push_back({pts[i].amplitude, pts[i].frequency, res[i].period, res[i].n_imp, res[i].disp, res[i].vel});
+    d.points.push_back(
+        {pts[i].amplitude, pts[i].frequency, res[i].period, res[i].n_imp, res[i].disp, res[i].vel});
   }
   return d;
 }
@@ -278,8 +302,10 @@ void Bifurcation(const BifurcationCmd& o, int& exit_code) {
     int periodic = 0;
     for (const DiagramPoint& p : d.points) periodic += p.period > 0;
     std::printf("%zu points (%s sweep), gap %g m, COR %g: %d periodic, %zu not\n", d.points.size(),
-                d.sweep_frequency ? "frequency" : "amplitude", d.gap, d.cor, periodic, d.points.size() - periodic);
-    std::printf("%14s %8s %10s %12s %12s\n", d.ParameterName(), "period", "n_imp", "disp_min_m", "disp_max_m");
+                d.sweep_frequency ? "frequency" : "amplitude", d.gap, d.cor, periodic,
+                d.points.size() - periodic);
+    std::printf("%14s %8s %10s %12s %12s\n", d.ParameterName(), "period", "n_imp", "disp_min_m",
+                "disp_max_m");
     for (const DiagramPoint& p : d.points) {
       const auto [lo, hi] = std::minmax_element(p.disp.begin(), p.disp.end());
       std::printf("%14.6g %8s %10ld %12.6g %12.6g\n", d.Parameter(p),
@@ -300,12 +326,15 @@ struct LyapunovCmd {
 
 void Lyapunov(const LyapunovCmd& o, int& exit_code) {
   const Loaded l = Load(o.e);
-  const std::vector<double> a = ParseList(o.e.amplitude, "--amplitude"), f = ParseList(o.e.frequency, "--frequency");
+  const std::vector<double> a = ParseList(o.e.amplitude, "--amplitude"),
+                            f = ParseList(o.e.frequency, "--frequency");
   if (a.size() != 1 || f.size() != 1) BadInput("--amplitude and --frequency: one value each");
   const chaos::Harmonic h{a[0], f[0], o.e.samples_per_period};
   if (auto v = chaos::Validate(h); !v) BadInput("--" + v.error());
-  if (o.lo.transient_periods < 0 || o.lo.periods < 1) BadInput("--transient must be >= 0 and --periods >= 1");
-  if (!(o.lo.twin_distance > 0 && o.lo.twin_distance < 1e-2)) BadInput("--twin-distance: must be in (0, 0.01)");
+  if (o.lo.transient_periods < 0 || o.lo.periods < 1)
+    BadInput("--transient must be >= 0 and --periods >= 1");
+  if (!(o.lo.twin_distance > 0 && o.lo.twin_distance < 1e-2))
+    BadInput("--twin-distance: must be in (0, 0.01)");
   const chaos::LyapunovResult r = chaos::LargestLyapunov(*l.integrator, l.options, h, o.lo);
   if (!r.ok) {
     std::cerr << "vida lyapunov: " << r.message << "\n";
@@ -317,7 +346,8 @@ void Lyapunov(const LyapunovCmd& o, int& exit_code) {
     if (!out) BadInput(o.history + ": cannot be opened for writing");
     out.precision(10);
     out << "t_s,lle_variational,lle_twin\n";
-    for (size_t k = 0; k < r.time.size(); ++k) out << r.time[k] << ',' << r.variational[k] << ',' << r.twin[k] << '\n';
+    for (size_t k = 0; k < r.time.size(); ++k)
+      out << r.time[k] << ',' << r.variational[k] << ',' << r.twin[k] << '\n';
   }
   // Convergence: the running estimates' range over the last 10 % of the measurement.
   auto spread = [&](const std::vector<double>& v) {
@@ -331,19 +361,28 @@ void Lyapunov(const LyapunovCmd& o, int& exit_code) {
   };
   const double measured = r.time.empty() ? 0 : r.time.back();
   if (o.json) {
-    nlohmann::json j = {{"lle_variational", r.lle_variational}, {"lle_twin", r.lle_twin}, {"n_imp", r.n_imp},
-                        {"measured_s", measured}, {"periods", o.lo.periods},
+    nlohmann::json j = {{"lle_variational", r.lle_variational},
+                        {"lle_twin", r.lle_twin},
+                        {"n_imp", r.n_imp},
+                        {"measured_s", measured},
+                        {"periods", o.lo.periods},
                         {"transient_periods", o.lo.transient_periods},
-                        {"spread_variational", spread(r.variational)}, {"spread_twin", spread(r.twin)},
-                        {"twin_postponed", r.postponed}, {"amplitude_ms2", h.amplitude},
-                        {"frequency_hz", h.frequency}, {"gap_m", l.options.gap}, {"cor", l.options.cor}};
+                        {"spread_variational", spread(r.variational)},
+                        {"spread_twin", spread(r.twin)},
+                        {"twin_postponed", r.postponed},
+                        {"amplitude_ms2", h.amplitude},
+                        {"frequency_hz", h.frequency},
+                        {"gap_m", l.options.gap},
+                        {"cor", l.options.cor}};
     std::cout << j.dump(2) << "\n";
   } else {
-    std::printf("largest Lyapunov exponent over %g s (%d periods after %d of transient), %ld impacts\n",
-                measured, o.lo.periods, o.lo.transient_periods, r.n_imp);
-    std::printf("  variational (saltation): %+.6g 1/s   (last 10 %%: range %.2g)\n", r.lle_variational,
-                spread(r.variational));
-    std::printf("  twin trajectories:       %+.6g 1/s   (last 10 %%: range %.2g)\n", r.lle_twin, spread(r.twin));
+    std::printf(
+        "largest Lyapunov exponent over %g s (%d periods after %d of transient), %ld impacts\n",
+        measured, o.lo.periods, o.lo.transient_periods, r.n_imp);
+    std::printf("  variational (saltation): %+.6g 1/s   (last 10 %%: range %.2g)\n",
+                r.lle_variational, spread(r.variational));
+    std::printf("  twin trajectories:       %+.6g 1/s   (last 10 %%: range %.2g)\n", r.lle_twin,
+                spread(r.twin));
     std::printf("  %s\n", r.lle_variational > 0 ? "positive: nearby trajectories diverge (chaos)"
                                                 : "non-positive: nearby trajectories converge");
   }
@@ -354,33 +393,48 @@ void Lyapunov(const LyapunovCmd& o, int& exit_code) {
 
 void AddChaosCommands(CLI::App& app, int& exit_code) {
   auto bo = std::make_shared<BifurcationCmd>();
-  CLI::App* b = app.add_subcommand("bifurcation", "bifurcation diagram under harmonic excitation (stroboscopic samples)");
+  CLI::App* b = app.add_subcommand(
+      "bifurcation", "bifurcation diagram under harmonic excitation (stroboscopic samples)");
   b->add_option("MODEL", bo->e.model, "YAML file with a model: section (omit with --db)");
   b->add_option("--db", bo->db, "read the diagram of a bifurcation campaign database");
   b->add_option("--gap", bo->e.gap, "bumper gap, m")->check(Positive(10, "m"));
   b->add_option("--cor", bo->e.cor, "coefficient of restitution")->check(Within(0, 1));
-  b->add_option("--amplitude", bo->e.amplitude, "ground acceleration amplitude, m/s^2 (FROM:TO to sweep it)");
+  b->add_option("--amplitude", bo->e.amplitude,
+                "ground acceleration amplitude, m/s^2 (FROM:TO to sweep it)");
   b->add_option("--frequency", bo->e.frequency, "excitation frequency, Hz (FROM:TO to sweep it)");
-  b->add_option("--samples-per-period", bo->e.samples_per_period, "linear pieces of the sine per period")
+  b->add_option("--samples-per-period", bo->e.samples_per_period,
+                "linear pieces of the sine per period")
       ->capture_default_str()
       ->check(Within(8, 65536));
-  b->add_option("--points", bo->points, "swept values")->capture_default_str()->check(Within(1, 1000000));
-  b->add_option("--transient", bo->transient, "forcing periods discarded")->capture_default_str()->check(Within(0, 1000000));
-  b->add_option("--keep", bo->keep, "forcing periods sampled")->capture_default_str()->check(Within(1, 100000));
-  b->add_option("--threads", bo->threads, "threads (0: all cores)")->capture_default_str()->check(Within(0, 4096));
+  b->add_option("--points", bo->points, "swept values")
+      ->capture_default_str()
+      ->check(Within(1, 1000000));
+  b->add_option("--transient", bo->transient, "forcing periods discarded")
+      ->capture_default_str()
+      ->check(Within(0, 1000000));
+  b->add_option("--keep", bo->keep, "forcing periods sampled")
+      ->capture_default_str()
+      ->check(Within(1, 100000));
+  b->add_option("--threads", bo->threads, "threads (0: all cores)")
+      ->capture_default_str()
+      ->check(Within(0, 4096));
   b->add_option("--csv", bo->csv, "write the samples as CSV");
   b->add_option("--svg", bo->svg, "write the diagram as an SVG plot");
   b->add_flag("--json", bo->json, "print JSON");
   b->callback([bo, &exit_code] { Bifurcation(*bo, exit_code); });
 
   auto lo = std::make_shared<LyapunovCmd>();
-  CLI::App* l = app.add_subcommand("lyapunov", "largest Lyapunov exponent of a harmonic trajectory (two methods)");
+  CLI::App* l = app.add_subcommand(
+      "lyapunov", "largest Lyapunov exponent of a harmonic trajectory (two methods)");
   lo->e.Add(l);
   l->add_option("--transient", lo->lo.transient_periods, "forcing periods before measuring")
       ->capture_default_str()
       ->check(Within(0, 1000000));
-  l->add_option("--periods", lo->lo.periods, "forcing periods measured")->capture_default_str()->check(Within(1, 1000000));
-  l->add_option("--twin-distance", lo->lo.twin_distance, "twin offset, relative to the state's energy norm")
+  l->add_option("--periods", lo->lo.periods, "forcing periods measured")
+      ->capture_default_str()
+      ->check(Within(1, 1000000));
+  l->add_option("--twin-distance", lo->lo.twin_distance,
+                "twin offset, relative to the state's energy norm")
       ->capture_default_str()
       ->check(Positive(1e-2));
   l->add_option("--seed", lo->lo.seed, "seed of the initial directions")->capture_default_str();

@@ -3,9 +3,8 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
-#include <numbers>
-
 #include <nlohmann/json.hpp>
+#include <numbers>
 
 #include "cli/commands.h"
 #include "cli/common.h"
@@ -49,8 +48,8 @@ void ModelInfo(const std::string& path, bool json) {
   std::printf("T1 = %.5f s   Rayleigh alpha = %.6g 1/s, beta = %.6g s   %s %s\n\n", s->t1(),
               s->rayleigh().alpha, s->rayleigh().beta,
               spec->bumpers.size() == 1 ? "bumper at node" : "bumpers at nodes", nodes.c_str());
-  std::printf("%4s %12s %10s %9s %12s %14s %8s\n", "mode", "freq (Hz)", "T (s)", "zeta",
-              "Gamma", "M_eff (kg)", "M_eff %");
+  std::printf("%4s %12s %10s %9s %12s %14s %8s\n", "mode", "freq (Hz)", "T (s)", "zeta", "Gamma",
+              "M_eff (kg)", "M_eff %");
   for (Index i = 0; i < m.omega.size(); ++i) {
     const double f = m.omega(i) / (2 * std::numbers::pi);
     std::printf("%4ld %12.4f %10.5f %9.4f %12.4g %14.2f %8.3f\n", static_cast<long>(i + 1), f,

@@ -1,17 +1,16 @@
 // vida records inspect FILE... ; vida records generate
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <cmath>
 #include <fstream>
 #include <iostream>
 #include <memory>
-
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.h"
 #include "cli/common.h"
-#include "config/model_config.h"
 #include "config/hazard_io.h"
+#include "config/model_config.h"
 #include "config/record_io.h"
 #include "engine/model/structure.h"
 #include "engine/motion/selection.h"
@@ -71,8 +70,11 @@ void Inspect(const InspectOptions& o) {
       std::printf("\n");
     }
   }
-  if (o.json) std::cout << out.dump(2) << "\n";
-  else if (!periods.empty()) std::printf("(Sa in g, 5 %% damping%s)\n", o.model.empty() ? "" : "; first column at T1 of the model");
+  if (o.json)
+    std::cout << out.dump(2) << "\n";
+  else if (!periods.empty())
+    std::printf("(Sa in g, 5 %% damping%s)\n",
+                o.model.empty() ? "" : "; first column at T1 of the model");
 }
 
 struct GenerateOptions {
@@ -116,10 +118,10 @@ motion::TargetSpectrum Target(const GenerateOptions& o) {
 
 struct SpectrumOptions {
   std::vector<std::string> files;
-  GenerateOptions target;   // the target-spectrum options of `generate`
+  GenerateOptions target;  // the target-spectrum options of `generate`
   std::string site, hazard;
   double tr = 2475;
-  std::string periods;      // default: 50 log-spaced periods 0.02-4 s
+  std::string periods;  // default: 50 log-spaced periods 0.02-4 s
   std::string csv;
   bool json = false;
   RecordOptions rec;
@@ -148,7 +150,8 @@ void AddTargetOptions(CLI::App* app, SpectrumOptions& so) {
   app->add_option("--f0", so.target.f0, "NTC target: F0")->capture_default_str();
   app->add_option("--tc", so.target.tc, "NTC target: Tc*, s")->capture_default_str();
   app->add_option("--soil", so.target.soil, "NTC target: soil category A-E")->capture_default_str();
-  app->add_option("--topography", so.target.topography, "NTC target: topography 1-4")->capture_default_str();
+  app->add_option("--topography", so.target.topography, "NTC target: topography 1-4")
+      ->capture_default_str();
   app->add_option("--target-table", so.target.target_table, "target spectrum file: lines 'T Sa_g'");
   app->add_option("--site", so.site, "LAT,LON: take ag, F0, Tc* from the hazard grid");
   app->add_option("--tr", so.tr, "return period, years (with --site)")->capture_default_str();
@@ -173,10 +176,12 @@ struct SelectOptions {
 void Select(const SelectOptions& o) {
   const GenerateOptions t = Resolve(o.base);
   const motion::TargetSpectrum target = Target(t);
-  if (!(o.t_min > 0 && o.t_max > o.t_min) || o.nperiods < 2) BadInput("--tmin, --tmax, --nperiods: need 0 < tmin < tmax, 2+ periods");
+  if (!(o.t_min > 0 && o.t_max > o.t_min) || o.nperiods < 2)
+    BadInput("--tmin, --tmax, --nperiods: need 0 < tmin < tmax, 2+ periods");
   std::vector<double> periods, tgt;
   for (int i = 0; i < o.nperiods; ++i) {
-    periods.push_back(o.t_min * std::pow(o.t_max / o.t_min, static_cast<double>(i) / (o.nperiods - 1)));
+    periods.push_back(o.t_min *
+                      std::pow(o.t_max / o.t_min, static_cast<double>(i) / (o.nperiods - 1)));
     tgt.push_back(target.SaG(periods.back()));
   }
   std::vector<std::vector<double>> sa;
@@ -208,34 +213,51 @@ void Select(const SelectOptions& o) {
   if (o.base.json) {
     nlohmann::json chosen = nlohmann::json::array();
     for (size_t j = 0; j < sel->chosen.size(); ++j)
-      chosen.push_back({{"file", o.base.files[static_cast<size_t>(sel->chosen[j])]}, {"scale", sel->scale[j]}});
+      chosen.push_back(
+          {{"file", o.base.files[static_cast<size_t>(sel->chosen[j])]}, {"scale", sel->scale[j]}});
     nlohmann::json files = nlohmann::json::array();
     for (int i : sel->chosen) files.push_back(o.base.files[static_cast<size_t>(i)]);
-    std::cout << nlohmann::json({{"chosen", files}, {"records", chosen}, {"misfit_g2", sel->misfit},
-                                 {"mean_misfit_g2", sel->mean_misfit}, {"sigma_misfit_g2", sel->sigma_misfit},
-                                 {"rms_g", rms}, {"exhaustive", sel->exhaustive}, {"subsets", sel->subsets},
-                                 {"evaluated", sel->evaluated}, {"lower_bound_g2", sel->lower_bound},
-                                 {"optimality_gap", sel->optimality_gap}, {"starts_at_best", sel->starts_at_best}})
+    std::cout << nlohmann::json({{"chosen", files},
+                                 {"records", chosen},
+                                 {"misfit_g2", sel->misfit},
+                                 {"mean_misfit_g2", sel->mean_misfit},
+                                 {"sigma_misfit_g2", sel->sigma_misfit},
+                                 {"rms_g", rms},
+                                 {"exhaustive", sel->exhaustive},
+                                 {"subsets", sel->subsets},
+                                 {"evaluated", sel->evaluated},
+                                 {"lower_bound_g2", sel->lower_bound},
+                                 {"optimality_gap", sel->optimality_gap},
+                                 {"starts_at_best", sel->starts_at_best}})
                      .dump(2)
               << "\n";
   } else {
-    std::printf("chose %d of %zu records (%s, %ld of %.0f subsets evaluated); misfit %.4g g^2 over %d periods "
-                "%.3g-%.3g s (mean rms %.4f g)\n", o.count, o.base.files.size(),
-                sel->exhaustive ? "exhaustive: the optimum" : "swap search from greedy and random starts: best found",
-                sel->evaluated, sel->subsets, sel->misfit, o.nperiods, o.t_min, o.t_max, rms);
+    std::printf(
+        "chose %d of %zu records (%s, %ld of %.0f subsets evaluated); misfit %.4g g^2 over %d "
+        "periods "
+        "%.3g-%.3g s (mean rms %.4f g)\n",
+        o.count, o.base.files.size(),
+        sel->exhaustive ? "exhaustive: the optimum"
+                        : "swap search from greedy and random starts: best found",
+        sel->evaluated, sel->subsets, sel->misfit, o.nperiods, o.t_min, o.t_max, rms);
     if (o.plus_sigma)
-      std::printf("  mean term %.4g g^2, mean + sd term %.4g g^2 (weight %g, target %g x spectrum)\n",
-                  sel->mean_misfit, sel->sigma_misfit, o.sigma_weight, *o.plus_sigma);
+      std::printf(
+          "  mean term %.4g g^2, mean + sd term %.4g g^2 (weight %g, target %g x spectrum)\n",
+          sel->mean_misfit, sel->sigma_misfit, o.sigma_weight, *o.plus_sigma);
     if (!sel->exhaustive)
-      std::printf("  optimality: every subset has misfit >= %.4g g^2 (convex relaxation%s), so this one is at most "
-                  "%.1f %% above the optimum; %d of %d starts reached it\n",
-                  sel->lower_bound, o.plus_sigma ? " of the mean term" : "",
-                  sel->lower_bound > 0 ? 100 * (sel->misfit / sel->lower_bound - 1) : INFINITY,
-                  sel->starts_at_best, o.restarts);
+      std::printf(
+          "  optimality: every subset has misfit >= %.4g g^2 (convex relaxation%s), so this one is "
+          "at most "
+          "%.1f %% above the optimum; %d of %d starts reached it\n",
+          sel->lower_bound, o.plus_sigma ? " of the mean term" : "",
+          sel->lower_bound > 0 ? 100 * (sel->misfit / sel->lower_bound - 1) : INFINITY,
+          sel->starts_at_best, o.restarts);
     for (size_t j = 0; j < sel->chosen.size(); ++j) {
       const std::string& f = o.base.files[static_cast<size_t>(sel->chosen[j])];
-      if (o.scale) std::printf("  %-60s x %.4f\n", f.c_str(), sel->scale[j]);
-      else std::printf("  %s\n", f.c_str());
+      if (o.scale)
+        std::printf("  %-60s x %.4f\n", f.c_str(), sel->scale[j]);
+      else
+        std::printf("  %s\n", f.c_str());
     }
   }
   if (!o.write.empty()) {
@@ -243,9 +265,12 @@ void Select(const SelectOptions& o) {
     if (!out) BadInput(o.write + ": cannot be opened for writing");
     out << "# written by vida records select: paste under a campaign's `records:`\nfiles:\n";
     for (size_t j = 0; j < sel->chosen.size(); ++j) {
-      const std::string path = std::filesystem::absolute(o.base.files[static_cast<size_t>(sel->chosen[j])]).string();
-      if (o.scale) out << "  - {path: " << path << ", scale: " << Num(sel->scale[j], 10) << "}\n";
-      else out << "  - " << path << "\n";
+      const std::string path =
+          std::filesystem::absolute(o.base.files[static_cast<size_t>(sel->chosen[j])]).string();
+      if (o.scale)
+        out << "  - {path: " << path << ", scale: " << Num(sel->scale[j], 10) << "}\n";
+      else
+        out << "  - " << path << "\n";
     }
   }
 }
@@ -296,8 +321,10 @@ void Spectrum(const SpectrumOptions& o) {
     }
   }
   if (o.json) {
-    nlohmann::json j = {{"target", {{"label", target.label()}, {"ag_g", t.ag}, {"f0", t.f0}, {"tc_star_s", t.tc}}},
-                        {"periods_s", periods}, {"target_g", tgt}};
+    nlohmann::json j = {
+        {"target", {{"label", target.label()}, {"ag_g", t.ag}, {"f0", t.f0}, {"tc_star_s", t.tc}}},
+        {"periods_s", periods},
+        {"target_g", tgt}};
     if (!sa.empty()) {
       j["records"] = names;
       j["mean_g"] = mean;
@@ -306,8 +333,8 @@ void Spectrum(const SpectrumOptions& o) {
     std::cout << j.dump(2) << "\n";
     return;
   }
-  std::printf("target: %s, ag %.4f g, F0 %.4f, Tc* %.4f s, soil %c, T%d\n", target.label().c_str(), t.ag, t.f0,
-              t.tc, t.soil, t.topography);
+  std::printf("target: %s, ag %.4f g, F0 %.4f, Tc* %.4f s, soil %c, T%d\n", target.label().c_str(),
+              t.ag, t.f0, t.tc, t.soil, t.topography);
   std::printf("%10s %10s%s\n", "T (s)", "target (g)", sa.empty() ? "" : "   mean (g)     sd (g)");
   for (size_t k = 0; k < periods.size(); ++k) {
     std::printf("%10.4f %10.4f", periods[k], tgt[k]);
@@ -334,8 +361,11 @@ void Generate(const GenerateOptions& o) {
     std::snprintf(name, sizeof name, "%s-%03d.AT2", o.prefix.c_str(), i + 1);
     const std::string path = (std::filesystem::path(o.out) / name).string();
     if (auto w = config::WriteAt2(path, r.record); !w) BadInput(w.error());
-    out.push_back({{"file", path}, {"seed", so.seed}, {"pga_g", motion::PgaG(r.record)},
-                   {"mean_misfit", r.mean_misfit}, {"max_misfit", r.max_misfit}});
+    out.push_back({{"file", path},
+                   {"seed", so.seed},
+                   {"pga_g", motion::PgaG(r.record)},
+                   {"mean_misfit", r.mean_misfit},
+                   {"max_misfit", r.max_misfit}});
     if (!o.json)
       std::printf("%s  seed %lu  PGA %.3f g  spectral misfit mean %.1f %%, max %.1f %%\n",
                   path.c_str(), static_cast<unsigned long>(so.seed), motion::PgaG(r.record),
@@ -350,11 +380,13 @@ void AddRecordsCommands(CLI::App& app, int& exit_code) {
   CLI::App* records = app.add_subcommand("records", "read, inspect and generate ground motions");
   records->require_subcommand(1);
 
-  CLI::App* inspect = records->add_subcommand("inspect", "dt, npts, duration, PGA and Sa of records");
+  CLI::App* inspect =
+      records->add_subcommand("inspect", "dt, npts, duration, PGA and Sa of records");
   auto io = std::make_shared<InspectOptions>();
   inspect->add_option("FILE", io->files, "record files")->required();
   inspect->add_flag("--json", io->json, "print JSON");
-  inspect->add_option("--periods", io->periods, "periods for Sa, s (comma-separated)")->capture_default_str();
+  inspect->add_option("--periods", io->periods, "periods for Sa, s (comma-separated)")
+      ->capture_default_str();
   inspect->add_option("--model", io->model, "also report Sa at T1 of this model");
   io->rec.Add(inspect);
   inspect->callback([io, &exit_code] {
@@ -362,8 +394,9 @@ void AddRecordsCommands(CLI::App& app, int& exit_code) {
     exit_code = kOk;
   });
 
-  CLI::App* spec = records->add_subcommand(
-      "spectrum", "target spectrum (NTC from ag/F0/Tc*, a site of the hazard grid, or a table) and record spectra");
+  CLI::App* spec = records->add_subcommand("spectrum",
+                                           "target spectrum (NTC from ag/F0/Tc*, a site of the "
+                                           "hazard grid, or a table) and record spectra");
   auto so = std::make_shared<SpectrumOptions>();
   spec->add_option("FILE", so->files, "records (optional): their spectra, mean and mean +- sd");
   AddTargetOptions(spec, *so);
@@ -381,13 +414,16 @@ void AddRecordsCommands(CLI::App& app, int& exit_code) {
   sel->add_option("--nperiods", se->nperiods, "log-spaced periods matched")->capture_default_str();
   sel->add_option("--write", se->write, "write the chosen files as a campaign `records:` list");
   sel->add_option("--plus-sigma", se->plus_sigma, "also match mean + sd to FACTOR x the target");
-  sel->add_option("--sigma-weight", se->sigma_weight, "weight of the mean + sd term")->capture_default_str();
+  sel->add_option("--sigma-weight", se->sigma_weight, "weight of the mean + sd term")
+      ->capture_default_str();
   sel->add_flag("--scale", se->scale, "scale each record to fit the target, within bounds");
   sel->add_option("--scale-min", se->scale_min, "smallest scale factor")->capture_default_str();
   sel->add_option("--scale-max", se->scale_max, "largest scale factor")->capture_default_str();
-  sel->add_option("--exhaustive-limit", se->exhaustive_limit, "most subsets enumerated before searching")
+  sel->add_option("--exhaustive-limit", se->exhaustive_limit,
+                  "most subsets enumerated before searching")
       ->capture_default_str();
-  sel->add_option("--restarts", se->restarts, "search starts (greedy + random)")->capture_default_str();
+  sel->add_option("--restarts", se->restarts, "search starts (greedy + random)")
+      ->capture_default_str();
   sel->add_flag("--json", se->base.json, "print JSON");
   AddTargetOptions(sel, se->base);
   sel->callback([se, &exit_code] {
@@ -404,14 +440,16 @@ void AddRecordsCommands(CLI::App& app, int& exit_code) {
   auto go = std::make_shared<GenerateOptions>();
   gen->add_option("--out", go->out, "output folder")->capture_default_str();
   gen->add_option("--count", go->count, "number of records")->capture_default_str();
-  gen->add_option("--seed", go->seed, "seed of the first record (then seed+1, ...)")->capture_default_str();
+  gen->add_option("--seed", go->seed, "seed of the first record (then seed+1, ...)")
+      ->capture_default_str();
   gen->add_option("--duration", go->duration, "s")->capture_default_str();
   gen->add_option("--dt", go->dt, "s")->capture_default_str();
   gen->add_option("--ag", go->ag, "NTC target: ag on rock, g")->capture_default_str();
   gen->add_option("--f0", go->f0, "NTC target: F0")->capture_default_str();
   gen->add_option("--tc", go->tc, "NTC target: Tc*, s")->capture_default_str();
   gen->add_option("--soil", go->soil, "NTC target: soil category A-E")->capture_default_str();
-  gen->add_option("--topography", go->topography, "NTC target: topography 1-4")->capture_default_str();
+  gen->add_option("--topography", go->topography, "NTC target: topography 1-4")
+      ->capture_default_str();
   gen->add_option("--target-table", go->target_table, "target spectrum file: lines 'T Sa_g'");
   gen->add_option("--prefix", go->prefix, "file name prefix")->capture_default_str();
   gen->add_flag("--json", go->json, "print JSON");

@@ -24,23 +24,28 @@ void Report(const ReportCmd& o) {
   if (!data) BadInput(data.error());
   std::ofstream out(o.out, std::ios::binary);
   if (!out) BadInput(o.out + ": cannot be opened for writing");
-  if (o.json) out << data->dump(1) << "\n";
-  else out << report::RenderHtml(*data, false);
+  if (o.json)
+    out << data->dump(1) << "\n";
+  else
+    out << report::RenderHtml(*data, false);
   out.close();
   if (!out) BadInput(o.out + ": write failed");
   const auto& j = (*data)["status"]["jobs"];
   std::printf("wrote %s: campaign '%s', %ld of %ld jobs done\n", o.out.c_str(),
-              (*data)["campaign"]["name"].get<std::string>().c_str(), j.value("done", 0L), j.value("total", 0L));
+              (*data)["campaign"]["name"].get<std::string>().c_str(), j.value("done", 0L),
+              j.value("total", 0L));
 }
 
 }  // namespace
 
 void AddReportCommand(CLI::App& app, int& exit_code) {
   auto o = std::make_shared<ReportCmd>();
-  CLI::App* r = app.add_subcommand("report", "write a self-contained HTML report of a campaign database");
+  CLI::App* r =
+      app.add_subcommand("report", "write a self-contained HTML report of a campaign database");
   r->add_option("--db", o->db, "campaign database")->required();
   r->add_option("-o,--out", o->out, "output file")->capture_default_str();
-  r->add_flag("--no-waves", o->no_waves, "skip the dispersion and FRF plots (computed from the model)");
+  r->add_flag("--no-waves", o->no_waves,
+              "skip the dispersion and FRF plots (computed from the model)");
   r->add_flag("--json", o->json, "write the report's data as JSON instead of HTML");
   r->callback([o, &exit_code] {
     Report(*o);

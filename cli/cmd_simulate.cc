@@ -4,7 +4,6 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
-
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.h"
@@ -20,7 +19,7 @@ namespace {
 
 struct SimulateOptions {
   std::string model, record, harmonic, history, integrator = "exact",
-      impact_law = dynamics::DefaultImpactLaw().name();
+                                                impact_law = dynamics::DefaultImpactLaw().name();
   double gap = 0, cor = -1;
   std::optional<double> sa, scale, period, dt, sample_dt;
   bool no_decay = false;
@@ -44,7 +43,8 @@ void Simulate(const SimulateOptions& o, int& exit_code) {
   if (!spec) BadInput(spec.error());
   auto structure = model::Structure::Build(*spec);
   if (!structure) BadInput(o.model + ": " + structure.error());
-  if (o.record.empty() == o.harmonic.empty()) BadInput("give exactly one of --record and --harmonic");
+  if (o.record.empty() == o.harmonic.empty())
+    BadInput("give exactly one of --record and --harmonic");
   motion::Record record;
   if (!o.harmonic.empty()) {
     record = HarmonicRecord(o.harmonic, o.sample_dt);
@@ -56,9 +56,12 @@ void Simulate(const SimulateOptions& o, int& exit_code) {
   dynamics::SimulationOptions so;
   so.gap = o.gap;
   so.cor = o.cor;
-  if (o.integrator == "exact") so.integrator = dynamics::IntegratorKind::kExact;
-  else if (o.integrator == "newmark") so.integrator = dynamics::IntegratorKind::kNewmark;
-  else BadInput("--integrator: must be exact or newmark");
+  if (o.integrator == "exact")
+    so.integrator = dynamics::IntegratorKind::kExact;
+  else if (o.integrator == "newmark")
+    so.integrator = dynamics::IntegratorKind::kNewmark;
+  else
+    BadInput("--integrator: must be exact or newmark");
   const auto law = dynamics::MakeImpactLaw(o.impact_law);
   if (!law) BadInput("--impact-law: " + law.error());
   so.impact_law = *law;
@@ -67,8 +70,10 @@ void Simulate(const SimulateOptions& o, int& exit_code) {
   if (auto v = dynamics::Validate(so); !v) BadInput("--" + v.error());
   dynamics::Intensity in;
   if (o.sa && o.scale) BadInput("give one of --sa and --scale");
-  if (o.sa) in.sa_g = *o.sa;
-  else in.scale = o.scale.value_or(1.0);
+  if (o.sa)
+    in.sa_g = *o.sa;
+  else
+    in.scale = o.scale.value_or(1.0);
   in.period = o.period;
 
   std::ofstream hist;
@@ -80,7 +85,8 @@ void Simulate(const SimulateOptions& o, int& exit_code) {
     hist.precision(10);
     sink = [&hist](const dynamics::HistorySample& s) {
       hist << s.t << ',' << s.disp << ',' << s.vel << ',' << s.e_in << ',' << s.e_dam << ','
-           << s.e_imp << ',' << s.e_kin << ',' << s.e_strain << ',' << (s.in_contact ? 1 : 0) << '\n';
+           << s.e_imp << ',' << s.e_kin << ',' << s.e_strain << ',' << (s.in_contact ? 1 : 0)
+           << '\n';
     };
   }
   auto rep = dynamics::Simulate(*structure, record, in, so, sink);
@@ -117,8 +123,11 @@ void Simulate(const SimulateOptions& o, int& exit_code) {
   // Per bumper, in the model's order (their sums and maximum are the totals above).
   nlohmann::json bumpers = nlohmann::json::array();
   for (const dynamics::BumperTally& b : r.bumpers)
-    bumpers.push_back({{"node", b.node}, {"n_imp", b.n_imp}, {"n_contacts", b.n_contacts},
-                       {"contact_time", b.contact_time}, {"e_imp", b.e_imp},
+    bumpers.push_back({{"node", b.node},
+                       {"n_imp", b.n_imp},
+                       {"n_contacts", b.n_contacts},
+                       {"contact_time", b.contact_time},
+                       {"e_imp", b.e_imp},
                        {"max_abs_disp", b.max_abs_disp}});
   j["bumpers"] = bumpers;
   if (so.integrator == dynamics::IntegratorKind::kNewmark) j["dt"] = so.newmark_dt;
@@ -135,20 +144,29 @@ void Simulate(const SimulateOptions& o, int& exit_code) {
 }  // namespace
 
 void AddSimulateCommand(CLI::App& app, int& exit_code) {
-  CLI::App* sim = app.add_subcommand("simulate", "simulate one span with its bumpers under one record");
+  CLI::App* sim =
+      app.add_subcommand("simulate", "simulate one span with its bumpers under one record");
   auto o = std::make_shared<SimulateOptions>();
   sim->add_option("--model", o->model, "YAML file with a model: section")->required();
   sim->add_option("--record", o->record, "ground-motion record file");
-  sim->add_option("--harmonic", o->harmonic, "AMP_MS2,FREQ_HZ,DURATION_S: harmonic ground acceleration");
-  sim->add_option("--gap", o->gap, "clearance to each bumper, m")->required()->check(Positive(10, "m"));
-  sim->add_option("--cor", o->cor, "coefficient of restitution, [0, 1]")->required()->check(Within(0, 1));
+  sim->add_option("--harmonic", o->harmonic,
+                  "AMP_MS2,FREQ_HZ,DURATION_S: harmonic ground acceleration");
+  sim->add_option("--gap", o->gap, "clearance to each bumper, m")
+      ->required()
+      ->check(Positive(10, "m"));
+  sim->add_option("--cor", o->cor, "coefficient of restitution, [0, 1]")
+      ->required()
+      ->check(Within(0, 1));
   sim->add_option("--sa", o->sa, "target Sa(T1), g (5 % damping)")->check(Positive(20, "g"));
   sim->add_option("--scale", o->scale, "plain scale factor on the record")->check(Positive(1e6));
-  sim->add_option("--period", o->period, "period of the intensity measure, s (default T1)")->check(Positive(10, "s"));
+  sim->add_option("--period", o->period, "period of the intensity measure, s (default T1)")
+      ->check(Positive(10, "s"));
   sim->add_option("--integrator", o->integrator, "exact or newmark")->capture_default_str();
-  sim->add_option("--impact-law", o->impact_law, "one of " + dynamics::ImpactLawList())->capture_default_str();
+  sim->add_option("--impact-law", o->impact_law, "one of " + dynamics::ImpactLawList())
+      ->capture_default_str();
   sim->add_option("--dt", o->dt, "Newmark step, s (default 1e-5)")->check(Within(1e-7, 0.1, "s"));
-  sim->add_option("--sample-dt", o->sample_dt, "sampling of --harmonic, s")->check(Positive(1, "s"));
+  sim->add_option("--sample-dt", o->sample_dt, "sampling of --harmonic, s")
+      ->check(Positive(1, "s"));
   sim->add_flag("--no-decay", o->no_decay, "stop at the end of the record (no free decay)");
   sim->add_option("--history", o->history, "write a CSV time history of the (first) bumper node");
   o->rec.Add(sim);

@@ -5,7 +5,6 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
-
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.h"
@@ -45,10 +44,12 @@ struct FrfCmd {
 void FrfCommand(const FrfCmd& o) {
   const waves::PipeCell c = CellOf(o.config);
   if (o.spans < 1 || o.elements < 1) BadInput("--spans and --elements must be >= 1");
-  if (!(o.f_max > 0) || !(o.df > 0) || o.df > o.f_max) BadInput("--fmax and --df must be > 0, df <= fmax");
+  if (!(o.f_max > 0) || !(o.df > 0) || o.df > o.f_max)
+    BadInput("--fmax and --df must be > 0, df <= fmax");
   if (o.f_max / o.df > 1e6) BadInput("--df: at most 10^6 frequencies up to --fmax");
   if (!(o.zeta >= 0 && o.zeta < 1)) BadInput("--zeta: must be in [0, 1)");
-  if (o.rack && !(c.k_support > 0 && c.m_support > 0)) BadInput(o.config + ": --rack needs supports with stiffness and mass");
+  if (o.rack && !(c.k_support > 0 && c.m_support > 0))
+    BadInput(o.config + ": --rack needs supports with stiffness and mass");
   std::vector<double> f;
   for (double x = o.df; x <= o.f_max + 1e-12; x += o.df) f.push_back(x);
   waves::FrfOptions fo;
@@ -64,24 +65,34 @@ void FrfCommand(const FrfCmd& o) {
     for (size_t i = 0; i < f.size(); ++i) out << f[i] << ',' << db[i] << '\n';
   }
   if (o.json) {
-    std::cout << nlohmann::json({{"f_hz", f}, {"frf_db", db}, {"spans", o.spans}, {"supports", o.rack ? "rack" : "rigid"}}).dump() << "\n";
+    std::cout << nlohmann::json({{"f_hz", f},
+                                 {"frf_db", db},
+                                 {"spans", o.spans},
+                                 {"supports", o.rack ? "rack" : "rigid"}})
+                     .dump()
+              << "\n";
     return;
   }
   double lo = 1e300, hi = -1e300;
   for (double v : db) lo = std::min(lo, v), hi = std::max(hi, v);
-  std::printf("%d-span FRF (%s supports, zeta %.3g): %zu frequencies to %.1f Hz, %.1f to %.1f dB%s%s\n",
-              o.spans, o.rack ? "rack" : "rigid", o.zeta, f.size(), o.f_max, lo, hi,
-              o.csv.empty() ? "" : "; written to ", o.csv.c_str());
+  std::printf(
+      "%d-span FRF (%s supports, zeta %.3g): %zu frequencies to %.1f Hz, %.1f to %.1f dB%s%s\n",
+      o.spans, o.rack ? "rack" : "rigid", o.zeta, f.size(), o.f_max, lo, hi,
+      o.csv.empty() ? "" : "; written to ", o.csv.c_str());
 }
 
 void Dispersion(const DispersionOptions& o) {
   const waves::PipeCell c = CellOf(o.config);
-  if (!(o.f_max > 0) || !(o.df > 0) || o.df > o.f_max) BadInput("--fmax and --df must be > 0, df <= fmax");
+  if (!(o.f_max > 0) || !(o.df > 0) || o.df > o.f_max)
+    BadInput("--fmax and --df must be > 0, df <= fmax");
   if (o.f_max / o.df > 1e6) BadInput("--df: at most 10^6 frequencies up to --fmax");
   waves::Damping kind;
-  if (o.damping == "internal") kind = waves::Damping::kInternal;
-  else if (o.damping == "external") kind = waves::Damping::kExternal;
-  else BadInput("--damping: must be internal or external");
+  if (o.damping == "internal")
+    kind = waves::Damping::kInternal;
+  else if (o.damping == "external")
+    kind = waves::Damping::kExternal;
+  else
+    BadInput("--damping: must be internal or external");
   const std::vector<double> zetas = ParseList(o.zetas, "--zeta");
   for (double z : zetas)
     if (!(z >= 0 && z < 1)) BadInput("--zeta: ratios must be in [0, 1)");
@@ -93,8 +104,8 @@ void Dispersion(const DispersionOptions& o) {
     if (!out) BadInput(o.csv + ": cannot be opened for writing");
     out << "f_hz";
     for (double z : zetas)
-      out << ",zeta" << z << "_ppr_r_re,zeta" << z << "_ppr_r_im,zeta" << z << "_ppr_f1_re,zeta" << z
-          << "_ppr_f1_im,zeta" << z << "_ppr_f2_re,zeta" << z << "_ppr_f2_im";
+      out << ",zeta" << z << "_ppr_r_re,zeta" << z << "_ppr_r_im,zeta" << z << "_ppr_f1_re,zeta"
+          << z << "_ppr_f1_im,zeta" << z << "_ppr_f2_re,zeta" << z << "_ppr_f2_im";
     out << "\n";
     out.precision(10);
     for (double f = o.df; f <= o.f_max + 1e-12; f += o.df) {
@@ -123,25 +134,37 @@ void Dispersion(const DispersionOptions& o) {
     if (e.size() % 2 == 0 && !e.empty()) std::printf(" [%.2f-...]", e.back());
     std::printf("\n");
   };
-  std::printf("span %.2f m, EJ %.4g N m2, rho A %.4g kg/m; rack k_v %.4g N/m, m_pr %.4g kg (%.3f Hz)\n",
-              c.span, c.ej, c.rho_a, c.k_support, c.m_support, f_rack);
+  std::printf(
+      "span %.2f m, EJ %.4g N m2, rho A %.4g kg/m; rack k_v %.4g N/m, m_pr %.4g kg (%.3f Hz)\n",
+      c.span, c.ej, c.rho_a, c.k_support, c.m_support, f_rack);
   show("PPR_r", rigid);
   if (!flexible.empty()) show("PPR_f", flexible);
-  if (!o.csv.empty()) std::printf("mu(f) for zeta = %s (%s damping) written to %s\n", o.zetas.c_str(), o.damping.c_str(), o.csv.c_str());
+  if (!o.csv.empty())
+    std::printf("mu(f) for zeta = %s (%s damping) written to %s\n", o.zetas.c_str(),
+                o.damping.c_str(), o.csv.c_str());
 }
 
 }  // namespace
 
 void AddWavesCommands(CLI::App& app, int& exit_code) {
-  CLI::App* fr = app.add_subcommand("frf", "FRF (Eq. 9) of a finite periodic pipe: rotation out / rotation in, dB");
+  CLI::App* fr = app.add_subcommand(
+      "frf", "FRF (Eq. 9) of a finite periodic pipe: rotation out / rotation in, dB");
   auto fo = std::make_shared<FrfCmd>();
   fr->add_option("CONFIG", fo->config, "YAML file with a model: section")->required();
   fr->add_option("--spans", fo->spans, "spans")->capture_default_str()->check(Within(1, 10000));
-  fr->add_option("--elements", fo->elements, "elements per span")->capture_default_str()->check(Within(1, 500));
+  fr->add_option("--elements", fo->elements, "elements per span")
+      ->capture_default_str()
+      ->check(Within(1, 500));
   fr->add_flag("--rack", fo->rack, "rack supports (spring + mass) instead of rigid ones");
-  fr->add_option("--zeta", fo->zeta, "internal damping ratio")->capture_default_str()->check(Within(0, 0.999));
-  fr->add_option("--fmax", fo->f_max, "highest frequency, Hz")->capture_default_str()->check(Positive(10000, "Hz"));
-  fr->add_option("--df", fo->df, "frequency step, Hz")->capture_default_str()->check(Positive(10000, "Hz"));
+  fr->add_option("--zeta", fo->zeta, "internal damping ratio")
+      ->capture_default_str()
+      ->check(Within(0, 0.999));
+  fr->add_option("--fmax", fo->f_max, "highest frequency, Hz")
+      ->capture_default_str()
+      ->check(Positive(10000, "Hz"));
+  fr->add_option("--df", fo->df, "frequency step, Hz")
+      ->capture_default_str()
+      ->check(Positive(10000, "Hz"));
   fr->add_option("--csv", fo->csv, "write f, FRF");
   fr->add_flag("--json", fo->json, "print JSON");
   fr->callback([fo, &exit_code] {
@@ -149,13 +172,19 @@ void AddWavesCommands(CLI::App& app, int& exit_code) {
     exit_code = kOk;
   });
 
-  CLI::App* d = app.add_subcommand("dispersion", "dispersion and band gaps of the periodically supported pipe");
+  CLI::App* d = app.add_subcommand("dispersion",
+                                   "dispersion and band gaps of the periodically supported pipe");
   auto o = std::make_shared<DispersionOptions>();
   d->add_option("CONFIG", o->config, "YAML file with a model: section")->required();
-  d->add_option("--fmax", o->f_max, "highest frequency, Hz")->capture_default_str()->check(Positive(10000, "Hz"));
-  d->add_option("--df", o->df, "frequency step, Hz")->capture_default_str()->check(Positive(10000, "Hz"));
+  d->add_option("--fmax", o->f_max, "highest frequency, Hz")
+      ->capture_default_str()
+      ->check(Positive(10000, "Hz"));
+  d->add_option("--df", o->df, "frequency step, Hz")
+      ->capture_default_str()
+      ->check(Positive(10000, "Hz"));
   d->add_option("--zeta", o->zetas, "damping ratios (comma-separated)")->capture_default_str();
-  d->add_option("--damping", o->damping, "internal (Eqs. 3, 6) or external (Eqs. 4, 7)")->capture_default_str();
+  d->add_option("--damping", o->damping, "internal (Eqs. 3, 6) or external (Eqs. 4, 7)")
+      ->capture_default_str();
   d->add_option("--csv", o->csv, "write mu(f) for every zeta");
   d->add_flag("--json", o->json, "print JSON");
   d->callback([o, &exit_code] {

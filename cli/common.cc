@@ -26,14 +26,18 @@ CLI::Validator Above(double low, bool strict) {
 void RecordOptions::Add(CLI::App* app) {
   // Ranges are checked here too, so a bad value is a usage error naming the option (exit 2).
   const std::string columns = std::to_string(config::kMaxRecordColumn);
-  app->add_option("--format", format, "record format: auto, peer, esm, text")->capture_default_str();
-  app->add_option("--record-dt", dt, "sampling interval for text records, s")->check(Above(0, true));
+  app->add_option("--format", format, "record format: auto, peer, esm, text")
+      ->capture_default_str();
+  app->add_option("--record-dt", dt, "sampling interval for text records, s")
+      ->check(Above(0, true));
   app->add_option("--units", units, "units of text records: g, m/s2, cm/s2, mm/s2, ft/s2");
   app->add_option("--header-lines", header_lines, "lines to skip before the data (text)")
       ->check(Above(0, false));
-  app->add_option("--column", column, "1-based column of the acceleration (text, 1.." + columns + "); 0 = every value")
+  app->add_option("--column", column,
+                  "1-based column of the acceleration (text, 1.." + columns + "); 0 = every value")
       ->check(CLI::Range(0, config::kMaxRecordColumn));
-  app->add_option("--time-column", time_column, "1-based time column (1.." + columns + "); dt from it (text)")
+  app->add_option("--time-column", time_column,
+                  "1-based time column (1.." + columns + "); dt from it (text)")
       ->check(CLI::Range(1, config::kMaxRecordColumn));
   app->add_option("--fixed-width", fixed_width, "width of fixed-width fields (0 = whitespace)")
       ->check(Above(0, false));

@@ -1,11 +1,10 @@
 // Shared pieces of the vida command line: exit codes, error reporting, record options.
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "config/record_io.h"
 
@@ -24,8 +23,12 @@ struct CommandError {
   int code;
   std::string message;
 };
-[[noreturn]] inline void BadInput(const std::string& message) { throw CommandError{kBadInput, message}; }
-[[noreturn]] inline void RunFailed(const std::string& message) { throw CommandError{kRunFailed, message}; }
+[[noreturn]] inline void BadInput(const std::string& message) {
+  throw CommandError{kBadInput, message};
+}
+[[noreturn]] inline void RunFailed(const std::string& message) {
+  throw CommandError{kRunFailed, message};
+}
 
 // Record-format options a command can attach (--format, --record-dt, --units, ...).
 struct RecordOptions {
@@ -47,7 +50,9 @@ std::vector<double> ParseList(const std::string& text, const std::string& what);
 // when `lo_open`, else "--gap: must be > 0 and <= 10 m, got inf" (exit 2).
 CLI::Validator Within(double lo, double hi, const std::string& unit = "", bool lo_open = false);
 // The same for (0, hi].
-inline CLI::Validator Positive(double hi, const std::string& unit = "") { return Within(0, hi, unit, true); }
+inline CLI::Validator Positive(double hi, const std::string& unit = "") {
+  return Within(0, hi, unit, true);
+}
 
 // Formats a double for JSON-ish tables with %.6g.
 std::string Num(double v, int digits = 6);

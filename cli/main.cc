@@ -1,9 +1,9 @@
 // vida: incremental dynamic analysis of pipes with vibro-impact bumpers.
-#include <cstdio>
-#include <iostream>
+#include <yaml-cpp/exceptions.h>
 
 #include <CLI/CLI.hpp>
-#include <yaml-cpp/exceptions.h>
+#include <cstdio>
+#include <iostream>
 
 #include "cli/commands.h"
 #include "cli/common.h"
@@ -12,8 +12,9 @@ int main(int argc, char** argv) {
   CLI::App app{"vida: IDA campaigns for pipelines on pipe racks protected by vibro-impact bumpers"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("vida 0.1.0"));
-  app.footer("Exit codes: 0 success, 1 a failed run, 2 bad usage or bad input, 3 a campaign interrupted "
-             "with jobs pending (resumable).");
+  app.footer(
+      "Exit codes: 0 success, 1 a failed run, 2 bad usage or bad input, 3 a campaign interrupted "
+      "with jobs pending (resumable).");
   int exit_code = vida::cli::kOk;
   vida::cli::AddModelCommands(app, exit_code);
   vida::cli::AddRecordsCommands(app, exit_code);
@@ -40,7 +41,8 @@ int main(int argc, char** argv) {
     // Config readers turn YAML faults into keyed errors; one that escapes is still bad input,
     // and its mark says where.
     std::cerr << "vida: error: YAML";
-    if (!e.mark.is_null()) std::cerr << " at line " << e.mark.line + 1 << ", column " << e.mark.column + 1;
+    if (!e.mark.is_null())
+      std::cerr << " at line " << e.mark.line + 1 << ", column " << e.mark.column + 1;
     std::cerr << ": " << e.msg << "\n";
     return vida::cli::kBadInput;
   } catch (const std::exception& e) {

@@ -1,12 +1,11 @@
 #include "cli/status_server.h"
 
 #include <arpa/inet.h>
+#include <httplib.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
-
-#include <httplib.h>
 
 #include "cli/common.h"
 #include "proto/curve.h"
@@ -38,7 +37,8 @@ bool StatusServer::HostAllowed(const std::string& header) const {
   const std::string h = Lower(header);
   // host[:port], host possibly [IPv6]; no port means HTTP's 80.
   const size_t colon = h.rfind(':'), bracket = h.rfind(']');
-  const bool has_port = colon != std::string::npos && (bracket == std::string::npos || colon > bracket);
+  const bool has_port =
+      colon != std::string::npos && (bracket == std::string::npos || colon > bracket);
   const std::string host = has_port ? h.substr(0, colon) : h;
   if ((has_port ? h.substr(colon + 1) : "80") != std::to_string(port_)) return false;
   if (host == Lower(host_)) return true;
@@ -69,7 +69,8 @@ StatusServer::StatusServer(const std::string& address, const std::string& db, bo
   port_ = port;
   loopback_ = proto::IsLoopback("tcp://" + host + ":" + std::to_string(port));
   if (!allow_remote && !loopback_)
-    BadInput("--http " + address + " would show the campaign to other machines: bind 127.0.0.1 (vida scheduler "
+    BadInput("--http " + address +
+             " would show the campaign to other machines: bind 127.0.0.1 (vida scheduler "
              "also takes --insecure)");
   auto json_reply = [](httplib::Response& res, const Expected<nlohmann::json>& j) {
     if (!j) {
@@ -78,10 +79,13 @@ StatusServer::StatusServer(const std::string& address, const std::string& db, bo
       return;
     }
     res.set_header("Cache-Control", "no-store");
-    res.set_content(j->dump(-1, ' ', false, nlohmann::json::error_handler_t::replace), "application/json");
+    res.set_content(j->dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
+                    "application/json");
   };
-  server_->set_pre_routing_handler([this, address](const httplib::Request& req, httplib::Response& res) {
-    if (HostAllowed(req.get_header_value("Host"))) return httplib::Server::HandlerResponse::Unhandled;
+  server_->set_pre_routing_handler([this, address](const httplib::Request& req,
+                                                   httplib::Response& res) {
+    if (HostAllowed(req.get_header_value("Host")))
+      return httplib::Server::HandlerResponse::Unhandled;
     res.status = 421;
     res.set_content("vida: this status page answers only to Host " + address + "\n", "text/plain");
     return httplib::Server::HandlerResponse::Handled;
@@ -102,7 +106,8 @@ StatusServer::StatusServer(const std::string& address, const std::string& db, bo
     res.set_header("Cache-Control", "no-store");
     res.set_content(report::RenderHtml(*data, true), "text/html; charset=utf-8");
   });
-  server_->Get("/favicon.ico", [](const httplib::Request&, httplib::Response& res) { res.status = 204; });
+  server_->Get("/favicon.ico",
+               [](const httplib::Request&, httplib::Response& res) { res.status = 204; });
   if (!server_->bind_to_port(host.c_str(), port)) BadInput("--http: cannot listen on " + address);
   url_ = "http://" + address + "/";
   thread_ = std::thread([this] { server_->listen_after_bind(); });

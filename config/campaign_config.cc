@@ -19,10 +19,10 @@ namespace {
 
 // Sane bounds of the physical inputs: beyond them a run is a typo, not a study, and an
 // unbounded value can make a job run for ever.
-constexpr double kMaxGap = 10.0;        // m
-constexpr double kMaxSa = 20.0;         // g
-constexpr double kMaxDuration = 3600.0; // s, of a record or a free-decay tail
-constexpr double kMaxDay = 86400.0;     // s, of heartbeats, leases and job time limits
+constexpr double kMaxGap = 10.0;         // m
+constexpr double kMaxSa = 20.0;          // g
+constexpr double kMaxDuration = 3600.0;  // s, of a record or a free-decay tail
+constexpr double kMaxDay = 86400.0;      // s, of heartbeats, leases and job time limits
 
 RecordFormat ParseFormat(const MapReader& m) {
   RecordFormat f;
@@ -40,16 +40,19 @@ RecordFormat ParseFormat(const MapReader& m) {
   f.header_lines = m.Integer("header_lines", f.header_lines);
   m.CheckRange("header_lines", f.header_lines, 0, 1000000, "lines");
   f.column = m.Integer("column", f.column);
-  if (f.column < 0 || f.column > 1000) m.Fail("column", "must be in 1..1000 (1-based), or 0 for every value on a line");
+  if (f.column < 0 || f.column > 1000)
+    m.Fail("column", "must be in 1..1000 (1-based), or 0 for every value on a line");
   if (m.Has("time_column")) {
     f.time_column = m.Integer("time_column");
-    if (*f.time_column < 1 || *f.time_column > 1000) m.Fail("time_column", "must be in 1..1000 (1-based)");
+    if (*f.time_column < 1 || *f.time_column > 1000)
+      m.Fail("time_column", "must be in 1..1000 (1-based)");
   }
   f.fixed_width = m.Integer("fixed_width", f.fixed_width);
   m.CheckRange("fixed_width", f.fixed_width, 0, 1000, "characters");
   f.comment = m.String("comment", f.comment);
   f.scale = m.Number("scale", f.scale);
-  if (f.scale == 0 || std::abs(f.scale) > 1e6) m.Fail("scale", "must be non-zero and at most 1e6 in size");
+  if (f.scale == 0 || std::abs(f.scale) > 1e6)
+    m.Fail("scale", "must be non-zero and at most 1e6 in size");
   return f;
 }
 
@@ -65,7 +68,8 @@ std::vector<double> ValuesOrRange(const MapReader& m, const std::string& key) {
   if (count < 1) r.Fail("count", "must be >= 1");
   if (count > 100000) r.Fail("count", "at most 100000 values");
   std::vector<double> v;
-  for (int i = 0; i < count; ++i) v.push_back(count == 1 ? from : from + (to - from) * i / (count - 1));
+  for (int i = 0; i < count; ++i)
+    v.push_back(count == 1 ? from : from + (to - from) * i / (count - 1));
   return v;
 }
 
@@ -78,8 +82,10 @@ design::Bounds ParseBounds(const MapReader& f, const std::string& key) {
 // What is wrong with a design factor's value (`kind` is gap, cor or sa), or "".
 std::string FactorProblem(const std::string& kind, double v) {
   if (kind == "gap" && !(v > 0)) return "gap values must be > 0 (m), got " + std::to_string(v);
-  if (kind == "gap" && !(v <= kMaxGap)) return "gap values must be at most 10 m, got " + std::to_string(v);
-  if (kind == "cor" && !(v >= 0 && v <= 1)) return "COR must be in [0, 1], got " + std::to_string(v);
+  if (kind == "gap" && !(v <= kMaxGap))
+    return "gap values must be at most 10 m, got " + std::to_string(v);
+  if (kind == "cor" && !(v >= 0 && v <= 1))
+    return "COR must be in [0, 1], got " + std::to_string(v);
   if (kind == "sa" && !(v > 0)) return "Sa must be > 0 (g), got " + std::to_string(v);
   if (kind == "sa" && !(v <= kMaxSa)) return "Sa must be at most 20 g, got " + std::to_string(v);
   return "";
@@ -114,10 +120,12 @@ void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverri
     if (syn.count < 1) s.Fail("count", "must be >= 1");
     if (syn.count > 10000) s.Fail("count", "at most 10000 synthetic records");
     const double seed = s.Number("seed", static_cast<double>(syn.seed));
-    if (seed < 0 || seed > 9007199254740992.0 || seed != std::floor(seed)) s.Fail("seed", "must be an integer in 0..2^53");
+    if (seed < 0 || seed > 9007199254740992.0 || seed != std::floor(seed))
+      s.Fail("seed", "must be an integer in 0..2^53");
     syn.seed = static_cast<std::uint64_t>(seed);
     syn.duration = s.Number("duration", syn.duration);
-    if (!(syn.duration > 0 && syn.duration <= kMaxDuration)) s.Fail("duration", "must be in (0, 3600] s");
+    if (!(syn.duration > 0 && syn.duration <= kMaxDuration))
+      s.Fail("duration", "must be in (0, 3600] s");
     syn.dt = s.Number("dt", syn.dt);
     if (!(syn.dt > 0 && syn.dt <= 1)) s.Fail("dt", "must be in (0, 1] s");
     if (syn.duration / syn.dt > 16777216.0) s.Fail("duration", "more than 2^24 samples at this dt");
@@ -142,7 +150,9 @@ void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverri
     const fs::path folder = root / r.String("folder");
     const std::string pattern = r.String("pattern", "*");
     std::error_code ec;
-    if (!fs::is_directory(folder, ec)) r.Fail("folder", folder.string() + ": no such folder" + (ec ? " (" + ec.message() + ")" : ""));
+    if (!fs::is_directory(folder, ec))
+      r.Fail("folder",
+             folder.string() + ": no such folder" + (ec ? " (" + ec.message() + ")" : ""));
     std::vector<std::string> found;
     const std::string ext = pattern.rfind("*", 0) == 0 ? pattern.substr(1) : pattern;
     const fs::directory_iterator listing(folder, ec);
@@ -150,18 +160,21 @@ void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverri
     for (const auto& e : listing) {
       if (!e.is_regular_file(ec)) continue;
       const std::string name = e.path().filename().string();
-      if (ext.empty() || (name.size() >= ext.size() && name.compare(name.size() - ext.size(), ext.size(), ext) == 0))
+      if (ext.empty() || (name.size() >= ext.size() &&
+                          name.compare(name.size() - ext.size(), ext.size(), ext) == 0))
         found.push_back(e.path().string());
     }
     std::sort(found.begin(), found.end());
-    if (found.empty()) r.Fail("folder", folder.string() + ": no record files match '" + pattern + "'");
+    if (found.empty())
+      r.Fail("folder", folder.string() + ": no record files match '" + pattern + "'");
     for (const auto& f : found) out.files.push_back({f, shared});
   } else {
     r.Node("pattern");
   }
   if (r.Has("files")) {
     const YAML::Node files = r.Node("files");
-    if (!files.IsSequence()) r.Fail("files", "must be a list of paths or {path: ..., format options}");
+    if (!files.IsSequence())
+      r.Fail("files", "must be a list of paths or {path: ..., format options}");
     for (size_t i = 0; i < files.size(); ++i) {
       const std::string key = r.path() + ".files[" + std::to_string(i) + "]";
       if (files[i].IsScalar()) {
@@ -221,9 +234,11 @@ void ParseDesign(const MapReader& d, DesignSpec& out) {
       }
     }
     out.alpha = d.Number("alpha", out.alpha);
-    if (out.alpha < 0 || out.alpha > 10) d.Fail("alpha", "must be in [0, 10] (0: the variant's own)");
+    if (out.alpha < 0 || out.alpha > 10)
+      d.Fail("alpha", "must be in [0, 10] (0: the variant's own)");
     out.center_points = d.Integer("center_points", out.center_points);
-    if (out.center_points < 0 || out.center_points > 1000) d.Fail("center_points", "must be >= 0 and at most 1000");
+    if (out.center_points < 0 || out.center_points > 1000)
+      d.Fail("center_points", "must be >= 0 and at most 1000");
     const MapReader f = d.Map("factors");
     out.gap = ParseBounds(f, "gap");
     out.cor = ParseBounds(f, "cor");
@@ -242,7 +257,8 @@ void ParseDesign(const MapReader& d, DesignSpec& out) {
     out.cor_values = ValuesOrRange(f, "cor");
     out.sa_values = ValuesOrRange(f, "sa");
     f.Finish();
-    if (static_cast<double>(out.gap_values.size()) * out.cor_values.size() * out.sa_values.size() > 1e7)
+    if (static_cast<double>(out.gap_values.size()) * out.cor_values.size() * out.sa_values.size() >
+        1e7)
       d.Fail("factors", "more than 10^7 grid points");
     for (double v : out.gap_values) CheckFactor(f, "gap", v);
     for (double v : out.cor_values) CheckFactor(f, "cor", v);
@@ -250,14 +266,17 @@ void ParseDesign(const MapReader& d, DesignSpec& out) {
   } else if (type == "benchmark") {
     out.kind = DesignSpec::Kind::kBenchmark;
     out.benchmark_jobs = d.Integer("jobs");
-    if (out.benchmark_jobs < 1 || out.benchmark_jobs > 100000000) d.Fail("jobs", "must be in 1..100000000");
+    if (out.benchmark_jobs < 1 || out.benchmark_jobs > 100000000)
+      d.Fail("jobs", "must be in 1..100000000");
     out.benchmark_work_s = d.Number("work_s", out.benchmark_work_s);
     d.CheckRange("work_s", out.benchmark_work_s, 0, kMaxDay, "s");
     for (const char* key : {"poison", "fail"}) {
       if (!d.Has(key)) continue;
-      std::vector<long>& out_list = std::string(key) == "poison" ? out.benchmark_poison : out.benchmark_fail;
+      std::vector<long>& out_list =
+          std::string(key) == "poison" ? out.benchmark_poison : out.benchmark_fail;
       for (double v : d.Numbers(key)) {
-        if (v < 0 || v != std::floor(v) || v >= out.benchmark_jobs) d.Fail(key, "job indices must be integers in 0..jobs-1");
+        if (v < 0 || v != std::floor(v) || v >= out.benchmark_jobs)
+          d.Fail(key, "job indices must be integers in 0..jobs-1");
         out_list.push_back(static_cast<long>(v));
       }
     }
@@ -270,7 +289,8 @@ void ParseDesign(const MapReader& d, DesignSpec& out) {
     b.cor = d.Number("cor");
     if (!(b.cor >= 0 && b.cor <= 1)) d.Fail("cor", "must be in [0, 1]");
     const std::string sweep = d.String("sweep", b.sweep_frequency ? "frequency" : "amplitude");
-    if (sweep != "frequency" && sweep != "amplitude") d.Fail("sweep", "must be frequency or amplitude");
+    if (sweep != "frequency" && sweep != "amplitude")
+      d.Fail("sweep", "must be frequency or amplitude");
     b.sweep_frequency = sweep == "frequency";
     const std::string swept = b.sweep_frequency ? "frequency" : "amplitude";
     const std::string fixed = b.sweep_frequency ? "amplitude" : "frequency";
@@ -279,21 +299,26 @@ void ParseDesign(const MapReader& d, DesignSpec& out) {
     b.from = range[0];
     b.to = range[1];
     const double f = d.Number(fixed);
-    if (b.sweep_frequency) b.amplitude = f;
-    else b.frequency = f;
+    if (b.sweep_frequency)
+      b.amplitude = f;
+    else
+      b.frequency = f;
     b.points = d.Integer("points", b.points);
     if (b.points < 1 || b.points > 1000000) d.Fail("points", "must be in 1..1000000");
     b.samples_per_period = d.Integer("samples_per_period", b.samples_per_period);
-    if (b.samples_per_period < 8 || b.samples_per_period > 65536) d.Fail("samples_per_period", "must be in 8..65536");
+    if (b.samples_per_period < 8 || b.samples_per_period > 65536)
+      d.Fail("samples_per_period", "must be in 8..65536");
     b.periods.transient_periods = d.Integer("transient_periods", b.periods.transient_periods);
     if (b.periods.transient_periods < 0 || b.periods.transient_periods > 1000000)
       d.Fail("transient_periods", "must be in 0..1000000");
     b.periods.kept_periods = d.Integer("kept_periods", b.periods.kept_periods);
-    if (b.periods.kept_periods < 1 || b.periods.kept_periods > 100000) d.Fail("kept_periods", "must be in 1..100000");
+    if (b.periods.kept_periods < 1 || b.periods.kept_periods > 100000)
+      d.Fail("kept_periods", "must be in 1..100000");
     for (int i = 0; i < b.points; ++i) {
       if (auto v = chaos::Validate(b.Point(i)); !v) {
         const std::string key = v.error().substr(0, v.error().find(':'));
-        d.Fail(key == swept || key == fixed ? key : swept, v.error().substr(v.error().find(':') + 2));
+        d.Fail(key == swept || key == fixed ? key : swept,
+               v.error().substr(v.error().find(':') + 2));
       }
     }
   } else {
@@ -315,7 +340,8 @@ chaos::Harmonic BifurcationSpec::Point(int i) const {
 
 namespace {
 
-// `name`, or the names of `records` it could have meant: "no record 'x' in the campaign (it has ...)".
+// `name`, or the names of `records` it could have meant: "no record 'x' in the campaign (it has
+// ...)".
 std::string UnknownRecord(const std::string& name, const std::vector<std::string>& records) {
   std::string best;
   size_t best_d = 3;
@@ -340,7 +366,8 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
     if (s.trend != "constant" && s.trend != "linear" && s.trend != "quadratic")
       m.Fail("trend", "must be constant, linear or quadratic");
     s.kernel = m.String("kernel", s.kernel);
-    if (s.kernel != "gaussian" && s.kernel != "exponential" && s.kernel != "matern32" && s.kernel != "matern52")
+    if (s.kernel != "gaussian" && s.kernel != "exponential" && s.kernel != "matern32" &&
+        s.kernel != "matern52")
       m.Fail("kernel", "must be gaussian, exponential, matern32 or matern52");
     s.nugget = m.Bool("nugget", s.nugget);
     s.starts = m.Integer("starts", s.starts);
@@ -374,14 +401,17 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
     if (m.Has("records")) {
       s.ida_records = m.Strings("records");
       for (size_t i = 0; i < s.ida_records.size(); ++i)
-        if (std::find(s.ida_records.begin(), s.ida_records.begin() + i, s.ida_records[i]) != s.ida_records.begin() + i)
-          m.FailAt("records[" + std::to_string(i) + "]", "'" + s.ida_records[i] + "' is listed twice");
+        if (std::find(s.ida_records.begin(), s.ida_records.begin() + i, s.ida_records[i]) !=
+            s.ida_records.begin() + i)
+          m.FailAt("records[" + std::to_string(i) + "]",
+                   "'" + s.ida_records[i] + "' is listed twice");
       for (size_t i = 0; records && i < s.ida_records.size(); ++i) {
         if (std::find(records->begin(), records->end(), s.ida_records[i]) == records->end())
           m.FailAt("records[" + std::to_string(i) + "]", UnknownRecord(s.ida_records[i], *records));
       }
     }
-    if (m.Has("sa") == m.Has("hunt_fill")) m.Fail("", "give sa: (a fixed grid) or hunt_fill: (adaptive), one of them");
+    if (m.Has("sa") == m.Has("hunt_fill"))
+      m.Fail("", "give sa: (a fixed grid) or hunt_fill: (adaptive), one of them");
     if (m.Has("sa")) {
       s.ida_sa = ValuesOrRange(m, "sa");
       for (double v : s.ida_sa) CheckFactor(m, "sa", v);
@@ -389,7 +419,8 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
       const MapReader h = m.Map("hunt_fill");
       s.hunt_fill = true;
       s.hunt.budget = h.Integer("budget", s.hunt.budget);
-      if (s.hunt.budget < 2 || s.hunt.budget > 1000) h.Fail("budget", "must be >= 2 runs per record and at most 1000");
+      if (s.hunt.budget < 2 || s.hunt.budget > 1000)
+        h.Fail("budget", "must be >= 2 runs per record and at most 1000");
       s.hunt.start = h.Number("start", s.hunt.start);
       CheckFactor(h, "start", s.hunt.start);
       s.hunt.step = h.Number("step", s.hunt.step);
@@ -399,17 +430,20 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
       s.hunt.target = h.Number("target");
       if (!(s.hunt.target > 0)) h.Fail("target", "must be > 0 (the EDP that ends the hunt)");
       s.hunt.resolution = h.Number("resolution", s.hunt.resolution);
-      if (!(s.hunt.resolution > 0 && s.hunt.resolution <= 1)) h.Fail("resolution", "must be in (0, 1] g");
+      if (!(s.hunt.resolution > 0 && s.hunt.resolution <= 1))
+        h.Fail("resolution", "must be in (0, 1] g");
       h.Finish();
     }
     m.Finish();
-    if (s.designs.empty() && !s.pareto) st.Fail("ida", "needs designs: or the pareto stage to pick from");
+    if (s.designs.empty() && !s.pareto)
+      st.Fail("ida", "needs designs: or the pareto stage to pick from");
   }
   if (st.Has("fragility")) {
     const MapReader m = st.Map("fragility");
     s.fragility = true;
     s.edp = m.String("edp", s.edp);
-    if (s.edp != "n_imp" && s.edp != "max_abs_disp" && s.edp != "o1") m.Fail("edp", "must be n_imp, max_abs_disp or o1");
+    if (s.edp != "n_imp" && s.edp != "max_abs_disp" && s.edp != "o1")
+      m.Fail("edp", "must be n_imp, max_abs_disp or o1");
     s.window = m.Integer("window", s.window);
     if (s.window < 1 || s.window > 1000) m.Fail("window", "must be >= 1 and at most 1000");
     s.thresholds = ValuesOrRange(m, "thresholds");
@@ -462,7 +496,8 @@ Expected<CampaignSpec> LoadCampaign(const std::string& path, const CampaignOverr
   return ParseCampaign(ss.str(), path, ov);
 }
 
-Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string& path, const CampaignOverrides& ov) {
+Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string& path,
+                                     const CampaignOverrides& ov) {
   try {
     CampaignSpec c;
     c.path = path;
@@ -482,7 +517,8 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
     ParseDesign(top.Map("design"), c.design);
     if (c.design.kind == DesignSpec::Kind::kBifurcation) {
       // Harmonic excitation: no records (a records: section would be silently unused).
-      if (top.Has("records")) top.Fail("records", "a bifurcation design runs no records; remove this section");
+      if (top.Has("records"))
+        top.Fail("records", "a bifurcation design runs no records; remove this section");
     } else {
       ParseRecords(top.Map("records"), base, ov, c.records);
     }
@@ -492,7 +528,8 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
       if (measure != "sa_t1" && measure != "sa") i.Fail("measure", "must be sa_t1 or sa");
       if (i.Has("period")) {
         c.intensity_period = i.Number("period");
-        if (!(*c.intensity_period > 0 && *c.intensity_period <= 10)) i.Fail("period", "must be in (0, 10] s");
+        if (!(*c.intensity_period > 0 && *c.intensity_period <= 10))
+          i.Fail("period", "must be in (0, 10] s");
       } else if (measure == "sa") {
         i.Fail("period", "is required when measure is sa");
       }
@@ -505,14 +542,19 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
     if (top.Has("integrator")) {
       const MapReader g = top.Map("integrator");
       const std::string type = g.String("type", dynamics::Name(c.integrator.kind));
-      if (type == "exact") c.integrator.kind = dynamics::IntegratorKind::kExact;
-      else if (type == "newmark") c.integrator.kind = dynamics::IntegratorKind::kNewmark;
-      else g.Fail("type", "must be exact or newmark");
-      const auto law = dynamics::MakeImpactLaw(g.String("impact_law", c.integrator.impact_law->name()));
+      if (type == "exact")
+        c.integrator.kind = dynamics::IntegratorKind::kExact;
+      else if (type == "newmark")
+        c.integrator.kind = dynamics::IntegratorKind::kNewmark;
+      else
+        g.Fail("type", "must be exact or newmark");
+      const auto law =
+          dynamics::MakeImpactLaw(g.String("impact_law", c.integrator.impact_law->name()));
       if (!law) g.Fail("impact_law", law.error());
       c.integrator.impact_law = *law;
       c.integrator.newmark_dt = g.Number("dt", c.integrator.newmark_dt);
-      if (!(c.integrator.newmark_dt >= 1e-7 && c.integrator.newmark_dt <= 0.1)) g.Fail("dt", "must be in [1e-7, 0.1] s");
+      if (!(c.integrator.newmark_dt >= 1e-7 && c.integrator.newmark_dt <= 0.1))
+        g.Fail("dt", "must be in [1e-7, 0.1] s");
       c.integrator.free_decay = g.Bool("free_decay", c.integrator.free_decay);
       c.integrator.rest_fraction = g.Number("rest_fraction", c.integrator.rest_fraction);
       if (!(c.integrator.rest_fraction > 0 && c.integrator.rest_fraction < 1))
@@ -520,8 +562,11 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
       c.integrator.max_free_decay = g.Number("max_free_decay", c.integrator.max_free_decay);
       g.CheckRange("max_free_decay", c.integrator.max_free_decay, 0, kMaxDuration, "s");
       g.Finish();
-      if (c.design.kind == DesignSpec::Kind::kBifurcation && c.integrator.kind != dynamics::IntegratorKind::kExact)
-        g.Fail("type", "a bifurcation design needs the exact integrator (it follows tangents and stroboscopic times)");
+      if (c.design.kind == DesignSpec::Kind::kBifurcation &&
+          c.integrator.kind != dynamics::IntegratorKind::kExact)
+        g.Fail("type",
+               "a bifurcation design needs the exact integrator (it follows tangents and "
+               "stroboscopic times)");
     } else {
       top.Node("integrator");
     }
@@ -538,12 +583,15 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
       e.CheckRange("lease_s", x.lease_s, 1, kMaxDay, "s");
       // Heartbeats renew a lease; one shorter than the liveness window expires under a live worker.
       if (x.lease_s < x.heartbeat_s * x.liveness)
-        e.Fail("lease_s", "must be at least heartbeat_s x liveness (" + std::to_string(x.heartbeat_s * x.liveness) +
+        e.Fail("lease_s", "must be at least heartbeat_s x liveness (" +
+                              std::to_string(x.heartbeat_s * x.liveness) +
                               " s), or leases expire between the heartbeats that renew them");
       x.max_attempts = e.Integer("max_attempts", x.max_attempts);
-      if (x.max_attempts < 1 || x.max_attempts > 100) e.Fail("max_attempts", "must be >= 1 and at most 100");
+      if (x.max_attempts < 1 || x.max_attempts > 100)
+        e.Fail("max_attempts", "must be >= 1 and at most 100");
       x.batch_size = e.Integer("batch_size", x.batch_size);
-      if (x.batch_size < 1 || x.batch_size > 1000000) e.Fail("batch_size", "must be >= 1 and at most 1000000");
+      if (x.batch_size < 1 || x.batch_size > 1000000)
+        e.Fail("batch_size", "must be >= 1 and at most 1000000");
       x.job_timeout_s = e.Number("job_timeout_s", x.job_timeout_s);
       e.CheckRange("job_timeout_s", x.job_timeout_s, 0.01, kMaxDay, "s");
       e.Finish();
@@ -563,7 +611,8 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
     return Error{e.what()};
   } catch (const YAML::Exception& e) {
     // An accessor that forgot its keyed check: still bad input, at the line yaml-cpp marks.
-    return Error{path + (e.mark.is_null() ? "" : ":" + std::to_string(e.mark.line + 1)) + ": " + e.msg};
+    return Error{path + (e.mark.is_null() ? "" : ":" + std::to_string(e.mark.line + 1)) + ": " +
+                 e.msg};
   } catch (const fs::filesystem_error& e) {
     return Error{path + ": " + e.what()};
   }

@@ -9,9 +9,9 @@
 #include <vector>
 
 #include "config/record_io.h"
-#include "engine/common/expected.h"
 #include "engine/analysis/ida.h"
 #include "engine/chaos/chaos.h"
+#include "engine/common/expected.h"
 #include "engine/design/design.h"
 #include "engine/dynamics/simulation.h"
 #include "engine/model/model_spec.h"
@@ -20,15 +20,15 @@
 namespace vida::config {
 
 struct RecordFile {
-  std::string path;      // resolved (relative paths are taken from the config's folder)
+  std::string path;  // resolved (relative paths are taken from the config's folder)
   RecordFormat format;
 };
 
 struct SyntheticRecords {
   int count = 4;
   std::uint64_t seed = 1;
-  double duration = 30.0;   // s
-  double dt = 0.005;        // s
+  double duration = 30.0;                                           // s
+  double dt = 0.005;                                                // s
   motion::NtcParameters target{0.551, 2.339, 0.547, 'A', 1, 0.05};  // Priolo Gargallo, 2475 yr
 };
 
@@ -42,14 +42,14 @@ struct RecordsSpec {
 
 // Harmonic sweeps for bifurcation diagrams (PHYSICS.md par. 10): one job per excitation.
 struct BifurcationSpec {
-  double gap = 0.02, cor = 0.6;          // the bumper design of every run
-  bool sweep_frequency = true;           // sweep the frequency (else the amplitude)
-  double from = 3.5, to = 5.5;           // the swept range (Hz or m/s^2)
+  double gap = 0.02, cor = 0.6;  // the bumper design of every run
+  bool sweep_frequency = true;   // sweep the frequency (else the amplitude)
+  double from = 3.5, to = 5.5;   // the swept range (Hz or m/s^2)
   int points = 200;
-  double amplitude = 1.0;                // m/s^2, when the frequency is swept
-  double frequency = 4.0;                // Hz, when the amplitude is swept
+  double amplitude = 1.0;  // m/s^2, when the frequency is swept
+  double frequency = 4.0;  // Hz, when the amplitude is swept
   int samples_per_period = 256;
-  chaos::PoincareOptions periods;        // transient and kept forcing periods
+  chaos::PoincareOptions periods;  // transient and kept forcing periods
   // The excitation of point i (evenly spaced from `from` to `to`).
   chaos::Harmonic Point(int i) const;
 };
@@ -58,15 +58,15 @@ struct DesignSpec {
   enum class Kind { kCcd, kGrid, kBenchmark, kBifurcation };
   Kind kind = Kind::kCcd;
   design::CcdVariant variant = design::CcdVariant::kFaceCentred;
-  double alpha = 0;          // 0: 1 for face-centred, rotatable otherwise
+  double alpha = 0;  // 0: 1 for face-centred, rotatable otherwise
   int center_points = 1;
   design::Bounds gap{0.040, 0.080}, cor{0.01, 0.99}, sa{0.6, 3.4};  // Table 1
-  std::vector<double> gap_values, cor_values, sa_values;             // grid
-  long benchmark_jobs = 0;   // benchmark: jobs that do no simulation
-  double benchmark_work_s = 0;          // benchmark: seconds each job sleeps
-  std::vector<long> benchmark_poison;   // benchmark: job indices that kill their worker
-  std::vector<long> benchmark_fail;     // benchmark: job indices that fail permanently
-  BifurcationSpec bifurcation;          // bifurcation
+  std::vector<double> gap_values, cor_values, sa_values;            // grid
+  long benchmark_jobs = 0;             // benchmark: jobs that do no simulation
+  double benchmark_work_s = 0;         // benchmark: seconds each job sleeps
+  std::vector<long> benchmark_poison;  // benchmark: job indices that kill their worker
+  std::vector<long> benchmark_fail;    // benchmark: job indices that fail permanently
+  BifurcationSpec bifurcation;         // bifurcation
 };
 
 // The integrator options a campaign sets; each default is SimulationOptions' own
@@ -81,44 +81,44 @@ struct IntegratorSpec {
 };
 
 struct ExecutionSpec {
-  double heartbeat_s = 1.0;   // interval of heartbeats both ways
-  int liveness = 3;           // heartbeats missed before a peer is declared lost
-  double lease_s = 3600.0;    // a job not renewed for this long is leased again
-  int max_attempts = 3;       // attempts before a job is marked failed
-  int batch_size = 256;       // results per database transaction (at most)
-  double job_timeout_s = 600; // a job still running after this long fails (not retried)
+  double heartbeat_s = 1.0;    // interval of heartbeats both ways
+  int liveness = 3;            // heartbeats missed before a peer is declared lost
+  double lease_s = 3600.0;     // a job not renewed for this long is leased again
+  int max_attempts = 3;        // attempts before a job is marked failed
+  int batch_size = 256;        // results per database transaction (at most)
+  double job_timeout_s = 600;  // a job still running after this long fails (not retried)
 };
 
 // The analysis stages after the campaign (PHYSICS.md par. 7-8). Each is optional.
 struct StagesSpec {
   bool surrogate = false;
-  std::string trend = "quadratic";   // constant | linear | quadratic
-  std::string kernel = "gaussian";   // gaussian | exponential | matern32 | matern52
+  std::string trend = "quadratic";  // constant | linear | quadratic
+  std::string kernel = "gaussian";  // gaussian | exponential | matern32 | matern52
   bool nugget = false;
   int starts = 8;
   bool pareto = false;
-  int grid = 41;                     // points per factor of the prediction grid
-  std::vector<double> sa_levels;     // per-Sa fronts; empty: 5 levels across the Sa range
+  int grid = 41;                  // points per factor of the prediction grid
+  std::vector<double> sa_levels;  // per-Sa fronts; empty: 5 levels across the Sa range
   bool ida = false;
-  int pick = 3;                      // designs spread along the global front...
+  int pick = 3;                                    // designs spread along the global front...
   std::vector<std::pair<double, double>> designs;  // ...or these (gap, COR)
   std::vector<std::string> ida_records;            // record names; empty: all campaign records
-  std::vector<double> ida_sa;        // Sa levels, g (a fixed grid)...
-  bool hunt_fill = false;            // ...or hunt-and-fill per record (Vamvatsikos & Cornell 2002)
+  std::vector<double> ida_sa;                      // Sa levels, g (a fixed grid)...
+  bool hunt_fill = false;  // ...or hunt-and-fill per record (Vamvatsikos & Cornell 2002)
   analysis::HuntFill hunt;
   bool fragility = false;
-  std::string edp = "n_imp";         // n_imp | max_abs_disp | o1
-  int window = 3;                    // moving average
-  std::vector<double> thresholds;    // EDP thresholds
-  std::string method = "moments";    // moments | mle
+  std::string edp = "n_imp";       // n_imp | max_abs_disp | o1
+  int window = 3;                  // moving average
+  std::vector<double> thresholds;  // EDP thresholds
+  std::string method = "moments";  // moments | mle
 };
 
 // Every key the YAML leaves out takes the default member initialiser of its struct above (or of
 // the engine's options struct it mirrors): each default is written once, there.
 struct CampaignSpec {
   std::string name;
-  std::string path;           // the YAML file
-  std::string config_text;    // its exact text, stored with the campaign
+  std::string path;         // the YAML file
+  std::string config_text;  // its exact text, stored with the campaign
   model::ModelSpec model;
   RecordsSpec records;
   std::optional<double> intensity_period;  // s; empty = T1 of the model
@@ -132,7 +132,8 @@ struct CampaignOverrides {
   std::optional<std::string> records_root;  // replaces records.root (folder of the files)
 };
 
-Expected<CampaignSpec> LoadCampaign(const std::string& path, const CampaignOverrides& overrides = {});
+Expected<CampaignSpec> LoadCampaign(const std::string& path,
+                                    const CampaignOverrides& overrides = {});
 // The same for the file's text already in memory (`path` names it and anchors relative paths).
 Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string& path,
                                      const CampaignOverrides& overrides = {});
@@ -141,6 +142,7 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
 Expected<StagesSpec> StagesFromText(const std::string& text, const std::string& where);
 
 // dynamics::SimulationOptions for a design point under this integrator spec.
-dynamics::SimulationOptions SimulationOptionsFor(const IntegratorSpec& spec, double gap, double cor);
+dynamics::SimulationOptions SimulationOptionsFor(const IntegratorSpec& spec, double gap,
+                                                 double cor);
 
 }  // namespace vida::config

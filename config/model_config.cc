@@ -55,7 +55,8 @@ model::ModelSpec ParseModel(const MapReader& m) {
       const auto md = r.Numbers("modes");
       if (md.size() != 2) r.Fail("modes", "must be two mode numbers");
       for (double v : md)
-        if (v < 1 || v > 1000 || v != static_cast<int>(v)) r.Fail("modes", "mode numbers are integers in 1..1000");
+        if (v < 1 || v > 1000 || v != static_cast<int>(v))
+          r.Fail("modes", "mode numbers are integers in 1..1000");
       s.damping.mode_a = static_cast<int>(md[0]);
       s.damping.mode_b = static_cast<int>(md[1]);
     }
@@ -64,7 +65,8 @@ model::ModelSpec ParseModel(const MapReader& m) {
   }
   // `bumper: {...}` (one) or `bumpers: [{...}, ...]`; the one-bumper form is the list of one.
   const bool one = m.Has("bumper"), many = m.Has("bumpers");
-  if (one && many) m.Fail("bumpers", "give either bumper (one bumper) or bumpers (a list), not both");
+  if (one && many)
+    m.Fail("bumpers", "give either bumper (one bumper) or bumpers (a list), not both");
   auto read_bumper = [](const MapReader& b) {
     model::BumperSpec x;
     x.node = b.Integer("node");
@@ -89,7 +91,8 @@ model::ModelSpec ParseModel(const MapReader& m) {
     const std::string first = "bumpers[0]";
     if (!many && e.compare(0, first.size(), first) == 0) e = "bumper" + e.substr(first.size());
     const auto colon = e.find(": ");
-    if (colon != std::string::npos && e.find(' ') > colon) m.FailAt(e.substr(0, colon), e.substr(colon + 2));
+    if (colon != std::string::npos && e.find(' ') > colon)
+      m.FailAt(e.substr(0, colon), e.substr(colon + 2));
     m.Fail("", e);
   }
   return s;

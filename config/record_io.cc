@@ -30,7 +30,9 @@ std::string Lower(std::string s) {
 std::string Trim(const std::string& s) { return std::string(TrimBlanks(s)); }
 
 // The part of a header line that is looked at, trimmed.
-std::string Head(std::string_view line) { return std::string(TrimBlanks(line.substr(0, kHeaderChars))); }
+std::string Head(std::string_view line) {
+  return std::string(TrimBlanks(line.substr(0, kHeaderChars)));
+}
 
 class Source {
  public:
@@ -57,9 +59,12 @@ std::string TokenAt(std::string_view s, size_t pos) {
 // The message for a token ScanNumber did not accept.
 std::string Rejected(NumberScan r, const std::string& token) {
   switch (r) {
-    case NumberScan::kNonFinite: return "value is NaN or infinite";
-    case NumberScan::kOutOfRange: return "value is out of the range of a double: '" + token + "'";
-    default: return "not a number: '" + token + "'";
+    case NumberScan::kNonFinite:
+      return "value is NaN or infinite";
+    case NumberScan::kOutOfRange:
+      return "value is out of the range of a double: '" + token + "'";
+    default:
+      return "not a number: '" + token + "'";
   }
 }
 
@@ -78,7 +83,8 @@ std::optional<std::string> ScanRow(std::string_view line, std::vector<double>& o
 }
 
 // The same for fields of `width` characters (blank fields are skipped).
-std::optional<std::string> ScanFixedRow(std::string_view line, int width, std::vector<double>& out) {
+std::optional<std::string> ScanFixedRow(std::string_view line, int width,
+                                        std::vector<double>& out) {
   for (size_t i = 0; i < line.size(); i += static_cast<size_t>(width)) {
     const std::string_view field = TrimBlanks(line.substr(i, static_cast<size_t>(width)));
     if (field.empty()) continue;
@@ -117,9 +123,9 @@ struct DataLayout {
 
 struct Samples {
   std::vector<double> values;
-  std::vector<double> times;   // with a time column, one per value
-  size_t last_line = 0;        // line of the last value
-  size_t mark_line = 0;        // line of value number `mark` (0-based), if there is one
+  std::vector<double> times;  // with a time column, one per value
+  size_t last_line = 0;       // line of the last value
+  size_t mark_line = 0;       // line of value number `mark` (0-based), if there is one
 };
 
 // Reads the data lines from `lines` to the end: all numeric, all finite. The values go straight
@@ -139,7 +145,8 @@ Expected<Samples> ReadData(const Source& src, LineCursor lines, const DataLayout
     std::vector<double>& out = d.column == 0 ? s.values : row;
     row.clear();
     const size_t before = s.values.size();
-    const auto bad = d.fixed_width > 0 ? ScanFixedRow(line, d.fixed_width, out) : ScanRow(line, out);
+    const auto bad =
+        d.fixed_width > 0 ? ScanFixedRow(line, d.fixed_width, out) : ScanRow(line, out);
     if (bad) return src.At(lines.number(), *bad);
     if (d.column != 0) {
       if (static_cast<int>(row.size()) < d.column)
@@ -178,40 +185,44 @@ size_t ReserveForRows(const LineCursor& lines) {
 // REQUIRES: npts >= 0 and the samples were read with mark = npts.
 Expected<bool> CheckCount(const Source& src, const Samples& s, long npts, size_t header_line) {
   const long n = static_cast<long>(s.values.size());
-  const std::string declared =
-      "NPTS = " + std::to_string(npts) + (header_line ? " (line " + std::to_string(header_line) + ")" : "");
+  const std::string declared = "NPTS = " + std::to_string(npts) +
+                               (header_line ? " (line " + std::to_string(header_line) + ")" : "");
   if (n < npts)
     return src.At(s.last_line, "has " + std::to_string(n) + " values, fewer than " + declared);
   if (n > npts)
-    return src.At(s.mark_line, "has more values than " + declared + ": value " + std::to_string(npts + 1) +
-                                   " is here");
+    return src.At(s.mark_line, "has more values than " + declared + ": value " +
+                                   std::to_string(npts + 1) + " is here");
   return true;
 }
 
 Expected<std::string> ReadAll(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) return Error{path + ": no such file"};
-  if (std::filesystem::is_directory(path, ec)) return Error{path + ": is a directory, not a record"};
+  if (std::filesystem::is_directory(path, ec))
+    return Error{path + ": is a directory, not a record"};
   // A device or a pipe (/dev/zero, a FIFO) would be read forever: records are regular files.
   if (!std::filesystem::is_regular_file(path, ec)) return Error{path + ": not a regular file"};
   const auto size = std::filesystem::file_size(path, ec);
   if (ec) return Error{path + ": cannot tell its size: " + ec.message()};
   if (size > kMaxRecordFileBytes)
-    return Error{path + ": " + std::to_string(size >> 20) + " MiB is larger than a record file may be (" +
+    return Error{path + ": " + std::to_string(size >> 20) +
+                 " MiB is larger than a record file may be (" +
                  std::to_string(kMaxRecordFileBytes >> 20) + " MiB)"};
   std::ifstream in(path, std::ios::binary);
   if (!in) return Error{path + ": cannot be opened for reading"};
   // One buffer of the file's size, filled in place: the only copy of the text.
   std::string text(static_cast<size_t>(size), '\0');
   in.read(text.data(), static_cast<std::streamsize>(size));
-  if (in.bad() || static_cast<std::uintmax_t>(in.gcount()) != size) return Error{path + ": read error"};
+  if (in.bad() || static_cast<std::uintmax_t>(in.gcount()) != size)
+    return Error{path + ": read error"};
   return text;
 }
 
 Expected<motion::Record> Finish(const Source& src, motion::Record rec, double dt, size_t dt_line,
                                 double to_si, double scale) {
   if (!(dt > 0) || !std::isfinite(dt))
-    return dt_line ? Expected<motion::Record>(src.At(dt_line, "dt must be > 0, not " + std::to_string(dt)))
+    return dt_line ? Expected<motion::Record>(
+                         src.At(dt_line, "dt must be > 0, not " + std::to_string(dt)))
                    : Expected<motion::Record>(src.Whole("dt must be > 0"));
   rec.dt = dt;
   for (double& a : rec.accel) a *= to_si * scale;
@@ -271,7 +282,8 @@ Expected<motion::Record> ReadPeer(const Source& src, LineCursor lines, const Rec
 std::string NormKey(std::string_view k) {
   std::string r;
   for (char c : k.substr(0, kHeaderChars))
-    if (std::isalnum(static_cast<unsigned char>(c))) r.push_back(static_cast<char>(std::toupper(static_cast<unsigned char>(c))));
+    if (std::isalnum(static_cast<unsigned char>(c)))
+      r.push_back(static_cast<char>(std::toupper(static_cast<unsigned char>(c))));
   return r;
 }
 
@@ -299,8 +311,8 @@ Expected<EsmHeader> ReadEsmHeader(const Source& src, LineCursor lines, const Rec
     const auto colon = t.find(':');
     if (colon == std::string_view::npos) {
       const std::string l = Lower(Head(t));
-      if (!h.units && (l.find("m/s/s") != std::string::npos || l.find("m/s^2") != std::string::npos ||
-                       l.find("m/s2") != std::string::npos))
+      if (!h.units && (l.find("m/s/s") != std::string::npos ||
+                       l.find("m/s^2") != std::string::npos || l.find("m/s2") != std::string::npos))
         h.units = l.find("cm/s") != std::string::npos ? "cm/s2" : "m/s2";
       continue;
     }
@@ -331,7 +343,9 @@ Expected<motion::Record> ReadEsm(const Source& src, LineCursor lines, const Reco
   auto h = ReadEsmHeader(src, lines, f);
   if (!h) return Error{h.error()};
   if (f.dt) h->dt = f.dt;
-  if (!h->dt) return src.Whole("no sampling interval in the header (SAMPLING_INTERVAL_S or 'Time Increment (s)')");
+  if (!h->dt)
+    return src.Whole(
+        "no sampling interval in the header (SAMPLING_INTERVAL_S or 'Time Increment (s)')");
   if (!h->units) return src.Whole("no units in the header (UNITS) and none given");
   auto to_si = UnitToSi(*h->units);
   if (!to_si) return src.At(h->dt_line ? h->dt_line : 1, to_si.error());
@@ -352,8 +366,8 @@ Expected<motion::Record> ReadEsm(const Source& src, LineCursor lines, const Reco
 // The options of a text record that do not depend on the file; messages name the option.
 Expected<bool> CheckTextOptions(const Source& src, const RecordFormat& f) {
   if (f.column < 0 || f.column > kMaxRecordColumn)
-    return src.Whole("column must be 1.." + std::to_string(kMaxRecordColumn) + " (or 0 for every value), not " +
-                     std::to_string(f.column));
+    return src.Whole("column must be 1.." + std::to_string(kMaxRecordColumn) +
+                     " (or 0 for every value), not " + std::to_string(f.column));
   if (f.time_column) {
     if (*f.time_column < 1 || *f.time_column > kMaxRecordColumn)
       return src.Whole("time_column must be 1.." + std::to_string(kMaxRecordColumn) + ", not " +
@@ -361,14 +375,17 @@ Expected<bool> CheckTextOptions(const Source& src, const RecordFormat& f) {
     if (f.column == 0) return src.Whole("column 0 (every value) excludes a time column");
     if (*f.time_column == f.column) return src.Whole("time_column and column are the same column");
   }
-  if (f.header_lines < 0) return src.Whole("header_lines must be >= 0, not " + std::to_string(f.header_lines));
-  if (f.fixed_width < 0) return src.Whole("fixed_width must be >= 0, not " + std::to_string(f.fixed_width));
+  if (f.header_lines < 0)
+    return src.Whole("header_lines must be >= 0, not " + std::to_string(f.header_lines));
+  if (f.fixed_width < 0)
+    return src.Whole("fixed_width must be >= 0, not " + std::to_string(f.fixed_width));
   if (f.npts && *f.npts < 0) return src.Whole("npts must be >= 0, not " + std::to_string(*f.npts));
   return true;
 }
 
 // dt from a time column, which must step uniformly.
-Expected<double> DtFromTimes(const Source& src, LineCursor data, const DataLayout& d, const Samples& s) {
+Expected<double> DtFromTimes(const Source& src, LineCursor data, const DataLayout& d,
+                             const Samples& s) {
   const std::vector<double>& times = s.times;
   if (times.size() < 2) return src.Whole("needs at least 2 samples");
   const double dt = (times.back() - times.front()) / static_cast<double>(times.size() - 1);
@@ -376,7 +393,8 @@ Expected<double> DtFromTimes(const Source& src, LineCursor data, const DataLayou
     if (std::abs(times[i] - times[i - 1] - dt) > 1e-6 * std::max(dt, 1e-12) + 1e-9) {
       // Lines are not kept: read again up to row i to name its line.
       auto again = ReadData(src, data, d, i, 0);
-      return src.At(again ? again->mark_line : 0, "time step is not uniform (vida needs uniform sampling)");
+      return src.At(again ? again->mark_line : 0,
+                    "time step is not uniform (vida needs uniform sampling)");
     }
   }
   return dt;
@@ -391,11 +409,13 @@ Expected<motion::Record> ReadText(const Source& src, LineCursor lines, const Rec
   std::string_view skipped;
   for (int i = 0; i < f.header_lines; ++i)
     if (!lines.Next(skipped))
-      return src.Whole("header_lines " + std::to_string(f.header_lines) + " is beyond the end of the file");
+      return src.Whole("header_lines " + std::to_string(f.header_lines) +
+                       " is beyond the end of the file");
   const DataLayout d{f.fixed_width, f.comment, f.column, f.time_column};
   std::optional<size_t> mark;
   if (f.npts) mark = static_cast<size_t>(*f.npts);
-  auto s = ReadData(src, lines, d, mark, f.column == 0 ? ReserveFor(f.npts, lines) : ReserveForRows(lines));
+  auto s = ReadData(src, lines, d, mark,
+                    f.column == 0 ? ReserveFor(f.npts, lines) : ReserveForRows(lines));
   if (!s) return Error{s.error()};
   double dt = f.dt.value_or(0.0);
   if (f.time_column) {
@@ -412,7 +432,8 @@ Expected<motion::Record> ReadText(const Source& src, LineCursor lines, const Rec
 }
 
 // PEER, ESM or text, from the extension and the first lines.
-Expected<RecordFormat::Kind> DetectKind(const Source& src, LineCursor lines, const RecordFormat& f) {
+Expected<RecordFormat::Kind> DetectKind(const Source& src, LineCursor lines,
+                                        const RecordFormat& f) {
   const std::string ext = Lower(std::filesystem::path(src.path()).extension().string());
   std::string_view line, head4;
   bool keyed = false;
@@ -421,12 +442,15 @@ Expected<RecordFormat::Kind> DetectKind(const Source& src, LineCursor lines, con
     const auto colon = line.find(':');
     if (colon == std::string_view::npos) continue;
     const std::string k = NormKey(line.substr(0, colon));
-    if (k == "NDATA" || k == "NUMBEROFDATA" || k == "SAMPLINGINTERVALS" || k == "TIMEINCREMENTS") keyed = true;
+    if (k == "NDATA" || k == "NUMBEROFDATA" || k == "SAMPLINGINTERVALS" || k == "TIMEINCREMENTS")
+      keyed = true;
   }
-  if (ext == ".at2" || Lower(std::string(head4)).find("npts") != std::string::npos) return RecordFormat::Kind::kPeer;
+  if (ext == ".at2" || Lower(std::string(head4)).find("npts") != std::string::npos)
+    return RecordFormat::Kind::kPeer;
   if (keyed) return RecordFormat::Kind::kEsm;
   if (f.dt || f.time_column) return RecordFormat::Kind::kText;
-  return src.Whole("cannot tell the format: give format (peer, esm, text) and, for text, dt and units");
+  return src.Whole(
+      "cannot tell the format: give format (peer, esm, text) and, for text, dt and units");
 }
 
 }  // namespace
@@ -444,7 +468,8 @@ Expected<double> UnitToSi(const std::string& units) {
   std::string u = Lower(Trim(units));
   u.erase(std::remove(u.begin(), u.end(), ' '), u.end());
   auto replace = [&](const std::string& from, const std::string& to) {
-    for (auto p = u.find(from); p != std::string::npos; p = u.find(from)) u.replace(p, from.size(), to);
+    for (auto p = u.find(from); p != std::string::npos; p = u.find(from))
+      u.replace(p, from.size(), to);
   };
   replace("/s/s", "/s2");
   replace("**2", "2");
@@ -465,7 +490,8 @@ Expected<motion::Record> ReadRecord(const std::string& path, const RecordFormat&
   return ParseRecord(*text, path, f);
 }
 
-Expected<motion::Record> ParseRecord(const std::string& text, const std::string& path, const RecordFormat& f) {
+Expected<motion::Record> ParseRecord(const std::string& text, const std::string& path,
+                                     const RecordFormat& f) {
   const Source src(path);
   if (text.empty()) return src.Whole("is empty");
   const LineCursor lines(text);
@@ -476,9 +502,12 @@ Expected<motion::Record> ParseRecord(const std::string& text, const std::string&
     kind = *k;
   }
   switch (kind) {
-    case RecordFormat::Kind::kPeer: return ReadPeer(src, lines, f);
-    case RecordFormat::Kind::kEsm: return ReadEsm(src, lines, f);
-    default: return ReadText(src, lines, f);
+    case RecordFormat::Kind::kPeer:
+      return ReadPeer(src, lines, f);
+    case RecordFormat::Kind::kEsm:
+      return ReadEsm(src, lines, f);
+    default:
+      return ReadText(src, lines, f);
   }
 }
 

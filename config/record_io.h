@@ -14,7 +14,6 @@
 #pragma once
 
 #include <cstdint>
-
 #include <optional>
 #include <string>
 
@@ -32,18 +31,18 @@ struct RecordFormat {
   enum class Kind { kAuto, kPeer, kEsm, kText };
   Kind kind = Kind::kAuto;
   // Options of `text` (and overrides for the others where they make sense).
-  std::optional<double> dt;             // s
-  std::optional<std::string> units;     // g, m/s2, cm/s2, mm/s2, gal, ft/s2, in/s2
-  int header_lines = 0;                 // lines skipped before the data
-  int column = 1;                       // 1-based column of the acceleration; 0 = every
-                                        // value on a line is a sample, in order
-                                        // (0..kMaxRecordColumn)
-  std::optional<int> time_column;       // 1-based, != column; dt from the times (must be
-                                        // uniform) (1..kMaxRecordColumn)
-  int fixed_width = 0;                  // > 0: fields of this many characters; 0: blanks
-  std::string comment = "#%";           // lines starting with any of these are skipped
-  std::optional<long> npts;             // expected number of samples
-  double scale = 1.0;                   // extra factor on the samples
+  std::optional<double> dt;          // s
+  std::optional<std::string> units;  // g, m/s2, cm/s2, mm/s2, gal, ft/s2, in/s2
+  int header_lines = 0;              // lines skipped before the data
+  int column = 1;                    // 1-based column of the acceleration; 0 = every
+                                     // value on a line is a sample, in order
+                                     // (0..kMaxRecordColumn)
+  std::optional<int> time_column;    // 1-based, != column; dt from the times (must be
+                                     // uniform) (1..kMaxRecordColumn)
+  int fixed_width = 0;               // > 0: fields of this many characters; 0: blanks
+  std::string comment = "#%";        // lines starting with any of these are skipped
+  std::optional<long> npts;          // expected number of samples
+  double scale = 1.0;                // extra factor on the samples
 };
 
 // "peer" | "esm" | "text" | "auto" -> kind.
@@ -55,7 +54,8 @@ Expected<double> UnitToSi(const std::string& units);
 Expected<motion::Record> ReadRecord(const std::string& path, const RecordFormat& format = {});
 // The same for a file's content already in memory; `path` names it in errors and its
 // extension helps tell the format.
-Expected<motion::Record> ParseRecord(const std::string& text, const std::string& path, const RecordFormat& format = {});
+Expected<motion::Record> ParseRecord(const std::string& text, const std::string& path,
+                                     const RecordFormat& format = {});
 
 // Writes a PEER-style .AT2 file (values in g) that ReadRecord reads back.
 Expected<bool> WriteAt2(const std::string& path, const motion::Record& record);

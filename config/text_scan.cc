@@ -66,7 +66,8 @@ NumberScan ScanNumber(std::string_view s, std::size_t& pos, double& value) {
   for (; p < s.size() && IsDigit(s[p]); ++p) ++digits;
   if (p < s.size() && s[p] == '.')
     for (++p; p < s.size() && IsDigit(s[p]); ++p) ++digits;
-  if (digits == 0) return StartsNonFinite(s.substr(pos)) ? NumberScan::kNonFinite : NumberScan::kNotNumber;
+  if (digits == 0)
+    return StartsNonFinite(s.substr(pos)) ? NumberScan::kNonFinite : NumberScan::kNotNumber;
   // An exponent only counts with its digits: "1.0E" is 1.0 followed by the text "E".
   if (p < s.size() && IsExponentLetter(s[p])) {
     std::size_t q = p + 1;

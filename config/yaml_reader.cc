@@ -47,8 +47,9 @@ MapReader::MapReader(const YAML::Node& node, std::string path, std::string file)
     const int line = kv.first.Mark().line + 1;
     const auto [it, fresh] = seen.emplace(kv.first.Scalar(), line);
     if (!fresh) {
-      throw ConfigError(Where(kv.first) + KeyPath(kv.first.Scalar()) + ": duplicate key (given at lines " +
-                        std::to_string(it->second) + " and " + std::to_string(line) + ")");
+      throw ConfigError(Where(kv.first) + KeyPath(kv.first.Scalar()) +
+                        ": duplicate key (given at lines " + std::to_string(it->second) + " and " +
+                        std::to_string(line) + ")");
     }
   }
 }
@@ -107,7 +108,8 @@ YAML::Node MapReader::Child(const std::string& key) const {
 
 YAML::Node MapReader::Node(const std::string& key) const { return Child(key); }
 
-std::string MapReader::Nearest(const std::string& key, const std::set<std::string>& candidates) const {
+std::string MapReader::Nearest(const std::string& key,
+                               const std::set<std::string>& candidates) const {
   std::string best;
   size_t best_d = 3;
   for (const std::string& c : candidates) {
@@ -231,7 +233,8 @@ std::vector<std::string> MapReader::Strings(const std::string& key) const {
   if (!n.IsSequence()) Fail(key, "must be a list of names");
   std::vector<std::string> out;
   for (size_t i = 0; i < n.size(); ++i) {
-    if (!n[i].IsScalar()) FailAt(key + "[" + std::to_string(i) + "]", "must be a name, not a list or a mapping");
+    if (!n[i].IsScalar())
+      FailAt(key + "[" + std::to_string(i) + "]", "must be a name, not a list or a mapping");
     out.push_back(n[i].Scalar());
   }
   return out;
@@ -267,7 +270,8 @@ void MapReader::Finish() const {
   std::set<std::string> known = used_;
   known.insert(known_.begin(), known_.end());
   for (const auto& kv : node_) {
-    if (!kv.first.IsScalar()) throw ConfigError(Where(kv.first) + KeyPath("") + ": keys must be plain names");
+    if (!kv.first.IsScalar())
+      throw ConfigError(Where(kv.first) + KeyPath("") + ": keys must be plain names");
     const std::string k = kv.first.Scalar();
     if (used_.count(k)) continue;
     const std::string near = Nearest(k, known);

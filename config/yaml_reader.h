@@ -5,14 +5,14 @@
 // an Expected, so nothing above config/ sees an exception.
 #pragma once
 
+#include <yaml-cpp/yaml.h>
+
 #include <functional>
 #include <optional>
 #include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <yaml-cpp/yaml.h>
 
 namespace vida::config {
 
@@ -45,7 +45,8 @@ class MapReader {
   // A list of strings (scalars).
   std::vector<std::string> Strings(const std::string& key) const;
   // `v` must lie in [lo, hi]; else a keyed error "must be in [lo, hi] <unit>, got v".
-  void CheckRange(const std::string& key, double v, double lo, double hi, const std::string& unit) const;
+  void CheckRange(const std::string& key, double v, double lo, double hi,
+                  const std::string& unit) const;
   MapReader Map(const std::string& key) const;
   // Calls `each` with a reader and key path for every element of a sequence of maps.
   void EachMap(const std::string& key, const std::function<void(const MapReader&)>& each) const;

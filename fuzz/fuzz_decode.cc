@@ -11,8 +11,10 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   std::vector<std::string> frames(1);
   for (std::size_t i = 0; i < size; ++i) {
-    if (data[i] == 0 && frames.size() < 8) frames.emplace_back();
-    else frames.back().push_back(static_cast<char>(data[i]));
+    if (data[i] == 0 && frames.size() < 8)
+      frames.emplace_back();
+    else
+      frames.back().push_back(static_cast<char>(data[i]));
   }
   auto m = vida::proto::Decode(frames);
   if (!m) return 0;

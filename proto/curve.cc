@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <zmq.h>
 
 #include <cerrno>
 #include <cstdint>
@@ -12,8 +13,6 @@
 #include <fstream>
 #include <optional>
 #include <sstream>
-
-#include <zmq.h>
 #include <zmq_addon.hpp>
 
 namespace vida::proto {
@@ -69,12 +68,13 @@ std::optional<Error> CheckKeysDir(const fs::path& dir) {
   struct stat st {};
   if (::lstat(dir.c_str(), &st) != 0) return Error{Errno(dir.string())};
   if (S_ISLNK(st.st_mode) && st.st_uid != ::geteuid() && st.st_uid != 0)
-    return Error{dir.string() + ": a symbolic link owned by another user (uid " + std::to_string(st.st_uid) +
-                 "): refusing to trust the keys behind it"};
+    return Error{dir.string() + ": a symbolic link owned by another user (uid " +
+                 std::to_string(st.st_uid) + "): refusing to trust the keys behind it"};
   if (::stat(dir.c_str(), &st) != 0) return Error{Errno(dir.string())};
   if (!S_ISDIR(st.st_mode)) return Error{dir.string() + ": not a folder"};
   if (st.st_uid != ::geteuid() && st.st_uid != 0)
-    return Error{dir.string() + ": owned by another user (uid " + std::to_string(st.st_uid) + "), not trusted as a keys folder"};
+    return Error{dir.string() + ": owned by another user (uid " + std::to_string(st.st_uid) +
+                 "), not trusted as a keys folder"};
   if ((st.st_mode & 022) != 0)
     return Error{dir.string() + ": writable by group or others (mode " + Mode(st.st_mode) +
                  "), so anyone could replace its keys: chmod 700 " + dir.string()};
@@ -89,8 +89,9 @@ std::optional<Error> WriteNewFile(const fs::path& path, const std::string& text,
     if (errno == EEXIST) {
       std::error_code ec;
       const bool link = fs::is_symlink(fs::symlink_status(path, ec));
-      return Error{path.string() + (link ? ": is a symbolic link (remove it; a key is never written through one)"
-                                         : ": exists already (delete it to make a new key)")};
+      return Error{path.string() +
+                   (link ? ": is a symbolic link (remove it; a key is never written through one)"
+                         : ": exists already (delete it to make a new key)")};
     }
     return Error{Errno(path.string())};
   }
@@ -129,13 +130,16 @@ std::optional<Error> ReplaceFile(const fs::path& path, const std::string& text, 
 // A secret key file must be a regular file of this user (or root) that nobody else can read.
 std::optional<Error> CheckSecretFile(const fs::path& path) {
   struct stat st {};
-  if (::stat(path.c_str(), &st) != 0) return Error{path.string() + ": cannot be read (" + std::strerror(errno) + ")"};
+  if (::stat(path.c_str(), &st) != 0)
+    return Error{path.string() + ": cannot be read (" + std::strerror(errno) + ")"};
   if (!S_ISREG(st.st_mode)) return Error{path.string() + ": not a regular file"};
   if (st.st_uid != ::geteuid() && st.st_uid != 0)
-    return Error{path.string() + ": owned by another user (uid " + std::to_string(st.st_uid) + "), not trusted as a secret key"};
+    return Error{path.string() + ": owned by another user (uid " + std::to_string(st.st_uid) +
+                 "), not trusted as a secret key"};
   if ((st.st_mode & 077) != 0)
-    return Error{path.string() + ": readable or writable by group or others (mode " + Mode(st.st_mode) +
-                 "), so the secret key may be known: chmod 600 " + path.string() + " (or make a new key)"};
+    return Error{path.string() + ": readable or writable by group or others (mode " +
+                 Mode(st.st_mode) + "), so the secret key may be known: chmod 600 " +
+                 path.string() + " (or make a new key)"};
   return std::nullopt;
 }
 
@@ -158,7 +162,8 @@ bool CurveAvailable() { return zmq_has("curve") != 0; }
 Expected<KeyPair> GenerateKeyPair() {
   if (!CurveAvailable()) return Error{"this libzmq has no CURVE support (built without libsodium)"};
   char pub[41], sec[41];
-  if (zmq_curve_keypair(pub, sec) != 0) return Error{std::string("zmq_curve_keypair: ") + zmq_strerror(zmq_errno())};
+  if (zmq_curve_keypair(pub, sec) != 0)
+    return Error{std::string("zmq_curve_keypair: ") + zmq_strerror(zmq_errno())};
   return KeyPair{pub, sec};
 }
 
@@ -168,15 +173,17 @@ bool ValidKey(const std::string& z85) {
   return zmq_z85_decode(bytes, z85.c_str()) != nullptr;
 }
 
-Expected<std::string> WriteKeyPair(const std::string& dir, const std::string& name, const KeyPair& k) {
+Expected<std::string> WriteKeyPair(const std::string& dir, const std::string& name,
+                                   const KeyPair& k) {
   if (name.empty() || name.find('/') != std::string::npos || name[0] == '.')
     return Error{"key name '" + name + "': must be a plain file name"};
   if (auto e = MakePrivateDir(dir)) return *e;
   if (auto e = CheckKeysDir(dir)) return *e;
   const fs::path secret = fs::path(dir) / (name + ".key"), pub = fs::path(dir) / (name + ".pub");
   if (auto e = WriteNewFile(secret,
-                            "# vida CURVE key pair of '" + name + "': keep this file secret\npublic-key = \"" +
-                                k.public_key + "\"\nsecret-key = \"" + k.secret_key + "\"\n",
+                            "# vida CURVE key pair of '" + name +
+                                "': keep this file secret\npublic-key = \"" + k.public_key +
+                                "\"\nsecret-key = \"" + k.secret_key + "\"\n",
                             0600))
     return *e;
   if (auto e = ReplaceFile(pub, PublicText(name, k.public_key), 0644)) return *e;
@@ -184,14 +191,16 @@ Expected<std::string> WriteKeyPair(const std::string& dir, const std::string& na
 }
 
 Expected<KeyPair> ReadKeyPair(const std::string& path) {
-  const fs::path dir = fs::path(path).parent_path().empty() ? fs::path(".") : fs::path(path).parent_path();
+  const fs::path dir =
+      fs::path(path).parent_path().empty() ? fs::path(".") : fs::path(path).parent_path();
   if (auto e = CheckKeysDir(dir)) return *e;
   if (auto e = CheckSecretFile(path)) return *e;
   auto text = Slurp(path);
   if (!text) return Error{text.error()};
   KeyPair k{Field(*text, "public-key"), Field(*text, "secret-key")};
   if (!ValidKey(k.public_key) || !ValidKey(k.secret_key))
-    return Error{path + ": not a vida key pair (public-key and secret-key, 40 Z85 characters each)"};
+    return Error{path +
+                 ": not a vida key pair (public-key and secret-key, 40 Z85 characters each)"};
   char derived[41];
   if (zmq_curve_public(derived, k.secret_key.c_str()) != 0 || k.public_key != derived)
     return Error{path + ": the public key does not belong to the secret key"};
@@ -235,8 +244,8 @@ Expected<std::set<std::string>> AllowedKeys(const std::string& dir) {
   return keys;
 }
 
-std::unique_ptr<zmq::socket_t> MonitorSocket(zmq::context_t& ctx, zmq::socket_t& socket, const std::string& name,
-                                             int events) {
+std::unique_ptr<zmq::socket_t> MonitorSocket(zmq::context_t& ctx, zmq::socket_t& socket,
+                                             const std::string& name, int events) {
   const std::string endpoint = "inproc://" + name;
   if (zmq_socket_monitor(socket.handle(), endpoint.c_str(), events) != 0) return nullptr;
   auto m = std::make_unique<zmq::socket_t>(ctx, zmq::socket_type::pair);
@@ -249,7 +258,8 @@ std::optional<SocketEvent> NextEvent(zmq::socket_t& monitor) {
   // Two frames: 2 bytes of event and 4 of value, then the endpoint.
   while (true) {
     std::vector<zmq::message_t> ev;
-    if (!zmq::recv_multipart(monitor, std::back_inserter(ev), zmq::recv_flags::dontwait)) return std::nullopt;
+    if (!zmq::recv_multipart(monitor, std::back_inserter(ev), zmq::recv_flags::dontwait))
+      return std::nullopt;
     if (ev.empty() || ev[0].size() < 6) continue;
     SocketEvent e;
     std::memcpy(&e.event, ev[0].data(), 2);
@@ -262,14 +272,17 @@ bool IsLoopback(const std::string& e) {
   if (e.rfind("inproc://", 0) == 0 || e.rfind("ipc://", 0) == 0) return true;
   if (e.rfind("tcp://", 0) != 0) return false;
   const size_t colon = e.rfind(':');
-  const std::string host = e.substr(6, colon == std::string::npos || colon < 6 ? std::string::npos : colon - 6);
+  const std::string host =
+      e.substr(6, colon == std::string::npos || colon < 6 ? std::string::npos : colon - 6);
   if (host == "localhost" || host == "[::1]") return true;
   // 127.a.b.c written as numbers (a name that merely starts with "127." resolves anywhere).
   if (host.rfind("127.", 0) != 0) return false;
   int dots = 0;
   for (char c : host) {
-    if (c == '.') ++dots;
-    else if (c < '0' || c > '9') return false;
+    if (c == '.')
+      ++dots;
+    else if (c < '0' || c > '9')
+      return false;
   }
   return dots == 3;
 }

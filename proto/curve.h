@@ -19,7 +19,6 @@
 #include <optional>
 #include <set>
 #include <string>
-
 #include <zmq.hpp>
 
 #include "engine/common/expected.h"
@@ -38,7 +37,8 @@ bool ValidKey(const std::string& z85);
 
 // Writes DIR/NAME.key (0600) and DIR/NAME.pub (0644), creating DIR 0700 if missing; refuses
 // an existing NAME.key or a symbolic link there, and a DIR writable by group or others.
-Expected<std::string> WriteKeyPair(const std::string& dir, const std::string& name, const KeyPair& keys);
+Expected<std::string> WriteKeyPair(const std::string& dir, const std::string& name,
+                                   const KeyPair& keys);
 // Reads a key pair from a NAME.key file, refusing one others could read or have planted.
 Expected<KeyPair> ReadKeyPair(const std::string& path);
 // Reads the public key of a NAME.pub (or NAME.key) file.
@@ -60,8 +60,8 @@ struct SocketEvent {
 };
 // A PAIR socket that receives the `events` of `socket` (`name` unique in the context), or
 // null when libzmq cannot monitor it.
-std::unique_ptr<zmq::socket_t> MonitorSocket(zmq::context_t& ctx, zmq::socket_t& socket, const std::string& name,
-                                             int events);
+std::unique_ptr<zmq::socket_t> MonitorSocket(zmq::context_t& ctx, zmq::socket_t& socket,
+                                             const std::string& name, int events);
 // The next event on a monitor socket, without waiting.
 std::optional<SocketEvent> NextEvent(zmq::socket_t& monitor);
 

@@ -26,9 +26,9 @@ std::string Printable(const std::string& s, size_t max = 32) {
   return out;
 }
 
-constexpr Type kAll[] = {Type::kHello, Type::kWelcome, Type::kRefuse, Type::kCredit, Type::kJob,
-                         Type::kRecordRequest, Type::kRecord, Type::kResult, Type::kFailure,
-                         Type::kHeartbeat, Type::kDrain, Type::kBye};
+constexpr Type kAll[] = {Type::kHello,   Type::kWelcome,       Type::kRefuse, Type::kCredit,
+                         Type::kJob,     Type::kRecordRequest, Type::kRecord, Type::kResult,
+                         Type::kFailure, Type::kHeartbeat,     Type::kDrain,  Type::kBye};
 
 // Fields every message of a type must carry, and their JSON kinds.
 struct Field {
@@ -39,18 +39,41 @@ using V = nlohmann::json::value_t;
 
 std::vector<Field> Required(Type t) {
   switch (t) {
-    case Type::kHello: return {{"worker", V::string}, {"host", V::string}, {"pid", V::number_unsigned}, {"threads", V::number_unsigned}};
-    case Type::kWelcome: return {{"campaign", V::string}, {"heartbeat_s", V::number_float}, {"liveness", V::number_unsigned}, {"prefetch_per_thread", V::number_unsigned}, {"model", V::object}, {"integrator", V::object}};
-    case Type::kRefuse: return {{"reason", V::string}};
-    case Type::kCredit: return {{"credit", V::number_unsigned}};
-    case Type::kJob: return {{"jobs", V::array}};
-    case Type::kRecordRequest: return {{"hash", V::string}};
-    case Type::kRecord: return {{"hash", V::string}, {"dt", V::number_float}, {"name", V::string}};
-    case Type::kResult: return {{"results", V::array}, {"credit", V::number_unsigned}};
-    case Type::kFailure: return {{"job", V::string}, {"retryable", V::boolean}, {"message", V::string}, {"credit", V::number_unsigned}};
-    case Type::kHeartbeat: return {};
-    case Type::kDrain: return {{"returned", V::array}};
-    case Type::kBye: return {{"reason", V::string}};
+    case Type::kHello:
+      return {{"worker", V::string},
+              {"host", V::string},
+              {"pid", V::number_unsigned},
+              {"threads", V::number_unsigned}};
+    case Type::kWelcome:
+      return {{"campaign", V::string},
+              {"heartbeat_s", V::number_float},
+              {"liveness", V::number_unsigned},
+              {"prefetch_per_thread", V::number_unsigned},
+              {"model", V::object},
+              {"integrator", V::object}};
+    case Type::kRefuse:
+      return {{"reason", V::string}};
+    case Type::kCredit:
+      return {{"credit", V::number_unsigned}};
+    case Type::kJob:
+      return {{"jobs", V::array}};
+    case Type::kRecordRequest:
+      return {{"hash", V::string}};
+    case Type::kRecord:
+      return {{"hash", V::string}, {"dt", V::number_float}, {"name", V::string}};
+    case Type::kResult:
+      return {{"results", V::array}, {"credit", V::number_unsigned}};
+    case Type::kFailure:
+      return {{"job", V::string},
+              {"retryable", V::boolean},
+              {"message", V::string},
+              {"credit", V::number_unsigned}};
+    case Type::kHeartbeat:
+      return {};
+    case Type::kDrain:
+      return {{"returned", V::array}};
+    case Type::kBye:
+      return {{"reason", V::string}};
   }
   return {};
 }
@@ -132,29 +155,46 @@ Expected<bool> CheckRanges(const Result& r, bool harmonic) {
 
 const char* Name(Type t) {
   switch (t) {
-    case Type::kHello: return "HELLO";
-    case Type::kWelcome: return "WELCOME";
-    case Type::kRefuse: return "REFUSE";
-    case Type::kCredit: return "CREDIT";
-    case Type::kJob: return "JOB";
-    case Type::kRecordRequest: return "RECORD_REQUEST";
-    case Type::kRecord: return "RECORD";
-    case Type::kResult: return "RESULT";
-    case Type::kFailure: return "FAILURE";
-    case Type::kHeartbeat: return "HEARTBEAT";
-    case Type::kDrain: return "DRAIN";
-    case Type::kBye: return "BYE";
+    case Type::kHello:
+      return "HELLO";
+    case Type::kWelcome:
+      return "WELCOME";
+    case Type::kRefuse:
+      return "REFUSE";
+    case Type::kCredit:
+      return "CREDIT";
+    case Type::kJob:
+      return "JOB";
+    case Type::kRecordRequest:
+      return "RECORD_REQUEST";
+    case Type::kRecord:
+      return "RECORD";
+    case Type::kResult:
+      return "RESULT";
+    case Type::kFailure:
+      return "FAILURE";
+    case Type::kHeartbeat:
+      return "HEARTBEAT";
+    case Type::kDrain:
+      return "DRAIN";
+    case Type::kBye:
+      return "BYE";
   }
   return "?";
 }
 
 const char* ByeText(ByeReason reason) {
   switch (reason) {
-    case ByeReason::kCampaignComplete: return "campaign complete";
-    case ByeReason::kUnknownSession: return "unknown session: say HELLO again";
-    case ByeReason::kMalformed: return "too many malformed messages";
-    case ByeReason::kDrained: return "drained";
-    case ByeReason::kOther: return "";
+    case ByeReason::kCampaignComplete:
+      return "campaign complete";
+    case ByeReason::kUnknownSession:
+      return "unknown session: say HELLO again";
+    case ByeReason::kMalformed:
+      return "too many malformed messages";
+    case ByeReason::kDrained:
+      return "drained";
+    case ByeReason::kOther:
+      return "";
   }
   return "";
 }
@@ -172,12 +212,9 @@ struct BodyOf {
     return {{"worker", m.worker}, {"host", m.host}, {"pid", m.pid}, {"threads", m.threads}};
   }
   nlohmann::json operator()(const Welcome& m) const {
-    nlohmann::json o = {{"campaign", m.campaign},
-                        {"heartbeat_s", m.heartbeat_s},
-                        {"liveness", m.liveness},
-                        {"prefetch_per_thread", m.prefetch_per_thread},
-                        {"model", m.model},
-                        {"integrator", m.integrator}};
+    nlohmann::json o = {{"campaign", m.campaign}, {"heartbeat_s", m.heartbeat_s},
+                        {"liveness", m.liveness}, {"prefetch_per_thread", m.prefetch_per_thread},
+                        {"model", m.model},       {"integrator", m.integrator}};
     if (m.job_timeout_s) o["job_timeout_s"] = *m.job_timeout_s;
     return o;
   }
@@ -250,8 +287,10 @@ Message FromBody(Type type, const nlohmann::json& b, std::vector<double> samples
       w.integrator = b["integrator"];
       return w;
     }
-    case Type::kRefuse: return Refuse{b["reason"].get<std::string>()};
-    case Type::kCredit: return Credit{b["credit"].get<long>()};
+    case Type::kRefuse:
+      return Refuse{b["reason"].get<std::string>()};
+    case Type::kCredit:
+      return Credit{b["credit"].get<long>()};
     case Type::kJob: {
       Jobs m;
       for (const auto& jj : b["jobs"]) {
@@ -266,7 +305,8 @@ Message FromBody(Type type, const nlohmann::json& b, std::vector<double> samples
       }
       return m;
     }
-    case Type::kRecordRequest: return RecordRequest{b["hash"].get<std::string>()};
+    case Type::kRecordRequest:
+      return RecordRequest{b["hash"].get<std::string>()};
     case Type::kRecord:
       return Record{b["hash"].get<std::string>(), b["dt"].get<double>(),
                     b["name"].get<std::string>(), std::move(samples)};
@@ -280,7 +320,8 @@ Message FromBody(Type type, const nlohmann::json& b, std::vector<double> samples
           m.results.push_back(std::move(r).value());
         } else {
           const auto job = jr.is_object() ? jr.find("job") : jr.end();
-          m.bad.push_back({position, job != jr.end() && job->is_string() ? job->get<std::string>() : "",
+          m.bad.push_back({position,
+                           job != jr.end() && job->is_string() ? job->get<std::string>() : "",
                            r.error()});
         }
         ++position;
@@ -293,7 +334,8 @@ Message FromBody(Type type, const nlohmann::json& b, std::vector<double> samples
                      b["message"].get<std::string>(), b["credit"].get<long>()};
     case Type::kHeartbeat:
       return Heartbeat{OptionalStrings(b, "held"), OptionalStrings(b, "running")};
-    case Type::kDrain: return Drain{Strings(b["returned"])};
+    case Type::kDrain:
+      return Drain{Strings(b["returned"])};
     case Type::kBye: {
       Bye m;
       m.text = b["reason"].get<std::string>();
@@ -306,7 +348,9 @@ Message FromBody(Type type, const nlohmann::json& b, std::vector<double> samples
   return Heartbeat{};
 }
 
-Error Malformed(std::string message) { return Error{std::move(message), ErrorCode::kMalformedMessage}; }
+Error Malformed(std::string message) {
+  return Error{std::move(message), ErrorCode::kMalformedMessage};
+}
 
 }  // namespace
 
@@ -324,19 +368,22 @@ std::vector<std::string> Encode(const Message& m) {
 }
 
 Expected<Message> Decode(const std::vector<std::string>& frames) {
-  if (frames.size() < 2) return Malformed("message has " + std::to_string(frames.size()) + " frames, needs 2");
+  if (frames.size() < 2)
+    return Malformed("message has " + std::to_string(frames.size()) + " frames, needs 2");
   size_t total = 0;
   for (const auto& fr : frames) total += fr.size();
-  if (total > kMaxMessageBytes) return Malformed("message of " + std::to_string(total) + " bytes is too large");
+  if (total > kMaxMessageBytes)
+    return Malformed("message of " + std::to_string(total) + " bytes is too large");
   const std::string& h = frames[0];
   const std::string prefix = std::string(kProtocol) + "/";
-  if (h.rfind(prefix, 0) != 0) return Malformed("not a vida message (header '" + Printable(h) + "')");
+  if (h.rfind(prefix, 0) != 0)
+    return Malformed("not a vida message (header '" + Printable(h) + "')");
   const auto space = h.find(' ');
   if (space == std::string::npos) return Malformed("header without a message type");
   const std::string version = h.substr(prefix.size(), space - prefix.size());
   if (version != std::to_string(kVersion))
-    return Error{"protocol version " + Printable(version, 16) + " is not supported (this is version " +
-                     std::to_string(kVersion) + ")",
+    return Error{"protocol version " + Printable(version, 16) +
+                     " is not supported (this is version " + std::to_string(kVersion) + ")",
                  ErrorCode::kProtocolVersion};
   const std::string name = h.substr(space + 1);
   Type type = Type::kHeartbeat;
@@ -349,20 +396,22 @@ Expected<Message> Decode(const std::vector<std::string>& frames) {
   if (!known) return Malformed("unknown message type '" + Printable(name) + "'");
   const size_t want_frames = type == Type::kRecord ? 3 : 2;
   if (frames.size() != want_frames)
-    return Malformed(std::string(Name(type)) + " needs " + std::to_string(want_frames) + " frames, got " +
-                     std::to_string(frames.size()));
+    return Malformed(std::string(Name(type)) + " needs " + std::to_string(want_frames) +
+                     " frames, got " + std::to_string(frames.size()));
   const nlohmann::json body = nlohmann::json::parse(frames[1], nullptr, /*allow_exceptions=*/false);
   if (body.is_discarded() || !body.is_object())
     return Malformed(std::string(Name(type)) + ": body is not a JSON object");
   for (const Field& f : Required(type)) {
     const auto it = body.find(f.name);
-    if (it == body.end()) return Malformed(std::string(Name(type)) + ": missing field '" + f.name + "'");
+    if (it == body.end())
+      return Malformed(std::string(Name(type)) + ": missing field '" + f.name + "'");
     if (!KindMatches(*it, f.kind))
       return Malformed(std::string(Name(type)) + ": field '" + f.name + "' has the wrong type");
   }
   std::vector<double> samples;
   if (type == Type::kRecord) {
-    if (frames[2].size() % sizeof(double) != 0) return Malformed("RECORD: samples frame is not float64");
+    if (frames[2].size() % sizeof(double) != 0)
+      return Malformed("RECORD: samples frame is not float64");
     samples.resize(frames[2].size() / sizeof(double));
     if (!samples.empty()) std::memcpy(samples.data(), frames[2].data(), frames[2].size());
   }
@@ -370,14 +419,15 @@ Expected<Message> Decode(const std::vector<std::string>& frames) {
 }
 
 nlohmann::json ToJson(const Job& j) {
-  nlohmann::json o = {{"id", j.id}, {"kind", j.kind}, {"gap", j.gap}, {"cor", j.cor}, {"sa", j.sa},
-                      {"scale", j.scale}};
+  nlohmann::json o = {{"id", j.id},   {"kind", j.kind}, {"gap", j.gap},
+                      {"cor", j.cor}, {"sa", j.sa},     {"scale", j.scale}};
   if (!j.record.empty()) o["record"] = j.record;
   if (j.work_s > 0) o["work_s"] = j.work_s;
   if (j.poison) o["poison"] = true;
   if (j.fail) o["fail"] = true;
   if (j.harmonic) {
-    o["harmonic"] = {{"amplitude", j.harmonic->amplitude}, {"frequency", j.harmonic->frequency},
+    o["harmonic"] = {{"amplitude", j.harmonic->amplitude},
+                     {"frequency", j.harmonic->frequency},
                      {"samples_per_period", j.harmonic->samples_per_period},
                      {"transient_periods", j.harmonic->transient_periods},
                      {"kept_periods", j.harmonic->kept_periods}};
@@ -405,9 +455,13 @@ Expected<Job> JobFromJson(const nlohmann::json& o) {
   if (!str("id", j.id, true) || !str("kind", j.kind, true) || !str("record", j.record, false))
     return Error{"job: missing or malformed field"};
   // JSON has no infinity: a non-finite number arrives as null, and is named here.
-  for (auto [key, out, required] : {std::tuple{"gap", &j.gap, true}, {"cor", &j.cor, true}, {"sa", &j.sa, true},
-                                    {"scale", &j.scale, true}, {"work_s", &j.work_s, false}})
-    if (!num(key, *out, required)) return Error{std::string("job: ") + key + " is missing or not a finite number"};
+  for (auto [key, out, required] : {std::tuple{"gap", &j.gap, true},
+                                    {"cor", &j.cor, true},
+                                    {"sa", &j.sa, true},
+                                    {"scale", &j.scale, true},
+                                    {"work_s", &j.work_s, false}})
+    if (!num(key, *out, required))
+      return Error{std::string("job: ") + key + " is missing or not a finite number"};
   if (j.kind != "simulation" && j.kind != "harmonic" && j.kind != "benchmark")
     return Error{"job: unknown kind '" + j.kind + "'"};
   if (j.kind == "simulation" && j.record.empty()) return Error{"job: simulation without a record"};
@@ -431,7 +485,8 @@ Expected<Job> JobFromJson(const nlohmann::json& o) {
     };
     if (!real("amplitude", s.amplitude) || !real("frequency", s.frequency) || !(s.frequency > 0) ||
         s.amplitude < 0 || !integer("samples_per_period", s.samples_per_period, 8) ||
-        !integer("transient_periods", s.transient_periods, 0) || !integer("kept_periods", s.kept_periods, 1))
+        !integer("transient_periods", s.transient_periods, 0) ||
+        !integer("kept_periods", s.kept_periods, 1))
       return Error{"job: malformed harmonic excitation"};
     j.harmonic = s;
   }
@@ -444,7 +499,8 @@ nlohmann::json ToJson(const Result& r) {
   nlohmann::json o = {{"job", r.job}, {"cpu_s", r.cpu_s}};
   dynamics::ForEachOutput([&](const auto& f) { o[f.name] = r.*f.member; });
   if (r.harmonic) {
-    o["harmonic"] = {{"orbit_period", r.harmonic->orbit_period}, {"n_imp_kept", r.harmonic->n_imp_kept},
+    o["harmonic"] = {{"orbit_period", r.harmonic->orbit_period},
+                     {"n_imp_kept", r.harmonic->n_imp_kept},
                      {"poincare", r.harmonic->poincare}};
   }
   return o;
@@ -484,7 +540,8 @@ Expected<Result> ResultFromJson(const nlohmann::json& o) {
   if (const auto h = o.find("harmonic"); h != o.end()) {
     if (!h->is_object()) return Error{"result: 'harmonic' is not an object"};
     Result::Harmonic out;
-    const auto period = h->find("orbit_period"), kept = h->find("n_imp_kept"), pc = h->find("poincare");
+    const auto period = h->find("orbit_period"), kept = h->find("n_imp_kept"),
+               pc = h->find("poincare");
     if (period == h->end() || !period->is_number_integer() || kept == h->end() ||
         !kept->is_number_integer() || pc == h->end() || !pc->is_array() || pc->size() % 2 != 0)
       return Error{"result: malformed 'harmonic'"};
@@ -494,7 +551,8 @@ Expected<Result> ResultFromJson(const nlohmann::json& o) {
       return Error{"result: negative count in 'harmonic'"};
     out.poincare.reserve(pc->size());
     for (const auto& v : *pc) {
-      if (!v.is_number() || !std::isfinite(v.get<double>())) return Error{"result: 'poincare' holds a value that is not a finite number"};
+      if (!v.is_number() || !std::isfinite(v.get<double>()))
+        return Error{"result: 'poincare' holds a value that is not a finite number"};
       out.poincare.push_back(v.get<double>());
     }
     r.harmonic = std::move(out);

@@ -5,7 +5,8 @@
 //   frame 3  samples little-endian float64 (RECORD only)
 //
 //   HELLO          w->s {worker, host, pid, threads}
-//   WELCOME        s->w {campaign, heartbeat_s, liveness, job_timeout_s, prefetch_per_thread, model,
+//   WELCOME        s->w {campaign, heartbeat_s, liveness, job_timeout_s, prefetch_per_thread,
+//   model,
 //                        integrator}  (job_timeout_s: optional, default 600)
 //   REFUSE         s->w {reason}                      wrong version or not admitted
 //   CREDIT         w->s {credit}                      more jobs the worker can take
@@ -23,12 +24,11 @@
 // error (Decode returns it, with its ErrorCode); nothing here throws.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <variant>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "engine/common/expected.h"
 #include "engine/dynamics/result_schema.h"
@@ -39,8 +39,18 @@ inline constexpr const char* kProtocol = "vida";
 inline constexpr int kVersion = 1;
 
 enum class Type {
-  kHello, kWelcome, kRefuse, kCredit, kJob, kRecordRequest, kRecord, kResult, kFailure,
-  kHeartbeat, kDrain, kBye,
+  kHello,
+  kWelcome,
+  kRefuse,
+  kCredit,
+  kJob,
+  kRecordRequest,
+  kRecord,
+  kResult,
+  kFailure,
+  kHeartbeat,
+  kDrain,
+  kBye,
 };
 const char* Name(Type t);
 
@@ -49,8 +59,8 @@ inline constexpr size_t kMaxMessageBytes = 64u << 20;
 
 // The excitation of a harmonic job (bifurcation diagrams): a(t) = amplitude sin(2 pi f t).
 struct HarmonicSpec {
-  double amplitude = 0;             // m/s^2
-  double frequency = 0;             // Hz
+  double amplitude = 0;  // m/s^2
+  double frequency = 0;  // Hz
   int samples_per_period = 256;
   int transient_periods = 0, kept_periods = 0;
 };
@@ -61,9 +71,9 @@ struct Job {
   std::string kind = "simulation";  // simulation | harmonic | benchmark
   std::string record;               // record hash (simulation)
   double gap = 0, cor = 0, sa = 0, scale = 1;
-  double work_s = 0;                // benchmark: seconds to sleep
-  bool poison = false;              // benchmark: the worker process dies running it
-  bool fail = false;                // benchmark: fails permanently
+  double work_s = 0;                     // benchmark: seconds to sleep
+  bool poison = false;                   // benchmark: the worker process dies running it
+  bool fail = false;                     // benchmark: fails permanently
   std::optional<HarmonicSpec> harmonic;  // harmonic
 };
 nlohmann::json ToJson(const Job& j);
@@ -179,8 +189,8 @@ struct Bye {
 Bye MakeBye(ByeReason reason);
 const char* ByeText(ByeReason reason);  // kOther: ""
 
-using Message = std::variant<Hello, Welcome, Refuse, Credit, Jobs, RecordRequest, Record,
-                             Results, Failure, Heartbeat, Drain, Bye>;
+using Message = std::variant<Hello, Welcome, Refuse, Credit, Jobs, RecordRequest, Record, Results,
+                             Failure, Heartbeat, Drain, Bye>;
 Type TypeOf(const Message& m);
 
 // The frames of a message; Decode(Encode(m)) gives m back.

@@ -38,19 +38,34 @@ model::BumperSpec BumperFromJson(const json& j) {
 json ModelToJson(const model::ModelSpec& m) {
   json supports = json::array();
   for (const auto& s : m.supports)
-    supports.push_back({{"node", s.node}, {"stiffness", s.stiffness},
-                        {"rotational_stiffness", s.rotational_stiffness}, {"mass", s.mass},
-                        {"fix_translation", s.fix_translation}, {"fix_rotation", s.fix_rotation}});
+    supports.push_back({{"node", s.node},
+                        {"stiffness", s.stiffness},
+                        {"rotational_stiffness", s.rotational_stiffness},
+                        {"mass", s.mass},
+                        {"fix_translation", s.fix_translation},
+                        {"fix_rotation", s.fix_rotation}});
   const auto& p = m.pipe;
   const auto& d = m.damping;
-  json j = {{"pipe", {{"outer_diameter", p.outer_diameter}, {"inner_diameter", p.inner_diameter},
-                    {"area", p.area}, {"inertia", p.inertia}, {"youngs_modulus", p.youngs_modulus},
-                    {"density", p.density}, {"added_mass_per_length", p.added_mass_per_length},
-                    {"span", p.span}, {"elements", p.elements}}},
-          {"supports", supports},
-          {"damping", {{"kind", static_cast<int>(d.kind)}, {"ratio", d.ratio}, {"mode_a", d.mode_a},
-                       {"mode_b", d.mode_b}, {"frequency_a_hz", d.frequency_a_hz},
-                       {"frequency_b_hz", d.frequency_b_hz}, {"alpha", d.alpha}, {"beta", d.beta}}}};
+  json j = {{"pipe",
+             {{"outer_diameter", p.outer_diameter},
+              {"inner_diameter", p.inner_diameter},
+              {"area", p.area},
+              {"inertia", p.inertia},
+              {"youngs_modulus", p.youngs_modulus},
+              {"density", p.density},
+              {"added_mass_per_length", p.added_mass_per_length},
+              {"span", p.span},
+              {"elements", p.elements}}},
+            {"supports", supports},
+            {"damping",
+             {{"kind", static_cast<int>(d.kind)},
+              {"ratio", d.ratio},
+              {"mode_a", d.mode_a},
+              {"mode_b", d.mode_b},
+              {"frequency_a_hz", d.frequency_a_hz},
+              {"frequency_b_hz", d.frequency_b_hz},
+              {"alpha", d.alpha},
+              {"beta", d.beta}}}};
   if (LegacyBumper(m)) {
     j["bumper"] = {{"node", m.bumpers[0].node}, {"v_min", m.bumpers[0].v_min}};
   } else {
@@ -106,18 +121,24 @@ Expected<model::ModelSpec> ModelFromJson(const json& j) {
 }
 
 json IntegratorToJson(const dynamics::SimulationOptions& o) {
-  return {{"integrator", dynamics::Name(o.integrator)}, {"impact_law", o.impact_law->name()},
-          {"newmark_dt", o.newmark_dt}, {"free_decay", o.free_decay},
-          {"rest_fraction", o.rest_fraction}, {"max_free_decay", o.max_free_decay}};
+  return {{"integrator", dynamics::Name(o.integrator)},
+          {"impact_law", o.impact_law->name()},
+          {"newmark_dt", o.newmark_dt},
+          {"free_decay", o.free_decay},
+          {"rest_fraction", o.rest_fraction},
+          {"max_free_decay", o.max_free_decay}};
 }
 
 Expected<dynamics::SimulationOptions> IntegratorFromJson(const json& j) {
   try {
     dynamics::SimulationOptions o;
     const std::string kind = j.at("integrator");
-    if (kind == "exact") o.integrator = dynamics::IntegratorKind::kExact;
-    else if (kind == "newmark") o.integrator = dynamics::IntegratorKind::kNewmark;
-    else return Error{"integrator: unknown kind '" + kind + "'"};
+    if (kind == "exact")
+      o.integrator = dynamics::IntegratorKind::kExact;
+    else if (kind == "newmark")
+      o.integrator = dynamics::IntegratorKind::kNewmark;
+    else
+      return Error{"integrator: unknown kind '" + kind + "'"};
     const auto law = dynamics::MakeImpactLaw(j.at("impact_law").get<std::string>());
     if (!law) return Error{"integrator: " + law.error()};
     o.impact_law = *law;

@@ -175,7 +175,8 @@ Expected<json> Surfaces(store::Store& st) {
                      [](const auto& a, const auto& b) { return a.rank < b.rank; });
     json front = json::array();
     for (const store::ParetoFrontRow& r : near) front.push_back({r.gap_m, r.cor, r.o1, r.o2});
-    out["levels"].push_back({{"sa", sa}, {"gap", gaps}, {"cor", cors}, {"o1", o1}, {"o2", o2}, {"pareto", front}});
+    out["levels"].push_back(
+        {{"sa", sa}, {"gap", gaps}, {"cor", cors}, {"o1", o1}, {"o2", o2}, {"pareto", front}});
   }
   return out;
 }
@@ -317,16 +318,21 @@ Expected<json> Spectra(store::Store& st, const std::string& config_text,
   // The target, when the campaign synthesised its records to one.
   auto spec = config::ParseCampaign(config_text, config_path);
   std::optional<motion::NtcParameters> ntc;
-  if (spec && spec->records.target) ntc = spec->records.target;
-  else if (spec && spec->records.synthetic) ntc = spec->records.synthetic->target;
+  if (spec && spec->records.target)
+    ntc = spec->records.target;
+  else if (spec && spec->records.synthetic)
+    ntc = spec->records.synthetic->target;
   if (ntc) {
     if (auto target = motion::TargetSpectrum::Ntc(*ntc); target) {
       std::vector<double> t;
       for (double p : periods) t.push_back(target->SaG(p));
-      out["target"] = {{"name", "NTC 2018 target (ag " + std::to_string(ntc->ag_g).substr(0, 5) + " g)"}, {"sa_g", t}};
+      out["target"] = {
+          {"name", "NTC 2018 target (ag " + std::to_string(ntc->ag_g).substr(0, 5) + " g)"},
+          {"sa_g", t}};
     }
   }
-  if (recs.empty()) out["empty"] = "no records in this database (a bifurcation or benchmark campaign)";
+  if (recs.empty())
+    out["empty"] = "no records in this database (a bifurcation or benchmark campaign)";
   return out;
 }
 
@@ -359,11 +365,13 @@ json Waves(const std::string& model_json) {
   out["ppr_f1"] = flex1;
   out["ppr_f2"] = flex2;
   out["ppr_r_edges"] = waves::RigidBandEdges(cell, 60.0, 0.01);
-  if (cell.k_support > 0 && cell.m_support > 0) out["ppr_f_edges"] = waves::FlexibleBandEdges(cell, 60.0, 0.01);
+  if (cell.k_support > 0 && cell.m_support > 0)
+    out["ppr_f_edges"] = waves::FlexibleBandEdges(cell, 60.0, 0.01);
   std::vector<double> ff;
   for (int i = 1; i <= 300; ++i) ff.push_back(0.2 * i);
   waves::FrfOptions fo;  // 40 spans, rigid supports, zeta 0.01
-  out["frf"] = {{"f_hz", ff}, {"db", waves::Frf(cell, ff, fo)}, {"spans", fo.spans}, {"zeta", fo.zeta}};
+  out["frf"] = {
+      {"f_hz", ff}, {"db", waves::Frf(cell, ff, fo)}, {"spans", fo.spans}, {"zeta", fo.zeta}};
   return out;
 }
 

@@ -6,10 +6,9 @@
 // scheduler (WAL readers see a consistent snapshot).
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "engine/common/expected.h"
 
@@ -17,7 +16,8 @@ namespace vida::report {
 
 struct ReportOptions {
   bool waves = true;  // compute dispersion and the 40-span FRF from the campaign's model...
-  std::optional<nlohmann::json> waves_data;  // ...or use these, computed before (they depend on the model only)
+  std::optional<nlohmann::json>
+      waves_data;  // ...or use these, computed before (they depend on the model only)
 };
 
 // The whole report: campaign, status, design, surfaces, fronts, ida, fragility, spectra,

@@ -46,7 +46,8 @@ std::string JobIdPrefix(const store::CampaignRow& row) {
 
 std::string SimulationJobId(const std::string& prefix, const store::JobRow& j, double period_s) {
   return proto::Sha256Hex(prefix + "|" + j.stage + "|" + j.record_hash + "|" + G17(j.gap_m) + "|" +
-                          G17(j.cor) + "|" + G17(j.sa_g) + "|" + G17(j.scale_factor) + "|" + G17(period_s))
+                          G17(j.cor) + "|" + G17(j.sa_g) + "|" + G17(j.scale_factor) + "|" +
+                          G17(period_s))
       .substr(0, 32);
 }
 
@@ -109,7 +110,8 @@ Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec) {
       o.dt = s.dt;
       o.seed = s.seed + static_cast<std::uint64_t>(i);
       motion::SyntheticResult g = motion::GenerateSynthetic(*target, o);
-      c.records.push_back(Describe(std::move(g.record), "synthetic seed " + std::to_string(o.seed), c.row.period_s));
+      c.records.push_back(Describe(std::move(g.record), "synthetic seed " + std::to_string(o.seed),
+                                   c.row.period_s));
     }
   }
   for (const LoadedRecord& r : c.records) {
@@ -143,7 +145,8 @@ void ForEachJobChunk(const PreparedCampaign& c, size_t chunk,
       j.kind = "benchmark";
       j.design_point = i;
       j.point_kind = "benchmark";
-      j.id = proto::Sha256Hex(common + "|benchmark|" + c.row.name + "|" + std::to_string(i)).substr(0, 32);
+      j.id = proto::Sha256Hex(common + "|benchmark|" + c.row.name + "|" + std::to_string(i))
+                 .substr(0, 32);
       push(std::move(j));
     }
   } else if (c.harmonic) {
@@ -227,12 +230,13 @@ std::string Shown(const nlohmann::json& v) {
 
 // "records: 2 only in paper.db (a.AT2, b.AT2), 1 only in paper.yaml (c.AT2)": the record sets
 // by content; a renamed file with the same samples is the same record.
-std::string RecordDifference(const nlohmann::json& a, const nlohmann::json& b, const std::string& a_name,
-                             const std::string& b_name) {
+std::string RecordDifference(const nlohmann::json& a, const nlohmann::json& b,
+                             const std::string& a_name, const std::string& b_name) {
   auto only = [](const nlohmann::json& x, const nlohmann::json& y, const std::string& where) {
     std::vector<std::string> names;
     for (auto it = x.begin(); it != x.end(); ++it)
-      if (!y.contains(it.key())) names.push_back(it.value().get<std::string>() + " " + it.key().substr(0, 8));
+      if (!y.contains(it.key()))
+        names.push_back(it.value().get<std::string>() + " " + it.key().substr(0, 8));
     if (names.empty()) return std::string();
     std::string s = std::to_string(names.size()) + " only in " + where + " (";
     for (size_t i = 0; i < names.size() && i < 4; ++i) s += (i ? ", " : "") + names[i];
@@ -245,8 +249,10 @@ std::string RecordDifference(const nlohmann::json& a, const nlohmann::json& b, c
 
 }  // namespace
 
-std::vector<std::string> IdentityDifferences(const nlohmann::json& stored, const nlohmann::json& wanted,
-                                             const std::string& stored_name, const std::string& wanted_name) {
+std::vector<std::string> IdentityDifferences(const nlohmann::json& stored,
+                                             const nlohmann::json& wanted,
+                                             const std::string& stored_name,
+                                             const std::string& wanted_name) {
   std::vector<std::string> out;
   nlohmann::json a = stored, b = wanted;
   const nlohmann::json ra = a.value("records", nlohmann::json::object());
@@ -260,13 +266,16 @@ std::vector<std::string> IdentityDifferences(const nlohmann::json& stored, const
     std::replace(key.begin(), key.end(), '/', '.');
     const nlohmann::json before = a.contains(at) ? a[at] : nlohmann::json();
     const nlohmann::json after = b.contains(at) ? b[at] : nlohmann::json();
-    out.push_back(key + ": " + Shown(before) + " in " + stored_name + ", " + Shown(after) + " in " + wanted_name);
+    out.push_back(key + ": " + Shown(before) + " in " + stored_name + ", " + Shown(after) + " in " +
+                  wanted_name);
   }
-  if (const std::string r = RecordDifference(ra, rb, stored_name, wanted_name); !r.empty()) out.push_back(r);
+  if (const std::string r = RecordDifference(ra, rb, stored_name, wanted_name); !r.empty())
+    out.push_back(r);
   return out;
 }
 
-Expected<std::vector<std::string>> DifferencesFromStored(store::Store& st, const PreparedCampaign& c) {
+Expected<std::vector<std::string>> DifferencesFromStored(store::Store& st,
+                                                         const PreparedCampaign& c) {
   auto stored = StoredIdentity(st);
   if (!stored) return Error{stored.error()};
   if (stored->is_null()) return std::vector<std::string>();
@@ -282,8 +291,9 @@ Expected<long> Install(store::Store& st, const PreparedCampaign& c) {
     auto differences = DifferencesFromStored(st, c);
     if (!differences) return Error{differences.error()};
     if (!differences->empty()) {
-      std::string m = st.path() + ": holds campaign '" + (*existing)->name + "' computed with other inputs than " +
-                      c.spec.path + "; its results would mix with this one's:";
+      std::string m = st.path() + ": holds campaign '" + (*existing)->name +
+                      "' computed with other inputs than " + c.spec.path +
+                      "; its results would mix with this one's:";
       for (const std::string& d : *differences) m += "\n  " + d;
       return Error{m};
     }
@@ -297,8 +307,10 @@ Expected<long> Install(store::Store& st, const PreparedCampaign& c) {
   ForEachJobChunk(c, 10000, [&](std::vector<store::JobRow>& jobs) {
     if (!error.empty()) return;
     auto n = st.InsertJobs(jobs);
-    if (!n) error = n.error();
-    else added += *n;
+    if (!n)
+      error = n.error();
+    else
+      added += *n;
   });
   if (!error.empty()) return Error{error};
   if (auto f = st.Flush(); !f) return Error{f.error()};

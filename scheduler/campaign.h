@@ -4,10 +4,9 @@
 #pragma once
 
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "config/campaign_config.h"
 #include "engine/motion/record.h"
@@ -27,11 +26,11 @@ struct PreparedCampaign {
   config::CampaignSpec spec;
   store::CampaignRow row;
   std::vector<LoadedRecord> records;
-  std::vector<design::Point> points;   // the design (simulation campaigns)
+  std::vector<design::Point> points;  // the design (simulation campaigns)
   nlohmann::json model_json, integrator_json;
   long job_count = 0;
   bool benchmark = false;
-  bool harmonic = false;               // a bifurcation design: harmonic jobs, no records
+  bool harmonic = false;  // a bifurcation design: harmonic jobs, no records
 };
 
 // Loads and checks everything; writes nothing. Errors are bad input (exit 2).
@@ -63,10 +62,13 @@ Expected<nlohmann::json> StoredIdentity(store::Store& store);
 // What differs between two identities, one line each, with both sides named:
 // "integrator.impact_law: mass_impulse in paper.db, nodal_velocity in paper.yaml". Empty when
 // results computed under one are results of the other.
-std::vector<std::string> IdentityDifferences(const nlohmann::json& stored, const nlohmann::json& wanted,
-                                             const std::string& stored_name, const std::string& wanted_name);
+std::vector<std::string> IdentityDifferences(const nlohmann::json& stored,
+                                             const nlohmann::json& wanted,
+                                             const std::string& stored_name,
+                                             const std::string& wanted_name);
 // The differences between the campaign `store` holds and `c` (empty when it holds none).
-Expected<std::vector<std::string>> DifferencesFromStored(store::Store& store, const PreparedCampaign& c);
+Expected<std::vector<std::string>> DifferencesFromStored(store::Store& store,
+                                                         const PreparedCampaign& c);
 
 // Writes the campaign, its records and its jobs to the store, or, when the store holds a
 // campaign already (a restart, or a grown design), checks that its identity is this one's and

@@ -116,8 +116,7 @@ void JobBook::DispatchAll(double now, Effects* fx) {
   for (auto& [id, p] : peers_) Dispatch(p, now, fx);
 }
 
-void JobBook::Requeue(const std::string& job, const std::string& reason, bool charge,
-                      Effects* fx) {
+void JobBook::Requeue(const std::string& job, const std::string& reason, bool charge, Effects* fx) {
   auto it = leases_.find(job);
   if (it == leases_.end()) return;
   Lease l = std::move(it->second);
@@ -149,8 +148,7 @@ void JobBook::Requeue(const std::string& job, const std::string& reason, bool ch
     queue_.push_front(std::move(l.job));
 }
 
-void JobBook::Remove(const std::string& identity, bool left, const std::string& why,
-                     Effects* fx) {
+void JobBook::Remove(const std::string& identity, bool left, const std::string& why, Effects* fx) {
   auto it = peers_.find(identity);
   if (it == peers_.end()) return;
   const Peer& p = it->second;
@@ -167,7 +165,8 @@ void JobBook::Remove(const std::string& identity, bool left, const std::string& 
   if (charged.empty())
     for (size_t i = 0; i < held.size() && i < static_cast<size_t>(p.threads); ++i)
       charged.insert(held[i]);
-  const std::string reason = left ? "worker " + name + " left" : "worker " + name + " lost (" + why + ")";
+  const std::string reason =
+      left ? "worker " + name + " left" : "worker " + name + " lost (" + why + ")";
   for (const std::string& id : held) Requeue(id, reason, !left && charged.count(id), fx);
   StoreWrite w;
   w.kind = StoreWrite::Kind::kWorker;
@@ -176,8 +175,9 @@ void JobBook::Remove(const std::string& identity, bool left, const std::string& 
   fx->writes.push_back(std::move(w));
   peers_.erase(it);
   fx->gone.push_back(identity);
-  fx->logs.push_back("worker " + name + (left ? " left" : " lost (" + why + ")") +
-                     (held.empty() ? "" : ": " + std::to_string(held.size()) + " job(s) re-queued"));
+  fx->logs.push_back(
+      "worker " + name + (left ? " left" : " lost (" + why + ")") +
+      (held.empty() ? "" : ": " + std::to_string(held.size()) + " job(s) re-queued"));
 }
 
 void JobBook::Leave(const std::string& identity, Effects* fx) { Remove(identity, true, "", fx); }
@@ -228,8 +228,8 @@ void JobBook::Result(const std::string& identity, const std::string& job, size_t
   fx->writes.push_back(std::move(w));
 }
 
-void JobBook::BadResult(const std::string& identity, const std::string& job,
-                        const std::string& why, Effects* fx) {
+void JobBook::BadResult(const std::string& identity, const std::string& job, const std::string& why,
+                        Effects* fx) {
   auto p = peers_.find(identity);
   if (p == peers_.end()) return;
   fx->logs.push_back("worker " + p->second.name + " sent a bad result (" + why + ")");

@@ -88,8 +88,8 @@ class JobBook {
     long credit = 0;
     double last_seen = 0;
     bool draining = false;
-    std::unordered_set<std::string> jobs;  // leased to this peer
-    std::deque<std::string> order;         // the same, in the order sent (lazily pruned)
+    std::unordered_set<std::string> jobs;     // leased to this peer
+    std::deque<std::string> order;            // the same, in the order sent (lazily pruned)
     std::unordered_set<std::string> running;  // running at its last heartbeat
     // Its last completed jobs (id -> seq), bounded by kRecentResults.
     std::unordered_map<std::string, long> completed;
@@ -130,8 +130,7 @@ class JobBook {
   void Heartbeat(const std::string& identity, const std::vector<std::string>& held,
                  const std::vector<std::string>* running, double now);
   // The peer leaves after its jobs: no more credit; `returned` go back uncharged, in front.
-  void Drain(const std::string& identity, const std::vector<std::string>& returned,
-             Effects* fx);
+  void Drain(const std::string& identity, const std::vector<std::string>& returned, Effects* fx);
   // BYE from the peer: its jobs go back uncharged.
   void Leave(const std::string& identity, Effects* fx);
   // The peer is gone (`why` is logged); the jobs that may have run are charged.

@@ -43,7 +43,7 @@ constexpr double kRefusalLogEvery = 10.0;
 // message plus framing and buffers, the connection is cut (shutdown(2): libzmq closes it and
 // frees what it held).
 constexpr unsigned long long kFrameOverhead = 64;        // ZMTP header + CURVE box, per frame
-constexpr unsigned long long kInFlightBytes = 4u << 20;   // kernel and libzmq buffers, handshake
+constexpr unsigned long long kInFlightBytes = 4u << 20;  // kernel and libzmq buffers, handshake
 // The largest message a worker sends (proto::kMaxMessageBytes also covers the RECORDs the
 // scheduler sends): a RESULT batch, which the worker flushes at 1 MiB, plus one harmonic
 // result of up to 100000 kept periods (2e5 samples, ~5 MB of JSON); a HEARTBEAT lists at most
@@ -51,7 +51,7 @@ constexpr unsigned long long kInFlightBytes = 4u << 20;   // kernel and libzmq b
 // (64 B) whatever its size, so a peer sending empty frames (2 B on the wire) holds up to 32x
 // (kInFlightBytes + kMaxInboundBytes) before it is cut: ~0.4 GB per connection.
 constexpr unsigned long long kMaxInboundBytes = 8u << 20;
-constexpr double kHeldCheckEvery = 0.05;                  // s
+constexpr double kHeldCheckEvery = 0.05;  // s
 
 // Raises the soft limit on open files to the hard one: each connection, idle ones included,
 // holds a descriptor, and at the soft limit (often 1024) accept() fails and libzmq's listener
@@ -192,7 +192,8 @@ Progress Scheduler::progress() const {
   p.workers = static_cast<int>(book_.peers().size());
   p.elapsed_s = Now() - started_;
   if (rate_.size() >= 2 && rate_.back().first > rate_.front().first)
-    p.jobs_per_s = (rate_.back().second - rate_.front().second) / (rate_.back().first - rate_.front().first);
+    p.jobs_per_s =
+        (rate_.back().second - rate_.front().second) / (rate_.back().first - rate_.front().first);
   return p;
 }
 
@@ -236,23 +237,22 @@ Status Scheduler::Handle(const std::string& identity, const proto::Message& m) {
   }
   const double now = Now();
   book_.Seen(identity, now);
-  return std::visit(
-      Overloaded{
-          [&](const proto::Hello& h) { return OnHello(identity, h, now); },
-          [&](const proto::Credit& c) { return OnCredit(identity, c, now); },
-          [&](const proto::Results& r) { return OnResults(identity, r, now); },
-          [&](const proto::Failure& f) { return OnFailure(identity, f, now); },
-          [&](const proto::Heartbeat& h) { return OnHeartbeat(identity, h, now); },
-          [&](const proto::RecordRequest& r) { return OnRecordRequest(identity, r); },
-          [&](const proto::Drain& d) { return OnDrain(identity, d); },
-          [&](const proto::Bye&) { return OnBye(identity); },
-          [&](const auto&) {  // a message only the scheduler sends
-            Log("unexpected " + std::string(proto::Name(proto::TypeOf(m))) + " from worker " +
-                book_.peer(identity)->name);
-            return Status::Ok();
-          },
-      },
-      m);
+  return std::visit(Overloaded{
+                        [&](const proto::Hello& h) { return OnHello(identity, h, now); },
+                        [&](const proto::Credit& c) { return OnCredit(identity, c, now); },
+                        [&](const proto::Results& r) { return OnResults(identity, r, now); },
+                        [&](const proto::Failure& f) { return OnFailure(identity, f, now); },
+                        [&](const proto::Heartbeat& h) { return OnHeartbeat(identity, h, now); },
+                        [&](const proto::RecordRequest& r) { return OnRecordRequest(identity, r); },
+                        [&](const proto::Drain& d) { return OnDrain(identity, d); },
+                        [&](const proto::Bye&) { return OnBye(identity); },
+                        [&](const auto&) {  // a message only the scheduler sends
+                          Log("unexpected " + std::string(proto::Name(proto::TypeOf(m))) +
+                              " from worker " + book_.peer(identity)->name);
+                          return Status::Ok();
+                        },
+                    },
+                    m);
 }
 
 Status Scheduler::OnHello(const std::string& identity, const proto::Hello& m, double now) {
@@ -298,7 +298,8 @@ Status Scheduler::OnRecordRequest(const std::string& identity, const proto::Reco
   auto found = store_.RecordSamples(m.hash, &rec.dt, &rec.samples, &rec.name);
   if (!found) return Status(found);
   if (!*found) {
-    Log("worker " + book_.peer(identity)->name + " asked for an unknown record " + m.hash.substr(0, 12));
+    Log("worker " + book_.peer(identity)->name + " asked for an unknown record " +
+        m.hash.substr(0, 12));
     return Status::Ok();
   }
   Send(identity, rec);
@@ -457,9 +458,10 @@ Expected<bool> Scheduler::Run(bool final) {
       }
     } else {
       // Connections and their file descriptors, for CutEndlessMessages.
-      monitor_ = proto::MonitorSocket(ctx_, *sock_,
-                                      "vida-scheduler-monitor-" + std::to_string(reinterpret_cast<std::uintptr_t>(this)),
-                                      ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_DISCONNECTED);
+      monitor_ = proto::MonitorSocket(
+          ctx_, *sock_,
+          "vida-scheduler-monitor-" + std::to_string(reinterpret_cast<std::uintptr_t>(this)),
+          ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_DISCONNECTED);
     }
     try {
       sock_->bind(o_.bind);
@@ -474,7 +476,8 @@ Expected<bool> Scheduler::Run(bool final) {
   rate_.clear();
   auto reset = store_.ResetLeases();
   if (!reset) return Error{reset.error()};
-  if (*reset > 0) Log(std::to_string(*reset) + " job(s) leased by a previous run are pending again");
+  if (*reset > 0)
+    Log(std::to_string(*reset) + " job(s) leased by a previous run are pending again");
   auto counts = store_.Counts();
   if (!counts) return Error{counts.error()};
   total_ = counts->total;
@@ -497,7 +500,8 @@ Expected<bool> Scheduler::Run(bool final) {
     zmq::pollitem_t items[3] = {{sock_->handle(), 0, ZMQ_POLLIN, 0},
                                 {monitor_ ? monitor_->handle() : nullptr, 0, ZMQ_POLLIN, 0},
                                 {zap_ ? zap_->handle() : nullptr, 0, ZMQ_POLLIN, 0}};
-    const long timeout_ms = std::max(1L, std::lround(std::min(0.05, o_.execution.heartbeat_s / 4) * 1000));
+    const long timeout_ms =
+        std::max(1L, std::lround(std::min(0.05, o_.execution.heartbeat_s / 4) * 1000));
     try {
       zmq::poll(items, zap_ ? 3 : monitor_ ? 2 : 1, std::chrono::milliseconds(timeout_ms));
     } catch (const zmq::error_t& e) {
@@ -577,13 +581,18 @@ Expected<bool> Scheduler::Run(bool final) {
 
 Expected<bool> Scheduler::Secure() {
   if (!proto::CurveAvailable())
-    return Error{"secure mode needs CURVE, and this libzmq was built without it (install libzmq with libsodium)"};
+    return Error{
+        "secure mode needs CURVE, and this libzmq was built without it (install libzmq with "
+        "libsodium)"};
   const std::string key_path = (std::filesystem::path(o_.keys_dir) / "scheduler.key").string();
   auto keys = proto::ReadKeyPair(key_path);
-  if (!keys) return Error{keys.error() + " (make it with: vida keys generate --dir " + o_.keys_dir + " --name scheduler)"};
+  if (!keys)
+    return Error{keys.error() + " (make it with: vida keys generate --dir " + o_.keys_dir +
+                 " --name scheduler)"};
   auto allowed = proto::AllowedKeys(o_.keys_dir);
   if (!allowed) return Error{allowed.error()};
-  if (allowed->empty()) Log("no worker keys in " + o_.keys_dir + "/allowed yet: every worker will be refused");
+  if (allowed->empty())
+    Log("no worker keys in " + o_.keys_dir + "/allowed yet: every worker will be refused");
   // The ZAP handler must be bound before the first connection reaches the CURVE socket.
   zap_ = std::make_unique<zmq::socket_t>(ctx_, zmq::socket_type::rep);
   zap_->set(zmq::sockopt::linger, 0);
@@ -596,12 +605,14 @@ Expected<bool> Scheduler::Secure() {
   sock_->set(zmq::sockopt::curve_server, 1);
   sock_->set(zmq::sockopt::curve_secretkey, keys->secret_key);
   sock_->set(zmq::sockopt::zap_domain, "vida");
-  monitor_ = proto::MonitorSocket(ctx_, *sock_,
-                                  "vida-scheduler-monitor-" + std::to_string(reinterpret_cast<std::uintptr_t>(this)),
-                                  ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_DISCONNECTED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED |
-                                      ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
-                                      ZMQ_EVENT_HANDSHAKE_FAILED_AUTH);
-  Log("CURVE on: " + std::to_string(allowed->size()) + " worker key(s) allowed in " + o_.keys_dir + "/allowed");
+  monitor_ = proto::MonitorSocket(
+      ctx_, *sock_,
+      "vida-scheduler-monitor-" + std::to_string(reinterpret_cast<std::uintptr_t>(this)),
+      ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_DISCONNECTED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED |
+          ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
+          ZMQ_EVENT_HANDSHAKE_FAILED_AUTH);
+  Log("CURVE on: " + std::to_string(allowed->size()) + " worker key(s) allowed in " + o_.keys_dir +
+      "/allowed");
   return true;
 }
 
@@ -634,8 +645,11 @@ void Scheduler::AnswerZap() {
   if (status != "200")
     LogRefusal(address, who + " (" + mechanism + "): " +
                             (text == "not allowed" ? "not in " + o_.keys_dir + "/allowed" : text));
-  std::vector<zmq::const_buffer> rep = {zmq::buffer(std::string_view("1.0")), zmq::buffer(id), zmq::buffer(status),
-                                        zmq::buffer(text), zmq::buffer(std::string_view("")),
+  std::vector<zmq::const_buffer> rep = {zmq::buffer(std::string_view("1.0")),
+                                        zmq::buffer(id),
+                                        zmq::buffer(status),
+                                        zmq::buffer(text),
+                                        zmq::buffer(std::string_view("")),
                                         zmq::buffer(std::string_view(""))};
   zmq::send_multipart(*zap_, rep, zmq::send_flags::dontwait);
 }
@@ -666,15 +680,16 @@ void Scheduler::CutEndlessMessages() {
     tcp_info ti{};
     socklen_t len = sizeof ti;
     if (getsockopt(fd, IPPROTO_TCP, TCP_INFO, &ti, &len) != 0 || len < sizeof ti) continue;
-    const unsigned long long allowed = in.read + kFrameOverhead * static_cast<unsigned long long>(in.frames) +
+    const unsigned long long allowed = in.read +
+                                       kFrameOverhead * static_cast<unsigned long long>(in.frames) +
                                        kInFlightBytes + kMaxInboundBytes;
     if (ti.tcpi_bytes_received <= allowed) continue;
     in.cut = true;
     shutdown(fd, SHUT_RDWR);
     const auto c = connections_.find(fd);
     LogRefusal(c != connections_.end() ? HostOf(c->second) : std::string("a host not identified"),
-               "cut a connection holding a message larger than " + std::to_string(kMaxInboundBytes) +
-                   " bytes (frames that never end)");
+               "cut a connection holding a message larger than " +
+                   std::to_string(kMaxInboundBytes) + " bytes (frames that never end)");
   }
 }
 

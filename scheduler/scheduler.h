@@ -32,7 +32,6 @@
 #include <unordered_map>
 #include <unordered_set>
 #include <vector>
-
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
@@ -125,9 +124,9 @@ class Scheduler {
   // Liveness and leases (the book), heartbeats out, jobs to whoever has credit.
   Status Tick();
   void Report(bool force);
-  Expected<bool> Secure();         // CURVE server, ZAP handler and handshake monitor
-  void AnswerZap();                // one ZAP request: admit allowed keys only
-  void ReadMonitor();              // log refused handshakes with the peer's address
+  Expected<bool> Secure();  // CURVE server, ZAP handler and handshake monitor
+  void AnswerZap();         // one ZAP request: admit allowed keys only
+  void ReadMonitor();       // log refused handshakes with the peer's address
   // Logs a refusal; repeats from the same host and for the same reason (a client that keeps
   // reconnecting, or many connections of one host) are counted and logged at most every 10 s.
   // `detail` is shown, not part of the throttle's key.
@@ -152,27 +151,27 @@ class Scheduler {
     long frames = 0;
     bool cut = false;
   };
-  std::unordered_map<int, Inbound> inbound_;        // fd -> what the loop read from it
+  std::unordered_map<int, Inbound> inbound_;  // fd -> what the loop read from it
   double last_held_check_ = 0;
-  std::unordered_map<std::string, int> bad_;       // protocol violations per identity
-  long refused_ = 0;                               // handshakes refused
+  std::unordered_map<std::string, int> bad_;  // protocol violations per identity
+  long refused_ = 0;                          // handshakes refused
   struct Refusals {
     double last_logged = -1e300;
     long unlogged = 0;
   };
-  std::map<std::string, Refusals> refusals_;       // host + reason -> throttle
+  std::map<std::string, Refusals> refusals_;  // host + reason -> throttle
   std::atomic<bool> stop_{false};
 
-  JobBook book_;                                    // peers, queue, leases: every decision
-  long window_ = 0;                                 // highest seq read from the store
-  std::optional<Error> source_error_;               // the last failed read of ReadPending
-  std::map<std::string, Link> links_;               // identity -> peer the book knows
-  std::unordered_map<std::string, double> byes_;    // unknown identity -> last BYE (pruned by Tick)
+  JobBook book_;                                  // peers, queue, leases: every decision
+  long window_ = 0;                               // highest seq read from the store
+  std::optional<Error> source_error_;             // the last failed read of ReadPending
+  std::map<std::string, Link> links_;             // identity -> peer the book knows
+  std::unordered_map<std::string, double> byes_;  // unknown identity -> last BYE (pruned by Tick)
   long unknown_dropped_ = 0, unknown_dropped_logged_ = 0;  // sends to sessions gone or unknown
   double last_drop_log_ = -1e300;
   long total_ = 0, done_ = 0, failed_ = 0, duplicates_ = 0;
   double started_ = 0, last_flush_ = 0, last_tick_ = 0, last_report_ = 0;
-  std::deque<std::pair<double, long>> rate_;        // (time, done) samples
+  std::deque<std::pair<double, long>> rate_;  // (time, done) samples
 };
 
 }  // namespace vida::scheduler

@@ -164,7 +164,8 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
     }
     if (all.empty()) return Error{"ida: the Pareto front is empty: run the pareto stage first"};
     const size_t n = std::min<size_t>(static_cast<size_t>(s.pick), all.size());
-    for (size_t k = 0; k < n; ++k) designs.push_back(all[n == 1 ? 0 : k * (all.size() - 1) / (n - 1)]);
+    for (size_t k = 0; k < n; ++k)
+      designs.push_back(all[n == 1 ? 0 : k * (all.size() - 1) / (n - 1)]);
     source = "pareto front";
   }
   auto recs = store::Records(st);
@@ -174,7 +175,8 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
     if (s.ida_records.empty() ||
         std::find(s.ida_records.begin(), s.ida_records.end(), r.name) != s.ida_records.end())
       chosen.push_back(r);
-  if (chosen.empty()) return Error{"ida: none of the records named in stages.ida.records is in the campaign"};
+  if (chosen.empty())
+    return Error{"ida: none of the records named in stages.ida.records is in the campaign"};
   // A design is its (gap, COR): ida_curves joins the runs to ida_designs on it, so one listed
   // twice would show each run twice.
   std::set<std::pair<double, double>> distinct;
@@ -257,8 +259,11 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
     std::vector<std::vector<double>> surface;
     for (double t : thr) {
       std::vector<analysis::Capacity> caps;
-      for (auto& [hash, c] : per_record) caps.push_back(analysis::CapacityAt(c.first, analysis::MovingAverage(c.second, s.window), t));
-      auto fit = s.method == "mle" ? analysis::FitMaximumLikelihood(caps) : analysis::FitMoments(caps);
+      for (auto& [hash, c] : per_record)
+        caps.push_back(
+            analysis::CapacityAt(c.first, analysis::MovingAverage(c.second, s.window), t));
+      auto fit =
+          s.method == "mle" ? analysis::FitMaximumLikelihood(caps) : analysis::FitMoments(caps);
       int censored = 0;
       for (const auto& c : caps) censored += c.censored;
       std::vector<double> row(sa.size(), 0.0);

@@ -33,8 +33,9 @@ std::string ReadHolder(int fd) {
 
 }  // namespace
 
-Expected<std::unique_ptr<DatabaseLock>> DatabaseLock::Acquire(const std::string& db_path, const std::string& holder,
-                                                             OpenFailure* failure) {
+Expected<std::unique_ptr<DatabaseLock>> DatabaseLock::Acquire(const std::string& db_path,
+                                                              const std::string& holder,
+                                                              OpenFailure* failure) {
   auto fail = [&](OpenFailure kind, std::string message) {
     if (failure) *failure = kind;
     return Error{std::move(message)};
@@ -52,20 +53,24 @@ Expected<std::unique_ptr<DatabaseLock>> DatabaseLock::Acquire(const std::string&
   if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
     const int e = errno;
     close(fd);  // SQLite has not opened the file yet: no fcntl lock of this process to lose
-    if (e != EWOULDBLOCK) return fail(OpenFailure::kSystem, db_path + ": cannot lock: " + std::strerror(e));
+    if (e != EWOULDBLOCK)
+      return fail(OpenFailure::kSystem, db_path + ": cannot lock: " + std::strerror(e));
     const int note = open(path.c_str(), O_RDONLY | O_CLOEXEC);
     const std::string who = note >= 0 ? ReadHolder(note) : "";
     if (note >= 0) close(note);
-    return fail(OpenFailure::kBadInput, db_path + " is in use by " + (who.empty() ? "another vida process" : who) +
-                                            "; a campaign database has one writer (stop it first, or give another --db)");
+    return fail(OpenFailure::kBadInput,
+                db_path + " is in use by " + (who.empty() ? "another vida process" : who) +
+                    "; a campaign database has one writer (stop it first, or give another --db)");
   }
-  const std::string line = holder + " pid " + std::to_string(getpid()) + " (started " + UtcNow() + ")\n";
+  const std::string line =
+      holder + " pid " + std::to_string(getpid()) + " (started " + UtcNow() + ")\n";
   const int note = open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (note < 0 || write(note, line.data(), line.size()) != static_cast<ssize_t>(line.size())) {
     const int e = errno;
     if (note >= 0) close(note);
     close(fd);
-    return fail(OpenFailure::kSystem, path + ": cannot write the holder's name: " + std::strerror(e));
+    return fail(OpenFailure::kSystem,
+                path + ": cannot write the holder's name: " + std::strerror(e));
   }
   close(note);
   return std::unique_ptr<DatabaseLock>(new DatabaseLock(fd));

@@ -29,8 +29,9 @@ class DatabaseLock {
   // `*failure` says whether another process holds it (kBadInput: the user started a second
   // writer) or the file could not be opened or the holder's note written (kSystem: read-only
   // or full disk, ...). Creates `db_path` (empty) if it does not exist.
-  static Expected<std::unique_ptr<DatabaseLock>> Acquire(const std::string& db_path, const std::string& holder,
-                                                        OpenFailure* failure = nullptr);
+  static Expected<std::unique_ptr<DatabaseLock>> Acquire(const std::string& db_path,
+                                                         const std::string& holder,
+                                                         OpenFailure* failure = nullptr);
   ~DatabaseLock();
   DatabaseLock(const DatabaseLock&) = delete;
   DatabaseLock& operator=(const DatabaseLock&) = delete;

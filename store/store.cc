@@ -20,14 +20,26 @@ double Now() { return SystemClock::Default().Wall(); }
 
 class Bind {
  public:
-  explicit Bind(sqlite3_stmt* s) : s_(s) { sqlite3_reset(s_); sqlite3_clear_bindings(s_); }
+  explicit Bind(sqlite3_stmt* s) : s_(s) {
+    sqlite3_reset(s_);
+    sqlite3_clear_bindings(s_);
+  }
   Bind& Text(const std::string& v) {
     sqlite3_bind_text(s_, ++i_, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
     return *this;
   }
-  Bind& Real(double v) { sqlite3_bind_double(s_, ++i_, v); return *this; }
-  Bind& Int(long v) { sqlite3_bind_int64(s_, ++i_, v); return *this; }
-  Bind& Null() { sqlite3_bind_null(s_, ++i_); return *this; }
+  Bind& Real(double v) {
+    sqlite3_bind_double(s_, ++i_, v);
+    return *this;
+  }
+  Bind& Int(long v) {
+    sqlite3_bind_int64(s_, ++i_, v);
+    return *this;
+  }
+  Bind& Null() {
+    sqlite3_bind_null(s_, ++i_);
+    return *this;
+  }
   Bind& Blob(const void* p, size_t n) {
     sqlite3_bind_blob64(s_, ++i_, p, n, SQLITE_TRANSIENT);
     return *this;
@@ -46,9 +58,11 @@ std::string Col(sqlite3_stmt* s, int i) {
 }  // namespace
 
 Error Store::Fault(const std::string& what) const {
-  std::string m = path_ + ": database error while " + what + ": " + (db_ ? sqlite3_errmsg(db_) : "not open");
+  std::string m =
+      path_ + ": database error while " + what + ": " + (db_ ? sqlite3_errmsg(db_) : "not open");
   // The operating system's reason, when there is one (EPERM of an immutable file, EROFS, ...).
-  if (const int e = db_ ? sqlite3_system_errno(db_) : 0; e != 0) m += std::string(" (") + std::strerror(e) + ")";
+  if (const int e = db_ ? sqlite3_system_errno(db_) : 0; e != 0)
+    m += std::string(" (") + std::strerror(e) + ")";
   return Error{m};
 }
 
@@ -74,22 +88,27 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
   };
   // A fault of SQLite's, classified; a fault of the file's content is bad input.
   auto sqlite_fail = [&](Error e) { return fail(s->Classify(), std::move(e)); };
-  if (sqlite3_open_v2(path.c_str(), &s->db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) != SQLITE_OK)
+  if (sqlite3_open_v2(path.c_str(), &s->db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) !=
+      SQLITE_OK)
     return sqlite_fail(s->Fault("opening"));
   sqlite3_busy_timeout(s->db_, 5000);
   {
     // Refuse to add vida's tables to somebody else's database.
-    auto t = s->Query("SELECT count(*), coalesce(sum(name = 'campaign'), 0) FROM sqlite_master WHERE type = 'table'");
+    auto t = s->Query(
+        "SELECT count(*), coalesce(sum(name = 'campaign'), 0) FROM sqlite_master WHERE type = "
+        "'table'");
     if (!t) return sqlite_fail(Error{t.error()});
     if ((*t)[0][0] != "0" && (*t)[0][1] == "0")
-      return fail(OpenFailure::kBadInput, Error{path + ": is an SQLite database, but not a vida campaign"});
+      return fail(OpenFailure::kBadInput,
+                  Error{path + ": is an SQLite database, but not a vida campaign"});
   }
-  for (const char* pragma : {"PRAGMA journal_mode=WAL", "PRAGMA synchronous=NORMAL",
-                             "PRAGMA foreign_keys=ON"}) {
+  for (const char* pragma :
+       {"PRAGMA journal_mode=WAL", "PRAGMA synchronous=NORMAL", "PRAGMA foreign_keys=ON"}) {
     if (auto r = s->Exec(pragma); !r) return sqlite_fail(Error{r.error()});
   }
   int have = 0;
-  auto has_meta = s->Query("SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'meta'");
+  auto has_meta =
+      s->Query("SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'meta'");
   if (!has_meta) return sqlite_fail(Error{has_meta.error()});
   if ((*has_meta)[0][0] != "0") {
     auto version = s->Query("SELECT value FROM meta WHERE key = 'schema_version'");
@@ -97,9 +116,10 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
     if (!version->empty()) have = std::stoi((*version)[0][0]);
   }
   if (have > kSchemaVersion)
-    return fail(OpenFailure::kBadInput,
-                Error{path + ": database schema version " + std::to_string(have) +
-                      " is newer than this vida understands (" + std::to_string(kSchemaVersion) + ")"});
+    return fail(
+        OpenFailure::kBadInput,
+        Error{path + ": database schema version " + std::to_string(have) +
+              " is newer than this vida understands (" + std::to_string(kSchemaVersion) + ")"});
   const std::string schema = kSchemaSqlBeforeResults + ResultsTableSql() + kSchemaSqlAfterResults;
   if (auto r = s->Exec(schema); !r) return sqlite_fail(Error{r.error()});
   // ida_curves as this vida defines it (store/schema.sql.h), in one transaction so that no
@@ -150,7 +170,8 @@ Expected<std::unique_ptr<Store>> Store::OpenReader(const std::string& path, bool
   std::unique_ptr<Store> s(new Store());
   s->path_ = path;
   const std::string name = immutable ? "file:" + UriPath(path) + "?immutable=1" : path;
-  if (sqlite3_open_v2(name.c_str(), &s->db_, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, nullptr) != SQLITE_OK)
+  if (sqlite3_open_v2(name.c_str(), &s->db_, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, nullptr) !=
+      SQLITE_OK)
     return s->Fault("opening");
   sqlite3_busy_timeout(s->db_, 5000);
   // The first read is where a WAL database needs its -shm.
@@ -162,12 +183,14 @@ Expected<std::unique_ptr<Store>> Store::OpenReader(const std::string& path, bool
 
 Expected<std::unique_ptr<Store>> Store::OpenReadOnly(const std::string& path) {
   auto plain = OpenReader(path, /*immutable=*/false);
-  if (plain || plain.error().find("unable to open database file") == std::string::npos) return plain;
+  if (plain || plain.error().find("unable to open database file") == std::string::npos)
+    return plain;
   // SQLite could not make the WAL index DB-shm (a read-only folder or file system). Without
   // it only the main file can be read, which is the whole database when DB-wal is empty.
   if (FileSize(path + "-wal") > 0)
     return Error{path + ": cannot be read here: " + path + "-wal holds results not yet in " + path +
-                 ", and SQLite cannot create " + path + "-shm beside it to read them (a read-only folder?);"
+                 ", and SQLite cannot create " + path +
+                 "-shm beside it to read them (a read-only folder?);"
                  " copy the database with its -wal file to a writable folder"};
   return OpenReader(path, /*immutable=*/true);
 }
@@ -180,7 +203,8 @@ Expected<std::string> Store::Archive(const std::string& path) {
     auto r = (*s)->Query("PRAGMA wal_checkpoint(TRUNCATE)");
     if (!r) return Error{r.error()};
     if (r->empty() || (*r)[0][0] != "0")
-      return Error{path + ": its WAL could not be checkpointed (a reader holds it?); nothing was moved"};
+      return Error{path +
+                   ": its WAL could not be checkpointed (a reader holds it?); nothing was moved"};
   }
   if (FileSize(path + "-wal") > 0)
     return Error{path + "-wal: still holds data after a checkpoint (another process has " + path +
@@ -190,13 +214,15 @@ Expected<std::string> Store::Archive(const std::string& path) {
     std::filesystem::path to = p;
     to.replace_filename(p.stem().string() + "." + std::to_string(n) + p.extension().string());
     std::error_code ec;
-    if (std::filesystem::exists(to, ec) || std::filesystem::exists(to.string() + "-wal", ec)) continue;
+    if (std::filesystem::exists(to, ec) || std::filesystem::exists(to.string() + "-wal", ec))
+      continue;
     std::filesystem::rename(p, to, ec);
     if (ec) return Error{path + ": cannot be renamed to " + to.string() + ": " + ec.message()};
     // An empty WAL and its index may be left by a reader; they go with the file, so that the
     // new database never meets them.
     for (const char* side : {"-wal", "-shm"})
-      if (std::filesystem::exists(path + side, ec)) std::filesystem::rename(path + side, to.string() + side, ec);
+      if (std::filesystem::exists(path + side, ec))
+        std::filesystem::rename(path + side, to.string() + side, ec);
     return to.string();
   }
 }
@@ -221,7 +247,8 @@ Expected<sqlite3_stmt*> Store::Prepare(const std::string& sql) {
   for (auto& [s, st] : cache_)
     if (s == sql) return st;
   sqlite3_stmt* st = nullptr;
-  if (sqlite3_prepare_v3(db_, sql.c_str(), -1, SQLITE_PREPARE_PERSISTENT, &st, nullptr) != SQLITE_OK)
+  if (sqlite3_prepare_v3(db_, sql.c_str(), -1, SQLITE_PREPARE_PERSISTENT, &st, nullptr) !=
+      SQLITE_OK)
     return Fault("preparing '" + sql.substr(0, 40) + "'");
   cache_.emplace_back(sql, st);
   return st;
@@ -244,8 +271,9 @@ Expected<bool> Store::CheckInPlace() {
     gmtime_r(&since, &tm);
     char when[40];
     std::strftime(when, sizeof when, "%Y-%m-%d %H:%M:%S UTC", &tm);
-    return Error{"the database file " + path_ + " was moved or deleted while the campaign ran; results since " +
-                 when + " are not on disk"};
+    return Error{"the database file " + path_ +
+                 " was moved or deleted while the campaign ran; results since " + when +
+                 " are not on disk"};
   }
   in_place_at_ = Now();
   return true;
@@ -304,11 +332,21 @@ Expected<std::optional<CampaignRow>> Store::Campaign() {
 Expected<bool> Store::CreateCampaign(const CampaignRow& c) {
   if (auto b = Begin(); !b) return b;
   auto st = Prepare(
-      "INSERT INTO campaign (id, name, config_path, config_text, config_hash, model_hash, model_json,"
+      "INSERT INTO campaign (id, name, config_path, config_text, config_hash, model_hash, "
+      "model_json,"
       " integrator_json, engine_version, t1_s, period_s) VALUES (1, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   if (!st) return Error{st.error()};
-  Bind(*st).Text(c.name).Text(c.config_path).Text(c.config_text).Text(c.config_hash).Text(c.model_hash)
-      .Text(c.model_json).Text(c.integrator_json).Text(c.engine_version).Real(c.t1_s).Real(c.period_s);
+  Bind(*st)
+      .Text(c.name)
+      .Text(c.config_path)
+      .Text(c.config_text)
+      .Text(c.config_hash)
+      .Text(c.model_hash)
+      .Text(c.model_json)
+      .Text(c.integrator_json)
+      .Text(c.engine_version)
+      .Real(c.t1_s)
+      .Real(c.period_s);
   VIDA_STEP(*st, "creating the campaign");
   return true;
 }
@@ -316,19 +354,28 @@ Expected<bool> Store::CreateCampaign(const CampaignRow& c) {
 Expected<bool> Store::PutRecord(const RecordRow& r, const std::vector<double>& samples) {
   if (auto b = Begin(); !b) return b;
   auto st = Prepare(
-      "INSERT OR IGNORE INTO records (hash, name, source, description, dt_s, npts, duration_s, pga_g,"
+      "INSERT OR IGNORE INTO records (hash, name, source, description, dt_s, npts, duration_s, "
+      "pga_g,"
       " sa_period_g, samples) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   if (!st) return Error{st.error()};
-  Bind(*st).Text(r.hash).Text(r.name).Text(r.source).Text(r.description).Real(r.dt_s).Int(r.npts)
-      .Real(r.duration_s).Real(r.pga_g).Real(r.sa_period_g)
+  Bind(*st)
+      .Text(r.hash)
+      .Text(r.name)
+      .Text(r.source)
+      .Text(r.description)
+      .Real(r.dt_s)
+      .Int(r.npts)
+      .Real(r.duration_s)
+      .Real(r.pga_g)
+      .Real(r.sa_period_g)
       .Blob(samples.data(), samples.size() * sizeof(double));
   VIDA_STEP(*st, "storing a record");
   ++writes_;
   return true;
 }
 
-Expected<bool> Store::RecordSamples(const std::string& hash, double* dt, std::vector<double>* samples,
-                                    std::string* name) {
+Expected<bool> Store::RecordSamples(const std::string& hash, double* dt,
+                                    std::vector<double>* samples, std::string* name) {
   auto st = Prepare("SELECT dt_s, samples, name FROM records WHERE hash = ?");
   if (!st) return Error{st.error()};
   Bind(*st).Text(hash);
@@ -338,7 +385,8 @@ Expected<bool> Store::RecordSamples(const std::string& hash, double* dt, std::ve
   *dt = sqlite3_column_double(*st, 0);
   const int bytes = sqlite3_column_bytes(*st, 1);
   samples->resize(static_cast<size_t>(bytes) / sizeof(double));
-  if (bytes > 0) std::memcpy(samples->data(), sqlite3_column_blob(*st, 1), static_cast<size_t>(bytes));
+  if (bytes > 0)
+    std::memcpy(samples->data(), sqlite3_column_blob(*st, 1), static_cast<size_t>(bytes));
   if (name) *name = Col(*st, 2);
   sqlite3_reset(*st);
   return true;
@@ -347,14 +395,18 @@ Expected<bool> Store::RecordSamples(const std::string& hash, double* dt, std::ve
 Expected<long> Store::InsertJobs(const std::vector<JobRow>& jobs) {
   if (auto b = Begin(); !b) return Error{b.error()};
   auto st = Prepare(
-      "INSERT OR IGNORE INTO jobs (id, stage, kind, design_point, point_kind, record_hash, gap_m, cor,"
+      "INSERT OR IGNORE INTO jobs (id, stage, kind, design_point, point_kind, record_hash, gap_m, "
+      "cor,"
       " sa_g, scale_factor, status, attempts) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 'pending', 0)");
   if (!st) return Error{st.error()};
   long added = 0;
   for (const JobRow& j : jobs) {
     Bind b(*st);
     b.Text(j.id).Text(j.stage).Text(j.kind).Int(j.design_point).Text(j.point_kind);
-    if (j.record_hash.empty()) b.Null(); else b.Text(j.record_hash);
+    if (j.record_hash.empty())
+      b.Null();
+    else
+      b.Text(j.record_hash);
     b.Real(j.gap_m).Real(j.cor).Real(j.sa_g).Real(j.scale_factor);
     VIDA_STEP(*st, "inserting jobs");
     const int changed = sqlite3_changes(db_);
@@ -364,9 +416,13 @@ Expected<long> Store::InsertJobs(const std::vector<JobRow>& jobs) {
           "INSERT INTO harmonic_jobs (job_seq, amplitude_ms2, frequency_hz, samples_per_period,"
           " transient_periods, kept_periods) VALUES (?, ?, ?, ?, ?, ?)");
       if (!h) return Error{h.error()};
-      Bind(*h).Int(static_cast<long>(sqlite3_last_insert_rowid(db_))).Real(j.harmonic->amplitude_ms2)
-          .Real(j.harmonic->frequency_hz).Int(j.harmonic->samples_per_period)
-          .Int(j.harmonic->transient_periods).Int(j.harmonic->kept_periods);
+      Bind(*h)
+          .Int(static_cast<long>(sqlite3_last_insert_rowid(db_)))
+          .Real(j.harmonic->amplitude_ms2)
+          .Real(j.harmonic->frequency_hz)
+          .Int(j.harmonic->samples_per_period)
+          .Int(j.harmonic->transient_periods)
+          .Int(j.harmonic->kept_periods);
       VIDA_STEP(*h, "inserting harmonic jobs");
     }
   }
@@ -376,8 +432,9 @@ Expected<long> Store::InsertJobs(const std::vector<JobRow>& jobs) {
 Expected<long> Store::ResetLeases() {
   if (auto b = Begin(); !b) return Error{b.error()};
   // The interrupted attempt was not the job's fault: give it back.
-  if (auto r = Exec("UPDATE jobs SET status = 'pending', attempts = max(attempts - 1, 0), worker = NULL,"
-                    " lease_deadline = NULL WHERE status = 'leased'");
+  if (auto r =
+          Exec("UPDATE jobs SET status = 'pending', attempts = max(attempts - 1, 0), worker = NULL,"
+               " lease_deadline = NULL WHERE status = 'leased'");
       !r)
     return Error{r.error()};
   const long n = sqlite3_changes(db_);
@@ -387,7 +444,8 @@ Expected<long> Store::ResetLeases() {
 
 Expected<std::vector<JobRow>> Store::PendingJobs(long after, int limit) {
   auto st = Prepare(
-      "SELECT seq, id, stage, kind, design_point, point_kind, coalesce(record_hash, ''), gap_m, cor,"
+      "SELECT seq, id, stage, kind, design_point, point_kind, coalesce(record_hash, ''), gap_m, "
+      "cor,"
       " sa_g, scale_factor, attempts, h.amplitude_ms2, h.frequency_hz, h.samples_per_period,"
       " h.transient_periods, h.kept_periods FROM jobs LEFT JOIN harmonic_jobs h ON h.job_seq = seq"
       " WHERE status = 'pending' AND seq > ? ORDER BY seq LIMIT ?");
@@ -439,8 +497,9 @@ Expected<long> Store::JobSeq(const std::string& id) {
 
 Expected<bool> Store::Lease(long job, const std::string& worker, double deadline, int attempts) {
   if (auto b = Begin(); !b) return b;
-  auto st = Prepare("UPDATE jobs SET status = 'leased', worker = ?, lease_deadline = ?, attempts = ?,"
-                    " updated_at = ? WHERE seq = ? AND status != 'done'");
+  auto st = Prepare(
+      "UPDATE jobs SET status = 'leased', worker = ?, lease_deadline = ?, attempts = ?,"
+      " updated_at = ? WHERE seq = ? AND status != 'done'");
   if (!st) return Error{st.error()};
   Bind(*st).Text(worker).Real(deadline).Int(attempts).Real(Now()).Int(job);
   VIDA_STEP(*st, "leasing a job");
@@ -450,8 +509,9 @@ Expected<bool> Store::Lease(long job, const std::string& worker, double deadline
 
 Expected<bool> Store::Requeue(long job, int attempts, const std::string& reason) {
   if (auto b = Begin(); !b) return b;
-  auto st = Prepare("UPDATE jobs SET status = 'pending', worker = NULL, lease_deadline = NULL,"
-                    " attempts = ?, error = ?, updated_at = ? WHERE seq = ? AND status = 'leased'");
+  auto st = Prepare(
+      "UPDATE jobs SET status = 'pending', worker = NULL, lease_deadline = NULL,"
+      " attempts = ?, error = ?, updated_at = ? WHERE seq = ? AND status = 'leased'");
   if (!st) return Error{st.error()};
   Bind(*st).Int(attempts).Text(reason).Real(Now()).Int(job);
   VIDA_STEP(*st, "re-queuing a job");
@@ -480,13 +540,15 @@ Expected<bool> Store::Complete(const ResultRow& r) {
     if (auto d = Exec("UPDATE campaign SET duplicates = duplicates + 1"); !d) return d;
     return false;
   }
-  auto up = Prepare("UPDATE jobs SET status = 'done', attempts = ?, worker = ?, lease_deadline = NULL,"
-                    " error = NULL, updated_at = ? WHERE seq = ?");
+  auto up = Prepare(
+      "UPDATE jobs SET status = 'done', attempts = ?, worker = ?, lease_deadline = NULL,"
+      " error = NULL, updated_at = ? WHERE seq = ?");
   if (!up) return Error{up.error()};
   Bind(*up).Int(r.attempts).Text(r.worker).Real(Now()).Int(r.job_seq);
   VIDA_STEP(*up, "marking a job done");
   if (r.harmonic) {
-    auto hr = Prepare("INSERT INTO harmonic_results (job_seq, orbit_period, n_imp_kept) VALUES (?, ?, ?)");
+    auto hr = Prepare(
+        "INSERT INTO harmonic_results (job_seq, orbit_period, n_imp_kept) VALUES (?, ?, ?)");
     if (!hr) return Error{hr.error()};
     Bind(*hr).Int(r.job_seq).Int(r.harmonic->orbit_period).Int(r.harmonic->n_imp_kept);
     VIDA_STEP(*hr, "storing a harmonic result");
@@ -503,8 +565,9 @@ Expected<bool> Store::Complete(const ResultRow& r) {
 
 Expected<bool> Store::Fail(long job, int attempts, const std::string& reason) {
   if (auto b = Begin(); !b) return b;
-  auto st = Prepare("UPDATE jobs SET status = 'failed', attempts = ?, error = ?, lease_deadline = NULL,"
-                    " updated_at = ? WHERE seq = ? AND status != 'done'");
+  auto st = Prepare(
+      "UPDATE jobs SET status = 'failed', attempts = ?, error = ?, lease_deadline = NULL,"
+      " updated_at = ? WHERE seq = ? AND status != 'done'");
   if (!st) return Error{st.error()};
   Bind(*st).Int(attempts).Text(reason).Real(Now()).Int(job);
   VIDA_STEP(*st, "marking a job failed");
@@ -515,9 +578,10 @@ Expected<bool> Store::Fail(long job, int attempts, const std::string& reason) {
 Expected<bool> Store::UpsertWorker(const std::string& id, const std::string& host, long pid,
                                    int threads, const std::string& status) {
   if (auto b = Begin(); !b) return b;
-  auto st = Prepare("INSERT INTO workers (id, host, pid, threads, status, connected_at, last_seen)"
-                    " VALUES (?, ?, ?, ?, ?, ?, ?) ON CONFLICT(id) DO UPDATE SET status = excluded.status,"
-                    " last_seen = excluded.last_seen");
+  auto st = Prepare(
+      "INSERT INTO workers (id, host, pid, threads, status, connected_at, last_seen)"
+      " VALUES (?, ?, ?, ?, ?, ?, ?) ON CONFLICT(id) DO UPDATE SET status = excluded.status,"
+      " last_seen = excluded.last_seen");
   if (!st) return Error{st.error()};
   const double now = Now();
   Bind(*st).Text(id).Text(host).Int(pid).Int(threads).Text(status).Real(now).Real(now);
@@ -543,8 +607,8 @@ Expected<StatusCounts> Store::Counts() {
       " (SELECT coalesce(max(duplicates), 0) FROM campaign) FROM jobs");
   if (!rows) return Error{rows.error()};
   const auto& r = (*rows)[0];
-  return StatusCounts{std::stol(r[0]), std::stol(r[1]), std::stol(r[2]), std::stol(r[3]),
-                      std::stol(r[4]), std::stol(r[5])};
+  return StatusCounts{std::stol(r[0]), std::stol(r[1]), std::stol(r[2]),
+                      std::stol(r[3]), std::stol(r[4]), std::stol(r[5])};
 }
 
 Expected<bool> Store::IntegrityOk() {

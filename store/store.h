@@ -37,13 +37,13 @@ struct CampaignRow {
 struct RecordRow {
   std::string hash;
   std::string name;
-  std::string source;       // file path or generator
+  std::string source;  // file path or generator
   std::string description;
   double dt_s = 0;
   long npts = 0;
   double duration_s = 0;
   double pga_g = 0;
-  double sa_period_g = 0;   // Sa(period) of the unscaled record, 5 %
+  double sa_period_g = 0;  // Sa(period) of the unscaled record, 5 %
 };
 
 // The excitation of a harmonic (bifurcation) job.
@@ -62,14 +62,14 @@ struct HarmonicOutcome {
 struct JobRow {
   std::string id;
   std::string stage = "campaign";
-  std::string kind = "simulation";   // simulation | harmonic | benchmark
-  long design_point = 0;             // index in the stage's design
-  std::string point_kind;            // factorial, axial, center, grid, benchmark
-  std::string record_hash;           // empty for benchmark jobs
+  std::string kind = "simulation";  // simulation | harmonic | benchmark
+  long design_point = 0;            // index in the stage's design
+  std::string point_kind;           // factorial, axial, center, grid, benchmark
+  std::string record_hash;          // empty for benchmark jobs
   double gap_m = 0, cor = 0, sa_g = 0, scale_factor = 1;
   std::string status = "pending";
   int attempts = 0;
-  long seq = 0;                      // the job's row number (filled by reads)
+  long seq = 0;                         // the job's row number (filled by reads)
   std::optional<HarmonicJob> harmonic;  // harmonic jobs
 };
 
@@ -97,7 +97,8 @@ class Store {
  public:
   // Opens (creating when absent) a campaign database. ":memory:" for tests. On failure
   // `*failure` (when given) says which kind it was.
-  static Expected<std::unique_ptr<Store>> Open(const std::string& path, OpenFailure* failure = nullptr);
+  static Expected<std::unique_ptr<Store>> Open(const std::string& path,
+                                               OpenFailure* failure = nullptr);
   // Opens an existing database read-only (vida status, vida report): it never writes, and it
   // works where the folder is read-only. A WAL database read-only needs DB-shm, which SQLite
   // cannot create there; then, when DB-wal is absent or empty (the main file is the whole

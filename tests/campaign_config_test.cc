@@ -1,11 +1,10 @@
 #include "config/campaign_config.h"
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
-
-#include <gtest/gtest.h>
 
 #include "config/model_config.h"
 #include "config/yaml_reader.h"
@@ -25,7 +24,8 @@ std::string Read(const std::string& p) {
 }
 
 std::string Write(const std::string& name, const std::string& text) {
-  const fs::path p = fs::temp_directory_path() / ("vida-camp-" + std::to_string(::getpid()) + "-" + name);
+  const fs::path p =
+      fs::temp_directory_path() / ("vida-camp-" + std::to_string(::getpid()) + "-" + name);
   std::ofstream(p) << text;
   return p.string();
 }
@@ -41,9 +41,13 @@ TEST(CampaignConfig, DemoLoadsAndExpandsToStableIds) {
   EXPECT_EQ(p->points.size(), 15u);
   EXPECT_EQ(p->job_count, 60);
   std::vector<std::string> a, b;
-  scheduler::ForEachJobChunk(*p, 7, [&](std::vector<store::JobRow>& js) { for (auto& j : js) a.push_back(j.id); });
+  scheduler::ForEachJobChunk(*p, 7, [&](std::vector<store::JobRow>& js) {
+    for (auto& j : js) a.push_back(j.id);
+  });
   auto p2 = scheduler::Prepare(*LoadCampaign(Source("configs/demo.yaml")));
-  scheduler::ForEachJobChunk(*p2, 100, [&](std::vector<store::JobRow>& js) { for (auto& j : js) b.push_back(j.id); });
+  scheduler::ForEachJobChunk(*p2, 100, [&](std::vector<store::JobRow>& js) {
+    for (auto& j : js) b.push_back(j.id);
+  });
   EXPECT_EQ(a, b);  // same content -> same ids
   EXPECT_EQ(std::set<std::string>(a.begin(), a.end()).size(), 60u);
 }
@@ -109,7 +113,9 @@ TEST(CampaignConfig, BifurcationExpandsToHarmonicJobs) {
   EXPECT_TRUE(p->records.empty());
   EXPECT_EQ(p->job_count, 200);
   std::vector<store::JobRow> jobs;
-  scheduler::ForEachJobChunk(*p, 64, [&](std::vector<store::JobRow>& js) { jobs.insert(jobs.end(), js.begin(), js.end()); });
+  scheduler::ForEachJobChunk(*p, 64, [&](std::vector<store::JobRow>& js) {
+    jobs.insert(jobs.end(), js.begin(), js.end());
+  });
   ASSERT_EQ(jobs.size(), 200u);
   std::set<std::string> ids;
   for (const store::JobRow& j : jobs) {
@@ -146,14 +152,18 @@ TEST(CampaignConfig, BifurcationFaultsNameTheirKeys) {
   struct Case {
     std::string from, to, expect;
   };
-  for (const Case& c : {Case{"points: 200", "points: 0", "design.points: must be in 1..1000000"},
-                        Case{"gap: 0.02 ", "gap: 0 ", "design.gap: must be > 0"},
-                        Case{"sweep: frequency ", "sweep: phase ", "design.sweep: must be frequency or amplitude"},
-                        Case{"frequency: [3.5, 5.5]", "frequency: 4", "design.frequency: must be a list"},
-                        Case{"samples_per_period: 256", "samples_per_period: 4", "design.samples_per_period: must be in 8..65536"},
-                        Case{"kept_periods: 100", "kept_periods: 0", "design.kept_periods: must be in 1..100000"},
-                        Case{"integrator: {type: exact}", "integrator: {type: newmark}", "integrator.type: a bifurcation design needs the exact"},
-                        Case{"execution:", "stages: {surrogate: {}}\nexecution:", "stages: the analysis stages need a seismic design"}}) {
+  for (const Case& c :
+       {Case{"points: 200", "points: 0", "design.points: must be in 1..1000000"},
+        Case{"gap: 0.02 ", "gap: 0 ", "design.gap: must be > 0"},
+        Case{"sweep: frequency ", "sweep: phase ", "design.sweep: must be frequency or amplitude"},
+        Case{"frequency: [3.5, 5.5]", "frequency: 4", "design.frequency: must be a list"},
+        Case{"samples_per_period: 256", "samples_per_period: 4",
+             "design.samples_per_period: must be in 8..65536"},
+        Case{"kept_periods: 100", "kept_periods: 0", "design.kept_periods: must be in 1..100000"},
+        Case{"integrator: {type: exact}", "integrator: {type: newmark}",
+             "integrator.type: a bifurcation design needs the exact"},
+        Case{"execution:", "stages: {surrogate: {}}\nexecution:",
+             "stages: the analysis stages need a seismic design"}}) {
     std::string text = base;
     const auto pos = text.find(c.from);
     ASSERT_NE(pos, std::string::npos) << c.from;
@@ -169,7 +179,8 @@ TEST(CampaignConfig, BifurcationFaultsNameTheirKeys) {
 TEST(CampaignConfig, IdaRecordsAndJobTimeout) {
   std::string text = Read(Source("configs/demo.yaml"));
   const std::string pick = "    pick: 3 ";
-  text.replace(text.find(pick), pick.size(), "    records: [synthetic-2, synthetic-4]\n    pick: 3 ");
+  text.replace(text.find(pick), pick.size(),
+               "    records: [synthetic-2, synthetic-4]\n    pick: 3 ");
   const std::string exec = "batch_size: 256}";
   text.replace(text.find(exec), exec.size(), "batch_size: 256, job_timeout_s: 0.5}");
   auto c = LoadCampaign(Write("ida-records.yaml", text));
@@ -181,18 +192,22 @@ TEST(CampaignConfig, IdaRecordsAndJobTimeout) {
   auto p = scheduler::Prepare(*c);
   ASSERT_TRUE(p) << p.error();
   ASSERT_EQ(p->records.size(), c->records.names.size());
-  for (size_t i = 0; i < p->records.size(); ++i) EXPECT_EQ(p->records[i].row.name, c->records.names[i]);
+  for (size_t i = 0; i < p->records.size(); ++i)
+    EXPECT_EQ(p->records[i].row.name, c->records.names[i]);
 }
 
 TEST(CampaignConfig, ModelFileDuplicateKeyNamesBothLines) {
-  const std::string path = Write("model-twice.yaml",
-                                 "model:\n  pipe: {outer_diameter: 0.2731, inner_diameter: 0.2639, inertia: 3.4977e-5,\n"
-                                 "         youngs_modulus: 200.0e9, density: 7800, span: 12.0, elements: 8}\n"
-                                 "  supports:\n    - {node: 1, stiffness: 8.95e6, mass: 11440}\n"
-                                 "    - {node: 9, stiffness: 8.95e6, mass: 11440, node: 5}\n");
+  const std::string path =
+      Write("model-twice.yaml",
+            "model:\n  pipe: {outer_diameter: 0.2731, inner_diameter: 0.2639, inertia: 3.4977e-5,\n"
+            "         youngs_modulus: 200.0e9, density: 7800, span: 12.0, elements: 8}\n"
+            "  supports:\n    - {node: 1, stiffness: 8.95e6, mass: 11440}\n"
+            "    - {node: 9, stiffness: 8.95e6, mass: 11440, node: 5}\n");
   auto m = LoadModelConfig(path);
   ASSERT_FALSE(m);
-  EXPECT_NE(m.error().find(path + ":6: model.supports[1].node: duplicate key (given at lines 6 and 6)"), std::string::npos)
+  EXPECT_NE(
+      m.error().find(path + ":6: model.supports[1].node: duplicate key (given at lines 6 and 6)"),
+      std::string::npos)
       << m.error();
 }
 
@@ -225,62 +240,124 @@ TEST_P(BadCampaign, NamesKeyPath) {
 INSTANTIATE_TEST_SUITE_P(
     Faults, BadCampaign,
     ::testing::Values(
-        Bad{"unknown_key", "integrator: {type: exact}", "integrator: {type: exact, speed: 11}", "integrator.speed: unknown key"},
-        Bad{"unknown_top", "integrator: {type: exact}", "integrater: {type: exact}", "integrater: unknown key"},
-        Bad{"cor_range", "cor: [0.01, 0.99]", "cor: [0.01, 1.5]", "design.factors.cor: COR must be in [0, 1]"},
-        Bad{"gap_range", "gap: [0.040, 0.080]", "gap: [-0.04, 0.080]", "design.factors.gap: gap values must be > 0"},
+        Bad{"unknown_key", "integrator: {type: exact}", "integrator: {type: exact, speed: 11}",
+            "integrator.speed: unknown key"},
+        Bad{"unknown_top", "integrator: {type: exact}", "integrater: {type: exact}",
+            "integrater: unknown key"},
+        Bad{"cor_range", "cor: [0.01, 0.99]", "cor: [0.01, 1.5]",
+            "design.factors.cor: COR must be in [0, 1]"},
+        Bad{"gap_range", "gap: [0.040, 0.080]", "gap: [-0.04, 0.080]",
+            "design.factors.gap: gap values must be > 0"},
         Bad{"sa_range", "sa: [0.6, 3.4]", "sa: [-1, 3.4]", "design.factors.sa: Sa must be > 0"},
-        Bad{"bounds", "sa: [0.6, 3.4]", "sa: [3.4, 0.6]", "design.factors.sa: must be [lower, upper]"},
-        Bad{"type", "max_attempts: 3", "max_attempts: three", "execution.max_attempts: must be a number"},
-        Bad{"attempts", "max_attempts: 3", "max_attempts: 0", "execution.max_attempts: must be >= 1"},
-        Bad{"bumper", "bumper: {node: 5,", "bumper: {node: 10,", "model.bumper.node: 10 does not exist"},
-        Bad{"design", "type: ccd", "type: lhs", "design.type: must be ccd, grid, bifurcation or benchmark"},
+        Bad{"bounds", "sa: [0.6, 3.4]", "sa: [3.4, 0.6]",
+            "design.factors.sa: must be [lower, upper]"},
+        Bad{"type", "max_attempts: 3", "max_attempts: three",
+            "execution.max_attempts: must be a number"},
+        Bad{"attempts", "max_attempts: 3", "max_attempts: 0",
+            "execution.max_attempts: must be >= 1"},
+        Bad{"bumper", "bumper: {node: 5,", "bumper: {node: 10,",
+            "model.bumper.node: 10 does not exist"},
+        Bad{"design", "type: ccd", "type: lhs",
+            "design.type: must be ccd, grid, bifurcation or benchmark"},
         Bad{"variant", "variant: face_centered", "variant: diagonal", "design.variant"},
-        Bad{"records", "  synthetic:\n", "  nothing: 1\n  synthetic:\n", "records.nothing: unknown key"},
-        Bad{"missing_record", "  synthetic:\n", "  files: [/nonexistent/x.AT2]\n  synthetic:\n", "no such file"},
-        Bad{"integrator", "{type: exact}", "{type: rk4}", "integrator.type: must be exact or newmark"},
-        Bad{"circumscribed", "variant: face_centered", "variant: circumscribed", "design.factors.cor: COR must be in [0, 1]"},
+        Bad{"records", "  synthetic:\n", "  nothing: 1\n  synthetic:\n",
+            "records.nothing: unknown key"},
+        Bad{"missing_record", "  synthetic:\n", "  files: [/nonexistent/x.AT2]\n  synthetic:\n",
+            "no such file"},
+        Bad{"integrator", "{type: exact}", "{type: rk4}",
+            "integrator.type: must be exact or newmark"},
+        Bad{"circumscribed", "variant: face_centered", "variant: circumscribed",
+            "design.factors.cor: COR must be in [0, 1]"},
         // Issue 11 item 9: values of the wrong shape are keyed errors, not aborts.
-        Bad{"designs_word", "    pick: 3                           # designs spread along the global front", "    designs: [[abc, 0.5]]", "stages.ida.designs[0][0]: must be a number, not 'abc'"},
-        Bad{"designs_nested", "    pick: 3                           # designs spread along the global front", "    designs: [[[1], 0.5]]", "stages.ida.designs[0][0]: must be a number"},
-        Bad{"designs_flat", "    pick: 3                           # designs spread along the global front", "    designs: [0.05, 0.5]", "stages.ida.designs[0]: must be [gap, COR]"},
-        Bad{"records_map", "    pick: 3                           # designs spread along the global front", "    records: [{a: 1}]\n    pick: 3", "stages.ida.records[0]: must be a name"},
-        Bad{"time_column_zero", "  synthetic:\n", "  format: {time_column: 0}\n  synthetic:\n", "records.format.time_column: must be in 1..1000 (1-based)"},
-        Bad{"time_column_huge", "  synthetic:\n", "  files: [{path: x.txt, time_column: -100000000}]\n  synthetic:\n", "records.files[0].time_column: must be in 1..1000"},
-        Bad{"column_negative", "  synthetic:\n", "  format: {column: -1}\n  synthetic:\n", "records.format.column: must be in 1..1000"},
-        Bad{"header_lines", "  synthetic:\n", "  format: {header_lines: -2}\n  synthetic:\n", "records.format.header_lines: must be in [0, 1000000]"},
-        Bad{"bool_list", "{type: exact}", "{type: exact, free_decay: [1]}", "integrator.free_decay: must be true or false"},
+        Bad{"designs_word",
+            "    pick: 3                           # designs spread along the global front",
+            "    designs: [[abc, 0.5]]", "stages.ida.designs[0][0]: must be a number, not 'abc'"},
+        Bad{"designs_nested",
+            "    pick: 3                           # designs spread along the global front",
+            "    designs: [[[1], 0.5]]", "stages.ida.designs[0][0]: must be a number"},
+        Bad{"designs_flat",
+            "    pick: 3                           # designs spread along the global front",
+            "    designs: [0.05, 0.5]", "stages.ida.designs[0]: must be [gap, COR]"},
+        Bad{"records_map",
+            "    pick: 3                           # designs spread along the global front",
+            "    records: [{a: 1}]\n    pick: 3", "stages.ida.records[0]: must be a name"},
+        Bad{"time_column_zero", "  synthetic:\n", "  format: {time_column: 0}\n  synthetic:\n",
+            "records.format.time_column: must be in 1..1000 (1-based)"},
+        Bad{"time_column_huge", "  synthetic:\n",
+            "  files: [{path: x.txt, time_column: -100000000}]\n  synthetic:\n",
+            "records.files[0].time_column: must be in 1..1000"},
+        Bad{"column_negative", "  synthetic:\n", "  format: {column: -1}\n  synthetic:\n",
+            "records.format.column: must be in 1..1000"},
+        Bad{"header_lines", "  synthetic:\n", "  format: {header_lines: -2}\n  synthetic:\n",
+            "records.format.header_lines: must be in [0, 1000000]"},
+        Bad{"bool_list", "{type: exact}", "{type: exact, free_decay: [1]}",
+            "integrator.free_decay: must be true or false"},
         // Item 10: every number finite and in range, so that no job can run for ever.
-        Bad{"gap_inf", "gap: [0.040, 0.080]", "gap: [0.04, .inf]", "design.factors.gap[1]: must be finite, not '.inf'"},
-        Bad{"cor_nan", "cor: [0.01, 0.99]", "cor: [0.01, .nan]", "design.factors.cor[1]: must be finite"},
-        Bad{"gap_huge", "gap: [0.040, 0.080]", "gap: [0.04, 50]", "design.factors.gap: gap values must be at most 10 m"},
-        Bad{"designs_inf", "    pick: 3                           # designs spread along the global front", "    designs: [[.inf, 0.5]]", "stages.ida.designs[0][0]: must be finite"},
-        Bad{"designs_cor", "    pick: 3                           # designs spread along the global front", "    designs: [[0.05, 1.5]]", "stages.ida.designs[0][1]: COR must be in [0, 1]"},
-        Bad{"sa_levels_inf", "sa_levels: [0.6, 1.3, 2.0, 2.7, 3.4]", "sa_levels: [.inf]", "stages.pareto.sa_levels[0]: must be finite"},
-        Bad{"ida_sa_huge", "sa: {from: 0.25, to: 4.0, count: 12}", "sa: [1.0e300]", "stages.ida.sa: Sa must be at most 20 g"},
-        Bad{"heartbeat_inf", "heartbeat_s: 1.0", "heartbeat_s: .inf", "execution.heartbeat_s: must be finite"},
-        Bad{"lease_huge", "lease_s: 600", "lease_s: 1e9", "execution.lease_s: must be in [1, 86400] s, got 1000000000"},
-        Bad{"job_timeout", "batch_size: 256", "batch_size: 256, job_timeout_s: 0", "execution.job_timeout_s: must be in [0.01, 86400] s, got 0"},
+        Bad{"gap_inf", "gap: [0.040, 0.080]", "gap: [0.04, .inf]",
+            "design.factors.gap[1]: must be finite, not '.inf'"},
+        Bad{"cor_nan", "cor: [0.01, 0.99]", "cor: [0.01, .nan]",
+            "design.factors.cor[1]: must be finite"},
+        Bad{"gap_huge", "gap: [0.040, 0.080]", "gap: [0.04, 50]",
+            "design.factors.gap: gap values must be at most 10 m"},
+        Bad{"designs_inf",
+            "    pick: 3                           # designs spread along the global front",
+            "    designs: [[.inf, 0.5]]", "stages.ida.designs[0][0]: must be finite"},
+        Bad{"designs_cor",
+            "    pick: 3                           # designs spread along the global front",
+            "    designs: [[0.05, 1.5]]", "stages.ida.designs[0][1]: COR must be in [0, 1]"},
+        Bad{"sa_levels_inf", "sa_levels: [0.6, 1.3, 2.0, 2.7, 3.4]", "sa_levels: [.inf]",
+            "stages.pareto.sa_levels[0]: must be finite"},
+        Bad{"ida_sa_huge", "sa: {from: 0.25, to: 4.0, count: 12}", "sa: [1.0e300]",
+            "stages.ida.sa: Sa must be at most 20 g"},
+        Bad{"heartbeat_inf", "heartbeat_s: 1.0", "heartbeat_s: .inf",
+            "execution.heartbeat_s: must be finite"},
+        Bad{"lease_huge", "lease_s: 600", "lease_s: 1e9",
+            "execution.lease_s: must be in [1, 86400] s, got 1000000000"},
+        Bad{"job_timeout", "batch_size: 256", "batch_size: 256, job_timeout_s: 0",
+            "execution.job_timeout_s: must be in [0.01, 86400] s, got 0"},
         // ... and none so small that the loops they drive spin without progress.
-        Bad{"heartbeat_tiny", "heartbeat_s: 1.0", "heartbeat_s: 1.0e-300", "execution.heartbeat_s: must be in [0.01, 60] s, got 1e-300"},
-        Bad{"heartbeat_zero", "heartbeat_s: 1.0", "heartbeat_s: 0", "execution.heartbeat_s: must be in [0.01, 60] s, got 0"},
-        Bad{"lease_tiny", "lease_s: 600", "lease_s: 1.0e-300", "execution.lease_s: must be in [1, 86400] s, got 1e-300"},
-        Bad{"lease_short", "lease_s: 600", "lease_s: 2", "execution.lease_s: must be at least heartbeat_s x liveness (3.0"},
-        Bad{"job_timeout_tiny", "batch_size: 256", "batch_size: 256, job_timeout_s: 1.0e-300", "execution.job_timeout_s: must be in [0.01, 86400] s"},
-        Bad{"duration", "duration: 30 ", "duration: 1e7 ", "records.synthetic.duration: must be in (0, 3600] s"},
+        Bad{"heartbeat_tiny", "heartbeat_s: 1.0", "heartbeat_s: 1.0e-300",
+            "execution.heartbeat_s: must be in [0.01, 60] s, got 1e-300"},
+        Bad{"heartbeat_zero", "heartbeat_s: 1.0", "heartbeat_s: 0",
+            "execution.heartbeat_s: must be in [0.01, 60] s, got 0"},
+        Bad{"lease_tiny", "lease_s: 600", "lease_s: 1.0e-300",
+            "execution.lease_s: must be in [1, 86400] s, got 1e-300"},
+        Bad{"lease_short", "lease_s: 600", "lease_s: 2",
+            "execution.lease_s: must be at least heartbeat_s x liveness (3.0"},
+        Bad{"job_timeout_tiny", "batch_size: 256", "batch_size: 256, job_timeout_s: 1.0e-300",
+            "execution.job_timeout_s: must be in [0.01, 86400] s"},
+        Bad{"duration", "duration: 30 ", "duration: 1e7 ",
+            "records.synthetic.duration: must be in (0, 3600] s"},
         // Item 12: misspellings are named with what was meant; record names are checked at load.
-        Bad{"recods", "    pick: 3                           # designs spread along the global front", "    recods: [synthetic-1]\n    pick: 3", "stages.ida.recods: unknown key, did you mean `records`?"},
+        Bad{"recods",
+            "    pick: 3                           # designs spread along the global front",
+            "    recods: [synthetic-1]\n    pick: 3",
+            "stages.ida.recods: unknown key, did you mean `records`?"},
         Bad{"spn", "span: 12.0", "spn: 12.0", "model.pipe.spn: unknown key, did you mean `span`?"},
-        Bad{"no_such_record", "    pick: 3                           # designs spread along the global front", "    records: [no-such-record]\n    pick: 3",
-            "stages.ida.records[0]: no record named 'no-such-record' in the campaign (it has synthetic-1, synthetic-2, synthetic-3, synthetic-4)"},
-        Bad{"near_record", "    pick: 3                           # designs spread along the global front", "    records: [synthetic-9]\n    pick: 3", "did you mean 'synthetic-1'?"},
+        Bad{"no_such_record",
+            "    pick: 3                           # designs spread along the global front",
+            "    records: [no-such-record]\n    pick: 3",
+            "stages.ida.records[0]: no record named 'no-such-record' in the campaign (it has "
+            "synthetic-1, synthetic-2, synthetic-3, synthetic-4)"},
+        Bad{"near_record",
+            "    pick: 3                           # designs spread along the global front",
+            "    records: [synthetic-9]\n    pick: 3", "did you mean 'synthetic-1'?"},
         // A key given twice at any level is an error naming both lines, not the first one silently.
-        Bad{"integrator_twice", "integrator: {type: exact}", "integrator: {type: exact}\nintegrator: {type: newmark}",
+        Bad{"integrator_twice", "integrator: {type: exact}",
+            "integrator: {type: exact}\nintegrator: {type: newmark}",
             "integrator: duplicate key (given at lines 34 and 35)"},
-        Bad{"campaign_twice", "campaign: {name: demo}", "campaign: {name: demo}\ncampaign: {name: other}", "campaign: duplicate key (given at lines 4 and 5)"},
-        Bad{"type_twice", "{type: exact}", "{type: exact, type: newmark}", "integrator.type: duplicate key (given at lines 34 and 34)"},
-        Bad{"span_twice", "span: 12.0, elements: 8}", "span: 12.0, elements: 8,\n         span: 9.0}", "model.pipe.span: duplicate key (given at lines 8 and 9)"},
-        Bad{"record_twice", "    pick: 3                           # designs spread along the global front", "    records: [synthetic-1, synthetic-1]\n    pick: 3", "stages.ida.records[1]: 'synthetic-1' is listed twice"}),
+        Bad{"campaign_twice", "campaign: {name: demo}",
+            "campaign: {name: demo}\ncampaign: {name: other}",
+            "campaign: duplicate key (given at lines 4 and 5)"},
+        Bad{"type_twice", "{type: exact}", "{type: exact, type: newmark}",
+            "integrator.type: duplicate key (given at lines 34 and 34)"},
+        Bad{"span_twice", "span: 12.0, elements: 8}",
+            "span: 12.0, elements: 8,\n         span: 9.0}",
+            "model.pipe.span: duplicate key (given at lines 8 and 9)"},
+        Bad{"record_twice",
+            "    pick: 3                           # designs spread along the global front",
+            "    records: [synthetic-1, synthetic-1]\n    pick: 3",
+            "stages.ida.records[1]: 'synthetic-1' is listed twice"}),
     [](const auto& i) { return i.param.name; });
 
 }  // namespace

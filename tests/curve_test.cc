@@ -1,12 +1,12 @@
 #include "proto/curve.h"
 
+#include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 
-#include <gtest/gtest.h>
 #include "tests/shared_data.h"
 
 namespace vida::proto {
@@ -15,7 +15,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path Scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("vida-curve-" + std::to_string(::getpid()) + "-" + name);
+  const fs::path p =
+      fs::temp_directory_path() / ("vida-curve-" + std::to_string(::getpid()) + "-" + name);
   fs::remove_all(p);
   return p;
 }
@@ -44,7 +45,8 @@ TEST(Curve, KeyFilesRoundTripAndAreNeverOverwritten) {
   EXPECT_EQ(AllowedKeys(dir.string())->count(k->public_key), 1u);
   // A key pair whose halves do not belong together, and junk, are refused.
   auto other = GenerateKeyPair();
-  std::ofstream(dir / "mixed.key") << "public-key = \"" << other->public_key << "\"\nsecret-key = \"" << k->secret_key << "\"\n";
+  std::ofstream(dir / "mixed.key")
+      << "public-key = \"" << other->public_key << "\"\nsecret-key = \"" << k->secret_key << "\"\n";
   fs::permissions(dir / "mixed.key", fs::perms::owner_read | fs::perms::owner_write);
   auto mixed = ReadKeyPair((dir / "mixed.key").string());
   ASSERT_FALSE(mixed);
@@ -121,19 +123,22 @@ TEST(Curve, ExposedSecretsAndWritableFoldersAreRefused) {
   fs::permissions(*path, fs::perms::group_read | fs::perms::others_read, fs::perm_options::add);
   auto readable = ReadKeyPair(*path);
   ASSERT_FALSE(readable);
-  EXPECT_NE(readable.error().find("w1.key: readable or writable by group or others (mode 0644)"), std::string::npos)
+  EXPECT_NE(readable.error().find("w1.key: readable or writable by group or others (mode 0644)"),
+            std::string::npos)
       << readable.error();
   fs::permissions(*path, fs::perms::owner_read | fs::perms::owner_write);
   fs::permissions(dir, fs::perms::all);
   auto open_dir = ReadKeyPair(*path);
   ASSERT_FALSE(open_dir);
-  EXPECT_NE(open_dir.error().find("writable by group or others (mode 0777)"), std::string::npos) << open_dir.error();
+  EXPECT_NE(open_dir.error().find("writable by group or others (mode 0777)"), std::string::npos)
+      << open_dir.error();
   EXPECT_FALSE(WriteKeyPair(dir.string(), "w2", *GenerateKeyPair()));
   fs::permissions(dir, fs::perms::owner_all);
   fs::permissions(dir / "allowed", fs::perms::group_write, fs::perm_options::add);
   auto list = AllowedKeys(dir.string());
   ASSERT_FALSE(list);
-  EXPECT_NE(list.error().find("allowed: writable by group or others"), std::string::npos) << list.error();
+  EXPECT_NE(list.error().find("allowed: writable by group or others"), std::string::npos)
+      << list.error();
   fs::remove_all(dir);
 }
 
@@ -148,12 +153,14 @@ TEST(Curve, KeysFolderBehindAnotherUsersLinkIsRefused) {
   ASSERT_EQ(::lchown(link.c_str(), 65534, 65534), 0);
   auto k = ReadKeyPair((link / "w1.key").string());
   ASSERT_FALSE(k);
-  EXPECT_NE(k.error().find("a symbolic link owned by another user (uid 65534)"), std::string::npos) << k.error();
+  EXPECT_NE(k.error().find("a symbolic link owned by another user (uid 65534)"), std::string::npos)
+      << k.error();
   // Nor a folder someone else owns (they could swap the files in it).
   ASSERT_EQ(::chown(real.c_str(), 65534, 65534), 0);
   auto theirs = ReadKeyPair(*path);
   ASSERT_FALSE(theirs);
-  EXPECT_NE(theirs.error().find("owned by another user (uid 65534), not trusted as a keys folder"), std::string::npos)
+  EXPECT_NE(theirs.error().find("owned by another user (uid 65534), not trusted as a keys folder"),
+            std::string::npos)
       << theirs.error();
   fs::remove(link);
   fs::remove_all(real);

@@ -1,12 +1,11 @@
-#include "config/hazard_io.h"
+#include <gtest/gtest-spi.h>
+#include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <string>
 
-#include <gtest/gtest-spi.h>
-#include <gtest/gtest.h>
-
+#include "config/hazard_io.h"
 #include "tests/shared_data.h"
 
 namespace vida::config {
@@ -21,7 +20,10 @@ TEST(SharedData, AbsentInCiIsAFailureNotASkip) {
   EXPECT_FATAL_FAILURE(RequireAbsentShared(), "is absent and CI is set");
   ::setenv("CI", "false", 1);
   EXPECT_FALSE(vida::testing::InCi());
-  if (old) ::setenv("CI", saved.c_str(), 1); else ::unsetenv("CI");
+  if (old)
+    ::setenv("CI", saved.c_str(), 1);
+  else
+    ::unsetenv("CI");
 }
 
 TEST(Hazard, PrioloGargalloAt2475Years) {
@@ -46,7 +48,7 @@ TEST(Hazard, PrioloGargalloAt2475Years) {
   EXPECT_GT(m->ag_g, 0.348);
   EXPECT_LT(m->ag_g, 0.551);
   EXPECT_FALSE(motion::HazardAt(*g, 37.1567, 15.1878, 5000));  // outside the table
-  EXPECT_FALSE(motion::HazardAt(*g, 48.9, 2.35, 475));          // Paris: outside the grid
+  EXPECT_FALSE(motion::HazardAt(*g, 48.9, 2.35, 475));         // Paris: outside the grid
 }
 
 }  // namespace

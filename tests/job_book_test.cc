@@ -304,7 +304,8 @@ TEST_F(JobBookTest, CreditIsCappedAtThreadsTimesPrefetch) {
   ASSERT_FALSE(Book().Hello("a", "a", 3, Now(), &fx));
   Book().Credit("a", 50, Now(), &fx);
   EXPECT_EQ(Sent(fx, "a").size(), 6u);  // 3 threads x 2
-  EXPECT_TRUE(Logged(fx, "worker a asked for more jobs than its 6 (threads x prefetch_per_thread)"));
+  EXPECT_TRUE(
+      Logged(fx, "worker a asked for more jobs than its 6 (threads x prefetch_per_thread)"));
   Effects more;
   Book().Credit("a", 1, Now(), &more);
   EXPECT_TRUE(Sent(more, "a").empty());

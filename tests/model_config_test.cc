@@ -1,11 +1,10 @@
 #include "config/model_config.h"
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
-
-#include <gtest/gtest.h>
 
 #include "engine/model/structure.h"
 #include "proto/model_json.h"
@@ -16,7 +15,8 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string WriteYaml(const std::string& name, const std::string& text) {
-  const fs::path p = fs::temp_directory_path() / ("vida-cfg-" + std::to_string(::getpid()) + "-" + name);
+  const fs::path p =
+      fs::temp_directory_path() / ("vida-cfg-" + std::to_string(::getpid()) + "-" + name);
   std::ofstream(p) << text;
   return p.string();
 }
@@ -75,19 +75,25 @@ TEST_P(BadModel, NamesKeyAndLine) {
 INSTANTIATE_TEST_SUITE_P(
     Faults, BadModel,
     ::testing::Values(
-        Bad{"unknown", "span: 12.0", "span: 12.0, colour: red", ":3: model.pipe.colour: unknown key"},
+        Bad{"unknown", "span: 12.0", "span: 12.0, colour: red",
+            ":3: model.pipe.colour: unknown key"},
         Bad{"type", "span: 12.0", "span: twelve", "model.pipe.span: must be a number"},
         Bad{"negative", "span: 12.0", "span: -12.0", ":3: model.pipe.span: must be > 0"},
         Bad{"bumper", "node: 5,", "node: 12,", ":8: model.bumper.node: 12 does not exist"},
         Bad{"support", "node: 9,", "node: 10,", ":6: model.supports[1].node: 10 does not exist"},
-        Bad{"ratio", "ratio: 0.02", "ratio: 1.5", "model.damping.rayleigh.ratio: must be in [0, 1)"},
+        Bad{"ratio", "ratio: 0.02", "ratio: 1.5",
+            "model.damping.rayleigh.ratio: must be in [0, 1)"},
         Bad{"modes", "modes: [1, 3]", "modes: [1, 30]", "model.damping.rayleigh.modes"},
         Bad{"missing", "youngs_modulus: 200.0e9,", "", "model.pipe.youngs_modulus: is required"},
         Bad{"yaml", "bumper: {node: 5", "bumper: {node: [5", "invalid YAML"},
-        Bad{"infinite", "span: 12.0", "span: .inf", ":3: model.pipe.span: must be finite, not '.inf'"},
-        Bad{"misspelt", "span: 12.0", "spn: 12.0", ":3: model.pipe.spn: unknown key, did you mean `span`?"},
-        Bad{"mode_fraction", "modes: [1, 3]", "modes: [1, 2.5]", "model.damping.rayleigh.modes: mode numbers are integers"},
-        Bad{"mode_inf", "modes: [1, 3]", "modes: [1, .inf]", "model.damping.rayleigh.modes[1]: must be finite"},
+        Bad{"infinite", "span: 12.0", "span: .inf",
+            ":3: model.pipe.span: must be finite, not '.inf'"},
+        Bad{"misspelt", "span: 12.0", "spn: 12.0",
+            ":3: model.pipe.spn: unknown key, did you mean `span`?"},
+        Bad{"mode_fraction", "modes: [1, 3]", "modes: [1, 2.5]",
+            "model.damping.rayleigh.modes: mode numbers are integers"},
+        Bad{"mode_inf", "modes: [1, 3]", "modes: [1, .inf]",
+            "model.damping.rayleigh.modes[1]: must be finite"},
         Bad{"both_forms", "bumper: {node: 5, v_min: 1.0e-4}",
             "bumper: {node: 5, v_min: 1.0e-4}\n  bumpers: [{node: 3}]",
             "model.bumpers: give either bumper (one bumper) or bumpers (a list), not both"},
@@ -131,15 +137,16 @@ TEST(ModelConfig, OneBumperSerialisesAsItAlwaysDid) {
   // The campaign identity and the job ids hash this text: existing databases must resume.
   auto s = LoadModelConfig(std::string(VIDA_SOURCE_DIR) + "/configs/paper.yaml");
   ASSERT_TRUE(s) << s.error();
-  EXPECT_EQ(proto::ModelToJson(*s).dump(),
-            R"({"bumper":{"node":5,"v_min":0.0001},"damping":{"alpha":0.0,"beta":0.0,)"
-            R"("frequency_a_hz":0.0,"frequency_b_hz":0.0,"kind":0,"mode_a":1,"mode_b":3,)"
-            R"("ratio":0.02},"pipe":{"added_mass_per_length":0.0,"area":0.0,"density":7800.0,)"
-            R"("elements":8,"inertia":3.4977e-05,"inner_diameter":0.2639,"outer_diameter":0.2731,)"
-            R"("span":12.0,"youngs_modulus":200000000000.0},"supports":[{"fix_rotation":false,)"
-            R"("fix_translation":false,"mass":11440.0,"node":1,"rotational_stiffness":0.0,)"
-            R"("stiffness":8950000.0},{"fix_rotation":false,"fix_translation":false,"mass":11440.0,)"
-            R"("node":9,"rotational_stiffness":0.0,"stiffness":8950000.0}]})");
+  EXPECT_EQ(
+      proto::ModelToJson(*s).dump(),
+      R"({"bumper":{"node":5,"v_min":0.0001},"damping":{"alpha":0.0,"beta":0.0,)"
+      R"("frequency_a_hz":0.0,"frequency_b_hz":0.0,"kind":0,"mode_a":1,"mode_b":3,)"
+      R"("ratio":0.02},"pipe":{"added_mass_per_length":0.0,"area":0.0,"density":7800.0,)"
+      R"("elements":8,"inertia":3.4977e-05,"inner_diameter":0.2639,"outer_diameter":0.2731,)"
+      R"("span":12.0,"youngs_modulus":200000000000.0},"supports":[{"fix_rotation":false,)"
+      R"("fix_translation":false,"mass":11440.0,"node":1,"rotational_stiffness":0.0,)"
+      R"("stiffness":8950000.0},{"fix_rotation":false,"fix_translation":false,"mass":11440.0,)"
+      R"("node":9,"rotational_stiffness":0.0,"stiffness":8950000.0}]})");
   // The same one bumper written as a list is the same model, and the same text.
   std::string text = kModel;
   const std::string one = "bumper: {node: 5, v_min: 1.0e-4}";

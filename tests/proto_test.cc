@@ -1,14 +1,13 @@
-#include "proto/messages.h"
+#include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
-#include <gtest/gtest.h>
-
-#include "proto/hash.h"
-#include "proto/model_json.h"
 #include "engine/testing/test_models.h"
+#include "proto/hash.h"
+#include "proto/messages.h"
+#include "proto/model_json.h"
 
 namespace vida::proto {
 namespace {
@@ -113,15 +112,30 @@ TEST(Proto, RefusesResultValuesOutsideTheirRange) {
   honest.o1 = 1.0;  // every joule dissipated by impacts: the upper end is allowed
   ASSERT_TRUE(ResultFromJson(ToJson(honest)));
   const std::vector<std::pair<std::string, nlohmann::json>> bad = {
-      {"n_imp", -1},          {"n_contacts", -3},   {"e_dam", -1e-3}, {"e_imp", -5.0},
-      {"e_tot", -1.0},        {"e_in", -100.0},     {"e_in", 1e300},  {"e_dam", 2e12},
-      {"o1", -0.01},          {"o1", 1.01},         {"cpu_s", -1.0},  {"max_abs_disp", -0.1},
-      {"contact_time", -1.0}, {"decay_time", -2.0},
-      {"max_abs_disp", 1e300}, {"max_abs_disp", 1001.0},
-      {"energy_balance_residual", 1e299}, {"energy_balance_residual", -1e4},
-      {"n_imp", 9000000000000000000}, {"n_contacts", 9000000000000000000},
+      {"n_imp", -1},
+      {"n_contacts", -3},
+      {"e_dam", -1e-3},
+      {"e_imp", -5.0},
+      {"e_tot", -1.0},
+      {"e_in", -100.0},
+      {"e_in", 1e300},
+      {"e_dam", 2e12},
+      {"o1", -0.01},
+      {"o1", 1.01},
+      {"cpu_s", -1.0},
+      {"max_abs_disp", -0.1},
+      {"contact_time", -1.0},
+      {"decay_time", -2.0},
+      {"max_abs_disp", 1e300},
+      {"max_abs_disp", 1001.0},
+      {"energy_balance_residual", 1e299},
+      {"energy_balance_residual", -1e4},
+      {"n_imp", 9000000000000000000},
+      {"n_contacts", 9000000000000000000},
       {"n_imp", 1000000000001},
-      {"decay_time", 3601.0}, {"contact_time", 7201.0}, {"contact_time", 1e300},
+      {"decay_time", 3601.0},
+      {"contact_time", 7201.0},
+      {"contact_time", 1e300},
   };
   for (const auto& [field, value] : bad) {
     nlohmann::json r = ToJson(honest);
@@ -196,7 +210,8 @@ TEST(Proto, RecordedMessagesDecodeAndReencode) {
     while (std::getline(in, line)) frames.push_back(line);
     if (frames.size() == 3) {  // hex samples
       std::string raw;
-      for (size_t i = 0; i + 1 < frames[2].size(); i += 2) raw.push_back(static_cast<char>(std::stoi(frames[2].substr(i, 2), nullptr, 16)));
+      for (size_t i = 0; i + 1 < frames[2].size(); i += 2)
+        raw.push_back(static_cast<char>(std::stoi(frames[2].substr(i, 2), nullptr, 16)));
       frames[2] = raw;
     }
     auto m = Decode(frames);
@@ -234,7 +249,8 @@ TEST(Proto, WireBytesAndReasonsAreUnchanged) {
             (std::vector<std::string>{"vida/1 BYE", R"({"reason":"campaign complete"})"}));
   EXPECT_EQ(Encode(MakeBye(ByeReason::kUnknownSession))[1],
             R"({"reason":"unknown session: say HELLO again"})");
-  EXPECT_EQ(Encode(MakeBye(ByeReason::kMalformed))[1], R"({"reason":"too many malformed messages"})");
+  EXPECT_EQ(Encode(MakeBye(ByeReason::kMalformed))[1],
+            R"({"reason":"too many malformed messages"})");
   EXPECT_EQ(Encode(MakeBye(ByeReason::kDrained))[1], R"({"reason":"drained"})");
   for (ByeReason r : {ByeReason::kCampaignComplete, ByeReason::kUnknownSession,
                       ByeReason::kMalformed, ByeReason::kDrained}) {
@@ -242,10 +258,10 @@ TEST(Proto, WireBytesAndReasonsAreUnchanged) {
     ASSERT_TRUE(d);
     EXPECT_EQ(std::get<Bye>(*d).reason, r) << ByeText(r);
   }
-  EXPECT_EQ(Encode(Welcome{"c", 1.0, 3, 600.0, 2, nlohmann::json::object(),
-                           nlohmann::json::object()})[1],
-            R"({"campaign":"c","heartbeat_s":1.0,"integrator":{},"job_timeout_s":600.0,)"
-            R"("liveness":3,"model":{},"prefetch_per_thread":2})");
+  EXPECT_EQ(
+      Encode(Welcome{"c", 1.0, 3, 600.0, 2, nlohmann::json::object(), nlohmann::json::object()})[1],
+      R"({"campaign":"c","heartbeat_s":1.0,"integrator":{},"job_timeout_s":600.0,)"
+      R"("liveness":3,"model":{},"prefetch_per_thread":2})");
   EXPECT_EQ(Encode(Failure{"j", FailureKind::kPermanent, "m", 0})[1],
             R"({"credit":0,"job":"j","message":"m","retryable":false})");
   Heartbeat hb{std::vector<std::string>{"a"}, std::vector<std::string>{}};
@@ -260,8 +276,8 @@ TEST(Proto, BadEntriesOfABatchAreKeptApart) {
   nlohmann::json bad = ToJson(good);
   bad["job"] = "bad";
   bad["o1"] = 7;
-  const auto d = Decode({"vida/1 RESULT",
-                         nlohmann::json{{"results", {bad, ToJson(good)}}, {"credit", 2}}.dump()});
+  const auto d = Decode(
+      {"vida/1 RESULT", nlohmann::json{{"results", {bad, ToJson(good)}}, {"credit", 2}}.dump()});
   ASSERT_TRUE(d);
   const auto& r = std::get<Results>(*d);
   ASSERT_EQ(r.results.size(), 1u);

@@ -26,8 +26,8 @@ inline std::string RawSql(const std::string& path, const std::string& sql) {
 }
 
 // The rows of one query, every value as text (NULL as ""); SQLite's error message in `*error`.
-inline std::vector<std::vector<std::string>> RawRows(const std::string& path, const std::string& sql,
-                                                     std::string* error) {
+inline std::vector<std::vector<std::string>> RawRows(const std::string& path,
+                                                     const std::string& sql, std::string* error) {
   std::vector<std::vector<std::string>> rows;
   sqlite3* db = nullptr;
   sqlite3_stmt* st = nullptr;

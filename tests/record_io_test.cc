@@ -1,5 +1,6 @@
 #include "config/record_io.h"
 
+#include <gtest/gtest.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -7,10 +8,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <optional>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "engine/motion/record.h"
 #include "tests/shared_data.h"
@@ -26,8 +25,9 @@ const std::string kShared = VIDA_SHARED_DIR;
 class TempFiles : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("vida-rec-" + std::to_string(::getpid()) + "-" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() /
+           ("vida-rec-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -45,7 +45,8 @@ TEST(SharedRecords, EveryIndexedRecordParsesWithItsNptsDtAndPga) {
   const nlohmann::json j = nlohmann::json::parse(std::ifstream(index));
   int checked = 0;
   for (const auto& e : j) {
-    const std::string file = (fs::path(kShared) / "records" / e["file"].get<std::string>()).string();
+    const std::string file =
+        (fs::path(kShared) / "records" / e["file"].get<std::string>()).string();
     const std::string fmt = e["format"];
     std::vector<int> columns{1};
     RecordFormat f;
@@ -79,8 +80,8 @@ TEST(SharedRecords, EveryIndexedRecordParsesWithItsNptsDtAndPga) {
 TEST_F(TempFiles, PeerLayoutsAndLineEndings) {
   const std::string body = "  .1000000E-01  -.2000000E-01   .3000000E-01\n  -.4000000E-01\n";
   for (const std::string eol : {"\n", "\r\n", "\r", "\r\r\n"}) {
-    std::string text = "PEER NGA STRONG MOTION DATABASE RECORD" + eol + "Test, 1/1/2000, X, 0" + eol +
-                       "ACCELERATION TIME SERIES IN UNITS OF G" + eol +
+    std::string text = "PEER NGA STRONG MOTION DATABASE RECORD" + eol + "Test, 1/1/2000, X, 0" +
+                       eol + "ACCELERATION TIME SERIES IN UNITS OF G" + eol +
                        "NPTS=      4, DT=   .0100 SEC,  filter text" + eol;
     std::string b = body;
     for (size_t p = b.find('\n'); p != std::string::npos; p = b.find('\n', p + eol.size()))
@@ -93,7 +94,8 @@ TEST_F(TempFiles, PeerLayoutsAndLineEndings) {
     EXPECT_EQ(r->description, "Test, 1/1/2000, X, 0");
   }
   // Legacy layout "n dt NPTS, DT".
-  auto r = ReadRecord(Write("b.AT2", "PEER\nx\nACCELERATION IN UNITS OF G\n   3   0.02   NPTS, DT\n1 2 3\n"));
+  auto r = ReadRecord(
+      Write("b.AT2", "PEER\nx\nACCELERATION IN UNITS OF G\n   3   0.02   NPTS, DT\n1 2 3\n"));
   ASSERT_TRUE(r) << r.error();
   EXPECT_EQ(r->accel.size(), 3u);
   EXPECT_EQ(r->dt, 0.02);
@@ -166,7 +168,8 @@ TEST_F(TempFiles, CrCrLfFilesReadAsTheirLfOriginal) {
   ASSERT_TRUE(b) << b.error();
   EXPECT_EQ(b->accel, a->accel);
   EXPECT_EQ(b->dt, a->dt);
-  std::string bad = "PEER\r\r\nx\r\r\nUNITS OF G\r\r\nNPTS=   3, DT= .0100 SEC\r\r\n1 2\r\r\n3 x\r\r\n";
+  std::string bad =
+      "PEER\r\r\nx\r\r\nUNITS OF G\r\r\nNPTS=   3, DT= .0100 SEC\r\r\n1 2\r\r\n3 x\r\r\n";
   auto r = ReadRecord(Write("bad.AT2", bad));
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().find("bad.AT2:6: not a number: 'x'"), std::string::npos) << r.error();
@@ -174,14 +177,16 @@ TEST_F(TempFiles, CrCrLfFilesReadAsTheirLfOriginal) {
 
 // Fortran writes double precision with a D exponent: .1000D-01 is 0.01, never 0.1.
 TEST_F(TempFiles, FortranDExponentsInHeadersAndData) {
-  auto r = ReadRecord(Write("d.AT2", "PEER\nx\nUNITS OF G\nNPTS=    3, DT= .1000D-01 SEC\n"
-                                     "  .1000D+01  -.2000D+00\n  .3000d-01\n"));
+  auto r = ReadRecord(Write("d.AT2",
+                            "PEER\nx\nUNITS OF G\nNPTS=    3, DT= .1000D-01 SEC\n"
+                            "  .1000D+01  -.2000D+00\n  .3000d-01\n"));
   ASSERT_TRUE(r) << r.error();
   EXPECT_DOUBLE_EQ(r->dt, 0.01);
   ASSERT_EQ(r->accel.size(), 3u);
   EXPECT_NEAR(r->accel[1], -0.2 * motion::kStandardGravity, 1e-12);
   EXPECT_NEAR(r->accel[2], 0.03 * motion::kStandardGravity, 1e-12);
-  r = ReadRecord(Write("d.ASC", "NDATA: 2\nSAMPLING_INTERVAL_S: 0.5D-02\nUNITS: m/s^2\n1.0D-07-2.0D-07\n"));
+  r = ReadRecord(
+      Write("d.ASC", "NDATA: 2\nSAMPLING_INTERVAL_S: 0.5D-02\nUNITS: m/s^2\n1.0D-07-2.0D-07\n"));
   ASSERT_TRUE(r) << r.error();
   EXPECT_DOUBLE_EQ(r->dt, 0.005);
   EXPECT_EQ(r->accel, (std::vector<double>{1e-7, -2e-7}));
@@ -203,15 +208,18 @@ TEST_F(TempFiles, EsmCountMustBeAWholeNumberAtLeastZero) {
   for (const std::string ndata : {"-1", "-3", "-9223372036854775808"}) {
     auto r = ReadRecord(Write("neg.ASC", "EVENT_NAME: X\nNDATA: " + ndata + "\n" + tail));
     ASSERT_FALSE(r);
-    EXPECT_NE(r.error().find("neg.ASC:2: NDATA must be >= 0, not " + ndata), std::string::npos) << r.error();
+    EXPECT_NE(r.error().find("neg.ASC:2: NDATA must be >= 0, not " + ndata), std::string::npos)
+        << r.error();
   }
   auto r = ReadRecord(Write("big.ASC", "NDATA: 99999999999999999999\n" + tail));
   ASSERT_FALSE(r);
-  EXPECT_NE(r.error().find("big.ASC:1: NDATA is not a whole number"), std::string::npos) << r.error();
+  EXPECT_NE(r.error().find("big.ASC:1: NDATA is not a whole number"), std::string::npos)
+      << r.error();
   r = ReadRecord(Write("zero.ASC", "NDATA: 0\n" + tail));
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().find("zero.ASC:4: has more values than NPTS = 0 (line 1): value 1 is here"),
-            std::string::npos) << r.error();
+            std::string::npos)
+      << r.error();
 }
 
 // Column options out of range are the reader's errors, naming the option, never an index.
@@ -222,13 +230,14 @@ TEST_F(TempFiles, TextColumnOptionsOutOfRangeNameTheOption) {
     std::optional<int> time_column;
     std::string expect;
   };
-  for (const Case& c : {Case{2, 0, "time_column must be 1..10000, not 0"},
-                        Case{2, -100000000, "time_column must be 1..10000, not -100000000"},
-                        Case{2, 100000000, "time_column must be 1..10000, not 100000000"},
-                        Case{-1, std::nullopt, "column must be 1..10000 (or 0 for every value), not -1"},
-                        Case{100000000, std::nullopt, "column must be 1..10000"},
-                        Case{2, 2, "time_column and column are the same column"},
-                        Case{0, 1, "column 0 (every value) excludes a time column"}}) {
+  for (const Case& c :
+       {Case{2, 0, "time_column must be 1..10000, not 0"},
+        Case{2, -100000000, "time_column must be 1..10000, not -100000000"},
+        Case{2, 100000000, "time_column must be 1..10000, not 100000000"},
+        Case{-1, std::nullopt, "column must be 1..10000 (or 0 for every value), not -1"},
+        Case{100000000, std::nullopt, "column must be 1..10000"},
+        Case{2, 2, "time_column and column are the same column"},
+        Case{0, 1, "column 0 (every value) excludes a time column"}}) {
     RecordFormat f;
     f.kind = RecordFormat::Kind::kText;
     f.units = "g";
@@ -265,8 +274,9 @@ TEST_F(TempFiles, LargeFileReadsWithinFourTimesItsSize) {
     std::ofstream out(p, std::ios::binary);
     char line[64];
     for (long bytes = 0; bytes < 50L << 20; ++rows) {
-      const int n = std::snprintf(line, sizeof line, "%.3f %.6E\n", 0.005 * static_cast<double>(rows),
-                                  std::sin(0.01 * static_cast<double>(rows)));
+      const int n =
+          std::snprintf(line, sizeof line, "%.3f %.6E\n", 0.005 * static_cast<double>(rows),
+                        std::sin(0.01 * static_cast<double>(rows)));
       out.write(line, n);
       bytes += n;
     }
@@ -283,10 +293,10 @@ TEST_F(TempFiles, LargeFileReadsWithinFourTimesItsSize) {
   ASSERT_TRUE(r) << r.error();
   EXPECT_EQ(static_cast<long>(r->accel.size()), rows);
   EXPECT_NEAR(r->dt, 0.005, 1e-9);
-  EXPECT_LT(growth, 4 * size) << "peak grew by " << growth / (1 << 20) << " MiB for a " << (size >> 20)
-                              << " MiB file";
-  std::printf("peak RSS growth %.2f x the file (%ld MiB)\n", static_cast<double>(growth) / static_cast<double>(size),
-              size >> 20);
+  EXPECT_LT(growth, 4 * size) << "peak grew by " << growth / (1 << 20) << " MiB for a "
+                              << (size >> 20) << " MiB file";
+  std::printf("peak RSS growth %.2f x the file (%ld MiB)\n",
+              static_cast<double>(growth) / static_cast<double>(size), size >> 20);
 }
 
 struct BadCase {
@@ -308,16 +318,18 @@ TEST_P(BadRecords, FailWithFileAndLine) {
 const std::string kHead = "PEER\nx\nUNITS OF G\nNPTS=   3, DT= .0100 SEC\n";
 INSTANTIATE_TEST_SUITE_P(
     Faults, BadRecords,
-    ::testing::Values(BadCase{"empty", "", "is empty"},
-                      BadCase{"nan", kHead + "1 nan 3\n", ":5: value is NaN"},
-                      BadCase{"inf", kHead + "1 2\n3 inf\n", ":6: value is NaN"},
-                      BadCase{"fewer", kHead + "1 2\n", "fewer than NPTS = 3"},
-                      BadCase{"more", kHead + "1 2 3\n4\n", ":6: has more values than NPTS"},
-                      BadCase{"garbage", kHead + "1 2 x3\n", ":5: not a number"},
-                      BadCase{"dt0", "PEER\nx\nUNITS OF G\nNPTS=   3, DT= 0.0 SEC\n1 2 3\n", ":4: DT must be > 0"},
-                      BadCase{"dtneg", "PEER\nx\nUNITS OF G\nNPTS=   3, DT= -0.01 SEC\n1 2 3\n", ":4:"},
-                      BadCase{"units", "PEER\nx\nIN FURLONGS\nNPTS=   3, DT= .01 SEC\n1 2 3\n", ":3: cannot tell the units"},
-                      BadCase{"header", "PEER\nx\nUNITS OF G\nno header here\n1 2 3\n", ":4: expected 'NPTS"}),
+    ::testing::Values(
+        BadCase{"empty", "", "is empty"}, BadCase{"nan", kHead + "1 nan 3\n", ":5: value is NaN"},
+        BadCase{"inf", kHead + "1 2\n3 inf\n", ":6: value is NaN"},
+        BadCase{"fewer", kHead + "1 2\n", "fewer than NPTS = 3"},
+        BadCase{"more", kHead + "1 2 3\n4\n", ":6: has more values than NPTS"},
+        BadCase{"garbage", kHead + "1 2 x3\n", ":5: not a number"},
+        BadCase{"dt0", "PEER\nx\nUNITS OF G\nNPTS=   3, DT= 0.0 SEC\n1 2 3\n",
+                ":4: DT must be > 0"},
+        BadCase{"dtneg", "PEER\nx\nUNITS OF G\nNPTS=   3, DT= -0.01 SEC\n1 2 3\n", ":4:"},
+        BadCase{"units", "PEER\nx\nIN FURLONGS\nNPTS=   3, DT= .01 SEC\n1 2 3\n",
+                ":3: cannot tell the units"},
+        BadCase{"header", "PEER\nx\nUNITS OF G\nno header here\n1 2 3\n", ":4: expected 'NPTS"}),
     [](const auto& info) { return info.param.name; });
 
 TEST(Records, MissingFileAndUnknownUnits) {

@@ -4,11 +4,11 @@
 // silently drop the only checks against real data, and nobody reads skip counts.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <string>
-
-#include <gtest/gtest.h>
 
 namespace vida::testing {
 
@@ -21,15 +21,16 @@ inline bool InCi() {
 
 // Skips (locally) or fails (in CI) the current test unless `condition` holds; `missing` says
 // what is not there ("X is absent"). In CI a skip would hide a missing input as a pass.
-#define VIDA_REQUIRE(condition, missing)                                                     \
-  do {                                                                                       \
-    if (!(condition)) {                                                                      \
-      if (::vida::testing::InCi())                                                           \
-        FAIL() << missing << " and CI is set: a skipped check is a missing check";            \
-      GTEST_SKIP() << missing << ": not checked";                                             \
-    }                                                                                        \
+#define VIDA_REQUIRE(condition, missing)                                           \
+  do {                                                                             \
+    if (!(condition)) {                                                            \
+      if (::vida::testing::InCi())                                                 \
+        FAIL() << missing << " and CI is set: a skipped check is a missing check"; \
+      GTEST_SKIP() << missing << ": not checked";                                  \
+    }                                                                              \
   } while (0)
 
 // The same for a file of ../shared, which CI must have.
-#define VIDA_REQUIRE_SHARED(file) \
-  VIDA_REQUIRE(std::filesystem::exists(std::filesystem::path(file)), std::filesystem::path(file).string() << " is absent")
+#define VIDA_REQUIRE_SHARED(file)                                    \
+  VIDA_REQUIRE(std::filesystem::exists(std::filesystem::path(file)), \
+               std::filesystem::path(file).string() << " is absent")

@@ -1,8 +1,8 @@
 // Nigam-Jennings against brute-force fine-step integration on a real record.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <filesystem>
-
-#include <gtest/gtest.h>
 
 #include "config/record_io.h"
 #include "engine/motion/spectrum.h"
@@ -19,7 +19,9 @@ TEST(SpectrumOnRealRecord, NigamJenningsEqualsBruteForce) {
   auto r = config::ReadRecord(f.string());
   ASSERT_TRUE(r) << r.error();
   for (double t : {0.05, 0.2296, 0.5, 1.0, 3.0}) {
-    EXPECT_NEAR(motion::PseudoSpectralAcceleration(*r, t) / testing::BruteForcePsa(*r, t, 0.05, 20), 1.0, 1e-7) << "T=" << t;
+    EXPECT_NEAR(motion::PseudoSpectralAcceleration(*r, t) / testing::BruteForcePsa(*r, t, 0.05, 20),
+                1.0, 1e-7)
+        << "T=" << t;
   }
 }
 

@@ -1,16 +1,14 @@
 #include "store/store.h"
 
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <type_traits>
-
 #include <nlohmann/json.hpp>
+#include <type_traits>
 
 #include "scheduler/campaign.h"
 #include "store/lock.h"
@@ -85,8 +83,10 @@ TEST(Store, CompleteStoresEveryOutputInItsColumn) {
   ASSERT_TRUE(s->Flush());
   dynamics::ForEachOutput([&](const auto& f) {
     std::string error;
-    auto got = testing::RawRows(path, std::string("SELECT ") + f.column + ", typeof(" + f.column +
-                                ") FROM results WHERE job_id = 'job2'", &error);
+    auto got = testing::RawRows(path,
+                                std::string("SELECT ") + f.column + ", typeof(" + f.column +
+                                    ") FROM results WHERE job_id = 'job2'",
+                                &error);
     ASSERT_EQ(error, "");
     ASSERT_EQ(got.size(), 1u);
     EXPECT_EQ(std::stod(got[0][0]), static_cast<double>(r.*f.member)) << f.column;
@@ -94,7 +94,8 @@ TEST(Store, CompleteStoresEveryOutputInItsColumn) {
     EXPECT_EQ(got[0][1], std::is_integral_v<T> ? "integer" : "real") << f.column;
   });
   std::string error;
-  auto rest = testing::RawRows(path, "SELECT job_seq, cpu_s, worker FROM results WHERE job_id = 'job2'", &error);
+  auto rest = testing::RawRows(
+      path, "SELECT job_seq, cpu_s, worker FROM results WHERE job_id = 'job2'", &error);
   ASSERT_EQ(error, "");
   ASSERT_EQ(rest.size(), 1u);
   EXPECT_EQ(rest[0], (std::vector<std::string>{"3", "0.75", "w7"}));
@@ -140,7 +141,8 @@ TEST(Store, PendingWindowFailuresAndMeans) {
   EXPECT_EQ(*s->JobSeq("nope"), -1);
   ASSERT_EQ(rest->size(), 2u);
   ASSERT_TRUE(s->Fail(5, 3, "worker lost (attempt 3 of 3)"));
-  for (int i = 0; i < 4; ++i) ASSERT_TRUE(s->Complete(Result("job" + std::to_string(i), i, 0.1 * i)));
+  for (int i = 0; i < 4; ++i)
+    ASSERT_TRUE(s->Complete(Result("job" + std::to_string(i), i, 0.1 * i)));
   ASSERT_TRUE(s->Flush());
   auto f = Failures(*s, 10);
   ASSERT_EQ(f->size(), 1u);
@@ -269,12 +271,15 @@ TEST(Store, FlushFailsOnceTheFileIsDeletedOrMoved) {
     c.model_json = c.integrator_json = "{}";
     ASSERT_TRUE((*s)->CreateCampaign(c));
     ASSERT_TRUE((*s)->Flush());
-    if (move) std::filesystem::rename(p, p + ".elsewhere");
-    else std::filesystem::remove(p);
+    if (move)
+      std::filesystem::rename(p, p + ".elsewhere");
+    else
+      std::filesystem::remove(p);
     ASSERT_TRUE((*s)->UpsertWorker("w", "h", 1, 1, "connected"));
     auto f = (*s)->Flush();
     ASSERT_FALSE(f);
-    EXPECT_NE(f.error().find("the database file " + p + " was moved or deleted while the campaign ran; results since"),
+    EXPECT_NE(f.error().find("the database file " + p +
+                             " was moved or deleted while the campaign ran; results since"),
               std::string::npos)
         << f.error();
   }
@@ -285,7 +290,8 @@ TEST(Store, OpenSaysWhetherTheFileOrTheSystemIsAtFault) {
   OpenFailure kind = OpenFailure::kSystem;
   {
     std::FILE* f = std::fopen((d + "/text.db").c_str(), "w");
-    std::fputs("this is not a database, but it is long enough to have a header of sorts........\n", f);
+    std::fputs("this is not a database, but it is long enough to have a header of sorts........\n",
+               f);
     std::fclose(f);
   }
   EXPECT_FALSE(Store::Open(d + "/text.db", &kind));
@@ -333,7 +339,8 @@ TEST(DatabaseLock, OneHolderNamedToTheNextAndReleasedWithIt) {
   auto second = DatabaseLock::Acquire(p, "vida run", &kind);  // another open file: flock refuses it
   ASSERT_FALSE(second);
   EXPECT_EQ(kind, OpenFailure::kBadInput);
-  EXPECT_NE(second.error().find(p + " is in use by vida scheduler pid " + std::to_string(getpid()) + " (started 20"),
+  EXPECT_NE(second.error().find(p + " is in use by vida scheduler pid " + std::to_string(getpid()) +
+                                " (started 20"),
             std::string::npos)
       << second.error();
   first = Error{"released"};
@@ -353,11 +360,13 @@ TEST(DatabaseLock, FollowsTheFileThroughAHardLinkAndAMovedLockFile) {
   auto hard = DatabaseLock::Acquire(d + "/hard.db", "vida run", &kind);
   ASSERT_FALSE(hard);
   EXPECT_EQ(kind, OpenFailure::kBadInput);
-  EXPECT_NE(hard.error().find(d + "/hard.db is in use by another vida process"), std::string::npos) << hard.error();
+  EXPECT_NE(hard.error().find(d + "/hard.db is in use by another vida process"), std::string::npos)
+      << hard.error();
   std::filesystem::rename(d + "/a.db.lock", d + "/moved");
   auto again = DatabaseLock::Acquire(d + "/a.db", "vida run");
   ASSERT_FALSE(again);
-  EXPECT_NE(again.error().find("is in use by another vida process"), std::string::npos) << again.error();
+  EXPECT_NE(again.error().find("is in use by another vida process"), std::string::npos)
+      << again.error();
   first = Error{"released"};
   EXPECT_TRUE(DatabaseLock::Acquire(d + "/hard.db", "vida run"));
 }
@@ -369,7 +378,8 @@ scheduler::PreparedCampaign Prepared() {
   c.row.engine_version = scheduler::kEngineVersion;
   c.row.period_s = 0.23;
   c.model_json = {{"bumper", {{"node", 5}, {"v_min", 1e-4}}}};
-  c.integrator_json = {{"integrator", "exact"}, {"impact_law", "mass_impulse"}, {"newmark_dt", 1e-5}};
+  c.integrator_json = {
+      {"integrator", "exact"}, {"impact_law", "mass_impulse"}, {"newmark_dt", 1e-5}};
   c.row.model_json = c.model_json.dump();
   c.row.integrator_json = c.integrator_json.dump();
   scheduler::LoadedRecord r;
@@ -384,29 +394,33 @@ scheduler::PreparedCampaign Prepared() {
 
 TEST(CampaignIdentity, NamesEachInputThatDiffersAndIgnoresTheRest) {
   const auto base = Prepared();
-  EXPECT_TRUE(scheduler::IdentityDifferences(scheduler::Identity(base), scheduler::Identity(base), "paper.db",
-                                             "paper.yaml").empty());
+  EXPECT_TRUE(scheduler::IdentityDifferences(scheduler::Identity(base), scheduler::Identity(base),
+                                             "paper.db", "paper.yaml")
+                  .empty());
   auto renamed = base;  // a name, stages, execution, the design's extent: not in it
   renamed.row.name = "other";
   renamed.records[0].row.name = "renamed.AT2";
   renamed.spec.execution.heartbeat_s = 7;
   renamed.spec.stages.surrogate = true;
   renamed.points.resize(40);
-  EXPECT_TRUE(scheduler::IdentityDifferences(scheduler::Identity(base), scheduler::Identity(renamed), "paper.db",
-                                             "paper.yaml").empty());
+  EXPECT_TRUE(scheduler::IdentityDifferences(scheduler::Identity(base),
+                                             scheduler::Identity(renamed), "paper.db", "paper.yaml")
+                  .empty());
   auto other = base;
   other.integrator_json["impact_law"] = "nodal_velocity";
   other.model_json["bumper"]["v_min"] = 2e-4;
   other.row.period_s = 0.5;
   other.records[0].row.hash = "bbbbbbbbbbbbbbbb";
   other.records[0].row.name = "b.AT2";
-  const auto d = scheduler::IdentityDifferences(scheduler::Identity(base), scheduler::Identity(other), "paper.db",
-                                                "paper.yaml");
+  const auto d = scheduler::IdentityDifferences(
+      scheduler::Identity(base), scheduler::Identity(other), "paper.db", "paper.yaml");
   ASSERT_EQ(d.size(), 4u);
   EXPECT_EQ(d[0], "integrator.impact_law: mass_impulse in paper.db, nodal_velocity in paper.yaml");
   EXPECT_EQ(d[1], "intensity.period_s: 0.23 in paper.db, 0.5 in paper.yaml");
   EXPECT_EQ(d[2], "model.bumper.v_min: 0.0001 in paper.db, 0.0002 in paper.yaml");
-  EXPECT_EQ(d[3], "records (by content): 1 only in paper.db (a.AT2 aaaaaaaa), 1 only in paper.yaml (b.AT2 bbbbbbbb)");
+  EXPECT_EQ(d[3],
+            "records (by content): 1 only in paper.db (a.AT2 aaaaaaaa), 1 only in paper.yaml "
+            "(b.AT2 bbbbbbbb)");
 }
 
 TEST(CampaignIdentity, InstallRefusesAStoreOfAnotherIdentityAndGrowsItsOwn) {
@@ -430,14 +444,19 @@ TEST(CampaignIdentity, InstallRefusesAStoreOfAnotherIdentityAndGrowsItsOwn) {
   other.row.integrator_json = other.integrator_json.dump();
   auto refused = scheduler::Install(**s, other);
   ASSERT_FALSE(refused);
-  EXPECT_NE(refused.error().find("integrator.impact_law: mass_impulse in :memory:, nodal_velocity in paper.yaml"),
+  EXPECT_NE(refused.error().find(
+                "integrator.impact_law: mass_impulse in :memory:, nodal_velocity in paper.yaml"),
             std::string::npos)
       << refused.error();
   EXPECT_EQ((*s)->Counts()->total, 2);
   // Belt and braces: the integrator is in every job id, so the two laws never share a job.
   std::vector<std::string> a, b;
-  scheduler::ForEachJobChunk(grown, 10, [&](std::vector<JobRow>& j) { for (auto& x : j) a.push_back(x.id); });
-  scheduler::ForEachJobChunk(other, 10, [&](std::vector<JobRow>& j) { for (auto& x : j) b.push_back(x.id); });
+  scheduler::ForEachJobChunk(grown, 10, [&](std::vector<JobRow>& j) {
+    for (auto& x : j) a.push_back(x.id);
+  });
+  scheduler::ForEachJobChunk(other, 10, [&](std::vector<JobRow>& j) {
+    for (auto& x : j) b.push_back(x.id);
+  });
   ASSERT_EQ(a.size(), 2u);
   EXPECT_NE(a[0], b[0]);
   EXPECT_NE(a[1], b[1]);

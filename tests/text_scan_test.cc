@@ -1,9 +1,9 @@
 #include "config/text_scan.h"
 
+#include <gtest/gtest.h>
+
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace vida::config {
 namespace {
@@ -19,7 +19,8 @@ std::vector<std::string> AllLines(const std::string& text) {
 TEST(LineCursor, EveryLineEndingReadsAlike) {
   const std::vector<std::string> want{"a", "", "b c"};
   for (const std::string eol : {"\n", "\r\n", "\r", "\r\r\n", "\r\r\r\n"})
-    EXPECT_EQ(AllLines("a" + eol + eol + "b c" + eol), want) << "ending of " << eol.size() << " characters";
+    EXPECT_EQ(AllLines("a" + eol + eol + "b c" + eol), want)
+        << "ending of " << eol.size() << " characters";
   EXPECT_EQ(AllLines("a\r\r\nb"), (std::vector<std::string>{"a", "b"}));
   EXPECT_EQ(AllLines("a\r\rb"), (std::vector<std::string>{"a", "", "b"}));  // two old Mac lines
 }
@@ -67,7 +68,8 @@ TEST(ParseCount, WholeNumbersThatFitALong) {
   EXPECT_EQ(*ParseCount(" 59220 "), 59220);
   EXPECT_EQ(*ParseCount("-3"), -3);
   EXPECT_EQ(*ParseCount("+4"), 4);
-  for (const char* s : {"", "3.0", "1e3", "+-3", "99999999999999999999", "12 x"}) EXPECT_FALSE(ParseCount(s)) << s;
+  for (const char* s : {"", "3.0", "1e3", "+-3", "99999999999999999999", "12 x"})
+    EXPECT_FALSE(ParseCount(s)) << s;
 }
 
 }  // namespace

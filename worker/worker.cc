@@ -18,6 +18,7 @@
 #include <thread>
 #include <unordered_set>
 #include <vector>
+#include <zmq_addon.hpp>
 
 #include "engine/chaos/chaos.h"
 #include "engine/dynamics/exact_integrator.h"
@@ -27,8 +28,6 @@
 #include "proto/curve.h"
 #include "proto/hash.h"
 #include "proto/messages.h"
-
-#include <zmq_addon.hpp>
 #include "proto/model_json.h"
 
 namespace vida::worker {
@@ -101,8 +100,8 @@ struct Worker::Impl {
 
   std::mutex mu;
   std::condition_variable cv;
-  std::deque<Task> queue;       // guarded by mu
-  bool stopping = false;        // guarded by mu
+  std::deque<Task> queue;                   // guarded by mu
+  bool stopping = false;                    // guarded by mu
   std::unordered_set<std::string> started;  // guarded by mu: jobs a compute thread has begun
   std::atomic<int> running{0};
   std::vector<std::thread> threads;
@@ -122,11 +121,11 @@ struct Worker::Impl {
   std::shared_ptr<const Engine> engine;
   std::string engine_key;
   std::map<std::string, std::shared_ptr<const motion::Record>> records;
-  std::map<std::string, std::vector<proto::Job>> parked;   // waiting for a record
-  std::unordered_set<std::string> held;                    // job ids queued or running
-  std::vector<proto::Result> results;                      // to send
-  size_t results_bytes = 0;                                // their size, about (JSON)
-  long freed = 0;                                          // credit to give back
+  std::map<std::string, std::vector<proto::Job>> parked;  // waiting for a record
+  std::unordered_set<std::string> held;                   // job ids queued or running
+  std::vector<proto::Result> results;                     // to send
+  size_t results_bytes = 0;                               // their size, about (JSON)
+  long freed = 0;                                         // credit to give back
   bool draining = false;
 
   Impl(Worker& wk, zmq::context_t& c, const WorkerOptions& opt)
@@ -137,7 +136,8 @@ struct Worker::Impl {
         pull(c, zmq::socket_type::pull) {
     host = HostName();
     name = o.name.empty() ? host + ":" + std::to_string(getpid()) : o.name;
-    results_endpoint = "inproc://vida-worker-results-" + std::to_string(reinterpret_cast<uintptr_t>(this));
+    results_endpoint =
+        "inproc://vida-worker-results-" + std::to_string(reinterpret_cast<uintptr_t>(this));
     pull.bind(results_endpoint);
     // Every socket made here, before any thread starts: a failure (too many open files) is an
     // exception out of Run(), not a std::terminate on a compute thread.
@@ -147,7 +147,8 @@ struct Worker::Impl {
       push.set(zmq::sockopt::linger, 0);
       push.connect(results_endpoint);
     }
-    for (zmq::socket_t& push : pushes) threads.emplace_back([this, p = std::move(push)]() mutable { Compute(p); });
+    for (zmq::socket_t& push : pushes)
+      threads.emplace_back([this, p = std::move(push)]() mutable { Compute(p); });
   }
 
   ~Impl() {
@@ -201,8 +202,11 @@ struct Worker::Impl {
                          "test job refused: this worker runs benchmark jobs only when started "
                          "with --allow-test-jobs");
         // The benchmark's work is a sleep, cut short at the time limit like a simulation.
-        if (j.work_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(std::min(j.work_s, t.timeout_s)));
-        if (j.work_s > t.timeout_s) return Failure(j.id, false, over + " (benchmark work of " + Seconds(j.work_s) + " s)");
+        if (j.work_s > 0)
+          std::this_thread::sleep_for(
+              std::chrono::duration<double>(std::min(j.work_s, t.timeout_s)));
+        if (j.work_s > t.timeout_s)
+          return Failure(j.id, false, over + " (benchmark work of " + Seconds(j.work_s) + " s)");
         if (j.poison) {
           std::fprintf(stderr, "vida worker: job %s is poison: the worker dies\n", j.id.c_str());
           std::_Exit(99);
@@ -221,12 +225,15 @@ struct Worker::Impl {
       dynamics::SimulationResult s;
       std::optional<proto::Result::Harmonic> harmonic;
       if (j.kind == "harmonic") {
-        const auto* exact = dynamic_cast<const dynamics::ExactIntegrator*>(t.engine->integrator.get());
+        const auto* exact =
+            dynamic_cast<const dynamics::ExactIntegrator*>(t.engine->integrator.get());
         if (!exact) return Failure(j.id, false, "harmonic jobs need the exact integrator");
         const proto::HarmonicSpec& h = *j.harmonic;
         const chaos::Harmonic ex{h.amplitude, h.frequency, h.samples_per_period};
-        if (auto v = chaos::Validate(ex); !v) return Failure(j.id, false, "harmonic job: " + v.error());
-        chaos::PoincareResult p = chaos::Stroboscopic(*exact, opt, ex, {h.transient_periods, h.kept_periods});
+        if (auto v = chaos::Validate(ex); !v)
+          return Failure(j.id, false, "harmonic job: " + v.error());
+        chaos::PoincareResult p =
+            chaos::Stroboscopic(*exact, opt, ex, {h.transient_periods, h.kept_periods});
         if (p.totals.timed_out) return Failure(j.id, false, over + " (" + p.message + ")");
         if (!p.ok) return Failure(j.id, false, "simulation failed: " + p.message);
         s = p.totals;
@@ -264,8 +271,9 @@ struct Worker::Impl {
     const auto frames = proto::Encode(m);
     try {
       for (size_t i = 0; i < frames.size(); ++i) {
-        const auto flags = (i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none) |
-                           zmq::send_flags::dontwait;
+        const auto flags =
+            (i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none) |
+            zmq::send_flags::dontwait;
         if (!dealer->send(zmq::buffer(frames[i]), flags)) return;
       }
     } catch (const zmq::error_t& e) {
@@ -291,7 +299,8 @@ struct Worker::Impl {
     if (!o.server_key.empty()) {
       // Watch the CURVE handshake: a refusal would otherwise look like a silent scheduler.
       monitor = proto::MonitorSocket(ctx, *dealer, "vida-worker-monitor-" + std::to_string(session),
-                                     ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
+                                     ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL |
+                                         ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
                                          ZMQ_EVENT_HANDSHAKE_FAILED_AUTH);
     }
     dealer->connect(o.endpoint);
@@ -309,9 +318,11 @@ struct Worker::Impl {
       if (!ev) return;
       if (!handshake_reported) {
         Log(ev->event == ZMQ_EVENT_HANDSHAKE_FAILED_AUTH
-                ? "the scheduler refused this worker's key: ask for it to be allowed (vida keys allow on the scheduler)"
+                ? "the scheduler refused this worker's key: ask for it to be allowed (vida keys "
+                  "allow on the scheduler)"
                 : "the CURVE handshake with " + o.endpoint +
-                      " failed: check that --keys holds the scheduler's own scheduler.pub and that the scheduler runs with --keys");
+                      " failed: check that --keys holds the scheduler's own scheduler.pub and that "
+                      "the scheduler runs with --keys");
         handshake_reported = true;
       }
     }
@@ -367,7 +378,8 @@ struct Worker::Impl {
       auto spec = proto::ModelFromJson(m.model);
       auto opt = proto::IntegratorFromJson(m.integrator);
       if (!spec || !opt) {
-        Log("WELCOME carries a model this worker cannot read: " + (spec ? opt.error() : spec.error()));
+        Log("WELCOME carries a model this worker cannot read: " +
+            (spec ? opt.error() : spec.error()));
         return false;
       }
       auto s = model::Structure::Build(*spec);
@@ -524,7 +536,8 @@ struct Worker::Impl {
       if (dealer) {
         for (int k = 0; k < 1000; ++k) {
           std::vector<zmq::message_t> parts;
-          if (!zmq::recv_multipart(*dealer, std::back_inserter(parts), zmq::recv_flags::dontwait)) break;
+          if (!zmq::recv_multipart(*dealer, std::back_inserter(parts), zmq::recv_flags::dontwait))
+            break;
           std::vector<std::string> frames;
           for (auto& p : parts) frames.push_back(p.to_string());
           auto m = proto::Decode(frames);

@@ -11,7 +11,6 @@
 #include <atomic>
 #include <functional>
 #include <string>
-
 #include <zmq.hpp>
 
 #include "engine/common/clock.h"
@@ -26,8 +25,8 @@ Expected<bool> CheckEndpoint(const std::string& endpoint);
 struct WorkerOptions {
   std::string endpoint = "tcp://127.0.0.1:5555";
   int threads = 1;
-  std::string name;                 // default host:pid
-  double max_backoff_s = 8.0;       // reconnect back-off cap
+  std::string name;            // default host:pid
+  double max_backoff_s = 8.0;  // reconnect back-off cap
   // CURVE (all three or none): the scheduler's public key and this worker's key pair, Z85.
   std::string server_key, public_key, secret_key;
   // Test jobs (the `benchmark` kind: a sleep instead of a simulation, and its `poison` job that

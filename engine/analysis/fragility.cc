@@ -28,7 +28,8 @@ std::vector<double> MovingAverage(const std::vector<double>& y, int window) {
   return out;
 }
 
-Capacity CapacityAt(const std::vector<double>& im, const std::vector<double>& edp, double threshold) {
+Capacity CapacityAt(const std::vector<double>& im, const std::vector<double>& edp,
+                    double threshold) {
   VIDA_CHECK(im.size() == edp.size(), "IM and EDP differ in length");
   for (size_t i = 0; i < im.size(); ++i)
     if (edp[i] >= threshold) return {false, im[i]};

@@ -15,15 +15,16 @@ std::vector<double> MovingAverage(const std::vector<double>& y, int window);
 // does inside the levels. REQUIRES im ascending, same length as edp.
 struct Capacity {
   bool censored = false;
-  double im = 0;      // the capacity, or the largest IM reached when censored
+  double im = 0;  // the capacity, or the largest IM reached when censored
 };
-Capacity CapacityAt(const std::vector<double>& im, const std::vector<double>& edp, double threshold);
+Capacity CapacityAt(const std::vector<double>& im, const std::vector<double>& edp,
+                    double threshold);
 
 struct LognormalFit {
-  double median = 0;   // X_m
-  double beta = 0;     // logarithmic standard deviation
-  int used = 0;        // records that informed the fit
-  int censored = 0;    // records that never reached the threshold
+  double median = 0;  // X_m
+  double beta = 0;    // logarithmic standard deviation
+  int used = 0;       // records that informed the fit
+  int censored = 0;   // records that never reached the threshold
 };
 
 // Method of moments, Eqs. (21)-(22): X_m the geometric mean, beta with M - 1. Censored records

@@ -1,9 +1,9 @@
 #include "engine/analysis/fragility.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
-
-#include <gtest/gtest.h>
 
 namespace vida::analysis {
 namespace {
@@ -41,8 +41,8 @@ TEST(Fragility, CensoredRecordsAreHandledByTheLikelihood) {
   ASSERT_GT(censored, 800);
   auto mom = FitMoments(caps);
   ASSERT_TRUE(mom);
-  EXPECT_EQ(mom->censored, censored);   // counted, not silently dropped
-  EXPECT_LT(mom->median, 1.8 * 0.9);    // moments of the survivors alone are biased low
+  EXPECT_EQ(mom->censored, censored);  // counted, not silently dropped
+  EXPECT_LT(mom->median, 1.8 * 0.9);   // moments of the survivors alone are biased low
   auto mle = FitMaximumLikelihood(caps);
   ASSERT_TRUE(mle);
   EXPECT_NEAR(mle->median / 1.8, 1.0, 0.04);

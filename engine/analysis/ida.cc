@@ -4,7 +4,8 @@
 
 namespace vida::analysis {
 
-std::optional<double> NextIntensity(std::vector<std::pair<double, double>> runs, const HuntFill& p) {
+std::optional<double> NextIntensity(std::vector<std::pair<double, double>> runs,
+                                    const HuntFill& p) {
   if (static_cast<int>(runs.size()) >= p.budget) return std::nullopt;
   if (runs.empty()) return p.start;
   std::sort(runs.begin(), runs.end());

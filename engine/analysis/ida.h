@@ -11,11 +11,11 @@
 namespace vida::analysis {
 
 struct HuntFill {
-  int budget = 12;        // runs per record
-  double start = 0.25;    // first intensity (g)
-  double step = 0.5;      // first increment (g)
-  double growth = 0.25;   // the increment grows by this much at each hunting step (g)
-  double target = 1e300;  // EDP whose exceedance ends the hunt
+  int budget = 12;           // runs per record
+  double start = 0.25;       // first intensity (g)
+  double step = 0.5;         // first increment (g)
+  double growth = 0.25;      // the increment grows by this much at each hunting step (g)
+  double target = 1e300;     // EDP whose exceedance ends the hunt
   double resolution = 1e-3;  // gaps below this (g) are not split
 };
 

@@ -1,9 +1,9 @@
 #include "engine/analysis/ida.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <set>
-
-#include <gtest/gtest.h>
 
 namespace vida::analysis {
 namespace {
@@ -38,8 +38,10 @@ TEST(HuntFill, HuntsWithGrowingStepsThenBisectsAndFills) {
   // The capacity (first Sa with EDP >= 900) ends up bracketed within the widest remaining gap.
   double below = 0, above = 1e9;
   for (const auto& r : runs) {
-    if (r.second >= 900) above = std::min(above, r.first);
-    else below = std::max(below, r.first);
+    if (r.second >= 900)
+      above = std::min(above, r.first);
+    else
+      below = std::max(below, r.first);
   }
   EXPECT_LT(above - below, 0.4);
   EXPECT_GE(above, 3.0);
@@ -54,7 +56,7 @@ TEST(HuntFill, NeverExceedsTheBudgetAndStopsAtResolution) {
   p.target = 1;
   p.resolution = 0.1;
   const auto runs = Trace(p, [](double) { return 5.0; });  // exceeded at the first run
-  EXPECT_LT(runs.size(), 100u);                             // stops refining at the resolution
+  EXPECT_LT(runs.size(), 100u);                            // stops refining at the resolution
   EXPECT_DOUBLE_EQ(runs[1].first, 0.125);
 }
 

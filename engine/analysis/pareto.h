@@ -10,7 +10,8 @@ namespace vida::analysis {
 
 // Indices of the non-dominated points, in ascending order of O2 (then input order).
 // O(n log n). REQUIRES o1.size() == o2.size().
-std::vector<size_t> ParetoFront(const std::vector<double>& o1_max, const std::vector<double>& o2_min);
+std::vector<size_t> ParetoFront(const std::vector<double>& o1_max,
+                                const std::vector<double>& o2_min);
 
 // True when point a dominates point b.
 inline bool Dominates(double a1, double a2, double b1, double b2) {

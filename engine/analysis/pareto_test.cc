@@ -1,9 +1,9 @@
 #include "engine/analysis/pareto.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <random>
-
-#include <gtest/gtest.h>
 
 namespace vida::analysis {
 namespace {
@@ -12,7 +12,8 @@ std::vector<size_t> BruteForce(const std::vector<double>& a, const std::vector<d
   std::vector<size_t> out;
   for (size_t i = 0; i < a.size(); ++i) {
     bool dominated = false;
-    for (size_t j = 0; j < a.size() && !dominated; ++j) dominated = j != i && Dominates(a[j], b[j], a[i], b[i]);
+    for (size_t j = 0; j < a.size() && !dominated; ++j)
+      dominated = j != i && Dominates(a[j], b[j], a[i], b[i]);
     if (!dominated) out.push_back(i);
   }
   return out;

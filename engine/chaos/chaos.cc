@@ -32,8 +32,10 @@ Vec RandomDirection(const Vec& omega, std::uint64_t seed) {
 }  // namespace
 
 Expected<bool> Validate(const Harmonic& h) {
-  if (!std::isfinite(h.amplitude) || h.amplitude < 0) return Error{"amplitude: must be >= 0 (m/s^2)"};
-  if (!std::isfinite(h.frequency) || !(h.frequency > 0)) return Error{"frequency: must be > 0 (Hz)"};
+  if (!std::isfinite(h.amplitude) || h.amplitude < 0)
+    return Error{"amplitude: must be >= 0 (m/s^2)"};
+  if (!std::isfinite(h.frequency) || !(h.frequency > 0))
+    return Error{"frequency: must be > 0 (Hz)"};
   if (h.samples_per_period < 8) return Error{"samples_per_period: must be >= 8"};
   return true;
 }
@@ -67,7 +69,8 @@ int OrbitPeriod(const std::vector<double>& disp, const std::vector<double>& vel,
   for (int p = 1; p <= max_p && static_cast<size_t>(p) < n; ++p) {
     bool same = true;
     for (size_t k = 0; k + static_cast<size_t>(p) < n && same; ++k)
-      same = std::abs(disp[k + p] - disp[k]) <= tol_disp && std::abs(vel[k + p] - vel[k]) <= tol_vel;
+      same =
+          std::abs(disp[k + p] - disp[k]) <= tol_disp && std::abs(vel[k + p] - vel[k]) <= tol_vel;
     if (same) return p;
   }
   return n == 1 ? 1 : 0;
@@ -154,8 +157,8 @@ LyapunovResult LargestLyapunov(const dynamics::ExactIntegrator& integrator,
   ref.SetTangent(RandomDirection(omega, lo.seed));
   Vec twin_dir = RandomDirection(omega, lo.seed + 0x9e3779b97f4a7c15ULL);
   bool twin_on = false;
-  double d0 = 0;         // the twin's distance when last placed
-  long placed_at = 0;    // the step after which it was placed
+  double d0 = 0;       // the twin's distance when last placed
+  long placed_at = 0;  // the step after which it was placed
 
   // Puts the twin at d0 = twin_distance * |ref| from the reference along twin_dir, when the
   // reference is in free flight and the new state lies inside the gap.
@@ -179,8 +182,8 @@ LyapunovResult LargestLyapunov(const dynamics::ExactIntegrator& integrator,
     if (k == measure_from) n_imp0 = ref.totals().n_imp;
     if (!drive.Step(ref, k) || (twin_on && !drive.Step(twin, k))) {
       r.ok = false;
-      r.message = "event cascade in forcing period " + std::to_string(k / steps) +
-                  " (chatter without end)";
+      r.message =
+          "event cascade in forcing period " + std::to_string(k / steps) + " (chatter without end)";
       return r;
     }
     const long done = k + 1;
@@ -228,7 +231,8 @@ LyapunovResult LargestLyapunov(const dynamics::ExactIntegrator& integrator,
       const double time = static_cast<double>(done - measure_from) * dt;
       r.time.push_back(time);
       r.variational.push_back(sum_var / time);
-      r.twin.push_back(twin_time > 0 ? sum_twin / twin_time : std::numeric_limits<double>::quiet_NaN());
+      r.twin.push_back(twin_time > 0 ? sum_twin / twin_time
+                                     : std::numeric_limits<double>::quiet_NaN());
     }
   }
   r.n_imp = ref.totals().n_imp - n_imp0;

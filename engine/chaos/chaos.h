@@ -54,18 +54,18 @@ class HarmonicDriver {
 };
 
 struct PoincareOptions {
-  int transient_periods = 100;   // discarded
-  int kept_periods = 100;        // sampled
+  int transient_periods = 100;  // discarded
+  int kept_periods = 100;       // sampled
 };
 
 struct PoincareResult {
   bool ok = true;
   std::string message;
-  std::vector<double> disp, vel;   // bumper node at t = k T after the transient, m and m/s
-  long n_imp = 0;                  // impacts during the kept periods
-  int period = 0;                  // the orbit's period in forcing periods, 0 if not periodic
+  std::vector<double> disp, vel;  // bumper node at t = k T after the transient, m and m/s
+  long n_imp = 0;                 // impacts during the kept periods
+  int period = 0;                 // the orbit's period in forcing periods, 0 if not periodic
   double amplitude_disp = 0, amplitude_vel = 0;  // largest |disp|, |vel| over the kept periods
-  dynamics::SimulationResult totals;  // energies and counts of the whole run
+  dynamics::SimulationResult totals;             // energies and counts of the whole run
 };
 
 // From rest: the transient, then one sample per forcing period.
@@ -89,21 +89,21 @@ std::vector<PoincareResult> Sweep(const dynamics::ExactIntegrator& integrator,
                                   int threads);
 
 struct LyapunovOptions {
-  int transient_periods = 200;   // before the measurement (the tangent aligns meanwhile)
-  int periods = 1000;            // measured
-  double twin_distance = 1e-8;   // the twin's distance, relative to the state's energy norm
-  std::uint64_t seed = 1;        // direction of the initial tangent and twin offset
+  int transient_periods = 200;  // before the measurement (the tangent aligns meanwhile)
+  int periods = 1000;           // measured
+  double twin_distance = 1e-8;  // the twin's distance, relative to the state's energy norm
+  std::uint64_t seed = 1;       // direction of the initial tangent and twin offset
 };
 
 struct LyapunovResult {
   bool ok = true;
   std::string message;
-  double lle_variational = 0;    // 1/s
-  double lle_twin = 0;           // 1/s
-  long n_imp = 0;                // impacts of the reference trajectory while measured
+  double lle_variational = 0;  // 1/s
+  double lle_twin = 0;         // 1/s
+  long n_imp = 0;              // impacts of the reference trajectory while measured
   // Convergence: running estimates after each measured period.
   std::vector<double> time, variational, twin;  // s (since the measurement began), 1/s, 1/s
-  long postponed = 0;            // twin renormalisations delayed (a trajectory on a bumper)
+  long postponed = 0;  // twin renormalisations delayed (a trajectory on a bumper)
 };
 
 LyapunovResult LargestLyapunov(const dynamics::ExactIntegrator& integrator,

@@ -1,8 +1,8 @@
 #include "engine/chaos/chaos.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "engine/model/structure.h"
 #include "engine/testing/test_models.h"
@@ -121,8 +121,8 @@ TEST_F(ChaosTest, TangentMatchesFiniteDifferenceOfTheFlowThroughEvents) {
       dynamics::ExactTrajectory t(*integrator_, options_);
       t.SetState(q0 + s * eps * dir.head(n), qd0 + s * eps * dir.tail(n));
       ASSERT_TRUE(drive.Period(t));
-      same_events = same_events && t.totals().n_imp == impacts && t.totals().n_contacts == contacts &&
-                    t.in_contact() == lin.in_contact();
+      same_events = same_events && t.totals().n_imp == impacts &&
+                    t.totals().n_contacts == contacts && t.in_contact() == lin.in_contact();
       Vec q, qd;
       t.GetState(&q, &qd);
       (s > 0 ? plus : minus) << q, qd;
@@ -130,7 +130,8 @@ TEST_F(ChaosTest, TangentMatchesFiniteDifferenceOfTheFlowThroughEvents) {
     if (!same_events) continue;  // a perturbation crossed v_min or grazed: not differentiable
     const Vec fd = (plus - minus) / (2 * eps);
     EXPECT_LT((fd - tangent).norm(), 2e-6 * tangent.norm())
-        << "period " << p << ": fd " << fd.head(3).transpose() << ", tangent " << tangent.head(3).transpose();
+        << "period " << p << ": fd " << fd.head(3).transpose() << ", tangent "
+        << tangent.head(3).transpose();
     ++tested;
   }
   EXPECT_EQ(tested, 3) << "too few periods with impacts and contacts";

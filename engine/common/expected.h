@@ -16,9 +16,9 @@
 namespace vida {
 
 enum class ErrorCode {
-  kUnspecified,             // the message says it all; nobody branches on it
-  kProtocolVersion,         // a peer speaks another version of the wire protocol
-  kMalformedMessage,        // a peer's message breaks the protocol (frames, header, body)
+  kUnspecified,       // the message says it all; nobody branches on it
+  kProtocolVersion,   // a peer speaks another version of the wire protocol
+  kMalformedMessage,  // a peer's message breaks the protocol (frames, header, body)
 };
 
 struct Error {
@@ -29,8 +29,8 @@ struct Error {
 template <typename T>
 class Expected {
  public:
-  Expected(T value) : v_(std::move(value)) {}         // NOLINT: implicit by design
-  Expected(Error error) : v_(std::move(error)) {}     // NOLINT: implicit by design
+  Expected(T value) : v_(std::move(value)) {}      // NOLINT: implicit by design
+  Expected(Error error) : v_(std::move(error)) {}  // NOLINT: implicit by design
 
   bool ok() const { return std::holds_alternative<T>(v_); }
   explicit operator bool() const { return ok(); }
@@ -68,7 +68,7 @@ class Expected {
 
 class Status {
  public:
-  Status() = default;  // success
+  Status() = default;                                // success
   Status(Error error) : error_(std::move(error)) {}  // NOLINT: implicit by design
   // The outcome of an operation whose value is not needed here (the value is dropped).
   template <typename T>

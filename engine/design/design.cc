@@ -31,7 +31,8 @@ std::vector<Point> CentralComposite(const Bounds& gap, const Bounds& cor, const 
       pts.push_back({map(gap, c[0]), map(cor, c[1]), map(sa, c[2]), "axial"});
     }
   }
-  for (int i = 0; i < center_points; ++i) pts.push_back({map(gap, 0), map(cor, 0), map(sa, 0), "center"});
+  for (int i = 0; i < center_points; ++i)
+    pts.push_back({map(gap, 0), map(cor, 0), map(sa, 0), "center"});
   return pts;
 }
 

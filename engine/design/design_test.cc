@@ -1,16 +1,16 @@
 #include "engine/design/design.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <set>
-
-#include <gtest/gtest.h>
 
 namespace vida::design {
 namespace {
 
 TEST(Ccd, FaceCentredPaperDesignHasFifteenPointsOnTheBounds) {
-  const auto pts = CentralComposite({0.04, 0.08}, {0.01, 0.99}, {0.6, 3.4},
-                                    CcdVariant::kFaceCentred, 0, 1);
+  const auto pts =
+      CentralComposite({0.04, 0.08}, {0.01, 0.99}, {0.6, 3.4}, CcdVariant::kFaceCentred, 0, 1);
   ASSERT_EQ(pts.size(), 15u);
   std::set<std::tuple<double, double, double>> unique;
   for (const Point& p : pts) {
@@ -37,8 +37,8 @@ TEST(Ccd, CircumscribedAndInscribedUseRotatableAlpha) {
   EXPECT_NEAR(c[8].gap, 1 - alpha, 1e-12);  // beyond the lower bound
   EXPECT_NEAR(c[0].gap, 0.0, 1e-12);        // factorial on the bound
   const auto i = CentralComposite({0, 2}, {0, 2}, {0, 2}, CcdVariant::kInscribed, 0, 1);
-  EXPECT_NEAR(i[8].gap, 0.0, 1e-12);              // axial on the bound
-  EXPECT_NEAR(i[0].gap, 1 - 1 / alpha, 1e-12);    // factorial inside
+  EXPECT_NEAR(i[8].gap, 0.0, 1e-12);            // axial on the bound
+  EXPECT_NEAR(i[0].gap, 1 - 1 / alpha, 1e-12);  // factorial inside
 }
 
 TEST(Grid, CartesianProduct) {

@@ -1,9 +1,9 @@
 // Bumpers as a list: one-bumper results unchanged bit for bit, two symmetric bumpers that see
 // the same, tallies that add up to the totals.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "engine/dynamics/exact_integrator.h"
 #include "engine/dynamics/simulate.h"
@@ -28,14 +28,30 @@ struct Golden {
   }
 };
 constexpr Golden kGolden[] = {
-    {"synthetic", "exact", "mass_impulse", 149, 13, 0x1.31e3db577766bp-3, 0x1.59096807ef9fap+14, 0x1.54e4a4578d3ddp+14, 0x1.092b4fe83606fp+8, 0x1.4b0c1f2757c9ap-6, 0x1.bfff9cd88d59p-10, 0x1.0624dd2f1aabap-4, 3012},
-    {"synthetic", "exact", "nodal_velocity", 145, 12, 0x1.12623137265bap-3, 0x1.58e83c2244159p+14, 0x1.4bf67a93c4067p+14, 0x1.9e355fc0d0e3p+9, 0x1.05a46d079d9b2p-6, 0x1.8d8caeab58c54p-8, 0x1.0624dd2f1ab24p-4, 3010},
-    {"synthetic", "newmark", "mass_impulse", 93, 13, 0x1.31cf187529f74p-3, 0x1.59093041ad59dp+14, 0x1.54e2d1d187921p+14, 0x1.09924f3c09e5dp+8, 0x1.4b078ba65758ep-6, 0x1.c023174c0b012p-10, 0x1.0624ecb3d4597p-4, 301200},
-    {"synthetic", "newmark", "nodal_velocity", 129, 12, 0x1.124c99ad9fb8dp-3, 0x1.58e802d9c17dep+14, 0x1.4bf5cbf6ac281p+14, 0x1.9e440aaad6588p+9, 0x1.059e2acec4d9p-6, 0x1.8d9970f771b25p-8, 0x1.0624df8c2a913p-4, 301000},
-    {"harmonic", "exact", "mass_impulse", 403, 37, 0x1.75a4daf99f706p-2, 0x1.3e8c77aa040e6p+15, 0x1.3bb2292331322p+15, 0x1.6d1cd8318a284p+8, 0x1.41af3081dfa02p-5, 0x1.76f9990bc22ep-10, 0x1.0624dd2f1aa7cp-4, 14902},
-    {"harmonic", "exact", "nodal_velocity", 371, 32, 0x1.3c78b1d9c0bp-2, 0x1.40089c417b802p+15, 0x1.36761d454e5b1p+15, 0x1.324d41a32723dp+10, 0x1.269a4026a330ep-5, 0x1.42b7fbf94cfp-8, 0x1.0624dd2f1aae3p-4, 14896},
-    {"harmonic", "newmark", "mass_impulse", 266, 37, 0x1.757d13b348065p-2, 0x1.3e8cb05bfa9fp+15, 0x1.3bb14b3990a4ap+15, 0x1.6da884e269166p+8, 0x1.477c9638ccb67p-5, 0x1.e46ffed8b90aap-12, 0x1.0624ea70bea24p-4, 298100},
-    {"harmonic", "newmark", "nodal_velocity", 328, 32, 0x1.3c50f1438eed3p-2, 0x1.40094db5bbac1p+15, 0x1.36761f7c0547cp+15, 0x1.3263281a6d75ap+10, 0x1.2111ca32dd55fp-5, 0x1.74193f615e638p-8, 0x1.0624df47cd5cfp-4, 297900},
+    {"synthetic", "exact", "mass_impulse", 149, 13, 0x1.31e3db577766bp-3, 0x1.59096807ef9fap+14,
+     0x1.54e4a4578d3ddp+14, 0x1.092b4fe83606fp+8, 0x1.4b0c1f2757c9ap-6, 0x1.bfff9cd88d59p-10,
+     0x1.0624dd2f1aabap-4, 3012},
+    {"synthetic", "exact", "nodal_velocity", 145, 12, 0x1.12623137265bap-3, 0x1.58e83c2244159p+14,
+     0x1.4bf67a93c4067p+14, 0x1.9e355fc0d0e3p+9, 0x1.05a46d079d9b2p-6, 0x1.8d8caeab58c54p-8,
+     0x1.0624dd2f1ab24p-4, 3010},
+    {"synthetic", "newmark", "mass_impulse", 93, 13, 0x1.31cf187529f74p-3, 0x1.59093041ad59dp+14,
+     0x1.54e2d1d187921p+14, 0x1.09924f3c09e5dp+8, 0x1.4b078ba65758ep-6, 0x1.c023174c0b012p-10,
+     0x1.0624ecb3d4597p-4, 301200},
+    {"synthetic", "newmark", "nodal_velocity", 129, 12, 0x1.124c99ad9fb8dp-3, 0x1.58e802d9c17dep+14,
+     0x1.4bf5cbf6ac281p+14, 0x1.9e440aaad6588p+9, 0x1.059e2acec4d9p-6, 0x1.8d9970f771b25p-8,
+     0x1.0624df8c2a913p-4, 301000},
+    {"harmonic", "exact", "mass_impulse", 403, 37, 0x1.75a4daf99f706p-2, 0x1.3e8c77aa040e6p+15,
+     0x1.3bb2292331322p+15, 0x1.6d1cd8318a284p+8, 0x1.41af3081dfa02p-5, 0x1.76f9990bc22ep-10,
+     0x1.0624dd2f1aa7cp-4, 14902},
+    {"harmonic", "exact", "nodal_velocity", 371, 32, 0x1.3c78b1d9c0bp-2, 0x1.40089c417b802p+15,
+     0x1.36761d454e5b1p+15, 0x1.324d41a32723dp+10, 0x1.269a4026a330ep-5, 0x1.42b7fbf94cfp-8,
+     0x1.0624dd2f1aae3p-4, 14896},
+    {"harmonic", "newmark", "mass_impulse", 266, 37, 0x1.757d13b348065p-2, 0x1.3e8cb05bfa9fp+15,
+     0x1.3bb14b3990a4ap+15, 0x1.6da884e269166p+8, 0x1.477c9638ccb67p-5, 0x1.e46ffed8b90aap-12,
+     0x1.0624ea70bea24p-4, 298100},
+    {"harmonic", "newmark", "nodal_velocity", 328, 32, 0x1.3c50f1438eed3p-2, 0x1.40094db5bbac1p+15,
+     0x1.36761f7c0547cp+15, 0x1.3263281a6d75ap+10, 0x1.2111ca32dd55fp-5, 0x1.74193f615e638p-8,
+     0x1.0624df47cd5cfp-4, 297900},
 };
 
 class OneBumper : public ::testing::TestWithParam<Golden> {};
@@ -47,7 +63,8 @@ TEST_P(OneBumper, ResultsAreUnchangedBitForBit) {
                                ? motion::Scaled(testing::SyntheticRecord(6.0, 7, 0.005), 2.0)
                                : motion::Harmonic(4.0, 4.0, 4.0, 0.001);
   SimulationOptions o;
-  o.integrator = std::string(g.integrator) == "exact" ? IntegratorKind::kExact : IntegratorKind::kNewmark;
+  o.integrator =
+      std::string(g.integrator) == "exact" ? IntegratorKind::kExact : IntegratorKind::kNewmark;
   o.impact_law = *MakeImpactLaw(g.law);
   o.newmark_dt = 5e-5;
   o.gap = 0.064;
@@ -74,11 +91,9 @@ TEST_P(OneBumper, ResultsAreUnchangedBitForBit) {
   EXPECT_EQ(res.bumpers[0].max_abs_disp, res.max_abs_disp);
 }
 
-INSTANTIATE_TEST_SUITE_P(PaperSpan, OneBumper, ::testing::ValuesIn(kGolden),
-                         [](const auto& i) {
-                           return std::string(i.param.record) + "_" + i.param.integrator + "_" +
-                                  i.param.law;
-                         });
+INSTANTIATE_TEST_SUITE_P(PaperSpan, OneBumper, ::testing::ValuesIn(kGolden), [](const auto& i) {
+  return std::string(i.param.record) + "_" + i.param.integrator + "_" + i.param.law;
+});
 
 // The paper span (symmetric: 8 elements, equal supports at nodes 1 and 9) with bumpers at the
 // mirror nodes 3 and 7, under a uniform harmonic ground acceleration (a symmetric load).
@@ -91,7 +106,9 @@ model::Structure SymmetricPair() {
 struct PairCase {
   IntegratorKind integrator;
   const char* law;
-  friend void PrintTo(const PairCase& c, std::ostream* os) { *os << Name(c.integrator) << "/" << c.law; }
+  friend void PrintTo(const PairCase& c, std::ostream* os) {
+    *os << Name(c.integrator) << "/" << c.law;
+  }
 };
 
 class SymmetricPairOfBumpers : public ::testing::TestWithParam<PairCase> {};
@@ -134,13 +151,14 @@ TEST_P(SymmetricPairOfBumpers, SeeTheSameAndTheBalanceCloses) {
   EXPECT_LT(std::abs(res.energy_balance_residual), exact ? 1e-12 : 2e-8);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    BothIntegrators, SymmetricPairOfBumpers,
-    ::testing::Values(PairCase{IntegratorKind::kExact, "mass_impulse"},
-                      PairCase{IntegratorKind::kExact, "nodal_velocity"},
-                      PairCase{IntegratorKind::kNewmark, "mass_impulse"},
-                      PairCase{IntegratorKind::kNewmark, "nodal_velocity"}),
-    [](const auto& i) { return std::string(Name(i.param.integrator)) + "_" + i.param.law; });
+INSTANTIATE_TEST_SUITE_P(BothIntegrators, SymmetricPairOfBumpers,
+                         ::testing::Values(PairCase{IntegratorKind::kExact, "mass_impulse"},
+                                           PairCase{IntegratorKind::kExact, "nodal_velocity"},
+                                           PairCase{IntegratorKind::kNewmark, "mass_impulse"},
+                                           PairCase{IntegratorKind::kNewmark, "nodal_velocity"}),
+                         [](const auto& i) {
+                           return std::string(Name(i.param.integrator)) + "_" + i.param.law;
+                         });
 
 TEST(Bumpers, ABumperOutOfReachChangesNothing) {
   // A second bumper whose own gap is never reached: every event is the first bumper's, in
@@ -178,7 +196,8 @@ TEST(Bumpers, OwnCorOverridesTheDesignsAtThatBumperOnly) {
   o.cor = 0.5;
   o.keep_events = true;
   o.impact_law = *MakeImpactLaw("nodal_velocity");  // each node's own velocity flips
-  const SimulationResult res = ExactIntegrator(s).Run(motion::Harmonic(3.0, 4.0, 1.0, 0.001), o, {});
+  const SimulationResult res =
+      ExactIntegrator(s).Run(motion::Harmonic(3.0, 4.0, 1.0, 0.001), o, {});
   ASSERT_TRUE(res.ok);
   long n3 = 0, n7 = 0;
   for (const ImpactEvent& ev : res.events) {

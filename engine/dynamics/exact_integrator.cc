@@ -1,11 +1,10 @@
 #include "engine/dynamics/exact_integrator.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
-
-#include <Eigen/Eigenvalues>
 
 #include "engine/model/structure.h"
 
@@ -275,8 +274,8 @@ class ExactRun {
   // Keeps fresh_ only for the free nodes still within kSimultaneous of their gap.
   void ClearFreshOffBumpers() {
     for (size_t b = 0; b < bumpers(); ++b) {
-      const bool on = !held(b) && std::abs(side_[b] * Displacement(b) - gap_[b]) <=
-                                      kSimultaneous * gap_[b];
+      const bool on =
+          !held(b) && std::abs(side_[b] * Displacement(b) - gap_[b]) <= kSimultaneous * gap_[b];
       if (!on) fresh_ &= ~(1u << b);
     }
   }
@@ -312,7 +311,9 @@ class ExactRun {
   void Log(ImpactEvent::Kind kind, size_t b, int side, double v0, double v1, double de = 0) {
     if (o_.keep_events) res_.events.push_back({kind, t_ + tau_, side, v0, v1, in_.node_[b], de});
   }
-  Probe FreeProbe(size_t b, int side) const { return {b, static_cast<double>(side), 0, 0, gap_[b]}; }
+  Probe FreeProbe(size_t b, int side) const {
+    return {b, static_cast<double>(side), 0, 0, gap_[b]};
+  }
   Probe HeldProbe(size_t b) const {
     double kx = 0;  // sum over the held nodes of K_bk x_k
     for (size_t k = 0; k < bumpers(); ++k)
@@ -326,16 +327,16 @@ class ExactRun {
   const ExactIntegrator& in_;
   const SimulationOptions& o_;
   SimulationResult res_;
-  unsigned held_ = 0;       // bit b: bumper b's node is held (the current mode set)
-  std::vector<int> side_;   // per bumper: side held (contact) or last touched (free flight)
-  unsigned fresh_ = 0;      // bit b: the segment starts on bumper b's side_ (just after an event)
+  unsigned held_ = 0;      // bit b: bumper b's node is held (the current mode set)
+  std::vector<int> side_;  // per bumper: side held (contact) or last touched (free flight)
+  unsigned fresh_ = 0;     // bit b: the segment starts on bumper b's side_ (just after an event)
   std::vector<double> gap_, cor_;  // per bumper: its own or the design's
-  Vec q_, qd_;              // modal state of the current set
+  Vec q_, qd_;                     // modal state of the current set
   double a0_ = 0, slope_ = 0;
   std::vector<ModalSegment> seg_;
   std::vector<double> p0_, p1_;
   std::vector<std::vector<Transition>> cache_;  // per set, for the record step (lazily)
-  std::vector<Vec> dir_;    // per set and bumper (lazily): see Direction()
+  std::vector<Vec> dir_;                        // per set and bumper (lazily): see Direction()
   std::vector<Event> first_;  // per bumper, the first event of the current segment
   struct Term {
     double amp, base, rate, w0, w1, w2;
@@ -347,8 +348,8 @@ class ExactRun {
   // Tangent vectors (columns) in the current set's modal coordinates, when tangent_.
   bool tangent_ = false;
   Mat dq_, dqd_;
-  double a_now_ = 0;                        // ground acceleration at the current instant
-  double h_ = 0;                            // record step
+  double a_now_ = 0;                       // ground acceleration at the current instant
+  double h_ = 0;                           // record step
   const Transition* seg_cache_ = nullptr;  // T(h) of the current set, when the segment is h long
   double t_ = 0, tau_ = 0;  // start of the current step, time into it (for the event log)
 };
@@ -407,8 +408,8 @@ double ExactRun::Bound(const Probe& pr, int k, double a) const {
     for (const int i : w.modes) {
       const Oscillator::BoundTerms bt = s.osc[i].Terms(seg_[i].u0, seg_[i].v0);
       for (int j = 0; j < bt.n; ++j)
-        terms.push_back({bt.amp[j], bt.base[j], bt.rate[j], std::abs(w.w_q(i)),
-                         std::abs(w.w_qd(i)), std::abs(w.w_qdd(i))});
+        terms.push_back({bt.amp[j], bt.base[j], bt.rate[j], std::abs(w.w_q(i)), std::abs(w.w_qd(i)),
+                         std::abs(w.w_qdd(i))});
     }
     terms_valid_ |= 1u << pr.b;
   }
@@ -435,8 +436,7 @@ double ExactRun::SafeStart(const Probe& pr, double len) const {
   double t = 0;
   if (v.df < -tiny1) t = std::max(t, 2.0 * -v.df / Bound(pr, 2, 0.0));
   if (v.df < tiny1 && v.d2f < -tiny2) t = std::max(t, 3.0 * -v.d2f / Bound(pr, 3, 0.0));
-  if (v.df < tiny1 && v.d2f < tiny2 && v.d3f < 0)
-    t = std::max(t, 4.0 * -v.d3f / Bound(pr, 4, 0.0));
+  if (v.df < tiny1 && v.d2f < tiny2 && v.d3f < 0) t = std::max(t, 4.0 * -v.d3f / Bound(pr, 4, 0.0));
   return std::min(0.5 * t, len);
 }
 
@@ -604,7 +604,8 @@ void ExactRun::Impact(size_t b, int side, double v_in) {
     // vector fields f = (qd, qdd) on either side.
     const Vec acc_before = Acceleration(q_, qd_before, a_now_);
     const Vec top = qd_ - qd_before;
-    const Vec bottom = Acceleration(q_, qd_, a_now_) - acc_before + (1.0 + cor) * w.dot(acc_before) * dir;
+    const Vec bottom =
+        Acceleration(q_, qd_, a_now_) - acc_before + (1.0 + cor) * w.dot(acc_before) * dir;
     const double v = w.dot(qd_before);
     const Eigen::RowVectorXd c = (w.transpose() * dq_) / v;
     dqd_ -= (1.0 + cor) * dir * (w.transpose() * dqd_);
@@ -674,10 +675,11 @@ void ExactRun::Strike(const std::vector<size_t>& group, const std::vector<int>& 
     const size_t b = group[static_cast<size_t>(c)];
     hold[static_cast<size_t>(c)] = v_in[static_cast<size_t>(c)] < in_.v_min_[b];
     v(c) = s.probe[b].w_q.dot(qd_);
-    for (Index j = 0; j < k; ++j) a(c, j) = s.probe[b].w_q.dot(Direction(group[static_cast<size_t>(j)]));
-    rhs(c) = hold[static_cast<size_t>(c)] ? -v(c)
-                                           : -(1.0 + cor_[b]) * sides[static_cast<size_t>(c)] *
-                                                 v_in[static_cast<size_t>(c)];
+    for (Index j = 0; j < k; ++j)
+      a(c, j) = s.probe[b].w_q.dot(Direction(group[static_cast<size_t>(j)]));
+    rhs(c) = hold[static_cast<size_t>(c)]
+                 ? -v(c)
+                 : -(1.0 + cor_[b]) * sides[static_cast<size_t>(c)] * v_in[static_cast<size_t>(c)];
   }
   const Vec sol = a.partialPivLu().solve(rhs);
   const double ke0 = 0.5 * qd_.squaredNorm();
@@ -942,7 +944,8 @@ SimulationResult ExactRun::Go(const motion::Record& rec, const HistorySink& hist
   if (res_.ok && o_.free_decay) {
     // Free vibration until rest: Eq. (16) holds when the mechanical energy is gone.
     double decay = 0;
-    for (long k = 0; decay < o_.max_free_decay && Mechanical() > o_.rest_fraction * std::abs(res_.e_in); ++k) {
+    for (long k = 0;
+         decay < o_.max_free_decay && Mechanical() > o_.rest_fraction * std::abs(res_.e_in); ++k) {
       if (k % kDeadlineStride == 0 && PastDeadline(o_)) {
         StopAtDeadline("in the free decay");
         break;
@@ -981,7 +984,8 @@ SimulationResult ExactIntegrator::Run(const motion::Record& record,
 
 namespace vida::dynamics {
 
-ExactTrajectory::ExactTrajectory(const ExactIntegrator& integrator, const SimulationOptions& options)
+ExactTrajectory::ExactTrajectory(const ExactIntegrator& integrator,
+                                 const SimulationOptions& options)
     : options_(options), run_(std::make_unique<ExactRun>(integrator, options_)) {
   run_->Start(1.0);
 }
@@ -1006,8 +1010,8 @@ namespace {
 // Maps modal coordinates x of the set `held` (columns: states or tangents) to the free span's,
 // releasing the held nodes one by one; `gap_term` adds their held displacements (states only).
 template <typename X>
-Mat ToFreeSet(const ExactIntegrator::ModeSet* sets, unsigned held, X x, const std::vector<double>& xg,
-              bool gap_term) {
+Mat ToFreeSet(const ExactIntegrator::ModeSet* sets, unsigned held, X x,
+              const std::vector<double>& xg, bool gap_term) {
   Mat r = x;
   for (size_t b = 0; held; ++b) {
     if (!(held & (1u << b))) continue;

@@ -67,12 +67,12 @@ class ExactIntegrator final : public Integrator {
   struct ModeSet {
     unsigned held = 0;
     std::vector<Oscillator> osc;
-    Vec gamma;   // modal forcing p_i = -gamma_i a(t) - sum_{b held} load[b]_i x_b
+    Vec gamma;              // modal forcing p_i = -gamma_i a(t) - sum_{b held} load[b]_i x_b
     std::vector<Vec> load;  // per bumper, per unit held displacement; empty Vec when free
     std::vector<ProbeWeights> probe;  // per bumper
-    Mat psi;                // mode shapes on the set's moving DOFs (Psi^T M_S Psi = I)
-    Mat mass;               // M_S, the mass matrix of the moving DOFs
-    std::vector<Index> local;  // per bumper: its DOF among the moving ones, -1 when held
+    Mat psi;                          // mode shapes on the set's moving DOFs (Psi^T M_S Psi = I)
+    Mat mass;                         // M_S, the mass matrix of the moving DOFs
+    std::vector<Index> local;         // per bumper: its DOF among the moving ones, -1 when held
     // Per bumper b free here: q_{S+b} = to_held[b] q. Per bumper b held here:
     // q_{S-b} = to_free[b] q + from_gap[b] x_b. Empty for the other case.
     std::vector<Mat> to_held, to_free;
@@ -80,9 +80,9 @@ class ExactIntegrator final : public Integrator {
   };
 
  private:
-  std::vector<double> v_min_;  // per bumper
-  std::vector<Index> dof_;     // per bumper: its DOF in the span
-  std::vector<int> node_;      // per bumper: its node (1-based)
+  std::vector<double> v_min_;                     // per bumper
+  std::vector<Index> dof_;                        // per bumper: its DOF in the span
+  std::vector<int> node_;                         // per bumper: its node (1-based)
   std::vector<std::optional<double>> gap_, cor_;  // per bumper: its own, if the model fixes it
   std::vector<ModeSet> sets_;  // indexed by the held set's bits; sets_[0] is the free span
   Vec mr_;                     // M r

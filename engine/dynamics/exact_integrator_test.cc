@@ -1,17 +1,17 @@
 #include "engine/dynamics/exact_integrator.h"
 
-#include <cmath>
+#include <gtest/gtest.h>
+
 #include <chrono>
+#include <cmath>
 #include <complex>
 #include <numbers>
 #include <thread>
-
-#include <gtest/gtest.h>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "engine/dynamics/simulate.h"
-#include "engine/motion/spectrum.h"
 #include "engine/model/structure.h"
+#include "engine/motion/spectrum.h"
 #include "engine/testing/test_models.h"
 
 namespace vida::dynamics {
@@ -27,7 +27,8 @@ SimulationOptions NoBumper() {
 }
 
 std::vector<HistorySample> RunWithHistory(const Integrator& in, const motion::Record& r,
-                                          const SimulationOptions& o, SimulationResult* out = nullptr) {
+                                          const SimulationOptions& o,
+                                          SimulationResult* out = nullptr) {
   std::vector<HistorySample> h;
   SimulationResult res = in.Run(r, o, [&](const HistorySample& s) { h.push_back(s); });
   if (out) *out = res;
@@ -94,7 +95,7 @@ TEST(ExactIntegrator, CorOneWithoutDampingLosesNoEnergy) {
   ASSERT_TRUE(res.ok) << res.message;
   EXPECT_GT(res.n_imp, 20);
   EXPECT_EQ(res.e_dam, 0.0);
-  EXPECT_LT(std::abs(res.e_imp), 2e-14 * res.e_in);                 // measured 1.8e-15
+  EXPECT_LT(std::abs(res.e_imp), 2e-14 * res.e_in);                // measured 1.8e-15
   EXPECT_NEAR((res.e_kin + res.e_strain) / res.e_in, 1.0, 4e-13);  // measured 4.0e-14
 }
 
@@ -122,8 +123,10 @@ TEST_P(EnergyBalance, ClosesToRoundOff) {
 }
 
 INSTANTIATE_TEST_SUITE_P(DesignPoints, EnergyBalance,
-                         ::testing::Values(std::make_tuple(0.04, 0.01), std::make_tuple(0.064, 0.49),
-                                           std::make_tuple(0.08, 0.99), std::make_tuple(0.05, 0.0)));
+                         ::testing::Values(std::make_tuple(0.04, 0.01),
+                                           std::make_tuple(0.064, 0.49),
+                                           std::make_tuple(0.08, 0.99),
+                                           std::make_tuple(0.05, 0.0)));
 
 class Restitution : public ::testing::TestWithParam<double> {};
 
@@ -148,7 +151,8 @@ TEST_P(Restitution, MeasuredEqualsGiven) {
   for (const ImpactEvent& ev : res.events) {
     if (ev.kind == ImpactEvent::Kind::kImpact) {
       ++impacts;
-      EXPECT_NEAR(-ev.v_after / ev.v_before, cor, 7e-11);  // measured <= 7.4e-12 (26,588 impacts at COR 1)
+      EXPECT_NEAR(-ev.v_after / ev.v_before, cor,
+                  7e-11);  // measured <= 7.4e-12 (26,588 impacts at COR 1)
       EXPECT_GE(std::abs(ev.v_before), s.spec().bumpers[0].v_min);
       loss += 0.5 * (1 - cor * cor) * ev.v_before * ev.v_before / w;
     } else if (ev.kind == ImpactEvent::Kind::kContact) {
@@ -182,8 +186,8 @@ motion::Record Refined(const motion::Record& r, int k) {
 TEST(ExactIntegrator, ImpactCountDoesNotDependOnTheRecordStep) {
   const model::Structure s = Paper();
   const motion::Record r = testing::SyntheticRecord(8.0, 3);
-  const double scale = 1.3 * motion::kStandardGravity /
-                       motion::PseudoSpectralAcceleration(r, s.t1());
+  const double scale =
+      1.3 * motion::kStandardGravity / motion::PseudoSpectralAcceleration(r, s.t1());
   SimulationOptions o;
   o.gap = 0.064;
   o.cor = 0.49;
@@ -205,7 +209,8 @@ TEST(ExactIntegrator, GrazingInsideOneRecordStepIsNotMissed) {
   SimulationOptions free = NoBumper();
   double coarse = 0, fine = 0;
   for (const auto& x : RunWithHistory(in, r, free)) coarse = std::max(coarse, std::abs(x.disp));
-  for (const auto& x : RunWithHistory(in, Refined(r, 200), free)) fine = std::max(fine, std::abs(x.disp));
+  for (const auto& x : RunWithHistory(in, Refined(r, 200), free))
+    fine = std::max(fine, std::abs(x.disp));
   ASSERT_GT(fine, coarse * (1 + 1e-4));  // the true peak lies between the coarse samples
   SimulationOptions o = free;
   o.gap = 0.5 * (coarse + fine);  // both ends of every coarse step stay inside the gap

@@ -1,8 +1,8 @@
 #include "engine/dynamics/impact_law.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "engine/dynamics/simulate.h"
 #include "engine/model/structure.h"

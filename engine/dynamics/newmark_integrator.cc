@@ -11,8 +11,13 @@
 namespace vida::dynamics {
 
 NewmarkIntegrator::NewmarkIntegrator(const model::Structure& s)
-    : s_(s), m_(s.mass()), c_(s.damping()), k_(s.stiffness()), mr_(s.mass() * s.influence()),
-      dof_(s.bumper_dofs()), m_ldlt_(s.mass()) {
+    : s_(s),
+      m_(s.mass()),
+      c_(s.damping()),
+      k_(s.stiffness()),
+      mr_(s.mass() * s.influence()),
+      dof_(s.bumper_dofs()),
+      m_ldlt_(s.mass()) {
   for (const model::BumperSpec& b : s.spec().bumpers) {
     v_min_.push_back(b.v_min);
     node_.push_back(b.node);
@@ -169,11 +174,15 @@ class NewmarkRun {
     Stepper tmp;
     const bool sub_step = std::abs(h - st->dt) > 1e-15 * h;
     if (sub_step) {
-      if (sys) tmp.Set(sys->mff, sys->cff, sys->kff, h); else tmp.Set(in_.m_, in_.c_, in_.k_, h);
+      if (sys)
+        tmp.Set(sys->mff, sys->cff, sys->kff, h);
+      else
+        tmp.Set(in_.m_, in_.c_, in_.k_, h);
       st = &tmp;
     }
     const double c0 = 1.0 / (kBeta * h * h), c1 = 1.0 / (kBeta * h), c2 = 1.0 / (2 * kBeta) - 1;
-    const double c3 = kGamma / (kBeta * h), c4 = kGamma / kBeta - 1, c5 = h * (kGamma / (2 * kBeta) - 1);
+    const double c3 = kGamma / (kBeta * h), c4 = kGamma / kBeta - 1,
+                 c5 = h * (kGamma / (2 * kBeta) - 1);
     const double ag = Ground(t + h);
     if (!sys) {
       const Vec rhs = -in_.mr_ * ag + in_.m_ * (c0 * x_ + c1 * v_ + c2 * a_) +
@@ -247,7 +256,8 @@ class NewmarkRun {
   // First s in (0, 1] where the cubic Hermite interpolant of f on the step reaches 0.
   // f0 >= 0 with d0 < 0 (starting on the bumper, moving away) counts as just below zero.
   static double HermiteRoot(double f0, double d0, double f1, double d1) {
-    const double c0 = f0, c1 = d0, c2 = -3 * f0 - 2 * d0 + 3 * f1 - d1, c3 = 2 * f0 + d0 - 2 * f1 + d1;
+    const double c0 = f0, c1 = d0, c2 = -3 * f0 - 2 * d0 + 3 * f1 - d1,
+                 c3 = 2 * f0 + d0 - 2 * f1 + d1;
     auto p = [&](double s) { return ((c3 * s + c2) * s + c1) * s + c0; };
     // Split [0, 1] at the critical points so that p is monotone on each piece.
     std::vector<double> cuts{0.0};
@@ -306,8 +316,8 @@ class NewmarkRun {
   double r_end_ = motion::Duration(r_);
   SimulationResult res_;
   Vec x_, v_, a_;
-  unsigned held_ = 0;      // bit b: bumper b's node is held
-  std::vector<int> side_;  // per bumper: the side held or last touched
+  unsigned held_ = 0;              // bit b: bumper b's node is held
+  std::vector<int> side_;          // per bumper: the side held or last touched
   std::vector<double> gap_, cor_;  // per bumper: its own or the design's
   // A bumper's first event in the current step: at the fraction s of it (> 1: none), on
   // `side`; `now`: a held node whose contact force pulls already.
@@ -360,8 +370,7 @@ void NewmarkRun::Locate(double t, double h, const Vec& x1, const Vec& v1, const 
   }
 }
 
-void NewmarkRun::Strike(const std::vector<size_t>& group, const std::vector<int>& sides,
-                        double t) {
+void NewmarkRun::Strike(const std::vector<size_t>& group, const std::vector<int>& sides, double t) {
   // xdot+ = xdot- + sum_j (d_j / d_j(g_j)) s_j; node c's velocity changes by
   // sum_j d_j(g_c) / d_j(g_j) s_j, so s solves A s = target - v with target -cor v (a
   // rebound) or 0 (a contact entry, v_in < v_min).

@@ -1,8 +1,8 @@
 #include "engine/dynamics/newmark_integrator.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "engine/dynamics/exact_integrator.h"
 #include "engine/dynamics/simulate.h"
@@ -14,7 +14,8 @@ namespace {
 
 model::Structure Paper() { return model::Structure::Build(testing::PaperModel()).value(); }
 
-double FinalDisplacement(const Integrator& in, const motion::Record& r, const SimulationOptions& o) {
+double FinalDisplacement(const Integrator& in, const motion::Record& r,
+                         const SimulationOptions& o) {
   double last = 0;
   in.Run(r, o, [&](const HistorySample& s) { last = s.disp; });
   return last;
@@ -35,7 +36,8 @@ TEST(NewmarkIntegrator, ConvergesToExactWithOrderTwo) {
   }
   for (size_t i = 0; i + 1 < err.size(); ++i) {
     const double order = std::log2(err[i] / err[i + 1]);
-    EXPECT_NEAR(order, 2.0, 2e-3) << "between dt index " << i << " and " << i + 1;  // measured <= 2e-4
+    EXPECT_NEAR(order, 2.0, 2e-3) << "between dt index " << i << " and "
+                                  << i + 1;  // measured <= 2e-4
   }
 }
 

@@ -31,7 +31,8 @@ constexpr double kCriticalBand = 1e-4;
 
 Oscillator::Oscillator(double omega, double zeta) : omega_(omega), zeta_(zeta) {
   VIDA_CHECK(omega > 0 && zeta >= 0, "oscillator needs omega > 0, zeta >= 0");
-  if (std::abs(zeta_ - 1.0) < kCriticalBand) zeta_ = zeta_ < 1.0 ? 1.0 - kCriticalBand : 1.0 + kCriticalBand;
+  if (std::abs(zeta_ - 1.0) < kCriticalBand)
+    zeta_ = zeta_ < 1.0 ? 1.0 - kCriticalBand : 1.0 + kCriticalBand;
   sigma_ = zeta_ * omega_;
   under_ = zeta_ < 1.0;
   if (under_) {

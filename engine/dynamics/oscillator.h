@@ -39,8 +39,8 @@ class Oscillator {
     const double l1 = -sigma_ + wr_, l2 = -sigma_ - wr_;
     return (std::abs(v0 - l2 * u0) * l1 * l1 + std::abs(l1 * u0 - v0) * l2 * l2) * inv_d_;
   }
-  double zeta() const { return zeta_; }   // possibly nudged off critical
-  double sigma() const { return sigma_; } // zeta * omega, 1/s
+  double zeta() const { return zeta_; }    // possibly nudged off critical
+  double sigma() const { return sigma_; }  // zeta * omega, 1/s
 
   // T(t) only (cheap: event location, output).
   Transition At(double t) const;

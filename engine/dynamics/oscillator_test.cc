@@ -1,8 +1,8 @@
 #include "engine/dynamics/oscillator.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <unsupported/Eigen/MatrixFunctions>
 
 namespace vida::dynamics {

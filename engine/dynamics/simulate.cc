@@ -11,16 +11,20 @@ namespace vida::dynamics {
 
 const char* Name(IntegratorKind k) {
   switch (k) {
-    case IntegratorKind::kExact: return "exact";
-    case IntegratorKind::kNewmark: return "newmark";
+    case IntegratorKind::kExact:
+      return "exact";
+    case IntegratorKind::kNewmark:
+      return "newmark";
   }
   return "?";
 }
 
 std::unique_ptr<Integrator> MakeIntegrator(const model::Structure& s, IntegratorKind kind) {
   switch (kind) {
-    case IntegratorKind::kExact: return std::make_unique<ExactIntegrator>(s);
-    case IntegratorKind::kNewmark: return std::make_unique<NewmarkIntegrator>(s);
+    case IntegratorKind::kExact:
+      return std::make_unique<ExactIntegrator>(s);
+    case IntegratorKind::kNewmark:
+      return std::make_unique<NewmarkIntegrator>(s);
   }
   return nullptr;
 }
@@ -30,7 +34,8 @@ Expected<bool> Validate(const SimulationOptions& o) {
   if (!(o.cor >= 0 && o.cor <= 1)) return Error{"cor: must be in [0, 1]"};
   if (o.impact_law == nullptr) return Error{"impact_law: must be one of " + ImpactLawList()};
   if (!(o.newmark_dt > 0)) return Error{"newmark dt: must be > 0 (s)"};
-  if (!(o.rest_fraction > 0 && o.rest_fraction < 1)) return Error{"rest_fraction: must be in (0, 1)"};
+  if (!(o.rest_fraction > 0 && o.rest_fraction < 1))
+    return Error{"rest_fraction: must be in (0, 1)"};
   if (!(o.max_free_decay >= 0)) return Error{"max_free_decay: must be >= 0 (s)"};
   return true;
 }
@@ -39,7 +44,8 @@ Expected<SimulationReport> Simulate(const model::Structure& s, const motion::Rec
                                     const Intensity& in, const SimulationOptions& o,
                                     const HistorySink& history) {
   if (auto v = Validate(o); !v) return Error{v.error()};
-  if (record.accel.size() < 2 || !(record.dt > 0)) return Error{"record: needs dt > 0 and 2+ samples"};
+  if (record.accel.size() < 2 || !(record.dt > 0))
+    return Error{"record: needs dt > 0 and 2+ samples"};
   SimulationReport rep;
   rep.t1 = s.t1();
   rep.period = in.period.value_or(rep.t1);
@@ -48,7 +54,8 @@ Expected<SimulationReport> Simulate(const model::Structure& s, const motion::Rec
   rep.sa_record_g = sa / motion::kStandardGravity;
   if (in.sa_g) {
     if (!(*in.sa_g > 0)) return Error{"sa: must be > 0 (g)"};
-    if (!(sa > 0)) return Error{"record: zero spectral acceleration at T = " + std::to_string(rep.period)};
+    if (!(sa > 0))
+      return Error{"record: zero spectral acceleration at T = " + std::to_string(rep.period)};
     rep.scale_factor = *in.sa_g / rep.sa_record_g;
   } else {
     if (!(std::isfinite(in.scale) && in.scale > 0)) return Error{"scale: must be > 0"};

@@ -14,16 +14,16 @@ class Structure;
 namespace vida::dynamics {
 
 struct Intensity {
-  std::optional<double> sa_g;      // target 5 %-damped Sa at `period` (default T1), g
-  double scale = 1.0;              // used when sa_g is empty
-  std::optional<double> period;    // s; default: the model's T1
+  std::optional<double> sa_g;    // target 5 %-damped Sa at `period` (default T1), g
+  double scale = 1.0;            // used when sa_g is empty
+  std::optional<double> period;  // s; default: the model's T1
 };
 
 struct SimulationReport {
-  double t1 = 0;             // s, the model's first period
-  double period = 0;         // s, where the intensity is measured
-  double sa_record_g = 0;    // Sa(period) of the unscaled record, g
-  double sa_target_g = 0;    // Sa(period) after scaling, g
+  double t1 = 0;           // s, the model's first period
+  double period = 0;       // s, where the intensity is measured
+  double sa_record_g = 0;  // Sa(period) of the unscaled record, g
+  double sa_target_g = 0;  // Sa(period) after scaling, g
   double scale_factor = 1;
   SimulationResult result;
 };

@@ -30,12 +30,12 @@ struct SimulationOptions {
   // How an impact changes the velocities; one of the registry's laws (MakeImpactLaw), which
   // live for the whole program. Never null.
   const ImpactLaw* impact_law = &DefaultImpactLaw();
-  double newmark_dt = 1.0e-5;    // s, fixed step of the Newmark baseline
-  bool free_decay = true;        // run free vibration after the record until rest
-  double rest_fraction = 1.0e-6; // rest = mechanical energy below this fraction of E_in
-  double max_free_decay = 120.0; // s, cap on the free-decay tail
+  double newmark_dt = 1.0e-5;         // s, fixed step of the Newmark baseline
+  bool free_decay = true;             // run free vibration after the record until rest
+  double rest_fraction = 1.0e-6;      // rest = mechanical energy below this fraction of E_in
+  double max_free_decay = 120.0;      // s, cap on the free-decay tail
   long max_events_per_step = 200000;  // guard against an event cascade
-  bool keep_events = false;      // fill SimulationResult::events
+  bool keep_events = false;           // fill SimulationResult::events
   // Cooperative time limit (wall clock): a run still going at this instant stops, not ok,
   // with SimulationResult::timed_out. max() is none.
   std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
@@ -67,20 +67,20 @@ struct ImpactEvent {
 
 // What one bumper saw in a run (engine only; the wire result carries the totals).
 struct BumperTally {
-  int node = 0;               // 1-based
-  long n_imp = 0;             // impacts with incoming speed >= v_min
-  long n_contacts = 0;        // sustained-contact phases entered
-  double contact_time = 0;    // s held on this bumper
-  double e_imp = 0;           // J, dissipated by this bumper's impacts (positive)
-  double max_abs_disp = 0;    // m, this node
+  int node = 0;             // 1-based
+  long n_imp = 0;           // impacts with incoming speed >= v_min
+  long n_contacts = 0;      // sustained-contact phases entered
+  double contact_time = 0;  // s held on this bumper
+  double e_imp = 0;         // J, dissipated by this bumper's impacts (positive)
+  double max_abs_disp = 0;  // m, this node
 };
 
 // One row of the time history (every record step and the free-decay steps).
 struct HistorySample {
-  double t = 0;               // s
-  double disp = 0, vel = 0;   // the first bumper's node, m and m/s
+  double t = 0;              // s
+  double disp = 0, vel = 0;  // the first bumper's node, m and m/s
   double e_in = 0, e_dam = 0, e_imp = 0, e_kin = 0, e_strain = 0;  // J
-  bool in_contact = false;    // the first bumper's node is held
+  bool in_contact = false;  // the first bumper's node is held
 };
 using HistorySink = std::function<void(const HistorySample&)>;
 
@@ -88,13 +88,13 @@ using HistorySink = std::function<void(const HistorySample&)>;
 // the engine (not on the wire, not stored).
 struct SimulationResult : Outputs {
   bool ok = true;
-  std::string message;            // why it failed, when !ok
-  bool timed_out = false;         // stopped at SimulationOptions::deadline (then !ok)
-  double e_kin = 0, e_strain = 0; // J, at the end of the run
-  double duration = 0;            // s, record length
-  double cpu_seconds = 0;         // s, wall time of Run (the worker times a whole job: cpu_s)
+  std::string message;             // why it failed, when !ok
+  bool timed_out = false;          // stopped at SimulationOptions::deadline (then !ok)
+  double e_kin = 0, e_strain = 0;  // J, at the end of the run
+  double duration = 0;             // s, record length
+  double cpu_seconds = 0;          // s, wall time of Run (the worker times a whole job: cpu_s)
   long steps = 0;
-  std::vector<ImpactEvent> events;  // when SimulationOptions::keep_events
+  std::vector<ImpactEvent> events;   // when SimulationOptions::keep_events
   std::vector<BumperTally> bumpers;  // per bumper, in model::ModelSpec::bumpers order
 };
 

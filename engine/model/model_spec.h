@@ -11,24 +11,24 @@ namespace vida::model {
 // Pipe cross-section and material. Area and inertia default to the values of a circular
 // hollow section of the given diameters; an explicit positive value overrides them.
 struct PipeSpec {
-  double outer_diameter = 0.0;          // m
-  double inner_diameter = 0.0;          // m
-  double area = 0.0;                    // m^2; 0 = from the diameters
-  double inertia = 0.0;                 // m^4, second moment of area; 0 = from the diameters
-  double youngs_modulus = 0.0;          // Pa
-  double density = 0.0;                 // kg/m^3
-  double added_mass_per_length = 0.0;   // kg/m: contents, insulation (mass only, no stiffness)
-  double span = 0.0;                    // m
-  int elements = 8;                     // Euler-Bernoulli elements along the span
+  double outer_diameter = 0.0;         // m
+  double inner_diameter = 0.0;         // m
+  double area = 0.0;                   // m^2; 0 = from the diameters
+  double inertia = 0.0;                // m^4, second moment of area; 0 = from the diameters
+  double youngs_modulus = 0.0;         // Pa
+  double density = 0.0;                // kg/m^3
+  double added_mass_per_length = 0.0;  // kg/m: contents, insulation (mass only, no stiffness)
+  double span = 0.0;                   // m
+  int elements = 8;                    // Euler-Bernoulli elements along the span
 };
 
 // A support: springs to ground at a node, with an optional lumped mass that moves with it.
 struct SupportSpec {
   int node = 1;
-  double stiffness = 0.0;              // N/m, vertical spring to ground
-  double rotational_stiffness = 0.0;   // N m/rad, rotational spring to ground
-  double mass = 0.0;                   // kg, lumped on the node's translation (0 = springs only)
-  bool fix_translation = false;        // rigid constraint instead of a spring
+  double stiffness = 0.0;             // N/m, vertical spring to ground
+  double rotational_stiffness = 0.0;  // N m/rad, rotational spring to ground
+  double mass = 0.0;                  // kg, lumped on the node's translation (0 = springs only)
+  bool fix_translation = false;       // rigid constraint instead of a spring
   bool fix_rotation = false;
 };
 
@@ -37,12 +37,12 @@ struct SupportSpec {
 struct DampingSpec {
   enum class Kind { kModes, kFrequencies, kCoefficients };
   Kind kind = Kind::kModes;
-  double ratio = 0.02;                 // modal damping ratio at the two matching points
-  int mode_a = 1, mode_b = 3;          // 1-based mode numbers (kModes)
-  double frequency_a_hz = 0.0;         // (kFrequencies)
+  double ratio = 0.02;          // modal damping ratio at the two matching points
+  int mode_a = 1, mode_b = 3;   // 1-based mode numbers (kModes)
+  double frequency_a_hz = 0.0;  // (kFrequencies)
   double frequency_b_hz = 0.0;
-  double alpha = 0.0;                  // 1/s (kCoefficients)
-  double beta = 0.0;                   // s (kCoefficients)
+  double alpha = 0.0;  // 1/s (kCoefficients)
+  double beta = 0.0;   // s (kCoefficients)
 };
 
 // A two-sided rigid bumper acting on one node's translation. The gap and COR of a design
@@ -50,9 +50,9 @@ struct DampingSpec {
 // not fix its own here.
 struct BumperSpec {
   int node = 5;
-  double v_min = 1.0e-4;               // m/s: below this incoming speed the node stays in contact
-  std::optional<double> gap;           // m, clearance to each side; empty = the design's gap
-  std::optional<double> cor;           // coefficient of restitution; empty = the design's COR
+  double v_min = 1.0e-4;      // m/s: below this incoming speed the node stays in contact
+  std::optional<double> gap;  // m, clearance to each side; empty = the design's gap
+  std::optional<double> cor;  // coefficient of restitution; empty = the design's COR
 };
 
 // The exact integrator precomputes the modes of the span for every subset of held bumper

@@ -1,30 +1,25 @@
 #include "engine/model/structure.h"
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <numbers>
 #include <sstream>
-
-#include <Eigen/Eigenvalues>
 
 namespace vida::model {
 
 Eigen::Matrix4d BeamStiffness(double ei, double l) {
   Eigen::Matrix4d k;
   const double l2 = l * l;
-  k << 12, 6 * l, -12, 6 * l,
-       6 * l, 4 * l2, -6 * l, 2 * l2,
-       -12, -6 * l, 12, -6 * l,
-       6 * l, 2 * l2, -6 * l, 4 * l2;
+  k << 12, 6 * l, -12, 6 * l, 6 * l, 4 * l2, -6 * l, 2 * l2, -12, -6 * l, 12, -6 * l, 6 * l, 2 * l2,
+      -6 * l, 4 * l2;
   return k * (ei / (l2 * l));
 }
 
 Eigen::Matrix4d BeamConsistentMass(double mu, double l) {
   Eigen::Matrix4d m;
   const double l2 = l * l;
-  m << 156, 22 * l, 54, -13 * l,
-       22 * l, 4 * l2, 13 * l, -3 * l2,
-       54, 13 * l, 156, -22 * l,
-       -13 * l, -3 * l2, -22 * l, 4 * l2;
+  m << 156, 22 * l, 54, -13 * l, 22 * l, 4 * l2, 13 * l, -3 * l2, 54, 13 * l, 156, -22 * l, -13 * l,
+      -3 * l2, -22 * l, 4 * l2;
   return m * (mu * l / 420.0);
 }
 
@@ -36,7 +31,8 @@ Rayleigh RayleighFromFrequencies(double ratio, double wa, double wb) {
 Expected<Modes> ComputeModes(const Mat& k, const Mat& m, const Vec& r) {
   Eigen::LLT<Mat> llt(m);
   if (llt.info() != Eigen::Success) return Error{"mass matrix is not positive definite"};
-  Eigen::GeneralizedSelfAdjointEigenSolver<Mat> es(k, m, Eigen::ComputeEigenvectors | Eigen::Ax_lBx);
+  Eigen::GeneralizedSelfAdjointEigenSolver<Mat> es(k, m,
+                                                   Eigen::ComputeEigenvectors | Eigen::Ax_lBx);
   if (es.info() != Eigen::Success) return Error{"modal analysis did not converge"};
   const Vec& lambda = es.eigenvalues();
   const double scale = std::max(1.0, lambda.cwiseAbs().maxCoeff());
@@ -131,9 +127,10 @@ Expected<Structure> Structure::Build(const ModelSpec& spec) {
   const PipeSpec& p = spec.pipe;
   const double pi = std::numbers::pi;
   const double d4 = std::pow(p.outer_diameter, 4) - std::pow(p.inner_diameter, 4);
-  s.area_ = p.area > 0 ? p.area
-                       : pi / 4.0 * (p.outer_diameter * p.outer_diameter -
-                                     p.inner_diameter * p.inner_diameter);
+  s.area_ =
+      p.area > 0
+          ? p.area
+          : pi / 4.0 * (p.outer_diameter * p.outer_diameter - p.inner_diameter * p.inner_diameter);
   s.inertia_ = p.inertia > 0 ? p.inertia : pi / 64.0 * d4;
   s.mass_per_length_ = p.density * s.area_ + p.added_mass_per_length;
 
@@ -183,7 +180,8 @@ Expected<Structure> Structure::Build(const ModelSpec& spec) {
   switch (d.kind) {
     case DampingSpec::Kind::kModes: {
       if (d.mode_a < 1 || d.mode_b < 1 || d.mode_a > nm || d.mode_b > nm || d.mode_a == d.mode_b)
-        return Error{"damping.rayleigh.modes: need two different modes in 1.." + std::to_string(nm)};
+        return Error{"damping.rayleigh.modes: need two different modes in 1.." +
+                     std::to_string(nm)};
       s.rayleigh_ = RayleighFromFrequencies(d.ratio, s.modes_.omega(d.mode_a - 1),
                                             s.modes_.omega(d.mode_b - 1));
       break;
@@ -191,8 +189,8 @@ Expected<Structure> Structure::Build(const ModelSpec& spec) {
     case DampingSpec::Kind::kFrequencies:
       if (d.frequency_a_hz == d.frequency_b_hz)
         return Error{"damping.rayleigh.frequencies: need two different frequencies"};
-      s.rayleigh_ = RayleighFromFrequencies(d.ratio, 2 * pi * d.frequency_a_hz,
-                                            2 * pi * d.frequency_b_hz);
+      s.rayleigh_ =
+          RayleighFromFrequencies(d.ratio, 2 * pi * d.frequency_a_hz, 2 * pi * d.frequency_b_hz);
       break;
     case DampingSpec::Kind::kCoefficients:
       s.rayleigh_ = {d.alpha, d.beta};

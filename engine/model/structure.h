@@ -15,11 +15,11 @@ namespace vida::model {
 
 // Undamped modes of (K, M), ascending, mass-normalised (Phi^T M Phi = I).
 struct Modes {
-  Vec omega;          // rad/s
-  Mat phi;            // columns are mode shapes
-  Vec zeta;           // modal damping ratio under the Rayleigh model
-  Vec participation;  // Gamma_i = phi_i^T M r (kg^0.5 with mass-normalised modes)
-  Vec effective_mass; // Gamma_i^2, kg
+  Vec omega;           // rad/s
+  Mat phi;             // columns are mode shapes
+  Vec zeta;            // modal damping ratio under the Rayleigh model
+  Vec participation;   // Gamma_i = phi_i^T M r (kg^0.5 with mass-normalised modes)
+  Vec effective_mass;  // Gamma_i^2, kg
 };
 
 // Solves K phi = w^2 M phi. Returns an error when M is not positive definite or K has a

@@ -1,9 +1,9 @@
 #include "engine/model/structure.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <numbers>
-
-#include <gtest/gtest.h>
 
 #include "engine/testing/test_models.h"
 
@@ -48,7 +48,8 @@ TEST(Structure, ModesAreMassOrthonormalAndParticipationSumsToTotalMass) {
     ASSERT_TRUE(s) << s.error();
     const Mat& phi = s->modes().phi;
     const Mat id = phi.transpose() * s->mass() * phi;
-    EXPECT_LT((id - Mat::Identity(id.rows(), id.cols())).cwiseAbs().maxCoeff(), 2e-14);  // measured 2e-15
+    EXPECT_LT((id - Mat::Identity(id.rows(), id.cols())).cwiseAbs().maxCoeff(),
+              2e-14);  // measured 2e-15
     const Mat kk = phi.transpose() * s->stiffness() * phi;
     const Mat w2 = s->modes().omega.cwiseAbs2().asDiagonal();
     EXPECT_LT((kk - w2).cwiseAbs().maxCoeff() / w2.maxCoeff(), 5e-15);  // measured 5.2e-16
@@ -67,7 +68,8 @@ TEST(Structure, PaperModelPeriodAndRackFrequency) {
   EXPECT_NEAR(springs->t1(), 0.19, 0.01);
   // Total mass: pipe + two half rack units.
   const double total = s->influence().dot(s->mass() * s->influence());
-  const double mu = 7800 * std::numbers::pi / 4 * (0.2731 * 0.2731 - 0.2639 * 0.2639);  // 30.266 kg/m
+  const double mu =
+      7800 * std::numbers::pi / 4 * (0.2731 * 0.2731 - 0.2639 * 0.2639);  // 30.266 kg/m
   EXPECT_NEAR(total / (mu * 12 + 2 * 11440), 1.0, 1e-14);
 }
 

@@ -9,8 +9,9 @@ namespace vida::motion {
 double DistanceKm(double lat1, double lon1, double lat2, double lon2) {
   const double r = 6371.0, d = std::numbers::pi / 180.0;
   const double dlat = (lat2 - lat1) * d, dlon = (lon2 - lon1) * d;
-  const double a = std::sin(dlat / 2) * std::sin(dlat / 2) +
-                   std::cos(lat1 * d) * std::cos(lat2 * d) * std::sin(dlon / 2) * std::sin(dlon / 2);
+  const double a =
+      std::sin(dlat / 2) * std::sin(dlat / 2) +
+      std::cos(lat1 * d) * std::cos(lat2 * d) * std::sin(dlon / 2) * std::sin(dlon / 2);
   return 2 * r * std::asin(std::min(1.0, std::sqrt(a)));
 }
 
@@ -23,9 +24,12 @@ Expected<HazardValues> HazardAt(const HazardGrid& g, double lat, double lon, dou
   // The four nearest nodes.
   std::vector<std::pair<double, size_t>> near;
   near.reserve(g.nodes.size());
-  for (size_t i = 0; i < g.nodes.size(); ++i) near.emplace_back(DistanceKm(lat, lon, g.nodes[i].lat, g.nodes[i].lon), i);
+  for (size_t i = 0; i < g.nodes.size(); ++i)
+    near.emplace_back(DistanceKm(lat, lon, g.nodes[i].lat, g.nodes[i].lon), i);
   std::partial_sort(near.begin(), near.begin() + 4, near.end());
-  if (near[0].first > 20.0) return Error{"the site is " + std::to_string(near[0].first) + " km from the nearest grid node (outside the grid)"};
+  if (near[0].first > 20.0)
+    return Error{"the site is " + std::to_string(near[0].first) +
+                 " km from the nearest grid node (outside the grid)"};
   // Bracketing return periods.
   size_t k = 0;
   while (k + 2 < trs.size() && trs[k + 1] < tr) ++k;

@@ -15,8 +15,8 @@ struct HazardValues {
 };
 
 struct HazardNode {
-  double lon = 0, lat = 0;             // degrees
-  std::vector<HazardValues> values;    // one per HazardGrid::return_periods
+  double lon = 0, lat = 0;           // degrees
+  std::vector<HazardValues> values;  // one per HazardGrid::return_periods
 };
 
 struct HazardGrid {

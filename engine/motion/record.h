@@ -10,10 +10,10 @@ namespace vida::motion {
 inline constexpr double kStandardGravity = 9.80665;  // m/s^2, converts g <-> SI
 
 struct Record {
-  std::string name;            // file name or generator label
-  std::string description;     // free text from the header (event, station, component)
-  double dt = 0.0;             // s
-  std::vector<double> accel;   // m/s^2
+  std::string name;           // file name or generator label
+  std::string description;    // free text from the header (event, station, component)
+  double dt = 0.0;            // s
+  std::vector<double> accel;  // m/s^2
 };
 
 inline double Duration(const Record& r) {

@@ -21,8 +21,12 @@ namespace {
 // The problem with the scale factors applied: the misfit of a subset.
 class Problem {
  public:
-  Problem(const std::vector<std::vector<double>>& s, const std::vector<double>& t, const SelectionOptions& o)
-      : spectra_(&s), t_(t), t1_(o.plus_sigma_target.empty() ? nullptr : &o.plus_sigma_target), w_(o.sigma_weight) {
+  Problem(const std::vector<std::vector<double>>& s, const std::vector<double>& t,
+          const SelectionOptions& o)
+      : spectra_(&s),
+        t_(t),
+        t1_(o.plus_sigma_target.empty() ? nullptr : &o.plus_sigma_target),
+        w_(o.sigma_weight) {
     scale_.assign(s.size(), 1.0);
     if (o.scale) {  // the scaled spectra (without scaling the caller's are used as they are)
       scaled_ = s;
@@ -34,7 +38,8 @@ class Problem {
     }
   }
 
-  double Eval(const std::vector<int>& sub, double* mean_part = nullptr, double* sigma_part = nullptr) const {
+  double Eval(const std::vector<int>& sub, double* mean_part = nullptr,
+              double* sigma_part = nullptr) const {
     const double n = static_cast<double>(sub.size());
     double m = 0, sg = 0;
     for (size_t k = 0; k < t_.size(); ++k) {
@@ -101,7 +106,8 @@ void Improve(const Problem& p, std::vector<int>& cur, double& fit, long& evaluat
 
 // Euclidean projection onto {0 <= w <= 1, sum w = k} (bisection on the shift).
 void ProjectCappedSimplex(std::vector<double>& y, double k) {
-  double lo = *std::min_element(y.begin(), y.end()) - 1.0, hi = *std::max_element(y.begin(), y.end());
+  double lo = *std::min_element(y.begin(), y.end()) - 1.0,
+         hi = *std::max_element(y.begin(), y.end());
   auto mass = [&](double tau) {
     double m = 0;
     for (double v : y) m += std::clamp(v - tau, 0.0, 1.0);
@@ -119,7 +125,8 @@ void ProjectCappedSimplex(std::vector<double>& y, double k) {
 // 0 <= w <= 1, sum w = n_s is convex, so for any feasible w, f(w) - max_s grad.(w - s) <= f*
 // (Frank-Wolfe duality gap; s ranges over the relaxation's vertices, the subsets). w comes
 // from accelerated projected gradient; the best bound seen is kept.
-double RelaxationLowerBound(const std::vector<std::vector<double>>& s, const std::vector<double>& t, int ns) {
+double RelaxationLowerBound(const std::vector<std::vector<double>>& s, const std::vector<double>& t,
+                            int ns) {
   const size_t n = s.size(), m = t.size();
   const double inv = 1.0 / ns;
   double fro = 0;
@@ -182,12 +189,13 @@ double SubsetMisfit(const std::vector<std::vector<double>>& s, const std::vector
   return Problem(s, t, o).Eval(subset);
 }
 
-Expected<Selection> SelectRecords(const std::vector<std::vector<double>>& s, const std::vector<double>& t,
-                                  const SelectionOptions& o) {
+Expected<Selection> SelectRecords(const std::vector<std::vector<double>>& s,
+                                  const std::vector<double>& t, const SelectionOptions& o) {
   const int n = static_cast<int>(s.size());
   if (o.count < 1 || o.count > n) return Error{"select: count must be in 1.." + std::to_string(n)};
   for (const auto& row : s)
-    if (row.size() != t.size()) return Error{"select: every spectrum needs a value at every period"};
+    if (row.size() != t.size())
+      return Error{"select: every spectrum needs a value at every period"};
   if (!o.plus_sigma_target.empty() && o.plus_sigma_target.size() != t.size())
     return Error{"select: the mean + sigma target needs a value at every period"};
   if (!(o.sigma_weight >= 0)) return Error{"select: sigma weight must be >= 0"};
@@ -257,7 +265,9 @@ Expected<Selection> SelectRecords(const std::vector<std::vector<double>>& s, con
   }
   p.Eval(out.chosen, &out.mean_misfit, &out.sigma_misfit);
   for (int i : out.chosen) out.scale.push_back(p.scale(i));
-  out.lower_bound = out.exhaustive ? out.misfit : std::min(out.misfit, RelaxationLowerBound(p.spectra(), t, o.count));
+  out.lower_bound = out.exhaustive
+                        ? out.misfit
+                        : std::min(out.misfit, RelaxationLowerBound(p.spectra(), t, o.count));
   out.optimality_gap = out.misfit > 0 ? (out.misfit - out.lower_bound) / out.misfit : 0.0;
   return out;
 }

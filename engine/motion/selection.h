@@ -21,9 +21,9 @@
 namespace vida::motion {
 
 struct SelectionOptions {
-  int count = 7;                      // n_s
-  double exhaustive_limit = 2e6;      // largest number of subsets enumerated
-  int restarts = 32;                  // local-search starts when not exhaustive
+  int count = 7;                  // n_s
+  double exhaustive_limit = 2e6;  // largest number of subsets enumerated
+  int restarts = 32;              // local-search starts when not exhaustive
   std::uint64_t seed = 1;
   std::vector<double> plus_sigma_target;  // s1 at the same periods; empty: mean only
   double sigma_weight = 1.0;              // w
@@ -50,14 +50,16 @@ Expected<Selection> SelectRecords(const std::vector<std::vector<double>>& spectr
                                   const std::vector<double>& target, const SelectionOptions& o);
 
 // The mean-spectrum misfit of one subset (brute-force reference and reporting).
-double SubsetMisfit(const std::vector<std::vector<double>>& spectra, const std::vector<double>& target,
-                    const std::vector<int>& subset);
+double SubsetMisfit(const std::vector<std::vector<double>>& spectra,
+                    const std::vector<double>& target, const std::vector<int>& subset);
 
 // The misfit of one subset under the options (sigma term, scale factors).
-double SubsetMisfit(const std::vector<std::vector<double>>& spectra, const std::vector<double>& target,
-                    const std::vector<int>& subset, const SelectionOptions& o);
+double SubsetMisfit(const std::vector<std::vector<double>>& spectra,
+                    const std::vector<double>& target, const std::vector<int>& subset,
+                    const SelectionOptions& o);
 
 // The scale factor that fits one spectrum to the target, clipped to [lo, hi].
-double FitScale(const std::vector<double>& spectrum, const std::vector<double>& target, double lo, double hi);
+double FitScale(const std::vector<double>& spectrum, const std::vector<double>& target, double lo,
+                double hi);
 
 }  // namespace vida::motion

@@ -1,15 +1,16 @@
 #include "engine/motion/selection.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <functional>
 #include <random>
 
-#include <gtest/gtest.h>
-
 namespace vida::motion {
 namespace {
 
-void Pool(int n, int periods, unsigned seed, std::vector<std::vector<double>>& s, std::vector<double>& t) {
+void Pool(int n, int periods, unsigned seed, std::vector<std::vector<double>>& s,
+          std::vector<double>& t) {
   std::mt19937_64 rng(seed);
   std::lognormal_distribution<double> g(0.0, 0.5);
   s.assign(n, std::vector<double>(periods));
@@ -20,8 +21,8 @@ void Pool(int n, int periods, unsigned seed, std::vector<std::vector<double>>& s
 }
 
 // The best k-subset of n by enumerating bitmasks, under any misfit.
-std::pair<double, std::vector<int>> BruteForce(int n, int k,
-                                               const std::function<double(const std::vector<int>&)>& misfit) {
+std::pair<double, std::vector<int>> BruteForce(
+    int n, int k, const std::function<double(const std::vector<int>&)>& misfit) {
   double best = 1e300;
   std::vector<int> arg;
   for (unsigned mask = 0; mask < (1u << n); ++mask) {
@@ -48,7 +49,8 @@ TEST(Selection, ExhaustiveEqualsBruteForceOverBitmasks) {
   ASSERT_TRUE(sel) << sel.error();
   EXPECT_TRUE(sel->exhaustive);
   EXPECT_EQ(sel->evaluated, 792);  // C(12, 5)
-  const auto [best, arg] = BruteForce(12, 5, [&](const std::vector<int>& sub) { return SubsetMisfit(s, t, sub); });
+  const auto [best, arg] =
+      BruteForce(12, 5, [&](const std::vector<int>& sub) { return SubsetMisfit(s, t, sub); });
   EXPECT_EQ(sel->chosen, arg);
   EXPECT_DOUBLE_EQ(sel->misfit, best);
 }
@@ -123,7 +125,8 @@ TEST(Selection, MeanPlusSigmaExhaustiveEqualsBruteForce) {
 TEST(Selection, ScaleFactorsFitEachRecordWithinBounds) {
   const std::vector<double> t{1.0, 0.8, 0.5, 0.2};
   std::vector<std::vector<double>> s;
-  for (double c : {0.3, 1.6, 2.5, 0.8, 1.3}) {  // no pair averages to 1  // each record is c x target
+  for (double c :
+       {0.3, 1.6, 2.5, 0.8, 1.3}) {  // no pair averages to 1  // each record is c x target
     std::vector<double> row;
     for (double v : t) row.push_back(c * v);
     s.push_back(row);

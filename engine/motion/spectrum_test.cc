@@ -1,10 +1,10 @@
 #include "engine/motion/spectrum.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <complex>
 #include <numbers>
-
-#include <gtest/gtest.h>
 
 #include "engine/motion/record.h"
 #include "engine/motion/target_spectrum.h"
@@ -22,7 +22,8 @@ TEST(Spectrum, HarmonicInputMatchesClosedForm) {
       const double w = 2 * std::numbers::pi / period, z = 0.05;
       const double dt = std::min(period, 1 / forcing_hz) / 2000;
       const Record r = Harmonic(a, forcing_hz, 8.0, dt);
-      const std::complex<double> h = -a / std::complex<double>(w * w - big_w * big_w, 2 * z * w * big_w);
+      const std::complex<double> h =
+          -a / std::complex<double>(w * w - big_w * big_w, 2 * z * w * big_w);
       // u_p = Im(h e^{iWt}); homogeneous part cancels u_p(0), u_p'(0).
       const double up0 = h.imag(), vp0 = (h * std::complex<double>(0, big_w)).imag();
       const double sigma = z * w, wd = w * std::sqrt(1 - z * z);
@@ -74,9 +75,9 @@ TEST(TargetSpectrum, NtcCornerValues) {
   auto ts = TargetSpectrum::Ntc(p);
   ASSERT_TRUE(ts);
   const double tc = 0.547, tb = tc / 3, td = 4 * 0.551 + 1.6;
-  EXPECT_NEAR(ts->SaG(0.0), 0.551, 1e-12);                     // ag S at T = 0
-  EXPECT_NEAR(ts->SaG(tb), 0.551 * 2.339, 1e-12);              // plateau starts at TB
-  EXPECT_NEAR(ts->SaG(tc - 1e-9), 0.551 * 2.339, 1e-9);        // and ends at TC
+  EXPECT_NEAR(ts->SaG(0.0), 0.551, 1e-12);               // ag S at T = 0
+  EXPECT_NEAR(ts->SaG(tb), 0.551 * 2.339, 1e-12);        // plateau starts at TB
+  EXPECT_NEAR(ts->SaG(tc - 1e-9), 0.551 * 2.339, 1e-9);  // and ends at TC
   EXPECT_NEAR(ts->SaG(td - 1e-12), 0.551 * 2.339 * tc / td, 1e-9);
   EXPECT_NEAR(ts->SaG(td + 1e-12), 0.551 * 2.339 * tc / td, 1e-9);  // continuous at TD
   EXPECT_NEAR(ts->SaG(2 * td), 0.551 * 2.339 * tc * td / (4 * td * td), 1e-12);

@@ -54,8 +54,8 @@ SyntheticResult GenerateSynthetic(const TargetSpectrum& target, const SyntheticO
   Record rec;
   rec.dt = o.dt;
   rec.name = SyntheticName(o.seed);
-  rec.description = "synthetic, spectrum-compatible with " + target.label() + ", seed " +
-                    std::to_string(o.seed);
+  rec.description =
+      "synthetic, spectrum-compatible with " + target.label() + ", seed " + std::to_string(o.seed);
   SyntheticResult out;
   for (int it = 0; it <= o.iterations; ++it) {
     rec.accel.assign(n, 0.0);

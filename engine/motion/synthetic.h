@@ -14,15 +14,15 @@
 namespace vida::motion {
 
 struct SyntheticOptions {
-  double duration = 40.0;        // s
-  double dt = 0.005;             // s
+  double duration = 40.0;  // s
+  double dt = 0.005;       // s
   std::uint64_t seed = 1;
-  double rise_fraction = 0.10;   // envelope ramps up over this fraction of the duration
-  double strong_fraction = 0.50; // then holds for this fraction, then decays exponentially
-  double end_level = 0.05;       // envelope value at the end of the record
+  double rise_fraction = 0.10;    // envelope ramps up over this fraction of the duration
+  double strong_fraction = 0.50;  // then holds for this fraction, then decays exponentially
+  double end_level = 0.05;        // envelope value at the end of the record
   double f_min_hz = 0.1, f_max_hz = 25.0;
-  int components = 400;          // sinusoids
-  int iterations = 12;           // spectral-matching passes
+  int components = 400;              // sinusoids
+  int iterations = 12;               // spectral-matching passes
   double t_min = 0.05, t_max = 4.0;  // period range matched, s
 };
 

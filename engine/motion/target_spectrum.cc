@@ -26,20 +26,43 @@ Expected<TargetSpectrum> TargetSpectrum::Ntc(const NtcParameters& p) {
   const double fa = p.f0 * p.ag_g;
   double ss = 1, cc = 1;
   switch (p.soil) {
-    case 'A': break;
-    case 'B': ss = std::clamp(1.40 - 0.40 * fa, 1.00, 1.20); cc = 1.10 * std::pow(p.tc_star, -0.20); break;
-    case 'C': ss = std::clamp(1.70 - 0.60 * fa, 1.00, 1.50); cc = 1.05 * std::pow(p.tc_star, -0.33); break;
-    case 'D': ss = std::clamp(2.40 - 1.50 * fa, 0.90, 1.80); cc = 1.25 * std::pow(p.tc_star, -0.50); break;
-    case 'E': ss = std::clamp(2.00 - 1.10 * fa, 1.00, 1.60); cc = 1.15 * std::pow(p.tc_star, -0.40); break;
-    default: return Error{std::string("ntc.soil: unknown category '") + p.soil + "' (A-E)"};
+    case 'A':
+      break;
+    case 'B':
+      ss = std::clamp(1.40 - 0.40 * fa, 1.00, 1.20);
+      cc = 1.10 * std::pow(p.tc_star, -0.20);
+      break;
+    case 'C':
+      ss = std::clamp(1.70 - 0.60 * fa, 1.00, 1.50);
+      cc = 1.05 * std::pow(p.tc_star, -0.33);
+      break;
+    case 'D':
+      ss = std::clamp(2.40 - 1.50 * fa, 0.90, 1.80);
+      cc = 1.25 * std::pow(p.tc_star, -0.50);
+      break;
+    case 'E':
+      ss = std::clamp(2.00 - 1.10 * fa, 1.00, 1.60);
+      cc = 1.15 * std::pow(p.tc_star, -0.40);
+      break;
+    default:
+      return Error{std::string("ntc.soil: unknown category '") + p.soil + "' (A-E)"};
   }
   double st = 1.0;
   switch (p.topography) {
-    case 1: st = 1.0; break;
-    case 2: st = 1.2; break;
-    case 3: st = 1.2; break;
-    case 4: st = 1.4; break;
-    default: return Error{"ntc.topography: must be 1..4 (T1-T4)"};
+    case 1:
+      st = 1.0;
+      break;
+    case 2:
+      st = 1.2;
+      break;
+    case 3:
+      st = 1.2;
+      break;
+    case 4:
+      st = 1.4;
+      break;
+    default:
+      return Error{"ntc.topography: must be 1..4 (T1-T4)"};
   }
   TargetSpectrum ts;
   ts.table_ = false;

@@ -10,12 +10,12 @@
 namespace vida::motion {
 
 struct NtcParameters {
-  double ag_g = 0.0;        // peak ground acceleration on rock, g
-  double f0 = 2.5;          // spectral amplification factor
-  double tc_star = 0.5;     // s
-  char soil = 'A';          // A, B, C, D, E
-  int topography = 1;       // T1..T4
-  double damping = 0.05;    // ratio
+  double ag_g = 0.0;      // peak ground acceleration on rock, g
+  double f0 = 2.5;        // spectral amplification factor
+  double tc_star = 0.5;   // s
+  char soil = 'A';        // A, B, C, D, E
+  int topography = 1;     // T1..T4
+  double damping = 0.05;  // ratio
 };
 
 class TargetSpectrum {

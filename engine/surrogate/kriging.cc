@@ -10,19 +10,26 @@ namespace vida::surrogate {
 
 const char* Name(Trend t) {
   switch (t) {
-    case Trend::kConstant: return "constant";
-    case Trend::kLinear: return "linear";
-    case Trend::kQuadratic: return "quadratic";
+    case Trend::kConstant:
+      return "constant";
+    case Trend::kLinear:
+      return "linear";
+    case Trend::kQuadratic:
+      return "quadratic";
   }
   return "?";
 }
 
 const char* Name(Kernel k) {
   switch (k) {
-    case Kernel::kGaussian: return "gaussian";
-    case Kernel::kExponential: return "exponential";
-    case Kernel::kMatern32: return "matern32";
-    case Kernel::kMatern52: return "matern52";
+    case Kernel::kGaussian:
+      return "gaussian";
+    case Kernel::kExponential:
+      return "exponential";
+    case Kernel::kMatern32:
+      return "matern32";
+    case Kernel::kMatern52:
+      return "matern52";
   }
   return "?";
 }
@@ -55,8 +62,12 @@ double Correlation(const Vec& a, const Vec& b, const Vec& theta, Kernel kernel) 
   for (Index k = 0; k < a.size(); ++k) {
     const double h = std::abs(a(k) - b(k)) / theta(k);
     switch (kernel) {
-      case Kernel::kGaussian: sum += 0.5 * h * h; break;
-      case Kernel::kExponential: sum += h; break;
+      case Kernel::kGaussian:
+        sum += 0.5 * h * h;
+        break;
+      case Kernel::kExponential:
+        sum += h;
+        break;
       case Kernel::kMatern32: {
         const double s = std::sqrt(3.0) * h;
         r *= (1 + s) * std::exp(-s);
@@ -79,7 +90,8 @@ Mat CorrelationMatrix(const Mat& xs, const Vec& theta, Kernel kernel, double nug
   Mat r(n, n);
   for (Index i = 0; i < n; ++i) {
     r(i, i) = 1.0 + nugget;
-    for (Index j = 0; j < i; ++j) r(i, j) = r(j, i) = Correlation(xs.row(i).transpose(), xs.row(j).transpose(), theta, kernel);
+    for (Index j = 0; j < i; ++j)
+      r(i, j) = r(j, i) = Correlation(xs.row(i).transpose(), xs.row(j).transpose(), theta, kernel);
   }
   return r;
 }
@@ -87,7 +99,8 @@ Mat CorrelationMatrix(const Mat& xs, const Vec& theta, Kernel kernel, double nug
 Mat TrendMatrix(const Mat& xs, Trend trend) {
   const Index p = TrendBasis(xs.row(0).transpose(), trend).size();
   Mat f(xs.rows(), p);
-  for (Index i = 0; i < xs.rows(); ++i) f.row(i) = TrendBasis(xs.row(i).transpose(), trend).transpose();
+  for (Index i = 0; i < xs.rows(); ++i)
+    f.row(i) = TrendBasis(xs.row(i).transpose(), trend).transpose();
   return f;
 }
 
@@ -116,7 +129,8 @@ double KrigingModel::NegLogLikelihood(const Mat& xs, const Vec& y, Trend trend, 
 
 Expected<KrigingModel> KrigingModel::WithHyperparameters(const Mat& x, const Vec& y, Trend trend,
                                                          Kernel kernel, const Vec& theta,
-                                                         double nugget, const Vec& lo, const Vec& hi) {
+                                                         double nugget, const Vec& lo,
+                                                         const Vec& hi) {
   KrigingModel m;
   m.trend_ = trend;
   m.kernel_ = kernel;
@@ -131,12 +145,16 @@ Expected<KrigingModel> KrigingModel::WithHyperparameters(const Mat& x, const Vec
   for (Index i = 0; i < n; ++i) m.xs_.row(i) = m.Scale(x.row(i).transpose()).transpose();
   const Mat r = CorrelationMatrix(m.xs_, theta, kernel, nugget + kJitter);
   m.chol_.compute(r);
-  if (m.chol_.info() != Eigen::Success) return Error{"kriging: correlation matrix is not positive definite (repeated points?)"};
+  if (m.chol_.info() != Eigen::Success)
+    return Error{"kriging: correlation matrix is not positive definite (repeated points?)"};
   m.f_ = TrendMatrix(m.xs_, trend);
-  if (m.f_.cols() >= n) return Error{"kriging: " + std::to_string(n) + " points cannot fit a " + Name(trend) + " trend of " + std::to_string(m.f_.cols()) + " terms"};
+  if (m.f_.cols() >= n)
+    return Error{"kriging: " + std::to_string(n) + " points cannot fit a " + Name(trend) +
+                 " trend of " + std::to_string(m.f_.cols()) + " terms"};
   m.rinv_f_ = m.chol_.solve(m.f_);
   m.fchol_.compute(m.f_.transpose() * m.rinv_f_);
-  if (m.fchol_.info() != Eigen::Success) return Error{"kriging: the trend is not identifiable from these points"};
+  if (m.fchol_.info() != Eigen::Success)
+    return Error{"kriging: the trend is not identifiable from these points"};
   m.beta_ = m.fchol_.solve(m.rinv_f_.transpose() * y);
   const Vec res = y - m.f_ * m.beta_;
   m.alpha_ = m.chol_.solve(res);
@@ -152,13 +170,16 @@ Expected<KrigingModel> KrigingModel::WithHyperparameters(const Mat& x, const Vec
 
 Expected<KrigingModel> KrigingModel::Fit(const Mat& x, const Vec& y, const KrigingOptions& o) {
   const Index n = x.rows(), d = x.cols();
-  if (n < 2 || y.size() != n) return Error{"kriging: need at least 2 points and one output per point"};
+  if (n < 2 || y.size() != n)
+    return Error{"kriging: need at least 2 points and one output per point"};
   if (!y.allFinite() || !x.allFinite()) return Error{"kriging: inputs and outputs must be finite"};
   Vec lo = x.colwise().minCoeff().transpose(), hi = x.colwise().maxCoeff().transpose();
   for (Index k = 0; k < d; ++k)
-    if (!(hi(k) > lo(k))) return Error{"kriging: input " + std::to_string(k) + " takes one value only"};
+    if (!(hi(k) > lo(k)))
+      return Error{"kriging: input " + std::to_string(k) + " takes one value only"};
   Mat xs(n, d);
-  for (Index i = 0; i < n; ++i) xs.row(i) = ((x.row(i).transpose() - lo).cwiseQuotient(hi - lo)).transpose();
+  for (Index i = 0; i < n; ++i)
+    xs.row(i) = ((x.row(i).transpose() - lo).cwiseQuotient(hi - lo)).transpose();
   // Optimise log length scales (and log10 nugget) within bounds.
   const Index np = d + (o.nugget ? 1 : 0);
   Vec lb(np), ub(np);
@@ -198,7 +219,8 @@ Expected<KrigingModel> KrigingModel::Fit(const Mat& x, const Vec& y, const Krigi
     for (Index k = 0; k < np; ++k) {
       // Stratified starts per dimension (a Latin-hypercube-like spread).
       const double u = (static_cast<double>((s + k * 3) % std::max(1, o.starts)) +
-                        static_cast<double>(rng() >> 11) * 0x1.0p-53) / std::max(1, o.starts);
+                        static_cast<double>(rng() >> 11) * 0x1.0p-53) /
+                       std::max(1, o.starts);
       p(k) = lb(k) + u * (ub(k) - lb(k));
     }
     double f = objective(p);
@@ -212,9 +234,11 @@ Expected<KrigingModel> KrigingModel::Fit(const Mat& x, const Vec& y, const Krigi
       best = p;
     }
   }
-  if (!std::isfinite(best_f) || best_f >= 1e299) return Error{"kriging: the likelihood could not be evaluated"};
+  if (!std::isfinite(best_f) || best_f >= 1e299)
+    return Error{"kriging: the likelihood could not be evaluated"};
   const Vec theta = best.head(d).array().exp();
-  return WithHyperparameters(x, y, o.trend, o.kernel, theta, o.nugget ? std::exp(best(d)) : 0.0, lo, hi);
+  return WithHyperparameters(x, y, o.trend, o.kernel, theta, o.nugget ? std::exp(best(d)) : 0.0, lo,
+                             hi);
 }
 
 Vec KrigingModel::Scale(const Vec& x) const { return (x - lo_).cwiseQuotient(hi_ - lo_); }
@@ -241,7 +265,9 @@ std::vector<Prediction> KrigingModel::PredictMany(const Mat& xs) const {
   return out;
 }
 
-double KrigingModel::loo_mse() const { return loo_.squaredNorm() / static_cast<double>(loo_.size()); }
+double KrigingModel::loo_mse() const {
+  return loo_.squaredNorm() / static_cast<double>(loo_.size());
+}
 
 double KrigingModel::q2() const {
   const double mean = y_.mean();

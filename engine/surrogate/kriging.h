@@ -27,10 +27,10 @@ Expected<Kernel> KernelFromName(const std::string& s);
 struct KrigingOptions {
   Trend trend = Trend::kQuadratic;
   Kernel kernel = Kernel::kGaussian;
-  bool nugget = false;          // estimate a nugget (noise-to-signal variance ratio)
-  int starts = 8;               // multi-start points of the likelihood optimisation
-  std::uint64_t seed = 1;       // for the start points
-  double theta_min = 1e-2;      // bounds of the length scales, in scaled [0, 1] units
+  bool nugget = false;      // estimate a nugget (noise-to-signal variance ratio)
+  int starts = 8;           // multi-start points of the likelihood optimisation
+  std::uint64_t seed = 1;   // for the start points
+  double theta_min = 1e-2;  // bounds of the length scales, in scaled [0, 1] units
   double theta_max = 1e1;
 };
 
@@ -46,21 +46,21 @@ class KrigingModel {
   static Expected<KrigingModel> Fit(const Mat& x, const Vec& y, const KrigingOptions& options);
   // Builds the model with given hyperparameters (length scales in scaled units).
   static Expected<KrigingModel> WithHyperparameters(const Mat& x, const Vec& y, Trend trend,
-                                                    Kernel kernel, const Vec& theta,
-                                                    double nugget, const Vec& lo, const Vec& hi);
+                                                    Kernel kernel, const Vec& theta, double nugget,
+                                                    const Vec& lo, const Vec& hi);
 
   Prediction Predict(const Vec& x) const;
   std::vector<Prediction> PredictMany(const Mat& xs) const;  // one row per point
 
   Trend trend() const { return trend_; }
   Kernel kernel() const { return kernel_; }
-  const Vec& theta() const { return theta_; }   // length scales, scaled units
+  const Vec& theta() const { return theta_; }  // length scales, scaled units
   double nugget() const { return nugget_; }
   double sigma2() const { return sigma2_; }
   const Vec& beta() const { return beta_; }
   const Vec& lower() const { return lo_; }
   const Vec& upper() const { return hi_; }
-  const Mat& inputs() const { return x_; }       // raw, as given
+  const Mat& inputs() const { return x_; }  // raw, as given
   const Vec& outputs() const { return y_; }
   double neg_log_likelihood() const { return nll_; }
   // Leave-one-out residuals y_i - yhat_{-i} (Dubrule 1983), their mean square and Q^2.
@@ -80,9 +80,9 @@ class KrigingModel {
   Mat x_, xs_, f_;
   Vec y_;
   double nugget_ = 0, sigma2_ = 0, nll_ = 0;
-  Eigen::LLT<Mat> chol_;      // of R (+ nugget)
-  Eigen::LLT<Mat> fchol_;     // of F^T R^-1 F
-  Mat rinv_f_;                // R^-1 F
+  Eigen::LLT<Mat> chol_;   // of R (+ nugget)
+  Eigen::LLT<Mat> fchol_;  // of F^T R^-1 F
+  Mat rinv_f_;             // R^-1 F
 };
 
 // Trend basis f(x) for scaled x (constant, + linear, + all second-order terms).

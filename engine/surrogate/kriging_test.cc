@@ -1,9 +1,9 @@
 #include "engine/surrogate/kriging.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
-
-#include <gtest/gtest.h>
 
 #include "engine/design/design.h"
 
@@ -14,7 +14,8 @@ Mat CcdInputs() {
   const auto pts = design::CentralComposite({0.04, 0.08}, {0.01, 0.99}, {0.6, 3.4},
                                             design::CcdVariant::kFaceCentred, 0, 1);
   Mat x(static_cast<Index>(pts.size()), 3);
-  for (size_t i = 0; i < pts.size(); ++i) x.row(static_cast<Index>(i)) << pts[i].gap, pts[i].cor, pts[i].sa;
+  for (size_t i = 0; i < pts.size(); ++i)
+    x.row(static_cast<Index>(i)) << pts[i].gap, pts[i].cor, pts[i].sa;
   return x;
 }
 
@@ -35,7 +36,8 @@ TEST(Kriging, InterpolatesWithoutNuggetAndVarianceVanishesThere) {
       EXPECT_LT(p.variance, 1e-6 * m->sigma2() + 1e-14) << Name(k);
     }
     // Away from the data the variance is positive.
-    EXPECT_GT(m->Predict((Vec(3) << 0.05, 0.3, 1.1).finished()).variance, 1e-6 * m->sigma2()) << Name(k);
+    EXPECT_GT(m->Predict((Vec(3) << 0.05, 0.3, 1.1).finished()).variance, 1e-6 * m->sigma2())
+        << Name(k);
   }
 }
 
@@ -53,8 +55,8 @@ TEST(Kriging, ClosedFormLeaveOneOutEqualsRefitting) {
         xr.row(k) = x.row(j);
         yr(k++) = y(j);
       }
-    auto mi = KrigingModel::WithHyperparameters(xr, yr, m->trend(), m->kernel(), m->theta(), m->nugget(),
-                                                m->lower(), m->upper());
+    auto mi = KrigingModel::WithHyperparameters(xr, yr, m->trend(), m->kernel(), m->theta(),
+                                                m->nugget(), m->lower(), m->upper());
     ASSERT_TRUE(mi) << mi.error();
     const double brute = y(i) - mi->Predict(x.row(i).transpose()).mean;
     EXPECT_NEAR(m->loo_residuals()(i), brute, 1e-6 * (1 + std::abs(brute))) << "point " << i;
@@ -65,7 +67,8 @@ TEST(Kriging, ClosedFormLeaveOneOutEqualsRefitting) {
 TEST(Kriging, QuadraticTrendReproducesAQuadraticExactly) {
   const Mat x = CcdInputs();
   auto q = [](const Vec& v) {
-    return 1.5 - 20 * v(0) + 3 * v(1) * v(1) + 0.4 * v(2) + 50 * v(0) * v(1) - 0.7 * v(1) * v(2) + v(2) * v(2);
+    return 1.5 - 20 * v(0) + 3 * v(1) * v(1) + 0.4 * v(2) + 50 * v(0) * v(1) - 0.7 * v(1) * v(2) +
+           v(2) * v(2);
   };
   Vec y(x.rows());
   for (Index i = 0; i < x.rows(); ++i) y(i) = q(x.row(i).transpose());
@@ -74,7 +77,8 @@ TEST(Kriging, QuadraticTrendReproducesAQuadraticExactly) {
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(0, 1);
   for (int t = 0; t < 50; ++t) {
-    const Vec p = (Vec(3) << 0.04 + 0.04 * u(rng), 0.01 + 0.98 * u(rng), 0.6 + 2.8 * u(rng)).finished();
+    const Vec p =
+        (Vec(3) << 0.04 + 0.04 * u(rng), 0.01 + 0.98 * u(rng), 0.6 + 2.8 * u(rng)).finished();
     EXPECT_NEAR(m->Predict(p).mean, q(p), 1e-7 * (1 + std::abs(q(p))));
   }
 }
@@ -96,7 +100,9 @@ TEST(Kriging, MaximumLikelihoodRecoversLengthScales) {
     Mat r(n, n);
     for (Index i = 0; i < n; ++i)
       for (Index j = 0; j < n; ++j)
-        r(i, j) = Correlation(x.row(i).transpose(), x.row(j).transpose(), theta_true, Kernel::kGaussian) + (i == j ? 1e-8 : 0);
+        r(i, j) =
+            Correlation(x.row(i).transpose(), x.row(j).transpose(), theta_true, Kernel::kGaussian) +
+            (i == j ? 1e-8 : 0);
     Vec z(n);
     for (Index i = 0; i < n; ++i) z(i) = g(rng);
     const Mat lower = Eigen::LLT<Mat>(r).matrixL();
@@ -112,7 +118,8 @@ TEST(Kriging, MaximumLikelihoodRecoversLengthScales) {
       sum_log[k] += lr / 4;
     }
     EXPECT_LT(m->neg_log_likelihood(),
-              KrigingModel::NegLogLikelihood(x, y, o.trend, o.kernel, (Vec(2) << 0.3, 0.12).finished(), 0));
+              KrigingModel::NegLogLikelihood(x, y, o.trend, o.kernel,
+                                             (Vec(2) << 0.3, 0.12).finished(), 0));
   }
   EXPECT_LT(std::abs(sum_log[0]), 0.15);
   EXPECT_LT(std::abs(sum_log[1]), 0.15);
@@ -134,7 +141,8 @@ TEST(Kriging, NuggetSmoothsNoisyData) {
   ASSERT_TRUE(m) << m.error();
   EXPECT_GT(m->nugget(), 1e-4);
   double err = 0;
-  for (Index i = 0; i < 40; ++i) err = std::max(err, std::abs(m->Predict(x.row(i).transpose()).mean - std::sin(6 * x(i, 0))));
+  for (Index i = 0; i < 40; ++i)
+    err = std::max(err, std::abs(m->Predict(x.row(i).transpose()).mean - std::sin(6 * x(i, 0))));
   EXPECT_LT(err, 0.1);
 }
 

@@ -1,10 +1,9 @@
 #include "engine/waves/dispersion.h"
 
+#include <Eigen/Dense>
 #include <cmath>
 #include <functional>
 #include <numbers>
-
-#include <Eigen/Dense>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "engine/model/structure.h"
@@ -22,7 +21,6 @@ PipeCell CellOf(const model::ModelSpec& spec, const model::Structure& s) {
   }
   return c;
 }
-
 
 namespace {
 
@@ -63,14 +61,18 @@ std::vector<double> Edges(double f_max, double df, const std::function<double(do
 
 }  // namespace
 
-double PinnedOmega(const PipeCell& c) { return kPi * kPi / (c.span * c.span) * std::sqrt(c.ej / c.rho_a); }
+double PinnedOmega(const PipeCell& c) {
+  return kPi * kPi / (c.span * c.span) * std::sqrt(c.ej / c.rho_a);
+}
 
 Complex PropagationConstant(Complex c) {
   Complex mu = std::log(c + std::sqrt(c * c - 1.0));
   if (mu.real() < 0) mu = -mu;
   double im = std::remainder(mu.imag(), 2 * kPi);  // (-pi, pi]
-  if (std::abs(mu.real()) < 1e-12) mu = Complex(0, std::abs(im));
-  else mu = Complex(mu.real(), std::abs(im));
+  if (std::abs(mu.real()) < 1e-12)
+    mu = Complex(0, std::abs(im));
+  else
+    mu = Complex(mu.real(), std::abs(im));
   return mu;
 }
 
@@ -112,7 +114,8 @@ std::vector<double> RigidBandEdges(const PipeCell& c, double f_max, double df) {
   return Edges(f_max, df, [&](double f) {
     const double w = 2 * kPi * f;
     const double ol = std::pow(c.rho_a * w * w / c.ej, 0.25) * c.span;
-    const double v = -(1 / std::tan(ol) - 1 / std::tanh(ol)) / (1 / std::sinh(ol) - 1 / std::sin(ol));
+    const double v =
+        -(1 / std::tan(ol) - 1 / std::tanh(ol)) / (1 / std::sinh(ol) - 1 / std::sin(ol));
     return std::abs(v) - 1.0;
   });
 }

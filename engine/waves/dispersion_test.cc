@@ -1,9 +1,9 @@
 #include "engine/waves/dispersion.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <numbers>
-
-#include <gtest/gtest.h>
 
 #include "engine/testing/test_models.h"
 
@@ -32,7 +32,7 @@ TEST(Dispersion, RigidBandEdgesArePinnedAndClampedSpanFrequencies) {
 
 TEST(Dispersion, RigidPassbandsPropagateAndGapsAttenuate) {
   const PipeCell c = Paper();
-  EXPECT_NEAR(RigidMu(c, 8.0).real(), 0.0, 1e-9);   // passband between 5.25 and 11.94 Hz
+  EXPECT_NEAR(RigidMu(c, 8.0).real(), 0.0, 1e-9);  // passband between 5.25 and 11.94 Hz
   EXPECT_GT(RigidMu(c, 15.0).real(), 0.1);         // bandgap
   const Complex m = RigidMu(c, 8.0);
   EXPECT_GE(m.imag(), 0.0);
@@ -49,7 +49,8 @@ TEST(Dispersion, FlexibleSupportsOpenANarrowPassbandNearTheRackFrequency) {
   for (size_t i = 0; i + 1 < edges.size(); ++i) {
     const double a = edges[i], b = edges[i + 1];
     const double mid = 0.5 * (a + b);
-    if (RigidMu(c, mid).real() > 0 && std::min(FlexibleMu(c, mid).first.real(), FlexibleMu(c, mid).second.real()) < 1e-6 &&
+    if (RigidMu(c, mid).real() > 0 &&
+        std::min(FlexibleMu(c, mid).first.real(), FlexibleMu(c, mid).second.real()) < 1e-6 &&
         b - a < 0.6 && std::abs(mid - f_rack) < 0.6)
       found = true;
   }

@@ -1,11 +1,10 @@
 #include "engine/waves/frf.h"
 
+#include <Eigen/Sparse>
+#include <Eigen/SparseLU>
 #include <cmath>
 #include <complex>
 #include <numbers>
-
-#include <Eigen/Sparse>
-#include <Eigen/SparseLU>
 
 #include "engine/common/check.h"
 #include "engine/model/structure.h"

@@ -14,8 +14,8 @@ namespace vida::waves {
 struct FrfOptions {
   int spans = 40;
   int elements_per_span = 8;
-  bool rigid = true;      // pinned supports (PPR_r) or rack supports (PPR_f)
-  double zeta = 0.01;     // internal damping ratio at the first pinned frequency
+  bool rigid = true;   // pinned supports (PPR_r) or rack supports (PPR_f)
+  double zeta = 0.01;  // internal damping ratio at the first pinned frequency
 };
 
 // FRF (dB) at each frequency (Hz).

@@ -1,9 +1,9 @@
 #include "engine/waves/frf.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <numbers>
-
-#include <gtest/gtest.h>
 
 #include "engine/testing/test_models.h"
 
@@ -16,7 +16,8 @@ TEST(Frf, FortySpansAreFortyDecibelsDownInTheGapsNotInThePassbands) {
   const PipeCell c = Paper();
   const auto e = RigidBandEdges(c, 85.0);  // gaps [0, e0], [e1, e2], [e3, e4], [e5, e6]
   ASSERT_EQ(e.size(), 7u);
-  std::vector<double> gaps{0.5 * e[0], 0.5 * (e[1] + e[2]), 0.5 * (e[3] + e[4]), 0.5 * (e[5] + e[6])};
+  std::vector<double> gaps{0.5 * e[0], 0.5 * (e[1] + e[2]), 0.5 * (e[3] + e[4]),
+                           0.5 * (e[5] + e[6])};
   // Light damping, so that what separates gaps from passbands is the periodicity (internal
   // damping grows with frequency and, over 40 spans, attenuates passbands too: next test).
   FrfOptions light;
