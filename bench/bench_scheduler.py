@@ -116,7 +116,7 @@ if os.path.exists(os.path.join(src, "..", "shared", "records", "index.json")):
     chosen = pc.execute("SELECT gap, cor, volume FROM design_choice WHERE chosen = 1").fetchone()
     print(f"paper workflow (configs/paper.yaml through vida run): {ccd} CCD + {ida} IDA simulations, surrogate, "
           f"Pareto, fragility in {t:.2f} s wall on {os.cpu_count()} cores ({cpu:.2f} s CPU)   target < 120 s -> "
-          f"{'met' if t < 120 else 'NOT MET'}; chosen design gap {chosen[0]} m, COR {chosen[1]} (volume {chosen[2]:.0f})")
+          f"{'met' if t < 120 else 'NOT MET'}; chosen design gap {chosen[0]:.4g} m, COR {chosen[1]:.4g} (volume {chosen[2]:.0f})")
     print(f"  the paper's MATLAB: ~20 s per simulation (Table 3) -> ~{(ccd + ida) * 20 / 3600:.1f} h for the same runs")
 else:
     print("paper workflow: skipped (../shared/records is absent)")
