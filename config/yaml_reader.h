@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "engine/common/edit_distance.h"
+
 namespace vida::config {
 
 class ConfigError : public std::runtime_error {
@@ -82,8 +84,6 @@ class MapReader {
 
 // Loads a YAML file; throws ConfigError naming the file (and line) when it cannot.
 YAML::Node LoadYamlFile(const std::string& path);
-// Levenshtein distance between two keys (for "did you mean").
-size_t EditDistance(const std::string& a, const std::string& b);
 
 // Parses YAML text; `path` names it in errors.
 YAML::Node LoadYamlText(const std::string& text, const std::string& path);

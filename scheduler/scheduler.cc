@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <filesystem>
 
+#include "engine/common/overloaded.h"
 #include "proto/curve.h"
 
 namespace vida::scheduler {
@@ -216,17 +217,7 @@ std::vector<store::JobRow> Scheduler::ReadPending(size_t max) {
   return std::move(jobs).value();
 }
 
-namespace {
-
-// std::visit over lambdas, one per message type.
-template <class... F>
-struct Overloaded : F... {
-  using F::operator()...;
-};
-template <class... F>
-Overloaded(F...) -> Overloaded<F...>;
-
-}  // namespace
+namespace {}  // namespace
 
 Status Scheduler::Handle(const std::string& identity, const proto::Message& m) {
   if (!book_.peer(identity) && !std::holds_alternative<proto::Hello>(m)) {

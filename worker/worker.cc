@@ -21,6 +21,7 @@
 #include <zmq_addon.hpp>
 
 #include "engine/chaos/chaos.h"
+#include "engine/common/overloaded.h"
 #include "engine/dynamics/exact_integrator.h"
 #include "engine/dynamics/simulation.h"
 #include "engine/model/structure.h"
@@ -33,14 +34,6 @@
 namespace vida::worker {
 
 namespace {
-
-// std::visit over lambdas, one per message type.
-template <class... F>
-struct Overloaded : F... {
-  using F::operator()...;
-};
-template <class... F>
-Overloaded(F...) -> Overloaded<F...>;
 
 // Seconds as the user wrote them ("0.5", "600").
 std::string Seconds(double s) {

@@ -99,7 +99,7 @@ INSTANTIATE_TEST_SUITE_P(PaperSpan, OneBumper, ::testing::ValuesIn(kGolden), [](
 // mirror nodes 3 and 7, under a uniform harmonic ground acceleration (a symmetric load).
 model::Structure SymmetricPair() {
   model::ModelSpec spec = testing::PaperModel();
-  spec.bumpers = {{3, 1e-4}, {7, 1e-4}};
+  spec.bumpers = {{3, 1e-4, std::nullopt, std::nullopt}, {7, 1e-4, std::nullopt, std::nullopt}};
   return model::Structure::Build(spec).value();
 }
 
@@ -189,7 +189,7 @@ TEST(Bumpers, OwnCorOverridesTheDesignsAtThatBumperOnly) {
   // Node 3 with its own COR 1 and node 7 with the design's 0.5: restitution measured at each
   // node's impacts is its own.
   model::ModelSpec spec = testing::PaperModel();
-  spec.bumpers = {{3, 1e-2, std::nullopt, /*cor=*/1.0}, {7, 1e-2}};
+  spec.bumpers = {{3, 1e-2, std::nullopt, /*cor=*/1.0}, {7, 1e-2, std::nullopt, std::nullopt}};
   const model::Structure s = model::Structure::Build(spec).value();
   SimulationOptions o;
   o.gap = 0.04;

@@ -91,7 +91,7 @@ TEST(Structure, RayleighMatchesRatioAtTheTwoModes) {
 
 TEST(Structure, BumperDofsFollowTheList) {
   ModelSpec spec = testing::PaperModel();
-  spec.bumpers = {{7, 1e-4}, {3, 1e-4}};
+  spec.bumpers = {{7, 1e-4, std::nullopt, std::nullopt}, {3, 1e-4, std::nullopt, std::nullopt}};
   const Structure s = Structure::Build(spec).value();
   ASSERT_EQ(s.bumper_dofs().size(), 2u);
   EXPECT_EQ(s.bumper_dofs()[0], s.TranslationDof(7));
@@ -106,7 +106,9 @@ TEST(Structure, InvalidSpecsAreErrorsNamingTheKey) {
   ASSERT_FALSE(s);
   EXPECT_NE(s.error().find("bumpers[0].node"), std::string::npos);
   spec = testing::PaperModel();
-  spec.bumpers = {{3, 1e-4}, {7, 1e-4}, {3, 1e-4}};
+  spec.bumpers = {{3, 1e-4, std::nullopt, std::nullopt},
+                  {7, 1e-4, std::nullopt, std::nullopt},
+                  {3, 1e-4, std::nullopt, std::nullopt}};
   s = Structure::Build(spec);
   ASSERT_FALSE(s);
   EXPECT_EQ(s.error(), "bumpers[2].node: 3 has a bumper already (bumpers[0])");

@@ -20,7 +20,7 @@ model::ModelSpec SpringsOnlyModel() {
   s.damping.ratio = 0.02;
   s.damping.mode_a = 1;
   s.damping.mode_b = 3;
-  s.bumpers = {{5, 1e-4}};
+  s.bumpers = {{5, 1e-4, std::nullopt, std::nullopt}};
   return s;
 }
 
