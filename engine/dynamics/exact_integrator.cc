@@ -811,12 +811,12 @@ bool ExactRun::Step(double h, double a0, double slope) {
       if (held(b)) {
         LocateHeld(b, len, mine);
       } else {
-        LocateFree(b, len, CacheFor(tau), mine);
+        LocateFree(b, len, seg_cache_, mine);
       }
       if (mine.t < ev.t) ev = mine;
     }
     if (!(ev.t <= len)) {  // no event in this segment
-      AdvanceTo(len, CacheFor(tau));
+      AdvanceTo(len, seg_cache_);
       AddContactTime(len);
       // With one bumper the next step starts afresh, as it always did (its results stay bit
       // for bit). With several, a node still on its bumper stays fresh: a rounding-level
