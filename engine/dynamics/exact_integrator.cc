@@ -84,20 +84,14 @@ std::vector<Oscillator> MakeOscillators(const Vec& omega, double alpha, double b
 
 }  // namespace
 
-ExactIntegrator::ExactIntegrator(const model::Structure& s) : dof_(s.bumper_dofs()) {
+ExactIntegrator::ExactIntegrator(const model::Structure& s) : bumpers_(s) {
   const Mat& m = s.mass();
   const Mat& k = s.stiffness();
   const Index n = m.rows();
   const model::Rayleigh& ray = s.rayleigh();
   const model::Modes& modes = s.modes();
-  const size_t nb = dof_.size();
+  const size_t nb = bumpers_.size();
   VIDA_CHECK(nb >= 1 && nb <= static_cast<size_t>(model::kMaxBumpers), "number of bumpers");
-  for (const model::BumperSpec& b : s.spec().bumpers) {
-    v_min_.push_back(b.v_min);
-    node_.push_back(b.node);
-    gap_.push_back(b.gap);
-    cor_.push_back(b.cor);
-  }
   mr_ = m * s.influence();
   k_ = k;
   const Vec& mr = mr_;
@@ -112,7 +106,7 @@ ExactIntegrator::ExactIntegrator(const model::Structure& s) : dof_(s.bumper_dofs
     st.held = mask;
     std::vector<Index> held;
     for (size_t b = 0; b < nb; ++b)
-      if (mask & (1u << b)) held.push_back(dof_[b]);
+      if (mask & (1u << b)) held.push_back(bumpers_.dof[b]);
     moving[mask] = Moving(n, held);
     const std::vector<Index>& f = moving[mask];
     const Index nf = static_cast<Index>(f.size());
@@ -140,14 +134,14 @@ ExactIntegrator::ExactIntegrator(const model::Structure& s) : dof_(s.bumper_dofs
     for (size_t b = 0; b < nb; ++b) {
       ProbeWeights& pw = st.probe[b];
       if (mask & (1u << b)) {
-        const Vec mfg = Column(m, f, dof_[b]), kfg = Column(k, f, dof_[b]);
+        const Vec mfg = Column(m, f, bumpers_.dof[b]), kfg = Column(k, f, bumpers_.dof[b]);
         const Vec cfg = ray.alpha * mfg + ray.beta * kfg;
         st.load[b] = st.psi.transpose() * kfg;
         pw.w_q = st.load[b];
         pw.w_qd = st.psi.transpose() * cfg;
         pw.w_qdd = st.psi.transpose() * mfg;
       } else {
-        st.local[b] = Position(f, dof_[b]);
+        st.local[b] = Position(f, bumpers_.dof[b]);
         pw.w_q = st.psi.row(st.local[b]).transpose();
         pw.w_qd = Vec::Zero(nf);
         pw.w_qdd = Vec::Zero(nf);
@@ -191,17 +185,12 @@ Vec ExactIntegrator::FreeOmega() const {
 class ExactRun {
  public:
   ExactRun(const ExactIntegrator& in, const SimulationOptions& o) : in_(in), o_(o) {
-    const size_t nb = in_.dof_.size();
+    const size_t nb = in_.bumpers_.dof.size();
     side_.assign(nb, 0);
     first_.resize(nb);
-    gap_.resize(nb);
-    cor_.resize(nb);
-    for (size_t b = 0; b < nb; ++b) {
-      gap_[b] = in_.gap_[b].value_or(o_.gap);
-      cor_[b] = in_.cor_[b].value_or(o_.cor);
-    }
-    res_.bumpers.resize(nb);
-    for (size_t b = 0; b < nb; ++b) res_.bumpers[b].node = in_.node_[b];
+    gap_ = in_.bumpers_.Gaps(o_);
+    cor_ = in_.bumpers_.Cors(o_);
+    res_.bumpers = in_.bumpers_.Tallies();
     terms_.resize(nb);
     cache_.resize(in_.sets_.size());
     dir_.resize(in_.sets_.size() * nb);
@@ -242,7 +231,7 @@ class ExactRun {
     int side = 0;
   };
 
-  size_t bumpers() const { return in_.dof_.size(); }
+  size_t bumpers() const { return in_.bumpers_.dof.size(); }
   bool held(size_t b) const { return held_ & (1u << b); }
   const ModeSet& set() const { return in_.sets_[held_]; }
 
@@ -309,7 +298,8 @@ class ExactRun {
               const std::vector<double>& v_in);
   void Separate(size_t b);
   void Log(ImpactEvent::Kind kind, size_t b, int side, double v0, double v1, double de = 0) {
-    if (o_.keep_events) res_.events.push_back({kind, t_ + tau_, side, v0, v1, in_.node_[b], de});
+    if (o_.keep_events)
+      res_.events.push_back({kind, t_ + tau_, side, v0, v1, in_.bumpers_.node[b], de});
   }
   Probe FreeProbe(size_t b, int side) const {
     return {b, static_cast<double>(side), 0, 0, gap_[b]};
@@ -317,8 +307,8 @@ class ExactRun {
   Probe HeldProbe(size_t b) const {
     double kx = 0;  // sum over the held nodes of K_bk x_k
     for (size_t k = 0; k < bumpers(); ++k)
-      if (held(k)) kx += in_.k_(in_.dof_[b], in_.dof_[k]) * xg(k);
-    const double mr = in_.mr_(in_.dof_[b]);
+      if (held(k)) kx += in_.k_(in_.bumpers_.dof[b], in_.bumpers_.dof[k]) * xg(k);
+    const double mr = in_.mr_(in_.bumpers_.dof[b]);
     return {b, static_cast<double>(side_[b]), mr * a0_ + kx, mr * slope_, 0};
   }
   double xg(size_t b) const { return side_[b] * gap_[b]; }
@@ -567,7 +557,7 @@ double ExactRun::Mechanical() const {
       if (!held(b)) continue;
       lin += xg(b) * s.load[b].dot(q_);
       for (size_t k = 0; k < bumpers(); ++k)
-        if (held(k)) quad += 0.5 * in_.k_(in_.dof_[b], in_.dof_[k]) * xg(b) * xg(k);
+        if (held(k)) quad += 0.5 * in_.k_(in_.bumpers_.dof[b], in_.bumpers_.dof[k]) * xg(b) * xg(k);
     }
     e += lin + quad;
   }
@@ -673,7 +663,7 @@ void ExactRun::Strike(const std::vector<size_t>& group, const std::vector<int>& 
   std::vector<bool> hold(group.size());
   for (Index c = 0; c < k; ++c) {
     const size_t b = group[static_cast<size_t>(c)];
-    hold[static_cast<size_t>(c)] = v_in[static_cast<size_t>(c)] < in_.v_min_[b];
+    hold[static_cast<size_t>(c)] = v_in[static_cast<size_t>(c)] < in_.bumpers_.v_min[b];
     v(c) = s.probe[b].w_q.dot(qd_);
     for (Index j = 0; j < k; ++j)
       a(c, j) = s.probe[b].w_q.dot(Direction(group[static_cast<size_t>(j)]));
@@ -849,12 +839,12 @@ bool ExactRun::Step(double h, double a0, double slope) {
     // is stopped and held with it too (if it pulls, it is released at once).
     std::vector<size_t> group{ev.b};
     if (!tangent_ && !held(ev.b)) {
-      const bool entry = std::max(0.0, ev.side * Velocity(ev.b)) < in_.v_min_[ev.b];
+      const bool entry = std::max(0.0, ev.side * Velocity(ev.b)) < in_.bumpers_.v_min[ev.b];
       for (size_t b = 0; b < nb; ++b) {
         if (b == ev.b || held(b)) continue;
         const double x = Displacement(b), v = Velocity(b);
         const int side = x > 0 ? 1 : -1;
-        const bool closing = side * v > 0 || (entry && std::abs(v) < in_.v_min_[b]);
+        const bool closing = side * v > 0 || (entry && std::abs(v) < in_.bumpers_.v_min[b]);
         if (side * x >= gap_[b] * (1.0 - kSimultaneous) && closing) {
           group.push_back(b);
           first_[b].side = side;
@@ -866,7 +856,7 @@ bool ExactRun::Step(double h, double a0, double slope) {
       Separate(ev.b);
     } else if (group.size() == 1) {
       const double v_in = std::max(0.0, ev.side * Velocity(ev.b));
-      if (v_in >= in_.v_min_[ev.b]) {
+      if (v_in >= in_.bumpers_.v_min[ev.b]) {
         Impact(ev.b, ev.side, v_in);
       } else {
         EnterContact(ev.b, ev.side);

@@ -80,10 +80,7 @@ class ExactIntegrator final : public Integrator {
   };
 
  private:
-  std::vector<double> v_min_;                     // per bumper
-  std::vector<Index> dof_;                        // per bumper: its DOF in the span
-  std::vector<int> node_;                         // per bumper: its node (1-based)
-  std::vector<std::optional<double>> gap_, cor_;  // per bumper: its own, if the model fixes it
+  BumperSet bumpers_;
   std::vector<ModeSet> sets_;  // indexed by the held set's bits; sets_[0] is the free span
   Vec mr_;                     // M r
   Mat k_;                      // stiffness of the span (the K_bk of held nodes)

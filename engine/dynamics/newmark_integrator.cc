@@ -16,15 +16,8 @@ NewmarkIntegrator::NewmarkIntegrator(const model::Structure& s)
       c_(s.damping()),
       k_(s.stiffness()),
       mr_(s.mass() * s.influence()),
-      dof_(s.bumper_dofs()),
-      m_ldlt_(s.mass()) {
-  for (const model::BumperSpec& b : s.spec().bumpers) {
-    v_min_.push_back(b.v_min);
-    node_.push_back(b.node);
-    gap_.push_back(b.gap);
-    cor_.push_back(b.cor);
-  }
-}
+      bumpers_(s),
+      m_ldlt_(s.mass()) {}
 
 namespace {
 
@@ -60,19 +53,14 @@ class NewmarkRun {
   NewmarkRun(const NewmarkIntegrator& in, const SimulationOptions& o, const motion::Record& r)
       : in_(in), o_(o), r_(r) {
     const Index n = in_.m_.rows();
-    const size_t nb = in_.dof_.size();
+    const size_t nb = in_.bumpers_.dof.size();
     x_ = Vec::Zero(n);
     v_ = Vec::Zero(n);
     side_.assign(nb, 0);
     hits_.resize(nb);
-    gap_.resize(nb);
-    cor_.resize(nb);
-    for (size_t b = 0; b < nb; ++b) {
-      gap_[b] = in_.gap_[b].value_or(o_.gap);
-      cor_[b] = in_.cor_[b].value_or(o_.cor);
-    }
-    res_.bumpers.resize(nb);
-    for (size_t b = 0; b < nb; ++b) res_.bumpers[b].node = in_.node_[b];
+    gap_ = in_.bumpers_.Gaps(o_);
+    cor_ = in_.bumpers_.Cors(o_);
+    res_.bumpers = in_.bumpers_.Tallies();
     systems_.resize(size_t{1} << nb);
     dir_.resize((size_t{1} << nb) * nb);
     full_.Set(in_.m_, in_.c_, in_.k_, o_.newmark_dt);
@@ -83,7 +71,7 @@ class NewmarkRun {
 
  private:
   double Ground(double t) const { return t <= r_end_ ? GroundAt(r_, t) : 0.0; }
-  size_t bumpers() const { return in_.dof_.size(); }
+  size_t bumpers() const { return in_.bumpers_.dof.size(); }
   bool held(size_t b) const { return held_ & (1u << b); }
   double xg(size_t b) const { return side_[b] * gap_[b]; }
 
@@ -102,7 +90,7 @@ class NewmarkRun {
       for (Index i = 0; i < in_.m_.rows(); ++i) {
         bool moving = true;
         for (size_t b = 0; b < bumpers(); ++b)
-          if (held(b) && in_.dof_[b] == i) moving = false;
+          if (held(b) && in_.bumpers_.dof[b] == i) moving = false;
         if (moving) p->sel.push_back(i);
       }
       p->mff = in_.m_(p->sel, p->sel);
@@ -119,9 +107,9 @@ class NewmarkRun {
     for (size_t b = 0; b < bumpers(); ++b) {
       if (!held(b)) continue;
       if (kx.size() == 0) {
-        kx = in_.k_(sys.sel, in_.dof_[b]) * xg(b);
+        kx = in_.k_(sys.sel, in_.bumpers_.dof[b]) * xg(b);
       } else {
-        kx += in_.k_(sys.sel, in_.dof_[b]) * xg(b);
+        kx += in_.k_(sys.sel, in_.bumpers_.dof[b]) * xg(b);
       }
     }
     return kx;
@@ -132,11 +120,11 @@ class NewmarkRun {
     Vec& d = dir_[held_ * bumpers() + b];
     if (d.size() == 0) {
       if (!held_) {
-        d = o_.impact_law->Direction(in_.m_, in_.dof_[b]);
+        d = o_.impact_law->Direction(in_.m_, in_.bumpers_.dof[b]);
       } else {
         const HeldSystem& sys = System();
         Index g = 0;
-        while (sys.sel[static_cast<size_t>(g)] != in_.dof_[b]) ++g;
+        while (sys.sel[static_cast<size_t>(g)] != in_.bumpers_.dof[b]) ++g;
         const Vec df = o_.impact_law->Direction(sys.mff, g);
         d = Vec::Zero(in_.m_.rows());
         d(sys.sel) = df;
@@ -162,7 +150,7 @@ class NewmarkRun {
 
   // Contact force on bumper b's node (its row of Eq. 12), with the node held.
   double ContactForce(size_t b, double t, const Vec& x, const Vec& v, const Vec& a) const {
-    const Index g = in_.dof_[b];
+    const Index g = in_.bumpers_.dof[b];
     return in_.m_.row(g).dot(a) + in_.c_.row(g).dot(v) + in_.k_.row(g).dot(x) +
            in_.mr_(g) * Ground(t);
   }
@@ -198,14 +186,14 @@ class NewmarkRun {
       const Vec xf1 = st->khat.solve(rhs);
       x1(sel) = xf1;
       for (size_t b = 0; b < bumpers(); ++b)
-        if (held(b)) x1(in_.dof_[b]) = xg(b);
+        if (held(b)) x1(in_.bumpers_.dof[b]) = xg(b);
     }
     a1 = c0 * (x1 - x_) - c1 * v_ - c2 * a_;
     v1 = v_ + h * ((1 - kGamma) * a_ + kGamma * a1);
     for (size_t b = 0; b < bumpers(); ++b) {
       if (!held(b)) continue;
-      a1(in_.dof_[b]) = 0;
-      v1(in_.dof_[b]) = 0;
+      a1(in_.bumpers_.dof[b]) = 0;
+      v1(in_.bumpers_.dof[b]) = 0;
     }
     // On a short sub-step a1 = c0 (x1 - x) - ... loses digits to cancellation; the
     // equation of motion gives it directly.
@@ -229,7 +217,7 @@ class NewmarkRun {
 
   // The impact law's jump at bumper b with restitution cor; returns the loss (J, positive).
   double ApplyImpulse(size_t b, double cor, double t) {
-    const Index g = in_.dof_[b];
+    const Index g = in_.bumpers_.dof[b];
     const double vg = v_(g);
     const Vec& d = Direction(b);
     const double ke0 = 0.5 * v_.dot(in_.m_ * v_);
@@ -247,7 +235,7 @@ class NewmarkRun {
   void Locate(double t, double h, const Vec& x1, const Vec& v1, const Vec& a1, int flips);
   void TrackPeaks() {
     for (size_t b = 0; b < bumpers(); ++b) {
-      const double x = std::abs(x_(in_.dof_[b]));
+      const double x = std::abs(x_(in_.bumpers_.dof[b]));
       res_.max_abs_disp = std::max(res_.max_abs_disp, x);
       res_.bumpers[b].max_abs_disp = std::max(res_.bumpers[b].max_abs_disp, x);
     }
@@ -306,7 +294,7 @@ class NewmarkRun {
   }
   void Log(ImpactEvent::Kind kind, size_t b, double t, int side, double v0, double v1,
            double de = 0) {
-    if (o_.keep_events) res_.events.push_back({kind, t, side, v0, v1, in_.node_[b], de});
+    if (o_.keep_events) res_.events.push_back({kind, t, side, v0, v1, in_.bumpers_.node[b], de});
   }
   double Mechanical() const { return 0.5 * v_.dot(in_.m_ * v_) + 0.5 * x_.dot(in_.k_ * x_); }
 
@@ -338,7 +326,7 @@ void NewmarkRun::Locate(double t, double h, const Vec& x1, const Vec& v1, const 
   for (size_t b = 0; b < bumpers(); ++b) {
     Hit& hit = hits_[b];
     hit = Hit{};
-    const Index g = in_.dof_[b];
+    const Index g = in_.bumpers_.dof[b];
     const double gap = gap_[b];
     if (!held(b)) {
       // A crossing: outside at the end of the step, unless the step started outside and
@@ -380,13 +368,13 @@ void NewmarkRun::Strike(const std::vector<size_t>& group, const std::vector<int>
   std::vector<bool> hold(group.size());
   for (Index c = 0; c < k; ++c) {
     const size_t b = group[static_cast<size_t>(c)];
-    const Index g = in_.dof_[b];
+    const Index g = in_.bumpers_.dof[b];
     v(c) = v_(g);
-    hold[static_cast<size_t>(c)] = sides[static_cast<size_t>(c)] * v(c) < in_.v_min_[b];
+    hold[static_cast<size_t>(c)] = sides[static_cast<size_t>(c)] * v(c) < in_.bumpers_.v_min[b];
     for (Index j = 0; j < k; ++j) {
       const size_t bj = group[static_cast<size_t>(j)];
       const Vec& d = Direction(bj);
-      a(c, j) = d(g) / d(in_.dof_[bj]);
+      a(c, j) = d(g) / d(in_.bumpers_.dof[bj]);
     }
     rhs(c) = hold[static_cast<size_t>(c)] ? -v(c) : -(1.0 + cor_[b]) * v(c);
   }
@@ -396,14 +384,14 @@ void NewmarkRun::Strike(const std::vector<size_t>& group, const std::vector<int>
   for (Index j = 0; j < k; ++j) {
     const size_t b = group[static_cast<size_t>(j)];
     const Vec& d = Direction(b);
-    v_ += d * (sol(j) / d(in_.dof_[b]));
+    v_ += d * (sol(j) / d(in_.bumpers_.dof[b]));
   }
   res_.e_imp += ke0 - 0.5 * v_.dot(in_.m_ * v_);
   // Each node's share: the work of its own impulse, s_j d_j^T M (v- + v+) / 2 / d_j(g_j).
   const Vec m_mean = in_.m_ * (0.5 * (v_before + v_));
   for (Index c = 0; c < k; ++c) {
     const size_t b = group[static_cast<size_t>(c)];
-    const Index g = in_.dof_[b];
+    const Index g = in_.bumpers_.dof[b];
     const Vec& d = Direction(b);
     const double de = sol(c) / d(g) * d.dot(m_mean);
     res_.bumpers[b].e_imp -= de;
@@ -421,8 +409,8 @@ void NewmarkRun::Strike(const std::vector<size_t>& group, const std::vector<int>
     const size_t b = group[c];
     held_ |= 1u << b;
     side_[b] = sides[c];
-    x_(in_.dof_[b]) = xg(b);
-    v_(in_.dof_[b]) = 0;
+    x_(in_.bumpers_.dof[b]) = xg(b);
+    v_(in_.bumpers_.dof[b]) = 0;
     ++res_.n_contacts;
     ++res_.bumpers[b].n_contacts;
   }
@@ -478,13 +466,13 @@ bool NewmarkRun::Advance(double t, double h) {
     // When the first is a contact entry, a node there that leaves slower than v_min is
     // stopped and held with it too (if it pulls, it is released at once).
     std::vector<size_t> group{first};
-    const double f_first = ev.side * x_(in_.dof_[first]) - gap_[first];
-    const bool entry = ev.side * v_(in_.dof_[first]) < in_.v_min_[first];
+    const double f_first = ev.side * x_(in_.bumpers_.dof[first]) - gap_[first];
+    const bool entry = ev.side * v_(in_.bumpers_.dof[first]) < in_.bumpers_.v_min[first];
     for (size_t b = 0; b < nb; ++b) {
       if (b == first || held(b)) continue;
-      const Index g = in_.dof_[b];
+      const Index g = in_.bumpers_.dof[b];
       const int side = x_(g) > 0 ? 1 : -1;
-      const bool closing = side * v_(g) > 0 || (entry && std::abs(v_(g)) < in_.v_min_[b]);
+      const bool closing = side * v_(g) > 0 || (entry && std::abs(v_(g)) < in_.bumpers_.v_min[b]);
       if (std::abs(side * x_(g) - gap_[b] - f_first) <= 1e-9 * gap_[b] && closing) {
         group.push_back(b);
         hits_[b].side = side;
@@ -492,11 +480,11 @@ bool NewmarkRun::Advance(double t, double h) {
     }
     std::sort(group.begin(), group.end());
     if (group.size() == 1) {
-      const Index g = in_.dof_[first];
+      const Index g = in_.bumpers_.dof[first];
       const int hit = ev.side;
       const double v_in = hit * v_(g);
       const double v_before = v_(g);
-      if (v_in >= in_.v_min_[first]) {
+      if (v_in >= in_.bumpers_.v_min[first]) {
         const double loss = ApplyImpulse(first, cor_[first], t);
         ++res_.n_imp;
         ++res_.bumpers[first].n_imp;
@@ -529,7 +517,7 @@ SimulationResult NewmarkRun::Go(const HistorySink& history) {
   const auto steps = static_cast<long>(std::ceil(r_end_ / h - 1e-9));
   const double sample_every = r_.dt;
   double next_sample = 0;
-  const Index g0 = in_.dof_[0];  // the history follows the first bumper
+  const Index g0 = in_.bumpers_.dof[0];  // the history follows the first bumper
   auto emit = [&](double t) {
     TrackPeaks();
     if (!history || t + 1e-12 < next_sample) return;

@@ -42,10 +42,7 @@ class NewmarkIntegrator final : public Integrator {
   const model::Structure& s_;
   Mat m_, c_, k_;
   Vec mr_;
-  std::vector<Index> dof_;                        // per bumper: its DOF
-  std::vector<double> v_min_;                     // per bumper
-  std::vector<int> node_;                         // per bumper: its node (1-based)
-  std::vector<std::optional<double>> gap_, cor_;  // per bumper: its own, if the model fixes it
+  BumperSet bumpers_;
   Eigen::LDLT<Mat> m_ldlt_;
 };
 

@@ -19,6 +19,33 @@ const char* Name(IntegratorKind k) {
   return "?";
 }
 
+BumperSet::BumperSet(const model::Structure& s) : dof(s.bumper_dofs()) {
+  for (const model::BumperSpec& b : s.spec().bumpers) {
+    node.push_back(b.node);
+    v_min.push_back(b.v_min);
+    gap.push_back(b.gap);
+    cor.push_back(b.cor);
+  }
+}
+
+std::vector<double> BumperSet::Gaps(const SimulationOptions& o) const {
+  std::vector<double> out;
+  for (const std::optional<double>& g : gap) out.push_back(g.value_or(o.gap));
+  return out;
+}
+
+std::vector<double> BumperSet::Cors(const SimulationOptions& o) const {
+  std::vector<double> out;
+  for (const std::optional<double>& c : cor) out.push_back(c.value_or(o.cor));
+  return out;
+}
+
+std::vector<BumperTally> BumperSet::Tallies() const {
+  std::vector<BumperTally> out(size());
+  for (size_t b = 0; b < size(); ++b) out[b].node = node[b];
+  return out;
+}
+
 std::unique_ptr<Integrator> MakeIntegrator(const model::Structure& s, IntegratorKind kind) {
   switch (kind) {
     case IntegratorKind::kExact:

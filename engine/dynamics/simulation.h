@@ -4,6 +4,7 @@
 #include <chrono>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -73,6 +74,23 @@ struct BumperTally {
   double contact_time = 0;  // s held on this bumper
   double e_imp = 0;         // J, dissipated by this bumper's impacts (positive)
   double max_abs_disp = 0;  // m, this node
+};
+
+// The bumpers of a model as the integrators hold them, in model::ModelSpec::bumpers order.
+struct BumperSet {
+  explicit BumperSet(const model::Structure& s);
+  size_t size() const { return dof.size(); }
+  // A run's gap and COR per bumper: the bumper's own where the model fixes one, else the
+  // design's (SimulationOptions::gap and cor).
+  std::vector<double> Gaps(const SimulationOptions& o) const;
+  std::vector<double> Cors(const SimulationOptions& o) const;
+  // One zero tally per bumper, named by its node (SimulationResult::bumpers).
+  std::vector<BumperTally> Tallies() const;
+
+  std::vector<Index> dof;                       // its DOF in the span
+  std::vector<int> node;                        // 1-based
+  std::vector<double> v_min;                    // m/s
+  std::vector<std::optional<double>> gap, cor;  // its own, if the model fixes it
 };
 
 // One row of the time history (every record step and the free-decay steps).
