@@ -21,7 +21,7 @@ struct SimulateOptions {
   std::string model, record, harmonic, history, integrator = "exact",
                                                 impact_law = dynamics::DefaultImpactLaw().name();
   double gap = 0, cor = -1;
-  std::optional<double> sa, scale, period, dt, sample_dt;
+  std::optional<double> sa, scale, period, dt, sample_dt, count_speed, episode_gap;
   bool no_decay = false;
   RecordOptions rec;
 };
@@ -41,8 +41,18 @@ motion::Record HarmonicRecord(const std::string& spec, std::optional<double> sam
 void Simulate(const SimulateOptions& o, int& exit_code) {
   auto spec = config::LoadModelConfig(o.model);
   if (!spec) BadInput(spec.error());
+  // The counting options apply to every bumper of the model.
+  for (model::BumperSpec& b : spec->bumpers) {
+    if (o.count_speed) b.count_speed = *o.count_speed;
+    if (o.episode_gap) b.episode_gap = *o.episode_gap;
+  }
   auto structure = model::Structure::Build(*spec);
-  if (!structure) BadInput(o.model + ": " + structure.error());
+  if (!structure) {
+    std::string e = structure.error();
+    if (o.count_speed && e.find(".count_speed:") != std::string::npos)
+      BadInput("--count-speed: " + e.substr(e.find(".count_speed:") + 14));
+    BadInput(o.model + ": " + e);
+  }
   if (o.record.empty() == o.harmonic.empty())
     BadInput("give exactly one of --record and --harmonic");
   motion::Record record;
@@ -98,18 +108,8 @@ void Simulate(const SimulateOptions& o, int& exit_code) {
       {"record", o.harmonic.empty() ? o.record : "harmonic:" + o.harmonic},
       {"gap", so.gap},
       {"cor", so.cor},
-      {"n_imp", r.n_imp},
-      {"n_contacts", r.n_contacts},
-      {"contact_time", r.contact_time},
-      {"e_in", r.e_in},
-      {"e_dam", r.e_dam},
-      {"e_imp", r.e_imp},
-      {"e_tot", r.e_tot},
       {"e_kin_end", r.e_kin},
       {"e_strain_end", r.e_strain},
-      {"o1", r.o1},
-      {"max_abs_disp", r.max_abs_disp},
-      {"energy_balance_residual", r.energy_balance_residual},
       {"t1", rep->t1},
       {"period", rep->period},
       {"sa_record", rep->sa_record_g},
@@ -120,15 +120,22 @@ void Simulate(const SimulateOptions& o, int& exit_code) {
       {"steps", r.steps},
       {"cpu_seconds", r.cpu_seconds},
   };
+  // Every output of a run (engine/dynamics/result_schema.h), under the names of the wire.
+  dynamics::ForEachOutput([&](const auto& f) { j[f.name] = r.*f.member; });
   // Per bumper, in the model's order (their sums and maximum are the totals above).
   nlohmann::json bumpers = nlohmann::json::array();
-  for (const dynamics::BumperTally& b : r.bumpers)
+  for (size_t i = 0; i < r.bumpers.size(); ++i) {
+    const dynamics::BumperTally& b = r.bumpers[i];
     bumpers.push_back({{"node", b.node},
+                       {"count_speed", spec->bumpers[i].count_speed},
                        {"n_imp", b.n_imp},
+                       {"n_imp_all", b.n_imp_all},
+                       {"n_episodes", b.n_episodes},
                        {"n_contacts", b.n_contacts},
                        {"contact_time", b.contact_time},
                        {"e_imp", b.e_imp},
                        {"max_abs_disp", b.max_abs_disp}});
+  }
   j["bumpers"] = bumpers;
   if (so.integrator == dynamics::IntegratorKind::kNewmark) j["dt"] = so.newmark_dt;
   if (!r.ok) j["message"] = r.message;
@@ -165,6 +172,13 @@ void AddSimulateCommand(CLI::App& app, int& exit_code) {
   sim->add_option("--impact-law", o->impact_law, "one of " + dynamics::ImpactLawList())
       ->capture_default_str();
   sim->add_option("--dt", o->dt, "Newmark step, s (default 1e-5)")->check(Within(1e-7, 0.1, "s"));
+  sim->add_option("--count-speed", o->count_speed,
+                  "n_imp counts the rebounds approaching at least this fast, m/s (every bumper; "
+                  "default the model's, 1e-3)")
+      ->check(Within(1e-9, 100, "m/s"));
+  sim->add_option("--episode-gap", o->episode_gap,
+                  "a new impact episode after this long off the bumper, s (default T1/4)")
+      ->check(Within(1e-9, 3600, "s"));
   sim->add_option("--sample-dt", o->sample_dt, "sampling of --harmonic, s")
       ->check(Positive(1, "s"));
   sim->add_flag("--no-decay", o->no_decay, "stop at the end of the record (no free decay)");

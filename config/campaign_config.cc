@@ -442,8 +442,13 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
     const MapReader m = st.Map("fragility");
     s.fragility = true;
     s.edp = m.String("edp", s.edp);
-    if (s.edp != "n_imp" && s.edp != "max_abs_disp" && s.edp != "o1")
-      m.Fail("edp", "must be n_imp, max_abs_disp or o1");
+    std::string known;
+    bool found = false;
+    for (const char* e : kFragilityEdps) {
+      found = found || s.edp == e;
+      known += (known.empty() ? "" : ", ") + std::string(e);
+    }
+    if (!found) m.Fail("edp", "must be one of " + known);
     s.window = m.Integer("window", s.window);
     if (s.window < 1 || s.window > 1000) m.Fail("window", "must be >= 1 and at most 1000");
     s.thresholds = ValuesOrRange(m, "thresholds");

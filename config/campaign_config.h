@@ -107,11 +107,21 @@ struct StagesSpec {
   bool hunt_fill = false;  // ...or hunt-and-fill per record (Vamvatsikos & Cornell 2002)
   analysis::HuntFill hunt;
   bool fragility = false;
-  std::string edp = "n_imp";       // n_imp | max_abs_disp | o1
+  std::string edp = "n_imp";       // one of kFragilityEdps
   int window = 3;                  // moving average
   std::vector<double> thresholds;  // EDP thresholds
   std::string method = "moments";  // moments | mle
 };
+
+// The demand measures fragility.edp may name (the columns of the ida_curves view).
+inline constexpr const char* kFragilityEdps[] = {"n_imp",
+                                                 "max_abs_disp",
+                                                 "o1",
+                                                 "n_episodes",
+                                                 "max_impact_speed",
+                                                 "impulse_sum",
+                                                 "max_bending_stress",
+                                                 "max_support_force"};
 
 // Every key the YAML leaves out takes the default member initialiser of its struct above (or of
 // the engine's options struct it mirrors): each default is written once, there.

@@ -10,6 +10,7 @@ add_library(vida_engine
   motion/selection.cc
   dynamics/oscillator.cc
   dynamics/impact_law.cc
+  dynamics/demands.cc
   dynamics/exact_integrator.cc
   dynamics/newmark_integrator.cc
   dynamics/simulate.cc
@@ -38,6 +39,7 @@ if(VIDA_BUILD_TESTS)
     dynamics/newmark_integrator_test.cc
     dynamics/impact_law_test.cc
     dynamics/bumpers_test.cc
+    dynamics/demands_test.cc
     design/design_test.cc
     surrogate/kriging_test.cc
     analysis/pareto_test.cc

@@ -132,6 +132,19 @@ std::string OutOfRange(const std::string& name, dynamics::Range range, double v,
         return what + " is beyond the record and its free decay (" + Number(2 * kMaxDurationS) +
                " s)";
       break;
+    case Range::kSpeed:
+      if (v > kMaxSpeedMs) return what + " is a speed beyond " + Number(kMaxSpeedMs) + " m/s";
+      break;
+    case Range::kImpulse:
+      if (v > kMaxImpulseNs)
+        return what + " is an impulse beyond " + Number(kMaxImpulseNs) + " N s";
+      break;
+    case Range::kStress:
+      if (v > kMaxStressPa) return what + " is a stress beyond " + Number(kMaxStressPa) + " Pa";
+      break;
+    case Range::kForce:
+      if (v > kMaxForceN) return what + " is a force beyond " + Number(kMaxForceN) + " N";
+      break;
     case Range::kCount:
       break;
   }
@@ -147,6 +160,7 @@ Expected<bool> CheckRanges(const Result& r, bool harmonic) {
       bad = OutOfRange(f.name, f.range, static_cast<double>(r.*f.member), r, harmonic);
   });
   if (!bad.empty()) return Error{bad};
+  if (r.n_imp > r.n_imp_all) return Error{"result: 'n_imp' counts more rebounds than 'n_imp_all'"};
   if (r.cpu_s < 0) return Error{"result: 'cpu_s' is negative"};
   return true;
 }

@@ -1,6 +1,6 @@
 // The wire contract between scheduler and workers (DESIGN.md): multipart ZeroMQ messages.
 //
-//   frame 1  header  "vida/1 TYPE"        protocol name, version, message type
+//   frame 1  header  "vida/2 TYPE"        protocol name, version, message type
 //   frame 2  body    JSON object          fields per type, below
 //   frame 3  samples little-endian float64 (RECORD only)
 //
@@ -36,7 +36,7 @@
 namespace vida::proto {
 
 inline constexpr const char* kProtocol = "vida";
-inline constexpr int kVersion = 1;
+inline constexpr int kVersion = 2;  // 2: the demand outputs in RESULT (schema version 2)
 
 enum class Type {
   kHello,
@@ -99,7 +99,8 @@ nlohmann::json ToJson(const Result& r);
 // energies, o1 outside [0, 1], an energy beyond kMaxEnergyJ, an input energy below zero by more
 // than round-off (kEnergyRoundOff of e_tot), a count beyond kMaxCount, a displacement beyond
 // kMaxDispM, a residual beyond kMaxBalanceResidual, a decay beyond kMaxDurationS or a contact
-// time beyond two of them (unless the job is harmonic).
+// time beyond two of them (unless the job is harmonic), a speed, impulse, stress or force beyond
+// kMaxSpeedMs, kMaxImpulseNs, kMaxStressPa or kMaxForceN, and n_imp above n_imp_all.
 Expected<Result> ResultFromJson(const nlohmann::json& j);
 // The bounds of the physical ranges, defined with the outputs.
 using dynamics::kEnergyRoundOff;
@@ -108,6 +109,10 @@ using dynamics::kMaxCount;
 using dynamics::kMaxDispM;
 using dynamics::kMaxDurationS;
 using dynamics::kMaxEnergyJ;
+using dynamics::kMaxForceN;
+using dynamics::kMaxImpulseNs;
+using dynamics::kMaxSpeedMs;
+using dynamics::kMaxStressPa;
 
 // ---- The messages, one struct each (the table at the top of this file). ----
 

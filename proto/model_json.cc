@@ -6,17 +6,23 @@ using nlohmann::json;
 
 namespace {
 
-// One bumper that takes the design's gap and COR is written as it always was ("bumper":
-// {"node", "v_min"}), so that the campaign identity and the job ids of existing databases
-// do not change; anything else as "bumpers": [...].
+// One bumper that takes the design's gap and COR is written as "bumper": {"node", "v_min",
+// "count_speed"[, "episode_gap"]}; anything else as "bumpers": [...].
 bool LegacyBumper(const model::ModelSpec& m) {
   return m.bumpers.size() == 1 && !m.bumpers[0].gap && !m.bumpers[0].cor;
+}
+
+// A bumper's counting parameters: count_speed always, episode_gap when the model fixes it.
+json BumperToJson(const model::BumperSpec& b) {
+  json x = {{"node", b.node}, {"v_min", b.v_min}, {"count_speed", b.count_speed}};
+  if (b.episode_gap) x["episode_gap"] = *b.episode_gap;
+  return x;
 }
 
 json BumpersToJson(const model::ModelSpec& m) {
   json list = json::array();
   for (const model::BumperSpec& b : m.bumpers) {
-    json x = {{"node", b.node}, {"v_min", b.v_min}};
+    json x = BumperToJson(b);
     if (b.gap) x["gap"] = *b.gap;
     if (b.cor) x["cor"] = *b.cor;
     list.push_back(x);
@@ -28,6 +34,9 @@ model::BumperSpec BumperFromJson(const json& j) {
   model::BumperSpec b;
   b.node = j.at("node");
   b.v_min = j.at("v_min");
+  // A model stored by vida-engine 0.1 has no count_speed: it counted every rebound above v_min.
+  b.count_speed = j.contains("count_speed") ? j.at("count_speed").get<double>() : b.v_min;
+  if (j.contains("episode_gap")) b.episode_gap = j.at("episode_gap").get<double>();
   if (j.contains("gap")) b.gap = j.at("gap").get<double>();
   if (j.contains("cor")) b.cor = j.at("cor").get<double>();
   return b;
@@ -67,7 +76,7 @@ json ModelToJson(const model::ModelSpec& m) {
               {"alpha", d.alpha},
               {"beta", d.beta}}}};
   if (LegacyBumper(m)) {
-    j["bumper"] = {{"node", m.bumpers[0].node}, {"v_min", m.bumpers[0].v_min}};
+    j["bumper"] = BumperToJson(m.bumpers[0]);
   } else {
     j["bumpers"] = BumpersToJson(m);
   }

@@ -15,7 +15,9 @@
 
 namespace vida::scheduler {
 
-inline constexpr const char* kEngineVersion = "vida-engine 0.1.0";
+// 0.2.0: n_imp counts the rebounds at >= count_speed (0.1 counted every one above v_min), and
+// the demand outputs of schema version 2.
+inline constexpr const char* kEngineVersion = "vida-engine 0.2.0";
 
 struct LoadedRecord {
   store::RecordRow row;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <set>
 
 #include "engine/analysis/fragility.h"
@@ -22,11 +23,23 @@ Vec FromStd(const std::vector<double>& v) {
   return Eigen::Map<const Vec>(v.data(), static_cast<Index>(v.size()));
 }
 
-// The engineering demand parameter named by stages.fragility.edp (validated by config/).
-double Edp(const store::IdaPoint& p, const std::string& edp) {
+// The engineering demand parameter named by stages.fragility.edp (one of config's
+// kFragilityEdps); none when the run's engine did not record it (schema version 1).
+std::optional<double> Edp(const store::IdaPoint& p, const std::string& edp) {
   if (edp == "max_abs_disp") return p.max_abs_disp_m;
   if (edp == "o1") return p.o1;
+  if (edp == "n_episodes") return p.n_episodes;
+  if (edp == "max_impact_speed") return p.max_impact_speed;
+  if (edp == "impulse_sum") return p.impulse_sum;
+  if (edp == "max_bending_stress") return p.max_bending_stress;
+  if (edp == "max_support_force") return p.max_support_force;
   return static_cast<double>(p.n_imp);
+}
+
+Error NotRecorded(const std::string& edp) {
+  return Error{"fragility.edp: " + edp +
+               " is not recorded for some IDA runs (a database of vida-engine 0.1, before the "
+               "demand measures): choose n_imp, max_abs_disp or o1, or re-run the campaign"};
 }
 
 }  // namespace
@@ -206,7 +219,11 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
         auto runs = store::IdaCurve(st, designs[d].first, designs[d].second, rec.hash);
         if (!runs) return Error{runs.error()};
         std::vector<std::pair<double, double>> pts;
-        for (const store::IdaPoint& p : *runs) pts.emplace_back(p.sa_g, Edp(p, edp));
+        for (const store::IdaPoint& p : *runs) {
+          const std::optional<double> v = Edp(p, edp);
+          if (!v) return NotRecorded(edp);
+          pts.emplace_back(p.sa_g, *v);
+        }
         levels.clear();
         if (auto next = analysis::NextIntensity(pts, s.hunt)) levels.push_back(*next);
       }
@@ -249,8 +266,10 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
     std::set<double> levels;
     for (const store::IdaPoint& p : *curves) {
       if (p.design != d.design) continue;
+      const std::optional<double> v = Edp(p, s.edp);
+      if (!v) return NotRecorded(s.edp);
       per_record[p.record_hash].first.push_back(p.sa_g);
-      per_record[p.record_hash].second.push_back(Edp(p, s.edp));
+      per_record[p.record_hash].second.push_back(*v);
       levels.insert(p.sa_g);
     }
     if (per_record.empty())

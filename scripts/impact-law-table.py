@@ -56,9 +56,10 @@ def records_of(config_path, root_override):
     return out
 
 
-def simulate(vida, config, record, flags, gap, cor, sa, law):
+def simulate(vida, config, record, flags, gap, cor, sa, law, extra=()):
+    """`vida simulate --json` of one record at one design point and Sa, as a dict."""
     cmd = [vida, "simulate", "--model", config, "--record", record, *flags, "--gap", str(gap),
-           "--cor", str(cor), "--sa", str(sa), "--impact-law", law]
+           "--cor", str(cor), "--sa", str(sa), "--impact-law", law, *extra]
     run = subprocess.run(cmd, capture_output=True, text=True)
     if run.returncode != 0:
         sys.exit(f"failed ({run.returncode}): {' '.join(cmd)}\n{run.stderr}")

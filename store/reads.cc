@@ -48,18 +48,28 @@ Expected<std::vector<RecordRow>> Records(Store& st) {
 
 namespace {
 
+// The columns ReadIdaPoint reads, in its order: the demand measures of schema version 2 are
+// NULL in an older database opened read-only (its view has not got them).
+std::string IdaColumns(const Store& st) {
+  return std::string(
+             "SELECT design, gap, cor, record, record_hash, sa, n_imp, max_abs_disp, o1, ") +
+         (st.schema_version() >= 2
+              ? "n_episodes, max_impact_speed, impulse_sum, max_bending_stress, max_support_force"
+              : "NULL, NULL, NULL, NULL, NULL") +
+         " FROM ida_curves";
+}
+
 IdaPoint ReadIdaPoint(Statement& r) {
-  return IdaPoint{r.Int(0),  r.Real(1), r.Real(2), r.OptText(3), r.Text(4),
-                  r.Real(5), r.Int(6),  r.Real(7), r.Real(8)};
+  return IdaPoint{r.Int(0),      r.Real(1),     r.Real(2),     r.OptText(3), r.Text(4),
+                  r.Real(5),     r.Int(6),      r.Real(7),     r.Real(8),    r.OptReal(9),
+                  r.OptReal(10), r.OptReal(11), r.OptReal(12), r.OptReal(13)};
 }
 
 }  // namespace
 
 Expected<std::vector<IdaPoint>> IdaCurves(Store& st) {
   auto s =
-      Statement::Read(st,
-                      "SELECT design, gap, cor, record, record_hash, sa, n_imp, max_abs_disp, o1"
-                      " FROM ida_curves ORDER BY design, record, record_hash, sa",
+      Statement::Read(st, (IdaColumns(st) + " ORDER BY design, record, record_hash, sa").c_str(),
                       "reading the IDA curves");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), ReadIdaPoint);
@@ -67,11 +77,9 @@ Expected<std::vector<IdaPoint>> IdaCurves(Store& st) {
 
 Expected<std::vector<IdaPoint>> IdaCurve(Store& st, double gap_m, double cor,
                                          const std::string& record_hash) {
-  auto s =
-      Statement::Read(st,
-                      "SELECT design, gap, cor, record, record_hash, sa, n_imp, max_abs_disp, o1"
-                      " FROM ida_curves WHERE gap = ? AND cor = ? AND record_hash = ? ORDER BY sa",
-                      "reading an IDA curve");
+  auto s = Statement::Read(
+      st, (IdaColumns(st) + " WHERE gap = ? AND cor = ? AND record_hash = ? ORDER BY sa").c_str(),
+      "reading an IDA curve");
   if (!s) return Error{s.error()};
   s->Bind(gap_m, cor, record_hash);
   return AllRows(s.value(), ReadIdaPoint);

@@ -52,6 +52,9 @@ struct IdaPoint {
   double sa_g = 0;
   long n_imp = 0;
   double max_abs_disp_m = 0, o1 = 0;
+  // The demand measures of schema version 2; none for the runs of an older engine.
+  std::optional<double> n_episodes, max_impact_speed, impulse_sum, max_bending_stress,
+      max_support_force;
 };
 // Every IDA run of the current designs, by design, record name and Sa.
 Expected<std::vector<IdaPoint>> IdaCurves(Store& st);

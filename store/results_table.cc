@@ -19,8 +19,11 @@ std::vector<ResultColumn> MakeColumns() {
   };
   dynamics::ForEachOutput([&](const auto& f) {
     using T = typename std::decay_t<decltype(f)>::Type;
-    c.push_back(
-        {f.column, std::is_integral_v<T> ? "INTEGER NOT NULL" : "REAL NOT NULL", f.unit, f.doc});
+    // Columns added by a later schema version are nullable: a migrated database has no value
+    // for its older rows.
+    std::string sql = std::is_integral_v<T> ? "INTEGER" : "REAL";
+    if (f.since == 1) sql += " NOT NULL";
+    c.push_back({f.column, sql, f.unit, f.doc, f.since});
   });
   c.push_back({"cpu_s", "REAL NOT NULL", "s", "time the worker spent on the job (wall clock)"});
   c.push_back({"worker", "TEXT NOT NULL", "", "worker name"});
@@ -57,6 +60,14 @@ std::string ResultsTableSql() {
     sql += i + 1 < columns.size() ? ",\n" : "\n";
   }
   return sql + ");\n";
+}
+
+std::vector<std::string> ResultsMigrationSql(int from) {
+  std::vector<std::string> sql;
+  for (const ResultColumn& c : ResultColumns())
+    if (c.since > from) sql.push_back("ALTER TABLE results ADD COLUMN " + c.name + " " + c.sql);
+  if (from < 2) sql.push_back("UPDATE results SET n_imp_all = n_imp");
+  return sql;
 }
 
 std::string ResultsInsertSql() {

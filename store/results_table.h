@@ -16,14 +16,21 @@ struct ResultColumn {
   std::string sql;   // type and constraints
   std::string unit;  // as docs/schema.md shows it; "" for none
   std::string doc;   // markdown
+  int since = 1;     // the schema version that added it; later ones are NULL in older rows
 };
 
 // Every column in table order: the job's (job_seq, job_id), one per engine output, then what
 // the worker and the scheduler add (cpu_s, worker, received_at).
 const std::vector<ResultColumn>& ResultColumns();
 
-// "CREATE TABLE IF NOT EXISTS results (...);" laid out as schema version 1 had it.
+// "CREATE TABLE IF NOT EXISTS results (...);" with every column in table order.
 std::string ResultsTableSql();
+
+// The statements that bring the results table of a database at schema version `from` to the
+// current one: one "ALTER TABLE results ADD COLUMN ..." per column added since, then the
+// values older rows can be given exactly (n_imp_all: version 1 counted every rebound above
+// v_min as n_imp). Empty when `from` is current.
+std::vector<std::string> ResultsMigrationSql(int from);
 
 // The INSERT of one result row: every column, job_seq first, received_at last.
 std::string ResultsInsertSql();

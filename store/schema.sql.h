@@ -1,6 +1,6 @@
-// The schema of a campaign database, version 1. docs/schema.md explains every column. Store::Open
+// The schema of a campaign database, version 2. docs/schema.md explains every column. Store::Open
 // runs kSchemaSqlBeforeResults, ResultsTableSql() (store/results_table.h), kSchemaSqlAfterResults,
-// then kIdaCurvesView.
+// migrates an older database's results table (ResultsMigrationSql), then creates kViews.
 #pragma once
 
 namespace vida::store {
@@ -94,27 +94,12 @@ CREATE TABLE IF NOT EXISTS workers (
   last_seen    REAL NOT NULL DEFAULT ((julianday('now') - 2440587.5) * 86400.0)
 );
 
-CREATE VIEW IF NOT EXISTS results_view AS
-  SELECT j.id AS job_id, j.stage, j.design_point, j.point_kind,
-         j.gap_m AS gap, j.cor, j.sa_g AS sa, j.scale_factor,
-         rec.name AS record, j.record_hash,
-         r.n_imp, r.n_contacts, r.e_in_j AS e_in, r.e_dam_j AS e_dam, r.e_imp_j AS e_imp,
-         r.e_tot_j AS e_tot, r.o1, r.n_imp AS o2, r.max_abs_disp_m AS max_abs_disp,
-         r.energy_balance_residual, r.cpu_s, r.worker, j.attempts
-  FROM results r JOIN jobs j ON j.seq = r.job_seq LEFT JOIN records rec ON rec.hash = j.record_hash;
-
 CREATE VIEW IF NOT EXISTS bifurcation AS
   SELECT j.design_point AS point, h.amplitude_ms2 AS amplitude, h.frequency_hz AS frequency,
          j.gap_m AS gap, j.cor, p.k, p.disp_m AS disp, p.vel_ms AS vel, hr.orbit_period,
          hr.n_imp_kept, j.id AS job_id
   FROM poincare p JOIN jobs j ON j.seq = p.job_seq JOIN harmonic_jobs h ON h.job_seq = p.job_seq
        LEFT JOIN harmonic_results hr ON hr.job_seq = p.job_seq;
-
-CREATE VIEW IF NOT EXISTS design_means AS
-  SELECT stage, design_point, point_kind, gap, cor, sa,
-         count(*) AS records, avg(o1) AS mean_o1, avg(n_imp) AS mean_n_imp,
-         avg(max_abs_disp) AS mean_max_abs_disp, min(n_imp) AS min_n_imp, max(n_imp) AS max_n_imp
-  FROM results_view GROUP BY stage, design_point;
 
 CREATE VIEW IF NOT EXISTS failures AS
   SELECT j.id AS job_id, j.stage, j.gap_m AS gap, j.cor, j.sa_g AS sa, rec.name AS record,
@@ -173,19 +158,58 @@ CREATE TABLE IF NOT EXISTS design_choice (
 );
 )SQL";
 
-// The IDA runs of the current designs. A design is its (gap, COR), never its position in
-// ida_designs: the positions are renumbered whenever the designs change, and the jobs keep the
-// number they were planned under (jobs.design_point), so a join on it would give a new design 0
-// the runs of an old one. The jobs copy gap and COR from ida_designs, so equality is exact.
-// Store::Open creates the view when the database's differs from this text (SQLite keeps the
-// CREATE statement as written), which replaces the position join of databases made before it
-// and leaves a current database's file untouched.
+// The views that follow the results table's columns. Store::Open creates each one whose text in
+// the database differs from this (SQLite keeps the CREATE statement as written), so a database
+// made by an older vida gets the current views, and a current database's file is not written.
+//
+// results_view: one row per result with its job and record. The demand columns added by schema
+// version 2 are NULL for the rows of an older engine.
+inline constexpr const char* kResultsView = R"SQL(CREATE VIEW results_view AS
+  SELECT j.id AS job_id, j.stage, j.design_point, j.point_kind,
+         j.gap_m AS gap, j.cor, j.sa_g AS sa, j.scale_factor,
+         rec.name AS record, j.record_hash,
+         r.n_imp, r.n_imp_all, r.n_contacts, r.e_in_j AS e_in, r.e_dam_j AS e_dam,
+         r.e_imp_j AS e_imp, r.e_tot_j AS e_tot, r.o1, r.n_imp AS o2,
+         r.max_abs_disp_m AS max_abs_disp, r.n_episodes, r.max_impact_speed_ms AS max_impact_speed,
+         r.impulse_sum_ns AS impulse_sum, r.max_bending_stress_pa AS max_bending_stress,
+         r.max_support_force_n AS max_support_force, r.n_energy_gain, r.e_gain_j AS e_gain,
+         r.energy_balance_residual, r.cpu_s, r.worker, j.attempts
+  FROM results r JOIN jobs j ON j.seq = r.job_seq LEFT JOIN records rec ON rec.hash = j.record_hash)SQL";
+
+// design_means: the record means of each design point.
+inline constexpr const char* kDesignMeansView = R"SQL(CREATE VIEW design_means AS
+  SELECT stage, design_point, point_kind, gap, cor, sa,
+         count(*) AS records, avg(o1) AS mean_o1, avg(n_imp) AS mean_n_imp,
+         avg(max_abs_disp) AS mean_max_abs_disp, min(n_imp) AS min_n_imp, max(n_imp) AS max_n_imp,
+         avg(n_imp_all) AS mean_n_imp_all, avg(n_episodes) AS mean_n_episodes,
+         avg(max_bending_stress) AS mean_max_bending_stress,
+         avg(max_support_force) AS mean_max_support_force
+  FROM results_view GROUP BY stage, design_point)SQL";
+
+// ida_curves: the IDA runs of the current designs with every EDP fragility.edp may name. A
+// design is its (gap, COR), never its position in ida_designs: the positions are renumbered
+// whenever the designs change, and the jobs keep the number they were planned under
+// (jobs.design_point), so a join on it would give a new design 0 the runs of an old one. The
+// jobs copy gap and COR from ida_designs, so equality is exact.
 inline constexpr const char* kIdaCurvesView = R"SQL(CREATE VIEW ida_curves AS
   SELECT d.design, d.gap, d.cor, rec.name AS record, j.record_hash, j.sa_g AS sa,
-         r.n_imp, r.max_abs_disp_m AS max_abs_disp, r.o1, j.id AS job_id
+         r.n_imp, r.max_abs_disp_m AS max_abs_disp, r.o1, r.n_episodes,
+         r.max_impact_speed_ms AS max_impact_speed, r.impulse_sum_ns AS impulse_sum,
+         r.max_bending_stress_pa AS max_bending_stress, r.max_support_force_n AS max_support_force,
+         j.id AS job_id
   FROM jobs j JOIN results r ON r.job_seq = j.seq
        JOIN ida_designs d ON d.gap = j.gap_m AND d.cor = j.cor
        LEFT JOIN records rec ON rec.hash = j.record_hash
   WHERE j.stage = 'ida')SQL";
+
+struct ViewSql {
+  const char* name;
+  const char* sql;
+};
+inline constexpr ViewSql kViews[] = {
+    {"results_view", kResultsView},
+    {"design_means", kDesignMeansView},
+    {"ida_curves", kIdaCurvesView},
+};
 
 }  // namespace vida::store

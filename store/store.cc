@@ -122,15 +122,35 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
               " is newer than this vida understands (" + std::to_string(kSchemaVersion) + ")"});
   const std::string schema = kSchemaSqlBeforeResults + ResultsTableSql() + kSchemaSqlAfterResults;
   if (auto r = s->Exec(schema); !r) return sqlite_fail(Error{r.error()});
-  // ida_curves as this vida defines it (store/schema.sql.h), in one transaction so that no
-  // reader finds it missing; a database that has it already is not written.
-  auto view = s->Query("SELECT sql FROM sqlite_master WHERE type = 'view' AND name = 'ida_curves'");
-  if (!view) return sqlite_fail(Error{view.error()});
-  if (view->empty() || (*view)[0][0] != kIdaCurvesView) {
-    if (auto r = s->Exec(std::string("BEGIN; DROP VIEW IF EXISTS ida_curves; ") + kIdaCurvesView +
-                         "; COMMIT");
-        !r)
+  // An older database: its results table gains the columns added since (NULL in its rows, or
+  // the value they have by definition), and its version is raised, in one transaction.
+  if (have >= 1 && have < kSchemaVersion) {
+    std::string migrate = "BEGIN; ";
+    for (const std::string& sql : ResultsMigrationSql(have)) migrate += sql + "; ";
+    migrate += "UPDATE meta SET value = '" + std::to_string(kSchemaVersion) +
+               "' WHERE key = 'schema_version'; COMMIT";
+    if (auto r = s->Exec(migrate); !r) {
+      (void)s->Exec("ROLLBACK");
+      return sqlite_fail(Error{path + ": migrating from schema version " + std::to_string(have) +
+                               ": " + r.error()});
+    }
+  }
+  // The views as this vida defines them (store/schema.sql.h), in one transaction so that no
+  // reader finds one missing; a database that has them already is not written.
+  std::string views;
+  for (const ViewSql& v : kViews) {
+    auto have_view = s->Query(std::string("SELECT sql FROM sqlite_master WHERE type = 'view' AND "
+                                          "name = '") +
+                              v.name + "'");
+    if (!have_view) return sqlite_fail(Error{have_view.error()});
+    if (have_view->empty() || (*have_view)[0][0] != v.sql)
+      views += std::string("DROP VIEW IF EXISTS ") + v.name + "; " + v.sql + "; ";
+  }
+  if (!views.empty()) {
+    if (auto r = s->Exec("BEGIN; " + views + "COMMIT"); !r) {
+      (void)s->Exec("ROLLBACK");
       return sqlite_fail(Error{r.error()});
+    }
   }
   if (auto r = s->Exec("INSERT OR IGNORE INTO meta(key, value) VALUES ('schema_version', '" +
                        std::to_string(kSchemaVersion) + "')");
@@ -178,6 +198,9 @@ Expected<std::unique_ptr<Store>> Store::OpenReader(const std::string& path, bool
   auto t = s->Query("SELECT count(*) FROM sqlite_master WHERE name = 'campaign'");
   if (!t) return Error{t.error()};
   if ((*t)[0][0] != "1") return Error{path + ": not a vida campaign database"};
+  auto version = s->Query("SELECT value FROM meta WHERE key = 'schema_version'");
+  if (!version) return Error{version.error()};
+  if (!version->empty()) s->schema_version_ = std::stoi((*version)[0][0]);
   return s;
 }
 

@@ -19,7 +19,9 @@ struct sqlite3_stmt;
 
 namespace vida::store {
 
-inline constexpr int kSchemaVersion = 1;
+// 2: the demand columns of the results table (n_imp_all ... e_gain) and n_imp counted at
+// count_speed; a version-1 database is migrated when opened (store/results_table.h).
+inline constexpr int kSchemaVersion = 2;
 
 struct CampaignRow {
   std::string name;
@@ -115,6 +117,9 @@ class Store {
   Store& operator=(const Store&) = delete;
 
   const std::string& path() const { return path_; }
+  // The schema version of the database: kSchemaVersion once Open() has migrated it; an older
+  // database opened read-only keeps its own (its results and views lack the later columns).
+  int schema_version() const { return schema_version_; }
 
   Expected<std::optional<CampaignRow>> Campaign();
   Expected<bool> CreateCampaign(const CampaignRow& c);
@@ -172,6 +177,7 @@ class Store {
   std::string path_;
   bool in_tx_ = false;
   int writes_ = 0;
+  int schema_version_ = kSchemaVersion;  // the database's (an older one opened read-only)
   double in_place_at_ = 0;  // s since the epoch: when the file was last seen where it was opened
   std::vector<std::pair<std::string, sqlite3_stmt*>> cache_;  // prepared statements
 };

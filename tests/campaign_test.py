@@ -243,10 +243,10 @@ def test_protocol_garbage_is_refused():
         d.setsockopt(zmq.LINGER, 0)
         d.connect(f"tcp://127.0.0.1:{port}")
         time.sleep(0.3)
-        for frames in ([b"junk"], [b"vida/1 HELLO", b"not json"], [b"vida/1 HELLO", b"{}"],
-                       [b"vida/1 HELLO"], [b"vida/1 UNKNOWN", b"{}"], [b"\xff\xfe", b"\x00" * 100],
-                       [b"vida/1 RESULT", b'{"results": [{"job": "x"}], "credit": 1}'],
-                       [b"vida/1 CREDIT", b'{"credit": "lots"}']):
+        for frames in ([b"junk"], [b"vida/2 HELLO", b"not json"], [b"vida/2 HELLO", b"{}"],
+                       [b"vida/2 HELLO"], [b"vida/2 UNKNOWN", b"{}"], [b"\xff\xfe", b"\x00" * 100],
+                       [b"vida/2 RESULT", b'{"results": [{"job": "x"}], "credit": 1}'],
+                       [b"vida/2 CREDIT", b'{"credit": "lots"}']):
             d.send_multipart(frames)
         d.send_multipart([b"vida/9 HELLO", b"{}"])
         poller = zmq.Poller()
@@ -256,8 +256,8 @@ def test_protocol_garbage_is_refused():
         while time.time() < end and not any(b"REFUSE" in f[0] for f in got):
             if poller.poll(200):
                 got.append(d.recv_multipart())
-        assert any(f[0] == b"vida/1 REFUSE" and b"version 9" in f[1] for f in got), got
-        assert any(f[0] == b"vida/1 BYE" for f in got), got  # results from an unknown session
+        assert any(f[0] == b"vida/2 REFUSE" and b"version 9" in f[1] for f in got), got
+        assert any(f[0] == b"vida/2 BYE" for f in got), got  # results from an unknown session
         assert s.poll() is None, "the scheduler died on garbage"
         w = worker(port, 1, log, "honest")
         assert wait(s, 60, "scheduler") == 0
@@ -317,7 +317,7 @@ def test_curve_authentication():
                 d.curve_publickey = key_field(key_file, "public-key")
                 d.curve_secretkey = key_field(key_file, "secret-key")
             d.connect(f"tcp://127.0.0.1:{port}")
-            d.send_multipart([b"vida/1 HELLO", b'{"worker": "probe", "host": "h", "pid": 1, "threads": 1}'])
+            d.send_multipart([b"vida/2 HELLO", b'{"worker": "probe", "host": "h", "pid": 1, "threads": 1}'])
             got = d.poll(1500)
             d.close()
             return bool(got)
@@ -363,13 +363,13 @@ def test_garbage_worker_is_dropped():
         ctx = zmq.Context()
         d = harness.fake_worker(ctx, port, "liar")
         for _ in range(3):
-            d.send_multipart([b"vida/1 RESULT", b"{not json"])
+            d.send_multipart([b"vida/2 RESULT", b"{not json"])
         got = []
         end = time.time() + 5
-        while time.time() < end and not any(f[0] == b"vida/1 BYE" for f in got):
+        while time.time() < end and not any(f[0] == b"vida/2 BYE" for f in got):
             if d.poll(200):
                 got.append(d.recv_multipart())
-        assert any(f[0] == b"vida/1 BYE" and b"malformed" in f[1] for f in got), got
+        assert any(f[0] == b"vida/2 BYE" and b"malformed" in f[1] for f in got), got
         d.close()
         ctx.term()
         w = worker(port, 1, log, "honest")
@@ -455,10 +455,10 @@ def test_malformed_job_is_failed_not_dropped():
         d = ctx.socket(zmq.DEALER)
         d.setsockopt(zmq.LINGER, 0)
         d.connect(f"tcp://127.0.0.1:{port}")
-        d.send_multipart([b"vida/1 HELLO", b'{"worker": "probe", "host": "h", "pid": 1, "threads": 1}'])
+        d.send_multipart([b"vida/2 HELLO", b'{"worker": "probe", "host": "h", "pid": 1, "threads": 1}'])
         assert d.poll(10000), "no WELCOME"
         welcome = d.recv_multipart()
-        assert welcome[0] == b"vida/1 WELCOME", welcome
+        assert welcome[0] == b"vida/2 WELCOME", welcome
         d.close()
         s.kill()
         s.wait()
@@ -471,21 +471,21 @@ def test_malformed_job_is_failed_not_dropped():
         try:
             assert router.poll(10000), "the worker said nothing"
             ident, header, _ = router.recv_multipart()
-            assert header == b"vida/1 HELLO", header
+            assert header == b"vida/2 HELLO", header
             router.send_multipart([ident, *welcome])
             job = {"id": "j-null-gap", "kind": "benchmark", "gap": None, "cor": 0.5, "sa": 1.0, "scale": 1.0}
-            router.send_multipart([ident, b"vida/1 JOB", json.dumps({"jobs": [job]}).encode()])
+            router.send_multipart([ident, b"vida/2 JOB", json.dumps({"jobs": [job]}).encode()])
             failure = None
             end = time.time() + 10
             while failure is None and time.time() < end:
                 if router.poll(200):
                     f = router.recv_multipart()
-                    if f[1] == b"vida/1 FAILURE":
+                    if f[1] == b"vida/2 FAILURE":
                         failure = json.loads(f[2])
             assert failure is not None, "the malformed job was dropped without a word"
             assert failure["job"] == "j-null-gap" and failure["retryable"] is False, failure
             assert "gap is missing or not a finite number" in failure["message"], failure
-            router.send_multipart([ident, b"vida/1 BYE", b'{"reason": "campaign complete"}'])
+            router.send_multipart([ident, b"vida/2 BYE", b'{"reason": "campaign complete"}'])
             assert wait(w, 30, "worker") == 0
         finally:
             if w.poll() is None:

@@ -113,26 +113,41 @@ def one_row_per_job(dbfile):
     return total, results, done, integrity
 
 
+# Every output of a RESULT (engine/dynamics/result_schema.h), in table order.
+RESULT_OUTPUTS = ("n_imp", "n_contacts", "e_in", "e_dam", "e_imp", "e_tot", "o1", "max_abs_disp",
+                  "energy_balance_residual", "contact_time", "decay_time", "n_imp_all", "n_episodes",
+                  "max_impact_speed", "impulse_sum", "max_bending_stress", "max_support_force",
+                  "n_energy_gain", "e_gain")
+
+
+def result_body(job, credit=0, **values):
+    """A RESULT body for one job: zeros (a benchmark job's honest answer) unless overridden."""
+    r = {"job": job, **{k: 0 for k in RESULT_OUTPUTS}, "cpu_s": 0}
+    r.update(values)
+    import json
+    return json.dumps({"results": [r], "credit": credit}).encode()
+
+
 def fake_worker(ctx, port, name):
     """A raw DEALER that has said HELLO and got WELCOME: a worker the test controls."""
     import zmq
     d = ctx.socket(zmq.DEALER)
     d.setsockopt(zmq.LINGER, 0)
     d.connect(f"tcp://127.0.0.1:{port}")
-    d.send_multipart([b"vida/1 HELLO", ('{"worker": "%s", "host": "h", "pid": 1, "threads": 1}' % name).encode()])
-    assert d.poll(5000) and d.recv_multipart()[0] == b"vida/1 WELCOME", "no WELCOME"
+    d.send_multipart([b"vida/2 HELLO", ('{"worker": "%s", "host": "h", "pid": 1, "threads": 1}' % name).encode()])
+    assert d.poll(5000) and d.recv_multipart()[0] == b"vida/2 WELCOME", "no WELCOME"
     return d
 
 
 def take_job(d, timeout=10):
     """Asks a fake worker's scheduler for one job and returns its id."""
     import json
-    d.send_multipart([b"vida/1 CREDIT", b'{"credit": 1}'])
+    d.send_multipart([b"vida/2 CREDIT", b'{"credit": 1}'])
     end = time.time() + timeout
     while time.time() < end:
         if d.poll(200):
             f = d.recv_multipart()
-            if f[0] == b"vida/1 JOB":
+            if f[0] == b"vida/2 JOB":
                 return json.loads(f[1])["jobs"][0]["id"]
     raise AssertionError("the fake worker got no job")
 

@@ -104,7 +104,11 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"own_cor", "bumper: {node: 5, v_min: 1.0e-4}", "bumpers: [{node: 3, cor: 1.5}]",
             "model.bumpers[0].cor: must be in [0, 1]"},
         Bad{"bumper_key", "bumper: {node: 5, v_min: 1.0e-4}", "bumpers: [{node: 3, gapp: 0.1}]",
-            "model.bumpers[0].gapp: unknown key, did you mean `gap`?"}),
+            "model.bumpers[0].gapp: unknown key, did you mean `gap`?"},
+        Bad{"count_below_v_min", "bumper: {node: 5, v_min: 1.0e-4}",
+            "bumper: {node: 5, v_min: 1.0e-2}", ":8: model.bumper.count_speed: must be >= v_min"},
+        Bad{"episode_gap", "bumper: {node: 5, v_min: 1.0e-4}", "bumper: {node: 5, episode_gap: -1}",
+            "model.bumper.episode_gap: must be > 0"}),
     [](const auto& i) { return i.param.name; });
 
 TEST(ModelConfig, BumpersListWithOwnGapAndCor) {
@@ -127,19 +131,21 @@ TEST(ModelConfig, BumpersListWithOwnGapAndCor) {
   const nlohmann::json j = proto::ModelToJson(*s);
   EXPECT_FALSE(j.contains("bumper"));
   EXPECT_EQ(j.at("bumpers").dump(),
-            R"([{"node":3,"v_min":0.0001},{"cor":0.3,"gap":0.05,"node":7,"v_min":0.0002}])");
+            R"([{"count_speed":0.001,"node":3,"v_min":0.0001},)"
+            R"({"cor":0.3,"count_speed":0.001,"gap":0.05,"node":7,"v_min":0.0002}])");
   const auto back = proto::ModelFromJson(j);
   ASSERT_TRUE(back) << back.error();
   EXPECT_EQ(proto::ModelToJson(*back), j);
 }
 
 TEST(ModelConfig, OneBumperSerialisesAsItAlwaysDid) {
-  // The campaign identity and the job ids hash this text: existing databases must resume.
+  // The campaign identity and the job ids hash this text: existing databases must resume. (Its
+  // one change, count_speed, came with vida-engine 0.2.0, whose identity differs anyway.)
   auto s = LoadModelConfig(std::string(VIDA_SOURCE_DIR) + "/configs/paper.yaml");
   ASSERT_TRUE(s) << s.error();
   EXPECT_EQ(
       proto::ModelToJson(*s).dump(),
-      R"({"bumper":{"node":5,"v_min":0.0001},"damping":{"alpha":0.0,"beta":0.0,)"
+      R"({"bumper":{"count_speed":0.001,"node":5,"v_min":0.0001},"damping":{"alpha":0.0,"beta":0.0,)"
       R"("frequency_a_hz":0.0,"frequency_b_hz":0.0,"kind":0,"mode_a":1,"mode_b":3,)"
       R"("ratio":0.02},"pipe":{"added_mass_per_length":0.0,"area":0.0,"density":7800.0,)"
       R"("elements":8,"inertia":3.4977e-05,"inner_diameter":0.2639,"outer_diameter":0.2731,)"
@@ -154,6 +160,28 @@ TEST(ModelConfig, OneBumperSerialisesAsItAlwaysDid) {
   auto list = LoadModelConfig(WriteYaml("list.yaml", text));
   ASSERT_TRUE(list) << list.error();
   EXPECT_EQ(proto::ModelToJson(*list), proto::ModelToJson(*s));
+}
+
+TEST(ModelConfig, CountingKeys) {
+  std::string text = kModel;
+  const std::string one = "bumper: {node: 5, v_min: 1.0e-4}";
+  text.replace(text.find(one), one.size(),
+               "bumper: {node: 5, v_min: 1.0e-5, count_speed: 2.0e-3, episode_gap: 0.1}");
+  auto s = LoadModelConfig(WriteYaml("counting.yaml", text));
+  ASSERT_TRUE(s) << s.error();
+  EXPECT_EQ(s->bumpers[0].count_speed, 2.0e-3);
+  EXPECT_EQ(s->bumpers[0].episode_gap, 0.1);
+  const nlohmann::json j = proto::ModelToJson(*s);
+  EXPECT_EQ(j.at("bumper").dump(),
+            R"({"count_speed":0.002,"episode_gap":0.1,"node":5,"v_min":1e-05})");
+  // A model stored by vida-engine 0.1 had no count_speed: it counted every rebound above v_min.
+  nlohmann::json old = j;
+  old["bumper"].erase("count_speed");
+  old["bumper"].erase("episode_gap");
+  const auto back = proto::ModelFromJson(old);
+  ASSERT_TRUE(back) << back.error();
+  EXPECT_EQ(back->bumpers[0].count_speed, 1.0e-5);
+  EXPECT_FALSE(back->bumpers[0].episode_gap);
 }
 
 TEST(ModelConfig, MissingFile) {

@@ -25,6 +25,7 @@ TEST(Proto, EveryTypeRoundTrips) {
   Result r;
   r.job = "abc";
   r.n_imp = 12;
+  r.n_imp_all = 15;
   r.e_in = 1.5;
   r.o1 = 0.25;
   Heartbeat hb;
@@ -68,23 +69,23 @@ TEST(Proto, EveryTypeRoundTrips) {
 
 TEST(Proto, RefusesMalformedMessages) {
   const std::vector<std::pair<std::vector<std::string>, std::string>> bad = {
-      {{"vida/1 HELLO"}, "frames"},
+      {{"vida/2 HELLO"}, "frames"},
       {{"http/1 GET", "{}"}, "not a vida message"},
-      {{"vida/2 HELLO", "{}"}, "protocol version 2 is not supported"},
-      {{"vida/1 NONSENSE", "{}"}, "unknown message type"},
-      {{"vida/1 CREDIT", "{\"credit\": "}, "not a JSON object"},
-      {{"vida/1 CREDIT", "[1, 2]"}, "not a JSON object"},
-      {{"vida/1 CREDIT", "{}"}, "missing field 'credit'"},
-      {{"vida/1 CREDIT", "{\"credit\": -3}"}, "wrong type"},
-      {{"vida/1 RECORD", "{\"hash\": \"x\", \"dt\": 0.1, \"name\": \"n\"}", "abc"}, "not float64"},
-      {{"vida/1 RECORD", "{\"hash\": \"x\", \"dt\": 0.1, \"name\": \"n\"}"}, "needs 3 frames"},
+      {{"vida/3 HELLO", "{}"}, "protocol version 3 is not supported"},
+      {{"vida/2 NONSENSE", "{}"}, "unknown message type"},
+      {{"vida/2 CREDIT", "{\"credit\": "}, "not a JSON object"},
+      {{"vida/2 CREDIT", "[1, 2]"}, "not a JSON object"},
+      {{"vida/2 CREDIT", "{}"}, "missing field 'credit'"},
+      {{"vida/2 CREDIT", "{\"credit\": -3}"}, "wrong type"},
+      {{"vida/2 RECORD", "{\"hash\": \"x\", \"dt\": 0.1, \"name\": \"n\"}", "abc"}, "not float64"},
+      {{"vida/2 RECORD", "{\"hash\": \"x\", \"dt\": 0.1, \"name\": \"n\"}"}, "needs 3 frames"},
   };
   for (const auto& [frames, expect] : bad) {
     auto d = Decode(frames);
     ASSERT_FALSE(d) << frames[0];
     EXPECT_NE(d.error().find(expect), std::string::npos) << d.error();
     // Only a version mismatch is answered with REFUSE: callers tell it by its code.
-    EXPECT_EQ(d.code() == ErrorCode::kProtocolVersion, frames[0] == "vida/2 HELLO") << d.error();
+    EXPECT_EQ(d.code() == ErrorCode::kProtocolVersion, frames[0] == "vida/3 HELLO") << d.error();
     if (d.code() != ErrorCode::kProtocolVersion) {
       EXPECT_EQ(d.code(), ErrorCode::kMalformedMessage);
     }
@@ -105,6 +106,7 @@ TEST(Proto, RefusesResultValuesOutsideTheirRange) {
   Result honest;
   honest.job = "j";
   honest.n_imp = 948;
+  honest.n_imp_all = 1003;
   honest.e_in = 22399.5;
   honest.e_dam = 22302.7;
   honest.e_imp = 96.72;
@@ -136,6 +138,13 @@ TEST(Proto, RefusesResultValuesOutsideTheirRange) {
       {"decay_time", 3601.0},
       {"contact_time", 7201.0},
       {"contact_time", 1e300},
+      {"n_imp", 1004},  // more counted rebounds than rebounds
+      {"max_impact_speed", 341.0},
+      {"impulse_sum", -1.0},
+      {"max_bending_stress", 2e13},
+      {"max_support_force", -5.0},
+      {"n_energy_gain", -1},
+      {"e_gain", -1e-3},
   };
   for (const auto& [field, value] : bad) {
     nlohmann::json r = ToJson(honest);
@@ -149,8 +158,12 @@ TEST(Proto, RefusesResultValuesOutsideTheirRange) {
   EXPECT_TRUE(ResultFromJson(ToJson(quiet)));
   // The upper ends themselves are honest: a long chattering record, a diverging Newmark balance.
   Result loud = honest;
-  loud.n_imp = loud.n_contacts = kMaxCount;
+  loud.n_imp = loud.n_imp_all = loud.n_contacts = kMaxCount;
   loud.max_abs_disp = kMaxDispM;
+  loud.max_impact_speed = kMaxSpeedMs;
+  loud.impulse_sum = kMaxImpulseNs;
+  loud.max_bending_stress = kMaxStressPa;
+  loud.max_support_force = kMaxForceN;
   loud.energy_balance_residual = -kMaxBalanceResidual;
   loud.decay_time = kMaxDurationS;
   loud.contact_time = 2 * kMaxDurationS;
@@ -229,7 +242,7 @@ TEST(Proto, RecordedMessagesDecodeAndReencode) {
 }
 
 // The worker's bytes: a recorded RESULT parsed and written back is the same JSON, key for key
-// and value for value, so the wire stays version 1.
+// and value for value: the wire carries every output of result_schema.h.
 TEST(Proto, RecordedResultEncodesToTheSameBytes) {
   std::ifstream in(fs::path(VIDA_SOURCE_DIR) / "tests/data/proto/result.msg");
   std::string header, body;
@@ -246,7 +259,7 @@ TEST(Proto, RecordedResultEncodesToTheSameBytes) {
 // The bytes a peer of today sends and expects: typed messages must not change them.
 TEST(Proto, WireBytesAndReasonsAreUnchanged) {
   EXPECT_EQ(Encode(MakeBye(ByeReason::kCampaignComplete)),
-            (std::vector<std::string>{"vida/1 BYE", R"({"reason":"campaign complete"})"}));
+            (std::vector<std::string>{"vida/2 BYE", R"({"reason":"campaign complete"})"}));
   EXPECT_EQ(Encode(MakeBye(ByeReason::kUnknownSession))[1],
             R"({"reason":"unknown session: say HELLO again"})");
   EXPECT_EQ(Encode(MakeBye(ByeReason::kMalformed))[1],
@@ -254,7 +267,7 @@ TEST(Proto, WireBytesAndReasonsAreUnchanged) {
   EXPECT_EQ(Encode(MakeBye(ByeReason::kDrained))[1], R"({"reason":"drained"})");
   for (ByeReason r : {ByeReason::kCampaignComplete, ByeReason::kUnknownSession,
                       ByeReason::kMalformed, ByeReason::kDrained}) {
-    const auto d = Decode({"vida/1 BYE", nlohmann::json{{"reason", ByeText(r)}}.dump()});
+    const auto d = Decode({"vida/2 BYE", nlohmann::json{{"reason", ByeText(r)}}.dump()});
     ASSERT_TRUE(d);
     EXPECT_EQ(std::get<Bye>(*d).reason, r) << ByeText(r);
   }
@@ -277,7 +290,7 @@ TEST(Proto, BadEntriesOfABatchAreKeptApart) {
   bad["job"] = "bad";
   bad["o1"] = 7;
   const auto d = Decode(
-      {"vida/1 RESULT", nlohmann::json{{"results", {bad, ToJson(good)}}, {"credit", 2}}.dump()});
+      {"vida/2 RESULT", nlohmann::json{{"results", {bad, ToJson(good)}}, {"credit", 2}}.dump()});
   ASSERT_TRUE(d);
   const auto& r = std::get<Results>(*d);
   ASSERT_EQ(r.results.size(), 1u);
@@ -286,7 +299,7 @@ TEST(Proto, BadEntriesOfABatchAreKeptApart) {
   EXPECT_EQ(r.bad[0].position, 0u);
   EXPECT_EQ(r.bad[0].job, "bad");
   EXPECT_EQ(r.credit, 2);
-  const auto j = Decode({"vida/1 JOB", R"({"jobs":[{"id":"x","kind":"nonsense"}]})"});
+  const auto j = Decode({"vida/2 JOB", R"({"jobs":[{"id":"x","kind":"nonsense"}]})"});
   ASSERT_TRUE(j);
   ASSERT_EQ(std::get<Jobs>(*j).bad.size(), 1u);
   EXPECT_EQ(std::get<Jobs>(*j).bad[0].id, "x");

@@ -79,6 +79,14 @@ std::vector<double> Outside(dynamics::Range range) {
       return {-1e-300, kUp * dynamics::kMaxDurationS};
     case Range::kHeldTime:
       return {-1e-300, kUp * 2 * dynamics::kMaxDurationS};
+    case Range::kSpeed:
+      return {-1e-300, kUp * dynamics::kMaxSpeedMs};
+    case Range::kImpulse:
+      return {-1e-300, kUp * dynamics::kMaxImpulseNs};
+    case Range::kStress:
+      return {-1e-300, kUp * dynamics::kMaxStressPa};
+    case Range::kForce:
+      return {-1e-300, kUp * dynamics::kMaxForceN};
   }
   return {};
 }

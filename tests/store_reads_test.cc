@@ -8,6 +8,7 @@
 #include <functional>
 
 #include "store/reads.h"
+#include "store/results_table.h"
 #include "store/rows.h"
 #include "store/stage_tables.h"
 #include "store/statement.h"
@@ -209,9 +210,11 @@ TEST(StoreReads, IdaCurvesFollowTheDesignsByGapAndCor) {
   EXPECT_EQ(*OpenIdaJobs(*s, 0.05, 0.4, "hb"), 1);
 }
 
-// A database made before designs were matched by (gap, COR) holds the view below (as main's
-// vida wrote it, schema_version 1). Opening it read-write replaces the view; the stored jobs,
-// results and designs stay, and a new design 0 no longer shows the old design 0's runs.
+// A database of schema version 1, made before designs were matched by (gap, COR): the results
+// table without the columns of version 2, and the ida_curves view below (as main's vida wrote
+// it). Read-only, it reads as it is (the demand measures none); opening it read-write migrates
+// it: the stored jobs, results and designs stay, the new columns come (n_imp_all = n_imp, the
+// others NULL), and a new design 0 no longer shows the old design 0's runs.
 TEST(StoreReads, OpenReplacesThePositionJoinOfAnOlderDatabase) {
   const std::string p = File("old_ida_view");
   {
@@ -222,7 +225,12 @@ TEST(StoreReads, OpenReplacesThePositionJoinOfAnOlderDatabase) {
     Done(*s, Job("new", "ida", 0, "ha", 0.09, 0.6, 1.0), 21, 0.2, 0.02, 0.1, "w");
     ASSERT_TRUE(s->Flush());
   }
-  ASSERT_EQ(testing::RawSql(p, R"SQL(DROP VIEW ida_curves;
+  std::string to_v1 =
+      "DROP VIEW ida_curves; DROP VIEW design_means; DROP VIEW results_view; UPDATE meta SET value "
+      "= '1' WHERE key = 'schema_version'; ";
+  for (const ResultColumn& c : ResultColumns())
+    if (c.since > 1) to_v1 += "ALTER TABLE results DROP COLUMN " + c.name + "; ";
+  ASSERT_EQ(testing::RawSql(p, to_v1 + R"SQL(
 CREATE VIEW ida_curves AS
   SELECT j.design_point AS design, d.gap, d.cor, rec.name AS record, j.record_hash, j.sa_g AS sa,
          r.n_imp, r.max_abs_disp_m AS max_abs_disp, r.o1, j.id AS job_id
@@ -233,12 +241,25 @@ CREATE VIEW ida_curves AS
   {
     auto old = Store::OpenReadOnly(p);
     ASSERT_TRUE(old) << old.error();
+    EXPECT_EQ((*old)->schema_version(), 1);
     auto mixed = IdaCurves(**old);
     ASSERT_TRUE(mixed) << mixed.error();
     EXPECT_EQ(mixed->size(), 2u);  // the bug, as the old view has it
+    EXPECT_FALSE((*mixed)[0].max_bending_stress);
   }
   auto s = Store::Open(p);
   ASSERT_TRUE(s) << s.error();
+  EXPECT_EQ((*s)->schema_version(), kSchemaVersion);
+  std::string error;
+  EXPECT_EQ(testing::RawRows(p, "SELECT value FROM meta WHERE key = 'schema_version'", &error),
+            (std::vector<std::vector<std::string>>{{std::to_string(kSchemaVersion)}}));
+  // Version 1 counted every rebound above v_min as n_imp: n_imp_all; the rest was not measured.
+  EXPECT_EQ(testing::RawRows(p,
+                             "SELECT n_imp, n_imp_all, coalesce(max_bending_stress_pa, 'NULL') "
+                             "FROM results ORDER BY n_imp",
+                             &error),
+            (std::vector<std::vector<std::string>>{{"11", "11", "NULL"}, {"21", "21", "NULL"}}))
+      << error;
   auto all = IdaCurves(**s);
   ASSERT_TRUE(all) << all.error();
   ASSERT_EQ(all->size(), 1u);

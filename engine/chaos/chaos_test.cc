@@ -137,11 +137,12 @@ TEST_F(ChaosTest, TangentMatchesFiniteDifferenceOfTheFlowThroughEvents) {
   EXPECT_EQ(tested, 3) << "too few periods with impacts and contacts";
 }
 
-// Between impacts the span is linear, so scaling the gap, the excitation and v_min together
-// scales the whole motion: the stroboscopic samples scale exactly.
+// Between impacts the span is linear, so scaling the gap, the excitation, v_min and count_speed
+// together scales the whole motion: the stroboscopic samples scale exactly, and so do the counts.
 TEST_F(ChaosTest, ScalingGapAndAmplitudeTogetherScalesTheSamples) {
   model::ModelSpec spec = testing::PaperModel();
   spec.bumpers[0].v_min *= 2;
+  spec.bumpers[0].count_speed *= 2;
   auto s2 = model::Structure::Build(spec);
   ASSERT_TRUE(s2.ok());
   dynamics::ExactIntegrator in2(*s2);
@@ -151,6 +152,7 @@ TEST_F(ChaosTest, ScalingGapAndAmplitudeTogetherScalesTheSamples) {
   const PoincareResult b = Stroboscopic(in2, o2, {2 * kAmp, kPeriodicHz, 256}, {30, 10});
   ASSERT_TRUE(a.ok && b.ok);
   EXPECT_EQ(a.totals.n_imp, b.totals.n_imp);
+  EXPECT_EQ(a.totals.n_imp_all, b.totals.n_imp_all);
   for (size_t k = 0; k < a.disp.size(); ++k) {
     EXPECT_NEAR(b.disp[k], 2 * a.disp[k], 1e-9 * kGap) << k;
     EXPECT_NEAR(b.vel[k], 2 * a.vel[k], 1e-8) << k;

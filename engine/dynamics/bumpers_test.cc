@@ -15,12 +15,13 @@ namespace {
 
 // Results of the code before bumpers became a list (commit e7ae504, recorded with %a): the
 // paper span, gap 0.064 m, COR 0.5, Newmark dt 5e-5 s, free decay on; "synthetic" is
-// SyntheticRecord(6 s, seed 7) x 2, "harmonic" 4 m/s^2 at 4 Hz for 4 s sampled at 1 ms.
+// SyntheticRecord(6 s, seed 7) x 2, "harmonic" 4 m/s^2 at 4 Hz for 4 s sampled at 1 ms. That
+// code counted every rebound above v_min as n_imp: n_imp_all today.
 struct Golden {
   const char* record;
   const char* integrator;
   const char* law;
-  long n_imp, n_contacts;
+  long n_imp_all, n_contacts;
   double contact_time, e_in, e_dam, e_imp, e_kin, e_strain, max_abs_disp;
   long steps;
   friend void PrintTo(const Golden& g, std::ostream* os) {
@@ -71,7 +72,8 @@ TEST_P(OneBumper, ResultsAreUnchangedBitForBit) {
   o.cor = 0.5;
   const SimulationResult res = MakeIntegrator(s, o.integrator)->Run(r, o, {});
   ASSERT_TRUE(res.ok) << res.message;
-  EXPECT_EQ(res.n_imp, g.n_imp);
+  EXPECT_EQ(res.n_imp_all, g.n_imp_all);
+  EXPECT_LE(res.n_imp, res.n_imp_all);
   EXPECT_EQ(res.n_contacts, g.n_contacts);
   EXPECT_EQ(res.steps, g.steps);
   EXPECT_EQ(res.contact_time, g.contact_time);
@@ -85,6 +87,8 @@ TEST_P(OneBumper, ResultsAreUnchangedBitForBit) {
   ASSERT_EQ(res.bumpers.size(), 1u);
   EXPECT_EQ(res.bumpers[0].node, 5);
   EXPECT_EQ(res.bumpers[0].n_imp, res.n_imp);
+  EXPECT_EQ(res.bumpers[0].n_imp_all, res.n_imp_all);
+  EXPECT_EQ(res.bumpers[0].n_episodes, res.n_episodes);
   EXPECT_EQ(res.bumpers[0].n_contacts, res.n_contacts);
   EXPECT_EQ(res.bumpers[0].e_imp, res.e_imp);
   EXPECT_EQ(res.bumpers[0].contact_time, res.contact_time);
@@ -99,7 +103,7 @@ INSTANTIATE_TEST_SUITE_P(PaperSpan, OneBumper, ::testing::ValuesIn(kGolden), [](
 // mirror nodes 3 and 7, under a uniform harmonic ground acceleration (a symmetric load).
 model::Structure SymmetricPair() {
   model::ModelSpec spec = testing::PaperModel();
-  spec.bumpers = {{3, 1e-4, std::nullopt, std::nullopt}, {7, 1e-4, std::nullopt, std::nullopt}};
+  spec.bumpers = {testing::Bumper(3, 1e-4), testing::Bumper(7, 1e-4)};
   return model::Structure::Build(spec).value();
 }
 
@@ -165,7 +169,7 @@ TEST(Bumpers, ABumperOutOfReachChangesNothing) {
   // the same mode sets as without it, so the results are the same to the bit.
   model::ModelSpec spec = testing::PaperModel();
   const model::Structure one = model::Structure::Build(spec).value();
-  spec.bumpers.push_back({3, 1e-4, /*gap=*/10.0, std::nullopt});
+  spec.bumpers.push_back(testing::Bumper(3, 1e-4, 10.0));
   const model::Structure two = model::Structure::Build(spec).value();
   const motion::Record r = motion::Scaled(testing::SyntheticRecord(6.0, 7, 0.005), 2.0);
   SimulationOptions o;
@@ -189,7 +193,7 @@ TEST(Bumpers, OwnCorOverridesTheDesignsAtThatBumperOnly) {
   // Node 3 with its own COR 1 and node 7 with the design's 0.5: restitution measured at each
   // node's impacts is its own.
   model::ModelSpec spec = testing::PaperModel();
-  spec.bumpers = {{3, 1e-2, std::nullopt, /*cor=*/1.0}, {7, 1e-2, std::nullopt, std::nullopt}};
+  spec.bumpers = {testing::Bumper(3, 1e-2, std::nullopt, 1.0), testing::Bumper(7, 1e-2)};
   const model::Structure s = model::Structure::Build(spec).value();
   SimulationOptions o;
   o.gap = 0.04;

@@ -131,6 +131,17 @@ ExactIntegrator::ExactIntegrator(const model::Structure& s) : bumpers_(s) {
       st.osc = MakeOscillators(wc, ray.alpha, ray.beta);
       st.gamma = st.psi.transpose() * mr_f;
     }
+    std::vector<Index> held_dof(nb, -1);
+    st.impulse.assign(nb, Vec());
+    for (size_t b = 0; b < nb; ++b) {
+      if (mask & (1u << b)) {
+        held_dof[b] = bumpers_.dof[b];
+      } else {
+        st.impulse[b] = (st.mass * st.psi).row(Position(f, bumpers_.dof[b])).transpose();
+      }
+    }
+    st.stress = LinearPeak(s.bending_stress(), st.psi, f, held_dof);
+    st.support = LinearPeak(s.support_force(), st.psi, f, held_dof);
     for (size_t b = 0; b < nb; ++b) {
       ProbeWeights& pw = st.probe[b];
       if (mask & (1u << b)) {
@@ -184,13 +195,15 @@ Vec ExactIntegrator::FreeOmega() const {
 // The state and bookkeeping of one run. Not shared between threads.
 class ExactRun {
  public:
-  ExactRun(const ExactIntegrator& in, const SimulationOptions& o) : in_(in), o_(o) {
+  ExactRun(const ExactIntegrator& in, const SimulationOptions& o)
+      : in_(in), o_(o), demands_(in.bumpers_, &res_) {
     const size_t nb = in_.bumpers_.dof.size();
     side_.assign(nb, 0);
     first_.resize(nb);
     gap_ = in_.bumpers_.Gaps(o_);
     cor_ = in_.bumpers_.Cors(o_);
     res_.bumpers = in_.bumpers_.Tallies();
+    x_held_.assign(nb, 0.0);
     terms_.resize(nb);
     cache_.resize(in_.sets_.size());
     dir_.resize(in_.sets_.size() * nb);
@@ -249,12 +262,18 @@ class ExactRun {
     ++res_.steps;
     TrackPeaks();
   }
+  // The peak displacements, stress and support force at the current state (every step end
+  // and every event).
   void TrackPeaks() {
     for (size_t b = 0; b < bumpers(); ++b) {
       const double x = std::abs(Displacement(b));
       res_.max_abs_disp = std::max(res_.max_abs_disp, x);
       res_.bumpers[b].max_abs_disp = std::max(res_.bumpers[b].max_abs_disp, x);
+      if (held(b)) x_held_[b] = xg(b);
     }
+    const ModeSet& s = set();
+    demands_.Sample(s.stress.Max(q_, held_, x_held_, demands_.peak_stress()),
+                    s.support.Max(q_, held_, x_held_, demands_.peak_force()));
   }
   // The first event of bumper b in this segment (free: an impact on either side; held: the
   // release), into `ev`; ev.t stays +inf when there is none.
@@ -317,9 +336,11 @@ class ExactRun {
   const ExactIntegrator& in_;
   const SimulationOptions& o_;
   SimulationResult res_;
-  unsigned held_ = 0;      // bit b: bumper b's node is held (the current mode set)
-  std::vector<int> side_;  // per bumper: side held (contact) or last touched (free flight)
-  unsigned fresh_ = 0;     // bit b: the segment starts on bumper b's side_ (just after an event)
+  DemandTracker demands_;
+  std::vector<double> x_held_;  // per bumper: its held displacement (LinearPeak::Max)
+  unsigned held_ = 0;           // bit b: bumper b's node is held (the current mode set)
+  std::vector<int> side_;       // per bumper: side held (contact) or last touched (free flight)
+  unsigned fresh_ = 0;  // bit b: the segment starts on bumper b's side_ (just after an event)
   std::vector<double> gap_, cor_;  // per bumper: its own or the design's
   Vec q_, qd_;                     // modal state of the current set
   double a0_ = 0, slope_ = 0;
@@ -587,6 +608,8 @@ void ExactRun::Impact(size_t b, int side, double v_in) {
   const double loss = ke0 - 0.5 * qd_.squaredNorm();  // Eq. (15), as a positive loss
   res_.e_imp += loss;
   res_.bumpers[b].e_imp += loss;
+  demands_.Touch(b, t_ + tau_, v_in, set().impulse[b].dot(qd_ - qd_before), -loss, ke0,
+                 /*rebound=*/true);
   const Vec& w = set().probe[b].w_q;
   if (tangent_) {
     // Saltation (Mueller 1995): d+ = R d + (f+ - R f-) (n.d) / (n.f-), with the reset
@@ -602,8 +625,6 @@ void ExactRun::Impact(size_t b, int side, double v_in) {
     dq_ += top * c;
     dqd_ += bottom * c;
   }
-  ++res_.n_imp;
-  ++res_.bumpers[b].n_imp;
   Log(ImpactEvent::Kind::kImpact, b, side, side * v_in, w.dot(qd_), -loss);
   side_[b] = side;
   fresh_ |= 1u << b;
@@ -621,6 +642,8 @@ void ExactRun::EnterContact(size_t b, int side) {
   const double loss = ke0 - 0.5 * qd_.squaredNorm();
   res_.e_imp += loss;
   res_.bumpers[b].e_imp += loss;
+  demands_.Touch(b, t_ + tau_, std::max(0.0, side * v), from.impulse[b].dot(qd_ - qd_before), -loss,
+                 ke0, /*rebound=*/false);
   Log(ImpactEvent::Kind::kContact, b, side, v, w.dot(qd_), -loss);
   const Mat& h = from.to_held[b];
   Vec qc = h * q_, qdc = h * qd_;
@@ -647,8 +670,6 @@ void ExactRun::EnterContact(size_t b, int side) {
     dqd_ = std::move(dqd);
   }
   fresh_ &= ~(1u << b);
-  ++res_.n_contacts;
-  ++res_.bumpers[b].n_contacts;
 }
 
 void ExactRun::Strike(const std::vector<size_t>& group, const std::vector<int>& sides,
@@ -685,11 +706,12 @@ void ExactRun::Strike(const std::vector<size_t>& group, const std::vector<int>& 
     res_.bumpers[b].e_imp -= de;
     const int side = sides[static_cast<size_t>(c)];
     side_[b] = side;
-    if (hold[static_cast<size_t>(c)]) {
+    const bool rebound = !hold[static_cast<size_t>(c)];
+    demands_.Touch(b, t_ + tau_, v_in[static_cast<size_t>(c)], s.impulse[b].dot(qd_ - qd_before),
+                   de, ke0, rebound);
+    if (!rebound) {
       Log(ImpactEvent::Kind::kContact, b, side, v(c), s.probe[b].w_q.dot(qd_), de);
     } else {
-      ++res_.n_imp;
-      ++res_.bumpers[b].n_imp;
       Log(ImpactEvent::Kind::kImpact, b, side, side * v_in[static_cast<size_t>(c)],
           s.probe[b].w_q.dot(qd_), de);
       fresh_ |= 1u << b;
@@ -704,8 +726,6 @@ void ExactRun::Strike(const std::vector<size_t>& group, const std::vector<int>& 
     qd_ = std::move(qdc);
     held_ |= 1u << b;
     fresh_ &= ~(1u << b);
-    ++res_.n_contacts;
-    ++res_.bumpers[b].n_contacts;
   }
 }
 
@@ -717,6 +737,7 @@ void ExactRun::Separate(size_t b) {
   qd_ = std::move(qd);
   held_ &= ~(1u << b);
   fresh_ |= 1u << b;
+  demands_.Release(b, t_ + tau_);
   if (tangent_) {  // the contact force is zero here: the two flows agree, no saltation term
     Mat dq = from.to_free[b] * dq_, dqd = from.to_free[b] * dqd_;
     dq_ = std::move(dq);

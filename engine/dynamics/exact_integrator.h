@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "engine/common/eigen.h"
+#include "engine/dynamics/demands.h"
 #include "engine/dynamics/oscillator.h"
 #include "engine/dynamics/simulation.h"
 
@@ -77,6 +78,10 @@ class ExactIntegrator final : public Integrator {
     // q_{S-b} = to_free[b] q + from_gap[b] x_b. Empty for the other case.
     std::vector<Mat> to_held, to_free;
     std::vector<Vec> from_gap;
+    // Per bumper free here: the impulse of a velocity jump dq', J = impulse[b] . dq'
+    // ((M_S Psi dq') at its DOF; empty when held). The demand maps of the set's state.
+    std::vector<Vec> impulse;
+    LinearPeak stress, support;
   };
 
  private:

@@ -146,11 +146,12 @@ TEST_P(Restitution, MeasuredEqualsGiven) {
   Vec e = Vec::Zero(s.dofs());
   e(s.bumper_dof()) = 1;
   const double w = e.dot(s.mass().ldlt().solve(e));
-  long impacts = 0;
+  long impacts = 0, counted = 0;
   double loss = 0;
   for (const ImpactEvent& ev : res.events) {
     if (ev.kind == ImpactEvent::Kind::kImpact) {
       ++impacts;
+      if (std::abs(ev.v_before) >= s.spec().bumpers[0].count_speed) ++counted;
       EXPECT_NEAR(-ev.v_after / ev.v_before, cor,
                   7e-11);  // measured <= 7.4e-12 (26,588 impacts at COR 1)
       EXPECT_GE(std::abs(ev.v_before), s.spec().bumpers[0].v_min);
@@ -160,7 +161,8 @@ TEST_P(Restitution, MeasuredEqualsGiven) {
       loss += 0.5 * ev.v_before * ev.v_before / w;
     }
   }
-  EXPECT_EQ(impacts, res.n_imp);
+  EXPECT_EQ(impacts, res.n_imp_all);
+  EXPECT_EQ(counted, res.n_imp);  // the rebounds approaching at count_speed or faster
   EXPECT_GT(res.n_imp, 5);
   if (cor == 0.0) {
     EXPECT_GT(res.n_contacts, 0);  // a plastic impact leaves the node held

@@ -6,15 +6,17 @@
 #include <memory>
 #include <vector>
 
+#include "engine/dynamics/demands.h"
 #include "engine/model/structure.h"
 
 namespace vida::dynamics {
 
 NewmarkIntegrator::NewmarkIntegrator(const model::Structure& s)
-    : s_(s),
-      m_(s.mass()),
+    : m_(s.mass()),
       c_(s.damping()),
       k_(s.stiffness()),
+      stress_(s.bending_stress()),
+      support_(s.support_force()),
       mr_(s.mass() * s.influence()),
       bumpers_(s),
       m_ldlt_(s.mass()) {}
@@ -51,7 +53,7 @@ struct Stepper {
 class NewmarkRun {
  public:
   NewmarkRun(const NewmarkIntegrator& in, const SimulationOptions& o, const motion::Record& r)
-      : in_(in), o_(o), r_(r) {
+      : in_(in), o_(o), r_(r), demands_(in.bumpers_, &res_) {
     const Index n = in_.m_.rows();
     const size_t nb = in_.bumpers_.dof.size();
     x_ = Vec::Zero(n);
@@ -215,16 +217,19 @@ class NewmarkRun {
     }
   }
 
-  // The impact law's jump at bumper b with restitution cor; returns the loss (J, positive).
-  double ApplyImpulse(size_t b, double cor, double t) {
+  // The impact law's jump at bumper b with restitution cor, approached at v_in: a rebound or
+  // the plastic stop (cor 0) of a contact entry. Returns the loss (J, positive).
+  double ApplyImpulse(size_t b, double cor, double t, double v_in, bool rebound) {
     const Index g = in_.bumpers_.dof[b];
     const double vg = v_(g);
     const Vec& d = Direction(b);
+    const Vec v_before = v_;
     const double ke0 = 0.5 * v_.dot(in_.m_ * v_);
     v_ += d * (-(1.0 + cor) * vg / d(g));
     const double loss = ke0 - 0.5 * v_.dot(in_.m_ * v_);
     res_.e_imp += loss;
     res_.bumpers[b].e_imp += loss;
+    demands_.Touch(b, t, v_in, in_.m_.row(g).dot(v_ - v_before), -loss, ke0, rebound);
     a_ = Acceleration(t);
     return loss;
   }
@@ -233,12 +238,16 @@ class NewmarkRun {
   void Strike(const std::vector<size_t>& group, const std::vector<int>& sides, double t);
   // The first event of each bumper in the step [t, t + h] with the trial end state.
   void Locate(double t, double h, const Vec& x1, const Vec& v1, const Vec& a1, int flips);
+  // The peak displacements, stress and support force at the current state (every step end
+  // and every event).
   void TrackPeaks() {
     for (size_t b = 0; b < bumpers(); ++b) {
       const double x = std::abs(x_(in_.bumpers_.dof[b]));
       res_.max_abs_disp = std::max(res_.max_abs_disp, x);
       res_.bumpers[b].max_abs_disp = std::max(res_.bumpers[b].max_abs_disp, x);
     }
+    auto peak = [&](const Mat& a) { return a.rows() ? (a * x_).cwiseAbs().maxCoeff() : 0.0; };
+    demands_.Sample(peak(in_.stress_), peak(in_.support_));
   }
 
   // First s in (0, 1] where the cubic Hermite interpolant of f on the step reaches 0.
@@ -303,6 +312,7 @@ class NewmarkRun {
   const motion::Record& r_;
   double r_end_ = motion::Duration(r_);
   SimulationResult res_;
+  DemandTracker demands_;
   Vec x_, v_, a_;
   unsigned held_ = 0;              // bit b: bumper b's node is held
   std::vector<int> side_;          // per bumper: the side held or last touched
@@ -396,11 +406,12 @@ void NewmarkRun::Strike(const std::vector<size_t>& group, const std::vector<int>
     const double de = sol(c) / d(g) * d.dot(m_mean);
     res_.bumpers[b].e_imp -= de;
     const int side = sides[static_cast<size_t>(c)];
-    if (hold[static_cast<size_t>(c)]) {
+    const bool rebound = !hold[static_cast<size_t>(c)];
+    demands_.Touch(b, t, std::max(0.0, side * v(c)), in_.m_.row(g).dot(v_ - v_before), de, ke0,
+                   rebound);
+    if (!rebound) {
       Log(ImpactEvent::Kind::kContact, b, t, side, v(c), v_(g), de);
     } else {
-      ++res_.n_imp;
-      ++res_.bumpers[b].n_imp;
       Log(ImpactEvent::Kind::kImpact, b, t, side, v(c), v_(g), de);
     }
   }
@@ -411,8 +422,6 @@ void NewmarkRun::Strike(const std::vector<size_t>& group, const std::vector<int>
     side_[b] = sides[c];
     x_(in_.bumpers_.dof[b]) = xg(b);
     v_(in_.bumpers_.dof[b]) = 0;
-    ++res_.n_contacts;
-    ++res_.bumpers[b].n_contacts;
   }
   a_ = Acceleration(t);
 }
@@ -454,6 +463,7 @@ bool NewmarkRun::Advance(double t, double h) {
       }
       for (const size_t b : group) {
         held_ &= ~(1u << b);
+        demands_.Release(b, t);
         Log(ImpactEvent::Kind::kSeparation, b, t, side_[b], 0, 0);
       }
       a_ = Acceleration(t);
@@ -485,20 +495,17 @@ bool NewmarkRun::Advance(double t, double h) {
       const double v_in = hit * v_(g);
       const double v_before = v_(g);
       if (v_in >= in_.bumpers_.v_min[first]) {
-        const double loss = ApplyImpulse(first, cor_[first], t);
-        ++res_.n_imp;
-        ++res_.bumpers[first].n_imp;
+        const double loss = ApplyImpulse(first, cor_[first], t, v_in, /*rebound=*/true);
         Log(ImpactEvent::Kind::kImpact, first, t, hit, v_before, v_(g), -loss);
       } else {
-        const double loss = ApplyImpulse(first, 0.0, t);  // plastic, then held
+        // Plastic, then held.
+        const double loss = ApplyImpulse(first, 0.0, t, std::max(0.0, v_in), /*rebound=*/false);
         Log(ImpactEvent::Kind::kContact, first, t, hit, v_before, v_(g), -loss);
         held_ |= 1u << first;
         side_[first] = hit;
         x_(g) = xg(first);
         v_(g) = 0;
         a_ = Acceleration(t);
-        ++res_.n_contacts;
-        ++res_.bumpers[first].n_contacts;
       }
     } else {
       std::vector<int> sides;

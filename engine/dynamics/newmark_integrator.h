@@ -39,8 +39,8 @@ class NewmarkIntegrator final : public Integrator {
 
  private:
   friend class NewmarkRun;
-  const model::Structure& s_;
   Mat m_, c_, k_;
+  Mat stress_, support_;  // model::Structure::bending_stress() and support_force()
   Vec mr_;
   BumperSet bumpers_;
   Eigen::LDLT<Mat> m_ldlt_;

@@ -66,6 +66,7 @@ TEST_P(ShortImpactCase, AgreesWithExactOnImpactCountAndEnergy) {
   const auto [gap, cor] = GetParam();
   model::ModelSpec spec = testing::PaperModel();
   spec.bumpers[0].v_min = 0.01;
+  spec.bumpers[0].count_speed = 0.01;
   const model::Structure s = model::Structure::Build(spec).value();
   const motion::Record r = motion::Harmonic(3.0, 4.2, 1.2, 0.001);
   SimulationOptions o;

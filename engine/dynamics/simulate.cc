@@ -23,6 +23,8 @@ BumperSet::BumperSet(const model::Structure& s) : dof(s.bumper_dofs()) {
   for (const model::BumperSpec& b : s.spec().bumpers) {
     node.push_back(b.node);
     v_min.push_back(b.v_min);
+    count_speed.push_back(b.count_speed);
+    episode_gap.push_back(b.episode_gap.value_or(s.t1() / 4));
     gap.push_back(b.gap);
     cor.push_back(b.cor);
   }

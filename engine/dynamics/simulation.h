@@ -69,7 +69,9 @@ struct ImpactEvent {
 // What one bumper saw in a run (engine only; the wire result carries the totals).
 struct BumperTally {
   int node = 0;             // 1-based
-  long n_imp = 0;           // impacts with incoming speed >= v_min
+  long n_imp = 0;           // rebounds approaching at >= count_speed
+  long n_imp_all = 0;       // every rebound (approaching at >= v_min)
+  long n_episodes = 0;      // impact episodes (demands.h)
   long n_contacts = 0;      // sustained-contact phases entered
   double contact_time = 0;  // s held on this bumper
   double e_imp = 0;         // J, dissipated by this bumper's impacts (positive)
@@ -90,6 +92,8 @@ struct BumperSet {
   std::vector<Index> dof;                       // its DOF in the span
   std::vector<int> node;                        // 1-based
   std::vector<double> v_min;                    // m/s
+  std::vector<double> count_speed;              // m/s
+  std::vector<double> episode_gap;              // s, its own or T1 / 4
   std::vector<std::optional<double>> gap, cor;  // its own, if the model fixes it
 };
 

@@ -53,6 +53,13 @@ struct BumperSpec {
   double v_min = 1.0e-4;      // m/s: below this incoming speed the node stays in contact
   std::optional<double> gap;  // m, clearance to each side; empty = the design's gap
   std::optional<double> cor;  // coefficient of restitution; empty = the design's COR
+  // m/s: the rebounds n_imp counts approach at least this fast (the others are the tail of a
+  // chatter sequence, whose count depends on v_min; n_imp_all counts them). >= v_min; keep
+  // v_min <= count_speed / 10 so that v_min does not move n_imp.
+  double count_speed = 1.0e-3;
+  // s: a new impact episode starts when the node has been off the bumper for longer than
+  // this; empty = a quarter of the first period (Structure::t1() / 4).
+  std::optional<double> episode_gap;
 };
 
 // The exact integrator precomputes the modes of the span for every subset of held bumper

@@ -69,12 +69,12 @@ Expected<bool> Validate(const ModelSpec& s) {
   if (!positive(p.span)) return Error{"pipe.span: must be > 0"};
   if (!positive(p.youngs_modulus)) return Error{"pipe.youngs_modulus: must be > 0"};
   if (!positive(p.density)) return Error{"pipe.density: must be > 0"};
-  if (p.area <= 0 || p.inertia <= 0) {
-    if (!positive(p.outer_diameter))
-      return Error{"pipe.outer_diameter: must be > 0 (or give area and inertia)"};
-    if (!(p.inner_diameter >= 0 && p.inner_diameter < p.outer_diameter))
-      return Error{"pipe.inner_diameter: must be in [0, outer_diameter)"};
-  }
+  // The outer diameter places the outer fibre of the bending stress, even when area and inertia
+  // are given.
+  if (!positive(p.outer_diameter)) return Error{"pipe.outer_diameter: must be > 0"};
+  if ((p.area <= 0 || p.inertia <= 0) &&
+      !(p.inner_diameter >= 0 && p.inner_diameter < p.outer_diameter))
+    return Error{"pipe.inner_diameter: must be in [0, outer_diameter)"};
   if (!(p.added_mass_per_length >= 0)) return Error{"pipe.added_mass_per_length: must be >= 0"};
   const int nodes = p.elements + 1;
   for (size_t i = 0; i < s.supports.size(); ++i) {
@@ -102,6 +102,12 @@ Expected<bool> Validate(const ModelSpec& s) {
         return Error{key + ".node: " + std::to_string(b.node) + " has a bumper already (" +
                      BumperKey(j) + ")"};
     if (!(b.v_min > 0)) return Error{key + ".v_min: must be > 0"};
+    if (!(std::isfinite(b.count_speed) && b.count_speed >= b.v_min))
+      return Error{key +
+                   ".count_speed: must be >= v_min: n_imp counts the rebounds at least this "
+                   "fast, and there are none below v_min"};
+    if (b.episode_gap && !(std::isfinite(*b.episode_gap) && *b.episode_gap > 0))
+      return Error{key + ".episode_gap: must be > 0"};
     if (b.gap && !(std::isfinite(*b.gap) && *b.gap > 0)) return Error{key + ".gap: must be > 0"};
     if (b.cor && !(*b.cor >= 0 && *b.cor <= 1)) return Error{key + ".cor: must be in [0, 1]"};
     for (const SupportSpec& sp : s.supports)
@@ -206,6 +212,28 @@ Expected<Structure> Structure::Build(const ModelSpec& spec) {
     if (dof < 0) return Error{BumperKey(i) + ".node: its translation is constrained"};
     s.bumper_dofs_.push_back(dof);
   }
+  // The curvature of element e at xi = 0 and xi = 1 from the second derivatives of the
+  // Hermite shape functions on (w1, th1, w2, th2); a constrained DOF contributes nothing.
+  const double ec = p.youngs_modulus * p.outer_diameter / 2;
+  s.stress_ = Mat::Zero(2 * p.elements, n);
+  for (int e = 0; e < p.elements; ++e) {
+    const double start[4] = {-6 / (le * le), -4 / le, 6 / (le * le), -2 / le};
+    const double end[4] = {6 / (le * le), 2 / le, -6 / (le * le), 4 / le};
+    for (int j = 0; j < 4; ++j) {
+      const Index dof = s.full_to_free_[static_cast<size_t>(2 * e + j)];
+      if (dof < 0) continue;
+      s.stress_(2 * e, dof) = ec * start[j];
+      s.stress_(2 * e + 1, dof) = ec * end[j];
+    }
+  }
+  std::vector<std::pair<Index, double>> springs;
+  for (const SupportSpec& sp : spec.supports) {
+    const Index dof = s.TranslationDof(sp.node);
+    if (sp.stiffness > 0 && dof >= 0) springs.emplace_back(dof, sp.stiffness);
+  }
+  s.support_force_ = Mat::Zero(static_cast<Index>(springs.size()), n);
+  for (size_t i = 0; i < springs.size(); ++i)
+    s.support_force_(static_cast<Index>(i), springs[i].first) = springs[i].second;
   return s;
 }
 

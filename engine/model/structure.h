@@ -56,6 +56,16 @@ class Structure {
   const std::vector<Index>& bumper_dofs() const { return bumper_dofs_; }
   Index bumper_dof() const { return bumper_dofs_.front(); }  // the first bumper's
 
+  // Demand maps, linear in the free DOFs u (PHYSICS.md par. 5):
+  // bending_stress() * u is the outer-fibre bending stress |M| c / I = E c |w''| (Pa) at both
+  // ends of every element (rows 2e and 2e + 1, element e from node e + 1), from the Hermite
+  // curvature of the element. The curvature is linear along an element, so its largest value
+  // over the element is at one of these two ends.
+  const Mat& bending_stress() const { return stress_; }
+  // support_force() * u is the force in each translational support spring, k w (N), one row
+  // per support with stiffness > 0 and a free translation, in ModelSpec::supports order.
+  const Mat& support_force() const { return support_force_; }
+
   double section_area() const { return area_; }
   double section_inertia() const { return inertia_; }
   double mass_per_length() const { return mass_per_length_; }
@@ -66,6 +76,7 @@ class Structure {
   std::vector<Index> full_to_free_;  // full DOF (2 per node) -> free DOF or -1
   std::vector<Index> bumper_dofs_;
   Mat m_, k_, c_;
+  Mat stress_, support_force_;
   Vec r_;
   Rayleigh rayleigh_;
   Modes modes_;

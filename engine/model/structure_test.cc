@@ -91,7 +91,7 @@ TEST(Structure, RayleighMatchesRatioAtTheTwoModes) {
 
 TEST(Structure, BumperDofsFollowTheList) {
   ModelSpec spec = testing::PaperModel();
-  spec.bumpers = {{7, 1e-4, std::nullopt, std::nullopt}, {3, 1e-4, std::nullopt, std::nullopt}};
+  spec.bumpers = {testing::Bumper(7, 1e-4), testing::Bumper(3, 1e-4)};
   const Structure s = Structure::Build(spec).value();
   ASSERT_EQ(s.bumper_dofs().size(), 2u);
   EXPECT_EQ(s.bumper_dofs()[0], s.TranslationDof(7));
@@ -106,9 +106,7 @@ TEST(Structure, InvalidSpecsAreErrorsNamingTheKey) {
   ASSERT_FALSE(s);
   EXPECT_NE(s.error().find("bumpers[0].node"), std::string::npos);
   spec = testing::PaperModel();
-  spec.bumpers = {{3, 1e-4, std::nullopt, std::nullopt},
-                  {7, 1e-4, std::nullopt, std::nullopt},
-                  {3, 1e-4, std::nullopt, std::nullopt}};
+  spec.bumpers = {testing::Bumper(3, 1e-4), testing::Bumper(7, 1e-4), testing::Bumper(3, 1e-4)};
   s = Structure::Build(spec);
   ASSERT_FALSE(s);
   EXPECT_EQ(s.error(), "bumpers[2].node: 3 has a bumper already (bumpers[0])");
@@ -119,7 +117,7 @@ TEST(Structure, InvalidSpecsAreErrorsNamingTheKey) {
   EXPECT_EQ(s.error(), "bumpers: at most 6 bumpers (got 7)");
   spec.bumpers.clear();
   EXPECT_FALSE(Structure::Build(spec));
-  spec.bumpers = {{3, 1e-4, /*gap=*/-0.1, std::nullopt}};
+  spec.bumpers = {testing::Bumper(3, 1e-4, -0.1)};
   s = Structure::Build(spec);
   ASSERT_FALSE(s);
   EXPECT_EQ(s.error(), "bumpers[0].gap: must be > 0");

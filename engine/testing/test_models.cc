@@ -1,5 +1,6 @@
 #include "engine/testing/test_models.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <numbers>
 
@@ -20,8 +21,19 @@ model::ModelSpec SpringsOnlyModel() {
   s.damping.ratio = 0.02;
   s.damping.mode_a = 1;
   s.damping.mode_b = 3;
-  s.bumpers = {{5, 1e-4, std::nullopt, std::nullopt}};
+  s.bumpers = {Bumper(5, 1e-4)};
   return s;
+}
+
+model::BumperSpec Bumper(int node, double v_min, std::optional<double> gap,
+                         std::optional<double> cor) {
+  model::BumperSpec b;
+  b.node = node;
+  b.v_min = v_min;
+  b.gap = gap;
+  b.cor = cor;
+  b.count_speed = std::max(b.count_speed, v_min);
+  return b;
 }
 
 model::ModelSpec PaperModel() {
@@ -63,6 +75,7 @@ SingleImpactCase SingleImpact() {
   SingleImpactCase c;
   c.spec = PaperModel();
   c.spec.bumpers[0].v_min = 0.05;
+  c.spec.bumpers[0].count_speed = 0.05;
   c.record.name = "pulse";
   c.record.dt = 0.001;
   c.record.accel.assign(1001, 0.0);

@@ -1,6 +1,8 @@
 // Models and records shared by the engine tests.
 #pragma once
 
+#include <optional>
+
 #include "engine/model/model_spec.h"
 #include "engine/motion/record.h"
 #include "engine/waves/dispersion.h"
@@ -9,6 +11,11 @@ namespace vida::testing {
 
 // The paper's span (PHYSICS.md par. 3): half a rack unit (k_v/2, m_pr/2) at each end.
 model::ModelSpec PaperModel();
+
+// A bumper at `node` with v_min, its own gap and COR when given, and count_speed the default or
+// v_min when that is larger (count_speed >= v_min).
+model::BumperSpec Bumper(int node, double v_min = 1e-4, std::optional<double> gap = {},
+                         std::optional<double> cor = {});
 // The same span on springs only.
 model::ModelSpec SpringsOnlyModel();
 // Pinned-pinned by stiff springs, no masses: first frequency ~ 5.244 Hz.

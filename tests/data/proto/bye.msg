@@ -1,2 +1,2 @@
-vida/1 BYE
+vida/2 BYE
 {"reason": "campaign complete"}

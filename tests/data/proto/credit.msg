@@ -1,2 +1,2 @@
-vida/1 CREDIT
+vida/2 CREDIT
 {"credit": 32}

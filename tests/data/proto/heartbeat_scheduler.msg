@@ -1,2 +1,2 @@
-vida/1 HEARTBEAT
+vida/2 HEARTBEAT
 {}

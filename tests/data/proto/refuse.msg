@@ -1,2 +1,2 @@
-vida/1 REFUSE
+vida/2 REFUSE
 {"reason": "protocol version 2 is not supported (this is version 1)"}
