@@ -99,9 +99,10 @@ int main(int argc, char** argv) {
   const double t_exact = times[times.size() / 2];
   const auto& e = exact.result;
   std::printf(
-      "exact   : %8.2f ms (median of %d)  n_imp %ld  contacts %ld  O1 %.4f  "
+      "exact   : %8.2f ms (median of %d)  n_imp %ld (n_imp_all %ld)  contacts %ld  O1 %.4f  "
       "free decay %.1f s  balance %.1e\n",
-      1e3 * t_exact, repeat, e.n_imp, e.n_contacts, e.o1, e.decay_time, e.energy_balance_residual);
+      1e3 * t_exact, repeat, e.n_imp, e.n_imp_all, e.n_contacts, e.o1, e.decay_time,
+      e.energy_balance_residual);
   std::printf("          target: < 50 ms -> %s\n", t_exact < 0.050 ? "met" : "NOT MET");
   if (newmark) {
     opt.integrator = dynamics::IntegratorKind::kNewmark;
@@ -110,8 +111,9 @@ int main(int argc, char** argv) {
     const auto nm = dynamics::Simulate(s, rec, in, opt).value();
     const auto& n = nm.result;
     std::printf(
-        "newmark : %8.2f s  (dt = 1e-5 s)      n_imp %ld  contacts %ld  O1 %.4f  balance %.1e\n",
-        n.cpu_seconds, n.n_imp, n.n_contacts, n.o1, n.energy_balance_residual);
+        "newmark : %8.2f s  (dt = 1e-5 s)      n_imp %ld (n_imp_all %ld)  contacts %ld  O1 %.4f  "
+        "balance %.1e\n",
+        n.cpu_seconds, n.n_imp, n.n_imp_all, n.n_contacts, n.o1, n.energy_balance_residual);
     std::printf("ratio newmark / exact : %8.0f x   (target >= 300 x -> %s)\n",
                 n.cpu_seconds / t_exact, n.cpu_seconds / t_exact >= 300 ? "met" : "NOT MET");
   }

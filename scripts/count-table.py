@@ -4,8 +4,8 @@ rewrites the table of docs/demands.md between its marker comments.
 
 Every cell is the mean over configs/paper.yaml's records of `vida simulate` runs at one design
 point and Sa(T1) (default: the paper's design 64 mm / 0.49 at 2 g, mass_impulse law, exact
-integrator, free decay to rest). With --newmark, rows of the Newmark baseline at dt 1e-5 s and
-2.5e-6 s (v_min 1e-4) are added: a few minutes on 2 cores.
+integrator, free decay to rest). With --newmark, a row of the Newmark baseline at the paper's
+step, dt 1e-5 s (v_min 1e-4), is added: about 3 minutes on 2 cores.
 
     scripts/count-table.py                   # rewrite docs/demands.md
     scripts/count-table.py --newmark --print # with the Newmark rows, print only
@@ -64,7 +64,7 @@ def main():
     records = ilt.records_of(a.config, a.records)
     rows = [("exact", v, None) for v in V_MINS]
     if a.newmark:
-        rows += [("newmark", 1e-4, dt) for dt in (1e-5, 2.5e-6)]
+        rows.append(("newmark", 1e-4, 1e-5))
     start = time.monotonic()
     with tempfile.TemporaryDirectory() as tmp, concurrent.futures.ThreadPoolExecutor(a.jobs) as pool:
         models = {v: model_with(a.config, v, tmp) for v in V_MINS}

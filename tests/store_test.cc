@@ -377,7 +377,7 @@ scheduler::PreparedCampaign Prepared() {
   c.spec.path = "paper.yaml";
   c.row.engine_version = scheduler::kEngineVersion;
   c.row.period_s = 0.23;
-  c.model_json = {{"bumper", {{"node", 5}, {"v_min", 1e-4}}}};
+  c.model_json = {{"bumper", {{"node", 5}, {"v_min", 1e-4}, {"count_speed", 1e-3}}}};
   c.integrator_json = {
       {"integrator", "exact"}, {"impact_law", "mass_impulse"}, {"newmark_dt", 1e-5}};
   c.row.model_json = c.model_json.dump();
@@ -409,16 +409,18 @@ TEST(CampaignIdentity, NamesEachInputThatDiffersAndIgnoresTheRest) {
   auto other = base;
   other.integrator_json["impact_law"] = "nodal_velocity";
   other.model_json["bumper"]["v_min"] = 2e-4;
+  other.model_json["bumper"]["count_speed"] = 3e-3;  // n_imp counts differently: another campaign
   other.row.period_s = 0.5;
   other.records[0].row.hash = "bbbbbbbbbbbbbbbb";
   other.records[0].row.name = "b.AT2";
   const auto d = scheduler::IdentityDifferences(
       scheduler::Identity(base), scheduler::Identity(other), "paper.db", "paper.yaml");
-  ASSERT_EQ(d.size(), 4u);
+  ASSERT_EQ(d.size(), 5u);
   EXPECT_EQ(d[0], "integrator.impact_law: mass_impulse in paper.db, nodal_velocity in paper.yaml");
   EXPECT_EQ(d[1], "intensity.period_s: 0.23 in paper.db, 0.5 in paper.yaml");
-  EXPECT_EQ(d[2], "model.bumper.v_min: 0.0001 in paper.db, 0.0002 in paper.yaml");
-  EXPECT_EQ(d[3],
+  EXPECT_EQ(d[2], "model.bumper.count_speed: 0.001 in paper.db, 0.003 in paper.yaml");
+  EXPECT_EQ(d[3], "model.bumper.v_min: 0.0001 in paper.db, 0.0002 in paper.yaml");
+  EXPECT_EQ(d[4],
             "records (by content): 1 only in paper.db (a.AT2 aaaaaaaa), 1 only in paper.yaml "
             "(b.AT2 bbbbbbbb)");
 }

@@ -51,8 +51,8 @@ LinearPeak::LinearPeak(const Mat& a, const Mat& psi, const std::vector<Index>& m
   Mat a_moving(a.rows(), static_cast<Index>(moving.size()));
   for (size_t j = 0; j < moving.size(); ++j) a_moving.col(static_cast<Index>(j)) = a.col(moving[j]);
   of_q = a_moving * psi;
-  bound_coef = a.rows() > 0 ? Vec(of_q.cwiseAbs().colwise().maxCoeff().transpose())
-                            : Vec::Zero(psi.cols());
+  bound_coef =
+      a.rows() > 0 ? Vec(of_q.cwiseAbs().colwise().maxCoeff().transpose()) : Vec::Zero(psi.cols());
   of_x.resize(held_dof.size());
   of_x_max.assign(held_dof.size(), 0.0);
   for (size_t b = 0; b < held_dof.size(); ++b) {

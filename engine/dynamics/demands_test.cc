@@ -30,7 +30,8 @@ SimulationResult Chatter(double v_min, IntegratorKind kind = IntegratorKind::kEx
   if (newmark_dt > 0) o.newmark_dt = newmark_dt;
   o.gap = 0.064;
   o.cor = cor;
-  const SimulationResult r = MakeIntegrator(s, kind)->Run(motion::Harmonic(4.0, 4.0, 4.0, 0.001), o);
+  const SimulationResult r =
+      MakeIntegrator(s, kind)->Run(motion::Harmonic(4.0, 4.0, 4.0, 0.001), o);
   EXPECT_TRUE(r.ok) << r.message;
   return r;
 }
@@ -194,7 +195,8 @@ TEST(Demands, EpisodesFollowTheirGap) {
     SimulationOptions o;
     o.gap = 0.064;
     o.cor = 0.2;
-    return MakeIntegrator(s, IntegratorKind::kExact)->Run(motion::Harmonic(4.0, 4.0, 4.0, 0.001), o);
+    return MakeIntegrator(s, IntegratorKind::kExact)
+        ->Run(motion::Harmonic(4.0, 4.0, 4.0, 0.001), o);
   };
   const SimulationResult deflt = run({}), tiny = run(1e-9), huge = run(1e4);
   EXPECT_EQ(tiny.n_episodes, tiny.n_imp);
@@ -215,14 +217,14 @@ TEST(DemandTracker, EpisodeRule) {
   SimulationResult r;
   r.bumpers = set.Tallies();
   DemandTracker d(set, &r);
-  d.Touch(0, 0.0, 0.5, 1, -1, 10, true);   // counted: episode 1
-  d.Touch(0, 0.5, 0.2, 1, -1, 10, true);   // within the gap: same episode
-  d.Touch(0, 0.6, 0.01, 1, -1, 10, false); // a slow entry: held
-  d.Release(0, 3.0);                       // off from t = 3
-  d.Touch(0, 3.5, 0.3, 1, -1, 10, true);   // 0.5 s after the release: same episode
-  d.Touch(0, 5.0, 0.05, 1, -1, 10, true);  // slow, 1.5 s after: closes episode 1, no new one
-  d.Touch(0, 5.5, 0.4, 1, -1, 10, true);   // counted, 0.5 s after a touch, none open: episode 2
-  d.Touch(0, 9.0, 0.4, 2, +1, 10, true);   // counted, 3.5 s after: episode 3; it gains energy
+  d.Touch(0, 0.0, 0.5, 1, -1, 10, true);    // counted: episode 1
+  d.Touch(0, 0.5, 0.2, 1, -1, 10, true);    // within the gap: same episode
+  d.Touch(0, 0.6, 0.01, 1, -1, 10, false);  // a slow entry: held
+  d.Release(0, 3.0);                        // off from t = 3
+  d.Touch(0, 3.5, 0.3, 1, -1, 10, true);    // 0.5 s after the release: same episode
+  d.Touch(0, 5.0, 0.05, 1, -1, 10, true);   // slow, 1.5 s after: closes episode 1, no new one
+  d.Touch(0, 5.5, 0.4, 1, -1, 10, true);    // counted, 0.5 s after a touch, none open: episode 2
+  d.Touch(0, 9.0, 0.4, 2, +1, 10, true);    // counted, 3.5 s after: episode 3; it gains energy
   EXPECT_EQ(r.n_episodes, 3);
   EXPECT_EQ(r.n_imp, 5);
   EXPECT_EQ(r.n_imp_all, 6);
