@@ -1,0 +1,64 @@
+# configs/paper-designs.yaml under the nodal_velocity impact law, the law the paper's MATLAB most
+# likely used (configs/paper-nodal.yaml and docs/impact-laws.md say why; it can create energy, so
+# it is for comparing with the paper, not for choosing a bumper). Same model, records, CCD and
+# stages, with the IDA and fragility at the paper's three designs, Optimal solutions #1-#3 of
+# Figs. 9, 14 and 15: (64 mm, 0.49), (58 mm, 0.52) and (80 mm, 0.39), whose fragility volumes the
+# paper gives as V1-V3 = 6698, 7069, 7270 g. scripts/reproduce-paper.sh runs it.
+#
+#   vida run configs/paper-designs-nodal.yaml                 # records from ../shared/records
+#   vida run configs/paper-designs-nodal.yaml --records DIR   # the same files under another folder
+#
+campaign: {name: paper-designs-nodal}
+
+model:
+  pipe: {outer_diameter: 0.2731, inner_diameter: 0.2639, inertia: 3.4977e-5,
+         youngs_modulus: 200.0e9, density: 7800, span: 12.0, elements: 8}
+  supports:
+    - {node: 1, stiffness: 8.95e6, mass: 11440}
+    - {node: 9, stiffness: 8.95e6, mass: 11440}
+  damping: {rayleigh: {ratio: 0.02, modes: [1, 3]}}
+  bumper: {node: 5, v_min: 1.0e-4}
+
+records:
+  root: ../../shared/records    # relative to this file; --records overrides it
+  # The spectrum the set stands for (Priolo Gargallo, 2475 years, rock): drawn in the report.
+  target: {ntc: {ag: 0.551, f0: 2.339, tc_star: 0.547, soil: A}}
+  files:
+    - Victoria_Mexico_1980/RSN265_1.AT2   # 1. Victoria Mexico
+    - Loma_Prieta_1989/RSN753_LOMAP_CLS000.AT2   # 2. Loma Prieta
+    - Northridge_1994/RSN1084_NORTHR_SCS052.AT2   # 3. Northridge-01 (IDA)
+    - Friuli_1976/RSN125_FRIULI.A_A-TMZ000.AT2   # 4. Montenegro (IDA)
+    - {path: Erzincan_1992/erzikan.txt, format: text, units: cm/s2, dt: 0.005, column: 1}   # Erzincan
+    - Imperial_Valley_1979/RSN181_IMPVALL.H_H-E06140.AT2   # 6. South Iceland (IDA)
+    - LAquila_2009/16833_H1.cor.acc   # 7. L'Aquila Mainshock (IDA)
+    - Loma_Prieta_1989/RSN754_LOMAP_CLD195.AT2   # 8. Loma Prieta
+    - Landers_1992/RSN879_LANDERS_LCN260.AT2   # 9. Landers (IDA)
+    - Imperial_Valley_1979/RSN171_IMPVALL.H_H-EMO000.AT2   # 10. South Iceland (IDA)
+    - LAquila_2009/16837_H1.cor.acc   # 11. L'Aquila Mainshock (IDA)
+    - LAquila_2009/16833_H2.cor.acc   # 12. L'Aquila Mainshock (IDA)
+
+intensity: {measure: sa_t1}
+
+design:
+  type: ccd
+  variant: face_centered
+  center_points: 1
+  factors:
+    gap: [0.040, 0.080]   # m (Table 1)
+    cor: [0.01, 0.99]
+    sa: [0.6, 3.4]        # g
+
+integrator: {type: exact, impact_law: nodal_velocity}   # configs/paper-nodal.yaml
+
+stages:
+  surrogate: {trend: quadratic, kernel: gaussian, starts: 8}   # the paper's UQLab settings
+  pareto: {grid: 41, sa_levels: [0.6, 1.3, 2.0, 2.7, 3.4]}      # Figs. 9-13
+  ida:
+    designs: [[0.064, 0.49], [0.058, 0.52], [0.080, 0.39]]     # Optimal solutions #1-#3 (Fig. 14)
+    records: [RSN1084_NORTHR_SCS052.AT2, RSN125_FRIULI.A_A-TMZ000.AT2, RSN181_IMPVALL.H_H-E06140.AT2, 16833_H1.cor.acc, RSN879_LANDERS_LCN260.AT2, RSN171_IMPVALL.H_H-EMO000.AT2, 16837_H1.cor.acc, 16833_H2.cor.acc]  # the 8 marked * in Table 2
+    sa: {from: 0.25, to: 7.5, count: 30}
+  fragility:
+    edp: n_imp
+    window: 3
+    thresholds: {from: 100, to: 3000, count: 30}
+    method: moments                                             # Eqs. (21)-(22)
