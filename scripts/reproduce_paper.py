@@ -647,7 +647,7 @@ def counting_rows(page, s, camp):
               "the smallest a 1e-5 s step resolves") +
              "; a rebound series of a chatter is infinite in theory, so any count depends on its cut-off")
     cpu = [r for r in s["sims"] if r["kind"] == "cpu"]
-    cells = {}
+    cells, rels = {}, {}
     for law in LAWS:
         ex = {r["record"]: r["result"] for r in cpu if r["law"] == law and r["integrator"] == "exact"}
         nm = {r["record"]: r["result"] for r in cpu if r["law"] == law and r["integrator"] == "newmark"}
@@ -656,12 +656,16 @@ def counting_rows(page, s, camp):
             cells[law] = "not run (--quick)"
             continue
         ne, nn = sum(ex[k]["n_imp"] for k in common), sum(nm[k]["n_imp"] for k in common)
+        rels[law] = abs(nn - ne) / ne if ne else None
         cells[law] = (f"exact {ne}, Newmark 1e-5 s {nn} impacts over {len(common)} records "
                       f"({(nn - ne) / ne * 100:+.1f} %)" if ne else f"exact 0, Newmark {nn}")
-    run = all(not c.startswith("not run") for c in cells.values())
     page.row("C3", "the count at the paper's step: Newmark at dt = 1e-5 s against the exact count",
              "'limited dependence from time steps' at 1e-5 s", cells["mass_impulse"],
-             cells["nodal_velocity"], "differs — explained" if run else "not run (--quick)",
+             cells["nodal_velocity"],
+             "; ".join(f"{law}: " + ("not run (--quick)" if rels.get(law, "x") == "x" else
+                                     "differs — explained" if rels[law] is None or rels[law] > 0.1 else
+                                     f"matches within {math.ceil(rels[law] * 1000) / 10:g} %")
+                       for law in LAWS),
              f"design #1 (64 mm, 0.49) at Sa(T1) = {CPU_SA:g} g on every record; the exact "
              "integrator finds every crossing (grazes inside one step included), a fixed step misses "
              "or merges some")
@@ -824,8 +828,9 @@ def pareto_rows(page, s, camp):
              "Fig. 9')", f"{o2['mi']} (O1 {o1['mi']})", f"{o2['nv']} (O1 {o1['nv']})",
              "; ".join(f"{law}: {'matches' if top[k] >= 2900 else 'differs — explained'}"
                        for law, k in (("mass_impulse", "mi"), ("nodal_velocity", "nv"))),
-             "vida counts fewer impacts than the paper (rows I2–I3), and its O2 surrogate goes below "
-             "zero (row K4)")
+             "S1's O2 values are the surrogate's, which go below zero (row K4) and miss new "
+             "simulations by hundreds of impacts (row K6); where S1 stops short of 2900, vida also "
+             "counts fewer impacts than the paper (rows I2–I3)")
     for rid, sel, claim, test in (
             ("P3", lambda x: x >= 2.0 - 1e-9, "large gaps optimal for Sa(T1) = 2, 2.7, 3.4 g (Fig. 12)",
              lambda gaps: statistics.median(gaps) >= 0.070),
@@ -944,7 +949,7 @@ def ida_rows(page, s, camp):
                  f"Sa ({levels['mi'][-1]:g} g) over the records",
                  "record-to-record variability 'significant'; 3000 reached by all 8 records for #1 "
                  "(Fig. 14)" if d == 0 else "curves in Fig. 14b–c (no numbers)",
-                 cells["mi"], cells["nv"], "differs — explained" if d == 0 else "no paper value",
+                 cells["mi"], cells["nv"], "differs — cause open" if d == 0 else "no paper value",
                  "max |x| = the gap while impacting: the bumper bounds the displacement; counting "
                  "and records as in row I2")
 

@@ -75,3 +75,8 @@ add_test(NAME sql_outside_store
 # The C++ sources match .clang-format (scripts/format.sh formats them).
 add_test(NAME clang_format COMMAND ${CMAKE_SOURCE_DIR}/scripts/format.sh --check)
 set_tests_properties(clang_format PROPERTIES SKIP_RETURN_CODE 77)
+
+# docs/paper-comparison.md (issue 13 item 4): a verdict and a reason in every row, the generator's
+# marker, and the rows of a --quick run of scripts/reproduce-paper.sh (2 records, a few seconds).
+add_test(NAME paper_comparison
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_comparison_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
