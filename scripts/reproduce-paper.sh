@@ -106,6 +106,6 @@ step "single runs: Table 3 CPU (exact and Newmark 1e-5 s), Kriging checks, Lyapu
 elapsed=$(awk -v t0="$start" -v t1="$EPOCHREALTIME" 'BEGIN { printf "%.1f", t1 - t0 }')
 step "writing $out"
 "$py" "$helper" build --vida "$vida" --top "$top" --records "$records" --scratch "$scratch" \
-  --out "$out" --elapsed "$elapsed" --jobs "$jobs" --command "scripts/reproduce-paper.sh ${args[*]}" \
+  --out "$out" --elapsed "$elapsed" --jobs "$jobs" --command "$(echo "scripts/reproduce-paper.sh ${args[*]}" | sed 's/ *$//')" \
   "${quickflag[@]}"
 step "done"

@@ -1143,7 +1143,7 @@ def git_state(top, out):
         return p.stdout.strip() if p.returncode == 0 else None
     head = git("rev-parse", "HEAD") or "unknown (not a git checkout)"
     rel = os.path.relpath(os.path.abspath(out), top)
-    dirty = git("status", "--porcelain", "--", ".", f":(exclude){rel}")
+    dirty = git("status", "--porcelain", "--untracked-files=no", "--", ".", f":(exclude){rel}")
     return head, bool(dirty)
 
 
