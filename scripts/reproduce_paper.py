@@ -731,8 +731,10 @@ def kriging_rows(page, s, camp):
     for law in ("mi", "nv"):
         g = camp[law].grid
         neg = sum(1 for r in g if r["o2"] < 0)
-        cells[law] = f"{neg / len(g) * 100:.0f} % of the {len(g)} grid points (min {min(r['o2'] for r in g):.0f})"
-    page.row("K4", "predictions of O2 below zero (an impossible count)", "not reported", cells["mi"],
+        neg1 = sum(1 for r in g if r["o1"] < 0)
+        cells[law] = (f"{neg / len(g) * 100:.0f} % of the {len(g)} grid points (min "
+                      f"{min(r['o2'] for r in g):.0f}); O1 < 0 at {neg1 / len(g) * 100:.0f} %")
+    page.row("K4", "predictions of O2 below zero (an impossible count), and of O1", "not reported", cells["mi"],
              cells["nv"], "no paper value",
              "the Kriging of raw counts is not bounded below; the Pareto fronts of section 6 take "
              "these predictions as they are, as the paper's method does")
@@ -859,7 +861,24 @@ def pareto_rows(page, s, camp):
             pts = [p for p in per_sa[law] if p["sa_level"] == level]
             meds.append(f"{level:g} g: {statistics.median(p['cor'] for p in pts):.2f}")
         cells[law] = "median COR " + ", ".join(meds)
-    page.row("P5", "the fronts move with Sa(T1)", "'the optimal solutions differ significantly as the "
+    cells = {}
+    for law in ("mi", "nv"):
+        parts = []
+        for level in (0.6, 1.3, 2.0):
+            g = camp[law].grid
+            sa = min({p["sa"] for p in g}, key=lambda x: abs(x - level))
+            sl = [p for p in g if p["sa"] == sa]
+            best = max(sl, key=lambda p: p["o1"])
+            parts.append(f"{sa:.2f} g: O1 {min(p['o1'] for p in sl):.4f}–{best['o1']:.4f} (max at "
+                         f"{mm(best['gap'])}/{best['cor']:.2f}), O2 {min(p['o2'] for p in sl):.0f}–"
+                         f"{max(p['o2'] for p in sl):.0f}")
+        cells[law] = "; ".join(parts)
+    page.row("P5", "the O1 and O2 surfaces at Sa(T1) = 0.6, 1.3, 2 g", "surfaces in Figs. 10–11 (no "
+             "values given); 'sharp curvatures wrt COR' (Discussion)", cells["mi"], cells["nv"],
+             "no paper value", "the surrogates' predictions on the 41 × 41 (gap, COR) slice nearest each "
+             "Sa; values below zero (O1 and O2 alike) are the Kriging's, not physics (row K4); row K5 "
+             "compares COR and gap")
+    page.row("P6", "the fronts move with Sa(T1)", "'the optimal solutions differ significantly as the "
              "severity level … varies' (Figs. 12–13)", cells["mi"], cells["nv"], "matches",
              "Sa(T1) is a factor of the CCD, as in the paper")
 
@@ -1201,6 +1220,8 @@ def cmd_build(a):
     total = sum(counts.values())
     elapsed = float(a.elapsed) + (time.monotonic() - t0)
     runs = sum(len(c.runs) for c in camp.values()) + sum(1 for r in s["sims"])
+    default = os.path.normpath(os.path.join(a.top, "..", "shared", "records"))
+    records_shown = "../shared/records" if os.path.normpath(a.records) == default else a.records
     header = f"""{MARKER}
 <!-- command: {a.command} -->
 # The paper reproduced side by side
@@ -1214,7 +1235,7 @@ most likely used; docs/impact-laws.md) — with a verdict and the reason for eac
 Made by `{a.command}`{' (**--quick: a reduced run that checks the script, not the page to read**)' if a.quick else ''}
 in **{elapsed:.0f} s** wall time with {a.jobs} jobs at once ({runs} simulations in four campaigns and
 {len(s['sims'])} single runs), on vida commit `{head}`{' with uncommitted changes' if dirty else ''}
-(`{version}`), with the records of `{os.path.relpath(a.records, a.top)}/` listed in
+(`{version}`), with the records of `{records_shown}` listed in
 records/paper-set.json. The script builds nothing: build `vida` first, then
 `scripts/reproduce-paper.sh` regenerates this page (`--help` for its options). Campaigns:
 configs/paper-designs.yaml and configs/paper-designs-nodal.yaml (the paper's three designs in the
@@ -1235,7 +1256,7 @@ its Kriging) is marked "no paper value".
     with open(a.out, "w") as f:
         f.write(text)
     check_page(a.out)
-    print(f"reproduce_paper.py: {a.out}: {total} rows", file=sys.stderr)
+    print(f"reproduce_paper.py: {a.out}: {len(table_rows(text))} rows", file=sys.stderr)
 
 
 # ---------------------------------------------------------------------------------------------
