@@ -1217,6 +1217,7 @@ def cmd_build(a):
     head, dirty = git_state(a.top, a.out)
     version = subprocess.run([a.vida, "--version"], capture_output=True, text=True).stdout.strip()
     counts = page.verdict_counts()
+    page_rows = [r for _, _, rows in page.sections for r in rows]
     total = sum(counts.values())
     elapsed = float(a.elapsed) + (time.monotonic() - t0)
     runs = sum(len(c.runs) for c in camp.values()) + sum(1 for r in s["sims"])
@@ -1241,7 +1242,7 @@ records/paper-set.json. The script builds nothing: build `vida` first, then
 configs/paper-designs.yaml and configs/paper-designs-nodal.yaml (the paper's three designs in the
 IDA), configs/paper.yaml and configs/paper-nodal.yaml (three designs vida picks from its own front).
 
-Verdicts ({total} rows; a row with one verdict per law counts twice): {', '.join(f'{v} {counts[v]}' for v in VERDICTS if v in counts)}.
+Verdicts over {len(page_rows)} rows ({total} in all: a row with one verdict per law has two): {', '.join(f'{v} {counts[v]}' for v in VERDICTS if v in counts)}.
 "Differs — explained" names the cause: the records (three substitutes, other stations and
 durations), the impact law, the impact count (what is a rebound, rows C2–C5), or a model choice
 (the rack masses, row M3); "differs — cause open" says what was ruled out and what is left. What
