@@ -856,12 +856,20 @@ def pareto_rows(page, s, camp):
                  "too (row R1)")
     cells = {}
     for law in ("mi", "nv"):
-        meds = []
+        meds, vals = [], []
         for level in sorted({p["sa_level"] for p in per_sa[law]}):
             pts = [p for p in per_sa[law] if p["sa_level"] == level]
-            meds.append(f"{level:g} g: {statistics.median(p['cor'] for p in pts):.2f}")
+            vals.append(statistics.median(p["cor"] for p in pts))
+            meds.append(f"{level:g} g: {vals[-1]:.2f}")
         cells[law] = "median COR " + ", ".join(meds)
-    cells = {}
+        cells[law + "_ok"] = bool(vals) and max(vals) - min(vals) > 0.1
+    page.row("P5", "the fronts move with Sa(T1)", "'the optimal solutions differ significantly as the "
+             "severity level … varies' (Figs. 12–13)", cells["mi"], cells["nv"],
+             "; ".join(f"{law}: {'matches' if cells[k + '_ok'] else 'differs — explained'}"
+                       for law, k in (("mass_impulse", "mi"), ("nodal_velocity", "nv"))),
+             "Sa(T1) is a factor of the CCD, as in the paper (a median COR moving by more than 0.1 "
+             "across the levels counts as 'differ significantly')")
+    surf = {}
     for law in ("mi", "nv"):
         parts = []
         for level in (0.6, 1.3, 2.0):
@@ -872,15 +880,12 @@ def pareto_rows(page, s, camp):
             parts.append(f"{sa:.2f} g: O1 {min(p['o1'] for p in sl):.4f}–{best['o1']:.4f} (max at "
                          f"{mm(best['gap'])}/{best['cor']:.2f}), O2 {min(p['o2'] for p in sl):.0f}–"
                          f"{max(p['o2'] for p in sl):.0f}")
-        cells[law] = "; ".join(parts)
-    page.row("P5", "the O1 and O2 surfaces at Sa(T1) = 0.6, 1.3, 2 g", "surfaces in Figs. 10–11 (no "
-             "values given); 'sharp curvatures wrt COR' (Discussion)", cells["mi"], cells["nv"],
+        surf[law] = "; ".join(parts)
+    page.row("P6", "the O1 and O2 surfaces at Sa(T1) = 0.6, 1.3, 2 g", "surfaces in Figs. 10–11 (no "
+             "values given); 'sharp curvatures wrt COR' (Discussion)", surf["mi"], surf["nv"],
              "no paper value", "the surrogates' predictions on the 41 × 41 (gap, COR) slice nearest each "
              "Sa; values below zero (O1 and O2 alike) are the Kriging's, not physics (row K4); row K5 "
              "compares COR and gap")
-    page.row("P6", "the fronts move with Sa(T1)", "'the optimal solutions differ significantly as the "
-             "severity level … varies' (Figs. 12–13)", cells["mi"], cells["nv"], "matches",
-             "Sa(T1) is a factor of the CCD, as in the paper")
 
 
 def designs_rows(page, s, camp):
