@@ -14,7 +14,6 @@ import argparse
 import concurrent.futures
 import importlib.util
 import os
-import re
 import sys
 import tempfile
 import time
@@ -110,19 +109,8 @@ def main():
             f"COR {a.cor:g}, Sa(T1) = {a.sa:g} g, {a.law}, free decay to rest: {n_runs} runs in "
             f"{elapsed:.0f} s wall time with {a.jobs} at once. Made by `scripts/count-table.py"
             f"{' --newmark' if a.newmark else ''}`.")
-    block = BEGIN + "\n" + note + "\n\n" + "\n".join(lines) + "\n" + END
-    if a.print:
-        print(block)
-        return
-    with open(a.doc) as f:
-        doc = f.read()
-    pattern = re.compile(re.escape(BEGIN) + ".*?" + re.escape(END), re.S)
-    if not pattern.search(doc):
-        sys.exit(f"{a.doc}: no {BEGIN} ... {END} block")
-    with open(a.doc, "w") as f:
-        f.write(pattern.sub(lambda _: block, doc))
-    print(f"{a.doc}: table rewritten ({n_runs} runs, {elapsed:.0f} s)")
-
+    ilt.write_block(a.doc, BEGIN, END, note + "\n\n" + "\n".join(lines), a.print,
+                    f"table rewritten ({n_runs} runs, {elapsed:.0f} s)")
 
 if __name__ == "__main__":
     main()

@@ -66,6 +66,22 @@ def simulate(vida, config, record, flags, gap, cor, sa, law, extra=()):
     return json.loads(run.stdout)
 
 
+def write_block(doc_path, begin, end, body, print_only, done):
+    """Puts `body` between the marker comments `begin` and `end` of the page (or prints it)."""
+    block = begin + "\n" + body + "\n" + end
+    if print_only:
+        print(block)
+        return
+    with open(doc_path) as f:
+        doc = f.read()
+    pattern = re.compile(re.escape(begin) + ".*?" + re.escape(end), re.S)
+    if not pattern.search(doc):
+        sys.exit(f"{doc_path}: no {begin} ... {end} block")
+    with open(doc_path, "w") as f:
+        f.write(pattern.sub(lambda _: block, doc))
+    print(f"{doc_path}: {done}")
+
+
 def mean(values):
     return sum(values) / len(values)
 
@@ -131,18 +147,8 @@ def main():
     for sa in levels:
         by_law = {(law, cor): results[(sa, law, cor)] for law in LAWS for cor in cors}
         parts.append(f"Sa(T1) = {sa:g} g:\n\n" + table(by_law, cors, extras))
-    block = BEGIN + "\n" + "\n\n".join(parts) + "\n" + END
-    if a.print:
-        print(block)
-        return
-    with open(a.doc) as f:
-        doc = f.read()
-    pattern = re.compile(re.escape(BEGIN) + ".*?" + re.escape(END), re.S)
-    if not pattern.search(doc):
-        sys.exit(f"{a.doc}: no {BEGIN} ... {END} block")
-    with open(a.doc, "w") as f:
-        f.write(pattern.sub(lambda _: block, doc))
-    print(f"{a.doc}: table rewritten ({len(runs)} runs, {elapsed:.0f} s)")
+    write_block(a.doc, BEGIN, END, "\n\n".join(parts), a.print,
+                f"table rewritten ({len(runs)} runs, {elapsed:.0f} s)")
 
 
 if __name__ == "__main__":
