@@ -22,6 +22,7 @@
 #include "proto/curve.h"
 #include "proto/model_json.h"
 #include "scheduler/campaign.h"
+#include "scheduler/direct_front.h"
 #include "scheduler/scheduler.h"
 #include "scheduler/stages.h"
 #include "store/lock.h"
@@ -315,7 +316,9 @@ int Finish(store::Store& st, const Expected<bool>& run) {
 // same scheduler and workers, fragility.
 Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st,
                         const config::StagesSpec& stages) {
-  auto r = s.Run(/*final=*/!stages.ida);
+  // The last run of the queue tells the workers the campaign is over: later stages may add jobs.
+  const bool more_jobs = stages.ida || scheduler::WantsDirectFront(stages);
+  auto r = s.Run(/*final=*/!more_jobs);
   if (!r) return r;
   const scheduler::Progress p = s.progress();
   if (p.done + p.failed < p.total) return true;  // stopped early: the stages wait
@@ -324,10 +327,28 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st,
     LogLine("stages", name + " done");
     return true;
   };
+  if (scheduler::WantsDirectFront(stages)) {
+    // The grid of designs simulated for the fronts, through the same workers.
+    auto n = scheduler::PlanDirectFront(st, stages);
+    if (!n) return Error{"pareto: " + n.error()};
+    if (*n > 0) {
+      LogLine("stages", "pareto: " + std::to_string(*n) + " new job(s) on the simulated grid");
+      if (auto e = s.Run(/*final=*/false); !e) return e;
+      const scheduler::Progress q = s.progress();
+      if (q.done + q.failed < q.total) return true;  // stopped early
+    }
+  }
   if (stages.surrogate)
     if (auto e = step("surrogate", scheduler::RunSurrogate(st, stages)); !e) return e;
-  if (stages.pareto)
+  if (stages.pareto && stages.surrogate)
     if (auto e = step("pareto", scheduler::RunPareto(st, stages)); !e) return e;
+  if (scheduler::WantsDirectFront(stages)) {
+    auto lines = scheduler::RunDirectFront(st, stages);
+    if (!lines) return Error{"pareto: " + lines.error()};
+    for (const std::string& l : *lines) LogLine("stages", "simulated front, " + l);
+    if (!stages.ida)
+      if (auto e = s.Run(/*final=*/true); !e) return e;
+  }
   if (stages.ida) {
     // A fixed grid plans every job at once; hunt-and-fill one run per record per round.
     for (int round = 1;; ++round) {
@@ -590,7 +611,16 @@ int Stage(const std::string& which, const StageCmd& o) {
   if (which == "surrogate") {
     r = scheduler::RunSurrogate(*st, *stages);
   } else if (which == "pareto") {
-    r = scheduler::RunPareto(*st, *stages);
+    if (stages->surrogate) r = scheduler::RunPareto(*st, *stages);
+    if (r && scheduler::WantsDirectFront(*stages)) {
+      // From the simulated grid stored so far (`vida run` on the campaign runs what is missing).
+      auto lines = scheduler::RunDirectFront(*st, *stages);
+      if (!lines) {
+        r = Error{lines.error()};
+      } else {
+        for (const std::string& l : *lines) LogLine("pareto", "simulated front, " + l);
+      }
+    }
   } else if (which == "fragility") {
     if (!stages->fragility)
       BadInput((*camp)->config_path + ": stages.fragility: is not configured");

@@ -381,8 +381,29 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
     if (s.grid < 2 || s.grid > 201) m.Fail("grid", "must be in 2..201");
     if (m.Has("sa_levels")) s.sa_levels = m.Numbers("sa_levels");
     for (double v : s.sa_levels) CheckFactor(m, "sa_levels", v);
+    const std::string source = m.String("source", "surrogate");
+    if (source == "surrogate") {
+      s.front_source = StagesSpec::FrontSource::kSurrogate;
+    } else if (source == "simulations") {
+      s.front_source = StagesSpec::FrontSource::kSimulations;
+    } else if (source == "both") {
+      s.front_source = StagesSpec::FrontSource::kBoth;
+    } else {
+      m.Fail("source", "must be surrogate, simulations or both");
+    }
+    if (m.Has("direct_grid")) {
+      const std::vector<double> g = m.Numbers("direct_grid");
+      if (g.size() != 3) m.Fail("direct_grid", "give three point counts: along gap, COR and Sa");
+      s.direct_grid.clear();
+      for (double v : g) {
+        if (v != static_cast<int>(v) || v < 1 || v > 101)
+          m.Fail("direct_grid", "point counts are integers in 1..101");
+        s.direct_grid.push_back(static_cast<int>(v));
+      }
+    }
     m.Finish();
-    if (!s.surrogate) st.Fail("pareto", "needs the surrogate stage");
+    if (!s.surrogate && s.front_source != StagesSpec::FrontSource::kSimulations)
+      st.Fail("pareto", "needs the surrogate stage (or source: simulations)");
   }
   if (st.Has("ida")) {
     const MapReader m = st.Map("ida");

@@ -99,6 +99,12 @@ struct StagesSpec {
   bool pareto = false;
   int grid = 41;                  // points per factor of the prediction grid
   std::vector<double> sa_levels;  // per-Sa fronts; empty: 5 levels across the Sa range
+  // Where the fronts come from: the surrogate's predictions, the record means of a grid of
+  // designs simulated through the queue (the IDA then picks from that front), or both, the
+  // surrogate's checked against the simulations (scheduler/direct_front.h).
+  enum class FrontSource { kSurrogate, kSimulations, kBoth };
+  FrontSource front_source = FrontSource::kSurrogate;
+  std::vector<int> direct_grid = {11, 11, 6};  // points along gap, COR and Sa
   bool ida = false;
   int pick = 3;                                    // designs spread along the global front...
   std::vector<std::pair<double, double>> designs;  // ...or these (gap, COR)

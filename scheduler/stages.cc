@@ -165,12 +165,22 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
   std::vector<std::pair<double, double>> designs = s.designs;
   std::string source = "config";
   if (designs.empty()) {
-    // `pick` designs spread along the global front (ordered by O2), distinct in (gap, COR).
-    auto f = store::ParetoFronts(st);
-    if (!f) return Error{f.error()};
+    // `pick` designs spread along the global front (ordered by O2), distinct in (gap, COR): the
+    // simulated front when the fronts come from simulations only, else the surrogate's.
+    const bool simulated = s.front_source == config::StagesSpec::FrontSource::kSimulations;
+    std::vector<store::ParetoFrontRow> f;
+    if (simulated) {
+      auto d = store::DirectFront(st);
+      if (!d) return Error{d.error()};
+      f.assign(d->begin(), d->end());
+    } else {
+      auto p = store::ParetoFronts(st);
+      if (!p) return Error{p.error()};
+      f = std::move(p).value();
+    }
     std::vector<std::pair<double, double>> all;
     std::set<std::pair<double, double>> seen;
-    for (const store::ParetoFrontRow& r : *f) {
+    for (const store::ParetoFrontRow& r : f) {
       if (r.front != store::FrontKind::kGlobal) continue;
       const std::pair<double, double> d{r.gap_m, r.cor};
       if (seen.insert(d).second) all.push_back(d);

@@ -172,4 +172,16 @@ Expected<std::optional<double>> CampaignCreatedAt(Store& st) {
   return FirstRow(s.value(), [](Statement& r) { return r.Real(0); });
 }
 
+Expected<std::optional<DesignBox>> StageBox(Store& st, const std::string& stage) {
+  auto s = Statement::Read(st,
+                           "SELECT min(gap_m), max(gap_m), min(cor), max(cor), min(sa_g), max(sa_g)"
+                           " FROM jobs WHERE stage = ? HAVING count(*) > 0",
+                           "reading a stage's design box");
+  if (!s) return Error{s.error()};
+  s->Bind(stage);
+  return FirstRow(s.value(), [](Statement& r) {
+    return DesignBox{r.Real(0), r.Real(1), r.Real(2), r.Real(3), r.Real(4), r.Real(5)};
+  });
+}
+
 }  // namespace vida::store

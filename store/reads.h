@@ -127,4 +127,11 @@ Expected<std::vector<FailedJob>> Failures(Store& st, long limit);
 // When the campaign row was made (s since the epoch); none without a campaign.
 Expected<std::optional<double>> CampaignCreatedAt(Store& st);
 
+// The box a stage's jobs span: the smallest and largest gap (m), COR and Sa (g).
+struct DesignBox {
+  double gap_lo = 0, gap_hi = 0, cor_lo = 0, cor_hi = 0, sa_lo = 0, sa_hi = 0;
+};
+// None when the stage has no jobs.
+Expected<std::optional<DesignBox>> StageBox(Store& st, const std::string& stage);
+
 }  // namespace vida::store

@@ -156,6 +156,23 @@ CREATE TABLE IF NOT EXISTS design_choice (
   design INTEGER PRIMARY KEY, gap REAL NOT NULL, cor REAL NOT NULL, volume REAL NOT NULL,
   chosen INTEGER NOT NULL
 );
+CREATE TABLE IF NOT EXISTS direct_front (
+  front TEXT NOT NULL CHECK (front IN ('global', 'sa')),
+  sa_level REAL,
+  rank INTEGER NOT NULL,
+  gap REAL NOT NULL, cor REAL NOT NULL, sa REAL NOT NULL, o1 REAL NOT NULL, o2 REAL NOT NULL,
+  records INTEGER NOT NULL
+);
+CREATE TABLE IF NOT EXISTS front_check (
+  sa_level REAL,
+  designs INTEGER NOT NULL,
+  direct_size INTEGER NOT NULL,
+  surrogate_size INTEGER NOT NULL,
+  found INTEGER NOT NULL,
+  hv_direct REAL NOT NULL,
+  hv_surrogate REAL NOT NULL,
+  missed_json TEXT NOT NULL
+);
 )SQL";
 
 // The views that follow the results table's columns. Store::Open creates each one whose text in

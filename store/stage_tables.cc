@@ -234,4 +234,70 @@ Expected<std::vector<DesignChoiceRow>> DesignChoices(Store& st) {
   });
 }
 
+Expected<bool> ReplaceDirectFront(Store& st, const std::vector<DirectFrontRow>& rows) {
+  return Replace(st, "DELETE FROM direct_front",
+                 "INSERT INTO direct_front (front, sa_level, rank, gap, cor, sa, o1, o2, records)"
+                 " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                 "writing the simulated Pareto fronts", rows,
+                 [](Statement& s, const DirectFrontRow& r) {
+                   s.Bind(std::string(r.front == FrontKind::kGlobal ? "global" : "sa"), r.sa_level,
+                          r.rank, r.gap_m, r.cor, r.sa_g, r.o1, r.o2, r.records);
+                 });
+}
+
+Expected<std::vector<DirectFrontRow>> DirectFront(Store& st) {
+  auto s = Statement::Read(st,
+                           "SELECT front = 'sa', sa_level, rank, gap, cor, sa, o1, o2, records"
+                           " FROM direct_front ORDER BY front, sa_level, rank",
+                           "reading the simulated Pareto fronts");
+  if (!s) return Error{s.error()};
+  return AllRows(s.value(), [](Statement& r) {
+    DirectFrontRow row;
+    static_cast<ParetoFrontRow&>(row) = {r.Int(0) ? FrontKind::kSa : FrontKind::kGlobal,
+                                         r.OptReal(1),
+                                         r.Int(2),
+                                         r.Real(3),
+                                         r.Real(4),
+                                         r.Real(5),
+                                         r.Real(6),
+                                         r.Real(7)};
+    row.records = r.Int(8);
+    return row;
+  });
+}
+
+Expected<bool> ReplaceFrontChecks(Store& st, const std::vector<FrontCheckRow>& rows) {
+  return Replace(st, "DELETE FROM front_check",
+                 "INSERT INTO front_check (sa_level, designs, direct_size, surrogate_size, found,"
+                 " hv_direct, hv_surrogate, missed_json) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                 "writing the front checks", rows, [](Statement& s, const FrontCheckRow& r) {
+                   s.Bind(r.sa_level, r.designs, r.direct_size, r.surrogate_size, r.found,
+                          r.hv_direct, r.hv_surrogate, nlohmann::json(r.missed).dump());
+                 });
+}
+
+Expected<std::vector<FrontCheckRow>> FrontChecks(Store& st) {
+  auto s =
+      Statement::Read(st,
+                      "SELECT sa_level, designs, direct_size, surrogate_size, found, hv_direct,"
+                      " hv_surrogate, missed_json FROM front_check ORDER BY sa_level",
+                      "reading the front checks");
+  if (!s) return Error{s.error()};
+  std::vector<FrontCheckRow> out;
+  std::string bad;
+  auto rows = AllRows(s.value(), [&](Statement& r) {
+    FrontCheckRow row{r.OptReal(0), r.Int(1),  r.Int(2),  r.Int(3),
+                      r.Int(4),     r.Real(5), r.Real(6), {}};
+    try {
+      row.missed = nlohmann::json::parse(r.Text(7)).get<std::vector<std::array<double, 3>>>();
+    } catch (const nlohmann::json::exception&) {
+      bad = st.path() + ": front_check.missed_json is not a list of (gap, COR, Sa)";
+    }
+    return row;
+  });
+  if (!rows) return rows;
+  if (!bad.empty()) return Error{bad};
+  return rows;
+}
+
 }  // namespace vida::store

@@ -6,6 +6,7 @@
 // Not thread-safe: a Store belongs to one thread. Units as in docs/schema.md.
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -51,6 +52,32 @@ struct ParetoFrontRow {
 Expected<bool> ReplaceParetoFronts(Store& st, const std::vector<ParetoFrontRow>& rows);
 // The global front first, then the per-Sa fronts by level; each by rank.
 Expected<std::vector<ParetoFrontRow>> ParetoFronts(Store& st);
+
+// The front of the record means of a simulated grid (stages.pareto.source: simulations | both):
+// the rows of direct_front, as the surrogate's fronts with the records each mean holds.
+struct DirectFrontRow : ParetoFrontRow {
+  long records = 0;
+};
+Expected<bool> ReplaceDirectFront(Store& st, const std::vector<DirectFrontRow>& rows);
+// As ParetoFronts orders them.
+Expected<std::vector<DirectFrontRow>> DirectFront(Store& st);
+
+// The surrogate's front checked against the simulated one at one Sa level (none: the global
+// fronts), on the same grid of designs: the surrogate's front is the grid points whose
+// predictions are non-dominated, scored by their simulated means.
+struct FrontCheckRow {
+  std::optional<double> sa_level;
+  long designs = 0;         // grid points simulated
+  long direct_size = 0;     // designs on the simulated front
+  long surrogate_size = 0;  // designs on the surrogate's front
+  long found = 0;           // simulated-front designs the surrogate's front holds too
+  double hv_direct = 0, hv_surrogate = 0;  // hypervolumes of the simulated means (O1 x n_imp)
+  // (gap m, COR, Sa g) of each simulated-front design it misses.
+  std::vector<std::array<double, 3>> missed;
+};
+Expected<bool> ReplaceFrontChecks(Store& st, const std::vector<FrontCheckRow>& rows);
+// The global check first, then by Sa level.
+Expected<std::vector<FrontCheckRow>> FrontChecks(Store& st);
 
 // A design the IDA stage runs.
 struct IdaDesignRow {

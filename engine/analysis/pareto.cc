@@ -36,4 +36,18 @@ std::vector<size_t> ParetoFront(const std::vector<double>& o1, const std::vector
   return front;
 }
 
+double Hypervolume(const std::vector<double>& o1_max, const std::vector<double>& o2_min, double r1,
+                   double r2) {
+  // The non-dominated points in ascending O2 have ascending O1: the dominated region is a
+  // staircase, each step (o1_i - o1_{i-1}) wide over [o2_i, r2].
+  double area = 0, below = r1;
+  for (const size_t i : ParetoFront(o1_max, o2_min)) {
+    const double a = o1_max[i], b = o2_min[i];
+    if (a <= below || b >= r2) continue;
+    area += (a - below) * (r2 - b);
+    below = a;
+  }
+  return area;
+}
+
 }  // namespace vida::analysis

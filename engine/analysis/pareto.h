@@ -13,6 +13,12 @@ namespace vida::analysis {
 std::vector<size_t> ParetoFront(const std::vector<double>& o1_max,
                                 const std::vector<double>& o2_min);
 
+// The area the points dominate up to the reference point (r1, r2), r1 <= every o1 and r2 >= every
+// o2: the hypervolume indicator of the set for max O1, min O2 (Zitzler & Thiele 1999). Points
+// beyond the reference add nothing; dominated points add nothing.
+double Hypervolume(const std::vector<double>& o1_max, const std::vector<double>& o2_min, double r1,
+                   double r2);
+
 // True when point a dominates point b.
 inline bool Dominates(double a1, double a2, double b1, double b2) {
   return a1 >= b1 && a2 <= b2 && (a1 > b1 || a2 < b2);
