@@ -500,6 +500,57 @@ std::string UtcTime(double t) {
   return b;
 }
 
+// The campaign's impact law, from its stored integrator options; empty if they do not name one.
+std::string ImpactLawOf(const store::CampaignRow& c) {
+  const nlohmann::json j = nlohmann::json::parse(c.integrator_json, nullptr, false);
+  if (!j.is_object() || !j.contains("impact_law") || !j["impact_law"].is_string()) return "";
+  return j["impact_law"].get<std::string>();
+}
+
+// The impact demand for `vida status --json`: null where no result has the measure.
+nlohmann::json DemandJson(const store::DemandTotals& d, const std::string& law) {
+  auto opt = [](const auto& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+  return {{"results", d.results},
+          {"measured_results", d.measured},
+          {"n_imp", d.results ? nlohmann::json(d.n_imp) : nlohmann::json(nullptr)},
+          {"n_imp_all", opt(d.n_imp_all)},
+          {"n_energy_gain", opt(d.n_energy_gain)},
+          {"e_gain_j", opt(d.e_gain_j)},
+          {"max_bending_stress_pa", opt(d.max_bending_stress_pa)},
+          {"max_support_force_n", opt(d.max_support_force_n)},
+          {"impact_law", law.empty() ? nlohmann::json(nullptr) : nlohmann::json(law)}};
+}
+
+// The impact demand as `vida status` prints it (docs/demands.md): the counts, the peaks, and a
+// warning when the impact law added energy.
+void PrintDemands(const store::DemandTotals& d, const std::string& law, const std::string& engine) {
+  if (d.results == 0) {
+    std::printf("impacts: n/a — no results yet\n");
+    return;
+  }
+  const std::string old = "n/a — results of " + engine;
+  const std::string all = d.n_imp_all ? std::to_string(*d.n_imp_all) + " (every rebound)" : "n/a";
+  // Results of vida-engine 0.1 only: its n_imp counted every rebound above v_min.
+  std::printf("impacts: n_imp %ld (%s), n_imp_all %s over %ld result(s)\n", d.n_imp,
+              d.measured ? "approach >= count_speed"
+                         : ("counted by " + engine + ": every rebound above v_min").c_str(),
+              all.c_str(), d.results);
+  if (d.measured == 0 || !d.max_bending_stress_pa || !d.max_support_force_n) {
+    std::printf("largest bending stress and support force: %s\n", old.c_str());
+  } else {
+    std::printf("largest bending stress %.4g MPa, largest support force %.4g kN",
+                *d.max_bending_stress_pa / 1e6, *d.max_support_force_n / 1e3);
+    if (d.measured < d.results)
+      std::printf(" (over %ld of %ld results; the others: %s)", d.measured, d.results, old.c_str());
+    std::printf("\n");
+  }
+  if (d.n_energy_gain && *d.n_energy_gain > 0)
+    std::printf(
+        "WARNING: the impact law %s added energy in %ld impact(s) (%.4g J in all); mass_impulse "
+        "never does (docs/demands.md, section 5)\n",
+        law.empty() ? "of this campaign" : law.c_str(), *d.n_energy_gain, d.e_gain_j.value_or(0));
+}
+
 int Status(const std::string& db, bool json) {
   if (!std::filesystem::exists(db)) BadInput(db + ": no such file");
   auto st = store::Store::OpenReadOnly(db);
@@ -515,6 +566,9 @@ int Status(const std::string& db, bool json) {
   if (!failures) BadInput(failures.error());
   auto totals = store::Totals(**st);
   if (!totals) BadInput(totals.error());
+  auto demands = store::Demands(**st);
+  if (!demands) BadInput(demands.error());
+  const std::string law = ImpactLawOf(**camp);
   if (json) {
     nlohmann::json j = {{"campaign", (*camp)->name},
                         {"t1_s", (*camp)->t1_s},
@@ -525,6 +579,7 @@ int Status(const std::string& db, bool json) {
                           {"done", c->done},
                           {"failed", c->failed}}},
                         {"duplicates", c->duplicates},
+                        {"demands", DemandJson(*demands, law)},
                         {"workers", nlohmann::json::array()},
                         {"failures", nlohmann::json::array()}};
     for (const store::WorkerStatus& w : *workers)
@@ -553,6 +608,7 @@ int Status(const std::string& db, bool json) {
   std::printf(
       "duplicate results ignored: %ld; CPU %.2f s in all, %.4f s per job; results over %.1f s\n",
       c->duplicates, totals->cpu_s, n ? totals->cpu_s / n : 0.0, span);
+  PrintDemands(*demands, law, (*camp)->engine_version);
   if (!workers->empty()) {
     std::printf("\n%-28s %-16s %7s %-9s %9s %9s  %s\n", "worker", "host", "threads", "status",
                 "done", "jobs/s", "last seen (UTC)");

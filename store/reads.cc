@@ -172,4 +172,41 @@ Expected<std::optional<double>> CampaignCreatedAt(Store& st) {
   return FirstRow(s.value(), [](Statement& r) { return r.Real(0); });
 }
 
+Expected<DemandTotals> Demands(Store& st) {
+  // A database of schema version 1 opened read-only has not got the columns of version 2.
+  const std::string sql =
+      std::string("SELECT count(*), coalesce(sum(n_imp), 0), ") +
+      (st.schema_version() >= 2
+           ? "sum(n_imp_all), count(max_bending_stress_pa), sum(n_energy_gain), sum(e_gain_j),"
+             " max(max_bending_stress_pa), max(max_support_force_n)"
+           : "NULL, 0, NULL, NULL, NULL, NULL") +
+      " FROM results";
+  auto s = Statement::Read(st, sql.c_str(), "reading the demand totals");
+  if (!s) return Error{s.error()};
+  auto t = FirstRow(s.value(), [](Statement& r) {
+    return DemandTotals{r.Int(0),    r.Int(1),     r.OptInt(2),  r.Int(3),
+                        r.OptInt(4), r.OptReal(5), r.OptReal(6), r.OptReal(7)};
+  });
+  if (!t) return Error{t.error()};
+  return t->value_or(DemandTotals{});
+}
+
+Expected<std::vector<PointDemand>> StageDemands(Store& st, const std::string& stage) {
+  const std::string sql =
+      std::string("SELECT design_point, point_kind, gap, cor, sa, record, n_imp, ") +
+      (st.schema_version() >= 2
+           ? "n_imp_all, n_episodes, n_energy_gain, max_impact_speed, impulse_sum,"
+             " max_bending_stress, max_support_force, e_gain"
+           : "NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL") +
+      " FROM results_view WHERE stage = ? ORDER BY design_point, record";
+  auto s = Statement::Read(st, sql.c_str(), "reading the demand measures");
+  if (!s) return Error{s.error()};
+  s->Bind(stage);
+  return AllRows(s.value(), [](Statement& r) {
+    return PointDemand{r.Int(0),      r.Text(1),     r.Real(2),     r.Real(3),     r.Real(4),
+                       r.OptText(5),  r.Int(6),      r.OptInt(7),   r.OptInt(8),   r.OptInt(9),
+                       r.OptReal(10), r.OptReal(11), r.OptReal(12), r.OptReal(13), r.OptReal(14)};
+  });
+}
+
 }  // namespace vida::store

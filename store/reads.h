@@ -127,4 +127,36 @@ Expected<std::vector<FailedJob>> Failures(Store& st, long limit);
 // When the campaign row was made (s since the epoch); none without a campaign.
 Expected<std::optional<double>> CampaignCreatedAt(Store& st);
 
+// ---- the demand measures (docs/demands.md) ----
+
+// The impact demand of all stored results, for `vida status` and the report. The measures of
+// schema version 2 are none when no result has them (a database of vida-engine 0.1, read-only
+// or migrated): never 0 for "not measured".
+struct DemandTotals {
+  long results = 0;
+  long n_imp = 0;                               // summed
+  std::optional<long> n_imp_all;                // summed
+  long measured = 0;                            // results with the measures of schema version 2
+  std::optional<long> n_energy_gain;            // summed
+  std::optional<double> e_gain_j;               // summed
+  std::optional<double> max_bending_stress_pa;  // the largest
+  std::optional<double> max_support_force_n;    // the largest
+};
+Expected<DemandTotals> Demands(Store& st);
+
+// One stored result of a stage with its demand measures (results_view); the measures of
+// schema version 2 are none for the results of an older engine.
+struct PointDemand {
+  long design_point = 0;
+  std::string point_kind;
+  double gap_m = 0, cor = 0, sa_g = 0;
+  std::optional<std::string> record;
+  long n_imp = 0;
+  std::optional<long> n_imp_all, n_episodes, n_energy_gain;
+  std::optional<double> max_impact_speed_ms, impulse_sum_ns, max_bending_stress_pa,
+      max_support_force_n, e_gain_j;
+};
+// By design point, then record name.
+Expected<std::vector<PointDemand>> StageDemands(Store& st, const std::string& stage);
+
 }  // namespace vida::store
