@@ -529,12 +529,12 @@ void PrintDemands(const store::DemandTotals& d, const std::string& law, const st
     return;
   }
   const std::string old = "n/a — results of " + engine;
-  const std::string all = d.n_imp_all ? std::to_string(*d.n_imp_all) + " (every rebound)" : "n/a";
+  const std::string all = d.n_imp_all ? std::to_string(*d.n_imp_all) + " (every rebound)" : old;
   // Results of vida-engine 0.1 only: its n_imp counted every rebound above v_min.
-  std::printf("impacts: n_imp %ld (%s), n_imp_all %s over %ld result(s)\n", d.n_imp,
+  std::printf("impacts over %ld result(s): n_imp %ld (%s), n_imp_all %s\n", d.results, d.n_imp,
               d.measured ? "approach >= count_speed"
                          : ("counted by " + engine + ": every rebound above v_min").c_str(),
-              all.c_str(), d.results);
+              all.c_str());
   if (d.measured == 0 || !d.max_bending_stress_pa || !d.max_support_force_n) {
     std::printf("largest bending stress and support force: %s\n", old.c_str());
   } else {

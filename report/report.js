@@ -107,6 +107,53 @@
     return sec;
   }
 
+  // The measures of docs/demands.md per design point of the campaign, across records.
+  function demands(d) {
+    const sec = section("demands", "Demands per design point",
+      "Per design point, across records: n_imp (rebounds approaching at ≥ count_speed) beside n_imp_all (every rebound: " +
+      "the difference is what the count cut-off removes), impact episodes, the largest bending stress and support force, " +
+      "and the largest approach speed (docs/demands.md).");
+    if (d.empty) return empty(sec, d.empty), sec;
+    if (d.missing) sec.append(el("p", { class: "empty" }, "Partly missing: " + d.missing + "."));
+    const p = d.points;
+    const label = (q) => `#${q.point} ${fmt(q.gap * 1e3, 3)} mm, ${fmt(q.cor, 2)}, ${fmt(q.sa, 2)} g`;
+    const layout = (title, y) => ({ title, yaxis: { title: y }, xaxis: { tickangle: -45 },
+      margin: { b: 140, l: 70, t: 40, r: 20 }, height: 480 });
+    // One box per point, of the values it has (an older engine's results have none).
+    const boxes = (key, name, color) => p.map((q) => {
+      const y = [], text = [];
+      q[key].forEach((v, i) => { if (v !== null) { y.push(v); text.push(q.records[i]); } });
+      return { type: "box", x: y.map(() => label(q)), y, text, name, boxpoints: "all", jitter: 0.4, pointpos: 0,
+        marker: { color }, legendgroup: name, showlegend: false };
+    }).filter((t) => t.y.length);
+    const counts = [...boxes("n_imp", "n_imp (≥ count_speed)", "#1f3b73"), ...boxes("n_imp_all", "n_imp_all (every rebound)", "#c0392b")];
+    const shown = new Set();
+    for (const t of counts) if (!shown.has(t.name)) { shown.add(t.name); t.showlegend = true; }
+    plot(sec, counts, Object.assign(layout("Impacts across records: n_imp beside n_imp_all", "impacts"),
+      { boxmode: "group", legend: { orientation: "h", y: 1.08 } }));
+    for (const [key, title, y, color] of [
+      ["n_episodes", "Impact episodes across records", "n_episodes", "#2e8b57"],
+      ["max_bending_stress_mpa", "Largest bending stress across records", "max_bending_stress, MPa", "#8c564b"],
+      ["max_support_force_kn", "Largest support force across records", "max_support_force, kN", "#9467bd"],
+      ["max_impact_speed_ms", "Largest approach speed across records", "max_impact_speed, m/s", "#ff7f0e"]]) {
+      const t = boxes(key, y, color);
+      if (t.length) plot(sec, t, layout(title, y));
+      else sec.append(el("p", { class: "empty" }, `No ${y.split(",")[0]} in these results.`));
+    }
+    return sec;
+  }
+
+  // The warning of docs/demands.md §5: an impact law that added kinetic energy.
+  function energyBanner(d) {
+    const g = d && d.energy_gain;
+    if (!g || !(g.n_energy_gain > 0)) return null;
+    const law = g.impact_law || "of this campaign";
+    return el("div", { id: "energy-warning", class: "banner" },
+      `Warning: the impact law ${law} added kinetic energy in ${g.n_energy_gain} impact(s) ` +
+      `(${fmt(g.e_gain_j, 4)} J in all, over ${g.results} results). The mass_impulse law never does; ` +
+      "results that rest on a law that is not energy-consistent need care (docs/demands.md, section 5).");
+  }
+
   function surfaces(d) {
     const sec = section("surfaces", "Response surfaces over (gap, COR)",
       "Kriging means of O1 and n_imp at three Sa levels, with that level's Pareto points (max O1, min n_imp).");
@@ -147,7 +194,9 @@
   }
 
   function ida(d) {
-    const sec = section("ida", "IDA curves", `Impacts against Sa(T1) per record (thin) and moving averages over ${d.window} levels (thick), per design.`);
+    const edp = d.edp || { name: "n_imp", unit: "" };
+    const axis = edp.unit ? `${edp.name}, ${edp.unit}` : edp.name;
+    const sec = section("ida", "IDA curves", `${edp.name} (the fragility stage's EDP) against Sa(T1) per record (thin) and moving averages over ${d.window} levels (thick), per design.`);
     if (d.empty) return empty(sec, d.empty), sec;
     const designs = [...new Set(d.curves.map((c) => c.design))];
     for (const des of designs) {
@@ -156,13 +205,14 @@
       const palette = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"];
       cs.forEach((c, i) => {
         const color = palette[i % palette.length];
-        traces.push({ type: "scatter", mode: "lines+markers", x: c.n_imp, y: c.sa, name: c.record, legendgroup: c.record,
+        const x = c.edp || c.n_imp;
+        traces.push({ type: "scatter", mode: "lines+markers", x, y: c.sa, name: c.record, legendgroup: c.record,
           line: { width: 1, color }, marker: { size: 4, color }, opacity: 0.5 });
-        traces.push({ type: "scatter", mode: "lines", x: smooth(c.n_imp, d.window), y: c.sa, name: c.record + " (smoothed)",
+        traces.push({ type: "scatter", mode: "lines", x: smooth(x, d.window), y: c.sa, name: c.record + " (smoothed)",
           legendgroup: c.record, showlegend: false, line: { width: 3, color } });
       });
       plot(sec, traces, { title: `Design ${des}: gap ${fmt(cs[0].gap * 1e3, 3)} mm, COR ${fmt(cs[0].cor, 3)}`,
-        xaxis: { title: "n_imp" }, yaxis: { title: "Sa(T1), g" } });
+        xaxis: { title: axis }, yaxis: { title: "Sa(T1), g" } });
     }
     return sec;
   }
@@ -259,10 +309,12 @@
     const root = document.getElementById("vida");
     root.replaceChildren();
     document.getElementById("title").textContent = `vida — ${data.campaign.name}`;
+    const banner = energyBanner(data.demands);
+    if (banner) root.append(banner);
     const s = section("status", "Progress, workers, failures and timings");
     s.append(statusBlock(data.status));
     root.append(s);
-    const builders = [["design", design], ["surfaces", surfaces], ["fronts", fronts], ["ida", ida], ["fragility", fragility],
+    const builders = [["design", design], ["demands", demands], ["surfaces", surfaces], ["fronts", fronts], ["ida", ida], ["fragility", fragility],
       ["spectra", spectra], ["waves", waves], ["bifurcation", bifurcation]];
     for (const [key, f] of builders) {
       try {

@@ -124,6 +124,92 @@ Expected<json> Design(store::Store& st) {
   return out;
 }
 
+// The demand measures of the campaign stage per design point (docs/demands.md), in the units
+// the page shows (MPa, kN); null where a result has not got one (an older engine's), and the
+// campaign's energy gains over all its results, for the page's warning.
+Expected<json> Demands(store::Store& st, const store::CampaignRow& c) {
+  auto totals = store::Demands(st);
+  if (!totals) return Error{totals.error()};
+  std::string law;
+  if (const json ij = json::parse(c.integrator_json, nullptr, false);
+      ij.is_object() && ij.contains("impact_law") && ij["impact_law"].is_string())
+    law = ij["impact_law"].get<std::string>();
+  json out = {{"points", json::array()},
+              {"energy_gain",
+               {{"results", totals->results},
+                {"n_energy_gain", OrNull(totals->n_energy_gain)},
+                {"e_gain_j", OrNull(totals->e_gain_j)},
+                {"impact_law", law.empty() ? json(nullptr) : json(law)}}}};
+  auto rows = store::StageDemands(st, "campaign");
+  if (!rows) return Error{rows.error()};
+  const auto scaled = [](const std::optional<double>& v, double k) {
+    return v ? json(*v * k) : json(nullptr);
+  };
+  std::map<long, json> pts;
+  long measured = 0;
+  for (const store::PointDemand& r : *rows) {
+    if (r.point_kind == "bifurcation" || r.point_kind == "benchmark") continue;
+    json& p = pts[r.design_point];
+    if (p.is_null()) {
+      p = {{"point", r.design_point},
+           {"kind", r.point_kind},
+           {"gap", r.gap_m},
+           {"cor", r.cor},
+           {"sa", r.sa_g},
+           {"records", json::array()}};
+      for (const char* k : {"n_imp", "n_imp_all", "n_episodes", "max_bending_stress_mpa",
+                            "max_support_force_kn", "max_impact_speed_ms"})
+        p[k] = json::array();
+    }
+    p["records"].push_back(r.record.value_or(""));
+    p["n_imp"].push_back(r.n_imp);
+    p["n_imp_all"].push_back(OrNull(r.n_imp_all));
+    p["n_episodes"].push_back(OrNull(r.n_episodes));
+    p["max_bending_stress_mpa"].push_back(scaled(r.max_bending_stress_pa, 1e-6));
+    p["max_support_force_kn"].push_back(scaled(r.max_support_force_n, 1e-3));
+    p["max_impact_speed_ms"].push_back(OrNull(r.max_impact_speed_ms));
+    if (r.max_bending_stress_pa) ++measured;
+  }
+  for (auto& [k, p] : pts) out["points"].push_back(std::move(p));
+  if (pts.empty())
+    out["empty"] = "no seismic campaign results in this database";
+  else if (measured == 0)
+    out["empty"] =
+        "the campaign's results have no demand measures (n_episodes, stresses, "
+        "forces): results of " +
+        c.engine_version + ", which did not measure them (docs/demands.md)";
+  else if (measured < static_cast<long>(rows->size()))
+    out["missing"] = std::to_string(rows->size() - measured) + " of " +
+                     std::to_string(rows->size()) +
+                     " results have no demand measures (results of " + c.engine_version + ")";
+  return out;
+}
+
+// An EDP fragility.edp may name (config::kFragilityEdps) in the units the page shows it in.
+struct EdpUnit {
+  const char* unit;  // "" for a count or a ratio
+  double scale;      // stored value x scale = shown value
+};
+EdpUnit UnitOf(const std::string& edp) {
+  if (edp == "max_abs_disp") return {"mm", 1e3};
+  if (edp == "max_impact_speed") return {"m/s", 1};
+  if (edp == "impulse_sum") return {"N·s", 1};
+  if (edp == "max_bending_stress") return {"MPa", 1e-6};
+  if (edp == "max_support_force") return {"kN", 1e-3};
+  return {"", 1};  // n_imp, o1, n_episodes
+}
+
+std::optional<double> EdpOf(const store::IdaPoint& p, const std::string& edp) {
+  if (edp == "max_abs_disp") return p.max_abs_disp_m;
+  if (edp == "o1") return p.o1;
+  if (edp == "n_episodes") return p.n_episodes;
+  if (edp == "max_impact_speed") return p.max_impact_speed;
+  if (edp == "impulse_sum") return p.impulse_sum;
+  if (edp == "max_bending_stress") return p.max_bending_stress;
+  if (edp == "max_support_force") return p.max_support_force;
+  return static_cast<double>(p.n_imp);
+}
+
 Expected<json> Surfaces(store::Store& st) {
   json out = {{"levels", json::array()}};
   auto grid = store::ParetoGrid(st);
@@ -214,10 +300,14 @@ Expected<json> Fronts(store::Store& st) {
   return out;
 }
 
-Expected<json> Ida(store::Store& st, int window) {
+// The IDA curves in the EDP the fragility stage uses (n_imp without one).
+Expected<json> Ida(store::Store& st, int window, const std::string& edp,
+                   const std::string& engine) {
   auto rows = store::IdaCurves(st);
   if (!rows) return Error{rows.error()};
+  const EdpUnit unit = UnitOf(edp);
   std::map<std::pair<long, std::string>, json> curves;
+  long missing = 0;
   for (const store::IdaPoint& r : *rows) {
     const std::string record = r.record.value_or(r.record_hash);
     json& c = curves[{r.design, record}];
@@ -228,14 +318,24 @@ Expected<json> Ida(store::Store& st, int window) {
            {"record", record},
            {"sa", json::array()},
            {"n_imp", json::array()},
-           {"max_abs_disp", json::array()}};
+           {"max_abs_disp", json::array()},
+           {"edp", json::array()}};
     c["sa"].push_back(r.sa_g);
     c["n_imp"].push_back(r.n_imp);
     c["max_abs_disp"].push_back(r.max_abs_disp_m);
+    const std::optional<double> v = EdpOf(r, edp);
+    c["edp"].push_back(v ? json(*v * unit.scale) : json(nullptr));
+    if (!v) ++missing;
   }
-  json out = {{"curves", json::array()}, {"window", window}};
+  json out = {
+      {"curves", json::array()}, {"window", window}, {"edp", {{"name", edp}, {"unit", unit.unit}}}};
   for (auto& [k, c] : curves) out["curves"].push_back(std::move(c));
-  if (curves.empty()) out["empty"] = "no IDA results: the ida stage has not run";
+  if (curves.empty())
+    out["empty"] = "no IDA results: the ida stage has not run";
+  else if (missing > 0)
+    out["empty"] = std::to_string(missing) + " of " + std::to_string(rows->size()) +
+                   " IDA runs have no " + edp + " (the fragility stage's EDP): results of " +
+                   engine + ", which did not measure it";
   return out;
 }
 
@@ -425,14 +525,18 @@ Expected<nlohmann::json> BuildReport(const std::string& db_path, const ReportOpt
       {"t1_s", c.t1_s},     {"period_s", c.period_s},       {"engine", c.engine_version},
       {"database", db_path}};
   int window = 3;
-  if (auto stages = config::StagesFromText(c.config_text, c.config_path); stages)
+  std::string edp = "n_imp";
+  if (auto stages = config::StagesFromText(c.config_text, c.config_path); stages) {
     window = stages->window;
+    if (stages->fragility) edp = stages->edp;
+  }
   const std::pair<const char*, Expected<json>> sections[] = {
       {"status", Status(st)},
       {"design", Design(st)},
+      {"demands", Demands(st, c)},
       {"surfaces", Surfaces(st)},
       {"fronts", Fronts(st)},
-      {"ida", Ida(st, window)},
+      {"ida", Ida(st, window, edp, c.engine_version)},
       {"fragility", Fragility(st)},
       {"spectra", Spectra(st, c.config_text, c.config_path, c.t1_s)},
       {"bifurcation", Bifurcation(st)},

@@ -20,7 +20,7 @@ struct ReportOptions {
       waves_data;  // ...or use these, computed before (they depend on the model only)
 };
 
-// The whole report: campaign, status, design, surfaces, fronts, ida, fragility, spectra,
+// The whole report: campaign, status, design, demands, surfaces, fronts, ida, fragility, spectra,
 // waves, bifurcation.
 Expected<nlohmann::json> BuildReport(const std::string& db_path, const ReportOptions& o = {});
 
