@@ -150,8 +150,8 @@
     const law = g.impact_law || "of this campaign";
     return el("div", { id: "energy-warning", class: "banner" },
       `Warning: the impact law ${law} added kinetic energy in ${g.n_energy_gain} impact(s) ` +
-      `(${fmt(g.e_gain_j, 4)} J in all, over ${g.results} results). The mass_impulse law never does; ` +
-      "results that rest on a law that is not energy-consistent need care (docs/demands.md, section 5).");
+      `(${fmt(g.e_gain_j, 4)} J in all, over ${g.results} results); mass_impulse never does. ` +
+      "These results rest on an impact law that is not energy-consistent (docs/demands.md, section 5).");
   }
 
   function surfaces(d) {

@@ -1,7 +1,11 @@
 // The HTML report and the live status page in a real headless Chromium (Debian's chromium,
 // driven by playwright-core from the npm registry): every plot section draws a non-empty plot
 // or says it has no data, no console error, from file:// with the network off.
-// Usage: node tests/report_test.mjs REPORT.html [more.html ...] [--live URL] [--shot FILE.png]
+// Options before a REPORT.html apply to it: --demands (its Demands section draws every plot with
+// data), --warn LAW (it shows the energy-gain banner naming LAW; without, it shows none),
+// --ida-axis TITLE (its IDA plots' x axis), --missing TEXT (its Demands and IDA sections say,
+// with TEXT, what is missing).
+// Usage: node tests/report_test.mjs [options] REPORT.html [more.html ...] [--live URL] [--shot FILE.png]
 import { createRequire } from "node:module";
 import path from "node:path";
 import url from "node:url";
@@ -11,12 +15,20 @@ const require = createRequire(path.join(here, "..", "report", "package.json"));
 const { chromium } = require("playwright-core");
 
 const args = process.argv.slice(2);
-const files = [], lives = [];
-let shot = null;
+const files = [], lives = [], expect = new Map();
+let shot = null, next = {};
 for (let i = 0; i < args.length; ++i) {
   if (args[i] === "--live") lives.push(args[++i]);
   else if (args[i] === "--shot") shot = args[++i];
-  else files.push(args[i]);
+  else if (args[i] === "--demands") next.demands = true;
+  else if (args[i] === "--warn") next.warn = args[++i];
+  else if (args[i] === "--ida-axis") next.idaAxis = args[++i];
+  else if (args[i] === "--missing") next.missing = args[++i];
+  else {
+    files.push(args[i]);
+    expect.set(args[i], next);
+    next = {};
+  }
 }
 
 let passed = 0, failed = 0;
@@ -59,7 +71,7 @@ async function inspect(target, offline, label) {
         p.querySelectorAll(".main-svg .plot *, .main-svg .subplot *, .main-svg path").length > 0).length,
     };
   }));
-  const plotSections = ["design", "surfaces", "fronts", "ida", "fragility", "spectra", "waves", "bifurcation"];
+  const plotSections = ["design", "demands", "surfaces", "fronts", "ida", "fragility", "spectra", "waves", "bifurcation"];
   for (const id of plotSections) {
     const s = sections.find((x) => x.id === "sec-" + id);
     check(!!s, `${label}: section ${id} is missing`);
@@ -86,8 +98,50 @@ for (const u of lives) {
   await context.close();
 }
 
+// The Demands section, the energy banner and the IDA axis of one report (issue 13, item 6).
+async function checkDemands(page, label, want) {
+  const got = await page.evaluate(() => {
+    const sec = document.getElementById("sec-demands"), ida = document.getElementById("sec-ida");
+    const banner = document.getElementById("energy-warning");
+    const plots = sec ? [...sec.querySelectorAll(".plot")] : [];
+    return {
+      banner: banner ? banner.textContent : null,
+      empty: sec && sec.querySelector("p.empty") ? sec.querySelector("p.empty").textContent : null,
+      titles: plots.map((p) => p.layout.title.text || p.layout.title),
+      // per plot: the traces and the values they hold
+      traces: plots.map((p) => p.data.length),
+      values: plots.map((p) => p.data.reduce((n, t) => n + t.y.filter((v) => Number.isFinite(v)).length, 0)),
+      names: plots.map((p) => [...new Set(p.data.map((t) => t.name))]),
+      idaEmpty: ida && ida.querySelector("p.empty") ? ida.querySelector("p.empty").textContent : null,
+      idaAxes: ida ? [...ida.querySelectorAll(".plot")].map((p) => p.layout.xaxis.title.text || p.layout.xaxis.title) : [],
+    };
+  });
+  if (want.warn) check(got.banner && got.banner.includes(want.warn) && got.banner.includes("mass_impulse never does"),
+    `${label}: no energy-gain banner naming ${want.warn}: ${got.banner}`);
+  else check(got.banner === null, `${label}: an energy-gain banner where no run gained energy: ${got.banner}`);
+  if (want.demands) {
+    check(got.empty === null && got.titles.length === 5, `${label}: demands: ${got.titles.length} plots, note '${got.empty}'`);
+    check(got.values.every((n) => n > 0), `${label}: demands: a plot without values: ${got.values}`);
+    check(got.names[0] && got.names[0].some((n) => n.startsWith("n_imp ")) && got.names[0].some((n) => n.startsWith("n_imp_all")),
+      `${label}: demands: n_imp is not drawn beside n_imp_all: ${JSON.stringify(got.names[0])}`);
+    check(got.titles.some((t) => /bending stress/.test(t)) && got.titles.some((t) => /support force/.test(t)),
+      `${label}: demands: plot titles ${JSON.stringify(got.titles)}`);
+  }
+  if (want.idaAxis)
+    check(got.idaAxes.length > 0 && got.idaAxes.every((t) => t === want.idaAxis),
+      `${label}: IDA x axes ${JSON.stringify(got.idaAxes)}, not '${want.idaAxis}'`);
+  if (want.missing) {
+    check(got.empty && got.empty.includes(want.missing) && got.titles.length === 0,
+      `${label}: demands should say '${want.missing}' and draw nothing: '${got.empty}', ${got.titles.length} plots`);
+    check(got.idaEmpty && got.idaEmpty.includes(want.missing), `${label}: IDA should say '${want.missing}': '${got.idaEmpty}'`);
+  }
+  console.log(`${label}: demands ${got.empty ? "'" + got.empty + "'" : got.values.join("/") + " values"}, ` +
+    `IDA axis ${JSON.stringify([...new Set(got.idaAxes)])}, banner ${got.banner ? "shown" : "none"}`);
+}
+
 for (const f of files) {
   const { page, context } = await inspect(url.pathToFileURL(path.resolve(f)).href, true, path.basename(f));
+  await checkDemands(page, path.basename(f), expect.get(f));
   if (shot && f === files[0]) {
     await page.screenshot({ path: shot, fullPage: false });
     console.log("screenshot: " + shot);

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The HTML report and the live status page in headless Chromium (tests/report_test.mjs): a
-# demo campaign with every stage, a bifurcation campaign, and a running campaign's live page.
+# demo campaign with every stage, a bifurcation campaign, a nodal-velocity campaign whose impacts
+# add energy, the same as a schema-version-1 database, and a running campaign's live page.
 # Keeps a screenshot of the demo report as build/report-screenshot.png (the CI artifact).
 # Usage: report_test.sh VIDA_BINARY SOURCE_DIR BUILD_DIR
 set -euo pipefail
@@ -16,8 +17,17 @@ sed -e 's/points: 200/points: 12/' -e 's/transient_periods: 100/transient_period
   "$src/configs/bifurcation.yaml" > "$tmp/bif.yaml"
 "$vida" run "$tmp/bif.yaml" --db "$tmp/bif.db" > /dev/null
 "$vida" report --db "$tmp/bif.db" -o "$tmp/bif.html"
-# A campaign that runs for a while, watched live.
 model=$(python3 -c "import sys; print(open(sys.argv[1]).read().split('model:')[1].split('records:')[0])" "$src/configs/demo.yaml")
+# Under the nodal-velocity law, whose impacts add energy (docs/demands.md, section 5), with the
+# fragility stage on the bending stress: the banner, and IDA curves in MPa.
+printf 'campaign: {name: nodal}\nmodel:%s\nrecords:\n  synthetic: {count: 3, seed: 1, duration: 6, dt: 0.005, target: {ntc: {ag: 0.551, f0: 2.339, tc_star: 0.547, soil: A}}}\nintensity: {measure: sa_t1}\ndesign:\n  type: grid\n  factors: {gap: [0.04, 0.06], cor: [0.9], sa: [2.0]}\nintegrator: {type: exact, impact_law: nodal_velocity}\nstages:\n  ida: {designs: [[0.05, 0.9]], sa: {from: 0.5, to: 4.0, count: 8}}\n  fragility: {edp: max_bending_stress, window: 3, thresholds: {from: 2.0e7, to: 1.2e8, count: 5}, method: moments}\n' \
+  "$model" > "$tmp/nodal.yaml"
+"$vida" run "$tmp/nodal.yaml" --db "$tmp/nodal.db" > /dev/null 2>&1
+"$vida" report --db "$tmp/nodal.db" -o "$tmp/nodal.html"
+# The same campaign as vida-engine 0.1 stored it (schema version 1), read as it is.
+/usr/bin/python3 "$src/tests/v1_database.py" "$tmp/nodal.db" "$tmp/old.db"
+"$vida" report --db "$tmp/old.db" -o "$tmp/old.html"
+# A campaign that runs for a while, watched live.
 printf 'campaign: {name: live}\nmodel:%s\nrecords:\n  synthetic: {count: 1, duration: 2}\ndesign: {type: benchmark, jobs: 200, work_s: 0.15}\nexecution: {heartbeat_s: 0.2, liveness: 10}\n' \
   "$model" > "$tmp/live.yaml"
 port=$(python3 -c "import socket; s=socket.socket(); s.bind(('127.0.0.1', 0)); print(s.getsockname()[1])")
@@ -28,5 +38,7 @@ pids+=($!)
 for _ in $(seq 100); do grep -q "listening on" "$tmp/live.log" && break; sleep 0.1; done
 "$vida" worker --allow-test-jobs --connect "tcp://127.0.0.1:$zport" --threads 1 --name live-1 > /dev/null 2>&1 &
 pids+=($!)
-node "$src/tests/report_test.mjs" "$tmp/demo.html" "$tmp/bif.html" --live "http://127.0.0.1:$port/" \
+node "$src/tests/report_test.mjs" --demands --ida-axis n_imp "$tmp/demo.html" "$tmp/bif.html" \
+  --demands --warn nodal_velocity --ida-axis "max_bending_stress, MPa" "$tmp/nodal.html" \
+  --missing "results of vida-engine 0.1.0" "$tmp/old.html" --live "http://127.0.0.1:$port/" \
   --shot "$build/report-screenshot.png"
