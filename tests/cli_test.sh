@@ -345,6 +345,64 @@ expect 2 "--workers: must be in \[1, 256\], got -1" "$vida" run "$src/configs/de
 expect 2 "--threads: must be in \[0, 512\], got 100000" "$vida" worker --connect tcp://127.0.0.1:5555 --threads 100000
 expect 1 "vida: error: a local worker failed: Too many open files" \
   bash -c 'ulimit -n 64 && exec "$0" run "$1" --db "$2" --workers 200' "$vida" "$src/configs/demo.yaml" "$tmp/fds.db"
+# `vida status`: the campaign's impact demand (docs/demands.md). A small grid campaign under each
+# impact law; the numbers printed are the database's own, and only the nodal-velocity law warns.
+model=$(python3 -c "import sys; print(open(sys.argv[1]).read().split('model:')[1].split('records:')[0])" "$src/configs/demo.yaml")
+for law in mass_impulse nodal_velocity; do
+  printf 'campaign: {name: %s}\nmodel:%s\nrecords:\n  synthetic: {count: 2, seed: 1, duration: 6, dt: 0.005, target: {ntc: {ag: 0.551, f0: 2.339, tc_star: 0.547, soil: A}}}\nintensity: {measure: sa_t1}\ndesign:\n  type: grid\n  factors: {gap: [0.04, 0.06], cor: [0.9], sa: [2.0]}\nintegrator: {type: exact, impact_law: %s}\n' \
+    "$law" "$model" "$law" > "$tmp/$law.yaml"
+  "$vida" run "$tmp/$law.yaml" --db "$tmp/$law.db" > /dev/null 2>&1 || bad "run $law.yaml"
+  "$vida" status --db "$tmp/$law.db" > "$tmp/$law.status" 2>&1 || bad "status $law.db"
+  "$vida" status --db "$tmp/$law.db" --json > "$tmp/$law.status.json" 2>&1 || bad "status --json $law.db"
+  /usr/bin/python3 - "$tmp/$law.db" "$tmp/$law.status" "$tmp/$law.status.json" "$law" <<'PY' && ok || bad "status demand lines of $law.db"
+import json, re, sqlite3, sys
+db, text, js, law = sys.argv[1:5]
+text, js = open(text).read(), json.load(open(js))
+n, imp, all_, gain, e, sig, f = sqlite3.connect(db).execute(
+    "SELECT count(*), sum(n_imp), sum(n_imp_all), sum(n_energy_gain), sum(e_gain_j),"
+    " max(max_bending_stress_pa), max(max_support_force_n) FROM results").fetchone()
+assert n == 4 and 0 < imp < all_ and sig > 1e6 and f > 1e3, (n, imp, all_, sig, f)
+assert f"impacts over 4 result(s): n_imp {imp} (approach >= count_speed), n_imp_all {all_} (every rebound)\n" in text, text
+assert f"largest bending stress {sig / 1e6:.4g} MPa, largest support force {f / 1e3:.4g} kN\n" in text, text
+d = js["demands"]
+assert (d["results"], d["measured_results"], d["n_imp"], d["n_imp_all"], d["n_energy_gain"]) == (4, 4, imp, all_, gain), d
+assert d["max_bending_stress_pa"] == sig and d["max_support_force_n"] == f and d["impact_law"] == law, d
+warning = re.search(r"WARNING: the impact law (\S+) added energy in (\d+) impact\(s\) \(([0-9.e+-]+) J in all\); "
+                    r"mass_impulse never does", text)
+if law == "mass_impulse":
+    assert gain == 0 and warning is None and "WARNING" not in text, (gain, text)
+else:
+    assert gain > 0 and warning and warning.group(1) == law and int(warning.group(2)) == gain, (gain, text)
+    assert abs(float(warning.group(3)) / e - 1) < 1e-3 and d["e_gain_j"] == e, (e, text)
+PY
+done
+# ... on the same campaign as vida-engine 0.1 stored it (schema version 1): read-only it has no
+# measures, "n/a" and null, never 0; migrated (any command that writes: here `vida fragility`,
+# which then refuses the EDP-less runs), n_imp_all is the old n_imp and the rest stays n/a.
+/usr/bin/python3 "$src/tests/v1_database.py" "$tmp/nodal_velocity.db" "$tmp/v1.db"
+for mode in read-only migrated; do
+  if [ "$mode" = migrated ]; then "$vida" fragility --db "$tmp/v1.db" > /dev/null 2>&1; fi
+  "$vida" status --db "$tmp/v1.db" > "$tmp/v1.status" 2>&1 || bad "status v1.db ($mode)"
+  "$vida" status --db "$tmp/v1.db" --json > "$tmp/v1.status.json" 2>&1 || bad "status --json v1.db ($mode)"
+  /usr/bin/python3 - "$tmp/v1.db" "$tmp/v1.status" "$tmp/v1.status.json" "$mode" <<'PY' && ok || bad "status of a schema-version-1 database ($mode)"
+import json, sqlite3, sys
+db, text, js, mode = sys.argv[1:5]
+text, js = open(text).read(), json.load(open(js))
+c = sqlite3.connect(db)
+assert c.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0] == ("1" if mode == "read-only" else "2")
+imp = c.execute("SELECT sum(n_imp) FROM results").fetchone()[0]
+old = "n/a — results of vida-engine 0.1.0"
+all_ = f"{imp} (every rebound)" if mode == "migrated" else old
+assert (f"impacts over 4 result(s): n_imp {imp} (counted by vida-engine 0.1.0: every rebound above v_min), "
+        f"n_imp_all {all_}\n") in text, text
+assert f"largest bending stress and support force: {old}\n" in text and "MPa" not in text and "WARNING" not in text, text
+d = js["demands"]
+assert d["measured_results"] == 0 and d["n_imp"] == imp and d["n_imp_all"] == (imp if mode == "migrated" else None), d
+for k in ("n_energy_gain", "e_gain_j", "max_bending_stress_pa", "max_support_force_n"):
+    assert d[k] is None, (k, d)
+PY
+done
+
 # A hand-edited database that `vida status` reads: the typed read names the column at fault
 # (exit 2), never reads it as 0.
 "$vida" run --allow-test-jobs "$tmp/bench.yaml" --db "$tmp/edited.db" > /dev/null 2>&1
