@@ -541,7 +541,9 @@ void PrintDemands(const store::DemandTotals& d, const std::string& law, const st
     std::printf("largest bending stress %.4g MPa, largest support force %.4g kN",
                 *d.max_bending_stress_pa / 1e6, *d.max_support_force_n / 1e3);
     if (d.measured < d.results)
-      std::printf(" (over %ld of %ld results; the others: %s)", d.measured, d.results, old.c_str());
+      std::printf(
+          " (over %ld of %ld results; the other %ld: n/a — results of an older vida-engine)",
+          d.measured, d.results, d.results - d.measured);
     std::printf("\n");
   }
   if (d.n_energy_gain && *d.n_energy_gain > 0)

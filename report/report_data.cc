@@ -181,7 +181,7 @@ Expected<json> Demands(store::Store& st, const store::CampaignRow& c) {
   else if (measured < static_cast<long>(rows->size()))
     out["missing"] = std::to_string(rows->size() - measured) + " of " +
                      std::to_string(rows->size()) +
-                     " results have no demand measures (results of " + c.engine_version + ")";
+                     " results have no demand measures (results of an older vida-engine)";
   return out;
 }
 
@@ -333,9 +333,12 @@ Expected<json> Ida(store::Store& st, int window, const std::string& edp,
   if (curves.empty())
     out["empty"] = "no IDA results: the ida stage has not run";
   else if (missing > 0)
-    out["empty"] = std::to_string(missing) + " of " + std::to_string(rows->size()) +
-                   " IDA runs have no " + edp + " (the fragility stage's EDP): results of " +
-                   engine + ", which did not measure it";
+    out["empty"] =
+        std::to_string(missing) + " of " + std::to_string(rows->size()) + " IDA runs have no " +
+        edp + " (the fragility stage's EDP): results of " +
+        (missing == static_cast<long>(rows->size()) ? engine
+                                                    : std::string("an older vida-engine")) +
+        ", which did not measure it";
   return out;
 }
 

@@ -376,6 +376,22 @@ else:
     assert abs(float(warning.group(3)) / e - 1) < 1e-3 and d["e_gain_j"] == e, (e, text)
 PY
 done
+# ... and with one result of an older engine among current ones (its measures NULL): the peaks
+# are over the others and say so; the report's Demands section names what is missing.
+cp "$tmp/mass_impulse.db" "$tmp/mixed.db"
+/usr/bin/python3 -c "import sqlite3; c = sqlite3.connect('$tmp/mixed.db'); c.execute('UPDATE results SET n_episodes = NULL, max_impact_speed_ms = NULL, impulse_sum_ns = NULL, max_bending_stress_pa = NULL, max_support_force_n = NULL, n_energy_gain = NULL, e_gain_j = NULL WHERE job_seq = (SELECT min(job_seq) FROM results)'); c.commit()"
+expect 0 "largest bending stress [0-9.]+ MPa, largest support force [0-9.]+ kN \(over 3 of 4 results; the other 1: n/a — results of an older vida-engine\)" \
+  "$vida" status --db "$tmp/mixed.db"
+"$vida" report --db "$tmp/mixed.db" -o "$tmp/mixed.json" --json --no-waves > /dev/null
+/usr/bin/python3 - "$tmp/mixed.json" <<'PY' && ok || bad "report --json: demands of a mixed database"
+import json, sys
+d = json.load(open(sys.argv[1]))["demands"]
+assert d["missing"] == "1 of 4 results have no demand measures (results of an older vida-engine)", d
+values = [v for p in d["points"] for v in p["max_bending_stress_mpa"]]
+assert values.count(None) == 1 and all(v > 1 for v in values if v is not None), values
+assert d["energy_gain"]["n_energy_gain"] == 0 and d["energy_gain"]["impact_law"] == "mass_impulse", d["energy_gain"]
+PY
+
 # ... on the same campaign as vida-engine 0.1 stored it (schema version 1): read-only it has no
 # measures, "n/a" and null, never 0; migrated (any command that writes: here `vida fragility`,
 # which then refuses the EDP-less runs), n_imp_all is the old n_imp and the rest stays n/a.
