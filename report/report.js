@@ -226,6 +226,7 @@
   function fragility(d) {
     const sec = section("fragility", "Fragility", "Lognormal fragility curves P[EDP ≥ threshold | Sa], the fragility surface per design, and the volume under it (Eq. 23; the smallest is chosen).");
     if (d.empty) return empty(sec, d.empty), sec;
+    const edp = d.edp ? (d.edp.unit ? `${d.edp.name}, ${d.edp.unit}` : d.edp.name) : "EDP";
     const designs = [...new Set(d.fits.map((f) => f.design))];
     for (const des of designs) {
       const fits = d.fits.filter((f) => f.design === des && f.median_sa !== null && f.beta > 0);
@@ -233,19 +234,19 @@
       const pick = fits.filter((_, i) => i % Math.max(1, Math.floor(fits.length / 6)) === 0);
       plot(sec, pick.map((f) => ({ type: "scatter", mode: "lines", x: sas,
         y: sas.map((s) => 0.5 * (1 + erf(Math.log(s / f.median_sa) / (f.beta * Math.SQRT2)))),
-        name: `EDP ≥ ${fmt(f.threshold, 4)} (Xm ${fmt(f.median_sa, 3)} g, β ${fmt(f.beta, 3)})` })),
+        name: `${d.edp ? d.edp.name : "EDP"} ≥ ${fmt(f.threshold, 4)} (Xm ${fmt(f.median_sa, 3)} g, β ${fmt(f.beta, 3)})` })),
         { title: `Design ${des}: fragility curves (${fits.length ? fits[0].method : ""})`, xaxis: { title: "Sa(T1), g" },
           yaxis: { title: "probability", range: [0, 1] } });
       const surf = d.surface.find((s) => s.design === des);
       if (surf)
         plot(sec, [{ type: "heatmap", x: surf.sa, y: surf.threshold, z: surf.p, colorscale: "YlOrRd", zmin: 0, zmax: 1,
           colorbar: { title: "P" } }], { title: `Design ${des}: fragility surface`, xaxis: { title: "Sa(T1), g" },
-          yaxis: { title: "EDP threshold" } });
+          yaxis: { title: `threshold (${edp})` } });
     }
     if (d.volumes.length)
       plot(sec, [{ type: "bar", x: d.volumes.map((v) => `#${v.design}: ${fmt(v.gap * 1e3, 3)} mm, COR ${fmt(v.cor, 3)}`),
         y: d.volumes.map((v) => v.volume), marker: { color: d.volumes.map((v) => (v.chosen ? "#c0392b" : "#1f3b73")) } }],
-        { title: "Volume under each fragility surface (red: chosen)", yaxis: { title: "volume, g × EDP" } });
+        { title: "Volume under each fragility surface (red: chosen)", yaxis: { title: `volume, g × ${edp}` } });
     return sec;
   }
 

@@ -187,16 +187,17 @@ Expected<json> Demands(store::Store& st, const store::CampaignRow& c) {
 
 // An EDP fragility.edp may name (config::kFragilityEdps) in the units the page shows it in.
 struct EdpUnit {
-  const char* unit;  // "" for a count or a ratio
-  double scale;      // stored value x scale = shown value
+  const char* unit;    // "" for a count or a ratio
+  double scale;        // stored value x scale = shown value
+  const char* stored;  // the unit of the stored value (and of the fragility thresholds)
 };
 EdpUnit UnitOf(const std::string& edp) {
-  if (edp == "max_abs_disp") return {"mm", 1e3};
-  if (edp == "max_impact_speed") return {"m/s", 1};
-  if (edp == "impulse_sum") return {"N·s", 1};
-  if (edp == "max_bending_stress") return {"MPa", 1e-6};
-  if (edp == "max_support_force") return {"kN", 1e-3};
-  return {"", 1};  // n_imp, o1, n_episodes
+  if (edp == "max_abs_disp") return {"mm", 1e3, "m"};
+  if (edp == "max_impact_speed") return {"m/s", 1, "m/s"};
+  if (edp == "impulse_sum") return {"N·s", 1, "N·s"};
+  if (edp == "max_bending_stress") return {"MPa", 1e-6, "Pa"};
+  if (edp == "max_support_force") return {"kN", 1e-3, "N"};
+  return {"", 1, ""};  // n_imp, o1, n_episodes
 }
 
 std::optional<double> EdpOf(const store::IdaPoint& p, const std::string& edp) {
@@ -342,7 +343,7 @@ Expected<json> Ida(store::Store& st, int window, const std::string& edp,
   return out;
 }
 
-Expected<json> Fragility(store::Store& st) {
+Expected<json> Fragility(store::Store& st, const std::string& edp) {
   auto fits = store::FragilityFits(st);
   if (!fits) return Error{fits.error()};
   auto surface = store::FragilitySurface(st);
@@ -353,7 +354,10 @@ Expected<json> Fragility(store::Store& st) {
   // ida_designs may have been replanned since, and renumbers its designs when it is.
   std::map<long, const store::DesignChoiceRow*> design;
   for (const store::DesignChoiceRow& d : *choices) design[d.design] = &d;
-  json out = {{"fits", json::array()}, {"surface", json::array()}, {"volumes", json::array()}};
+  json out = {{"fits", json::array()},
+              {"surface", json::array()},
+              {"volumes", json::array()},
+              {"edp", {{"name", edp}, {"unit", UnitOf(edp).stored}}}};
   for (const store::FragilityRow& f : *fits) {
     const auto d = design.find(f.design);
     const bool known = d != design.end();
@@ -540,7 +544,7 @@ Expected<nlohmann::json> BuildReport(const std::string& db_path, const ReportOpt
       {"surfaces", Surfaces(st)},
       {"fronts", Fronts(st)},
       {"ida", Ida(st, window, edp, c.engine_version)},
-      {"fragility", Fragility(st)},
+      {"fragility", Fragility(st, edp)},
       {"spectra", Spectra(st, c.config_text, c.config_path, c.t1_s)},
       {"bifurcation", Bifurcation(st)},
   };

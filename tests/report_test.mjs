@@ -3,7 +3,8 @@
 // or says it has no data, no console error, from file:// with the network off.
 // Options before a REPORT.html apply to it: --demands (its Demands section draws every plot with
 // data), --warn LAW (it shows the energy-gain banner naming LAW; without, it shows none),
-// --ida-axis TITLE (its IDA plots' x axis), --missing TEXT (its Demands and IDA sections say,
+// --ida-axis TITLE (its IDA plots' x axis), --fragility-axis TITLE (the y axis of its fragility
+// surfaces), --missing TEXT (its Demands and IDA sections say,
 // with TEXT, what is missing).
 // Usage: node tests/report_test.mjs [options] REPORT.html [more.html ...] [--live URL] [--shot FILE.png]
 import { createRequire } from "node:module";
@@ -24,6 +25,7 @@ for (let i = 0; i < args.length; ++i) {
   else if (args[i] === "--warn") next.warn = args[++i];
   else if (args[i] === "--ida-axis") next.idaAxis = args[++i];
   else if (args[i] === "--missing") next.missing = args[++i];
+  else if (args[i] === "--fragility-axis") next.fragilityAxis = args[++i];
   else {
     files.push(args[i]);
     expect.set(args[i], next);
@@ -114,6 +116,8 @@ async function checkDemands(page, label, want) {
       names: plots.map((p) => [...new Set(p.data.map((t) => t.name))]),
       idaEmpty: ida && ida.querySelector("p.empty") ? ida.querySelector("p.empty").textContent : null,
       idaAxes: ida ? [...ida.querySelectorAll(".plot")].map((p) => p.layout.xaxis.title.text || p.layout.xaxis.title) : [],
+      surfaceAxes: [...document.querySelectorAll("#sec-fragility .plot")].filter((p) => p.data[0].type === "heatmap")
+        .map((p) => p.layout.yaxis.title.text || p.layout.yaxis.title),
     };
   });
   if (want.warn) check(got.banner && got.banner.includes(want.warn) && got.banner.includes("mass_impulse never does"),
@@ -130,6 +134,9 @@ async function checkDemands(page, label, want) {
   if (want.idaAxis)
     check(got.idaAxes.length > 0 && got.idaAxes.every((t) => t === want.idaAxis),
       `${label}: IDA x axes ${JSON.stringify(got.idaAxes)}, not '${want.idaAxis}'`);
+  if (want.fragilityAxis)
+    check(got.surfaceAxes.length > 0 && got.surfaceAxes.every((t) => t === want.fragilityAxis),
+      `${label}: fragility surface axes ${JSON.stringify(got.surfaceAxes)}, not '${want.fragilityAxis}'`);
   if (want.missing) {
     check(got.empty && got.empty.includes(want.missing) && got.titles.length === 0,
       `${label}: demands should say '${want.missing}' and draw nothing: '${got.empty}', ${got.titles.length} plots`);
