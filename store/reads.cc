@@ -172,16 +172,6 @@ Expected<std::optional<double>> CampaignCreatedAt(Store& st) {
   return FirstRow(s.value(), [](Statement& r) { return r.Real(0); });
 }
 
-Expected<std::optional<DesignBox>> StageBox(Store& st, const std::string& stage) {
-  auto s = Statement::Read(st,
-                           "SELECT min(gap_m), max(gap_m), min(cor), max(cor), min(sa_g), max(sa_g)"
-                           " FROM jobs WHERE stage = ? HAVING count(*) > 0",
-                           "reading a stage's design box");
-  if (!s) return Error{s.error()};
-  s->Bind(stage);
-  return FirstRow(s.value(), [](Statement& r) {
-    return DesignBox{r.Real(0), r.Real(1), r.Real(2), r.Real(3), r.Real(4), r.Real(5)};
-
 Expected<DemandTotals> Demands(Store& st) {
   // A database of schema version 1 opened read-only has not got the columns of version 2.
   const std::string sql =
@@ -216,6 +206,18 @@ Expected<std::vector<PointDemand>> StageDemands(Store& st, const std::string& st
     return PointDemand{r.Int(0),      r.Text(1),     r.Real(2),     r.Real(3),     r.Real(4),
                        r.OptText(5),  r.Int(6),      r.OptInt(7),   r.OptInt(8),   r.OptInt(9),
                        r.OptReal(10), r.OptReal(11), r.OptReal(12), r.OptReal(13), r.OptReal(14)};
+  });
+}
+
+Expected<std::optional<DesignBox>> StageBox(Store& st, const std::string& stage) {
+  auto s = Statement::Read(st,
+                           "SELECT min(gap_m), max(gap_m), min(cor), max(cor), min(sa_g), max(sa_g)"
+                           " FROM jobs WHERE stage = ? HAVING count(*) > 0",
+                           "reading a stage's design box");
+  if (!s) return Error{s.error()};
+  s->Bind(stage);
+  return FirstRow(s.value(), [](Statement& r) {
+    return DesignBox{r.Real(0), r.Real(1), r.Real(2), r.Real(3), r.Real(4), r.Real(5)};
   });
 }
 
