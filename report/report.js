@@ -172,13 +172,28 @@
   }
 
   function fronts(d) {
-    const sec = section("fronts", "Pareto fronts", "Non-dominated designs (max O1, min n_imp), globally and per Sa level.");
+    const sec = section("fronts", "Pareto fronts", "Non-dominated designs (max O1, min n_imp), globally and per Sa level: " +
+      "the surrogate's predictions (solid) and, when stages.pareto.source asks for them, the record means of a simulated grid (dashed).");
     if (d.empty) return empty(sec, d.empty), sec;
-    plot(sec, d.fronts.map((f) => ({
+    const name = (f) => (f.front === "global" ? "global front" : `Sa = ${fmt(f.sa_level, 3)} g`);
+    const trace = (f, simulated, i) => ({
       type: "scatter", mode: "lines+markers", x: f.o2, y: f.o1,
-      text: f.gap.map((g, i) => `gap ${fmt(g * 1e3, 3)} mm, COR ${fmt(f.cor[i], 3)}, Sa ${fmt(f.sa[i], 3)} g`),
-      name: f.front === "global" ? "global front" : `Sa = ${fmt(f.sa_level, 3)} g`,
-    })), { title: "Pareto fronts", xaxis: { title: "n_imp (minimise)" }, yaxis: { title: "O1 (maximise)" } });
+      text: f.gap.map((g, k) => `gap ${fmt(g * 1e3, 3)} mm, COR ${fmt(f.cor[k], 3)}, Sa ${fmt(f.sa[k], 3)} g`),
+      name: (simulated ? "simulated: " : "") + name(f),
+      line: simulated ? { dash: "dash" } : {}, legendgroup: "g" + i,
+    });
+    plot(sec, [...(d.fronts || []).map((f, i) => trace(f, false, i)), ...(d.direct || []).map((f, i) => trace(f, true, i))],
+      { title: "Pareto fronts", xaxis: { title: "n_imp (minimise)" }, yaxis: { title: "O1 (maximise)" } });
+    if (d.checks && d.checks.length) {
+      sec.append(el("p", {}, "The surrogate's front checked on the simulated grid: the designs whose predictions are " +
+        "non-dominated, scored by their simulated means (hypervolume of O1 x n_imp from the grid's worst point)."));
+      sec.append(table(["front", "designs", "on the simulated front", "of them on the surrogate's", "hypervolume reached", "missed (gap mm / COR)"],
+        d.checks.map((c) => [c.sa_level === null ? "global" : `Sa = ${fmt(c.sa_level, 3)} g`, String(c.designs),
+          String(c.direct_size), String(c.found),
+          c.hv_direct > 0 ? `${fmt(100 * c.hv_surrogate / c.hv_direct, 3)} %` : "—",
+          c.missed.length ? c.missed.slice(0, 8).map((m) => `${fmt(m[0] * 1e3, 3)}/${fmt(m[1], 2)}`).join(", ") +
+            (c.missed.length > 8 ? ` and ${c.missed.length - 8} more` : "") : "none"])));
+    }
     return sec;
   }
 
@@ -196,7 +211,7 @@
   function ida(d) {
     const edp = d.edp || { name: "n_imp", unit: "" };
     const axis = edp.unit ? `${edp.name}, ${edp.unit}` : edp.name;
-    const sec = section("ida", "IDA curves", `${edp.name} (the fragility stage's EDP) against Sa(T1) per record (thin) and moving averages over ${d.window} levels (thick), per design.`);
+    const sec = section("ida", "IDA curves", `${edp.name} (the fragility stage's EDP) against Sa(T1) per record (thin), moving averages over ${d.window} levels (thick) and the 16/50/84 % fractiles over the records (black), per design.`);
     if (d.empty) return empty(sec, d.empty), sec;
     const designs = [...new Set(d.curves.map((c) => c.design))];
     for (const des of designs) {
@@ -211,6 +226,17 @@
         traces.push({ type: "scatter", mode: "lines", x: smooth(x, d.window), y: c.sa, name: c.record + " (smoothed)",
           legendgroup: c.record, showlegend: false, line: { width: 3, color } });
       });
+      // The 16, 50 and 84 % fractiles over the records of the EDP at each Sa level three or more
+      // records reached (linear interpolation between order statistics).
+      const levels = [...new Set(cs.flatMap((c) => c.sa))].sort((p, q) => p - q);
+      const at = levels.map((sa) => cs.map((c) => { const k = c.sa.indexOf(sa); return k < 0 ? null : (c.edp || c.n_imp)[k]; })
+        .filter((v) => v !== null && Number.isFinite(v)).sort((p, q) => p - q));
+      const fractile = (v, p) => { const h = (v.length - 1) * p, i = Math.floor(h); return v[i] + (h - i) * ((v[i + 1] ?? v[i]) - v[i]); };
+      const kept = levels.map((sa, i) => [sa, at[i]]).filter(([, v]) => v.length >= 3);
+      if (kept.length > 1)
+        for (const [p, dash] of [[0.16, "dash"], [0.5, "solid"], [0.84, "dash"]])
+          traces.push({ type: "scatter", mode: "lines", x: kept.map(([, v]) => fractile(v, p)), y: kept.map(([sa]) => sa),
+            name: `${Math.round(p * 100)} % fractile`, legendgroup: "fractiles", line: { width: 3, color: "#111", dash } });
       plot(sec, traces, { title: `Design ${des}: gap ${fmt(cs[0].gap * 1e3, 3)} mm, COR ${fmt(cs[0].cor, 3)}`,
         xaxis: { title: axis }, yaxis: { title: "Sa(T1), g" } });
     }
@@ -251,16 +277,19 @@
   }
 
   function spectra(d) {
-    const sec = section("spectra", "Record spectra", "5 %-damped pseudo-spectral acceleration of each record, their mean ± σ, and the target when the campaign has one.");
+    const sec = section("spectra", "Record spectra", "5 %-damped pseudo-spectral acceleration of each record, their geometric mean " +
+      "and ±1 logarithmic standard deviation (the statistics of a lognormal spectrum, which stay positive on the log axis), and the target when the campaign has one.");
     if (d.empty) return empty(sec, d.empty), sec;
     const n = d.records.length, traces = [];
     for (const r of d.records)
       traces.push({ type: "scatter", mode: "lines", x: d.periods, y: r.sa_g, name: r.name, line: { width: 1, color: "#9aa5b8" }, showlegend: false });
-    const mean = d.periods.map((_, k) => d.records.reduce((s, r) => s + r.sa_g[k], 0) / n);
-    const sd = d.periods.map((_, k) => n > 1 ? Math.sqrt(d.records.reduce((s, r) => s + (r.sa_g[k] - mean[k]) ** 2, 0) / (n - 1)) : 0);
-    traces.push({ type: "scatter", mode: "lines", x: d.periods, y: mean, name: "mean", line: { width: 3, color: "#1f3b73" } });
-    traces.push({ type: "scatter", mode: "lines", x: d.periods, y: mean.map((m, k) => m + sd[k]), name: "mean ± σ", line: { dash: "dash", color: "#1f3b73" } });
-    traces.push({ type: "scatter", mode: "lines", x: d.periods, y: mean.map((m, k) => Math.max(m - sd[k], 1e-4)), showlegend: false, line: { dash: "dash", color: "#1f3b73" } });
+    // ln Sa of the records at each period (a zero ordinate has no logarithm and is left out).
+    const logs = d.periods.map((_, k) => d.records.map((r) => r.sa_g[k]).filter((v) => v > 0).map(Math.log));
+    const mu = logs.map((l) => (l.length ? l.reduce((s, v) => s + v, 0) / l.length : NaN));
+    const beta = logs.map((l, k) => (l.length > 1 ? Math.sqrt(l.reduce((s, v) => s + (v - mu[k]) ** 2, 0) / (l.length - 1)) : 0));
+    traces.push({ type: "scatter", mode: "lines", x: d.periods, y: mu.map(Math.exp), name: "geometric mean", line: { width: 3, color: "#1f3b73" } });
+    traces.push({ type: "scatter", mode: "lines", x: d.periods, y: mu.map((m, k) => Math.exp(m + beta[k])), name: "geometric mean ×/÷ exp(σ_ln)", line: { dash: "dash", color: "#1f3b73" } });
+    traces.push({ type: "scatter", mode: "lines", x: d.periods, y: mu.map((m, k) => Math.exp(m - beta[k])), showlegend: false, line: { dash: "dash", color: "#1f3b73" } });
     if (d.target) traces.push({ type: "scatter", mode: "lines", x: d.periods, y: d.target.sa_g, name: d.target.name, line: { width: 3, color: "#c0392b" } });
     plot(sec, traces, { title: `${n} records (T1 = ${fmt(d.t1, 4)} s)`, xaxis: { title: "period, s", type: "log" },
       yaxis: { title: "Sa, g", type: "log" }, shapes: [{ type: "line", x0: d.t1, x1: d.t1, yref: "paper", y0: 0, y1: 1, line: { dash: "dot" } }] });

@@ -268,14 +268,12 @@ Expected<json> Surfaces(store::Store& st) {
   return out;
 }
 
-Expected<json> Fronts(store::Store& st) {
-  auto rows = store::ParetoFronts(st);
-  if (!rows) return Error{rows.error()};
-  // The per-Sa fronts by level, then the global one (ParetoFronts orders each by rank).
+// The per-Sa fronts by level, then the global one (the rows ordered as ParetoFronts orders them).
+json FrontList(const std::vector<store::ParetoFrontRow>& rows) {
   std::vector<json> sa_fronts;
   json global;
   std::optional<double> level;
-  for (const store::ParetoFrontRow& r : *rows) {
+  for (const store::ParetoFrontRow& r : rows) {
     const bool is_global = r.front == store::FrontKind::kGlobal;
     if (!is_global && (sa_fronts.empty() || r.sa_level != level)) sa_fronts.emplace_back();
     level = r.sa_level;
@@ -294,10 +292,35 @@ Expected<json> Fronts(store::Store& st) {
     f["o1"].push_back(r.o1);
     f["o2"].push_back(r.o2);
   }
-  json out = {{"fronts", json::array()}};
-  for (json& f : sa_fronts) out["fronts"].push_back(std::move(f));
-  if (!global.is_null()) out["fronts"].push_back(std::move(global));
-  if (out["fronts"].empty()) out["empty"] = "no Pareto fronts: the pareto stage has not run";
+  json out = json::array();
+  for (json& f : sa_fronts) out.push_back(std::move(f));
+  if (!global.is_null()) out.push_back(std::move(global));
+  return out;
+}
+
+// The surrogate's fronts, the fronts of the simulated grid (stages.pareto.source: simulations |
+// both) and the checks of the one against the other.
+Expected<json> Fronts(store::Store& st) {
+  auto rows = store::ParetoFronts(st);
+  if (!rows) return Error{rows.error()};
+  auto direct = store::DirectFront(st);
+  if (!direct) return Error{direct.error()};
+  auto checks = store::FrontChecks(st);
+  if (!checks) return Error{checks.error()};
+  json out = {{"fronts", FrontList(*rows)},
+              {"direct", FrontList({direct->begin(), direct->end()})},
+              {"checks", json::array()}};
+  for (const store::FrontCheckRow& c : *checks)
+    out["checks"].push_back({{"sa_level", OrNull(c.sa_level)},
+                             {"designs", c.designs},
+                             {"direct_size", c.direct_size},
+                             {"surrogate_size", c.surrogate_size},
+                             {"found", c.found},
+                             {"hv_direct", c.hv_direct},
+                             {"hv_surrogate", c.hv_surrogate},
+                             {"missed", c.missed}});
+  if (out["fronts"].empty() && out["direct"].empty())
+    out["empty"] = "no Pareto fronts: the pareto stage has not run";
   return out;
 }
 

@@ -5,7 +5,9 @@
 // data), --warn LAW (it shows the energy-gain banner naming LAW; without, it shows none),
 // --ida-axis TITLE (its IDA plots' x axis), --fragility-axis TITLE (the y axis of its fragility
 // surfaces), --missing TEXT (its Demands and IDA sections say,
-// with TEXT, what is missing).
+// with TEXT, what is missing), --front-check (its fronts section overlays the simulated fronts,
+// dashed, and tables the surrogate's check against them), --fractiles (each IDA plot draws the
+// 16/50/84 % fractiles in order, and the spectra their geometric mean and a positive band).
 // Usage: node tests/report_test.mjs [options] REPORT.html [more.html ...] [--live URL] [--shot FILE.png]
 import { createRequire } from "node:module";
 import path from "node:path";
@@ -26,6 +28,8 @@ for (let i = 0; i < args.length; ++i) {
   else if (args[i] === "--ida-axis") next.idaAxis = args[++i];
   else if (args[i] === "--missing") next.missing = args[++i];
   else if (args[i] === "--fragility-axis") next.fragilityAxis = args[++i];
+  else if (args[i] === "--front-check") next.frontCheck = true;
+  else if (args[i] === "--fractiles") next.fractiles = true;
   else {
     files.push(args[i]);
     expect.set(args[i], next);
@@ -137,6 +141,32 @@ async function checkDemands(page, label, want) {
   if (want.fragilityAxis)
     check(got.surfaceAxes.length > 0 && got.surfaceAxes.every((t) => t === want.fragilityAxis),
       `${label}: fragility surface axes ${JSON.stringify(got.surfaceAxes)}, not '${want.fragilityAxis}'`);
+  if (want.frontCheck) {
+    const f = await page.evaluate(() => {
+      const sec = document.getElementById("sec-fronts");
+      const p = sec ? sec.querySelector(".plot") : null;
+      return {
+        dashed: p ? p.data.filter((t) => t.line && t.line.dash === "dash" && t.x.length > 0).length : 0,
+        solid: p ? p.data.filter((t) => !(t.line && t.line.dash)).length : 0,
+        rows: sec ? [...sec.querySelectorAll("table tbody tr")].map((r) => [...r.children].map((c) => c.textContent)) : [],
+      };
+    });
+    check(f.dashed > 0 && f.solid > 0, `${label}: fronts: ${f.dashed} simulated and ${f.solid} surrogate traces`);
+    check(f.rows.length === f.dashed && f.rows.every((r) => r.length === 6 && /%$/.test(r[4])),
+      `${label}: fronts: the check table ${JSON.stringify(f.rows)}`);
+    console.log(`${label}: fronts check: ${f.rows.map((r) => r[0] + " " + r[4]).join(", ")}`);
+  }
+  if (want.fractiles) {
+    const q = await page.evaluate(() => ({
+      ida: [...document.querySelectorAll("#sec-ida .plot")].map((p) => p.data.filter((t) => / % fractile$/.test(t.name)).map((t) => t.x)),
+      spectra: [...document.querySelectorAll("#sec-spectra .plot")].flatMap((p) => p.data.filter((t) => /geometric mean/.test(t.name) ||
+        (t.line && t.line.dash === "dash")).map((t) => t.y)),
+    }));
+    check(q.ida.length > 0 && q.ida.every((f) => f.length === 3 && f[0].every((v, k) => v <= f[1][k] && f[1][k] <= f[2][k])),
+      `${label}: IDA fractiles missing or out of order: ${JSON.stringify(q.ida.map((f) => f.length))}`);
+    check(q.spectra.length === 3 && q.spectra.every((y) => y.every((v) => v > 0)),
+      `${label}: spectra: ${q.spectra.length} geometric-mean traces, or one not positive`);
+  }
   if (want.missing) {
     check(got.empty && got.empty.includes(want.missing) && got.titles.length === 0,
       `${label}: demands should say '${want.missing}' and draw nothing: '${got.empty}', ${got.titles.length} plots`);
