@@ -16,6 +16,7 @@ add_library(vida_engine
   dynamics/simulate.cc
   design/design.cc
   surrogate/kriging.cc
+  surrogate/transform.cc
   analysis/pareto.cc
   analysis/fragility.cc
   analysis/ida.cc
@@ -42,6 +43,8 @@ if(VIDA_BUILD_TESTS)
     dynamics/demands_test.cc
     design/design_test.cc
     surrogate/kriging_test.cc
+    surrogate/stochastic_kriging_test.cc
+    surrogate/transform_test.cc
     analysis/pareto_test.cc
     analysis/fragility_test.cc
     analysis/ida_test.cc

@@ -2,6 +2,7 @@
 
 #include <LBFGSB.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -85,11 +86,14 @@ double Correlation(const Vec& a, const Vec& b, const Vec& theta, Kernel kernel) 
 
 namespace {
 
-Mat CorrelationMatrix(const Mat& xs, const Vec& theta, Kernel kernel, double nugget) {
+// R + nugget I, plus diag(extra) when `extra` is given (the per-point nuggets noise / sigma2).
+Mat CorrelationMatrix(const Mat& xs, const Vec& theta, Kernel kernel, double nugget,
+                      const Vec* extra = nullptr) {
   const Index n = xs.rows();
   Mat r(n, n);
   for (Index i = 0; i < n; ++i) {
     r(i, i) = 1.0 + nugget;
+    if (extra) r(i, i) += (*extra)(i);
     for (Index j = 0; j < i; ++j)
       r(i, j) = r(j, i) = Correlation(xs.row(i).transpose(), xs.row(j).transpose(), theta, kernel);
   }
@@ -106,6 +110,19 @@ Mat TrendMatrix(const Mat& xs, Trend trend) {
 
 // A tiny jitter keeps R positive definite in floating point when no nugget is fitted.
 constexpr double kJitter = 1e-10;
+
+// The process variance the deterministic likelihood concentrates out (0 when not computable).
+double ConcentratedSigma2(const Mat& xs, const Vec& y, Trend trend, Kernel kernel, const Vec& theta,
+                          double nugget) {
+  Eigen::LLT<Mat> llt(CorrelationMatrix(xs, theta, kernel, nugget + kJitter));
+  if (llt.info() != Eigen::Success) return 0;
+  const Mat f = TrendMatrix(xs, trend);
+  const Mat rf = llt.solve(f);
+  Eigen::LLT<Mat> fl(f.transpose() * rf);
+  if (fl.info() != Eigen::Success) return 0;
+  const Vec res = y - f * fl.solve(rf.transpose() * y);
+  return res.dot(llt.solve(res)) / static_cast<double>(xs.rows());
+}
 
 }  // namespace
 
@@ -127,11 +144,53 @@ double KrigingModel::NegLogLikelihood(const Mat& xs, const Vec& y, Trend trend, 
   return 0.5 * (n * std::log(sigma2) + logdet);
 }
 
+double KrigingModel::NoisyNegLogLikelihood(const Mat& xs, const Vec& y, Trend trend, Kernel kernel,
+                                           const Vec& theta, double nugget, const Vec& noise,
+                                           double sigma2) {
+  if (!(sigma2 > 0)) return std::numeric_limits<double>::infinity();
+  const Index n = xs.rows();
+  const Vec ratio = noise / sigma2;
+  const Mat r = CorrelationMatrix(xs, theta, kernel, nugget + kJitter, &ratio);
+  Eigen::LLT<Mat> llt(r);
+  if (llt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
+  const Mat f = TrendMatrix(xs, trend);
+  const Mat rf = llt.solve(f);
+  Eigen::LLT<Mat> fl(f.transpose() * rf);
+  if (fl.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
+  const Vec beta = fl.solve(rf.transpose() * y);
+  const Vec res = y - f * beta;
+  const double logdet = 2.0 * llt.matrixL().toDenseMatrix().diagonal().array().log().sum();
+  // C = sigma2 Rn: log det C = n log sigma2 + log det Rn; res^T C^-1 res = res^T Rn^-1 res /
+  // sigma2.
+  return 0.5 * (n * std::log(sigma2) + logdet + res.dot(llt.solve(res)) / sigma2);
+}
+
 Expected<KrigingModel> KrigingModel::WithHyperparameters(const Mat& x, const Vec& y, Trend trend,
                                                          Kernel kernel, const Vec& theta,
                                                          double nugget, const Vec& lo,
                                                          const Vec& hi) {
+  return Build(x, y, trend, kernel, theta, nugget, lo, hi, Vec(), 0.0);
+}
+
+Expected<KrigingModel> KrigingModel::WithHyperparameters(const Mat& x, const Vec& y, Trend trend,
+                                                         Kernel kernel, const Vec& theta,
+                                                         double nugget, const Vec& lo,
+                                                         const Vec& hi, const Vec& noise,
+                                                         double sigma2) {
+  if (noise.size() != x.rows() || !noise.allFinite() || (noise.array() < 0).any())
+    return Error{"kriging: need one finite, non-negative sampling variance per point"};
+  if (!(sigma2 > 0) || !std::isfinite(sigma2))
+    return Error{"kriging: the process variance of a stochastic model must be positive"};
+  return Build(x, y, trend, kernel, theta, nugget, lo, hi, noise, sigma2);
+}
+
+// noise empty: the deterministic model (sigma2 estimated); else the stochastic one.
+Expected<KrigingModel> KrigingModel::Build(const Mat& x, const Vec& y, Trend trend, Kernel kernel,
+                                           const Vec& theta, double nugget, const Vec& lo,
+                                           const Vec& hi, const Vec& noise, double sigma2) {
   KrigingModel m;
+  const bool noisy = noise.size() > 0;
+  m.noise_ = noise;
   m.trend_ = trend;
   m.kernel_ = kernel;
   m.x_ = x;
@@ -143,7 +202,8 @@ Expected<KrigingModel> KrigingModel::WithHyperparameters(const Mat& x, const Vec
   const Index n = x.rows();
   m.xs_.resize(n, x.cols());
   for (Index i = 0; i < n; ++i) m.xs_.row(i) = m.Scale(x.row(i).transpose()).transpose();
-  const Mat r = CorrelationMatrix(m.xs_, theta, kernel, nugget + kJitter);
+  const Vec ratio = noisy ? Vec(noise / sigma2) : Vec();
+  const Mat r = CorrelationMatrix(m.xs_, theta, kernel, nugget + kJitter, noisy ? &ratio : nullptr);
   m.chol_.compute(r);
   if (m.chol_.info() != Eigen::Success)
     return Error{"kriging: correlation matrix is not positive definite (repeated points?)"};
@@ -158,9 +218,12 @@ Expected<KrigingModel> KrigingModel::WithHyperparameters(const Mat& x, const Vec
   m.beta_ = m.fchol_.solve(m.rinv_f_.transpose() * y);
   const Vec res = y - m.f_ * m.beta_;
   m.alpha_ = m.chol_.solve(res);
-  m.sigma2_ = res.dot(m.alpha_) / n;
-  m.nll_ = NegLogLikelihood(m.xs_, y, trend, kernel, theta, nugget);
-  // Dubrule (1983): with Q = R^-1 - R^-1 F (F^T R^-1 F)^-1 F^T R^-1, e_i = (Q y)_i / Q_ii.
+  m.sigma2_ = noisy ? sigma2 : res.dot(m.alpha_) / n;
+  m.nll_ = noisy ? NoisyNegLogLikelihood(m.xs_, y, trend, kernel, theta, nugget, noise, sigma2)
+                 : NegLogLikelihood(m.xs_, y, trend, kernel, theta, nugget);
+  // Dubrule (1983): with Q = R^-1 - R^-1 F (F^T R^-1 F)^-1 F^T R^-1, e_i = (Q y)_i / Q_ii. For a
+  // stochastic model R holds the per-point nuggets: e_i is the residual of y_i predicted from
+  // the other points' noisy means, as a refit without point i would give it.
   const Mat rinv = m.chol_.solve(Mat::Identity(n, n));
   const Mat q = rinv - m.rinv_f_ * m.fchol_.solve(m.rinv_f_.transpose());
   const Vec qy = q * y;
@@ -169,7 +232,17 @@ Expected<KrigingModel> KrigingModel::WithHyperparameters(const Mat& x, const Vec
 }
 
 Expected<KrigingModel> KrigingModel::Fit(const Mat& x, const Vec& y, const KrigingOptions& o) {
+  return Fit(x, y, Vec::Zero(x.rows()), o);
+}
+
+Expected<KrigingModel> KrigingModel::Fit(const Mat& x, const Vec& y, const Vec& noise,
+                                         const KrigingOptions& o) {
   const Index n = x.rows(), d = x.cols();
+  if (noise.size() != n || !noise.allFinite() || (noise.array() < 0).any())
+    return Error{"kriging: need one finite, non-negative sampling variance per point"};
+  // Without noise, sigma^2 is concentrated out (today's fit, exactly); with it, log sigma^2 is
+  // the last parameter of the search.
+  const bool noisy = noise.maxCoeff() > 0;
   if (n < 2 || y.size() != n)
     return Error{"kriging: need at least 2 points and one output per point"};
   if (!y.allFinite() || !x.allFinite()) return Error{"kriging: inputs and outputs must be finite"};
@@ -181,7 +254,8 @@ Expected<KrigingModel> KrigingModel::Fit(const Mat& x, const Vec& y, const Krigi
   for (Index i = 0; i < n; ++i)
     xs.row(i) = ((x.row(i).transpose() - lo).cwiseQuotient(hi - lo)).transpose();
   // Optimise log length scales (and log10 nugget) within bounds.
-  const Index np = d + (o.nugget ? 1 : 0);
+  const Index nn = d + (o.nugget ? 1 : 0);  // index of log sigma^2 when noisy
+  const Index np = nn + (noisy ? 1 : 0);
   Vec lb(np), ub(np);
   lb.head(d).setConstant(std::log(o.theta_min));
   ub.head(d).setConstant(std::log(o.theta_max));
@@ -189,10 +263,18 @@ Expected<KrigingModel> KrigingModel::Fit(const Mat& x, const Vec& y, const Krigi
     lb(d) = std::log(1e-8);
     ub(d) = std::log(1.0);
   }
+  if (noisy) {
+    // The process variance between 1e-8 and 1e2 times the outputs' spread plus their noise.
+    const double spread = (y.array() - y.mean()).square().mean() + noise.mean();
+    lb(nn) = std::log(1e-8 * spread);
+    ub(nn) = std::log(1e2 * spread);
+  }
   auto objective = [&](const Vec& p) {
     const Vec theta = p.head(d).array().exp();
     const double nug = o.nugget ? std::exp(p(d)) : 0.0;
-    const double v = NegLogLikelihood(xs, y, o.trend, o.kernel, theta, nug);
+    const double v =
+        noisy ? NoisyNegLogLikelihood(xs, y, o.trend, o.kernel, theta, nug, noise, std::exp(p(nn)))
+              : NegLogLikelihood(xs, y, o.trend, o.kernel, theta, nug);
     return std::isfinite(v) ? v : 1e300;
   };
   auto fun = [&](const Vec& p, Vec& grad) {
@@ -223,6 +305,12 @@ Expected<KrigingModel> KrigingModel::Fit(const Mat& x, const Vec& y, const Krigi
                        std::max(1, o.starts);
       p(k) = lb(k) + u * (ub(k) - lb(k));
     }
+    if (noisy) {
+      // Start sigma^2 where the deterministic fit at these length scales would put it.
+      const double s2 = ConcentratedSigma2(xs, y, o.trend, o.kernel, p.head(d).array().exp(),
+                                           o.nugget ? std::exp(p(d)) : 0.0);
+      if (s2 > 0 && std::isfinite(s2)) p(nn) = std::clamp(std::log(s2), lb(nn), ub(nn));
+    }
     double f = objective(p);
     try {
       solver.minimize(fun, p, f, lb, ub);
@@ -237,8 +325,9 @@ Expected<KrigingModel> KrigingModel::Fit(const Mat& x, const Vec& y, const Krigi
   if (!std::isfinite(best_f) || best_f >= 1e299)
     return Error{"kriging: the likelihood could not be evaluated"};
   const Vec theta = best.head(d).array().exp();
-  return WithHyperparameters(x, y, o.trend, o.kernel, theta, o.nugget ? std::exp(best(d)) : 0.0, lo,
-                             hi);
+  const double nug = o.nugget ? std::exp(best(d)) : 0.0;
+  if (noisy) return Build(x, y, o.trend, o.kernel, theta, nug, lo, hi, noise, std::exp(best(nn)));
+  return WithHyperparameters(x, y, o.trend, o.kernel, theta, nug, lo, hi);
 }
 
 Vec KrigingModel::Scale(const Vec& x) const { return (x - lo_).cwiseQuotient(hi_ - lo_); }
