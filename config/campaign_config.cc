@@ -372,6 +372,13 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
     s.nugget = m.Bool("nugget", s.nugget);
     s.starts = m.Integer("starts", s.starts);
     if (s.starts < 1 || s.starts > 1000) m.Fail("starts", "must be >= 1 and at most 1000");
+    s.transform = m.String("transform", s.transform);
+    if (s.transform != "none" && s.transform != "log1p" && s.transform != "log")
+      m.Fail("transform", "must be none, log1p or log (the counts' modelling space)");
+    s.o1_transform = m.String("o1_transform", s.o1_transform);
+    if (s.o1_transform != "none" && s.o1_transform != "logit")
+      m.Fail("o1_transform", "must be none or logit");
+    s.stochastic = m.Bool("stochastic", s.stochastic);
     m.Finish();
   }
   if (st.Has("pareto")) {

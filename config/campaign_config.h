@@ -96,6 +96,11 @@ struct StagesSpec {
   std::string kernel = "gaussian";  // gaussian | exponential | matern32 | matern52
   bool nugget = false;
   int starts = 8;
+  // docs/surrogate.md: the space the count output (O2, n_imp) and O1 are modelled in, and
+  // whether each design point's mean carries its sampling variance (stochastic Kriging).
+  std::string transform = "log1p";    // counts: none | log1p | log
+  std::string o1_transform = "none";  // O1: none | logit
+  bool stochastic = true;
   bool pareto = false;
   int grid = 41;                  // points per factor of the prediction grid
   std::vector<double> sa_levels;  // per-Sa fronts; empty: 5 levels across the Sa range

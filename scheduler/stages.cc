@@ -6,6 +6,7 @@
 #include <map>
 #include <optional>
 #include <set>
+#include <tuple>
 
 #include "engine/analysis/fragility.h"
 #include "engine/analysis/ida.h"
@@ -44,51 +45,97 @@ Error NotRecorded(const std::string& edp) {
 
 }  // namespace
 
-Expected<bool> RunSurrogate(store::Store& st, const config::StagesSpec& s) {
-  auto rows = store::DesignMeans(st, "campaign");
+namespace {
+
+// The campaign's per-record results grouped by design point, for RunSurrogate: the point's
+// (gap, COR, Sa) and each record's O1 and O2 (n_imp).
+struct CampaignPoints {
+  Mat x;
+  std::vector<std::vector<double>> o1, o2;
+};
+
+Expected<CampaignPoints> CampaignPointValues(store::Store& st) {
+  auto rows = store::StageResults(st, "campaign");
   if (!rows) return Error{rows.error()};
-  const Index n = static_cast<Index>(rows->size());
-  if (n < 2) return Error{"surrogate: the campaign has no design-point means yet"};
-  Mat x(n, 3);
-  Vec o1(n), o2(n);
-  for (Index i = 0; i < n; ++i) {
-    const store::DesignMean& r = (*rows)[static_cast<size_t>(i)];
-    x.row(i) << r.gap_m, r.cor, r.sa_g;
-    o1(i) = r.mean_o1;
-    o2(i) = r.mean_n_imp;
+  std::vector<Vec> xs;
+  CampaignPoints c;
+  std::optional<long> last;
+  for (const store::PointResult& r : *rows) {
+    if (last != r.design_point) {
+      xs.push_back((Vec(3) << r.gap_m, r.cor, r.sa_g).finished());
+      c.o1.emplace_back();
+      c.o2.emplace_back();
+      last = r.design_point;
+    }
+    c.o1.back().push_back(r.o1);
+    c.o2.back().push_back(static_cast<double>(r.n_imp));
   }
+  c.x.resize(static_cast<Index>(xs.size()), 3);
+  for (size_t i = 0; i < xs.size(); ++i) c.x.row(static_cast<Index>(i)) = xs[i].transpose();
+  return c;
+}
+
+// One output's model for RunSurrogate: the mean of the transformed per-record values of each
+// point, fitted by stochastic Kriging with their sampling variances (docs/surrogate.md), or by
+// deterministic Kriging when `stochastic` is off or no point has two records.
+Expected<store::SurrogateModelRow> FitOutput(const std::string& name, const Mat& x,
+                                             const std::vector<std::vector<double>>& per_point,
+                                             const std::string& transform, bool stochastic,
+                                             const surrogate::KrigingOptions& o) {
+  const surrogate::Transform t = surrogate::TransformFromName(transform).value();
+  auto v = surrogate::TransformedPointValues(per_point, t);
+  if (!v) return Error{"surrogate (" + name + "): " + v.error()};
+  const bool noisy = stochastic && v->noise.size() > 0;
+  auto m = noisy ? surrogate::KrigingModel::Fit(x, v->mean, v->noise, o)
+                 : surrogate::KrigingModel::Fit(x, v->mean, o);
+  if (!m) return Error{"surrogate (" + name + "): " + m.error()};
+  const surrogate::TransformedModel tm(*m, t);
+  store::SurrogateModelRow row;
+  row.output = name;
+  row.trend = surrogate::Name(m->trend());
+  row.kernel = surrogate::Name(m->kernel());
+  row.theta = Std(m->theta());
+  row.nugget = m->nugget();
+  row.sigma2 = m->sigma2();
+  row.beta = Std(m->beta());
+  row.lower = Std(m->lower());
+  row.upper = Std(m->upper());
+  for (Index i = 0; i < x.rows(); ++i) row.inputs.push_back(Std(x.row(i).transpose()));
+  row.outputs = Std(v->mean);
+  row.neg_log_likelihood = m->neg_log_likelihood();
+  row.loo_mse = m->loo_mse();
+  row.q2 = m->q2();
+  row.points = static_cast<long>(x.rows());
+  row.transform = surrogate::Name(t);
+  row.back_transform = "median";
+  if (m->stochastic()) row.noise = Std(m->noise());
+  row.q2_original = tm.q2_original();
+  return row;
+}
+
+}  // namespace
+
+Expected<bool> RunSurrogate(store::Store& st, const config::StagesSpec& s) {
+  auto c = CampaignPointValues(st);
+  if (!c) return Error{c.error()};
+  if (c->x.rows() < 2) return Error{"surrogate: the campaign has no design-point means yet"};
   surrogate::KrigingOptions o;
   o.trend = surrogate::TrendFromName(s.trend).value();
   o.kernel = surrogate::KernelFromName(s.kernel).value();
   o.nugget = s.nugget;
   o.starts = s.starts;
   std::vector<store::SurrogateModelRow> models;
-  for (const auto& [name, y] : {std::pair<std::string, Vec>{"o1", o1}, {"o2", o2}}) {
-    auto m = surrogate::KrigingModel::Fit(x, y, o);
-    if (!m) return Error{"surrogate (" + name + "): " + m.error()};
-    store::SurrogateModelRow row;
-    row.output = name;
-    row.trend = surrogate::Name(m->trend());
-    row.kernel = surrogate::Name(m->kernel());
-    row.theta = Std(m->theta());
-    row.nugget = m->nugget();
-    row.sigma2 = m->sigma2();
-    row.beta = Std(m->beta());
-    row.lower = Std(m->lower());
-    row.upper = Std(m->upper());
-    for (Index i = 0; i < n; ++i) row.inputs.push_back(Std(x.row(i).transpose()));
-    row.outputs = Std(y);
-    row.neg_log_likelihood = m->neg_log_likelihood();
-    row.loo_mse = m->loo_mse();
-    row.q2 = m->q2();
-    row.points = static_cast<long>(n);
-    models.push_back(std::move(row));
+  for (const auto& [name, values, transform] :
+       {std::tuple{"o1", &c->o1, &s.o1_transform}, {"o2", &c->o2, &s.transform}}) {
+    auto row = FitOutput(name, c->x, *values, *transform, s.stochastic, o);
+    if (!row) return Error{row.error()};
+    models.push_back(std::move(row).value());
   }
   if (auto r = store::ReplaceSurrogateModels(st, models); !r) return r;
   return st.Flush();
 }
 
-Expected<surrogate::KrigingModel> LoadSurrogate(store::Store& st, const std::string& output) {
+Expected<surrogate::TransformedModel> LoadSurrogate(store::Store& st, const std::string& output) {
   auto row = store::SurrogateModel(st, output);
   if (!row) return Error{row.error()};
   if (!*row) return Error{"no surrogate model for " + output + ": run the surrogate stage first"};
@@ -102,9 +149,19 @@ Expected<surrogate::KrigingModel> LoadSurrogate(store::Store& st, const std::str
   auto trend = surrogate::TrendFromName(r.trend);
   auto kernel = surrogate::KernelFromName(r.kernel);
   if (!trend || !kernel) return Error{"surrogate_models: unknown trend or kernel"};
-  return surrogate::KrigingModel::WithHyperparameters(x, FromStd(r.outputs), *trend, *kernel,
-                                                      FromStd(r.theta), r.nugget, FromStd(r.lower),
-                                                      FromStd(r.upper));
+  auto transform = surrogate::TransformFromName(r.transform);
+  if (!transform) return Error{st.path() + ": surrogate_models.transform: " + transform.error()};
+  if (r.back_transform != "median")
+    return Error{st.path() + ": surrogate_models.back_transform: unknown '" + r.back_transform +
+                 "' (median)"};
+  auto m = r.noise ? surrogate::KrigingModel::WithHyperparameters(
+                         x, FromStd(r.outputs), *trend, *kernel, FromStd(r.theta), r.nugget,
+                         FromStd(r.lower), FromStd(r.upper), FromStd(*r.noise), r.sigma2)
+                   : surrogate::KrigingModel::WithHyperparameters(
+                         x, FromStd(r.outputs), *trend, *kernel, FromStd(r.theta), r.nugget,
+                         FromStd(r.lower), FromStd(r.upper));
+  if (!m) return Error{st.path() + ": surrogate_models (" + output + "): " + m.error()};
+  return surrogate::TransformedModel(std::move(m).value(), *transform);
 }
 
 Expected<bool> RunPareto(store::Store& st, const config::StagesSpec& s) {

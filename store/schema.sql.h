@@ -130,7 +130,11 @@ CREATE TABLE IF NOT EXISTS surrogate_models (
   loo_mse            REAL NOT NULL,
   q2                 REAL NOT NULL,
   points             INTEGER NOT NULL,
-  created_at         REAL NOT NULL DEFAULT ((julianday('now') - 2440587.5) * 86400.0)
+  created_at         REAL NOT NULL DEFAULT ((julianday('now') - 2440587.5) * 86400.0),
+  transform          TEXT,
+  back_transform     TEXT,
+  noise_json         TEXT,
+  q2_original        REAL
 );
 CREATE TABLE IF NOT EXISTS pareto_grid (
   gap REAL NOT NULL, cor REAL NOT NULL, sa REAL NOT NULL,

@@ -45,11 +45,15 @@ Expected<bool> ReplaceSurrogateModels(Store& st, const std::vector<SurrogateMode
       st, "DELETE FROM surrogate_models",
       "INSERT INTO surrogate_models (output, trend, kernel, theta_json, nugget, sigma2,"
       " beta_json, lower_json, upper_json, inputs_json, outputs_json, neg_log_likelihood,"
-      " loo_mse, q2, points) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+      " loo_mse, q2, points, transform, back_transform, noise_json, q2_original)"
+      " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, nullif(?, ''), ?)",
       "writing the surrogate models", models, [](Statement& s, const SurrogateModelRow& m) {
+        // No noise: '' binds as NULL (a JSON list is never empty text).
+        const std::string noise = m.noise ? Json(*m.noise) : std::string();
         s.Bind(m.output, m.trend, m.kernel, Json(m.theta), m.nugget, m.sigma2, Json(m.beta),
                Json(m.lower), Json(m.upper), nlohmann::json(m.inputs).dump(), Json(m.outputs),
-               m.neg_log_likelihood, m.loo_mse, m.q2, m.points);
+               m.neg_log_likelihood, m.loo_mse, m.q2, m.points, m.transform, m.back_transform,
+               noise, m.q2_original);
       });
 }
 
@@ -57,7 +61,8 @@ Expected<std::optional<SurrogateModelRow>> SurrogateModel(Store& st, const std::
   auto s = Statement::Read(
       st,
       "SELECT output, trend, kernel, theta_json, nugget, sigma2, beta_json, lower_json,"
-      " upper_json, inputs_json, outputs_json, neg_log_likelihood, loo_mse, q2, points"
+      " upper_json, inputs_json, outputs_json, neg_log_likelihood, loo_mse, q2, points,"
+      " coalesce(transform, 'none'), coalesce(back_transform, 'median'), noise_json, q2_original"
       " FROM surrogate_models WHERE output = ?",
       "reading a surrogate model");
   if (!s) return Error{s.error()};
@@ -65,6 +70,7 @@ Expected<std::optional<SurrogateModelRow>> SurrogateModel(Store& st, const std::
   struct Raw {
     SurrogateModelRow m;
     std::string theta, beta, lower, upper, inputs, outputs;
+    std::optional<std::string> noise;
   };
   auto raw = FirstRow(s.value(), [](Statement& r) {
     Raw x;
@@ -83,6 +89,10 @@ Expected<std::optional<SurrogateModelRow>> SurrogateModel(Store& st, const std::
     x.m.loo_mse = r.Real(12);
     x.m.q2 = r.Real(13);
     x.m.points = r.Int(14);
+    x.m.transform = r.Text(15);
+    x.m.back_transform = r.Text(16);
+    x.noise = r.OptText(17);
+    x.m.q2_original = r.OptReal(18);
     return x;
   });
   if (!raw) return Error{raw.error()};
@@ -97,6 +107,11 @@ Expected<std::optional<SurrogateModelRow>> SurrogateModel(Store& st, const std::
     auto v = FromJson<Numbers>(st, *text, column);
     if (!v) return Error{v.error()};
     *to = std::move(v).value();
+  }
+  if (x.noise) {
+    auto v = FromJson<Numbers>(st, *x.noise, "noise_json");
+    if (!v) return Error{v.error()};
+    x.m.noise = std::move(v).value();
   }
   auto inputs = FromJson<std::vector<Numbers>>(st, x.inputs, "inputs_json");
   if (!inputs) return Error{inputs.error()};

@@ -24,14 +24,26 @@ struct SurrogateModelRow {
   std::vector<double> lower, upper;         // the input box
   std::vector<std::vector<double>> inputs;  // one (gap, COR, Sa) per design point
   std::vector<double> outputs;
-  double neg_log_likelihood = 0, loo_mse = 0, q2 = 0;
+  double neg_log_likelihood = 0, loo_mse = 0, q2 = 0;  // LOO MSE and Q^2 in the model's space
   long points = 0;
+  // docs/surrogate.md. The space the model is fitted in (outputs, LOO and sigma2 are in it): a
+  // row of an older vida, stored before transforms, reads as "none".
+  std::string transform = "none";         // none | log1p | log | logit
+  std::string back_transform = "median";  // what a prediction back in the output's units is
+  // Stochastic Kriging: each point's sampling variance (model units squared); none for a
+  // deterministic model.
+  std::optional<std::vector<double>> noise;
+  // Q^2 of the back-transformed LOO predictions in the output's own units; none for a row of an
+  // older vida.
+  std::optional<double> q2_original;
 };
 Expected<bool> ReplaceSurrogateModels(Store& st, const std::vector<SurrogateModelRow>& models);
 // The model of `output`, or none when the surrogate stage has not stored one.
 Expected<std::optional<SurrogateModelRow>> SurrogateModel(Store& st, const std::string& output);
 
 // A surrogate prediction on the Pareto stage's grid.
+// o1, o2 in the outputs' units (a count for o2: never negative with a log1p or log transform),
+// the back-transformed predictions of surrogate_models; o1_var, o2_var their variances.
 struct ParetoGridRow {
   double gap_m = 0, cor = 0, sa_g = 0;
   double o1 = 0, o2 = 0, o1_var = 0, o2_var = 0;

@@ -18,6 +18,22 @@ namespace {
 
 double Now() { return SystemClock::Default().Wall(); }
 
+// surrogate_models gained transform, back_transform, noise_json and q2_original (issue 14,
+// docs/surrogate.md): the ALTER TABLE statements a database of an older vida needs, from the
+// rows of its PRAGMA table_info(surrogate_models) (the name is column 1). Its old rows keep
+// NULL there (read as transform none, no noise, no Q^2 in the output's units).
+std::string AddMissingSurrogateColumns(const std::vector<std::vector<std::string>>& info) {
+  std::string sql;
+  for (const char* column :
+       {"transform TEXT", "back_transform TEXT", "noise_json TEXT", "q2_original REAL"}) {
+    const std::string name = std::string(column).substr(0, std::string(column).find(' '));
+    bool have = false;
+    for (const auto& row : info) have = have || (row.size() > 1 && row[1] == name);
+    if (!have) sql += std::string("ALTER TABLE surrogate_models ADD COLUMN ") + column + "; ";
+  }
+  return sql;
+}
+
 class Bind {
  public:
   explicit Bind(sqlite3_stmt* s) : s_(s) {
@@ -122,6 +138,16 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
               " is newer than this vida understands (" + std::to_string(kSchemaVersion) + ")"});
   const std::string schema = kSchemaSqlBeforeResults + ResultsTableSql() + kSchemaSqlAfterResults;
   if (auto r = s->Exec(schema); !r) return sqlite_fail(Error{r.error()});
+  {
+    auto info = s->Query("PRAGMA table_info(surrogate_models)");
+    if (!info) return sqlite_fail(Error{info.error()});
+    if (const std::string add = AddMissingSurrogateColumns(*info); !add.empty()) {
+      if (auto r = s->Exec("BEGIN; " + add + "COMMIT"); !r) {
+        (void)s->Exec("ROLLBACK");
+        return sqlite_fail(Error{path + ": adding the surrogate_models columns: " + r.error()});
+      }
+    }
+  }
   // An older database: its results table gains the columns added since (NULL in its rows, or
   // the value they have by definition), and its version is raised, in one transaction.
   if (have >= 1 && have < kSchemaVersion) {

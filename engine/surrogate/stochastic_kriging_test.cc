@@ -163,9 +163,9 @@ TEST(StochasticKriging, ClosedFormLeaveOneOutEqualsRefittingWithTheNoise) {
         vr(k) = d.noise(j);
         yr(k++) = d.mean(j);
       }
-    auto mi = KrigingModel::WithHyperparameters(xr, yr, m->trend(), m->kernel(), m->theta(),
-                                                m->nugget(), m->lower(), m->upper(), vr,
-                                                m->sigma2());
+    auto mi =
+        KrigingModel::WithHyperparameters(xr, yr, m->trend(), m->kernel(), m->theta(), m->nugget(),
+                                          m->lower(), m->upper(), vr, m->sigma2());
     ASSERT_TRUE(mi) << mi.error();
     const double brute = d.mean(i) - mi->Predict(d.x.row(i).transpose()).mean;
     EXPECT_NEAR(m->loo_residuals()(i), brute, 1e-8 * (1 + std::abs(brute))) << "point " << i;

@@ -50,10 +50,10 @@ Prediction BackTransform(Transform t, const Prediction& latent);
 // the points that have one (`pooled` counts them); when no point has two records every
 // sampling variance is none (`noise` empty).
 struct PointValues {
-  Vec mean;            // mean of g(y) per point
-  Vec noise;           // sampling variance of that mean; empty: not known anywhere
-  Vec record_var;      // sample variance of g(y) per point (when noise is known)
-  long pooled = 0;     // points of one record given the pooled variance
+  Vec mean;         // mean of g(y) per point
+  Vec noise;        // sampling variance of that mean; empty: not known anywhere
+  Vec record_var;   // sample variance of g(y) per point (when noise is known)
+  long pooled = 0;  // points of one record given the pooled variance
 };
 Expected<PointValues> TransformedPointValues(const std::vector<std::vector<double>>& per_point,
                                              Transform t);

@@ -93,7 +93,8 @@ TEST(Transform, CountSurrogateRecoversAKnownCountSurfaceAndIsNeverNegative) {
       const double a = i / (side - 1.0), b = j / (side - 1.0);
       x.row(r) << a, b;
       std::vector<double> ys;
-      for (int k = 0; k < records; ++k) ys.push_back(std::round(std::expm1(f(a, b) + sd(a, b) * g(rng))));
+      for (int k = 0; k < records; ++k)
+        ys.push_back(std::round(std::expm1(f(a, b) + sd(a, b) * g(rng))));
       raw_mean(r) = 0;
       for (double y : ys) raw_mean(r) += y / records;
       counts.push_back(ys);
