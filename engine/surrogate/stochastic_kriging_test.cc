@@ -53,6 +53,32 @@ TEST(StochasticKriging, ZeroNoiseIsTheDeterministicFitExactly) {
   }
 }
 
+TEST(StochasticKriging, VanishingNoiseConvergesToTheDeterministicFit) {
+  // The noisy likelihood (sigma^2 searched, not concentrated out) with noise 1e-12 of the
+  // outputs' variance reaches the deterministic optimum: the same likelihood (the full one is
+  // the concentrated one + n/2) and sigma^2. The likelihood is flat along the gap's length
+  // scale, so the two searches stop at different theta (0.024 and 0.032) of nearly equal
+  // likelihood. Measured: likelihoods 3.3e-4 apart, sigma^2 6e-5 (log), means 8.6e-3 (0.7 % of
+  // the outputs' spread).
+  const Mat x = CcdInputs();
+  Vec y(x.rows());
+  for (Index i = 0; i < x.rows(); ++i) y(i) = Smooth(x.row(i).transpose());
+  const double spread = std::sqrt((y.array() - y.mean()).square().mean());
+  auto plain = KrigingModel::Fit(x, y, {});
+  auto tiny = KrigingModel::Fit(x, y, Vec::Constant(x.rows(), 1e-12 * spread * spread), {});
+  ASSERT_TRUE(plain && tiny);
+  EXPECT_TRUE(tiny->stochastic());
+  EXPECT_NEAR(tiny->neg_log_likelihood(), plain->neg_log_likelihood() + x.rows() / 2.0, 3e-3);
+  EXPECT_NEAR(std::log(tiny->sigma2() / plain->sigma2()), 0, 6e-4);
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int t = 0; t < 40; ++t) {
+    const Vec p =
+        (Vec(3) << 0.04 + 0.04 * u(rng), 0.01 + 0.98 * u(rng), 0.6 + 2.8 * u(rng)).finished();
+    EXPECT_NEAR(tiny->Predict(p).mean, plain->Predict(p).mean, 0.07 * spread);
+  }
+}
+
 // Heteroscedastic test data: per point `records` draws of f(x) + N(0, sd(x)^2), summarised as
 // the mean and the sampling variance of the mean (sample variance / records).
 struct Noisy {
