@@ -45,9 +45,8 @@ std::unique_ptr<store::Store> SyntheticCampaign(const std::string& path, int rec
   EXPECT_TRUE((*s)->CreateCampaign(c));
   for (int r = 0; r < records; ++r) {
     const std::string h = "h" + std::to_string(r);
-    EXPECT_TRUE((*s)->PutRecord({h, "r" + std::to_string(r) + ".AT2", "x", "", 0.01, 3, 0.02, 0.3,
-                                 0.6},
-                                {1, 2, 3}));
+    EXPECT_TRUE((*s)->PutRecord(
+        {h, "r" + std::to_string(r) + ".AT2", "x", "", 0.01, 3, 0.02, 0.3, 0.6}, {1, 2, 3}));
   }
   const auto pts = design::CentralComposite({0.04, 0.08}, {0.01, 0.99}, {0.6, 3.4},
                                             design::CcdVariant::kFaceCentred, 0, 1);
@@ -70,8 +69,8 @@ std::unique_ptr<store::Store> SyntheticCampaign(const std::string& path, int rec
       res.job_seq = *(*s)->JobSeq(j.id);
       res.job_id = j.id;
       res.n_imp = l == 0 ? 0 : std::lround(std::expm1(std::max(0.0, l + 0.4 * g(rng))));
-      res.o1 = std::clamp(0.2 + 0.6 * pts[p].cor * (1.2 - pts[p].sa / 3.4) + 0.05 * g(rng), 0.0,
-                          1.0);
+      res.o1 =
+          std::clamp(0.2 + 0.6 * pts[p].cor * (1.2 - pts[p].sa / 3.4) + 0.05 * g(rng), 0.0, 1.0);
       res.max_abs_disp = 0.01;
       res.cpu_s = 0.01;
       res.worker = "w";
@@ -128,15 +127,16 @@ TEST(SurrogateStage, CountsSpanningDecadesAreNeverPredictedNegative) {
     ASSERT_TRUE(r.noise) << out;  // stochastic Kriging: 4 records per point
     EXPECT_EQ(r.noise->size(), 15u);
     for (double v : *r.noise) EXPECT_GE(v, 0);
-    std::printf("%s: transform %s, Q2 %.4f, Q2 in its units %.4f\n", out, r.transform.c_str(),
-                r.q2, *r.q2_original);
+    std::printf("%s: transform %s, Q2 %.4f, Q2 in its units %.4f\n", out, r.transform.c_str(), r.q2,
+                *r.q2_original);
   }
   // The model rebuilt from its row predicts what the grid stored, bit for bit.
   auto m2 = LoadSurrogate(*st, "o2");
   ASSERT_TRUE(m2) << m2.error();
   EXPECT_TRUE(m2->latent().stochastic());
   const store::ParetoGridRow& last = grid->back();
-  const surrogate::Prediction p = m2->Predict((Vec(3) << last.gap_m, last.cor, last.sa_g).finished());
+  const surrogate::Prediction p =
+      m2->Predict((Vec(3) << last.gap_m, last.cor, last.sa_g).finished());
   EXPECT_EQ(p.mean, last.o2);
   EXPECT_EQ(p.variance, last.o2_var);
 }
