@@ -220,6 +220,42 @@ TEST(SurrogateStage, AnOlderDatabaseGainsTheColumnsAndItsModelsReadAsUntransform
   ASSERT_TRUE(store::Store::Open(path));
 }
 
+TEST(SurrogateStage, TheNewColumnsRoundTripAndNoneStaysNull) {
+  auto st = store::Store::Open(":memory:");
+  ASSERT_TRUE(st) << st.error();
+  store::SurrogateModelRow m;
+  m.output = "o2";
+  m.trend = "constant";
+  m.kernel = "gaussian";
+  m.theta = {0.1, 0.2, 0.3};
+  m.beta = {1};
+  m.lower = {0, 0, 0};
+  m.upper = {1, 1, 1};
+  m.inputs = {{0, 0, 0}, {1, 1, 1}};
+  m.outputs = {0.5, 1.5};
+  m.transform = "log1p";
+  m.noise = std::vector<double>{1.0 / 3.0, 0};
+  m.q2_original = -0.125;
+  store::SurrogateModelRow plain = m;
+  plain.output = "o1";
+  plain.transform = "logit";
+  plain.noise.reset();
+  plain.q2_original.reset();
+  ASSERT_TRUE(store::ReplaceSurrogateModels(**st, {m, plain}));
+  ASSERT_TRUE((*st)->Flush());
+  auto a = store::SurrogateModel(**st, "o2");
+  ASSERT_TRUE(a && *a);
+  EXPECT_EQ((*a)->transform, "log1p");
+  EXPECT_EQ((*a)->back_transform, "median");
+  EXPECT_EQ((*a)->noise, m.noise);  // bit for bit
+  EXPECT_EQ((*a)->q2_original, -0.125);
+  auto b = store::SurrogateModel(**st, "o1");
+  ASSERT_TRUE(b && *b);
+  EXPECT_EQ((*b)->transform, "logit");
+  EXPECT_FALSE((*b)->noise);
+  EXPECT_FALSE((*b)->q2_original);
+}
+
 TEST(SurrogateConfig, DefaultsAndKeyedFaults) {
   auto d = config::StagesFromText("stages: {surrogate: {}}\n", "c.yaml");
   ASSERT_TRUE(d) << d.error();
