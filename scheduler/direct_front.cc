@@ -92,7 +92,7 @@ Expected<std::vector<std::string>> RunDirectFront(store::Store& st, const config
     by_level[m.sa_g].Add(m);
     all.Add(m);
   }
-  std::optional<surrogate::KrigingModel> m1, m2;
+  std::optional<surrogate::TransformedModel> m1, m2;  // predictions in the outputs' units
   if (s.surrogate) {
     auto a = LoadSurrogate(st, "o1");
     auto b = LoadSurrogate(st, "o2");
