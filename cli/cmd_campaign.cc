@@ -25,8 +25,10 @@
 #include "scheduler/direct_front.h"
 #include "scheduler/scheduler.h"
 #include "scheduler/stages.h"
+#include "scheduler/validation.h"
 #include "store/lock.h"
 #include "store/reads.h"
+#include "store/stage_tables.h"
 #include "store/store.h"
 #include "worker/worker.h"
 
@@ -317,7 +319,7 @@ int Finish(store::Store& st, const Expected<bool>& run) {
 Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st,
                         const config::StagesSpec& stages) {
   // The last run of the queue tells the workers the campaign is over: later stages may add jobs.
-  const bool more_jobs = stages.ida || scheduler::WantsDirectFront(stages);
+  const bool more_jobs = stages.ida || scheduler::WantsDirectFront(stages) || stages.validation;
   auto r = s.Run(/*final=*/!more_jobs);
   if (!r) return r;
   const scheduler::Progress p = s.progress();
@@ -327,12 +329,17 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st,
     LogLine("stages", name + " done");
     return true;
   };
-  if (scheduler::WantsDirectFront(stages)) {
-    // The grid of designs simulated for the fronts, through the same workers.
+  // The simulations that check the surrogate and the fronts, through the same workers: the
+  // validation designs and the grid of the simulated fronts.
+  {
+    auto v = scheduler::PlanValidation(st, stages);
+    if (!v) return Error{"validation: " + v.error()};
+    if (*v > 0) LogLine("stages", "validation: " + std::to_string(*v) + " new job(s)");
     auto n = scheduler::PlanDirectFront(st, stages);
     if (!n) return Error{"pareto: " + n.error()};
-    if (*n > 0) {
+    if (*n > 0)
       LogLine("stages", "pareto: " + std::to_string(*n) + " new job(s) on the simulated grid");
+    if (*v + *n > 0) {
       if (auto e = s.Run(/*final=*/false); !e) return e;
       const scheduler::Progress q = s.progress();
       if (q.done + q.failed < q.total) return true;  // stopped early
@@ -340,15 +347,20 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st,
   }
   if (stages.surrogate)
     if (auto e = step("surrogate", scheduler::RunSurrogate(st, stages)); !e) return e;
+  if (stages.validation) {
+    auto lines = scheduler::RunValidation(st, stages);
+    if (!lines) return Error{"validation: " + lines.error()};
+    for (const std::string& l : *lines) LogLine("stages", "validation, " + l);
+  }
   if (stages.pareto && stages.surrogate)
     if (auto e = step("pareto", scheduler::RunPareto(st, stages)); !e) return e;
   if (scheduler::WantsDirectFront(stages)) {
     auto lines = scheduler::RunDirectFront(st, stages);
     if (!lines) return Error{"pareto: " + lines.error()};
     for (const std::string& l : *lines) LogLine("stages", "simulated front, " + l);
-    if (!stages.ida)
-      if (auto e = s.Run(/*final=*/true); !e) return e;
   }
+  if (more_jobs && !stages.ida)
+    if (auto e = s.Run(/*final=*/true); !e) return e;
   if (stages.ida) {
     // A fixed grid plans every job at once; hunt-and-fill one run per record per round.
     for (int round = 1;; ++round) {
@@ -591,6 +603,8 @@ int Status(const std::string& db, bool json) {
   if (!totals) BadInput(totals.error());
   auto demands = store::Demands(**st);
   if (!demands) BadInput(demands.error());
+  auto validation = store::Validation(**st);
+  if (!validation) BadInput(validation.error());
   const std::string law = ImpactLawOf(**camp);
   if (json) {
     nlohmann::json j = {{"campaign", (*camp)->name},
@@ -603,8 +617,19 @@ int Status(const std::string& db, bool json) {
                           {"failed", c->failed}}},
                         {"duplicates", c->duplicates},
                         {"demands", DemandJson(*demands, law)},
+                        {"validation", nlohmann::json::array()},
                         {"workers", nlohmann::json::array()},
                         {"failures", nlohmann::json::array()}};
+    for (const store::ValidationRow& v : *validation)
+      j["validation"].push_back(
+          {{"output", v.output},
+           {"transform", v.transform},
+           {"q2", v.q2 ? nlohmann::json(*v.q2) : nlohmann::json(nullptr)},
+           {"q2_original",
+            v.q2_original ? nlohmann::json(*v.q2_original) : nlohmann::json(nullptr)},
+           {"coverage", v.coverage},
+           {"points", v.points},
+           {"warning", v.warning ? nlohmann::json(*v.warning) : nlohmann::json(nullptr)}});
     for (const store::WorkerStatus& w : *workers)
       j["workers"].push_back({{"worker", w.id},
                               {"host", w.host},
@@ -632,6 +657,15 @@ int Status(const std::string& db, bool json) {
       "duplicate results ignored: %ld; CPU %.2f s in all, %.4f s per job; results over %.1f s\n",
       c->duplicates, totals->cpu_s, n ? totals->cpu_s / n : 0.0, span);
   PrintDemands(*demands, law, (*camp)->engine_version);
+  for (const store::ValidationRow& v : *validation) {
+    std::printf(
+        "surrogate validation, %s: Q^2 %s (%s space), %s in the output's units, 95 %% "
+        "coverage %.0f %% over %ld points\n",
+        v.output.c_str(), v.q2 ? SqlReal(Round2(*v.q2)).c_str() : "n/a", v.transform.c_str(),
+        v.q2_original ? SqlReal(Round2(*v.q2_original)).c_str() : "n/a", 100 * v.coverage,
+        v.points);
+    if (v.warning) std::printf("WARNING: %s\n", v.warning->c_str());
+  }
   if (!workers->empty()) {
     std::printf("\n%-28s %-16s %7s %-9s %9s %9s  %s\n", "worker", "host", "threads", "status",
                 "done", "jobs/s", "last seen (UTC)");
@@ -668,6 +702,15 @@ int Stage(const std::string& which, const StageCmd& o) {
   Expected<bool> r = true;
   if (which == "surrogate") {
     r = scheduler::RunSurrogate(*st, *stages);
+    if (r && stages->validation) {
+      // Against the validation simulations stored so far (`vida run` runs what is missing).
+      auto lines = scheduler::RunValidation(*st, *stages);
+      if (!lines) {
+        r = Error{lines.error()};
+      } else {
+        for (const std::string& l : *lines) LogLine("surrogate", "validation, " + l);
+      }
+    }
   } else if (which == "pareto") {
     if (stages->surrogate) r = scheduler::RunPareto(*st, *stages);
     if (r && scheduler::WantsDirectFront(*stages)) {

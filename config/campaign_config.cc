@@ -381,6 +381,18 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
     s.stochastic = m.Bool("stochastic", s.stochastic);
     m.Finish();
   }
+  if (st.Has("validation")) {
+    const MapReader m = st.Map("validation");
+    s.validation = true;
+    s.validation_points = m.Integer("points", s.validation_points);
+    if (s.validation_points < 3 || s.validation_points > 10000)
+      m.Fail("points", "must be in 3..10000");
+    const int seed = m.Integer("seed", static_cast<int>(s.validation_seed));
+    if (seed < 0) m.Fail("seed", "must be >= 0");
+    s.validation_seed = static_cast<unsigned>(seed);
+    m.Finish();
+    if (!s.surrogate) st.Fail("validation", "needs the surrogate stage");
+  }
   if (st.Has("pareto")) {
     const MapReader m = st.Map("pareto");
     s.pareto = true;

@@ -101,6 +101,11 @@ struct StagesSpec {
   std::string transform = "log1p";    // counts: none | log1p | log
   std::string o1_transform = "none";  // O1: none | logit
   bool stochastic = true;
+  // Out-of-sample check of the surrogate (scheduler/validation.h): `validation_points` maximin
+  // Latin-hypercube designs in the campaign's box, simulated under every record.
+  bool validation = false;
+  int validation_points = 30;
+  unsigned validation_seed = 1;
   bool pareto = false;
   int grid = 41;                  // points per factor of the prediction grid
   std::vector<double> sa_levels;  // per-Sa fronts; empty: 5 levels across the Sa range

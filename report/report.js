@@ -154,6 +154,38 @@
       "These results rest on an impact law that is not energy-consistent (docs/demands.md, section 5).");
   }
 
+  // The surrogate against the validation simulations (issue 14 items 3 and 8).
+  function validation(d) {
+    const sec = section("validation", "Surrogate validation", "Each validation design simulated under every record " +
+      "(its record median, back from the fitted space) against the surrogate's prediction and 95 % interval; " +
+      "the diagonal is a perfect surrogate.");
+    if (d.empty) return empty(sec, d.empty), sec;
+    sec.append(table(["output", "points", "Q² (fitted space)", "Q² (output's units)", "RMSE", "95 % coverage"],
+      d.outputs.map((o) => [o.output === "o2" ? "n_imp" : "O1", String(o.points),
+        o.q2 === null ? "n/a" : `${fmt(o.q2, 3)} (${o.transform})`, o.q2_original === null ? "n/a" : fmt(o.q2_original, 3),
+        fmt(o.rmse_original, 3), `${fmt(100 * o.coverage, 3)} %`])));
+    for (const o of d.outputs) {
+      const lo = Math.min(...o.simulated, ...o.lower), hi = Math.max(...o.simulated, ...o.upper);
+      plot(sec, [
+        { type: "scatter", mode: "markers", x: o.simulated, y: o.predicted, name: "designs",
+          error_y: { type: "data", symmetric: false, array: o.upper.map((u, i) => u - o.predicted[i]),
+            arrayminus: o.lower.map((l, i) => o.predicted[i] - l) } },
+        { type: "scatter", mode: "lines", x: [lo, hi], y: [lo, hi], name: "predicted = simulated", line: { dash: "dot", color: "#888" } },
+      ], { title: `${o.output === "o2" ? "n_imp" : "O1"}: predicted against simulated (Q² ${o.q2 === null ? "n/a" : fmt(o.q2, 3)}, ` +
+          `coverage ${fmt(100 * o.coverage, 3)} %)`, xaxis: { title: "simulated" }, yaxis: { title: "predicted" } });
+    }
+    return sec;
+  }
+
+  // A surrogate that failed its validation (Q² < 0.5 or coverage < 80 %).
+  function validationBanner(d) {
+    const w = d && d.outputs ? d.outputs.filter((o) => o.warning) : [];
+    if (!w.length) return null;
+    return el("div", { id: "validation-warning", class: "banner" },
+      "Warning: " + w.map((o) => o.warning).join("; ") + ". Its predictions (surfaces, fronts, the designs picked from them) " +
+      "should not be trusted without the simulations that check them (see Surrogate validation).");
+  }
+
   function surfaces(d) {
     const sec = section("surfaces", "Response surfaces over (gap, COR)",
       "Kriging means of O1 and n_imp at three Sa levels, with that level's Pareto points (max O1, min n_imp).");
@@ -341,10 +373,12 @@
     document.getElementById("title").textContent = `vida — ${data.campaign.name}`;
     const banner = energyBanner(data.demands);
     if (banner) root.append(banner);
+    const vbanner = validationBanner(data.validation);
+    if (vbanner) root.append(vbanner);
     const s = section("status", "Progress, workers, failures and timings");
     s.append(statusBlock(data.status));
     root.append(s);
-    const builders = [["design", design], ["demands", demands], ["surfaces", surfaces], ["fronts", fronts], ["ida", ida], ["fragility", fragility],
+    const builders = [["design", design], ["demands", demands], ["validation", validation], ["surfaces", surfaces], ["fronts", fronts], ["ida", ida], ["fragility", fragility],
       ["spectra", spectra], ["waves", waves], ["bifurcation", bifurcation]];
     for (const [key, f] of builders) {
       try {

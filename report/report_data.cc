@@ -298,6 +298,46 @@ json FrontList(const std::vector<store::ParetoFrontRow>& rows) {
   return out;
 }
 
+// The surrogate checked against new simulations (stages.validation): per output its Q^2 and
+// coverage, and each point simulated against predicted (the median and its 95 % interval).
+Expected<json> ValidationData(store::Store& st) {
+  auto rows = store::Validation(st);
+  if (!rows) return Error{rows.error()};
+  auto points = store::ValidationPoints(st);
+  if (!points) return Error{points.error()};
+  json out = {{"outputs", json::array()}};
+  if (rows->empty()) {
+    out["empty"] =
+        "no validation: add stages.validation: {points: 30} to check the surrogate "
+        "against new simulations";
+    return out;
+  }
+  for (const store::ValidationRow& r : *rows) {
+    json o = {{"output", r.output},
+              {"transform", r.transform},
+              {"points", r.points},
+              {"records", r.records},
+              {"q2", OrNull(r.q2)},
+              {"q2_original", OrNull(r.q2_original)},
+              {"rmse_original", r.rmse_original},
+              {"coverage", r.coverage},
+              {"warning", r.warning ? json(*r.warning) : json(nullptr)},
+              {"simulated", json::array()},
+              {"predicted", json::array()},
+              {"lower", json::array()},
+              {"upper", json::array()}};
+    for (const store::ValidationPointRow& p : *points) {
+      if (p.output != r.output) continue;
+      o["simulated"].push_back(p.simulated);
+      o["predicted"].push_back(p.predicted);
+      o["lower"].push_back(p.lower);
+      o["upper"].push_back(p.upper);
+    }
+    out["outputs"].push_back(std::move(o));
+  }
+  return out;
+}
+
 // The surrogate's fronts, the fronts of the simulated grid (stages.pareto.source: simulations |
 // both) and the checks of the one against the other.
 Expected<json> Fronts(store::Store& st) {
@@ -566,6 +606,7 @@ Expected<nlohmann::json> BuildReport(const std::string& db_path, const ReportOpt
       {"demands", Demands(st, c)},
       {"surfaces", Surfaces(st)},
       {"fronts", Fronts(st)},
+      {"validation", ValidationData(st)},
       {"ida", Ida(st, window, edp, c.engine_version)},
       {"fragility", Fragility(st, edp)},
       {"spectra", Spectra(st, c.config_text, c.config_path, c.t1_s)},

@@ -45,20 +45,11 @@ Error NotRecorded(const std::string& edp) {
 
 }  // namespace
 
-namespace {
-
-// The campaign's per-record results grouped by design point, for RunSurrogate: the point's
-// (gap, COR, Sa) and each record's O1 and O2 (n_imp).
-struct CampaignPoints {
-  Mat x;
-  std::vector<std::vector<double>> o1, o2;
-};
-
-Expected<CampaignPoints> CampaignPointValues(store::Store& st) {
-  auto rows = store::StageResults(st, "campaign");
+Expected<StagePoints> StagePointValues(store::Store& st, const std::string& stage) {
+  auto rows = store::StageResults(st, stage);
   if (!rows) return Error{rows.error()};
   std::vector<Vec> xs;
-  CampaignPoints c;
+  StagePoints c;
   std::optional<long> last;
   for (const store::PointResult& r : *rows) {
     if (last != r.design_point) {
@@ -74,6 +65,8 @@ Expected<CampaignPoints> CampaignPointValues(store::Store& st) {
   for (size_t i = 0; i < xs.size(); ++i) c.x.row(static_cast<Index>(i)) = xs[i].transpose();
   return c;
 }
+
+namespace {
 
 // One output's model for RunSurrogate: the mean of the transformed per-record values of each
 // point, fitted by stochastic Kriging with their sampling variances (docs/surrogate.md), or by
@@ -116,7 +109,7 @@ Expected<store::SurrogateModelRow> FitOutput(const std::string& name, const Mat&
 }  // namespace
 
 Expected<bool> RunSurrogate(store::Store& st, const config::StagesSpec& s) {
-  auto c = CampaignPointValues(st);
+  auto c = StagePointValues(st, "campaign");
   if (!c) return Error{c.error()};
   if (c->x.rows() < 2) return Error{"surrogate: the campaign has no design-point means yet"};
   surrogate::KrigingOptions o;

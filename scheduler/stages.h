@@ -18,6 +18,14 @@
 
 namespace vida::scheduler {
 
+// A stage's per-record results grouped by design point (in design-point order): each point's
+// (gap, COR, Sa) and each record's O1 and O2 (n_imp).
+struct StagePoints {
+  Mat x;
+  std::vector<std::vector<double>> o1, o2;
+};
+Expected<StagePoints> StagePointValues(store::Store& st, const std::string& stage);
+
 Expected<bool> RunSurrogate(store::Store& st, const config::StagesSpec& s);
 // The stored model of `output` (o1 | o2), rebuilt: Predict() answers in the output's units.
 Expected<surrogate::TransformedModel> LoadSurrogate(store::Store& st, const std::string& output);

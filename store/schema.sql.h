@@ -160,6 +160,27 @@ CREATE TABLE IF NOT EXISTS design_choice (
   design INTEGER PRIMARY KEY, gap REAL NOT NULL, cor REAL NOT NULL, volume REAL NOT NULL,
   chosen INTEGER NOT NULL
 );
+CREATE TABLE IF NOT EXISTS surrogate_validation (
+  output        TEXT PRIMARY KEY,
+  transform     TEXT NOT NULL,
+  points        INTEGER NOT NULL,
+  records       INTEGER NOT NULL,
+  q2            REAL,
+  q2_original   REAL,
+  rmse          REAL NOT NULL,
+  rmse_original REAL NOT NULL,
+  coverage      REAL NOT NULL,
+  warning       TEXT
+);
+CREATE TABLE IF NOT EXISTS surrogate_validation_points (
+  output    TEXT NOT NULL,
+  gap REAL NOT NULL, cor REAL NOT NULL, sa REAL NOT NULL,
+  records   INTEGER NOT NULL,
+  simulated REAL NOT NULL,
+  predicted REAL NOT NULL,
+  lower     REAL NOT NULL,
+  upper     REAL NOT NULL
+);
 CREATE TABLE IF NOT EXISTS direct_front (
   front TEXT NOT NULL CHECK (front IN ('global', 'sa')),
   sa_level REAL,

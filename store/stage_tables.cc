@@ -315,4 +315,52 @@ Expected<std::vector<FrontCheckRow>> FrontChecks(Store& st) {
   return rows;
 }
 
+Expected<bool> ReplaceValidation(Store& st, const std::vector<ValidationRow>& rows,
+                                 const std::vector<ValidationPointRow>& points) {
+  auto r =
+      Replace(st, "DELETE FROM surrogate_validation",
+              "INSERT INTO surrogate_validation (output, transform, points, records, q2,"
+              " q2_original, rmse, rmse_original, coverage, warning)"
+              " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+              "writing the surrogate validation", rows, [](Statement& s, const ValidationRow& v) {
+                s.Bind(v.output, v.transform, v.points, v.records, v.q2, v.q2_original, v.rmse,
+                       v.rmse_original, v.coverage, v.warning);
+              });
+  if (!r) return r;
+  return Replace(st, "DELETE FROM surrogate_validation_points",
+                 "INSERT INTO surrogate_validation_points (output, gap, cor, sa, records,"
+                 " simulated, predicted, lower, upper) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                 "writing the surrogate validation", points,
+                 [](Statement& s, const ValidationPointRow& p) {
+                   s.Bind(p.output, p.gap_m, p.cor, p.sa_g, p.records, p.simulated, p.predicted,
+                          p.lower, p.upper);
+                 });
+}
+
+Expected<std::vector<ValidationRow>> Validation(Store& st) {
+  auto s = Statement::Read(st,
+                           "SELECT output, transform, points, records, q2, q2_original, rmse,"
+                           " rmse_original, coverage, warning FROM surrogate_validation"
+                           " ORDER BY output",
+                           "reading the surrogate validation");
+  if (!s) return Error{s.error()};
+  return AllRows(s.value(), [](Statement& r) {
+    return ValidationRow{r.Text(0),    r.Text(1), r.Int(2),  r.Int(3),  r.OptReal(4),
+                         r.OptReal(5), r.Real(6), r.Real(7), r.Real(8), r.OptText(9)};
+  });
+}
+
+Expected<std::vector<ValidationPointRow>> ValidationPoints(Store& st) {
+  auto s =
+      Statement::Read(st,
+                      "SELECT output, gap, cor, sa, records, simulated, predicted, lower, upper"
+                      " FROM surrogate_validation_points ORDER BY output, sa, gap, cor",
+                      "reading the surrogate validation points");
+  if (!s) return Error{s.error()};
+  return AllRows(s.value(), [](Statement& r) {
+    return ValidationPointRow{r.Text(0), r.Real(1), r.Real(2), r.Real(3), r.Int(4),
+                              r.Real(5), r.Real(6), r.Real(7), r.Real(8)};
+  });
+}
+
 }  // namespace vida::store

@@ -91,6 +91,31 @@ Expected<bool> ReplaceFrontChecks(Store& st, const std::vector<FrontCheckRow>& r
 // The global check first, then by Sa level.
 Expected<std::vector<FrontCheckRow>> FrontChecks(Store& st);
 
+// The surrogate checked against new simulations (scheduler/validation.h): per output, the
+// out-of-sample Q^2 (none when the simulated values do not vary), the RMSE and the share of
+// points inside the 95 % prediction interval, in the model's space (its transform) and back in
+// the output's units; and each point, in the output's units.
+struct ValidationRow {
+  std::string output;  // o1 | o2
+  std::string transform;
+  long points = 0, records = 0;
+  std::optional<double> q2, q2_original;
+  double rmse = 0, rmse_original = 0, coverage = 0;
+  std::optional<std::string> warning;  // Q^2 < 0.5 or coverage < 80 %
+};
+struct ValidationPointRow {
+  std::string output;
+  double gap_m = 0, cor = 0, sa_g = 0;
+  long records = 0;
+  double simulated = 0, predicted = 0, lower = 0, upper = 0;  // the median and its 95 % interval
+};
+Expected<bool> ReplaceValidation(Store& st, const std::vector<ValidationRow>& rows,
+                                 const std::vector<ValidationPointRow>& points);
+// By output.
+Expected<std::vector<ValidationRow>> Validation(Store& st);
+// By output, then Sa, gap, COR.
+Expected<std::vector<ValidationPointRow>> ValidationPoints(Store& st);
+
 // A design the IDA stage runs.
 struct IdaDesignRow {
   long design = 0;

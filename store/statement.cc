@@ -31,6 +31,14 @@ void Statement::BindOne(double v) { sqlite3_bind_double(s_, ++bound_, v); }
 void Statement::BindOne(const std::string& v) {
   sqlite3_bind_text(s_, ++bound_, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
 }
+void Statement::BindOne(const std::optional<std::string>& v) {
+  if (v) {
+    BindOne(*v);
+  } else {
+    sqlite3_bind_null(s_, ++bound_);
+  }
+}
+
 void Statement::BindOne(const std::optional<double>& v) {
   if (v)
     BindOne(*v);

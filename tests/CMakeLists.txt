@@ -8,6 +8,7 @@ add_executable(vida_tests
   store_test.cc
   store_reads_test.cc
   direct_front_test.cc
+  validation_test.cc
   campaign_config_test.cc
   hazard_test.cc
   curve_test.cc

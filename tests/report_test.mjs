@@ -7,7 +7,9 @@
 // surfaces), --missing TEXT (its Demands and IDA sections say,
 // with TEXT, what is missing), --front-check (its fronts section overlays the simulated fronts,
 // dashed, and tables the surrogate's check against them), --fractiles (each IDA plot draws the
-// 16/50/84 % fractiles in order, and the spectra their geometric mean and a positive band).
+// 16/50/84 % fractiles in order, and the spectra their geometric mean and a positive band),
+// --validation (its validation section tables and plots both outputs, and the warning banner
+// shows exactly when a Q² is below 0.5 or a coverage below 80 %).
 // Usage: node tests/report_test.mjs [options] REPORT.html [more.html ...] [--live URL] [--shot FILE.png]
 import { createRequire } from "node:module";
 import path from "node:path";
@@ -30,6 +32,7 @@ for (let i = 0; i < args.length; ++i) {
   else if (args[i] === "--fragility-axis") next.fragilityAxis = args[++i];
   else if (args[i] === "--front-check") next.frontCheck = true;
   else if (args[i] === "--fractiles") next.fractiles = true;
+  else if (args[i] === "--validation") next.validation = true;
   else {
     files.push(args[i]);
     expect.set(args[i], next);
@@ -77,7 +80,7 @@ async function inspect(target, offline, label) {
         p.querySelectorAll(".main-svg .plot *, .main-svg .subplot *, .main-svg path").length > 0).length,
     };
   }));
-  const plotSections = ["design", "demands", "surfaces", "fronts", "ida", "fragility", "spectra", "waves", "bifurcation"];
+  const plotSections = ["design", "demands", "validation", "surfaces", "fronts", "ida", "fragility", "spectra", "waves", "bifurcation"];
   for (const id of plotSections) {
     const s = sections.find((x) => x.id === "sec-" + id);
     check(!!s, `${label}: section ${id} is missing`);
@@ -155,6 +158,21 @@ async function checkDemands(page, label, want) {
     check(f.rows.length === f.dashed && f.rows.every((r) => r.length === 6 && /%$/.test(r[4])),
       `${label}: fronts: the check table ${JSON.stringify(f.rows)}`);
     console.log(`${label}: fronts check: ${f.rows.map((r) => r[0] + " " + r[4]).join(", ")}`);
+  }
+  if (want.validation) {
+    const v = await page.evaluate(() => {
+      const sec = document.getElementById("sec-validation");
+      const banner = document.getElementById("validation-warning");
+      return {
+        plots: sec ? [...sec.querySelectorAll(".plot")].filter((p) => p.data[0].x.length > 0).length : 0,
+        rows: sec ? [...sec.querySelectorAll("table tbody tr")].map((r) => [...r.children].map((c) => c.textContent)) : [],
+        banner: banner ? banner.textContent : null,
+      };
+    });
+    check(v.plots === 2 && v.rows.length === 2, `${label}: validation: ${v.plots} plots, ${v.rows.length} table rows`);
+    const bad = v.rows.some((r) => parseFloat(r[2]) < 0.5 || parseFloat(r[5]) < 80);
+    check(bad === (v.banner !== null), `${label}: validation banner ${v.banner ? "shown" : "not shown"} for ${JSON.stringify(v.rows)}`);
+    console.log(`${label}: validation ${v.rows.map((r) => r[0] + " Q² " + r[2] + ", coverage " + r[5]).join("; ")}`);
   }
   if (want.fractiles) {
     const q = await page.evaluate(() => ({

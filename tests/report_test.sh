@@ -11,8 +11,9 @@ build=$3
 tmp=$(mktemp -d)
 pids=()
 trap 'for p in "${pids[@]:-}"; do kill "$p" 2>/dev/null || true; done; rm -rf "$tmp"' EXIT
-# The demo campaign with its fronts also simulated on a 5 x 5 x 3 grid and checked.
-sed 's/^  pareto: {\(.*\)}$/  pareto: {\1, source: both, direct_grid: [5, 5, 3]}/' "$src/configs/demo.yaml" > "$tmp/demo.yaml"
+# The demo campaign with its surrogate validated on 12 designs and its fronts also simulated on a
+# 5 x 5 x 3 grid and checked.
+sed 's/^  pareto: {\(.*\)}$/  validation: {points: 12}\n  pareto: {\1, source: both, direct_grid: [5, 5, 3]}/' "$src/configs/demo.yaml" > "$tmp/demo.yaml"
 grep -q "source: both" "$tmp/demo.yaml"
 "$vida" run "$tmp/demo.yaml" --db "$tmp/demo.db" > /dev/null
 "$vida" report --db "$tmp/demo.db" -o "$tmp/demo.html"
@@ -41,7 +42,7 @@ pids+=($!)
 for _ in $(seq 100); do grep -q "listening on" "$tmp/live.log" && break; sleep 0.1; done
 "$vida" worker --allow-test-jobs --connect "tcp://127.0.0.1:$zport" --threads 1 --name live-1 > /dev/null 2>&1 &
 pids+=($!)
-node "$src/tests/report_test.mjs" --demands --ida-axis n_imp --front-check --fractiles "$tmp/demo.html" "$tmp/bif.html" \
+node "$src/tests/report_test.mjs" --demands --ida-axis n_imp --front-check --fractiles --validation "$tmp/demo.html" "$tmp/bif.html" \
   --demands --warn nodal_velocity --ida-axis "max_bending_stress, MPa" \
   --fragility-axis "threshold (max_bending_stress, Pa)" "$tmp/nodal.html" \
   --missing "results of vida-engine 0.1.0" "$tmp/old.html" --live "http://127.0.0.1:$port/" \

@@ -1,6 +1,10 @@
 #include "engine/design/design.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
+#include <random>
 
 namespace vida::design {
 
@@ -43,6 +47,44 @@ std::vector<Point> Grid(const std::vector<double>& gap, const std::vector<double
     for (double c : cor)
       for (double s : sa) pts.push_back({g, c, s, "grid"});
   return pts;
+}
+
+std::vector<Point> MaximinLatinHypercube(const Bounds& gap, const Bounds& cor, const Bounds& sa,
+                                         int n, unsigned seed, int candidates) {
+  std::mt19937 gen(seed);
+  auto uniform = [&gen] { return (static_cast<double>(gen()) + 0.5) / 4294967296.0; };
+  auto below = [&gen](int k) {  // uniform in 0..k-1 (k <= 2^16: the bias is below 2^-16)
+    return static_cast<int>(gen() % static_cast<unsigned>(k));
+  };
+  std::vector<std::array<double, 3>> best;
+  double best_d = -1;
+  for (int c = 0; c < std::max(1, candidates); ++c) {
+    std::vector<std::array<double, 3>> u(static_cast<size_t>(n));
+    for (int f = 0; f < 3; ++f) {
+      std::vector<int> strata(static_cast<size_t>(n));
+      for (int i = 0; i < n; ++i) strata[static_cast<size_t>(i)] = i;
+      for (int i = n - 1; i > 0; --i)
+        std::swap(strata[static_cast<size_t>(i)], strata[static_cast<size_t>(below(i + 1))]);
+      for (int i = 0; i < n; ++i)
+        u[static_cast<size_t>(i)][static_cast<size_t>(f)] =
+            (strata[static_cast<size_t>(i)] + uniform()) / n;
+    }
+    double d = std::numeric_limits<double>::infinity();
+    for (size_t i = 0; i < u.size(); ++i)
+      for (size_t j = i + 1; j < u.size(); ++j) {
+        double s2 = 0;
+        for (int f = 0; f < 3; ++f) s2 += (u[i][f] - u[j][f]) * (u[i][f] - u[j][f]);
+        d = std::min(d, s2);
+      }
+    if (d > best_d) {
+      best_d = d;
+      best = std::move(u);
+    }
+  }
+  std::vector<Point> out;
+  auto at = [](const Bounds& b, double t) { return b.lo + (b.hi - b.lo) * t; };
+  for (const auto& p : best) out.push_back({at(gap, p[0]), at(cor, p[1]), at(sa, p[2]), "lhs"});
+  return out;
 }
 
 }  // namespace vida::design

@@ -34,4 +34,12 @@ std::vector<Point> CentralComposite(const Bounds& gap, const Bounds& cor, const 
 std::vector<Point> Grid(const std::vector<double>& gap, const std::vector<double>& cor,
                         const std::vector<double>& sa);
 
+// `n` points of a Latin hypercube in the box (each factor's range cut into n equal strata, one
+// point in each, at a random place inside it), the one of `candidates` random hypercubes whose
+// smallest distance between two points (in the unit cube) is largest: a maximin design
+// (Morris & Mitchell 1995, by random search). Deterministic for a seed, on every platform (the
+// generator is std::mt19937 and the uniforms are made from its raw output). Kind "lhs".
+std::vector<Point> MaximinLatinHypercube(const Bounds& gap, const Bounds& cor, const Bounds& sa,
+                                         int n, unsigned seed, int candidates = 200);
+
 }  // namespace vida::design

@@ -50,3 +50,58 @@ TEST(Grid, CartesianProduct) {
 
 }  // namespace
 }  // namespace vida::design
+
+namespace vida::design {
+namespace {
+
+TEST(MaximinLatinHypercube, OnePointPerStratumInTheBoxAndDeterministic) {
+  const Bounds gap{0.04, 0.08}, cor{0.01, 0.99}, sa{0.6, 3.4};
+  const auto a = MaximinLatinHypercube(gap, cor, sa, 30, 1);
+  ASSERT_EQ(a.size(), 30u);
+  // Each factor: exactly one point in each of the 30 equal strata.
+  auto strata = [&](auto value, const Bounds& b) {
+    std::vector<int> count(30, 0);
+    for (const Point& p : a) {
+      const double t = (value(p) - b.lo) / (b.hi - b.lo);
+      EXPECT_GE(t, 0.0);
+      EXPECT_LT(t, 1.0);
+      ++count[static_cast<size_t>(std::floor(t * 30))];
+    }
+    return count;
+  };
+  const std::vector<int> ones(30, 1);
+  EXPECT_EQ(strata([](const Point& p) { return p.gap; }, gap), ones);
+  EXPECT_EQ(strata([](const Point& p) { return p.cor; }, cor), ones);
+  EXPECT_EQ(strata([](const Point& p) { return p.sa; }, sa), ones);
+  EXPECT_EQ(a[0].kind, "lhs");
+  // The same seed gives the same design; another seed another one.
+  const auto b = MaximinLatinHypercube(gap, cor, sa, 30, 1);
+  const auto c = MaximinLatinHypercube(gap, cor, sa, 30, 2);
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].gap, b[i].gap);
+  EXPECT_NE(a[0].gap, c[0].gap);
+}
+
+TEST(MaximinLatinHypercube, SpreadsThePointsMoreThanOneRandomHypercube) {
+  const Bounds u{0, 1};
+  auto min_distance = [](const std::vector<Point>& p) {
+    double d = 1e9;
+    for (size_t i = 0; i < p.size(); ++i)
+      for (size_t j = i + 1; j < p.size(); ++j)
+        d = std::min(d, std::hypot(p[i].gap - p[j].gap, p[i].cor - p[j].cor, p[i].sa - p[j].sa));
+    return d;
+  };
+  // The best of 200 hypercubes is never worse than the first of them alone (the same draws),
+  // and over 20 seeds clearly better.
+  double best = 0, first = 0;
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    const double a = min_distance(MaximinLatinHypercube(u, u, u, 30, seed));
+    const double b = min_distance(MaximinLatinHypercube(u, u, u, 30, seed, 1));
+    EXPECT_GE(a, b) << seed;
+    best += a;
+    first += b;
+  }
+  EXPECT_GT(best, 1.5 * first);
+}
+
+}  // namespace
+}  // namespace vida::design

@@ -1,0 +1,110 @@
+// The surrogate checked against new simulations (scheduler/validation.h): a surrogate of a
+// function the CCD can follow passes; one of a sharp ridge between the CCD's levels is warned
+// about; the designs are the maximin Latin hypercube in the campaign's box.
+#include "scheduler/validation.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "engine/design/design.h"
+#include "scheduler/stages.h"
+#include "store/stage_tables.h"
+#include "tests/stage_fixture.h"
+
+namespace vida::scheduler {
+namespace {
+
+std::vector<std::array<double, 3>> Ccd() {
+  std::vector<std::array<double, 3>> out;
+  for (const design::Point& p : design::CentralComposite(
+           {0.04, 0.08}, {0.01, 0.99}, {0.6, 3.4}, design::CcdVariant::kFaceCentred, 0, 1))
+    out.push_back({p.gap, p.cor, p.sa});
+  return out;
+}
+
+// Smooth in every factor (its log1p count nearly linear), records 10 % apart.
+testing::Outcome Smooth(const store::JobRow& j) {
+  const double n = std::exp(2 + 1.2 * j.sa_g - 15 * j.gap_m + j.cor) * (j.record_hash == "ha" ? 1.0 : 1.1);
+  return {0.01 + 0.02 * j.cor * (1 - j.cor) + 0.003 * j.sa_g, std::lround(n)};
+}
+
+// A ridge in COR at 0.3, 0.1 wide: the CCD's levels 0.01, 0.5 and 0.99 never see it.
+testing::Outcome Ridge(const store::JobRow& j) {
+  const double r = std::exp(-std::pow((j.cor - 0.3) / 0.1, 2));
+  return {0.01 + 0.05 * r, std::lround(10 + 2000 * r * j.sa_g)};
+}
+
+config::StagesSpec Stages() {
+  config::StagesSpec s;
+  s.surrogate = true;
+  s.starts = 3;
+  s.validation = true;
+  s.validation_points = 20;
+  return s;
+}
+
+std::vector<store::ValidationRow> Validate(const testing::OutcomeOf& f, std::vector<std::string>* log) {
+  auto st = testing::StageCampaign();
+  testing::CampaignResults(*st, Ccd(), f);
+  const config::StagesSpec s = Stages();
+  auto fit = RunSurrogate(*st, s);
+  EXPECT_TRUE(fit) << fit.error();
+  auto n = PlanValidation(*st, s);
+  EXPECT_TRUE(n) << n.error();
+  EXPECT_EQ(*n, 20 * 2);  // designs x records
+  EXPECT_EQ(*PlanValidation(*st, s), 0);
+  for (const store::JobRow& j : testing::PendingOf(*st, "validation")) {
+    EXPECT_DOUBLE_EQ(j.scale_factor, j.sa_g / (j.record_hash == "ha" ? 0.5 : 0.25));
+    testing::StoreResult(*st, j, f);
+  }
+  EXPECT_TRUE(st->Flush());
+  auto lines = RunValidation(*st, s);
+  EXPECT_TRUE(lines) << lines.error();
+  if (lines) *log = *lines;
+  auto points = store::ValidationPoints(*st);
+  EXPECT_TRUE(points);
+  EXPECT_EQ(points->size(), 40u);  // 20 per output
+  for (const store::ValidationPointRow& p : *points) {
+    EXPECT_LE(p.lower, p.predicted);
+    EXPECT_LE(p.predicted, p.upper);
+    EXPECT_EQ(p.records, 2);
+    if (p.output == "o2") {
+      EXPECT_GE(p.lower, 0);  // a count's interval stays at or above 0
+    }
+  }
+  return *store::Validation(*st);
+}
+
+TEST(Validation, ASurrogateOfASmoothFunctionPasses) {
+  std::vector<std::string> log;
+  const auto rows = Validate(Smooth, &log);
+  ASSERT_EQ(rows.size(), 2u);
+  for (const store::ValidationRow& r : rows) {
+    SCOPED_TRACE(r.output);
+    EXPECT_EQ(r.points, 20);
+    EXPECT_EQ(r.records, 40);
+    ASSERT_TRUE(r.q2);
+    EXPECT_GT(*r.q2, 0.95);
+    EXPECT_GE(r.coverage, 0.8);
+    EXPECT_FALSE(r.warning) << *r.warning;
+  }
+  EXPECT_EQ(rows[1].transform, "log1p");
+  ASSERT_EQ(log.size(), 2u);
+  EXPECT_EQ(log[1].find("WARNING"), std::string::npos) << log[1];
+}
+
+TEST(Validation, ARidgeTheCcdCannotSeeIsWarnedAbout) {
+  std::vector<std::string> log;
+  const auto rows = Validate(Ridge, &log);
+  ASSERT_EQ(rows.size(), 2u);
+  for (const store::ValidationRow& r : rows) {
+    SCOPED_TRACE(r.output);
+    ASSERT_TRUE(r.warning);
+    EXPECT_TRUE((r.q2 && *r.q2 < kWarnQ2) || r.coverage < kWarnCoverage);
+  }
+  EXPECT_EQ(log[0].rfind("WARNING: the o1 surrogate", 0), 0u) << log[0];
+}
+
+}  // namespace
+}  // namespace vida::scheduler
