@@ -23,6 +23,7 @@
 #include "proto/model_json.h"
 #include "scheduler/campaign.h"
 #include "scheduler/direct_front.h"
+#include "scheduler/refinement.h"
 #include "scheduler/scheduler.h"
 #include "scheduler/stages.h"
 #include "scheduler/validation.h"
@@ -319,7 +320,8 @@ int Finish(store::Store& st, const Expected<bool>& run) {
 Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st,
                         const config::StagesSpec& stages) {
   // The last run of the queue tells the workers the campaign is over: later stages may add jobs.
-  const bool more_jobs = stages.ida || scheduler::WantsDirectFront(stages) || stages.validation;
+  const bool more_jobs = stages.ida || scheduler::WantsDirectFront(stages) || stages.validation ||
+                         (stages.surrogate && stages.refine);
   auto r = s.Run(/*final=*/!more_jobs);
   if (!r) return r;
   const scheduler::Progress p = s.progress();
@@ -345,12 +347,38 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st,
       if (q.done + q.failed < q.total) return true;  // stopped early
     }
   }
-  if (stages.surrogate)
+  // The surrogate and its validation; again after each round of refinement.
+  auto fit = [&]() -> Expected<bool> {
     if (auto e = step("surrogate", scheduler::RunSurrogate(st, stages)); !e) return e;
-  if (stages.validation) {
+    if (!stages.validation) return true;
     auto lines = scheduler::RunValidation(st, stages);
     if (!lines) return Error{"validation: " + lines.error()};
     for (const std::string& l : *lines) LogLine("stages", "validation, " + l);
+    return true;
+  };
+  if (stages.surrogate)
+    if (auto e = fit(); !e) return e;
+  if (stages.surrogate && stages.refine) {
+    for (;;) {
+      auto round = scheduler::PlanRefinement(st, stages);
+      if (!round) return Error{"refinement: " + round.error()};
+      char q2[32] = "n/a";
+      if (round->q2) std::snprintf(q2, sizeof q2, "%.3f", *round->q2);
+      if (round->added == 0) {
+        LogLine("stages", "refinement stops at round " + std::to_string(round->round) + ": " +
+                              round->stop.value_or("") + " (" + round->q2_source + " Q^2 " +
+                              std::string(q2) + ", " + std::to_string(round->total) +
+                              " point(s) added)");
+        break;
+      }
+      LogLine("stages", "refinement round " + std::to_string(round->round) + ": " +
+                            round->q2_source + " Q^2 " + std::string(q2) + ", " +
+                            std::to_string(round->added) + " new design point(s)");
+      if (auto e = s.Run(/*final=*/false); !e) return e;
+      const scheduler::Progress q = s.progress();
+      if (q.done + q.failed < q.total) return true;  // stopped early
+      if (auto e = fit(); !e) return e;
+    }
   }
   if (stages.pareto && stages.surrogate)
     if (auto e = step("pareto", scheduler::RunPareto(st, stages)); !e) return e;

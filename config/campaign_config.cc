@@ -379,6 +379,19 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
     if (s.o1_transform != "none" && s.o1_transform != "logit")
       m.Fail("o1_transform", "must be none or logit");
     s.stochastic = m.Bool("stochastic", s.stochastic);
+    if (m.Has("refine")) {
+      const MapReader r = m.Map("refine");
+      s.refine = true;
+      s.refine_budget = r.Integer("budget", s.refine_budget);
+      if (s.refine_budget < 1 || s.refine_budget > 100000) r.Fail("budget", "must be in 1..100000");
+      s.refine_batch = r.Integer("batch", s.refine_batch);
+      if (s.refine_batch < 1 || s.refine_batch > s.refine_budget)
+        r.Fail("batch", "must be in 1..budget");
+      s.refine_target_q2 = r.Number("target_q2", s.refine_target_q2);
+      if (!(s.refine_target_q2 > 0 && s.refine_target_q2 <= 1))
+        r.Fail("target_q2", "must be in (0, 1]");
+      r.Finish();
+    }
     m.Finish();
   }
   if (st.Has("validation")) {

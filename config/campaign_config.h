@@ -101,6 +101,12 @@ struct StagesSpec {
   std::string transform = "log1p";    // counts: none | log1p | log
   std::string o1_transform = "none";  // O1: none | logit
   bool stochastic = true;
+  // Adaptive refinement (scheduler/refinement.h): rounds of `refine_batch` new design points
+  // where the surrogate is uncertain near the front, until its Q^2 reaches `refine_target_q2`
+  // or `refine_budget` points were added.
+  bool refine = false;
+  int refine_budget = 60, refine_batch = 8;
+  double refine_target_q2 = 0.8;
   // Out-of-sample check of the surrogate (scheduler/validation.h): `validation_points` maximin
   // Latin-hypercube designs in the campaign's box, simulated under every record.
   bool validation = false;

@@ -55,9 +55,9 @@ Expected<long> PlanValidation(store::Store& st, const config::StagesSpec& s) {
   if (!recs) return Error{recs.error()};
   if (recs->empty()) return Error{"validation: needs the campaign's records (it has none)"};
   const store::DesignBox& b = **box;
-  const auto points = design::MaximinLatinHypercube({b.gap_lo, b.gap_hi}, {b.cor_lo, b.cor_hi},
-                                                    {b.sa_lo, b.sa_hi}, s.validation_points,
-                                                    s.validation_seed);
+  const auto points =
+      design::MaximinLatinHypercube({b.gap_lo, b.gap_hi}, {b.cor_lo, b.cor_hi}, {b.sa_lo, b.sa_hi},
+                                    s.validation_points, s.validation_seed);
   const std::string prefix = JobIdPrefix(**camp);
   std::vector<store::JobRow> jobs;
   for (size_t p = 0; p < points.size(); ++p)
@@ -112,7 +112,8 @@ Expected<std::vector<std::string>> RunValidation(store::Store& st, const config:
       const long n = static_cast<long>((*values)[static_cast<size_t>(i)].size());
       records += n;
       points.push_back({name, x(0), x(1), x(2), n, y.back(), y_hat.back(),
-                        surrogate::Inverse(t, p.mean - half), surrogate::Inverse(t, p.mean + half)});
+                        surrogate::Inverse(t, p.mean - half),
+                        surrogate::Inverse(t, p.mean + half)});
     }
     store::ValidationRow row;
     row.output = name;
@@ -125,12 +126,12 @@ Expected<std::vector<std::string>> RunValidation(store::Store& st, const config:
     row.rmse_original = Rmse(y, y_hat);
     row.coverage = static_cast<double>(inside) / static_cast<double>(z.size());
     std::string line = name + ": out-of-sample Q^2 " +
-                       (row.q2 ? Fixed("%.3f", *row.q2) : std::string("n/a (no spread)")) +
-                       " (" + row.transform + " space; " +
+                       (row.q2 ? Fixed("%.3f", *row.q2) : std::string("n/a (no spread)")) + " (" +
+                       row.transform + " space; " +
                        (row.q2_original ? Fixed("%.3f", *row.q2_original) : std::string("n/a")) +
                        " in the output's units), RMSE " + Fixed("%.4g", row.rmse_original) +
-                       ", 95 % interval coverage " + Fixed("%.0f", 100 * row.coverage) + " % over " +
-                       std::to_string(row.points) + " points";
+                       ", 95 % interval coverage " + Fixed("%.0f", 100 * row.coverage) +
+                       " % over " + std::to_string(row.points) + " points";
     std::string warn;
     if (row.q2 && *row.q2 < kWarnQ2) warn = "Q^2 below " + Fixed("%.1f", kWarnQ2);
     if (row.coverage < kWarnCoverage)

@@ -221,4 +221,25 @@ Expected<std::optional<DesignBox>> StageBox(Store& st, const std::string& stage)
   });
 }
 
+Expected<std::optional<long>> MaxDesignPoint(Store& st, const std::string& stage) {
+  auto s =
+      Statement::Read(st, "SELECT max(design_point) FROM jobs WHERE stage = ? HAVING count(*) > 0",
+                      "reading a stage's design points");
+  if (!s) return Error{s.error()};
+  s->Bind(stage);
+  return FirstRow(s.value(), [](Statement& r) { return r.Int(0); });
+}
+
+Expected<long> DistinctPoints(Store& st, const std::string& stage, const std::string& kind) {
+  auto s = Statement::Read(st,
+                           "SELECT count(DISTINCT design_point) FROM jobs WHERE stage = ? AND"
+                           " point_kind = ?",
+                           "counting a stage's design points");
+  if (!s) return Error{s.error()};
+  s->Bind(stage, kind);
+  auto n = FirstRow(s.value(), [](Statement& r) { return r.Int(0); });
+  if (!n) return Error{n.error()};
+  return n->value_or(0);
+}
+
 }  // namespace vida::store

@@ -133,6 +133,10 @@ struct DesignBox {
 };
 // None when the stage has no jobs.
 Expected<std::optional<DesignBox>> StageBox(Store& st, const std::string& stage);
+// The largest design-point number of a stage's jobs (none without jobs), and how many distinct
+// design points its jobs of one point kind have.
+Expected<std::optional<long>> MaxDesignPoint(Store& st, const std::string& stage);
+Expected<long> DistinctPoints(Store& st, const std::string& stage, const std::string& kind);
 
 // ---- the demand measures (docs/demands.md) ----
 

@@ -160,6 +160,14 @@ CREATE TABLE IF NOT EXISTS design_choice (
   design INTEGER PRIMARY KEY, gap REAL NOT NULL, cor REAL NOT NULL, volume REAL NOT NULL,
   chosen INTEGER NOT NULL
 );
+CREATE TABLE IF NOT EXISTS surrogate_refinement (
+  round     INTEGER PRIMARY KEY,
+  added     INTEGER NOT NULL,
+  total     INTEGER NOT NULL,
+  q2        REAL,
+  q2_source TEXT NOT NULL,
+  stop      TEXT
+);
 CREATE TABLE IF NOT EXISTS surrogate_validation (
   output        TEXT PRIMARY KEY,
   transform     TEXT NOT NULL,

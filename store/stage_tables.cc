@@ -363,4 +363,26 @@ Expected<std::vector<ValidationPointRow>> ValidationPoints(Store& st) {
   });
 }
 
+Expected<bool> AddRefinementRound(Store& st, const RefinementRow& row) {
+  auto s = Statement::Write(st,
+                            "INSERT OR REPLACE INTO surrogate_refinement (round, added, total, q2,"
+                            " q2_source, stop) VALUES (?, ?, ?, ?, ?, ?)",
+                            "writing a refinement round");
+  if (!s) return Error{s.error()};
+  s->Bind(row.round, row.added, row.total, row.q2, row.q2_source, row.stop);
+  return s->Run();
+}
+
+Expected<std::vector<RefinementRow>> RefinementRounds(Store& st) {
+  auto s =
+      Statement::Read(st,
+                      "SELECT round, added, total, q2, q2_source, stop FROM surrogate_refinement"
+                      " ORDER BY round",
+                      "reading the refinement rounds");
+  if (!s) return Error{s.error()};
+  return AllRows(s.value(), [](Statement& r) {
+    return RefinementRow{r.Int(0), r.Int(1), r.Int(2), r.OptReal(3), r.Text(4), r.OptText(5)};
+  });
+}
+
 }  // namespace vida::store

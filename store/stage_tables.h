@@ -116,6 +116,19 @@ Expected<std::vector<ValidationRow>> Validation(Store& st);
 // By output, then Sa, gap, COR.
 Expected<std::vector<ValidationPointRow>> ValidationPoints(Store& st);
 
+// One round of adaptive refinement (scheduler/refinement.h), appended as it is planned.
+struct RefinementRow {
+  long round = 0;
+  long added = 0;            // design points added this round (0 when it stopped)
+  long total = 0;            // refinement points so far
+  std::optional<double> q2;  // the Q^2 the round was judged by (the smaller of the two outputs')
+  std::string q2_source;     // "validation" | "leave-one-out"
+  std::optional<std::string> stop;  // why refinement stopped here; none while it goes on
+};
+Expected<bool> AddRefinementRound(Store& st, const RefinementRow& row);
+// By round.
+Expected<std::vector<RefinementRow>> RefinementRounds(Store& st);
+
 // A design the IDA stage runs.
 struct IdaDesignRow {
   long design = 0;
