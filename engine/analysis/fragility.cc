@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "engine/common/check.h"
 #include "engine/common/eigen.h"
@@ -11,7 +12,20 @@
 namespace vida::analysis {
 
 namespace {
+
+constexpr double kLogSqrt2Pi = 0.91893853320467274178;  // ln sqrt(2 pi)
+
 double Phi(double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); }
+
+// ln(1 - Phi(z)) and the hazard phi(z) / (1 - Phi(z)), without underflow in the far tail
+// (Abramowitz & Stegun 26.2.12 for z >= 30, where erfc is below 1e-196).
+double LogSurvival(double z) {
+  if (z < 30) return std::log(0.5 * std::erfc(z / std::sqrt(2.0)));
+  const double r = 1.0 / (z * z);
+  return -0.5 * z * z - std::log(z) - kLogSqrt2Pi + std::log1p(-r + 3 * r * r);
+}
+double Hazard(double z) { return std::exp(-0.5 * z * z - kLogSqrt2Pi - LogSurvival(z)); }
+
 }  // namespace
 
 std::vector<double> MovingAverage(const std::vector<double>& y, int window) {
@@ -36,6 +50,12 @@ Capacity CapacityAt(const std::vector<double>& im, const std::vector<double>& ed
   return {true, im.empty() ? 0.0 : im.back()};
 }
 
+std::optional<FitMethod> FitMethodFromName(const std::string& name) {
+  if (name == "moments") return FitMethod::kMoments;
+  if (name == "mle") return FitMethod::kMle;
+  return std::nullopt;
+}
+
 Expected<LognormalFit> FitMoments(const std::vector<Capacity>& caps) {
   LognormalFit f;
   double s = 0;
@@ -50,7 +70,9 @@ Expected<LognormalFit> FitMoments(const std::vector<Capacity>& caps) {
     s += logs.back();
   }
   f.used = static_cast<int>(logs.size());
-  if (f.used < 2) return Error{"fragility: fewer than 2 records reach the threshold"};
+  if (f.used < kMinObserved)
+    return Error{"fragility: fewer than " + std::to_string(kMinObserved) +
+                 " records reach the threshold"};
   const double mu = s / f.used;
   double ss = 0;
   for (double l : logs) ss += (l - mu) * (l - mu);
@@ -63,46 +85,61 @@ Expected<LognormalFit> FitMaximumLikelihood(const std::vector<Capacity>& caps) {
   auto start = FitMoments(caps);
   if (!start) return start;
   std::vector<double> x, cens;
-  for (const Capacity& c : caps) (c.censored ? cens : x).push_back(std::log(c.im));
-  // Parameters: (ln X_m, ln beta).
-  auto nll = [&](const Vec& p) {
+  for (const Capacity& c : caps) {
+    if (c.censored && !(c.im > 0)) return Error{"fragility: censoring IMs must be > 0"};
+    (c.censored ? cens : x).push_back(std::log(c.im));
+  }
+  // Parameters p = (mu = ln X_m, s = ln beta). With z = (l - mu) / beta:
+  //   nll = sum_obs (z^2 / 2 + s) - sum_cens ln(1 - Phi(z))   (constants dropped)
+  //   d/dmu = -sum_obs z / beta - sum_cens h(z) / beta,  d/ds = sum_obs (1 - z^2) - sum_cens h z.
+  auto fun = [&](const Vec& p, Vec& g) {
     const double mu = p(0), beta = std::exp(p(1));
-    double v = 0;
+    double v = 0, gm = 0, gs = 0;
     for (double l : x) {
       const double z = (l - mu) / beta;
-      v += 0.5 * z * z + std::log(beta);
+      v += 0.5 * z * z + p(1);
+      gm -= z / beta;
+      gs += 1 - z * z;
     }
-    for (double l : cens) v -= std::log(std::max(1e-300, 1.0 - Phi((l - mu) / beta)));
+    for (double l : cens) {
+      const double z = (l - mu) / beta, h = Hazard(z);
+      v -= LogSurvival(z);
+      gm -= h / beta;
+      gs -= h * z;
+    }
+    g(0) = gm;
+    g(1) = gs;
     return v;
   };
-  auto fun = [&](const Vec& p, Vec& g) {
-    const double f0 = nll(p);
-    for (int k = 0; k < 2; ++k) {
-      Vec a = p, b = p;
-      a(k) += 1e-7;
-      b(k) -= 1e-7;
-      g(k) = (nll(a) - nll(b)) / 2e-7;
-    }
-    return f0;
-  };
+  const double beta_lo = 1e-4, beta_hi = 20.0;
   Vec p(2), lb(2), ub(2);
-  p << std::log(start->median), std::log(std::max(start->beta, 1e-3));
-  lb << p(0) - 20, std::log(1e-4);
-  ub << p(0) + 20, std::log(20.0);
+  p << std::log(start->median), std::log(std::clamp(start->beta, 1e-3, 10.0));
+  lb << p(0) - 20, std::log(beta_lo);
+  ub << p(0) + 20, std::log(beta_hi);
   LBFGSpp::LBFGSBParam<double> param;
-  param.epsilon = 1e-9;
-  param.max_iterations = 200;
+  param.epsilon = 1e-8;
+  param.max_iterations = 300;
   LBFGSpp::LBFGSBSolver<double> solver(param);
-  double fx = nll(p);
+  Vec g(2);
+  double fx = fun(p, g);
   try {
     solver.minimize(fun, p, fx, lb, ub);
   } catch (const std::exception&) {
+    // A line search that cannot improve further ends at the best point found.
   }
+  if (!std::isfinite(p(0)) || !std::isfinite(p(1)))
+    return Error{"fragility: the likelihood fit did not converge"};
+  if (p(1) > std::log(beta_hi) - 1e-6 || p(0) < lb(0) + 1e-6 || p(0) > ub(0) - 1e-6)
+    return Error{"fragility: the likelihood has no maximum inside the bounds (too few records "
+                 "reach the threshold)"};
   LognormalFit f = *start;
   f.median = std::exp(p(0));
   f.beta = std::exp(p(1));
-  f.used = static_cast<int>(x.size() + cens.size());
   return f;
+}
+
+Expected<LognormalFit> Fit(const std::vector<Capacity>& caps, FitMethod method) {
+  return method == FitMethod::kMle ? FitMaximumLikelihood(caps) : FitMoments(caps);
 }
 
 double FragilityAt(const LognormalFit& f, double im) {
@@ -126,6 +163,97 @@ double SurfaceVolume(const std::vector<double>& im, const std::vector<double>& e
     rows.push_back(trapz(im, r));
   }
   return trapz(edp, rows);
+}
+
+PartialVolume FittedSurfaceVolume(const std::vector<double>& im, const std::vector<double>& edp,
+                                  const std::vector<std::vector<std::optional<double>>>& v) {
+  VIDA_CHECK(v.size() == edp.size(), "surface rows must match the EDP grid");
+  for (const auto& r : v) VIDA_CHECK(r.size() == im.size(), "surface columns must match the IM grid");
+  double volume = 0, area = 0, total = 0;
+  bool any = false;
+  for (size_t j = 0; j + 1 < edp.size(); ++j)
+    for (size_t i = 0; i + 1 < im.size(); ++i) {
+      const double a = (im[i + 1] - im[i]) * (edp[j + 1] - edp[j]);
+      total += a;
+      const auto &p00 = v[j][i], &p10 = v[j][i + 1], &p01 = v[j + 1][i], &p11 = v[j + 1][i + 1];
+      if (!p00 || !p10 || !p01 || !p11) continue;
+      any = true;
+      area += a;
+      volume += a * 0.25 * (*p00 + *p10 + *p01 + *p11);
+    }
+  PartialVolume out;
+  if (any) out.volume = volume;
+  out.coverage = total > 0 ? std::clamp(area / total, 0.0, 1.0) : 0.0;
+  return out;
+}
+
+double Percentile(std::vector<double> v, double p) {
+  VIDA_CHECK(!v.empty(), "percentile of nothing");
+  VIDA_CHECK(p >= 0 && p <= 100, "percentile outside [0, 100]");
+  std::sort(v.begin(), v.end());
+  const double h = (static_cast<double>(v.size()) - 1) * p / 100;
+  const size_t lo = static_cast<size_t>(std::floor(h));
+  if (lo + 1 >= v.size()) return v.back();
+  return v[lo] + (h - static_cast<double>(lo)) * (v[lo + 1] - v[lo]);
+}
+
+Expected<std::vector<double>> AutomaticThresholds(const std::vector<double>& maxima, int levels,
+                                                  double lo_pct, double hi_pct) {
+  VIDA_CHECK(levels >= 2, "at least 2 threshold levels");
+  if (maxima.empty()) return Error{"fragility: no IDA curve to choose thresholds from"};
+  const double hi = Percentile(maxima, hi_pct);
+  double lo = Percentile(maxima, lo_pct);
+  if (!(hi > 0))
+    return Error{"fragility: the records' largest EDP is <= 0 up to the " +
+                 std::to_string(static_cast<int>(hi_pct)) +
+                 "th percentile: no threshold inside the IDA's range"};
+  // Records that never leave 0 (no impact at all): the levels start one step above 0.
+  if (!(lo > 0)) lo = hi / levels;
+  if (!(hi > lo))
+    return Error{"fragility: the records' largest EDP values are too alike to spread thresholds "
+                 "between their percentiles"};
+  std::vector<double> t;
+  for (int k = 0; k < levels; ++k) t.push_back(lo + (hi - lo) * k / (levels - 1));
+  return t;
+}
+
+std::vector<std::vector<size_t>> BootstrapSamples(size_t n, int resamples, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);  // its sequence is fixed by the standard; distributions are not
+  std::vector<std::vector<size_t>> out(static_cast<size_t>(std::max(0, resamples)));
+  for (auto& s : out) {
+    s.resize(n);
+    for (size_t& k : s) {
+      const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;  // [0, 1)
+      k = std::min(n - 1, static_cast<size_t>(u * static_cast<double>(n)));
+    }
+  }
+  return out;
+}
+
+std::optional<Interval> PercentileInterval(std::vector<double> values, int attempted,
+                                           double level) {
+  VIDA_CHECK(level > 0 && level < 1, "interval level outside (0, 1)");
+  if (values.empty() || 2 * static_cast<long>(values.size()) < attempted) return std::nullopt;
+  Interval r;
+  r.lo = Percentile(values, 50 * (1 - level));
+  r.hi = Percentile(values, 50 * (1 + level));
+  r.resamples = static_cast<int>(values.size());
+  return r;
+}
+
+FitIntervals BootstrapFit(const std::vector<Capacity>& caps, FitMethod method, int resamples,
+                          std::uint64_t seed, double level) {
+  std::vector<double> medians, betas;
+  std::vector<Capacity> c(caps.size());
+  for (const auto& s : BootstrapSamples(caps.size(), resamples, seed)) {
+    for (size_t k = 0; k < s.size(); ++k) c[k] = caps[s[k]];
+    if (auto f = Fit(c, method)) {
+      medians.push_back(f->median);
+      betas.push_back(f->beta);
+    }
+  }
+  return {PercentileInterval(medians, resamples, level),
+          PercentileInterval(betas, resamples, level)};
 }
 
 }  // namespace vida::analysis

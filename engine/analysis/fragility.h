@@ -1,7 +1,10 @@
 // Fragility from IDA curves (PHYSICS.md par. 8, paper Eqs. 20-23; Baker 2015 for the
-// maximum-likelihood fit with censored records).
+// maximum-likelihood fit with censored records). docs/fragility.md states every rule below.
 #pragma once
 
+#include <cstdint>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "engine/common/expected.h"
@@ -20,20 +23,32 @@ struct Capacity {
 Capacity CapacityAt(const std::vector<double>& im, const std::vector<double>& edp,
                     double threshold);
 
+// A fit rests on at least this many records that reach the threshold (uncensored capacities);
+// with fewer there is no fit (the stage stores NULL median and beta), whatever the method.
+inline constexpr int kMinObserved = 3;
+
 struct LognormalFit {
   double median = 0;  // X_m
   double beta = 0;    // logarithmic standard deviation
-  int used = 0;       // records that informed the fit
-  int censored = 0;   // records that never reached the threshold
+  int used = 0;       // records that reached the threshold (observed capacities)
+  int censored = 0;   // records that never reached it within their IM range
 };
 
-// Method of moments, Eqs. (21)-(22): X_m the geometric mean, beta with M - 1. Censored records
-// cannot enter it; they are counted. Needs at least 2 uncensored capacities.
+enum class FitMethod { kMoments, kMle };
+// "moments" | "mle"; none for another name.
+std::optional<FitMethod> FitMethodFromName(const std::string& name);
+
+// Method of moments, Eqs. (21)-(22): X_m the geometric mean, beta with M - 1, of the observed
+// capacities; the censored records cannot enter it and are only counted.
 Expected<LognormalFit> FitMoments(const std::vector<Capacity>& caps);
 
-// Maximum likelihood: uncensored records contribute the density of their capacity,
-// censored ones the probability of surviving their largest IM (Baker 2015).
+// Maximum likelihood: observed capacities contribute their lognormal density, censored records
+// the probability of surviving their largest IM (Baker 2015). An error when the likelihood has
+// no maximum inside beta in [1e-4, 20] (almost every record censored).
 Expected<LognormalFit> FitMaximumLikelihood(const std::vector<Capacity>& caps);
+
+// Either of the two; an error with fewer than kMinObserved observed capacities.
+Expected<LognormalFit> Fit(const std::vector<Capacity>& caps, FitMethod method);
 
 // P[EDP >= edp | IM = im] for the fit: Phi(ln(im / X_m) / beta); a step at X_m when beta = 0.
 double FragilityAt(const LognormalFit& f, double im);
@@ -42,5 +57,48 @@ double FragilityAt(const LognormalFit& f, double im);
 // values[j][i] for edp_j, im_i.
 double SurfaceVolume(const std::vector<double>& im, const std::vector<double>& edp,
                      const std::vector<std::vector<double>>& values);
+
+// The volume under the fitted part of a surface whose cells may have no value (no fit). A grid
+// cell [im_i, im_i+1] x [edp_j, edp_j+1] counts when its four corners have values, and adds its
+// area times their mean (on a full grid this is SurfaceVolume exactly). coverage = the area of
+// the counted cells / the area of the grid, in [0, 1]; no volume when no cell counts.
+struct PartialVolume {
+  std::optional<double> volume;
+  double coverage = 0;
+};
+PartialVolume FittedSurfaceVolume(const std::vector<double>& im, const std::vector<double>& edp,
+                                  const std::vector<std::vector<std::optional<double>>>& values);
+
+// The p-th percentile (p in [0, 100]) with linear interpolation between order statistics
+// (Hyndman & Fan type 7, numpy's default). REQUIRES !v.empty().
+double Percentile(std::vector<double> v, double p);
+
+// Thresholds inside the range the IDA reaches: `levels` equally spaced values from the
+// `lo_pct`-th to the `hi_pct`-th percentile of `maxima` (each record's largest smoothed EDP).
+// An error when that range is empty (the records' maxima are too alike) or not positive.
+Expected<std::vector<double>> AutomaticThresholds(const std::vector<double>& maxima, int levels,
+                                                  double lo_pct = 10, double hi_pct = 90);
+
+// Resampling records with replacement: `resamples` lists of n indices in [0, n), drawn from a
+// 64-bit Mersenne twister seeded with `seed` (the same lists on every platform).
+std::vector<std::vector<size_t>> BootstrapSamples(size_t n, int resamples, std::uint64_t seed);
+
+// The central `level` interval (e.g. 0.95: the 2.5th to 97.5th percentile) of the values a
+// statistic took over `attempted` resamples (the others gave no value). None when fewer than
+// half the resamples gave one: an interval of the lucky resamples would be too narrow.
+struct Interval {
+  double lo = 0, hi = 0;
+  int resamples = 0;  // resamples that gave a value
+};
+std::optional<Interval> PercentileInterval(std::vector<double> values, int attempted,
+                                           double level);
+
+// Bootstrap intervals of a fit's median and beta: the fit repeated on each resample of the
+// records (resampling the capacities, censored or not).
+struct FitIntervals {
+  std::optional<Interval> median, beta;
+};
+FitIntervals BootstrapFit(const std::vector<Capacity>& caps, FitMethod method, int resamples,
+                          std::uint64_t seed, double level);
 
 }  // namespace vida::analysis

@@ -47,7 +47,148 @@ TEST(Fragility, CensoredRecordsAreHandledByTheLikelihood) {
   ASSERT_TRUE(mle);
   EXPECT_NEAR(mle->median / 1.8, 1.0, 0.04);
   EXPECT_NEAR(mle->beta / 0.5, 1.0, 0.06);
-  EXPECT_EQ(mle->used, 4000);
+  // used: the observed capacities; the censored ones inform the likelihood and are counted.
+  EXPECT_EQ(mle->censored, censored);
+  EXPECT_EQ(mle->used, 4000 - censored);
+}
+
+TEST(Fragility, LikelihoodRecoversKnownParametersUnderHeavyCensoring) {
+  // About half the records censored, at record-specific IMs (each record's IDA stops at its own
+  // largest Sa, as with hunt-and-fill): 20 sets of 400 records, true X_m 1.5 g, beta 0.4.
+  // Measured: the mean over the sets of ln(fit / true) is 0.0020 for X_m and 0.0054 for beta
+  // (each set within 0.056 and 0.149); the moments of the survivors give -0.26 for X_m. The
+  // tolerances are 10x the measured means.
+  double log_median = 0, log_beta = 0, log_moments = 0;
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> g(0, 1);
+    std::vector<Capacity> caps;
+    int censored = 0;
+    for (int i = 0; i < 400; ++i) {
+      const double c = 1.5 * std::exp(0.4 * g(rng));
+      const double top = 1.5 * std::exp(0.3 * g(rng));  // the record's largest Sa
+      caps.push_back(c > top ? Capacity{true, top} : Capacity{false, c});
+      censored += c > top;
+    }
+    ASSERT_GT(censored, 150);
+    auto f = FitMaximumLikelihood(caps);
+    ASSERT_TRUE(f) << f.error();
+    EXPECT_EQ(f->censored, censored);
+    auto m = FitMoments(caps);
+    ASSERT_TRUE(m);
+    log_median += std::log(f->median / 1.5) / 20;
+    log_beta += std::log(f->beta / 0.4) / 20;
+    log_moments += std::log(m->median / 1.5) / 20;
+  }
+  EXPECT_NEAR(log_median, 0.0, 0.02);
+  EXPECT_NEAR(log_beta, 0.0, 0.054);
+  EXPECT_LT(log_moments, -0.2);
+}
+
+TEST(Fragility, TooFewObservedCapacitiesIsNoFit) {
+  // Two records reach the threshold, ten never do: no curve, whatever the method.
+  std::vector<Capacity> caps{{false, 1.0}, {false, 1.4}};
+  for (int i = 0; i < 10; ++i) caps.push_back({true, 3.0});
+  EXPECT_FALSE(FitMoments(caps));
+  EXPECT_FALSE(FitMaximumLikelihood(caps));
+  EXPECT_FALSE(Fit(caps, FitMethod::kMle));
+  caps.push_back({false, 1.2});  // the third makes a fit
+  EXPECT_TRUE(Fit(caps, FitMethod::kMoments));
+  auto f = Fit(caps, FitMethod::kMle);
+  ASSERT_TRUE(f) << f.error();
+  EXPECT_EQ(f->used, 3);
+  EXPECT_EQ(f->censored, 10);
+  EXPECT_GT(f->median, 3.0);  // ten of thirteen survive 3 g: the median lies beyond it
+  EXPECT_EQ(FitMethodFromName("mle"), FitMethod::kMle);
+  EXPECT_EQ(FitMethodFromName("moments"), FitMethod::kMoments);
+  EXPECT_FALSE(FitMethodFromName("mom"));
+}
+
+TEST(Fragility, BootstrapIntervalsContainTheTrueParameters) {
+  // 100 synthetic capacity sets of 150 records (true X_m 1.8 g, beta 0.45; records censored
+  // at 3 g, about 13 %), each with a 95 % bootstrap interval from 200 resamples: the true
+  // median and the true beta must each lie inside in at least 90 of the 100.
+  int median_in = 0, beta_in = 0;
+  for (unsigned rep = 0; rep < 100; ++rep) {
+    const auto caps = Draw(1.8, 0.45, 150, 1000 + rep, 3.0);
+    const FitIntervals iv = BootstrapFit(caps, FitMethod::kMle, 200, rep + 1, 0.95);
+    ASSERT_TRUE(iv.median && iv.beta) << "repetition " << rep;
+    EXPECT_EQ(iv.median->resamples, 200);
+    EXPECT_LT(iv.median->lo, iv.median->hi);
+    median_in += iv.median->lo <= 1.8 && 1.8 <= iv.median->hi;
+    beta_in += iv.beta->lo <= 0.45 && 0.45 <= iv.beta->hi;
+  }
+  EXPECT_GE(median_in, 90);
+  EXPECT_GE(beta_in, 90);
+  EXPECT_LE(median_in, 100);
+}
+
+TEST(Fragility, BootstrapSamplesAreSeededAndInRange) {
+  const auto a = BootstrapSamples(12, 50, 7), b = BootstrapSamples(12, 50, 7);
+  const auto c = BootstrapSamples(12, 50, 8);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+  ASSERT_EQ(a.size(), 50u);
+  std::vector<int> seen(12, 0);
+  for (const auto& s : a) {
+    ASSERT_EQ(s.size(), 12u);
+    for (size_t k : s) {
+      ASSERT_LT(k, 12u);
+      ++seen[k];
+    }
+  }
+  for (int n : seen) EXPECT_GT(n, 0);  // 600 draws reach every record
+  // Too few resamples with a value: no interval.
+  EXPECT_FALSE(PercentileInterval({1, 2, 3}, 10, 0.95));
+  auto iv = PercentileInterval({1, 2, 3, 4, 5}, 10, 0.5);
+  ASSERT_TRUE(iv);
+  EXPECT_DOUBLE_EQ(iv->lo, 2.0);
+  EXPECT_DOUBLE_EQ(iv->hi, 4.0);
+  EXPECT_EQ(iv->resamples, 5);
+}
+
+TEST(Fragility, PercentilesAndAutomaticThresholds) {
+  EXPECT_DOUBLE_EQ(Percentile({3, 1, 2, 4}, 50), 2.5);
+  EXPECT_DOUBLE_EQ(Percentile({3, 1, 2, 4}, 0), 1.0);
+  EXPECT_DOUBLE_EQ(Percentile({3, 1, 2, 4}, 100), 4.0);
+  EXPECT_DOUBLE_EQ(Percentile({10, 20, 30, 40, 50, 60, 70, 80, 90, 100, 110}, 10), 20.0);
+  // Maxima 10..110: the 10th percentile is 20, the 90th 100; 5 levels between.
+  std::vector<double> maxima;
+  for (int k = 1; k <= 11; ++k) maxima.push_back(10.0 * k);
+  auto t = AutomaticThresholds(maxima, 5);
+  ASSERT_TRUE(t) << t.error();
+  EXPECT_EQ(*t, (std::vector<double>{20, 40, 60, 80, 100}));
+  // Records that never impact: the levels start one step above 0.
+  auto z = AutomaticThresholds({0, 0, 0, 0, 0, 0, 40, 50, 60, 80, 100}, 4);
+  ASSERT_TRUE(z) << z.error();
+  EXPECT_DOUBLE_EQ(z->front(), z->back() / 4);
+  EXPECT_DOUBLE_EQ(z->back(), Percentile({0, 0, 0, 0, 0, 0, 40, 50, 60, 80, 100}, 90));
+  EXPECT_FALSE(AutomaticThresholds({5, 5, 5, 5}, 10));
+  EXPECT_FALSE(AutomaticThresholds({0, 0, 0}, 10));
+  EXPECT_FALSE(AutomaticThresholds({}, 10));
+}
+
+TEST(Fragility, FittedVolumeCountsOnlyCellsWithValues) {
+  const std::vector<double> im{0, 1, 2, 4}, edp{10, 20, 40};
+  std::vector<std::vector<double>> full{{0.1, 0.2, 0.4, 0.8}, {0.0, 0.1, 0.2, 0.5},
+                                        {0.0, 0.0, 0.1, 0.3}};
+  std::vector<std::vector<std::optional<double>>> v;
+  for (const auto& r : full) v.emplace_back(r.begin(), r.end());
+  const PartialVolume all = FittedSurfaceVolume(im, edp, v);
+  ASSERT_TRUE(all.volume);
+  EXPECT_NEAR(*all.volume, SurfaceVolume(im, edp, full), 1e-12);
+  EXPECT_DOUBLE_EQ(all.coverage, 1.0);
+  // The top threshold has no fit: only the band [10, 20] counts, a third of the EDP range.
+  v[2].assign(4, std::nullopt);
+  const PartialVolume part = FittedSurfaceVolume(im, edp, v);
+  ASSERT_TRUE(part.volume);
+  EXPECT_NEAR(*part.volume, SurfaceVolume(im, {10, 20}, {full[0], full[1]}), 1e-12);
+  EXPECT_NEAR(part.coverage, 1.0 / 3.0, 1e-12);
+  // One row fitted: no cell has four corners, so there is no volume (not 0).
+  v[1].assign(4, std::nullopt);
+  const PartialVolume none = FittedSurfaceVolume(im, edp, v);
+  EXPECT_FALSE(none.volume);
+  EXPECT_DOUBLE_EQ(none.coverage, 0.0);
 }
 
 TEST(Fragility, SurfaceVolumeMatchesClosedForm) {
@@ -75,6 +216,7 @@ TEST(Fragility, SmoothingAndCapacities) {
   EXPECT_FALSE(CapacityAt(im, edp, 8).censored);
   EXPECT_TRUE(CapacityAt(im, edp, 100).censored);
   EXPECT_FALSE(FitMoments({{false, 1.0}, {true, 2.0}}));
+  EXPECT_FALSE(FitMoments({{false, 1.0}, {false, 1.1}, {true, 2.0}}));
 }
 
 }  // namespace
