@@ -451,10 +451,26 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
     if (!found) m.Fail("edp", "must be one of " + known);
     s.window = m.Integer("window", s.window);
     if (s.window < 1 || s.window > 1000) m.Fail("window", "must be >= 1 and at most 1000");
-    s.thresholds = ValuesOrRange(m, "thresholds");
-    if (s.thresholds.size() < 2) m.Fail("thresholds", "give at least 2 thresholds");
+    if (m.Has("thresholds") && m.Has("levels"))
+      m.Fail("levels",
+             "counts the thresholds chosen from the IDA: give thresholds: or levels:, "
+             "not both");
+    if (m.Has("thresholds")) {
+      s.thresholds = ValuesOrRange(m, "thresholds");
+      if (s.thresholds.size() < 2) m.Fail("thresholds", "give at least 2 thresholds");
+      for (size_t i = 1; i < s.thresholds.size(); ++i)
+        if (!(s.thresholds[i] > s.thresholds[i - 1])) m.Fail("thresholds", "must be increasing");
+    }
+    s.threshold_levels = m.Integer("levels", s.threshold_levels);
+    if (s.threshold_levels < 2 || s.threshold_levels > 1000)
+      m.Fail("levels", "must be >= 2 and at most 1000");
     s.method = m.String("method", s.method);
-    if (s.method != "moments" && s.method != "mle") m.Fail("method", "must be moments or mle");
+    if (s.method != "moments" && s.method != "mle") m.Fail("method", "must be mle or moments");
+    s.bootstrap = m.Integer("bootstrap", s.bootstrap);
+    if (s.bootstrap < 0 || s.bootstrap > 100000)
+      m.Fail("bootstrap", "must be >= 0 resamples (0: no interval) and at most 100000");
+    s.bootstrap_seed = m.Integer("seed", s.bootstrap_seed);
+    if (s.bootstrap_seed < 0) m.Fail("seed", "must be >= 0");
     m.Finish();
     if (!s.ida) st.Fail("fragility", "needs the ida stage");
   }

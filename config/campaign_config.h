@@ -109,8 +109,11 @@ struct StagesSpec {
   bool fragility = false;
   std::string edp = "n_imp";       // one of kFragilityEdps
   int window = 3;                  // moving average
-  std::vector<double> thresholds;  // EDP thresholds
-  std::string method = "moments";  // moments | mle
+  std::vector<double> thresholds;  // EDP thresholds; empty: chosen from the IDA (docs/fragility.md)
+  int threshold_levels = 10;       // levels: how many, when chosen from the IDA
+  std::string method = "mle";      // mle (censored records) | moments (Eqs. 21-22)
+  int bootstrap = 200;             // resamples of the records for the intervals; 0: none
+  int bootstrap_seed = 1;          // seed
 };
 
 // The demand measures fragility.edp may name (the columns of the ida_curves view).

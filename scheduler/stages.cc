@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <map>
 #include <optional>
@@ -250,18 +251,94 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
   return added;
 }
 
+namespace {
+
+// RunFragility's pieces (docs/fragility.md).
+
+constexpr double kIntervalLevel = 0.95;  // bootstrap intervals: 2.5th to 97.5th percentile
+
+// One design's IDA records: each record's smoothed curve and its capacity at each threshold.
+struct FragilityDesign {
+  const store::IdaDesignRow* row = nullptr;
+  std::vector<std::string> hashes;                        // its records, by hash
+  std::vector<std::vector<double>> sa, edp;               // per record, Sa ascending; smoothed
+  std::vector<double> levels;                             // every Sa level of its runs
+  std::vector<std::vector<analysis::Capacity>> capacity;  // [record][threshold]
+};
+
+// The fits and surface of one design over the records `pick` (indices, repeats allowed).
+struct DesignSurface {
+  std::vector<std::optional<analysis::LognormalFit>> fits;  // per threshold
+  std::vector<long> used, censored;
+  std::vector<std::vector<std::optional<double>>> p;  // [threshold][Sa level]
+  analysis::PartialVolume volume;
+};
+
+DesignSurface Surface(const FragilityDesign& d, const std::vector<double>& thr,
+                      analysis::FitMethod method, const std::vector<size_t>& pick) {
+  DesignSurface out;
+  std::vector<analysis::Capacity> caps(pick.size());
+  for (size_t j = 0; j < thr.size(); ++j) {
+    for (size_t k = 0; k < pick.size(); ++k) caps[k] = d.capacity[pick[k]][j];
+    long censored = 0;
+    for (const auto& c : caps) censored += c.censored;
+    out.used.push_back(static_cast<long>(caps.size()) - censored);
+    out.censored.push_back(censored);
+    auto fit = analysis::Fit(caps, method);
+    std::vector<std::optional<double>> row(d.levels.size());
+    if (fit)
+      for (size_t i = 0; i < d.levels.size(); ++i)
+        row[i] = analysis::FragilityAt(*fit, d.levels[i]);
+    out.fits.push_back(fit ? std::optional<analysis::LognormalFit>(*fit) : std::nullopt);
+    out.p.push_back(std::move(row));
+  }
+  out.volume = analysis::FittedSurfaceVolume(d.levels, thr, out.p);
+  return out;
+}
+
+// The share of the records known at `sa` (their capacity lies below it, or their IDA reaches
+// it) whose capacity is <= sa; none when no record is known there.
+std::optional<double> Observed(const FragilityDesign& d, size_t j, double sa) {
+  long known = 0, reached = 0;
+  for (const auto& caps : d.capacity) {
+    const analysis::Capacity& c = caps[j];
+    if (!c.censored && c.im <= sa)
+      ++known, ++reached;
+    else if (c.im >= sa)
+      ++known;
+  }
+  if (known == 0) return std::nullopt;
+  return static_cast<double>(reached) / static_cast<double>(known);
+}
+
+std::string Num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", v);
+  return b;
+}
+
+std::string VolumeText(const store::DesignChoiceRow& c) {
+  if (!c.fitted_volume) return "no volume (no fitted cell)";
+  std::string t = "volume " + Num(*c.fitted_volume);
+  if (c.volume_lo) t += " [" + Num(*c.volume_lo) + ", " + Num(*c.volume_hi) + "]";
+  return t + " over " + Num(100 * c.coverage.value_or(0)) + " % of the surface";
+}
+
+}  // namespace
+
 Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
   auto designs = store::IdaDesigns(st);
   if (!designs) return Error{designs.error()};
   if (designs->empty()) return Error{"fragility: no IDA designs: run the ida stage first"};
   auto curves = store::IdaCurves(st);
   if (!curves) return Error{curves.error()};
-  const std::vector<double>& thr = s.thresholds;
-  std::vector<store::FragilityRow> fits;
-  std::vector<store::FragilitySurfaceRow> surface_rows;
-  std::vector<std::pair<double, long>> volumes;
+  const auto method = analysis::FitMethodFromName(s.method);
+  if (!method) return Error{"fragility.method: must be mle or moments, not " + s.method};
+  // Each record's curve in Sa order (IdaCurves orders by Sa within a design and record).
+  std::vector<FragilityDesign> data;
   for (const store::IdaDesignRow& d : *designs) {
-    // Each record's curve in Sa order (IdaCurves orders by Sa within a design and record).
+    FragilityDesign fd;
+    fd.row = &d;
     std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> per_record;
     std::set<double> levels;
     for (const store::IdaPoint& p : *curves) {
@@ -274,42 +351,157 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
     }
     if (per_record.empty())
       return Error{"fragility: design " + std::to_string(d.design) + " has no IDA results"};
-    const std::vector<double> sa(levels.begin(), levels.end());
-    std::vector<std::vector<double>> surface;
-    for (double t : thr) {
-      std::vector<analysis::Capacity> caps;
-      for (auto& [hash, c] : per_record)
-        caps.push_back(
-            analysis::CapacityAt(c.first, analysis::MovingAverage(c.second, s.window), t));
-      auto fit =
-          s.method == "mle" ? analysis::FitMaximumLikelihood(caps) : analysis::FitMoments(caps);
-      int censored = 0;
-      for (const auto& c : caps) censored += c.censored;
-      std::vector<double> row(sa.size(), 0.0);
-      store::FragilityRow f{
-          d.design, t, s.method, std::nullopt, std::nullopt, 0, static_cast<long>(censored)};
-      if (fit) {
-        f.median_sa = fit->median;
-        f.beta = fit->beta;
-        f.used = fit->used;
-        for (size_t i = 0; i < sa.size(); ++i) row[i] = analysis::FragilityAt(*fit, sa[i]);
-      } else {
-        // Fewer than two records reach this threshold: none is exceeded within the IM range
-        // as far as the data can tell (the censored records are counted).
-        f.used = static_cast<long>(caps.size()) - censored;
+    for (auto& [hash, c] : per_record) {
+      fd.hashes.push_back(hash);
+      fd.sa.push_back(c.first);
+      fd.edp.push_back(analysis::MovingAverage(c.second, s.window));
+    }
+    fd.levels.assign(levels.begin(), levels.end());
+    data.push_back(std::move(fd));
+  }
+  // The thresholds: given, or inside the range the IDA reaches (common to every design, so
+  // that their volumes integrate over the same EDP range).
+  std::vector<double> thr = s.thresholds;
+  if (thr.empty()) {
+    std::vector<double> maxima;
+    for (const FragilityDesign& d : data)
+      for (const auto& e : d.edp) maxima.push_back(*std::max_element(e.begin(), e.end()));
+    auto t = analysis::AutomaticThresholds(maxima, s.threshold_levels);
+    if (!t) return Error{t.error() + " (give stages.fragility.thresholds)"};
+    thr = std::move(t).value();
+    std::fprintf(stderr,
+                 "fragility: thresholds from the IDA: %zu levels of %s from %s to %s (10th to "
+                 "90th percentile of the %zu records' largest smoothed %s)\n",
+                 thr.size(), s.edp.c_str(), Num(thr.front()).c_str(), Num(thr.back()).c_str(),
+                 maxima.size(), s.edp.c_str());
+  }
+  for (FragilityDesign& d : data)
+    for (size_t r = 0; r < d.sa.size(); ++r) {
+      d.capacity.emplace_back();
+      for (double t : thr) d.capacity.back().push_back(analysis::CapacityAt(d.sa[r], d.edp[r], t));
+    }
+  // The estimates on every record, then on each resample of the records. A resample draws from
+  // the records of all designs at once (the same records are run on each), so the designs'
+  // intervals come from the same resamples.
+  std::vector<DesignSurface> surfaces;
+  for (const FragilityDesign& d : data) {
+    std::vector<size_t> all(d.hashes.size());
+    for (size_t k = 0; k < all.size(); ++k) all[k] = k;
+    surfaces.push_back(Surface(d, thr, *method, all));
+  }
+  std::set<std::string> hash_set;
+  for (const FragilityDesign& d : data) hash_set.insert(d.hashes.begin(), d.hashes.end());
+  const std::vector<std::string> hashes(hash_set.begin(), hash_set.end());
+  const auto samples = analysis::BootstrapSamples(hashes.size(), s.bootstrap,
+                                                  static_cast<std::uint64_t>(s.bootstrap_seed));
+  // [design][threshold] medians and betas, [design] volumes, over the resamples.
+  std::vector<std::vector<std::vector<double>>> medians(data.size()), betas(data.size());
+  std::vector<std::vector<double>> volumes(data.size());
+  for (size_t d = 0; d < data.size(); ++d) {
+    medians[d].resize(thr.size());
+    betas[d].resize(thr.size());
+  }
+  for (const auto& sample : samples)
+    for (size_t d = 0; d < data.size(); ++d) {
+      std::map<std::string, size_t> local;
+      for (size_t k = 0; k < data[d].hashes.size(); ++k) local[data[d].hashes[k]] = k;
+      std::vector<size_t> pick;
+      for (size_t k : sample)
+        if (auto it = local.find(hashes[k]); it != local.end()) pick.push_back(it->second);
+      const DesignSurface b = Surface(data[d], thr, *method, pick);
+      for (size_t j = 0; j < thr.size(); ++j)
+        if (b.fits[j]) {
+          medians[d][j].push_back(b.fits[j]->median);
+          betas[d][j].push_back(b.fits[j]->beta);
+        }
+      if (b.volume.volume) volumes[d].push_back(*b.volume.volume);
+    }
+  std::vector<store::FragilityRow> fits;
+  std::vector<store::FragilitySurfaceRow> surface_rows;
+  std::vector<store::DesignChoiceRow> choice;
+  for (size_t d = 0; d < data.size(); ++d) {
+    const FragilityDesign& fd = data[d];
+    const DesignSurface& sf = surfaces[d];
+    int fitted = 0;
+    for (size_t j = 0; j < thr.size(); ++j) {
+      store::FragilityRow f;
+      f.design = fd.row->design;
+      f.threshold = thr[j];
+      f.method = s.method;
+      f.used = sf.used[j];
+      f.censored = sf.censored[j];
+      if (sf.fits[j]) {
+        ++fitted;
+        f.median_sa = sf.fits[j]->median;
+        f.beta = sf.fits[j]->beta;
+        const auto m = analysis::PercentileInterval(medians[d][j], s.bootstrap, kIntervalLevel);
+        const auto b = analysis::PercentileInterval(betas[d][j], s.bootstrap, kIntervalLevel);
+        if (m) f.median_lo = m->lo, f.median_hi = m->hi;
+        if (b) f.beta_lo = b->lo, f.beta_hi = b->hi;
       }
       fits.push_back(std::move(f));
-      for (size_t i = 0; i < sa.size(); ++i) surface_rows.push_back({d.design, t, sa[i], row[i]});
-      surface.push_back(std::move(row));
+      for (size_t i = 0; i < fd.levels.size(); ++i)
+        surface_rows.push_back(
+            {fd.row->design, thr[j], fd.levels[i], sf.p[j][i], Observed(fd, j, fd.levels[i])});
     }
-    volumes.emplace_back(analysis::SurfaceVolume(sa, thr, surface), d.design);
+    store::DesignChoiceRow c;
+    c.design = fd.row->design;
+    c.gap_m = fd.row->gap_m;
+    c.cor = fd.row->cor;
+    c.fitted_volume = sf.volume.volume;
+    c.coverage = sf.volume.coverage;
+    c.resamples = static_cast<long>(volumes[d].size());
+    if (sf.volume.volume)
+      if (const auto v = analysis::PercentileInterval(volumes[d], s.bootstrap, kIntervalLevel))
+        c.volume_lo = v->lo, c.volume_hi = v->hi;
+    choice.push_back(c);
+    std::fprintf(stderr,
+                 "fragility: design %ld (gap %s mm, COR %s): %d of %zu thresholds fitted; %s\n",
+                 c.design, Num(c.gap_m * 1e3).c_str(), Num(c.cor).c_str(), fitted, thr.size(),
+                 VolumeText(c).c_str());
   }
-  const long best = std::min_element(volumes.begin(), volumes.end())->second;
-  std::vector<store::DesignChoiceRow> choice;
-  for (size_t i = 0; i < volumes.size(); ++i) {
-    const store::IdaDesignRow& d = (*designs)[i];
-    choice.push_back(
-        {volumes[i].second, d.gap_m, d.cor, volumes[i].first, volumes[i].second == best});
+  // The smallest volume among the designs that have one; its interval against the others'.
+  std::optional<size_t> best;
+  for (size_t d = 0; d < choice.size(); ++d)
+    if (choice[d].fitted_volume &&
+        (!best || *choice[d].fitted_volume < *choice[*best].fitted_volume))
+      best = d;
+  if (!best) {
+    std::fprintf(stderr,
+                 "fragility: no design has a fitted cell, so none is chosen: lower the "
+                 "thresholds or extend the IDA's Sa range\n");
+  } else {
+    store::DesignChoiceRow& w = choice[*best];
+    w.chosen = true;
+    std::string overlapping;
+    bool any = false;
+    for (size_t d = 0; d < choice.size(); ++d) {
+      store::DesignChoiceRow& c = choice[d];
+      if (d == *best || !w.volume_lo || !c.volume_lo) continue;
+      c.overlaps = *c.volume_lo <= *w.volume_hi && *w.volume_lo <= *c.volume_hi;
+      if (*c.overlaps) overlapping += (any ? ", " : "") + std::to_string(c.design);
+      any = any || *c.overlaps;
+      w.overlaps = any;
+    }
+    std::fprintf(stderr, "fragility: design %ld chosen: %s", w.design, VolumeText(w).c_str());
+    if (!w.volume_lo)
+      std::fprintf(stderr, " (no interval: bootstrap 0, or too few resamples fitted)\n");
+    else if (any)
+      std::fprintf(stderr,
+                   "; its %g %% interval overlaps that of design %s: these records do not "
+                   "separate them\n",
+                   100 * kIntervalLevel, overlapping.c_str());
+    else
+      std::fprintf(stderr, "; no other design's %g %% interval overlaps it\n",
+                   100 * kIntervalLevel);
+    double lo = 1, hi = 0;
+    for (const auto& c : choice)
+      if (c.fitted_volume) lo = std::min(lo, *c.coverage), hi = std::max(hi, *c.coverage);
+    if (hi - lo > 1e-12)
+      std::fprintf(stderr,
+                   "fragility: the volumes cover from %s to %s %% of their surfaces: a design "
+                   "whose records reach fewer thresholds has fewer cells to sum\n",
+                   Num(100 * lo).c_str(), Num(100 * hi).c_str());
   }
   if (auto r = store::ReplaceFragilityFits(st, fits); !r) return r;
   if (auto r = store::ReplaceFragilitySurface(st, surface_rows); !r) return r;

@@ -147,14 +147,17 @@ CREATE TABLE IF NOT EXISTS ida_designs (
 );
 CREATE TABLE IF NOT EXISTS fragility (
   design INTEGER NOT NULL, threshold REAL NOT NULL, method TEXT NOT NULL, median_sa REAL,
-  beta REAL, used INTEGER NOT NULL, censored INTEGER NOT NULL, PRIMARY KEY (design, threshold)
+  beta REAL, used INTEGER NOT NULL, censored INTEGER NOT NULL,
+  median_lo REAL, median_hi REAL, beta_lo REAL, beta_hi REAL, PRIMARY KEY (design, threshold)
 );
 CREATE TABLE IF NOT EXISTS fragility_surface (
-  design INTEGER NOT NULL, threshold REAL NOT NULL, sa REAL NOT NULL, probability REAL NOT NULL
+  design INTEGER NOT NULL, threshold REAL NOT NULL, sa REAL NOT NULL, probability REAL,
+  observed REAL
 );
 CREATE TABLE IF NOT EXISTS design_choice (
-  design INTEGER PRIMARY KEY, gap REAL NOT NULL, cor REAL NOT NULL, volume REAL NOT NULL,
-  chosen INTEGER NOT NULL
+  design INTEGER PRIMARY KEY, gap REAL NOT NULL, cor REAL NOT NULL, volume REAL,
+  chosen INTEGER NOT NULL, coverage REAL, volume_lo REAL, volume_hi REAL,
+  resamples INTEGER, overlaps INTEGER
 );
 )SQL";
 

@@ -1,5 +1,6 @@
 #include "store/stage_tables.h"
 
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "store/rows.h"
@@ -172,65 +173,128 @@ Expected<std::vector<IdaDesignRow>> IdaDesigns(Store& st) {
   });
 }
 
+namespace {
+
+// Whether `table` has `column`: a database of an older vida opened read-only (vida report) has
+// not been migrated by Store::Open, and lacks the columns added since.
+Expected<bool> HasColumn(Store& st, const char* table, const char* column) {
+  auto s = Statement::Read(st, "SELECT count(*) FROM pragma_table_info(?) WHERE name = ?",
+                           "reading a table's columns");
+  if (!s) return Error{s.error()};
+  s->Bind(std::string(table), std::string(column));
+  auto n = FirstRow(s.value(), [](Statement& r) { return r.Int(0); });
+  if (!n) return Error{n.error()};
+  return n->value_or(0) > 0;
+}
+
+std::optional<double> OptBool(const std::optional<bool>& b) {
+  if (!b) return std::nullopt;
+  return *b ? 1.0 : 0.0;  // an INTEGER column stores 1.0 as 1
+}
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+}  // namespace
+
 Expected<bool> ReplaceFragilityFits(Store& st, const std::vector<FragilityRow>& rows) {
-  return Replace(
-      st, "DELETE FROM fragility",
-      "INSERT INTO fragility (design, threshold, method, median_sa, beta, used, censored)"
-      " VALUES (?, ?, ?, ?, ?, ?, ?)",
-      "writing the fragility fits", rows, [](Statement& s, const FragilityRow& r) {
-        s.Bind(r.design, r.threshold, r.method, r.median_sa, r.beta, r.used, r.censored);
-      });
+  return Replace(st, "DELETE FROM fragility",
+                 "INSERT INTO fragility (design, threshold, method, median_sa, beta, used,"
+                 " censored, median_lo, median_hi, beta_lo, beta_hi)"
+                 " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                 "writing the fragility fits", rows, [](Statement& s, const FragilityRow& r) {
+                   s.Bind(r.design, r.threshold, r.method, r.median_sa, r.beta, r.used, r.censored,
+                          r.median_lo, r.median_hi, r.beta_lo, r.beta_hi);
+                 });
 }
 
 Expected<std::vector<FragilityRow>> FragilityFits(Store& st) {
+  auto intervals = HasColumn(st, "fragility", "median_lo");
+  if (!intervals) return Error{intervals.error()};
   auto s = Statement::Read(
       st,
-      "SELECT design, threshold, method, median_sa, beta, used, censored FROM fragility"
-      " ORDER BY design, threshold",
+      *intervals ? "SELECT design, threshold, method, median_sa, beta, used, censored, median_lo,"
+                   " median_hi, beta_lo, beta_hi FROM fragility ORDER BY design, threshold"
+                 : "SELECT design, threshold, method, median_sa, beta, used, censored, NULL,"
+                   " NULL, NULL, NULL FROM fragility ORDER BY design, threshold",
       "reading the fragility fits");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
-    return FragilityRow{r.Int(0),     r.Real(1), r.Text(2), r.OptReal(3),
-                        r.OptReal(4), r.Int(5),  r.Int(6)};
+    return FragilityRow{r.Int(0), r.Real(1),    r.Text(2),    r.OptReal(3), r.OptReal(4), r.Int(5),
+                        r.Int(6), r.OptReal(7), r.OptReal(8), r.OptReal(9), r.OptReal(10)};
   });
 }
 
 Expected<bool> ReplaceFragilitySurface(Store& st, const std::vector<FragilitySurfaceRow>& rows) {
-  return Replace(
-      st, "DELETE FROM fragility_surface",
-      "INSERT INTO fragility_surface (design, threshold, sa, probability) VALUES (?, ?, ?, ?)",
-      "writing the fragility surface", rows, [](Statement& s, const FragilitySurfaceRow& r) {
-        s.Bind(r.design, r.threshold, r.sa_g, r.probability);
-      });
+  return Replace(st, "DELETE FROM fragility_surface",
+                 "INSERT INTO fragility_surface (design, threshold, sa, probability, observed)"
+                 " VALUES (?, ?, ?, ?, ?)",
+                 "writing the fragility surface", rows,
+                 [](Statement& s, const FragilitySurfaceRow& r) {
+                   s.Bind(r.design, r.threshold, r.sa_g, r.p, r.observed);
+                 });
 }
 
 Expected<std::vector<FragilitySurfaceRow>> FragilitySurface(Store& st) {
-  auto s = Statement::Read(st,
-                           "SELECT design, threshold, sa, probability FROM fragility_surface"
-                           " ORDER BY design, threshold, sa",
-                           "reading the fragility surface");
+  auto observed = HasColumn(st, "fragility_surface", "observed");
+  if (!observed) return Error{observed.error()};
+  // No probability where the threshold has no fit: an older vida stored 0 in those cells.
+  auto s = Statement::Read(
+      st,
+      *observed ? "SELECT s.design, s.threshold, s.sa,"
+                  " CASE WHEN f.median_sa IS NULL THEN NULL ELSE s.probability END, s.observed"
+                  " FROM fragility_surface s LEFT JOIN fragility f"
+                  " ON f.design = s.design AND f.threshold = s.threshold"
+                  " ORDER BY s.design, s.threshold, s.sa"
+                : "SELECT s.design, s.threshold, s.sa,"
+                  " CASE WHEN f.median_sa IS NULL THEN NULL ELSE s.probability END, NULL"
+                  " FROM fragility_surface s LEFT JOIN fragility f"
+                  " ON f.design = s.design AND f.threshold = s.threshold"
+                  " ORDER BY s.design, s.threshold, s.sa",
+      "reading the fragility surface");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
-    return FragilitySurfaceRow{r.Int(0), r.Real(1), r.Real(2), r.Real(3)};
+    FragilitySurfaceRow row{r.Int(0), r.Real(1), r.Real(2), r.OptReal(3), r.OptReal(4)};
+    row.probability = row.p.value_or(kNaN);
+    return row;
   });
 }
 
 Expected<bool> ReplaceDesignChoice(Store& st, const std::vector<DesignChoiceRow>& rows) {
-  return Replace(
-      st, "DELETE FROM design_choice",
-      "INSERT INTO design_choice (design, gap, cor, volume, chosen) VALUES (?, ?, ?, ?, ?)",
-      "writing the design choice", rows, [](Statement& s, const DesignChoiceRow& r) {
-        s.Bind(r.design, r.gap_m, r.cor, r.volume, r.chosen ? 1L : 0L);
-      });
+  return Replace(st, "DELETE FROM design_choice",
+                 "INSERT INTO design_choice (design, gap, cor, volume, chosen, coverage,"
+                 " volume_lo, volume_hi, resamples, overlaps)"
+                 " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                 "writing the design choice", rows, [](Statement& s, const DesignChoiceRow& r) {
+                   s.Bind(r.design, r.gap_m, r.cor, r.fitted_volume, r.chosen ? 1L : 0L, r.coverage,
+                          r.volume_lo, r.volume_hi, r.resamples, OptBool(r.overlaps));
+                 });
 }
 
 Expected<std::vector<DesignChoiceRow>> DesignChoices(Store& st) {
+  auto coverage = HasColumn(st, "design_choice", "coverage");
+  if (!coverage) return Error{coverage.error()};
   auto s = Statement::Read(
-      st, "SELECT design, gap, cor, volume, chosen FROM design_choice ORDER BY design",
+      st,
+      *coverage ? "SELECT design, gap, cor, volume, chosen, coverage, volume_lo, volume_hi,"
+                  " resamples, overlaps FROM design_choice ORDER BY design"
+                : "SELECT design, gap, cor, volume, chosen, NULL, NULL, NULL, 0, NULL"
+                  " FROM design_choice ORDER BY design",
       "reading the design choice");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
-    return DesignChoiceRow{r.Int(0), r.Real(1), r.Real(2), r.Real(3), r.Int(4) != 0};
+    DesignChoiceRow d;
+    d.design = r.Int(0);
+    d.gap_m = r.Real(1);
+    d.cor = r.Real(2);
+    d.fitted_volume = r.OptReal(3);
+    d.chosen = r.Int(4) != 0;
+    d.coverage = r.OptReal(5);
+    d.volume_lo = r.OptReal(6);
+    d.volume_hi = r.OptReal(7);
+    d.resamples = r.OptInt(8).value_or(0);
+    if (auto o = r.OptInt(9)) d.overlaps = *o != 0;
+    d.volume = d.fitted_volume.value_or(kNaN);
+    return d;
   });
 }
 

@@ -6,6 +6,7 @@
 // Not thread-safe: a Store belongs to one thread. Units as in docs/schema.md.
 #pragma once
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -62,14 +63,17 @@ Expected<bool> ReplaceIdaDesigns(Store& st, const std::vector<IdaDesignRow>& row
 // By design.
 Expected<std::vector<IdaDesignRow>> IdaDesigns(Store& st);
 
-// A lognormal fragility fit of one design at one EDP threshold.
+// A lognormal fragility fit of one design at one EDP threshold (docs/fragility.md).
 struct FragilityRow {
   long design = 0;
   double threshold = 0;
   std::string method;               // moments | mle
-  std::optional<double> median_sa;  // g; none: fewer than two records reach the threshold
+  std::optional<double> median_sa;  // g; none: fewer than 3 records reach the threshold
   std::optional<double> beta;
-  long used = 0, censored = 0;  // records
+  long used = 0, censored = 0;  // records that reached the threshold / never did
+  // Bootstrap interval of each parameter (resampling the records); none without a fit, with
+  // `bootstrap: 0`, when fewer than half the resamples fit, or in a database of an older vida.
+  std::optional<double> median_lo, median_hi, beta_lo, beta_hi;
 };
 Expected<bool> ReplaceFragilityFits(Store& st, const std::vector<FragilityRow>& rows);
 // By design, threshold.
@@ -77,17 +81,37 @@ Expected<std::vector<FragilityRow>> FragilityFits(Store& st);
 
 struct FragilitySurfaceRow {
   long design = 0;
-  double threshold = 0, sa_g = 0, probability = 0;
+  double threshold = 0, sa_g = 0;
+  // P[EDP >= threshold | Sa] of the fit; none (NULL) where the threshold has no fit.
+  std::optional<double> p;
+  // The empirical exceedance fraction: of the records whose IDA reaches this Sa or whose
+  // capacity lies below it, the share whose capacity is <= Sa. None where no record is known.
+  std::optional<double> observed;
+  // Deprecated, read only by report/report_data.cc until it reads `p`: p, or NaN where there is
+  // none (nlohmann::json writes NaN as null, which the report's heatmap draws blank). Never
+  // written to the database.
+  double probability = std::numeric_limits<double>::quiet_NaN();
 };
 Expected<bool> ReplaceFragilitySurface(Store& st, const std::vector<FragilitySurfaceRow>& rows);
 // By design, threshold, Sa.
 Expected<std::vector<FragilitySurfaceRow>> FragilitySurface(Store& st);
 
-// A design's fragility volume; the chosen one has the least.
+// A design's fragility volume (Eq. 23) with what it rests on; the chosen one has the least.
 struct DesignChoiceRow {
   long design = 0;
-  double gap_m = 0, cor = 0, volume = 0;
+  double gap_m = 0, cor = 0;
+  // Over the surface's fitted cells only; none when no cell is fitted.
+  std::optional<double> fitted_volume;
   bool chosen = false;
+  std::optional<double> coverage;  // fitted share of the surface; none: an older database
+  std::optional<double> volume_lo, volume_hi;  // bootstrap interval (resampling records)
+  long resamples = 0;                          // resamples that gave a volume
+  // This candidate's interval and the chosen one's overlap (on the chosen row: it overlaps
+  // another's); none without intervals.
+  std::optional<bool> overlaps;
+  // Deprecated, read only by report/report_data.cc until it reads `fitted_volume`: that, or NaN
+  // (JSON null) when there is none. Never written to the database.
+  double volume = std::numeric_limits<double>::quiet_NaN();
 };
 Expected<bool> ReplaceDesignChoice(Store& st, const std::vector<DesignChoiceRow>& rows);
 // By design.

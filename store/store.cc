@@ -2,10 +2,12 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
+#include <functional>
 #include <type_traits>
 
 #include "engine/common/clock.h"
@@ -53,6 +55,79 @@ class Bind {
 std::string Col(sqlite3_stmt* s, int i) {
   const unsigned char* t = sqlite3_column_text(s, i);
   return t ? reinterpret_cast<const char*>(t) : "";
+}
+
+// Runs SQL for the migrations below (Store::Query and Store::Exec, which are private).
+using QueryFn =
+    std::function<Expected<std::vector<std::vector<std::string>>>(const std::string& sql)>;
+using ExecFn = std::function<Expected<bool>(const std::string& sql)>;
+
+Expected<std::vector<std::string>> TableColumns(const QueryFn& query, const std::string& table) {
+  auto rows = query("SELECT name FROM pragma_table_info('" + table + "')");
+  if (!rows) return Error{rows.error()};
+  std::vector<std::string> names;
+  for (const auto& r : *rows) names.push_back(r[0]);
+  return names;
+}
+
+bool HasColumn(const std::vector<std::string>& columns, const char* name) {
+  return std::find(columns.begin(), columns.end(), name) != columns.end();
+}
+
+Expected<bool> InTransaction(const ExecFn& exec, const std::string& sql) {
+  if (auto r = exec("BEGIN; " + sql + " COMMIT"); !r) {
+    (void)exec("ROLLBACK");
+    return r;
+  }
+  return true;
+}
+
+// The fragility stage's tables of a database made before issue 14 (docs/fragility.md):
+// fragility gains the bootstrap intervals of its fits (NULL in the old rows); fragility_surface
+// and design_choice are rebuilt, because a column of each that was NOT NULL must now hold NULL
+// (a probability or a volume where no fit exists). The old surface's P = 0 cells of thresholds
+// without a fit become NULL; the old volumes are kept, with coverage NULL (not known).
+Expected<bool> MigrateFragilityTables(const QueryFn& query, const ExecFn& exec) {
+  auto fragility = TableColumns(query, "fragility");
+  if (!fragility) return Error{fragility.error()};
+  std::string add;
+  for (const char* c : {"median_lo", "median_hi", "beta_lo", "beta_hi"})
+    if (!HasColumn(*fragility, c))
+      add += std::string("ALTER TABLE fragility ADD COLUMN ") + c + " REAL; ";
+  if (!add.empty())
+    if (auto r = InTransaction(exec, add); !r)
+      return Error{"adding the fit intervals: " + r.error()};
+  auto surface = TableColumns(query, "fragility_surface");
+  if (!surface) return Error{surface.error()};
+  if (!HasColumn(*surface, "observed")) {
+    auto r = InTransaction(
+        exec,
+        "CREATE TABLE fragility_surface_new (design INTEGER NOT NULL, threshold REAL NOT NULL,"
+        " sa REAL NOT NULL, probability REAL, observed REAL);"
+        " INSERT INTO fragility_surface_new (design, threshold, sa, probability)"
+        " SELECT s.design, s.threshold, s.sa,"
+        " CASE WHEN f.median_sa IS NULL THEN NULL ELSE s.probability END"
+        " FROM fragility_surface s LEFT JOIN fragility f"
+        " ON f.design = s.design AND f.threshold = s.threshold;"
+        " DROP TABLE fragility_surface;"
+        " ALTER TABLE fragility_surface_new RENAME TO fragility_surface;");
+    if (!r) return Error{"rebuilding fragility_surface: " + r.error()};
+  }
+  auto choice = TableColumns(query, "design_choice");
+  if (!choice) return Error{choice.error()};
+  if (!HasColumn(*choice, "coverage")) {
+    auto r = InTransaction(
+        exec,
+        "CREATE TABLE design_choice_new (design INTEGER PRIMARY KEY, gap REAL NOT NULL,"
+        " cor REAL NOT NULL, volume REAL, chosen INTEGER NOT NULL, coverage REAL,"
+        " volume_lo REAL, volume_hi REAL, resamples INTEGER, overlaps INTEGER);"
+        " INSERT INTO design_choice_new (design, gap, cor, volume, chosen)"
+        " SELECT design, gap, cor, volume, chosen FROM design_choice;"
+        " DROP TABLE design_choice;"
+        " ALTER TABLE design_choice_new RENAME TO design_choice;");
+    if (!r) return Error{"rebuilding design_choice: " + r.error()};
+  }
+  return true;
 }
 
 }  // namespace
@@ -135,6 +210,10 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
                                ": " + r.error()});
     }
   }
+  if (auto r = MigrateFragilityTables([&](const std::string& q) { return s->Query(q); },
+                                      [&](const std::string& q) { return s->Exec(q); });
+      !r)
+    return sqlite_fail(Error{path + ": migrating the fragility tables: " + r.error()});
   // The views as this vida defines them (store/schema.sql.h), in one transaction so that no
   // reader finds one missing; a database that has them already is not written.
   std::string views;

@@ -4,6 +4,7 @@
 // error, never an empty result.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <functional>
 
@@ -493,12 +494,14 @@ TEST(StageTables, IdaDesignsFragilityAndChoice) {
   auto s = Campaign();
   ASSERT_TRUE(
       ReplaceIdaDesigns(*s, {{1, 0.07, 0.2, "pareto front"}, {0, 0.05, 0.4, "pareto front"}}));
-  ASSERT_TRUE(ReplaceFragilityFits(*s, {{0, 200, "mle", 1.25, 0.4, 4, 0},
+  ASSERT_TRUE(ReplaceFragilityFits(*s, {{0, 200, "mle", 1.25, 0.4, 4, 0, 1.0, 1.5, 0.3, 0.5},
                                         {0, 100, "mle", 0.75, 0.3, 4, 0},
                                         {1, 100, "mle", std::nullopt, std::nullopt, 1, 3}}));
-  ASSERT_TRUE(
-      ReplaceFragilitySurface(*s, {{0, 100, 2.0, 0.9}, {0, 100, 1.0, 0.4}, {1, 100, 1.0, 0.0}}));
-  ASSERT_TRUE(ReplaceDesignChoice(*s, {{0, 0.05, 0.4, 1.5, false}, {1, 0.07, 0.2, 0.5, true}}));
+  ASSERT_TRUE(ReplaceFragilitySurface(
+      *s, {{0, 100, 2.0, 0.9, 1.0}, {0, 100, 1.0, 0.4, 0.5}, {1, 100, 1.0, std::nullopt, 0.25}}));
+  DesignChoiceRow c0{0, 0.05, 0.4, 1.5, false, 0.8, 1.2, 1.9, 200, true};
+  DesignChoiceRow c1{1, 0.07, 0.2, std::nullopt, true, 0.0};
+  ASSERT_TRUE(ReplaceDesignChoice(*s, {c0, c1}));
   ASSERT_TRUE(s->Flush());
   auto d = IdaDesigns(*s);
   ASSERT_TRUE(d) << d.error();
@@ -515,7 +518,12 @@ TEST(StageTables, IdaDesignsFragilityAndChoice) {
   EXPECT_EQ((*fits)[0].median_sa, 0.75);
   EXPECT_EQ((*fits)[0].beta, 0.3);
   EXPECT_EQ((*fits)[0].used, 4);
+  EXPECT_EQ((*fits)[0].median_lo, std::nullopt);
   EXPECT_EQ((*fits)[1].threshold, 200);
+  EXPECT_EQ((*fits)[1].median_lo, 1.0);
+  EXPECT_EQ((*fits)[1].median_hi, 1.5);
+  EXPECT_EQ((*fits)[1].beta_lo, 0.3);
+  EXPECT_EQ((*fits)[1].beta_hi, 0.5);
   EXPECT_EQ((*fits)[2].median_sa, std::nullopt);  // no fit: NULL, not 0
   EXPECT_EQ((*fits)[2].beta, std::nullopt);
   EXPECT_EQ((*fits)[2].used, 1);
@@ -524,15 +532,104 @@ TEST(StageTables, IdaDesignsFragilityAndChoice) {
   ASSERT_TRUE(surface) << surface.error();
   ASSERT_EQ(surface->size(), 3u);
   EXPECT_EQ((*surface)[0].sa_g, 1.0);  // by design, threshold, Sa
+  EXPECT_EQ((*surface)[0].p, 0.4);
   EXPECT_EQ((*surface)[0].probability, 0.4);
+  EXPECT_EQ((*surface)[0].observed, 0.5);
   EXPECT_EQ((*surface)[2].design, 1);
+  EXPECT_EQ((*surface)[2].p, std::nullopt);  // no fit: NULL, not 0
+  EXPECT_TRUE(std::isnan((*surface)[2].probability));
+  EXPECT_EQ((*surface)[2].observed, 0.25);
   auto choice = DesignChoices(*s);
   ASSERT_TRUE(choice) << choice.error();
   ASSERT_EQ(choice->size(), 2u);
   EXPECT_FALSE((*choice)[0].chosen);
+  EXPECT_EQ((*choice)[0].fitted_volume, 1.5);
+  EXPECT_EQ((*choice)[0].volume, 1.5);
+  EXPECT_EQ((*choice)[0].coverage, 0.8);
+  EXPECT_EQ((*choice)[0].volume_lo, 1.2);
+  EXPECT_EQ((*choice)[0].volume_hi, 1.9);
+  EXPECT_EQ((*choice)[0].resamples, 200);
+  EXPECT_EQ((*choice)[0].overlaps, true);
   EXPECT_TRUE((*choice)[1].chosen);
-  EXPECT_EQ((*choice)[1].volume, 0.5);
+  EXPECT_EQ((*choice)[1].fitted_volume, std::nullopt);
+  EXPECT_TRUE(std::isnan((*choice)[1].volume));
+  EXPECT_EQ((*choice)[1].coverage, 0.0);
+  EXPECT_EQ((*choice)[1].volume_lo, std::nullopt);
+  EXPECT_EQ((*choice)[1].overlaps, std::nullopt);
   EXPECT_EQ((*choice)[1].gap_m, 0.07);
+}
+
+// The fragility tables as a vida before issue 14 made them: P = 0 stored where no fit exists.
+void MakeOldFragilityTables(const std::string& p) {
+  ASSERT_EQ(testing::RawSql(
+                p,
+                "DROP TABLE fragility; DROP TABLE fragility_surface; DROP TABLE design_choice;"
+                " CREATE TABLE fragility (design INTEGER NOT NULL, threshold REAL NOT NULL,"
+                " method TEXT NOT NULL, median_sa REAL, beta REAL, used INTEGER NOT NULL,"
+                " censored INTEGER NOT NULL, PRIMARY KEY (design, threshold));"
+                " CREATE TABLE fragility_surface (design INTEGER NOT NULL, threshold REAL NOT"
+                " NULL, sa REAL NOT NULL, probability REAL NOT NULL);"
+                " CREATE TABLE design_choice (design INTEGER PRIMARY KEY, gap REAL NOT NULL,"
+                " cor REAL NOT NULL, volume REAL NOT NULL, chosen INTEGER NOT NULL);"
+                " INSERT INTO fragility VALUES (0, 100, 'moments', 1.5, 0.4, 5, 0),"
+                " (0, 200, 'moments', NULL, NULL, 1, 4);"
+                " INSERT INTO fragility_surface VALUES (0, 100, 1.0, 0.25), (0, 200, 1.0, 0.0);"
+                " INSERT INTO design_choice VALUES (0, 0.05, 0.4, 12.5, 1)"),
+            "");
+}
+
+void ExpectOldFragilityRead(Store& s, bool migrated) {
+  auto fits = FragilityFits(s);
+  ASSERT_TRUE(fits) << fits.error();
+  ASSERT_EQ(fits->size(), 2u);
+  EXPECT_EQ((*fits)[0].median_sa, 1.5);
+  EXPECT_EQ((*fits)[0].median_lo, std::nullopt);
+  auto surface = FragilitySurface(s);
+  ASSERT_TRUE(surface) << surface.error();
+  ASSERT_EQ(surface->size(), 2u);
+  EXPECT_EQ((*surface)[0].p, 0.25);
+  EXPECT_EQ((*surface)[1].p, std::nullopt) << "the old P = 0 of a threshold without a fit";
+  EXPECT_EQ((*surface)[1].observed, std::nullopt);
+  auto choice = DesignChoices(s);
+  ASSERT_TRUE(choice) << choice.error();
+  ASSERT_EQ(choice->size(), 1u);
+  EXPECT_EQ((*choice)[0].fitted_volume, 12.5);
+  EXPECT_TRUE((*choice)[0].chosen);
+  EXPECT_EQ((*choice)[0].coverage, std::nullopt);  // not known
+  EXPECT_EQ((*choice)[0].volume_lo, std::nullopt);
+  if (!migrated) return;
+  // The migrated tables hold NULL where the old ones could not.
+  ASSERT_TRUE(ReplaceDesignChoice(s, {{0, 0.05, 0.4, std::nullopt, false, 0.0}}));
+  ASSERT_TRUE(ReplaceFragilitySurface(s, {{0, 200, 1.0, std::nullopt, std::nullopt}}));
+  ASSERT_TRUE(s.Flush());
+  EXPECT_EQ((*DesignChoices(s))[0].fitted_volume, std::nullopt);
+}
+
+TEST(StageTables, AnOlderDatabasesFragilityTablesAreReadAndMigrated) {
+  const std::string p = File("oldfragility");
+  Campaign(p).reset();
+  MakeOldFragilityTables(p);
+  {
+    // vida report opens read-only: nothing is migrated, and the reads still hold.
+    auto ro = Store::OpenReadOnly(p);
+    ASSERT_TRUE(ro) << ro.error();
+    ExpectOldFragilityRead(**ro, false);
+  }
+  auto rw = Store::Open(p);
+  ASSERT_TRUE(rw) << rw.error();
+  ExpectOldFragilityRead(**rw, true);
+  std::string error;
+  const auto nulls = testing::RawRows(
+      p, "SELECT count(*) FROM fragility_surface WHERE probability IS NULL", &error);
+  ASSERT_EQ(error, "");
+  EXPECT_EQ(nulls[0][0], "1");
+  rw->reset();
+  // Opening again migrates nothing more.
+  auto again = Store::Open(p);
+  ASSERT_TRUE(again) << again.error();
+  EXPECT_EQ(
+      testing::RawRows(p, "SELECT count(*) FROM pragma_table_info('design_choice')", &error)[0][0],
+      "10");
 }
 
 TEST(StoreReads, ASampleWithoutItsOrbitRowHasNoPeriod) {

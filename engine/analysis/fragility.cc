@@ -130,8 +130,9 @@ Expected<LognormalFit> FitMaximumLikelihood(const std::vector<Capacity>& caps) {
   if (!std::isfinite(p(0)) || !std::isfinite(p(1)))
     return Error{"fragility: the likelihood fit did not converge"};
   if (p(1) > std::log(beta_hi) - 1e-6 || p(0) < lb(0) + 1e-6 || p(0) > ub(0) - 1e-6)
-    return Error{"fragility: the likelihood has no maximum inside the bounds (too few records "
-                 "reach the threshold)"};
+    return Error{
+        "fragility: the likelihood has no maximum inside the bounds (too few records "
+        "reach the threshold)"};
   LognormalFit f = *start;
   f.median = std::exp(p(0));
   f.beta = std::exp(p(1));
@@ -168,7 +169,8 @@ double SurfaceVolume(const std::vector<double>& im, const std::vector<double>& e
 PartialVolume FittedSurfaceVolume(const std::vector<double>& im, const std::vector<double>& edp,
                                   const std::vector<std::vector<std::optional<double>>>& v) {
   VIDA_CHECK(v.size() == edp.size(), "surface rows must match the EDP grid");
-  for (const auto& r : v) VIDA_CHECK(r.size() == im.size(), "surface columns must match the IM grid");
+  for (const auto& r : v)
+    VIDA_CHECK(r.size() == im.size(), "surface columns must match the IM grid");
   double volume = 0, area = 0, total = 0;
   bool any = false;
   for (size_t j = 0; j + 1 < edp.size(); ++j)
@@ -210,8 +212,9 @@ Expected<std::vector<double>> AutomaticThresholds(const std::vector<double>& max
   // Records that never leave 0 (no impact at all): the levels start one step above 0.
   if (!(lo > 0)) lo = hi / levels;
   if (!(hi > lo))
-    return Error{"fragility: the records' largest EDP values are too alike to spread thresholds "
-                 "between their percentiles"};
+    return Error{
+        "fragility: the records' largest EDP values are too alike to spread thresholds "
+        "between their percentiles"};
   std::vector<double> t;
   for (int k = 0; k < levels; ++k) t.push_back(lo + (hi - lo) * k / (levels - 1));
   return t;

@@ -90,8 +90,7 @@ struct Interval {
   double lo = 0, hi = 0;
   int resamples = 0;  // resamples that gave a value
 };
-std::optional<Interval> PercentileInterval(std::vector<double> values, int attempted,
-                                           double level);
+std::optional<Interval> PercentileInterval(std::vector<double> values, int attempted, double level);
 
 // Bootstrap intervals of a fit's median and beta: the fit repeated on each resample of the
 // records (resampling the capacities, censored or not).

@@ -170,8 +170,8 @@ TEST(Fragility, PercentilesAndAutomaticThresholds) {
 
 TEST(Fragility, FittedVolumeCountsOnlyCellsWithValues) {
   const std::vector<double> im{0, 1, 2, 4}, edp{10, 20, 40};
-  std::vector<std::vector<double>> full{{0.1, 0.2, 0.4, 0.8}, {0.0, 0.1, 0.2, 0.5},
-                                        {0.0, 0.0, 0.1, 0.3}};
+  std::vector<std::vector<double>> full{
+      {0.1, 0.2, 0.4, 0.8}, {0.0, 0.1, 0.2, 0.5}, {0.0, 0.0, 0.1, 0.3}};
   std::vector<std::vector<std::optional<double>>> v;
   for (const auto& r : full) v.emplace_back(r.begin(), r.end());
   const PartialVolume all = FittedSurfaceVolume(im, edp, v);
