@@ -363,17 +363,22 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
   // that their volumes integrate over the same EDP range).
   std::vector<double> thr = s.thresholds;
   if (thr.empty()) {
-    std::vector<double> maxima;
-    for (const FragilityDesign& d : data)
-      for (const auto& e : d.edp) maxima.push_back(*std::max_element(e.begin(), e.end()));
+    std::vector<std::vector<double>> maxima;
+    size_t n = 0;
+    for (const FragilityDesign& d : data) {
+      maxima.emplace_back();
+      for (const auto& e : d.edp) maxima.back().push_back(*std::max_element(e.begin(), e.end()));
+      n += d.edp.size();
+    }
     auto t = analysis::AutomaticThresholds(maxima, s.threshold_levels);
     if (!t) return Error{t.error() + " (give stages.fragility.thresholds)"};
     thr = std::move(t).value();
     std::fprintf(stderr,
-                 "fragility: thresholds from the IDA: %zu levels of %s from %s to %s (10th to "
-                 "90th percentile of the %zu records' largest smoothed %s)\n",
-                 thr.size(), s.edp.c_str(), Num(thr.front()).c_str(), Num(thr.back()).c_str(),
-                 maxima.size(), s.edp.c_str());
+                 "fragility: thresholds from the IDA: %zu levels of %s from %s to %s (from the "
+                 "10th percentile of the %zu records' largest smoothed %s to the highest that %d "
+                 "records of every design reach, at most their 90th percentile)\n",
+                 thr.size(), s.edp.c_str(), Num(thr.front()).c_str(), Num(thr.back()).c_str(), n,
+                 s.edp.c_str(), analysis::kMinObserved);
   }
   for (FragilityDesign& d : data)
     for (size_t r = 0; r < d.sa.size(); ++r) {

@@ -11,6 +11,7 @@ add_executable(vida_tests
   hazard_test.cc
   curve_test.cc
   result_schema_test.cc
+  fragility_stage_test.cc
 )
 target_include_directories(vida_tests PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida_tests PRIVATE vida_config vida_scheduler vida_engine_testing nlohmann_json::nlohmann_json

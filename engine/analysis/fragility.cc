@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <random>
 
 #include "engine/common/check.h"
@@ -199,24 +200,26 @@ double Percentile(std::vector<double> v, double p) {
   return v[lo] + (h - static_cast<double>(lo)) * (v[lo + 1] - v[lo]);
 }
 
-Expected<std::vector<double>> AutomaticThresholds(const std::vector<double>& maxima, int levels,
-                                                  double lo_pct, double hi_pct) {
+Expected<std::vector<double>> AutomaticThresholds(const std::vector<std::vector<double>>& maxima,
+                                                  int levels, double lo_pct, double hi_pct) {
   VIDA_CHECK(levels >= 2, "at least 2 threshold levels");
-  if (maxima.empty()) return Error{"fragility: no IDA curve to choose thresholds from"};
-  const double hi = Percentile(maxima, hi_pct);
-  double lo = Percentile(maxima, lo_pct);
+  std::vector<double> all;
+  for (const auto& m : maxima) all.insert(all.end(), m.begin(), m.end());
+  if (all.empty()) return Error{"fragility: no IDA curve to choose thresholds from"};
+  double hi = Percentile(all, hi_pct);
+  for (auto m : maxima) {
+    if (m.size() < static_cast<size_t>(kMinObserved)) continue;
+    std::nth_element(m.begin(), m.begin() + (kMinObserved - 1), m.end(), std::greater<>());
+    hi = std::min(hi, m[kMinObserved - 1]);
+  }
   if (!(hi > 0))
-    return Error{"fragility: the records' largest EDP is <= 0 up to the " +
-                 std::to_string(static_cast<int>(hi_pct)) +
-                 "th percentile: no threshold inside the IDA's range"};
-  // Records that never leave 0 (no impact at all): the levels start one step above 0.
-  if (!(lo > 0)) lo = hi / levels;
-  if (!(hi > lo))
-    return Error{
-        "fragility: the records' largest EDP values are too alike to spread thresholds "
-        "between their percentiles"};
+    return Error{"fragility: fewer than " + std::to_string(kMinObserved) +
+                 " records of some design ever exceed 0: no threshold inside the IDA's range"};
+  double lo = Percentile(all, lo_pct);
+  if (!(lo > 0 && lo < hi)) lo = hi / levels;
   std::vector<double> t;
-  for (int k = 0; k < levels; ++k) t.push_back(lo + (hi - lo) * k / (levels - 1));
+  for (int k = 0; k + 1 < levels; ++k) t.push_back(lo + (hi - lo) * k / (levels - 1));
+  t.push_back(hi);  // exactly: hi may be a record's maximum, which must still reach it
   return t;
 }
 

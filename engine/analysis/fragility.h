@@ -73,11 +73,18 @@ PartialVolume FittedSurfaceVolume(const std::vector<double>& im, const std::vect
 // (Hyndman & Fan type 7, numpy's default). REQUIRES !v.empty().
 double Percentile(std::vector<double> v, double p);
 
-// Thresholds inside the range the IDA reaches: `levels` equally spaced values from the
-// `lo_pct`-th to the `hi_pct`-th percentile of `maxima` (each record's largest smoothed EDP).
-// An error when that range is empty (the records' maxima are too alike) or not positive.
-Expected<std::vector<double>> AutomaticThresholds(const std::vector<double>& maxima, int levels,
-                                                  double lo_pct = 10, double hi_pct = 90);
+// Thresholds inside the range the IDA reaches, common to every design (so that their volumes
+// integrate over one EDP range) and within reach of every design: maxima[d] holds each record's
+// largest smoothed EDP under design d. `levels` equally spaced values from lo to hi, where
+//   hi = the smaller of the `hi_pct`-th percentile of all maxima and, over the designs with at
+//        least kMinObserved records, the kMinObserved-th largest of a design's maxima (so that
+//        every such design has enough records reaching every threshold to fit it);
+//   lo = the `lo_pct`-th percentile of all maxima, or hi / levels when that is not in (0, hi)
+//        (records that never impact, or a design that reaches little).
+// An error when hi is not > 0.
+Expected<std::vector<double>> AutomaticThresholds(const std::vector<std::vector<double>>& maxima,
+                                                  int levels, double lo_pct = 10,
+                                                  double hi_pct = 90);
 
 // Resampling records with replacement: `resamples` lists of n indices in [0, n), drawn from a
 // 64-bit Mersenne twister seeded with `seed` (the same lists on every platform).

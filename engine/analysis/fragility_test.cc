@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -152,20 +153,36 @@ TEST(Fragility, PercentilesAndAutomaticThresholds) {
   EXPECT_DOUBLE_EQ(Percentile({3, 1, 2, 4}, 0), 1.0);
   EXPECT_DOUBLE_EQ(Percentile({3, 1, 2, 4}, 100), 4.0);
   EXPECT_DOUBLE_EQ(Percentile({10, 20, 30, 40, 50, 60, 70, 80, 90, 100, 110}, 10), 20.0);
-  // Maxima 10..110: the 10th percentile is 20, the 90th 100; 5 levels between.
+  // One design, maxima 10..110: the 10th percentile is 20, the 90th 100, the third largest 90
+  // (the highest threshold 3 records reach): from 20 to 90.
   std::vector<double> maxima;
   for (int k = 1; k <= 11; ++k) maxima.push_back(10.0 * k);
-  auto t = AutomaticThresholds(maxima, 5);
+  auto t = AutomaticThresholds({maxima}, 5);
   ASSERT_TRUE(t) << t.error();
-  EXPECT_EQ(*t, (std::vector<double>{20, 40, 60, 80, 100}));
+  EXPECT_EQ(*t, (std::vector<double>{20, 37.5, 55, 72.5, 90}));
+  // Every threshold is reached by at least kMinObserved records of every design.
+  const std::vector<double> weak{1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11};
+  auto both = AutomaticThresholds({maxima, weak}, 4);
+  ASSERT_TRUE(both) << both.error();
+  EXPECT_DOUBLE_EQ(both->back(), 9.0);  // the weak design's third largest
+  for (const auto& m : {maxima, weak})
+    EXPECT_GE(std::count_if(m.begin(), m.end(), [&](double v) { return v >= both->back(); }),
+              kMinObserved);
+  // The 10th percentile of the pooled maxima, 3.1, is below 9: kept.
+  EXPECT_DOUBLE_EQ(both->front(), Percentile({1,  2,  3,  4,  5,  6,  7,  8,  9,  10,  11,
+                                              10, 20, 30, 40, 50, 60, 70, 80, 90, 100, 110},
+                                             10));
   // Records that never impact: the levels start one step above 0.
-  auto z = AutomaticThresholds({0, 0, 0, 0, 0, 0, 40, 50, 60, 80, 100}, 4);
+  auto z = AutomaticThresholds({{0, 0, 0, 0, 0, 0, 40, 50, 60, 80, 100}}, 4);
   ASSERT_TRUE(z) << z.error();
-  EXPECT_DOUBLE_EQ(z->front(), z->back() / 4);
-  EXPECT_DOUBLE_EQ(z->back(), Percentile({0, 0, 0, 0, 0, 0, 40, 50, 60, 80, 100}, 90));
-  EXPECT_FALSE(AutomaticThresholds({5, 5, 5, 5}, 10));
-  EXPECT_FALSE(AutomaticThresholds({0, 0, 0}, 10));
-  EXPECT_FALSE(AutomaticThresholds({}, 10));
+  EXPECT_DOUBLE_EQ(z->back(), 60.0);
+  EXPECT_DOUBLE_EQ(z->front(), 15.0);
+  // A design with fewer than kMinObserved records does not bound the range.
+  auto few = AutomaticThresholds({maxima, {0.5, 0.5}}, 5);
+  ASSERT_TRUE(few);
+  EXPECT_DOUBLE_EQ(few->back(), 90.0);
+  EXPECT_FALSE(AutomaticThresholds({{0, 0, 0}}, 10));
+  EXPECT_FALSE(AutomaticThresholds({{}}, 10));
 }
 
 TEST(Fragility, FittedVolumeCountsOnlyCellsWithValues) {

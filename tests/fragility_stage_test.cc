@@ -1,0 +1,238 @@
+// The fragility stage (scheduler::RunFragility) on synthetic IDA curves stored in a campaign
+// database: what it stores where a threshold is out of reach, automatic against explicit
+// thresholds, the bootstrap intervals and their overlap (docs/fragility.md).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "engine/analysis/fragility.h"
+#include "scheduler/stages.h"
+#include "store/stage_tables.h"
+#include "store/store.h"
+
+namespace vida {
+namespace {
+
+using store::DesignChoiceRow;
+using store::FragilityRow;
+using store::FragilitySurfaceRow;
+
+constexpr int kRecords = 12;
+const std::vector<double> kSa{0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.5, 3.0};
+
+// A record's impact count at `sa`: 100 k (sa / 0.5)^2, k lognormal over the records (spread
+// 0.25) times the design's factor; a design with factor f reaches a threshold at sa / sqrt(f).
+long Impacts(double k, double sa) { return std::lround(100 * k * (sa / 0.5) * (sa / 0.5)); }
+
+std::vector<double> RecordFactors() {
+  std::mt19937_64 rng(42);
+  std::normal_distribution<double> g(0, 1);
+  std::vector<double> k;
+  for (int r = 0; r < kRecords; ++r) k.push_back(std::exp(0.25 * g(rng)));
+  return k;
+}
+
+// A campaign whose IDA ran designs with these factors on kRecords records at kSa.
+std::unique_ptr<store::Store> Ida(const std::vector<double>& factors) {
+  auto s = store::Store::Open(":memory:");
+  EXPECT_TRUE(s) << s.error();
+  store::CampaignRow c;
+  c.name = "fragility";
+  c.model_json = c.integrator_json = "{}";
+  c.t1_s = c.period_s = 0.23;
+  EXPECT_TRUE((*s)->CreateCampaign(c));
+  for (int r = 0; r < kRecords; ++r)
+    EXPECT_TRUE((*s)->PutRecord({"h" + std::to_string(100 + r), "r" + std::to_string(r) + ".AT2",
+                                 "x", "synthetic", 0.01, 3, 0.02, 0.3, 0.6},
+                                {1, 2, 3}));
+  std::vector<store::IdaDesignRow> designs;
+  for (size_t d = 0; d < factors.size(); ++d)
+    designs.push_back({static_cast<long>(d), 0.04 + 0.01 * d, 0.5, "config"});
+  EXPECT_TRUE(store::ReplaceIdaDesigns(**s, designs));
+  const auto k = RecordFactors();
+  for (size_t d = 0; d < factors.size(); ++d)
+    for (int r = 0; r < kRecords; ++r)
+      for (double sa : kSa) {
+        store::JobRow j;
+        j.id = "d" + std::to_string(d) + "r" + std::to_string(r) + "s" + std::to_string(sa);
+        j.stage = "ida";
+        j.design_point = static_cast<long>(d);
+        j.point_kind = "ida";
+        j.record_hash = "h" + std::to_string(100 + r);
+        j.gap_m = designs[d].gap_m;
+        j.cor = designs[d].cor;
+        j.sa_g = sa;
+        EXPECT_EQ(*(*s)->InsertJobs({j}), 1);
+        store::ResultRow res;
+        res.job_seq = *(*s)->JobSeq(j.id);
+        res.job_id = j.id;
+        res.n_imp = Impacts(k[static_cast<size_t>(r)] * factors[d], sa);
+        res.worker = "w";
+        res.attempts = 1;
+        EXPECT_TRUE(*(*s)->Complete(res));
+      }
+  EXPECT_TRUE((*s)->Flush());
+  return std::move(s).value();
+}
+
+config::StagesSpec Spec(std::vector<double> thresholds) {
+  config::StagesSpec s;
+  s.ida = s.fragility = true;
+  s.edp = "n_imp";
+  s.window = 1;
+  s.thresholds = std::move(thresholds);
+  s.method = "mle";
+  s.bootstrap = 100;
+  s.bootstrap_seed = 3;
+  return s;
+}
+
+TEST(FragilityStage, UnreachableThresholdsStoreNullAndCoverBelowOne) {
+  // The largest count is 100 x 1.6 x 36 ~ 6000: thresholds 1e5 and 2e5 are never reached.
+  auto st = Ida({1.0});
+  ASSERT_TRUE(scheduler::RunFragility(*st, Spec({100, 200, 400, 800, 1e5, 2e5})));
+  auto fits = store::FragilityFits(*st);
+  ASSERT_TRUE(fits) << fits.error();
+  ASSERT_EQ(fits->size(), 6u);
+  for (const FragilityRow& f : *fits) {
+    EXPECT_EQ(f.used + f.censored, kRecords);
+    EXPECT_EQ(f.method, "mle");
+    if (f.threshold > 1e4) {
+      EXPECT_EQ(f.median_sa, std::nullopt);
+      EXPECT_EQ(f.beta, std::nullopt);
+      EXPECT_EQ(f.median_lo, std::nullopt);
+      EXPECT_EQ(f.censored, kRecords);
+    } else {
+      ASSERT_TRUE(f.median_sa) << f.threshold;
+      // X_m = 0.5 sqrt(t / 100) / k_median: the records' median k is near 1.
+      EXPECT_NEAR(*f.median_sa / (0.5 * std::sqrt(f.threshold / 100)), 1.0, 0.3);
+      ASSERT_TRUE(f.median_lo && f.median_hi);
+      EXPECT_LE(*f.median_lo, *f.median_hi);
+    }
+  }
+  auto surface = store::FragilitySurface(*st);
+  ASSERT_TRUE(surface) << surface.error();
+  ASSERT_EQ(surface->size(), 6 * kSa.size());
+  long nulls = 0;
+  for (const FragilitySurfaceRow& r : *surface) {
+    if (r.threshold > 1e4) {
+      EXPECT_EQ(r.p, std::nullopt);  // no fit: NULL, never 0
+      EXPECT_EQ(r.observed, 0.0);    // no record reached it: an observed fraction of 0
+      ++nulls;
+    } else {
+      ASSERT_TRUE(r.p);
+      EXPECT_GE(*r.p, 0.0);
+      EXPECT_LE(*r.p, 1.0);
+    }
+  }
+  EXPECT_EQ(nulls, 2 * static_cast<long>(kSa.size()));
+  auto choice = store::DesignChoices(*st);
+  ASSERT_TRUE(choice) << choice.error();
+  ASSERT_EQ(choice->size(), 1u);
+  const DesignChoiceRow& c = (*choice)[0];
+  // Fitted: the band [100, 800] of [100, 2e5].
+  ASSERT_TRUE(c.coverage);
+  EXPECT_NEAR(*c.coverage, 700.0 / (2e5 - 100), 1e-12);
+  ASSERT_TRUE(c.fitted_volume);
+  EXPECT_TRUE(c.chosen);
+  ASSERT_TRUE(c.volume_lo && c.volume_hi);
+  EXPECT_LT(*c.volume_lo, *c.volume_hi);
+  EXPECT_EQ(c.resamples, 100);
+  // The volume is that of the fitted rows alone.
+  std::vector<std::vector<double>> rows;
+  for (const FragilitySurfaceRow& r : *surface)
+    if (r.threshold < 1e4) {
+      if (r.sa_g == kSa.front()) rows.emplace_back();
+      rows.back().push_back(*r.p);
+    }
+  EXPECT_NEAR(*c.fitted_volume / analysis::SurfaceVolume(kSa, {100, 200, 400, 800}, rows), 1.0,
+              1e-12);
+}
+
+TEST(FragilityStage, AutomaticThresholdsLieInsideTheIdaRange) {
+  auto st = Ida({1.0, 0.5});
+  config::StagesSpec spec = Spec({});
+  spec.threshold_levels = 8;
+  ASSERT_TRUE(scheduler::RunFragility(*st, spec));
+  // The rule, recomputed from every record's largest count under each design (window 1: no
+  // smoothing; the counts grow with Sa, so the largest is at the top level).
+  const auto k = RecordFactors();
+  std::vector<std::vector<double>> maxima;
+  for (double f : {1.0, 0.5}) {
+    maxima.emplace_back();
+    for (double kr : k) maxima.back().push_back(static_cast<double>(Impacts(kr * f, kSa.back())));
+  }
+  const auto want = analysis::AutomaticThresholds(maxima, 8);
+  ASSERT_TRUE(want);
+  auto fits = store::FragilityFits(*st);
+  ASSERT_TRUE(fits) << fits.error();
+  ASSERT_EQ(fits->size(), 16u);
+  for (size_t j = 0; j < 8; ++j) {
+    EXPECT_DOUBLE_EQ((*fits)[j].threshold, (*want)[j]);
+    EXPECT_DOUBLE_EQ((*fits)[8 + j].threshold, (*want)[j]);
+  }
+  // Inside the range of both designs: every threshold has a fit, every surface is covered.
+  for (const FragilityRow& f : *fits) {
+    EXPECT_TRUE(f.median_sa) << f.design << " " << f.threshold;
+    EXPECT_GE(f.used, analysis::kMinObserved);
+  }
+  auto choice = store::DesignChoices(*st);
+  ASSERT_TRUE(choice);
+  EXPECT_EQ((*choice)[0].coverage, 1.0);
+  EXPECT_EQ((*choice)[1].coverage, 1.0);
+  EXPECT_TRUE((*choice)[1].chosen);  // half the impacts: the smaller volume
+  // Explicit thresholds are used as given.
+  ASSERT_TRUE(scheduler::RunFragility(*st, Spec({150, 300, 450})));
+  fits = store::FragilityFits(*st);
+  ASSERT_EQ(fits->size(), 6u);
+  EXPECT_EQ((*fits)[0].threshold, 150);
+  EXPECT_EQ((*fits)[1].threshold, 300);
+  EXPECT_EQ((*fits)[2].threshold, 450);
+}
+
+TEST(FragilityStage, TheChoiceSaysWhenIntervalsOverlap) {
+  // Designs 0 and 1 differ by 2 %, design 2 has a third of the impacts: 2 is chosen and its
+  // interval is clear of the others'; with design 2 gone, 0 and 1 overlap.
+  auto st = Ida({1.0, 1.02, 0.33});
+  const auto spec = Spec({100, 200, 300, 400, 500});
+  ASSERT_TRUE(scheduler::RunFragility(*st, spec));
+  auto choice = store::DesignChoices(*st);
+  ASSERT_TRUE(choice);
+  ASSERT_EQ(choice->size(), 3u);
+  EXPECT_TRUE((*choice)[2].chosen);
+  EXPECT_EQ((*choice)[2].overlaps, false);
+  EXPECT_EQ((*choice)[0].overlaps, false);
+  EXPECT_EQ((*choice)[1].overlaps, false);
+  const auto first = *choice;
+  // Seeded: a re-run stores the same intervals.
+  ASSERT_TRUE(scheduler::RunFragility(*st, spec));
+  EXPECT_EQ(store::DesignChoices(*st)->at(2).volume_lo, first[2].volume_lo);
+  auto close = Ida({1.0, 1.02});
+  ASSERT_TRUE(scheduler::RunFragility(*close, spec));
+  choice = store::DesignChoices(*close);
+  ASSERT_TRUE(choice);
+  EXPECT_TRUE((*choice)[0].chosen);  // design 1 has 2 % more impacts
+  EXPECT_EQ((*choice)[0].overlaps, true);
+  EXPECT_EQ((*choice)[1].overlaps, true);
+}
+
+TEST(FragilityStage, ADesignWithoutAFittedCellHasNoVolumeAndIsNotChosen) {
+  // Design 1 has a hundredth of the impacts: it never reaches 1000 or more.
+  auto st = Ida({1.0, 0.01});
+  auto spec = Spec({1000, 2000, 3000});
+  spec.bootstrap = 0;
+  ASSERT_TRUE(scheduler::RunFragility(*st, spec));
+  auto choice = store::DesignChoices(*st);
+  ASSERT_TRUE(choice);
+  EXPECT_TRUE((*choice)[0].chosen);
+  EXPECT_EQ((*choice)[0].volume_lo, std::nullopt);  // bootstrap: 0
+  EXPECT_EQ((*choice)[0].overlaps, std::nullopt);
+  EXPECT_FALSE((*choice)[1].chosen);
+  EXPECT_EQ((*choice)[1].fitted_volume, std::nullopt);
+  EXPECT_EQ((*choice)[1].coverage, 0.0);
+}
+
+}  // namespace
+}  // namespace vida
