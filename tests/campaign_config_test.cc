@@ -90,6 +90,36 @@ TEST(CampaignConfig, EmptySectionsTakeTheOptionsStructsDefaults) {
   EXPECT_EQ(c->integrator.rest_fraction, want.rest_fraction);
 }
 
+TEST(CampaignConfig, FragilityDefaultsAndAutomaticThresholds) {
+  std::string text = Read(Source("configs/demo.yaml"));
+  const std::string given =
+      "    thresholds: {from: 50, to: 1000, count: 20}\n"
+      "    method: moments                   # or mle (records that never reach a threshold "
+      "censored)\n";
+  const size_t at = text.find(given);
+  ASSERT_NE(at, std::string::npos);
+  auto c = ParseCampaign(text, Source("configs/demo.yaml"));
+  ASSERT_TRUE(c) << c.error();
+  EXPECT_EQ(c->stages.thresholds.size(), 20u);
+  EXPECT_EQ(c->stages.method, "moments");
+  // Without thresholds: chosen from the IDA, 10 levels; mle, 200 resamples, seed 1.
+  text.replace(at, given.size(), "");
+  c = ParseCampaign(text, Source("configs/demo.yaml"));
+  ASSERT_TRUE(c) << c.error();
+  EXPECT_TRUE(c->stages.thresholds.empty());
+  EXPECT_EQ(c->stages.threshold_levels, 10);
+  EXPECT_EQ(c->stages.method, "mle");
+  EXPECT_EQ(c->stages.bootstrap, 200);
+  EXPECT_EQ(c->stages.bootstrap_seed, 1);
+  const std::string edp = "    edp: n_imp\n";
+  text.replace(text.find(edp), edp.size(), edp + "    levels: 6\n    bootstrap: 0\n    seed: 9\n");
+  c = ParseCampaign(text, Source("configs/demo.yaml"));
+  ASSERT_TRUE(c) << c.error();
+  EXPECT_EQ(c->stages.threshold_levels, 6);
+  EXPECT_EQ(c->stages.bootstrap, 0);
+  EXPECT_EQ(c->stages.bootstrap_seed, 9);
+}
+
 TEST(CampaignConfig, PaperConfigNamesTwelveRecords) {
   auto c = LoadCampaign(Source("configs/paper.yaml"));
   VIDA_REQUIRE_SHARED(std::string(VIDA_SHARED_DIR) + "/records/index.json");
@@ -354,6 +384,19 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"span_twice", "span: 12.0, elements: 8}",
             "span: 12.0, elements: 8,\n         span: 9.0}",
             "model.pipe.span: duplicate key (given at lines 8 and 9)"},
+        Bad{"thresholds_order", "thresholds: {from: 50, to: 1000, count: 20}",
+            "thresholds: [100, 50]", "stages.fragility.thresholds: must be increasing"},
+        Bad{"levels_and_thresholds", "thresholds: {from: 50, to: 1000, count: 20}",
+            "thresholds: [50, 100]\n    levels: 4",
+            "stages.fragility.levels: counts the thresholds chosen from the IDA"},
+        Bad{"levels_one", "thresholds: {from: 50, to: 1000, count: 20}", "levels: 1",
+            "stages.fragility.levels: must be >= 2"},
+        Bad{"bootstrap_negative", "thresholds: {from: 50, to: 1000, count: 20}", "bootstrap: -1",
+            "stages.fragility.bootstrap: must be >= 0"},
+        Bad{"seed_negative", "thresholds: {from: 50, to: 1000, count: 20}", "seed: -3",
+            "stages.fragility.seed: must be >= 0"},
+        Bad{"method_name", "method: moments ", "method: mom ",
+            "stages.fragility.method: must be mle or moments"},
         Bad{"record_twice",
             "    pick: 3                           # designs spread along the global front",
             "    records: [synthetic-1, synthetic-1]\n    pick: 3",

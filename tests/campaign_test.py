@@ -73,8 +73,14 @@ def test_stages_end_to_end_on_demo():
     assert rows(dbf, "SELECT count(*) FROM fragility")[0][0] == 3 * 20
     assert rows(dbf, "SELECT count(*) FROM fragility_surface")[0][0] == 3 * 20 * 12
     assert rows(dbf, "SELECT count(*) FROM fragility_surface WHERE probability < 0 OR probability > 1")[0][0] == 0
-    choice = rows(dbf, "SELECT design, volume, chosen FROM design_choice ORDER BY volume")
+    # No probability where no fit exists (NULL, never 0), and one wherever a fit does.
+    assert rows(dbf, "SELECT count(*) FROM fragility_surface s JOIN fragility f USING (design, threshold)"
+                     " WHERE (f.median_sa IS NULL) != (s.probability IS NULL)")[0][0] == 0
+    assert rows(dbf, "SELECT count(*) FROM fragility WHERE used + censored != 4")[0][0] == 0
+    choice = rows(dbf, "SELECT design, volume, chosen, coverage, volume_lo, volume_hi FROM design_choice"
+                       " ORDER BY volume IS NULL, volume")
     assert len(choice) == 3 and choice[0][2] == 1 and sum(c[2] for c in choice) == 1, choice
+    assert all(0 <= c[3] <= 1 and (c[1] is None) == (c[3] == 0) for c in choice), choice
     # Every stage re-runs alone without repeating a simulation, to the same tables.
     before = rows(dbf, "SELECT * FROM design_choice ORDER BY design")
     for stage in ("surrogate", "pareto", "ida", "fragility"):
