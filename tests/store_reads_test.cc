@@ -578,7 +578,7 @@ void MakeOldFragilityTables(const std::string& p) {
             "");
 }
 
-void ExpectOldFragilityRead(Store& s, bool migrated) {
+void ExpectOldFragilityRead(Store& s) {
   auto fits = FragilityFits(s);
   ASSERT_TRUE(fits) << fits.error();
   ASSERT_EQ(fits->size(), 2u);
@@ -597,12 +597,6 @@ void ExpectOldFragilityRead(Store& s, bool migrated) {
   EXPECT_TRUE((*choice)[0].chosen);
   EXPECT_EQ((*choice)[0].coverage, std::nullopt);  // not known
   EXPECT_EQ((*choice)[0].volume_lo, std::nullopt);
-  if (!migrated) return;
-  // The migrated tables hold NULL where the old ones could not.
-  ASSERT_TRUE(ReplaceDesignChoice(s, {{0, 0.05, 0.4, std::nullopt, false, 0.0}}));
-  ASSERT_TRUE(ReplaceFragilitySurface(s, {{0, 200, 1.0, std::nullopt, std::nullopt}}));
-  ASSERT_TRUE(s.Flush());
-  EXPECT_EQ((*DesignChoices(s))[0].fitted_volume, std::nullopt);
 }
 
 TEST(StageTables, AnOlderDatabasesFragilityTablesAreReadAndMigrated) {
@@ -613,16 +607,22 @@ TEST(StageTables, AnOlderDatabasesFragilityTablesAreReadAndMigrated) {
     // vida report opens read-only: nothing is migrated, and the reads still hold.
     auto ro = Store::OpenReadOnly(p);
     ASSERT_TRUE(ro) << ro.error();
-    ExpectOldFragilityRead(**ro, false);
+    ExpectOldFragilityRead(**ro);
   }
   auto rw = Store::Open(p);
   ASSERT_TRUE(rw) << rw.error();
-  ExpectOldFragilityRead(**rw, true);
+  ExpectOldFragilityRead(**rw);
+  // The migrated table itself holds NULL for the old P = 0 of the unfitted threshold.
   std::string error;
-  const auto nulls = testing::RawRows(
-      p, "SELECT count(*) FROM fragility_surface WHERE probability IS NULL", &error);
+  const auto cells = testing::RawRows(
+      p, "SELECT threshold, probability IS NULL FROM fragility_surface ORDER BY threshold", &error);
   ASSERT_EQ(error, "");
-  EXPECT_EQ(nulls[0][0], "1");
+  EXPECT_EQ(cells, (std::vector<std::vector<std::string>>{{"100.0", "0"}, {"200.0", "1"}}));
+  // And the migrated tables take NULL where the old ones could not.
+  ASSERT_TRUE(ReplaceDesignChoice(**rw, {{0, 0.05, 0.4, std::nullopt, false, 0.0}}));
+  ASSERT_TRUE(ReplaceFragilitySurface(**rw, {{0, 200, 1.0, std::nullopt, std::nullopt}}));
+  ASSERT_TRUE((*rw)->Flush());
+  EXPECT_EQ((*DesignChoices(**rw))[0].fitted_volume, std::nullopt);
   rw->reset();
   // Opening again migrates nothing more.
   auto again = Store::Open(p);
