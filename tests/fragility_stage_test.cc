@@ -127,6 +127,17 @@ TEST(FragilityStage, UnreachableThresholdsStoreNullAndCoverBelowOne) {
       EXPECT_LE(*r.p, 1.0);
     }
   }
+  // The empirical fractions: at 0.25 g no record has 100 impacts (about 25), at 3 g all have.
+  EXPECT_EQ(surface->front().threshold, 100);
+  EXPECT_EQ(surface->front().sa_g, kSa.front());
+  EXPECT_EQ(surface->front().observed, 0.0);
+  EXPECT_EQ((*surface)[kSa.size() - 1].observed, 1.0);
+  const auto k = RecordFactors();
+  const long at_1g =
+      std::count_if(k.begin(), k.end(), [](double x) { return Impacts(x, 1.0) >= 400; });
+  EXPECT_EQ((*surface)[2 * kSa.size() + 3].threshold, 400);
+  EXPECT_EQ((*surface)[2 * kSa.size() + 3].sa_g, 1.0);
+  EXPECT_DOUBLE_EQ(*(*surface)[2 * kSa.size() + 3].observed, at_1g / double(kRecords));
   EXPECT_EQ(nulls, 2 * static_cast<long>(kSa.size()));
   auto choice = store::DesignChoices(*st);
   ASSERT_TRUE(choice) << choice.error();
