@@ -402,11 +402,15 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
   // [design][threshold] medians and betas, [design] volumes, over the resamples.
   std::vector<std::vector<std::vector<double>>> medians(data.size()), betas(data.size());
   std::vector<std::vector<double>> volumes(data.size());
+  std::vector<long> smallest(data.size(), 0);  // resamples in which the design's is the least
+  long decided = 0;                            // resamples in which some design has a volume
   for (size_t d = 0; d < data.size(); ++d) {
     medians[d].resize(thr.size());
     betas[d].resize(thr.size());
   }
-  for (const auto& sample : samples)
+  for (const auto& sample : samples) {
+    std::optional<size_t> least;
+    std::optional<double> least_volume;
     for (size_t d = 0; d < data.size(); ++d) {
       std::map<std::string, size_t> local;
       for (size_t k = 0; k < data[d].hashes.size(); ++k) local[data[d].hashes[k]] = k;
@@ -419,8 +423,14 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
           medians[d][j].push_back(b.fits[j]->median);
           betas[d][j].push_back(b.fits[j]->beta);
         }
-      if (b.volume.volume) volumes[d].push_back(*b.volume.volume);
+      if (b.volume.volume) {
+        volumes[d].push_back(*b.volume.volume);
+        if (!least_volume || *b.volume.volume < *least_volume)
+          least = d, least_volume = *b.volume.volume;
+      }
     }
+    if (least) ++smallest[*least], ++decided;
+  }
   std::vector<store::FragilityRow> fits;
   std::vector<store::FragilitySurfaceRow> surface_rows;
   std::vector<store::DesignChoiceRow> choice;
@@ -456,6 +466,7 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
     c.fitted_volume = sf.volume.volume;
     c.coverage = sf.volume.coverage;
     c.resamples = static_cast<long>(volumes[d].size());
+    if (decided > 0) c.smallest_share = static_cast<double>(smallest[d]) / decided;
     if (sf.volume.volume)
       if (const auto v = analysis::PercentileInterval(volumes[d], s.bootstrap, kIntervalLevel))
         c.volume_lo = v->lo, c.volume_hi = v->hi;
@@ -490,15 +501,18 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
     }
     std::fprintf(stderr, "fragility: design %ld chosen: %s", w.design, VolumeText(w).c_str());
     if (!w.volume_lo)
-      std::fprintf(stderr, " (no interval: bootstrap 0, or too few resamples fitted)\n");
+      std::fprintf(stderr, " (no interval: bootstrap 0, or too few resamples fitted)");
     else if (any)
-      std::fprintf(stderr,
-                   "; its %g %% interval overlaps that of design %s: these records do not "
-                   "separate them\n",
-                   100 * kIntervalLevel, overlapping.c_str());
+      std::fprintf(stderr, "; its %g %% interval overlaps that of design %s", 100 * kIntervalLevel,
+                   overlapping.c_str());
     else
-      std::fprintf(stderr, "; no other design's %g %% interval overlaps it\n",
-                   100 * kIntervalLevel);
+      std::fprintf(stderr, "; no other design's %g %% interval overlaps it", 100 * kIntervalLevel);
+    if (w.smallest_share)
+      std::fprintf(stderr,
+                   "; it has the smallest volume in %s %% of the resamples (each draws the same "
+                   "records for every design)",
+                   Num(100 * *w.smallest_share).c_str());
+    std::fprintf(stderr, "\n");
     double lo = 1, hi = 0;
     for (const auto& c : choice)
       if (c.fitted_volume) lo = std::min(lo, *c.coverage), hi = std::max(hi, *c.coverage);

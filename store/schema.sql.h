@@ -157,7 +157,7 @@ CREATE TABLE IF NOT EXISTS fragility_surface (
 CREATE TABLE IF NOT EXISTS design_choice (
   design INTEGER PRIMARY KEY, gap REAL NOT NULL, cor REAL NOT NULL, volume REAL,
   chosen INTEGER NOT NULL, coverage REAL, volume_lo REAL, volume_hi REAL,
-  resamples INTEGER, overlaps INTEGER
+  resamples INTEGER, overlaps INTEGER, smallest_share REAL
 );
 )SQL";
 

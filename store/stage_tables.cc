@@ -262,11 +262,12 @@ Expected<std::vector<FragilitySurfaceRow>> FragilitySurface(Store& st) {
 Expected<bool> ReplaceDesignChoice(Store& st, const std::vector<DesignChoiceRow>& rows) {
   return Replace(st, "DELETE FROM design_choice",
                  "INSERT INTO design_choice (design, gap, cor, volume, chosen, coverage,"
-                 " volume_lo, volume_hi, resamples, overlaps)"
-                 " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                 " volume_lo, volume_hi, resamples, overlaps, smallest_share)"
+                 " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                  "writing the design choice", rows, [](Statement& s, const DesignChoiceRow& r) {
                    s.Bind(r.design, r.gap_m, r.cor, r.fitted_volume, r.chosen ? 1L : 0L, r.coverage,
-                          r.volume_lo, r.volume_hi, r.resamples, OptBool(r.overlaps));
+                          r.volume_lo, r.volume_hi, r.resamples, OptBool(r.overlaps),
+                          r.smallest_share);
                  });
 }
 
@@ -276,8 +277,8 @@ Expected<std::vector<DesignChoiceRow>> DesignChoices(Store& st) {
   auto s = Statement::Read(
       st,
       *coverage ? "SELECT design, gap, cor, volume, chosen, coverage, volume_lo, volume_hi,"
-                  " resamples, overlaps FROM design_choice ORDER BY design"
-                : "SELECT design, gap, cor, volume, chosen, NULL, NULL, NULL, 0, NULL"
+                  " resamples, overlaps, smallest_share FROM design_choice ORDER BY design"
+                : "SELECT design, gap, cor, volume, chosen, NULL, NULL, NULL, 0, NULL, NULL"
                   " FROM design_choice ORDER BY design",
       "reading the design choice");
   if (!s) return Error{s.error()};
@@ -293,6 +294,7 @@ Expected<std::vector<DesignChoiceRow>> DesignChoices(Store& st) {
     d.volume_hi = r.OptReal(7);
     d.resamples = r.OptInt(8).value_or(0);
     if (auto o = r.OptInt(9)) d.overlaps = *o != 0;
+    d.smallest_share = r.OptReal(10);
     d.volume = d.fitted_volume.value_or(kNaN);
     return d;
   });

@@ -109,6 +109,9 @@ struct DesignChoiceRow {
   // This candidate's interval and the chosen one's overlap (on the chosen row: it overlaps
   // another's); none without intervals.
   std::optional<bool> overlaps;
+  // The share of the resamples (those in which some design has a volume) in which this design's
+  // volume is the smallest; none without resamples.
+  std::optional<double> smallest_share;
   // Deprecated, read only by report/report_data.cc until it reads `fitted_volume`: that, or NaN
   // (JSON null) when there is none. Never written to the database.
   double volume = std::numeric_limits<double>::quiet_NaN();

@@ -120,7 +120,8 @@ Expected<bool> MigrateFragilityTables(const QueryFn& query, const ExecFn& exec) 
         exec,
         "CREATE TABLE design_choice_new (design INTEGER PRIMARY KEY, gap REAL NOT NULL,"
         " cor REAL NOT NULL, volume REAL, chosen INTEGER NOT NULL, coverage REAL,"
-        " volume_lo REAL, volume_hi REAL, resamples INTEGER, overlaps INTEGER);"
+        " volume_lo REAL, volume_hi REAL, resamples INTEGER, overlaps INTEGER,"
+        " smallest_share REAL);"
         " INSERT INTO design_choice_new (design, gap, cor, volume, chosen)"
         " SELECT design, gap, cor, volume, chosen FROM design_choice;"
         " DROP TABLE design_choice;"

@@ -216,6 +216,8 @@ TEST(FragilityStage, TheChoiceSaysWhenIntervalsOverlap) {
   EXPECT_EQ((*choice)[2].overlaps, false);
   EXPECT_EQ((*choice)[0].overlaps, false);
   EXPECT_EQ((*choice)[1].overlaps, false);
+  EXPECT_EQ((*choice)[2].smallest_share, 1.0);  // the least volume in every resample
+  EXPECT_EQ((*choice)[0].smallest_share, 0.0);
   const auto first = *choice;
   // Seeded: a re-run stores the same intervals.
   ASSERT_TRUE(scheduler::RunFragility(*st, spec));
@@ -227,6 +229,10 @@ TEST(FragilityStage, TheChoiceSaysWhenIntervalsOverlap) {
   EXPECT_TRUE((*choice)[0].chosen);  // design 1 has 2 % more impacts
   EXPECT_EQ((*choice)[0].overlaps, true);
   EXPECT_EQ((*choice)[1].overlaps, true);
+  // Yet paired, resample by resample over the same records, design 1 (the same records' counts
+  // times 1.02) is never the smaller: what the marginal intervals cannot tell apart, the pairs do.
+  EXPECT_EQ((*choice)[0].smallest_share, 1.0);
+  EXPECT_EQ((*choice)[1].smallest_share, 0.0);
 }
 
 TEST(FragilityStage, ADesignWithoutAFittedCellHasNoVolumeAndIsNotChosen) {
@@ -240,6 +246,7 @@ TEST(FragilityStage, ADesignWithoutAFittedCellHasNoVolumeAndIsNotChosen) {
   EXPECT_TRUE((*choice)[0].chosen);
   EXPECT_EQ((*choice)[0].volume_lo, std::nullopt);  // bootstrap: 0
   EXPECT_EQ((*choice)[0].overlaps, std::nullopt);
+  EXPECT_EQ((*choice)[0].smallest_share, std::nullopt);
   EXPECT_FALSE((*choice)[1].chosen);
   EXPECT_EQ((*choice)[1].fitted_volume, std::nullopt);
   EXPECT_EQ((*choice)[1].coverage, 0.0);

@@ -499,7 +499,7 @@ TEST(StageTables, IdaDesignsFragilityAndChoice) {
                                         {1, 100, "mle", std::nullopt, std::nullopt, 1, 3}}));
   ASSERT_TRUE(ReplaceFragilitySurface(
       *s, {{0, 100, 2.0, 0.9, 1.0}, {0, 100, 1.0, 0.4, 0.5}, {1, 100, 1.0, std::nullopt, 0.25}}));
-  DesignChoiceRow c0{0, 0.05, 0.4, 1.5, false, 0.8, 1.2, 1.9, 200, true};
+  DesignChoiceRow c0{0, 0.05, 0.4, 1.5, false, 0.8, 1.2, 1.9, 200, true, 0.25};
   DesignChoiceRow c1{1, 0.07, 0.2, std::nullopt, true, 0.0};
   ASSERT_TRUE(ReplaceDesignChoice(*s, {c0, c1}));
   ASSERT_TRUE(s->Flush());
@@ -550,12 +550,14 @@ TEST(StageTables, IdaDesignsFragilityAndChoice) {
   EXPECT_EQ((*choice)[0].volume_hi, 1.9);
   EXPECT_EQ((*choice)[0].resamples, 200);
   EXPECT_EQ((*choice)[0].overlaps, true);
+  EXPECT_EQ((*choice)[0].smallest_share, 0.25);
   EXPECT_TRUE((*choice)[1].chosen);
   EXPECT_EQ((*choice)[1].fitted_volume, std::nullopt);
   EXPECT_TRUE(std::isnan((*choice)[1].volume));
   EXPECT_EQ((*choice)[1].coverage, 0.0);
   EXPECT_EQ((*choice)[1].volume_lo, std::nullopt);
   EXPECT_EQ((*choice)[1].overlaps, std::nullopt);
+  EXPECT_EQ((*choice)[1].smallest_share, std::nullopt);
   EXPECT_EQ((*choice)[1].gap_m, 0.07);
 }
 
@@ -629,7 +631,7 @@ TEST(StageTables, AnOlderDatabasesFragilityTablesAreReadAndMigrated) {
   ASSERT_TRUE(again) << again.error();
   EXPECT_EQ(
       testing::RawRows(p, "SELECT count(*) FROM pragma_table_info('design_choice')", &error)[0][0],
-      "10");
+      "11");
 }
 
 TEST(StoreReads, ASampleWithoutItsOrbitRowHasNoPeriod) {
