@@ -403,14 +403,17 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
   std::vector<std::vector<std::vector<double>>> medians(data.size()), betas(data.size());
   std::vector<std::vector<double>> volumes(data.size());
   std::vector<long> smallest(data.size(), 0);  // resamples in which the design's is the least
-  long decided = 0;                            // resamples in which some design has a volume
+  long decided = 0;                            // resamples that compare the designs
   for (size_t d = 0; d < data.size(); ++d) {
     medians[d].resize(thr.size());
     betas[d].resize(thr.size());
   }
   for (const auto& sample : samples) {
+    // The designs with a volume on all records are compared in the resamples where each of
+    // them has one (a design that loses its volume in a resample is not beaten by the others).
     std::optional<size_t> least;
     std::optional<double> least_volume;
+    bool comparable = true;
     for (size_t d = 0; d < data.size(); ++d) {
       std::map<std::string, size_t> local;
       for (size_t k = 0; k < data[d].hashes.size(); ++k) local[data[d].hashes[k]] = k;
@@ -423,13 +426,14 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
           medians[d][j].push_back(b.fits[j]->median);
           betas[d][j].push_back(b.fits[j]->beta);
         }
-      if (b.volume.volume) {
-        volumes[d].push_back(*b.volume.volume);
-        if (!least_volume || *b.volume.volume < *least_volume)
-          least = d, least_volume = *b.volume.volume;
-      }
+      if (b.volume.volume) volumes[d].push_back(*b.volume.volume);
+      if (!surfaces[d].volume.volume) continue;
+      if (!b.volume.volume)
+        comparable = false;
+      else if (!least_volume || *b.volume.volume < *least_volume)
+        least = d, least_volume = *b.volume.volume;
     }
-    if (least) ++smallest[*least], ++decided;
+    if (comparable && least) ++smallest[*least], ++decided;
   }
   std::vector<store::FragilityRow> fits;
   std::vector<store::FragilitySurfaceRow> surface_rows;
@@ -466,7 +470,8 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
     c.fitted_volume = sf.volume.volume;
     c.coverage = sf.volume.coverage;
     c.resamples = static_cast<long>(volumes[d].size());
-    if (decided > 0) c.smallest_share = static_cast<double>(smallest[d]) / decided;
+    if (decided > 0 && sf.volume.volume)
+      c.smallest_share = static_cast<double>(smallest[d]) / static_cast<double>(decided);
     if (sf.volume.volume)
       if (const auto v = analysis::PercentileInterval(volumes[d], s.bootstrap, kIntervalLevel))
         c.volume_lo = v->lo, c.volume_hi = v->hi;
@@ -509,9 +514,9 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
       std::fprintf(stderr, "; no other design's %g %% interval overlaps it", 100 * kIntervalLevel);
     if (w.smallest_share)
       std::fprintf(stderr,
-                   "; it has the smallest volume in %s %% of the resamples (each draws the same "
-                   "records for every design)",
-                   Num(100 * *w.smallest_share).c_str());
+                   "; it has the smallest volume in %s %% of the %ld resamples that compare the "
+                   "designs (each draws the same records for every design)",
+                   Num(100 * *w.smallest_share).c_str(), decided);
     std::fprintf(stderr, "\n");
     double lo = 1, hi = 0;
     for (const auto& c : choice)

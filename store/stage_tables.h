@@ -109,8 +109,9 @@ struct DesignChoiceRow {
   // This candidate's interval and the chosen one's overlap (on the chosen row: it overlaps
   // another's); none without intervals.
   std::optional<bool> overlaps;
-  // The share of the resamples (those in which some design has a volume) in which this design's
-  // volume is the smallest; none without resamples.
+  // The share of the resamples that compare the designs (every design with a volume on all the
+  // records has one in the resample) in which this design's volume is the smallest; none
+  // without such resamples, and for a design without a volume.
   std::optional<double> smallest_share;
   // Deprecated, read only by report/report_data.cc until it reads `fitted_volume`: that, or NaN
   // (JSON null) when there is none. Never written to the database.

@@ -235,6 +235,22 @@ TEST(FragilityStage, TheChoiceSaysWhenIntervalsOverlap) {
   EXPECT_EQ((*choice)[1].smallest_share, 0.0);
 }
 
+TEST(FragilityStage, AResampleWithoutAVolumeDoesNotCountAgainstItsDesign) {
+  // Design 1 has 0.3 of the impacts: only a few records reach 1200 to 1400, so some resamples
+  // draw too few of them to fit it. Where it has a volume it is the smaller one; the
+  // resamples where it has none do not compare the designs.
+  auto st = Ida({1.0, 0.3});
+  ASSERT_TRUE(scheduler::RunFragility(*st, Spec({1200, 1300, 1400})));
+  auto choice = store::DesignChoices(*st);
+  ASSERT_TRUE(choice);
+  ASSERT_TRUE((*choice)[1].chosen);
+  EXPECT_EQ((*choice)[0].resamples, 100);
+  EXPECT_LT((*choice)[1].resamples, 95);
+  EXPECT_GT((*choice)[1].resamples, 50);
+  EXPECT_EQ((*choice)[1].smallest_share, 1.0);
+  EXPECT_EQ((*choice)[0].smallest_share, 0.0);
+}
+
 TEST(FragilityStage, ADesignWithoutAFittedCellHasNoVolumeAndIsNotChosen) {
   // Design 1 has a hundredth of the impacts: it never reaches 1000 or more.
   auto st = Ida({1.0, 0.01});
