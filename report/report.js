@@ -107,6 +107,53 @@
     return sec;
   }
 
+  // The measures of docs/demands.md per design point of the campaign, across records.
+  function demands(d) {
+    const sec = section("demands", "Demands per design point",
+      "Per design point, across records: n_imp (rebounds approaching at ≥ count_speed) beside n_imp_all (every rebound: " +
+      "the difference is what the count cut-off removes), impact episodes, the largest bending stress and support force, " +
+      "and the largest approach speed (docs/demands.md).");
+    if (d.empty) return empty(sec, d.empty), sec;
+    if (d.missing) sec.append(el("p", { class: "empty" }, "Partly missing: " + d.missing + "."));
+    const p = d.points;
+    const label = (q) => `#${q.point} ${fmt(q.gap * 1e3, 3)} mm, ${fmt(q.cor, 2)}, ${fmt(q.sa, 2)} g`;
+    const layout = (title, y) => ({ title, yaxis: { title: y }, xaxis: { tickangle: -45 },
+      margin: { b: 140, l: 70, t: 40, r: 20 }, height: 480 });
+    // One box per point, of the values it has (an older engine's results have none).
+    const boxes = (key, name, color) => p.map((q) => {
+      const y = [], text = [];
+      q[key].forEach((v, i) => { if (v !== null) { y.push(v); text.push(q.records[i]); } });
+      return { type: "box", x: y.map(() => label(q)), y, text, name, boxpoints: "all", jitter: 0.4, pointpos: 0,
+        marker: { color }, legendgroup: name, showlegend: false };
+    }).filter((t) => t.y.length);
+    const counts = [...boxes("n_imp", "n_imp (≥ count_speed)", "#1f3b73"), ...boxes("n_imp_all", "n_imp_all (every rebound)", "#c0392b")];
+    const shown = new Set();
+    for (const t of counts) if (!shown.has(t.name)) { shown.add(t.name); t.showlegend = true; }
+    plot(sec, counts, Object.assign(layout("Impacts across records: n_imp beside n_imp_all", "impacts"),
+      { boxmode: "group", legend: { orientation: "h", y: 1.08 } }));
+    for (const [key, title, y, color] of [
+      ["n_episodes", "Impact episodes across records", "n_episodes", "#2e8b57"],
+      ["max_bending_stress_mpa", "Largest bending stress across records", "max_bending_stress, MPa", "#8c564b"],
+      ["max_support_force_kn", "Largest support force across records", "max_support_force, kN", "#9467bd"],
+      ["max_impact_speed_ms", "Largest approach speed across records", "max_impact_speed, m/s", "#ff7f0e"]]) {
+      const t = boxes(key, y, color);
+      if (t.length) plot(sec, t, layout(title, y));
+      else sec.append(el("p", { class: "empty" }, `No ${y.split(",")[0]} in these results.`));
+    }
+    return sec;
+  }
+
+  // The warning of docs/demands.md §5: an impact law that added kinetic energy.
+  function energyBanner(d) {
+    const g = d && d.energy_gain;
+    if (!g || !(g.n_energy_gain > 0)) return null;
+    const law = g.impact_law || "of this campaign";
+    return el("div", { id: "energy-warning", class: "banner" },
+      `Warning: the impact law ${law} added kinetic energy in ${g.n_energy_gain} impact(s) ` +
+      `(${fmt(g.e_gain_j, 4)} J in all, over ${g.results} results); mass_impulse never does. ` +
+      "These results rest on an impact law that is not energy-consistent (docs/demands.md, section 5).");
+  }
+
   function surfaces(d) {
     const sec = section("surfaces", "Response surfaces over (gap, COR)",
       "Kriging means of O1 and n_imp at three Sa levels, with that level's Pareto points (max O1, min n_imp).");
@@ -125,13 +172,28 @@
   }
 
   function fronts(d) {
-    const sec = section("fronts", "Pareto fronts", "Non-dominated designs (max O1, min n_imp), globally and per Sa level.");
+    const sec = section("fronts", "Pareto fronts", "Non-dominated designs (max O1, min n_imp), globally and per Sa level: " +
+      "the surrogate's predictions (solid) and, when stages.pareto.source asks for them, the record means of a simulated grid (dashed).");
     if (d.empty) return empty(sec, d.empty), sec;
-    plot(sec, d.fronts.map((f) => ({
+    const name = (f) => (f.front === "global" ? "global front" : `Sa = ${fmt(f.sa_level, 3)} g`);
+    const trace = (f, simulated, i) => ({
       type: "scatter", mode: "lines+markers", x: f.o2, y: f.o1,
-      text: f.gap.map((g, i) => `gap ${fmt(g * 1e3, 3)} mm, COR ${fmt(f.cor[i], 3)}, Sa ${fmt(f.sa[i], 3)} g`),
-      name: f.front === "global" ? "global front" : `Sa = ${fmt(f.sa_level, 3)} g`,
-    })), { title: "Pareto fronts", xaxis: { title: "n_imp (minimise)" }, yaxis: { title: "O1 (maximise)" } });
+      text: f.gap.map((g, k) => `gap ${fmt(g * 1e3, 3)} mm, COR ${fmt(f.cor[k], 3)}, Sa ${fmt(f.sa[k], 3)} g`),
+      name: (simulated ? "simulated: " : "") + name(f),
+      line: simulated ? { dash: "dash" } : {}, legendgroup: "g" + i,
+    });
+    plot(sec, [...(d.fronts || []).map((f, i) => trace(f, false, i)), ...(d.direct || []).map((f, i) => trace(f, true, i))],
+      { title: "Pareto fronts", xaxis: { title: "n_imp (minimise)" }, yaxis: { title: "O1 (maximise)" } });
+    if (d.checks && d.checks.length) {
+      sec.append(el("p", {}, "The surrogate's front checked on the simulated grid: the designs whose predictions are " +
+        "non-dominated, scored by their simulated means (hypervolume of O1 x n_imp from the grid's worst point)."));
+      sec.append(table(["front", "designs", "on the simulated front", "of them on the surrogate's", "hypervolume reached", "missed (gap mm / COR)"],
+        d.checks.map((c) => [c.sa_level === null ? "global" : `Sa = ${fmt(c.sa_level, 3)} g`, String(c.designs),
+          String(c.direct_size), String(c.found),
+          c.hv_direct > 0 ? `${fmt(100 * c.hv_surrogate / c.hv_direct, 3)} %` : "—",
+          c.missed.length ? c.missed.slice(0, 8).map((m) => `${fmt(m[0] * 1e3, 3)}/${fmt(m[1], 2)}`).join(", ") +
+            (c.missed.length > 8 ? ` and ${c.missed.length - 8} more` : "") : "none"])));
+    }
     return sec;
   }
 
@@ -147,7 +209,9 @@
   }
 
   function ida(d) {
-    const sec = section("ida", "IDA curves", `Impacts against Sa(T1) per record (thin) and moving averages over ${d.window} levels (thick), per design.`);
+    const edp = d.edp || { name: "n_imp", unit: "" };
+    const axis = edp.unit ? `${edp.name}, ${edp.unit}` : edp.name;
+    const sec = section("ida", "IDA curves", `${edp.name} (the fragility stage's EDP) against Sa(T1) per record (thin), moving averages over ${d.window} levels (thick) and the 16/50/84 % fractiles over the records (black), per design.`);
     if (d.empty) return empty(sec, d.empty), sec;
     const designs = [...new Set(d.curves.map((c) => c.design))];
     for (const des of designs) {
@@ -156,13 +220,25 @@
       const palette = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"];
       cs.forEach((c, i) => {
         const color = palette[i % palette.length];
-        traces.push({ type: "scatter", mode: "lines+markers", x: c.n_imp, y: c.sa, name: c.record, legendgroup: c.record,
+        const x = c.edp || c.n_imp;
+        traces.push({ type: "scatter", mode: "lines+markers", x, y: c.sa, name: c.record, legendgroup: c.record,
           line: { width: 1, color }, marker: { size: 4, color }, opacity: 0.5 });
-        traces.push({ type: "scatter", mode: "lines", x: smooth(c.n_imp, d.window), y: c.sa, name: c.record + " (smoothed)",
+        traces.push({ type: "scatter", mode: "lines", x: smooth(x, d.window), y: c.sa, name: c.record + " (smoothed)",
           legendgroup: c.record, showlegend: false, line: { width: 3, color } });
       });
+      // The 16, 50 and 84 % fractiles over the records of the EDP at each Sa level three or more
+      // records reached (linear interpolation between order statistics).
+      const levels = [...new Set(cs.flatMap((c) => c.sa))].sort((p, q) => p - q);
+      const at = levels.map((sa) => cs.map((c) => { const k = c.sa.indexOf(sa); return k < 0 ? null : (c.edp || c.n_imp)[k]; })
+        .filter((v) => v !== null && Number.isFinite(v)).sort((p, q) => p - q));
+      const fractile = (v, p) => { const h = (v.length - 1) * p, i = Math.floor(h); return v[i] + (h - i) * ((v[i + 1] ?? v[i]) - v[i]); };
+      const kept = levels.map((sa, i) => [sa, at[i]]).filter(([, v]) => v.length >= 3);
+      if (kept.length > 1)
+        for (const [p, dash] of [[0.16, "dash"], [0.5, "solid"], [0.84, "dash"]])
+          traces.push({ type: "scatter", mode: "lines", x: kept.map(([, v]) => fractile(v, p)), y: kept.map(([sa]) => sa),
+            name: `${Math.round(p * 100)} % fractile`, legendgroup: "fractiles", line: { width: 3, color: "#111", dash } });
       plot(sec, traces, { title: `Design ${des}: gap ${fmt(cs[0].gap * 1e3, 3)} mm, COR ${fmt(cs[0].cor, 3)}`,
-        xaxis: { title: "n_imp" }, yaxis: { title: "Sa(T1), g" } });
+        xaxis: { title: axis }, yaxis: { title: "Sa(T1), g" } });
     }
     return sec;
   }
@@ -176,6 +252,7 @@
   function fragility(d) {
     const sec = section("fragility", "Fragility", "Lognormal fragility curves P[EDP ≥ threshold | Sa], the fragility surface per design, and the volume under it (Eq. 23; the smallest is chosen).");
     if (d.empty) return empty(sec, d.empty), sec;
+    const edp = d.edp ? (d.edp.unit ? `${d.edp.name}, ${d.edp.unit}` : d.edp.name) : "EDP";
     const designs = [...new Set(d.fits.map((f) => f.design))];
     for (const des of designs) {
       const fits = d.fits.filter((f) => f.design === des && f.median_sa !== null && f.beta > 0);
@@ -183,33 +260,36 @@
       const pick = fits.filter((_, i) => i % Math.max(1, Math.floor(fits.length / 6)) === 0);
       plot(sec, pick.map((f) => ({ type: "scatter", mode: "lines", x: sas,
         y: sas.map((s) => 0.5 * (1 + erf(Math.log(s / f.median_sa) / (f.beta * Math.SQRT2)))),
-        name: `EDP ≥ ${fmt(f.threshold, 4)} (Xm ${fmt(f.median_sa, 3)} g, β ${fmt(f.beta, 3)})` })),
+        name: `${d.edp ? d.edp.name : "EDP"} ≥ ${fmt(f.threshold, 4)} (Xm ${fmt(f.median_sa, 3)} g, β ${fmt(f.beta, 3)})` })),
         { title: `Design ${des}: fragility curves (${fits.length ? fits[0].method : ""})`, xaxis: { title: "Sa(T1), g" },
           yaxis: { title: "probability", range: [0, 1] } });
       const surf = d.surface.find((s) => s.design === des);
       if (surf)
         plot(sec, [{ type: "heatmap", x: surf.sa, y: surf.threshold, z: surf.p, colorscale: "YlOrRd", zmin: 0, zmax: 1,
           colorbar: { title: "P" } }], { title: `Design ${des}: fragility surface`, xaxis: { title: "Sa(T1), g" },
-          yaxis: { title: "EDP threshold" } });
+          yaxis: { title: `threshold (${edp})` } });
     }
     if (d.volumes.length)
       plot(sec, [{ type: "bar", x: d.volumes.map((v) => `#${v.design}: ${fmt(v.gap * 1e3, 3)} mm, COR ${fmt(v.cor, 3)}`),
         y: d.volumes.map((v) => v.volume), marker: { color: d.volumes.map((v) => (v.chosen ? "#c0392b" : "#1f3b73")) } }],
-        { title: "Volume under each fragility surface (red: chosen)", yaxis: { title: "volume, g × EDP" } });
+        { title: "Volume under each fragility surface (red: chosen)", yaxis: { title: `volume, g × ${edp}` } });
     return sec;
   }
 
   function spectra(d) {
-    const sec = section("spectra", "Record spectra", "5 %-damped pseudo-spectral acceleration of each record, their mean ± σ, and the target when the campaign has one.");
+    const sec = section("spectra", "Record spectra", "5 %-damped pseudo-spectral acceleration of each record, their geometric mean " +
+      "and ±1 logarithmic standard deviation (the statistics of a lognormal spectrum, which stay positive on the log axis), and the target when the campaign has one.");
     if (d.empty) return empty(sec, d.empty), sec;
     const n = d.records.length, traces = [];
     for (const r of d.records)
       traces.push({ type: "scatter", mode: "lines", x: d.periods, y: r.sa_g, name: r.name, line: { width: 1, color: "#9aa5b8" }, showlegend: false });
-    const mean = d.periods.map((_, k) => d.records.reduce((s, r) => s + r.sa_g[k], 0) / n);
-    const sd = d.periods.map((_, k) => n > 1 ? Math.sqrt(d.records.reduce((s, r) => s + (r.sa_g[k] - mean[k]) ** 2, 0) / (n - 1)) : 0);
-    traces.push({ type: "scatter", mode: "lines", x: d.periods, y: mean, name: "mean", line: { width: 3, color: "#1f3b73" } });
-    traces.push({ type: "scatter", mode: "lines", x: d.periods, y: mean.map((m, k) => m + sd[k]), name: "mean ± σ", line: { dash: "dash", color: "#1f3b73" } });
-    traces.push({ type: "scatter", mode: "lines", x: d.periods, y: mean.map((m, k) => Math.max(m - sd[k], 1e-4)), showlegend: false, line: { dash: "dash", color: "#1f3b73" } });
+    // ln Sa of the records at each period (a zero ordinate has no logarithm and is left out).
+    const logs = d.periods.map((_, k) => d.records.map((r) => r.sa_g[k]).filter((v) => v > 0).map(Math.log));
+    const mu = logs.map((l) => (l.length ? l.reduce((s, v) => s + v, 0) / l.length : NaN));
+    const beta = logs.map((l, k) => (l.length > 1 ? Math.sqrt(l.reduce((s, v) => s + (v - mu[k]) ** 2, 0) / (l.length - 1)) : 0));
+    traces.push({ type: "scatter", mode: "lines", x: d.periods, y: mu.map(Math.exp), name: "geometric mean", line: { width: 3, color: "#1f3b73" } });
+    traces.push({ type: "scatter", mode: "lines", x: d.periods, y: mu.map((m, k) => Math.exp(m + beta[k])), name: "geometric mean ×/÷ exp(σ_ln)", line: { dash: "dash", color: "#1f3b73" } });
+    traces.push({ type: "scatter", mode: "lines", x: d.periods, y: mu.map((m, k) => Math.exp(m - beta[k])), showlegend: false, line: { dash: "dash", color: "#1f3b73" } });
     if (d.target) traces.push({ type: "scatter", mode: "lines", x: d.periods, y: d.target.sa_g, name: d.target.name, line: { width: 3, color: "#c0392b" } });
     plot(sec, traces, { title: `${n} records (T1 = ${fmt(d.t1, 4)} s)`, xaxis: { title: "period, s", type: "log" },
       yaxis: { title: "Sa, g", type: "log" }, shapes: [{ type: "line", x0: d.t1, x1: d.t1, yref: "paper", y0: 0, y1: 1, line: { dash: "dot" } }] });
@@ -259,10 +339,12 @@
     const root = document.getElementById("vida");
     root.replaceChildren();
     document.getElementById("title").textContent = `vida — ${data.campaign.name}`;
+    const banner = energyBanner(data.demands);
+    if (banner) root.append(banner);
     const s = section("status", "Progress, workers, failures and timings");
     s.append(statusBlock(data.status));
     root.append(s);
-    const builders = [["design", design], ["surfaces", surfaces], ["fronts", fronts], ["ida", ida], ["fragility", fragility],
+    const builders = [["design", design], ["demands", demands], ["surfaces", surfaces], ["fronts", fronts], ["ida", ida], ["fragility", fragility],
       ["spectra", spectra], ["waves", waves], ["bifurcation", bifurcation]];
     for (const [key, f] of builders) {
       try {

@@ -130,7 +130,11 @@ CREATE TABLE IF NOT EXISTS surrogate_models (
   loo_mse            REAL NOT NULL,
   q2                 REAL NOT NULL,
   points             INTEGER NOT NULL,
-  created_at         REAL NOT NULL DEFAULT ((julianday('now') - 2440587.5) * 86400.0)
+  created_at         REAL NOT NULL DEFAULT ((julianday('now') - 2440587.5) * 86400.0),
+  transform          TEXT,
+  back_transform     TEXT,
+  noise_json         TEXT,
+  q2_original        REAL
 );
 CREATE TABLE IF NOT EXISTS pareto_grid (
   gap REAL NOT NULL, cor REAL NOT NULL, sa REAL NOT NULL,
@@ -158,6 +162,23 @@ CREATE TABLE IF NOT EXISTS design_choice (
   design INTEGER PRIMARY KEY, gap REAL NOT NULL, cor REAL NOT NULL, volume REAL,
   chosen INTEGER NOT NULL, coverage REAL, volume_lo REAL, volume_hi REAL,
   resamples INTEGER, overlaps INTEGER, smallest_share REAL
+);
+CREATE TABLE IF NOT EXISTS direct_front (
+  front TEXT NOT NULL CHECK (front IN ('global', 'sa')),
+  sa_level REAL,
+  rank INTEGER NOT NULL,
+  gap REAL NOT NULL, cor REAL NOT NULL, sa REAL NOT NULL, o1 REAL NOT NULL, o2 REAL NOT NULL,
+  records INTEGER NOT NULL
+);
+CREATE TABLE IF NOT EXISTS front_check (
+  sa_level REAL,
+  designs INTEGER NOT NULL,
+  direct_size INTEGER NOT NULL,
+  surrogate_size INTEGER NOT NULL,
+  found INTEGER NOT NULL,
+  hv_direct REAL NOT NULL,
+  hv_surrogate REAL NOT NULL,
+  missed_json TEXT NOT NULL
 );
 )SQL";
 

@@ -46,11 +46,15 @@ Expected<bool> ReplaceSurrogateModels(Store& st, const std::vector<SurrogateMode
       st, "DELETE FROM surrogate_models",
       "INSERT INTO surrogate_models (output, trend, kernel, theta_json, nugget, sigma2,"
       " beta_json, lower_json, upper_json, inputs_json, outputs_json, neg_log_likelihood,"
-      " loo_mse, q2, points) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+      " loo_mse, q2, points, transform, back_transform, noise_json, q2_original)"
+      " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, nullif(?, ''), ?)",
       "writing the surrogate models", models, [](Statement& s, const SurrogateModelRow& m) {
+        // No noise: '' binds as NULL (a JSON list is never empty text).
+        const std::string noise = m.noise ? Json(*m.noise) : std::string();
         s.Bind(m.output, m.trend, m.kernel, Json(m.theta), m.nugget, m.sigma2, Json(m.beta),
                Json(m.lower), Json(m.upper), nlohmann::json(m.inputs).dump(), Json(m.outputs),
-               m.neg_log_likelihood, m.loo_mse, m.q2, m.points);
+               m.neg_log_likelihood, m.loo_mse, m.q2, m.points, m.transform, m.back_transform,
+               noise, m.q2_original);
       });
 }
 
@@ -58,7 +62,8 @@ Expected<std::optional<SurrogateModelRow>> SurrogateModel(Store& st, const std::
   auto s = Statement::Read(
       st,
       "SELECT output, trend, kernel, theta_json, nugget, sigma2, beta_json, lower_json,"
-      " upper_json, inputs_json, outputs_json, neg_log_likelihood, loo_mse, q2, points"
+      " upper_json, inputs_json, outputs_json, neg_log_likelihood, loo_mse, q2, points,"
+      " coalesce(transform, 'none'), coalesce(back_transform, 'median'), noise_json, q2_original"
       " FROM surrogate_models WHERE output = ?",
       "reading a surrogate model");
   if (!s) return Error{s.error()};
@@ -66,6 +71,7 @@ Expected<std::optional<SurrogateModelRow>> SurrogateModel(Store& st, const std::
   struct Raw {
     SurrogateModelRow m;
     std::string theta, beta, lower, upper, inputs, outputs;
+    std::optional<std::string> noise;
   };
   auto raw = FirstRow(s.value(), [](Statement& r) {
     Raw x;
@@ -84,6 +90,10 @@ Expected<std::optional<SurrogateModelRow>> SurrogateModel(Store& st, const std::
     x.m.loo_mse = r.Real(12);
     x.m.q2 = r.Real(13);
     x.m.points = r.Int(14);
+    x.m.transform = r.Text(15);
+    x.m.back_transform = r.Text(16);
+    x.noise = r.OptText(17);
+    x.m.q2_original = r.OptReal(18);
     return x;
   });
   if (!raw) return Error{raw.error()};
@@ -98,6 +108,11 @@ Expected<std::optional<SurrogateModelRow>> SurrogateModel(Store& st, const std::
     auto v = FromJson<Numbers>(st, *text, column);
     if (!v) return Error{v.error()};
     *to = std::move(v).value();
+  }
+  if (x.noise) {
+    auto v = FromJson<Numbers>(st, *x.noise, "noise_json");
+    if (!v) return Error{v.error()};
+    x.m.noise = std::move(v).value();
   }
   auto inputs = FromJson<std::vector<Numbers>>(st, x.inputs, "inputs_json");
   if (!inputs) return Error{inputs.error()};
@@ -298,6 +313,72 @@ Expected<std::vector<DesignChoiceRow>> DesignChoices(Store& st) {
     d.volume = d.fitted_volume.value_or(kNaN);
     return d;
   });
+}
+
+Expected<bool> ReplaceDirectFront(Store& st, const std::vector<DirectFrontRow>& rows) {
+  return Replace(st, "DELETE FROM direct_front",
+                 "INSERT INTO direct_front (front, sa_level, rank, gap, cor, sa, o1, o2, records)"
+                 " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                 "writing the simulated Pareto fronts", rows,
+                 [](Statement& s, const DirectFrontRow& r) {
+                   s.Bind(std::string(r.front == FrontKind::kGlobal ? "global" : "sa"), r.sa_level,
+                          r.rank, r.gap_m, r.cor, r.sa_g, r.o1, r.o2, r.records);
+                 });
+}
+
+Expected<std::vector<DirectFrontRow>> DirectFront(Store& st) {
+  auto s = Statement::Read(st,
+                           "SELECT front = 'sa', sa_level, rank, gap, cor, sa, o1, o2, records"
+                           " FROM direct_front ORDER BY front, sa_level, rank",
+                           "reading the simulated Pareto fronts");
+  if (!s) return Error{s.error()};
+  return AllRows(s.value(), [](Statement& r) {
+    DirectFrontRow row;
+    static_cast<ParetoFrontRow&>(row) = {r.Int(0) ? FrontKind::kSa : FrontKind::kGlobal,
+                                         r.OptReal(1),
+                                         r.Int(2),
+                                         r.Real(3),
+                                         r.Real(4),
+                                         r.Real(5),
+                                         r.Real(6),
+                                         r.Real(7)};
+    row.records = r.Int(8);
+    return row;
+  });
+}
+
+Expected<bool> ReplaceFrontChecks(Store& st, const std::vector<FrontCheckRow>& rows) {
+  return Replace(st, "DELETE FROM front_check",
+                 "INSERT INTO front_check (sa_level, designs, direct_size, surrogate_size, found,"
+                 " hv_direct, hv_surrogate, missed_json) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                 "writing the front checks", rows, [](Statement& s, const FrontCheckRow& r) {
+                   s.Bind(r.sa_level, r.designs, r.direct_size, r.surrogate_size, r.found,
+                          r.hv_direct, r.hv_surrogate, nlohmann::json(r.missed).dump());
+                 });
+}
+
+Expected<std::vector<FrontCheckRow>> FrontChecks(Store& st) {
+  auto s =
+      Statement::Read(st,
+                      "SELECT sa_level, designs, direct_size, surrogate_size, found, hv_direct,"
+                      " hv_surrogate, missed_json FROM front_check ORDER BY sa_level",
+                      "reading the front checks");
+  if (!s) return Error{s.error()};
+  std::vector<FrontCheckRow> out;
+  std::string bad;
+  auto rows = AllRows(s.value(), [&](Statement& r) {
+    FrontCheckRow row{r.OptReal(0), r.Int(1),  r.Int(2),  r.Int(3),
+                      r.Int(4),     r.Real(5), r.Real(6), {}};
+    try {
+      row.missed = nlohmann::json::parse(r.Text(7)).get<std::vector<std::array<double, 3>>>();
+    } catch (const nlohmann::json::exception&) {
+      bad = st.path() + ": front_check.missed_json is not a list of (gap, COR, Sa)";
+    }
+    return row;
+  });
+  if (!rows) return rows;
+  if (!bad.empty()) return Error{bad};
+  return rows;
 }
 
 }  // namespace vida::store

@@ -6,6 +6,7 @@
 // Not thread-safe: a Store belongs to one thread. Units as in docs/schema.md.
 #pragma once
 
+#include <array>
 #include <limits>
 #include <optional>
 #include <string>
@@ -25,14 +26,26 @@ struct SurrogateModelRow {
   std::vector<double> lower, upper;         // the input box
   std::vector<std::vector<double>> inputs;  // one (gap, COR, Sa) per design point
   std::vector<double> outputs;
-  double neg_log_likelihood = 0, loo_mse = 0, q2 = 0;
+  double neg_log_likelihood = 0, loo_mse = 0, q2 = 0;  // LOO MSE and Q^2 in the model's space
   long points = 0;
+  // docs/surrogate.md. The space the model is fitted in (outputs, LOO and sigma2 are in it): a
+  // row of an older vida, stored before transforms, reads as "none".
+  std::string transform = "none";         // none | log1p | log | logit
+  std::string back_transform = "median";  // what a prediction back in the output's units is
+  // Stochastic Kriging: each point's sampling variance (model units squared); none for a
+  // deterministic model.
+  std::optional<std::vector<double>> noise;
+  // Q^2 of the back-transformed LOO predictions in the output's own units; none for a row of an
+  // older vida.
+  std::optional<double> q2_original;
 };
 Expected<bool> ReplaceSurrogateModels(Store& st, const std::vector<SurrogateModelRow>& models);
 // The model of `output`, or none when the surrogate stage has not stored one.
 Expected<std::optional<SurrogateModelRow>> SurrogateModel(Store& st, const std::string& output);
 
 // A surrogate prediction on the Pareto stage's grid.
+// o1, o2 in the outputs' units (a count for o2: never negative with a log1p or log transform),
+// the back-transformed predictions of surrogate_models; o1_var, o2_var their variances.
 struct ParetoGridRow {
   double gap_m = 0, cor = 0, sa_g = 0;
   double o1 = 0, o2 = 0, o1_var = 0, o2_var = 0;
@@ -52,6 +65,32 @@ struct ParetoFrontRow {
 Expected<bool> ReplaceParetoFronts(Store& st, const std::vector<ParetoFrontRow>& rows);
 // The global front first, then the per-Sa fronts by level; each by rank.
 Expected<std::vector<ParetoFrontRow>> ParetoFronts(Store& st);
+
+// The front of the record means of a simulated grid (stages.pareto.source: simulations | both):
+// the rows of direct_front, as the surrogate's fronts with the records each mean holds.
+struct DirectFrontRow : ParetoFrontRow {
+  long records = 0;
+};
+Expected<bool> ReplaceDirectFront(Store& st, const std::vector<DirectFrontRow>& rows);
+// As ParetoFronts orders them.
+Expected<std::vector<DirectFrontRow>> DirectFront(Store& st);
+
+// The surrogate's front checked against the simulated one at one Sa level (none: the global
+// fronts), on the same grid of designs: the surrogate's front is the grid points whose
+// predictions are non-dominated, scored by their simulated means.
+struct FrontCheckRow {
+  std::optional<double> sa_level;
+  long designs = 0;         // grid points simulated
+  long direct_size = 0;     // designs on the simulated front
+  long surrogate_size = 0;  // designs on the surrogate's front
+  long found = 0;           // simulated-front designs the surrogate's front holds too
+  double hv_direct = 0, hv_surrogate = 0;  // hypervolumes of the simulated means (O1 x n_imp)
+  // (gap m, COR, Sa g) of each simulated-front design it misses.
+  std::vector<std::array<double, 3>> missed;
+};
+Expected<bool> ReplaceFrontChecks(Store& st, const std::vector<FrontCheckRow>& rows);
+// The global check first, then by Sa level.
+Expected<std::vector<FrontCheckRow>> FrontChecks(Store& st);
 
 // A design the IDA stage runs.
 struct IdaDesignRow {

@@ -490,17 +490,62 @@ TEST(StageTables, ParetoGridAndFronts) {
   EXPECT_TRUE(ParetoFronts(*s)->empty());
 }
 
+FragilityRow Fit(long design, double threshold, std::optional<double> median,
+                 std::optional<double> beta, long used, long censored) {
+  FragilityRow f;
+  f.design = design;
+  f.threshold = threshold;
+  f.method = "mle";
+  f.median_sa = median;
+  f.beta = beta;
+  f.used = used;
+  f.censored = censored;
+  return f;
+}
+
+FragilitySurfaceRow Cell(long design, double threshold, double sa, std::optional<double> p,
+                         std::optional<double> observed) {
+  FragilitySurfaceRow c;
+  c.design = design;
+  c.threshold = threshold;
+  c.sa_g = sa;
+  c.p = p;
+  c.observed = observed;
+  return c;
+}
+
+DesignChoiceRow Choice(long design, double gap, double cor, std::optional<double> volume,
+                       bool chosen, double coverage) {
+  DesignChoiceRow c;
+  c.design = design;
+  c.gap_m = gap;
+  c.cor = cor;
+  c.fitted_volume = volume;
+  c.chosen = chosen;
+  c.coverage = coverage;
+  return c;
+}
+
 TEST(StageTables, IdaDesignsFragilityAndChoice) {
   auto s = Campaign();
   ASSERT_TRUE(
       ReplaceIdaDesigns(*s, {{1, 0.07, 0.2, "pareto front"}, {0, 0.05, 0.4, "pareto front"}}));
-  ASSERT_TRUE(ReplaceFragilityFits(*s, {{0, 200, "mle", 1.25, 0.4, 4, 0, 1.0, 1.5, 0.3, 0.5},
-                                        {0, 100, "mle", 0.75, 0.3, 4, 0},
-                                        {1, 100, "mle", std::nullopt, std::nullopt, 1, 3}}));
-  ASSERT_TRUE(ReplaceFragilitySurface(
-      *s, {{0, 100, 2.0, 0.9, 1.0}, {0, 100, 1.0, 0.4, 0.5}, {1, 100, 1.0, std::nullopt, 0.25}}));
-  DesignChoiceRow c0{0, 0.05, 0.4, 1.5, false, 0.8, 1.2, 1.9, 200, true, 0.25};
-  DesignChoiceRow c1{1, 0.07, 0.2, std::nullopt, true, 0.0};
+  FragilityRow with_intervals = Fit(0, 200, 1.25, 0.4, 4, 0);
+  with_intervals.median_lo = 1.0;
+  with_intervals.median_hi = 1.5;
+  with_intervals.beta_lo = 0.3;
+  with_intervals.beta_hi = 0.5;
+  ASSERT_TRUE(ReplaceFragilityFits(*s, {with_intervals, Fit(0, 100, 0.75, 0.3, 4, 0),
+                                        Fit(1, 100, std::nullopt, std::nullopt, 1, 3)}));
+  ASSERT_TRUE(ReplaceFragilitySurface(*s, {Cell(0, 100, 2.0, 0.9, 1.0), Cell(0, 100, 1.0, 0.4, 0.5),
+                                           Cell(1, 100, 1.0, std::nullopt, 0.25)}));
+  DesignChoiceRow c0 = Choice(0, 0.05, 0.4, 1.5, false, 0.8);
+  c0.volume_lo = 1.2;
+  c0.volume_hi = 1.9;
+  c0.resamples = 200;
+  c0.overlaps = true;
+  c0.smallest_share = 0.25;
+  const DesignChoiceRow c1 = Choice(1, 0.07, 0.2, std::nullopt, true, 0.0);
   ASSERT_TRUE(ReplaceDesignChoice(*s, {c0, c1}));
   ASSERT_TRUE(s->Flush());
   auto d = IdaDesigns(*s);
@@ -621,8 +666,8 @@ TEST(StageTables, AnOlderDatabasesFragilityTablesAreReadAndMigrated) {
   ASSERT_EQ(error, "");
   EXPECT_EQ(cells, (std::vector<std::vector<std::string>>{{"100.0", "0"}, {"200.0", "1"}}));
   // And the migrated tables take NULL where the old ones could not.
-  ASSERT_TRUE(ReplaceDesignChoice(**rw, {{0, 0.05, 0.4, std::nullopt, false, 0.0}}));
-  ASSERT_TRUE(ReplaceFragilitySurface(**rw, {{0, 200, 1.0, std::nullopt, std::nullopt}}));
+  ASSERT_TRUE(ReplaceDesignChoice(**rw, {Choice(0, 0.05, 0.4, std::nullopt, false, 0.0)}));
+  ASSERT_TRUE(ReplaceFragilitySurface(**rw, {Cell(0, 200, 1.0, std::nullopt, std::nullopt)}));
   ASSERT_TRUE((*rw)->Flush());
   EXPECT_EQ((*DesignChoices(**rw))[0].fitted_volume, std::nullopt);
   rw->reset();
