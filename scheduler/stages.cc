@@ -464,6 +464,14 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
   std::set<std::string> hash_set;
   for (const FragilityDesign& d : data) hash_set.insert(d.hashes.begin(), d.hashes.end());
   const std::vector<std::string> hashes(hash_set.begin(), hash_set.end());
+  // local[d][k]: the index among design d's records of record hashes[k], if it has it.
+  std::vector<std::vector<std::optional<size_t>>> local(data.size());
+  for (size_t d = 0; d < data.size(); ++d) {
+    local[d].resize(hashes.size());
+    for (size_t r = 0; r < data[d].hashes.size(); ++r)
+      local[d][static_cast<size_t>(
+          std::lower_bound(hashes.begin(), hashes.end(), data[d].hashes[r]) - hashes.begin())] = r;
+  }
   const auto samples = analysis::BootstrapSamples(hashes.size(), s.bootstrap,
                                                   static_cast<std::uint64_t>(s.bootstrap_seed));
   // [design][threshold] medians and betas, [design] volumes, over the resamples.
@@ -482,11 +490,9 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
     std::optional<double> least_volume;
     bool comparable = true;
     for (size_t d = 0; d < data.size(); ++d) {
-      std::map<std::string, size_t> local;
-      for (size_t k = 0; k < data[d].hashes.size(); ++k) local[data[d].hashes[k]] = k;
       std::vector<size_t> pick;
       for (size_t k : sample)
-        if (auto it = local.find(hashes[k]); it != local.end()) pick.push_back(it->second);
+        if (const auto r = local[d][k]) pick.push_back(*r);
       const DesignSurface b = Surface(data[d], thr, *method, pick);
       for (size_t j = 0; j < thr.size(); ++j)
         if (b.fits[j]) {
