@@ -13,6 +13,7 @@ add_executable(vida_tests
   hazard_test.cc
   curve_test.cc
   result_schema_test.cc
+  fragility_stage_test.cc
   surrogate_stage_test.cc
 )
 target_include_directories(vida_tests PRIVATE ${CMAKE_SOURCE_DIR})
