@@ -327,6 +327,11 @@ Expected<bool> ReplaceDirectFront(Store& st, const std::vector<DirectFrontRow>& 
 }
 
 Expected<std::vector<DirectFrontRow>> DirectFront(Store& st) {
+  // A database made before this table, opened read-only, has none of its rows.
+  if (auto has = st.HasTable("direct_front"); !has || !*has) {
+    if (!has) return Error{has.error()};
+    return std::vector<DirectFrontRow>{};
+  }
   auto s = Statement::Read(st,
                            "SELECT front = 'sa', sa_level, rank, gap, cor, sa, o1, o2, records"
                            " FROM direct_front ORDER BY front, sa_level, rank",
@@ -358,6 +363,11 @@ Expected<bool> ReplaceFrontChecks(Store& st, const std::vector<FrontCheckRow>& r
 }
 
 Expected<std::vector<FrontCheckRow>> FrontChecks(Store& st) {
+  // A database made before this table, opened read-only, has none of its rows.
+  if (auto has = st.HasTable("front_check"); !has || !*has) {
+    if (!has) return Error{has.error()};
+    return std::vector<FrontCheckRow>{};
+  }
   auto s =
       Statement::Read(st,
                       "SELECT sa_level, designs, direct_size, surrogate_size, found, hv_direct,"
@@ -404,6 +414,11 @@ Expected<bool> ReplaceValidation(Store& st, const std::vector<ValidationRow>& ro
 }
 
 Expected<std::vector<ValidationRow>> Validation(Store& st) {
+  // A database made before this table, opened read-only, has none of its rows.
+  if (auto has = st.HasTable("surrogate_validation"); !has || !*has) {
+    if (!has) return Error{has.error()};
+    return std::vector<ValidationRow>{};
+  }
   auto s = Statement::Read(st,
                            "SELECT output, transform, points, records, q2, q2_original, rmse,"
                            " rmse_original, coverage, warning FROM surrogate_validation"
@@ -417,6 +432,11 @@ Expected<std::vector<ValidationRow>> Validation(Store& st) {
 }
 
 Expected<std::vector<ValidationPointRow>> ValidationPoints(Store& st) {
+  // A database made before this table, opened read-only, has none of its rows.
+  if (auto has = st.HasTable("surrogate_validation_points"); !has || !*has) {
+    if (!has) return Error{has.error()};
+    return std::vector<ValidationPointRow>{};
+  }
   auto s =
       Statement::Read(st,
                       "SELECT output, gap, cor, sa, records, simulated, predicted, lower, upper"
@@ -440,6 +460,11 @@ Expected<bool> AddRefinementRound(Store& st, const RefinementRow& row) {
 }
 
 Expected<std::vector<RefinementRow>> RefinementRounds(Store& st) {
+  // A database made before this table, opened read-only, has none of its rows.
+  if (auto has = st.HasTable("surrogate_refinement"); !has || !*has) {
+    if (!has) return Error{has.error()};
+    return std::vector<RefinementRow>{};
+  }
   auto s =
       Statement::Read(st,
                       "SELECT round, added, total, q2, q2_source, stop FROM surrogate_refinement"

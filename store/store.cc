@@ -310,6 +310,13 @@ Expected<std::unique_ptr<Store>> Store::OpenReader(const std::string& path, bool
   return s;
 }
 
+Expected<bool> Store::HasTable(const std::string& name) {
+  auto t =
+      Query("SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = '" + name + "'");
+  if (!t) return Error{t.error()};
+  return (*t)[0][0] != "0";
+}
+
 Expected<std::unique_ptr<Store>> Store::OpenReadOnly(const std::string& path) {
   auto plain = OpenReader(path, /*immutable=*/false);
   if (plain || plain.error().find("unable to open database file") == std::string::npos)

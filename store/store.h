@@ -120,6 +120,9 @@ class Store {
   // The schema version of the database: kSchemaVersion once Open() has migrated it; an older
   // database opened read-only keeps its own (its results and views lack the later columns).
   int schema_version() const { return schema_version_; }
+  // Whether the database has the table `name`: a database made by an older vida and opened
+  // read-only lacks the tables of later stages.
+  Expected<bool> HasTable(const std::string& name);
 
   Expected<std::optional<CampaignRow>> Campaign();
   Expected<bool> CreateCampaign(const CampaignRow& c);
