@@ -278,9 +278,10 @@ class Campaign:
         return out
 
     def volume(self, gap, cor):
+        """The design_choice row of a design, or None; None too when it has no fitted cell."""
         for c in self.choice:
             if abs(c["gap"] - gap) < 1e-9 and abs(c["cor"] - cor) < 1e-9:
-                return c
+                return c if c.get("volume") is not None else None
         return None
 
 
@@ -723,13 +724,17 @@ def kriging_rows(page, s, camp):
         for law in ("mi", "nv"):
             m = sm[law][out]
             theta = json.loads(m["theta_json"])
-            cells[law] = (f"Q² = {m['q2']:.3f}; length scales gap {theta[0]:.3g}, COR {theta[1]:.3g}, "
-                          f"Sa {theta[2]:.3g}")
+            cells[law] = (f"Q² = {m['q2']:.3f}" +
+                          (f" ({m['transform']} space; {m['q2_original']:.3g} in the output's units)"
+                           if m.get("transform") not in (None, "none") and m.get("q2_original") is not None
+                           else "") +
+                          f"; length scales gap {theta[0]:.3g}, COR {theta[1]:.3g}, Sa {theta[2]:.3g}")
         page.row(rid, f"leave-one-out Q² of {name}", "not given", cells["mi"], cells["nv"],
                  "no paper value",
                  "Q² = 1 − Σe²/Σ(y − ȳ)² over the 15 CCD means (Dubrule 1983)" +
-                 ("; n_imp spans 0 to >10⁴ over the CCD (COR 0.99 at 3.4 g), which no quadratic "
-                  "trend with a Gaussian kernel interpolates well from 15 points" if out == "o2" else ""))
+                 ("; n_imp spans 0 to >10⁴ over the CCD (COR 0.99 at 3.4 g): vida fits log1p(n) by "
+                  "stochastic Kriging (docs/surrogate.md), whose Q² in counts is dominated by the largest "
+                  "corner; the paper's quadratic trend on 15 points leaves little to the kernel" if out == "o2" else ""))
     cells = {}
     for law in ("mi", "nv"):
         g = camp[law].grid
@@ -739,8 +744,10 @@ def kriging_rows(page, s, camp):
                       f"{min(r['o2'] for r in g):.0f}); O1 < 0 at {neg1 / len(g) * 100:.0f} %")
     page.row("K4", "predictions of O2 below zero (an impossible count), and of O1", "not reported", cells["mi"],
              cells["nv"], "no paper value",
-             "the Kriging of raw counts is not bounded below; the Pareto fronts of section 6 take "
-             "these predictions as they are, as the paper's method does")
+             "vida models the counts as log1p(n) and predicts them back as medians, expm1 of the "
+             "latent mean (docs/surrogate.md), so no count is negative; the Kriging of raw counts "
+             "(the paper's method) is not bounded below. O1 is modelled as it is (a logit is "
+             "available: surrogate.o1_transform)")
     cells = {}
     for law in ("mi", "nv"):
         g = camp[law].grid
@@ -919,7 +926,8 @@ def designs_rows(page, s, camp):
     cells = {}
     for law in ("mi", "nv"):
         ch = camp["picked-" + law].choice
-        cells[law] = "; ".join(f"{mm(c['gap'])}/{c['cor']:.2f}: V {c['volume']:.0f}" +
+        cells[law] = "; ".join(f"{mm(c['gap'])}/{c['cor']:.2f}: " +
+                               (f"V {c['volume']:.0f}" if c["volume"] is not None else "no fitted cell") +
                                (" (chosen)" if c["chosen"] else "") for c in ch) or "n/a"
     page.row("D4", "vida's own three designs from its S1 (`ida: {pick: 3}`) and their volumes",
              "—", cells["mi"], cells["nv"], "no paper value",
@@ -985,8 +993,10 @@ def ida_rows(page, s, camp):
 def fragility_rows(page, s, camp):
     page.section("9. Fragility and the volumes V1–V3",
                  "Paper: Eqs. (20)–(23), Fig. 15. vida: fragility and design_choice (EDP n_imp, "
-                 "thresholds 100–3000 in 30 steps, moving-average window 3, method of moments; a "
-                 "threshold that fewer than 2 records reach has no fit and adds 0 to the volume).")
+                 "thresholds 100–3000 in 30 steps, moving-average window 3, method of moments, as "
+                 "the paper; a threshold that fewer than 3 records reach has no fit (NULL), and "
+                 "the volume is taken over the fitted cells only, with the share of the surface "
+                 "they cover and a 95 % bootstrap interval over the records: docs/fragility.md).")
     vols = {}
     for law in ("mi", "nv"):
         vols[law] = [camp[law].volume(g, c) for g, c in PAPER_DESIGNS]
@@ -996,14 +1006,21 @@ def fragility_rows(page, s, camp):
             v = vols[law][d]
             fits = [f for f in camp[law].fragility if f["design"] == (v or {}).get("design")]
             nofit = sum(1 for f in fits if f["median_sa"] is None)
+            extra = ""
+            if v and v.get("coverage") is not None:
+                extra += f", over {v['coverage'] * 100:.0f} % of the surface"
+            if v and v.get("volume_lo") is not None and v.get("volume_hi") is not None:
+                extra += f", 95 % interval {v['volume_lo']:.0f}–{v['volume_hi']:.0f} g"
             cells[law] = (f"{v['volume']:.0f} g ({v['volume'] / PAPER_VOLUMES[d] * 100:.0f} % of the "
-                          f"paper's); {nofit} of {len(fits)} thresholds without a fit" if v else "n/a")
+                          f"paper's{extra}); {nofit} of {len(fits)} thresholds without a fit"
+                          if v else "n/a (no fitted cell)")
         page.row(f"F{d + 1}", f"V{d + 1}: design #{d + 1} ({gap * 1000:.0f} mm, {cor:.2f})",
                  f"{PAPER_VOLUMES[d]:.0f} g (Results, Fig. 15{'abc'[d]})", cells["mi"], cells["nv"],
                  "differs — explained",
                  "fewer counted impacts (rows I2, C5) leave the high thresholds unreached, so the "
-                 "surface is 0 there; the paper's threshold and Sa ranges of Eq. (23) are not "
-                 "stated, so only the ranking (F4) and the ratios (F5) compare directly")
+                 "surface has no fit there and the volume covers only part of it; the paper's "
+                 "threshold and Sa ranges of Eq. (23) are not stated, so only the ranking (F4) and "
+                 "the ratios (F5) compare directly")
     cells, oks = {}, {}
     for law in ("mi", "nv"):
         vs = vols[law]
@@ -1045,7 +1062,8 @@ def fragility_rows(page, s, camp):
         cells[law] = "median Sa #1/#2/#3 — " + "; ".join(parts)
     page.row("F6", "fragility curves at n_imp = 900, 1600, 2900", "curves in Fig. 15d–f (no medians "
              "given)", cells["mi"], cells["nv"], "no paper value",
-             "n/a: fewer than 2 of the 8 records reach the threshold within 7.5 g (no fit, Eq. 21 needs 2)")
+             "n/a: fewer than 3 of the 8 records reach the threshold within 7.5 g (no fit: "
+             "docs/fragility.md)")
 
 
 def lyapunov_rows(page, s):
