@@ -200,17 +200,6 @@ EdpUnit UnitOf(const std::string& edp) {
   return {"", 1, ""};  // n_imp, o1, n_episodes
 }
 
-std::optional<double> EdpOf(const store::IdaPoint& p, const std::string& edp) {
-  if (edp == "max_abs_disp") return p.max_abs_disp_m;
-  if (edp == "o1") return p.o1;
-  if (edp == "n_episodes") return p.n_episodes;
-  if (edp == "max_impact_speed") return p.max_impact_speed;
-  if (edp == "impulse_sum") return p.impulse_sum;
-  if (edp == "max_bending_stress") return p.max_bending_stress;
-  if (edp == "max_support_force") return p.max_support_force;
-  return static_cast<double>(p.n_imp);
-}
-
 Expected<json> Surfaces(store::Store& st) {
   json out = {{"levels", json::array()}};
   auto grid = store::ParetoGrid(st);
@@ -387,7 +376,7 @@ Expected<json> Ida(store::Store& st, int window, const std::string& edp,
     c["sa"].push_back(r.sa_g);
     c["n_imp"].push_back(r.n_imp);
     c["max_abs_disp"].push_back(r.max_abs_disp_m);
-    const std::optional<double> v = EdpOf(r, edp);
+    const std::optional<double> v = store::EdpValue(r, edp);
     c["edp"].push_back(v ? json(*v * unit.scale) : json(nullptr));
     if (!v) ++missing;
   }

@@ -44,6 +44,22 @@ std::string JobIdPrefix(const store::CampaignRow& row) {
          proto::Sha256Hex(row.integrator_json);
 }
 
+store::JobRow StageJob(const std::string& prefix, double period_s, const std::string& stage,
+                       long design_point, const std::string& point_kind,
+                       const store::RecordRow& record, double gap_m, double cor, double sa_g) {
+  store::JobRow job;
+  job.stage = stage;
+  job.design_point = design_point;
+  job.point_kind = point_kind;
+  job.record_hash = record.hash;
+  job.gap_m = gap_m;
+  job.cor = cor;
+  job.sa_g = sa_g;
+  job.scale_factor = sa_g / record.sa_period_g;
+  job.id = SimulationJobId(prefix, job, period_s);
+  return job;
+}
+
 std::string SimulationJobId(const std::string& prefix, const store::JobRow& j, double period_s) {
   return proto::Sha256Hex(prefix + "|" + j.stage + "|" + j.record_hash + "|" + G17(j.gap_m) + "|" +
                           G17(j.cor) + "|" + G17(j.sa_g) + "|" + G17(j.scale_factor) + "|" +

@@ -42,6 +42,11 @@ Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec);
 std::string JobIdPrefix(const store::CampaignRow& row);
 // The id of a simulation job (32 hex digits of a SHA-256 of its content).
 std::string SimulationJobId(const std::string& prefix, const store::JobRow& job, double period_s);
+// A simulation job of a stage at (gap, COR, Sa) under one stored record, scaled to the Sa, with
+// its id (the stages that add designs: validation, refinement, the simulated fronts).
+store::JobRow StageJob(const std::string& prefix, double period_s, const std::string& stage,
+                       long design_point, const std::string& point_kind,
+                       const store::RecordRow& record, double gap_m, double cor, double sa_g);
 
 // A stored job as the message a worker runs (benchmark options left at their defaults).
 proto::Job JobMessage(const store::JobRow& job);

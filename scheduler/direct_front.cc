@@ -61,19 +61,11 @@ Expected<long> PlanDirectFront(store::Store& st, const config::StagesSpec& s) {
   for (int i = 0; i < ng; ++i)
     for (int j = 0; j < nc; ++j)
       for (int k = 0; k < ns; ++k)
-        for (const store::RecordRow& rec : *recs) {
-          store::JobRow job;
-          job.stage = kStage;
-          job.design_point = (static_cast<long>(i) * nc + j) * ns + k;
-          job.point_kind = "direct";
-          job.record_hash = rec.hash;
-          job.gap_m = Along(b.gap_lo, b.gap_hi, i, ng);
-          job.cor = Along(b.cor_lo, b.cor_hi, j, nc);
-          job.sa_g = Along(b.sa_lo, b.sa_hi, k, ns);
-          job.scale_factor = job.sa_g / rec.sa_period_g;
-          job.id = SimulationJobId(prefix, job, (*camp)->period_s);
-          jobs.push_back(std::move(job));
-        }
+        for (const store::RecordRow& rec : *recs)
+          jobs.push_back(
+              StageJob(prefix, (*camp)->period_s, kStage, (static_cast<long>(i) * nc + j) * ns + k,
+                       "direct", rec, Along(b.gap_lo, b.gap_hi, i, ng),
+                       Along(b.cor_lo, b.cor_hi, j, nc), Along(b.sa_lo, b.sa_hi, k, ns)));
   auto added = st.InsertJobs(jobs);
   if (!added) return added;
   if (auto f = st.Flush(); !f) return Error{f.error()};

@@ -120,19 +120,9 @@ Expected<store::RefinementRow> PlanRefinement(store::Store& st, const config::St
   const std::string prefix = JobIdPrefix(**camp);
   std::vector<store::JobRow> jobs;
   for (const size_t i : chosen) {
-    for (const store::RecordRow& rec : *recs) {
-      store::JobRow job;
-      job.stage = "campaign";
-      job.design_point = next;
-      job.point_kind = "refine";
-      job.record_hash = rec.hash;
-      job.gap_m = xs[i](0);
-      job.cor = xs[i](1);
-      job.sa_g = xs[i](2);
-      job.scale_factor = job.sa_g / rec.sa_period_g;
-      job.id = SimulationJobId(prefix, job, (*camp)->period_s);
-      jobs.push_back(std::move(job));
-    }
+    for (const store::RecordRow& rec : *recs)
+      jobs.push_back(StageJob(prefix, (*camp)->period_s, "campaign", next, "refine", rec, xs[i](0),
+                              xs[i](1), xs[i](2)));
     ++next;
   }
   auto added = st.InsertJobs(jobs);

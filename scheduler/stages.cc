@@ -25,19 +25,6 @@ Vec FromStd(const std::vector<double>& v) {
   return Eigen::Map<const Vec>(v.data(), static_cast<Index>(v.size()));
 }
 
-// The engineering demand parameter named by stages.fragility.edp (one of config's
-// kFragilityEdps); none when the run's engine did not record it (schema version 1).
-std::optional<double> Edp(const store::IdaPoint& p, const std::string& edp) {
-  if (edp == "max_abs_disp") return p.max_abs_disp_m;
-  if (edp == "o1") return p.o1;
-  if (edp == "n_episodes") return p.n_episodes;
-  if (edp == "max_impact_speed") return p.max_impact_speed;
-  if (edp == "impulse_sum") return p.impulse_sum;
-  if (edp == "max_bending_stress") return p.max_bending_stress;
-  if (edp == "max_support_force") return p.max_support_force;
-  return static_cast<double>(p.n_imp);
-}
-
 Error NotRecorded(const std::string& edp) {
   return Error{"fragility.edp: " + edp +
                " is not recorded for some IDA runs (a database of vida-engine 0.1, before the "
@@ -281,7 +268,7 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
         if (!runs) return Error{runs.error()};
         std::vector<std::pair<double, double>> pts;
         for (const store::IdaPoint& p : *runs) {
-          const std::optional<double> v = Edp(p, edp);
+          const std::optional<double> v = store::EdpValue(p, edp);
           if (!v) return NotRecorded(edp);
           pts.emplace_back(p.sa_g, *v);
         }
@@ -403,7 +390,7 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
     std::set<double> levels;
     for (const store::IdaPoint& p : *curves) {
       if (p.design != d.design) continue;
-      const std::optional<double> v = Edp(p, s.edp);
+      const std::optional<double> v = store::EdpValue(p, s.edp);
       if (!v) return NotRecorded(s.edp);
       per_record[p.record_hash].first.push_back(p.sa_g);
       per_record[p.record_hash].second.push_back(*v);

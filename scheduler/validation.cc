@@ -61,19 +61,9 @@ Expected<long> PlanValidation(store::Store& st, const config::StagesSpec& s) {
   const std::string prefix = JobIdPrefix(**camp);
   std::vector<store::JobRow> jobs;
   for (size_t p = 0; p < points.size(); ++p)
-    for (const store::RecordRow& rec : *recs) {
-      store::JobRow job;
-      job.stage = kStage;
-      job.design_point = static_cast<long>(p);
-      job.point_kind = "lhs";
-      job.record_hash = rec.hash;
-      job.gap_m = points[p].gap;
-      job.cor = points[p].cor;
-      job.sa_g = points[p].sa;
-      job.scale_factor = job.sa_g / rec.sa_period_g;
-      job.id = SimulationJobId(prefix, job, (*camp)->period_s);
-      jobs.push_back(std::move(job));
-    }
+    for (const store::RecordRow& rec : *recs)
+      jobs.push_back(StageJob(prefix, (*camp)->period_s, kStage, static_cast<long>(p), "lhs", rec,
+                              points[p].gap, points[p].cor, points[p].sa));
   auto added = st.InsertJobs(jobs);
   if (!added) return added;
   if (auto f = st.Flush(); !f) return Error{f.error()};

@@ -67,6 +67,17 @@ IdaPoint ReadIdaPoint(Statement& r) {
 
 }  // namespace
 
+std::optional<double> EdpValue(const IdaPoint& p, const std::string& edp) {
+  if (edp == "max_abs_disp") return p.max_abs_disp_m;
+  if (edp == "o1") return p.o1;
+  if (edp == "n_episodes") return p.n_episodes;
+  if (edp == "max_impact_speed") return p.max_impact_speed;
+  if (edp == "impulse_sum") return p.impulse_sum;
+  if (edp == "max_bending_stress") return p.max_bending_stress;
+  if (edp == "max_support_force") return p.max_support_force;
+  return static_cast<double>(p.n_imp);
+}
+
 Expected<std::vector<IdaPoint>> IdaCurves(Store& st) {
   auto s =
       Statement::Read(st, (IdaColumns(st) + " ORDER BY design, record, record_hash, sa").c_str(),

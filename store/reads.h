@@ -56,6 +56,9 @@ struct IdaPoint {
   std::optional<double> n_episodes, max_impact_speed, impulse_sum, max_bending_stress,
       max_support_force;
 };
+// The value of the EDP named `edp` (one of config's kFragilityEdps, as ida_curves names them)
+// of one run; none when its engine did not record it (schema version 1).
+std::optional<double> EdpValue(const IdaPoint& p, const std::string& edp);
 // Every IDA run of the current designs, by design, record name and Sa.
 Expected<std::vector<IdaPoint>> IdaCurves(Store& st);
 // The runs of the design (gap_m, cor) under one record, by Sa; none unless the design is in

@@ -26,6 +26,14 @@ Expected<bool> Replace(Store& st, const char* clear, const char* insert, const c
   return true;
 }
 
+// What a read of a later stage's table returns when the table is missing (no rows: a database
+// made before it, opened read-only) or the check failed (the error).
+template <typename Row>
+Expected<std::vector<Row>> Empty(const Expected<bool>& has) {
+  if (!has) return Error{has.error()};
+  return std::vector<Row>{};
+}
+
 // The vectors of a surrogate model are stored as JSON arrays (docs/schema.md).
 std::string Json(const std::vector<double>& v) { return nlohmann::json(v).dump(); }
 
@@ -327,11 +335,7 @@ Expected<bool> ReplaceDirectFront(Store& st, const std::vector<DirectFrontRow>& 
 }
 
 Expected<std::vector<DirectFrontRow>> DirectFront(Store& st) {
-  // A database made before this table, opened read-only, has none of its rows.
-  if (auto has = st.HasTable("direct_front"); !has || !*has) {
-    if (!has) return Error{has.error()};
-    return std::vector<DirectFrontRow>{};
-  }
+  if (auto has = st.HasTable("direct_front"); !has || !*has) return Empty<DirectFrontRow>(has);
   auto s = Statement::Read(st,
                            "SELECT front = 'sa', sa_level, rank, gap, cor, sa, o1, o2, records"
                            " FROM direct_front ORDER BY front, sa_level, rank",
@@ -363,11 +367,7 @@ Expected<bool> ReplaceFrontChecks(Store& st, const std::vector<FrontCheckRow>& r
 }
 
 Expected<std::vector<FrontCheckRow>> FrontChecks(Store& st) {
-  // A database made before this table, opened read-only, has none of its rows.
-  if (auto has = st.HasTable("front_check"); !has || !*has) {
-    if (!has) return Error{has.error()};
-    return std::vector<FrontCheckRow>{};
-  }
+  if (auto has = st.HasTable("front_check"); !has || !*has) return Empty<FrontCheckRow>(has);
   auto s =
       Statement::Read(st,
                       "SELECT sa_level, designs, direct_size, surrogate_size, found, hv_direct,"
@@ -414,11 +414,8 @@ Expected<bool> ReplaceValidation(Store& st, const std::vector<ValidationRow>& ro
 }
 
 Expected<std::vector<ValidationRow>> Validation(Store& st) {
-  // A database made before this table, opened read-only, has none of its rows.
-  if (auto has = st.HasTable("surrogate_validation"); !has || !*has) {
-    if (!has) return Error{has.error()};
-    return std::vector<ValidationRow>{};
-  }
+  if (auto has = st.HasTable("surrogate_validation"); !has || !*has)
+    return Empty<ValidationRow>(has);
   auto s = Statement::Read(st,
                            "SELECT output, transform, points, records, q2, q2_original, rmse,"
                            " rmse_original, coverage, warning FROM surrogate_validation"
@@ -432,11 +429,8 @@ Expected<std::vector<ValidationRow>> Validation(Store& st) {
 }
 
 Expected<std::vector<ValidationPointRow>> ValidationPoints(Store& st) {
-  // A database made before this table, opened read-only, has none of its rows.
-  if (auto has = st.HasTable("surrogate_validation_points"); !has || !*has) {
-    if (!has) return Error{has.error()};
-    return std::vector<ValidationPointRow>{};
-  }
+  if (auto has = st.HasTable("surrogate_validation_points"); !has || !*has)
+    return Empty<ValidationPointRow>(has);
   auto s =
       Statement::Read(st,
                       "SELECT output, gap, cor, sa, records, simulated, predicted, lower, upper"
@@ -460,11 +454,8 @@ Expected<bool> AddRefinementRound(Store& st, const RefinementRow& row) {
 }
 
 Expected<std::vector<RefinementRow>> RefinementRounds(Store& st) {
-  // A database made before this table, opened read-only, has none of its rows.
-  if (auto has = st.HasTable("surrogate_refinement"); !has || !*has) {
-    if (!has) return Error{has.error()};
-    return std::vector<RefinementRow>{};
-  }
+  if (auto has = st.HasTable("surrogate_refinement"); !has || !*has)
+    return Empty<RefinementRow>(has);
   auto s =
       Statement::Read(st,
                       "SELECT round, added, total, q2, q2_source, stop FROM surrogate_refinement"
