@@ -282,29 +282,56 @@
   }
 
   function fragility(d) {
-    const sec = section("fragility", "Fragility", "Lognormal fragility curves P[EDP ≥ threshold | Sa], the fragility surface per design, and the volume under it (Eq. 23; the smallest is chosen).");
+    const sec = section("fragility", "Fragility", "Lognormal fragility curves P[EDP ≥ threshold | Sa] with the records' empirical " +
+      "exceedance fractions (points), the fragility surface per design (blank where a threshold has no fit), and the volume " +
+      "under its fitted cells (Eq. 23; the smallest is chosen) with its 95 % bootstrap interval and the share of the surface it covers.");
     if (d.empty) return empty(sec, d.empty), sec;
     const edp = d.edp ? (d.edp.unit ? `${d.edp.name}, ${d.edp.unit}` : d.edp.name) : "EDP";
     const designs = [...new Set(d.fits.map((f) => f.design))];
     for (const des of designs) {
       const fits = d.fits.filter((f) => f.design === des && f.median_sa !== null && f.beta > 0);
-      const sas = Array.from({ length: 80 }, (_, i) => 0.05 + (6 - 0.05) * i / 79);
-      const pick = fits.filter((_, i) => i % Math.max(1, Math.floor(fits.length / 6)) === 0);
-      plot(sec, pick.map((f) => ({ type: "scatter", mode: "lines", x: sas,
-        y: sas.map((s) => 0.5 * (1 + erf(Math.log(s / f.median_sa) / (f.beta * Math.SQRT2)))),
-        name: `${d.edp ? d.edp.name : "EDP"} ≥ ${fmt(f.threshold, 4)} (Xm ${fmt(f.median_sa, 3)} g, β ${fmt(f.beta, 3)})` })),
-        { title: `Design ${des}: fragility curves (${fits.length ? fits[0].method : ""})`, xaxis: { title: "Sa(T1), g" },
-          yaxis: { title: "probability", range: [0, 1] } });
       const surf = d.surface.find((s) => s.design === des);
+      // The IM axis covers the IDA's range (the surface's Sa levels).
+      const lo = surf && surf.sa.length ? Math.min(...surf.sa) : 0.05, hi = surf && surf.sa.length ? Math.max(...surf.sa) : 6;
+      const sas = Array.from({ length: 80 }, (_, i) => lo + (hi - lo) * i / 79);
+      const pick = fits.filter((_, i) => i % Math.max(1, Math.floor(fits.length / 6)) === 0);
+      const palette = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2"];
+      const traces = [];
+      pick.forEach((f, k) => {
+        const color = palette[k % palette.length];
+        traces.push({ type: "scatter", mode: "lines", x: sas, line: { color },
+          y: sas.map((s) => 0.5 * (1 + erf(Math.log(s / f.median_sa) / (f.beta * Math.SQRT2)))),
+          name: `${d.edp ? d.edp.name : "EDP"} ≥ ${fmt(f.threshold, 4)} (Xm ${fmt(f.median_sa, 3)} g, β ${fmt(f.beta, 3)}; ` +
+            `${f.used} records reach it, ${f.censored} censored)`, legendgroup: "t" + k });
+        const row = surf ? surf.threshold.indexOf(f.threshold) : -1;
+        if (row >= 0 && surf.observed)
+          traces.push({ type: "scatter", mode: "markers", x: surf.sa, y: surf.observed[row], marker: { color, size: 6 },
+            name: "observed", legendgroup: "t" + k, showlegend: false });
+      });
+      const nofit = d.fits.filter((f) => f.design === des && f.median_sa === null).length;
+      plot(sec, traces, { title: `Design ${des}: fragility curves (${fits.length ? fits[0].method : ""}; ${nofit} threshold(s) without a fit)`,
+        xaxis: { title: "Sa(T1), g", range: [lo, hi] }, yaxis: { title: "probability", range: [0, 1] } });
       if (surf)
         plot(sec, [{ type: "heatmap", x: surf.sa, y: surf.threshold, z: surf.p, colorscale: "YlOrRd", zmin: 0, zmax: 1,
-          colorbar: { title: "P" } }], { title: `Design ${des}: fragility surface`, xaxis: { title: "Sa(T1), g" },
+          colorbar: { title: "P" } }], { title: `Design ${des}: fragility surface (blank: no fit)`, xaxis: { title: "Sa(T1), g" },
           yaxis: { title: `threshold (${edp})` } });
     }
-    if (d.volumes.length)
-      plot(sec, [{ type: "bar", x: d.volumes.map((v) => `#${v.design}: ${fmt(v.gap * 1e3, 3)} mm, COR ${fmt(v.cor, 3)}`),
-        y: d.volumes.map((v) => v.volume), marker: { color: d.volumes.map((v) => (v.chosen ? "#c0392b" : "#1f3b73")) } }],
-        { title: "Volume under each fragility surface (red: chosen)", yaxis: { title: `volume, g × ${edp}` } });
+    const vols = d.volumes.filter((v) => v.volume !== null);
+    if (vols.length) {
+      plot(sec, [{ type: "bar", x: vols.map((v) => `#${v.design}: ${fmt(v.gap * 1e3, 3)} mm, COR ${fmt(v.cor, 3)}`),
+        y: vols.map((v) => v.volume), marker: { color: vols.map((v) => (v.chosen ? "#c0392b" : "#1f3b73")) },
+        text: vols.map((v) => (v.coverage === null ? "" : `${fmt(100 * v.coverage, 3)} % of the surface`)),
+        error_y: { type: "data", symmetric: false, array: vols.map((v) => (v.volume_hi === null ? 0 : v.volume_hi - v.volume)),
+          arrayminus: vols.map((v) => (v.volume_lo === null ? 0 : v.volume - v.volume_lo)) } }],
+        { title: "Volume under each fitted fragility surface, 95 % interval (red: chosen)", yaxis: { title: `volume, g × ${edp}` } });
+      const chosen = vols.find((v) => v.chosen);
+      if (chosen && chosen.overlaps)
+        sec.append(el("p", { class: "banner", id: "choice-overlap" }, `The chosen design's volume interval overlaps another's: ` +
+          `with these records the choice is not decided (it is the smallest in ${chosen.smallest_share === null ? "n/a" : fmt(100 * chosen.smallest_share, 3) + " %"} of the resamples).`));
+      if (vols.some((v) => v.coverage !== null && v.coverage < 1))
+        sec.append(el("p", { class: "what" }, "A volume covers only the fitted part of its surface (the share is on its bar): " +
+          "volumes of different coverage compare different EDP ranges."));
+    }
     return sec;
   }
 

@@ -421,7 +421,9 @@ Expected<json> Fragility(store::Store& st, const std::string& edp) {
                            {"median_sa", OrNull(f.median_sa)},
                            {"beta", OrNull(f.beta)},
                            {"used", f.used},
-                           {"censored", f.censored}});
+                           {"censored", f.censored},
+                           {"median_lo", OrNull(f.median_lo)},
+                           {"median_hi", OrNull(f.median_hi)}});
   }
   std::map<long, json> surf;
   for (const store::FragilitySurfaceRow& r : *surface) {
@@ -430,20 +432,28 @@ Expected<json> Fragility(store::Store& st, const std::string& edp) {
       s = {{"design", r.design},
            {"threshold", json::array()},
            {"sa", json::array()},
-           {"p", json::array()}};
+           {"p", json::array()},
+           {"observed", json::array()}};
     if (s["threshold"].empty() || s["threshold"].back().get<double>() != r.threshold) {
       s["threshold"].push_back(r.threshold);
       s["p"].push_back(json::array());
+      s["observed"].push_back(json::array());
     }
     if (s["threshold"].size() == 1) s["sa"].push_back(r.sa_g);
-    s["p"].back().push_back(r.probability);
+    s["p"].back().push_back(OrNull(r.p));  // NULL where the threshold has no fit: drawn blank
+    s["observed"].back().push_back(OrNull(r.observed));
   }
   for (auto& [k, s] : surf) out["surface"].push_back(std::move(s));
   for (const store::DesignChoiceRow& r : *choices)
     out["volumes"].push_back({{"design", r.design},
                               {"gap", r.gap_m},
                               {"cor", r.cor},
-                              {"volume", r.volume},
+                              {"volume", OrNull(r.fitted_volume)},
+                              {"coverage", OrNull(r.coverage)},
+                              {"volume_lo", OrNull(r.volume_lo)},
+                              {"volume_hi", OrNull(r.volume_hi)},
+                              {"overlaps", r.overlaps ? json(*r.overlaps) : json(nullptr)},
+                              {"smallest_share", OrNull(r.smallest_share)},
                               {"chosen", r.chosen}});
   if (out["fits"].empty()) out["empty"] = "no fragility fits: the fragility stage has not run";
   return out;

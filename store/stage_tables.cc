@@ -277,7 +277,6 @@ Expected<std::vector<FragilitySurfaceRow>> FragilitySurface(Store& st) {
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
     FragilitySurfaceRow row{r.Int(0), r.Real(1), r.Real(2), r.OptReal(3), r.OptReal(4)};
-    row.probability = row.p.value_or(kNaN);
     return row;
   });
 }
@@ -318,7 +317,6 @@ Expected<std::vector<DesignChoiceRow>> DesignChoices(Store& st) {
     d.resamples = r.OptInt(8).value_or(0);
     if (auto o = r.OptInt(9)) d.overlaps = *o != 0;
     d.smallest_share = r.OptReal(10);
-    d.volume = d.fitted_volume.value_or(kNaN);
     return d;
   });
 }

@@ -164,10 +164,6 @@ struct FragilitySurfaceRow {
   // The empirical exceedance fraction: of the records whose IDA reaches this Sa or whose
   // capacity lies below it, the share whose capacity is <= Sa. None where no record is known.
   std::optional<double> observed;
-  // Deprecated, read only by report/report_data.cc until it reads `p`: p, or NaN where there is
-  // none (nlohmann::json writes NaN as null, which the report's heatmap draws blank). Never
-  // written to the database.
-  double probability = std::numeric_limits<double>::quiet_NaN();
 };
 Expected<bool> ReplaceFragilitySurface(Store& st, const std::vector<FragilitySurfaceRow>& rows);
 // By design, threshold, Sa.
@@ -190,9 +186,6 @@ struct DesignChoiceRow {
   // records has one in the resample) in which this design's volume is the smallest; none
   // without such resamples, and for a design without a volume.
   std::optional<double> smallest_share;
-  // Deprecated, read only by report/report_data.cc until it reads `fitted_volume`: that, or NaN
-  // (JSON null) when there is none. Never written to the database.
-  double volume = std::numeric_limits<double>::quiet_NaN();
 };
 Expected<bool> ReplaceDesignChoice(Store& st, const std::vector<DesignChoiceRow>& rows);
 // By design.

@@ -9,7 +9,9 @@
 // dashed, and tables the surrogate's check against them), --fractiles (each IDA plot draws the
 // 16/50/84 % fractiles in order, and the spectra their geometric mean and a positive band),
 // --validation (its validation section tables and plots both outputs, and the warning banner
-// shows exactly when a Q² is below 0.5 or a coverage below 80 %).
+// shows exactly when a Q² is below 0.5 or a coverage below 80 %), --fragility-check (its fragility
+// curves carry the records' observed fractions as points and the used/censored counts, over the
+// IDA's Sa range, and the volumes their intervals).
 // Usage: node tests/report_test.mjs [options] REPORT.html [more.html ...] [--live URL] [--shot FILE.png]
 import { createRequire } from "node:module";
 import path from "node:path";
@@ -33,6 +35,7 @@ for (let i = 0; i < args.length; ++i) {
   else if (args[i] === "--front-check") next.frontCheck = true;
   else if (args[i] === "--fractiles") next.fractiles = true;
   else if (args[i] === "--validation") next.validation = true;
+  else if (args[i] === "--fragility-check") next.fragilityCheck = true;
   else {
     files.push(args[i]);
     expect.set(args[i], next);
@@ -173,6 +176,27 @@ async function checkDemands(page, label, want) {
     const bad = v.rows.some((r) => parseFloat(r[2]) < 0.5 || parseFloat(r[5]) < 80);
     check(bad === (v.banner !== null), `${label}: validation banner ${v.banner ? "shown" : "not shown"} for ${JSON.stringify(v.rows)}`);
     console.log(`${label}: validation ${v.rows.map((r) => r[0] + " Q² " + r[2] + ", coverage " + r[5]).join("; ")}`);
+  }
+  if (want.fragilityCheck) {
+    const f = await page.evaluate(() => {
+      const plots = [...document.querySelectorAll("#sec-fragility .plot")];
+      const curves = plots.filter((p) => p.data.length && p.data[0].type === "scatter" && p.data[0].mode === "lines");
+      const surfaces = plots.filter((p) => p.data.length && p.data[0].type === "heatmap");
+      const bars = plots.filter((p) => p.data.length && p.data[0].type === "bar");
+      return {
+        curves: curves.length,
+        observed: curves.map((p) => p.data.filter((t) => t.mode === "markers" && t.y.some((v) => v !== null)).length),
+        counted: curves.every((p) => p.data.filter((t) => t.mode === "lines").every((t) => / records reach it, \d+ censored/.test(t.name))),
+        ranges: curves.map((p) => p.layout.xaxis.range),
+        saRange: surfaces.map((p) => [Math.min(...p.data[0].x), Math.max(...p.data[0].x)]),
+        intervals: bars.map((p) => !!(p.data[0].error_y && p.data[0].error_y.array.some((v) => v > 0))),
+      };
+    });
+    check(f.curves > 0 && f.observed.every((n) => n > 0) && f.counted,
+      `${label}: fragility curves without observed points or counts: ${JSON.stringify(f.observed)}`);
+    check(f.ranges.every((r, i) => f.saRange[i] && r[0] === f.saRange[i][0] && r[1] === f.saRange[i][1]),
+      `${label}: fragility Sa axis ${JSON.stringify(f.ranges)} is not the IDA's ${JSON.stringify(f.saRange)}`);
+    check(f.intervals.length === 1 && f.intervals[0], `${label}: the volumes have no interval`);
   }
   if (want.fractiles) {
     const q = await page.evaluate(() => ({

@@ -42,7 +42,8 @@ pids+=($!)
 for _ in $(seq 100); do grep -q "listening on" "$tmp/live.log" && break; sleep 0.1; done
 "$vida" worker --allow-test-jobs --connect "tcp://127.0.0.1:$zport" --threads 1 --name live-1 > /dev/null 2>&1 &
 pids+=($!)
-node "$src/tests/report_test.mjs" --demands --ida-axis n_imp --front-check --fractiles --validation "$tmp/demo.html" "$tmp/bif.html" \
+node "$src/tests/report_test.mjs" --demands --ida-axis n_imp --front-check --fractiles --validation --fragility-check \
+  "$tmp/demo.html" "$tmp/bif.html" \
   --demands --warn nodal_velocity --ida-axis "max_bending_stress, MPa" \
   --fragility-axis "threshold (max_bending_stress, Pa)" "$tmp/nodal.html" \
   --missing "results of vida-engine 0.1.0" "$tmp/old.html" --live "http://127.0.0.1:$port/" \

@@ -578,18 +578,15 @@ TEST(StageTables, IdaDesignsFragilityAndChoice) {
   ASSERT_EQ(surface->size(), 3u);
   EXPECT_EQ((*surface)[0].sa_g, 1.0);  // by design, threshold, Sa
   EXPECT_EQ((*surface)[0].p, 0.4);
-  EXPECT_EQ((*surface)[0].probability, 0.4);
   EXPECT_EQ((*surface)[0].observed, 0.5);
   EXPECT_EQ((*surface)[2].design, 1);
   EXPECT_EQ((*surface)[2].p, std::nullopt);  // no fit: NULL, not 0
-  EXPECT_TRUE(std::isnan((*surface)[2].probability));
   EXPECT_EQ((*surface)[2].observed, 0.25);
   auto choice = DesignChoices(*s);
   ASSERT_TRUE(choice) << choice.error();
   ASSERT_EQ(choice->size(), 2u);
   EXPECT_FALSE((*choice)[0].chosen);
   EXPECT_EQ((*choice)[0].fitted_volume, 1.5);
-  EXPECT_EQ((*choice)[0].volume, 1.5);
   EXPECT_EQ((*choice)[0].coverage, 0.8);
   EXPECT_EQ((*choice)[0].volume_lo, 1.2);
   EXPECT_EQ((*choice)[0].volume_hi, 1.9);
@@ -598,7 +595,6 @@ TEST(StageTables, IdaDesignsFragilityAndChoice) {
   EXPECT_EQ((*choice)[0].smallest_share, 0.25);
   EXPECT_TRUE((*choice)[1].chosen);
   EXPECT_EQ((*choice)[1].fitted_volume, std::nullopt);
-  EXPECT_TRUE(std::isnan((*choice)[1].volume));
   EXPECT_EQ((*choice)[1].coverage, 0.0);
   EXPECT_EQ((*choice)[1].volume_lo, std::nullopt);
   EXPECT_EQ((*choice)[1].overlaps, std::nullopt);
