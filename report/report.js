@@ -190,6 +190,14 @@
     const sec = section("surfaces", "Response surfaces over (gap, COR)",
       "Kriging means of O1 and n_imp at three Sa levels, with that level's Pareto points (max O1, min n_imp).");
     if (d.empty) return empty(sec, d.empty), sec;
+    const quality = (key) => {
+      const q = d.quality && d.quality[key];
+      if (!q) return "";
+      const loo = q.loo_q2 === null ? "n/a" : fmt(q.loo_q2, 3) + (q.transform !== "none" ? ` (${q.transform} space)` : "");
+      return `leave-one-out Q² ${loo}` + (q.validation_q2 !== null && q.validation_q2 !== undefined
+        ? `, validation Q² ${fmt(q.validation_q2, 3)}, coverage ${fmt(100 * q.coverage, 3)} %` : ", not validated");
+    };
+    sec.append(el("p", { class: "quality" }, `O1: ${quality("o1")}. n_imp: ${quality("o2")}.`));
     for (const lv of d.levels) {
       for (const [key, name] of [["o1", "O1"], ["o2", "n_imp"]]) {
         const traces = [{ type: "contour", x: lv.gap.map((g) => g * 1e3), y: lv.cor, z: lv[key], colorscale: "Viridis",

@@ -210,6 +210,25 @@ Expected<json> Surfaces(store::Store& st) {
   }
   auto fronts = store::ParetoFronts(st);
   if (!fronts) return Error{fronts.error()};
+  // Each surrogate's quality beside it: leave-one-out and, when validated, out of sample.
+  auto validation = store::Validation(st);
+  if (!validation) return Error{validation.error()};
+  out["quality"] = json::object();
+  for (const char* name : {"o1", "o2"}) {
+    auto m = store::SurrogateModel(st, name);
+    if (!m) return Error{m.error()};
+    json q = {{"loo_q2", *m ? json((*m)->q2) : json(nullptr)},
+              {"loo_q2_original", *m ? OrNull((*m)->q2_original) : json(nullptr)},
+              {"transform", *m ? json((*m)->transform) : json("none")},
+              {"validation_q2", nullptr},
+              {"coverage", nullptr}};
+    for (const store::ValidationRow& v : *validation)
+      if (v.output == name) {
+        q["validation_q2"] = OrNull(v.q2);
+        q["coverage"] = v.coverage;
+      }
+    out["quality"][name] = q;
+  }
   std::vector<double> sas;  // the distinct levels of the grid (ParetoGrid orders by Sa)
   for (const store::ParetoGridRow& r : *grid)
     if (sas.empty() || sas.back() != r.sa_g) sas.push_back(r.sa_g);

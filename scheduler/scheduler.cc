@@ -559,6 +559,7 @@ Expected<bool> Scheduler::Run(bool final) {
       if (auto r = store_.TouchWorker(p.name, "finished"); !r) return r;
     }
     if (auto f = store_.Flush(); !f) return f;
+    if (auto r = AnswerLateHellos(bye); !r) return r;
     if (book_.stale() > 0)
       Log(std::to_string(book_.stale()) +
           " stale result(s) or failure(s) from sessions not holding the job were dropped");
@@ -568,6 +569,39 @@ Expected<bool> Scheduler::Run(bool final) {
   zap_.reset();
   sock_.reset();
   return true;
+}
+
+Expected<bool> Scheduler::AnswerLateHellos(const proto::Message& bye) {
+  // Local workers (inproc) are all there when the campaign ends; only a network endpoint can
+  // have a worker whose HELLO arrives just after the last result (it started late), which would
+  // otherwise wait for an answer for ever.
+  if (o_.bind.rfind("inproc://", 0) == 0) return true;
+  const double until = Now() + kLateHelloWindow;
+  std::vector<std::string> frames;
+  while (!stop_.load() && Now() < until) {
+    zmq::pollitem_t item = {sock_->handle(), 0, ZMQ_POLLIN, 0};
+    try {
+      zmq::poll(&item, 1, std::chrono::milliseconds(20));
+    } catch (const zmq::error_t& e) {
+      if (e.num() == EINTR) continue;
+      return Error{std::string("polling: ") + e.what()};
+    }
+    std::string identity;
+    bool oversized = false;
+    while ((item.revents & ZMQ_POLLIN) && Receive(&identity, &frames, &oversized)) {
+      if (oversized || frames.empty()) continue;
+      auto msg = proto::Decode(frames);
+      if (!msg || !std::holds_alternative<proto::Hello>(*msg)) continue;
+      const auto& h = std::get<proto::Hello>(*msg);
+      if (auto r =
+              store_.UpsertWorker(h.worker, h.host, h.pid, static_cast<int>(h.threads), "finished");
+          !r)
+        return r;
+      Send(identity, bye);
+      Log("worker " + h.worker + " joined after the last result: told the campaign is complete");
+    }
+  }
+  return store_.Flush();
 }
 
 Expected<bool> Scheduler::Secure() {

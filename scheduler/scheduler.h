@@ -69,6 +69,9 @@ struct SchedulerOptions {
   const Clock* clock = nullptr;
 };
 
+// How long a scheduler whose campaign is complete still answers HELLOs (s).
+inline constexpr double kLateHelloWindow = 1.0;
+
 class Scheduler {
  public:
   Scheduler(zmq::context_t& ctx, store::Store& store, SchedulerOptions options);
@@ -102,6 +105,9 @@ class Scheduler {
   // One message from the socket, frame by frame; false when none is waiting. A message of more
   // frames or bytes than any legitimate one is read to its end and discarded (`oversized`).
   bool Receive(std::string* identity, std::vector<std::string>* frames, bool* oversized);
+  // After the campaign's end on a network endpoint: for kLateHelloWindow, every HELLO is
+  // answered with `bye` (campaign complete) and its worker stored as finished.
+  Expected<bool> AnswerLateHellos(const proto::Message& bye);
   // Counts a protocol violation of a worker; at max_bad_messages it is dropped (BYE, its jobs
   // re-queued). Returns true when it was dropped.
   Expected<bool> Violation(const std::string& identity, const std::string& what);

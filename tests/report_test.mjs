@@ -170,9 +170,12 @@ async function checkDemands(page, label, want) {
         plots: sec ? [...sec.querySelectorAll(".plot")].filter((p) => p.data[0].x.length > 0).length : 0,
         rows: sec ? [...sec.querySelectorAll("table tbody tr")].map((r) => [...r.children].map((c) => c.textContent)) : [],
         banner: banner ? banner.textContent : null,
+        quality: document.querySelector("#sec-surfaces p.quality") ? document.querySelector("#sec-surfaces p.quality").textContent : "",
       };
     });
     check(v.plots === 2 && v.rows.length === 2, `${label}: validation: ${v.plots} plots, ${v.rows.length} table rows`);
+    check((v.quality.match(/leave-one-out Q² [-0-9.]+/g) || []).length === 2 && (v.quality.match(/validation Q² [-0-9.]+/g) || []).length === 2,
+      `${label}: the surfaces do not give both Q² of both surrogates: '${v.quality}'`);
     const bad = v.rows.some((r) => parseFloat(r[2]) < 0.5 || parseFloat(r[5]) < 80);
     check(bad === (v.banner !== null), `${label}: validation banner ${v.banner ? "shown" : "not shown"} for ${JSON.stringify(v.rows)}`);
     console.log(`${label}: validation ${v.rows.map((r) => r[0] + " Q² " + r[2] + ", coverage " + r[5]).join("; ")}`);
