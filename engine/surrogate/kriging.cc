@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
 
 namespace vida::surrogate {
@@ -111,17 +112,30 @@ Mat TrendMatrix(const Mat& xs, Trend trend) {
 // A tiny jitter keeps R positive definite in floating point when no nugget is fitted.
 constexpr double kJitter = 1e-10;
 
+// The generalised least-squares fit of the trend F beta to y under the correlation matrix r:
+// res^T R^-1 res of its residual and log det R; none when R or F^T R^-1 F is not positive
+// definite. What both likelihoods and the concentrated process variance are made of.
+struct TrendFit {
+  double weighted_sse = 0, logdet = 0;
+};
+std::optional<TrendFit> FitTrend(const Mat& r, const Mat& f, const Vec& y) {
+  Eigen::LLT<Mat> llt(r);
+  if (llt.info() != Eigen::Success) return std::nullopt;
+  const Mat rf = llt.solve(f);
+  Eigen::LLT<Mat> fl(f.transpose() * rf);
+  if (fl.info() != Eigen::Success) return std::nullopt;
+  const Vec beta = fl.solve(rf.transpose() * y);
+  const Vec res = y - f * beta;
+  return TrendFit{res.dot(llt.solve(res)),
+                  2.0 * llt.matrixL().toDenseMatrix().diagonal().array().log().sum()};
+}
+
 // The process variance the deterministic likelihood concentrates out (0 when not computable).
 double ConcentratedSigma2(const Mat& xs, const Vec& y, Trend trend, Kernel kernel, const Vec& theta,
                           double nugget) {
-  Eigen::LLT<Mat> llt(CorrelationMatrix(xs, theta, kernel, nugget + kJitter));
-  if (llt.info() != Eigen::Success) return 0;
-  const Mat f = TrendMatrix(xs, trend);
-  const Mat rf = llt.solve(f);
-  Eigen::LLT<Mat> fl(f.transpose() * rf);
-  if (fl.info() != Eigen::Success) return 0;
-  const Vec res = y - f * fl.solve(rf.transpose() * y);
-  return res.dot(llt.solve(res)) / static_cast<double>(xs.rows());
+  const auto fit = FitTrend(CorrelationMatrix(xs, theta, kernel, nugget + kJitter),
+                            TrendMatrix(xs, trend), y);
+  return fit ? fit->weighted_sse / static_cast<double>(xs.rows()) : 0;
 }
 
 }  // namespace
@@ -129,19 +143,12 @@ double ConcentratedSigma2(const Mat& xs, const Vec& y, Trend trend, Kernel kerne
 double KrigingModel::NegLogLikelihood(const Mat& xs, const Vec& y, Trend trend, Kernel kernel,
                                       const Vec& theta, double nugget) {
   const Index n = xs.rows();
-  const Mat r = CorrelationMatrix(xs, theta, kernel, nugget + kJitter);
-  Eigen::LLT<Mat> llt(r);
-  if (llt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
-  const Mat f = TrendMatrix(xs, trend);
-  const Mat rf = llt.solve(f);
-  Eigen::LLT<Mat> fl(f.transpose() * rf);
-  if (fl.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
-  const Vec beta = fl.solve(rf.transpose() * y);
-  const Vec res = y - f * beta;
-  const double sigma2 = res.dot(llt.solve(res)) / n;
+  const auto fit =
+      FitTrend(CorrelationMatrix(xs, theta, kernel, nugget + kJitter), TrendMatrix(xs, trend), y);
+  if (!fit) return std::numeric_limits<double>::infinity();
+  const double sigma2 = fit->weighted_sse / n;
   if (!(sigma2 > 0)) return std::numeric_limits<double>::infinity();
-  const double logdet = 2.0 * llt.matrixL().toDenseMatrix().diagonal().array().log().sum();
-  return 0.5 * (n * std::log(sigma2) + logdet);
+  return 0.5 * (n * std::log(sigma2) + fit->logdet);
 }
 
 double KrigingModel::NoisyNegLogLikelihood(const Mat& xs, const Vec& y, Trend trend, Kernel kernel,
@@ -150,19 +157,12 @@ double KrigingModel::NoisyNegLogLikelihood(const Mat& xs, const Vec& y, Trend tr
   if (!(sigma2 > 0)) return std::numeric_limits<double>::infinity();
   const Index n = xs.rows();
   const Vec ratio = noise / sigma2;
-  const Mat r = CorrelationMatrix(xs, theta, kernel, nugget + kJitter, &ratio);
-  Eigen::LLT<Mat> llt(r);
-  if (llt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
-  const Mat f = TrendMatrix(xs, trend);
-  const Mat rf = llt.solve(f);
-  Eigen::LLT<Mat> fl(f.transpose() * rf);
-  if (fl.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
-  const Vec beta = fl.solve(rf.transpose() * y);
-  const Vec res = y - f * beta;
-  const double logdet = 2.0 * llt.matrixL().toDenseMatrix().diagonal().array().log().sum();
+  const auto fit = FitTrend(CorrelationMatrix(xs, theta, kernel, nugget + kJitter, &ratio),
+                            TrendMatrix(xs, trend), y);
+  if (!fit) return std::numeric_limits<double>::infinity();
   // C = sigma2 Rn: log det C = n log sigma2 + log det Rn; res^T C^-1 res = res^T Rn^-1 res /
   // sigma2.
-  return 0.5 * (n * std::log(sigma2) + logdet + res.dot(llt.solve(res)) / sigma2);
+  return 0.5 * (n * std::log(sigma2) + fit->logdet + fit->weighted_sse / sigma2);
 }
 
 Expected<KrigingModel> KrigingModel::WithHyperparameters(const Mat& x, const Vec& y, Trend trend,
