@@ -133,8 +133,8 @@ std::optional<TrendFit> FitTrend(const Mat& r, const Mat& f, const Vec& y) {
 // The process variance the deterministic likelihood concentrates out (0 when not computable).
 double ConcentratedSigma2(const Mat& xs, const Vec& y, Trend trend, Kernel kernel, const Vec& theta,
                           double nugget) {
-  const auto fit = FitTrend(CorrelationMatrix(xs, theta, kernel, nugget + kJitter),
-                            TrendMatrix(xs, trend), y);
+  const auto fit =
+      FitTrend(CorrelationMatrix(xs, theta, kernel, nugget + kJitter), TrendMatrix(xs, trend), y);
   return fit ? fit->weighted_sse / static_cast<double>(xs.rows()) : 0;
 }
 

@@ -5,26 +5,15 @@
 #include <cmath>
 #include <random>
 
-#include "engine/design/design.h"
+#include "engine/testing/test_models.h"
 
 namespace vida::surrogate {
 namespace {
 
-Mat CcdInputs() {
-  const auto pts = design::CentralComposite({0.04, 0.08}, {0.01, 0.99}, {0.6, 3.4},
-                                            design::CcdVariant::kFaceCentred, 0, 1);
-  Mat x(static_cast<Index>(pts.size()), 3);
-  for (size_t i = 0; i < pts.size(); ++i)
-    x.row(static_cast<Index>(i)) << pts[i].gap, pts[i].cor, pts[i].sa;
-  return x;
-}
-
-double Smooth(const Vec& x) { return std::sin(40 * x(0)) * x(1) + 0.3 * x(2) * x(2) - x(1) * x(2); }
-
 TEST(Kriging, InterpolatesWithoutNuggetAndVarianceVanishesThere) {
-  const Mat x = CcdInputs();
+  const Mat x = testing::PaperCcdInputs();
   Vec y(x.rows());
-  for (Index i = 0; i < x.rows(); ++i) y(i) = Smooth(x.row(i).transpose());
+  for (Index i = 0; i < x.rows(); ++i) y(i) = testing::SmoothResponse(x.row(i).transpose());
   for (Kernel k : {Kernel::kGaussian, Kernel::kExponential, Kernel::kMatern32, Kernel::kMatern52}) {
     KrigingOptions o;
     o.kernel = k;
@@ -42,9 +31,9 @@ TEST(Kriging, InterpolatesWithoutNuggetAndVarianceVanishesThere) {
 }
 
 TEST(Kriging, ClosedFormLeaveOneOutEqualsRefitting) {
-  const Mat x = CcdInputs();
+  const Mat x = testing::PaperCcdInputs();
   Vec y(x.rows());
-  for (Index i = 0; i < x.rows(); ++i) y(i) = Smooth(x.row(i).transpose());
+  for (Index i = 0; i < x.rows(); ++i) y(i) = testing::SmoothResponse(x.row(i).transpose());
   auto m = KrigingModel::Fit(x, y, {});
   ASSERT_TRUE(m) << m.error();
   for (Index i = 0; i < x.rows(); ++i) {
@@ -65,7 +54,7 @@ TEST(Kriging, ClosedFormLeaveOneOutEqualsRefitting) {
 }
 
 TEST(Kriging, QuadraticTrendReproducesAQuadraticExactly) {
-  const Mat x = CcdInputs();
+  const Mat x = testing::PaperCcdInputs();
   auto q = [](const Vec& v) {
     return 1.5 - 20 * v(0) + 3 * v(1) * v(1) + 0.4 * v(2) + 50 * v(0) * v(1) - 0.7 * v(1) * v(2) +
            v(2) * v(2);

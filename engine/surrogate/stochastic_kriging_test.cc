@@ -7,28 +7,17 @@
 #include <cmath>
 #include <random>
 
-#include "engine/design/design.h"
 #include "engine/surrogate/kriging.h"
 #include "engine/surrogate/transform.h"
+#include "engine/testing/test_models.h"
 
 namespace vida::surrogate {
 namespace {
 
-Mat CcdInputs() {
-  const auto pts = design::CentralComposite({0.04, 0.08}, {0.01, 0.99}, {0.6, 3.4},
-                                            design::CcdVariant::kFaceCentred, 0, 1);
-  Mat x(static_cast<Index>(pts.size()), 3);
-  for (size_t i = 0; i < pts.size(); ++i)
-    x.row(static_cast<Index>(i)) << pts[i].gap, pts[i].cor, pts[i].sa;
-  return x;
-}
-
-double Smooth(const Vec& x) { return std::sin(40 * x(0)) * x(1) + 0.3 * x(2) * x(2) - x(1) * x(2); }
-
 TEST(StochasticKriging, ZeroNoiseIsTheDeterministicFitExactly) {
-  const Mat x = CcdInputs();
+  const Mat x = testing::PaperCcdInputs();
   Vec y(x.rows());
-  for (Index i = 0; i < x.rows(); ++i) y(i) = Smooth(x.row(i).transpose());
+  for (Index i = 0; i < x.rows(); ++i) y(i) = testing::SmoothResponse(x.row(i).transpose());
   for (bool nugget : {false, true}) {
     KrigingOptions o;
     o.nugget = nugget;
@@ -60,9 +49,9 @@ TEST(StochasticKriging, VanishingNoiseConvergesToTheDeterministicFit) {
   // scale, so the two searches stop at different theta (0.024 and 0.032) of nearly equal
   // likelihood. Measured: likelihoods 3.3e-4 apart, sigma^2 6e-5 (log), means 8.6e-3 (0.7 % of
   // the outputs' spread).
-  const Mat x = CcdInputs();
+  const Mat x = testing::PaperCcdInputs();
   Vec y(x.rows());
-  for (Index i = 0; i < x.rows(); ++i) y(i) = Smooth(x.row(i).transpose());
+  for (Index i = 0; i < x.rows(); ++i) y(i) = testing::SmoothResponse(x.row(i).transpose());
   const double spread = std::sqrt((y.array() - y.mean()).square().mean());
   auto plain = KrigingModel::Fit(x, y, {});
   auto tiny = KrigingModel::Fit(x, y, Vec::Constant(x.rows(), 1e-12 * spread * spread), {});

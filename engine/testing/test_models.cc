@@ -1,9 +1,11 @@
 #include "engine/testing/test_models.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <numbers>
 
+#include "engine/design/design.h"
 #include "engine/motion/synthetic.h"
 
 namespace vida::testing {
@@ -23,6 +25,19 @@ model::ModelSpec SpringsOnlyModel() {
   s.damping.mode_b = 3;
   s.bumpers = {Bumper(5, 1e-4)};
   return s;
+}
+
+Mat PaperCcdInputs() {
+  const auto pts = design::CentralComposite({0.04, 0.08}, {0.01, 0.99}, {0.6, 3.4},
+                                            design::CcdVariant::kFaceCentred, 0, 1);
+  Mat x(static_cast<Index>(pts.size()), 3);
+  for (size_t i = 0; i < pts.size(); ++i)
+    x.row(static_cast<Index>(i)) << pts[i].gap, pts[i].cor, pts[i].sa;
+  return x;
+}
+
+double SmoothResponse(const Vec& x) {
+  return std::sin(40 * x(0)) * x(1) + 0.3 * x(2) * x(2) - x(1) * x(2);
 }
 
 model::BumperSpec Bumper(int node, double v_min, std::optional<double> gap,

@@ -3,6 +3,7 @@
 
 #include <optional>
 
+#include "engine/common/eigen.h"
 #include "engine/model/model_spec.h"
 #include "engine/motion/record.h"
 #include "engine/waves/dispersion.h"
@@ -35,6 +36,10 @@ struct SingleImpactCase {
   double gap = 0;  // m
 };
 SingleImpactCase SingleImpact();
+// The paper's 15-point face-centred CCD (Table 1 bounds) as rows of (gap m, COR, Sa g), and a
+// smooth made-up response over it, for the surrogate tests.
+Mat PaperCcdInputs();
+double SmoothResponse(const Vec& x);
 // Path of ../shared, or "" when it is absent.
 std::string SharedDir();
 
