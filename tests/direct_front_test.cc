@@ -12,23 +12,17 @@
 #include "scheduler/stages.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
+#include "tests/stage_fixture.h"
 
 namespace vida::scheduler {
 namespace {
 
 using store::JobRow;
 
-// A campaign with two records and the corners of its design box as campaign jobs.
+// The two-record campaign of the stage tests with the corners of its design box as campaign jobs
+// (no results: only the box is read from them).
 std::unique_ptr<store::Store> Campaign() {
-  auto s = store::Store::Open(":memory:");
-  EXPECT_TRUE(s) << s.error();
-  store::CampaignRow c;
-  c.name = "direct";
-  c.model_json = c.integrator_json = "{}";
-  c.t1_s = c.period_s = 0.23;
-  EXPECT_TRUE((*s)->CreateCampaign(c));
-  EXPECT_TRUE((*s)->PutRecord({"ha", "a.AT2", "a.txt", "", 0.01, 3, 0.02, 0.3, 0.5}, {1, 2, 3}));
-  EXPECT_TRUE((*s)->PutRecord({"hb", "b.AT2", "b.txt", "", 0.01, 3, 0.02, 0.3, 0.25}, {1, 2, 3}));
+  auto s = testing::StageCampaign();
   std::vector<JobRow> corners;
   for (double gap : {0.04, 0.08})
     for (double cor : {0.01, 0.99})
@@ -43,9 +37,9 @@ std::unique_ptr<store::Store> Campaign() {
         j.sa_g = sa;
         corners.push_back(j);
       }
-  EXPECT_EQ(*(*s)->InsertJobs(corners), 8);
-  EXPECT_TRUE((*s)->Flush());
-  return std::move(s).value();
+  EXPECT_EQ(*s->InsertJobs(corners), 8);
+  EXPECT_TRUE(s->Flush());
+  return s;
 }
 
 config::StagesSpec Stages() {
@@ -65,38 +59,21 @@ long NImp(const JobRow& j) {
                      (spread && j.record_hash == "ha" ? 7 : 0));
 }
 
-void Store(store::Store& st, const JobRow& j) {
-  store::ResultRow r;
-  r.job_seq = *st.JobSeq(j.id);
-  r.job_id = j.id;
-  r.o1 = O1(j);
-  r.n_imp = r.n_imp_all = NImp(j);
-  r.worker = "w";
-  r.attempts = 1;
-  EXPECT_TRUE(*st.Complete(r));
-}
+testing::Outcome Made(const JobRow& j) { return {O1(j), NImp(j)}; }
 
-// The pending direct jobs; with `campaign_too`, each also as a campaign-stage job with the same
-// result (a surrogate fitted to them).
-std::vector<JobRow> Pending(store::Store& st) {
-  auto pending = st.PendingJobs(0, 100000);
-  EXPECT_TRUE(pending) << pending.error();
-  std::vector<JobRow> out;
-  for (const JobRow& j : *pending)
-    if (j.stage == "direct") out.push_back(j);
-  return out;
-}
+std::vector<JobRow> Pending(store::Store& st) { return testing::PendingOf(st, "direct"); }
 
-// Stores a result for every pending direct job.
+// Stores a result for every pending direct job; with `campaign_too`, each also as a
+// campaign-stage job with the same result (a surrogate fitted to them).
 void RunAll(store::Store& st, bool campaign_too = false) {
   for (const JobRow& j : Pending(st)) {
-    Store(st, j);
+    testing::StoreResult(st, j, Made);
     if (!campaign_too) continue;
     JobRow c = j;
     c.id = "campaign-" + j.id;
     c.stage = "campaign";
     ASSERT_EQ(*st.InsertJobs({c}), 1);
-    Store(st, c);
+    testing::StoreResult(st, c, Made);
   }
   ASSERT_TRUE(st.Flush());
 }
