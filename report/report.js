@@ -154,26 +154,41 @@
       "These results rest on an impact law that is not energy-consistent (docs/demands.md, section 5).");
   }
 
-  // The surrogate against the validation simulations (issue 14 items 3 and 8).
+  // The surrogate against simulations it was not fitted to (issue 14 items 3 and 8): the
+  // validation designs, and each design point predicted from the others (leave-one-out).
   function validation(d) {
     const sec = section("validation", "Surrogate validation", "Each validation design simulated under every record " +
-      "(its record median, back from the fitted space) against the surrogate's prediction and 95 % interval; " +
-      "the diagonal is a perfect surrogate.");
-    if (d.empty) return empty(sec, d.empty), sec;
-    sec.append(table(["output", "points", "Q² (fitted space)", "Q² (output's units)", "RMSE", "95 % coverage"],
-      d.outputs.map((o) => [o.output === "o2" ? "n_imp" : "O1", String(o.points),
-        o.q2 === null ? "n/a" : `${fmt(o.q2, 3)} (${o.transform})`, o.q2_original === null ? "n/a" : fmt(o.q2_original, 3),
-        fmt(o.rmse_original, 3), `${fmt(100 * o.coverage, 3)} %`])));
-    for (const o of d.outputs) {
+      "(its record median, back from the fitted space) against the surrogate's prediction and 95 % interval, and each " +
+      "training design point against its prediction from the other points (leave-one-out); the diagonal is a perfect surrogate.");
+    const label = (o) => (o.output === "o2" ? "n_imp" : "O1");
+    const q2 = (v) => (v === null || v === undefined ? "n/a" : fmt(v, 3));
+    // Predicted against simulated with the 95 % intervals; counts on log axes (they span decades).
+    const scatter = (o, title) => {
       const lo = Math.min(...o.simulated, ...o.lower), hi = Math.max(...o.simulated, ...o.upper);
+      const axis = o.output === "o2" && lo >= 0 ? { type: "log" } : {};
+      const shift = axis.type === "log" ? 1 : 0;  // log axes show count + 1, so a zero count has a place
+      const sh = (a) => a.map((v) => v + shift);
       plot(sec, [
-        { type: "scatter", mode: "markers", x: o.simulated, y: o.predicted, name: "designs",
+        { type: "scatter", mode: "markers", x: sh(o.simulated), y: sh(o.predicted), name: "designs",
           error_y: { type: "data", symmetric: false, array: o.upper.map((u, i) => u - o.predicted[i]),
             arrayminus: o.lower.map((l, i) => o.predicted[i] - l) } },
-        { type: "scatter", mode: "lines", x: [lo, hi], y: [lo, hi], name: "predicted = simulated", line: { dash: "dot", color: "#888" } },
-      ], { title: `${o.output === "o2" ? "n_imp" : "O1"}: predicted against simulated (Q² ${o.q2 === null ? "n/a" : fmt(o.q2, 3)}, ` +
-          `coverage ${fmt(100 * o.coverage, 3)} %)`, xaxis: { title: "simulated" }, yaxis: { title: "predicted" } });
+        { type: "scatter", mode: "lines", x: [lo + shift, hi + shift], y: [lo + shift, hi + shift], name: "predicted = simulated",
+          line: { dash: "dot", color: "#888" } },
+      ], { title, xaxis: Object.assign({ title: shift ? "simulated + 1" : "simulated" }, axis),
+        yaxis: Object.assign({ title: shift ? "predicted + 1" : "predicted" }, axis) });
+    };
+    if (d.empty) empty(sec, d.empty);
+    else {
+      sec.append(table(["output", "points", "Q² (fitted space)", "Q² (output's units)", "RMSE", "95 % coverage"],
+        d.outputs.map((o) => [label(o), String(o.points),
+          o.q2 === null ? "n/a" : `${fmt(o.q2, 3)} (${o.transform})`, q2(o.q2_original),
+          fmt(o.rmse_original, 3), `${fmt(100 * o.coverage, 3)} %`])));
+      for (const o of d.outputs)
+        scatter(o, `${label(o)}, validation designs: predicted against simulated (Q² ${q2(o.q2)}, coverage ${fmt(100 * o.coverage, 3)} %)`);
     }
+    for (const o of d.loo || [])
+      scatter(o, `${label(o)}, leave-one-out over the training designs (Q² ${q2(o.q2)} in the output's units, ` +
+        `coverage ${fmt(100 * o.coverage, 3)} %)`);
     return sec;
   }
 
@@ -343,6 +358,16 @@
     return sec;
   }
 
+  // The design choice when the winner's volume interval overlaps another design's: the page
+  // says so at its top, where the recommendation is read.
+  function choiceBanner(d) {
+    const chosen = d && d.volumes ? d.volumes.find((v) => v.chosen && v.volume !== null) : null;
+    if (!chosen || !chosen.overlaps) return null;
+    return el("div", { id: "choice-warning", class: "banner" },
+      `Warning: the chosen design (${fmt(chosen.gap * 1e3, 3)} mm, COR ${fmt(chosen.cor, 3)}) is not decided by these records: ` +
+      "its fragility volume's 95 % interval overlaps another design's (see Fragility).");
+  }
+
   function spectra(d) {
     const sec = section("spectra", "Record spectra", "5 %-damped pseudo-spectral acceleration of each record, their geometric mean " +
       "and ±1 logarithmic standard deviation (the statistics of a lognormal spectrum, which stay positive on the log axis), and the target when the campaign has one.");
@@ -410,6 +435,8 @@
     if (banner) root.append(banner);
     const vbanner = validationBanner(data.validation);
     if (vbanner) root.append(vbanner);
+    const cbanner = choiceBanner(data.fragility);
+    if (cbanner) root.append(cbanner);
     const s = section("status", "Progress, workers, failures and timings");
     s.append(statusBlock(data.status));
     root.append(s);

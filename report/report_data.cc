@@ -313,7 +313,34 @@ Expected<json> ValidationData(store::Store& st) {
   if (!rows) return Error{rows.error()};
   auto points = store::ValidationPoints(st);
   if (!points) return Error{points.error()};
-  json out = {{"outputs", json::array()}};
+  json out = {{"outputs", json::array()}, {"loo", json::array()}};
+  // Leave-one-out, which every fitted surrogate has: each design point against its prediction
+  // from the others.
+  auto loo = store::LooPoints(st);
+  if (!loo) return Error{loo.error()};
+  for (const char* name : {"o1", "o2"}) {
+    auto m = store::SurrogateModel(st, name);
+    if (!m) return Error{m.error()};
+    json o = {{"output", name},
+              {"q2", *m ? OrNull((*m)->q2_original) : json(nullptr)},
+              {"simulated", json::array()},
+              {"predicted", json::array()},
+              {"lower", json::array()},
+              {"upper", json::array()}};
+    long inside = 0, n = 0;
+    for (const store::ValidationPointRow& p : *loo) {
+      if (p.output != name) continue;
+      o["simulated"].push_back(p.simulated);
+      o["predicted"].push_back(p.predicted);
+      o["lower"].push_back(p.lower);
+      o["upper"].push_back(p.upper);
+      inside += p.lower <= p.simulated && p.simulated <= p.upper;
+      ++n;
+    }
+    if (n == 0) continue;
+    o["coverage"] = static_cast<double>(inside) / static_cast<double>(n);
+    out["loo"].push_back(std::move(o));
+  }
   if (rows->empty()) {
     out["empty"] =
         "no validation: add stages.validation: {points: 30} to check the surrogate "

@@ -58,11 +58,13 @@ namespace {
 
 // One output's model for RunSurrogate: the mean of the transformed per-record values of each
 // point, fitted by stochastic Kriging with their sampling variances (docs/surrogate.md), or by
-// deterministic Kriging when `stochastic` is off or no point has two records.
+// deterministic Kriging when `stochastic` is off or no point has two records. Appends each
+// point's leave-one-out check to `loo`.
 Expected<store::SurrogateModelRow> FitOutput(const std::string& name, const Mat& x,
                                              const std::vector<std::vector<double>>& per_point,
                                              const std::string& transform, bool stochastic,
-                                             const surrogate::KrigingOptions& o) {
+                                             const surrogate::KrigingOptions& o,
+                                             std::vector<store::ValidationPointRow>& loo) {
   const surrogate::Transform t = surrogate::TransformFromName(transform).value();
   auto v = surrogate::TransformedPointValues(per_point, t);
   if (!v) return Error{"surrogate (" + name + "): " + v.error()};
@@ -91,6 +93,13 @@ Expected<store::SurrogateModelRow> FitOutput(const std::string& name, const Mat&
   row.back_transform = "median";
   if (m->stochastic()) row.noise = Std(m->noise());
   row.q2_original = tm.q2_original();
+  const std::vector<surrogate::TransformedModel::LooPoint> points = tm.LeaveOneOut();
+  for (size_t i = 0; i < points.size(); ++i) {
+    const auto& p = points[i];
+    const auto r = static_cast<Index>(i);
+    loo.push_back({name, x(r, 0), x(r, 1), x(r, 2), static_cast<long>(per_point[i].size()), p.value,
+                   p.predicted, p.lower, p.upper});
+  }
   return row;
 }
 
@@ -106,13 +115,15 @@ Expected<bool> RunSurrogate(store::Store& st, const config::StagesSpec& s) {
   o.nugget = s.nugget;
   o.starts = s.starts;
   std::vector<store::SurrogateModelRow> models;
+  std::vector<store::ValidationPointRow> loo;
   for (const auto& [name, values, transform] :
        {std::tuple{"o1", &c->o1, &s.o1_transform}, {"o2", &c->o2, &s.transform}}) {
-    auto row = FitOutput(name, c->x, *values, *transform, s.stochastic, o);
+    auto row = FitOutput(name, c->x, *values, *transform, s.stochastic, o, loo);
     if (!row) return Error{row.error()};
     models.push_back(std::move(row).value());
   }
   if (auto r = store::ReplaceSurrogateModels(st, models); !r) return r;
+  if (auto r = store::ReplaceLooPoints(st, loo); !r) return r;
   return st.Flush();
 }
 

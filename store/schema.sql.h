@@ -209,6 +209,15 @@ CREATE TABLE IF NOT EXISTS front_check (
   hv_surrogate REAL NOT NULL,
   missed_json TEXT NOT NULL
 );
+CREATE TABLE IF NOT EXISTS surrogate_loo_points (
+  output    TEXT NOT NULL,
+  gap REAL NOT NULL, cor REAL NOT NULL, sa REAL NOT NULL,
+  records   INTEGER NOT NULL,
+  simulated REAL NOT NULL,
+  predicted REAL NOT NULL,
+  lower     REAL NOT NULL,
+  upper     REAL NOT NULL
+);
 )SQL";
 
 // The views that follow the results table's columns. Store::Open creates each one whose text in

@@ -389,6 +389,38 @@ Expected<std::vector<FrontCheckRow>> FrontChecks(Store& st) {
   return rows;
 }
 
+namespace {
+
+// The points of surrogate_validation_points or surrogate_loo_points (one shape).
+Expected<bool> ReplacePoints(Store& st, const std::string& table,
+                             const std::vector<ValidationPointRow>& points) {
+  const std::string clear = "DELETE FROM " + table, what = "writing " + table;
+  const std::string insert = "INSERT INTO " + table +
+                             " (output, gap, cor, sa, records, simulated, predicted, lower, upper)"
+                             " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)";
+  return Replace(st, clear.c_str(), insert.c_str(), what.c_str(), points,
+                 [](Statement& s, const ValidationPointRow& p) {
+                   s.Bind(p.output, p.gap_m, p.cor, p.sa_g, p.records, p.simulated, p.predicted,
+                          p.lower, p.upper);
+                 });
+}
+
+Expected<std::vector<ValidationPointRow>> ReadPoints(Store& st, const std::string& table) {
+  if (auto has = st.HasTable(table); !has || !*has) return Empty<ValidationPointRow>(has);
+  const std::string sql =
+      "SELECT output, gap, cor, sa, records, simulated, predicted, lower, upper FROM " + table +
+      " ORDER BY output, sa, gap, cor";
+  const std::string what = "reading " + table;
+  auto s = Statement::Read(st, sql.c_str(), what.c_str());
+  if (!s) return Error{s.error()};
+  return AllRows(s.value(), [](Statement& r) {
+    return ValidationPointRow{r.Text(0), r.Real(1), r.Real(2), r.Real(3), r.Int(4),
+                              r.Real(5), r.Real(6), r.Real(7), r.Real(8)};
+  });
+}
+
+}  // namespace
+
 Expected<bool> ReplaceValidation(Store& st, const std::vector<ValidationRow>& rows,
                                  const std::vector<ValidationPointRow>& points) {
   auto r =
@@ -401,14 +433,7 @@ Expected<bool> ReplaceValidation(Store& st, const std::vector<ValidationRow>& ro
                        v.rmse_original, v.coverage, v.warning);
               });
   if (!r) return r;
-  return Replace(st, "DELETE FROM surrogate_validation_points",
-                 "INSERT INTO surrogate_validation_points (output, gap, cor, sa, records,"
-                 " simulated, predicted, lower, upper) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                 "writing the surrogate validation", points,
-                 [](Statement& s, const ValidationPointRow& p) {
-                   s.Bind(p.output, p.gap_m, p.cor, p.sa_g, p.records, p.simulated, p.predicted,
-                          p.lower, p.upper);
-                 });
+  return ReplacePoints(st, "surrogate_validation_points", points);
 }
 
 Expected<std::vector<ValidationRow>> Validation(Store& st) {
@@ -427,18 +452,15 @@ Expected<std::vector<ValidationRow>> Validation(Store& st) {
 }
 
 Expected<std::vector<ValidationPointRow>> ValidationPoints(Store& st) {
-  if (auto has = st.HasTable("surrogate_validation_points"); !has || !*has)
-    return Empty<ValidationPointRow>(has);
-  auto s =
-      Statement::Read(st,
-                      "SELECT output, gap, cor, sa, records, simulated, predicted, lower, upper"
-                      " FROM surrogate_validation_points ORDER BY output, sa, gap, cor",
-                      "reading the surrogate validation points");
-  if (!s) return Error{s.error()};
-  return AllRows(s.value(), [](Statement& r) {
-    return ValidationPointRow{r.Text(0), r.Real(1), r.Real(2), r.Real(3), r.Int(4),
-                              r.Real(5), r.Real(6), r.Real(7), r.Real(8)};
-  });
+  return ReadPoints(st, "surrogate_validation_points");
+}
+
+Expected<bool> ReplaceLooPoints(Store& st, const std::vector<ValidationPointRow>& points) {
+  return ReplacePoints(st, "surrogate_loo_points", points);
+}
+
+Expected<std::vector<ValidationPointRow>> LooPoints(Store& st) {
+  return ReadPoints(st, "surrogate_loo_points");
 }
 
 Expected<bool> AddRefinementRound(Store& st, const RefinementRow& row) {

@@ -116,6 +116,11 @@ Expected<bool> ReplaceValidation(Store& st, const std::vector<ValidationRow>& ro
 Expected<std::vector<ValidationRow>> Validation(Store& st);
 // By output, then Sa, gap, COR.
 Expected<std::vector<ValidationPointRow>> ValidationPoints(Store& st);
+// The surrogate stage's leave-one-out check (surrogate_loo_points): each design point's value
+// (its records' transformed mean, back in the output's units) against its prediction from the
+// other points and that prediction's 95 % interval. By output, then Sa, gap, COR.
+Expected<bool> ReplaceLooPoints(Store& st, const std::vector<ValidationPointRow>& points);
+Expected<std::vector<ValidationPointRow>> LooPoints(Store& st);
 
 // One round of adaptive refinement (scheduler/refinement.h), appended as it is planned.
 struct RefinementRow {

@@ -82,5 +82,9 @@ set_tests_properties(clang_format PROPERTIES SKIP_RETURN_CODE 77)
 
 # docs/paper-comparison.md (issue 13 item 4): a verdict and a reason in every row, the generator's
 # marker, and the rows of a --quick run of scripts/reproduce-paper.sh (2 records, a few seconds).
+# The paper set (issue 14): configs/paper.yaml on its 12 records, to the Pareto grid with a
+# validation stage: no negative count in pareto_grid, validation Q² stored for each output.
+add_test(NAME paper_set
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_set_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 add_test(NAME paper_comparison
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_comparison_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})

@@ -167,13 +167,15 @@ async function checkDemands(page, label, want) {
       const sec = document.getElementById("sec-validation");
       const banner = document.getElementById("validation-warning");
       return {
-        plots: sec ? [...sec.querySelectorAll(".plot")].filter((p) => p.data[0].x.length > 0).length : 0,
+        plots: sec ? [...sec.querySelectorAll(".plot")].filter((p) => p.data[0].x.length > 0 && /validation designs/.test(p.layout.title.text || p.layout.title)).length : 0,
+        loo: sec ? [...sec.querySelectorAll(".plot")].filter((p) => p.data[0].x.length > 0 && /leave-one-out/.test(p.layout.title.text || p.layout.title)).length : 0,
         rows: sec ? [...sec.querySelectorAll("table tbody tr")].map((r) => [...r.children].map((c) => c.textContent)) : [],
         banner: banner ? banner.textContent : null,
         quality: document.querySelector("#sec-surfaces p.quality") ? document.querySelector("#sec-surfaces p.quality").textContent : "",
       };
     });
     check(v.plots === 2 && v.rows.length === 2, `${label}: validation: ${v.plots} plots, ${v.rows.length} table rows`);
+    check(v.loo === 2, `${label}: validation: ${v.loo} leave-one-out plots, not one per surrogate`);
     check((v.quality.match(/leave-one-out Q² [-0-9.]+/g) || []).length === 2 && (v.quality.match(/validation Q² [-0-9.]+/g) || []).length === 2,
       `${label}: the surfaces do not give both Q² of both surrogates: '${v.quality}'`);
     const bad = v.rows.some((r) => parseFloat(r[2]) < 0.5 || parseFloat(r[5]) < 80);
@@ -193,8 +195,13 @@ async function checkDemands(page, label, want) {
         ranges: curves.map((p) => p.layout.xaxis.range),
         saRange: surfaces.map((p) => [Math.min(...p.data[0].x), Math.max(...p.data[0].x)]),
         intervals: bars.map((p) => !!(p.data[0].error_y && p.data[0].error_y.array.some((v) => v > 0))),
+        overlapNote: !!document.getElementById("choice-overlap"),
+        overlapBanner: !!document.getElementById("choice-warning"),
       };
     });
+    check(f.overlapNote === f.overlapBanner,
+      `${label}: the design choice's overlap is ${f.overlapNote ? "noted" : "not noted"} in Fragility but ${f.overlapBanner ? "bannered" : "not bannered"} at the top`);
+    console.log(`${label}: design choice ${f.overlapNote ? "overlaps another design (bannered)" : "decided (no overlap)"}`);
     check(f.curves > 0 && f.observed.every((n) => n > 0) && f.counted,
       `${label}: fragility curves without observed points or counts: ${JSON.stringify(f.observed)}`);
     check(f.ranges.every((r, i) => f.saRange[i] && r[0] === f.saRange[i][0] && r[1] === f.saRange[i][1]),

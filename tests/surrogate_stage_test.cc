@@ -141,6 +141,49 @@ TEST(SurrogateStage, CountsSpanningDecadesAreNeverPredictedNegative) {
   EXPECT_EQ(p.variance, last.o2_var);
 }
 
+TEST(SurrogateStage, LeaveOneOutPointsAreStoredAndGiveTheStoredQ2) {
+  auto st = SyntheticCampaign(":memory:", 4);
+  ASSERT_TRUE(RunSurrogate(*st, Stages()));
+  auto points = store::LooPoints(*st);
+  ASSERT_TRUE(points) << points.error();
+  ASSERT_EQ(points->size(), 2u * 15);
+  for (const char* out : {"o1", "o2"}) {
+    auto m = store::SurrogateModel(*st, out);
+    ASSERT_TRUE(m && *m && (*m)->q2_original);
+    std::vector<double> y, yhat;
+    long inside = 0;
+    for (const store::ValidationPointRow& p : *points) {
+      if (p.output != out) continue;
+      EXPECT_EQ(p.records, 4);
+      EXPECT_LE(p.lower, p.predicted);
+      EXPECT_LE(p.predicted, p.upper);
+      if (std::string(out) == "o2") {
+        EXPECT_GE(p.lower, 0);  // log1p: never a negative count
+      }
+      inside += p.lower <= p.simulated && p.simulated <= p.upper;
+      y.push_back(p.simulated);
+      yhat.push_back(p.predicted);
+    }
+    ASSERT_EQ(y.size(), 15u);
+    // The stored points are those the stored Q^2 (output's units) was computed from.
+    double mean = 0, var = 0, ss = 0;
+    for (double v : y) mean += v / 15;
+    for (size_t i = 0; i < y.size(); ++i) {
+      var += (y[i] - mean) * (y[i] - mean);
+      ss += (y[i] - yhat[i]) * (y[i] - yhat[i]);
+    }
+    EXPECT_NEAR(1 - ss / var, *(*m)->q2_original, 1e-12) << out;
+    // How many points the interval holds is the model's quality, reported, not asserted
+    // (engine/surrogate's tests check the residual variance itself).
+    std::printf("%s: leave-one-out 95 %% interval holds %ld of 15 points\n", out, inside);
+  }
+  // A refit replaces the points instead of adding to them.
+  ASSERT_TRUE(RunSurrogate(*st, Stages()));
+  auto again = store::LooPoints(*st);
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->size(), 2u * 15);
+}
+
 TEST(SurrogateStage, TheUntransformedDeterministicFitOfTheSameDataGoesNegative) {
   // Today's fit (transform none, no noise) on the same campaign: what the transform prevents.
   auto st = SyntheticCampaign(":memory:", 4);

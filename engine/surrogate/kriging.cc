@@ -109,9 +109,6 @@ Mat TrendMatrix(const Mat& xs, Trend trend) {
   return f;
 }
 
-// A tiny jitter keeps R positive definite in floating point when no nugget is fitted.
-constexpr double kJitter = 1e-10;
-
 // The generalised least-squares fit of the trend F beta to y under the correlation matrix r:
 // res^T R^-1 res of its residual and log det R; none when R or F^T R^-1 F is not positive
 // definite. What both likelihoods and the concentrated process variance are made of.
@@ -221,13 +218,15 @@ Expected<KrigingModel> KrigingModel::Build(const Mat& x, const Vec& y, Trend tre
   m.sigma2_ = noisy ? sigma2 : res.dot(m.alpha_) / n;
   m.nll_ = noisy ? NoisyNegLogLikelihood(m.xs_, y, trend, kernel, theta, nugget, noise, sigma2)
                  : NegLogLikelihood(m.xs_, y, trend, kernel, theta, nugget);
-  // Dubrule (1983): with Q = R^-1 - R^-1 F (F^T R^-1 F)^-1 F^T R^-1, e_i = (Q y)_i / Q_ii. For a
+  // Dubrule (1983): with Q = R^-1 - R^-1 F (F^T R^-1 F)^-1 F^T R^-1, e_i = (Q y)_i / Q_ii and
+  // var(e_i) = sigma2 / Q_ii. For a
   // stochastic model R holds the per-point nuggets: e_i is the residual of y_i predicted from
   // the other points' noisy means, as a refit without point i would give it.
   const Mat rinv = m.chol_.solve(Mat::Identity(n, n));
   const Mat q = rinv - m.rinv_f_ * m.fchol_.solve(m.rinv_f_.transpose());
   const Vec qy = q * y;
   m.loo_ = qy.cwiseQuotient(q.diagonal());
+  m.loo_var_ = q.diagonal().cwiseInverse() * m.sigma2_;
   return m;
 }
 

@@ -86,6 +86,9 @@ class KrigingModel {
   double neg_log_likelihood() const { return nll_; }
   // Leave-one-out residuals y_i - yhat_{-i} (Dubrule 1983), their mean square and Q^2.
   const Vec& loo_residuals() const { return loo_; }
+  // The variance of each residual, sigma2 / Q_ii: of y_i about its prediction from the others
+  // (it holds the point's own sampling variance for a stochastic model).
+  const Vec& loo_variances() const { return loo_var_; }
   double loo_mse() const;
   double q2() const;
 
@@ -105,7 +108,7 @@ class KrigingModel {
   static Expected<KrigingModel> Build(const Mat& x, const Vec& y, Trend trend, Kernel kernel,
                                       const Vec& theta, double nugget, const Vec& lo, const Vec& hi,
                                       const Vec& noise, double sigma2);
-  Vec lo_, hi_, theta_, beta_, alpha_, loo_, noise_;
+  Vec lo_, hi_, theta_, beta_, alpha_, loo_, loo_var_, noise_;
   Mat x_, xs_, f_;
   Vec y_;
   double nugget_ = 0, sigma2_ = 0, nll_ = 0;
@@ -116,6 +119,9 @@ class KrigingModel {
 
 // Trend basis f(x) for scaled x (constant, + linear, + all second-order terms).
 Vec TrendBasis(const Vec& x, Trend trend);
+// A tiny jitter added to R's diagonal keeps it positive definite in floating point when no
+// nugget is fitted.
+inline constexpr double kJitter = 1e-10;
 // Correlation of two scaled points.
 double Correlation(const Vec& a, const Vec& b, const Vec& theta, Kernel kernel);
 

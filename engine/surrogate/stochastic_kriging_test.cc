@@ -184,6 +184,11 @@ TEST(StochasticKriging, ClosedFormLeaveOneOutEqualsRefittingWithTheNoise) {
     ASSERT_TRUE(mi) << mi.error();
     const double brute = d.mean(i) - mi->Predict(d.x.row(i).transpose()).mean;
     EXPECT_NEAR(m->loo_residuals()(i), brute, 1e-8 * (1 + std::abs(brute))) << "point " << i;
+    // The residual's variance: the refit's prediction variance plus what the point's own mean
+    // carries, its sampling variance and the nugget's share of sigma2.
+    const double var = mi->Predict(d.x.row(i).transpose()).variance + d.noise(i) +
+                       m->sigma2() * (m->nugget() + kJitter);
+    EXPECT_NEAR(m->loo_variances()(i), var, 1e-8 * var) << "point " << i;
   }
 }
 

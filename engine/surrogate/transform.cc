@@ -140,17 +140,30 @@ std::vector<Prediction> TransformedModel::PredictMany(const Mat& xs) const {
   return out;
 }
 
-double TransformedModel::q2_original() const {
+std::vector<TransformedModel::LooPoint> TransformedModel::LeaveOneOut() const {
   const Vec& z = latent_.outputs();
   const Vec& e = latent_.loo_residuals();
-  const Index n = z.size();
-  Vec y(n), yhat(n);
-  for (Index i = 0; i < n; ++i) {
-    y(i) = Inverse(t_, z(i));
-    yhat(i) = Inverse(t_, z(i) - e(i));
+  const Vec& v = latent_.loo_variances();
+  std::vector<LooPoint> out;
+  for (Index i = 0; i < z.size(); ++i) {
+    const double mu = z(i) - e(i), half = 1.96 * std::sqrt(std::max(v(i), 0.0));
+    out.push_back(
+        {Inverse(t_, z(i)), Inverse(t_, mu), Inverse(t_, mu - half), Inverse(t_, mu + half)});
   }
-  const double var = (y.array() - y.mean()).square().sum();
-  return var > 0 ? 1.0 - (y - yhat).squaredNorm() / var : 0.0;
+  return out;
+}
+
+double TransformedModel::q2_original() const {
+  const std::vector<LooPoint> p = LeaveOneOut();
+  double mean = 0;
+  for (const LooPoint& a : p) mean += a.value;
+  mean /= static_cast<double>(p.size());
+  double var = 0, ss = 0;
+  for (const LooPoint& a : p) {
+    var += (a.value - mean) * (a.value - mean);
+    ss += (a.value - a.predicted) * (a.value - a.predicted);
+  }
+  return var > 0 ? 1.0 - ss / var : 0.0;
 }
 
 }  // namespace vida::surrogate

@@ -73,6 +73,12 @@ class TransformedModel {
   // Q^2 in the output's units: the back-transformed leave-one-out predictions g^-1(z_i - e_i)
   // against the back-transformed point values g^-1(z_i).
   double q2_original() const;
+  // Each design point predicted from the others, in the output's units: its value g^-1(z_i),
+  // the median g^-1(z_i - e_i) and the 95 % interval g^-1(z_i - e_i -/+ 1.96 sqrt(var e_i)).
+  struct LooPoint {
+    double value = 0, predicted = 0, lower = 0, upper = 0;
+  };
+  std::vector<LooPoint> LeaveOneOut() const;
 
  private:
   KrigingModel latent_;
