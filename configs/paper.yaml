@@ -53,6 +53,9 @@ integrator: {type: exact}
 stages:
   surrogate: {trend: quadratic, kernel: gaussian, starts: 8}   # the paper's UQLab settings
   pareto: {grid: 41, sa_levels: [0.6, 1.3, 2.0, 2.7, 3.4]}      # Figs. 9-13
+  # Not in the paper: 30 new designs simulated under every record check both surrogates out of
+  # sample (surrogate_validation; a warning when Q² < 0.5 or coverage < 80 %). docs/surrogate.md.
+  validation: {points: 30, seed: 1}
   ida:
     pick: 3                                                     # three designs from the front
     records: [RSN1084_NORTHR_SCS052.AT2, RSN125_FRIULI.A_A-TMZ000.AT2, RSN181_IMPVALL.H_H-E06140.AT2, 16833_H1.cor.acc, RSN879_LANDERS_LCN260.AT2, RSN171_IMPVALL.H_H-EMO000.AT2, 16837_H1.cor.acc, 16833_H2.cor.acc]  # the 8 marked * in Table 2

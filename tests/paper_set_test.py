@@ -1,5 +1,5 @@
 """The paper set (issue 14, Tests): configs/paper.yaml, its 12 records and the paper's
-surrogate settings, run to its Pareto grid with a validation stage. No count predicted anywhere
+surrogate settings and its validation stage, run to the Pareto grid. No count predicted anywhere
 in pareto_grid is negative; each output's validation Q² and leave-one-out points are stored.
 The IDA and fragility stages are left out (they do not read the counts this checks).
 
@@ -23,8 +23,8 @@ with open(os.path.join(src, "configs", "paper.yaml")) as f:
 stages = cfg["stages"]
 stages.pop("ida")
 stages.pop("fragility")
-stages["validation"] = {"points": 10, "seed": 1}
 assert stages["surrogate"]["trend"] == "quadratic" and stages["pareto"]["grid"] == 41, stages
+points = stages["validation"]["points"]
 
 failures = []
 
@@ -56,7 +56,8 @@ with tempfile.TemporaryDirectory(prefix="vida-paper-set-") as tmp:
         check("validation Q² stored for O1 and n_imp",
               set(rows) == {"o1", "o2"} and all(v[0] is not None for v in rows.values()), str(rows))
         pts = q("SELECT output, count(*) FROM surrogate_validation_points GROUP BY output")
-        check("10 validation designs per output", sorted(pts) == [("o1", 10), ("o2", 10)], str(pts))
+        check(f"{points} validation designs per output",
+              sorted(pts) == [("o1", points), ("o2", points)], str(pts))
         loo = q("SELECT output, count(*), min(predicted) FROM surrogate_loo_points GROUP BY output")
         check("leave-one-out points for the 15 CCD points of each output",
               [(o, c) for o, c, _ in loo] == [("o1", 15), ("o2", 15)], str(loo))
