@@ -7,11 +7,15 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
+#include "scheduler/campaign.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"vida: IDA campaigns for pipelines on pipe racks protected by vibro-impact bumpers"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("vida 0.1.0"));
+  // The release, and the engine version that makes a campaign's results comparable (a database
+  // resumes only under the engine version it was made with).
+  app.set_version_flag("--version", std::string("vida ") + VIDA_VERSION + " (" +
+                                        vida::scheduler::kEngineVersion + ")");
   app.footer(
       "Exit codes: 0 success, 1 a failed run, 2 bad usage or bad input, 3 a campaign interrupted "
       "with jobs pending (resumable).");

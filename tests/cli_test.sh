@@ -25,6 +25,10 @@ expect() {
 
 json_get() { python3 -c "import json,sys; d=json.load(sys.stdin); print(eval('d'+sys.argv[1]))" "$1"; }
 
+# the release and the engine version its results are made with (scheduler/campaign.h)
+ver=$(sed -n 's/^project(vida VERSION \([0-9.]*\).*/\1/p' "$src/CMakeLists.txt")
+expect 0 "^vida $ver \(vida-engine [0-9.]+\)$" "$vida" --version
+
 # model info
 expect 0 "T1 = 0.229" "$vida" model info "$src/configs/paper.yaml"
 out=$("$vida" model info "$src/configs/paper.yaml" --json)
