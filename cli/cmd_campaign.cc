@@ -1,7 +1,11 @@
 // vida run | scheduler | worker | status: campaigns end to end.
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <atomic>
+#include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -13,6 +17,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include "cli/commands.h"
@@ -27,6 +32,7 @@
 #include "scheduler/scheduler.h"
 #include "scheduler/stages.h"
 #include "scheduler/validation.h"
+#include "store/config_history.h"
 #include "store/lock.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
@@ -58,12 +64,6 @@ void InstallSignals() {
   signal(SIGPIPE, SIG_IGN);
 }
 
-std::mutex g_log_mu;
-void LogLine(const std::string& who, const std::string& line) {
-  std::lock_guard<std::mutex> l(g_log_mu);
-  std::fprintf(stderr, "vida %s: %s\n", who.c_str(), line.c_str());
-}
-
 std::string Clock(double s) {
   if (!(s >= 0) || s > 1e7) return "--:--";
   const long t = std::lround(s);
@@ -75,38 +75,92 @@ std::string Clock(double s) {
   return b;
 }
 
-// Progress: a bar on a terminal, a plain line every few seconds otherwise.
+// Guards stderr and stdout lines: the progress view and log lines from any thread.
+std::mutex g_log_mu;
+
+// Progress, one line per stage (the campaign, validation, refinement round 2, IDA round 1, ...):
+// on a terminal a bar redrawn in place and ended when the stage ends or a message is logged; a
+// plain line every few seconds otherwise. Each stage counts its own jobs (those not finished when
+// it began, and those added since) and its ETA is the stage's own: its remaining jobs at its mean
+// rate so far, so jobs joining in a later stage never make an earlier ETA jump. Used by one
+// thread at a time (LogLine takes g_log_mu around BreakLine).
 class ProgressView {
  public:
-  ProgressView() : tty_(isatty(1)) {}
+  ProgressView() : tty_(isatty(1)), start_(std::chrono::steady_clock::now()) {}
+  // A new stage begins at progress `at`: the line of the one before is ended.
+  void Begin(const std::string& stage, const scheduler::Progress& at) {
+    std::lock_guard<std::mutex> l(g_log_mu);
+    BreakLine();
+    stage_ = stage;
+    base_ = at.done + at.failed;
+    start_ = std::chrono::steady_clock::now();
+    last_ = -1e9;
+  }
   void Show(const scheduler::Progress& p, bool final) {
-    const long finished = p.done + p.failed;
-    const double eta = p.jobs_per_s > 0 ? (p.total - finished) / p.jobs_per_s : -1;
+    std::lock_guard<std::mutex> l(g_log_mu);
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    const long finished = p.done + p.failed - base_;
+    const long total = p.total - base_;
+    const double rate = elapsed > 0 && finished > 0 ? finished / elapsed : 0;
+    const double eta = finished >= total ? 0 : rate > 0 ? (total - finished) / rate : -1;
+    // A stage whose line was ended as it stands is not drawn again.
+    const std::array<long, 3> state = {finished, total, p.failed};
+    if (!open_ && state == shown_) return;
+    shown_ = state;
     if (tty_) {
       const int width = 30;
-      const int fill = p.total > 0 ? static_cast<int>(width * finished / p.total) : width;
+      const int fill = total > 0 ? static_cast<int>(width * finished / total) : width;
       std::string bar(fill, '=');
       if (fill < width) bar += '>' + std::string(width - fill - 1, ' ');
       std::printf(
-          "\r[%s] %ld/%ld done, %ld failed, %ld running | %d worker(s) | %.1f jobs/s | ETA %s   ",
-          bar.c_str(), p.done, p.total, p.failed, p.running, p.workers, p.jobs_per_s,
+          "\r%-10s [%s] %ld/%ld done, %ld failed, %ld running | %d worker(s) | %.1f jobs/s | ETA "
+          "%s   ",
+          stage_.c_str(), bar.c_str(), finished, total, p.failed, p.running, p.workers, rate,
           Clock(eta).c_str());
-      if (final) std::printf("\n");
+      open_ = true;
+      if (final) BreakLine();
       std::fflush(stdout);
       return;
     }
-    if (!final && p.elapsed_s - last_ < 2.0) return;
-    last_ = p.elapsed_s;
-    std::printf("%s %ld/%ld done, %ld failed, %ld running, %d worker(s), %.1f jobs/s, ETA %s\n",
-                Clock(p.elapsed_s).c_str(), p.done, p.total, p.failed, p.running, p.workers,
-                p.jobs_per_s, Clock(eta).c_str());
+    if (!final && elapsed - last_ < 2.0) return;
+    last_ = elapsed;
+    std::printf("%s %s %ld/%ld done, %ld failed, %ld running, %d worker(s), %.1f jobs/s, ETA %s\n",
+                stage_.c_str(), Clock(elapsed).c_str(), finished, total, p.failed, p.running,
+                p.workers, rate, Clock(eta).c_str());
     std::fflush(stdout);
+  }
+  // Ends the line of a bar drawn in place (what is printed next starts a line of its own).
+  void End() {
+    std::lock_guard<std::mutex> l(g_log_mu);
+    BreakLine();
+  }
+  // The same with g_log_mu held (LogLine). REQUIRES: g_log_mu held.
+  void BreakLine() {
+    if (!open_) return;
+    std::printf("\n");
+    std::fflush(stdout);
+    open_ = false;
   }
 
  private:
   bool tty_;
-  double last_ = -1e9;
+  bool open_ = false;  // a bar is on the terminal's last line
+  std::string stage_ = "campaign";
+  long base_ = 0;  // jobs finished before the stage began
+  std::chrono::steady_clock::time_point start_;
+  double last_ = -1e9;                        // s into the stage of the last plain line
+  std::array<long, 3> shown_ = {-1, -1, -1};  // finished, total, failed of the last line shown
 };
+
+// The view whose bar a log line must not share a line with (set while one runs).
+std::atomic<ProgressView*> g_view{nullptr};
+
+void LogLine(const std::string& who, const std::string& line) {
+  std::lock_guard<std::mutex> l(g_log_mu);
+  if (auto* v = g_view.load()) v->BreakLine();
+  std::fprintf(stderr, "vida %s: %s\n", who.c_str(), line.c_str());
+}
 
 // N one-thread workers on threads of this process, for embedded runs.
 class LocalWorkers {
@@ -214,7 +268,32 @@ scheduler::PreparedCampaign Check(const std::string& config, const std::string& 
   if (!spec) BadInput(spec.error());
   auto prepared = scheduler::Prepare(*spec);
   if (!prepared) BadInput(prepared.error());
+  for (const std::string& w : prepared->spec.warnings) LogLine("config", "warning: " + w);
   return std::move(prepared).value();
+}
+
+// Stores the config this run runs in the database's history and makes it the campaign's (the
+// stages, the report and `vida status` read the latest), with the top-level sections that
+// changed since the run before.
+void RecordConfigRun(store::Store& st, const scheduler::PreparedCampaign& c) {
+  auto history = store::ConfigHistory(st);
+  if (!history) RunFailed(history.error());
+  store::ConfigRun run;
+  run.config_path = c.spec.path;
+  run.config_hash = c.row.config_hash;
+  run.config_text = c.spec.config_text;
+  if (!history->empty()) {
+    std::string changed;
+    for (const std::string& k :
+         config::ChangedSections(history->back().config_text, run.config_text))
+      changed += (changed.empty() ? "" : ",") + k;
+    run.changed = changed;
+  }
+  std::string warnings;
+  for (const std::string& w : c.spec.warnings) warnings += (warnings.empty() ? "" : "\n") + w;
+  if (!warnings.empty()) run.warnings = warnings;
+  if (auto a = store::AppendConfigRun(st, run); !a) RunFailed(a.error());
+  if (auto f = st.Flush(); !f) RunFailed(f.error());
 }
 
 // Loads and validates the config (before the database is touched), locks the database, opens
@@ -237,8 +316,19 @@ Opened Open(const std::string& config, const std::string& db, const std::string&
   if (!differences->empty()) {
     if (!new_campaign) {
       std::string m = db + " holds a campaign computed with other inputs than " + config +
-                      "; running this one there would mix their results:";
+                      "; running this one there would mix results that cannot be compared "
+                      "(every stored result and every stage was computed under the old inputs):";
       for (const std::string& d : *differences) m += "\n  " + d;
+      auto stored = st->Campaign();
+      if (stored && *stored) {
+        std::string sections;
+        for (const std::string& k :
+             config::ChangedSections((*stored)->config_text, prepared.spec.config_text))
+          sections += (sections.empty() ? "" : ", ") + k;
+        if (!sections.empty())
+          m += "\nsections changed since the last run on " + db + ": " + sections;
+      }
+      m += "\nnothing was stored";
       BadInput(m + "\nrun it with --new-campaign to keep " + db +
                " intact under a new name and start afresh, "
                "or give another --db");
@@ -253,8 +343,12 @@ Opened Open(const std::string& config, const std::string& db, const std::string&
             db + " holds another campaign: kept as " + *moved + "; starting a new one in " + db);
     st = OpenStore(db);
   }
+  // A database made before the config history: its one config becomes run 1 (before Install,
+  // which on a fresh database stores this run's config as the campaign's).
+  if (auto seeded = store::SeedConfigHistory(*st); !seeded) RunFailed(seeded.error());
   auto added = scheduler::Install(*st, prepared);
   if (!added) RunFailed(added.error());
+  RecordConfigRun(*st, prepared);
   // Workers run what the database's campaign was computed with (the same as the config's,
   // by the identity check; the stored row is what every earlier result used).
   auto stored = st->Campaign();
@@ -317,12 +411,22 @@ int Finish(store::Store& st, const Expected<bool>& run) {
 
 // The campaign, then the stages its config asks for: surrogate, Pareto, IDA jobs through the
 // same scheduler and workers, fragility.
-Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st,
-                        const config::StagesSpec& stages) {
+Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st, const config::StagesSpec& stages,
+                        ProgressView* view) {
+  // Each run of the queue gets its own progress line (and ETA).
+  auto begin = [&](const std::string& stage) {
+    if (view) view->Begin(stage, s.progress());
+  };
+  // A run of the queue, its progress line ended after it (the stages print below it).
+  auto run = [&](bool final) {
+    Expected<bool> e = s.Run(final);
+    if (view) view->End();
+    return e;
+  };
   // The last run of the queue tells the workers the campaign is over: later stages may add jobs.
   const bool more_jobs = stages.ida || scheduler::WantsDirectFront(stages) || stages.validation ||
                          (stages.surrogate && stages.refine);
-  auto r = s.Run(/*final=*/!more_jobs);
+  auto r = run(/*final=*/!more_jobs);
   if (!r) return r;
   const scheduler::Progress p = s.progress();
   if (p.done + p.failed < p.total) return true;  // stopped early: the stages wait
@@ -342,7 +446,8 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st,
     if (*n > 0)
       LogLine("stages", "pareto: " + std::to_string(*n) + " new job(s) on the simulated grid");
     if (*v + *n > 0) {
-      if (auto e = s.Run(/*final=*/false); !e) return e;
+      begin(*v > 0 ? "validation" : "pareto");
+      if (auto e = run(/*final=*/false); !e) return e;
       const scheduler::Progress q = s.progress();
       if (q.done + q.failed < q.total) return true;  // stopped early
     }
@@ -374,7 +479,8 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st,
       LogLine("stages", "refinement round " + std::to_string(round->round) + ": " +
                             round->q2_source + " Q^2 " + std::string(q2) + ", " +
                             std::to_string(round->added) + " new design point(s)");
-      if (auto e = s.Run(/*final=*/false); !e) return e;
+      begin("refine " + std::to_string(round->round));
+      if (auto e = run(/*final=*/false); !e) return e;
       const scheduler::Progress q = s.progress();
       if (q.done + q.failed < q.total) return true;  // stopped early
       if (auto e = fit(); !e) return e;
@@ -388,7 +494,7 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st,
     for (const std::string& l : *lines) LogLine("stages", "simulated front, " + l);
   }
   if (more_jobs && !stages.ida)
-    if (auto e = s.Run(/*final=*/true); !e) return e;
+    if (auto e = run(/*final=*/true); !e) return e;
   if (stages.ida) {
     // A fixed grid plans every job at once; hunt-and-fill one run per record per round.
     for (int round = 1;; ++round) {
@@ -397,11 +503,12 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st,
       if (*n == 0) break;
       LogLine("stages",
               "ida round " + std::to_string(round) + ": " + std::to_string(*n) + " new job(s)");
-      if (auto e = s.Run(/*final=*/false); !e) return e;
+      begin("ida " + std::to_string(round));
+      if (auto e = run(/*final=*/false); !e) return e;
       const scheduler::Progress q = s.progress();
       if (q.done + q.failed < q.total) return true;  // stopped early
     }
-    if (auto e = s.Run(/*final=*/true); !e) return e;
+    if (auto e = run(/*final=*/true); !e) return e;
   }
   if (stages.fragility)
     if (auto e = step("fragility", scheduler::RunFragility(st, stages)); !e) return e;
@@ -435,9 +542,11 @@ int Run(const RunOptions& o) {
   scheduler::Scheduler s(ctx, *op.store, so);
   g_scheduler.store(&s);
   InstallSignals();
-  const auto run = Pipeline(s, *op.store, op.campaign.spec.stages);
+  g_view.store(&view);
+  const auto run = Pipeline(s, *op.store, op.campaign.spec.stages, &view);
   g_scheduler.store(nullptr);
   view.Show(s.progress(), true);
+  g_view.store(nullptr);
   workers.Stop();
   if (!workers.error().empty()) RunFailed(workers.error());
   return Finish(*op.store, run);
@@ -467,9 +576,33 @@ void CheckSecurity(const SchedulerCmd& o) {
   if (!allowed) BadInput("--keys: " + allowed.error());
 }
 
+// What a scheduler's endpoint means for who can reach it, for its "listening on" line.
+std::string Reach(const std::string& endpoint) {
+  if (proto::IsLoopback(endpoint)) return "loopback: only workers on this machine can connect";
+  return "reachable from other machines";
+}
+
+// Fails (exit 2) when the scheduler could not listen on `endpoint` (a port in use, an address
+// not on this machine), before the database is created or touched: a throwaway socket binds it
+// and lets it go.
+void CheckBindable(const std::string& endpoint) {
+  try {
+    zmq::context_t ctx(1);
+    zmq::socket_t probe(ctx, zmq::socket_type::router);
+    probe.set(zmq::sockopt::linger, 0);
+    probe.bind(endpoint);
+  } catch (const zmq::error_t& e) {
+    BadInput("--bind " + endpoint + ": cannot listen there: " + e.what() +
+             (e.num() == EADDRINUSE ? " (another scheduler, or another program, has that port: "
+                                      "stop it or give another port)"
+                                    : ""));
+  }
+}
+
 int RunScheduler(const SchedulerCmd& o) {
   if (o.db.empty()) BadInput("--db: the campaign database file is required");
   CheckSecurity(o);
+  CheckBindable(o.bind);
   std::unique_ptr<StatusServer> http;
   if (!o.http.empty()) http = std::make_unique<StatusServer>(o.http, o.db, o.insecure);
   Opened op = Open(o.config, o.db, o.records, "vida scheduler", o.new_campaign, o.allow_test_jobs);
@@ -480,14 +613,17 @@ int RunScheduler(const SchedulerCmd& o) {
   ProgressView view;
   if (!o.quiet) so.on_progress = [&view](const scheduler::Progress& p) { view.Show(p, false); };
   so.on_bound = [&] {
-    LogLine("scheduler", "listening on " + o.bind + (o.keys.empty() ? "" : " (CURVE)"));
+    LogLine("scheduler", "listening on " + o.bind + " (" + Reach(o.bind) +
+                             (o.keys.empty() ? "" : "; CURVE") + ")");
   };
   scheduler::Scheduler s(ctx, *op.store, so);
   g_scheduler.store(&s);
   InstallSignals();
-  const auto run = Pipeline(s, *op.store, op.campaign.spec.stages);
+  if (!o.quiet) g_view.store(&view);
+  const auto run = Pipeline(s, *op.store, op.campaign.spec.stages, o.quiet ? nullptr : &view);
   g_scheduler.store(nullptr);
   if (!o.quiet) view.Show(s.progress(), true);
+  g_view.store(nullptr);
   return Finish(*op.store, run);
 }
 
@@ -614,6 +750,30 @@ void PrintDemands(const store::DemandTotals& d, const std::string& law, const st
         law.empty() ? "of this campaign" : law.c_str(), *d.n_energy_gain, d.e_gain_j.value_or(0));
 }
 
+// "model,stages" -> {"model", "stages"}; "" -> {}.
+std::vector<std::string> ChangedList(const std::string& changed) {
+  std::vector<std::string> out;
+  std::stringstream in(changed);
+  for (std::string k; std::getline(in, k, ',');) out.push_back(k);
+  return out;
+}
+
+// The runs of the database's config, oldest first: when, the config's hash, what changed.
+void PrintHistory(const std::vector<store::ConfigRun>& history) {
+  if (history.empty()) {
+    std::printf("config history: n/a (a database made before vida stored it)\n");
+    return;
+  }
+  std::printf("config history (%zu run(s); the stages and the report use the latest):\n",
+              history.size());
+  for (const store::ConfigRun& r : history) {
+    std::string what = "first run";
+    if (r.changed) what = r.changed->empty() ? "same config" : "changed: " + *r.changed;
+    std::printf("  %3ld  %s UTC  %s  %-24s %s\n", r.run, UtcTime(r.run_at_s).c_str(),
+                r.config_hash.substr(0, 12).c_str(), r.config_path.c_str(), what.c_str());
+  }
+}
+
 int Status(const std::string& db, bool json) {
   if (!std::filesystem::exists(db)) BadInput(db + ": no such file");
   auto st = store::Store::OpenReadOnly(db);
@@ -633,6 +793,14 @@ int Status(const std::string& db, bool json) {
   if (!demands) BadInput(demands.error());
   auto validation = store::Validation(**st);
   if (!validation) BadInput(validation.error());
+  auto history = store::ConfigHistory(**st);
+  if (!history) BadInput(history.error());
+  // The unit warnings of the config run last (config/unit_sanity.h).
+  std::vector<std::string> warnings;
+  if (!history->empty() && history->back().warnings) {
+    std::stringstream lines(*history->back().warnings);
+    for (std::string l; std::getline(lines, l);) warnings.push_back(l);
+  }
   const std::string law = ImpactLawOf(**camp);
   if (json) {
     nlohmann::json j = {{"campaign", (*camp)->name},
@@ -646,8 +814,17 @@ int Status(const std::string& db, bool json) {
                         {"duplicates", c->duplicates},
                         {"demands", DemandJson(*demands, law)},
                         {"validation", nlohmann::json::array()},
+                        {"config_history", nlohmann::json::array()},
+                        {"warnings", warnings},
                         {"workers", nlohmann::json::array()},
                         {"failures", nlohmann::json::array()}};
+    for (const store::ConfigRun& r : *history)
+      j["config_history"].push_back({{"run", r.run},
+                                     {"time", UtcTime(r.run_at_s)},
+                                     {"config_path", r.config_path},
+                                     {"config_hash", r.config_hash},
+                                     {"changed", r.changed ? nlohmann::json(ChangedList(*r.changed))
+                                                           : nlohmann::json(nullptr)}});
     for (const store::ValidationRow& v : *validation)
       j["validation"].push_back(
           {{"output", v.output},
@@ -685,6 +862,8 @@ int Status(const std::string& db, bool json) {
       "duplicate results ignored: %ld; CPU %.2f s in all, %.4f s per job; results over %.1f s\n",
       c->duplicates, totals->cpu_s, n ? totals->cpu_s / n : 0.0, span);
   PrintDemands(*demands, law, (*camp)->engine_version);
+  PrintHistory(*history);
+  for (const std::string& w : warnings) std::printf("WARNING (units): %s\n", w.c_str());
   for (const store::ValidationRow& v : *validation) {
     std::printf(
         "surrogate validation, %s: Q^2 %s (%s space), %s in the output's units, 95 %% "
@@ -772,6 +951,7 @@ int Stage(const std::string& which, const StageCmd& o) {
     };
     scheduler::Scheduler s(ctx, *st, so);
     g_scheduler.store(&s);
+    g_view.store(&view);
     InstallSignals();
     for (int round = 1; r; ++round) {
       auto n = scheduler::PlanIda(*st, *stages);
@@ -779,6 +959,7 @@ int Stage(const std::string& which, const StageCmd& o) {
       if (*n == 0) break;
       LogLine("stages",
               "ida round " + std::to_string(round) + ": " + std::to_string(*n) + " new job(s)");
+      view.Begin("ida " + std::to_string(round), s.progress());
       r = s.Run(false);
       const scheduler::Progress q = s.progress();
       if (q.done + q.failed < q.total) break;  // stopped early
@@ -786,6 +967,7 @@ int Stage(const std::string& which, const StageCmd& o) {
     if (r) r = s.Run(true);
     g_scheduler.store(nullptr);
     view.Show(s.progress(), true);
+    g_view.store(nullptr);
     workers.Stop();
     if (!workers.error().empty()) RunFailed(workers.error());
   }
@@ -803,6 +985,15 @@ int Stage(const std::string& which, const StageCmd& o) {
 CLI::Validator Endpoint(bool bind) {
   return CLI::Validator(
       [bind](std::string& e) -> std::string {
+        // HOST:PORT (a port after the last colon, digits only) is TCP: "127.0.0.1:5555" means
+        // tcp://127.0.0.1:5555, as an engineer who writes it means.
+        if (e.find("://") == std::string::npos) {
+          const size_t colon = e.rfind(':');
+          const std::string port = colon == std::string::npos ? "" : e.substr(colon + 1);
+          if (colon != std::string::npos && colon > 0 && !port.empty() &&
+              std::all_of(port.begin(), port.end(), [](char c) { return c >= '0' && c <= '9'; }))
+            e = "tcp://" + e;
+        }
         if (e.find("://") == std::string::npos || !bind)
           if (auto ok = worker::CheckEndpoint(e); !ok) return ok.error();
         if (e.rfind("tcp://", 0) != 0) return "";
@@ -889,7 +1080,7 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   sch->add_option("--db", so->db, "campaign database")->required();
   sch->add_option("--bind", so->bind, "ZeroMQ endpoint to listen on")
       ->capture_default_str()
-      ->check(Endpoint(true));
+      ->transform(Endpoint(true));
   sch->add_option("--records", so->records, "folder the config's record files are relative to");
   sch->add_flag("--quiet", so->quiet, "no progress output");
   sch->add_option("--keys", so->keys,
@@ -906,7 +1097,7 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   auto wo = std::make_shared<WorkerCmd>();
   wk->add_option("--connect", wo->connect, "the scheduler's endpoint, e.g. tcp://host:5555")
       ->required()
-      ->check(Endpoint(false));
+      ->transform(Endpoint(false));
   wk->add_option("--threads", wo->threads, "compute threads (default: the number of cores)")
       ->check(Within(0, kMaxThreads));
   wk->add_option("--name", wo->name, "worker name (default host:pid)");

@@ -5,6 +5,7 @@ add_library(vida_config
   record_io.cc
   text_scan.cc
   campaign_config.cc
+  unit_sanity.cc
   hazard_io.cc
 )
 target_link_libraries(vida_config PUBLIC vida_engine yaml-cpp)

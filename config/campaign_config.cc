@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "config/model_config.h"
+#include "config/unit_sanity.h"
 #include "config/yaml_reader.h"
 #include "engine/model/structure.h"
 #include "engine/motion/synthetic.h"
@@ -96,6 +97,20 @@ void CheckFactor(const MapReader& m, const std::string& key, double v) {
   if (!p.empty()) m.Fail(key, p);
 }
 
+// Where unit sanity warnings go while a file is parsed (null: nowhere, as for StagesFromText).
+using Warnings = std::vector<std::string>*;
+
+// A warning for the largest of `values` under `key` of `m` when `kind` (gap or sa) finds it
+// suspicious: one line per key, however many values it has.
+void WarnFactor(Warnings out, const MapReader& m, const std::string& key, const std::string& kind,
+                const std::vector<double>& values) {
+  if (!out || values.empty()) return;
+  const double top = *std::max_element(values.begin(), values.end());
+  const std::optional<std::string> w = kind == "gap" ? GapWarning(top) : SaWarning(top);
+  if (w)
+    out->push_back(m.file() + ": " + (m.path().empty() ? "" : m.path() + ".") + key + ": " + *w);
+}
+
 // `target: {ntc: {ag, f0, tc_star, soil, topography}}`, missing values from `defaults`.
 motion::NtcParameters ParseNtcTarget(const MapReader& t, motion::NtcParameters p) {
   const MapReader n = t.Map("ntc");
@@ -112,7 +127,7 @@ motion::NtcParameters ParseNtcTarget(const MapReader& t, motion::NtcParameters p
 }
 
 void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverrides& ov,
-                  RecordsSpec& out) {
+                  RecordsSpec& out, Warnings warnings) {
   if (r.Has("synthetic")) {
     const MapReader s = r.Map("synthetic");
     SyntheticRecords syn;
@@ -138,13 +153,21 @@ void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverri
   fs::path root = base;
   if (r.Has("root")) root = base / r.String("root");
   if (ov.records_root) root = *ov.records_root;
+  // The options every file shares: directly under records (`records: {format: peer, units: g}`),
+  // or, as before, in a map under records.format (`records: {format: {format: peer, units: g}}`).
   RecordFormat shared;
-  if (r.Has("format")) {
+  if (r.Has("format") && r.Node("format").IsMap()) {
+    for (const char* k : {"units", "dt", "header_lines", "column", "time_column", "fixed_width",
+                          "comment", "scale"})
+      if (r.Has(k))
+        r.Fail(k,
+               "give the record options either directly under records or in the map under "
+               "records.format, not both");
     const MapReader f = r.Map("format");
     shared = ParseFormat(f);
     f.Finish();
   } else {
-    r.Node("format");
+    shared = ParseFormat(r);
   }
   if (r.Has("folder")) {
     const fs::path folder = root / r.String("folder");
@@ -211,13 +234,15 @@ void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverri
     auto rec = ReadRecord(out.files[i].path, out.files[i].format);
     if (!rec) throw ConfigError(r.file() + ": " + r.path() + ": " + rec.error());
     out.names.push_back(rec->name);
+    if (auto w = PgaWarning(motion::PgaG(*rec), out.files[i].format.units); w && warnings)
+      warnings->push_back(out.files[i].path + " (" + r.path() + "): " + *w);
   }
   // The generator's names ("synthetic-<seed>"), as scheduler::Prepare will store them.
   for (int i = 0; out.synthetic && i < out.synthetic->count; ++i)
     out.names.push_back(motion::SyntheticName(out.synthetic->seed + static_cast<std::uint64_t>(i)));
 }
 
-void ParseDesign(const MapReader& d, DesignSpec& out) {
+void ParseDesign(const MapReader& d, DesignSpec& out, Warnings warnings) {
   const std::string type = d.String("type", "ccd");
   if (type == "ccd") {
     out.kind = DesignSpec::Kind::kCcd;
@@ -244,12 +269,17 @@ void ParseDesign(const MapReader& d, DesignSpec& out) {
     out.cor = ParseBounds(f, "cor");
     out.sa = ParseBounds(f, "sa");
     f.Finish();
+    std::vector<double> gaps, sas;
     for (const design::Point& p : design::CentralComposite(out.gap, out.cor, out.sa, out.variant,
                                                            out.alpha, out.center_points)) {
       CheckFactor(f, "gap", p.gap);
       CheckFactor(f, "cor", p.cor);
       CheckFactor(f, "sa", p.sa);
+      gaps.push_back(p.gap);
+      sas.push_back(p.sa);
     }
+    WarnFactor(warnings, f, "gap", "gap", gaps);
+    WarnFactor(warnings, f, "sa", "sa", sas);
   } else if (type == "grid") {
     out.kind = DesignSpec::Kind::kGrid;
     const MapReader f = d.Map("factors");
@@ -263,6 +293,8 @@ void ParseDesign(const MapReader& d, DesignSpec& out) {
     for (double v : out.gap_values) CheckFactor(f, "gap", v);
     for (double v : out.cor_values) CheckFactor(f, "cor", v);
     for (double v : out.sa_values) CheckFactor(f, "sa", v);
+    WarnFactor(warnings, f, "gap", "gap", out.gap_values);
+    WarnFactor(warnings, f, "sa", "sa", out.sa_values);
   } else if (type == "benchmark") {
     out.kind = DesignSpec::Kind::kBenchmark;
     out.benchmark_jobs = d.Integer("jobs");
@@ -286,6 +318,7 @@ void ParseDesign(const MapReader& d, DesignSpec& out) {
     b.gap = d.Number("gap");
     if (!(b.gap > 0)) d.Fail("gap", "must be > 0 (m)");
     if (!(b.gap <= kMaxGap)) d.Fail("gap", "must be at most 10 m");
+    WarnFactor(warnings, d, "gap", "gap", {b.gap});
     b.cor = d.Number("cor");
     if (!(b.cor >= 0 && b.cor <= 1)) d.Fail("cor", "must be in [0, 1]");
     const std::string sweep = d.String("sweep", b.sweep_frequency ? "frequency" : "amplitude");
@@ -357,7 +390,8 @@ std::string UnknownRecord(const std::string& name, const std::vector<std::string
 }
 
 // `records`: the campaign's record names, to check stages.ida.records against (null: unchecked).
-StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* records) {
+StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* records,
+                       Warnings warnings) {
   StagesSpec s;
   if (st.Has("surrogate")) {
     const MapReader m = st.Map("surrogate");
@@ -413,6 +447,7 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
     if (s.grid < 2 || s.grid > 201) m.Fail("grid", "must be in 2..201");
     if (m.Has("sa_levels")) s.sa_levels = m.Numbers("sa_levels");
     for (double v : s.sa_levels) CheckFactor(m, "sa_levels", v);
+    WarnFactor(warnings, m, "sa_levels", "sa", s.sa_levels);
     const std::string source = m.String("source", "surrogate");
     if (source == "surrogate") {
       s.front_source = StagesSpec::FrontSource::kSurrogate;
@@ -450,6 +485,9 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
         if (auto p = FactorProblem("cor", rows[i][1]); !p.empty()) m.FailAt(at + "[1]", p);
         s.designs.emplace_back(rows[i][0], rows[i][1]);
       }
+      std::vector<double> gaps;
+      for (const auto& d : s.designs) gaps.push_back(d.first);
+      WarnFactor(warnings, m, "designs", "gap", gaps);
     }
     if (m.Has("records")) {
       s.ida_records = m.Strings("records");
@@ -468,6 +506,7 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
     if (m.Has("sa")) {
       s.ida_sa = ValuesOrRange(m, "sa");
       for (double v : s.ida_sa) CheckFactor(m, "sa", v);
+      WarnFactor(warnings, m, "sa", "sa", s.ida_sa);
     } else {
       const MapReader h = m.Map("hunt_fill");
       s.hunt_fill = true;
@@ -476,6 +515,7 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
         h.Fail("budget", "must be >= 2 runs per record and at most 1000");
       s.hunt.start = h.Number("start", s.hunt.start);
       CheckFactor(h, "start", s.hunt.start);
+      WarnFactor(warnings, h, "start", "sa", {s.hunt.start});
       s.hunt.step = h.Number("step", s.hunt.step);
       if (!(s.hunt.step > 0 && s.hunt.step <= kMaxSa)) h.Fail("step", "must be in (0, 20] g");
       s.hunt.growth = h.Number("growth", s.hunt.growth);
@@ -538,12 +578,62 @@ Expected<StagesSpec> StagesFromText(const std::string& text, const std::string& 
     const YAML::Node root = YAML::Load(text);
     if (!root.IsMap() || !root["stages"]) return StagesSpec{};
     const MapReader top(root, "", where);
-    return ParseStages(top.Map("stages"), nullptr);
+    return ParseStages(top.Map("stages"), nullptr, nullptr);
   } catch (const ConfigError& e) {
     return Error{e.what()};
   } catch (const YAML::Exception& e) {
     return Error{where + ": invalid YAML: " + e.what()};
   }
+}
+
+namespace {
+
+// Whether two YAML nodes hold the same content (scalars by their text; maps by key, in any
+// order; sequences in order).
+bool SameYaml(const YAML::Node& a, const YAML::Node& b) {
+  if (a.Type() != b.Type()) return false;
+  if (a.IsScalar()) return a.Scalar() == b.Scalar();
+  if (a.IsSequence()) {
+    if (a.size() != b.size()) return false;
+    for (size_t i = 0; i < a.size(); ++i)
+      if (!SameYaml(a[i], b[i])) return false;
+    return true;
+  }
+  if (a.IsMap()) {
+    if (a.size() != b.size()) return false;
+    for (const auto& kv : a) {
+      if (!kv.first.IsScalar()) return false;
+      const YAML::Node other = b[kv.first.Scalar()];
+      if (!other.IsDefined() || !SameYaml(kv.second, other)) return false;
+    }
+    return true;
+  }
+  return true;  // both null or both undefined
+}
+
+}  // namespace
+
+std::vector<std::string> ChangedSections(const std::string& before, const std::string& after) {
+  YAML::Node loaded_a, loaded_b;
+  try {
+    loaded_a = YAML::Load(before);
+    loaded_b = YAML::Load(after);
+  } catch (const YAML::Exception&) {
+    return {"(not YAML)"};
+  }
+  const YAML::Node& a = loaded_a;  // const: a look-up must never add a key
+  const YAML::Node& b = loaded_b;
+  if (!a.IsMap() || !b.IsMap())
+    return SameYaml(a, b) ? std::vector<std::string>{} : std::vector<std::string>{"(not a map)"};
+  std::vector<std::string> out;
+  for (const auto& kv : b) {
+    const std::string key = kv.first.Scalar();
+    const YAML::Node old = a[key];
+    if (!old.IsDefined() || !SameYaml(old, kv.second)) out.push_back(key);
+  }
+  for (const auto& kv : a)
+    if (!b[kv.first.Scalar()].IsDefined()) out.push_back(kv.first.Scalar());
+  return out;
 }
 
 dynamics::SimulationOptions SimulationOptionsFor(const IntegratorSpec& s, double gap, double cor) {
@@ -588,13 +678,13 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
     }
     if (c.name.empty()) c.name = fs::path(path).stem().string();
     c.model = ParseModel(top.Map("model"));
-    ParseDesign(top.Map("design"), c.design);
+    ParseDesign(top.Map("design"), c.design, &c.warnings);
     if (c.design.kind == DesignSpec::Kind::kBifurcation) {
       // Harmonic excitation: no records (a records: section would be silently unused).
       if (top.Has("records"))
         top.Fail("records", "a bifurcation design runs no records; remove this section");
     } else {
-      ParseRecords(top.Map("records"), base, ov, c.records);
+      ParseRecords(top.Map("records"), base, ov, c.records, &c.warnings);
     }
     if (top.Has("intensity")) {
       const MapReader i = top.Map("intensity");
@@ -675,7 +765,7 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
     if (top.Has("stages")) {
       if (c.design.kind == DesignSpec::Kind::kBifurcation)
         top.Fail("stages", "the analysis stages need a seismic design, not a bifurcation sweep");
-      c.stages = ParseStages(top.Map("stages"), &c.records.names);
+      c.stages = ParseStages(top.Map("stages"), &c.records.names, &c.warnings);
     } else {
       top.Node("stages");
     }

@@ -161,6 +161,9 @@ struct CampaignSpec {
   IntegratorSpec integrator;
   ExecutionSpec execution;
   StagesSpec stages;
+  // Unit sanity (config/unit_sanity.h): values in range but most likely a unit mistake, each
+  // "FILE: key.path: what and the likely mistake". Warnings, not errors: the run goes on.
+  std::vector<std::string> warnings;
 };
 
 struct CampaignOverrides {
@@ -175,6 +178,11 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
 
 // The `stages:` section of a campaign's stored config text (standalone stage commands).
 Expected<StagesSpec> StagesFromText(const std::string& text, const std::string& where);
+
+// The top-level sections (model, records, stages, ...) whose content differs between two config
+// texts, in the order of `after` then those only in `before`; comments and layout do not count.
+// Text that is not YAML counts as entirely different ("(not YAML)").
+std::vector<std::string> ChangedSections(const std::string& before, const std::string& after);
 
 // dynamics::SimulationOptions for a design point under this integrator spec.
 dynamics::SimulationOptions SimulationOptionsFor(const IntegratorSpec& spec, double gap,

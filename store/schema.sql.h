@@ -209,6 +209,15 @@ CREATE TABLE IF NOT EXISTS front_check (
   hv_surrogate REAL NOT NULL,
   missed_json TEXT NOT NULL
 );
+CREATE TABLE IF NOT EXISTS config_history (
+  run         INTEGER PRIMARY KEY,
+  run_at      REAL NOT NULL DEFAULT ((julianday('now') - 2440587.5) * 86400.0),
+  config_path TEXT NOT NULL,
+  config_hash TEXT NOT NULL,
+  config_text TEXT NOT NULL,
+  changed     TEXT,
+  warnings    TEXT
+);
 )SQL";
 
 // The views that follow the results table's columns. Store::Open creates each one whose text in
