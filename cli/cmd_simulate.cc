@@ -10,6 +10,7 @@
 #include "cli/common.h"
 #include "config/model_config.h"
 #include "config/record_io.h"
+#include "config/unit_sanity.h"
 #include "engine/dynamics/simulate.h"
 #include "engine/model/structure.h"
 
@@ -62,7 +63,15 @@ void Simulate(const SimulateOptions& o, int& exit_code) {
     auto r = config::ReadRecord(o.record, o.rec.Format());
     if (!r) BadInput(r.error());
     record = std::move(r).value();
+    if (auto w = config::PgaWarning(motion::PgaG(record), o.rec.Format().units))
+      std::fprintf(stderr, "vida simulate: warning: %s: %s\n", o.record.c_str(), w->c_str());
   }
+  // Unit sanity (config/unit_sanity.h): warnings, the run goes on.
+  if (auto w = config::GapWarning(o.gap))
+    std::fprintf(stderr, "vida simulate: warning: --gap: %s\n", w->c_str());
+  if (o.sa)
+    if (auto w = config::SaWarning(*o.sa))
+      std::fprintf(stderr, "vida simulate: warning: --sa: %s\n", w->c_str());
   dynamics::SimulationOptions so;
   so.gap = o.gap;
   so.cor = o.cor;

@@ -22,7 +22,8 @@ constexpr double kStandardG = 9.80665;  // m/s^2
 std::optional<std::string> GapWarning(double gap_m) {
   if (!(gap_m > kWarnGapM)) return std::nullopt;
   return "a gap of " + G4(gap_m) + " m is above " + G4(kWarnGapM) + " m: gaps are in metres; if " +
-         G4(gap_m) + " is millimetres, write " + G4(gap_m / 1000.0) + " (mm vs m)";
+         G4(gap_m) + " is centimetres write " + G4(gap_m / 100.0) + ", if millimetres " +
+         G4(gap_m / 1000.0) + " (cm or mm vs m)";
 }
 
 std::optional<std::string> SaWarning(double sa_g) {

@@ -17,13 +17,7 @@ Expected<bool> SeedConfigHistory(Store& st) {
 }
 
 Expected<bool> AppendConfigRun(Store& st, const ConfigRun& r) {
-  auto s = Statement::Write(st,
-                            "INSERT INTO config_history (config_path, config_hash, config_text,"
-                            " changed, warnings) VALUES (?, ?, ?, ?, ?)",
-                            "storing the config history");
-  if (!s) return Error{s.error()};
-  s->Bind(r.config_path, r.config_hash, r.config_text, r.changed, r.warnings);
-  if (auto e = s->Run(); !e) return e;
+  // The campaign first: without one there is nothing to append to, and nothing is written.
   auto u = Statement::Write(
       st, "UPDATE campaign SET config_path = ?, config_hash = ?, config_text = ? WHERE id = 1",
       "making the latest config the campaign's");
@@ -31,7 +25,13 @@ Expected<bool> AppendConfigRun(Store& st, const ConfigRun& r) {
   u->Bind(r.config_path, r.config_hash, r.config_text);
   if (auto e = u->Run(); !e) return e;
   if (u->changes() != 1) return Error{st.path() + ": holds no campaign to store a config for"};
-  return true;
+  auto s = Statement::Write(st,
+                            "INSERT INTO config_history (config_path, config_hash, config_text,"
+                            " changed, warnings) VALUES (?, ?, ?, ?, ?)",
+                            "storing the config history");
+  if (!s) return Error{s.error()};
+  s->Bind(r.config_path, r.config_hash, r.config_text, r.changed, r.warnings);
+  return s->Run();
 }
 
 Expected<std::vector<ConfigRun>> ConfigHistory(Store& st) {

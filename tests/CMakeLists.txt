@@ -7,6 +7,7 @@ add_executable(vida_tests
   proto_test.cc
   store_test.cc
   store_reads_test.cc
+  config_history_test.cc
   direct_front_test.cc
   validation_test.cc
   campaign_config_test.cc

@@ -3,10 +3,12 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
 #include "config/model_config.h"
+#include "config/unit_sanity.h"
 #include "config/yaml_reader.h"
 #include "scheduler/campaign.h"
 #include "tests/shared_data.h"
@@ -415,6 +417,108 @@ INSTANTIATE_TEST_SUITE_P(
             "    records: [synthetic-1, synthetic-1]\n    pick: 3",
             "stages.ida.records[1]: 'synthetic-1' is listed twice"}),
     [](const auto& i) { return i.param.name; });
+
+// A text record of `n` samples, peak `peak` (in whatever units the config declares).
+std::string TextRecord(const std::string& name, double peak) {
+  std::string body;
+  for (int i = 0; i < 400; ++i) body += std::to_string(peak * std::sin(0.3 * i)) + "\n";
+  body += std::to_string(peak) + "\n";
+  return Write(name, body);
+}
+
+// demo.yaml with its records replaced by `records` (a YAML block under `records:`).
+std::string DemoWithRecords(const std::string& records) {
+  std::string text = Read(Source("configs/demo.yaml"));
+  const size_t a = text.find("records:\n"), b = text.find("intensity:");
+  text.replace(a, b - a, "records:\n" + records + "\n");
+  return text;
+}
+
+// Issue 16 item 9: records: {units:, format:} directly, and the older records.format map, read
+// the same record; both at once is refused naming the key.
+TEST(CampaignConfig, RecordOptionsDirectlyUnderRecordsOrInTheFormatMap) {
+  const std::string f = TextRecord("direct.txt", 150.0);  // cm/s2: 0.153 g
+  auto direct = ParseCampaign(
+      DemoWithRecords("  files: [" + f + "]\n  format: text\n  units: cm/s2\n  dt: 0.01\n"),
+      Source("configs/demo.yaml"));
+  ASSERT_TRUE(direct) << direct.error();
+  auto nested = ParseCampaign(
+      DemoWithRecords("  files: [" + f + "]\n  format: {format: text, units: cm/s2, dt: 0.01}\n"),
+      Source("configs/demo.yaml"));
+  ASSERT_TRUE(nested) << nested.error();
+  for (const CampaignSpec* c : {&*direct, &*nested}) {
+    ASSERT_EQ(c->records.files.size(), 1u);
+    EXPECT_EQ(c->records.files[0].format.kind, RecordFormat::Kind::kText);
+    EXPECT_EQ(c->records.files[0].format.units.value_or(""), "cm/s2");
+    EXPECT_EQ(c->records.files[0].format.dt.value_or(0), 0.01);
+    EXPECT_TRUE(c->warnings.empty()) << c->warnings[0];
+  }
+  auto both = ParseCampaign(
+      DemoWithRecords("  files: [" + f + "]\n  units: g\n  format: {format: text, dt: 0.01}\n"),
+      Source("configs/demo.yaml"));
+  ASSERT_FALSE(both);
+  EXPECT_NE(both.error().find("records.units"), std::string::npos) << both.error();
+  EXPECT_NE(both.error().find("not both"), std::string::npos) << both.error();
+  auto typo = ParseCampaign(
+      DemoWithRecords("  files: [" + f + "]\n  format: text\n  unit: cm/s2\n  dt: 0.01\n"),
+      Source("configs/demo.yaml"));
+  ASSERT_FALSE(typo);
+  EXPECT_NE(typo.error().find("units"), std::string::npos) << typo.error();  // did you mean
+}
+
+// Issue 16 item 8: a gap above 0.5 m, an Sa above 5 g and a record whose PGA in its declared
+// units is above 3 g are warnings naming the key (or file) and the likely mistake; the demo has
+// none.
+TEST(CampaignConfig, UnitSanityWarnings) {
+  auto demo = LoadCampaign(Source("configs/demo.yaml"));
+  ASSERT_TRUE(demo) << demo.error();
+  EXPECT_TRUE(demo->warnings.empty());
+  std::string text = Read(Source("configs/demo.yaml"));
+  text.replace(text.find("gap: [0.040, 0.080]"), 19, "gap: [0.040, 0.800]");
+  text.replace(text.find("sa: [0.6, 3.4]"), 14, "sa: [0.6, 9.81]");
+  auto c = ParseCampaign(text, Source("configs/demo.yaml"));
+  ASSERT_TRUE(c) << c.error();
+  ASSERT_EQ(c->warnings.size(), 2u);
+  EXPECT_NE(c->warnings[0].find("design.factors.gap: a gap of 0.8 m"), std::string::npos)
+      << c->warnings[0];
+  EXPECT_NE(c->warnings[0].find("mm vs m"), std::string::npos) << c->warnings[0];
+  EXPECT_NE(c->warnings[1].find("design.factors.sa: Sa 9.81 g"), std::string::npos)
+      << c->warnings[1];
+  EXPECT_NE(c->warnings[1].find("write 1 (g vs m/s2)"), std::string::npos) << c->warnings[1];
+  // A gap of exactly 0.5 m and Sa of 5 g are not warned about (the thresholds are "above").
+  EXPECT_FALSE(GapWarning(0.5));
+  EXPECT_FALSE(SaWarning(5.0));
+  // 300 cm/s2 declared as m/s2: 30.6 g; in cm/s2 it is 0.306 g.
+  const std::string f = TextRecord("slip.txt", 300.0);
+  auto slip = ParseCampaign(
+      DemoWithRecords("  files: [" + f + "]\n  format: text\n  units: m/s2\n  dt: 0.01\n"),
+      Source("configs/demo.yaml"));
+  ASSERT_TRUE(slip) << slip.error();
+  ASSERT_EQ(slip->warnings.size(), 1u);
+  const std::string& w = slip->warnings[0];
+  EXPECT_NE(w.find(f), std::string::npos) << w;
+  EXPECT_NE(w.find("PGA 30.59 g in units: m/s2"), std::string::npos) << w;
+  EXPECT_NE(w.find("set units: cm/s2"), std::string::npos) << w;
+  EXPECT_NE(w.find("its PGA is 0.3059 g"), std::string::npos) << w;
+  // 4 g declared (m/s2 read as g): the first smaller unit that fits is m/s2.
+  const auto g = PgaWarning(4.0, std::string("g"));
+  ASSERT_TRUE(g);
+  EXPECT_NE(g->find("set units: m/s2"), std::string::npos) << *g;
+  EXPECT_FALSE(PgaWarning(2.9, std::string("g")));
+}
+
+// The sections `vida status` says changed between two runs: content, not layout or comments.
+TEST(CampaignConfig, ChangedSectionsComparesContent) {
+  const std::string a = "model: {span: 12.0}\nstages:\n  ida: {pick: 3}\n# note\n";
+  EXPECT_TRUE(
+      ChangedSections(a, "stages: {ida: {pick: 3}}  # other\nmodel:\n  span: 12.0\n").empty());
+  EXPECT_EQ(ChangedSections(a, "model: {span: 12.0}\nstages: {ida: {pick: 4}}\n"),
+            std::vector<std::string>{"stages"});
+  EXPECT_EQ(ChangedSections(a, "model: {span: 12.5}\nstages: {ida: {pick: 3}}\nexecution: {}\n"),
+            (std::vector<std::string>{"model", "execution"}));
+  EXPECT_EQ(ChangedSections(a, "model: {span: 12.0}\n"), std::vector<std::string>{"stages"});
+  EXPECT_EQ(ChangedSections(a, "model: [unclosed\n"), std::vector<std::string>{"(not YAML)"});
+}
 
 }  // namespace
 }  // namespace vida::config
