@@ -101,7 +101,9 @@ void CheckFactor(const MapReader& m, const std::string& key, double v) {
 using Warnings = std::vector<std::string>*;
 
 // A warning for the largest of `values` under `key` of `m` when `kind` (gap or sa) finds it
-// suspicious: one line per key, however many values it has.
+// suspicious: one line per key, however many values it has. The campaign's design and the
+// Pareto levels are warned about; an IDA's Sa levels are not: they climb past 5 g on purpose
+// (configs/paper.yaml goes to 7.5 g).
 void WarnFactor(Warnings out, const MapReader& m, const std::string& key, const std::string& kind,
                 const std::vector<double>& values) {
   if (!out || values.empty()) return;
@@ -506,7 +508,6 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
     if (m.Has("sa")) {
       s.ida_sa = ValuesOrRange(m, "sa");
       for (double v : s.ida_sa) CheckFactor(m, "sa", v);
-      WarnFactor(warnings, m, "sa", "sa", s.ida_sa);
     } else {
       const MapReader h = m.Map("hunt_fill");
       s.hunt_fill = true;
@@ -515,7 +516,6 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
         h.Fail("budget", "must be >= 2 runs per record and at most 1000");
       s.hunt.start = h.Number("start", s.hunt.start);
       CheckFactor(h, "start", s.hunt.start);
-      WarnFactor(warnings, h, "start", "sa", {s.hunt.start});
       s.hunt.step = h.Number("step", s.hunt.step);
       if (!(s.hunt.step > 0 && s.hunt.step <= kMaxSa)) h.Fail("step", "must be in (0, 20] g");
       s.hunt.growth = h.Number("growth", s.hunt.growth);

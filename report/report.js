@@ -17,6 +17,12 @@
     return e;
   }
 
+  // Impact counts span decades and are often 0: drawn as count + 1 on a log axis (0 sits at 1),
+  // the count itself in the hover text.
+  const countAxis = (name) => ({ title: `${name} + 1 (log axis; 0 impacts at 1)`, type: "log" });
+  const countBox = (t) => Object.assign(t, { y: t.y.map((v) => v + 1), text: t.y.map((v, i) => `${t.text ? t.text[i] + ": " : ""}${v}`),
+    hoverinfo: "text+name" });
+
   function fmt(x, d = 4) {
     if (x === null || x === undefined || Number.isNaN(x)) return "–";
     return typeof x === "number" ? Number(x.toPrecision(d)).toString() : String(x);
@@ -97,12 +103,12 @@
       text: p.map((q) => `${q.kind}, Sa ${fmt(q.sa)} g`), marker: { size: p.map((q) => 6 + 4 * q.sa), color: p.map((q) => q.sa),
         colorscale: "Viridis", showscale: true, colorbar: { title: "Sa g" } }, name: "design points",
     }], { title: "Design points (marker size and colour: Sa)", xaxis: { title: "gap, mm" }, yaxis: { title: "COR" } });
-    const label = (q) => `#${q.point} ${fmt(q.gap * 1e3, 3)} mm, ${fmt(q.cor, 2)}, ${fmt(q.sa, 2)} g`;
+    const label = (q) => `#${q.point} ${fmt(q.gap * 1e3, 4)} mm, ${fmt(q.cor, 4)}, ${fmt(q.sa, 4)} g`;
     plot(sec, p.map((q) => ({ type: "box", y: q.o1, name: label(q), boxpoints: "all", jitter: 0.4, pointpos: 0 })),
       { title: "O1 across records, per design point", showlegend: false, yaxis: { title: "O1" }, xaxis: { tickangle: -45 },
         margin: { b: 140, l: 60, t: 40, r: 20 }, height: 480 });
-    plot(sec, p.map((q) => ({ type: "box", y: q.n_imp, name: label(q), boxpoints: "all", jitter: 0.4, pointpos: 0 })),
-      { title: "Impacts across records, per design point", showlegend: false, yaxis: { title: "n_imp" },
+    plot(sec, p.map((q) => countBox({ type: "box", y: q.n_imp, name: label(q), boxpoints: "all", jitter: 0.4, pointpos: 0 })),
+      { title: "Impacts across records, per design point", showlegend: false, yaxis: countAxis("n_imp"),
         xaxis: { tickangle: -45 }, margin: { b: 140, l: 60, t: 40, r: 20 }, height: 480 });
     return sec;
   }
@@ -116,7 +122,7 @@
     if (d.empty) return empty(sec, d.empty), sec;
     if (d.missing) sec.append(el("p", { class: "empty" }, "Partly missing: " + d.missing + "."));
     const p = d.points;
-    const label = (q) => `#${q.point} ${fmt(q.gap * 1e3, 3)} mm, ${fmt(q.cor, 2)}, ${fmt(q.sa, 2)} g`;
+    const label = (q) => `#${q.point} ${fmt(q.gap * 1e3, 4)} mm, ${fmt(q.cor, 4)}, ${fmt(q.sa, 4)} g`;
     const layout = (title, y) => ({ title, yaxis: { title: y }, xaxis: { tickangle: -45 },
       margin: { b: 140, l: 70, t: 40, r: 20 }, height: 480 });
     // One box per point, of the values it has (an older engine's results have none).
@@ -126,18 +132,20 @@
       return { type: "box", x: y.map(() => label(q)), y, text, name, boxpoints: "all", jitter: 0.4, pointpos: 0,
         marker: { color }, legendgroup: name, showlegend: false };
     }).filter((t) => t.y.length);
-    const counts = [...boxes("n_imp", "n_imp (≥ count_speed)", "#1f3b73"), ...boxes("n_imp_all", "n_imp_all (every rebound)", "#c0392b")];
+    const counts = [...boxes("n_imp", "n_imp (≥ count_speed)", "#1f3b73"), ...boxes("n_imp_all", "n_imp_all (every rebound)", "#c0392b")]
+      .map(countBox);
     const shown = new Set();
     for (const t of counts) if (!shown.has(t.name)) { shown.add(t.name); t.showlegend = true; }
     plot(sec, counts, Object.assign(layout("Impacts across records: n_imp beside n_imp_all", "impacts"),
-      { boxmode: "group", legend: { orientation: "h", y: 1.08 } }));
+      { boxmode: "group", legend: { orientation: "h", y: 1.08 }, yaxis: countAxis("impacts") }));
     for (const [key, title, y, color] of [
       ["n_episodes", "Impact episodes across records", "n_episodes", "#2e8b57"],
       ["max_bending_stress_mpa", "Largest bending stress across records", "max_bending_stress, MPa", "#8c564b"],
       ["max_support_force_kn", "Largest support force across records", "max_support_force, kN", "#9467bd"],
       ["max_impact_speed_ms", "Largest approach speed across records", "max_impact_speed, m/s", "#ff7f0e"]]) {
       const t = boxes(key, y, color);
-      if (t.length) plot(sec, t, layout(title, y));
+      if (t.length && key === "n_episodes") plot(sec, t.map(countBox), Object.assign(layout(title, y), { yaxis: countAxis(y) }));
+      else if (t.length) plot(sec, t, layout(title, y));
       else sec.append(el("p", { class: "empty" }, `No ${y.split(",")[0]} in these results.`));
     }
     return sec;

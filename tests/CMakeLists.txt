@@ -78,6 +78,12 @@ add_test(NAME sql_outside_store
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sql_outside_store_test.py ${CMAKE_SOURCE_DIR})
 
 # The C++ sources match .clang-format (scripts/format.sh formats them).
+# Every example of README.md and docs/guide.md runs against a small campaign (issue 16 item 9);
+# blocks that cannot run here are marked in the page and counted.
+add_test(NAME docs_examples
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_examples_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(docs_examples PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+
 add_test(NAME clang_format COMMAND ${CMAKE_SOURCE_DIR}/scripts/format.sh --check)
 set_tests_properties(clang_format PROPERTIES SKIP_RETURN_CODE 77)
 

@@ -124,6 +124,9 @@ async function checkDemands(page, label, want) {
       traces: plots.map((p) => p.data.length),
       values: plots.map((p) => p.data.reduce((n, t) => n + t.y.filter((v) => Number.isFinite(v)).length, 0)),
       names: plots.map((p) => [...new Set(p.data.map((t) => t.name))]),
+      // issue 16 item 9: counts on a log axis (count + 1), in the Demands and the Design sections
+      countAxes: [plots[0], [...document.querySelectorAll("#sec-design .plot")].find((p) => /^Impacts/.test(p.layout.title.text || p.layout.title))]
+        .map((p) => (p ? p.layout.yaxis.type : null)),
       idaEmpty: ida && ida.querySelector("p.empty") ? ida.querySelector("p.empty").textContent : null,
       idaAxes: ida ? [...ida.querySelectorAll(".plot")].map((p) => p.layout.xaxis.title.text || p.layout.xaxis.title) : [],
       surfaceAxes: [...document.querySelectorAll("#sec-fragility .plot")].filter((p) => p.data[0].type === "heatmap")
@@ -138,6 +141,7 @@ async function checkDemands(page, label, want) {
     check(got.values.every((n) => n > 0), `${label}: demands: a plot without values: ${got.values}`);
     check(got.names[0] && got.names[0].some((n) => n.startsWith("n_imp ")) && got.names[0].some((n) => n.startsWith("n_imp_all")),
       `${label}: demands: n_imp is not drawn beside n_imp_all: ${JSON.stringify(got.names[0])}`);
+    check(got.countAxes.every((t) => t === "log"), `${label}: impact counts not on a log axis: ${JSON.stringify(got.countAxes)}`);
     check(got.titles.some((t) => /bending stress/.test(t)) && got.titles.some((t) => /support force/.test(t)),
       `${label}: demands: plot titles ${JSON.stringify(got.titles)}`);
   }
