@@ -84,6 +84,12 @@ add_test(NAME docs_examples
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_examples_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 set_tests_properties(docs_examples PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
 
+# The config history, the latest config used by the stages, a changed model refused, the unit
+# warnings, --bind HOST:PORT and a port in use (issue 16 items 4, 8, 9), through the CLI.
+add_test(NAME ux_cli
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/ux_cli_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(ux_cli PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+
 add_test(NAME clang_format COMMAND ${CMAKE_SOURCE_DIR}/scripts/format.sh --check)
 set_tests_properties(clang_format PROPERTIES SKIP_RETURN_CODE 77)
 

@@ -1,0 +1,162 @@
+"""What a first hour trips on, through the command line (issue 16 items 4, 8, 9): the config
+history and the latest config used by the stages, a changed model refused with nothing stored,
+--new-campaign, the unit warnings, --bind HOST:PORT and a port in use found before the database
+is made. Loopback only; each check waits on what vida prints, never on a clock.
+
+Usage: ux_cli_test.py VIDA_BINARY SOURCE_DIR
+"""
+import json
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import harness as h  # noqa: E402
+
+failures = []
+
+
+def check(ok, msg):
+    print(("ok   " if ok else "FAIL ") + msg)
+    if not ok:
+        failures.append(msg)
+
+
+def vida(*args):
+    return subprocess.run([h.VIDA, *args], capture_output=True, text=True, timeout=300)
+
+
+def status(dbfile):
+    r = vida("status", "--db", dbfile, "--json")
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout)
+
+
+def config(name, gap="[0.04, 0.06]", span="12.0", stages=""):
+    model = h.MODEL.replace("span: 12.0", "span: " + span)
+    return h.write(name + ".yaml", f"""campaign: {{name: {name}}}
+model:{model}records:
+  synthetic: {{count: 2, seed: 5, duration: 4, dt: 0.005}}
+design:
+  type: grid
+  factors: {{gap: {gap}, cor: [0.5], sa: [1.5]}}
+{stages}""")
+
+
+STAGES = """stages:
+  ida: {designs: [[0.05, 0.5]], sa: {from: 0.5, to: 2.0, count: 4}}
+  fragility: {edp: n_imp, window: 1, thresholds: [1, 5, 20], method: moments, bootstrap: 0}
+"""
+
+
+def history_and_latest(tmp):
+    db = os.path.join(tmp, "c.db")
+    first = config("c")
+    r = vida("run", first, "--db", db, "--workers", "2")
+    check(r.returncode == 0, f"a first run completes ({r.returncode}: {r.stderr[-300:]})")
+    s = status(db)
+    check(len(s["config_history"]) == 1 and s["config_history"][0]["changed"] is None,
+          f"one run in the history, changed null: {s['config_history']}")
+    r = vida("fragility", "--db", db)
+    check(r.returncode == 2 and "is not configured" in r.stderr, "without stages, fragility is not configured")
+    # The same file with a stages section: a re-run adds it and the stored config follows.
+    second = config("c", stages=STAGES)
+    r = vida("run", second, "--db", db, "--workers", "2")
+    check(r.returncode == 0, f"a re-run with stages completes ({r.returncode}: {r.stderr[-300:]})")
+    s = status(db)
+    hist = s["config_history"]
+    check(len(hist) == 2 and hist[1]["changed"] == ["stages"], f"run 2 changed stages: {hist}")
+    con = h.db(db)  # closed at once: an open reader would keep the WAL from being reset
+    text = con.execute("SELECT config_text FROM campaign").fetchone()[0]
+    con.close()
+    check(text == open(second).read(), "the campaign's config_text is the latest run's")
+    r = vida("fragility", "--db", db)
+    check(r.returncode == 0, f"vida fragility --db reads the latest config ({r.returncode}: {r.stderr[-300:]})")
+    out = vida("status", "--db", db).stdout
+    check("config history (2 run(s)" in out and "changed: stages" in out and "first run" in out,
+          "vida status lists the history:\n" + out)
+    # A changed model: refused, exit 2, naming the section, and the file is not touched.
+    before = h.sha(db)
+    changed = config("c", span="12.5", stages=STAGES)
+    r = vida("run", changed, "--db", db, "--workers", "2")
+    check(r.returncode == 2, f"a changed model is refused with exit 2 ({r.returncode})")
+    check("model.pipe.span: 12.0 in c.db, 12.5 in c.yaml" in r.stderr and
+          "sections changed since the last run on " + db + ": model" in r.stderr and
+          "nothing was stored" in r.stderr and "cannot be compared" in r.stderr,
+          "the refusal names the key, the section and why:\n" + r.stderr)
+    check(h.sha(db) == before, "the refused run stored nothing")
+    # --new-campaign: the old campaign kept whole in its own file, a new history here.
+    r = vida("run", changed, "--db", db, "--workers", "2", "--new-campaign")
+    check(r.returncode == 0, f"--new-campaign runs ({r.returncode}: {r.stderr[-300:]})")
+    archived = os.path.join(tmp, "c.1.db")
+    check(os.path.exists(archived) and len(status(archived)["config_history"]) == 2,
+          "the old campaign and its history are kept as c.1.db")
+    check(len(status(db)["config_history"]) == 1, "the new campaign starts its own history")
+
+
+def unit_warnings(tmp):
+    db = os.path.join(tmp, "w.db")
+    r = vida("run", config("w", gap="[0.04, 0.8]"), "--db", db, "--workers", "2")
+    check(r.returncode == 0, f"a run with a suspicious gap still runs ({r.returncode})")
+    check("warning:" in r.stderr and "design.factors.gap: a gap of 0.8 m is above 0.5 m" in r.stderr,
+          "vida run warns about the gap on stderr:\n" + r.stderr[-400:])
+    s = status(db)
+    check(len(s["warnings"]) == 1 and "design.factors.gap" in s["warnings"][0], f"status --json: {s['warnings']}")
+    check("WARNING (units): " in vida("status", "--db", db).stdout, "vida status prints the warning")
+    clean = os.path.join(tmp, "c.db")
+    check(status(clean)["warnings"] == [], "a campaign without slips has no warnings")
+    r = vida("simulate", "--model", config("m"), "--harmonic", "1,4,1", "--gap", "0.9", "--cor", "0.5",
+             "--scale", "1", "--no-decay")
+    check(r.returncode == 0 and "--gap: a gap of 0.9 m" in r.stderr, "vida simulate warns about --gap:\n" + r.stderr)
+
+
+def bind(tmp):
+    # A port in use: refused before the database exists.
+    busy = socket.socket()
+    busy.bind(("127.0.0.1", 0))
+    busy.listen()
+    port = busy.getsockname()[1]
+    db = os.path.join(tmp, "b.db")
+    r = vida("scheduler", config("b"), "--db", db, "--bind", f"127.0.0.1:{port}")
+    busy.close()
+    check(r.returncode == 2 and "cannot listen there" in r.stderr and "Address already in use" in r.stderr,
+          "a port in use is bad input:\n" + r.stderr)
+    check(not os.path.exists(db), "and the database was not created")
+    # HOST:PORT is tcp://HOST:PORT, on loopback, and a worker given HOST:PORT finishes the campaign.
+    port = h.free_port()
+    sched = subprocess.Popen([h.VIDA, "scheduler", config("b"), "--db", db, "--bind", f"127.0.0.1:{port}",
+                              "--quiet"], stderr=subprocess.PIPE, text=True)
+    line = ""
+    for line in sched.stderr:
+        if "listening on" in line:
+            break
+    check(f"listening on tcp://127.0.0.1:{port} (loopback: only workers on this machine can connect)" in line,
+          "--bind 127.0.0.1:PORT listens on loopback TCP: " + line.strip())
+    w = subprocess.run([h.VIDA, "worker", "--connect", f"127.0.0.1:{port}", "--threads", "2"],
+                       capture_output=True, text=True, timeout=300)
+    sched.stderr.read()
+    code = sched.wait(timeout=300)
+    check(w.returncode == 0 and code == 0, f"a worker on 127.0.0.1:PORT finishes it (worker {w.returncode}, "
+          f"scheduler {code})")
+    check(status(db)["jobs"]["done"] == 4, "every job is done")
+
+
+def main():
+    tmp = tempfile.mkdtemp(prefix="vida-ux-")
+    h.setup(os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2]), tmp)
+    try:
+        history_and_latest(tmp)
+        unit_warnings(tmp)
+        bind(tmp)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    if failures:
+        print(f"{len(failures)} failure(s)")
+        sys.exit(1)
+    print("all checks passed")
+
+
+main()
