@@ -107,7 +107,6 @@ class ProgressView {
     // A stage whose line was ended as it stands is not drawn again.
     const std::array<long, 3> state = {finished, total, p.failed};
     if (!open_ && state == shown_) return;
-    shown_ = state;
     if (tty_) {
       const int width = 30;
       const int fill = total > 0 ? static_cast<int>(width * finished / total) : width;
@@ -119,12 +118,14 @@ class ProgressView {
           stage_.c_str(), bar.c_str(), finished, total, p.failed, p.running, p.workers, rate,
           Clock(eta).c_str());
       open_ = true;
+      shown_ = state;
       if (final) BreakLine();
       std::fflush(stdout);
       return;
     }
     if (!final && elapsed - last_ < 2.0) return;
     last_ = elapsed;
+    shown_ = state;
     std::printf("%s %s %ld/%ld done, %ld failed, %ld running, %d worker(s), %.1f jobs/s, ETA %s\n",
                 stage_.c_str(), Clock(elapsed).c_str(), finished, total, p.failed, p.running,
                 p.workers, rate, Clock(eta).c_str());
@@ -417,6 +418,16 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st, const config:
   auto begin = [&](const std::string& stage) {
     if (view) view->Begin(stage, s.progress());
   };
+  // The campaign's line counts the jobs this run has to do: a resumed or grown campaign's
+  // stored results are not this run's progress.
+  if (view) {
+    auto c = st.Counts();
+    if (!c) return Error{c.error()};
+    scheduler::Progress at;
+    at.done = c->done;
+    at.failed = c->failed;
+    view->Begin("campaign", at);
+  }
   // A run of the queue, its progress line ended after it (the stages print below it).
   auto run = [&](bool final) {
     Expected<bool> e = s.Run(final);
@@ -1078,7 +1089,9 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   auto so = std::make_shared<SchedulerCmd>();
   sch->add_option("CONFIG", so->config, "campaign YAML file")->required();
   sch->add_option("--db", so->db, "campaign database")->required();
-  sch->add_option("--bind", so->bind, "ZeroMQ endpoint to listen on")
+  sch->add_option("--bind", so->bind,
+                  "ZeroMQ endpoint to listen on: tcp://HOST:PORT (HOST:PORT means the same; on "
+                  "127.0.0.1 only this machine's workers can connect)")
       ->capture_default_str()
       ->transform(Endpoint(true));
   sch->add_option("--records", so->records, "folder the config's record files are relative to");
@@ -1095,7 +1108,8 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
 
   CLI::App* wk = app.add_subcommand("worker", "run jobs for a scheduler");
   auto wo = std::make_shared<WorkerCmd>();
-  wk->add_option("--connect", wo->connect, "the scheduler's endpoint, e.g. tcp://host:5555")
+  wk->add_option("--connect", wo->connect,
+                 "the scheduler's endpoint, e.g. tcp://host:5555 (host:5555 means the same)")
       ->required()
       ->transform(Endpoint(false));
   wk->add_option("--threads", wo->threads, "compute threads (default: the number of cores)")

@@ -326,13 +326,13 @@ expect 2 "--sa: must be > 0 and <= 20 g, got 1e300" "$vida" simulate --model "$s
 expect 2 "--cor: must be a finite number, not 'nan'" "$vida" lyapunov "$src/configs/bifurcation.yaml" --gap 0.02 --cor nan \
   --amplitude 1 --frequency 4
 expect 2 "--fmax: must be > 0 and <= 10000 Hz" "$vida" dispersion "$src/configs/paper.yaml" --fmax 1e300
-# the worker's endpoint needs its transport
-expect 2 "--connect: '127.0.0.1:5555' names no transport: did you mean tcp://127.0.0.1:5555\?" \
-  "$vida" worker --connect 127.0.0.1:5555
+# the worker's endpoint needs its transport (HOST:PORT is taken as tcp://HOST:PORT)
+expect 2 "--connect: 'rack-01' names no transport: give tcp://HOST:PORT" \
+  "$vida" worker --connect rack-01
 expect 2 "--connect: 'tcp://127.0.0.1:port'" "$vida" worker --connect tcp://127.0.0.1:port
 # ... and so does the scheduler's; a tcp port is in 1..65535 (libzmq would bind 70000 as 4464)
-expect 2 "--bind: '127.0.0.1:5555' names no transport: did you mean tcp://127.0.0.1:5555\?" \
-  "$vida" scheduler "$src/configs/demo.yaml" --db "$tmp/bind.db" --bind 127.0.0.1:5555
+expect 2 "--bind: 'tcp://127.0.0.1:70000': the port must be in 1..65535, not '70000'" \
+  "$vida" scheduler "$src/configs/demo.yaml" --db "$tmp/bind.db" --bind 127.0.0.1:70000
 expect 2 "--bind: 'tcp://127.0.0.1:70000': the port must be in 1..65535, not '70000'" \
   "$vida" scheduler "$src/configs/demo.yaml" --db "$tmp/bind.db" --bind tcp://127.0.0.1:70000
 expect 2 "--connect: 'tcp://127.0.0.1:0': the port must be in 1..65535" "$vida" worker --connect tcp://127.0.0.1:0

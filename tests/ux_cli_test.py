@@ -66,6 +66,11 @@ def history_and_latest(tmp):
     second = config("c", stages=STAGES)
     r = vida("run", second, "--db", db, "--workers", "2")
     check(r.returncode == 0, f"a re-run with stages completes ({r.returncode}: {r.stderr[-300:]})")
+    # One progress line per stage, each counting its own jobs: the IDA's 8 after the campaign's 4.
+    progress = [l for l in r.stdout.split("\n") if " done, " in l and "jobs:" not in l]
+    check(progress and progress[0].startswith("campaign ") and progress[-1].startswith("ida 1 ")
+          and " 8/8 done" in progress[-1] and all(" 12/" not in l for l in progress),
+          "progress per stage:\n" + "\n".join(progress))
     s = status(db)
     hist = s["config_history"]
     check(len(hist) == 2 and hist[1]["changed"] == ["stages"], f"run 2 changed stages: {hist}")
