@@ -777,9 +777,17 @@ void PrintHistory(const std::vector<store::ConfigRun>& history) {
   }
   std::printf("config history (%zu run(s); the stages and the report use the latest):\n",
               history.size());
-  for (const store::ConfigRun& r : history) {
+  for (size_t i = 0; i < history.size(); ++i) {
+    const store::ConfigRun& r = history[i];
     std::string what = "first run";
-    if (r.changed) what = r.changed->empty() ? "same config" : "changed: " + *r.changed;
+    if (r.changed && !r.changed->empty()) {
+      what = "changed: " + *r.changed;
+    } else if (r.changed) {
+      // The same sections; a different hash is comments or layout.
+      what = i > 0 && history[i - 1].config_hash != r.config_hash
+                 ? "same sections (comments or layout changed)"
+                 : "same config";
+    }
     std::printf("  %3ld  %s UTC  %s  %-24s %s\n", r.run, UtcTime(r.run_at_s).c_str(),
                 r.config_hash.substr(0, 12).c_str(), r.config_path.c_str(), what.c_str());
   }

@@ -111,6 +111,13 @@ def unit_warnings(tmp):
     s = status(db)
     check(len(s["warnings"]) == 1 and "design.factors.gap" in s["warnings"][0], f"status --json: {s['warnings']}")
     check("WARNING (units): " in vida("status", "--db", db).stdout, "vida status prints the warning")
+    # A comment added: another hash, the same sections.
+    commented = config("w", gap="[0.04, 0.8]")
+    open(commented, "a").write("# a comment\n")
+    r = vida("run", commented, "--db", db, "--workers", "2")
+    out = vida("status", "--db", db).stdout
+    check(r.returncode == 0 and "same sections (comments or layout changed)" in out, "a comment is no change:\n" + out)
+    check(len(status(db)["warnings"]) == 1, "the latest run's warning is still shown")
     clean = os.path.join(tmp, "c.db")
     check(status(clean)["warnings"] == [], "a campaign without slips has no warnings")
     r = vida("simulate", "--model", config("m"), "--harmonic", "1,4,1", "--gap", "0.9", "--cor", "0.5",
