@@ -8,7 +8,8 @@ PATH, in the order of the page, so a later block reads the databases an earlier 
   sh      each command (continuation lines and multi-line quoted SQL joined) must exit 0; a
           `sqlite3` query must print at least one row (a query that returns nothing is the bug
           this test was written for), except one on the `failures` view, empty when nothing
-          failed
+          failed; and one on `design_means` must choose its stage (that view has the design
+          points of every stage: unfiltered, the IDA's rows mix with the campaign's)
   python  runs with /usr/bin/python3 and must exit 0
   yaml    its top-level sections replace those of configs/demo.yaml and `vida check` must
           accept the result
@@ -179,6 +180,10 @@ def main():
                             fail(f"{at}: `{cmd}` exited {r.returncode}: {r.stderr.strip()[-600:]}")
                         elif cmd.startswith("sqlite3") and "FROM failures" not in cmd and not r.stdout.strip():
                             fail(f"{at}: `{cmd}` returned no rows")
+                        elif "FROM design_means" in cmd and "stage" not in cmd:
+                            # design_means has a row per design point of every stage: unfiltered,
+                            # the IDA's and validation's points mix with the campaign's.
+                            fail(f"{at}: `{cmd}` reads design_means without choosing a stage")
                 elif lang == "python":
                     r = subprocess.run(["/usr/bin/python3", "-c", text], cwd=work, capture_output=True,
                                        text=True, timeout=600)
