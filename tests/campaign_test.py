@@ -543,10 +543,16 @@ def test_ida_rerun_with_other_designs():
     # The same designs again: nothing is recomputed.
     assert ida_rounds(run("run", b, "--db", dbf)) == []
     assert rows(dbf, choice) == rows(fresh, choice)
-    # `vida ida --db` plans the stored config's designs (a's) again: stored runs only, and the
-    # fragility of a's designs is what it was.
+    # `vida ida --db` plans the latest run's config (b's designs, issue 16 item 4): stored runs
+    # only, and the fragility of b's designs is what it was.
     assert ida_rounds(run("ida", "--db", dbf)) == []
     subprocess.run([VIDA, "fragility", "--db", dbf], check=True, capture_output=True, timeout=120)
+    assert rows(dbf, per_design) == expected
+    assert rows(dbf, choice) == rows(fresh, choice)
+    assert rows(dbf, fragility) == rows(fresh, fragility)
+    # Run a's config again: its designs are stored, nothing is recomputed, and its fragility is
+    # what it was.
+    assert ida_rounds(run("run", a, "--db", dbf)) == []
     assert rows(dbf, per_design) == [(0, 0.05, 0.3, 24, 4), (1, 0.07, 0.6, 24, 4)]
     assert rows(dbf, choice) == a_choice
     assert rows(dbf, fragility) == a_fragility
