@@ -82,8 +82,8 @@ std::mutex g_log_mu;
 // on a terminal a bar redrawn in place and ended when the stage ends or a message is logged; a
 // plain line every few seconds otherwise. Each stage counts its own jobs (those not finished when
 // it began, and those added since) and its ETA is the stage's own: its remaining jobs at its mean
-// rate so far, so jobs joining in a later stage never make an earlier ETA jump. Used by one
-// thread at a time (LogLine takes g_log_mu around BreakLine).
+// rate so far, so jobs joining in a later stage never make an earlier ETA jump. Thread-safe:
+// each public member but BreakLine takes g_log_mu, and LogLine calls BreakLine holding it.
 class ProgressView {
  public:
   ProgressView() : tty_(isatty(1)), start_(std::chrono::steady_clock::now()) {}
