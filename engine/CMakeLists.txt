@@ -4,6 +4,7 @@ add_library(vida_engine
   model/structure.cc
   motion/record.cc
   motion/spectrum.cc
+  motion/intensity.cc
   motion/target_spectrum.cc
   motion/synthetic.cc
   motion/hazard.cc
@@ -33,6 +34,7 @@ if(VIDA_BUILD_TESTS)
   set(engine_tests
     model/structure_test.cc
     motion/spectrum_test.cc
+    motion/intensity_test.cc
     motion/synthetic_test.cc
     motion/selection_test.cc
     dynamics/oscillator_test.cc
