@@ -546,6 +546,50 @@ Expected<StagesSpec> StagesFromText(const std::string& text, const std::string& 
   }
 }
 
+namespace {
+
+// intensity: {measure, period, periods: {from, to, count}, damping} (docs/intensity.md).
+void ParseIntensity(const MapReader& i, IntensitySpec& out) {
+  const std::string measure = i.String("measure", motion::MeasureName(out.measure));
+  if (!motion::MeasureFromName(measure, &out.measure))
+    i.Fail("measure", "must be sa_t1, sa, sa_avg, pga or pgv, got '" + measure + "'");
+  const bool sa = out.measure == motion::Measure::kSaT1 || out.measure == motion::Measure::kSa;
+  if (i.Has("period")) {
+    if (!sa)
+      i.Fail("period", std::string("is not used by measure ") + measure +
+                           (out.measure == motion::Measure::kSaAvg
+                                ? " (it takes periods: {from, to, count})"
+                                : " (it has no period)"));
+    out.period = i.Number("period");
+    if (!(*out.period > 0 && *out.period <= 10)) i.Fail("period", "must be in (0, 10] s");
+  } else if (out.measure == motion::Measure::kSa) {
+    i.Fail("period", "is required when measure is sa");
+  }
+  if (i.Has("periods")) {
+    if (out.measure != motion::Measure::kSaAvg)
+      i.Fail("periods", "is used by measure sa_avg only, not " + measure);
+    const MapReader p = i.Map("periods");
+    if (p.Has("from")) {
+      out.from = p.Number("from");
+      if (!(*out.from > 0 && *out.from <= 10)) p.Fail("from", "must be in (0, 10] s");
+    }
+    if (p.Has("to")) {
+      out.to = p.Number("to");
+      if (!(*out.to > 0 && *out.to <= 10)) p.Fail("to", "must be in (0, 10] s");
+    }
+    if (out.from && out.to && !(*out.to > *out.from))
+      p.Fail("to", "must be greater than from (" + std::to_string(*out.from) + " s)");
+    out.count = p.Integer("count", out.count);
+    if (out.count < 2 || out.count > 100) p.Fail("count", "must be in 2..100");
+    p.Finish();
+  }
+  const double damping = i.Number("damping", 0.05);
+  if (damping != 0.05) i.Fail("damping", "only 5 % damping (0.05) is supported");
+  i.Finish();
+}
+
+}  // namespace
+
 dynamics::SimulationOptions SimulationOptionsFor(const IntegratorSpec& s, double gap, double cor) {
   dynamics::SimulationOptions o;
   o.gap = gap;
@@ -596,23 +640,8 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
     } else {
       ParseRecords(top.Map("records"), base, ov, c.records);
     }
-    if (top.Has("intensity")) {
-      const MapReader i = top.Map("intensity");
-      const std::string measure = i.String("measure", "sa_t1");
-      if (measure != "sa_t1" && measure != "sa") i.Fail("measure", "must be sa_t1 or sa");
-      if (i.Has("period")) {
-        c.intensity_period = i.Number("period");
-        if (!(*c.intensity_period > 0 && *c.intensity_period <= 10))
-          i.Fail("period", "must be in (0, 10] s");
-      } else if (measure == "sa") {
-        i.Fail("period", "is required when measure is sa");
-      }
-      const double damping = i.Number("damping", 0.05);
-      if (damping != 0.05) i.Fail("damping", "only 5 % damping (0.05) is supported");
-      i.Finish();
-    } else {
-      top.Node("intensity");
-    }
+    if (top.Has("intensity")) ParseIntensity(top.Map("intensity"), c.intensity);
+    else top.Node("intensity");
     if (top.Has("integrator")) {
       const MapReader g = top.Map("integrator");
       const std::string type = g.String("type", dynamics::Name(c.integrator.kind));

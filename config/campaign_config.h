@@ -15,6 +15,7 @@
 #include "engine/design/design.h"
 #include "engine/dynamics/simulation.h"
 #include "engine/model/model_spec.h"
+#include "engine/motion/intensity.h"
 #include "engine/motion/target_spectrum.h"
 
 namespace vida::config {
@@ -38,6 +39,17 @@ struct RecordsSpec {
   std::optional<motion::NtcParameters> target;  // what real records were selected for
   // Every record's name as the campaign stores it (files in order, then the synthetic ones).
   std::vector<std::string> names;
+};
+
+// The intensity measure (IM) the campaign's levels are in (docs/intensity.md): the design's sa
+// factor, the IDA's levels and the fragility's axis, in MeasureUnit (g, or m/s for pgv). Each
+// record is scaled so that its IM equals the level.
+struct IntensitySpec {
+  motion::Measure measure = motion::Measure::kSaT1;
+  std::optional<double> period;  // s: sa (required) or sa_t1 (replaces T1); empty = T1
+  // sa_avg: `count` periods log-spaced from `from` to `to` (s); each left out is 0.2 T1 / 3 T1.
+  std::optional<double> from, to;
+  int count = 10;
 };
 
 // Harmonic sweeps for bifurcation diagrams (PHYSICS.md par. 10): one job per excitation.
@@ -156,7 +168,7 @@ struct CampaignSpec {
   std::string config_text;  // its exact text, stored with the campaign
   model::ModelSpec model;
   RecordsSpec records;
-  std::optional<double> intensity_period;  // s; empty = T1 of the model
+  IntensitySpec intensity;
   DesignSpec design;
   IntegratorSpec integrator;
   ExecutionSpec execution;

@@ -22,7 +22,8 @@ std::string G17(double v) {
   return b;
 }
 
-LoadedRecord Describe(motion::Record rec, const std::string& source, double period) {
+LoadedRecord Describe(motion::Record rec, const std::string& source, double period,
+                      const motion::IntensityMeasure& im) {
   LoadedRecord l;
   l.row.hash = proto::RecordHash(rec.dt, rec.accel);
   l.row.name = rec.name;
@@ -33,20 +34,84 @@ LoadedRecord Describe(motion::Record rec, const std::string& source, double peri
   l.row.duration_s = motion::Duration(rec);
   l.row.pga_g = motion::PgaG(rec);
   l.row.sa_period_g = motion::PseudoSpectralAcceleration(rec, period) / motion::kStandardGravity;
+  l.row.im = motion::IntensityOf(rec, im);
   l.record = std::move(rec);
   return l;
 }
 
+bool IsSa(motion::Measure m) { return m == motion::Measure::kSaT1 || m == motion::Measure::kSa; }
+
+// The "intensity" member of a campaign's identity.
+nlohmann::json IntensityIdentity(double period_s, const motion::IntensityMeasure& im) {
+  nlohmann::json j = {{"period_s", period_s}};
+  if (!IsSa(im.measure)) {
+    j["measure"] = motion::MeasureName(im.measure);
+    j["periods_s"] = im.periods;
+  }
+  return j;
+}
+
 }  // namespace
+
+Expected<motion::IntensityMeasure> ResolveIntensity(const config::IntensitySpec& spec, double t1,
+                                                    const std::string& where) {
+  motion::IntensityMeasure im{spec.measure, {}};
+  switch (spec.measure) {
+    case motion::Measure::kSaT1:
+    case motion::Measure::kSa:
+      im.periods = {spec.period.value_or(t1)};
+      break;
+    case motion::Measure::kSaAvg: {
+      const double from = spec.from.value_or(0.2 * t1), to = spec.to.value_or(3.0 * t1);
+      if (!(to > from))
+        return Error{where + ": intensity.periods: from " + G17(from) + " s must be below to " +
+                     G17(to) + " s (left out, from is 0.2 T1 and to is 3 T1, T1 = " + G17(t1) +
+                     " s)"};
+      im.periods = motion::LogSpacedPeriods(from, to, spec.count);
+      break;
+    }
+    case motion::Measure::kPga:
+    case motion::Measure::kPgv:
+      break;
+  }
+  return im;
+}
+
+Expected<motion::IntensityMeasure> StoredIntensity(const store::CampaignRow& row) {
+  if (!row.im_measure)
+    return motion::IntensityMeasure{
+        row.period_s == row.t1_s ? motion::Measure::kSaT1 : motion::Measure::kSa, {row.period_s}};
+  motion::IntensityMeasure im;
+  if (!motion::MeasureFromName(*row.im_measure, &im.measure))
+    return Error{"the stored campaign's intensity measure '" + *row.im_measure + "' is unknown"};
+  try {
+    im.periods = nlohmann::json::parse(row.im_periods_json.value_or("[]")).get<std::vector<double>>();
+  } catch (const nlohmann::json::exception& e) {
+    return Error{std::string("the stored campaign's intensity periods are damaged: ") + e.what()};
+  }
+  return im;
+}
+
+void SetIntensityColumns(const motion::IntensityMeasure& im, store::CampaignRow& row) {
+  row.im_measure = motion::MeasureName(im.measure);
+  row.im_unit = motion::MeasureUnit(im.measure);
+  std::string periods = "[";
+  for (size_t i = 0; i < im.periods.size(); ++i) periods += (i ? "," : "") + G17(im.periods[i]);
+  row.im_periods_json = periods + "]";
+}
+
+double ScaleTo(const store::RecordRow& record, double level) {
+  return level / record.im.value_or(record.sa_period_g);
+}
 
 std::string JobIdPrefix(const store::CampaignRow& row) {
   return std::string("vida-job/1|") + kEngineVersion + "|" + row.model_hash + "|" +
          proto::Sha256Hex(row.integrator_json);
 }
 
-store::JobRow StageJob(const std::string& prefix, double period_s, const std::string& stage,
-                       long design_point, const std::string& point_kind,
-                       const store::RecordRow& record, double gap_m, double cor, double sa_g) {
+store::JobRow StageJob(const std::string& prefix, const store::CampaignRow& campaign,
+                       const std::string& stage, long design_point, const std::string& point_kind,
+                       const store::RecordRow& record, double gap_m, double cor, double level) {
   store::JobRow job;
   job.stage = stage;
   job.design_point = design_point;
@@ -54,17 +119,22 @@ store::JobRow StageJob(const std::string& prefix, double period_s, const std::st
   job.record_hash = record.hash;
   job.gap_m = gap_m;
   job.cor = cor;
-  job.sa_g = sa_g;
-  job.scale_factor = sa_g / record.sa_period_g;
-  job.id = SimulationJobId(prefix, job, period_s);
+  job.sa_g = level;
+  job.scale_factor = ScaleTo(record, level);
+  if (record.im) job.im = job.scale_factor * *record.im;
+  job.id = SimulationJobId(prefix, job, campaign);
   return job;
 }
 
-std::string SimulationJobId(const std::string& prefix, const store::JobRow& j, double period_s) {
-  return proto::Sha256Hex(prefix + "|" + j.stage + "|" + j.record_hash + "|" + G17(j.gap_m) + "|" +
-                          G17(j.cor) + "|" + G17(j.sa_g) + "|" + G17(j.scale_factor) + "|" +
-                          G17(period_s))
-      .substr(0, 32);
+std::string SimulationJobId(const std::string& prefix, const store::JobRow& j,
+                            const store::CampaignRow& campaign) {
+  std::string content = prefix + "|" + j.stage + "|" + j.record_hash + "|" + G17(j.gap_m) + "|" +
+                        G17(j.cor) + "|" + G17(j.sa_g) + "|" + G17(j.scale_factor) + "|" +
+                        G17(campaign.period_s);
+  // sa_t1 and sa (and a version-2 campaign, which has no measure stored) add nothing.
+  if (campaign.im_measure && *campaign.im_measure != "sa_t1" && *campaign.im_measure != "sa")
+    content += "|" + *campaign.im_measure + "|" + campaign.im_periods_json.value_or("[]");
+  return proto::Sha256Hex(content).substr(0, 32);
 }
 
 proto::Job JobMessage(const store::JobRow& r) {
@@ -101,7 +171,13 @@ Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec) {
   c.row.model_hash = proto::Sha256Hex(c.row.model_json);
   c.row.engine_version = kEngineVersion;
   c.row.t1_s = structure->t1();
-  c.row.period_s = spec.intensity_period.value_or(c.row.t1_s);
+  auto intensity = ResolveIntensity(spec.intensity, c.row.t1_s, spec.path);
+  if (!intensity) return Error{intensity.error()};
+  c.intensity = *intensity;
+  // Where Sa is measured: the measure's period for sa_t1 and sa, T1 for the others (records'
+  // sa_period_g, the report's spectra).
+  c.row.period_s = IsSa(c.intensity.measure) ? c.intensity.periods[0] : c.row.t1_s;
+  SetIntensityColumns(c.intensity, c.row);
   if (c.benchmark) {
     c.job_count = spec.design.benchmark_jobs;
     return c;
@@ -114,7 +190,7 @@ Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec) {
   for (const config::RecordFile& f : spec.records.files) {
     auto r = config::ReadRecord(f.path, f.format);
     if (!r) return Error{r.error()};
-    c.records.push_back(Describe(std::move(r).value(), f.path, c.row.period_s));
+    c.records.push_back(Describe(std::move(r).value(), f.path, c.row.period_s, c.intensity));
   }
   if (spec.records.synthetic) {
     const config::SyntheticRecords& s = *spec.records.synthetic;
@@ -127,13 +203,15 @@ Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec) {
       o.seed = s.seed + static_cast<std::uint64_t>(i);
       motion::SyntheticResult g = motion::GenerateSynthetic(*target, o);
       c.records.push_back(Describe(std::move(g.record), "synthetic seed " + std::to_string(o.seed),
-                                   c.row.period_s));
+                                   c.row.period_s, c.intensity));
     }
   }
   for (const LoadedRecord& r : c.records) {
-    if (!(r.row.sa_period_g > 0))
-      return Error{r.row.source + ": zero spectral acceleration at T = " + G17(c.row.period_s) +
-                   " s: it cannot be scaled"};
+    if (!(*r.row.im > 0))
+      return Error{r.row.source + ": zero " + motion::MeasureLabel(c.intensity) +
+                   (IsSa(c.intensity.measure) ? " at T = " + G17(c.row.period_s) + " s" : "") +
+                   " (intensity." + motion::MeasureName(c.intensity.measure) +
+                   "): it cannot be scaled"};
   }
   const config::DesignSpec& d = spec.design;
   c.points = d.kind == config::DesignSpec::Kind::kCcd
@@ -198,8 +276,9 @@ void ForEachJobChunk(const PreparedCampaign& c, size_t chunk,
         j.gap_m = pt.gap;
         j.cor = pt.cor;
         j.sa_g = pt.sa;
-        j.scale_factor = pt.sa / r.row.sa_period_g;
-        j.id = SimulationJobId(common, j, c.row.period_s);
+        j.scale_factor = ScaleTo(r.row, pt.sa);
+        j.im = j.scale_factor * *r.row.im;
+        j.id = SimulationJobId(common, j, c.row);
         push(std::move(j));
       }
     }
@@ -213,7 +292,7 @@ nlohmann::json Identity(const PreparedCampaign& c) {
   return {{"engine", c.row.engine_version},
           {"model", c.model_json},
           {"integrator", c.integrator_json},
-          {"intensity", {{"period_s", c.row.period_s}}},
+          {"intensity", IntensityIdentity(c.row.period_s, c.intensity)},
           {"records", records}};
 }
 
@@ -226,11 +305,13 @@ Expected<nlohmann::json> StoredIdentity(store::Store& st) {
   nlohmann::json records = nlohmann::json::object();
   for (const store::RecordRow& r : *recs) records[r.hash] = r.name;
   const store::CampaignRow& c = **row;
+  auto im = StoredIntensity(c);
+  if (!im) return Error{st.path() + ": " + im.error()};
   try {
     return nlohmann::json{{"engine", c.engine_version},
                           {"model", nlohmann::json::parse(c.model_json)},
                           {"integrator", nlohmann::json::parse(c.integrator_json)},
-                          {"intensity", {{"period_s", c.period_s}}},
+                          {"intensity", IntensityIdentity(c.period_s, *im)},
                           {"records", records}};
   } catch (const nlohmann::json::exception& e) {
     return Error{st.path() + ": the stored campaign is damaged: " + e.what()};

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "config/campaign_config.h"
+#include "engine/motion/intensity.h"
 #include "engine/motion/record.h"
 #include "proto/messages.h"
 #include "store/store.h"
@@ -30,6 +31,7 @@ struct PreparedCampaign {
   std::vector<LoadedRecord> records;
   std::vector<design::Point> points;  // the design (simulation campaigns)
   nlohmann::json model_json, integrator_json;
+  motion::IntensityMeasure intensity;  // resolved (T1 known); row.im_* store it
   long job_count = 0;
   bool benchmark = false;
   bool harmonic = false;  // a bifurcation design: harmonic jobs, no records
@@ -38,15 +40,33 @@ struct PreparedCampaign {
 // Loads and checks everything; writes nothing. Errors are bad input (exit 2).
 Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec);
 
+// The campaign's intensity measure (docs/intensity.md) with its periods: sa_t1 at T1 (or at
+// intensity.period), sa at its period, sa_avg at `count` periods log-spaced over [from, to]
+// (0.2 T1 to 3 T1 for each one left out). Errors name `where` and the key (bad input).
+Expected<motion::IntensityMeasure> ResolveIntensity(const config::IntensitySpec& spec, double t1_s,
+                                                    const std::string& where);
+// The measure a stored campaign holds; a version-2 database's is Sa at period_s (sa_t1 when
+// that is T1).
+Expected<motion::IntensityMeasure> StoredIntensity(const store::CampaignRow& row);
+// campaign.im_measure, im_unit and im_periods_json of a measure.
+void SetIntensityColumns(const motion::IntensityMeasure& im, store::CampaignRow& row);
+
 // The content that every job id of a campaign shares (engine, model, integrator).
 std::string JobIdPrefix(const store::CampaignRow& row);
-// The id of a simulation job (32 hex digits of a SHA-256 of its content).
-std::string SimulationJobId(const std::string& prefix, const store::JobRow& job, double period_s);
-// A simulation job of a stage at (gap, COR, Sa) under one stored record, scaled to the Sa, with
-// its id (the stages that add designs: validation, refinement, the simulated fronts).
-store::JobRow StageJob(const std::string& prefix, double period_s, const std::string& stage,
-                       long design_point, const std::string& point_kind,
-                       const store::RecordRow& record, double gap_m, double cor, double sa_g);
+// The id of a simulation job (32 hex digits of a SHA-256 of its content). It covers the period
+// Sa is measured at and, for a measure other than sa_t1 and sa, the measure and its periods:
+// the ids of a Sa campaign are those of a vida before the measures were added.
+std::string SimulationJobId(const std::string& prefix, const store::JobRow& job,
+                            const store::CampaignRow& campaign);
+// The factor that scales a stored record to `level` in the campaign's measure (records.im; a
+// version-2 database's records.sa_period_g).
+double ScaleTo(const store::RecordRow& record, double level);
+// A simulation job of a stage at (gap, COR, level) under one stored record, scaled to the level
+// of the campaign's intensity measure, with its id and intensity (the stages that add designs:
+// IDA, validation, refinement, the simulated fronts).
+store::JobRow StageJob(const std::string& prefix, const store::CampaignRow& campaign,
+                       const std::string& stage, long design_point, const std::string& point_kind,
+                       const store::RecordRow& record, double gap_m, double cor, double level);
 
 // A stored job as the message a worker runs (benchmark options left at their defaults).
 proto::Job JobMessage(const store::JobRow& job);
@@ -57,10 +77,11 @@ void ForEachJobChunk(const PreparedCampaign& c, size_t chunk,
 
 // A campaign's identity: everything that changes a result, and nothing that does not. In it:
 // the engine version, the model (bumper v_min included), the integrator options (impact law,
-// Newmark dt, free decay, rest fraction, ...), the period Sa is measured at, and the content
-// hashes of the records (each job's scale follows from them, the period and its Sa). Not in
-// it: the design's extent (a grid may grow), stages, execution settings, the campaign's name
-// and comments. As JSON: {"engine", "model", "integrator", "intensity": {"period_s"},
+// Newmark dt, free decay, rest fraction, ...), the intensity measure (the period Sa is measured
+// at; for sa_avg, pga and pgv also the measure and its periods), and the content hashes of the
+// records (each job's scale follows from them and the measure). Not in it: the design's extent
+// (a grid may grow), stages, execution settings, the campaign's name and comments. As JSON:
+// {"engine", "model", "integrator", "intensity": {"period_s"[, "measure", "periods_s"]},
 // "records": {hash: name}} (the names only label differences; they do not count).
 nlohmann::json Identity(const PreparedCampaign& c);
 // The identity of the campaign a store holds, from its campaign row and records; null when the

@@ -121,7 +121,7 @@ Expected<store::RefinementRow> PlanRefinement(store::Store& st, const config::St
   std::vector<store::JobRow> jobs;
   for (const size_t i : chosen) {
     for (const store::RecordRow& rec : *recs)
-      jobs.push_back(StageJob(prefix, (*camp)->period_s, "campaign", next, "refine", rec, xs[i](0),
+      jobs.push_back(StageJob(prefix, **camp, "campaign", next, "refine", rec, xs[i](0),
                               xs[i](1), xs[i](2)));
     ++next;
   }

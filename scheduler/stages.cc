@@ -275,21 +275,13 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
         levels.clear();
         if (auto next = analysis::NextIntensity(pts, s.hunt)) levels.push_back(*next);
       }
-      for (double sa : levels) {
-        store::JobRow j;
-        j.stage = "ida";
-        // Informative only: a stored job keeps the number it was first planned under, and the
-        // design is identified by (gap, COR) (store/schema.sql.h, ida_curves).
-        j.design_point = static_cast<long>(d);
-        j.point_kind = s.hunt_fill ? "hunt_fill" : "ida";
-        j.record_hash = rec.hash;
-        j.gap_m = designs[d].first;
-        j.cor = designs[d].second;
-        j.sa_g = sa;
-        j.scale_factor = sa / rec.sa_period_g;
-        j.id = SimulationJobId(prefix, j, (*camp)->period_s);
-        jobs.push_back(std::move(j));
-      }
+      // Each level in the campaign's intensity measure: the record is scaled to it. The design
+      // number is informative only: a stored job keeps the number it was first planned under,
+      // and the design is identified by (gap, COR) (store/schema.sql.h, ida_curves).
+      for (double level : levels)
+        jobs.push_back(StageJob(prefix, **camp, "ida", static_cast<long>(d),
+                                s.hunt_fill ? "hunt_fill" : "ida", rec, designs[d].first,
+                                designs[d].second, level));
     }
   }
   auto added = st.InsertJobs(jobs);

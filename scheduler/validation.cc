@@ -62,7 +62,7 @@ Expected<long> PlanValidation(store::Store& st, const config::StagesSpec& s) {
   std::vector<store::JobRow> jobs;
   for (size_t p = 0; p < points.size(); ++p)
     for (const store::RecordRow& rec : *recs)
-      jobs.push_back(StageJob(prefix, (*camp)->period_s, kStage, static_cast<long>(p), "lhs", rec,
+      jobs.push_back(StageJob(prefix, **camp, kStage, static_cast<long>(p), "lhs", rec,
                               points[p].gap, points[p].cor, points[p].sa));
   auto added = st.InsertJobs(jobs);
   if (!added) return added;

@@ -35,14 +35,17 @@ Expected<std::vector<PointResult>> StageResults(Store& st, const std::string& st
 }
 
 Expected<std::vector<RecordRow>> Records(Store& st) {
-  auto s = Statement::Read(st,
-                           "SELECT hash, name, source, description, dt_s, npts, duration_s, pga_g,"
-                           " sa_period_g FROM records ORDER BY name, hash",
-                           "reading the records");
+  // records.im came with schema version 3: NULL in an older database opened read-only.
+  const std::string sql = std::string(
+                              "SELECT hash, name, source, description, dt_s, npts, duration_s,"
+                              " pga_g, sa_period_g, ") +
+                          (st.schema_version() >= 3 ? "im" : "NULL") +
+                          " FROM records ORDER BY name, hash";
+  auto s = Statement::Read(st, sql.c_str(), "reading the records");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
     return RecordRow{r.Text(0), r.Text(1), r.Text(2), r.Text(3), r.Real(4),
-                     r.Int(5),  r.Real(6), r.Real(7), r.Real(8)};
+                     r.Int(5),  r.Real(6), r.Real(7), r.Real(8), r.OptReal(9)};
   });
 }
 

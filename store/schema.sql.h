@@ -1,4 +1,5 @@
-// The schema of a campaign database, version 2. docs/schema.md explains every column. Store::Open
+// The schema of a campaign database, version 3 (the intensity measure's columns are added by
+// MigrateIntensityColumns in store.cc, to new and old databases alike). docs/schema.md explains every column. Store::Open
 // runs kSchemaSqlBeforeResults, ResultsTableSql() (store/results_table.h), kSchemaSqlAfterResults,
 // migrates an older database's results table (ResultsMigrationSql), then creates kViews.
 #pragma once
@@ -216,7 +217,9 @@ CREATE TABLE IF NOT EXISTS front_check (
 // made by an older vida gets the current views, and a current database's file is not written.
 //
 // results_view: one row per result with its job and record. The demand columns added by schema
-// version 2 are NULL for the rows of an older engine.
+// version 2 are NULL for the rows of an older engine. `sa` is the intensity level in the
+// campaign's measure (docs/intensity.md), `im` the scaled record's intensity (NULL in the rows
+// of a version-2 database) and `im_unit` their unit (g, or m/s for pgv).
 inline constexpr const char* kResultsView = R"SQL(CREATE VIEW results_view AS
   SELECT j.id AS job_id, j.stage, j.design_point, j.point_kind,
          j.gap_m AS gap, j.cor, j.sa_g AS sa, j.scale_factor,
@@ -226,7 +229,8 @@ inline constexpr const char* kResultsView = R"SQL(CREATE VIEW results_view AS
          r.max_abs_disp_m AS max_abs_disp, r.n_episodes, r.max_impact_speed_ms AS max_impact_speed,
          r.impulse_sum_ns AS impulse_sum, r.max_bending_stress_pa AS max_bending_stress,
          r.max_support_force_n AS max_support_force, r.n_energy_gain, r.e_gain_j AS e_gain,
-         r.energy_balance_residual, r.cpu_s, r.worker, j.attempts
+         r.energy_balance_residual, r.cpu_s, r.worker, j.attempts, j.im,
+         (SELECT coalesce(im_unit, 'g') FROM campaign) AS im_unit
   FROM results r JOIN jobs j ON j.seq = r.job_seq LEFT JOIN records rec ON rec.hash = j.record_hash)SQL";
 
 // design_means: the record means of each design point.
@@ -236,20 +240,21 @@ inline constexpr const char* kDesignMeansView = R"SQL(CREATE VIEW design_means A
          avg(max_abs_disp) AS mean_max_abs_disp, min(n_imp) AS min_n_imp, max(n_imp) AS max_n_imp,
          avg(n_imp_all) AS mean_n_imp_all, avg(n_episodes) AS mean_n_episodes,
          avg(max_bending_stress) AS mean_max_bending_stress,
-         avg(max_support_force) AS mean_max_support_force
+         avg(max_support_force) AS mean_max_support_force, max(im_unit) AS im_unit
   FROM results_view GROUP BY stage, design_point)SQL";
 
 // ida_curves: the IDA runs of the current designs with every EDP fragility.edp may name. A
 // design is its (gap, COR), never its position in ida_designs: the positions are renumbered
 // whenever the designs change, and the jobs keep the number they were planned under
 // (jobs.design_point), so a join on it would give a new design 0 the runs of an old one. The
-// jobs copy gap and COR from ida_designs, so equality is exact.
+// jobs copy gap and COR from ida_designs, so equality is exact. `sa` is the level (the IDA's
+// x axis) in the campaign's intensity measure, `im` the scaled record's, `im_unit` theirs.
 inline constexpr const char* kIdaCurvesView = R"SQL(CREATE VIEW ida_curves AS
   SELECT d.design, d.gap, d.cor, rec.name AS record, j.record_hash, j.sa_g AS sa,
          r.n_imp, r.max_abs_disp_m AS max_abs_disp, r.o1, r.n_episodes,
          r.max_impact_speed_ms AS max_impact_speed, r.impulse_sum_ns AS impulse_sum,
          r.max_bending_stress_pa AS max_bending_stress, r.max_support_force_n AS max_support_force,
-         j.id AS job_id
+         j.id AS job_id, j.im, (SELECT coalesce(im_unit, 'g') FROM campaign) AS im_unit
   FROM jobs j JOIN results r ON r.job_seq = j.seq
        JOIN ida_designs d ON d.gap = j.gap_m AND d.cor = j.cor
        LEFT JOIN records rec ON rec.hash = j.record_hash

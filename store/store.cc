@@ -147,6 +147,30 @@ Expected<bool> MigrateFragilityTables(const QueryFn& query, const ExecFn& exec) 
   return true;
 }
 
+// The intensity measure's columns (schema version 3, docs/intensity.md): the campaign's
+// measure, unit and periods, each record's intensity and each job's. Added to any database
+// that lacks them (a new one too: its CREATE TABLE text is version 2's); NULL in older rows.
+Expected<bool> MigrateIntensityColumns(const QueryFn& query, const ExecFn& exec) {
+  const struct {
+    const char* table;
+    const char* column;
+  } kColumns[] = {{"campaign", "im_measure TEXT"},
+                  {"campaign", "im_unit TEXT"},
+                  {"campaign", "im_periods_json TEXT"},
+                  {"records", "im REAL"},
+                  {"jobs", "im REAL"}};
+  std::string add;
+  for (const auto& c : kColumns) {
+    auto have = TableColumns(query, c.table);
+    if (!have) return Error{have.error()};
+    const std::string name = std::string(c.column).substr(0, std::string(c.column).find(' '));
+    if (!HasColumn(*have, name.c_str()))
+      add += std::string("ALTER TABLE ") + c.table + " ADD COLUMN " + c.column + "; ";
+  }
+  if (add.empty()) return true;
+  return InTransaction(exec, add);
+}
+
 }  // namespace
 
 Error Store::Fault(const std::string& what) const {
@@ -237,6 +261,10 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
                                ": " + r.error()});
     }
   }
+  if (auto r = MigrateIntensityColumns([&](const std::string& q) { return s->Query(q); },
+                                       [&](const std::string& q) { return s->Exec(q); });
+      !r)
+    return sqlite_fail(Error{path + ": adding the intensity measure's columns: " + r.error()});
   if (auto r = MigrateFragilityTables([&](const std::string& q) { return s->Query(q); },
                                       [&](const std::string& q) { return s->Exec(q); });
       !r)
@@ -444,7 +472,10 @@ Expected<bool> Store::Flush() {
 Expected<std::optional<CampaignRow>> Store::Campaign() {
   auto st = Prepare(
       "SELECT name, config_path, config_text, config_hash, model_hash, model_json, integrator_json,"
-      " engine_version, t1_s, period_s FROM campaign WHERE id = 1");
+      " engine_version, t1_s, period_s, " +
+      std::string(schema_version_ >= 3 ? "im_measure, im_unit, im_periods_json"
+                                       : "NULL, NULL, NULL") +
+      " FROM campaign WHERE id = 1");
   if (!st) return Error{st.error()};
   sqlite3_reset(*st);
   const int rc = sqlite3_step(*st);
@@ -461,6 +492,9 @@ Expected<std::optional<CampaignRow>> Store::Campaign() {
   c.engine_version = Col(*st, 7);
   c.t1_s = sqlite3_column_double(*st, 8);
   c.period_s = sqlite3_column_double(*st, 9);
+  for (auto [col, field] : {std::pair{10, &c.im_measure}, std::pair{11, &c.im_unit},
+                            std::pair{12, &c.im_periods_json}})
+    if (sqlite3_column_type(*st, col) != SQLITE_NULL) *field = Col(*st, col);
   sqlite3_reset(*st);
   return std::optional<CampaignRow>(c);
 }
@@ -470,9 +504,11 @@ Expected<bool> Store::CreateCampaign(const CampaignRow& c) {
   auto st = Prepare(
       "INSERT INTO campaign (id, name, config_path, config_text, config_hash, model_hash, "
       "model_json,"
-      " integrator_json, engine_version, t1_s, period_s) VALUES (1, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+      " integrator_json, engine_version, t1_s, period_s, im_measure, im_unit, im_periods_json)"
+      " VALUES (1, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   if (!st) return Error{st.error()};
-  Bind(*st)
+  Bind b(*st);
+  b
       .Text(c.name)
       .Text(c.config_path)
       .Text(c.config_text)
@@ -483,6 +519,11 @@ Expected<bool> Store::CreateCampaign(const CampaignRow& c) {
       .Text(c.engine_version)
       .Real(c.t1_s)
       .Real(c.period_s);
+  for (const auto* v : {&c.im_measure, &c.im_unit, &c.im_periods_json})
+    if (*v)
+      b.Text(**v);
+    else
+      b.Null();
   VIDA_STEP(*st, "creating the campaign");
   return true;
 }
@@ -492,9 +533,10 @@ Expected<bool> Store::PutRecord(const RecordRow& r, const std::vector<double>& s
   auto st = Prepare(
       "INSERT OR IGNORE INTO records (hash, name, source, description, dt_s, npts, duration_s, "
       "pga_g,"
-      " sa_period_g, samples) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+      " sa_period_g, samples, im) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   if (!st) return Error{st.error()};
-  Bind(*st)
+  Bind b(*st);
+  b
       .Text(r.hash)
       .Text(r.name)
       .Text(r.source)
@@ -505,6 +547,10 @@ Expected<bool> Store::PutRecord(const RecordRow& r, const std::vector<double>& s
       .Real(r.pga_g)
       .Real(r.sa_period_g)
       .Blob(samples.data(), samples.size() * sizeof(double));
+  if (r.im)
+    b.Real(*r.im);
+  else
+    b.Null();
   VIDA_STEP(*st, "storing a record");
   ++writes_;
   return true;
@@ -533,7 +579,8 @@ Expected<long> Store::InsertJobs(const std::vector<JobRow>& jobs) {
   auto st = Prepare(
       "INSERT OR IGNORE INTO jobs (id, stage, kind, design_point, point_kind, record_hash, gap_m, "
       "cor,"
-      " sa_g, scale_factor, status, attempts) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 'pending', 0)");
+      " sa_g, scale_factor, im, status, attempts)"
+      " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 'pending', 0)");
   if (!st) return Error{st.error()};
   long added = 0;
   for (const JobRow& j : jobs) {
@@ -544,6 +591,10 @@ Expected<long> Store::InsertJobs(const std::vector<JobRow>& jobs) {
     else
       b.Text(j.record_hash);
     b.Real(j.gap_m).Real(j.cor).Real(j.sa_g).Real(j.scale_factor);
+    if (j.im)
+      b.Real(*j.im);
+    else
+      b.Null();
     VIDA_STEP(*st, "inserting jobs");
     const int changed = sqlite3_changes(db_);
     added += changed;

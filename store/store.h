@@ -21,7 +21,10 @@ namespace vida::store {
 
 // 2: the demand columns of the results table (n_imp_all ... e_gain) and n_imp counted at
 // count_speed; a version-1 database is migrated when opened (store/results_table.h).
-inline constexpr int kSchemaVersion = 2;
+// 3: the intensity measure (docs/intensity.md): campaign.im_measure, im_unit, im_periods_json,
+// records.im and jobs.im, NULL in the rows of a version-2 database (which measured Sa at
+// campaign.period_s, in g).
+inline constexpr int kSchemaVersion = 3;
 
 struct CampaignRow {
   std::string name;
@@ -33,7 +36,11 @@ struct CampaignRow {
   std::string integrator_json;
   std::string engine_version;
   double t1_s = 0;
-  double period_s = 0;  // where the intensity is measured
+  double period_s = 0;  // s: where Sa is measured (sa_t1, sa), T1 for the other measures
+  // The intensity measure of the levels (jobs.sa_g): sa_t1 | sa | sa_avg | pga | pgv, its unit
+  // (g or m/s) and its periods as a JSON list (s). Empty in a version-2 database: Sa(period_s)
+  // in g.
+  std::optional<std::string> im_measure, im_unit, im_periods_json;
 };
 
 struct RecordRow {
@@ -46,6 +53,9 @@ struct RecordRow {
   double duration_s = 0;
   double pga_g = 0;
   double sa_period_g = 0;  // Sa(period) of the unscaled record, 5 %
+  // The unscaled record's intensity in the campaign's measure and unit; empty in a version-2
+  // database (where it is sa_period_g).
+  std::optional<double> im;
 };
 
 // The excitation of a harmonic (bifurcation) job.
@@ -68,7 +78,11 @@ struct JobRow {
   long design_point = 0;            // index in the stage's design
   std::string point_kind;           // factorial, axial, center, grid, benchmark
   std::string record_hash;          // empty for benchmark jobs
+  // sa_g: the intensity level in the campaign's measure and unit (g, or m/s for pgv).
   double gap_m = 0, cor = 0, sa_g = 0, scale_factor = 1;
+  // The intensity of the scaled record it runs (scale_factor x records.im): the level, to
+  // rounding. Empty for harmonic and benchmark jobs, and in a version-2 database.
+  std::optional<double> im;
   std::string status = "pending";
   int attempts = 0;
   long seq = 0;                         // the job's row number (filled by reads)
