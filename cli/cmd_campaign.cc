@@ -875,9 +875,9 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   check->callback([co, &exit_code] {
     const scheduler::PreparedCampaign c = Check(co->first, co->second);
     std::printf(
-        "%s: campaign '%s' is valid: %ld jobs, %zu records, T1 = %.6g s, Sa measured at %.6g s\n",
+        "%s: campaign '%s' is valid: %ld jobs, %zu records, T1 = %.6g s, levels in %s, %s\n",
         co->first.c_str(), c.row.name.c_str(), c.job_count, c.records.size(), c.row.t1_s,
-        c.row.period_s);
+        motion::MeasureLabel(c.intensity).c_str(), motion::MeasureUnit(c.intensity.measure));
     if (c.spec.stages.ida) std::printf("%s\n", IdaJobs(c).c_str());
     exit_code = kOk;
   });

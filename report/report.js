@@ -5,6 +5,10 @@
 
 (function () {
   const CONFIG = { responsive: true, displaylogo: false };
+  // The intensity measure of the levels (data.campaign.im, docs/intensity.md): Sa(T1) in g
+  // unless the campaign chose another.
+  let IM = { label: "Sa(T1)", unit: "g" };
+  const imAxis = () => `${IM.label}, ${IM.unit}`;
   const BASE = { margin: { t: 40, r: 20, b: 50, l: 60 }, height: 420, font: { size: 12 }, hovermode: "closest" };
 
   function el(tag, attrs, ...children) {
@@ -80,7 +84,7 @@
     const fs = s.failures || [];
     wrap.append(el("h3", {}, `Failures (${fs.length})`));
     if (fs.length)
-      wrap.append(table(["job", "stage", "gap m", "COR", "Sa g", "record", "attempts", "why"],
+      wrap.append(table(["job", "stage", "gap m", "COR", `${IM.label} ${IM.unit}`, "record", "attempts", "why"],
         fs.map((f) => [f.job, f.stage, fmt(f.gap), fmt(f.cor), fmt(f.sa), f.record, f.attempts, f.error])));
     else wrap.append(el("p", {}, "No job has failed."));
     return wrap;
@@ -89,15 +93,15 @@
   // ---- sections ----
   function design(d) {
     const sec = section("design", "Design points and record-to-record spread",
-      "The design (gap, COR, Sa(T1)) and, per point, the records' O1 = E_imp/E_tot and impact counts.");
+      `The design (gap, COR, ${IM.label} in ${IM.unit}) and, per point, the records' O1 = E_imp/E_tot and impact counts.`);
     if (d.empty) return empty(sec, d.empty), sec;
     const p = d.points;
     plot(sec, [{
       type: "scatter", mode: "markers", x: p.map((q) => q.gap * 1e3), y: p.map((q) => q.cor),
-      text: p.map((q) => `${q.kind}, Sa ${fmt(q.sa)} g`), marker: { size: p.map((q) => 6 + 4 * q.sa), color: p.map((q) => q.sa),
-        colorscale: "Viridis", showscale: true, colorbar: { title: "Sa g" } }, name: "design points",
-    }], { title: "Design points (marker size and colour: Sa)", xaxis: { title: "gap, mm" }, yaxis: { title: "COR" } });
-    const label = (q) => `#${q.point} ${fmt(q.gap * 1e3, 3)} mm, ${fmt(q.cor, 2)}, ${fmt(q.sa, 2)} g`;
+      text: p.map((q) => `${q.kind}, ${IM.label} ${fmt(q.sa)} ${IM.unit}`), marker: { size: p.map((q) => 6 + 4 * q.sa), color: p.map((q) => q.sa),
+        colorscale: "Viridis", showscale: true, colorbar: { title: `${IM.label} ${IM.unit}` } }, name: "design points",
+    }], { title: `Design points (marker size and colour: ${IM.label})`, xaxis: { title: "gap, mm" }, yaxis: { title: "COR" } });
+    const label = (q) => `#${q.point} ${fmt(q.gap * 1e3, 3)} mm, ${fmt(q.cor, 2)}, ${fmt(q.sa, 2)} ${IM.unit}`;
     plot(sec, p.map((q) => ({ type: "box", y: q.o1, name: label(q), boxpoints: "all", jitter: 0.4, pointpos: 0 })),
       { title: "O1 across records, per design point", showlegend: false, yaxis: { title: "O1" }, xaxis: { tickangle: -45 },
         margin: { b: 140, l: 60, t: 40, r: 20 }, height: 480 });
@@ -116,7 +120,7 @@
     if (d.empty) return empty(sec, d.empty), sec;
     if (d.missing) sec.append(el("p", { class: "empty" }, "Partly missing: " + d.missing + "."));
     const p = d.points;
-    const label = (q) => `#${q.point} ${fmt(q.gap * 1e3, 3)} mm, ${fmt(q.cor, 2)}, ${fmt(q.sa, 2)} g`;
+    const label = (q) => `#${q.point} ${fmt(q.gap * 1e3, 3)} mm, ${fmt(q.cor, 2)}, ${fmt(q.sa, 2)} ${IM.unit}`;
     const layout = (title, y) => ({ title, yaxis: { title: y }, xaxis: { tickangle: -45 },
       margin: { b: 140, l: 70, t: 40, r: 20 }, height: 480 });
     // One box per point, of the values it has (an older engine's results have none).
@@ -205,7 +209,7 @@
         if (lv.pareto.length)
           traces.push({ type: "scatter", mode: "markers", x: lv.pareto.map((q) => q[0] * 1e3), y: lv.pareto.map((q) => q[1]),
             marker: { color: "red", size: 8, line: { color: "white", width: 1 } }, name: "Pareto points" });
-        plot(sec, traces, { title: `${name} at Sa = ${fmt(lv.sa, 3)} g`, xaxis: { title: "gap, mm" }, yaxis: { title: "COR" } });
+        plot(sec, traces, { title: `${name} at ${IM.label} = ${fmt(lv.sa, 3)} ${IM.unit}`, xaxis: { title: "gap, mm" }, yaxis: { title: "COR" } });
       }
     }
     return sec;
@@ -215,10 +219,10 @@
     const sec = section("fronts", "Pareto fronts", "Non-dominated designs (max O1, min n_imp), globally and per Sa level: " +
       "the surrogate's predictions (solid) and, when stages.pareto.source asks for them, the record means of a simulated grid (dashed).");
     if (d.empty) return empty(sec, d.empty), sec;
-    const name = (f) => (f.front === "global" ? "global front" : `Sa = ${fmt(f.sa_level, 3)} g`);
+    const name = (f) => (f.front === "global" ? "global front" : `${IM.label} = ${fmt(f.sa_level, 3)} ${IM.unit}`);
     const trace = (f, simulated, i) => ({
       type: "scatter", mode: "lines+markers", x: f.o2, y: f.o1,
-      text: f.gap.map((g, k) => `gap ${fmt(g * 1e3, 3)} mm, COR ${fmt(f.cor[k], 3)}, Sa ${fmt(f.sa[k], 3)} g`),
+      text: f.gap.map((g, k) => `gap ${fmt(g * 1e3, 3)} mm, COR ${fmt(f.cor[k], 3)}, ${IM.label} ${fmt(f.sa[k], 3)} ${IM.unit}`),
       name: (simulated ? "simulated: " : "") + name(f),
       line: simulated ? { dash: "dash" } : {}, legendgroup: "g" + i,
     });
@@ -228,7 +232,7 @@
       sec.append(el("p", {}, "The surrogate's front checked on the simulated grid: the designs whose predictions are " +
         "non-dominated, scored by their simulated means (hypervolume of O1 x n_imp from the grid's worst point)."));
       sec.append(table(["front", "designs", "on the simulated front", "of them on the surrogate's", "hypervolume reached", "missed (gap mm / COR)"],
-        d.checks.map((c) => [c.sa_level === null ? "global" : `Sa = ${fmt(c.sa_level, 3)} g`, String(c.designs),
+        d.checks.map((c) => [c.sa_level === null ? "global" : `${IM.label} = ${fmt(c.sa_level, 3)} ${IM.unit}`, String(c.designs),
           String(c.direct_size), String(c.found),
           c.hv_direct > 0 ? `${fmt(100 * c.hv_surrogate / c.hv_direct, 3)} %` : "—",
           c.missed.length ? c.missed.slice(0, 8).map((m) => `${fmt(m[0] * 1e3, 3)}/${fmt(m[1], 2)}`).join(", ") +
@@ -251,7 +255,7 @@
   function ida(d) {
     const edp = d.edp || { name: "n_imp", unit: "" };
     const axis = edp.unit ? `${edp.name}, ${edp.unit}` : edp.name;
-    const sec = section("ida", "IDA curves", `${edp.name} (the fragility stage's EDP) against Sa(T1) per record (thin), moving averages over ${d.window} levels (thick) and the 16/50/84 % fractiles over the records (black), per design.`);
+    const sec = section("ida", "IDA curves", `${edp.name} (the fragility stage's EDP) against ${IM.label} per record (thin), moving averages over ${d.window} levels (thick) and the 16/50/84 % fractiles over the records (black), per design.`);
     if (d.empty) return empty(sec, d.empty), sec;
     const designs = [...new Set(d.curves.map((c) => c.design))];
     for (const des of designs) {
@@ -278,7 +282,7 @@
           traces.push({ type: "scatter", mode: "lines", x: kept.map(([, v]) => fractile(v, p)), y: kept.map(([sa]) => sa),
             name: `${Math.round(p * 100)} % fractile`, legendgroup: "fractiles", line: { width: 3, color: "#111", dash } });
       plot(sec, traces, { title: `Design ${des}: gap ${fmt(cs[0].gap * 1e3, 3)} mm, COR ${fmt(cs[0].cor, 3)}`,
-        xaxis: { title: axis }, yaxis: { title: "Sa(T1), g" } });
+        xaxis: { title: axis }, yaxis: { title: imAxis() } });
     }
     return sec;
   }
@@ -290,7 +294,7 @@
   }
 
   function fragility(d) {
-    const sec = section("fragility", "Fragility", "Lognormal fragility curves P[EDP ≥ threshold | Sa] with the records' empirical " +
+    const sec = section("fragility", "Fragility", `Lognormal fragility curves P[EDP ≥ threshold | ${IM.label}] with the records` + "' empirical " +
       "exceedance fractions (points), the fragility surface per design (blank where a threshold has no fit), and the volume " +
       "under its fitted cells (Eq. 23; the smallest is chosen) with its 95 % bootstrap interval and the share of the surface it covers.");
     if (d.empty) return empty(sec, d.empty), sec;
@@ -318,10 +322,10 @@
       });
       const nofit = d.fits.filter((f) => f.design === des && f.median_sa === null).length;
       plot(sec, traces, { title: `Design ${des}: fragility curves (${fits.length ? fits[0].method : ""}; ${nofit} threshold(s) without a fit)`,
-        xaxis: { title: "Sa(T1), g", range: [lo, hi] }, yaxis: { title: "probability", range: [0, 1] } });
+        xaxis: { title: imAxis(), range: [lo, hi] }, yaxis: { title: "probability", range: [0, 1] } });
       if (surf)
         plot(sec, [{ type: "heatmap", x: surf.sa, y: surf.threshold, z: surf.p, colorscale: "YlOrRd", zmin: 0, zmax: 1,
-          colorbar: { title: "P" } }], { title: `Design ${des}: fragility surface (blank: no fit)`, xaxis: { title: "Sa(T1), g" },
+          colorbar: { title: "P" } }], { title: `Design ${des}: fragility surface (blank: no fit)`, xaxis: { title: imAxis() },
           yaxis: { title: `threshold (${edp})` } });
     }
     const vols = d.volumes.filter((v) => v.volume !== null);
@@ -331,7 +335,7 @@
         text: vols.map((v) => (v.coverage === null ? "" : `${fmt(100 * v.coverage, 3)} % of the surface`)),
         error_y: { type: "data", symmetric: false, array: vols.map((v) => (v.volume_hi === null ? 0 : v.volume_hi - v.volume)),
           arrayminus: vols.map((v) => (v.volume_lo === null ? 0 : v.volume - v.volume_lo)) } }],
-        { title: "Volume under each fitted fragility surface, 95 % interval (red: chosen)", yaxis: { title: `volume, g × ${edp}` } });
+        { title: "Volume under each fitted fragility surface, 95 % interval (red: chosen)", yaxis: { title: `volume, ${IM.unit} × ${edp}` } });
       const chosen = vols.find((v) => v.chosen);
       if (chosen && chosen.overlaps)
         sec.append(el("p", { class: "banner", id: "choice-overlap" }, `The chosen design's volume interval overlaps another's: ` +
@@ -406,6 +410,7 @@
     const root = document.getElementById("vida");
     root.replaceChildren();
     document.getElementById("title").textContent = `vida — ${data.campaign.name}`;
+    if (data.campaign.im) IM = data.campaign.im;
     const banner = energyBanner(data.demands);
     if (banner) root.append(banner);
     const vbanner = validationBanner(data.validation);

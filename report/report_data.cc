@@ -7,6 +7,7 @@
 
 #include "config/campaign_config.h"
 #include "engine/model/structure.h"
+#include "engine/motion/intensity.h"
 #include "engine/motion/spectrum.h"
 #include "engine/motion/target_spectrum.h"
 #include "engine/waves/dispersion.h"
@@ -612,6 +613,13 @@ Expected<nlohmann::json> BuildReport(const std::string& db_path, const ReportOpt
       {"name", c.name},     {"config_path", c.config_path}, {"config_text", c.config_text},
       {"t1_s", c.t1_s},     {"period_s", c.period_s},       {"engine", c.engine_version},
       {"database", db_path}};
+  // The intensity measure of the levels (docs/intensity.md): the axes' name and unit.
+  auto im = store::CampaignIntensity(c);
+  if (!im) return Error{db_path + ": " + im.error()};
+  r["campaign"]["im"] = {{"measure", motion::MeasureName(im->measure)},
+                         {"label", motion::MeasureLabel(*im)},
+                         {"unit", motion::MeasureUnit(im->measure)},
+                         {"periods_s", im->periods}};
   int window = 3;
   std::string edp = "n_imp";
   if (auto stages = config::StagesFromText(c.config_text, c.config_path); stages) {

@@ -60,6 +60,8 @@ Expected<motion::IntensityMeasure> ResolveIntensity(const config::IntensitySpec&
     case motion::Measure::kSaT1:
     case motion::Measure::kSa:
       im.periods = {spec.period.value_or(t1)};
+      // sa_t1 with a period of its own is Sa at that period (its ids are the same either way).
+      if (spec.period) im.measure = motion::Measure::kSa;
       break;
     case motion::Measure::kSaAvg: {
       const double from = spec.from.value_or(0.2 * t1), to = spec.to.value_or(3.0 * t1);
@@ -73,21 +75,6 @@ Expected<motion::IntensityMeasure> ResolveIntensity(const config::IntensitySpec&
     case motion::Measure::kPga:
     case motion::Measure::kPgv:
       break;
-  }
-  return im;
-}
-
-Expected<motion::IntensityMeasure> StoredIntensity(const store::CampaignRow& row) {
-  if (!row.im_measure)
-    return motion::IntensityMeasure{
-        row.period_s == row.t1_s ? motion::Measure::kSaT1 : motion::Measure::kSa, {row.period_s}};
-  motion::IntensityMeasure im;
-  if (!motion::MeasureFromName(*row.im_measure, &im.measure))
-    return Error{"the stored campaign's intensity measure '" + *row.im_measure + "' is unknown"};
-  try {
-    im.periods = nlohmann::json::parse(row.im_periods_json.value_or("[]")).get<std::vector<double>>();
-  } catch (const nlohmann::json::exception& e) {
-    return Error{std::string("the stored campaign's intensity periods are damaged: ") + e.what()};
   }
   return im;
 }
@@ -277,7 +264,7 @@ void ForEachJobChunk(const PreparedCampaign& c, size_t chunk,
         j.cor = pt.cor;
         j.sa_g = pt.sa;
         j.scale_factor = ScaleTo(r.row, pt.sa);
-        j.im = j.scale_factor * *r.row.im;
+        if (r.row.im) j.im = j.scale_factor * *r.row.im;
         j.id = SimulationJobId(common, j, c.row);
         push(std::move(j));
       }
@@ -305,7 +292,7 @@ Expected<nlohmann::json> StoredIdentity(store::Store& st) {
   nlohmann::json records = nlohmann::json::object();
   for (const store::RecordRow& r : *recs) records[r.hash] = r.name;
   const store::CampaignRow& c = **row;
-  auto im = StoredIntensity(c);
+  auto im = store::CampaignIntensity(c);
   if (!im) return Error{st.path() + ": " + im.error()};
   try {
     return nlohmann::json{{"engine", c.engine_version},

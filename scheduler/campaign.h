@@ -45,9 +45,6 @@ Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec);
 // (0.2 T1 to 3 T1 for each one left out). Errors name `where` and the key (bad input).
 Expected<motion::IntensityMeasure> ResolveIntensity(const config::IntensitySpec& spec, double t1_s,
                                                     const std::string& where);
-// The measure a stored campaign holds; a version-2 database's is Sa at period_s (sa_t1 when
-// that is T1).
-Expected<motion::IntensityMeasure> StoredIntensity(const store::CampaignRow& row);
 // campaign.im_measure, im_unit and im_periods_json of a measure.
 void SetIntensityColumns(const motion::IntensityMeasure& im, store::CampaignRow& row);
 

@@ -1,5 +1,7 @@
 #include "store/reads.h"
 
+#include <nlohmann/json.hpp>
+
 #include "store/rows.h"
 #include "store/statement.h"
 
@@ -47,6 +49,26 @@ Expected<std::vector<RecordRow>> Records(Store& st) {
     return RecordRow{r.Text(0), r.Text(1), r.Text(2), r.Text(3), r.Real(4),
                      r.Int(5),  r.Real(6), r.Real(7), r.Real(8), r.OptReal(9)};
   });
+}
+
+Expected<motion::IntensityMeasure> CampaignIntensity(const CampaignRow& row) {
+  if (!row.im_measure)
+    return motion::IntensityMeasure{
+        row.period_s == row.t1_s ? motion::Measure::kSaT1 : motion::Measure::kSa, {row.period_s}};
+  motion::IntensityMeasure im;
+  if (!motion::MeasureFromName(*row.im_measure, &im.measure))
+    return Error{"the stored campaign's intensity measure '" + *row.im_measure + "' is unknown"};
+  try {
+    im.periods =
+        nlohmann::json::parse(row.im_periods_json.value_or("[]")).get<std::vector<double>>();
+  } catch (const nlohmann::json::exception& e) {
+    return Error{std::string("the stored campaign's intensity periods are damaged: ") + e.what()};
+  }
+  const bool one = im.measure == motion::Measure::kSaT1 || im.measure == motion::Measure::kSa;
+  if ((one && im.periods.size() != 1) || (im.measure == motion::Measure::kSaAvg && im.periods.empty()))
+    return Error{"the stored campaign's intensity periods do not fit its measure " +
+                 *row.im_measure};
+  return im;
 }
 
 namespace {

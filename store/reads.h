@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/motion/intensity.h"
 #include "store/store.h"
 
 namespace vida::store {
@@ -41,6 +42,10 @@ Expected<std::vector<PointResult>> StageResults(Store& st, const std::string& st
 
 // The stored records (metadata only; RecordSamples() reads the samples), by name.
 Expected<std::vector<RecordRow>> Records(Store& st);
+
+// The intensity measure a stored campaign holds (docs/intensity.md); a version-2 database's is
+// Sa at period_s (sa_t1 when that is T1). Fails on an unknown measure or damaged periods.
+Expected<motion::IntensityMeasure> CampaignIntensity(const CampaignRow& row);
 
 // One run of the ida_curves view: a design under one record scaled to one Sa. Only the runs
 // of the designs now in ida_designs, matched by (gap, COR).

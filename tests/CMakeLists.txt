@@ -10,6 +10,7 @@ add_executable(vida_tests
   direct_front_test.cc
   validation_test.cc
   campaign_config_test.cc
+  intensity_campaign_test.cc
   hazard_test.cc
   curve_test.cc
   result_schema_test.cc
