@@ -40,6 +40,12 @@ add_test(NAME campaign_end_to_end
 # Timing-sensitive (heartbeats, kills): never beside the CPU-heavy engine tests.
 set_tests_properties(campaign_end_to_end PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 
+# The intensity measures (docs/intensity.md): Sa_avg through IDA and fragility, PGA and PGV
+# scaling against the stored samples, keyed faults (exit 2). Embedded runs on loopback.
+add_test(NAME intensity_end_to_end
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/intensity_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(intensity_end_to_end PROPERTIES TIMEOUT 300)
+
 # One campaign per database, one writer (issue 11): changed inputs refused or kept apart
 # (--new-campaign), a second scheduler refused, a database deleted or moved mid-run, exit code 3
 # on an interrupt, readers on a read-only folder (a bind mount in a private namespace: root).
