@@ -556,10 +556,10 @@ void ParseIntensity(const MapReader& i, IntensitySpec& out) {
   const bool sa = out.measure == motion::Measure::kSaT1 || out.measure == motion::Measure::kSa;
   if (i.Has("period")) {
     if (!sa)
-      i.Fail("period", std::string("is not used by measure ") + measure +
-                           (out.measure == motion::Measure::kSaAvg
-                                ? " (it takes periods: {from, to, count})"
-                                : " (it has no period)"));
+      i.Fail("period",
+             std::string("is not used by measure ") + measure +
+                 (out.measure == motion::Measure::kSaAvg ? " (it takes periods: {from, to, count})"
+                                                         : " (it has no period)"));
     out.period = i.Number("period");
     if (!(*out.period > 0 && *out.period <= 10)) i.Fail("period", "must be in (0, 10] s");
   } else if (out.measure == motion::Measure::kSa) {
@@ -640,8 +640,10 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
     } else {
       ParseRecords(top.Map("records"), base, ov, c.records);
     }
-    if (top.Has("intensity")) ParseIntensity(top.Map("intensity"), c.intensity);
-    else top.Node("intensity");
+    if (top.Has("intensity"))
+      ParseIntensity(top.Map("intensity"), c.intensity);
+    else
+      top.Node("intensity");
     if (top.Has("integrator")) {
       const MapReader g = top.Map("integrator");
       const std::string type = g.String("type", dynamics::Name(c.integrator.kind));

@@ -62,10 +62,10 @@ Expected<long> PlanDirectFront(store::Store& st, const config::StagesSpec& s) {
     for (int j = 0; j < nc; ++j)
       for (int k = 0; k < ns; ++k)
         for (const store::RecordRow& rec : *recs)
-          jobs.push_back(
-              StageJob(prefix, **camp, kStage, (static_cast<long>(i) * nc + j) * ns + k,
-                       "direct", rec, Along(b.gap_lo, b.gap_hi, i, ng),
-                       Along(b.cor_lo, b.cor_hi, j, nc), Along(b.sa_lo, b.sa_hi, k, ns)));
+          jobs.push_back(StageJob(prefix, **camp, kStage, (static_cast<long>(i) * nc + j) * ns + k,
+                                  "direct", rec, Along(b.gap_lo, b.gap_hi, i, ng),
+                                  Along(b.cor_lo, b.cor_hi, j, nc),
+                                  Along(b.sa_lo, b.sa_hi, k, ns)));
   auto added = st.InsertJobs(jobs);
   if (!added) return added;
   if (auto f = st.Flush(); !f) return Error{f.error()};

@@ -121,8 +121,8 @@ Expected<store::RefinementRow> PlanRefinement(store::Store& st, const config::St
   std::vector<store::JobRow> jobs;
   for (const size_t i : chosen) {
     for (const store::RecordRow& rec : *recs)
-      jobs.push_back(StageJob(prefix, **camp, "campaign", next, "refine", rec, xs[i](0),
-                              xs[i](1), xs[i](2)));
+      jobs.push_back(
+          StageJob(prefix, **camp, "campaign", next, "refine", rec, xs[i](0), xs[i](1), xs[i](2)));
     ++next;
   }
   auto added = st.InsertJobs(jobs);

@@ -65,7 +65,8 @@ Expected<motion::IntensityMeasure> CampaignIntensity(const CampaignRow& row) {
     return Error{std::string("the stored campaign's intensity periods are damaged: ") + e.what()};
   }
   const bool one = im.measure == motion::Measure::kSaT1 || im.measure == motion::Measure::kSa;
-  if ((one && im.periods.size() != 1) || (im.measure == motion::Measure::kSaAvg && im.periods.empty()))
+  if ((one && im.periods.size() != 1) ||
+      (im.measure == motion::Measure::kSaAvg && im.periods.empty()))
     return Error{"the stored campaign's intensity periods do not fit its measure " +
                  *row.im_measure};
   return im;

@@ -1,7 +1,8 @@
 // The schema of a campaign database, version 3 (the intensity measure's columns are added by
-// MigrateIntensityColumns in store.cc, to new and old databases alike). docs/schema.md explains every column. Store::Open
-// runs kSchemaSqlBeforeResults, ResultsTableSql() (store/results_table.h), kSchemaSqlAfterResults,
-// migrates an older database's results table (ResultsMigrationSql), then creates kViews.
+// MigrateIntensityColumns in store.cc, to new and old databases alike). docs/schema.md explains
+// every column. Store::Open runs kSchemaSqlBeforeResults, ResultsTableSql()
+// (store/results_table.h), kSchemaSqlAfterResults, migrates an older database's results table
+// (ResultsMigrationSql), then creates kViews.
 #pragma once
 
 namespace vida::store {

@@ -492,8 +492,8 @@ Expected<std::optional<CampaignRow>> Store::Campaign() {
   c.engine_version = Col(*st, 7);
   c.t1_s = sqlite3_column_double(*st, 8);
   c.period_s = sqlite3_column_double(*st, 9);
-  for (auto [col, field] : {std::pair{10, &c.im_measure}, std::pair{11, &c.im_unit},
-                            std::pair{12, &c.im_periods_json}})
+  for (auto [col, field] :
+       {std::pair{10, &c.im_measure}, std::pair{11, &c.im_unit}, std::pair{12, &c.im_periods_json}})
     if (sqlite3_column_type(*st, col) != SQLITE_NULL) *field = Col(*st, col);
   sqlite3_reset(*st);
   return std::optional<CampaignRow>(c);
@@ -508,8 +508,7 @@ Expected<bool> Store::CreateCampaign(const CampaignRow& c) {
       " VALUES (1, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   if (!st) return Error{st.error()};
   Bind b(*st);
-  b
-      .Text(c.name)
+  b.Text(c.name)
       .Text(c.config_path)
       .Text(c.config_text)
       .Text(c.config_hash)
@@ -536,8 +535,7 @@ Expected<bool> Store::PutRecord(const RecordRow& r, const std::vector<double>& s
       " sa_period_g, samples, im) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   if (!st) return Error{st.error()};
   Bind b(*st);
-  b
-      .Text(r.hash)
+  b.Text(r.hash)
       .Text(r.name)
       .Text(r.source)
       .Text(r.description)

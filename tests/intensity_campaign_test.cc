@@ -52,9 +52,8 @@ Expected<scheduler::PreparedCampaign> PrepareText(const std::string& text) {
 
 std::vector<store::JobRow> Jobs(const scheduler::PreparedCampaign& c) {
   std::vector<store::JobRow> out;
-  scheduler::ForEachJobChunk(c, 1000, [&](std::vector<store::JobRow>& j) {
-    out.insert(out.end(), j.begin(), j.end());
-  });
+  scheduler::ForEachJobChunk(
+      c, 1000, [&](std::vector<store::JobRow>& j) { out.insert(out.end(), j.begin(), j.end()); });
   return out;
 }
 
@@ -120,7 +119,8 @@ TEST(IntensityCampaign, EachRecordIsScaledToItsLevel) {
                                   [&](const auto& x) { return x.row.hash == j.record_hash; });
       ASSERT_NE(r, c->records.end());
       // The scaled record itself, measured again: its IM is the level (PGA in g for pga).
-      const double im = motion::IntensityOf(motion::Scaled(r->record, j.scale_factor), c->intensity);
+      const double im =
+          motion::IntensityOf(motion::Scaled(r->record, j.scale_factor), c->intensity);
       EXPECT_NEAR(im / j.sa_g, 1.0, 1e-12) << measure;
       ASSERT_TRUE(j.im);
       EXPECT_NEAR(*j.im / j.sa_g, 1.0, 1e-14) << measure;
@@ -173,11 +173,16 @@ TEST(IntensityCampaign, BadKeysAndValuesNameTheirKey) {
   const std::pair<const char*, const char*> cases[] = {
       {"intensity: {measure: sa_avgg}", "intensity.measure: must be sa_t1, sa, sa_avg, pga or pgv"},
       {"intensity: {measure: sa}", "intensity.period: is required when measure is sa"},
-      {"intensity: {measure: sa_avg, period: 0.5}", "intensity.period: is not used by measure sa_avg"},
-      {"intensity: {measure: pga, periods: {count: 4}}", "intensity.periods: is used by measure sa_avg only"},
-      {"intensity: {measure: sa_avg, periods: {count: 1}}", "intensity.periods.count: must be in 2..100"},
-      {"intensity: {measure: sa_avg, periods: {from: 0.5, to: 0.2}}", "intensity.periods.to: must be greater"},
-      {"intensity: {measure: sa_avg, periods: {from: -1}}", "intensity.periods.from: must be in (0, 10] s"},
+      {"intensity: {measure: sa_avg, period: 0.5}",
+       "intensity.period: is not used by measure sa_avg"},
+      {"intensity: {measure: pga, periods: {count: 4}}",
+       "intensity.periods: is used by measure sa_avg only"},
+      {"intensity: {measure: sa_avg, periods: {count: 1}}",
+       "intensity.periods.count: must be in 2..100"},
+      {"intensity: {measure: sa_avg, periods: {from: 0.5, to: 0.2}}",
+       "intensity.periods.to: must be greater"},
+      {"intensity: {measure: sa_avg, periods: {from: -1}}",
+       "intensity.periods.from: must be in (0, 10] s"},
       {"intensity: {measure: sa_avg, periods: {form: 0.1}}", "intensity.periods.form: unknown key"},
       {"intensity: {measure: pgv, damping: 0.02}", "intensity.damping: only 5 %"},
       {"intensity: {measure: sa, period: 12}", "intensity.period: must be in (0, 10] s"},
@@ -231,9 +236,8 @@ TEST(IntensityCampaign, AVersion2DatabaseOpensAndKeepsItsCampaign) {
     ASSERT_EQ(recs->size(), 2u);
     EXPECT_FALSE((*recs)[0].im);
     // A stage job on it scales by Sa(period): the same job as before the migration.
-    const store::JobRow j =
-        scheduler::StageJob(scheduler::JobIdPrefix(**row), **row, "ida", 0, "ida", (*recs)[0],
-                            0.04, 0.5, 1.25);
+    const store::JobRow j = scheduler::StageJob(scheduler::JobIdPrefix(**row), **row, "ida", 0,
+                                                "ida", (*recs)[0], 0.04, 0.5, 1.25);
     EXPECT_EQ(j.scale_factor, 1.25 / (*recs)[0].sa_period_g);
     EXPECT_FALSE(j.im);
   }
@@ -250,8 +254,9 @@ TEST(IntensityCampaign, AVersion2DatabaseOpensAndKeepsItsCampaign) {
                              &error),
             (std::vector<std::vector<std::string>>{{"30", "0", "0"}}))
       << error;
-  EXPECT_EQ(testing::RawRows(path, "SELECT count(*) FROM results_view WHERE im IS NOT NULL", &error),
-            (std::vector<std::vector<std::string>>{{"0"}}))
+  EXPECT_EQ(
+      testing::RawRows(path, "SELECT count(*) FROM results_view WHERE im IS NOT NULL", &error),
+      (std::vector<std::vector<std::string>>{{"0"}}))
       << error;
   // The same config is the same campaign: nothing differs, no job is new.
   auto d = scheduler::DifferencesFromStored(**st, *c);

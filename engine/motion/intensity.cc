@@ -16,7 +16,7 @@ constexpr struct {
   const char* name;
   const char* unit;
 } kMeasures[] = {
-    {Measure::kSaT1, "sa_t1", "g"}, {Measure::kSa, "sa", "g"},    {Measure::kSaAvg, "sa_avg", "g"},
+    {Measure::kSaT1, "sa_t1", "g"}, {Measure::kSa, "sa", "g"},     {Measure::kSaAvg, "sa_avg", "g"},
     {Measure::kPga, "pga", "g"},    {Measure::kPgv, "pgv", "m/s"},
 };
 
@@ -69,7 +69,8 @@ std::string MeasureLabel(const IntensityMeasure& im) {
 }
 
 std::vector<double> LogSpacedPeriods(double from, double to, int count) {
-  VIDA_CHECK(from > 0 && to > from && count >= 2, "log-spaced periods need 0 < from < to, count >= 2");
+  VIDA_CHECK(from > 0 && to > from && count >= 2,
+             "log-spaced periods need 0 < from < to, count >= 2");
   std::vector<double> t(static_cast<size_t>(count));
   const double step = std::log(to / from) / (count - 1);
   for (int i = 0; i < count; ++i) t[static_cast<size_t>(i)] = from * std::exp(step * i);
