@@ -55,7 +55,7 @@ struct RecordRow {
   double sa_period_g = 0;  // Sa(period) of the unscaled record, 5 %
   // The unscaled record's intensity in the campaign's measure and unit; empty in a version-2
   // database (where it is sa_period_g).
-  std::optional<double> im;
+  std::optional<double> im = std::nullopt;
 };
 
 // The excitation of a harmonic (bifurcation) job.

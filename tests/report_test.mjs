@@ -11,7 +11,8 @@
 // --validation (its validation section tables and plots both outputs, and the warning banner
 // shows exactly when a Q² is below 0.5 or a coverage below 80 %), --fragility-check (its fragility
 // curves carry the records' observed fractions as points and the used/censored counts, over the
-// IDA's Sa range, and the volumes their intervals).
+// IDA's Sa range, and the volumes their intervals), --im-axis TITLE (the intensity axis of its IDA
+// plots and fragility curves and surfaces: "Sa(T1), g", "PGV, m/s", docs/intensity.md).
 // Usage: node tests/report_test.mjs [options] REPORT.html [more.html ...] [--live URL] [--shot FILE.png]
 import { createRequire } from "node:module";
 import path from "node:path";
@@ -32,6 +33,7 @@ for (let i = 0; i < args.length; ++i) {
   else if (args[i] === "--ida-axis") next.idaAxis = args[++i];
   else if (args[i] === "--missing") next.missing = args[++i];
   else if (args[i] === "--fragility-axis") next.fragilityAxis = args[++i];
+  else if (args[i] === "--im-axis") next.imAxis = args[++i];
   else if (args[i] === "--front-check") next.frontCheck = true;
   else if (args[i] === "--fractiles") next.fractiles = true;
   else if (args[i] === "--validation") next.validation = true;
@@ -128,6 +130,11 @@ async function checkDemands(page, label, want) {
       idaAxes: ida ? [...ida.querySelectorAll(".plot")].map((p) => p.layout.xaxis.title.text || p.layout.xaxis.title) : [],
       surfaceAxes: [...document.querySelectorAll("#sec-fragility .plot")].filter((p) => p.data[0].type === "heatmap")
         .map((p) => p.layout.yaxis.title.text || p.layout.yaxis.title),
+      // The intensity axes: the IDA plots' y, the fragility curves' and surfaces' x.
+      imAxes: [...(ida ? [...ida.querySelectorAll(".plot")].map((p) => p.layout.yaxis.title.text || p.layout.yaxis.title) : []),
+        ...[...document.querySelectorAll("#sec-fragility .plot")].filter((p) => p.layout.yaxis.title &&
+          /^(probability|threshold)/.test(p.layout.yaxis.title.text || p.layout.yaxis.title))
+          .map((p) => p.layout.xaxis.title.text || p.layout.xaxis.title)],
     };
   });
   if (want.warn) check(got.banner && got.banner.includes(want.warn) && got.banner.includes("mass_impulse never does"),
@@ -144,6 +151,9 @@ async function checkDemands(page, label, want) {
   if (want.idaAxis)
     check(got.idaAxes.length > 0 && got.idaAxes.every((t) => t === want.idaAxis),
       `${label}: IDA x axes ${JSON.stringify(got.idaAxes)}, not '${want.idaAxis}'`);
+  if (want.imAxis)
+    check(got.imAxes.length > 0 && got.imAxes.every((t) => t === want.imAxis),
+      `${label}: intensity axes ${JSON.stringify(got.imAxes)}, not '${want.imAxis}'`);
   if (want.fragilityAxis)
     check(got.surfaceAxes.length > 0 && got.surfaceAxes.every((t) => t === want.fragilityAxis),
       `${label}: fragility surface axes ${JSON.stringify(got.surfaceAxes)}, not '${want.fragilityAxis}'`);

@@ -28,6 +28,11 @@ printf 'campaign: {name: nodal}\nmodel:%s\nrecords:\n  synthetic: {count: 3, see
   "$model" > "$tmp/nodal.yaml"
 "$vida" run "$tmp/nodal.yaml" --db "$tmp/nodal.db" > /dev/null 2>&1
 "$vida" report --db "$tmp/nodal.db" -o "$tmp/nodal.html"
+# A campaign in PGV (docs/intensity.md): its IDA and fragility axes name the measure and m/s.
+printf 'campaign: {name: pgv}\nmodel:%s\nrecords:\n  synthetic: {count: 3, seed: 1, duration: 6, dt: 0.005}\nintensity: {measure: pgv}\ndesign:\n  type: grid\n  factors: {gap: [0.04, 0.06], cor: [0.5], sa: [0.5]}\nstages:\n  ida: {designs: [[0.05, 0.5]], sa: {from: 0.1, to: 2.0, count: 8}}\n  fragility: {edp: n_imp, window: 1, levels: 4, method: moments}\n' \
+  "$model" > "$tmp/pgv.yaml"
+"$vida" run "$tmp/pgv.yaml" --db "$tmp/pgv.db" > /dev/null 2>&1
+"$vida" report --db "$tmp/pgv.db" -o "$tmp/pgv.html"
 # The same campaign as vida-engine 0.1 stored it (schema version 1), read as it is.
 /usr/bin/python3 "$src/tests/v1_database.py" "$tmp/nodal.db" "$tmp/old.db"
 "$vida" report --db "$tmp/old.db" -o "$tmp/old.html"
@@ -42,9 +47,10 @@ pids+=($!)
 for _ in $(seq 100); do grep -q "listening on" "$tmp/live.log" && break; sleep 0.1; done
 "$vida" worker --allow-test-jobs --connect "tcp://127.0.0.1:$zport" --threads 1 --name live-1 > /dev/null 2>&1 &
 pids+=($!)
-node "$src/tests/report_test.mjs" --demands --ida-axis n_imp --front-check --fractiles --validation --fragility-check \
+node "$src/tests/report_test.mjs" --demands --ida-axis n_imp --im-axis "Sa(T1), g" --front-check --fractiles --validation --fragility-check \
   "$tmp/demo.html" "$tmp/bif.html" \
   --demands --warn nodal_velocity --ida-axis "max_bending_stress, MPa" \
   --fragility-axis "threshold (max_bending_stress, Pa)" "$tmp/nodal.html" \
+  --im-axis "PGV, m/s" "$tmp/pgv.html" \
   --missing "results of vida-engine 0.1.0" "$tmp/old.html" --live "http://127.0.0.1:$port/" \
   --shot "$build/report-screenshot.png"
