@@ -70,7 +70,7 @@ void Simulate(const SimulateOptions& o, int& exit_code) {
   if (auto w = config::GapWarning(o.gap))
     std::fprintf(stderr, "vida simulate: warning: --gap: %s\n", w->c_str());
   if (o.sa)
-    if (auto w = config::SaWarning(*o.sa))
+    if (auto w = config::SaWarning(*o.sa, motion::Measure::kSaT1))
       std::fprintf(stderr, "vida simulate: warning: --sa: %s\n", w->c_str());
   dynamics::SimulationOptions so;
   so.gap = o.gap;

@@ -104,11 +104,12 @@ using Warnings = std::vector<std::string>*;
 // suspicious: one line per key, however many values it has. The campaign's design and the
 // Pareto levels are warned about; an IDA's Sa levels are not: they climb past 5 g on purpose
 // (configs/paper.yaml goes to 7.5 g).
+// Intensity levels are warned about in the measure's unit (none for PGV, in m/s).
 void WarnFactor(Warnings out, const MapReader& m, const std::string& key, const std::string& kind,
-                const std::vector<double>& values) {
+                const std::vector<double>& values, motion::Measure measure) {
   if (!out || values.empty()) return;
   const double top = *std::max_element(values.begin(), values.end());
-  const std::optional<std::string> w = kind == "gap" ? GapWarning(top) : SaWarning(top);
+  const std::optional<std::string> w = kind == "gap" ? GapWarning(top) : SaWarning(top, measure);
   if (w)
     out->push_back(m.file() + ": " + (m.path().empty() ? "" : m.path() + ".") + key + ": " + *w);
 }
@@ -244,7 +245,7 @@ void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverri
     out.names.push_back(motion::SyntheticName(out.synthetic->seed + static_cast<std::uint64_t>(i)));
 }
 
-void ParseDesign(const MapReader& d, DesignSpec& out, Warnings warnings) {
+void ParseDesign(const MapReader& d, DesignSpec& out, Warnings warnings, motion::Measure measure) {
   const std::string type = d.String("type", "ccd");
   if (type == "ccd") {
     out.kind = DesignSpec::Kind::kCcd;
@@ -280,8 +281,8 @@ void ParseDesign(const MapReader& d, DesignSpec& out, Warnings warnings) {
       gaps.push_back(p.gap);
       sas.push_back(p.sa);
     }
-    WarnFactor(warnings, f, "gap", "gap", gaps);
-    WarnFactor(warnings, f, "sa", "sa", sas);
+    WarnFactor(warnings, f, "gap", "gap", gaps, measure);
+    WarnFactor(warnings, f, "sa", "sa", sas, measure);
   } else if (type == "grid") {
     out.kind = DesignSpec::Kind::kGrid;
     const MapReader f = d.Map("factors");
@@ -295,8 +296,8 @@ void ParseDesign(const MapReader& d, DesignSpec& out, Warnings warnings) {
     for (double v : out.gap_values) CheckFactor(f, "gap", v);
     for (double v : out.cor_values) CheckFactor(f, "cor", v);
     for (double v : out.sa_values) CheckFactor(f, "sa", v);
-    WarnFactor(warnings, f, "gap", "gap", out.gap_values);
-    WarnFactor(warnings, f, "sa", "sa", out.sa_values);
+    WarnFactor(warnings, f, "gap", "gap", out.gap_values, measure);
+    WarnFactor(warnings, f, "sa", "sa", out.sa_values, measure);
   } else if (type == "benchmark") {
     out.kind = DesignSpec::Kind::kBenchmark;
     out.benchmark_jobs = d.Integer("jobs");
@@ -320,7 +321,7 @@ void ParseDesign(const MapReader& d, DesignSpec& out, Warnings warnings) {
     b.gap = d.Number("gap");
     if (!(b.gap > 0)) d.Fail("gap", "must be > 0 (m)");
     if (!(b.gap <= kMaxGap)) d.Fail("gap", "must be at most 10 m");
-    WarnFactor(warnings, d, "gap", "gap", {b.gap});
+    WarnFactor(warnings, d, "gap", "gap", {b.gap}, measure);
     b.cor = d.Number("cor");
     if (!(b.cor >= 0 && b.cor <= 1)) d.Fail("cor", "must be in [0, 1]");
     const std::string sweep = d.String("sweep", b.sweep_frequency ? "frequency" : "amplitude");
@@ -393,7 +394,7 @@ std::string UnknownRecord(const std::string& name, const std::vector<std::string
 
 // `records`: the campaign's record names, to check stages.ida.records against (null: unchecked).
 StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* records,
-                       Warnings warnings) {
+                       Warnings warnings, motion::Measure measure = motion::Measure::kSaT1) {
   StagesSpec s;
   if (st.Has("surrogate")) {
     const MapReader m = st.Map("surrogate");
@@ -449,7 +450,7 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
     if (s.grid < 2 || s.grid > 201) m.Fail("grid", "must be in 2..201");
     if (m.Has("sa_levels")) s.sa_levels = m.Numbers("sa_levels");
     for (double v : s.sa_levels) CheckFactor(m, "sa_levels", v);
-    WarnFactor(warnings, m, "sa_levels", "sa", s.sa_levels);
+    WarnFactor(warnings, m, "sa_levels", "sa", s.sa_levels, measure);
     const std::string source = m.String("source", "surrogate");
     if (source == "surrogate") {
       s.front_source = StagesSpec::FrontSource::kSurrogate;
@@ -489,7 +490,7 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
       }
       std::vector<double> gaps;
       for (const auto& d : s.designs) gaps.push_back(d.first);
-      WarnFactor(warnings, m, "designs", "gap", gaps);
+      WarnFactor(warnings, m, "designs", "gap", gaps, measure);
     }
     if (m.Has("records")) {
       s.ida_records = m.Strings("records");
@@ -611,6 +612,46 @@ bool SameYaml(const YAML::Node& a, const YAML::Node& b) {
   return true;  // both null or both undefined
 }
 
+// intensity: {measure, period, periods: {from, to, count}, damping} (docs/intensity.md).
+void ParseIntensity(const MapReader& i, IntensitySpec& out) {
+  const std::string measure = i.String("measure", motion::MeasureName(out.measure));
+  if (!motion::MeasureFromName(measure, &out.measure))
+    i.Fail("measure", "must be sa_t1, sa, sa_avg, pga or pgv, got '" + measure + "'");
+  const bool sa = out.measure == motion::Measure::kSaT1 || out.measure == motion::Measure::kSa;
+  if (i.Has("period")) {
+    if (!sa)
+      i.Fail("period",
+             std::string("is not used by measure ") + measure +
+                 (out.measure == motion::Measure::kSaAvg ? " (it takes periods: {from, to, count})"
+                                                         : " (it has no period)"));
+    out.period = i.Number("period");
+    if (!(*out.period > 0 && *out.period <= 10)) i.Fail("period", "must be in (0, 10] s");
+  } else if (out.measure == motion::Measure::kSa) {
+    i.Fail("period", "is required when measure is sa");
+  }
+  if (i.Has("periods")) {
+    if (out.measure != motion::Measure::kSaAvg)
+      i.Fail("periods", "is used by measure sa_avg only, not " + measure);
+    const MapReader p = i.Map("periods");
+    if (p.Has("from")) {
+      out.from = p.Number("from");
+      if (!(*out.from > 0 && *out.from <= 10)) p.Fail("from", "must be in (0, 10] s");
+    }
+    if (p.Has("to")) {
+      out.to = p.Number("to");
+      if (!(*out.to > 0 && *out.to <= 10)) p.Fail("to", "must be in (0, 10] s");
+    }
+    if (out.from && out.to && !(*out.to > *out.from))
+      p.Fail("to", "must be greater than from (" + std::to_string(*out.from) + " s)");
+    out.count = p.Integer("count", out.count);
+    if (out.count < 2 || out.count > 100) p.Fail("count", "must be in 2..100");
+    p.Finish();
+  }
+  const double damping = i.Number("damping", 0.05);
+  if (damping != 0.05) i.Fail("damping", "only 5 % damping (0.05) is supported");
+  i.Finish();
+}
+
 }  // namespace
 
 std::vector<std::string> ChangedSections(const std::string& before, const std::string& after) {
@@ -678,30 +719,18 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
     }
     if (c.name.empty()) c.name = fs::path(path).stem().string();
     c.model = ParseModel(top.Map("model"));
-    ParseDesign(top.Map("design"), c.design, &c.warnings);
+    // The measure first: the design's levels are in its unit.
+    if (top.Has("intensity"))
+      ParseIntensity(top.Map("intensity"), c.intensity);
+    else
+      top.Node("intensity");
+    ParseDesign(top.Map("design"), c.design, &c.warnings, c.intensity.measure);
     if (c.design.kind == DesignSpec::Kind::kBifurcation) {
       // Harmonic excitation: no records (a records: section would be silently unused).
       if (top.Has("records"))
         top.Fail("records", "a bifurcation design runs no records; remove this section");
     } else {
       ParseRecords(top.Map("records"), base, ov, c.records, &c.warnings);
-    }
-    if (top.Has("intensity")) {
-      const MapReader i = top.Map("intensity");
-      const std::string measure = i.String("measure", "sa_t1");
-      if (measure != "sa_t1" && measure != "sa") i.Fail("measure", "must be sa_t1 or sa");
-      if (i.Has("period")) {
-        c.intensity_period = i.Number("period");
-        if (!(*c.intensity_period > 0 && *c.intensity_period <= 10))
-          i.Fail("period", "must be in (0, 10] s");
-      } else if (measure == "sa") {
-        i.Fail("period", "is required when measure is sa");
-      }
-      const double damping = i.Number("damping", 0.05);
-      if (damping != 0.05) i.Fail("damping", "only 5 % damping (0.05) is supported");
-      i.Finish();
-    } else {
-      top.Node("intensity");
     }
     if (top.Has("integrator")) {
       const MapReader g = top.Map("integrator");
@@ -765,7 +794,7 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
     if (top.Has("stages")) {
       if (c.design.kind == DesignSpec::Kind::kBifurcation)
         top.Fail("stages", "the analysis stages need a seismic design, not a bifurcation sweep");
-      c.stages = ParseStages(top.Map("stages"), &c.records.names, &c.warnings);
+      c.stages = ParseStages(top.Map("stages"), &c.records.names, &c.warnings, c.intensity.measure);
     } else {
       top.Node("stages");
     }

@@ -26,10 +26,13 @@ std::optional<std::string> GapWarning(double gap_m) {
          G4(gap_m / 1000.0) + " (cm or mm vs m)";
 }
 
-std::optional<std::string> SaWarning(double sa_g) {
-  if (!(sa_g > kWarnSaG)) return std::nullopt;
-  return "Sa " + G4(sa_g) + " g is above " + G4(kWarnSaG) + " g: Sa is in g; if " + G4(sa_g) +
-         " is m/s2, write " + G4(sa_g / 9.80665) + " (g vs m/s2)";
+std::optional<std::string> SaWarning(double level, motion::Measure measure) {
+  if (measure == motion::Measure::kPgv || !(level > kWarnSaG)) return std::nullopt;
+  const std::string name = measure == motion::Measure::kPga     ? "PGA"
+                           : measure == motion::Measure::kSaAvg ? "Sa_avg"
+                                                                : "Sa";
+  return name + " " + G4(level) + " g is above " + G4(kWarnSaG) + " g: " + name + " is in g; if " +
+         G4(level) + " is m/s2, write " + G4(level / 9.80665) + " (g vs m/s2)";
 }
 
 std::optional<std::string> PgaWarning(double pga_g, const std::optional<std::string>& declared) {

@@ -1,5 +1,7 @@
 #include "store/reads.h"
 
+#include <nlohmann/json.hpp>
+
 #include "store/rows.h"
 #include "store/statement.h"
 
@@ -35,15 +37,39 @@ Expected<std::vector<PointResult>> StageResults(Store& st, const std::string& st
 }
 
 Expected<std::vector<RecordRow>> Records(Store& st) {
-  auto s = Statement::Read(st,
-                           "SELECT hash, name, source, description, dt_s, npts, duration_s, pga_g,"
-                           " sa_period_g FROM records ORDER BY name, hash",
-                           "reading the records");
+  // records.im came with schema version 3: NULL in an older database opened read-only.
+  const std::string sql = std::string(
+                              "SELECT hash, name, source, description, dt_s, npts, duration_s,"
+                              " pga_g, sa_period_g, ") +
+                          (st.schema_version() >= 3 ? "im" : "NULL") +
+                          " FROM records ORDER BY name, hash";
+  auto s = Statement::Read(st, sql.c_str(), "reading the records");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
     return RecordRow{r.Text(0), r.Text(1), r.Text(2), r.Text(3), r.Real(4),
-                     r.Int(5),  r.Real(6), r.Real(7), r.Real(8)};
+                     r.Int(5),  r.Real(6), r.Real(7), r.Real(8), r.OptReal(9)};
   });
+}
+
+Expected<motion::IntensityMeasure> CampaignIntensity(const CampaignRow& row) {
+  if (!row.im_measure)
+    return motion::IntensityMeasure{
+        row.period_s == row.t1_s ? motion::Measure::kSaT1 : motion::Measure::kSa, {row.period_s}};
+  motion::IntensityMeasure im;
+  if (!motion::MeasureFromName(*row.im_measure, &im.measure))
+    return Error{"the stored campaign's intensity measure '" + *row.im_measure + "' is unknown"};
+  try {
+    im.periods =
+        nlohmann::json::parse(row.im_periods_json.value_or("[]")).get<std::vector<double>>();
+  } catch (const nlohmann::json::exception& e) {
+    return Error{std::string("the stored campaign's intensity periods are damaged: ") + e.what()};
+  }
+  const bool one = im.measure == motion::Measure::kSaT1 || im.measure == motion::Measure::kSa;
+  if ((one && im.periods.size() != 1) ||
+      (im.measure == motion::Measure::kSaAvg && im.periods.empty()))
+    return Error{"the stored campaign's intensity periods do not fit its measure " +
+                 *row.im_measure};
+  return im;
 }
 
 namespace {

@@ -487,7 +487,11 @@ TEST(CampaignConfig, UnitSanityWarnings) {
   EXPECT_NE(c->warnings[1].find("write 1 (g vs m/s2)"), std::string::npos) << c->warnings[1];
   // A gap of exactly 0.5 m and Sa of 5 g are not warned about (the thresholds are "above").
   EXPECT_FALSE(GapWarning(0.5));
-  EXPECT_FALSE(SaWarning(5.0));
+  EXPECT_FALSE(SaWarning(5.0, motion::Measure::kSaT1));
+  // The level is in the measure's unit: PGA is in g, PGV in m/s (no g vs m/s2 slip to suspect).
+  ASSERT_TRUE(SaWarning(9.81, motion::Measure::kPga));
+  EXPECT_NE(SaWarning(9.81, motion::Measure::kPga)->find("PGA 9.81 g"), std::string::npos);
+  EXPECT_FALSE(SaWarning(9.81, motion::Measure::kPgv));
   // 300 cm/s2 declared as m/s2: 30.6 g; in cm/s2 it is 0.306 g.
   const std::string f = TextRecord("slip.txt", 300.0);
   auto slip = ParseCampaign(
