@@ -24,6 +24,13 @@ target_compile_definitions(vida_tests PRIVATE
   VIDA_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(vida_tests DISCOVERY_TIMEOUT 60)
 
+# The exact integrator's results frozen before its speed-up (docs/performance.md).
+add_executable(exact_golden_test exact_golden_test.cc)
+target_include_directories(exact_golden_test PRIVATE ${CMAKE_SOURCE_DIR})
+target_link_libraries(exact_golden_test PRIVATE vida_config vida_engine_testing GTest::gtest_main)
+target_compile_definitions(exact_golden_test PRIVATE VIDA_SHARED_DIR="${VIDA_SHARED_DIR}")
+gtest_discover_tests(exact_golden_test TEST_PREFIX "exact_golden." DISCOVERY_TIMEOUT 60)
+
 # The scheduler's decisions (scheduler/job_book) with a fake clock: milliseconds, no root.
 add_executable(job_book_test job_book_test.cc)
 target_include_directories(job_book_test PRIVATE ${CMAKE_SOURCE_DIR})
