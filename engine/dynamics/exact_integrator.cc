@@ -160,6 +160,20 @@ ExactIntegrator::ExactIntegrator(const model::Structure& s) : bumpers_(s) {
       SelectProbeModes(pw);
     }
   }
+  for (ModeSet& st : sets_) {
+    const size_t nm = st.osc.size();
+    st.neg_gamma.resize(nm);
+    st.inv_w2.resize(nm);
+    st.two_sigma.resize(nm);
+    st.w2.resize(nm);
+    for (size_t i = 0; i < nm; ++i) {
+      const Oscillator& o = st.osc[i];
+      st.neg_gamma[i] = -st.gamma(static_cast<Index>(i));
+      st.inv_w2[i] = o.inv_omega2();
+      st.two_sigma[i] = 2.0 * o.sigma();
+      st.w2[i] = o.omega() * o.omega();
+    }
+  }
   // The changes of coordinates between sets that differ by one node: holding a node drops it
   // from the moving DOFs; releasing it adds it back at its held displacement.
   for (unsigned mask = 0; mask < n_sets; ++mask) {
@@ -207,6 +221,11 @@ class ExactRun {
     terms_.resize(nb);
     cache_.resize(in_.sets_.size());
     dir_.resize(in_.sets_.size() * nb);
+    step_.resize(in_.sets_.size());
+    const size_t nm = in_.sets_[0].osc.size();
+    for (std::vector<double>* v :
+         {&c0_, &c1_, &u0_, &v0_, &p0_, &p1_, &de_in_, &de_dam_, &qh_, &q1_})
+      v->assign(nm, 0.0);
   }
 
   SimulationResult Go(const motion::Record& rec, const HistorySink& history);
@@ -298,8 +317,25 @@ class ExactRun {
   const Transition* CacheFor(double tau) {
     if (tau != 0) return nullptr;
     std::vector<Transition>& c = cache_[held_];
-    if (c.empty())
-      for (const Oscillator& o : set().osc) c.push_back(o.AtWithIntegrals(h_));
+    if (c.empty()) {
+      StepArrays& a = step_[held_];
+      for (std::vector<double>* v :
+           {&a.t11, &a.t12, &a.t21, &a.t22, &a.j1, &a.j2, &a.g11, &a.g12, &a.g22})
+        v->clear();
+      for (const Oscillator& o : set().osc) {
+        const Transition tr = o.AtWithIntegrals(h_);
+        c.push_back(tr);
+        a.t11.push_back(tr.t11);
+        a.t12.push_back(tr.t12);
+        a.t21.push_back(tr.t21);
+        a.t22.push_back(tr.t22);
+        a.j1.push_back(tr.j1);
+        a.j2.push_back(tr.j2);
+        a.g11.push_back(tr.g11);
+        a.g12.push_back(tr.g12);
+        a.g22.push_back(tr.g22);
+      }
+    }
     return c.data();
   }
   double Mechanical() const;
@@ -344,10 +380,21 @@ class ExactRun {
   std::vector<double> gap_, cor_;  // per bumper: its own or the design's
   Vec q_, qd_;                     // modal state of the current set
   double a0_ = 0, slope_ = 0;
-  std::vector<ModalSegment> seg_;
-  std::vector<double> p0_, p1_;
+  // The current segment, per mode (ModalSegment as arrays): particular solution c0 + c1 t,
+  // homogeneous initial values (u0, v0), modal forcing p0 + p1 t.
+  std::vector<double> c0_, c1_, u0_, v0_, p0_, p1_;
   std::vector<std::vector<Transition>> cache_;  // per set, for the record step (lazily)
-  std::vector<Vec> dir_;                        // per set and bumper (lazily): see Direction()
+  // The same transitions as arrays (AdvanceTo's loop over the modes at the record step).
+  struct StepArrays {
+    std::vector<double> t11, t12, t21, t22, j1, j2, g11, g12, g22;
+  };
+  std::vector<StepArrays> step_;        // per set, filled with cache_
+  std::vector<double> de_in_, de_dam_;  // per mode, this step's energy terms
+  std::vector<double> qh_, q1_;         // per mode, AdvanceTo's scratch
+  // std::vector<double> storage is 16-byte aligned (malloc), one SSE packet.
+  using Arr = Eigen::Map<Eigen::ArrayXd, Eigen::Aligned16>;
+  using CArr = Eigen::Map<const Eigen::ArrayXd, Eigen::Aligned16>;
+  std::vector<Vec> dir_;      // per set and bumper (lazily): see Direction()
   std::vector<Event> first_;  // per bumper, the first event of the current segment
   struct Term {
     double amp, base, rate, w0, w1, w2;
@@ -362,6 +409,12 @@ class ExactRun {
   double a_now_ = 0;                       // ground acceleration at the current instant
   double h_ = 0;                           // record step
   const Transition* seg_cache_ = nullptr;  // T(h) of the current set, when the segment is h long
+  // FindFirst's intervals still to search (kept between calls: no allocation per call).
+  struct Interval {
+    double a, fa, dfa, b, fb;
+    double d2fa = 0;
+  };
+  mutable std::vector<Interval> stack_;
   double t_ = 0, tau_ = 0;  // start of the current step, time into it (for the event log)
 };
 
@@ -371,17 +424,36 @@ void ExactRun::BeginSegment(double a0, double slope) {
   terms_valid_ = 0;
   const ModeSet& s = set();
   const size_t m = s.osc.size();
-  seg_.resize(m);
-  p0_.resize(m);
-  p1_.resize(m);
-  for (size_t i = 0; i < m; ++i) {
-    double lx = 0;  // the held nodes' displacements load the moving modes
-    for (size_t b = 0; b < bumpers(); ++b)
-      if (held(b)) lx += s.load[b](i) * xg(b);
-    p0_[i] = -s.gamma(i) * a0 - lx;
-    p1_[i] = -s.gamma(i) * slope;
-    seg_[i] = MakeSegment(s.osc[i], q_(i), qd_(i), p0_[i], p1_[i]);
+  const double* __restrict ng = s.neg_gamma.data();
+  const double* __restrict iw2 = s.inv_w2.data();
+  const double* __restrict ts = s.two_sigma.data();
+  const double* __restrict q = q_.data();
+  const double* __restrict qd = qd_.data();
+  double* __restrict p0 = p0_.data();
+  double* __restrict p1 = p1_.data();
+  double* __restrict c0 = c0_.data();
+  double* __restrict c1 = c1_.data();
+  double* __restrict u0 = u0_.data();
+  double* __restrict v0 = v0_.data();
+  // p = -gamma a - lx, lx: the held nodes' displacements loading the moving modes (none in the
+  // free span: x - 0 is x). Then MakeSegment's expressions, per mode.
+  for (size_t i = 0; i < m; ++i) p0[i] = ng[i] * a0;
+  if (held_) {  // (rarely: a loop)
+    for (size_t i = 0; i < m; ++i) {
+      double lx = 0;
+      for (size_t b = 0; b < bumpers(); ++b)
+        if (held(b)) lx += s.load[b](static_cast<Index>(i)) * xg(b);
+      p0[i] = p0[i] - lx;
+    }
   }
+  const Index n = static_cast<Index>(m);
+  const CArr NG(ng, n), IW2(iw2, n), TS(ts, n), Q(q, n), QD(qd, n);
+  Arr P0(p0, n), P1(p1, n), C0(c0, n), C1(c1, n), U0(u0, n), V0(v0, n);
+  P1 = NG * slope;
+  C1 = P1 * IW2;
+  C0 = (P0 - TS * C1) * IW2;
+  U0 = Q - C0;
+  V0 = QD - C1;
 }
 
 ExactRun::ProbeValue ExactRun::Eval(const Probe& pr, double t) const {
@@ -389,12 +461,11 @@ ExactRun::ProbeValue ExactRun::Eval(const Probe& pr, double t) const {
   const ProbeWeights& w = s.probe[pr.b];
   double f = pr.k0 + pr.k1 * t, df = pr.k1, d2f = 0, d3f = 0;
   for (const int i : w.modes) {
-    const Oscillator& o = s.osc[i];
-    const Transition tr = t == 0 ? Transition{} : (seg_cache_ && t == h_ ? seg_cache_[i] : o.At(t));
-    const ModalSegment& sg = seg_[i];
-    const double q = tr.t11 * sg.u0 + tr.t12 * sg.v0 + sg.c0 + sg.c1 * t;
-    const double qd = tr.t21 * sg.u0 + tr.t22 * sg.v0 + sg.c1;
-    const double w2 = o.omega() * o.omega(), ts = 2 * o.sigma();
+    const Transition tr =
+        t == 0 ? Transition{} : (seg_cache_ && t == h_ ? seg_cache_[i] : s.osc[i].At(t));
+    const double q = tr.t11 * u0_[i] + tr.t12 * v0_[i] + c0_[i] + c1_[i] * t;
+    const double qd = tr.t21 * u0_[i] + tr.t22 * v0_[i] + c1_[i];
+    const double w2 = s.w2[i], ts = s.two_sigma[i];
     const double q2 = p0_[i] + p1_[i] * t - ts * qd - w2 * q;
     const double q3 = p1_[i] - ts * q2 - w2 * qd;
     const double q4 = -ts * q3 - w2 * q2;
@@ -417,7 +488,7 @@ double ExactRun::Bound(const Probe& pr, int k, double a) const {
     const ProbeWeights& w = s.probe[pr.b];
     terms.clear();
     for (const int i : w.modes) {
-      const Oscillator::BoundTerms bt = s.osc[i].Terms(seg_[i].u0, seg_[i].v0);
+      const Oscillator::BoundTerms bt = s.osc[i].Terms(u0_[i], v0_[i]);
       for (int j = 0; j < bt.n; ++j)
         terms.push_back({bt.amp[j], bt.base[j], bt.rate[j], std::abs(w.w_q(i)), std::abs(w.w_qd(i)),
                          std::abs(w.w_qdd(i))});
@@ -477,13 +548,11 @@ double ExactRun::Refine(const Probe& pr, double a, double fa, double b, double f
 
 // First t in [a, b] where the probe reaches 0, or +inf. REQUIRES f(a) < 0.
 double ExactRun::FindFirst(const Probe& pr, double a, double b) const {
-  struct Interval {
-    double a, fa, dfa, b, fb;
-    double d2fa = 0;
-  };
   const double t_min = std::max(1e-13, 1e-10 * (b - a));
   const ProbeValue va = Eval(pr, a), vb = Eval(pr, b);
-  std::vector<Interval> stack{{a, va.f, va.df, b, vb.f, va.d2f}};
+  std::vector<Interval>& stack = stack_;
+  stack.clear();
+  stack.push_back({a, va.f, va.df, b, vb.f, va.d2f});
   while (!stack.empty()) {
     const Interval iv = stack.back();
     stack.pop_back();
@@ -520,21 +589,69 @@ double ExactRun::FindFirst(const Probe& pr, double a, double b) const {
 
 void ExactRun::AdvanceTo(double t, const Transition* cached) {
   const ModeSet& s = set();
-  for (size_t i = 0; i < s.osc.size(); ++i) {
-    const Transition tr = cached ? cached[i] : s.osc[i].AtWithIntegrals(t);
-    const ModalSegment& sg = seg_[i];
-    const double qh = tr.t11 * sg.u0 + tr.t12 * sg.v0;
-    const double vh = tr.t21 * sg.u0 + tr.t22 * sg.v0;
-    const double q1 = qh + sg.c0 + sg.c1 * t;
-    const double int_q = tr.j1 * sg.u0 + tr.j2 * sg.v0 + sg.c0 * t + 0.5 * sg.c1 * t * t;
-    const double int_qd2 = tr.g11 * sg.u0 * sg.u0 + 2 * tr.g12 * sg.u0 * sg.v0 +
-                           tr.g22 * sg.v0 * sg.v0 + 2 * sg.c1 * (qh - sg.u0) + sg.c1 * sg.c1 * t;
-    // E_in = -gamma int qd (a0 + slope tau) dtau; int tau qd = t q(t) - int q.
-    res_.e_in += -s.gamma(i) * (a0_ * (q1 - q_(i)) + slope_ * (t * q1 - int_q));
-    res_.e_dam += 2 * s.osc[i].sigma() * int_qd2;
-    q_(i) = q1;
-    qd_(i) = vh + sg.c1;
-    if (tangent_) {  // the variational flow: the homogeneous transition of each mode
+  const size_t m = s.osc.size();
+  const double* __restrict ng = s.neg_gamma.data();
+  const double* __restrict ts = s.two_sigma.data();
+  const double* __restrict u0 = u0_.data();
+  const double* __restrict v0 = v0_.data();
+  const double* __restrict c0 = c0_.data();
+  const double* __restrict c1 = c1_.data();
+  double* __restrict q = q_.data();
+  double* __restrict qd = qd_.data();
+  double* __restrict de_in = de_in_.data();
+  double* __restrict de_dam = de_dam_.data();
+  const double a0 = a0_, slope = slope_;
+  // One mode: the new state and this segment's energy terms, from T(t) and its integrals.
+  // E_in = -gamma int qd (a0 + slope tau) dtau; int tau qd = t q(t) - int q.
+  const auto mode = [&](size_t i, double t11, double t12, double t21, double t22, double j1,
+                        double j2, double g11, double g12, double g22) {
+    const double qh = t11 * u0[i] + t12 * v0[i];
+    const double vh = t21 * u0[i] + t22 * v0[i];
+    const double q1 = qh + c0[i] + c1[i] * t;
+    const double int_q = j1 * u0[i] + j2 * v0[i] + c0[i] * t + 0.5 * c1[i] * t * t;
+    const double int_qd2 = g11 * u0[i] * u0[i] + 2 * g12 * u0[i] * v0[i] + g22 * v0[i] * v0[i] +
+                           2 * c1[i] * (qh - u0[i]) + c1[i] * c1[i] * t;
+    de_in[i] = ng[i] * (a0 * (q1 - q[i]) + slope * (t * q1 - int_q));
+    de_dam[i] = ts[i] * int_qd2;
+    q[i] = q1;
+    qd[i] = vh + c1[i];
+  };
+  if (cached) {  // the record step: arrays, a loop the compiler vectorises
+    const StepArrays& a = step_[held_];
+    const double *t11 = a.t11.data(), *t12 = a.t12.data(), *t21 = a.t21.data(), *t22 = a.t22.data(),
+                 *j1 = a.j1.data(), *j2 = a.j2.data(), *g11 = a.g11.data(), *g12 = a.g12.data(),
+                 *g22 = a.g22.data();
+    // mode()'s expressions on whole arrays (Eigen's packets: the same operations in the same
+    // order on each mode, so the same bits; no FMA contraction in this build).
+    const Index n = static_cast<Index>(m);
+    const CArr T11(t11, n), T12(t12, n), T21(t21, n), T22(t22, n), J1(j1, n), J2(j2, n),
+        G11(g11, n), G12(g12, n), G22(g22, n), U0(u0, n), V0(v0, n), C0(c0, n), C1(c1, n),
+        NG(ng, n), TS(ts, n);
+    Arr Q(q, n), QD(qd, n), DEI(de_in, n), DED(de_dam, n), QH(qh_.data(), n), Q1(q1_.data(), n);
+    QH = T11 * U0 + T12 * V0;
+    Q1 = QH + C0 + C1 * t;
+    DEI = NG * (a0 * (Q1 - Q) + slope * (t * Q1 - (J1 * U0 + J2 * V0 + C0 * t + 0.5 * C1 * t * t)));
+    DED = TS * (G11 * U0 * U0 + 2.0 * G12 * U0 * V0 + G22 * V0 * V0 + 2.0 * C1 * (QH - U0) +
+                C1 * C1 * t);
+    QD = T21 * U0 + T22 * V0 + C1;
+    Q = Q1;
+  } else {
+    for (size_t i = 0; i < m; ++i) {
+      const Transition tr = s.osc[i].AtWithIntegrals(t);
+      mode(i, tr.t11, tr.t12, tr.t21, tr.t22, tr.j1, tr.j2, tr.g11, tr.g12, tr.g22);
+    }
+  }
+  // The energies summed mode by mode in order, as ever (the same bits).
+  double e_in = res_.e_in, e_dam = res_.e_dam;
+  for (size_t i = 0; i < m; ++i) {
+    e_in += de_in[i];
+    e_dam += de_dam[i];
+  }
+  res_.e_in = e_in;
+  res_.e_dam = e_dam;
+  if (tangent_) {  // the variational flow: the homogeneous transition of each mode
+    for (size_t i = 0; i < m; ++i) {
+      const Transition tr = cached ? cached[i] : s.osc[i].At(t);
       const Index r = static_cast<Index>(i);
       for (Index c = 0; c < dq_.cols(); ++c) {
         const double u = dq_(r, c), v = dqd_(r, c);
@@ -749,11 +866,10 @@ void ExactRun::Separate(size_t b) {
 double ExactRun::EndDisplacement(size_t b, double len, const Transition* cached) const {
   if (!cached) return Eval(FreeProbe(b, 1), len).f + gap_[b];
   const ProbeWeights& w = set().probe[b];
+  const StepArrays& a = step_[held_];
   double g = 0;
-  for (const int i : w.modes) {
-    const ModalSegment& sg = seg_[i];
-    g += w.w_q(i) * (cached[i].t11 * sg.u0 + cached[i].t12 * sg.v0 + sg.c0 + sg.c1 * len);
-  }
+  for (const int i : w.modes)
+    g += w.w_q(i) * (a.t11[i] * u0_[i] + a.t12[i] * v0_[i] + c0_[i] + c1_[i] * len);
   return g;
 }
 
@@ -764,7 +880,7 @@ void ExactRun::LocateFree(size_t b, double len, const Transition* cached, Event&
   // B bounds |g''| over the segment; g0, v0: the node's displacement and velocity now.
   double b2 = 0;
   for (const int i : w.modes)
-    b2 += std::abs(w.w_q(i)) * s.osc[i].SecondDerivativeBound(seg_[i].u0, seg_[i].v0);
+    b2 += std::abs(w.w_q(i)) * s.osc[i].SecondDerivativeBound(u0_[i], v0_[i]);
   const double g0 = w.w_q.dot(q_);
   if (!fresh) {
     // Both sides at once: |g| <= max(|g(0)|, |g(len)|) + B len^2 / 8.

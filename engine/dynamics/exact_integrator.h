@@ -82,6 +82,9 @@ class ExactIntegrator final : public Integrator {
     // ((M_S Psi dq') at its DOF; empty when held). The demand maps of the set's state.
     std::vector<Vec> impulse;
     LinearPeak stress, support;
+    // The oscillators' constants as arrays, for the per-step loops: -gamma_i, 1 / omega_i^2,
+    // 2 sigma_i, omega_i^2 (each the same expression the oscillator evaluates, so the same bits).
+    std::vector<double> neg_gamma, inv_w2, two_sigma, w2;
   };
 
  private:

@@ -17,11 +17,12 @@ double ExpIntegral(double mu, double t) {
   return std::expm1(mu * t) / mu;
 }
 
-Complex ExpIntegral(Complex mu, double t) {
-  if (mu == Complex(0.0, 0.0)) return {t, 0.0};
-  const double x = mu.real() * t, y = mu.imag() * t;
-  const double s = std::sin(0.5 * y);
-  const Complex em1(std::expm1(x) * std::cos(y) - 2.0 * s * s, std::exp(x) * std::sin(y));
+// (e^{mu t} - 1) / mu for complex mu != 0 from expm1(x), e^x, cos y, sin y and sin(y / 2), x =
+// Re(mu) t, y = Im(mu) t, mu != 0.
+Complex ExpIntegral(Complex mu, double expm1_x, double exp_x, double cos_y, double sin_y,
+                    double sin_half_y) {
+  const double s = sin_half_y;
+  const Complex em1(expm1_x * cos_y - 2.0 * s * s, exp_x * sin_y);
   return em1 / mu;
 }
 
@@ -50,9 +51,11 @@ Transition Oscillator::At(double t) const {
   const double w2 = omega_ * omega_;
   double c;  // e^{-sigma t} cos(wd t)  or  e^{-sigma t} cosh(wr t)
   if (under_) {
-    const double e = std::exp(-sigma_ * t);
-    c = e * std::cos(wd_ * t);
-    r.t12 = e * std::sin(wd_ * t) / wd_;
+    r.exp = std::exp(-sigma_ * t);
+    r.cos = std::cos(wd_ * t);
+    r.sin = std::sin(wd_ * t);
+    c = r.exp * r.cos;
+    r.t12 = r.exp * r.sin / wd_;
   } else {
     const double l1 = -sigma_ + wr_, l2 = -sigma_ - wr_;
     const double e1 = std::exp(l1 * t), e2 = std::exp(l2 * t);
@@ -68,20 +71,30 @@ Transition Oscillator::At(double t) const {
   return r;
 }
 
-Transition Oscillator::AtWithIntegrals(double t) const {
-  Transition r = At(t);
+Transition Oscillator::WithIntegrals(double t, const Transition& at) const {
+  Transition r = at;
   const double w2 = omega_ * omega_;
   if (under_) {
     // z = e^{lambda t}, lambda = -sigma + i wd. T12 = Im z / wd, T11 = Re z + sigma Im z / wd,
     // T22 = Re z - sigma Im z / wd, T21 = -w^2 Im z / wd.
     const Complex lambda(-sigma_, wd_);
-    const Complex ez = ExpIntegral(lambda, t);
+    // The factors of At(t) are e^{x}, cos y and sin y for x = Re(lambda) t, y = Im(lambda) t;
+    // 2 lambda t has exactly 2x and 2y (a product with 2 rounds the same), so sin(2y / 2) is
+    // sin y and e^{-2 sigma t} - 1 is expm1(2x): every value is the one ExpIntegral(mu, t)
+    // computes, bit for bit.
+    const double x = lambda.real() * t, y = lambda.imag() * t;
+    const Complex ez = ExpIntegral(lambda, std::expm1(x), r.exp, r.cos, r.sin, std::sin(0.5 * y));
     const double int_re = ez.real(), int_im = ez.imag();
     r.j2 = int_im / wd_;
     r.j1 = int_re + sigma_ * r.j2;
     // int Re^2, Im^2, Re Im from |z|^2 = e^{-2 sigma t} and z^2 = e^{2 lambda t}.
-    const double abs2 = ExpIntegral(-2.0 * sigma_, t);
-    const Complex z2 = ExpIntegral(2.0 * lambda, t);
+    const Complex lambda2 = 2.0 * lambda;
+    const double x2 = lambda2.real() * t, y2 = lambda2.imag() * t;
+    const double expm1_x2 = std::expm1(x2);
+    const double mu_abs = -2.0 * sigma_;
+    const double abs2 = mu_abs == 0.0 ? t : expm1_x2 / mu_abs;
+    const Complex z2 =
+        ExpIntegral(lambda2, expm1_x2, std::exp(x2), std::cos(y2), std::sin(y2), r.sin);
     const double pp = 0.5 * (abs2 + z2.real());  // int Re^2
     const double qq = 0.5 * (abs2 - z2.real());  // int Im^2
     const double rq = 0.5 * z2.imag();           // int Re Im

@@ -23,6 +23,9 @@ struct Transition {
   double t11 = 1, t12 = 0, t21 = 0, t22 = 1;
   double j1 = 0, j2 = 0;
   double g11 = 0, g12 = 0, g22 = 0;
+  // Under-damped: the factors T(t) was built from, e^{-sigma t}, cos(wd t) and sin(wd t)
+  // (Oscillator::WithIntegrals reuses them); unused otherwise.
+  double exp = 1, cos = 1, sin = 0;
 };
 
 class Oscillator {
@@ -45,7 +48,10 @@ class Oscillator {
   // T(t) only (cheap: event location, output).
   Transition At(double t) const;
   // T(t) and the energy integrals.
-  Transition AtWithIntegrals(double t) const;
+  Transition AtWithIntegrals(double t) const { return WithIntegrals(t, At(t)); }
+  // The same from at = At(t), whose exponential and trigonometric factors it reuses (the
+  // result is AtWithIntegrals(t) bit for bit).
+  Transition WithIntegrals(double t, const Transition& at) const;
 
   // The homogeneous solution with initial values (u0, v0) as at most two terms whose k-th
   // derivatives are bounded by amp * base^k * e^{-rate t}: under-damped, one term
