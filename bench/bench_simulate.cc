@@ -9,12 +9,22 @@
 // With --deadline S every run has a time limit S seconds away, as a worker's jobs do (the
 // integrators then read the clock every kDeadlineStride steps).
 //
+// The exact integrator's time is printed beside the stored baseline's (bench/baseline/
+// bench_simulate.txt, or --baseline FILE: the previous commit's numbers with the machine and
+// commit named, one line per case), with the ratio; docs/performance.md says how to measure on
+// a shared machine (alternate binaries, minimum of >= 5 runs, callgrind instruction counts).
+//
 // Usage: bench_simulate [RECORD] [--sa G] [--repeat N] [--skip-newmark] [--deadline S]
+//                       [--baseline FILE]
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
+#include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -34,6 +44,61 @@ model::ModelSpec PaperModel() {
   return s;
 }
 
+// One case of the stored baseline: "case RECORD SA MEDIAN_MS N_IMP N_IMP_ALL INSTRUCTIONS"
+// (INSTRUCTIONS: callgrind's count for one simulation, or n/a).
+struct BaselineCase {
+  std::string record;
+  double sa = 0, median_ms = 0;
+  long n_imp = 0, n_imp_all = 0;
+  std::string instructions;
+};
+struct Baseline {
+  std::string commit, machine;
+  std::vector<BaselineCase> cases;
+};
+
+// Reads the baseline file: "# ..." comments, "commit C", "machine M...", "case ..." lines.
+// An unreadable file or a malformed line is an error naming the file and line.
+bool ReadBaseline(const std::string& path, Baseline* out, std::string* error) {
+  std::ifstream in(path);
+  if (!in) {
+    *error = path + ": cannot open the baseline file";
+    return false;
+  }
+  std::string line;
+  for (int no = 1; std::getline(in, line); ++no) {
+    std::istringstream ls(line);
+    std::string key;
+    if (!(ls >> key) || key[0] == '#') continue;
+    const std::string where = path + ":" + std::to_string(no) + ": ";
+    if (key == "commit") {
+      ls >> out->commit;
+    } else if (key == "machine") {
+      std::getline(ls >> std::ws, out->machine);
+    } else if (key == "case") {
+      BaselineCase c;
+      std::string rest;
+      if (!(ls >> c.record >> c.sa >> c.median_ms >> c.n_imp >> c.n_imp_all >> c.instructions) ||
+          (ls >> rest) || !(c.median_ms > 0)) {
+        *error = where +
+                 "expected \"case RECORD SA MEDIAN_MS N_IMP N_IMP_ALL INSTRUCTIONS\" with "
+                 "MEDIAN_MS > 0, got \"" +
+                 line + "\"";
+        return false;
+      }
+      out->cases.push_back(c);
+    } else {
+      *error = where + "unknown key \"" + key + "\" (commit, machine, case)";
+      return false;
+    }
+  }
+  if (out->commit.empty()) {
+    *error = path + ": no \"commit\" line";
+    return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -42,6 +107,7 @@ int main(int argc, char** argv) {
   int repeat = 21;
   bool newmark = true;
   double deadline_s = 0;
+  std::string baseline_file = VIDA_BENCH_BASELINE;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--sa") && i + 1 < argc)
       sa = std::atof(argv[++i]);
@@ -51,8 +117,17 @@ int main(int argc, char** argv) {
       newmark = false;
     else if (!std::strcmp(argv[i], "--deadline") && i + 1 < argc)
       deadline_s = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--baseline") && i + 1 < argc)
+      baseline_file = argv[++i];
     else
       file = argv[i];
+  }
+  Baseline baseline;
+  std::string baseline_error;
+  const bool have_baseline = ReadBaseline(baseline_file, &baseline, &baseline_error);
+  if (!have_baseline && baseline_file != VIDA_BENCH_BASELINE) {  // asked for: must be readable
+    std::fprintf(stderr, "%s\n", baseline_error.c_str());
+    return 2;
   }
   const model::Structure s = model::Structure::Build(PaperModel()).value();
   motion::Record rec;
@@ -103,7 +178,27 @@ int main(int argc, char** argv) {
       "free decay %.1f s  balance %.1e\n",
       1e3 * t_exact, repeat, e.n_imp, e.n_imp_all, e.n_contacts, e.o1, e.decay_time,
       e.energy_balance_residual);
-  std::printf("          target: < 50 ms -> %s\n", t_exact < 0.050 ? "met" : "NOT MET");
+  std::printf("          min %.3f ms  median %.3f ms  target: < 50 ms -> %s\n", 1e3 * times.front(),
+              1e3 * t_exact, t_exact < 0.050 ? "met" : "NOT MET");
+  // Side by side with the stored baseline of the same case (record and Sa).
+  const std::string record_name = file.empty() ? "synthetic-2023" : file;
+  const BaselineCase* base = nullptr;
+  if (have_baseline)
+    for (const BaselineCase& c : baseline.cases)
+      if (c.record == record_name && std::abs(c.sa - sa) < 1e-9) base = &c;
+  if (base) {
+    std::printf(
+        "baseline: %8.2f ms (median)  n_imp %ld (n_imp_all %ld)  instructions %s  (commit %s, "
+        "%s)\n",
+        base->median_ms, base->n_imp, base->n_imp_all, base->instructions.c_str(),
+        baseline.commit.c_str(), baseline.machine.c_str());
+    std::printf("ratio baseline / exact : %8.2f x (medians)  counts %s\n",
+                base->median_ms / (1e3 * t_exact),
+                base->n_imp == e.n_imp && base->n_imp_all == e.n_imp_all ? "identical" : "DIFFER");
+  } else {
+    std::printf("baseline: %s\n",
+                have_baseline ? "no stored case for this record and Sa" : baseline_error.c_str());
+  }
   if (newmark) {
     opt.integrator = dynamics::IntegratorKind::kNewmark;
     opt.newmark_dt = 1e-5;

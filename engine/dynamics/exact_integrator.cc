@@ -460,9 +460,27 @@ ExactRun::ProbeValue ExactRun::Eval(const Probe& pr, double t) const {
   const ModeSet& s = set();
   const ProbeWeights& w = s.probe[pr.b];
   double f = pr.k0 + pr.k1 * t, df = pr.k1, d2f = 0, d3f = 0;
+  const bool step = seg_cache_ && t == h_;
+  if (!held(pr.b)) {
+    // A free node's probe is its displacement: w_qd = w_qdd = 0, and leaving out their zero
+    // terms changes no value (at most the sign of a zero sum), so the same bits follow.
+    for (const int i : w.modes) {
+      const Transition tr = t == 0 ? Transition{} : (step ? seg_cache_[i] : s.osc[i].At(t));
+      const double q = tr.t11 * u0_[i] + tr.t12 * v0_[i] + c0_[i] + c1_[i] * t;
+      const double qd = tr.t21 * u0_[i] + tr.t22 * v0_[i] + c1_[i];
+      const double w2 = s.w2[i], ts = s.two_sigma[i];
+      const double q2 = p0_[i] + p1_[i] * t - ts * qd - w2 * q;
+      const double q3 = p1_[i] - ts * q2 - w2 * qd;
+      const double wq = w.w_q(i);
+      f += wq * q;
+      df += wq * qd;
+      d2f += wq * q2;
+      d3f += wq * q3;
+    }
+    return {pr.side * f - pr.offset, pr.side * df, pr.side * d2f, pr.side * d3f};
+  }
   for (const int i : w.modes) {
-    const Transition tr =
-        t == 0 ? Transition{} : (seg_cache_ && t == h_ ? seg_cache_[i] : s.osc[i].At(t));
+    const Transition tr = t == 0 ? Transition{} : (step ? seg_cache_[i] : s.osc[i].At(t));
     const double q = tr.t11 * u0_[i] + tr.t12 * v0_[i] + c0_[i] + c1_[i] * t;
     const double qd = tr.t21 * u0_[i] + tr.t22 * v0_[i] + c1_[i];
     const double w2 = s.w2[i], ts = s.two_sigma[i];
