@@ -223,8 +223,7 @@ class ExactRun {
     dir_.resize(in_.sets_.size() * nb);
     step_.resize(in_.sets_.size());
     const size_t nm = in_.sets_[0].osc.size();
-    for (std::vector<double>* v :
-         {&c0_, &c1_, &u0_, &v0_, &p0_, &p1_, &de_in_, &de_dam_, &qh_, &q1_})
+    for (Doubles* v : {&c0_, &c1_, &u0_, &v0_, &p0_, &p1_, &de_in_, &de_dam_, &qh_, &q1_})
       v->assign(nm, 0.0);
   }
 
@@ -319,8 +318,7 @@ class ExactRun {
     std::vector<Transition>& c = cache_[held_];
     if (c.empty()) {
       StepArrays& a = step_[held_];
-      for (std::vector<double>* v :
-           {&a.t11, &a.t12, &a.t21, &a.t22, &a.j1, &a.j2, &a.g11, &a.g12, &a.g22})
+      for (Doubles* v : {&a.t11, &a.t12, &a.t21, &a.t22, &a.j1, &a.j2, &a.g11, &a.g12, &a.g22})
         v->clear();
       for (const Oscillator& o : set().osc) {
         const Transition tr = o.AtWithIntegrals(h_);
@@ -382,18 +380,19 @@ class ExactRun {
   double a0_ = 0, slope_ = 0;
   // The current segment, per mode (ModalSegment as arrays): particular solution c0 + c1 t,
   // homogeneous initial values (u0, v0), modal forcing p0 + p1 t.
-  std::vector<double> c0_, c1_, u0_, v0_, p0_, p1_;
+  using Doubles = std::vector<double, Eigen::aligned_allocator<double>>;  // for Eigen's packets
+  Doubles c0_, c1_, u0_, v0_, p0_, p1_;
   std::vector<std::vector<Transition>> cache_;  // per set, for the record step (lazily)
   // The same transitions as arrays (AdvanceTo's loop over the modes at the record step).
   struct StepArrays {
-    std::vector<double> t11, t12, t21, t22, j1, j2, g11, g12, g22;
+    Doubles t11, t12, t21, t22, j1, j2, g11, g12, g22;
   };
-  std::vector<StepArrays> step_;        // per set, filled with cache_
-  std::vector<double> de_in_, de_dam_;  // per mode, this step's energy terms
-  std::vector<double> qh_, q1_;         // per mode, AdvanceTo's scratch
-  // std::vector<double> storage is 16-byte aligned (malloc), one SSE packet.
-  using Arr = Eigen::Map<Eigen::ArrayXd, Eigen::Aligned16>;
-  using CArr = Eigen::Map<const Eigen::ArrayXd, Eigen::Aligned16>;
+  std::vector<StepArrays> step_;  // per set, filled with cache_
+  Doubles de_in_, de_dam_;        // per mode, this step's energy terms
+  Doubles qh_, q1_;               // per mode, AdvanceTo's scratch
+  // Doubles and Vec storage is aligned as Eigen's packets need (aligned_allocator).
+  using Arr = Eigen::Map<Eigen::ArrayXd, Eigen::AlignedMax>;
+  using CArr = Eigen::Map<const Eigen::ArrayXd, Eigen::AlignedMax>;
   std::vector<Vec> dir_;      // per set and bumper (lazily): see Direction()
   std::vector<Event> first_;  // per bumper, the first event of the current segment
   struct Term {

@@ -84,7 +84,8 @@ class ExactIntegrator final : public Integrator {
     LinearPeak stress, support;
     // The oscillators' constants as arrays, for the per-step loops: -gamma_i, 1 / omega_i^2,
     // 2 sigma_i, omega_i^2 (each the same expression the oscillator evaluates, so the same bits).
-    std::vector<double> neg_gamma, inv_w2, two_sigma, w2;
+    // Aligned for Eigen's packets.
+    std::vector<double, Eigen::aligned_allocator<double>> neg_gamma, inv_w2, two_sigma, w2;
   };
 
  private:
