@@ -444,7 +444,7 @@ int Run(const RunOptions& o) {
 }
 
 struct SchedulerCmd {
-  std::string config, db, bind = "tcp://127.0.0.1:5555", records, keys, http;
+  std::string config, db, bind = "tcp://127.0.0.1:5555", records, keys, http, http_token;
   bool quiet = false, insecure = false, new_campaign = false, allow_test_jobs = false;
 };
 
@@ -471,7 +471,9 @@ int RunScheduler(const SchedulerCmd& o) {
   if (o.db.empty()) BadInput("--db: the campaign database file is required");
   CheckSecurity(o);
   std::unique_ptr<StatusServer> http;
-  if (!o.http.empty()) http = std::make_unique<StatusServer>(o.http, o.db, o.insecure);
+  if (!o.http_token.empty() && o.http.empty()) BadInput("--http-token: needs --http HOST:PORT");
+  if (!o.http.empty())
+    http = std::make_unique<StatusServer>(o.http, o.db, o.insecure, o.http_token);
   Opened op = Open(o.config, o.db, o.records, "vida scheduler", o.new_campaign, o.allow_test_jobs);
   if (http) LogLine("scheduler", "live status at " + http->url());
   zmq::context_t ctx(1);
@@ -838,6 +840,10 @@ constexpr const char* kCampaignExitCodes =
     "(SIGINT, SIGTERM) with jobs pending: every result is stored, run the same command again to "
     "resume.";
 
+constexpr const char* kHttpTokenHelp =
+    "a secret every request to the --http page must carry (?token=, or Authorization: Bearer); "
+    "allows a non-loopback --http. Also read from VIDA_HTTP_TOKEN";
+
 }  // namespace
 
 void AddCampaignCommands(CLI::App& app, int& exit_code) {
@@ -897,6 +903,7 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   sch->add_flag("--insecure", so->insecure,
                 "allow a non-loopback --bind without --keys (and --http)");
   sch->add_option("--http", so->http, "serve the live status page and JSON API on HOST:PORT");
+  sch->add_option("--http-token", so->http_token, kHttpTokenHelp)->envname("VIDA_HTTP_TOKEN");
   sch->add_flag("--new-campaign", so->new_campaign, kNewCampaignHelp);
   sch->add_flag("--allow-test-jobs", so->allow_test_jobs, kAllowTestJobsHelp);
   sch->footer(kCampaignExitCodes);
@@ -954,7 +961,16 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   auto st = std::make_shared<std::pair<std::string, bool>>();
   status->add_option("--db", st->first, "campaign database")->required();
   status->add_flag("--json", st->second, "print JSON");
-  status->callback([st, &exit_code] { exit_code = Status(st->first, st->second); });
+  auto sh = std::make_shared<std::pair<std::string, std::string>>();  // --http, --http-token
+  status->add_option("--http", sh->first,
+                     "serve the status page and JSON API on HOST:PORT until stopped (loopback "
+                     "unless --http-token)");
+  status->add_option("--http-token", sh->second, kHttpTokenHelp)->envname("VIDA_HTTP_TOKEN");
+  status->callback([st, sh, &exit_code] {
+    if (!sh->second.empty() && sh->first.empty()) BadInput("--http-token: needs --http HOST:PORT");
+    exit_code = sh->first.empty() ? Status(st->first, st->second)
+                                  : ServeStatus(sh->first, st->first, sh->second);
+  });
 }
 
 }  // namespace vida::cli

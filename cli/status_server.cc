@@ -6,6 +6,9 @@
 
 #include <algorithm>
 #include <cctype>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
 
 #include "cli/common.h"
 #include "proto/curve.h"
@@ -28,7 +31,41 @@ bool IpLiteral(const std::string& host) {
   return inet_pton(AF_INET, host.c_str(), buf) == 1;
 }
 
+// Equal strings, in a time that does not depend on where they first differ.
+bool SameSecret(const std::string& a, const std::string& b) {
+  if (a.size() != b.size()) return false;
+  unsigned char d = 0;
+  for (size_t i = 0; i < a.size(); ++i) d |= static_cast<unsigned char>(a[i] ^ b[i]);
+  return d == 0;
+}
+
+// The value of cookie `name` in a Cookie header ("a=1; b=2"), or "".
+std::string CookieValue(const std::string& header, const std::string& name) {
+  size_t at = 0;
+  while (at < header.size()) {
+    size_t end = header.find(';', at);
+    if (end == std::string::npos) end = header.size();
+    std::string part = header.substr(at, end - at);
+    part.erase(0, part.find_first_not_of(' '));
+    if (part.rfind(name + "=", 0) == 0) return part.substr(name.size() + 1);
+    at = end + 1;
+  }
+  return "";
+}
+
+constexpr const char* kCookie = "vida_token";
+
 }  // namespace
+
+bool StatusServer::Authorized(const httplib::Request& req) const {
+  if (token_.empty()) return true;
+  if (req.has_param("token") && SameSecret(req.get_param_value("token"), token_)) return true;
+  const std::string auth = req.get_header_value("Authorization");
+  if (auth.rfind("Bearer ", 0) == 0 && SameSecret(auth.substr(7), token_)) return true;
+  if (req.has_header("X-Vida-Token") && SameSecret(req.get_header_value("X-Vida-Token"), token_))
+    return true;
+  return SameSecret(CookieValue(req.get_header_value("Cookie"), kCookie), token_);
+}
 
 // DNS rebinding: a web page the user opens re-points its own name at 127.0.0.1 and reads the
 // status page through the browser; only the Host header shows it. So the page answers only to
@@ -52,8 +89,9 @@ bool StatusServer::HostAllowed(const std::string& header) const {
   return false;
 }
 
-StatusServer::StatusServer(const std::string& address, const std::string& db, bool allow_remote)
-    : db_(db), server_(std::make_unique<httplib::Server>()) {
+StatusServer::StatusServer(const std::string& address, const std::string& db, bool allow_remote,
+                           const std::string& token)
+    : db_(db), token_(token), server_(std::make_unique<httplib::Server>()) {
   // host_, port_ and loopback_ are set here, before any request can arrive.
   const size_t colon = address.rfind(':');
   if (colon == std::string::npos) BadInput("--http: expected HOST:PORT, e.g. 127.0.0.1:8080");
@@ -68,10 +106,19 @@ StatusServer::StatusServer(const std::string& address, const std::string& db, bo
   if (port < 1 || port > 65535) BadInput("--http: port must be in 1..65535");
   port_ = port;
   loopback_ = proto::IsLoopback("tcp://" + host + ":" + std::to_string(port));
-  if (!allow_remote && !loopback_)
+  if (!token.empty()) {
+    const bool plain = std::all_of(token.begin(), token.end(), [](unsigned char c) {
+      return std::isalnum(c) || c == '.' || c == '_' || c == '~' || c == '-';
+    });
+    if (token.size() < 16 || token.size() > 256 || !plain)
+      BadInput(
+          "--http-token: 16 to 256 characters of A-Z a-z 0-9 . _ ~ - (it goes in a URL), "
+          "e.g. the output of: openssl rand -hex 16");
+  }
+  if (!allow_remote && !loopback_ && token.empty())
     BadInput("--http " + address +
-             " would show the campaign to other machines: bind 127.0.0.1 (vida scheduler "
-             "also takes --insecure)");
+             " would show the campaign to other machines: bind 127.0.0.1, or give --http-token "
+             "TOKEN (the page then requires it; vida scheduler also takes --insecure)");
   auto json_reply = [](httplib::Response& res, const Expected<nlohmann::json>& j) {
     if (!j) {
       res.status = 503;
@@ -84,6 +131,22 @@ StatusServer::StatusServer(const std::string& address, const std::string& db, bo
   };
   server_->set_pre_routing_handler([this, address](const httplib::Request& req,
                                                    httplib::Response& res) {
+    if (!token_.empty()) {
+      if (!Authorized(req)) {
+        res.status = 401;
+        res.set_header("WWW-Authenticate", "Bearer realm=\"vida\"");
+        res.set_content(
+            "vida: this status page needs its token: ?token=TOKEN, or the header "
+            "Authorization: Bearer TOKEN\n",
+            "text/plain");
+        return httplib::Server::HandlerResponse::Handled;
+      }
+      // The page's own requests (/api/...) carry no query: the browser keeps the token.
+      if (req.has_param("token"))
+        res.set_header("Set-Cookie",
+                       std::string(kCookie) + "=" + token_ + "; Path=/; HttpOnly; SameSite=Strict");
+      return httplib::Server::HandlerResponse::Unhandled;
+    }
     if (HostAllowed(req.get_header_value("Host")))
       return httplib::Server::HandlerResponse::Unhandled;
     res.status = 421;
@@ -125,6 +188,25 @@ Expected<nlohmann::json> StatusServer::Report() {
     waves_ = (*data)["waves"];
   }
   return data;
+}
+
+int ServeStatus(const std::string& address, const std::string& db, const std::string& token) {
+  if (!std::filesystem::exists(db)) BadInput("--db: " + db + ": no such file");
+  // SIGINT and SIGTERM are waited for here; blocked first, so the server's thread never takes
+  // them.
+  sigset_t stop;
+  sigemptyset(&stop);
+  sigaddset(&stop, SIGINT);
+  sigaddset(&stop, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop, nullptr);
+  {
+    StatusServer server(address, db, false, token);
+    std::fprintf(stderr, "vida status: serving %s at %s%s (Ctrl-C stops)\n", db.c_str(),
+                 server.url().c_str(), token.empty() ? "" : " (token required: ?token=TOKEN)");
+    int sig = 0;
+    sigwait(&stop, &sig);
+  }
+  return kOk;
 }
 
 StatusServer::~StatusServer() {

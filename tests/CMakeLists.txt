@@ -66,6 +66,16 @@ add_test(NAME slurm_one_node
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 set_tests_properties(slurm_one_node PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 
+# Two Slurm nodes (two slurmd, each in its own network and UTS namespace, a bridge between them):
+# a campaign across both, KEYS made by the script, VIDA_ENV, the job array (needs root).
+add_test(NAME slurm_two_nodes
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_two_node_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(slurm_two_nodes PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+
+# `vida status --http` with and without --http-token: 401 without the token, the refusals.
+add_test(NAME http_token
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/http_token_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+
 # Hostile peers (issue 11): forged results and failures, hoarded credit, out-of-range values, a
 # flood from a peer that never reads, idle connections before the CURVE handshake.
 add_test(NAME attack_hostile_peers

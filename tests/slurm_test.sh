@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # A one-node Slurm cluster on loopback (Debian's slurmctld, slurmd and munge, with a config
 # written here), the deploy/slurm/vida-campaign.sbatch script submitted for configs/demo.yaml,
-# and the campaign's database checked complete. Then vida-workers.sbatch adds a worker to a
+# and the campaign's database checked complete, CURVE on with the keys the script made. Then vida-workers.sbatch adds a worker to a
 # scheduler running outside Slurm, and a campaign cancelled mid-way says it is resumable and
 # completes when submitted again. Needs root. Usage: slurm_test.sh VIDA_BINARY SOURCE_DIR
 set -euo pipefail
@@ -11,12 +11,19 @@ tmp=$(mktemp -d /tmp/vida-slurm.XXXXXX)
 chmod 755 "$tmp"
 pids=()
 cleanup() {
+  # Jobs first (this test's own cluster: SLURM_CONF is its config), while slurmd can end their
+  # steps; then the daemons.
+  if [ -n "${SLURM_CONF:-}" ]; then
+    scancel --user="$(id -un)" 2>/dev/null || true
+    for _ in $(seq 50); do [ -z "$(squeue -h -o %i 2>/dev/null)" ] && break; sleep 0.2; done
+  fi
   for p in "${pids[@]:-}"; do kill "$p" 2>/dev/null || true; done
   sleep 0.5
   for p in "${pids[@]:-}"; do kill -9 "$p" 2>/dev/null || true; done
   [ -n "${VIDA_KEEP:-}" ] || rm -rf "$tmp"
 }
 trap cleanup EXIT
+trap "exit 1" TERM INT
 free_port() { python3 -c "import socket; s=socket.socket(); s.bind(('127.0.0.1', 0)); print(s.getsockname()[1])"; }
 
 # munge: a key of our own and a private socket.
@@ -91,6 +98,10 @@ print(c.execute(\"SELECT count(*), sum(status = 'done') FROM jobs\").fetchone(),
       c.execute('SELECT sum(chosen) FROM design_choice').fetchone()[0],
       c.execute('PRAGMA integrity_check').fetchone()[0])" "$tmp/demo.db" 2>&1)
 [ "$counts" = "(204, 204) (204, 204) 1 ok" ] && ok || bad "demo database: $counts"
+# One node with a keys folder (here the one the script made beside the database): CURVE on both
+# ends (the scheduler once dropped it on one node while its workers kept it, and hung).
+grep -q "listening on tcp://127.0.0.1:[0-9]* (CURVE)" "$tmp/campaign-$job.out" && [ -f "$tmp/demo.db.keys/worker.key" ] && ok ||
+  { bad "one node: CURVE off or keys not made"; cat "$tmp/campaign-$job.out"; }
 
 # 2. A scheduler outside Slurm, workers added by a job array.
 zport=$(free_port)

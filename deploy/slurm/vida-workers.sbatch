@@ -6,20 +6,51 @@
 #
 #   sbatch --array=0-15 --cpus-per-task=32 vida-workers.sbatch tcp://scheduler-host:5555 [KEYS]
 #
-# KEYS holds scheduler.pub and this worker's worker.key (allowed on the scheduler).
-# VIDA (the binary, default `vida`), VIDA_KEY_NAME and VIDA_WORKER_ARGS (more `vida worker`
-# options, split on spaces) may be set in the environment.
+# KEYS holds scheduler.pub and this worker's worker.key (allowed on the scheduler); without it
+# the worker connects without CURVE (the scheduler must be --insecure).
+#
+# Environment (sbatch passes the submitting shell's environment on):
+#   VIDA             the vida binary (default: `vida` on PATH)
+#   VIDA_ENV         a file sourced first: `module load ...`, a virtualenv, PATH
+#   VIDA_KEY_NAME    the key pair in KEYS (default worker: KEYS/worker.key)
+#   VIDA_IDLE_EXIT   seconds without hearing from the scheduler before the worker exits and
+#                    frees its node (default 300); passed as `vida worker --idle-exit` when this
+#                    vida has it
+#   VIDA_WORKER_ARGS more `vida worker` options (split on spaces)
+#
+# Resources: the lines with two #s are placeholders Slurm ignores (your site's values); remove
+# one # and fill in, or pass the option to sbatch.
 #SBATCH --job-name=vida-workers
 #SBATCH --ntasks=1
 #SBATCH --signal=TERM@120
 #SBATCH --output=vida-workers-%A_%a.out
+##SBATCH --time=12:00:00          # wall time; at the limit the worker drains (SIGTERM above)
+##SBATCH --account=MY_PROJECT     # the project the hours are billed to
+##SBATCH --partition=MY_PARTITION # the queue: `sinfo -s` lists them
+##SBATCH --mem=2G                 # a worker needs ~50 MB per thread
 set -euo pipefail
 endpoint=${1:?usage: sbatch --array=0-N vida-workers.sbatch ENDPOINT [KEYS]}
 keys=${2:-}
+fail() {
+  echo "vida-workers.sbatch: $*" >&2
+  exit 2
+}
+if [ -n "${VIDA_ENV:-}" ]; then
+  [ -f "$VIDA_ENV" ] && [ -r "$VIDA_ENV" ] || fail "VIDA_ENV=$VIDA_ENV: no such readable file"
+  set +eu
+  # shellcheck disable=SC1090
+  source "$VIDA_ENV"
+  status=$?
+  set -eu
+  [ "$status" -eq 0 ] || fail "VIDA_ENV=$VIDA_ENV: sourcing it returned $status"
+fi
 vida=${VIDA:-vida}
+command -v "$vida" > /dev/null || fail "VIDA=$vida: no such program (set VIDA, or PATH in VIDA_ENV)"
 auth=()
 read -r -a worker_args <<< "${VIDA_WORKER_ARGS:-}"
 [ -n "$keys" ] && auth=(--keys "$keys" --key-name "${VIDA_KEY_NAME:-worker}")
+idle=()
+if "$vida" worker --help 2>&1 | grep -q -- "--idle-exit"; then idle=(--idle-exit "${VIDA_IDLE_EXIT:-300}"); fi
 exec "$vida" worker --connect "$endpoint" --threads "${SLURM_CPUS_PER_TASK:-1}" \
   --name "$(hostname)-${SLURM_ARRAY_JOB_ID:-$SLURM_JOB_ID}-${SLURM_ARRAY_TASK_ID:-0}" "${auth[@]}" \
-  "${worker_args[@]}"
+  "${idle[@]}" "${worker_args[@]}"
