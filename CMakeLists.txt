@@ -9,8 +9,10 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(VIDA_BUILD_TESTS "Build the test suite" ON)
-option(VIDA_BUILD_BENCH "Build the benchmarks" ON)
+# ON, OFF or AUTO: AUTO builds the tests when GoogleTest is installed (scripts/setup.sh --test),
+# and the benchmarks with the tests, so the light install (scripts/setup.sh) builds `vida`.
+set(VIDA_BUILD_TESTS AUTO CACHE STRING "Build the test suite: ON, OFF or AUTO (when GoogleTest is found)")
+set(VIDA_BUILD_BENCH AUTO CACHE STRING "Build the benchmarks: ON, OFF or AUTO (with the tests)")
 option(VIDA_ENGINE_ONLY "Build only the pure-numerics engine (no ZeroMQ, SQLite, YAML)" OFF)
 option(VIDA_FUZZ "Build the libFuzzer targets (clang; ASan + UBSan) and nothing else" OFF)
 if(VIDA_FUZZ)
@@ -33,6 +35,21 @@ endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
+if(VIDA_BUILD_TESTS STREQUAL "AUTO")
+  find_package(GTest QUIET)
+  if(GTest_FOUND)
+    set(VIDA_BUILD_TESTS ON)
+  else()
+    set(VIDA_BUILD_TESTS OFF)
+    message(STATUS "GoogleTest not found: building vida without the tests (scripts/setup.sh --test installs them)")
+  endif()
+endif()
+if(VIDA_BUILD_BENCH STREQUAL "AUTO")
+  set(VIDA_BUILD_BENCH ${VIDA_BUILD_TESTS})
+endif()
+if(VIDA_BUILD_BENCH AND NOT VIDA_BUILD_TESTS)
+  message(FATAL_ERROR "VIDA_BUILD_BENCH needs VIDA_BUILD_TESTS (the benchmarks use engine/testing)")
+endif()
 if(VIDA_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
@@ -67,4 +84,28 @@ elseif(NOT VIDA_ENGINE_ONLY)
   if(VIDA_BUILD_BENCH)
     add_subdirectory(bench)
   endif()
+endif()
+
+# `cmake --install build --prefix P`: P/bin/vida, the example configs and the Slurm scripts in
+# P/share/vida, the docs in P/share/doc/vida, the systemd units in P/lib/systemd/system with
+# their paths pointed at P (docs/deploy.md).
+if(NOT VIDA_FUZZ AND NOT VIDA_ENGINE_ONLY)
+  include(GNUInstallDirs)
+  install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/vida/configs FILES_MATCHING PATTERN "*.yaml")
+  install(PROGRAMS deploy/slurm/vida-campaign.sbatch deploy/slurm/vida-workers.sbatch
+          DESTINATION ${CMAKE_INSTALL_DATADIR}/vida/slurm)
+  install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+  install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} FILES_MATCHING PATTERN "*.md")
+  # The units name /usr/local/bin/vida and /usr/share/doc/vida: rewritten for the prefix the
+  # install is run with (--prefix is known only then).
+  foreach(unit vida-scheduler.service vida-worker@.service)
+    install(CODE "
+      set(root \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}\")
+      file(READ \"${CMAKE_SOURCE_DIR}/deploy/systemd/${unit}\" text)
+      string(REPLACE \"/usr/local/bin/vida\" \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}/vida\" text \"\${text}\")
+      string(REPLACE \"file:///usr/share/doc/vida/\" \"file://\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DOCDIR}/\" text \"\${text}\")
+      message(STATUS \"Installing: \${root}/lib/systemd/system/${unit}\")
+      file(MAKE_DIRECTORY \"\${root}/lib/systemd/system\")
+      file(WRITE \"\${root}/lib/systemd/system/${unit}\" \"\${text}\")")
+  endforeach()
 endif()

@@ -15,3 +15,5 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # Debian's libc
 target_include_directories(vida PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida PRIVATE vida_engine vida_config vida_scheduler vida_worker vida_report PkgConfig::HTTPLIB CLI11::CLI11
   nlohmann_json::nlohmann_json)
+include(GNUInstallDirs)
+install(TARGETS vida RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
-# Installs what is needed, builds vida, and runs the demo campaign embedded: configs/demo.yaml
+# Installs what building and running need (the light install, no test tools), builds vida
+# alone, and runs the demo campaign embedded: configs/demo.yaml
 # (the paper's span, a 15-point CCD over the paper's bounds, 4 records that vida synthesises -
 # no external data), then shows the campaign status, the mean O1 and n_imp per design point,
 # and writes the HTML report demo/report.html.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
-./scripts/build.sh
+./scripts/build.sh --target vida
 vida=build/cli/vida
 mkdir -p demo
 "$vida" model info configs/demo.yaml

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Installs what is needed, builds, and runs the whole test suite.
+# Installs what building and testing need (setup.sh --test), builds everything with the tests
+# and benchmarks, and runs the whole test suite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-./scripts/setup.sh
-./scripts/build.sh
+./scripts/setup.sh --test
+./scripts/build.sh -DVIDA_BUILD_TESTS=ON -DVIDA_BUILD_BENCH=ON
 ctest --test-dir build --output-on-failure -j "$(nproc 2>/dev/null || echo 2)"
 # The readers and decoders under ASan + UBSan: the seed corpora and kept crash inputs replayed,
 # then a fixed-seed, fixed-count libFuzzer pass per target. Deterministic: the same code gives

@@ -57,6 +57,10 @@ add_test(NAME report_in_chromium
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(report_in_chromium PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
+# `cmake --install` into a temporary prefix; the installed vida on PATH (--help, a simulation).
+add_test(NAME install_tree
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+
 # deploy/systemd units through systemd-analyze verify.
 add_test(NAME systemd_units
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/systemd_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
