@@ -419,7 +419,7 @@ int Run(const RunOptions& o) {
       o.db.empty() ? std::filesystem::path(o.config).stem().string() + ".db" : o.db;
   // The status server first: a bad --http is bad input, before the database is touched.
   std::unique_ptr<StatusServer> http;
-  if (!o.http.empty()) http = std::make_unique<StatusServer>(o.http, db, false);
+  if (!o.http.empty()) http = std::make_unique<StatusServer>(o.http, db);
   Opened op = Open(o.config, db, o.records, "vida run", o.new_campaign, o.allow_test_jobs);
   if (http) LogLine("run", "live status at " + http->url());
   zmq::context_t ctx(1);
@@ -472,8 +472,7 @@ int RunScheduler(const SchedulerCmd& o) {
   CheckSecurity(o);
   std::unique_ptr<StatusServer> http;
   if (!o.http_token.empty() && o.http.empty()) BadInput("--http-token: needs --http HOST:PORT");
-  if (!o.http.empty())
-    http = std::make_unique<StatusServer>(o.http, o.db, o.insecure, o.http_token);
+  if (!o.http.empty()) http = std::make_unique<StatusServer>(o.http, o.db, o.http_token);
   Opened op = Open(o.config, o.db, o.records, "vida scheduler", o.new_campaign, o.allow_test_jobs);
   if (http) LogLine("scheduler", "live status at " + http->url());
   zmq::context_t ctx(1);
@@ -900,8 +899,7 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   sch->add_flag("--quiet", so->quiet, "no progress output");
   sch->add_option("--keys", so->keys,
                   "CURVE keys folder: scheduler.key, and allowed/*.pub for the workers admitted");
-  sch->add_flag("--insecure", so->insecure,
-                "allow a non-loopback --bind without --keys (and --http)");
+  sch->add_flag("--insecure", so->insecure, "allow a non-loopback --bind without --keys");
   sch->add_option("--http", so->http, "serve the live status page and JSON API on HOST:PORT");
   sch->add_option("--http-token", so->http_token, kHttpTokenHelp)->envname("VIDA_HTTP_TOKEN");
   sch->add_flag("--new-campaign", so->new_campaign, kNewCampaignHelp);

@@ -89,7 +89,7 @@ bool StatusServer::HostAllowed(const std::string& header) const {
   return false;
 }
 
-StatusServer::StatusServer(const std::string& address, const std::string& db, bool allow_remote,
+StatusServer::StatusServer(const std::string& address, const std::string& db,
                            const std::string& token)
     : db_(db), token_(token), server_(std::make_unique<httplib::Server>()) {
   // host_, port_ and loopback_ are set here, before any request can arrive.
@@ -115,10 +115,10 @@ StatusServer::StatusServer(const std::string& address, const std::string& db, bo
           "--http-token: 16 to 256 characters of A-Z a-z 0-9 . _ ~ - (it goes in a URL), "
           "e.g. the output of: openssl rand -hex 16");
   }
-  if (!allow_remote && !loopback_ && token.empty())
+  if (!loopback_ && token.empty())
     BadInput("--http " + address +
              " would show the campaign to other machines: bind 127.0.0.1, or give --http-token "
-             "TOKEN (the page then requires it; vida scheduler also takes --insecure)");
+             "TOKEN (the page then requires it; --insecure is for the workers' endpoint only)");
   auto json_reply = [](httplib::Response& res, const Expected<nlohmann::json>& j) {
     if (!j) {
       res.status = 503;
@@ -200,7 +200,7 @@ int ServeStatus(const std::string& address, const std::string& db, const std::st
   sigaddset(&stop, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &stop, nullptr);
   {
-    StatusServer server(address, db, false, token);
+    StatusServer server(address, db, token);
     std::fprintf(stderr, "vida status: serving %s at %s%s (Ctrl-C stops)\n", db.c_str(),
                  server.url().c_str(), token.empty() ? "" : " (token required: ?token=TOKEN)");
     int sig = 0;

@@ -30,11 +30,9 @@ namespace vida::cli {
 
 class StatusServer {
  public:
-  // Binds host:port (exit 2 when it cannot, or when the host is not loopback, allow_remote is
-  // false and there is no token; or when the token is not 16-256 characters of
-  // [A-Za-z0-9._~-]).
-  StatusServer(const std::string& address, const std::string& db, bool allow_remote,
-               const std::string& token = "");
+  // Binds host:port (exit 2 when it cannot, or when the host is not loopback and there is no
+  // token, or when the token is not 16-256 characters of [A-Za-z0-9._~-]).
+  StatusServer(const std::string& address, const std::string& db, const std::string& token = "");
   ~StatusServer();
   const std::string& url() const { return url_; }
 

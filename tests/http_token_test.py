@@ -131,6 +131,29 @@ def main():
             check(get(port, "/api/status?token=" + TOKEN)[0] == 200, "VIDA_HTTP_TOKEN: refused the token")
             stop(p)
 
+        # vida scheduler: --insecure (the workers' endpoint) does not open the page; the token does.
+        bench = harness.bench_config("sched", 4, 0.01)
+        sdb = os.path.join(tmp, "sched.db")
+        r = subprocess.run([vida, "scheduler", bench, "--db", sdb, "--insecure", "--bind", "tcp://127.0.0.1:%d" % free_port(),
+                            "--http", "0.0.0.0:1", harness.TEST_JOBS], capture_output=True, text=True)
+        check(r.returncode == 2 and "--http-token" in r.stderr and not os.path.exists(sdb),
+              f"scheduler --insecure --http 0.0.0.0: exit {r.returncode}, {r.stderr.strip()!r}")
+        port = free_port()
+        with open(os.path.join(tmp, "sched.log"), "w") as log:
+            p = subprocess.Popen([vida, "scheduler", bench, "--db", sdb, "--bind", "tcp://127.0.0.1:%d" % free_port(),
+                                  "--http", f"127.0.0.1:{port}", "--http-token", TOKEN, harness.TEST_JOBS, "--quiet"],
+                                 stdout=log, stderr=subprocess.STDOUT)
+            for _ in range(600):
+                if "live status at" in open(log.name).read() or p.poll() is not None:
+                    break
+                time.sleep(0.05)
+            check(get(port, "/api/status")[0] == 401, "scheduler --http-token: served without the token")
+            st, _, body = get(port, "/api/status", {"Authorization": "Bearer " + TOKEN})
+            check(st == 200 and json.loads(body)["jobs"]["total"] == 4, f"scheduler --http-token: {st} {body[:80]}")
+            check(TOKEN not in open(log.name).read(), "the scheduler printed the token")
+            p.terminate()
+            check(p.wait(30) == 3, "the scheduler did not stop resumable")
+
         # Every interface, with a token: only inside a network namespace of its own (root).
         if os.geteuid() == 0 and shutil.which("unshare"):
             port = 8080

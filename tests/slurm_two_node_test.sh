@@ -172,6 +172,14 @@ hosts=$(sql "$tmp/both.db" "SELECT group_concat(host) FROM (SELECT host FROM wor
 [ -f "$tmp/both-keys/worker.key" ] && grep -q "(CURVE)" "$tmp/both-$job.out" && ok ||
   bad "two-node: KEYS not made or CURVE off"
 
+# A VIDA_ENV that does not exist: the job fails with exit code 2, naming it, before anything runs.
+job=$(VIDA="$vida" VIDA_ENV="$tmp/no-such-env.sh" in_hub sbatch --parsable --nodes=1 --output="$tmp/noenv-%j.out" \
+  "$src/deploy/slurm/vida-campaign.sbatch" "$tmp/both.yaml" "$tmp/noenv.db")
+state=$(wait_job "$job")
+exit_code=$(in_hub scontrol show job "$job" | grep -o " ExitCode=[0-9:]*" | cut -d= -f2)
+[ "$state" = "FAILED" ] && [ "$exit_code" = "2:0" ] && grep -q "VIDA_ENV=$tmp/no-such-env.sh: no such readable file" "$tmp/noenv-$job.out" &&
+  [ ! -e "$tmp/noenv.db" ] && ok || { bad "a missing VIDA_ENV: $state, exit $exit_code"; cat "$tmp/noenv-$job.out"; }
+
 # 3. The job array: one worker per node for a CURVE scheduler outside Slurm (in the hub).
 bench_config outside 60 0.25
 "$vida" keys generate --dir "$tmp/okeys" --name scheduler > /dev/null

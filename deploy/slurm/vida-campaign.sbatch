@@ -60,7 +60,9 @@ if [ -n "${VIDA_ENV:-}" ]; then
   source "$VIDA_ENV"
   status=$?
   set -eu
-  [ "$status" -eq 0 ] || fail "VIDA_ENV=$VIDA_ENV: sourcing it returned $status"
+  # A non-zero status is often only the last test in the file: said, not fatal (a failed
+  # `module load` shows as a missing vida below).
+  [ "$status" -eq 0 ] || echo "vida-campaign.sbatch: warning: sourcing VIDA_ENV=$VIDA_ENV returned $status" >&2
 fi
 vida=${VIDA:-vida}
 command -v "$vida" > /dev/null || fail "VIDA=$vida: no such program (set VIDA, or PATH in VIDA_ENV)"
