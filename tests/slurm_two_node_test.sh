@@ -46,6 +46,11 @@ die() {
   exit 1
 }
 in_hub() { ip netns exec "$hub" "$@"; }
+# Results stored so far (0 while the database is not there yet; never creates it).
+stored() { python3 -c "
+import sqlite3, sys
+try: print(sqlite3.connect('file:' + sys.argv[1] + '?mode=ro', uri=True, timeout=10).execute('SELECT count(*) FROM results').fetchone()[0])
+except sqlite3.Error: print(0)" "$1"; }
 sql() { python3 -c "import sqlite3, sys; print(sqlite3.connect(sys.argv[1], timeout=10).execute(sys.argv[2]).fetchall())" "$@"; }
 
 # The network: a bridge in the hub, one veth per node.
@@ -120,9 +125,9 @@ for _ in $(seq 150); do [ "$(idle_nodes)" = "2" ] && break; sleep 0.2; done
 [ "$(idle_nodes)" = "2" ] || { in_hub sinfo -N || true; die "the two-node cluster did not come up"; }
 
 job_state() { in_hub scontrol show job "$1" 2>/dev/null | grep -o "JobState=[A-Z]*" | head -n 1 | cut -d= -f2; }
-wait_job() {  # JOB: until it has ended; prints its state
+wait_job() {  # JOB [SECONDS, default 300]: until it has ended; prints its state
   local s=""
-  for _ in $(seq 1200); do
+  for _ in $(seq $((${2:-300} * 4))); do
     s=$(job_state "$1")
     case "$s" in COMPLETED|FAILED|CANCELLED|TIMEOUT|NODE_FAIL|OUT_OF_MEMORY|"") break ;; esac
     sleep 0.25
@@ -185,9 +190,9 @@ bench_config outside 60 0.25
 "$vida" keys generate --dir "$tmp/okeys" --name scheduler > /dev/null
 "$vida" keys generate --dir "$tmp/okeys" --name worker > /dev/null
 "$vida" keys allow --dir "$tmp/okeys" "$tmp/okeys/worker.pub" > /dev/null
-in_hub "$vida" scheduler --allow-test-jobs "$tmp/outside.yaml" --db "$tmp/outside.db" --bind tcp://10.77.0.1:5600 \
+ip netns exec "$hub" "$vida" scheduler --allow-test-jobs "$tmp/outside.yaml" --db "$tmp/outside.db" --bind tcp://10.77.0.1:5600 \
   --keys "$tmp/okeys" --quiet > "$tmp/outside.log" 2>&1 &
-sched=$!
+sched=$!  # `ip netns exec` execs vida: this is the scheduler's pid
 pids+=($sched)
 # --cpus-per-task = a whole node: the two tasks cannot share one.
 arr=$(VIDA="$vida" VIDA_WORKER_ARGS=--allow-test-jobs in_hub sbatch --parsable --array=0-1 --cpus-per-task="$cpus" \
@@ -207,15 +212,18 @@ done
 # 4. A worker whose scheduler is gone leaves after --idle-exit seconds instead of holding its node.
 if "$vida" worker --help 2>&1 | grep -q -- "--idle-exit"; then
   bench_config orphan 400 0.25
-  in_hub "$vida" scheduler --allow-test-jobs "$tmp/orphan.yaml" --db "$tmp/orphan.db" --bind tcp://10.77.0.1:5601 \
+  ip netns exec "$hub" "$vida" scheduler --allow-test-jobs "$tmp/orphan.yaml" --db "$tmp/orphan.db" --bind tcp://10.77.0.1:5601 \
     --keys "$tmp/okeys" --quiet > "$tmp/orphan.log" 2>&1 &
   sched=$!
   pids+=($sched)
   arr=$(VIDA="$vida" VIDA_IDLE_EXIT=2 VIDA_WORKER_ARGS=--allow-test-jobs in_hub sbatch --parsable --array=0-0 \
     --cpus-per-task=1 --output="$tmp/orphan-%A_%a.out" "$src/deploy/slurm/vida-workers.sbatch" tcp://10.77.0.1:5601 "$tmp/okeys")
-  for _ in $(seq 600); do [ "$(sql "$tmp/orphan.db" "SELECT count(*) FROM results" 2>/dev/null)" != "[(0,)]" ] && break; sleep 0.1; done
+  for _ in $(seq 600); do [ "$(stored "$tmp/orphan.db")" -ge 10 ] && break; sleep 0.1; done
+  [ "$(stored "$tmp/orphan.db")" -ge 10 ] || bad "the orphan campaign did not start"
   kill -9 "$sched"
-  s=$(wait_job "${arr}_0")
+  wait "$sched" 2>/dev/null || true
+  # --idle-exit 2: gone in seconds; 120 s is the bound, not an expected time.
+  s=$(wait_job "${arr}_0" 120)
   case "$s" in COMPLETED|FAILED|"") ok ;; *) bad "an orphaned array worker ended $s"; in_hub scancel "$arr" || true ;; esac
 else
   echo "SKIP: this vida's worker has no --idle-exit; the orphaned-worker case is not run"
