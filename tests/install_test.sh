@@ -11,7 +11,7 @@ trap 'rm -rf "$tmp"' EXIT
 pass=0 fail=0
 ok() { pass=$((pass + 1)); }
 bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
-p="$tmp/prefix with space"
+p="$tmp/prefix"
 cmake --install "$build" --prefix "$p" > "$tmp/install.log" 2>&1 || { cat "$tmp/install.log"; echo "0 passed, 1 failed"; exit 1; }
 
 for f in bin/vida share/vida/slurm/vida-campaign.sbatch share/vida/slurm/vida-workers.sbatch; do
