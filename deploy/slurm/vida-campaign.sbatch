@@ -100,8 +100,10 @@ else
   scheduler_auth=(--keys "$keys")
   worker_auth=(--keys "$keys" --key-name worker)
 fi
+# (the help read whole first: with pipefail, `| grep -q` could see vida's SIGPIPE)
 idle=()
-if "$vida" worker --help 2>&1 | grep -q -- "--idle-exit"; then idle=(--idle-exit "${VIDA_IDLE_EXIT:-300}"); fi
+worker_help=$("$vida" worker --help 2>&1 || true)
+if grep -q -- "--idle-exit" <<< "$worker_help"; then idle=(--idle-exit "${VIDA_IDLE_EXIT:-300}"); fi
 
 log=$(mktemp)
 read -r -a scheduler_args <<< "${VIDA_SCHEDULER_ARGS:-}"

@@ -51,8 +51,10 @@ command -v "$vida" > /dev/null || fail "VIDA=$vida: no such program (set VIDA, o
 auth=()
 read -r -a worker_args <<< "${VIDA_WORKER_ARGS:-}"
 [ -n "$keys" ] && auth=(--keys "$keys" --key-name "${VIDA_KEY_NAME:-worker}")
+# (the help read whole first: with pipefail, `| grep -q` could see vida's SIGPIPE)
 idle=()
-if "$vida" worker --help 2>&1 | grep -q -- "--idle-exit"; then idle=(--idle-exit "${VIDA_IDLE_EXIT:-300}"); fi
+worker_help=$("$vida" worker --help 2>&1 || true)
+if grep -q -- "--idle-exit" <<< "$worker_help"; then idle=(--idle-exit "${VIDA_IDLE_EXIT:-300}"); fi
 exec "$vida" worker --connect "$endpoint" --threads "${SLURM_CPUS_PER_TASK:-1}" \
   --name "$(hostname)-${SLURM_ARRAY_JOB_ID:-$SLURM_JOB_ID}-${SLURM_ARRAY_TASK_ID:-0}" "${auth[@]}" \
   "${idle[@]}" "${worker_args[@]}"
