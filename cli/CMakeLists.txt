@@ -16,3 +16,5 @@ target_include_directories(vida PRIVATE ${CMAKE_SOURCE_DIR})
 target_compile_definitions(vida PRIVATE VIDA_VERSION="${PROJECT_VERSION}")
 target_link_libraries(vida PRIVATE vida_engine vida_config vida_scheduler vida_worker vida_report PkgConfig::HTTPLIB CLI11::CLI11
   nlohmann_json::nlohmann_json)
+include(GNUInstallDirs)
+install(TARGETS vida RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

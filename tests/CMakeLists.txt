@@ -72,6 +72,10 @@ add_test(NAME report_in_chromium
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(report_in_chromium PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
+# `cmake --install` into a temporary prefix; the installed vida on PATH (--help, a simulation).
+add_test(NAME install_tree
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+
 # deploy/systemd units through systemd-analyze verify.
 add_test(NAME systemd_units
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/systemd_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
@@ -80,6 +84,16 @@ add_test(NAME systemd_units
 add_test(NAME slurm_one_node
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 set_tests_properties(slurm_one_node PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+
+# Two Slurm nodes (two slurmd, each in its own network and UTS namespace, a bridge between them):
+# a campaign across both, KEYS made by the script, VIDA_ENV, the job array (needs root).
+add_test(NAME slurm_two_nodes
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_two_node_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(slurm_two_nodes PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+
+# `vida status --http` with and without --http-token: 401 without the token, the refusals.
+add_test(NAME http_token
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/http_token_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 
 # Hostile peers (issue 11): forged results and failures, hoarded credit, out-of-range values, a
 # flood from a peer that never reads, idle connections before the CURVE handshake.
