@@ -26,6 +26,7 @@
 #include "scheduler/refinement.h"
 #include "scheduler/scheduler.h"
 #include "scheduler/stages.h"
+#include "scheduler/status_summary.h"
 #include "scheduler/validation.h"
 #include "store/lock.h"
 #include "store/reads.h"
@@ -495,6 +496,7 @@ struct WorkerCmd {
   std::string connect, name, keys, key_name = "worker";
   int threads = 0;
   bool allow_test_jobs = false;
+  double idle_exit_s = 0;
 };
 
 int RunWorker(const WorkerCmd& o) {
@@ -520,6 +522,9 @@ int RunWorker(const WorkerCmd& o) {
   wo.threads = DefaultWorkers(o.threads);
   wo.name = o.name;
   wo.allow_test_jobs = o.allow_test_jobs;
+  if (!(o.idle_exit_s >= 0) || !std::isfinite(o.idle_exit_s))
+    BadInput("--idle-exit: must be a number of seconds >= 0 (0: never)");
+  wo.idle_exit_s = o.idle_exit_s;
   wo.log = [](const std::string& s) { LogLine("worker", s); };
   zmq::context_t ctx(1);
   worker::Worker w(ctx, wo);
@@ -551,166 +556,178 @@ double Round2(double v) {
   return std::strtod(b, nullptr);
 }
 
-// SQLite's datetime(t, 'unixepoch'): UTC, to the second (t rounded to the millisecond first).
-std::string UtcTime(double t) {
-  const std::time_t s = static_cast<std::time_t>(std::floor(std::floor(t * 1000.0 + 0.5) / 1000.0));
-  std::tm tm{};
-  gmtime_r(&s, &tm);
-  char b[32];
-  std::strftime(b, sizeof b, "%Y-%m-%d %H:%M:%S", &tm);
-  return b;
-}
-
-// The campaign's impact law, from its stored integrator options; empty if they do not name one.
-std::string ImpactLawOf(const store::CampaignRow& c) {
-  const nlohmann::json j = nlohmann::json::parse(c.integrator_json, nullptr, false);
-  if (!j.is_object() || !j.contains("impact_law") || !j["impact_law"].is_string()) return "";
-  return j["impact_law"].get<std::string>();
-}
-
-// The impact demand for `vida status --json`: null where no result has the measure.
-nlohmann::json DemandJson(const store::DemandTotals& d, const std::string& law) {
-  auto opt = [](const auto& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
-  return {{"results", d.results},
-          {"measured_results", d.measured},
-          {"n_imp", d.results ? nlohmann::json(d.n_imp) : nlohmann::json(nullptr)},
-          {"n_imp_all", opt(d.n_imp_all)},
-          {"n_energy_gain", opt(d.n_energy_gain)},
-          {"e_gain_j", opt(d.e_gain_j)},
-          {"max_bending_stress_pa", opt(d.max_bending_stress_pa)},
-          {"max_support_force_n", opt(d.max_support_force_n)},
-          {"impact_law", law.empty() ? nlohmann::json(nullptr) : nlohmann::json(law)}};
-}
-
 // The impact demand as `vida status` prints it (docs/demands.md): the counts, the peaks, and a
-// warning when the impact law added energy.
-void PrintDemands(const store::DemandTotals& d, const std::string& law, const std::string& engine) {
-  if (d.results == 0) {
+// warning when the impact law added energy. `d`: the summary's "demands".
+void PrintDemands(const nlohmann::json& d, const std::string& engine) {
+  const long results = d["results"].get<long>(), measured = d["measured_results"].get<long>();
+  if (results == 0) {
     std::printf("impacts: n/a — no results yet\n");
     return;
   }
+  const std::string law = d["impact_law"].is_string() ? d["impact_law"].get<std::string>() : "";
   const std::string old = "n/a — results of " + engine;
-  const std::string all = d.n_imp_all ? std::to_string(*d.n_imp_all) + " (every rebound)" : old;
+  const std::string all = d["n_imp_all"].is_number()
+                              ? std::to_string(d["n_imp_all"].get<long>()) + " (every rebound)"
+                              : old;
   // Results of vida-engine 0.1 only: its n_imp counted every rebound above v_min.
-  std::printf("impacts over %ld result(s): n_imp %ld (%s), n_imp_all %s\n", d.results, d.n_imp,
-              d.measured ? "approach >= count_speed"
-                         : ("counted by " + engine + ": every rebound above v_min").c_str(),
+  std::printf("impacts over %ld result(s): n_imp %ld (%s), n_imp_all %s\n", results,
+              d["n_imp"].get<long>(),
+              measured ? "approach >= count_speed"
+                       : ("counted by " + engine + ": every rebound above v_min").c_str(),
               all.c_str());
-  if (d.measured == 0 || !d.max_bending_stress_pa || !d.max_support_force_n) {
+  const nlohmann::json &stress = d["max_bending_stress_pa"], &force = d["max_support_force_n"];
+  if (measured == 0 || !stress.is_number() || !force.is_number()) {
     std::printf("largest bending stress and support force: %s\n", old.c_str());
   } else {
     std::printf("largest bending stress %.4g MPa, largest support force %.4g kN",
-                *d.max_bending_stress_pa / 1e6, *d.max_support_force_n / 1e3);
-    if (d.measured < d.results)
+                stress.get<double>() / 1e6, force.get<double>() / 1e3);
+    if (measured < results)
       std::printf(
           " (over %ld of %ld results; the other %ld: n/a — results of an older vida-engine)",
-          d.measured, d.results, d.results - d.measured);
+          measured, results, results - measured);
     std::printf("\n");
   }
-  if (d.n_energy_gain && *d.n_energy_gain > 0)
+  const long gains = d["n_energy_gain"].is_number() ? d["n_energy_gain"].get<long>() : 0;
+  if (gains > 0)
     std::printf(
         "WARNING: the impact law %s added energy in %ld impact(s) (%.4g J in all); mass_impulse "
         "never does (docs/demands.md, section 5)\n",
-        law.empty() ? "of this campaign" : law.c_str(), *d.n_energy_gain, d.e_gain_j.value_or(0));
+        law.empty() ? "of this campaign" : law.c_str(), gains,
+        d["e_gain_j"].is_number() ? d["e_gain_j"].get<double>() : 0.0);
+}
+
+// The summary (scheduler/status_summary.h) as `vida status` prints it; `where`: the database or
+// the scheduler it came from.
+void PrintStatus(const nlohmann::json& j, const std::string& where) {
+  const nlohmann::json& c = j["jobs"];
+  const long total = c["total"], done = c["done"], failed = c["failed"];
+  const nlohmann::json& t = j["totals"];
+  const long n = t["results"];
+  const double cpu = t["cpu_s"];
+  const double span =
+      n ? t["last_received_s"].get<double>() - t["first_received_s"].get<double>() : 0.0;
+  std::printf("campaign %s (%s), T1 = %.4f s\n", j["campaign"].get<std::string>().c_str(),
+              where.c_str(), j["t1_s"].get<double>());
+  std::printf(
+      "jobs: %ld total, %ld done, %ld failed, %ld running, %ld pending (%.1f %% finished)\n", total,
+      done, failed, c["leased"].get<long>(), c["pending"].get<long>(),
+      total ? 100.0 * (done + failed) / total : 0.0);
+  std::printf(
+      "duplicate results ignored: %ld; CPU %.2f s in all, %.4f s per job; results over %.1f s\n",
+      j["duplicates"].get<long>(), cpu, n ? cpu / n : 0.0, span);
+  PrintDemands(j["demands"], j["engine_version"].get<std::string>());
+  for (const nlohmann::json& v : j["validation"]) {
+    std::printf(
+        "surrogate validation, %s: Q^2 %s (%s space), %s in the output's units, 95 %% "
+        "coverage %.0f %% over %ld points\n",
+        v["output"].get<std::string>().c_str(),
+        v["q2"].is_number() ? SqlReal(Round2(v["q2"].get<double>())).c_str() : "n/a",
+        v["transform"].get<std::string>().c_str(),
+        v["q2_original"].is_number() ? SqlReal(Round2(v["q2_original"].get<double>())).c_str()
+                                     : "n/a",
+        100 * v["coverage"].get<double>(), v["points"].get<long>());
+    if (v["warning"].is_string())
+      std::printf("WARNING: %s\n", v["warning"].get<std::string>().c_str());
+  }
+  if (!j["workers"].empty()) {
+    std::printf("\n%-28s %-16s %7s %-9s %9s %9s  %s\n", "worker", "host", "threads", "status",
+                "done", "jobs/s", "last seen (UTC)");
+    for (const nlohmann::json& w : j["workers"])
+      std::printf("%-28s %-16s %7ld %-9s %9ld %9s  %s\n", w["worker"].get<std::string>().c_str(),
+                  w["host"].get<std::string>().c_str(), w["threads"].get<long>(),
+                  w["status"].get<std::string>().c_str(), w["jobs_done"].get<long>(),
+                  SqlReal(w["jobs_per_s"].get<double>()).c_str(),
+                  w["last_seen"].get<std::string>().c_str());
+  }
+  if (!j["failures"].empty()) {
+    std::printf("\nfailed jobs (first 20):\n");
+    for (const nlohmann::json& f : j["failures"])
+      std::printf("  %s  %s gap %s cor %s sa %s, %ld attempt(s): %s\n",
+                  f["job"].get<std::string>().substr(0, 12).c_str(),
+                  f["record"].get<std::string>().c_str(), SqlReal(f["gap_m"].get<double>()).c_str(),
+                  SqlReal(f["cor"].get<double>()).c_str(), SqlReal(f["sa_g"].get<double>()).c_str(),
+                  f["attempts"].get<long>(), f["error"].get<std::string>().c_str());
+  }
 }
 
 int Status(const std::string& db, bool json) {
   if (!std::filesystem::exists(db)) BadInput(db + ": no such file");
   auto st = store::Store::OpenReadOnly(db);
   if (!st) BadInput(st.error());
-  auto camp = (*st)->Campaign();
-  if (!camp) BadInput(camp.error());
-  if (!*camp) BadInput(db + ": holds no campaign");
-  auto c = (*st)->Counts();
-  if (!c) BadInput(c.error());
-  auto workers = store::Workers(**st);
-  if (!workers) BadInput(workers.error());
-  auto failures = store::Failures(**st, 20);
-  if (!failures) BadInput(failures.error());
-  auto totals = store::Totals(**st);
-  if (!totals) BadInput(totals.error());
-  auto demands = store::Demands(**st);
-  if (!demands) BadInput(demands.error());
-  auto validation = store::Validation(**st);
-  if (!validation) BadInput(validation.error());
-  const std::string law = ImpactLawOf(**camp);
+  auto summary = scheduler::StatusSummary(**st);
+  if (!summary) BadInput(summary.error());
   if (json) {
-    nlohmann::json j = {{"campaign", (*camp)->name},
-                        {"t1_s", (*camp)->t1_s},
-                        {"jobs",
-                         {{"total", c->total},
-                          {"pending", c->pending},
-                          {"leased", c->leased},
-                          {"done", c->done},
-                          {"failed", c->failed}}},
-                        {"duplicates", c->duplicates},
-                        {"demands", DemandJson(*demands, law)},
-                        {"validation", nlohmann::json::array()},
-                        {"workers", nlohmann::json::array()},
-                        {"failures", nlohmann::json::array()}};
-    for (const store::ValidationRow& v : *validation)
-      j["validation"].push_back(
-          {{"output", v.output},
-           {"transform", v.transform},
-           {"q2", v.q2 ? nlohmann::json(*v.q2) : nlohmann::json(nullptr)},
-           {"q2_original",
-            v.q2_original ? nlohmann::json(*v.q2_original) : nlohmann::json(nullptr)},
-           {"coverage", v.coverage},
-           {"points", v.points},
-           {"warning", v.warning ? nlohmann::json(*v.warning) : nlohmann::json(nullptr)}});
-    for (const store::WorkerStatus& w : *workers)
-      j["workers"].push_back({{"worker", w.id},
-                              {"host", w.host},
-                              {"threads", w.threads},
-                              {"status", w.status},
-                              {"jobs_done", w.jobs_done},
-                              {"jobs_per_s", Round2(w.jobs_per_s.value_or(0))},
-                              {"last_seen", UtcTime(w.last_seen_s)}});
-    for (const store::FailedJob& f : *failures)
-      j["failures"].push_back({{"job", f.job_id},
-                               {"record", f.record.value_or("")},
-                               {"attempts", f.attempts},
-                               {"error", f.error.value_or("")}});
-    std::cout << j.dump(2) << "\n";
+    std::cout << summary->dump(2) << "\n";
     return kOk;
   }
-  const long n = totals->results;
-  const double span = n ? *totals->last_received_s - *totals->first_received_s : 0.0;
-  std::printf("campaign %s (%s), T1 = %.4f s\n", (*camp)->name.c_str(), db.c_str(), (*camp)->t1_s);
-  std::printf(
-      "jobs: %ld total, %ld done, %ld failed, %ld running, %ld pending (%.1f %% finished)\n",
-      c->total, c->done, c->failed, c->leased, c->pending,
-      c->total ? 100.0 * (c->done + c->failed) / c->total : 0.0);
-  std::printf(
-      "duplicate results ignored: %ld; CPU %.2f s in all, %.4f s per job; results over %.1f s\n",
-      c->duplicates, totals->cpu_s, n ? totals->cpu_s / n : 0.0, span);
-  PrintDemands(*demands, law, (*camp)->engine_version);
-  for (const store::ValidationRow& v : *validation) {
-    std::printf(
-        "surrogate validation, %s: Q^2 %s (%s space), %s in the output's units, 95 %% "
-        "coverage %.0f %% over %ld points\n",
-        v.output.c_str(), v.q2 ? SqlReal(Round2(*v.q2)).c_str() : "n/a", v.transform.c_str(),
-        v.q2_original ? SqlReal(Round2(*v.q2_original)).c_str() : "n/a", 100 * v.coverage,
-        v.points);
-    if (v.warning) std::printf("WARNING: %s\n", v.warning->c_str());
-  }
-  if (!workers->empty()) {
-    std::printf("\n%-28s %-16s %7s %-9s %9s %9s  %s\n", "worker", "host", "threads", "status",
-                "done", "jobs/s", "last seen (UTC)");
-    for (const store::WorkerStatus& w : *workers)
-      std::printf("%-28s %-16s %7ld %-9s %9ld %9s  %s\n", w.id.c_str(), w.host.c_str(), w.threads,
-                  w.status.c_str(), w.jobs_done, SqlReal(Round2(w.jobs_per_s.value_or(0))).c_str(),
-                  UtcTime(w.last_seen_s).c_str());
-  }
-  if (!failures->empty()) {
-    std::printf("\nfailed jobs (first 20):\n");
-    for (const store::FailedJob& f : *failures)
-      std::printf("  %s  %s gap %s cor %s sa %s, %ld attempt(s): %s\n",
-                  f.job_id.substr(0, 12).c_str(), f.record.value_or("").c_str(),
-                  SqlReal(f.gap_m).c_str(), SqlReal(f.cor).c_str(), SqlReal(f.sa_g).c_str(),
-                  f.attempts, f.error.value_or("").c_str());
-  }
+  PrintStatus(*summary, db);
   return kOk;
+}
+
+struct StatusCmd {
+  std::string db, connect, keys, key_name = "worker";
+  bool json = false;
+  double timeout_s = 5;
+};
+
+// `vida status --connect`: the summary from the running scheduler (STATUS_REQUEST), not from the
+// database file, so that a login node never reads a live SQLite database over NFS.
+int StatusConnect(const StatusCmd& o) {
+  if (auto e = worker::CheckEndpoint(o.connect); !e) BadInput("--connect: " + e.error());
+  if (!(o.timeout_s > 0) || !std::isfinite(o.timeout_s)) BadInput("--timeout: must be above 0");
+  zmq::context_t ctx(1);
+  zmq::socket_t d(ctx, zmq::socket_type::dealer);
+  d.set(zmq::sockopt::linger, 0);
+  d.set(zmq::sockopt::maxmsgsize, static_cast<int64_t>(proto::kMaxMessageBytes));
+  if (!o.keys.empty()) {
+    if (!proto::CurveAvailable()) BadInput("--keys: this libzmq was built without CURVE");
+    auto server = proto::ReadPublicKey((std::filesystem::path(o.keys) / "scheduler.pub").string());
+    if (!server)
+      BadInput("--keys: " + server.error() + " (copy the scheduler's scheduler.pub there)");
+    auto own = proto::ReadKeyPair((std::filesystem::path(o.keys) / (o.key_name + ".key")).string());
+    if (!own)
+      BadInput("--keys: " + own.error() + " (make it with: vida keys generate --dir " + o.keys +
+               " --name " + o.key_name + ", and allow it on the scheduler)");
+    d.set(zmq::sockopt::curve_serverkey, *server);
+    d.set(zmq::sockopt::curve_publickey, own->public_key);
+    d.set(zmq::sockopt::curve_secretkey, own->secret_key);
+  }
+  d.connect(o.connect);
+  const std::vector<std::string> req = proto::Encode(proto::StatusRequest{});
+  d.send(zmq::buffer(req[0]), zmq::send_flags::sndmore);
+  d.send(zmq::buffer(req[1]), zmq::send_flags::none);
+  zmq::pollitem_t item = {d.handle(), 0, ZMQ_POLLIN, 0};
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.timeout_s);
+  while (std::chrono::steady_clock::now() < until) {
+    zmq::poll(&item, 1, std::chrono::milliseconds(50));
+    if (!(item.revents & ZMQ_POLLIN)) continue;
+    std::vector<zmq::message_t> parts;
+    if (!zmq::recv_multipart(d, std::back_inserter(parts))) continue;
+    std::vector<std::string> frames;
+    for (auto& p : parts) frames.push_back(p.to_string());
+    auto m = proto::Decode(frames);
+    if (!m) RunFailed("status from " + o.connect + ": " + m.error());
+    if (const auto* r = std::get_if<proto::Refuse>(&*m))
+      RunFailed("the scheduler at " + o.connect + " refused: " + r->reason);
+    const auto* s = std::get_if<proto::StatusReply>(&*m);
+    if (!s) continue;  // a heartbeat or BYE meant for a worker session: not ours
+    try {
+      if (o.json)
+        std::cout << s->status.dump(2) << "\n";
+      else
+        PrintStatus(s->status, o.connect);
+    } catch (const nlohmann::json::exception& e) {
+      RunFailed("status from " + o.connect + ": a summary this vida cannot read (" + e.what() +
+                ")");
+    }
+    return kOk;
+  }
+  RunFailed("no status from " + o.connect + " within " + SqlReal(o.timeout_s) +
+            " s: no scheduler listening there" +
+            (o.keys.empty()
+                 ? " (or it runs with --keys: give --keys DIR)"
+                 : ", or it does not allow this key (vida keys allow on the scheduler)"));
+  return kRunFailed;
 }
 
 struct StageCmd {
@@ -916,6 +933,9 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   wk->add_flag("--allow-test-jobs", wo->allow_test_jobs,
                "run benchmark (test) jobs, including the poison job that kills this process; "
                "without it they fail");
+  wk->add_option(
+      "--idle-exit", wo->idle_exit_s,
+      "exit (code 0) after SECONDS without a job, e.g. when the scheduler died (0: never)");
   wk->callback([wo, &exit_code] { exit_code = RunWorker(*wo); });
 
   CLI::App* keys = app.add_subcommand("keys", "CURVE keys for authenticated workers");
@@ -951,10 +971,26 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   });
 
   CLI::App* status = app.add_subcommand("status", "summarise a campaign database, live or not");
-  auto st = std::make_shared<std::pair<std::string, bool>>();
-  status->add_option("--db", st->first, "campaign database")->required();
-  status->add_flag("--json", st->second, "print JSON");
-  status->callback([st, &exit_code] { exit_code = Status(st->first, st->second); });
+  auto st = std::make_shared<StatusCmd>();
+  auto* db_opt =
+      status->add_option("--db", st->db, "campaign database (not over NFS while it runs)");
+  auto* connect_opt =
+      status->add_option("--connect", st->connect,
+                         "ask the running scheduler at ENDPOINT instead, e.g. tcp://host:5555");
+  db_opt->excludes(connect_opt);
+  status->add_option("--keys", st->keys,
+                     "with --connect: CURVE keys folder (scheduler.pub, NAME.key)");
+  status->add_option("--key-name", st->key_name,
+                     "with --keys: this client's key pair (default worker)");
+  status->add_option("--timeout", st->timeout_s,
+                     "with --connect: seconds to wait for the answer (5)");
+  status->add_flag("--json", st->json, "print JSON");
+  status->callback([st, &exit_code] {
+    if (st->db.empty() == st->connect.empty())
+      BadInput("status: give --db FILE or --connect ENDPOINT");
+    if (!st->keys.empty() && st->connect.empty()) BadInput("status: --keys goes with --connect");
+    exit_code = st->connect.empty() ? Status(st->db, st->json) : StatusConnect(*st);
+  });
 }
 
 }  // namespace vida::cli

@@ -26,9 +26,10 @@ std::string Printable(const std::string& s, size_t max = 32) {
   return out;
 }
 
-constexpr Type kAll[] = {Type::kHello,   Type::kWelcome,       Type::kRefuse, Type::kCredit,
-                         Type::kJob,     Type::kRecordRequest, Type::kRecord, Type::kResult,
-                         Type::kFailure, Type::kHeartbeat,     Type::kDrain,  Type::kBye};
+constexpr Type kAll[] = {Type::kHello,         Type::kWelcome,       Type::kRefuse, Type::kCredit,
+                         Type::kJob,           Type::kRecordRequest, Type::kRecord, Type::kResult,
+                         Type::kFailure,       Type::kHeartbeat,     Type::kDrain,  Type::kBye,
+                         Type::kStatusRequest, Type::kStatus};
 
 // Fields every message of a type must carry, and their JSON kinds.
 struct Field {
@@ -74,6 +75,10 @@ std::vector<Field> Required(Type t) {
       return {{"returned", V::array}};
     case Type::kBye:
       return {{"reason", V::string}};
+    case Type::kStatusRequest:
+      return {};
+    case Type::kStatus:
+      return {{"status", V::object}};
   }
   return {};
 }
@@ -193,6 +198,10 @@ const char* Name(Type t) {
       return "DRAIN";
     case Type::kBye:
       return "BYE";
+    case Type::kStatusRequest:
+      return "STATUS_REQUEST";
+    case Type::kStatus:
+      return "STATUS";
   }
   return "?";
 }
@@ -243,10 +252,27 @@ struct BodyOf {
   nlohmann::json operator()(const Record& m) const {
     return {{"hash", m.hash}, {"dt", m.dt}, {"name", m.name}};
   }
+  // Version 3: a result is a row of values in the order of "fields" (one name list per
+  // message, not 30 keys per result); a harmonic result, rare and larger, stays an object.
   nlohmann::json operator()(const Results& m) const {
     nlohmann::json results = nlohmann::json::array();
-    for (const Result& r : m.results) results.push_back(ToJson(r));
-    return {{"results", std::move(results)}, {"credit", m.credit}};
+    bool rows = false;
+    for (const Result& r : m.results) {
+      if (r.harmonic) {
+        results.push_back(ToJson(r));
+        continue;
+      }
+      nlohmann::json row = nlohmann::json::array();
+      row.get_ref<nlohmann::json::array_t&>().reserve(2 + dynamics::kOutputCount);
+      row.push_back(r.job);
+      row.push_back(r.cpu_s);
+      dynamics::ForEachOutput([&](const auto& f) { row.push_back(r.*f.member); });
+      results.push_back(std::move(row));
+      rows = true;
+    }
+    nlohmann::json o = {{"results", std::move(results)}, {"credit", m.credit}};
+    if (rows) o["fields"] = ResultFields();
+    return o;
   }
   nlohmann::json operator()(const Failure& m) const {
     return {{"job", m.job},
@@ -264,6 +290,8 @@ struct BodyOf {
   nlohmann::json operator()(const Bye& m) const {
     return {{"reason", m.reason == ByeReason::kOther ? m.text : ByeText(m.reason)}};
   }
+  nlohmann::json operator()(const StatusRequest&) const { return nlohmann::json::object(); }
+  nlohmann::json operator()(const StatusReply& m) const { return {{"status", m.status}}; }
 };
 
 // The strings of a JSON array; other elements are skipped (a peer's junk is not an error here).
@@ -281,6 +309,73 @@ std::optional<std::vector<std::string>> OptionalStrings(const nlohmann::json& bo
   const auto it = body.find(key);
   if (it == body.end() || !it->is_array()) return std::nullopt;
   return Strings(*it);
+}
+
+// Where each value of a result row is: the column of "job", "cpu_s" and of each output (in
+// ForEachOutput order) in the message's "fields"; -1: not there.
+struct RowLayout {
+  int job = -1, cpu_s = -1;
+  size_t width = 0;
+  std::vector<int> outputs;
+};
+
+RowLayout Layout(const nlohmann::json& body) {
+  RowLayout l;
+  l.outputs.assign(dynamics::kOutputCount, -1);
+  const auto f = body.find("fields");
+  if (f == body.end() || !f->is_array()) return l;
+  l.width = f->size();
+  for (size_t c = 0; c < f->size(); ++c) {
+    if (!(*f)[c].is_string()) continue;
+    const std::string& name = (*f)[c].get_ref<const std::string&>();
+    if (name == "job") l.job = static_cast<int>(c);
+    if (name == "cpu_s") l.cpu_s = static_cast<int>(c);
+    int k = 0;
+    dynamics::ForEachOutput([&](const auto& out) {
+      if (name == out.name) l.outputs[k] = static_cast<int>(c);
+      ++k;
+    });
+  }
+  return l;
+}
+
+// Reads `v`, the value of `key`, into `*out`: an integer for a count, a finite number for a real.
+template <typename T>
+Expected<bool> ReadValue(const nlohmann::json& v, const char* key, T* out) {
+  if (!(std::is_integral_v<T> ? v.is_number_integer() : v.is_number()))
+    return Error{std::string("result: missing or malformed '") + key + "'"};
+  *out = v.get<T>();
+  if constexpr (std::is_floating_point_v<T>)
+    if (!std::isfinite(*out)) return Error{std::string("result: '") + key + "' is not finite"};
+  return true;
+}
+
+// A result row of a version-3 RESULT (the values in the order of its "fields"), checked as
+// ResultFromJson checks an object.
+Expected<Result> ResultFromRow(const nlohmann::json& row, const RowLayout& l) {
+  if (l.width == 0) return Error{"result: a row of values without the message's 'fields'"};
+  if (row.size() != l.width)
+    return Error{"result: a row of " + std::to_string(row.size()) + " values, 'fields' names " +
+                 std::to_string(l.width)};
+  if (l.job < 0 || !row[l.job].is_string()) return Error{"result: missing job id"};
+  Result r;
+  r.job = row[l.job].get<std::string>();
+  std::string bad;
+  int k = 0;
+  dynamics::ForEachOutput([&](const auto& f) {
+    const int c = l.outputs[k++];
+    if (!bad.empty()) return;
+    if (c < 0) {
+      bad = std::string("result: missing or malformed '") + f.name + "'";
+      return;
+    }
+    if (auto read = ReadValue(row[c], f.name, &(r.*f.member)); !read) bad = read.error();
+  });
+  if (!bad.empty()) return Error{bad};
+  if (l.cpu_s < 0) return Error{"result: missing or malformed 'cpu_s'"};
+  if (auto read = ReadValue(row[l.cpu_s], "cpu_s", &r.cpu_s); !read) return Error{read.error()};
+  if (auto range = CheckRanges(r, false); !range) return Error{range.error()};
+  return r;
 }
 
 // The typed message of a body already checked against Required(type).
@@ -327,16 +422,20 @@ Message FromBody(Type type, const nlohmann::json& b, std::vector<double> samples
     case Type::kResult: {
       Results m;
       m.credit = b["credit"].get<long>();
+      const RowLayout layout = Layout(b);
       size_t position = 0;
       for (const auto& jr : b["results"]) {
-        auto r = ResultFromJson(jr);
+        auto r = jr.is_array() ? ResultFromRow(jr, layout) : ResultFromJson(jr);
         if (r) {
           m.results.push_back(std::move(r).value());
         } else {
-          const auto job = jr.is_object() ? jr.find("job") : jr.end();
-          m.bad.push_back({position,
-                           job != jr.end() && job->is_string() ? job->get<std::string>() : "",
-                           r.error()});
+          std::string job;
+          if (jr.is_object() && jr.contains("job") && jr["job"].is_string())
+            job = jr["job"].get<std::string>();
+          if (jr.is_array() && layout.job >= 0 && static_cast<size_t>(layout.job) < jr.size() &&
+              jr[layout.job].is_string())
+            job = jr[layout.job].get<std::string>();
+          m.bad.push_back({position, job, r.error()});
         }
         ++position;
       }
@@ -358,6 +457,10 @@ Message FromBody(Type type, const nlohmann::json& b, std::vector<double> samples
         if (m.text == ByeText(r)) m.reason = r;
       return m;
     }
+    case Type::kStatusRequest:
+      return StatusRequest{};
+    case Type::kStatus:
+      return StatusReply{b["status"]};
   }
   return Heartbeat{};
 }
@@ -368,10 +471,23 @@ Error Malformed(std::string message) {
 
 }  // namespace
 
-std::vector<std::string> Encode(const Message& m) {
+std::optional<int> HeaderVersion(const std::vector<std::string>& frames) {
+  if (frames.empty()) return std::nullopt;
+  const std::string& h = frames[0];
+  const std::string prefix = std::string(kProtocol) + "/";
+  if (h.rfind(prefix, 0) != 0) return std::nullopt;
+  const auto space = h.find(' ');
+  const std::string v = h.substr(
+      prefix.size(), space == std::string::npos ? std::string::npos : space - prefix.size());
+  if (v.empty() || v.size() > 4 || v.find_first_not_of("0123456789") != std::string::npos)
+    return std::nullopt;
+  return std::stoi(v);
+}
+
+std::vector<std::string> Encode(const Message& m, int version) {
   const Type type = TypeOf(m);
   std::vector<std::string> f;
-  f.push_back(std::string(kProtocol) + "/" + std::to_string(kVersion) + " " + Name(type));
+  f.push_back(std::string(kProtocol) + "/" + std::to_string(version) + " " + Name(type));
   f.push_back(std::visit(BodyOf{}, m).dump());
   if (const auto* rec = std::get_if<Record>(&m)) {
     std::string raw(rec->samples.size() * sizeof(double), '\0');
@@ -507,6 +623,29 @@ Expected<Job> JobFromJson(const nlohmann::json& o) {
   j.poison = o.value("poison", false);
   j.fail = o.value("fail", false);
   return j;
+}
+
+nlohmann::json ResultFields() {
+  nlohmann::json f = {"job", "cpu_s"};
+  dynamics::ForEachOutput([&](const auto& out) { f.push_back(out.name); });
+  return f;
+}
+
+Expected<bool> CheckResult(const Result& r) {
+  // JSON has no NaN or infinity (they would arrive as null): named here, as ResultFromJson would.
+  std::string bad;
+  dynamics::ForEachOutput([&](const auto& f) {
+    if constexpr (std::is_floating_point_v<typename std::decay_t<decltype(f)>::Type>)
+      if (bad.empty() && !std::isfinite(r.*f.member))
+        bad = std::string("result: '") + f.name + "' is not finite";
+  });
+  if (bad.empty() && !std::isfinite(r.cpu_s)) bad = "result: 'cpu_s' is not finite";
+  if (r.harmonic)
+    for (double v : r.harmonic->poincare)
+      if (bad.empty() && !std::isfinite(v))
+        bad = "result: 'poincare' holds a value that is not a finite number";
+  if (!bad.empty()) return Error{bad};
+  return CheckRanges(r, r.harmonic.has_value());
 }
 
 nlohmann::json ToJson(const Result& r) {

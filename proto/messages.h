@@ -1,6 +1,6 @@
 // The wire contract between scheduler and workers (DESIGN.md): multipart ZeroMQ messages.
 //
-//   frame 1  header  "vida/2 TYPE"        protocol name, version, message type
+//   frame 1  header  "vida/3 TYPE"        protocol name, version, message type
 //   frame 2  body    JSON object          fields per type, below
 //   frame 3  samples little-endian float64 (RECORD only)
 //
@@ -13,11 +13,18 @@
 //   JOB            s->w {jobs: [Job...]}
 //   RECORD_REQUEST w->s {hash}
 //   RECORD         s->w {hash, dt, name} + samples
-//   RESULT         w->s {results: [Result...], credit}
+//   RESULT         w->s {results: [Result...], credit, fields}  a Result is an object or (v3)
+//                        a row of values in the order of "fields" (see ResultFields)
 //   FAILURE        w->s {job, retryable, message, credit}
 //   HEARTBEAT      both {held: [job ids], running: [job ids]} (worker) / {} (scheduler)
 //   DRAIN          w->s {returned: [job ids]}         the worker is leaving after its jobs
 //   BYE            both {reason}
+//   STATUS_REQUEST c->s {}                              `vida status --connect` (no HELLO)
+//   STATUS         s->c {status: object}               the summary `vida status --db` prints
+//
+// Version 3 batches: a worker holds a window of jobs the scheduler sizes to its threads and its
+// measured rate (one JOB carries up to 256), and sends its results in batches (RESULT) within
+// 20 ms; a peer of another version gets a REFUSE in its own version's header, naming both.
 //
 // Each type is a struct below (Hello ... Bye); Message is their variant. A message of another
 // version, an unknown type, a body that is not a JSON object or lacks a field of its type is an
@@ -36,7 +43,8 @@
 namespace vida::proto {
 
 inline constexpr const char* kProtocol = "vida";
-inline constexpr int kVersion = 2;  // 2: the demand outputs in RESULT (schema version 2)
+// 2: the demand outputs in RESULT (schema version 2); 3: batched leases and results, STATUS.
+inline constexpr int kVersion = 3;
 
 enum class Type {
   kHello,
@@ -51,6 +59,8 @@ enum class Type {
   kHeartbeat,
   kDrain,
   kBye,
+  kStatusRequest,
+  kStatus,
 };
 const char* Name(Type t);
 
@@ -102,6 +112,11 @@ nlohmann::json ToJson(const Result& r);
 // time beyond two of them (unless the job is harmonic), a speed, impulse, stress or force beyond
 // kMaxSpeedMs, kMaxImpulseNs, kMaxStressPa or kMaxForceN, and n_imp above n_imp_all.
 Expected<Result> ResultFromJson(const nlohmann::json& j);
+// The same range checks on a result already in memory (a worker checks its own before sending).
+Expected<bool> CheckResult(const Result& r);
+// The names of a version-3 result row, in order: job, cpu_s, then each output (RESULT's
+// "fields"; a row's values follow them, and a decoder finds each value by its name).
+nlohmann::json ResultFields();
 // The bounds of the physical ranges, defined with the outputs.
 using dynamics::kEnergyRoundOff;
 using dynamics::kMaxBalanceResidual;
@@ -194,12 +209,20 @@ struct Bye {
 Bye MakeBye(ByeReason reason);
 const char* ByeText(ByeReason reason);  // kOther: ""
 
+struct StatusRequest {};  // c->s
+struct StatusReply {      // s->c (STATUS)
+  nlohmann::json status = nlohmann::json::object();
+};
+
 using Message = std::variant<Hello, Welcome, Refuse, Credit, Jobs, RecordRequest, Record, Results,
-                             Failure, Heartbeat, Drain, Bye>;
+                             Failure, Heartbeat, Drain, Bye, StatusRequest, StatusReply>;
 Type TypeOf(const Message& m);
 
-// The frames of a message; Decode(Encode(m)) gives m back.
-std::vector<std::string> Encode(const Message& m);
+// The frames of a message; Decode(Encode(m)) gives m back. `version`: the header's (a REFUSE to
+// a peer of another version is written in its version, so that it can read why).
+std::vector<std::string> Encode(const Message& m, int version = kVersion);
+// The protocol version a message's header claims ("vida/N ..."), or nullopt.
+std::optional<int> HeaderVersion(const std::vector<std::string>& frames);
 // Fails with ErrorCode::kProtocolVersion for another protocol version, kMalformedMessage for
 // anything else wrong (frames, header, body, a field missing or of the wrong type).
 Expected<Message> Decode(const std::vector<std::string>& frames);

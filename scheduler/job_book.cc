@@ -1,6 +1,7 @@
 #include "scheduler/job_book.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <utility>
 
@@ -42,6 +43,8 @@ std::optional<std::string> JobBook::Hello(const std::string& identity, const std
   p.name = name;
   p.threads = static_cast<int>(threads);
   p.last_seen = now;
+  p.rate_since = now;
+  p.window = p.peak_window = Window(p);
   fx->logs.push_back("worker " + p.name + " joined (" + std::to_string(p.threads) + " threads)");
   peers_[identity] = std::move(p);
   return std::nullopt;
@@ -51,26 +54,50 @@ void JobBook::Seen(const std::string& identity, double now) {
   if (auto p = peers_.find(identity); p != peers_.end()) p->second.last_seen = now;
 }
 
-void JobBook::AddCredit(Peer& p, long credit, Effects* fx) {
+long JobBook::Window(const Peer& p) const {
+  const long base = static_cast<long>(p.threads) * std::max(1, o_.prefetch_per_thread);
+  if (p.rate <= 0) return base;
+  const long cap =
+      std::max(base, std::min(static_cast<long>(p.threads) * kMaxJobsPerThread, kMaxWindow));
+  const double want = std::ceil(p.rate * kHoldS);
+  return want >= static_cast<double>(cap) ? cap : std::max(base, static_cast<long>(want));
+}
+
+void JobBook::AddCredit(Peer& p, long credit, double now, Effects* fx) {
   // The worker's own window is threads x prefetch_per_thread jobs in hand (WELCOME says so); a
-  // claim beyond it would let one peer hoard the queue.
-  const long window = static_cast<long>(p.threads) * std::max(1, o_.prefetch_per_thread);
-  const long room = std::max(0L, window - static_cast<long>(p.jobs.size()) - p.credit);
+  // claim beyond the book's window would let one peer hoard the queue.
+  if (now - p.rate_since >= kRateEveryS) {
+    const double measured = (p.accepted - p.accepted_since) / (now - p.rate_since);
+    p.rate = p.rate > 0 ? 0.5 * (p.rate + measured) : measured;
+    p.rate_since = now;
+    p.accepted_since = p.accepted;
+  }
+  const long room = std::max(0L, p.window - static_cast<long>(p.jobs.size()) - p.credit);
   if (credit > room) {
-    if (!p.credit_capped)
-      fx->logs.push_back("worker " + p.name + " asked for more jobs than its " +
-                         std::to_string(window) +
-                         " (threads x prefetch_per_thread): its credit is capped");
-    p.credit_capped = true;
+    // An honest worker gives back one credit per job it finished, so it may ask beyond the room
+    // of a window that has just shrunk, never beyond the largest it was granted.
+    if (!p.credit_capped && credit > p.peak_window)
+      fx->logs.push_back(
+          "worker " + p.name + " asked for more jobs than its " + std::to_string(p.window) +
+          (p.rate > 0 ? " (its measured rate)" : " (threads x prefetch_per_thread)") +
+          ": its credit is capped");
+    if (credit > p.peak_window) p.credit_capped = true;
     credit = room;
   }
   p.credit += credit;
+  if (credit <= 0) return;  // a draining peer (credit 0) is given nothing more
+  // A grown window is credit the peer did not know to ask for (it counts threads x prefetch).
+  const long window = Window(p);
+  if (window > p.window)
+    p.credit = std::min(p.credit + (window - p.window), window - static_cast<long>(p.jobs.size()));
+  p.window = window;
+  p.peak_window = std::max(p.peak_window, window);
 }
 
 void JobBook::Credit(const std::string& identity, long credit, double now, Effects* fx) {
   auto p = peers_.find(identity);
   if (p == peers_.end()) return;
-  AddCredit(p->second, credit, fx);
+  AddCredit(p->second, credit, now, fx);
   Dispatch(p->second, now, fx);
 }
 
@@ -216,6 +243,7 @@ void JobBook::Result(const std::string& identity, const std::string& job, size_t
   }
   w.seq = l->second.job.seq;
   w.attempts = l->second.attempts;
+  ++p.accepted;
   p.jobs.erase(job);
   leases_.erase(l);
   attempts_.erase(job);

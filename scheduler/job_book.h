@@ -6,7 +6,13 @@
 // scheduler.cc, or a test) applies: store writes, jobs to send, log lines, peers gone.
 //
 // The rules (DESIGN.md, docs/reliability.md):
-//  - credit: a peer never holds more than threads x prefetch_per_thread jobs (leased + credit);
+//  - credit: a peer never holds more than its window of jobs (leased + credit): threads x
+//    prefetch_per_thread until the book has measured how fast it returns results, then enough
+//    for kHoldS of its measured rate (batched leases: a fast peer of trivial jobs holds hundreds,
+//    one of minute-long simulations its threads x prefetch), never more than threads x
+//    kMaxJobsPerThread nor kMaxWindow. The rate is the book's own count of the results it
+//    accepted over its clock, not anything the peer says: a peer that returns nothing keeps the
+//    smallest window;
 //  - a lease ends at now + lease_s and is renewed only by its holder's heartbeat `held` list;
 //  - a peer silent for more than heartbeat_s x liveness is lost; of its jobs, only those that may
 //    have been running are charged an attempt (its last heartbeat's `running`, else the first
@@ -81,6 +87,11 @@ class JobBook {
   static constexpr size_t kLowWater = 4096, kRefill = 8192;
   // Completed jobs a session remembers, to tell its duplicates from stale results.
   static constexpr size_t kRecentResults = 1024;
+  // Batched leases: a peer's window holds kHoldS of its measured rate of results (s), measured
+  // over intervals of at least kRateEveryS (s), within threads x kMaxJobsPerThread and
+  // kMaxWindow jobs (a heartbeat lists them all: 8192 ids are ~300 kB).
+  static constexpr double kHoldS = 0.25, kRateEveryS = 0.2;
+  static constexpr long kMaxJobsPerThread = 512, kMaxWindow = 8192;
 
   struct Peer {
     std::string identity, name;
@@ -95,6 +106,12 @@ class JobBook {
     std::unordered_map<std::string, long> completed;
     std::deque<std::string> completed_order;
     bool credit_capped = false;  // logged once per session
+    long window = 0;             // jobs it may hold now (Window), as last granted
+    long peak_window = 0;        // the largest window granted this session
+    long accepted = 0;           // results accepted from this session
+    double rate = 0;             // results per second, measured (0: not yet)
+    double rate_since = 0;       // start of the current measuring interval (monotonic s)
+    long accepted_since = 0;     // `accepted` then
   };
   struct Lease {
     std::string identity;  // the holder
@@ -117,7 +134,8 @@ class JobBook {
                                    long threads, double now, Effects* fx);
   // Any message from a known peer: it is alive.
   void Seen(const std::string& identity, double now);
-  // More credit (capped), then jobs to it.
+  // More credit (capped at the peer's window), then jobs to it. The window is re-measured here
+  // (`now`); when it has grown, the growth is credit too.
   void Credit(const std::string& identity, long credit, double now, Effects* fx);
   // One good result of a RESULT message, `item` its index there.
   void Result(const std::string& identity, const std::string& job, size_t item, Effects* fx);
@@ -148,6 +166,8 @@ class JobBook {
   // Nothing queued, leased or left in the source.
   bool Finished() const { return queue_.empty() && leases_.empty() && exhausted_; }
   const Peer* peer(const std::string& identity) const;
+  // The jobs `p` may hold (leased + credit), from its threads and its measured rate.
+  long Window(const Peer& p) const;
   const std::map<std::string, Peer>& peers() const { return peers_; }
   const Lease* lease(const std::string& job) const;
   size_t leased() const { return leases_.size(); }
@@ -156,7 +176,7 @@ class JobBook {
   long duplicates() const { return duplicates_; }
 
  private:
-  void AddCredit(Peer& p, long credit, Effects* fx);
+  void AddCredit(Peer& p, long credit, double now, Effects* fx);
   void Dispatch(Peer& p, double now, Effects* fx);
   void Requeue(const std::string& job, const std::string& reason, bool charge, Effects* fx);
   void Remove(const std::string& identity, bool left, const std::string& why, Effects* fx);

@@ -13,6 +13,7 @@
 
 #include "engine/common/overloaded.h"
 #include "proto/curve.h"
+#include "scheduler/status_summary.h"
 
 namespace vida::scheduler {
 
@@ -219,7 +220,44 @@ std::vector<store::JobRow> Scheduler::ReadPending(size_t max) {
 
 namespace {}  // namespace
 
+void Scheduler::RefuseVersion(const std::string& identity, const std::vector<std::string>& frames,
+                              const std::string& why) {
+  // In the peer's own version when it is a plain number, so that an older worker can read it
+  // (its REFUSE has the same single field in every version) and exit saying why.
+  const int version = proto::HeaderVersion(frames).value_or(proto::kVersion);
+  const std::vector<std::string> out = proto::Encode(proto::Refuse{why}, version);
+  try {
+    if (sock_->send(zmq::buffer(identity), zmq::send_flags::sndmore | zmq::send_flags::dontwait)) {
+      sock_->send(zmq::buffer(out[0]), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
+      sock_->send(zmq::buffer(out[1]), zmq::send_flags::dontwait);
+    }
+  } catch (const zmq::error_t&) {
+    // The peer has gone.
+  }
+}
+
+Status Scheduler::OnStatusRequest(const std::string& identity) {
+  // Any peer that got through the handshake (CURVE when on) may ask; the summary is read at
+  // most once per kStatusEveryS, so a peer asking in a loop costs the loop little.
+  const double now = Now();
+  if (!status_cache_ || now - status_at_ >= kStatusEveryS) {
+    if (auto f = store_.Flush(); !f) return f;  // the summary shows every write so far
+    last_flush_ = now;
+    auto summary = StatusSummary(store_);
+    if (!summary) {
+      Log("cannot summarise the campaign for a status request: " + summary.error());
+      Send(identity, proto::Refuse{"status: " + summary.error()});
+      return Status::Ok();
+    }
+    status_cache_ = std::move(summary).value();
+    status_at_ = now;
+  }
+  Send(identity, proto::StatusReply{*status_cache_});
+  return Status::Ok();
+}
+
 Status Scheduler::Handle(const std::string& identity, const proto::Message& m) {
+  if (std::holds_alternative<proto::StatusRequest>(m)) return OnStatusRequest(identity);
   if (!book_.peer(identity) && !std::holds_alternative<proto::Hello>(m)) {
     if (const auto* r = std::get_if<proto::Results>(&m))
       book_.CountStale(static_cast<long>(r->results.size() + r->bad.size()));
@@ -330,12 +368,24 @@ store::ResultRow Row(const proto::Result& r, long seq, int attempts, const std::
 
 Status Scheduler::Apply(Effects& fx, const std::vector<proto::Result>* results) {
   const double wall = Wall();
-  for (const StoreWrite& w : fx.writes) {
+  for (size_t i = 0; i < fx.writes.size(); ++i) {
+    const StoreWrite& w = fx.writes[i];
     switch (w.kind) {
-      case StoreWrite::Kind::kLease:
-        if (auto r = store_.Lease(w.seq, w.worker, wall + o_.execution.lease_s, w.attempts); !r)
+      case StoreWrite::Kind::kLease: {
+        // Consecutive jobs leased to one worker with the same attempts: one statement.
+        size_t last = i;
+        while (last + 1 < fx.writes.size() &&
+               fx.writes[last + 1].kind == StoreWrite::Kind::kLease &&
+               fx.writes[last + 1].seq == fx.writes[last].seq + 1 &&
+               fx.writes[last + 1].attempts == w.attempts && fx.writes[last + 1].worker == w.worker)
+          ++last;
+        if (auto r = store_.LeaseRange(w.seq, fx.writes[last].seq, w.worker,
+                                       wall + o_.execution.lease_s, w.attempts);
+            !r)
           return r;
+        i = last;
         break;
+      }
       case StoreWrite::Kind::kRequeue:
         if (auto r = store_.Requeue(w.seq, w.attempts, w.reason); !r) return r;
         break;
@@ -523,7 +573,7 @@ Expected<bool> Scheduler::Run(bool final) {
       auto msg = proto::Decode(frames);
       if (!msg) {
         Log("refused a message from " + who + ": " + msg.error());
-        if (msg.code() == ErrorCode::kProtocolVersion) Send(identity, proto::Refuse{msg.error()});
+        if (msg.code() == ErrorCode::kProtocolVersion) RefuseVersion(identity, frames, msg.error());
         if (auto r = Violation(identity, msg.error()); !r) return Error{r.error()};
         continue;
       }

@@ -69,6 +69,9 @@ struct SchedulerOptions {
   const Clock* clock = nullptr;
 };
 
+// A status request is answered from a summary at most this old (s).
+inline constexpr double kStatusEveryS = 0.5;
+
 // How long a scheduler whose campaign is complete still answers HELLOs (s).
 inline constexpr double kLateHelloWindow = 1.0;
 
@@ -127,6 +130,11 @@ class Scheduler {
   Status OnRecordRequest(const std::string& identity, const proto::RecordRequest& m);
   Status OnDrain(const std::string& identity, const proto::Drain& m);
   Status OnBye(const std::string& identity);
+  // STATUS_REQUEST (vida status --connect): the summary of the database, from any peer.
+  Status OnStatusRequest(const std::string& identity);
+  // A REFUSE naming the version, in the header version of the peer's message `frames`.
+  void RefuseVersion(const std::string& identity, const std::vector<std::string>& frames,
+                     const std::string& why);
   // Liveness and leases (the book), heartbeats out, jobs to whoever has credit.
   Status Tick();
   void Report(bool force);
@@ -177,7 +185,9 @@ class Scheduler {
   double last_drop_log_ = -1e300;
   long total_ = 0, done_ = 0, failed_ = 0, duplicates_ = 0;
   double started_ = 0, last_flush_ = 0, last_tick_ = 0, last_report_ = 0;
-  std::deque<std::pair<double, long>> rate_;  // (time, done) samples
+  std::deque<std::pair<double, long>> rate_;    // (time, done) samples
+  std::optional<nlohmann::json> status_cache_;  // the last summary sent (OnStatusRequest)
+  double status_at_ = 0;                        // when it was read (monotonic s)
 };
 
 }  // namespace vida::scheduler

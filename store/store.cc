@@ -180,8 +180,10 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
   };
   // A fault of SQLite's, classified; a fault of the file's content is bad input.
   auto sqlite_fail = [&](Error e) { return fail(s->Classify(), std::move(e)); };
-  if (sqlite3_open_v2(path.c_str(), &s->db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) !=
-      SQLITE_OK)
+  // NOMUTEX: a Store has one owner thread (store.h), so SQLite's per-call lock is pure cost.
+  if (sqlite3_open_v2(path.c_str(), &s->db_,
+                      SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
+                      nullptr) != SQLITE_OK)
     return sqlite_fail(s->Fault("opening"));
   sqlite3_busy_timeout(s->db_, 5000);
   {
@@ -632,14 +634,19 @@ Expected<long> Store::JobSeq(const std::string& id) {
 }
 
 Expected<bool> Store::Lease(long job, const std::string& worker, double deadline, int attempts) {
+  return LeaseRange(job, job, worker, deadline, attempts);
+}
+
+Expected<bool> Store::LeaseRange(long first, long last, const std::string& worker, double deadline,
+                                 int attempts) {
   if (auto b = Begin(); !b) return b;
   auto st = Prepare(
       "UPDATE jobs SET status = 'leased', worker = ?, lease_deadline = ?, attempts = ?,"
-      " updated_at = ? WHERE seq = ? AND status != 'done'");
+      " updated_at = ? WHERE seq BETWEEN ? AND ? AND status != 'done'");
   if (!st) return Error{st.error()};
-  Bind(*st).Text(worker).Real(deadline).Int(attempts).Real(Now()).Int(job);
+  Bind(*st).Text(worker).Real(deadline).Int(attempts).Real(Now()).Int(first).Int(last);
   VIDA_STEP(*st, "leasing a job");
-  ++writes_;
+  writes_ += static_cast<int>(last - first + 1);
   return true;
 }
 

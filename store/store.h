@@ -143,6 +143,10 @@ class Store {
   // Batched writes (committed by Flush). Jobs are addressed by seq (an integer key keeps the
   // writes local in the table; the content-hash ids are random).
   Expected<bool> Lease(long job, const std::string& worker, double deadline, int attempts);
+  // Lease of the jobs first..last (seq), every one of them leased to `worker` with `attempts`:
+  // one statement for a batch of consecutive jobs (batched leases).
+  Expected<bool> LeaseRange(long first, long last, const std::string& worker, double deadline,
+                            int attempts);
   Expected<bool> Requeue(long job, int attempts, const std::string& reason);
   // Stores a result exactly once: returns false (and counts a duplicate) when the job has one.
   Expected<bool> Complete(const ResultRow& r);

@@ -249,12 +249,21 @@ def test_protocol_garbage_is_refused():
         d.setsockopt(zmq.LINGER, 0)
         d.connect(f"tcp://127.0.0.1:{port}")
         time.sleep(0.3)
-        for frames in ([b"junk"], [b"vida/2 HELLO", b"not json"], [b"vida/2 HELLO", b"{}"],
-                       [b"vida/2 HELLO"], [b"vida/2 UNKNOWN", b"{}"], [b"\xff\xfe", b"\x00" * 100],
-                       [b"vida/2 RESULT", b'{"results": [{"job": "x"}], "credit": 1}'],
-                       [b"vida/2 CREDIT", b'{"credit": "lots"}']):
+        for frames in ([b"junk"], [b"vida/3 HELLO", b"not json"], [b"vida/3 HELLO", b"{}"],
+                       [b"vida/3 HELLO"], [b"vida/3 UNKNOWN", b"{}"], [b"\xff\xfe", b"\x00" * 100],
+                       [b"vida/3 RESULT", b'{"results": [{"job": "x"}], "credit": 1}'],
+                       [b"vida/3 CREDIT", b'{"credit": "lots"}']):
             d.send_multipart(frames)
         d.send_multipart([b"vida/9 HELLO", b"{}"])
+        # A worker of version 2 (before batched results): refused in its own header, so it can say why.
+        old = ctx.socket(zmq.DEALER)
+        old.setsockopt(zmq.LINGER, 0)
+        old.connect(f"tcp://127.0.0.1:{port}")
+        old.send_multipart([b"vida/2 HELLO", b'{"worker": "old", "host": "h", "pid": 1, "threads": 1}'])
+        assert old.poll(5000), "no answer to a version-2 HELLO"
+        refusal = old.recv_multipart()
+        assert refusal[0] == b"vida/2 REFUSE" and b"version 2 is not supported (this is version 3)" in refusal[1], refusal
+        old.close()
         poller = zmq.Poller()
         poller.register(d, zmq.POLLIN)
         got = []
@@ -262,8 +271,8 @@ def test_protocol_garbage_is_refused():
         while time.time() < end and not any(b"REFUSE" in f[0] for f in got):
             if poller.poll(200):
                 got.append(d.recv_multipart())
-        assert any(f[0] == b"vida/2 REFUSE" and b"version 9" in f[1] for f in got), got
-        assert any(f[0] == b"vida/2 BYE" for f in got), got  # results from an unknown session
+        assert any(f[0] == b"vida/9 REFUSE" and b"version 9" in f[1] for f in got), got
+        assert any(f[0] == b"vida/3 BYE" for f in got), got  # results from an unknown session
         assert s.poll() is None, "the scheduler died on garbage"
         w = worker(port, 1, log, "honest")
         assert wait(s, 60, "scheduler") == 0
@@ -323,7 +332,7 @@ def test_curve_authentication():
                 d.curve_publickey = key_field(key_file, "public-key")
                 d.curve_secretkey = key_field(key_file, "secret-key")
             d.connect(f"tcp://127.0.0.1:{port}")
-            d.send_multipart([b"vida/2 HELLO", b'{"worker": "probe", "host": "h", "pid": 1, "threads": 1}'])
+            d.send_multipart([b"vida/3 HELLO", b'{"worker": "probe", "host": "h", "pid": 1, "threads": 1}'])
             got = d.poll(1500)
             d.close()
             return bool(got)
@@ -344,6 +353,17 @@ def test_curve_authentication():
         # Nothing was handed out to the refused clients.
         assert rows(dbf, "SELECT count(*) FROM jobs WHERE attempts > 0")[0][0] == 0
         assert rows(dbf, "SELECT count(*) FROM workers")[0][0] == 0
+        # vida status --connect over CURVE: the allowed key gets the summary; no keys, or a key
+        # not allowed, gets nothing (and says so, exit 1).
+        r = subprocess.run([VIDA, "status", "--connect", f"tcp://127.0.0.1:{port}", "--keys", wkeys, "--key-name", "rack1"],
+                           capture_output=True, text=True, timeout=30)
+        assert r.returncode == 0 and "campaign auth (tcp://127.0.0.1:" in r.stdout and "jobs: 10 total, 0 done" in r.stdout, (r.stdout, r.stderr)
+        r = subprocess.run([VIDA, "status", "--connect", f"tcp://127.0.0.1:{port}", "--timeout", "1"],
+                           capture_output=True, text=True, timeout=30)
+        assert r.returncode == 1 and "no status from" in r.stderr and "--keys" in r.stderr and "campaign" not in r.stdout, (r.stdout, r.stderr)
+        r = subprocess.run([VIDA, "status", "--connect", f"tcp://127.0.0.1:{port}", "--keys", bad, "--key-name", "intruder",
+                            "--timeout", "1"], capture_output=True, text=True, timeout=30)
+        assert r.returncode == 1 and "does not allow this key" in r.stderr and r.stdout == "", (r.stdout, r.stderr)
         # A worker without keys cannot join either; the allowed one runs the campaign.
         w = subprocess.Popen([VIDA, "worker", "--allow-test-jobs", "--connect", f"tcp://127.0.0.1:{port}", "--keys", wkeys,
                               "--key-name", "rack1", "--threads", "1", "--name", "rack1"], stdout=log, stderr=subprocess.STDOUT)
@@ -369,13 +389,13 @@ def test_garbage_worker_is_dropped():
         ctx = zmq.Context()
         d = harness.fake_worker(ctx, port, "liar")
         for _ in range(3):
-            d.send_multipart([b"vida/2 RESULT", b"{not json"])
+            d.send_multipart([b"vida/3 RESULT", b"{not json"])
         got = []
         end = time.time() + 5
-        while time.time() < end and not any(f[0] == b"vida/2 BYE" for f in got):
+        while time.time() < end and not any(f[0] == b"vida/3 BYE" for f in got):
             if d.poll(200):
                 got.append(d.recv_multipart())
-        assert any(f[0] == b"vida/2 BYE" and b"malformed" in f[1] for f in got), got
+        assert any(f[0] == b"vida/3 BYE" and b"malformed" in f[1] for f in got), got
         d.close()
         ctx.term()
         w = worker(port, 1, log, "honest")
@@ -461,10 +481,10 @@ def test_malformed_job_is_failed_not_dropped():
         d = ctx.socket(zmq.DEALER)
         d.setsockopt(zmq.LINGER, 0)
         d.connect(f"tcp://127.0.0.1:{port}")
-        d.send_multipart([b"vida/2 HELLO", b'{"worker": "probe", "host": "h", "pid": 1, "threads": 1}'])
+        d.send_multipart([b"vida/3 HELLO", b'{"worker": "probe", "host": "h", "pid": 1, "threads": 1}'])
         assert d.poll(10000), "no WELCOME"
         welcome = d.recv_multipart()
-        assert welcome[0] == b"vida/2 WELCOME", welcome
+        assert welcome[0] == b"vida/3 WELCOME", welcome
         d.close()
         s.kill()
         s.wait()
@@ -477,21 +497,21 @@ def test_malformed_job_is_failed_not_dropped():
         try:
             assert router.poll(10000), "the worker said nothing"
             ident, header, _ = router.recv_multipart()
-            assert header == b"vida/2 HELLO", header
+            assert header == b"vida/3 HELLO", header
             router.send_multipart([ident, *welcome])
             job = {"id": "j-null-gap", "kind": "benchmark", "gap": None, "cor": 0.5, "sa": 1.0, "scale": 1.0}
-            router.send_multipart([ident, b"vida/2 JOB", json.dumps({"jobs": [job]}).encode()])
+            router.send_multipart([ident, b"vida/3 JOB", json.dumps({"jobs": [job]}).encode()])
             failure = None
             end = time.time() + 10
             while failure is None and time.time() < end:
                 if router.poll(200):
                     f = router.recv_multipart()
-                    if f[1] == b"vida/2 FAILURE":
+                    if f[1] == b"vida/3 FAILURE":
                         failure = json.loads(f[2])
             assert failure is not None, "the malformed job was dropped without a word"
             assert failure["job"] == "j-null-gap" and failure["retryable"] is False, failure
             assert "gap is missing or not a finite number" in failure["message"], failure
-            router.send_multipart([ident, b"vida/2 BYE", b'{"reason": "campaign complete"}'])
+            router.send_multipart([ident, b"vida/3 BYE", b'{"reason": "campaign complete"}'])
             assert wait(w, 30, "worker") == 0
         finally:
             if w.poll() is None:
@@ -553,12 +573,53 @@ def test_ida_rerun_with_other_designs():
     assert rows(dbf, "SELECT count(*) FROM results")[0][0] == 60 + 4 * 4 * 6
 
 
+def test_status_connect_asks_the_running_scheduler():
+    """vida status --connect: the summary vida status --db prints, from the scheduler itself."""
+    import json
+    cfg = bench_config("live", 30, 0.05)
+    dbf = os.path.join(TMP, "live.db")
+    port = free_port()
+    logpath = os.path.join(TMP, "live.log")
+    with open(logpath, "w") as log:
+        s = scheduler(cfg, dbf, port, log)
+        wait_for(lambda: "listening on" in open(logpath).read(), 30, "the scheduler to listen")
+        endpoint = f"tcp://127.0.0.1:{port}"
+        r = subprocess.run([VIDA, "status", "--connect", endpoint], capture_output=True, text=True, timeout=30)
+        assert r.returncode == 0, r.stderr
+        assert f"campaign live ({endpoint}), T1 = " in r.stdout and "jobs: 30 total, 0 done, 0 failed, 0 running, 30 pending" in r.stdout, r.stdout
+        live = json.loads(subprocess.run([VIDA, "status", "--connect", endpoint, "--json"], capture_output=True, text=True,
+                                         timeout=30, check=True).stdout)
+        w = worker(port, 2, log, "w-live")
+        assert wait(s, 60, "scheduler") == 0 and wait(w, 30, "worker") == 0
+    # The same document as the file gives once the run is over (the counts moved on, the keys did not).
+    done = json.loads(subprocess.run([VIDA, "status", "--db", dbf, "--json"], capture_output=True, text=True, check=True).stdout)
+    assert sorted(live) == sorted(done) and live["campaign"] == done["campaign"] == "live", (live, done)
+    assert live["jobs"]["total"] == done["jobs"]["total"] == 30 and done["jobs"]["done"] == 30, (live, done)
+    # Bad usage: both sources, or neither, or --keys without --connect (exit 2, naming the flags).
+    for args in (["--db", dbf, "--connect", endpoint], [], ["--db", dbf, "--keys", TMP]):
+        r = subprocess.run([VIDA, "status", *args], capture_output=True, text=True)
+        assert r.returncode == 2 and ("--connect" in r.stderr or "excludes" in r.stderr), (args, r.stderr)
+    r = subprocess.run([VIDA, "status", "--connect", "127.0.0.1:5555"], capture_output=True, text=True)
+    assert r.returncode == 2 and "did you mean tcp://127.0.0.1:5555" in r.stderr, r.stderr
+
+
+def test_worker_idle_exit():
+    """vida worker --idle-exit: with no scheduler ever there, the worker leaves with code 0 and says why."""
+    endpoint = f"tcp://127.0.0.1:{free_port()}"  # nobody listens
+    r = subprocess.run([VIDA, "worker", "--connect", endpoint, "--threads", "1", "--idle-exit", "0.5"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, (r.returncode, r.stderr)
+    assert f"idle for 0.5 s (no scheduler at {endpoint}): exiting (--idle-exit)" in r.stderr, r.stderr
+    r = subprocess.run([VIDA, "worker", "--connect", endpoint, "--idle-exit", "-1"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "--idle-exit" in r.stderr, r.stderr
+
+
 TESTS = [test_embedded_equals_distributed, test_stages_end_to_end_on_demo, test_hunt_and_fill_ida,
          test_ida_rerun_with_other_designs, test_kill_worker, test_kill_scheduler_and_restart, test_test_jobs_need_the_flag,
          test_sigterm_drains_a_worker, test_poison_job, test_bad_configs_leave_db_untouched, test_protocol_garbage_is_refused,
          test_curve_authentication, test_garbage_worker_is_dropped, test_status_api_is_consistent_while_running,
          test_status_page_answers_only_to_its_own_host,
-         test_malformed_job_is_failed_not_dropped]
+         test_malformed_job_is_failed_not_dropped, test_status_connect_asks_the_running_scheduler, test_worker_idle_exit]
 
 if __name__ == "__main__":
     passed, failed = harness.run(TESTS, os.environ.get("VIDA_TEST"))

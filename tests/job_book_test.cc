@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -344,6 +345,61 @@ TEST_F(JobBookTest, JobsGoInMessagesOfAtMost256) {
   EXPECT_EQ(fx.sends[0].ids.size(), 256u);
   EXPECT_EQ(fx.sends[2].ids.size(), 88u);
   EXPECT_EQ(Writes(fx, Kind::kLease).size(), 600u);
+}
+
+// Batched leases: a peer that returns its results earns a window of kHoldS of its measured rate
+// (the book's count, over its clock), up to threads x kMaxJobsPerThread; a peer that returns
+// nothing keeps threads x prefetch_per_thread however much it asks for.
+TEST_F(JobBookTest, WindowGrowsWithTheMeasuredRateUpToItsCapAndNotForAHoarder) {
+  Jobs(100000);
+  std::vector<std::string> held = Join("fast", 1, 2);
+  ASSERT_EQ(held.size(), 2u);
+  ASSERT_EQ(Join("hoarder", 1, 1000000000).size(), 2u);
+  size_t most = 0;
+  for (int round = 0; round < 40; ++round) {
+    clock_.Advance(0.1);
+    Effects fx;
+    for (size_t i = 0; i < held.size(); ++i) Book().Result("fast", held[i], i, &fx);
+    Book().Credit("fast", static_cast<long>(held.size()), Now(), &fx);
+    Book().Credit("hoarder", 1000000000, Now(), &fx);
+    EXPECT_TRUE(Sent(fx, "hoarder").empty()) << "round " << round;
+    held = Sent(fx, "fast");
+    most = std::max(most, held.size());
+    EXPECT_LE(held.size(), static_cast<size_t>(JobBook::kMaxJobsPerThread));
+    EXPECT_EQ(static_cast<long>(held.size()), Book().Window(*Book().peer("fast")));
+  }
+  EXPECT_EQ(most, static_cast<size_t>(JobBook::kMaxJobsPerThread));
+  EXPECT_EQ(Book().Window(*Book().peer("hoarder")), 2);
+  EXPECT_EQ(Book().peer("hoarder")->jobs.size(), 2u);
+}
+
+// Fifty simulated workers (one thread each) on one book, heartbeat by heartbeat: each returns
+// what it holds and asks again. None starves: every one has jobs from its first heartbeat on,
+// including one that joins late while the others hold grown windows.
+TEST_F(JobBookTest, NoneOfFiftyWorkersStarves) {
+  Jobs(200000);
+  std::map<std::string, std::vector<std::string>> held;
+  std::map<std::string, int> first_jobs_at;
+  auto name = [](int i) { return "w" + std::to_string(i); };
+  for (int i = 0; i < 49; ++i) held[name(i)] = Join(name(i), 1, 2);
+  for (int beat = 1; beat <= 20; ++beat) {
+    clock_.Advance(1.0);
+    if (beat == 10) held[name(49)] = Join(name(49), 1, 2);
+    Effects fx;
+    for (auto& [who, ids] : held) {
+      if (!ids.empty() && !first_jobs_at.count(who)) first_jobs_at[who] = beat;
+      Beat(who, ids);
+      for (size_t k = 0; k < ids.size(); ++k) Book().Result(who, ids[k], k, &fx);
+      Book().Credit(who, static_cast<long>(ids.size()), Now(), &fx);
+    }
+    Book().Tick(Now(), &fx);
+    EXPECT_TRUE(Writes(fx, Kind::kRequeue).empty()) << "beat " << beat;
+    for (auto& [who, ids] : held) ids = Sent(fx, who);
+  }
+  ASSERT_EQ(first_jobs_at.size(), 50u);
+  for (const auto& [who, beat] : first_jobs_at)
+    EXPECT_LE(beat, who == name(49) ? 10 + 2 : 2) << who << " waited";
+  for (const auto& [who, ids] : held) EXPECT_FALSE(ids.empty()) << who << " starved at the end";
 }
 
 }  // namespace

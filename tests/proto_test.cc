@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -45,6 +47,8 @@ TEST(Proto, EveryTypeRoundTrips) {
       Drain{{"abc"}},
       MakeBye(ByeReason::kCampaignComplete),
       Bye{ByeReason::kOther, "something else"},
+      StatusRequest{},
+      StatusReply{{{"campaign", "c"}, {"jobs", {{"total", 3}}}}},
   };
   for (const Message& m : msgs) {
     const auto frames = Encode(m);
@@ -69,23 +73,23 @@ TEST(Proto, EveryTypeRoundTrips) {
 
 TEST(Proto, RefusesMalformedMessages) {
   const std::vector<std::pair<std::vector<std::string>, std::string>> bad = {
-      {{"vida/2 HELLO"}, "frames"},
+      {{"vida/3 HELLO"}, "frames"},
       {{"http/1 GET", "{}"}, "not a vida message"},
-      {{"vida/3 HELLO", "{}"}, "protocol version 3 is not supported"},
-      {{"vida/2 NONSENSE", "{}"}, "unknown message type"},
-      {{"vida/2 CREDIT", "{\"credit\": "}, "not a JSON object"},
-      {{"vida/2 CREDIT", "[1, 2]"}, "not a JSON object"},
-      {{"vida/2 CREDIT", "{}"}, "missing field 'credit'"},
-      {{"vida/2 CREDIT", "{\"credit\": -3}"}, "wrong type"},
-      {{"vida/2 RECORD", "{\"hash\": \"x\", \"dt\": 0.1, \"name\": \"n\"}", "abc"}, "not float64"},
-      {{"vida/2 RECORD", "{\"hash\": \"x\", \"dt\": 0.1, \"name\": \"n\"}"}, "needs 3 frames"},
+      {{"vida/2 HELLO", "{}"}, "protocol version 2 is not supported"},
+      {{"vida/3 NONSENSE", "{}"}, "unknown message type"},
+      {{"vida/3 CREDIT", "{\"credit\": "}, "not a JSON object"},
+      {{"vida/3 CREDIT", "[1, 2]"}, "not a JSON object"},
+      {{"vida/3 CREDIT", "{}"}, "missing field 'credit'"},
+      {{"vida/3 CREDIT", "{\"credit\": -3}"}, "wrong type"},
+      {{"vida/3 RECORD", "{\"hash\": \"x\", \"dt\": 0.1, \"name\": \"n\"}", "abc"}, "not float64"},
+      {{"vida/3 RECORD", "{\"hash\": \"x\", \"dt\": 0.1, \"name\": \"n\"}"}, "needs 3 frames"},
   };
   for (const auto& [frames, expect] : bad) {
     auto d = Decode(frames);
     ASSERT_FALSE(d) << frames[0];
     EXPECT_NE(d.error().find(expect), std::string::npos) << d.error();
     // Only a version mismatch is answered with REFUSE: callers tell it by its code.
-    EXPECT_EQ(d.code() == ErrorCode::kProtocolVersion, frames[0] == "vida/3 HELLO") << d.error();
+    EXPECT_EQ(d.code() == ErrorCode::kProtocolVersion, frames[0] == "vida/2 HELLO") << d.error();
     if (d.code() != ErrorCode::kProtocolVersion) {
       EXPECT_EQ(d.code(), ErrorCode::kMalformedMessage);
     }
@@ -241,25 +245,100 @@ TEST(Proto, RecordedMessagesDecodeAndReencode) {
   EXPECT_GE(n, 10);
 }
 
-// The worker's bytes: a recorded RESULT parsed and written back is the same JSON, key for key
-// and value for value: the wire carries every output of result_schema.h.
+// The worker's bytes: a recorded version-3 RESULT (rows of values named once by "fields") reads
+// into the same result as the recorded object of version 2, key for key and value for value: the
+// wire carries every output of result_schema.h either way.
 TEST(Proto, RecordedResultEncodesToTheSameBytes) {
   std::ifstream in(fs::path(VIDA_SOURCE_DIR) / "tests/data/proto/result.msg");
   std::string header, body;
   std::getline(in, header);
   std::getline(in, body);
-  const nlohmann::json recorded = nlohmann::json::parse(body)["results"][0];
+  auto m = Decode({header, body});
+  ASSERT_TRUE(m) << m.error();
+  const auto& rows = std::get<Results>(*m);
+  ASSERT_EQ(rows.results.size(), 1u);
+  ASSERT_TRUE(rows.bad.empty());
+  EXPECT_EQ(rows.results[0].n_imp, 948);
+  EXPECT_EQ(rows.results[0].cpu_s, 0.0092);
+  std::ifstream obj_in(fs::path(VIDA_SOURCE_DIR) / "tests/data/proto/result_object.json");
+  const nlohmann::json recorded = nlohmann::json::parse(obj_in);
+  EXPECT_EQ(ToJson(rows.results[0]).dump(), recorded.dump());
   auto r = ResultFromJson(recorded);
   ASSERT_TRUE(r) << r.error();
-  EXPECT_EQ(r->n_imp, 948);
-  EXPECT_EQ(r->cpu_s, 0.0092);
   EXPECT_EQ(ToJson(*r).dump(), recorded.dump());
+}
+
+// Version 3's rows: a value is found by its name in "fields", whatever the order; a row that does
+// not match them, or a value out of range, is a bad entry of the batch (with its job id).
+TEST(Proto, ResultRowsAreReadByFieldNameAndChecked) {
+  Result a;
+  a.job = "a";
+  a.n_imp = 3;
+  a.n_imp_all = 4;
+  a.o1 = 0.5;
+  const auto frames = Encode(Results{{a}, {}, 1});
+  nlohmann::json body = nlohmann::json::parse(frames[1]);
+  ASSERT_TRUE(body["results"][0].is_array());
+  ASSERT_EQ(body["fields"], ResultFields());
+  // The same values with the fields reversed.
+  nlohmann::json reversed = body;
+  std::reverse(reversed["fields"].begin(), reversed["fields"].end());
+  std::reverse(reversed["results"][0].begin(), reversed["results"][0].end());
+  auto d = Decode({frames[0], reversed.dump()});
+  ASSERT_TRUE(d);
+  ASSERT_EQ(std::get<Results>(*d).results.size(), 1u);
+  EXPECT_EQ(std::get<Results>(*d).results[0].n_imp, 3);
+  EXPECT_EQ(std::get<Results>(*d).results[0].o1, 0.5);
+  nlohmann::json bad = body;
+  bad["results"].push_back(bad["results"][0]);
+  bad["results"][1][0] = "b";
+  bad["results"][1].erase(bad["results"][1].size() - 1);  // one value short
+  const size_t o1 =
+      std::find(body["fields"].begin(), body["fields"].end(), "o1") - body["fields"].begin();
+  bad["results"].push_back(bad["results"][0]);
+  bad["results"][2][0] = "c";
+  bad["results"][2][o1] = 7;  // o1 outside [0, 1]
+  d = Decode({frames[0], bad.dump()});
+  ASSERT_TRUE(d);
+  const auto& r = std::get<Results>(*d);
+  ASSERT_EQ(r.results.size(), 1u);
+  ASSERT_EQ(r.bad.size(), 2u);
+  EXPECT_EQ(r.bad[0].job, "b");
+  EXPECT_NE(r.bad[0].error.find("values"), std::string::npos) << r.bad[0].error;
+  EXPECT_EQ(r.bad[1].job, "c");
+  EXPECT_NE(r.bad[1].error.find("outside [0, 1]"), std::string::npos) << r.bad[1].error;
+  nlohmann::json no_fields = body;
+  no_fields.erase("fields");
+  d = Decode({frames[0], no_fields.dump()});
+  ASSERT_TRUE(d);
+  EXPECT_EQ(std::get<Results>(*d).bad.size(), 1u);
+  // What a worker checks before sending: NaN would travel as null.
+  Result nan = a;
+  nan.e_in = std::nan("");
+  EXPECT_FALSE(CheckResult(nan));
+  EXPECT_TRUE(CheckResult(a));
+}
+
+// A peer of another version is refused in its own version's header, naming both versions, so
+// that a worker of version 2 can read why and exit.
+TEST(Proto, AnotherVersionIsRefusedInItsOwnHeader) {
+  const std::vector<std::string> old = {"vida/2 HELLO",
+                                        R"({"worker":"w","host":"h","pid":1,"threads":1})"};
+  auto d = Decode(old);
+  ASSERT_FALSE(d);
+  EXPECT_EQ(d.code(), ErrorCode::kProtocolVersion);
+  EXPECT_NE(d.error().find("version 2 is not supported (this is version 3)"), std::string::npos)
+      << d.error();
+  EXPECT_EQ(HeaderVersion(old), 2);
+  EXPECT_EQ(HeaderVersion({"vida/x HELLO"}), std::nullopt);
+  EXPECT_EQ(HeaderVersion({"junk"}), std::nullopt);
+  EXPECT_EQ(Encode(Refuse{d.error()}, 2)[0], "vida/2 REFUSE");
 }
 
 // The bytes a peer of today sends and expects: typed messages must not change them.
 TEST(Proto, WireBytesAndReasonsAreUnchanged) {
   EXPECT_EQ(Encode(MakeBye(ByeReason::kCampaignComplete)),
-            (std::vector<std::string>{"vida/2 BYE", R"({"reason":"campaign complete"})"}));
+            (std::vector<std::string>{"vida/3 BYE", R"({"reason":"campaign complete"})"}));
   EXPECT_EQ(Encode(MakeBye(ByeReason::kUnknownSession))[1],
             R"({"reason":"unknown session: say HELLO again"})");
   EXPECT_EQ(Encode(MakeBye(ByeReason::kMalformed))[1],
@@ -267,7 +346,7 @@ TEST(Proto, WireBytesAndReasonsAreUnchanged) {
   EXPECT_EQ(Encode(MakeBye(ByeReason::kDrained))[1], R"({"reason":"drained"})");
   for (ByeReason r : {ByeReason::kCampaignComplete, ByeReason::kUnknownSession,
                       ByeReason::kMalformed, ByeReason::kDrained}) {
-    const auto d = Decode({"vida/2 BYE", nlohmann::json{{"reason", ByeText(r)}}.dump()});
+    const auto d = Decode({"vida/3 BYE", nlohmann::json{{"reason", ByeText(r)}}.dump()});
     ASSERT_TRUE(d);
     EXPECT_EQ(std::get<Bye>(*d).reason, r) << ByeText(r);
   }
@@ -290,7 +369,7 @@ TEST(Proto, BadEntriesOfABatchAreKeptApart) {
   bad["job"] = "bad";
   bad["o1"] = 7;
   const auto d = Decode(
-      {"vida/2 RESULT", nlohmann::json{{"results", {bad, ToJson(good)}}, {"credit", 2}}.dump()});
+      {"vida/3 RESULT", nlohmann::json{{"results", {bad, ToJson(good)}}, {"credit", 2}}.dump()});
   ASSERT_TRUE(d);
   const auto& r = std::get<Results>(*d);
   ASSERT_EQ(r.results.size(), 1u);
@@ -299,7 +378,7 @@ TEST(Proto, BadEntriesOfABatchAreKeptApart) {
   EXPECT_EQ(r.bad[0].position, 0u);
   EXPECT_EQ(r.bad[0].job, "bad");
   EXPECT_EQ(r.credit, 2);
-  const auto j = Decode({"vida/2 JOB", R"({"jobs":[{"id":"x","kind":"nonsense"}]})"});
+  const auto j = Decode({"vida/3 JOB", R"({"jobs":[{"id":"x","kind":"nonsense"}]})"});
   ASSERT_TRUE(j);
   ASSERT_EQ(std::get<Jobs>(*j).bad.size(), 1u);
   EXPECT_EQ(std::get<Jobs>(*j).bad[0].id, "x");

@@ -55,6 +55,15 @@ struct Engine {
   dynamics::SimulationOptions options;
 };
 
+// What a compute thread hands the I/O thread: a result or a failure of one job.
+struct Outcome {
+  long session = 0;
+  std::string job;
+  std::optional<proto::Result> result;  // else a failure:
+  bool retryable = false;
+  std::string message;
+};
+
 struct Task {
   long session = 0;
   proto::Job job;
@@ -96,6 +105,7 @@ struct Worker::Impl {
   std::deque<Task> queue;                   // guarded by mu
   bool stopping = false;                    // guarded by mu
   std::unordered_set<std::string> started;  // guarded by mu: jobs a compute thread has begun
+  std::vector<Outcome> outcomes;            // guarded by mu: done, for the I/O thread
   std::atomic<int> running{0};
   std::vector<std::thread> threads;
 
@@ -107,6 +117,8 @@ struct Worker::Impl {
   long session = 0;
   enum class State { kIdle, kHello, kActive } state = State::kIdle;
   double last_recv = 0, last_hb = 0, next_connect = 0, backoff = 0.25;
+  double first_result = 0;  // when the oldest result not yet sent was done (monotonic s)
+  double busy_at = 0;       // the last time the worker held a job (or started)
   double heartbeat_s = 1.0;
   int liveness = 3;
   int prefetch = 2;
@@ -173,23 +185,38 @@ struct Worker::Impl {
         started.insert(t.job.id);
         running.fetch_add(1);
       }
-      nlohmann::json out = Run(t);
-      out["session"] = t.session;
-      const std::string s = out.dump();
-      push.send(zmq::buffer(s), zmq::send_flags::none);
+      Outcome out = Run(t);
+      out.session = t.session;
+      {
+        std::lock_guard<std::mutex> l(mu);
+        outcomes.push_back(std::move(out));
+      }
+      // A wake-up for the I/O thread's poll; the outcome itself is in `outcomes`.
+      push.send(zmq::buffer(std::string_view("!")), zmq::send_flags::none);
       running.fetch_sub(1);
     }
   }
 
-  static nlohmann::json Failure(const std::string& job, bool retryable, const std::string& msg) {
-    return {{"failure", {{"job", job}, {"retryable", retryable}, {"message", msg}}}};
+  static Outcome Failure(const std::string& job, bool retryable, const std::string& msg) {
+    Outcome o;
+    o.job = job;
+    o.retryable = retryable;
+    o.message = msg;
+    return o;
+  }
+  static Outcome Success(proto::Result r) {
+    Outcome o;
+    o.job = r.job;
+    o.result = std::move(r);
+    return o;
   }
 
-  nlohmann::json Run(const Task& t) {
+  Outcome Run(const Task& t) {
     const proto::Job& j = t.job;
     const std::string over = "time limit of " + Seconds(t.timeout_s) + " s exceeded";
     try {
       if (j.kind == "benchmark") {
+        const auto bench_start = std::chrono::steady_clock::now();
         if (!o.allow_test_jobs)
           return Failure(j.id, false,
                          "test job refused: this worker runs benchmark jobs only when started "
@@ -207,7 +234,9 @@ struct Worker::Impl {
         if (j.fail) return Failure(j.id, false, "benchmark job fails by design");
         proto::Result r;
         r.job = j.id;
-        return {{"result", proto::ToJson(r)}};
+        r.cpu_s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - bench_start).count();
+        return Success(std::move(r));
       }
       const auto start = std::chrono::steady_clock::now();
       dynamics::SimulationOptions opt = t.engine->options;
@@ -248,7 +277,7 @@ struct Worker::Impl {
       r.job = j.id;
       static_cast<dynamics::Outputs&>(r) = s;  // every engine output (result_schema.h)
       r.cpu_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      return {{"result", proto::ToJson(r)}};
+      return Success(std::move(r));
     } catch (const std::exception& e) {
       return Failure(j.id, true, std::string("worker error: ") + e.what());
     } catch (...) {
@@ -430,36 +459,32 @@ struct Worker::Impl {
     parked.erase(it);
   }
 
-  void OnComputed(const std::string& text) {
-    const nlohmann::json out = nlohmann::json::parse(text);
+  void OnComputed(Outcome out) {
     {
-      const auto& j = out.contains("result") ? out["result"]["job"] : out["failure"]["job"];
       std::lock_guard<std::mutex> l(mu);
-      started.erase(j.get<std::string>());
+      started.erase(out.job);
     }
-    if (out["session"].get<long>() != session || state != State::kActive) return;  // stale
-    if (out.contains("result")) {
-      const std::string job = out["result"]["job"].get<std::string>();
-      held.erase(job);
-      auto r = proto::ResultFromJson(out["result"]);
-      if (!r) {
+    if (out.session != session || state != State::kActive) return;  // stale
+    held.erase(out.job);
+    if (out.result) {
+      if (auto ok = proto::CheckResult(*out.result); !ok) {
         // Out of its physical range: said as a retryable failure (the scheduler charges an
         // attempt), not sent as a result the scheduler would count against this worker.
-        Send(proto::Failure{job, proto::FailureKind::kRetryable, "bad result: " + r.error(),
+        Send(proto::Failure{out.job, proto::FailureKind::kRetryable, "bad result: " + ok.error(),
                             draining ? 0 : 1});
         return;
       }
-      results.push_back(std::move(r).value());
-      results_bytes += text.size();
+      if (results.empty()) first_result = Now();
+      // About its size as JSON: a row of ~30 numbers, and a harmonic orbit's samples.
+      results_bytes +=
+          700 + (out.result->harmonic ? 25 * out.result->harmonic->poincare.size() : 0);
+      results.push_back(std::move(*out.result));
       ++freed;
       w.completed_.fetch_add(1);
     } else {
-      const auto& f = out["failure"];
-      held.erase(f["job"].get<std::string>());
-      Send(proto::Failure{f["job"].get<std::string>(),
-                          f["retryable"].get<bool>() ? proto::FailureKind::kRetryable
-                                                     : proto::FailureKind::kPermanent,
-                          f["message"].get<std::string>(), draining ? 0 : 1});
+      Send(proto::Failure{
+          out.job, out.retryable ? proto::FailureKind::kRetryable : proto::FailureKind::kPermanent,
+          out.message, draining ? 0 : 1});
     }
   }
 
@@ -488,10 +513,28 @@ struct Worker::Impl {
         std::to_string(held.size()) + " to finish");
   }
 
+  // Whether the results waiting should leave now: a full batch, as many done as still to run
+  // (the scheduler refills the window while the rest run), nothing left to run, the delay
+  // passed, or a drain.
+  bool ResultsDue(double now) const {
+    if (results.empty()) return false;
+    return results.size() >= kResultBatch || results_bytes >= (1u << 20) ||
+           results.size() >= held.size() || now - first_result >= o.result_delay_s || draining;
+  }
+
   int Loop() {
     next_connect = Now();
+    busy_at = Now();
     while (true) {
       const double now = Now();
+      if (!held.empty()) busy_at = now;
+      if (o.idle_exit_s > 0 && now - busy_at >= o.idle_exit_s && held.empty()) {
+        Log("idle for " + Seconds(o.idle_exit_s) + " s (" +
+            (state == State::kActive ? "no job from " : "no scheduler at ") + o.endpoint +
+            "): exiting (--idle-exit)");
+        if (state == State::kActive) Send(proto::Bye{proto::ByeReason::kOther, "idle"});
+        return 0;
+      }
       if (w.drain_.load() && !draining) {
         if (state != State::kActive) return 0;  // nothing held: just go
         StartDrain();
@@ -509,8 +552,12 @@ struct Worker::Impl {
       zmq::pollitem_t items[2] = {{pull.handle(), 0, ZMQ_POLLIN, 0},
                                   {dealer ? dealer->handle() : nullptr, 0, ZMQ_POLLIN, 0}};
       const int n = dealer ? 2 : 1;
+      // Wake when the oldest waiting result is due, 20 ms at most.
+      long wait_ms = 20;
+      if (!results.empty())
+        wait_ms = std::clamp(std::lround((first_result + o.result_delay_s - now) * 1000), 0L, 20L);
       try {
-        zmq::poll(items, n, std::chrono::milliseconds(20));
+        zmq::poll(items, n, std::chrono::milliseconds(wait_ms));
       } catch (const zmq::error_t& e) {
         if (e.num() != EINTR) throw;
         continue;  // a signal (SIGTERM: drain), checked at the top of the loop
@@ -519,12 +566,19 @@ struct Worker::Impl {
       for (int k = 0; k < 100000; ++k) {
         zmq::message_t msg;
         if (!pull.recv(msg, zmq::recv_flags::dontwait)) break;
-        OnComputed(msg.to_string());
+      }
+      std::vector<Outcome> done;
+      {
+        std::lock_guard<std::mutex> l(mu);
+        done.swap(outcomes);
+      }
+      for (Outcome& out : done) {
+        OnComputed(std::move(out));
         // The scheduler cuts an inbound message beyond 8 MiB: a batch goes at 1 MiB (a harmonic
         // result with many kept periods is ~5 MB on its own).
-        if (results.size() >= 512 || results_bytes >= (1u << 20)) FlushResults();
+        if (results.size() >= kResultBatch || results_bytes >= (1u << 20)) FlushResults();
       }
-      FlushResults();
+      if (ResultsDue(Now())) FlushResults();
       if (monitor) ReadMonitor();
       if (dealer) {
         for (int k = 0; k < 1000; ++k) {

@@ -34,6 +34,13 @@ struct WorkerOptions {
   // --allow-test-jobs flag that no campaign file can set; otherwise they fail permanently, so a
   // production worker can never be killed by a job.
   bool allow_test_jobs = false;
+  // --idle-exit: after this long (s) without a job (no scheduler there, it died, or it has
+  // nothing more to hand out), the worker exits with code 0 saying so (a Slurm allocation
+  // stops burning). 0: never.
+  double idle_exit_s = 0;
+  // Results go back in batches: a RESULT leaves when it holds kResultBatch results, when as
+  // many are done as are still to run, or result_delay_s after its first result (s).
+  double result_delay_s = 0.02;
   std::function<void(const std::string&)> log;
   // The time (heartbeats, liveness, back-off); null = the machine's. Must outlive the worker.
   const Clock* clock = nullptr;
@@ -43,12 +50,14 @@ class Worker {
  public:
   Worker(zmq::context_t& ctx, WorkerOptions options);
   ~Worker();
-  // Returns the process exit code: 0 when the campaign completed or the worker drained,
-  // 1 when the scheduler refused it.
+  // Returns the process exit code: 0 when the campaign completed, the worker drained or it was
+  // idle for idle_exit_s; 1 when the scheduler refused it.
   int Run();
   void RequestDrain() { drain_.store(true); }
   // Jobs this worker has completed (results sent).
   long completed() const { return completed_.load(); }
+  // Results per RESULT message at most.
+  static constexpr size_t kResultBatch = 512;
 
  private:
   struct Impl;

@@ -1,2 +1,2 @@
-vida/2 BYE
+vida/3 BYE
 {"reason": "campaign complete"}

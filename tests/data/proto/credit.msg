@@ -1,2 +1,2 @@
-vida/2 CREDIT
+vida/3 CREDIT
 {"credit": 32}

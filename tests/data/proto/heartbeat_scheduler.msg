@@ -1,2 +1,2 @@
-vida/2 HEARTBEAT
+vida/3 HEARTBEAT
 {}

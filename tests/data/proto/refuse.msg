@@ -1,2 +1,2 @@
-vida/2 REFUSE
+vida/3 REFUSE
 {"reason": "protocol version 2 is not supported (this is version 1)"}

@@ -1,0 +1,118 @@
+#include "scheduler/status_summary.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+
+#include "store/reads.h"
+#include "store/stage_tables.h"
+
+namespace vida::scheduler {
+
+namespace {
+
+template <typename T>
+nlohmann::json Opt(const std::optional<T>& v) {
+  return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+}
+
+// SQLite's round(v, 2): printf's rounding to two decimals, read back.
+double Round2(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.2f", v);
+  return std::strtod(b, nullptr);
+}
+
+// SQLite's datetime(t, 'unixepoch'): UTC, to the second (t rounded to the millisecond first).
+std::string UtcTime(double t) {
+  const std::time_t s = static_cast<std::time_t>(std::floor(std::floor(t * 1000.0 + 0.5) / 1000.0));
+  std::tm tm{};
+  gmtime_r(&s, &tm);
+  char b[32];
+  std::strftime(b, sizeof b, "%Y-%m-%d %H:%M:%S", &tm);
+  return b;
+}
+
+// The campaign's impact law, from its stored integrator options; null if they do not name one.
+nlohmann::json ImpactLawOf(const store::CampaignRow& c) {
+  const nlohmann::json j = nlohmann::json::parse(c.integrator_json, nullptr, false);
+  if (!j.is_object() || !j.contains("impact_law") || !j["impact_law"].is_string()) return nullptr;
+  return j["impact_law"];
+}
+
+}  // namespace
+
+Expected<nlohmann::json> StatusSummary(store::Store& st) {
+  auto camp = st.Campaign();
+  if (!camp) return Error{camp.error()};
+  if (!*camp) return Error{st.path() + ": holds no campaign"};
+  auto c = st.Counts();
+  if (!c) return Error{c.error()};
+  auto workers = store::Workers(st);
+  if (!workers) return Error{workers.error()};
+  auto failures = store::Failures(st, 20);
+  if (!failures) return Error{failures.error()};
+  auto totals = store::Totals(st);
+  if (!totals) return Error{totals.error()};
+  auto d = store::Demands(st);
+  if (!d) return Error{d.error()};
+  auto validation = store::Validation(st);
+  if (!validation) return Error{validation.error()};
+  nlohmann::json j = {{"campaign", (*camp)->name},
+                      {"t1_s", (*camp)->t1_s},
+                      {"engine_version", (*camp)->engine_version},
+                      {"jobs",
+                       {{"total", c->total},
+                        {"pending", c->pending},
+                        {"leased", c->leased},
+                        {"done", c->done},
+                        {"failed", c->failed}}},
+                      {"duplicates", c->duplicates},
+                      {"totals",
+                       {{"results", totals->results},
+                        {"cpu_s", totals->cpu_s},
+                        {"first_received_s", Opt(totals->first_received_s)},
+                        {"last_received_s", Opt(totals->last_received_s)}}},
+                      // The impact demand: null where no result has the measure.
+                      {"demands",
+                       {{"results", d->results},
+                        {"measured_results", d->measured},
+                        {"n_imp", d->results ? nlohmann::json(d->n_imp) : nlohmann::json(nullptr)},
+                        {"n_imp_all", Opt(d->n_imp_all)},
+                        {"n_energy_gain", Opt(d->n_energy_gain)},
+                        {"e_gain_j", Opt(d->e_gain_j)},
+                        {"max_bending_stress_pa", Opt(d->max_bending_stress_pa)},
+                        {"max_support_force_n", Opt(d->max_support_force_n)},
+                        {"impact_law", ImpactLawOf(**camp)}}},
+                      {"validation", nlohmann::json::array()},
+                      {"workers", nlohmann::json::array()},
+                      {"failures", nlohmann::json::array()}};
+  for (const store::ValidationRow& v : *validation)
+    j["validation"].push_back({{"output", v.output},
+                               {"transform", v.transform},
+                               {"q2", Opt(v.q2)},
+                               {"q2_original", Opt(v.q2_original)},
+                               {"coverage", v.coverage},
+                               {"points", v.points},
+                               {"warning", Opt(v.warning)}});
+  for (const store::WorkerStatus& w : *workers)
+    j["workers"].push_back({{"worker", w.id},
+                            {"host", w.host},
+                            {"threads", w.threads},
+                            {"status", w.status},
+                            {"jobs_done", w.jobs_done},
+                            {"jobs_per_s", Round2(w.jobs_per_s.value_or(0))},
+                            {"last_seen", UtcTime(w.last_seen_s)}});
+  for (const store::FailedJob& f : *failures)
+    j["failures"].push_back({{"job", f.job_id},
+                             {"record", f.record.value_or("")},
+                             {"attempts", f.attempts},
+                             {"error", f.error.value_or("")},
+                             {"gap_m", f.gap_m},
+                             {"cor", f.cor},
+                             {"sa_g", f.sa_g}});
+  return j;
+}
+
+}  // namespace vida::scheduler
