@@ -1,14 +1,18 @@
 #!/usr/bin/python3
 """Scheduler overhead with every result persisted, and the whole workflow: N trivial jobs (the benchmark job kind,
 no simulation) through 2 and then 8 `vida worker` processes over TCP on loopback. Prints jobs/s
-(target >= 30,000 on 2 cores), the scheduler's RSS as the campaign passes 10 %, 50 % and 100 %
-(flat is the target), the database size; then the paper's 15 x 12 CCD (configs/paper.yaml)
-embedded, wall time against the paper's hour of MATLAB.
+(target >= 100,000 through 2 workers, issue 15), the scheduler's RSS as the campaign passes 10 %, 50 % and 100 %
+(flat is the target), the database size; then 500 simulated workers (bench/load_test.py), the 10^7-job
+expansion (--ten-million: minutes), and the paper's 15 x 12 CCD (configs/paper.yaml) embedded.
 
-Baselines named by the issue: Dask distributed ~500 tasks/s here, a bare ROUTER/DEALER loop
-~80,000 messages/s.
+With --baseline OTHER_VIDA (e.g. a build of main) the 2- and 8-worker runs alternate between the two binaries
+(baseline, this, baseline, this) on the same machine and print the ratio of the medians.
 
-Usage: bench_scheduler.py VIDA_BINARY SOURCE_DIR [JOBS]
+Baselines named by the issue: 46,221 jobs/s through 2 workers before batching (main, idle machine), Dask
+distributed ~500 tasks/s here, a bare ROUTER/DEALER loop ~80,000 messages/s.
+
+Usage: bench_scheduler.py VIDA_BINARY SOURCE_DIR [JOBS] [--baseline OTHER_VIDA] [--runs N] [--ten-million]
+                          [--simulated N] [--skip-workflows]
 """
 import os
 import socket
@@ -18,8 +22,19 @@ import sys
 import tempfile
 import time
 
-vida, src = sys.argv[1], sys.argv[2]
-jobs = int(sys.argv[3]) if len(sys.argv) > 3 else 100000
+import argparse
+
+ap = argparse.ArgumentParser()
+ap.add_argument("vida")
+ap.add_argument("src")
+ap.add_argument("jobs", type=int, nargs="?", default=100000)
+ap.add_argument("--baseline", help="another vida binary to alternate with (e.g. main's)")
+ap.add_argument("--runs", type=int, default=2, help="runs of each binary with --baseline")
+ap.add_argument("--ten-million", action="store_true", help="also expand a 10^7-job campaign (minutes, ~1.5 GB)")
+ap.add_argument("--simulated", type=int, default=500, help="simulated workers for load_test.py (0: skip)")
+ap.add_argument("--skip-workflows", action="store_true", help="skip the paper and demo workflows")
+args = ap.parse_args()
+vida, src, jobs = args.vida, args.src, args.jobs
 tmp = tempfile.mkdtemp(prefix="vida-bench-")
 model = open(os.path.join(src, "configs", "demo.yaml")).read().split("model:")[1].split("records:")[0]
 cfg = os.path.join(tmp, "bench.yaml")
@@ -38,14 +53,18 @@ def rss_mb(pid):
     return float("nan")
 
 
-def load(nworkers):
-    """The campaign through `nworkers` worker processes (one thread each)."""
-    db = os.path.join(tmp, f"bench-{nworkers}.db")
+def load(nworkers, binary=None, tag=""):
+    """The campaign through `nworkers` worker processes (one thread each); returns jobs/s."""
+    binary = binary or vida
+    db = os.path.join(tmp, f"bench-{nworkers}{tag}.db")
+    for p in (db, db + "-wal", db + "-shm"):
+        if os.path.exists(p):
+            os.remove(p)
     s = socket.socket(); s.bind(("127.0.0.1", 0)); port = s.getsockname()[1]; s.close()
     logpath = os.path.join(tmp, f"bench-{nworkers}.log")
     log = open(logpath, "w")
     t_setup = time.time()
-    sched = subprocess.Popen([vida, "scheduler", "--allow-test-jobs", cfg, "--db", db, "--bind", f"tcp://127.0.0.1:{port}", "--quiet"],
+    sched = subprocess.Popen([binary, "scheduler", "--allow-test-jobs", cfg, "--db", db, "--bind", f"tcp://127.0.0.1:{port}", "--quiet"],
                              stdout=log, stderr=log)
     # Wait until the jobs are in the database and the socket listens.
     while True:
@@ -55,7 +74,7 @@ def load(nworkers):
         if sched.poll() is not None:
             sys.exit("scheduler failed: " + open(logpath).read())
     setup_s = time.time() - t_setup
-    workers = [subprocess.Popen([vida, "worker", "--allow-test-jobs", "--connect", f"tcp://127.0.0.1:{port}", "--threads", "1",
+    workers = [subprocess.Popen([binary, "worker", "--allow-test-jobs", "--connect", f"tcp://127.0.0.1:{port}", "--threads", "1",
                                  "--name", f"b{i}"], stdout=log, stderr=log) for i in range(nworkers)]
     marks = {int(jobs * f): None for f in (0.1, 0.5, 1.0)}
     last_rss = float("nan")
@@ -86,22 +105,79 @@ def load(nworkers):
     distinct = conn.execute("SELECT count(DISTINCT job_seq) FROM results").fetchone()[0]
     rate = (n - 1) / (last - first) if last > first else float("nan")
     size_mb = sum(os.path.getsize(p) for p in (db, db + "-wal") if os.path.exists(p)) / 2**20
-    print(f"bench_scheduler: {n} trivial jobs ({distinct} distinct), {nworkers} worker processes over TCP loopback, "
-          f"results persisted (WAL)")
+    print(f"bench_scheduler{tag}: {n} trivial jobs ({distinct} distinct), {nworkers} worker processes over TCP loopback, "
+          f"results persisted (WAL), {binary}")
     print(f"  setup (expand + insert {jobs} jobs): {setup_s:.2f} s")
     cores = os.cpu_count()
     if nworkers <= cores:
-        verdict = f"target >= 30,000 -> {'met' if rate >= 30000 else 'NOT MET'}"
+        verdict = f"target >= 100,000 -> {'met' if rate >= 100000 else 'NOT MET'}; vs 46,221 (main, idle machine): {rate / 46221:.2f} x"
     else:
         verdict = f"({nworkers} worker processes and the scheduler share {cores} cores: oversubscribed, no target)"
     print(f"  throughput: {rate:,.0f} jobs/s first-to-last result ({wall:.2f} s wall)   {verdict}")
     print(f"  vs Dask distributed (~500 tasks/s): {rate / 500:.0f} x;  vs bare ROUTER/DEALER (~80,000/s): {rate / 80000:.2f} x")
     print("  scheduler RSS: " + ", ".join(f"{m:,} jobs {v:.1f} MB" for m, v in marks.items() if v is not None))
     print(f"  database: {size_mb:.1f} MB ({size_mb * 2**20 / max(n, 1):.0f} bytes per job)")
+    return rate
 
 
+def median(v):
+    v = sorted(v)
+    return v[len(v) // 2] if len(v) % 2 else (v[len(v) // 2 - 1] + v[len(v) // 2]) / 2
+
+
+print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at the start")
 for nw in (2, 8):
-    load(nw)
+    if args.baseline:
+        base, this = [], []
+        for r in range(args.runs):  # alternating, so that the machine's load falls on both alike
+            base.append(load(nw, args.baseline, f" [baseline run {r + 1}]"))
+            this.append(load(nw, vida, f" [this run {r + 1}]"))
+        print(f"{nw} workers: median {median(this):,.0f} jobs/s vs baseline {median(base):,.0f} jobs/s: "
+              f"{median(this) / median(base):.2f} x (runs: this {', '.join(f'{x:,.0f}' for x in this)}; "
+              f"baseline {', '.join(f'{x:,.0f}' for x in base)}; load average now {os.getloadavg()[0]:.1f})")
+    else:
+        load(nw)
+
+if args.simulated > 0:
+    subprocess.run([sys.executable, os.path.join(os.path.dirname(os.path.abspath(__file__)), "load_test.py"), vida, src,
+                    "--workers", str(args.simulated)])
+
+if args.ten_million:
+    n = 10_000_000
+    big = os.path.join(tmp, "big.yaml")
+    open(big, "w").write(open(cfg).read().replace(f"jobs: {jobs}", f"jobs: {n}"))
+    bdb = os.path.join(tmp, "big.db")
+    logpath = os.path.join(tmp, "big.log")
+    s = socket.socket(); s.bind(("127.0.0.1", 0)); port = s.getsockname()[1]; s.close()
+    t0 = time.time()
+    sched = subprocess.Popen([vida, "scheduler", "--allow-test-jobs", big, "--db", bdb, "--bind", f"tcp://127.0.0.1:{port}",
+                              "--quiet"], stdout=open(logpath, "w"), stderr=subprocess.STDOUT)
+    while "listening on" not in open(logpath).read():
+        if sched.poll() is not None:
+            sys.exit("scheduler failed: " + open(logpath).read())
+        time.sleep(0.2)
+    expand_s = time.time() - t0
+    hwm = [int(l.split()[1]) / 1024 for l in open(f"/proc/{sched.pid}/status") if l.startswith("VmHWM:")][0]
+    t1 = time.time()
+    r = subprocess.run([vida, "status", "--connect", f"tcp://127.0.0.1:{port}"], capture_output=True, text=True)
+    connect_s = time.time() - t1
+    sched.terminate()
+    sched.wait()
+    t1 = time.time()
+    r2 = subprocess.run([vida, "status", "--db", bdb], capture_output=True, text=True)
+    status_s = time.time() - t1
+    size = sum(os.path.getsize(p) for p in (bdb, bdb + "-wal") if os.path.exists(p))
+    print(f"10^7 jobs: expansion streamed to the database in {expand_s:.1f} s (peak RSS {hwm:.0f} MB, target < 300 MB -> "
+          f"{'met' if hwm < 300 else 'NOT MET'}); {size / 2**20:,.0f} MB, {size / n:.0f} bytes per job")
+    print(f"  vida status --db: {status_s:.2f} s (target < 1 s -> {'met' if status_s < 1 else 'NOT MET'}), exit {r2.returncode}: "
+          f"{r2.stdout.splitlines()[1] if r2.returncode == 0 else r2.stderr.strip()}")
+    print(f"  vida status --connect (the running scheduler): {connect_s:.2f} s, exit {r.returncode}")
+    for p in (bdb, bdb + "-wal", bdb + "-shm"):
+        if os.path.exists(p):
+            os.remove(p)
+
+if args.skip_workflows:
+    sys.exit(0)
 
 paper = os.path.join(src, "configs", "paper.yaml")
 if os.path.exists(os.path.join(src, "..", "shared", "records", "index.json")):

@@ -320,13 +320,20 @@ Expected<long> Install(store::Store& st, const PreparedCampaign& c) {
     if (auto p = st.PutRecord(r.row, r.record.accel); !p) return Error{p.error()};
   long added = 0;
   std::string error;
+  // Streamed: chunks of 10,000 jobs, committed every 100,000 (a campaign of 10^7 jobs never
+  // holds them in memory, nor its whole expansion in one transaction; a re-run inserts only the
+  // jobs an interrupted expansion did not).
+  long chunks = 0;
   ForEachJobChunk(c, 10000, [&](std::vector<store::JobRow>& jobs) {
     if (!error.empty()) return;
     auto n = st.InsertJobs(jobs);
-    if (!n)
+    if (!n) {
       error = n.error();
-    else
-      added += *n;
+      return;
+    }
+    added += *n;
+    if (++chunks % 10 == 0)
+      if (auto f = st.Flush(); !f) error = f.error();
   });
   if (!error.empty()) return Error{error};
   if (auto f = st.Flush(); !f) return Error{f.error()};
