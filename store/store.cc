@@ -744,14 +744,25 @@ Expected<bool> Store::TouchWorker(const std::string& id, const std::string& stat
 }
 
 Expected<StatusCounts> Store::Counts() {
+  // Without a scan of the jobs (`vida status` on 10^7 jobs in well under a second): count(*) of a
+  // table walks its b-tree's pages, not its rows; the leased and failed jobs are few and counted
+  // on the jobs_status index; a job is done exactly when the results table holds its row
+  // (Complete writes both in one transaction, and nothing deletes either), so the done jobs are
+  // count(*) of the results; the pending ones are the rest.
   auto rows = Query(
-      "SELECT count(*), coalesce(sum(status = 'pending'), 0), coalesce(sum(status = 'leased'), 0),"
-      " coalesce(sum(status = 'done'), 0), coalesce(sum(status = 'failed'), 0),"
-      " (SELECT coalesce(max(duplicates), 0) FROM campaign) FROM jobs");
+      "SELECT (SELECT count(*) FROM jobs), (SELECT count(*) FROM jobs WHERE status = 'leased'),"
+      " (SELECT count(*) FROM results), (SELECT count(*) FROM jobs WHERE status = 'failed'),"
+      " (SELECT coalesce(max(duplicates), 0) FROM campaign)");
   if (!rows) return Error{rows.error()};
   const auto& r = (*rows)[0];
-  return StatusCounts{std::stol(r[0]), std::stol(r[1]), std::stol(r[2]),
-                      std::stol(r[3]), std::stol(r[4]), std::stol(r[5])};
+  StatusCounts c;
+  c.total = std::stol(r[0]);
+  c.leased = std::stol(r[1]);
+  c.done = std::stol(r[2]);
+  c.failed = std::stol(r[3]);
+  c.duplicates = std::stol(r[4]);
+  c.pending = c.total - c.leased - c.done - c.failed;
+  return c;
 }
 
 Expected<bool> Store::IntegrityOk() {

@@ -119,6 +119,28 @@ TEST(Store, ResultsAreStoredExactlyOnceAndDuplicatesCounted) {
   EXPECT_TRUE(*s->IntegrityOk());
 }
 
+// Batched leases: one statement leases a run of consecutive jobs, never a done one; the counts
+// (read without scanning the jobs) agree with the rows, status by status.
+TEST(Store, LeaseRangeAndCountsByStatus) {
+  auto s = Fresh();  // job0..job4, seq 1..5
+  ASSERT_TRUE(s->Lease(1, "w", 1e12, 1));
+  EXPECT_TRUE(*s->Complete(Result("job0", 10, 0.5)));
+  ASSERT_TRUE(s->LeaseRange(1, 4, "w2", 1e12, 1));  // job0 is done: left so
+  ASSERT_TRUE(s->Fail(4, 1, "broken"));
+  ASSERT_TRUE(s->Flush());
+  auto c = s->Counts();
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->total, 5);
+  EXPECT_EQ(c->done, 1);
+  EXPECT_EQ(c->leased, 2);   // job1, job2
+  EXPECT_EQ(c->failed, 1);   // job3
+  EXPECT_EQ(c->pending, 1);  // job4
+  auto pending = s->PendingJobs(0, 10);
+  ASSERT_TRUE(pending);
+  ASSERT_EQ(pending->size(), 1u);
+  EXPECT_EQ((*pending)[0].id, "job4");
+}
+
 TEST(Store, LeasesResetOnRestartWithoutChargingTheAttempt) {
   auto s = Fresh();
   ASSERT_TRUE(s->Lease(2, "w", 1e12, 2));
