@@ -31,6 +31,7 @@ ap.add_argument("jobs", type=int, nargs="?", default=100000)
 ap.add_argument("--baseline", help="another vida binary to alternate with (e.g. main's)")
 ap.add_argument("--runs", type=int, default=2, help="runs of each binary with --baseline")
 ap.add_argument("--ten-million", action="store_true", help="also expand a 10^7-job campaign (minutes, ~1.5 GB)")
+ap.add_argument("--big-jobs", type=int, default=10_000_000, help="jobs of the --ten-million campaign")
 ap.add_argument("--simulated", type=int, default=500, help="simulated workers for load_test.py (0: skip)")
 ap.add_argument("--skip-workflows", action="store_true", help="skip the paper and demo workflows")
 args = ap.parse_args()
@@ -143,7 +144,7 @@ if args.simulated > 0:
                     "--workers", str(args.simulated)])
 
 if args.ten_million:
-    n = 10_000_000
+    n = args.big_jobs
     big = os.path.join(tmp, "big.yaml")
     open(big, "w").write(open(cfg).read().replace(f"jobs: {jobs}", f"jobs: {n}"))
     bdb = os.path.join(tmp, "big.db")
@@ -167,7 +168,7 @@ if args.ten_million:
     r2 = subprocess.run([vida, "status", "--db", bdb], capture_output=True, text=True)
     status_s = time.time() - t1
     size = sum(os.path.getsize(p) for p in (bdb, bdb + "-wal") if os.path.exists(p))
-    print(f"10^7 jobs: expansion streamed to the database in {expand_s:.1f} s (peak RSS {hwm:.0f} MB, target < 300 MB -> "
+    print(f"{n:,} jobs: expansion streamed to the database in {expand_s:.1f} s (peak RSS {hwm:.0f} MB, target < 300 MB -> "
           f"{'met' if hwm < 300 else 'NOT MET'}); {size / 2**20:,.0f} MB, {size / n:.0f} bytes per job")
     print(f"  vida status --db: {status_s:.2f} s (target < 1 s -> {'met' if status_s < 1 else 'NOT MET'}), exit {r2.returncode}: "
           f"{r2.stdout.splitlines()[1] if r2.returncode == 0 else r2.stderr.strip()}")
