@@ -204,8 +204,10 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
   };
   // A fault of SQLite's, classified; a fault of the file's content is bad input.
   auto sqlite_fail = [&](Error e) { return fail(s->Classify(), std::move(e)); };
-  if (sqlite3_open_v2(path.c_str(), &s->db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) !=
-      SQLITE_OK)
+  // NOMUTEX: a Store has one owner thread (store.h), so SQLite's per-call lock is pure cost.
+  if (sqlite3_open_v2(path.c_str(), &s->db_,
+                      SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
+                      nullptr) != SQLITE_OK)
     return sqlite_fail(s->Fault("opening"));
   sqlite3_busy_timeout(s->db_, 5000);
   {
@@ -681,14 +683,19 @@ Expected<long> Store::JobSeq(const std::string& id) {
 }
 
 Expected<bool> Store::Lease(long job, const std::string& worker, double deadline, int attempts) {
+  return LeaseRange(job, job, worker, deadline, attempts);
+}
+
+Expected<bool> Store::LeaseRange(long first, long last, const std::string& worker, double deadline,
+                                 int attempts) {
   if (auto b = Begin(); !b) return b;
   auto st = Prepare(
       "UPDATE jobs SET status = 'leased', worker = ?, lease_deadline = ?, attempts = ?,"
-      " updated_at = ? WHERE seq = ? AND status != 'done'");
+      " updated_at = ? WHERE seq BETWEEN ? AND ? AND status != 'done'");
   if (!st) return Error{st.error()};
-  Bind(*st).Text(worker).Real(deadline).Int(attempts).Real(Now()).Int(job);
+  Bind(*st).Text(worker).Real(deadline).Int(attempts).Real(Now()).Int(first).Int(last);
   VIDA_STEP(*st, "leasing a job");
-  ++writes_;
+  writes_ += static_cast<int>(last - first + 1);
   return true;
 }
 
@@ -786,14 +793,25 @@ Expected<bool> Store::TouchWorker(const std::string& id, const std::string& stat
 }
 
 Expected<StatusCounts> Store::Counts() {
+  // Without a scan of the jobs (`vida status` on 10^7 jobs in well under a second): count(*) of a
+  // table walks its b-tree's pages, not its rows; the leased and failed jobs are few and counted
+  // on the jobs_status index; a job is done exactly when the results table holds its row
+  // (Complete writes both in one transaction, and nothing deletes either), so the done jobs are
+  // count(*) of the results; the pending ones are the rest.
   auto rows = Query(
-      "SELECT count(*), coalesce(sum(status = 'pending'), 0), coalesce(sum(status = 'leased'), 0),"
-      " coalesce(sum(status = 'done'), 0), coalesce(sum(status = 'failed'), 0),"
-      " (SELECT coalesce(max(duplicates), 0) FROM campaign) FROM jobs");
+      "SELECT (SELECT count(*) FROM jobs), (SELECT count(*) FROM jobs WHERE status = 'leased'),"
+      " (SELECT count(*) FROM results), (SELECT count(*) FROM jobs WHERE status = 'failed'),"
+      " (SELECT coalesce(max(duplicates), 0) FROM campaign)");
   if (!rows) return Error{rows.error()};
   const auto& r = (*rows)[0];
-  return StatusCounts{std::stol(r[0]), std::stol(r[1]), std::stol(r[2]),
-                      std::stol(r[3]), std::stol(r[4]), std::stol(r[5])};
+  StatusCounts c;
+  c.total = std::stol(r[0]);
+  c.leased = std::stol(r[1]);
+  c.done = std::stol(r[2]);
+  c.failed = std::stol(r[3]);
+  c.duplicates = std::stol(r[4]);
+  c.pending = c.total - c.leased - c.done - c.failed;
+  return c;
 }
 
 Expected<bool> Store::IntegrityOk() {

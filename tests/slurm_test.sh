@@ -100,7 +100,7 @@ print(c.execute(\"SELECT count(*), sum(status = 'done') FROM jobs\").fetchone(),
 [ "$counts" = "(204, 204) (204, 204) 1 ok" ] && ok || bad "demo database: $counts"
 # One node with a keys folder (here the one the script made beside the database): CURVE on both
 # ends (the scheduler once dropped it on one node while its workers kept it, and hung).
-grep -q "listening on tcp://127.0.0.1:[0-9]* (CURVE)" "$tmp/campaign-$job.out" && [ -f "$tmp/demo.db.keys/worker.key" ] && ok ||
+grep -q "listening on tcp://127.0.0.1:[0-9]* (.*; CURVE)" "$tmp/campaign-$job.out" && [ -f "$tmp/demo.db.keys/worker.key" ] && ok ||
   { bad "one node: CURVE off or keys not made"; cat "$tmp/campaign-$job.out"; }
 
 # 2. A scheduler outside Slurm, workers added by a job array.

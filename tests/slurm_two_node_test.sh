@@ -155,7 +155,7 @@ print(c.execute(\"SELECT count(*), sum(status = 'done') FROM jobs\").fetchone(),
       c.execute('PRAGMA integrity_check').fetchone()[0])" "$tmp/demo.db" 2>&1)
 [ "$counts" = "(204, 204) (204, 204) 1 ok" ] && ok || bad "demo database: $counts"
 port=$((10000 + job % 22000))
-grep -q "listening on tcp://0.0.0.0:$port (CURVE)" "$tmp/demo-$job.out" && ok ||
+grep -q "listening on tcp://0.0.0.0:$port (.*; CURVE)" "$tmp/demo-$job.out" && ok ||
   { bad "demo: not listening on the job's port $port with CURVE"; cat "$tmp/demo-$job.out"; }
 [ -f "$tmp/demo.db.keys/scheduler.key" ] && [ -f "$tmp/demo.db.keys/allowed/worker.pub" ] && ok ||
   bad "demo: the script did not make demo.db.keys"
@@ -174,7 +174,7 @@ got=$(sql "$tmp/both.db" "SELECT count(*) FROM jobs WHERE status = 'done'")
 [ "$got" = "[(80,)]" ] && ok || bad "two-node test jobs done: $got of 80"
 hosts=$(sql "$tmp/both.db" "SELECT group_concat(host) FROM (SELECT host FROM worker_throughput WHERE jobs_done > 0 GROUP BY host ORDER BY host)")
 [ "$hosts" = "[('node1,node2',)]" ] && ok || bad "hosts that ran jobs: $hosts (expected node1 and node2)"
-[ -f "$tmp/both-keys/worker.key" ] && grep -q "(CURVE)" "$tmp/both-$job.out" && ok ||
+[ -f "$tmp/both-keys/worker.key" ] && grep -q "; CURVE)" "$tmp/both-$job.out" && ok ||
   bad "two-node: KEYS not made or CURVE off"
 
 # A VIDA_ENV that does not exist: the job fails with exit code 2, naming it, before anything runs.
