@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 
+#include "cli/api.h"
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "config/model_config.h"
@@ -15,6 +16,27 @@ namespace vida::cli {
 
 namespace {
 
+// `vida model info --json`: periods, damping and effective masses of the modes.
+nlohmann::json InfoJson(const model::Structure& s) {
+  const model::Modes& m = s.modes();
+  const double total = s.influence().dot(s.mass() * s.influence());
+  nlohmann::json j;
+  j["t1_s"] = s.t1();
+  j["total_mass_kg"] = total;
+  j["rayleigh"] = {{"alpha", s.rayleigh().alpha}, {"beta", s.rayleigh().beta}};
+  j["dofs"] = s.dofs();
+  j["modes"] = nlohmann::json::array();
+  for (Index i = 0; i < m.omega.size(); ++i) {
+    j["modes"].push_back({{"mode", i + 1},
+                          {"frequency_hz", m.omega(i) / (2 * std::numbers::pi)},
+                          {"period_s", 2 * std::numbers::pi / m.omega(i)},
+                          {"damping_ratio", m.zeta(i)},
+                          {"participation", m.participation(i)},
+                          {"effective_mass_kg", m.effective_mass(i)}});
+  }
+  return j;
+}
+
 void ModelInfo(const std::string& path, bool json) {
   auto spec = config::LoadModelConfig(path);
   if (!spec) BadInput(spec.error());
@@ -23,21 +45,7 @@ void ModelInfo(const std::string& path, bool json) {
   const model::Modes& m = s->modes();
   const double total = s->influence().dot(s->mass() * s->influence());
   if (json) {
-    nlohmann::json j;
-    j["t1_s"] = s->t1();
-    j["total_mass_kg"] = total;
-    j["rayleigh"] = {{"alpha", s->rayleigh().alpha}, {"beta", s->rayleigh().beta}};
-    j["dofs"] = s->dofs();
-    j["modes"] = nlohmann::json::array();
-    for (Index i = 0; i < m.omega.size(); ++i) {
-      j["modes"].push_back({{"mode", i + 1},
-                            {"frequency_hz", m.omega(i) / (2 * std::numbers::pi)},
-                            {"period_s", 2 * std::numbers::pi / m.omega(i)},
-                            {"damping_ratio", m.zeta(i)},
-                            {"participation", m.participation(i)},
-                            {"effective_mass_kg", m.effective_mass(i)}});
-    }
-    std::cout << j.dump(2) << "\n";
+    std::cout << InfoJson(*s).dump(2) << "\n";
     return;
   }
   std::printf("model %s: %ld DOFs, %d nodes, span %.3f m, mass %.1f kg (translating)\n",
@@ -59,6 +67,14 @@ void ModelInfo(const std::string& path, bool json) {
 }
 
 }  // namespace
+
+nlohmann::json ModelInfoJson(const std::string& path) {
+  auto spec = config::LoadModelConfig(path);
+  if (!spec) BadInput(spec.error());
+  auto s = model::Structure::Build(*spec);
+  if (!s) BadInput(path + ": model: " + s.error());
+  return InfoJson(*s);
+}
 
 void AddModelCommands(CLI::App& app, int& exit_code) {
   CLI::App* model = app.add_subcommand("model", "inspect a structural model");

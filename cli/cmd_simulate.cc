@@ -6,6 +6,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "cli/api.h"
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "config/model_config.h"
@@ -16,15 +17,6 @@
 namespace vida::cli {
 
 namespace {
-
-struct SimulateOptions {
-  std::string model, record, harmonic, history, integrator = "exact",
-                                                impact_law = dynamics::DefaultImpactLaw().name();
-  double gap = 0, cor = -1;
-  std::optional<double> sa, scale, period, dt, sample_dt, count_speed, episode_gap;
-  bool no_decay = false;
-  RecordOptions rec;
-};
 
 motion::Record HarmonicRecord(const std::string& spec, std::optional<double> sample_dt) {
   const std::vector<double> v = ParseList(spec, "--harmonic");
@@ -38,7 +30,9 @@ motion::Record HarmonicRecord(const std::string& spec, std::optional<double> sam
   return motion::Harmonic(amp, f, dur, dt);
 }
 
-void Simulate(const SimulateOptions& o, int& exit_code) {
+}  // namespace
+
+SimulateOutcome Simulate(const SimulateOptions& o) {
   auto spec = config::LoadModelConfig(o.model);
   if (!spec) BadInput(spec.error());
   // The counting options apply to every bumper of the model.
@@ -53,10 +47,12 @@ void Simulate(const SimulateOptions& o, int& exit_code) {
       BadInput("--count-speed: " + e.substr(e.find(".count_speed:") + 14));
     BadInput(o.model + ": " + e);
   }
-  if (o.record.empty() == o.harmonic.empty())
+  if (o.record.empty() + o.harmonic.empty() + !o.samples != 2)
     BadInput("give exactly one of --record and --harmonic");
   motion::Record record;
-  if (!o.harmonic.empty()) {
+  if (o.samples) {
+    record = *o.samples;
+  } else if (!o.harmonic.empty()) {
     record = HarmonicRecord(o.harmonic, o.sample_dt);
   } else {
     auto r = config::ReadRecord(o.record, o.rec.Format());
@@ -105,7 +101,9 @@ void Simulate(const SimulateOptions& o, int& exit_code) {
   nlohmann::json j = {
       {"ok", r.ok},
       {"integrator", dynamics::Name(so.integrator)},
-      {"record", o.harmonic.empty() ? o.record : "harmonic:" + o.harmonic},
+      {"record", o.samples            ? o.samples_label
+                 : o.harmonic.empty() ? o.record
+                                      : "harmonic:" + o.harmonic},
       {"gap", so.gap},
       {"cor", so.cor},
       {"e_kin_end", r.e_kin},
@@ -139,16 +137,12 @@ void Simulate(const SimulateOptions& o, int& exit_code) {
   j["bumpers"] = bumpers;
   if (so.integrator == dynamics::IntegratorKind::kNewmark) j["dt"] = so.newmark_dt;
   if (!r.ok) j["message"] = r.message;
-  std::cout << j.dump(2) << "\n";
   if (hist.is_open()) {
     hist.flush();
     if (!hist) BadInput(o.history + ": write failed");
   }
-  exit_code = r.ok ? kOk : kRunFailed;
-  if (!r.ok) std::cerr << "vida: simulation failed: " << r.message << "\n";
+  return {std::move(j), r.ok};
 }
-
-}  // namespace
 
 void AddSimulateCommand(CLI::App& app, int& exit_code) {
   CLI::App* sim =
@@ -184,7 +178,12 @@ void AddSimulateCommand(CLI::App& app, int& exit_code) {
   sim->add_flag("--no-decay", o->no_decay, "stop at the end of the record (no free decay)");
   sim->add_option("--history", o->history, "write a CSV time history of the (first) bumper node");
   o->rec.Add(sim);
-  sim->callback([o, &exit_code] { Simulate(*o, exit_code); });
+  sim->callback([o, &exit_code] {
+    const SimulateOutcome out = Simulate(*o);
+    std::cout << out.json.dump(2) << "\n";
+    exit_code = out.ok ? kOk : kRunFailed;
+    if (!out.ok) std::cerr << "vida: simulation failed: " << out.json.value("message", "") << "\n";
+  });
 }
 
 }  // namespace vida::cli

@@ -13,5 +13,6 @@ void AddCampaignCommands(CLI::App& app, int& exit_code);
 void AddWavesCommands(CLI::App& app, int& exit_code);
 void AddChaosCommands(CLI::App& app, int& exit_code);
 void AddReportCommand(CLI::App& app, int& exit_code);
+void AddExportCommand(CLI::App& app, int& exit_code);
 
 }  // namespace vida::cli

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   vida::cli::AddWavesCommands(app, exit_code);
   vida::cli::AddChaosCommands(app, exit_code);
   vida::cli::AddReportCommand(app, exit_code);
+  vida::cli::AddExportCommand(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

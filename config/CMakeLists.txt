@@ -7,4 +7,4 @@ add_library(vida_config
   campaign_config.cc
   hazard_io.cc
 )
-target_link_libraries(vida_config PUBLIC vida_engine yaml-cpp)
+target_link_libraries(vida_config PUBLIC vida_engine yaml-cpp PRIVATE nlohmann_json::nlohmann_json)

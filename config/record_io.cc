@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <string_view>
 #include <vector>
@@ -509,6 +510,142 @@ Expected<motion::Record> ParseRecord(const std::string& text, const std::string&
     default:
       return ReadText(src, lines, f);
   }
+}
+
+namespace {
+
+// "5/19/1940" -> "1940-05-19" and its year; a two-digit year is kept as written, with no year.
+void SetDate(RecordMetadata& m, const std::smatch& d) {
+  const std::string y = d[3].str();
+  if (y.size() == 4) {
+    char b[16];
+    std::snprintf(b, sizeof b, "%s-%02d-%02d", y.c_str(), std::stoi(d[1].str()),
+                  std::stoi(d[2].str()));
+    m.date = b;
+    m.year = std::stoi(y);
+  } else {
+    m.date = d[0].str();
+  }
+}
+
+std::optional<std::string> NonEmpty(const std::string& s) {
+  const std::string t = Trim(s);
+  if (t.empty()) return std::nullopt;
+  return t;
+}
+
+std::string Join(const std::vector<std::string>& v, size_t from, size_t to) {
+  std::string out;
+  for (size_t i = from; i < to; ++i) out += (i > from ? ", " : "") + v[i];
+  return out;
+}
+
+// The index.json entry whose "file" is `path`, or none; an unreadable index is an error.
+Expected<std::optional<nlohmann::json>> IndexEntry(const std::filesystem::path& index,
+                                                   const std::filesystem::path& record) {
+  auto text = ReadAll(index.string());
+  if (!text) return Error{text.error()};
+  const nlohmann::json j = nlohmann::json::parse(*text, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded()) return Error{index.string() + ": is not valid JSON"};
+  if (!j.is_array()) return Error{index.string() + ": expected a JSON list of records"};
+  std::error_code ec;
+  const std::filesystem::path want = std::filesystem::weakly_canonical(record, ec);
+  for (size_t i = 0; i < j.size(); ++i) {
+    const nlohmann::json& e = j[i];
+    if (!e.is_object())
+      return Error{index.string() + ": entry " + std::to_string(i + 1) + ": expected an object"};
+    if (!e.contains("file") || !e["file"].is_string()) continue;
+    const std::filesystem::path f =
+        std::filesystem::weakly_canonical(index.parent_path() / e["file"].get<std::string>(), ec);
+    if (!ec && f == want) return std::optional<nlohmann::json>(e);
+  }
+  return std::optional<nlohmann::json>();
+}
+
+}  // namespace
+
+RecordMetadata ParseAt2Line2(const std::string& line) {
+  std::vector<std::string> f;
+  std::string cur;
+  for (char c : line.substr(0, kHeaderChars)) {
+    if (c == ',') {
+      f.push_back(Trim(cur));
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  f.push_back(Trim(cur));
+  RecordMetadata m;
+  static const std::regex kDate(R"(^(\d{1,2})/(\d{1,2})/(\d{4}|\d{2})$)");
+  static const std::regex kDateIn(R"((\d{1,2})/(\d{1,2})/(\d{4}|\d{2})\b)");
+  std::smatch d;
+  if (f.size() >= 4 && std::regex_match(f[1], d, kDate)) {
+    // NGA: event, date, station (which may hold commas), component.
+    m.event = NonEmpty(f[0]);
+    SetDate(m, d);
+    m.station = NonEmpty(Join(f, 2, f.size() - 1));
+    m.component = NonEmpty(f.back());
+  } else if (f.size() >= 3 && std::regex_search(f[0], d, kDateIn)) {
+    // Legacy: "EVENT M/D/YY HHMM", station, "COMPONENT (STATION NUMBER)".
+    m.event = NonEmpty(f[0].substr(0, static_cast<size_t>(d.position(0))));
+    SetDate(m, d);
+    m.station = NonEmpty(Join(f, 1, f.size() - 1));
+    std::string comp = f.back();
+    comp = comp.substr(0, comp.find_first_of(" \t("));
+    m.component = NonEmpty(comp);
+  } else {
+    return m;
+  }
+  if (m.event || m.station || m.component) m.source = "AT2 header";
+  return m;
+}
+
+Expected<RecordMetadata> RecordMetadataFor(const std::string& path, const RecordFormat& format,
+                                           const motion::Record& record) {
+  RecordMetadata m;
+  const std::filesystem::path p(path);
+  const bool peer =
+      format.kind == RecordFormat::Kind::kPeer ||
+      (format.kind == RecordFormat::Kind::kAuto && Lower(p.extension().string()) == ".at2");
+  if (peer) m = ParseAt2Line2(record.description);
+  std::filesystem::path dir = p.parent_path();
+  for (int up = 0; up < 3; ++up) {
+    const std::filesystem::path index =
+        (dir.empty() ? std::filesystem::path(".") : dir) / "index.json";
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(index, ec)) {
+      auto e = IndexEntry(index, p);
+      if (!e) return Error{e.error()};
+      if (*e) {
+        const nlohmann::json& j = **e;
+        const std::string where = index.string() + ": entry for " + j["file"].get<std::string>();
+        auto text = [&](const char* key, std::optional<std::string>& out) -> Expected<bool> {
+          if (!j.contains(key) || j[key].is_null()) return true;
+          if (!j[key].is_string()) return Error{where + ": " + key + ": expected a string"};
+          out = NonEmpty(j[key].get<std::string>());
+          return true;
+        };
+        for (auto [key, out] : {std::pair{"event", &m.event}, std::pair{"station", &m.station},
+                                std::pair{"component", &m.component}, std::pair{"date", &m.date}})
+          if (auto r = text(key, *out); !r) return Error{r.error()};
+        if (j.contains("magnitude") && !j["magnitude"].is_null()) {
+          if (!j["magnitude"].is_number() || !std::isfinite(j["magnitude"].get<double>()))
+            return Error{where + ": magnitude: expected a number"};
+          m.magnitude = j["magnitude"].get<double>();
+        }
+        if (j.contains("year") && !j["year"].is_null()) {
+          if (!j["year"].is_number_integer()) return Error{where + ": year: expected an integer"};
+          m.year = j["year"].get<int>();
+        }
+        m.source = m.source ? *m.source + " + index.json" : "index.json";
+        break;
+      }
+    }
+    if (dir.empty() || dir == dir.parent_path()) break;
+    dir = dir.parent_path();
+  }
+  return m;
 }
 
 Expected<bool> WriteAt2(const std::string& path, const motion::Record& r) {

@@ -57,6 +57,33 @@ Expected<motion::Record> ReadRecord(const std::string& path, const RecordFormat&
 Expected<motion::Record> ParseRecord(const std::string& text, const std::string& path,
                                      const RecordFormat& format = {});
 
+// What is known of a record's earthquake and station. Each field is none when not known (never
+// a guess): a legacy two-digit year gives no `year`, a file without a parsable header nothing.
+struct RecordMetadata {
+  std::optional<std::string> event;      // "Imperial Valley-02"
+  std::optional<std::string> date;       // ISO yyyy-mm-dd when the header has a 4-digit year,
+                                         // else as written ("5/19/40")
+  std::optional<int> year;               // from the date or index.json
+  std::optional<std::string> station;    // "El Centro Array #9"
+  std::optional<std::string> component;  // "180", "NS", "E"
+  std::optional<double> magnitude;       // moment magnitude, from index.json only
+  // Where the values came from: "AT2 header", "index.json", "AT2 header + index.json"; none
+  // when nothing is known.
+  std::optional<std::string> source;
+};
+
+// Line 2 of a PEER .AT2 file: "EVENT, M/D/YYYY, STATION, COMPONENT" (NGA) or the legacy
+// "EVENT M/D/YY HHMM, STATION, COMPONENT (...)". A line in neither layout gives nothing.
+RecordMetadata ParseAt2Line2(const std::string& line);
+
+// The metadata of the record read from `path` (`record` as ReadRecord returned it): line 2 of
+// a PEER file's header (format peer, or auto with a .AT2 name), then the entry of an index.json
+// in the record's folder or one of its two parents whose "file" names this record (relative to
+// the index's folder), whose keys event, year, magnitude, station, component replace the
+// header's. An index.json that is not a JSON list of objects is an error naming it.
+Expected<RecordMetadata> RecordMetadataFor(const std::string& path, const RecordFormat& format,
+                                           const motion::Record& record);
+
 // Writes a PEER-style .AT2 file (values in g) that ReadRecord reads back.
 Expected<bool> WriteAt2(const std::string& path, const motion::Record& record);
 

@@ -37,6 +37,17 @@ LoadedRecord Describe(motion::Record rec, const std::string& source, double peri
   return l;
 }
 
+// The record's earthquake and station (none of it is part of its identity, the hash).
+void SetMetadata(store::RecordRow& row, const config::RecordMetadata& m) {
+  row.event = m.event;
+  row.event_date = m.date;
+  if (m.year) row.event_year = *m.year;
+  row.station = m.station;
+  row.component = m.component;
+  row.magnitude = m.magnitude;
+  row.metadata_source = m.source;
+}
+
 }  // namespace
 
 std::string JobIdPrefix(const store::CampaignRow& row) {
@@ -114,7 +125,10 @@ Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec) {
   for (const config::RecordFile& f : spec.records.files) {
     auto r = config::ReadRecord(f.path, f.format);
     if (!r) return Error{r.error()};
+    auto meta = config::RecordMetadataFor(f.path, f.format, *r);
+    if (!meta) return Error{meta.error()};
     c.records.push_back(Describe(std::move(r).value(), f.path, c.row.period_s));
+    SetMetadata(c.records.back().row, *meta);
   }
   if (spec.records.synthetic) {
     const config::SyntheticRecords& s = *spec.records.synthetic;
@@ -128,6 +142,7 @@ Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec) {
       motion::SyntheticResult g = motion::GenerateSynthetic(*target, o);
       c.records.push_back(Describe(std::move(g.record), "synthetic seed " + std::to_string(o.seed),
                                    c.row.period_s));
+      c.records.back().row.metadata_source = "generator";  // its description says which
     }
   }
   for (const LoadedRecord& r : c.records) {

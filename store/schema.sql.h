@@ -221,6 +221,8 @@ inline constexpr const char* kResultsView = R"SQL(CREATE VIEW results_view AS
   SELECT j.id AS job_id, j.stage, j.design_point, j.point_kind,
          j.gap_m AS gap, j.cor, j.sa_g AS sa, j.scale_factor,
          rec.name AS record, j.record_hash,
+         rec.event, rec.event_date, rec.event_year, rec.station, rec.component, rec.magnitude,
+         rec.description AS record_description,
          r.n_imp, r.n_imp_all, r.n_contacts, r.e_in_j AS e_in, r.e_dam_j AS e_dam,
          r.e_imp_j AS e_imp, r.e_tot_j AS e_tot, r.o1, r.n_imp AS o2,
          r.max_abs_disp_m AS max_abs_disp, r.n_episodes, r.max_impact_speed_ms AS max_impact_speed,
@@ -246,6 +248,8 @@ inline constexpr const char* kDesignMeansView = R"SQL(CREATE VIEW design_means A
 // jobs copy gap and COR from ida_designs, so equality is exact.
 inline constexpr const char* kIdaCurvesView = R"SQL(CREATE VIEW ida_curves AS
   SELECT d.design, d.gap, d.cor, rec.name AS record, j.record_hash, j.sa_g AS sa,
+         rec.event, rec.event_date, rec.event_year, rec.station, rec.component, rec.magnitude,
+         rec.description AS record_description,
          r.n_imp, r.max_abs_disp_m AS max_abs_disp, r.o1, r.n_episodes,
          r.max_impact_speed_ms AS max_impact_speed, r.impulse_sum_ns AS impulse_sum,
          r.max_bending_stress_pa AS max_bending_stress, r.max_support_force_n AS max_support_force,

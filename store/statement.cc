@@ -118,4 +118,27 @@ std::optional<std::string> Statement::OptText(int col) {
   return Text(col);
 }
 
+int Statement::columns() const { return sqlite3_column_count(s_); }
+
+std::string Statement::ColumnName(int col) const {
+  const char* n = sqlite3_column_name(s_, col);
+  return n ? n : "";
+}
+
+Cell Statement::Value(int col) {
+  switch (sqlite3_column_type(s_, col)) {
+    case SQLITE_NULL:
+      return std::monostate{};
+    case SQLITE_INTEGER:
+      return static_cast<long>(sqlite3_column_int64(s_, col));
+    case SQLITE_FLOAT:
+      return sqlite3_column_double(s_, col);
+    case SQLITE_TEXT:
+      return Text(col);
+    default:
+      Bad(col, "a number or a text");
+      return std::monostate{};
+  }
+}
+
 }  // namespace vida::store

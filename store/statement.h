@@ -11,10 +11,14 @@
 
 #include <optional>
 #include <string>
+#include <variant>
 
 #include "store/store.h"
 
 namespace vida::store {
+
+// A value of any column type: NULL, an integer, a real or a text (blobs are not read this way).
+using Cell = std::variant<std::monostate, long, double, std::string>;
 
 class Statement {
  public:
@@ -46,6 +50,11 @@ class Statement {
   std::optional<long> OptInt(int col);
   std::optional<double> OptReal(int col);
   std::optional<std::string> OptText(int col);
+  // The columns of the result and their names; any column read as its own type (a blob is an
+  // error, as a column read against its type is).
+  int columns() const;
+  std::string ColumnName(int col) const;
+  Cell Value(int col);
 
  private:
   Statement(Store& st, sqlite3_stmt* s, const char* what) : st_(&st), s_(s), what_(what) {}

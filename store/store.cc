@@ -147,6 +147,23 @@ Expected<bool> MigrateFragilityTables(const QueryFn& query, const ExecFn& exec) 
   return true;
 }
 
+// The record metadata columns (issue 16: event, station, component, magnitude, ...), added to
+// the records table of every database that lacks them; the rows of an older vida keep NULL
+// (not known). Idempotent: a database that has them is not written.
+Expected<bool> AddRecordMetadataColumns(const QueryFn& query, const ExecFn& exec) {
+  auto have = TableColumns(query, "records");
+  if (!have) return Error{have.error()};
+  std::string add;
+  for (const char* c : {"event TEXT", "event_date TEXT", "event_year INTEGER", "station TEXT",
+                        "component TEXT", "magnitude REAL", "metadata_source TEXT"}) {
+    const std::string name = std::string(c).substr(0, std::string(c).find(' '));
+    if (!HasColumn(*have, name.c_str()))
+      add += std::string("ALTER TABLE records ADD COLUMN ") + c + "; ";
+  }
+  if (add.empty()) return true;
+  return InTransaction(exec, add);
+}
+
 }  // namespace
 
 Error Store::Fault(const std::string& what) const {
@@ -241,6 +258,10 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
                                       [&](const std::string& q) { return s->Exec(q); });
       !r)
     return sqlite_fail(Error{path + ": migrating the fragility tables: " + r.error()});
+  if (auto r = AddRecordMetadataColumns([&](const std::string& q) { return s->Query(q); },
+                                        [&](const std::string& q) { return s->Exec(q); });
+      !r)
+    return sqlite_fail(Error{path + ": adding the record metadata columns: " + r.error()});
   // The views as this vida defines them (store/schema.sql.h), in one transaction so that no
   // reader finds one missing; a database that has them already is not written.
   std::string views;
@@ -490,9 +511,15 @@ Expected<bool> Store::CreateCampaign(const CampaignRow& c) {
 Expected<bool> Store::PutRecord(const RecordRow& r, const std::vector<double>& samples) {
   if (auto b = Begin(); !b) return b;
   auto st = Prepare(
-      "INSERT OR IGNORE INTO records (hash, name, source, description, dt_s, npts, duration_s, "
-      "pga_g,"
-      " sa_period_g, samples) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+      "INSERT INTO records (hash, name, source, description, dt_s, npts, duration_s, pga_g,"
+      " sa_period_g, samples, event, event_date, event_year, station, component, magnitude,"
+      " metadata_source) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"
+      // A record stored before its metadata was known gets it (the samples, and so the hash
+      // and every result, are the same).
+      " ON CONFLICT(hash) DO UPDATE SET event = excluded.event, event_date = excluded.event_date,"
+      " event_year = excluded.event_year, station = excluded.station,"
+      " component = excluded.component, magnitude = excluded.magnitude,"
+      " metadata_source = excluded.metadata_source WHERE excluded.metadata_source IS NOT NULL");
   if (!st) return Error{st.error()};
   Bind(*st)
       .Text(r.hash)
@@ -505,6 +532,25 @@ Expected<bool> Store::PutRecord(const RecordRow& r, const std::vector<double>& s
       .Real(r.pga_g)
       .Real(r.sa_period_g)
       .Blob(samples.data(), samples.size() * sizeof(double));
+  auto opt_text = [&](int i, const std::optional<std::string>& v) {
+    if (v)
+      sqlite3_bind_text(*st, i, v->data(), static_cast<int>(v->size()), SQLITE_TRANSIENT);
+    else
+      sqlite3_bind_null(*st, i);
+  };
+  opt_text(11, r.event);
+  opt_text(12, r.event_date);
+  if (r.event_year)
+    sqlite3_bind_int64(*st, 13, *r.event_year);
+  else
+    sqlite3_bind_null(*st, 13);
+  opt_text(14, r.station);
+  opt_text(15, r.component);
+  if (r.magnitude)
+    sqlite3_bind_double(*st, 16, *r.magnitude);
+  else
+    sqlite3_bind_null(*st, 16);
+  opt_text(17, r.metadata_source);
   VIDA_STEP(*st, "storing a record");
   ++writes_;
   return true;

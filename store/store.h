@@ -46,6 +46,15 @@ struct RecordRow {
   double duration_s = 0;
   double pga_g = 0;
   double sa_period_g = 0;  // Sa(period) of the unscaled record, 5 %
+  // What is known of the earthquake and station (config::RecordMetadata): none when unknown.
+  std::optional<std::string> event = std::nullopt;
+  std::optional<std::string> event_date = std::nullopt;  // yyyy-mm-dd, or as written
+  std::optional<long> event_year = std::nullopt;
+  std::optional<std::string> station = std::nullopt;
+  std::optional<std::string> component = std::nullopt;
+  std::optional<double> magnitude = std::nullopt;  // moment magnitude
+  // "AT2 header", "index.json", "AT2 header + index.json", "generator"; none: nothing known.
+  std::optional<std::string> metadata_source = std::nullopt;
 };
 
 // The excitation of a harmonic (bifurcation) job.

@@ -1,0 +1,145 @@
+// vida export --db F --what results|design_means|ida|fragility|fronts --format csv|json [-o F]
+#include <charconv>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "cli/api.h"
+#include "cli/commands.h"
+#include "cli/common.h"
+#include "config/campaign_config.h"
+#include "store/export.h"
+#include "store/store.h"
+
+namespace vida::cli {
+
+namespace {
+
+struct ExportOptions {
+  std::string db, what, format = "csv", output;
+};
+
+// The shortest text that reads back as the same double.
+std::string Shortest(double v) {
+  char b[64];
+  const auto r = std::to_chars(b, b + sizeof b, v);
+  return std::string(b, r.ptr);
+}
+
+// RFC 4180: a field with a comma, a quote or a line break is quoted, its quotes doubled.
+std::string CsvField(const std::string& s) {
+  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+// A missing value is an empty field, never 0.
+std::string CsvCell(const store::Cell& c) {
+  if (std::holds_alternative<long>(c)) return std::to_string(std::get<long>(c));
+  if (std::holds_alternative<double>(c)) return Shortest(std::get<double>(c));
+  if (std::holds_alternative<std::string>(c)) return CsvField(std::get<std::string>(c));
+  return "";
+}
+
+nlohmann::json JsonCell(const store::Cell& c) {
+  if (std::holds_alternative<long>(c)) return std::get<long>(c);
+  if (std::holds_alternative<double>(c)) return std::get<double>(c);
+  if (std::holds_alternative<std::string>(c)) return std::get<std::string>(c);
+  return nullptr;
+}
+
+void WriteCsv(std::ostream& out, const store::ExportTable& t) {
+  for (size_t i = 0; i < t.columns.size(); ++i)
+    out << (i ? "," : "") << CsvField(t.columns[i].name);
+  out << "\n";
+  for (const auto& row : t.rows) {
+    for (size_t i = 0; i < row.size(); ++i) out << (i ? "," : "") << CsvCell(row[i]);
+    out << "\n";
+  }
+}
+
+void WriteJson(std::ostream& out, const store::ExportTable& t, const ExportOptions& o) {
+  nlohmann::json j;
+  j["what"] = o.what;
+  j["database"] = o.db;
+  j["columns"] = nlohmann::json::array();
+  for (const store::ExportColumn& c : t.columns)
+    j["columns"].push_back(
+        {{"name", c.name},
+         {"unit", c.unit.empty() ? nlohmann::json(nullptr) : nlohmann::json(c.unit)}});
+  j["rows"] = nlohmann::json::array();
+  for (const auto& row : t.rows) {
+    nlohmann::json r = nlohmann::json::object();
+    for (size_t i = 0; i < row.size(); ++i) r[t.columns[i].name] = JsonCell(row[i]);
+    j["rows"].push_back(std::move(r));
+  }
+  out << j.dump(1) << "\n";
+}
+
+int Export(const ExportOptions& o) {
+  if (o.format != "csv" && o.format != "json")
+    BadInput("--format: '" + o.format + "' is not one of csv, json");
+  const store::ExportTable table = ExportTableOf(o.db, o.what);
+  std::ostringstream text;
+  if (o.format == "csv")
+    WriteCsv(text, table);
+  else
+    WriteJson(text, table, o);
+  if (o.output.empty() || o.output == "-") {
+    std::cout << text.str();
+    std::cout.flush();
+    if (!std::cout) RunFailed("writing the export to standard output failed");
+    return kOk;
+  }
+  std::ofstream out(o.output, std::ios::binary | std::ios::trunc);
+  if (!out) BadInput("-o: " + o.output + ": cannot be opened for writing");
+  out << text.str();
+  out.flush();
+  if (!out) RunFailed(o.output + ": write failed");
+  std::fprintf(stderr, "vida export: %zu %s row(s) to %s\n", table.rows.size(), o.what.c_str(),
+               o.output.c_str());
+  return kOk;
+}
+
+}  // namespace
+
+store::ExportTable ExportTableOf(const std::string& db, const std::string& what) {
+  auto kind = store::ParseExportKind(what);
+  if (!kind) BadInput("--what: " + kind.error());
+  if (!std::filesystem::exists(db)) BadInput("--db: " + db + ": no such file");
+  auto st = store::Store::OpenReadOnly(db);
+  if (!st) BadInput(st.error());
+  // The fragility thresholds are in the units of the EDP the stored config names.
+  std::optional<std::string> edp;
+  if (*kind == store::ExportKind::kFragility) {
+    auto camp = (*st)->Campaign();
+    if (camp && *camp)
+      if (auto stages = config::StagesFromText((*camp)->config_text, (*camp)->config_path))
+        edp = stages->edp;
+  }
+  auto table = store::ReadExport(**st, *kind, edp);
+  if (!table) RunFailed(table.error());
+  return std::move(table).value();
+}
+
+void AddExportCommand(CLI::App& app, int& exit_code) {
+  CLI::App* c = app.add_subcommand(
+      "export", "write a table of a campaign database as CSV or JSON (units in the column names)");
+  auto o = std::make_shared<ExportOptions>();
+  c->add_option("--db", o->db, "campaign database")->required();
+  c->add_option("--what", o->what, "the table: " + store::ExportKindList())->required();
+  c->add_option("--format", o->format, "csv or json")->capture_default_str();
+  c->add_option("-o,--output", o->output, "file to write (default: standard output)");
+  c->footer(
+      "Column names carry their unit as a suffix (gap_m, sa_g, e_imp_j, max_impact_speed_ms); "
+      "JSON lists each column's unit. A missing value is an empty field (CSV) or null (JSON), "
+      "never 0.");
+  c->callback([o, &exit_code] { exit_code = Export(*o); });
+}
+
+}  // namespace vida::cli

@@ -1,0 +1,45 @@
+// The tables `vida export` writes and the Python module's DataFrames hold: the results, the
+// design means, the IDA runs, the fragility fits and the Pareto fronts of a campaign database,
+// each as named columns with units. docs/python.md lists the columns.
+//
+// Column names carry their unit as a suffix (gap_m, sa_g, e_imp_j, max_impact_speed_ms), as the
+// results table does; a column without a unit (counts, COR, ratios, text) keeps its view name.
+// Every value is read as stored: NULL stays NULL (a missing value is never 0).
+//
+// Not thread-safe (one Store, one thread).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "store/statement.h"
+#include "store/store.h"
+
+namespace vida::store {
+
+enum class ExportKind { kResults, kDesignMeans, kIda, kFragility, kFronts };
+
+// "results" | "design_means" | "ida" | "fragility" | "fronts".
+Expected<ExportKind> ParseExportKind(const std::string& what);
+// "results, design_means, ida, fragility, fronts", for messages.
+std::string ExportKindList();
+
+struct ExportColumn {
+  std::string name;  // with the unit suffix: "gap_m"
+  std::string unit;  // "m", "g", "J", "m/s", "N s", "Pa", "N", "s"; "" when none
+};
+
+struct ExportTable {
+  std::vector<ExportColumn> columns;
+  std::vector<std::vector<Cell>> rows;  // one Cell per column
+};
+
+// The table `what` of the database, in a stable order (stage, design point, record, ...).
+// `fragility_edp` names the EDP of the fragility thresholds (stages.fragility.edp, an
+// ida_curves column), when known: the threshold column then has its unit. A table that an
+// older vida did not make is an error naming it.
+Expected<ExportTable> ReadExport(Store& st, ExportKind what,
+                                 const std::optional<std::string>& fragility_edp = std::nullopt);
+
+}  // namespace vida::store
