@@ -42,6 +42,27 @@ endif()
 # Where tests find the shared real records (never copied into the tree).
 set(VIDA_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Path to the shared/ folder")
 
+# The Python module (python/, docs/python.md): pybind11 from Debian, for Debian's /usr/bin/python3
+# (not a pyenv python on PATH). Without pybind11 it is skipped; everything else builds.
+option(VIDA_PYTHON "Build the Python module vida (needs pybind11-dev, python3-dev)" ON)
+set(VIDA_PYTHON_MODULE OFF)
+if(VIDA_PYTHON AND NOT VIDA_ENGINE_ONLY AND NOT VIDA_FUZZ)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python of the vida module")
+  set(PYTHON_EXECUTABLE ${Python3_EXECUTABLE} CACHE FILEPATH "The Python of the vida module")
+  find_package(Python3 COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG QUIET)
+  if(Python3_FOUND AND pybind11_FOUND)
+    set(VIDA_PYTHON_MODULE ON)
+    # The libraries go into a shared module: position-independent code, without semantic
+    # interposition (so calls inside them inline as in a PIE executable, the engine's speed).
+    set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+    add_compile_options(-fno-semantic-interposition)
+    message(STATUS "Python module vida: for ${Python3_EXECUTABLE} (pybind11 ${pybind11_VERSION})")
+  else()
+    message(STATUS "Python module vida: skipped (install pybind11-dev and python3-dev to build it)")
+  endif()
+endif()
+
 add_subdirectory(engine)
 if(VIDA_FUZZ)
   find_package(yaml-cpp REQUIRED)
@@ -60,6 +81,9 @@ elseif(NOT VIDA_ENGINE_ONLY)
   add_subdirectory(worker)
   add_subdirectory(report)
   add_subdirectory(cli)
+  if(VIDA_PYTHON_MODULE)
+    add_subdirectory(python)
+  endif()
   add_subdirectory(fuzz)
   if(VIDA_BUILD_TESTS)
     add_subdirectory(tests)

@@ -30,9 +30,39 @@ motion::Record HarmonicRecord(const std::string& spec, std::optional<double> sam
   return motion::Harmonic(amp, f, dur, dt);
 }
 
+// The range of each numeric option: checked by CLI11 on the command line, and again by
+// Simulate() for callers that did not parse one (the Python module).
+CLI::Validator Range(const std::string& flag) {
+  if (flag == "--gap") return Positive(10, "m");
+  if (flag == "--cor") return Within(0, 1);
+  if (flag == "--sa") return Positive(20, "g");
+  if (flag == "--scale") return Positive(1e6);
+  if (flag == "--period") return Positive(10, "s");
+  if (flag == "--dt") return Within(1e-7, 0.1, "s");
+  if (flag == "--count-speed") return Within(1e-9, 100, "m/s");
+  if (flag == "--episode-gap") return Within(1e-9, 3600, "s");
+  return Positive(1, "s");  // --sample-dt
+}
+
+void CheckRange(const std::string& flag, std::optional<double> v) {
+  if (!v) return;
+  std::string text = Num(*v, 17);
+  if (const std::string e = Range(flag)(text); !e.empty()) BadInput(flag + ": " + e);
+}
+
 }  // namespace
 
 SimulateOutcome Simulate(const SimulateOptions& o) {
+  for (const auto& [flag, v] : {std::pair<std::string, std::optional<double>>{"--gap", o.gap},
+                                {"--cor", o.cor},
+                                {"--sa", o.sa},
+                                {"--scale", o.scale},
+                                {"--period", o.period},
+                                {"--dt", o.dt},
+                                {"--count-speed", o.count_speed},
+                                {"--episode-gap", o.episode_gap},
+                                {"--sample-dt", o.sample_dt}})
+    CheckRange(flag, v);
   auto spec = config::LoadModelConfig(o.model);
   if (!spec) BadInput(spec.error());
   // The counting options apply to every bumper of the model.
@@ -154,27 +184,27 @@ void AddSimulateCommand(CLI::App& app, int& exit_code) {
                   "AMP_MS2,FREQ_HZ,DURATION_S: harmonic ground acceleration");
   sim->add_option("--gap", o->gap, "clearance to each bumper, m")
       ->required()
-      ->check(Positive(10, "m"));
+      ->check(Range("--gap"));
   sim->add_option("--cor", o->cor, "coefficient of restitution, [0, 1]")
       ->required()
-      ->check(Within(0, 1));
-  sim->add_option("--sa", o->sa, "target Sa(T1), g (5 % damping)")->check(Positive(20, "g"));
-  sim->add_option("--scale", o->scale, "plain scale factor on the record")->check(Positive(1e6));
+      ->check(Range("--cor"));
+  sim->add_option("--sa", o->sa, "target Sa(T1), g (5 % damping)")->check(Range("--sa"));
+  sim->add_option("--scale", o->scale, "plain scale factor on the record")->check(Range("--scale"));
   sim->add_option("--period", o->period, "period of the intensity measure, s (default T1)")
-      ->check(Positive(10, "s"));
+      ->check(Range("--period"));
   sim->add_option("--integrator", o->integrator, "exact or newmark")->capture_default_str();
   sim->add_option("--impact-law", o->impact_law, "one of " + dynamics::ImpactLawList())
       ->capture_default_str();
-  sim->add_option("--dt", o->dt, "Newmark step, s (default 1e-5)")->check(Within(1e-7, 0.1, "s"));
+  sim->add_option("--dt", o->dt, "Newmark step, s (default 1e-5)")->check(Range("--dt"));
   sim->add_option("--count-speed", o->count_speed,
                   "n_imp counts the rebounds approaching at least this fast, m/s (every bumper; "
                   "default the model's, 1e-3)")
-      ->check(Within(1e-9, 100, "m/s"));
+      ->check(Range("--count-speed"));
   sim->add_option("--episode-gap", o->episode_gap,
                   "a new impact episode after this long off the bumper, s (default T1/4)")
-      ->check(Within(1e-9, 3600, "s"));
+      ->check(Range("--episode-gap"));
   sim->add_option("--sample-dt", o->sample_dt, "sampling of --harmonic, s")
-      ->check(Positive(1, "s"));
+      ->check(Range("--sample-dt"));
   sim->add_flag("--no-decay", o->no_decay, "stop at the end of the record (no free decay)");
   sim->add_option("--history", o->history, "write a CSV time history of the (first) bumper node");
   o->rec.Add(sim);

@@ -1,6 +1,7 @@
 # Tests above the engine: config and record readers, the CLI end to end.
 add_executable(vida_tests
   record_io_test.cc
+  record_metadata_test.cc
   text_scan_test.cc
   model_config_test.cc
   spectrum_real_record_test.cc
@@ -84,3 +85,23 @@ set_tests_properties(clang_format PROPERTIES SKIP_RETURN_CODE 77)
 # marker, and the rows of a --quick run of scripts/reproduce-paper.sh (2 records, a few seconds).
 add_test(NAME paper_comparison
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_comparison_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+
+# The Python module vida (docs/python.md): pytest (Debian's) on the module of this build tree.
+if(VIDA_PYTHON_MODULE)
+  set(VIDA_PYTEST_ENV
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/python"
+    "VIDA_EXE=$<TARGET_FILE:vida>"
+    "VIDA_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
+    "VIDA_SHARED_DIR=${VIDA_SHARED_DIR}")
+  foreach(t python_module python_docs)
+    add_test(NAME ${t}
+      COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+        ${CMAKE_CURRENT_SOURCE_DIR}/${t}_test.py)
+    set_tests_properties(${t} PROPERTIES ENVIRONMENT "${VIDA_PYTEST_ENV}" TIMEOUT 300)
+  endforeach()
+  # `cmake --install --component python` into a temporary prefix: the module imports from
+  # there and works.
+  add_test(NAME python_install
+    COMMAND ${CMAKE_COMMAND} -E env "VIDA_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
+      sh ${CMAKE_CURRENT_SOURCE_DIR}/python_install_test.sh ${CMAKE_BINARY_DIR} ${Python3_EXECUTABLE})
+endif()
