@@ -1,14 +1,3 @@
-# What the Python module shares with the vida command (cli/api.h): simulate, model info, export.
-add_library(vida_cli_core STATIC
-  common.cc
-  cmd_model.cc
-  cmd_simulate.cc
-  cmd_export.cc
-)
-target_include_directories(vida_cli_core PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(vida_cli_core PUBLIC vida_engine vida_config vida_store CLI11::CLI11
-  nlohmann_json::nlohmann_json)
-
 add_executable(vida
   main.cc
   cmd_records.cc
@@ -21,5 +10,12 @@ add_executable(vida
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # Debian's libcpp-httplib-dev (a compiled library)
 target_include_directories(vida PRIVATE ${CMAKE_SOURCE_DIR})
-target_link_libraries(vida PRIVATE vida_cli_core vida_engine vida_config vida_scheduler vida_worker vida_report PkgConfig::HTTPLIB CLI11::CLI11
+target_link_libraries(vida PRIVATE vida_engine vida_config vida_scheduler vida_worker vida_report PkgConfig::HTTPLIB CLI11::CLI11
   nlohmann_json::nlohmann_json)
+
+# What the Python module shares with the vida command (cli/api.h): simulate, model info, export.
+add_library(vida_cli_core STATIC common.cc cmd_model.cc cmd_simulate.cc cmd_export.cc)
+target_include_directories(vida_cli_core PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(vida_cli_core PUBLIC vida_engine vida_config vida_store CLI11::CLI11
+  nlohmann_json::nlohmann_json)
+target_link_libraries(vida PRIVATE vida_cli_core)
