@@ -17,6 +17,12 @@
     return e;
   }
 
+  // Impact counts span decades and are often 0: drawn as count + 1 on a log axis (0 sits at 1),
+  // the count itself in the hover text.
+  const countAxis = (name) => ({ title: `${name} + 1 (log axis; 0 impacts at 1)`, type: "log" });
+  const countBox = (t) => Object.assign(t, { y: t.y.map((v) => v + 1), text: t.y.map((v, i) => `${t.text ? t.text[i] + ": " : ""}${v}`),
+    hoverinfo: "text+name" });
+
   function fmt(x, d = 4) {
     if (x === null || x === undefined || Number.isNaN(x)) return "–";
     return typeof x === "number" ? Number(x.toPrecision(d)).toString() : String(x);
@@ -97,12 +103,12 @@
       text: p.map((q) => `${q.kind}, Sa ${fmt(q.sa)} g`), marker: { size: p.map((q) => 6 + 4 * q.sa), color: p.map((q) => q.sa),
         colorscale: "Viridis", showscale: true, colorbar: { title: "Sa g" } }, name: "design points",
     }], { title: "Design points (marker size and colour: Sa)", xaxis: { title: "gap, mm" }, yaxis: { title: "COR" } });
-    const label = (q) => `#${q.point} ${fmt(q.gap * 1e3, 3)} mm, ${fmt(q.cor, 2)}, ${fmt(q.sa, 2)} g`;
+    const label = (q) => `#${q.point} ${fmt(q.gap * 1e3, 4)} mm, ${fmt(q.cor, 4)}, ${fmt(q.sa, 4)} g`;
     plot(sec, p.map((q) => ({ type: "box", y: q.o1, name: label(q), boxpoints: "all", jitter: 0.4, pointpos: 0 })),
       { title: "O1 across records, per design point", showlegend: false, yaxis: { title: "O1" }, xaxis: { tickangle: -45 },
         margin: { b: 140, l: 60, t: 40, r: 20 }, height: 480 });
-    plot(sec, p.map((q) => ({ type: "box", y: q.n_imp, name: label(q), boxpoints: "all", jitter: 0.4, pointpos: 0 })),
-      { title: "Impacts across records, per design point", showlegend: false, yaxis: { title: "n_imp" },
+    plot(sec, p.map((q) => countBox({ type: "box", y: q.n_imp, name: label(q), boxpoints: "all", jitter: 0.4, pointpos: 0 })),
+      { title: "Impacts across records, per design point", showlegend: false, yaxis: countAxis("n_imp"),
         xaxis: { tickangle: -45 }, margin: { b: 140, l: 60, t: 40, r: 20 }, height: 480 });
     return sec;
   }
@@ -116,7 +122,7 @@
     if (d.empty) return empty(sec, d.empty), sec;
     if (d.missing) sec.append(el("p", { class: "empty" }, "Partly missing: " + d.missing + "."));
     const p = d.points;
-    const label = (q) => `#${q.point} ${fmt(q.gap * 1e3, 3)} mm, ${fmt(q.cor, 2)}, ${fmt(q.sa, 2)} g`;
+    const label = (q) => `#${q.point} ${fmt(q.gap * 1e3, 4)} mm, ${fmt(q.cor, 4)}, ${fmt(q.sa, 4)} g`;
     const layout = (title, y) => ({ title, yaxis: { title: y }, xaxis: { tickangle: -45 },
       margin: { b: 140, l: 70, t: 40, r: 20 }, height: 480 });
     // One box per point, of the values it has (an older engine's results have none).
@@ -126,18 +132,20 @@
       return { type: "box", x: y.map(() => label(q)), y, text, name, boxpoints: "all", jitter: 0.4, pointpos: 0,
         marker: { color }, legendgroup: name, showlegend: false };
     }).filter((t) => t.y.length);
-    const counts = [...boxes("n_imp", "n_imp (≥ count_speed)", "#1f3b73"), ...boxes("n_imp_all", "n_imp_all (every rebound)", "#c0392b")];
+    const counts = [...boxes("n_imp", "n_imp (≥ count_speed)", "#1f3b73"), ...boxes("n_imp_all", "n_imp_all (every rebound)", "#c0392b")]
+      .map(countBox);
     const shown = new Set();
     for (const t of counts) if (!shown.has(t.name)) { shown.add(t.name); t.showlegend = true; }
     plot(sec, counts, Object.assign(layout("Impacts across records: n_imp beside n_imp_all", "impacts"),
-      { boxmode: "group", legend: { orientation: "h", y: 1.08 } }));
+      { boxmode: "group", legend: { orientation: "h", y: 1.08 }, yaxis: countAxis("impacts") }));
     for (const [key, title, y, color] of [
       ["n_episodes", "Impact episodes across records", "n_episodes", "#2e8b57"],
       ["max_bending_stress_mpa", "Largest bending stress across records", "max_bending_stress, MPa", "#8c564b"],
       ["max_support_force_kn", "Largest support force across records", "max_support_force, kN", "#9467bd"],
       ["max_impact_speed_ms", "Largest approach speed across records", "max_impact_speed, m/s", "#ff7f0e"]]) {
       const t = boxes(key, y, color);
-      if (t.length) plot(sec, t, layout(title, y));
+      if (t.length && key === "n_episodes") plot(sec, t.map(countBox), Object.assign(layout(title, y), { yaxis: countAxis(y) }));
+      else if (t.length) plot(sec, t, layout(title, y));
       else sec.append(el("p", { class: "empty" }, `No ${y.split(",")[0]} in these results.`));
     }
     return sec;
@@ -154,26 +162,41 @@
       "These results rest on an impact law that is not energy-consistent (docs/demands.md, section 5).");
   }
 
-  // The surrogate against the validation simulations (issue 14 items 3 and 8).
+  // The surrogate against simulations it was not fitted to (issue 14 items 3 and 8): the
+  // validation designs, and each design point predicted from the others (leave-one-out).
   function validation(d) {
     const sec = section("validation", "Surrogate validation", "Each validation design simulated under every record " +
-      "(its record median, back from the fitted space) against the surrogate's prediction and 95 % interval; " +
-      "the diagonal is a perfect surrogate.");
-    if (d.empty) return empty(sec, d.empty), sec;
-    sec.append(table(["output", "points", "Q² (fitted space)", "Q² (output's units)", "RMSE", "95 % coverage"],
-      d.outputs.map((o) => [o.output === "o2" ? "n_imp" : "O1", String(o.points),
-        o.q2 === null ? "n/a" : `${fmt(o.q2, 3)} (${o.transform})`, o.q2_original === null ? "n/a" : fmt(o.q2_original, 3),
-        fmt(o.rmse_original, 3), `${fmt(100 * o.coverage, 3)} %`])));
-    for (const o of d.outputs) {
+      "(its record median, back from the fitted space) against the surrogate's prediction and 95 % interval, and each " +
+      "training design point against its prediction from the other points (leave-one-out); the diagonal is a perfect surrogate.");
+    const label = (o) => (o.output === "o2" ? "n_imp" : "O1");
+    const q2 = (v) => (v === null || v === undefined ? "n/a" : fmt(v, 3));
+    // Predicted against simulated with the 95 % intervals; counts on log axes (they span decades).
+    const scatter = (o, title) => {
       const lo = Math.min(...o.simulated, ...o.lower), hi = Math.max(...o.simulated, ...o.upper);
+      const axis = o.output === "o2" && lo >= 0 ? { type: "log" } : {};
+      const shift = axis.type === "log" ? 1 : 0;  // log axes show count + 1, so a zero count has a place
+      const sh = (a) => a.map((v) => v + shift);
       plot(sec, [
-        { type: "scatter", mode: "markers", x: o.simulated, y: o.predicted, name: "designs",
+        { type: "scatter", mode: "markers", x: sh(o.simulated), y: sh(o.predicted), name: "designs",
           error_y: { type: "data", symmetric: false, array: o.upper.map((u, i) => u - o.predicted[i]),
             arrayminus: o.lower.map((l, i) => o.predicted[i] - l) } },
-        { type: "scatter", mode: "lines", x: [lo, hi], y: [lo, hi], name: "predicted = simulated", line: { dash: "dot", color: "#888" } },
-      ], { title: `${o.output === "o2" ? "n_imp" : "O1"}: predicted against simulated (Q² ${o.q2 === null ? "n/a" : fmt(o.q2, 3)}, ` +
-          `coverage ${fmt(100 * o.coverage, 3)} %)`, xaxis: { title: "simulated" }, yaxis: { title: "predicted" } });
+        { type: "scatter", mode: "lines", x: [lo + shift, hi + shift], y: [lo + shift, hi + shift], name: "predicted = simulated",
+          line: { dash: "dot", color: "#888" } },
+      ], { title, xaxis: Object.assign({ title: shift ? "simulated + 1" : "simulated" }, axis),
+        yaxis: Object.assign({ title: shift ? "predicted + 1" : "predicted" }, axis) });
+    };
+    if (d.empty) empty(sec, d.empty);
+    else {
+      sec.append(table(["output", "points", "Q² (fitted space)", "Q² (output's units)", "RMSE", "95 % coverage"],
+        d.outputs.map((o) => [label(o), String(o.points),
+          o.q2 === null ? "n/a" : `${fmt(o.q2, 3)} (${o.transform})`, q2(o.q2_original),
+          fmt(o.rmse_original, 3), `${fmt(100 * o.coverage, 3)} %`])));
+      for (const o of d.outputs)
+        scatter(o, `${label(o)}, validation designs: predicted against simulated (Q² ${q2(o.q2)}, coverage ${fmt(100 * o.coverage, 3)} %)`);
     }
+    for (const o of d.loo || [])
+      scatter(o, `${label(o)}, leave-one-out over the training designs (Q² ${q2(o.q2)} in the output's units, ` +
+        `coverage ${fmt(100 * o.coverage, 3)} %)`);
     return sec;
   }
 
@@ -343,6 +366,16 @@
     return sec;
   }
 
+  // The design choice when the winner's volume interval overlaps another design's: the page
+  // says so at its top, where the recommendation is read.
+  function choiceBanner(d) {
+    const chosen = d && d.volumes ? d.volumes.find((v) => v.chosen && v.volume !== null) : null;
+    if (!chosen || !chosen.overlaps) return null;
+    return el("div", { id: "choice-warning", class: "banner" },
+      `Warning: the chosen design (${fmt(chosen.gap * 1e3, 3)} mm, COR ${fmt(chosen.cor, 3)}) is not decided by these records: ` +
+      "its fragility volume's 95 % interval overlaps another design's (see Fragility).");
+  }
+
   function spectra(d) {
     const sec = section("spectra", "Record spectra", "5 %-damped pseudo-spectral acceleration of each record, their geometric mean " +
       "and ±1 logarithmic standard deviation (the statistics of a lognormal spectrum, which stay positive on the log axis), and the target when the campaign has one.");
@@ -410,6 +443,8 @@
     if (banner) root.append(banner);
     const vbanner = validationBanner(data.validation);
     if (vbanner) root.append(vbanner);
+    const cbanner = choiceBanner(data.fragility);
+    if (cbanner) root.append(cbanner);
     const s = section("status", "Progress, workers, failures and timings");
     s.append(statusBlock(data.status));
     root.append(s);

@@ -8,6 +8,7 @@ add_executable(vida_tests
   proto_test.cc
   store_test.cc
   store_reads_test.cc
+  config_history_test.cc
   direct_front_test.cc
   validation_test.cc
   campaign_config_test.cc
@@ -78,11 +79,27 @@ add_test(NAME sql_outside_store
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sql_outside_store_test.py ${CMAKE_SOURCE_DIR})
 
 # The C++ sources match .clang-format (scripts/format.sh formats them).
+# Every example of README.md and docs/guide.md runs against a small campaign (issue 16 item 9);
+# blocks that cannot run here are marked in the page and counted.
+add_test(NAME docs_examples
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_examples_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(docs_examples PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+
+# The config history, the latest config used by the stages, a changed model refused, the unit
+# warnings, --bind HOST:PORT and a port in use (issue 16 items 4, 8, 9), through the CLI.
+add_test(NAME ux_cli
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/ux_cli_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(ux_cli PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+
 add_test(NAME clang_format COMMAND ${CMAKE_SOURCE_DIR}/scripts/format.sh --check)
 set_tests_properties(clang_format PROPERTIES SKIP_RETURN_CODE 77)
 
 # docs/paper-comparison.md (issue 13 item 4): a verdict and a reason in every row, the generator's
 # marker, and the rows of a --quick run of scripts/reproduce-paper.sh (2 records, a few seconds).
+# The paper set (issue 14): configs/paper.yaml on its 12 records, to the Pareto grid with a
+# validation stage: no negative count in pareto_grid, validation Q² stored for each output.
+add_test(NAME paper_set
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_set_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 add_test(NAME paper_comparison
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_comparison_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 

@@ -124,6 +124,9 @@ async function checkDemands(page, label, want) {
       traces: plots.map((p) => p.data.length),
       values: plots.map((p) => p.data.reduce((n, t) => n + t.y.filter((v) => Number.isFinite(v)).length, 0)),
       names: plots.map((p) => [...new Set(p.data.map((t) => t.name))]),
+      // issue 16 item 9: counts on a log axis (count + 1), in the Demands and the Design sections
+      countAxes: [plots[0], [...document.querySelectorAll("#sec-design .plot")].find((p) => /^Impacts/.test(p.layout.title.text || p.layout.title))]
+        .map((p) => (p ? p.layout.yaxis.type : null)),
       idaEmpty: ida && ida.querySelector("p.empty") ? ida.querySelector("p.empty").textContent : null,
       idaAxes: ida ? [...ida.querySelectorAll(".plot")].map((p) => p.layout.xaxis.title.text || p.layout.xaxis.title) : [],
       surfaceAxes: [...document.querySelectorAll("#sec-fragility .plot")].filter((p) => p.data[0].type === "heatmap")
@@ -138,6 +141,7 @@ async function checkDemands(page, label, want) {
     check(got.values.every((n) => n > 0), `${label}: demands: a plot without values: ${got.values}`);
     check(got.names[0] && got.names[0].some((n) => n.startsWith("n_imp ")) && got.names[0].some((n) => n.startsWith("n_imp_all")),
       `${label}: demands: n_imp is not drawn beside n_imp_all: ${JSON.stringify(got.names[0])}`);
+    check(got.countAxes.every((t) => t === "log"), `${label}: impact counts not on a log axis: ${JSON.stringify(got.countAxes)}`);
     check(got.titles.some((t) => /bending stress/.test(t)) && got.titles.some((t) => /support force/.test(t)),
       `${label}: demands: plot titles ${JSON.stringify(got.titles)}`);
   }
@@ -167,13 +171,15 @@ async function checkDemands(page, label, want) {
       const sec = document.getElementById("sec-validation");
       const banner = document.getElementById("validation-warning");
       return {
-        plots: sec ? [...sec.querySelectorAll(".plot")].filter((p) => p.data[0].x.length > 0).length : 0,
+        plots: sec ? [...sec.querySelectorAll(".plot")].filter((p) => p.data[0].x.length > 0 && /validation designs/.test(p.layout.title.text || p.layout.title)).length : 0,
+        loo: sec ? [...sec.querySelectorAll(".plot")].filter((p) => p.data[0].x.length > 0 && /leave-one-out/.test(p.layout.title.text || p.layout.title)).length : 0,
         rows: sec ? [...sec.querySelectorAll("table tbody tr")].map((r) => [...r.children].map((c) => c.textContent)) : [],
         banner: banner ? banner.textContent : null,
         quality: document.querySelector("#sec-surfaces p.quality") ? document.querySelector("#sec-surfaces p.quality").textContent : "",
       };
     });
     check(v.plots === 2 && v.rows.length === 2, `${label}: validation: ${v.plots} plots, ${v.rows.length} table rows`);
+    check(v.loo === 2, `${label}: validation: ${v.loo} leave-one-out plots, not one per surrogate`);
     check((v.quality.match(/leave-one-out Q² [-0-9.]+/g) || []).length === 2 && (v.quality.match(/validation Q² [-0-9.]+/g) || []).length === 2,
       `${label}: the surfaces do not give both Q² of both surrogates: '${v.quality}'`);
     const bad = v.rows.some((r) => parseFloat(r[2]) < 0.5 || parseFloat(r[5]) < 80);
@@ -193,8 +199,13 @@ async function checkDemands(page, label, want) {
         ranges: curves.map((p) => p.layout.xaxis.range),
         saRange: surfaces.map((p) => [Math.min(...p.data[0].x), Math.max(...p.data[0].x)]),
         intervals: bars.map((p) => !!(p.data[0].error_y && p.data[0].error_y.array.some((v) => v > 0))),
+        overlapNote: !!document.getElementById("choice-overlap"),
+        overlapBanner: !!document.getElementById("choice-warning"),
       };
     });
+    check(f.overlapNote === f.overlapBanner,
+      `${label}: the design choice's overlap is ${f.overlapNote ? "noted" : "not noted"} in Fragility but ${f.overlapBanner ? "bannered" : "not bannered"} at the top`);
+    console.log(`${label}: design choice ${f.overlapNote ? "overlaps another design (bannered)" : "decided (no overlap)"}`);
     check(f.curves > 0 && f.observed.every((n) => n > 0) && f.counted,
       `${label}: fragility curves without observed points or counts: ${JSON.stringify(f.observed)}`);
     check(f.ranges.every((r, i) => f.saRange[i] && r[0] === f.saRange[i][0] && r[1] === f.saRange[i][1]),
