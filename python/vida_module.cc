@@ -214,7 +214,7 @@ py::object Cell(const vida::store::Cell& c) {
   return py::none();
 }
 
-// (columns, units, rows): the table `what` as `vida export` writes it.
+// (columns, units, declared types, rows): the table `what` as `vida export` writes it.
 py::tuple ExportTable(const fs::path& db_path, const std::string& what) {
   const std::string db = db_path.string();
   return Guard([&] {
@@ -223,17 +223,18 @@ py::tuple ExportTable(const fs::path& db_path, const std::string& what) {
       py::gil_scoped_release unlocked;
       t = vida::cli::ExportTableOf(db, what);
     }
-    py::list names, units, rows;
+    py::list names, units, types, rows;
     for (const auto& c : t.columns) {
       names.append(c.name);
       units.append(c.unit.empty() ? py::object(py::none()) : py::object(py::str(c.unit)));
+      types.append(c.type);
     }
     for (const auto& r : t.rows) {
       py::tuple row(r.size());
       for (size_t i = 0; i < r.size(); ++i) row[i] = Cell(r[i]);
       rows.append(row);
     }
-    return py::make_tuple(names, units, rows);
+    return py::make_tuple(names, units, types, rows);
   });
 }
 

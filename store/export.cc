@@ -112,8 +112,10 @@ Expected<ExportTable> ReadExport(Store& st, ExportKind what,
   auto s = Statement::Read(st, sql->c_str(), "reading the table to export");
   if (!s) return Error{s.error()};
   ExportTable t;
-  for (int c = 0; c < s->columns(); ++c)
+  for (int c = 0; c < s->columns(); ++c) {
     t.columns.push_back(Column(s->ColumnName(c), fragility_edp));
+    t.columns.back().type = s->ColumnType(c);
+  }
   for (;;) {
     auto more = s->Next();
     if (!more) return Error{more.error()};

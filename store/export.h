@@ -28,6 +28,8 @@ std::string ExportKindList();
 struct ExportColumn {
   std::string name;  // with the unit suffix: "gap_m"
   std::string unit;  // "m", "g", "J", "m/s", "N s", "Pa", "N", "s"; "" when none
+  std::string type;  // the stored column's declared type: "REAL", "INTEGER", "TEXT"; "" for an
+                     // aggregate (design_means) or a constant
 };
 
 struct ExportTable {

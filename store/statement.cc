@@ -125,6 +125,11 @@ std::string Statement::ColumnName(int col) const {
   return n ? n : "";
 }
 
+std::string Statement::ColumnType(int col) const {
+  const char* t = sqlite3_column_decltype(s_, col);
+  return t ? t : "";
+}
+
 Cell Statement::Value(int col) {
   switch (sqlite3_column_type(s_, col)) {
     case SQLITE_NULL:

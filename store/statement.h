@@ -54,6 +54,9 @@ class Statement {
   // error, as a column read against its type is).
   int columns() const;
   std::string ColumnName(int col) const;
+  // The declared type of a column that is a table's column ("REAL", "INTEGER", "TEXT"), through
+  // views too; "" for an expression.
+  std::string ColumnType(int col) const;
   Cell Value(int col);
 
  private:

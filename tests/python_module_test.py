@@ -219,6 +219,10 @@ def test_results_carry_the_record_metadata(campaign):
     s = by.loc[[n for n in by.index if n.startswith("synthetic")][0]]
     assert s["event"] is None and s["station"] is None and math.isnan(s["magnitude"])
     assert s["record_description"].startswith("synthetic, spectrum-compatible")
+    # Missing in the column's own type: NaN for REAL, <NA> for INTEGER (pandas Int64), not 0.
+    assert res["magnitude"].dtype == "float64" and res["event_year"].dtype == "Int64"
+    assert pd.isna(s["event_year"]) and r["event_year"] == 1994
+    assert res["n_imp"].dtype == "int64"  # a column without missing values keeps numpy's int
     ida = campaign.ida_curves()
     assert set(ida[ida["record"] == "Rinaldi228.AT2"]["magnitude"]) == {6.69}
 
@@ -241,7 +245,7 @@ def cells_equal(df, text):
     for i, row in enumerate(rows[1:]):
         for col, field in zip(df.columns, row):
             v = df.iloc[i][col]
-            if v is None or (isinstance(v, float) and math.isnan(v)):
+            if pd.isna(v):
                 assert field == "", (i, col, field)
             elif isinstance(v, str):
                 assert field == v, (i, col)

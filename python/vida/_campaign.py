@@ -26,8 +26,15 @@ class Campaign:
         return f"vida.Campaign({self.path!r}, name={self.info['name']!r})"
 
     def _table(self, what):
-        names, units, rows = _vida._export_table(self.path, what)
+        names, units, types, rows = _vida._export_table(self.path, what)
         df = pd.DataFrame.from_records(rows, columns=names)
+        # Missing values stay missing, in the column's own type: NaN in a REAL column, <NA> in
+        # an INTEGER one that has any (pandas' nullable Int64), never 0.
+        for name, kind in zip(names, types):
+            if kind == "REAL":
+                df[name] = df[name].astype("float64")
+            elif kind == "INTEGER" and df[name].isna().any():
+                df[name] = df[name].astype("Int64")
         df.attrs["units"] = {n: u for n, u in zip(names, units) if u is not None}
         return df
 
