@@ -51,6 +51,17 @@ nlohmann::json IntensityIdentity(double period_s, const motion::IntensityMeasure
   return j;
 }
 
+// The record's earthquake and station (none of it is part of its identity, the hash).
+void SetMetadata(store::RecordRow& row, const config::RecordMetadata& m) {
+  row.event = m.event;
+  row.event_date = m.date;
+  if (m.year) row.event_year = *m.year;
+  row.station = m.station;
+  row.component = m.component;
+  row.magnitude = m.magnitude;
+  row.metadata_source = m.source;
+}
+
 }  // namespace
 
 Expected<motion::IntensityMeasure> ResolveIntensity(const config::IntensitySpec& spec, double t1,
@@ -177,7 +188,10 @@ Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec) {
   for (const config::RecordFile& f : spec.records.files) {
     auto r = config::ReadRecord(f.path, f.format);
     if (!r) return Error{r.error()};
+    auto meta = config::RecordMetadataFor(f.path, f.format, *r);
+    if (!meta) return Error{meta.error()};
     c.records.push_back(Describe(std::move(r).value(), f.path, c.row.period_s, c.intensity));
+    SetMetadata(c.records.back().row, *meta);
   }
   if (spec.records.synthetic) {
     const config::SyntheticRecords& s = *spec.records.synthetic;
@@ -191,6 +205,7 @@ Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec) {
       motion::SyntheticResult g = motion::GenerateSynthetic(*target, o);
       c.records.push_back(Describe(std::move(g.record), "synthetic seed " + std::to_string(o.seed),
                                    c.row.period_s, c.intensity));
+      c.records.back().row.metadata_source = "generator";  // its description says which
     }
   }
   for (const LoadedRecord& r : c.records) {

@@ -171,6 +171,23 @@ Expected<bool> MigrateIntensityColumns(const QueryFn& query, const ExecFn& exec)
   return InTransaction(exec, add);
 }
 
+// The record metadata columns (issue 16: event, station, component, magnitude, ...), added to
+// the records table of every database that lacks them; the rows of an older vida keep NULL
+// (not known). Idempotent: a database that has them is not written.
+Expected<bool> AddRecordMetadataColumns(const QueryFn& query, const ExecFn& exec) {
+  auto have = TableColumns(query, "records");
+  if (!have) return Error{have.error()};
+  std::string add;
+  for (const char* c : {"event TEXT", "event_date TEXT", "event_year INTEGER", "station TEXT",
+                        "component TEXT", "magnitude REAL", "metadata_source TEXT"}) {
+    const std::string name = std::string(c).substr(0, std::string(c).find(' '));
+    if (!HasColumn(*have, name.c_str()))
+      add += std::string("ALTER TABLE records ADD COLUMN ") + c + "; ";
+  }
+  if (add.empty()) return true;
+  return InTransaction(exec, add);
+}
+
 }  // namespace
 
 Error Store::Fault(const std::string& what) const {
@@ -271,6 +288,10 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
                                       [&](const std::string& q) { return s->Exec(q); });
       !r)
     return sqlite_fail(Error{path + ": migrating the fragility tables: " + r.error()});
+  if (auto r = AddRecordMetadataColumns([&](const std::string& q) { return s->Query(q); },
+                                        [&](const std::string& q) { return s->Exec(q); });
+      !r)
+    return sqlite_fail(Error{path + ": adding the record metadata columns: " + r.error()});
   // The views as this vida defines them (store/schema.sql.h), in one transaction so that no
   // reader finds one missing; a database that has them already is not written.
   std::string views;
@@ -532,9 +553,19 @@ Expected<bool> Store::CreateCampaign(const CampaignRow& c) {
 Expected<bool> Store::PutRecord(const RecordRow& r, const std::vector<double>& samples) {
   if (auto b = Begin(); !b) return b;
   auto st = Prepare(
-      "INSERT OR IGNORE INTO records (hash, name, source, description, dt_s, npts, duration_s, "
-      "pga_g,"
-      " sa_period_g, samples, im) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+      "INSERT INTO records (hash, name, source, description, dt_s, npts, duration_s, pga_g,"
+      " sa_period_g, samples, im, event, event_date, event_year, station, component, magnitude,"
+      " metadata_source) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"
+      // A record stored before its metadata (or, in a version-2 database, its intensity) was
+      // known gets it (the samples, and so the hash and every result, are the same).
+      " ON CONFLICT(hash) DO UPDATE SET im = coalesce(records.im, excluded.im),"
+      " event = coalesce(excluded.event, records.event),"
+      " event_date = coalesce(excluded.event_date, records.event_date),"
+      " event_year = coalesce(excluded.event_year, records.event_year),"
+      " station = coalesce(excluded.station, records.station),"
+      " component = coalesce(excluded.component, records.component),"
+      " magnitude = coalesce(excluded.magnitude, records.magnitude),"
+      " metadata_source = coalesce(excluded.metadata_source, records.metadata_source)");
   if (!st) return Error{st.error()};
   Bind b(*st);
   b.Text(r.hash)
@@ -547,10 +578,16 @@ Expected<bool> Store::PutRecord(const RecordRow& r, const std::vector<double>& s
       .Real(r.pga_g)
       .Real(r.sa_period_g)
       .Blob(samples.data(), samples.size() * sizeof(double));
-  if (r.im)
-    b.Real(*r.im);
-  else
-    b.Null();
+  auto real = [&b](const std::optional<double>& v) { v ? b.Real(*v) : b.Null(); };
+  auto text = [&b](const std::optional<std::string>& v) { v ? b.Text(*v) : b.Null(); };
+  real(r.im);
+  text(r.event);
+  text(r.event_date);
+  r.event_year ? b.Int(*r.event_year) : b.Null();
+  text(r.station);
+  text(r.component);
+  real(r.magnitude);
+  text(r.metadata_source);
   VIDA_STEP(*st, "storing a record");
   ++writes_;
   return true;
