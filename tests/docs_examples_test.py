@@ -157,7 +157,9 @@ def run(cmd, work, env, timeout=600):
 def main():
     counts = {"commands": 0, "python": 0, "yaml": 0, "output": 0}
     skipped = []
-    env = dict(os.environ, PATH=os.path.dirname(VIDA) + os.pathsep + os.environ["PATH"])
+    # The pages' python3 is Debian's (the one the Python module is built for), ahead of any other.
+    env = dict(os.environ, PATH=os.pathsep.join([os.path.dirname(VIDA), "/usr/bin", os.environ["PATH"]]))
+    build = os.path.dirname(os.path.dirname(os.path.abspath(VIDA)))  # build/cli/vida
     port = str(free_port())
     print(f"substitutions: configs/paper*.yaml and bifurcation.yaml cut down (see the docstring); "
           f"FILE = {RECORD}; port 8080 = {port}")
@@ -166,6 +168,8 @@ def main():
         work = tempfile.mkdtemp(prefix="vida-docs-")
         try:
             small_configs(work)
+            # The pages run from the source folder, where the build is build/ (build/python).
+            os.symlink(build, os.path.join(work, "build"))
             for line, lang, marker, text in blocks(page):
                 at = f"{page}:{line}"
                 if marker and marker.startswith("skip"):
