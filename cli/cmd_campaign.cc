@@ -647,22 +647,34 @@ struct WorkerCmd {
   double idle_exit_s = 0;
 };
 
+// The CURVE keys a client of the scheduler (a worker, `vida status --connect`) presents: the
+// scheduler's public key DIR/scheduler.pub and its own pair DIR/NAME.key. Exit 2 naming what
+// is missing and how to make it.
+struct ClientKeys {
+  std::string server;
+  proto::KeyPair own;
+};
+ClientKeys LoadClientKeys(const std::string& dir, const std::string& name) {
+  if (!proto::CurveAvailable()) BadInput("--keys: this libzmq was built without CURVE");
+  auto server = proto::ReadPublicKey((std::filesystem::path(dir) / "scheduler.pub").string());
+  if (!server)
+    BadInput("--keys: " + server.error() + " (copy the scheduler's scheduler.pub there)");
+  auto own = proto::ReadKeyPair((std::filesystem::path(dir) / (name + ".key")).string());
+  if (!own)
+    BadInput("--keys: " + own.error() + " (make it with: vida keys generate --dir " + dir +
+             " --name " + name + ", and allow it on the scheduler)");
+  return {*server, *own};
+}
+
 int RunWorker(const WorkerCmd& o) {
   if (auto e = worker::CheckEndpoint(o.connect); !e) BadInput("--connect: " + e.error());
   worker::WorkerOptions wo;
   wo.endpoint = o.connect;
   if (!o.keys.empty()) {
-    if (!proto::CurveAvailable()) BadInput("--keys: this libzmq was built without CURVE");
-    auto server = proto::ReadPublicKey((std::filesystem::path(o.keys) / "scheduler.pub").string());
-    if (!server)
-      BadInput("--keys: " + server.error() + " (copy the scheduler's scheduler.pub there)");
-    auto own = proto::ReadKeyPair((std::filesystem::path(o.keys) / (o.key_name + ".key")).string());
-    if (!own)
-      BadInput("--keys: " + own.error() + " (make it with: vida keys generate --dir " + o.keys +
-               " --name " + o.key_name + ")");
-    wo.server_key = *server;
-    wo.public_key = own->public_key;
-    wo.secret_key = own->secret_key;
+    const ClientKeys k = LoadClientKeys(o.keys, o.key_name);
+    wo.server_key = k.server;
+    wo.public_key = k.own.public_key;
+    wo.secret_key = k.own.secret_key;
   } else if (!proto::IsLoopback(o.connect)) {
     LogLine("worker", "warning: connecting to " + o.connect +
                           " without --keys: traffic is neither authenticated nor encrypted");
@@ -860,17 +872,10 @@ int StatusConnect(const StatusCmd& o) {
   d.set(zmq::sockopt::linger, 0);
   d.set(zmq::sockopt::maxmsgsize, static_cast<int64_t>(proto::kMaxMessageBytes));
   if (!o.keys.empty()) {
-    if (!proto::CurveAvailable()) BadInput("--keys: this libzmq was built without CURVE");
-    auto server = proto::ReadPublicKey((std::filesystem::path(o.keys) / "scheduler.pub").string());
-    if (!server)
-      BadInput("--keys: " + server.error() + " (copy the scheduler's scheduler.pub there)");
-    auto own = proto::ReadKeyPair((std::filesystem::path(o.keys) / (o.key_name + ".key")).string());
-    if (!own)
-      BadInput("--keys: " + own.error() + " (make it with: vida keys generate --dir " + o.keys +
-               " --name " + o.key_name + ", and allow it on the scheduler)");
-    d.set(zmq::sockopt::curve_serverkey, *server);
-    d.set(zmq::sockopt::curve_publickey, own->public_key);
-    d.set(zmq::sockopt::curve_secretkey, own->secret_key);
+    const ClientKeys k = LoadClientKeys(o.keys, o.key_name);
+    d.set(zmq::sockopt::curve_serverkey, k.server);
+    d.set(zmq::sockopt::curve_publickey, k.own.public_key);
+    d.set(zmq::sockopt::curve_secretkey, k.own.secret_key);
   }
   d.connect(o.connect);
   const std::vector<std::string> req = proto::Encode(proto::StatusRequest{});

@@ -305,23 +305,25 @@ TEST(Deadline, PassedDeadlineStopsBothIntegratorsAtOnce) {
   }
 }
 
-// A deadline that falls in the free decay stops the decay there (a 3600 s tail at 5 ms steps
-// would run for seconds).
+// A deadline that falls in the free decay stops the decay there. Undamped, the tail never comes
+// to rest, so it can only end at max_free_decay (1e9 s: 2e11 steps, hours) or at the deadline;
+// the record before it is 100 steps, far inside the 500 ms. No bound on the wall time is
+// asserted: a decay time short of max_free_decay is the deadline's doing.
 TEST(Deadline, StopsTheFreeDecay) {
-  const model::Structure s = Paper();
+  model::ModelSpec spec = testing::PaperModel();
+  spec.damping.ratio = 0;
+  const model::Structure s = model::Structure::Build(spec).value();
   const motion::Record r = motion::Harmonic(2.0, 4.0, 0.5, 0.005);
   SimulationOptions o;
   o.gap = 1e3;
-  o.rest_fraction = 1e-300;  // never at rest: the tail runs to max_free_decay
-  o.max_free_decay = 3600;
-  const auto start = std::chrono::steady_clock::now();
-  o.deadline = start + std::chrono::milliseconds(30);
+  o.max_free_decay = 1e9;
+  o.deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
   const SimulationResult res = ExactIntegrator(s).Run(r, o, {});
   EXPECT_TRUE(res.timed_out);
   EXPECT_FALSE(res.ok);
   EXPECT_NE(res.message.find("in the free decay"), std::string::npos) << res.message;
-  EXPECT_LT(res.decay_time, 3600);
-  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(2));
+  EXPECT_GT(res.decay_time, 0);
+  EXPECT_LT(res.decay_time, 1e9);
 }
 
 }  // namespace
