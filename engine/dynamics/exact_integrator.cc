@@ -225,6 +225,8 @@ class ExactRun {
     const size_t nm = in_.sets_[0].osc.size();
     for (Doubles* v : {&c0_, &c1_, &u0_, &v0_, &p0_, &p1_, &de_in_, &de_dam_, &qh_, &q1_})
       v->assign(nm, 0.0);
+    kept_at_.resize(nm);
+    kept_gen_.assign(nm, 0);
   }
 
   SimulationResult Go(const motion::Record& rec, const HistorySink& history);
@@ -267,8 +269,14 @@ class ExactRun {
   const ModeSet& set() const { return in_.sets_[held_]; }
 
   void BeginSegment(double a0, double slope);
-  ProbeValue Eval(const Probe& pr, double t) const;
+  // keep: Refine's evaluations, whose T(t) AdvanceTo reuses when the event is at t.
+  ProbeValue Eval(const Probe& pr, double t, bool keep = false) const;
+  // Eval with T(t) of mode i from at(i).
+  template <typename At>
+  ProbeValue EvalWith(const Probe& pr, double t, At at) const;
   double Bound(const Probe& pr, int k, double a) const;
+  struct Term;
+  static double BoundFromTerms(std::vector<Term>& terms, int k, double a);
   double SafeStart(const Probe& pr, double len) const;
   double FindFirst(const Probe& pr, double a, double b) const;
   double Refine(const Probe& pr, double a, double fa, double b, double fb) const;
@@ -402,6 +410,22 @@ class ExactRun {
   // Derivative-bound terms of the current segment, per bumper probe.
   mutable std::vector<std::vector<Term>> terms_;
   mutable unsigned terms_valid_ = 0;
+  // Bound()'s last result: FindFirst asks again at the same start when it searches the left
+  // part of a split interval, and the same terms, order and start give the same bound.
+  struct LastBound {
+    size_t b = 0;
+    int k = -1;  // -1: none this segment
+    double a = 0, value = 0;
+  };
+  mutable LastBound last_bound_;
+  // T(t) of the modes of Refine's last evaluation (kept_gen_[i] == kept_gen_now_ for those),
+  // at time kept_t_ into the segment in the set kept_held_: the event's advance reuses them
+  // (Oscillator::WithIntegrals gives AtWithIntegrals(t) bit for bit).
+  mutable std::vector<Transition> kept_at_;
+  mutable std::vector<unsigned long> kept_gen_;
+  mutable unsigned long kept_gen_now_ = 0;
+  mutable unsigned kept_held_ = 0;
+  mutable double kept_t_ = -1;
   // Tangent vectors (columns) in the current set's modal coordinates, when tangent_.
   bool tangent_ = false;
   Mat dq_, dqd_;
@@ -421,6 +445,7 @@ void ExactRun::BeginSegment(double a0, double slope) {
   a0_ = a0;
   slope_ = slope;
   terms_valid_ = 0;
+  last_bound_.k = -1;
   const ModeSet& s = set();
   const size_t m = s.osc.size();
   const double* __restrict ng = s.neg_gamma.data();
@@ -455,16 +480,30 @@ void ExactRun::BeginSegment(double a0, double slope) {
   V0 = QD - C1;
 }
 
-ExactRun::ProbeValue ExactRun::Eval(const Probe& pr, double t) const {
+ExactRun::ProbeValue ExactRun::Eval(const Probe& pr, double t, bool keep) const {
+  const ModeSet& s = set();
+  if (t == 0) return EvalWith(pr, t, [](int) { return Transition{}; });
+  if (seg_cache_ && t == h_) return EvalWith(pr, t, [&](int i) { return seg_cache_[i]; });
+  if (!keep) return EvalWith(pr, t, [&](int i) { return s.osc[i].At(t); });
+  ++kept_gen_now_;
+  kept_t_ = t;
+  kept_held_ = held_;
+  return EvalWith(pr, t, [&](int i) {
+    kept_gen_[i] = kept_gen_now_;
+    return kept_at_[i] = s.osc[i].At(t);
+  });
+}
+
+template <typename At>
+ExactRun::ProbeValue ExactRun::EvalWith(const Probe& pr, double t, At at) const {
   const ModeSet& s = set();
   const ProbeWeights& w = s.probe[pr.b];
   double f = pr.k0 + pr.k1 * t, df = pr.k1, d2f = 0, d3f = 0;
-  const bool step = seg_cache_ && t == h_;
   if (!held(pr.b)) {
     // A free node's probe is its displacement: w_qd = w_qdd = 0, and leaving out their zero
     // terms changes no value (at most the sign of a zero sum), so the same bits follow.
     for (const int i : w.modes) {
-      const Transition tr = t == 0 ? Transition{} : (step ? seg_cache_[i] : s.osc[i].At(t));
+      const Transition tr = at(i);
       const double q = tr.t11 * u0_[i] + tr.t12 * v0_[i] + c0_[i] + c1_[i] * t;
       const double qd = tr.t21 * u0_[i] + tr.t22 * v0_[i] + c1_[i];
       const double w2 = s.w2[i], ts = s.two_sigma[i];
@@ -479,7 +518,7 @@ ExactRun::ProbeValue ExactRun::Eval(const Probe& pr, double t) const {
     return {pr.side * f - pr.offset, pr.side * df, pr.side * d2f, pr.side * d3f};
   }
   for (const int i : w.modes) {
-    const Transition tr = t == 0 ? Transition{} : (step ? seg_cache_[i] : s.osc[i].At(t));
+    const Transition tr = at(i);
     const double q = tr.t11 * u0_[i] + tr.t12 * v0_[i] + c0_[i] + c1_[i] * t;
     const double qd = tr.t21 * u0_[i] + tr.t22 * v0_[i] + c1_[i];
     const double w2 = s.w2[i], ts = s.two_sigma[i];
@@ -512,6 +551,13 @@ double ExactRun::Bound(const Probe& pr, int k, double a) const {
     }
     terms_valid_ |= 1u << pr.b;
   }
+  LastBound& last = last_bound_;
+  if (last.k == k && last.b == pr.b && last.a == a) return last.value;
+  last = {pr.b, k, a, BoundFromTerms(terms, k, a)};
+  return last.value;
+}
+
+double ExactRun::BoundFromTerms(std::vector<Term>& terms, int k, double a) {
   double total = 0;
   for (Term& t : terms) {
     double p = 1.0;
@@ -546,7 +592,7 @@ double ExactRun::Refine(const Probe& pr, double a, double fa, double b, double f
   double x = fb > fa ? a + (b - a) * (-fa) / (fb - fa) : 0.5 * (a + b);
   if (!(x > a && x < b)) x = 0.5 * (a + b);
   for (int it = 0; it < 100 && b - a > kTol; ++it) {
-    const ProbeValue v = Eval(pr, x);
+    const ProbeValue v = Eval(pr, x, /*keep=*/true);
     const double dx = v.df > 0 ? v.f / v.df : kInf;  // distance to the root, s
     if (v.f >= 0) {
       b = x;
@@ -653,8 +699,13 @@ void ExactRun::AdvanceTo(double t, const Transition* cached) {
     QD = T21 * U0 + T22 * V0 + C1;
     Q = Q1;
   } else {
+    // At an event Refine located, its last evaluation was at t: the T(t) it kept for the
+    // probe's modes are reused (the same bits as At(t)).
+    const bool kept = t == kept_t_ && held_ == kept_held_;
     for (size_t i = 0; i < m; ++i) {
-      const Transition tr = s.osc[i].AtWithIntegrals(t);
+      const Transition tr = kept && kept_gen_[i] == kept_gen_now_
+                                ? s.osc[i].WithIntegrals(t, kept_at_[i])
+                                : s.osc[i].AtWithIntegrals(t);
       mode(i, tr.t11, tr.t12, tr.t21, tr.t22, tr.j1, tr.j2, tr.g11, tr.g12, tr.g22);
     }
   }
