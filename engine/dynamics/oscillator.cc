@@ -1,7 +1,6 @@
 #include "engine/dynamics/oscillator.h"
 
 #include <cmath>
-#include <complex>
 
 #include "engine/common/check.h"
 
@@ -9,21 +8,10 @@ namespace vida::dynamics {
 
 namespace {
 
-using Complex = std::complex<double>;
-
 // (e^{mu t} - 1) / mu, accurate for small |mu t|; t when mu = 0.
 double ExpIntegral(double mu, double t) {
   if (mu == 0.0) return t;
   return std::expm1(mu * t) / mu;
-}
-
-// (e^{mu t} - 1) / mu for complex mu != 0 from expm1(x), e^x, cos y, sin y and sin(y / 2), x =
-// Re(mu) t, y = Im(mu) t, mu != 0.
-Complex ExpIntegral(Complex mu, double expm1_x, double exp_x, double cos_y, double sin_y,
-                    double sin_half_y) {
-  const double s = sin_half_y;
-  const Complex em1(expm1_x * cos_y - 2.0 * s * s, exp_x * sin_y);
-  return em1 / mu;
 }
 
 constexpr double kCriticalBand = 1e-4;
@@ -77,27 +65,34 @@ Transition Oscillator::WithIntegrals(double t, const Transition& at) const {
   if (under_) {
     // z = e^{lambda t}, lambda = -sigma + i wd. T12 = Im z / wd, T11 = Re z + sigma Im z / wd,
     // T22 = Re z - sigma Im z / wd, T21 = -w^2 Im z / wd.
-    const Complex lambda(-sigma_, wd_);
-    // The factors of At(t) are e^{x}, cos y and sin y for x = Re(lambda) t, y = Im(lambda) t;
-    // 2 lambda t has exactly 2x and 2y (a product with 2 rounds the same), so sin(2y / 2) is
-    // sin y and e^{-2 sigma t} - 1 is expm1(2x): every value is the one ExpIntegral(mu, t)
-    // computes, bit for bit.
-    const double x = lambda.real() * t, y = lambda.imag() * t;
-    const Complex ez = ExpIntegral(lambda, std::expm1(x), r.exp, r.cos, r.sin, std::sin(0.5 * y));
-    const double int_re = ez.real(), int_im = ez.imag();
+    // The factors of At(t) are e^{x}, cos y and sin y for x = -sigma t, y = wd t. int z =
+    // (z - 1) / lambda with z - 1 = expm1(x) cos y + (cos y - 1), cos y - 1 = -sin^2 y /
+    // (1 + cos y) when cos y > 0 (no cancellation), and 1 / lambda = conj(lambda) / w^2.
+    // z^2 = e^{2 lambda t} from the same factors: e^{2x} = (e^x)^2, expm1(2x) = expm1(x)
+    // (2 + expm1(x)), cos 2y - 1 = -2 sin^2 y, sin 2y = 2 sin y cos y. One libm call (expm1) in
+    // all; accurate to a few units in the last place, like the libm forms they replace.
+    const double x = -sigma_ * t;
+    const double em1x = std::expm1(x);
+    const double c = r.cos, sn = r.sin;
+    const double cm1 = c > 0 ? -sn * sn / (1.0 + c) : c - 1.0;
+    const double re1 = em1x * c + cm1, im1 = r.exp * sn;
+    const double int_re = (-sigma_ * re1 + wd_ * im1) * inv_w2_;
+    const double int_im = -(wd_ * re1 + sigma_ * im1) * inv_w2_;
     r.j2 = int_im / wd_;
     r.j1 = int_re + sigma_ * r.j2;
     // int Re^2, Im^2, Re Im from |z|^2 = e^{-2 sigma t} and z^2 = e^{2 lambda t}.
-    const Complex lambda2 = 2.0 * lambda;
-    const double x2 = lambda2.real() * t, y2 = lambda2.imag() * t;
-    const double expm1_x2 = std::expm1(x2);
+    const double expm1_x2 = em1x * (2.0 + em1x);
     const double mu_abs = -2.0 * sigma_;
     const double abs2 = mu_abs == 0.0 ? t : expm1_x2 / mu_abs;
-    const Complex z2 =
-        ExpIntegral(lambda2, expm1_x2, std::exp(x2), std::cos(y2), std::sin(y2), r.sin);
-    const double pp = 0.5 * (abs2 + z2.real());  // int Re^2
-    const double qq = 0.5 * (abs2 - z2.real());  // int Im^2
-    const double rq = 0.5 * z2.imag();           // int Re Im
+    const double exp_x2 = r.exp * r.exp;
+    const double cos_y2 = 1.0 - 2.0 * sn * sn, sin_y2 = 2.0 * sn * c;
+    const double re2 = expm1_x2 * cos_y2 - 2.0 * sn * sn, im2 = exp_x2 * sin_y2;
+    const double h = 0.5 * inv_w2_;  // 1 / (2 lambda) = conj(lambda) / (2 w^2)
+    const double z2_re = (-sigma_ * re2 + wd_ * im2) * h;
+    const double z2_im = -(wd_ * re2 + sigma_ * im2) * h;
+    const double pp = 0.5 * (abs2 + z2_re);  // int Re^2
+    const double qq = 0.5 * (abs2 - z2_re);  // int Im^2
+    const double rq = 0.5 * z2_im;           // int Re Im
     const double k = sigma_ / wd_;
     r.g11 = w2 * w2 / (wd_ * wd_) * qq;
     r.g12 = -w2 / wd_ * (rq - k * qq);
