@@ -8,12 +8,6 @@ namespace vida::dynamics {
 
 namespace {
 
-// (e^{mu t} - 1) / mu, accurate for small |mu t|; t when mu = 0.
-double ExpIntegral(double mu, double t) {
-  if (mu == 0.0) return t;
-  return std::expm1(mu * t) / mu;
-}
-
 constexpr double kCriticalBand = 1e-4;
 
 }  // namespace
@@ -99,9 +93,15 @@ Transition Oscillator::WithIntegrals(double t, const Transition& at) const {
     r.g22 = pp - 2.0 * k * rq + k * k * qq;
   } else {
     const double l1 = -sigma_ + wr_, l2 = -sigma_ - wr_;
-    const double E1 = ExpIntegral(l1, t), E2 = ExpIntegral(l2, t);
-    const double E11 = ExpIntegral(2 * l1, t), E12 = ExpIntegral(l1 + l2, t),
-                 E22 = ExpIntegral(2 * l2, t);
+    // E_mu = (e^{mu t} - 1) / mu for mu = l1, l2, 2 l1, l1 + l2, 2 l2 from m1 = expm1(l1 t) and
+    // m2 = expm1(l2 t): expm1(2 l t) = m (2 + m), expm1((l1 + l2) t) = m1 (1 + m2) + m2 (terms
+    // of one sign, l1, l2 < 0: no cancellation). Two libm calls instead of five.
+    const double m1 = std::expm1(l1 * t), m2 = std::expm1(l2 * t);
+    const auto quotient = [t](double em1, double mu) { return mu == 0.0 ? t : em1 / mu; };
+    const double E1 = quotient(m1, l1), E2 = quotient(m2, l2);
+    const double E11 = quotient(m1 * (2.0 + m1), 2 * l1),
+                 E12 = quotient(m1 * (1.0 + m2) + m2, l1 + l2),
+                 E22 = quotient(m2 * (2.0 + m2), 2 * l2);
     const double d = 2.0 * wr_;
     r.j2 = (E1 - E2) / d;
     r.j1 = 0.5 * (E1 + E2) + sigma_ * r.j2;
