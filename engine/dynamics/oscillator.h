@@ -74,6 +74,32 @@ class Oscillator {
   double inv_w2_ = 1, inv_wd_ = 1, inv_d_ = 0;
 };
 
+// Inline: event location calls it ~10^5 times a simulation, and only some fields are read.
+inline Transition Oscillator::At(double t) const {
+  Transition r;
+  const double w2 = omega_ * omega_;
+  double c;  // e^{-sigma t} cos(wd t)  or  e^{-sigma t} cosh(wr t)
+  if (under_) {
+    r.exp = std::exp(-sigma_ * t);
+    r.cos = std::cos(wd_ * t);
+    r.sin = std::sin(wd_ * t);
+    c = r.exp * r.cos;
+    r.t12 = r.exp * r.sin / wd_;
+  } else {
+    const double l1 = -sigma_ + wr_, l2 = -sigma_ - wr_;
+    const double e1 = std::exp(l1 * t), e2 = std::exp(l2 * t);
+    const double x = 2.0 * wr_ * t;
+    // e1 - e2 without cancellation for small wr t.
+    const double diff = x < 30.0 ? e2 * std::expm1(x) : e1 - e2;
+    r.t12 = diff / (2.0 * wr_);
+    c = e2 + wr_ * r.t12;  // (e1 + e2) / 2
+  }
+  r.t11 = c + sigma_ * r.t12;
+  r.t22 = c - sigma_ * r.t12;
+  r.t21 = -w2 * r.t12;
+  return r;
+}
+
 // The particular solution and homogeneous initial values of one mode over one segment.
 struct ModalSegment {
   double c0 = 0, c1 = 0;  // particular solution c0 + c1 t
