@@ -223,8 +223,7 @@ class ExactRun {
     dir_.resize(in_.sets_.size() * nb);
     step_.resize(in_.sets_.size());
     const size_t nm = in_.sets_[0].osc.size();
-    for (Doubles* v : {&c0_, &c1_, &u0_, &v0_, &p0_, &p1_, &de_in_, &de_dam_, &qh_, &q1_})
-      v->assign(nm, 0.0);
+    for (Doubles* v : {&c0_, &c1_, &u0_, &v0_, &p0_, &p1_, &de_in_, &de_dam_}) v->assign(nm, 0.0);
     kept_at_.resize(nm);
     kept_gen_.assign(nm, 0);
   }
@@ -397,7 +396,6 @@ class ExactRun {
   };
   std::vector<StepArrays> step_;  // per set, filled with cache_
   Doubles de_in_, de_dam_;        // per mode, this step's energy terms
-  Doubles qh_, q1_;               // per mode, AdvanceTo's scratch
   // Doubles and Vec storage is aligned as Eigen's packets need (aligned_allocator).
   using Arr = Eigen::Map<Eigen::ArrayXd, Eigen::AlignedMax>;
   using CArr = Eigen::Map<const Eigen::ArrayXd, Eigen::AlignedMax>;
@@ -684,20 +682,44 @@ void ExactRun::AdvanceTo(double t, const Transition* cached) {
     const double *t11 = a.t11.data(), *t12 = a.t12.data(), *t21 = a.t21.data(), *t22 = a.t22.data(),
                  *j1 = a.j1.data(), *j2 = a.j2.data(), *g11 = a.g11.data(), *g12 = a.g12.data(),
                  *g22 = a.g22.data();
-    // mode()'s expressions on whole arrays (Eigen's packets: the same operations in the same
-    // order on each mode, so the same bits; no FMA contraction in this build).
-    const Index n = static_cast<Index>(m);
-    const CArr T11(t11, n), T12(t12, n), T21(t21, n), T22(t22, n), J1(j1, n), J2(j2, n),
-        G11(g11, n), G12(g12, n), G22(g22, n), U0(u0, n), V0(v0, n), C0(c0, n), C1(c1, n),
-        NG(ng, n), TS(ts, n);
-    Arr Q(q, n), QD(qd, n), DEI(de_in, n), DED(de_dam, n), QH(qh_.data(), n), Q1(q1_.data(), n);
-    QH = T11 * U0 + T12 * V0;
-    Q1 = QH + C0 + C1 * t;
-    DEI = NG * (a0 * (Q1 - Q) + slope * (t * Q1 - (J1 * U0 + J2 * V0 + C0 * t + 0.5 * C1 * t * t)));
-    DED = TS * (G11 * U0 * U0 + 2.0 * G12 * U0 * V0 + G22 * V0 * V0 + 2.0 * C1 * (QH - U0) +
-                C1 * C1 * t);
-    QD = T21 * U0 + T22 * V0 + C1;
-    Q = Q1;
+    // mode()'s expressions in one pass over the modes with Eigen's packets (SSE2 here): the
+    // same operations in the same order on each mode, so the same bits (no FMA contraction in
+    // this build), every array read once; the odd mode left, if any, is mode() itself.
+    namespace ei = Eigen::internal;
+    using P = ei::packet_traits<double>::type;
+    constexpr size_t kLanes = static_cast<size_t>(ei::packet_traits<double>::size);
+    const P pt = ei::pset1<P>(t), pa0 = ei::pset1<P>(a0), psl = ei::pset1<P>(slope),
+            half = ei::pset1<P>(0.5), two = ei::pset1<P>(2.0);
+    size_t i = 0;
+    for (; i + kLanes <= m; i += kLanes) {
+      const P U = ei::ploadu<P>(u0 + i), V = ei::ploadu<P>(v0 + i), C0 = ei::ploadu<P>(c0 + i),
+              C1 = ei::ploadu<P>(c1 + i);
+      const P qh =
+          ei::padd(ei::pmul(ei::ploadu<P>(t11 + i), U), ei::pmul(ei::ploadu<P>(t12 + i), V));
+      const P q1 = ei::padd(ei::padd(qh, C0), ei::pmul(C1, pt));
+      const P int_q = ei::padd(
+          ei::padd(ei::padd(ei::pmul(ei::ploadu<P>(j1 + i), U), ei::pmul(ei::ploadu<P>(j2 + i), V)),
+                   ei::pmul(C0, pt)),
+          ei::pmul(ei::pmul(ei::pmul(half, C1), pt), pt));
+      const P dq = ei::psub(q1, ei::ploadu<P>(q + i));
+      ei::pstoreu(de_in + i, ei::pmul(ei::ploadu<P>(ng + i),
+                                      ei::padd(ei::pmul(pa0, dq),
+                                               ei::pmul(psl, ei::psub(ei::pmul(pt, q1), int_q)))));
+      const P g = ei::padd(
+          ei::padd(
+              ei::padd(ei::padd(ei::pmul(ei::pmul(ei::ploadu<P>(g11 + i), U), U),
+                                ei::pmul(ei::pmul(ei::pmul(two, ei::ploadu<P>(g12 + i)), U), V)),
+                       ei::pmul(ei::pmul(ei::ploadu<P>(g22 + i), V), V)),
+              ei::pmul(ei::pmul(two, C1), ei::psub(qh, U))),
+          ei::pmul(ei::pmul(C1, C1), pt));
+      ei::pstoreu(de_dam + i, ei::pmul(ei::ploadu<P>(ts + i), g));
+      ei::pstoreu(qd + i, ei::padd(ei::padd(ei::pmul(ei::ploadu<P>(t21 + i), U),
+                                            ei::pmul(ei::ploadu<P>(t22 + i), V)),
+                                   C1));
+      ei::pstoreu(q + i, q1);
+    }
+    for (; i < m; ++i)
+      mode(i, t11[i], t12[i], t21[i], t22[i], j1[i], j2[i], g11[i], g12[i], g22[i]);
   } else {
     // At an event Refine located, its last evaluation was at t: the T(t) it kept for the
     // probe's modes are reused (the same bits as At(t)).
