@@ -396,9 +396,8 @@ class ExactRun {
   };
   std::vector<StepArrays> step_;  // per set, filled with cache_
   Doubles de_in_, de_dam_;        // per mode, this step's energy terms
-  // Doubles and Vec storage is aligned as Eigen's packets need (aligned_allocator).
-  using Arr = Eigen::Map<Eigen::ArrayXd, Eigen::AlignedMax>;
-  using CArr = Eigen::Map<const Eigen::ArrayXd, Eigen::AlignedMax>;
+  // Doubles and Vec storage is aligned as Eigen's packets need (aligned_allocator); the
+  // per-mode passes read it with unaligned packet loads all the same (the same instructions).
   std::vector<Vec> dir_;      // per set and bumper (lazily): see Direction()
   std::vector<Event> first_;  // per bumper, the first event of the current segment
   struct Term {
@@ -458,24 +457,48 @@ void ExactRun::BeginSegment(double a0, double slope) {
   double* __restrict u0 = u0_.data();
   double* __restrict v0 = v0_.data();
   // p = -gamma a - lx, lx: the held nodes' displacements loading the moving modes (none in the
-  // free span: x - 0 is x). Then MakeSegment's expressions, per mode.
-  for (size_t i = 0; i < m; ++i) p0[i] = ng[i] * a0;
-  if (held_) {  // (rarely: a loop)
+  // free span: x - 0 is x). Then MakeSegment's expressions, per mode, in one pass with Eigen's
+  // packets (the same operations per mode, so the same bits); the odd mode left, if any, alone.
+  const bool load = held_ != 0;
+  if (load) {  // (rarely: a loop)
     for (size_t i = 0; i < m; ++i) {
       double lx = 0;
       for (size_t b = 0; b < bumpers(); ++b)
         if (held(b)) lx += s.load[b](static_cast<Index>(i)) * xg(b);
-      p0[i] = p0[i] - lx;
+      p0[i] = ng[i] * a0 - lx;
     }
   }
-  const Index n = static_cast<Index>(m);
-  const CArr NG(ng, n), IW2(iw2, n), TS(ts, n), Q(q, n), QD(qd, n);
-  Arr P0(p0, n), P1(p1, n), C0(c0, n), C1(c1, n), U0(u0, n), V0(v0, n);
-  P1 = NG * slope;
-  C1 = P1 * IW2;
-  C0 = (P0 - TS * C1) * IW2;
-  U0 = Q - C0;
-  V0 = QD - C1;
+  namespace ei = Eigen::internal;
+  using P = ei::packet_traits<double>::type;
+  constexpr size_t kLanes = static_cast<size_t>(ei::packet_traits<double>::size);
+  const P pa0 = ei::pset1<P>(a0), psl = ei::pset1<P>(slope);
+  size_t i = 0;
+  for (; i + kLanes <= m; i += kLanes) {
+    const P NG = ei::ploadu<P>(ng + i), IW2 = ei::ploadu<P>(iw2 + i);
+    P P0;
+    if (load) {
+      P0 = ei::ploadu<P>(p0 + i);
+    } else {
+      P0 = ei::pmul(NG, pa0);
+      ei::pstoreu(p0 + i, P0);
+    }
+    const P P1 = ei::pmul(NG, psl);
+    const P C1 = ei::pmul(P1, IW2);
+    const P C0 = ei::pmul(ei::psub(P0, ei::pmul(ei::ploadu<P>(ts + i), C1)), IW2);
+    ei::pstoreu(p1 + i, P1);
+    ei::pstoreu(c1 + i, C1);
+    ei::pstoreu(c0 + i, C0);
+    ei::pstoreu(u0 + i, ei::psub(ei::ploadu<P>(q + i), C0));
+    ei::pstoreu(v0 + i, ei::psub(ei::ploadu<P>(qd + i), C1));
+  }
+  for (; i < m; ++i) {
+    if (!load) p0[i] = ng[i] * a0;
+    p1[i] = ng[i] * slope;
+    c1[i] = p1[i] * iw2[i];
+    c0[i] = (p0[i] - ts[i] * c1[i]) * iw2[i];
+    u0[i] = q[i] - c0[i];
+    v0[i] = qd[i] - c1[i];
+  }
 }
 
 ExactRun::ProbeValue ExactRun::Eval(const Probe& pr, double t, bool keep) const {
