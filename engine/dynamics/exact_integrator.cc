@@ -268,10 +268,12 @@ class ExactRun {
   const ModeSet& set() const { return in_.sets_[held_]; }
 
   void BeginSegment(double a0, double slope);
-  // keep: Refine's evaluations, whose T(t) AdvanceTo reuses when the event is at t.
+  // keep: Refine's evaluations, whose T(t) AdvanceTo reuses when the event is at t. Order:
+  // the derivatives the caller reads (1: f, f'; 2: and f''; 3: all); the others are 0.
+  template <int kOrder = 3>
   ProbeValue Eval(const Probe& pr, double t, bool keep = false) const;
   // Eval with T(t) of mode i from at(i).
-  template <typename At>
+  template <int kOrder, typename At>
   ProbeValue EvalWith(const Probe& pr, double t, At at) const;
   double Bound(const Probe& pr, int k, double a) const;
   struct Term;
@@ -501,21 +503,22 @@ void ExactRun::BeginSegment(double a0, double slope) {
   }
 }
 
+template <int kOrder>
 ExactRun::ProbeValue ExactRun::Eval(const Probe& pr, double t, bool keep) const {
   const ModeSet& s = set();
-  if (t == 0) return EvalWith(pr, t, [](int) { return Transition{}; });
-  if (seg_cache_ && t == h_) return EvalWith(pr, t, [&](int i) { return seg_cache_[i]; });
-  if (!keep) return EvalWith(pr, t, [&](int i) { return s.osc[i].At(t); });
+  if (t == 0) return EvalWith<kOrder>(pr, t, [](int) { return Transition{}; });
+  if (seg_cache_ && t == h_) return EvalWith<kOrder>(pr, t, [&](int i) { return seg_cache_[i]; });
+  if (!keep) return EvalWith<kOrder>(pr, t, [&](int i) { return s.osc[i].At(t); });
   ++kept_gen_now_;
   kept_t_ = t;
   kept_held_ = held_;
-  return EvalWith(pr, t, [&](int i) {
+  return EvalWith<kOrder>(pr, t, [&](int i) {
     kept_gen_[i] = kept_gen_now_;
     return kept_at_[i] = s.osc[i].At(t);
   });
 }
 
-template <typename At>
+template <int kOrder, typename At>
 ExactRun::ProbeValue ExactRun::EvalWith(const Probe& pr, double t, At at) const {
   const ModeSet& s = set();
   const ProbeWeights& w = s.probe[pr.b];
@@ -527,14 +530,15 @@ ExactRun::ProbeValue ExactRun::EvalWith(const Probe& pr, double t, At at) const 
       const Transition tr = at(i);
       const double q = tr.t11 * u0_[i] + tr.t12 * v0_[i] + c0_[i] + c1_[i] * t;
       const double qd = tr.t21 * u0_[i] + tr.t22 * v0_[i] + c1_[i];
-      const double w2 = s.w2[i], ts = s.two_sigma[i];
-      const double q2 = p0_[i] + p1_[i] * t - ts * qd - w2 * q;
-      const double q3 = p1_[i] - ts * q2 - w2 * qd;
       const double wq = w.w_q(i);
       f += wq * q;
       df += wq * qd;
-      d2f += wq * q2;
-      d3f += wq * q3;
+      if constexpr (kOrder >= 2) {
+        const double w2 = s.w2[i], ts = s.two_sigma[i];
+        const double q2 = p0_[i] + p1_[i] * t - ts * qd - w2 * q;
+        d2f += wq * q2;
+        if constexpr (kOrder >= 3) d3f += wq * (p1_[i] - ts * q2 - w2 * qd);
+      }
     }
     return {pr.side * f - pr.offset, pr.side * df, pr.side * d2f, pr.side * d3f};
   }
@@ -545,12 +549,16 @@ ExactRun::ProbeValue ExactRun::EvalWith(const Probe& pr, double t, At at) const 
     const double w2 = s.w2[i], ts = s.two_sigma[i];
     const double q2 = p0_[i] + p1_[i] * t - ts * qd - w2 * q;
     const double q3 = p1_[i] - ts * q2 - w2 * qd;
-    const double q4 = -ts * q3 - w2 * q2;
-    const double q5 = -ts * q4 - w2 * q3;
     f += w.w_q(i) * q + w.w_qd(i) * qd + w.w_qdd(i) * q2;
     df += w.w_q(i) * qd + w.w_qd(i) * q2 + w.w_qdd(i) * q3;
-    d2f += w.w_q(i) * q2 + w.w_qd(i) * q3 + w.w_qdd(i) * q4;
-    d3f += w.w_q(i) * q3 + w.w_qd(i) * q4 + w.w_qdd(i) * q5;
+    if constexpr (kOrder >= 2) {
+      const double q4 = -ts * q3 - w2 * q2;
+      d2f += w.w_q(i) * q2 + w.w_qd(i) * q3 + w.w_qdd(i) * q4;
+      if constexpr (kOrder >= 3) {
+        const double q5 = -ts * q4 - w2 * q3;
+        d3f += w.w_q(i) * q3 + w.w_qd(i) * q4 + w.w_qdd(i) * q5;
+      }
+    }
   }
   return {pr.side * f - pr.offset, pr.side * df, pr.side * d2f, pr.side * d3f};
 }
@@ -613,7 +621,7 @@ double ExactRun::Refine(const Probe& pr, double a, double fa, double b, double f
   double x = fb > fa ? a + (b - a) * (-fa) / (fb - fa) : 0.5 * (a + b);
   if (!(x > a && x < b)) x = 0.5 * (a + b);
   for (int it = 0; it < 100 && b - a > kTol; ++it) {
-    const ProbeValue v = Eval(pr, x, /*keep=*/true);
+    const ProbeValue v = Eval<1>(pr, x, /*keep=*/true);
     const double dx = v.df > 0 ? v.f / v.df : kInf;  // distance to the root, s
     if (v.f >= 0) {
       b = x;
@@ -633,7 +641,7 @@ double ExactRun::Refine(const Probe& pr, double a, double fa, double b, double f
 // First t in [a, b] where the probe reaches 0, or +inf. REQUIRES f(a) < 0.
 double ExactRun::FindFirst(const Probe& pr, double a, double b) const {
   const double t_min = std::max(1e-13, 1e-10 * (b - a));
-  const ProbeValue va = Eval(pr, a), vb = Eval(pr, b);
+  const ProbeValue va = Eval<2>(pr, a), vb = Eval<1>(pr, b);
   std::vector<Interval>& stack = stack_;
   stack.clear();
   stack.push_back({a, va.f, va.df, b, vb.f, va.d2f});
@@ -664,7 +672,7 @@ double ExactRun::FindFirst(const Probe& pr, double a, double b) const {
       }
       if (t < 0.4 * w) m = iv.a + std::max(1.25 * t, w / 64);
     }
-    const ProbeValue vm = Eval(pr, m);
+    const ProbeValue vm = Eval<2>(pr, m);
     stack.push_back({m, vm.f, vm.df, iv.b, iv.fb, vm.d2f});
     stack.push_back({iv.a, iv.fa, iv.dfa, m, vm.f, iv.d2fa});  // left part first
   }
@@ -977,7 +985,7 @@ void ExactRun::Separate(size_t b) {
 }
 
 double ExactRun::EndDisplacement(size_t b, double len, const Transition* cached) const {
-  if (!cached) return Eval(FreeProbe(b, 1), len).f + gap_[b];
+  if (!cached) return Eval<1>(FreeProbe(b, 1), len).f + gap_[b];
   const ProbeWeights& w = set().probe[b];
   const StepArrays& a = step_[held_];
   double g = 0;
@@ -1021,12 +1029,12 @@ void ExactRun::LocateFree(size_t b, double len, const Transition* cached, Event&
 
 void ExactRun::LocateHeld(size_t b, double len, Event& ev) {
   const Probe pr = HeldProbe(b);
-  const double f0 = Eval(pr, 0).f;
+  const double f0 = Eval<1>(pr, 0).f;
   double t = kInf;
   if (f0 >= 0) {
     t = 0;
   } else {
-    const double f1 = Eval(pr, len).f;
+    const double f1 = Eval<1>(pr, len).f;
     const double bound = Bound(pr, 2, 0.0);
     if (std::max(f0, f1) + bound * len * len / 8.0 >= 0) t = FindFirst(pr, 0, len);
   }
