@@ -223,8 +223,9 @@ class ExactRun {
     dir_.resize(in_.sets_.size() * nb);
     step_.resize(in_.sets_.size());
     const size_t nm = in_.sets_[0].osc.size();
-    for (Doubles* v : {&c0_, &c1_, &u0_, &v0_, &p0_, &p1_, &de_in_, &de_dam_, &qh_, &q1_})
-      v->assign(nm, 0.0);
+    for (Doubles* v : {&c0_, &c1_, &u0_, &v0_, &p0_, &p1_, &de_in_, &de_dam_}) v->assign(nm, 0.0);
+    kept_at_.resize(nm);
+    kept_gen_.assign(nm, 0);
   }
 
   SimulationResult Go(const motion::Record& rec, const HistorySink& history);
@@ -267,8 +268,16 @@ class ExactRun {
   const ModeSet& set() const { return in_.sets_[held_]; }
 
   void BeginSegment(double a0, double slope);
-  ProbeValue Eval(const Probe& pr, double t) const;
+  // keep: Refine's evaluations, whose T(t) AdvanceTo reuses when the event is at t. Order:
+  // the derivatives the caller reads (1: f, f'; 2: and f''; 3: all); the others are 0.
+  template <int kOrder = 3>
+  ProbeValue Eval(const Probe& pr, double t, bool keep = false) const;
+  // Eval with T(t) of mode i from at(i).
+  template <int kOrder, typename At>
+  ProbeValue EvalWith(const Probe& pr, double t, At at) const;
   double Bound(const Probe& pr, int k, double a) const;
+  struct Term;
+  static double BoundFromTerms(std::vector<Term>& terms, int k, double a);
   double SafeStart(const Probe& pr, double len) const;
   double FindFirst(const Probe& pr, double a, double b) const;
   double Refine(const Probe& pr, double a, double fa, double b, double fb) const;
@@ -389,10 +398,8 @@ class ExactRun {
   };
   std::vector<StepArrays> step_;  // per set, filled with cache_
   Doubles de_in_, de_dam_;        // per mode, this step's energy terms
-  Doubles qh_, q1_;               // per mode, AdvanceTo's scratch
-  // Doubles and Vec storage is aligned as Eigen's packets need (aligned_allocator).
-  using Arr = Eigen::Map<Eigen::ArrayXd, Eigen::AlignedMax>;
-  using CArr = Eigen::Map<const Eigen::ArrayXd, Eigen::AlignedMax>;
+  // Doubles and Vec storage is aligned as Eigen's packets need (aligned_allocator); the
+  // per-mode passes read it with unaligned packet loads all the same (the same instructions).
   std::vector<Vec> dir_;      // per set and bumper (lazily): see Direction()
   std::vector<Event> first_;  // per bumper, the first event of the current segment
   struct Term {
@@ -402,6 +409,22 @@ class ExactRun {
   // Derivative-bound terms of the current segment, per bumper probe.
   mutable std::vector<std::vector<Term>> terms_;
   mutable unsigned terms_valid_ = 0;
+  // Bound()'s last result: FindFirst asks again at the same start when it searches the left
+  // part of a split interval, and the same terms, order and start give the same bound.
+  struct LastBound {
+    size_t b = 0;
+    int k = -1;  // -1: none this segment
+    double a = 0, value = 0;
+  };
+  mutable LastBound last_bound_;
+  // T(t) of the modes of Refine's last evaluation (kept_gen_[i] == kept_gen_now_ for those),
+  // at time kept_t_ into the segment in the set kept_held_: the event's advance reuses them
+  // (Oscillator::WithIntegrals gives AtWithIntegrals(t) bit for bit).
+  mutable std::vector<Transition> kept_at_;
+  mutable std::vector<unsigned long> kept_gen_;
+  mutable unsigned long kept_gen_now_ = 0;
+  mutable unsigned kept_held_ = 0;
+  mutable double kept_t_ = -1;
   // Tangent vectors (columns) in the current set's modal coordinates, when tangent_.
   bool tangent_ = false;
   Mat dq_, dqd_;
@@ -421,6 +444,7 @@ void ExactRun::BeginSegment(double a0, double slope) {
   a0_ = a0;
   slope_ = slope;
   terms_valid_ = 0;
+  last_bound_.k = -1;
   const ModeSet& s = set();
   const size_t m = s.osc.size();
   const double* __restrict ng = s.neg_gamma.data();
@@ -435,62 +459,106 @@ void ExactRun::BeginSegment(double a0, double slope) {
   double* __restrict u0 = u0_.data();
   double* __restrict v0 = v0_.data();
   // p = -gamma a - lx, lx: the held nodes' displacements loading the moving modes (none in the
-  // free span: x - 0 is x). Then MakeSegment's expressions, per mode.
-  for (size_t i = 0; i < m; ++i) p0[i] = ng[i] * a0;
-  if (held_) {  // (rarely: a loop)
+  // free span: x - 0 is x). Then MakeSegment's expressions, per mode, in one pass with Eigen's
+  // packets (the same operations per mode, so the same bits); the odd mode left, if any, alone.
+  const bool load = held_ != 0;
+  if (load) {  // (rarely: a loop)
     for (size_t i = 0; i < m; ++i) {
       double lx = 0;
       for (size_t b = 0; b < bumpers(); ++b)
         if (held(b)) lx += s.load[b](static_cast<Index>(i)) * xg(b);
-      p0[i] = p0[i] - lx;
+      p0[i] = ng[i] * a0 - lx;
     }
   }
-  const Index n = static_cast<Index>(m);
-  const CArr NG(ng, n), IW2(iw2, n), TS(ts, n), Q(q, n), QD(qd, n);
-  Arr P0(p0, n), P1(p1, n), C0(c0, n), C1(c1, n), U0(u0, n), V0(v0, n);
-  P1 = NG * slope;
-  C1 = P1 * IW2;
-  C0 = (P0 - TS * C1) * IW2;
-  U0 = Q - C0;
-  V0 = QD - C1;
+  namespace ei = Eigen::internal;
+  using P = ei::packet_traits<double>::type;
+  constexpr size_t kLanes = static_cast<size_t>(ei::packet_traits<double>::size);
+  const P pa0 = ei::pset1<P>(a0), psl = ei::pset1<P>(slope);
+  size_t i = 0;
+  for (; i + kLanes <= m; i += kLanes) {
+    const P NG = ei::ploadu<P>(ng + i), IW2 = ei::ploadu<P>(iw2 + i);
+    P P0;
+    if (load) {
+      P0 = ei::ploadu<P>(p0 + i);
+    } else {
+      P0 = ei::pmul(NG, pa0);
+      ei::pstoreu(p0 + i, P0);
+    }
+    const P P1 = ei::pmul(NG, psl);
+    const P C1 = ei::pmul(P1, IW2);
+    const P C0 = ei::pmul(ei::psub(P0, ei::pmul(ei::ploadu<P>(ts + i), C1)), IW2);
+    ei::pstoreu(p1 + i, P1);
+    ei::pstoreu(c1 + i, C1);
+    ei::pstoreu(c0 + i, C0);
+    ei::pstoreu(u0 + i, ei::psub(ei::ploadu<P>(q + i), C0));
+    ei::pstoreu(v0 + i, ei::psub(ei::ploadu<P>(qd + i), C1));
+  }
+  for (; i < m; ++i) {
+    if (!load) p0[i] = ng[i] * a0;
+    p1[i] = ng[i] * slope;
+    c1[i] = p1[i] * iw2[i];
+    c0[i] = (p0[i] - ts[i] * c1[i]) * iw2[i];
+    u0[i] = q[i] - c0[i];
+    v0[i] = qd[i] - c1[i];
+  }
 }
 
-ExactRun::ProbeValue ExactRun::Eval(const Probe& pr, double t) const {
+template <int kOrder>
+ExactRun::ProbeValue ExactRun::Eval(const Probe& pr, double t, bool keep) const {
+  const ModeSet& s = set();
+  if (t == 0) return EvalWith<kOrder>(pr, t, [](int) { return Transition{}; });
+  if (seg_cache_ && t == h_) return EvalWith<kOrder>(pr, t, [&](int i) { return seg_cache_[i]; });
+  if (!keep) return EvalWith<kOrder>(pr, t, [&](int i) { return s.osc[i].At(t); });
+  ++kept_gen_now_;
+  kept_t_ = t;
+  kept_held_ = held_;
+  return EvalWith<kOrder>(pr, t, [&](int i) {
+    kept_gen_[i] = kept_gen_now_;
+    return kept_at_[i] = s.osc[i].At(t);
+  });
+}
+
+template <int kOrder, typename At>
+ExactRun::ProbeValue ExactRun::EvalWith(const Probe& pr, double t, At at) const {
   const ModeSet& s = set();
   const ProbeWeights& w = s.probe[pr.b];
   double f = pr.k0 + pr.k1 * t, df = pr.k1, d2f = 0, d3f = 0;
-  const bool step = seg_cache_ && t == h_;
   if (!held(pr.b)) {
     // A free node's probe is its displacement: w_qd = w_qdd = 0, and leaving out their zero
     // terms changes no value (at most the sign of a zero sum), so the same bits follow.
     for (const int i : w.modes) {
-      const Transition tr = t == 0 ? Transition{} : (step ? seg_cache_[i] : s.osc[i].At(t));
+      const Transition tr = at(i);
       const double q = tr.t11 * u0_[i] + tr.t12 * v0_[i] + c0_[i] + c1_[i] * t;
       const double qd = tr.t21 * u0_[i] + tr.t22 * v0_[i] + c1_[i];
-      const double w2 = s.w2[i], ts = s.two_sigma[i];
-      const double q2 = p0_[i] + p1_[i] * t - ts * qd - w2 * q;
-      const double q3 = p1_[i] - ts * q2 - w2 * qd;
       const double wq = w.w_q(i);
       f += wq * q;
       df += wq * qd;
-      d2f += wq * q2;
-      d3f += wq * q3;
+      if constexpr (kOrder >= 2) {
+        const double w2 = s.w2[i], ts = s.two_sigma[i];
+        const double q2 = p0_[i] + p1_[i] * t - ts * qd - w2 * q;
+        d2f += wq * q2;
+        if constexpr (kOrder >= 3) d3f += wq * (p1_[i] - ts * q2 - w2 * qd);
+      }
     }
     return {pr.side * f - pr.offset, pr.side * df, pr.side * d2f, pr.side * d3f};
   }
   for (const int i : w.modes) {
-    const Transition tr = t == 0 ? Transition{} : (step ? seg_cache_[i] : s.osc[i].At(t));
+    const Transition tr = at(i);
     const double q = tr.t11 * u0_[i] + tr.t12 * v0_[i] + c0_[i] + c1_[i] * t;
     const double qd = tr.t21 * u0_[i] + tr.t22 * v0_[i] + c1_[i];
     const double w2 = s.w2[i], ts = s.two_sigma[i];
     const double q2 = p0_[i] + p1_[i] * t - ts * qd - w2 * q;
     const double q3 = p1_[i] - ts * q2 - w2 * qd;
-    const double q4 = -ts * q3 - w2 * q2;
-    const double q5 = -ts * q4 - w2 * q3;
     f += w.w_q(i) * q + w.w_qd(i) * qd + w.w_qdd(i) * q2;
     df += w.w_q(i) * qd + w.w_qd(i) * q2 + w.w_qdd(i) * q3;
-    d2f += w.w_q(i) * q2 + w.w_qd(i) * q3 + w.w_qdd(i) * q4;
-    d3f += w.w_q(i) * q3 + w.w_qd(i) * q4 + w.w_qdd(i) * q5;
+    if constexpr (kOrder >= 2) {
+      const double q4 = -ts * q3 - w2 * q2;
+      d2f += w.w_q(i) * q2 + w.w_qd(i) * q3 + w.w_qdd(i) * q4;
+      if constexpr (kOrder >= 3) {
+        const double q5 = -ts * q4 - w2 * q3;
+        d3f += w.w_q(i) * q3 + w.w_qd(i) * q4 + w.w_qdd(i) * q5;
+      }
+    }
   }
   return {pr.side * f - pr.offset, pr.side * df, pr.side * d2f, pr.side * d3f};
 }
@@ -512,6 +580,13 @@ double ExactRun::Bound(const Probe& pr, int k, double a) const {
     }
     terms_valid_ |= 1u << pr.b;
   }
+  LastBound& last = last_bound_;
+  if (last.k == k && last.b == pr.b && last.a == a) return last.value;
+  last = {pr.b, k, a, BoundFromTerms(terms, k, a)};
+  return last.value;
+}
+
+double ExactRun::BoundFromTerms(std::vector<Term>& terms, int k, double a) {
   double total = 0;
   for (Term& t : terms) {
     double p = 1.0;
@@ -546,7 +621,7 @@ double ExactRun::Refine(const Probe& pr, double a, double fa, double b, double f
   double x = fb > fa ? a + (b - a) * (-fa) / (fb - fa) : 0.5 * (a + b);
   if (!(x > a && x < b)) x = 0.5 * (a + b);
   for (int it = 0; it < 100 && b - a > kTol; ++it) {
-    const ProbeValue v = Eval(pr, x);
+    const ProbeValue v = Eval<1>(pr, x, /*keep=*/true);
     const double dx = v.df > 0 ? v.f / v.df : kInf;  // distance to the root, s
     if (v.f >= 0) {
       b = x;
@@ -566,7 +641,7 @@ double ExactRun::Refine(const Probe& pr, double a, double fa, double b, double f
 // First t in [a, b] where the probe reaches 0, or +inf. REQUIRES f(a) < 0.
 double ExactRun::FindFirst(const Probe& pr, double a, double b) const {
   const double t_min = std::max(1e-13, 1e-10 * (b - a));
-  const ProbeValue va = Eval(pr, a), vb = Eval(pr, b);
+  const ProbeValue va = Eval<2>(pr, a), vb = Eval<1>(pr, b);
   std::vector<Interval>& stack = stack_;
   stack.clear();
   stack.push_back({a, va.f, va.df, b, vb.f, va.d2f});
@@ -597,7 +672,7 @@ double ExactRun::FindFirst(const Probe& pr, double a, double b) const {
       }
       if (t < 0.4 * w) m = iv.a + std::max(1.25 * t, w / 64);
     }
-    const ProbeValue vm = Eval(pr, m);
+    const ProbeValue vm = Eval<2>(pr, m);
     stack.push_back({m, vm.f, vm.df, iv.b, iv.fb, vm.d2f});
     stack.push_back({iv.a, iv.fa, iv.dfa, m, vm.f, iv.d2fa});  // left part first
   }
@@ -638,23 +713,52 @@ void ExactRun::AdvanceTo(double t, const Transition* cached) {
     const double *t11 = a.t11.data(), *t12 = a.t12.data(), *t21 = a.t21.data(), *t22 = a.t22.data(),
                  *j1 = a.j1.data(), *j2 = a.j2.data(), *g11 = a.g11.data(), *g12 = a.g12.data(),
                  *g22 = a.g22.data();
-    // mode()'s expressions on whole arrays (Eigen's packets: the same operations in the same
-    // order on each mode, so the same bits; no FMA contraction in this build).
-    const Index n = static_cast<Index>(m);
-    const CArr T11(t11, n), T12(t12, n), T21(t21, n), T22(t22, n), J1(j1, n), J2(j2, n),
-        G11(g11, n), G12(g12, n), G22(g22, n), U0(u0, n), V0(v0, n), C0(c0, n), C1(c1, n),
-        NG(ng, n), TS(ts, n);
-    Arr Q(q, n), QD(qd, n), DEI(de_in, n), DED(de_dam, n), QH(qh_.data(), n), Q1(q1_.data(), n);
-    QH = T11 * U0 + T12 * V0;
-    Q1 = QH + C0 + C1 * t;
-    DEI = NG * (a0 * (Q1 - Q) + slope * (t * Q1 - (J1 * U0 + J2 * V0 + C0 * t + 0.5 * C1 * t * t)));
-    DED = TS * (G11 * U0 * U0 + 2.0 * G12 * U0 * V0 + G22 * V0 * V0 + 2.0 * C1 * (QH - U0) +
-                C1 * C1 * t);
-    QD = T21 * U0 + T22 * V0 + C1;
-    Q = Q1;
+    // mode()'s expressions in one pass over the modes with Eigen's packets (SSE2 here): the
+    // same operations in the same order on each mode, so the same bits (no FMA contraction in
+    // this build), every array read once; the odd mode left, if any, is mode() itself.
+    namespace ei = Eigen::internal;
+    using P = ei::packet_traits<double>::type;
+    constexpr size_t kLanes = static_cast<size_t>(ei::packet_traits<double>::size);
+    const P pt = ei::pset1<P>(t), pa0 = ei::pset1<P>(a0), psl = ei::pset1<P>(slope),
+            half = ei::pset1<P>(0.5), two = ei::pset1<P>(2.0);
+    size_t i = 0;
+    for (; i + kLanes <= m; i += kLanes) {
+      const P U = ei::ploadu<P>(u0 + i), V = ei::ploadu<P>(v0 + i), C0 = ei::ploadu<P>(c0 + i),
+              C1 = ei::ploadu<P>(c1 + i);
+      const P qh =
+          ei::padd(ei::pmul(ei::ploadu<P>(t11 + i), U), ei::pmul(ei::ploadu<P>(t12 + i), V));
+      const P q1 = ei::padd(ei::padd(qh, C0), ei::pmul(C1, pt));
+      const P int_q = ei::padd(
+          ei::padd(ei::padd(ei::pmul(ei::ploadu<P>(j1 + i), U), ei::pmul(ei::ploadu<P>(j2 + i), V)),
+                   ei::pmul(C0, pt)),
+          ei::pmul(ei::pmul(ei::pmul(half, C1), pt), pt));
+      const P dq = ei::psub(q1, ei::ploadu<P>(q + i));
+      ei::pstoreu(de_in + i, ei::pmul(ei::ploadu<P>(ng + i),
+                                      ei::padd(ei::pmul(pa0, dq),
+                                               ei::pmul(psl, ei::psub(ei::pmul(pt, q1), int_q)))));
+      const P g = ei::padd(
+          ei::padd(
+              ei::padd(ei::padd(ei::pmul(ei::pmul(ei::ploadu<P>(g11 + i), U), U),
+                                ei::pmul(ei::pmul(ei::pmul(two, ei::ploadu<P>(g12 + i)), U), V)),
+                       ei::pmul(ei::pmul(ei::ploadu<P>(g22 + i), V), V)),
+              ei::pmul(ei::pmul(two, C1), ei::psub(qh, U))),
+          ei::pmul(ei::pmul(C1, C1), pt));
+      ei::pstoreu(de_dam + i, ei::pmul(ei::ploadu<P>(ts + i), g));
+      ei::pstoreu(qd + i, ei::padd(ei::padd(ei::pmul(ei::ploadu<P>(t21 + i), U),
+                                            ei::pmul(ei::ploadu<P>(t22 + i), V)),
+                                   C1));
+      ei::pstoreu(q + i, q1);
+    }
+    for (; i < m; ++i)
+      mode(i, t11[i], t12[i], t21[i], t22[i], j1[i], j2[i], g11[i], g12[i], g22[i]);
   } else {
+    // At an event Refine located, its last evaluation was at t: the T(t) it kept for the
+    // probe's modes are reused (the same bits as At(t)).
+    const bool kept = t == kept_t_ && held_ == kept_held_;
     for (size_t i = 0; i < m; ++i) {
-      const Transition tr = s.osc[i].AtWithIntegrals(t);
+      const Transition tr = kept && kept_gen_[i] == kept_gen_now_
+                                ? s.osc[i].WithIntegrals(t, kept_at_[i])
+                                : s.osc[i].AtWithIntegrals(t);
       mode(i, tr.t11, tr.t12, tr.t21, tr.t22, tr.j1, tr.j2, tr.g11, tr.g12, tr.g22);
     }
   }
@@ -881,7 +985,7 @@ void ExactRun::Separate(size_t b) {
 }
 
 double ExactRun::EndDisplacement(size_t b, double len, const Transition* cached) const {
-  if (!cached) return Eval(FreeProbe(b, 1), len).f + gap_[b];
+  if (!cached) return Eval<1>(FreeProbe(b, 1), len).f + gap_[b];
   const ProbeWeights& w = set().probe[b];
   const StepArrays& a = step_[held_];
   double g = 0;
@@ -925,12 +1029,12 @@ void ExactRun::LocateFree(size_t b, double len, const Transition* cached, Event&
 
 void ExactRun::LocateHeld(size_t b, double len, Event& ev) {
   const Probe pr = HeldProbe(b);
-  const double f0 = Eval(pr, 0).f;
+  const double f0 = Eval<1>(pr, 0).f;
   double t = kInf;
   if (f0 >= 0) {
     t = 0;
   } else {
-    const double f1 = Eval(pr, len).f;
+    const double f1 = Eval<1>(pr, len).f;
     const double bound = Bound(pr, 2, 0.0);
     if (std::max(f0, f1) + bound * len * len / 8.0 >= 0) t = FindFirst(pr, 0, len);
   }
