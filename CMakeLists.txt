@@ -75,6 +75,10 @@ if(VIDA_PYTHON AND NOT VIDA_ENGINE_ONLY AND NOT VIDA_FUZZ)
     set(CMAKE_POSITION_INDEPENDENT_CODE ON)
     add_compile_options(-fno-semantic-interposition)
     message(STATUS "Python module vida: for ${Python3_EXECUTABLE} (pybind11 ${pybind11_VERSION})")
+  elseif(DEFINED ENV{CI} AND NOT "$ENV{CI}" MATCHES "^(0|false)?$")
+    # In CI a skipped module would drop the Python tests without a failure.
+    message(FATAL_ERROR "Python module vida: pybind11-dev and python3-dev are missing and CI is "
+                        "set (scripts/setup.sh --test installs them)")
   else()
     message(STATUS "Python module vida: skipped (install pybind11-dev and python3-dev to build it)")
   endif()

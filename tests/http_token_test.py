@@ -172,6 +172,9 @@ p.terminate(); p.wait(30)
 """
             r = subprocess.run(["unshare", "--net", "/usr/bin/python3", "-c", code], capture_output=True, text=True)
             check(r.stdout.strip() == "401 200 True", f"0.0.0.0 with a token: {r.stdout!r} {r.stderr[-300:]!r}")
+        elif os.environ.get("CI", "") not in ("", "0", "false"):
+            # CI runs as root: a skip there would hide the only check of a non-loopback page.
+            check(False, "0.0.0.0 with a token: CI runs as root with unshare, this run is not")
         else:
             print("SKIP: 0.0.0.0 with a token needs root (a network namespace)")
     finally:

@@ -126,7 +126,7 @@ TEST_F(IndexFiles, BadIndexIsAnErrorNamingIt) {
 // date of their header.
 TEST(SharedRecords, MetadataOfEveryAt2File) {
   const fs::path root = fs::path(VIDA_SHARED_DIR) / "records";
-  if (!fs::exists(root / "index.json")) GTEST_SKIP() << "no shared records";
+  VIDA_REQUIRE_SHARED(root / "index.json");
   std::ifstream in((root / "index.json").string());
   const nlohmann::json index = nlohmann::json::parse(in);
   int checked = 0;

@@ -11,7 +11,7 @@
 #      found through the VIDA_ENV hook only: both nodes' workers ran jobs;
 #   3. vida-workers.sbatch, a job array with one task per node, joining a CURVE scheduler that
 #      runs outside Slurm (in the hub);
-#   4. (when this vida's worker has --idle-exit) an array worker whose scheduler was killed
+#   4. an array worker whose scheduler was killed
 #      leaves by itself and frees its node.
 # Needs root. Usage: slurm_two_node_test.sh VIDA_BINARY SOURCE_DIR
 set -euo pipefail
@@ -210,23 +210,19 @@ for t in 0 1; do
 done
 
 # 4. A worker whose scheduler is gone leaves after --idle-exit seconds instead of holding its node.
-if "$vida" worker --help 2>&1 | grep -q -- "--idle-exit"; then
-  bench_config orphan 400 0.25
-  ip netns exec "$hub" "$vida" scheduler --allow-test-jobs "$tmp/orphan.yaml" --db "$tmp/orphan.db" --bind tcp://10.77.0.1:5601 \
-    --keys "$tmp/okeys" --quiet > "$tmp/orphan.log" 2>&1 &
-  sched=$!
-  pids+=($sched)
-  arr=$(VIDA="$vida" VIDA_IDLE_EXIT=2 VIDA_WORKER_ARGS=--allow-test-jobs in_hub sbatch --parsable --array=0-0 \
-    --cpus-per-task=1 --output="$tmp/orphan-%A_%a.out" "$src/deploy/slurm/vida-workers.sbatch" tcp://10.77.0.1:5601 "$tmp/okeys")
-  for _ in $(seq 600); do [ "$(stored "$tmp/orphan.db")" -ge 10 ] && break; sleep 0.1; done
-  [ "$(stored "$tmp/orphan.db")" -ge 10 ] || bad "the orphan campaign did not start"
-  kill -9 "$sched"
-  wait "$sched" 2>/dev/null || true
-  # --idle-exit 2: gone in seconds; 120 s is the bound, not an expected time.
-  s=$(wait_job "${arr}_0" 120)
-  case "$s" in COMPLETED|FAILED|"") ok ;; *) bad "an orphaned array worker ended $s"; in_hub scancel "$arr" || true ;; esac
-else
-  echo "SKIP: this vida's worker has no --idle-exit; the orphaned-worker case is not run"
-fi
+bench_config orphan 400 0.25
+ip netns exec "$hub" "$vida" scheduler --allow-test-jobs "$tmp/orphan.yaml" --db "$tmp/orphan.db" --bind tcp://10.77.0.1:5601 \
+  --keys "$tmp/okeys" --quiet > "$tmp/orphan.log" 2>&1 &
+sched=$!
+pids+=($sched)
+arr=$(VIDA="$vida" VIDA_IDLE_EXIT=2 VIDA_WORKER_ARGS=--allow-test-jobs in_hub sbatch --parsable --array=0-0 \
+  --cpus-per-task=1 --output="$tmp/orphan-%A_%a.out" "$src/deploy/slurm/vida-workers.sbatch" tcp://10.77.0.1:5601 "$tmp/okeys")
+for _ in $(seq 600); do [ "$(stored "$tmp/orphan.db")" -ge 10 ] && break; sleep 0.1; done
+[ "$(stored "$tmp/orphan.db")" -ge 10 ] || bad "the orphan campaign did not start"
+kill -9 "$sched"
+wait "$sched" 2>/dev/null || true
+# --idle-exit 2: gone in seconds; 120 s is the bound, not an expected time.
+s=$(wait_job "${arr}_0" 120)
+case "$s" in COMPLETED|FAILED|"") ok ;; *) bad "an orphaned array worker ended $s"; in_hub scancel "$arr" || true ;; esac
 echo "slurm_two_node_test: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

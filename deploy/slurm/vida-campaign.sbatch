@@ -21,7 +21,7 @@
 #                    campaigns that share a node do not collide; below Linux's ephemeral ports)
 #   VIDA_IDLE_EXIT   seconds a worker waits without hearing from its scheduler before it exits
 #                    (default 300: a worker whose scheduler died leaves instead of holding the
-#                    allocation); passed as `vida worker --idle-exit` when this vida has it
+#                    allocation); passed as `vida worker --idle-exit`
 #   VIDA_SCHEDULER_ARGS, VIDA_WORKER_ARGS   more options for `vida scheduler` and `vida worker`
 #                    (split on spaces)
 #
@@ -101,9 +101,7 @@ else
   worker_auth=(--keys "$keys" --key-name worker)
 fi
 # (the help read whole first: with pipefail, `| grep -q` could see vida's SIGPIPE)
-idle=()
-worker_help=$("$vida" worker --help 2>&1 || true)
-if grep -q -- "--idle-exit" <<< "$worker_help"; then idle=(--idle-exit "${VIDA_IDLE_EXIT:-300}"); fi
+idle=(--idle-exit "${VIDA_IDLE_EXIT:-300}")
 
 log=$(mktemp)
 read -r -a scheduler_args <<< "${VIDA_SCHEDULER_ARGS:-}"

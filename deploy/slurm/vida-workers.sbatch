@@ -14,8 +14,7 @@
 #   VIDA_ENV         a file sourced first: `module load ...`, a virtualenv, PATH
 #   VIDA_KEY_NAME    the key pair in KEYS (default worker: KEYS/worker.key)
 #   VIDA_IDLE_EXIT   seconds without hearing from the scheduler before the worker exits and
-#                    frees its node (default 300); passed as `vida worker --idle-exit` when this
-#                    vida has it
+#                    frees its node (default 300); passed as `vida worker --idle-exit`
 #   VIDA_WORKER_ARGS more `vida worker` options (split on spaces)
 #
 # Resources: the lines with two #s are placeholders Slurm ignores (your site's values); remove
@@ -52,9 +51,7 @@ auth=()
 read -r -a worker_args <<< "${VIDA_WORKER_ARGS:-}"
 [ -n "$keys" ] && auth=(--keys "$keys" --key-name "${VIDA_KEY_NAME:-worker}")
 # (the help read whole first: with pipefail, `| grep -q` could see vida's SIGPIPE)
-idle=()
-worker_help=$("$vida" worker --help 2>&1 || true)
-if grep -q -- "--idle-exit" <<< "$worker_help"; then idle=(--idle-exit "${VIDA_IDLE_EXIT:-300}"); fi
+idle=(--idle-exit "${VIDA_IDLE_EXIT:-300}")
 exec "$vida" worker --connect "$endpoint" --threads "${SLURM_CPUS_PER_TASK:-1}" \
   --name "$(hostname)-${SLURM_ARRAY_JOB_ID:-$SLURM_JOB_ID}-${SLURM_ARRAY_TASK_ID:-0}" "${auth[@]}" \
   "${idle[@]}" "${worker_args[@]}"
