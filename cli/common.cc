@@ -90,10 +90,4 @@ CLI::Validator Within(double lo, double hi, const std::string& unit, bool lo_ope
       want);
 }
 
-std::string Num(double v, int digits) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-  return buf;
-}
-
 }  // namespace vida::cli

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "config/record_io.h"
+#include "engine/common/format.h"
 
 namespace vida::cli {
 
@@ -53,8 +54,5 @@ CLI::Validator Within(double lo, double hi, const std::string& unit = "", bool l
 inline CLI::Validator Positive(double hi, const std::string& unit = "") {
   return Within(0, hi, unit, true);
 }
-
-// Formats a double for JSON-ish tables with %.6g.
-std::string Num(double v, int digits = 6);
 
 }  // namespace vida::cli

@@ -4,16 +4,11 @@
 #include <vector>
 
 #include "config/record_io.h"
+#include "engine/common/format.h"
 
 namespace vida::config {
 
 namespace {
-
-std::string G4(double v) {
-  char b[40];
-  std::snprintf(b, sizeof b, "%.4g", v);
-  return b;
-}
 
 constexpr double kStandardG = 9.80665;  // m/s^2
 
@@ -21,9 +16,9 @@ constexpr double kStandardG = 9.80665;  // m/s^2
 
 std::optional<std::string> GapWarning(double gap_m) {
   if (!(gap_m > kWarnGapM)) return std::nullopt;
-  return "a gap of " + G4(gap_m) + " m is above " + G4(kWarnGapM) + " m: gaps are in metres; if " +
-         G4(gap_m) + " is centimetres write " + G4(gap_m / 100.0) + ", if millimetres " +
-         G4(gap_m / 1000.0) + " (cm or mm vs m)";
+  return "a gap of " + Num(gap_m, 4) + " m is above " + Num(kWarnGapM, 4) +
+         " m: gaps are in metres; if " + Num(gap_m, 4) + " is centimetres write " +
+         Num(gap_m / 100.0, 4) + ", if millimetres " + Num(gap_m / 1000.0, 4) + " (cm or mm vs m)";
 }
 
 std::optional<std::string> SaWarning(double level, motion::Measure measure) {
@@ -31,16 +26,17 @@ std::optional<std::string> SaWarning(double level, motion::Measure measure) {
   const std::string name = measure == motion::Measure::kPga     ? "PGA"
                            : measure == motion::Measure::kSaAvg ? "Sa_avg"
                                                                 : "Sa";
-  return name + " " + G4(level) + " g is above " + G4(kWarnSaG) + " g: " + name + " is in g; if " +
-         G4(level) + " is m/s2, write " + G4(level / 9.80665) + " (g vs m/s2)";
+  return name + " " + Num(level, 4) + " g is above " + Num(kWarnSaG, 4) + " g: " + name +
+         " is in g; if " + Num(level, 4) + " is m/s2, write " + Num(level / 9.80665, 4) +
+         " (g vs m/s2)";
 }
 
 std::optional<std::string> PgaWarning(double pga_g, const std::optional<std::string>& declared) {
   if (!(pga_g > kWarnPgaG)) return std::nullopt;
   const std::string m =
-      "PGA " + G4(pga_g) + " g in " +
+      "PGA " + Num(pga_g, 4) + " g in " +
       (declared ? "units: " + *declared : "the units its header or format declares") +
-      " is above " + G4(kWarnPgaG) + " g";
+      " is above " + Num(kWarnPgaG, 4) + " g";
   std::optional<double> declared_si;
   if (declared) {
     const Expected<double> si = UnitToSi(*declared);
@@ -57,8 +53,8 @@ std::optional<std::string> PgaWarning(double pga_g, const std::optional<std::str
     if (!(si < *declared_si * 0.999)) continue;
     const double pga = pga_g * si / *declared_si;
     if (pga <= kWarnPgaG)
-      return m + ": if the file is in " + u + " (not " + *declared + "), its PGA is " + G4(pga) +
-             " g: set units: " + u + " (" + *declared + " vs " + u + ")";
+      return m + ": if the file is in " + u + " (not " + *declared + "), its PGA is " +
+             Num(pga, 4) + " g: set units: " + u + " (" + *declared + " vs " + u + ")";
   }
   return m + ": check the file's units";
 }

@@ -6,17 +6,11 @@
 #include <filesystem>
 #include <map>
 
+#include "engine/common/format.h"
+
 namespace vida::config {
 
-namespace {
-
-std::string Show(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.10g", v);
-  return b;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 MapReader::MapReader(const YAML::Node& node, std::string path, std::string file)
     : node_(node), path_(std::move(path)), file_(std::move(file)) {
@@ -228,8 +222,8 @@ std::vector<std::string> MapReader::Strings(const std::string& key) const {
 void MapReader::CheckRange(const std::string& key, double v, double lo, double hi,
                            const std::string& unit) const {
   if (v >= lo && v <= hi) return;
-  Fail(key, "must be in [" + Show(lo) + ", " + Show(hi) + "]" + (unit.empty() ? "" : " " + unit) +
-                ", got " + Show(v));
+  Fail(key, "must be in [" + Num(lo, 10) + ", " + Num(hi, 10) + "]" +
+                (unit.empty() ? "" : " " + unit) + ", got " + Num(v, 10));
 }
 
 MapReader MapReader::Map(const std::string& key) const {

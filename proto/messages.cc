@@ -6,6 +6,8 @@
 #include <tuple>
 #include <type_traits>
 
+#include "engine/common/format.h"
+
 namespace vida::proto {
 
 namespace {
@@ -89,12 +91,6 @@ bool KindMatches(const nlohmann::json& v, V want) {
   return v.type() == want;
 }
 
-std::string Number(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", v);
-  return b;
-}
-
 // Why `v`, the value of output `name` of result `r`, lies outside `range`, or "" (PHYSICS.md,
 // sections 4-5). `harmonic`: the result of a harmonic job.
 std::string OutOfRange(const std::string& name, dynamics::Range range, double v, const Result& r,
@@ -117,38 +113,36 @@ std::string OutOfRange(const std::string& name, dynamics::Range range, double v,
     case Range::kInputEnergy:
     case Range::kEnergy:
       if (std::abs(v) > kMaxEnergyJ)
-        return what + " is an energy beyond " + Number(kMaxEnergyJ) + " J";
+        return what + " is an energy beyond " + Num(kMaxEnergyJ) + " J";
       break;
     case Range::kFraction:
       if (v > 1 + 1e-12) return what + " is outside [0, 1]";
       break;
     case Range::kDisplacement:
-      if (v > kMaxDispM) return what + " is beyond " + Number(kMaxDispM) + " m";
+      if (v > kMaxDispM) return what + " is beyond " + Num(kMaxDispM) + " m";
       break;
     case Range::kResidual:
       if (std::abs(v) > kMaxBalanceResidual)
-        return what + " is beyond " + Number(kMaxBalanceResidual) + " in size";
+        return what + " is beyond " + Num(kMaxBalanceResidual) + " in size";
       break;
     case Range::kDuration:
-      if (v > kMaxDurationS) return what + " is beyond " + Number(kMaxDurationS) + " s";
+      if (v > kMaxDurationS) return what + " is beyond " + Num(kMaxDurationS) + " s";
       break;
     case Range::kHeldTime:
       if (!harmonic && v > 2 * kMaxDurationS)
-        return what + " is beyond the record and its free decay (" + Number(2 * kMaxDurationS) +
-               " s)";
+        return what + " is beyond the record and its free decay (" + Num(2 * kMaxDurationS) + " s)";
       break;
     case Range::kSpeed:
-      if (v > kMaxSpeedMs) return what + " is a speed beyond " + Number(kMaxSpeedMs) + " m/s";
+      if (v > kMaxSpeedMs) return what + " is a speed beyond " + Num(kMaxSpeedMs) + " m/s";
       break;
     case Range::kImpulse:
-      if (v > kMaxImpulseNs)
-        return what + " is an impulse beyond " + Number(kMaxImpulseNs) + " N s";
+      if (v > kMaxImpulseNs) return what + " is an impulse beyond " + Num(kMaxImpulseNs) + " N s";
       break;
     case Range::kStress:
-      if (v > kMaxStressPa) return what + " is a stress beyond " + Number(kMaxStressPa) + " Pa";
+      if (v > kMaxStressPa) return what + " is a stress beyond " + Num(kMaxStressPa) + " Pa";
       break;
     case Range::kForce:
-      if (v > kMaxForceN) return what + " is a force beyond " + Number(kMaxForceN) + " N";
+      if (v > kMaxForceN) return what + " is a force beyond " + Num(kMaxForceN) + " N";
       break;
     case Range::kCount:
       break;

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "config/record_io.h"
+#include "engine/common/format.h"
 #include "engine/model/structure.h"
 #include "engine/motion/spectrum.h"
 #include "engine/motion/synthetic.h"
@@ -15,12 +16,6 @@
 namespace vida::scheduler {
 
 namespace {
-
-std::string G17(double v) {
-  char b[40];
-  std::snprintf(b, sizeof b, "%.17g", v);
-  return b;
-}
 
 LoadedRecord Describe(motion::Record rec, const std::string& source, double period,
                       const motion::IntensityMeasure& im) {
@@ -77,9 +72,9 @@ Expected<motion::IntensityMeasure> ResolveIntensity(const config::IntensitySpec&
     case motion::Measure::kSaAvg: {
       const double from = spec.from.value_or(0.2 * t1), to = spec.to.value_or(3.0 * t1);
       if (!(to > from))
-        return Error{where + ": intensity.periods: from " + G17(from) + " s must be below to " +
-                     G17(to) + " s (left out, from is 0.2 T1 and to is 3 T1, T1 = " + G17(t1) +
-                     " s)"};
+        return Error{where + ": intensity.periods: from " + Num(from, 17) + " s must be below to " +
+                     Num(to, 17) +
+                     " s (left out, from is 0.2 T1 and to is 3 T1, T1 = " + Num(t1, 17) + " s)"};
       im.periods = motion::LogSpacedPeriods(from, to, spec.count);
       break;
     }
@@ -94,7 +89,7 @@ void SetIntensityColumns(const motion::IntensityMeasure& im, store::CampaignRow&
   row.im_measure = motion::MeasureName(im.measure);
   row.im_unit = motion::MeasureUnit(im.measure);
   std::string periods = "[";
-  for (size_t i = 0; i < im.periods.size(); ++i) periods += (i ? "," : "") + G17(im.periods[i]);
+  for (size_t i = 0; i < im.periods.size(); ++i) periods += (i ? "," : "") + Num(im.periods[i], 17);
   row.im_periods_json = periods + "]";
 }
 
@@ -126,9 +121,9 @@ store::JobRow StageJob(const std::string& prefix, const store::CampaignRow& camp
 
 std::string SimulationJobId(const std::string& prefix, const store::JobRow& j,
                             const store::CampaignRow& campaign) {
-  std::string content = prefix + "|" + j.stage + "|" + j.record_hash + "|" + G17(j.gap_m) + "|" +
-                        G17(j.cor) + "|" + G17(j.sa_g) + "|" + G17(j.scale_factor) + "|" +
-                        G17(campaign.period_s);
+  std::string content = prefix + "|" + j.stage + "|" + j.record_hash + "|" + Num(j.gap_m, 17) +
+                        "|" + Num(j.cor, 17) + "|" + Num(j.sa_g, 17) + "|" +
+                        Num(j.scale_factor, 17) + "|" + Num(campaign.period_s, 17);
   // sa_t1 and sa (and a version-2 campaign, which has no measure stored) add nothing.
   if (campaign.im_measure && *campaign.im_measure != "sa_t1" && *campaign.im_measure != "sa")
     content += "|" + *campaign.im_measure + "|" + campaign.im_periods_json.value_or("[]");
@@ -211,7 +206,7 @@ Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec) {
   for (const LoadedRecord& r : c.records) {
     if (!(*r.row.im > 0))
       return Error{r.row.source + ": zero " + motion::MeasureLabel(c.intensity) +
-                   (IsSa(c.intensity.measure) ? " at T = " + G17(c.row.period_s) + " s" : "") +
+                   (IsSa(c.intensity.measure) ? " at T = " + Num(c.row.period_s, 17) + " s" : "") +
                    " (intensity." + motion::MeasureName(c.intensity.measure) +
                    "): it cannot be scaled"};
   }
@@ -259,8 +254,8 @@ void ForEachJobChunk(const PreparedCampaign& c, size_t chunk,
       j.scale_factor = 1;
       j.harmonic = store::HarmonicJob{h.amplitude, h.frequency, h.samples_per_period,
                                       b.periods.transient_periods, b.periods.kept_periods};
-      j.id = proto::Sha256Hex(common + "|harmonic|" + G17(b.gap) + "|" + G17(b.cor) + "|" +
-                              G17(h.amplitude) + "|" + G17(h.frequency) + "|" +
+      j.id = proto::Sha256Hex(common + "|harmonic|" + Num(b.gap, 17) + "|" + Num(b.cor, 17) + "|" +
+                              Num(h.amplitude, 17) + "|" + Num(h.frequency, 17) + "|" +
                               std::to_string(h.samples_per_period) + "|" +
                               std::to_string(b.periods.transient_periods) + "|" +
                               std::to_string(b.periods.kept_periods))

@@ -12,6 +12,7 @@
 #include "engine/analysis/fragility.h"
 #include "engine/analysis/ida.h"
 #include "engine/analysis/pareto.h"
+#include "engine/common/format.h"
 #include "scheduler/campaign.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
@@ -361,17 +362,11 @@ std::optional<double> Observed(const FragilityDesign& d, size_t j, double sa) {
   return static_cast<double>(reached) / static_cast<double>(known);
 }
 
-std::string Num(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.4g", v);
-  return b;
-}
-
 std::string VolumeText(const store::DesignChoiceRow& c) {
   if (!c.fitted_volume) return "no volume (no fitted cell)";
-  std::string t = "volume " + Num(*c.fitted_volume);
-  if (c.volume_lo) t += " [" + Num(*c.volume_lo) + ", " + Num(*c.volume_hi) + "]";
-  return t + " over " + Num(100 * c.coverage.value_or(0)) + " % of the surface";
+  std::string t = "volume " + Num(*c.fitted_volume, 4);
+  if (c.volume_lo) t += " [" + Num(*c.volume_lo, 4) + ", " + Num(*c.volume_hi, 4) + "]";
+  return t + " over " + Num(100 * c.coverage.value_or(0), 4) + " % of the surface";
 }
 
 }  // namespace
@@ -427,8 +422,8 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
                  "fragility: thresholds from the IDA: %zu levels of %s from %s to %s (from the "
                  "10th percentile of the %zu records' largest smoothed %s to the highest that %d "
                  "records of every design reach, at most their 90th percentile)\n",
-                 thr.size(), s.edp.c_str(), Num(thr.front()).c_str(), Num(thr.back()).c_str(), n,
-                 s.edp.c_str(), analysis::kMinObserved);
+                 thr.size(), s.edp.c_str(), Num(thr.front(), 4).c_str(), Num(thr.back(), 4).c_str(),
+                 n, s.edp.c_str(), analysis::kMinObserved);
   }
   for (FragilityDesign& d : data)
     for (size_t r = 0; r < d.sa.size(); ++r) {
@@ -534,7 +529,7 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
     choice.push_back(c);
     std::fprintf(stderr,
                  "fragility: design %ld (gap %s mm, COR %s): %d of %zu thresholds fitted; %s\n",
-                 c.design, Num(c.gap_m * 1e3).c_str(), Num(c.cor).c_str(), fitted, thr.size(),
+                 c.design, Num(c.gap_m * 1e3, 4).c_str(), Num(c.cor, 4).c_str(), fitted, thr.size(),
                  VolumeText(c).c_str());
   }
   // The smallest volume among the designs that have one; its interval against the others'.
@@ -572,7 +567,7 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
       std::fprintf(stderr,
                    "; it has the smallest volume in %s %% of the %ld resamples that compare the "
                    "designs (each draws the same records for every design)",
-                   Num(100 * *w.smallest_share).c_str(), decided);
+                   Num(100 * *w.smallest_share, 4).c_str(), decided);
     std::fprintf(stderr, "\n");
     double lo = 1, hi = 0;
     for (const auto& c : choice)
@@ -581,7 +576,7 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
       std::fprintf(stderr,
                    "fragility: the volumes cover from %s to %s %% of their surfaces: a design "
                    "whose records reach fewer thresholds has fewer cells to sum\n",
-                   Num(100 * lo).c_str(), Num(100 * hi).c_str());
+                   Num(100 * lo, 4).c_str(), Num(100 * hi, 4).c_str());
   }
   if (auto r = store::ReplaceFragilityFits(st, fits); !r) return r;
   if (auto r = store::ReplaceFragilitySurface(st, surface_rows); !r) return r;

@@ -21,6 +21,7 @@
 #include <zmq_addon.hpp>
 
 #include "engine/chaos/chaos.h"
+#include "engine/common/format.h"
 #include "engine/common/overloaded.h"
 #include "engine/dynamics/exact_integrator.h"
 #include "engine/dynamics/simulation.h"
@@ -34,13 +35,6 @@
 namespace vida::worker {
 
 namespace {
-
-// Seconds as the user wrote them ("0.5", "600").
-std::string Seconds(double s) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", s);
-  return b;
-}
 
 std::string HostName() {
   char buf[256] = {0};
@@ -213,7 +207,7 @@ struct Worker::Impl {
 
   Outcome Run(const Task& t) {
     const proto::Job& j = t.job;
-    const std::string over = "time limit of " + Seconds(t.timeout_s) + " s exceeded";
+    const std::string over = "time limit of " + Num(t.timeout_s) + " s exceeded";
     try {
       if (j.kind == "benchmark") {
         const auto bench_start = std::chrono::steady_clock::now();
@@ -226,7 +220,7 @@ struct Worker::Impl {
           std::this_thread::sleep_for(
               std::chrono::duration<double>(std::min(j.work_s, t.timeout_s)));
         if (j.work_s > t.timeout_s)
-          return Failure(j.id, false, over + " (benchmark work of " + Seconds(j.work_s) + " s)");
+          return Failure(j.id, false, over + " (benchmark work of " + Num(j.work_s) + " s)");
         if (j.poison) {
           std::fprintf(stderr, "vida worker: job %s is poison: the worker dies\n", j.id.c_str());
           std::_Exit(99);
@@ -529,7 +523,7 @@ struct Worker::Impl {
       const double now = Now();
       if (!held.empty()) busy_at = now;
       if (o.idle_exit_s > 0 && now - busy_at >= o.idle_exit_s && held.empty()) {
-        Log("idle for " + Seconds(o.idle_exit_s) + " s (" +
+        Log("idle for " + Num(o.idle_exit_s) + " s (" +
             (state == State::kActive ? "no job from " : "no scheduler at ") + o.endpoint +
             "): exiting (--idle-exit)");
         if (state == State::kActive) Send(proto::Bye{proto::ByeReason::kOther, "idle"});

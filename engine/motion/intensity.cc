@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "engine/common/check.h"
+#include "engine/common/format.h"
 #include "engine/motion/record.h"
 #include "engine/motion/spectrum.h"
 
@@ -19,12 +20,6 @@ constexpr struct {
     {Measure::kSaT1, "sa_t1", "g"}, {Measure::kSa, "sa", "g"},     {Measure::kSaAvg, "sa_avg", "g"},
     {Measure::kPga, "pga", "g"},    {Measure::kPgv, "pgv", "m/s"},
 };
-
-std::string Short(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.3g", v);
-  return b;
-}
 
 }  // namespace
 
@@ -57,9 +52,9 @@ std::string MeasureLabel(const IntensityMeasure& im) {
     case Measure::kSaT1:
       return "Sa(T1)";
     case Measure::kSa:
-      return "Sa(" + Short(im.periods.at(0)) + " s)";
+      return "Sa(" + Num(im.periods.at(0), 3) + " s)";
     case Measure::kSaAvg:
-      return "Sa_avg(" + Short(im.periods.front()) + "-" + Short(im.periods.back()) + " s)";
+      return "Sa_avg(" + Num(im.periods.front(), 3) + "-" + Num(im.periods.back(), 3) + " s)";
     case Measure::kPga:
       return "PGA";
     case Measure::kPgv:
