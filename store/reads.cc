@@ -147,12 +147,30 @@ Expected<std::vector<BifurcationSample>> BifurcationSamples(Store& st) {
   });
 }
 
+namespace {
+
+// Whether the totals can be read from result_totals (store/result_totals.h) rather than by a
+// scan of the results: a database that a writer of this vida has opened has it. The results
+// of this connection's open transaction are added to it first.
+Expected<bool> HasResultTotals(Store& st) {
+  auto have = st.HasTable("result_totals");
+  if (!have || !*have) return have;
+  if (auto w = st.WritePendingTotals(); !w) return w;
+  return true;
+}
+
+}  // namespace
+
 Expected<ResultTotals> Totals(Store& st) {
-  auto s =
-      Statement::Read(st,
-                      "SELECT count(*), coalesce(sum(cpu_s), 0), min(received_at), max(received_at)"
-                      " FROM results",
-                      "reading the result totals");
+  auto fast = HasResultTotals(st);
+  if (!fast) return Error{fast.error()};
+  auto s = Statement::Read(
+      st,
+      *fast ? "SELECT coalesce(sum(results), 0), coalesce(sum(cpu_s), 0), min(first_at),"
+              " max(last_at) FROM result_totals"
+            : "SELECT count(*), coalesce(sum(cpu_s), 0), min(received_at), max(received_at)"
+              " FROM results",
+      "reading the result totals");
   if (!s) return Error{s.error()};
   auto t = FirstRow(s.value(), [](Statement& r) {
     return ResultTotals{r.Int(0), r.Real(1), r.OptReal(2), r.OptReal(3)};
@@ -162,11 +180,15 @@ Expected<ResultTotals> Totals(Store& st) {
 }
 
 Expected<std::vector<StageTotal>> StageTotals(Store& st) {
+  auto fast = HasResultTotals(st);
+  if (!fast) return Error{fast.error()};
   auto s = Statement::Read(
       st,
-      "SELECT j.stage, count(*), coalesce(sum(r.cpu_s), 0), min(r.received_at),"
-      " max(r.received_at), coalesce(sum(r.n_imp), 0) FROM results r"
-      " JOIN jobs j ON j.seq = r.job_seq GROUP BY j.stage ORDER BY min(r.received_at)",
+      *fast ? "SELECT stage, sum(results), sum(cpu_s), min(first_at), max(last_at), sum(n_imp)"
+              " FROM result_totals GROUP BY stage HAVING sum(results) > 0 ORDER BY min(first_at)"
+            : "SELECT j.stage, count(*), coalesce(sum(r.cpu_s), 0), min(r.received_at),"
+              " max(r.received_at), coalesce(sum(r.n_imp), 0) FROM results r"
+              " JOIN jobs j ON j.seq = r.job_seq GROUP BY j.stage ORDER BY min(r.received_at)",
       "reading the stage totals");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
@@ -175,6 +197,8 @@ Expected<std::vector<StageTotal>> StageTotals(Store& st) {
 }
 
 Expected<std::vector<WorkerStatus>> Workers(Store& st) {
+  // The view reads result_totals where the database has it.
+  if (auto fast = HasResultTotals(st); !fast) return Error{fast.error()};
   auto s = Statement::Read(
       st,
       "SELECT w.id, w.host, w.threads, w.status, coalesce(t.jobs_done, 0), t.jobs_per_s,"
@@ -210,14 +234,20 @@ Expected<std::optional<double>> CampaignCreatedAt(Store& st) {
 }
 
 Expected<DemandTotals> Demands(Store& st) {
+  auto fast = HasResultTotals(st);
+  if (!fast) return Error{fast.error()};
   // A database of schema version 1 opened read-only has not got the columns of version 2.
   const std::string sql =
-      std::string("SELECT count(*), coalesce(sum(n_imp), 0), ") +
-      (st.schema_version() >= 2
-           ? "sum(n_imp_all), count(max_bending_stress_pa), sum(n_energy_gain), sum(e_gain_j),"
-             " max(max_bending_stress_pa), max(max_support_force_n)"
-           : "NULL, 0, NULL, NULL, NULL, NULL") +
-      " FROM results";
+      *fast
+          ? "SELECT coalesce(sum(results), 0), coalesce(sum(n_imp), 0), sum(n_imp_all),"
+            " coalesce(sum(n_stress), 0), sum(n_energy_gain), sum(e_gain_j), max(max_stress_pa),"
+            " max(max_force_n) FROM result_totals"
+          : std::string("SELECT count(*), coalesce(sum(n_imp), 0), ") +
+                (st.schema_version() >= 2 ? "sum(n_imp_all), count(max_bending_stress_pa), "
+                                            "sum(n_energy_gain), sum(e_gain_j),"
+                                            " max(max_bending_stress_pa), max(max_support_force_n)"
+                                          : "NULL, 0, NULL, NULL, NULL, NULL") +
+                " FROM results";
   auto s = Statement::Read(st, sql.c_str(), "reading the demand totals");
   if (!s) return Error{s.error()};
   auto t = FirstRow(s.value(), [](Statement& r) {

@@ -108,14 +108,6 @@ CREATE VIEW IF NOT EXISTS failures AS
          j.attempts, j.error, j.worker, j.updated_at
   FROM jobs j LEFT JOIN records rec ON rec.hash = j.record_hash WHERE j.status = 'failed';
 
-CREATE VIEW IF NOT EXISTS worker_throughput AS
-  SELECT w.id AS worker, w.host, w.threads, w.status, count(r.job_id) AS jobs_done,
-         sum(r.cpu_s) AS cpu_s,
-         CASE WHEN max(r.received_at) > min(r.received_at)
-              THEN (count(r.job_id) - 1) / (max(r.received_at) - min(r.received_at)) END AS jobs_per_s,
-         w.last_seen
-  FROM workers w LEFT JOIN results r ON r.worker = w.id GROUP BY w.id;
-
 CREATE TABLE IF NOT EXISTS surrogate_models (
   output             TEXT PRIMARY KEY,
   trend              TEXT NOT NULL,
@@ -287,10 +279,21 @@ struct ViewSql {
   const char* name;
   const char* sql;
 };
+// Per worker: its results, CPU, and jobs/s between its first and last result; from
+// result_totals (store/result_totals.h), not from a scan of the results.
+inline constexpr const char* kWorkerThroughputView = R"SQL(CREATE VIEW worker_throughput AS
+  SELECT w.id AS worker, w.host, w.threads, w.status, coalesce(sum(t.results), 0) AS jobs_done,
+         sum(t.cpu_s) AS cpu_s,
+         CASE WHEN max(t.last_at) > min(t.first_at)
+              THEN (sum(t.results) - 1) / (max(t.last_at) - min(t.first_at)) END AS jobs_per_s,
+         w.last_seen
+  FROM workers w LEFT JOIN result_totals t ON t.worker = w.id GROUP BY w.id)SQL";
+
 inline constexpr ViewSql kViews[] = {
     {"results_view", kResultsView},
     {"design_means", kDesignMeansView},
     {"ida_curves", kIdaCurvesView},
+    {"worker_throughput", kWorkerThroughputView},
 };
 
 }  // namespace vida::store

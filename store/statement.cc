@@ -46,6 +46,13 @@ void Statement::BindOne(const std::optional<double>& v) {
     sqlite3_bind_null(s_, ++bound_);
 }
 
+void Statement::BindOne(const std::optional<long>& v) {
+  if (v)
+    BindOne(*v);
+  else
+    sqlite3_bind_null(s_, ++bound_);
+}
+
 Expected<bool> Statement::Next() {
   if (!bad_.empty()) return Error{st_->path() + ": " + what_ + ": " + bad_};
   const int rc = sqlite3_step(s_);

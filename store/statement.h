@@ -66,6 +66,7 @@ class Statement {
   void BindOne(double v);
   void BindOne(const std::string& v);
   void BindOne(const std::optional<double>& v);
+  void BindOne(const std::optional<long>& v);
   void BindOne(const std::optional<std::string>& v);
   void Bad(int col, const char* wanted);
 

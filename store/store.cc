@@ -292,6 +292,16 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
                                         [&](const std::string& q) { return s->Exec(q); });
       !r)
     return sqlite_fail(Error{path + ": adding the record metadata columns: " + r.error()});
+  {
+    // result_totals (store/result_totals.h): a database made before it sums its results once.
+    auto have = s->HasTable("result_totals");
+    if (!have) return sqlite_fail(Error{have.error()});
+    if (!*have)
+      if (auto r = InTransaction([&](const std::string& q) { return s->Exec(q); },
+                                 ResultTotalsCreateSql());
+          !r)
+        return sqlite_fail(Error{path + ": summing the results into result_totals: " + r.error()});
+  }
   // The views as this vida defines them (store/schema.sql.h), in one transaction so that no
   // reader finds one missing; a database that has them already is not written.
   std::string views;
@@ -415,7 +425,9 @@ Expected<std::string> Store::Archive(const std::string& path) {
 }
 
 Store::~Store() {
-  if (in_tx_) sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr);
+  // The results of the open transaction are committed with their totals, or not at all.
+  if (in_tx_)
+    sqlite3_exec(db_, totals_.WriteTo(*this) ? "COMMIT" : "ROLLBACK", nullptr, nullptr, nullptr);
   for (auto& [sql, st] : cache_) sqlite3_finalize(st);
   if (db_) sqlite3_close(db_);
 }
@@ -467,24 +479,24 @@ Expected<bool> Store::CheckInPlace() {
 }
 
 Expected<bool> Store::Flush() {
-  if (auto here = CheckInPlace(); !here) {
+  const auto roll_back = [&](Error e) -> Expected<bool> {
     if (in_tx_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
     in_tx_ = false;
     writes_ = 0;
-    return here;
-  }
-  if (!in_tx_) return true;
-  if (sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr) != SQLITE_OK) {
-    Error e = Fault("committing");
-    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
-    in_tx_ = false;
-    writes_ = 0;
+    totals_.Clear();  // their results are gone with the transaction
     return e;
-  }
+  };
+  if (auto here = CheckInPlace(); !here) return roll_back(Error{here.error()});
+  if (!in_tx_) return true;
+  if (auto t = totals_.WriteTo(*this); !t) return roll_back(Error{t.error()});
+  if (sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr) != SQLITE_OK)
+    return roll_back(Fault("committing"));
   in_tx_ = false;
   writes_ = 0;
   return true;
 }
+
+Expected<bool> Store::WritePendingTotals() { return totals_.WriteTo(*this); }
 
 #define VIDA_STEP(stmt, what)                                        \
   do {                                                               \
@@ -762,7 +774,8 @@ Expected<bool> Store::Complete(const ResultRow& r) {
     else
       bind.Real(r.*f.member);
   });
-  bind.Real(r.cpu_s).Text(r.worker).Real(Now());
+  const double received_at = Now();
+  bind.Real(r.cpu_s).Text(r.worker).Real(received_at);
   VIDA_STEP(*ins, "storing a result");
   ++writes_;
   if (sqlite3_changes(db_) == 0) {
@@ -771,10 +784,14 @@ Expected<bool> Store::Complete(const ResultRow& r) {
   }
   auto up = Prepare(
       "UPDATE jobs SET status = 'done', attempts = ?, worker = ?, lease_deadline = NULL,"
-      " error = NULL, updated_at = ? WHERE seq = ?");
+      " error = NULL, updated_at = ? WHERE seq = ? RETURNING stage");
   if (!up) return Error{up.error()};
   Bind(*up).Int(r.attempts).Text(r.worker).Real(Now()).Int(r.job_seq);
-  VIDA_STEP(*up, "marking a job done");
+  // RETURNING: the change is made by the first step, which returns the job's stage.
+  if (sqlite3_step(*up) != SQLITE_ROW) return Fault("marking a job done");
+  const unsigned char* stage = sqlite3_column_text(*up, 0);
+  totals_.Add(stage ? reinterpret_cast<const char*>(stage) : "", r, received_at);
+  sqlite3_reset(*up);
   if (r.harmonic) {
     auto hr = Prepare(
         "INSERT INTO harmonic_results (job_seq, orbit_period, n_imp_kept) VALUES (?, ?, ?)");

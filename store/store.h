@@ -13,6 +13,7 @@
 
 #include "engine/common/expected.h"
 #include "engine/dynamics/result_schema.h"
+#include "store/result_totals.h"
 
 struct sqlite3;
 struct sqlite3_stmt;
@@ -185,6 +186,9 @@ class Store {
 
   Expected<StatusCounts> Counts();
   Expected<bool> IntegrityOk();
+  // Adds the results stored in the open transaction to result_totals now, inside it, so that a
+  // read of the totals on this connection counts them (Flush does it before every commit).
+  Expected<bool> WritePendingTotals();
 
  private:
   // The typed reads and writes of store/reads.h and store/stage_tables.h prepare their
@@ -210,6 +214,7 @@ class Store {
   int schema_version_ = kSchemaVersion;  // the database's (an older one opened read-only)
   double in_place_at_ = 0;  // s since the epoch: when the file was last seen where it was opened
   std::vector<std::pair<std::string, sqlite3_stmt*>> cache_;  // prepared statements
+  PendingTotals totals_;  // the open transaction's results, for result_totals
 };
 
 }  // namespace vida::store

@@ -38,12 +38,19 @@ def tally(case, dbf, trials, expect_failed=0, note="", recovered=None):
     orphans = rows(dbf, "SELECT count(*) FROM results r LEFT JOIN jobs j ON j.seq = r.job_seq WHERE j.seq IS NULL")[0][0]
     mismatched = rows(dbf, "SELECT count(*) FROM results r JOIN jobs j ON j.seq = r.job_seq WHERE j.status != 'done'")[0][0]
     integrity = rows(dbf, "PRAGMA integrity_check")[0][0]
+    # result_totals (what `vida status` reads) holds exactly the stored results, whatever died.
+    scan = ("SELECT j.stage, r.worker, count(*), sum(r.n_imp) FROM results r JOIN jobs j ON j.seq = r.job_seq"
+            " GROUP BY j.stage, r.worker")
+    kept = "SELECT stage, worker, results, n_imp FROM result_totals"
+    off_totals = rows(dbf, f"SELECT count(*) FROM ({scan} EXCEPT {kept})")[0][0] + \
+        rows(dbf, f"SELECT count(*) FROM ({kept} EXCEPT {scan})")[0][0]
     if recovered is None:
         recovered = rows(dbf, "SELECT count(*) FROM jobs WHERE status = 'done' AND attempts > 1")[0][0]
     lost = total - done - failed + (failed - expect_failed if failed > expect_failed else 0)
     duplicated = n - distinct + orphans + mismatched
     TABLE.append((case, trials, total, lost, duplicated, recovered, note))
     assert integrity == "ok", integrity
+    assert off_totals == 0, f"{off_totals} (stage, worker) rows of result_totals differ from the results"
     assert failed == expect_failed, f"{failed} failed jobs, expected {expect_failed}"
     assert lost == 0 and duplicated == 0 and n == done, (total, n, done, failed, orphans, mismatched)
     return total, recovered

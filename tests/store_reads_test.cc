@@ -704,14 +704,16 @@ TEST(StoreReadErrors, ADroppedTableIsAnErrorNotAnEmptyResult) {
   auto s = Campaign(p);
   ASSERT_TRUE(ReplaceIdaDesigns(*s, {{0, 0.05, 0.4, "config"}}));
   ASSERT_TRUE(s->Flush());
-  ASSERT_EQ(testing::RawSql(
-                p,
-                "DROP TABLE poincare; DROP TABLE results; DROP TABLE records; DROP TABLE workers;"
-                " DROP TABLE surrogate_models; DROP TABLE pareto_grid; DROP TABLE pareto_front;"
-                " DROP TABLE ida_designs; DROP TABLE fragility; DROP TABLE fragility_surface;"
-                " DROP TABLE design_choice; DROP TABLE harmonic_results; DROP TABLE harmonic_jobs;"
-                " DROP TABLE jobs; DROP TABLE campaign"),
-            "");
+  ASSERT_EQ(
+      testing::RawSql(
+          p,
+          "DROP TABLE poincare; DROP TABLE results; DROP TABLE result_totals; DROP TABLE records;"
+          " DROP TABLE workers;"
+          " DROP TABLE surrogate_models; DROP TABLE pareto_grid; DROP TABLE pareto_front;"
+          " DROP TABLE ida_designs; DROP TABLE fragility; DROP TABLE fragility_surface;"
+          " DROP TABLE design_choice; DROP TABLE harmonic_results; DROP TABLE harmonic_jobs;"
+          " DROP TABLE jobs; DROP TABLE campaign"),
+      "");
   const std::vector<std::pair<const char*, std::function<std::string()>>> reads = {
       {"DesignMeans",
        [&] {
@@ -855,6 +857,144 @@ TEST(StoreReadErrors, AStageTableWriteToAReadOnlyDatabaseFails) {
   ASSERT_TRUE(kept) << kept.error();
   ASSERT_EQ(kept->size(), 1u);
   EXPECT_EQ((*kept)[0].design, 0);
+}
+
+}  // namespace
+}  // namespace vida::store
+
+namespace vida::store {
+namespace {
+
+// Every total that `vida status` reads, as one string, the doubles to 15 digits (a sum kept
+// in result_totals adds in another order than a scan).
+std::string StatusReads(Store& st) {
+  std::string out;
+  const auto num = [](double v) {
+    char b[40];
+    std::snprintf(b, sizeof b, "%.15g", v);
+    return std::string(b);
+  };
+  const auto opt = [&](const auto& v) { return v ? num(static_cast<double>(*v)) : "NULL"; };
+  auto t = Totals(st);
+  EXPECT_TRUE(t) << t.error();
+  out += "totals " + std::to_string(t->results) + " " + num(t->cpu_s) + " " +
+         opt(t->first_received_s) + " " + opt(t->last_received_s) + "\n";
+  auto stages = StageTotals(st);
+  EXPECT_TRUE(stages) << stages.error();
+  for (const StageTotal& s : *stages)
+    out += "stage " + s.stage + " " + std::to_string(s.results) + " " + num(s.cpu_s) + " " +
+           num(s.first_received_s) + " " + num(s.last_received_s) + " " +
+           std::to_string(s.impacts) + "\n";
+  auto w = Workers(st);
+  EXPECT_TRUE(w) << w.error();
+  for (const WorkerStatus& x : *w)
+    out += "worker " + x.id + " " + std::to_string(x.jobs_done) + " " + opt(x.jobs_per_s) + " " +
+           num(x.cpu_s) + "\n";
+  auto d = Demands(st);
+  EXPECT_TRUE(d) << d.error();
+  out += "demands " + std::to_string(d->results) + " " + std::to_string(d->n_imp) + " " +
+         opt(d->n_imp_all) + " " + std::to_string(d->measured) + " " + opt(d->n_energy_gain) + " " +
+         opt(d->e_gain_j) + " " + opt(d->max_bending_stress_pa) + " " +
+         opt(d->max_support_force_n) + "\n";
+  return out;
+}
+
+// Stores results of two stages from two workers, some without a stress or an energy gain
+// (NaN: stored NULL), and one duplicate; `flush` false leaves the last ones uncommitted.
+void StoreMixedResults(Store& st, bool flush_last) {
+  EXPECT_TRUE(st.UpsertWorker("w1", "rack-01", 1, 2, "connected"));
+  EXPECT_TRUE(st.UpsertWorker("w2", "rack-02", 2, 2, "connected"));
+  for (int i = 0; i < 12; ++i) {
+    const std::string id = "j" + std::to_string(i);
+    EXPECT_EQ(*st.InsertJobs({Job(id, i % 3 ? "campaign" : "ida", i, "ha", 0.04, 0.5, 1.3)}), 1);
+    ResultRow r;
+    r.job_seq = *st.JobSeq(id);
+    r.job_id = id;
+    r.n_imp = 3 * i + 1;
+    r.n_imp_all = 4 * i + 2;
+    r.max_bending_stress = i % 4 ? 1e6 * (i + 0.25) : std::nan("");
+    r.max_support_force = i == 7 ? std::nan("") : 1e3 * (12 - i);
+    r.n_energy_gain = i % 5;
+    r.e_gain = i % 2 ? 0.1 * i : std::nan("");
+    r.cpu_s = 0.01 * (i + 1);
+    r.worker = i % 2 ? "w1" : "w2";
+    r.attempts = 1;
+    EXPECT_TRUE(*st.Complete(r));
+    if (i == 5) {
+      EXPECT_FALSE(*st.Complete(r));  // a duplicate changes no total
+    }
+    if (i < 9 || flush_last) EXPECT_TRUE(st.Flush());
+  }
+}
+
+// A database as a vida before result_totals left it: no table, the view over the results.
+constexpr const char* kWithoutTotals =
+    "DROP TABLE result_totals; DROP VIEW worker_throughput;"
+    " CREATE VIEW worker_throughput AS SELECT w.id AS worker, w.host, w.threads,"
+    " w.status, count(r.job_id) AS jobs_done, sum(r.cpu_s) AS cpu_s,"
+    " CASE WHEN max(r.received_at) > min(r.received_at) THEN (count(r.job_id) - 1) /"
+    " (max(r.received_at) - min(r.received_at)) END AS jobs_per_s, w.last_seen"
+    " FROM workers w LEFT JOIN results r ON r.worker = w.id GROUP BY w.id";
+
+// What the reads give from a scan of the results: the same database without result_totals.
+std::string ScannedReads(const std::string& p, const std::string& name) {
+  const std::string copy = File(name);
+  std::filesystem::copy_file(p, copy);
+  EXPECT_EQ(testing::RawSql(copy, kWithoutTotals), "");
+  auto scan = Store::OpenReadOnly(copy);
+  EXPECT_TRUE(scan) << scan.error();
+  EXPECT_FALSE(*(*scan)->HasTable("result_totals"));
+  return StatusReads(**scan);
+}
+
+TEST(ResultTotals, StatusReadsEqualAScanOfTheResults) {
+  const std::string p = File("totals");
+  std::string uncommitted;
+  {
+    auto s = Campaign(p);
+    StoreMixedResults(*s, /*flush_last=*/false);
+    // The writer's own reads count the results of its open transaction too.
+    uncommitted = StatusReads(*s);
+    EXPECT_NE(uncommitted.find("totals 12 "), std::string::npos) << uncommitted;
+    ASSERT_TRUE(s->Flush());
+  }
+  auto s = Store::OpenReadOnly(p);
+  ASSERT_TRUE(s) << s.error();
+  const std::string fast = StatusReads(**s);
+  EXPECT_EQ(fast, uncommitted);
+  EXPECT_EQ(fast, ScannedReads(p, "totals_scan"));
+  // By hand: 12 results, n_imp 3i + 1, n_imp_all 4i + 2, 3 without a stress (i = 0, 4, 8),
+  // n_energy_gain i mod 5, e_gain 0.1 i for odd i, the peaks at i = 11 and i = 0.
+  EXPECT_NE(fast.find("demands 12 210 288 9 21 3.6 11250000 12000\n"), std::string::npos) << fast;
+  EXPECT_NE(fast.find("stage ida 4 "), std::string::npos) << fast;
+  EXPECT_NE(fast.find("worker w1 6 "), std::string::npos) << fast;
+}
+
+TEST(ResultTotals, AnOlderDatabaseIsReadByScanAndSummedWhenAWriterOpensIt) {
+  const std::string p = File("totals_old");
+  {
+    auto s = Campaign(p);
+    StoreMixedResults(*s, /*flush_last=*/true);
+  }
+  const std::string scanned = ScannedReads(p, "totals_old_scan");
+  ASSERT_EQ(testing::RawSql(p, kWithoutTotals), "");
+  {
+    auto reader = Store::OpenReadOnly(p);
+    ASSERT_TRUE(reader) << reader.error();
+    EXPECT_EQ(StatusReads(**reader), scanned);
+  }
+  {
+    auto writer = Store::Open(p);
+    ASSERT_TRUE(writer) << writer.error();
+    EXPECT_TRUE(*(*writer)->HasTable("result_totals"));
+  }
+  auto reader = Store::OpenReadOnly(p);
+  ASSERT_TRUE(reader) << reader.error();
+  EXPECT_EQ(StatusReads(**reader), scanned);
+  std::string error;
+  const auto sum = testing::RawRows(p, "SELECT sum(results) FROM result_totals", &error);
+  ASSERT_EQ(error, "");
+  EXPECT_EQ(sum, (std::vector<std::vector<std::string>>{{"12"}}));
 }
 
 }  // namespace
