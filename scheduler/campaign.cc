@@ -378,6 +378,8 @@ Expected<std::vector<std::string>> DifferencesFromStored(store::Store& st,
   return IdentityDifferences(*stored, Identity(c), db, config.empty() ? "the config" : config);
 }
 
+constexpr long kExpansionCacheKiB = 128 * 1024;
+
 Expected<long> Install(store::Store& st, const PreparedCampaign& c) {
   auto existing = st.Campaign();
   if (!existing) return Error{existing.error()};
@@ -402,6 +404,13 @@ Expected<long> Install(store::Store& st, const PreparedCampaign& c) {
   // holds them in memory, nor its whole expansion in one transaction; a re-run inserts only the
   // jobs an interrupted expansion did not).
   long chunks = 0;
+  // Each job's id goes into the jobs' unique index at a random place (ids are hashes): with
+  // SQLite's 2 MB page cache most inserts into a large campaign's index read and write a page
+  // that is not cached. 128 MiB while expanding (released after) holds the index of a few
+  // million jobs: 3 * 10^6 jobs expand in about half the time (docs/performance.md).
+  auto cache = st.CacheKiB();
+  if (!cache) return Error{cache.error()};
+  if (auto r = st.SetCacheKiB(std::max(*cache, kExpansionCacheKiB)); !r) return Error{r.error()};
   ForEachJobChunk(c, 10000, [&](std::vector<store::JobRow>& jobs) {
     if (!error.empty()) return;
     auto n = st.InsertJobs(jobs);
@@ -415,6 +424,7 @@ Expected<long> Install(store::Store& st, const PreparedCampaign& c) {
   });
   if (!error.empty()) return Error{error};
   if (auto f = st.Flush(); !f) return Error{f.error()};
+  if (auto r = st.SetCacheKiB(*cache); !r) return Error{r.error()};
   return added;
 }
 

@@ -1,5 +1,6 @@
 #include "store/store.h"
 
+#include <malloc.h>
 #include <sqlite3.h>
 
 #include <algorithm>
@@ -866,6 +867,22 @@ Expected<StatusCounts> Store::Counts() {
   c.duplicates = std::stol(r[4]);
   c.pending = c.total - c.leased - c.done - c.failed;
   return c;
+}
+
+Expected<long> Store::CacheKiB() {
+  auto rows = Query("PRAGMA cache_size");
+  if (!rows) return Error{rows.error()};
+  const long v = std::stol((*rows)[0][0]);
+  return v < 0 ? -v : v * 4;  // pages of 4 KiB when positive
+}
+
+Expected<bool> Store::SetCacheKiB(long kib) {
+  if (auto r = Exec("PRAGMA cache_size = -" + std::to_string(kib)); !r) return r;
+  // A smaller cache: its pages go back to the system, not only to malloc's free lists (else a
+  // scheduler that expanded a large campaign would keep its 128 MiB for the whole run).
+  sqlite3_db_release_memory(db_);
+  malloc_trim(0);
+  return true;
 }
 
 Expected<bool> Store::IntegrityOk() {

@@ -186,6 +186,10 @@ class Store {
 
   Expected<StatusCounts> Counts();
   Expected<bool> IntegrityOk();
+  // SQLite's page cache of this connection, KiB (PRAGMA cache_size; SQLite's default is 2,000):
+  // the expansion of a campaign raises it while it inserts (scheduler/campaign.cc).
+  Expected<long> CacheKiB();
+  Expected<bool> SetCacheKiB(long kib);
   // Adds the results stored in the open transaction to result_totals now, inside it, so that a
   // read of the totals on this connection counts them (Flush does it before every commit).
   Expected<bool> WritePendingTotals();

@@ -488,3 +488,21 @@ TEST(CampaignIdentity, InstallRefusesAStoreOfAnotherIdentityAndGrowsItsOwn) {
 
 }  // namespace
 }  // namespace vida::store
+
+namespace vida::store {
+namespace {
+
+TEST(Store, PageCacheIsSetAndRestoredInKiB) {
+  auto s = Store::Open(":memory:");
+  ASSERT_TRUE(s) << s.error();
+  auto initial = (*s)->CacheKiB();
+  ASSERT_TRUE(initial) << initial.error();
+  EXPECT_EQ(*initial, 2000);  // SQLite's default, -2000
+  ASSERT_TRUE((*s)->SetCacheKiB(128 * 1024));
+  EXPECT_EQ(*(*s)->CacheKiB(), 128 * 1024);
+  ASSERT_TRUE((*s)->SetCacheKiB(*initial));
+  EXPECT_EQ(*(*s)->CacheKiB(), 2000);
+}
+
+}  // namespace
+}  // namespace vida::store
