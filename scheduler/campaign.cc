@@ -407,7 +407,8 @@ Expected<long> Install(store::Store& st, const PreparedCampaign& c) {
   // Each job's id goes into the jobs' unique index at a random place (ids are hashes): with
   // SQLite's 2 MB page cache most inserts into a large campaign's index read and write a page
   // that is not cached. 128 MiB while expanding (released after) holds the index of a few
-  // million jobs: 3 * 10^6 jobs expand in about half the time (docs/performance.md).
+  // million jobs: 3 * 10^6 benchmark jobs expanded in 37.8 s instead of 63.8 s, 10^7 in 233 s
+  // instead of 1,040 s (docs/performance.md).
   auto cache = st.CacheKiB();
   if (!cache) return Error{cache.error()};
   if (auto r = st.SetCacheKiB(std::max(*cache, kExpansionCacheKiB)); !r) return Error{r.error()};
