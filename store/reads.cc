@@ -147,22 +147,8 @@ Expected<std::vector<BifurcationSample>> BifurcationSamples(Store& st) {
   });
 }
 
-namespace {
-
-// Whether the totals can be read from result_totals (store/result_totals.h) rather than by a
-// scan of the results: a database that a writer of this vida has opened has it. The results
-// of this connection's open transaction are added to it first.
-Expected<bool> HasResultTotals(Store& st) {
-  auto have = st.HasTable("result_totals");
-  if (!have || !*have) return have;
-  if (auto w = st.WritePendingTotals(); !w) return w;
-  return true;
-}
-
-}  // namespace
-
 Expected<ResultTotals> Totals(Store& st) {
-  auto fast = HasResultTotals(st);
+  auto fast = st.ResultTotalsCurrent();
   if (!fast) return Error{fast.error()};
   auto s = Statement::Read(
       st,
@@ -180,7 +166,7 @@ Expected<ResultTotals> Totals(Store& st) {
 }
 
 Expected<std::vector<StageTotal>> StageTotals(Store& st) {
-  auto fast = HasResultTotals(st);
+  auto fast = st.ResultTotalsCurrent();
   if (!fast) return Error{fast.error()};
   auto s = Statement::Read(
       st,
@@ -197,13 +183,21 @@ Expected<std::vector<StageTotal>> StageTotals(Store& st) {
 }
 
 Expected<std::vector<WorkerStatus>> Workers(Store& st) {
-  // The view reads result_totals where the database has it.
-  if (auto fast = HasResultTotals(st); !fast) return Error{fast.error()};
+  // worker_throughput's columns, from result_totals when it is current, else from the results.
+  auto fast = st.ResultTotalsCurrent();
+  if (!fast) return Error{fast.error()};
   auto s = Statement::Read(
       st,
-      "SELECT w.id, w.host, w.threads, w.status, coalesce(t.jobs_done, 0), t.jobs_per_s,"
-      " coalesce(t.cpu_s, 0), w.last_seen FROM workers w"
-      " LEFT JOIN worker_throughput t ON t.worker = w.id ORDER BY w.id",
+      *fast ? "SELECT w.id, w.host, w.threads, w.status, coalesce(sum(t.results), 0),"
+              " CASE WHEN max(t.last_at) > min(t.first_at) THEN (sum(t.results) - 1) /"
+              " (max(t.last_at) - min(t.first_at)) END, coalesce(sum(t.cpu_s), 0), w.last_seen"
+              " FROM workers w LEFT JOIN result_totals t ON t.worker = w.id GROUP BY w.id"
+              " ORDER BY w.id"
+            : "SELECT w.id, w.host, w.threads, w.status, count(r.job_id),"
+              " CASE WHEN max(r.received_at) > min(r.received_at) THEN (count(r.job_id) - 1) /"
+              " (max(r.received_at) - min(r.received_at)) END, coalesce(sum(r.cpu_s), 0),"
+              " w.last_seen FROM workers w LEFT JOIN results r ON r.worker = w.id GROUP BY w.id"
+              " ORDER BY w.id",
       "reading the workers");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
@@ -234,7 +228,7 @@ Expected<std::optional<double>> CampaignCreatedAt(Store& st) {
 }
 
 Expected<DemandTotals> Demands(Store& st) {
-  auto fast = HasResultTotals(st);
+  auto fast = st.ResultTotalsCurrent();
   if (!fast) return Error{fast.error()};
   // A database of schema version 1 opened read-only has not got the columns of version 2.
   const std::string sql =

@@ -88,17 +88,30 @@ Expected<bool> PendingTotals::WriteTo(Store& st) {
   return true;
 }
 
+const char* ResultTotalsTriggersSql() {
+  // Per row changed, one tiny write; vida itself never updates or deletes a result.
+  return "CREATE TRIGGER IF NOT EXISTS results_deleted AFTER DELETE ON results BEGIN"
+         " INSERT OR REPLACE INTO meta (key, value) VALUES ('result_totals_stale', '1'); END;"
+         " CREATE TRIGGER IF NOT EXISTS results_updated AFTER UPDATE ON results BEGIN"
+         " INSERT OR REPLACE INTO meta (key, value) VALUES ('result_totals_stale', '1'); END;";
+}
+
+const char* ResultTotalsResumSql() {
+  return "DELETE FROM result_totals;"
+         " INSERT INTO result_totals SELECT j.stage, r.worker, count(*), coalesce(sum(r.cpu_s), 0),"
+         " min(r.received_at), max(r.received_at), coalesce(sum(r.n_imp), 0), sum(r.n_imp_all),"
+         " count(r.max_bending_stress_pa), sum(r.n_energy_gain), sum(r.e_gain_j),"
+         " max(r.max_bending_stress_pa), max(r.max_support_force_n)"
+         " FROM results r JOIN jobs j ON j.seq = r.job_seq GROUP BY j.stage, r.worker;"
+         " DELETE FROM meta WHERE key = 'result_totals_stale';";
+}
+
 const char* ResultTotalsCreateSql() {
   return "CREATE TABLE result_totals (stage TEXT NOT NULL, worker TEXT NOT NULL,"
          " results INTEGER NOT NULL, cpu_s REAL NOT NULL, first_at REAL, last_at REAL,"
          " n_imp INTEGER NOT NULL, n_imp_all INTEGER, n_stress INTEGER NOT NULL,"
          " n_energy_gain INTEGER, e_gain_j REAL, max_stress_pa REAL, max_force_n REAL,"
-         " PRIMARY KEY (stage, worker)) WITHOUT ROWID;"
-         " INSERT INTO result_totals SELECT j.stage, r.worker, count(*), coalesce(sum(r.cpu_s), 0),"
-         " min(r.received_at), max(r.received_at), coalesce(sum(r.n_imp), 0), sum(r.n_imp_all),"
-         " count(r.max_bending_stress_pa), sum(r.n_energy_gain), sum(r.e_gain_j),"
-         " max(r.max_bending_stress_pa), max(r.max_support_force_n)"
-         " FROM results r JOIN jobs j ON j.seq = r.job_seq GROUP BY j.stage, r.worker;";
+         " PRIMARY KEY (stage, worker)) WITHOUT ROWID;";
 }
 
 }  // namespace vida::store

@@ -5,9 +5,10 @@
 // Store::Complete adds each stored result to the pending sums of its transaction; they are
 // written into result_totals in that same transaction, just before it commits (Store::Flush),
 // so a result and its share of the totals are on disk together or not at all, whatever dies.
-// A rolled-back transaction drops them with its results. A database made before the table
-// existed gets it, summed from its results, when a writer opens it (MigrateResultTotals); a
-// reader of such a database that no writer has opened since falls back to the scans.
+// A rolled-back transaction drops them with its results. A result updated or deleted by hand
+// (SQL) sets meta.result_totals_stale through a trigger. A database made before the table
+// existed, or flagged so, gets its totals summed anew from its results when a writer opens it;
+// until then the reads (Store::ResultTotalsCurrent false) scan the results, as before.
 //
 // Not thread-safe (one Store, one thread).
 #pragma once
@@ -57,8 +58,10 @@ class PendingTotals {
   std::pair<const Key, ResultSums>* last_ = nullptr;  // the entry of the last Add (a batch's)
 };
 
-// The statement that creates result_totals from the results already stored (an empty table for
-// a new database), for Open()'s migration.
+// For Open(): the table (empty); the sums made anew from the results (a database made before
+// the table existed, or one whose results were edited); the triggers that flag an edit.
 const char* ResultTotalsCreateSql();
+const char* ResultTotalsResumSql();
+const char* ResultTotalsTriggersSql();
 
 }  // namespace vida::store

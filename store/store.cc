@@ -294,14 +294,17 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
       !r)
     return sqlite_fail(Error{path + ": adding the record metadata columns: " + r.error()});
   {
-    // result_totals (store/result_totals.h): a database made before it sums its results once.
+    // result_totals (store/result_totals.h): summed from the results of a database made
+    // before it, or of one whose results were edited by hand.
     auto have = s->HasTable("result_totals");
     if (!have) return sqlite_fail(Error{have.error()});
-    if (!*have)
-      if (auto r = InTransaction([&](const std::string& q) { return s->Exec(q); },
-                                 ResultTotalsCreateSql());
-          !r)
-        return sqlite_fail(Error{path + ": summing the results into result_totals: " + r.error()});
+    auto stale = s->Query("SELECT count(*) FROM meta WHERE key = 'result_totals_stale'");
+    if (!stale) return sqlite_fail(Error{stale.error()});
+    std::string sql = ResultTotalsTriggersSql();
+    if (!*have) sql = std::string(ResultTotalsCreateSql()) + " " + sql;
+    if (!*have || (*stale)[0][0] != "0") sql += std::string(" ") + ResultTotalsResumSql();
+    if (auto r = InTransaction([&](const std::string& q) { return s->Exec(q); }, sql); !r)
+      return sqlite_fail(Error{path + ": summing the results into result_totals: " + r.error()});
   }
   // The views as this vida defines them (store/schema.sql.h), in one transaction so that no
   // reader finds one missing; a database that has them already is not written.
@@ -498,6 +501,16 @@ Expected<bool> Store::Flush() {
 }
 
 Expected<bool> Store::WritePendingTotals() { return totals_.WriteTo(*this); }
+
+Expected<bool> Store::ResultTotalsCurrent() {
+  auto have = HasTable("result_totals");
+  if (!have || !*have) return have;
+  auto stale = Query("SELECT count(*) FROM meta WHERE key = 'result_totals_stale'");
+  if (!stale) return Error{stale.error()};
+  if ((*stale)[0][0] != "0") return false;
+  if (auto w = WritePendingTotals(); !w) return w;
+  return true;
+}
 
 #define VIDA_STEP(stmt, what)                                        \
   do {                                                               \
@@ -853,9 +866,17 @@ Expected<StatusCounts> Store::Counts() {
   // on the jobs_status index; a job is done exactly when the results table holds its row
   // (Complete writes both in one transaction, and nothing deletes either), so the done jobs are
   // count(*) of the results; the pending ones are the rest.
+  // count(*) of the results walks every page of the table (~1 s at 10^7 results); the
+  // results of a database that has result_totals are its sum, the same count in every
+  // transaction (store/result_totals.h), this connection's pending ones written to it first.
+  auto totals = ResultTotalsCurrent();
+  if (!totals) return Error{totals.error()};
   auto rows = Query(
-      "SELECT (SELECT count(*) FROM jobs), (SELECT count(*) FROM jobs WHERE status = 'leased'),"
-      " (SELECT count(*) FROM results), (SELECT count(*) FROM jobs WHERE status = 'failed'),"
+      std::string("SELECT (SELECT count(*) FROM jobs), (SELECT count(*) FROM jobs WHERE status ="
+                  " 'leased'), ") +
+      (*totals ? "(SELECT coalesce(sum(results), 0) FROM result_totals)"
+               : "(SELECT count(*) FROM results)") +
+      ", (SELECT count(*) FROM jobs WHERE status = 'failed'),"
       " (SELECT coalesce(max(duplicates), 0) FROM campaign)");
   if (!rows) return Error{rows.error()};
   const auto& r = (*rows)[0];

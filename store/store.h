@@ -25,7 +25,9 @@ namespace vida::store {
 // 3: the intensity measure (docs/intensity.md): campaign.im_measure, im_unit, im_periods_json,
 // records.im and jobs.im, NULL in the rows of a version-2 database (which measured Sa at
 // campaign.period_s, in g).
-inline constexpr int kSchemaVersion = 3;
+// 4: result_totals (store/result_totals.h), which every writer keeps with the results: a vida
+// that does not know it must not write results beside it, and refuses a version-4 database.
+inline constexpr int kSchemaVersion = 4;
 
 struct CampaignRow {
   std::string name;
@@ -193,6 +195,10 @@ class Store {
   // Adds the results stored in the open transaction to result_totals now, inside it, so that a
   // read of the totals on this connection counts them (Flush does it before every commit).
   Expected<bool> WritePendingTotals();
+  // Whether result_totals holds the sums of the results (store/result_totals.h): the database
+  // has it and no result was edited since it was summed. Then this connection's pending
+  // results are written to it, so that a read of it counts them.
+  Expected<bool> ResultTotalsCurrent();
 
  private:
   // The typed reads and writes of store/reads.h and store/stage_tables.h prepare their

@@ -243,10 +243,10 @@ TEST(IntensityCampaign, AVersion2DatabaseOpensAndKeepsItsCampaign) {
   }
   auto st = store::Store::Open(path);
   ASSERT_TRUE(st) << st.error();
-  EXPECT_EQ((*st)->schema_version(), 3);
+  EXPECT_EQ((*st)->schema_version(), store::kSchemaVersion);
   std::string error;
   EXPECT_EQ(testing::RawRows(path, "SELECT value FROM meta WHERE key = 'schema_version'", &error),
-            (std::vector<std::vector<std::string>>{{"3"}}));
+            (std::vector<std::vector<std::string>>{{std::to_string(store::kSchemaVersion)}}));
   // Its rows keep NULL where nothing was stored; the views have the columns.
   EXPECT_EQ(testing::RawRows(path,
                              "SELECT count(*), count(im), (SELECT count(im_measure) FROM campaign)"

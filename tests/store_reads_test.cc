@@ -997,5 +997,38 @@ TEST(ResultTotals, AnOlderDatabaseIsReadByScanAndSummedWhenAWriterOpensIt) {
   EXPECT_EQ(sum, (std::vector<std::vector<std::string>>{{"12"}}));
 }
 
+TEST(ResultTotals, AResultEditedByHandIsReadByScanUntilAWriterSumsThemAnew) {
+  const std::string p = File("totals_edited");
+  {
+    auto s = Campaign(p);
+    StoreMixedResults(*s, /*flush_last=*/true);
+  }
+  for (const char* edit : {"UPDATE results SET max_bending_stress_pa = NULL, n_imp = 1000"
+                           " WHERE job_id = 'j11'",
+                           "DELETE FROM results WHERE job_id IN ('j3', 'j4')"}) {
+    SCOPED_TRACE(edit);
+    ASSERT_EQ(testing::RawSql(p, edit), "");
+    const std::string scanned = ScannedReads(p, "totals_edited_scan");
+    {
+      auto reader = Store::OpenReadOnly(p);
+      ASSERT_TRUE(reader) << reader.error();
+      EXPECT_FALSE(*(*reader)->ResultTotalsCurrent());
+      EXPECT_EQ(StatusReads(**reader), scanned);
+    }
+    {
+      auto writer = Store::Open(p);
+      ASSERT_TRUE(writer) << writer.error();
+      EXPECT_TRUE(*(*writer)->ResultTotalsCurrent());
+      EXPECT_EQ(StatusReads(**writer), scanned);
+    }
+  }
+  auto reader = Store::OpenReadOnly(p);
+  ASSERT_TRUE(reader) << reader.error();
+  const std::string after = StatusReads(**reader);
+  EXPECT_NE(after.find("totals 10 "), std::string::npos) << after;
+  // n_imp: 210 + (1000 - 34) for j11, - 10 - 13 for j3 and j4.
+  EXPECT_NE(after.find("demands 10 1153 "), std::string::npos) << after;
+}
+
 }  // namespace
 }  // namespace vida::store

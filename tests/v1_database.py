@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Turns a copy of a campaign database into one as vida-engine 0.1 wrote it (schema version 1):
-the results table without the columns of version 2, the views of version 1, the engine 0.1.0.
+the results table without the columns of version 2, the views of version 1, no result_totals
+(version 4), the engine 0.1.0.
 Usage: v1_database.py FROM.db TO.db"""
 import shutil
 import sqlite3
@@ -32,12 +33,20 @@ CREATE VIEW ida_curves AS
        JOIN ida_designs d ON d.gap = j.gap_m AND d.cor = j.cor
        LEFT JOIN records rec ON rec.hash = j.record_hash
   WHERE j.stage = 'ida';
+CREATE VIEW worker_throughput AS
+  SELECT w.id AS worker, w.host, w.threads, w.status, count(r.job_id) AS jobs_done,
+         sum(r.cpu_s) AS cpu_s,
+         CASE WHEN max(r.received_at) > min(r.received_at)
+              THEN (count(r.job_id) - 1) / (max(r.received_at) - min(r.received_at)) END AS jobs_per_s,
+         w.last_seen
+  FROM workers w LEFT JOIN results r ON r.worker = w.id GROUP BY w.id;
 """
 
 src, dst = sys.argv[1:3]
 shutil.copyfile(src, dst)
 c = sqlite3.connect(dst)
-c.executescript("DROP VIEW ida_curves; DROP VIEW design_means; DROP VIEW results_view; " +
+c.executescript("DROP VIEW ida_curves; DROP VIEW design_means; DROP VIEW results_view; "
+                "DROP VIEW worker_throughput; DROP TABLE result_totals; " +
                 "".join(f"ALTER TABLE results DROP COLUMN {col}; " for col in V2_COLUMNS) + V1_VIEWS +
                 "UPDATE meta SET value = '1' WHERE key = 'schema_version'; "
                 "UPDATE campaign SET engine_version = 'vida-engine 0.1.0';")
