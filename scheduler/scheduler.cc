@@ -394,10 +394,22 @@ Status Scheduler::Apply(Effects& fx, const std::vector<proto::Result>* results) 
         ++failed_;
         break;
       case StoreWrite::Kind::kComplete: {
-        VIDA_CHECK(results && w.item < results->size(), "a completion without its result");
-        auto stored = store_.Complete(Row((*results)[w.item], w.seq, w.attempts, w.worker));
+        // The consecutive completions (a RESULTS message's): one batch.
+        size_t last = i;
+        while (last + 1 < fx.writes.size() &&
+               fx.writes[last + 1].kind == StoreWrite::Kind::kComplete)
+          ++last;
+        std::vector<store::ResultRow> rows;
+        rows.reserve(last - i + 1);
+        for (size_t k = i; k <= last; ++k) {
+          const StoreWrite& c = fx.writes[k];
+          VIDA_CHECK(results && c.item < results->size(), "a completion without its result");
+          rows.push_back(Row((*results)[c.item], c.seq, c.attempts, c.worker));
+        }
+        auto stored = store_.CompleteBatch(rows);
         if (!stored) return Error{stored.error()};
-        ++(*stored ? done_ : duplicates_);
+        for (const bool s : *stored) ++(s ? done_ : duplicates_);
+        i = last;
         break;
       }
       case StoreWrite::Kind::kWorker:

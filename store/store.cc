@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <functional>
 #include <type_traits>
+#include <unordered_set>
 
 #include "engine/common/clock.h"
 #include "store/results_table.h"
@@ -749,47 +750,95 @@ Expected<bool> Store::Requeue(long job, int attempts, const std::string& reason)
 }
 
 Expected<bool> Store::Complete(const ResultRow& r) {
-  if (auto b = Begin(); !b) return b;
+  auto stored = CompleteBatch({r});
+  if (!stored) return Error{stored.error()};
+  return static_cast<bool>(stored->front());
+}
+
+Expected<std::vector<bool>> Store::CompleteBatch(const std::vector<ResultRow>& rows) {
+  if (auto b = Begin(); !b) return Error{b.error()};
   static const std::string kInsert = ResultsInsertSql();
   auto ins = Prepare(kInsert);
   if (!ins) return Error{ins.error()};
-  // In the column order of ResultColumns().
-  Bind bind(*ins);
-  bind.Int(r.job_seq).Text(r.job_id);
-  dynamics::ForEachOutput([&](const auto& f) {
-    if constexpr (std::is_integral_v<typename std::decay_t<decltype(f)>::Type>)
-      bind.Int(r.*f.member);
-    else
-      bind.Real(r.*f.member);
-  });
-  bind.Real(r.cpu_s).Text(r.worker).Real(Now());
-  VIDA_STEP(*ins, "storing a result");
-  ++writes_;
-  if (sqlite3_changes(db_) == 0) {
-    if (auto d = Exec("UPDATE campaign SET duplicates = duplicates + 1"); !d) return d;
-    return false;
-  }
-  auto up = Prepare(
-      "UPDATE jobs SET status = 'done', attempts = ?, worker = ?, lease_deadline = NULL,"
-      " error = NULL, updated_at = ? WHERE seq = ?");
-  if (!up) return Error{up.error()};
-  Bind(*up).Int(r.attempts).Text(r.worker).Real(Now()).Int(r.job_seq);
-  VIDA_STEP(*up, "marking a job done");
-  if (r.harmonic) {
-    auto hr = Prepare(
-        "INSERT INTO harmonic_results (job_seq, orbit_period, n_imp_kept) VALUES (?, ?, ?)");
-    if (!hr) return Error{hr.error()};
-    Bind(*hr).Int(r.job_seq).Int(r.harmonic->orbit_period).Int(r.harmonic->n_imp_kept);
-    VIDA_STEP(*hr, "storing a harmonic result");
-    auto pc = Prepare("INSERT INTO poincare (job_seq, k, disp_m, vel_ms) VALUES (?, ?, ?, ?)");
-    if (!pc) return Error{pc.error()};
-    const std::vector<double>& v = r.harmonic->poincare;
-    for (size_t k = 0; k + 1 < v.size(); k += 2) {
-      Bind(*pc).Int(r.job_seq).Int(static_cast<long>(k / 2)).Real(v[k]).Real(v[k + 1]);
-      VIDA_STEP(*pc, "storing stroboscopic samples");
+  std::vector<bool> stored(rows.size(), false);
+  // A job named twice in the batch: its later rows are duplicates of the first, whether or not
+  // the first is stored (it may be a duplicate itself).
+  std::unordered_set<long> seen;
+  seen.reserve(rows.size());
+  long duplicates = 0;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const ResultRow& r = rows[i];
+    ++writes_;
+    if (!seen.insert(r.job_seq).second) {
+      ++duplicates;
+      continue;
+    }
+    // In the column order of ResultColumns().
+    Bind bind(*ins);
+    bind.Int(r.job_seq).Text(r.job_id);
+    dynamics::ForEachOutput([&](const auto& f) {
+      if constexpr (std::is_integral_v<typename std::decay_t<decltype(f)>::Type>)
+        bind.Int(r.*f.member);
+      else
+        bind.Real(r.*f.member);
+    });
+    bind.Real(r.cpu_s).Text(r.worker).Real(Now());
+    VIDA_STEP(*ins, "storing a result");
+    if (sqlite3_changes(db_) == 0) {  // the job has a result already: it is kept
+      ++duplicates;
+      continue;
+    }
+    stored[i] = true;
+    if (r.harmonic) {
+      auto hr = Prepare(
+          "INSERT INTO harmonic_results (job_seq, orbit_period, n_imp_kept) VALUES (?, ?, ?)");
+      if (!hr) return Error{hr.error()};
+      Bind(*hr).Int(r.job_seq).Int(r.harmonic->orbit_period).Int(r.harmonic->n_imp_kept);
+      VIDA_STEP(*hr, "storing a harmonic result");
+      auto pc = Prepare("INSERT INTO poincare (job_seq, k, disp_m, vel_ms) VALUES (?, ?, ?, ?)");
+      if (!pc) return Error{pc.error()};
+      const std::vector<double>& v = r.harmonic->poincare;
+      for (size_t k = 0; k + 1 < v.size(); k += 2) {
+        Bind(*pc).Int(r.job_seq).Int(static_cast<long>(k / 2)).Real(v[k]).Real(v[k + 1]);
+        VIDA_STEP(*pc, "storing stroboscopic samples");
+      }
     }
   }
-  return true;
+  // The jobs of the stored results are done: by seq, one UPDATE per run of consecutive seqs
+  // with the same attempts and worker (each seq in the run has its result stored above).
+  std::vector<const ResultRow*> done;
+  done.reserve(rows.size());
+  for (size_t i = 0; i < rows.size(); ++i)
+    if (stored[i]) done.push_back(&rows[i]);
+  std::sort(done.begin(), done.end(),
+            [](const ResultRow* a, const ResultRow* b) { return a->job_seq < b->job_seq; });
+  auto up = Prepare(
+      "UPDATE jobs SET status = 'done', attempts = ?, worker = ?, lease_deadline = NULL,"
+      " error = NULL, updated_at = ? WHERE seq BETWEEN ? AND ?");
+  if (!up) return Error{up.error()};
+  const double now = Now();
+  for (size_t first = 0; first < done.size();) {
+    size_t last = first;
+    while (last + 1 < done.size() && done[last + 1]->job_seq == done[last]->job_seq + 1 &&
+           done[last + 1]->attempts == done[first]->attempts &&
+           done[last + 1]->worker == done[first]->worker)
+      ++last;
+    Bind(*up)
+        .Int(done[first]->attempts)
+        .Text(done[first]->worker)
+        .Real(now)
+        .Int(done[first]->job_seq)
+        .Int(done[last]->job_seq);
+    VIDA_STEP(*up, "marking jobs done");
+    first = last + 1;
+  }
+  if (duplicates > 0) {
+    auto dup = Prepare("UPDATE campaign SET duplicates = duplicates + ?");
+    if (!dup) return Error{dup.error()};
+    Bind(*dup).Int(duplicates);
+    VIDA_STEP(*dup, "counting duplicate results");
+  }
+  return stored;
 }
 
 Expected<bool> Store::Fail(long job, int attempts, const std::string& reason) {

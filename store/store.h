@@ -173,6 +173,12 @@ class Store {
   Expected<bool> Requeue(long job, int attempts, const std::string& reason);
   // Stores a result exactly once: returns false (and counts a duplicate) when the job has one.
   Expected<bool> Complete(const ResultRow& r);
+  // Complete() for each row, in order, as one batch (a RESULTS message): element i is true when
+  // row i was stored, false when it was a duplicate (counted; the stored result is kept) -- of a
+  // result already stored or of an earlier row of the same batch. The jobs of the stored rows
+  // are marked done by one statement per run of consecutive seqs with the same attempts and
+  // worker.
+  Expected<std::vector<bool>> CompleteBatch(const std::vector<ResultRow>& rows);
   Expected<bool> Fail(long job, int attempts, const std::string& reason);
   Expected<bool> UpsertWorker(const std::string& id, const std::string& host, long pid, int threads,
                               const std::string& status);
