@@ -93,56 +93,57 @@ bool KindMatches(const nlohmann::json& v, V want) {
 
 // Why `v`, the value of output `name` of result `r`, lies outside `range`, or "" (PHYSICS.md,
 // sections 4-5). `harmonic`: the result of a harmonic job.
-std::string OutOfRange(const std::string& name, dynamics::Range range, double v, const Result& r,
+std::string OutOfRange(const char* name, dynamics::Range range, double v, const Result& r,
                        bool harmonic) {
   using dynamics::Range;
-  const std::string what = "result: '" + name + "'";
+  // Made only for a value out of range: a result's checks allocate nothing.
+  const auto what = [name] { return "result: '" + std::string(name) + "'"; };
   if (range == Range::kCount) {
     // The phrase the attack tests and the operators' greps know.
-    if (v < 0) return "result: negative impact or contact count '" + name + "'";
+    if (v < 0) return "result: negative impact or contact count '" + std::string(name) + "'";
     if (v > kMaxCount)
-      return what + " is an impact or contact count beyond " + std::to_string(kMaxCount);
+      return what() + " is an impact or contact count beyond " + std::to_string(kMaxCount);
     return "";
   }
   if (range == Range::kInputEnergy) {
-    if (v < -(kEnergyRoundOff * r.e_tot + 1e-9)) return what + " is negative beyond round-off";
+    if (v < -(kEnergyRoundOff * r.e_tot + 1e-9)) return what() + " is negative beyond round-off";
   } else if (range != Range::kResidual && v < 0) {
-    return what + " is negative";
+    return what() + " is negative";
   }
   switch (range) {
     case Range::kInputEnergy:
     case Range::kEnergy:
       if (std::abs(v) > kMaxEnergyJ)
-        return what + " is an energy beyond " + Num(kMaxEnergyJ) + " J";
+        return what() + " is an energy beyond " + Num(kMaxEnergyJ) + " J";
       break;
     case Range::kFraction:
-      if (v > 1 + 1e-12) return what + " is outside [0, 1]";
+      if (v > 1 + 1e-12) return what() + " is outside [0, 1]";
       break;
     case Range::kDisplacement:
-      if (v > kMaxDispM) return what + " is beyond " + Num(kMaxDispM) + " m";
+      if (v > kMaxDispM) return what() + " is beyond " + Num(kMaxDispM) + " m";
       break;
     case Range::kResidual:
       if (std::abs(v) > kMaxBalanceResidual)
-        return what + " is beyond " + Num(kMaxBalanceResidual) + " in size";
+        return what() + " is beyond " + Num(kMaxBalanceResidual) + " in size";
       break;
     case Range::kDuration:
-      if (v > kMaxDurationS) return what + " is beyond " + Num(kMaxDurationS) + " s";
+      if (v > kMaxDurationS) return what() + " is beyond " + Num(kMaxDurationS) + " s";
       break;
     case Range::kHeldTime:
       if (!harmonic && v > 2 * kMaxDurationS)
-        return what + " is beyond the record and its free decay (" + Num(2 * kMaxDurationS) + " s)";
+        return what() + " is beyond the record and its free decay (" + Num(2 * kMaxDurationS) + " s)";
       break;
     case Range::kSpeed:
-      if (v > kMaxSpeedMs) return what + " is a speed beyond " + Num(kMaxSpeedMs) + " m/s";
+      if (v > kMaxSpeedMs) return what() + " is a speed beyond " + Num(kMaxSpeedMs) + " m/s";
       break;
     case Range::kImpulse:
-      if (v > kMaxImpulseNs) return what + " is an impulse beyond " + Num(kMaxImpulseNs) + " N s";
+      if (v > kMaxImpulseNs) return what() + " is an impulse beyond " + Num(kMaxImpulseNs) + " N s";
       break;
     case Range::kStress:
-      if (v > kMaxStressPa) return what + " is a stress beyond " + Num(kMaxStressPa) + " Pa";
+      if (v > kMaxStressPa) return what() + " is a stress beyond " + Num(kMaxStressPa) + " Pa";
       break;
     case Range::kForce:
-      if (v > kMaxForceN) return what + " is a force beyond " + Num(kMaxForceN) + " N";
+      if (v > kMaxForceN) return what() + " is a force beyond " + Num(kMaxForceN) + " N";
       break;
     case Range::kCount:
       break;
