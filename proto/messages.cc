@@ -131,7 +131,8 @@ std::string OutOfRange(const char* name, dynamics::Range range, double v, const 
       break;
     case Range::kHeldTime:
       if (!harmonic && v > 2 * kMaxDurationS)
-        return what() + " is beyond the record and its free decay (" + Num(2 * kMaxDurationS) + " s)";
+        return what() + " is beyond the record and its free decay (" + Num(2 * kMaxDurationS) +
+               " s)";
       break;
     case Range::kSpeed:
       if (v > kMaxSpeedMs) return what() + " is a speed beyond " + Num(kMaxSpeedMs) + " m/s";

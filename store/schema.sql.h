@@ -53,7 +53,10 @@ CREATE TABLE IF NOT EXISTS jobs (
   sa_g           REAL NOT NULL,
   scale_factor   REAL NOT NULL,
   status         TEXT NOT NULL DEFAULT 'pending'
-                 CHECK (status IN ('pending', 'leased', 'done', 'failed')),
+                 -- comparisons, not IN (...): an IN list is a temporary b-tree built for
+                 -- every row an UPDATE changes (docs/performance.md)
+                 CHECK (status = 'pending' OR status = 'leased' OR status = 'done'
+                        OR status = 'failed'),
   attempts       INTEGER NOT NULL DEFAULT 0,
   worker         TEXT,
   lease_deadline REAL,
