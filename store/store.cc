@@ -9,7 +9,6 @@
 #include <filesystem>
 #include <functional>
 #include <type_traits>
-#include <unordered_set>
 
 #include "engine/common/clock.h"
 #include "store/results_table.h"
@@ -761,18 +760,14 @@ Expected<std::vector<bool>> Store::CompleteBatch(const std::vector<ResultRow>& r
   auto ins = Prepare(kInsert);
   if (!ins) return Error{ins.error()};
   std::vector<bool> stored(rows.size(), false);
-  // A job named twice in the batch: its later rows are duplicates of the first, whether or not
-  // the first is stored (it may be a duplicate itself).
-  std::unordered_set<long> seen;
-  seen.reserve(rows.size());
+  // One INSERT per row, in order: a job named twice in the batch has its first row stored (or
+  // found stored), so its later rows change nothing and are duplicates, as a row is of a
+  // result stored before.
   long duplicates = 0;
+  const double received = Now();  // the batch's results arrived in one message
   for (size_t i = 0; i < rows.size(); ++i) {
     const ResultRow& r = rows[i];
     ++writes_;
-    if (!seen.insert(r.job_seq).second) {
-      ++duplicates;
-      continue;
-    }
     // In the column order of ResultColumns().
     Bind bind(*ins);
     bind.Int(r.job_seq).Text(r.job_id);
@@ -782,7 +777,7 @@ Expected<std::vector<bool>> Store::CompleteBatch(const std::vector<ResultRow>& r
       else
         bind.Real(r.*f.member);
     });
-    bind.Real(r.cpu_s).Text(r.worker).Real(Now());
+    bind.Real(r.cpu_s).Text(r.worker).Real(received);
     VIDA_STEP(*ins, "storing a result");
     if (sqlite3_changes(db_) == 0) {  // the job has a result already: it is kept
       ++duplicates;

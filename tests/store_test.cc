@@ -119,6 +119,114 @@ TEST(Store, ResultsAreStoredExactlyOnceAndDuplicatesCounted) {
   EXPECT_TRUE(*s->IntegrityOk());
 }
 
+// Batched completions (one RESULTS message): a duplicate of a stored result and a second row
+// for a job inside the batch are counted once each and never overwrite, the jobs' attempts
+// and worker come from the stored rows, and the runs of consecutive jobs are split where the
+// attempts or the worker change (and found in any order).
+TEST(Store, CompleteBatchCountsEveryDuplicateAndNeverOverwrites) {
+  const std::string path = ::testing::TempDir() + "/complete-batch.db";
+  std::remove(path.c_str());
+  auto s = Fresh(path);  // job0..job4, seq 1..5
+  ASSERT_TRUE(*s->Complete(Result("job0", 10, 0.5)));
+  ResultRow dup_stored = Result("job0", 99, 0.9);  // a result for job0 is stored already
+  dup_stored.worker = "late";
+  ResultRow job1 = Result("job1", 1, 0.1);
+  ResultRow dup_batch = Result("job1", 77, 0.7);  // job1 again, later in the same batch
+  dup_batch.worker = "late";
+  dup_batch.attempts = 3;
+  ResultRow job3 = Result("job3", 3, 0.3);  // before job2: the runs are found in seq order
+  ResultRow job2 = Result("job2", 2, 0.2);
+  ResultRow job4 = Result("job4", 4, 0.4);
+  job4.attempts = 2;  // consecutive with job3, but another attempt: its own run
+  auto stored = s->CompleteBatch({job1, dup_stored, dup_batch, job3, job2, job4});
+  ASSERT_TRUE(stored) << stored.error();
+  EXPECT_EQ(*stored, (std::vector<bool>{true, false, false, true, true, true}));
+  ASSERT_TRUE(s->Flush());
+  auto c = s->Counts();
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->done, 5);
+  EXPECT_EQ(c->pending, 0);
+  EXPECT_EQ(c->duplicates, 2);
+  std::string error;
+  auto results = testing::RawRows(
+      path, "SELECT job_id, n_imp, o1, worker FROM results ORDER BY job_seq", &error);
+  ASSERT_EQ(error, "");
+  EXPECT_EQ(results, (std::vector<std::vector<std::string>>{{"job0", "10", "0.5", "w"},
+                                                            {"job1", "1", "0.1", "w"},
+                                                            {"job2", "2", "0.2", "w"},
+                                                            {"job3", "3", "0.3", "w"},
+                                                            {"job4", "4", "0.4", "w"}}));
+  auto jobs = testing::RawRows(
+      path, "SELECT id, status, attempts, worker, lease_deadline IS NULL FROM jobs ORDER BY seq",
+      &error);
+  ASSERT_EQ(error, "");
+  EXPECT_EQ(jobs, (std::vector<std::vector<std::string>>{{"job0", "done", "1", "w", "1"},
+                                                         {"job1", "done", "1", "w", "1"},
+                                                         {"job2", "done", "1", "w", "1"},
+                                                         {"job3", "done", "1", "w", "1"},
+                                                         {"job4", "done", "2", "w", "1"}}));
+  // A batch of duplicates only changes nothing but the count.
+  auto again = s->CompleteBatch({dup_batch, dup_stored});
+  ASSERT_TRUE(again);
+  EXPECT_EQ(*again, (std::vector<bool>{false, false}));
+  ASSERT_TRUE(s->Flush());
+  EXPECT_EQ(s->Counts()->duplicates, 4);
+  EXPECT_EQ(
+      testing::RawRows(path, "SELECT n_imp, worker FROM results WHERE job_id = 'job1'", &error),
+      (std::vector<std::vector<std::string>>{{"1", "w"}}));
+  EXPECT_TRUE(*s->IntegrityOk());
+}
+
+// A batch stores what one Complete() per row stores, harmonic results (their orbit and
+// stroboscopic samples) included, and a duplicate harmonic result in the batch adds no samples.
+TEST(Store, CompleteBatchStoresWhatCompleteStoresOneByOne) {
+  auto rows = [] {
+    std::vector<ResultRow> v;
+    for (int i = 0; i < 5; ++i) {
+      ResultRow r = Result("job" + std::to_string(i), 10 + i, 0.1 * i);
+      r.worker = i < 3 ? "w1" : "w2";
+      r.cpu_s = 0.25 * i;
+      if (i == 1) r.harmonic = HarmonicOutcome{2, 7, {0.01, 0.1, 0.02, 0.2}};
+      v.push_back(r);
+    }
+    v.push_back(v[1]);  // the harmonic one again
+    return v;
+  }();
+  const std::string one = ::testing::TempDir() + "/complete-one.db";
+  const std::string batch = ::testing::TempDir() + "/complete-batch-equal.db";
+  std::remove(one.c_str());
+  std::remove(batch.c_str());
+  auto a = Fresh(one);
+  auto b = Fresh(batch);
+  std::vector<bool> by_one;
+  for (const ResultRow& r : rows) by_one.push_back(*a->Complete(r));
+  auto by_batch = b->CompleteBatch(rows);
+  ASSERT_TRUE(by_batch);
+  EXPECT_EQ(*by_batch, by_one);
+  EXPECT_EQ(by_one, (std::vector<bool>{true, true, true, true, true, false}));
+  ASSERT_TRUE(a->Flush());
+  ASSERT_TRUE(b->Flush());
+  for (const char* sql :
+       {"SELECT * FROM results ORDER BY job_seq",
+        "SELECT seq, id, status, attempts, worker, lease_deadline, error FROM jobs ORDER BY seq",
+        "SELECT * FROM harmonic_results ORDER BY job_seq",
+        "SELECT * FROM poincare ORDER BY job_seq, k", "SELECT duplicates FROM campaign"}) {
+    std::string ea, eb;
+    auto ra = testing::RawRows(one, sql, &ea);
+    auto rb = testing::RawRows(batch, sql, &eb);
+    ASSERT_EQ(ea, "");
+    ASSERT_EQ(eb, "");
+    if (std::string(sql).find("results ORDER") != std::string::npos)
+      for (auto* t : {&ra, &rb})
+        for (auto& row : *t) row.pop_back();  // received_at: when each was stored
+    EXPECT_EQ(ra, rb) << sql;
+    EXPECT_FALSE(ra.empty()) << sql;
+  }
+  std::string error;
+  EXPECT_EQ(testing::RawRows(batch, "SELECT count(*) FROM poincare", &error),
+            (std::vector<std::vector<std::string>>{{"2"}}));
+}
+
 // Batched leases: one statement leases a run of consecutive jobs, never a done one; the counts
 // (read without scanning the jobs) agree with the rows, status by status.
 TEST(Store, LeaseRangeAndCountsByStatus) {
