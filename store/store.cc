@@ -1,5 +1,6 @@
 #include "store/store.h"
 
+#include <malloc.h>
 #include <sqlite3.h>
 
 #include <algorithm>
@@ -10,6 +11,7 @@
 #include <functional>
 #include <type_traits>
 
+#include "engine/common/check.h"
 #include "engine/common/clock.h"
 #include "store/results_table.h"
 #include "store/schema.sql.h"
@@ -292,6 +294,16 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
                                         [&](const std::string& q) { return s->Exec(q); });
       !r)
     return sqlite_fail(Error{path + ": adding the record metadata columns: " + r.error()});
+  {
+    // result_totals (store/result_totals.h): a database made before it sums its results once.
+    auto have = s->HasTable("result_totals");
+    if (!have) return sqlite_fail(Error{have.error()});
+    if (!*have)
+      if (auto r = InTransaction([&](const std::string& q) { return s->Exec(q); },
+                                 ResultTotalsCreateSql());
+          !r)
+        return sqlite_fail(Error{path + ": summing the results into result_totals: " + r.error()});
+  }
   // The views as this vida defines them (store/schema.sql.h), in one transaction so that no
   // reader finds one missing; a database that has them already is not written.
   std::string views;
@@ -415,7 +427,9 @@ Expected<std::string> Store::Archive(const std::string& path) {
 }
 
 Store::~Store() {
-  if (in_tx_) sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr);
+  // The results of the open transaction are committed with their totals, or not at all.
+  if (in_tx_)
+    sqlite3_exec(db_, totals_.WriteTo(*this) ? "COMMIT" : "ROLLBACK", nullptr, nullptr, nullptr);
   for (auto& [sql, st] : cache_) sqlite3_finalize(st);
   if (db_) sqlite3_close(db_);
 }
@@ -467,24 +481,24 @@ Expected<bool> Store::CheckInPlace() {
 }
 
 Expected<bool> Store::Flush() {
-  if (auto here = CheckInPlace(); !here) {
+  const auto roll_back = [&](Error e) -> Expected<bool> {
     if (in_tx_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
     in_tx_ = false;
     writes_ = 0;
-    return here;
-  }
-  if (!in_tx_) return true;
-  if (sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr) != SQLITE_OK) {
-    Error e = Fault("committing");
-    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
-    in_tx_ = false;
-    writes_ = 0;
+    totals_.Clear();  // their results are gone with the transaction
     return e;
-  }
+  };
+  if (auto here = CheckInPlace(); !here) return roll_back(Error{here.error()});
+  if (!in_tx_) return true;
+  if (auto t = totals_.WriteTo(*this); !t) return roll_back(Error{t.error()});
+  if (sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr) != SQLITE_OK)
+    return roll_back(Fault("committing"));
   in_tx_ = false;
   writes_ = 0;
   return true;
 }
+
+Expected<bool> Store::WritePendingTotals() { return totals_.WriteTo(*this); }
 
 #define VIDA_STEP(stmt, what)                                        \
   do {                                                               \
@@ -800,7 +814,8 @@ Expected<std::vector<bool>> Store::CompleteBatch(const std::vector<ResultRow>& r
     }
   }
   // The jobs of the stored results are done: by seq, one UPDATE per run of consecutive seqs
-  // with the same attempts and worker (each seq in the run has its result stored above).
+  // with the same attempts and worker (each seq in the run has its result stored above). It
+  // returns each job's stage, for the totals of the transaction (store/result_totals.h).
   std::vector<const ResultRow*> done;
   done.reserve(rows.size());
   for (size_t i = 0; i < rows.size(); ++i)
@@ -809,7 +824,7 @@ Expected<std::vector<bool>> Store::CompleteBatch(const std::vector<ResultRow>& r
             [](const ResultRow* a, const ResultRow* b) { return a->job_seq < b->job_seq; });
   auto up = Prepare(
       "UPDATE jobs SET status = 'done', attempts = ?, worker = ?, lease_deadline = NULL,"
-      " error = NULL, updated_at = ? WHERE seq BETWEEN ? AND ?");
+      " error = NULL, updated_at = ? WHERE seq BETWEEN ? AND ? RETURNING seq, stage");
   if (!up) return Error{up.error()};
   const double now = Now();
   for (size_t first = 0; first < done.size();) {
@@ -824,7 +839,23 @@ Expected<std::vector<bool>> Store::CompleteBatch(const std::vector<ResultRow>& r
         .Real(now)
         .Int(done[first]->job_seq)
         .Int(done[last]->job_seq);
-    VIDA_STEP(*up, "marking jobs done");
+    // RETURNING: the first step makes every change; then one row per job of the run.
+    long marked = 0;
+    while (true) {
+      const int rc = sqlite3_step(*up);
+      if (rc == SQLITE_DONE) break;
+      if (rc != SQLITE_ROW) return Fault("marking jobs done");
+      const long k = sqlite3_column_int64(*up, 0) - done[first]->job_seq;
+      VIDA_CHECK(k >= 0 && first + static_cast<size_t>(k) <= last,
+                 "a job marked done outside its run");
+      const unsigned char* stage = sqlite3_column_text(*up, 1);
+      totals_.Add(stage ? reinterpret_cast<const char*>(stage) : "", *done[first + k], received);
+      ++marked;
+    }
+    if (marked != static_cast<long>(last - first + 1))
+      return Error{path_ + ": marking jobs " + std::to_string(done[first]->job_seq) + ".." +
+                   std::to_string(done[last]->job_seq) + " done changed " + std::to_string(marked) +
+                   " of them"};
     first = last + 1;
   }
   if (duplicates > 0) {
@@ -893,6 +924,22 @@ Expected<StatusCounts> Store::Counts() {
   c.duplicates = std::stol(r[4]);
   c.pending = c.total - c.leased - c.done - c.failed;
   return c;
+}
+
+Expected<long> Store::CacheKiB() {
+  auto rows = Query("PRAGMA cache_size");
+  if (!rows) return Error{rows.error()};
+  const long v = std::stol((*rows)[0][0]);
+  return v < 0 ? -v : v * 4;  // pages of 4 KiB when positive
+}
+
+Expected<bool> Store::SetCacheKiB(long kib) {
+  if (auto r = Exec("PRAGMA cache_size = -" + std::to_string(kib)); !r) return r;
+  // A smaller cache: its pages go back to the system, not only to malloc's free lists (else a
+  // scheduler that expanded a large campaign would keep its 128 MiB for the whole run).
+  sqlite3_db_release_memory(db_);
+  malloc_trim(0);
+  return true;
 }
 
 Expected<bool> Store::IntegrityOk() {
