@@ -480,11 +480,39 @@ std::optional<int> HeaderVersion(const std::vector<std::string>& frames) {
   return std::stoi(v);
 }
 
+std::string JobsBody(const Jobs& m) {
+  std::string out = "{\"jobs\":[";
+  for (size_t i = 0; i < m.jobs.size(); ++i) {
+    const Job& j = m.jobs[i];
+    if (i > 0) out += ',';
+    if (j.harmonic) {
+      out += ToJson(j).dump();
+      continue;
+    }
+    // ToJson(j)'s keys, inserted in the order nlohmann's std::map keeps them (sorted).
+    nlohmann::ordered_json o = nlohmann::ordered_json::object();
+    o.get_ref<nlohmann::ordered_json::object_t&>().reserve(10);
+    o["cor"] = j.cor;
+    if (j.fail) o["fail"] = true;
+    o["gap"] = j.gap;
+    o["id"] = j.id;
+    o["kind"] = j.kind;
+    if (j.poison) o["poison"] = true;
+    if (!j.record.empty()) o["record"] = j.record;
+    o["sa"] = j.sa;
+    o["scale"] = j.scale;
+    if (j.work_s > 0) o["work_s"] = j.work_s;
+    out += o.dump();
+  }
+  return out + "]}";
+}
+
 std::vector<std::string> Encode(const Message& m, int version) {
   const Type type = TypeOf(m);
   std::vector<std::string> f;
   f.push_back(std::string(kProtocol) + "/" + std::to_string(version) + " " + Name(type));
-  f.push_back(std::visit(BodyOf{}, m).dump());
+  const auto* jobs = std::get_if<Jobs>(&m);
+  f.push_back(jobs ? JobsBody(*jobs) : std::visit(BodyOf{}, m).dump());
   if (const auto* rec = std::get_if<Record>(&m)) {
     std::string raw(rec->samples.size() * sizeof(double), '\0');
     if (!rec->samples.empty()) std::memcpy(raw.data(), rec->samples.data(), raw.size());

@@ -159,6 +159,10 @@ struct Jobs {  // s->w (JOB)
   };
   std::vector<Bad> bad;
 };
+// The body of a JOBS message: the bytes of BodyOf's JSON dump ({"jobs": [ToJson(job), ...]},
+// keys sorted), made without a std::map per job (the scheduler sends one per leased job).
+std::string JobsBody(const Jobs& m);
+
 struct RecordRequest {  // w->s
   std::string hash;
 };

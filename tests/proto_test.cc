@@ -183,6 +183,46 @@ TEST(Proto, RefusesResultValuesOutsideTheirRange) {
   EXPECT_FALSE(ResultFromJson(ToJson(h)));
 }
 
+// The JOBS body made without a std::map per job is, byte for byte, the JSON of ToJson(job)
+// for every job (every optional key present and absent, reals that print in each of
+// nlohmann's forms, a name to escape, a harmonic job), and decodes to the same jobs.
+TEST(Proto, JobsBodyIsTheBytesOfItsJson) {
+  Jobs m;
+  Job plain;
+  plain.id = "0123abcd";
+  plain.kind = "simulation";
+  plain.record = "rec\"hash\\\u00e9";
+  plain.gap = 0.04;
+  plain.cor = 1;
+  plain.sa = 1e-5;
+  plain.scale = 123456789.125;
+  m.jobs.push_back(plain);
+  Job bench;
+  bench.id = "b";
+  bench.kind = "benchmark";
+  bench.work_s = 0.25;
+  bench.poison = true;
+  bench.fail = true;
+  bench.sa = -0.0;
+  bench.scale = 1.0 / 3.0;
+  m.jobs.push_back(bench);
+  Job harm = plain;
+  harm.kind = "harmonic";
+  harm.harmonic = HarmonicSpec{1.5, 4.25, 128, 30, 3};
+  m.jobs.push_back(harm);
+  nlohmann::json generic = {{"jobs", nlohmann::json::array()}};
+  for (const Job& j : m.jobs) generic["jobs"].push_back(ToJson(j));
+  EXPECT_EQ(JobsBody(m), generic.dump());
+  EXPECT_EQ(JobsBody(Jobs{}), nlohmann::json({{"jobs", nlohmann::json::array()}}).dump());
+  auto back = Decode(Encode(m));
+  ASSERT_TRUE(back) << back.error();
+  const auto& got = std::get<Jobs>(*back);
+  ASSERT_EQ(got.jobs.size(), 3u);
+  EXPECT_EQ(ToJson(got.jobs[0]), ToJson(plain));
+  EXPECT_EQ(ToJson(got.jobs[1]), ToJson(bench));
+  EXPECT_EQ(ToJson(got.jobs[2]), ToJson(harm));
+}
+
 TEST(Proto, HarmonicJobAndResultRoundTrip) {
   Job j;
   j.id = "h1";
