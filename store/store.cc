@@ -11,6 +11,7 @@
 #include <functional>
 #include <type_traits>
 
+#include "engine/common/check.h"
 #include "engine/common/clock.h"
 #include "store/results_table.h"
 #include "store/schema.sql.h"
@@ -775,52 +776,108 @@ Expected<bool> Store::Requeue(long job, int attempts, const std::string& reason)
 }
 
 Expected<bool> Store::Complete(const ResultRow& r) {
-  if (auto b = Begin(); !b) return b;
+  auto stored = CompleteBatch({r});
+  if (!stored) return Error{stored.error()};
+  return static_cast<bool>(stored->front());
+}
+
+Expected<std::vector<bool>> Store::CompleteBatch(const std::vector<ResultRow>& rows) {
+  if (auto b = Begin(); !b) return Error{b.error()};
   static const std::string kInsert = ResultsInsertSql();
   auto ins = Prepare(kInsert);
   if (!ins) return Error{ins.error()};
-  // In the column order of ResultColumns().
-  Bind bind(*ins);
-  bind.Int(r.job_seq).Text(r.job_id);
-  dynamics::ForEachOutput([&](const auto& f) {
-    if constexpr (std::is_integral_v<typename std::decay_t<decltype(f)>::Type>)
-      bind.Int(r.*f.member);
-    else
-      bind.Real(r.*f.member);
-  });
-  const double received_at = Now();
-  bind.Real(r.cpu_s).Text(r.worker).Real(received_at);
-  VIDA_STEP(*ins, "storing a result");
-  ++writes_;
-  if (sqlite3_changes(db_) == 0) {
-    if (auto d = Exec("UPDATE campaign SET duplicates = duplicates + 1"); !d) return d;
-    return false;
-  }
-  auto up = Prepare(
-      "UPDATE jobs SET status = 'done', attempts = ?, worker = ?, lease_deadline = NULL,"
-      " error = NULL, updated_at = ? WHERE seq = ? RETURNING stage");
-  if (!up) return Error{up.error()};
-  Bind(*up).Int(r.attempts).Text(r.worker).Real(Now()).Int(r.job_seq);
-  // RETURNING: the change is made by the first step, which returns the job's stage.
-  if (sqlite3_step(*up) != SQLITE_ROW) return Fault("marking a job done");
-  const unsigned char* stage = sqlite3_column_text(*up, 0);
-  totals_.Add(stage ? reinterpret_cast<const char*>(stage) : "", r, received_at);
-  sqlite3_reset(*up);
-  if (r.harmonic) {
-    auto hr = Prepare(
-        "INSERT INTO harmonic_results (job_seq, orbit_period, n_imp_kept) VALUES (?, ?, ?)");
-    if (!hr) return Error{hr.error()};
-    Bind(*hr).Int(r.job_seq).Int(r.harmonic->orbit_period).Int(r.harmonic->n_imp_kept);
-    VIDA_STEP(*hr, "storing a harmonic result");
-    auto pc = Prepare("INSERT INTO poincare (job_seq, k, disp_m, vel_ms) VALUES (?, ?, ?, ?)");
-    if (!pc) return Error{pc.error()};
-    const std::vector<double>& v = r.harmonic->poincare;
-    for (size_t k = 0; k + 1 < v.size(); k += 2) {
-      Bind(*pc).Int(r.job_seq).Int(static_cast<long>(k / 2)).Real(v[k]).Real(v[k + 1]);
-      VIDA_STEP(*pc, "storing stroboscopic samples");
+  std::vector<bool> stored(rows.size(), false);
+  // One INSERT per row, in order: a job named twice in the batch has its first row stored (or
+  // found stored), so its later rows change nothing and are duplicates, as a row is of a
+  // result stored before.
+  long duplicates = 0;
+  const double received = Now();  // the batch's results arrived in one message
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const ResultRow& r = rows[i];
+    ++writes_;
+    // In the column order of ResultColumns().
+    Bind bind(*ins);
+    bind.Int(r.job_seq).Text(r.job_id);
+    dynamics::ForEachOutput([&](const auto& f) {
+      if constexpr (std::is_integral_v<typename std::decay_t<decltype(f)>::Type>)
+        bind.Int(r.*f.member);
+      else
+        bind.Real(r.*f.member);
+    });
+    bind.Real(r.cpu_s).Text(r.worker).Real(received);
+    VIDA_STEP(*ins, "storing a result");
+    if (sqlite3_changes(db_) == 0) {  // the job has a result already: it is kept
+      ++duplicates;
+      continue;
+    }
+    stored[i] = true;
+    if (r.harmonic) {
+      auto hr = Prepare(
+          "INSERT INTO harmonic_results (job_seq, orbit_period, n_imp_kept) VALUES (?, ?, ?)");
+      if (!hr) return Error{hr.error()};
+      Bind(*hr).Int(r.job_seq).Int(r.harmonic->orbit_period).Int(r.harmonic->n_imp_kept);
+      VIDA_STEP(*hr, "storing a harmonic result");
+      auto pc = Prepare("INSERT INTO poincare (job_seq, k, disp_m, vel_ms) VALUES (?, ?, ?, ?)");
+      if (!pc) return Error{pc.error()};
+      const std::vector<double>& v = r.harmonic->poincare;
+      for (size_t k = 0; k + 1 < v.size(); k += 2) {
+        Bind(*pc).Int(r.job_seq).Int(static_cast<long>(k / 2)).Real(v[k]).Real(v[k + 1]);
+        VIDA_STEP(*pc, "storing stroboscopic samples");
+      }
     }
   }
-  return true;
+  // The jobs of the stored results are done: by seq, one UPDATE per run of consecutive seqs
+  // with the same attempts and worker (each seq in the run has its result stored above). It
+  // returns each job's stage, for the totals of the transaction (store/result_totals.h).
+  std::vector<const ResultRow*> done;
+  done.reserve(rows.size());
+  for (size_t i = 0; i < rows.size(); ++i)
+    if (stored[i]) done.push_back(&rows[i]);
+  std::sort(done.begin(), done.end(),
+            [](const ResultRow* a, const ResultRow* b) { return a->job_seq < b->job_seq; });
+  auto up = Prepare(
+      "UPDATE jobs SET status = 'done', attempts = ?, worker = ?, lease_deadline = NULL,"
+      " error = NULL, updated_at = ? WHERE seq BETWEEN ? AND ? RETURNING seq, stage");
+  if (!up) return Error{up.error()};
+  const double now = Now();
+  for (size_t first = 0; first < done.size();) {
+    size_t last = first;
+    while (last + 1 < done.size() && done[last + 1]->job_seq == done[last]->job_seq + 1 &&
+           done[last + 1]->attempts == done[first]->attempts &&
+           done[last + 1]->worker == done[first]->worker)
+      ++last;
+    Bind(*up)
+        .Int(done[first]->attempts)
+        .Text(done[first]->worker)
+        .Real(now)
+        .Int(done[first]->job_seq)
+        .Int(done[last]->job_seq);
+    // RETURNING: the first step makes every change; then one row per job of the run.
+    long marked = 0;
+    while (true) {
+      const int rc = sqlite3_step(*up);
+      if (rc == SQLITE_DONE) break;
+      if (rc != SQLITE_ROW) return Fault("marking jobs done");
+      const long k = sqlite3_column_int64(*up, 0) - done[first]->job_seq;
+      VIDA_CHECK(k >= 0 && first + static_cast<size_t>(k) <= last,
+                 "a job marked done outside its run");
+      const unsigned char* stage = sqlite3_column_text(*up, 1);
+      totals_.Add(stage ? reinterpret_cast<const char*>(stage) : "", *done[first + k], received);
+      ++marked;
+    }
+    if (marked != static_cast<long>(last - first + 1))
+      return Error{path_ + ": marking jobs " + std::to_string(done[first]->job_seq) + ".." +
+                   std::to_string(done[last]->job_seq) + " done changed " + std::to_string(marked) +
+                   " of them"};
+    first = last + 1;
+  }
+  if (duplicates > 0) {
+    auto dup = Prepare("UPDATE campaign SET duplicates = duplicates + ?");
+    if (!dup) return Error{dup.error()};
+    Bind(*dup).Int(duplicates);
+    VIDA_STEP(*dup, "counting duplicate results");
+  }
+  return stored;
 }
 
 Expected<bool> Store::Fail(long job, int attempts, const std::string& reason) {
