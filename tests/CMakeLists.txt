@@ -40,6 +40,12 @@ target_include_directories(job_book_test PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(job_book_test PRIVATE vida_scheduler GTest::gtest_main)
 gtest_discover_tests(job_book_test TEST_PREFIX "job_book." DISCOVERY_TIMEOUT 60)
 
+# result_totals against the results on the paths where they could part (store/result_totals.h).
+add_executable(result_totals_test result_totals_test.cc)
+target_include_directories(result_totals_test PRIVATE ${CMAKE_SOURCE_DIR})
+target_link_libraries(result_totals_test PRIVATE vida_store GTest::gtest_main)
+gtest_discover_tests(result_totals_test DISCOVERY_TIMEOUT 60)
+
 add_test(NAME cli_end_to_end
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 

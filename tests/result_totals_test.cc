@@ -1,0 +1,232 @@
+// result_totals (store/result_totals.h) against the results it sums, on the paths where the
+// two could part: a database of an older schema version that has the table, a write of the
+// pending sums that fails half-way, a transaction that SQLite itself rolled back, and the
+// worker_throughput view of a database whose results were edited by hand.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "store/reads.h"
+#include "store/store.h"
+#include "tests/raw_sql.h"
+
+namespace vida::store {
+namespace {
+
+using Rows = std::vector<std::vector<std::string>>;
+
+std::string File(const std::string& name) {
+  const std::string d = ::testing::TempDir() + "/result_totals_" + name;
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d + "/c.db";
+}
+
+Rows Raw(const std::string& p, const std::string& sql) {
+  std::string error;
+  Rows rows = testing::RawRows(p, sql, &error);
+  EXPECT_EQ(error, "") << sql;
+  return rows;
+}
+
+// The (stage, worker) rows where result_totals and a scan of the results differ, in either
+// direction (count, impacts, CPU to 12 digits): none when they agree.
+Rows Disagreements(const std::string& p) {
+  const std::string scan =
+      "SELECT j.stage, r.worker, count(*), sum(r.n_imp), printf('%.12g', sum(r.cpu_s))"
+      " FROM results r JOIN jobs j ON j.seq = r.job_seq GROUP BY j.stage, r.worker";
+  const std::string kept =
+      "SELECT stage, worker, results, n_imp, printf('%.12g', cpu_s) FROM result_totals";
+  return Raw(p, "SELECT * FROM (" + scan + " EXCEPT " + kept + ") UNION ALL SELECT * FROM (" +
+                    kept + " EXCEPT " + scan + ")");
+}
+
+// An empty campaign database, closed.
+void MakeCampaign(const std::string& p) {
+  auto s = Store::Open(p);
+  ASSERT_TRUE(s) << s.error();
+  CampaignRow c;
+  c.name = "totals";
+  c.model_json = c.integrator_json = "{}";
+  c.t1_s = c.period_s = 0.23;
+  ASSERT_TRUE((*s)->CreateCampaign(c));
+  ASSERT_TRUE((*s)->Flush());
+}
+
+// Inserts benchmark jobs (no record) `ids` and commits them.
+void AddJobs(Store& st, const std::vector<std::string>& ids) {
+  std::vector<JobRow> jobs;
+  for (const std::string& id : ids) {
+    JobRow j;
+    j.id = id;
+    j.kind = "benchmark";
+    j.point_kind = "benchmark";
+    jobs.push_back(j);
+  }
+  ASSERT_EQ(*st.InsertJobs(jobs), static_cast<long>(ids.size()));
+  ASSERT_TRUE(st.Flush());
+}
+
+ResultRow Result(Store& st, const std::string& id, const std::string& worker, long n_imp) {
+  ResultRow r;
+  r.job_seq = *st.JobSeq(id);
+  r.job_id = id;
+  r.n_imp = n_imp;
+  r.cpu_s = 0.25 * static_cast<double>(n_imp);
+  r.worker = worker;
+  r.attempts = 1;
+  return r;
+}
+
+// What `vida status` reads, in one line.
+std::string StatusLine(Store& st) {
+  auto c = st.Counts();
+  auto t = Totals(st);
+  auto d = Demands(st);
+  EXPECT_TRUE(c && t && d);
+  if (!c || !t || !d) return "error";
+  std::string out = "done " + std::to_string(c->done) + " results " + std::to_string(t->results) +
+                    " cpu " + std::to_string(t->cpu_s) + " n_imp " + std::to_string(d->n_imp);
+  auto w = Workers(st);
+  EXPECT_TRUE(w);
+  if (w)
+    for (const WorkerStatus& x : *w)
+      out += " " + x.id + ":" + std::to_string(x.jobs_done) + "/" + std::to_string(x.cpu_s);
+  return out;
+}
+
+// A database of schema version 3 may have result_totals (main between 556ed1a and f5fe14f
+// made it at version 3) and then have had results written by a vida of version 3 that does not
+// keep it: such a table is behind its results. Here: w2's results were stored by that vida.
+TEST(ResultTotals, ATableInADatabaseOfAnOlderVersionIsNotTrusted) {
+  const std::string p = File("older_version");
+  MakeCampaign(p);
+  {
+    auto s = Store::Open(p);
+    ASSERT_TRUE(s) << s.error();
+    AddJobs(**s, {"a", "b", "c"});
+    ASSERT_TRUE((*s)->UpsertWorker("w1", "h", 1, 1, "active"));
+    ASSERT_TRUE((*s)->UpsertWorker("w2", "h", 2, 1, "active"));
+    ASSERT_TRUE(*(*s)->Complete(Result(**s, "a", "w1", 3)));
+    ASSERT_TRUE(*(*s)->Complete(Result(**s, "b", "w2", 5)));
+    ASSERT_TRUE(*(*s)->Complete(Result(**s, "c", "w2", 7)));
+    ASSERT_TRUE((*s)->Flush());
+  }
+  ASSERT_EQ(testing::RawSql(p,
+                            "UPDATE meta SET value = '3' WHERE key = 'schema_version';"
+                            " DELETE FROM result_totals WHERE worker = 'w2'"),
+            "");
+  const std::string truth = "done 3 results 3 cpu 3.750000 n_imp 15 w1:1/0.750000 w2:2/3.000000";
+  {
+    auto reader = Store::OpenReadOnly(p);
+    ASSERT_TRUE(reader) << reader.error();
+    EXPECT_FALSE(*(*reader)->ResultTotalsCurrent());
+    EXPECT_EQ(StatusLine(**reader), truth);
+  }
+  {
+    auto writer = Store::Open(p);  // migrates to version 4: the table summed anew
+    ASSERT_TRUE(writer) << writer.error();
+    EXPECT_TRUE(*(*writer)->ResultTotalsCurrent());
+    EXPECT_EQ(StatusLine(**writer), truth);
+  }
+  EXPECT_EQ(Disagreements(p), Rows{});
+  EXPECT_EQ(Raw(p, "SELECT value FROM meta WHERE key = 'schema_version'"), Rows{{"4"}});
+}
+
+// A write of the pending sums outside Flush (a read on the writer's connection) that fails
+// after some (stage, worker) rows were written: those rows are not added again by the Flush
+// that commits. The failure: a trigger that refuses w2's row until w2 is a known worker.
+TEST(ResultTotals, APendingWriteThatFailsHalfWayIsNotAddedTwice) {
+  const std::string p = File("half_way");
+  MakeCampaign(p);
+  ASSERT_EQ(testing::RawSql(p,
+                            "CREATE TRIGGER refuse_w2 BEFORE INSERT ON result_totals"
+                            " WHEN new.worker = 'w2' AND NOT EXISTS"
+                            " (SELECT 1 FROM workers WHERE id = 'w2')"
+                            " BEGIN SELECT RAISE(ABORT, 'injected'); END"),
+            "");
+  {
+    auto s = Store::Open(p);
+    ASSERT_TRUE(s) << s.error();
+    AddJobs(**s, {"a", "b"});
+    ASSERT_TRUE(*(*s)->Complete(Result(**s, "a", "w1", 3)));
+    ASSERT_TRUE(*(*s)->Complete(Result(**s, "b", "w2", 5)));
+    auto current = (*s)->ResultTotalsCurrent();  // writes w1's row, then fails on w2's
+    ASSERT_FALSE(current);
+    EXPECT_NE(current.error().find("injected"), std::string::npos) << current.error();
+    ASSERT_TRUE((*s)->UpsertWorker("w2", "h", 2, 1, "active"));
+    auto f = (*s)->Flush();
+    ASSERT_TRUE(f) << f.error();
+  }
+  EXPECT_EQ(Raw(p, "SELECT worker, results FROM result_totals ORDER BY worker"),
+            (Rows{{"w1", "1"}, {"w2", "1"}}));
+  EXPECT_EQ(Disagreements(p), Rows{});
+}
+
+// SQLite rolls a whole transaction back on some errors (RAISE(ROLLBACK) here; SQLITE_FULL or
+// SQLITE_IOERR can too): its results are gone, and so must be their pending sums, neither
+// written by the destructor nor by a later Flush, where they would be committed alone.
+TEST(ResultTotals, ATransactionThatSqliteRolledBackLeavesNoTotals) {
+  const std::string p = File("rolled_back");
+  MakeCampaign(p);
+  ASSERT_EQ(testing::RawSql(p,
+                            "CREATE TRIGGER boom BEFORE INSERT ON results WHEN new.job_id = 'boom'"
+                            " BEGIN SELECT RAISE(ROLLBACK, 'injected'); END"),
+            "");
+  {
+    auto s = Store::Open(p);
+    ASSERT_TRUE(s) << s.error();
+    AddJobs(**s, {"a", "boom", "c"});
+    ASSERT_TRUE(*(*s)->Complete(Result(**s, "a", "w1", 3)));
+    ASSERT_FALSE((*s)->Complete(Result(**s, "boom", "w1", 5)));
+    // The store goes on in a transaction of its own: c is stored with its sum, a is gone.
+    ASSERT_TRUE(*(*s)->Complete(Result(**s, "c", "w1", 7)));
+    auto f = (*s)->Flush();
+    ASSERT_TRUE(f) << f.error();
+  }
+  EXPECT_EQ(Raw(p, "SELECT job_id FROM results"), Rows{{"c"}});
+  EXPECT_EQ(Disagreements(p), Rows{});
+  {
+    auto s = Store::Open(p);
+    ASSERT_TRUE(s) << s.error();
+    AddJobs(**s, {"d"});
+    ASSERT_TRUE(*(*s)->Complete(Result(**s, "d", "w1", 11)));
+    ASSERT_FALSE((*s)->Complete(Result(**s, "boom", "w1", 5)));
+    // The destructor commits what is open: nothing, since SQLite rolled d back.
+  }
+  EXPECT_EQ(Raw(p, "SELECT job_id FROM results"), Rows{{"c"}});
+  EXPECT_EQ(Disagreements(p), Rows{});
+}
+
+// worker_throughput (a view anyone can query) after a result was edited by hand: the totals
+// are stale until a writer sums them anew, so the view reads the results.
+TEST(ResultTotals, WorkerThroughputOfAnEditedDatabaseIsTheResults) {
+  const std::string p = File("view_stale");
+  MakeCampaign(p);
+  {
+    auto s = Store::Open(p);
+    ASSERT_TRUE(s) << s.error();
+    AddJobs(**s, {"a", "b", "c"});
+    ASSERT_TRUE((*s)->UpsertWorker("w1", "h", 1, 1, "active"));
+    ASSERT_TRUE((*s)->UpsertWorker("w2", "h", 2, 1, "active"));
+    ASSERT_TRUE(*(*s)->Complete(Result(**s, "a", "w1", 3)));
+    ASSERT_TRUE(*(*s)->Complete(Result(**s, "b", "w2", 5)));
+    ASSERT_TRUE(*(*s)->Complete(Result(**s, "c", "w2", 7)));
+    ASSERT_TRUE((*s)->Flush());
+  }
+  const std::string view = "SELECT worker, jobs_done, cpu_s FROM worker_throughput ORDER BY worker";
+  EXPECT_EQ(Raw(p, view), (Rows{{"w1", "1", "0.75"}, {"w2", "2", "3.0"}}));
+  ASSERT_EQ(testing::RawSql(p,
+                            "UPDATE results SET cpu_s = 10 WHERE job_id = 'a';"
+                            " DELETE FROM results WHERE job_id = 'c'"),
+            "");
+  EXPECT_EQ(Raw(p, view), (Rows{{"w1", "1", "10.0"}, {"w2", "1", "1.25"}}));
+  { ASSERT_TRUE(Store::Open(p)); }  // a writer sums the totals anew
+  EXPECT_EQ(Raw(p, "SELECT count(*) FROM meta WHERE key = 'result_totals_stale'"), Rows{{"0"}});
+  EXPECT_EQ(Raw(p, view), (Rows{{"w1", "1", "10.0"}, {"w2", "1", "1.25"}}));
+}
+
+}  // namespace
+}  // namespace vida::store
