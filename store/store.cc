@@ -295,14 +295,16 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
     return sqlite_fail(Error{path + ": adding the record metadata columns: " + r.error()});
   {
     // result_totals (store/result_totals.h): summed from the results of a database made
-    // before it, or of one whose results were edited by hand.
-    auto have = s->HasTable("result_totals");
-    if (!have) return sqlite_fail(Error{have.error()});
+    // before it, or of one whose results were edited by hand, or of an older schema version
+    // (a vida of version 3 may have written results beside a table made at version 3).
+    auto table = s->HasTable("result_totals");
+    if (!table) return sqlite_fail(Error{table.error()});
     auto stale = s->Query("SELECT count(*) FROM meta WHERE key = 'result_totals_stale'");
     if (!stale) return sqlite_fail(Error{stale.error()});
     std::string sql = ResultTotalsTriggersSql();
-    if (!*have) sql = std::string(ResultTotalsCreateSql()) + " " + sql;
-    if (!*have || (*stale)[0][0] != "0") sql += std::string(" ") + ResultTotalsResumSql();
+    if (!*table) sql = std::string(ResultTotalsCreateSql()) + " " + sql;
+    if (!*table || (*stale)[0][0] != "0" || (have >= 1 && have < kResultTotalsSchemaVersion))
+      sql += std::string(" ") + ResultTotalsResumSql();
     if (auto r = InTransaction([&](const std::string& q) { return s->Exec(q); }, sql); !r)
       return sqlite_fail(Error{path + ": summing the results into result_totals: " + r.error()});
   }
@@ -503,6 +505,9 @@ Expected<bool> Store::Flush() {
 Expected<bool> Store::WritePendingTotals() { return totals_.WriteTo(*this); }
 
 Expected<bool> Store::ResultTotalsCurrent() {
+  // A database of an older version (opened read-only) may have had results written beside the
+  // table by a vida that does not keep it.
+  if (schema_version_ < kResultTotalsSchemaVersion) return false;
   auto have = HasTable("result_totals");
   if (!have || !*have) return have;
   auto stale = Query("SELECT count(*) FROM meta WHERE key = 'result_totals_stale'");

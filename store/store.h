@@ -28,6 +28,9 @@ namespace vida::store {
 // 4: result_totals (store/result_totals.h), which every writer keeps with the results: a vida
 // that does not know it must not write results beside it, and refuses a version-4 database.
 inline constexpr int kSchemaVersion = 4;
+// The first version whose every writer keeps result_totals: the table of an older database is
+// not trusted (it is summed anew when a writer opens it).
+inline constexpr int kResultTotalsSchemaVersion = 4;
 
 struct CampaignRow {
   std::string name;
