@@ -77,14 +77,19 @@ Expected<bool> PendingTotals::WriteTo(Store& st) {
       " excluded.max_stress_pa),"
       " max_force_n = coalesce(max(max_force_n, excluded.max_force_n), max_force_n,"
       " excluded.max_force_n)";
-  for (const auto& [key, s] : sums_) {
+  // Each row leaves the pending sums once it is added: a write that fails half-way (a read on
+  // the writer's connection, whose transaction then goes on) leaves only the rest pending, so
+  // that the next write does not add the first rows twice.
+  last_ = nullptr;
+  while (!sums_.empty()) {
+    const auto& [key, s] = *sums_.begin();
     auto w = Statement::Write(st, kAdd, "adding to the result totals");
     if (!w) return Error{w.error()};
     w->Bind(key.first, key.second, s.results, s.cpu_s, s.first_at, s.last_at, s.n_imp, s.n_imp_all,
             s.n_stress, s.n_energy_gain, s.e_gain_j, s.max_stress_pa, s.max_force_n);
     if (auto r = w->Run(); !r) return r;
+    sums_.erase(sums_.begin());
   }
-  Clear();
   return true;
 }
 
