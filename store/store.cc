@@ -431,8 +431,9 @@ Expected<std::string> Store::Archive(const std::string& path) {
 }
 
 Store::~Store() {
-  // The results of the open transaction are committed with their totals, or not at all.
-  if (in_tx_)
+  // The results of the open transaction are committed with their totals, or not at all; none
+  // when SQLite rolled the transaction back itself (Begin).
+  if (in_tx_ && !sqlite3_get_autocommit(db_))
     sqlite3_exec(db_, totals_.WriteTo(*this) ? "COMMIT" : "ROLLBACK", nullptr, nullptr, nullptr);
   for (auto& [sql, st] : cache_) sqlite3_finalize(st);
   if (db_) sqlite3_close(db_);
@@ -460,7 +461,15 @@ Expected<sqlite3_stmt*> Store::Prepare(const std::string& sql) {
 }
 
 Expected<bool> Store::Begin() {
-  if (in_tx_) return true;
+  if (in_tx_ && !sqlite3_get_autocommit(db_)) return true;
+  if (in_tx_) {
+    // SQLite rolled the transaction back itself (RAISE(ROLLBACK); some SQLITE_FULL, SQLITE_IOERR
+    // and SQLITE_NOMEM errors), and the statement that failed reported it: its writes are gone,
+    // and so are the pending sums of its results, which must not be committed without them.
+    totals_.Clear();
+    writes_ = 0;
+    in_tx_ = false;
+  }
   if (auto r = Exec("BEGIN IMMEDIATE"); !r) return r;
   in_tx_ = true;
   return true;
@@ -494,6 +503,10 @@ Expected<bool> Store::Flush() {
   };
   if (auto here = CheckInPlace(); !here) return roll_back(Error{here.error()});
   if (!in_tx_) return true;
+  if (sqlite3_get_autocommit(db_))
+    return roll_back(Error{path_ +
+                           ": SQLite rolled back the transaction after an error; its writes are"
+                           " not stored"});
   if (auto t = totals_.WriteTo(*this); !t) return roll_back(Error{t.error()});
   if (sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr) != SQLITE_OK)
     return roll_back(Fault("committing"));
