@@ -280,14 +280,25 @@ struct ViewSql {
   const char* sql;
 };
 // Per worker: its results, CPU, and jobs/s between its first and last result; from
-// result_totals (store/result_totals.h), not from a scan of the results.
+// result_totals (store/result_totals.h), not from a scan of the results, unless a result was
+// edited by hand since the table was summed (meta.result_totals_stale): then from the results.
+// The EXISTS terms name no table of their query, so SQLite tests them once, before it reads
+// either part.
 inline constexpr const char* kWorkerThroughputView = R"SQL(CREATE VIEW worker_throughput AS
   SELECT w.id AS worker, w.host, w.threads, w.status, coalesce(sum(t.results), 0) AS jobs_done,
          sum(t.cpu_s) AS cpu_s,
          CASE WHEN max(t.last_at) > min(t.first_at)
               THEN (sum(t.results) - 1) / (max(t.last_at) - min(t.first_at)) END AS jobs_per_s,
          w.last_seen
-  FROM workers w LEFT JOIN result_totals t ON t.worker = w.id GROUP BY w.id)SQL";
+  FROM workers w LEFT JOIN result_totals t ON t.worker = w.id
+  WHERE NOT EXISTS (SELECT 1 FROM meta WHERE key = 'result_totals_stale') GROUP BY w.id
+  UNION ALL
+  SELECT w.id, w.host, w.threads, w.status, count(r.job_id), sum(r.cpu_s),
+         CASE WHEN max(r.received_at) > min(r.received_at)
+              THEN (count(r.job_id) - 1) / (max(r.received_at) - min(r.received_at)) END,
+         w.last_seen
+  FROM workers w LEFT JOIN results r ON r.worker = w.id
+  WHERE EXISTS (SELECT 1 FROM meta WHERE key = 'result_totals_stale') GROUP BY w.id)SQL";
 
 inline constexpr ViewSql kViews[] = {
     {"results_view", kResultsView},
