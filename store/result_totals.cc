@@ -82,9 +82,11 @@ Expected<bool> PendingTotals::WriteTo(Store& st) {
   // that the next write does not add the first rows twice.
   last_ = nullptr;
   while (!sums_.empty()) {
-    const auto& [key, s] = *sums_.begin();
     auto w = Statement::Write(st, kAdd, "adding to the result totals");
     if (!w) return Error{w.error()};
+    // Write may have begun a new transaction, the old one lost with its sums (Store::Begin).
+    if (sums_.empty()) break;
+    const auto& [key, s] = *sums_.begin();
     w->Bind(key.first, key.second, s.results, s.cpu_s, s.first_at, s.last_at, s.n_imp, s.n_imp_all,
             s.n_stress, s.n_energy_gain, s.e_gain_j, s.max_stress_pa, s.max_force_n);
     if (auto r = w->Run(); !r) return r;
