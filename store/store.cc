@@ -296,14 +296,16 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
     return sqlite_fail(Error{path + ": adding the record metadata columns: " + r.error()});
   {
     // result_totals (store/result_totals.h): summed from the results of a database made
-    // before it, or of one whose results were edited by hand.
-    auto have = s->HasTable("result_totals");
-    if (!have) return sqlite_fail(Error{have.error()});
+    // before it, or of one whose results were edited by hand, or of an older schema version
+    // (a vida of version 3 may have written results beside a table made at version 3).
+    auto table = s->HasTable("result_totals");
+    if (!table) return sqlite_fail(Error{table.error()});
     auto stale = s->Query("SELECT count(*) FROM meta WHERE key = 'result_totals_stale'");
     if (!stale) return sqlite_fail(Error{stale.error()});
     std::string sql = ResultTotalsTriggersSql();
-    if (!*have) sql = std::string(ResultTotalsCreateSql()) + " " + sql;
-    if (!*have || (*stale)[0][0] != "0") sql += std::string(" ") + ResultTotalsResumSql();
+    if (!*table) sql = std::string(ResultTotalsCreateSql()) + " " + sql;
+    if (!*table || (*stale)[0][0] != "0" || (have >= 1 && have < kResultTotalsSchemaVersion))
+      sql += std::string(" ") + ResultTotalsResumSql();
     if (auto r = InTransaction([&](const std::string& q) { return s->Exec(q); }, sql); !r)
       return sqlite_fail(Error{path + ": summing the results into result_totals: " + r.error()});
   }
@@ -430,8 +432,9 @@ Expected<std::string> Store::Archive(const std::string& path) {
 }
 
 Store::~Store() {
-  // The results of the open transaction are committed with their totals, or not at all.
-  if (in_tx_)
+  // The results of the open transaction are committed with their totals, or not at all; none
+  // when SQLite rolled the transaction back itself (Begin).
+  if (in_tx_ && !sqlite3_get_autocommit(db_))
     sqlite3_exec(db_, totals_.WriteTo(*this) ? "COMMIT" : "ROLLBACK", nullptr, nullptr, nullptr);
   for (auto& [sql, st] : cache_) sqlite3_finalize(st);
   if (db_) sqlite3_close(db_);
@@ -459,7 +462,15 @@ Expected<sqlite3_stmt*> Store::Prepare(const std::string& sql) {
 }
 
 Expected<bool> Store::Begin() {
-  if (in_tx_) return true;
+  if (in_tx_ && !sqlite3_get_autocommit(db_)) return true;
+  if (in_tx_) {
+    // SQLite rolled the transaction back itself (RAISE(ROLLBACK); some SQLITE_FULL, SQLITE_IOERR
+    // and SQLITE_NOMEM errors), and the statement that failed reported it: its writes are gone,
+    // and so are the pending sums of its results, which must not be committed without them.
+    totals_.Clear();
+    writes_ = 0;
+    in_tx_ = false;
+  }
   if (auto r = Exec("BEGIN IMMEDIATE"); !r) return r;
   in_tx_ = true;
   return true;
@@ -493,6 +504,10 @@ Expected<bool> Store::Flush() {
   };
   if (auto here = CheckInPlace(); !here) return roll_back(Error{here.error()});
   if (!in_tx_) return true;
+  if (sqlite3_get_autocommit(db_))
+    return roll_back(Error{path_ +
+                           ": SQLite rolled back the transaction after an error; its writes are"
+                           " not stored"});
   if (auto t = totals_.WriteTo(*this); !t) return roll_back(Error{t.error()});
   if (sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr) != SQLITE_OK)
     return roll_back(Fault("committing"));
@@ -504,6 +519,9 @@ Expected<bool> Store::Flush() {
 Expected<bool> Store::WritePendingTotals() { return totals_.WriteTo(*this); }
 
 Expected<bool> Store::ResultTotalsCurrent() {
+  // A database of an older version (opened read-only) may have had results written beside the
+  // table by a vida that does not keep it.
+  if (schema_version_ < kResultTotalsSchemaVersion) return false;
   auto have = HasTable("result_totals");
   if (!have || !*have) return have;
   auto stale = Query("SELECT count(*) FROM meta WHERE key = 'result_totals_stale'");
