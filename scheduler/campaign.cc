@@ -423,9 +423,9 @@ Expected<long> Install(store::Store& st, const PreparedCampaign& c) {
     if (++chunks % 10 == 0)
       if (auto f = st.Flush(); !f) error = f.error();
   });
+  if (auto r = st.SetCacheKiB(*cache); !r && error.empty()) error = r.error();
   if (!error.empty()) return Error{error};
   if (auto f = st.Flush(); !f) return Error{f.error()};
-  if (auto r = st.SetCacheKiB(*cache); !r) return Error{r.error()};
   return added;
 }
 

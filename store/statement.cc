@@ -63,7 +63,7 @@ Expected<bool> Statement::Next() {
 
 Expected<bool> Statement::Run() {
   const int rc = sqlite3_step(s_);
-  if (rc != SQLITE_DONE && rc != SQLITE_ROW) return st_->Fault(what_);
+  if (rc != SQLITE_DONE && rc != SQLITE_ROW) return st_->WriteFault(what_);
   ++st_->writes_;
   return true;
 }

@@ -201,6 +201,11 @@ Error Store::Fault(const std::string& what) const {
   return Error{m};
 }
 
+Error Store::WriteFault(const std::string& what) {
+  if (in_tx_) write_failed_ = true;
+  return Fault(what);
+}
+
 OpenFailure Store::Classify() const {
   // A file that is not a database, or a damaged one, is the user's input; everything else that
   // SQLite reports while opening (SQLITE_FULL, SQLITE_IOERR, SQLITE_CANTOPEN, SQLITE_READONLY,
@@ -434,8 +439,11 @@ Expected<std::string> Store::Archive(const std::string& path) {
 Store::~Store() {
   // The results of the open transaction are committed with their totals, or not at all; none
   // when SQLite rolled the transaction back itself (Begin).
+  // A transaction in which a write failed half-way (a result stored, its job not marked done)
+  // is not committed either: its jobs run again.
   if (in_tx_ && !sqlite3_get_autocommit(db_))
-    sqlite3_exec(db_, totals_.WriteTo(*this) ? "COMMIT" : "ROLLBACK", nullptr, nullptr, nullptr);
+    sqlite3_exec(db_, !write_failed_ && totals_.WriteTo(*this) ? "COMMIT" : "ROLLBACK", nullptr,
+                 nullptr, nullptr);
   for (auto& [sql, st] : cache_) sqlite3_finalize(st);
   if (db_) sqlite3_close(db_);
 }
@@ -469,6 +477,7 @@ Expected<bool> Store::Begin() {
     // and so are the pending sums of its results, which must not be committed without them.
     totals_.Clear();
     writes_ = 0;
+    write_failed_ = false;
     in_tx_ = false;
   }
   if (auto r = Exec("BEGIN IMMEDIATE"); !r) return r;
@@ -499,6 +508,7 @@ Expected<bool> Store::Flush() {
     if (in_tx_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
     in_tx_ = false;
     writes_ = 0;
+    write_failed_ = false;
     totals_.Clear();  // their results are gone with the transaction
     return e;
   };
@@ -508,6 +518,9 @@ Expected<bool> Store::Flush() {
     return roll_back(Error{path_ +
                            ": SQLite rolled back the transaction after an error; its writes are"
                            " not stored"});
+  if (write_failed_)
+    return roll_back(Error{path_ + ": a write of this transaction failed; none of its writes is"
+                                   " stored"});
   if (auto t = totals_.WriteTo(*this); !t) return roll_back(Error{t.error()});
   if (sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr) != SQLITE_OK)
     return roll_back(Fault("committing"));
@@ -531,10 +544,10 @@ Expected<bool> Store::ResultTotalsCurrent() {
   return true;
 }
 
-#define VIDA_STEP(stmt, what)                                        \
-  do {                                                               \
-    const int rc_ = sqlite3_step(stmt);                              \
-    if (rc_ != SQLITE_DONE && rc_ != SQLITE_ROW) return Fault(what); \
+#define VIDA_STEP(stmt, what)                                             \
+  do {                                                                    \
+    const int rc_ = sqlite3_step(stmt);                                   \
+    if (rc_ != SQLITE_DONE && rc_ != SQLITE_ROW) return WriteFault(what); \
   } while (0)
 
 Expected<std::optional<CampaignRow>> Store::Campaign() {
@@ -875,7 +888,7 @@ Expected<std::vector<bool>> Store::CompleteBatch(const std::vector<ResultRow>& r
     while (true) {
       const int rc = sqlite3_step(*up);
       if (rc == SQLITE_DONE) break;
-      if (rc != SQLITE_ROW) return Fault("marking jobs done");
+      if (rc != SQLITE_ROW) return WriteFault("marking jobs done");
       const long k = sqlite3_column_int64(*up, 0) - done[first]->job_seq;
       VIDA_CHECK(k >= 0 && first + static_cast<size_t>(k) <= last,
                  "a job marked done outside its run");
@@ -969,7 +982,10 @@ Expected<long> Store::CacheKiB() {
   auto rows = Query("PRAGMA cache_size");
   if (!rows) return Error{rows.error()};
   const long v = std::stol((*rows)[0][0]);
-  return v < 0 ? -v : v * 4;  // pages of 4 KiB when positive
+  if (v < 0) return -v;
+  auto page = Query("PRAGMA page_size");  // a positive size counts pages
+  if (!page) return Error{page.error()};
+  return v * std::stol((*page)[0][0]) / 1024;
 }
 
 Expected<bool> Store::SetCacheKiB(long kib) {

@@ -222,6 +222,8 @@ class Store {
   Expected<sqlite3_stmt*> Prepare(const std::string& sql);
   Expected<bool> Begin();
   Error Fault(const std::string& what) const;
+  // Fault() of a write: the open transaction is then rolled back, not committed (Flush, ~Store).
+  Error WriteFault(const std::string& what);
   OpenFailure Classify() const;
   Expected<bool> CheckInPlace();
   static Expected<std::unique_ptr<Store>> OpenReader(const std::string& path, bool immutable);
@@ -229,6 +231,7 @@ class Store {
   sqlite3* db_ = nullptr;
   std::string path_;
   bool in_tx_ = false;
+  bool write_failed_ = false;  // a write of the open transaction failed (WriteFault)
   int writes_ = 0;
   int schema_version_ = kSchemaVersion;  // the database's (an older one opened read-only)
   double in_place_at_ = 0;  // s since the epoch: when the file was last seen where it was opened

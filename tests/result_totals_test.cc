@@ -156,13 +156,50 @@ TEST(ResultTotals, APendingWriteThatFailsHalfWayIsNotAddedTwice) {
     auto current = (*s)->ResultTotalsCurrent();  // writes w1's row, then fails on w2's
     ASSERT_FALSE(current);
     EXPECT_NE(current.error().find("injected"), std::string::npos) << current.error();
-    ASSERT_TRUE((*s)->UpsertWorker("w2", "h", 2, 1, "active"));
+    // The transaction in which a write failed is not committed (w1's row with it) ...
     auto f = (*s)->Flush();
+    ASSERT_FALSE(f);
+    EXPECT_NE(f.error().find("a write of this transaction failed"), std::string::npos) << f.error();
+    // ... and the results stored again, now that w2's row can be written, count once each.
+    ASSERT_TRUE((*s)->UpsertWorker("w2", "h", 2, 1, "active"));
+    ASSERT_TRUE(*(*s)->Complete(Result(**s, "a", "w1", 3)));
+    ASSERT_TRUE(*(*s)->Complete(Result(**s, "b", "w2", 5)));
+    f = (*s)->Flush();
     ASSERT_TRUE(f) << f.error();
   }
   EXPECT_EQ(Raw(p, "SELECT worker, results FROM result_totals ORDER BY worker"),
             (Rows{{"w1", "1"}, {"w2", "1"}}));
   EXPECT_EQ(Disagreements(p), Rows{});
+}
+
+// A write that fails half-way through storing a result (its row inserted, its job not marked
+// done): the transaction is rolled back, by Flush or by the destructor, never committed with
+// a result whose job is not done and whose sums are not kept.
+TEST(ResultTotals, ATransactionWithAFailedWriteIsRolledBack) {
+  const std::string p = File("failed_write");
+  MakeCampaign(p);
+  ASSERT_EQ(testing::RawSql(p,
+                            "CREATE TRIGGER refuse_done BEFORE UPDATE ON jobs"
+                            " WHEN new.status = 'done' AND old.id = 'b'"
+                            " BEGIN SELECT RAISE(ABORT, 'injected'); END"),
+            "");
+  for (const bool flush : {true, false}) {
+    SCOPED_TRACE(flush ? "Flush" : "the destructor");
+    {
+      auto s = Store::Open(p);
+      ASSERT_TRUE(s) << s.error();
+      const std::string a = flush ? "a1" : "a2", b = "b";
+      AddJobs(**s, flush ? std::vector<std::string>{a, b} : std::vector<std::string>{a});
+      ASSERT_TRUE(*(*s)->Complete(Result(**s, a, "w1", 3)));
+      auto r = (*s)->Complete(Result(**s, b, "w1", 5));
+      ASSERT_FALSE(r);
+      EXPECT_NE(r.error().find("injected"), std::string::npos) << r.error();
+      if (flush) EXPECT_FALSE((*s)->Flush());
+    }
+    EXPECT_EQ(Raw(p, "SELECT count(*) FROM results"), Rows{{"0"}});
+    EXPECT_EQ(Raw(p, "SELECT count(*) FROM jobs WHERE status = 'done'"), Rows{{"0"}});
+    EXPECT_EQ(Disagreements(p), Rows{});
+  }
 }
 
 // SQLite rolls a whole transaction back on some errors (RAISE(ROLLBACK) here; SQLITE_FULL or
