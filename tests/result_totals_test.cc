@@ -97,11 +97,8 @@ std::string StatusLine(Store& st) {
   return out;
 }
 
-// A database of schema version 3 may have result_totals (main between 556ed1a and f5fe14f
-// made it at version 3) and then have had results written by a vida of version 3 that does not
-// keep it: such a table is behind its results. Here: w2's results were stored by that vida.
-TEST(ResultTotals, ATableInADatabaseOfAnOlderVersionIsNotTrusted) {
-  const std::string p = File("older_version");
+// A campaign with jobs a, b, c done by w1 (a: n_imp 3) and w2 (b: 5, c: 7), closed.
+void ThreeResultsOfTwoWorkers(const std::string& p) {
   MakeCampaign(p);
   {
     auto s = Store::Open(p);
@@ -114,6 +111,14 @@ TEST(ResultTotals, ATableInADatabaseOfAnOlderVersionIsNotTrusted) {
     ASSERT_TRUE(*(*s)->Complete(Result(**s, "c", "w2", 7)));
     ASSERT_TRUE((*s)->Flush());
   }
+}
+
+// A database of schema version 3 may have result_totals (main between 556ed1a and f5fe14f
+// made it at version 3) and then have had results written by a vida of version 3 that does not
+// keep it: such a table is behind its results. Here: w2's results were stored by that vida.
+TEST(ResultTotals, ATableInADatabaseOfAnOlderVersionIsNotTrusted) {
+  const std::string p = File("older_version");
+  ThreeResultsOfTwoWorkers(p);
   ASSERT_EQ(testing::RawSql(p,
                             "UPDATE meta SET value = '3' WHERE key = 'schema_version';"
                             " DELETE FROM result_totals WHERE worker = 'w2'"),
@@ -241,18 +246,7 @@ TEST(ResultTotals, ATransactionThatSqliteRolledBackLeavesNoTotals) {
 // are stale until a writer sums them anew, so the view reads the results.
 TEST(ResultTotals, WorkerThroughputOfAnEditedDatabaseIsTheResults) {
   const std::string p = File("view_stale");
-  MakeCampaign(p);
-  {
-    auto s = Store::Open(p);
-    ASSERT_TRUE(s) << s.error();
-    AddJobs(**s, {"a", "b", "c"});
-    ASSERT_TRUE((*s)->UpsertWorker("w1", "h", 1, 1, "active"));
-    ASSERT_TRUE((*s)->UpsertWorker("w2", "h", 2, 1, "active"));
-    ASSERT_TRUE(*(*s)->Complete(Result(**s, "a", "w1", 3)));
-    ASSERT_TRUE(*(*s)->Complete(Result(**s, "b", "w2", 5)));
-    ASSERT_TRUE(*(*s)->Complete(Result(**s, "c", "w2", 7)));
-    ASSERT_TRUE((*s)->Flush());
-  }
+  ThreeResultsOfTwoWorkers(p);
   const std::string view = "SELECT worker, jobs_done, cpu_s FROM worker_throughput ORDER BY worker";
   EXPECT_EQ(Raw(p, view), (Rows{{"w1", "1", "0.75"}, {"w2", "2", "3.0"}}));
   ASSERT_EQ(testing::RawSql(p,
