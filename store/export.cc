@@ -47,7 +47,8 @@ ExportColumn Column(const std::string& view_name, const std::optional<std::strin
   const std::string tail = "_" + suffix;
   const bool has = view_name.size() > tail.size() &&
                    view_name.compare(view_name.size() - tail.size(), tail.size(), tail) == 0;
-  return {suffix.empty() || has ? view_name : view_name + tail, unit};
+  // The declared type is the caller's to set: it has the statement.
+  return {suffix.empty() || has ? view_name : view_name + tail, unit, ""};
 }
 
 Expected<std::string> Sql(Store& st, ExportKind what) {

@@ -923,7 +923,9 @@ void StoreMixedResults(Store& st, bool flush_last) {
     if (i == 5) {
       EXPECT_FALSE(*st.Complete(r));  // a duplicate changes no total
     }
-    if (i < 9 || flush_last) EXPECT_TRUE(st.Flush());
+    if (i < 9 || flush_last) {
+      EXPECT_TRUE(st.Flush());
+    }
   }
 }
 
