@@ -32,15 +32,16 @@
 #include "engine/dynamics/simulate.h"
 #include "engine/model/structure.h"
 #include "engine/motion/synthetic.h"
+#include "engine/testing/test_models.h"
 
 using namespace vida;
 
 namespace {
 
+// The paper's span (engine/testing) with the model's default bumper.
 model::ModelSpec PaperModel() {
-  model::ModelSpec s;
-  s.pipe = {0.2731, 0.2639, 0, 3.4977e-5, 200e9, 7800, 0, 12.0, 8};
-  s.supports = {{1, 8.95e6, 0, 11440}, {9, 8.95e6, 0, 11440}};
+  model::ModelSpec s = testing::PaperModel();
+  s.bumpers = model::ModelSpec{}.bumpers;
   return s;
 }
 

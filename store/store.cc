@@ -305,11 +305,11 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
     // (a vida of version 3 may have written results beside a table made at version 3).
     auto table = s->HasTable("result_totals");
     if (!table) return sqlite_fail(Error{table.error()});
-    auto stale = s->Query("SELECT count(*) FROM meta WHERE key = 'result_totals_stale'");
+    auto stale = s->ResultTotalsStale();
     if (!stale) return sqlite_fail(Error{stale.error()});
     std::string sql = ResultTotalsTriggersSql();
     if (!*table) sql = std::string(ResultTotalsCreateSql()) + " " + sql;
-    if (!*table || (*stale)[0][0] != "0" || (have >= 1 && have < kResultTotalsSchemaVersion))
+    if (!*table || *stale || (have >= 1 && have < kResultTotalsSchemaVersion))
       sql += std::string(" ") + ResultTotalsResumSql();
     if (auto r = InTransaction([&](const std::string& q) { return s->Exec(q); }, sql); !r)
       return sqlite_fail(Error{path + ": summing the results into result_totals: " + r.error()});
@@ -537,11 +537,17 @@ Expected<bool> Store::ResultTotalsCurrent() {
   if (schema_version_ < kResultTotalsSchemaVersion) return false;
   auto have = HasTable("result_totals");
   if (!have || !*have) return have;
-  auto stale = Query("SELECT count(*) FROM meta WHERE key = 'result_totals_stale'");
-  if (!stale) return Error{stale.error()};
-  if ((*stale)[0][0] != "0") return false;
+  auto stale = ResultTotalsStale();
+  if (!stale) return stale;
+  if (*stale) return false;
   if (auto w = WritePendingTotals(); !w) return w;
   return true;
+}
+
+Expected<bool> Store::ResultTotalsStale() {
+  auto stale = Query("SELECT count(*) FROM meta WHERE key = 'result_totals_stale'");
+  if (!stale) return Error{stale.error()};
+  return (*stale)[0][0] != "0";
 }
 
 #define VIDA_STEP(stmt, what)                                             \

@@ -222,6 +222,8 @@ class Store {
   Expected<sqlite3_stmt*> Prepare(const std::string& sql);
   Expected<bool> Begin();
   Error Fault(const std::string& what) const;
+  // Whether a trigger flagged a result edited by hand since result_totals was summed.
+  Expected<bool> ResultTotalsStale();
   // Fault() of a write: the open transaction is then rolled back, not committed (Flush, ~Store).
   Error WriteFault(const std::string& what);
   OpenFailure Classify() const;

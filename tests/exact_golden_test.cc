@@ -23,14 +23,7 @@
 namespace vida::dynamics {
 namespace {
 
-// bench/bench_simulate.cc's model and record.
-model::ModelSpec BenchModel() {
-  model::ModelSpec s;
-  s.pipe = {0.2731, 0.2639, 0, 3.4977e-5, 200e9, 7800, 0, 12.0, 8};
-  s.supports = {{1, 8.95e6, 0, 11440}, {9, 8.95e6, 0, 11440}};
-  return s;
-}
-
+// bench/bench_simulate.cc's record (its model is testing::PaperModel()).
 motion::Record BenchRecord() {
   motion::SyntheticOptions o;
   o.duration = 100.0;
@@ -131,7 +124,7 @@ const std::vector<Golden>& Goldens() {
 }
 
 SimulationResult RunCase(const Case& c) {
-  model::ModelSpec spec = BenchModel();
+  model::ModelSpec spec = testing::PaperModel();
   spec.bumpers.clear();
   for (const int n : c.nodes) spec.bumpers.push_back(testing::Bumper(n, c.v_min));
   const model::Structure s = model::Structure::Build(spec).value();
