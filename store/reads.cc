@@ -183,16 +183,14 @@ Expected<std::vector<StageTotal>> StageTotals(Store& st) {
 }
 
 Expected<std::vector<WorkerStatus>> Workers(Store& st) {
-  // worker_throughput's columns, from result_totals when it is current, else from the results.
+  // The worker_throughput view (it reads result_totals) when the totals are current; else its
+  // columns from the results (a database of an older version may have a table it cannot trust).
   auto fast = st.ResultTotalsCurrent();
   if (!fast) return Error{fast.error()};
   auto s = Statement::Read(
       st,
-      *fast ? "SELECT w.id, w.host, w.threads, w.status, coalesce(sum(t.results), 0),"
-              " CASE WHEN max(t.last_at) > min(t.first_at) THEN (sum(t.results) - 1) /"
-              " (max(t.last_at) - min(t.first_at)) END, coalesce(sum(t.cpu_s), 0), w.last_seen"
-              " FROM workers w LEFT JOIN result_totals t ON t.worker = w.id GROUP BY w.id"
-              " ORDER BY w.id"
+      *fast ? "SELECT worker, host, threads, status, jobs_done, jobs_per_s, coalesce(cpu_s, 0),"
+              " last_seen FROM worker_throughput ORDER BY worker"
             : "SELECT w.id, w.host, w.threads, w.status, count(r.job_id),"
               " CASE WHEN max(r.received_at) > min(r.received_at) THEN (count(r.job_id) - 1) /"
               " (max(r.received_at) - min(r.received_at)) END, coalesce(sum(r.cpu_s), 0),"
