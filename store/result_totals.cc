@@ -77,9 +77,9 @@ Expected<bool> PendingTotals::WriteTo(Store& st) {
       " excluded.max_stress_pa),"
       " max_force_n = coalesce(max(max_force_n, excluded.max_force_n), max_force_n,"
       " excluded.max_force_n)";
-  // Each row leaves the pending sums once it is added: a write that fails half-way (a read on
-  // the writer's connection, whose transaction then goes on) leaves only the rest pending, so
-  // that the next write does not add the first rows twice.
+  // Each row leaves the pending sums once it is added: after a write that fails half-way only
+  // the rest is pending, so no later write in the transaction adds a row twice (Flush then
+  // rolls the transaction back: a write of it failed).
   last_ = nullptr;
   while (!sums_.empty()) {
     auto w = Statement::Write(st, kAdd, "adding to the result totals");
