@@ -38,6 +38,7 @@
 #include "store/reads.h"
 #include "store/stage_tables.h"
 #include "store/store.h"
+#include "store/trust.h"
 #include "worker/worker.h"
 
 namespace vida::cli {
@@ -303,7 +304,8 @@ void RecordConfigRun(store::Store& st, const scheduler::PreparedCampaign& c) {
 // refused with what differs, or, with `new_campaign`, kept whole under a new name while a
 // fresh one starts in its place.
 Opened Open(const std::string& config, const std::string& db, const std::string& records_root,
-            const std::string& holder, bool new_campaign, bool allow_test_jobs) {
+            const std::string& holder, bool new_campaign, bool allow_test_jobs,
+            bool retry_failed) {
   auto prepared = Check(config, records_root);
   // Benchmark jobs are test hooks (a sleep; poison kills its worker, fail fails): a campaign file
   // cannot ask for them on its own, the person starting the run must say so.
@@ -351,6 +353,12 @@ Opened Open(const std::string& config, const std::string& db, const std::string&
   auto added = scheduler::Install(*st, prepared);
   if (!added) RunFailed(added.error());
   RecordConfigRun(*st, prepared);
+  if (retry_failed) {
+    auto back = st->RetryFailed();
+    if (!back) RunFailed(back.error());
+    if (auto f = st->Flush(); !f) RunFailed(f.error());
+    LogLine("scheduler", std::to_string(*back) + " failed job(s) pending again (--retry-failed)");
+  }
   // Workers run what the database's campaign was computed with (the same as the config's,
   // by the identity check; the stored row is what every earlier result used).
   auto stored = st->Campaign();
@@ -401,6 +409,18 @@ int Finish(store::Store& st, const Expected<bool>& run) {
   }
   std::printf("%ld jobs: %ld done, %ld failed, %ld pending; %ld duplicate result(s) ignored\n",
               c->total, c->done, c->failed, c->pending + c->leased, c->duplicates);
+  if (auto trust = store::ReadTrust(st); trust) {
+    for (const store::QuarantineRow& q : trust->quarantined)
+      LogLine("scheduler", "worker " + q.worker + " quarantined: " + q.reason + "; " +
+                               std::to_string(q.withdrawn) + " of its result(s) withdrawn");
+    if (trust->mismatches > 0)
+      LogLine("scheduler", std::to_string(trust->mismatches) +
+                               " verification(s) found results that differ (vida status)");
+  }
+  if (c->failed > 0)
+    LogLine("scheduler", std::to_string(c->failed) +
+                             " job(s) failed for good (vida status lists them); the same command "
+                             "with --retry-failed runs them again");
   if (g_interrupted.load() && c->pending + c->leased > 0) {
     LogLine(
         "scheduler",
@@ -530,7 +550,7 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st, const config:
 struct RunOptions {
   std::string config, db, records, http;
   int workers = 0;
-  bool new_campaign = false, allow_test_jobs = false;
+  bool new_campaign = false, allow_test_jobs = false, retry_failed = false;
 };
 
 int Run(const RunOptions& o) {
@@ -539,7 +559,8 @@ int Run(const RunOptions& o) {
   // The status server first: a bad --http is bad input, before the database is touched.
   std::unique_ptr<StatusServer> http;
   if (!o.http.empty()) http = std::make_unique<StatusServer>(o.http, db);
-  Opened op = Open(o.config, db, o.records, "vida run", o.new_campaign, o.allow_test_jobs);
+  Opened op = Open(o.config, db, o.records, "vida run", o.new_campaign, o.allow_test_jobs,
+                   o.retry_failed);
   if (http) LogLine("run", "live status at " + http->url());
   zmq::context_t ctx(1);
   const std::string endpoint = "inproc://vida-run";
@@ -567,6 +588,7 @@ int Run(const RunOptions& o) {
 struct SchedulerCmd {
   std::string config, db, bind = "tcp://127.0.0.1:5555", records, keys, http, http_token;
   bool quiet = false, insecure = false, new_campaign = false, allow_test_jobs = false;
+  bool retry_failed = false;
 };
 
 // Off loopback a scheduler authenticates its workers, unless told --insecure.
@@ -618,7 +640,8 @@ int RunScheduler(const SchedulerCmd& o) {
   std::unique_ptr<StatusServer> http;
   if (!o.http_token.empty() && o.http.empty()) BadInput("--http-token: needs --http HOST:PORT");
   if (!o.http.empty()) http = std::make_unique<StatusServer>(o.http, o.db, o.http_token);
-  Opened op = Open(o.config, o.db, o.records, "vida scheduler", o.new_campaign, o.allow_test_jobs);
+  Opened op = Open(o.config, o.db, o.records, "vida scheduler", o.new_campaign, o.allow_test_jobs,
+                   o.retry_failed);
   if (http) LogLine("scheduler", "live status at " + http->url());
   zmq::context_t ctx(1);
   scheduler::SchedulerOptions so = Options(op.campaign, o.bind);
@@ -785,6 +808,25 @@ void PrintHistory(const nlohmann::json& history) {
   }
 }
 
+// The verifications and the quarantined workers of a status summary (absent from an older
+// scheduler's).
+void PrintTrust(const nlohmann::json& j) {
+  if (j.contains("verification")) {
+    const nlohmann::json& v = j["verification"];
+    const long checked = v["match"].get<long>() + v["mismatch"].get<long>();
+    if (checked + v["withdrawn"].get<long>() > 0)
+      std::printf("verification: %ld result(s) run again on another worker, %ld the same bits, %ld "
+                  "different%s\n",
+                  checked, v["match"].get<long>(), v["mismatch"].get<long>(),
+                  v["withdrawn"].get<long>() ? " (and checks of withdrawn results)" : "");
+  }
+  if (!j.contains("quarantined")) return;
+  for (const nlohmann::json& q : j["quarantined"])
+    std::printf("QUARANTINED worker %s since %s UTC: %s; %ld result(s) withdrawn and run again\n",
+                q["worker"].get<std::string>().c_str(), q["at"].get<std::string>().c_str(),
+                q["reason"].get<std::string>().c_str(), q["withdrawn"].get<long>());
+}
+
 // The summary (scheduler/status_summary.h) as `vida status` prints it; `where`: the database or
 // the scheduler it came from.
 void PrintStatus(const nlohmann::json& j, const std::string& where) {
@@ -831,6 +873,7 @@ void PrintStatus(const nlohmann::json& j, const std::string& where) {
                   SqlReal(w["jobs_per_s"].get<double>()).c_str(),
                   w["last_seen"].get<std::string>().c_str());
   }
+  PrintTrust(j);
   if (!j["failures"].empty()) {
     std::printf("\nfailed jobs (first 20):\n");
     for (const nlohmann::json& f : j["failures"])
@@ -1044,6 +1087,9 @@ constexpr const char* kAllowTestJobsHelp =
     "poison "
     "and fail jobs kill or fail their worker on purpose). A campaign file cannot ask for them "
     "alone";
+constexpr const char* kRetryFailedHelp =
+    "put the jobs that failed for good back in the queue, attempts reset, before running (a "
+    "worker misconfigured or quarantined in an earlier run may have failed them)";
 constexpr const char* kCampaignExitCodes =
     "Exit codes: 0 the campaign is complete; 1 the run failed (a database write, the disk); 2 bad "
     "input, "
@@ -1082,6 +1128,7 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
                   "serve the live status page and JSON API on HOST:PORT (loopback)");
   run->add_flag("--new-campaign", ro->new_campaign, kNewCampaignHelp);
   run->add_flag("--allow-test-jobs", ro->allow_test_jobs, kAllowTestJobsHelp);
+  run->add_flag("--retry-failed", ro->retry_failed, kRetryFailedHelp);
   run->footer(kCampaignExitCodes);
   run->callback([ro, &exit_code] { exit_code = Run(*ro); });
 
@@ -1119,6 +1166,7 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   sch->add_option("--http-token", so->http_token, kHttpTokenHelp)->envname("VIDA_HTTP_TOKEN");
   sch->add_flag("--new-campaign", so->new_campaign, kNewCampaignHelp);
   sch->add_flag("--allow-test-jobs", so->allow_test_jobs, kAllowTestJobsHelp);
+  sch->add_flag("--retry-failed", so->retry_failed, kRetryFailedHelp);
   sch->footer(kCampaignExitCodes);
   sch->callback([so, &exit_code] { exit_code = RunScheduler(*so); });
 

@@ -787,6 +787,18 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
         e.Fail("batch_size", "must be >= 1 and at most 1000000");
       x.job_timeout_s = e.Number("job_timeout_s", x.job_timeout_s);
       e.CheckRange("job_timeout_s", x.job_timeout_s, 0.01, kMaxDay, "s");
+      if (e.Has("verify")) {
+        const MapReader v = e.Map("verify");
+        x.verify_fraction = v.Number("fraction", x.verify_fraction);
+        v.CheckRange("fraction", x.verify_fraction, 0, 1, "");
+        if (v.Has("seed")) {
+          const double seed = v.Number("seed");
+          if (seed < 0 || seed > 9007199254740992.0 || seed != std::floor(seed))
+            v.Fail("seed", "must be a whole number in [0, 2^53]");
+          x.verify_seed = static_cast<unsigned long long>(seed);
+        }
+        v.Finish();
+      }
       e.Finish();
     } else {
       top.Node("execution");

@@ -99,6 +99,11 @@ struct ExecutionSpec {
   int max_attempts = 3;        // attempts before a job is marked failed
   int batch_size = 256;        // results per database transaction (at most)
   double job_timeout_s = 600;  // a job still running after this long fails (not retried)
+  // Results checked, not trusted (docs/reliability.md): this share of finished jobs is run again
+  // on a worker of another name and the two results compared bit for bit (0: none).
+  double verify_fraction = 0.01;
+  // The generator that picks them; none: a fresh seed each run (a peer cannot predict which).
+  std::optional<unsigned long long> verify_seed;
 };
 
 // The analysis stages after the campaign (PHYSICS.md par. 7-8). Each is optional.

@@ -10,10 +10,12 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <random>
 
 #include "engine/common/overloaded.h"
 #include "proto/curve.h"
 #include "scheduler/status_summary.h"
+#include "store/trust.h"
 
 namespace vida::scheduler {
 
@@ -81,7 +83,10 @@ Scheduler::Scheduler(zmq::context_t& ctx, store::Store& store, SchedulerOptions 
       o_(std::move(options)),
       clock_(o_.clock ? *o_.clock : SystemClock::Default()),
       book_(BookOptions{o_.execution.lease_s, o_.execution.heartbeat_s, o_.execution.liveness,
-                        o_.execution.max_attempts, o_.prefetch_per_thread},
+                        o_.execution.max_attempts, o_.prefetch_per_thread,
+                        o_.execution.job_timeout_s, o_.execution.verify_fraction,
+                        o_.execution.verify_seed ? *o_.execution.verify_seed
+                                                 : std::random_device{}()},
             [this](size_t max) { return ReadPending(max); }) {}
 
 Scheduler::~Scheduler() = default;
@@ -292,7 +297,8 @@ Status Scheduler::OnHello(const std::string& identity, const proto::Hello& m, do
     Send(identity, proto::Refuse{*refused});
     return Status::Ok();
   }
-  if (auto r = store_.UpsertWorker(m.worker, m.host, m.pid, static_cast<int>(m.threads), "active");
+  if (auto r = store_.UpsertWorker(m.worker, m.host, m.pid, static_cast<int>(m.threads),
+                                   book_.quarantined(m.worker) ? "quarantined" : "active");
       !r)
     return r;
   links_[identity] = Link{m.worker};
@@ -413,7 +419,21 @@ Status Scheduler::Apply(Effects& fx, const std::vector<proto::Result>* results) 
         break;
       }
       case StoreWrite::Kind::kWorker:
-        if (auto r = store_.TouchWorker(w.worker, w.status); !r) return r;
+        if (auto r = store_.TouchWorker(
+                w.worker, book_.quarantined(w.worker) ? std::string("quarantined") : w.status);
+            !r)
+          return r;
+        break;
+      case StoreWrite::Kind::kVerify: {
+        VIDA_CHECK(results && w.item < results->size(), "a verification without its result");
+        if (auto r = Verify(w, (*results)[w.item]); !r) return r;
+        break;
+      }
+      case StoreWrite::Kind::kQuarantine:
+        if (auto r = store::RecordQuarantine(
+                store_, {w.worker, w.reason, w.attempts, static_cast<long>(w.item), 0, Wall()});
+            !r)
+          return Error{r.error()};
         break;
     }
   }
@@ -442,6 +462,37 @@ Status Scheduler::Apply(Effects& fx, const std::vector<proto::Result>* results) 
     book_.Unsent(batch.identity, batch.ids, &back);
     if (auto r = Apply(back); !r) return r;
   }
+  return Status::Ok();
+}
+
+Status Scheduler::Verify(const StoreWrite& w, const proto::Result& check) {
+  auto stored = store::StoredOutputs(store_, w.seq);
+  if (!stored) return Error{stored.error()};
+  store::VerificationRow v{w.seq, check.job, w.first_worker, w.worker, "match", std::nullopt};
+  if (!*stored || (*stored)->worker != w.first_worker) {
+    v.outcome = "withdrawn";  // the first result has gone since (its worker was found lying)
+    return Status(store::RecordVerification(store_, v));
+  }
+  v.detail = store::FirstDifference((*stored)->outputs, check);
+  if (v.detail) v.outcome = "mismatch";
+  if (auto r = store::RecordVerification(store_, v); !r) return Error{r.error()};
+  if (!v.detail) return Status::Ok();
+  ++mismatches_;
+  Log("verification of job " + check.job.substr(0, 12) + ": " + w.first_worker + "'s result " +
+      "differs from " + w.worker + "'s (" + *v.detail + ")");
+  Effects fx;
+  book_.Mismatch(w.first_worker, check.job, &fx);
+  if (auto r = Apply(fx); !r) return r;
+  // Every result of the worker found lying is withdrawn and its job run again.
+  auto jobs = store_.WithdrawResults(
+      w.first_worker, "result withdrawn: worker " + w.first_worker + " failed verification");
+  if (!jobs) return Error{jobs.error()};
+  const long n = static_cast<long>(jobs->size());
+  if (auto r = store::AddWithdrawn(store_, w.first_worker, n); !r) return Error{r.error()};
+  done_ -= n;
+  book_.Readd(std::move(jobs).value());
+  Log("withdrew the " + std::to_string(n) + " result(s) of worker " + w.first_worker +
+      ": their jobs run again on other workers");
   return Status::Ok();
 }
 
@@ -485,7 +536,10 @@ Status Scheduler::Tick() {
   const proto::Message hb = proto::Heartbeat{};
   for (const auto& [id, p] : book_.peers()) {
     Send(id, hb);
-    if (auto r = store_.TouchWorker(p.name, p.draining ? "draining" : "active"); !r) return r;
+    const char* status = book_.quarantined(p.name) ? "quarantined"
+                         : p.draining              ? "draining"
+                                                   : "active";
+    if (auto r = store_.TouchWorker(p.name, status); !r) return r;
   }
   // Jobs may have come back while every worker was busy.
   Effects more;

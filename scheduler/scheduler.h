@@ -125,6 +125,9 @@ class Scheduler {
   Status OnHello(const std::string& identity, const proto::Hello& m, double now);
   Status OnCredit(const std::string& identity, const proto::Credit& m, double now);
   Status OnResults(const std::string& identity, const proto::Results& m, double now);
+  // A check of a stored result by another worker (a kVerify write): compared bit for bit and
+  // recorded; a mismatch quarantines the first worker and withdraws its results.
+  Status Verify(const StoreWrite& w, const proto::Result& check);
   Status OnFailure(const std::string& identity, const proto::Failure& m, double now);
   Status OnHeartbeat(const std::string& identity, const proto::Heartbeat& m, double now);
   Status OnRecordRequest(const std::string& identity, const proto::RecordRequest& m);
@@ -183,7 +186,7 @@ class Scheduler {
   std::unordered_map<std::string, double> byes_;  // unknown identity -> last BYE (pruned by Tick)
   long unknown_dropped_ = 0, unknown_dropped_logged_ = 0;  // sends to sessions gone or unknown
   double last_drop_log_ = -1e300;
-  long total_ = 0, done_ = 0, failed_ = 0, duplicates_ = 0;
+  long total_ = 0, done_ = 0, failed_ = 0, duplicates_ = 0, mismatches_ = 0;
   double started_ = 0, last_flush_ = 0, last_tick_ = 0, last_report_ = 0;
   std::deque<std::pair<double, long>> rate_;    // (time, done) samples
   std::optional<nlohmann::json> status_cache_;  // the last summary sent (OnStatusRequest)

@@ -9,6 +9,7 @@
 #include "store/config_history.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
+#include "store/trust.h"
 
 namespace vida::scheduler {
 
@@ -137,6 +138,20 @@ Expected<nlohmann::json> StatusSummary(store::Store& st) {
                              {"gap_m", f.gap_m},
                              {"cor", f.cor},
                              {"sa_g", f.sa_g}});
+  // Results checked, not trusted: the quarantined workers and the verifications by outcome.
+  auto trust = store::ReadTrust(st);
+  if (!trust) return Error{trust.error()};
+  j["verification"] = {{"match", trust->matches},
+                       {"mismatch", trust->mismatches},
+                       {"withdrawn", trust->withdrawn}};
+  j["quarantined"] = nlohmann::json::array();
+  for (const store::QuarantineRow& q : trust->quarantined)
+    j["quarantined"].push_back({{"worker", q.worker},
+                                {"reason", q.reason},
+                                {"failures", q.failures},
+                                {"outcomes", q.outcomes},
+                                {"withdrawn", q.withdrawn},
+                                {"at", UtcTime(q.quarantined_at)}});
   return j;
 }
 

@@ -99,6 +99,28 @@ CREATE TABLE IF NOT EXISTS workers (
   last_seen    REAL NOT NULL DEFAULT ((julianday('now') - 2440587.5) * 86400.0)
 );
 
+-- Results checked, not trusted (docs/reliability.md): each re-run of a finished job on another
+-- worker and its outcome; each worker quarantined and why.
+CREATE TABLE IF NOT EXISTS verification (
+  id              INTEGER PRIMARY KEY,
+  job_seq         INTEGER NOT NULL REFERENCES jobs(seq),
+  job_id          TEXT NOT NULL,
+  first_worker    TEXT NOT NULL,
+  checking_worker TEXT NOT NULL,
+  outcome         TEXT NOT NULL CHECK (outcome = 'match' OR outcome = 'mismatch'
+                                      OR outcome = 'withdrawn'),
+  detail          TEXT,
+  checked_at      REAL NOT NULL
+);
+CREATE TABLE IF NOT EXISTS quarantine (
+  worker         TEXT PRIMARY KEY,
+  reason         TEXT NOT NULL,
+  failures       INTEGER NOT NULL,
+  outcomes       INTEGER NOT NULL,
+  withdrawn      INTEGER NOT NULL DEFAULT 0,
+  quarantined_at REAL NOT NULL
+);
+
 CREATE VIEW IF NOT EXISTS bifurcation AS
   SELECT j.design_point AS point, h.amplitude_ms2 AS amplitude, h.frequency_hz AS frequency,
          j.gap_m AS gap, j.cor, p.k, p.disp_m AS disp, p.vel_ms AS vel, hr.orbit_period,

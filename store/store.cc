@@ -730,13 +730,46 @@ Expected<long> Store::ResetLeases() {
   return n;
 }
 
+namespace {
+
+// The columns of a job as PendingJobs and WithdrawResults read them.
+constexpr const char* kJobColumns =
+    "SELECT seq, id, stage, kind, design_point, point_kind, coalesce(record_hash, ''), gap_m, cor,"
+    " sa_g, scale_factor, attempts, h.amplitude_ms2, h.frequency_hz, h.samples_per_period,"
+    " h.transient_periods, h.kept_periods FROM jobs LEFT JOIN harmonic_jobs h ON h.job_seq = seq";
+
+JobRow JobOfRow(sqlite3_stmt* st) {
+  JobRow j;
+  j.seq = sqlite3_column_int64(st, 0);
+  j.id = Col(st, 1);
+  j.stage = Col(st, 2);
+  j.kind = Col(st, 3);
+  j.design_point = sqlite3_column_int64(st, 4);
+  j.point_kind = Col(st, 5);
+  j.record_hash = Col(st, 6);
+  j.gap_m = sqlite3_column_double(st, 7);
+  j.cor = sqlite3_column_double(st, 8);
+  j.sa_g = sqlite3_column_double(st, 9);
+  j.scale_factor = sqlite3_column_double(st, 10);
+  j.attempts = sqlite3_column_int(st, 11);
+  if (sqlite3_column_type(st, 12) != SQLITE_NULL) {
+    HarmonicJob h;
+    h.amplitude_ms2 = sqlite3_column_double(st, 12);
+    h.frequency_hz = sqlite3_column_double(st, 13);
+    h.samples_per_period = sqlite3_column_int(st, 14);
+    h.transient_periods = sqlite3_column_int(st, 15);
+    h.kept_periods = sqlite3_column_int(st, 16);
+    j.harmonic = h;
+  }
+  return j;
+}
+
+}  // namespace
+
 Expected<std::vector<JobRow>> Store::PendingJobs(long after, int limit) {
-  auto st = Prepare(
-      "SELECT seq, id, stage, kind, design_point, point_kind, coalesce(record_hash, ''), gap_m, "
-      "cor,"
-      " sa_g, scale_factor, attempts, h.amplitude_ms2, h.frequency_hz, h.samples_per_period,"
-      " h.transient_periods, h.kept_periods FROM jobs LEFT JOIN harmonic_jobs h ON h.job_seq = seq"
-      " WHERE status = 'pending' AND seq > ? ORDER BY seq LIMIT ?");
+  static const std::string kSql =
+      std::string(kJobColumns) + " WHERE status = 'pending' AND seq > ? ORDER BY seq LIMIT ?";
+  auto st = Prepare(kSql);
   if (!st) return Error{st.error()};
   Bind(*st).Int(after).Int(limit);
   std::vector<JobRow> out;
@@ -744,31 +777,80 @@ Expected<std::vector<JobRow>> Store::PendingJobs(long after, int limit) {
     const int rc = sqlite3_step(*st);
     if (rc == SQLITE_DONE) break;
     if (rc != SQLITE_ROW) return Fault("reading pending jobs");
-    JobRow j;
-    j.seq = sqlite3_column_int64(*st, 0);
-    j.id = Col(*st, 1);
-    j.stage = Col(*st, 2);
-    j.kind = Col(*st, 3);
-    j.design_point = sqlite3_column_int64(*st, 4);
-    j.point_kind = Col(*st, 5);
-    j.record_hash = Col(*st, 6);
-    j.gap_m = sqlite3_column_double(*st, 7);
-    j.cor = sqlite3_column_double(*st, 8);
-    j.sa_g = sqlite3_column_double(*st, 9);
-    j.scale_factor = sqlite3_column_double(*st, 10);
-    j.attempts = sqlite3_column_int(*st, 11);
-    if (sqlite3_column_type(*st, 12) != SQLITE_NULL) {
-      HarmonicJob h;
-      h.amplitude_ms2 = sqlite3_column_double(*st, 12);
-      h.frequency_hz = sqlite3_column_double(*st, 13);
-      h.samples_per_period = sqlite3_column_int(*st, 14);
-      h.transient_periods = sqlite3_column_int(*st, 15);
-      h.kept_periods = sqlite3_column_int(*st, 16);
-      j.harmonic = h;
-    }
-    out.push_back(std::move(j));
+    out.push_back(JobOfRow(*st));
   }
   return out;
+}
+
+Expected<std::vector<JobRow>> Store::WithdrawResults(const std::string& worker,
+                                                     const std::string& reason) {
+  if (auto b = Begin(); !b) return Error{b.error()};
+  // The open transaction's sums go into result_totals first: the table is summed anew from the
+  // results below, which then counts them once.
+  if (auto w = WritePendingTotals(); !w) return Error{w.error()};
+  std::vector<long> seqs;
+  {
+    auto st = Prepare("SELECT job_seq FROM results WHERE worker = ? ORDER BY job_seq");
+    if (!st) return Error{st.error()};
+    Bind(*st).Text(worker);
+    while (true) {
+      const int rc = sqlite3_step(*st);
+      if (rc == SQLITE_DONE) break;
+      if (rc != SQLITE_ROW) return WriteFault("finding the results of a worker");
+      seqs.push_back(sqlite3_column_int64(*st, 0));
+    }
+  }
+  if (seqs.empty()) return std::vector<JobRow>{};
+  for (const char* sql :
+       {"DELETE FROM poincare WHERE job_seq IN (SELECT job_seq FROM results WHERE worker = ?)",
+        "DELETE FROM harmonic_results WHERE job_seq IN"
+        " (SELECT job_seq FROM results WHERE worker = ?)"}) {
+    auto st = Prepare(sql);
+    if (!st) return Error{st.error()};
+    Bind(*st).Text(worker);
+    VIDA_STEP(*st, "withdrawing the results of a worker");
+  }
+  {
+    auto st = Prepare(
+        "UPDATE jobs SET status = 'pending', worker = NULL, lease_deadline = NULL, error = ?,"
+        " updated_at = ? WHERE seq IN (SELECT job_seq FROM results WHERE worker = ?)");
+    if (!st) return Error{st.error()};
+    Bind(*st).Text(reason).Real(Now()).Text(worker);
+    VIDA_STEP(*st, "withdrawing the results of a worker");
+  }
+  {
+    auto st = Prepare("DELETE FROM results WHERE worker = ?");
+    if (!st) return Error{st.error()};
+    Bind(*st).Text(worker);
+    VIDA_STEP(*st, "withdrawing the results of a worker");
+  }
+  if (auto r = Exec(ResultTotalsResumSql()); !r) return WriteFault("summing the results anew");
+  writes_ += static_cast<int>(seqs.size());
+  static const std::string kOne = std::string(kJobColumns) + " WHERE seq = ?";
+  std::vector<JobRow> jobs;
+  jobs.reserve(seqs.size());
+  for (const long seq : seqs) {
+    auto st = Prepare(kOne);
+    if (!st) return Error{st.error()};
+    Bind(*st).Int(seq);
+    if (sqlite3_step(*st) != SQLITE_ROW) return WriteFault("reading a withdrawn job");
+    jobs.push_back(JobOfRow(*st));
+    sqlite3_reset(*st);
+  }
+  return jobs;
+}
+
+Expected<long> Store::RetryFailed() {
+  if (auto b = Begin(); !b) return Error{b.error()};
+  auto st = Prepare(
+      "UPDATE jobs SET status = 'pending', attempts = 0, worker = NULL, lease_deadline = NULL,"
+      " error = NULL, updated_at = ? WHERE status = 'failed'");
+  if (!st) return Error{st.error()};
+  Bind(*st).Real(Now());
+  VIDA_STEP(*st, "putting the failed jobs back");
+  const long n = sqlite3_changes(db_);
+  ++writes_;
+  return n;
 }
 
 Expected<long> Store::JobSeq(const std::string& id) {
@@ -946,7 +1028,11 @@ Expected<bool> Store::UpsertWorker(const std::string& id, const std::string& hos
 
 Expected<bool> Store::TouchWorker(const std::string& id, const std::string& status) {
   if (auto b = Begin(); !b) return b;
-  auto st = Prepare("UPDATE workers SET status = ?, last_seen = ? WHERE id = ?");
+  // A worker quarantined in this run stays so, whatever its sessions do next (a new run's HELLO
+  // makes it active again: UpsertWorker).
+  auto st = Prepare(
+      "UPDATE workers SET status = CASE status WHEN 'quarantined' THEN status ELSE ? END,"
+      " last_seen = ? WHERE id = ?");
   if (!st) return Error{st.error()};
   Bind(*st).Text(status).Real(Now()).Text(id);
   VIDA_STEP(*st, "updating a worker");
@@ -958,7 +1044,7 @@ Expected<StatusCounts> Store::Counts() {
   // Without a scan of the jobs (`vida status` on 10^7 jobs in well under a second): count(*) of a
   // table walks its b-tree's pages, not its rows; the leased and failed jobs are few and counted
   // on the jobs_status index; a job is done exactly when the results table holds its row
-  // (Complete writes both in one transaction, and nothing deletes either), so the done jobs are
+  // (Complete writes both in one transaction, and WithdrawResults undoes both in one), so the done jobs are
   // count(*) of the results; the pending ones are the rest.
   // count(*) of the results walks every page of the table (~1 s at 10^7 results); the
   // results of a database that has result_totals are its sum, the same count in every

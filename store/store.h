@@ -186,6 +186,14 @@ class Store {
   // worker.
   Expected<std::vector<bool>> CompleteBatch(const std::vector<ResultRow>& rows);
   Expected<bool> Fail(long job, int attempts, const std::string& reason);
+  // Every stored result of `worker` (one found to lie, docs/reliability.md) is withdrawn: its
+  // rows deleted, their jobs pending again with `reason` as their error, result_totals summed
+  // anew; returns those jobs (by seq) for the queue. In the open transaction.
+  Expected<std::vector<JobRow>> WithdrawResults(const std::string& worker,
+                                                const std::string& reason);
+  // Every failed job pending again with no attempts (`vida run --retry-failed`); returns how
+  // many. In the open transaction.
+  Expected<long> RetryFailed();
   Expected<bool> UpsertWorker(const std::string& id, const std::string& host, long pid, int threads,
                               const std::string& status);
   Expected<bool> TouchWorker(const std::string& id, const std::string& status);

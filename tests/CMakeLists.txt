@@ -108,6 +108,12 @@ add_test(NAME attack_hostile_peers
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/attack_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 set_tests_properties(attack_hostile_peers PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
+# No single peer can stall, drain or wreck a campaign: a 4096-thread hoarder, a peer failing
+# every job, made-up results caught by verification, --retry-failed (docs/reliability.md).
+add_test(NAME trust_hostile_peers
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/trust_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(trust_hostile_peers PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
 # No SQL text outside store/ (issue 12, item 4): fails naming file:line of each statement.
 add_test(NAME sql_outside_store
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sql_outside_store_test.py ${CMAKE_SOURCE_DIR})

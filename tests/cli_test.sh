@@ -431,12 +431,13 @@ expect 2 "edited.db: reading the workers: column 'threads' holds 'many', not an 
 # ... and a table the report reads gone is an error naming the database, not an empty plot.
 python3 -c "import sqlite3; c = sqlite3.connect('$tmp/edited.db'); c.executescript('UPDATE workers SET threads = 1; DROP TABLE fragility_surface')"
 expect 2 "edited.db: database error while preparing .*no such table: fragility_surface" "$vida" report --db "$tmp/edited.db" -o "$tmp/edited.html"
-# execution.job_timeout_s: a job running past it is FAILED with the reason, and not retried.
+# execution.job_timeout_s: a job running past it is FAILED with the reason, once on each of the
+# two workers (a failure is retried on another worker before it is final), never twice on one.
 sed 's/design: {type: benchmark, jobs: 3}/design: {type: benchmark, jobs: 2, work_s: 5}/' "$tmp/bench.yaml" \
   | sed 's/^execution: {\(.*\)}/execution: {\1, job_timeout_s: 0.2}/' > "$tmp/timeout.yaml"
 grep -q "job_timeout_s: 0.2" "$tmp/timeout.yaml" && grep -q "work_s: 5" "$tmp/timeout.yaml" && ok || bad "timeout.yaml not made"
 start=$(date +%s)
-"$vida" run --allow-test-jobs "$tmp/timeout.yaml" --db "$tmp/timeout.db" > "$tmp/timeout.out" 2>&1
+"$vida" run --allow-test-jobs --workers 2 "$tmp/timeout.yaml" --db "$tmp/timeout.db" > "$tmp/timeout.out" 2>&1
 [ $(( $(date +%s) - start )) -lt 5 ] && ok || bad "timed-out jobs were not stopped at their limit"
 rows=$(python3 -c "import sqlite3; print(sqlite3.connect('$tmp/timeout.db').execute(\"SELECT status, attempts, error FROM jobs\").fetchall())")
 python3 - "$rows" <<'PY' && ok || bad "timed-out jobs: $rows"
@@ -444,8 +445,9 @@ import ast, sys
 rows = ast.literal_eval(sys.argv[1])
 assert len(rows) == 2, rows
 for status, attempts, error in rows:
-    assert status == "failed" and attempts == 1, rows
+    assert status == "failed" and attempts == 2, rows
     assert error.startswith("time limit of 0.2 s exceeded"), rows
+    assert error.endswith("(attempt 2 of 3, on 2 workers)"), rows
 PY
 
 echo "cli_test: $pass passed, $fail failed"

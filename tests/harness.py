@@ -40,11 +40,15 @@ model:{MODEL}records:
 design:
   type: grid
   factors: {{gap: [0.04, 0.06], cor: [0.3, 0.7], sa: [1.5, 2.5]}}
-execution: {{heartbeat_s: 0.2, liveness: 10, max_attempts: 3}}
+execution: {{heartbeat_s: 0.2, liveness: 10, max_attempts: 3, verify: {{fraction: 0}}}}
 """)
 
 
 def bench_config(name, jobs, work_s, extra="", execution="heartbeat_s: 0.2, liveness: 10, max_attempts: 3"):
+    # Verification re-runs a random share of finished jobs: off unless the test asks for it, so
+    # that each test's jobs take the same paths on every run.
+    if "verify" not in execution:
+        execution += ", verify: {fraction: 0}"
     return write(name + ".yaml", f"""campaign: {{name: {name}}}
 model:{MODEL}records:
   synthetic: {{count: 1, duration: 2}}

@@ -186,8 +186,8 @@ TEST_F(JobBookTest, MaxAttemptsFailsTheJobWithTheReason) {
     const auto failed = Writes(fx, Kind::kFail);
     ASSERT_EQ(failed.size(), 1u);
     EXPECT_EQ(failed[0].attempts, 3);
-    EXPECT_EQ(failed[0].reason, "worker w3 lost (killed) (attempt 3 of 3)");
-    EXPECT_TRUE(Logged(fx, "job j0 failed: worker w3 lost (killed) (attempt 3 of 3)"));
+    EXPECT_EQ(failed[0].reason, "worker w3 lost (killed) (attempt 3 of 3, on 3 workers)");
+    EXPECT_TRUE(Logged(fx, "job j0 failed: worker w3 lost (killed) (attempt 3 of 3, on 3 workers)"));
   }
   EXPECT_TRUE(Book().Finished());
 }
@@ -337,14 +337,19 @@ TEST_F(JobBookTest, UnsentJobsGoBackUnchargedAndTheCreditIsCut) {
 }
 
 TEST_F(JobBookTest, JobsGoInMessagesOfAtMost256) {
-  Jobs(600);
-  Effects fx;
-  ASSERT_FALSE(Book().Hello("a", "a", 300, Now(), &fx));
-  Book().Credit("a", 600, Now(), &fx);
-  ASSERT_EQ(fx.sends.size(), 3u);
-  EXPECT_EQ(fx.sends[0].ids.size(), 256u);
-  EXPECT_EQ(fx.sends[2].ids.size(), 88u);
-  EXPECT_EQ(Writes(fx, Kind::kLease).size(), 600u);
+  Jobs(5000);
+  std::vector<std::string> held = Join("a", 300, 600);
+  size_t most = 0;
+  for (int round = 0; round < 12; ++round) {
+    Effects fx;
+    for (size_t i = 0; i < held.size(); ++i) Book().Result("a", held[i], i, &fx);
+    Book().Credit("a", static_cast<long>(held.size()), Now(), &fx);
+    for (const auto& m : fx.sends) EXPECT_LE(m.ids.size(), JobBook::kJobsPerMessage);
+    held = Sent(fx, "a");
+    if (held.size() > JobBook::kJobsPerMessage) EXPECT_GE(fx.sends.size(), 2u);
+    most = std::max(most, held.size());
+  }
+  EXPECT_EQ(most, 600u);  // 300 threads x 2, earned by the results returned
 }
 
 // Batched leases: a peer that returns its results earns a window of kHoldS of its measured rate
@@ -400,6 +405,237 @@ TEST_F(JobBookTest, NoneOfFiftyWorkersStarves) {
   for (const auto& [who, beat] : first_jobs_at)
     EXPECT_LE(beat, who == name(49) ? 10 + 2 : 2) << who << " waited";
   for (const auto& [who, ids] : held) EXPECT_FALSE(ids.empty()) << who << " starved at the end";
+}
+
+// Slow start: the window is earned by results returned, whatever the peer declares. A peer that
+// says 4096 threads and returns nothing keeps kInitialWindow jobs; an honest worker that joins
+// after it gets the rest of the campaign.
+TEST_F(JobBookTest, DeclaredThreadsAreABoundNotAGrant) {
+  Jobs(3000);
+  const auto hoarded = Join("hoarder", 4096, 8192);
+  EXPECT_EQ(static_cast<long>(hoarded.size()), JobBook::kInitialWindow);
+  std::vector<std::string> held = Join("honest", 2, 4);
+  ASSERT_EQ(held.size(), 4u);
+  long done = 0;
+  for (int round = 0; round < 200 && !held.empty(); ++round) {
+    clock_.Advance(0.05);
+    Effects fx;
+    Beat("hoarder", hoarded);
+    for (size_t i = 0; i < held.size(); ++i) Book().Result("honest", held[i], i, &fx);
+    done += static_cast<long>(held.size());
+    Book().Credit("honest", static_cast<long>(held.size()), Now(), &fx);
+    Book().Credit("hoarder", 8192, Now(), &fx);
+    EXPECT_TRUE(Sent(fx, "hoarder").empty()) << "round " << round;
+    held = Sent(fx, "honest");
+  }
+  EXPECT_EQ(done, 3000 - JobBook::kInitialWindow);
+  EXPECT_EQ(Book().peer("hoarder")->jobs.size(), static_cast<size_t>(JobBook::kInitialWindow));
+}
+
+// A lease has an age limit that heartbeats do not renew: job_timeout_s (+ heartbeat_s x liveness
+// with nothing held before it). Past it the job goes to another worker, charged, and the holder's
+// earned window starts again.
+TEST_F(JobBookTest, LeaseRevokedPastItsAgeLimitWhateverTheHeartbeats) {
+  o_.job_timeout_s = 100;
+  Jobs(1);
+  ASSERT_EQ(Join("a", 1, 1), std::vector<std::string>{"j0"});
+  Join("b", 1, 0);
+  Effects fx;
+  for (int s = 0; s < 103; ++s) {  // 100 + 1 x 3
+    clock_.Advance(1);
+    Beat("a", {"j0"}, {"j0"});
+    Beat("b", {});
+    Book().Tick(Now(), &fx);
+  }
+  EXPECT_TRUE(Writes(fx, Kind::kRequeue).empty());
+  clock_.Advance(1);
+  Beat("a", {"j0"}, {"j0"});
+  Beat("b", {});
+  Book().Tick(Now(), &fx);
+  const auto back = Writes(fx, Kind::kRequeue);
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_EQ(back[0].seq, 1);
+  EXPECT_EQ(back[0].attempts, 1);
+  EXPECT_EQ(back[0].reason, "lease revoked: held 104 s, past its age limit");
+  EXPECT_EQ(Book().peer("a")->earned, std::min(JobBook::kInitialWindow, 2L));
+  Effects late;
+  Book().Credit("a", 1, Now(), &late);
+  EXPECT_TRUE(Sent(late, "a").empty());  // a is not given j0 again while b may take it
+  Book().Credit("b", 1, Now(), &late);
+  EXPECT_EQ(Sent(late, "b"), std::vector<std::string>{"j0"});
+}
+
+// A job a worker fails is retried on another worker, even when the failure is permanent, and is
+// failed for good when max_attempts distinct workers failed it.
+TEST_F(JobBookTest, AFailedJobIsRetriedOnOtherWorkersUpToMaxAttemptsDistinct) {
+  Jobs(1);
+  Join("a", 1, 1);
+  Join("b", 1, 1);  // nothing for b yet
+  Join("c", 1, 1);
+  Effects fx;
+  Book().Failure("a", "j0", /*retryable=*/false, "simulation failed: y", &fx);
+  EXPECT_TRUE(Writes(fx, Kind::kFail).empty());
+  ASSERT_EQ(Writes(fx, Kind::kRequeue).size(), 1u);
+  Effects again;
+  Book().Credit("a", 1, Now(), &again);
+  EXPECT_TRUE(Sent(again, "a").empty());  // a failed it: not a's again
+  Book().Credit("b", 1, Now(), &again);
+  ASSERT_EQ(Sent(again, "b"), std::vector<std::string>{"j0"});
+  Book().Failure("b", "j0", /*retryable=*/true, "worker error: x", &again);
+  Book().Credit("b", 1, Now(), &again);
+  Book().Credit("c", 1, Now(), &again);
+  EXPECT_EQ(Sent(again, "c"), std::vector<std::string>{"j0"});
+  Effects last;
+  Book().Failure("c", "j0", /*retryable=*/false, "simulation failed: y", &last);
+  const auto failed = Writes(last, Kind::kFail);
+  ASSERT_EQ(failed.size(), 1u);
+  EXPECT_EQ(failed[0].reason, "simulation failed: y (attempt 3 of 3, on 3 workers)");
+  EXPECT_TRUE(Book().Finished());
+}
+
+// A job waiting for another worker when the others leave is settled by Tick: a permanent failure
+// fails for good, a retryable one may go back to the worker that failed it.
+TEST_F(JobBookTest, ARetryNoConnectedWorkerMayTakeIsSettledByTick) {
+  Jobs(2);
+  Join("a", 1, 2);  // j0, j1
+  Join("b", 1, 0);
+  Effects fx;
+  Book().Failure("a", "j0", /*retryable=*/false, "simulation failed: y", &fx);
+  Book().Failure("a", "j1", /*retryable=*/true, "worker error: x", &fx);
+  EXPECT_TRUE(Writes(fx, Kind::kFail).empty());
+  Effects gone;
+  Book().Leave("b", &gone);
+  Beat("a", {});
+  Book().Tick(Now(), &gone);
+  const auto failed = Writes(gone, Kind::kFail);
+  ASSERT_EQ(failed.size(), 1u);
+  EXPECT_EQ(failed[0].seq, 1);
+  EXPECT_EQ(failed[0].reason, "simulation failed: y");
+  Book().Credit("a", 2, Now(), &gone);
+  EXPECT_EQ(Sent(gone, "a"), std::vector<std::string>{"j1"});
+}
+
+// A worker that fails every job while another returns results is quarantined after
+// kQuarantineMinFailures failures: no more jobs for it (nor for a new session of its name), and
+// every job it failed is done by the honest worker.
+TEST_F(JobBookTest, AWorkerFailingFarMoreThanTheRestIsQuarantined) {
+  Jobs(300);
+  std::vector<std::string> bad = Join("bad", 4, 8);
+  std::vector<std::string> good = Join("good", 2, 4);
+  bool quarantined = false;
+  long failed_for_good = 0, done = 0;
+  for (int round = 0; round < 400; ++round) {
+    clock_.Advance(0.01);
+    Effects fx;
+    for (const auto& id : bad) Book().Failure("bad", id, /*retryable=*/false, "no records", &fx);
+    for (size_t i = 0; i < good.size(); ++i) Book().Result("good", good[i], i, &fx);
+    done += static_cast<long>(good.size());
+    Book().Credit("bad", static_cast<long>(bad.size()), Now(), &fx);
+    Book().Credit("good", static_cast<long>(good.size()), Now(), &fx);
+    failed_for_good += static_cast<long>(Writes(fx, Kind::kFail).size());
+    if (!Writes(fx, Kind::kQuarantine).empty()) {
+      quarantined = true;
+      EXPECT_EQ(Writes(fx, Kind::kQuarantine)[0].worker, "bad");
+      EXPECT_TRUE(Logged(fx, "worker bad quarantined: "));
+    }
+    bad = Sent(fx, "bad");
+    good = Sent(fx, "good");
+    if (quarantined) EXPECT_TRUE(bad.empty());
+    if (Book().Finished()) break;
+  }
+  EXPECT_TRUE(quarantined);
+  EXPECT_TRUE(Book().quarantined("bad"));
+  EXPECT_EQ(failed_for_good, 0);
+  EXPECT_EQ(done, 300);
+  EXPECT_GE(Book().workers().at("bad").failures, JobBook::kQuarantineMinFailures);
+  Jobs(1);
+  Book().Restart();
+  Effects fx;
+  EXPECT_FALSE(Book().Hello("bad2", "bad", 1, Now(), &fx));  // a new session, the same name
+  Book().Credit("bad2", 2, Now(), &fx);
+  EXPECT_TRUE(Sent(fx, "bad2").empty());
+}
+
+// When every worker fails (a broken campaign), nobody is quarantined: the jobs fail for good.
+TEST_F(JobBookTest, NobodyIsQuarantinedWhenEveryWorkerFails) {
+  Jobs(200);
+  std::map<std::string, std::vector<std::string>> held;
+  held["a"] = Join("a", 2, 4);
+  held["b"] = Join("b", 2, 4);
+  long failed = 0;
+  for (int round = 0; round < 500 && !Book().Finished(); ++round) {
+    Effects fx;
+    for (auto& [who, ids] : held)
+      for (const auto& id : ids) Book().Failure(who, id, /*retryable=*/false, "bad model", &fx);
+    for (auto& [who, ids] : held) Book().Credit(who, static_cast<long>(ids.size()), Now(), &fx);
+    EXPECT_TRUE(Writes(fx, Kind::kQuarantine).empty());
+    failed += static_cast<long>(Writes(fx, Kind::kFail).size());
+    for (auto& [who, ids] : held) ids = Sent(fx, who);
+  }
+  EXPECT_EQ(failed, 200);  // each on both workers
+}
+
+// Verification: a completed job is run again by a worker of another name (never its own), and the
+// answer comes back as a kVerify write naming both; a mismatch quarantines the first worker.
+TEST_F(JobBookTest, VerificationRunsAJobAgainOnAnotherWorker) {
+  o_.verify_fraction = 1.0;
+  Jobs(2);
+  ASSERT_EQ(Join("a", 1, 1), std::vector<std::string>{"j0"});
+  Join("b", 1, 0);
+  Effects fx;
+  Book().Result("a", "j0", 0, &fx);
+  ASSERT_EQ(Writes(fx, Kind::kComplete).size(), 1u);
+  EXPECT_FALSE(Book().Finished());
+  Book().Credit("a", 1, Now(), &fx);
+  EXPECT_EQ(Sent(fx, "a"), std::vector<std::string>{"j1"});  // not its own check
+  Book().Credit("b", 1, Now(), &fx);
+  EXPECT_EQ(Sent(fx, "b"), std::vector<std::string>{"j0"});
+  EXPECT_TRUE(Writes(fx, Kind::kLease).size() == 1u) << "a check is not a lease of the job";
+  Effects check;
+  Book().Result("b", "j0", 3, &check);
+  const auto v = Writes(check, Kind::kVerify);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_EQ(v[0].seq, 1);
+  EXPECT_EQ(v[0].worker, "b");
+  EXPECT_EQ(v[0].first_worker, "a");
+  EXPECT_EQ(v[0].item, 3u);
+  EXPECT_TRUE(Writes(check, Kind::kComplete).empty());
+  Book().Mismatch("a", "j0", &check);
+  EXPECT_TRUE(Book().quarantined("a"));
+  ASSERT_EQ(Writes(check, Kind::kQuarantine).size(), 1u);
+  EXPECT_EQ(Writes(check, Kind::kRequeue).size(), 1u);  // j1 back, uncharged
+  EXPECT_EQ(Writes(check, Kind::kRequeue)[0].attempts, 0);
+}
+
+TEST_F(JobBookTest, AloneAWorkerIsNotVerifiedAndTheCampaignEnds) {
+  o_.verify_fraction = 1.0;
+  Jobs(3);
+  auto held = Join("a", 1, 3);
+  Effects fx;
+  for (size_t i = 0; i < held.size(); ++i) Book().Result("a", held[i], i, &fx);
+  EXPECT_EQ(Book().unverified(), static_cast<long>(held.size()));
+  Book().Credit("a", 3, Now(), &fx);
+  for (size_t i = 0; i < Sent(fx, "a").size(); ++i) Book().Result("a", Sent(fx, "a")[i], i, &fx);
+  EXPECT_TRUE(Book().Finished());
+}
+
+TEST_F(JobBookTest, VerificationPicksTheShareAskedFor) {
+  o_.verify_fraction = 0.1;
+  Jobs(20000);
+  std::vector<std::string> held = Join("a", 4, 8);
+  Join("b", 1, 0);
+  long picked = 0, completed = 0;
+  while (!held.empty()) {
+    Effects fx;
+    for (size_t i = 0; i < held.size(); ++i) Book().Result("a", held[i], i, &fx);
+    completed += static_cast<long>(held.size());
+    Book().Credit("a", static_cast<long>(held.size()), Now(), &fx);
+    held = Sent(fx, "a");
+  }
+  picked = static_cast<long>(Book().verifications_waiting());
+  EXPECT_EQ(completed, 20000);
+  // Binomial(20000, 0.1): sd 42; the seeded generator gives the same count on every run.
+  EXPECT_NEAR(picked, 2000, 170);
 }
 
 }  // namespace
