@@ -39,6 +39,7 @@
 #include "store/stage_tables.h"
 #include "store/store.h"
 #include "store/trust.h"
+#include "worker/job_runner.h"
 #include "worker/worker.h"
 
 namespace vida::cli {
@@ -394,6 +395,17 @@ scheduler::SchedulerOptions Options(const scheduler::PreparedCampaign& c, const 
     return j;
   };
   o.log = [](const std::string& s) { LogLine("scheduler", s); };
+  // The referee of a verification whose two results differ: the scheduler runs the job itself,
+  // with the code a worker runs (test jobs only where the command line allowed them).
+  auto runner = worker::JobRunner::Make(c.model_json, c.integrator_json,
+                                        {c.benchmark, /*referee=*/true});
+  if (!runner) RunFailed("the campaign's model cannot be run: " + runner.error());
+  o.referee = [runner = std::move(runner).value(), timeout = c.spec.execution.job_timeout_s](
+                  const proto::Job& job, const motion::Record* record) -> Expected<proto::Result> {
+    worker::JobOutcome out = runner->Run(job, record, timeout);
+    if (!out.result) return Error{out.message};
+    return std::move(*out.result);
+  };
   return o;
 }
 

@@ -87,6 +87,16 @@
         ws.map((w) => [w.id, w.host, w.threads, w.status, w.jobs_done, fmt(w.jobs_per_s, 3), fmt(w.cpu_s, 3),
           `${fmt(w.last_seen_s_ago, 2)} s ago`])));
     else wrap.append(el("p", { class: "empty" }, "No worker has joined."));
+    const qs = s.quarantined || [];
+    if (qs.length) {
+      wrap.append(el("h3", {}, `Quarantined workers (${qs.length})`));
+      wrap.append(table(["worker", "why", "failures", "outcomes", "results withdrawn and run again"],
+        qs.map((q) => [q.worker, q.reason, q.failures, q.outcomes, q.withdrawn])));
+    }
+    const v = s.verification;
+    if (v && v.match + v.mismatch + v.withdrawn > 0)
+      wrap.append(el("p", {}, `Verification: ${v.match + v.mismatch} result(s) run again on another worker, ` +
+        `${v.match} the same bits, ${v.mismatch} different.`));
     const fs = s.failures || [];
     wrap.append(el("h3", {}, `Failures (${fs.length})`));
     if (fs.length)

@@ -16,6 +16,7 @@
 #include "store/reads.h"
 #include "store/stage_tables.h"
 #include "store/store.h"
+#include "store/trust.h"
 
 namespace vida::report {
 
@@ -83,6 +84,19 @@ Expected<json> Status(store::Store& st) {
                        {"jobs_per_s", OrNull(w.jobs_per_s)},
                        {"cpu_s", w.cpu_s}});
   s["workers"] = workers;
+  auto trust = store::ReadTrust(st);
+  if (!trust) return Error{trust.error()};
+  json quarantined = json::array();
+  for (const store::QuarantineRow& q : trust->quarantined)
+    quarantined.push_back({{"worker", q.worker},
+                           {"reason", q.reason},
+                           {"failures", q.failures},
+                           {"outcomes", q.outcomes},
+                           {"withdrawn", q.withdrawn}});
+  s["quarantined"] = quarantined;
+  s["verification"] = {{"match", trust->matches},
+                       {"mismatch", trust->mismatches},
+                       {"withdrawn", trust->withdrawn}};
   auto failed = store::Failures(st, 500);
   if (!failed) return Error{failed.error()};
   json failures = json::array();

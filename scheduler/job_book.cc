@@ -430,6 +430,7 @@ void JobBook::Result(const std::string& identity, const std::string& job, size_t
   if (verify) {
     w.kind = StoreWrite::Kind::kVerify;
     w.first_worker = std::move(l->second.first_worker);
+    w.job = l->second.job;
   }
   std::optional<store::JobRow> recheck;
   if (!verify && o_.verify_fraction > 0 &&

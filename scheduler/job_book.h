@@ -96,7 +96,8 @@ struct StoreWrite {
   std::string worker, reason, status;
   size_t item = 0;
   bool duplicate = false;    // kComplete: the session's second answer (the store keeps the first)
-  std::string first_worker;  // kVerify
+  std::string first_worker;            // kVerify
+  std::optional<store::JobRow> job;    // kVerify: the job checked
 };
 
 struct Effects {

@@ -474,24 +474,89 @@ Status Scheduler::Verify(const StoreWrite& w, const proto::Result& check) {
     return Status(store::RecordVerification(store_, v));
   }
   v.detail = store::FirstDifference((*stored)->outputs, check);
-  if (v.detail) v.outcome = "mismatch";
-  if (auto r = store::RecordVerification(store_, v); !r) return Error{r.error()};
-  if (!v.detail) return Status::Ok();
+  if (!v.detail) return Status(store::RecordVerification(store_, v));
+  v.outcome = "mismatch";
   ++mismatches_;
   Log("verification of job " + check.job.substr(0, 12) + ": " + w.first_worker + "'s result " +
-      "differs from " + w.worker + "'s (" + *v.detail + ")");
+      "differs from " + w.worker + "'s (" + *v.detail + ")" +
+      (o_.referee ? "; the scheduler runs it to tell which is wrong" : ""));
+  Dispute d{std::move(v), (*stored)->outputs, check, {}};
+  if (!o_.referee) {
+    // No referee: the first result is presumed wrong.
+    d.row.wrong_worker = d.row.first_worker;
+    if (auto r = store::RecordVerification(store_, d.row); !r) return Error{r.error()};
+    return Convict(d.row.first_worker, d.row.job_id, "its result of job " +
+                                                         d.row.job_id.substr(0, 12) +
+                                                         " differs from another worker's");
+  }
+  VIDA_CHECK(w.job.has_value(), "a verification without its job");
+  std::shared_ptr<motion::Record> record;
+  if (w.job->kind == "simulation") {
+    record = std::make_shared<motion::Record>();
+    auto found = store_.RecordSamples(w.job->record_hash, &record->dt, &record->accel, &record->name);
+    if (!found) return Error{found.error()};
+    if (!*found) record.reset();
+  }
+  d.verdict = std::async(std::launch::async, [referee = o_.referee, job = o_.make_job(*w.job),
+                                              record] { return referee(job, record.get()); });
+  disputes_.push_back(std::move(d));
+  return Status::Ok();
+}
+
+Status Scheduler::SettleDisputes(bool wait) {
+  while (!disputes_.empty()) {
+    Dispute& d = disputes_.front();
+    if (!wait && d.verdict.wait_for(std::chrono::seconds(0)) != std::future_status::ready)
+      return Status::Ok();
+    const Expected<proto::Result> ruling = d.verdict.get();
+    Dispute settled = std::move(d);
+    disputes_.pop_front();
+    store::VerificationRow& v = settled.row;
+    const std::string job = v.job_id.substr(0, 12);
+    if (!ruling) {
+      // Nobody is convicted on a ruling that could not be made; the stored result stands.
+      v.detail = *v.detail + "; the referee could not run it: " + ruling.error();
+      if (auto r = store::RecordVerification(store_, v); !r) return Error{r.error()};
+      Log("verification of job " + job + " left open: the referee could not run it (" +
+          ruling.error() + ")");
+      continue;
+    }
+    const bool first_right = !store::FirstDifference(*ruling, settled.first);
+    const bool check_right = !store::FirstDifference(*ruling, settled.check);
+    std::vector<std::string> wrong;
+    if (!first_right) wrong.push_back(v.first_worker);
+    if (!check_right) wrong.push_back(v.checking_worker);
+    v.wrong_worker = wrong.size() == 2   ? v.first_worker + "," + v.checking_worker
+                     : wrong.size() == 1 ? wrong[0]
+                                         : std::string();
+    if (auto r = store::RecordVerification(store_, v); !r) return Error{r.error()};
+    for (const std::string& worker : wrong)
+      if (auto r = Convict(worker, v.job_id,
+                           "its result of job " + job +
+                               " differs from the scheduler's own run (verification)");
+          !r)
+        return r;
+  }
+  return Status::Ok();
+}
+
+Status Scheduler::Convict(const std::string& worker, const std::string& job,
+                          const std::string& why) {
+  if (book_.quarantined(worker)) return Status::Ok();
   Effects fx;
-  book_.Mismatch(w.first_worker, check.job, &fx);
+  book_.Mismatch(worker, job, &fx);
+  for (StoreWrite& w : fx.writes)
+    if (w.kind == StoreWrite::Kind::kQuarantine) w.reason = why;
   if (auto r = Apply(fx); !r) return r;
-  // Every result of the worker found lying is withdrawn and its job run again.
-  auto jobs = store_.WithdrawResults(
-      w.first_worker, "result withdrawn: worker " + w.first_worker + " failed verification");
+  // Every result of a worker found lying is withdrawn and its job run again.
+  auto jobs = store_.WithdrawResults(worker, "result withdrawn: worker " + worker +
+                                                 " failed verification");
   if (!jobs) return Error{jobs.error()};
   const long n = static_cast<long>(jobs->size());
-  if (auto r = store::AddWithdrawn(store_, w.first_worker, n); !r) return Error{r.error()};
+  if (auto r = store::AddWithdrawn(store_, worker, n); !r) return Error{r.error()};
   done_ -= n;
   book_.Readd(std::move(jobs).value());
-  Log("withdrew the " + std::to_string(n) + " result(s) of worker " + w.first_worker +
+  Log("withdrew the " + std::to_string(n) + " result(s) of worker " + worker +
       ": their jobs run again on other workers");
   return Status::Ok();
 }
@@ -601,7 +666,8 @@ Expected<bool> Scheduler::Run(bool final) {
   Report(true);
   std::vector<std::string> frames;
   while (!stop_.load()) {
-    if (o_.exit_when_done && book_.Finished()) break;
+    if (auto r = SettleDisputes(/*wait=*/false); !r) return r.as_error();
+    if (o_.exit_when_done && book_.Finished() && disputes_.empty()) break;
     // The monitor exists whenever the ZAP handler does (secure mode); absent sockets are left
     // out of the poll (a null socket would mean file descriptor 0).
     zmq::pollitem_t items[3] = {{sock_->handle(), 0, ZMQ_POLLIN, 0},
@@ -661,6 +727,11 @@ Expected<bool> Scheduler::Run(bool final) {
       if (auto r = Tick(); !r) return r.as_error();
     }
     Report(false);
+  }
+  if (stop_.load()) {
+    // Interrupted: the disputes still open are settled now (a referee's run takes milliseconds),
+    // so that no convicted result outlives the run.
+    if (auto r = SettleDisputes(/*wait=*/true); !r) return r.as_error();
   }
   if (auto f = store_.Flush(); !f) return f;
   Report(true);

@@ -25,6 +25,7 @@
 #include <atomic>
 #include <deque>
 #include <functional>
+#include <future>
 #include <map>
 #include <memory>
 #include <optional>
@@ -37,9 +38,11 @@
 
 #include "config/campaign_config.h"
 #include "engine/common/clock.h"
+#include "engine/motion/record.h"
 #include "proto/messages.h"
 #include "scheduler/job_book.h"
 #include "store/store.h"
+#include "store/trust.h"
 
 namespace vida::scheduler {
 
@@ -67,6 +70,11 @@ struct SchedulerOptions {
   int max_bad_messages = 3;  // protocol violations before a worker is dropped
   // The time (leases, liveness, throttles); null = the machine's. Must outlive the scheduler.
   const Clock* clock = nullptr;
+  // The referee of a verification whose two results differ: runs the job here (the code a
+  // worker runs; `record` for a simulation job) and returns its result or why it could not. The
+  // worker whose result differs from the referee's is quarantined. Called on a thread of its
+  // own, one dispute at a time. Null: the first worker is presumed wrong.
+  std::function<Expected<proto::Result>(const proto::Job&, const motion::Record* record)> referee;
 };
 
 // A status request is answered from a summary at most this old (s).
@@ -128,6 +136,10 @@ class Scheduler {
   // A check of a stored result by another worker (a kVerify write): compared bit for bit and
   // recorded; a mismatch quarantines the first worker and withdraws its results.
   Status Verify(const StoreWrite& w, const proto::Result& check);
+  // The disputes whose referee has ruled, in order: each quarantines the worker(s) found wrong.
+  Status SettleDisputes(bool wait);
+  // Quarantines `worker` for `why` and withdraws every result it stored (its jobs run again).
+  Status Convict(const std::string& worker, const std::string& job, const std::string& why);
   Status OnFailure(const std::string& identity, const proto::Failure& m, double now);
   Status OnHeartbeat(const std::string& identity, const proto::Heartbeat& m, double now);
   Status OnRecordRequest(const std::string& identity, const proto::RecordRequest& m);
@@ -189,6 +201,14 @@ class Scheduler {
   long total_ = 0, done_ = 0, failed_ = 0, duplicates_ = 0, mismatches_ = 0;
   double started_ = 0, last_flush_ = 0, last_tick_ = 0, last_report_ = 0;
   std::deque<std::pair<double, long>> rate_;    // (time, done) samples
+  // Verifications whose two results differ, waiting for the referee (oldest first).
+  struct Dispute {
+    store::VerificationRow row;
+    dynamics::Outputs first;
+    proto::Result check;
+    std::future<Expected<proto::Result>> verdict;
+  };
+  std::deque<Dispute> disputes_;
   std::optional<nlohmann::json> status_cache_;  // the last summary sent (OnStatusRequest)
   double status_at_ = 0;                        // when it was read (monotonic s)
 };

@@ -110,6 +110,7 @@ CREATE TABLE IF NOT EXISTS verification (
   outcome         TEXT NOT NULL CHECK (outcome = 'match' OR outcome = 'mismatch'
                                       OR outcome = 'withdrawn'),
   detail          TEXT,
+  wrong_worker    TEXT,
   checked_at      REAL NOT NULL
 );
 CREATE TABLE IF NOT EXISTS quarantine (

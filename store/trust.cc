@@ -69,11 +69,13 @@ std::optional<std::string> FirstDifference(const dynamics::Outputs& a,
 Expected<bool> RecordVerification(Store& st, const VerificationRow& v) {
   auto s = Statement::Write(st,
                             "INSERT INTO verification (job_seq, job_id, first_worker,"
-                            " checking_worker, outcome, detail, checked_at) VALUES (?, ?, ?, ?, ?,"
-                            " ?, (julianday('now') - 2440587.5) * 86400.0)",
+                            " checking_worker, outcome, detail, wrong_worker, checked_at) VALUES"
+                            " (?, ?, ?, ?, ?, ?, ?, (julianday('now') - 2440587.5) * 86400.0)",
                             "recording a verification");
   if (!s) return Error{s.error()};
-  s->Bind(v.job_seq, v.job_id, v.first_worker, v.checking_worker, v.outcome, v.detail);
+  const std::optional<std::string> wrong =
+      v.wrong_worker.empty() ? std::nullopt : std::optional<std::string>(v.wrong_worker);
+  s->Bind(v.job_seq, v.job_id, v.first_worker, v.checking_worker, v.outcome, v.detail, wrong);
   return s->Run();
 }
 

@@ -32,6 +32,9 @@ struct VerificationRow {
   std::string job_id, first_worker, checking_worker;
   std::string outcome;                // match | mismatch | withdrawn
   std::optional<std::string> detail;  // the first difference of a mismatch
+  // A mismatch's worker(s) found wrong by the referee ("a" or "a,b"); empty: nobody (both
+  // agree with it, or it could not run the job).
+  std::string wrong_worker;
 };
 Expected<bool> RecordVerification(Store& st, const VerificationRow& v);
 

@@ -234,19 +234,76 @@ def test_made_up_results_are_caught_by_verification():
     assert rows(dbf, "SELECT count(*) FROM jobs WHERE status = 'done'")[0][0] == 3000
     assert rows(dbf, "SELECT count(*) FROM results WHERE worker = 'faker'")[0][0] == 0, "a made-up result is stored"
     assert rows(dbf, "SELECT count(*) FROM results WHERE n_imp != 0")[0][0] == 0
-    mismatch = rows(dbf, "SELECT first_worker, checking_worker, detail FROM verification WHERE outcome = 'mismatch'")
-    assert mismatch and mismatch[0][:2] == ("faker", "honest"), mismatch
-    assert mismatch[0][2].startswith("n_imp: 7 != 0"), mismatch
+    # Whichever side of a check the faker was on (its result checked by the honest worker, or
+    # the honest worker's result checked by it), the scheduler's own run convicts the faker.
+    mismatch = rows(dbf, "SELECT first_worker, checking_worker, detail, wrong_worker FROM verification"
+                         " WHERE outcome = 'mismatch'")
+    assert mismatch, "no verification found the made-up results"
+    for first, checker, detail, wrong in mismatch:
+        assert wrong == "faker" and "faker" in (first, checker), mismatch
+        assert detail.startswith("n_imp: 7 != 0" if first == "faker" else "n_imp: 0 != 7"), mismatch
     q = rows(dbf, "SELECT worker, withdrawn, reason FROM quarantine")
-    assert q and q[0][0] == "faker" and "verification" in q[0][2], q
+    assert len(q) == 1 and q[0][0] == "faker" and "scheduler's own run" in q[0][2], q
     # result_totals was summed anew after the withdrawal: it agrees with the results.
     totals = rows(dbf, "SELECT coalesce(sum(results), 0) FROM result_totals")[0][0]
     assert totals == 3000, totals
     print(f"     {fabricated} made-up result(s) sent, {q[0][1]} withdrawn, 0 stored at the end")
 
 
+def test_a_checker_cannot_frame_an_honest_worker():
+    """A peer that answers only the checks of another worker's results, with made-up values: the
+    scheduler's own run of each disputed job convicts it, and the honest worker keeps its results."""
+    import zmq
+    cfg = bench_config("framer", 300, 0.003,
+                       execution="heartbeat_s: 0.2, liveness: 10, max_attempts: 3, job_timeout_s: 2, "
+                                 "verify: {fraction: 1, seed: 3}")
+    dbf = os.path.join(TMP, "framer.db")
+    port = free_port()
+    ctx = zmq.Context()
+    framed = 0
+    with open(log_of("framer"), "w") as log:
+        s = scheduler(cfg, dbf, port, log)
+        w = worker(port, 1, log, "honest")
+        wait_for(lambda: rows(dbf, "SELECT count(*) FROM results")[0][0] >= 5, 30, "the honest worker's results")
+        framer = Peer(ctx, port, "framer", 1)
+        framer.send(b"CREDIT", {"credit": 2})
+        waiting = set()
+        end = time.time() + 60
+        while s.poll() is None and time.time() < end:
+            waiting |= set(framer.receive(50))
+            framer.held.clear()
+            framer.beat()
+            if not waiting:
+                continue
+            # A job the honest worker has a stored result of is a check of that result.
+            marks = ",".join("?" * len(waiting))
+            with harness.db(dbf) as c:
+                checks = [j for (j,) in c.execute(f"SELECT job_id FROM results WHERE worker = 'honest' "
+                                                  f"AND job_id IN ({marks})", tuple(waiting))]
+            if checks:
+                made = [{"job": j, **{k: 0 for k in harness.RESULT_OUTPUTS}, "n_imp": 9, "n_imp_all": 9,
+                         "cpu_s": 0.001} for j in checks]
+                framer.send(b"RESULT", {"results": made, "credit": len(checks)})
+                framed += len(checks)
+                waiting -= set(checks)
+        assert s.wait(timeout=30) == 0
+        assert wait(w, 30, "worker") == 0
+    framer.close()
+    ctx.term()
+    assert framed >= 1, "the framer was never given a check"
+    q = rows(dbf, "SELECT worker FROM quarantine")
+    assert q == [("framer",)], q
+    disputes = rows(dbf, "SELECT first_worker, checking_worker, wrong_worker FROM verification"
+                         " WHERE outcome = 'mismatch'")
+    assert disputes and all(d == ("honest", "framer", "framer") for d in disputes), disputes
+    assert rows(dbf, "SELECT count(*) FROM results WHERE worker = 'honest'")[0][0] == 300
+    assert rows(dbf, "SELECT count(*) FROM results WHERE n_imp != 0")[0][0] == 0
+    print(f"     {framed} made-up check(s) sent; the framer convicted, the honest worker's 300 results kept")
+
+
 TESTS = [test_a_peer_declaring_4096_threads_cannot_hoard, test_a_peer_failing_every_job_is_quarantined,
-         test_failed_jobs_run_again_with_retry_failed, test_made_up_results_are_caught_by_verification]
+         test_failed_jobs_run_again_with_retry_failed, test_made_up_results_are_caught_by_verification,
+         test_a_checker_cannot_frame_an_honest_worker]
 
 if __name__ == "__main__":
     passed, failed = harness.run([cleaned(t) for t in TESTS], ONLY)

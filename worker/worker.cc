@@ -20,17 +20,13 @@
 #include <vector>
 #include <zmq_addon.hpp>
 
-#include "engine/chaos/chaos.h"
 #include "engine/common/format.h"
 #include "engine/common/overloaded.h"
-#include "engine/dynamics/exact_integrator.h"
-#include "engine/dynamics/simulation.h"
-#include "engine/model/structure.h"
 #include "engine/motion/record.h"
 #include "proto/curve.h"
 #include "proto/hash.h"
 #include "proto/messages.h"
-#include "proto/model_json.h"
+#include "worker/job_runner.h"
 
 namespace vida::worker {
 
@@ -42,26 +38,15 @@ std::string HostName() {
   return buf;
 }
 
-// What the compute threads need from the WELCOME: immutable, shared.
-struct Engine {
-  model::Structure structure;
-  std::unique_ptr<dynamics::Integrator> integrator;
-  dynamics::SimulationOptions options;
-};
-
-// What a compute thread hands the I/O thread: a result or a failure of one job.
-struct Outcome {
+// What a compute thread hands the I/O thread: a result or a failure of one job, of a session.
+struct Outcome : JobOutcome {
   long session = 0;
-  std::string job;
-  std::optional<proto::Result> result;  // else a failure:
-  bool retryable = false;
-  std::string message;
 };
 
 struct Task {
   long session = 0;
   proto::Job job;
-  std::shared_ptr<const Engine> engine;
+  std::shared_ptr<const JobRunner> engine;  // from the WELCOME: immutable, shared
   std::shared_ptr<const motion::Record> record;
   double timeout_s = 600;  // the campaign's execution.job_timeout_s
 };
@@ -117,7 +102,7 @@ struct Worker::Impl {
   int liveness = 3;
   int prefetch = 2;
   double job_timeout_s = 600;
-  std::shared_ptr<const Engine> engine;
+  std::shared_ptr<const JobRunner> engine;
   std::string engine_key;
   std::map<std::string, std::shared_ptr<const motion::Record>> records;
   std::map<std::string, std::vector<proto::Job>> parked;  // waiting for a record
@@ -179,7 +164,8 @@ struct Worker::Impl {
         started.insert(t.job.id);
         running.fetch_add(1);
       }
-      Outcome out = Run(t);
+      Outcome out;
+      static_cast<JobOutcome&>(out) = t.engine->Run(t.job, t.record.get(), t.timeout_s);
       out.session = t.session;
       {
         std::lock_guard<std::mutex> l(mu);
@@ -188,94 +174,6 @@ struct Worker::Impl {
       // A wake-up for the I/O thread's poll; the outcome itself is in `outcomes`.
       push.send(zmq::buffer(std::string_view("!")), zmq::send_flags::none);
       running.fetch_sub(1);
-    }
-  }
-
-  static Outcome Failure(const std::string& job, bool retryable, const std::string& msg) {
-    Outcome o;
-    o.job = job;
-    o.retryable = retryable;
-    o.message = msg;
-    return o;
-  }
-  static Outcome Success(proto::Result r) {
-    Outcome o;
-    o.job = r.job;
-    o.result = std::move(r);
-    return o;
-  }
-
-  Outcome Run(const Task& t) {
-    const proto::Job& j = t.job;
-    const std::string over = "time limit of " + Num(t.timeout_s) + " s exceeded";
-    try {
-      if (j.kind == "benchmark") {
-        const auto bench_start = std::chrono::steady_clock::now();
-        if (!o.allow_test_jobs)
-          return Failure(j.id, false,
-                         "test job refused: this worker runs benchmark jobs only when started "
-                         "with --allow-test-jobs");
-        // The benchmark's work is a sleep, cut short at the time limit like a simulation.
-        if (j.work_s > 0)
-          std::this_thread::sleep_for(
-              std::chrono::duration<double>(std::min(j.work_s, t.timeout_s)));
-        if (j.work_s > t.timeout_s)
-          return Failure(j.id, false, over + " (benchmark work of " + Num(j.work_s) + " s)");
-        if (j.poison) {
-          std::fprintf(stderr, "vida worker: job %s is poison: the worker dies\n", j.id.c_str());
-          std::_Exit(99);
-        }
-        if (j.fail) return Failure(j.id, false, "benchmark job fails by design");
-        proto::Result r;
-        r.job = j.id;
-        r.cpu_s =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - bench_start).count();
-        return Success(std::move(r));
-      }
-      const auto start = std::chrono::steady_clock::now();
-      dynamics::SimulationOptions opt = t.engine->options;
-      opt.gap = j.gap;
-      opt.cor = j.cor;
-      opt.deadline = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                 std::chrono::duration<double>(t.timeout_s));
-      dynamics::SimulationResult s;
-      std::optional<proto::Result::Harmonic> harmonic;
-      if (j.kind == "harmonic") {
-        const auto* exact =
-            dynamic_cast<const dynamics::ExactIntegrator*>(t.engine->integrator.get());
-        if (!exact) return Failure(j.id, false, "harmonic jobs need the exact integrator");
-        const proto::HarmonicSpec& h = *j.harmonic;
-        const chaos::Harmonic ex{h.amplitude, h.frequency, h.samples_per_period};
-        if (auto v = chaos::Validate(ex); !v)
-          return Failure(j.id, false, "harmonic job: " + v.error());
-        chaos::PoincareResult p =
-            chaos::Stroboscopic(*exact, opt, ex, {h.transient_periods, h.kept_periods});
-        if (p.totals.timed_out) return Failure(j.id, false, over + " (" + p.message + ")");
-        if (!p.ok) return Failure(j.id, false, "simulation failed: " + p.message);
-        s = p.totals;
-        proto::Result::Harmonic out;
-        out.orbit_period = p.period;
-        out.n_imp_kept = p.n_imp;
-        for (size_t k = 0; k < p.disp.size(); ++k) {
-          out.poincare.push_back(p.disp[k]);
-          out.poincare.push_back(p.vel[k]);
-        }
-        harmonic = std::move(out);
-      } else {
-        s = t.engine->integrator->Run(motion::Scaled(*t.record, j.scale), opt, {});
-        if (s.timed_out) return Failure(j.id, false, over + " (" + s.message + ")");
-        if (!s.ok) return Failure(j.id, false, "simulation failed: " + s.message);
-      }
-      proto::Result r;
-      r.harmonic = std::move(harmonic);
-      r.job = j.id;
-      static_cast<dynamics::Outputs&>(r) = s;  // every engine output (result_schema.h)
-      r.cpu_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      return Success(std::move(r));
-    } catch (const std::exception& e) {
-      return Failure(j.id, true, std::string("worker error: ") + e.what());
-    } catch (...) {
-      return Failure(j.id, true, "worker error: an exception that is not a std::exception");
     }
   }
 
@@ -391,21 +289,12 @@ struct Worker::Impl {
       job_timeout_s = *m.job_timeout_s;
     const std::string key = m.model.dump() + m.integrator.dump();
     if (key != engine_key) {
-      auto spec = proto::ModelFromJson(m.model);
-      auto opt = proto::IntegratorFromJson(m.integrator);
-      if (!spec || !opt) {
-        Log("WELCOME carries a model this worker cannot read: " +
-            (spec ? opt.error() : spec.error()));
+      auto e = JobRunner::Make(m.model, m.integrator, {o.allow_test_jobs, /*referee=*/false});
+      if (!e) {
+        Log("WELCOME carries a model this worker cannot use: " + e.error());
         return false;
       }
-      auto s = model::Structure::Build(*spec);
-      if (!s) {
-        Log("WELCOME carries an invalid model: " + s.error());
-        return false;
-      }
-      auto e = std::make_shared<Engine>(Engine{std::move(s).value(), nullptr, *opt});
-      e->integrator = dynamics::MakeIntegrator(e->structure, opt->integrator);
-      engine = std::move(e);
+      engine = std::move(e).value();
       engine_key = key;
     }
     state = State::kActive;

@@ -1,0 +1,63 @@
+// JobRunner: runs one job of the wire contract (proto::Job) with the engine a campaign's model
+// and integrator options describe, as a vida worker's compute threads do. The scheduler's
+// referee (a verification whose two results differ) runs the same code, so the three results
+// of a disputed job come from one implementation.
+//
+// Thread-safe: Run() is const and shares nothing mutable; many threads may run jobs at once.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/common/expected.h"
+#include "engine/dynamics/simulation.h"
+#include "engine/model/structure.h"
+#include "engine/motion/record.h"
+#include "proto/messages.h"
+
+namespace vida::worker {
+
+// What one job gave: a result, or a failure with whether a retry makes sense.
+struct JobOutcome {
+  std::string job;
+  std::optional<proto::Result> result;  // else a failure:
+  bool retryable = false;
+  std::string message;
+};
+
+class JobRunner {
+ public:
+  struct Options {
+    // Test jobs (the `benchmark` kind: a sleep instead of a simulation; its `poison` job kills
+    // the process and its `fail` job fails) run only when this is set (--allow-test-jobs);
+    // otherwise they fail permanently.
+    bool allow_test_jobs = false;
+    // The scheduler's referee: a benchmark job's sleep is skipped (its result does not depend on
+    // it) and a poison job is refused, never run, so a dispute cannot stall or kill the
+    // scheduler.
+    bool referee = false;
+  };
+
+  // From a WELCOME's model and integrator (proto/model_json.h); an error names what is wrong.
+  static Expected<std::shared_ptr<const JobRunner>> Make(const nlohmann::json& model,
+                                                          const nlohmann::json& integrator,
+                                                          Options options);
+
+  // Runs `job` (its record, scaled by the job, for a simulation: REQUIRES record for kind
+  // "simulation"), stopped at `timeout_s` (a permanent failure "time limit of N s exceeded").
+  JobOutcome Run(const proto::Job& job, const motion::Record* record, double timeout_s) const;
+
+ private:
+  JobRunner(model::Structure structure, dynamics::SimulationOptions options, Options o)
+      : structure_(std::move(structure)), options_(std::move(options)), o_(o) {}
+
+  model::Structure structure_;
+  std::unique_ptr<dynamics::Integrator> integrator_;
+  dynamics::SimulationOptions options_;
+  Options o_;
+};
+
+}  // namespace vida::worker
