@@ -60,6 +60,7 @@ std::optional<std::string> JobBook::Hello(const std::string& identity, const std
   p.rate_since = now;
   p.earned = std::min(p.threads * static_cast<long>(std::max(1, o_.prefetch_per_thread)),
                       kInitialWindow);
+  p.stats = &stats_[name];
   p.window = p.peak_window = Window(p);
   fx->logs.push_back("worker " + p.name + " joined (" + std::to_string(p.threads) + " threads)");
   peers_[identity] = std::move(p);
@@ -297,7 +298,10 @@ void JobBook::Retry(store::JobRow job, int attempts, const std::string& reason, 
 }
 
 void JobBook::Outcome(const std::string& name, bool failed, Effects* fx) {
-  WorkerStats& s = stats_[name];
+  Outcome(name, stats_[name], failed, fx);
+}
+
+void JobBook::Outcome(const std::string& name, WorkerStats& s, bool failed, Effects* fx) {
   ++s.outcomes;
   ++outcomes_;
   if (!failed) return;
@@ -448,7 +452,7 @@ void JobBook::Result(const std::string& identity, const std::string& job, size_t
       p.completed_order.pop_front();
     }
   }
-  Outcome(p.name, false, fx);
+  Outcome(p.name, *p.stats, false, fx);
   if (recheck) {
     // Checked by a worker of another name, if one is there to do it.
     bool other = false;

@@ -134,6 +134,11 @@ class JobBook {
   static constexpr long kQuarantineMinFailures = 10;
   static constexpr double kQuarantineShare = 0.5, kQuarantineRatio = 4.0;
 
+  // What the book knows of a worker (by name, across its sessions).
+  struct WorkerStats {
+    long outcomes = 0, failures = 0;  // results accepted + failures attributed; failures
+    std::optional<std::string> quarantined;  // why, once quarantined
+  };
   struct Peer {
     std::string identity, name;
     int threads = 1;
@@ -154,6 +159,7 @@ class JobBook {
     double rate_since = 0;       // start of the current measuring interval (monotonic s)
     long accepted_since = 0;     // `accepted` then
     long earned = 0;             // slow start: the window it has earned by results returned
+    WorkerStats* stats = nullptr;  // its name's entry of workers() (a std::map: stable)
   };
   struct Lease {
     std::string identity;  // the holder
@@ -165,11 +171,6 @@ class JobBook {
     // A verification lease: `first_worker` stored the job's result; this one checks it.
     bool verify = false;
     std::string first_worker;
-  };
-  // What the book knows of a worker (by name, across its sessions).
-  struct WorkerStats {
-    long outcomes = 0, failures = 0;  // results accepted + failures attributed; failures
-    std::optional<std::string> quarantined;  // why, once quarantined
   };
 
   JobBook(BookOptions options, Source source);
@@ -255,6 +256,7 @@ class JobBook {
   std::optional<Lease> Next(const Peer& p);
   void Give(Peer& p, Lease l, double now, size_t* batch, Effects* fx);
   void Outcome(const std::string& name, bool failed, Effects* fx);
+  void Outcome(const std::string& name, WorkerStats& s, bool failed, Effects* fx);
   void Quarantine(const std::string& name, const std::string& reason, Effects* fx);
   // Whether a connected, non-quarantined, non-draining peer whose name is not in `failed_on`
   // exists.
