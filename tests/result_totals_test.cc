@@ -4,12 +4,14 @@
 // worker_throughput view of a database whose results were edited by hand.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include "store/reads.h"
 #include "store/store.h"
+#include "store/trust.h"
 #include "tests/raw_sql.h"
 
 namespace vida::store {
@@ -257,6 +259,80 @@ TEST(ResultTotals, WorkerThroughputOfAnEditedDatabaseIsTheResults) {
   { ASSERT_TRUE(Store::Open(p)); }  // a writer sums the totals anew
   EXPECT_EQ(Raw(p, "SELECT count(*) FROM meta WHERE key = 'result_totals_stale'"), Rows{{"0"}});
   EXPECT_EQ(Raw(p, view), (Rows{{"w1", "1", "10.0"}, {"w2", "1", "1.25"}}));
+}
+
+// A worker found lying has every stored result withdrawn: its rows gone, their jobs pending and
+// handed back, result_totals summed anew in the same transaction -- counting once the results
+// stored earlier in that transaction and not yet committed.
+TEST(ResultTotals, WithdrawingAWorkersResultsKeepsTheTotalsTrue) {
+  const std::string p = File("withdraw");
+  ThreeResultsOfTwoWorkers(p);
+  {
+    auto s = Store::Open(p);
+    ASSERT_TRUE(s) << s.error();
+    AddJobs(**s, {"d"});
+    ASSERT_TRUE(*(*s)->Complete(Result(**s, "d", "w1", 11)));  // pending in the transaction
+    auto back = (*s)->WithdrawResults("w2", "result withdrawn: worker w2 failed verification");
+    ASSERT_TRUE(back) << back.error();
+    ASSERT_EQ(back->size(), 2u);
+    EXPECT_EQ((*back)[0].id, "b");
+    EXPECT_EQ((*back)[1].id, "c");
+    EXPECT_EQ(StatusLine(**s), "done 2 results 2 cpu 3.500000 n_imp 14 w1:2/3.500000 w2:0/0.000000");
+    ASSERT_TRUE((*s)->Flush());
+  }
+  EXPECT_EQ(Disagreements(p), Rows{});
+  EXPECT_EQ(Raw(p, "SELECT job_id FROM results ORDER BY job_id"), (Rows{{"a"}, {"d"}}));
+  EXPECT_EQ(Raw(p, "SELECT id, status, error FROM jobs WHERE status != 'done' ORDER BY id"),
+            (Rows{{"b", "pending", "result withdrawn: worker w2 failed verification"},
+                  {"c", "pending", "result withdrawn: worker w2 failed verification"}}));
+  EXPECT_EQ(Raw(p, "SELECT count(*) FROM meta WHERE key = 'result_totals_stale'"), Rows{{"0"}});
+}
+
+// --retry-failed: the failed jobs pending again, attempts and error cleared; the others as they
+// were.
+TEST(ResultTotals, RetryFailedPutsOnlyTheFailedJobsBack) {
+  const std::string p = File("retry_failed");
+  ThreeResultsOfTwoWorkers(p);
+  {
+    auto s = Store::Open(p);
+    ASSERT_TRUE(s) << s.error();
+    AddJobs(**s, {"e", "f"});
+    ASSERT_TRUE((*s)->Fail(*(*s)->JobSeq("e"), 3, "no such record (attempt 3 of 3, on 3 workers)"));
+    ASSERT_TRUE((*s)->Flush());
+    auto n = (*s)->RetryFailed();
+    ASSERT_TRUE(n) << n.error();
+    EXPECT_EQ(*n, 1);
+    ASSERT_TRUE((*s)->Flush());
+  }
+  EXPECT_EQ(Raw(p, "SELECT id, status, attempts, coalesce(error, 'NULL') FROM jobs ORDER BY id"),
+            (Rows{{"a", "done", "1", "NULL"},
+                  {"b", "done", "1", "NULL"},
+                  {"c", "done", "1", "NULL"},
+                  {"e", "pending", "0", "NULL"},
+                  {"f", "pending", "0", "NULL"}}));
+}
+
+// A verification compares every output bit for bit and names the first that differs.
+TEST(ResultTotals, StoredOutputsAreComparedBitForBit) {
+  const std::string p = File("stored_outputs");
+  ThreeResultsOfTwoWorkers(p);
+  auto s = Store::Open(p);
+  ASSERT_TRUE(s) << s.error();
+  auto stored = StoredOutputs(**s, *(*s)->JobSeq("b"));
+  ASSERT_TRUE(stored) << stored.error();
+  ASSERT_TRUE(stored->has_value());
+  EXPECT_EQ((*stored)->worker, "w2");
+  dynamics::Outputs same = (*stored)->outputs;
+  EXPECT_EQ(FirstDifference((*stored)->outputs, same), std::nullopt);
+  dynamics::Outputs other = same;
+  other.e_tot = std::nextafter(other.e_tot, 1.0);  // one ulp
+  EXPECT_EQ(FirstDifference((*stored)->outputs, other), "e_tot_j: 0 != 4.9406564584124654e-324");
+  other = same;
+  other.n_imp = 6;
+  EXPECT_EQ(FirstDifference((*stored)->outputs, other), "n_imp: 5 != 6");
+  auto none = StoredOutputs(**s, 999);
+  ASSERT_TRUE(none);
+  EXPECT_FALSE(none->has_value());
 }
 
 }  // namespace
