@@ -106,8 +106,23 @@ TEST(FragilityStage, UnreachableThresholdsStoreNullAndCoverBelowOne) {
       EXPECT_EQ(f.censored, kRecords);
     } else {
       ASSERT_TRUE(f.median_sa) << f.threshold;
-      // X_m = 0.5 sqrt(t / 100) / k_median: the records' median k is near 1.
-      EXPECT_NEAR(*f.median_sa / (0.5 * std::sqrt(f.threshold / 100)), 1.0, 0.3);
+      // Every record reaches these thresholds: the maximum-likelihood fit is then the lognormal's
+      // closed form over the records' capacities (the lowest level of kSa at which each record's
+      // count reaches the threshold), computed here from the records' k.
+      double mean = 0, var = 0;
+      std::vector<double> caps;
+      for (double k : RecordFactors())
+        for (double sa : kSa)
+          if (Impacts(k, sa) >= f.threshold) {
+            caps.push_back(std::log(sa));
+            break;
+          }
+      ASSERT_EQ(caps.size(), static_cast<size_t>(kRecords));
+      for (double c : caps) mean += c / kRecords;
+      for (double c : caps) var += (c - mean) * (c - mean) / kRecords;
+      // Measured: the median within 4e-11, beta within 6e-9 (the optimiser's tolerance).
+      EXPECT_NEAR(*f.median_sa / std::exp(mean), 1.0, 1e-9) << f.threshold;
+      EXPECT_NEAR(*f.beta / std::sqrt(var), 1.0, 1e-7) << f.threshold;
       ASSERT_TRUE(f.median_lo && f.median_hi);
       EXPECT_LE(*f.median_lo, *f.median_hi);
     }
