@@ -173,7 +173,15 @@ StatusServer::StatusServer(const std::string& address, const std::string& db,
                [](const httplib::Request&, httplib::Response& res) { res.status = 204; });
   if (!server_->bind_to_port(host.c_str(), port)) BadInput("--http: cannot listen on " + address);
   url_ = "http://" + address + "/";
-  thread_ = std::thread([this] { server_->listen_after_bind(); });
+  thread_ = std::thread([this] {
+    server_->listen_after_bind();
+    listener_done_.store(true);
+  });
+  // httplib::Server::stop() acts only on a server that is_running(), which listen_after_bind
+  // sets on its own thread: a stop before that is lost, and the destructor's join then waits
+  // on accept() for ever. So the constructor returns only once the listener runs (or has
+  // already returned), and every stop after it is seen.
+  while (!server_->is_running() && !listener_done_.load()) std::this_thread::yield();
 }
 
 Expected<nlohmann::json> StatusServer::Report() {

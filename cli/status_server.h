@@ -12,6 +12,7 @@
 // and is off, so the page answers under any name the machine has. docs/deploy.md.
 #pragma once
 
+#include <atomic>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -30,7 +31,8 @@ namespace vida::cli {
 
 class StatusServer {
  public:
-  // Binds host:port (exit 2 when it cannot, or when the host is not loopback and there is no
+  // Binds host:port and returns once the listener runs, so that the destructor's stop is never
+  // missed (exit 2 when it cannot, or when the host is not loopback and there is no
   // token, or when the token is not 16-256 characters of [A-Za-z0-9._~-]).
   StatusServer(const std::string& address, const std::string& db, const std::string& token = "");
   ~StatusServer();
@@ -53,6 +55,7 @@ class StatusServer {
   std::mutex mu_;
   std::optional<nlohmann::json> waves_;
   std::unique_ptr<httplib::Server> server_;
+  std::atomic<bool> listener_done_{false};  // listen_after_bind has returned
   std::thread thread_;
   std::string url_;
 };

@@ -156,3 +156,9 @@ if(VIDA_PYTHON_MODULE)
     COMMAND ${CMAKE_COMMAND} -E env "VIDA_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
       sh ${CMAKE_CURRENT_SOURCE_DIR}/python_install_test.sh ${CMAKE_BINARY_DIR} ${Python3_EXECUTABLE})
 endif()
+
+# `vida run --http` and `vida scheduler --http` on a campaign that cannot start: 60 runs, each
+# exits 2 (a stop of the status page before its listener ran was lost: the process hung).
+add_test(NAME http_error_path
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/http_error_path_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(http_error_path PROPERTIES TIMEOUT 120)
