@@ -2,7 +2,6 @@
 #include <charconv>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -84,23 +83,22 @@ void WriteJson(std::ostream& out, const store::ExportTable& t, const ExportOptio
 int Export(const ExportOptions& o) {
   if (o.format != "csv" && o.format != "json")
     BadInput("--format: '" + o.format + "' is not one of csv, json");
+  const bool to_file = !o.output.empty() && o.output != "-";
+  if (to_file)
+    if (auto ok = store::CheckExportOutput(o.output, o.db); !ok) BadInput("-o " + ok.error());
   const store::ExportTable table = ExportTableOf(o.db, o.what);
   std::ostringstream text;
   if (o.format == "csv")
     WriteCsv(text, table);
   else
     WriteJson(text, table, o);
-  if (o.output.empty() || o.output == "-") {
+  if (!to_file) {
     std::cout << text.str();
     std::cout.flush();
     if (!std::cout) RunFailed("writing the export to standard output failed");
     return kOk;
   }
-  std::ofstream out(o.output, std::ios::binary | std::ios::trunc);
-  if (!out) BadInput("-o: " + o.output + ": cannot be opened for writing");
-  out << text.str();
-  out.flush();
-  if (!out) RunFailed(o.output + ": write failed");
+  if (auto w = store::WriteReplacing(o.output, text.str()); !w) RunFailed(w.error());
   std::fprintf(stderr, "vida export: %zu %s row(s) to %s\n", table.rows.size(), o.what.c_str(),
                o.output.c_str());
   return kOk;
@@ -134,7 +132,9 @@ void AddExportCommand(CLI::App& app, int& exit_code) {
   c->add_option("--db", o->db, "campaign database")->required();
   c->add_option("--what", o->what, "the table: " + store::ExportKindList())->required();
   c->add_option("--format", o->format, "csv or json")->capture_default_str();
-  c->add_option("-o,--output", o->output, "file to write (default: standard output)");
+  c->add_option("-o,--output", o->output,
+                "file to write (default: standard output); never the database, any SQLite file or "
+                "a symlink's target (a symlink there is replaced by the file)");
   c->footer(
       "Column names carry their unit as a suffix (gap_m, sa_g, e_imp_j, max_impact_speed_ms); "
       "JSON lists each column's unit. A missing value is an empty field (CSV) or null (JSON), "

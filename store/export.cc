@@ -1,5 +1,14 @@
 #include "store/export.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <random>
 #include <utility>
 
 namespace vida::store {
@@ -127,6 +136,110 @@ Expected<ExportTable> ReadExport(Store& st, ExportKind what,
     t.rows.push_back(std::move(row));
   }
   return t;
+}
+
+namespace {
+
+// What kind of SQLite file the first bytes of a file show, or "" (sqlite.org/fileformat.html:
+// the database header, section 1.3; the WAL header, 4.1; the rollback journal header, 3).
+std::string SqliteKind(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) return "";
+  unsigned char b[16] = {};
+  ssize_t n = 0;
+  do {
+    n = ::read(fd, b, sizeof b);
+  } while (n < 0 && errno == EINTR);
+  ::close(fd);
+  if (n == 16 && std::memcmp(b, "SQLite format 3", 16) == 0) return "a SQLite database";
+  if (n >= 4 && b[0] == 0x37 && b[1] == 0x7f && b[2] == 0x06 && (b[3] == 0x82 || b[3] == 0x83))
+    return "a SQLite write-ahead log (a database's -wal file)";
+  static const unsigned char kJournal[8] = {0xd9, 0xd5, 0x05, 0xf9, 0x20, 0xa1, 0x63, 0xd7};
+  if (n >= 8 && std::memcmp(b, kJournal, 8) == 0)
+    return "a SQLite rollback journal (a database's -journal file)";
+  return "";
+}
+
+std::string Folder(const std::string& path) {
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  return parent.empty() ? "." : parent.string();
+}
+
+}  // namespace
+
+Status CheckExportOutput(const std::string& output, const std::string& db) {
+  const std::string at = output + ": ";
+  const std::string keep = " (vida export writes CSV or JSON: give -o a new file name)";
+  struct stat o {};
+  if (::stat(output.c_str(), &o) == 0) {
+    if (S_ISDIR(o.st_mode)) return Error{at + "is a folder: give -o a file name"};
+    struct stat d {};
+    if (::stat(db.c_str(), &d) == 0 && o.st_dev == d.st_dev && o.st_ino == d.st_ino)
+      return Error{at + "is the campaign database --db " + db +
+                   " itself (the same file by another name or link): the export would destroy "
+                   "it; nothing was written" +
+                   keep};
+    if (!S_ISREG(o.st_mode))
+      return Error{at +
+                   "is not a regular file (a device, pipe or socket): give -o a file name, or "
+                   "-o - (or no -o) for standard output"};
+    if (const std::string kind = SqliteKind(output); !kind.empty())
+      return Error{at + "is " + kind + ": vida export never writes over one; nothing was written" +
+                   keep};
+  } else if (errno != ENOENT) {
+    return Error{at + "cannot be examined: " + std::strerror(errno)};
+  }
+  const std::string folder = Folder(output);
+  // A name in /dev or /proc (/dev/stdout, /dev/fd/1) stands for a device or a descriptor: its
+  // symlink must not be replaced by a file, and the export has no business there.
+  std::error_code ec;
+  const std::string real = std::filesystem::weakly_canonical(folder, ec).string();
+  for (const char* special : {"/dev", "/proc"}) {
+    const size_t n = std::strlen(special);
+    if (!ec && real.compare(0, n, special) == 0 && (real.size() == n || real[n] == '/'))
+      return Error{at + "is in " + special +
+                   ": give -o a file name, or -o - (or no -o) for standard output"};
+  }
+  struct stat f {};
+  if (::stat(folder.c_str(), &f) != 0 || !S_ISDIR(f.st_mode))
+    return Error{at + "its folder " + folder + " does not exist"};
+  if (::access(folder.c_str(), W_OK | X_OK) != 0)
+    return Error{at + "its folder " + folder + " is not writable: " + std::strerror(errno)};
+  return Status::Ok();
+}
+
+Status WriteReplacing(const std::string& path, const std::string& text) {
+  const std::string folder = Folder(path);
+  const std::string name = std::filesystem::path(path).filename().string();
+  std::random_device random;
+  std::string tmp;
+  int fd = -1;
+  for (int attempt = 0; fd < 0; ++attempt) {
+    char suffix[32];
+    std::snprintf(suffix, sizeof suffix, "%08x%08x", random(), random());
+    tmp = (std::filesystem::path(folder) / ("." + name + ".vida-" + suffix)).string();
+    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0666);
+    if (fd < 0 && (errno != EEXIST || attempt == 100))
+      return Error{path + ": cannot create a file in " + folder + ": " + std::strerror(errno)};
+  }
+  auto fail = [&](const std::string& what) {
+    const std::string why = std::strerror(errno);
+    if (fd >= 0) ::close(fd);
+    ::unlink(tmp.c_str());
+    return Error{path + ": " + what + " failed: " + why + "; " + path + " is as it was"};
+  };
+  for (size_t done = 0; done < text.size();) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return fail("write");
+    done += static_cast<size_t>(n);
+  }
+  if (::fsync(fd) != 0) return fail("fsync");
+  const int closed = ::close(fd);
+  fd = -1;
+  if (closed != 0) return fail("close");
+  if (::rename(tmp.c_str(), path.c_str()) != 0) return fail("rename");
+  return Status::Ok();
 }
 
 }  // namespace vida::store

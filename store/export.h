@@ -44,4 +44,19 @@ struct ExportTable {
 Expected<ExportTable> ReadExport(Store& st, ExportKind what,
                                  const std::optional<std::string>& fragility_edp = std::nullopt);
 
+// Whether `output` may receive an export of the database `db`. Refused (an error naming the
+// path and why) when `output` is `db` itself (the same device and inode: another spelling of
+// the path, a hard link or a symlink to it), any existing SQLite file (a database, a WAL or a
+// rollback journal, by its first bytes), a folder, anything but a regular file, or a name in
+// /dev or /proc (/dev/stdout), or when its folder does not exist or is not writable. A path that
+// does not exist yet is fine. The file is checked as the path names it (a symlink is followed
+// here); WriteReplacing never follows one.
+Status CheckExportOutput(const std::string& output, const std::string& db);
+
+// Writes `text` to `path` without following a symlink there: into a new file in path's folder
+// (O_CREAT | O_EXCL | O_NOFOLLOW, mode 0666 less the umask), synced, then renamed over `path`.
+// rename(2) replaces a symlink itself, never its target, and `path` holds either its old content
+// or all of `text`, never a part. On failure the new file is removed and the error names `path`.
+Status WriteReplacing(const std::string& path, const std::string& text);
+
 }  // namespace vida::store

@@ -162,3 +162,10 @@ endif()
 add_test(NAME http_error_path
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/http_error_path_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 set_tests_properties(http_error_path PROPERTIES TIMEOUT 120)
+
+# `vida export -o` onto the database (any spelling, a hard link or a symlink to it), another
+# SQLite file, a folder or /dev/stdout: exit 2, the database unchanged; a symlink at -o replaced
+# by the export, its target untouched.
+add_test(NAME export_output
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/export_output_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(export_output PROPERTIES TIMEOUT 120)
