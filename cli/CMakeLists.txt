@@ -2,6 +2,7 @@ add_executable(vida
   main.cc
   cmd_records.cc
   cmd_campaign.cc
+  check_lines.cc
   cmd_waves.cc
   cmd_chaos.cc
   cmd_report.cc

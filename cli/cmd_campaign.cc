@@ -20,6 +20,7 @@
 #include <sstream>
 #include <thread>
 
+#include "cli/check_lines.h"
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "cli/status_server.h"
@@ -181,7 +182,9 @@ class LocalWorkers {
           w->Run();
         } catch (const std::exception& e) {
           std::lock_guard<std::mutex> l(mu_);
-          if (error_.empty()) error_ = std::string("a local worker failed: ") + e.what();
+          const bool memory = dynamic_cast<const std::bad_alloc*>(&e) != nullptr;
+          if (error_.empty())
+            error_ = std::string("a local worker failed: ") + (memory ? "out of memory" : e.what());
           if (auto* s = g_scheduler.load()) s->RequestStop();
         }
       });
@@ -236,30 +239,6 @@ std::unique_ptr<store::Store> OpenStore(const std::string& db) {
   auto st = store::Store::Open(db, &kind);
   if (!st) OpenFailed(kind, st.error());
   return std::move(st).value();
-}
-
-// What `vida check` says of the IDA stage's jobs: designs x records x Sa levels, exact for a
-// fixed Sa grid, an upper bound for hunt-and-fill (a record's hunt may stop before its budget)
-// and for designs still to be picked from the Pareto front.
-std::string IdaJobs(const scheduler::PreparedCampaign& c) {
-  const config::StagesSpec& s = c.spec.stages;
-  const bool picked = s.designs.empty();
-  const long designs = picked ? s.pick : static_cast<long>(s.designs.size());
-  const long records = s.ida_records.empty() ? static_cast<long>(c.records.size())
-                                             : static_cast<long>(s.ida_records.size());
-  const long levels = s.hunt_fill ? s.hunt.budget : static_cast<long>(s.ida_sa.size());
-  const bool bound = picked || s.hunt_fill;
-  std::string why;
-  if (picked) why += "designs picked from the Pareto front";
-  if (s.hunt_fill)
-    why +=
-        std::string(why.empty() ? "" : ", ") + "hunt-and-fill may stop a record before its budget";
-  return std::string("  IDA stage: ") + (bound ? "at most " : "") +
-         std::to_string(designs * records * levels) + " jobs (" + std::to_string(designs) +
-         " design(s) x " + std::to_string(records) + " record(s) x " + std::to_string(levels) +
-         (s.hunt_fill ? " runs of hunt-and-fill budget" : " Sa levels") + ")" +
-         (bound ? ", an upper bound: " + why : "") + "; " + (bound ? "at most " : "") +
-         std::to_string(c.job_count + designs * records * levels) + " jobs in all";
 }
 
 // Loads and validates the config, records included (exit 2 on any fault).
@@ -1096,7 +1075,7 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
         "%s: campaign '%s' is valid: %ld jobs, %zu records, T1 = %.6g s, levels in %s, %s\n",
         co->first.c_str(), c.row.name.c_str(), c.job_count, c.records.size(), c.row.t1_s,
         motion::MeasureLabel(c.intensity).c_str(), motion::MeasureUnit(c.intensity.measure));
-    if (c.spec.stages.ida) std::printf("%s\n", IdaJobs(c).c_str());
+    for (const std::string& line : CheckLines(c)) std::printf("%s\n", line.c_str());
     exit_code = kOk;
   });
 

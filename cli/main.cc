@@ -4,6 +4,8 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
+#include <new>
+#include <string>
 
 #include "cli/commands.h"
 #include "cli/common.h"
@@ -50,6 +52,18 @@ int main(int argc, char** argv) {
       std::cerr << " at line " << e.mark.line + 1 << ", column " << e.mark.column + 1;
     std::cerr << ": " << e.msg << "\n";
     return vida::cli::kBadInput;
+  } catch (const std::bad_alloc&) {
+    // The last resort: what a campaign needs is bounded before it runs (vida check), so this is
+    // input nobody bounded yet, or too little memory on this machine.
+    std::string command = "vida";
+    for (const CLI::App* c = &app; !c->get_subcommands().empty();) {
+      c = c->get_subcommands().front();
+      command += " " + c->get_name();
+    }
+    std::cerr << "vida: error: out of memory while running `" << command
+              << "`: this machine has too little memory for the input (give a smaller one); "
+                 "nothing already stored was lost\n";
+    return vida::cli::kRunFailed;
   } catch (const std::exception& e) {
     // A fault nobody planned for: say so (not an abort with a core dump) and fail the run.
     std::cerr << "vida: internal error: " << e.what() << "\n";

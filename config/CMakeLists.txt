@@ -5,6 +5,7 @@ add_library(vida_config
   record_io.cc
   text_scan.cc
   campaign_config.cc
+  job_estimate.cc
   unit_sanity.cc
   hazard_io.cc
 )

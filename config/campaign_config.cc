@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "config/job_estimate.h"
 #include "config/model_config.h"
 #include "config/unit_sanity.h"
 #include "config/yaml_reader.h"
@@ -301,8 +302,9 @@ void ParseDesign(const MapReader& d, DesignSpec& out, Warnings warnings, motion:
   } else if (type == "benchmark") {
     out.kind = DesignSpec::Kind::kBenchmark;
     out.benchmark_jobs = d.Integer("jobs");
-    if (out.benchmark_jobs < 1 || out.benchmark_jobs > 100000000)
-      d.Fail("jobs", "must be in 1..100000000");
+    if (out.benchmark_jobs < 1 || out.benchmark_jobs > kMaxJobs)
+      d.Fail("jobs", "must be in 1.." + std::to_string(kMaxJobs) +
+                         " (the most jobs one campaign may make)");
     out.benchmark_work_s = d.Number("work_s", out.benchmark_work_s);
     d.CheckRange("work_s", out.benchmark_work_s, 0, kMaxDay, "s");
     for (const char* key : {"poison", "fail"}) {
@@ -652,6 +654,57 @@ void ParseIntensity(const MapReader& i, IntensitySpec& out) {
   i.Finish();
 }
 
+// Refuses a campaign of more than kMaxJobs jobs (docs/guide.md, section 4), naming the key of
+// the stage that makes the most.
+void CheckJobBound(const MapReader& top, const CampaignSpec& c) {
+  const JobEstimate e = EstimateJobs(c);
+  if (e.total() <= kMaxJobs) return;
+  const std::string records = " x " + std::to_string(e.records) + " record(s)";
+  const std::string over = "; " + std::string(e.bound() ? "at most " : "") +
+                           std::to_string(e.total()) + " jobs in all (" + DescribeJobs(e) +
+                           "), above the " + std::to_string(kMaxJobs) +
+                           " one campaign may make (the scale vida is measured at, "
+                           "docs/performance.md): ";
+  const long most = std::max({e.campaign, e.validation, e.direct, e.refinement, e.ida});
+  const StagesSpec& s = c.stages;
+  if (most == e.direct)
+    top.Map("stages").Map("pareto").Fail(
+        "direct_grid", std::to_string(s.direct_grid[0]) + " x " + std::to_string(s.direct_grid[1]) +
+                           " x " + std::to_string(s.direct_grid[2]) + " designs" + records +
+                           " make " + std::to_string(e.direct) + " simulated-front jobs" + over +
+                           "give fewer points along gap, COR and Sa");
+  if (most == e.validation)
+    top.Map("stages")
+        .Map("validation")
+        .Fail("points", std::to_string(s.validation_points) + " designs" + records + " make " +
+                            std::to_string(e.validation) + " validation jobs" + over +
+                            "give fewer points");
+  if (most == e.refinement)
+    top.Map("stages")
+        .Map("surrogate")
+        .Map("refine")
+        .Fail("budget", std::to_string(s.refine_budget) + " designs" + records + " make up to " +
+                            std::to_string(e.refinement) + " refinement jobs" + over +
+                            "give a smaller budget");
+  if (most == e.ida) {
+    const MapReader ida = top.Map("stages").Map("ida");
+    const std::string what =
+        std::to_string(e.ida_designs) + " design(s) x " + std::to_string(e.ida_records) +
+        " record(s) x " + std::to_string(e.ida_levels) + " level(s) make " +
+        (e.ida_bound ? "up to " : "") + std::to_string(e.ida) + " IDA jobs" + over;
+    if (s.hunt_fill) ida.Map("hunt_fill").Fail("budget", what + "give a smaller budget");
+    ida.Fail("sa", what + "give fewer levels");
+  }
+  if (c.design.kind == DesignSpec::Kind::kBenchmark)
+    top.Map("design").Fail("jobs",
+                           std::to_string(e.campaign) + " benchmark jobs" + over + "give fewer");
+  const std::string what = std::to_string(e.points) + " design points" + records + " make " +
+                           std::to_string(e.campaign) + " jobs" + over;
+  if (c.design.kind == DesignSpec::Kind::kGrid)
+    top.Map("design").Fail("factors", what + "give fewer values");
+  top.Fail("records", what + "give fewer records");
+}
+
 }  // namespace
 
 std::vector<std::string> ChangedSections(const std::string& before, const std::string& after) {
@@ -799,6 +852,7 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
       top.Node("stages");
     }
     top.Finish();
+    CheckJobBound(top, c);
     return c;
   } catch (const ConfigError& e) {
     return Error{e.what()};

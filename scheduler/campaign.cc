@@ -1,6 +1,7 @@
 #include "scheduler/campaign.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -57,7 +58,45 @@ void SetMetadata(store::RecordRow& row, const config::RecordMetadata& m) {
   row.metadata_source = m.source;
 }
 
+// The length of a record's hash (proto::RecordHash: SHA-256, in hex).
+constexpr size_t kHashDigits = 64;
+
+// The error for a record of `samples` samples that no RECORD message can carry, or "". `what`
+// names the record ("FILE (records)").
+std::string TooLargeForOneMessage(const std::string& what, const std::string& hash, double dt,
+                                  const std::string& name, size_t samples,
+                                  const std::string& advice) {
+  const size_t bytes = RecordMessageBytes(hash, dt, name, samples);
+  if (bytes <= proto::kMaxMessageBytes) return "";
+  const size_t most = (proto::kMaxMessageBytes - RecordMessageBytes(hash, dt, name, 0)) / 8;
+  return what + ": " + std::to_string(samples) + " samples make a RECORD message of " +
+         std::to_string(bytes) + " bytes, above the limit of one message, " +
+         std::to_string(proto::kMaxMessageBytes) +
+         " bytes (64 MiB): no worker could receive it. A record may have at most " +
+         std::to_string(most) + " samples: " + advice;
+}
+
+// The error once the records hold more than kMaxSamplesInAll samples, or "".
+std::string TooManySamples(const std::string& what, long samples) {
+  if (samples <= kMaxSamplesInAll) return "";
+  return what + ": the records would hold " + std::to_string(samples) +
+         " samples in all, above the " + std::to_string(kMaxSamplesInAll) + " (" +
+         std::to_string(kMaxSamplesInAll * 8 >> 20) +
+         " MiB) a campaign may hold in memory: give fewer or shorter records";
+}
+
 }  // namespace
+
+size_t RecordMessageBytes(const std::string& hash, double dt, const std::string& name,
+                          size_t samples) {
+  proto::Record empty;
+  empty.hash = hash;
+  empty.dt = dt;
+  empty.name = name;
+  size_t bytes = 0;
+  for (const std::string& frame : proto::Encode(empty)) bytes += frame.size();
+  return bytes + samples * sizeof(double);
+}
 
 Expected<motion::IntensityMeasure> ResolveIntensity(const config::IntensitySpec& spec, double t1,
                                                     const std::string& where) {
@@ -130,6 +169,28 @@ std::string SimulationJobId(const std::string& prefix, const store::JobRow& j,
   return proto::Sha256Hex(content).substr(0, 32);
 }
 
+void JobInserter::Add(store::JobRow job) {
+  if (error_) return;
+  queued_.push_back(std::move(job));
+  if (queued_.size() >= kChunk) Insert();
+}
+
+void JobInserter::Insert() {
+  auto n = st_.InsertJobs(queued_);
+  queued_.clear();
+  if (!n) {
+    error_ = Error{n.error()};
+    return;
+  }
+  added_ += *n;
+}
+
+Expected<long> JobInserter::Finish() {
+  if (!error_ && !queued_.empty()) Insert();
+  if (error_) return *error_;
+  return added_;
+}
+
 proto::Job JobMessage(const store::JobRow& r) {
   proto::Job j;
   j.id = r.id;
@@ -180,9 +241,18 @@ Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec) {
     c.job_count = spec.design.bifurcation.points;
     return c;
   }
+  long samples = 0;  // of the records so far
   for (const config::RecordFile& f : spec.records.files) {
     auto r = config::ReadRecord(f.path, f.format);
     if (!r) return Error{r.error()};
+    const std::string what = f.path + " (" + spec.path + ": records)";
+    // A record's hash is 64 hex digits, whatever its samples.
+    if (auto e = TooLargeForOneMessage(what, std::string(kHashDigits, '0'), r->dt, r->name,
+                                       r->accel.size(), "resample it to a larger dt, or cut it");
+        !e.empty())
+      return Error{e};
+    samples += static_cast<long>(r->accel.size());
+    if (auto e = TooManySamples(what, samples); !e.empty()) return Error{e};
     auto meta = config::RecordMetadataFor(f.path, f.format, *r);
     if (!meta) return Error{meta.error()};
     c.records.push_back(Describe(std::move(r).value(), f.path, c.row.period_s, c.intensity));
@@ -190,6 +260,18 @@ Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec) {
   }
   if (spec.records.synthetic) {
     const config::SyntheticRecords& s = *spec.records.synthetic;
+    // Checked before any is generated: the generator makes llround(duration / dt) + 1 samples.
+    const auto n = static_cast<size_t>(std::llround(s.duration / s.dt)) + 1;
+    const std::string what = spec.path + ": records.synthetic.duration";
+    if (auto e = TooLargeForOneMessage(what, std::string(kHashDigits, '0'), s.dt,
+                                       motion::SyntheticName(s.seed + s.count - 1), n,
+                                       Num(s.duration) + " s at dt " + Num(s.dt) +
+                                           " s: give a larger dt or a shorter duration");
+        !e.empty())
+      return Error{e};
+    samples += static_cast<long>(n) * s.count;
+    if (auto e = TooManySamples(spec.path + ": records.synthetic.count", samples); !e.empty())
+      return Error{e};
     auto target = motion::TargetSpectrum::Ntc(s.target);
     if (!target) return Error{spec.path + ": records.synthetic.target: " + target.error()};
     for (int i = 0; i < s.count; ++i) {

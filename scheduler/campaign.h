@@ -5,6 +5,7 @@
 
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -37,7 +38,19 @@ struct PreparedCampaign {
   bool harmonic = false;  // a bifurcation design: harmonic jobs, no records
 };
 
-// Loads and checks everything; writes nothing. Errors are bad input (exit 2).
+// The most samples a campaign's records may hold in all: Prepare holds every one in memory
+// (8 bytes a sample), the store keeps them, and each worker caches those it runs. 2^27: 1 GiB.
+inline constexpr long kMaxSamplesInAll = 1L << 27;
+
+// The bytes of the RECORD message that carries a record of `samples` samples to a worker (its
+// header, body and samples frames). Above proto::kMaxMessageBytes no worker over TCP can
+// receive it: the connection is dropped, and every job of the record fails.
+size_t RecordMessageBytes(const std::string& hash, double dt, const std::string& name,
+                          size_t samples);
+
+// Loads and checks everything; writes nothing. Errors are bad input (exit 2): among them a
+// record whose RECORD message would not fit in proto::kMaxMessageBytes (about 8.4 million
+// samples; the error names the file and the limit), and records beyond kMaxSamplesInAll.
 Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec);
 
 // The campaign's intensity measure (docs/intensity.md) with its periods: sa_t1 at T1 (or at
@@ -64,6 +77,26 @@ double ScaleTo(const store::RecordRow& record, double level);
 store::JobRow StageJob(const std::string& prefix, const store::CampaignRow& campaign,
                        const std::string& stage, long design_point, const std::string& point_kind,
                        const store::RecordRow& record, double gap_m, double cor, double level);
+
+// Inserts a stage's jobs in chunks, so that memory holds one chunk (10,000 jobs) whatever the
+// stage's size: in the store's open transaction, which the caller flushes as after
+// Store::InsertJobs. Not thread-safe.
+class JobInserter {
+ public:
+  explicit JobInserter(store::Store& st) : st_(st) {}
+  // Queues `job`; once an insert has failed the jobs after it are dropped.
+  void Add(store::JobRow job);
+  // Inserts what is queued; returns how many of the jobs were new, or the first error.
+  Expected<long> Finish();
+
+ private:
+  static constexpr size_t kChunk = 10000;
+  void Insert();
+  store::Store& st_;
+  std::vector<store::JobRow> queued_;
+  long added_ = 0;
+  std::optional<Error> error_;
+};
 
 // A stored job as the message a worker runs (benchmark options left at their defaults).
 proto::Job JobMessage(const store::JobRow& job);

@@ -57,16 +57,15 @@ Expected<long> PlanDirectFront(store::Store& st, const config::StagesSpec& s) {
   const store::DesignBox& b = **box;
   const int ng = s.direct_grid[0], nc = s.direct_grid[1], ns = s.direct_grid[2];
   const std::string prefix = JobIdPrefix(**camp);
-  std::vector<store::JobRow> jobs;
+  JobInserter jobs(st);
   for (int i = 0; i < ng; ++i)
     for (int j = 0; j < nc; ++j)
       for (int k = 0; k < ns; ++k)
         for (const store::RecordRow& rec : *recs)
-          jobs.push_back(StageJob(prefix, **camp, kStage, (static_cast<long>(i) * nc + j) * ns + k,
-                                  "direct", rec, Along(b.gap_lo, b.gap_hi, i, ng),
-                                  Along(b.cor_lo, b.cor_hi, j, nc),
-                                  Along(b.sa_lo, b.sa_hi, k, ns)));
-  auto added = st.InsertJobs(jobs);
+          jobs.Add(StageJob(prefix, **camp, kStage, (static_cast<long>(i) * nc + j) * ns + k,
+                            "direct", rec, Along(b.gap_lo, b.gap_hi, i, ng),
+                            Along(b.cor_lo, b.cor_hi, j, nc), Along(b.sa_lo, b.sa_hi, k, ns)));
+  auto added = jobs.Finish();
   if (!added) return added;
   if (auto f = st.Flush(); !f) return Error{f.error()};
   return added;

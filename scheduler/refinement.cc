@@ -118,14 +118,14 @@ Expected<store::RefinementRow> PlanRefinement(store::Store& st, const config::St
   if (!last) return Error{last.error()};
   long next = last->value_or(-1) + 1;
   const std::string prefix = JobIdPrefix(**camp);
-  std::vector<store::JobRow> jobs;
+  JobInserter jobs(st);
   for (const size_t i : chosen) {
     for (const store::RecordRow& rec : *recs)
-      jobs.push_back(
+      jobs.Add(
           StageJob(prefix, **camp, "campaign", next, "refine", rec, xs[i](0), xs[i](1), xs[i](2)));
     ++next;
   }
-  auto added = st.InsertJobs(jobs);
+  auto added = jobs.Finish();
   if (!added) return Error{added.error()};
   row.added = static_cast<long>(chosen.size());
   row.total += row.added;

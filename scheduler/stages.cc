@@ -264,7 +264,7 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
   for (size_t d = 0; d < designs.size(); ++d)
     design_rows.push_back({static_cast<long>(d), designs[d].first, designs[d].second, source});
   if (auto r = store::ReplaceIdaDesigns(st, design_rows); !r) return Error{r.error()};
-  std::vector<store::JobRow> jobs;
+  JobInserter jobs(st);
   const std::string prefix = JobIdPrefix(**camp);
   const std::string edp = s.fragility ? s.edp : "n_imp";
   for (size_t d = 0; d < designs.size(); ++d) {
@@ -291,12 +291,12 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
       // number is informative only: a stored job keeps the number it was first planned under,
       // and the design is identified by (gap, COR) (store/schema.sql.h, ida_curves).
       for (double level : levels)
-        jobs.push_back(StageJob(prefix, **camp, "ida", static_cast<long>(d),
-                                s.hunt_fill ? "hunt_fill" : "ida", rec, designs[d].first,
-                                designs[d].second, level));
+        jobs.Add(StageJob(prefix, **camp, "ida", static_cast<long>(d),
+                          s.hunt_fill ? "hunt_fill" : "ida", rec, designs[d].first,
+                          designs[d].second, level));
     }
   }
-  auto added = st.InsertJobs(jobs);
+  auto added = jobs.Finish();
   if (!added) return added;
   if (auto f = st.Flush(); !f) return Error{f.error()};
   return added;

@@ -59,12 +59,12 @@ Expected<long> PlanValidation(store::Store& st, const config::StagesSpec& s) {
       design::MaximinLatinHypercube({b.gap_lo, b.gap_hi}, {b.cor_lo, b.cor_hi}, {b.sa_lo, b.sa_hi},
                                     s.validation_points, s.validation_seed);
   const std::string prefix = JobIdPrefix(**camp);
-  std::vector<store::JobRow> jobs;
+  JobInserter jobs(st);
   for (size_t p = 0; p < points.size(); ++p)
     for (const store::RecordRow& rec : *recs)
-      jobs.push_back(StageJob(prefix, **camp, kStage, static_cast<long>(p), "lhs", rec,
-                              points[p].gap, points[p].cor, points[p].sa));
-  auto added = st.InsertJobs(jobs);
+      jobs.Add(StageJob(prefix, **camp, kStage, static_cast<long>(p), "lhs", rec, points[p].gap,
+                        points[p].cor, points[p].sa));
+  auto added = jobs.Finish();
   if (!added) return added;
   if (auto f = st.Flush(); !f) return Error{f.error()};
   return added;

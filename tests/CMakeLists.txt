@@ -169,3 +169,10 @@ set_tests_properties(http_error_path PROPERTIES TIMEOUT 120)
 add_test(NAME export_output
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/export_output_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 set_tests_properties(export_output PROPERTIES TIMEOUT 120)
+
+# `vida check` refuses what `vida run` could not do, and `vida run` and `vida scheduler` refuse it
+# the same way: a 101^3 simulated front over 20 records (it died of std::bad_alloc), a
+# 9,000,000-sample record (its RECORD message beyond 64 MiB); out of memory said as such.
+add_test(NAME check_bounds
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_bounds_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(check_bounds PROPERTIES TIMEOUT 300)

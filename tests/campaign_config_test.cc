@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "config/job_estimate.h"
 #include "config/model_config.h"
 #include "config/unit_sanity.h"
 #include "config/yaml_reader.h"
@@ -226,6 +227,142 @@ TEST(CampaignConfig, IdaRecordsAndJobTimeout) {
   ASSERT_EQ(p->records.size(), c->records.names.size());
   for (size_t i = 0; i < p->records.size(); ++i)
     EXPECT_EQ(p->records[i].row.name, c->records.names[i]);
+}
+
+// The demo with `from` replaced by `to` (each must be in it once).
+std::string Demo(const std::vector<std::pair<std::string, std::string>>& edits) {
+  std::string text = Read(Source("configs/demo.yaml"));
+  for (const auto& [from, to] : edits) {
+    const size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+  }
+  return text;
+}
+
+// What `vida check` prints per stage is what the planners make: validation points, the simulated
+// front's grid and the refinement budget each under every record, the IDA's designs x records x
+// levels.
+TEST(JobEstimate, CountsEveryStagesJobs) {
+  auto c = ParseCampaign(
+      Demo({{"count: 4", "count: 20"},
+            {"surrogate: {trend: quadratic, kernel: gaussian, starts: 8}",
+             "surrogate: {trend: quadratic, starts: 8, refine: {budget: 30, batch: 6}}\n"
+             "  validation: {points: 25}"},
+            {"pareto: {grid: 41,", "pareto: {grid: 41, source: both, direct_grid: [11, 11, 6],"},
+            {"pick: 3 ", "designs: [[0.05, 0.3], [0.06, 0.5]]\n    records: [synthetic-2] "}}),
+      Write("estimate.yaml", ""));
+  ASSERT_TRUE(c) << c.error();
+  const JobEstimate e = EstimateJobs(*c);
+  EXPECT_EQ(e.records, 20);
+  EXPECT_EQ(e.campaign, 15 * 20);
+  EXPECT_EQ(e.validation, 25 * 20);
+  EXPECT_EQ(e.direct, 11 * 11 * 6 * 20);
+  EXPECT_EQ(e.refinement, 30 * 20);
+  EXPECT_EQ(e.ida, 2 * 1 * 12);
+  EXPECT_FALSE(e.ida_bound);
+  EXPECT_TRUE(e.bound());  // refinement may stop before its budget
+  EXPECT_EQ(e.total(), 300 + 500 + 14520 + 600 + 24);
+}
+
+TEST(JobEstimate, TheSimulatedFrontIsItsGridUnderEveryRecord) {
+  auto c = ParseCampaign(
+      Demo({{"count: 4", "count: 20"},
+            {"pareto: {grid: 41,", "pareto: {grid: 41, source: both, direct_grid: [41, 41, 5],"}}),
+      Write("estimate-direct.yaml", ""));
+  ASSERT_TRUE(c) << c.error();
+  const JobEstimate e = EstimateJobs(*c);
+  EXPECT_EQ(e.direct, 41 * 41 * 5 * 20);
+  EXPECT_EQ(e.ida, 3 * 20 * 12);
+  EXPECT_TRUE(e.ida_bound);  // designs picked from the front
+  EXPECT_EQ(DescribeJobs(e), "campaign 300, simulated front 168100, IDA at most 720");
+}
+
+// A campaign beyond kMaxJobs is refused at load (so by `vida check` and before `vida run` opens
+// a database), naming the file, line and key of the stage that makes the most jobs.
+TEST(JobEstimate, BeyondTheBoundIsRefusedNamingTheKey) {
+  struct Case {
+    std::vector<std::pair<std::string, std::string>> edits;
+    std::string key;   // file:line: key
+    std::string what;  // the stage's count
+  };
+  const std::vector<Case> cases = {
+      {{{"count: 4", "count: 20"},
+        {"pareto: {grid: 41,", "pareto: {grid: 41, source: both, direct_grid: [101, 101, 101],"}},
+       ":40: stages.pareto.direct_grid: 101 x 101 x 101 designs x 20 record(s)",
+       "make 20606020 simulated-front jobs; at most 20607040 jobs in all (campaign 300, "
+       "simulated front 20606020, IDA at most 720), above the 10000000 one campaign may make"},
+      {{{"count: 4", "count: 1001"},
+        {"surrogate: {trend: quadratic, kernel: gaussian, starts: 8}",
+         "surrogate: {trend: quadratic, starts: 8}\n  validation: {points: 10000}"}},
+       ":40: stages.validation.points: 10000 designs x 1001 record(s)",
+       "make 10010000 validation jobs"},
+      {{{"count: 4", "count: 101"},
+        {"surrogate: {trend: quadratic, kernel: gaussian, starts: 8}",
+         "surrogate: {trend: quadratic, starts: 8, refine: {budget: 100000, batch: 8}}"}},
+       ":39: stages.surrogate.refine.budget: 100000 designs x 101 record(s)",
+       "make up to 10100000 refinement jobs"},
+      {{{"count: 4", "count: 101"}, {"pick: 3 ", "pick: 1000 "}, {"count: 12}", "count: 100}"}},
+       ":43: stages.ida.sa: 1000 design(s) x 101 record(s) x 100 level(s)",
+       "make up to 10100000 IDA jobs"},
+      {{{"count: 4", "count: 11"},
+        {"type: ccd", "type: grid"},
+        {"\n  variant: face_centered\n  center_points: 1", ""},
+        {"gap: [0.040, 0.080]", "gap: {from: 0.04, to: 0.08, count: 1000}"},
+        {"cor: [0.01, 0.99]", "cor: {from: 0.01, to: 0.99, count: 100}"},
+        {"sa: [0.6, 3.4]", "sa: {from: 0.6, to: 3.4, count: 10}"}},
+       ":28: design.factors: 1000000 design points x 11 record(s)",
+       "make 11000000 jobs"},
+  };
+  for (const Case& k : cases) {
+    const std::string path = Write("beyond.yaml", Demo(k.edits));
+    auto c = LoadCampaign(path);
+    ASSERT_FALSE(c) << k.key;
+    EXPECT_NE(c.error().find(path + k.key), std::string::npos) << c.error();
+    EXPECT_NE(c.error().find(k.what), std::string::npos) << c.error();
+  }
+  // Benchmark jobs: bounded by the same number.
+  const std::string bench =
+      Write("bench.yaml", Demo({{"type: ccd", "type: benchmark\n  jobs: 10000001"}}));
+  auto b = LoadCampaign(bench);
+  ASSERT_FALSE(b);
+  EXPECT_NE(b.error().find(bench + ":27: design.jobs: must be in 1..10000000"), std::string::npos)
+      << b.error();
+}
+
+// A record whose RECORD message would not fit in one message (proto::kMaxMessageBytes) is
+// refused before anything runs (no TCP worker could receive it), and so are records beyond the
+// samples a campaign may hold; synthetic ones before any is generated.
+TEST(RecordBounds, ARecordTooLargeForOneMessageIsRefusedNamingTheLimit) {
+  auto c =
+      ParseCampaign(Demo({{"duration: 30 ", "duration: 3600 "}, {"dt: 0.005 ", "dt: 0.0004 "}}),
+                    Write("long.yaml", ""));
+  ASSERT_TRUE(c) << c.error();
+  auto p = scheduler::Prepare(*c);
+  ASSERT_FALSE(p);
+  EXPECT_NE(p.error().find("records.synthetic.duration: 9000001 samples make a RECORD message of "),
+            std::string::npos)
+      << p.error();
+  EXPECT_NE(p.error().find("67108864 bytes (64 MiB)"), std::string::npos) << p.error();
+  // The limit is exact: the largest record that fits makes a message of at most the limit.
+  const size_t bytes = scheduler::RecordMessageBytes(std::string(64, 'a'), 0.01, "x.AT2", 0);
+  const size_t most = (proto::kMaxMessageBytes - bytes) / 8;
+  EXPECT_LE(scheduler::RecordMessageBytes(std::string(64, 'a'), 0.01, "x.AT2", most),
+            proto::kMaxMessageBytes);
+  EXPECT_GT(scheduler::RecordMessageBytes(std::string(64, 'a'), 0.01, "x.AT2", most + 1),
+            proto::kMaxMessageBytes);
+  // 20 records of 7.2 million samples: each fits in a message, not all in memory.
+  auto many = ParseCampaign(Demo({{"count: 4", "count: 20"},
+                                  {"duration: 30 ", "duration: 3600 "},
+                                  {"dt: 0.005 ", "dt: 0.0005 "}}),
+                            Write("many.yaml", ""));
+  ASSERT_TRUE(many) << many.error();
+  auto q = scheduler::Prepare(*many);
+  ASSERT_FALSE(q);
+  EXPECT_NE(q.error().find("records.synthetic.count: the records would hold 144000020 samples in "
+                           "all, above the 134217728 (1024 MiB)"),
+            std::string::npos)
+      << q.error();
 }
 
 TEST(CampaignConfig, ModelFileDuplicateKeyNamesBothLines) {
