@@ -17,6 +17,7 @@ foreach(t ${fuzz_targets})
     if(VIDA_BUILD_TESTS)
       add_test(NAME ${t}_regressions
         COMMAND ${t}_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t} ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${t})
+      set_tests_properties(${t}_regressions PROPERTIES TIMEOUT 300)
     endif()
   endif()
 endforeach()

@@ -25,29 +25,32 @@ target_link_libraries(vida_tests PRIVATE vida_config vida_scheduler vida_engine_
 target_compile_definitions(vida_tests PRIVATE
   VIDA_SHARED_DIR="${VIDA_SHARED_DIR}"
   VIDA_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-gtest_discover_tests(vida_tests DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(vida_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # The exact integrator's results frozen before its speed-up (docs/performance.md).
 add_executable(exact_golden_test exact_golden_test.cc)
 target_include_directories(exact_golden_test PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(exact_golden_test PRIVATE vida_config vida_engine_testing GTest::gtest_main)
 target_compile_definitions(exact_golden_test PRIVATE VIDA_SHARED_DIR="${VIDA_SHARED_DIR}")
-gtest_discover_tests(exact_golden_test TEST_PREFIX "exact_golden." DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(exact_golden_test TEST_PREFIX "exact_golden." DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 300)
 
 # The scheduler's decisions (scheduler/job_book) with a fake clock: milliseconds, no root.
 add_executable(job_book_test job_book_test.cc)
 target_include_directories(job_book_test PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(job_book_test PRIVATE vida_scheduler GTest::gtest_main)
-gtest_discover_tests(job_book_test TEST_PREFIX "job_book." DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(job_book_test TEST_PREFIX "job_book." DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 300)
 
 # result_totals against the results on the paths where they could part (store/result_totals.h).
 add_executable(result_totals_test result_totals_test.cc)
 target_include_directories(result_totals_test PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(result_totals_test PRIVATE vida_store GTest::gtest_main)
-gtest_discover_tests(result_totals_test DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(result_totals_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 add_test(NAME cli_end_to_end
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(cli_end_to_end PROPERTIES TIMEOUT 300)
 
 # Multi-process campaigns on loopback (Debian's python3 with python3-zmq).
 add_test(NAME campaign_end_to_end
@@ -82,10 +85,12 @@ set_tests_properties(report_in_chromium PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 # `cmake --install` into a temporary prefix; the installed vida on PATH (--help, a simulation).
 add_test(NAME install_tree
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+set_tests_properties(install_tree PROPERTIES TIMEOUT 300)
 
 # deploy/systemd units through systemd-analyze verify.
 add_test(NAME systemd_units
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/systemd_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(systemd_units PROPERTIES TIMEOUT 120)
 
 # A one-node Slurm cluster on loopback running deploy/slurm (needs root, slurmctld, slurmd, munge).
 add_test(NAME slurm_one_node
@@ -101,6 +106,7 @@ set_tests_properties(slurm_two_nodes PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
 # `vida status --http` with and without --http-token: 401 without the token, the refusals.
 add_test(NAME http_token
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/http_token_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(http_token PROPERTIES TIMEOUT 300)
 
 # Hostile peers (issue 11): forged results and failures, hoarded credit, out-of-range values, a
 # flood from a peer that never reads, idle connections before the CURVE handshake.
@@ -111,6 +117,7 @@ set_tests_properties(attack_hostile_peers PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
 # No SQL text outside store/ (issue 12, item 4): fails naming file:line of each statement.
 add_test(NAME sql_outside_store
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sql_outside_store_test.py ${CMAKE_SOURCE_DIR})
+set_tests_properties(sql_outside_store PROPERTIES TIMEOUT 120)
 
 # The C++ sources match .clang-format (scripts/format.sh formats them).
 # Every example of README.md and docs/guide.md runs against a small campaign (issue 16 item 9);
@@ -126,7 +133,7 @@ add_test(NAME ux_cli
 set_tests_properties(ux_cli PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 
 add_test(NAME clang_format COMMAND ${CMAKE_SOURCE_DIR}/scripts/format.sh --check)
-set_tests_properties(clang_format PROPERTIES SKIP_RETURN_CODE 77)
+set_tests_properties(clang_format PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 # docs/paper-comparison.md (issue 13 item 4): a verdict and a reason in every row, the generator's
 # marker, and the rows of a --quick run of scripts/reproduce-paper.sh (2 records, a few seconds).
@@ -134,8 +141,10 @@ set_tests_properties(clang_format PROPERTIES SKIP_RETURN_CODE 77)
 # validation stage: no negative count in pareto_grid, validation Q² stored for each output.
 add_test(NAME paper_set
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_set_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(paper_set PROPERTIES TIMEOUT 1500)
 add_test(NAME paper_comparison
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_comparison_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(paper_comparison PROPERTIES TIMEOUT 900)
 
 # The Python module vida (docs/python.md): pytest (Debian's) on the module of this build tree.
 if(VIDA_PYTHON_MODULE)
@@ -155,6 +164,7 @@ if(VIDA_PYTHON_MODULE)
   add_test(NAME python_install
     COMMAND ${CMAKE_COMMAND} -E env "VIDA_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
       sh ${CMAKE_CURRENT_SOURCE_DIR}/python_install_test.sh ${CMAKE_BINARY_DIR} ${Python3_EXECUTABLE})
+  set_tests_properties(python_install PROPERTIES TIMEOUT 300)
 endif()
 
 # `vida run --http` and `vida scheduler --http` on a campaign that cannot start: 60 runs, each
@@ -176,3 +186,9 @@ set_tests_properties(export_output PROPERTIES TIMEOUT 120)
 add_test(NAME check_bounds
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_bounds_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 set_tests_properties(check_bounds PROPERTIES TIMEOUT 300)
+
+# Every test has a timeout: each add_test here and elsewhere a TIMEOUT property, each
+# gtest_discover_tests one for what it finds, each subprocess of a Python test a timeout.
+add_test(NAME test_timeouts
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_timeouts_test.py ${CMAKE_SOURCE_DIR})
+set_tests_properties(test_timeouts PROPERTIES TIMEOUT 60)

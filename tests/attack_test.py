@@ -41,7 +41,7 @@ def cleaned(test):
             for p in STARTED:
                 if p.poll() is None:
                     p.kill()
-                    p.wait()
+                    p.wait(timeout=60)
             STARTED.clear()
     run.__name__ = test.__name__
     return run
@@ -249,7 +249,7 @@ def test_a_flood_from_a_peer_that_never_reads():
         while s.poll() is None and time.time() < end:
             flood(d, 1000, 0.1)
         assert s.poll() is not None, "SIGTERM was not honoured within 5 s under a flood"
-        s.wait()
+        s.wait(timeout=60)
         d.close()
     ctx.term()
 
@@ -327,11 +327,11 @@ def test_a_message_of_empty_frames_that_never_ends():
 def curve_keys(tag):
     keys, wkeys = os.path.join(TMP, tag + "-keys"), os.path.join(TMP, tag + "-wkeys")
     for d, n in ((keys, "scheduler"), (wkeys, "rack1")):
-        r = subprocess.run([VIDA, "keys", "generate", "--dir", d, "--name", n], capture_output=True, text=True)
+        r = subprocess.run([VIDA, "keys", "generate", "--dir", d, "--name", n], capture_output=True, text=True, timeout=600)
         assert r.returncode == 0, r.stderr
     shutil.copy(os.path.join(keys, "scheduler.pub"), wkeys)
     r = subprocess.run([VIDA, "keys", "allow", "--dir", keys, os.path.join(wkeys, "rack1.pub")], capture_output=True,
-                       text=True)
+                       text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     return keys, wkeys
 

@@ -48,7 +48,7 @@ def test_embedded_equals_distributed():
     # The question users ask, in one query.
     means = rows(a, "SELECT gap, cor, avg(o1), avg(n_imp) FROM results_view WHERE abs(sa - 1.5) < 1e-9 GROUP BY gap, cor")
     assert len(means) == 4 and all(0 <= m[2] <= 1 for m in means), means
-    st = subprocess.run([VIDA, "status", "--db", b], capture_output=True, text=True)
+    st = subprocess.run([VIDA, "status", "--db", b], capture_output=True, text=True, timeout=600)
     assert st.returncode == 0 and "16 done" in st.stdout, st.stdout
 
 
@@ -117,7 +117,7 @@ def test_kill_worker():
         other = worker(port, 1, log, "other")
         wait_for(lambda: rows(dbf, "SELECT count(*) FROM results WHERE worker = 'victim'")[0][0] >= 2, 30, "victim to work")
         victim.send_signal(signal.SIGKILL)
-        victim.wait()
+        victim.wait(timeout=60)
         assert wait(s, 60, "scheduler") == 0
         assert wait(other, 30, "worker") == 0
     total, (n, distinct), done, integrity = one_row_per_job(dbf)
@@ -136,7 +136,7 @@ def test_kill_scheduler_and_restart():
         ws = [worker(port, 2, log, f"k{i}") for i in range(2)]
         wait_for(lambda: rows(dbf, "SELECT count(*) FROM results")[0][0] >= 15, 30, "some results")
         s.send_signal(signal.SIGKILL)
-        s.wait()
+        s.wait(timeout=60)
         before = dict(rows(dbf, "SELECT job_id, received_at FROM results"))
         assert 0 < len(before) < 80, len(before)
         s = scheduler(cfg, dbf, port, log)
@@ -298,20 +298,20 @@ def test_curve_authentication():
     wkeys = os.path.join(TMP, "wkeys")
     bad = os.path.join(TMP, "badkeys")
     for d, n in ((keys, "scheduler"), (wkeys, "rack1"), (bad, "intruder")):
-        r = subprocess.run([VIDA, "keys", "generate", "--dir", d, "--name", n], capture_output=True, text=True)
+        r = subprocess.run([VIDA, "keys", "generate", "--dir", d, "--name", n], capture_output=True, text=True, timeout=600)
         assert r.returncode == 0, r.stderr
     assert oct(os.stat(os.path.join(keys, "scheduler.key")).st_mode & 0o777) == "0o600"
-    r = subprocess.run([VIDA, "keys", "generate", "--dir", keys, "--name", "scheduler"], capture_output=True, text=True)
+    r = subprocess.run([VIDA, "keys", "generate", "--dir", keys, "--name", "scheduler"], capture_output=True, text=True, timeout=600)
     assert r.returncode == 2 and "exists already" in r.stderr, r.stderr  # never overwrites a key
-    subprocess.run(["cp", os.path.join(keys, "scheduler.pub"), wkeys], check=True)
-    r = subprocess.run([VIDA, "keys", "allow", "--dir", keys, os.path.join(wkeys, "rack1.pub")], capture_output=True, text=True)
+    subprocess.run(["cp", os.path.join(keys, "scheduler.pub"), wkeys], check=True, timeout=120)
+    r = subprocess.run([VIDA, "keys", "allow", "--dir", keys, os.path.join(wkeys, "rack1.pub")], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     cfg = bench_config("auth", 10, 0)
     dbf = os.path.join(TMP, "auth.db")
     # Off loopback without keys: refused before anything is bound or stored.
-    r = subprocess.run([VIDA, "scheduler", cfg, "--db", dbf, "--bind", "tcp://0.0.0.0:1"], capture_output=True, text=True)
+    r = subprocess.run([VIDA, "scheduler", cfg, "--db", dbf, "--bind", "tcp://0.0.0.0:1"], capture_output=True, text=True, timeout=600)
     assert r.returncode == 2 and "--insecure" in r.stderr and not os.path.exists(dbf), r.stderr
-    r = subprocess.run([VIDA, "scheduler", cfg, "--db", dbf, "--keys", bad], capture_output=True, text=True)
+    r = subprocess.run([VIDA, "scheduler", cfg, "--db", dbf, "--keys", bad], capture_output=True, text=True, timeout=600)
     assert r.returncode == 2 and "scheduler.key" in r.stderr and not os.path.exists(dbf), r.stderr
     port = free_port()
     logpath = os.path.join(TMP, "auth.log")
@@ -435,7 +435,7 @@ def test_status_api_is_consistent_while_running():
         for w in ws:
             wait(w, 30, "worker")
     assert len(seen) >= 5 and len(set(seen)) >= 3, seen  # it was watched while it ran
-    page = subprocess.run([VIDA, "scheduler", cfg, "--db", dbf, "--http", "0.0.0.0:1"], capture_output=True, text=True)
+    page = subprocess.run([VIDA, "scheduler", cfg, "--db", dbf, "--http", "0.0.0.0:1"], capture_output=True, text=True, timeout=600)
     assert page.returncode == 2 and "--insecure" in page.stderr, page.stderr
 
 
@@ -487,7 +487,7 @@ def test_malformed_job_is_failed_not_dropped():
         assert welcome[0] == b"vida/3 WELCOME", welcome
         d.close()
         s.kill()
-        s.wait()
+        s.wait(timeout=60)
     router = ctx.socket(zmq.ROUTER)
     router.setsockopt(zmq.LINGER, 0)
     port = free_port()
@@ -598,14 +598,14 @@ def test_status_connect_asks_the_running_scheduler():
         w = worker(port, 2, log, "w-live")
         assert wait(s, 60, "scheduler") == 0 and wait(w, 30, "worker") == 0
     # The same document as the file gives once the run is over (the counts moved on, the keys did not).
-    done = json.loads(subprocess.run([VIDA, "status", "--db", dbf, "--json"], capture_output=True, text=True, check=True).stdout)
+    done = json.loads(subprocess.run([VIDA, "status", "--db", dbf, "--json"], capture_output=True, text=True, check=True, timeout=600).stdout)
     assert sorted(live) == sorted(done) and live["campaign"] == done["campaign"] == "live", (live, done)
     assert live["jobs"]["total"] == done["jobs"]["total"] == 30 and done["jobs"]["done"] == 30, (live, done)
     # Bad usage: both sources, or neither, or --keys without --connect (exit 2, naming the flags).
     for args in (["--db", dbf, "--connect", endpoint], [], ["--db", dbf, "--keys", TMP]):
-        r = subprocess.run([VIDA, "status", *args], capture_output=True, text=True)
+        r = subprocess.run([VIDA, "status", *args], capture_output=True, text=True, timeout=600)
         assert r.returncode == 2 and ("--connect" in r.stderr or "excludes" in r.stderr), (args, r.stderr)
-    r = subprocess.run([VIDA, "status", "--connect", "127.0.0.1:5555"], capture_output=True, text=True)
+    r = subprocess.run([VIDA, "status", "--connect", "127.0.0.1:5555"], capture_output=True, text=True, timeout=600)
     assert r.returncode == 2 and "did you mean tcp://127.0.0.1:5555" in r.stderr, r.stderr
 
 

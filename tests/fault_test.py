@@ -64,7 +64,7 @@ def stop_all(procs):
                 p.kill()
             except ProcessLookupError:
                 pass
-            p.wait()
+            p.wait(timeout=60)
 
 
 def case_kill_workers():
@@ -84,7 +84,7 @@ def case_kill_workers():
             time.sleep(RNG.uniform(0.1, 0.4))
             victim = RNG.choice([w for w in live if w.poll() is None])
             victim.send_signal(signal.SIGKILL)
-            victim.wait()
+            victim.wait(timeout=60)
             kills += 1
             live.remove(victim)
             fresh = worker(port, 2, log, f"r{kills}")
@@ -117,7 +117,7 @@ def case_kill_scheduler():
                      "progress before a kill")
             time.sleep(RNG.uniform(0, 0.3))
             s.send_signal(signal.SIGKILL)
-            s.wait()
+            s.wait(timeout=60)
             kept.update(dict(rows(dbf, "SELECT job_id, received_at FROM results")))
             s = scheduler(cfg, dbf, port, log)
         procs.append(s)
@@ -169,18 +169,18 @@ class Netns:
 
     def ip(self, *args, ns=None):
         cmd = (["ip", "netns", "exec", ns] if ns else []) + ["ip", *args]
-        subprocess.run(cmd, check=True, capture_output=True)
+        subprocess.run(cmd, check=True, capture_output=True, timeout=120)
 
     def __enter__(self):
         for ns in [self.sched] + self.workers:
-            subprocess.run(["ip", "netns", "add", ns], check=True, capture_output=True)
+            subprocess.run(["ip", "netns", "add", ns], check=True, capture_output=True, timeout=120)
             self.created.append(ns)
             self.ip("link", "set", "lo", "up", ns=ns)
         for i, ns in enumerate(self.workers, start=1):
             a, b = f"{self.tag}a{i}", f"{self.tag}b{i}"
-            subprocess.run(["ip", "link", "add", a, "type", "veth", "peer", "name", b], check=True, capture_output=True)
-            subprocess.run(["ip", "link", "set", a, "netns", self.sched], check=True, capture_output=True)
-            subprocess.run(["ip", "link", "set", b, "netns", ns], check=True, capture_output=True)
+            subprocess.run(["ip", "link", "add", a, "type", "veth", "peer", "name", b], check=True, capture_output=True, timeout=120)
+            subprocess.run(["ip", "link", "set", a, "netns", self.sched], check=True, capture_output=True, timeout=120)
+            subprocess.run(["ip", "link", "set", b, "netns", ns], check=True, capture_output=True, timeout=120)
             self.ip("addr", "add", f"10.231.{i}.1/24", "dev", a, ns=self.sched)
             self.ip("link", "set", a, "up", ns=self.sched)
             self.ip("addr", "add", f"10.231.{i}.2/24", "dev", b, ns=ns)
@@ -192,12 +192,12 @@ class Netns:
 
     def __exit__(self, *exc):
         for ns in self.created:
-            subprocess.run(["ip", "netns", "del", ns], capture_output=True)
+            subprocess.run(["ip", "netns", "del", ns], capture_output=True, timeout=120)
 
 
 def netns_available():
-    r = subprocess.run(["ip", "netns", "add", f"vprobe{os.getpid()}"], capture_output=True)
-    subprocess.run(["ip", "netns", "del", f"vprobe{os.getpid()}"], capture_output=True)
+    r = subprocess.run(["ip", "netns", "add", f"vprobe{os.getpid()}"], capture_output=True, timeout=120)
+    subprocess.run(["ip", "netns", "del", f"vprobe{os.getpid()}"], capture_output=True, timeout=120)
     return r.returncode == 0
 
 
@@ -207,13 +207,13 @@ def case_hosts_and_links():
     if not netns_available():
         raise AssertionError("cannot create network namespaces (needs root / CAP_SYS_ADMIN)")
     keys = os.path.join(TMP, "nkeys")
-    subprocess.run([VIDA, "keys", "generate", "--dir", keys, "--name", "scheduler"], check=True, capture_output=True)
+    subprocess.run([VIDA, "keys", "generate", "--dir", keys, "--name", "scheduler"], check=True, capture_output=True, timeout=600)
     wdirs = []
     for i in (1, 2, 3):
         d = os.path.join(TMP, f"nkeys-w{i}")
-        subprocess.run([VIDA, "keys", "generate", "--dir", d, "--name", f"w{i}"], check=True, capture_output=True)
+        subprocess.run([VIDA, "keys", "generate", "--dir", d, "--name", f"w{i}"], check=True, capture_output=True, timeout=600)
         shutil.copy(os.path.join(keys, "scheduler.pub"), d)
-        subprocess.run([VIDA, "keys", "allow", "--dir", keys, os.path.join(d, f"w{i}.pub")], check=True, capture_output=True)
+        subprocess.run([VIDA, "keys", "allow", "--dir", keys, os.path.join(d, f"w{i}.pub")], check=True, capture_output=True, timeout=600)
         wdirs.append(d)
     cfg = bench_config("netns", 400, 0.05, execution="heartbeat_s: 0.2, liveness: 5, max_attempts: 20")
     dbf = os.path.join(TMP, "netns.db")
@@ -321,17 +321,17 @@ class LoopFs:
         self.mb = mb
 
     def __enter__(self):
-        subprocess.run(["truncate", "-s", f"{self.mb}M", self.img], check=True)
-        subprocess.run(["mkfs.ext4", "-q", "-F", self.img], check=True, capture_output=True)
+        subprocess.run(["truncate", "-s", f"{self.mb}M", self.img], check=True, timeout=120)
+        subprocess.run(["mkfs.ext4", "-q", "-F", self.img], check=True, capture_output=True, timeout=120)
         os.makedirs(self.mnt, exist_ok=True)
-        r = subprocess.run(["mount", "-o", "loop", self.img, self.mnt], capture_output=True, text=True)
+        r = subprocess.run(["mount", "-o", "loop", self.img, self.mnt], capture_output=True, text=True, timeout=120)
         if r.returncode != 0:
             raise AssertionError("cannot loop-mount a file system (needs root and a loop device): " + r.stderr)
         return self
 
     def __exit__(self, *exc):
-        subprocess.run(["chattr", "-R", "-i", self.mnt], capture_output=True)
-        subprocess.run(["umount", self.mnt], capture_output=True)
+        subprocess.run(["chattr", "-R", "-i", self.mnt], capture_output=True, timeout=120)
+        subprocess.run(["umount", self.mnt], capture_output=True, timeout=120)
         os.remove(self.img)
 
 
@@ -381,11 +381,11 @@ def case_disk_full():
 def case_read_only():
     def inject(fs, dbf):
         for p in (dbf, dbf + "-wal"):
-            subprocess.run(["chattr", "+i", p], check=True)
+            subprocess.run(["chattr", "+i", p], check=True, timeout=120)
 
     def clear(fs, dbf):
         for p in (dbf, dbf + "-wal"):
-            subprocess.run(["chattr", "-i", p], check=True)
+            subprocess.run(["chattr", "-i", p], check=True, timeout=120)
 
     err = disk_fault_case("read_only_db", inject, clear)
     assert err, "no error was reported"

@@ -57,7 +57,7 @@ def stop(p):
 
 
 def refused(args, needle, what):
-    r = subprocess.run([harness.VIDA, "status", *args], capture_output=True, text=True)
+    r = subprocess.run([harness.VIDA, "status", *args], capture_output=True, text=True, timeout=600)
     check(r.returncode == 2 and needle in r.stderr, f"{what}: exit {r.returncode}, {r.stderr.strip()!r}")
 
 
@@ -68,7 +68,7 @@ def main():
         harness.setup(vida, src, tmp)
         cfg = harness.sim_config("web")
         dbf = os.path.join(tmp, "web.db")
-        r = subprocess.run([vida, "run", cfg, "--db", dbf, "--workers", "2"], capture_output=True, text=True)
+        r = subprocess.run([vida, "run", cfg, "--db", dbf, "--workers", "2"], capture_output=True, text=True, timeout=600)
         assert r.returncode == 0, r.stderr
 
         # Refusals: exit 2, the flag named, nothing served.
@@ -135,7 +135,7 @@ def main():
         bench = harness.bench_config("sched", 4, 0.01)
         sdb = os.path.join(tmp, "sched.db")
         r = subprocess.run([vida, "scheduler", bench, "--db", sdb, "--insecure", "--bind", "tcp://127.0.0.1:%d" % free_port(),
-                            "--http", "0.0.0.0:1", harness.TEST_JOBS], capture_output=True, text=True)
+                            "--http", "0.0.0.0:1", harness.TEST_JOBS], capture_output=True, text=True, timeout=600)
         check(r.returncode == 2 and "--http-token" in r.stderr and not os.path.exists(sdb),
               f"scheduler --insecure --http 0.0.0.0: exit {r.returncode}, {r.stderr.strip()!r}")
         port = free_port()
@@ -170,7 +170,7 @@ def get(path):
 print(get("/api/status"), get("/api/status?token={TOKEN}"), "0.0.0.0" in line)
 p.terminate(); p.wait(30)
 """
-            r = subprocess.run(["unshare", "--net", "/usr/bin/python3", "-c", code], capture_output=True, text=True)
+            r = subprocess.run(["unshare", "--net", "/usr/bin/python3", "-c", code], capture_output=True, text=True, timeout=600)
             check(r.stdout.strip() == "401 200 True", f"0.0.0.0 with a token: {r.stdout!r} {r.stderr[-300:]!r}")
         elif os.environ.get("CI", "") not in ("", "0", "false"):
             # CI runs as root: a skip there would hide the only check of a non-loopback page.

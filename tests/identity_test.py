@@ -168,7 +168,7 @@ def test_second_writer_is_refused_with_the_holders_pid():
         assert st.returncode == 0 and "100 pending" in st.stdout, st.stdout + st.stderr
         # kill -9 leaves twice.db.lock behind; the kernel has dropped the lock itself.
         first.kill()
-        first.wait()
+        first.wait(timeout=60)
         assert os.path.exists(dbf + ".lock")
         second = subprocess.Popen([VIDA, "scheduler", "--allow-test-jobs", cfg, "--db", dbf, "--bind", f"tcp://127.0.0.1:{free_port()}"],
                                   stdout=log, stderr=subprocess.STDOUT)
@@ -224,9 +224,9 @@ def test_status_and_report_on_a_read_only_folder():
 def test_disk_full_at_start_is_a_runtime_failure():
     img, mnt = os.path.join(TMP, "full.img"), os.path.join(TMP, "full")
     os.makedirs(mnt)
-    subprocess.run(["truncate", "-s", "4M", img], check=True)
-    subprocess.run(["mkfs.ext4", "-q", "-F", img], check=True, capture_output=True)
-    m = subprocess.run(["mount", "-o", "loop", img, mnt], capture_output=True, text=True)
+    subprocess.run(["truncate", "-s", "4M", img], check=True, timeout=120)
+    subprocess.run(["mkfs.ext4", "-q", "-F", img], check=True, capture_output=True, timeout=120)
+    m = subprocess.run(["mount", "-o", "loop", img, mnt], capture_output=True, text=True, timeout=120)
     assert m.returncode == 0, "cannot loop-mount a file system (needs root and a loop device): " + m.stderr
     try:
         dbf = os.path.join(mnt, "full.db")
@@ -243,7 +243,7 @@ def test_disk_full_at_start_is_a_runtime_failure():
         assert r.returncode == 1, (r.returncode, r.stderr)  # the disk's fault, not the config's
         assert "full" in r.stderr, r.stderr
     finally:
-        subprocess.run(["umount", mnt], capture_output=True)
+        subprocess.run(["umount", mnt], capture_output=True, timeout=120)
 
 
 TESTS = [test_changed_inputs_are_refused_and_a_grown_design_resumes, test_new_campaign_keeps_the_old_database,

@@ -28,7 +28,7 @@ def check(name, ok, detail=""):
 
 
 def run(*cmd):
-    return subprocess.run(cmd, capture_output=True, text=True)
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=600)
 
 
 r = run("/usr/bin/python3", helper, "check", page)

@@ -27,7 +27,7 @@ G = 9.80665
 
 
 def cli(*args):
-    return subprocess.run([EXE, *map(str, args)], capture_output=True, text=True)
+    return subprocess.run([EXE, *map(str, args)], capture_output=True, text=True, timeout=600)
 
 
 def cli_error(*args):
