@@ -50,7 +50,7 @@ gtest_discover_tests(result_totals_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 
 
 add_test(NAME cli_end_to_end
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
-set_tests_properties(cli_end_to_end PROPERTIES TIMEOUT 300)
+set_tests_properties(cli_end_to_end PROPERTIES TIMEOUT 300 ENVIRONMENT "VIDA_SHARED_DIR=${VIDA_SHARED_DIR}")
 
 # Multi-process campaigns on loopback (Debian's python3 with python3-zmq).
 add_test(NAME campaign_end_to_end
@@ -124,7 +124,8 @@ set_tests_properties(sql_outside_store PROPERTIES TIMEOUT 120)
 # blocks that cannot run here are marked in the page and counted.
 add_test(NAME docs_examples
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_examples_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
-set_tests_properties(docs_examples PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+set_tests_properties(docs_examples PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
+  ENVIRONMENT "VIDA_SHARED_DIR=${VIDA_SHARED_DIR}")
 
 # The config history, the latest config used by the stages, a changed model refused, the unit
 # warnings, --bind HOST:PORT and a port in use (issue 16 items 4, 8, 9), through the CLI.
@@ -141,10 +142,12 @@ set_tests_properties(clang_format PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 # validation stage: no negative count in pareto_grid, validation Q² stored for each output.
 add_test(NAME paper_set
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_set_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
-set_tests_properties(paper_set PROPERTIES TIMEOUT 1500)
+set_tests_properties(paper_set PROPERTIES TIMEOUT 1500 SKIP_RETURN_CODE 77
+  ENVIRONMENT "VIDA_SHARED_DIR=${VIDA_SHARED_DIR}")
 add_test(NAME paper_comparison
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_comparison_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
-set_tests_properties(paper_comparison PROPERTIES TIMEOUT 900)
+set_tests_properties(paper_comparison PROPERTIES TIMEOUT 900
+  ENVIRONMENT "VIDA_SHARED_DIR=${VIDA_SHARED_DIR}")
 
 # The Python module vida (docs/python.md): pytest (Debian's) on the module of this build tree.
 if(VIDA_PYTHON_MODULE)
@@ -155,10 +158,12 @@ if(VIDA_PYTHON_MODULE)
     "VIDA_SHARED_DIR=${VIDA_SHARED_DIR}")
   foreach(t python_module python_docs)
     add_test(NAME ${t}
-      COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+      COMMAND ${Python3_EXECUTABLE} -m pytest -q -rs -p no:cacheprovider
         ${CMAKE_CURRENT_SOURCE_DIR}/${t}_test.py)
     set_tests_properties(${t} PROPERTIES ENVIRONMENT "${VIDA_PYTEST_ENV}" TIMEOUT 300)
   endforeach()
+  # Its one test reads the shared records: skipped (pytest's reason printed) without them.
+  set_tests_properties(python_docs PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED \\[1\\]")
   # `cmake --install --component python` into a temporary prefix: the module imports from
   # there and works.
   add_test(NAME python_install

@@ -124,8 +124,13 @@ TEST(CampaignConfig, FragilityDefaultsAndAutomaticThresholds) {
 }
 
 TEST(CampaignConfig, PaperConfigNamesTwelveRecords) {
-  auto c = LoadCampaign(Source("configs/paper.yaml"));
-  VIDA_REQUIRE_SHARED(std::string(VIDA_SHARED_DIR) + "/records/index.json");
+  // The records where the build says the shared folder is (VIDA_SHARED_DIR), as --records gives
+  // them, whether or not it is ../shared beside this checkout.
+  const std::string records = std::string(VIDA_SHARED_DIR) + "/records";
+  VIDA_REQUIRE_SHARED(records + "/index.json");
+  CampaignOverrides ov;
+  ov.records_root = records;
+  auto c = LoadCampaign(Source("configs/paper.yaml"), ov);
   ASSERT_TRUE(c) << c.error();
   EXPECT_EQ(c->records.files.size(), 12u);
   EXPECT_EQ(c->design.kind, DesignSpec::Kind::kCcd);

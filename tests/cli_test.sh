@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
 # End-to-end checks of the vida command line: outputs, JSON shapes, exit codes, bad inputs.
-# Usage: cli_test.sh VIDA_BINARY SOURCE_DIR
+# Usage: cli_test.sh VIDA_BINARY SOURCE_DIR (the shared data from VIDA_SHARED_DIR, else
+# SOURCE_DIR/../shared; the checks that read it are skipped without it, and fail in CI)
 set -u
 vida=$1
 src=$2
+shared=${VIDA_SHARED_DIR:-$src/../shared}
+in_ci() { [ -n "${CI:-}" ] && [ "$CI" != false ] && [ "$CI" != 0 ]; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 pass=0
@@ -75,8 +78,8 @@ expect 0 '"integrator": "newmark"' "$vida" simulate --model "$src/configs/paper.
   --harmonic 2.0,4.4,0.5 --gap 0.03 --cor 0.5 --scale 1 --integrator newmark --dt 1e-4 --no-decay
 
 # target spectrum from the hazard grid
-if [ -f "$src/../shared/hazard/AllegatoB.txt" ]; then
-  out=$("$vida" records spectrum --site 37.1567,15.1878 --tr 2475 --hazard "$src/../shared/hazard/AllegatoB.txt" --json --periods 0.3 "$tmp/rec/synthetic-001.AT2")
+if [ -f "$shared/hazard/AllegatoB.txt" ]; then
+  out=$("$vida" records spectrum --site 37.1567,15.1878 --tr 2475 --hazard "$shared/hazard/AllegatoB.txt" --json --periods 0.3 "$tmp/rec/synthetic-001.AT2")
   python3 - "$out" <<'PY' && ok || bad "records spectrum JSON"
 import json, sys
 d = json.loads(sys.argv[1])
@@ -85,6 +88,10 @@ assert abs(t["ag_g"] - 0.551) < 0.002 and abs(t["f0"] - 2.339) < 0.003 and abs(t
 assert abs(d["target_g"][0] - 0.551 * 2.339) < 0.01, d["target_g"]   # on the plateau
 assert len(d["mean_g"]) == 1
 PY
+elif in_ci; then
+  bad "$shared/hazard/AllegatoB.txt is absent and CI is set: the hazard grid's spectrum not checked"
+else
+  echo "SKIP: $shared/hazard/AllegatoB.txt is absent: the hazard grid's spectrum not checked"
 fi
 expect 0 "mean" "$vida" records spectrum "$tmp/rec/synthetic-001.AT2" "$tmp/rec/synthetic-002.AT2" --csv "$tmp/spec.csv"
 head -1 "$tmp/spec.csv" | grep -q "mean_plus_sd_g" && ok || bad "spectrum csv header"
@@ -126,15 +133,16 @@ assert b["integrator"].pop("impact_law") == "nodal_velocity", b["integrator"]
 del a["campaign"]["name"], b["campaign"]["name"]
 assert a == b, [k for k in set(a) | set(b) if a.get(k) != b.get(k)]
 PY
-if [ -d "$src/../shared/records" ]; then
-  expect 0 "campaign 'paper-nodal' is valid: 180 jobs, 12 records" "$vida" check "$src/configs/paper-nodal.yaml"
+if [ -d "$shared/records" ]; then
+  expect 0 "campaign 'paper-nodal' is valid: 180 jobs, 12 records" "$vida" check "$src/configs/paper-nodal.yaml" \
+    --records "$shared/records"
   sed 's/impact_law: nodal_velocity/impact_law: nodal/' "$src/configs/paper-nodal.yaml" > "$tmp/nodal-typo.yaml"
   expect 2 "nodal-typo.yaml:[0-9]+: integrator.impact_law: .*nodal_velocity" \
-    "$vida" check "$tmp/nodal-typo.yaml" --records "$src/../shared/records"
-elif [ -n "${CI:-}" ] && [ "$CI" != false ] && [ "$CI" != 0 ]; then
-  bad "../shared/records is absent and CI is set: configs/paper-nodal.yaml not checked"
+    "$vida" check "$tmp/nodal-typo.yaml" --records "$shared/records"
+elif in_ci; then
+  bad "$shared/records is absent and CI is set: configs/paper-nodal.yaml not checked"
 else
-  echo "SKIP: ../shared/records is absent: configs/paper-nodal.yaml not checked"
+  echo "SKIP: $shared/records is absent: configs/paper-nodal.yaml not checked"
 fi
 expect 2 "scale-min, --scale-max" "$vida" records select "$tmp"/pool/*.AT2 --count 3 --scale --scale-min 2 --scale-max 1
 expect 2 "--plus-sigma: must be > 0" "$vida" records select "$tmp"/pool/*.AT2 --count 3 --plus-sigma -1

@@ -25,7 +25,8 @@ other language that has no marker.
 the start: configs/paper*.yaml are the paper's files cut to 3 records, a 4-level IDA and an
 11-point Pareto grid (the same model, design and stages); configs/bifurcation.yaml sweeps 12
 points with short transients; FILE (a placeholder for a record) is a real record from
-../shared/records, and the example port 8080 is a free one.
+../shared/records (VIDA_SHARED_DIR), and the example port 8080 is a free one. Without the shared
+records the test is skipped (exit 77), and fails in CI.
 """
 import os
 import re
@@ -37,8 +38,11 @@ import tempfile
 
 import yaml
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import shared_data  # noqa: E402
+
 VIDA, SRC = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
-RECORDS = os.path.normpath(os.path.join(SRC, "..", "shared", "records"))
+RECORDS = os.path.join(shared_data.shared_dir(SRC), "records")
 RECORD = os.path.join(RECORDS, "Imperial_Valley_1940", "elCentro.AT2")
 PAGES = ["README.md", os.path.join("docs", "guide.md")]
 failures = []
@@ -155,6 +159,8 @@ def run(cmd, work, env, timeout=600):
 
 
 def main():
+    shared_data.require(os.path.join(RECORDS, "paper-set.json"),
+                        "the pages' examples run the paper's configs on its records")
     counts = {"commands": 0, "python": 0, "yaml": 0, "output": 0}
     skipped = []
     # The pages' python3 is Debian's (the one the Python module is built for), ahead of any other.

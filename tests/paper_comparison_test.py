@@ -13,11 +13,14 @@ import subprocess
 import sys
 import tempfile
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import shared_data  # noqa: E402
+
 vida, src = sys.argv[1], sys.argv[2]
 page = os.path.join(src, "docs", "paper-comparison.md")
 helper = os.path.join(src, "scripts", "reproduce_paper.py")
 driver = os.path.join(src, "scripts", "reproduce-paper.sh")
-records = os.path.join(src, "..", "shared", "records")
+records = os.path.join(shared_data.shared_dir(src), "records")
 failures = []
 
 
@@ -85,8 +88,11 @@ with tempfile.TemporaryDirectory() as tmp:
             check("--quick writes the committed page's rows (else regenerate the page)",
                   r.returncode == 0, r.stdout + r.stderr)
             check("--quick says so on its page", "--quick: a reduced run" in open(out).read())
+    elif shared_data.in_ci():
+        check("the shared records for the --quick run", False,
+              f"no {records}/paper-set.json, and CI is set: a skipped check is a missing check")
     else:
-        print(f"skip the --quick run: no {records}/paper-set.json")
+        print(f"SKIP the --quick run: no {records}/paper-set.json (VIDA_SHARED_DIR, ../shared)")
 
 if failures:
     sys.exit(f"{len(failures)} check(s) failed")

@@ -3,7 +3,8 @@ surrogate settings and its validation stage, run to the Pareto grid. No count pr
 in pareto_grid is negative; each output's validation Q² and leave-one-out points are stored.
 The IDA and fragility stages are left out (they do not read the counts this checks).
 
-Usage: paper_set_test.py VIDA SOURCE_DIR
+Usage: paper_set_test.py VIDA SOURCE_DIR (the records from VIDA_SHARED_DIR, else ../shared;
+without them: skipped, exit 77, or a failure in CI)
 """
 import os
 import sqlite3
@@ -13,10 +14,12 @@ import tempfile
 
 import yaml
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import shared_data  # noqa: E402
+
 vida, src = sys.argv[1], sys.argv[2]
-records = os.path.join(os.path.dirname(os.path.abspath(src)), "shared", "records")
-if not os.path.isfile(os.path.join(records, "paper-set.json")):
-    sys.exit(f"the paper set is missing: no {records}/paper-set.json (../shared next to the tree)")
+records = os.path.join(shared_data.shared_dir(src), "records")
+shared_data.require(os.path.join(records, "paper-set.json"), "the paper set is not run")
 
 with open(os.path.join(src, "configs", "paper.yaml")) as f:
     cfg = yaml.safe_load(f)

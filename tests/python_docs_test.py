@@ -3,15 +3,17 @@ from a folder laid out as the repository (configs/ linked) with the shared recor
 ../shared/records, as the page says. A block that raises fails the test naming its line.
 
 Run by ctest (python_docs) with PYTHONPATH=build/python, VIDA_EXE, VIDA_SOURCE_DIR and
-VIDA_SHARED_DIR set."""
+VIDA_SHARED_DIR set; skipped without the shared records, a failure in CI (tests/shared_data.py)."""
 import contextlib
 import io
 import os
 import pathlib
 import re
 
+import shared_data
+
 SRC = pathlib.Path(os.environ["VIDA_SOURCE_DIR"])
-SHARED = pathlib.Path(os.environ["VIDA_SHARED_DIR"])
+SHARED = pathlib.Path(shared_data.shared_dir(str(SRC)))
 
 
 def blocks(text):
@@ -21,6 +23,8 @@ def blocks(text):
 
 
 def test_every_python_block_runs(tmp_path):
+    shared_data.pytest_require(str(SHARED / "records" / "index.json"),
+                               "docs/python.md runs on the shared records")
     found = blocks((SRC / "docs" / "python.md").read_text())
     assert len(found) >= 6, "docs/python.md lost its walk-through"
     repo = tmp_path / "repo"

@@ -16,14 +16,26 @@ import numpy as np
 import pandas as pd
 import pytest
 
+import shared_data
 import vida
 
 SRC = pathlib.Path(os.environ["VIDA_SOURCE_DIR"])
-SHARED = pathlib.Path(os.environ["VIDA_SHARED_DIR"]) / "records"
+SHARED = pathlib.Path(shared_data.shared_dir(str(SRC))) / "records"
 EXE = os.environ["VIDA_EXE"]
 MODEL = str(SRC / "configs" / "demo.yaml")
 RINALDI = str(SHARED / "Northridge_1994" / "Rinaldi228.AT2")
 G = 9.80665
+
+
+@pytest.fixture(scope="session")
+def shared_records():
+    """../shared/records: the tests that read it skip without it, and fail in CI
+    (tests/shared_data.py)."""
+    shared_data.pytest_require(str(SHARED / "index.json"), "the tests of its records are not run")
+    return SHARED
+
+
+needs_shared = pytest.mark.usefixtures("shared_records")
 
 
 def cli(*args):
@@ -67,6 +79,7 @@ def test_read_record_gives_dt_and_si_samples(tmp_path):
     np.testing.assert_array_equal(a, np.array([1.0, -2.0, 4.0]) * 0.01)
 
 
+@needs_shared
 def test_read_record_of_a_shared_record_agrees_with_its_index():
     e = index_entry("Northridge_1994/Rinaldi228.AT2")
     dt, a = vida.read_record(RINALDI)
@@ -74,6 +87,7 @@ def test_read_record_of_a_shared_record_agrees_with_its_index():
     assert abs(np.abs(a).max() / G - e["pga_g"]) < 1e-3  # the index rounds to 4 digits
 
 
+@needs_shared
 def test_read_record_errors_are_the_commands(tmp_path):
     with pytest.raises(ValueError, match=r"^--format: unknown record format 'xyz'"):
         vida.read_record(RINALDI, format="xyz")
@@ -82,6 +96,7 @@ def test_read_record_errors_are_the_commands(tmp_path):
         vida.read_record(missing)
 
 
+@needs_shared
 def test_record_metadata_from_header_and_index():
     m = vida.record_metadata(RINALDI)
     assert m["event"] == "Northridge" and m["station"] == "Rinaldi Receiving Sta"
@@ -109,6 +124,7 @@ def without_timing(d):
     return {k: v for k, v in d.items() if k != "cpu_seconds"}
 
 
+@needs_shared
 def test_simulate_is_what_the_command_prints():
     args = dict(gap=0.05, cor=0.5, sa=1.0)
     r = vida.simulate(MODEL, RINALDI, **args)
@@ -125,6 +141,7 @@ def test_simulate_is_what_the_command_prints():
     assert n["dt"] == 1e-4 and n["bumpers"][0]["count_speed"] == 0.01
 
 
+@needs_shared
 def test_simulate_an_array_equals_the_file_it_came_from():
     dt, a = vida.read_record(RINALDI)
     f = vida.simulate(MODEL, RINALDI, gap=0.05, cor=0.5, sa=1.0)
@@ -138,6 +155,7 @@ def test_simulate_an_array_equals_the_file_it_came_from():
     assert s2["n_imp"] == f["n_imp"] and s2["e_imp"] == pytest.approx(f["e_imp"], rel=1e-12)
 
 
+@needs_shared
 @pytest.mark.parametrize("python_args,cli_args", [
     (dict(gap=20, cor=0.5), ["--gap", 20, "--cor", 0.5]),
     (dict(gap=0.05, cor=1.5), ["--gap", 0.05, "--cor", 1.5]),
@@ -165,7 +183,7 @@ def test_simulate_needs_exactly_one_excitation():
 # ---- a campaign: run, DataFrames, metadata, exports ----
 
 @pytest.fixture(scope="module")
-def campaign(tmp_path_factory):
+def campaign(tmp_path_factory, shared_records):
     d = tmp_path_factory.mktemp("campaign")
     model = MODEL_YAML = pathlib.Path(MODEL).read_text()
     model = MODEL_YAML[MODEL_YAML.index("model:"):MODEL_YAML.index("records:")]
