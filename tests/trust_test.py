@@ -39,7 +39,7 @@ def cleaned(test):
             for p in STARTED:
                 if p.poll() is None:
                     p.kill()
-                    p.wait()
+                    p.wait(timeout=30)
             STARTED.clear()
     run.__name__ = test.__name__
     return run
@@ -114,7 +114,7 @@ def test_a_peer_declaring_4096_threads_cannot_hoard():
             hoarder.receive(0)
             return s.poll() is not None
         wait_for(hoarding_on, 60, "the campaign to end while the hoarder renews its leases")
-        assert s.wait() == 0
+        assert s.wait(timeout=30) == 0
         elapsed = time.time() - started
         assert wait(w, 30, "worker") == 0
     hoarder.close()
