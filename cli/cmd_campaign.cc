@@ -26,6 +26,7 @@
 #include "config/campaign_config.h"
 #include "proto/curve.h"
 #include "proto/model_json.h"
+#include "proto/peer_text.h"
 #include "scheduler/campaign.h"
 #include "scheduler/direct_front.h"
 #include "scheduler/refinement.h"
@@ -161,7 +162,7 @@ std::atomic<ProgressView*> g_view{nullptr};
 void LogLine(const std::string& who, const std::string& line) {
   std::lock_guard<std::mutex> l(g_log_mu);
   if (auto* v = g_view.load()) v->BreakLine();
-  std::fprintf(stderr, "vida %s: %s\n", who.c_str(), line.c_str());
+  std::fprintf(stderr, "vida %s: %s\n", who.c_str(), proto::Printable(line).c_str());
 }
 
 // N one-thread workers on threads of this process, for embedded runs.
@@ -680,6 +681,9 @@ int RunWorker(const WorkerCmd& o) {
                           " without --keys: traffic is neither authenticated nor encrypted");
   }
   wo.threads = DefaultWorkers(o.threads);
+  if (o.name.size() > proto::kMaxNameBytes)
+    BadInput("--name: at most " + std::to_string(proto::kMaxNameBytes) +
+             " bytes (the scheduler refuses a longer name)");
   wo.name = o.name;
   wo.allow_test_jobs = o.allow_test_jobs;
   if (!(o.idle_exit_s >= 0) || !std::isfinite(o.idle_exit_s))
@@ -716,6 +720,10 @@ double Round2(double v) {
   return std::strtod(b, nullptr);
 }
 
+// A string of the summary as it is printed: escaped, since it may be a peer's (a worker's name,
+// host or error; with --connect, the whole summary comes from the scheduler).
+std::string Text(const nlohmann::json& v) { return proto::Printable(v.get<std::string>()); }
+
 // The impact demand as `vida status` prints it (docs/demands.md): the counts, the peaks, and a
 // warning when the impact law added energy. `d`: the summary's "demands".
 void PrintDemands(const nlohmann::json& d, const std::string& engine) {
@@ -724,7 +732,7 @@ void PrintDemands(const nlohmann::json& d, const std::string& engine) {
     std::printf("impacts: n/a — no results yet\n");
     return;
   }
-  const std::string law = d["impact_law"].is_string() ? d["impact_law"].get<std::string>() : "";
+  const std::string law = d["impact_law"].is_string() ? Text(d["impact_law"]) : "";
   const std::string old = "n/a — results of " + engine;
   const std::string all = d["n_imp_all"].is_number()
                               ? std::to_string(d["n_imp_all"].get<long>()) + " (every rebound)"
@@ -771,17 +779,16 @@ void PrintHistory(const nlohmann::json& history) {
     if (r["changed"].is_array() && !r["changed"].empty()) {
       what = "changed:";
       for (const nlohmann::json& k : r["changed"])
-        what += (what.back() == ':' ? " " : ",") + k.get<std::string>();
+        what += (what.back() == ':' ? " " : ",") + Text(k);
     } else if (r["changed"].is_array()) {
       // The same sections; a different hash is comments or layout.
       what = i > 0 && history[i - 1]["config_hash"] != r["config_hash"]
                  ? "same sections (comments or layout changed)"
                  : "same config";
     }
-    std::printf("  %3ld  %s UTC  %s  %-24s %s\n", r["run"].get<long>(),
-                r["time"].get<std::string>().c_str(),
-                r["config_hash"].get<std::string>().substr(0, 12).c_str(),
-                r["config_path"].get<std::string>().c_str(), what.c_str());
+    std::printf("  %3ld  %s UTC  %s  %-24s %s\n", r["run"].get<long>(), Text(r["time"]).c_str(),
+                Text(r["config_hash"]).substr(0, 12).c_str(), Text(r["config_path"]).c_str(),
+                what.c_str());
   }
 }
 
@@ -795,8 +802,8 @@ void PrintStatus(const nlohmann::json& j, const std::string& where) {
   const double cpu = t["cpu_s"];
   const double span =
       n ? t["last_received_s"].get<double>() - t["first_received_s"].get<double>() : 0.0;
-  std::printf("campaign %s (%s), T1 = %.4f s\n", j["campaign"].get<std::string>().c_str(),
-              where.c_str(), j["t1_s"].get<double>());
+  std::printf("campaign %s (%s), T1 = %.4f s\n", Text(j["campaign"]).c_str(), where.c_str(),
+              j["t1_s"].get<double>());
   std::printf(
       "jobs: %ld total, %ld done, %ld failed, %ld running, %ld pending (%.1f %% finished)\n", total,
       done, failed, c["leased"].get<long>(), c["pending"].get<long>(),
@@ -804,41 +811,39 @@ void PrintStatus(const nlohmann::json& j, const std::string& where) {
   std::printf(
       "duplicate results ignored: %ld; CPU %.2f s in all, %.4f s per job; results over %.1f s\n",
       j["duplicates"].get<long>(), cpu, n ? cpu / n : 0.0, span);
-  PrintDemands(j["demands"], j["engine_version"].get<std::string>());
+  PrintDemands(j["demands"], Text(j["engine_version"]));
   PrintHistory(j["config_history"]);
   for (const nlohmann::json& w : j["warnings"])
-    std::printf("WARNING (units): %s\n", w.get<std::string>().c_str());
+    std::printf("WARNING (units): %s\n", Text(w).c_str());
   for (const nlohmann::json& v : j["validation"]) {
     std::printf(
         "surrogate validation, %s: Q^2 %s (%s space), %s in the output's units, 95 %% "
         "coverage %.0f %% over %ld points\n",
-        v["output"].get<std::string>().c_str(),
+        Text(v["output"]).c_str(),
         v["q2"].is_number() ? SqlReal(Round2(v["q2"].get<double>())).c_str() : "n/a",
-        v["transform"].get<std::string>().c_str(),
+        Text(v["transform"]).c_str(),
         v["q2_original"].is_number() ? SqlReal(Round2(v["q2_original"].get<double>())).c_str()
                                      : "n/a",
         100 * v["coverage"].get<double>(), v["points"].get<long>());
-    if (v["warning"].is_string())
-      std::printf("WARNING: %s\n", v["warning"].get<std::string>().c_str());
+    if (v["warning"].is_string()) std::printf("WARNING: %s\n", Text(v["warning"]).c_str());
   }
   if (!j["workers"].empty()) {
     std::printf("\n%-28s %-16s %7s %-9s %9s %9s  %s\n", "worker", "host", "threads", "status",
                 "done", "jobs/s", "last seen (UTC)");
     for (const nlohmann::json& w : j["workers"])
-      std::printf("%-28s %-16s %7ld %-9s %9ld %9s  %s\n", w["worker"].get<std::string>().c_str(),
-                  w["host"].get<std::string>().c_str(), w["threads"].get<long>(),
-                  w["status"].get<std::string>().c_str(), w["jobs_done"].get<long>(),
-                  SqlReal(w["jobs_per_s"].get<double>()).c_str(),
-                  w["last_seen"].get<std::string>().c_str());
+      std::printf("%-28s %-16s %7ld %-9s %9ld %9s  %s\n", Text(w["worker"]).c_str(),
+                  Text(w["host"]).c_str(), w["threads"].get<long>(), Text(w["status"]).c_str(),
+                  w["jobs_done"].get<long>(), SqlReal(w["jobs_per_s"].get<double>()).c_str(),
+                  Text(w["last_seen"]).c_str());
   }
   if (!j["failures"].empty()) {
     std::printf("\nfailed jobs (first 20):\n");
     for (const nlohmann::json& f : j["failures"])
       std::printf("  %s  %s gap %s cor %s sa %s, %ld attempt(s): %s\n",
-                  f["job"].get<std::string>().substr(0, 12).c_str(),
-                  f["record"].get<std::string>().c_str(), SqlReal(f["gap_m"].get<double>()).c_str(),
+                  Text(f["job"]).substr(0, 12).c_str(), Text(f["record"]).c_str(),
+                  SqlReal(f["gap_m"].get<double>()).c_str(),
                   SqlReal(f["cor"].get<double>()).c_str(), SqlReal(f["sa_g"].get<double>()).c_str(),
-                  f["attempts"].get<long>(), f["error"].get<std::string>().c_str());
+                  f["attempts"].get<long>(), Text(f["error"]).c_str());
   }
 }
 

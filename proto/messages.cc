@@ -7,44 +7,34 @@
 #include <type_traits>
 
 #include "engine/common/format.h"
+#include "proto/peer_text.h"
 
 namespace vida::proto {
 
 namespace {
 
-// Text of a peer's bytes fit for a log line: printable ASCII kept, the rest as \xNN.
-std::string Printable(const std::string& s, size_t max = 32) {
-  std::string out;
-  for (size_t i = 0; i < s.size() && i < max; ++i) {
-    const unsigned char c = static_cast<unsigned char>(s[i]);
-    if (c >= 32 && c < 127) {
-      out.push_back(static_cast<char>(c));
-    } else {
-      char b[8];
-      std::snprintf(b, sizeof b, "\\x%02x", c);
-      out += b;
-    }
-  }
-  return out;
-}
+// A few of a peer's bytes fit for an error message.
+std::string Shown(const std::string& s, size_t max = 48) { return Printable(Truncated(s, max)); }
 
 constexpr Type kAll[] = {Type::kHello,         Type::kWelcome,       Type::kRefuse, Type::kCredit,
                          Type::kJob,           Type::kRecordRequest, Type::kRecord, Type::kResult,
                          Type::kFailure,       Type::kHeartbeat,     Type::kDrain,  Type::kBye,
                          Type::kStatusRequest, Type::kStatus};
 
-// Fields every message of a type must carry, and their JSON kinds.
+// Fields every message of a type must carry, their JSON kinds, and for the names and ids a peer
+// sends, the longest string they may be (peer_text.h; 0: no bound here).
 struct Field {
   const char* name;
   nlohmann::json::value_t kind;
+  size_t max_bytes = 0;
 };
 using V = nlohmann::json::value_t;
 
 std::vector<Field> Required(Type t) {
   switch (t) {
     case Type::kHello:
-      return {{"worker", V::string},
-              {"host", V::string},
+      return {{"worker", V::string, kMaxNameBytes},
+              {"host", V::string, kMaxNameBytes},
               {"pid", V::number_unsigned},
               {"threads", V::number_unsigned}};
     case Type::kWelcome:
@@ -61,13 +51,13 @@ std::vector<Field> Required(Type t) {
     case Type::kJob:
       return {{"jobs", V::array}};
     case Type::kRecordRequest:
-      return {{"hash", V::string}};
+      return {{"hash", V::string, kMaxNameBytes}};
     case Type::kRecord:
-      return {{"hash", V::string}, {"dt", V::number_float}, {"name", V::string}};
+      return {{"hash", V::string, kMaxNameBytes}, {"dt", V::number_float}, {"name", V::string}};
     case Type::kResult:
       return {{"results", V::array}, {"credit", V::number_unsigned}};
     case Type::kFailure:
-      return {{"job", V::string},
+      return {{"job", V::string, kMaxNameBytes},
               {"retryable", V::boolean},
               {"message", V::string},
               {"credit", V::number_unsigned}};
@@ -83,6 +73,25 @@ std::vector<Field> Required(Type t) {
       return {{"status", V::object}};
   }
   return {};
+}
+
+// The largest body of a type worth parsing (bytes): a peer's HELLO of megabytes is refused before
+// it costs the loop the parse. Names and ids are bounded (kMaxNameBytes), texts cut (kMaxTextBytes)
+// after it; the bodies of batches and records only by the message's bound.
+size_t MaxBodyBytes(Type t) {
+  switch (t) {
+    case Type::kHello:
+    case Type::kCredit:
+    case Type::kRecordRequest:
+    case Type::kStatusRequest:
+      return 4u << 10;
+    case Type::kRefuse:
+    case Type::kFailure:
+    case Type::kBye:
+      return 64u << 10;
+    default:
+      return kMaxMessageBytes;
+  }
 }
 
 bool KindMatches(const nlohmann::json& v, V want) {
@@ -290,14 +299,21 @@ struct BodyOf {
   nlohmann::json operator()(const StatusReply& m) const { return {{"status", m.status}}; }
 };
 
-// The strings of a JSON array; other elements are skipped (a peer's junk is not an error here).
+// The job ids of a JSON array; other elements, and strings too long to be an id, are skipped (a
+// peer's junk is not an error here).
 std::vector<std::string> Strings(const nlohmann::json& a) {
   std::vector<std::string> out;
   if (!a.is_array()) return out;
   out.reserve(a.size());
   for (const auto& v : a)
-    if (v.is_string()) out.push_back(v.get<std::string>());
+    if (v.is_string() && v.get_ref<const std::string&>().size() <= kMaxNameBytes)
+      out.push_back(v.get<std::string>());
   return out;
+}
+
+// A result's job id, if `v` is one.
+bool JobId(const nlohmann::json& v) {
+  return v.is_string() && v.get_ref<const std::string&>().size() <= kMaxNameBytes;
 }
 
 std::optional<std::vector<std::string>> OptionalStrings(const nlohmann::json& body,
@@ -354,6 +370,8 @@ Expected<Result> ResultFromRow(const nlohmann::json& row, const RowLayout& l) {
     return Error{"result: a row of " + std::to_string(row.size()) + " values, 'fields' names " +
                  std::to_string(l.width)};
   if (l.job < 0 || !row[l.job].is_string()) return Error{"result: missing job id"};
+  if (!JobId(row[l.job]))
+    return Error{"result: job id longer than " + std::to_string(kMaxNameBytes) + " bytes"};
   Result r;
   r.job = row[l.job].get<std::string>();
   std::string bad;
@@ -393,7 +411,7 @@ Message FromBody(Type type, const nlohmann::json& b, std::vector<double> samples
       return w;
     }
     case Type::kRefuse:
-      return Refuse{b["reason"].get<std::string>()};
+      return Refuse{Truncated(b["reason"].get_ref<const std::string&>(), kMaxTextBytes)};
     case Type::kCredit:
       return Credit{b["credit"].get<long>()};
     case Type::kJob: {
@@ -426,10 +444,10 @@ Message FromBody(Type type, const nlohmann::json& b, std::vector<double> samples
           m.results.push_back(std::move(r).value());
         } else {
           std::string job;
-          if (jr.is_object() && jr.contains("job") && jr["job"].is_string())
+          if (jr.is_object() && jr.contains("job") && JobId(jr["job"]))
             job = jr["job"].get<std::string>();
           if (jr.is_array() && layout.job >= 0 && static_cast<size_t>(layout.job) < jr.size() &&
-              jr[layout.job].is_string())
+              JobId(jr[layout.job]))
             job = jr[layout.job].get<std::string>();
           m.bad.push_back({position, job, r.error()});
         }
@@ -440,14 +458,15 @@ Message FromBody(Type type, const nlohmann::json& b, std::vector<double> samples
     case Type::kFailure:
       return Failure{b["job"].get<std::string>(),
                      b["retryable"].get<bool>() ? FailureKind::kRetryable : FailureKind::kPermanent,
-                     b["message"].get<std::string>(), b["credit"].get<long>()};
+                     Truncated(b["message"].get_ref<const std::string&>(), kMaxTextBytes),
+                     b["credit"].get<long>()};
     case Type::kHeartbeat:
       return Heartbeat{OptionalStrings(b, "held"), OptionalStrings(b, "running")};
     case Type::kDrain:
       return Drain{Strings(b["returned"])};
     case Type::kBye: {
       Bye m;
-      m.text = b["reason"].get<std::string>();
+      m.text = Truncated(b["reason"].get_ref<const std::string&>(), kMaxTextBytes);
       for (ByeReason r : {ByeReason::kCampaignComplete, ByeReason::kUnknownSession,
                           ByeReason::kMalformed, ByeReason::kDrained})
         if (m.text == ByeText(r)) m.reason = r;
@@ -530,14 +549,13 @@ Expected<Message> Decode(const std::vector<std::string>& frames) {
     return Malformed("message of " + std::to_string(total) + " bytes is too large");
   const std::string& h = frames[0];
   const std::string prefix = std::string(kProtocol) + "/";
-  if (h.rfind(prefix, 0) != 0)
-    return Malformed("not a vida message (header '" + Printable(h) + "')");
+  if (h.rfind(prefix, 0) != 0) return Malformed("not a vida message (header '" + Shown(h) + "')");
   const auto space = h.find(' ');
   if (space == std::string::npos) return Malformed("header without a message type");
   const std::string version = h.substr(prefix.size(), space - prefix.size());
   if (version != std::to_string(kVersion))
-    return Error{"protocol version " + Printable(version, 16) +
-                     " is not supported (this is version " + std::to_string(kVersion) + ")",
+    return Error{"protocol version " + Shown(version, 32) + " is not supported (this is version " +
+                     std::to_string(kVersion) + ")",
                  ErrorCode::kProtocolVersion};
   const std::string name = h.substr(space + 1);
   Type type = Type::kHeartbeat;
@@ -547,11 +565,14 @@ Expected<Message> Decode(const std::vector<std::string>& frames) {
       type = t;
       known = true;
     }
-  if (!known) return Malformed("unknown message type '" + Printable(name) + "'");
+  if (!known) return Malformed("unknown message type '" + Shown(name) + "'");
   const size_t want_frames = type == Type::kRecord ? 3 : 2;
   if (frames.size() != want_frames)
     return Malformed(std::string(Name(type)) + " needs " + std::to_string(want_frames) +
                      " frames, got " + std::to_string(frames.size()));
+  if (frames[1].size() > MaxBodyBytes(type))
+    return Malformed(std::string(Name(type)) + ": a body of " + std::to_string(frames[1].size()) +
+                     " bytes (at most " + std::to_string(MaxBodyBytes(type)) + ")");
   const nlohmann::json body = nlohmann::json::parse(frames[1], nullptr, /*allow_exceptions=*/false);
   if (body.is_discarded() || !body.is_object())
     return Malformed(std::string(Name(type)) + ": body is not a JSON object");
@@ -561,6 +582,10 @@ Expected<Message> Decode(const std::vector<std::string>& frames) {
       return Malformed(std::string(Name(type)) + ": missing field '" + f.name + "'");
     if (!KindMatches(*it, f.kind))
       return Malformed(std::string(Name(type)) + ": field '" + f.name + "' has the wrong type");
+    if (f.max_bytes > 0 && it->get_ref<const std::string&>().size() > f.max_bytes)
+      return Malformed(std::string(Name(type)) + ": field '" + f.name + "' is longer than " +
+                       std::to_string(f.max_bytes) + " bytes (" +
+                       std::to_string(it->get_ref<const std::string&>().size()) + ")");
   }
   std::vector<double> samples;
   if (type == Type::kRecord) {
@@ -705,6 +730,8 @@ Expected<Result> ResultFromJson(const nlohmann::json& o) {
   Result r;
   const auto job = o.find("job");
   if (job == o.end() || !job->is_string()) return Error{"result: missing job id"};
+  if (!JobId(*job))
+    return Error{"result: job id longer than " + std::to_string(kMaxNameBytes) + " bytes"};
   r.job = job->get<std::string>();
   std::string bad;
   dynamics::ForEachOutput([&](const auto& f) {

@@ -29,6 +29,14 @@
 // Each type is a struct below (Hello ... Bye); Message is their variant. A message of another
 // version, an unknown type, a body that is not a JSON object or lacks a field of its type is an
 // error (Decode returns it, with its ErrorCode); nothing here throws.
+//
+// A body longer than its type needs is an error before it is parsed (HELLO, CREDIT,
+// RECORD_REQUEST and STATUS_REQUEST: 4 KiB; FAILURE, BYE and REFUSE: 64 KiB). Peer strings are
+// bounded (proto/peer_text.h): a HELLO's worker or host, a FAILURE's job, a
+// RECORD_REQUEST's or RECORD's hash longer than kMaxNameBytes is an error; so is a result whose
+// job id is (a bad result); longer ids in HEARTBEAT and DRAIN lists are skipped. A FAILURE's
+// message and a BYE's or REFUSE's reason are cut to kMaxTextBytes with a marker, so that
+// Decode(Encode(m)) gives m back only for texts within that bound.
 #pragma once
 
 #include <nlohmann/json.hpp>

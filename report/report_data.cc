@@ -13,6 +13,7 @@
 #include "engine/waves/dispersion.h"
 #include "engine/waves/frf.h"
 #include "proto/model_json.h"
+#include "proto/peer_text.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
 #include "store/store.h"
@@ -26,6 +27,11 @@ using nlohmann::json;
 template <typename T>
 json OrNull(const std::optional<T>& v) {
   return v ? json(*v) : json(nullptr);
+}
+
+// A worker's name, host or error as the page shows it: bounded and escaped (proto/peer_text.h).
+std::string PeerText(const std::string& s, size_t max) {
+  return proto::Printable(proto::Truncated(s, max));
 }
 
 double Now() {
@@ -74,8 +80,8 @@ Expected<json> Status(store::Store& st) {
   if (!worker_rows) return Error{worker_rows.error()};
   json workers = json::array();
   for (const store::WorkerStatus& w : *worker_rows)
-    workers.push_back({{"id", w.id},
-                       {"host", w.host},
+    workers.push_back({{"id", PeerText(w.id, proto::kMaxNameBytes)},
+                       {"host", PeerText(w.host, proto::kMaxNameBytes)},
                        {"threads", w.threads},
                        {"status", w.status},
                        {"last_seen_s_ago", now - w.last_seen_s},
@@ -94,7 +100,7 @@ Expected<json> Status(store::Store& st) {
                         {"sa", f.sa_g},
                         {"record", f.record.value_or("")},
                         {"attempts", f.attempts},
-                        {"error", f.error.value_or("")}});
+                        {"error", PeerText(f.error.value_or(""), proto::kMaxTextBytes)}});
   s["failures"] = failures;
   return s;
 }

@@ -1,7 +1,9 @@
 #include "scheduler/scheduler.h"
 
+#include <linux/sockios.h>
 #include <linux/tcp.h>
 #include <netdb.h>
+#include <sys/ioctl.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
 
@@ -11,8 +13,10 @@
 #include <cstdint>
 #include <filesystem>
 
+#include "engine/common/format.h"
 #include "engine/common/overloaded.h"
 #include "proto/curve.h"
+#include "proto/peer_text.h"
 #include "scheduler/status_summary.h"
 
 namespace vida::scheduler {
@@ -32,28 +36,31 @@ constexpr double kDropLogEvery = 10.0;
 // A connection that has not completed its ZMTP/CURVE handshake in this time is closed (ms):
 // an idle connection holds a file descriptor and nothing else until then.
 constexpr int kHandshakeMs = 5000;
-// Open connections one host may hold with CURVE on; its handshakes beyond are refused. A
-// machine runs one worker process (one connection) with many threads.
-constexpr int kMaxConnectionsPerHost = 64;
 // Refusal throttles remembered (one per host and reason); beyond, the stale ones are forgotten.
 constexpr size_t kMaxRefusalKeys = 1024;
 constexpr double kRefusalLogEvery = 10.0;
-// libzmq delivers a message only when its last frame has arrived and bounds frames, not
-// messages: a peer sending frames marked MORE forever grows the scheduler without limit, out of
-// sight of the loop. So the loop compares, per connection, the bytes TCP has received with the
-// bytes of the messages it has read (ZMQ_SRCFD names their connection); beyond the largest
-// message plus framing and buffers, the connection is cut (shutdown(2): libzmq closes it and
-// frees what it held).
-constexpr unsigned long long kFrameOverhead = 64;        // ZMTP header + CURVE box, per frame
-constexpr unsigned long long kInFlightBytes = 4u << 20;  // kernel and libzmq buffers, handshake
-// The largest message a worker sends (proto::kMaxMessageBytes also covers the RECORDs the
-// scheduler sends): a RESULT batch, which the worker flushes at 1 MiB, plus one harmonic
-// result of up to 100000 kept periods (2e5 samples, ~5 MB of JSON); a HEARTBEAT lists at most
-// threads x prefetch job ids (4096 x 2 x 35 B x 2). Each frame in libzmq's pipe costs a msg_t
-// (64 B) whatever its size, so a peer sending empty frames (2 B on the wire) holds up to 32x
-// (kInFlightBytes + kMaxInboundBytes) before it is cut: ~0.4 GB per connection.
+// The bounds on connections (scheduler/connections.h). Unauthenticated: 64 per host, 1024 in
+// all, closed after 2 s beyond those. Held for unfinished messages: the largest message a worker
+// sends is 8 MiB (proto::kMaxMessageBytes also covers the RECORDs the scheduler sends): a RESULT
+// batch, which the worker flushes at 1 MiB, plus one harmonic result of up to 100000 kept
+// periods (2e5 samples, ~5 MB of JSON); a HEARTBEAT lists at most threads x prefetch job ids
+// (4096 x 2 x 35 B x 2). Each frame in libzmq's pipe costs a msg_t (64 B) whatever its size, so
+// a peer sending empty frames (2 B on the wire) holds ~32x its bytes: up to ~0.3 GB on one
+// connection (9 MiB), ~0.6 GB on all of them together (16 MiB beyond 64 KiB each).
 constexpr unsigned long long kMaxInboundBytes = 8u << 20;
+const Connections::Limits kConnectionLimits = {
+    /*max_waiting_per_host=*/64,
+    /*max_waiting=*/1024,
+    /*grace_s=*/2.0,
+    /*max_held=*/kMaxInboundBytes + (1u << 20),
+    /*frame_overhead=*/64,
+    /*held_free=*/64u << 10,
+    /*held_budget=*/16u << 20,
+};
 constexpr double kHeldCheckEvery = 0.05;  // s
+// Peers whose last status answer is remembered (the rate limit) and peers waiting for a
+// summary; beyond, requests are dropped until the old entries expire.
+constexpr size_t kMaxStatusPeers = 4096;
 
 // Raises the soft limit on open files to the hard one: each connection, idle ones included,
 // holds a descriptor, and at the soft limit (often 1024) accept() fails and libzmq's listener
@@ -68,9 +75,39 @@ std::string RaiseFileLimit() {
          std::to_string(lim.rlim_cur);
 }
 
-std::string HostOf(const std::string& address) {
-  const auto colon = address.rfind(':');
-  return colon == std::string::npos ? address : address.substr(0, colon);
+// The STATUS reply of the campaign in `st`, encoded; thread-safe for a store of its own.
+Expected<std::vector<std::string>> StatusFrames(store::Store& st) {
+  auto summary = StatusSummary(st);
+  if (!summary) return Error{summary.error()};
+  try {
+    return proto::Encode(proto::StatusReply{std::move(summary).value()});
+  } catch (const nlohmann::json::exception& e) {
+    return Error{std::string("a value the summary cannot encode (") + e.what() + ")"};
+  }
+}
+
+// Whether descriptor `fd` is still the connection from `address` (host:port): the monitor's
+// DISCONNECTED may not have been read yet, and the descriptor reused.
+bool StillConnectedTo(int fd, const std::string& address) {
+  sockaddr_storage sa{};
+  socklen_t len = sizeof sa;
+  char host[NI_MAXHOST], port[NI_MAXSERV];
+  if (getpeername(fd, reinterpret_cast<sockaddr*>(&sa), &len) != 0 ||
+      getnameinfo(reinterpret_cast<sockaddr*>(&sa), len, host, sizeof host, port, sizeof port,
+                  NI_NUMERICHOST | NI_NUMERICSERV) != 0)
+    return false;
+  return address == std::string(host) + ":" + port;
+}
+
+// What the kernel received on a TCP connection, and of it, what libzmq has not read yet.
+std::optional<Connections::Kernel> KernelCounts(int fd) {
+  tcp_info ti{};
+  socklen_t len = sizeof ti;
+  int queued = 0;
+  if (getsockopt(fd, IPPROTO_TCP, TCP_INFO, &ti, &len) != 0 || len < sizeof ti ||
+      ioctl(fd, SIOCINQ, &queued) != 0)
+    return std::nullopt;
+  return Connections::Kernel{ti.tcpi_bytes_received, static_cast<unsigned long long>(queued)};
 }
 
 }  // namespace
@@ -80,6 +117,7 @@ Scheduler::Scheduler(zmq::context_t& ctx, store::Store& store, SchedulerOptions 
       store_(store),
       o_(std::move(options)),
       clock_(o_.clock ? *o_.clock : SystemClock::Default()),
+      conns_(kConnectionLimits),
       book_(BookOptions{o_.execution.lease_s, o_.execution.heartbeat_s, o_.execution.liveness,
                         o_.execution.max_attempts, o_.prefetch_per_thread},
             [this](size_t max) { return ReadPending(max); }) {}
@@ -91,11 +129,14 @@ double Scheduler::Now() const { return clock_.Monotonic(); }
 double Scheduler::Wall() const { return clock_.Wall(); }
 
 void Scheduler::Log(const std::string& line) const {
-  if (o_.log) o_.log(line);
+  if (o_.log) o_.log(proto::Printable(line));
 }
 
 bool Scheduler::Send(const std::string& identity, const proto::Message& m) {
-  const std::vector<std::string> frames = proto::Encode(m);
+  return SendFrames(identity, proto::Encode(m));
+}
+
+bool Scheduler::SendFrames(const std::string& identity, const std::vector<std::string>& frames) {
   bool sent = false;
   try {
     // With ROUTER_MANDATORY a full pipe says EAGAIN on the identity frame (an empty result
@@ -163,10 +204,7 @@ bool Scheduler::Receive(std::string* identity, std::vector<std::string>* frames,
     if (!*oversized) frames->push_back(part.to_string());
   }
   if (*oversized) frames->clear();
-  if (auto in = inbound_.find(fd); in != inbound_.end()) {
-    in->second.read += bytes;
-    in->second.frames += static_cast<long>(count - 1);
-  }
+  conns_.Read(fd, bytes, static_cast<long>(count - 1));
   return true;
 }
 
@@ -237,23 +275,74 @@ void Scheduler::RefuseVersion(const std::string& identity, const std::vector<std
 }
 
 Status Scheduler::OnStatusRequest(const std::string& identity) {
-  // Any peer that got through the handshake (CURVE when on) may ask; the summary is read at
-  // most once per kStatusEveryS, so a peer asking in a loop costs the loop little.
+  // Any peer that got through the handshake (CURVE when on) may ask. The summary is read at most
+  // once per kStatusEveryS, off the loop, and each peer is answered at most that often, so that
+  // readers in a loop cost the campaign little whatever the size of the database.
   const double now = Now();
-  if (!status_cache_ || now - status_at_ >= kStatusEveryS) {
-    if (auto f = store_.Flush(); !f) return f;  // the summary shows every write so far
-    last_flush_ = now;
-    auto summary = StatusSummary(store_);
-    if (!summary) {
-      Log("cannot summarise the campaign for a status request: " + summary.error());
-      Send(identity, proto::Refuse{"status: " + summary.error()});
-      return Status::Ok();
-    }
-    status_cache_ = std::move(summary).value();
-    status_at_ = now;
+  if (status_asked_.size() >= kMaxStatusPeers)
+    for (auto it = status_asked_.begin(); it != status_asked_.end();)
+      it = now - it->second >= kStatusEveryS ? status_asked_.erase(it) : std::next(it);
+  const auto asked = status_asked_.find(identity);
+  if ((asked != status_asked_.end() && now - asked->second < kStatusEveryS) ||
+      (asked == status_asked_.end() && status_asked_.size() >= kMaxStatusPeers)) {
+    ++status_dropped_;
+    return Status::Ok();
   }
-  Send(identity, proto::StatusReply{*status_cache_});
+  status_asked_[identity] = now;
+  if (status_frames_ && now - status_at_ < kStatusEveryS) {
+    SendFrames(identity, *status_frames_);
+    return Status::Ok();
+  }
+  if (status_waiting_.size() < kMaxStatusPeers) status_waiting_.push_back(identity);
+  return StartStatusRead(now);
+}
+
+Status Scheduler::StartStatusRead(double now) {
+  if (status_read_.valid()) return Status::Ok();
+  if (auto f = store_.Flush(); !f) return f;  // the summary shows every write so far
+  last_flush_ = now;
+  status_read_at_ = now;
+  const std::string path = store_.path();
+  if (path.empty() || path == ":memory:") {
+    // Nobody else can open it: read here (tests and in-memory campaigns only).
+    std::promise<Expected<std::vector<std::string>>> here;
+    here.set_value(StatusFrames(store_));
+    status_read_ = here.get_future();
+  } else {
+    status_read_ = std::async(std::launch::async, [path]() -> Expected<std::vector<std::string>> {
+      auto st = store::Store::OpenReadOnly(path);
+      if (!st) return Error{st.error()};
+      return StatusFrames(**st);
+    });
+  }
+  AnswerStatusRequests();
   return Status::Ok();
+}
+
+void Scheduler::AnswerStatusRequests() {
+  if (!status_read_.valid() ||
+      status_read_.wait_for(std::chrono::seconds(0)) != std::future_status::ready)
+    return;
+  Expected<std::vector<std::string>> summary = status_read_.get();
+  std::vector<std::string> frames;
+  if (summary) {
+    status_frames_ = std::move(summary).value();
+    status_at_ = status_read_at_;
+    frames = *status_frames_;
+  } else {
+    Log("cannot summarise the campaign for a status request: " + summary.error());
+    frames = proto::Encode(proto::Refuse{"status: " + summary.error()});
+  }
+  for (const std::string& identity : status_waiting_) SendFrames(identity, frames);
+  status_waiting_.clear();
+  if (status_dropped_ > status_dropped_logged_ &&
+      status_read_at_ - status_dropped_at_ >= kDropLogEvery) {
+    Log(std::to_string(status_dropped_ - status_dropped_logged_) +
+        " status request(s) dropped: each peer is answered at most once every " +
+        Num(kStatusEveryS) + " s");
+    status_dropped_logged_ = status_dropped_;
+    status_dropped_at_ = status_read_at_;
+  }
 }
 
 Status Scheduler::Handle(const std::string& identity, const proto::Message& m) {
@@ -563,6 +652,7 @@ Expected<bool> Scheduler::Run(bool final) {
     }
     if (zap_ && (items[2].revents & ZMQ_POLLIN)) AnswerZap();
     if (monitor_ && (items[1].revents & ZMQ_POLLIN)) ReadMonitor();
+    AnswerStatusRequests();
     const zmq::pollitem_t& item = items[0];
     std::string identity;
     bool oversized = false;
@@ -596,6 +686,7 @@ Expected<bool> Scheduler::Run(bool final) {
     // that never ends.
     if (drained && now - last_held_check_ >= kHeldCheckEvery) {
       CutEndlessMessages();
+      CloseWaiting();
       last_held_check_ = now;
     }
     if (store_.pending_writes() >= o_.execution.batch_size || now - last_flush_ > 0.05) {
@@ -717,12 +808,12 @@ void Scheduler::AnswerZap() {
     char z85[41];
     zmq_z85_encode(z85, static_cast<const std::uint8_t*>(req[6].data()), 32);
     who = std::string("key ") + std::string(z85).substr(0, 10) + "...";
-    // The allow-list is read at every handshake: `vida keys allow` takes effect at once.
+    // The allow-list is read at every handshake: `vida keys allow` takes effect at once. An
+    // allowed key is admitted however many connections its host holds: those that never
+    // authenticate are bounded by CloseWaiting, and authenticated ones are sessions.
     auto allowed = proto::AllowedKeys(o_.keys_dir);
     if (!allowed) Log("cannot read the allow-list: " + allowed.error());
-    if (ConnectionsFrom(address) > kMaxConnectionsPerHost) {
-      text = "more than " + std::to_string(kMaxConnectionsPerHost) + " connections from this host";
-    } else if (allowed && allowed->count(z85)) {
+    if (allowed && allowed->count(z85)) {
       status = "200";
       text = "OK";
     }
@@ -761,34 +852,30 @@ void Scheduler::LogRefusal(const std::string& host, const std::string& what,
   r.unlogged = 0;
 }
 
+void Scheduler::CloseWaiting() {
+  for (const Connections::Close& c : conns_.Waiting(Now()))
+    Shut(c, "closed a connection not authenticated within " + Num(conns_.limits().grace_s) +
+                " s (more than " +
+                std::to_string(c.why == Connections::Why::kHostWaiting
+                                   ? conns_.limits().max_waiting_per_host
+                                   : conns_.limits().max_waiting) +
+                (c.why == Connections::Why::kHostWaiting ? " from this host" : " from all hosts") +
+                " waiting)");
+}
+
 void Scheduler::CutEndlessMessages() {
-  for (auto& [fd, in] : inbound_) {
-    if (in.cut) continue;
-    tcp_info ti{};
-    socklen_t len = sizeof ti;
-    if (getsockopt(fd, IPPROTO_TCP, TCP_INFO, &ti, &len) != 0 || len < sizeof ti) continue;
-    const unsigned long long allowed = in.read +
-                                       kFrameOverhead * static_cast<unsigned long long>(in.frames) +
-                                       kInFlightBytes + kMaxInboundBytes;
-    if (ti.tcpi_bytes_received <= allowed) continue;
-    in.cut = true;
-    shutdown(fd, SHUT_RDWR);
-    const auto c = connections_.find(fd);
-    LogRefusal(c != connections_.end() ? HostOf(c->second) : std::string("a host not identified"),
-               "cut a connection holding a message larger than " +
-                   std::to_string(kMaxInboundBytes) + " bytes (frames that never end)");
-  }
+  for (const Connections::Close& c : conns_.Held(KernelCounts, Now()))
+    Shut(c, c.why == Connections::Why::kMessageTooLarge
+                ? "cut a connection holding a message larger than " +
+                      std::to_string(kMaxInboundBytes) + " bytes (frames that never end)"
+                : "cut the connection holding the oldest unfinished message: all held more than " +
+                      std::to_string(conns_.limits().held_budget >> 20) +
+                      " MiB (frames that never end)");
 }
 
-int Scheduler::ConnectionsFrom(const std::string& host) const {
-  const auto it = per_host_.find(host);
-  return it == per_host_.end() ? 0 : it->second;
-}
-
-void Scheduler::Forget(std::map<int, std::string>::iterator connection) {
-  auto host = per_host_.find(HostOf(connection->second));
-  if (host != per_host_.end() && --host->second <= 0) per_host_.erase(host);
-  connections_.erase(connection);
+void Scheduler::Shut(const Connections::Close& c, const std::string& why) {
+  if (StillConnectedTo(c.fd, c.address)) shutdown(c.fd, SHUT_RDWR);
+  LogRefusal(HostOf(c.address), why);
 }
 
 void Scheduler::ReadMonitor() {
@@ -806,19 +893,16 @@ void Scheduler::ReadMonitor() {
         if (getpeername(fd, reinterpret_cast<sockaddr*>(&sa), &len) == 0)
           getnameinfo(reinterpret_cast<sockaddr*>(&sa), len, host, sizeof host, port, sizeof port,
                       NI_NUMERICHOST | NI_NUMERICSERV);
-        if (auto old = connections_.find(fd); old != connections_.end())
-          Forget(old);  // a missed DISCONNECTED
-        connections_[fd] = std::string(host) + ":" + port;
-        ++per_host_[host];
-        inbound_[fd] = Inbound{};
+        conns_.Accepted(fd, std::string(host) + ":" + port, Now());
         break;
       }
       case ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL:
       case ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL: {
         // These events carry no fd: the host is named when every open connection is from one
         // host, and the throttle keys on the host (or on "unidentified") and the reason.
+        const std::string* host = conns_.SoleHost();
         LogRefusal(
-            per_host_.size() == 1 ? per_host_.begin()->first : std::string("a host not identified"),
+            host ? *host : std::string("a host not identified"),
             std::string("handshake failed: ") +
                 (value == ZMQ_PROTOCOL_ERROR_ZMTP_MECHANISM_MISMATCH &&
                          event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL
@@ -830,17 +914,15 @@ void Scheduler::ReadMonitor() {
                        "wrong server key)") +
                 (event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL ? ", ZMTP error " : ", errno ") +
                 std::to_string(value),
-            per_host_.size() == 1
-                ? ""
-                : " (one of " + std::to_string(connections_.size()) + " connections from " +
-                      std::to_string(per_host_.size()) + " hosts)");
+            host ? ""
+                 : " (one of " + std::to_string(conns_.size()) + " connections from " +
+                       std::to_string(conns_.hosts()) + " hosts)");
         break;
       }
       case ZMQ_EVENT_HANDSHAKE_FAILED_AUTH:
         break;  // logged by the ZAP handler, with the key
       case ZMQ_EVENT_DISCONNECTED:
-        if (auto it = connections_.find(fd); it != connections_.end()) Forget(it);
-        inbound_.erase(fd);
+        conns_.Closed(fd);
         break;
       default:
         break;

@@ -25,6 +25,7 @@
 #include <atomic>
 #include <deque>
 #include <functional>
+#include <future>
 #include <map>
 #include <memory>
 #include <optional>
@@ -38,6 +39,7 @@
 #include "config/campaign_config.h"
 #include "engine/common/clock.h"
 #include "proto/messages.h"
+#include "scheduler/connections.h"
 #include "scheduler/job_book.h"
 #include "store/store.h"
 
@@ -69,7 +71,8 @@ struct SchedulerOptions {
   const Clock* clock = nullptr;
 };
 
-// A status request is answered from a summary at most this old (s).
+// A status request is answered from a summary at most this old (s), and a peer at most this
+// often.
 inline constexpr double kStatusEveryS = 0.5;
 
 // How long a scheduler whose campaign is complete still answers HELLOs (s).
@@ -97,11 +100,12 @@ class Scheduler {
     long dropped = 0, dropped_logged = 0;  // messages to it dropped (full pipe), and reported
   };
 
-  double Now() const;   // monotonic s
-  double Wall() const;  // s since the epoch (lease deadlines as stored)
-  void Log(const std::string& line) const;
+  double Now() const;                       // monotonic s
+  double Wall() const;                      // s since the epoch (lease deadlines as stored)
+  void Log(const std::string& line) const;  // escaped (proto::Printable): peers' names are in it
   // Never blocks: false (and counted against the peer) when its pipe is full or it has gone.
   bool Send(const std::string& identity, const proto::Message& m);
+  bool SendFrames(const std::string& identity, const std::vector<std::string>& frames);
   // BYE to a session that never said HELLO, at most once per identity per heartbeat interval.
   void ByeUnknown(const std::string& identity);
   void LogDrops(double now);
@@ -130,8 +134,15 @@ class Scheduler {
   Status OnRecordRequest(const std::string& identity, const proto::RecordRequest& m);
   Status OnDrain(const std::string& identity, const proto::Drain& m);
   Status OnBye(const std::string& identity);
-  // STATUS_REQUEST (vida status --connect): the summary of the database, from any peer.
+  // STATUS_REQUEST (vida status --connect): the summary of the database, from any peer, at most
+  // one answer per kStatusEveryS to each (more often: dropped). The summary is read off the loop
+  // (StartStatusRead) and the peers waiting for it are answered once it is there.
   Status OnStatusRequest(const std::string& identity);
+  // Starts reading the summary on a thread of its own, with its own read-only connection to the
+  // database, after a flush (the summary shows every write so far); a database in memory is read
+  // here. No-op while a read runs.
+  Status StartStatusRead(double now);
+  void AnswerStatusRequests();  // when the read is done: the reply to every peer waiting
   // A REFUSE naming the version, in the header version of the peer's message `frames`.
   void RefuseVersion(const std::string& identity, const std::vector<std::string>& frames,
                      const std::string& why);
@@ -139,33 +150,29 @@ class Scheduler {
   Status Tick();
   void Report(bool force);
   Expected<bool> Secure();  // CURVE server, ZAP handler and handshake monitor
-  void AnswerZap();         // one ZAP request: admit allowed keys only
-  void ReadMonitor();       // log refused handshakes with the peer's address
+  void AnswerZap();         // one ZAP request: admit allowed keys only, however many connections
+  void ReadMonitor();       // connections (conns_) and refused handshakes, with the peer's address
   // Logs a refusal; repeats from the same host and for the same reason (a client that keeps
   // reconnecting, or many connections of one host) are counted and logged at most every 10 s.
   // `detail` is shown, not part of the throttle's key.
   void LogRefusal(const std::string& host, const std::string& what, const std::string& detail = "");
-  int ConnectionsFrom(const std::string& host) const;            // open connections, by the monitor
-  void Forget(std::map<int, std::string>::iterator connection);  // a connection has closed
-  // Cuts each TCP connection that has sent more than the loop has read from it by over one
-  // maximal message (plus framing and buffers): a message whose frames never end, which
-  // libzmq would hold in memory without limit (it delivers only whole messages).
+  // Closes the connections that wait too long unauthenticated beyond their host's bound (conns_).
+  void CloseWaiting();
+  // Cuts the TCP connections holding messages that never end (frames marked MORE for ever), which
+  // libzmq would hold in memory without limit: one holding more than a maximal message, and the
+  // oldest while all hold more than a budget (conns_).
   void CutEndlessMessages();
+  // shutdown(2) of a connection conns_ named, if its descriptor is still that connection; libzmq
+  // then closes it and frees what it held. Logged (throttled) with `why`.
+  void Shut(const Connections::Close& c, const std::string& why);
 
   zmq::context_t& ctx_;
   store::Store& store_;
   SchedulerOptions o_;
   const Clock& clock_;
   std::unique_ptr<zmq::socket_t> sock_;
-  std::unique_ptr<zmq::socket_t> zap_, monitor_;   // secure mode only
-  std::map<int, std::string> connections_;         // fd -> peer address, open connections
-  std::unordered_map<std::string, int> per_host_;  // host -> open connections (of connections_)
-  struct Inbound {
-    unsigned long long read = 0;  // bytes of the frames read from the connection
-    long frames = 0;
-    bool cut = false;
-  };
-  std::unordered_map<int, Inbound> inbound_;  // fd -> what the loop read from it
+  std::unique_ptr<zmq::socket_t> zap_, monitor_;  // the ZAP handler: secure mode only
+  Connections conns_;                             // by descriptor, from the monitor
   double last_held_check_ = 0;
   std::unordered_map<std::string, int> bad_;  // protocol violations per identity
   long refused_ = 0;                          // handshakes refused
@@ -185,9 +192,17 @@ class Scheduler {
   double last_drop_log_ = -1e300;
   long total_ = 0, done_ = 0, failed_ = 0, duplicates_ = 0;
   double started_ = 0, last_flush_ = 0, last_tick_ = 0, last_report_ = 0;
-  std::deque<std::pair<double, long>> rate_;    // (time, done) samples
-  std::optional<nlohmann::json> status_cache_;  // the last summary sent (OnStatusRequest)
-  double status_at_ = 0;                        // when it was read (monotonic s)
+  std::deque<std::pair<double, long>> rate_;  // (time, done) samples
+  // Status requests (OnStatusRequest): the read under way, the peers waiting for it, the last
+  // reply encoded and when its read began (monotonic s), the last answer to each peer.
+  std::future<Expected<std::vector<std::string>>> status_read_;
+  double status_read_at_ = 0;
+  std::vector<std::string> status_waiting_;
+  std::optional<std::vector<std::string>> status_frames_;
+  double status_at_ = -1e300;
+  std::unordered_map<std::string, double> status_asked_;
+  long status_dropped_ = 0, status_dropped_logged_ = 0;  // requests more often than allowed
+  double status_dropped_at_ = -1e300;                    // when they were last logged
 };
 
 }  // namespace vida::scheduler

@@ -6,6 +6,7 @@
 #include <ctime>
 #include <sstream>
 
+#include "proto/peer_text.h"
 #include "store/config_history.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
@@ -122,21 +123,22 @@ Expected<nlohmann::json> StatusSummary(store::Store& st) {
                                {"points", v.points},
                                {"warning", Opt(v.warning)}});
   for (const store::WorkerStatus& w : *workers)
-    j["workers"].push_back({{"worker", w.id},
-                            {"host", w.host},
+    j["workers"].push_back({{"worker", proto::Truncated(w.id, proto::kMaxNameBytes)},
+                            {"host", proto::Truncated(w.host, proto::kMaxNameBytes)},
                             {"threads", w.threads},
                             {"status", w.status},
                             {"jobs_done", w.jobs_done},
                             {"jobs_per_s", Round2(w.jobs_per_s.value_or(0))},
                             {"last_seen", UtcTime(w.last_seen_s)}});
   for (const store::FailedJob& f : *failures)
-    j["failures"].push_back({{"job", f.job_id},
-                             {"record", f.record.value_or("")},
-                             {"attempts", f.attempts},
-                             {"error", f.error.value_or("")},
-                             {"gap_m", f.gap_m},
-                             {"cor", f.cor},
-                             {"sa_g", f.sa_g}});
+    j["failures"].push_back(
+        {{"job", f.job_id},
+         {"record", f.record.value_or("")},
+         {"attempts", f.attempts},
+         {"error", proto::Truncated(f.error.value_or(""), proto::kMaxTextBytes)},
+         {"gap_m", f.gap_m},
+         {"cor", f.cor},
+         {"sa_g", f.sa_g}});
   return j;
 }
 

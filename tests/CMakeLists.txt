@@ -6,6 +6,8 @@ add_executable(vida_tests
   model_config_test.cc
   spectrum_real_record_test.cc
   proto_test.cc
+  peer_text_test.cc
+  connections_test.cc
   store_test.cc
   store_reads_test.cc
   config_history_test.cc
@@ -107,6 +109,12 @@ add_test(NAME http_token
 add_test(NAME attack_hostile_peers
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/attack_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 set_tests_properties(attack_hostile_peers PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+# Admission and bounded peers: idle connections beside an allowed worker, 200 workers with one
+# key on one host, names of megabytes with status readers in a loop, 20 messages that never end.
+add_test(NAME admission
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/admission_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(admission PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
 # No SQL text outside store/ (issue 12, item 4): fails naming file:line of each statement.
 add_test(NAME sql_outside_store

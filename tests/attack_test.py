@@ -18,7 +18,7 @@ import tempfile
 import time
 
 import harness
-from harness import bench_config, free_port, rows, wait, wait_for
+from harness import bench_config, curve_keys, free_port, key_of, memory_mb, rows, wait, wait_for, zmtp_dealer
 
 STARTED = []  # processes of the current case, killed when it ends (a failed case leaves none)
 
@@ -256,28 +256,6 @@ def test_a_flood_from_a_peer_that_never_reads():
 
 # ---- item 4: a message that never ends ----
 
-def zmtp_dealer(port):
-    """A plain TCP socket that speaks ZMTP 3.0 as a DEALER (NULL mechanism): it can send frames
-    that libzmq itself would hold back until their message is complete."""
-    s = socket.create_connection(("127.0.0.1", port), timeout=10)
-    s.sendall(b"\xff" + b"\0" * 8 + b"\x7f" + b"\x03\x00" + b"NULL".ljust(20, b"\0") + b"\0" + b"\0" * 31)
-    greeting = b""
-    while len(greeting) < 64:
-        got = s.recv(64 - len(greeting))
-        assert got, "the scheduler closed the connection during the greeting"
-        greeting += got
-    ready = b"\x05READY" + b"\x0bSocket-Type" + struct.pack(">I", 6) + b"DEALER"
-    s.sendall(b"\x04" + bytes([len(ready)]) + ready)
-    return s
-
-
-def memory_mb(pid, field):
-    for line in open(f"/proc/{pid}/status"):
-        if line.startswith(field + ":"):
-            return int(line.split()[1]) / 1024
-    raise AssertionError(f"no {field} for {pid}")
-
-
 def endless_message(tag, chunk, limit_bytes, seconds, max_growth_mb, what):
     """Sends `chunk` (frames marked MORE) over raw ZMTP until limit_bytes, a cut or `seconds`;
     the scheduler must cut the connection before the limit, grow by less than max_growth_mb,
@@ -324,18 +302,6 @@ def test_a_message_of_empty_frames_that_never_ends():
 
 # ---- item 5: idle connections before authentication ----
 
-def curve_keys(tag):
-    keys, wkeys = os.path.join(TMP, tag + "-keys"), os.path.join(TMP, tag + "-wkeys")
-    for d, n in ((keys, "scheduler"), (wkeys, "rack1")):
-        r = subprocess.run([VIDA, "keys", "generate", "--dir", d, "--name", n], capture_output=True, text=True)
-        assert r.returncode == 0, r.stderr
-    shutil.copy(os.path.join(keys, "scheduler.pub"), wkeys)
-    r = subprocess.run([VIDA, "keys", "allow", "--dir", keys, os.path.join(wkeys, "rack1.pub")], capture_output=True,
-                       text=True)
-    assert r.returncode == 0, r.stderr
-    return keys, wkeys
-
-
 def test_idle_connections_before_the_curve_handshake():
     import zmq
     keys, wkeys = curve_keys("idle")
@@ -354,7 +320,8 @@ def test_idle_connections_before_the_curve_handshake():
             idle.append(socket.create_connection(("127.0.0.1", port), source_address=("127.0.0.2", 0)))
         w = worker(port, 1, log, "rack1", extra=("--keys", wkeys, "--key-name", "rack1"))
         wait_for(lambda: rows(dbf, "SELECT count(*) FROM results")[0][0] >= 1, 15, "the allowed worker to get in")
-        # From that host even an allowed key is refused now: it holds too many connections.
+        # From that host an allowed key gets in all the same: connections that never authenticate
+        # do not count against it (they are bounded on their own: tests/admission_test.py).
         ctx = zmq.Context()
         probe = ctx.socket(zmq.DEALER)
         probe.setsockopt(zmq.LINGER, 0)
@@ -363,7 +330,8 @@ def test_idle_connections_before_the_curve_handshake():
         probe.curve_secretkey = key_of(os.path.join(wkeys, "rack1.key"), "secret-key")
         probe.connect(f"tcp://127.0.0.2:0;127.0.0.1:{port}")
         probe.send_multipart([b"vida/3 HELLO", b'{"worker": "crowd", "host": "h", "pid": 1, "threads": 1}'])
-        assert not probe.poll(1500), "a host past its connection bound was admitted"
+        assert probe.poll(10000) and probe.recv_multipart()[0] == b"vida/3 WELCOME", \
+            "an allowed key was refused beside idle connections of its host"
         probe.close()
         ctx.term()
         # Every idle connection goes away before its handshake: each is a failed handshake.
@@ -372,18 +340,11 @@ def test_idle_connections_before_the_curve_handshake():
         assert wait(s, 60, "secure scheduler") == 0
         assert wait(w, 30, "worker") == 0
     text = open(logpath, errors="replace").read()
-    lines = [l for l in text.splitlines() if "refused" in l or "handshake" in l]
+    lines = [l for l in text.splitlines() if "refused" in l or "handshake" in l or "authenticated" in l]
     assert len(lines) <= 6, f"{len(lines)} log lines for 300 connections from one host:\n" + "\n".join(lines[:6])
     assert all(len(l) < 400 for l in lines), max(lines, key=len)
-    assert "more than 64 connections from this host" in text, text
+    assert "more than 64 from this host waiting" in text, text
     assert rows(dbf, "SELECT count(*) FROM results WHERE worker = 'rack1'")[0][0] == 10
-
-
-def key_of(path, field):
-    for line in open(path):
-        if line.startswith(field):
-            return line.split('"')[1].encode()
-    raise AssertionError(f"{field} not in {path}")
 
 
 TESTS = [test_result_or_failure_from_another_session_is_dropped, test_credit_is_capped_by_threads_and_prefetch,

@@ -191,3 +191,50 @@ def keep_workers_until_done(sched, port, log, timeout, most=10):
             w.send_signal(signal.SIGTERM)
         wait(w, 30, "worker")
     return spawned
+
+
+def zmtp_dealer(port, host="127.0.0.1"):
+    """A plain TCP socket that speaks ZMTP 3.0 as a DEALER (NULL mechanism): it can send frames
+    that libzmq itself would hold back until their message is complete."""
+    import struct
+    s = socket.create_connection((host, port), timeout=10)
+    s.sendall(b"\xff" + b"\0" * 8 + b"\x7f" + b"\x03\x00" + b"NULL".ljust(20, b"\0") + b"\0" + b"\0" * 31)
+    greeting = b""
+    while len(greeting) < 64:
+        got = s.recv(64 - len(greeting))
+        assert got, "the scheduler closed the connection during the greeting"
+        greeting += got
+    ready = b"\x05READY" + b"\x0bSocket-Type" + struct.pack(">I", 6) + b"DEALER"
+    s.sendall(b"\x04" + bytes([len(ready)]) + ready)
+    return s
+
+
+def memory_mb(pid, field):
+    """A process's VmRSS or VmHWM (its peak) in MB, from /proc."""
+    for line in open(f"/proc/{pid}/status"):
+        if line.startswith(field + ":"):
+            return int(line.split()[1]) / 1024
+    raise AssertionError(f"no {field} for {pid}")
+
+
+def curve_keys(tag):
+    """A scheduler key pair in TMP/TAG-keys and a worker's, rack1, in TMP/TAG-wkeys, allowed by
+    the scheduler. Returns both folders."""
+    import shutil
+    keys, wkeys = os.path.join(TMP, tag + "-keys"), os.path.join(TMP, tag + "-wkeys")
+    for d, n in ((keys, "scheduler"), (wkeys, "rack1")):
+        r = subprocess.run([VIDA, "keys", "generate", "--dir", d, "--name", n], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+    shutil.copy(os.path.join(keys, "scheduler.pub"), wkeys)
+    r = subprocess.run([VIDA, "keys", "allow", "--dir", keys, os.path.join(wkeys, "rack1.pub")], capture_output=True,
+                       text=True)
+    assert r.returncode == 0, r.stderr
+    return keys, wkeys
+
+
+def key_of(path, field):
+    """The Z85 key of `field` (public-key, secret-key) in a vida key file."""
+    for line in open(path):
+        if line.startswith(field):
+            return line.split('"')[1].encode()
+    raise AssertionError(f"{field} not in {path}")
