@@ -6,6 +6,7 @@
 #include <ctime>
 #include <sstream>
 
+#include "proto/peer_text.h"
 #include "store/config_history.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
@@ -123,21 +124,22 @@ Expected<nlohmann::json> StatusSummary(store::Store& st) {
                                {"points", v.points},
                                {"warning", Opt(v.warning)}});
   for (const store::WorkerStatus& w : *workers)
-    j["workers"].push_back({{"worker", w.id},
-                            {"host", w.host},
+    j["workers"].push_back({{"worker", proto::Truncated(w.id, proto::kMaxNameBytes)},
+                            {"host", proto::Truncated(w.host, proto::kMaxNameBytes)},
                             {"threads", w.threads},
                             {"status", w.status},
                             {"jobs_done", w.jobs_done},
                             {"jobs_per_s", Round2(w.jobs_per_s.value_or(0))},
                             {"last_seen", UtcTime(w.last_seen_s)}});
   for (const store::FailedJob& f : *failures)
-    j["failures"].push_back({{"job", f.job_id},
-                             {"record", f.record.value_or("")},
-                             {"attempts", f.attempts},
-                             {"error", f.error.value_or("")},
-                             {"gap_m", f.gap_m},
-                             {"cor", f.cor},
-                             {"sa_g", f.sa_g}});
+    j["failures"].push_back(
+        {{"job", f.job_id},
+         {"record", f.record.value_or("")},
+         {"attempts", f.attempts},
+         {"error", proto::Truncated(f.error.value_or(""), proto::kMaxTextBytes)},
+         {"gap_m", f.gap_m},
+         {"cor", f.cor},
+         {"sa_g", f.sa_g}});
   // Results checked, not trusted: the quarantined workers and the verifications by outcome.
   auto trust = store::ReadTrust(st);
   if (!trust) return Error{trust.error()};
@@ -146,8 +148,8 @@ Expected<nlohmann::json> StatusSummary(store::Store& st) {
                        {"withdrawn", trust->withdrawn}};
   j["quarantined"] = nlohmann::json::array();
   for (const store::QuarantineRow& q : trust->quarantined)
-    j["quarantined"].push_back({{"worker", q.worker},
-                                {"reason", q.reason},
+    j["quarantined"].push_back({{"worker", proto::Truncated(q.worker, proto::kMaxTextBytes)},
+                                {"reason", proto::Truncated(q.reason, proto::kMaxTextBytes)},
                                 {"failures", q.failures},
                                 {"outcomes", q.outcomes},
                                 {"withdrawn", q.withdrawn},
