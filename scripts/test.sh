@@ -6,6 +6,8 @@ cd "$(dirname "$0")/.."
 ./scripts/setup.sh --test
 ./scripts/build.sh -DVIDA_BUILD_TESTS=ON -DVIDA_BUILD_BENCH=ON
 ctest --test-dir build --output-on-failure -j "$(nproc 2>/dev/null || echo 2)"
+# What was skipped and why (on a clone without ../shared: the checks of the real records).
+/usr/bin/python3 scripts/skipped_tests.py build
 # The readers and decoders under ASan + UBSan: the seed corpora and kept crash inputs replayed,
 # then a fixed-seed, fixed-count libFuzzer pass per target. Deterministic: the same code gives
 # the same verdict; crash inputs go to build-fuzz/crashes/, never into the tree.
