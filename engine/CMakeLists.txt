@@ -21,6 +21,7 @@ add_library(vida_engine
   analysis/pareto.cc
   analysis/fragility.cc
   analysis/ida.cc
+  analysis/risk.cc
   waves/dispersion.cc
   waves/frf.cc
   chaos/chaos.cc
@@ -50,6 +51,7 @@ if(VIDA_BUILD_TESTS)
     analysis/pareto_test.cc
     analysis/fragility_test.cc
     analysis/ida_test.cc
+    analysis/risk_test.cc
     waves/dispersion_test.cc
     waves/frf_test.cc
     chaos/chaos_test.cc
