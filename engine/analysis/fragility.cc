@@ -79,6 +79,7 @@ Expected<LognormalFit> FitMoments(const std::vector<Capacity>& caps) {
   for (double l : logs) ss += (l - mu) * (l - mu);
   f.median = std::exp(mu);
   f.beta = std::sqrt(ss / (f.used - 1));
+  f.biased = f.censored > 0;
   return f;
 }
 
@@ -137,6 +138,7 @@ Expected<LognormalFit> FitMaximumLikelihood(const std::vector<Capacity>& caps) {
   LognormalFit f = *start;
   f.median = std::exp(p(0));
   f.beta = std::exp(p(1));
+  f.biased = false;
   return f;
 }
 
@@ -260,6 +262,244 @@ FitIntervals BootstrapFit(const std::vector<Capacity>& caps, FitMethod method, i
   }
   return {PercentileInterval(medians, resamples, level),
           PercentileInterval(betas, resamples, level)};
+}
+
+namespace {
+
+constexpr double kBetaLo = 1e-4, kBetaHi = 20.0;
+
+// One threshold's log capacities: observed and censored.
+struct Logs {
+  std::vector<double> obs, cens;
+  int censored = 0;
+};
+
+// Negative log-likelihood of one threshold (constants dropped) and its derivative in mu.
+double Nll(const Logs& t, double mu, double beta) {
+  double v = 0;
+  for (double l : t.obs) {
+    const double z = (l - mu) / beta;
+    v += 0.5 * z * z + std::log(beta);
+  }
+  for (double l : t.cens) v -= LogSurvival((l - mu) / beta);
+  return v;
+}
+double DNllDmu(const Logs& t, double mu, double beta) {
+  double g = 0;
+  for (double l : t.obs) g -= (l - mu) / (beta * beta);
+  for (double l : t.cens) g -= Hazard((l - mu) / beta) / beta;
+  return g;
+}
+
+// The mu that minimises the summed nll of thresholds [a, b) at `beta`: the root of the summed
+// derivative, which rises with mu (the log-likelihood is concave in mu), by bisection.
+double BlockMu(const std::vector<Logs>& t, size_t a, size_t b, double beta) {
+  double lo = HUGE_VAL, hi = -HUGE_VAL;
+  for (size_t j = a; j < b; ++j)
+    for (const auto* v : {&t[j].obs, &t[j].cens})
+      for (double l : *v) lo = std::min(lo, l), hi = std::max(hi, l);
+  lo -= 40 * beta + 1;
+  hi += 40 * beta + 1;
+  auto d = [&](double mu) {
+    double g = 0;
+    for (size_t j = a; j < b; ++j) g += DNllDmu(t[j], mu, beta);
+    return g;
+  };
+  for (int i = 0; i < 200 && hi - lo > 1e-15 * std::max(1.0, std::abs(lo)); ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (d(mid) > 0 ? hi : lo) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+// Pool-adjacent-violators: the non-decreasing mu_j minimising sum_j nll_j(mu_j, beta).
+std::vector<double> OrderedMus(const std::vector<Logs>& t, double beta) {
+  struct Block {
+    size_t a, b;
+    double mu;
+  };
+  std::vector<Block> blocks;
+  for (size_t j = 0; j < t.size(); ++j) {
+    blocks.push_back({j, j + 1, BlockMu(t, j, j + 1, beta)});
+    while (blocks.size() > 1 && blocks[blocks.size() - 2].mu > blocks.back().mu) {
+      Block last = blocks.back();
+      blocks.pop_back();
+      blocks.back().b = last.b;
+      blocks.back().mu = BlockMu(t, blocks.back().a, last.b, beta);
+    }
+  }
+  std::vector<double> mu(t.size());
+  for (const Block& k : blocks)
+    for (size_t j = k.a; j < k.b; ++j) mu[j] = k.mu;
+  return mu;
+}
+
+// The beta minimising the summed nll for given mus: the root in s = ln beta of
+//   d nll / ds = sum_obs (1 - z^2) - sum_cens h(z) z,
+// negative at the lower bound (z large) and positive at the upper one (z -> 0), by bisection,
+// to full precision (a search on the nll's values stops at sqrt(epsilon)).
+double BestBeta(const std::vector<Logs>& t, const std::vector<double>& mu) {
+  auto d = [&](double s) {
+    const double beta = std::exp(s);
+    double g = 0;
+    for (size_t j = 0; j < t.size(); ++j) {
+      for (double l : t[j].obs) {
+        const double z = (l - mu[j]) / beta;
+        g += 1 - z * z;
+      }
+      for (double l : t[j].cens) {
+        const double z = (l - mu[j]) / beta;
+        g -= Hazard(z) * z;
+      }
+    }
+    return g;
+  };
+  double a = std::log(kBetaLo), b = std::log(kBetaHi);
+  if (d(a) >= 0) return kBetaLo;  // every capacity on its median: degenerate
+  if (d(b) <= 0) return kBetaHi;
+  for (int i = 0; i < 200 && b - a > 1e-15; ++i) {
+    const double mid = 0.5 * (a + b);
+    (d(mid) > 0 ? b : a) = mid;
+  }
+  return std::exp(0.5 * (a + b));
+}
+
+// Weighted least-squares pool-adjacent-violators of means m_j with weights w_j.
+std::vector<double> OrderedMeans(const std::vector<double>& m, const std::vector<double>& w) {
+  struct Block {
+    size_t a, b;
+    double sum, weight;
+  };
+  std::vector<Block> blocks;
+  for (size_t j = 0; j < m.size(); ++j) {
+    blocks.push_back({j, j + 1, m[j] * w[j], w[j]});
+    while (blocks.size() > 1 && blocks[blocks.size() - 2].sum / blocks[blocks.size() - 2].weight >
+                                    blocks.back().sum / blocks.back().weight) {
+      Block last = blocks.back();
+      blocks.pop_back();
+      blocks.back().b = last.b;
+      blocks.back().sum += last.sum;
+      blocks.back().weight += last.weight;
+    }
+  }
+  std::vector<double> out(m.size());
+  for (const Block& k : blocks)
+    for (size_t j = k.a; j < k.b; ++j) out[j] = k.sum / k.weight;
+  return out;
+}
+
+Expected<std::vector<double>> CoherentMle(const std::vector<Logs>& t, double* beta) {
+  // Start: the pooled moments' beta (one threshold's spread when the others have none).
+  double ss = 0;
+  long n = 0;
+  for (const Logs& x : t) {
+    double m = 0;
+    for (double l : x.obs) m += l / x.obs.size();
+    for (double l : x.obs) ss += (l - m) * (l - m);
+    n += static_cast<long>(x.obs.size()) - 1;
+  }
+  double b = std::clamp(n > 0 ? std::sqrt(ss / n) : 0.3, 1e-3, 10.0);
+  std::vector<double> mu;
+  for (int it = 0; it < 500; ++it) {
+    mu = OrderedMus(t, b);
+    const double next = BestBeta(t, mu);
+    const bool done = std::abs(next - b) <= 1e-12 * b;
+    b = next;
+    if (done) break;
+  }
+  if (b > kBetaHi * (1 - 1e-9))
+    return Error{"fragility: the joint likelihood has no maximum inside the bounds (too few "
+                 "records reach the thresholds)"};
+  *beta = b;
+  return OrderedMus(t, b);
+}
+
+}  // namespace
+
+Expected<std::vector<std::optional<LognormalFit>>> FitCoherent(
+    const std::vector<std::vector<Capacity>>& caps, FitMethod method) {
+  std::vector<std::optional<LognormalFit>> out(caps.size());
+  std::vector<Logs> t;
+  std::vector<size_t> fitted;  // index in caps of each entry of t
+  for (size_t j = 0; j < caps.size(); ++j) {
+    Logs x;
+    for (const Capacity& c : caps[j]) {
+      if (!(c.im > 0)) return Error{"fragility: capacities must be > 0"};
+      (c.censored ? x.cens : x.obs).push_back(std::log(c.im));
+      x.censored += c.censored;
+    }
+    if (static_cast<int>(x.obs.size()) < kMinObserved) continue;
+    t.push_back(std::move(x));
+    fitted.push_back(j);
+  }
+  if (t.empty()) return out;
+  std::vector<double> mu;
+  double beta = 0;
+  if (method == FitMethod::kMle) {
+    auto m = CoherentMle(t, &beta);
+    if (!m) return Error{m.error()};
+    mu = std::move(m).value();
+  } else {
+    std::vector<double> means, weights;
+    for (const Logs& x : t) {
+      double m = 0;
+      for (double l : x.obs) m += l / x.obs.size();
+      means.push_back(m);
+      weights.push_back(static_cast<double>(x.obs.size()));
+    }
+    mu = OrderedMeans(means, weights);
+    double ss = 0;
+    long n = 0, medians = 1;
+    for (size_t j = 0; j < t.size(); ++j) {
+      for (double l : t[j].obs) ss += (l - mu[j]) * (l - mu[j]);
+      n += static_cast<long>(t[j].obs.size());
+      if (j > 0 && mu[j] != mu[j - 1]) ++medians;
+    }
+    beta = std::sqrt(ss / static_cast<double>(n - medians));
+  }
+  for (size_t k = 0; k < t.size(); ++k) {
+    LognormalFit f;
+    f.median = std::exp(mu[k]);
+    f.beta = beta;
+    f.used = static_cast<int>(t[k].obs.size());
+    f.censored = t[k].censored;
+    f.biased = method == FitMethod::kMoments && f.censored > 0;
+    out[fitted[k]] = f;
+  }
+  return out;
+}
+
+CoherentIntervals BootstrapCoherent(const std::vector<std::vector<Capacity>>& caps,
+                                    FitMethod method, int resamples, std::uint64_t seed,
+                                    double level) {
+  CoherentIntervals out;
+  out.thresholds.resize(caps.size());
+  if (caps.empty()) return out;
+  const size_t n = caps.front().size();
+  std::vector<std::vector<double>> medians(caps.size()), betas(caps.size());
+  std::vector<std::vector<Capacity>> c(caps.size(), std::vector<Capacity>(n));
+  for (const auto& s : BootstrapSamples(n, resamples, seed)) {
+    for (size_t j = 0; j < caps.size(); ++j)
+      for (size_t k = 0; k < n; ++k) c[j][k] = caps[j][s[k]];
+    auto fits = FitCoherent(c, method);
+    bool degenerate = !fits;
+    if (fits)
+      for (const auto& f : *fits)
+        if (f && !(f->beta > kBetaLo * (1 + 1e-9))) degenerate = true;
+    if (degenerate) {
+      ++out.degenerate;
+      continue;
+    }
+    for (size_t j = 0; j < caps.size(); ++j)
+      if ((*fits)[j]) {
+        medians[j].push_back((*fits)[j]->median);
+        betas[j].push_back((*fits)[j]->beta);
+      }
+  }
+  for (size_t j = 0; j < caps.size(); ++j)
+    out.thresholds[j] = {PercentileInterval(medians[j], resamples, level),
+                         PercentileInterval(betas[j], resamples, level)};
+  return out;
 }
 
 }  // namespace vida::analysis

@@ -32,6 +32,9 @@ struct LognormalFit {
   double beta = 0;    // logarithmic standard deviation
   int used = 0;       // records that reached the threshold (observed capacities)
   int censored = 0;   // records that never reached it within their IM range
+  // The method of moments with censored records: they cannot enter it, and the fit leans to the
+  // records that reached the threshold early (median and beta biased low).
+  bool biased = false;
 };
 
 enum class FitMethod { kMoments, kMle };
@@ -106,5 +109,36 @@ struct FitIntervals {
 };
 FitIntervals BootstrapFit(const std::vector<Capacity>& caps, FitMethod method, int resamples,
                           std::uint64_t seed, double level);
+
+// Coherent fits of one design's thresholds (docs/fragility.md, "Curves that cannot cross"):
+// caps[j] holds every record's capacity at threshold j, thresholds ascending. Two lognormal
+// curves with different beta cross at some IM, and P[EDP >= t | IM] > P[EDP >= t' | IM] for
+// t > t' is impossible, so the thresholds of a design share one beta and their medians are
+// non-decreasing in t: then no two curves cross at any IM. Thresholds with fewer than
+// kMinObserved observed capacities get no fit (none) and take no part.
+//  - kMle: the joint maximum likelihood under that constraint (censored records as in
+//    FitMaximumLikelihood), by block coordinate descent: for a beta, the medians that maximise
+//    the likelihood subject to the order (pool-adjacent-violators over the thresholds, exact for
+//    the separable concave log-likelihood), then the beta that maximises it for those medians
+//    (the root of its derivative in ln beta), until beta changes by less than 1e-12.
+//  - kMoments: each threshold's mean log capacity, pooled where the order is violated (least
+//    squares weighted by the records used), and one beta from the pooled residuals with
+//    N - (medians) degrees of freedom; `biased` where records are censored.
+// One fitted threshold alone gives what Fit gives, but for moments' degrees of freedom (the
+// same: N - 1). An error when the joint likelihood has no maximum inside beta in [1e-4, 20].
+Expected<std::vector<std::optional<LognormalFit>>> FitCoherent(
+    const std::vector<std::vector<Capacity>>& caps, FitMethod method);
+
+// Bootstrap intervals of coherent fits: every threshold refitted together on each resample of
+// the records. A resample whose fit fails, or is degenerate (beta at its lower bound: all its
+// capacities equal), is counted in `degenerate` and gives no value: it is not averaged in, and
+// an interval never reports beta = 0.
+struct CoherentIntervals {
+  std::vector<FitIntervals> thresholds;  // as caps
+  int degenerate = 0;
+};
+CoherentIntervals BootstrapCoherent(const std::vector<std::vector<Capacity>>& caps,
+                                    FitMethod method, int resamples, std::uint64_t seed,
+                                    double level);
 
 }  // namespace vida::analysis

@@ -236,5 +236,154 @@ TEST(Fragility, SmoothingAndCapacities) {
   EXPECT_FALSE(FitMoments({{false, 1.0}, {false, 1.1}, {true, 2.0}}));
 }
 
+
+// ---- coherent fits: the curves of one design never cross ----
+
+// Capacities of 8 records at three thresholds of one design (g; 0: censored at the IDA's top,
+// 3 g), as on configs/paper.yaml's design 0: each record's capacity rises with the threshold,
+// and the records that still reach the higher thresholds are the early ones, so the observed
+// capacities of a higher threshold can sit below those of a lower one. Independent fits of
+// such thresholds cross.
+std::vector<std::vector<Capacity>> HeavilyCensored() {
+  const std::vector<std::vector<double>> c = {
+      {0.9, 1.7, 2.05, 2.6, 2.9, 0, 0, 0},
+      {1.0, 1.9, 2.1, 0, 0, 0, 0, 0},
+      {1.2, 2.2, 2.4, 0, 0, 0, 0, 0},
+  };
+  std::vector<std::vector<Capacity>> caps;
+  for (const auto& row : c) {
+    caps.emplace_back();
+    for (double v : row) caps.back().push_back(v > 0 ? Capacity{false, v} : Capacity{true, 3.0});
+  }
+  return caps;
+}
+
+// The largest P[EDP >= t_hi | sa] - P[EDP >= t_lo | sa] over t_lo < t_hi and sa in (0, 20] g: a
+// positive value is a crossing.
+double WorstCrossing(const std::vector<std::optional<LognormalFit>>& fits) {
+  double worst = -1;
+  for (size_t a = 0; a < fits.size(); ++a)
+    for (size_t b = a + 1; b < fits.size(); ++b) {
+      if (!fits[a] || !fits[b]) continue;
+      for (double sa = 0.01; sa <= 20; sa *= 1.01)
+        worst = std::max(worst, FragilityAt(*fits[b], sa) - FragilityAt(*fits[a], sa));
+    }
+  return worst;
+}
+
+TEST(Fragility, CoherentFitsNeverCrossWhereIndependentOnesDo) {
+  const std::vector<double> thresholds = {500, 600, 700};
+  const auto caps = HeavilyCensored();
+  for (FitMethod method : {FitMethod::kMle, FitMethod::kMoments}) {
+    std::vector<std::optional<LognormalFit>> independent;
+    for (const auto& c : caps) {
+      auto f = Fit(c, method);
+      independent.push_back(f ? std::optional<LognormalFit>(*f) : std::nullopt);
+    }
+    ASSERT_GT(WorstCrossing(independent), 0.05) << "the independent fits must cross here";
+    auto coherent = FitCoherent(caps, method);
+    ASSERT_TRUE(coherent) << coherent.error();
+    ASSERT_EQ(coherent->size(), thresholds.size());
+    int fitted = 0;
+    for (size_t j = 0; j < caps.size(); ++j) {
+      EXPECT_EQ((*coherent)[j].has_value(), independent[j].has_value()) << thresholds[j];
+      if (!(*coherent)[j]) continue;
+      ++fitted;
+      EXPECT_EQ((*coherent)[j]->used, independent[j]->used);
+      EXPECT_EQ((*coherent)[j]->biased, method == FitMethod::kMoments && independent[j]->censored > 0);
+    }
+    EXPECT_EQ(fitted, 3);
+    EXPECT_LE(WorstCrossing(*coherent), 0.0) << (method == FitMethod::kMle ? "mle" : "moments");
+  }
+}
+
+// No censoring and medians already in order: the joint likelihood's maximum is the closed
+// form, each median the geometric mean of its capacities and beta^2 the pooled mean square.
+TEST(Fragility, CoherentLikelihoodIsTheClosedFormWithoutCensoring) {
+  std::vector<std::vector<Capacity>> caps;
+  double ss = 0;
+  long n = 0;
+  std::vector<double> means;
+  for (int j = 0; j < 3; ++j) {
+    caps.push_back(Draw(0.8 * (j + 1), 0.35, 15, 11 + j, 1e9));
+    double m = 0;
+    for (const Capacity& c : caps.back()) m += std::log(c.im) / 15;
+    for (const Capacity& c : caps.back()) ss += (std::log(c.im) - m) * (std::log(c.im) - m);
+    n += 15;
+    means.push_back(m);
+  }
+  auto fits = FitCoherent(caps, FitMethod::kMle);
+  ASSERT_TRUE(fits) << fits.error();
+  for (int j = 0; j < 3; ++j) {
+    ASSERT_TRUE((*fits)[j]);
+    EXPECT_NEAR(std::log((*fits)[j]->median), means[j], 1e-9);
+    EXPECT_NEAR((*fits)[j]->beta, std::sqrt(ss / n), 1e-9);
+  }
+}
+
+// One threshold alone: the coherent fit is the independent one.
+TEST(Fragility, OneThresholdCoherentIsTheIndependentFit) {
+  const auto caps = Draw(1.2, 0.4, 20, 7, 1.6);  // heavy censoring
+  for (FitMethod method : {FitMethod::kMle, FitMethod::kMoments}) {
+    auto one = Fit(caps, method);
+    auto joint = FitCoherent({caps}, method);
+    ASSERT_TRUE(one && joint && (*joint)[0]);
+    EXPECT_NEAR((*joint)[0]->median / one->median, 1.0, 1e-7);
+    EXPECT_NEAR((*joint)[0]->beta / one->beta, 1.0, 1e-7);
+  }
+}
+
+// Medians out of order (a higher threshold whose observed records happen to be early ones) are
+// pooled: equal, between the two.
+TEST(Fragility, MomentsPoolMediansOutOfOrder) {
+  std::vector<Capacity> lo, hi;
+  for (double c : {1.0, 1.2, 1.4, 1.6}) lo.push_back({false, c});
+  for (double c : {0.9, 1.1, 1.3}) hi.push_back({false, c});
+  hi.push_back({true, 3.0});
+  auto fits = FitCoherent({lo, hi}, FitMethod::kMoments);
+  ASSERT_TRUE(fits);
+  const double m_lo = (std::log(1.0) + std::log(1.2) + std::log(1.4) + std::log(1.6)) / 4;
+  const double m_hi = (std::log(0.9) + std::log(1.1) + std::log(1.3)) / 3;
+  const double pooled = (4 * m_lo + 3 * m_hi) / 7;
+  EXPECT_NEAR(std::log((*fits)[0]->median), pooled, 1e-12);
+  EXPECT_NEAR(std::log((*fits)[1]->median), pooled, 1e-12);
+  EXPECT_FALSE((*fits)[0]->biased);
+  EXPECT_TRUE((*fits)[1]->biased);
+}
+
+// The likelihood's medians out of order (capacities that are not nested, as a moving average
+// can make them) are pooled too: equal, at the median of the two thresholds' data together.
+TEST(Fragility, LikelihoodPoolsMediansOutOfOrder) {
+  std::vector<Capacity> lo, hi;
+  for (double c : {1.0, 1.3, 1.6, 2.0}) lo.push_back({false, c});
+  for (double c : {0.8, 1.0, 1.2}) hi.push_back({false, c});
+  hi.push_back({true, 2.5});
+  auto fits = FitCoherent({lo, hi}, FitMethod::kMle);
+  ASSERT_TRUE(fits) << fits.error();
+  ASSERT_TRUE((*fits)[0] && (*fits)[1]);
+  EXPECT_NEAR((*fits)[0]->median, (*fits)[1]->median, 1e-12);
+  // The pooled median is the one-threshold MLE of all eight capacities with their censoring
+  // (whose L-BFGS stops at 2e-8: measured).
+  std::vector<Capacity> all = lo;
+  all.insert(all.end(), hi.begin(), hi.end());
+  auto pooled = FitMaximumLikelihood(all);
+  ASSERT_TRUE(pooled);
+  EXPECT_NEAR((*fits)[0]->median / pooled->median, 1.0, 2e-7);
+  EXPECT_NEAR((*fits)[0]->beta / pooled->beta, 1.0, 2e-7);
+  EXPECT_LE(WorstCrossing(*fits), 0.0);
+}
+
+// A degenerate resample (every drawn capacity equal: beta 0) is counted, not averaged in: no
+// interval reports beta = 0.
+TEST(Fragility, DegenerateResamplesAreCountedNotAveraged) {
+  std::vector<Capacity> caps = {{false, 1.0}, {false, 1.0}, {false, 1.0}, {false, 1.0},
+                                {false, 1.5}};
+  const CoherentIntervals iv = BootstrapCoherent({caps}, FitMethod::kMoments, 400, 9, 0.95);
+  EXPECT_GT(iv.degenerate, 0);
+  ASSERT_TRUE(iv.thresholds[0].beta);
+  EXPECT_GT(iv.thresholds[0].beta->lo, 0.0);
+  EXPECT_EQ(iv.thresholds[0].beta->resamples + iv.degenerate, 400);
+}
+
 }  // namespace
 }  // namespace vida::analysis
