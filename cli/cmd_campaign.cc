@@ -285,8 +285,7 @@ void RecordConfigRun(store::Store& st, const scheduler::PreparedCampaign& c) {
 // refused with what differs, or, with `new_campaign`, kept whole under a new name while a
 // fresh one starts in its place.
 Opened Open(const std::string& config, const std::string& db, const std::string& records_root,
-            const std::string& holder, bool new_campaign, bool allow_test_jobs,
-            bool retry_failed) {
+            const std::string& holder, bool new_campaign, bool allow_test_jobs, bool retry_failed) {
   auto prepared = Check(config, records_root);
   // Benchmark jobs are test hooks (a sleep; poison kills its worker, fail fails): a campaign file
   // cannot ask for them on its own, the person starting the run must say so.
@@ -377,8 +376,8 @@ scheduler::SchedulerOptions Options(const scheduler::PreparedCampaign& c, const 
   o.log = [](const std::string& s) { LogLine("scheduler", s); };
   // The referee of a verification whose two results differ: the scheduler runs the job itself,
   // with the code a worker runs (test jobs only where the command line allowed them).
-  auto runner = worker::JobRunner::Make(c.model_json, c.integrator_json,
-                                        {c.benchmark, /*referee=*/true});
+  auto runner =
+      worker::JobRunner::Make(c.model_json, c.integrator_json, {c.benchmark, /*referee=*/true});
   if (!runner) RunFailed("the campaign's model cannot be run: " + runner.error());
   o.referee = [runner = std::move(runner).value(), timeout = c.spec.execution.job_timeout_s](
                   const proto::Job& job, const motion::Record* record) -> Expected<proto::Result> {
@@ -551,8 +550,8 @@ int Run(const RunOptions& o) {
   // The status server first: a bad --http is bad input, before the database is touched.
   std::unique_ptr<StatusServer> http;
   if (!o.http.empty()) http = std::make_unique<StatusServer>(o.http, db);
-  Opened op = Open(o.config, db, o.records, "vida run", o.new_campaign, o.allow_test_jobs,
-                   o.retry_failed);
+  Opened op =
+      Open(o.config, db, o.records, "vida run", o.new_campaign, o.allow_test_jobs, o.retry_failed);
   if (http) LogLine("run", "live status at " + http->url());
   zmq::context_t ctx(1);
   const std::string endpoint = "inproc://vida-run";
@@ -813,10 +812,11 @@ void PrintTrust(const nlohmann::json& j) {
     const nlohmann::json& v = j["verification"];
     const long checked = v["match"].get<long>() + v["mismatch"].get<long>();
     if (checked + v["withdrawn"].get<long>() > 0)
-      std::printf("verification: %ld result(s) run again on another worker, %ld the same bits, %ld "
-                  "different%s\n",
-                  checked, v["match"].get<long>(), v["mismatch"].get<long>(),
-                  v["withdrawn"].get<long>() ? " (and checks of withdrawn results)" : "");
+      std::printf(
+          "verification: %ld result(s) run again on another worker, %ld the same bits, %ld "
+          "different%s\n",
+          checked, v["match"].get<long>(), v["mismatch"].get<long>(),
+          v["withdrawn"].get<long>() ? " (and checks of withdrawn results)" : "");
   }
   if (!j.contains("quarantined")) return;
   for (const nlohmann::json& q : j["quarantined"])

@@ -100,9 +100,8 @@ Expected<json> Status(store::Store& st) {
                            {"outcomes", q.outcomes},
                            {"withdrawn", q.withdrawn}});
   s["quarantined"] = quarantined;
-  s["verification"] = {{"match", trust->matches},
-                       {"mismatch", trust->mismatches},
-                       {"withdrawn", trust->withdrawn}};
+  s["verification"] = {
+      {"match", trust->matches}, {"mismatch", trust->mismatches}, {"withdrawn", trust->withdrawn}};
   auto failed = store::Failures(st, 500);
   if (!failed) return Error{failed.error()};
   json failures = json::array();

@@ -58,8 +58,8 @@ std::optional<std::string> JobBook::Hello(const std::string& identity, const std
   p.threads = static_cast<int>(threads);
   p.last_seen = now;
   p.rate_since = now;
-  p.earned = std::min(p.threads * static_cast<long>(std::max(1, o_.prefetch_per_thread)),
-                      kInitialWindow);
+  p.earned =
+      std::min(p.threads * static_cast<long>(std::max(1, o_.prefetch_per_thread)), kInitialWindow);
   p.stats = &stats_[name];
   p.window = p.peak_window = Window(p);
   fx->logs.push_back("worker " + p.name + " joined (" + std::to_string(p.threads) + " threads)");
@@ -126,8 +126,8 @@ void JobBook::Credit(const std::string& identity, long credit, double now, Effec
 
 double JobBook::AgeLimit(const Peer& p) const {
   const double ahead = static_cast<double>(p.jobs.size());
-  const double queued = p.rate > 0 ? kAgeSlack * ahead / p.rate
-                                   : o_.job_timeout_s * std::floor(ahead / p.threads);
+  const double queued =
+      p.rate > 0 ? kAgeSlack * ahead / p.rate : o_.job_timeout_s * std::floor(ahead / p.threads);
   return o_.job_timeout_s + queued + o_.heartbeat_s * o_.liveness;
 }
 
@@ -219,8 +219,7 @@ bool JobBook::AnyOther(const std::unordered_set<std::string>& failed_on) const {
   return false;
 }
 
-void JobBook::Requeue(const std::string& job, const std::string& reason, Blame blame,
-                      Effects* fx) {
+void JobBook::Requeue(const std::string& job, const std::string& reason, Blame blame, Effects* fx) {
   auto it = leases_.find(job);
   if (it == leases_.end()) return;
   Lease l = std::move(it->second);
@@ -272,8 +271,7 @@ void JobBook::Retry(store::JobRow job, int attempts, const std::string& reason, 
   StoreWrite w;
   w.seq = job.seq;
   w.attempts = attempts;
-  if (workers >= o_.max_attempts ||
-      (!other && (info.permanent || attempts >= o_.max_attempts))) {
+  if (workers >= o_.max_attempts || (!other && (info.permanent || attempts >= o_.max_attempts))) {
     w.kind = StoreWrite::Kind::kFail;
     w.reason = reason;
     if (!info.permanent || workers > 1 || attempts > 1)
@@ -339,7 +337,8 @@ void JobBook::Quarantine(const std::string& name, const std::string& reason, Eff
     std::sort(held.begin(), held.end(), [this](const std::string& x, const std::string& y) {
       return leases_.at(x).job.seq > leases_.at(y).job.seq;  // pushed to the front: seq order
     });
-    for (const std::string& id : held) Requeue(id, "worker " + name + " quarantined", Blame::kNone, fx);
+    for (const std::string& id : held)
+      Requeue(id, "worker " + name + " quarantined", Blame::kNone, fx);
   }
   verify_.erase(std::remove_if(verify_.begin(), verify_.end(),
                                [&](const Verification& v) { return v.first_worker == name; }),
@@ -347,9 +346,10 @@ void JobBook::Quarantine(const std::string& name, const std::string& reason, Eff
 }
 
 void JobBook::Mismatch(const std::string& worker, const std::string& job, Effects* fx) {
-  Quarantine(worker, "its result of job " + job.substr(0, 12) +
-                         " differs from another worker's (verification)",
-             fx);
+  Quarantine(
+      worker,
+      "its result of job " + job.substr(0, 12) + " differs from another worker's (verification)",
+      fx);
 }
 
 void JobBook::Readd(std::vector<store::JobRow> jobs) {

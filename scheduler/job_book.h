@@ -66,13 +66,13 @@
 namespace vida::scheduler {
 
 struct BookOptions {
-  double lease_s = 3600.0;      // a lease not renewed for this long expires (s)
-  double heartbeat_s = 1.0;     // heartbeat interval (s)
-  int liveness = 3;             // heartbeats missed before a peer is lost
-  int max_attempts = 3;         // attempts before a job is failed
-  int prefetch_per_thread = 2;  // jobs in hand per worker thread (values below 1 count as 1)
-  double job_timeout_s = 600;   // the base of a lease's age limit (s)
-  double verify_fraction = 0;   // share of completed jobs run again on another worker (0..1)
+  double lease_s = 3600.0;             // a lease not renewed for this long expires (s)
+  double heartbeat_s = 1.0;            // heartbeat interval (s)
+  int liveness = 3;                    // heartbeats missed before a peer is lost
+  int max_attempts = 3;                // attempts before a job is failed
+  int prefetch_per_thread = 2;         // jobs in hand per worker thread (values below 1 count as 1)
+  double job_timeout_s = 600;          // the base of a lease's age limit (s)
+  double verify_fraction = 0;          // share of completed jobs run again on another worker (0..1)
   unsigned long long verify_seed = 1;  // the generator that picks them
 };
 
@@ -96,8 +96,8 @@ struct StoreWrite {
   std::string worker, reason, status;
   size_t item = 0;
   bool duplicate = false;    // kComplete: the session's second answer (the store keeps the first)
-  std::string first_worker;            // kVerify
-  std::optional<store::JobRow> job;    // kVerify: the job checked
+  std::string first_worker;  // kVerify
+  std::optional<store::JobRow> job;  // kVerify: the job checked
 };
 
 struct Effects {
@@ -136,7 +136,7 @@ class JobBook {
 
   // What the book knows of a worker (by name, across its sessions).
   struct WorkerStats {
-    long outcomes = 0, failures = 0;  // results accepted + failures attributed; failures
+    long outcomes = 0, failures = 0;         // results accepted + failures attributed; failures
     std::optional<std::string> quarantined;  // why, once quarantined
   };
   struct Peer {
@@ -151,14 +151,14 @@ class JobBook {
     // Its last completed jobs (id -> seq), bounded by kRecentResults.
     std::unordered_map<std::string, long> completed;
     std::deque<std::string> completed_order;
-    bool credit_capped = false;  // logged once per session
-    long window = 0;             // jobs it may hold now (Window), as last granted
-    long peak_window = 0;        // the largest window granted this session
-    long accepted = 0;           // results accepted from this session
-    double rate = 0;             // results per second, measured (0: not yet)
-    double rate_since = 0;       // start of the current measuring interval (monotonic s)
-    long accepted_since = 0;     // `accepted` then
-    long earned = 0;             // slow start: the window it has earned by results returned
+    bool credit_capped = false;    // logged once per session
+    long window = 0;               // jobs it may hold now (Window), as last granted
+    long peak_window = 0;          // the largest window granted this session
+    long accepted = 0;             // results accepted from this session
+    double rate = 0;               // results per second, measured (0: not yet)
+    double rate_since = 0;         // start of the current measuring interval (monotonic s)
+    long accepted_since = 0;       // `accepted` then
+    long earned = 0;               // slow start: the window it has earned by results returned
     WorkerStats* stats = nullptr;  // its name's entry of workers() (a std::map: stable)
   };
   struct Lease {
@@ -278,12 +278,12 @@ class JobBook {
   BookOptions o_;
   Source source_;
   bool exhausted_ = false;
-  std::deque<store::JobRow> queue_;                // ready to hand out
-  std::deque<store::JobRow> retry_;                // failed by some worker, waiting for another
-  std::deque<Verification> verify_;                      // completed jobs to run again elsewhere
-  std::unordered_map<std::string, Lease> leases_;  // job id -> lease
-  std::map<std::string, Peer> peers_;              // identity -> peer (ordered: stable ticks)
-  std::unordered_map<std::string, int> attempts_;  // attempts of jobs re-queued in memory
+  std::deque<store::JobRow> queue_;                    // ready to hand out
+  std::deque<store::JobRow> retry_;                    // failed by some worker, waiting for another
+  std::deque<Verification> verify_;                    // completed jobs to run again elsewhere
+  std::unordered_map<std::string, Lease> leases_;      // job id -> lease
+  std::map<std::string, Peer> peers_;                  // identity -> peer (ordered: stable ticks)
+  std::unordered_map<std::string, int> attempts_;      // attempts of jobs re-queued in memory
   std::unordered_map<std::string, RetryInfo> failed_;  // job id -> its failures (in retry_)
   std::map<std::string, WorkerStats> stats_;           // worker name -> outcomes
   long outcomes_ = 0, failures_ = 0;                   // of every worker

@@ -574,15 +574,16 @@ Status Scheduler::Verify(const StoreWrite& w, const proto::Result& check) {
     // No referee: the first result is presumed wrong.
     d.row.wrong_worker = d.row.first_worker;
     if (auto r = store::RecordVerification(store_, d.row); !r) return Error{r.error()};
-    return Convict(d.row.first_worker, d.row.job_id, "its result of job " +
-                                                         d.row.job_id.substr(0, 12) +
-                                                         " differs from another worker's");
+    return Convict(
+        d.row.first_worker, d.row.job_id,
+        "its result of job " + d.row.job_id.substr(0, 12) + " differs from another worker's");
   }
   VIDA_CHECK(w.job.has_value(), "a verification without its job");
   std::shared_ptr<motion::Record> record;
   if (w.job->kind == "simulation") {
     record = std::make_shared<motion::Record>();
-    auto found = store_.RecordSamples(w.job->record_hash, &record->dt, &record->accel, &record->name);
+    auto found =
+        store_.RecordSamples(w.job->record_hash, &record->dt, &record->accel, &record->name);
     if (!found) return Error{found.error()};
     if (!*found) record.reset();
   }
@@ -620,9 +621,9 @@ Status Scheduler::SettleDisputes(bool wait) {
                                          : std::string();
     if (auto r = store::RecordVerification(store_, v); !r) return Error{r.error()};
     for (const std::string& worker : wrong)
-      if (auto r = Convict(worker, v.job_id,
-                           "its result of job " + job +
-                               " differs from the scheduler's own run (verification)");
+      if (auto r = Convict(
+              worker, v.job_id,
+              "its result of job " + job + " differs from the scheduler's own run (verification)");
           !r)
         return r;
   }
@@ -638,8 +639,8 @@ Status Scheduler::Convict(const std::string& worker, const std::string& job,
     if (w.kind == StoreWrite::Kind::kQuarantine) w.reason = why;
   if (auto r = Apply(fx); !r) return r;
   // Every result of a worker found lying is withdrawn and its job run again.
-  auto jobs = store_.WithdrawResults(worker, "result withdrawn: worker " + worker +
-                                                 " failed verification");
+  auto jobs =
+      store_.WithdrawResults(worker, "result withdrawn: worker " + worker + " failed verification");
   if (!jobs) return Error{jobs.error()};
   const long n = static_cast<long>(jobs->size());
   if (auto r = store::AddWithdrawn(store_, worker, n); !r) return Error{r.error()};

@@ -143,9 +143,8 @@ Expected<nlohmann::json> StatusSummary(store::Store& st) {
   // Results checked, not trusted: the quarantined workers and the verifications by outcome.
   auto trust = store::ReadTrust(st);
   if (!trust) return Error{trust.error()};
-  j["verification"] = {{"match", trust->matches},
-                       {"mismatch", trust->mismatches},
-                       {"withdrawn", trust->withdrawn}};
+  j["verification"] = {
+      {"match", trust->matches}, {"mismatch", trust->mismatches}, {"withdrawn", trust->withdrawn}};
   j["quarantined"] = nlohmann::json::array();
   for (const store::QuarantineRow& q : trust->quarantined)
     j["quarantined"].push_back({{"worker", proto::Truncated(q.worker, proto::kMaxTextBytes)},

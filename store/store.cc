@@ -1044,11 +1044,11 @@ Expected<StatusCounts> Store::Counts() {
   // Without a scan of the jobs (`vida status` on 10^7 jobs in well under a second): count(*) of a
   // table walks its b-tree's pages, not its rows; the leased and failed jobs are few and counted
   // on the jobs_status index; a job is done exactly when the results table holds its row
-  // (Complete writes both in one transaction, and WithdrawResults undoes both in one), so the done jobs are
-  // count(*) of the results; the pending ones are the rest.
-  // count(*) of the results walks every page of the table (~1 s at 10^7 results); the
-  // results of a database that has result_totals are its sum, the same count in every
-  // transaction (store/result_totals.h), this connection's pending ones written to it first.
+  // (Complete writes both in one transaction, and WithdrawResults undoes both in one), so the done
+  // jobs are count(*) of the results; the pending ones are the rest. count(*) of the results walks
+  // every page of the table (~1 s at 10^7 results); the results of a database that has
+  // result_totals are its sum, the same count in every transaction (store/result_totals.h), this
+  // connection's pending ones written to it first.
   auto totals = ResultTotalsCurrent();
   if (!totals) return Error{totals.error()};
   auto rows = Query(

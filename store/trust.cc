@@ -54,8 +54,7 @@ Expected<std::optional<StoredResult>> StoredOutputs(Store& st, long seq) {
   return std::optional<StoredResult>{std::move(r)};
 }
 
-std::optional<std::string> FirstDifference(const dynamics::Outputs& a,
-                                           const dynamics::Outputs& b) {
+std::optional<std::string> FirstDifference(const dynamics::Outputs& a, const dynamics::Outputs& b) {
   std::optional<std::string> diff;
   dynamics::ForEachOutput([&](const auto& f) {
     if (diff) return;

@@ -41,7 +41,7 @@ Expected<bool> RecordVerification(Store& st, const VerificationRow& v);
 struct QuarantineRow {
   std::string worker, reason;
   long failures = 0, outcomes = 0;
-  long withdrawn = 0;  // its results withdrawn and run again
+  long withdrawn = 0;         // its results withdrawn and run again
   double quarantined_at = 0;  // s since the epoch
 };
 Expected<bool> RecordQuarantine(Store& st, const QuarantineRow& q);

@@ -187,7 +187,8 @@ TEST_F(JobBookTest, MaxAttemptsFailsTheJobWithTheReason) {
     ASSERT_EQ(failed.size(), 1u);
     EXPECT_EQ(failed[0].attempts, 3);
     EXPECT_EQ(failed[0].reason, "worker w3 lost (killed) (attempt 3 of 3, on 3 workers)");
-    EXPECT_TRUE(Logged(fx, "job j0 failed: worker w3 lost (killed) (attempt 3 of 3, on 3 workers)"));
+    EXPECT_TRUE(
+        Logged(fx, "job j0 failed: worker w3 lost (killed) (attempt 3 of 3, on 3 workers)"));
   }
   EXPECT_TRUE(Book().Finished());
 }

@@ -277,7 +277,8 @@ TEST(ResultTotals, WithdrawingAWorkersResultsKeepsTheTotalsTrue) {
     ASSERT_EQ(back->size(), 2u);
     EXPECT_EQ((*back)[0].id, "b");
     EXPECT_EQ((*back)[1].id, "c");
-    EXPECT_EQ(StatusLine(**s), "done 2 results 2 cpu 3.500000 n_imp 14 w1:2/3.500000 w2:0/0.000000");
+    EXPECT_EQ(StatusLine(**s),
+              "done 2 results 2 cpu 3.500000 n_imp 14 w1:2/3.500000 w2:0/0.000000");
     ASSERT_TRUE((*s)->Flush());
   }
   EXPECT_EQ(Disagreements(p), Rows{});

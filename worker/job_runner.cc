@@ -32,8 +32,8 @@ JobOutcome Success(proto::Result r) {
 }  // namespace
 
 Expected<std::shared_ptr<const JobRunner>> JobRunner::Make(const nlohmann::json& model,
-                                                            const nlohmann::json& integrator,
-                                                            Options options) {
+                                                           const nlohmann::json& integrator,
+                                                           Options options) {
   auto spec = proto::ModelFromJson(model);
   if (!spec) return Error{spec.error()};
   auto opt = proto::IntegratorFromJson(integrator);

@@ -7,10 +7,9 @@
 #pragma once
 
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "engine/common/expected.h"
 #include "engine/dynamics/simulation.h"
@@ -43,8 +42,8 @@ class JobRunner {
 
   // From a WELCOME's model and integrator (proto/model_json.h); an error names what is wrong.
   static Expected<std::shared_ptr<const JobRunner>> Make(const nlohmann::json& model,
-                                                          const nlohmann::json& integrator,
-                                                          Options options);
+                                                         const nlohmann::json& integrator,
+                                                         Options options);
 
   // Runs `job` (its record, scaled by the job, for a simulation: REQUIRES record for kind
   // "simulation"), stopped at `timeout_s` (a permanent failure "time limit of N s exceeded").

@@ -408,8 +408,9 @@ Expected<std::vector<double>> CoherentMle(const std::vector<Logs>& t, double* be
     if (done) break;
   }
   if (b > kBetaHi * (1 - 1e-9))
-    return Error{"fragility: the joint likelihood has no maximum inside the bounds (too few "
-                 "records reach the thresholds)"};
+    return Error{
+        "fragility: the joint likelihood has no maximum inside the bounds (too few "
+        "records reach the thresholds)"};
   *beta = b;
   return OrderedMus(t, b);
 }

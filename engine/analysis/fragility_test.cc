@@ -236,7 +236,6 @@ TEST(Fragility, SmoothingAndCapacities) {
   EXPECT_FALSE(FitMoments({{false, 1.0}, {false, 1.1}, {true, 2.0}}));
 }
 
-
 // ---- coherent fits: the curves of one design never cross ----
 
 // Capacities of 8 records at three thresholds of one design (g; 0: censored at the IDA's top,
@@ -290,7 +289,8 @@ TEST(Fragility, CoherentFitsNeverCrossWhereIndependentOnesDo) {
       if (!(*coherent)[j]) continue;
       ++fitted;
       EXPECT_EQ((*coherent)[j]->used, independent[j]->used);
-      EXPECT_EQ((*coherent)[j]->biased, method == FitMethod::kMoments && independent[j]->censored > 0);
+      EXPECT_EQ((*coherent)[j]->biased,
+                method == FitMethod::kMoments && independent[j]->censored > 0);
     }
     EXPECT_EQ(fitted, 3);
     EXPECT_LE(WorstCrossing(*coherent), 0.0) << (method == FitMethod::kMle ? "mle" : "moments");
@@ -376,8 +376,8 @@ TEST(Fragility, LikelihoodPoolsMediansOutOfOrder) {
 // A degenerate resample (every drawn capacity equal: beta 0) is counted, not averaged in: no
 // interval reports beta = 0.
 TEST(Fragility, DegenerateResamplesAreCountedNotAveraged) {
-  std::vector<Capacity> caps = {{false, 1.0}, {false, 1.0}, {false, 1.0}, {false, 1.0},
-                                {false, 1.5}};
+  std::vector<Capacity> caps = {
+      {false, 1.0}, {false, 1.0}, {false, 1.0}, {false, 1.0}, {false, 1.5}};
   const CoherentIntervals iv = BootstrapCoherent({caps}, FitMethod::kMoments, 400, 9, 0.95);
   EXPECT_GT(iv.degenerate, 0);
   ASSERT_TRUE(iv.thresholds[0].beta);

@@ -60,7 +60,8 @@ double ExceedanceRate(const HazardCurve& h, double median, double beta) {
   double total = 0;
   // Segment i spans u in [ln x_i, ln x_i+1] (the first from -inf, the last to +inf), where
   // ln lambda = a + b u; E[exp(a + b U) 1{u1 < U < u2}] for U ~ N(mu, beta^2) is
-  // exp(a + b mu + b^2 beta^2 / 2) [Phi((u2 - m) / beta) - Phi((u1 - m) / beta)], m = mu + b beta^2.
+  // exp(a + b mu + b^2 beta^2 / 2) [Phi((u2 - m) / beta) - Phi((u1 - m) / beta)], m = mu + b
+  // beta^2.
   for (size_t i = 0; i + 1 < x.size(); ++i) {
     const double u0 = std::log(x[i]), u1 = std::log(x[i + 1]);
     const double b = (std::log(r[i + 1]) - std::log(r[i])) / (u1 - u0);

@@ -43,7 +43,8 @@ TEST(Risk, PiecewiseHazardMatchesAQuadrature) {
       for (int i = 0; i <= n; ++i) {
         const double u = lo + i * du;
         const double z = (u - mu) / beta;
-        const double f = h.RateAt(std::exp(u)) * std::exp(-0.5 * z * z) / (beta * std::sqrt(2 * M_PI));
+        const double f =
+            h.RateAt(std::exp(u)) * std::exp(-0.5 * z * z) / (beta * std::sqrt(2 * M_PI));
         sum += f * (i == 0 || i == n ? 1 : i % 2 ? 4 : 2);
       }
       const double quadrature = sum * du / 3;
@@ -67,11 +68,15 @@ TEST(Risk, BadCurvesAreRefusedNamingThePoint) {
   };
   EXPECT_EQ(bad({0.1, 0.2, 0.3}, {1e-2, 2e-2, 1e-3}),
             "hazard curve: point 2: the annual rate must fall as Sa rises (a rate of exceedance)");
-  EXPECT_EQ(bad({0.1, 0.1}, {1e-2, 1e-3}), "hazard curve: point 2: Sa must rise from point to point (repeated)");
-  EXPECT_EQ(bad({0.2, 0.1}, {1e-2, 1e-3}), "hazard curve: point 2: Sa must rise from point to point (unsorted)");
-  EXPECT_EQ(bad({0.1, 0.2}, {1e-2, 0}), "hazard curve: point 2: the annual rate must be a finite number > 0");
+  EXPECT_EQ(bad({0.1, 0.1}, {1e-2, 1e-3}),
+            "hazard curve: point 2: Sa must rise from point to point (repeated)");
+  EXPECT_EQ(bad({0.2, 0.1}, {1e-2, 1e-3}),
+            "hazard curve: point 2: Sa must rise from point to point (unsorted)");
+  EXPECT_EQ(bad({0.1, 0.2}, {1e-2, 0}),
+            "hazard curve: point 2: the annual rate must be a finite number > 0");
   EXPECT_EQ(bad({0.1, NAN}, {1e-2, 1e-3}), "hazard curve: point 2: Sa must be a finite number > 0");
-  EXPECT_EQ(bad({-0.1, 0.2}, {1e-2, 1e-3}), "hazard curve: point 1: Sa must be a finite number > 0");
+  EXPECT_EQ(bad({-0.1, 0.2}, {1e-2, 1e-3}),
+            "hazard curve: point 1: Sa must be a finite number > 0");
   EXPECT_EQ(bad({0.1}, {1e-2}), "hazard curve: needs at least 2 points");
 }
 
