@@ -9,9 +9,11 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
+#include "config/hazard_config.h"
 #include "config/hazard_io.h"
 #include "config/model_config.h"
 #include "config/record_io.h"
+#include "engine/analysis/risk.h"
 #include "engine/model/structure.h"
 #include "engine/motion/selection.h"
 #include "engine/motion/spectrum.h"
@@ -275,6 +277,68 @@ void Select(const SelectOptions& o) {
   }
 }
 
+struct HazardOptions {
+  std::string curve, site, grid, points, csv;
+  std::optional<double> period;
+  double damping = 0.05;
+  std::string soil = "A";
+  int topography = 1;
+  bool json = false;
+};
+
+// `vida records hazard`: the site's annual rates of exceeding Sa(T), from a PSHA curve file or
+// the NTC hazard at a site (the same reading as a campaign's `hazard:`, config/hazard_config.h).
+void Hazard(const HazardOptions& o) {
+  if (!o.period) BadInput("--period: the spectral period T of Sa(T), s (the campaign's T1)");
+  config::HazardSpec h;
+  h.key = "--curve/--site";
+  h.soil = o.soil.size() == 1 ? o.soil[0] : '?';
+  h.topography = o.topography;
+  if (!o.curve.empty() == !o.site.empty())
+    BadInput("give one of --curve FILE (sa_g,annual_rate) or --site LAT,LON with --hazard GRID");
+  if (!o.curve.empty()) {
+    h.kind = config::HazardSpec::Kind::kCurve;
+    h.curve = o.curve;
+    h.period_s = *o.period;
+    h.damping = o.damping;
+  } else {
+    const std::vector<double> ll = ParseList(o.site, "--site");
+    if (ll.size() != 2) BadInput("--site: expected LAT,LON in degrees");
+    if (o.grid.empty()) BadInput("--site needs --hazard FILE (the NTC grid, Allegato B)");
+    h.kind = config::HazardSpec::Kind::kNtcGrid;
+    h.lat = ll[0];
+    h.lon = ll[1];
+    h.grid = o.grid;
+  }
+  auto curve = config::SiteHazard(h, *o.period, o.damping);
+  if (!curve) BadInput(curve.error());
+  const auto& sa = curve->sa();
+  const auto& rate = curve->rate();
+  if (o.json) {
+    nlohmann::json j = {
+        {"period_s", *o.period}, {"damping", o.damping}, {"points", nlohmann::json::array()}};
+    for (size_t i = 0; i < sa.size(); ++i)
+      j["points"].push_back(
+          {{"sa_g", sa[i]}, {"annual_rate", rate[i]}, {"return_period_years", 1 / rate[i]}});
+    std::printf("%s\n", j.dump(2).c_str());
+  } else {
+    std::printf(
+        "hazard at Sa(%.4g s), %.3g damping: %zu points, log-log between them and the end "
+        "segments' power laws beyond\n",
+        *o.period, o.damping, sa.size());
+    std::printf("%12s %14s %14s %14s\n", "Sa, g", "annual rate", "return period", "P in 50 years");
+    for (size_t i = 0; i < sa.size(); ++i)
+      std::printf("%12.5g %14.5g %12.5g y %14.4g\n", sa[i], rate[i], 1 / rate[i],
+                  analysis::ProbabilityInYears(rate[i], 50));
+  }
+  if (!o.csv.empty()) {
+    std::ofstream out(o.csv);
+    if (!out) BadInput(o.csv + ": cannot be opened for writing");
+    out << "sa_g,annual_rate\n";
+    for (size_t i = 0; i < sa.size(); ++i) out << Num(sa[i], 12) << "," << Num(rate[i], 12) << "\n";
+  }
+}
+
 void Spectrum(const SpectrumOptions& o) {
   const GenerateOptions t = Resolve(o);
   const motion::TargetSpectrum target = Target(t);
@@ -403,6 +467,25 @@ void AddRecordsCommands(CLI::App& app, int& exit_code) {
   spec->add_option("--periods", so->periods, "periods, s (comma-separated)");
   spec->add_option("--csv", so->csv, "write the spectra for plotting");
   spec->add_flag("--json", so->json, "print JSON");
+
+  CLI::App* haz = records->add_subcommand(
+      "hazard",
+      "the site's hazard curve: annual rate of exceeding Sa(T), from a PSHA file or the "
+      "NTC grid at a site");
+  auto ho = std::make_shared<HazardOptions>();
+  haz->add_option("--curve", ho->curve, "a PSHA hazard curve: lines sa_g,annual_rate");
+  haz->add_option("--site", ho->site, "LAT,LON: the NTC hazard at this site (with --hazard)");
+  haz->add_option("--hazard", ho->grid, "the NTC hazard grid file (Allegato B)");
+  haz->add_option("--period", ho->period, "the period T of Sa(T), s (the campaign's T1)");
+  haz->add_option("--damping", ho->damping, "damping ratio of Sa")->capture_default_str();
+  haz->add_option("--soil", ho->soil, "NTC soil category A-E")->capture_default_str();
+  haz->add_option("--topography", ho->topography, "NTC topography 1-4")->capture_default_str();
+  haz->add_option("--csv", ho->csv, "write the curve as sa_g,annual_rate");
+  haz->add_flag("--json", ho->json, "print JSON");
+  haz->callback([ho, &exit_code] {
+    Hazard(*ho);
+    exit_code = kOk;
+  });
 
   CLI::App* sel = records->add_subcommand(
       "select", "choose the records whose mean spectrum best matches a target (Eq. 19)");

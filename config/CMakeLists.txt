@@ -8,5 +8,6 @@ add_library(vida_config
   job_estimate.cc
   unit_sanity.cc
   hazard_io.cc
+  hazard_config.cc
 )
 target_link_libraries(vida_config PUBLIC vida_engine yaml-cpp PRIVATE nlohmann_json::nlohmann_json)

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "config/hazard_config.h"
 #include "config/job_estimate.h"
 #include "config/model_config.h"
 #include "config/unit_sanity.h"
@@ -863,6 +864,7 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
     } else {
       top.Node("stages");
     }
+    if (top.Has("hazard")) c.hazard = ParseHazard(top.Map("hazard"), base.string());
     top.Finish();
     CheckJobBound(top, c);
     return c;

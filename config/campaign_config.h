@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "config/hazard_config.h"
 #include "config/record_io.h"
 #include "engine/analysis/ida.h"
 #include "engine/chaos/chaos.h"
@@ -178,6 +179,8 @@ struct CampaignSpec {
   IntegratorSpec integrator;
   ExecutionSpec execution;
   StagesSpec stages;
+  // The site's hazard (config/hazard_config.h): the fragility stage's risk; none without it.
+  std::optional<HazardSpec> hazard;
   // Unit sanity (config/unit_sanity.h): values in range but most likely a unit mistake, each
   // "FILE: key.path: what and the likely mistake". Warnings, not errors: the run goes on.
   std::vector<std::string> warnings;

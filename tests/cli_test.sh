@@ -88,6 +88,24 @@ assert abs(t["ag_g"] - 0.551) < 0.002 and abs(t["f0"] - 2.339) < 0.003 and abs(t
 assert abs(d["target_g"][0] - 0.551 * 2.339) < 0.01, d["target_g"]   # on the plateau
 assert len(d["mean_g"]) == 1
 PY
+  # The site's hazard curve (vida records hazard): at each of the grid's return periods, the
+  # Sa(T) that `vida records spectrum` gives for that return period at the same site.
+  hz=$("$vida" records hazard --site 37.1567,15.1878 --hazard "$shared/hazard/AllegatoB.txt" --period 0.2296 --json)
+  specs=""
+  for tr in 30 50 72 101 140 201 475 975 2475; do
+    specs="$specs $("$vida" records spectrum --site 37.1567,15.1878 --tr $tr --hazard "$shared/hazard/AllegatoB.txt" --json --periods 0.2296 | python3 -c 'import json,sys; print(json.load(sys.stdin)["target_g"][0])')"
+  done
+  python3 - "$hz" $specs <<'PY' && ok || bad "records hazard against records spectrum"
+import json, sys
+h = json.loads(sys.argv[1])
+spec = [float(x) for x in sys.argv[2:]]
+pts = h["points"]
+assert [round(p["return_period_years"]) for p in pts] == [30, 50, 72, 101, 140, 201, 475, 975, 2475], pts
+for p, s in zip(pts, spec):
+    assert abs(p["sa_g"] / s - 1) < 1e-12, (p, s)
+PY
+  "$vida" records hazard --site 48.9,2.35 --hazard "$shared/hazard/AllegatoB.txt" --period 0.23 > "$tmp/paris.out" 2>&1
+  [ $? -eq 2 ] && grep -q "outside the grid" "$tmp/paris.out" && ok || bad "a site outside the NTC grid: $(cat "$tmp/paris.out")"
 elif in_ci; then
   bad "$shared/hazard/AllegatoB.txt is absent and CI is set: the hazard grid's spectrum not checked"
 else
