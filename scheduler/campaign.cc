@@ -232,6 +232,23 @@ Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec) {
   // sa_period_g, the report's spectra).
   c.row.period_s = IsSa(c.intensity.measure) ? c.intensity.periods[0] : c.row.t1_s;
   SetIntensityColumns(c.intensity, c.row);
+  if (spec.hazard) {
+    // A hazard curve is of Sa at one period: the campaign's levels must be that Sa.
+    if (c.intensity.measure != motion::Measure::kSaT1 &&
+        c.intensity.measure != motion::Measure::kSa)
+      return Error{spec.path + ": " + spec.hazard->key +
+                   ": a hazard curve of Sa(T) needs intensity.measure sa_t1 or sa (the campaign's "
+                   "is " +
+                   motion::MeasureName(c.intensity.measure) + ")"};
+    auto curve = config::SiteHazard(*spec.hazard, c.row.period_s, 0.05);
+    if (!curve) return Error{spec.path + ": " + curve.error()};
+    for (size_t i = 0; i < curve->sa().size(); ++i)
+      c.hazard.push_back({curve->sa()[i], curve->rate()[i]});
+    c.hazard_source = spec.hazard->kind == config::HazardSpec::Kind::kCurve ? spec.hazard->curve
+                      : spec.hazard->kind == config::HazardSpec::Kind::kNtcGrid
+                          ? "NTC grid " + spec.hazard->grid
+                          : std::string("NTC parameters per return period");
+  }
   if (c.benchmark) {
     c.job_count = spec.design.benchmark_jobs;
     return c;
@@ -480,6 +497,9 @@ Expected<long> Install(store::Store& st, const PreparedCampaign& c) {
   }
   for (const LoadedRecord& r : c.records)
     if (auto p = st.PutRecord(r.row, r.record.accel); !p) return Error{p.error()};
+  if (!c.hazard.empty())
+    if (auto h = store::ReplaceHazardCurve(st, c.hazard, c.hazard_source); !h)
+      return Error{h.error()};
   long added = 0;
   std::string error;
   // Streamed: chunks of 10,000 jobs, committed every 100,000 (a campaign of 10^7 jobs never

@@ -13,6 +13,7 @@
 #include "engine/motion/intensity.h"
 #include "engine/motion/record.h"
 #include "proto/messages.h"
+#include "store/stage_tables.h"
 #include "store/store.h"
 
 namespace vida::scheduler {
@@ -36,6 +37,9 @@ struct PreparedCampaign {
   long job_count = 0;
   bool benchmark = false;
   bool harmonic = false;  // a bifurcation design: harmonic jobs, no records
+  // The site's hazard of Sa at row.period_s (`hazard:`), as Install stores it; empty without.
+  std::vector<store::HazardPoint> hazard;
+  std::string hazard_source;
 };
 
 // The most samples a campaign's records may hold in all: Prepare holds every one in memory

@@ -183,6 +183,16 @@ CREATE TABLE IF NOT EXISTS design_choice (
   chosen INTEGER NOT NULL, coverage REAL, volume_lo REAL, volume_hi REAL,
   resamples INTEGER, overlaps INTEGER, smallest_share REAL
 );
+-- The site's hazard curve of the campaign's intensity (config/hazard_config.h) and, per design
+-- and threshold, the annual rate of exceeding it there (engine/analysis/risk.h).
+CREATE TABLE IF NOT EXISTS hazard_curve (
+  point INTEGER PRIMARY KEY, sa_g REAL NOT NULL, annual_rate REAL NOT NULL, source TEXT NOT NULL
+);
+CREATE TABLE IF NOT EXISTS risk (
+  design INTEGER NOT NULL, threshold REAL NOT NULL, annual_rate REAL, rate_lo REAL,
+  rate_hi REAL, return_period_years REAL, p_50_years REAL, p_50_lo REAL, p_50_hi REAL,
+  PRIMARY KEY (design, threshold)
+);
 CREATE TABLE IF NOT EXISTS surrogate_refinement (
   round     INTEGER PRIMARY KEY,
   added     INTEGER NOT NULL,

@@ -222,28 +222,38 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 Expected<bool> ReplaceFragilityFits(Store& st, const std::vector<FragilityRow>& rows) {
   return Replace(st, "DELETE FROM fragility",
                  "INSERT INTO fragility (design, threshold, method, median_sa, beta, used,"
-                 " censored, median_lo, median_hi, beta_lo, beta_hi)"
-                 " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                 " censored, median_lo, median_hi, beta_lo, beta_hi, biased, degenerate)"
+                 " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                  "writing the fragility fits", rows, [](Statement& s, const FragilityRow& r) {
                    s.Bind(r.design, r.threshold, r.method, r.median_sa, r.beta, r.used, r.censored,
-                          r.median_lo, r.median_hi, r.beta_lo, r.beta_hi);
+                          r.median_lo, r.median_hi, r.beta_lo, r.beta_hi, OptBool(r.biased),
+                          r.degenerate);
                  });
 }
 
 Expected<std::vector<FragilityRow>> FragilityFits(Store& st) {
   auto intervals = HasColumn(st, "fragility", "median_lo");
   if (!intervals) return Error{intervals.error()};
+  auto coherent = HasColumn(st, "fragility", "biased");
+  if (!coherent) return Error{coherent.error()};
   auto s = Statement::Read(
       st,
-      *intervals ? "SELECT design, threshold, method, median_sa, beta, used, censored, median_lo,"
-                   " median_hi, beta_lo, beta_hi FROM fragility ORDER BY design, threshold"
-                 : "SELECT design, threshold, method, median_sa, beta, used, censored, NULL,"
-                   " NULL, NULL, NULL FROM fragility ORDER BY design, threshold",
+      *coherent    ? "SELECT design, threshold, method, median_sa, beta, used, censored, median_lo,"
+                     " median_hi, beta_lo, beta_hi, biased, degenerate FROM fragility"
+                     " ORDER BY design, threshold"
+      : *intervals ? "SELECT design, threshold, method, median_sa, beta, used, censored, median_lo,"
+                     " median_hi, beta_lo, beta_hi, NULL, NULL FROM fragility"
+                     " ORDER BY design, threshold"
+                   : "SELECT design, threshold, method, median_sa, beta, used, censored, NULL,"
+                     " NULL, NULL, NULL, NULL, NULL FROM fragility ORDER BY design, threshold",
       "reading the fragility fits");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
-    return FragilityRow{r.Int(0), r.Real(1),    r.Text(2),    r.OptReal(3), r.OptReal(4), r.Int(5),
-                        r.Int(6), r.OptReal(7), r.OptReal(8), r.OptReal(9), r.OptReal(10)};
+    FragilityRow f{r.Int(0), r.Real(1),    r.Text(2),    r.OptReal(3), r.OptReal(4), r.Int(5),
+                   r.Int(6), r.OptReal(7), r.OptReal(8), r.OptReal(9), r.OptReal(10)};
+    if (auto b = r.OptInt(11)) f.biased = *b != 0;
+    f.degenerate = r.OptInt(12);
+    return f;
   });
 }
 
@@ -284,24 +294,30 @@ Expected<std::vector<FragilitySurfaceRow>> FragilitySurface(Store& st) {
 Expected<bool> ReplaceDesignChoice(Store& st, const std::vector<DesignChoiceRow>& rows) {
   return Replace(st, "DELETE FROM design_choice",
                  "INSERT INTO design_choice (design, gap, cor, volume, chosen, coverage,"
-                 " volume_lo, volume_hi, resamples, overlaps, smallest_share)"
-                 " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                 " volume_lo, volume_hi, resamples, overlaps, smallest_share, decision, reason,"
+                 " choose_by, annual_rate) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                  "writing the design choice", rows, [](Statement& s, const DesignChoiceRow& r) {
                    s.Bind(r.design, r.gap_m, r.cor, r.fitted_volume, r.chosen ? 1L : 0L, r.coverage,
                           r.volume_lo, r.volume_hi, r.resamples, OptBool(r.overlaps),
-                          r.smallest_share);
+                          r.smallest_share, r.decision, r.reason, r.choose_by, r.annual_rate);
                  });
 }
 
 Expected<std::vector<DesignChoiceRow>> DesignChoices(Store& st) {
   auto coverage = HasColumn(st, "design_choice", "coverage");
   if (!coverage) return Error{coverage.error()};
+  auto decision = HasColumn(st, "design_choice", "decision");
+  if (!decision) return Error{decision.error()};
   auto s = Statement::Read(
       st,
-      *coverage ? "SELECT design, gap, cor, volume, chosen, coverage, volume_lo, volume_hi,"
-                  " resamples, overlaps, smallest_share FROM design_choice ORDER BY design"
-                : "SELECT design, gap, cor, volume, chosen, NULL, NULL, NULL, 0, NULL, NULL"
-                  " FROM design_choice ORDER BY design",
+      *decision   ? "SELECT design, gap, cor, volume, chosen, coverage, volume_lo, volume_hi,"
+                    " resamples, overlaps, smallest_share, decision, reason, choose_by,"
+                    " annual_rate FROM design_choice ORDER BY design"
+      : *coverage ? "SELECT design, gap, cor, volume, chosen, coverage, volume_lo, volume_hi,"
+                    " resamples, overlaps, smallest_share, NULL, NULL, NULL, NULL"
+                    " FROM design_choice ORDER BY design"
+                  : "SELECT design, gap, cor, volume, chosen, NULL, NULL, NULL, 0, NULL, NULL,"
+                    " NULL, NULL, NULL, NULL FROM design_choice ORDER BY design",
       "reading the design choice");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
@@ -317,6 +333,10 @@ Expected<std::vector<DesignChoiceRow>> DesignChoices(Store& st) {
     d.resamples = r.OptInt(8).value_or(0);
     if (auto o = r.OptInt(9)) d.overlaps = *o != 0;
     d.smallest_share = r.OptReal(10);
+    d.decision = r.OptText(11);
+    d.reason = r.OptText(12);
+    d.choose_by = r.OptText(13);
+    d.annual_rate = r.OptReal(14);
     return d;
   });
 }
@@ -484,6 +504,55 @@ Expected<std::vector<RefinementRow>> RefinementRounds(Store& st) {
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
     return RefinementRow{r.Int(0), r.Int(1), r.Int(2), r.OptReal(3), r.Text(4), r.OptText(5)};
+  });
+}
+
+Expected<bool> ReplaceHazardCurve(Store& st, const std::vector<HazardPoint>& points,
+                                  const std::string& source) {
+  std::vector<std::pair<long, HazardPoint>> rows;
+  for (size_t i = 0; i < points.size(); ++i) rows.emplace_back(static_cast<long>(i + 1), points[i]);
+  return Replace(st, "DELETE FROM hazard_curve",
+                 "INSERT INTO hazard_curve (point, sa_g, annual_rate, source) VALUES (?, ?, ?, ?)",
+                 "writing the hazard curve", rows,
+                 [&source](Statement& s, const std::pair<long, HazardPoint>& r) {
+                   s.Bind(r.first, r.second.sa_g, r.second.annual_rate, source);
+                 });
+}
+
+Expected<std::vector<HazardPoint>> HazardCurvePoints(Store& st) {
+  auto have = st.HasTable("hazard_curve");
+  if (!have) return Error{have.error()};
+  if (!*have) return std::vector<HazardPoint>{};
+  auto s = Statement::Read(st, "SELECT sa_g, annual_rate FROM hazard_curve ORDER BY sa_g",
+                           "reading the hazard curve");
+  if (!s) return Error{s.error()};
+  return AllRows(s.value(), [](Statement& r) { return HazardPoint{r.Real(0), r.Real(1)}; });
+}
+
+Expected<bool> ReplaceRisk(Store& st, const std::vector<RiskRow>& rows) {
+  return Replace(st, "DELETE FROM risk",
+                 "INSERT INTO risk (design, threshold, annual_rate, rate_lo, rate_hi,"
+                 " return_period_years, p_50_years, p_50_lo, p_50_hi)"
+                 " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                 "writing the risk", rows, [](Statement& s, const RiskRow& r) {
+                   s.Bind(r.design, r.threshold, r.annual_rate, r.rate_lo, r.rate_hi,
+                          r.return_period_years, r.p_50_years, r.p_50_lo, r.p_50_hi);
+                 });
+}
+
+Expected<std::vector<RiskRow>> RiskRows(Store& st) {
+  auto have = st.HasTable("risk");
+  if (!have) return Error{have.error()};
+  if (!*have) return std::vector<RiskRow>{};
+  auto s = Statement::Read(st,
+                           "SELECT design, threshold, annual_rate, rate_lo, rate_hi,"
+                           " return_period_years, p_50_years, p_50_lo, p_50_hi FROM risk"
+                           " ORDER BY design, threshold",
+                           "reading the risk");
+  if (!s) return Error{s.error()};
+  return AllRows(s.value(), [](Statement& r) {
+    return RiskRow{r.Int(0),     r.Real(1),    r.OptReal(2), r.OptReal(3), r.OptReal(4),
+                   r.OptReal(5), r.OptReal(6), r.OptReal(7), r.OptReal(8)};
   });
 }
 

@@ -156,6 +156,10 @@ struct FragilityRow {
   // Bootstrap interval of each parameter (resampling the records); none without a fit, with
   // `bootstrap: 0`, when fewer than half the resamples fit, or in a database of an older vida.
   std::optional<double> median_lo, median_hi, beta_lo, beta_hi;
+  // The method of moments with censored records (biased low); none in an older database.
+  std::optional<bool> biased;
+  // Resamples whose fit failed or was degenerate (beta 0), left out of the intervals.
+  std::optional<long> degenerate;
 };
 Expected<bool> ReplaceFragilityFits(Store& st, const std::vector<FragilityRow>& rows);
 // By design, threshold.
@@ -191,9 +195,35 @@ struct DesignChoiceRow {
   // records has one in the resample) in which this design's volume is the smallest; none
   // without such resamples, and for a design without a volume.
   std::optional<double> smallest_share;
+  // Whether a design is chosen at all: 'chosen' on the chosen row, 'none' on every row when no
+  // design may be (`reason` says why); none in an older database.
+  std::optional<std::string> decision, reason;
+  std::optional<std::string> choose_by;  // risk | volume: what the designs were ranked by
+  std::optional<double> annual_rate;     // by risk: the design's summed annual rate, 1/year
 };
 Expected<bool> ReplaceDesignChoice(Store& st, const std::vector<DesignChoiceRow>& rows);
 // By design.
 Expected<std::vector<DesignChoiceRow>> DesignChoices(Store& st);
+
+// The site's hazard curve (Sa in g at the campaign's period, annual rate of exceedance).
+struct HazardPoint {
+  double sa_g = 0, annual_rate = 0;
+};
+Expected<bool> ReplaceHazardCurve(Store& st, const std::vector<HazardPoint>& points,
+                                  const std::string& source);
+// By Sa; empty when the campaign has no hazard (or the database predates it).
+Expected<std::vector<HazardPoint>> HazardCurvePoints(Store& st);
+
+// The annual rate of exceeding a design's threshold at the site (engine/analysis/risk.h); none
+// where the threshold has no fit; intervals from the fit's bootstrap.
+struct RiskRow {
+  long design = 0;
+  double threshold = 0;
+  std::optional<double> annual_rate, rate_lo, rate_hi;
+  std::optional<double> return_period_years, p_50_years, p_50_lo, p_50_hi;
+};
+Expected<bool> ReplaceRisk(Store& st, const std::vector<RiskRow>& rows);
+// By design, threshold; empty in a database without the table.
+Expected<std::vector<RiskRow>> RiskRows(Store& st);
 
 }  // namespace vida::store

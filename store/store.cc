@@ -146,6 +146,29 @@ Expected<bool> MigrateFragilityTables(const QueryFn& query, const ExecFn& exec) 
         " ALTER TABLE design_choice_new RENAME TO design_choice;");
     if (!r) return Error{"rebuilding design_choice: " + r.error()};
   }
+  // Coherent fits and decisions that can say "no decision" (docs/fragility.md): NULL in the
+  // rows of an older vida.
+  auto fits = TableColumns(query, "fragility");
+  if (!fits) return Error{fits.error()};
+  auto choices = TableColumns(query, "design_choice");
+  if (!choices) return Error{choices.error()};
+  std::string more;
+  const struct {
+    const std::vector<std::string>* have;
+    const char *table, *column, *type;
+  } kAdded[] = {{&*fits, "fragility", "biased", "INTEGER"},
+                {&*fits, "fragility", "degenerate", "INTEGER"},
+                {&*choices, "design_choice", "decision", "TEXT"},
+                {&*choices, "design_choice", "reason", "TEXT"},
+                {&*choices, "design_choice", "choose_by", "TEXT"},
+                {&*choices, "design_choice", "annual_rate", "REAL"}};
+  for (const auto& a : kAdded)
+    if (!HasColumn(*a.have, a.column))
+      more +=
+          std::string("ALTER TABLE ") + a.table + " ADD COLUMN " + a.column + " " + a.type + "; ";
+  if (!more.empty())
+    if (auto r = InTransaction(exec, more); !r)
+      return Error{"adding the decision columns: " + r.error()};
   return true;
 }
 
