@@ -36,6 +36,9 @@ constexpr double kDropLogEvery = 10.0;
 // A connection that has not completed its ZMTP/CURVE handshake in this time is closed (ms):
 // an idle connection holds a file descriptor and nothing else until then.
 constexpr int kHandshakeMs = 5000;
+// ZAP requests answered before the loop reads messages again: every connection waits for its
+// answer in its handshake, so the loop answers all waiting (a Slurm node's workers start at once).
+constexpr int kZapPerPoll = 1024;
 // Refusal throttles remembered (one per host and reason); beyond, the stale ones are forgotten.
 constexpr size_t kMaxRefusalKeys = 1024;
 constexpr double kRefusalLogEvery = 10.0;
@@ -650,7 +653,9 @@ Expected<bool> Scheduler::Run(bool final) {
       if (e.num() == EINTR) continue;  // a signal: the loop checks stop_
       return Error{std::string("polling: ") + e.what()};
     }
-    if (zap_ && (items[2].revents & ZMQ_POLLIN)) AnswerZap();
+    if (zap_ && (items[2].revents & ZMQ_POLLIN))
+      for (int n = 0; n < kZapPerPoll; ++n)
+        if (!AnswerZap()) break;
     if (monitor_ && (items[1].revents & ZMQ_POLLIN)) ReadMonitor();
     AnswerStatusRequests();
     const zmq::pollitem_t& item = items[0];
@@ -794,9 +799,9 @@ Expected<bool> Scheduler::Secure() {
   return true;
 }
 
-void Scheduler::AnswerZap() {
+bool Scheduler::AnswerZap() {
   std::vector<zmq::message_t> req;
-  if (!zmq::recv_multipart(*zap_, std::back_inserter(req), zmq::recv_flags::dontwait)) return;
+  if (!zmq::recv_multipart(*zap_, std::back_inserter(req), zmq::recv_flags::dontwait)) return false;
   // ZAP 1.0: version, request id, domain, address, identity, mechanism, credentials...
   std::string status = "400", text = "not allowed";
   const std::string version = req.size() > 0 ? req[0].to_string() : "";
@@ -830,6 +835,7 @@ void Scheduler::AnswerZap() {
                                         zmq::buffer(std::string_view("")),
                                         zmq::buffer(std::string_view(""))};
   zmq::send_multipart(*zap_, rep, zmq::send_flags::dontwait);
+  return true;
 }
 
 void Scheduler::LogRefusal(const std::string& host, const std::string& what,

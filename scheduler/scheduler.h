@@ -150,8 +150,10 @@ class Scheduler {
   Status Tick();
   void Report(bool force);
   Expected<bool> Secure();  // CURVE server, ZAP handler and handshake monitor
-  void AnswerZap();         // one ZAP request: admit allowed keys only, however many connections
-  void ReadMonitor();       // connections (conns_) and refused handshakes, with the peer's address
+  // One ZAP request, if one is waiting (false: none): admit allowed keys only, however many
+  // connections their host holds.
+  bool AnswerZap();
+  void ReadMonitor();  // connections (conns_) and refused handshakes, with the peer's address
   // Logs a refusal; repeats from the same host and for the same reason (a client that keeps
   // reconnecting, or many connections of one host) are counted and logged at most every 10 s.
   // `detail` is shown, not part of the throttle's key.

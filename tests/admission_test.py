@@ -10,6 +10,7 @@ import json
 import os
 import select
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -17,7 +18,7 @@ import tempfile
 import time
 
 import harness
-from harness import bench_config, curve_keys, free_port, key_of, memory_mb, rows, wait, wait_for, zmtp_dealer
+from harness import bench_config, curve_keys, free_port, memory_mb, rows, wait, wait_for, zmtp_dealer
 
 STARTED = []  # processes of the current case, killed when it ends (a failed case leaves none)
 
@@ -94,17 +95,6 @@ class IdleCrowd:
         self.open = []
 
 
-def curve_dealer(ctx, port, keys, wkeys):
-    import zmq
-    d = ctx.socket(zmq.DEALER)
-    d.setsockopt(zmq.LINGER, 0)
-    d.curve_serverkey = key_of(os.path.join(keys, "scheduler.pub"), "public-key")
-    d.curve_publickey = key_of(os.path.join(wkeys, "rack1.key"), "public-key")
-    d.curve_secretkey = key_of(os.path.join(wkeys, "rack1.key"), "secret-key")
-    d.connect(f"tcp://127.0.0.1:{port}")
-    return d
-
-
 def hello(name, host="h"):
     return [b"vida/3 HELLO", json.dumps({"worker": name, "host": host, "pid": 1, "threads": 1}).encode()]
 
@@ -154,40 +144,31 @@ def test_idle_connections_beside_an_allowed_worker():
 
 
 def test_two_hundred_workers_with_one_key_on_one_host():
-    import zmq
     keys, wkeys = curve_keys("node")
-    cfg = bench_config("node", 50, 0)
+    cfg = bench_config("node", 1000, 1.0)  # jobs that sleep: 200 processes share 2 cores
     dbf = os.path.join(TMP, "node.db")
     port = free_port()
     logpath = os.path.join(TMP, "node.log")
-    ctx = zmq.Context()
-    peers = []
     with open(logpath, "w") as log:
         s = scheduler(cfg, dbf, port, log, extra=("--keys", keys))
         listening(logpath)
         # One big node: 200 tasks, one key, one address, all starting at once.
-        for i in range(200):
-            d = curve_dealer(ctx, port, keys, wkeys)
-            d.send_multipart(hello(f"task{i}", "node-1"))
-            peers.append(d)
-        welcomed = set()
-        end = time.time() + 30
-        while len(welcomed) < len(peers) and time.time() < end:
-            for i, d in enumerate(peers):
-                while i not in welcomed and d.poll(0):
-                    if d.recv_multipart()[0] == b"vida/3 WELCOME":
-                        welcomed.add(i)
-            if len(welcomed) < len(peers):
-                zmq.select(peers, [], [], 0.1)
-        assert len(welcomed) == 200, f"{len(welcomed)} of 200 workers with one key on one host admitted"
-        for d in peers:
-            d.close()
-        w = worker(port, 2, log, "rack1", extra=("--keys", wkeys, "--key-name", "rack1"))
-        assert wait(s, 30, "secure scheduler") == 0
-        assert wait(w, 30, "worker") == 0
-    ctx.term()
-    assert rows(dbf, "SELECT count(*) FROM workers WHERE host = 'node-1'")[0][0] == 200
-    assert rows(dbf, "SELECT count(*) FROM jobs WHERE status = 'done'")[0][0] == 50
+        start = time.time()
+        workers = [worker(port, 1, log, f"task{i}", extra=("--keys", wkeys, "--key-name", "rack1"))
+                   for i in range(200)]
+
+        def admitted():
+            return rows(dbf, "SELECT count(*) FROM workers")[0][0]
+
+        try:
+            wait_for(lambda: admitted() == 200, 60, "200 workers with one key on one host to be admitted")
+        finally:
+            print(f"    {admitted()} of 200 workers with one key on one host admitted in {time.time() - start:.1f} s")
+        assert wait(s, 120, "secure scheduler") == 0
+        for w in workers:
+            assert wait(w, 30, "worker") == 0
+    assert rows(dbf, "SELECT count(*) FROM jobs WHERE status = 'done'")[0][0] == 1000
+    assert rows(dbf, "SELECT count(DISTINCT worker) FROM results")[0][0] > 100
 
 
 # ---- names of megabytes, escapes, and a status reader in a loop ----
@@ -207,7 +188,7 @@ def honest_rate(dbf, seconds, during=None):
 
 def test_long_names_and_status_requests_in_a_loop():
     import zmq
-    cfg = bench_config("names", 4000, 0.005)
+    cfg = bench_config("names", 20000, 0.005)  # more than the case needs: it ends with SIGTERM
     dbf = os.path.join(TMP, "names.db")
     port = free_port()
     logpath = os.path.join(TMP, "names.log")
@@ -233,6 +214,12 @@ def test_long_names_and_status_requests_in_a_loop():
         evil.connect(f"tcp://127.0.0.1:{port}")
         evil.send_multipart(hello(escape, escape))
         assert evil.poll(10000) and evil.recv_multipart()[0] == b"vida/3 WELCOME", "no WELCOME for a short name"
+        def handled():  # refused, or (before names were bounded) stored
+            refused = open(logpath, errors="replace").read().count("refused a message")
+            return refused + rows(dbf, "SELECT count(*) FROM workers WHERE length(CAST(id AS BLOB)) > 255")[0][0] \
+                >= len(liars)
+
+        wait_for(handled, 60, "the long names to be handled")
         # Three readers ask for the status every 0.1 s, five times the rate a reader is answered.
         readers = []
         for _ in range(3):
@@ -259,37 +246,40 @@ def test_long_names_and_status_requests_in_a_loop():
         r = subprocess.run([VIDA, "status", "--connect", f"tcp://127.0.0.1:{port}", "--json"], capture_output=True,
                            text=True, timeout=30)
         asked = time.time() - start
-        print(f"    honest worker {before:.0f} jobs/s before, {during:.0f} jobs/s under the status readers; "
-              f"replies per reader {replies} in {window:.0f} s; status --connect {asked:.2f} s")
-        text = open(logpath, errors="replace").read()
-        assert "worker honest lost" not in text, [l for l in text.splitlines() if "honest lost" in l]
-        assert r.returncode == 0, r.stderr
-        live = json.loads(r.stdout)
+        size = sum(os.path.getsize(p) for p in (dbf, dbf + "-wal") if os.path.exists(p))
+        print(f"    honest worker {before:.0f} jobs/s before, {during:.0f} jobs/s under the status readers, "
+              f"lost {open(logpath, errors='replace').read().count('worker honest lost')} times; replies per "
+              f"reader {replies} in {window:.0f} s; status --connect {asked:.2f} s; database {size / 1e6:.1f} MB, "
+              f"log {os.path.getsize(logpath) / 1e6:.2f} MB")
+        sys.stdout.flush()
         for d in liars + readers + [evil]:
             d.close()
-        assert wait(s, 120, "scheduler") == 0
-        assert wait(w, 30, "worker") == 0
+        s.send_signal(signal.SIGTERM)
+        assert wait(s, 30, "scheduler") == 3  # interrupted, resumable
+        w.send_signal(signal.SIGTERM)
+        wait(w, 30, "worker")
     ctx.term()
     text = open(logpath, errors="replace").read()
+    start = time.time()
+    st = subprocess.run([VIDA, "status", "--db", dbf], capture_output=True, timeout=60)
+    took = time.time() - start
+    out = st.stdout.decode("utf-8", errors="replace")
+    print(f"    vida status --db {took:.2f} s")
     assert "worker honest lost" not in text, [l for l in text.splitlines() if "honest lost" in l]
     assert during >= 0.5 * before, f"the honest worker ran {during:.0f} jobs/s under status readers, {before:.0f} before"
     assert all(1 <= n <= window / 0.5 + 2 for n in replies), f"replies per reader: {replies}"
-    assert asked < 5, f"vida status --connect took {asked:.1f} s"
+    assert r.returncode == 0 and asked < 5, f"vida status --connect took {asked:.1f} s: {r.stderr}"
+    live = json.loads(r.stdout)
     assert all(len(w["worker"].encode()) <= 255 and len(w["host"].encode()) <= 255 for w in live["workers"])
     # Nothing of the 4 MB names was stored or logged; the log says why they were refused.
     assert os.path.getsize(logpath) < 1 << 20, f"log of {os.path.getsize(logpath)} bytes"
-    size = sum(os.path.getsize(p) for p in (dbf, dbf + "-wal") if os.path.exists(p))
     assert size < 20 << 20, f"database of {size} bytes"
     assert rows(dbf, "SELECT max(length(CAST(id AS BLOB))), max(length(CAST(host AS BLOB))) FROM workers")[0] <= (255, 255)
     assert "HELLO: a body of 8388" in text and "HELLO: field 'worker' is longer than 255 bytes" in text, text[-3000:]
     # Printed escaped: in the log and by vida status, no raw control character.
     assert "\x1b" not in text and "\x07" not in text and "\u009b" not in text
     assert "evil\\x1b[2J" in text, [l for l in text.splitlines() if "evil" in l]
-    start = time.time()
-    st = subprocess.run([VIDA, "status", "--db", dbf], capture_output=True, timeout=60)
-    took = time.time() - start
     assert st.returncode == 0, st.stderr
-    out = st.stdout.decode("utf-8", errors="replace")
     assert "\x1b" not in out and "\x07" not in out and "\u009b" not in out, out
     assert "evil\\x1b[2J" in out, out
     assert took < 5, f"vida status --db took {took:.1f} s"
@@ -358,5 +348,6 @@ TESTS = [test_idle_connections_beside_an_allowed_worker, test_two_hundred_worker
 if __name__ == "__main__":
     passed, failed = harness.run([cleaned(t) for t in TESTS], ONLY)
     print(f"{passed} passed, {failed} failed")
-    shutil.rmtree(TMP, ignore_errors=True)
+    if not os.environ.get("VIDA_KEEP"):
+        shutil.rmtree(TMP, ignore_errors=True)
     sys.exit(1 if failed else 0)
