@@ -880,7 +880,7 @@ void Scheduler::CutEndlessMessages() {
 }
 
 void Scheduler::Shut(const Connections::Close& c, const std::string& why) {
-  if (StillConnectedTo(c.fd, c.address)) shutdown(c.fd, SHUT_RDWR);
+  if (!StillConnectedTo(c.fd, c.address) || shutdown(c.fd, SHUT_RDWR) != 0) return;  // gone
   LogRefusal(HostOf(c.address), why);
 }
 

@@ -164,8 +164,8 @@ class Scheduler {
   // libzmq would hold in memory without limit: one holding more than a maximal message, and the
   // oldest while all hold more than a budget (conns_).
   void CutEndlessMessages();
-  // shutdown(2) of a connection conns_ named, if its descriptor is still that connection; libzmq
-  // then closes it and frees what it held. Logged (throttled) with `why`.
+  // shutdown(2) of a connection conns_ named, if its descriptor is still that TCP connection;
+  // libzmq then closes it and frees what it held. Logged (throttled) with `why`.
   void Shut(const Connections::Close& c, const std::string& why);
 
   zmq::context_t& ctx_;
