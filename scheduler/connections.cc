@@ -90,8 +90,7 @@ std::vector<Connections::Close> Connections::Waiting(double now) {
   return out;
 }
 
-std::vector<Connections::Close> Connections::Held(
-    const std::function<std::optional<Kernel>(int fd)>& kernel, double now) {
+std::vector<Connections::Close> Connections::Held(const Kernel& kernel, double now) {
   std::vector<Close> out;
   // (since, -excess, fd) of the connections holding more than held_free: the oldest first, of
   // two as old the larger.
@@ -99,11 +98,15 @@ std::vector<Connections::Close> Connections::Held(
   unsigned long long excess = 0;
   for (auto& [fd, c] : open_) {
     if (c.closing) continue;
-    const std::optional<Kernel> k = kernel(fd);
-    if (!k) continue;
-    const unsigned long long accounted =
-        k->queued + c.read + limits_.frame_overhead * static_cast<unsigned long long>(c.frames);
-    const unsigned long long held = k->received > accounted ? k->received - accounted : 0;
+    const std::optional<unsigned long long> received = kernel.received(fd);
+    if (!received) continue;
+    const unsigned long long read =
+        c.read + limits_.frame_overhead * static_cast<unsigned long long>(c.frames);
+    unsigned long long held = *received > read ? *received - read : 0;
+    if (held > limits_.held_free) {
+      const unsigned long long queued = kernel.queued(fd);
+      held = held > queued ? held - queued : 0;
+    }
     // A message completed since the last look: what it holds now is a new message.
     const bool completed = c.read != c.read_at_check;
     c.read_at_check = c.read;

@@ -44,12 +44,17 @@ std::string HostOf(const std::string& address);
 
 class Connections {
  public:
+  // The scheduler's bounds. A stream of empty frames (2 bytes on the wire, a msg_t of 64 in
+  // libzmq) holds ~32x its bytes: ~0.3 GB on one connection at max_held, ~0.6 GB on all of them
+  // at held_budget (plus 2 MB for held_free each).
   struct Limits {
     int max_waiting_per_host = 64;  // connections of one host not authenticated
     int max_waiting = 1024;         // of all hosts together
     double grace_s = 2.0;           // a connection is closed for waiting only after this (s)
-    // Bytes held by one connection beyond which it is cut: the largest message a peer sends
-    // plus libzmq's read buffer and the handshake.
+    // Bytes held by one connection beyond which it is cut: the largest message a worker sends
+    // (8 MiB: a RESULT batch, which the worker flushes at 1 MiB, plus one harmonic result of up
+    // to 100000 kept periods, ~5 MB of JSON; a HEARTBEAT lists at most threads x prefetch job
+    // ids, 4096 x 2 x 35 B x 2), plus libzmq's read buffer and the handshake.
     unsigned long long max_held = (8ull << 20) + (1ull << 20);
     unsigned long long frame_overhead = 64;        // ZMTP header + CURVE box, per frame read
     unsigned long long held_free = 64ull << 10;    // held by each, not counted in the budget
@@ -69,9 +74,12 @@ class Connections {
     Why why = Why::kHostWaiting;
   };
 
-  // What the kernel says of a connection: bytes received, and of them, not yet read by libzmq.
+  // What the kernel says of a connection: the bytes TCP received on it (nullopt: not a TCP
+  // socket), and of them, those still in its receive queue, not read by libzmq yet (asked only
+  // of a connection that holds more than held_free without them).
   struct Kernel {
-    unsigned long long received = 0, queued = 0;
+    std::function<std::optional<unsigned long long>(int fd)> received;
+    std::function<unsigned long long(int fd)> queued;
   };
 
   Connections() = default;
@@ -88,8 +96,8 @@ class Connections {
   // The connections to close for admission now; each is named once (it counts no more).
   std::vector<Close> Waiting(double now);
   // The connections to cut for what they hold; each is named once. `kernel` is asked about each
-  // open connection; nullopt (not a TCP socket) leaves it out.
-  std::vector<Close> Held(const std::function<std::optional<Kernel>(int fd)>& kernel, double now);
+  // open connection.
+  std::vector<Close> Held(const Kernel& kernel, double now);
 
   size_t size() const { return open_.size(); }       // open connections (being closed included)
   size_t hosts() const { return per_host_.size(); }  // hosts with open connections

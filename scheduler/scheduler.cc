@@ -42,25 +42,9 @@ constexpr int kZapPerPoll = 1024;
 // Refusal throttles remembered (one per host and reason); beyond, the stale ones are forgotten.
 constexpr size_t kMaxRefusalKeys = 1024;
 constexpr double kRefusalLogEvery = 10.0;
-// The bounds on connections (scheduler/connections.h). Unauthenticated: 64 per host, 1024 in
-// all, closed after 2 s beyond those. Held for unfinished messages: the largest message a worker
-// sends is 8 MiB (proto::kMaxMessageBytes also covers the RECORDs the scheduler sends): a RESULT
-// batch, which the worker flushes at 1 MiB, plus one harmonic result of up to 100000 kept
-// periods (2e5 samples, ~5 MB of JSON); a HEARTBEAT lists at most threads x prefetch job ids
-// (4096 x 2 x 35 B x 2). Each frame in libzmq's pipe costs a msg_t (64 B) whatever its size, so
-// a peer sending empty frames (2 B on the wire) holds ~32x its bytes: up to ~0.3 GB on one
-// connection (9 MiB), ~0.6 GB on all of them together (16 MiB beyond 64 KiB each).
-constexpr unsigned long long kMaxInboundBytes = 8u << 20;
-const Connections::Limits kConnectionLimits = {
-    /*max_waiting_per_host=*/64,
-    /*max_waiting=*/1024,
-    /*grace_s=*/2.0,
-    /*max_held=*/kMaxInboundBytes + (1u << 20),
-    /*frame_overhead=*/64,
-    /*held_free=*/64u << 10,
-    /*held_budget=*/16u << 20,
-};
-constexpr double kHeldCheckEvery = 0.05;  // s
+// How often the loop looks at what its connections hold and at those waiting to authenticate,
+// against Connections::Limits (s).
+constexpr double kHeldCheckEvery = 0.05;
 // Peers whose last status answer is remembered (the rate limit) and peers waiting for a
 // summary; beyond, requests are dropped until the old entries expire.
 constexpr size_t kMaxStatusPeers = 4096;
@@ -102,16 +86,21 @@ bool StillConnectedTo(int fd, const std::string& address) {
   return address == std::string(host) + ":" + port;
 }
 
-// What the kernel received on a TCP connection, and of it, what libzmq has not read yet.
-std::optional<Connections::Kernel> KernelCounts(int fd) {
-  tcp_info ti{};
-  socklen_t len = sizeof ti;
-  int queued = 0;
-  if (getsockopt(fd, IPPROTO_TCP, TCP_INFO, &ti, &len) != 0 || len < sizeof ti ||
-      ioctl(fd, SIOCINQ, &queued) != 0)
-    return std::nullopt;
-  return Connections::Kernel{ti.tcpi_bytes_received, static_cast<unsigned long long>(queued)};
-}
+// What the kernel received on a TCP connection (TCP_INFO), and of it, what libzmq has not read
+// yet (SIOCINQ).
+const Connections::Kernel kKernel = {
+    [](int fd) -> std::optional<unsigned long long> {
+      tcp_info ti{};
+      socklen_t len = sizeof ti;
+      if (getsockopt(fd, IPPROTO_TCP, TCP_INFO, &ti, &len) != 0 || len < sizeof ti)
+        return std::nullopt;
+      return ti.tcpi_bytes_received;
+    },
+    [](int fd) -> unsigned long long {
+      int queued = 0;
+      return ioctl(fd, SIOCINQ, &queued) == 0 && queued > 0 ? queued : 0;
+    },
+};
 
 }  // namespace
 
@@ -120,7 +109,6 @@ Scheduler::Scheduler(zmq::context_t& ctx, store::Store& store, SchedulerOptions 
       store_(store),
       o_(std::move(options)),
       clock_(o_.clock ? *o_.clock : SystemClock::Default()),
-      conns_(kConnectionLimits),
       book_(BookOptions{o_.execution.lease_s, o_.execution.heartbeat_s, o_.execution.liveness,
                         o_.execution.max_attempts, o_.prefetch_per_thread},
             [this](size_t max) { return ReadPending(max); }) {}
@@ -870,10 +858,10 @@ void Scheduler::CloseWaiting() {
 }
 
 void Scheduler::CutEndlessMessages() {
-  for (const Connections::Close& c : conns_.Held(KernelCounts, Now()))
+  for (const Connections::Close& c : conns_.Held(kKernel, Now()))
     Shut(c, c.why == Connections::Why::kMessageTooLarge
-                ? "cut a connection holding a message larger than " +
-                      std::to_string(kMaxInboundBytes) + " bytes (frames that never end)"
+                ? "cut a connection holding more than " + std::to_string(conns_.limits().max_held) +
+                      " bytes of an unfinished message (frames that never end)"
                 : "cut the connection holding the oldest unfinished message: all held more than " +
                       std::to_string(conns_.limits().held_budget >> 20) +
                       " MiB (frames that never end)");

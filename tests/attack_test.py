@@ -305,7 +305,7 @@ def test_a_message_of_empty_frames_that_never_ends():
 def test_idle_connections_before_the_curve_handshake():
     import zmq
     keys, wkeys = curve_keys("idle")
-    cfg = bench_config("idle", 10, 0.2)
+    cfg = bench_config("idle", 30, 0.2)
     dbf = os.path.join(TMP, "idle.db")
     port = free_port()
     logpath = os.path.join(TMP, "idle.log")
@@ -334,6 +334,11 @@ def test_idle_connections_before_the_curve_handshake():
             "an allowed key was refused beside idle connections of its host"
         probe.close()
         ctx.term()
+        # Beyond 64 that host's idle connections are closed, the oldest first, once they have
+        # waited 2 s.
+        wait_for(lambda: "more than 64 from this host waiting" in open(logpath).read(), 10,
+                 "the idle connections beyond 64 to be closed")
+        assert s.poll() is None, "the campaign ended before the bound was seen"
         # Every idle connection goes away before its handshake: each is a failed handshake.
         for c in idle:
             c.close()
@@ -343,8 +348,7 @@ def test_idle_connections_before_the_curve_handshake():
     lines = [l for l in text.splitlines() if "refused" in l or "handshake" in l or "authenticated" in l]
     assert len(lines) <= 6, f"{len(lines)} log lines for 300 connections from one host:\n" + "\n".join(lines[:6])
     assert all(len(l) < 400 for l in lines), max(lines, key=len)
-    assert "more than 64 from this host waiting" in text, text
-    assert rows(dbf, "SELECT count(*) FROM results WHERE worker = 'rack1'")[0][0] == 10
+    assert rows(dbf, "SELECT count(*) FROM results WHERE worker = 'rack1'")[0][0] == 30
 
 
 TESTS = [test_result_or_failure_from_another_session_is_dropped, test_credit_is_capped_by_threads_and_prefetch,

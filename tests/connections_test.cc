@@ -88,12 +88,16 @@ TEST(Connections, AReusedDescriptorIsANewConnection) {
   EXPECT_EQ(c.size(), 0u);
 }
 
-// Kernel counts the test sets per descriptor.
+// Kernel counts the test sets per descriptor: bytes received, and of them still queued.
 struct FakeKernel {
-  std::map<int, Connections::Kernel> k;
-  std::optional<Connections::Kernel> operator()(int fd) const {
-    const auto it = k.find(fd);
-    return it == k.end() ? std::nullopt : std::optional<Connections::Kernel>(it->second);
+  std::map<int, std::pair<unsigned long long, unsigned long long>> k;
+  Connections::Kernel counts() const {
+    return {[this](int fd) -> std::optional<unsigned long long> {
+              const auto it = k.find(fd);
+              if (it == k.end()) return std::nullopt;
+              return it->second.first;
+            },
+            [this](int fd) { return k.at(fd).second; }};
   }
 };
 
@@ -105,15 +109,15 @@ TEST(Connections, OneConnectionHoldingMoreThanAMessageIsCut) {
   const unsigned long long max = c.limits().max_held;
   // Bytes still in the kernel's queue are not libzmq's: they do not count.
   kernel.k[3] = {1000 + 2 * 64 + max + 1000000, 1000000};
-  EXPECT_TRUE(c.Held(std::ref(kernel), 1.0).empty());
+  EXPECT_TRUE(c.Held(kernel.counts(), 1.0).empty());
   kernel.k[3] = {1000 + 2 * 64 + max + 1, 0};
-  const auto cut = c.Held(std::ref(kernel), 1.0);
+  const auto cut = c.Held(kernel.counts(), 1.0);
   ASSERT_EQ(cut.size(), 1u);
   EXPECT_EQ(cut[0].why, Connections::Why::kMessageTooLarge);
-  EXPECT_TRUE(c.Held(std::ref(kernel), 2.0).empty());  // named once
+  EXPECT_TRUE(c.Held(kernel.counts(), 2.0).empty());  // named once
   // A connection the kernel says nothing of (not TCP) is left alone.
   c.Accepted(4, Address("10.0.0.1", 4), 0.0);
-  EXPECT_TRUE(c.Held(std::ref(kernel), 3.0).empty());
+  EXPECT_TRUE(c.Held(kernel.counts(), 3.0).empty());
 }
 
 TEST(Connections, AllTogetherHoldAtMostTheBudgetOldestMessagesCutFirst) {
@@ -125,7 +129,7 @@ TEST(Connections, AllTogetherHoldAtMostTheBudgetOldestMessagesCutFirst) {
   const unsigned long long each = 2ull << 20;
   std::set<int> cut;
   const auto look = [&](double t) {
-    for (const auto& x : c.Held(std::ref(kernel), t)) {
+    for (const auto& x : c.Held(kernel.counts(), t)) {
       EXPECT_EQ(x.why, Connections::Why::kHeldInAll);
       cut.insert(x.fd);
     }
@@ -160,7 +164,7 @@ TEST(Connections, AWorkerSendingLargeMessagesKeepsItsPlace) {
     honest_read += 1 << 20;
     c.Read(2, 1 << 20, 2);
     kernel.k[2] = {honest_read + 2 * 64 * (t + 1) + (3ull << 20), 0};
-    for (const auto& x : c.Held(std::ref(kernel), t)) cut.insert(x.fd);
+    for (const auto& x : c.Held(kernel.counts(), t)) cut.insert(x.fd);
   }
   EXPECT_FALSE(cut.count(2));
   EXPECT_FALSE(cut.empty());
