@@ -43,9 +43,9 @@ void Connections::Closed(int fd) {
 void Connections::Read(int fd, unsigned long long bytes, long frames) {
   const auto it = open_.find(fd);
   if (it == open_.end()) return;
+  if (it->second.frames == 0) StopWaiting(fd, it->second);  // its first message
   it->second.read += bytes;
   it->second.frames += frames;
-  StopWaiting(fd, it->second);
 }
 
 bool Connections::authenticated(int fd) const {
