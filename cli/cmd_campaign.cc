@@ -20,6 +20,7 @@
 #include <sstream>
 #include <thread>
 
+#include "cli/check_lines.h"
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "cli/status_server.h"
@@ -39,6 +40,8 @@
 #include "store/reads.h"
 #include "store/stage_tables.h"
 #include "store/store.h"
+#include "store/trust.h"
+#include "worker/job_runner.h"
 #include "worker/worker.h"
 
 namespace vida::cli {
@@ -182,7 +185,9 @@ class LocalWorkers {
           w->Run();
         } catch (const std::exception& e) {
           std::lock_guard<std::mutex> l(mu_);
-          if (error_.empty()) error_ = std::string("a local worker failed: ") + e.what();
+          const bool memory = dynamic_cast<const std::bad_alloc*>(&e) != nullptr;
+          if (error_.empty())
+            error_ = std::string("a local worker failed: ") + (memory ? "out of memory" : e.what());
           if (auto* s = g_scheduler.load()) s->RequestStop();
         }
       });
@@ -239,30 +244,6 @@ std::unique_ptr<store::Store> OpenStore(const std::string& db) {
   return std::move(st).value();
 }
 
-// What `vida check` says of the IDA stage's jobs: designs x records x Sa levels, exact for a
-// fixed Sa grid, an upper bound for hunt-and-fill (a record's hunt may stop before its budget)
-// and for designs still to be picked from the Pareto front.
-std::string IdaJobs(const scheduler::PreparedCampaign& c) {
-  const config::StagesSpec& s = c.spec.stages;
-  const bool picked = s.designs.empty();
-  const long designs = picked ? s.pick : static_cast<long>(s.designs.size());
-  const long records = s.ida_records.empty() ? static_cast<long>(c.records.size())
-                                             : static_cast<long>(s.ida_records.size());
-  const long levels = s.hunt_fill ? s.hunt.budget : static_cast<long>(s.ida_sa.size());
-  const bool bound = picked || s.hunt_fill;
-  std::string why;
-  if (picked) why += "designs picked from the Pareto front";
-  if (s.hunt_fill)
-    why +=
-        std::string(why.empty() ? "" : ", ") + "hunt-and-fill may stop a record before its budget";
-  return std::string("  IDA stage: ") + (bound ? "at most " : "") +
-         std::to_string(designs * records * levels) + " jobs (" + std::to_string(designs) +
-         " design(s) x " + std::to_string(records) + " record(s) x " + std::to_string(levels) +
-         (s.hunt_fill ? " runs of hunt-and-fill budget" : " Sa levels") + ")" +
-         (bound ? ", an upper bound: " + why : "") + "; " + (bound ? "at most " : "") +
-         std::to_string(c.job_count + designs * records * levels) + " jobs in all";
-}
-
 // Loads and validates the config, records included (exit 2 on any fault).
 scheduler::PreparedCampaign Check(const std::string& config, const std::string& records_root) {
   config::CampaignOverrides ov;
@@ -304,7 +285,8 @@ void RecordConfigRun(store::Store& st, const scheduler::PreparedCampaign& c) {
 // refused with what differs, or, with `new_campaign`, kept whole under a new name while a
 // fresh one starts in its place.
 Opened Open(const std::string& config, const std::string& db, const std::string& records_root,
-            const std::string& holder, bool new_campaign, bool allow_test_jobs) {
+            const std::string& holder, bool new_campaign, bool allow_test_jobs,
+            bool retry_failed) {
   auto prepared = Check(config, records_root);
   // Benchmark jobs are test hooks (a sleep; poison kills its worker, fail fails): a campaign file
   // cannot ask for them on its own, the person starting the run must say so.
@@ -352,6 +334,12 @@ Opened Open(const std::string& config, const std::string& db, const std::string&
   auto added = scheduler::Install(*st, prepared);
   if (!added) RunFailed(added.error());
   RecordConfigRun(*st, prepared);
+  if (retry_failed) {
+    auto back = st->RetryFailed();
+    if (!back) RunFailed(back.error());
+    if (auto f = st->Flush(); !f) RunFailed(f.error());
+    LogLine("scheduler", std::to_string(*back) + " failed job(s) pending again (--retry-failed)");
+  }
   // Workers run what the database's campaign was computed with (the same as the config's,
   // by the identity check; the stored row is what every earlier result used).
   auto stored = st->Campaign();
@@ -387,6 +375,17 @@ scheduler::SchedulerOptions Options(const scheduler::PreparedCampaign& c, const 
     return j;
   };
   o.log = [](const std::string& s) { LogLine("scheduler", s); };
+  // The referee of a verification whose two results differ: the scheduler runs the job itself,
+  // with the code a worker runs (test jobs only where the command line allowed them).
+  auto runner = worker::JobRunner::Make(c.model_json, c.integrator_json,
+                                        {c.benchmark, /*referee=*/true});
+  if (!runner) RunFailed("the campaign's model cannot be run: " + runner.error());
+  o.referee = [runner = std::move(runner).value(), timeout = c.spec.execution.job_timeout_s](
+                  const proto::Job& job, const motion::Record* record) -> Expected<proto::Result> {
+    worker::JobOutcome out = runner->Run(job, record, timeout);
+    if (!out.result) return Error{out.message};
+    return std::move(*out.result);
+  };
   return o;
 }
 
@@ -402,6 +401,18 @@ int Finish(store::Store& st, const Expected<bool>& run) {
   }
   std::printf("%ld jobs: %ld done, %ld failed, %ld pending; %ld duplicate result(s) ignored\n",
               c->total, c->done, c->failed, c->pending + c->leased, c->duplicates);
+  if (auto trust = store::ReadTrust(st); trust) {
+    for (const store::QuarantineRow& q : trust->quarantined)
+      LogLine("scheduler", "worker " + q.worker + " quarantined: " + q.reason + "; " +
+                               std::to_string(q.withdrawn) + " of its result(s) withdrawn");
+    if (trust->mismatches > 0)
+      LogLine("scheduler", std::to_string(trust->mismatches) +
+                               " verification(s) found results that differ (vida status)");
+  }
+  if (c->failed > 0)
+    LogLine("scheduler", std::to_string(c->failed) +
+                             " job(s) failed for good (vida status lists them); the same command "
+                             "with --retry-failed runs them again");
   if (g_interrupted.load() && c->pending + c->leased > 0) {
     LogLine(
         "scheduler",
@@ -531,7 +542,7 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st, const config:
 struct RunOptions {
   std::string config, db, records, http;
   int workers = 0;
-  bool new_campaign = false, allow_test_jobs = false;
+  bool new_campaign = false, allow_test_jobs = false, retry_failed = false;
 };
 
 int Run(const RunOptions& o) {
@@ -540,7 +551,8 @@ int Run(const RunOptions& o) {
   // The status server first: a bad --http is bad input, before the database is touched.
   std::unique_ptr<StatusServer> http;
   if (!o.http.empty()) http = std::make_unique<StatusServer>(o.http, db);
-  Opened op = Open(o.config, db, o.records, "vida run", o.new_campaign, o.allow_test_jobs);
+  Opened op = Open(o.config, db, o.records, "vida run", o.new_campaign, o.allow_test_jobs,
+                   o.retry_failed);
   if (http) LogLine("run", "live status at " + http->url());
   zmq::context_t ctx(1);
   const std::string endpoint = "inproc://vida-run";
@@ -568,6 +580,7 @@ int Run(const RunOptions& o) {
 struct SchedulerCmd {
   std::string config, db, bind = "tcp://127.0.0.1:5555", records, keys, http, http_token;
   bool quiet = false, insecure = false, new_campaign = false, allow_test_jobs = false;
+  bool retry_failed = false;
 };
 
 // Off loopback a scheduler authenticates its workers, unless told --insecure.
@@ -619,7 +632,8 @@ int RunScheduler(const SchedulerCmd& o) {
   std::unique_ptr<StatusServer> http;
   if (!o.http_token.empty() && o.http.empty()) BadInput("--http-token: needs --http HOST:PORT");
   if (!o.http.empty()) http = std::make_unique<StatusServer>(o.http, o.db, o.http_token);
-  Opened op = Open(o.config, o.db, o.records, "vida scheduler", o.new_campaign, o.allow_test_jobs);
+  Opened op = Open(o.config, o.db, o.records, "vida scheduler", o.new_campaign, o.allow_test_jobs,
+                   o.retry_failed);
   if (http) LogLine("scheduler", "live status at " + http->url());
   zmq::context_t ctx(1);
   scheduler::SchedulerOptions so = Options(op.campaign, o.bind);
@@ -792,6 +806,25 @@ void PrintHistory(const nlohmann::json& history) {
   }
 }
 
+// The verifications and the quarantined workers of a status summary (absent from an older
+// scheduler's).
+void PrintTrust(const nlohmann::json& j) {
+  if (j.contains("verification")) {
+    const nlohmann::json& v = j["verification"];
+    const long checked = v["match"].get<long>() + v["mismatch"].get<long>();
+    if (checked + v["withdrawn"].get<long>() > 0)
+      std::printf("verification: %ld result(s) run again on another worker, %ld the same bits, %ld "
+                  "different%s\n",
+                  checked, v["match"].get<long>(), v["mismatch"].get<long>(),
+                  v["withdrawn"].get<long>() ? " (and checks of withdrawn results)" : "");
+  }
+  if (!j.contains("quarantined")) return;
+  for (const nlohmann::json& q : j["quarantined"])
+    std::printf("QUARANTINED worker %s since %s UTC: %s; %ld result(s) withdrawn and run again\n",
+                q["worker"].get<std::string>().c_str(), q["at"].get<std::string>().c_str(),
+                q["reason"].get<std::string>().c_str(), q["withdrawn"].get<long>());
+}
+
 // The summary (scheduler/status_summary.h) as `vida status` prints it; `where`: the database or
 // the scheduler it came from.
 void PrintStatus(const nlohmann::json& j, const std::string& where) {
@@ -836,6 +869,7 @@ void PrintStatus(const nlohmann::json& j, const std::string& where) {
                   w["jobs_done"].get<long>(), SqlReal(w["jobs_per_s"].get<double>()).c_str(),
                   Text(w["last_seen"]).c_str());
   }
+  PrintTrust(j);
   if (!j["failures"].empty()) {
     std::printf("\nfailed jobs (first 20):\n");
     for (const nlohmann::json& f : j["failures"])
@@ -1049,6 +1083,9 @@ constexpr const char* kAllowTestJobsHelp =
     "poison "
     "and fail jobs kill or fail their worker on purpose). A campaign file cannot ask for them "
     "alone";
+constexpr const char* kRetryFailedHelp =
+    "put the jobs that failed for good back in the queue, attempts reset, before running (a "
+    "worker misconfigured or quarantined in an earlier run may have failed them)";
 constexpr const char* kCampaignExitCodes =
     "Exit codes: 0 the campaign is complete; 1 the run failed (a database write, the disk); 2 bad "
     "input, "
@@ -1087,6 +1124,7 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
                   "serve the live status page and JSON API on HOST:PORT (loopback)");
   run->add_flag("--new-campaign", ro->new_campaign, kNewCampaignHelp);
   run->add_flag("--allow-test-jobs", ro->allow_test_jobs, kAllowTestJobsHelp);
+  run->add_flag("--retry-failed", ro->retry_failed, kRetryFailedHelp);
   run->footer(kCampaignExitCodes);
   run->callback([ro, &exit_code] { exit_code = Run(*ro); });
 
@@ -1101,7 +1139,7 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
         "%s: campaign '%s' is valid: %ld jobs, %zu records, T1 = %.6g s, levels in %s, %s\n",
         co->first.c_str(), c.row.name.c_str(), c.job_count, c.records.size(), c.row.t1_s,
         motion::MeasureLabel(c.intensity).c_str(), motion::MeasureUnit(c.intensity.measure));
-    if (c.spec.stages.ida) std::printf("%s\n", IdaJobs(c).c_str());
+    for (const std::string& line : CheckLines(c)) std::printf("%s\n", line.c_str());
     exit_code = kOk;
   });
 
@@ -1124,6 +1162,7 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   sch->add_option("--http-token", so->http_token, kHttpTokenHelp)->envname("VIDA_HTTP_TOKEN");
   sch->add_flag("--new-campaign", so->new_campaign, kNewCampaignHelp);
   sch->add_flag("--allow-test-jobs", so->allow_test_jobs, kAllowTestJobsHelp);
+  sch->add_flag("--retry-failed", so->retry_failed, kRetryFailedHelp);
   sch->footer(kCampaignExitCodes);
   sch->callback([so, &exit_code] { exit_code = RunScheduler(*so); });
 

@@ -21,6 +21,7 @@ add_library(vida_engine
   analysis/pareto.cc
   analysis/fragility.cc
   analysis/ida.cc
+  analysis/risk.cc
   waves/dispersion.cc
   waves/frf.cc
   chaos/chaos.cc
@@ -50,6 +51,7 @@ if(VIDA_BUILD_TESTS)
     analysis/pareto_test.cc
     analysis/fragility_test.cc
     analysis/ida_test.cc
+    analysis/risk_test.cc
     waves/dispersion_test.cc
     waves/frf_test.cc
     chaos/chaos_test.cc
@@ -60,5 +62,5 @@ if(VIDA_BUILD_TESTS)
   target_compile_definitions(vida_engine_testing PRIVATE VIDA_SHARED_DIR="${VIDA_SHARED_DIR}")
   add_executable(vida_engine_tests ${engine_tests})
   target_link_libraries(vida_engine_tests PRIVATE vida_engine_testing GTest::gtest_main)
-  gtest_discover_tests(vida_engine_tests DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(vida_engine_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endif()

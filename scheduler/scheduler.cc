@@ -12,12 +12,14 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <random>
 
 #include "engine/common/format.h"
 #include "engine/common/overloaded.h"
 #include "proto/curve.h"
 #include "proto/peer_text.h"
 #include "scheduler/status_summary.h"
+#include "store/trust.h"
 
 namespace vida::scheduler {
 
@@ -110,7 +112,10 @@ Scheduler::Scheduler(zmq::context_t& ctx, store::Store& store, SchedulerOptions 
       o_(std::move(options)),
       clock_(o_.clock ? *o_.clock : SystemClock::Default()),
       book_(BookOptions{o_.execution.lease_s, o_.execution.heartbeat_s, o_.execution.liveness,
-                        o_.execution.max_attempts, o_.prefetch_per_thread},
+                        o_.execution.max_attempts, o_.prefetch_per_thread,
+                        o_.execution.job_timeout_s, o_.execution.verify_fraction,
+                        o_.execution.verify_seed ? *o_.execution.verify_seed
+                                                 : std::random_device{}()},
             [this](size_t max) { return ReadPending(max); }) {}
 
 Scheduler::~Scheduler() = default;
@@ -372,7 +377,8 @@ Status Scheduler::OnHello(const std::string& identity, const proto::Hello& m, do
     Send(identity, proto::Refuse{*refused});
     return Status::Ok();
   }
-  if (auto r = store_.UpsertWorker(m.worker, m.host, m.pid, static_cast<int>(m.threads), "active");
+  if (auto r = store_.UpsertWorker(m.worker, m.host, m.pid, static_cast<int>(m.threads),
+                                   book_.quarantined(m.worker) ? "quarantined" : "active");
       !r)
     return r;
   links_[identity] = Link{m.worker};
@@ -493,7 +499,21 @@ Status Scheduler::Apply(Effects& fx, const std::vector<proto::Result>* results) 
         break;
       }
       case StoreWrite::Kind::kWorker:
-        if (auto r = store_.TouchWorker(w.worker, w.status); !r) return r;
+        if (auto r = store_.TouchWorker(
+                w.worker, book_.quarantined(w.worker) ? std::string("quarantined") : w.status);
+            !r)
+          return r;
+        break;
+      case StoreWrite::Kind::kVerify: {
+        VIDA_CHECK(results && w.item < results->size(), "a verification without its result");
+        if (auto r = Verify(w, (*results)[w.item]); !r) return r;
+        break;
+      }
+      case StoreWrite::Kind::kQuarantine:
+        if (auto r = store::RecordQuarantine(
+                store_, {w.worker, w.reason, w.attempts, static_cast<long>(w.item), 0, Wall()});
+            !r)
+          return Error{r.error()};
         break;
     }
   }
@@ -522,6 +542,102 @@ Status Scheduler::Apply(Effects& fx, const std::vector<proto::Result>* results) 
     book_.Unsent(batch.identity, batch.ids, &back);
     if (auto r = Apply(back); !r) return r;
   }
+  return Status::Ok();
+}
+
+Status Scheduler::Verify(const StoreWrite& w, const proto::Result& check) {
+  auto stored = store::StoredOutputs(store_, w.seq);
+  if (!stored) return Error{stored.error()};
+  store::VerificationRow v{w.seq, check.job, w.first_worker, w.worker, "match", std::nullopt};
+  if (!*stored || (*stored)->worker != w.first_worker) {
+    v.outcome = "withdrawn";  // the first result has gone since (its worker was found lying)
+    return Status(store::RecordVerification(store_, v));
+  }
+  v.detail = store::FirstDifference((*stored)->outputs, check);
+  if (!v.detail) return Status(store::RecordVerification(store_, v));
+  v.outcome = "mismatch";
+  ++mismatches_;
+  Log("verification of job " + check.job.substr(0, 12) + ": " + w.first_worker + "'s result " +
+      "differs from " + w.worker + "'s (" + *v.detail + ")" +
+      (o_.referee ? "; the scheduler runs it to tell which is wrong" : ""));
+  Dispute d{std::move(v), (*stored)->outputs, check, {}};
+  if (!o_.referee) {
+    // No referee: the first result is presumed wrong.
+    d.row.wrong_worker = d.row.first_worker;
+    if (auto r = store::RecordVerification(store_, d.row); !r) return Error{r.error()};
+    return Convict(d.row.first_worker, d.row.job_id, "its result of job " +
+                                                         d.row.job_id.substr(0, 12) +
+                                                         " differs from another worker's");
+  }
+  VIDA_CHECK(w.job.has_value(), "a verification without its job");
+  std::shared_ptr<motion::Record> record;
+  if (w.job->kind == "simulation") {
+    record = std::make_shared<motion::Record>();
+    auto found = store_.RecordSamples(w.job->record_hash, &record->dt, &record->accel, &record->name);
+    if (!found) return Error{found.error()};
+    if (!*found) record.reset();
+  }
+  d.verdict = std::async(std::launch::async, [referee = o_.referee, job = o_.make_job(*w.job),
+                                              record] { return referee(job, record.get()); });
+  disputes_.push_back(std::move(d));
+  return Status::Ok();
+}
+
+Status Scheduler::SettleDisputes(bool wait) {
+  while (!disputes_.empty()) {
+    Dispute& d = disputes_.front();
+    if (!wait && d.verdict.wait_for(std::chrono::seconds(0)) != std::future_status::ready)
+      return Status::Ok();
+    const Expected<proto::Result> ruling = d.verdict.get();
+    Dispute settled = std::move(d);
+    disputes_.pop_front();
+    store::VerificationRow& v = settled.row;
+    const std::string job = v.job_id.substr(0, 12);
+    if (!ruling) {
+      // Nobody is convicted on a ruling that could not be made; the stored result stands.
+      v.detail = *v.detail + "; the referee could not run it: " + ruling.error();
+      if (auto r = store::RecordVerification(store_, v); !r) return Error{r.error()};
+      Log("verification of job " + job + " left open: the referee could not run it (" +
+          ruling.error() + ")");
+      continue;
+    }
+    const bool first_right = !store::FirstDifference(*ruling, settled.first);
+    const bool check_right = !store::FirstDifference(*ruling, settled.check);
+    std::vector<std::string> wrong;
+    if (!first_right) wrong.push_back(v.first_worker);
+    if (!check_right) wrong.push_back(v.checking_worker);
+    v.wrong_worker = wrong.size() == 2   ? v.first_worker + "," + v.checking_worker
+                     : wrong.size() == 1 ? wrong[0]
+                                         : std::string();
+    if (auto r = store::RecordVerification(store_, v); !r) return Error{r.error()};
+    for (const std::string& worker : wrong)
+      if (auto r = Convict(worker, v.job_id,
+                           "its result of job " + job +
+                               " differs from the scheduler's own run (verification)");
+          !r)
+        return r;
+  }
+  return Status::Ok();
+}
+
+Status Scheduler::Convict(const std::string& worker, const std::string& job,
+                          const std::string& why) {
+  if (book_.quarantined(worker)) return Status::Ok();
+  Effects fx;
+  book_.Mismatch(worker, job, &fx);
+  for (StoreWrite& w : fx.writes)
+    if (w.kind == StoreWrite::Kind::kQuarantine) w.reason = why;
+  if (auto r = Apply(fx); !r) return r;
+  // Every result of a worker found lying is withdrawn and its job run again.
+  auto jobs = store_.WithdrawResults(worker, "result withdrawn: worker " + worker +
+                                                 " failed verification");
+  if (!jobs) return Error{jobs.error()};
+  const long n = static_cast<long>(jobs->size());
+  if (auto r = store::AddWithdrawn(store_, worker, n); !r) return Error{r.error()};
+  done_ -= n;
+  book_.Readd(std::move(jobs).value());
+  Log("withdrew the " + std::to_string(n) + " result(s) of worker " + worker +
+      ": their jobs run again on other workers");
   return Status::Ok();
 }
 
@@ -565,7 +681,10 @@ Status Scheduler::Tick() {
   const proto::Message hb = proto::Heartbeat{};
   for (const auto& [id, p] : book_.peers()) {
     Send(id, hb);
-    if (auto r = store_.TouchWorker(p.name, p.draining ? "draining" : "active"); !r) return r;
+    const char* status = book_.quarantined(p.name) ? "quarantined"
+                         : p.draining              ? "draining"
+                                                   : "active";
+    if (auto r = store_.TouchWorker(p.name, status); !r) return r;
   }
   // Jobs may have come back while every worker was busy.
   Effects more;
@@ -627,7 +746,8 @@ Expected<bool> Scheduler::Run(bool final) {
   Report(true);
   std::vector<std::string> frames;
   while (!stop_.load()) {
-    if (o_.exit_when_done && book_.Finished()) break;
+    if (auto r = SettleDisputes(/*wait=*/false); !r) return r.as_error();
+    if (o_.exit_when_done && book_.Finished() && disputes_.empty()) break;
     // The monitor exists whenever the ZAP handler does (secure mode); absent sockets are left
     // out of the poll (a null socket would mean file descriptor 0).
     zmq::pollitem_t items[3] = {{sock_->handle(), 0, ZMQ_POLLIN, 0},
@@ -691,6 +811,11 @@ Expected<bool> Scheduler::Run(bool final) {
       if (auto r = Tick(); !r) return r.as_error();
     }
     Report(false);
+  }
+  if (stop_.load()) {
+    // Interrupted: the disputes still open are settled now (a referee's run takes milliseconds),
+    // so that no convicted result outlives the run.
+    if (auto r = SettleDisputes(/*wait=*/true); !r) return r.as_error();
   }
   if (auto f = store_.Flush(); !f) return f;
   Report(true);

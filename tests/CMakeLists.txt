@@ -27,29 +27,32 @@ target_link_libraries(vida_tests PRIVATE vida_config vida_scheduler vida_engine_
 target_compile_definitions(vida_tests PRIVATE
   VIDA_SHARED_DIR="${VIDA_SHARED_DIR}"
   VIDA_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-gtest_discover_tests(vida_tests DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(vida_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # The exact integrator's results frozen before its speed-up (docs/performance.md).
 add_executable(exact_golden_test exact_golden_test.cc)
 target_include_directories(exact_golden_test PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(exact_golden_test PRIVATE vida_config vida_engine_testing GTest::gtest_main)
 target_compile_definitions(exact_golden_test PRIVATE VIDA_SHARED_DIR="${VIDA_SHARED_DIR}")
-gtest_discover_tests(exact_golden_test TEST_PREFIX "exact_golden." DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(exact_golden_test TEST_PREFIX "exact_golden." DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 300)
 
 # The scheduler's decisions (scheduler/job_book) with a fake clock: milliseconds, no root.
 add_executable(job_book_test job_book_test.cc)
 target_include_directories(job_book_test PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(job_book_test PRIVATE vida_scheduler GTest::gtest_main)
-gtest_discover_tests(job_book_test TEST_PREFIX "job_book." DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(job_book_test TEST_PREFIX "job_book." DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 300)
 
 # result_totals against the results on the paths where they could part (store/result_totals.h).
 add_executable(result_totals_test result_totals_test.cc)
 target_include_directories(result_totals_test PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(result_totals_test PRIVATE vida_store GTest::gtest_main)
-gtest_discover_tests(result_totals_test DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(result_totals_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 add_test(NAME cli_end_to_end
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(cli_end_to_end PROPERTIES TIMEOUT 300 ENVIRONMENT "VIDA_SHARED_DIR=${VIDA_SHARED_DIR}")
 
 # Multi-process campaigns on loopback (Debian's python3 with python3-zmq).
 add_test(NAME campaign_end_to_end
@@ -84,10 +87,12 @@ set_tests_properties(report_in_chromium PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 # `cmake --install` into a temporary prefix; the installed vida on PATH (--help, a simulation).
 add_test(NAME install_tree
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+set_tests_properties(install_tree PROPERTIES TIMEOUT 300)
 
 # deploy/systemd units through systemd-analyze verify.
 add_test(NAME systemd_units
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/systemd_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(systemd_units PROPERTIES TIMEOUT 120)
 
 # A one-node Slurm cluster on loopback running deploy/slurm (needs root, slurmctld, slurmd, munge).
 add_test(NAME slurm_one_node
@@ -103,12 +108,19 @@ set_tests_properties(slurm_two_nodes PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
 # `vida status --http` with and without --http-token: 401 without the token, the refusals.
 add_test(NAME http_token
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/http_token_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(http_token PROPERTIES TIMEOUT 300)
 
 # Hostile peers (issue 11): forged results and failures, hoarded credit, out-of-range values, a
 # flood from a peer that never reads, idle connections before the CURVE handshake.
 add_test(NAME attack_hostile_peers
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/attack_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 set_tests_properties(attack_hostile_peers PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+# No single peer can stall, drain or wreck a campaign: a 4096-thread hoarder, a peer failing
+# every job, made-up results caught by verification, --retry-failed (docs/reliability.md).
+add_test(NAME trust_hostile_peers
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/trust_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(trust_hostile_peers PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
 # Admission and bounded peers: idle connections beside an allowed worker, 200 workers with one
 # key on one host, names of megabytes with status readers in a loop, 20 messages that never end.
@@ -119,13 +131,15 @@ set_tests_properties(admission PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 # No SQL text outside store/ (issue 12, item 4): fails naming file:line of each statement.
 add_test(NAME sql_outside_store
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sql_outside_store_test.py ${CMAKE_SOURCE_DIR})
+set_tests_properties(sql_outside_store PROPERTIES TIMEOUT 120)
 
 # The C++ sources match .clang-format (scripts/format.sh formats them).
 # Every example of README.md and docs/guide.md runs against a small campaign (issue 16 item 9);
 # blocks that cannot run here are marked in the page and counted.
 add_test(NAME docs_examples
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_examples_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
-set_tests_properties(docs_examples PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+set_tests_properties(docs_examples PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
+  ENVIRONMENT "VIDA_SHARED_DIR=${VIDA_SHARED_DIR}")
 
 # The config history, the latest config used by the stages, a changed model refused, the unit
 # warnings, --bind HOST:PORT and a port in use (issue 16 items 4, 8, 9), through the CLI.
@@ -134,7 +148,7 @@ add_test(NAME ux_cli
 set_tests_properties(ux_cli PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 
 add_test(NAME clang_format COMMAND ${CMAKE_SOURCE_DIR}/scripts/format.sh --check)
-set_tests_properties(clang_format PROPERTIES SKIP_RETURN_CODE 77)
+set_tests_properties(clang_format PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 # docs/paper-comparison.md (issue 13 item 4): a verdict and a reason in every row, the generator's
 # marker, and the rows of a --quick run of scripts/reproduce-paper.sh (2 records, a few seconds).
@@ -142,8 +156,12 @@ set_tests_properties(clang_format PROPERTIES SKIP_RETURN_CODE 77)
 # validation stage: no negative count in pareto_grid, validation Q² stored for each output.
 add_test(NAME paper_set
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_set_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(paper_set PROPERTIES TIMEOUT 1500 SKIP_RETURN_CODE 77
+  ENVIRONMENT "VIDA_SHARED_DIR=${VIDA_SHARED_DIR}")
 add_test(NAME paper_comparison
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_comparison_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(paper_comparison PROPERTIES TIMEOUT 900
+  ENVIRONMENT "VIDA_SHARED_DIR=${VIDA_SHARED_DIR}")
 
 # The Python module vida (docs/python.md): pytest (Debian's) on the module of this build tree.
 if(VIDA_PYTHON_MODULE)
@@ -154,13 +172,42 @@ if(VIDA_PYTHON_MODULE)
     "VIDA_SHARED_DIR=${VIDA_SHARED_DIR}")
   foreach(t python_module python_docs)
     add_test(NAME ${t}
-      COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+      COMMAND ${Python3_EXECUTABLE} -m pytest -q -rs -p no:cacheprovider
         ${CMAKE_CURRENT_SOURCE_DIR}/${t}_test.py)
     set_tests_properties(${t} PROPERTIES ENVIRONMENT "${VIDA_PYTEST_ENV}" TIMEOUT 300)
   endforeach()
+  # Its one test reads the shared records: skipped (pytest's reason printed) without them.
+  set_tests_properties(python_docs PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED \\[1\\]")
   # `cmake --install --component python` into a temporary prefix: the module imports from
   # there and works.
   add_test(NAME python_install
     COMMAND ${CMAKE_COMMAND} -E env "VIDA_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
       sh ${CMAKE_CURRENT_SOURCE_DIR}/python_install_test.sh ${CMAKE_BINARY_DIR} ${Python3_EXECUTABLE})
+  set_tests_properties(python_install PROPERTIES TIMEOUT 300)
 endif()
+
+# `vida run --http` and `vida scheduler --http` on a campaign that cannot start: 60 runs, each
+# exits 2 (a stop of the status page before its listener ran was lost: the process hung).
+add_test(NAME http_error_path
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/http_error_path_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(http_error_path PROPERTIES TIMEOUT 120)
+
+# `vida export -o` onto the database (any spelling, a hard link or a symlink to it), another
+# SQLite file, a folder or /dev/stdout: exit 2, the database unchanged; a symlink at -o replaced
+# by the export, its target untouched.
+add_test(NAME export_output
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/export_output_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(export_output PROPERTIES TIMEOUT 120)
+
+# `vida check` refuses what `vida run` could not do, and `vida run` and `vida scheduler` refuse it
+# the same way: a 101^3 simulated front over 20 records (it died of std::bad_alloc), a
+# 9,000,000-sample record (its RECORD message beyond 64 MiB); out of memory said as such.
+add_test(NAME check_bounds
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_bounds_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
+set_tests_properties(check_bounds PROPERTIES TIMEOUT 300)
+
+# Every test has a timeout: each add_test here and elsewhere a TIMEOUT property, each
+# gtest_discover_tests one for what it finds, each subprocess of a Python test a timeout.
+add_test(NAME test_timeouts
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_timeouts_test.py ${CMAKE_SOURCE_DIR})
+set_tests_properties(test_timeouts PROPERTIES TIMEOUT 60)

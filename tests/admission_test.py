@@ -41,7 +41,7 @@ def cleaned(test):
             for p in STARTED:
                 if p.poll() is None:
                     p.kill()
-                    p.wait()
+                    p.wait(timeout=60)
             STARTED.clear()
     run.__name__ = test.__name__
     return run

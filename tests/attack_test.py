@@ -41,7 +41,7 @@ def cleaned(test):
             for p in STARTED:
                 if p.poll() is None:
                     p.kill()
-                    p.wait()
+                    p.wait(timeout=60)
             STARTED.clear()
     run.__name__ = test.__name__
     return run
@@ -249,7 +249,7 @@ def test_a_flood_from_a_peer_that_never_reads():
         while s.poll() is None and time.time() < end:
             flood(d, 1000, 0.1)
         assert s.poll() is not None, "SIGTERM was not honoured within 5 s under a flood"
-        s.wait()
+        s.wait(timeout=60)
         d.close()
     ctx.term()
 

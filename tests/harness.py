@@ -40,11 +40,15 @@ model:{MODEL}records:
 design:
   type: grid
   factors: {{gap: [0.04, 0.06], cor: [0.3, 0.7], sa: [1.5, 2.5]}}
-execution: {{heartbeat_s: 0.2, liveness: 10, max_attempts: 3}}
+execution: {{heartbeat_s: 0.2, liveness: 10, max_attempts: 3, verify: {{fraction: 0}}}}
 """)
 
 
 def bench_config(name, jobs, work_s, extra="", execution="heartbeat_s: 0.2, liveness: 10, max_attempts: 3"):
+    # Verification re-runs a random share of finished jobs: off unless the test asks for it, so
+    # that each test's jobs take the same paths on every run.
+    if "verify" not in execution:
+        execution += ", verify: {fraction: 0}"
     return write(name + ".yaml", f"""campaign: {{name: {name}}}
 model:{MODEL}records:
   synthetic: {{count: 1, duration: 2}}
@@ -223,11 +227,11 @@ def curve_keys(tag):
     import shutil
     keys, wkeys = os.path.join(TMP, tag + "-keys"), os.path.join(TMP, tag + "-wkeys")
     for d, n in ((keys, "scheduler"), (wkeys, "rack1")):
-        r = subprocess.run([VIDA, "keys", "generate", "--dir", d, "--name", n], capture_output=True, text=True)
+        r = subprocess.run([VIDA, "keys", "generate", "--dir", d, "--name", n], capture_output=True, text=True, timeout=120)
         assert r.returncode == 0, r.stderr
     shutil.copy(os.path.join(keys, "scheduler.pub"), wkeys)
     r = subprocess.run([VIDA, "keys", "allow", "--dir", keys, os.path.join(wkeys, "rack1.pub")], capture_output=True,
-                       text=True)
+                       text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     return keys, wkeys
 
