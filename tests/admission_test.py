@@ -18,7 +18,7 @@ import tempfile
 import time
 
 import harness
-from harness import bench_config, curve_keys, free_port, memory_mb, rows, wait, wait_for, zmtp_dealer
+from harness import bench_config, curve_keys, free_port, key_of, memory_mb, rows, wait, wait_for, zmtp_dealer
 
 STARTED = []  # processes of the current case, killed when it ends (a failed case leaves none)
 
@@ -143,32 +143,56 @@ def test_idle_connections_beside_an_allowed_worker():
     assert len(lines) <= 12, f"{len(lines)} log lines for 170 idle connections:\n" + "\n".join(lines[:12])
 
 
+def curve_dealer(ctx, port, keys, wkeys):
+    import zmq
+    d = ctx.socket(zmq.DEALER)
+    d.setsockopt(zmq.LINGER, 0)
+    d.curve_serverkey = key_of(os.path.join(keys, "scheduler.pub"), "public-key")
+    d.curve_publickey = key_of(os.path.join(wkeys, "rack1.key"), "public-key")
+    d.curve_secretkey = key_of(os.path.join(wkeys, "rack1.key"), "secret-key")
+    d.connect(f"tcp://127.0.0.1:{port}")
+    return d
+
+
 def test_two_hundred_workers_with_one_key_on_one_host():
+    import zmq
     keys, wkeys = curve_keys("node")
-    cfg = bench_config("node", 1000, 1.0)  # jobs that sleep: 200 processes share 2 cores
+    cfg = bench_config("node", 50, 0)
     dbf = os.path.join(TMP, "node.db")
     port = free_port()
     logpath = os.path.join(TMP, "node.log")
+    ctx = zmq.Context()
+    peers = []
     with open(logpath, "w") as log:
         s = scheduler(cfg, dbf, port, log, extra=("--keys", keys))
         listening(logpath)
-        # One big node: 200 tasks, one key, one address, all starting at once.
+        # One big node: 200 tasks, one key, one address, all starting at once. They are peers of
+        # one process here, doing the CURVE handshake and HELLO as `vida worker` does: 200 worker
+        # processes would share this machine's 2 cores with the scheduler.
         start = time.time()
-        workers = [worker(port, 1, log, f"task{i}", extra=("--keys", wkeys, "--key-name", "rack1"))
-                   for i in range(200)]
-
-        def admitted():
-            return rows(dbf, "SELECT count(*) FROM workers")[0][0]
-
-        try:
-            wait_for(lambda: admitted() == 200, 60, "200 workers with one key on one host to be admitted")
-        finally:
-            print(f"    {admitted()} of 200 workers with one key on one host admitted in {time.time() - start:.1f} s")
-        assert wait(s, 120, "secure scheduler") == 0
-        for w in workers:
-            assert wait(w, 30, "worker") == 0
-    assert rows(dbf, "SELECT count(*) FROM jobs WHERE status = 'done'")[0][0] == 1000
-    assert rows(dbf, "SELECT count(DISTINCT worker) FROM results")[0][0] > 100
+        for i in range(200):
+            d = curve_dealer(ctx, port, keys, wkeys)
+            d.send_multipart(hello(f"task{i}", "node-1"))
+            peers.append(d)
+        welcomed = set()
+        end = time.time() + 30
+        while len(welcomed) < len(peers) and time.time() < end:
+            for i, d in enumerate(peers):
+                while i not in welcomed and d.poll(0):
+                    if d.recv_multipart()[0] == b"vida/3 WELCOME":
+                        welcomed.add(i)
+            if len(welcomed) < len(peers):
+                zmq.select(peers, [], [], 0.1)
+        print(f"    {len(welcomed)} of 200 workers with one key on one host admitted in {time.time() - start:.1f} s")
+        assert len(welcomed) == 200, f"{len(welcomed)} of 200 workers with one key on one host admitted"
+        for d in peers:
+            d.close()
+        w = worker(port, 2, log, "rack1", extra=("--keys", wkeys, "--key-name", "rack1"))
+        assert wait(s, 30, "secure scheduler") == 0
+        assert wait(w, 30, "worker") == 0
+    ctx.term()
+    assert rows(dbf, "SELECT count(*) FROM workers WHERE host = 'node-1'")[0][0] == 200
+    assert rows(dbf, "SELECT count(*) FROM jobs WHERE status = 'done'")[0][0] == 50
 
 
 # ---- names of megabytes, escapes, and a status reader in a loop ----
