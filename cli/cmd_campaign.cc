@@ -821,8 +821,8 @@ void PrintTrust(const nlohmann::json& j) {
   if (!j.contains("quarantined")) return;
   for (const nlohmann::json& q : j["quarantined"])
     std::printf("QUARANTINED worker %s since %s UTC: %s; %ld result(s) withdrawn and run again\n",
-                q["worker"].get<std::string>().c_str(), q["at"].get<std::string>().c_str(),
-                q["reason"].get<std::string>().c_str(), q["withdrawn"].get<long>());
+                Text(q["worker"]).c_str(), Text(q["at"]).c_str(), Text(q["reason"]).c_str(),
+                q["withdrawn"].get<long>());
 }
 
 // The summary (scheduler/status_summary.h) as `vida status` prints it; `where`: the database or

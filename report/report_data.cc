@@ -94,8 +94,8 @@ Expected<json> Status(store::Store& st) {
   if (!trust) return Error{trust.error()};
   json quarantined = json::array();
   for (const store::QuarantineRow& q : trust->quarantined)
-    quarantined.push_back({{"worker", q.worker},
-                           {"reason", q.reason},
+    quarantined.push_back({{"worker", PeerText(q.worker, proto::kMaxNameBytes)},
+                           {"reason", PeerText(q.reason, proto::kMaxTextBytes)},
                            {"failures", q.failures},
                            {"outcomes", q.outcomes},
                            {"withdrawn", q.withdrawn}});

@@ -148,7 +148,7 @@ Expected<nlohmann::json> StatusSummary(store::Store& st) {
                        {"withdrawn", trust->withdrawn}};
   j["quarantined"] = nlohmann::json::array();
   for (const store::QuarantineRow& q : trust->quarantined)
-    j["quarantined"].push_back({{"worker", proto::Truncated(q.worker, proto::kMaxTextBytes)},
+    j["quarantined"].push_back({{"worker", proto::Truncated(q.worker, proto::kMaxNameBytes)},
                                 {"reason", proto::Truncated(q.reason, proto::kMaxTextBytes)},
                                 {"failures", q.failures},
                                 {"outcomes", q.outcomes},
