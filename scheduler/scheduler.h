@@ -164,8 +164,10 @@ class Scheduler {
   Status Tick();
   void Report(bool force);
   Expected<bool> Secure();  // CURVE server, ZAP handler and handshake monitor
-  void AnswerZap();         // one ZAP request: admit allowed keys only, however many connections
-  void ReadMonitor();       // connections (conns_) and refused handshakes, with the peer's address
+  // One ZAP request, if one is waiting (false: none): admit allowed keys only, however many
+  // connections their host holds.
+  bool AnswerZap();
+  void ReadMonitor();  // connections (conns_) and refused handshakes, with the peer's address
   // Logs a refusal; repeats from the same host and for the same reason (a client that keeps
   // reconnecting, or many connections of one host) are counted and logged at most every 10 s.
   // `detail` is shown, not part of the throttle's key.
@@ -176,8 +178,8 @@ class Scheduler {
   // libzmq would hold in memory without limit: one holding more than a maximal message, and the
   // oldest while all hold more than a budget (conns_).
   void CutEndlessMessages();
-  // shutdown(2) of a connection conns_ named, if its descriptor is still that connection; libzmq
-  // then closes it and frees what it held. Logged (throttled) with `why`.
+  // shutdown(2) of a connection conns_ named, if its descriptor is still that TCP connection;
+  // libzmq then closes it and frees what it held. Logged (throttled) with `why`.
   void Shut(const Connections::Close& c, const std::string& why);
 
   zmq::context_t& ctx_;
