@@ -12,6 +12,11 @@ add_library(vida_engine
   dynamics/oscillator.cc
   dynamics/impact_law.cc
   dynamics/demands.cc
+  dynamics/mode_sets.cc
+  dynamics/modal_step.cc
+  dynamics/event_location.cc
+  dynamics/exact_run.cc
+  dynamics/exact_events.cc
   dynamics/exact_integrator.cc
   dynamics/newmark_integrator.cc
   dynamics/simulate.cc

@@ -4,7 +4,7 @@
 // piecewise-linear ground acceleration (Nigam & Jennings 1969). Each bumper node's
 // displacement is a closed form inside a step; impacts are located by bisection guided by a
 // rigorous bound on the second derivative (so two crossings inside one step - grazing - are
-// never missed) and refined by the Illinois method to ~1e-14 s. An impact is an impulse
+// never missed) and refined by safeguarded Newton to ~1e-14 s. An impact is an impulse
 // along the impact law's direction (Newton's law, Eq. 10); when the incoming speed is below
 // v_min the node is held on the bumper and the span moves in the modes of the constrained
 // system (Eq. 13) until the contact force (node row of Eq. 12) would have to pull.
@@ -22,6 +22,10 @@
 // one node at a time, each when its own contact force vanishes. With tangents on
 // (ExactTrajectory) events are handled one at a time.
 //
+// The parts: mode_sets.h (the sets and their changes of coordinates), modal_step.h (a segment
+// of every mode, with its packet and scalar paths), event_location.h (the probes and the root
+// search), exact_run.h (one run: the stepping loop and the events).
+//
 // Thread-safety: immutable after construction; Run() may be called from several threads.
 #pragma once
 
@@ -30,8 +34,7 @@
 #include <vector>
 
 #include "engine/common/eigen.h"
-#include "engine/dynamics/demands.h"
-#include "engine/dynamics/oscillator.h"
+#include "engine/dynamics/mode_sets.h"
 #include "engine/dynamics/simulation.h"
 
 namespace vida::model {
@@ -47,6 +50,11 @@ class ExactIntegrator final : public Integrator {
   IntegratorKind kind() const override { return IntegratorKind::kExact; }
   SimulationResult Run(const motion::Record& record, const SimulationOptions& options,
                        const HistorySink& history) const override;
+  // Run() with the modal step's plain scalar loops (modal_step.h, ModalPath::kScalar): the
+  // reference its packet path is tested against. The same results; slower.
+  SimulationResult RunScalarReference(const motion::Record& record,
+                                      const SimulationOptions& options,
+                                      const HistorySink& history = {}) const;
 
   // Circular frequencies of the free span's modes (rad/s): the weights of the energy norm
   // ||(omega q, qdot)|| in modal coordinates.
@@ -54,43 +62,9 @@ class ExactIntegrator final : public Integrator {
   // The first bumper's displacement for modal coordinates q of the free span.
   double BumperDisplacement(const Vec& q) const { return sets_[0].probe[0].w_q.dot(q); }
 
-  // What event location reads of one bumper in one mode set. Free node: its displacement
-  // x_b = w_q . q. Held node: its contact force (node row of Eq. 12)
-  // R_b = w_qdd . qdd + w_qd . qd + w_q . q + mr_b a + sum_{k held} K_bk x_k.
-  struct ProbeWeights {
-    Vec w_q, w_qd, w_qdd;
-    // Modes with a non-zero weight (the others, e.g. the modes antisymmetric about a midspan
-    // bumper, do not move the node and are left out of event location).
-    std::vector<int> modes;
-  };
-
-  // A set of decoupled modes: the span with the bumper nodes of `held` held (bit b: bumper b).
-  struct ModeSet {
-    unsigned held = 0;
-    std::vector<Oscillator> osc;
-    Vec gamma;              // modal forcing p_i = -gamma_i a(t) - sum_{b held} load[b]_i x_b
-    std::vector<Vec> load;  // per bumper, per unit held displacement; empty Vec when free
-    std::vector<ProbeWeights> probe;  // per bumper
-    Mat psi;                          // mode shapes on the set's moving DOFs (Psi^T M_S Psi = I)
-    Mat mass;                         // M_S, the mass matrix of the moving DOFs
-    std::vector<Index> local;         // per bumper: its DOF among the moving ones, -1 when held
-    // Per bumper b free here: q_{S+b} = to_held[b] q. Per bumper b held here:
-    // q_{S-b} = to_free[b] q + from_gap[b] x_b. Empty for the other case.
-    std::vector<Mat> to_held, to_free;
-    std::vector<Vec> from_gap;
-    // Per bumper free here: the impulse of a velocity jump dq', J = impulse[b] . dq'
-    // ((M_S Psi dq') at its DOF; empty when held). The demand maps of the set's state.
-    std::vector<Vec> impulse;
-    LinearPeak stress, support;
-    // The oscillators' constants as arrays, for the per-step loops: -gamma_i, 1 / omega_i^2,
-    // 2 sigma_i, omega_i^2 (each the same expression the oscillator evaluates, so the same bits).
-    // Aligned for Eigen's packets.
-    std::vector<double, Eigen::aligned_allocator<double>> neg_gamma, inv_w2, two_sigma, w2;
-  };
-
  private:
   BumperSet bumpers_;
-  std::vector<ModeSet> sets_;  // indexed by the held set's bits; sets_[0] is the free span
+  std::vector<ModeSet> sets_;  // MakeModeSets: indexed by the held set's bits, [0] free
   Vec mr_;                     // M r
   Mat k_;                      // stiffness of the span (the K_bk of held nodes)
   friend class ExactRun;

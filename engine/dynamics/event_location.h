@@ -1,0 +1,149 @@
+// Event location of the exact integrator (PHYSICS.md par. 6, notes/exact-integrator.md): the
+// first time in a segment at which a probe function of the modal state reaches zero.
+//
+// A probe is affine in one bumper's modal weights (mode_sets.h, ProbeWeights): a free node's
+// displacement minus its gap, on either side; a held node's contact force, pulling. Inside a
+// segment each mode is a closed form (modal_step.h), so the probe and its derivatives are
+// exact at any t. The search bisects where a rigorous bound on |f''| (the sum over the modes
+// of |w| times the homogeneous part's derivative bound, Oscillator::Terms) cannot rule a
+// crossing out, so two crossings inside one step (grazing) are never missed, splitting where
+// the local Taylor model predicts the crossing; the root is refined by safeguarded Newton to
+// 1e-14 s, on the side where f >= 0.
+//
+// Thread-safety: not thread-safe; one locator per run.
+#pragma once
+
+#include <cstddef>
+#include <limits>
+#include <vector>
+
+#include "engine/common/eigen.h"
+#include "engine/dynamics/modal_step.h"
+#include "engine/dynamics/mode_sets.h"
+#include "engine/dynamics/oscillator.h"
+
+namespace vida::dynamics {
+
+inline constexpr double kNoEvent = std::numeric_limits<double>::infinity();
+
+// f(t) = side * (w_q.q + w_qd.qd + w_qdd.qdd + k0 + k1 t) - offset, with the weights of
+// bumper b in the current set. Free node: its displacement minus the gap (k0 = k1 = 0,
+// offset the gap); held: the contact force's pulling component (offset 0).
+struct Probe {
+  size_t b = 0;
+  double side = 1.0;
+  double k0 = 0, k1 = 0;
+  double offset = 0;
+};
+
+// A probe's value and its first three derivatives at one time (s^-k units of f).
+struct ProbeValue {
+  double f, df, d2f, d3f;
+};
+
+// A located event: bumper b at time t into the segment (side: the bumper's side; t =
+// kNoEvent when there is none).
+struct Event {
+  double t = kNoEvent;
+  size_t b = 0;
+  int side = 0;
+};
+
+// What the search for an impact reads of a free bumper node: its gap (m), the side it last
+// touched or was held on, and whether the segment starts on that side (just after an event).
+struct FreeNode {
+  size_t b = 0;
+  double gap = 0;
+  int side = 0;
+  bool fresh = false;
+};
+
+class EventLocator {
+ public:
+  // `sets` (the integrator's) and `seg` (the run's current segment) must outlive the locator.
+  EventLocator(const std::vector<ModeSet>& sets, const SegmentArrays& seg, size_t bumpers);
+
+  // A new segment in set `held` (its modes' segment in `seg`). When the segment is a whole
+  // record step of length h, `step` is T(h) of the set's modes; null otherwise.
+  void BeginSegment(unsigned held, const StepArrays* step, double h) {
+    set_ = &sets_[held];
+    held_ = held;
+    step_ = step ? step->tr.data() : nullptr;
+    arrays_ = step;
+    h_ = h;
+    terms_valid_ = 0;
+    last_bound_.k = -1;
+  }
+
+  // The first impact of a free node within [0, len] on either side; t = 0 when a fresh node
+  // heads into its bumper at once. (q, qd): the modal state at the segment's start.
+  Event FirstImpact(const FreeNode& node, double len, const Vec& q, const Vec& qd);
+  // The first t in [0, len] at which a held node's probe `pr` reaches 0 (its release): 0 when
+  // it pulls already, kNoEvent when it does not within the segment.
+  double FirstRelease(const Probe& pr, double len);
+
+  // Whether the last refinement evaluated T(t) at exactly this t in set `held`; then
+  // kept(i) is that T(t) for the modes with has_kept(i) (Oscillator::WithIntegrals gives
+  // AtWithIntegrals(t) from it bit for bit).
+  bool KeptAt(double t, unsigned held) const { return t == kept_t_ && held == kept_held_; }
+  bool has_kept(size_t i) const { return kept_gen_[i] == kept_gen_now_; }
+  const Transition& kept(size_t i) const { return kept_at_[i]; }
+
+ private:
+  // Bound terms of one probe's modes: |d^k (w q_h)| <= amp base^k e^{-rate t} per term, with
+  // the weights w0, w1, w2 of q, qd and qdd.
+  struct Term {
+    double amp, base, rate, w0, w1, w2;
+    double coef = 0;
+  };
+  struct Interval {
+    double a, fa, dfa, b, fb;
+    double d2fa = 0;
+  };
+  struct LastBound {
+    size_t b = 0;
+    int k = -1;  // -1: none this segment
+    double a = 0, value = 0;
+  };
+
+  bool held(size_t b) const { return held_ & (1u << b); }
+  // The derivatives the caller reads (kOrder 1: f, f'; 2: and f''; 3: all; the others 0).
+  // keep: T(t) is kept for the advance to an event at t (KeptAt).
+  template <int kOrder = 3>
+  ProbeValue Eval(const Probe& pr, double t, bool keep = false);
+  template <int kOrder, typename At>
+  ProbeValue EvalWith(const Probe& pr, double t, At at) const;
+  // An upper bound of |f^(k)| for t >= a into the segment (k >= 2).
+  double Bound(const Probe& pr, int k, double a);
+  static double BoundFromTerms(std::vector<Term>& terms, int k, double a);
+  double SafeStart(const Probe& pr, double len);
+  double FindFirst(const Probe& pr, double a, double b);
+  double Refine(const Probe& pr, double a, double fa, double b, double fb);
+  // The free node's displacement at len (m).
+  double EndDisplacement(const FreeNode& node, double len);
+
+  const std::vector<ModeSet>& sets_;
+  const SegmentArrays& seg_;
+  const ModeSet* set_ = nullptr;
+  unsigned held_ = 0;
+  const Transition* step_ = nullptr;
+  const StepArrays* arrays_ = nullptr;
+  double h_ = 0;
+  // Derivative-bound terms of the current segment, per bumper probe (bit b of terms_valid_).
+  std::vector<std::vector<Term>> terms_;
+  unsigned terms_valid_ = 0;
+  // Bound()'s last result: FindFirst asks again at the same start when it searches the left
+  // part of a split interval, and the same terms, order and start give the same bound.
+  LastBound last_bound_;
+  // T(t) of the modes of Refine's last evaluation (kept_gen_[i] == kept_gen_now_ for those),
+  // at time kept_t_ into the segment in the set kept_held_.
+  std::vector<Transition> kept_at_;
+  std::vector<unsigned long> kept_gen_;
+  unsigned long kept_gen_now_ = 0;
+  unsigned kept_held_ = 0;
+  double kept_t_ = -1;
+  // FindFirst's intervals still to search (kept between calls: no allocation per call).
+  std::vector<Interval> stack_;
+};
+
+}  // namespace vida::dynamics
