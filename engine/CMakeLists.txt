@@ -44,6 +44,7 @@ if(VIDA_BUILD_TESTS)
     motion/selection_test.cc
     dynamics/oscillator_test.cc
     dynamics/exact_integrator_test.cc
+    dynamics/modal_step_test.cc
     dynamics/newmark_integrator_test.cc
     dynamics/impact_law_test.cc
     dynamics/bumpers_test.cc
