@@ -12,6 +12,7 @@
 #include "config/model_config.h"
 #include "config/record_io.h"
 #include "config/unit_sanity.h"
+#include "engine/dynamics/integrator_registry.h"
 #include "engine/dynamics/simulate.h"
 #include "engine/model/structure.h"
 
@@ -101,12 +102,9 @@ SimulateOutcome Simulate(const SimulateOptions& o) {
   dynamics::SimulationOptions so;
   so.gap = o.gap;
   so.cor = o.cor;
-  if (o.integrator == "exact")
-    so.integrator = dynamics::IntegratorKind::kExact;
-  else if (o.integrator == "newmark")
-    so.integrator = dynamics::IntegratorKind::kNewmark;
-  else
-    BadInput("--integrator: must be exact or newmark");
+  const auto kind = dynamics::IntegratorKindFromName(o.integrator);
+  if (!kind) BadInput("--integrator: " + kind.error());
+  so.integrator = *kind;
   const auto law = dynamics::MakeImpactLaw(o.impact_law);
   if (!law) BadInput("--impact-law: " + law.error());
   so.impact_law = *law;
@@ -201,7 +199,7 @@ void AddSimulateCommand(CLI::App& app, int& exit_code) {
   sim->add_option("--scale", o->scale, "plain scale factor on the record")->check(Range("--scale"));
   sim->add_option("--period", o->period, "period of the intensity measure, s (default T1)")
       ->check(Range("--period"));
-  sim->add_option("--integrator", o->integrator, "exact or newmark")->capture_default_str();
+  sim->add_option("--integrator", o->integrator, dynamics::IntegratorList())->capture_default_str();
   sim->add_option("--impact-law", o->impact_law, "one of " + dynamics::ImpactLawList())
       ->capture_default_str();
   sim->add_option("--dt", o->dt, "Newmark step, s (default 1e-5)")->check(Range("--dt"));

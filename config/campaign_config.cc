@@ -9,6 +9,7 @@
 #include "config/model_config.h"
 #include "config/unit_sanity.h"
 #include "config/yaml_reader.h"
+#include "engine/dynamics/integrator_registry.h"
 #include "engine/model/structure.h"
 #include "engine/motion/synthetic.h"
 
@@ -734,13 +735,10 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
     }
     if (top.Has("integrator")) {
       const MapReader g = top.Map("integrator");
-      const std::string type = g.String("type", dynamics::Name(c.integrator.kind));
-      if (type == "exact")
-        c.integrator.kind = dynamics::IntegratorKind::kExact;
-      else if (type == "newmark")
-        c.integrator.kind = dynamics::IntegratorKind::kNewmark;
-      else
-        g.Fail("type", "must be exact or newmark");
+      const auto kind =
+          dynamics::IntegratorKindFromName(g.String("type", dynamics::Name(c.integrator.kind)));
+      if (!kind) g.Fail("type", kind.error());
+      c.integrator.kind = *kind;
       const auto law =
           dynamics::MakeImpactLaw(g.String("impact_law", c.integrator.impact_law->name()));
       if (!law) g.Fail("impact_law", law.error());

@@ -19,6 +19,7 @@ add_library(vida_engine
   dynamics/exact_events.cc
   dynamics/exact_integrator.cc
   dynamics/newmark_integrator.cc
+  dynamics/integrator_registry.cc
   dynamics/simulate.cc
   design/design.cc
   surrogate/kriging.cc
@@ -47,6 +48,7 @@ if(VIDA_BUILD_TESTS)
     dynamics/modal_step_test.cc
     dynamics/newmark_integrator_test.cc
     dynamics/impact_law_test.cc
+    dynamics/integrator_registry_test.cc
     dynamics/bumpers_test.cc
     dynamics/demands_test.cc
     design/design_test.cc

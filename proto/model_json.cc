@@ -1,5 +1,7 @@
 #include "proto/model_json.h"
 
+#include "engine/dynamics/integrator_registry.h"
+
 namespace vida::proto {
 
 using nlohmann::json;
@@ -141,13 +143,10 @@ json IntegratorToJson(const dynamics::SimulationOptions& o) {
 Expected<dynamics::SimulationOptions> IntegratorFromJson(const json& j) {
   try {
     dynamics::SimulationOptions o;
-    const std::string kind = j.at("integrator");
-    if (kind == "exact")
-      o.integrator = dynamics::IntegratorKind::kExact;
-    else if (kind == "newmark")
-      o.integrator = dynamics::IntegratorKind::kNewmark;
-    else
-      return Error{"integrator: unknown kind '" + kind + "'"};
+    const std::string name = j.at("integrator");
+    const auto kind = dynamics::IntegratorKindFromName(name);
+    if (!kind) return Error{"integrator: unknown kind '" + name + "' (" + kind.error() + ")"};
+    o.integrator = *kind;
     const auto law = dynamics::MakeImpactLaw(j.at("impact_law").get<std::string>());
     if (!law) return Error{"integrator: " + law.error()};
     o.impact_law = *law;

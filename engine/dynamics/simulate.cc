@@ -2,22 +2,10 @@
 
 #include <cmath>
 
-#include "engine/dynamics/exact_integrator.h"
-#include "engine/dynamics/newmark_integrator.h"
 #include "engine/model/structure.h"
 #include "engine/motion/spectrum.h"
 
 namespace vida::dynamics {
-
-const char* Name(IntegratorKind k) {
-  switch (k) {
-    case IntegratorKind::kExact:
-      return "exact";
-    case IntegratorKind::kNewmark:
-      return "newmark";
-  }
-  return "?";
-}
 
 BumperSet::BumperSet(const model::Structure& s) : dof(s.bumper_dofs()) {
   for (const model::BumperSpec& b : s.spec().bumpers) {
@@ -46,16 +34,6 @@ std::vector<BumperTally> BumperSet::Tallies() const {
   std::vector<BumperTally> out(size());
   for (size_t b = 0; b < size(); ++b) out[b].node = node[b];
   return out;
-}
-
-std::unique_ptr<Integrator> MakeIntegrator(const model::Structure& s, IntegratorKind kind) {
-  switch (kind) {
-    case IntegratorKind::kExact:
-      return std::make_unique<ExactIntegrator>(s);
-    case IntegratorKind::kNewmark:
-      return std::make_unique<NewmarkIntegrator>(s);
-  }
-  return nullptr;
 }
 
 Expected<bool> Validate(const SimulationOptions& o) {

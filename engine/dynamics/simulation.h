@@ -20,6 +20,8 @@ class Structure;
 namespace vida::dynamics {
 
 enum class IntegratorKind { kExact, kNewmark };
+// The kind's name in configs, on the wire and on the command line ("exact"); the registry
+// (integrator_registry.h) holds the names and maps them back.
 const char* Name(IntegratorKind k);
 
 struct SimulationOptions {
@@ -131,6 +133,7 @@ class Integrator {
                                const HistorySink& history = {}) const = 0;
 };
 
+// The integrator of `kind` for the structure, made by the registry (integrator_registry.h).
 std::unique_ptr<Integrator> MakeIntegrator(const model::Structure& structure, IntegratorKind kind);
 
 }  // namespace vida::dynamics
