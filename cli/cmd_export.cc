@@ -80,18 +80,40 @@ void WriteJson(std::ostream& out, const store::ExportTable& t, const ExportOptio
   out << j.dump(1) << "\n";
 }
 
+// The fragility fits as pelicun reads its damage models (store/export.h).
+std::string PelicunOf(const std::string& db) {
+  if (!std::filesystem::exists(db)) BadInput("--db: " + db + ": no such file");
+  auto st = store::Store::OpenReadOnly(db);
+  if (!st) BadInput(st.error());
+  std::string edp = "n_imp";
+  auto camp = (*st)->Campaign();
+  if (camp && *camp)
+    if (auto stages = config::StagesFromText((*camp)->config_text, (*camp)->config_path))
+      edp = stages->edp;
+  auto csv = store::PelicunFragilityCsv(**st, edp);
+  if (!csv) BadInput(csv.error());
+  return *csv;
+}
+
 int Export(const ExportOptions& o) {
-  if (o.format != "csv" && o.format != "json")
-    BadInput("--format: '" + o.format + "' is not one of csv, json");
+  if (o.format != "csv" && o.format != "json" && o.format != "pelicun")
+    BadInput("--format: '" + o.format + "' is not one of csv, json, pelicun");
+  if (o.format == "pelicun" && o.what != "fragility")
+    BadInput("--format pelicun: only for --what fragility (pelicun's damage-model table)");
   const bool to_file = !o.output.empty() && o.output != "-";
   if (to_file)
     if (auto ok = store::CheckExportOutput(o.output, o.db); !ok) BadInput("-o " + ok.error());
-  const store::ExportTable table = ExportTableOf(o.db, o.what);
+  store::ExportTable table;
   std::ostringstream text;
-  if (o.format == "csv")
-    WriteCsv(text, table);
-  else
-    WriteJson(text, table, o);
+  if (o.format == "pelicun") {
+    text << PelicunOf(o.db);
+  } else {
+    table = ExportTableOf(o.db, o.what);
+    if (o.format == "csv")
+      WriteCsv(text, table);
+    else
+      WriteJson(text, table, o);
+  }
   if (!to_file) {
     std::cout << text.str();
     std::cout.flush();
@@ -99,8 +121,12 @@ int Export(const ExportOptions& o) {
     return kOk;
   }
   if (auto w = store::WriteReplacing(o.output, text.str()); !w) RunFailed(w.error());
-  std::fprintf(stderr, "vida export: %zu %s row(s) to %s\n", table.rows.size(), o.what.c_str(),
-               o.output.c_str());
+  if (o.format == "pelicun")
+    std::fprintf(stderr, "vida export: the fragility fits as a pelicun damage model to %s\n",
+                 o.output.c_str());
+  else
+    std::fprintf(stderr, "vida export: %zu %s row(s) to %s\n", table.rows.size(), o.what.c_str(),
+                 o.output.c_str());
   return kOk;
 }
 
@@ -131,7 +157,9 @@ void AddExportCommand(CLI::App& app, int& exit_code) {
   auto o = std::make_shared<ExportOptions>();
   c->add_option("--db", o->db, "campaign database")->required();
   c->add_option("--what", o->what, "the table: " + store::ExportKindList())->required();
-  c->add_option("--format", o->format, "csv or json")->capture_default_str();
+  c->add_option("--format", o->format,
+                "csv, json, or pelicun (with --what fragility: pelicun's damage-model CSV)")
+      ->capture_default_str();
   c->add_option("-o,--output", o->output,
                 "file to write (default: standard output); never the database, any SQLite file or "
                 "a symlink's target (a symlink there is replaced by the file)");

@@ -8,8 +8,12 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <random>
+#include <sstream>
 #include <utility>
+
+#include "store/stage_tables.h"
 
 namespace vida::store {
 
@@ -45,6 +49,9 @@ constexpr Unit kUnits[] = {
     {"cpu_s", "s", "s"},
     {"dt_s", "s", "s"},
     {"duration_s", "s", "s"},
+    {"annual_rate", "1/year", "per_year"},
+    {"rate_lo", "1/year", "per_year"},
+    {"rate_hi", "1/year", "per_year"},
 };
 
 ExportColumn Column(const std::string& view_name, const std::optional<std::string>& edp) {
@@ -96,6 +103,12 @@ Expected<std::string> Sql(Store& st, ExportKind what) {
             " FROM direct_front";
       return sql + " ORDER BY source, front, sa_level, rank, gap, cor";
     }
+    case ExportKind::kRisk:
+      for (const char* t : {"risk", "design_choice"})
+        if (auto n = need(t); !n) return Error{n.error()};
+      return std::string(
+          "SELECT r.*, c.gap, c.cor, c.chosen FROM risk r"
+          " LEFT JOIN design_choice c ON c.design = r.design ORDER BY r.design, r.threshold");
   }
   return Error{"unknown export"};
 }
@@ -106,14 +119,14 @@ Expected<ExportKind> ParseExportKind(const std::string& what) {
   static const std::pair<const char*, ExportKind> kKinds[] = {
       {"results", ExportKind::kResults}, {"design_means", ExportKind::kDesignMeans},
       {"ida", ExportKind::kIda},         {"fragility", ExportKind::kFragility},
-      {"fronts", ExportKind::kFronts},
+      {"fronts", ExportKind::kFronts},   {"risk", ExportKind::kRisk},
   };
   for (const auto& [name, kind] : kKinds)
     if (what == name) return kind;
   return Error{"'" + what + "' is not one of " + ExportKindList()};
 }
 
-std::string ExportKindList() { return "results, design_means, ida, fragility, fronts"; }
+std::string ExportKindList() { return "results, design_means, ida, fragility, fronts, risk"; }
 
 Expected<ExportTable> ReadExport(Store& st, ExportKind what,
                                  const std::optional<std::string>& fragility_edp) {
@@ -240,6 +253,47 @@ Status WriteReplacing(const std::string& path, const std::string& text) {
   if (closed != 0) return fail("close");
   if (::rename(tmp.c_str(), path.c_str()) != 0) return fail("rename");
   return Status::Ok();
+}
+
+Expected<std::string> PelicunFragilityCsv(Store& st, const std::string& edp) {
+  auto fits = FragilityFits(st);
+  if (!fits) return Error{fits.error()};
+  auto choices = DesignChoices(st);
+  if (!choices) return Error{choices.error()};
+  std::map<long, std::vector<const FragilityRow*>> by_design;
+  for (const FragilityRow& f : *fits)
+    if (f.median_sa && f.beta) by_design[f.design].push_back(&f);
+  if (by_design.empty()) return Error{st.path() + ": no design has a fitted fragility curve"};
+  size_t most = 0;
+  for (const auto& [d, v] : by_design) most = std::max(most, v.size());
+  std::ostringstream out;
+  out << "ID,Incomplete,Demand-Type,Demand-Unit,Demand-Offset,Demand-Directional";
+  for (size_t k = 1; k <= most; ++k)
+    out << ",LS" << k << "-Family,LS" << k << "-Theta_0,LS" << k << "-Theta_1";
+  out << ",Comment\n";
+  char num[40];
+  auto n = [&](double v) {
+    std::snprintf(num, sizeof num, "%.10g", v);
+    return std::string(num);
+  };
+  for (const auto& [design, rows] : by_design) {
+    out << "vida.design-" << design << ",0,Spectral Acceleration,g,0,1";
+    std::string thresholds;
+    for (size_t k = 0; k < most; ++k) {
+      if (k < rows.size()) {
+        out << ",lognormal," << n(*rows[k]->median_sa) << "," << n(*rows[k]->beta);
+        thresholds += (k ? " " : "") + std::string("LS") + std::to_string(k + 1) + ": " + edp +
+                      " >= " + n(rows[k]->threshold);
+      } else {
+        out << ",,,";
+      }
+    }
+    std::string where;
+    for (const DesignChoiceRow& c : *choices)
+      if (c.design == design) where = "gap " + n(c.gap_m) + " m, COR " + n(c.cor) + "; ";
+    out << ",\"" << where << thresholds << "\"\n";
+  }
+  return out.str();
 }
 
 }  // namespace vida::store

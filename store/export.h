@@ -18,11 +18,11 @@
 
 namespace vida::store {
 
-enum class ExportKind { kResults, kDesignMeans, kIda, kFragility, kFronts };
+enum class ExportKind { kResults, kDesignMeans, kIda, kFragility, kFronts, kRisk };
 
-// "results" | "design_means" | "ida" | "fragility" | "fronts".
+// "results" | "design_means" | "ida" | "fragility" | "fronts" | "risk".
 Expected<ExportKind> ParseExportKind(const std::string& what);
-// "results, design_means, ida, fragility, fronts", for messages.
+// "results, design_means, ida, fragility, fronts, risk", for messages.
 std::string ExportKindList();
 
 struct ExportColumn {
@@ -58,5 +58,14 @@ Status CheckExportOutput(const std::string& output, const std::string& db);
 // rename(2) replaces a symlink itself, never its target, and `path` holds either its old content
 // or all of `text`, never a part. On failure the new file is removed and the error names `path`.
 Status WriteReplacing(const std::string& path, const std::string& text);
+
+// The fragility fits as a pelicun damage-model table (pelicun's fragility CSV: ID, Incomplete,
+// Demand-Type, Demand-Unit, Demand-Offset, Demand-Directional, then LSk-Family, LSk-Theta_0,
+// LSk-Theta_1 per limit state): one component per design ("vida.design-D", its gap and COR in
+// the Comment column), whose demand is the campaign's Sa in g and whose limit states are its
+// fitted thresholds in ascending order (lognormal, Theta_0 the median Sa, Theta_1 beta: coherent
+// fits, so the medians rise from one limit state to the next). A threshold without a fit is left
+// out (the Comment names the thresholds of LS1..LSn). An error when no design has a fit.
+Expected<std::string> PelicunFragilityCsv(Store& st, const std::string& edp);
 
 }  // namespace vida::store
