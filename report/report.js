@@ -377,12 +377,35 @@
         sec.append(el("p", { class: "what" }, "A volume covers only the fitted part of its surface (the share is on its bar): " +
           "volumes of different coverage compare different EDP ranges."));
     }
+    const none = d.volumes.find((v) => v.decision === "none");
+    if (none)
+      sec.append(el("p", { class: "banner", id: "no-decision" }, `No design is chosen: ${none.reason}`));
+    const risk = (d.risk || []).filter((r) => r.annual_rate !== null);
+    if (risk.length) {
+      // The loss-curve view: how often each threshold is exceeded at the site, per design.
+      const traces = [...new Set(risk.map((r) => r.design))].map((des) => {
+        const rs = risk.filter((r) => r.design === des);
+        const v = d.volumes.find((x) => x.design === des);
+        return { type: "scatter", mode: "lines+markers", x: rs.map((r) => r.threshold), y: rs.map((r) => r.annual_rate),
+          error_y: { type: "data", symmetric: false, array: rs.map((r) => (r.rate_hi === null ? 0 : r.rate_hi - r.annual_rate)),
+            arrayminus: rs.map((r) => (r.rate_lo === null ? 0 : r.annual_rate - r.rate_lo)) },
+          name: v ? `#${des}: ${fmt(v.gap * 1e3, 3)} mm, COR ${fmt(v.cor, 3)}${v.decision === "chosen" ? " (chosen)" : ""}` : `#${des}` };
+      });
+      plot(sec, traces, { title: "Annual rate of exceeding each threshold at the site (95 % interval)",
+        xaxis: { title: `threshold (${edp})` }, yaxis: { title: "annual rate, 1/year", type: "log" } });
+    }
+    if ((d.hazard || []).length)
+      plot(sec, [{ type: "scatter", mode: "lines+markers", x: d.hazard.map((h) => h.sa), y: d.hazard.map((h) => h.annual_rate),
+        name: "site hazard" }], { title: `The site's hazard curve of ${IM.label}`, xaxis: { title: imAxis(), type: "log" },
+        yaxis: { title: "annual rate of exceedance, 1/year", type: "log" } });
     return sec;
   }
 
   // The design choice when the winner's volume interval overlaps another design's: the page
   // says so at its top, where the recommendation is read.
   function choiceBanner(d) {
+    const none = d && d.volumes ? d.volumes.find((v) => v.decision === "none") : null;
+    if (none) return el("div", { id: "choice-warning", class: "banner" }, `No design is chosen: ${none.reason}`);
     const chosen = d && d.volumes ? d.volumes.find((v) => v.chosen && v.volume !== null) : null;
     if (!chosen || !chosen.overlaps) return null;
     return el("div", { id: "choice-warning", class: "banner" },

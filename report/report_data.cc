@@ -520,7 +520,28 @@ Expected<json> Fragility(store::Store& st, const std::string& edp) {
                               {"volume_hi", OrNull(r.volume_hi)},
                               {"overlaps", r.overlaps ? json(*r.overlaps) : json(nullptr)},
                               {"smallest_share", OrNull(r.smallest_share)},
-                              {"chosen", r.chosen}});
+                              {"chosen", r.chosen},
+                              {"decision", OrNull(r.decision)},
+                              {"reason", OrNull(r.reason)},
+                              {"choose_by", OrNull(r.choose_by)},
+                              {"annual_rate", OrNull(r.annual_rate)}});
+  // The site's hazard and the annual rates of exceedance (the risk), when the campaign has one.
+  auto hazard = store::HazardCurvePoints(st);
+  if (!hazard) return Error{hazard.error()};
+  out["hazard"] = json::array();
+  for (const store::HazardPoint& h : *hazard)
+    out["hazard"].push_back({{"sa", h.sa_g}, {"annual_rate", h.annual_rate}});
+  auto risk = store::RiskRows(st);
+  if (!risk) return Error{risk.error()};
+  out["risk"] = json::array();
+  for (const store::RiskRow& r : *risk)
+    out["risk"].push_back({{"design", r.design},
+                           {"threshold", r.threshold},
+                           {"annual_rate", OrNull(r.annual_rate)},
+                           {"rate_lo", OrNull(r.rate_lo)},
+                           {"rate_hi", OrNull(r.rate_hi)},
+                           {"return_period_years", OrNull(r.return_period_years)},
+                           {"p_50_years", OrNull(r.p_50_years)}});
   if (out["fits"].empty()) out["empty"] = "no fragility fits: the fragility stage has not run";
   return out;
 }
