@@ -208,6 +208,16 @@ Expected<std::vector<double>> AutomaticThresholds(const std::vector<std::vector<
   std::vector<double> all;
   for (const auto& m : maxima) all.insert(all.end(), m.begin(), m.end());
   if (all.empty()) return Error{"fragility: no IDA curve to choose thresholds from"};
+  // An EDP that saturates (max_abs_disp stops at the gap) gives every record the same largest
+  // value: thresholds between them would tell no record from another.
+  const auto [least, most] = std::minmax_element(all.begin(), all.end());
+  if (*most > 0 && *most - *least < kSaturatedSpread * *most)
+    return Error{"fragility: the records' largest values lie within " +
+                     std::to_string(static_cast<int>(100 * kSaturatedSpread)) +
+                     " % of each other (" + std::to_string(*least) + " to " +
+                     std::to_string(*most) +
+                     "): the EDP saturates, so no threshold tells one record from another",
+                 ErrorCode::kBadInput};
   double hi = Percentile(all, hi_pct);
   for (auto m : maxima) {
     if (m.size() < static_cast<size_t>(kMinObserved)) continue;

@@ -84,7 +84,9 @@ double Percentile(std::vector<double> v, double p);
 //        every such design has enough records reaching every threshold to fit it);
 //   lo = the `lo_pct`-th percentile of all maxima, or hi / levels when that is not in (0, hi)
 //        (records that never impact, or a design that reaches little).
-// An error when hi is not > 0.
+// An error when hi is not > 0, and a kBadInput error when the maxima of all records lie within
+// kSaturatedSpread of the largest: the EDP saturates (max_abs_disp at the gap).
+inline constexpr double kSaturatedSpread = 0.01;
 Expected<std::vector<double>> AutomaticThresholds(const std::vector<std::vector<double>>& maxima,
                                                   int levels, double lo_pct = 10,
                                                   double hi_pct = 90);

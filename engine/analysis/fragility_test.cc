@@ -236,6 +236,19 @@ TEST(Fragility, SmoothingAndCapacities) {
   EXPECT_FALSE(FitMoments({{false, 1.0}, {false, 1.1}, {true, 2.0}}));
 }
 
+// An EDP that saturates (max_abs_disp stops at the gap, 0.05 m): every record's largest value is
+// the gap, to 0.1 %: automatic thresholds are refused as bad input, not "10 levels from 0.05 to
+// 0.05" that fit nothing.
+TEST(Fragility, AutomaticThresholdsRefuseASaturatingEdp) {
+  const std::vector<std::vector<double>> maxima = {{0.05, 0.04998, 0.05}, {0.04996, 0.05, 0.05}};
+  auto t = AutomaticThresholds(maxima, 10);
+  ASSERT_FALSE(t);
+  EXPECT_EQ(t.code(), ErrorCode::kBadInput);
+  EXPECT_NE(t.error().find("the EDP saturates"), std::string::npos) << t.error();
+  // 2 % apart: thresholds between them.
+  EXPECT_TRUE(AutomaticThresholds({{0.049, 0.05, 0.0495}, {0.05, 0.0492, 0.05}}, 10));
+}
+
 // ---- coherent fits: the curves of one design never cross ----
 
 // Capacities of 8 records at three thresholds of one design (g; 0: censored at the IDA's top,

@@ -19,6 +19,7 @@ enum class ErrorCode {
   kUnspecified,       // the message says it all; nobody branches on it
   kProtocolVersion,   // a peer speaks another version of the wire protocol
   kMalformedMessage,  // a peer's message breaks the protocol (frames, header, body)
+  kBadInput,          // the user's input cannot give a result (the CLI exits 2, not 1)
 };
 
 struct Error {
