@@ -20,31 +20,15 @@ import time
 import harness
 from harness import bench_config, curve_keys, free_port, key_of, memory_mb, rows, wait, wait_for, zmtp_dealer
 
-STARTED = []  # processes of the current case, killed when it ends (a failed case leaves none)
-
-
 def scheduler(*args, **kwargs):
-    STARTED.append(harness.scheduler(*args, **kwargs))
-    return STARTED[-1]
+    return harness.tracked(harness.scheduler(*args, **kwargs))
 
 
 def worker(*args, **kwargs):
-    STARTED.append(harness.worker(*args, **kwargs))
-    return STARTED[-1]
+    return harness.tracked(harness.worker(*args, **kwargs))
 
 
-def cleaned(test):
-    def run():
-        try:
-            test()
-        finally:
-            for p in STARTED:
-                if p.poll() is None:
-                    p.kill()
-                    p.wait(timeout=60)
-            STARTED.clear()
-    run.__name__ = test.__name__
-    return run
+cleaned = harness.cleaned
 
 
 VIDA, SRC = sys.argv[1], sys.argv[2]

@@ -242,3 +242,27 @@ def key_of(path, field):
         if line.startswith(field):
             return line.split('"')[1].encode()
     raise AssertionError(f"{field} not in {path}")
+
+
+# Processes a case starts through `tracked`, killed when the case ends (a failed case leaves
+# none): the suites' scheduler() and worker() start through it, and `cleaned` wraps each case.
+STARTED = []
+
+
+def tracked(proc):
+    STARTED.append(proc)
+    return proc
+
+
+def cleaned(test):
+    def run():
+        try:
+            test()
+        finally:
+            for p in STARTED:
+                if p.poll() is None:
+                    p.kill()
+                    p.wait(timeout=60)
+            STARTED.clear()
+    run.__name__ = test.__name__
+    return run

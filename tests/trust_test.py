@@ -18,31 +18,15 @@ import time
 import harness
 from harness import bench_config, free_port, rows, wait, wait_for
 
-STARTED = []  # processes of the current case, killed when it ends
-
-
 def scheduler(*args, **kwargs):
-    STARTED.append(harness.scheduler(*args, **kwargs))
-    return STARTED[-1]
+    return harness.tracked(harness.scheduler(*args, **kwargs))
 
 
 def worker(*args, **kwargs):
-    STARTED.append(harness.worker(*args, **kwargs))
-    return STARTED[-1]
+    return harness.tracked(harness.worker(*args, **kwargs))
 
 
-def cleaned(test):
-    def run():
-        try:
-            test()
-        finally:
-            for p in STARTED:
-                if p.poll() is None:
-                    p.kill()
-                    p.wait(timeout=30)
-            STARTED.clear()
-    run.__name__ = test.__name__
-    return run
+cleaned = harness.cleaned
 
 
 VIDA, SRC = sys.argv[1], sys.argv[2]
