@@ -12,7 +12,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # Debian's libcpp-httplib-dev (a compiled library)
 target_include_directories(vida PRIVATE ${CMAKE_SOURCE_DIR})
 target_compile_definitions(vida PRIVATE VIDA_VERSION="${PROJECT_VERSION}")
-target_link_libraries(vida PRIVATE vida_engine vida_config vida_scheduler vida_worker vida_report PkgConfig::HTTPLIB CLI11::CLI11
+target_link_libraries(vida PRIVATE vida_engine vida_config vida_scheduler vida_stages vida_worker vida_report PkgConfig::HTTPLIB CLI11::CLI11
   nlohmann_json::nlohmann_json)
 
 # What the Python module shares with the vida command (cli/api.h): simulate, model info, export.

@@ -118,13 +118,13 @@ struct StagesSpec {
   std::string transform = "log1p";    // counts: none | log1p | log
   std::string o1_transform = "none";  // O1: none | logit
   bool stochastic = true;
-  // Adaptive refinement (scheduler/refinement.h): rounds of `refine_batch` new design points
+  // Adaptive refinement (stages/refinement.h): rounds of `refine_batch` new design points
   // where the surrogate is uncertain near the front, until its Q^2 reaches `refine_target_q2`
   // or `refine_budget` points were added.
   bool refine = false;
   int refine_budget = 60, refine_batch = 8;
   double refine_target_q2 = 0.8;
-  // Out-of-sample check of the surrogate (scheduler/validation.h): `validation_points` maximin
+  // Out-of-sample check of the surrogate (stages/validation.h): `validation_points` maximin
   // Latin-hypercube designs in the campaign's box, simulated under every record.
   bool validation = false;
   int validation_points = 30;
@@ -134,7 +134,7 @@ struct StagesSpec {
   std::vector<double> sa_levels;  // per-Sa fronts; empty: 5 levels across the Sa range
   // Where the fronts come from: the surrogate's predictions, the record means of a grid of
   // designs simulated through the queue (the IDA then picks from that front), or both, the
-  // surrogate's checked against the simulations (scheduler/direct_front.h).
+  // surrogate's checked against the simulations (stages/direct_front.h).
   enum class FrontSource { kSurrogate, kSimulations, kBoth };
   FrontSource front_source = FrontSource::kSurrogate;
   std::vector<int> direct_grid = {11, 11, 6};  // points along gap, COR and Sa

@@ -1,4 +1,4 @@
-// The tables the analysis stages write and `vida report` reads (scheduler/stages.h says which
+// The tables the analysis stages write and `vida report` reads (stages/stages.h says which
 // stage writes which), as structs. Each Replace* rewrites its whole table inside the store's
 // open transaction (committed by Store::Flush), so a stage re-run alone leaves no stale rows;
 // each read returns every row in a stated order, or the error.
@@ -92,7 +92,7 @@ Expected<bool> ReplaceFrontChecks(Store& st, const std::vector<FrontCheckRow>& r
 // The global check first, then by Sa level.
 Expected<std::vector<FrontCheckRow>> FrontChecks(Store& st);
 
-// The surrogate checked against new simulations (scheduler/validation.h): per output, the
+// The surrogate checked against new simulations (stages/validation.h): per output, the
 // out-of-sample Q^2 (none when the simulated values do not vary), the RMSE and the share of
 // points inside the 95 % prediction interval, in the model's space (its transform) and back in
 // the output's units; and each point, in the output's units.
@@ -122,7 +122,7 @@ Expected<std::vector<ValidationPointRow>> ValidationPoints(Store& st);
 Expected<bool> ReplaceLooPoints(Store& st, const std::vector<ValidationPointRow>& points);
 Expected<std::vector<ValidationPointRow>> LooPoints(Store& st);
 
-// One round of adaptive refinement (scheduler/refinement.h), appended as it is planned.
+// One round of adaptive refinement (stages/refinement.h), appended as it is planned.
 struct RefinementRow {
   long round = 0;
   long added = 0;            // design points added this round (0 when it stopped)

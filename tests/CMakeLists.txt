@@ -11,15 +11,11 @@ add_executable(vida_tests
   store_test.cc
   store_reads_test.cc
   config_history_test.cc
-  direct_front_test.cc
-  validation_test.cc
   campaign_config_test.cc
   intensity_campaign_test.cc
   hazard_test.cc
   curve_test.cc
   result_schema_test.cc
-  fragility_stage_test.cc
-  surrogate_stage_test.cc
 )
 target_include_directories(vida_tests PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida_tests PRIVATE vida_config vida_scheduler vida_engine_testing nlohmann_json::nlohmann_json

@@ -1,8 +1,10 @@
 #!/usr/bin/python3
 """No SQL text outside store/ (issue 12, item 4): every query and write lives in store/ as a
 typed, parameterised function. Scans the C++ sources of cli/ config/ engine/ proto/ report/
-scheduler/ worker/ and bench/*.cc for SQL statements in string literals and fails naming
-file:line of each.
+scheduler/ stages/ worker/ and bench/*.cc for SQL statements in string literals and fails naming
+file:line of each. Tests are not scanned: tests/ is not, nor a component's *_test.cc beside its
+code (a test may hand-edit a database through tests/raw_sql.h, what the store never lets a
+caller do).
 
 Only string literals are searched (comments and prose outside strings are not code), adjacent
 literals joined as the compiler joins them, so a statement split over lines is one statement.
@@ -22,7 +24,7 @@ import pathlib
 import re
 import sys
 
-FOLDERS = ["cli", "config", "engine", "proto", "report", "scheduler", "worker"]
+FOLDERS = ["cli", "config", "engine", "proto", "report", "scheduler", "stages", "worker"]
 
 CI = re.IGNORECASE | re.DOTALL
 PATTERNS = [
@@ -153,10 +155,9 @@ def main():
     src = pathlib.Path(sys.argv[1])
     files = [p for d in FOLDERS for p in sorted((src / d).rglob("*")) if p.suffix in (".cc", ".h")]
     files += sorted((src / "bench").glob("*.cc"))
+    files = [p for p in files if "node_modules" not in p.parts and not p.name.endswith("_test.cc")]
     found = []
     for p in files:
-        if "node_modules" in p.parts:
-            continue
         for ln, s in statements(p.read_text(errors="replace")):
             found.append(f"{p.relative_to(src)}:{ln}: SQL outside store/: {' '.join(s.split())[:90]}")
     if "--count" in sys.argv:

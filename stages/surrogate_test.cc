@@ -1,4 +1,4 @@
-// The surrogate and pareto stages (scheduler/stages.h) on a campaign database built through the
+// The surrogate and pareto stages (stages/stages.h) on a campaign database built through the
 // store's own writers, whose counts span 0..~10^4 across the CCD: no negative count anywhere in
 // pareto_grid, Q^2 and the transform stored for each output, the model rebuilt exactly from its
 // row; the surrogate_models columns added to a database of an older vida; the `surrogate:` keys.
@@ -10,7 +10,7 @@
 
 #include "config/campaign_config.h"
 #include "engine/design/design.h"
-#include "scheduler/stages.h"
+#include "stages/stages.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
 #include "store/store.h"

@@ -1,4 +1,4 @@
-#include "scheduler/validation.h"
+#include "stages/validation.h"
 
 #include <cmath>
 #include <cstdio>
@@ -6,7 +6,7 @@
 #include "engine/design/design.h"
 #include "engine/surrogate/transform.h"
 #include "scheduler/campaign.h"
-#include "scheduler/stages.h"
+#include "stages/stages.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
 

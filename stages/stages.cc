@@ -1,4 +1,4 @@
-#include "scheduler/stages.h"
+#include "stages/stages.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,18 +1,18 @@
-// The surrogate checked against new simulations (scheduler/validation.h): a surrogate of a
+// The surrogate checked against new simulations (stages/validation.h): a surrogate of a
 // function the CCD can follow passes; one of a sharp ridge between the CCD's levels is warned
 // about; the designs are the maximin Latin hypercube in the campaign's box.
-#include "scheduler/validation.h"
+#include "stages/validation.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "engine/design/design.h"
-#include "scheduler/refinement.h"
-#include "scheduler/stages.h"
+#include "stages/refinement.h"
+#include "stages/stages.h"
+#include "stages/testing/stage_fixture.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
-#include "tests/stage_fixture.h"
 
 namespace vida::scheduler {
 namespace {

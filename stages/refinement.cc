@@ -1,4 +1,4 @@
-#include "scheduler/refinement.h"
+#include "stages/refinement.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 
 #include "engine/analysis/pareto.h"
 #include "scheduler/campaign.h"
-#include "scheduler/stages.h"
+#include "stages/stages.h"
 #include "store/reads.h"
 
 namespace vida::scheduler {

@@ -1,7 +1,7 @@
-// The fronts from simulations (scheduler/direct_front.h): the grid planned over the campaign's
+// The fronts from simulations (stages/direct_front.h): the grid planned over the campaign's
 // box, its fronts equal to a brute-force non-dominated filter of the stored means, and the
 // check of a surrogate's front against them.
-#include "scheduler/direct_front.h"
+#include "stages/direct_front.h"
 
 #include <gtest/gtest.h>
 
@@ -9,10 +9,10 @@
 #include <set>
 
 #include "engine/analysis/pareto.h"
-#include "scheduler/stages.h"
+#include "stages/stages.h"
+#include "stages/testing/stage_fixture.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
-#include "tests/stage_fixture.h"
 
 namespace vida::scheduler {
 namespace {

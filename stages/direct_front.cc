@@ -1,4 +1,4 @@
-#include "scheduler/direct_front.h"
+#include "stages/direct_front.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -7,7 +7,7 @@
 
 #include "engine/analysis/pareto.h"
 #include "scheduler/campaign.h"
-#include "scheduler/stages.h"
+#include "stages/stages.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
 

@@ -8,7 +8,7 @@
 #include <random>
 
 #include "engine/analysis/fragility.h"
-#include "scheduler/stages.h"
+#include "stages/stages.h"
 #include "store/stage_tables.h"
 #include "store/store.h"
 
