@@ -32,8 +32,11 @@
 #include "scheduler/scheduler.h"
 #include "scheduler/status_summary.h"
 #include "stages/direct_front.h"
+#include "stages/fragility.h"
+#include "stages/ida.h"
+#include "stages/pareto.h"
 #include "stages/refinement.h"
-#include "stages/stages.h"
+#include "stages/surrogate.h"
 #include "stages/validation.h"
 #include "store/config_history.h"
 #include "store/lock.h"
@@ -448,7 +451,7 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st, const config:
     return e;
   };
   // The last run of the queue tells the workers the campaign is over: later stages may add jobs.
-  const bool more_jobs = stages.ida || scheduler::WantsDirectFront(stages) || stages.validation ||
+  const bool more_jobs = stages.ida || stages::WantsDirectFront(stages) || stages.validation ||
                          (stages.surrogate && stages.refine);
   auto r = run(/*final=*/!more_jobs);
   if (!r) return r;
@@ -462,10 +465,10 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st, const config:
   // The simulations that check the surrogate and the fronts, through the same workers: the
   // validation designs and the grid of the simulated fronts.
   {
-    auto v = scheduler::PlanValidation(st, stages);
+    auto v = stages::PlanValidation(st, stages);
     if (!v) return Error{"validation: " + v.error()};
     if (*v > 0) LogLine("stages", "validation: " + std::to_string(*v) + " new job(s)");
-    auto n = scheduler::PlanDirectFront(st, stages);
+    auto n = stages::PlanDirectFront(st, stages);
     if (!n) return Error{"pareto: " + n.error()};
     if (*n > 0)
       LogLine("stages", "pareto: " + std::to_string(*n) + " new job(s) on the simulated grid");
@@ -478,9 +481,9 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st, const config:
   }
   // The surrogate and its validation; again after each round of refinement.
   auto fit = [&]() -> Expected<bool> {
-    if (auto e = step("surrogate", scheduler::RunSurrogate(st, stages)); !e) return e;
+    if (auto e = step("surrogate", stages::RunSurrogate(st, stages)); !e) return e;
     if (!stages.validation) return true;
-    auto lines = scheduler::RunValidation(st, stages);
+    auto lines = stages::RunValidation(st, stages);
     if (!lines) return Error{"validation: " + lines.error()};
     for (const std::string& l : *lines) LogLine("stages", "validation, " + l);
     return true;
@@ -489,7 +492,7 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st, const config:
     if (auto e = fit(); !e) return e;
   if (stages.surrogate && stages.refine) {
     for (;;) {
-      auto round = scheduler::PlanRefinement(st, stages);
+      auto round = stages::PlanRefinement(st, stages);
       if (!round) return Error{"refinement: " + round.error()};
       char q2[32] = "n/a";
       if (round->q2) std::snprintf(q2, sizeof q2, "%.3f", *round->q2);
@@ -511,9 +514,9 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st, const config:
     }
   }
   if (stages.pareto && stages.surrogate)
-    if (auto e = step("pareto", scheduler::RunPareto(st, stages)); !e) return e;
-  if (scheduler::WantsDirectFront(stages)) {
-    auto lines = scheduler::RunDirectFront(st, stages);
+    if (auto e = step("pareto", stages::RunPareto(st, stages)); !e) return e;
+  if (stages::WantsDirectFront(stages)) {
+    auto lines = stages::RunDirectFront(st, stages);
     if (!lines) return Error{"pareto: " + lines.error()};
     for (const std::string& l : *lines) LogLine("stages", "simulated front, " + l);
   }
@@ -522,7 +525,7 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st, const config:
   if (stages.ida) {
     // A fixed grid plans every job at once; hunt-and-fill one run per record per round.
     for (int round = 1;; ++round) {
-      auto n = scheduler::PlanIda(st, stages);
+      auto n = stages::PlanIda(st, stages);
       if (!n) return Error{"ida: " + n.error()};
       if (*n == 0) break;
       LogLine("stages",
@@ -535,7 +538,7 @@ Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st, const config:
     if (auto e = run(/*final=*/true); !e) return e;
   }
   if (stages.fragility)
-    if (auto e = step("fragility", scheduler::RunFragility(st, stages)); !e) return e;
+    if (auto e = step("fragility", stages::RunFragility(st, stages)); !e) return e;
   return true;
 }
 
@@ -970,10 +973,10 @@ int Stage(const std::string& which, const StageCmd& o) {
   if (!stages) BadInput(stages.error());
   Expected<bool> r = true;
   if (which == "surrogate") {
-    r = scheduler::RunSurrogate(*st, *stages);
+    r = stages::RunSurrogate(*st, *stages);
     if (r && stages->validation) {
       // Against the validation simulations stored so far (`vida run` runs what is missing).
-      auto lines = scheduler::RunValidation(*st, *stages);
+      auto lines = stages::RunValidation(*st, *stages);
       if (!lines) {
         r = Error{lines.error()};
       } else {
@@ -981,10 +984,10 @@ int Stage(const std::string& which, const StageCmd& o) {
       }
     }
   } else if (which == "pareto") {
-    if (stages->surrogate) r = scheduler::RunPareto(*st, *stages);
-    if (r && scheduler::WantsDirectFront(*stages)) {
+    if (stages->surrogate) r = stages::RunPareto(*st, *stages);
+    if (r && stages::WantsDirectFront(*stages)) {
       // From the simulated grid stored so far (`vida run` on the campaign runs what is missing).
-      auto lines = scheduler::RunDirectFront(*st, *stages);
+      auto lines = stages::RunDirectFront(*st, *stages);
       if (!lines) {
         r = Error{lines.error()};
       } else {
@@ -994,7 +997,7 @@ int Stage(const std::string& which, const StageCmd& o) {
   } else if (which == "fragility") {
     if (!stages->fragility)
       BadInput((*camp)->config_path + ": stages.fragility: is not configured");
-    r = scheduler::RunFragility(*st, *stages);
+    r = stages::RunFragility(*st, *stages);
   } else {  // ida: plan, then run the jobs here with local workers
     if (!stages->ida) BadInput((*camp)->config_path + ": stages.ida: is not configured");
     zmq::context_t ctx(1);
@@ -1016,7 +1019,7 @@ int Stage(const std::string& which, const StageCmd& o) {
     g_view.store(&view);
     InstallSignals();
     for (int round = 1; r; ++round) {
-      auto n = scheduler::PlanIda(*st, *stages);
+      auto n = stages::PlanIda(*st, *stages);
       if (!n) BadInput(n.error());
       if (*n == 0) break;
       LogLine("stages",

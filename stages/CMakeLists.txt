@@ -1,6 +1,15 @@
 # vida_stages: the analysis chain after a campaign (surrogate, validation, refinement, fronts,
 # IDA, fragility). Above the queue (scheduler/) and the store; below the command line.
-add_library(vida_stages stages.cc validation.cc refinement.cc direct_front.cc)
+add_library(vida_stages
+  stage_points.cc
+  surrogate.cc
+  validation.cc
+  refinement.cc
+  pareto.cc
+  direct_front.cc
+  ida.cc
+  fragility.cc
+)
 target_include_directories(vida_stages PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida_stages PUBLIC vida_scheduler vida_store vida_config vida_engine)
 

@@ -7,11 +7,11 @@
 
 #include "engine/analysis/pareto.h"
 #include "scheduler/campaign.h"
-#include "stages/stages.h"
+#include "stages/surrogate.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
 
-namespace vida::scheduler {
+namespace vida::stages {
 
 namespace {
 
@@ -56,15 +56,16 @@ Expected<long> PlanDirectFront(store::Store& st, const config::StagesSpec& s) {
     return Error{"pareto: source simulations needs the campaign's records (it has none)"};
   const store::DesignBox& b = **box;
   const int ng = s.direct_grid[0], nc = s.direct_grid[1], ns = s.direct_grid[2];
-  const std::string prefix = JobIdPrefix(**camp);
-  JobInserter jobs(st);
+  const std::string prefix = scheduler::JobIdPrefix(**camp);
+  scheduler::JobInserter jobs(st);
   for (int i = 0; i < ng; ++i)
     for (int j = 0; j < nc; ++j)
       for (int k = 0; k < ns; ++k)
         for (const store::RecordRow& rec : *recs)
-          jobs.Add(StageJob(prefix, **camp, kStage, (static_cast<long>(i) * nc + j) * ns + k,
-                            "direct", rec, Along(b.gap_lo, b.gap_hi, i, ng),
-                            Along(b.cor_lo, b.cor_hi, j, nc), Along(b.sa_lo, b.sa_hi, k, ns)));
+          jobs.Add(scheduler::StageJob(
+              prefix, **camp, kStage, (static_cast<long>(i) * nc + j) * ns + k, "direct", rec,
+              Along(b.gap_lo, b.gap_hi, i, ng), Along(b.cor_lo, b.cor_hi, j, nc),
+              Along(b.sa_lo, b.sa_hi, k, ns)));
   auto added = jobs.Finish();
   if (!added) return added;
   if (auto f = st.Flush(); !f) return Error{f.error()};
@@ -164,4 +165,4 @@ Expected<std::vector<std::string>> RunDirectFront(store::Store& st, const config
   return log;
 }
 
-}  // namespace vida::scheduler
+}  // namespace vida::stages

@@ -12,7 +12,7 @@
 #include "config/campaign_config.h"
 #include "store/store.h"
 
-namespace vida::scheduler {
+namespace vida::stages {
 
 // True when the stages ask for the simulated fronts.
 inline bool WantsDirectFront(const config::StagesSpec& s) {
@@ -26,4 +26,4 @@ Expected<long> PlanDirectFront(store::Store& st, const config::StagesSpec& s);
 // surrogate stage has a model; returns one line per front for the log.
 Expected<std::vector<std::string>> RunDirectFront(store::Store& st, const config::StagesSpec& s);
 
-}  // namespace vida::scheduler
+}  // namespace vida::stages

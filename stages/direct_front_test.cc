@@ -9,12 +9,12 @@
 #include <set>
 
 #include "engine/analysis/pareto.h"
-#include "stages/stages.h"
+#include "stages/surrogate.h"
 #include "stages/testing/stage_fixture.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
 
-namespace vida::scheduler {
+namespace vida::stages {
 namespace {
 
 using store::JobRow;
@@ -192,4 +192,4 @@ TEST(Hypervolume, StaircaseOfTheFront) {
 }
 
 }  // namespace
-}  // namespace vida::scheduler
+}  // namespace vida::stages

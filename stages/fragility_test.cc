@@ -1,4 +1,4 @@
-// The fragility stage (scheduler::RunFragility) on synthetic IDA curves stored in a campaign
+// The fragility stage (stages::RunFragility) on synthetic IDA curves stored in a campaign
 // database: what it stores where a threshold is out of reach, automatic against explicit
 // thresholds, the bootstrap intervals and their overlap (docs/fragility.md).
 #include <gtest/gtest.h>
@@ -8,7 +8,7 @@
 #include <random>
 
 #include "engine/analysis/fragility.h"
-#include "stages/stages.h"
+#include "stages/fragility.h"
 #include "store/stage_tables.h"
 #include "store/store.h"
 
@@ -92,7 +92,7 @@ config::StagesSpec Spec(std::vector<double> thresholds) {
 TEST(FragilityStage, UnreachableThresholdsStoreNullAndCoverBelowOne) {
   // The largest count is 100 x 1.6 x 36 ~ 6000: thresholds 1e5 and 2e5 are never reached.
   auto st = Ida({1.0});
-  ASSERT_TRUE(scheduler::RunFragility(*st, Spec({100, 200, 400, 800, 1e5, 2e5})));
+  ASSERT_TRUE(stages::RunFragility(*st, Spec({100, 200, 400, 800, 1e5, 2e5})));
   auto fits = store::FragilityFits(*st);
   ASSERT_TRUE(fits) << fits.error();
   ASSERT_EQ(fits->size(), 6u);
@@ -181,7 +181,7 @@ TEST(FragilityStage, AutomaticThresholdsLieInsideTheIdaRange) {
   auto st = Ida({1.0, 0.5});
   config::StagesSpec spec = Spec({});
   spec.threshold_levels = 8;
-  ASSERT_TRUE(scheduler::RunFragility(*st, spec));
+  ASSERT_TRUE(stages::RunFragility(*st, spec));
   // The rule, recomputed from every record's largest count under each design (window 1: no
   // smoothing; the counts grow with Sa, so the largest is at the top level).
   const auto k = RecordFactors();
@@ -210,7 +210,7 @@ TEST(FragilityStage, AutomaticThresholdsLieInsideTheIdaRange) {
   EXPECT_EQ((*choice)[1].coverage, 1.0);
   EXPECT_TRUE((*choice)[1].chosen);  // half the impacts: the smaller volume
   // Explicit thresholds are used as given.
-  ASSERT_TRUE(scheduler::RunFragility(*st, Spec({150, 300, 450})));
+  ASSERT_TRUE(stages::RunFragility(*st, Spec({150, 300, 450})));
   fits = store::FragilityFits(*st);
   ASSERT_EQ(fits->size(), 6u);
   EXPECT_EQ((*fits)[0].threshold, 150);
@@ -223,7 +223,7 @@ TEST(FragilityStage, TheChoiceSaysWhenIntervalsOverlap) {
   // interval is clear of the others'; with design 2 gone, 0 and 1 overlap.
   auto st = Ida({1.0, 1.02, 0.33});
   const auto spec = Spec({100, 200, 300, 400, 500});
-  ASSERT_TRUE(scheduler::RunFragility(*st, spec));
+  ASSERT_TRUE(stages::RunFragility(*st, spec));
   auto choice = store::DesignChoices(*st);
   ASSERT_TRUE(choice);
   ASSERT_EQ(choice->size(), 3u);
@@ -235,10 +235,10 @@ TEST(FragilityStage, TheChoiceSaysWhenIntervalsOverlap) {
   EXPECT_EQ((*choice)[0].smallest_share, 0.0);
   const auto first = *choice;
   // Seeded: a re-run stores the same intervals.
-  ASSERT_TRUE(scheduler::RunFragility(*st, spec));
+  ASSERT_TRUE(stages::RunFragility(*st, spec));
   EXPECT_EQ(store::DesignChoices(*st)->at(2).volume_lo, first[2].volume_lo);
   auto close = Ida({1.0, 1.02});
-  ASSERT_TRUE(scheduler::RunFragility(*close, spec));
+  ASSERT_TRUE(stages::RunFragility(*close, spec));
   choice = store::DesignChoices(*close);
   ASSERT_TRUE(choice);
   EXPECT_TRUE((*choice)[0].chosen);  // design 1 has 2 % more impacts
@@ -255,7 +255,7 @@ TEST(FragilityStage, AResampleWithoutAVolumeDoesNotCountAgainstItsDesign) {
   // draw too few of them to fit it. Where it has a volume it is the smaller one; the
   // resamples where it has none do not compare the designs.
   auto st = Ida({1.0, 0.3});
-  ASSERT_TRUE(scheduler::RunFragility(*st, Spec({1200, 1300, 1400})));
+  ASSERT_TRUE(stages::RunFragility(*st, Spec({1200, 1300, 1400})));
   auto choice = store::DesignChoices(*st);
   ASSERT_TRUE(choice);
   ASSERT_TRUE((*choice)[1].chosen);
@@ -271,7 +271,7 @@ TEST(FragilityStage, ADesignWithoutAFittedCellHasNoVolumeAndIsNotChosen) {
   auto st = Ida({1.0, 0.01});
   auto spec = Spec({1000, 2000, 3000});
   spec.bootstrap = 0;
-  ASSERT_TRUE(scheduler::RunFragility(*st, spec));
+  ASSERT_TRUE(stages::RunFragility(*st, spec));
   auto choice = store::DesignChoices(*st);
   ASSERT_TRUE(choice);
   EXPECT_TRUE((*choice)[0].chosen);

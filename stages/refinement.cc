@@ -6,10 +6,10 @@
 
 #include "engine/analysis/pareto.h"
 #include "scheduler/campaign.h"
-#include "stages/stages.h"
+#include "stages/surrogate.h"
 #include "store/reads.h"
 
-namespace vida::scheduler {
+namespace vida::stages {
 
 namespace {
 
@@ -117,12 +117,12 @@ Expected<store::RefinementRow> PlanRefinement(store::Store& st, const config::St
   auto last = store::MaxDesignPoint(st, "campaign");
   if (!last) return Error{last.error()};
   long next = last->value_or(-1) + 1;
-  const std::string prefix = JobIdPrefix(**camp);
-  JobInserter jobs(st);
+  const std::string prefix = scheduler::JobIdPrefix(**camp);
+  scheduler::JobInserter jobs(st);
   for (const size_t i : chosen) {
     for (const store::RecordRow& rec : *recs)
-      jobs.Add(
-          StageJob(prefix, **camp, "campaign", next, "refine", rec, xs[i](0), xs[i](1), xs[i](2)));
+      jobs.Add(scheduler::StageJob(prefix, **camp, "campaign", next, "refine", rec, xs[i](0),
+                                   xs[i](1), xs[i](2)));
     ++next;
   }
   auto added = jobs.Finish();
@@ -134,4 +134,4 @@ Expected<store::RefinementRow> PlanRefinement(store::Store& st, const config::St
   return row;
 }
 
-}  // namespace vida::scheduler
+}  // namespace vida::stages

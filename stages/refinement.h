@@ -22,10 +22,10 @@
 #include "store/stage_tables.h"
 #include "store/store.h"
 
-namespace vida::scheduler {
+namespace vida::stages {
 
 // Judges the current surrogate and, unless the target or the budget is reached, inserts the
 // next round's jobs. Returns the round (added 0 and `stop` set when refinement ends).
 Expected<store::RefinementRow> PlanRefinement(store::Store& st, const config::StagesSpec& s);
 
-}  // namespace vida::scheduler
+}  // namespace vida::stages

@@ -1,7 +1,8 @@
-// The surrogate and pareto stages (stages/stages.h) on a campaign database built through the
-// store's own writers, whose counts span 0..~10^4 across the CCD: no negative count anywhere in
-// pareto_grid, Q^2 and the transform stored for each output, the model rebuilt exactly from its
-// row; the surrogate_models columns added to a database of an older vida; the `surrogate:` keys.
+// The surrogate and pareto stages (stages/surrogate.h, stages/pareto.h) on a campaign database
+// built through the store's own writers, whose counts span 0..~10^4 across the CCD: no negative
+// count anywhere in pareto_grid, Q^2 and the transform stored for each output, the model rebuilt
+// exactly from its row; the surrogate_models columns added to a database of an older vida; the
+// `surrogate:` keys.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,13 +11,14 @@
 
 #include "config/campaign_config.h"
 #include "engine/design/design.h"
-#include "stages/stages.h"
+#include "stages/pareto.h"
+#include "stages/surrogate.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
 #include "store/store.h"
 #include "tests/raw_sql.h"
 
-namespace vida::scheduler {
+namespace vida::stages {
 namespace {
 
 std::string File(const std::string& name) {
@@ -329,4 +331,4 @@ TEST(SurrogateConfig, DefaultsAndKeyedFaults) {
 }
 
 }  // namespace
-}  // namespace vida::scheduler
+}  // namespace vida::stages

@@ -6,11 +6,12 @@
 #include "engine/design/design.h"
 #include "engine/surrogate/transform.h"
 #include "scheduler/campaign.h"
-#include "stages/stages.h"
+#include "stages/stage_points.h"
+#include "stages/surrogate.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
 
-namespace vida::scheduler {
+namespace vida::stages {
 
 namespace {
 
@@ -58,12 +59,12 @@ Expected<long> PlanValidation(store::Store& st, const config::StagesSpec& s) {
   const auto points =
       design::MaximinLatinHypercube({b.gap_lo, b.gap_hi}, {b.cor_lo, b.cor_hi}, {b.sa_lo, b.sa_hi},
                                     s.validation_points, s.validation_seed);
-  const std::string prefix = JobIdPrefix(**camp);
-  JobInserter jobs(st);
+  const std::string prefix = scheduler::JobIdPrefix(**camp);
+  scheduler::JobInserter jobs(st);
   for (size_t p = 0; p < points.size(); ++p)
     for (const store::RecordRow& rec : *recs)
-      jobs.Add(StageJob(prefix, **camp, kStage, static_cast<long>(p), "lhs", rec, points[p].gap,
-                        points[p].cor, points[p].sa));
+      jobs.Add(scheduler::StageJob(prefix, **camp, kStage, static_cast<long>(p), "lhs", rec,
+                                   points[p].gap, points[p].cor, points[p].sa));
   auto added = jobs.Finish();
   if (!added) return added;
   if (auto f = st.Flush(); !f) return Error{f.error()};
@@ -139,4 +140,4 @@ Expected<std::vector<std::string>> RunValidation(store::Store& st, const config:
   return log;
 }
 
-}  // namespace vida::scheduler
+}  // namespace vida::stages

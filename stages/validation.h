@@ -18,7 +18,7 @@
 #include "config/campaign_config.h"
 #include "store/store.h"
 
-namespace vida::scheduler {
+namespace vida::stages {
 
 // The Q^2 and coverage below which the validation warns.
 inline constexpr double kWarnQ2 = 0.5;
@@ -31,4 +31,4 @@ Expected<long> PlanValidation(store::Store& st, const config::StagesSpec& s);
 // output for the log, "WARNING: ..." first on a line that warns.
 Expected<std::vector<std::string>> RunValidation(store::Store& st, const config::StagesSpec& s);
 
-}  // namespace vida::scheduler
+}  // namespace vida::stages

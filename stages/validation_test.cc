@@ -9,12 +9,12 @@
 
 #include "engine/design/design.h"
 #include "stages/refinement.h"
-#include "stages/stages.h"
+#include "stages/surrogate.h"
 #include "stages/testing/stage_fixture.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
 
-namespace vida::scheduler {
+namespace vida::stages {
 namespace {
 
 std::vector<std::array<double, 3>> Ccd() {
@@ -111,9 +111,9 @@ TEST(Validation, ARidgeTheCcdCannotSeeIsWarnedAbout) {
 }
 
 }  // namespace
-}  // namespace vida::scheduler
+}  // namespace vida::stages
 
-namespace vida::scheduler {
+namespace vida::stages {
 namespace {
 
 // The smaller validation Q^2 of the two outputs (fitted space).
@@ -178,4 +178,4 @@ TEST(Refinement, RaisesTheValidationQ2OnARidgeAndStopsAtTheBudget) {
 }
 
 }  // namespace
-}  // namespace vida::scheduler
+}  // namespace vida::stages

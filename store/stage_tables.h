@@ -1,4 +1,4 @@
-// The tables the analysis stages write and `vida report` reads (stages/stages.h says which
+// The tables the analysis stages write and `vida report` reads (the headers of stages/ say which
 // stage writes which), as structs. Each Replace* rewrites its whole table inside the store's
 // open transaction (committed by Store::Flush), so a stage re-run alone leaves no stale rows;
 // each read returns every row in a stated order, or the error.

@@ -1,306 +1,21 @@
-#include "stages/stages.h"
+#include "stages/fragility.h"
 
 #include <algorithm>
-#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <map>
 #include <optional>
 #include <set>
-#include <tuple>
+#include <string>
+#include <vector>
 
 #include "engine/analysis/fragility.h"
-#include "engine/analysis/ida.h"
-#include "engine/analysis/pareto.h"
 #include "engine/common/format.h"
-#include "scheduler/campaign.h"
+#include "stages/ida.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
 
-namespace vida::scheduler {
-
-namespace {
-
-std::vector<double> Std(const Vec& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
-Vec FromStd(const std::vector<double>& v) {
-  return Eigen::Map<const Vec>(v.data(), static_cast<Index>(v.size()));
-}
-
-Error NotRecorded(const std::string& edp) {
-  return Error{"fragility.edp: " + edp +
-               " is not recorded for some IDA runs (a database of vida-engine 0.1, before the "
-               "demand measures): choose n_imp, max_abs_disp or o1, or re-run the campaign"};
-}
-
-}  // namespace
-
-Expected<StagePoints> StagePointValues(store::Store& st, const std::string& stage) {
-  auto rows = store::StageResults(st, stage);
-  if (!rows) return Error{rows.error()};
-  std::vector<Vec> xs;
-  StagePoints c;
-  std::optional<long> last;
-  for (const store::PointResult& r : *rows) {
-    if (last != r.design_point) {
-      xs.push_back((Vec(3) << r.gap_m, r.cor, r.sa_g).finished());
-      c.o1.emplace_back();
-      c.o2.emplace_back();
-      last = r.design_point;
-    }
-    c.o1.back().push_back(r.o1);
-    c.o2.back().push_back(static_cast<double>(r.n_imp));
-  }
-  c.x.resize(static_cast<Index>(xs.size()), 3);
-  for (size_t i = 0; i < xs.size(); ++i) c.x.row(static_cast<Index>(i)) = xs[i].transpose();
-  return c;
-}
-
-namespace {
-
-// One output's model for RunSurrogate: the mean of the transformed per-record values of each
-// point, fitted by stochastic Kriging with their sampling variances (docs/surrogate.md), or by
-// deterministic Kriging when `stochastic` is off or no point has two records. Appends each
-// point's leave-one-out check to `loo`.
-Expected<store::SurrogateModelRow> FitOutput(const std::string& name, const Mat& x,
-                                             const std::vector<std::vector<double>>& per_point,
-                                             const std::string& transform, bool stochastic,
-                                             const surrogate::KrigingOptions& o,
-                                             std::vector<store::ValidationPointRow>& loo) {
-  const surrogate::Transform t = surrogate::TransformFromName(transform).value();
-  auto v = surrogate::TransformedPointValues(per_point, t);
-  if (!v) return Error{"surrogate (" + name + "): " + v.error()};
-  const bool noisy = stochastic && v->noise.size() > 0;
-  auto m = noisy ? surrogate::KrigingModel::Fit(x, v->mean, v->noise, o)
-                 : surrogate::KrigingModel::Fit(x, v->mean, o);
-  if (!m) return Error{"surrogate (" + name + "): " + m.error()};
-  const surrogate::TransformedModel tm(*m, t);
-  store::SurrogateModelRow row;
-  row.output = name;
-  row.trend = surrogate::Name(m->trend());
-  row.kernel = surrogate::Name(m->kernel());
-  row.theta = Std(m->theta());
-  row.nugget = m->nugget();
-  row.sigma2 = m->sigma2();
-  row.beta = Std(m->beta());
-  row.lower = Std(m->lower());
-  row.upper = Std(m->upper());
-  for (Index i = 0; i < x.rows(); ++i) row.inputs.push_back(Std(x.row(i).transpose()));
-  row.outputs = Std(v->mean);
-  row.neg_log_likelihood = m->neg_log_likelihood();
-  row.loo_mse = m->loo_mse();
-  row.q2 = m->q2();
-  row.points = static_cast<long>(x.rows());
-  row.transform = surrogate::Name(t);
-  row.back_transform = "median";
-  if (m->stochastic()) row.noise = Std(m->noise());
-  row.q2_original = tm.q2_original();
-  const std::vector<surrogate::TransformedModel::LooPoint> points = tm.LeaveOneOut();
-  for (size_t i = 0; i < points.size(); ++i) {
-    const auto& p = points[i];
-    const auto r = static_cast<Index>(i);
-    loo.push_back({name, x(r, 0), x(r, 1), x(r, 2), static_cast<long>(per_point[i].size()), p.value,
-                   p.predicted, p.lower, p.upper});
-  }
-  return row;
-}
-
-}  // namespace
-
-Expected<bool> RunSurrogate(store::Store& st, const config::StagesSpec& s) {
-  auto c = StagePointValues(st, "campaign");
-  if (!c) return Error{c.error()};
-  if (c->x.rows() < 2) return Error{"surrogate: the campaign has no design-point means yet"};
-  surrogate::KrigingOptions o;
-  o.trend = surrogate::TrendFromName(s.trend).value();
-  o.kernel = surrogate::KernelFromName(s.kernel).value();
-  o.nugget = s.nugget;
-  o.starts = s.starts;
-  std::vector<store::SurrogateModelRow> models;
-  std::vector<store::ValidationPointRow> loo;
-  for (const auto& [name, values, transform] :
-       {std::tuple{"o1", &c->o1, &s.o1_transform}, {"o2", &c->o2, &s.transform}}) {
-    auto row = FitOutput(name, c->x, *values, *transform, s.stochastic, o, loo);
-    if (!row) return Error{row.error()};
-    models.push_back(std::move(row).value());
-  }
-  if (auto r = store::ReplaceSurrogateModels(st, models); !r) return r;
-  if (auto r = store::ReplaceLooPoints(st, loo); !r) return r;
-  return st.Flush();
-}
-
-Expected<surrogate::TransformedModel> LoadSurrogate(store::Store& st, const std::string& output) {
-  auto row = store::SurrogateModel(st, output);
-  if (!row) return Error{row.error()};
-  if (!*row) return Error{"no surrogate model for " + output + ": run the surrogate stage first"};
-  const store::SurrogateModelRow& r = **row;
-  Mat x(static_cast<Index>(r.inputs.size()), 3);
-  for (size_t i = 0; i < r.inputs.size(); ++i) {
-    if (r.inputs[i].size() != 3)
-      return Error{st.path() + ": surrogate_models: an input that is not (gap, COR, Sa)"};
-    x.row(static_cast<Index>(i)) = FromStd(r.inputs[i]).transpose();
-  }
-  auto trend = surrogate::TrendFromName(r.trend);
-  auto kernel = surrogate::KernelFromName(r.kernel);
-  if (!trend || !kernel) return Error{"surrogate_models: unknown trend or kernel"};
-  auto transform = surrogate::TransformFromName(r.transform);
-  if (!transform) return Error{st.path() + ": surrogate_models.transform: " + transform.error()};
-  if (r.back_transform != "median")
-    return Error{st.path() + ": surrogate_models.back_transform: unknown '" + r.back_transform +
-                 "' (median)"};
-  auto m = r.noise ? surrogate::KrigingModel::WithHyperparameters(
-                         x, FromStd(r.outputs), *trend, *kernel, FromStd(r.theta), r.nugget,
-                         FromStd(r.lower), FromStd(r.upper), FromStd(*r.noise), r.sigma2)
-                   : surrogate::KrigingModel::WithHyperparameters(
-                         x, FromStd(r.outputs), *trend, *kernel, FromStd(r.theta), r.nugget,
-                         FromStd(r.lower), FromStd(r.upper));
-  if (!m) return Error{st.path() + ": surrogate_models (" + output + "): " + m.error()};
-  return surrogate::TransformedModel(std::move(m).value(), *transform);
-}
-
-Expected<bool> RunPareto(store::Store& st, const config::StagesSpec& s) {
-  auto m1 = LoadSurrogate(st, "o1");
-  if (!m1) return Error{m1.error()};
-  auto m2 = LoadSurrogate(st, "o2");
-  if (!m2) return Error{m2.error()};
-  const Vec lo = m1->lower(), hi = m1->upper();
-  const int g = s.grid;
-  auto at = [&](int k, int i) { return lo(k) + (hi(k) - lo(k)) * i / (g - 1); };
-  std::vector<double> o1, o2;
-  std::vector<Vec> pts;
-  std::vector<store::ParetoGridRow> grid;
-  for (int i = 0; i < g; ++i)
-    for (int j = 0; j < g; ++j)
-      for (int k = 0; k < g; ++k) {
-        const Vec p = (Vec(3) << at(0, i), at(1, j), at(2, k)).finished();
-        const auto a = m1->Predict(p), b = m2->Predict(p);
-        o1.push_back(a.mean);
-        o2.push_back(b.mean);
-        pts.push_back(p);
-        grid.push_back({p(0), p(1), p(2), a.mean, b.mean, a.variance, b.variance});
-      }
-  std::vector<store::ParetoFrontRow> fronts;
-  const auto front = analysis::ParetoFront(o1, o2);
-  for (size_t r = 0; r < front.size(); ++r) {
-    const Vec& p = pts[front[r]];
-    fronts.push_back({store::FrontKind::kGlobal, std::nullopt, static_cast<long>(r), p(0), p(1),
-                      p(2), o1[front[r]], o2[front[r]]});
-  }
-  std::vector<double> levels = s.sa_levels;
-  if (levels.empty())
-    for (int k = 0; k < 5; ++k) levels.push_back(lo(2) + (hi(2) - lo(2)) * k / 4.0);
-  for (double sa : levels) {
-    std::vector<double> a, b;
-    std::vector<Vec> q;
-    for (int i = 0; i < g; ++i)
-      for (int j = 0; j < g; ++j) {
-        const Vec p = (Vec(3) << at(0, i), at(1, j), sa).finished();
-        a.push_back(m1->Predict(p).mean);
-        b.push_back(m2->Predict(p).mean);
-        q.push_back(p);
-      }
-    const auto f = analysis::ParetoFront(a, b);
-    for (size_t r = 0; r < f.size(); ++r)
-      fronts.push_back({store::FrontKind::kSa, sa, static_cast<long>(r), q[f[r]](0), q[f[r]](1), sa,
-                        a[f[r]], b[f[r]]});
-  }
-  if (auto r = store::ReplaceParetoGrid(st, grid); !r) return r;
-  if (auto r = store::ReplaceParetoFronts(st, fronts); !r) return r;
-  return st.Flush();
-}
-
-Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
-  auto camp = st.Campaign();
-  if (!camp) return Error{camp.error()};
-  if (!*camp) return Error{"ida: no campaign in the database"};
-  std::vector<std::pair<double, double>> designs = s.designs;
-  std::string source = "config";
-  if (designs.empty()) {
-    // `pick` designs spread along the global front (ordered by O2), distinct in (gap, COR): the
-    // simulated front when the fronts come from simulations only, else the surrogate's.
-    const bool simulated = s.front_source == config::StagesSpec::FrontSource::kSimulations;
-    std::vector<store::ParetoFrontRow> f;
-    if (simulated) {
-      auto d = store::DirectFront(st);
-      if (!d) return Error{d.error()};
-      f.assign(d->begin(), d->end());
-    } else {
-      auto p = store::ParetoFronts(st);
-      if (!p) return Error{p.error()};
-      f = std::move(p).value();
-    }
-    std::vector<std::pair<double, double>> all;
-    std::set<std::pair<double, double>> seen;
-    for (const store::ParetoFrontRow& r : f) {
-      if (r.front != store::FrontKind::kGlobal) continue;
-      const std::pair<double, double> d{r.gap_m, r.cor};
-      if (seen.insert(d).second) all.push_back(d);
-    }
-    if (all.empty()) return Error{"ida: the Pareto front is empty: run the pareto stage first"};
-    const size_t n = std::min<size_t>(static_cast<size_t>(s.pick), all.size());
-    for (size_t k = 0; k < n; ++k)
-      designs.push_back(all[n == 1 ? 0 : k * (all.size() - 1) / (n - 1)]);
-    source = "pareto front";
-  }
-  auto recs = store::Records(st);
-  if (!recs) return Error{recs.error()};
-  std::vector<store::RecordRow> chosen;
-  for (const store::RecordRow& r : *recs)
-    if (s.ida_records.empty() ||
-        std::find(s.ida_records.begin(), s.ida_records.end(), r.name) != s.ida_records.end())
-      chosen.push_back(r);
-  if (chosen.empty())
-    return Error{"ida: none of the records named in stages.ida.records is in the campaign"};
-  // A design is its (gap, COR): ida_curves joins the runs to ida_designs on it, so one listed
-  // twice would show each run twice.
-  std::set<std::pair<double, double>> distinct;
-  for (const auto& d : designs) {
-    if (distinct.insert(d).second) continue;
-    char b[96];
-    std::snprintf(b, sizeof b, "ida: the design gap %g m, COR %g is listed twice", d.first,
-                  d.second);
-    return Error{b};
-  }
-  std::vector<store::IdaDesignRow> design_rows;
-  for (size_t d = 0; d < designs.size(); ++d)
-    design_rows.push_back({static_cast<long>(d), designs[d].first, designs[d].second, source});
-  if (auto r = store::ReplaceIdaDesigns(st, design_rows); !r) return Error{r.error()};
-  JobInserter jobs(st);
-  const std::string prefix = JobIdPrefix(**camp);
-  const std::string edp = s.fragility ? s.edp : "n_imp";
-  for (size_t d = 0; d < designs.size(); ++d) {
-    for (const store::RecordRow& rec : chosen) {
-      std::vector<double> levels = s.ida_sa;
-      if (s.hunt_fill) {
-        // One more run per record and round, from what this record's curve shows so far;
-        // nothing while one of its runs is still pending.
-        auto open = store::OpenIdaJobs(st, designs[d].first, designs[d].second, rec.hash);
-        if (!open) return Error{open.error()};
-        if (*open != 0) continue;
-        auto runs = store::IdaCurve(st, designs[d].first, designs[d].second, rec.hash);
-        if (!runs) return Error{runs.error()};
-        std::vector<std::pair<double, double>> pts;
-        for (const store::IdaPoint& p : *runs) {
-          const std::optional<double> v = store::EdpValue(p, edp);
-          if (!v) return NotRecorded(edp);
-          pts.emplace_back(p.sa_g, *v);
-        }
-        levels.clear();
-        if (auto next = analysis::NextIntensity(pts, s.hunt)) levels.push_back(*next);
-      }
-      // Each level in the campaign's intensity measure: the record is scaled to it. The design
-      // number is informative only: a stored job keeps the number it was first planned under,
-      // and the design is identified by (gap, COR) (store/schema.sql.h, ida_curves).
-      for (double level : levels)
-        jobs.Add(StageJob(prefix, **camp, "ida", static_cast<long>(d),
-                          s.hunt_fill ? "hunt_fill" : "ida", rec, designs[d].first,
-                          designs[d].second, level));
-    }
-  }
-  auto added = jobs.Finish();
-  if (!added) return added;
-  if (auto f = st.Flush(); !f) return Error{f.error()};
-  return added;
-}
+namespace vida::stages {
 
 namespace {
 
@@ -389,7 +104,7 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
     for (const store::IdaPoint& p : *curves) {
       if (p.design != d.design) continue;
       const std::optional<double> v = store::EdpValue(p, s.edp);
-      if (!v) return NotRecorded(s.edp);
+      if (!v) return EdpNotRecorded(s.edp);
       per_record[p.record_hash].first.push_back(p.sa_g);
       per_record[p.record_hash].second.push_back(*v);
       levels.insert(p.sa_g);
@@ -584,4 +299,4 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
   return st.Flush();
 }
 
-}  // namespace vida::scheduler
+}  // namespace vida::stages

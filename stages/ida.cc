@@ -1,0 +1,117 @@
+#include "stages/ida.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <optional>
+#include <set>
+#include <utility>
+#include <vector>
+
+#include "engine/analysis/ida.h"
+#include "scheduler/campaign.h"
+#include "store/reads.h"
+#include "store/stage_tables.h"
+
+namespace vida::stages {
+
+Error EdpNotRecorded(const std::string& edp) {
+  return Error{"fragility.edp: " + edp +
+               " is not recorded for some IDA runs (a database of vida-engine 0.1, before the "
+               "demand measures): choose n_imp, max_abs_disp or o1, or re-run the campaign"};
+}
+
+Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
+  auto camp = st.Campaign();
+  if (!camp) return Error{camp.error()};
+  if (!*camp) return Error{"ida: no campaign in the database"};
+  std::vector<std::pair<double, double>> designs = s.designs;
+  std::string source = "config";
+  if (designs.empty()) {
+    // `pick` designs spread along the global front (ordered by O2), distinct in (gap, COR): the
+    // simulated front when the fronts come from simulations only, else the surrogate's.
+    const bool simulated = s.front_source == config::StagesSpec::FrontSource::kSimulations;
+    std::vector<store::ParetoFrontRow> f;
+    if (simulated) {
+      auto d = store::DirectFront(st);
+      if (!d) return Error{d.error()};
+      f.assign(d->begin(), d->end());
+    } else {
+      auto p = store::ParetoFronts(st);
+      if (!p) return Error{p.error()};
+      f = std::move(p).value();
+    }
+    std::vector<std::pair<double, double>> all;
+    std::set<std::pair<double, double>> seen;
+    for (const store::ParetoFrontRow& r : f) {
+      if (r.front != store::FrontKind::kGlobal) continue;
+      const std::pair<double, double> d{r.gap_m, r.cor};
+      if (seen.insert(d).second) all.push_back(d);
+    }
+    if (all.empty()) return Error{"ida: the Pareto front is empty: run the pareto stage first"};
+    const size_t n = std::min<size_t>(static_cast<size_t>(s.pick), all.size());
+    for (size_t k = 0; k < n; ++k)
+      designs.push_back(all[n == 1 ? 0 : k * (all.size() - 1) / (n - 1)]);
+    source = "pareto front";
+  }
+  auto recs = store::Records(st);
+  if (!recs) return Error{recs.error()};
+  std::vector<store::RecordRow> chosen;
+  for (const store::RecordRow& r : *recs)
+    if (s.ida_records.empty() ||
+        std::find(s.ida_records.begin(), s.ida_records.end(), r.name) != s.ida_records.end())
+      chosen.push_back(r);
+  if (chosen.empty())
+    return Error{"ida: none of the records named in stages.ida.records is in the campaign"};
+  // A design is its (gap, COR): ida_curves joins the runs to ida_designs on it, so one listed
+  // twice would show each run twice.
+  std::set<std::pair<double, double>> distinct;
+  for (const auto& d : designs) {
+    if (distinct.insert(d).second) continue;
+    char b[96];
+    std::snprintf(b, sizeof b, "ida: the design gap %g m, COR %g is listed twice", d.first,
+                  d.second);
+    return Error{b};
+  }
+  std::vector<store::IdaDesignRow> design_rows;
+  for (size_t d = 0; d < designs.size(); ++d)
+    design_rows.push_back({static_cast<long>(d), designs[d].first, designs[d].second, source});
+  if (auto r = store::ReplaceIdaDesigns(st, design_rows); !r) return Error{r.error()};
+  scheduler::JobInserter jobs(st);
+  const std::string prefix = scheduler::JobIdPrefix(**camp);
+  const std::string edp = s.fragility ? s.edp : "n_imp";
+  for (size_t d = 0; d < designs.size(); ++d) {
+    for (const store::RecordRow& rec : chosen) {
+      std::vector<double> levels = s.ida_sa;
+      if (s.hunt_fill) {
+        // One more run per record and round, from what this record's curve shows so far;
+        // nothing while one of its runs is still pending.
+        auto open = store::OpenIdaJobs(st, designs[d].first, designs[d].second, rec.hash);
+        if (!open) return Error{open.error()};
+        if (*open != 0) continue;
+        auto runs = store::IdaCurve(st, designs[d].first, designs[d].second, rec.hash);
+        if (!runs) return Error{runs.error()};
+        std::vector<std::pair<double, double>> pts;
+        for (const store::IdaPoint& p : *runs) {
+          const std::optional<double> v = store::EdpValue(p, edp);
+          if (!v) return EdpNotRecorded(edp);
+          pts.emplace_back(p.sa_g, *v);
+        }
+        levels.clear();
+        if (auto next = analysis::NextIntensity(pts, s.hunt)) levels.push_back(*next);
+      }
+      // Each level in the campaign's intensity measure: the record is scaled to it. The design
+      // number is informative only: a stored job keeps the number it was first planned under,
+      // and the design is identified by (gap, COR) (store/schema.sql.h, ida_curves).
+      for (double level : levels)
+        jobs.Add(scheduler::StageJob(prefix, **camp, "ida", static_cast<long>(d),
+                                     s.hunt_fill ? "hunt_fill" : "ida", rec, designs[d].first,
+                                     designs[d].second, level));
+    }
+  }
+  auto added = jobs.Finish();
+  if (!added) return added;
+  if (auto f = st.Flush(); !f) return Error{f.error()};
+  return added;
+}
+
+}  // namespace vida::stages

@@ -1,0 +1,30 @@
+#include "stages/stage_points.h"
+
+#include <optional>
+
+#include "store/reads.h"
+
+namespace vida::stages {
+
+Expected<StagePoints> StagePointValues(store::Store& st, const std::string& stage) {
+  auto rows = store::StageResults(st, stage);
+  if (!rows) return Error{rows.error()};
+  std::vector<Vec> xs;
+  StagePoints c;
+  std::optional<long> last;
+  for (const store::PointResult& r : *rows) {
+    if (last != r.design_point) {
+      xs.push_back((Vec(3) << r.gap_m, r.cor, r.sa_g).finished());
+      c.o1.emplace_back();
+      c.o2.emplace_back();
+      last = r.design_point;
+    }
+    c.o1.back().push_back(r.o1);
+    c.o2.back().push_back(static_cast<double>(r.n_imp));
+  }
+  c.x.resize(static_cast<Index>(xs.size()), 3);
+  for (size_t i = 0; i < xs.size(); ++i) c.x.row(static_cast<Index>(i)) = xs[i].transpose();
+  return c;
+}
+
+}  // namespace vida::stages
