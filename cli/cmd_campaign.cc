@@ -31,13 +31,8 @@
 #include "scheduler/campaign.h"
 #include "scheduler/scheduler.h"
 #include "scheduler/status_summary.h"
-#include "stages/direct_front.h"
-#include "stages/fragility.h"
-#include "stages/ida.h"
-#include "stages/pareto.h"
-#include "stages/refinement.h"
-#include "stages/surrogate.h"
-#include "stages/validation.h"
+#include "stages/pipeline.h"
+#include "stages/stage_plan.h"
 #include "store/config_history.h"
 #include "store/lock.h"
 #include "store/reads.h"
@@ -392,7 +387,7 @@ scheduler::SchedulerOptions Options(const scheduler::PreparedCampaign& c, const 
   return o;
 }
 
-int Finish(store::Store& st, const Expected<bool>& run) {
+int Finish(store::Store& st, const vida::Status& run) {
   if (!run) {
     LogLine("scheduler", "stopped: " + run.error());
     return kRunFailed;
@@ -426,120 +421,18 @@ int Finish(store::Store& st, const Expected<bool>& run) {
   return kOk;
 }
 
-// The campaign, then the stages its config asks for: surrogate, Pareto, IDA jobs through the
-// same scheduler and workers, fragility.
-Expected<bool> Pipeline(scheduler::Scheduler& s, store::Store& st, const config::StagesSpec& stages,
-                        ProgressView* view) {
-  // Each run of the queue gets its own progress line (and ETA).
-  auto begin = [&](const std::string& stage) {
-    if (view) view->Begin(stage, s.progress());
-  };
-  // The campaign's line counts the jobs this run has to do: a resumed or grown campaign's
-  // stored results are not this run's progress.
+// The hooks of the chain of stages: they log as "vida stages: ..."; each run of the queue gets
+// its own progress line on `view` (null: none), ended after the run (the stages print below it).
+stages::PipelineHooks ChainHooks(ProgressView* view) {
+  stages::PipelineHooks h;
+  h.log = [](const std::string& line) { LogLine("stages", line); };
   if (view) {
-    auto c = st.Counts();
-    if (!c) return Error{c.error()};
-    scheduler::Progress at;
-    at.done = c->done;
-    at.failed = c->failed;
-    view->Begin("campaign", at);
+    h.begin = [view](const std::string& name, const scheduler::Progress& at) {
+      view->Begin(name, at);
+    };
+    h.end = [view] { view->End(); };
   }
-  // A run of the queue, its progress line ended after it (the stages print below it).
-  auto run = [&](bool final) {
-    Expected<bool> e = s.Run(final);
-    if (view) view->End();
-    return e;
-  };
-  // The last run of the queue tells the workers the campaign is over: later stages may add jobs.
-  const bool more_jobs = stages.ida || stages::WantsDirectFront(stages) || stages.validation ||
-                         (stages.surrogate && stages.refine);
-  auto r = run(/*final=*/!more_jobs);
-  if (!r) return r;
-  const scheduler::Progress p = s.progress();
-  if (p.done + p.failed < p.total) return true;  // stopped early: the stages wait
-  auto step = [](const std::string& name, Expected<bool> e) -> Expected<bool> {
-    if (!e) return Error{name + ": " + e.error()};
-    LogLine("stages", name + " done");
-    return true;
-  };
-  // The simulations that check the surrogate and the fronts, through the same workers: the
-  // validation designs and the grid of the simulated fronts.
-  {
-    auto v = stages::PlanValidation(st, stages);
-    if (!v) return Error{"validation: " + v.error()};
-    if (*v > 0) LogLine("stages", "validation: " + std::to_string(*v) + " new job(s)");
-    auto n = stages::PlanDirectFront(st, stages);
-    if (!n) return Error{"pareto: " + n.error()};
-    if (*n > 0)
-      LogLine("stages", "pareto: " + std::to_string(*n) + " new job(s) on the simulated grid");
-    if (*v + *n > 0) {
-      begin(*v > 0 ? "validation" : "pareto");
-      if (auto e = run(/*final=*/false); !e) return e;
-      const scheduler::Progress q = s.progress();
-      if (q.done + q.failed < q.total) return true;  // stopped early
-    }
-  }
-  // The surrogate and its validation; again after each round of refinement.
-  auto fit = [&]() -> Expected<bool> {
-    if (auto e = step("surrogate", stages::RunSurrogate(st, stages)); !e) return e;
-    if (!stages.validation) return true;
-    auto lines = stages::RunValidation(st, stages);
-    if (!lines) return Error{"validation: " + lines.error()};
-    for (const std::string& l : *lines) LogLine("stages", "validation, " + l);
-    return true;
-  };
-  if (stages.surrogate)
-    if (auto e = fit(); !e) return e;
-  if (stages.surrogate && stages.refine) {
-    for (;;) {
-      auto round = stages::PlanRefinement(st, stages);
-      if (!round) return Error{"refinement: " + round.error()};
-      char q2[32] = "n/a";
-      if (round->q2) std::snprintf(q2, sizeof q2, "%.3f", *round->q2);
-      if (round->added == 0) {
-        LogLine("stages", "refinement stops at round " + std::to_string(round->round) + ": " +
-                              round->stop.value_or("") + " (" + round->q2_source + " Q^2 " +
-                              std::string(q2) + ", " + std::to_string(round->total) +
-                              " point(s) added)");
-        break;
-      }
-      LogLine("stages", "refinement round " + std::to_string(round->round) + ": " +
-                            round->q2_source + " Q^2 " + std::string(q2) + ", " +
-                            std::to_string(round->added) + " new design point(s)");
-      begin("refine " + std::to_string(round->round));
-      if (auto e = run(/*final=*/false); !e) return e;
-      const scheduler::Progress q = s.progress();
-      if (q.done + q.failed < q.total) return true;  // stopped early
-      if (auto e = fit(); !e) return e;
-    }
-  }
-  if (stages.pareto && stages.surrogate)
-    if (auto e = step("pareto", stages::RunPareto(st, stages)); !e) return e;
-  if (stages::WantsDirectFront(stages)) {
-    auto lines = stages::RunDirectFront(st, stages);
-    if (!lines) return Error{"pareto: " + lines.error()};
-    for (const std::string& l : *lines) LogLine("stages", "simulated front, " + l);
-  }
-  if (more_jobs && !stages.ida)
-    if (auto e = run(/*final=*/true); !e) return e;
-  if (stages.ida) {
-    // A fixed grid plans every job at once; hunt-and-fill one run per record per round.
-    for (int round = 1;; ++round) {
-      auto n = stages::PlanIda(st, stages);
-      if (!n) return Error{"ida: " + n.error()};
-      if (*n == 0) break;
-      LogLine("stages",
-              "ida round " + std::to_string(round) + ": " + std::to_string(*n) + " new job(s)");
-      begin("ida " + std::to_string(round));
-      if (auto e = run(/*final=*/false); !e) return e;
-      const scheduler::Progress q = s.progress();
-      if (q.done + q.failed < q.total) return true;  // stopped early
-    }
-    if (auto e = run(/*final=*/true); !e) return e;
-  }
-  if (stages.fragility)
-    if (auto e = step("fragility", stages::RunFragility(st, stages)); !e) return e;
-  return true;
+  return h;
 }
 
 struct RunOptions {
@@ -571,7 +464,8 @@ int Run(const RunOptions& o) {
   g_scheduler.store(&s);
   InstallSignals();
   g_view.store(&view);
-  const auto run = Pipeline(s, *op.store, op.campaign.spec.stages, &view);
+  stages::SchedulerQueue queue(s);
+  const vida::Status run = stages::RunChain(*op.store, op.campaign.spec.stages, queue, ChainHooks(&view));
   g_scheduler.store(nullptr);
   view.Show(s.progress(), true);
   g_view.store(nullptr);
@@ -651,7 +545,9 @@ int RunScheduler(const SchedulerCmd& o) {
   g_scheduler.store(&s);
   InstallSignals();
   if (!o.quiet) g_view.store(&view);
-  const auto run = Pipeline(s, *op.store, op.campaign.spec.stages, o.quiet ? nullptr : &view);
+  stages::SchedulerQueue queue(s);
+  const vida::Status run = stages::RunChain(*op.store, op.campaign.spec.stages, queue,
+                                      ChainHooks(o.quiet ? nullptr : &view));
   g_scheduler.store(nullptr);
   if (!o.quiet) view.Show(s.progress(), true);
   g_view.store(nullptr);
@@ -962,6 +858,46 @@ struct StageCmd {
   int workers = 0;
 };
 
+// `vida ida`: the IDA's rounds (stages::Scope::kIda) through a scheduler of its own and local
+// workers. A round that cannot be planned is bad input (exit 2).
+vida::Status StageIda(store::Store& st, const store::CampaignRow& camp, const config::StagesSpec& spec,
+                int n_workers) {
+  zmq::context_t ctx(1);
+  const std::string endpoint = "inproc://vida-stage";
+  scheduler::SchedulerOptions so;
+  so.bind = endpoint;
+  so.campaign_name = camp.name;
+  so.model_json = nlohmann::json::parse(camp.model_json);
+  so.integrator_json = nlohmann::json::parse(camp.integrator_json);
+  so.make_job = scheduler::JobMessage;
+  ProgressView view;
+  so.on_progress = [&view](const scheduler::Progress& p) { view.Show(p, false); };
+  LocalWorkers workers;
+  so.on_bound = [&] {
+    workers.Start(ctx, endpoint, DefaultWorkers(n_workers), /*allow_test_jobs=*/false);
+  };
+  scheduler::Scheduler s(ctx, st, so);
+  g_scheduler.store(&s);
+  g_view.store(&view);
+  InstallSignals();
+  stages::SchedulerQueue queue(s);
+  stages::PipelineHooks hooks;
+  hooks.log = [](const std::string& line) { LogLine("stages", line); };
+  hooks.begin = [&view](const std::string& name, const scheduler::Progress& at) {
+    view.Begin(name, at);
+  };
+  stages::StagePlan plan(spec, stages::Scope::kIda);
+  const std::optional<stages::StepFailure> failed = stages::RunPlan(plan, st, spec, &queue, hooks);
+  if (failed && failed->step.kind == stages::Step::Kind::kPlanJobs)
+    BadInput(failed->error.message);
+  g_scheduler.store(nullptr);
+  view.Show(s.progress(), true);
+  g_view.store(nullptr);
+  workers.Stop();
+  if (!workers.error().empty()) RunFailed(workers.error());
+  return failed ? vida::Status(failed->error) : vida::Status::Ok();
+}
+
 // A stage on an existing campaign database, with the stages of its stored config.
 int Stage(const std::string& which, const StageCmd& o) {
   if (!std::filesystem::exists(o.db)) BadInput(o.db + ": no such file");
@@ -971,70 +907,20 @@ int Stage(const std::string& which, const StageCmd& o) {
   if (!camp || !*camp) BadInput(o.db + ": holds no campaign");
   auto stages = config::StagesFromText((*camp)->config_text, (*camp)->config_path);
   if (!stages) BadInput(stages.error());
-  Expected<bool> r = true;
-  if (which == "surrogate") {
-    r = stages::RunSurrogate(*st, *stages);
-    if (r && stages->validation) {
-      // Against the validation simulations stored so far (`vida run` runs what is missing).
-      auto lines = stages::RunValidation(*st, *stages);
-      if (!lines) {
-        r = Error{lines.error()};
-      } else {
-        for (const std::string& l : *lines) LogLine("surrogate", "validation, " + l);
-      }
-    }
-  } else if (which == "pareto") {
-    if (stages->surrogate) r = stages::RunPareto(*st, *stages);
-    if (r && stages::WantsDirectFront(*stages)) {
-      // From the simulated grid stored so far (`vida run` on the campaign runs what is missing).
-      auto lines = stages::RunDirectFront(*st, *stages);
-      if (!lines) {
-        r = Error{lines.error()};
-      } else {
-        for (const std::string& l : *lines) LogLine("pareto", "simulated front, " + l);
-      }
-    }
-  } else if (which == "fragility") {
-    if (!stages->fragility)
-      BadInput((*camp)->config_path + ": stages.fragility: is not configured");
-    r = stages::RunFragility(*st, *stages);
-  } else {  // ida: plan, then run the jobs here with local workers
+  vida::Status r;
+  if (which == "ida") {
     if (!stages->ida) BadInput((*camp)->config_path + ": stages.ida: is not configured");
-    zmq::context_t ctx(1);
-    const std::string endpoint = "inproc://vida-stage";
-    scheduler::SchedulerOptions so;
-    so.bind = endpoint;
-    so.campaign_name = (*camp)->name;
-    so.model_json = nlohmann::json::parse((*camp)->model_json);
-    so.integrator_json = nlohmann::json::parse((*camp)->integrator_json);
-    so.make_job = scheduler::JobMessage;
-    ProgressView view;
-    so.on_progress = [&view](const scheduler::Progress& p) { view.Show(p, false); };
-    LocalWorkers workers;
-    so.on_bound = [&] {
-      workers.Start(ctx, endpoint, DefaultWorkers(o.workers), /*allow_test_jobs=*/false);
-    };
-    scheduler::Scheduler s(ctx, *st, so);
-    g_scheduler.store(&s);
-    g_view.store(&view);
-    InstallSignals();
-    for (int round = 1; r; ++round) {
-      auto n = stages::PlanIda(*st, *stages);
-      if (!n) BadInput(n.error());
-      if (*n == 0) break;
-      LogLine("stages",
-              "ida round " + std::to_string(round) + ": " + std::to_string(*n) + " new job(s)");
-      view.Begin("ida " + std::to_string(round), s.progress());
-      r = s.Run(false);
-      const scheduler::Progress q = s.progress();
-      if (q.done + q.failed < q.total) break;  // stopped early
-    }
-    if (r) r = s.Run(true);
-    g_scheduler.store(nullptr);
-    view.Show(s.progress(), true);
-    g_view.store(nullptr);
-    workers.Stop();
-    if (!workers.error().empty()) RunFailed(workers.error());
+    r = StageIda(*st, **camp, *stages, o.workers);
+  } else {
+    if (which == "fragility" && !stages->fragility)
+      BadInput((*camp)->config_path + ": stages.fragility: is not configured");
+    const stages::Scope scope = which == "surrogate" ? stages::Scope::kSurrogate
+                                : which == "pareto"  ? stages::Scope::kPareto
+                                                     : stages::Scope::kFragility;
+    stages::StagePlan plan(*stages, scope);
+    stages::PipelineHooks hooks;
+    hooks.log = [which](const std::string& line) { LogLine(which, line); };
+    if (auto failed = stages::RunPlan(plan, *st, *stages, nullptr, hooks)) r = failed->error;
   }
   if (!r) {
     LogLine(which, r.error());
