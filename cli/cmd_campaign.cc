@@ -29,6 +29,7 @@
 #include "proto/model_json.h"
 #include "proto/peer_text.h"
 #include "scheduler/campaign.h"
+#include "scheduler/campaign_options.h"
 #include "scheduler/scheduler.h"
 #include "scheduler/status_summary.h"
 #include "stages/pipeline.h"
@@ -351,27 +352,10 @@ Opened Open(const std::string& config, const std::string& db, const std::string&
   return {std::move(lock), std::move(prepared), std::move(st)};
 }
 
+// The options of `c`'s scheduler on `bind` (scheduler/campaign_options.h), its lines logged as
+// "vida scheduler: ...", with the referee of its verifications.
 scheduler::SchedulerOptions Options(const scheduler::PreparedCampaign& c, const std::string& bind) {
-  scheduler::SchedulerOptions o;
-  o.bind = bind;
-  o.execution = c.spec.execution;
-  o.campaign_name = c.row.name;
-  o.model_json = c.model_json;
-  o.integrator_json = c.integrator_json;
-  // Trivial jobs need a deep pipeline; real ones are spread thinly for balance.
-  o.prefetch_per_thread = c.benchmark && c.spec.design.benchmark_work_s == 0 ? 256 : 2;
-  const config::DesignSpec d = c.spec.design;
-  const std::set<long> poison(d.benchmark_poison.begin(), d.benchmark_poison.end());
-  const std::set<long> fail(d.benchmark_fail.begin(), d.benchmark_fail.end());
-  o.make_job = [d, poison, fail](const store::JobRow& r) {
-    proto::Job j = scheduler::JobMessage(r);
-    if (r.kind == "benchmark") {
-      j.work_s = d.benchmark_work_s;
-      j.poison = poison.count(r.design_point) > 0;
-      j.fail = fail.count(r.design_point) > 0;
-    }
-    return j;
-  };
+  scheduler::SchedulerOptions o = scheduler::CampaignOptions(c, bind);
   o.log = [](const std::string& s) { LogLine("scheduler", s); };
   // The referee of a verification whose two results differ: the scheduler runs the job itself,
   // with the code a worker runs (test jobs only where the command line allowed them).
@@ -864,12 +848,7 @@ vida::Status StageIda(store::Store& st, const store::CampaignRow& camp, const co
                 int n_workers) {
   zmq::context_t ctx(1);
   const std::string endpoint = "inproc://vida-stage";
-  scheduler::SchedulerOptions so;
-  so.bind = endpoint;
-  so.campaign_name = camp.name;
-  so.model_json = nlohmann::json::parse(camp.model_json);
-  so.integrator_json = nlohmann::json::parse(camp.integrator_json);
-  so.make_job = scheduler::JobMessage;
+  scheduler::SchedulerOptions so = scheduler::StoredCampaignOptions(camp, endpoint);
   ProgressView view;
   so.on_progress = [&view](const scheduler::Progress& p) { view.Show(p, false); };
   LocalWorkers workers;
