@@ -2,6 +2,16 @@ add_executable(vida
   main.cc
   cmd_records.cc
   cmd_campaign.cc
+  cmd_stage.cc
+  cmd_run.cc
+  cmd_scheduler.cc
+  cmd_worker.cc
+  cmd_keys.cc
+  cmd_status.cc
+  campaign_run.cc
+  campaign_db.cc
+  connect.cc
+  progress_view.cc
   check_lines.cc
   cmd_waves.cc
   cmd_chaos.cc
