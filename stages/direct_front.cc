@@ -40,6 +40,67 @@ std::string Describe(const std::optional<double>& sa) {
   return b;
 }
 
+// The simulated front of `g` (at Sa `level`, or global) as rows of direct_front.
+std::vector<store::DirectFrontRow> FrontRows(const Means& g, const std::vector<size_t>& front,
+                                             std::optional<double> level) {
+  std::vector<store::DirectFrontRow> rows;
+  for (size_t r = 0; r < front.size(); ++r) {
+    const store::DesignMean& p = *g.points[front[r]];
+    store::DirectFrontRow row;
+    static_cast<store::ParetoFrontRow&>(row) = {
+        level ? store::FrontKind::kSa : store::FrontKind::kGlobal,
+        level,
+        static_cast<long>(r),
+        p.gap_m,
+        p.cor,
+        p.sa_g,
+        p.mean_o1,
+        p.mean_n_imp};
+    row.records = p.records;
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+// The check of the surrogate's front (m1, m2: predictions in the outputs' units) on the designs
+// of `g`, whose simulated front is `front`: the surrogate's front on the same grid, scored by
+// the simulated means of its designs.
+store::FrontCheckRow Check(const Means& g, const std::vector<size_t>& front,
+                           std::optional<double> level, const surrogate::TransformedModel& m1,
+                           const surrogate::TransformedModel& m2) {
+  std::vector<double> p1, p2;
+  for (const store::DesignMean* p : g.points) {
+    const Vec x = (Vec(3) << p->gap_m, p->cor, p->sa_g).finished();
+    p1.push_back(m1.Predict(x).mean);
+    p2.push_back(m2.Predict(x).mean);
+  }
+  const std::vector<size_t> picked = analysis::ParetoFront(p1, p2);
+  const std::set<size_t> on_surrogate(picked.begin(), picked.end());
+  std::vector<double> s1, s2;
+  for (const size_t i : picked) {
+    s1.push_back(g.o1[i]);
+    s2.push_back(g.o2[i]);
+  }
+  // Reference: the worst O1 and n_imp of the grid (every design dominates it or ties).
+  const double r1 = *std::min_element(g.o1.begin(), g.o1.end());
+  const double r2 = *std::max_element(g.o2.begin(), g.o2.end());
+  store::FrontCheckRow c;
+  c.sa_level = level;
+  c.designs = static_cast<long>(g.points.size());
+  c.direct_size = static_cast<long>(front.size());
+  c.surrogate_size = static_cast<long>(picked.size());
+  for (const size_t i : front) {
+    if (on_surrogate.count(i)) {
+      ++c.found;
+    } else {
+      c.missed.push_back({g.points[i]->gap_m, g.points[i]->cor, g.points[i]->sa_g});
+    }
+  }
+  c.hv_direct = analysis::Hypervolume(g.o1, g.o2, r1, r2);
+  c.hv_surrogate = analysis::Hypervolume(s1, s2, r1, r2);
+  return c;
+}
+
 }  // namespace
 
 Expected<long> PlanDirectFront(store::Store& st, const config::StagesSpec& s) {
@@ -98,55 +159,12 @@ Expected<std::vector<std::string>> RunDirectFront(store::Store& st, const config
   std::vector<std::string> log;
   auto one = [&](const Means& g, std::optional<double> level) {
     const std::vector<size_t> front = analysis::ParetoFront(g.o1, g.o2);
-    for (size_t r = 0; r < front.size(); ++r) {
-      const store::DesignMean& p = *g.points[front[r]];
-      store::DirectFrontRow row;
-      static_cast<store::ParetoFrontRow&>(row) = {
-          level ? store::FrontKind::kSa : store::FrontKind::kGlobal,
-          level,
-          static_cast<long>(r),
-          p.gap_m,
-          p.cor,
-          p.sa_g,
-          p.mean_o1,
-          p.mean_n_imp};
-      row.records = p.records;
-      rows.push_back(row);
-    }
+    const std::vector<store::DirectFrontRow> r = FrontRows(g, front, level);
+    rows.insert(rows.end(), r.begin(), r.end());
     std::string line = Describe(level) + ": " + std::to_string(front.size()) + " of " +
                        std::to_string(g.points.size()) + " designs on the simulated front";
     if (m1 && m2) {
-      // The surrogate's front on the same grid, scored by the simulated means of its designs.
-      std::vector<double> p1, p2;
-      for (const store::DesignMean* p : g.points) {
-        const Vec x = (Vec(3) << p->gap_m, p->cor, p->sa_g).finished();
-        p1.push_back(m1->Predict(x).mean);
-        p2.push_back(m2->Predict(x).mean);
-      }
-      const std::vector<size_t> picked = analysis::ParetoFront(p1, p2);
-      const std::set<size_t> on_surrogate(picked.begin(), picked.end());
-      std::vector<double> s1, s2;
-      for (const size_t i : picked) {
-        s1.push_back(g.o1[i]);
-        s2.push_back(g.o2[i]);
-      }
-      // Reference: the worst O1 and n_imp of the grid (every design dominates it or ties).
-      const double r1 = *std::min_element(g.o1.begin(), g.o1.end());
-      const double r2 = *std::max_element(g.o2.begin(), g.o2.end());
-      store::FrontCheckRow c;
-      c.sa_level = level;
-      c.designs = static_cast<long>(g.points.size());
-      c.direct_size = static_cast<long>(front.size());
-      c.surrogate_size = static_cast<long>(picked.size());
-      for (const size_t i : front) {
-        if (on_surrogate.count(i)) {
-          ++c.found;
-        } else {
-          c.missed.push_back({g.points[i]->gap_m, g.points[i]->cor, g.points[i]->sa_g});
-        }
-      }
-      c.hv_direct = analysis::Hypervolume(g.o1, g.o2, r1, r2);
-      c.hv_surrogate = analysis::Hypervolume(s1, s2, r1, r2);
+      store::FrontCheckRow c = Check(g, front, level, *m1, *m2);
       char b[160];
       std::snprintf(b, sizeof b,
                     "; the surrogate's front holds %ld of them, its designs reach %.1f %% of the "
