@@ -394,182 +394,209 @@ std::string UnknownRecord(const std::string& name, const std::vector<std::string
   return m + (records.size() > 5 ? ", ...)" : ")");
 }
 
+// stages.surrogate.refine.
+void ParseRefine(const MapReader& r, StagesSpec& s) {
+  s.refine = true;
+  s.refine_budget = r.Integer("budget", s.refine_budget);
+  if (s.refine_budget < 1 || s.refine_budget > 100000) r.Fail("budget", "must be in 1..100000");
+  s.refine_batch = r.Integer("batch", s.refine_batch);
+  if (s.refine_batch < 1 || s.refine_batch > s.refine_budget)
+    r.Fail("batch", "must be in 1..budget");
+  s.refine_target_q2 = r.Number("target_q2", s.refine_target_q2);
+  if (!(s.refine_target_q2 > 0 && s.refine_target_q2 <= 1))
+    r.Fail("target_q2", "must be in (0, 1]");
+  r.Finish();
+}
+
+// stages.surrogate.
+void ParseSurrogate(const MapReader& m, StagesSpec& s) {
+  s.surrogate = true;
+  s.trend = m.String("trend", s.trend);
+  if (s.trend != "constant" && s.trend != "linear" && s.trend != "quadratic")
+    m.Fail("trend", "must be constant, linear or quadratic");
+  s.kernel = m.String("kernel", s.kernel);
+  if (s.kernel != "gaussian" && s.kernel != "exponential" && s.kernel != "matern32" &&
+      s.kernel != "matern52")
+    m.Fail("kernel", "must be gaussian, exponential, matern32 or matern52");
+  s.nugget = m.Bool("nugget", s.nugget);
+  s.starts = m.Integer("starts", s.starts);
+  if (s.starts < 1 || s.starts > 1000) m.Fail("starts", "must be >= 1 and at most 1000");
+  s.transform = m.String("transform", s.transform);
+  if (s.transform != "none" && s.transform != "log1p" && s.transform != "log")
+    m.Fail("transform", "must be none, log1p or log (the counts' modelling space)");
+  s.o1_transform = m.String("o1_transform", s.o1_transform);
+  if (s.o1_transform != "none" && s.o1_transform != "logit")
+    m.Fail("o1_transform", "must be none or logit");
+  s.stochastic = m.Bool("stochastic", s.stochastic);
+  if (m.Has("refine")) ParseRefine(m.Map("refine"), s);
+  m.Finish();
+}
+
+// stages.validation (after the surrogate, which it needs).
+void ParseValidation(const MapReader& st, StagesSpec& s) {
+  const MapReader m = st.Map("validation");
+  s.validation = true;
+  s.validation_points = m.Integer("points", s.validation_points);
+  if (s.validation_points < 3 || s.validation_points > 10000)
+    m.Fail("points", "must be in 3..10000");
+  const int seed = m.Integer("seed", static_cast<int>(s.validation_seed));
+  if (seed < 0) m.Fail("seed", "must be >= 0");
+  s.validation_seed = static_cast<unsigned>(seed);
+  m.Finish();
+  if (!s.surrogate) st.Fail("validation", "needs the surrogate stage");
+}
+
+// stages.pareto.
+void ParsePareto(const MapReader& st, StagesSpec& s, Warnings warnings, motion::Measure measure) {
+  const MapReader m = st.Map("pareto");
+  s.pareto = true;
+  s.grid = m.Integer("grid", s.grid);
+  if (s.grid < 2 || s.grid > 201) m.Fail("grid", "must be in 2..201");
+  if (m.Has("sa_levels")) s.sa_levels = m.Numbers("sa_levels");
+  for (double v : s.sa_levels) CheckFactor(m, "sa_levels", v);
+  WarnFactor(warnings, m, "sa_levels", "sa", s.sa_levels, measure);
+  const std::string source = m.String("source", "surrogate");
+  if (source == "surrogate") {
+    s.front_source = StagesSpec::FrontSource::kSurrogate;
+  } else if (source == "simulations") {
+    s.front_source = StagesSpec::FrontSource::kSimulations;
+  } else if (source == "both") {
+    s.front_source = StagesSpec::FrontSource::kBoth;
+  } else {
+    m.Fail("source", "must be surrogate, simulations or both");
+  }
+  if (m.Has("direct_grid")) {
+    const std::vector<double> g = m.Numbers("direct_grid");
+    if (g.size() != 3) m.Fail("direct_grid", "give three point counts: along gap, COR and Sa");
+    s.direct_grid.clear();
+    for (double v : g) {
+      if (v != static_cast<int>(v) || v < 1 || v > 101)
+        m.Fail("direct_grid", "point counts are integers in 1..101");
+      s.direct_grid.push_back(static_cast<int>(v));
+    }
+  }
+  m.Finish();
+  if (!s.surrogate && s.front_source != StagesSpec::FrontSource::kSimulations)
+    st.Fail("pareto", "needs the surrogate stage (or source: simulations)");
+}
+
+// stages.ida.designs: [gap, COR] pairs.
+void ParseIdaDesigns(const MapReader& m, StagesSpec& s, Warnings warnings,
+                     motion::Measure measure) {
+  const auto rows = m.NumberRows("designs", 2, "[gap, COR]");
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const std::string at = "designs[" + std::to_string(i) + "]";
+    if (auto p = FactorProblem("gap", rows[i][0]); !p.empty()) m.FailAt(at + "[0]", p);
+    if (auto p = FactorProblem("cor", rows[i][1]); !p.empty()) m.FailAt(at + "[1]", p);
+    s.designs.emplace_back(rows[i][0], rows[i][1]);
+  }
+  std::vector<double> gaps;
+  for (const auto& d : s.designs) gaps.push_back(d.first);
+  WarnFactor(warnings, m, "designs", "gap", gaps, measure);
+}
+
+// stages.ida.records, checked against the campaign's record names `records` (null: unchecked).
+void ParseIdaRecords(const MapReader& m, const std::vector<std::string>* records, StagesSpec& s) {
+  s.ida_records = m.Strings("records");
+  for (size_t i = 0; i < s.ida_records.size(); ++i)
+    if (std::find(s.ida_records.begin(), s.ida_records.begin() + i, s.ida_records[i]) !=
+        s.ida_records.begin() + i)
+      m.FailAt("records[" + std::to_string(i) + "]", "'" + s.ida_records[i] + "' is listed twice");
+  for (size_t i = 0; records && i < s.ida_records.size(); ++i) {
+    if (std::find(records->begin(), records->end(), s.ida_records[i]) == records->end())
+      m.FailAt("records[" + std::to_string(i) + "]", UnknownRecord(s.ida_records[i], *records));
+  }
+}
+
+// stages.ida.hunt_fill.
+void ParseHuntFill(const MapReader& h, StagesSpec& s) {
+  s.hunt_fill = true;
+  s.hunt.budget = h.Integer("budget", s.hunt.budget);
+  if (s.hunt.budget < 2 || s.hunt.budget > 1000)
+    h.Fail("budget", "must be >= 2 runs per record and at most 1000");
+  s.hunt.start = h.Number("start", s.hunt.start);
+  CheckFactor(h, "start", s.hunt.start);
+  s.hunt.step = h.Number("step", s.hunt.step);
+  if (!(s.hunt.step > 0 && s.hunt.step <= kMaxSa)) h.Fail("step", "must be in (0, 20] g");
+  s.hunt.growth = h.Number("growth", s.hunt.growth);
+  h.CheckRange("growth", s.hunt.growth, 0, kMaxSa, "g");
+  s.hunt.target = h.Number("target");
+  if (!(s.hunt.target > 0)) h.Fail("target", "must be > 0 (the EDP that ends the hunt)");
+  s.hunt.resolution = h.Number("resolution", s.hunt.resolution);
+  if (!(s.hunt.resolution > 0 && s.hunt.resolution <= 1))
+    h.Fail("resolution", "must be in (0, 1] g");
+  h.Finish();
+}
+
+// stages.ida (after pareto, which it may pick designs from).
+void ParseIda(const MapReader& st, const std::vector<std::string>* records, StagesSpec& s,
+              Warnings warnings, motion::Measure measure) {
+  const MapReader m = st.Map("ida");
+  s.ida = true;
+  s.pick = m.Integer("pick", s.pick);
+  if (s.pick < 1 || s.pick > 1000) m.Fail("pick", "must be >= 1 and at most 1000");
+  if (m.Has("designs")) ParseIdaDesigns(m, s, warnings, measure);
+  if (m.Has("records")) ParseIdaRecords(m, records, s);
+  if (m.Has("sa") == m.Has("hunt_fill"))
+    m.Fail("", "give sa: (a fixed grid) or hunt_fill: (adaptive), one of them");
+  if (m.Has("sa")) {
+    s.ida_sa = ValuesOrRange(m, "sa");
+    for (double v : s.ida_sa) CheckFactor(m, "sa", v);
+  } else {
+    ParseHuntFill(m.Map("hunt_fill"), s);
+  }
+  m.Finish();
+  if (s.designs.empty() && !s.pareto)
+    st.Fail("ida", "needs designs: or the pareto stage to pick from");
+}
+
+// stages.fragility (after the IDA, which it needs).
+void ParseFragility(const MapReader& st, StagesSpec& s) {
+  const MapReader m = st.Map("fragility");
+  s.fragility = true;
+  s.edp = m.String("edp", s.edp);
+  std::string known;
+  bool found = false;
+  for (const char* e : kFragilityEdps) {
+    found = found || s.edp == e;
+    known += (known.empty() ? "" : ", ") + std::string(e);
+  }
+  if (!found) m.Fail("edp", "must be one of " + known);
+  s.window = m.Integer("window", s.window);
+  if (s.window < 1 || s.window > 1000) m.Fail("window", "must be >= 1 and at most 1000");
+  if (m.Has("thresholds") && m.Has("levels"))
+    m.Fail("levels",
+           "counts the thresholds chosen from the IDA: give thresholds: or levels:, "
+           "not both");
+  if (m.Has("thresholds")) {
+    s.thresholds = ValuesOrRange(m, "thresholds");
+    if (s.thresholds.size() < 2) m.Fail("thresholds", "give at least 2 thresholds");
+    for (size_t i = 1; i < s.thresholds.size(); ++i)
+      if (!(s.thresholds[i] > s.thresholds[i - 1])) m.Fail("thresholds", "must be increasing");
+  }
+  s.threshold_levels = m.Integer("levels", s.threshold_levels);
+  if (s.threshold_levels < 2 || s.threshold_levels > 1000)
+    m.Fail("levels", "must be >= 2 and at most 1000");
+  s.method = m.String("method", s.method);
+  if (s.method != "moments" && s.method != "mle") m.Fail("method", "must be mle or moments");
+  s.bootstrap = m.Integer("bootstrap", s.bootstrap);
+  if (s.bootstrap < 0 || s.bootstrap > 100000)
+    m.Fail("bootstrap", "must be >= 0 resamples (0: no interval) and at most 100000");
+  s.bootstrap_seed = m.Integer("seed", s.bootstrap_seed);
+  if (s.bootstrap_seed < 0) m.Fail("seed", "must be >= 0");
+  m.Finish();
+  if (!s.ida) st.Fail("fragility", "needs the ida stage");
+}
+
 // `records`: the campaign's record names, to check stages.ida.records against (null: unchecked).
 StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* records,
                        Warnings warnings, motion::Measure measure = motion::Measure::kSaT1) {
   StagesSpec s;
-  if (st.Has("surrogate")) {
-    const MapReader m = st.Map("surrogate");
-    s.surrogate = true;
-    s.trend = m.String("trend", s.trend);
-    if (s.trend != "constant" && s.trend != "linear" && s.trend != "quadratic")
-      m.Fail("trend", "must be constant, linear or quadratic");
-    s.kernel = m.String("kernel", s.kernel);
-    if (s.kernel != "gaussian" && s.kernel != "exponential" && s.kernel != "matern32" &&
-        s.kernel != "matern52")
-      m.Fail("kernel", "must be gaussian, exponential, matern32 or matern52");
-    s.nugget = m.Bool("nugget", s.nugget);
-    s.starts = m.Integer("starts", s.starts);
-    if (s.starts < 1 || s.starts > 1000) m.Fail("starts", "must be >= 1 and at most 1000");
-    s.transform = m.String("transform", s.transform);
-    if (s.transform != "none" && s.transform != "log1p" && s.transform != "log")
-      m.Fail("transform", "must be none, log1p or log (the counts' modelling space)");
-    s.o1_transform = m.String("o1_transform", s.o1_transform);
-    if (s.o1_transform != "none" && s.o1_transform != "logit")
-      m.Fail("o1_transform", "must be none or logit");
-    s.stochastic = m.Bool("stochastic", s.stochastic);
-    if (m.Has("refine")) {
-      const MapReader r = m.Map("refine");
-      s.refine = true;
-      s.refine_budget = r.Integer("budget", s.refine_budget);
-      if (s.refine_budget < 1 || s.refine_budget > 100000) r.Fail("budget", "must be in 1..100000");
-      s.refine_batch = r.Integer("batch", s.refine_batch);
-      if (s.refine_batch < 1 || s.refine_batch > s.refine_budget)
-        r.Fail("batch", "must be in 1..budget");
-      s.refine_target_q2 = r.Number("target_q2", s.refine_target_q2);
-      if (!(s.refine_target_q2 > 0 && s.refine_target_q2 <= 1))
-        r.Fail("target_q2", "must be in (0, 1]");
-      r.Finish();
-    }
-    m.Finish();
-  }
-  if (st.Has("validation")) {
-    const MapReader m = st.Map("validation");
-    s.validation = true;
-    s.validation_points = m.Integer("points", s.validation_points);
-    if (s.validation_points < 3 || s.validation_points > 10000)
-      m.Fail("points", "must be in 3..10000");
-    const int seed = m.Integer("seed", static_cast<int>(s.validation_seed));
-    if (seed < 0) m.Fail("seed", "must be >= 0");
-    s.validation_seed = static_cast<unsigned>(seed);
-    m.Finish();
-    if (!s.surrogate) st.Fail("validation", "needs the surrogate stage");
-  }
-  if (st.Has("pareto")) {
-    const MapReader m = st.Map("pareto");
-    s.pareto = true;
-    s.grid = m.Integer("grid", s.grid);
-    if (s.grid < 2 || s.grid > 201) m.Fail("grid", "must be in 2..201");
-    if (m.Has("sa_levels")) s.sa_levels = m.Numbers("sa_levels");
-    for (double v : s.sa_levels) CheckFactor(m, "sa_levels", v);
-    WarnFactor(warnings, m, "sa_levels", "sa", s.sa_levels, measure);
-    const std::string source = m.String("source", "surrogate");
-    if (source == "surrogate") {
-      s.front_source = StagesSpec::FrontSource::kSurrogate;
-    } else if (source == "simulations") {
-      s.front_source = StagesSpec::FrontSource::kSimulations;
-    } else if (source == "both") {
-      s.front_source = StagesSpec::FrontSource::kBoth;
-    } else {
-      m.Fail("source", "must be surrogate, simulations or both");
-    }
-    if (m.Has("direct_grid")) {
-      const std::vector<double> g = m.Numbers("direct_grid");
-      if (g.size() != 3) m.Fail("direct_grid", "give three point counts: along gap, COR and Sa");
-      s.direct_grid.clear();
-      for (double v : g) {
-        if (v != static_cast<int>(v) || v < 1 || v > 101)
-          m.Fail("direct_grid", "point counts are integers in 1..101");
-        s.direct_grid.push_back(static_cast<int>(v));
-      }
-    }
-    m.Finish();
-    if (!s.surrogate && s.front_source != StagesSpec::FrontSource::kSimulations)
-      st.Fail("pareto", "needs the surrogate stage (or source: simulations)");
-  }
-  if (st.Has("ida")) {
-    const MapReader m = st.Map("ida");
-    s.ida = true;
-    s.pick = m.Integer("pick", s.pick);
-    if (s.pick < 1 || s.pick > 1000) m.Fail("pick", "must be >= 1 and at most 1000");
-    if (m.Has("designs")) {
-      const auto rows = m.NumberRows("designs", 2, "[gap, COR]");
-      for (size_t i = 0; i < rows.size(); ++i) {
-        const std::string at = "designs[" + std::to_string(i) + "]";
-        if (auto p = FactorProblem("gap", rows[i][0]); !p.empty()) m.FailAt(at + "[0]", p);
-        if (auto p = FactorProblem("cor", rows[i][1]); !p.empty()) m.FailAt(at + "[1]", p);
-        s.designs.emplace_back(rows[i][0], rows[i][1]);
-      }
-      std::vector<double> gaps;
-      for (const auto& d : s.designs) gaps.push_back(d.first);
-      WarnFactor(warnings, m, "designs", "gap", gaps, measure);
-    }
-    if (m.Has("records")) {
-      s.ida_records = m.Strings("records");
-      for (size_t i = 0; i < s.ida_records.size(); ++i)
-        if (std::find(s.ida_records.begin(), s.ida_records.begin() + i, s.ida_records[i]) !=
-            s.ida_records.begin() + i)
-          m.FailAt("records[" + std::to_string(i) + "]",
-                   "'" + s.ida_records[i] + "' is listed twice");
-      for (size_t i = 0; records && i < s.ida_records.size(); ++i) {
-        if (std::find(records->begin(), records->end(), s.ida_records[i]) == records->end())
-          m.FailAt("records[" + std::to_string(i) + "]", UnknownRecord(s.ida_records[i], *records));
-      }
-    }
-    if (m.Has("sa") == m.Has("hunt_fill"))
-      m.Fail("", "give sa: (a fixed grid) or hunt_fill: (adaptive), one of them");
-    if (m.Has("sa")) {
-      s.ida_sa = ValuesOrRange(m, "sa");
-      for (double v : s.ida_sa) CheckFactor(m, "sa", v);
-    } else {
-      const MapReader h = m.Map("hunt_fill");
-      s.hunt_fill = true;
-      s.hunt.budget = h.Integer("budget", s.hunt.budget);
-      if (s.hunt.budget < 2 || s.hunt.budget > 1000)
-        h.Fail("budget", "must be >= 2 runs per record and at most 1000");
-      s.hunt.start = h.Number("start", s.hunt.start);
-      CheckFactor(h, "start", s.hunt.start);
-      s.hunt.step = h.Number("step", s.hunt.step);
-      if (!(s.hunt.step > 0 && s.hunt.step <= kMaxSa)) h.Fail("step", "must be in (0, 20] g");
-      s.hunt.growth = h.Number("growth", s.hunt.growth);
-      h.CheckRange("growth", s.hunt.growth, 0, kMaxSa, "g");
-      s.hunt.target = h.Number("target");
-      if (!(s.hunt.target > 0)) h.Fail("target", "must be > 0 (the EDP that ends the hunt)");
-      s.hunt.resolution = h.Number("resolution", s.hunt.resolution);
-      if (!(s.hunt.resolution > 0 && s.hunt.resolution <= 1))
-        h.Fail("resolution", "must be in (0, 1] g");
-      h.Finish();
-    }
-    m.Finish();
-    if (s.designs.empty() && !s.pareto)
-      st.Fail("ida", "needs designs: or the pareto stage to pick from");
-  }
-  if (st.Has("fragility")) {
-    const MapReader m = st.Map("fragility");
-    s.fragility = true;
-    s.edp = m.String("edp", s.edp);
-    std::string known;
-    bool found = false;
-    for (const char* e : kFragilityEdps) {
-      found = found || s.edp == e;
-      known += (known.empty() ? "" : ", ") + std::string(e);
-    }
-    if (!found) m.Fail("edp", "must be one of " + known);
-    s.window = m.Integer("window", s.window);
-    if (s.window < 1 || s.window > 1000) m.Fail("window", "must be >= 1 and at most 1000");
-    if (m.Has("thresholds") && m.Has("levels"))
-      m.Fail("levels",
-             "counts the thresholds chosen from the IDA: give thresholds: or levels:, "
-             "not both");
-    if (m.Has("thresholds")) {
-      s.thresholds = ValuesOrRange(m, "thresholds");
-      if (s.thresholds.size() < 2) m.Fail("thresholds", "give at least 2 thresholds");
-      for (size_t i = 1; i < s.thresholds.size(); ++i)
-        if (!(s.thresholds[i] > s.thresholds[i - 1])) m.Fail("thresholds", "must be increasing");
-    }
-    s.threshold_levels = m.Integer("levels", s.threshold_levels);
-    if (s.threshold_levels < 2 || s.threshold_levels > 1000)
-      m.Fail("levels", "must be >= 2 and at most 1000");
-    s.method = m.String("method", s.method);
-    if (s.method != "moments" && s.method != "mle") m.Fail("method", "must be mle or moments");
-    s.bootstrap = m.Integer("bootstrap", s.bootstrap);
-    if (s.bootstrap < 0 || s.bootstrap > 100000)
-      m.Fail("bootstrap", "must be >= 0 resamples (0: no interval) and at most 100000");
-    s.bootstrap_seed = m.Integer("seed", s.bootstrap_seed);
-    if (s.bootstrap_seed < 0) m.Fail("seed", "must be >= 0");
-    m.Finish();
-    if (!s.ida) st.Fail("fragility", "needs the ida stage");
-  }
+  if (st.Has("surrogate")) ParseSurrogate(st.Map("surrogate"), s);
+  if (st.Has("validation")) ParseValidation(st, s);
+  if (st.Has("pareto")) ParsePareto(st, s, warnings, measure);
+  if (st.Has("ida")) ParseIda(st, records, s, warnings, measure);
+  if (st.Has("fragility")) ParseFragility(st, s);
   st.Finish();
   return s;
 }
