@@ -12,8 +12,14 @@ add_library(vida_engine
   dynamics/oscillator.cc
   dynamics/impact_law.cc
   dynamics/demands.cc
+  dynamics/mode_sets.cc
+  dynamics/modal_step.cc
+  dynamics/event_location.cc
+  dynamics/exact_run.cc
+  dynamics/exact_events.cc
   dynamics/exact_integrator.cc
   dynamics/newmark_integrator.cc
+  dynamics/integrator_registry.cc
   dynamics/simulate.cc
   design/design.cc
   surrogate/kriging.cc
@@ -21,6 +27,7 @@ add_library(vida_engine
   analysis/pareto.cc
   analysis/fragility.cc
   analysis/ida.cc
+  analysis/risk.cc
   waves/dispersion.cc
   waves/frf.cc
   chaos/chaos.cc
@@ -39,8 +46,10 @@ if(VIDA_BUILD_TESTS)
     motion/selection_test.cc
     dynamics/oscillator_test.cc
     dynamics/exact_integrator_test.cc
+    dynamics/modal_step_test.cc
     dynamics/newmark_integrator_test.cc
     dynamics/impact_law_test.cc
+    dynamics/integrator_registry_test.cc
     dynamics/bumpers_test.cc
     dynamics/demands_test.cc
     design/design_test.cc
@@ -50,6 +59,7 @@ if(VIDA_BUILD_TESTS)
     analysis/pareto_test.cc
     analysis/fragility_test.cc
     analysis/ida_test.cc
+    analysis/risk_test.cc
     waves/dispersion_test.cc
     waves/frf_test.cc
     chaos/chaos_test.cc

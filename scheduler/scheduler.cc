@@ -38,28 +38,15 @@ constexpr double kDropLogEvery = 10.0;
 // A connection that has not completed its ZMTP/CURVE handshake in this time is closed (ms):
 // an idle connection holds a file descriptor and nothing else until then.
 constexpr int kHandshakeMs = 5000;
+// ZAP requests answered before the loop reads messages again: every connection waits for its
+// answer in its handshake, so the loop answers all waiting (a Slurm node's workers start at once).
+constexpr int kZapPerPoll = 1024;
 // Refusal throttles remembered (one per host and reason); beyond, the stale ones are forgotten.
 constexpr size_t kMaxRefusalKeys = 1024;
 constexpr double kRefusalLogEvery = 10.0;
-// The bounds on connections (scheduler/connections.h). Unauthenticated: 64 per host, 1024 in
-// all, closed after 2 s beyond those. Held for unfinished messages: the largest message a worker
-// sends is 8 MiB (proto::kMaxMessageBytes also covers the RECORDs the scheduler sends): a RESULT
-// batch, which the worker flushes at 1 MiB, plus one harmonic result of up to 100000 kept
-// periods (2e5 samples, ~5 MB of JSON); a HEARTBEAT lists at most threads x prefetch job ids
-// (4096 x 2 x 35 B x 2). Each frame in libzmq's pipe costs a msg_t (64 B) whatever its size, so
-// a peer sending empty frames (2 B on the wire) holds ~32x its bytes: up to ~0.3 GB on one
-// connection (9 MiB), ~0.6 GB on all of them together (16 MiB beyond 64 KiB each).
-constexpr unsigned long long kMaxInboundBytes = 8u << 20;
-const Connections::Limits kConnectionLimits = {
-    /*max_waiting_per_host=*/64,
-    /*max_waiting=*/1024,
-    /*grace_s=*/2.0,
-    /*max_held=*/kMaxInboundBytes + (1u << 20),
-    /*frame_overhead=*/64,
-    /*held_free=*/64u << 10,
-    /*held_budget=*/16u << 20,
-};
-constexpr double kHeldCheckEvery = 0.05;  // s
+// How often the loop looks at what its connections hold and at those waiting to authenticate,
+// against Connections::Limits (s).
+constexpr double kHeldCheckEvery = 0.05;
 // Peers whose last status answer is remembered (the rate limit) and peers waiting for a
 // summary; beyond, requests are dropped until the old entries expire.
 constexpr size_t kMaxStatusPeers = 4096;
@@ -101,16 +88,21 @@ bool StillConnectedTo(int fd, const std::string& address) {
   return address == std::string(host) + ":" + port;
 }
 
-// What the kernel received on a TCP connection, and of it, what libzmq has not read yet.
-std::optional<Connections::Kernel> KernelCounts(int fd) {
-  tcp_info ti{};
-  socklen_t len = sizeof ti;
-  int queued = 0;
-  if (getsockopt(fd, IPPROTO_TCP, TCP_INFO, &ti, &len) != 0 || len < sizeof ti ||
-      ioctl(fd, SIOCINQ, &queued) != 0)
-    return std::nullopt;
-  return Connections::Kernel{ti.tcpi_bytes_received, static_cast<unsigned long long>(queued)};
-}
+// What the kernel received on a TCP connection (TCP_INFO), and of it, what libzmq has not read
+// yet (SIOCINQ).
+const Connections::Kernel kKernel = {
+    [](int fd) -> std::optional<unsigned long long> {
+      tcp_info ti{};
+      socklen_t len = sizeof ti;
+      if (getsockopt(fd, IPPROTO_TCP, TCP_INFO, &ti, &len) != 0 || len < sizeof ti)
+        return std::nullopt;
+      return ti.tcpi_bytes_received;
+    },
+    [](int fd) -> unsigned long long {
+      int queued = 0;
+      return ioctl(fd, SIOCINQ, &queued) == 0 && queued > 0 ? queued : 0;
+    },
+};
 
 }  // namespace
 
@@ -119,7 +111,6 @@ Scheduler::Scheduler(zmq::context_t& ctx, store::Store& store, SchedulerOptions 
       store_(store),
       o_(std::move(options)),
       clock_(o_.clock ? *o_.clock : SystemClock::Default()),
-      conns_(kConnectionLimits),
       book_(BookOptions{o_.execution.lease_s, o_.execution.heartbeat_s, o_.execution.liveness,
                         o_.execution.max_attempts, o_.prefetch_per_thread,
                         o_.execution.job_timeout_s, o_.execution.verify_fraction,
@@ -574,15 +565,16 @@ Status Scheduler::Verify(const StoreWrite& w, const proto::Result& check) {
     // No referee: the first result is presumed wrong.
     d.row.wrong_worker = d.row.first_worker;
     if (auto r = store::RecordVerification(store_, d.row); !r) return Error{r.error()};
-    return Convict(d.row.first_worker, d.row.job_id, "its result of job " +
-                                                         d.row.job_id.substr(0, 12) +
-                                                         " differs from another worker's");
+    return Convict(
+        d.row.first_worker, d.row.job_id,
+        "its result of job " + d.row.job_id.substr(0, 12) + " differs from another worker's");
   }
   VIDA_CHECK(w.job.has_value(), "a verification without its job");
   std::shared_ptr<motion::Record> record;
   if (w.job->kind == "simulation") {
     record = std::make_shared<motion::Record>();
-    auto found = store_.RecordSamples(w.job->record_hash, &record->dt, &record->accel, &record->name);
+    auto found =
+        store_.RecordSamples(w.job->record_hash, &record->dt, &record->accel, &record->name);
     if (!found) return Error{found.error()};
     if (!*found) record.reset();
   }
@@ -620,9 +612,9 @@ Status Scheduler::SettleDisputes(bool wait) {
                                          : std::string();
     if (auto r = store::RecordVerification(store_, v); !r) return Error{r.error()};
     for (const std::string& worker : wrong)
-      if (auto r = Convict(worker, v.job_id,
-                           "its result of job " + job +
-                               " differs from the scheduler's own run (verification)");
+      if (auto r = Convict(
+              worker, v.job_id,
+              "its result of job " + job + " differs from the scheduler's own run (verification)");
           !r)
         return r;
   }
@@ -638,8 +630,8 @@ Status Scheduler::Convict(const std::string& worker, const std::string& job,
     if (w.kind == StoreWrite::Kind::kQuarantine) w.reason = why;
   if (auto r = Apply(fx); !r) return r;
   // Every result of a worker found lying is withdrawn and its job run again.
-  auto jobs = store_.WithdrawResults(worker, "result withdrawn: worker " + worker +
-                                                 " failed verification");
+  auto jobs =
+      store_.WithdrawResults(worker, "result withdrawn: worker " + worker + " failed verification");
   if (!jobs) return Error{jobs.error()};
   const long n = static_cast<long>(jobs->size());
   if (auto r = store::AddWithdrawn(store_, worker, n); !r) return Error{r.error()};
@@ -770,7 +762,9 @@ Expected<bool> Scheduler::Run(bool final) {
       if (e.num() == EINTR) continue;  // a signal: the loop checks stop_
       return Error{std::string("polling: ") + e.what()};
     }
-    if (zap_ && (items[2].revents & ZMQ_POLLIN)) AnswerZap();
+    if (zap_ && (items[2].revents & ZMQ_POLLIN))
+      for (int n = 0; n < kZapPerPoll; ++n)
+        if (!AnswerZap()) break;
     if (monitor_ && (items[1].revents & ZMQ_POLLIN)) ReadMonitor();
     AnswerStatusRequests();
     const zmq::pollitem_t& item = items[0];
@@ -919,9 +913,9 @@ Expected<bool> Scheduler::Secure() {
   return true;
 }
 
-void Scheduler::AnswerZap() {
+bool Scheduler::AnswerZap() {
   std::vector<zmq::message_t> req;
-  if (!zmq::recv_multipart(*zap_, std::back_inserter(req), zmq::recv_flags::dontwait)) return;
+  if (!zmq::recv_multipart(*zap_, std::back_inserter(req), zmq::recv_flags::dontwait)) return false;
   // ZAP 1.0: version, request id, domain, address, identity, mechanism, credentials...
   std::string status = "400", text = "not allowed";
   const std::string version = req.size() > 0 ? req[0].to_string() : "";
@@ -955,6 +949,7 @@ void Scheduler::AnswerZap() {
                                         zmq::buffer(std::string_view("")),
                                         zmq::buffer(std::string_view(""))};
   zmq::send_multipart(*zap_, rep, zmq::send_flags::dontwait);
+  return true;
 }
 
 void Scheduler::LogRefusal(const std::string& host, const std::string& what,
@@ -989,17 +984,17 @@ void Scheduler::CloseWaiting() {
 }
 
 void Scheduler::CutEndlessMessages() {
-  for (const Connections::Close& c : conns_.Held(KernelCounts, Now()))
+  for (const Connections::Close& c : conns_.Held(kKernel, Now()))
     Shut(c, c.why == Connections::Why::kMessageTooLarge
-                ? "cut a connection holding a message larger than " +
-                      std::to_string(kMaxInboundBytes) + " bytes (frames that never end)"
+                ? "cut a connection holding more than " + std::to_string(conns_.limits().max_held) +
+                      " bytes of an unfinished message (frames that never end)"
                 : "cut the connection holding the oldest unfinished message: all held more than " +
                       std::to_string(conns_.limits().held_budget >> 20) +
                       " MiB (frames that never end)");
 }
 
 void Scheduler::Shut(const Connections::Close& c, const std::string& why) {
-  if (StillConnectedTo(c.fd, c.address)) shutdown(c.fd, SHUT_RDWR);
+  if (!StillConnectedTo(c.fd, c.address) || shutdown(c.fd, SHUT_RDWR) != 0) return;  // gone
   LogRefusal(HostOf(c.address), why);
 }
 

@@ -143,12 +143,11 @@ Expected<nlohmann::json> StatusSummary(store::Store& st) {
   // Results checked, not trusted: the quarantined workers and the verifications by outcome.
   auto trust = store::ReadTrust(st);
   if (!trust) return Error{trust.error()};
-  j["verification"] = {{"match", trust->matches},
-                       {"mismatch", trust->mismatches},
-                       {"withdrawn", trust->withdrawn}};
+  j["verification"] = {
+      {"match", trust->matches}, {"mismatch", trust->mismatches}, {"withdrawn", trust->withdrawn}};
   j["quarantined"] = nlohmann::json::array();
   for (const store::QuarantineRow& q : trust->quarantined)
-    j["quarantined"].push_back({{"worker", proto::Truncated(q.worker, proto::kMaxTextBytes)},
+    j["quarantined"].push_back({{"worker", proto::Truncated(q.worker, proto::kMaxNameBytes)},
                                 {"reason", proto::Truncated(q.reason, proto::kMaxTextBytes)},
                                 {"failures", q.failures},
                                 {"outcomes", q.outcomes},

@@ -146,6 +146,29 @@ Expected<bool> MigrateFragilityTables(const QueryFn& query, const ExecFn& exec) 
         " ALTER TABLE design_choice_new RENAME TO design_choice;");
     if (!r) return Error{"rebuilding design_choice: " + r.error()};
   }
+  // Coherent fits and decisions that can say "no decision" (docs/fragility.md): NULL in the
+  // rows of an older vida.
+  auto fits = TableColumns(query, "fragility");
+  if (!fits) return Error{fits.error()};
+  auto choices = TableColumns(query, "design_choice");
+  if (!choices) return Error{choices.error()};
+  std::string more;
+  const struct {
+    const std::vector<std::string>* have;
+    const char *table, *column, *type;
+  } kAdded[] = {{&*fits, "fragility", "biased", "INTEGER"},
+                {&*fits, "fragility", "degenerate", "INTEGER"},
+                {&*choices, "design_choice", "decision", "TEXT"},
+                {&*choices, "design_choice", "reason", "TEXT"},
+                {&*choices, "design_choice", "choose_by", "TEXT"},
+                {&*choices, "design_choice", "annual_rate", "REAL"}};
+  for (const auto& a : kAdded)
+    if (!HasColumn(*a.have, a.column))
+      more +=
+          std::string("ALTER TABLE ") + a.table + " ADD COLUMN " + a.column + " " + a.type + "; ";
+  if (!more.empty())
+    if (auto r = InTransaction(exec, more); !r)
+      return Error{"adding the decision columns: " + r.error()};
   return true;
 }
 
@@ -1044,11 +1067,11 @@ Expected<StatusCounts> Store::Counts() {
   // Without a scan of the jobs (`vida status` on 10^7 jobs in well under a second): count(*) of a
   // table walks its b-tree's pages, not its rows; the leased and failed jobs are few and counted
   // on the jobs_status index; a job is done exactly when the results table holds its row
-  // (Complete writes both in one transaction, and WithdrawResults undoes both in one), so the done jobs are
-  // count(*) of the results; the pending ones are the rest.
-  // count(*) of the results walks every page of the table (~1 s at 10^7 results); the
-  // results of a database that has result_totals are its sum, the same count in every
-  // transaction (store/result_totals.h), this connection's pending ones written to it first.
+  // (Complete writes both in one transaction, and WithdrawResults undoes both in one), so the done
+  // jobs are count(*) of the results; the pending ones are the rest. count(*) of the results walks
+  // every page of the table (~1 s at 10^7 results); the results of a database that has
+  // result_totals are its sum, the same count in every transaction (store/result_totals.h), this
+  // connection's pending ones written to it first.
   auto totals = ResultTotalsCurrent();
   if (!totals) return Error{totals.error()};
   auto rows = Query(
