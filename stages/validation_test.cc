@@ -1,20 +1,20 @@
-// The surrogate checked against new simulations (scheduler/validation.h): a surrogate of a
+// The surrogate checked against new simulations (stages/validation.h): a surrogate of a
 // function the CCD can follow passes; one of a sharp ridge between the CCD's levels is warned
 // about; the designs are the maximin Latin hypercube in the campaign's box.
-#include "scheduler/validation.h"
+#include "stages/validation.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "engine/design/design.h"
-#include "scheduler/refinement.h"
-#include "scheduler/stages.h"
+#include "stages/refinement.h"
+#include "stages/surrogate.h"
+#include "stages/testing/stage_fixture.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
-#include "tests/stage_fixture.h"
 
-namespace vida::scheduler {
+namespace vida::stages {
 namespace {
 
 std::vector<std::array<double, 3>> Ccd() {
@@ -111,9 +111,9 @@ TEST(Validation, ARidgeTheCcdCannotSeeIsWarnedAbout) {
 }
 
 }  // namespace
-}  // namespace vida::scheduler
+}  // namespace vida::stages
 
-namespace vida::scheduler {
+namespace vida::stages {
 namespace {
 
 // The smaller validation Q^2 of the two outputs (fitted space).
@@ -178,4 +178,4 @@ TEST(Refinement, RaisesTheValidationQ2OnARidgeAndStopsAtTheBudget) {
 }
 
 }  // namespace
-}  // namespace vida::scheduler
+}  // namespace vida::stages
