@@ -101,7 +101,9 @@ scheduler::SchedulerOptions Options(const scheduler::PreparedCampaign& c, const 
 int Finish(store::Store& st, const vida::Status& run) {
   if (!run) {
     LogLine("scheduler", "stopped: " + run.error());
-    return kRunFailed;
+    // A stage that cannot give a result from this input (a saturating EDP, risk without a
+    // hazard): bad input, exit 2; every result stored so far stays.
+    return run.code() == ErrorCode::kBadInput ? kBadInput : kRunFailed;
   }
   auto c = st.Counts();
   if (!c) {

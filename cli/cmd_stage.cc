@@ -87,7 +87,7 @@ int Stage(const std::string& which, const StageCmd& o) {
   }
   if (!r) {
     LogLine(which, r.error());
-    return kRunFailed;
+    return r.code() == ErrorCode::kBadInput ? kBadInput : kRunFailed;
   }
   if (which == "ida" && Interrupted()) return Finish(*st, r);
   LogLine(which, "done: " + o.db);

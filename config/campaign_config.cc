@@ -586,6 +586,11 @@ void ParseFragility(const MapReader& st, StagesSpec& s) {
     m.Fail("bootstrap", "must be >= 0 resamples (0: no interval) and at most 100000");
   s.bootstrap_seed = m.Integer("seed", s.bootstrap_seed);
   if (s.bootstrap_seed < 0) m.Fail("seed", "must be >= 0");
+  s.choose_by = m.String("choose_by", s.choose_by);
+  if (!s.choose_by.empty() && s.choose_by != "risk" && s.choose_by != "volume")
+    m.Fail("choose_by", "must be risk or volume");
+  s.min_coverage = m.Number("min_coverage", s.min_coverage);
+  m.CheckRange("min_coverage", s.min_coverage, 0, 1, "");
   m.Finish();
   if (!s.ida) st.Fail("fragility", "needs the ida stage");
 }
@@ -890,6 +895,8 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
       top.Node("stages");
     }
     if (top.Has("hazard")) c.hazard = ParseHazard(top.Map("hazard"), base.string());
+    if (c.stages.choose_by == "risk" && !c.hazard)
+      top.Fail("stages", "fragility.choose_by: risk ranks by the site's hazard: give `hazard:`");
     top.Finish();
     CheckJobBound(top, c);
     return c;

@@ -154,6 +154,12 @@ struct StagesSpec {
   std::string method = "mle";      // mle (censored records) | moments (Eqs. 21-22)
   int bootstrap = 200;             // resamples of the records for the intervals; 0: none
   int bootstrap_seed = 1;          // seed
+  // What ranks the designs: risk (the annual rate of exceeding the thresholds at the site:
+  // needs `hazard:`) or volume (Eq. 23); empty: risk with a hazard, volume without.
+  std::string choose_by;
+  // A design is chosen only when its fitted cells cover at least this share of its surface and
+  // its interval overlaps no other design's (docs/fragility.md); else the decision is none.
+  double min_coverage = 0.5;
 };
 
 // The demand measures fragility.edp may name (the columns of the ida_curves view).

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "engine/analysis/fragility.h"
+#include "engine/analysis/risk.h"
 #include "engine/common/format.h"
 #include "stages/ida.h"
 #include "store/reads.h"
@@ -38,28 +39,57 @@ struct DesignSurface {
   std::vector<long> used, censored;
   std::vector<std::vector<std::optional<double>>> p;  // [threshold][Sa level]
   analysis::PartialVolume volume;
+  // The joint fit failed, or put a beta on its lower bound (every capacity equal).
+  bool degenerate = false;
+  std::vector<std::optional<double>> rate;  // per threshold: annual rate at the site (hazard)
 };
 
+// The thresholds of a design are fitted together (analysis::FitCoherent: one beta, medians
+// non-decreasing), so its curves never cross.
 DesignSurface Surface(const FragilityDesign& d, const std::vector<double>& thr,
-                      analysis::FitMethod method, const std::vector<size_t>& pick) {
+                      analysis::FitMethod method, const std::vector<size_t>& pick,
+                      const analysis::HazardCurve* hazard) {
   DesignSurface out;
-  std::vector<analysis::Capacity> caps(pick.size());
+  std::vector<std::vector<analysis::Capacity>> caps(thr.size(),
+                                                    std::vector<analysis::Capacity>(pick.size()));
   for (size_t j = 0; j < thr.size(); ++j) {
-    for (size_t k = 0; k < pick.size(); ++k) caps[k] = d.capacity[pick[k]][j];
     long censored = 0;
-    for (const auto& c : caps) censored += c.censored;
-    out.used.push_back(static_cast<long>(caps.size()) - censored);
+    for (size_t k = 0; k < pick.size(); ++k) {
+      caps[j][k] = d.capacity[pick[k]][j];
+      censored += caps[j][k].censored;
+    }
+    out.used.push_back(static_cast<long>(pick.size()) - censored);
     out.censored.push_back(censored);
-    auto fit = analysis::Fit(caps, method);
+  }
+  auto fits = analysis::FitCoherent(caps, method);
+  out.degenerate = !fits;
+  out.fits = fits ? std::move(fits).value()
+                  : std::vector<std::optional<analysis::LognormalFit>>(thr.size());
+  for (size_t j = 0; j < thr.size(); ++j) {
+    const auto& fit = out.fits[j];
+    if (fit && !(fit->beta > 1e-4 * (1 + 1e-9))) out.degenerate = true;
     std::vector<std::optional<double>> row(d.levels.size());
     if (fit)
       for (size_t i = 0; i < d.levels.size(); ++i)
         row[i] = analysis::FragilityAt(*fit, d.levels[i]);
-    out.fits.push_back(fit ? std::optional<analysis::LognormalFit>(*fit) : std::nullopt);
     out.p.push_back(std::move(row));
+    out.rate.push_back(hazard && fit ? std::optional<double>(analysis::ExceedanceRate(
+                                           *hazard, fit->median, fit->beta))
+                                     : std::nullopt);
   }
   out.volume = analysis::FittedSurfaceVolume(d.levels, thr, out.p);
   return out;
+}
+
+// The sum of a design's annual rates over the thresholds `common` (none if one has no rate).
+std::optional<double> SummedRate(const DesignSurface& sf, const std::vector<size_t>& common) {
+  if (common.empty()) return std::nullopt;
+  double sum = 0;
+  for (size_t j : common) {
+    if (!sf.rate[j]) return std::nullopt;
+    sum += *sf.rate[j];
+  }
+  return sum;
 }
 
 // The share of the records known at `sa` (their capacity lies below it, or their IDA reaches
@@ -154,9 +184,12 @@ void AddCapacities(std::vector<FragilityDesign>& data, const std::vector<double>
 // volumes, and how often its volume is the least among the designs compared.
 struct Resampled {
   std::vector<std::vector<std::vector<double>>> medians, betas;  // [design][threshold][resample]
+  std::vector<std::vector<std::vector<double>>> rates;           // [design][threshold][resample]
   std::vector<std::vector<double>> volumes;                      // [design][resample]
-  std::vector<long> smallest;  // resamples in which the design's volume is the least
-  long decided = 0;            // resamples that compare the designs
+  std::vector<std::vector<double>> risks;  // [design][resample]: SummedRate over the common
+  std::vector<long> degenerate;            // resamples left out of the fits' intervals
+  std::vector<long> smallest;              // resamples in which the design's volume is the least
+  long decided = 0;                        // resamples that compare the designs
 };
 
 // local[d][k]: the index among design d's records of record hashes[k], if it has it.
@@ -177,7 +210,8 @@ std::vector<std::vector<std::optional<size_t>>> LocalIndices(
 // intervals come from the same resamples. `surfaces`: each design's on every record.
 Resampled Resample(const std::vector<FragilityDesign>& data, const std::vector<double>& thr,
                    analysis::FitMethod method, const std::vector<DesignSurface>& surfaces,
-                   const config::StagesSpec& s) {
+                   const config::StagesSpec& s, const analysis::HazardCurve* hazard,
+                   const std::vector<size_t>& common) {
   std::set<std::string> hash_set;
   for (const FragilityDesign& d : data) hash_set.insert(d.hashes.begin(), d.hashes.end());
   const std::vector<std::string> hashes(hash_set.begin(), hash_set.end());
@@ -187,7 +221,10 @@ Resampled Resample(const std::vector<FragilityDesign>& data, const std::vector<d
   Resampled out;
   out.medians.assign(data.size(), std::vector<std::vector<double>>(thr.size()));
   out.betas.assign(data.size(), std::vector<std::vector<double>>(thr.size()));
+  out.rates.assign(data.size(), std::vector<std::vector<double>>(thr.size()));
   out.volumes.resize(data.size());
+  out.risks.resize(data.size());
+  out.degenerate.assign(data.size(), 0);
   out.smallest.assign(data.size(), 0);
   for (const auto& sample : samples) {
     // The designs with a volume on all records are compared in the resamples where each of
@@ -199,12 +236,16 @@ Resampled Resample(const std::vector<FragilityDesign>& data, const std::vector<d
       std::vector<size_t> pick;
       for (size_t k : sample)
         if (const auto r = local[d][k]) pick.push_back(*r);
-      const DesignSurface b = Surface(data[d], thr, method, pick);
-      for (size_t j = 0; j < thr.size(); ++j)
+      const DesignSurface b = Surface(data[d], thr, method, pick, hazard);
+      // A degenerate resample is counted, never averaged into the fits' intervals.
+      if (b.degenerate) ++out.degenerate[d];
+      for (size_t j = 0; j < thr.size() && !b.degenerate; ++j)
         if (b.fits[j]) {
           out.medians[d][j].push_back(b.fits[j]->median);
           out.betas[d][j].push_back(b.fits[j]->beta);
+          if (b.rate[j]) out.rates[d][j].push_back(*b.rate[j]);
         }
+      if (const auto r = SummedRate(b, common); r && !b.degenerate) out.risks[d].push_back(*r);
       if (b.volume.volume) out.volumes[d].push_back(*b.volume.volume);
       if (!surfaces[d].volume.volume) continue;
       if (!b.volume.volume)
@@ -222,12 +263,35 @@ struct FragilityRows {
   std::vector<store::FragilityRow> fits;
   std::vector<store::FragilitySurfaceRow> surface;
   std::vector<store::DesignChoiceRow> choice;
+  std::vector<store::RiskRow> risk;
+  // The interval of each design's ranking value (volume, or summed annual rate), as choice.
+  std::vector<std::optional<analysis::Interval>> rank_interval;
 };
+
+// Design d's annual rate of exceeding threshold j at the site, with its interval.
+store::RiskRow Risk(size_t d, size_t j, const FragilityDesign& fd, const DesignSurface& sf,
+                    const std::vector<double>& thr, const Resampled& rs,
+                    const config::StagesSpec& s) {
+  store::RiskRow r;
+  r.design = fd.row->design;
+  r.threshold = thr[j];
+  if (!sf.rate[j]) return r;
+  r.annual_rate = *sf.rate[j];
+  r.return_period_years = analysis::ReturnPeriod(*r.annual_rate);
+  r.p_50_years = analysis::ProbabilityInYears(*r.annual_rate, 50);
+  if (const auto i = analysis::PercentileInterval(rs.rates[d][j], s.bootstrap, kIntervalLevel)) {
+    r.rate_lo = i->lo, r.rate_hi = i->hi;
+    r.p_50_lo = analysis::ProbabilityInYears(i->lo, 50);
+    r.p_50_hi = analysis::ProbabilityInYears(i->hi, 50);
+  }
+  return r;
+}
 
 // Design d's fits (with their intervals), surface and volume, appended to `out`; its line on
 // stderr.
 void AddDesignRows(size_t d, const FragilityDesign& fd, const DesignSurface& sf,
                    const std::vector<double>& thr, const Resampled& rs, const config::StagesSpec& s,
+                   const std::vector<size_t>& common, bool by_risk, bool hazard,
                    FragilityRows* out) {
   int fitted = 0;
   for (size_t j = 0; j < thr.size(); ++j) {
@@ -245,8 +309,11 @@ void AddDesignRows(size_t d, const FragilityDesign& fd, const DesignSurface& sf,
       const auto b = analysis::PercentileInterval(rs.betas[d][j], s.bootstrap, kIntervalLevel);
       if (m) f.median_lo = m->lo, f.median_hi = m->hi;
       if (b) f.beta_lo = b->lo, f.beta_hi = b->hi;
+      f.biased = sf.fits[j]->biased;
+      f.degenerate = rs.degenerate[d];
     }
     out->fits.push_back(std::move(f));
+    if (hazard) out->risk.push_back(Risk(d, j, fd, sf, thr, rs, s));
     for (size_t i = 0; i < fd.levels.size(); ++i)
       out->surface.push_back(
           {fd.row->design, thr[j], fd.levels[i], sf.p[j][i], Observed(fd, j, fd.levels[i])});
@@ -263,6 +330,14 @@ void AddDesignRows(size_t d, const FragilityDesign& fd, const DesignSurface& sf,
   if (sf.volume.volume)
     if (const auto v = analysis::PercentileInterval(rs.volumes[d], s.bootstrap, kIntervalLevel))
       c.volume_lo = v->lo, c.volume_hi = v->hi;
+  c.choose_by = by_risk ? "risk" : "volume";
+  c.annual_rate = SummedRate(sf, common);
+  out->rank_interval.push_back(
+      by_risk
+          ? (c.annual_rate ? analysis::PercentileInterval(rs.risks[d], s.bootstrap, kIntervalLevel)
+                           : std::nullopt)
+          : (c.volume_lo ? std::optional<analysis::Interval>({*c.volume_lo, *c.volume_hi, 0})
+                         : std::nullopt));
   out->choice.push_back(c);
   std::fprintf(stderr,
                "fragility: design %ld (gap %s mm, COR %s): %d of %zu thresholds fitted; %s\n",
@@ -270,18 +345,68 @@ void AddDesignRows(size_t d, const FragilityDesign& fd, const DesignSurface& sf,
                VolumeText(c).c_str());
 }
 
-// The line that says which design is chosen (`w`, of the resamples `decided`), whether another's
-// interval overlaps its own (`overlapping`: their numbers), and how often it was the least.
-void PrintChoice(const store::DesignChoiceRow& w, bool any, const std::string& overlapping,
-                 long decided) {
-  std::fprintf(stderr, "fragility: design %ld chosen: %s", w.design, VolumeText(w).c_str());
-  if (!w.volume_lo)
-    std::fprintf(stderr, " (no interval: bootstrap 0, or too few resamples fitted)");
-  else if (any)
-    std::fprintf(stderr, "; its %g %% interval overlaps that of design %s", 100 * kIntervalLevel,
-                 overlapping.c_str());
-  else
-    std::fprintf(stderr, "; no other design's %g %% interval overlaps it", 100 * kIntervalLevel);
+// What a design is ranked by: its volume, or its annual rate summed over the common thresholds.
+std::optional<double> RankValue(const store::DesignChoiceRow& c) {
+  return c.choose_by == std::optional<std::string>("risk") ? c.annual_rate : c.fitted_volume;
+}
+
+std::string RankText(const store::DesignChoiceRow& c) {
+  if (c.choose_by != std::optional<std::string>("risk")) return VolumeText(c);
+  if (!c.annual_rate) return "no annual rate (a common threshold without a fit)";
+  return "annual rate " + Num(*c.annual_rate, 4) + " /year summed over the common thresholds";
+}
+
+// Why the least design `w` (index best) may not be chosen, or "" when it may: too little of its
+// surface fitted, no interval, or an interval that overlaps another design's. Marks `overlaps`.
+std::string Doubt(std::vector<store::DesignChoiceRow>& choice,
+                  const std::vector<std::optional<analysis::Interval>>& iv, size_t best,
+                  double min_coverage) {
+  store::DesignChoiceRow& w = choice[best];
+  std::string overlapping;
+  for (size_t d = 0; d < choice.size(); ++d) {
+    if (d == best || !iv[best] || !iv[d]) continue;
+    choice[d].overlaps = iv[d]->lo <= iv[best]->hi && iv[best]->lo <= iv[d]->hi;
+    if (*choice[d].overlaps)
+      overlapping += (overlapping.empty() ? "" : ", ") + std::to_string(choice[d].design);
+    w.overlaps = w.overlaps.value_or(false) || *choice[d].overlaps;
+  }
+  const std::string who =
+      "design " + std::to_string(w.design) + " (the least, " + RankText(w) + ")";
+  if (w.coverage.value_or(0) < min_coverage)
+    return who + " rests on " + Num(100 * w.coverage.value_or(0), 3) +
+           " % of its surface, below stages.fragility.min_coverage (" + Num(100 * min_coverage, 3) +
+           " %): too few thresholds fitted to compare it";
+  if (!iv[best]) return who + " has no interval (bootstrap 0, or too few resamples fitted)";
+  if (!overlapping.empty())
+    return who + ": its " + Num(100 * kIntervalLevel, 3) + " % interval overlaps that of design " +
+           overlapping + ": these records do not separate them";
+  return "";
+}
+
+// Chooses the design of the least ranking value among those that have one -- when it rests on
+// enough of its surface and its interval overlaps no other design's; else the decision is none,
+// with the reason on every row. Said on stderr.
+void Choose(FragilityRows& rows, long decided, double min_coverage) {
+  std::vector<store::DesignChoiceRow>& choice = rows.choice;
+  std::optional<size_t> best;
+  for (size_t d = 0; d < choice.size(); ++d)
+    if (RankValue(choice[d]) && (!best || *RankValue(choice[d]) < *RankValue(choice[*best])))
+      best = d;
+  std::string doubt = best ? Doubt(choice, rows.rank_interval, *best, min_coverage)
+                           : "no design has a " +
+                                 std::string(choice.empty() ? "fit" : "ranking value") +
+                                 ": lower the thresholds or extend the IDA's Sa range";
+  if (!doubt.empty()) {
+    for (store::DesignChoiceRow& c : choice) c.decision = "none", c.reason = doubt;
+    std::fprintf(stderr, "fragility: no design is chosen: %s\n", doubt.c_str());
+    return;
+  }
+  store::DesignChoiceRow& w = choice[*best];
+  w.chosen = true;
+  w.decision = "chosen";
+  std::fprintf(stderr,
+               "fragility: design %ld chosen: %s; no other design's %g %% interval overlaps it",
+               w.design, RankText(w).c_str(), 100 * kIntervalLevel);
   if (w.smallest_share)
     std::fprintf(stderr,
                  "; it has the smallest volume in %s %% of the %ld resamples that compare the "
@@ -290,41 +415,31 @@ void PrintChoice(const store::DesignChoiceRow& w, bool any, const std::string& o
   std::fprintf(stderr, "\n");
 }
 
-// Chooses the design of the smallest volume among those that have one, and marks the designs
-// whose interval overlaps its own; said on stderr.
-void Choose(std::vector<store::DesignChoiceRow>& choice, long decided) {
-  std::optional<size_t> best;
-  for (size_t d = 0; d < choice.size(); ++d)
-    if (choice[d].fitted_volume &&
-        (!best || *choice[d].fitted_volume < *choice[*best].fitted_volume))
-      best = d;
-  if (!best) {
-    std::fprintf(stderr,
-                 "fragility: no design has a fitted cell, so none is chosen: lower the "
-                 "thresholds or extend the IDA's Sa range\n");
-    return;
+// The thresholds fitted for every design that has a volume: a design's risk sums over these.
+std::vector<size_t> CommonThresholds(const std::vector<DesignSurface>& surfaces, size_t n) {
+  std::vector<size_t> common;
+  for (size_t j = 0; j < n; ++j) {
+    bool all = true, any = false;
+    for (const DesignSurface& sf : surfaces) {
+      if (!sf.volume.volume) continue;
+      any = true;
+      all = all && sf.fits[j].has_value();
+    }
+    if (all && any) common.push_back(j);
   }
-  store::DesignChoiceRow& w = choice[*best];
-  w.chosen = true;
-  std::string overlapping;
-  bool any = false;
-  for (size_t d = 0; d < choice.size(); ++d) {
-    store::DesignChoiceRow& c = choice[d];
-    if (d == *best || !w.volume_lo || !c.volume_lo) continue;
-    c.overlaps = *c.volume_lo <= *w.volume_hi && *w.volume_lo <= *c.volume_hi;
-    if (*c.overlaps) overlapping += (any ? ", " : "") + std::to_string(c.design);
-    any = any || *c.overlaps;
-    w.overlaps = any;
-  }
-  PrintChoice(w, any, overlapping, decided);
-  double lo = 1, hi = 0;
-  for (const auto& c : choice)
-    if (c.fitted_volume) lo = std::min(lo, *c.coverage), hi = std::max(hi, *c.coverage);
-  if (hi - lo > 1e-12)
-    std::fprintf(stderr,
-                 "fragility: the volumes cover from %s to %s %% of their surfaces: a design "
-                 "whose records reach fewer thresholds has fewer cells to sum\n",
-                 Num(100 * lo, 4).c_str(), Num(100 * hi, 4).c_str());
+  return common;
+}
+
+// The site's hazard stored with the campaign, or none.
+Expected<std::optional<analysis::HazardCurve>> SiteHazard(store::Store& st) {
+  auto points = store::HazardCurvePoints(st);
+  if (!points) return Error{points.error()};
+  if (points->empty()) return std::optional<analysis::HazardCurve>{};
+  std::vector<double> sa, rate;
+  for (const store::HazardPoint& p : *points) sa.push_back(p.sa_g), rate.push_back(p.annual_rate);
+  auto h = analysis::HazardCurve::Make(sa, rate);
+  if (!h) return Error{st.path() + ": hazard_curve: " + h.error()};
+  return std::optional<analysis::HazardCurve>(std::move(h).value());
 }
 
 }  // namespace
@@ -337,26 +452,36 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
   if (!curves) return Error{curves.error()};
   const auto method = analysis::FitMethodFromName(s.method);
   if (!method) return Error{"fragility.method: must be mle or moments, not " + s.method};
+  auto hazard = SiteHazard(st);
+  if (!hazard) return Error{hazard.error()};
+  const analysis::HazardCurve* h = *hazard ? &**hazard : nullptr;
+  if (s.choose_by == "risk" && !h)
+    return Error{"fragility.choose_by: risk needs the site's hazard (`hazard:` in the campaign)",
+                 ErrorCode::kBadInput};
+  const bool by_risk = s.choose_by.empty() ? h != nullptr : s.choose_by == "risk";
   auto data = DesignCurves(*designs, *curves, s);
   if (!data) return Error{data.error()};
   auto thr = Thresholds(*data, s);
-  if (!thr) return Error{thr.error()};
+  if (!thr) return Error{"fragility: " + s.edp + ": " + thr.error(), thr.code()};
   AddCapacities(data.value(), *thr);
   // The estimates on every record, then on each resample of the records.
   std::vector<DesignSurface> surfaces;
   for (const FragilityDesign& d : *data) {
     std::vector<size_t> all(d.hashes.size());
     for (size_t k = 0; k < all.size(); ++k) all[k] = k;
-    surfaces.push_back(Surface(d, *thr, *method, all));
+    surfaces.push_back(Surface(d, *thr, *method, all, h));
   }
-  const Resampled rs = Resample(*data, *thr, *method, surfaces, s);
+  const std::vector<size_t> common = CommonThresholds(surfaces, thr->size());
+  const Resampled rs = Resample(*data, *thr, *method, surfaces, s, h, common);
   FragilityRows rows;
   for (size_t d = 0; d < data->size(); ++d)
-    AddDesignRows(d, (*data)[d], surfaces[d], *thr, rs, s, &rows);
-  Choose(rows.choice, rs.decided);
+    AddDesignRows(d, (*data)[d], surfaces[d], *thr, rs, s, common, by_risk, h != nullptr, &rows);
+  Choose(rows, rs.decided, s.min_coverage);
   if (auto r = store::ReplaceFragilityFits(st, rows.fits); !r) return r;
   if (auto r = store::ReplaceFragilitySurface(st, rows.surface); !r) return r;
   if (auto r = store::ReplaceDesignChoice(st, rows.choice); !r) return r;
+  if (h)
+    if (auto r = store::ReplaceRisk(st, rows.risk); !r) return r;
   return st.Flush();
 }
 

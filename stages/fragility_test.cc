@@ -1,13 +1,15 @@
 // The fragility stage (stages::RunFragility) on synthetic IDA curves stored in a campaign
 // database: what it stores where a threshold is out of reach, automatic against explicit
 // thresholds, the bootstrap intervals and their overlap (docs/fragility.md).
+#include "engine/analysis/fragility.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <random>
 
-#include "engine/analysis/fragility.h"
 #include "stages/fragility.h"
 #include "store/stage_tables.h"
 #include "store/store.h"
@@ -106,23 +108,33 @@ TEST(FragilityStage, UnreachableThresholdsStoreNullAndCoverBelowOne) {
       EXPECT_EQ(f.censored, kRecords);
     } else {
       ASSERT_TRUE(f.median_sa) << f.threshold;
-      // Every record reaches these thresholds: the maximum-likelihood fit is then the lognormal's
-      // closed form over the records' capacities (the lowest level of kSa at which each record's
-      // count reaches the threshold), computed here from the records' k.
-      double mean = 0, var = 0;
-      std::vector<double> caps;
-      for (double k : RecordFactors())
-        for (double sa : kSa)
-          if (Impacts(k, sa) >= f.threshold) {
-            caps.push_back(std::log(sa));
-            break;
-          }
-      ASSERT_EQ(caps.size(), static_cast<size_t>(kRecords));
-      for (double c : caps) mean += c / kRecords;
-      for (double c : caps) var += (c - mean) * (c - mean) / kRecords;
-      // Measured: the median within 4e-11, beta within 6e-9 (the optimiser's tolerance).
+      // Every record reaches these thresholds, and their capacities are nested (a record's rises
+      // with the threshold): the joint maximum-likelihood fit is then the lognormal's closed form
+      // over the records' capacities (the lowest level of kSa at which each record's count
+      // reaches the threshold), each median the geometric mean of its threshold's capacities and
+      // one beta^2 the pooled mean square over the fitted thresholds, computed here from the k.
+      double pooled = 0;
+      long n = 0;
+      double mean = 0;
+      for (double t : {100.0, 200.0, 400.0, 800.0}) {
+        std::vector<double> caps;
+        for (double k : RecordFactors())
+          for (double sa : kSa)
+            if (Impacts(k, sa) >= t) {
+              caps.push_back(std::log(sa));
+              break;
+            }
+        ASSERT_EQ(caps.size(), static_cast<size_t>(kRecords));
+        double m = 0;
+        for (double c : caps) m += c / kRecords;
+        for (double c : caps) pooled += (c - m) * (c - m);
+        n += kRecords;
+        if (t == f.threshold) mean = m;
+      }
+      // Measured: the median within 4e-11, beta within 6e-9 (the solver's tolerance).
       EXPECT_NEAR(*f.median_sa / std::exp(mean), 1.0, 1e-9) << f.threshold;
-      EXPECT_NEAR(*f.beta / std::sqrt(var), 1.0, 1e-7) << f.threshold;
+      EXPECT_NEAR(*f.beta / std::sqrt(pooled / n), 1.0, 1e-7) << f.threshold;
+      EXPECT_EQ(f.biased, false);
       ASSERT_TRUE(f.median_lo && f.median_hi);
       EXPECT_LE(*f.median_lo, *f.median_hi);
     }
@@ -162,7 +174,13 @@ TEST(FragilityStage, UnreachableThresholdsStoreNullAndCoverBelowOne) {
   ASSERT_TRUE(c.coverage);
   EXPECT_NEAR(*c.coverage, 700.0 / (2e5 - 100), 1e-12);
   ASSERT_TRUE(c.fitted_volume);
-  EXPECT_TRUE(c.chosen);
+  // 0.35 % of its surface: too little to choose it on (stages.fragility.min_coverage 50 %).
+  EXPECT_FALSE(c.chosen);
+  EXPECT_EQ(c.decision, "none");
+  ASSERT_TRUE(c.reason);
+  EXPECT_NE(c.reason->find("rests on 0.35 % of its surface, below stages.fragility.min_coverage"),
+            std::string::npos)
+      << *c.reason;
   ASSERT_TRUE(c.volume_lo && c.volume_hi);
   EXPECT_LT(*c.volume_lo, *c.volume_hi);
   EXPECT_EQ(c.resamples, 100);
@@ -241,7 +259,16 @@ TEST(FragilityStage, TheChoiceSaysWhenIntervalsOverlap) {
   ASSERT_TRUE(stages::RunFragility(*close, spec));
   choice = store::DesignChoices(*close);
   ASSERT_TRUE(choice);
-  EXPECT_TRUE((*choice)[0].chosen);  // design 1 has 2 % more impacts
+  // Design 1 has 2 % more impacts: design 0 is the least, but the intervals overlap, so no design
+  // is chosen, and every row says why.
+  EXPECT_FALSE((*choice)[0].chosen);
+  EXPECT_FALSE((*choice)[1].chosen);
+  for (const DesignChoiceRow& c : *choice) {
+    EXPECT_EQ(c.decision, "none");
+    ASSERT_TRUE(c.reason);
+    EXPECT_NE(c.reason->find("design 0 (the least, volume"), std::string::npos) << *c.reason;
+    EXPECT_NE(c.reason->find("interval overlaps that of design 1"), std::string::npos) << *c.reason;
+  }
   EXPECT_EQ((*choice)[0].overlaps, true);
   EXPECT_EQ((*choice)[1].overlaps, true);
   // Yet paired, resample by resample over the same records, design 1 (the same records' counts
@@ -274,8 +301,11 @@ TEST(FragilityStage, ADesignWithoutAFittedCellHasNoVolumeAndIsNotChosen) {
   ASSERT_TRUE(stages::RunFragility(*st, spec));
   auto choice = store::DesignChoices(*st);
   ASSERT_TRUE(choice);
-  EXPECT_TRUE((*choice)[0].chosen);
-  EXPECT_EQ((*choice)[0].volume_lo, std::nullopt);  // bootstrap: 0
+  // bootstrap: 0, so no interval says the least volume is not chance: no decision.
+  EXPECT_FALSE((*choice)[0].chosen);
+  EXPECT_EQ((*choice)[0].decision, "none");
+  EXPECT_NE((*choice)[0].reason.value_or("").find("has no interval"), std::string::npos);
+  EXPECT_EQ((*choice)[0].volume_lo, std::nullopt);
   EXPECT_EQ((*choice)[0].overlaps, std::nullopt);
   EXPECT_EQ((*choice)[0].smallest_share, std::nullopt);
   EXPECT_FALSE((*choice)[1].chosen);
@@ -283,5 +313,60 @@ TEST(FragilityStage, ADesignWithoutAFittedCellHasNoVolumeAndIsNotChosen) {
   EXPECT_EQ((*choice)[1].coverage, 0.0);
 }
 
+// With the site's hazard stored (a power law k0 Sa^-k), the stage writes each fitted threshold's
+// annual rate, which for a lognormal fragility is k0 X_m^-k exp(k^2 beta^2 / 2); the designs are
+// then ranked by risk, and the curves of each design never cross (one beta, medians in order).
+TEST(FragilityStage, RiskAtTheSiteIsTheClosedFormAndRanksTheDesigns) {
+  auto st = Ida({1.0, 0.5});
+  const double k0 = 2e-4, k = 2.5;
+  std::vector<store::HazardPoint> hazard;
+  for (double sa : {0.1, 0.5, 1.0, 2.0, 4.0}) hazard.push_back({sa, k0 * std::pow(sa, -k)});
+  ASSERT_TRUE(store::ReplaceHazardCurve(*st, hazard, "test"));
+  ASSERT_TRUE(stages::RunFragility(*st, Spec({100, 200, 400, 800})));
+  auto fits = store::FragilityFits(*st);
+  auto risk = store::RiskRows(*st);
+  ASSERT_TRUE(fits && risk);
+  ASSERT_EQ(risk->size(), fits->size());
+  std::map<long, double> summed;
+  for (size_t i = 0; i < fits->size(); ++i) {
+    const FragilityRow& f = (*fits)[i];
+    const store::RiskRow& r = (*risk)[i];
+    ASSERT_EQ(r.design, f.design);
+    ASSERT_TRUE(f.median_sa && r.annual_rate) << f.threshold;
+    const double expected =
+        k0 * std::pow(*f.median_sa, -k) * std::exp(0.5 * k * k * *f.beta * *f.beta);
+    EXPECT_NEAR(*r.annual_rate / expected, 1.0, 1e-12) << f.design << " " << f.threshold;
+    EXPECT_NEAR(*r.return_period_years, 1 / *r.annual_rate, 1e-9 / *r.annual_rate);
+    EXPECT_NEAR(*r.p_50_years, 1 - std::exp(-50 * *r.annual_rate), 1e-15);
+    ASSERT_TRUE(r.rate_lo && r.rate_hi);
+    EXPECT_LE(*r.rate_lo, *r.rate_hi);
+    summed[f.design] += *r.annual_rate;
+    if (i > 0 && (*fits)[i - 1].design == f.design) {
+      EXPECT_EQ(*f.beta, *(*fits)[i - 1].beta);            // one beta per design
+      EXPECT_GE(*f.median_sa, *(*fits)[i - 1].median_sa);  // medians in order
+    }
+  }
+  auto choice = store::DesignChoices(*st);
+  ASSERT_TRUE(choice);
+  for (const DesignChoiceRow& c : *choice) {
+    EXPECT_EQ(c.choose_by, "risk");
+    ASSERT_TRUE(c.annual_rate);
+    EXPECT_NEAR(*c.annual_rate / summed[c.design], 1.0, 1e-12);
+  }
+  // Half the impacts: the lower risk. Chosen only if its coverage and interval allow it.
+  EXPECT_LT(*(*choice)[1].annual_rate, *(*choice)[0].annual_rate);
+  EXPECT_EQ((*choice)[1].chosen, (*choice)[1].decision == std::optional<std::string>("chosen"));
+  EXPECT_FALSE((*choice)[0].chosen);
+}
+
+// Ranking by risk needs the site's hazard: asked for without one, the stage refuses as bad input.
+TEST(FragilityStage, ChoosingByRiskWithoutAHazardIsRefused) {
+  auto st = Ida({1.0});
+  auto spec = Spec({100, 200});
+  spec.choose_by = "risk";
+  auto r = stages::RunFragility(*st, spec);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.code(), ErrorCode::kBadInput);
+}
 }  // namespace
 }  // namespace vida

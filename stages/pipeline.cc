@@ -179,7 +179,8 @@ Status RunChain(store::Store& st, const config::StagesSpec& s, JobQueue& queue,
   if (!failed) return Status::Ok();
   // The queue's own errors say what failed (the database, the socket).
   if (failed->step.kind == Step::Kind::kRunQueue) return failed->error;
-  return Error{std::string(Name(failed->step.stage)) + ": " + failed->error.message};
+  return Error{std::string(Name(failed->step.stage)) + ": " + failed->error.message,
+               failed->error.code};
 }
 
 }  // namespace vida::stages

@@ -672,7 +672,7 @@ TEST(StageTables, AnOlderDatabasesFragilityTablesAreReadAndMigrated) {
   ASSERT_TRUE(again) << again.error();
   EXPECT_EQ(
       testing::RawRows(p, "SELECT count(*) FROM pragma_table_info('design_choice')", &error)[0][0],
-      "11");
+      "15");
 }
 
 TEST(StoreReads, ASampleWithoutItsOrbitRowHasNoPeriod) {
