@@ -1,5 +1,5 @@
-// Adaptive refinement of the surrogate (surrogate: {refine: {budget, batch, target_q2}}; issue
-// 14 item 4): rounds of `batch` new design points where the surrogate is uncertain near its
+// Adaptive refinement of the surrogate (surrogate: {refine: {budget, batch, target_q2}}):
+// rounds of `batch` new design points where the surrogate is uncertain near its
 // front, simulated under every campaign record as campaign jobs (point kind "refine"), until
 // the surrogate's Q^2 reaches `target_q2` or `budget` points were added.
 //

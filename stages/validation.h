@@ -1,6 +1,6 @@
-// The surrogate checked against simulations it has not seen (stages.validation: {points, seed};
-// issue 14 item 3): `points` maximin Latin-hypercube designs in the campaign's box, simulated
-// under every campaign record through the same queue and workers as the campaign (jobs of stage
+// The surrogate checked against simulations it has not seen (stages.validation: {points, seed}):
+// `points` maximin Latin-hypercube designs in the campaign's box, simulated under every campaign
+// record through the same queue and workers as the campaign (jobs of stage
 // "validation"), and for each output the out-of-sample Q^2 and RMSE and the share of points
 // inside the model's 95 % prediction interval (table surrogate_validation; each point in
 // surrogate_validation_points). A warning when Q^2 < 0.5 or the coverage < 80 %.

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""No SQL text outside store/ (issue 12, item 4): every query and write lives in store/ as a
+"""No SQL text outside store/: every query and write lives in store/ as a
 typed, parameterised function. Scans the C++ sources of cli/ config/ engine/ proto/ report/
 scheduler/ stages/ worker/ and bench/*.cc for SQL statements in string literals and fails naming
 file:line of each. Tests are not scanned: tests/ is not, nor a component's *_test.cc beside its
