@@ -1,6 +1,8 @@
 // The fragility stage (stages::RunFragility) on synthetic IDA curves stored in a campaign
 // database: what it stores where a threshold is out of reach, automatic against explicit
 // thresholds, the bootstrap intervals and their overlap (docs/fragility.md).
+#include "stages/fragility.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -8,7 +10,6 @@
 #include <random>
 
 #include "engine/analysis/fragility.h"
-#include "stages/fragility.h"
 #include "store/stage_tables.h"
 #include "store/store.h"
 

@@ -74,6 +74,7 @@ Step StagePlan::Next(const StoredState& stored) {
   }
   Step step;
   while (!StepAt(&step)) {
+    // phase_ does not apply here: StepAt moved on to the phase to try next.
   }
   last_ = step;
   return step;

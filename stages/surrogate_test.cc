@@ -3,6 +3,8 @@
 // count anywhere in pareto_grid, Q^2 and the transform stored for each output, the model rebuilt
 // exactly from its row; the surrogate_models columns added to a database of an older vida; the
 // `surrogate:` keys.
+#include "stages/surrogate.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,7 +14,6 @@
 #include "config/campaign_config.h"
 #include "engine/design/design.h"
 #include "stages/pareto.h"
-#include "stages/surrogate.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
 #include "store/store.h"
