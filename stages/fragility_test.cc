@@ -1,7 +1,7 @@
 // The fragility stage (stages::RunFragility) on synthetic IDA curves stored in a campaign
 // database: what it stores where a threshold is out of reach, automatic against explicit
 // thresholds, the bootstrap intervals and their overlap (docs/fragility.md).
-#include "engine/analysis/fragility.h"
+#include "stages/fragility.h"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +10,7 @@
 #include <map>
 #include <random>
 
-#include "stages/fragility.h"
+#include "engine/analysis/fragility.h"
 #include "store/stage_tables.h"
 #include "store/store.h"
 
