@@ -234,7 +234,8 @@ TEST(Export, KindsAndUnits) {
   EXPECT_TRUE(store::ParseExportKind("fronts"));
   auto bad = store::ParseExportKind("front");
   ASSERT_FALSE(bad);
-  EXPECT_EQ(bad.error(), "'front' is not one of results, design_means, ida, fragility, fronts, risk");
+  EXPECT_EQ(bad.error(),
+            "'front' is not one of results, design_means, ida, fragility, fronts, risk");
   auto s = store::Store::Open(":memory:");
   ASSERT_TRUE(s) << s.error();
   auto t = store::ReadExport(**s, store::ExportKind::kResults);
