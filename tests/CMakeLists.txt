@@ -44,6 +44,13 @@ target_link_libraries(job_book_test PRIVATE vida_scheduler GTest::gtest_main)
 gtest_discover_tests(job_book_test TEST_PREFIX "job_book." DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 300)
 
+# The worker's decisions (worker/worker_book) with a fake clock: milliseconds, no sockets.
+add_executable(worker_test worker_book_test.cc)
+target_include_directories(worker_test PRIVATE ${CMAKE_SOURCE_DIR})
+target_link_libraries(worker_test PRIVATE vida_worker GTest::gtest_main)
+gtest_discover_tests(worker_test TEST_PREFIX "worker." DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 300)
+
 # result_totals against the results on the paths where they could part (store/result_totals.h).
 add_executable(result_totals_test result_totals_test.cc)
 target_include_directories(result_totals_test PRIVATE ${CMAKE_SOURCE_DIR})

@@ -1,6 +1,6 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 find_package(Threads REQUIRED)
-add_library(vida_worker worker.cc job_runner.cc)
+add_library(vida_worker worker.cc worker_book.cc job_runner.cc)
 target_include_directories(vida_worker PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida_worker PUBLIC vida_proto vida_curve PkgConfig::ZMQ Threads::Threads)

@@ -1,9 +1,8 @@
 // A worker: one I/O thread that owns the DEALER socket (heartbeats, credit, records, results)
-// and N compute threads that run the engine. Compute threads never touch the socket, so a
-// long simulation cannot starve the heartbeats. The worker reconnects with back-off when the
-// scheduler goes silent, drops the results of a session the scheduler has forgotten, and on a
-// drain request (SIGTERM) hands back the jobs it has not started, finishes the others and
-// leaves with BYE.
+// and N compute threads that run the jobs. Compute threads never touch the socket, so a long
+// simulation cannot starve the heartbeats. Every decision (reconnect with back-off, credit,
+// parked jobs, batching, drain, exits) is worker/worker_book.h's; worker.cc is the shell that
+// turns frames into its events and its effects into frames, sockets and tasks.
 //
 // Not thread-safe: Run() on one thread; RequestDrain() from anywhere (a signal handler too).
 #pragma once
@@ -38,8 +37,8 @@ struct WorkerOptions {
   // nothing more to hand out), the worker exits with code 0 saying so (a Slurm allocation
   // stops burning). 0: never.
   double idle_exit_s = 0;
-  // Results go back in batches: a RESULT leaves when it holds kResultBatch results, when as
-  // many are done as are still to run, or result_delay_s after its first result (s).
+  // Results go back in batches: a RESULT leaves when it holds WorkerBook::kResultBatch results,
+  // when as many are done as are still to run, or result_delay_s after its first result (s).
   double result_delay_s = 0.02;
   std::function<void(const std::string&)> log;
   // The time (heartbeats, liveness, back-off); null = the machine's. Must outlive the worker.
@@ -56,8 +55,6 @@ class Worker {
   void RequestDrain() { drain_.store(true); }
   // Jobs this worker has completed (results sent).
   long completed() const { return completed_.load(); }
-  // Results per RESULT message at most.
-  static constexpr size_t kResultBatch = 512;
 
  private:
   struct Impl;
