@@ -44,10 +44,18 @@ target_link_libraries(job_book_test PRIVATE vida_scheduler GTest::gtest_main)
 gtest_discover_tests(job_book_test TEST_PREFIX "job_book." DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 300)
 
-# The worker's decisions (worker/worker_book) with a fake clock: milliseconds, no sockets.
-add_executable(worker_test worker_book_test.cc)
+# `vida worker` whose runner fails or kills the process on the jobs named (--fail-on, --die-on):
+# the dying or failing worker of the multi-process tests (VIDA_TEST_WORKER, tests/harness.py).
+add_executable(vida_test_worker test_worker_main.cc)
+target_include_directories(vida_test_worker PRIVATE ${CMAKE_SOURCE_DIR})
+target_link_libraries(vida_test_worker PRIVATE vida_worker CLI11::CLI11)
+
+# The worker's decisions (worker/worker_book) with a fake clock, milliseconds and no sockets; its
+# default job runner (worker/job_runner).
+add_executable(worker_test worker_book_test.cc job_runner_test.cc)
 target_include_directories(worker_test PRIVATE ${CMAKE_SOURCE_DIR})
-target_link_libraries(worker_test PRIVATE vida_worker GTest::gtest_main)
+target_link_libraries(worker_test PRIVATE vida_worker vida_config GTest::gtest_main)
+target_compile_definitions(worker_test PRIVATE VIDA_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(worker_test TEST_PREFIX "worker." DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 300)
 
@@ -65,7 +73,8 @@ set_tests_properties(cli_end_to_end PROPERTIES TIMEOUT 300 ENVIRONMENT "VIDA_SHA
 add_test(NAME campaign_end_to_end
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/campaign_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 # Timing-sensitive (heartbeats, kills): never beside the CPU-heavy engine tests.
-set_tests_properties(campaign_end_to_end PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+set_tests_properties(campaign_end_to_end PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
+  ENVIRONMENT "VIDA_TEST_WORKER=$<TARGET_FILE:vida_test_worker>")
 
 # The intensity measures (docs/intensity.md): Sa_avg through IDA and fragility, PGA and PGV
 # scaling against the stored samples, keyed faults (exit 2). Embedded runs on loopback.
@@ -84,7 +93,8 @@ set_tests_properties(identity_end_to_end PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 # (namespaces, a loop-mounted file system); prints the table of docs/reliability.md.
 add_test(NAME fault_injection
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fault_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
-set_tests_properties(fault_injection PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+set_tests_properties(fault_injection PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE
+  ENVIRONMENT "VIDA_TEST_WORKER=$<TARGET_FILE:vida_test_worker>")
 
 # The report and the live page in headless Chromium (Debian's chromium, playwright-core from npm).
 add_test(NAME report_in_chromium

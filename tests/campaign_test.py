@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """End-to-end campaign tests: embedded vs distributed, killed workers, a killed scheduler,
-poison jobs, bad configs, and protocol garbage. Loopback only.
+poison jobs (a job that kills every worker running it: vida_test_worker --die-on), bad configs,
+and protocol garbage. Loopback only.
 
 Usage: campaign_test.py VIDA_BINARY SOURCE_DIR
 """
@@ -171,12 +172,12 @@ def test_sigterm_drains_a_worker():
 
 
 def test_poison_job():
-    cfg = bench_config("poison", 12, 0.3, ", poison: [3]")
+    cfg = bench_config("poison", 12, 0.3)
     dbf = os.path.join(TMP, "poison.db")
     port = free_port()
     with open(os.path.join(TMP, "poison.log"), "w") as log:
         s = scheduler(cfg, dbf, port, log)
-        harness.keep_workers_until_done(s, port, log, 90)
+        harness.keep_workers_until_done(s, port, log, 90, die_on=harness.job_ids(dbf, [3]))
     failed = rows(dbf, "SELECT design_point, attempts, error FROM jobs WHERE status = 'failed'")
     assert len(failed) == 1 and failed[0][0] == 3 and failed[0][1] == 3, failed
     assert "lost" in failed[0][2], failed[0][2]
@@ -185,9 +186,9 @@ def test_poison_job():
 
 
 def test_test_jobs_need_the_flag():
-    """Benchmark jobs (and their poison job, which kills its worker) are test hooks: a campaign
-    file alone cannot start them, and a worker not told --allow-test-jobs fails them instead."""
-    cfg = bench_config("hooks", 4, 0, ", poison: [1]")
+    """Benchmark jobs are test hooks: a campaign file alone cannot start them, and a worker not
+    told --allow-test-jobs fails them instead."""
+    cfg = bench_config("hooks", 4, 0)
     dbf = os.path.join(TMP, "hooks.db")
     for cmd in (["run", cfg, "--db", dbf], ["scheduler", cfg, "--db", dbf]):
         r = subprocess.run([VIDA, *cmd], capture_output=True, text=True, timeout=60)
@@ -200,7 +201,7 @@ def test_test_jobs_need_the_flag():
         w = subprocess.Popen([VIDA, "worker", "--connect", f"tcp://127.0.0.1:{port}", "--threads", "1",
                               "--name", "production"], stdout=log, stderr=subprocess.STDOUT)
         assert wait(s, 60, "the scheduler") == 0
-        assert wait(w, 30, "the production worker") == 0, "the worker did not leave normally (a poison job ran?)"
+        assert wait(w, 30, "the production worker") == 0, "the worker did not leave normally"
     failed = rows(dbf, "SELECT attempts, error FROM jobs WHERE status = 'failed'")
     assert len(failed) == 4 and all(a == 1 and "test job refused" in e and "--allow-test-jobs" in e
                                     for a, e in failed), failed

@@ -1,9 +1,10 @@
 #!/usr/bin/python3
-"""Fault injection (issue 6): killed workers and schedulers, a frozen worker, workers on other
-"hosts" (network namespaces joined by veth links, made here and removed after), a link cut
-mid-campaign, a slow worker, a poison job, duplicate and late results, a full and a read-only
-disk. Every case checks that the database ends with exactly one result row per job, no job
-lost and PRAGMA integrity_check ok, and the suite prints a table of what happened.
+"""Fault injection: killed workers and schedulers, a frozen worker, workers on other "hosts"
+(network namespaces joined by veth links, made here and removed after), a link cut
+mid-campaign, a slow worker, a poison job (vida_test_worker --die-on), duplicate and late
+results, a full and a read-only disk. Every case checks that the database ends with exactly one
+result row per job, no job lost and PRAGMA integrity_check ok, and the suite prints a table of
+what happened.
 
 Needs root for the namespaces and the loop-mounted file system (CI runs as root).
 Usage: fault_test.py VIDA_BINARY SOURCE_DIR [CASE-SUBSTRING]
@@ -270,7 +271,7 @@ def case_slow_worker():
 def case_poison_duplicates_late():
     """A poison job; a result sent twice; results after the campaign ended."""
     import zmq
-    cfg = bench_config("poisond", 16, 0.2, ", poison: [3]", execution="heartbeat_s: 0.2, liveness: 5, max_attempts: 3")
+    cfg = bench_config("poisond", 16, 0.2, execution="heartbeat_s: 0.2, liveness: 5, max_attempts: 3")
     dbf = os.path.join(TMP, "poisond.db")
     port = free_port()
     ctx = zmq.Context()
@@ -289,7 +290,7 @@ def case_poison_duplicates_late():
         fake.send_multipart([b"vida/3 RESULT", result.replace(job.encode(), job2.encode()).replace(b'"e_in": 0', b'"e_in": 1e999')])
         wait_for(lambda: "refused a message from worker twice" in open(os.path.join(TMP, "poisond.log")).read(), 10,
                  "the non-finite result to be refused")
-        harness.keep_workers_until_done(s, port, log, 120)
+        harness.keep_workers_until_done(s, port, log, 120, die_on=harness.job_ids(dbf, [3]))
         # After the end: the same result again to the closed endpoint, and a scheduler restarted
         # on the finished campaign: nothing changes.
         before = sha(dbf)

@@ -9,13 +9,17 @@ import sys
 import time
 import traceback
 
-VIDA = SRC = TMP = MODEL = None
+VIDA = SRC = TMP = MODEL = TEST_WORKER = None
 
 
 def setup(vida, src, tmp):
-    global VIDA, SRC, TMP, MODEL
+    global VIDA, SRC, TMP, MODEL, TEST_WORKER
     VIDA, SRC, TMP = vida, src, tmp
     MODEL = open(os.path.join(SRC, "configs", "demo.yaml")).read().split("model:")[1].split("records:")[0]
+    # The worker that dies or fails on the jobs it is told (tests/test_worker_main.cc), built
+    # beside vida: ctest names it, a run by hand finds it in the build tree.
+    TEST_WORKER = os.environ.get("VIDA_TEST_WORKER") or \
+        os.path.join(os.path.dirname(os.path.abspath(VIDA)), "..", "tests", "vida_test_worker")
 
 
 def free_port():
@@ -87,6 +91,33 @@ def scheduler(config, dbfile, port, log, host="127.0.0.1", extra=(), prefix=()):
 def worker(port, threads, log, name, host="127.0.0.1", extra=(), prefix=()):
     return subprocess.Popen([*prefix, VIDA, "worker", "--connect", f"tcp://{host}:{port}", "--threads", str(threads),
                              "--name", name, TEST_JOBS, *extra], stdout=log, stderr=subprocess.STDOUT)
+
+
+def test_worker(port, threads, log, name, die_on=(), fail_on=(), host="127.0.0.1", extra=()):
+    """`vida worker` whose process dies (exit 99) on the jobs `die_on` and which fails those of
+    `fail_on` permanently (job ids: job_ids gives those of design points)."""
+    assert os.access(TEST_WORKER, os.X_OK), f"{TEST_WORKER} is not built (VIDA_BUILD_TESTS=ON)"
+    flags = [a for j in die_on for a in ("--die-on", j)] + [a for j in fail_on for a in ("--fail-on", j)]
+    return subprocess.Popen([TEST_WORKER, "--connect", f"tcp://{host}:{port}", "--threads", str(threads),
+                             "--name", name, TEST_JOBS, *flags, *extra], stdout=log, stderr=subprocess.STDOUT)
+
+
+def job_ids(dbfile, points, timeout=60):
+    """The ids of the jobs of design points `points` (in that order), once the scheduler starting
+    on `dbfile` has stored them. Read-only: the file is never made here."""
+    found = {}
+
+    def stored():
+        if not os.path.exists(dbfile):
+            return False
+        with sqlite3.connect(f"file:{dbfile}?mode=ro", uri=True, timeout=10) as c:
+            marks = ",".join("?" * len(points))
+            found.update(c.execute(f"SELECT design_point, id FROM jobs WHERE design_point IN ({marks})",
+                                   list(points)).fetchall())
+        return len(found) == len(points)
+
+    wait_for(stored, timeout, f"the jobs of design points {list(points)}")
+    return [found[p] for p in points]
 
 
 def wait(proc, timeout, what):
@@ -176,17 +207,17 @@ def run(tests, only):
     return passed, failed
 
 
-def keep_workers_until_done(sched, port, log, timeout, most=10):
-    """Keeps two workers alive (replacing those a poison job kills) until the scheduler exits;
-    then lets go of the ones left (a worker spawned as the campaign ended may wait for a
-    scheduler to come back: SIGTERM). Returns how many were spawned."""
+def keep_workers_until_done(sched, port, log, timeout, most=10, die_on=()):
+    """Keeps two workers alive (replacing those that die on the jobs `die_on`) until the
+    scheduler exits; then lets go of the ones left (a worker spawned as the campaign ended may
+    wait for a scheduler to come back: SIGTERM). Returns how many were spawned."""
     import signal
     live, spawned = [], 0
     end = time.time() + timeout
     while sched.poll() is None and time.time() < end:
         live = [w for w in live if w.poll() is None]
         while len(live) < 2 and spawned < most:
-            live.append(worker(port, 1, log, f"p{spawned}"))
+            live.append(test_worker(port, 1, log, f"p{spawned}", die_on=die_on))
             spawned += 1
         time.sleep(0.1)
     assert sched.poll() == 0, "scheduler did not finish"

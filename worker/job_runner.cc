@@ -8,6 +8,8 @@
 #include "engine/chaos/chaos.h"
 #include "engine/common/format.h"
 #include "engine/dynamics/exact_integrator.h"
+#include "engine/dynamics/simulation.h"
+#include "engine/model/structure.h"
 #include "proto/model_json.h"
 
 namespace vida::worker {
@@ -29,29 +31,50 @@ JobOutcome Success(proto::Result r) {
   return o;
 }
 
+// The engine of one campaign's model and integrator options.
+class EngineRunner final : public JobRunner {
+ public:
+  EngineRunner(model::Structure structure, dynamics::SimulationOptions options, Options o)
+      : structure_(std::move(structure)),
+        options_(std::move(options)),
+        o_(o),
+        clock_(o.clock ? *o.clock : SystemClock::Default()) {}
+  // The integrator keeps a reference to structure_: built once the runner has its place.
+  void Build() { integrator_ = dynamics::MakeIntegrator(structure_, options_.integrator); }
+
+  JobOutcome Run(const proto::Job& job, const motion::Record* record,
+                 double timeout_s) const override;
+
+ private:
+  model::Structure structure_;
+  std::unique_ptr<dynamics::Integrator> integrator_;
+  dynamics::SimulationOptions options_;
+  Options o_;
+  const Clock& clock_;
+};
+
 }  // namespace
 
 Expected<std::shared_ptr<const JobRunner>> JobRunner::Make(const nlohmann::json& model,
-                                                            const nlohmann::json& integrator,
-                                                            Options options) {
+                                                           const nlohmann::json& integrator,
+                                                           Options options) {
   auto spec = proto::ModelFromJson(model);
   if (!spec) return Error{spec.error()};
   auto opt = proto::IntegratorFromJson(integrator);
   if (!opt) return Error{opt.error()};
   auto s = model::Structure::Build(*spec);
   if (!s) return Error{"invalid model: " + s.error()};
-  // The integrator keeps a reference to the structure: built once the runner has its place.
-  std::shared_ptr<JobRunner> r(new JobRunner(std::move(s).value(), *opt, options));
-  r->integrator_ = dynamics::MakeIntegrator(r->structure_, opt->integrator);
+  auto r = std::make_shared<EngineRunner>(std::move(s).value(), *opt, options);
+  r->Build();
   return std::shared_ptr<const JobRunner>(std::move(r));
 }
 
-JobOutcome JobRunner::Run(const proto::Job& j, const motion::Record* record,
-                          double timeout_s) const {
+JobOutcome EngineRunner::Run(const proto::Job& j, const motion::Record* record,
+                             double timeout_s) const {
   const std::string over = "time limit of " + Num(timeout_s) + " s exceeded";
   try {
     if (j.kind == "benchmark") {
-      const auto bench_start = std::chrono::steady_clock::now();
+      const double bench_start = clock_.Monotonic();
       if (!o_.allow_test_jobs)
         return Failure(j.id, false,
                        "test job refused: this worker runs benchmark jobs only when started "
@@ -69,16 +92,17 @@ JobOutcome JobRunner::Run(const proto::Job& j, const motion::Record* record,
       if (j.fail) return Failure(j.id, false, "benchmark job fails by design");
       proto::Result r;
       r.job = j.id;
-      r.cpu_s =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - bench_start).count();
+      r.cpu_s = clock_.Monotonic() - bench_start;
       return Success(std::move(r));
     }
-    const auto start = std::chrono::steady_clock::now();
+    const double start = clock_.Monotonic();
     dynamics::SimulationOptions opt = options_;
     opt.gap = j.gap;
     opt.cor = j.cor;
-    opt.deadline = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                               std::chrono::duration<double>(timeout_s));
+    // The engine's time limit is a steady_clock deadline (its own clock, not this seam's).
+    opt.deadline = std::chrono::steady_clock::now() +
+                   std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                       std::chrono::duration<double>(timeout_s));
     dynamics::SimulationResult s;
     std::optional<proto::Result::Harmonic> harmonic;
     if (j.kind == "harmonic") {
@@ -111,7 +135,7 @@ JobOutcome JobRunner::Run(const proto::Job& j, const motion::Record* record,
     r.harmonic = std::move(harmonic);
     r.job = j.id;
     static_cast<dynamics::Outputs&>(r) = s;  // every engine output (result_schema.h)
-    r.cpu_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    r.cpu_s = clock_.Monotonic() - start;
     return Success(std::move(r));
   } catch (const std::exception& e) {
     return Failure(j.id, true, std::string("worker error: ") + e.what());

@@ -1,20 +1,21 @@
-// JobRunner: runs one job of the wire contract (proto::Job) with the engine a campaign's model
-// and integrator options describe, as a vida worker's compute threads do. The scheduler's
-// referee (a verification whose two results differ) runs the same code, so the three results
-// of a disputed job come from one implementation.
+// JobRunner: runs one job of the wire contract (proto::Job). JobRunner::Make builds the real
+// one, the engine a campaign's model and integrator options describe, as a vida worker's compute
+// threads run it. The scheduler's referee (a verification whose two results differ) runs the
+// same code, so the three results of a disputed job come from one implementation. A worker is
+// given a factory of runners (WorkerOptions::runner), so a test can inject one that fails or
+// kills its process on the jobs it names (tests/test_worker_main.cc).
 //
-// Thread-safe: Run() is const and shares nothing mutable; many threads may run jobs at once.
+// Thread-safe: Run() is const; an implementation shares nothing mutable between calls, so many
+// threads may run jobs at once.
 #pragma once
 
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
-#include <nlohmann/json.hpp>
-
+#include "engine/common/clock.h"
 #include "engine/common/expected.h"
-#include "engine/dynamics/simulation.h"
-#include "engine/model/structure.h"
 #include "engine/motion/record.h"
 #include "proto/messages.h"
 
@@ -39,25 +40,24 @@ class JobRunner {
     // it) and a poison job is refused, never run, so a dispute cannot stall or kill the
     // scheduler.
     bool referee = false;
+    // What a result's cpu_s is measured with (the wall time of the job); null: the machine's.
+    // Read from every thread that runs jobs: it must be thread-safe (SystemClock is). The
+    // engine's time limit is its own steady_clock deadline (engine/dynamics/simulation.h).
+    const Clock* clock = nullptr;
   };
 
-  // From a WELCOME's model and integrator (proto/model_json.h); an error names what is wrong.
+  virtual ~JobRunner() = default;
+
+  // The engine of a WELCOME's model and integrator (proto/model_json.h); an error names what is
+  // wrong.
   static Expected<std::shared_ptr<const JobRunner>> Make(const nlohmann::json& model,
-                                                          const nlohmann::json& integrator,
-                                                          Options options);
+                                                         const nlohmann::json& integrator,
+                                                         Options options);
 
   // Runs `job` (its record, scaled by the job, for a simulation: REQUIRES record for kind
   // "simulation"), stopped at `timeout_s` (a permanent failure "time limit of N s exceeded").
-  JobOutcome Run(const proto::Job& job, const motion::Record* record, double timeout_s) const;
-
- private:
-  JobRunner(model::Structure structure, dynamics::SimulationOptions options, Options o)
-      : structure_(std::move(structure)), options_(std::move(options)), o_(o) {}
-
-  model::Structure structure_;
-  std::unique_ptr<dynamics::Integrator> integrator_;
-  dynamics::SimulationOptions options_;
-  Options o_;
+  virtual JobOutcome Run(const proto::Job& job, const motion::Record* record,
+                         double timeout_s) const = 0;
 };
 
 }  // namespace vida::worker

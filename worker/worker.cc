@@ -170,6 +170,7 @@ struct Worker::Impl {
   std::unique_ptr<zmq::socket_t> dealer;
   std::unique_ptr<zmq::socket_t> monitor;  // CURVE handshake events (secure mode)
   bool handshake_reported = false;
+  WorkerOptions::RunnerFactory make_runner;
   std::string runner_key;  // the model and integrator `runner` was made for
   std::shared_ptr<const JobRunner> runner;
 
@@ -184,7 +185,15 @@ struct Worker::Impl {
         pool(c, o.threads, wake),
         book(BookOptions{o.endpoint, name, host, static_cast<long>(getpid()), o.threads,
                          o.max_backoff_s, o.idle_exit_s, o.result_delay_s},
-             clock.Monotonic()) {}
+             clock.Monotonic()),
+        make_runner(o.runner) {
+    if (!make_runner) {
+      const JobRunner::Options ro{o.allow_test_jobs, /*referee=*/false, &clock};
+      make_runner = [ro](const nlohmann::json& model, const nlohmann::json& integrator) {
+        return JobRunner::Make(model, integrator, ro);
+      };
+    }
+  }
 
   void Log(const std::string& s) const {
     if (o.log) o.log(s);
@@ -252,7 +261,7 @@ struct Worker::Impl {
   std::optional<std::string> UseRunner(const proto::Welcome& m) {
     std::string key = m.model.dump() + m.integrator.dump();
     if (key == runner_key && runner) return std::nullopt;
-    auto made = JobRunner::Make(m.model, m.integrator, {o.allow_test_jobs, /*referee=*/false});
+    auto made = make_runner(m.model, m.integrator);
     if (!made) return made.error();
     runner = std::move(made).value();
     runner_key = std::move(key);

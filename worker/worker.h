@@ -9,11 +9,14 @@
 
 #include <atomic>
 #include <functional>
+#include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <zmq.hpp>
 
 #include "engine/common/clock.h"
 #include "engine/common/expected.h"
+#include "worker/job_runner.h"
 
 namespace vida::worker {
 
@@ -31,8 +34,15 @@ struct WorkerOptions {
   // Test jobs (the `benchmark` kind: a sleep instead of a simulation, and its `poison` job that
   // kills the worker process and its `fail` job) run only when this is set, by the explicit
   // --allow-test-jobs flag that no campaign file can set; otherwise they fail permanently, so a
-  // production worker can never be killed by a job.
+  // production worker can never be killed by a job. Read by the default `runner` only.
   bool allow_test_jobs = false;
+  // Builds the runner of a WELCOME's model and integrator, once per model (an error: the worker
+  // cannot run that campaign and exits 1). Called on the I/O thread; the runner it returns runs
+  // on every compute thread at once. Null: JobRunner::Make (the engine) with allow_test_jobs and
+  // `clock`.
+  using RunnerFactory = std::function<Expected<std::shared_ptr<const JobRunner>>(
+      const nlohmann::json& model, const nlohmann::json& integrator)>;
+  RunnerFactory runner;
   // --idle-exit: after this long (s) without a job (no scheduler there, it died, or it has
   // nothing more to hand out), the worker exits with code 0 saying so (a Slurm allocation
   // stops burning). 0: never.
@@ -41,7 +51,8 @@ struct WorkerOptions {
   // when as many are done as are still to run, or result_delay_s after its first result (s).
   double result_delay_s = 0.02;
   std::function<void(const std::string&)> log;
-  // The time (heartbeats, liveness, back-off); null = the machine's. Must outlive the worker.
+  // The time (heartbeats, liveness, back-off, a result's cpu_s); null = the machine's. Must
+  // outlive the worker and be thread-safe (the compute threads read it too).
   const Clock* clock = nullptr;
 };
 
