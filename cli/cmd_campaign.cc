@@ -16,7 +16,6 @@
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
-#include <set>
 #include <sstream>
 #include <thread>
 
@@ -288,12 +287,12 @@ Opened Open(const std::string& config, const std::string& db, const std::string&
             const std::string& holder, bool new_campaign, bool allow_test_jobs,
             bool retry_failed) {
   auto prepared = Check(config, records_root);
-  // Benchmark jobs are test hooks (a sleep; poison kills its worker, fail fails): a campaign file
-  // cannot ask for them on its own, the person starting the run must say so.
+  // Benchmark jobs are test hooks (a sleep instead of a simulation): a campaign file cannot ask
+  // for them on its own, the person starting the run must say so.
   if (prepared.benchmark && !allow_test_jobs)
     BadInput(config +
-             ": design.type: benchmark makes test jobs (no simulation; its poison and fail "
-             "jobs kill or fail on purpose): pass --allow-test-jobs to run them");
+             ": design.type: benchmark makes test jobs (a sleep instead of a simulation): pass "
+             "--allow-test-jobs to run them");
   auto lock = LockDatabase(db, holder);
   auto st = OpenStore(db);
   auto differences = scheduler::DifferencesFromStored(*st, prepared);
@@ -362,16 +361,9 @@ scheduler::SchedulerOptions Options(const scheduler::PreparedCampaign& c, const 
   o.integrator_json = c.integrator_json;
   // Trivial jobs need a deep pipeline; real ones are spread thinly for balance.
   o.prefetch_per_thread = c.benchmark && c.spec.design.benchmark_work_s == 0 ? 256 : 2;
-  const config::DesignSpec d = c.spec.design;
-  const std::set<long> poison(d.benchmark_poison.begin(), d.benchmark_poison.end());
-  const std::set<long> fail(d.benchmark_fail.begin(), d.benchmark_fail.end());
-  o.make_job = [d, poison, fail](const store::JobRow& r) {
+  o.make_job = [work_s = c.spec.design.benchmark_work_s](const store::JobRow& r) {
     proto::Job j = scheduler::JobMessage(r);
-    if (r.kind == "benchmark") {
-      j.work_s = d.benchmark_work_s;
-      j.poison = poison.count(r.design_point) > 0;
-      j.fail = fail.count(r.design_point) > 0;
-    }
+    if (r.kind == "benchmark") j.work_s = work_s;
     return j;
   };
   o.log = [](const std::string& s) { LogLine("scheduler", s); };
@@ -1079,10 +1071,8 @@ constexpr const char* kNewCampaignHelp =
     "it "
     "whole as DB-stem.N.db and start this campaign afresh (without it: refused, exit 2)";
 constexpr const char* kAllowTestJobsHelp =
-    "run a `design: {type: benchmark}` campaign: test jobs that do no simulation (a sleep; its "
-    "poison "
-    "and fail jobs kill or fail their worker on purpose). A campaign file cannot ask for them "
-    "alone";
+    "run a `design: {type: benchmark}` campaign: test jobs that do no simulation (a sleep). A "
+    "campaign file cannot ask for them alone";
 constexpr const char* kRetryFailedHelp =
     "put the jobs that failed for good back in the queue, attempts reset, before running (a "
     "worker misconfigured or quarantined in an earlier run may have failed them)";
@@ -1179,8 +1169,7 @@ void AddCampaignCommands(CLI::App& app, int& exit_code) {
   wk->add_option("--key-name", wo->key_name, "this worker's key pair in --keys")
       ->capture_default_str();
   wk->add_flag("--allow-test-jobs", wo->allow_test_jobs,
-               "run benchmark (test) jobs, including the poison job that kills this process; "
-               "without it they fail");
+               "run benchmark (test) jobs: a sleep instead of a simulation; without it they fail");
   wk->add_option(
       "--idle-exit", wo->idle_exit_s,
       "exit (code 0) after SECONDS without a job, e.g. when the scheduler died (0: never)");

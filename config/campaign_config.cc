@@ -307,16 +307,6 @@ void ParseDesign(const MapReader& d, DesignSpec& out, Warnings warnings, motion:
                          " (the most jobs one campaign may make)");
     out.benchmark_work_s = d.Number("work_s", out.benchmark_work_s);
     d.CheckRange("work_s", out.benchmark_work_s, 0, kMaxDay, "s");
-    for (const char* key : {"poison", "fail"}) {
-      if (!d.Has(key)) continue;
-      std::vector<long>& out_list =
-          std::string(key) == "poison" ? out.benchmark_poison : out.benchmark_fail;
-      for (double v : d.Numbers(key)) {
-        if (v < 0 || v != std::floor(v) || v >= out.benchmark_jobs)
-          d.Fail(key, "job indices must be integers in 0..jobs-1");
-        out_list.push_back(static_cast<long>(v));
-      }
-    }
   } else if (type == "bifurcation") {
     out.kind = DesignSpec::Kind::kBifurcation;
     BifurcationSpec& b = out.bifurcation;

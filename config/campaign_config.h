@@ -74,11 +74,9 @@ struct DesignSpec {
   int center_points = 1;
   design::Bounds gap{0.040, 0.080}, cor{0.01, 0.99}, sa{0.6, 3.4};  // Table 1
   std::vector<double> gap_values, cor_values, sa_values;            // grid
-  long benchmark_jobs = 0;             // benchmark: jobs that do no simulation
-  double benchmark_work_s = 0;         // benchmark: seconds each job sleeps
-  std::vector<long> benchmark_poison;  // benchmark: job indices that kill their worker
-  std::vector<long> benchmark_fail;    // benchmark: job indices that fail permanently
-  BifurcationSpec bifurcation;         // bifurcation
+  long benchmark_jobs = 0;      // benchmark: jobs that do no simulation
+  double benchmark_work_s = 0;  // benchmark: seconds each job sleeps
+  BifurcationSpec bifurcation;  // bifurcation
 };
 
 // The integrator options a campaign sets; each default is SimulationOptions' own

@@ -512,11 +512,9 @@ std::string JobsBody(const Jobs& m) {
     nlohmann::ordered_json o = nlohmann::ordered_json::object();
     o.get_ref<nlohmann::ordered_json::object_t&>().reserve(10);
     o["cor"] = j.cor;
-    if (j.fail) o["fail"] = true;
     o["gap"] = j.gap;
     o["id"] = j.id;
     o["kind"] = j.kind;
-    if (j.poison) o["poison"] = true;
     if (!j.record.empty()) o["record"] = j.record;
     o["sa"] = j.sa;
     o["scale"] = j.scale;
@@ -602,8 +600,6 @@ nlohmann::json ToJson(const Job& j) {
                       {"cor", j.cor}, {"sa", j.sa},     {"scale", j.scale}};
   if (!j.record.empty()) o["record"] = j.record;
   if (j.work_s > 0) o["work_s"] = j.work_s;
-  if (j.poison) o["poison"] = true;
-  if (j.fail) o["fail"] = true;
   if (j.harmonic) {
     o["harmonic"] = {{"amplitude", j.harmonic->amplitude},
                      {"frequency", j.harmonic->frequency},
@@ -669,8 +665,6 @@ Expected<Job> JobFromJson(const nlohmann::json& o) {
       return Error{"job: malformed harmonic excitation"};
     j.harmonic = s;
   }
-  j.poison = o.value("poison", false);
-  j.fail = o.value("fail", false);
   return j;
 }
 

@@ -90,8 +90,6 @@ struct Job {
   std::string record;               // record hash (simulation)
   double gap = 0, cor = 0, sa = 0, scale = 1;
   double work_s = 0;                     // benchmark: seconds to sleep
-  bool poison = false;                   // benchmark: the worker process dies running it
-  bool fail = false;                     // benchmark: fails permanently
   std::optional<HarmonicSpec> harmonic;  // harmonic
 };
 nlohmann::json ToJson(const Job& j);

@@ -433,6 +433,10 @@ INSTANTIATE_TEST_SUITE_P(
             "model.bumper.node: 10 does not exist"},
         Bad{"design", "type: ccd", "type: lhs",
             "design.type: must be ccd, grid, bifurcation or benchmark"},
+        // A job that kills or fails its worker is no campaign's to ask for (vida_test_worker).
+        Bad{"benchmark_poison", "  type: ccd\n  variant: face_centered\n",
+            "  type: benchmark\n  jobs: 4\n  poison: [1]\n  variant: face_centered\n",
+            "design.poison: unknown key"},
         Bad{"variant", "variant: face_centered", "variant: diagonal", "design.variant"},
         Bad{"records", "  synthetic:\n", "  nothing: 1\n  synthetic:\n",
             "records.nothing: unknown key"},

@@ -201,8 +201,6 @@ TEST(Proto, JobsBodyIsTheBytesOfItsJson) {
   bench.id = "b";
   bench.kind = "benchmark";
   bench.work_s = 0.25;
-  bench.poison = true;
-  bench.fail = true;
   bench.sa = -0.0;
   bench.scale = 1.0 / 3.0;
   m.jobs.push_back(bench);
@@ -221,6 +219,27 @@ TEST(Proto, JobsBodyIsTheBytesOfItsJson) {
   EXPECT_EQ(ToJson(got.jobs[0]), ToJson(plain));
   EXPECT_EQ(ToJson(got.jobs[1]), ToJson(bench));
   EXPECT_EQ(ToJson(got.jobs[2]), ToJson(harm));
+}
+
+// A job's keys that Job does not have are ignored, among them "poison" and "fail", which
+// schedulers before vida_test_worker sent with benchmark jobs: no job can kill or fail a worker.
+TEST(Proto, AJobCarryingTheRetiredTestFlagsDecodesWithoutThem) {
+  Job bench;
+  bench.id = "b";
+  bench.kind = "benchmark";
+  bench.work_s = 0.5;
+  nlohmann::json old = ToJson(bench);
+  old["poison"] = true;
+  old["fail"] = 1;
+  auto job = JobFromJson(old);
+  ASSERT_TRUE(job) << job.error();
+  EXPECT_EQ(ToJson(*job), ToJson(bench));
+  auto m = Decode({"vida/3 JOB", nlohmann::json({{"jobs", {old}}}).dump()});
+  ASSERT_TRUE(m) << m.error();
+  const auto& jobs = std::get<Jobs>(*m);
+  ASSERT_EQ(jobs.jobs.size(), 1u);
+  EXPECT_TRUE(jobs.bad.empty());
+  EXPECT_EQ(JobsBody(jobs), nlohmann::json({{"jobs", {ToJson(bench)}}}).dump());
 }
 
 TEST(Proto, HarmonicJobAndResultRoundTrip) {

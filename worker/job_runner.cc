@@ -1,8 +1,6 @@
 #include "worker/job_runner.h"
 
 #include <chrono>
-#include <cstdio>
-#include <cstdlib>
 #include <thread>
 
 #include "engine/chaos/chaos.h"
@@ -79,17 +77,11 @@ JobOutcome EngineRunner::Run(const proto::Job& j, const motion::Record* record,
         return Failure(j.id, false,
                        "test job refused: this worker runs benchmark jobs only when started "
                        "with --allow-test-jobs");
-      if (j.poison && o_.referee) return Failure(j.id, false, "a poison job is not refereed");
       // The benchmark's work is a sleep, cut short at the time limit like a simulation.
       if (j.work_s > 0 && !o_.referee)
         std::this_thread::sleep_for(std::chrono::duration<double>(std::min(j.work_s, timeout_s)));
       if (j.work_s > timeout_s)
         return Failure(j.id, false, over + " (benchmark work of " + Num(j.work_s) + " s)");
-      if (j.poison) {
-        std::fprintf(stderr, "vida worker: job %s is poison: the worker dies\n", j.id.c_str());
-        std::_Exit(99);
-      }
-      if (j.fail) return Failure(j.id, false, "benchmark job fails by design");
       proto::Result r;
       r.job = j.id;
       r.cpu_s = clock_.Monotonic() - bench_start;

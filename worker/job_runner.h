@@ -32,13 +32,11 @@ struct JobOutcome {
 class JobRunner {
  public:
   struct Options {
-    // Test jobs (the `benchmark` kind: a sleep instead of a simulation; its `poison` job kills
-    // the process and its `fail` job fails) run only when this is set (--allow-test-jobs);
-    // otherwise they fail permanently.
+    // Test jobs (the `benchmark` kind: a sleep of the job's work_s instead of a simulation) run
+    // only when this is set (--allow-test-jobs); otherwise they fail permanently.
     bool allow_test_jobs = false;
     // The scheduler's referee: a benchmark job's sleep is skipped (its result does not depend on
-    // it) and a poison job is refused, never run, so a dispute cannot stall or kill the
-    // scheduler.
+    // it), so a dispute cannot stall the scheduler.
     bool referee = false;
     // What a result's cpu_s is measured with (the wall time of the job); null: the machine's.
     // Read from every thread that runs jobs: it must be thread-safe (SystemClock is). The

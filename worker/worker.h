@@ -31,10 +31,9 @@ struct WorkerOptions {
   double max_backoff_s = 8.0;  // reconnect back-off cap
   // CURVE (all three or none): the scheduler's public key and this worker's key pair, Z85.
   std::string server_key, public_key, secret_key;
-  // Test jobs (the `benchmark` kind: a sleep instead of a simulation, and its `poison` job that
-  // kills the worker process and its `fail` job) run only when this is set, by the explicit
-  // --allow-test-jobs flag that no campaign file can set; otherwise they fail permanently, so a
-  // production worker can never be killed by a job. Read by the default `runner` only.
+  // Test jobs (the `benchmark` kind: a sleep instead of a simulation) run only when this is set,
+  // by the explicit --allow-test-jobs flag that no campaign file can set; otherwise they fail
+  // permanently. Read by the default `runner` only.
   bool allow_test_jobs = false;
   // Builds the runner of a WELCOME's model and integrator, once per model (an error: the worker
   // cannot run that campaign and exits 1). Called on the I/O thread; the runner it returns runs
