@@ -82,14 +82,14 @@ add_test(NAME intensity_end_to_end
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/intensity_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 set_tests_properties(intensity_end_to_end PROPERTIES TIMEOUT 300)
 
-# One campaign per database, one writer (issue 11): changed inputs refused or kept apart
+# One campaign per database, one writer: changed inputs refused or kept apart
 # (--new-campaign), a second scheduler refused, a database deleted or moved mid-run, exit code 3
 # on an interrupt, readers on a read-only folder (a bind mount in a private namespace: root).
 add_test(NAME identity_end_to_end
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/identity_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 set_tests_properties(identity_end_to_end PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
-# Fault injection (issue 6): kills, frozen workers, network namespaces, disk faults. Needs root
+# Fault injection: kills, frozen workers, network namespaces, disk faults. Needs root
 # (namespaces, a loop-mounted file system); prints the table of docs/reliability.md.
 add_test(NAME fault_injection
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fault_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
@@ -127,7 +127,7 @@ add_test(NAME http_token
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/http_token_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 set_tests_properties(http_token PROPERTIES TIMEOUT 300)
 
-# Hostile peers (issue 11): forged results and failures, hoarded credit, out-of-range values, a
+# Hostile peers: forged results and failures, hoarded credit, out-of-range values, a
 # flood from a peer that never reads, idle connections before the CURVE handshake.
 add_test(NAME attack_hostile_peers
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/attack_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
@@ -145,13 +145,13 @@ add_test(NAME admission
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/admission_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 set_tests_properties(admission PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
-# No SQL text outside store/ (issue 12, item 4): fails naming file:line of each statement.
+# No SQL text outside store/: fails naming file:line of each statement.
 add_test(NAME sql_outside_store
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sql_outside_store_test.py ${CMAKE_SOURCE_DIR})
 set_tests_properties(sql_outside_store PROPERTIES TIMEOUT 120)
 
 # The C++ sources match .clang-format (scripts/format.sh formats them).
-# Every example of README.md and docs/guide.md runs against a small campaign (issue 16 item 9);
+# Every example of README.md and docs/guide.md runs against a small campaign;
 # blocks that cannot run here are marked in the page and counted.
 add_test(NAME docs_examples
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_examples_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
@@ -159,7 +159,7 @@ set_tests_properties(docs_examples PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE SKIP_R
   ENVIRONMENT "VIDA_SHARED_DIR=${VIDA_SHARED_DIR}")
 
 # The config history, the latest config used by the stages, a changed model refused, the unit
-# warnings, --bind HOST:PORT and a port in use (issue 16 items 4, 8, 9), through the CLI.
+# warnings, --bind HOST:PORT and a port in use, through the CLI.
 add_test(NAME ux_cli
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/ux_cli_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})
 set_tests_properties(ux_cli PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
@@ -167,9 +167,9 @@ set_tests_properties(ux_cli PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 add_test(NAME clang_format COMMAND ${CMAKE_SOURCE_DIR}/scripts/format.sh --check)
 set_tests_properties(clang_format PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
-# docs/paper-comparison.md (issue 13 item 4): a verdict and a reason in every row, the generator's
+# docs/paper-comparison.md: a verdict and a reason in every row, the generator's
 # marker, and the rows of a --quick run of scripts/reproduce-paper.sh (2 records, a few seconds).
-# The paper set (issue 14): configs/paper.yaml on its 12 records, to the Pareto grid with a
+# The paper set: configs/paper.yaml on its 12 records, to the Pareto grid with a
 # validation stage: no negative count in pareto_grid, validation Q² stored for each output.
 add_test(NAME paper_set
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_set_test.py $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR})

@@ -446,7 +446,7 @@ INSTANTIATE_TEST_SUITE_P(
             "integrator.type: must be exact or newmark"},
         Bad{"circumscribed", "variant: face_centered", "variant: circumscribed",
             "design.factors.cor: COR must be in [0, 1]"},
-        // Issue 11 item 9: values of the wrong shape are keyed errors, not aborts.
+        // Values of the wrong shape are keyed errors, not aborts.
         Bad{"designs_word",
             "    pick: 3                           # designs spread along the global front",
             "    designs: [[abc, 0.5]]", "stages.ida.designs[0][0]: must be a number, not 'abc'"},
@@ -580,7 +580,7 @@ std::string DemoWithRecords(const std::string& records) {
   return text;
 }
 
-// Issue 16 item 9: records: {units:, format:} directly, and the older records.format map, read
+// records: {units:, format:} directly, and the older records.format map, read
 // the same record; both at once is refused naming the key.
 TEST(CampaignConfig, RecordOptionsDirectlyUnderRecordsOrInTheFormatMap) {
   const std::string f = TextRecord("direct.txt", 150.0);  // cm/s2: 0.153 g
@@ -612,7 +612,7 @@ TEST(CampaignConfig, RecordOptionsDirectlyUnderRecordsOrInTheFormatMap) {
   EXPECT_NE(typo.error().find("units"), std::string::npos) << typo.error();  // did you mean
 }
 
-// Issue 16 item 8: a gap above 0.5 m, an Sa above 5 g and a record whose PGA in its declared
+// A gap above 0.5 m, an Sa above 5 g and a record whose PGA in its declared
 // units is above 3 g are warnings naming the key (or file) and the likely mistake; the demo has
 // none.
 TEST(CampaignConfig, UnitSanityWarnings) {

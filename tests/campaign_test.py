@@ -470,7 +470,7 @@ def test_status_page_answers_only_to_its_own_host():
             wait(s, 30, "scheduler")
 def test_malformed_job_is_failed_not_dropped():
     """A job the worker cannot read (a gap that was infinite arrives as JSON null) is answered
-    with a permanent FAILURE naming the field, not dropped to wait out its lease (issue 11)."""
+    with a permanent FAILURE naming the field, not dropped to wait out its lease."""
     import json
     import zmq
     ctx = zmq.Context()
@@ -564,7 +564,7 @@ def test_ida_rerun_with_other_designs():
     # The same designs again: nothing is recomputed.
     assert ida_rounds(run("run", b, "--db", dbf)) == []
     assert rows(dbf, choice) == rows(fresh, choice)
-    # `vida ida --db` plans the latest run's config (b's designs, issue 16 item 4): stored runs
+    # `vida ida --db` plans the latest run's config (b's designs): stored runs
     # only, and the fragility of b's designs is what it was.
     assert ida_rounds(run("ida", "--db", dbf)) == []
     subprocess.run([VIDA, "fragility", "--db", dbf], check=True, capture_output=True, timeout=120)
