@@ -79,12 +79,12 @@ scheduler::PreparedCampaign Check(const std::string& config, const std::string& 
 Opened Open(const std::string& config, const std::string& db, const std::string& records_root,
             const std::string& holder, bool new_campaign, bool allow_test_jobs, bool retry_failed) {
   auto prepared = Check(config, records_root);
-  // Benchmark jobs are test hooks (a sleep; poison kills its worker, fail fails): a campaign file
-  // cannot ask for them on its own, the person starting the run must say so.
+  // Benchmark jobs are test hooks (a sleep instead of a simulation): a campaign file cannot ask
+  // for them on its own, the person starting the run must say so.
   if (prepared.benchmark && !allow_test_jobs)
     BadInput(config +
-             ": design.type: benchmark makes test jobs (no simulation; its poison and fail "
-             "jobs kill or fail on purpose): pass --allow-test-jobs to run them");
+             ": design.type: benchmark makes test jobs (a sleep instead of a simulation): pass "
+             "--allow-test-jobs to run them");
   auto lock = LockDatabase(db, holder);
   auto st = OpenStore(db);
   auto differences = scheduler::DifferencesFromStored(*st, prepared);

@@ -80,9 +80,8 @@ inline constexpr const char* kNewCampaignHelp =
     "when --db holds a campaign computed with other inputs (model, integrator, records, ...), "
     "keep it whole as DB-stem.N.db and start this campaign afresh (without it: refused, exit 2)";
 inline constexpr const char* kAllowTestJobsHelp =
-    "run a `design: {type: benchmark}` campaign: test jobs that do no simulation (a sleep; its "
-    "poison and fail jobs kill or fail their worker on purpose). A campaign file cannot ask for "
-    "them alone";
+    "run a `design: {type: benchmark}` campaign: test jobs that do no simulation (a sleep). A "
+    "campaign file cannot ask for them alone";
 inline constexpr const char* kRetryFailedHelp =
     "put the jobs that failed for good back in the queue, attempts reset, before running (a "
     "worker misconfigured or quarantined in an earlier run may have failed them)";

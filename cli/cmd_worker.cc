@@ -73,8 +73,7 @@ void AddWorkerCommand(CLI::App& app, int& exit_code) {
   wk->add_option("--key-name", wo->key_name, "this worker's key pair in --keys")
       ->capture_default_str();
   wk->add_flag("--allow-test-jobs", wo->allow_test_jobs,
-               "run benchmark (test) jobs, including the poison job that kills this process; "
-               "without it they fail");
+               "run benchmark (test) jobs: a sleep instead of a simulation; without it they fail");
   wk->add_option(
       "--idle-exit", wo->idle_exit_s,
       "exit (code 0) after SECONDS without a job, e.g. when the scheduler died (0: never)");

@@ -1,20 +1,13 @@
 #include "scheduler/campaign_options.h"
 
 #include <nlohmann/json.hpp>
-#include <set>
 
 namespace vida::scheduler {
 
 std::function<proto::Job(const store::JobRow&)> JobMaker(const config::DesignSpec& design) {
-  const std::set<long> poison(design.benchmark_poison.begin(), design.benchmark_poison.end());
-  const std::set<long> fail(design.benchmark_fail.begin(), design.benchmark_fail.end());
-  return [work_s = design.benchmark_work_s, poison, fail](const store::JobRow& r) {
+  return [work_s = design.benchmark_work_s](const store::JobRow& r) {
     proto::Job j = JobMessage(r);
-    if (r.kind == "benchmark") {
-      j.work_s = work_s;
-      j.poison = poison.count(r.design_point) > 0;
-      j.fail = fail.count(r.design_point) > 0;
-    }
+    if (r.kind == "benchmark") j.work_s = work_s;
     return j;
   };
 }

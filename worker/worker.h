@@ -1,20 +1,22 @@
 // A worker: one I/O thread that owns the DEALER socket (heartbeats, credit, records, results)
-// and N compute threads that run the engine. Compute threads never touch the socket, so a
-// long simulation cannot starve the heartbeats. The worker reconnects with back-off when the
-// scheduler goes silent, drops the results of a session the scheduler has forgotten, and on a
-// drain request (SIGTERM) hands back the jobs it has not started, finishes the others and
-// leaves with BYE.
+// and N compute threads that run the jobs. Compute threads never touch the socket, so a long
+// simulation cannot starve the heartbeats. Every decision (reconnect with back-off, credit,
+// parked jobs, batching, drain, exits) is worker/worker_book.h's; worker.cc is the shell that
+// turns frames into its events and its effects into frames, sockets and tasks.
 //
 // Not thread-safe: Run() on one thread; RequestDrain() from anywhere (a signal handler too).
 #pragma once
 
 #include <atomic>
 #include <functional>
+#include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <zmq.hpp>
 
 #include "engine/common/clock.h"
 #include "engine/common/expected.h"
+#include "worker/job_runner.h"
 
 namespace vida::worker {
 
@@ -29,20 +31,27 @@ struct WorkerOptions {
   double max_backoff_s = 8.0;  // reconnect back-off cap
   // CURVE (all three or none): the scheduler's public key and this worker's key pair, Z85.
   std::string server_key, public_key, secret_key;
-  // Test jobs (the `benchmark` kind: a sleep instead of a simulation, and its `poison` job that
-  // kills the worker process and its `fail` job) run only when this is set, by the explicit
-  // --allow-test-jobs flag that no campaign file can set; otherwise they fail permanently, so a
-  // production worker can never be killed by a job.
+  // Test jobs (the `benchmark` kind: a sleep instead of a simulation) run only when this is set,
+  // by the explicit --allow-test-jobs flag that no campaign file can set; otherwise they fail
+  // permanently. Read by the default `runner` only.
   bool allow_test_jobs = false;
+  // Builds the runner of a WELCOME's model and integrator, once per model (an error: the worker
+  // cannot run that campaign and exits 1). Called on the I/O thread; the runner it returns runs
+  // on every compute thread at once. Null: JobRunner::Make (the engine) with allow_test_jobs and
+  // `clock`.
+  using RunnerFactory = std::function<Expected<std::shared_ptr<const JobRunner>>(
+      const nlohmann::json& model, const nlohmann::json& integrator)>;
+  RunnerFactory runner;
   // --idle-exit: after this long (s) without a job (no scheduler there, it died, or it has
   // nothing more to hand out), the worker exits with code 0 saying so (a Slurm allocation
   // stops burning). 0: never.
   double idle_exit_s = 0;
-  // Results go back in batches: a RESULT leaves when it holds kResultBatch results, when as
-  // many are done as are still to run, or result_delay_s after its first result (s).
+  // Results go back in batches: a RESULT leaves when it holds WorkerBook::kResultBatch results,
+  // when as many are done as are still to run, or result_delay_s after its first result (s).
   double result_delay_s = 0.02;
   std::function<void(const std::string&)> log;
-  // The time (heartbeats, liveness, back-off); null = the machine's. Must outlive the worker.
+  // The time (heartbeats, liveness, back-off, a result's cpu_s); null = the machine's. Must
+  // outlive the worker and be thread-safe (the compute threads read it too).
   const Clock* clock = nullptr;
 };
 
@@ -56,8 +65,6 @@ class Worker {
   void RequestDrain() { drain_.store(true); }
   // Jobs this worker has completed (results sent).
   long completed() const { return completed_.load(); }
-  // Results per RESULT message at most.
-  static constexpr size_t kResultBatch = 512;
 
  private:
   struct Impl;
