@@ -16,7 +16,7 @@
 namespace vida::scheduler {
 
 // A stored job as the message a worker runs: JobMessage, and for the benchmark jobs of a
-// `design: {type: benchmark}` campaign the design's work_s, poison and fail (by design point).
+// `design: {type: benchmark}` campaign the design's work_s.
 std::function<proto::Job(const store::JobRow&)> JobMaker(const config::DesignSpec& design);
 
 // The options of `c`'s scheduler listening on `bind`: its execution settings, name, model and
