@@ -78,9 +78,15 @@ def test_stages_end_to_end_on_demo():
     assert rows(dbf, "SELECT count(*) FROM fragility_surface s JOIN fragility f USING (design, threshold)"
                      " WHERE (f.median_sa IS NULL) != (s.probability IS NULL)")[0][0] == 0
     assert rows(dbf, "SELECT count(*) FROM fragility WHERE used + censored != 4")[0][0] == 0
-    choice = rows(dbf, "SELECT design, volume, chosen, coverage, volume_lo, volume_hi FROM design_choice"
-                       " ORDER BY volume IS NULL, volume")
-    assert len(choice) == 3 and choice[0][2] == 1 and sum(c[2] for c in choice) == 1, choice
+    choice = rows(dbf, "SELECT design, volume, chosen, coverage, volume_lo, volume_hi, decision, reason"
+                       " FROM design_choice ORDER BY volume IS NULL, volume")
+    # The least volume is chosen when it rests on enough of its surface and its interval overlaps
+    # no other's; else no design is, and every row says why (docs/fragility.md, "The choice").
+    assert len(choice) == 3, choice
+    if choice[0][2] == 1:
+        assert choice[0][6] == "chosen" and sum(c[2] for c in choice) == 1, choice
+    else:
+        assert sum(c[2] for c in choice) == 0 and all(c[6] == "none" and c[7] for c in choice), choice
     assert all(0 <= c[3] <= 1 and (c[1] is None) == (c[3] == 0) for c in choice), choice
     # Every stage re-runs alone without repeating a simulation, to the same tables.
     before = rows(dbf, "SELECT * FROM design_choice ORDER BY design")
@@ -105,7 +111,8 @@ def test_hunt_and_fill_ida():
     assert len(per) == 3 * 4, per
     assert all(n == 6 and d == 6 and abs(lo - 0.3) < 1e-12 for _, _, n, d, lo in per), per
     assert rows(dbf, "SELECT count(*) FROM jobs WHERE stage = 'ida' AND point_kind = 'hunt_fill'")[0][0] == 72
-    assert rows(dbf, "SELECT sum(chosen) FROM design_choice")[0][0] == 1
+    decisions = rows(dbf, "SELECT decision, count(*) FROM design_choice GROUP BY decision ORDER BY 1")
+    assert decisions in ([("chosen", 1), (None, 2)], [(None, 2), ("chosen", 1)], [("none", 3)]), decisions
 
 
 def test_kill_worker():

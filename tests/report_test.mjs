@@ -209,13 +209,18 @@ async function checkDemands(page, label, want) {
         ranges: curves.map((p) => p.layout.xaxis.range),
         saRange: surfaces.map((p) => [Math.min(...p.data[0].x), Math.max(...p.data[0].x)]),
         intervals: bars.map((p) => !!(p.data[0].error_y && p.data[0].error_y.array.some((v) => v > 0))),
-        overlapNote: !!document.getElementById("choice-overlap"),
+        overlapNote: !!document.getElementById("choice-overlap") || !!document.getElementById("no-decision"),
         overlapBanner: !!document.getElementById("choice-warning"),
+        noDecision: (document.getElementById("no-decision") || {}).textContent || "",
+        banner: (document.getElementById("choice-warning") || {}).textContent || "",
       };
     });
     check(f.overlapNote === f.overlapBanner,
-      `${label}: the design choice's overlap is ${f.overlapNote ? "noted" : "not noted"} in Fragility but ${f.overlapBanner ? "bannered" : "not bannered"} at the top`);
-    console.log(`${label}: design choice ${f.overlapNote ? "overlaps another design (bannered)" : "decided (no overlap)"}`);
+      `${label}: the design choice's doubt is ${f.overlapNote ? "noted" : "not noted"} in Fragility but ${f.overlapBanner ? "bannered" : "not bannered"} at the top`);
+    // A decision of none says why, in Fragility and at the top alike.
+    check(!f.noDecision || (f.noDecision.startsWith("No design is chosen: ") && f.banner === f.noDecision),
+      `${label}: no decision, but the page says "${f.noDecision}" in Fragility and "${f.banner}" at the top`);
+    console.log(`${label}: design choice ${f.noDecision ? "none: " + f.noDecision : f.overlapNote ? "overlaps another design (bannered)" : "decided (no overlap)"}`);
     check(f.curves > 0 && f.observed.every((n) => n > 0) && f.counted,
       `${label}: fragility curves without observed points or counts: ${JSON.stringify(f.observed)}`);
     check(f.ranges.every((r, i) => f.saRange[i] && r[0] === f.saRange[i][0] && r[1] === f.saRange[i][1]),

@@ -95,7 +95,7 @@ import sqlite3, sys
 c = sqlite3.connect(sys.argv[1])
 print(c.execute(\"SELECT count(*), sum(status = 'done') FROM jobs\").fetchone(),
       c.execute('SELECT count(*), count(DISTINCT job_seq) FROM results').fetchone(),
-      c.execute('SELECT sum(chosen) FROM design_choice').fetchone()[0],
+      c.execute('SELECT count(*) > 0 FROM design_choice WHERE decision IS NOT NULL').fetchone()[0],
       c.execute('PRAGMA integrity_check').fetchone()[0])" "$tmp/demo.db" 2>&1)
 [ "$counts" = "(204, 204) (204, 204) 1 ok" ] && ok || bad "demo database: $counts"
 # One node with a keys folder (here the one the script made beside the database): CURVE on both

@@ -7,7 +7,9 @@
 #include <cmath>
 #include <filesystem>
 #include <functional>
+#include <sstream>
 
+#include "store/export.h"
 #include "store/reads.h"
 #include "store/results_table.h"
 #include "store/rows.h"
@@ -524,6 +526,68 @@ DesignChoiceRow Choice(long design, double gap, double cor, std::optional<double
   c.chosen = chosen;
   c.coverage = coverage;
   return c;
+}
+
+// One CSV line's cells (RFC 4180: quoted cells may hold commas), written here to read the
+// pelicun export back as pelicun would.
+std::vector<std::string> CsvCells(const std::string& line) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted && c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+      out.back() += '"';
+      ++i;
+    } else if (c == '"') {
+      quoted = !quoted;
+    } else if (c == ',' && !quoted) {
+      out.emplace_back();
+    } else {
+      out.back() += c;
+    }
+  }
+  return out;
+}
+
+// The fits as pelicun's damage-model table: one component per design with a fit, its fitted
+// thresholds as limit states in order (a threshold without a fit left out), Theta_0 the median
+// Sa, Theta_1 beta.
+TEST(StageTables, FragilityAsAPelicunDamageModel) {
+  auto s = Campaign();
+  ASSERT_TRUE(ReplaceFragilityFits(
+      *s, {Fit(0, 100, 0.75, 0.3, 4, 0), Fit(0, 200, 1.25, 0.3, 4, 0),
+           Fit(0, 400, std::nullopt, std::nullopt, 1, 3), Fit(1, 100, 0.5, 0.45, 4, 0)}));
+  ASSERT_TRUE(ReplaceDesignChoice(
+      *s, {Choice(0, 0.05, 0.4, 1.5, false, 0.8), Choice(1, 0.07, 0.2, 0.9, false, 0.3)}));
+  ASSERT_TRUE(s->Flush());
+  auto csv = PelicunFragilityCsv(*s, "n_imp");
+  ASSERT_TRUE(csv) << csv.error();
+  std::istringstream in(*csv);
+  std::string line;
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(in, line)) rows.push_back(CsvCells(line));
+  ASSERT_EQ(rows.size(), 3u);
+  const std::vector<std::string> header = {"ID",          "Incomplete",    "Demand-Type",
+                                           "Demand-Unit", "Demand-Offset", "Demand-Directional",
+                                           "LS1-Family",  "LS1-Theta_0",   "LS1-Theta_1",
+                                           "LS2-Family",  "LS2-Theta_0",   "LS2-Theta_1",
+                                           "Comment"};
+  EXPECT_EQ(rows[0], header);
+  for (const auto& r : rows) ASSERT_EQ(r.size(), header.size());
+  EXPECT_EQ(rows[1][0], "vida.design-0");
+  EXPECT_EQ(rows[1][2], "Spectral Acceleration");
+  EXPECT_EQ(rows[1][3], "g");
+  EXPECT_EQ(rows[1][6], "lognormal");
+  EXPECT_DOUBLE_EQ(std::stod(rows[1][7]), 0.75);
+  EXPECT_DOUBLE_EQ(std::stod(rows[1][8]), 0.3);
+  EXPECT_DOUBLE_EQ(std::stod(rows[1][10]), 1.25);
+  EXPECT_EQ(rows[1][12], "gap 0.05 m, COR 0.4; LS1: n_imp >= 100 LS2: n_imp >= 200");
+  EXPECT_EQ(rows[2][0], "vida.design-1");
+  EXPECT_DOUBLE_EQ(std::stod(rows[2][7]), 0.5);
+  EXPECT_EQ(rows[2][9], "");  // one limit state only
+  // No fit at all: an error, not an empty table.
+  ASSERT_TRUE(ReplaceFragilityFits(*s, {Fit(0, 400, std::nullopt, std::nullopt, 1, 3)}));
+  EXPECT_FALSE(PelicunFragilityCsv(*s, "n_imp"));
 }
 
 TEST(StageTables, IdaDesignsFragilityAndChoice) {
