@@ -68,8 +68,29 @@ class Peer:
     def beat(self):
         self.send(b"HEARTBEAT", {"held": self.held, "running": self.held})
 
+    def serve(self, s, answer, seconds=60):
+        """Until the scheduler `s` exits (at most `seconds`): each batch of jobs received goes to
+        answer(ids); a heartbeat between batches keeps the peer alive."""
+        end = time.time() + seconds
+        while s.poll() is None and time.time() < end:
+            got = self.receive(50)
+            if got:
+                answer(got)
+            self.held.clear()
+            self.beat()
+
+    def fail_all(self, ids):
+        for job in ids:
+            self.send(b"FAILURE", {"job": job, "retryable": False, "message": "no such record", "credit": 1})
+
     def close(self):
         self.d.close()
+
+
+def made_up(ids, n_imp):
+    """In-range results with n_imp made up (a benchmark job's honest answer is all zeros)."""
+    return [{"job": j, **{k: 0 for k in harness.RESULT_OUTPUTS}, "n_imp": n_imp, "n_imp_all": n_imp, "cpu_s": 0.001}
+            for j in ids]
 
 
 def log_of(name):
@@ -123,15 +144,9 @@ def test_a_peer_failing_every_job_is_quarantined():
         wait_for(lambda: rows(dbf, "SELECT count(*) FROM results")[0][0] >= 20, 30, "the honest worker's results")
         failer = Peer(ctx, port, "failer", 4096)
         failer.send(b"CREDIT", {"credit": 8192})
-        failed_by_it = 0
-        end = time.time() + 60
-        while s.poll() is None and time.time() < end:
-            for job in failer.receive(50):
-                failer.send(b"FAILURE", {"job": job, "retryable": False, "message": "no such record",
-                                         "credit": 1})
-                failed_by_it += 1
-            failer.held.clear()
-            failer.beat()
+        given = []
+        failer.serve(s, lambda ids: (failer.fail_all(ids), given.extend(ids)))
+        failed_by_it = len(given)
         assert s.wait(timeout=30) == 0
         assert wait(w, 30, "worker") == 0
     failer.close()
@@ -163,13 +178,7 @@ def test_failed_jobs_run_again_with_retry_failed():
         s = scheduler(cfg, dbf, port, log)
         failer = Peer(ctx, port, "failer", 4)
         failer.send(b"CREDIT", {"credit": 8})
-        end = time.time() + 60
-        while s.poll() is None and time.time() < end:
-            for job in failer.receive(50):
-                failer.send(b"FAILURE", {"job": job, "retryable": False, "message": "no such record",
-                                         "credit": 1})
-            failer.held.clear()
-            failer.beat()
+        failer.serve(s, failer.fail_all)
         assert s.wait(timeout=30) == 0
         failer.close()
         assert rows(dbf, "SELECT count(*) FROM jobs WHERE status = 'failed'")[0][0] == 200
@@ -192,24 +201,16 @@ def test_made_up_results_are_caught_by_verification():
     dbf = os.path.join(TMP, "faker.db")
     port = free_port()
     ctx = zmq.Context()
-    fabricated = 0
     with open(log_of("faker"), "w") as log:
         s = scheduler(cfg, dbf, port, log)
         w = worker(port, 1, log, "honest")
         wait_for(lambda: rows(dbf, "SELECT count(*) FROM results")[0][0] >= 5, 30, "the honest worker's results")
         faker = Peer(ctx, port, "faker", 64)
         faker.send(b"CREDIT", {"credit": 128})
-        end = time.time() + 60
-        while s.poll() is None and time.time() < end:
-            got = faker.receive(50)
-            if got:
-                # Instant, in range, and made up (a benchmark job's honest answer is all zeros).
-                made = [{"job": j, **{k: 0 for k in harness.RESULT_OUTPUTS}, "n_imp": 7, "n_imp_all": 7,
-                         "cpu_s": 0.001} for j in got]
-                faker.send(b"RESULT", {"results": made, "credit": len(got)})
-                fabricated += len(got)
-            faker.held.clear()
-            faker.beat()
+        sent = []
+        faker.serve(s, lambda ids: (faker.send(b"RESULT", {"results": made_up(ids, 7), "credit": len(ids)}),
+                                    sent.extend(ids)))
+        fabricated = len(sent)
         assert s.wait(timeout=30) == 0
         assert wait(w, 30, "worker") == 0
     faker.close()
@@ -265,9 +266,7 @@ def test_a_checker_cannot_frame_an_honest_worker():
                 checks = [j for (j,) in c.execute(f"SELECT job_id FROM results WHERE worker = 'honest' "
                                                   f"AND job_id IN ({marks})", tuple(waiting))]
             if checks:
-                made = [{"job": j, **{k: 0 for k in harness.RESULT_OUTPUTS}, "n_imp": 9, "n_imp_all": 9,
-                         "cpu_s": 0.001} for j in checks]
-                framer.send(b"RESULT", {"results": made, "credit": len(checks)})
+                framer.send(b"RESULT", {"results": made_up(checks, 9), "credit": len(checks)})
                 framed += len(checks)
                 waiting -= set(checks)
         assert s.wait(timeout=30) == 0
