@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """A thousand workers' worth of load on one scheduler (issue 15, item 3): N simulated workers, one
-DEALER socket each, all in this one process, speaking vida/3 to a real `vida scheduler` over TCP
+DEALER socket each, all in this one process, speaking vida/4 to a real `vida scheduler` over TCP
 loopback. A simulated worker runs nothing: it answers each JOB at once with a RESULT of zeros for
 every job in it (credit = the jobs returned) and heartbeats once per heartbeat interval with the
 jobs it holds.
@@ -97,7 +97,7 @@ execution: {{heartbeat_s: {heartbeat_s}, liveness: 5, batch_size: 4096}}
         d.setsockopt(zmq.RCVHWM, 0)
         d.setsockopt(zmq.SNDHWM, 0)
         d.connect(f"tcp://127.0.0.1:{port}")
-        d.send_multipart([b"vida/3 HELLO", json.dumps({"worker": f"sim{i}", "host": "load", "pid": i, "threads": 1}).encode()])
+        d.send_multipart([b"vida/4 HELLO", json.dumps({"worker": f"sim{i}", "host": "load", "pid": i, "threads": 1}).encode()])
         socks.append(d)
         poller.register(d, zmq.POLLIN)
     index = {d: i for i, d in enumerate(socks)}
@@ -106,7 +106,7 @@ execution: {{heartbeat_s: {heartbeat_s}, liveness: 5, batch_size: 4096}}
     while len(welcomed) < a.workers and time.time() < end:
         for d, _ in poller.poll(100):
             while d.poll(0):
-                if d.recv_multipart()[0] == b"vida/3 WELCOME":
+                if d.recv_multipart()[0] == b"vida/4 WELCOME":
                     welcomed.add(index[d])
     if len(welcomed) < a.workers:
         sys.exit(f"only {len(welcomed)} of {a.workers} simulated workers were welcomed")
@@ -119,7 +119,7 @@ execution: {{heartbeat_s: {heartbeat_s}, liveness: 5, batch_size: 4096}}
     while time.time() - t0 < a.heartbeat_phase:
         if time.time() >= next_beat:
             for d in socks:
-                d.send_multipart([b"vida/3 HEARTBEAT", empty])
+                d.send_multipart([b"vida/4 HEARTBEAT", empty])
             beats += a.workers
             next_beat += heartbeat_s
         for d, _ in poller.poll(20):
@@ -139,7 +139,7 @@ execution: {{heartbeat_s: {heartbeat_s}, liveness: 5, batch_size: 4096}}
     rss_max = 0.0
     start = time.time()
     for i, d in enumerate(socks):
-        d.send_multipart([b"vida/3 CREDIT", b'{"credit": 2}'])
+        d.send_multipart([b"vida/4 CREDIT", b'{"credit": 2}'])
         ready_at[i] = first_ready[i] = time.time()
     next_beat = time.time() + heartbeat_s
     next_rss = time.time()
@@ -154,7 +154,7 @@ execution: {{heartbeat_s: {heartbeat_s}, liveness: 5, batch_size: 4096}}
             next_rss = now + 0.2
         if now >= next_beat:
             for i, d in enumerate(socks):
-                d.send_multipart([b"vida/3 HEARTBEAT", json.dumps({"held": sorted(held[i]), "running": []}).encode()])
+                d.send_multipart([b"vida/4 HEARTBEAT", json.dumps({"held": sorted(held[i]), "running": []}).encode()])
             next_beat += heartbeat_s
         if sched.poll() is not None:
             break
@@ -162,10 +162,10 @@ execution: {{heartbeat_s: {heartbeat_s}, liveness: 5, batch_size: 4096}}
             i = index[d]
             while d.poll(0):
                 frames = d.recv_multipart()
-                if frames[0] == b"vida/3 BYE":
+                if frames[0] == b"vida/4 BYE":
                     done = b"campaign complete" in frames[1]
                     continue
-                if frames[0] != b"vida/3 JOB":
+                if frames[0] != b"vida/4 JOB":
                     continue
                 t = time.time()
                 if ready_at[i] is not None:
@@ -175,7 +175,7 @@ execution: {{heartbeat_s: {heartbeat_s}, liveness: 5, batch_size: 4096}}
                     first_job[i] = t
                 ids = [j["id"] for j in json.loads(frames[1])["jobs"]]
                 rows = [[job] + zeros for job in ids]
-                d.send_multipart([b"vida/3 RESULT", json.dumps({"results": rows, "fields": fields, "credit": len(ids)}).encode()])
+                d.send_multipart([b"vida/4 RESULT", json.dumps({"results": rows, "fields": fields, "credit": len(ids)}).encode()])
                 results += len(ids)
                 ready_at[i] = time.time()
     wall = time.time() - start

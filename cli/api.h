@@ -20,7 +20,7 @@ struct SimulateOptions {
   std::string model, record, harmonic, history, integrator = "exact",
                                                 impact_law = dynamics::DefaultImpactLaw().name();
   double gap = 0, cor = -1;
-  std::optional<double> sa, scale, period, dt, sample_dt, count_speed, episode_gap;
+  std::optional<double> sa, scale, period, dt, sample_dt, count_speed, episode_gap, count_dt;
   bool no_decay = false;
   RecordOptions rec;
   // Instead of --record or --harmonic: these samples (the Python module's accel + dt), named

@@ -16,6 +16,7 @@
 #include "cli/common.h"
 #include "config/model_config.h"
 #include "engine/chaos/chaos.h"
+#include "engine/dynamics/impact_law.h"
 #include "engine/model/structure.h"
 #include "store/reads.h"
 #include "store/store.h"
@@ -47,6 +48,7 @@ struct ExcitationOptions {
   double gap = 0, cor = -1;
   std::string amplitude, frequency;  // a value, or FROM:TO when swept
   int samples_per_period = 256;
+  std::string impact_law = std::string(dynamics::DefaultImpactLaw().name());
   void Add(CLI::App* c) {
     c->add_option("MODEL", model, "YAML file with a model: section")->required();
     c->add_option("--gap", gap, "bumper gap, m")->required()->check(Positive(10, "m"));
@@ -57,6 +59,8 @@ struct ExcitationOptions {
                   "linear pieces of the sine per period")
         ->capture_default_str()
         ->check(Within(8, 65536));
+    c->add_option("--impact-law", impact_law, "one of " + dynamics::ImpactLawList())
+        ->capture_default_str();
   }
 };
 
@@ -87,6 +91,9 @@ Loaded Load(const ExcitationOptions& e) {
   l.options.gap = e.gap;
   l.options.cor = e.cor;
   l.options.free_decay = false;
+  auto law = dynamics::MakeImpactLaw(e.impact_law);
+  if (!law) BadInput("--impact-law: " + law.error());
+  l.options.impact_law = *law;
   if (!(e.gap > 0)) BadInput("--gap: must be > 0 (m)");
   if (!(e.cor >= 0 && e.cor <= 1)) BadInput("--cor: must be in [0, 1]");
   return l;

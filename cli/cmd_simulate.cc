@@ -43,6 +43,7 @@ CLI::Validator Range(const std::string& flag) {
   if (flag == "--dt") return Within(1e-7, 0.1, "s");
   if (flag == "--count-speed") return Within(1e-9, 100, "m/s");
   if (flag == "--episode-gap") return Within(1e-9, 3600, "s");
+  if (flag == "--count-dt") return Within(model::kMinCountDt, model::kMaxCountDt, "s");
   return Positive(1, "s");  // --sample-dt
 }
 
@@ -63,6 +64,7 @@ SimulateOutcome Simulate(const SimulateOptions& o) {
                                 {"--dt", o.dt},
                                 {"--count-speed", o.count_speed},
                                 {"--episode-gap", o.episode_gap},
+                                {"--count-dt", o.count_dt},
                                 {"--sample-dt", o.sample_dt}})
     CheckRange(flag, v);
   auto spec = config::LoadModelConfig(o.model);
@@ -71,12 +73,15 @@ SimulateOutcome Simulate(const SimulateOptions& o) {
   for (model::BumperSpec& b : spec->bumpers) {
     if (o.count_speed) b.count_speed = *o.count_speed;
     if (o.episode_gap) b.episode_gap = *o.episode_gap;
+    if (o.count_dt) b.count_dt = *o.count_dt;
   }
   auto structure = model::Structure::Build(*spec);
   if (!structure) {
     std::string e = structure.error();
     if (o.count_speed && e.find(".count_speed:") != std::string::npos)
       BadInput("--count-speed: " + e.substr(e.find(".count_speed:") + 14));
+    if (o.count_dt && e.find(".count_dt:") != std::string::npos)
+      BadInput("--count-dt: " + e.substr(e.find(".count_dt:") + 11));
     BadInput(o.model + ": " + e);
   }
   if (o.record.empty() + o.harmonic.empty() + !o.samples != 2)
@@ -163,10 +168,12 @@ SimulateOutcome Simulate(const SimulateOptions& o) {
     const dynamics::BumperTally& b = r.bumpers[i];
     bumpers.push_back({{"node", b.node},
                        {"count_speed", spec->bumpers[i].count_speed},
+                       {"count_dt", spec->bumpers[i].count_dt},
                        {"n_imp", b.n_imp},
                        {"n_imp_all", b.n_imp_all},
                        {"n_episodes", b.n_episodes},
                        {"n_contacts", b.n_contacts},
+                       {"n_contact_steps", b.n_contact_steps},
                        {"contact_time", b.contact_time},
                        {"e_imp", b.e_imp},
                        {"max_abs_disp", b.max_abs_disp}});
@@ -210,6 +217,10 @@ void AddSimulateCommand(CLI::App& app, int& exit_code) {
   sim->add_option("--episode-gap", o->episode_gap,
                   "a new impact episode after this long off the bumper, s (default T1/4)")
       ->check(Range("--episode-gap"));
+  sim->add_option("--count-dt", o->count_dt,
+                  "n_contact_steps counts the steps of this length in which a node touches its "
+                  "bumper, s (every bumper; default the model's, 1e-5)")
+      ->check(Range("--count-dt"));
   sim->add_option("--sample-dt", o->sample_dt, "sampling of --harmonic, s")
       ->check(Range("--sample-dt"));
   sim->add_flag("--no-decay", o->no_decay, "stop at the end of the record (no free decay)");

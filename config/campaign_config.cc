@@ -420,6 +420,10 @@ void ParseSurrogate(const MapReader& m, StagesSpec& s) {
   if (s.o1_transform != "none" && s.o1_transform != "logit")
     m.Fail("o1_transform", "must be none or logit");
   s.stochastic = m.Bool("stochastic", s.stochastic);
+  s.o2 = m.String("o2", s.o2);
+  if (std::find_if(std::begin(kCountMeasures), std::end(kCountMeasures),
+                   [&](const char* c) { return s.o2 == c; }) == std::end(kCountMeasures))
+    m.Fail("o2", "must be n_imp, n_imp_all, n_episodes or n_contact_steps (the count O2 models)");
   if (m.Has("refine")) ParseRefine(m.Map("refine"), s);
   m.Finish();
 }
@@ -581,6 +585,12 @@ void ParseFragility(const MapReader& st, StagesSpec& s) {
     m.Fail("choose_by", "must be risk or volume");
   s.min_coverage = m.Number("min_coverage", s.min_coverage);
   m.CheckRange("min_coverage", s.min_coverage, 0, 1, "");
+  if (m.Has("sa_range")) {
+    const std::vector<double> r = m.Numbers("sa_range");
+    if (r.size() != 2 || !(r[0] > 0) || !(r[1] > r[0]) || !std::isfinite(r[1]))
+      m.Fail("sa_range", "give [lo, hi] with 0 < lo < hi: the intensities the volume spans");
+    s.sa_range = std::pair{r[0], r[1]};
+  }
   m.Finish();
   if (!s.ida) st.Fail("fragility", "needs the ida stage");
 }

@@ -114,7 +114,10 @@ struct StagesSpec {
   int starts = 8;
   // docs/surrogate.md: the space the count output (O2, n_imp) and O1 are modelled in, and
   // whether each design point's mean carries its sampling variance (stochastic Kriging).
-  std::string transform = "log1p";    // counts: none | log1p | log
+  std::string transform = "log1p";  // counts: none | log1p | log
+  // The count that is O2 (one of kCountMeasures): the paper's Eq. 18 is n_imp's; n_contact_steps
+  // is a fixed-step code's flip count (docs/demands.md).
+  std::string o2 = "n_imp";
   std::string o1_transform = "none";  // O1: none | logit
   bool stochastic = true;
   // Adaptive refinement (stages/refinement.h): rounds of `refine_batch` new design points
@@ -158,6 +161,9 @@ struct StagesSpec {
   // A design is chosen only when its fitted cells cover at least this share of its surface and
   // its interval overlaps no other design's (docs/fragility.md); else the decision is none.
   double min_coverage = 0.5;
+  // The intensities the volume (Eq. 23) integrates over; none: the IDA's levels. Volumes over
+  // different ranges differ by their range: a paper's volume is comparable only over its own.
+  std::optional<std::pair<double, double>> sa_range;
 };
 
 // The demand measures fragility.edp may name (the columns of the ida_curves view).
@@ -168,7 +174,13 @@ inline constexpr const char* kFragilityEdps[] = {"n_imp",
                                                  "max_impact_speed",
                                                  "impulse_sum",
                                                  "max_bending_stress",
-                                                 "max_support_force"};
+                                                 "max_support_force",
+                                                 "n_contact_steps",
+                                                 "n_imp_all"};
+
+// The counts stages.surrogate.o2 may name (columns of results_view and means of design_means).
+inline constexpr const char* kCountMeasures[] = {"n_imp", "n_imp_all", "n_episodes",
+                                                 "n_contact_steps"};
 
 // Every key the YAML leaves out takes the default member initialiser of its struct above (or of
 // the engine's options struct it mirrors): each default is written once, there.

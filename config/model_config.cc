@@ -73,6 +73,7 @@ model::ModelSpec ParseModel(const MapReader& m) {
     x.v_min = b.Number("v_min", 1.0e-4);
     x.count_speed = b.Number("count_speed", 1.0e-3);
     if (b.Has("episode_gap")) x.episode_gap = b.Number("episode_gap");
+    x.count_dt = b.Number("count_dt", model::kDefaultCountDt);
     if (b.Has("gap")) x.gap = b.Number("gap");
     if (b.Has("cor")) x.cor = b.Number("cor");
     b.Finish();

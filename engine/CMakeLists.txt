@@ -65,7 +65,8 @@ if(VIDA_BUILD_TESTS)
     chaos/chaos_test.cc
   )
   # Models, records and brute-force references shared by the tests.
-  add_library(vida_engine_testing testing/test_models.cc testing/brute_force.cc)
+  add_library(vida_engine_testing testing/test_models.cc testing/brute_force.cc
+              testing/naive_flip.cc)
   target_link_libraries(vida_engine_testing PUBLIC vida_engine)
   target_compile_definitions(vida_engine_testing PRIVATE VIDA_SHARED_DIR="${VIDA_SHARED_DIR}")
   add_executable(vida_engine_tests ${engine_tests})

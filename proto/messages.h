@@ -1,6 +1,6 @@
 // The wire contract between scheduler and workers (DESIGN.md): multipart ZeroMQ messages.
 //
-//   frame 1  header  "vida/3 TYPE"        protocol name, version, message type
+//   frame 1  header  "vida/4 TYPE"        protocol name, version, message type
 //   frame 2  body    JSON object          fields per type, below
 //   frame 3  samples little-endian float64 (RECORD only)
 //
@@ -51,8 +51,9 @@
 namespace vida::proto {
 
 inline constexpr const char* kProtocol = "vida";
-// 2: the demand outputs in RESULT (schema version 2); 3: batched leases and results, STATUS.
-inline constexpr int kVersion = 3;
+// 2: the demand outputs in RESULT (schema version 2); 3: batched leases and results, STATUS;
+// 4: n_contact_steps in RESULT (schema version 5).
+inline constexpr int kVersion = 4;
 
 enum class Type {
   kHello,

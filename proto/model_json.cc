@@ -14,10 +14,12 @@ bool LegacyBumper(const model::ModelSpec& m) {
   return m.bumpers.size() == 1 && !m.bumpers[0].gap && !m.bumpers[0].cor;
 }
 
-// A bumper's counting parameters: count_speed always, episode_gap when the model fixes it.
+// A bumper's counting parameters: count_speed always, episode_gap when the model fixes it,
+// count_dt when it is not the default (a model of the default hashes as before it existed).
 json BumperToJson(const model::BumperSpec& b) {
   json x = {{"node", b.node}, {"v_min", b.v_min}, {"count_speed", b.count_speed}};
   if (b.episode_gap) x["episode_gap"] = *b.episode_gap;
+  if (b.count_dt != model::kDefaultCountDt) x["count_dt"] = b.count_dt;
   return x;
 }
 
@@ -39,6 +41,7 @@ model::BumperSpec BumperFromJson(const json& j) {
   // A model stored by vida-engine 0.1 has no count_speed: it counted every rebound above v_min.
   b.count_speed = j.contains("count_speed") ? j.at("count_speed").get<double>() : b.v_min;
   if (j.contains("episode_gap")) b.episode_gap = j.at("episode_gap").get<double>();
+  if (j.contains("count_dt")) b.count_dt = j.at("count_dt").get<double>();
   if (j.contains("gap")) b.gap = j.at("gap").get<double>();
   if (j.contains("cor")) b.cor = j.at("cor").get<double>();
   return b;

@@ -155,10 +155,11 @@ py::object Simulate(
     std::optional<double> dt, double gap, double cor, std::optional<double> sa,
     std::optional<double> scale, std::optional<double> period, const std::string& integrator,
     const std::optional<std::string>& impact_law, std::optional<double> newmark_dt,
-    std::optional<double> count_speed, std::optional<double> episode_gap, bool no_decay,
-    const std::optional<fs::path>& history, const std::string& format,
-    const std::optional<std::string>& units, std::optional<double> record_dt, int header_lines,
-    int column, std::optional<int> time_column, int fixed_width) {
+    std::optional<double> count_speed, std::optional<double> episode_gap,
+    std::optional<double> count_dt, bool no_decay, const std::optional<fs::path>& history,
+    const std::string& format, const std::optional<std::string>& units,
+    std::optional<double> record_dt, int header_lines, int column, std::optional<int> time_column,
+    int fixed_width) {
   return Guard([&] {
     vida::cli::SimulateOptions o;
     o.model = model.string();
@@ -172,6 +173,7 @@ py::object Simulate(
     o.dt = newmark_dt;
     o.count_speed = count_speed;
     o.episode_gap = episode_gap;
+    o.count_dt = count_dt;
     o.no_decay = no_decay;
     if (history) o.history = history->string();
     o.rec =
@@ -278,11 +280,11 @@ PYBIND11_MODULE(_vida, m) {
         py::arg("sa") = py::none(), py::arg("scale") = py::none(), py::arg("period") = py::none(),
         py::arg("integrator") = "exact", py::arg("impact_law") = py::none(),
         py::arg("newmark_dt") = py::none(), py::arg("count_speed") = py::none(),
-        py::arg("episode_gap") = py::none(), py::arg("no_decay") = false,
-        py::arg("history") = py::none(), py::arg("format") = "auto", py::arg("units") = py::none(),
-        py::arg("record_dt") = py::none(), py::arg("header_lines") = 0, py::arg("column") = 1,
-        py::arg("time_column") = py::none(), py::arg("fixed_width") = 0,
-        "one simulation: the fields `vida simulate` prints");
+        py::arg("episode_gap") = py::none(), py::arg("count_dt") = py::none(),
+        py::arg("no_decay") = false, py::arg("history") = py::none(), py::arg("format") = "auto",
+        py::arg("units") = py::none(), py::arg("record_dt") = py::none(),
+        py::arg("header_lines") = 0, py::arg("column") = 1, py::arg("time_column") = py::none(),
+        py::arg("fixed_width") = 0, "one simulation: the fields `vida simulate` prints");
   m.def("model_info", &ModelInfo, py::arg("model"), "what `vida model info MODEL --json` prints");
   m.def("_export_table", &ExportTable, py::arg("db"), py::arg("what"));
   m.def("_campaign_info", &CampaignInfo, py::arg("db"));

@@ -91,9 +91,16 @@ run "$scratch/frf-rigid.log" "$vida" frf "$top/configs/paper.yaml" --spans 40 --
 run "$scratch/frf-rack.log" "$vida" frf "$top/configs/paper.yaml" --spans 40 --rack --zeta 0.01 \
   --df "$df" --csv "$scratch/frf-rack.csv"
 
-# The four campaigns: the paper's designs and vida's own picks, under each law.
+# The four campaigns (the paper's designs and vida's own picks, under each law), then those made
+# from them: another count step, the paper's count as O2 and EDP, other damping fits. One that
+# starts from another's database runs only its stages again (the same jobs are stored).
 "$py" "$helper" configs --top "$top" --scratch "$scratch" "${quickflag[@]}" >"$scratch/campaigns.tsv"
-while IFS=$'\t' read -r name config; do
+while IFS=$'\t' read -r name config from; do
+  if [ "$from" != "-" ]; then
+    # SQLite's backup: the copy holds what the WAL holds too.
+    "$py" -c 'import sqlite3, sys; sqlite3.connect(sys.argv[1]).backup(sqlite3.connect(sys.argv[2]))' \
+      "$scratch/$from.db" "$scratch/$name.db"
+  fi
   step "campaign $name: vida run $(basename "$config") (CCD, surrogate, Pareto, IDA, fragility)"
   run "$scratch/$name.log" "$vida" run "$config" --db "$scratch/$name.db" --workers "$jobs" \
     --records "$records"

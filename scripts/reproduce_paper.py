@@ -31,6 +31,29 @@ CAMPAIGNS = (("designs-mi", "configs/paper-designs.yaml", "mass_impulse"),
              ("designs-nv", "configs/paper-designs-nodal.yaml", "nodal_velocity"),
              ("picked-mi", "configs/paper.yaml", "mass_impulse"),
              ("picked-nv", "configs/paper-nodal.yaml", "nodal_velocity"))
+# The campaigns made from those files in the scratch folder: (name, base campaign, the changes
+# to its text, the campaign whose database it starts from or None). One that starts from another's
+# database has the same jobs (same model, integrator, records): only its stages run again.
+EMULATION = {"edp: n_imp\n": "edp: n_contact_steps\n",
+             "    method: moments": "    sa_range: [0.25, 7.5]\n    method: moments"}
+DAMPING_FITS = (  # (name, what, the damping line's rayleigh map; {f1}: the first mode's Hz)
+    ("modes-1-3", "Rayleigh at modes 1 and 3 (vida's configs)", None),
+    ("modes-1-2", "Rayleigh at modes 1 and 2", "{ratio: 0.02, modes: [1, 2]}"),
+    ("to-47hz", "Rayleigh at mode 1 and 47.3 Hz", "{ratio: 0.02, frequencies: [{f1:.4f}, 47.29]}"),
+    ("mass-only", "mass-proportional only (2 % at mode 1)", "{alpha: {alpha:.5f}, beta: 0}"),
+)
+DT4 = {"bumper: {node: 5, v_min: 1.0e-4}": "bumper: {node: 5, v_min: 1.0e-4, count_dt: 1.0e-4}"}
+DERIVED = (
+    ("designs-mi-dt4", "designs-mi", DT4, None),
+    ("designs-nv-dt4", "designs-nv", DT4, None),
+    ("designs-mi-emu", "designs-mi", EMULATION, "designs-mi"),
+    ("designs-nv-emu", "designs-nv", EMULATION, "designs-nv"),
+    ("emulation", "picked-nv", None, "picked-nv"),
+) + tuple((f"damp-{n}-nv", "designs-nv", {"damping: {rayleigh: {ratio: 0.02, modes: [1, 3]}}":
+                                          "damping: {rayleigh: " + r + "}"}, None)
+          for n, _, r in DAMPING_FITS if r) + \
+    tuple((f"damp-{n}-nv-emu", f"damp-{n}-nv", EMULATION, f"damp-{n}-nv")
+          for n, _, r in DAMPING_FITS if r)
 PAPER_DESIGNS = ((0.064, 0.49), (0.058, 0.52), (0.080, 0.39))  # Optimal solutions #1-#3, Fig. 14
 PAPER_VOLUMES = (6698.0, 7069.0, 7270.0)  # V1-V3, g (Results, Fig. 15)
 # Fig. 14a: Sa(T1) at which n_imp = 3000 is reached, one per IDA record (Discussion).
@@ -133,15 +156,39 @@ def quick_text(text, name):
 
 
 def cmd_configs(a):
+    """name TAB config TAB database-to-start-from (or -), in the order they must run."""
+    texts = {}
     for name, rel, _ in CAMPAIGNS:
         path = os.path.join(a.top, rel)
+        with open(path) as f:
+            texts[name] = f.read()
         if a.quick:
-            with open(path) as f:
-                text = quick_text(f.read(), name + "-quick")
+            texts[name] = quick_text(texts[name], name + "-quick")
             path = os.path.join(a.scratch, name + "-quick.yaml")
             with open(path, "w") as f:
-                f.write(text)
-        print(f"{name}\t{path}")
+                f.write(texts[name])
+        print(f"{name}\t{path}\t-")
+    with open(os.path.join(a.scratch, "model.json")) as f:
+        f1 = json.load(f)["modes"][0]["frequency_hz"]
+    alpha = 2 * 0.02 * 2 * math.pi * f1  # zeta = alpha / (2 omega): 2 % at mode 1
+    for name, base, changes, start in DERIVED:
+        if name == "emulation":
+            with open(os.path.join(a.top, "configs/paper-emulation.yaml")) as f:
+                text = f.read()
+            if a.quick:
+                text = quick_text(text, name + "-quick")
+        else:
+            text = texts[base]
+        for old, new in (changes or {}).items():
+            new = new.replace("{f1:.4f}", f"{f1:.4f}").replace("{alpha:.5f}", f"{alpha:.5f}")
+            if text.count(old) != 1:
+                fail(f"derived campaign {name}: '{old.strip()}' occurs {text.count(old)} times in {base}")
+            text = text.replace(old, new)
+        texts[name] = text
+        path = os.path.join(a.scratch, name + ".yaml")
+        with open(path, "w") as f:
+            f.write(text)
+        print(f"{name}\t{path}\t{start or '-'}")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -190,12 +237,14 @@ def sim_plan(a):
                               str(gap), "--cor", str(cor), "--sa", str(VMIN_SA)]))
     freqs = LYAPUNOV_FREQS if not a.quick else (4.0, 4.45)
     extra = [] if not a.quick else ["--transient", "50", "--periods", "100"]
-    for label, gap, cor, amp in LYAPUNOV_SETUPS:
-        for f in freqs:
-            plan.append(({"kind": "lyapunov", "setup": label, "gap": gap, "cor": cor, "amp": amp,
-                          "freq": f}, [a.vida, "lyapunov", model, "--gap", str(gap), "--cor",
-                                       str(cor), "--amplitude", str(amp), "--frequency", str(f),
-                                       "--json", *extra]))
+    for law in LAWS:
+        for label, gap, cor, amp in LYAPUNOV_SETUPS:
+            for f in freqs:
+                plan.append(({"kind": "lyapunov", "law": law, "setup": label, "gap": gap,
+                              "cor": cor, "amp": amp, "freq": f},
+                             [a.vida, "lyapunov", model, "--gap", str(gap), "--cor", str(cor),
+                              "--amplitude", str(amp), "--frequency", str(f),
+                              "--impact-law", law, "--json", *extra]))
     return plan
 
 
@@ -671,7 +720,9 @@ def counting_rows(page, s, camp):
                        for law in LAWS),
              f"design #1 (64 mm, 0.49) at Sa(T1) = {CPU_SA:g} g on every record; the exact "
              "integrator finds every crossing (grazes inside one step included), a fixed step misses "
-             "or merges some")
+             "or merges some. This rules out the step only for a proper scheme (crossings located, "
+             "a sticking rule); it says nothing of a fixed-step code that flips at every step "
+             "beyond the gap, whose count grows as 1/dt (rows N1–N3)")
     gains = {}
     for law in ("mi", "nv"):
         if "n_energy_gain" in cols[law]:
@@ -958,15 +1009,27 @@ def ida_rows(page, s, camp):
         cells[law] = ((", ".join(f"{x:.2f}" for x in got) + " g; " if got else "") +
                       f"{sum(x is None for x in caps)} of {len(caps)} never reach 3000 within "
                       f"{levels[law][-1]:g} g (largest n_imp of any run: {top})")
-    page.row("I2", "design #1: Sa(T1) where n_imp = 3000 is reached, per record",
+    for law in ("mi", "nv"):
+        caps = capacities(camp[law], 0, "n_contact_steps")
+        got = sorted(x for x in caps if x is not None)
+        cells[law] += ("; under the paper's count (n_contact_steps at 1e-5 s, row N3): " +
+                       (", ".join(f"{x:.2f}" for x in got) + " g, " if got else "") +
+                       f"{len(caps) - len(got)} of {len(caps)} never reach 3000")
+    steps = [page.facts.get("steps_" + k, (0, 1)) for k in ("mi", "nv")]
+    explained = any(n == total for n, total in steps)
+    page.row("I2", "design #1: Sa(T1) where 3000 is reached, per record (n_imp, then n_contact_steps)",
              ", ".join(f"{x:g}" for x in PAPER_IDA_3000) + " g (Discussion, Fig. 14a)",
-             cells["mi"], cells["nv"], "differs — cause open",
-             "vida counts far fewer impacts than the paper's Fig. 14a. Not the time step (row "
-             "C3: Newmark at 1e-5 s counts within 1 % of the exact count) nor the law (both "
-             "columns alike), nor v_min (row C5: n_imp does not move with it, and even counting every "
-             "rebound down to 1e-6 m/s the record mean at 7.5 g stays far below 3000). The records differ (row R1), and the "
-             "paper's count is not defined precisely enough (which rebounds it counted) to say "
-             "whether they close the gap")
+             cells["mi"], cells["nv"], "differs — explained" if explained else "differs — cause open",
+             "n_imp, vida's count of rebounds, never reaches 3000 on design #1. Ruled out as the "
+             "cause: the time step of a proper scheme (row C3), the law (both columns), the "
+             "rebound cut-off (row C5). " + (
+                 "The paper's count is most likely a fixed-step code's flip count: "
+                 "n_contact_steps at the paper's 1e-5 s step reaches 3000 at intensities of the "
+                 "paper's order (row N3). That count measures time on the bumper, not impacts "
+                 "(docs/demands.md § 2a)." if explained else
+                 "Tested and not enough: a fixed-step flip count (n_contact_steps, row N3) and four "
+                 "damping fits (rows Z1–Z4). Left: the records (row R1) and the paper's unstated "
+                 "count"))
     for d, (gap, cor) in enumerate(PAPER_DESIGNS):
         cells = {}
         for law in ("mi", "nv"):
@@ -988,6 +1051,209 @@ def ida_rows(page, s, camp):
                  cells["mi"], cells["nv"], "differs — cause open" if d == 0 else "no paper value",
                  "max |x| = the gap while impacting: the bumper bounds the displacement; counting "
                  "and records as in row I2")
+
+def capacities(c, design, key, threshold=3000):
+    """Per IDA record of `design` in campaign c: the Sa where the smoothed `key` reaches threshold."""
+    return [capacity(curve, threshold, c.window, key) for curve in c.ida_curves().get(design, {}).values()]
+
+
+def largest(c, design, key):
+    return max((p[1][key] for curve in c.ida_curves().get(design, {}).values() for p in curve
+                if p[1].get(key) is not None), default=None)
+
+
+def reach_text(caps, top_sa, big, key):
+    got = sorted(x for x in caps if x is not None)
+    return ((", ".join(f"{x:.2f}" for x in got) + " g; " if got else "") +
+            f"{sum(x is None for x in caps)} of {len(caps)} never reach 3000 within {top_sa:g} g "
+            f"(largest {key} of any run: {big})")
+
+
+def paper_volumes(c):
+    return [c.volume(g, k) for g, k in PAPER_DESIGNS]
+
+
+def ranking(vs):
+    """'#3 < #1 < #2' by volume, or None when a design has no volume."""
+    if not all(vs):
+        return None
+    order = sorted(range(3), key=lambda i: vs[i]["volume"])
+    return " < ".join(f"#{i + 1}" for i in order)
+
+
+def volumes_text(vs, paper_range=True):
+    if not all(vs):
+        return "V1–V3 n/a (a design without a fitted cell)"
+    out = "V1–V3 " + "/".join(f"{v['volume']:.0f}" for v in vs) + " g"
+    cov = [v.get("coverage") for v in vs]
+    if all(x is not None for x in cov):
+        out += " over " + "/".join(f"{x * 100:.0f}" for x in cov) + " % of the surface"
+    mp = [v.get("mean_probability") for v in vs]
+    if all(x is not None for x in mp):
+        out += ", mean P " + "/".join(f"{x:.2f}" for x in mp)
+    return out + f" ({ranking(vs)})"
+
+
+def rayleigh_ratios(fit, modes, base):
+    """(alpha, beta) of a DAMPING_FITS entry and its ratio at the 21, 47 and 84 Hz modes."""
+    w = [2 * math.pi * m["frequency_hz"] for m in modes]
+    name = fit[0]
+    if name == "modes-1-3":
+        a, b = base["alpha"], base["beta"]
+    elif name == "modes-1-2":
+        a, b = 2 * 0.02 * w[0] * w[1] / (w[0] + w[1]), 2 * 0.02 / (w[0] + w[1])
+    elif name == "to-47hz":
+        wb = 2 * math.pi * 47.29
+        a, b = 2 * 0.02 * w[0] * wb / (w[0] + wb), 2 * 0.02 / (w[0] + wb)
+    else:
+        a, b = 2 * 0.02 * w[0], 0.0
+    at = [(m["frequency_hz"], a / (2 * wm) + b * wm / 2) for m, wm in zip(modes, w)
+          if 15 < m["frequency_hz"] < 100]
+    return a, b, at
+
+
+def paper_count_rows(page, s, camp):
+    page.section("4b. The paper's count emulated: n_contact_steps",
+                 "A fixed-step code that flips v → −COR·v at every step where the node is at or "
+                 "beyond its gap and moving out counts one flip per rebound and one per step while "
+                 "the node rests or chatters on its bumper (docs/demands.md § 2a): n_contact_steps, "
+                 "taken from vida's exact contact phases at count_dt = 1e-5 s (the paper's step) and "
+                 "1e-4 s. vida: the IDA of design #1 (64 mm, 0.49) in configs/paper-designs*.yaml, "
+                 "and the same campaigns with bumper.count_dt: 1e-4.")
+    top = {}
+    cells = {}
+    for law, k in (("mi", "mi"), ("nv", "nv")):
+        c, c4 = camp[k], camp[f"designs-{k}-dt4"]
+        curves, curves4 = c.ida_curves().get(0, {}), c4.ida_curves().get(0, {})
+        lv = sorted({p[0] for cv in curves.values() for p in cv})
+        top[law] = lv[-1] if lv else None
+        at_top = [cv[-1][1] for cv in curves.values()]
+        at_top4 = [cv[-1][1] for cv in curves4.values()]
+        if not at_top or at_top[0].get("n_contact_steps") is None:
+            cells[law] = "n/a (no n_contact_steps column)"
+            continue
+        cells[law] = (f"record means at {lv[-1]:g} g: n_imp {mean([r['n_imp'] for r in at_top]):.0f}, "
+                      f"n_imp_all {mean([r['n_imp_all'] for r in at_top]):.0f}, n_contact_steps "
+                      f"{mean([r['n_contact_steps'] for r in at_top]):.0f} at 1e-5 s and "
+                      f"{mean([r['n_contact_steps'] for r in at_top4]):.0f} at 1e-4 s; held "
+                      f"{mean([r['contact_time_s'] for r in at_top]):.3f} s")
+    page.row("N1", "design #1: the counts at the top IDA level", "'number of impacts' (Eq. 18, "
+             "Fig. 14a): up to 3000 and beyond by 7 g", cells["mi"], cells["nv"], "no paper value",
+             "n_imp counts rebounds (at ≥ 1e-3 m/s), n_imp_all every rebound, n_contact_steps the "
+             "steps a fixed-step code flips: the three differ by the time the node rests on its "
+             "bumper, which only the last counts")
+    cells = {}
+    for law, k in (("mi", "mi"), ("nv", "nv")):
+        runs5 = [r for r in camp[k].stage("ida") if r.get("n_contact_steps") is not None]
+        runs4 = [r for r in camp[f"designs-{k}-dt4"].stage("ida") if r.get("n_contact_steps") is not None]
+        n5, n4 = sum(r["n_contact_steps"] for r in runs5), sum(r["n_contact_steps"] for r in runs4)
+        held = sum(r["contact_time_s"] for r in runs5)
+        cells[law] = (f"Σ over the {len(runs5)} IDA runs: {n5} at 1e-5 s, {n4} at 1e-4 s (× "
+                      f"{n5 / n4:.2f}); held {held:.1f} s = {held / 1e-5:.0f} steps of 1e-5 s"
+                      if n4 else "n/a")
+    page.row("N2", "the count's step dependence", "'limited dependence from time steps' (of its "
+             "results, at ~1e-5 s)", cells["mi"], cells["nv"], "no paper value",
+             "a tenth of the step gives ~10× the count where the node is held: a count of this kind "
+             "measures contact time, not impacts; the paper's statement fits a proper scheme's "
+             "count (row C3), not this one")
+    cells, verdicts = {}, []
+    for law, k, name in (("mi", "mi", "mass_impulse"), ("nv", "nv", "nodal_velocity")):
+        caps = capacities(camp[k], 0, "n_contact_steps")
+        caps4 = capacities(camp[f"designs-{k}-dt4"], 0, "n_contact_steps")
+        got = sorted(x for x in caps if x is not None)
+        page.facts["steps_" + k] = (len(got), len(caps))
+        cells[law] = ("1e-5 s: " + reach_text(caps, top[law] or 0, largest(camp[k], 0, "n_contact_steps"),
+                                             "n_contact_steps") +
+                      "; 1e-4 s: " + reach_text(caps4, top[law] or 0,
+                                                largest(camp[f"designs-{k}-dt4"], 0, "n_contact_steps"),
+                                                "n_contact_steps"))
+        if len(got) == len(PAPER_IDA_3000):
+            ratios = [v / p for v, p in zip(got, sorted(PAPER_IDA_3000))]
+            dev = max(abs(math.log(r)) for r in ratios)
+            page.facts["steps_ratio_" + k] = statistics.median(ratios)
+            verdicts.append(f"{name}: " + ("matches within " + f"{math.ceil((math.exp(dev) - 1) * 100):g} %"
+                                           if dev < math.log(1.5) else "differs — explained"))
+        else:
+            verdicts.append(f"{name}: differs — explained")
+    page.row("N3", "design #1: Sa(T1) where n_contact_steps = 3000 is reached, per record (sorted)",
+             ", ".join(f"{x:g}" for x in PAPER_IDA_3000) + " g (Discussion, Fig. 14a)",
+             cells["mi"], cells["nv"], "; ".join(verdicts),
+             "sorted against the paper's sorted values (three records are substitutes, row R1): "
+             "under a fixed-step count the IDA reaches the paper's 3000 at the paper's intensities, "
+             "which n_imp (row I2) never does; 'matches within' is the largest ratio of a sorted pair")
+
+
+def damping_rows(page, s, camp):
+    page.section("9b. Damping: the fits the paper does not state",
+                 "Paper: 'proportional Rayleigh damping' (no matching modes or ratio). vida: "
+                 "configs/paper-designs-nodal.yaml (the paper's designs, nodal_velocity) under four "
+                 "fits of 2 %; fragility with EDP n_imp (the column) and, from the same runs, with "
+                 "n_contact_steps at 1e-5 s over Sa 0.25–7.5 g (fragility.sa_range).")
+    modes = s["model"]["modes"]
+    for i, fit in enumerate(DAMPING_FITS):
+        name, what, _ = fit
+        c = camp["nv"] if name == "modes-1-3" else camp[f"damp-{name}-nv"]
+        ce = camp["designs-nv-emu"] if name == "modes-1-3" else camp[f"damp-{name}-nv-emu"]
+        a, b, at = rayleigh_ratios(fit, modes, s["model"]["rayleigh"])
+        ratios = ", ".join(f"{z * 100:.1f} % at {f:.0f} Hz" for f, z in at)
+        caps_i = capacities(c, 0, "n_imp")
+        caps_s = capacities(c, 0, "n_contact_steps")
+        vi, vs = paper_volumes(c), paper_volumes(ce)
+        page.facts.setdefault("rankings", []).append((f"nodal_velocity, {what}, n_imp", ranking(vi)))
+        page.facts["rankings"].append((f"nodal_velocity, {what}, n_contact_steps", ranking(vs)))
+        cell = (f"α {a:.4g} 1/s, β {b:.3g} s ({ratios}); largest n_imp {largest(c, 0, 'n_imp')}, "
+                f"n_contact_steps {largest(c, 0, 'n_contact_steps')}; 3000 reached by "
+                f"{sum(x is not None for x in caps_i)}/{len(caps_i)} records (n_imp), "
+                f"{sum(x is not None for x in caps_s)}/{len(caps_s)} (n_contact_steps: " +
+                ", ".join(f"{x:.2f}" for x in sorted(x for x in caps_s if x is not None)) + " g); "
+                f"n_imp {volumes_text(vi)}; n_contact_steps {volumes_text(vs)}")
+        page.row(f"Z{i + 1}", f"{what}", "not stated" if i else "'proportional Rayleigh damping'",
+                 "not run (nodal_velocity only)", cell,
+                 "matches" if ranking(vs) == "#1 < #2 < #3" else "differs — explained",
+                 "the paper's ranking V1 < V2 < V3 under this fit and the paper's count"
+                 + (" holds" if ranking(vs) == "#1 < #2 < #3" else " does not hold") +
+                 "; the fit moves the counts, the Sa at 3000 and the volumes")
+
+
+def robustness_rows(page, camp):
+    page.section("9c. The ranking under every variant tried",
+                 "The design with the smallest volume V (Eq. 23) under each impact law, count and "
+                 "damping fit vida ran; the paper's V1 < V2 < V3 (design #1 best) is reproduced only "
+                 "where a row says so.")
+    tried = [(f"mass_impulse, Rayleigh modes 1–3, n_imp", ranking(paper_volumes(camp["mi"]))),
+             (f"mass_impulse, Rayleigh modes 1–3, n_contact_steps",
+              ranking(paper_volumes(camp["designs-mi-emu"])))] + page.facts.get("rankings", [])
+    page.facts["tried"] = tried
+    held = [t for t, r in tried if r == "#1 < #2 < #3"]
+    firsts = {}
+    for t, r in tried:
+        if r:
+            firsts[r.split(" < ")[0]] = firsts.get(r.split(" < ")[0], 0) + 1
+    page.row("V1", "the ranking of the paper's three designs by volume", "V1 < V2 < V3 (6698 < 7069 "
+             "< 7270 g)", "; ".join(f"{t}: {r or 'n/a'}" for t, r in tried if t.startswith("mass")),
+             "; ".join(f"{t.replace('nodal_velocity, ', '')}: {r or 'n/a'}" for t, r in tried
+                       if t.startswith("nodal")),
+             "matches" if held else "not reproducible",
+             (f"reproduced under {', '.join(held)}" if held else
+              f"no variant of the {len(tried)} tried gives it") +
+             "; smallest volume: " + ", ".join(f"{d} in {n}" for d, n in sorted(firsts.items())) +
+             ". The volumes of the three designs lie within a few per cent of each other in the "
+             "paper (7 %), so a ranking rests on small differences")
+    e = camp["emulation"]
+    picked = "; ".join(f"#{d['design'] + 1} {d['gap'] * 1000:.0f} mm, {d['cor']:.2f}" for d in e.designs)
+    chosen = [c for c in e.choice if c.get("chosen")]
+    why = next((c.get("reason") for c in e.choice if c.get("reason")), None)
+    cell = (f"IDA designs picked from its front (O2 = n_contact_steps): {picked}; " +
+            "; ".join(f"#{c['design'] + 1}: " + (f"V {c['volume']:.0f} g over {c['coverage'] * 100:.0f} %"
+                                                  if c.get("volume") is not None else "no volume")
+                      for c in e.choice) + "; decision: " +
+            (f"design #{chosen[0]['design'] + 1}" if chosen else f"none ({why or 'no reason stored'})"))
+    page.row("V2", "configs/paper-emulation.yaml end to end (the paper's most likely setting)",
+             "Optimal solutions #1–#3 (64 mm/0.49, 58 mm/0.52, 80 mm/0.39); #1 chosen",
+             "not run (nodal_velocity only)", cell, "no paper value",
+             "vida's own front and IDA under the paper's law and count; the decision needs 50 % of "
+             "the surface fitted and intervals that do not overlap (docs/fragility.md)")
+
 
 
 def fragility_rows(page, s, camp):
@@ -1018,9 +1284,10 @@ def fragility_rows(page, s, camp):
                  f"{PAPER_VOLUMES[d]:.0f} g (Results, Fig. 15{'abc'[d]})", cells["mi"], cells["nv"],
                  "differs — explained",
                  "fewer counted impacts (rows I2, C5) leave the high thresholds unreached, so the "
-                 "surface has no fit there and the volume covers only part of it; the paper's "
-                 "threshold and Sa ranges of Eq. (23) are not stated, so only the ranking (F4) and "
-                 "the ratios (F5) compare directly")
+                 "surface has no fit there and the volume covers only part of it; under the paper's "
+                 "count (n_contact_steps, rows N3, Z1–Z4) the surface is fitted further. The paper's "
+                 "threshold and Sa ranges of Eq. (23) are not stated (vida's volumes span the IDA's "
+                 "Sa 0.25–7.5 g), so only the ranking (F4, V1) and the ratios (F5) compare directly")
     cells, oks = {}, {}
     for law in ("mi", "nv"):
         vs = vols[law]
@@ -1033,13 +1300,14 @@ def fragility_rows(page, s, camp):
             cells[law], oks[law] = "n/a", False
     page.row("F4", "the design with the smallest volume", "design #1 (64 mm, 0.49): V1 < V2 < V3",
              cells["mi"], cells["nv"],
-             "; ".join(f"{law}: {'matches' if oks[k] else 'differs — explained'}"
+             "; ".join(f"{law}: {'matches' if oks[k] else 'not reproducible'}"
                        for law, k in (("mass_impulse", "mi"), ("nodal_velocity", "nv"))),
              "the volume ranks the designs by how soon their IDA curves reach the thresholds; in "
              "vida's counts the design with the fewest impacts (mean n_imp over its IDA runs: " +
              "; ".join(f"{law}: " + "/".join(f"{mean([p[1]['n_imp'] for c in camp[k].ida_curves()[d].values() for p in c]):.0f}"
                                             for d in range(3)) for law, k in (("mass_impulse", "mi"), ("nodal_velocity", "nv"))) +
-             " for #1/#2/#3) has the lowest surface; the paper's ranking needs its own counts")
+             " for #1/#2/#3) has the lowest surface. Not reproducible: no variant tried gives the "
+             "paper's ranking unless row V1 names one (both laws, both counts, four damping fits)")
     cells = {}
     for law in ("mi", "nv"):
         vs = vols[law]
@@ -1047,7 +1315,8 @@ def fragility_rows(page, s, camp):
                       f"{vs[2]['volume'] / vs[0]['volume']:.3f}" if all(vs) else "n/a")
     page.row("F5", "volume ratios", f"V2/V1 = {PAPER_VOLUMES[1] / PAPER_VOLUMES[0]:.3f}, V3/V1 = "
              f"{PAPER_VOLUMES[2] / PAPER_VOLUMES[0]:.3f}", cells["mi"], cells["nv"],
-             "differs — explained", "as F4")
+             "not reproducible", "as F4: the ratios follow the ranking, which no variant tried "
+             "reproduces unless row V1 names one")
     cells = {}
     for law in ("mi", "nv"):
         parts = []
@@ -1072,24 +1341,30 @@ def lyapunov_rows(page, s):
                  "trajectories near ω_pr,1 with largest exponents > 0. vida: `vida lyapunov "
                  "configs/paper.yaml --gap G --cor E --amplitude A --frequency F --json` "
                  f"(variational with saltation matrices, and twin trajectories) over "
-                 f"{LYAPUNOV_FREQS[0]:g}–{LYAPUNOV_FREQS[-1]:g} Hz; mass_impulse only: `vida lyapunov` "
-                 "has no --impact-law option.")
+                 f"{LYAPUNOV_FREQS[0]:g}–{LYAPUNOV_FREQS[-1]:g} Hz, under each law "
+                 "(`--impact-law`).")
     ly = [r for r in s["sims"] if r["kind"] == "lyapunov"]
     for i, (label, gap, cor, amp) in enumerate(LYAPUNOV_SETUPS):
-        runs = sorted((r for r in ly if r["setup"] == label), key=lambda r: r["freq"])
-        pos = [r for r in runs if r["result"]["lle_variational"] > 0]
-        top = sorted(pos, key=lambda r: -r["result"]["lle_variational"])[:3]
-        agree = max((abs(r["result"]["lle_variational"] - r["result"]["lle_twin"]) for r in runs), default=0)
-        cell = (f"{len(pos)} of {len(runs)} frequencies > 0; largest: " +
-                (", ".join(f"{r['result']['lle_variational']:+.3f} 1/s at {r['freq']:g} Hz "
-                           f"({r['result']['n_imp']} impacts)" for r in top) or "none") +
-                f"; the two methods differ by ≤ {agree:.1e} 1/s")
+        cells, counts = {}, {}
+        for law in LAWS:
+            runs = sorted((r for r in ly if r["setup"] == label and r.get("law", LAWS[0]) == law),
+                          key=lambda r: r["freq"])
+            pos = [r for r in runs if r["result"]["lle_variational"] > 0]
+            top = sorted(pos, key=lambda r: -r["result"]["lle_variational"])[:3]
+            agree = max((abs(r["result"]["lle_variational"] - r["result"]["lle_twin"]) for r in runs),
+                        default=0)
+            counts[law] = len(pos)
+            cells[law] = (f"{len(pos)} of {len(runs)} frequencies > 0; largest: " +
+                          (", ".join(f"{r['result']['lle_variational']:+.3f} 1/s at {r['freq']:g} Hz "
+                                     f"({r['result']['n_imp']} impacts)" for r in top) or "none") +
+                          f"; the two methods differ by ≤ {agree:.1e} 1/s" if runs else "not run")
         page.row(f"L{i + 1}", f"positive exponents, {label} (gap {gap * 1000:g} mm, COR {cor:g}, "
                  f"A = {amp:g} m/s²)", "three trajectories with λ > 0 (SI, Appendix B; values not "
-                 "in the main text)", cell, "n/a (no --impact-law in `vida lyapunov`)",
-                 "matches" if len(pos) >= 3 else ("differs — explained" if pos else "differs — explained"),
+                 "in the main text)", cells["mass_impulse"], cells["nodal_velocity"],
+                 "; ".join(f"{law}: " + ("matches" if counts[law] >= 3 else "differs — explained")
+                           for law in LAWS),
                  "the paper's trajectories (gap, COR, amplitude, frequency) are not in the main text; "
-                 "the sign is what compares" + ("" if len(pos) >= 3 else
+                 "the sign is what compares" + ("" if min(counts.values()) >= 3 else
                                                 "; fewer than 3 chaotic frequencies in this sweep"))
     free = [r for r in ly if r["result"]["n_imp"] == 0]
     zeta_w = None
@@ -1229,16 +1504,21 @@ def cmd_build(a):
             "nv": Campaign(os.path.join(a.scratch, "designs-nv.db")),
             "picked-mi": Campaign(os.path.join(a.scratch, "picked-mi.db")),
             "picked-nv": Campaign(os.path.join(a.scratch, "picked-nv.db"))}
+    for name, _, _, _ in DERIVED:
+        camp[name] = Campaign(os.path.join(a.scratch, name + ".db"))
     page = Page()
     model_rows(page, s)
     wave_rows(page, s, a.quick)
     records_rows(page, s, camp)
     counting_rows(page, s, camp)
+    paper_count_rows(page, s, camp)
     kriging_rows(page, s, camp)
     pareto_rows(page, s, camp)
     designs_rows(page, s, camp)
     ida_rows(page, s, camp)
     fragility_rows(page, s, camp)
+    damping_rows(page, s, camp)
+    robustness_rows(page, camp)
     lyapunov_rows(page, s)
     cpu_rows(page, s, camp)
     head, dirty = git_state(a.top, a.out)
@@ -1247,7 +1527,9 @@ def cmd_build(a):
     page_rows = [r for _, _, rows in page.sections for r in rows]
     total = sum(counts.values())
     elapsed = float(a.elapsed) + (time.monotonic() - t0)
-    runs = sum(len(c.runs) for c in camp.values()) + sum(1 for r in s["sims"])
+    started = {name for name, _, _, start in DERIVED if start}  # their jobs are another's
+    own = [c for name, c in camp.items() if name not in started]
+    runs = sum(len(c.runs) for c in own) + sum(1 for r in s["sims"])
     default = os.path.normpath(os.path.join(a.top, "..", "shared", "records"))
     records_shown = "../shared/records" if os.path.normpath(a.records) == default else a.records
     header = f"""{MARKER}
@@ -1261,13 +1543,17 @@ every number and figure of the paper next to vida's counterpart, under both impa
 most likely used; docs/impact-laws.md) — with a verdict and the reason for each difference.
 
 Made by `{a.command}`{' (**--quick: a reduced run that checks the script, not the page to read**)' if a.quick else ''}
-in **{elapsed:.0f} s** wall time with {a.jobs} jobs at once ({runs} simulations in four campaigns and
+in **{elapsed:.0f} s** wall time with {a.jobs} jobs at once ({runs} simulations in {len(own)} campaigns, {len(camp) - len(own)} more that re-ran the stages of one of them, and
 {len(s['sims'])} single runs), on vida commit `{head}`{' with uncommitted changes' if dirty else ''}
 (`{version}`), with the records of `{records_shown}` listed in
 records/paper-set.json. The script builds nothing: build `vida` first, then
 `scripts/reproduce-paper.sh` regenerates this page (`--help` for its options). Campaigns:
 configs/paper-designs.yaml and configs/paper-designs-nodal.yaml (the paper's three designs in the
-IDA), configs/paper.yaml and configs/paper-nodal.yaml (three designs vida picks from its own front).
+IDA), configs/paper.yaml and configs/paper-nodal.yaml (three designs vida picks from its own front),
+configs/paper-emulation.yaml (the paper's most likely setting: nodal_velocity, n_contact_steps at
+1e-5 s as O2 and EDP, Sa 0.25–7.5 g), and, made from these in the scratch folder, the same with
+bumper.count_dt 1e-4 s, with the fragility on n_contact_steps, and under three other damping fits
+(sections 4b, 9b, 9c).
 
 Verdicts over {len(page_rows)} rows ({total} in all: a row with one verdict per law has two): {', '.join(f'{v} {counts[v]}' for v in VERDICTS if v in counts)}.
 "Differs — explained" names the cause: the records (three substitutes, other stations and

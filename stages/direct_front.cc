@@ -26,10 +26,11 @@ double Along(double lo, double hi, int i, int n) {
 struct Means {
   std::vector<const store::DesignMean*> points;
   std::vector<double> o1, o2;
-  void Add(const store::DesignMean& m) {
+  // REQUIRES: m.MeanCount(measure) has a value.
+  void Add(const store::DesignMean& m, const std::string& measure) {
     points.push_back(&m);
     o1.push_back(m.mean_o1);
-    o2.push_back(m.mean_n_imp);
+    o2.push_back(*m.MeanCount(measure));
   }
 };
 
@@ -55,7 +56,7 @@ std::vector<store::DirectFrontRow> FrontRows(const Means& g, const std::vector<s
         p.cor,
         p.sa_g,
         p.mean_o1,
-        p.mean_n_imp};
+        g.o2[front[r]]};
     row.records = p.records;
     rows.push_back(row);
   }
@@ -142,8 +143,12 @@ Expected<std::vector<std::string>> RunDirectFront(store::Store& st, const config
   std::map<double, Means> by_level;
   Means all;
   for (const store::DesignMean& m : *means) {
-    by_level[m.sa_g].Add(m);
-    all.Add(m);
+    if (!m.MeanCount(s.o2))
+      return Error{"pareto: the simulated grid's results hold no " + s.o2 +
+                   " (stored by an older vida): choose another stages.surrogate.o2 or run the "
+                   "grid again in a new database"};
+    by_level[m.sa_g].Add(m, s.o2);
+    all.Add(m, s.o2);
   }
   std::optional<surrogate::TransformedModel> m1, m2;  // predictions in the outputs' units
   if (s.surrogate) {

@@ -39,6 +39,7 @@ struct DesignSurface {
   std::vector<long> used, censored;
   std::vector<std::vector<std::optional<double>>> p;  // [threshold][Sa level]
   analysis::PartialVolume volume;
+  double sa_lo = 0, sa_hi = 0;  // the intensities the volume spans
   // The joint fit failed, or put a beta on its lower bound (every capacity equal).
   bool degenerate = false;
   std::vector<std::optional<double>> rate;  // per threshold: annual rate at the site (hazard)
@@ -46,9 +47,12 @@ struct DesignSurface {
 
 // The thresholds of a design are fitted together (analysis::FitCoherent: one beta, medians
 // non-decreasing), so its curves never cross.
+// The volume spans `sa_range` when given (its ends and the levels inside it, each fit evaluated
+// there), else the design's levels.
 DesignSurface Surface(const FragilityDesign& d, const std::vector<double>& thr,
                       analysis::FitMethod method, const std::vector<size_t>& pick,
-                      const analysis::HazardCurve* hazard) {
+                      const analysis::HazardCurve* hazard,
+                      const std::optional<std::pair<double, double>>& sa_range) {
   DesignSurface out;
   std::vector<std::vector<analysis::Capacity>> caps(thr.size(),
                                                     std::vector<analysis::Capacity>(pick.size()));
@@ -77,7 +81,25 @@ DesignSurface Surface(const FragilityDesign& d, const std::vector<double>& thr,
                                            *hazard, fit->median, fit->beta))
                                      : std::nullopt);
   }
-  out.volume = analysis::FittedSurfaceVolume(d.levels, thr, out.p);
+  if (!sa_range) {
+    out.volume = analysis::FittedSurfaceVolume(d.levels, thr, out.p);
+    out.sa_lo = d.levels.empty() ? 0 : d.levels.front();
+    out.sa_hi = d.levels.empty() ? 0 : d.levels.back();
+    return out;
+  }
+  std::vector<double> grid{sa_range->first};
+  for (double sa : d.levels)
+    if (sa > sa_range->first && sa < sa_range->second) grid.push_back(sa);
+  grid.push_back(sa_range->second);
+  std::vector<std::vector<std::optional<double>>> p(
+      thr.size(), std::vector<std::optional<double>>(grid.size()));
+  for (size_t j = 0; j < thr.size(); ++j)
+    if (out.fits[j])
+      for (size_t i = 0; i < grid.size(); ++i)
+        p[j][i] = analysis::FragilityAt(*out.fits[j], grid[i]);
+  out.volume = analysis::FittedSurfaceVolume(grid, thr, p);
+  out.sa_lo = sa_range->first;
+  out.sa_hi = sa_range->second;
   return out;
 }
 
@@ -111,7 +133,10 @@ std::string VolumeText(const store::DesignChoiceRow& c) {
   if (!c.fitted_volume) return "no volume (no fitted cell)";
   std::string t = "volume " + Num(*c.fitted_volume, 4);
   if (c.volume_lo) t += " [" + Num(*c.volume_lo, 4) + ", " + Num(*c.volume_hi, 4) + "]";
-  return t + " over " + Num(100 * c.coverage.value_or(0), 4) + " % of the surface";
+  t += " over " + Num(100 * c.coverage.value_or(0), 4) + " % of the surface";
+  if (c.sa_lo && c.sa_hi) t += " (Sa " + Num(*c.sa_lo, 4) + " to " + Num(*c.sa_hi, 4) + ")";
+  if (c.mean_probability) t += ", mean P " + Num(*c.mean_probability, 3) + " where fitted";
+  return t;
 }
 
 // Each IDA design's records: their curves in Sa order (IdaCurves orders by Sa within a design
@@ -236,7 +261,7 @@ Resampled Resample(const std::vector<FragilityDesign>& data, const std::vector<d
       std::vector<size_t> pick;
       for (size_t k : sample)
         if (const auto r = local[d][k]) pick.push_back(*r);
-      const DesignSurface b = Surface(data[d], thr, method, pick, hazard);
+      const DesignSurface b = Surface(data[d], thr, method, pick, hazard, s.sa_range);
       // A degenerate resample is counted, never averaged into the fits' intervals.
       if (b.degenerate) ++out.degenerate[d];
       for (size_t j = 0; j < thr.size() && !b.degenerate; ++j)
@@ -324,6 +349,9 @@ void AddDesignRows(size_t d, const FragilityDesign& fd, const DesignSurface& sf,
   c.cor = fd.row->cor;
   c.fitted_volume = sf.volume.volume;
   c.coverage = sf.volume.coverage;
+  c.mean_probability = sf.volume.mean_probability();
+  c.sa_lo = sf.sa_lo;
+  c.sa_hi = sf.sa_hi;
   c.resamples = static_cast<long>(rs.volumes[d].size());
   if (rs.decided > 0 && sf.volume.volume)
     c.smallest_share = static_cast<double>(rs.smallest[d]) / static_cast<double>(rs.decided);
@@ -469,7 +497,7 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
   for (const FragilityDesign& d : *data) {
     std::vector<size_t> all(d.hashes.size());
     for (size_t k = 0; k < all.size(); ++k) all[k] = k;
-    surfaces.push_back(Surface(d, *thr, *method, all, h));
+    surfaces.push_back(Surface(d, *thr, *method, all, h, s.sa_range));
   }
   const std::vector<size_t> common = CommonThresholds(surfaces, thr->size());
   const Resampled rs = Resample(*data, *thr, *method, surfaces, s, h, common);

@@ -71,6 +71,7 @@ std::unique_ptr<store::Store> Ida(const std::vector<double>& factors) {
         res.job_seq = *(*s)->JobSeq(j.id);
         res.job_id = j.id;
         res.n_imp = Impacts(k[static_cast<size_t>(r)] * factors[d], sa);
+        res.n_contact_steps = 10 * res.n_imp;  // a fixed-step count, ten times as many
         res.worker = "w";
         res.attempts = 1;
         EXPECT_TRUE(*(*s)->Complete(res));
@@ -234,6 +235,70 @@ TEST(FragilityStage, AutomaticThresholdsLieInsideTheIdaRange) {
   EXPECT_EQ((*fits)[0].threshold, 150);
   EXPECT_EQ((*fits)[1].threshold, 300);
   EXPECT_EQ((*fits)[2].threshold, 450);
+}
+
+// fragility.sa_range: the volume spans the stated intensities (its ends and the levels inside,
+// each fit evaluated there), and its mean probability is the volume over the fitted area.
+TEST(FragilityStage, TheVolumeSpansTheStatedSaRange) {
+  auto st = Ida({1.0, 0.5});
+  for (const auto& range : {std::pair{0.6, 2.0}, std::pair{0.1, 4.0}}) {
+    config::StagesSpec spec = Spec({150, 300, 450});
+    spec.sa_range = range;
+    ASSERT_TRUE(stages::RunFragility(*st, spec));
+    auto fits = store::FragilityFits(*st);
+    auto choice = store::DesignChoices(*st);
+    ASSERT_TRUE(fits && choice);
+    std::vector<double> grid{range.first};
+    for (double sa : kSa)
+      if (sa > range.first && sa < range.second) grid.push_back(sa);
+    grid.push_back(range.second);
+    for (const DesignChoiceRow& c : *choice) {
+      // The trapezoidal volume of the stored fits over that grid, by hand.
+      std::vector<std::vector<double>> p;
+      std::vector<double> thr;
+      for (const FragilityRow& f : *fits) {
+        if (f.design != c.design) continue;
+        ASSERT_TRUE(f.median_sa && f.beta);
+        thr.push_back(f.threshold);
+        p.emplace_back();
+        for (double sa : grid)
+          p.back().push_back(analysis::FragilityAt({*f.median_sa, *f.beta}, sa));
+      }
+      const double want = analysis::SurfaceVolume(grid, thr, p);
+      ASSERT_TRUE(c.fitted_volume && c.mean_probability && c.sa_lo && c.sa_hi);
+      EXPECT_NEAR(*c.fitted_volume, want, 1e-12 * want) << c.design;
+      EXPECT_EQ(*c.sa_lo, range.first);
+      EXPECT_EQ(*c.sa_hi, range.second);
+      const double area = (range.second - range.first) * (thr.back() - thr.front());
+      EXPECT_NEAR(*c.mean_probability, want / area, 1e-12);
+      EXPECT_EQ(c.coverage, 1.0);
+    }
+  }
+  // Without a range: the IDA's own levels.
+  ASSERT_TRUE(stages::RunFragility(*st, Spec({150, 300, 450})));
+  auto choice = store::DesignChoices(*st);
+  ASSERT_TRUE(choice);
+  EXPECT_EQ((*choice)[0].sa_lo, kSa.front());
+  EXPECT_EQ((*choice)[0].sa_hi, kSa.back());
+}
+
+// Each EDP is read from its own column: n_contact_steps at ten times the thresholds gives the
+// fits of n_imp (the fixture stores ten times n_imp), and an EDP is never read as another.
+TEST(FragilityStage, TheEdpIsReadFromItsOwnColumn) {
+  auto st = Ida({1.0, 0.5});
+  ASSERT_TRUE(stages::RunFragility(*st, Spec({150, 300, 450})));
+  auto by_imp = store::FragilityFits(*st);
+  config::StagesSpec spec = Spec({1500, 3000, 4500});
+  spec.edp = "n_contact_steps";
+  ASSERT_TRUE(stages::RunFragility(*st, spec));
+  auto by_steps = store::FragilityFits(*st);
+  ASSERT_TRUE(by_imp && by_steps);
+  ASSERT_EQ(by_imp->size(), by_steps->size());
+  for (size_t i = 0; i < by_imp->size(); ++i) {
+    ASSERT_TRUE((*by_imp)[i].median_sa && (*by_steps)[i].median_sa);
+    EXPECT_EQ(*(*by_steps)[i].median_sa, *(*by_imp)[i].median_sa) << i;
+    EXPECT_EQ((*by_steps)[i].threshold, 10 * (*by_imp)[i].threshold);
+  }
 }
 
 TEST(FragilityStage, TheChoiceSaysWhenIntervalsOverlap) {

@@ -66,7 +66,7 @@ Expected<store::SurrogateModelRow> FitOutput(const std::string& name, const Mat&
 }  // namespace
 
 Expected<bool> RunSurrogate(store::Store& st, const config::StagesSpec& s) {
-  auto c = StagePointValues(st, "campaign");
+  auto c = StagePointValues(st, "campaign", s.o2);
   if (!c) return Error{c.error()};
   if (c->x.rows() < 2) return Error{"surrogate: the campaign has no design-point means yet"};
   surrogate::KrigingOptions o;
@@ -80,6 +80,7 @@ Expected<bool> RunSurrogate(store::Store& st, const config::StagesSpec& s) {
        {std::tuple{"o1", &c->o1, &s.o1_transform}, {"o2", &c->o2, &s.transform}}) {
     auto row = FitOutput(name, c->x, *values, *transform, s.stochastic, o, loo);
     if (!row) return Error{row.error()};
+    row->measure = std::string(name) == "o1" ? "o1" : s.o2;
     models.push_back(std::move(row).value());
   }
   if (auto r = store::ReplaceSurrogateModels(st, models); !r) return r;

@@ -237,7 +237,7 @@ TEST(SurrogateStage, AnOlderDatabaseGainsTheColumnsAndItsModelsReadAsUntransform
     s.stochastic = false;
     ASSERT_TRUE(RunSurrogate(*st, s));
   }
-  // The table as an older vida made it: without the four columns.
+  // The table as an older vida made it: without the five columns.
   ASSERT_EQ(testing::RawSql(
                 path,
                 "CREATE TABLE old AS SELECT output, trend, kernel, theta_json, nugget, sigma2,"
@@ -251,11 +251,13 @@ TEST(SurrogateStage, AnOlderDatabaseGainsTheColumnsAndItsModelsReadAsUntransform
   const auto cols = testing::RawRows(
       path, "SELECT name FROM pragma_table_info('surrogate_models') ORDER BY cid", &error);
   ASSERT_EQ(error, "");
-  ASSERT_GE(cols.size(), 4u);
-  EXPECT_EQ(cols[cols.size() - 4][0], "transform");
-  EXPECT_EQ(cols.back()[0], "q2_original");
+  ASSERT_GE(cols.size(), 5u);
+  EXPECT_EQ(cols[cols.size() - 5][0], "transform");
+  EXPECT_EQ(cols[cols.size() - 2][0], "q2_original");
+  EXPECT_EQ(cols.back()[0], "measure");
   auto m = store::SurrogateModel(**st, "o2");
   ASSERT_TRUE(m && *m) << (m ? "" : m.error());
+  EXPECT_EQ((*m)->measure, "n_imp");  // an older vida's O2
   EXPECT_EQ((*m)->transform, "none");
   EXPECT_FALSE((*m)->noise);
   EXPECT_FALSE((*m)->q2_original);

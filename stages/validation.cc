@@ -73,8 +73,12 @@ Expected<long> PlanValidation(store::Store& st, const config::StagesSpec& s) {
 
 Expected<std::vector<std::string>> RunValidation(store::Store& st, const config::StagesSpec& s) {
   if (!s.validation) return std::vector<std::string>{};
-  auto v = StagePointValues(st, kStage);
-  if (!v) return Error{v.error()};
+  // O2 is checked on the count the stored model was fitted to.
+  auto o2 = store::SurrogateModel(st, "o2");
+  if (!o2) return Error{"validation: " + o2.error()};
+  if (!*o2) return Error{"validation: no surrogate model for o2: run the surrogate stage first"};
+  auto v = StagePointValues(st, kStage, (*o2)->measure);
+  if (!v) return Error{"validation: " + v.error()};
   if (v->x.rows() < 3)
     return Error{"validation: fewer than 3 validation points simulated (vida run simulates them)"};
   std::vector<store::ValidationRow> rows;

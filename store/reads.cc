@@ -8,32 +8,53 @@
 namespace vida::store {
 
 Expected<std::vector<DesignMean>> DesignMeans(Store& st, const std::string& stage) {
-  auto s =
-      Statement::Read(st,
-                      "SELECT design_point, point_kind, gap, cor, sa, records, mean_o1, mean_n_imp,"
-                      " mean_max_abs_disp, min_n_imp, max_n_imp FROM design_means WHERE stage = ?"
-                      " ORDER BY design_point",
-                      "reading the design means");
+  auto s = Statement::Read(
+      st,
+      "SELECT design_point, point_kind, gap, cor, sa, records, mean_o1, mean_n_imp,"
+      " mean_max_abs_disp, min_n_imp, max_n_imp, mean_n_imp_all, mean_n_episodes,"
+      " mean_n_contact_steps FROM design_means WHERE stage = ? ORDER BY design_point",
+      "reading the design means");
   if (!s) return Error{s.error()};
   s->Bind(stage);
   return AllRows(s.value(), [](Statement& r) {
-    return DesignMean{r.Int(0),  r.Text(1), r.Real(2), r.Real(3), r.Real(4), r.Int(5),
-                      r.Real(6), r.Real(7), r.Real(8), r.Int(9),  r.Int(10)};
+    return DesignMean{r.Int(0),  r.Text(1),     r.Real(2),     r.Real(3),    r.Real(4),
+                      r.Int(5),  r.Real(6),     r.Real(7),     r.Real(8),    r.Int(9),
+                      r.Int(10), r.OptReal(11), r.OptReal(12), r.OptReal(13)};
   });
+}
+
+std::optional<double> DesignMean::MeanCount(const std::string& measure) const {
+  if (measure == "n_imp") return mean_n_imp;
+  if (measure == "n_imp_all") return mean_n_imp_all;
+  if (measure == "n_episodes") return mean_n_episodes;
+  if (measure == "n_contact_steps") return mean_n_contact_steps;
+  return std::nullopt;
 }
 
 Expected<std::vector<PointResult>> StageResults(Store& st, const std::string& stage) {
   auto s = Statement::Read(
       st,
-      "SELECT design_point, point_kind, gap, cor, sa, record, o1, n_imp, max_abs_disp"
+      "SELECT design_point, point_kind, gap, cor, sa, record, o1, n_imp, max_abs_disp,"
+      " n_imp_all, n_episodes, n_contact_steps"
       " FROM results_view WHERE stage = ? ORDER BY design_point, record",
       "reading the results");
   if (!s) return Error{s.error()};
   s->Bind(stage);
   return AllRows(s.value(), [](Statement& r) {
-    return PointResult{r.Int(0),     r.Text(1), r.Real(2), r.Real(3), r.Real(4),
-                       r.OptText(5), r.Real(6), r.Int(7),  r.Real(8)};
+    return PointResult{r.Int(0),  r.Text(1), r.Real(2), r.Real(3),   r.Real(4),    r.OptText(5),
+                       r.Real(6), r.Int(7),  r.Real(8), r.OptInt(9), r.OptInt(10), r.OptInt(11)};
   });
+}
+
+std::optional<double> PointResult::Count(const std::string& measure) const {
+  const auto real = [](std::optional<long> v) {
+    return v ? std::optional<double>(static_cast<double>(*v)) : std::nullopt;
+  };
+  if (measure == "n_imp") return static_cast<double>(n_imp);
+  if (measure == "n_imp_all") return real(n_imp_all);
+  if (measure == "n_episodes") return real(n_episodes);
+  if (measure == "n_contact_steps") return real(n_contact_steps);
+  return std::nullopt;
 }
 
 Expected<std::vector<RecordRow>> Records(Store& st) {
@@ -82,13 +103,15 @@ std::string IdaColumns(const Store& st) {
          (st.schema_version() >= 2
               ? "n_episodes, max_impact_speed, impulse_sum, max_bending_stress, max_support_force"
               : "NULL, NULL, NULL, NULL, NULL") +
+         (st.schema_version() >= 5 ? ", n_contact_steps, n_imp_all" : ", NULL, NULL") +
          " FROM ida_curves";
 }
 
 IdaPoint ReadIdaPoint(Statement& r) {
-  return IdaPoint{r.Int(0),      r.Real(1),     r.Real(2),     r.OptText(3), r.Text(4),
-                  r.Real(5),     r.Int(6),      r.Real(7),     r.Real(8),    r.OptReal(9),
-                  r.OptReal(10), r.OptReal(11), r.OptReal(12), r.OptReal(13)};
+  return IdaPoint{r.Int(0),      r.Real(1),     r.Real(2),     r.OptText(3),
+                  r.Text(4),     r.Real(5),     r.Int(6),      r.Real(7),
+                  r.Real(8),     r.OptReal(9),  r.OptReal(10), r.OptReal(11),
+                  r.OptReal(12), r.OptReal(13), r.OptReal(14), r.OptReal(15)};
 }
 
 }  // namespace
@@ -101,7 +124,10 @@ std::optional<double> EdpValue(const IdaPoint& p, const std::string& edp) {
   if (edp == "impulse_sum") return p.impulse_sum;
   if (edp == "max_bending_stress") return p.max_bending_stress;
   if (edp == "max_support_force") return p.max_support_force;
-  return static_cast<double>(p.n_imp);
+  if (edp == "n_contact_steps") return p.n_contact_steps;
+  if (edp == "n_imp_all") return p.n_imp_all;
+  if (edp == "n_imp") return static_cast<double>(p.n_imp);
+  return std::nullopt;
 }
 
 Expected<std::vector<IdaPoint>> IdaCurves(Store& st) {

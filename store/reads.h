@@ -23,6 +23,10 @@ struct DesignMean {
   long records = 0;  // results averaged
   double mean_o1 = 0, mean_n_imp = 0, mean_max_abs_disp_m = 0;
   long min_n_imp = 0, max_n_imp = 0;
+  // The other counts O2 may be (stages.surrogate.o2); none where the rows have no value.
+  std::optional<double> mean_n_imp_all, mean_n_episodes, mean_n_contact_steps;
+  // The mean of the count named `measure` (one of config::kCountMeasures).
+  std::optional<double> MeanCount(const std::string& measure) const;
 };
 // The means of one stage's design points, by design point.
 Expected<std::vector<DesignMean>> DesignMeans(Store& st, const std::string& stage);
@@ -36,6 +40,10 @@ struct PointResult {
   double o1 = 0;
   long n_imp = 0;
   double max_abs_disp_m = 0;
+  // The other counts O2 may be (stages.surrogate.o2); none in the rows of an older engine.
+  std::optional<long> n_imp_all, n_episodes, n_contact_steps;
+  // The count named `measure` (one of kCountMeasures); none when this row has no value for it.
+  std::optional<double> Count(const std::string& measure) const;
 };
 // By design point, then record name.
 Expected<std::vector<PointResult>> StageResults(Store& st, const std::string& stage);
@@ -60,9 +68,11 @@ struct IdaPoint {
   // The demand measures of schema version 2; none for the runs of an older engine.
   std::optional<double> n_episodes, max_impact_speed, impulse_sum, max_bending_stress,
       max_support_force;
+  // Schema version 5 (n_imp_all: in ida_curves since then); none in an older database's rows.
+  std::optional<double> n_contact_steps, n_imp_all;
 };
 // The value of the EDP named `edp` (one of config's kFragilityEdps, as ida_curves names them)
-// of one run; none when its engine did not record it (schema version 1).
+// of one run; none when its engine did not record it, or `edp` is not one of them.
 std::optional<double> EdpValue(const IdaPoint& p, const std::string& edp);
 // Every IDA run of the current designs, by design, record name and Sa.
 Expected<std::vector<IdaPoint>> IdaCurves(Store& st);

@@ -62,10 +62,11 @@ std::string ResultsTableSql() {
   return sql + ");\n";
 }
 
-std::vector<std::string> ResultsMigrationSql(int from) {
+std::vector<std::string> ResultsMigrationSql(int from, const std::vector<std::string>& present) {
   std::vector<std::string> sql;
   for (const ResultColumn& c : ResultColumns())
-    if (c.since > from) sql.push_back("ALTER TABLE results ADD COLUMN " + c.name + " " + c.sql);
+    if (c.since > from && std::find(present.begin(), present.end(), c.name) == present.end())
+      sql.push_back("ALTER TABLE results ADD COLUMN " + c.name + " " + c.sql);
   if (from < 2) sql.push_back("UPDATE results SET n_imp_all = n_imp");
   return sql;
 }

@@ -29,8 +29,10 @@ std::string ResultsTableSql();
 // The statements that bring the results table of a database at schema version `from` to the
 // current one: one "ALTER TABLE results ADD COLUMN ..." per column added since, then the
 // values older rows can be given exactly (n_imp_all: version 1 counted every rebound above
-// v_min as n_imp). Empty when `from` is current.
-std::vector<std::string> ResultsMigrationSql(int from);
+// v_min as n_imp). Empty when `from` is current. A column in `present` (the table's own, from
+// PRAGMA table_info) is not added again.
+std::vector<std::string> ResultsMigrationSql(int from,
+                                             const std::vector<std::string>& present = {});
 
 // The INSERT of one result row: every column, job_seq first, received_at last.
 std::string ResultsInsertSql();

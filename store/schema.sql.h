@@ -154,7 +154,8 @@ CREATE TABLE IF NOT EXISTS surrogate_models (
   transform          TEXT,
   back_transform     TEXT,
   noise_json         TEXT,
-  q2_original        REAL
+  q2_original        REAL,
+  measure            TEXT
 );
 CREATE TABLE IF NOT EXISTS pareto_grid (
   gap REAL NOT NULL, cor REAL NOT NULL, sa REAL NOT NULL,
@@ -279,7 +280,8 @@ inline constexpr const char* kResultsView = R"SQL(CREATE VIEW results_view AS
          r.impulse_sum_ns AS impulse_sum, r.max_bending_stress_pa AS max_bending_stress,
          r.max_support_force_n AS max_support_force, r.n_energy_gain, r.e_gain_j AS e_gain,
          r.energy_balance_residual, r.cpu_s, r.worker, j.attempts, j.im,
-         (SELECT coalesce(im_unit, 'g') FROM campaign) AS im_unit
+         (SELECT coalesce(im_unit, 'g') FROM campaign) AS im_unit,
+         r.contact_time_s AS contact_time, r.n_contact_steps
   FROM results r JOIN jobs j ON j.seq = r.job_seq LEFT JOIN records rec ON rec.hash = j.record_hash)SQL";
 
 // design_means: the record means of each design point.
@@ -289,7 +291,8 @@ inline constexpr const char* kDesignMeansView = R"SQL(CREATE VIEW design_means A
          avg(max_abs_disp) AS mean_max_abs_disp, min(n_imp) AS min_n_imp, max(n_imp) AS max_n_imp,
          avg(n_imp_all) AS mean_n_imp_all, avg(n_episodes) AS mean_n_episodes,
          avg(max_bending_stress) AS mean_max_bending_stress,
-         avg(max_support_force) AS mean_max_support_force, max(im_unit) AS im_unit
+         avg(max_support_force) AS mean_max_support_force, max(im_unit) AS im_unit,
+         avg(n_contact_steps) AS mean_n_contact_steps
   FROM results_view GROUP BY stage, design_point)SQL";
 
 // ida_curves: the IDA runs of the current designs with every EDP fragility.edp may name. A
@@ -305,7 +308,8 @@ inline constexpr const char* kIdaCurvesView = R"SQL(CREATE VIEW ida_curves AS
          r.n_imp, r.max_abs_disp_m AS max_abs_disp, r.o1, r.n_episodes,
          r.max_impact_speed_ms AS max_impact_speed, r.impulse_sum_ns AS impulse_sum,
          r.max_bending_stress_pa AS max_bending_stress, r.max_support_force_n AS max_support_force,
-         j.id AS job_id, j.im, (SELECT coalesce(im_unit, 'g') FROM campaign) AS im_unit
+         j.id AS job_id, j.im, (SELECT coalesce(im_unit, 'g') FROM campaign) AS im_unit,
+         r.n_contact_steps, r.n_imp_all
   FROM jobs j JOIN results r ON r.job_seq = j.seq
        JOIN ida_designs d ON d.gap = j.gap_m AND d.cor = j.cor
        LEFT JOIN records rec ON rec.hash = j.record_hash

@@ -54,15 +54,15 @@ Expected<bool> ReplaceSurrogateModels(Store& st, const std::vector<SurrogateMode
       st, "DELETE FROM surrogate_models",
       "INSERT INTO surrogate_models (output, trend, kernel, theta_json, nugget, sigma2,"
       " beta_json, lower_json, upper_json, inputs_json, outputs_json, neg_log_likelihood,"
-      " loo_mse, q2, points, transform, back_transform, noise_json, q2_original)"
-      " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, nullif(?, ''), ?)",
+      " loo_mse, q2, points, transform, back_transform, noise_json, q2_original, measure)"
+      " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, nullif(?, ''), ?, ?)",
       "writing the surrogate models", models, [](Statement& s, const SurrogateModelRow& m) {
         // No noise: '' binds as NULL (a JSON list is never empty text).
         const std::string noise = m.noise ? Json(*m.noise) : std::string();
         s.Bind(m.output, m.trend, m.kernel, Json(m.theta), m.nugget, m.sigma2, Json(m.beta),
                Json(m.lower), Json(m.upper), nlohmann::json(m.inputs).dump(), Json(m.outputs),
                m.neg_log_likelihood, m.loo_mse, m.q2, m.points, m.transform, m.back_transform,
-               noise, m.q2_original);
+               noise, m.q2_original, m.measure);
       });
 }
 
@@ -71,7 +71,8 @@ Expected<std::optional<SurrogateModelRow>> SurrogateModel(Store& st, const std::
       st,
       "SELECT output, trend, kernel, theta_json, nugget, sigma2, beta_json, lower_json,"
       " upper_json, inputs_json, outputs_json, neg_log_likelihood, loo_mse, q2, points,"
-      " coalesce(transform, 'none'), coalesce(back_transform, 'median'), noise_json, q2_original"
+      " coalesce(transform, 'none'), coalesce(back_transform, 'median'), noise_json, q2_original,"
+      " coalesce(measure, CASE output WHEN 'o1' THEN 'o1' ELSE 'n_imp' END)"
       " FROM surrogate_models WHERE output = ?",
       "reading a surrogate model");
   if (!s) return Error{s.error()};
@@ -102,6 +103,7 @@ Expected<std::optional<SurrogateModelRow>> SurrogateModel(Store& st, const std::
     x.m.back_transform = r.Text(16);
     x.noise = r.OptText(17);
     x.m.q2_original = r.OptReal(18);
+    x.m.measure = r.Text(19);
     return x;
   });
   if (!raw) return Error{raw.error()};
@@ -295,11 +297,13 @@ Expected<bool> ReplaceDesignChoice(Store& st, const std::vector<DesignChoiceRow>
   return Replace(st, "DELETE FROM design_choice",
                  "INSERT INTO design_choice (design, gap, cor, volume, chosen, coverage,"
                  " volume_lo, volume_hi, resamples, overlaps, smallest_share, decision, reason,"
-                 " choose_by, annual_rate) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                 " choose_by, annual_rate, mean_probability, sa_lo, sa_hi)"
+                 " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                  "writing the design choice", rows, [](Statement& s, const DesignChoiceRow& r) {
                    s.Bind(r.design, r.gap_m, r.cor, r.fitted_volume, r.chosen ? 1L : 0L, r.coverage,
                           r.volume_lo, r.volume_hi, r.resamples, OptBool(r.overlaps),
-                          r.smallest_share, r.decision, r.reason, r.choose_by, r.annual_rate);
+                          r.smallest_share, r.decision, r.reason, r.choose_by, r.annual_rate,
+                          r.mean_probability, r.sa_lo, r.sa_hi);
                  });
 }
 
@@ -308,16 +312,24 @@ Expected<std::vector<DesignChoiceRow>> DesignChoices(Store& st) {
   if (!coverage) return Error{coverage.error()};
   auto decision = HasColumn(st, "design_choice", "decision");
   if (!decision) return Error{decision.error()};
+  auto range = HasColumn(st, "design_choice", "mean_probability");
+  if (!range) return Error{range.error()};
+  // A database opened read-only keeps the columns of the vida that wrote it: NULL for the rest.
   auto s = Statement::Read(
       st,
-      *decision   ? "SELECT design, gap, cor, volume, chosen, coverage, volume_lo, volume_hi,"
+      *range      ? "SELECT design, gap, cor, volume, chosen, coverage, volume_lo, volume_hi,"
                     " resamples, overlaps, smallest_share, decision, reason, choose_by,"
-                    " annual_rate FROM design_choice ORDER BY design"
+                    " annual_rate, mean_probability, sa_lo, sa_hi FROM design_choice"
+                    " ORDER BY design"
+      : *decision ? "SELECT design, gap, cor, volume, chosen, coverage, volume_lo, volume_hi,"
+                    " resamples, overlaps, smallest_share, decision, reason, choose_by,"
+                    " annual_rate, NULL, NULL, NULL FROM design_choice ORDER BY design"
       : *coverage ? "SELECT design, gap, cor, volume, chosen, coverage, volume_lo, volume_hi,"
-                    " resamples, overlaps, smallest_share, NULL, NULL, NULL, NULL"
-                    " FROM design_choice ORDER BY design"
+                    " resamples, overlaps, smallest_share, NULL, NULL, NULL, NULL, NULL, NULL,"
+                    " NULL FROM design_choice ORDER BY design"
                   : "SELECT design, gap, cor, volume, chosen, NULL, NULL, NULL, 0, NULL, NULL,"
-                    " NULL, NULL, NULL, NULL FROM design_choice ORDER BY design",
+                    " NULL, NULL, NULL, NULL, NULL, NULL, NULL FROM design_choice"
+                    " ORDER BY design",
       "reading the design choice");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
@@ -337,6 +349,9 @@ Expected<std::vector<DesignChoiceRow>> DesignChoices(Store& st) {
     d.reason = r.OptText(12);
     d.choose_by = r.OptText(13);
     d.annual_rate = r.OptReal(14);
+    d.mean_probability = r.OptReal(15);
+    d.sa_lo = r.OptReal(16);
+    d.sa_hi = r.OptReal(17);
     return d;
   });
 }

@@ -38,6 +38,9 @@ struct SurrogateModelRow {
   // Q^2 of the back-transformed LOO predictions in the output's own units; none for a row of an
   // older vida.
   std::optional<double> q2_original;
+  // The demand measure modelled: o1 for O1; for O2 the count stages.surrogate.o2 names
+  // (n_imp for a row of an older vida).
+  std::string measure;
 };
 Expected<bool> ReplaceSurrogateModels(Store& st, const std::vector<SurrogateModelRow>& models);
 // The model of `output`, or none when the surrogate stage has not stored one.
@@ -200,6 +203,9 @@ struct DesignChoiceRow {
   std::optional<std::string> decision, reason;
   std::optional<std::string> choose_by;  // risk | volume: what the designs were ranked by
   std::optional<double> annual_rate;     // by risk: the design's summed annual rate, 1/year
+  // The volume's mean probability of exceedance over its fitted area (analysis::PartialVolume),
+  // and the Sa range the volume integrates over (fragility.sa_range, or the IDA's levels).
+  std::optional<double> mean_probability, sa_lo, sa_hi;
 };
 Expected<bool> ReplaceDesignChoice(Store& st, const std::vector<DesignChoiceRow>& rows);
 // By design.

@@ -25,11 +25,12 @@ double Now() { return SystemClock::Default().Wall(); }
 // surrogate_models gained transform, back_transform, noise_json and q2_original (issue 14,
 // docs/surrogate.md): the ALTER TABLE statements a database of an older vida needs, from the
 // rows of its PRAGMA table_info(surrogate_models) (the name is column 1). Its old rows keep
-// NULL there (read as transform none, no noise, no Q^2 in the output's units).
+// NULL there (read as transform none, no noise, no Q^2 in the output's units, and the measure
+// o1 for O1 and n_imp for O2).
 std::string AddMissingSurrogateColumns(const std::vector<std::vector<std::string>>& info) {
   std::string sql;
-  for (const char* column :
-       {"transform TEXT", "back_transform TEXT", "noise_json TEXT", "q2_original REAL"}) {
+  for (const char* column : {"transform TEXT", "back_transform TEXT", "noise_json TEXT",
+                             "q2_original REAL", "measure TEXT"}) {
     const std::string name = std::string(column).substr(0, std::string(column).find(' '));
     bool have = false;
     for (const auto& row : info) have = have || (row.size() > 1 && row[1] == name);
@@ -161,7 +162,10 @@ Expected<bool> MigrateFragilityTables(const QueryFn& query, const ExecFn& exec) 
                 {&*choices, "design_choice", "decision", "TEXT"},
                 {&*choices, "design_choice", "reason", "TEXT"},
                 {&*choices, "design_choice", "choose_by", "TEXT"},
-                {&*choices, "design_choice", "annual_rate", "REAL"}};
+                {&*choices, "design_choice", "annual_rate", "REAL"},
+                {&*choices, "design_choice", "mean_probability", "REAL"},
+                {&*choices, "design_choice", "sa_lo", "REAL"},
+                {&*choices, "design_choice", "sa_hi", "REAL"}};
   for (const auto& a : kAdded)
     if (!HasColumn(*a.have, a.column))
       more +=
@@ -301,7 +305,10 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
   // the value they have by definition), and its version is raised, in one transaction.
   if (have >= 1 && have < kSchemaVersion) {
     std::string migrate = "BEGIN; ";
-    for (const std::string& sql : ResultsMigrationSql(have)) migrate += sql + "; ";
+    auto columns = TableColumns([&](const std::string& q) { return s->Query(q); }, "results");
+    if (!columns)
+      return sqlite_fail(Error{path + ": reading the results columns: " + columns.error()});
+    for (const std::string& sql : ResultsMigrationSql(have, *columns)) migrate += sql + "; ";
     migrate += "UPDATE meta SET value = '" + std::to_string(kSchemaVersion) +
                "' WHERE key = 'schema_version'; COMMIT";
     if (auto r = s->Exec(migrate); !r) {

@@ -27,7 +27,8 @@ namespace vida::store {
 // campaign.period_s, in g).
 // 4: result_totals (store/result_totals.h), which every writer keeps with the results: a vida
 // that does not know it must not write results beside it, and refuses a version-4 database.
-inline constexpr int kSchemaVersion = 4;
+// 5: results.n_contact_steps (engine/dynamics/demands.h), NULL in the rows of an older engine.
+inline constexpr int kSchemaVersion = 5;
 // The first version whose every writer keeps result_totals: the table of an older database is
 // not trusted (it is summed anew when a writer opens it).
 inline constexpr int kResultTotalsSchemaVersion = 4;

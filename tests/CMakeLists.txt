@@ -5,6 +5,7 @@ add_executable(vida_tests
   text_scan_test.cc
   model_config_test.cc
   spectrum_real_record_test.cc
+  contact_steps_real_record_test.cc
   proto_test.cc
   peer_text_test.cc
   connections_test.cc

@@ -80,7 +80,7 @@ class IdleCrowd:
 
 
 def hello(name, host="h"):
-    return [b"vida/3 HELLO", json.dumps({"worker": name, "host": host, "pid": 1, "threads": 1}).encode()]
+    return [b"vida/4 HELLO", json.dumps({"worker": name, "host": host, "pid": 1, "threads": 1}).encode()]
 
 
 # ---- pre-authentication connections cannot push allowed workers out ----
@@ -163,7 +163,7 @@ def test_two_hundred_workers_with_one_key_on_one_host():
         while len(welcomed) < len(peers) and time.time() < end:
             for i, d in enumerate(peers):
                 while i not in welcomed and d.poll(0):
-                    if d.recv_multipart()[0] == b"vida/3 WELCOME":
+                    if d.recv_multipart()[0] == b"vida/4 WELCOME":
                         welcomed.add(i)
             if len(welcomed) < len(peers):
                 zmq.select(peers, [], [], 0.1)
@@ -221,7 +221,7 @@ def test_long_names_and_status_requests_in_a_loop():
         evil.setsockopt(zmq.LINGER, 0)
         evil.connect(f"tcp://127.0.0.1:{port}")
         evil.send_multipart(hello(escape, escape))
-        assert evil.poll(10000) and evil.recv_multipart()[0] == b"vida/3 WELCOME", "no WELCOME for a short name"
+        assert evil.poll(10000) and evil.recv_multipart()[0] == b"vida/4 WELCOME", "no WELCOME for a short name"
         def handled():  # refused, or (before names were bounded) stored
             refused = open(logpath, errors="replace").read().count("refused a message")
             return refused + rows(dbf, "SELECT count(*) FROM workers WHERE length(CAST(id AS BLOB)) > 255")[0][0] \
@@ -240,12 +240,12 @@ def test_long_names_and_status_requests_in_a_loop():
         def spam(deadline):
             while time.time() < deadline:
                 for r in readers:
-                    r.send_multipart([b"vida/3 STATUS_REQUEST", b"{}"])
+                    r.send_multipart([b"vida/4 STATUS_REQUEST", b"{}"])
                 paced = time.time() + 0.1
                 while time.time() < paced:
                     for i, r in enumerate(readers):
                         while r.poll(0):
-                            replies[i] += r.recv_multipart()[0] == b"vida/3 STATUS"
+                            replies[i] += r.recv_multipart()[0] == b"vida/4 STATUS"
                     zmq.select(readers, [], [], max(0.0, paced - time.time()))
 
         window = 4.0

@@ -40,7 +40,7 @@ result = harness.result_body
 
 
 def jobs_of(frames):
-    return [j["id"] for j in json.loads(frames[1])["jobs"]] if frames[0] == b"vida/3 JOB" else []
+    return [j["id"] for j in json.loads(frames[1])["jobs"]] if frames[0] == b"vida/4 JOB" else []
 
 
 def receive_until(d, predicate, timeout, what):
@@ -74,18 +74,18 @@ def test_result_or_failure_from_another_session_is_dropped():
         j1, j2 = harness.take_job(holder), harness.take_job(holder)
         # Another session, never given these jobs, fails one and answers the other.
         liar = harness.fake_worker(ctx, port, "liar")
-        liar.send_multipart([b"vida/3 FAILURE", json.dumps({"job": j1, "retryable": False, "message": "forged",
+        liar.send_multipart([b"vida/4 FAILURE", json.dumps({"job": j1, "retryable": False, "message": "forged",
                                                             "credit": 0}).encode()])
-        liar.send_multipart([b"vida/3 RESULT", result(j2, n_imp=424242, n_imp_all=424242, e_in=1e6, e_dam=1e6, e_tot=1e6)])
+        liar.send_multipart([b"vida/4 RESULT", result(j2, n_imp=424242, n_imp_all=424242, e_in=1e6, e_dam=1e6, e_tot=1e6)])
         # Its pipe is read in order: once it gets a job, the two lies have been handled.
         liar_job = harness.take_job(liar)
-        liar.send_multipart([b"vida/3 RESULT", result(liar_job)])
+        liar.send_multipart([b"vida/4 RESULT", result(liar_job)])
         wait_for(lambda: rows(dbf, "SELECT count(*) FROM results")[0][0] == 1, 10, "the liar's own result")
         assert rows(dbf, "SELECT count(*) FROM jobs WHERE status = 'failed'")[0][0] == 0, "a forged FAILURE failed a job"
         assert rows(dbf, "SELECT worker FROM results")[0][0] == "liar"
         # The holder's answers are the ones stored.
-        holder.send_multipart([b"vida/3 RESULT", result(j1)])
-        holder.send_multipart([b"vida/3 RESULT", result(j2)])
+        holder.send_multipart([b"vida/4 RESULT", result(j1)])
+        holder.send_multipart([b"vida/4 RESULT", result(j2)])
         wait_for(lambda: rows(dbf, "SELECT count(*) FROM results")[0][0] == 3, 10, "the holder's results")
         finish_with_honest_worker(s, port, log)
     holder.close()
@@ -108,15 +108,15 @@ def test_credit_is_capped_by_threads_and_prefetch():
     with open(logpath, "w") as log:
         s = scheduler(cfg, dbf, port, log)
         hoarder = harness.fake_worker(ctx, port, "hoarder")  # 1 thread, prefetch 2
-        hoarder.send_multipart([b"vida/3 CREDIT", b'{"credit": 1000000000}'])
-        held = jobs_of(receive_until(hoarder, lambda f: f[0] == b"vida/3 JOB", 10, "jobs for the hoarder"))
+        hoarder.send_multipart([b"vida/4 CREDIT", b'{"credit": 1000000000}'])
+        held = jobs_of(receive_until(hoarder, lambda f: f[0] == b"vida/4 JOB", 10, "jobs for the hoarder"))
         assert len(held) == 2, f"the hoarder got {len(held)} jobs with one thread"
         # It stays alive, renewing every lease it can name, while an honest worker runs the rest.
         beat = json.dumps({"held": held, "running": held}).encode()
         w = worker(port, 2, log, "honest")
 
         def others_done():
-            hoarder.send_multipart([b"vida/3 HEARTBEAT", beat])
+            hoarder.send_multipart([b"vida/4 HEARTBEAT", beat])
             while hoarder.poll(0):
                 hoarder.recv_multipart()
             return rows(dbf, "SELECT count(*) FROM results WHERE worker = 'honest'")[0][0] == 38
@@ -124,8 +124,8 @@ def test_credit_is_capped_by_threads_and_prefetch():
         wait_for(others_done, 30, "the honest worker to run every job the hoarder does not hold")
         # Credit that is not a non-negative integer is a protocol violation.
         for bad in (b'{"credit": -5}', b'{"credit": 1.5}', b'{"credit": -1}'):
-            hoarder.send_multipart([b"vida/3 CREDIT", bad])
-        bye = receive_until(hoarder, lambda f: f[0] == b"vida/3 BYE", 10, "the hoarder to be dropped")
+            hoarder.send_multipart([b"vida/4 CREDIT", bad])
+        bye = receive_until(hoarder, lambda f: f[0] == b"vida/4 BYE", 10, "the hoarder to be dropped")
         assert b"malformed" in bye[1], bye
         assert wait(s, 60, "scheduler") == 0
         assert wait(w, 30, "worker") == 0
@@ -149,9 +149,9 @@ def test_out_of_range_results_are_bad_results():
         for values in ({"e_in": 1e300, "e_tot": 1e300, "e_dam": 1e300}, {"n_imp": -1}, {"o1": 1.5}):
             job = harness.take_job(d)
             bad.append(job)
-            d.send_multipart([b"vida/3 RESULT", result(job, **values)])
+            d.send_multipart([b"vida/4 RESULT", result(job, **values)])
         # Three bad results: the third is the last violation it is allowed.
-        bye = receive_until(d, lambda f: f[0] == b"vida/3 BYE", 10, "the peer to be dropped")
+        bye = receive_until(d, lambda f: f[0] == b"vida/4 BYE", 10, "the peer to be dropped")
         assert b"malformed" in bye[1], bye
         finish_with_honest_worker(s, port, log)
     d.close()
@@ -174,7 +174,7 @@ def flood(d, count, seconds):
     sent, end = 0, time.time() + seconds
     while sent < count and time.time() < end:
         try:
-            d.send_multipart([b"vida/3 HEARTBEAT", b"{}"], zmq.NOBLOCK)
+            d.send_multipart([b"vida/4 HEARTBEAT", b"{}"], zmq.NOBLOCK)
             sent += 1
         except zmq.Again:
             time.sleep(0.001)
@@ -214,7 +214,7 @@ def test_a_flood_from_a_peer_that_never_reads():
         # At most one BYE per heartbeat interval (0.2 s) went to it.
         byes = 0
         while d.poll(200):
-            byes += d.recv_multipart()[0] == b"vida/3 BYE"
+            byes += d.recv_multipart()[0] == b"vida/4 BYE"
         assert 1 <= byes <= (time.time() - start) / 0.2 + 2, f"{byes} BYEs in {time.time() - start:.1f} s"
         d.close()
     assert rows(dbf, "SELECT count(*) FROM jobs WHERE status = 'done'")[0][0] == 300
@@ -313,8 +313,8 @@ def test_idle_connections_before_the_curve_handshake():
         probe.curve_publickey = key_of(os.path.join(wkeys, "rack1.key"), "public-key")
         probe.curve_secretkey = key_of(os.path.join(wkeys, "rack1.key"), "secret-key")
         probe.connect(f"tcp://127.0.0.2:0;127.0.0.1:{port}")
-        probe.send_multipart([b"vida/3 HELLO", b'{"worker": "crowd", "host": "h", "pid": 1, "threads": 1}'])
-        assert probe.poll(10000) and probe.recv_multipart()[0] == b"vida/3 WELCOME", \
+        probe.send_multipart([b"vida/4 HELLO", b'{"worker": "crowd", "host": "h", "pid": 1, "threads": 1}'])
+        assert probe.poll(10000) and probe.recv_multipart()[0] == b"vida/4 WELCOME", \
             "an allowed key was refused beside idle connections of its host"
         probe.close()
         ctx.term()

@@ -123,6 +123,53 @@ TEST(CampaignConfig, FragilityDefaultsAndAutomaticThresholds) {
   EXPECT_EQ(c->stages.bootstrap_seed, 9);
 }
 
+// The paper's count (docs/demands.md § 2a): the bumper's count step, O2 and the EDP, and the
+// volume's Sa range; each refused with its key when out of range.
+TEST(CampaignConfig, TheCountStepO2AndTheVolumesSaRange) {
+  std::string text = Read(Source("configs/demo.yaml"));
+  auto c = ParseCampaign(text, Source("configs/demo.yaml"));
+  ASSERT_TRUE(c) << c.error();
+  EXPECT_EQ(c->model.bumpers[0].count_dt, model::kDefaultCountDt);
+  EXPECT_EQ(c->stages.o2, "n_imp");
+  EXPECT_FALSE(c->stages.sa_range);
+  const auto with = [&](const std::string& old, const std::string& now) {
+    std::string t = text;
+    const size_t at = t.find(old);
+    EXPECT_NE(at, std::string::npos) << old;
+    if (at != std::string::npos) t.replace(at, old.size(), now);
+    return ParseCampaign(t, Source("configs/demo.yaml"));
+  };
+  const std::string edp = "    edp: n_imp\n";
+  c = with(edp, "    edp: n_contact_steps\n    sa_range: [0.25, 7.5]\n");
+  ASSERT_TRUE(c) << c.error();
+  EXPECT_EQ(c->stages.edp, "n_contact_steps");
+  ASSERT_TRUE(c->stages.sa_range);
+  EXPECT_EQ(c->stages.sa_range->first, 0.25);
+  EXPECT_EQ(c->stages.sa_range->second, 7.5);
+  for (const char* bad : {"[7.5, 0.25]", "[0, 1]", "[1]"}) {
+    c = with(edp, edp + "    sa_range: " + bad + "\n");
+    ASSERT_FALSE(c) << bad;
+    EXPECT_NE(c.error().find("stages.fragility.sa_range"), std::string::npos) << c.error();
+  }
+  const std::string surrogate = "  surrogate: {";
+  c = with(surrogate, surrogate + "o2: n_contact_steps, ");
+  ASSERT_TRUE(c) << c.error();
+  EXPECT_EQ(c->stages.o2, "n_contact_steps");
+  c = with(surrogate, surrogate + "o2: contact_time, ");
+  ASSERT_FALSE(c);
+  EXPECT_NE(c.error().find("stages.surrogate.o2: must be n_imp, n_imp_all, n_episodes or "
+                           "n_contact_steps"),
+            std::string::npos)
+      << c.error();
+  const std::string bumper = "v_min: 1.0e-4";
+  c = with(bumper, bumper + ", count_dt: 1.0e-4");
+  ASSERT_TRUE(c) << c.error();
+  EXPECT_EQ(c->model.bumpers[0].count_dt, 1e-4);
+  c = with(bumper, bumper + ", count_dt: 1.0e-9");
+  ASSERT_FALSE(c);
+  EXPECT_NE(c.error().find("count_dt: must be in [1e-7, 1] s"), std::string::npos) << c.error();
+}
+
 TEST(CampaignConfig, PaperConfigNamesTwelveRecords) {
   // The records where the build says the shared folder is (VIDA_SHARED_DIR), as --records gives
   // them, whether or not it is ../shared beside this checkout.

@@ -257,10 +257,10 @@ def test_protocol_garbage_is_refused():
         d.setsockopt(zmq.LINGER, 0)
         d.connect(f"tcp://127.0.0.1:{port}")
         time.sleep(0.3)
-        for frames in ([b"junk"], [b"vida/3 HELLO", b"not json"], [b"vida/3 HELLO", b"{}"],
-                       [b"vida/3 HELLO"], [b"vida/3 UNKNOWN", b"{}"], [b"\xff\xfe", b"\x00" * 100],
-                       [b"vida/3 RESULT", b'{"results": [{"job": "x"}], "credit": 1}'],
-                       [b"vida/3 CREDIT", b'{"credit": "lots"}']):
+        for frames in ([b"junk"], [b"vida/4 HELLO", b"not json"], [b"vida/4 HELLO", b"{}"],
+                       [b"vida/4 HELLO"], [b"vida/4 UNKNOWN", b"{}"], [b"\xff\xfe", b"\x00" * 100],
+                       [b"vida/4 RESULT", b'{"results": [{"job": "x"}], "credit": 1}'],
+                       [b"vida/4 CREDIT", b'{"credit": "lots"}']):
             d.send_multipart(frames)
         d.send_multipart([b"vida/9 HELLO", b"{}"])
         # A worker of version 2 (before batched results): refused in its own header, so it can say why.
@@ -270,7 +270,7 @@ def test_protocol_garbage_is_refused():
         old.send_multipart([b"vida/2 HELLO", b'{"worker": "old", "host": "h", "pid": 1, "threads": 1}'])
         assert old.poll(5000), "no answer to a version-2 HELLO"
         refusal = old.recv_multipart()
-        assert refusal[0] == b"vida/2 REFUSE" and b"version 2 is not supported (this is version 3)" in refusal[1], refusal
+        assert refusal[0] == b"vida/2 REFUSE" and b"version 2 is not supported (this is version 4)" in refusal[1], refusal
         old.close()
         poller = zmq.Poller()
         poller.register(d, zmq.POLLIN)
@@ -280,7 +280,7 @@ def test_protocol_garbage_is_refused():
             if poller.poll(200):
                 got.append(d.recv_multipart())
         assert any(f[0] == b"vida/9 REFUSE" and b"version 9" in f[1] for f in got), got
-        assert any(f[0] == b"vida/3 BYE" for f in got), got  # results from an unknown session
+        assert any(f[0] == b"vida/4 BYE" for f in got), got  # results from an unknown session
         assert s.poll() is None, "the scheduler died on garbage"
         w = worker(port, 1, log, "honest")
         assert wait(s, 60, "scheduler") == 0
@@ -340,7 +340,7 @@ def test_curve_authentication():
                 d.curve_publickey = key_field(key_file, "public-key")
                 d.curve_secretkey = key_field(key_file, "secret-key")
             d.connect(f"tcp://127.0.0.1:{port}")
-            d.send_multipart([b"vida/3 HELLO", b'{"worker": "probe", "host": "h", "pid": 1, "threads": 1}'])
+            d.send_multipart([b"vida/4 HELLO", b'{"worker": "probe", "host": "h", "pid": 1, "threads": 1}'])
             got = d.poll(1500)
             d.close()
             return bool(got)
@@ -397,13 +397,13 @@ def test_garbage_worker_is_dropped():
         ctx = zmq.Context()
         d = harness.fake_worker(ctx, port, "liar")
         for _ in range(3):
-            d.send_multipart([b"vida/3 RESULT", b"{not json"])
+            d.send_multipart([b"vida/4 RESULT", b"{not json"])
         got = []
         end = time.time() + 5
-        while time.time() < end and not any(f[0] == b"vida/3 BYE" for f in got):
+        while time.time() < end and not any(f[0] == b"vida/4 BYE" for f in got):
             if d.poll(200):
                 got.append(d.recv_multipart())
-        assert any(f[0] == b"vida/3 BYE" and b"malformed" in f[1] for f in got), got
+        assert any(f[0] == b"vida/4 BYE" and b"malformed" in f[1] for f in got), got
         d.close()
         ctx.term()
         w = worker(port, 1, log, "honest")
@@ -489,10 +489,10 @@ def test_malformed_job_is_failed_not_dropped():
         d = ctx.socket(zmq.DEALER)
         d.setsockopt(zmq.LINGER, 0)
         d.connect(f"tcp://127.0.0.1:{port}")
-        d.send_multipart([b"vida/3 HELLO", b'{"worker": "probe", "host": "h", "pid": 1, "threads": 1}'])
+        d.send_multipart([b"vida/4 HELLO", b'{"worker": "probe", "host": "h", "pid": 1, "threads": 1}'])
         assert d.poll(10000), "no WELCOME"
         welcome = d.recv_multipart()
-        assert welcome[0] == b"vida/3 WELCOME", welcome
+        assert welcome[0] == b"vida/4 WELCOME", welcome
         d.close()
         s.kill()
         s.wait(timeout=60)
@@ -505,21 +505,21 @@ def test_malformed_job_is_failed_not_dropped():
         try:
             assert router.poll(10000), "the worker said nothing"
             ident, header, _ = router.recv_multipart()
-            assert header == b"vida/3 HELLO", header
+            assert header == b"vida/4 HELLO", header
             router.send_multipart([ident, *welcome])
             job = {"id": "j-null-gap", "kind": "benchmark", "gap": None, "cor": 0.5, "sa": 1.0, "scale": 1.0}
-            router.send_multipart([ident, b"vida/3 JOB", json.dumps({"jobs": [job]}).encode()])
+            router.send_multipart([ident, b"vida/4 JOB", json.dumps({"jobs": [job]}).encode()])
             failure = None
             end = time.time() + 10
             while failure is None and time.time() < end:
                 if router.poll(200):
                     f = router.recv_multipart()
-                    if f[1] == b"vida/3 FAILURE":
+                    if f[1] == b"vida/4 FAILURE":
                         failure = json.loads(f[2])
             assert failure is not None, "the malformed job was dropped without a word"
             assert failure["job"] == "j-null-gap" and failure["retryable"] is False, failure
             assert "gap is missing or not a finite number" in failure["message"], failure
-            router.send_multipart([ident, b"vida/3 BYE", b'{"reason": "campaign complete"}'])
+            router.send_multipart([ident, b"vida/4 BYE", b'{"reason": "campaign complete"}'])
             assert wait(w, 30, "worker") == 0
         finally:
             if w.poll() is None:

@@ -281,24 +281,24 @@ def case_poison_duplicates_late():
         fake = harness.fake_worker(ctx, port, "twice")
         job = harness.take_job(fake)
         result = harness.result_body(job)
-        fake.send_multipart([b"vida/3 RESULT", result])
-        fake.send_multipart([b"vida/3 RESULT", result])
+        fake.send_multipart([b"vida/4 RESULT", result])
+        fake.send_multipart([b"vida/4 RESULT", result])
         wait_for(lambda: rows(dbf, "SELECT duplicates FROM campaign")[0][0] == 1, 10, "the duplicate to be counted")
         # A result with a number JSON cannot hold (1e999): the message is malformed, refused and
         # counted against the worker; the job goes back when the worker is dropped or lost.
         job2 = harness.take_job(fake)
-        fake.send_multipart([b"vida/3 RESULT", result.replace(job.encode(), job2.encode()).replace(b'"e_in": 0', b'"e_in": 1e999')])
+        fake.send_multipart([b"vida/4 RESULT", result.replace(job.encode(), job2.encode()).replace(b'"e_in": 0', b'"e_in": 1e999')])
         wait_for(lambda: "refused a message from worker twice" in open(os.path.join(TMP, "poisond.log")).read(), 10,
                  "the non-finite result to be refused")
         harness.keep_workers_until_done(s, port, log, 120, die_on=harness.job_ids(dbf, [3]))
         # After the end: the same result again to the closed endpoint, and a scheduler restarted
         # on the finished campaign: nothing changes.
         before = sha(dbf)
-        fake.send_multipart([b"vida/3 RESULT", result])
+        fake.send_multipart([b"vida/4 RESULT", result])
         r = subprocess.run([VIDA, "scheduler", "--allow-test-jobs", cfg, "--db", dbf, "--bind", f"tcp://127.0.0.1:{port}", "--quiet"],
                            capture_output=True, text=True, timeout=60)
         assert r.returncode == 0, r.stderr
-        fake.send_multipart([b"vida/3 RESULT", result])
+        fake.send_multipart([b"vida/4 RESULT", result])
         time.sleep(0.3)
         assert rows(dbf, "SELECT count(*) FROM results")[0][0] == 15
         assert rows(dbf, "SELECT duplicates FROM campaign")[0][0] == 1

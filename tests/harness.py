@@ -169,20 +169,20 @@ def fake_worker(ctx, port, name):
     d = ctx.socket(zmq.DEALER)
     d.setsockopt(zmq.LINGER, 0)
     d.connect(f"tcp://127.0.0.1:{port}")
-    d.send_multipart([b"vida/3 HELLO", ('{"worker": "%s", "host": "h", "pid": 1, "threads": 1}' % name).encode()])
-    assert d.poll(5000) and d.recv_multipart()[0] == b"vida/3 WELCOME", "no WELCOME"
+    d.send_multipart([b"vida/4 HELLO", ('{"worker": "%s", "host": "h", "pid": 1, "threads": 1}' % name).encode()])
+    assert d.poll(5000) and d.recv_multipart()[0] == b"vida/4 WELCOME", "no WELCOME"
     return d
 
 
 def take_job(d, timeout=10):
     """Asks a fake worker's scheduler for one job and returns its id."""
     import json
-    d.send_multipart([b"vida/3 CREDIT", b'{"credit": 1}'])
+    d.send_multipart([b"vida/4 CREDIT", b'{"credit": 1}'])
     end = time.time() + timeout
     while time.time() < end:
         if d.poll(200):
             f = d.recv_multipart()
-            if f[0] == b"vida/3 JOB":
+            if f[0] == b"vida/4 JOB":
                 return json.loads(f[1])["jobs"][0]["id"]
     raise AssertionError("the fake worker got no job")
 

@@ -61,7 +61,7 @@ TEST(PeerText, TruncatedStaysWithinItsBoundAtACharacterBoundary) {
 
 Expected<Message> DecodeHello(const std::string& worker, const std::string& host = "h") {
   return Decode(
-      {"vida/3 HELLO",
+      {"vida/4 HELLO",
        nlohmann::json{{"worker", worker}, {"host", host}, {"pid", 1}, {"threads", 1}}.dump()});
 }
 
@@ -81,21 +81,21 @@ TEST(PeerText, NamesAndIdsBeyondTheBoundAreProtocolViolations) {
   EXPECT_NE(huge.error().find("(at most 4096)"), std::string::npos) << huge.error();
   const std::string long_id(kMaxNameBytes + 1, 'j');
   EXPECT_FALSE(
-      Decode({"vida/3 FAILURE",
+      Decode({"vida/4 FAILURE",
               nlohmann::json{{"job", long_id}, {"retryable", true}, {"message", "m"}, {"credit", 0}}
                   .dump()}));
-  EXPECT_FALSE(Decode({"vida/3 RECORD_REQUEST", nlohmann::json{{"hash", long_id}}.dump()}));
+  EXPECT_FALSE(Decode({"vida/4 RECORD_REQUEST", nlohmann::json{{"hash", long_id}}.dump()}));
   // In a batch: a bad result, with no job id kept; in lists of ids: skipped.
   Result r;
   r.job = long_id;
   auto results =
-      Decode({"vida/3 RESULT", nlohmann::json{{"results", {ToJson(r)}}, {"credit", 0}}.dump()});
+      Decode({"vida/4 RESULT", nlohmann::json{{"results", {ToJson(r)}}, {"credit", 0}}.dump()});
   ASSERT_TRUE(results);
   const auto& batch = std::get<Results>(*results);
   ASSERT_EQ(batch.bad.size(), 1u);
   EXPECT_EQ(batch.bad[0].job, "");
   EXPECT_NE(batch.bad[0].error.find("job id longer than 255 bytes"), std::string::npos);
-  auto beat = Decode({"vida/3 HEARTBEAT", nlohmann::json{{"held", {"a", long_id, "b"}}}.dump()});
+  auto beat = Decode({"vida/4 HEARTBEAT", nlohmann::json{{"held", {"a", long_id, "b"}}}.dump()});
   ASSERT_TRUE(beat);
   EXPECT_EQ(*std::get<Heartbeat>(*beat).held, (std::vector<std::string>{"a", "b"}));
 }
@@ -103,17 +103,17 @@ TEST(PeerText, NamesAndIdsBeyondTheBoundAreProtocolViolations) {
 TEST(PeerText, LongTextsAreCutWithAMarker) {
   const std::string why(20000, 'e');
   auto f = Decode(
-      {"vida/3 FAILURE",
+      {"vida/4 FAILURE",
        nlohmann::json{{"job", "j"}, {"retryable", false}, {"message", why}, {"credit", 0}}.dump()});
   ASSERT_TRUE(f);
   const std::string& message = std::get<Failure>(*f).message;
   EXPECT_LE(message.size(), kMaxTextBytes);
   EXPECT_NE(message.find("(20000 bytes cut)"), std::string::npos);
-  auto bye = Decode({"vida/3 BYE", nlohmann::json{{"reason", why}}.dump()});
+  auto bye = Decode({"vida/4 BYE", nlohmann::json{{"reason", why}}.dump()});
   ASSERT_TRUE(bye);
   EXPECT_LE(std::get<Bye>(*bye).text.size(), kMaxTextBytes);
   // Beyond the body's bound, the message is refused instead.
-  EXPECT_FALSE(Decode({"vida/3 BYE", nlohmann::json{{"reason", std::string(70000, 'e')}}.dump()}));
+  EXPECT_FALSE(Decode({"vida/4 BYE", nlohmann::json{{"reason", std::string(70000, 'e')}}.dump()}));
 }
 
 }  // namespace

@@ -73,16 +73,16 @@ TEST(Proto, EveryTypeRoundTrips) {
 
 TEST(Proto, RefusesMalformedMessages) {
   const std::vector<std::pair<std::vector<std::string>, std::string>> bad = {
-      {{"vida/3 HELLO"}, "frames"},
+      {{"vida/4 HELLO"}, "frames"},
       {{"http/1 GET", "{}"}, "not a vida message"},
       {{"vida/2 HELLO", "{}"}, "protocol version 2 is not supported"},
-      {{"vida/3 NONSENSE", "{}"}, "unknown message type"},
-      {{"vida/3 CREDIT", "{\"credit\": "}, "not a JSON object"},
-      {{"vida/3 CREDIT", "[1, 2]"}, "not a JSON object"},
-      {{"vida/3 CREDIT", "{}"}, "missing field 'credit'"},
-      {{"vida/3 CREDIT", "{\"credit\": -3}"}, "wrong type"},
-      {{"vida/3 RECORD", "{\"hash\": \"x\", \"dt\": 0.1, \"name\": \"n\"}", "abc"}, "not float64"},
-      {{"vida/3 RECORD", "{\"hash\": \"x\", \"dt\": 0.1, \"name\": \"n\"}"}, "needs 3 frames"},
+      {{"vida/4 NONSENSE", "{}"}, "unknown message type"},
+      {{"vida/4 CREDIT", "{\"credit\": "}, "not a JSON object"},
+      {{"vida/4 CREDIT", "[1, 2]"}, "not a JSON object"},
+      {{"vida/4 CREDIT", "{}"}, "missing field 'credit'"},
+      {{"vida/4 CREDIT", "{\"credit\": -3}"}, "wrong type"},
+      {{"vida/4 RECORD", "{\"hash\": \"x\", \"dt\": 0.1, \"name\": \"n\"}", "abc"}, "not float64"},
+      {{"vida/4 RECORD", "{\"hash\": \"x\", \"dt\": 0.1, \"name\": \"n\"}"}, "needs 3 frames"},
   };
   for (const auto& [frames, expect] : bad) {
     auto d = Decode(frames);
@@ -234,7 +234,7 @@ TEST(Proto, AJobCarryingTheRetiredTestFlagsDecodesWithoutThem) {
   auto job = JobFromJson(old);
   ASSERT_TRUE(job) << job.error();
   EXPECT_EQ(ToJson(*job), ToJson(bench));
-  auto m = Decode({"vida/3 JOB", nlohmann::json({{"jobs", {old}}}).dump()});
+  auto m = Decode({"vida/4 JOB", nlohmann::json({{"jobs", {old}}}).dump()});
   ASSERT_TRUE(m) << m.error();
   const auto& jobs = std::get<Jobs>(*m);
   ASSERT_EQ(jobs.jobs.size(), 1u);
@@ -319,6 +319,7 @@ TEST(Proto, RecordedResultEncodesToTheSameBytes) {
   ASSERT_TRUE(rows.bad.empty());
   EXPECT_EQ(rows.results[0].n_imp, 948);
   EXPECT_EQ(rows.results[0].cpu_s, 0.0092);
+  EXPECT_EQ(rows.results[0].n_contact_steps, 42013);
   std::ifstream obj_in(fs::path(VIDA_SOURCE_DIR) / "tests/data/proto/result_object.json");
   const nlohmann::json recorded = nlohmann::json::parse(obj_in);
   EXPECT_EQ(ToJson(rows.results[0]).dump(), recorded.dump());
@@ -386,7 +387,7 @@ TEST(Proto, AnotherVersionIsRefusedInItsOwnHeader) {
   auto d = Decode(old);
   ASSERT_FALSE(d);
   EXPECT_EQ(d.code(), ErrorCode::kProtocolVersion);
-  EXPECT_NE(d.error().find("version 2 is not supported (this is version 3)"), std::string::npos)
+  EXPECT_NE(d.error().find("version 2 is not supported (this is version 4)"), std::string::npos)
       << d.error();
   EXPECT_EQ(HeaderVersion(old), 2);
   EXPECT_EQ(HeaderVersion({"vida/x HELLO"}), std::nullopt);
@@ -397,7 +398,7 @@ TEST(Proto, AnotherVersionIsRefusedInItsOwnHeader) {
 // The bytes a peer of today sends and expects: typed messages must not change them.
 TEST(Proto, WireBytesAndReasonsAreUnchanged) {
   EXPECT_EQ(Encode(MakeBye(ByeReason::kCampaignComplete)),
-            (std::vector<std::string>{"vida/3 BYE", R"({"reason":"campaign complete"})"}));
+            (std::vector<std::string>{"vida/4 BYE", R"({"reason":"campaign complete"})"}));
   EXPECT_EQ(Encode(MakeBye(ByeReason::kUnknownSession))[1],
             R"({"reason":"unknown session: say HELLO again"})");
   EXPECT_EQ(Encode(MakeBye(ByeReason::kMalformed))[1],
@@ -405,7 +406,7 @@ TEST(Proto, WireBytesAndReasonsAreUnchanged) {
   EXPECT_EQ(Encode(MakeBye(ByeReason::kDrained))[1], R"({"reason":"drained"})");
   for (ByeReason r : {ByeReason::kCampaignComplete, ByeReason::kUnknownSession,
                       ByeReason::kMalformed, ByeReason::kDrained}) {
-    const auto d = Decode({"vida/3 BYE", nlohmann::json{{"reason", ByeText(r)}}.dump()});
+    const auto d = Decode({"vida/4 BYE", nlohmann::json{{"reason", ByeText(r)}}.dump()});
     ASSERT_TRUE(d);
     EXPECT_EQ(std::get<Bye>(*d).reason, r) << ByeText(r);
   }
@@ -428,7 +429,7 @@ TEST(Proto, BadEntriesOfABatchAreKeptApart) {
   bad["job"] = "bad";
   bad["o1"] = 7;
   const auto d = Decode(
-      {"vida/3 RESULT", nlohmann::json{{"results", {bad, ToJson(good)}}, {"credit", 2}}.dump()});
+      {"vida/4 RESULT", nlohmann::json{{"results", {bad, ToJson(good)}}, {"credit", 2}}.dump()});
   ASSERT_TRUE(d);
   const auto& r = std::get<Results>(*d);
   ASSERT_EQ(r.results.size(), 1u);
@@ -437,7 +438,7 @@ TEST(Proto, BadEntriesOfABatchAreKeptApart) {
   EXPECT_EQ(r.bad[0].position, 0u);
   EXPECT_EQ(r.bad[0].job, "bad");
   EXPECT_EQ(r.credit, 2);
-  const auto j = Decode({"vida/3 JOB", R"({"jobs":[{"id":"x","kind":"nonsense"}]})"});
+  const auto j = Decode({"vida/4 JOB", R"({"jobs":[{"id":"x","kind":"nonsense"}]})"});
   ASSERT_TRUE(j);
   ASSERT_EQ(std::get<Jobs>(*j).bad.size(), 1u);
   EXPECT_EQ(std::get<Jobs>(*j).bad[0].id, "x");

@@ -133,13 +133,14 @@ TEST(ResultTotals, ATableInADatabaseOfAnOlderVersionIsNotTrusted) {
     EXPECT_EQ(StatusLine(**reader), truth);
   }
   {
-    auto writer = Store::Open(p);  // migrates to version 4: the table summed anew
+    auto writer = Store::Open(p);  // migrates to the current version: the table summed anew
     ASSERT_TRUE(writer) << writer.error();
     EXPECT_TRUE(*(*writer)->ResultTotalsCurrent());
     EXPECT_EQ(StatusLine(**writer), truth);
   }
   EXPECT_EQ(Disagreements(p), Rows{});
-  EXPECT_EQ(Raw(p, "SELECT value FROM meta WHERE key = 'schema_version'"), Rows{{"4"}});
+  EXPECT_EQ(Raw(p, "SELECT value FROM meta WHERE key = 'schema_version'"),
+            Rows{{std::to_string(kSchemaVersion)}});
 }
 
 // A write of the pending sums outside Flush (a read on the writer's connection) that fails

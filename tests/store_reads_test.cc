@@ -736,7 +736,7 @@ TEST(StageTables, AnOlderDatabasesFragilityTablesAreReadAndMigrated) {
   ASSERT_TRUE(again) << again.error();
   EXPECT_EQ(
       testing::RawRows(p, "SELECT count(*) FROM pragma_table_info('design_choice')", &error)[0][0],
-      "15");
+      "18");
 }
 
 TEST(StoreReads, ASampleWithoutItsOrbitRowHasNoPeriod) {

@@ -2,7 +2,7 @@
 """No single peer can stall, drain or wreck a campaign (docs/reliability.md, "Trust"): a peer
 that declares 4096 threads and hoards, one that fails every job, one that returns made-up
 results, and a campaign whose jobs failed for good run again with --retry-failed. The hostile
-peers are python3-zmq DEALERs on loopback speaking protocol vida/3; the honest worker is a real
+peers are python3-zmq DEALERs on loopback speaking protocol vida/4; the honest worker is a real
 `vida worker`. Each case waits for the events it tests (with a timeout), never for a fixed time.
 
 Usage: trust_test.py VIDA_BINARY SOURCE_DIR [CASE-SUBSTRING]
@@ -44,14 +44,14 @@ class Peer:
         self.d.setsockopt(zmq.LINGER, 0)
         self.d.connect(f"tcp://127.0.0.1:{port}")
         hello = {"worker": name, "host": "h", "pid": 1, "threads": threads}
-        self.d.send_multipart([b"vida/3 HELLO", json.dumps(hello).encode()])
+        self.d.send_multipart([b"vida/4 HELLO", json.dumps(hello).encode()])
         assert self.d.poll(10000), "no answer to HELLO"
         frames = self.d.recv_multipart()
-        assert frames[0] == b"vida/3 WELCOME", frames
+        assert frames[0] == b"vida/4 WELCOME", frames
         self.held = []
 
     def send(self, kind, body):
-        self.d.send_multipart([b"vida/3 " + kind, json.dumps(body).encode()])
+        self.d.send_multipart([b"vida/4 " + kind, json.dumps(body).encode()])
 
     def receive(self, timeout_ms=0):
         """The ids of the jobs in the messages waiting (JOB), after up to timeout_ms for the first."""
@@ -60,7 +60,7 @@ class Peer:
             return got
         while self.d.poll(0):
             f = self.d.recv_multipart()
-            if f[0] == b"vida/3 JOB":
+            if f[0] == b"vida/4 JOB":
                 got += [j["id"] for j in json.loads(f[1])["jobs"]]
         self.held += got
         return got

@@ -125,6 +125,41 @@ def unit_warnings(tmp):
     check(r.returncode == 0 and "--gap: a gap of 0.9 m" in r.stderr, "vida simulate warns about --gap:\n" + r.stderr)
 
 
+def paper_count(tmp):
+    """vida simulate --count-dt (n_contact_steps, docs/demands.md § 2a) and the laws of vida lyapunov."""
+    m = config("m")
+    runs = {}
+    for dt in ("1e-4", "1e-5"):
+        r = vida("simulate", "--model", m, "--harmonic", "4,4,2", "--gap", "0.064", "--cor", "0.2",
+                 "--scale", "1", "--no-decay", "--count-dt", dt)
+        check(r.returncode == 0, f"vida simulate --count-dt {dt} runs ({r.stderr[-200:]})")
+        runs[dt] = json.loads(r.stdout) if r.returncode == 0 else {}
+    a, b = runs["1e-4"], runs["1e-5"]
+    if a and b:
+        check(b["bumpers"][0]["count_dt"] == 1e-5 and b["bumpers"][0]["n_contact_steps"] == b["n_contact_steps"],
+              f"the count and its step are printed per bumper: {b['bumpers'][0]}")
+        held = b["contact_time"]
+        check(a["n_contact_steps"] >= held / 1e-4 - 1 and b["n_contact_steps"] >= held / 1e-5 - 1
+              and b["n_contact_steps"] > 5 * a["n_contact_steps"] and a["n_imp"] == b["n_imp"],
+              f"a tenth of the step, ~10x the count, the same n_imp: {a['n_contact_steps']} -> "
+              f"{b['n_contact_steps']} (held {held} s), n_imp {a['n_imp']}")
+    r = vida("simulate", "--model", m, "--harmonic", "4,4,2", "--gap", "0.064", "--cor", "0.2",
+             "--scale", "1", "--count-dt", "1e-9")
+    check(r.returncode == 2 and "--count-dt" in r.stderr, f"--count-dt below 1e-7 s is refused: {r.stderr}")
+    out = {}
+    for law in ("mass_impulse", "nodal_velocity"):
+        r = vida("lyapunov", m, "--gap", "0.02", "--cor", "0.6", "--amplitude", "1", "--frequency", "4",
+                 "--transient", "20", "--periods", "40", "--impact-law", law, "--json")
+        check(r.returncode == 0, f"vida lyapunov --impact-law {law} runs ({r.stderr[-200:]})")
+        out[law] = json.loads(r.stdout) if r.returncode == 0 else {}
+    if all(out.values()):
+        check(out["mass_impulse"]["lle_variational"] != out["nodal_velocity"]["lle_variational"],
+              "the law reaches the Lyapunov run: " + ", ".join(f"{k} {v['lle_variational']}" for k, v in out.items()))
+    r = vida("lyapunov", m, "--gap", "0.02", "--cor", "0.6", "--amplitude", "1", "--frequency", "4",
+             "--impact-law", "bogus")
+    check(r.returncode == 2 and "--impact-law" in r.stderr, f"an unknown law is refused: {r.stderr}")
+
+
 def bind(tmp):
     # A port in use: refused before the database exists.
     busy = socket.socket()
@@ -162,6 +197,7 @@ def main():
     try:
         history_and_latest(tmp)
         unit_warnings(tmp)
+        paper_count(tmp)
         bind(tmp)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

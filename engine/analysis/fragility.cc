@@ -188,6 +188,7 @@ PartialVolume FittedSurfaceVolume(const std::vector<double>& im, const std::vect
     }
   PartialVolume out;
   if (any) out.volume = volume;
+  out.area = area;
   out.coverage = total > 0 ? std::clamp(area / total, 0.0, 1.0) : 0.0;
   return out;
 }

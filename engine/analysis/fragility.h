@@ -68,6 +68,12 @@ double SurfaceVolume(const std::vector<double>& im, const std::vector<double>& e
 struct PartialVolume {
   std::optional<double> volume;
   double coverage = 0;
+  double area = 0;  // of the counted cells (IM x EDP units)
+  // volume / area: the mean probability of exceedance over the fitted cells, comparable between
+  // surfaces whose coverage differs; none without a volume.
+  std::optional<double> mean_probability() const {
+    return volume && area > 0 ? std::optional<double>(*volume / area) : std::nullopt;
+  }
 };
 PartialVolume FittedSurfaceVolume(const std::vector<double>& im, const std::vector<double>& edp,
                                   const std::vector<std::vector<std::optional<double>>>& values);

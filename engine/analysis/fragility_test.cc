@@ -201,11 +201,14 @@ TEST(Fragility, FittedVolumeCountsOnlyCellsWithValues) {
   ASSERT_TRUE(part.volume);
   EXPECT_NEAR(*part.volume, SurfaceVolume(im, {10, 20}, {full[0], full[1]}), 1e-12);
   EXPECT_NEAR(part.coverage, 1.0 / 3.0, 1e-12);
+  EXPECT_DOUBLE_EQ(part.area, 4.0 * 10.0);
+  EXPECT_NEAR(*part.mean_probability(), *part.volume / 40.0, 1e-15);
   // One row fitted: no cell has four corners, so there is no volume (not 0).
   v[1].assign(4, std::nullopt);
   const PartialVolume none = FittedSurfaceVolume(im, edp, v);
   EXPECT_FALSE(none.volume);
   EXPECT_DOUBLE_EQ(none.coverage, 0.0);
+  EXPECT_FALSE(none.mean_probability());
 }
 
 TEST(Fragility, SurfaceVolumeMatchesClosedForm) {

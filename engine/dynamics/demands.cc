@@ -29,12 +29,15 @@ void DemandTracker::Touch(size_t b, double t, double v_in, double impulse, doubl
       st.open = false;
     }
     st.left_at = t;
+    CountSteps(b, t, t);
   } else {
     ++r.n_contacts;
     ++tally.n_contacts;
     if (away) st.open = false;
     // Held from now on: Release() says when it leaves.
     st.left_at = std::numeric_limits<double>::infinity();
+    st.held = true;
+    st.held_since = t;
   }
   r.max_impact_speed = std::max(r.max_impact_speed, v_in);
   r.impulse_sum += std::abs(impulse);
@@ -44,7 +47,30 @@ void DemandTracker::Touch(size_t b, double t, double v_in, double impulse, doubl
   }
 }
 
-void DemandTracker::Release(size_t b, double t) { state_[b].left_at = t; }
+void DemandTracker::Release(size_t b, double t) {
+  State& st = state_[b];
+  st.left_at = t;
+  if (st.held) CountSteps(b, st.held_since, t);
+  st.held = false;
+}
+
+void DemandTracker::Finish(double t) {
+  for (size_t b = 0; b < state_.size(); ++b)
+    if (state_[b].held) CountSteps(b, state_[b].held_since, t);
+}
+
+void DemandTracker::CountSteps(size_t b, double t0, double t1) {
+  State& st = state_[b];
+  const double dt = bumpers_.count_dt[b];
+  // Step k holds (k-1) dt < t <= k dt; an instant at 0 belongs to the first step.
+  const auto step = [dt](double t) { return std::max(1L, static_cast<long>(std::ceil(t / dt))); };
+  const long first = std::max(step(t0), st.last_step + 1), last = step(t1);
+  if (last < first) return;
+  const long n = last - first + 1;
+  result_->n_contact_steps += n;
+  result_->bumpers[b].n_contact_steps += n;
+  st.last_step = last;
+}
 
 LinearPeak::LinearPeak(const Mat& a, const Mat& psi, const std::vector<Index>& moving,
                        const std::vector<Index>& held_dof) {

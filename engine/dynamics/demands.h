@@ -13,6 +13,14 @@
 // longer than episode_gap (default T1 / 4) since it last left it (a rebound, or the end of a
 // held phase); slower touches never start one, and close the open one when they come after
 // such a pause.
+//
+// Contact steps. A fixed-step code that reverses a node's velocity at every step where the node
+// is at or beyond its gap and moving out counts one reversal per rebound and, while the node
+// rests or chatters on its bumper, about one per step: n_contact_steps is that count, taken
+// from the exact contact phases. Step k of length count_dt is (k-1) dt < t <= k dt; a step
+// counts once for a bumper when a rebound or contact entry falls in it or a held phase
+// overlaps it. It scales as 1 / count_dt wherever the node is held; it is not a count of
+// impacts.
 #pragma once
 
 #include <cstddef>
@@ -41,6 +49,8 @@ class DemandTracker {
              bool rebound);
   // Bumper b's node leaves the bumper at time t (the end of a held phase).
   void Release(size_t b, double t);
+  // The run ends at time t: the held phases still open are counted up to t.
+  void Finish(double t);
   // The largest |bending stress| (Pa) and |support force| (N) at one sampled state.
   void Sample(double stress, double force) {
     if (stress > result_->max_bending_stress) result_->max_bending_stress = stress;
@@ -55,7 +65,12 @@ class DemandTracker {
   struct State {
     double left_at = -std::numeric_limits<double>::infinity();  // s
     bool open = false;  // a counted rebound began an episode that has not ended yet
+    bool held = false;  // in a held phase, since held_since (s)
+    double held_since = 0;
+    long last_step = 0;  // the last step of count_dt counted (0: none; steps start at 1)
   };
+  // Counts for bumper b the steps of count_dt that [t0, t1] touches and were not counted yet.
+  void CountSteps(size_t b, double t0, double t1);
   std::vector<State> state_;
 };
 

@@ -12,6 +12,7 @@
 #include "engine/dynamics/newmark_integrator.h"
 #include "engine/dynamics/simulate.h"
 #include "engine/model/structure.h"
+#include "engine/testing/naive_flip.h"
 #include "engine/testing/test_models.h"
 
 namespace vida::dynamics {
@@ -234,6 +235,82 @@ TEST(DemandTracker, EpisodeRule) {
   EXPECT_EQ(r.n_energy_gain, 1);
   EXPECT_EQ(r.e_gain, 1.0);
   EXPECT_EQ(r.bumpers[0].n_episodes, 3);
+}
+
+// n_contact_steps on its own: step k of count_dt is (k-1) dt < t <= k dt, each counted once.
+TEST(DemandTracker, ContactStepsCountEachStepTouchedOnce) {
+  model::ModelSpec spec = testing::PaperModel();
+  spec.bumpers = {testing::Bumper(5), testing::Bumper(9)};
+  const model::Structure s = model::Structure::Build(spec).value();
+  BumperSet set(s);
+  const double u = 1.0 / 1024;  // bumper 0's step, exact in binary (so is 20 u)
+  set.count_dt = {u, 8 * u};
+  SimulationResult r;
+  r.bumpers = set.Tallies();
+  DemandTracker d(set, &r);
+  d.Touch(0, 10.5 * u, 0.5, 1, -1, 10, true);    // step 11
+  d.Touch(0, 10.7 * u, 0.4, 1, -1, 10, true);    // step 11 again: not counted twice
+  d.Touch(0, 20 * u, 0.01, 1, -1, 10, false);    // held from t = 20 u exactly: step 20 ...
+  d.Release(0, 25.1 * u);                        // ... to step 26: 7 steps
+  d.Touch(0, 25.2 * u, 0.3, 1, -1, 10, true);    // step 26 again
+  d.Touch(1, 15.4 * u, 0.01, 1, -1, 10, false);  // the other bumper (step 8 u): held in step 2 ...
+  d.Touch(0, 512 * u, 0.01, 1, -1, 10, false);   // held from step 512 ...
+  d.Finish(512.41 * u);                          // ... to the end, in step 513: 2 steps
+  EXPECT_EQ(r.bumpers[0].n_contact_steps, 1 + 7 + 2);
+  EXPECT_EQ(r.bumpers[1].n_contact_steps, 64);  // ... to the end (64.05 of its steps): 2 .. 65
+  EXPECT_EQ(r.n_contact_steps, 74);
+}
+
+// The paper's chattering case with the nodal-velocity law (a fixed-step code's flip), without
+// the free decay: the exact run, and the naive fixed-step code at the same step.
+SimulationResult NodalChatter(double count_dt) {
+  model::ModelSpec spec = testing::PaperModel();
+  spec.bumpers[0].count_dt = count_dt;
+  const model::Structure s = model::Structure::Build(spec).value();
+  SimulationOptions o;
+  o.gap = 0.064;
+  o.cor = 0.2;
+  o.impact_law = MakeImpactLaw("nodal_velocity").value();
+  o.free_decay = false;
+  const SimulationResult r =
+      MakeIntegrator(s, IntegratorKind::kExact)->Run(motion::Harmonic(4.0, 4.0, 4.0, 0.001), o);
+  EXPECT_TRUE(r.ok) << r.message;
+  return r;
+}
+
+// Every held phase adds its length / dt and at most 2 partly covered steps, every rebound at
+// most 1: the count lies within those bounds at every step, so it scales as 1 / count_dt.
+TEST(ContactSteps, ScaleAsOneOverTheStep) {
+  for (double dt : {1e-3, 1e-4, 1e-5, 1e-6}) {
+    const SimulationResult r = NodalChatter(dt);
+    ASSERT_GT(r.n_contacts, 10) << "the case has no held phases";
+    const double held = r.contact_time / dt;
+    EXPECT_GE(static_cast<double>(r.n_contact_steps), std::floor(held)) << "dt " << dt;
+    EXPECT_LE(static_cast<double>(r.n_contact_steps), held + r.n_imp_all + 2 * r.n_contacts)
+        << "dt " << dt;
+    EXPECT_EQ(r.bumpers[0].n_contact_steps, r.n_contact_steps);
+  }
+}
+
+// The naive fixed-step code (engine/testing/naive_flip.h) flips at every step where the node
+// is at or beyond its gap and moving out; computed from the exact contact phases, the count
+// agrees with it. Measured: 3392 / 3254 at dt 1e-4 s and 33271 / 31940 at 1e-5 s (+4.2 % both:
+// the naive code flips only while moving out, and its node sinks past the gap, so it leaves a
+// held phase a little earlier).
+TEST(ContactSteps, AgreeWithANaiveFixedStepCodeOnAHarmonicCase) {
+  model::ModelSpec spec = testing::PaperModel();
+  const model::Structure s = model::Structure::Build(spec).value();
+  for (double dt : {1e-4, 1e-5}) {
+    const SimulationResult r = NodalChatter(dt);
+    const testing::NaiveFlips naive =
+        testing::NaiveFlipCount(s, motion::Harmonic(4.0, 4.0, 4.0, 0.001), 0.064, 0.2, dt);
+    ASSERT_GT(naive.flips, 0);
+    EXPECT_NEAR(static_cast<double>(r.n_contact_steps) / static_cast<double>(naive.flips), 1.0,
+                0.06)
+        << "dt " << dt << ": exact " << r.n_contact_steps << " (contact " << r.contact_time
+        << " s, n_imp_all " << r.n_imp_all << "), naive " << naive.flips << " (beyond "
+        << naive.beyond_time << " s)";
+  }
 }
 
 // The bound that skips the product never skips a larger value.

@@ -296,6 +296,7 @@ SimulationResult ExactRun::Go(const motion::Record& rec, const HistorySink& hist
     }
     res_.decay_time = decay;
   }
+  demands_.Finish(t_);
   const double mech = Mechanical();
   res_.e_kin = 0.5 * qd_.squaredNorm();
   res_.e_strain = mech - res_.e_kin;

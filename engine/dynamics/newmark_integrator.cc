@@ -584,6 +584,7 @@ SimulationResult NewmarkRun::Go(const HistorySink& history) {
     }
     res_.decay_time = decay;
   }
+  demands_.Finish(t);
   res_.e_kin = 0.5 * v_.dot(in_.m_ * v_);
   res_.e_strain = 0.5 * x_.dot(in_.k_ * x_);
   res_.e_tot = res_.e_dam + res_.e_imp;

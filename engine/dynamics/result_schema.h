@@ -105,7 +105,10 @@ enum class Range {
   X(long, n_energy_gain, "n_energy_gain", "", kCount, 2,                                           \
     "velocity jumps that added kinetic energy (the impact law's, never mass_impulse's)")           \
   X(double, e_gain, "e_gain_j", "J", kEnergy, 2,                                                   \
-    "kinetic energy those jumps added")
+    "kinetic energy those jumps added")                                                            \
+  X(long, n_contact_steps, "n_contact_steps", "", kCount, 5,                                       \
+    "steps of count_dt in which a node touched its bumper, all bumpers: a fixed-step code's flip " \
+    "count (docs/demands.md), not a count of impacts")
 // clang-format on
 
 // What every simulation reports, whatever the integrator (SimulationResult adds the run's

@@ -13,6 +13,7 @@ BumperSet::BumperSet(const model::Structure& s) : dof(s.bumper_dofs()) {
     v_min.push_back(b.v_min);
     count_speed.push_back(b.count_speed);
     episode_gap.push_back(b.episode_gap.value_or(s.t1() / 4));
+    count_dt.push_back(b.count_dt);
     gap.push_back(b.gap);
     cor.push_back(b.cor);
   }

@@ -70,14 +70,15 @@ struct ImpactEvent {
 
 // What one bumper saw in a run (engine only; the wire result carries the totals).
 struct BumperTally {
-  int node = 0;             // 1-based
-  long n_imp = 0;           // rebounds approaching at >= count_speed
-  long n_imp_all = 0;       // every rebound (approaching at >= v_min)
-  long n_episodes = 0;      // impact episodes (demands.h)
-  long n_contacts = 0;      // sustained-contact phases entered
-  double contact_time = 0;  // s held on this bumper
-  double e_imp = 0;         // J, dissipated by this bumper's impacts (positive)
-  double max_abs_disp = 0;  // m, this node
+  int node = 0;              // 1-based
+  long n_imp = 0;            // rebounds approaching at >= count_speed
+  long n_imp_all = 0;        // every rebound (approaching at >= v_min)
+  long n_episodes = 0;       // impact episodes (demands.h)
+  long n_contacts = 0;       // sustained-contact phases entered
+  long n_contact_steps = 0;  // steps of count_dt in which the node touched (demands.h)
+  double contact_time = 0;   // s held on this bumper
+  double e_imp = 0;          // J, dissipated by this bumper's impacts (positive)
+  double max_abs_disp = 0;   // m, this node
 };
 
 // The bumpers of a model as the integrators hold them, in model::ModelSpec::bumpers order.
@@ -96,6 +97,7 @@ struct BumperSet {
   std::vector<double> v_min;                    // m/s
   std::vector<double> count_speed;              // m/s
   std::vector<double> episode_gap;              // s, its own or T1 / 4
+  std::vector<double> count_dt;                 // s, the step of n_contact_steps
   std::vector<std::optional<double>> gap, cor;  // its own, if the model fixes it
 };
 

@@ -45,6 +45,12 @@ struct DampingSpec {
   double beta = 0.0;   // s (kCoefficients)
 };
 
+// BumperSpec::count_dt: its default (the paper's ~1e-5 s step) and its range. The floor keeps
+// a count over the longest run (2 kMaxDurationS held on each of kMaxBumpers) within kMaxCount.
+inline constexpr double kDefaultCountDt = 1.0e-5;
+inline constexpr double kMinCountDt = 1.0e-7;
+inline constexpr double kMaxCountDt = 1.0;
+
 // A two-sided rigid bumper acting on one node's translation. The gap and COR of a design
 // (SimulationOptions::gap/cor, the campaign's gap x COR grid) apply to every bumper that does
 // not fix its own here.
@@ -60,6 +66,10 @@ struct BumperSpec {
   // s: a new impact episode starts when the node has been off the bumper for longer than
   // this; empty = a quarter of the first period (Structure::t1() / 4).
   std::optional<double> episode_gap;
+  // s: the fixed step of the count n_contact_steps (demands.h): the steps of this length in
+  // which the node touches its bumper, as a fixed-step code that reverses the velocity at every
+  // step where the node is at or beyond its gap would count them. kMinCountDt .. kMaxCountDt.
+  double count_dt = kDefaultCountDt;
 };
 
 // The exact integrator precomputes the modes of the span for every subset of held bumper

@@ -108,6 +108,8 @@ Expected<bool> Validate(const ModelSpec& s) {
                    "fast, and there are none below v_min"};
     if (b.episode_gap && !(std::isfinite(*b.episode_gap) && *b.episode_gap > 0))
       return Error{key + ".episode_gap: must be > 0"};
+    if (!(b.count_dt >= kMinCountDt && b.count_dt <= kMaxCountDt))
+      return Error{key + ".count_dt: must be in [1e-7, 1] s (the step of n_contact_steps)"};
     if (b.gap && !(std::isfinite(*b.gap) && *b.gap > 0)) return Error{key + ".gap: must be > 0"};
     if (b.cor && !(*b.cor >= 0 && *b.cor <= 1)) return Error{key + ".cor: must be in [0, 1]"};
     for (const SupportSpec& sp : s.supports)

@@ -1,2 +1,2 @@
-vida/3 BYE
+vida/4 BYE
 {"reason": "campaign complete"}

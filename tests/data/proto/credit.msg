@@ -1,2 +1,2 @@
-vida/3 CREDIT
+vida/4 CREDIT
 {"credit": 32}

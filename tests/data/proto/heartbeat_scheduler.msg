@@ -1,2 +1,2 @@
-vida/3 HEARTBEAT
+vida/4 HEARTBEAT
 {}

@@ -1,2 +1,2 @@
-vida/3 HEARTBEAT
+vida/4 HEARTBEAT
 {"held": ["3f2a9c0d5e8b417a9d6c2b1e0f4a7c88"], "running": ["3f2a9c0d5e8b417a9d6c2b1e0f4a7c88"]}

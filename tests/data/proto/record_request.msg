@@ -1,2 +1,2 @@
-vida/3 RECORD_REQUEST
+vida/4 RECORD_REQUEST
 {"hash": "a41487ba5c2e0c2b1d3f4e5a6b7c8d9e0f1a2b3c4d5e6f708192a3b4c5d6e7f8"}

@@ -1,2 +1,2 @@
-vida/3 RESULT
-{"credit":1,"fields":["job","cpu_s","n_imp","n_contacts","e_in","e_dam","e_imp","e_tot","o1","max_abs_disp","energy_balance_residual","contact_time","decay_time","n_imp_all","n_episodes","max_impact_speed","impulse_sum","max_bending_stress","max_support_force","n_energy_gain","e_gain"],"results":[["3f2a9c0d5e8b417a9d6c2b1e0f4a7c88",0.0092,948,92,22399.5,22302.7,96.72,22399.42,0.004318,0.064,2.8e-14,0.41,3.3,1003,41,0.412,2710.5,83100000.0,214000.0,0,0.0]]}
+vida/4 RESULT
+{"credit":1,"fields":["job","cpu_s","n_imp","n_contacts","e_in","e_dam","e_imp","e_tot","o1","max_abs_disp","energy_balance_residual","contact_time","decay_time","n_imp_all","n_episodes","max_impact_speed","impulse_sum","max_bending_stress","max_support_force","n_energy_gain","e_gain","n_contact_steps"],"results":[["3f2a9c0d5e8b417a9d6c2b1e0f4a7c88",0.0092,948,92,22399.5,22302.7,96.72,22399.42,0.004318,0.064,2.8e-14,0.41,3.3,1003,41,0.412,2710.5,83100000.0,214000.0,0,0.0,42013]]}
