@@ -8,6 +8,7 @@
 
 #include "cli/common.h"
 #include "scheduler/campaign_options.h"
+#include "scheduler/sanity.h"
 #include "store/trust.h"
 #include "worker/job_runner.h"
 
@@ -98,7 +99,7 @@ scheduler::SchedulerOptions Options(const scheduler::PreparedCampaign& c, const 
   return o;
 }
 
-int Finish(store::Store& st, const vida::Status& run) {
+int Finish(store::Store& st, const vida::Status& run, const config::StagesSpec* stages) {
   if (!run) {
     LogLine("scheduler", "stopped: " + run.error());
     // A stage that cannot give a result from this input (a saturating EDP, risk without a
@@ -112,6 +113,12 @@ int Finish(store::Store& st, const vida::Status& run) {
   }
   std::printf("%ld jobs: %ld done, %ld failed, %ld pending; %ld duplicate result(s) ignored\n",
               c->total, c->done, c->failed, c->pending + c->leased, c->duplicates);
+  if (stages) {
+    auto sanity = scheduler::SanityWarnings(st, *stages);
+    if (!sanity) LogLine("scheduler", sanity.error());
+    for (const std::string& w : sanity ? *sanity : std::vector<std::string>{})
+      LogLine("scheduler", "WARNING: " + w);
+  }
   if (auto trust = store::ReadTrust(st); trust) {
     for (const store::QuarantineRow& q : trust->quarantined)
       LogLine("scheduler", "worker " + q.worker + " quarantined: " + q.reason + "; " +

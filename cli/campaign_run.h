@@ -64,7 +64,10 @@ scheduler::SchedulerOptions Options(const scheduler::PreparedCampaign& c, const 
 // How a campaign's run ends (its exit code): the counts line on stdout ("204 jobs: 204 done, ..."),
 // the quarantined workers, mismatched verifications and jobs failed for good logged; kRunFailed
 // when `run` failed, kInterrupted when a signal stopped it with jobs pending, else kOk.
-int Finish(store::Store& st, const vida::Status& run);
+// `stages`, when given: the config's, whose sanity limits (stages.checks) the stored results
+// are checked against (a warning line each, scheduler/sanity.h).
+int Finish(store::Store& st, const vida::Status& run,
+           const config::StagesSpec* stages = nullptr);
 
 // The hooks of the chain of stages: they log as "vida stages: ..."; each run of the queue gets
 // its own progress line on `view` (null: none), ended after the run (the stages print below it).

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "config/job_estimate.h"
+#include "engine/motion/intensity.h"
 
 namespace vida::cli {
 
@@ -70,11 +71,35 @@ std::string RecordLine(const scheduler::PreparedCampaign& c) {
   return b;
 }
 
+// One line per record found (the first kListedRecords): its name, sampling interval, duration,
+// PGA and intensity in the campaign's measure, then the file (or generator) it came from.
+constexpr size_t kListedRecords = 100;
+std::vector<std::string> RecordList(const scheduler::PreparedCampaign& c) {
+  std::vector<std::string> lines;
+  const std::string measure = motion::MeasureLabel(c.intensity);
+  const std::string unit = motion::MeasureUnit(c.intensity.measure);
+  for (size_t i = 0; i < c.records.size() && i < kListedRecords; ++i) {
+    const store::RecordRow& r = c.records[i].row;
+    char b[200];
+    std::snprintf(b, sizeof b, "    %-24s dt %.4g s, %7.2f s, PGA %.3f g, %s %.3f %s",
+                  r.name.c_str(), r.dt_s, r.duration_s, r.pga_g, measure.c_str(),
+                  r.im.value_or(r.sa_period_g), unit.c_str());
+    lines.push_back(std::string(b) + "  (" + r.source + ")");
+  }
+  if (c.records.size() > kListedRecords)
+    lines.push_back("    ... and " + std::to_string(c.records.size() - kListedRecords) +
+                    " more (vida records inspect FILES gives each)");
+  return lines;
+}
+
 }  // namespace
 
 std::vector<std::string> CheckLines(const scheduler::PreparedCampaign& c) {
   std::vector<std::string> lines = StageLines(c);
-  if (!c.records.empty()) lines.push_back(RecordLine(c));
+  if (!c.records.empty()) {
+    lines.push_back(RecordLine(c));
+    for (std::string& l : RecordList(c)) lines.push_back(std::move(l));
+  }
   lines.push_back("  limits: " + std::to_string(config::kMaxJobs) + " jobs and " +
                   std::to_string(scheduler::kMaxSamplesInAll) + " record samples a campaign, " +
                   std::to_string(proto::kMaxMessageBytes >> 20) +

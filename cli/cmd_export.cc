@@ -1,4 +1,4 @@
-// vida export --db F --what results|design_means|ida|fragility|fronts --format csv|json [-o F]
+// vida export --db F --what TABLE --format csv|json|json-table|pelicun [-o F]
 #include <charconv>
 #include <cstdio>
 #include <filesystem>
@@ -62,7 +62,19 @@ void WriteCsv(std::ostream& out, const store::ExportTable& t) {
   }
 }
 
-void WriteJson(std::ostream& out, const store::ExportTable& t, const ExportOptions& o) {
+// One object a row, as pandas reads it: pd.read_json(path, orient="records").
+void WriteJsonRecords(std::ostream& out, const store::ExportTable& t) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const auto& row : t.rows) {
+    nlohmann::json r = nlohmann::json::object();
+    for (size_t i = 0; i < row.size(); ++i) r[t.columns[i].name] = JsonCell(row[i]);
+    j.push_back(std::move(r));
+  }
+  out << j.dump(1) << "\n";
+}
+
+// The table with its columns' units: {what, database, columns: [{name, unit}], rows: [...]}.
+void WriteJsonTable(std::ostream& out, const store::ExportTable& t, const ExportOptions& o) {
   nlohmann::json j;
   j["what"] = o.what;
   j["database"] = o.db;
@@ -96,8 +108,8 @@ std::string PelicunOf(const std::string& db) {
 }
 
 int Export(const ExportOptions& o) {
-  if (o.format != "csv" && o.format != "json" && o.format != "pelicun")
-    BadInput("--format: '" + o.format + "' is not one of csv, json, pelicun");
+  if (o.format != "csv" && o.format != "json" && o.format != "json-table" && o.format != "pelicun")
+    BadInput("--format: '" + o.format + "' is not one of csv, json, json-table, pelicun");
   if (o.format == "pelicun" && o.what != "fragility")
     BadInput("--format pelicun: only for --what fragility (pelicun's damage-model table)");
   const bool to_file = !o.output.empty() && o.output != "-";
@@ -111,8 +123,10 @@ int Export(const ExportOptions& o) {
     table = ExportTableOf(o.db, o.what);
     if (o.format == "csv")
       WriteCsv(text, table);
+    else if (o.format == "json")
+      WriteJsonRecords(text, table);
     else
-      WriteJson(text, table, o);
+      WriteJsonTable(text, table, o);
   }
   if (!to_file) {
     std::cout << text.str();
@@ -158,15 +172,17 @@ void AddExportCommand(CLI::App& app, int& exit_code) {
   c->add_option("--db", o->db, "campaign database")->required();
   c->add_option("--what", o->what, "the table: " + store::ExportKindList())->required();
   c->add_option("--format", o->format,
-                "csv, json, or pelicun (with --what fragility: pelicun's damage-model CSV)")
+                "csv; json (a list of row objects: pd.read_json(f, orient=\"records\")); "
+                "json-table (the columns with their units, then the rows); or pelicun (with "
+                "--what fragility: pelicun's damage-model CSV)")
       ->capture_default_str();
   c->add_option("-o,--output", o->output,
                 "file to write (default: standard output); never the database, any SQLite file or "
                 "a symlink's target (a symlink there is replaced by the file)");
   c->footer(
       "Column names carry their unit as a suffix (gap_m, sa_g, e_imp_j, max_impact_speed_ms); "
-      "JSON lists each column's unit. A missing value is an empty field (CSV) or null (JSON), "
-      "never 0.");
+      "--format json-table lists each column's unit. A missing value is an empty field (CSV) or "
+      "null (JSON), never 0.");
   c->callback([o, &exit_code] { exit_code = Export(*o); });
 }
 

@@ -58,7 +58,7 @@ int Run(const RunOptions& o) {
   SetLogView(nullptr);
   workers.Stop();
   if (!workers.error().empty()) RunFailed(workers.error());
-  return Finish(*op.store, run);
+  return Finish(*op.store, run, &op.campaign.spec.stages);
 }
 
 }  // namespace

@@ -96,7 +96,7 @@ int RunScheduler(const SchedulerCmd& o) {
   SetSignalScheduler(nullptr);
   if (!o.quiet) view.Show(s.progress(), true);
   SetLogView(nullptr);
-  return Finish(*op.store, run);
+  return Finish(*op.store, run, &op.campaign.spec.stages);
 }
 
 }  // namespace

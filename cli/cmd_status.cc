@@ -141,6 +141,67 @@ void PrintTrust(const nlohmann::json& j) {
                 q["withdrawn"].get<long>());
 }
 
+// A stage's name as the progress lines print it.
+std::string StageLabel(const std::string& stage) {
+  if (stage == "direct") return "simulated front";
+  if (stage == "ida") return "IDA";
+  return stage;
+}
+
+// `s` seconds as "3 min 20 s", "2 h 05 min" or "45 s".
+std::string Duration(double s) {
+  const long t = std::lround(s);
+  char b[48];
+  if (t >= 3600)
+    std::snprintf(b, sizeof b, "%ld h %02ld min", t / 3600, (t / 60) % 60);
+  else if (t >= 60)
+    std::snprintf(b, sizeof b, "%ld min %02ld s", t / 60, t % 60);
+  else
+    std::snprintf(b, sizeof b, "%ld s", t);
+  return b;
+}
+
+// The stage running, each stage's jobs and the pipeline's ETA (the summary's "stages",
+// "running" and "pipeline"; absent from an older scheduler's summary).
+void PrintStages(const nlohmann::json& j) {
+  if (!j.contains("stages")) return;
+  std::string running;
+  for (const nlohmann::json& r : j["running"])
+    running += (running.empty() ? "" : ", ") + StageLabel(Text(r));
+  std::printf("%s\n", running.empty() ? "stage running: none (no job pending or running)"
+                                      : ("stage running: " + running).c_str());
+  std::string line;
+  for (const nlohmann::json& s : j["stages"]) {
+    const long total = s["total"], finished = s["done"].get<long>() + s["failed"].get<long>(),
+               more = s["to_plan"];
+    std::string part = StageLabel(Text(s["stage"])) + " ";
+    if (total > 0) {
+      part += std::to_string(finished) + "/" + std::to_string(total) + " finished";
+      if (s["failed"].get<long>() > 0)
+        part += " (" + std::to_string(s["failed"].get<long>()) + " failed)";
+      if (more > 0)
+        part += std::string(", ") + (s["to_plan_bound"].get<bool>() ? "up to " : "") +
+                std::to_string(more) + " more to plan";
+    } else {
+      part += std::string("not planned yet (") + (s["to_plan_bound"].get<bool>() ? "up to " : "") +
+              std::to_string(more) + " jobs)";
+    }
+    line += (line.empty() ? "" : "; ") + part;
+  }
+  std::printf("stages: %s\n", line.c_str());
+  const nlohmann::json& p = j["pipeline"];
+  const long jobs = p["jobs"], finished = p["finished"];
+  std::string eta = "ETA n/a (no rate yet)";
+  if (finished == jobs)
+    eta = "every job finished";
+  else if (p["eta_s"].is_number())
+    eta = "ETA " + Duration(p["eta_s"].get<double>()) + " at " +
+          SqlReal(Round2(p["rate_jobs_per_s"].get<double>())) + " jobs/s (the rate so far)";
+  std::printf("pipeline: %ld of %s%ld jobs finished (%.1f %%), %s\n", finished,
+              p["bound"].get<bool>() ? "at most " : "", jobs,
+              jobs ? 100.0 * finished / jobs : 100.0, eta.c_str());
+}
+
 // The summary (scheduler/status_summary.h) as `vida status` prints it; `where`: the database or
 // the scheduler it came from.
 void PrintStatus(const nlohmann::json& j, const std::string& where) {
@@ -157,6 +218,7 @@ void PrintStatus(const nlohmann::json& j, const std::string& where) {
       "jobs: %ld total, %ld done, %ld failed, %ld running, %ld pending (%.1f %% finished)\n", total,
       done, failed, c["leased"].get<long>(), c["pending"].get<long>(),
       total ? 100.0 * (done + failed) / total : 0.0);
+  PrintStages(j);
   std::printf(
       "duplicate results ignored: %ld; CPU %.2f s in all, %.4f s per job; results over %.1f s\n",
       j["duplicates"].get<long>(), cpu, n ? cpu / n : 0.0, span);
@@ -164,6 +226,9 @@ void PrintStatus(const nlohmann::json& j, const std::string& where) {
   PrintHistory(j["config_history"]);
   for (const nlohmann::json& w : j["warnings"])
     std::printf("WARNING (units): %s\n", Text(w).c_str());
+  if (j.contains("sanity"))
+    for (const nlohmann::json& w : j["sanity"])
+      std::printf("WARNING (sanity): %s\n", Text(w).c_str());
   for (const nlohmann::json& v : j["validation"]) {
     std::printf(
         "surrogate validation, %s: Q^2 %s (%s space), %s in the output's units, 95 %% "

@@ -12,6 +12,9 @@
 #include "scheduler/campaign.h"
 
 int main(int argc, char** argv) {
+  // Standard output a line at a time, wherever it goes (a file, a pipe): standard error is
+  // unbuffered, so with both streams sent to one file their lines land in the order written.
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
   CLI::App app{"vida: IDA campaigns for pipelines on pipe racks protected by vibro-impact bumpers"};
   app.require_subcommand(1);
   // The release, and the engine version that makes a campaign's results comparable (a database

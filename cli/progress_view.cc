@@ -95,6 +95,7 @@ void ProgressView::BreakLine() {
 void LogLine(const std::string& who, const std::string& line) {
   std::lock_guard<std::mutex> l(g_log_mu);
   if (auto* v = g_view.load()) v->BreakLine();
+  std::fflush(stdout);  // what stdout holds was written before this line
   std::fprintf(stderr, "vida %s: %s\n", who.c_str(), proto::Printable(line).c_str());
 }
 

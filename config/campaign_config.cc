@@ -1,6 +1,7 @@
 #include "config/campaign_config.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -132,6 +133,20 @@ motion::NtcParameters ParseNtcTarget(const MapReader& t, motion::NtcParameters p
   return p;
 }
 
+// `s` in lower case (ASCII).
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+// What a record path is relative to, for the error of a file or folder not found there.
+std::string RootHint(const fs::path& root, const CampaignOverrides& ov) {
+  return ov.records_root ? " (record paths are relative to --records " + root.string() + ")"
+                         : " (record paths are relative to " + root.string() +
+                               ", the config's folder and its records.root; give --records DIR "
+                               "to read them from another folder)";
+}
+
 void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverrides& ov,
                   RecordsSpec& out, Warnings warnings) {
   if (r.Has("synthetic")) {
@@ -180,15 +195,16 @@ void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverri
     const std::string pattern = r.String("pattern", "*");
     std::error_code ec;
     if (!fs::is_directory(folder, ec))
-      r.Fail("folder",
-             folder.string() + ": no such folder" + (ec ? " (" + ec.message() + ")" : ""));
+      r.Fail("folder", folder.string() + ": no such folder" +
+                           (ec ? " (" + ec.message() + ")" : "") + RootHint(root, ov));
     std::vector<std::string> found;
-    const std::string ext = pattern.rfind("*", 0) == 0 ? pattern.substr(1) : pattern;
+    // "*.AT2" matches ARL360.at2 too: file systems and record archives mix the cases.
+    const std::string ext = Lower(pattern.rfind("*", 0) == 0 ? pattern.substr(1) : pattern);
     const fs::directory_iterator listing(folder, ec);
     if (ec) r.Fail("folder", folder.string() + ": cannot be listed: " + ec.message());
     for (const auto& e : listing) {
       if (!e.is_regular_file(ec)) continue;
-      const std::string name = e.path().filename().string();
+      const std::string name = Lower(e.path().filename().string());
       if (ext.empty() || (name.size() >= ext.size() &&
                           name.compare(name.size() - ext.size(), ext.size(), ext) == 0))
         found.push_back(e.path().string());
@@ -238,7 +254,11 @@ void ParseRecords(const MapReader& r, const fs::path& base, const CampaignOverri
   // Every file must exist and parse before anything runs.
   for (size_t i = 0; i < out.files.size(); ++i) {
     auto rec = ReadRecord(out.files[i].path, out.files[i].format);
-    if (!rec) throw ConfigError(r.file() + ": " + r.path() + ": " + rec.error());
+    if (!rec) {
+      std::error_code ec;
+      throw ConfigError(r.file() + ": " + r.path() + ": " + rec.error() +
+                        (fs::exists(out.files[i].path, ec) ? "" : RootHint(root, ov)));
+    }
     out.names.push_back(rec->name);
     if (auto w = PgaWarning(motion::PgaG(*rec), out.files[i].format.units); w && warnings)
       warnings->push_back(out.files[i].path + " (" + r.path() + "): " + *w);
@@ -594,6 +614,15 @@ StagesSpec ParseStages(const MapReader& st, const std::vector<std::string>* reco
   if (st.Has("pareto")) ParsePareto(st, s, warnings, measure);
   if (st.Has("ida")) ParseIda(st, records, s, warnings, measure);
   if (st.Has("fragility")) ParseFragility(st, s);
+  if (st.Has("checks")) {
+    const MapReader c = st.Map("checks");
+    s.yield_stress_pa = c.Number("yield_stress", s.yield_stress_pa);
+    if (!(s.yield_stress_pa > 0 && s.yield_stress_pa < 1e10))
+      c.Fail("yield_stress", "must be in (0, 1e10) Pa (235e6 for S235 steel)");
+    s.max_scale = c.Number("max_scale", s.max_scale);
+    if (!(s.max_scale >= 1 && s.max_scale <= 1e6)) c.Fail("max_scale", "must be in [1, 1e6]");
+    c.Finish();
+  }
   st.Finish();
   return s;
 }
@@ -606,6 +635,28 @@ Expected<StagesSpec> StagesFromText(const std::string& text, const std::string& 
     if (!root.IsMap() || !root["stages"]) return StagesSpec{};
     const MapReader top(root, "", where);
     return ParseStages(top.Map("stages"), nullptr, nullptr);
+  } catch (const ConfigError& e) {
+    return Error{e.what()};
+  } catch (const YAML::Exception& e) {
+    return Error{where + ": invalid YAML: " + e.what()};
+  }
+}
+
+Expected<std::optional<motion::NtcParameters>> TargetFromText(const std::string& text,
+                                                              const std::string& where) {
+  try {
+    const YAML::Node root = YAML::Load(text);
+    if (!root.IsMap() || !root["records"] || !root["records"].IsMap())
+      return std::optional<motion::NtcParameters>();
+    const MapReader top(root, "", where);
+    const MapReader r = top.Map("records");
+    if (r.Has("target"))
+      return std::optional(ParseNtcTarget(r.Map("target"), SyntheticRecords{}.target));
+    if (!r.Has("synthetic")) return std::optional<motion::NtcParameters>();
+    const MapReader s = r.Map("synthetic");
+    SyntheticRecords syn;
+    return std::optional(s.Has("target") ? ParseNtcTarget(s.Map("target"), syn.target)
+                                         : syn.target);
   } catch (const ConfigError& e) {
     return Error{e.what()};
   } catch (const YAML::Exception& e) {

@@ -158,6 +158,13 @@ struct StagesSpec {
   // A design is chosen only when its fitted cells cover at least this share of its surface and
   // its interval overlaps no other design's (docs/fragility.md); else the decision is none.
   double min_coverage = 0.5;
+  // Sanity limits (stages.checks; scheduler/sanity.h): what `vida status`, the end of a run and
+  // the report warn about, with the number and its limit. The pipe is linear-elastic: a bending
+  // stress above the steel's yield is beyond what the model can say (235 MPa: S235, EN 10025-2,
+  // the lowest common grade; give the pipe's own). A record scaled beyond max_scale is far
+  // from the earthquake it was recorded in (10: a bound common in record selection).
+  double yield_stress_pa = 235e6;
+  double max_scale = 10;
 };
 
 // The demand measures fragility.edp may name (the columns of the ida_curves view).
@@ -202,6 +209,11 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
 
 // The `stages:` section of a campaign's stored config text (standalone stage commands).
 Expected<StagesSpec> StagesFromText(const std::string& text, const std::string& where);
+// The target spectrum of a stored config text: records.target, else records.synthetic.target
+// (its default when the synthetic section names none), none without either. The record files
+// are not read (the report of a database whose records moved still draws the target).
+Expected<std::optional<motion::NtcParameters>> TargetFromText(const std::string& text,
+                                                              const std::string& where);
 
 // The top-level sections (model, records, stages, ...) whose content differs between two config
 // texts, in the order of `after` then those only in `before`; comments and layout do not count.

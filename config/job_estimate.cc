@@ -24,20 +24,23 @@ JobEstimate EstimateJobs(const CampaignSpec& c) {
       break;
   }
   e.campaign = e.points * e.records;
-  const StagesSpec& s = c.stages;
-  if (s.validation) e.validation = static_cast<long>(s.validation_points) * e.records;
-  if (s.pareto && s.front_source != StagesSpec::FrontSource::kSurrogate)
-    e.direct =
-        static_cast<long>(s.direct_grid[0]) * s.direct_grid[1] * s.direct_grid[2] * e.records;
-  if (s.surrogate && s.refine) e.refinement = static_cast<long>(s.refine_budget) * e.records;
-  if (s.ida) {
-    e.ida_designs = s.designs.empty() ? s.pick : static_cast<long>(s.designs.size());
-    e.ida_records = s.ida_records.empty() ? e.records : static_cast<long>(s.ida_records.size());
-    e.ida_levels = s.hunt_fill ? s.hunt.budget : static_cast<long>(s.ida_sa.size());
-    e.ida = e.ida_designs * e.ida_records * e.ida_levels;
-    e.ida_bound = s.designs.empty() || s.hunt_fill;
-  }
+  EstimateStageJobs(c.stages, e.records, &e);
   return e;
+}
+
+void EstimateStageJobs(const StagesSpec& s, long records, JobEstimate* e) {
+  e->records = records;
+  if (s.validation) e->validation = static_cast<long>(s.validation_points) * records;
+  if (s.pareto && s.front_source != StagesSpec::FrontSource::kSurrogate)
+    e->direct = static_cast<long>(s.direct_grid[0]) * s.direct_grid[1] * s.direct_grid[2] * records;
+  if (s.surrogate && s.refine) e->refinement = static_cast<long>(s.refine_budget) * records;
+  if (s.ida) {
+    e->ida_designs = s.designs.empty() ? s.pick : static_cast<long>(s.designs.size());
+    e->ida_records = s.ida_records.empty() ? records : static_cast<long>(s.ida_records.size());
+    e->ida_levels = s.hunt_fill ? s.hunt.budget : static_cast<long>(s.ida_sa.size());
+    e->ida = e->ida_designs * e->ida_records * e->ida_levels;
+    e->ida_bound = s.designs.empty() || s.hunt_fill;
+  }
 }
 
 std::string DescribeJobs(const JobEstimate& e) {

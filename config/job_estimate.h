@@ -31,6 +31,9 @@ struct JobEstimate {
 
 // The jobs of a parsed spec (its records already counted in spec.records.names).
 JobEstimate EstimateJobs(const CampaignSpec& spec);
+// The jobs of the stages after the campaign (validation, direct, refinement, ida) into `e`, for
+// a campaign of `records` records (`vida status` of a stored campaign: its stored records).
+void EstimateStageJobs(const StagesSpec& s, long records, JobEstimate* e);
 
 // "campaign 540, validation 600, simulated front 20606020, refinement at most 1200, IDA at
 // most 144": the stages that make jobs.

@@ -232,6 +232,12 @@ Expected<motion::Record> Finish(const Source& src, motion::Record rec, double dt
   return rec;
 }
 
+// The error of declared units (records.units) that a file's header contradicts.
+std::string UnitsContradiction(const std::string& declared, const std::string& header) {
+  return "the config declares units " + declared + " but the file's header says " + header +
+         ": remove records.units (or the file's units:) to use the header's, or correct the file";
+}
+
 // Units named on line 3 of a PEER file.
 Expected<double> PeerUnits(const Source& src, std::string_view line3) {
   const std::string l3 = Lower(Head(line3));
@@ -254,6 +260,9 @@ Expected<motion::Record> ReadPeer(const Source& src, LineCursor lines, const Rec
     auto u = UnitToSi(*f.units);
     if (!u) return src.Whole(u.error());
     to_si = *u;
+    // A header that says otherwise is not overridden silently.
+    if (auto own = PeerUnits(src, head[2]); own && *own != to_si)
+      return src.At(3, UnitsContradiction(*f.units, "'" + Head(head[2]) + "'"));
   } else {
     auto u = PeerUnits(src, head[2]);
     if (!u) return Error{u.error()};
@@ -293,6 +302,8 @@ struct EsmHeader {
   std::optional<long> npts;
   std::optional<double> dt;
   std::optional<std::string> units;
+  std::optional<std::string> header_units;  // as the header gives them, whatever f.units says
+  size_t units_line = 0;
   size_t npts_line = 0, dt_line = 0;
   std::string description;
   LineCursor data{std::string_view{}};  // at the first data line
@@ -312,9 +323,13 @@ Expected<EsmHeader> ReadEsmHeader(const Source& src, LineCursor lines, const Rec
     const auto colon = t.find(':');
     if (colon == std::string_view::npos) {
       const std::string l = Lower(Head(t));
-      if (!h.units && (l.find("m/s/s") != std::string::npos ||
-                       l.find("m/s^2") != std::string::npos || l.find("m/s2") != std::string::npos))
-        h.units = l.find("cm/s") != std::string::npos ? "cm/s2" : "m/s2";
+      if (!h.header_units &&
+          (l.find("m/s/s") != std::string::npos || l.find("m/s^2") != std::string::npos ||
+           l.find("m/s2") != std::string::npos)) {
+        h.header_units = l.find("cm/s") != std::string::npos ? "cm/s2" : "m/s2";
+        h.units_line = n;
+        if (!h.units) h.units = h.header_units;
+      }
       continue;
     }
     const std::string name = Head(t.substr(0, colon));
@@ -329,8 +344,9 @@ Expected<EsmHeader> ReadEsmHeader(const Source& src, LineCursor lines, const Rec
       h.dt = ParseNumber(val);
       if (!h.dt) return src.At(n, name + " is not a number: '" + val + "'");
       h.dt_line = n;
-    } else if (key == "UNITS" && !f.units) {
-      h.units = val;
+    } else if (key == "UNITS") {
+      if (!h.header_units) h.header_units = val, h.units_line = n;
+      if (!f.units) h.units = val;
     } else if (key == "EVENTNAME" || key == "STATIONCODE" || key == "STATIONCODENAME" ||
                key == "STREAM" || key == "ORIENTATION" || key == "EVENTDATETIME") {
       h.description += (h.description.empty() ? "" : ", ") + val;
@@ -350,6 +366,9 @@ Expected<motion::Record> ReadEsm(const Source& src, LineCursor lines, const Reco
   if (!h->units) return src.Whole("no units in the header (UNITS) and none given");
   auto to_si = UnitToSi(*h->units);
   if (!to_si) return src.At(h->dt_line ? h->dt_line : 1, to_si.error());
+  if (f.units && h->header_units)
+    if (auto own = UnitToSi(*h->header_units); own && *own != *to_si)
+      return src.At(h->units_line, UnitsContradiction(*f.units, *h->header_units));
   std::optional<size_t> mark;
   if (h->npts) mark = static_cast<size_t>(*h->npts);
   auto s = ReadData(src, h->data, DataLayout{f.fixed_width, "", 0, std::nullopt}, mark,

@@ -7,7 +7,7 @@ set(VIDA_PYTHON_BUILD_DIR ${CMAKE_CURRENT_BINARY_DIR}/vida)
 set_target_properties(_vida PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${VIDA_PYTHON_BUILD_DIR})
 
 # The pure-Python files, copied beside the extension on every build.
-set(VIDA_PYTHON_FILES vida/__init__.py vida/_campaign.py)
+set(VIDA_PYTHON_FILES vida/__init__.py vida/_campaign.py vida/figures.py)
 foreach(f ${VIDA_PYTHON_FILES})
   configure_file(${f} ${CMAKE_CURRENT_BINARY_DIR}/${f} COPYONLY)
 endforeach()
@@ -22,3 +22,15 @@ set(VIDA_PYTHON_INSTALL_DIR
   CACHE STRING "Folder under the prefix for the Python module vida")
 install(TARGETS _vida LIBRARY DESTINATION ${VIDA_PYTHON_INSTALL_DIR}/vida COMPONENT python)
 install(FILES ${VIDA_PYTHON_FILES} DESTINATION ${VIDA_PYTHON_INSTALL_DIR}/vida COMPONENT python)
+
+# vida-python: the module's Python with the module on its path, in the build tree (build/vida-python,
+# what README.md and scripts/demo.sh use) and installed beside vida (bin/vida-python).
+set(VIDA_LAUNCHER_PYTHON ${Python3_EXECUTABLE})
+set(VIDA_LAUNCHER_SITE python)
+configure_file(vida-python.in ${CMAKE_BINARY_DIR}/vida-python @ONLY
+  FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ
+  WORLD_EXECUTE)
+set(VIDA_LAUNCHER_SITE ../${VIDA_PYTHON_INSTALL_DIR})
+configure_file(vida-python.in ${CMAKE_CURRENT_BINARY_DIR}/vida-python.installed @ONLY)
+install(PROGRAMS ${CMAKE_CURRENT_BINARY_DIR}/vida-python.installed DESTINATION bin
+  RENAME vida-python COMPONENT python)

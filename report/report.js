@@ -4,12 +4,22 @@
 "use strict";
 
 (function () {
-  const CONFIG = { responsive: true, displaylogo: false };
+  // No mode bar: it sat over every title (drag to zoom, double-click to reset still work).
+  const CONFIG = { responsive: true, displaylogo: false, displayModeBar: false };
+  // 24 colours distinct side by side (Plotly's 10, then darker and lighter variants apart from
+  // them), so that a legend of 11 or 20 curves repeats none.
+  const PALETTE = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
+    "#bcbd22", "#17becf", "#393b79", "#e6550d", "#006d2c", "#843c39", "#7b4173", "#08519c", "#fdae6b",
+    "#74c476", "#f768a1", "#636363", "#8c6d31", "#6baed6", "#b5cf6b", "#000000"];
   // The intensity measure of the levels (data.campaign.im, docs/intensity.md): Sa(T1) in g
   // unless the campaign chose another.
   let IM = { label: "Sa(T1)", unit: "g" };
   const imAxis = () => `${IM.label}, ${IM.unit}`;
-  const BASE = { margin: { t: 40, r: 20, b: 50, l: 60 }, height: 420, font: { size: 12 }, hovermode: "closest" };
+  // Legends below the plot, across its width, so that they never take the plot's place.
+  const LEGEND = { orientation: "h", x: 0, xanchor: "left", yref: "container", y: 0, yanchor: "bottom", font: { size: 11 } };
+  const BASE = { margin: { t: 50, r: 30, b: 60, l: 70 }, height: 460, font: { size: 12 }, hovermode: "closest", colorway: PALETTE };
+  // P[exceedance]: pale at 0, dark at 1 (ColorBrewer YlOrRd, in that order).
+  const PROBABILITY = [[0, "#ffffcc"], [0.25, "#fed976"], [0.5, "#fd8d3c"], [0.75, "#e31a1c"], [1, "#800026"]];
 
   function el(tag, attrs, ...children) {
     const e = document.createElement(tag);
@@ -32,9 +42,14 @@
     return typeof x === "number" ? Number(x.toPrecision(d)).toString() : String(x);
   }
 
+  // Where a new section goes: on the page at once, so that Plotly measures the width it has
+  // (a plot drawn detached takes Plotly's default 700 px).
+  let PAGE = null;
+
   function section(id, title, what) {
     const s = el("section", { id: "sec-" + id }, el("h2", {}, title));
     if (what) s.append(el("p", { class: "what" }, what));
+    if (PAGE) PAGE.append(s);
     return s;
   }
 
@@ -42,10 +57,66 @@
     sec.append(el("p", { class: "empty" }, "Nothing to show: " + why + "."));
   }
 
+  // A title on lines of at most `n` characters (Plotly never wraps one, and clips it).
+  function wrap(text, n = 95) {
+    const words = String(text).split(" "), lines = [""];
+    for (const w of words) {
+      if (lines[lines.length - 1].length + w.length + 1 > n && lines[lines.length - 1]) lines.push("");
+      lines[lines.length - 1] += (lines[lines.length - 1] ? " " : "") + w;
+    }
+    return lines;
+  }
+
+  // Log-axis ticks labelled with their decade: 1, 2, 5 x 10^k across at most three decades, the
+  // decades alone beyond (Plotly's own labels minor ticks "2 5" without it).
+  function logTicks(values) {
+    const v = values.filter((x) => Number.isFinite(x) && x > 0);
+    if (!v.length) return null;
+    const lo = Math.floor(Math.log10(Math.min(...v))), hi = Math.ceil(Math.log10(Math.max(...v)));
+    const mantissas = hi - lo <= 3 ? [1, 2, 5] : [1];
+    const vals = [];
+    for (let k = lo; k <= hi; ++k) for (const m of mantissas) vals.push(m * 10 ** k);
+    const text = vals.map((x) => (x >= 1e5 || x < 1e-3 ? x.toExponential(0).replace("e+", "e") : String(Number(x.toPrecision(2)))));
+    return { tickvals: vals, ticktext: text };
+  }
+
+  function axisValues(traces, axis) {
+    const out = [];
+    for (const t of traces) {
+      const a = t[axis];
+      if (!a) continue;
+      for (const x of a) if (Array.isArray(x)) out.push(...x); else out.push(x);
+    }
+    return out;
+  }
+
   function plot(sec, traces, layout) {
     const div = el("div", { class: "plot" });
     sec.append(div);
-    Plotly.newPlot(div, traces, Object.assign({}, BASE, layout), CONFIG);
+    const lay = Object.assign({}, BASE, layout);
+    lay.margin = Object.assign({}, BASE.margin, layout.margin || {});
+    lay.legend = Object.assign({}, LEGEND, layout.legend || {});
+    const title = layout.title && typeof layout.title === "object" ? layout.title.text : layout.title;
+    if (title) {
+      const lines = wrap(title);
+      lay.title = { text: lines.join("<br>"), x: 0, xanchor: "left", xref: "paper", font: { size: 14 } };
+      lay.margin.t = Math.max(lay.margin.t, 22 + 20 * lines.length);
+    }
+    // Room for the legend below the plot: one line per ~6 entries.
+    const shown = new Set(traces.filter((t) => t.showlegend !== false && t.name).map((t) => t.legendgroup || t.name));
+    if (lay.showlegend !== false && shown.size > 1) {
+      const chars = [...shown].reduce((n, g) => n + String(g).length + 6, 0);
+      const rows = Math.ceil(Math.max(chars * 6.5, 1) / 1100) + (shown.size > 12 ? 1 : 0);
+      lay.height = (layout.height || BASE.height) + 22 * rows;
+    }
+    for (const [key, data] of [["xaxis", "x"], ["yaxis", "y"]]) {
+      const ax = lay[key];
+      if (ax && ax.type === "log" && !ax.tickvals) {
+        const ticks = logTicks(axisValues(traces, data));
+        if (ticks) lay[key] = Object.assign({}, ax, ticks, { tickmode: "array" });
+      }
+    }
+    Plotly.newPlot(div, traces, lay, CONFIG);
     return div;
   }
 
@@ -110,7 +181,7 @@
   function design(d) {
     const sec = section("design", "Design points and record-to-record spread",
       `The design (gap, COR, ${IM.label} in ${IM.unit}) and, per point, the records' O1 = E_imp/E_tot and impact counts.`);
-    if (d.empty) return empty(sec, d.empty), sec;
+    if (d.empty) return null;
     const p = d.points;
     plot(sec, [{
       type: "scatter", mode: "markers", x: p.map((q) => q.gap * 1e3), y: p.map((q) => q.cor),
@@ -133,7 +204,7 @@
       "Per design point, across records: n_imp (rebounds approaching at ≥ count_speed) beside n_imp_all (every rebound: " +
       "the difference is what the count cut-off removes), impact episodes, the largest bending stress and support force, " +
       "and the largest approach speed (docs/demands.md).");
-    if (d.empty) return empty(sec, d.empty), sec;
+    if (d.empty) return null;
     if (d.missing) sec.append(el("p", { class: "empty" }, "Partly missing: " + d.missing + "."));
     const p = d.points;
     const label = (q) => `#${q.point} ${fmt(q.gap * 1e3, 4)} mm, ${fmt(q.cor, 4)}, ${fmt(q.sa, 4)} ${IM.unit}`;
@@ -199,7 +270,8 @@
       ], { title, xaxis: Object.assign({ title: shift ? "simulated + 1" : "simulated" }, axis),
         yaxis: Object.assign({ title: shift ? "predicted + 1" : "predicted" }, axis) });
     };
-    if (d.empty) empty(sec, d.empty);
+    if (d.empty && !(d.loo || []).length) return null;
+    if (d.empty) sec.append(el("p", { class: "what" }, "No validation designs: " + d.empty + "; the leave-one-out check only."));
     else {
       sec.append(table(["output", "points", "Q² (fitted space)", "Q² (output's units)", "RMSE", "95 % coverage"],
         d.outputs.map((o) => [label(o), String(o.points),
@@ -226,7 +298,7 @@
   function surfaces(d) {
     const sec = section("surfaces", "Response surfaces over (gap, COR)",
       "Kriging means of O1 and n_imp at three Sa levels, with that level's Pareto points (max O1, min n_imp).");
-    if (d.empty) return empty(sec, d.empty), sec;
+    if (d.empty) return null;
     const quality = (key) => {
       const q = d.quality && d.quality[key];
       if (!q) return "";
@@ -235,32 +307,83 @@
         ? `, validation Q² ${fmt(q.validation_q2, 3)}, coverage ${fmt(100 * q.coverage, 3)} %` : ", not validated");
     };
     sec.append(el("p", { class: "quality" }, `O1: ${quality("o1")}. n_imp: ${quality("o2")}.`));
+    // O1 is a share of the input energy, never negative: a Kriging mean below 0 is clipped to 0
+    // and said so in the title.
+    let clipped = 0;
+    const clip = (z) => z.map((row) => row.map((v) => { if (v < 0) { ++clipped; return 0; } return v; }));
+    // The campaign's design points (the surrogate's training data) at each level.
+    const training = (DESIGN_POINTS || []);
     for (const lv of d.levels) {
+      const here = training.filter((q) => Math.abs(q.sa - lv.sa) <= 1e-9 * Math.max(1, lv.sa));
       for (const [key, name] of [["o1", "O1"], ["o2", "n_imp"]]) {
-        const traces = [{ type: "contour", x: lv.gap.map((g) => g * 1e3), y: lv.cor, z: lv[key], colorscale: "Viridis",
-          colorbar: { title: name }, contours: { coloring: "heatmap", showlabels: true }, name }];
+        const before = clipped;
+        const z = key === "o1" ? clip(lv[key]) : lv[key];
+        const traces = [{ type: "contour", x: lv.gap.map((g) => g * 1e3), y: lv.cor, z, colorscale: "Viridis",
+          colorbar: { title: name }, contours: { coloring: "heatmap", showlabels: true }, name, showlegend: false }];
+        if (here.length)
+          traces.push({ type: "scatter", mode: "markers", x: here.map((q) => q.gap * 1e3), y: here.map((q) => q.cor),
+            marker: { color: "white", size: 9, symbol: "circle-open", line: { color: "black", width: 2 } }, name: "training points (simulated)" });
         if (lv.pareto.length)
           traces.push({ type: "scatter", mode: "markers", x: lv.pareto.map((q) => q[0] * 1e3), y: lv.pareto.map((q) => q[1]),
             marker: { color: "red", size: 8, line: { color: "white", width: 1 } }, name: "Pareto points" });
-        plot(sec, traces, { title: `${name} at ${IM.label} = ${fmt(lv.sa, 3)} ${IM.unit}`, xaxis: { title: "gap, mm" }, yaxis: { title: "COR" } });
+        const note = clipped > before ? ` (${clipped - before} predictions below 0 clipped to 0)` : "";
+        plot(sec, traces, { title: `${name} at ${IM.label} = ${fmt(lv.sa, 3)} ${IM.unit}${note}`, xaxis: { title: "gap, mm" }, yaxis: { title: "COR" } });
+        const sd = lv[key + "_sd"];
+        if (sd)
+          plot(sec, [{ type: "contour", x: lv.gap.map((g) => g * 1e3), y: lv.cor, z: sd, colorscale: "Greys",
+            colorbar: { title: "σ" }, contours: { coloring: "heatmap", showlabels: true }, name: name + " σ", showlegend: false },
+          ...(here.length ? [{ type: "scatter", mode: "markers", x: here.map((q) => q.gap * 1e3), y: here.map((q) => q.cor),
+            marker: { color: "#c0392b", size: 8 }, name: "training points (simulated)" }] : [])],
+          { title: `Kriging standard deviation of ${name} at ${IM.label} = ${fmt(lv.sa, 3)} ${IM.unit} (small near the training points)`,
+            xaxis: { title: "gap, mm" }, yaxis: { title: "COR" }, height: 400 });
       }
+    }
+    if (clipped) {
+      const flag = el("p", { class: "banner", id: "o1-clipped" }, `${clipped} Kriging predictions of O1 were below 0 and are drawn as 0: ` +
+        "O1 = E_imp/E_tot cannot be negative, so the surrogate is extrapolating there (see Surrogate validation).");
+      sec.insertBefore(flag, sec.querySelector(".plot"));
+      WARNINGS.push(flag.textContent);
     }
     return sec;
   }
 
+  // The IDA's designs (gap, COR), from its curves: marked wherever a design is drawn.
+  let IDA_DESIGNS = [];
+
   function fronts(d) {
-    const sec = section("fronts", "Pareto fronts", "Non-dominated designs (max O1, min n_imp), globally and per Sa level: " +
-      "the surrogate's predictions (solid) and, when stages.pareto.source asks for them, the record means of a simulated grid (dashed).");
-    if (d.empty) return empty(sec, d.empty), sec;
+    const sec = section("fronts", "Pareto fronts", "Non-dominated designs (max O1, min n_imp): the global front over the " +
+      "cloud of every prediction of the grid (grey), then the front at each Sa level; the surrogate's predictions (solid) and, " +
+      "when stages.pareto.source asks for them, the record means of a simulated grid (dashed). Stars: the designs the IDA ran.");
+    if (d.empty) return null;
     const name = (f) => (f.front === "global" ? "global front" : `${IM.label} = ${fmt(f.sa_level, 3)} ${IM.unit}`);
     const trace = (f, simulated, i) => ({
       type: "scatter", mode: "lines+markers", x: f.o2, y: f.o1,
       text: f.gap.map((g, k) => `gap ${fmt(g * 1e3, 3)} mm, COR ${fmt(f.cor[k], 3)}, ${IM.label} ${fmt(f.sa[k], 3)} ${IM.unit}`),
-      name: (simulated ? "simulated: " : "") + name(f),
-      line: simulated ? { dash: "dash" } : {}, legendgroup: "g" + i,
+      name: (simulated ? "simulated: " : "") + name(f), marker: { size: 5, color: PALETTE[i % PALETTE.length] },
+      line: Object.assign({ color: PALETTE[i % PALETTE.length], width: 2 }, simulated ? { dash: "dash" } : {}),
+      legendgroup: "g" + i,
     });
-    plot(sec, [...(d.fronts || []).map((f, i) => trace(f, false, i)), ...(d.direct || []).map((f, i) => trace(f, true, i))],
-      { title: "Pareto fronts", xaxis: { title: "n_imp (minimise)" }, yaxis: { title: "O1 (maximise)" } });
+    // The IDA's designs where a front has them (the same gap and COR).
+    const marks = (fs) => {
+      const x = [], y = [], text = [];
+      for (const f of fs)
+        f.gap.forEach((g, k) => {
+          const m = IDA_DESIGNS.find((q) => q.gap === g && q.cor === f.cor[k]);
+          if (m) { x.push(f.o2[k]); y.push(f.o1[k]); text.push(`IDA design ${m.design}: gap ${fmt(g * 1e3, 3)} mm, COR ${fmt(f.cor[k], 3)}`); }
+        });
+      return x.length ? [{ type: "scatter", mode: "markers", x, y, text, name: "IDA designs",
+        marker: { symbol: "star", size: 14, color: "#111", line: { color: "white", width: 1 } } }] : [];
+    };
+    const global = (d.fronts || []).filter((f) => f.front === "global"), levels = (d.fronts || []).filter((f) => f.front !== "global");
+    const dglobal = (d.direct || []).filter((f) => f.front === "global"), dlevels = (d.direct || []).filter((f) => f.front !== "global");
+    const cloud = d.cloud && d.cloud.o1 && d.cloud.o1.length ? [{ type: "scattergl", mode: "markers", x: d.cloud.o2, y: d.cloud.o1,
+      name: `every prediction of the grid (${d.cloud.o1.length})`, marker: { size: 3, color: "rgba(120,120,120,0.25)" }, hoverinfo: "skip" }] : [];
+    if (global.length || dglobal.length)
+      plot(sec, [...cloud, ...global.map((f) => trace(f, false, 0)), ...dglobal.map((f) => trace(f, true, 0)), ...marks([...global, ...dglobal])],
+        { title: "Global Pareto front over every prediction", xaxis: { title: "n_imp (minimise)" }, yaxis: { title: "O1 (maximise)" } });
+    if (levels.length || dlevels.length)
+      plot(sec, [...levels.map((f, i) => trace(f, false, i + 1)), ...dlevels.map((f, i) => trace(f, true, i + 1)), ...marks([...levels, ...dlevels])],
+        { title: `Pareto fronts at each ${IM.label} level`, xaxis: { title: "n_imp (minimise)" }, yaxis: { title: "O1 (maximise)" } });
     if (d.checks && d.checks.length) {
       sec.append(el("p", {}, "The surrogate's front checked on the simulated grid: the designs whose predictions are " +
         "non-dominated, scored by their simulated means (hypervolume of O1 x n_imp from the grid's worst point)."));
@@ -285,22 +408,26 @@
     });
   }
 
+  // The fragility thresholds of an IDA design, in the IDA plot's unit (data.ida.edp.scale).
+  let FRAGILITY = null;
+
   function ida(d) {
     const edp = d.edp || { name: "n_imp", unit: "" };
     const axis = edp.unit ? `${edp.name}, ${edp.unit}` : edp.name;
-    const sec = section("ida", "IDA curves", `${edp.name} (the fragility stage's EDP) against ${IM.label} per record (thin), moving averages over ${d.window} levels (thick) and the 16/50/84 % fractiles over the records (black), per design.`);
-    if (d.empty) return empty(sec, d.empty), sec;
+    const sec = section("ida", "IDA curves", `${edp.name} (the fragility stage's EDP) against ${IM.label} per record (thin), ` +
+      `moving averages over ${d.window} levels (thick), the 16/50/84 % fractiles over the records (black), per design, and the ` +
+      "fragility thresholds (dotted verticals).");
+    if (d.empty) return null;
     const designs = [...new Set(d.curves.map((c) => c.design))];
     for (const des of designs) {
       const cs = d.curves.filter((c) => c.design === des);
       const traces = [];
-      const palette = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"];
       cs.forEach((c, i) => {
-        const color = palette[i % palette.length];
+        const color = PALETTE[i % PALETTE.length];
         const x = c.edp || c.n_imp;
-        traces.push({ type: "scatter", mode: "lines+markers", x, y: c.sa, name: c.record, legendgroup: c.record,
+        traces.push({ type: "scatter", mode: "lines+markers", x, y: c.sa, name: c.label || c.record, legendgroup: c.record,
           line: { width: 1, color }, marker: { size: 4, color }, opacity: 0.5 });
-        traces.push({ type: "scatter", mode: "lines", x: smooth(x, d.window), y: c.sa, name: c.record + " (smoothed)",
+        traces.push({ type: "scatter", mode: "lines", x: smooth(x, d.window), y: c.sa, name: (c.label || c.record) + " (smoothed)",
           legendgroup: c.record, showlegend: false, line: { width: 3, color } });
       });
       // The 16, 50 and 84 % fractiles over the records of the EDP at each Sa level three or more
@@ -314,8 +441,16 @@
         for (const [p, dash] of [[0.16, "dash"], [0.5, "solid"], [0.84, "dash"]])
           traces.push({ type: "scatter", mode: "lines", x: kept.map(([, v]) => fractile(v, p)), y: kept.map(([sa]) => sa),
             name: `${Math.round(p * 100)} % fractile`, legendgroup: "fractiles", line: { width: 3, color: "#111", dash } });
-      plot(sec, traces, { title: `Design ${des}: gap ${fmt(cs[0].gap * 1e3, 3)} mm, COR ${fmt(cs[0].cor, 3)}`,
-        xaxis: { title: axis }, yaxis: { title: imAxis() } });
+      // The thresholds the fragility stage fitted for this design, within the curves' range.
+      const xs = cs.flatMap((c) => c.edp || c.n_imp).filter(Number.isFinite);
+      const scale = edp.scale || 1, top = Math.max(...xs);
+      const thresholds = FRAGILITY && FRAGILITY.fits ? [...new Set(FRAGILITY.fits.filter((f) => f.gap === cs[0].gap && f.cor === cs[0].cor)
+        .map((f) => f.threshold * scale))].filter((t) => t <= 1.5 * top) : [];
+      plot(sec, traces, { title: `IDA design ${des}: gap ${fmt(cs[0].gap * 1e3, 3)} mm, COR ${fmt(cs[0].cor, 3)}` +
+          (thresholds.length ? ` (${thresholds.length} fragility thresholds dotted)` : ""),
+        xaxis: { title: axis }, yaxis: { title: imAxis() }, height: 520,
+        shapes: thresholds.map((t) => ({ type: "line", x0: t, x1: t, yref: "paper", y0: 0, y1: 1,
+          line: { dash: "dot", width: 1, color: "#c0392b" } })) });
     }
     return sec;
   }
@@ -330,7 +465,7 @@
     const sec = section("fragility", "Fragility", `Lognormal fragility curves P[EDP ≥ threshold | ${IM.label}] with the records` + "' empirical " +
       "exceedance fractions (points), the fragility surface per design (blank where a threshold has no fit), and the volume " +
       "under its fitted cells (Eq. 23; the smallest is chosen) with its 95 % bootstrap interval and the share of the surface it covers.");
-    if (d.empty) return empty(sec, d.empty), sec;
+    if (d.empty) return null;
     const edp = d.edp ? (d.edp.unit ? `${d.edp.name}, ${d.edp.unit}` : d.edp.name) : "EDP";
     const designs = [...new Set(d.fits.map((f) => f.design))];
     for (const des of designs) {
@@ -340,10 +475,9 @@
       const lo = surf && surf.sa.length ? Math.min(...surf.sa) : 0.05, hi = surf && surf.sa.length ? Math.max(...surf.sa) : 6;
       const sas = Array.from({ length: 80 }, (_, i) => lo + (hi - lo) * i / 79);
       const pick = fits.filter((_, i) => i % Math.max(1, Math.floor(fits.length / 6)) === 0);
-      const palette = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2"];
       const traces = [];
       pick.forEach((f, k) => {
-        const color = palette[k % palette.length];
+        const color = PALETTE[k % PALETTE.length];
         traces.push({ type: "scatter", mode: "lines", x: sas, line: { color },
           y: sas.map((s) => 0.5 * (1 + erf(Math.log(s / f.median_sa) / (f.beta * Math.SQRT2)))),
           name: `${d.edp ? d.edp.name : "EDP"} ≥ ${fmt(f.threshold, 4)} (Xm ${fmt(f.median_sa, 3)} g, β ${fmt(f.beta, 3)}; ` +
@@ -357,9 +491,31 @@
       plot(sec, traces, { title: `Design ${des}: fragility curves (${fits.length ? fits[0].method : ""}; ${nofit} threshold(s) without a fit)`,
         xaxis: { title: imAxis(), range: [lo, hi] }, yaxis: { title: "probability", range: [0, 1] } });
       if (surf)
-        plot(sec, [{ type: "heatmap", x: surf.sa, y: surf.threshold, z: surf.p, colorscale: "YlOrRd", zmin: 0, zmax: 1,
-          colorbar: { title: "P" } }], { title: `Design ${des}: fragility surface (blank: no fit)`, xaxis: { title: imAxis() },
+        plot(sec, [{ type: "heatmap", x: surf.sa, y: surf.threshold, z: surf.p, colorscale: PROBABILITY, zmin: 0, zmax: 1,
+          colorbar: { title: "P" } }], { title: `Design ${des}: fragility surface (P = 1 dark; blank: no fit)`, xaxis: { title: imAxis() },
           yaxis: { title: `threshold (${edp})` } });
+    }
+    // The medians and dispersions with their 95 % bootstrap intervals, per design and threshold.
+    const iv = (v, lo, hi, dig) => (v === null ? "no fit" : fmt(v, dig) + (lo !== null && lo !== undefined && hi !== null && hi !== undefined
+      ? ` (${fmt(lo, dig)}–${fmt(hi, dig)})` : ""));
+    const tab = table(["design", "gap, mm", "COR", `threshold (${edp})`, `median ${IM.label}, ${IM.unit} (95 %)`, "β (95 %)", "records reaching it / censored"],
+      d.fits.map((f) => [String(f.design), f.gap === null ? "–" : fmt(f.gap * 1e3, 3), f.cor === null ? "–" : fmt(f.cor, 3), fmt(f.threshold, 4),
+        iv(f.median_sa, f.median_lo, f.median_hi, 3), iv(f.beta, f.beta_lo, f.beta_hi, 3), `${f.used} / ${f.censored}`]));
+    tab.id = "fragility-table";
+    sec.append(el("h3", {}, "Fragility medians and dispersions"), tab);
+    // The designs side by side at a few thresholds (the paper's Fig. 15 d–f): each design's curve.
+    const fitted = [...new Set(d.fits.filter((f) => f.median_sa !== null && f.beta > 0).map((f) => f.threshold))].sort((p, q) => p - q);
+    const at = fitted.length <= 3 ? fitted : [fitted[0], fitted[Math.floor(fitted.length / 2)], fitted[fitted.length - 1]];
+    const allSa = d.surface.flatMap((x) => x.sa);
+    const lo = allSa.length ? Math.min(...allSa) : 0.05, hi = allSa.length ? Math.max(...allSa) : 6;
+    const sas = Array.from({ length: 80 }, (_, i) => lo + (hi - lo) * i / 79);
+    for (const t of at) {
+      const fs = d.fits.filter((f) => f.threshold === t && f.median_sa !== null && f.beta > 0);
+      plot(sec, fs.map((f, k) => ({ type: "scatter", mode: "lines", x: sas, line: { color: PALETTE[k % PALETTE.length], width: 3 },
+        y: sas.map((x) => 0.5 * (1 + erf(Math.log(x / f.median_sa) / (f.beta * Math.SQRT2)))),
+        name: `design ${f.design}: ${f.gap === null ? "" : fmt(f.gap * 1e3, 3) + " mm, COR " + fmt(f.cor, 3) + "; "}median ${fmt(f.median_sa, 3)} ${IM.unit}, β ${fmt(f.beta, 3)}` })),
+        { title: `The designs side by side: P[${d.edp ? d.edp.name : "EDP"} ≥ ${fmt(t, 4)} | ${IM.label}]`,
+          xaxis: { title: imAxis(), range: [lo, hi] }, yaxis: { title: "probability of exceedance", range: [0, 1] } });
     }
     const vols = d.volumes.filter((v) => v.volume !== null);
     if (vols.length) {
@@ -416,10 +572,11 @@
   function spectra(d) {
     const sec = section("spectra", "Record spectra", "5 %-damped pseudo-spectral acceleration of each record, their geometric mean " +
       "and ±1 logarithmic standard deviation (the statistics of a lognormal spectrum, which stay positive on the log axis), and the target when the campaign has one.");
-    if (d.empty) return empty(sec, d.empty), sec;
+    if (d.empty) return null;
     const n = d.records.length, traces = [];
     for (const r of d.records)
-      traces.push({ type: "scatter", mode: "lines", x: d.periods, y: r.sa_g, name: r.name, line: { width: 1, color: "#9aa5b8" }, showlegend: false });
+      traces.push({ type: "scatter", mode: "lines", x: d.periods, y: r.sa_g, name: r.name, line: { width: 1, color: "#9aa5b8" }, showlegend: false,
+        hovertemplate: `${r.name}<br>T %{x:.3f} s, Sa %{y:.3f} g<extra></extra>` });
     // ln Sa of the records at each period (a zero ordinate has no logarithm and is left out).
     const logs = d.periods.map((_, k) => d.records.map((r) => r.sa_g[k]).filter((v) => v > 0).map(Math.log));
     const mu = logs.map((l) => (l.length ? l.reduce((s, v) => s + v, 0) / l.length : NaN));
@@ -428,29 +585,45 @@
     traces.push({ type: "scatter", mode: "lines", x: d.periods, y: mu.map((m, k) => Math.exp(m + beta[k])), name: "geometric mean ×/÷ exp(σ_ln)", line: { dash: "dash", color: "#1f3b73" } });
     traces.push({ type: "scatter", mode: "lines", x: d.periods, y: mu.map((m, k) => Math.exp(m - beta[k])), showlegend: false, line: { dash: "dash", color: "#1f3b73" } });
     if (d.target) traces.push({ type: "scatter", mode: "lines", x: d.periods, y: d.target.sa_g, name: d.target.name, line: { width: 3, color: "#c0392b" } });
-    plot(sec, traces, { title: `${n} records (T1 = ${fmt(d.t1, 4)} s)`, xaxis: { title: "period, s", type: "log" },
-      yaxis: { title: "Sa, g", type: "log" }, shapes: [{ type: "line", x0: d.t1, x1: d.t1, yref: "paper", y0: 0, y1: 1, line: { dash: "dot" } }] });
+    plot(sec, traces, { title: `${n} records (T1 = ${fmt(d.t1, 4)} s)` + (d.target ? ` and ${d.target.name}` : ", no target spectrum in the config"),
+      xaxis: { title: "period, s", type: "log" }, yaxis: { title: "Sa, g", type: "log" }, height: 520,
+      shapes: [{ type: "line", x0: d.t1, x1: d.t1, yref: "paper", y0: 0, y1: 1, line: { dash: "dot" } }],
+      annotations: [{ x: Math.log10(d.t1), y: 1, yref: "paper", text: `T1 = ${fmt(d.t1, 3)} s`, showarrow: false,
+        xanchor: "left", yanchor: "top", font: { size: 12 }, bgcolor: "rgba(255,255,255,0.8)" }] });
     return sec;
   }
 
   function waves(d) {
     const sec = section("waves", "Dispersion and FRF of the periodic pipe", "Attenuation per span Re μ on rigid supports (PPR_r, Eq. 8) and rack supports (PPR_f, Eq. 5, both roots), undamped and with internal damping; the 40-span FRF (Eq. 9).");
-    if (d.empty) return empty(sec, d.empty), sec;
+    if (d.empty) return null;
+    // The undamped stop bands, shaded: from 0 to the first edge, then between every second pair.
+    const fmax = d.f_hz[d.f_hz.length - 1];
+    const bands = (edges) => {
+      const e = [0, ...(edges || [])], out = [];
+      for (let i = 0; i < e.length; i += 2)
+        out.push({ type: "rect", xref: "x", yref: "paper", x0: e[i], x1: i + 1 < e.length ? e[i + 1] : fmax, y0: 0, y1: 1,
+          fillcolor: "rgba(31,59,115,0.10)", line: { width: 0 }, layer: "below" });
+      return out;
+    };
+    const band = (edges) => `${(edges || []).length ? Math.ceil(((edges || []).length + 1) / 2) : 0} stop band(s) shaded`;
     const traces = [];
     for (const [z, v] of Object.entries(d.ppr_r)) traces.push({ type: "scatter", mode: "lines", x: d.f_hz, y: v, name: `PPR_r ζ=${z}` });
-    plot(sec, traces, { title: "PPR_r: attenuation per span", xaxis: { title: "frequency, Hz" }, yaxis: { title: "Re μ" } });
+    plot(sec, traces, { title: `PPR_r: attenuation per span, rigid supports (${band(d.ppr_r_edges)})`,
+      xaxis: { title: "frequency, Hz", range: [0, fmax] }, yaxis: { title: "Re μ" }, shapes: bands(d.ppr_r_edges) });
     const tf = [];
     for (const [z, v] of Object.entries(d.ppr_f1)) tf.push({ type: "scatter", mode: "lines", x: d.f_hz, y: v, name: `PPR_f μ1 ζ=${z}` });
     for (const [z, v] of Object.entries(d.ppr_f2)) tf.push({ type: "scatter", mode: "lines", x: d.f_hz, y: v, name: `PPR_f μ2 ζ=${z}`, line: { dash: "dot" } });
-    plot(sec, tf, { title: "PPR_f: attenuation per span (both roots)", xaxis: { title: "frequency, Hz" }, yaxis: { title: "Re μ" } });
+    plot(sec, tf, { title: "PPR_f: attenuation per span, rack supports (both roots" + (d.ppr_f_edges ? `; ${band(d.ppr_f_edges)})` : ")"),
+      xaxis: { title: "frequency, Hz", range: [0, fmax] }, yaxis: { title: "Re μ" }, shapes: d.ppr_f_edges ? bands(d.ppr_f_edges) : [] });
     plot(sec, [{ type: "scatter", mode: "lines", x: d.frf.f_hz, y: d.frf.db, name: "FRF" }],
-      { title: `FRF of ${d.frf.spans} spans, rigid supports, ζ = ${d.frf.zeta}`, xaxis: { title: "frequency, Hz" }, yaxis: { title: "dB" } });
+      { title: `FRF of ${d.frf.spans} spans, rigid supports, ζ = ${d.frf.zeta} (the rigid supports' stop bands shaded)`,
+        xaxis: { title: "frequency, Hz", range: [0, fmax] }, yaxis: { title: "dB" }, shapes: bands(d.ppr_r_edges) });
     return sec;
   }
 
   function bifurcation(d) {
     const sec = section("bifurcation", "Bifurcation diagram", "Stroboscopic displacement of the bumper node, one sample per forcing period after the transient (dark: periodic columns).");
-    if (d.empty) return empty(sec, d.empty), sec;
+    if (d.empty) return null;
     const byFreq = d.sweep === "frequency";
     const xs = [], ys = [], cs = [];
     for (const p of d.points)
@@ -472,33 +645,121 @@
     return sec;
   }
 
+  // Set by render before the sections are drawn: what one section shows of another's data.
+  let DESIGN_POINTS = [], WARNINGS = [];
+
+  const TITLES = { design: "Design points", demands: "Demands", validation: "Surrogate validation", surfaces: "Response surfaces",
+    fronts: "Pareto fronts", ida: "IDA curves", fragility: "Fragility", spectra: "Record spectra", waves: "Dispersion and FRF",
+    bifurcation: "Bifurcation diagram" };
+
+  // The first section: what was decided, the campaign in numbers, every warning, and what the
+  // report leaves out and why; the figures follow.
+  function summary(data, skipped, banners) {
+    const sec = section("summary", "Summary", "The decision, the campaign in numbers and every warning; the figures follow.");
+    const fr = data.fragility || {}, vols = fr.volumes || [];
+    const chosen = vols.find((v) => v.chosen && v.decision !== "none"), none = vols.find((v) => v.decision === "none");
+    const iv = (v, lo, hi, dig) => (v === null || v === undefined ? "–" : fmt(v, dig) +
+      (lo !== null && lo !== undefined && hi !== null && hi !== undefined ? ` (95 %: ${fmt(lo, dig)} to ${fmt(hi, dig)})` : ""));
+    const edp = fr.edp ? (fr.edp.unit ? `${fr.edp.name}, ${fr.edp.unit}` : fr.edp.name) : "EDP";
+    let decision;
+    if (chosen)
+      decision = `Decision: design ${chosen.design}, gap ${fmt(chosen.gap * 1e3, 3)} mm, COR ${fmt(chosen.cor, 3)}` +
+        ` (chosen by ${chosen.choose_by || "volume"} among ${vols.length} IDA design(s)).`;
+    else if (none) decision = `Decision: none. ${none.reason}`;
+    else decision = "Decision: none yet (the fragility stage has not run in this campaign).";
+    sec.append(el("p", { class: "decision", id: "decision" }, decision));
+    if (vols.length) {
+      const t = table(["design", "gap, mm", "COR", `fragility volume, ${IM.unit} × ${edp}`, "share of its surface fitted",
+        "smallest in the resamples", "annual rate, 1/year", "decision"],
+      vols.map((v) => [String(v.design), fmt(v.gap * 1e3, 3), fmt(v.cor, 3), iv(v.volume, v.volume_lo, v.volume_hi, 3),
+        v.coverage === null ? "–" : `${fmt(100 * v.coverage, 3)} %`, v.smallest_share === null ? "–" : `${fmt(100 * v.smallest_share, 3)} %`,
+        v.annual_rate === null || v.annual_rate === undefined ? "–" : fmt(v.annual_rate, 3), v.decision || (v.chosen ? "chosen" : "")]));
+      t.id = "decision-table";
+      sec.append(t);
+    }
+    const risk = (fr.risk || []).filter((r) => chosen && r.design === chosen.design && r.annual_rate !== null);
+    if (risk.length) {
+      sec.append(el("h3", {}, `Risk of the chosen design at the site`));
+      sec.append(table([`threshold (${edp})`, "annual rate of exceedance (95 %)", "return period, years", "P in 50 years"],
+        risk.map((r) => [fmt(r.threshold, 4), iv(r.annual_rate, r.rate_lo, r.rate_hi, 3), fmt(r.return_period_years, 4),
+          r.p_50_years === null ? "–" : `${fmt(100 * r.p_50_years, 3)} %`])));
+    }
+    // The campaign in numbers.
+    const st = data.status || {}, j = st.jobs || {}, tm = st.timing || {};
+    const curves = (data.ida && data.ida.curves) || [];
+    const idaDesigns = new Set(curves.map((c) => c.design)).size, idaRecords = new Set(curves.map((c) => c.record)).size;
+    const idaLevels = new Set(curves.flatMap((c) => c.sa)).size;
+    const fits = (fr.fits || []), fitted = fits.filter((f) => f.median_sa !== null).length;
+    const nrec = data.spectra && data.spectra.records ? data.spectra.records.length : 0;
+    const rows = [
+      ["records", String(nrec)],
+      ["design points of the campaign", String(DESIGN_POINTS.length)],
+      ["jobs", `${j.done || 0} done, ${j.failed || 0} failed, ${(j.pending || 0) + (j.leased || 0)} not finished, of ${j.total || 0}`],
+      ["first natural period T1", `${fmt(data.campaign.t1_s, 4)} s`],
+      ["IDA", curves.length ? `${idaDesigns} design(s) × ${idaRecords} record(s) × ${idaLevels} ${IM.label} level(s)` : "not run"],
+      ["fragility fits", fits.length ? `${fitted} of ${fits.length} (design, threshold) pairs fitted` : "not run"],
+      ["worker CPU", `${fmt(tm.worker_cpu_s, 3)} s for ${tm.results || 0} results`],
+    ];
+    sec.append(el("h3", {}, "The campaign in numbers"), table(["", ""], rows));
+    // Every warning.
+    const w = data.warnings || {};
+    const lines = [...(w.sanity || []).map((x) => "Sanity: " + x), ...(w.units || []).map((x) => "Units: " + x), ...WARNINGS];
+    if ((st.failures || []).length) lines.push(`${st.failures.length} job(s) failed (see Progress, workers, failures and timings).`);
+    if (data.demands && data.demands.missing) lines.push("Demands partly missing: " + data.demands.missing + ".");
+    sec.append(el("h3", {}, `Warnings (${lines.length + banners.length})`));
+    for (const b of banners) sec.append(b);
+    if (lines.length) {
+      const ul = el("ul", { id: "warnings" });
+      for (const l of lines) ul.append(el("li", {}, l));
+      sec.append(ul);
+    } else if (!banners.length) sec.append(el("p", { id: "warnings" }, "None."));
+    if (skipped.length) {
+      const ul = el("ul", { id: "not-shown" });
+      for (const [key, why] of skipped) ul.append(el("li", {}, `${TITLES[key] || key}: ${why}.`));
+      sec.append(el("h3", {}, "Not in this report"), ul);
+    }
+    return sec;
+  }
+
   function render(data) {
     const root = document.getElementById("vida");
     root.replaceChildren();
     document.getElementById("title").textContent = `vida — ${data.campaign.name}`;
     if (data.campaign.im) IM = data.campaign.im;
-    const banner = energyBanner(data.demands);
-    if (banner) root.append(banner);
-    const vbanner = validationBanner(data.validation);
-    if (vbanner) root.append(vbanner);
-    const cbanner = choiceBanner(data.fragility);
-    if (cbanner) root.append(cbanner);
-    const s = section("status", "Progress, workers, failures and timings");
-    s.append(statusBlock(data.status));
-    root.append(s);
+    DESIGN_POINTS = data.design && data.design.points ? data.design.points : [];
+    const seen = new Map();
+    for (const c of (data.ida && data.ida.curves) || []) seen.set(`${c.gap}/${c.cor}`, { design: c.design, gap: c.gap, cor: c.cor });
+    IDA_DESIGNS = [...seen.values()];
+    FRAGILITY = data.fragility || null;
+    WARNINGS = [];
+    const banners = [energyBanner(data.demands), validationBanner(data.validation), choiceBanner(data.fragility)].filter((b) => b);
     const builders = [["design", design], ["demands", demands], ["validation", validation], ["surfaces", surfaces], ["fronts", fronts], ["ida", ida], ["fragility", fragility],
       ["spectra", spectra], ["waves", waves], ["bifurcation", bifurcation]];
+    // The summary goes first but is written last: it lists what the figures warned about.
+    const top = el("div");
+    root.append(top);
+    PAGE = root;
+    const skipped = [];
     for (const [key, f] of builders) {
       try {
-        root.append(f(data[key]));
+        const sec = f(data[key] || { empty: "no data" });
+        if (!sec) {
+          // No empty sections: the summary says what is left out and why.
+          const drawn = document.getElementById("sec-" + key);
+          if (drawn) drawn.remove();
+          skipped.push([key, (data[key] && data[key].empty) || "no data"]);
+        }
       } catch (e) {
-        const sec = section(key, key);
+        const sec = document.getElementById("sec-" + key) || section(key, TITLES[key] || key);
         sec.append(el("p", { class: "error" }, "This section could not be drawn: " + e));
-        root.append(sec);
         console.error(e);
       }
     }
-    root.append(campaign(data.campaign));
+    const s = section("status", "Progress, workers, failures and timings");
+    s.append(statusBlock(data.status));
+    campaign(data.campaign);
+    PAGE = null;
+    top.replaceWith(summary(data, skipped, banners));
   }
 
   function live() {

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <map>
+#include <sstream>
 
 #include "config/campaign_config.h"
 #include "engine/model/structure.h"
@@ -14,6 +16,8 @@
 #include "engine/waves/frf.h"
 #include "proto/model_json.h"
 #include "proto/peer_text.h"
+#include "scheduler/sanity.h"
+#include "store/config_history.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
 #include "store/store.h"
@@ -263,23 +267,30 @@ Expected<json> Surfaces(store::Store& st) {
       return std::pair(a.gap_m, a.cor) < std::pair(b.gap_m, b.cor);
     });
     std::vector<double> gaps, cors;
-    std::map<std::pair<double, double>, std::pair<double, double>> val;
+    std::map<std::pair<double, double>, store::ParetoGridRow> val;
     for (const store::ParetoGridRow& r : at) {
       const double g = r.gap_m, c = r.cor;
       if (gaps.empty() || gaps.back() != g) gaps.push_back(g);
       if (std::find(cors.begin(), cors.end(), c) == cors.end()) cors.push_back(c);
-      val[{g, c}] = {r.o1, r.o2};
+      val[{g, c}] = r;
     }
     std::sort(cors.begin(), cors.end());
-    json o1 = json::array(), o2 = json::array();  // rows: COR, columns: gap
+    // Rows: COR, columns: gap; the means and the Kriging standard deviations (sqrt of the
+    // predictions' variances, in the outputs' units).
+    json o1 = json::array(), o2 = json::array(), o1_sd = json::array(), o2_sd = json::array();
     for (double c : cors) {
-      json a = json::array(), b = json::array();
+      json a = json::array(), b = json::array(), sa_ = json::array(), sb = json::array();
       for (double g : gaps) {
-        a.push_back(val[{g, c}].first);
-        b.push_back(val[{g, c}].second);
+        const store::ParetoGridRow& v = val[{g, c}];
+        a.push_back(v.o1);
+        b.push_back(v.o2);
+        sa_.push_back(std::sqrt(std::max(0.0, v.o1_var)));
+        sb.push_back(std::sqrt(std::max(0.0, v.o2_var)));
       }
       o1.push_back(a);
       o2.push_back(b);
+      o1_sd.push_back(sa_);
+      o2_sd.push_back(sb);
     }
     // The per-Sa front nearest this level (within half a grid step), by rank.
     std::vector<store::ParetoFrontRow> near;
@@ -290,8 +301,14 @@ Expected<json> Surfaces(store::Store& st) {
                      [](const auto& a, const auto& b) { return a.rank < b.rank; });
     json front = json::array();
     for (const store::ParetoFrontRow& r : near) front.push_back({r.gap_m, r.cor, r.o1, r.o2});
-    out["levels"].push_back(
-        {{"sa", sa}, {"gap", gaps}, {"cor", cors}, {"o1", o1}, {"o2", o2}, {"pareto", front}});
+    out["levels"].push_back({{"sa", sa},
+                             {"gap", gaps},
+                             {"cor", cors},
+                             {"o1", o1},
+                             {"o2", o2},
+                             {"o1_sd", o1_sd},
+                             {"o2_sd", o2_sd},
+                             {"pareto", front}});
   }
   return out;
 }
@@ -402,8 +419,19 @@ Expected<json> Fronts(store::Store& st) {
   if (!direct) return Error{direct.error()};
   auto checks = store::FrontChecks(st);
   if (!checks) return Error{checks.error()};
+  // The cloud of every prediction of the grid (the paper's Fig. 9), at most ~20,000 of them
+  // (every k-th grid point beyond).
+  auto grid = store::ParetoGrid(st);
+  if (!grid) return Error{grid.error()};
+  json cloud = {{"o1", json::array()}, {"o2", json::array()}};
+  const size_t stride = std::max<size_t>(1, grid->size() / 20000 + 1);
+  for (size_t i = 0; i < grid->size(); i += stride) {
+    cloud["o1"].push_back((*grid)[i].o1);
+    cloud["o2"].push_back((*grid)[i].o2);
+  }
   json out = {{"fronts", FrontList(*rows)},
               {"direct", FrontList({direct->begin(), direct->end()})},
+              {"cloud", cloud},
               {"checks", json::array()}};
   for (const store::FrontCheckRow& c : *checks)
     out["checks"].push_back({{"sa_level", OrNull(c.sa_level)},
@@ -425,16 +453,34 @@ Expected<json> Ida(store::Store& st, int window, const std::string& edp,
   auto rows = store::IdaCurves(st);
   if (!rows) return Error{rows.error()};
   const EdpUnit unit = UnitOf(edp);
+  // Each record as a reader knows it: its event, year and magnitude, then the file.
+  auto recs = store::Records(st);
+  if (!recs) return Error{recs.error()};
+  std::map<std::string, std::string> label;
+  for (const store::RecordRow& r : *recs) {
+    std::string l;
+    if (r.event) l = *r.event;
+    if (r.event_year) l += (l.empty() ? "" : " ") + std::to_string(*r.event_year);
+    if (r.magnitude) {
+      char m[16];
+      std::snprintf(m, sizeof m, "M%.1f", *r.magnitude);
+      l += (l.empty() ? "" : " ") + std::string(m);
+    }
+    if (r.station) l += (l.empty() ? "" : ", ") + *r.station;
+    label[r.hash] = l.empty() ? r.name : l + " (" + r.name + ")";
+  }
   std::map<std::pair<long, std::string>, json> curves;
   long missing = 0;
   for (const store::IdaPoint& r : *rows) {
     const std::string record = r.record.value_or(r.record_hash);
     json& c = curves[{r.design, record}];
+    const auto l = label.find(r.record_hash);
     if (c.is_null())
       c = {{"design", r.design},
            {"gap", r.gap_m},
            {"cor", r.cor},
            {"record", record},
+           {"label", l == label.end() ? record : l->second},
            {"sa", json::array()},
            {"n_imp", json::array()},
            {"max_abs_disp", json::array()},
@@ -446,8 +492,9 @@ Expected<json> Ida(store::Store& st, int window, const std::string& edp,
     c["edp"].push_back(v ? json(*v * unit.scale) : json(nullptr));
     if (!v) ++missing;
   }
-  json out = {
-      {"curves", json::array()}, {"window", window}, {"edp", {{"name", edp}, {"unit", unit.unit}}}};
+  json out = {{"curves", json::array()},
+              {"window", window},
+              {"edp", {{"name", edp}, {"unit", unit.unit}, {"scale", unit.scale}}}};
   for (auto& [k, c] : curves) out["curves"].push_back(std::move(c));
   if (curves.empty())
     out["empty"] = "no IDA results: the ida stage has not run";
@@ -489,7 +536,9 @@ Expected<json> Fragility(store::Store& st, const std::string& edp) {
                            {"used", f.used},
                            {"censored", f.censored},
                            {"median_lo", OrNull(f.median_lo)},
-                           {"median_hi", OrNull(f.median_hi)}});
+                           {"median_hi", OrNull(f.median_hi)},
+                           {"beta_lo", OrNull(f.beta_lo)},
+                           {"beta_hi", OrNull(f.beta_hi)}});
   }
   std::map<long, json> surf;
   for (const store::FragilitySurfaceRow& r : *surface) {
@@ -571,13 +620,10 @@ Expected<json> Spectra(store::Store& st, const std::string& config_text,
   out["periods"] = periods;
   out["records"] = recs;
   out["t1"] = t1;
-  // The target, when the campaign synthesised its records to one.
-  auto spec = config::ParseCampaign(config_text, config_path);
-  std::optional<motion::NtcParameters> ntc;
-  if (spec && spec->records.target)
-    ntc = spec->records.target;
-  else if (spec && spec->records.synthetic)
-    ntc = spec->records.synthetic->target;
+  // The target the records were selected for or synthesised to (from the config's text alone:
+  // the record files need not be where the config said).
+  auto target_of = config::TargetFromText(config_text, config_path);
+  const std::optional<motion::NtcParameters> ntc = target_of ? *target_of : std::nullopt;
   if (ntc) {
     if (auto target = motion::TargetSpectrum::Ntc(*ntc); target) {
       std::vector<double> t;
@@ -599,8 +645,9 @@ json Waves(const std::string& model_json) {
   auto s = model::Structure::Build(*spec);
   if (!s) return {{"empty", "the campaign's model cannot be built: " + s.error()}};
   const waves::PipeCell cell = waves::CellOf(*spec, *s);
+  // To 100 Hz, as the paper's Figs. 3 and 4.
   std::vector<double> f;
-  for (int i = 1; i <= 600; ++i) f.push_back(0.1 * i);
+  for (int i = 1; i <= 1000; ++i) f.push_back(0.1 * i);
   json rigid = json::object(), flex1 = json::object(), flex2 = json::object();
   for (double zeta : {0.0, 0.01, 0.05}) {
     json a = json::array(), b = json::array(), c = json::array();
@@ -620,11 +667,11 @@ json Waves(const std::string& model_json) {
   out["ppr_r"] = rigid;
   out["ppr_f1"] = flex1;
   out["ppr_f2"] = flex2;
-  out["ppr_r_edges"] = waves::RigidBandEdges(cell, 60.0, 0.01);
+  out["ppr_r_edges"] = waves::RigidBandEdges(cell, 100.0, 0.01);
   if (cell.k_support > 0 && cell.m_support > 0)
-    out["ppr_f_edges"] = waves::FlexibleBandEdges(cell, 60.0, 0.01);
+    out["ppr_f_edges"] = waves::FlexibleBandEdges(cell, 100.0, 0.01);
   std::vector<double> ff;
-  for (int i = 1; i <= 300; ++i) ff.push_back(0.2 * i);
+  for (int i = 1; i <= 500; ++i) ff.push_back(0.2 * i);
   waves::FrfOptions fo;  // 40 spans, rigid supports, zeta 0.01
   out["frf"] = {
       {"f_hz", ff}, {"db", waves::Frf(cell, ff, fo)}, {"spans", fo.spans}, {"zeta", fo.zeta}};
@@ -689,10 +736,24 @@ Expected<nlohmann::json> BuildReport(const std::string& db_path, const ReportOpt
                          {"periods_s", im->periods}};
   int window = 3;
   std::string edp = "n_imp";
+  config::StagesSpec limits;  // the sanity limits (stages.checks), their defaults without
   if (auto stages = config::StagesFromText(c.config_text, c.config_path); stages) {
     window = stages->window;
     if (stages->fragility) edp = stages->edp;
+    limits = *stages;
   }
+  // Every warning the page states at its top: the sanity limits (scheduler/sanity.h) and the
+  // unit warnings of the latest run's config (config/unit_sanity.h).
+  auto sanity = scheduler::SanityWarnings(st, limits);
+  if (!sanity) return Error{sanity.error()};
+  json units = json::array();
+  auto history = store::ConfigHistory(st);
+  if (!history) return Error{history.error()};
+  if (!history->empty() && history->back().warnings) {
+    std::stringstream lines(*history->back().warnings);
+    for (std::string l; std::getline(lines, l);) units.push_back(l);
+  }
+  r["warnings"] = {{"sanity", *sanity}, {"units", units}};
   const std::pair<const char*, Expected<json>> sections[] = {
       {"status", Status(st)},
       {"design", Design(st)},

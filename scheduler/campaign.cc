@@ -317,8 +317,17 @@ Expected<PreparedCampaign> Prepare(const config::CampaignSpec& spec) {
   return c;
 }
 
+DesignLevels LevelsOf(bool decimal) {
+  return decimal ? DesignLevels::kDecimal : DesignLevels::kAsComputed;
+}
+
+double StoredLevel(double v, DesignLevels levels) {
+  return levels == DesignLevels::kDecimal ? design::DecimalLevel(v) : v;
+}
+
 void ForEachJobChunk(const PreparedCampaign& c, size_t chunk,
-                     const std::function<void(std::vector<store::JobRow>&)>& sink) {
+                     const std::function<void(std::vector<store::JobRow>&)>& sink,
+                     DesignLevels levels) {
   std::vector<store::JobRow> buf;
   buf.reserve(chunk);
   auto push = [&](store::JobRow j) {
@@ -369,10 +378,10 @@ void ForEachJobChunk(const PreparedCampaign& c, size_t chunk,
         j.design_point = static_cast<long>(p);
         j.point_kind = pt.kind;
         j.record_hash = r.row.hash;
-        j.gap_m = pt.gap;
-        j.cor = pt.cor;
-        j.sa_g = pt.sa;
-        j.scale_factor = ScaleTo(r.row, pt.sa);
+        j.gap_m = StoredLevel(pt.gap, levels);
+        j.cor = StoredLevel(pt.cor, levels);
+        j.sa_g = StoredLevel(pt.sa, levels);
+        j.scale_factor = ScaleTo(r.row, j.sa_g);
         if (r.row.im) j.im = j.scale_factor * *r.row.im;
         j.id = SimulationJobId(common, j, c.row);
         push(std::move(j));
@@ -514,17 +523,22 @@ Expected<long> Install(store::Store& st, const PreparedCampaign& c) {
   auto cache = st.CacheKiB();
   if (!cache) return Error{cache.error()};
   if (auto r = st.SetCacheKiB(std::max(*cache, kExpansionCacheKiB)); !r) return Error{r.error()};
-  ForEachJobChunk(c, 10000, [&](std::vector<store::JobRow>& jobs) {
-    if (!error.empty()) return;
-    auto n = st.InsertJobs(jobs);
-    if (!n) {
-      error = n.error();
-      return;
-    }
-    added += *n;
-    if (++chunks % 10 == 0)
-      if (auto f = st.Flush(); !f) error = f.error();
-  });
+  auto decimal = st.DecimalDesignLevels();
+  if (!decimal) return Error{decimal.error()};
+  ForEachJobChunk(
+      c, 10000,
+      [&](std::vector<store::JobRow>& jobs) {
+        if (!error.empty()) return;
+        auto n = st.InsertJobs(jobs);
+        if (!n) {
+          error = n.error();
+          return;
+        }
+        added += *n;
+        if (++chunks % 10 == 0)
+          if (auto f = st.Flush(); !f) error = f.error();
+      },
+      LevelsOf(*decimal));
   if (auto r = st.SetCacheKiB(*cache); !r && error.empty()) error = r.error();
   if (!error.empty()) return Error{error};
   if (auto f = st.Flush(); !f) return Error{f.error()};

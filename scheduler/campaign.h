@@ -105,9 +105,20 @@ class JobInserter {
 // A stored job as the message a worker runs (benchmark options left at their defaults).
 proto::Job JobMessage(const store::JobRow& job);
 
+// How a campaign's generated design levels (gap, COR and Sa of a CCD, a grid's range, the IDA's
+// levels, the simulated fronts' grid) enter its jobs and their ids: kDecimal, as the decimal
+// each stands for (design::DecimalLevel), in a campaign this vida creates; kAsComputed, the
+// arithmetic's double, in one created before (store::Store::DecimalDesignLevels), so that a
+// resumed campaign finds its jobs under the ids they have.
+enum class DesignLevels { kDecimal, kAsComputed };
+DesignLevels LevelsOf(bool decimal);
+// `v` as the jobs of a campaign with `levels` store it.
+double StoredLevel(double v, DesignLevels levels);
+
 // Calls `sink` with the campaign's jobs in chunks (streamed: 100k jobs never sit in memory).
 void ForEachJobChunk(const PreparedCampaign& c, size_t chunk,
-                     const std::function<void(std::vector<store::JobRow>&)>& sink);
+                     const std::function<void(std::vector<store::JobRow>&)>& sink,
+                     DesignLevels levels = DesignLevels::kDecimal);
 
 // A campaign's identity: everything that changes a result, and nothing that does not. In it:
 // the engine version, the model (bumper v_min included), the integrator options (impact law,

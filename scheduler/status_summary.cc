@@ -1,12 +1,16 @@
 #include "scheduler/status_summary.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
 #include <sstream>
 
+#include "config/campaign_config.h"
+#include "config/job_estimate.h"
 #include "proto/peer_text.h"
+#include "scheduler/sanity.h"
 #include "store/config_history.h"
 #include "store/reads.h"
 #include "store/stage_tables.h"
@@ -43,6 +47,92 @@ nlohmann::json ImpactLawOf(const store::CampaignRow& c) {
   const nlohmann::json j = nlohmann::json::parse(c.integrator_json, nullptr, false);
   if (!j.is_object() || !j.contains("impact_law") || !j["impact_law"].is_string()) return nullptr;
   return j["impact_law"];
+}
+
+// The jobs of each stage, stored and still to come, and the pipeline's ETA: "stages" (in the
+// order they began, then those the config still has to plan), "running" (the stages with jobs
+// pending or running) and "pipeline" {jobs, finished, bound, rate_jobs_per_s, eta_s}. A stage
+// the config names but has not planned yet counts with its jobs from the config (config/
+// job_estimate.h; "bound" when that is an upper bound: designs picked from the front,
+// hunt-and-fill, refinement). The rate is the results so far over the time they took; the ETA
+// is null until two results arrived at different times, 0 once every job finished.
+Expected<nlohmann::json> StagesSummary(store::Store& st, const config::StagesSpec* spec,
+                                       const store::ResultTotals& totals) {
+  auto counts = store::StageCounts(st);
+  if (!counts) return Error{counts.error()};
+  auto recs = store::Records(st);
+  if (!recs) return Error{recs.error()};
+  config::JobEstimate e;
+  if (spec) config::EstimateStageJobs(*spec, static_cast<long>(recs->size()), &e);
+  struct Expect {
+    const char* stage;
+    long jobs;
+    bool bound;
+  };
+  const Expect expected[] = {{"campaign", e.refinement, e.refinement > 0},
+                             {"validation", e.validation, false},
+                             {"direct", e.direct, false},
+                             {"ida", e.ida, e.ida_bound}};
+  nlohmann::json stages = nlohmann::json::array(), running = nlohmann::json::array();
+  long jobs = 0, finished = 0;
+  bool bound = false;
+  auto stored = [&](const std::string& name) -> const store::StageCount* {
+    for (const store::StageCount& c : *counts)
+      if (c.stage == name) return &c;
+    return nullptr;
+  };
+  for (const store::StageCount& c : *counts) {
+    long more = 0;  // jobs the config may still add to the stage
+    bool stage_bound = false;
+    for (const Expect& x : expected)
+      if (c.stage == x.stage) {
+        // The campaign's refinement adds up to its budget beyond the design; the other stages'
+        // counts are their whole.
+        more = c.stage == "campaign" ? x.jobs : std::max(0L, x.jobs - c.total);
+        stage_bound = x.bound && more > 0;
+      }
+    stages.push_back({{"stage", c.stage},
+                      {"total", c.total},
+                      {"pending", c.pending},
+                      {"leased", c.leased},
+                      {"done", c.done},
+                      {"failed", c.failed},
+                      {"to_plan", more},
+                      {"to_plan_bound", stage_bound}});
+    if (c.pending + c.leased > 0) running.push_back(c.stage);
+    jobs += c.total + more;
+    finished += c.done + c.failed;
+    bound = bound || stage_bound;
+  }
+  for (const Expect& x : expected) {
+    if (x.jobs == 0 || stored(x.stage) != nullptr || std::string(x.stage) == "campaign") continue;
+    stages.push_back({{"stage", x.stage},
+                      {"total", 0},
+                      {"pending", 0},
+                      {"leased", 0},
+                      {"done", 0},
+                      {"failed", 0},
+                      {"to_plan", x.jobs},
+                      {"to_plan_bound", x.bound}});
+    jobs += x.jobs;
+    bound = bound || x.bound;
+  }
+  nlohmann::json rate = nullptr, eta = nullptr;
+  if (totals.results > 1 && totals.first_received_s && totals.last_received_s &&
+      *totals.last_received_s > *totals.first_received_s) {
+    const double r = (totals.results - 1) / (*totals.last_received_s - *totals.first_received_s);
+    rate = r;
+    eta = (jobs - finished) / r;
+  }
+  if (jobs == finished) eta = 0.0;
+  return nlohmann::json{{"stages", stages},
+                        {"running", running},
+                        {"pipeline",
+                         {{"jobs", jobs},
+                          {"finished", finished},
+                          {"bound", bound},
+                          {"rate_jobs_per_s", rate},
+                          {"eta_s", eta}}}};
 }
 
 }  // namespace
@@ -140,6 +230,14 @@ Expected<nlohmann::json> StatusSummary(store::Store& st) {
          {"gap_m", f.gap_m},
          {"cor", f.cor},
          {"sa_g", f.sa_g}});
+  // The config's stages (a config this vida cannot read: no stages to come, default limits).
+  auto spec = config::StagesFromText((*camp)->config_text, (*camp)->config_path);
+  auto stages = StagesSummary(st, spec ? &*spec : nullptr, *totals);
+  if (!stages) return Error{stages.error()};
+  for (const char* k : {"stages", "running", "pipeline"}) j[k] = (*stages)[k];
+  auto sanity = SanityWarnings(st, spec ? *spec : config::StagesSpec{});
+  if (!sanity) return Error{sanity.error()};
+  j["sanity"] = *sanity;
   // Results checked, not trusted: the quarantined workers and the verifications by outcome.
   auto trust = store::ReadTrust(st);
   if (!trust) return Error{trust.error()};

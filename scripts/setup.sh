@@ -21,6 +21,7 @@ packages=(
   libssl-dev               # proto: SHA-256 content hashes
   libcpp-httplib-dev       # cli: the live status page
   pybind11-dev python3-dev python3-numpy python3-pandas   # the Python module
+  python3-matplotlib       # python3 -m vida.figures: the report's figures as PDF, SVG or PNG
 )
 if [ "$tests" -eq 1 ]; then
   packages+=(

@@ -118,6 +118,12 @@ Expected<long> PlanDirectFront(store::Store& st, const config::StagesSpec& s) {
   const store::DesignBox& b = **box;
   const int ng = s.direct_grid[0], nc = s.direct_grid[1], ns = s.direct_grid[2];
   const std::string prefix = scheduler::JobIdPrefix(**camp);
+  auto decimal = st.DecimalDesignLevels();
+  if (!decimal) return Error{decimal.error()};
+  const scheduler::DesignLevels stored = scheduler::LevelsOf(*decimal);
+  auto along = [stored](double lo, double hi, int i, int n) {
+    return scheduler::StoredLevel(Along(lo, hi, i, n), stored);
+  };
   scheduler::JobInserter jobs(st);
   for (int i = 0; i < ng; ++i)
     for (int j = 0; j < nc; ++j)
@@ -125,8 +131,8 @@ Expected<long> PlanDirectFront(store::Store& st, const config::StagesSpec& s) {
         for (const store::RecordRow& rec : *recs)
           jobs.Add(scheduler::StageJob(
               prefix, **camp, kStage, (static_cast<long>(i) * nc + j) * ns + k, "direct", rec,
-              Along(b.gap_lo, b.gap_hi, i, ng), Along(b.cor_lo, b.cor_hi, j, nc),
-              Along(b.sa_lo, b.sa_hi, k, ns)));
+              along(b.gap_lo, b.gap_hi, i, ng), along(b.cor_lo, b.cor_hi, j, nc),
+              along(b.sa_lo, b.sa_hi, k, ns)));
   auto added = jobs.Finish();
   if (!added) return added;
   if (auto f = st.Flush(); !f) return Error{f.error()};

@@ -127,6 +127,9 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
   scheduler::JobInserter jobs(st);
   const std::string prefix = scheduler::JobIdPrefix(**camp);
   const std::string edp = s.fragility ? s.edp : "n_imp";
+  auto decimal = st.DecimalDesignLevels();
+  if (!decimal) return Error{decimal.error()};
+  const scheduler::DesignLevels stored = scheduler::LevelsOf(*decimal);
   for (size_t d = 0; d < designs.size(); ++d) {
     for (const store::RecordRow& rec : *chosen) {
       // A fixed grid; or hunt-and-fill: one more run per record and round.
@@ -142,7 +145,7 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
       for (double level : levels)
         jobs.Add(scheduler::StageJob(prefix, **camp, "ida", static_cast<long>(d),
                                      s.hunt_fill ? "hunt_fill" : "ida", rec, designs[d].first,
-                                     designs[d].second, level));
+                                     designs[d].second, scheduler::StoredLevel(level, stored)));
     }
   }
   auto added = jobs.Finish();

@@ -11,11 +11,27 @@
 #include "stages/refinement.h"
 #include "stages/surrogate.h"
 #include "stages/validation.h"
+#include "store/reads.h"
 #include "store/stage_tables.h"
 
 namespace vida::stages {
 
 namespace {
+
+// The stages with jobs left unfinished, as the progress line names them ("ida",
+// "campaign+ida"); "" when there are none or only the campaign's.
+Expected<std::string> ResumedStages(store::Store& st) {
+  auto counts = store::StageCounts(st);
+  if (!counts) return Error{counts.error()};
+  std::string names;
+  bool other = false;
+  for (const store::StageCount& c : *counts) {
+    if (c.pending + c.leased == 0) continue;
+    names += (names.empty() ? "" : "+") + c.stage;
+    other = other || c.stage != "campaign";
+  }
+  return other ? names : std::string();
+}
 
 // One run of a plan: the store, the config's stages, the queue and the hooks it works with.
 class Driver {
@@ -50,6 +66,7 @@ Status Driver::RunQueue(const Step& step, StoredState* out) {
   VIDA_CHECK(queue_ != nullptr, "a plan that runs the queue needs one");
   if (hooks_.begin && !step.progress.empty()) {
     scheduler::Progress at;
+    std::string label = step.progress;
     if (step.stage == Stage::kCampaign) {
       // The campaign's line counts the jobs this run has to do: a resumed or grown campaign's
       // stored results are not this run's progress.
@@ -57,10 +74,14 @@ Status Driver::RunQueue(const Step& step, StoredState* out) {
       if (!c) return Error{c.error()};
       at.done = c->done;
       at.failed = c->failed;
+      // A resumed pipeline runs first the jobs any stage left: the line names their stages.
+      auto stages = ResumedStages(st_);
+      if (!stages) return Error{stages.error()};
+      if (!stages->empty()) label = *stages;
     } else {
       at = queue_->progress();
     }
-    hooks_.begin(step.progress, at);
+    hooks_.begin(label, at);
   }
   const Status r = queue_->Run(step.final);
   if (hooks_.end) hooks_.end();

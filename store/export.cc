@@ -13,6 +13,7 @@
 #include <sstream>
 #include <utility>
 
+#include "store/rows.h"
 #include "store/stage_tables.h"
 
 namespace vida::store {
@@ -49,6 +50,8 @@ constexpr Unit kUnits[] = {
     {"cpu_s", "s", "s"},
     {"dt_s", "s", "s"},
     {"duration_s", "s", "s"},
+    {"pga_g", "g", "g"},
+    {"sa_period_g", "g", "g"},
     {"annual_rate", "1/year", "per_year"},
     {"rate_lo", "1/year", "per_year"},
     {"rate_hi", "1/year", "per_year"},
@@ -109,6 +112,35 @@ Expected<std::string> Sql(Store& st, ExportKind what) {
       return std::string(
           "SELECT r.*, c.gap, c.cor, c.chosen FROM risk r"
           " LEFT JOIN design_choice c ON c.design = r.design ORDER BY r.design, r.threshold");
+    case ExportKind::kSurface:
+      for (const char* t : {"fragility_surface", "design_choice"})
+        if (auto n = need(t); !n) return Error{n.error()};
+      return std::string(
+          "SELECT s.design, c.gap, c.cor, s.threshold, s.sa, s.probability, s.observed"
+          " FROM fragility_surface s LEFT JOIN design_choice c ON c.design = s.design"
+          " ORDER BY s.design, s.threshold, s.sa");
+    case ExportKind::kParetoGrid:
+      if (auto n = need("pareto_grid"); !n) return Error{n.error()};
+      return std::string("SELECT * FROM pareto_grid ORDER BY gap, cor, sa");
+    case ExportKind::kRecords: {
+      // Every column but the samples; those of a database that predates some are absent.
+      auto info = Statement::Read(st, "SELECT name FROM pragma_table_info('records')",
+                                  "reading the records' columns");
+      if (!info) return Error{info.error()};
+      auto cols = AllRows(info.value(), [](Statement& r) { return r.Text(0); });
+      if (!cols) return Error{cols.error()};
+      std::string list;
+      for (const std::string& c : *cols)
+        if (c != "samples") list += (list.empty() ? "" : ", ") + c;
+      return "SELECT " + list + " FROM records ORDER BY name, hash";
+    }
+    case ExportKind::kValidation:
+      for (const char* t : {"surrogate_validation_points", "surrogate_validation"})
+        if (auto n = need(t); !n) return Error{n.error()};
+      return std::string(
+          "SELECT p.*, v.transform, v.q2, v.q2_original, v.coverage FROM"
+          " surrogate_validation_points p LEFT JOIN surrogate_validation v ON v.output = p.output"
+          " ORDER BY p.output, p.gap, p.cor, p.sa");
   }
   return Error{"unknown export"};
 }
@@ -120,13 +152,18 @@ Expected<ExportKind> ParseExportKind(const std::string& what) {
       {"results", ExportKind::kResults}, {"design_means", ExportKind::kDesignMeans},
       {"ida", ExportKind::kIda},         {"fragility", ExportKind::kFragility},
       {"fronts", ExportKind::kFronts},   {"risk", ExportKind::kRisk},
+      {"surface", ExportKind::kSurface}, {"pareto_grid", ExportKind::kParetoGrid},
+      {"records", ExportKind::kRecords}, {"validation", ExportKind::kValidation},
   };
   for (const auto& [name, kind] : kKinds)
     if (what == name) return kind;
   return Error{"'" + what + "' is not one of " + ExportKindList()};
 }
 
-std::string ExportKindList() { return "results, design_means, ida, fragility, fronts, risk"; }
+std::string ExportKindList() {
+  return "results, design_means, ida, fragility, fronts, risk, surface, pareto_grid, records, "
+         "validation";
+}
 
 Expected<ExportTable> ReadExport(Store& st, ExportKind what,
                                  const std::optional<std::string>& fragility_edp) {

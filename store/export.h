@@ -1,6 +1,7 @@
 // The tables `vida export` writes and the Python module's DataFrames hold: the results, the
-// design means, the IDA runs, the fragility fits and the Pareto fronts of a campaign database,
-// each as named columns with units. docs/python.md lists the columns.
+// design means, the IDA runs, the fragility fits and surfaces, the Pareto fronts and grid, the
+// records, the validation and the risk of a campaign database, each as named columns with units.
+// docs/python.md lists the columns.
 //
 // Column names carry their unit as a suffix (gap_m, sa_g, e_imp_j, max_impact_speed_ms), as the
 // results table does; a column without a unit (counts, COR, ratios, text) keeps its view name.
@@ -18,11 +19,27 @@
 
 namespace vida::store {
 
-enum class ExportKind { kResults, kDesignMeans, kIda, kFragility, kFronts, kRisk };
+// surface: the fragility surfaces (fragility_surface, with each design's gap and COR);
+// pareto_grid: the surrogate's predictions on the Pareto stage's grid; records: the records'
+// metadata (no samples); validation: the surrogate's out-of-sample points with their output's
+// Q² and coverage.
+enum class ExportKind {
+  kResults,
+  kDesignMeans,
+  kIda,
+  kFragility,
+  kFronts,
+  kRisk,
+  kSurface,
+  kParetoGrid,
+  kRecords,
+  kValidation
+};
 
-// "results" | "design_means" | "ida" | "fragility" | "fronts" | "risk".
+// "results" | "design_means" | "ida" | "fragility" | "fronts" | "risk" | "surface" |
+// "pareto_grid" | "records" | "validation".
 Expected<ExportKind> ParseExportKind(const std::string& what);
-// "results, design_means, ida, fragility, fronts, risk", for messages.
+// "results, design_means, ida, fragility, fronts, risk, ...", for messages.
 std::string ExportKindList();
 
 struct ExportColumn {

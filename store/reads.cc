@@ -182,6 +182,50 @@ Expected<std::vector<StageTotal>> StageTotals(Store& st) {
   });
 }
 
+Expected<std::vector<StageCount>> StageCounts(Store& st) {
+  auto s = Statement::Read(
+      st,
+      "SELECT stage, count(*), sum(status = 'pending'), sum(status = 'leased'),"
+      " sum(status = 'done'), sum(status = 'failed') FROM jobs GROUP BY stage ORDER BY min(seq)",
+      "reading the jobs of each stage");
+  if (!s) return Error{s.error()};
+  return AllRows(s.value(), [](Statement& r) {
+    return StageCount{r.Text(0), r.Int(1), r.Int(2), r.Int(3), r.Int(4), r.Int(5)};
+  });
+}
+
+namespace {
+
+Expected<std::vector<Exceedance>> Above(Store& st, const char* sql, double limit) {
+  auto s = Statement::Read(st, sql, "reading the values above a sanity limit");
+  if (!s) return Error{s.error()};
+  s->Bind(limit);
+  return AllRows(s.value(), [](Statement& r) {
+    return Exceedance{r.Text(0), r.Int(1), r.Real(2), r.OptText(3)};
+  });
+}
+
+}  // namespace
+
+Expected<std::vector<Exceedance>> StressAbove(Store& st, double limit_pa) {
+  if (st.schema_version() < 2) return std::vector<Exceedance>{};
+  // The bare rec.name goes with the row of max(): SQLite's documented aggregate rule.
+  return Above(st,
+               "SELECT j.stage, count(*), max(r.max_bending_stress_pa), rec.name FROM results r"
+               " JOIN jobs j ON j.seq = r.job_seq LEFT JOIN records rec ON rec.hash = j.record_hash"
+               " WHERE r.max_bending_stress_pa > ? GROUP BY j.stage ORDER BY min(j.seq)",
+               limit_pa);
+}
+
+Expected<std::vector<Exceedance>> ScaleAbove(Store& st, double limit) {
+  return Above(st,
+               "SELECT j.stage, count(*), max(j.scale_factor), rec.name FROM jobs j"
+               " LEFT JOIN records rec ON rec.hash = j.record_hash"
+               " WHERE j.kind = 'simulation' AND j.scale_factor > ? GROUP BY j.stage"
+               " ORDER BY min(j.seq)",
+               limit);
+}
+
 Expected<std::vector<WorkerStatus>> Workers(Store& st) {
   // The worker_throughput view (it reads result_totals) when the totals are current; else its
   // columns from the results (a database of an older version may have a table it cannot trust).

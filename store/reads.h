@@ -107,6 +107,28 @@ struct StageTotal {
 // By the arrival of each stage's first result.
 Expected<std::vector<StageTotal>> StageTotals(Store& st);
 
+// The jobs of one stage by status (jobs.stage: campaign, validation, direct, ida).
+struct StageCount {
+  std::string stage;
+  long total = 0, pending = 0, leased = 0, done = 0, failed = 0;
+};
+// In the order each stage's first job was stored (a scan of the jobs: about a second at 10^7).
+Expected<std::vector<StageCount>> StageCounts(Store& st);
+
+// The runs (or jobs) of one stage whose value is above a limit: how many, the largest and the
+// record of the largest (none for a synthetic-free job without one).
+struct Exceedance {
+  std::string stage;
+  long count = 0;
+  double largest = 0;
+  std::optional<std::string> record;
+};
+// Per stage (in the order each began), the results whose max_bending_stress_pa is above
+// `limit_pa`; none in a database of schema version 1 (no stress recorded).
+Expected<std::vector<Exceedance>> StressAbove(Store& st, double limit_pa);
+// Per stage, the simulation jobs whose scale_factor is above `limit`.
+Expected<std::vector<Exceedance>> ScaleAbove(Store& st, double limit);
+
 // A worker with its throughput (the worker_throughput view).
 struct WorkerStatus {
   std::string id, host;

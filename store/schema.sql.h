@@ -282,15 +282,17 @@ inline constexpr const char* kResultsView = R"SQL(CREATE VIEW results_view AS
          (SELECT coalesce(im_unit, 'g') FROM campaign) AS im_unit
   FROM results r JOIN jobs j ON j.seq = r.job_seq LEFT JOIN records rec ON rec.hash = j.record_hash)SQL";
 
-// design_means: the record means of each design point.
+// design_means: the record means of each design point at each of its levels: one row per
+// point of the campaign, validation and simulated-front stages, one per design and level of the
+// IDA. `point` names the point across stages ("campaign/3", "ida/0"): each stage numbers its own.
 inline constexpr const char* kDesignMeansView = R"SQL(CREATE VIEW design_means AS
-  SELECT stage, design_point, point_kind, gap, cor, sa,
+  SELECT stage, design_point, stage || '/' || design_point AS point, point_kind, gap, cor, sa,
          count(*) AS records, avg(o1) AS mean_o1, avg(n_imp) AS mean_n_imp,
          avg(max_abs_disp) AS mean_max_abs_disp, min(n_imp) AS min_n_imp, max(n_imp) AS max_n_imp,
          avg(n_imp_all) AS mean_n_imp_all, avg(n_episodes) AS mean_n_episodes,
          avg(max_bending_stress) AS mean_max_bending_stress,
          avg(max_support_force) AS mean_max_support_force, max(im_unit) AS im_unit
-  FROM results_view GROUP BY stage, design_point)SQL";
+  FROM results_view GROUP BY stage, design_point, gap, cor, sa)SQL";
 
 // ida_curves: the IDA runs of the current designs with every EDP fragility.edp may name. A
 // design is its (gap, COR), never its position in ida_designs: the positions are renumbered

@@ -634,7 +634,19 @@ Expected<bool> Store::CreateCampaign(const CampaignRow& c) {
     else
       b.Null();
   VIDA_STEP(*st, "creating the campaign");
+  auto levels =
+      Prepare("INSERT OR REPLACE INTO meta(key, value) VALUES ('design_levels', 'decimal')");
+  if (!levels) return Error{levels.error()};
+  VIDA_STEP(*levels, "creating the campaign");
   return true;
+}
+
+Expected<bool> Store::DecimalDesignLevels() {
+  auto r = Query(
+      "SELECT (SELECT count(*) FROM campaign), (SELECT count(*) FROM meta WHERE key = "
+      "'design_levels' AND value = 'decimal')");
+  if (!r) return Error{r.error()};
+  return (*r)[0][0] == "0" || (*r)[0][1] != "0";
 }
 
 Expected<bool> Store::PutRecord(const RecordRow& r, const std::vector<double>& samples) {

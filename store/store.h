@@ -154,7 +154,13 @@ class Store {
   Expected<bool> HasTable(const std::string& name);
 
   Expected<std::optional<CampaignRow>> Campaign();
+  // Creates the campaign, marked as storing its generated design levels as decimals.
   Expected<bool> CreateCampaign(const CampaignRow& c);
+  // Whether the campaign's generated design levels are stored as the decimals they stand for
+  // (design::DecimalLevel): true for a campaign this vida created, and for a database without
+  // one yet; false for a campaign created before (meta.design_levels absent), whose levels and
+  // job ids stay as they were computed.
+  Expected<bool> DecimalDesignLevels();
 
   Expected<bool> PutRecord(const RecordRow& r, const std::vector<double>& samples);
   Expected<bool> RecordSamples(const std::string& hash, double* dt, std::vector<double>* samples,

@@ -612,6 +612,45 @@ TEST(CampaignConfig, RecordOptionsDirectlyUnderRecordsOrInTheFormatMap) {
   EXPECT_NE(typo.error().find("units"), std::string::npos) << typo.error();  // did you mean
 }
 
+// `pattern: "*.AT2"` takes ARL360.at2 as well; a record file or folder not found says what the
+// paths are relative to and names --records.
+TEST(CampaignConfig, PatternIgnoresCaseAndAMissingRecordNamesTheRootAndRecordsOption) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("vida-camp-" + std::to_string(::getpid()) + "-folder");
+  fs::create_directories(dir);
+  const std::string at2 =
+      "PEER\nx\nACCELERATION IN UNITS OF G\nNPTS=   4, DT= .01 SEC\n"
+      "0.1 0.2 -0.1 0.05\n";
+  std::ofstream(dir / "ARL360.at2") << at2;
+  std::ofstream(dir / "ARL090.AT2") << at2;
+  std::ofstream(dir / "notes.txt") << "not a record\n";
+  auto c = ParseCampaign(DemoWithRecords("  folder: " + dir.string() + "\n  pattern: \"*.AT2\"\n"),
+                         Source("configs/demo.yaml"));
+  ASSERT_TRUE(c) << c.error();
+  ASSERT_EQ(c->records.files.size(), 2u);
+  EXPECT_EQ(fs::path(c->records.files[0].path).filename(), "ARL090.AT2");
+  EXPECT_EQ(fs::path(c->records.files[1].path).filename(), "ARL360.at2");
+  auto missing = ParseCampaign(DemoWithRecords("  root: records\n  files: [ARL360.at2]\n"),
+                               Source("configs/demo.yaml"));
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().find("records/ARL360.at2: no such file (record paths are relative to "),
+            std::string::npos)
+      << missing.error();
+  EXPECT_NE(missing.error().find("records.root; give --records DIR"), std::string::npos)
+      << missing.error();
+  CampaignOverrides ov;
+  ov.records_root = dir.string();
+  auto found = ParseCampaign(DemoWithRecords("  root: records\n  files: [ARL360.at2]\n"),
+                             Source("configs/demo.yaml"), ov);
+  EXPECT_TRUE(found) << found.error();
+  auto folder = ParseCampaign(DemoWithRecords("  folder: nowhere\n"), Source("configs/demo.yaml"));
+  ASSERT_FALSE(folder);
+  EXPECT_NE(folder.error().find("(record paths are relative to "),
+            std::string::npos)
+      << folder.error();
+  fs::remove_all(dir);
+}
+
 // A gap above 0.5 m, an Sa above 5 g and a record whose PGA in its declared
 // units is above 3 g are warnings naming the key (or file) and the likely mistake; the demo has
 // none.

@@ -50,22 +50,26 @@ Expected<scheduler::PreparedCampaign> PrepareText(const std::string& text) {
   return scheduler::Prepare(*spec);
 }
 
-std::vector<store::JobRow> Jobs(const scheduler::PreparedCampaign& c) {
+std::vector<store::JobRow> Jobs(
+    const scheduler::PreparedCampaign& c,
+    scheduler::DesignLevels levels = scheduler::DesignLevels::kDecimal) {
   std::vector<store::JobRow> out;
   scheduler::ForEachJobChunk(
-      c, 1000, [&](std::vector<store::JobRow>& j) { out.insert(out.end(), j.begin(), j.end()); });
+      c, 1000, [&](std::vector<store::JobRow>& j) { out.insert(out.end(), j.begin(), j.end()); },
+      levels);
   return out;
 }
 
 TEST(IntensityCampaign, DefaultConfigKeepsItsJobIds) {
   // The first jobs of configs/demo.yaml as vida wrote them before the intensity measures (main
   // at 2763712: `vida run configs/demo.yaml`, `SELECT id FROM jobs ORDER BY seq LIMIT 3`). With
-  // `sa_t1` the default, every campaign's ids (and so its stored results) stay valid.
+  // `sa_t1` the default, and the levels as computed in a campaign created before decimal
+  // levels, every campaign's ids (and so its stored results) stay valid.
   auto spec = config::LoadCampaign(std::string(VIDA_SOURCE_DIR) + "/configs/demo.yaml");
   ASSERT_TRUE(spec) << spec.error();
   auto c = scheduler::Prepare(*spec);
   ASSERT_TRUE(c) << c.error();
-  const std::vector<store::JobRow> jobs = Jobs(*c);
+  const std::vector<store::JobRow> jobs = Jobs(*c, scheduler::DesignLevels::kAsComputed);
   ASSERT_EQ(jobs.size(), 60u);
   EXPECT_EQ(jobs[0].id, "06b6fab5f66ba2873a8aefba29252d13");
   EXPECT_EQ(jobs[1].id, "d624b1acb98a8a8c3f22352a3fb6a0a5");
@@ -77,7 +81,63 @@ TEST(IntensityCampaign, DefaultConfigKeepsItsJobIds) {
   text.erase(text.find("intensity: {measure: sa_t1}"), 27);
   auto bare = PrepareText(text);
   ASSERT_TRUE(bare) << bare.error();
-  EXPECT_EQ(Jobs(*bare)[0].id, jobs[0].id);
+  EXPECT_EQ(Jobs(*bare, scheduler::DesignLevels::kAsComputed)[0].id, jobs[0].id);
+}
+
+TEST(IntensityCampaign, DesignLevelsAreTheDecimalsWrittenAndOldCampaignsKeepTheirIds) {
+  // The demo's CCD (gap [0.04, 0.08], COR [0.01, 0.99], Sa [0.6, 3.4]) in a new database: every
+  // level is the decimal it stands for, so an equality finds it.
+  const std::string path =
+      (fs::temp_directory_path() / ("vida-levels-" + std::to_string(::getpid()) + ".db")).string();
+  fs::remove(path);
+  auto c = PrepareText(WithIntensity("intensity: {measure: sa_t1}"));
+  ASSERT_TRUE(c) << c.error();
+  const std::vector<store::JobRow> computed = Jobs(*c, scheduler::DesignLevels::kAsComputed);
+  ASSERT_EQ(computed[0].gap_m, 0.5 * (0.04 + 0.08) - 0.5 * (0.08 - 0.04));
+  ASSERT_NE(computed[0].gap_m, 0.04);  // what the arithmetic gives
+  const auto count = [&](const std::string& where) {
+    std::string e;
+    auto r = testing::RawRows(path, "SELECT count(*) FROM jobs WHERE " + where, &e);
+    EXPECT_EQ(e, "");
+    return r.empty() ? -1 : std::stol(r[0][0]);
+  };
+  {
+    auto st = store::Store::Open(path);
+    ASSERT_TRUE(st) << st.error();
+    auto added = scheduler::Install(**st, *c);
+    ASSERT_TRUE(added) << added.error();
+    EXPECT_EQ(*added, 30);
+    auto decimal = (*st)->DecimalDesignLevels();
+    ASSERT_TRUE(decimal && *decimal);
+  }
+  // 15 points x 2 records: 9 with each extreme gap, 5 Sa levels of 0.6, 2.0 and 3.4 each.
+  EXPECT_EQ(count("gap_m = 0.04"), 10);
+  EXPECT_EQ(count("gap_m = 0.06"), 10);
+  EXPECT_EQ(count("gap_m = 0.08"), 10);
+  EXPECT_EQ(count("cor = 0.5"), 10);
+  EXPECT_EQ(count("sa_g = 0.6") + count("sa_g = 2.0") + count("sa_g = 3.4"), 30);
+  // A campaign created before decimal levels (meta.design_levels absent) keeps its levels as
+  // computed and its ids: resumed, it finds every job it has and adds none.
+  ASSERT_EQ(testing::RawSql(path, "DELETE FROM meta WHERE key = 'design_levels'; DELETE FROM jobs"),
+            "");
+  {
+    auto st = store::Store::Open(path);
+    ASSERT_TRUE(st) << st.error();
+    auto decimal = (*st)->DecimalDesignLevels();
+    ASSERT_TRUE(decimal && !*decimal);
+    auto added = scheduler::Install(**st, *c);
+    ASSERT_TRUE(added) << added.error();
+    EXPECT_EQ(*added, 30);
+    added = scheduler::Install(**st, *c);
+    ASSERT_TRUE(added) << added.error();
+    EXPECT_EQ(*added, 0);
+  }
+  EXPECT_EQ(count("gap_m = 0.04"), 0);
+  std::string e;
+  auto ids = testing::RawRows(path, "SELECT id FROM jobs ORDER BY seq", &e);
+  ASSERT_EQ(ids.size(), computed.size()) << e;
+  for (size_t i = 0; i < ids.size(); ++i) EXPECT_EQ(ids[i][0], computed[i].id) << i;
+  fs::remove(path);
 }
 
 TEST(IntensityCampaign, SaAvgDefaultsToTenPeriodsFromPoint2To3T1) {

@@ -20,3 +20,13 @@ info = vida.model_info(os.path.join(os.environ["VIDA_SOURCE_DIR"], "configs", "d
 assert info["t1_s"] > 0 and len(info["modes"]) > 0
 print("installed vida at", os.path.dirname(vida.__file__), "T1 =", info["t1_s"])
 PY
+# vida-python, installed and in the build tree, runs the module's Python whatever python3 comes
+# first on PATH (here one that cannot import anything).
+shim=$(mktemp -d /tmp/vida-pyshim.XXXXXX)
+trap 'rm -rf "$prefix" "$shim"' EXIT
+printf '#!/bin/sh\necho "not the python vida is built for" >&2\nexit 1\n' > "$shim/python3"
+chmod +x "$shim/python3"
+for launcher in "$prefix/bin/vida-python" "$build/vida-python"; do
+  PATH="$shim:$PATH" "$launcher" -c "import vida, pandas; print('vida-python:', vida.__file__)" \
+    || { echo "$launcher failed with a python3 first on PATH that is not the module's"; exit 1; }
+done

@@ -288,8 +288,51 @@ def test_csv_export_equals_the_dataframe(campaign, what, method, tmp_path):
             np.testing.assert_array_equal(back[col].to_numpy(), df[col].to_numpy())
 
 
-def test_json_export_has_units_and_null_for_missing(campaign):
+def test_design_values_are_the_decimals_written(campaign):
+    # The CCD's levels as written in the config: an equality finds them (in pandas and in SQL).
+    ccd = campaign.results(stage="campaign")
+    assert (ccd.gap_m == 0.04).sum() == 5 * 4 and (ccd.gap_m == 0.08).sum() == 5 * 4
+    assert (ccd.sa_g == 3.4).sum() == 5 * 4 and (ccd.cor == 0.01).sum() == 5 * 4
+    import sqlite3
+    with sqlite3.connect(f"file:{campaign.path}?mode=ro", uri=True) as db:
+        assert db.execute("SELECT count(*) FROM results_view WHERE gap = 0.04").fetchone()[0] == 20
+        # The IDA's design means: one row per design and Sa level, named apart from the CCD's.
+        rows = db.execute("SELECT point, sa, records FROM design_means WHERE stage = 'ida'"
+                          " ORDER BY point, sa").fetchall()
+        ccd_points = {r[0] for r in db.execute(
+            "SELECT point FROM design_means WHERE stage = 'campaign'")}
+    assert len(rows) == 2 * 4 and all(n == 4 for _, _, n in rows), rows
+    assert sorted({sa for _, sa, _ in rows}) == [0.5, 0.5 + 2.5 / 3, 0.5 + 5 / 3, 3.0], rows
+    assert not ({p for p, _, _ in rows} & ccd_points)
+
+
+def test_json_export_is_what_pandas_reads_as_records(campaign):
     p = cli("export", "--db", campaign.path, "--what", "results", "--format", "json")
+    assert p.returncode == 0, p.stderr
+    df = pd.read_json(io.StringIO(p.stdout), orient="records")
+    assert len(df) == len(campaign.results())
+    assert {"gap_m", "cor", "sa_g", "n_imp", "record"} <= set(df.columns)
+    assert sorted(df.gap_m.unique()) == sorted(campaign.results().gap_m.unique())
+
+
+@pytest.mark.parametrize("what", ["surface", "pareto_grid", "records", "validation"])
+def test_export_of_the_other_tables(campaign, what):
+    p = cli("export", "--db", campaign.path, "--what", what, "--format", "json")
+    assert p.returncode == 0, (what, p.stderr)
+    rows = json.loads(p.stdout)
+    assert isinstance(rows, list), what
+    if what == "validation":  # the stage did not run here: no rows, no error
+        assert rows == [], rows[:1]
+        return
+    assert rows, what
+    if what == "records":
+        assert "samples" not in rows[0] and {"name", "dt_s", "pga_g"} <= set(rows[0]), rows[0]
+    if what == "surface":
+        assert {"design", "gap_m", "threshold", "sa_g", "probability"} <= set(rows[0]), rows[0]
+
+
+def test_json_export_has_units_and_null_for_missing(campaign):
+    p = cli("export", "--db", campaign.path, "--what", "results", "--format", "json-table")
     assert p.returncode == 0, p.stderr
     j = json.loads(p.stdout)
     cols = {c["name"]: c["unit"] for c in j["columns"]}

@@ -119,6 +119,38 @@ TEST_F(TempFiles, EsmKeyValueHeaderAndTouchingFields) {
   EXPECT_NEAR(r->accel[1], -2e-7, 1e-20);
 }
 
+TEST_F(TempFiles, DeclaredUnitsThatContradictTheHeaderAreAnErrorNamingBoth) {
+  const std::string peer =
+      Write("c.AT2",
+            "PEER\nx\nACCELERATION TIME SERIES IN UNITS OF G\nNPTS=   3, DT= .01 SEC\n"
+            "1 2 3\n");
+  RecordFormat f;
+  f.units = "m/s2";
+  auto r = ReadRecord(peer, f);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().find(peer + ":3: the config declares units m/s2 but the file's header says "
+                                  "'ACCELERATION TIME SERIES IN UNITS OF G'"),
+            std::string::npos)
+      << r.error();
+  f.units = "g";  // the same units: no fault
+  r = ReadRecord(peer, f);
+  ASSERT_TRUE(r) << r.error();
+  EXPECT_NEAR(r->accel[0], motion::kStandardGravity, 1e-12);
+  const std::string esm = Write("c.ASC",
+                                "EVENT_NAME: TEST\nNDATA: 2\nSAMPLING_INTERVAL_S: 0.01\n"
+                                "UNITS: m/s^2\n1.0\n2.0\n");
+  RecordFormat g;
+  g.units = "g";
+  r = ReadRecord(esm, g);
+  ASSERT_FALSE(r);
+  EXPECT_NE(
+      r.error().find(esm + ":4: the config declares units g but the file's header says m/s^2"),
+      std::string::npos)
+      << r.error();
+  g.units = "m/s2";
+  EXPECT_TRUE(ReadRecord(esm, g));
+}
+
 TEST_F(TempFiles, TextColumnsTimeColumnAndFixedWidth) {
   RecordFormat f;
   f.kind = RecordFormat::Kind::kText;

@@ -235,7 +235,10 @@ TEST(Export, KindsAndUnits) {
   auto bad = store::ParseExportKind("front");
   ASSERT_FALSE(bad);
   EXPECT_EQ(bad.error(),
-            "'front' is not one of results, design_means, ida, fragility, fronts, risk");
+            "'front' is not one of results, design_means, ida, fragility, fronts, risk, surface, "
+            "pareto_grid, records, validation");
+  for (const char* k : {"surface", "pareto_grid", "records", "validation"})
+    EXPECT_TRUE(store::ParseExportKind(k)) << k;
   auto s = store::Store::Open(":memory:");
   ASSERT_TRUE(s) << s.error();
   auto t = store::ReadExport(**s, store::ExportKind::kResults);

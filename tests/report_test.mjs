@@ -85,14 +85,57 @@ async function inspect(target, offline, label) {
         p.querySelectorAll(".main-svg .plot *, .main-svg .subplot *, .main-svg path").length > 0).length,
     };
   }));
+  // The summary comes first; a plot section without data is left out and listed there.
+  const top = await page.evaluate(() => ({
+    first: (document.querySelector("main > section") || {}).id,
+    decision: (document.getElementById("decision") || {}).textContent || "",
+    notShown: (document.getElementById("not-shown") || {}).textContent || "",
+  }));
+  check(top.first === "sec-summary" && /^Decision: /.test(top.decision),
+    `${label}: the first section is ${top.first}, decision '${top.decision}'`);
+  const titles = { design: "Design points", demands: "Demands", validation: "Surrogate validation", surfaces: "Response surfaces",
+    fronts: "Pareto fronts", ida: "IDA curves", fragility: "Fragility", spectra: "Record spectra", waves: "Dispersion and FRF",
+    bifurcation: "Bifurcation diagram" };
   const plotSections = ["design", "demands", "validation", "surfaces", "fronts", "ida", "fragility", "spectra", "waves", "bifurcation"];
   for (const id of plotSections) {
     const s = sections.find((x) => x.id === "sec-" + id);
-    check(!!s, `${label}: section ${id} is missing`);
-    if (!s) continue;
+    if (!s) {
+      check(top.notShown.includes(titles[id] + ": "), `${label}: section ${id} is neither drawn nor listed as not shown`);
+      continue;
+    }
     check(!s.error, `${label}: section ${id}: ${s.error}`);
-    check(s.empty || (s.plots > 0 && s.drawn === s.plots),
-      `${label}: section ${id}: ${s.drawn} of ${s.plots} plots drawn and no 'no data' note`);
+    check(!s.empty && s.plots > 0 && s.drawn === s.plots,
+      `${label}: section ${id}: ${s.drawn} of ${s.plots} plots drawn${s.empty ? ", and a 'no data' note" : ""}`);
+  }
+  // Every figure full width, with a plot area the legend leaves room for, its title and legend
+  // inside it and uncovered (no mode bar), data on it, and log axes labelled with their decades.
+  const figures = await page.evaluate(() => [...document.querySelectorAll("section .plot")].map((p) => {
+    const sec = p.closest("section"), box = p.getBoundingClientRect();
+    const inner = sec.clientWidth - parseFloat(getComputedStyle(sec).paddingLeft) - parseFloat(getComputedStyle(sec).paddingRight);
+    const svg = p.querySelector(".main-svg"), sb = svg ? svg.getBoundingClientRect() : null;
+    const drag = p.querySelector(".nsewdrag"), db = drag ? drag.getBoundingClientRect() : null;
+    const within = (e) => { if (!e || !sb) return true; const b = e.getBoundingClientRect();
+      return b.width === 0 || (b.left >= sb.left - 1 && b.right <= sb.right + 1 && b.top >= sb.top - 1 && b.bottom <= sb.bottom + 1); };
+    const title = (p.layout.title && (p.layout.title.text || p.layout.title)) || "";
+    const values = p.data.reduce((n, t) => n + ["x", "y", "z"].reduce((m, k) => m + (Array.isArray(t[k])
+      ? t[k].flat().filter((v) => v !== null && (typeof v !== "number" || Number.isFinite(v))).length : 0), 0), 0);
+    const logs = ["xaxis", "yaxis"].filter((k) => p.layout[k] && p.layout[k].type === "log").map((k) => {
+      const texts = [...p.querySelectorAll(`.${k[0]}tick text`)].map((t) => t.textContent.replace("\u2212", "-"));
+      return texts.every((t) => t === "" || Number.isFinite(Number(t)) && Number(t) > 0);
+    });
+    return { sec: sec.id, title: String(title).slice(0, 60), width: box.width, inner,
+      plotArea: db ? [db.width / box.width, db.height] : [0, 0], titleIn: within(p.querySelector(".gtitle")),
+      legendIn: within(p.querySelector(".legend")), modebar: !!p.querySelector(".modebar-container .modebar-group"),
+      values, logs };
+  }));
+  for (const f of figures) {
+    const what = `${label}: ${f.sec} '${f.title}'`;
+    check(f.width >= 0.97 * f.inner, `${what}: ${Math.round(f.width)} px wide of the section's ${Math.round(f.inner)}`);
+    check(f.plotArea[0] >= 0.6 && f.plotArea[1] >= 180, `${what}: a plot area of ${JSON.stringify(f.plotArea)} (share of the width, px high)`);
+    check(f.titleIn && f.legendIn, `${what}: the title or legend is clipped`);
+    check(!f.modebar, `${what}: a mode bar over the figure`);
+    check(f.values > 0, `${what}: a blank figure (no values)`);
+    check(f.logs.every((ok) => ok), `${what}: a log axis label without its decade`);
   }
   check(errors.length === 0, `${label}: console errors: ${errors.join(" | ")}`);
   if (offline) check(external.length === 0, `${label}: requests to the network: ${external.join(", ")}`);
@@ -164,14 +207,17 @@ async function checkDemands(page, label, want) {
   if (want.frontCheck) {
     const f = await page.evaluate(() => {
       const sec = document.getElementById("sec-fronts");
-      const p = sec ? sec.querySelector(".plot") : null;
+      const ps = sec ? [...sec.querySelectorAll(".plot")] : [];
       return {
-        dashed: p ? p.data.filter((t) => t.line && t.line.dash === "dash" && t.x.length > 0).length : 0,
-        solid: p ? p.data.filter((t) => !(t.line && t.line.dash)).length : 0,
+        dashed: ps.reduce((n, p) => n + p.data.filter((t) => t.line && t.line.dash === "dash" && t.x.length > 0).length, 0),
+        solid: ps.reduce((n, p) => n + p.data.filter((t) => t.mode === "lines+markers" && !(t.line && t.line.dash)).length, 0),
+        stars: ps.reduce((n, p) => n + p.data.filter((t) => t.name === "IDA designs" && t.x.length > 0).length, 0),
+        cloud: ps.some((p) => p.data.some((t) => /^every prediction/.test(t.name) && t.x.length > 0)),
         rows: sec ? [...sec.querySelectorAll("table tbody tr")].map((r) => [...r.children].map((c) => c.textContent)) : [],
       };
     });
     check(f.dashed > 0 && f.solid > 0, `${label}: fronts: ${f.dashed} simulated and ${f.solid} surrogate traces`);
+    check(f.stars > 0 && f.cloud, `${label}: fronts: IDA designs marked ${f.stars} time(s), prediction cloud ${f.cloud}`);
     check(f.rows.length === f.dashed && f.rows.every((r) => r.length === 6 && /%$/.test(r[4])),
       `${label}: fronts: the check table ${JSON.stringify(f.rows)}`);
     console.log(`${label}: fronts check: ${f.rows.map((r) => r[0] + " " + r[4]).join(", ")}`);
@@ -199,7 +245,11 @@ async function checkDemands(page, label, want) {
   if (want.fragilityCheck) {
     const f = await page.evaluate(() => {
       const plots = [...document.querySelectorAll("#sec-fragility .plot")];
-      const curves = plots.filter((p) => p.data.length && p.data[0].type === "scatter" && p.data[0].mode === "lines");
+      const curves = plots.filter((p) => p.data.length && p.data[0].type === "scatter" && p.data[0].mode === "lines" &&
+        /fragility curves/.test(p.layout.title.text || p.layout.title));
+      const sideBySide = plots.filter((p) => /side by side/.test(p.layout.title.text || p.layout.title));
+      const scale = plots.filter((p) => p.data.length && p.data[0].type === "heatmap").map((p) => p.data[0].colorscale);
+      const lum = (c) => { const h = c.replace("#", ""); return [0, 2, 4].reduce((n, i, k) => n + [0.3, 0.59, 0.11][k] * parseInt(h.slice(i, i + 2), 16), 0); };
       const surfaces = plots.filter((p) => p.data.length && p.data[0].type === "heatmap");
       const bars = plots.filter((p) => p.data.length && p.data[0].type === "bar");
       return {
@@ -209,6 +259,11 @@ async function checkDemands(page, label, want) {
         ranges: curves.map((p) => p.layout.xaxis.range),
         saRange: surfaces.map((p) => [Math.min(...p.data[0].x), Math.max(...p.data[0].x)]),
         intervals: bars.map((p) => !!(p.data[0].error_y && p.data[0].error_y.array.some((v) => v > 0))),
+        sideBySide: sideBySide.map((p) => p.data.length),
+        darkAtOne: scale.every((cs) => Array.isArray(cs) && lum(cs[cs.length - 1][1]) < lum(cs[0][1])),
+        table: document.querySelectorAll("#fragility-table tbody tr").length,
+        fits: document.querySelectorAll("#fragility-table tbody tr").length,
+        thresholdLines: [...document.querySelectorAll("#sec-ida .plot")].map((p) => (p.layout.shapes || []).length),
         overlapNote: !!document.getElementById("choice-overlap") || !!document.getElementById("no-decision"),
         overlapBanner: !!document.getElementById("choice-warning"),
         noDecision: (document.getElementById("no-decision") || {}).textContent || "",
@@ -226,6 +281,10 @@ async function checkDemands(page, label, want) {
     check(f.ranges.every((r, i) => f.saRange[i] && r[0] === f.saRange[i][0] && r[1] === f.saRange[i][1]),
       `${label}: fragility Sa axis ${JSON.stringify(f.ranges)} is not the IDA's ${JSON.stringify(f.saRange)}`);
     check(f.intervals.length === 1 && f.intervals[0], `${label}: the volumes have no interval`);
+    check(f.table > 0, `${label}: no table of fragility medians and β`);
+    check(f.sideBySide.length > 0 && f.sideBySide.every((n) => n > 1), `${label}: the designs side by side: ${JSON.stringify(f.sideBySide)}`);
+    check(f.darkAtOne, `${label}: a fragility surface whose colour scale is not dark at P = 1`);
+    check(f.thresholdLines.length > 0 && f.thresholdLines.every((n) => n > 0), `${label}: IDA plots without threshold lines: ${f.thresholdLines}`);
   }
   if (want.fractiles) {
     const q = await page.evaluate(() => ({
@@ -239,9 +298,11 @@ async function checkDemands(page, label, want) {
       `${label}: spectra: ${q.spectra.length} geometric-mean traces, or one not positive`);
   }
   if (want.missing) {
-    check(got.empty && got.empty.includes(want.missing) && got.titles.length === 0,
-      `${label}: demands should say '${want.missing}' and draw nothing: '${got.empty}', ${got.titles.length} plots`);
-    check(got.idaEmpty && got.idaEmpty.includes(want.missing), `${label}: IDA should say '${want.missing}': '${got.idaEmpty}'`);
+    const notShown = await page.evaluate(() => (document.getElementById("not-shown") || {}).textContent || "");
+    check(got.titles.length === 0 && /Demands: [^.]*/.test(notShown) && notShown.match(/Demands: [^\n]*/)[0].includes(want.missing),
+      `${label}: the summary should say Demands are left out with '${want.missing}': '${notShown}', ${got.titles.length} plots`);
+    check(/IDA curves: /.test(notShown) && notShown.split("IDA curves: ")[1].includes(want.missing),
+      `${label}: the summary should say the IDA curves are left out with '${want.missing}': '${notShown}'`);
   }
   console.log(`${label}: demands ${got.empty ? "'" + got.empty + "'" : got.values.join("/") + " values"}, ` +
     `IDA axis ${JSON.stringify([...new Set(got.idaAxes)])}, banner ${got.banner ? "shown" : "none"}`);

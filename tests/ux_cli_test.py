@@ -156,6 +156,58 @@ def bind(tmp):
     check(status(db)["jobs"]["done"] == 4, "every job is done")
 
 
+def first_hour(tmp):
+    """vida check lists the records; vida status names the stage running, counts each stage and
+    gives the pipeline's ETA; a resumed run names the stage of the jobs it resumes; sanity
+    warnings give the number and its limit; both streams in one file are in order."""
+    checks = "  checks: {max_scale: 1.0, yield_stress: 1.0e6}\n"
+    cfg = config("hour", stages=STAGES + checks)
+    db = os.path.join(tmp, "hour.db")
+    r = vida("check", cfg)
+    lines = [l for l in r.stdout.split("\n") if l.strip().startswith("synthetic-")]
+    check(r.returncode == 0 and len(lines) == 2 and all(" dt 0.005 s, " in l and " PGA " in l and "Sa(T1)" in l
+                                                        for l in lines), "vida check lists each record:\n" + r.stdout)
+    # A scheduler with no worker yet: the campaign runs, the IDA is still to plan (from the config).
+    port = h.free_port()
+    logpath = os.path.join(tmp, "hour-scheduler.log")
+    with open(logpath, "w") as log:
+        sched = subprocess.Popen([h.VIDA, "scheduler", cfg, "--db", db, "--bind", f"tcp://127.0.0.1:{port}"],
+                                 stdout=log, stderr=subprocess.STDOUT)
+        h.wait_for(lambda: "listening on" in open(logpath).read(), 30, "the scheduler to listen")
+        out = vida("status", "--db", db).stdout
+        sched.send_signal(__import__("signal").SIGTERM)
+        h.wait(sched, 30, "the scheduler")
+    check("stage running: campaign" in out and "stages: campaign 0/4 finished; IDA not planned yet (8 jobs)" in out
+          and "pipeline: 0 of 12 jobs finished (0.0 %), ETA n/a" in out, "status before any result:\n" + out)
+    # Both streams to one file: the counts line (stdout) before the warnings logged after it.
+    logpath = os.path.join(tmp, "hour-run.log")
+    with open(logpath, "w") as log:
+        r = subprocess.run([h.VIDA, "run", cfg, "--db", db, "--workers", "2"], stdout=log, stderr=subprocess.STDOUT,
+                           timeout=300)
+    text = open(logpath).read()
+    counts, warn = text.find("12 jobs: 12 done"), text.find("WARNING: ida: records scaled by up to ")
+    check(r.returncode == 0 and 0 <= counts < warn, "stdout and stderr in order in one file:\n" + text[-1500:])
+    check("above stages.checks.max_scale 1: " in text and "bending stress up to " in text and
+          "above the steel's yield 1 MPa (stages.checks.yield_stress)" in text, "sanity warnings:\n" + text[-1500:])
+    out = vida("status", "--db", db).stdout
+    check("stage running: none" in out and "stages: campaign 4/4 finished; IDA 8/8 finished" in out and
+          "pipeline: 12 of 12 jobs finished (100.0 %), every job finished" in out and
+          "WARNING (sanity): ida: records scaled by up to " in out, "status of a finished pipeline:\n" + out)
+    s = status(db)
+    check([x["stage"] for x in s["stages"]] == ["campaign", "ida"] and s["running"] == [] and
+          s["pipeline"]["jobs"] == 12 and s["pipeline"]["eta_s"] == 0 and len(s["sanity"]) >= 2,
+          f"status --json: {s['stages']}, {s['pipeline']}, {s['sanity']}")
+    # The IDA's jobs pending again: the resumed run's first progress line is the IDA's.
+    r = subprocess.run(["sqlite3", db, "DELETE FROM results WHERE job_seq IN (SELECT seq FROM jobs WHERE stage = 'ida');"
+                        " UPDATE jobs SET status = 'pending' WHERE stage = 'ida';"], capture_output=True, text=True)
+    check(r.returncode == 0, "the IDA's results removed: " + r.stderr)
+    check("stage running: ida" in vida("status", "--db", db).stdout.replace("IDA", "ida"), "the IDA is the stage running")
+    r = vida("run", cfg, "--db", db, "--workers", "2")
+    progress = [l for l in r.stdout.split("\n") if " done, " in l and "jobs:" not in l]
+    check(r.returncode == 0 and progress and progress[0].startswith("ida ") and " 8/8 done" in progress[0],
+          "a resumed run names the stage it resumes:\n" + "\n".join(progress))
+
+
 def main():
     tmp = tempfile.mkdtemp(prefix="vida-ux-")
     h.setup(os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2]), tmp)
@@ -163,6 +215,7 @@ def main():
         history_and_latest(tmp)
         unit_warnings(tmp)
         bind(tmp)
+        first_hour(tmp)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     if failures:

@@ -3,10 +3,20 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <random>
 
 namespace vida::design {
+
+double DecimalLevel(double v) {
+  if (!std::isfinite(v) || v == 0) return v;
+  char text[32];
+  std::snprintf(text, sizeof text, "%.12g", v);
+  const double d = std::strtod(text, nullptr);
+  return std::abs(d - v) <= 1e-14 * std::abs(v) ? d : v;
+}
 
 double RotatableAlpha(int factors) { return std::pow(std::pow(2.0, factors), 0.25); }
 

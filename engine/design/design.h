@@ -22,6 +22,12 @@ enum class CcdVariant {
   kInscribed,      // axial points on the bounds, factorial points at +-1/alpha inside
 };
 
+// A generated level as the decimal it stands for: `v` rounded to 12 significant digits when that
+// moves it by arithmetic noise only (at most 1e-14 of it, a few units in the last place), else
+// `v` unchanged. A CCD's 0.5 * (0.04 + 0.08) - 0.5 * (0.08 - 0.04) = 0.03999999999999999 gives
+// 0.04, and 0.1 + 2.9 * 7 / 29 gives 0.8; a value written with 13 or more digits keeps them.
+double DecimalLevel(double v);
+
 // Rotatable alpha for k factors: (2^k)^(1/4).
 double RotatableAlpha(int factors);
 

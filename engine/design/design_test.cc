@@ -41,6 +41,20 @@ TEST(Ccd, CircumscribedAndInscribedUseRotatableAlpha) {
   EXPECT_NEAR(i[0].gap, 1 - 1 / alpha, 1e-12);  // factorial inside
 }
 
+TEST(DecimalLevel, GeneratedLevelsBecomeTheirDecimalAndWrittenDigitsStay) {
+  // The paper CCD's lower gap as the arithmetic gives it.
+  const double gap_lo = 0.5 * (0.04 + 0.08) - 0.5 * (0.08 - 0.04);
+  ASSERT_NE(gap_lo, 0.04);
+  EXPECT_EQ(DecimalLevel(gap_lo), 0.04);
+  EXPECT_EQ(DecimalLevel(0.1 + 0.2), 0.3);
+  EXPECT_EQ(DecimalLevel(0.1 + (3.0 - 0.1) * 3 / 29), 0.4);
+  // A level without a short decimal keeps every digit (12 would move it by 1e-12).
+  const double eleventh = 0.25 + (4.0 - 0.25) * 7 / 11;
+  EXPECT_EQ(DecimalLevel(eleventh), eleventh);
+  for (double written : {0.04, 3.4, 0.0412345678901234, 1e-300, 0.0, -2.5})
+    EXPECT_EQ(DecimalLevel(written), written) << written;
+}
+
 TEST(Grid, CartesianProduct) {
   const auto g = Grid({1, 2}, {0.1, 0.2, 0.3}, {5});
   ASSERT_EQ(g.size(), 6u);
