@@ -204,7 +204,7 @@ def first_hour(tmp):
     check("stage running: ida" in vida("status", "--db", db).stdout.replace("IDA", "ida"), "the IDA is the stage running")
     r = vida("run", cfg, "--db", db, "--workers", "2")
     progress = [l for l in r.stdout.split("\n") if " done, " in l and "jobs:" not in l]
-    check(r.returncode == 0 and progress and progress[0].startswith("ida ") and " 8/8 done" in progress[0],
+    check(r.returncode == 0 and progress and all(l.startswith("ida ") for l in progress) and " 8/8 done" in progress[-1],
           "a resumed run names the stage it resumes:\n" + "\n".join(progress))
 
 
