@@ -403,6 +403,10 @@ Expected<std::unique_ptr<Store>> Store::OpenReader(const std::string& path, bool
   auto version = s->Query("SELECT value FROM meta WHERE key = 'schema_version'");
   if (!version) return Error{version.error()};
   if (!version->empty()) s->schema_version_ = std::stoi((*version)[0][0]);
+  // A newer vida's database may mean other things by the same columns: refused, as Open does.
+  if (s->schema_version_ > kSchemaVersion)
+    return Error{path + ": database schema version " + std::to_string(s->schema_version_) +
+                 " is newer than this vida understands (" + std::to_string(kSchemaVersion) + ")"};
   return s;
 }
 

@@ -27,7 +27,7 @@ def figures(*args):
 def campaign(d, name, stages):
     cfg = d / f"{name}.yaml"
     cfg.write_text(f"campaign: {{name: {name}}}\n" + MODEL +
-                   "records:\n  synthetic: {count: 3, seed: 2, duration: 6, dt: 0.01}\n"
+                   "records:\n  synthetic: {count: 5, seed: 2, duration: 6, dt: 0.01}\n"
                    "design:\n  type: ccd\n  variant: face_centered\n  center_points: 1\n"
                    "  factors: {gap: [0.04, 0.08], cor: [0.01, 0.99], sa: [0.6, 3.4]}\n" + stages)
     return vida.run(cfg, db=d / f"{name}.db", workers=2).path
@@ -38,8 +38,7 @@ def full(tmp_path_factory):
     return campaign(tmp_path_factory.mktemp("full"), "full",
                     "stages:\n  surrogate: {starts: 2}\n  pareto: {grid: 11, sa_levels: [0.6, 2.0]}\n"
                     "  ida: {pick: 2, sa: {from: 0.5, to: 3.0, count: 4}}\n"
-                    "  fragility: {edp: max_abs_disp, window: 1, thresholds: {from: 0.045, to: 0.08, count: 3},"
-                    " method: moments, bootstrap: 0}\n")
+                    "  fragility: {edp: n_imp, window: 1, levels: 4, method: moments, bootstrap: 0}\n")
 
 
 def test_every_figure_of_a_full_campaign_one_file_each_a4_sized(full, tmp_path):

@@ -220,6 +220,7 @@ class Figures:
         grid = [lo + (hi - lo) * i / 99 for i in range(100)]
         for s in d["surface"]:
             fig, ax = self.figure()
+            ax.grid(False)
             z = [[float("nan") if v is None else v for v in row] for row in s["p"]]
             mesh = ax.pcolormesh(s["sa"], s["threshold"], z, cmap="YlOrRd", vmin=0, vmax=1, shading="nearest")
             fig.colorbar(mesh, ax=ax, label="P (1: dark)")
