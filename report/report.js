@@ -378,9 +378,12 @@
     const dglobal = (d.direct || []).filter((f) => f.front === "global"), dlevels = (d.direct || []).filter((f) => f.front !== "global");
     const cloud = d.cloud && d.cloud.o1 && d.cloud.o1.length ? [{ type: "scattergl", mode: "markers", x: d.cloud.o2, y: d.cloud.o1,
       name: `every prediction of the grid (${d.cloud.o1.length})`, marker: { size: 3, color: "rgba(120,120,120,0.25)" }, hoverinfo: "skip" }] : [];
+    // The cloud spans decades of n_imp: the global plot's count axis is logarithmic (n_imp + 1,
+    // so that 0 has a place), the front at its low end readable beside the cloud.
+    const plus1 = (t) => Object.assign({}, t, { x: t.x.map((v) => v + 1) });
     if (global.length || dglobal.length)
-      plot(sec, [...cloud, ...global.map((f) => trace(f, false, 0)), ...dglobal.map((f) => trace(f, true, 0)), ...marks([...global, ...dglobal])],
-        { title: "Global Pareto front over every prediction", xaxis: { title: "n_imp (minimise)" }, yaxis: { title: "O1 (maximise)" } });
+      plot(sec, [...cloud, ...global.map((f) => trace(f, false, 0)), ...dglobal.map((f) => trace(f, true, 0)), ...marks([...global, ...dglobal])].map(plus1),
+        { title: "Global Pareto front over every prediction", xaxis: countAxis("n_imp (minimise)"), yaxis: { title: "O1 (maximise)" } });
     if (levels.length || dlevels.length)
       plot(sec, [...levels.map((f, i) => trace(f, false, i + 1)), ...dlevels.map((f, i) => trace(f, true, i + 1)), ...marks([...levels, ...dlevels])],
         { title: `Pareto fronts at each ${IM.label} level`, xaxis: { title: "n_imp (minimise)" }, yaxis: { title: "O1 (maximise)" } });
