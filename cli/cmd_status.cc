@@ -230,12 +230,16 @@ void PrintStatus(const nlohmann::json& j, const std::string& where) {
     for (const nlohmann::json& w : j["sanity"])
       std::printf("WARNING (sanity): %s\n", Text(w).c_str());
   for (const nlohmann::json& v : j["validation"]) {
+    // Where the surrogate is fitted, in words: the output as simulated, or its log1p / log.
+    const std::string output = Text(v["output"]), transform = Text(v["transform"]);
+    const std::string name = output == "o1" ? "O1" : output == "o2" ? "n_imp" : output;
+    const std::string fitted = transform == "none" ? "the output as simulated"
+                                                   : transform + " of the output";
     std::printf(
-        "surrogate validation, %s: Q^2 %s (%s space), %s in the output's units, 95 %% "
-        "coverage %.0f %% over %ld points\n",
-        Text(v["output"]).c_str(),
-        v["q2"].is_number() ? SqlReal(Round2(v["q2"].get<double>())).c_str() : "n/a",
-        Text(v["transform"]).c_str(),
+        "surrogate validation of %s: out-of-sample Q² %s where it is fitted (%s), %s in the "
+        "output's units; 95 %% intervals cover %.0f %% of %ld new points\n",
+        name.c_str(), v["q2"].is_number() ? SqlReal(Round2(v["q2"].get<double>())).c_str() : "n/a",
+        fitted.c_str(),
         v["q2_original"].is_number() ? SqlReal(Round2(v["q2_original"].get<double>())).c_str()
                                      : "n/a",
         100 * v["coverage"].get<double>(), v["points"].get<long>());
