@@ -102,12 +102,25 @@
       lay.title = { text: lines.join("<br>"), x: 0, xanchor: "left", xref: "paper", font: { size: 14 } };
       lay.margin.t = Math.max(lay.margin.t, 22 + 20 * lines.length);
     }
-    // Room for the legend below the plot: one line per ~6 entries.
-    const shown = new Set(traces.filter((t) => t.showlegend !== false && t.name).map((t) => t.legendgroup || t.name));
-    if (lay.showlegend !== false && shown.size > 1) {
-      const chars = [...shown].reduce((n, g) => n + String(g).length + 6, 0);
-      const rows = Math.ceil(Math.max(chars * 6.5, 1) / 1100) + (shown.size > 12 ? 1 : 0);
-      lay.height = (layout.height || BASE.height) + 22 * rows;
+    // Room for the legend below the axis title, reserved in the bottom margin: its rows from the
+    // entries' names (Plotly lays them out in rows across the width; ~6.5 px a character).
+    const names = [];
+    const groups = new Set();
+    for (const t of traces) {
+      if (t.showlegend === false || !t.name || groups.has(t.legendgroup || t.name)) continue;
+      groups.add(t.legendgroup || t.name);
+      names.push(String(t.name));
+    }
+    if (lay.showlegend !== false && names.length > 1) {
+      const width = 1100;
+      let rows = 1, used = 0;
+      for (const n of names) {
+        const w = 50 + 6.5 * n.length;
+        if (used + w > width && used > 0) { ++rows; used = 0; }
+        used += w;
+      }
+      lay.margin.b += 20 * rows + 10;
+      lay.height = (layout.height || BASE.height) + 20 * rows + 10;
     }
     for (const [key, data] of [["xaxis", "x"], ["yaxis", "y"]]) {
       const ax = lay[key];

@@ -116,6 +116,11 @@ async function inspect(target, offline, label) {
     const drag = p.querySelector(".nsewdrag"), db = drag ? drag.getBoundingClientRect() : null;
     const within = (e) => { if (!e || !sb) return true; const b = e.getBoundingClientRect();
       return b.width === 0 || (b.left >= sb.left - 1 && b.right <= sb.right + 1 && b.top >= sb.top - 1 && b.bottom <= sb.bottom + 1); };
+    // The legend over the x axis's tick labels or title hides them.
+    const lg = p.querySelector(".legend"), lb = lg ? lg.getBoundingClientRect() : null;
+    const hit = (e) => { const b = e.getBoundingClientRect();
+      return b.width > 0 && lb && lb.width > 0 && b.left < lb.right && b.right > lb.left && b.top < lb.bottom && b.bottom > lb.top; };
+    const overAxis = lb ? [...p.querySelectorAll(".xtick text, .g-xtitle text")].some(hit) : false;
     const title = (p.layout.title && (p.layout.title.text || p.layout.title)) || "";
     const values = p.data.reduce((n, t) => n + ["x", "y", "z"].reduce((m, k) => m + (Array.isArray(t[k])
       ? t[k].flat().filter((v) => v !== null && (typeof v !== "number" || Number.isFinite(v))).length : 0), 0), 0);
@@ -125,7 +130,7 @@ async function inspect(target, offline, label) {
     });
     return { sec: sec.id, title: String(title).slice(0, 60), width: box.width, inner,
       plotArea: db ? [db.width / box.width, db.height] : [0, 0], titleIn: within(p.querySelector(".gtitle")),
-      legendIn: within(p.querySelector(".legend")), modebar: !!p.querySelector(".modebar-container .modebar-group"),
+      legendIn: within(p.querySelector(".legend")), overAxis, modebar: !!p.querySelector(".modebar-container .modebar-group"),
       values, logs };
   }));
   for (const f of figures) {
@@ -133,6 +138,7 @@ async function inspect(target, offline, label) {
     check(f.width >= 0.97 * f.inner, `${what}: ${Math.round(f.width)} px wide of the section's ${Math.round(f.inner)}`);
     check(f.plotArea[0] >= 0.6 && f.plotArea[1] >= 180, `${what}: a plot area of ${JSON.stringify(f.plotArea)} (share of the width, px high)`);
     check(f.titleIn && f.legendIn, `${what}: the title or legend is clipped`);
+    check(!f.overAxis, `${what}: the legend covers the x axis's labels or title`);
     check(!f.modebar, `${what}: a mode bar over the figure`);
     check(f.values > 0, `${what}: a blank figure (no values)`);
     check(f.logs.every((ok) => ok), `${what}: a log axis label without its decade`);
