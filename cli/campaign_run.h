@@ -66,8 +66,7 @@ scheduler::SchedulerOptions Options(const scheduler::PreparedCampaign& c, const 
 // when `run` failed, kInterrupted when a signal stopped it with jobs pending, else kOk.
 // `stages`, when given: the config's, whose sanity limits (stages.checks) the stored results
 // are checked against (a warning line each, scheduler/sanity.h).
-int Finish(store::Store& st, const vida::Status& run,
-           const config::StagesSpec* stages = nullptr);
+int Finish(store::Store& st, const vida::Status& run, const config::StagesSpec* stages = nullptr);
 
 // The hooks of the chain of stages: they log as "vida stages: ..."; each run of the queue gets
 // its own progress line on `view` (null: none), ended after the run (the stages print below it).

@@ -233,8 +233,8 @@ void PrintStatus(const nlohmann::json& j, const std::string& where) {
     // Where the surrogate is fitted, in words: the output as simulated, or its log1p / log.
     const std::string output = Text(v["output"]), transform = Text(v["transform"]);
     const std::string name = output == "o1" ? "O1" : output == "o2" ? "n_imp" : output;
-    const std::string fitted = transform == "none" ? "the output as simulated"
-                                                   : transform + " of the output";
+    const std::string fitted =
+        transform == "none" ? "the output as simulated" : transform + " of the output";
     std::printf(
         "surrogate validation of %s: out-of-sample Q² %s where it is fitted (%s), %s in the "
         "output's units; 95 %% intervals cover %.0f %% of %ld new points\n",

@@ -645,8 +645,7 @@ TEST(CampaignConfig, PatternIgnoresCaseAndAMissingRecordNamesTheRootAndRecordsOp
   EXPECT_TRUE(found) << found.error();
   auto folder = ParseCampaign(DemoWithRecords("  folder: nowhere\n"), Source("configs/demo.yaml"));
   ASSERT_FALSE(folder);
-  EXPECT_NE(folder.error().find("(record paths are relative to "),
-            std::string::npos)
+  EXPECT_NE(folder.error().find("(record paths are relative to "), std::string::npos)
       << folder.error();
   fs::remove_all(dir);
 }

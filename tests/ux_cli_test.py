@@ -199,7 +199,8 @@ def first_hour(tmp):
           f"status --json: {s['stages']}, {s['pipeline']}, {s['sanity']}")
     # The IDA's jobs pending again: the resumed run's first progress line is the IDA's.
     r = subprocess.run(["sqlite3", db, "DELETE FROM results WHERE job_seq IN (SELECT seq FROM jobs WHERE stage = 'ida');"
-                        " UPDATE jobs SET status = 'pending' WHERE stage = 'ida';"], capture_output=True, text=True)
+                        " UPDATE jobs SET status = 'pending' WHERE stage = 'ida';"], capture_output=True, text=True,
+                       timeout=60)
     check(r.returncode == 0, "the IDA's results removed: " + r.stderr)
     check("stage running: ida" in vida("status", "--db", db).stdout.replace("IDA", "ida"), "the IDA is the stage running")
     r = vida("run", cfg, "--db", db, "--workers", "2")
