@@ -163,23 +163,27 @@ class Figures:
         fig, ax = self.figure()
         cloud = d.get("cloud") or {}
         if cloud.get("o1"):
-            ax.scatter(cloud["o2"], cloud["o1"], s=1.5, c="#bbbbbb", alpha=0.5,
+            ax.scatter([v + 1 for v in cloud["o2"]], cloud["o1"], s=1.5, c="#bbbbbb", alpha=0.5,
                        label=f"every prediction of the grid ({len(cloud['o1'])})", rasterized=True)
-        k = 0
+        k, starred = 0, False
         for source, dash in (("fronts", "-"), ("direct", "--")):
             for f in d.get(source) or []:
                 name = "global front" if f["front"] == "global" else \
                     f"{self.im_axis.split(',')[0]} = {_fmt(f['sa_level'])} {self.im_unit}"
-                ax.plot(f["o2"], f["o1"], dash, marker="o", markersize=3, color=PALETTE[k % len(PALETTE)],
+                ax.plot([v + 1 for v in f["o2"]], f["o1"], dash, marker="o", markersize=3, color=PALETTE[k % len(PALETTE)],
                         linewidth=2.2 if f["front"] == "global" else 1.4,
                         label=("simulated: " if source == "direct" else "") + name,
                         zorder=2 if f["front"] == "global" else 3)
                 k += 1
-                stars = [(x, y) for x, y, g, c in zip(f["o2"], f["o1"], f["gap"], f["cor"]) if (g, c) in ida]
+                stars = [(x + 1, y) for x, y, g, c in zip(f["o2"], f["o1"], f["gap"], f["cor"]) if (g, c) in ida]
                 if stars:
                     ax.scatter(*zip(*stars), marker="*", s=140, c="black", zorder=5,
-                               label="IDA designs" if k == 1 else None)
-        ax.set(xlabel="n_imp (minimise)", ylabel="O1 (maximise)", title="Pareto fronts (stars: the IDA's designs)")
+                               label=None if starred else "IDA designs")
+                    starred = True
+        # The cloud spans decades of n_imp: a log axis of n_imp + 1 (0 has a place), as the report's.
+        ax.set_xscale("log")
+        ax.set(xlabel="n_imp + 1 (minimise; log axis, 0 impacts at 1)", ylabel="O1 (maximise)",
+               title="Pareto fronts (stars: the IDA's designs)")
         self.legend(ax, k + 2)
         self.save(fig, "pareto-fronts")
 
