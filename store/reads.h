@@ -112,7 +112,8 @@ struct StageCount {
   std::string stage;
   long total = 0, pending = 0, leased = 0, done = 0, failed = 0;
 };
-// In the order each stage's first job was stored (a scan of the jobs table; not measured at 10^7).
+// In the order each stage's first job was stored (a scan of the jobs table; its time at 10^7
+// jobs is not measured).
 Expected<std::vector<StageCount>> StageCounts(Store& st);
 
 // The runs (or jobs) of one stage whose value is above a limit: how many, the largest and the
