@@ -8,12 +8,15 @@
 namespace vida::store {
 
 Expected<std::vector<DesignMean>> DesignMeans(Store& st, const std::string& stage) {
-  auto s = Statement::Read(
-      st,
-      "SELECT design_point, point_kind, gap, cor, sa, records, mean_o1, mean_n_imp,"
-      " mean_max_abs_disp, min_n_imp, max_n_imp, mean_n_imp_all, mean_n_episodes,"
-      " mean_n_contact_steps FROM design_means WHERE stage = ? ORDER BY design_point",
-      "reading the design means");
+  // An older database opened read-only keeps its own view: NULL for the means it lacks.
+  const std::string sql =
+      std::string(
+          "SELECT design_point, point_kind, gap, cor, sa, records, mean_o1, mean_n_imp,"
+          " mean_max_abs_disp, min_n_imp, max_n_imp, ") +
+      (st.schema_version() >= 2 ? "mean_n_imp_all, mean_n_episodes, " : "NULL, NULL, ") +
+      (st.schema_version() >= 5 ? "mean_n_contact_steps" : "NULL") +
+      " FROM design_means WHERE stage = ? ORDER BY design_point";
+  auto s = Statement::Read(st, sql.c_str(), "reading the design means");
   if (!s) return Error{s.error()};
   s->Bind(stage);
   return AllRows(s.value(), [](Statement& r) {
@@ -32,12 +35,13 @@ std::optional<double> DesignMean::MeanCount(const std::string& measure) const {
 }
 
 Expected<std::vector<PointResult>> StageResults(Store& st, const std::string& stage) {
-  auto s = Statement::Read(
-      st,
-      "SELECT design_point, point_kind, gap, cor, sa, record, o1, n_imp, max_abs_disp,"
-      " n_imp_all, n_episodes, n_contact_steps"
-      " FROM results_view WHERE stage = ? ORDER BY design_point, record",
-      "reading the results");
+  const std::string sql =
+      std::string(
+          "SELECT design_point, point_kind, gap, cor, sa, record, o1, n_imp, max_abs_disp, ") +
+      (st.schema_version() >= 2 ? "n_imp_all, n_episodes, " : "NULL, NULL, ") +
+      (st.schema_version() >= 5 ? "n_contact_steps" : "NULL") +
+      " FROM results_view WHERE stage = ? ORDER BY design_point, record";
+  auto s = Statement::Read(st, sql.c_str(), "reading the results");
   if (!s) return Error{s.error()};
   s->Bind(stage);
   return AllRows(s.value(), [](Statement& r) {
@@ -206,6 +210,50 @@ Expected<std::vector<StageTotal>> StageTotals(Store& st) {
   return AllRows(s.value(), [](Statement& r) {
     return StageTotal{r.Text(0), r.Int(1), r.Real(2), r.Real(3), r.Real(4), r.Int(5)};
   });
+}
+
+Expected<std::vector<StageCount>> StageCounts(Store& st) {
+  auto s = Statement::Read(
+      st,
+      "SELECT stage, count(*), sum(status = 'pending'), sum(status = 'leased'),"
+      " sum(status = 'done'), sum(status = 'failed') FROM jobs GROUP BY stage ORDER BY min(seq)",
+      "reading the jobs of each stage");
+  if (!s) return Error{s.error()};
+  return AllRows(s.value(), [](Statement& r) {
+    return StageCount{r.Text(0), r.Int(1), r.Int(2), r.Int(3), r.Int(4), r.Int(5)};
+  });
+}
+
+namespace {
+
+Expected<std::vector<Exceedance>> Above(Store& st, const char* sql, double limit) {
+  auto s = Statement::Read(st, sql, "reading the values above a sanity limit");
+  if (!s) return Error{s.error()};
+  s->Bind(limit);
+  return AllRows(s.value(), [](Statement& r) {
+    return Exceedance{r.Text(0), r.Int(1), r.Real(2), r.OptText(3)};
+  });
+}
+
+}  // namespace
+
+Expected<std::vector<Exceedance>> StressAbove(Store& st, double limit_pa) {
+  if (st.schema_version() < 2) return std::vector<Exceedance>{};
+  // The bare rec.name goes with the row of max(): SQLite's documented aggregate rule.
+  return Above(st,
+               "SELECT j.stage, count(*), max(r.max_bending_stress_pa), rec.name FROM results r"
+               " JOIN jobs j ON j.seq = r.job_seq LEFT JOIN records rec ON rec.hash = j.record_hash"
+               " WHERE r.max_bending_stress_pa > ? GROUP BY j.stage ORDER BY min(j.seq)",
+               limit_pa);
+}
+
+Expected<std::vector<Exceedance>> ScaleAbove(Store& st, double limit) {
+  return Above(st,
+               "SELECT j.stage, count(*), max(j.scale_factor), rec.name FROM jobs j"
+               " LEFT JOIN records rec ON rec.hash = j.record_hash"
+               " WHERE j.kind = 'simulation' AND j.scale_factor > ? GROUP BY j.stage"
+               " ORDER BY min(j.seq)",
+               limit);
 }
 
 Expected<std::vector<WorkerStatus>> Workers(Store& st) {

@@ -410,6 +410,10 @@ Expected<std::unique_ptr<Store>> Store::OpenReader(const std::string& path, bool
   auto version = s->Query("SELECT value FROM meta WHERE key = 'schema_version'");
   if (!version) return Error{version.error()};
   if (!version->empty()) s->schema_version_ = std::stoi((*version)[0][0]);
+  // A newer vida's database may mean other things by the same columns: refused, as Open does.
+  if (s->schema_version_ > kSchemaVersion)
+    return Error{path + ": database schema version " + std::to_string(s->schema_version_) +
+                 " is newer than this vida understands (" + std::to_string(kSchemaVersion) + ")"};
   return s;
 }
 
@@ -641,7 +645,19 @@ Expected<bool> Store::CreateCampaign(const CampaignRow& c) {
     else
       b.Null();
   VIDA_STEP(*st, "creating the campaign");
+  auto levels =
+      Prepare("INSERT OR REPLACE INTO meta(key, value) VALUES ('design_levels', 'decimal')");
+  if (!levels) return Error{levels.error()};
+  VIDA_STEP(*levels, "creating the campaign");
   return true;
+}
+
+Expected<bool> Store::DecimalDesignLevels() {
+  auto r = Query(
+      "SELECT (SELECT count(*) FROM campaign), (SELECT count(*) FROM meta WHERE key = "
+      "'design_levels' AND value = 'decimal')");
+  if (!r) return Error{r.error()};
+  return (*r)[0][0] == "0" || (*r)[0][1] != "0";
 }
 
 Expected<bool> Store::PutRecord(const RecordRow& r, const std::vector<double>& samples) {

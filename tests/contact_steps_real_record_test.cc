@@ -18,8 +18,8 @@ namespace vida {
 namespace {
 
 TEST(ContactStepsOnRealRecord, AgreeWithANaiveFixedStepCode) {
-  const std::filesystem::path f = std::filesystem::path(VIDA_SHARED_DIR) /
-                                  "records/Northridge_1994/RSN1084_NORTHR_SCS052.AT2";
+  const std::filesystem::path f =
+      std::filesystem::path(VIDA_SHARED_DIR) / "records/Northridge_1994/RSN1084_NORTHR_SCS052.AT2";
   VIDA_REQUIRE_SHARED(f);
   auto rec = config::ReadRecord(f.string());
   ASSERT_TRUE(rec) << rec.error();

@@ -1,9 +1,8 @@
 #include "engine/testing/naive_flip.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
-
-#include <Eigen/Dense>
 
 namespace vida::testing {
 

@@ -12,8 +12,8 @@
 namespace vida::testing {
 
 struct NaiveFlips {
-  long flips = 0;           // all bumpers
-  double beyond_time = 0;   // s, summed over the bumpers: steps ending at or beyond the gap x dt
+  long flips = 0;          // all bumpers
+  double beyond_time = 0;  // s, summed over the bumpers: steps ending at or beyond the gap x dt
 };
 
 // The record, then `tail` s of free vibration; the gap and COR of every bumper.
