@@ -14,6 +14,7 @@ add_library(vida_engine
   dynamics/demands.cc
   dynamics/mode_sets.cc
   dynamics/modal_step.cc
+  dynamics/transition_table.cc
   dynamics/event_location.cc
   dynamics/exact_run.cc
   dynamics/exact_events.cc
@@ -45,6 +46,7 @@ if(VIDA_BUILD_TESTS)
     motion/synthetic_test.cc
     motion/selection_test.cc
     dynamics/oscillator_test.cc
+    dynamics/transition_table_test.cc
     dynamics/exact_integrator_test.cc
     dynamics/modal_step_test.cc
     dynamics/newmark_integrator_test.cc

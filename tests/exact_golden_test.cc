@@ -1,12 +1,14 @@
 // The exact integrator's results frozen before its speed-up (issue 15 item 1): the bench case
 // (bench/bench_simulate.cc: 100 s synthetic record, Sa(T1) = 1.3 g and 2 g), and shared real
 // records with other gaps, CORs, impact laws, v_min and bumper sets. Counts must be identical
-// and every energy, peak and time equal to 1e-12 relative (docs/performance.md).
+// and every energy, peak, time and demand equal to 1e-9 relative, 1e-12 absolute near zero
+// (issue 27's gate, the reference's own accuracy: docs/performance.md).
 //
 // The goldens were printed (%a) by this test from commit 2763712 (main before the speed-up):
 // run it with VIDA_PRINT_GOLDEN=1 to print the current values in the same form.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -156,11 +158,12 @@ void Print(const Case& c, const SimulationResult& r) {
 
 class ExactGolden : public ::testing::TestWithParam<size_t> {};
 
-// Equal to 1e-12 of `scale` (the value itself, or E_in for the end state's energies).
+// Equal to 1e-9 of `scale` (the value itself, or E_in for the end state's energies), or to
+// 1e-12 absolute near zero.
 #define VIDA_EXPECT_REL(actual, expected, scale) \
-  EXPECT_NEAR(actual, expected, 1e-12 * std::abs(scale)) << #actual
+  EXPECT_NEAR(actual, expected, std::max(1e-9 * std::abs(scale), 1e-12)) << #actual
 
-TEST_P(ExactGolden, CountsIdenticalValuesTo1e12) {
+TEST_P(ExactGolden, CountsIdenticalValuesTo1e9) {
   const Case& c = Cases()[GetParam()];
   if (std::string(c.record) != "bench")
     VIDA_REQUIRE_SHARED(std::string(VIDA_SHARED_DIR) + "/records/" + c.record);

@@ -1,7 +1,8 @@
-// Bumpers as a list: one-bumper results unchanged bit for bit, two symmetric bumpers that see
-// the same, tallies that add up to the totals.
+// Bumpers as a list: one-bumper results unchanged (Newmark bit for bit, exact to 1e-9), two
+// symmetric bumpers that see the same, tallies that add up to the totals.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -57,7 +58,7 @@ constexpr Golden kGolden[] = {
 
 class OneBumper : public ::testing::TestWithParam<Golden> {};
 
-TEST_P(OneBumper, ResultsAreUnchangedBitForBit) {
+TEST_P(OneBumper, ResultsAreUnchanged) {
   const Golden& g = GetParam();
   const model::Structure s = model::Structure::Build(testing::PaperModel()).value();
   const motion::Record r = std::string(g.record) == "synthetic"
@@ -76,16 +77,25 @@ TEST_P(OneBumper, ResultsAreUnchangedBitForBit) {
   EXPECT_LE(res.n_imp, res.n_imp_all);
   EXPECT_EQ(res.n_contacts, g.n_contacts);
   EXPECT_EQ(res.steps, g.steps);
-  EXPECT_EQ(res.contact_time, g.contact_time);
-  EXPECT_EQ(res.e_in, g.e_in);
-  // Issue 15 item 1, round 2: the exact integrator's energy integrals at an arbitrary time
-  // come from At()'s factors by identities (Oscillator::WithIntegrals) instead of five more libm
-  // calls; the motion is the same bit for bit, E_dam equal to 1e-12 relative (measured 1e-16).
-  EXPECT_NEAR(res.e_dam, g.e_dam, 1e-12 * std::abs(g.e_dam));
-  EXPECT_EQ(res.e_imp, g.e_imp);
-  EXPECT_EQ(res.e_kin, g.e_kin);
-  EXPECT_EQ(res.e_strain, g.e_strain);
-  EXPECT_EQ(res.max_abs_disp, g.max_abs_disp);
+  // Newmark's results are the same bit for bit. The exact integrator's are the same to its
+  // own accuracy (the gate of tests/exact_golden_test.cc: 1e-9 relative, 1e-12 absolute near
+  // zero; the end state's energies on the scale of E_in): its transitions at trial times come
+  // from tables (transition_table.h), equal to the closed forms to a few units in the last place.
+  const bool exact = std::string(g.integrator) == "exact";
+  const auto expect_same = [&](double actual, double expected, double scale, const char* what) {
+    if (exact) {
+      EXPECT_NEAR(actual, expected, std::max(1e-9 * std::abs(scale), 1e-12)) << what;
+    } else {
+      EXPECT_EQ(actual, expected) << what;
+    }
+  };
+  expect_same(res.contact_time, g.contact_time, g.contact_time, "contact_time");
+  expect_same(res.e_in, g.e_in, g.e_in, "e_in");
+  expect_same(res.e_dam, g.e_dam, g.e_dam, "e_dam");
+  expect_same(res.e_imp, g.e_imp, g.e_imp, "e_imp");
+  expect_same(res.e_kin, g.e_kin, g.e_in, "e_kin");
+  expect_same(res.e_strain, g.e_strain, g.e_in, "e_strain");
+  expect_same(res.max_abs_disp, g.max_abs_disp, g.max_abs_disp, "max_abs_disp");
   // The one tally is the totals.
   ASSERT_EQ(res.bumpers.size(), 1u);
   EXPECT_EQ(res.bumpers[0].node, 5);

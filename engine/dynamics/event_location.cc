@@ -9,24 +9,16 @@ EventLocator::EventLocator(const std::vector<ModeSet>& sets, const SegmentArrays
                            size_t bumpers)
     : sets_(sets), seg_(seg), set_(&sets[0]) {
   terms_.resize(bumpers);
-  const size_t nm = sets[0].osc.size();
-  kept_at_.resize(nm);
-  kept_gen_.assign(nm, 0);
 }
 
 template <int kOrder>
-ProbeValue EventLocator::Eval(const Probe& pr, double t, bool keep) {
+ProbeValue EventLocator::Eval(const Probe& pr, double t) {
   const ModeSet& s = *set_;
   if (t == 0) return EvalWith<kOrder>(pr, t, [](int) { return Transition{}; });
   if (step_ && t == h_) return EvalWith<kOrder>(pr, t, [&](int i) { return step_[i]; });
-  if (!keep) return EvalWith<kOrder>(pr, t, [&](int i) { return s.osc[i].At(t); });
-  ++kept_gen_now_;
-  kept_t_ = t;
-  kept_held_ = held_;
-  return EvalWith<kOrder>(pr, t, [&](int i) {
-    kept_gen_[i] = kept_gen_now_;
-    return kept_at_[i] = s.osc[i].At(t);
-  });
+  const TransitionTable* tab = tables_;
+  return EvalWith<kOrder>(
+      pr, t, [&](int i) { return tab[i].tabulated() ? tab[i].At(t) : s.osc[i].At(t); });
 }
 
 template <int kOrder, typename At>
@@ -134,7 +126,7 @@ double EventLocator::Refine(const Probe& pr, double a, double fa, double b, doub
   double x = fb > fa ? a + (b - a) * (-fa) / (fb - fa) : 0.5 * (a + b);
   if (!(x > a && x < b)) x = 0.5 * (a + b);
   for (int it = 0; it < 100 && b - a > kTol; ++it) {
-    const ProbeValue v = Eval<1>(pr, x, /*keep=*/true);
+    const ProbeValue v = Eval<1>(pr, x);
     const double dx = v.df > 0 ? v.f / v.df : kNoEvent;  // distance to the root, s
     if (v.f >= 0) {
       b = x;

@@ -21,6 +21,7 @@
 #include "engine/dynamics/modal_step.h"
 #include "engine/dynamics/mode_sets.h"
 #include "engine/dynamics/oscillator.h"
+#include "engine/dynamics/transition_table.h"
 
 namespace vida::dynamics {
 
@@ -64,10 +65,13 @@ class EventLocator {
   EventLocator(const std::vector<ModeSet>& sets, const SegmentArrays& seg, size_t bumpers);
 
   // A new segment in set `held` (its modes' segment in `seg`). When the segment is a whole
-  // record step of length h, `step` is T(h) of the set's modes; null otherwise.
-  void BeginSegment(unsigned held, const StepArrays* step, double h) {
+  // record step of length h, `step` is T(h) of the set's modes; null otherwise. `tables`: the
+  // set's modes' transition tables over [0, h] (T(t) at the trial times).
+  void BeginSegment(unsigned held, const StepArrays* step, double h,
+                    const TransitionTable* tables) {
     set_ = &sets_[held];
     held_ = held;
+    tables_ = tables;
     step_ = step ? step->tr.data() : nullptr;
     arrays_ = step;
     h_ = h;
@@ -81,13 +85,6 @@ class EventLocator {
   // The first t in [0, len] at which a held node's probe `pr` reaches 0 (its release): 0 when
   // it pulls already, kNoEvent when it does not within the segment.
   double FirstRelease(const Probe& pr, double len);
-
-  // Whether the last refinement evaluated T(t) at exactly this t in set `held`; then
-  // kept(i) is that T(t) for the modes with has_kept(i) (Oscillator::WithIntegrals gives
-  // AtWithIntegrals(t) from it bit for bit).
-  bool KeptAt(double t, unsigned held) const { return t == kept_t_ && held == kept_held_; }
-  bool has_kept(size_t i) const { return kept_gen_[i] == kept_gen_now_; }
-  const Transition& kept(size_t i) const { return kept_at_[i]; }
 
  private:
   // Bound terms of one probe's modes: |d^k (w q_h)| <= amp base^k e^{-rate t} per term, with
@@ -108,9 +105,8 @@ class EventLocator {
 
   bool held(size_t b) const { return held_ & (1u << b); }
   // The derivatives the caller reads (kOrder 1: f, f'; 2: and f''; 3: all; the others 0).
-  // keep: T(t) is kept for the advance to an event at t (KeptAt).
   template <int kOrder = 3>
-  ProbeValue Eval(const Probe& pr, double t, bool keep = false);
+  ProbeValue Eval(const Probe& pr, double t);
   template <int kOrder, typename At>
   ProbeValue EvalWith(const Probe& pr, double t, At at) const;
   // An upper bound of |f^(k)| for t >= a into the segment (k >= 2).
@@ -128,6 +124,7 @@ class EventLocator {
   unsigned held_ = 0;
   const Transition* step_ = nullptr;
   const StepArrays* arrays_ = nullptr;
+  const TransitionTable* tables_ = nullptr;
   double h_ = 0;
   // Derivative-bound terms of the current segment, per bumper probe (bit b of terms_valid_).
   std::vector<std::vector<Term>> terms_;
@@ -135,13 +132,6 @@ class EventLocator {
   // Bound()'s last result: FindFirst asks again at the same start when it searches the left
   // part of a split interval, and the same terms, order and start give the same bound.
   LastBound last_bound_;
-  // T(t) of the modes of Refine's last evaluation (kept_gen_[i] == kept_gen_now_ for those),
-  // at time kept_t_ into the segment in the set kept_held_.
-  std::vector<Transition> kept_at_;
-  std::vector<unsigned long> kept_gen_;
-  unsigned long kept_gen_now_ = 0;
-  unsigned kept_held_ = 0;
-  double kept_t_ = -1;
   // FindFirst's intervals still to search (kept between calls: no allocation per call).
   std::vector<Interval> stack_;
 };

@@ -18,12 +18,14 @@ ExactRun::ExactRun(const ExactIntegrator& in, const SimulationOptions& o)
   res_.bumpers = in_.bumpers_.Tallies();
   x_held_.assign(nb, 0.0);
   step_.resize(in_.sets_.size());
+  tables_.resize(in_.sets_.size());
   dir_.resize(in_.sets_.size() * nb);
 }
 
 void ExactRun::CacheStep(double h) {
   h_ = h;
   for (StepArrays& a : step_) a.Clear();
+  for (std::vector<TransitionTable>& t : tables_) t.clear();
 }
 
 void ExactRun::Start(double h) {
@@ -38,6 +40,13 @@ inline const StepArrays* ExactRun::StepFor(double tau) {
   StepArrays& a = step_[held_];
   if (a.empty()) a.Fill(set().osc, h_);
   return &a;
+}
+
+const TransitionTable* ExactRun::TablesFor() {
+  std::vector<TransitionTable>& t = tables_[held_];
+  if (t.empty())
+    for (const Oscillator& o : set().osc) t.emplace_back(o, h_);
+  return t.data();
 }
 
 template <ModalPath kPath>
@@ -58,7 +67,7 @@ inline void ExactRun::StartSegment(double a0, double slope, double tau) {
   }
   BeginSegment<kPath>(s, load, a0, slope, q_.data(), qd_.data(), seg_);
   seg_step_ = StepFor(tau);
-  locator_.BeginSegment(held_, seg_step_, h_);
+  locator_.BeginSegment(held_, seg_step_, h_, TablesFor());
 }
 
 inline Event ExactRun::FirstEvent(double len) {
@@ -90,14 +99,10 @@ void ExactRun::AdvanceTo(double t) {
   const ModeSet& s = set();
   double* q = q_.data();
   double* qd = qd_.data();
-  // At an event Refine located, its last evaluation was at t: the T(t) it kept for the
-  // probe's modes are reused (the same bits as AtWithIntegrals(t)).
-  const bool kept = locator_.KeptAt(t, held_);
   // The energies summed mode by mode in ascending order.
   double e_in = res_.e_in, e_dam = res_.e_dam;
   for (size_t i = 0; i < s.osc.size(); ++i) {
-    const Transition tr = kept && locator_.has_kept(i) ? s.osc[i].WithIntegrals(t, locator_.kept(i))
-                                                       : s.osc[i].AtWithIntegrals(t);
+    const Transition tr = TransitionAt(i, t);
     double de_in, de_dam;
     AdvanceMode(tr, seg_.u0[i], seg_.v0[i], seg_.c0[i], seg_.c1[i], t, a0_, slope_, s.neg_gamma[i],
                 s.two_sigma[i], q[i], qd[i], de_in, de_dam);
@@ -113,7 +118,7 @@ void ExactRun::AdvanceTangents(double t, const Transition* cached) {
   // The variational flow: the homogeneous transition of each mode.
   const ModeSet& s = set();
   for (size_t i = 0; i < s.osc.size(); ++i) {
-    const Transition tr = cached ? cached[i] : s.osc[i].At(t);
+    const Transition tr = cached ? cached[i] : TransitionAt(i, t);
     const Index r = static_cast<Index>(i);
     for (Index c = 0; c < dq_.cols(); ++c) {
       const double u = dq_(r, c), v = dqd_(r, c);

@@ -54,15 +54,22 @@ class ExactRun {
   void StartSegment(double a0, double slope, double tau);
   // T(h) of the current set's modes when tau == 0 (filled on first use), else null.
   const StepArrays* StepFor(double tau);
+  // The current set's transition tables over [0, h_] (built on first use).
+  const TransitionTable* TablesFor();
+  // T(t) and its integrals of mode i of the current set, 0 <= t <= h_.
+  Transition TransitionAt(size_t i, double t) const {
+    const TransitionTable& tab = tables_[held_][i];
+    return tab.tabulated() ? tab.AtWithIntegrals(t) : set().osc[i].AtWithIntegrals(t);
+  }
   // The first event of every bumper in a segment of length len (first_), and the first of
   // all (the lowest bumper on a tie).
   Event FirstEvent(double len);
   // Advances to the end of a segment of length len without an event.
   template <ModalPath kPath>
   void AdvanceSegment(double len);
-  // Advances to time t into the segment, T(t) computed (or kept by the locator).
+  // Advances to time t into the segment, T(t) from the set's transition tables.
   void AdvanceTo(double t);
-  // The tangents' flow over t (cached: T(t) of the set's modes, else computed).
+  // The tangents' flow over t (cached: T(t) of the set's modes, else from the tables).
   void AdvanceTangents(double t, const Transition* cached);
   // The jumps and changes of set of the event `ev` (and the nodes struck with it).
   void HandleEvent(const Event& ev);
@@ -154,8 +161,9 @@ class ExactRun {
   SegmentArrays seg_;              // the current segment, per mode
   EventLocator locator_;           // reads seg_
   std::vector<StepArrays> step_;   // per set, T(h) for the record step h_ (lazily)
-  std::vector<Vec> dir_;           // per set and bumper (lazily): see Direction()
-  std::vector<Event> first_;       // per bumper, the first event of the current segment
+  std::vector<std::vector<TransitionTable>> tables_;  // per set and mode, over [0, h_] (lazily)
+  std::vector<Vec> dir_;      // per set and bumper (lazily): see Direction()
+  std::vector<Event> first_;  // per bumper, the first event of the current segment
   // HandleEvent's struck nodes, their sides and incoming speeds (kept: no allocation per event).
   std::vector<size_t> group_;
   std::vector<int> group_sides_;

@@ -44,6 +44,9 @@ class Oscillator {
   }
   double zeta() const { return zeta_; }    // possibly nudged off critical
   double sigma() const { return sigma_; }  // zeta * omega, 1/s
+  // sigma^2 - omega^2: -wd^2 under-damped, wr^2 over-damped (B = A + sigma I of the system
+  // matrix A has B^2 = kappa I; transition_table.h).
+  double kappa() const { return under_ ? -wd_ * wd_ : wr_ * wr_; }
 
   // T(t) only (cheap: event location, output).
   Transition At(double t) const;
