@@ -4,8 +4,11 @@
 // and every energy, peak, time and demand equal to 1e-9 relative, 1e-12 absolute near zero
 // (issue 27's gate, the reference's own accuracy: docs/performance.md).
 //
-// The goldens were printed (%a) by this test from commit 2763712 (main before the speed-up):
-// run it with VIDA_PRINT_GOLDEN=1 to print the current values in the same form.
+// The goldens were printed (%a) by this test at commit 2763712 (main before the speed-up) and
+// re-recorded once for issue 27 (transitions at trial times from tables, equal to the closed
+// forms to a few units in the last place): the re-recorded values differ from 2763712's by at
+// most 3.9e-10 relative (impulse sum), counts identical (docs/performance.md lists them).
+// Run it with VIDA_PRINT_GOLDEN=1 to print the current values in the same form.
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -60,9 +60,9 @@ Transition TransitionTable::AtWithIntegrals(double t) const {
   double cd, sd;
   Series(d, &cd, &sd);
   double jc, js, ga, gb, gd, unused;
-  Horner2<kDegree + 1>(j_coef_.data(), d, &jc, &js);
-  Horner2<kGDegree>(g_coef_.data(), d, &ga, &gb);
-  Horner2<kGDegree>(g22_coef_.data(), d, &gd, &unused);
+  Poly2<kDegree + 1>(j_coef_.data(), d, &jc, &js);
+  Poly2<kGDegree>(g_coef_.data(), d, &ga, &gb);
+  Poly2<kGDegree>(g22_coef_.data(), d, &gd, &unused);
   const double c = a.c * cd + kappa_ * (a.s * sd);
   const double s = a.s * cd + a.c * sd;
   Transition r;

@@ -68,23 +68,43 @@ class TransitionTable {
     *d = t - static_cast<double>(k) * dx_;
     return k;
   }
-  // Two polynomials of degree kDeg at d by Horner, in one SSE2 packet (coef[j] = {first's,
-  // second's} coefficient of d^j): per lane the same multiplies and adds as the scalar loop.
-  template <int kDeg>
-  static void Horner2(const Pair* coef, double d, double* first, double* second) {
+  // Two polynomials of degree kDeg at d in one SSE2 packet (coef[j] = {first's, second's}
+  // coefficient of d^j), by Estrin's scheme (P = low half + d^h high half, recursively): about
+  // Horner's instruction count with a dependency chain of log2(kDeg) multiply-adds instead of
+  // kDeg (event location waits on it).
+  using Packet = Eigen::internal::packet_traits<double>::type;
+  static_assert(Eigen::internal::packet_traits<double>::size == 2);
+  // The kTerms coefficients from coef at d, pw[k] = d^(2^k): low half + d^h high half.
+  template <int kTerms>
+  static Packet Estrin(const Pair* coef, const Packet* pw) {
     namespace ei = Eigen::internal;
-    using Packet = ei::packet_traits<double>::type;
-    static_assert(ei::packet_traits<double>::size == 2);
-    const Packet pd = ei::pset1<Packet>(d);
-    Packet p = ei::pload<Packet>(coef[kDeg].v);
-    for (int j = kDeg - 1; j >= 0; --j) p = ei::padd(ei::pmul(p, pd), ei::pload<Packet>(coef[j].v));
+    if constexpr (kTerms == 1) {
+      return ei::pload<Packet>(coef[0].v);
+    } else {
+      constexpr int kLog = kTerms <= 2    ? 0
+                           : kTerms <= 4  ? 1
+                           : kTerms <= 8  ? 2
+                           : kTerms <= 16 ? 3
+                                          : 4;
+      constexpr int kHalf = 1 << kLog;
+      return ei::padd(Estrin<kHalf>(coef, pw),
+                      ei::pmul(Estrin<kTerms - kHalf>(coef + kHalf, pw), pw[kLog]));
+    }
+  }
+  template <int kDeg>
+  static void Poly2(const Pair* coef, double d, double* first, double* second) {
+    namespace ei = Eigen::internal;
+    static_assert(kDeg < 32);
+    Packet pw[5];
+    pw[0] = ei::pset1<Packet>(d);
+    for (int k = 1; k < 5; ++k) pw[k] = ei::pmul(pw[k - 1], pw[k - 1]);
     alignas(16) double out[2];
-    ei::pstore(out, p);
+    ei::pstore(out, Estrin<kDeg + 1>(coef, pw));
     *first = out[0];
     *second = out[1];
   }
   // c(d), s(d).
-  void Series(double d, double* c, double* s) const { Horner2<kDegree>(cs_coef_.data(), d, c, s); }
+  void Series(double d, double* c, double* s) const { Poly2<kDegree>(cs_coef_.data(), d, c, s); }
 
   double sigma_ = 0, w2_ = 1, kappa_ = 0;
   double dx_ = 0, inv_dx_ = 0;
