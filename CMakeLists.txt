@@ -28,6 +28,45 @@ if(VIDA_FUZZ)
 endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# Bit-identical results on every x86-64 worker (exact verification of results relies on it):
+# baseline x86-64 code (no -march), and no contraction of a * b + c into FMA, should a later
+# flag make FMA instructions available.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  add_compile_options(-ffp-contract=off)
+endif()
+
+# Precompiled headers (docs/performance.md, "The first run"): the third-party and standard
+# headers every translation unit parses (~100-240k lines each) compiled once per kind of
+# target: the engine's (Eigen and the standard library: engine/ stays pure numerics), the
+# services' (those and nlohmann/json, cppzmq, yaml-cpp), the command line's (and CLI11).
+# vida_pch(TARGET KIND) gives TARGET the precompiled header of KIND, built by the first
+# target of that kind and reused by the others. The generated code is the same.
+option(VIDA_PCH "Precompiled headers for the heavy third-party headers" ON)
+set(VIDA_PCH_ENGINE <algorithm> <array> <cmath> <complex> <cstdint> <functional> <limits>
+    <memory> <numbers> <optional> <random> <string> <vector> <Eigen/Core> <Eigen/Dense>)
+set(VIDA_PCH_SERVICES ${VIDA_PCH_ENGINE} <chrono> <cstdio> <cstdlib> <filesystem> <fstream>
+    <iostream> <map> <sstream> <nlohmann/json.hpp> <zmq.hpp> <yaml-cpp/yaml.h>)
+set(VIDA_PCH_CLI ${VIDA_PCH_SERVICES} <CLI/CLI.hpp>)
+function(vida_pch target kind)
+  if(NOT VIDA_PCH OR VIDA_FUZZ)
+    return()
+  endif()
+  # Executables are compiled -fPIE, libraries -fPIC (the Python module): GCC takes a
+  # precompiled header only with the same setting.
+  get_target_property(type ${target} TYPE)
+  if(type STREQUAL "EXECUTABLE")
+    set(owner_key ${kind}_EXE)
+  else()
+    set(owner_key ${kind})
+  endif()
+  get_property(owner GLOBAL PROPERTY VIDA_PCH_OWNER_${owner_key})
+  if(owner)
+    target_precompile_headers(${target} REUSE_FROM ${owner})
+  else()
+    target_precompile_headers(${target} PRIVATE ${VIDA_PCH_${kind}})
+    set_property(GLOBAL PROPERTY VIDA_PCH_OWNER_${owner_key} ${target})
+  endif()
+endfunction()
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # GCC 12 reports false -Wrestrict positives inside libstdc++'s std::string (GCC bug 105329).
   add_compile_options(-Wno-restrict)

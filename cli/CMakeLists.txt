@@ -30,6 +30,8 @@ add_library(vida_cli_core STATIC common.cc cmd_model.cc cmd_simulate.cc cmd_expo
 target_include_directories(vida_cli_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida_cli_core PUBLIC vida_engine vida_config vida_store CLI11::CLI11
   nlohmann_json::nlohmann_json)
+vida_pch(vida_cli_core CLI)
 target_link_libraries(vida PRIVATE vida_cli_core)
+vida_pch(vida CLI)
 include(GNUInstallDirs)
 install(TARGETS vida RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -11,3 +11,4 @@ add_library(vida_config
   hazard_config.cc
 )
 target_link_libraries(vida_config PUBLIC vida_engine yaml-cpp PRIVATE nlohmann_json::nlohmann_json)
+vida_pch(vida_config SERVICES)

@@ -36,6 +36,7 @@ add_library(vida_engine
 target_include_directories(vida_engine PUBLIC ${CMAKE_SOURCE_DIR})
 find_package(Threads REQUIRED)
 target_link_libraries(vida_engine PUBLIC Eigen3::Eigen Threads::Threads)
+vida_pch(vida_engine ENGINE)
 target_compile_definitions(vida_engine PUBLIC EIGEN_MPL2_ONLY)
 
 if(VIDA_BUILD_TESTS)

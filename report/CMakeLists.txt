@@ -11,3 +11,4 @@ set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/assets.S PROPERTIES
 add_library(vida_report report_data.cc html.cc ${CMAKE_CURRENT_BINARY_DIR}/assets.S)
 target_include_directories(vida_report PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida_report PUBLIC vida_config vida_store vida_proto nlohmann_json::nlohmann_json)
+vida_pch(vida_report SERVICES)

@@ -4,3 +4,4 @@ add_library(vida_scheduler campaign.cc campaign_options.cc connections.cc job_bo
   status_summary.cc)
 target_include_directories(vida_scheduler PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida_scheduler PUBLIC vida_config vida_store vida_proto vida_curve PkgConfig::ZMQ)
+vida_pch(vida_scheduler SERVICES)

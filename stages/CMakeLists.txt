@@ -14,6 +14,7 @@ add_library(vida_stages
 )
 target_include_directories(vida_stages PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida_stages PUBLIC vida_scheduler vida_store vida_config vida_engine)
+vida_pch(vida_stages SERVICES)
 
 if(VIDA_BUILD_TESTS)
   # On campaign databases in memory (stages/testing/stage_fixture.h); the plan on fake stores.
