@@ -53,23 +53,15 @@ TransitionTable::TransitionTable(const Oscillator& o, double h) {
 }
 
 Transition TransitionTable::AtWithIntegrals(double t) const {
+  size_t k;
   double d;
-  const size_t k = static_cast<size_t>(Node(t, &d));
+  Transition r = Compose(t, &k, &d);
   const NodeCs& a = cs_[k];
   const NodeIntegrals& in = ints_[k];
-  double cd, sd;
-  Series(d, &cd, &sd);
   double jc, js, ga, gb, gd, unused;
   Poly2<kDegree + 1>(j_coef_.data(), d, &jc, &js);
   Poly2<kGDegree>(g_coef_.data(), d, &ga, &gb);
   Poly2<kGDegree>(g22_coef_.data(), d, &gd, &unused);
-  const double c = a.c * cd + kappa_ * (a.s * sd);
-  const double s = a.s * cd + a.c * sd;
-  Transition r;
-  r.t12 = s;
-  r.t11 = c + sigma_ * s;
-  r.t22 = c - sigma_ * s;
-  r.t21 = -w2_ * s;
   const double jct = in.jc + (a.c * jc + kappa_ * (a.s * js));
   const double jst = in.js + (a.c * js + a.s * jc);
   r.j2 = jst;

@@ -28,6 +28,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <vector>
 
 #include "engine/common/eigen.h"
@@ -103,6 +104,8 @@ class TransitionTable {
     *first = out[0];
     *second = out[1];
   }
+  // T(t) (t11..t22), the nearest node's index in *k and the offset from it in *d.
+  Transition Compose(double t, size_t* k, double* d) const;
   // c(d), s(d).
   void Series(double d, double* c, double* s) const { Poly2<kDegree>(cs_coef_.data(), d, c, s); }
 
@@ -118,11 +121,11 @@ class TransitionTable {
 };
 
 // T(t) from the c, s of the node and of the offset.
-inline Transition TransitionTable::At(double t) const {
-  double d;
-  const NodeCs& a = cs_[static_cast<size_t>(Node(t, &d))];
+inline Transition TransitionTable::Compose(double t, size_t* k, double* d) const {
+  *k = static_cast<size_t>(Node(t, d));
+  const NodeCs& a = cs_[*k];
   double cd, sd;
-  Series(d, &cd, &sd);
+  Series(*d, &cd, &sd);
   const double c = a.c * cd + kappa_ * (a.s * sd);
   const double s = a.s * cd + a.c * sd;
   Transition r;
@@ -131,6 +134,12 @@ inline Transition TransitionTable::At(double t) const {
   r.t22 = c - sigma_ * s;
   r.t21 = -w2_ * s;
   return r;
+}
+
+inline Transition TransitionTable::At(double t) const {
+  size_t k;
+  double d;
+  return Compose(t, &k, &d);
 }
 
 }  // namespace vida::dynamics
