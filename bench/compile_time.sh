@@ -25,8 +25,10 @@ unset CMAKE_CXX_COMPILER_LAUNCHER CMAKE_C_COMPILER_LAUNCHER
 start=$(date +%s.%N)
 ./scripts/demo.sh > demo.log 2>&1 || { tail -30 demo.log; echo "compile_time: demo.sh failed" >&2; exit 1; }
 end=$(date +%s.%N)
-# The children's user and system time (bash's times: the second line).
-cpu=$(times | sed -n 2p | awk '{ t = 0; for (i = 1; i <= 2; ++i) { split($i, p, "m"); t += p[1] * 60 + p[2] } print t }')
+# The children's user and system time: bash's `times`, second line (in this shell: in a
+# command substitution's subshell it would count no children).
+times > times.txt
+cpu=$(sed -n 2p times.txt | awk '{ t = 0; for (i = 1; i <= 2; ++i) { split($i, p, "m"); t += p[1] * 60 + p[2] } print t }')
 log=build/.ninja_log
 python3 - "$log" "$start" "$end" "$rev" "$(git -C "$here" rev-parse --short "$rev")" "$cpu" <<'EOF'
 import sys
