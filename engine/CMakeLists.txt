@@ -14,6 +14,7 @@ add_library(vida_engine
   dynamics/demands.cc
   dynamics/mode_sets.cc
   dynamics/modal_step.cc
+  dynamics/transition_table.cc
   dynamics/event_location.cc
   dynamics/exact_run.cc
   dynamics/exact_events.cc
@@ -35,6 +36,7 @@ add_library(vida_engine
 target_include_directories(vida_engine PUBLIC ${CMAKE_SOURCE_DIR})
 find_package(Threads REQUIRED)
 target_link_libraries(vida_engine PUBLIC Eigen3::Eigen Threads::Threads)
+vida_pch(vida_engine ENGINE)
 target_compile_definitions(vida_engine PUBLIC EIGEN_MPL2_ONLY)
 
 if(VIDA_BUILD_TESTS)
@@ -45,6 +47,7 @@ if(VIDA_BUILD_TESTS)
     motion/synthetic_test.cc
     motion/selection_test.cc
     dynamics/oscillator_test.cc
+    dynamics/transition_table_test.cc
     dynamics/exact_integrator_test.cc
     dynamics/modal_step_test.cc
     dynamics/newmark_integrator_test.cc

@@ -12,3 +12,4 @@ add_library(vida_report report_data.cc html.cc ${CMAKE_CURRENT_BINARY_DIR}/asset
 target_include_directories(vida_report PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida_report PUBLIC vida_scheduler vida_config vida_store vida_proto
   nlohmann_json::nlohmann_json)
+vida_pch(vida_report SERVICES)

@@ -152,7 +152,7 @@ def one_row_per_job(dbfile):
 RESULT_OUTPUTS = ("n_imp", "n_contacts", "e_in", "e_dam", "e_imp", "e_tot", "o1", "max_abs_disp",
                   "energy_balance_residual", "contact_time", "decay_time", "n_imp_all", "n_episodes",
                   "max_impact_speed", "impulse_sum", "max_bending_stress", "max_support_force",
-                  "n_energy_gain", "e_gain")
+                  "n_energy_gain", "e_gain", "n_contact_steps")
 
 
 def result_body(job, credit=0, **values):
