@@ -184,7 +184,7 @@ size_t ReserveForRows(const LineCursor& lines) {
 }
 
 // REQUIRES: npts >= 0 and the samples were read with mark = npts.
-Expected<bool> CheckCount(const Source& src, const Samples& s, long npts, size_t header_line) {
+Status CheckCount(const Source& src, const Samples& s, long npts, size_t header_line) {
   const long n = static_cast<long>(s.values.size());
   const std::string declared = "NPTS = " + std::to_string(npts) +
                                (header_line ? " (line " + std::to_string(header_line) + ")" : "");
@@ -193,7 +193,7 @@ Expected<bool> CheckCount(const Source& src, const Samples& s, long npts, size_t
   if (n > npts)
     return src.At(s.mark_line, "has more values than " + declared + ": value " +
                                    std::to_string(npts + 1) + " is here");
-  return true;
+  return Status::Ok();
 }
 
 Expected<std::string> ReadAll(const std::string& path) {
@@ -275,7 +275,7 @@ Expected<motion::Record> ReadPeer(const Source& src, LineCursor lines, const Rec
   auto s = ReadData(src, lines, DataLayout{f.fixed_width, "", 0, std::nullopt},
                     static_cast<size_t>(*npts), ReserveFor(npts, lines));
   if (!s) return Error{s.error()};
-  if (auto c = CheckCount(src, *s, *npts, 4); !c) return Error{c.error()};
+  VIDA_RETURN_IF_ERROR(CheckCount(src, *s, *npts, 4));
   rec.accel = std::move(s->values);
   return Finish(src, std::move(rec), dt, 4, to_si, f.scale);
 }
@@ -356,7 +356,7 @@ Expected<motion::Record> ReadEsm(const Source& src, LineCursor lines, const Reco
                     ReserveFor(h->npts, h->data));
   if (!s) return Error{s.error()};
   if (h->npts) {
-    if (auto c = CheckCount(src, *s, *h->npts, h->npts_line); !c) return Error{c.error()};
+    VIDA_RETURN_IF_ERROR(CheckCount(src, *s, *h->npts, h->npts_line));
   }
   motion::Record rec;
   rec.description = h->description;
@@ -365,7 +365,7 @@ Expected<motion::Record> ReadEsm(const Source& src, LineCursor lines, const Reco
 }
 
 // The options of a text record that do not depend on the file; messages name the option.
-Expected<bool> CheckTextOptions(const Source& src, const RecordFormat& f) {
+Status CheckTextOptions(const Source& src, const RecordFormat& f) {
   if (f.column < 0 || f.column > kMaxRecordColumn)
     return src.Whole("column must be 1.." + std::to_string(kMaxRecordColumn) +
                      " (or 0 for every value), not " + std::to_string(f.column));
@@ -381,7 +381,7 @@ Expected<bool> CheckTextOptions(const Source& src, const RecordFormat& f) {
   if (f.fixed_width < 0)
     return src.Whole("fixed_width must be >= 0, not " + std::to_string(f.fixed_width));
   if (f.npts && *f.npts < 0) return src.Whole("npts must be >= 0, not " + std::to_string(*f.npts));
-  return true;
+  return Status::Ok();
 }
 
 // dt from a time column, which must step uniformly.
@@ -402,7 +402,7 @@ Expected<double> DtFromTimes(const Source& src, LineCursor data, const DataLayou
 }
 
 Expected<motion::Record> ReadText(const Source& src, LineCursor lines, const RecordFormat& f) {
-  if (auto c = CheckTextOptions(src, f); !c) return Error{c.error()};
+  VIDA_RETURN_IF_ERROR(CheckTextOptions(src, f));
   if (!f.units) return src.Whole("text records need their units (g, m/s2, cm/s2, ...)");
   auto to_si = UnitToSi(*f.units);
   if (!to_si) return src.Whole(to_si.error());
@@ -425,7 +425,7 @@ Expected<motion::Record> ReadText(const Source& src, LineCursor lines, const Rec
     dt = *t;
   }
   if (f.npts) {
-    if (auto c = CheckCount(src, *s, *f.npts, 0); !c) return Error{c.error()};
+    VIDA_RETURN_IF_ERROR(CheckCount(src, *s, *f.npts, 0));
   }
   motion::Record rec;
   rec.accel = std::move(s->values);
@@ -620,15 +620,15 @@ Expected<RecordMetadata> RecordMetadataFor(const std::string& path, const Record
       if (*e) {
         const nlohmann::json& j = **e;
         const std::string where = index.string() + ": entry for " + j["file"].get<std::string>();
-        auto text = [&](const char* key, std::optional<std::string>& out) -> Expected<bool> {
-          if (!j.contains(key) || j[key].is_null()) return true;
+        auto text = [&](const char* key, std::optional<std::string>& out) -> Status {
+          if (!j.contains(key) || j[key].is_null()) return Status::Ok();
           if (!j[key].is_string()) return Error{where + ": " + key + ": expected a string"};
           out = NonEmpty(j[key].get<std::string>());
-          return true;
+          return Status::Ok();
         };
         for (auto [key, out] : {std::pair{"event", &m.event}, std::pair{"station", &m.station},
                                 std::pair{"component", &m.component}, std::pair{"date", &m.date}})
-          if (auto r = text(key, *out); !r) return Error{r.error()};
+          VIDA_RETURN_IF_ERROR(text(key, *out));
         if (j.contains("magnitude") && !j["magnitude"].is_null()) {
           if (!j["magnitude"].is_number() || !std::isfinite(j["magnitude"].get<double>()))
             return Error{where + ": magnitude: expected a number"};
@@ -648,7 +648,7 @@ Expected<RecordMetadata> RecordMetadataFor(const std::string& path, const Record
   return m;
 }
 
-Expected<bool> WriteAt2(const std::string& path, const motion::Record& r) {
+Status WriteAt2(const std::string& path, const motion::Record& r) {
   std::ofstream out(path, std::ios::binary);
   if (!out) return Error{path + ": cannot be opened for writing"};
   out << "VIDA SYNTHETIC GROUND MOTION RECORD\n";
@@ -663,7 +663,7 @@ Expected<bool> WriteAt2(const std::string& path, const motion::Record& r) {
   }
   out.flush();
   if (!out) return Error{path + ": write failed"};
-  return true;
+  return Status::Ok();
 }
 
 }  // namespace vida::config

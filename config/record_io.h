@@ -85,6 +85,6 @@ Expected<RecordMetadata> RecordMetadataFor(const std::string& path, const Record
                                            const motion::Record& record);
 
 // Writes a PEER-style .AT2 file (values in g) that ReadRecord reads back.
-Expected<bool> WriteAt2(const std::string& path, const motion::Record& record);
+Status WriteAt2(const std::string& path, const motion::Record& record);
 
 }  // namespace vida::config

@@ -63,6 +63,7 @@ if(VIDA_BUILD_TESTS)
     waves/dispersion_test.cc
     waves/frf_test.cc
     chaos/chaos_test.cc
+    common/expected_test.cc
   )
   # Models, records and brute-force references shared by the tests.
   add_library(vida_engine_testing testing/test_models.cc testing/brute_force.cc)

@@ -163,7 +163,7 @@ std::string OutOfRange(const char* name, dynamics::Range range, double v, const 
 
 // Every value of a result in its physical range; a peer's numbers outside it are a bad result,
 // never stored.
-Expected<bool> CheckRanges(const Result& r, bool harmonic) {
+Status CheckRanges(const Result& r, bool harmonic) {
   std::string bad;
   dynamics::ForEachOutput([&](const auto& f) {
     if (bad.empty())
@@ -172,7 +172,7 @@ Expected<bool> CheckRanges(const Result& r, bool harmonic) {
   if (!bad.empty()) return Error{bad};
   if (r.n_imp > r.n_imp_all) return Error{"result: 'n_imp' counts more rebounds than 'n_imp_all'"};
   if (r.cpu_s < 0) return Error{"result: 'cpu_s' is negative"};
-  return true;
+  return Status::Ok();
 }
 
 }  // namespace
@@ -353,13 +353,13 @@ RowLayout Layout(const nlohmann::json& body) {
 
 // Reads `v`, the value of `key`, into `*out`: an integer for a count, a finite number for a real.
 template <typename T>
-Expected<bool> ReadValue(const nlohmann::json& v, const char* key, T* out) {
+Status ReadValue(const nlohmann::json& v, const char* key, T* out) {
   if (!(std::is_integral_v<T> ? v.is_number_integer() : v.is_number()))
     return Error{std::string("result: missing or malformed '") + key + "'"};
   *out = v.get<T>();
   if constexpr (std::is_floating_point_v<T>)
     if (!std::isfinite(*out)) return Error{std::string("result: '") + key + "' is not finite"};
-  return true;
+  return Status::Ok();
 }
 
 // A result row of a version-3 RESULT (the values in the order of its "fields"), checked as
@@ -387,8 +387,8 @@ Expected<Result> ResultFromRow(const nlohmann::json& row, const RowLayout& l) {
   });
   if (!bad.empty()) return Error{bad};
   if (l.cpu_s < 0) return Error{"result: missing or malformed 'cpu_s'"};
-  if (auto read = ReadValue(row[l.cpu_s], "cpu_s", &r.cpu_s); !read) return Error{read.error()};
-  if (auto range = CheckRanges(r, false); !range) return Error{range.error()};
+  VIDA_RETURN_IF_ERROR(ReadValue(row[l.cpu_s], "cpu_s", &r.cpu_s));
+  VIDA_RETURN_IF_ERROR(CheckRanges(r, false));
   return r;
 }
 
@@ -674,7 +674,7 @@ nlohmann::json ResultFields() {
   return f;
 }
 
-Expected<bool> CheckResult(const Result& r) {
+Status CheckResult(const Result& r) {
   // JSON has no NaN or infinity (they would arrive as null): named here, as ResultFromJson would.
   std::string bad;
   dynamics::ForEachOutput([&](const auto& f) {
@@ -706,7 +706,7 @@ namespace {
 
 // Reads `key` of `o` into `*out`: an integer for a count, a finite number for a real.
 template <typename T>
-Expected<bool> ReadNumber(const nlohmann::json& o, const char* key, T* out) {
+Status ReadNumber(const nlohmann::json& o, const char* key, T* out) {
   const auto it = o.find(key);
   const bool kind_ok =
       it != o.end() && (std::is_integral_v<T> ? it->is_number_integer() : it->is_number());
@@ -714,7 +714,7 @@ Expected<bool> ReadNumber(const nlohmann::json& o, const char* key, T* out) {
   *out = it->get<T>();
   if constexpr (std::is_floating_point_v<T>)
     if (!std::isfinite(*out)) return Error{std::string("result: '") + key + "' is not finite"};
-  return true;
+  return Status::Ok();
 }
 
 }  // namespace
@@ -733,8 +733,8 @@ Expected<Result> ResultFromJson(const nlohmann::json& o) {
     if (auto read = ReadNumber(o, f.name, &(r.*f.member)); !read) bad = read.error();
   });
   if (!bad.empty()) return Error{bad};
-  if (auto read = ReadNumber(o, "cpu_s", &r.cpu_s); !read) return Error{read.error()};
-  if (auto range = CheckRanges(r, o.contains("harmonic")); !range) return Error{range.error()};
+  VIDA_RETURN_IF_ERROR(ReadNumber(o, "cpu_s", &r.cpu_s));
+  VIDA_RETURN_IF_ERROR(CheckRanges(r, o.contains("harmonic")));
   if (const auto h = o.find("harmonic"); h != o.end()) {
     if (!h->is_object()) return Error{"result: 'harmonic' is not an object"};
     Result::Harmonic out;

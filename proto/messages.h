@@ -119,7 +119,7 @@ nlohmann::json ToJson(const Result& r);
 // kMaxSpeedMs, kMaxImpulseNs, kMaxStressPa or kMaxForceN, and n_imp above n_imp_all.
 Expected<Result> ResultFromJson(const nlohmann::json& j);
 // The same range checks on a result already in memory (a worker checks its own before sending).
-Expected<bool> CheckResult(const Result& r);
+Status CheckResult(const Result& r);
 // The names of a version-3 result row, in order: job, cpu_s, then each output (RESULT's
 // "fields"; a row's values follow them, and a decoder finds each value by its name).
 nlohmann::json ResultFields();

@@ -495,8 +495,7 @@ Expected<long> Install(store::Store& st, const PreparedCampaign& c) {
   } else if (auto r = st.CreateCampaign(c.row); !r) {
     return Error{r.error()};
   }
-  for (const LoadedRecord& r : c.records)
-    if (auto p = st.PutRecord(r.row, r.record.accel); !p) return Error{p.error()};
+  for (const LoadedRecord& r : c.records) VIDA_RETURN_IF_ERROR(st.PutRecord(r.row, r.record.accel));
   if (!c.hazard.empty())
     if (auto h = store::ReplaceHazardCurve(st, c.hazard, c.hazard_source); !h)
       return Error{h.error()};
@@ -513,7 +512,7 @@ Expected<long> Install(store::Store& st, const PreparedCampaign& c) {
   // instead of 1,040 s (docs/performance.md).
   auto cache = st.CacheKiB();
   if (!cache) return Error{cache.error()};
-  if (auto r = st.SetCacheKiB(std::max(*cache, kExpansionCacheKiB)); !r) return Error{r.error()};
+  VIDA_RETURN_IF_ERROR(st.SetCacheKiB(std::max(*cache, kExpansionCacheKiB)));
   ForEachJobChunk(c, 10000, [&](std::vector<store::JobRow>& jobs) {
     if (!error.empty()) return;
     auto n = st.InsertJobs(jobs);
@@ -527,7 +526,7 @@ Expected<long> Install(store::Store& st, const PreparedCampaign& c) {
   });
   if (auto r = st.SetCacheKiB(*cache); !r && error.empty()) error = r.error();
   if (!error.empty()) return Error{error};
-  if (auto f = st.Flush(); !f) return Error{f.error()};
+  VIDA_RETURN_IF_ERROR(st.Flush());
   return added;
 }
 

@@ -372,7 +372,7 @@ Status Scheduler::Handle(const std::string& identity, const proto::Message& m) {
 Status Scheduler::OnHello(const std::string& identity, const proto::Hello& m, double now) {
   Effects fx;
   const auto refused = book_.Hello(identity, m.worker, m.threads, now, &fx);
-  if (auto r = Apply(fx); !r) return r;
+  VIDA_RETURN_IF_ERROR(Apply(fx));
   if (refused) {
     Send(identity, proto::Refuse{*refused});
     return Status::Ok();
@@ -473,10 +473,10 @@ Status Scheduler::Apply(Effects& fx, const std::vector<proto::Result>* results) 
         break;
       }
       case StoreWrite::Kind::kRequeue:
-        if (auto r = store_.Requeue(w.seq, w.attempts, w.reason); !r) return r;
+        VIDA_RETURN_IF_ERROR(store_.Requeue(w.seq, w.attempts, w.reason));
         break;
       case StoreWrite::Kind::kFail:
-        if (auto r = store_.Fail(w.seq, w.attempts, w.reason); !r) return r;
+        VIDA_RETURN_IF_ERROR(store_.Fail(w.seq, w.attempts, w.reason));
         ++failed_;
         break;
       case StoreWrite::Kind::kComplete: {
@@ -506,7 +506,7 @@ Status Scheduler::Apply(Effects& fx, const std::vector<proto::Result>* results) 
         break;
       case StoreWrite::Kind::kVerify: {
         VIDA_CHECK(results && w.item < results->size(), "a verification without its result");
-        if (auto r = Verify(w, (*results)[w.item]); !r) return r;
+        VIDA_RETURN_IF_ERROR(Verify(w, (*results)[w.item]));
         break;
       }
       case StoreWrite::Kind::kQuarantine:
@@ -540,7 +540,7 @@ Status Scheduler::Apply(Effects& fx, const std::vector<proto::Result>* results) 
     // it gets no more until it asks again.
     Effects back;
     book_.Unsent(batch.identity, batch.ids, &back);
-    if (auto r = Apply(back); !r) return r;
+    VIDA_RETURN_IF_ERROR(Apply(back));
   }
   return Status::Ok();
 }
@@ -564,7 +564,7 @@ Status Scheduler::Verify(const StoreWrite& w, const proto::Result& check) {
   if (!o_.referee) {
     // No referee: the first result is presumed wrong.
     d.row.wrong_worker = d.row.first_worker;
-    if (auto r = store::RecordVerification(store_, d.row); !r) return Error{r.error()};
+    VIDA_RETURN_IF_ERROR(store::RecordVerification(store_, d.row));
     return Convict(
         d.row.first_worker, d.row.job_id,
         "its result of job " + d.row.job_id.substr(0, 12) + " differs from another worker's");
@@ -597,7 +597,7 @@ Status Scheduler::SettleDisputes(bool wait) {
     if (!ruling) {
       // Nobody is convicted on a ruling that could not be made; the stored result stands.
       v.detail = *v.detail + "; the referee could not run it: " + ruling.error();
-      if (auto r = store::RecordVerification(store_, v); !r) return Error{r.error()};
+      VIDA_RETURN_IF_ERROR(store::RecordVerification(store_, v));
       Log("verification of job " + job + " left open: the referee could not run it (" +
           ruling.error() + ")");
       continue;
@@ -610,7 +610,7 @@ Status Scheduler::SettleDisputes(bool wait) {
     v.wrong_worker = wrong.size() == 2   ? v.first_worker + "," + v.checking_worker
                      : wrong.size() == 1 ? wrong[0]
                                          : std::string();
-    if (auto r = store::RecordVerification(store_, v); !r) return Error{r.error()};
+    VIDA_RETURN_IF_ERROR(store::RecordVerification(store_, v));
     for (const std::string& worker : wrong)
       if (auto r = Convict(
               worker, v.job_id,
@@ -628,13 +628,13 @@ Status Scheduler::Convict(const std::string& worker, const std::string& job,
   book_.Mismatch(worker, job, &fx);
   for (StoreWrite& w : fx.writes)
     if (w.kind == StoreWrite::Kind::kQuarantine) w.reason = why;
-  if (auto r = Apply(fx); !r) return r;
+  VIDA_RETURN_IF_ERROR(Apply(fx));
   // Every result of a worker found lying is withdrawn and its job run again.
   auto jobs =
       store_.WithdrawResults(worker, "result withdrawn: worker " + worker + " failed verification");
   if (!jobs) return Error{jobs.error()};
   const long n = static_cast<long>(jobs->size());
-  if (auto r = store::AddWithdrawn(store_, worker, n); !r) return Error{r.error()};
+  VIDA_RETURN_IF_ERROR(store::AddWithdrawn(store_, worker, n));
   done_ -= n;
   book_.Readd(std::move(jobs).value());
   Log("withdrew the " + std::to_string(n) + " result(s) of worker " + worker +
@@ -650,7 +650,7 @@ Status Scheduler::OnResults(const std::string& identity, const proto::Results& m
     if (bad < m.bad.size() && m.bad[bad].position == pos) {
       const proto::Results::Bad& b = m.bad[bad++];
       book_.BadResult(identity, b.job, b.error, &fx);
-      if (auto a = Apply(fx, &m.results); !a) return a;
+      VIDA_RETURN_IF_ERROR(Apply(fx, &m.results));
       fx = Effects{};
       auto dropped = Violation(identity, "bad result: " + b.error);
       if (!dropped) return Status(dropped);
@@ -675,7 +675,7 @@ Status Scheduler::Tick() {
   const double now = Now();
   Effects fx;
   book_.Tick(now, &fx);
-  if (auto r = Apply(fx); !r) return r;
+  VIDA_RETURN_IF_ERROR(Apply(fx));
   for (auto it = byes_.begin(); it != byes_.end();)
     it = now - it->second >= o_.execution.heartbeat_s ? byes_.erase(it) : std::next(it);
   LogDrops(now);
@@ -685,7 +685,7 @@ Status Scheduler::Tick() {
     const char* status = book_.quarantined(p.name) ? "quarantined"
                          : p.draining              ? "draining"
                                                    : "active";
-    if (auto r = store_.TouchWorker(p.name, status); !r) return r;
+    VIDA_RETURN_IF_ERROR(store_.TouchWorker(p.name, status));
   }
   // Jobs may have come back while every worker was busy.
   Effects more;
@@ -693,7 +693,7 @@ Status Scheduler::Tick() {
   return Apply(more);
 }
 
-Expected<bool> Scheduler::Run(bool final) {
+Status Scheduler::Run(bool final) {
   started_ = Now();
   if (!sock_) {
     sock_ = std::make_unique<zmq::socket_t>(ctx_, zmq::socket_type::router);
@@ -782,7 +782,7 @@ Expected<bool> Scheduler::Run(bool final) {
       if (oversized) {
         Log("discarded a message from " + who + ": more than " + std::to_string(kMaxFrames - 1) +
             " frames or " + std::to_string(proto::kMaxMessageBytes) + " bytes");
-        if (auto r = Violation(identity, "an oversized message"); !r) return Error{r.error()};
+        VIDA_RETURN_IF_ERROR(Violation(identity, "an oversized message"));
         continue;
       }
       if (frames.empty()) continue;
@@ -790,7 +790,7 @@ Expected<bool> Scheduler::Run(bool final) {
       if (!msg) {
         Log("refused a message from " + who + ": " + msg.error());
         if (msg.code() == ErrorCode::kProtocolVersion) RefuseVersion(identity, frames, msg.error());
-        if (auto r = Violation(identity, msg.error()); !r) return Error{r.error()};
+        VIDA_RETURN_IF_ERROR(Violation(identity, msg.error()));
         continue;
       }
       if (auto r = Handle(identity, *msg); !r) return r.as_error();
@@ -804,7 +804,7 @@ Expected<bool> Scheduler::Run(bool final) {
       last_held_check_ = now;
     }
     if (store_.pending_writes() >= o_.execution.batch_size || now - last_flush_ > 0.05) {
-      if (auto f = store_.Flush(); !f) return f;
+      VIDA_RETURN_IF_ERROR(store_.Flush());
       last_flush_ = now;
     }
     if (now - last_tick_ >= o_.execution.heartbeat_s) {
@@ -818,20 +818,20 @@ Expected<bool> Scheduler::Run(bool final) {
     // so that no convicted result outlives the run.
     if (auto r = SettleDisputes(/*wait=*/true); !r) return r.as_error();
   }
-  if (auto f = store_.Flush(); !f) return f;
+  VIDA_RETURN_IF_ERROR(store_.Flush());
   Report(true);
   if (book_.Finished() && !final) {
     // Idle workers ask for nothing more; hand them credit again when the next stage starts.
-    return true;
+    return Status::Ok();
   }
   if (book_.Finished()) {
     const proto::Message bye = proto::MakeBye(proto::ByeReason::kCampaignComplete);
     for (const auto& [id, p] : book_.peers()) {
       Send(id, bye);
-      if (auto r = store_.TouchWorker(p.name, "finished"); !r) return r;
+      VIDA_RETURN_IF_ERROR(store_.TouchWorker(p.name, "finished"));
     }
-    if (auto f = store_.Flush(); !f) return f;
-    if (auto r = AnswerLateHellos(bye); !r) return r;
+    VIDA_RETURN_IF_ERROR(store_.Flush());
+    VIDA_RETURN_IF_ERROR(AnswerLateHellos(bye));
     if (book_.stale() > 0)
       Log(std::to_string(book_.stale()) +
           " stale result(s) or failure(s) from sessions not holding the job were dropped");
@@ -840,14 +840,14 @@ Expected<bool> Scheduler::Run(bool final) {
   monitor_.reset();
   zap_.reset();
   sock_.reset();
-  return true;
+  return Status::Ok();
 }
 
-Expected<bool> Scheduler::AnswerLateHellos(const proto::Message& bye) {
+Status Scheduler::AnswerLateHellos(const proto::Message& bye) {
   // Local workers (inproc) are all there when the campaign ends; only a network endpoint can
   // have a worker whose HELLO arrives just after the last result (it started late), which would
   // otherwise wait for an answer for ever.
-  if (o_.bind.rfind("inproc://", 0) == 0) return true;
+  if (o_.bind.rfind("inproc://", 0) == 0) return Status::Ok();
   const double until = Now() + kLateHelloWindow;
   std::vector<std::string> frames;
   while (!stop_.load() && Now() < until) {
@@ -876,7 +876,7 @@ Expected<bool> Scheduler::AnswerLateHellos(const proto::Message& bye) {
   return store_.Flush();
 }
 
-Expected<bool> Scheduler::Secure() {
+Status Scheduler::Secure() {
   if (!proto::CurveAvailable())
     return Error{
         "secure mode needs CURVE, and this libzmq was built without it (install libzmq with "
@@ -910,7 +910,7 @@ Expected<bool> Scheduler::Secure() {
           ZMQ_EVENT_HANDSHAKE_FAILED_AUTH);
   Log("CURVE on: " + std::to_string(allowed->size()) + " worker key(s) allowed in " + o_.keys_dir +
       "/allowed");
-  return true;
+  return Status::Ok();
 }
 
 bool Scheduler::AnswerZap() {

@@ -96,7 +96,7 @@ class Scheduler {
   //
   // With final = false the socket stays open and the workers are not dismissed, so that a
   // later stage can add jobs and Run() again; the last Run(true) says BYE.
-  Expected<bool> Run(bool final = true);
+  Status Run(bool final = true);
   void RequestStop() { stop_.store(true); }
   Progress progress() const;
 
@@ -121,7 +121,7 @@ class Scheduler {
   bool Receive(std::string* identity, std::vector<std::string>* frames, bool* oversized);
   // After the campaign's end on a network endpoint: for kLateHelloWindow, every HELLO is
   // answered with `bye` (campaign complete) and its worker stored as finished.
-  Expected<bool> AnswerLateHellos(const proto::Message& bye);
+  Status AnswerLateHellos(const proto::Message& bye);
   // Counts a protocol violation of a worker; at max_bad_messages it is dropped (BYE, its jobs
   // re-queued). Returns true when it was dropped.
   Expected<bool> Violation(const std::string& identity, const std::string& what);
@@ -163,7 +163,7 @@ class Scheduler {
   // Liveness and leases (the book), heartbeats out, jobs to whoever has credit.
   Status Tick();
   void Report(bool force);
-  Expected<bool> Secure();  // CURVE server, ZAP handler and handshake monitor
+  Status Secure();  // CURVE server, ZAP handler and handshake monitor
   // One ZAP request, if one is waiting (false: none): admit allowed keys only, however many
   // connections their host holds.
   bool AnswerZap();

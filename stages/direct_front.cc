@@ -129,7 +129,7 @@ Expected<long> PlanDirectFront(store::Store& st, const config::StagesSpec& s) {
               Along(b.sa_lo, b.sa_hi, k, ns)));
   auto added = jobs.Finish();
   if (!added) return added;
-  if (auto f = st.Flush(); !f) return Error{f.error()};
+  VIDA_RETURN_IF_ERROR(st.Flush());
   return added;
 }
 
@@ -177,9 +177,9 @@ Expected<std::vector<std::string>> RunDirectFront(store::Store& st, const config
   };
   one(all, std::nullopt);
   for (const auto& [level, g] : by_level) one(g, level);
-  if (auto r = store::ReplaceDirectFront(st, rows); !r) return Error{r.error()};
-  if (auto r = store::ReplaceFrontChecks(st, checks); !r) return Error{r.error()};
-  if (auto r = st.Flush(); !r) return Error{r.error()};
+  VIDA_RETURN_IF_ERROR(store::ReplaceDirectFront(st, rows));
+  VIDA_RETURN_IF_ERROR(store::ReplaceFrontChecks(st, checks));
+  VIDA_RETURN_IF_ERROR(st.Flush());
   return log;
 }
 

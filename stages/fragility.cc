@@ -444,7 +444,7 @@ Expected<std::optional<analysis::HazardCurve>> SiteHazard(store::Store& st) {
 
 }  // namespace
 
-Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
+Status RunFragility(store::Store& st, const config::StagesSpec& s) {
   auto designs = store::IdaDesigns(st);
   if (!designs) return Error{designs.error()};
   if (designs->empty()) return Error{"fragility: no IDA designs: run the ida stage first"};
@@ -477,11 +477,10 @@ Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s) {
   for (size_t d = 0; d < data->size(); ++d)
     AddDesignRows(d, (*data)[d], surfaces[d], *thr, rs, s, common, by_risk, h != nullptr, &rows);
   Choose(rows, rs.decided, s.min_coverage);
-  if (auto r = store::ReplaceFragilityFits(st, rows.fits); !r) return r;
-  if (auto r = store::ReplaceFragilitySurface(st, rows.surface); !r) return r;
-  if (auto r = store::ReplaceDesignChoice(st, rows.choice); !r) return r;
-  if (h)
-    if (auto r = store::ReplaceRisk(st, rows.risk); !r) return r;
+  VIDA_RETURN_IF_ERROR(store::ReplaceFragilityFits(st, rows.fits));
+  VIDA_RETURN_IF_ERROR(store::ReplaceFragilitySurface(st, rows.surface));
+  VIDA_RETURN_IF_ERROR(store::ReplaceDesignChoice(st, rows.choice));
+  if (h) VIDA_RETURN_IF_ERROR(store::ReplaceRisk(st, rows.risk));
   return st.Flush();
 }
 

@@ -12,6 +12,6 @@ namespace vida::stages {
 
 // REQUIRES: the IDA designs and their runs stored (else an error says so). Prints the chosen
 // thresholds and each design's volume to stderr.
-Expected<bool> RunFragility(store::Store& st, const config::StagesSpec& s);
+Status RunFragility(store::Store& st, const config::StagesSpec& s);
 
 }  // namespace vida::stages

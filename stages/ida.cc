@@ -123,7 +123,7 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
   std::vector<store::IdaDesignRow> design_rows;
   for (size_t d = 0; d < designs.size(); ++d)
     design_rows.push_back({static_cast<long>(d), designs[d].first, designs[d].second, source});
-  if (auto r = store::ReplaceIdaDesigns(st, design_rows); !r) return Error{r.error()};
+  VIDA_RETURN_IF_ERROR(store::ReplaceIdaDesigns(st, design_rows));
   scheduler::JobInserter jobs(st);
   const std::string prefix = scheduler::JobIdPrefix(**camp);
   const std::string edp = s.fragility ? s.edp : "n_imp";
@@ -147,7 +147,7 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
   }
   auto added = jobs.Finish();
   if (!added) return added;
-  if (auto f = st.Flush(); !f) return Error{f.error()};
+  VIDA_RETURN_IF_ERROR(st.Flush());
   return added;
 }
 

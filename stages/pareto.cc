@@ -9,7 +9,7 @@
 
 namespace vida::stages {
 
-Expected<bool> RunPareto(store::Store& st, const config::StagesSpec& s) {
+Status RunPareto(store::Store& st, const config::StagesSpec& s) {
   auto m1 = LoadSurrogate(st, "o1");
   if (!m1) return Error{m1.error()};
   auto m2 = LoadSurrogate(st, "o2");
@@ -55,8 +55,8 @@ Expected<bool> RunPareto(store::Store& st, const config::StagesSpec& s) {
       fronts.push_back({store::FrontKind::kSa, sa, static_cast<long>(r), q[f[r]](0), q[f[r]](1), sa,
                         a[f[r]], b[f[r]]});
   }
-  if (auto r = store::ReplaceParetoGrid(st, grid); !r) return r;
-  if (auto r = store::ReplaceParetoFronts(st, fronts); !r) return r;
+  VIDA_RETURN_IF_ERROR(store::ReplaceParetoGrid(st, grid));
+  VIDA_RETURN_IF_ERROR(store::ReplaceParetoFronts(st, fronts));
   return st.Flush();
 }
 

@@ -10,6 +10,6 @@
 namespace vida::stages {
 
 // REQUIRES: the surrogate stage's models stored (else an error says so).
-Expected<bool> RunPareto(store::Store& st, const config::StagesSpec& s);
+Status RunPareto(store::Store& st, const config::StagesSpec& s);
 
 }  // namespace vida::stages

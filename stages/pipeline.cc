@@ -36,7 +36,7 @@ class Driver {
   // One line per line of a stage that reports in lines, after `prefix`.
   Status LogLines(const Expected<std::vector<std::string>>& lines, const std::string& prefix);
   // "<stage> done" in the chain.
-  Status Announce(const Expected<bool>& r, Stage stage);
+  Status Announce(const Status& r, Stage stage);
   Status PlanRefinementRound(StoredState* out);
 
   store::Store& st_;
@@ -121,7 +121,7 @@ Status Driver::LogLines(const Expected<std::vector<std::string>>& lines,
   return Status::Ok();
 }
 
-Status Driver::Announce(const Expected<bool>& r, Stage stage) {
+Status Driver::Announce(const Status& r, Stage stage) {
   if (!r) return Error{r.error()};
   if (chain_) Log(std::string(Name(stage)) + " done");
   return Status::Ok();

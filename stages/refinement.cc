@@ -133,8 +133,8 @@ Status InsertPoints(store::Store& st, const Candidates& c, const std::vector<siz
 
 // Stores the round's row (flushed) and returns it.
 Expected<store::RefinementRow> AddRound(store::Store& st, const store::RefinementRow& row) {
-  if (auto r = store::AddRefinementRound(st, row); !r) return Error{r.error()};
-  if (auto r = st.Flush(); !r) return Error{r.error()};
+  VIDA_RETURN_IF_ERROR(store::AddRefinementRound(st, row));
+  VIDA_RETURN_IF_ERROR(st.Flush());
   return row;
 }
 

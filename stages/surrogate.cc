@@ -65,7 +65,7 @@ Expected<store::SurrogateModelRow> FitOutput(const std::string& name, const Mat&
 
 }  // namespace
 
-Expected<bool> RunSurrogate(store::Store& st, const config::StagesSpec& s) {
+Status RunSurrogate(store::Store& st, const config::StagesSpec& s) {
   auto c = StagePointValues(st, "campaign");
   if (!c) return Error{c.error()};
   if (c->x.rows() < 2) return Error{"surrogate: the campaign has no design-point means yet"};
@@ -82,8 +82,8 @@ Expected<bool> RunSurrogate(store::Store& st, const config::StagesSpec& s) {
     if (!row) return Error{row.error()};
     models.push_back(std::move(row).value());
   }
-  if (auto r = store::ReplaceSurrogateModels(st, models); !r) return r;
-  if (auto r = store::ReplaceLooPoints(st, loo); !r) return r;
+  VIDA_RETURN_IF_ERROR(store::ReplaceSurrogateModels(st, models));
+  VIDA_RETURN_IF_ERROR(store::ReplaceLooPoints(st, loo));
   return st.Flush();
 }
 

@@ -12,7 +12,7 @@
 
 namespace vida::stages {
 
-Expected<bool> RunSurrogate(store::Store& st, const config::StagesSpec& s);
+Status RunSurrogate(store::Store& st, const config::StagesSpec& s);
 // The stored model of `output` (o1 | o2), rebuilt: Predict() answers in the output's units.
 Expected<surrogate::TransformedModel> LoadSurrogate(store::Store& st, const std::string& output);
 

@@ -67,7 +67,7 @@ Expected<long> PlanValidation(store::Store& st, const config::StagesSpec& s) {
                                    points[p].gap, points[p].cor, points[p].sa));
   auto added = jobs.Finish();
   if (!added) return added;
-  if (auto f = st.Flush(); !f) return Error{f.error()};
+  VIDA_RETURN_IF_ERROR(st.Flush());
   return added;
 }
 
@@ -135,8 +135,8 @@ Expected<std::vector<std::string>> RunValidation(store::Store& st, const config:
     log.push_back(line);
     rows.push_back(std::move(row));
   }
-  if (auto r = store::ReplaceValidation(st, rows, points); !r) return Error{r.error()};
-  if (auto r = st.Flush(); !r) return Error{r.error()};
+  VIDA_RETURN_IF_ERROR(store::ReplaceValidation(st, rows, points));
+  VIDA_RETURN_IF_ERROR(st.Flush());
   return log;
 }
 

@@ -5,7 +5,7 @@
 
 namespace vida::store {
 
-Expected<bool> SeedConfigHistory(Store& st) {
+Status SeedConfigHistory(Store& st) {
   auto s =
       Statement::Write(st,
                        "INSERT INTO config_history (run_at, config_path, config_hash, config_text)"
@@ -16,14 +16,14 @@ Expected<bool> SeedConfigHistory(Store& st) {
   return s->Run();
 }
 
-Expected<bool> AppendConfigRun(Store& st, const ConfigRun& r) {
+Status AppendConfigRun(Store& st, const ConfigRun& r) {
   // The campaign first: without one there is nothing to append to, and nothing is written.
   auto u = Statement::Write(
       st, "UPDATE campaign SET config_path = ?, config_hash = ?, config_text = ? WHERE id = 1",
       "making the latest config the campaign's");
   if (!u) return Error{u.error()};
   u->Bind(r.config_path, r.config_hash, r.config_text);
-  if (auto e = u->Run(); !e) return e;
+  VIDA_RETURN_IF_ERROR(u->Run());
   if (u->changes() != 1) return Error{st.path() + ": holds no campaign to store a config for"};
   auto s = Statement::Write(st,
                             "INSERT INTO config_history (config_path, config_hash, config_text,"

@@ -27,10 +27,10 @@ struct ConfigRun {
 
 // A database made before the history existed holds one config, its campaign row's: it becomes
 // run 1 (at the campaign's creation time) when the history is empty. Writes nothing otherwise.
-Expected<bool> SeedConfigHistory(Store& st);
+Status SeedConfigHistory(Store& st);
 // Appends a run and makes its config the campaign's (config_text, config_hash, config_path).
 // REQUIRES: the store holds a campaign. Committed by Store::Flush.
-Expected<bool> AppendConfigRun(Store& st, const ConfigRun& run);
+Status AppendConfigRun(Store& st, const ConfigRun& run);
 // Every run, oldest first (none in a database made before the history, opened read-only).
 Expected<std::vector<ConfigRun>> ConfigHistory(Store& st);
 

@@ -68,13 +68,13 @@ ExportColumn Column(const std::string& view_name, const std::optional<std::strin
 }
 
 Expected<std::string> Sql(Store& st, ExportKind what) {
-  auto need = [&](const char* table) -> Expected<bool> {
+  auto need = [&](const char* table) -> Status {
     auto h = st.HasTable(table);
     if (!h) return Error{h.error()};
     if (!*h)
       return Error{st.path() + ": has no " + table +
                    " table (a database of an older vida: open it once with this one's `vida run`)"};
-    return true;
+    return Status::Ok();
   };
   switch (what) {
     case ExportKind::kResults:
@@ -85,13 +85,12 @@ Expected<std::string> Sql(Store& st, ExportKind what) {
     case ExportKind::kIda:
       return std::string("SELECT * FROM ida_curves ORDER BY design, record, record_hash, sa");
     case ExportKind::kFragility:
-      for (const char* t : {"fragility", "design_choice"})
-        if (auto n = need(t); !n) return Error{n.error()};
+      for (const char* t : {"fragility", "design_choice"}) VIDA_RETURN_IF_ERROR(need(t));
       return std::string(
           "SELECT f.*, c.gap, c.cor, c.chosen FROM fragility f"
           " LEFT JOIN design_choice c ON c.design = f.design ORDER BY f.design, f.threshold");
     case ExportKind::kFronts: {
-      if (auto n = need("pareto_front"); !n) return Error{n.error()};
+      VIDA_RETURN_IF_ERROR(need("pareto_front"));
       std::string sql =
           "SELECT 'surrogate' AS source, front, sa_level, rank, gap, cor, sa, o1, o2,"
           " NULL AS records FROM pareto_front";
@@ -104,8 +103,7 @@ Expected<std::string> Sql(Store& st, ExportKind what) {
       return sql + " ORDER BY source, front, sa_level, rank, gap, cor";
     }
     case ExportKind::kRisk:
-      for (const char* t : {"risk", "design_choice"})
-        if (auto n = need(t); !n) return Error{n.error()};
+      for (const char* t : {"risk", "design_choice"}) VIDA_RETURN_IF_ERROR(need(t));
       return std::string(
           "SELECT r.*, c.gap, c.cor, c.chosen FROM risk r"
           " LEFT JOIN design_choice c ON c.design = r.design ORDER BY r.design, r.threshold");

@@ -57,7 +57,7 @@ void PendingTotals::Add(const char* stage, const ResultRow& r, double received_a
   last_->second.Add(r, received_at);
 }
 
-Expected<bool> PendingTotals::WriteTo(Store& st) {
+Status PendingTotals::WriteTo(Store& st) {
   // The SQL of Plus() and Either() above: coalesce(a + b, a, b) is NULL only when both are;
   // SQLite's two-argument min() and max() are NULL when either is.
   static constexpr const char* kAdd =
@@ -89,10 +89,10 @@ Expected<bool> PendingTotals::WriteTo(Store& st) {
     const auto& [key, s] = *sums_.begin();
     w->Bind(key.first, key.second, s.results, s.cpu_s, s.first_at, s.last_at, s.n_imp, s.n_imp_all,
             s.n_stress, s.n_energy_gain, s.e_gain_j, s.max_stress_pa, s.max_force_n);
-    if (auto r = w->Run(); !r) return r;
+    VIDA_RETURN_IF_ERROR(w->Run());
     sums_.erase(sums_.begin());
   }
-  return true;
+  return Status::Ok();
 }
 
 const char* ResultTotalsTriggersSql() {

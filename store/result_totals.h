@@ -46,7 +46,7 @@ class PendingTotals {
   bool empty() const { return sums_.empty(); }
   // Adds the pending sums to result_totals inside the store's open transaction; then none are
   // pending.
-  Expected<bool> WriteTo(Store& st);
+  Status WriteTo(Store& st);
   void Clear() {
     sums_.clear();
     last_ = nullptr;

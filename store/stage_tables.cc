@@ -12,18 +12,18 @@ namespace {
 
 // Empties a table with `clear`, then inserts each row with `insert`, bound by `bind`.
 template <typename Row, typename F>
-Expected<bool> Replace(Store& st, const char* clear, const char* insert, const char* what,
-                       const std::vector<Row>& rows, F bind) {
+Status Replace(Store& st, const char* clear, const char* insert, const char* what,
+               const std::vector<Row>& rows, F bind) {
   auto c = Statement::Write(st, clear, what);
   if (!c) return Error{c.error()};
-  if (auto r = c->Run(); !r) return r;
+  VIDA_RETURN_IF_ERROR(c->Run());
   for (const Row& row : rows) {
     auto s = Statement::Write(st, insert, what);
     if (!s) return Error{s.error()};
     bind(s.value(), row);
-    if (auto r = s->Run(); !r) return r;
+    VIDA_RETURN_IF_ERROR(s->Run());
   }
-  return true;
+  return Status::Ok();
 }
 
 // What a read of a later stage's table returns when the table is missing (no rows: a database
@@ -49,7 +49,7 @@ Expected<T> FromJson(const Store& st, const std::string& text, const char* colum
 
 }  // namespace
 
-Expected<bool> ReplaceSurrogateModels(Store& st, const std::vector<SurrogateModelRow>& models) {
+Status ReplaceSurrogateModels(Store& st, const std::vector<SurrogateModelRow>& models) {
   return Replace(
       st, "DELETE FROM surrogate_models",
       "INSERT INTO surrogate_models (output, trend, kernel, theta_json, nugget, sigma2,"
@@ -128,7 +128,7 @@ Expected<std::optional<SurrogateModelRow>> SurrogateModel(Store& st, const std::
   return std::optional<SurrogateModelRow>(std::move(x.m));
 }
 
-Expected<bool> ReplaceParetoGrid(Store& st, const std::vector<ParetoGridRow>& rows) {
+Status ReplaceParetoGrid(Store& st, const std::vector<ParetoGridRow>& rows) {
   return Replace(st, "DELETE FROM pareto_grid",
                  "INSERT INTO pareto_grid (gap, cor, sa, o1, o2, o1_var, o2_var)"
                  " VALUES (?, ?, ?, ?, ?, ?, ?)",
@@ -149,7 +149,7 @@ Expected<std::vector<ParetoGridRow>> ParetoGrid(Store& st) {
   });
 }
 
-Expected<bool> ReplaceParetoFronts(Store& st, const std::vector<ParetoFrontRow>& rows) {
+Status ReplaceParetoFronts(Store& st, const std::vector<ParetoFrontRow>& rows) {
   return Replace(st, "DELETE FROM pareto_front",
                  "INSERT INTO pareto_front (front, sa_level, rank, gap, cor, sa, o1, o2)"
                  " VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
@@ -179,7 +179,7 @@ Expected<std::vector<ParetoFrontRow>> ParetoFronts(Store& st) {
   });
 }
 
-Expected<bool> ReplaceIdaDesigns(Store& st, const std::vector<IdaDesignRow>& rows) {
+Status ReplaceIdaDesigns(Store& st, const std::vector<IdaDesignRow>& rows) {
   return Replace(st, "DELETE FROM ida_designs",
                  "INSERT INTO ida_designs (design, gap, cor, source) VALUES (?, ?, ?, ?)",
                  "writing the IDA designs", rows, [](Statement& s, const IdaDesignRow& r) {
@@ -219,7 +219,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 }  // namespace
 
-Expected<bool> ReplaceFragilityFits(Store& st, const std::vector<FragilityRow>& rows) {
+Status ReplaceFragilityFits(Store& st, const std::vector<FragilityRow>& rows) {
   return Replace(st, "DELETE FROM fragility",
                  "INSERT INTO fragility (design, threshold, method, median_sa, beta, used,"
                  " censored, median_lo, median_hi, beta_lo, beta_hi, biased, degenerate)"
@@ -257,7 +257,7 @@ Expected<std::vector<FragilityRow>> FragilityFits(Store& st) {
   });
 }
 
-Expected<bool> ReplaceFragilitySurface(Store& st, const std::vector<FragilitySurfaceRow>& rows) {
+Status ReplaceFragilitySurface(Store& st, const std::vector<FragilitySurfaceRow>& rows) {
   return Replace(st, "DELETE FROM fragility_surface",
                  "INSERT INTO fragility_surface (design, threshold, sa, probability, observed)"
                  " VALUES (?, ?, ?, ?, ?)",
@@ -291,7 +291,7 @@ Expected<std::vector<FragilitySurfaceRow>> FragilitySurface(Store& st) {
   });
 }
 
-Expected<bool> ReplaceDesignChoice(Store& st, const std::vector<DesignChoiceRow>& rows) {
+Status ReplaceDesignChoice(Store& st, const std::vector<DesignChoiceRow>& rows) {
   return Replace(st, "DELETE FROM design_choice",
                  "INSERT INTO design_choice (design, gap, cor, volume, chosen, coverage,"
                  " volume_lo, volume_hi, resamples, overlaps, smallest_share, decision, reason,"
@@ -341,7 +341,7 @@ Expected<std::vector<DesignChoiceRow>> DesignChoices(Store& st) {
   });
 }
 
-Expected<bool> ReplaceDirectFront(Store& st, const std::vector<DirectFrontRow>& rows) {
+Status ReplaceDirectFront(Store& st, const std::vector<DirectFrontRow>& rows) {
   return Replace(st, "DELETE FROM direct_front",
                  "INSERT INTO direct_front (front, sa_level, rank, gap, cor, sa, o1, o2, records)"
                  " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
@@ -374,7 +374,7 @@ Expected<std::vector<DirectFrontRow>> DirectFront(Store& st) {
   });
 }
 
-Expected<bool> ReplaceFrontChecks(Store& st, const std::vector<FrontCheckRow>& rows) {
+Status ReplaceFrontChecks(Store& st, const std::vector<FrontCheckRow>& rows) {
   return Replace(st, "DELETE FROM front_check",
                  "INSERT INTO front_check (sa_level, designs, direct_size, surrogate_size, found,"
                  " hv_direct, hv_surrogate, missed_json) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
@@ -412,8 +412,8 @@ Expected<std::vector<FrontCheckRow>> FrontChecks(Store& st) {
 namespace {
 
 // The points of surrogate_validation_points or surrogate_loo_points (one shape).
-Expected<bool> ReplacePoints(Store& st, const std::string& table,
-                             const std::vector<ValidationPointRow>& points) {
+Status ReplacePoints(Store& st, const std::string& table,
+                     const std::vector<ValidationPointRow>& points) {
   const std::string clear = "DELETE FROM " + table, what = "writing " + table;
   const std::string insert = "INSERT INTO " + table +
                              " (output, gap, cor, sa, records, simulated, predicted, lower, upper)"
@@ -441,8 +441,8 @@ Expected<std::vector<ValidationPointRow>> ReadPoints(Store& st, const std::strin
 
 }  // namespace
 
-Expected<bool> ReplaceValidation(Store& st, const std::vector<ValidationRow>& rows,
-                                 const std::vector<ValidationPointRow>& points) {
+Status ReplaceValidation(Store& st, const std::vector<ValidationRow>& rows,
+                         const std::vector<ValidationPointRow>& points) {
   auto r =
       Replace(st, "DELETE FROM surrogate_validation",
               "INSERT INTO surrogate_validation (output, transform, points, records, q2,"
@@ -475,7 +475,7 @@ Expected<std::vector<ValidationPointRow>> ValidationPoints(Store& st) {
   return ReadPoints(st, "surrogate_validation_points");
 }
 
-Expected<bool> ReplaceLooPoints(Store& st, const std::vector<ValidationPointRow>& points) {
+Status ReplaceLooPoints(Store& st, const std::vector<ValidationPointRow>& points) {
   return ReplacePoints(st, "surrogate_loo_points", points);
 }
 
@@ -483,7 +483,7 @@ Expected<std::vector<ValidationPointRow>> LooPoints(Store& st) {
   return ReadPoints(st, "surrogate_loo_points");
 }
 
-Expected<bool> AddRefinementRound(Store& st, const RefinementRow& row) {
+Status AddRefinementRound(Store& st, const RefinementRow& row) {
   auto s = Statement::Write(st,
                             "INSERT OR REPLACE INTO surrogate_refinement (round, added, total, q2,"
                             " q2_source, stop) VALUES (?, ?, ?, ?, ?, ?)",
@@ -507,8 +507,8 @@ Expected<std::vector<RefinementRow>> RefinementRounds(Store& st) {
   });
 }
 
-Expected<bool> ReplaceHazardCurve(Store& st, const std::vector<HazardPoint>& points,
-                                  const std::string& source) {
+Status ReplaceHazardCurve(Store& st, const std::vector<HazardPoint>& points,
+                          const std::string& source) {
   std::vector<std::pair<long, HazardPoint>> rows;
   for (size_t i = 0; i < points.size(); ++i) rows.emplace_back(static_cast<long>(i + 1), points[i]);
   return Replace(st, "DELETE FROM hazard_curve",
@@ -529,7 +529,7 @@ Expected<std::vector<HazardPoint>> HazardCurvePoints(Store& st) {
   return AllRows(s.value(), [](Statement& r) { return HazardPoint{r.Real(0), r.Real(1)}; });
 }
 
-Expected<bool> ReplaceRisk(Store& st, const std::vector<RiskRow>& rows) {
+Status ReplaceRisk(Store& st, const std::vector<RiskRow>& rows) {
   return Replace(st, "DELETE FROM risk",
                  "INSERT INTO risk (design, threshold, annual_rate, rate_lo, rate_hi,"
                  " return_period_years, p_50_years, p_50_lo, p_50_hi)"

@@ -39,7 +39,7 @@ struct SurrogateModelRow {
   // older vida.
   std::optional<double> q2_original;
 };
-Expected<bool> ReplaceSurrogateModels(Store& st, const std::vector<SurrogateModelRow>& models);
+Status ReplaceSurrogateModels(Store& st, const std::vector<SurrogateModelRow>& models);
 // The model of `output`, or none when the surrogate stage has not stored one.
 Expected<std::optional<SurrogateModelRow>> SurrogateModel(Store& st, const std::string& output);
 
@@ -50,7 +50,7 @@ struct ParetoGridRow {
   double gap_m = 0, cor = 0, sa_g = 0;
   double o1 = 0, o2 = 0, o1_var = 0, o2_var = 0;
 };
-Expected<bool> ReplaceParetoGrid(Store& st, const std::vector<ParetoGridRow>& rows);
+Status ReplaceParetoGrid(Store& st, const std::vector<ParetoGridRow>& rows);
 // By Sa, gap, COR.
 Expected<std::vector<ParetoGridRow>> ParetoGrid(Store& st);
 
@@ -62,7 +62,7 @@ struct ParetoFrontRow {
   long rank = 0;                   // along the front, by O1
   double gap_m = 0, cor = 0, sa_g = 0, o1 = 0, o2 = 0;
 };
-Expected<bool> ReplaceParetoFronts(Store& st, const std::vector<ParetoFrontRow>& rows);
+Status ReplaceParetoFronts(Store& st, const std::vector<ParetoFrontRow>& rows);
 // The global front first, then the per-Sa fronts by level; each by rank.
 Expected<std::vector<ParetoFrontRow>> ParetoFronts(Store& st);
 
@@ -71,7 +71,7 @@ Expected<std::vector<ParetoFrontRow>> ParetoFronts(Store& st);
 struct DirectFrontRow : ParetoFrontRow {
   long records = 0;
 };
-Expected<bool> ReplaceDirectFront(Store& st, const std::vector<DirectFrontRow>& rows);
+Status ReplaceDirectFront(Store& st, const std::vector<DirectFrontRow>& rows);
 // As ParetoFronts orders them.
 Expected<std::vector<DirectFrontRow>> DirectFront(Store& st);
 
@@ -88,7 +88,7 @@ struct FrontCheckRow {
   // (gap m, COR, Sa g) of each simulated-front design it misses.
   std::vector<std::array<double, 3>> missed;
 };
-Expected<bool> ReplaceFrontChecks(Store& st, const std::vector<FrontCheckRow>& rows);
+Status ReplaceFrontChecks(Store& st, const std::vector<FrontCheckRow>& rows);
 // The global check first, then by Sa level.
 Expected<std::vector<FrontCheckRow>> FrontChecks(Store& st);
 
@@ -110,8 +110,8 @@ struct ValidationPointRow {
   long records = 0;
   double simulated = 0, predicted = 0, lower = 0, upper = 0;  // the median and its 95 % interval
 };
-Expected<bool> ReplaceValidation(Store& st, const std::vector<ValidationRow>& rows,
-                                 const std::vector<ValidationPointRow>& points);
+Status ReplaceValidation(Store& st, const std::vector<ValidationRow>& rows,
+                         const std::vector<ValidationPointRow>& points);
 // By output.
 Expected<std::vector<ValidationRow>> Validation(Store& st);
 // By output, then Sa, gap, COR.
@@ -119,7 +119,7 @@ Expected<std::vector<ValidationPointRow>> ValidationPoints(Store& st);
 // The surrogate stage's leave-one-out check (surrogate_loo_points): each design point's value
 // (its records' transformed mean, back in the output's units) against its prediction from the
 // other points and that prediction's 95 % interval. By output, then Sa, gap, COR.
-Expected<bool> ReplaceLooPoints(Store& st, const std::vector<ValidationPointRow>& points);
+Status ReplaceLooPoints(Store& st, const std::vector<ValidationPointRow>& points);
 Expected<std::vector<ValidationPointRow>> LooPoints(Store& st);
 
 // One round of adaptive refinement (stages/refinement.h), appended as it is planned.
@@ -131,7 +131,7 @@ struct RefinementRow {
   std::string q2_source;     // "validation" | "leave-one-out"
   std::optional<std::string> stop;  // why refinement stopped here; none while it goes on
 };
-Expected<bool> AddRefinementRound(Store& st, const RefinementRow& row);
+Status AddRefinementRound(Store& st, const RefinementRow& row);
 // By round.
 Expected<std::vector<RefinementRow>> RefinementRounds(Store& st);
 
@@ -141,7 +141,7 @@ struct IdaDesignRow {
   double gap_m = 0, cor = 0;
   std::string source;  // "config" | "pareto front"
 };
-Expected<bool> ReplaceIdaDesigns(Store& st, const std::vector<IdaDesignRow>& rows);
+Status ReplaceIdaDesigns(Store& st, const std::vector<IdaDesignRow>& rows);
 // By design.
 Expected<std::vector<IdaDesignRow>> IdaDesigns(Store& st);
 
@@ -161,7 +161,7 @@ struct FragilityRow {
   // Resamples whose fit failed or was degenerate (beta 0), left out of the intervals.
   std::optional<long> degenerate;
 };
-Expected<bool> ReplaceFragilityFits(Store& st, const std::vector<FragilityRow>& rows);
+Status ReplaceFragilityFits(Store& st, const std::vector<FragilityRow>& rows);
 // By design, threshold.
 Expected<std::vector<FragilityRow>> FragilityFits(Store& st);
 
@@ -174,7 +174,7 @@ struct FragilitySurfaceRow {
   // capacity lies below it, the share whose capacity is <= Sa. None where no record is known.
   std::optional<double> observed;
 };
-Expected<bool> ReplaceFragilitySurface(Store& st, const std::vector<FragilitySurfaceRow>& rows);
+Status ReplaceFragilitySurface(Store& st, const std::vector<FragilitySurfaceRow>& rows);
 // By design, threshold, Sa.
 Expected<std::vector<FragilitySurfaceRow>> FragilitySurface(Store& st);
 
@@ -201,7 +201,7 @@ struct DesignChoiceRow {
   std::optional<std::string> choose_by;  // risk | volume: what the designs were ranked by
   std::optional<double> annual_rate;     // by risk: the design's summed annual rate, 1/year
 };
-Expected<bool> ReplaceDesignChoice(Store& st, const std::vector<DesignChoiceRow>& rows);
+Status ReplaceDesignChoice(Store& st, const std::vector<DesignChoiceRow>& rows);
 // By design.
 Expected<std::vector<DesignChoiceRow>> DesignChoices(Store& st);
 
@@ -209,8 +209,8 @@ Expected<std::vector<DesignChoiceRow>> DesignChoices(Store& st);
 struct HazardPoint {
   double sa_g = 0, annual_rate = 0;
 };
-Expected<bool> ReplaceHazardCurve(Store& st, const std::vector<HazardPoint>& points,
-                                  const std::string& source);
+Status ReplaceHazardCurve(Store& st, const std::vector<HazardPoint>& points,
+                          const std::string& source);
 // By Sa; empty when the campaign has no hazard (or the database predates it).
 Expected<std::vector<HazardPoint>> HazardCurvePoints(Store& st);
 
@@ -222,7 +222,7 @@ struct RiskRow {
   std::optional<double> annual_rate, rate_lo, rate_hi;
   std::optional<double> return_period_years, p_50_years, p_50_lo, p_50_hi;
 };
-Expected<bool> ReplaceRisk(Store& st, const std::vector<RiskRow>& rows);
+Status ReplaceRisk(Store& st, const std::vector<RiskRow>& rows);
 // By design, threshold; empty in a database without the table.
 Expected<std::vector<RiskRow>> RiskRows(Store& st);
 

@@ -13,7 +13,7 @@ Expected<Statement> Statement::Read(Store& st, const char* sql, const char* what
 }
 
 Expected<Statement> Statement::Write(Store& st, const char* sql, const char* what) {
-  if (auto b = st.Begin(); !b) return Error{b.error()};
+  VIDA_RETURN_IF_ERROR(st.Begin());
   return Read(st, sql, what);
 }
 
@@ -61,11 +61,11 @@ Expected<bool> Statement::Next() {
   return st_->Fault(what_);
 }
 
-Expected<bool> Statement::Run() {
+Status Statement::Run() {
   const int rc = sqlite3_step(s_);
   if (rc != SQLITE_DONE && rc != SQLITE_ROW) return st_->WriteFault(what_);
   ++st_->writes_;
-  return true;
+  return Status::Ok();
 }
 
 long Statement::changes() const { return sqlite3_changes(st_->db_); }

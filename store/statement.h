@@ -40,7 +40,7 @@ class Statement {
   // against its type on the row before.
   Expected<bool> Next();
   // Runs a write to its end (and counts it among the store's pending writes).
-  Expected<bool> Run();
+  Status Run();
   // Rows changed by the last Run().
   long changes() const;
 

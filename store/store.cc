@@ -78,7 +78,7 @@ std::string Col(sqlite3_stmt* s, int i) {
 // Runs SQL for the migrations below (Store::Query and Store::Exec, which are private).
 using QueryFn =
     std::function<Expected<std::vector<std::vector<std::string>>>(const std::string& sql)>;
-using ExecFn = std::function<Expected<bool>(const std::string& sql)>;
+using ExecFn = std::function<Status(const std::string& sql)>;
 
 Expected<std::vector<std::string>> TableColumns(const QueryFn& query, const std::string& table) {
   auto rows = query("SELECT name FROM pragma_table_info('" + table + "')");
@@ -92,12 +92,12 @@ bool HasColumn(const std::vector<std::string>& columns, const char* name) {
   return std::find(columns.begin(), columns.end(), name) != columns.end();
 }
 
-Expected<bool> InTransaction(const ExecFn& exec, const std::string& sql) {
+Status InTransaction(const ExecFn& exec, const std::string& sql) {
   if (auto r = exec("BEGIN; " + sql + " COMMIT"); !r) {
     (void)exec("ROLLBACK");
     return r;
   }
-  return true;
+  return Status::Ok();
 }
 
 // The fragility stage's tables of a database made before issue 14 (docs/fragility.md):
@@ -105,7 +105,7 @@ Expected<bool> InTransaction(const ExecFn& exec, const std::string& sql) {
 // and design_choice are rebuilt, because a column of each that was NOT NULL must now hold NULL
 // (a probability or a volume where no fit exists). The old surface's P = 0 cells of thresholds
 // without a fit become NULL; the old volumes are kept, with coverage NULL (not known).
-Expected<bool> MigrateFragilityTables(const QueryFn& query, const ExecFn& exec) {
+Status MigrateFragilityTables(const QueryFn& query, const ExecFn& exec) {
   auto fragility = TableColumns(query, "fragility");
   if (!fragility) return Error{fragility.error()};
   std::string add;
@@ -169,13 +169,13 @@ Expected<bool> MigrateFragilityTables(const QueryFn& query, const ExecFn& exec) 
   if (!more.empty())
     if (auto r = InTransaction(exec, more); !r)
       return Error{"adding the decision columns: " + r.error()};
-  return true;
+  return Status::Ok();
 }
 
 // The intensity measure's columns (schema version 3, docs/intensity.md): the campaign's
 // measure, unit and periods, each record's intensity and each job's. Added to any database
 // that lacks them (a new one too: its CREATE TABLE text is version 2's); NULL in older rows.
-Expected<bool> MigrateIntensityColumns(const QueryFn& query, const ExecFn& exec) {
+Status MigrateIntensityColumns(const QueryFn& query, const ExecFn& exec) {
   const struct {
     const char* table;
     const char* column;
@@ -192,14 +192,14 @@ Expected<bool> MigrateIntensityColumns(const QueryFn& query, const ExecFn& exec)
     if (!HasColumn(*have, name.c_str()))
       add += std::string("ALTER TABLE ") + c.table + " ADD COLUMN " + c.column + "; ";
   }
-  if (add.empty()) return true;
+  if (add.empty()) return Status::Ok();
   return InTransaction(exec, add);
 }
 
 // The record metadata columns (issue 16: event, station, component, magnitude, ...), added to
 // the records table of every database that lacks them; the rows of an older vida keep NULL
 // (not known). Idempotent: a database that has them is not written.
-Expected<bool> AddRecordMetadataColumns(const QueryFn& query, const ExecFn& exec) {
+Status AddRecordMetadataColumns(const QueryFn& query, const ExecFn& exec) {
   auto have = TableColumns(query, "records");
   if (!have) return Error{have.error()};
   std::string add;
@@ -209,7 +209,7 @@ Expected<bool> AddRecordMetadataColumns(const QueryFn& query, const ExecFn& exec
     if (!HasColumn(*have, name.c_str()))
       add += std::string("ALTER TABLE records ADD COLUMN ") + c + "; ";
   }
-  if (add.empty()) return true;
+  if (add.empty()) return Status::Ok();
   return InTransaction(exec, add);
 }
 
@@ -471,14 +471,14 @@ Store::~Store() {
   if (db_) sqlite3_close(db_);
 }
 
-Expected<bool> Store::Exec(const std::string& sql) {
+Status Store::Exec(const std::string& sql) {
   char* err = nullptr;
   if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
     std::string m = err ? err : "?";
     sqlite3_free(err);
     return Error{path_ + ": database error: " + m};
   }
-  return true;
+  return Status::Ok();
 }
 
 Expected<sqlite3_stmt*> Store::Prepare(const std::string& sql) {
@@ -492,8 +492,8 @@ Expected<sqlite3_stmt*> Store::Prepare(const std::string& sql) {
   return st;
 }
 
-Expected<bool> Store::Begin() {
-  if (in_tx_ && !sqlite3_get_autocommit(db_)) return true;
+Status Store::Begin() {
+  if (in_tx_ && !sqlite3_get_autocommit(db_)) return Status::Ok();
   if (in_tx_) {
     // SQLite rolled the transaction back itself (RAISE(ROLLBACK); some SQLITE_FULL, SQLITE_IOERR
     // and SQLITE_NOMEM errors), and the statement that failed reported it: its writes are gone,
@@ -503,15 +503,16 @@ Expected<bool> Store::Begin() {
     write_failed_ = false;
     in_tx_ = false;
   }
-  if (auto r = Exec("BEGIN IMMEDIATE"); !r) return r;
+  VIDA_RETURN_IF_ERROR(Exec("BEGIN IMMEDIATE"));
   in_tx_ = true;
-  return true;
+  return Status::Ok();
 }
 
-Expected<bool> Store::CheckInPlace() {
+Status Store::CheckInPlace() {
   int moved = 0;
   // SQLITE_NOTFOUND: not a file (":memory:").
-  if (sqlite3_file_control(db_, "main", SQLITE_FCNTL_HAS_MOVED, &moved) != SQLITE_OK) return true;
+  if (sqlite3_file_control(db_, "main", SQLITE_FCNTL_HAS_MOVED, &moved) != SQLITE_OK)
+    return Status::Ok();
   if (moved) {
     const std::time_t since = static_cast<std::time_t>(in_place_at_);
     std::tm tm{};
@@ -523,11 +524,11 @@ Expected<bool> Store::CheckInPlace() {
                  " are not on disk"};
   }
   in_place_at_ = Now();
-  return true;
+  return Status::Ok();
 }
 
-Expected<bool> Store::Flush() {
-  const auto roll_back = [&](Error e) -> Expected<bool> {
+Status Store::Flush() {
+  const auto roll_back = [&](Error e) -> Status {
     if (in_tx_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
     in_tx_ = false;
     writes_ = 0;
@@ -536,7 +537,7 @@ Expected<bool> Store::Flush() {
     return e;
   };
   if (auto here = CheckInPlace(); !here) return roll_back(Error{here.error()});
-  if (!in_tx_) return true;
+  if (!in_tx_) return Status::Ok();
   if (sqlite3_get_autocommit(db_))
     return roll_back(Error{path_ +
                            ": SQLite rolled back the transaction after an error; its writes are"
@@ -549,10 +550,10 @@ Expected<bool> Store::Flush() {
     return roll_back(Fault("committing"));
   in_tx_ = false;
   writes_ = 0;
-  return true;
+  return Status::Ok();
 }
 
-Expected<bool> Store::WritePendingTotals() { return totals_.WriteTo(*this); }
+Status Store::WritePendingTotals() { return totals_.WriteTo(*this); }
 
 Expected<bool> Store::ResultTotalsCurrent() {
   // A database of an older version (opened read-only) may have had results written beside the
@@ -563,7 +564,7 @@ Expected<bool> Store::ResultTotalsCurrent() {
   auto stale = ResultTotalsStale();
   if (!stale) return stale;
   if (*stale) return false;
-  if (auto w = WritePendingTotals(); !w) return w;
+  VIDA_RETURN_IF_ERROR(WritePendingTotals());
   return true;
 }
 
@@ -609,8 +610,8 @@ Expected<std::optional<CampaignRow>> Store::Campaign() {
   return std::optional<CampaignRow>(c);
 }
 
-Expected<bool> Store::CreateCampaign(const CampaignRow& c) {
-  if (auto b = Begin(); !b) return b;
+Status Store::CreateCampaign(const CampaignRow& c) {
+  VIDA_RETURN_IF_ERROR(Begin());
   auto st = Prepare(
       "INSERT INTO campaign (id, name, config_path, config_text, config_hash, model_hash, "
       "model_json,"
@@ -634,11 +635,11 @@ Expected<bool> Store::CreateCampaign(const CampaignRow& c) {
     else
       b.Null();
   VIDA_STEP(*st, "creating the campaign");
-  return true;
+  return Status::Ok();
 }
 
-Expected<bool> Store::PutRecord(const RecordRow& r, const std::vector<double>& samples) {
-  if (auto b = Begin(); !b) return b;
+Status Store::PutRecord(const RecordRow& r, const std::vector<double>& samples) {
+  VIDA_RETURN_IF_ERROR(Begin());
   auto st = Prepare(
       "INSERT INTO records (hash, name, source, description, dt_s, npts, duration_s, pga_g,"
       " sa_period_g, samples, im, event, event_date, event_year, station, component, magnitude,"
@@ -677,7 +678,7 @@ Expected<bool> Store::PutRecord(const RecordRow& r, const std::vector<double>& s
   text(r.metadata_source);
   VIDA_STEP(*st, "storing a record");
   ++writes_;
-  return true;
+  return Status::Ok();
 }
 
 Expected<bool> Store::RecordSamples(const std::string& hash, double* dt,
@@ -699,7 +700,7 @@ Expected<bool> Store::RecordSamples(const std::string& hash, double* dt,
 }
 
 Expected<long> Store::InsertJobs(const std::vector<JobRow>& jobs) {
-  if (auto b = Begin(); !b) return Error{b.error()};
+  VIDA_RETURN_IF_ERROR(Begin());
   auto st = Prepare(
       "INSERT OR IGNORE INTO jobs (id, stage, kind, design_point, point_kind, record_hash, gap_m, "
       "cor,"
@@ -741,7 +742,7 @@ Expected<long> Store::InsertJobs(const std::vector<JobRow>& jobs) {
 }
 
 Expected<long> Store::ResetLeases() {
-  if (auto b = Begin(); !b) return Error{b.error()};
+  VIDA_RETURN_IF_ERROR(Begin());
   // The interrupted attempt was not the job's fault: give it back.
   if (auto r =
           Exec("UPDATE jobs SET status = 'pending', attempts = max(attempts - 1, 0), worker = NULL,"
@@ -749,7 +750,7 @@ Expected<long> Store::ResetLeases() {
       !r)
     return Error{r.error()};
   const long n = sqlite3_changes(db_);
-  if (auto f = Flush(); !f) return Error{f.error()};
+  VIDA_RETURN_IF_ERROR(Flush());
   return n;
 }
 
@@ -807,10 +808,10 @@ Expected<std::vector<JobRow>> Store::PendingJobs(long after, int limit) {
 
 Expected<std::vector<JobRow>> Store::WithdrawResults(const std::string& worker,
                                                      const std::string& reason) {
-  if (auto b = Begin(); !b) return Error{b.error()};
+  VIDA_RETURN_IF_ERROR(Begin());
   // The open transaction's sums go into result_totals first: the table is summed anew from the
   // results below, which then counts them once.
-  if (auto w = WritePendingTotals(); !w) return Error{w.error()};
+  VIDA_RETURN_IF_ERROR(WritePendingTotals());
   std::vector<long> seqs;
   {
     auto st = Prepare("SELECT job_seq FROM results WHERE worker = ? ORDER BY job_seq");
@@ -864,7 +865,7 @@ Expected<std::vector<JobRow>> Store::WithdrawResults(const std::string& worker,
 }
 
 Expected<long> Store::RetryFailed() {
-  if (auto b = Begin(); !b) return Error{b.error()};
+  VIDA_RETURN_IF_ERROR(Begin());
   auto st = Prepare(
       "UPDATE jobs SET status = 'pending', attempts = 0, worker = NULL, lease_deadline = NULL,"
       " error = NULL, updated_at = ? WHERE status = 'failed'");
@@ -888,13 +889,13 @@ Expected<long> Store::JobSeq(const std::string& id) {
   return seq;
 }
 
-Expected<bool> Store::Lease(long job, const std::string& worker, double deadline, int attempts) {
+Status Store::Lease(long job, const std::string& worker, double deadline, int attempts) {
   return LeaseRange(job, job, worker, deadline, attempts);
 }
 
-Expected<bool> Store::LeaseRange(long first, long last, const std::string& worker, double deadline,
-                                 int attempts) {
-  if (auto b = Begin(); !b) return b;
+Status Store::LeaseRange(long first, long last, const std::string& worker, double deadline,
+                         int attempts) {
+  VIDA_RETURN_IF_ERROR(Begin());
   auto st = Prepare(
       "UPDATE jobs SET status = 'leased', worker = ?, lease_deadline = ?, attempts = ?,"
       " updated_at = ? WHERE seq BETWEEN ? AND ? AND status != 'done'");
@@ -902,11 +903,11 @@ Expected<bool> Store::LeaseRange(long first, long last, const std::string& worke
   Bind(*st).Text(worker).Real(deadline).Int(attempts).Real(Now()).Int(first).Int(last);
   VIDA_STEP(*st, "leasing a job");
   writes_ += static_cast<int>(last - first + 1);
-  return true;
+  return Status::Ok();
 }
 
-Expected<bool> Store::Requeue(long job, int attempts, const std::string& reason) {
-  if (auto b = Begin(); !b) return b;
+Status Store::Requeue(long job, int attempts, const std::string& reason) {
+  VIDA_RETURN_IF_ERROR(Begin());
   auto st = Prepare(
       "UPDATE jobs SET status = 'pending', worker = NULL, lease_deadline = NULL,"
       " attempts = ?, error = ?, updated_at = ? WHERE seq = ? AND status = 'leased'");
@@ -914,7 +915,7 @@ Expected<bool> Store::Requeue(long job, int attempts, const std::string& reason)
   Bind(*st).Int(attempts).Text(reason).Real(Now()).Int(job);
   VIDA_STEP(*st, "re-queuing a job");
   ++writes_;
-  return true;
+  return Status::Ok();
 }
 
 Expected<bool> Store::Complete(const ResultRow& r) {
@@ -924,7 +925,7 @@ Expected<bool> Store::Complete(const ResultRow& r) {
 }
 
 Expected<std::vector<bool>> Store::CompleteBatch(const std::vector<ResultRow>& rows) {
-  if (auto b = Begin(); !b) return Error{b.error()};
+  VIDA_RETURN_IF_ERROR(Begin());
   static const std::string kInsert = ResultsInsertSql();
   auto ins = Prepare(kInsert);
   if (!ins) return Error{ins.error()};
@@ -1022,8 +1023,8 @@ Expected<std::vector<bool>> Store::CompleteBatch(const std::vector<ResultRow>& r
   return stored;
 }
 
-Expected<bool> Store::Fail(long job, int attempts, const std::string& reason) {
-  if (auto b = Begin(); !b) return b;
+Status Store::Fail(long job, int attempts, const std::string& reason) {
+  VIDA_RETURN_IF_ERROR(Begin());
   auto st = Prepare(
       "UPDATE jobs SET status = 'failed', attempts = ?, error = ?, lease_deadline = NULL,"
       " updated_at = ? WHERE seq = ? AND status != 'done'");
@@ -1031,12 +1032,12 @@ Expected<bool> Store::Fail(long job, int attempts, const std::string& reason) {
   Bind(*st).Int(attempts).Text(reason).Real(Now()).Int(job);
   VIDA_STEP(*st, "marking a job failed");
   ++writes_;
-  return true;
+  return Status::Ok();
 }
 
-Expected<bool> Store::UpsertWorker(const std::string& id, const std::string& host, long pid,
-                                   int threads, const std::string& status) {
-  if (auto b = Begin(); !b) return b;
+Status Store::UpsertWorker(const std::string& id, const std::string& host, long pid, int threads,
+                           const std::string& status) {
+  VIDA_RETURN_IF_ERROR(Begin());
   auto st = Prepare(
       "INSERT INTO workers (id, host, pid, threads, status, connected_at, last_seen)"
       " VALUES (?, ?, ?, ?, ?, ?, ?) ON CONFLICT(id) DO UPDATE SET status = excluded.status,"
@@ -1046,11 +1047,11 @@ Expected<bool> Store::UpsertWorker(const std::string& id, const std::string& hos
   Bind(*st).Text(id).Text(host).Int(pid).Int(threads).Text(status).Real(now).Real(now);
   VIDA_STEP(*st, "recording a worker");
   ++writes_;
-  return true;
+  return Status::Ok();
 }
 
-Expected<bool> Store::TouchWorker(const std::string& id, const std::string& status) {
-  if (auto b = Begin(); !b) return b;
+Status Store::TouchWorker(const std::string& id, const std::string& status) {
+  VIDA_RETURN_IF_ERROR(Begin());
   // A worker quarantined in this run stays so, whatever its sessions do next (a new run's HELLO
   // makes it active again: UpsertWorker).
   auto st = Prepare(
@@ -1060,7 +1061,7 @@ Expected<bool> Store::TouchWorker(const std::string& id, const std::string& stat
   Bind(*st).Text(status).Real(Now()).Text(id);
   VIDA_STEP(*st, "updating a worker");
   ++writes_;
-  return true;
+  return Status::Ok();
 }
 
 Expected<StatusCounts> Store::Counts() {
@@ -1103,13 +1104,13 @@ Expected<long> Store::CacheKiB() {
   return v * std::stol((*page)[0][0]) / 1024;
 }
 
-Expected<bool> Store::SetCacheKiB(long kib) {
-  if (auto r = Exec("PRAGMA cache_size = -" + std::to_string(kib)); !r) return r;
+Status Store::SetCacheKiB(long kib) {
+  VIDA_RETURN_IF_ERROR(Exec("PRAGMA cache_size = -" + std::to_string(kib)));
   // A smaller cache: its pages go back to the system, not only to malloc's free lists (else a
   // scheduler that expanded a large campaign would keep its 128 MiB for the whole run).
   sqlite3_db_release_memory(db_);
   malloc_trim(0);
-  return true;
+  return Status::Ok();
 }
 
 Expected<bool> Store::IntegrityOk() {

@@ -154,9 +154,9 @@ class Store {
   Expected<bool> HasTable(const std::string& name);
 
   Expected<std::optional<CampaignRow>> Campaign();
-  Expected<bool> CreateCampaign(const CampaignRow& c);
+  Status CreateCampaign(const CampaignRow& c);
 
-  Expected<bool> PutRecord(const RecordRow& r, const std::vector<double>& samples);
+  Status PutRecord(const RecordRow& r, const std::vector<double>& samples);
   Expected<bool> RecordSamples(const std::string& hash, double* dt, std::vector<double>* samples,
                                std::string* name);
 
@@ -171,12 +171,12 @@ class Store {
 
   // Batched writes (committed by Flush). Jobs are addressed by seq (an integer key keeps the
   // writes local in the table; the content-hash ids are random).
-  Expected<bool> Lease(long job, const std::string& worker, double deadline, int attempts);
+  Status Lease(long job, const std::string& worker, double deadline, int attempts);
   // Lease of the jobs first..last (seq), every one of them leased to `worker` with `attempts`:
   // one statement for a batch of consecutive jobs (batched leases).
-  Expected<bool> LeaseRange(long first, long last, const std::string& worker, double deadline,
-                            int attempts);
-  Expected<bool> Requeue(long job, int attempts, const std::string& reason);
+  Status LeaseRange(long first, long last, const std::string& worker, double deadline,
+                    int attempts);
+  Status Requeue(long job, int attempts, const std::string& reason);
   // Stores a result exactly once: returns false (and counts a duplicate) when the job has one.
   Expected<bool> Complete(const ResultRow& r);
   // Complete() for each row, in order, as one batch (a RESULTS message): element i is true when
@@ -185,7 +185,7 @@ class Store {
   // are marked done by one statement per run of consecutive seqs with the same attempts and
   // worker.
   Expected<std::vector<bool>> CompleteBatch(const std::vector<ResultRow>& rows);
-  Expected<bool> Fail(long job, int attempts, const std::string& reason);
+  Status Fail(long job, int attempts, const std::string& reason);
   // Every stored result of `worker` (one found to lie, docs/reliability.md) is withdrawn: its
   // rows deleted, their jobs pending again with `reason` as their error, result_totals summed
   // anew; returns those jobs (by seq) for the queue. In the open transaction.
@@ -194,13 +194,13 @@ class Store {
   // Every failed job pending again with no attempts (`vida run --retry-failed`); returns how
   // many. In the open transaction.
   Expected<long> RetryFailed();
-  Expected<bool> UpsertWorker(const std::string& id, const std::string& host, long pid, int threads,
-                              const std::string& status);
-  Expected<bool> TouchWorker(const std::string& id, const std::string& status);
+  Status UpsertWorker(const std::string& id, const std::string& host, long pid, int threads,
+                      const std::string& status);
+  Status TouchWorker(const std::string& id, const std::string& status);
   // Commits the open transaction. First checks that the database file is still where it was
   // opened (SQLITE_FCNTL_HAS_MOVED: one stat): a file deleted or renamed under a running
   // campaign would take every later commit with it, so that is an error.
-  Expected<bool> Flush();
+  Status Flush();
   int pending_writes() const { return writes_; }
 
   Expected<StatusCounts> Counts();
@@ -208,10 +208,10 @@ class Store {
   // SQLite's page cache of this connection, KiB (PRAGMA cache_size; SQLite's default is 2,000):
   // the expansion of a campaign raises it while it inserts (scheduler/campaign.cc).
   Expected<long> CacheKiB();
-  Expected<bool> SetCacheKiB(long kib);
+  Status SetCacheKiB(long kib);
   // Adds the results stored in the open transaction to result_totals now, inside it, so that a
   // read of the totals on this connection counts them (Flush does it before every commit).
-  Expected<bool> WritePendingTotals();
+  Status WritePendingTotals();
   // Whether result_totals holds the sums of the results (store/result_totals.h): the database
   // has it and no result was edited since it was summed. Then this connection's pending
   // results are written to it, so that a read of it counts them.
@@ -226,16 +226,16 @@ class Store {
   // Rows as strings, for Open(), Archive(), Counts() and IntegrityOk() only; every other read is
   // a typed function of store/reads.h or store/stage_tables.h.
   Expected<std::vector<std::vector<std::string>>> Query(const std::string& sql);
-  Expected<bool> Exec(const std::string& sql);
+  Status Exec(const std::string& sql);
   Expected<sqlite3_stmt*> Prepare(const std::string& sql);
-  Expected<bool> Begin();
+  Status Begin();
   Error Fault(const std::string& what) const;
   // Whether a trigger flagged a result edited by hand since result_totals was summed.
   Expected<bool> ResultTotalsStale();
   // Fault() of a write: the open transaction is then rolled back, not committed (Flush, ~Store).
   Error WriteFault(const std::string& what);
   OpenFailure Classify() const;
-  Expected<bool> CheckInPlace();
+  Status CheckInPlace();
   static Expected<std::unique_ptr<Store>> OpenReader(const std::string& path, bool immutable);
 
   sqlite3* db_ = nullptr;

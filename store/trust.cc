@@ -50,7 +50,7 @@ Expected<std::optional<StoredResult>> StoredOutputs(Store& st, long seq) {
     ++col;
   });
   r.worker = s->Text(col);
-  if (auto done = s->Next(); !done) return Error{done.error()};
+  VIDA_RETURN_IF_ERROR(s->Next());
   return std::optional<StoredResult>{std::move(r)};
 }
 
@@ -65,7 +65,7 @@ std::optional<std::string> FirstDifference(const dynamics::Outputs& a, const dyn
   return diff;
 }
 
-Expected<bool> RecordVerification(Store& st, const VerificationRow& v) {
+Status RecordVerification(Store& st, const VerificationRow& v) {
   auto s = Statement::Write(st,
                             "INSERT INTO verification (job_seq, job_id, first_worker,"
                             " checking_worker, outcome, detail, wrong_worker, checked_at) VALUES"
@@ -78,7 +78,7 @@ Expected<bool> RecordVerification(Store& st, const VerificationRow& v) {
   return s->Run();
 }
 
-Expected<bool> RecordQuarantine(Store& st, const QuarantineRow& q) {
+Status RecordQuarantine(Store& st, const QuarantineRow& q) {
   auto s = Statement::Write(
       st,
       "INSERT INTO quarantine (worker, reason, failures, outcomes, withdrawn, quarantined_at)"
@@ -88,7 +88,7 @@ Expected<bool> RecordQuarantine(Store& st, const QuarantineRow& q) {
       "recording a quarantined worker");
   if (!s) return Error{s.error()};
   s->Bind(q.worker, q.reason, q.failures, q.outcomes);
-  if (auto r = s->Run(); !r) return r;
+  VIDA_RETURN_IF_ERROR(s->Run());
   auto w = Statement::Write(st, "UPDATE workers SET status = 'quarantined' WHERE id = ?",
                             "recording a quarantined worker");
   if (!w) return Error{w.error()};
@@ -96,7 +96,7 @@ Expected<bool> RecordQuarantine(Store& st, const QuarantineRow& q) {
   return w->Run();
 }
 
-Expected<bool> AddWithdrawn(Store& st, const std::string& worker, long n) {
+Status AddWithdrawn(Store& st, const std::string& worker, long n) {
   auto s = Statement::Write(st, "UPDATE quarantine SET withdrawn = withdrawn + ? WHERE worker = ?",
                             "counting withdrawn results");
   if (!s) return Error{s.error()};
@@ -136,7 +136,7 @@ Expected<TrustSummary> ReadTrust(Store& st) {
   t.matches = s->Int(0);
   t.mismatches = s->Int(1);
   t.withdrawn = s->Int(2);
-  if (auto done = s->Next(); !done) return Error{done.error()};
+  VIDA_RETURN_IF_ERROR(s->Next());
   return t;
 }
 

@@ -36,7 +36,7 @@ struct VerificationRow {
   // agree with it, or it could not run the job).
   std::string wrong_worker;
 };
-Expected<bool> RecordVerification(Store& st, const VerificationRow& v);
+Status RecordVerification(Store& st, const VerificationRow& v);
 
 struct QuarantineRow {
   std::string worker, reason;
@@ -44,9 +44,9 @@ struct QuarantineRow {
   long withdrawn = 0;         // its results withdrawn and run again
   double quarantined_at = 0;  // s since the epoch
 };
-Expected<bool> RecordQuarantine(Store& st, const QuarantineRow& q);
+Status RecordQuarantine(Store& st, const QuarantineRow& q);
 // The results of a quarantined worker withdrawn so far: added to its row.
-Expected<bool> AddWithdrawn(Store& st, const std::string& worker, long n);
+Status AddWithdrawn(Store& st, const std::string& worker, long n);
 
 // For vida status and the report: the workers quarantined, and the verifications by outcome.
 struct TrustSummary {

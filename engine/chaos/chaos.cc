@@ -31,13 +31,13 @@ Vec RandomDirection(const Vec& omega, std::uint64_t seed) {
 
 }  // namespace
 
-Expected<bool> Validate(const Harmonic& h) {
+Status Validate(const Harmonic& h) {
   if (!std::isfinite(h.amplitude) || h.amplitude < 0)
     return Error{"amplitude: must be >= 0 (m/s^2)"};
   if (!std::isfinite(h.frequency) || !(h.frequency > 0))
     return Error{"frequency: must be > 0 (Hz)"};
   if (h.samples_per_period < 8) return Error{"samples_per_period: must be >= 8"};
-  return true;
+  return Status::Ok();
 }
 
 HarmonicDriver::HarmonicDriver(const Harmonic& h) {

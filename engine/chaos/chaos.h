@@ -34,7 +34,7 @@ struct Harmonic {
   double frequency = 4.45;       // Hz
   int samples_per_period = 256;  // N
 };
-Expected<bool> Validate(const Harmonic& h);
+Status Validate(const Harmonic& h);
 
 // Advances a trajectory under the sampled sine, one sample step or one period at a time.
 class HarmonicDriver {

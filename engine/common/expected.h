@@ -4,6 +4,10 @@
 //
 // An Error carries a message for people and a code for programs: a caller that must tell one
 // failure from another tests the code, never the text.
+//
+// VIDA_RETURN_IF_ERROR(expr): when `expr` (a Status or an Expected<T>) failed, the enclosing
+// function returns its Error, message and code unchanged; the enclosing function returns a
+// Status or any Expected<U>. `expr` is evaluated once; its value, if any, is dropped.
 #pragma once
 
 #include <optional>
@@ -101,3 +105,9 @@ class Status {
 };
 
 }  // namespace vida
+
+#define VIDA_RETURN_IF_ERROR(expr)                                                          \
+  do {                                                                                      \
+    const ::vida::Status vida_return_if_error_status_ = (expr);                             \
+    if (!vida_return_if_error_status_.ok()) return vida_return_if_error_status_.as_error(); \
+  } while (false)

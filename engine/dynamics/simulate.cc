@@ -36,7 +36,7 @@ std::vector<BumperTally> BumperSet::Tallies() const {
   return out;
 }
 
-Expected<bool> Validate(const SimulationOptions& o) {
+Status Validate(const SimulationOptions& o) {
   if (!(std::isfinite(o.gap) && o.gap > 0)) return Error{"gap: must be > 0 (m)"};
   if (!(o.cor >= 0 && o.cor <= 1)) return Error{"cor: must be in [0, 1]"};
   if (o.impact_law == nullptr) return Error{"impact_law: must be one of " + ImpactLawList()};
@@ -44,13 +44,13 @@ Expected<bool> Validate(const SimulationOptions& o) {
   if (!(o.rest_fraction > 0 && o.rest_fraction < 1))
     return Error{"rest_fraction: must be in (0, 1)"};
   if (!(o.max_free_decay >= 0)) return Error{"max_free_decay: must be >= 0 (s)"};
-  return true;
+  return Status::Ok();
 }
 
 Expected<SimulationReport> Simulate(const model::Structure& s, const motion::Record& record,
                                     const Intensity& in, const SimulationOptions& o,
                                     const HistorySink& history) {
-  if (auto v = Validate(o); !v) return Error{v.error()};
+  VIDA_RETURN_IF_ERROR(Validate(o));
   if (record.accel.size() < 2 || !(record.dt > 0))
     return Error{"record: needs dt > 0 and 2+ samples"};
   SimulationReport rep;

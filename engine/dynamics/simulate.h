@@ -29,7 +29,7 @@ struct SimulationReport {
 };
 
 // Checks the options (gap > 0, COR in [0, 1], newmark dt > 0, ...). Messages name the option.
-Expected<bool> Validate(const SimulationOptions& options);
+Status Validate(const SimulationOptions& options);
 
 // Scales `record` to the intensity and runs it. Fails (as a value) on invalid options or a
 // record with no spectral content at the period.

@@ -62,7 +62,7 @@ std::string NodeKey(int i) { return "supports[" + std::to_string(i) + "]"; }
 // form of the YAML).
 std::string BumperKey(size_t i) { return "bumpers[" + std::to_string(i) + "]"; }
 
-Expected<bool> Validate(const ModelSpec& s) {
+Status Validate(const ModelSpec& s) {
   const PipeSpec& p = s.pipe;
   auto positive = [](double v) { return std::isfinite(v) && v > 0; };
   if (p.elements < 1) return Error{"pipe.elements: must be at least 1"};
@@ -121,13 +121,13 @@ Expected<bool> Validate(const ModelSpec& s) {
     return Error{"damping.rayleigh.frequencies: must be > 0"};
   if (d.kind == DampingSpec::Kind::kCoefficients && !(d.alpha >= 0 && d.beta >= 0))
     return Error{"damping.rayleigh.alpha/beta: must be >= 0"};
-  return true;
+  return Status::Ok();
 }
 
 }  // namespace
 
 Expected<Structure> Structure::Build(const ModelSpec& spec) {
-  if (auto v = Validate(spec); !v) return Error{v.error()};
+  VIDA_RETURN_IF_ERROR(Validate(spec));
   Structure s;
   s.spec_ = spec;
   const PipeSpec& p = spec.pipe;
