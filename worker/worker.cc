@@ -137,7 +137,7 @@ zmq::socket_t Bound(zmq::context_t& ctx, const std::string& endpoint) {
 
 }  // namespace
 
-Expected<bool> CheckEndpoint(const std::string& e) {
+Status CheckEndpoint(const std::string& e) {
   if (e.find("://") == std::string::npos) {
     const bool host_port = e.find(':') != std::string::npos;
     return Error{"'" + e + "' names no transport" +
@@ -152,7 +152,7 @@ Expected<bool> CheckEndpoint(const std::string& e) {
   } catch (const zmq::error_t& err) {
     return Error{"'" + e + "': " + err.what() + " (expected tcp://HOST:PORT)"};
   }
-  return true;
+  return Status::Ok();
 }
 
 // The I/O thread: sockets, the runner of the current model, and the book. Members in the order

@@ -22,7 +22,7 @@ namespace vida::worker {
 
 // Whether libzmq can connect to `endpoint` ("tcp://host:port", "ipc://path", "inproc://name").
 // A bare "host:port" gets its fix suggested: "did you mean tcp://host:port?".
-Expected<bool> CheckEndpoint(const std::string& endpoint);
+Status CheckEndpoint(const std::string& endpoint);
 
 struct WorkerOptions {
   std::string endpoint = "tcp://127.0.0.1:5555";
