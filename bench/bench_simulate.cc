@@ -161,10 +161,7 @@ int main(int argc, char** argv) {
   std::vector<double> times;
   dynamics::SimulationReport exact;
   const auto limit = [&] {
-    if (deadline_s > 0)
-      opt.deadline = std::chrono::steady_clock::now() +
-                     std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                         std::chrono::duration<double>(deadline_s));
+    if (deadline_s > 0) opt.deadline = opt.clock->Monotonic() + deadline_s;
   };
   for (int i = 0; i < repeat; ++i) {
     limit();

@@ -19,6 +19,7 @@
 #include "cli/common.h"
 #include "cli/connect.h"
 #include "cli/status_server.h"
+#include "engine/common/clock.h"
 #include "proto/messages.h"
 #include "proto/peer_text.h"
 #include "scheduler/status_summary.h"
@@ -237,8 +238,9 @@ int StatusConnect(const StatusCmd& o) {
   d.send(zmq::buffer(req[0]), zmq::send_flags::sndmore);
   d.send(zmq::buffer(req[1]), zmq::send_flags::none);
   zmq::pollitem_t item = {d.handle(), 0, ZMQ_POLLIN, 0};
-  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.timeout_s);
-  while (std::chrono::steady_clock::now() < until) {
+  const Clock& clock = SystemClock::Default();
+  const double until = clock.Monotonic() + o.timeout_s;
+  while (clock.Monotonic() < until) {
     zmq::poll(&item, 1, std::chrono::milliseconds(50));
     if (!(item.revents & ZMQ_POLLIN)) continue;
     std::vector<zmq::message_t> parts;

@@ -15,7 +15,7 @@ namespace vida::cli {
 namespace {
 
 // `s` seconds as M:SS or H:MM:SS; --:-- when not known (negative, NaN or beyond 10^7 s).
-std::string Clock(double s) {
+std::string ClockText(double s) {
   if (!(s >= 0) || s > 1e7) return "--:--";
   const long t = std::lround(s);
   char b[32];
@@ -33,21 +33,21 @@ std::atomic<ProgressView*> g_view{nullptr};
 
 }  // namespace
 
-ProgressView::ProgressView() : tty_(isatty(1)), start_(std::chrono::steady_clock::now()) {}
+ProgressView::ProgressView(const Clock& clock)
+    : tty_(isatty(1)), clock_(clock), start_(clock.Monotonic()) {}
 
 void ProgressView::Begin(const std::string& stage, const scheduler::Progress& at) {
   std::lock_guard<std::mutex> l(g_log_mu);
   BreakLine();
   stage_ = stage;
   base_ = at.done + at.failed;
-  start_ = std::chrono::steady_clock::now();
+  start_ = clock_.Monotonic();
   last_ = -1e9;
 }
 
 void ProgressView::Show(const scheduler::Progress& p, bool final) {
   std::lock_guard<std::mutex> l(g_log_mu);
-  const double elapsed =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  const double elapsed = clock_.Monotonic() - start_;
   const long finished = p.done + p.failed - base_;
   const long total = p.total - base_;
   const double rate = elapsed > 0 && finished > 0 ? finished / elapsed : 0;
@@ -64,7 +64,7 @@ void ProgressView::Show(const scheduler::Progress& p, bool final) {
         "\r%-10s [%s] %ld/%ld done, %ld failed, %ld running | %d worker(s) | %.1f jobs/s | ETA "
         "%s   ",
         stage_.c_str(), bar.c_str(), finished, total, p.failed, p.running, p.workers, rate,
-        Clock(eta).c_str());
+        ClockText(eta).c_str());
     open_ = true;
     shown_ = state;
     if (final) BreakLine();
@@ -75,8 +75,8 @@ void ProgressView::Show(const scheduler::Progress& p, bool final) {
   last_ = elapsed;
   shown_ = state;
   std::printf("%s %s %ld/%ld done, %ld failed, %ld running, %d worker(s), %.1f jobs/s, ETA %s\n",
-              stage_.c_str(), Clock(elapsed).c_str(), finished, total, p.failed, p.running,
-              p.workers, rate, Clock(eta).c_str());
+              stage_.c_str(), ClockText(elapsed).c_str(), finished, total, p.failed, p.running,
+              p.workers, rate, ClockText(eta).c_str());
   std::fflush(stdout);
 }
 

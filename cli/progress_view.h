@@ -3,9 +3,9 @@
 #pragma once
 
 #include <array>
-#include <chrono>
 #include <string>
 
+#include "engine/common/clock.h"
 #include "scheduler/scheduler.h"
 
 namespace vida::cli {
@@ -18,7 +18,8 @@ namespace vida::cli {
 // each public member but BreakLine takes the log's mutex, and LogLine calls BreakLine holding it.
 class ProgressView {
  public:
-  ProgressView();
+  // The stage times on `clock` (Monotonic()), which outlives the view.
+  explicit ProgressView(const Clock& clock = SystemClock::Default());
   // A new stage begins at progress `at`: the line of the one before is ended.
   void Begin(const std::string& stage, const scheduler::Progress& at);
   // Draws `p` (a bar on a terminal, else a plain line at most every 2 s); `final`: the last, drawn
@@ -34,7 +35,8 @@ class ProgressView {
   bool open_ = false;  // a bar is on the terminal's last line
   std::string stage_ = "campaign";
   long base_ = 0;  // jobs finished before the stage began
-  std::chrono::steady_clock::time_point start_;
+  const Clock& clock_;
+  double start_;                              // monotonic s: when the stage began
   double last_ = -1e9;                        // s into the stage of the last plain line
   std::array<long, 3> shown_ = {-1, -1, -1};  // finished, total, failed of the last line shown
 };

@@ -35,11 +35,7 @@ std::string PeerText(const std::string& s, size_t max) {
   return proto::Printable(proto::Truncated(s, max));
 }
 
-double Now() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
-Expected<json> Status(store::Store& st) {
+Expected<json> Status(store::Store& st, const Clock& clock) {
   json s;
   // One statement: the counts are one snapshot and add up.
   auto c = st.Counts();
@@ -53,7 +49,7 @@ Expected<json> Status(store::Store& st) {
   if (!t) return Error{t.error()};
   auto created = store::CampaignCreatedAt(st);
   if (!created) return Error{created.error()};
-  const double now = Now();
+  const double now = clock.Wall();
   const long n = t->results;
   const bool spread = n > 1 && t->first_received_s && t->last_received_s &&
                       *t->last_received_s > *t->first_received_s;
@@ -661,10 +657,10 @@ Expected<json> Bifurcation(store::Store& st) {
 
 }  // namespace
 
-Expected<nlohmann::json> BuildStatus(const std::string& db_path) {
+Expected<nlohmann::json> BuildStatus(const std::string& db_path, const Clock& clock) {
   auto st = store::Store::OpenReadOnly(db_path);
   if (!st) return Error{st.error()};
-  return Status(**st);
+  return Status(**st, clock);
 }
 
 Expected<nlohmann::json> BuildReport(const std::string& db_path, const ReportOptions& o) {
@@ -694,7 +690,7 @@ Expected<nlohmann::json> BuildReport(const std::string& db_path, const ReportOpt
     if (stages->fragility) edp = stages->edp;
   }
   const std::pair<const char*, Expected<json>> sections[] = {
-      {"status", Status(st)},
+      {"status", Status(st, *o.clock)},
       {"design", Design(st)},
       {"demands", Demands(st, c)},
       {"surfaces", Surfaces(st)},

@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 
+#include "engine/common/clock.h"
 #include "engine/common/expected.h"
 
 namespace vida::report {
@@ -18,14 +19,18 @@ struct ReportOptions {
   bool waves = true;  // compute dispersion and the 40-span FRF from the campaign's model...
   std::optional<nlohmann::json>
       waves_data;  // ...or use these, computed before (they depend on the model only)
+  // The time the report is made at (status.timing.now, s since the epoch: Wall()). Never null.
+  const Clock* clock = &SystemClock::Default();
 };
 
 // The whole report: campaign, status, design, demands, surfaces, fronts, ida, fragility, spectra,
 // waves, bifurcation.
 Expected<nlohmann::json> BuildReport(const std::string& db_path, const ReportOptions& o = {});
 
-// The live part only: job counts (one snapshot), workers, failures, throughput.
-Expected<nlohmann::json> BuildStatus(const std::string& db_path);
+// The live part only: job counts (one snapshot), workers, failures, throughput; timing.now is
+// `clock`'s wall time.
+Expected<nlohmann::json> BuildStatus(const std::string& db_path,
+                                     const Clock& clock = SystemClock::Default());
 
 // A self-contained HTML page: plotly.js, the renderer and `data` inlined; `live` makes it poll
 // /api/status and /api/report instead.

@@ -1,4 +1,4 @@
-// The config history of a campaign database (issue 16 item 4): every `vida run` or `vida
+// The config history of a campaign database: every `vida run` or `vida
 // scheduler` on it stores the config it ran (text, hash, time, the top-level sections that
 // changed since the run before, its unit warnings), and the campaign row follows the latest, so
 // the stages, the report and `vida status` read what was run last. Not thread-safe (a Store).

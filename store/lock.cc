@@ -12,8 +12,8 @@ namespace vida::store {
 
 namespace {
 
-std::string UtcNow() {
-  const std::time_t t = std::time(nullptr);
+std::string Utc(double wall_s) {
+  const std::time_t t = static_cast<std::time_t>(wall_s);
   std::tm tm{};
   gmtime_r(&t, &tm);
   char b[40];
@@ -35,7 +35,8 @@ std::string ReadHolder(int fd) {
 
 Expected<std::unique_ptr<DatabaseLock>> DatabaseLock::Acquire(const std::string& db_path,
                                                               const std::string& holder,
-                                                              OpenFailure* failure) {
+                                                              OpenFailure* failure,
+                                                              const Clock& clock) {
   auto fail = [&](OpenFailure kind, std::string message) {
     if (failure) *failure = kind;
     return Error{std::move(message)};
@@ -63,7 +64,7 @@ Expected<std::unique_ptr<DatabaseLock>> DatabaseLock::Acquire(const std::string&
                     "; a campaign database has one writer (stop it first, or give another --db)");
   }
   const std::string line =
-      holder + " pid " + std::to_string(getpid()) + " (started " + UtcNow() + ")\n";
+      holder + " pid " + std::to_string(getpid()) + " (started " + Utc(clock.Wall()) + ")\n";
   const int note = open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (note < 0 || write(note, line.data(), line.size()) != static_cast<ssize_t>(line.size())) {
     const int e = errno;

@@ -18,6 +18,7 @@
 #include <memory>
 #include <string>
 
+#include "engine/common/clock.h"
 #include "engine/common/expected.h"
 #include "store/store.h"
 
@@ -28,10 +29,11 @@ class DatabaseLock {
   // Locks `db_path` for `holder` (e.g. "vida scheduler"). ":memory:" needs no lock. On failure
   // `*failure` says whether another process holds it (kBadInput: the user started a second
   // writer) or the file could not be opened or the holder's note written (kSystem: read-only
-  // or full disk, ...). Creates `db_path` (empty) if it does not exist.
-  static Expected<std::unique_ptr<DatabaseLock>> Acquire(const std::string& db_path,
-                                                         const std::string& holder,
-                                                         OpenFailure* failure = nullptr);
+  // or full disk, ...). Creates `db_path` (empty) if it does not exist. The note's "started"
+  // time is `clock`'s wall time.
+  static Expected<std::unique_ptr<DatabaseLock>> Acquire(
+      const std::string& db_path, const std::string& holder, OpenFailure* failure = nullptr,
+      const Clock& clock = SystemClock::Default());
   ~DatabaseLock();
   DatabaseLock(const DatabaseLock&) = delete;
   DatabaseLock& operator=(const DatabaseLock&) = delete;

@@ -22,8 +22,8 @@ namespace {
 
 double Now() { return SystemClock::Default().Wall(); }
 
-// surrogate_models gained transform, back_transform, noise_json and q2_original (issue 14,
-// docs/surrogate.md): the ALTER TABLE statements a database of an older vida needs, from the
+// surrogate_models has transform, back_transform, noise_json and q2_original (docs/surrogate.md):
+// the ALTER TABLE statements a database of an older vida needs, from the
 // rows of its PRAGMA table_info(surrogate_models) (the name is column 1). Its old rows keep
 // NULL there (read as transform none, no noise, no Q^2 in the output's units).
 std::string AddMissingSurrogateColumns(const std::vector<std::vector<std::string>>& info) {
@@ -100,7 +100,7 @@ Status InTransaction(const ExecFn& exec, const std::string& sql) {
   return Status::Ok();
 }
 
-// The fragility stage's tables of a database made before issue 14 (docs/fragility.md):
+// The fragility stage's tables of a database made by an older vida (docs/fragility.md):
 // fragility gains the bootstrap intervals of its fits (NULL in the old rows); fragility_surface
 // and design_choice are rebuilt, because a column of each that was NOT NULL must now hold NULL
 // (a probability or a volume where no fit exists). The old surface's P = 0 cells of thresholds
@@ -196,7 +196,7 @@ Status MigrateIntensityColumns(const QueryFn& query, const ExecFn& exec) {
   return InTransaction(exec, add);
 }
 
-// The record metadata columns (issue 16: event, station, component, magnitude, ...), added to
+// The record metadata columns (event, station, component, magnitude, ...), added to
 // the records table of every database that lacks them; the rows of an older vida keep NULL
 // (not known). Idempotent: a database that has them is not written.
 Status AddRecordMetadataColumns(const QueryFn& query, const ExecFn& exec) {

@@ -16,9 +16,10 @@ add_executable(vida_tests
   hazard_test.cc
   curve_test.cc
   result_schema_test.cc
+  report_data_test.cc
 )
 target_include_directories(vida_tests PRIVATE ${CMAKE_SOURCE_DIR})
-target_link_libraries(vida_tests PRIVATE vida_config vida_scheduler vida_engine_testing nlohmann_json::nlohmann_json
+target_link_libraries(vida_tests PRIVATE vida_config vida_scheduler vida_report vida_engine_testing nlohmann_json::nlohmann_json
   GTest::gtest_main)
 target_compile_definitions(vida_tests PRIVATE
   VIDA_SHARED_DIR="${VIDA_SHARED_DIR}"

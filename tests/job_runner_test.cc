@@ -77,9 +77,12 @@ TEST_F(JobRunnerTest, CpuSecondsAreTheInjectedClocksReadings) {
   ASSERT_TRUE(bench.result);
   EXPECT_EQ(bench.result->cpu_s, 0.25);  // one step between its two readings
   const motion::Record r = Sine();
+  // The engine reads the same clock (its start, its deadline every kDeadlineStride steps, its
+  // end) between the runner's two readings: a whole number of steps, at least three.
   const JobOutcome sim = runner->Run(Sim(1), &r, 600);
   ASSERT_TRUE(sim.result) << sim.message;
-  EXPECT_EQ(sim.result->cpu_s, 0.25);
+  EXPECT_EQ(std::fmod(sim.result->cpu_s, 0.25), 0.0) << sim.result->cpu_s;
+  EXPECT_GE(sim.result->cpu_s, 0.75);
 }
 
 TEST_F(JobRunnerTest, BenchmarkWorkBeyondTheTimeLimitFailsPermanently) {

@@ -7,9 +7,11 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <type_traits>
 
+#include "engine/common/clock.h"
 #include "scheduler/campaign.h"
 #include "store/lock.h"
 #include "store/reads.h"
@@ -476,6 +478,25 @@ TEST(DatabaseLock, OneHolderNamedToTheNextAndReleasedWithIt) {
   first = Error{"released"};
   EXPECT_TRUE(DatabaseLock::Acquire(p, "vida run"));
   EXPECT_TRUE(DatabaseLock::Acquire(":memory:", "vida run"));
+}
+
+// The holder's note is stamped with the wall time of the clock it is given (1.7e9 s is
+// 2023-11-14 22:13:20 UTC), so that the refusal a second writer meets can be checked in full.
+TEST(DatabaseLock, TheHoldersNoteCarriesItsClocksTime) {
+  const std::string p = Folder("lock-clock") + "/c.db";
+  const FakeClock clock(1000.0, 1.7e9);
+  auto first = DatabaseLock::Acquire(p, "vida scheduler", nullptr, clock);
+  ASSERT_TRUE(first) << first.error();
+  std::ifstream note(p + ".lock");
+  std::string line;
+  std::getline(note, line);
+  const std::string holder =
+      "vida scheduler pid " + std::to_string(getpid()) + " (started 2023-11-14 22:13:20 UTC)";
+  EXPECT_EQ(line, holder);
+  auto second = DatabaseLock::Acquire(p, "vida run");
+  ASSERT_FALSE(second);
+  EXPECT_NE(second.error().find(p + " is in use by " + holder + ";"), std::string::npos)
+      << second.error();
 }
 
 // The lock is on the database file, not its name: a hard link meets it, and so does the

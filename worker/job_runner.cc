@@ -91,10 +91,8 @@ JobOutcome EngineRunner::Run(const proto::Job& j, const motion::Record* record,
     dynamics::SimulationOptions opt = options_;
     opt.gap = j.gap;
     opt.cor = j.cor;
-    // The engine's time limit is a steady_clock deadline (its own clock, not this seam's).
-    opt.deadline = std::chrono::steady_clock::now() +
-                   std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                       std::chrono::duration<double>(timeout_s));
+    opt.clock = &clock_;
+    opt.deadline = clock_.Monotonic() + timeout_s;
     dynamics::SimulationResult s;
     std::optional<proto::Result::Harmonic> harmonic;
     if (j.kind == "harmonic") {

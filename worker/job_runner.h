@@ -40,7 +40,7 @@ class JobRunner {
     bool referee = false;
     // What a result's cpu_s is measured with (the wall time of the job); null: the machine's.
     // Read from every thread that runs jobs: it must be thread-safe (SystemClock is). The
-    // engine's time limit is its own steady_clock deadline (engine/dynamics/simulation.h).
+    // engine reads its deadline (the job's timeout) and its run time on it too.
     const Clock* clock = nullptr;
   };
 

@@ -189,8 +189,10 @@ TEST(Harmonic, RejectsBadExcitation) {
 }
 
 TEST_F(ChaosTest, PassedDeadlineStopsTheStroboscopicRunAtOnce) {
+  const FakeClock clock;
   dynamics::SimulationOptions o = options_;
-  o.deadline = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+  o.clock = &clock;
+  o.deadline = clock.Monotonic() - 1;
   const PoincareResult p = Stroboscopic(*integrator_, o, {kAmp, kPeriodicHz, 256}, {30, 10});
   EXPECT_FALSE(p.ok);
   EXPECT_TRUE(p.totals.timed_out);

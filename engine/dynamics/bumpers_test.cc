@@ -78,7 +78,7 @@ TEST_P(OneBumper, ResultsAreUnchangedBitForBit) {
   EXPECT_EQ(res.steps, g.steps);
   EXPECT_EQ(res.contact_time, g.contact_time);
   EXPECT_EQ(res.e_in, g.e_in);
-  // Issue 15 item 1, round 2: the exact integrator's energy integrals at an arbitrary time
+  // The exact integrator's energy integrals at an arbitrary time
   // come from At()'s factors by identities (Oscillator::WithIntegrals) instead of five more libm
   // calls; the motion is the same bit for bit, E_dam equal to 1e-12 relative (measured 1e-16).
   EXPECT_NEAR(res.e_dam, g.e_dam, 1e-12 * std::abs(g.e_dam));

@@ -293,9 +293,11 @@ TEST(ExactIntegrator, NodalVelocityLawIsAvailableAndItsEnergyIsAccounted) {
 TEST(Deadline, PassedDeadlineStopsBothIntegratorsAtOnce) {
   const model::Structure s = Paper();
   const motion::Record r = motion::Harmonic(2.0, 4.0, 10.0, 0.005);
+  const FakeClock clock;
   SimulationOptions o;
   o.gap = 0.02;
-  o.deadline = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+  o.clock = &clock;
+  o.deadline = clock.Monotonic() - 1;
   for (IntegratorKind kind : {IntegratorKind::kExact, IntegratorKind::kNewmark}) {
     const SimulationResult res = MakeIntegrator(s, kind)->Run(r, o);
     EXPECT_FALSE(res.ok) << Name(kind);
@@ -305,10 +307,22 @@ TEST(Deadline, PassedDeadlineStopsBothIntegratorsAtOnce) {
   }
 }
 
-// A deadline that falls in the free decay stops the decay there. Undamped, the tail never comes
-// to rest, so it can only end at max_free_decay (1e9 s: 2e11 steps, hours) or at the deadline;
-// the record before it is 100 steps, far inside the 500 ms. No bound on the wall time is
-// asserted: a decay time short of max_free_decay is the deadline's doing.
+// A clock that moves 1 s at every reading: a run reads it once at its start and once every
+// kDeadlineStride steps, so a deadline falls at a known step whatever the machine's speed.
+class TickingClock final : public Clock {
+ public:
+  double Monotonic() const override { return now_++; }
+  double Wall() const override { return 1.7e9 + now_; }
+
+ private:
+  mutable double now_ = 0;
+};
+
+// A deadline that falls in the free decay stops the decay there, at the check that first sees
+// it. Undamped, the tail never comes to rest, so it can only end at max_free_decay (1e9 s: 2e11
+// steps, hours) or at the deadline. Readings: 0 at the start, 1 at the record's only check (100
+// steps), then 2, 3, 4, 5 at decay steps 0, 256, 512, 768; the deadline of 5 stops the decay
+// after 768 steps of 5 ms. The same for Newmark on the same steps.
 TEST(Deadline, StopsTheFreeDecay) {
   model::ModelSpec spec = testing::PaperModel();
   spec.damping.ratio = 0;
@@ -317,13 +331,18 @@ TEST(Deadline, StopsTheFreeDecay) {
   SimulationOptions o;
   o.gap = 1e3;
   o.max_free_decay = 1e9;
-  o.deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
-  const SimulationResult res = ExactIntegrator(s).Run(r, o, {});
-  EXPECT_TRUE(res.timed_out);
-  EXPECT_FALSE(res.ok);
-  EXPECT_NE(res.message.find("in the free decay"), std::string::npos) << res.message;
-  EXPECT_GT(res.decay_time, 0);
-  EXPECT_LT(res.decay_time, 1e9);
+  const TickingClock clock;
+  o.clock = &clock;
+  o.deadline = 5;
+  for (IntegratorKind kind : {IntegratorKind::kExact, IntegratorKind::kNewmark}) {
+    o.newmark_dt = r.dt;  // the same steps for both
+    const SimulationResult res = MakeIntegrator(s, kind)->Run(r, o);
+    EXPECT_TRUE(res.timed_out) << Name(kind);
+    EXPECT_FALSE(res.ok) << Name(kind);
+    EXPECT_NE(res.message.find("in the free decay"), std::string::npos) << res.message;
+    EXPECT_NEAR(res.decay_time, 768 * r.dt, 1e-9) << Name(kind);
+    o.deadline += 7;  // the next run reads on: 6 was this run's cpu_seconds
+  }
 }
 
 }  // namespace

@@ -1,7 +1,5 @@
 #include "engine/dynamics/exact_run.h"
 
-#include <chrono>
-
 namespace vida::dynamics {
 
 ExactRun::ExactRun(const ExactIntegrator& in, const SimulationOptions& o)
@@ -257,7 +255,7 @@ void ExactRun::StopAtDeadline(const std::string& where) {
 
 template <ModalPath kPath>
 SimulationResult ExactRun::Go(const motion::Record& rec, const HistorySink& history) {
-  const auto start = std::chrono::steady_clock::now();
+  const double start = o_.clock->Monotonic();
   const double h = rec.dt;
   Start(h);
   res_.duration = motion::Duration(rec);
@@ -303,8 +301,7 @@ SimulationResult ExactRun::Go(const motion::Record& rec, const HistorySink& hist
   res_.o1 = res_.e_tot > 0 ? res_.e_imp / res_.e_tot : 0.0;
   const double bal = res_.e_in - res_.e_dam - res_.e_imp - mech;
   res_.energy_balance_residual = res_.e_in != 0 ? bal / res_.e_in : bal;
-  res_.cpu_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  res_.cpu_seconds = o_.clock->Monotonic() - start;
   return res_;
 }
 

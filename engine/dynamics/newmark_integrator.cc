@@ -1,7 +1,6 @@
 #include "engine/dynamics/newmark_integrator.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <memory>
 #include <vector>
@@ -518,7 +517,7 @@ bool NewmarkRun::Advance(double t, double h) {
 }
 
 SimulationResult NewmarkRun::Go(const HistorySink& history) {
-  const auto start = std::chrono::steady_clock::now();
+  const double start = o_.clock->Monotonic();
   res_.duration = r_end_;
   const double h = o_.newmark_dt;
   const auto steps = static_cast<long>(std::ceil(r_end_ / h - 1e-9));
@@ -590,8 +589,7 @@ SimulationResult NewmarkRun::Go(const HistorySink& history) {
   res_.o1 = res_.e_tot > 0 ? res_.e_imp / res_.e_tot : 0.0;
   const double bal = res_.e_in - res_.e_dam - res_.e_imp - res_.e_kin - res_.e_strain;
   res_.energy_balance_residual = res_.e_in != 0 ? bal / res_.e_in : bal;
-  res_.cpu_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  res_.cpu_seconds = o_.clock->Monotonic() - start;
   return res_;
 }
 

@@ -1,13 +1,14 @@
 // What one simulation of a span with its bumpers takes and returns, whatever the integrator.
 #pragma once
 
-#include <chrono>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "engine/common/clock.h"
 #include "engine/common/eigen.h"
 #include "engine/dynamics/impact_law.h"
 #include "engine/dynamics/result_schema.h"
@@ -39,9 +40,12 @@ struct SimulationOptions {
   double max_free_decay = 120.0;      // s, cap on the free-decay tail
   long max_events_per_step = 200000;  // guard against an event cascade
   bool keep_events = false;           // fill SimulationResult::events
-  // Cooperative time limit (wall clock): a run still going at this instant stops, not ok,
-  // with SimulationResult::timed_out. max() is none.
-  std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
+  // Cooperative time limit: a run still going when clock->Monotonic() reaches this (s) stops,
+  // not ok, with SimulationResult::timed_out. Infinity is none.
+  double deadline = std::numeric_limits<double>::infinity();
+  // Where the deadline and SimulationResult::cpu_seconds are read. Never null; it outlives the
+  // run, and it is thread-safe when runs share it (SystemClock is).
+  const Clock* clock = &SystemClock::Default();
 };
 
 // Integrators look at the deadline once every this many steps, so the clock read stays off
@@ -50,8 +54,8 @@ inline constexpr long kDeadlineStride = 256;
 
 // True when `o` has a deadline and it has passed.
 inline bool PastDeadline(const SimulationOptions& o) {
-  return o.deadline != std::chrono::steady_clock::time_point::max() &&
-         std::chrono::steady_clock::now() >= o.deadline;
+  return o.deadline != std::numeric_limits<double>::infinity() &&
+         o.clock->Monotonic() >= o.deadline;
 }
 
 // One discrete event at a bumper node (kept when SimulationOptions::keep_events).
