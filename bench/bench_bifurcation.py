@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""A bifurcation campaign through `vida run` on this machine's cores (issue 5 target: minutes
+"""A bifurcation campaign through `vida run` on this machine's cores (target: minutes
 at most on 2 cores): configs/bifurcation.yaml with 200 frequencies, each run 100 forcing
 periods of transient and 100 sampled (200 periods in all), stroboscopic samples into SQLite.
 Prints the wall time, the ratio to the target's 120 s, the jobs per second and what the

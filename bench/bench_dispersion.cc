@@ -1,4 +1,4 @@
-// Speed of the dispersion analysis (issue 5 target): mu(f) for PPR_r and both roots of PPR_f
+// Speed of the dispersion analysis against its target: mu(f) for PPR_r and both roots of PPR_f
 // over 10,000 frequencies for 7 damping values (undamped, then 3 internal and 3 external
 // ratios) in under a second on one core.
 #include <chrono>

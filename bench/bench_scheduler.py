@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Scheduler overhead with every result persisted, and the whole workflow: N trivial jobs (the benchmark job kind,
 no simulation) through 2 and then 8 `vida worker` processes over TCP on loopback. Prints jobs/s
-(target >= 100,000 through 2 workers, issue 15), the scheduler's RSS as the campaign passes 10 %, 50 % and 100 %
+(target >= 100,000 through 2 workers), the scheduler's RSS as the campaign passes 10 %, 50 % and 100 %
 (flat is the target), the database size; then 500 simulated workers (bench/load_test.py), the 10^7-job
 expansion (--ten-million: minutes), and the paper's 15 x 12 CCD (configs/paper.yaml) embedded.
 

@@ -1,4 +1,4 @@
-// Speed of the surrogate stage (issue 4 targets): fitting the paper's 15-point quadratic /
+// Speed of the surrogate stage against its targets: fitting the paper's 15-point quadratic /
 // Gaussian Kriging with multi-start (< 50 ms), predicting a 41^3 (gap, COR, Sa) grid for O1
 // and O2 and extracting the global and per-Sa Pareto fronts (< 1 s). One core.
 #include <chrono>

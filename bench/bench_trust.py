@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The paper workflow with the checks of issue 14: configs/paper.yaml (or another campaign file)
+"""The paper workflow with its trust checks: configs/paper.yaml (or another campaign file)
 with a 30-point validation, one round of 8 refinement points and the fronts also simulated on the
 11 x 11 x 6 grid, run embedded on this machine. Prints the wall time (target < 3 min on 2 cores),
 the validation Q^2 and coverage of each output before and after the refinement round, how many

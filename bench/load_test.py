@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""A thousand workers' worth of load on one scheduler (issue 15, item 3): N simulated workers, one
+"""A thousand workers' worth of load on one scheduler: N simulated workers, one
 DEALER socket each, all in this one process, speaking vida/3 to a real `vida scheduler` over TCP
 loopback. A simulated worker runs nothing: it answers each JOB at once with a RESULT of zeros for
 every job in it (credit = the jobs returned) and heartbeats once per heartbeat interval with the

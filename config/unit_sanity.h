@@ -1,6 +1,6 @@
 // Unit sanity: the values a campaign or `vida simulate` accepts (they are in range) but that are
 // most likely a unit mistake, each with the mistake it suggests. Warnings, never errors: a study
-// may mean them. The thresholds are those of issue 16 item 8: the three mistakes new users made.
+// may mean them. The thresholds catch the three unit mistakes new users make.
 #pragma once
 
 #include <optional>

@@ -6,7 +6,7 @@ The setup is the paper's (configs/paper.yaml: model and records) at one gap and 
 levels; every cell is the mean over the records of `vida simulate` runs (exact integrator, free
 decay to rest). Columns that `vida simulate` reports beyond o1/n_imp/e_imp (n_imp_all,
 n_energy_gain, e_gain, when the engine has them) are added automatically, so the table can be
-regenerated unchanged when the count definition changes (issue 13 item 1).
+regenerated unchanged when the count definition changes.
 
     scripts/impact-law-table.py                       # rewrite docs/impact-laws.md
     scripts/impact-law-table.py --print               # print the table only

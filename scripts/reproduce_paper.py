@@ -9,7 +9,7 @@ row, written to docs/paper-comparison.md. Standard library and sqlite3 only.
                              --elapsed S --command TEXT [--jobs N] [--quick]
     reproduce_paper.py check FILE [--like OTHER]                    # the page's own checks
 
-Columns are read by name: `n_imp_all` and the other diagnostics of issue 13 appear when the
+Columns are read by name: `n_imp_all` and the other impact diagnostics appear when the
 database or `vida simulate` has them, "n/a" when not.
 """
 import argparse

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Hostile peers (issue 11): a peer lying about jobs it does not hold, hoarding credit or
+"""Hostile peers: a peer lying about jobs it does not hold, hoarding credit or
 sending numbers out of their physical range; a peer that floods and never reads; idle
 connections before authentication with CURVE on. Raw peers are python3-zmq DEALERs and plain
 TCP sockets on loopback; every case checks that an honest worker still completes the campaign.

@@ -529,7 +529,7 @@ def test_malformed_job_is_failed_not_dropped():
 
 
 def test_ida_rerun_with_other_designs():
-    # Issue 13 item 5: IDA designs are identified by (gap, COR). A re-run with other designs on
+    # IDA designs are identified by (gap, COR). A re-run with other designs on
     # the same database computes only the new designs' runs, and its curves and fragility are
     # those of a fresh database: no old design's runs, whatever position it had.
     text = open(os.path.join(SRC, "configs", "demo.yaml")).read()

@@ -309,7 +309,7 @@ expect 2 "w1.key: is a symbolic link" "$vida" keys generate --dir "$tmp/k" --nam
 # a relative folder that does not exist yet is made (it has no parent path to make first)
 expect 0 "wrote fresh/a.key" bash -c 'cd "$1" && exec "$0" keys generate --dir fresh --name a' "$vida" "$tmp"
 [ "$(stat -c %a "$tmp/k0/keys")" = 700 ] && [ "$(stat -c %a "$tmp/k0/keys/w1.key")" = 600 ] && ok || bad "keys folder $(stat -c %a "$tmp/k0/keys")"
-# Issue 11, items 9, 10, 12: malformed, infinite or out-of-range input is a keyed error (exit 2),
+# Malformed, infinite or out-of-range input is a keyed error (exit 2),
 # never an abort; `vida check` names misspellings and counts the IDA jobs.
 # edit_demo OUT FROM TO: configs/demo.yaml with the first FROM replaced by TO.
 edit_demo() {

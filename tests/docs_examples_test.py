@@ -1,4 +1,4 @@
-"""Every example of README.md and docs/guide.md runs (issue 16 item 9).
+"""Every example of README.md and docs/guide.md runs.
 
 Usage: docs_examples_test.py VIDA_BINARY SOURCE_DIR
 

@@ -1,4 +1,4 @@
-// The exact integrator's results frozen before its speed-up (issue 15 item 1): the bench case
+// The exact integrator's results frozen before its speed-up (docs/performance.md): the bench case
 // (bench/bench_simulate.cc: 100 s synthetic record, Sa(T1) = 1.3 g and 2 g), and shared real
 // records with other gaps, CORs, impact laws, v_min and bumper sets. Counts must be identical
 // and every energy, peak and time equal to 1e-12 relative (docs/performance.md).

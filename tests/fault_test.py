@@ -19,7 +19,7 @@ import tempfile
 import time
 
 import harness
-from harness import bench_config, free_port, rows, scheduler, sha, wait, wait_for, worker
+from harness import bench_config, free_port, rows, scheduler, wait, wait_for, worker
 
 VIDA, SRC = sys.argv[1], sys.argv[2]
 ONLY = sys.argv[3] if len(sys.argv) > 3 else os.environ.get("VIDA_TEST", "")
@@ -291,15 +291,25 @@ def case_poison_duplicates_late():
         wait_for(lambda: "refused a message from worker twice" in open(os.path.join(TMP, "poisond.log")).read(), 10,
                  "the non-finite result to be refused")
         harness.keep_workers_until_done(s, port, log, 120, die_on=harness.job_ids(dbf, [3]))
-        # After the end: the same result again to the closed endpoint, and a scheduler restarted
-        # on the finished campaign: nothing changes.
-        before = sha(dbf)
+        # After the end: the same result again to the closed endpoint, read by a scheduler
+        # restarted on the finished campaign; nothing changes. The fake's HELLO after it, on the
+        # same connection (ZeroMQ keeps a connection's order), is answered with BYE: once the
+        # BYE is here, the scheduler has read the late result.
         fake.send_multipart([b"vida/3 RESULT", result])
-        r = subprocess.run([VIDA, "scheduler", "--allow-test-jobs", cfg, "--db", dbf, "--bind", f"tcp://127.0.0.1:{port}", "--quiet"],
-                           capture_output=True, text=True, timeout=60)
-        assert r.returncode == 0, r.stderr
-        fake.send_multipart([b"vida/3 RESULT", result])
-        time.sleep(0.3)
+        again = subprocess.Popen([VIDA, "scheduler", "--allow-test-jobs", cfg, "--db", dbf, "--bind",
+                                  f"tcp://127.0.0.1:{port}", "--quiet"],
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        fake.send_multipart([b"vida/3 HELLO", b'{"worker": "twice", "host": "h", "pid": 1, "threads": 1}'])
+        answers = []
+        end = time.time() + 30
+        while b"vida/3 BYE" not in answers and time.time() < end:
+            if fake.poll(100):
+                answers.append(fake.recv_multipart()[0])
+            elif again.poll() is not None:
+                break  # exited, and nothing more can come
+        _, err = again.communicate(timeout=60)
+        assert again.returncode == 0, err
+        assert b"vida/3 BYE" in answers, f"the restarted scheduler did not answer: {answers}"
         assert rows(dbf, "SELECT count(*) FROM results")[0][0] == 15
         assert rows(dbf, "SELECT duplicates FROM campaign")[0][0] == 1
     fake.close()

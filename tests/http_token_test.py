@@ -1,4 +1,4 @@
-"""`vida status --http` and its token (issue 16 item 6): a non-loopback address is refused
+"""`vida status --http` and its token: a non-loopback address is refused
 without --http-token (exit 2 naming the flag); with a token, the page and its JSON answer 401
 without it and 200 with it (query parameter, Authorization header, X-Vida-Token header, or the
 cookie the page is answered with); without a token, loopback serves as before. And, as root, in a

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""A campaign database keeps one campaign, written by one process (issue 11): a re-run whose
+"""A campaign database keeps one campaign, written by one process: a re-run whose
 results would differ is refused (or starts afresh under --new-campaign, the old file kept), a
 second writer is refused with the holder's pid, a database deleted or moved mid-run stops the
 scheduler (exit 1), an interrupted run exits 3, and readers work on a read-only folder.

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Guards docs/paper-comparison.md (issue 13 item 4): the page carries the generator's marker, its
+"""Guards docs/paper-comparison.md: the page carries the generator's marker, its
 command, the vida commit and its run time, and every table row has a known verdict and a reason;
 the checker rejects a page that lacks them; and, with the shared records at hand, a --quick run of
 scripts/reproduce-paper.sh (2 records, 4 IDA levels, a few seconds) writes a page with exactly the

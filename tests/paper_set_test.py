@@ -1,4 +1,4 @@
-"""The paper set (issue 14, Tests): configs/paper.yaml, its 12 records and the paper's
+"""The paper set: configs/paper.yaml, its 12 records and the paper's
 surrogate settings and its validation stage, run to the Pareto grid. No count predicted anywhere
 in pareto_grid is negative; each output's validation Q² and leave-one-out points are stored.
 The IDA and fragility stages are left out (they do not read the counts this checks).

@@ -1,4 +1,4 @@
-"""docs/python.md runs (issue 16 item 2): its ```python blocks, in order and in one namespace,
+"""docs/python.md runs: its ```python blocks, in order and in one namespace,
 from a folder laid out as the repository (configs/ linked) with the shared records at
 ../shared/records, as the page says. A block that raises fails the test naming its line.
 

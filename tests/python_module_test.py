@@ -1,4 +1,4 @@
-"""The Python module vida (docs/python.md; issue 16 items 2, 3): every function against the
+"""The Python module vida (docs/python.md): every function against the
 vida command it shares its code with, the DataFrames against `vida export`, the record
 metadata, and missing values as NaN / empty / null, never 0.
 

@@ -1,4 +1,4 @@
-// Record metadata (issue 16 item 3): PEER AT2 header line 2, index.json beside the records,
+// Record metadata: PEER AT2 header line 2, index.json beside the records,
 // the records table's nullable columns and their migration, the views that show them.
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -206,7 +206,7 @@ TEST_F(MetadataStore, AnOlderDatabaseGainsTheColumnsOnce) {
     ASSERT_TRUE((*s)->PutRecord(Row(), {1, 2, 3}));
     ASSERT_TRUE((*s)->Flush());
   }
-  // The records table and views of a vida before issue 16.
+  // The records table and views of an older vida (without the metadata columns).
   std::string drop = "DROP VIEW results_view; DROP VIEW design_means; DROP VIEW ida_curves;";
   for (const char* c : {"event", "event_date", "event_year", "station", "component", "magnitude",
                         "metadata_source"})

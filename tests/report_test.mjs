@@ -112,7 +112,7 @@ for (const u of lives) {
   await context.close();
 }
 
-// The Demands section, the energy banner and the IDA axis of one report (issue 13, item 6).
+// The Demands section, the energy banner and the IDA axis of one report.
 async function checkDemands(page, label, want) {
   const got = await page.evaluate(() => {
     const sec = document.getElementById("sec-demands"), ida = document.getElementById("sec-ida");
@@ -126,7 +126,7 @@ async function checkDemands(page, label, want) {
       traces: plots.map((p) => p.data.length),
       values: plots.map((p) => p.data.reduce((n, t) => n + t.y.filter((v) => Number.isFinite(v)).length, 0)),
       names: plots.map((p) => [...new Set(p.data.map((t) => t.name))]),
-      // issue 16 item 9: counts on a log axis (count + 1), in the Demands and the Design sections
+      // Counts on a log axis (count + 1), in the Demands and the Design sections
       countAxes: [plots[0], [...document.querySelectorAll("#sec-design .plot")].find((p) => /^Impacts/.test(p.layout.title.text || p.layout.title))]
         .map((p) => (p ? p.layout.yaxis.type : null)),
       idaEmpty: ida && ida.querySelector("p.empty") ? ida.querySelector("p.empty").textContent : null,

@@ -666,7 +666,8 @@ TEST(StageTables, IdaDesignsFragilityAndChoice) {
   EXPECT_EQ((*choice)[1].gap_m, 0.07);
 }
 
-// The fragility tables as a vida before issue 14 made them: P = 0 stored where no fit exists.
+// The fragility tables as an older vida made them (no fit intervals): P = 0 stored where no fit
+// exists.
 void MakeOldFragilityTables(const std::string& p) {
   ASSERT_EQ(testing::RawSql(
                 p,

@@ -1,4 +1,4 @@
-"""What a first hour trips on, through the command line (issue 16 items 4, 8, 9): the config
+"""What a first hour trips on, through the command line: the config
 history and the latest config used by the stages, a changed model refused with nothing stored,
 --new-campaign, the unit warnings, --bind HOST:PORT and a port in use found before the database
 is made. Loopback only; each check waits on what vida prints, never on a clock.
