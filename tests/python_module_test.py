@@ -208,7 +208,14 @@ def campaign(tmp_path_factory, shared_records):
 
 def test_run_returns_the_database_with_every_table(campaign):
     assert isinstance(campaign, vida.Campaign) and campaign.info["name"] == "mini"
-    assert "jobs: " in campaign.run_log or "done" in campaign.run_log
+    # What `vida run` printed: the campaign's size, each stage in order, the final count (the
+    # progress lines between them carry rates and times, and are not compared).
+    lines = campaign.run_log.splitlines()
+    assert lines[0].startswith("vida scheduler: campaign 'mini': 60 jobs (60 new), T1 = "), lines[0]
+    assert [l for l in lines if l.startswith("vida stages: ")] == [
+        "vida stages: surrogate done", "vida stages: pareto done",
+        "vida stages: ida round 1: 32 new job(s)", "vida stages: fragility done"], lines
+    assert lines[-1] == "92 jobs: 92 done, 0 failed, 0 pending; 0 duplicate result(s) ignored", lines[-1]
     res = campaign.results()
     ccd = campaign.results(stage="campaign")
     assert len(ccd) == 15 * 4  # face-centred CCD, 1 centre point, 4 records
