@@ -115,6 +115,29 @@ void ThreeResultsOfTwoWorkers(const std::string& p) {
   }
 }
 
+// A sum over results of which some have no value (e_gain NaN, stored NULL) is the sum of those
+// that have one, as SQL's sum() is: 2.5 + NULL + 1.0 = 3.5 in result_totals as in the scan, when
+// the three are summed in one transaction.
+TEST(ResultTotals, ASumOverResultsWithAndWithoutAValueIsTheSumOfTheValues) {
+  const std::string p = File("partial_sum");
+  MakeCampaign(p);
+  {
+    auto s = Store::Open(p);
+    ASSERT_TRUE(s) << s.error();
+    AddJobs(**s, {"a", "b", "c"});
+    const double gains[] = {2.5, std::nan(""), 1.0};
+    const char* ids[] = {"a", "b", "c"};
+    for (int i = 0; i < 3; ++i) {
+      ResultRow r = Result(**s, ids[i], "w1", 1);
+      r.e_gain = gains[i];
+      ASSERT_TRUE(*(*s)->Complete(r));
+    }
+    ASSERT_TRUE((*s)->Flush());
+  }
+  EXPECT_EQ(Raw(p, "SELECT printf('%.6f', sum(e_gain_j)) FROM results"), Rows{{"3.500000"}});
+  EXPECT_EQ(Raw(p, "SELECT printf('%.6f', e_gain_j) FROM result_totals"), Rows{{"3.500000"}});
+}
+
 // A database of schema version 3 may have result_totals (main between 556ed1a and f5fe14f
 // made it at version 3) and then have had results written by a vida of version 3 that does not
 // keep it: such a table is behind its results. Here: w2's results were stored by that vida.
