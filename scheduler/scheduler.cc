@@ -693,37 +693,38 @@ Status Scheduler::Tick() {
   return Apply(more);
 }
 
-Status Scheduler::Run(bool final) {
-  started_ = Now();
-  if (!sock_) {
-    sock_ = std::make_unique<zmq::socket_t>(ctx_, zmq::socket_type::router);
-    sock_->set(zmq::sockopt::router_mandatory, 1);
-    sock_->set(zmq::sockopt::maxmsgsize, static_cast<int64_t>(proto::kMaxMessageBytes));
-    sock_->set(zmq::sockopt::linger, 500);
-    sock_->set(zmq::sockopt::sndhwm, 100000);
-    sock_->set(zmq::sockopt::rcvhwm, 100000);
-    sock_->set(zmq::sockopt::handshake_ivl, kHandshakeMs);
-    if (const std::string raised = RaiseFileLimit(); !raised.empty()) Log(raised);
-    if (!o_.keys_dir.empty()) {
-      if (auto r = Secure(); !r) {
-        sock_.reset();
-        return r;
-      }
-    } else {
-      // Connections and their file descriptors, for CutEndlessMessages.
-      monitor_ = proto::MonitorSocket(
-          ctx_, *sock_,
-          "vida-scheduler-monitor-" + std::to_string(reinterpret_cast<std::uintptr_t>(this)),
-          ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_DISCONNECTED);
-    }
-    try {
-      sock_->bind(o_.bind);
-    } catch (const zmq::error_t& e) {
+Status Scheduler::Bind() {
+  sock_ = std::make_unique<zmq::socket_t>(ctx_, zmq::socket_type::router);
+  sock_->set(zmq::sockopt::router_mandatory, 1);
+  sock_->set(zmq::sockopt::maxmsgsize, static_cast<int64_t>(proto::kMaxMessageBytes));
+  sock_->set(zmq::sockopt::linger, 500);
+  sock_->set(zmq::sockopt::sndhwm, 100000);
+  sock_->set(zmq::sockopt::rcvhwm, 100000);
+  sock_->set(zmq::sockopt::handshake_ivl, kHandshakeMs);
+  if (const std::string raised = RaiseFileLimit(); !raised.empty()) Log(raised);
+  if (!o_.keys_dir.empty()) {
+    if (auto r = Secure(); !r) {
       sock_.reset();
-      return Error{"cannot bind " + o_.bind + ": " + e.what()};
+      return r;
     }
-    if (o_.on_bound) o_.on_bound();
+  } else {
+    // Connections and their file descriptors, for CutEndlessMessages.
+    monitor_ = proto::MonitorSocket(
+        ctx_, *sock_,
+        "vida-scheduler-monitor-" + std::to_string(reinterpret_cast<std::uintptr_t>(this)),
+        ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_DISCONNECTED);
   }
+  try {
+    sock_->bind(o_.bind);
+  } catch (const zmq::error_t& e) {
+    sock_.reset();
+    return Error{"cannot bind " + o_.bind + ": " + e.what()};
+  }
+  if (o_.on_bound) o_.on_bound();
+  return Status::Ok();
+}
+
+Status Scheduler::Resume() {
   // (Re)read the queue: a later stage may have added jobs.
   window_ = 0;
   rate_.clear();
@@ -745,7 +746,59 @@ Status Scheduler::Run(bool final) {
   }
   last_tick_ = last_flush_ = Now();
   Report(true);
+  return Status::Ok();
+}
+
+Status Scheduler::ReadMessages(const zmq::pollitem_t& item, bool* drained) {
+  std::string identity;
+  bool oversized = false;
   std::vector<std::string> frames;
+  *drained = !(item.revents & ZMQ_POLLIN);  // every complete message read
+  // stop_ is looked at between messages: a flood cannot keep SIGTERM waiting.
+  for (int n = 0; n < kMessagesPerPoll && (item.revents & ZMQ_POLLIN) && !stop_.load(); ++n) {
+    if (!Receive(&identity, &frames, &oversized)) {
+      *drained = true;
+      break;
+    }
+    const JobBook::Peer* p = book_.peer(identity);
+    const std::string who = p ? "worker " + p->name : std::string("an unknown peer");
+    if (oversized) {
+      Log("discarded a message from " + who + ": more than " + std::to_string(kMaxFrames - 1) +
+          " frames or " + std::to_string(proto::kMaxMessageBytes) + " bytes");
+      VIDA_RETURN_IF_ERROR(Violation(identity, "an oversized message"));
+      continue;
+    }
+    if (frames.empty()) continue;
+    auto msg = proto::Decode(frames);
+    if (!msg) {
+      Log("refused a message from " + who + ": " + msg.error());
+      if (msg.code() == ErrorCode::kProtocolVersion) RefuseVersion(identity, frames, msg.error());
+      VIDA_RETURN_IF_ERROR(Violation(identity, msg.error()));
+      continue;
+    }
+    if (auto r = Handle(identity, *msg); !r) return r.as_error();
+  }
+  return Status::Ok();
+}
+
+Status Scheduler::Dismiss() {
+  const proto::Message bye = proto::MakeBye(proto::ByeReason::kCampaignComplete);
+  for (const auto& [id, p] : book_.peers()) {
+    Send(id, bye);
+    VIDA_RETURN_IF_ERROR(store_.TouchWorker(p.name, "finished"));
+  }
+  VIDA_RETURN_IF_ERROR(store_.Flush());
+  VIDA_RETURN_IF_ERROR(AnswerLateHellos(bye));
+  if (book_.stale() > 0)
+    Log(std::to_string(book_.stale()) +
+        " stale result(s) or failure(s) from sessions not holding the job were dropped");
+  return Status::Ok();
+}
+
+Status Scheduler::Run(bool final) {
+  started_ = Now();
+  if (!sock_) VIDA_RETURN_IF_ERROR(Bind());
+  VIDA_RETURN_IF_ERROR(Resume());
   while (!stop_.load()) {
     if (auto r = SettleDisputes(/*wait=*/false); !r) return r.as_error();
     if (o_.exit_when_done && book_.Finished() && disputes_.empty()) break;
@@ -767,34 +820,8 @@ Status Scheduler::Run(bool final) {
         if (!AnswerZap()) break;
     if (monitor_ && (items[1].revents & ZMQ_POLLIN)) ReadMonitor();
     AnswerStatusRequests();
-    const zmq::pollitem_t& item = items[0];
-    std::string identity;
-    bool oversized = false;
-    bool drained = !(item.revents & ZMQ_POLLIN);  // every complete message read
-    // stop_ is looked at between messages: a flood cannot keep SIGTERM waiting.
-    for (int n = 0; n < kMessagesPerPoll && (item.revents & ZMQ_POLLIN) && !stop_.load(); ++n) {
-      if (!Receive(&identity, &frames, &oversized)) {
-        drained = true;
-        break;
-      }
-      const JobBook::Peer* p = book_.peer(identity);
-      const std::string who = p ? "worker " + p->name : std::string("an unknown peer");
-      if (oversized) {
-        Log("discarded a message from " + who + ": more than " + std::to_string(kMaxFrames - 1) +
-            " frames or " + std::to_string(proto::kMaxMessageBytes) + " bytes");
-        VIDA_RETURN_IF_ERROR(Violation(identity, "an oversized message"));
-        continue;
-      }
-      if (frames.empty()) continue;
-      auto msg = proto::Decode(frames);
-      if (!msg) {
-        Log("refused a message from " + who + ": " + msg.error());
-        if (msg.code() == ErrorCode::kProtocolVersion) RefuseVersion(identity, frames, msg.error());
-        VIDA_RETURN_IF_ERROR(Violation(identity, msg.error()));
-        continue;
-      }
-      if (auto r = Handle(identity, *msg); !r) return r.as_error();
-    }
+    bool drained = false;
+    VIDA_RETURN_IF_ERROR(ReadMessages(items[0], &drained));
     const double now = Now();
     // Only once the complete messages are read does a connection's surplus mean a message
     // that never ends.
@@ -824,18 +851,7 @@ Status Scheduler::Run(bool final) {
     // Idle workers ask for nothing more; hand them credit again when the next stage starts.
     return Status::Ok();
   }
-  if (book_.Finished()) {
-    const proto::Message bye = proto::MakeBye(proto::ByeReason::kCampaignComplete);
-    for (const auto& [id, p] : book_.peers()) {
-      Send(id, bye);
-      VIDA_RETURN_IF_ERROR(store_.TouchWorker(p.name, "finished"));
-    }
-    VIDA_RETURN_IF_ERROR(store_.Flush());
-    VIDA_RETURN_IF_ERROR(AnswerLateHellos(bye));
-    if (book_.stale() > 0)
-      Log(std::to_string(book_.stale()) +
-          " stale result(s) or failure(s) from sessions not holding the job were dropped");
-  }
+  if (book_.Finished()) VIDA_RETURN_IF_ERROR(Dismiss());
   if (refused_ > 0) Log(std::to_string(refused_) + " connection(s) refused by authentication");
   monitor_.reset();
   zap_.reset();

@@ -119,6 +119,15 @@ class Scheduler {
   // One message from the socket, frame by frame; false when none is waiting. A message of more
   // frames or bytes than any legitimate one is read to its end and discarded (`oversized`).
   bool Receive(std::string* identity, std::vector<std::string>* frames, bool* oversized);
+  // Run()'s parts. Bind: the socket made, secured (keys_dir) and bound. Resume: the queue
+  // (re)read from the store (leases of an earlier run void) and the first jobs dispatched.
+  // ReadMessages: up to kMessagesPerPoll messages handled (`item` polled for input); `*drained`
+  // when every complete message was read. Dismiss: after the last stage, BYE to every worker,
+  // the late HELLOs answered.
+  Status Bind();
+  Status Resume();
+  Status ReadMessages(const zmq::pollitem_t& item, bool* drained);
+  Status Dismiss();
   // After the campaign's end on a network endpoint: for kLateHelloWindow, every HELLO is
   // answered with `bye` (campaign complete) and its worker stored as finished.
   Status AnswerLateHellos(const proto::Message& bye);
