@@ -11,6 +11,7 @@
 #include "engine/common/clock.h"
 #include "store/store.h"
 #include "tests/raw_sql.h"
+#include "tests/test_rows.h"
 
 namespace vida::report {
 namespace {
@@ -24,15 +25,7 @@ std::string SmallCampaign() {
   const std::string p = d + "/c.db";
   auto s = store::Store::Open(p);
   EXPECT_TRUE(s) << s.error();
-  store::CampaignRow c;
-  c.name = "t";
-  c.config_path = "t.yaml";
-  c.config_text = "x";
-  c.config_hash = c.model_hash = "h";
-  c.model_json = c.integrator_json = "{}";
-  c.engine_version = "v";
-  c.t1_s = c.period_s = 0.23;
-  EXPECT_TRUE((*s)->CreateCampaign(c));
+  EXPECT_TRUE((*s)->CreateCampaign(testing::SmallCampaignRow()));
   store::RecordRow r;
   r.hash = "rec";
   r.name = "r.AT2";

@@ -16,6 +16,7 @@
 #include "store/lock.h"
 #include "store/reads.h"
 #include "tests/raw_sql.h"
+#include "tests/test_rows.h"
 
 namespace vida::store {
 namespace {
@@ -23,15 +24,7 @@ namespace {
 std::unique_ptr<Store> Fresh(const std::string& path = ":memory:") {
   auto s = Store::Open(path);
   EXPECT_TRUE(s) << s.error();
-  CampaignRow c;
-  c.name = "t";
-  c.config_path = "t.yaml";
-  c.config_text = "x";
-  c.config_hash = c.model_hash = "h";
-  c.model_json = c.integrator_json = "{}";
-  c.engine_version = "v";
-  c.t1_s = c.period_s = 0.23;
-  EXPECT_TRUE((*s)->CreateCampaign(c));
+  EXPECT_TRUE((*s)->CreateCampaign(testing::SmallCampaignRow()));
   RecordRow r;
   r.hash = "rec";
   r.name = "r.AT2";
