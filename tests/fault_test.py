@@ -281,13 +281,13 @@ def case_poison_duplicates_late():
         fake = harness.fake_worker(ctx, port, "twice")
         job = harness.take_job(fake)
         result = harness.result_body(job)
-        fake.send_multipart([b"vida/3 RESULT", result])
-        fake.send_multipart([b"vida/3 RESULT", result])
+        fake.send_multipart([b"vida/4 RESULT", result])
+        fake.send_multipart([b"vida/4 RESULT", result])
         wait_for(lambda: rows(dbf, "SELECT duplicates FROM campaign")[0][0] == 1, 10, "the duplicate to be counted")
         # A result with a number JSON cannot hold (1e999): the message is malformed, refused and
         # counted against the worker; the job goes back when the worker is dropped or lost.
         job2 = harness.take_job(fake)
-        fake.send_multipart([b"vida/3 RESULT", result.replace(job.encode(), job2.encode()).replace(b'"e_in": 0', b'"e_in": 1e999')])
+        fake.send_multipart([b"vida/4 RESULT", result.replace(job.encode(), job2.encode()).replace(b'"e_in": 0', b'"e_in": 1e999')])
         wait_for(lambda: "refused a message from worker twice" in open(os.path.join(TMP, "poisond.log")).read(), 10,
                  "the non-finite result to be refused")
         harness.keep_workers_until_done(s, port, log, 120, die_on=harness.job_ids(dbf, [3]))
@@ -295,21 +295,21 @@ def case_poison_duplicates_late():
         # restarted on the finished campaign; nothing changes. The fake's HELLO after it, on the
         # same connection (ZeroMQ keeps a connection's order), is answered with BYE: once the
         # BYE is here, the scheduler has read the late result.
-        fake.send_multipart([b"vida/3 RESULT", result])
+        fake.send_multipart([b"vida/4 RESULT", result])
         again = subprocess.Popen([VIDA, "scheduler", "--allow-test-jobs", cfg, "--db", dbf, "--bind",
                                   f"tcp://127.0.0.1:{port}", "--quiet"],
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        fake.send_multipart([b"vida/3 HELLO", b'{"worker": "twice", "host": "h", "pid": 1, "threads": 1}'])
+        fake.send_multipart([b"vida/4 HELLO", b'{"worker": "twice", "host": "h", "pid": 1, "threads": 1}'])
         answers = []
         end = time.time() + 30
-        while b"vida/3 BYE" not in answers and time.time() < end:
+        while b"vida/4 BYE" not in answers and time.time() < end:
             if fake.poll(100):
                 answers.append(fake.recv_multipart()[0])
             elif again.poll() is not None:
                 break  # exited, and nothing more can come
         _, err = again.communicate(timeout=60)
         assert again.returncode == 0, err
-        assert b"vida/3 BYE" in answers, f"the restarted scheduler did not answer: {answers}"
+        assert b"vida/4 BYE" in answers, f"the restarted scheduler did not answer: {answers}"
         assert rows(dbf, "SELECT count(*) FROM results")[0][0] == 15
         assert rows(dbf, "SELECT duplicates FROM campaign")[0][0] == 1
     fake.close()
