@@ -1,4 +1,4 @@
-// The config history of a campaign database (issue 16 item 4): every `vida run` or `vida
+// The config history of a campaign database: every `vida run` or `vida
 // scheduler` on it stores the config it ran (text, hash, time, the top-level sections that
 // changed since the run before, its unit warnings), and the campaign row follows the latest, so
 // the stages, the report and `vida status` read what was run last. Not thread-safe (a Store).
@@ -27,10 +27,10 @@ struct ConfigRun {
 
 // A database made before the history existed holds one config, its campaign row's: it becomes
 // run 1 (at the campaign's creation time) when the history is empty. Writes nothing otherwise.
-Expected<bool> SeedConfigHistory(Store& st);
+Status SeedConfigHistory(Store& st);
 // Appends a run and makes its config the campaign's (config_text, config_hash, config_path).
 // REQUIRES: the store holds a campaign. Committed by Store::Flush.
-Expected<bool> AppendConfigRun(Store& st, const ConfigRun& run);
+Status AppendConfigRun(Store& st, const ConfigRun& run);
 // Every run, oldest first (none in a database made before the history, opened read-only).
 Expected<std::vector<ConfigRun>> ConfigHistory(Store& st);
 
