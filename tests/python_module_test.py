@@ -215,7 +215,12 @@ def test_run_returns_the_database_with_every_table(campaign):
     assert [l for l in lines if l.startswith("vida stages: ")] == [
         "vida stages: surrogate done", "vida stages: pareto done",
         "vida stages: ida round 1: 32 new job(s)", "vida stages: fragility done"], lines
-    assert lines[-1] == "92 jobs: 92 done, 0 failed, 0 pending; 0 duplicate result(s) ignored", lines[-1]
+    # The final count, then only the sanity warnings of the end of a run (stages.checks: this
+    # campaign scales one record beyond max_scale), each naming its limit.
+    final = "92 jobs: 92 done, 0 failed, 0 pending; 0 duplicate result(s) ignored"
+    assert final in lines, lines[-3:]
+    after = lines[lines.index(final) + 1:]
+    assert all(l.startswith("vida scheduler: WARNING: ") and "stages.checks." in l for l in after), after
     res = campaign.results()
     ccd = campaign.results(stage="campaign")
     assert len(ccd) == 15 * 4  # face-centred CCD, 1 centre point, 4 records
