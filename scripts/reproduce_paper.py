@@ -311,20 +311,24 @@ class Campaign:
         cfg = self.campaign["config_text"]
         m = re.search(r"window:\s*(\d+)", cfg)
         self.window = int(m.group(1)) if m else 3
+        self._curves = None  # ida_curves(), made on first use
 
     def stage(self, name):
         return [r for r in self.runs if r["stage_"] == name]
 
     def ida_curves(self):
-        """{design: {record: [(sa, run), ...] by Sa}} for the designs of ida_designs."""
-        out = {}
-        for d in self.designs:
-            per = {}
-            for r in self.stage("ida"):
-                if r["gap_"] == d["gap"] and r["cor_"] == d["cor"]:
-                    per.setdefault(r["record_"], []).append((r["sa_"], r))
-            out[d["design"]] = {k: sorted(v, key=lambda p: p[0]) for k, v in per.items()}
-        return out
+        """{design: {record: [(sa, run), ...] by Sa}} for the designs of ida_designs (read-only:
+        made once per campaign, every row of the page reads the same)."""
+        if self._curves is None:
+            ida = self.stage("ida")
+            self._curves = {}
+            for d in self.designs:
+                per = {}
+                for r in ida:
+                    if r["gap_"] == d["gap"] and r["cor_"] == d["cor"]:
+                        per.setdefault(r["record_"], []).append((r["sa_"], r))
+                self._curves[d["design"]] = {k: sorted(v, key=lambda p: p[0]) for k, v in per.items()}
+        return self._curves
 
     def volume(self, gap, cor):
         """The design_choice row of a design, or None; None too when it has no fitted cell."""
