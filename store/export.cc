@@ -111,14 +111,13 @@ Expected<std::string> Sql(Store& st, ExportKind what) {
           "SELECT r.*, c.gap, c.cor, c.chosen FROM risk r"
           " LEFT JOIN design_choice c ON c.design = r.design ORDER BY r.design, r.threshold");
     case ExportKind::kSurface:
-      for (const char* t : {"fragility_surface", "design_choice"})
-        if (auto n = need(t); !n) return Error{n.error()};
+      for (const char* t : {"fragility_surface", "design_choice"}) VIDA_RETURN_IF_ERROR(need(t));
       return std::string(
           "SELECT s.design, c.gap, c.cor, s.threshold, s.sa, s.probability, s.observed"
           " FROM fragility_surface s LEFT JOIN design_choice c ON c.design = s.design"
           " ORDER BY s.design, s.threshold, s.sa");
     case ExportKind::kParetoGrid:
-      if (auto n = need("pareto_grid"); !n) return Error{n.error()};
+      VIDA_RETURN_IF_ERROR(need("pareto_grid"));
       return std::string("SELECT * FROM pareto_grid ORDER BY gap, cor, sa");
     case ExportKind::kRecords: {
       // Every column but the samples; those of a database that predates some are absent.
@@ -134,7 +133,7 @@ Expected<std::string> Sql(Store& st, ExportKind what) {
     }
     case ExportKind::kValidation:
       for (const char* t : {"surrogate_validation_points", "surrogate_validation"})
-        if (auto n = need(t); !n) return Error{n.error()};
+        VIDA_RETURN_IF_ERROR(need(t));
       return std::string(
           "SELECT p.*, v.transform, v.q2, v.q2_original, v.coverage FROM"
           " surrogate_validation_points p LEFT JOIN surrogate_validation v ON v.output = p.output"
