@@ -18,7 +18,7 @@ import tempfile
 import time
 
 import harness
-from harness import bench_config, curve_keys, free_port, key_of, memory_mb, rows, wait, wait_for, zmtp_dealer
+from harness import bench_config, curve_dealer, curve_keys, free_port, memory_mb, rows, wait, wait_for, zmtp_dealer
 
 def scheduler(*args, **kwargs):
     return harness.tracked(harness.scheduler(*args, **kwargs))
@@ -127,17 +127,6 @@ def test_idle_connections_beside_an_allowed_worker():
     assert len(lines) <= 12, f"{len(lines)} log lines for 170 idle connections:\n" + "\n".join(lines[:12])
 
 
-def curve_dealer(ctx, port, keys, wkeys):
-    import zmq
-    d = ctx.socket(zmq.DEALER)
-    d.setsockopt(zmq.LINGER, 0)
-    d.curve_serverkey = key_of(os.path.join(keys, "scheduler.pub"), "public-key")
-    d.curve_publickey = key_of(os.path.join(wkeys, "rack1.key"), "public-key")
-    d.curve_secretkey = key_of(os.path.join(wkeys, "rack1.key"), "secret-key")
-    d.connect(f"tcp://127.0.0.1:{port}")
-    return d
-
-
 def test_two_hundred_workers_with_one_key_on_one_host():
     import zmq
     keys, wkeys = curve_keys("node")
@@ -155,7 +144,7 @@ def test_two_hundred_workers_with_one_key_on_one_host():
         # processes would share this machine's 2 cores with the scheduler.
         start = time.time()
         for i in range(200):
-            d = curve_dealer(ctx, port, keys, wkeys)
+            d = curve_dealer(ctx, f"tcp://127.0.0.1:{port}", keys, wkeys)
             d.send_multipart(hello(f"task{i}", "node-1"))
             peers.append(d)
         welcomed = set()

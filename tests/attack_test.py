@@ -18,7 +18,7 @@ import tempfile
 import time
 
 import harness
-from harness import bench_config, curve_keys, free_port, key_of, memory_mb, rows, wait, wait_for, zmtp_dealer
+from harness import bench_config, curve_dealer, curve_keys, free_port, memory_mb, rows, wait, wait_for, zmtp_dealer
 
 def scheduler(*args, **kwargs):
     return harness.tracked(harness.scheduler(*args, **kwargs))
@@ -307,12 +307,7 @@ def test_idle_connections_before_the_curve_handshake():
         # From that host an allowed key gets in all the same: connections that never authenticate
         # do not count against it (they are bounded on their own: tests/admission_test.py).
         ctx = zmq.Context()
-        probe = ctx.socket(zmq.DEALER)
-        probe.setsockopt(zmq.LINGER, 0)
-        probe.curve_serverkey = key_of(os.path.join(keys, "scheduler.pub"), "public-key")
-        probe.curve_publickey = key_of(os.path.join(wkeys, "rack1.key"), "public-key")
-        probe.curve_secretkey = key_of(os.path.join(wkeys, "rack1.key"), "secret-key")
-        probe.connect(f"tcp://127.0.0.2:0;127.0.0.1:{port}")
+        probe = curve_dealer(ctx, f"tcp://127.0.0.2:0;127.0.0.1:{port}", keys, wkeys)
         probe.send_multipart([b"vida/4 HELLO", b'{"worker": "crowd", "host": "h", "pid": 1, "threads": 1}'])
         assert probe.poll(10000) and probe.recv_multipart()[0] == b"vida/4 WELCOME", \
             "an allowed key was refused beside idle connections of its host"

@@ -275,6 +275,19 @@ def key_of(path, field):
     raise AssertionError(f"{field} not in {path}")
 
 
+def curve_dealer(ctx, endpoint, keys, wkeys, name="rack1"):
+    """A DEALER with the worker key `name` of curve_keys(), connected to `endpoint` (zmq's
+    "tcp://SOURCE:0;HOST:PORT" form picks the address it connects from)."""
+    import zmq
+    d = ctx.socket(zmq.DEALER)
+    d.setsockopt(zmq.LINGER, 0)
+    d.curve_serverkey = key_of(os.path.join(keys, "scheduler.pub"), "public-key")
+    d.curve_publickey = key_of(os.path.join(wkeys, name + ".key"), "public-key")
+    d.curve_secretkey = key_of(os.path.join(wkeys, name + ".key"), "secret-key")
+    d.connect(endpoint)
+    return d
+
+
 # Processes a case starts through `tracked`, killed when the case ends (a failed case leaves
 # none): the suites' scheduler() and worker() start through it, and `cleaned` wraps each case.
 STARTED = []
