@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 
 #include "config/hazard_config.h"
@@ -496,19 +499,20 @@ void ParsePareto(const MapReader& st, StagesSpec& s, Warnings warnings, motion::
     st.Fail("pareto", "needs the surrogate stage (or source: simulations)");
 }
 
-// stages.ida.designs: [gap, COR] pairs.
-void ParseIdaDesigns(const MapReader& m, StagesSpec& s, Warnings warnings,
+// stages.ida.designs or stages.ida.also (`key`): [gap, COR] pairs.
+void ParseIdaDesigns(const MapReader& m, const std::string& key,
+                     std::vector<std::pair<double, double>>& designs, Warnings warnings,
                      motion::Measure measure) {
-  const auto rows = m.NumberRows("designs", 2, "[gap, COR]");
+  const auto rows = m.NumberRows(key, 2, "[gap, COR]");
   for (size_t i = 0; i < rows.size(); ++i) {
-    const std::string at = "designs[" + std::to_string(i) + "]";
+    const std::string at = key + "[" + std::to_string(i) + "]";
     if (auto p = FactorProblem("gap", rows[i][0]); !p.empty()) m.FailAt(at + "[0]", p);
     if (auto p = FactorProblem("cor", rows[i][1]); !p.empty()) m.FailAt(at + "[1]", p);
-    s.designs.emplace_back(rows[i][0], rows[i][1]);
+    designs.emplace_back(rows[i][0], rows[i][1]);
   }
   std::vector<double> gaps;
-  for (const auto& d : s.designs) gaps.push_back(d.first);
-  WarnFactor(warnings, m, "designs", "gap", gaps, measure);
+  for (const auto& d : designs) gaps.push_back(d.first);
+  WarnFactor(warnings, m, key, "gap", gaps, measure);
 }
 
 // stages.ida.records, checked against the campaign's record names `records` (null: unchecked).
@@ -551,7 +555,8 @@ void ParseIda(const MapReader& st, const std::vector<std::string>* records, Stag
   s.ida = true;
   s.pick = m.Integer("pick", s.pick);
   if (s.pick < 1 || s.pick > 1000) m.Fail("pick", "must be >= 1 and at most 1000");
-  if (m.Has("designs")) ParseIdaDesigns(m, s, warnings, measure);
+  if (m.Has("designs")) ParseIdaDesigns(m, "designs", s.designs, warnings, measure);
+  if (m.Has("also")) ParseIdaDesigns(m, "also", s.also_designs, warnings, measure);
   if (m.Has("records")) ParseIdaRecords(m, records, s);
   if (m.Has("sa") == m.Has("hunt_fill"))
     m.Fail("", "give sa: (a fixed grid) or hunt_fill: (adaptive), one of them");
@@ -839,12 +844,15 @@ Expected<CampaignSpec> LoadCampaign(const std::string& path, const CampaignOverr
   return ParseCampaign(ss.str(), path, ov);
 }
 
-Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string& path,
-                                     const CampaignOverrides& ov) {
-  try {
+namespace {
+
+// The campaign of a config's root map (`variants:` taken out), whose text is `text`. Throws
+// ConfigError.
+CampaignSpec ParseRoot(const YAML::Node& root, const std::string& text, const std::string& path,
+                       const CampaignOverrides& ov) {
+  {
     CampaignSpec c;
     c.path = path;
-    const YAML::Node root = LoadYamlText(text, path);
     c.config_text = text;
     const MapReader top(root, "", path);
     const fs::path base = fs::path(path).parent_path();
@@ -950,6 +958,178 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
       top.Fail("stages", "fragility.choose_by: risk ranks by the site's hazard: give `hazard:`");
     top.Finish();
     CheckJobBound(top, c);
+    return c;
+  }
+}
+
+// The keys a variant may override: what a result is computed with and the analysis of the
+// results. The design, records, intensity measure and execution are the base's, so that every
+// variant runs the same designs under the same records at the same levels.
+constexpr const char* kVariantKeys[] = {"model", "integrator", "stages"};
+constexpr int kMaxVariants = 64;
+
+// `over` deep-merged into `into`: maps key by key, a null value removing the key, anything else
+// (a scalar, a list) replacing what was there. The nodes keep their marks: an error in a merged
+// value names its line in the file.
+void Merge(YAML::Node into, const YAML::Node& over) {
+  for (const auto& kv : over) {
+    const std::string key = kv.first.Scalar();
+    if (kv.second.IsNull()) {
+      into.remove(key);
+      continue;
+    }
+    YAML::Node have = into[key];
+    if (have.IsMap() && kv.second.IsMap())
+      Merge(have, kv.second);
+    else
+      into[key] = kv.second;
+  }
+}
+
+// "FILE:LINE: rest" as "FILE:LINE: variants[i] (name): rest".
+std::string InVariant(const std::string& message, const std::string& path,
+                      const std::string& where) {
+  if (message.rfind(path + ":", 0) == 0) {
+    const size_t colon = message.find(": ", path.size());
+    if (colon != std::string::npos)
+      return message.substr(0, colon + 2) + where + ": " + message.substr(colon + 2);
+  }
+  return where + ": " + message;
+}
+
+// Each entry of `variants:` (docs/variants.md) as a campaign of its own: the text parsed afresh
+// (so that no variant's merge reaches another's), the entry merged into it, and the result parsed
+// with the checks of any campaign.
+std::vector<VariantSpec> ParseVariants(const MapReader& top, const std::string& text,
+                                       const std::string& path, const CampaignOverrides& ov,
+                                       const CampaignSpec& base) {
+  const YAML::Node list = top.Node("variants");
+  if (!list.IsSequence() || list.size() == 0)
+    top.Fail("variants", "must be a list of {name, model?, integrator?, stages?} overrides");
+  if (list.size() > static_cast<size_t>(kMaxVariants))
+    top.Fail("variants", "at most " + std::to_string(kMaxVariants) + " variants");
+  if (base.design.kind == DesignSpec::Kind::kBifurcation ||
+      base.design.kind == DesignSpec::Kind::kBenchmark)
+    top.Fail("variants",
+             "variants compare the decisions of seismic campaigns; this design makes none");
+  std::vector<VariantSpec> out;
+  for (size_t i = 0; i < list.size(); ++i) {
+    const std::string at = "variants[" + std::to_string(i) + "]";
+    if (!list[i].IsMap()) top.FailAt(at, "must be a map {name, model?, integrator?, stages?}");
+    const MapReader entry(list[i], at, path);
+    VariantSpec v;
+    v.name = entry.String("name");
+    static const std::regex kName("[A-Za-z0-9][A-Za-z0-9_.-]{0,63}");
+    if (!std::regex_match(v.name, kName))
+      entry.Fail("name", "'" + v.name +
+                             "' is not a variant name (letters, digits, '_', '.', '-', at most 64; "
+                             "it names the variant's database file)");
+    for (const VariantSpec& o : out)
+      if (o.name == v.name) entry.Fail("name", "'" + v.name + "' names two variants");
+    YAML::Node fresh = LoadYamlText(text, path);
+    YAML::Node over = fresh["variants"][i];
+    fresh.remove("variants");
+    YAML::Node overrides(YAML::NodeType::Map);
+    for (const auto& kv : over) {
+      const std::string key = kv.first.Scalar();
+      if (key == "name") continue;
+      if (std::find(std::begin(kVariantKeys), std::end(kVariantKeys), key) ==
+          std::end(kVariantKeys))
+        entry.Fail(key,
+                   "a variant may override model, integrator and stages; the design, records, "
+                   "intensity and execution are the base's, the same for every variant");
+      entry.Node(key);
+      if (!kv.second.IsMap() && !kv.second.IsNull())
+        entry.Fail(key, "must be a map of the keys it overrides");
+      YAML::Node section = fresh[key];
+      if (kv.second.IsNull()) {
+        fresh.remove(key);
+      } else if (section.IsMap()) {
+        Merge(section, kv.second);
+      } else {
+        fresh[key] = kv.second;
+      }
+      overrides[key] = kv.second;
+    }
+    entry.Finish();
+    YAML::Emitter flow, emitted;
+    flow << YAML::Flow << overrides;
+    emitted << fresh;
+    v.overrides = flow.c_str();
+    const std::string merged = "# variant '" + v.name + "' of " + path + ": the base with " +
+                               v.overrides + " merged in (docs/variants.md)\n" + emitted.c_str() +
+                               "\n";
+    try {
+      v.spec = ParseRoot(fresh, merged, path, ov);
+    } catch (const ConfigError& e) {
+      throw ConfigError(InVariant(e.what(), path, at + " (" + v.name + ")"));
+    }
+    v.spec.name = base.name + "." + v.name;
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
+}  // namespace
+
+// The shortest decimal that reads back as `v` (a design a variant chose, stored as a double).
+std::string ShortestDecimal(double v) {
+  char b[32];
+  for (int digits = 15; digits <= 17; ++digits) {
+    std::snprintf(b, sizeof b, "%.*g", digits, v);
+    if (std::strtod(b, nullptr) == v) break;
+  }
+  return b;
+}
+
+Expected<CampaignSpec> WithAlsoDesigns(const VariantSpec& v,
+                                       const std::vector<std::pair<double, double>>& also,
+                                       const CampaignOverrides& ov) {
+  const std::string& path = v.spec.path;
+  try {
+    YAML::Node root = LoadYamlText(v.spec.config_text, path);
+    YAML::Node list(YAML::NodeType::Sequence);
+    for (const auto& [gap, cor] : also) {
+      YAML::Node pair(YAML::NodeType::Sequence);
+      pair.SetStyle(YAML::EmitterStyle::Flow);
+      pair.push_back(ShortestDecimal(gap));
+      pair.push_back(ShortestDecimal(cor));
+      list.push_back(pair);
+    }
+    if (also.empty()) {
+      if (root["stages"] && root["stages"]["ida"]) root["stages"]["ida"].remove("also");
+    } else {
+      root["stages"]["ida"]["also"] = list;
+    }
+    YAML::Emitter emitted;
+    emitted << root;
+    const std::string first = v.spec.config_text.substr(0, v.spec.config_text.find('\n') + 1);
+    CampaignSpec c = ParseRoot(root, first + emitted.c_str() + "\n", path, ov);
+    c.name = v.spec.name;
+    return c;
+  } catch (const ConfigError& e) {
+    return Error{e.what()};
+  } catch (const YAML::Exception& e) {
+    return Error{path + ": variant " + v.name + ": " + e.msg};
+  }
+}
+
+Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string& path,
+                                     const CampaignOverrides& ov) {
+  try {
+    YAML::Node root = LoadYamlText(text, path);
+    const bool variants = root.IsMap() && root["variants"].IsDefined();
+    YAML::Node list;
+    if (variants) {
+      list = root["variants"];
+      root.remove("variants");
+    }
+    CampaignSpec c = ParseRoot(root, text, path, ov);
+    if (variants) {
+      YAML::Node with = LoadYamlText(text, path);
+      const MapReader top(with, "", path);
+      c.variants = ParseVariants(top, text, path, ov, c);
+    }
     return c;
   } catch (const ConfigError& e) {
     return Error{e.what()};

@@ -143,8 +143,11 @@ struct StagesSpec {
   bool ida = false;
   int pick = 3;                                    // designs spread along the global front...
   std::vector<std::pair<double, double>> designs;  // ...or these (gap, COR)
-  std::vector<std::string> ida_records;            // record names; empty: all campaign records
-  std::vector<double> ida_sa;                      // Sa levels, g (a fixed grid)...
+  // Designs run beside those (gap, COR), those already among them left out: a variants
+  // campaign (docs/variants.md) puts here the designs the other variants chose.
+  std::vector<std::pair<double, double>> also_designs;
+  std::vector<std::string> ida_records;  // record names; empty: all campaign records
+  std::vector<double> ida_sa;            // Sa levels, g (a fixed grid)...
   bool hunt_fill = false;  // ...or hunt-and-fill per record (Vamvatsikos & Cornell 2002)
   analysis::HuntFill hunt;
   bool fragility = false;
@@ -189,6 +192,8 @@ inline constexpr const char* kFragilityEdps[] = {"n_imp",
 inline constexpr const char* kCountMeasures[] = {"n_imp", "n_imp_all", "n_episodes",
                                                  "n_contact_steps"};
 
+struct VariantSpec;
+
 // Every key the YAML leaves out takes the default member initialiser of its struct above (or of
 // the engine's options struct it mirrors): each default is written once, there.
 struct CampaignSpec {
@@ -207,11 +212,30 @@ struct CampaignSpec {
   // Unit sanity (config/unit_sanity.h): values in range but most likely a unit mistake, each
   // "FILE: key.path: what and the likely mistake". Warnings, not errors: the run goes on.
   std::vector<std::string> warnings;
+  // `variants:` (docs/variants.md): the campaigns to run instead of this one, each this one with
+  // its overrides; empty for a campaign of one model.
+  std::vector<VariantSpec> variants;
+};
+
+// One entry of `variants:`: the base config with the entry's model, integrator and stages
+// deep-merged into it (maps key by key, a null removing a key, anything else replacing), parsed
+// and checked as a campaign of its own. Its config_text is the merged YAML (what its database
+// stores), its name the base's and the variant's ("paper.mass-only").
+struct VariantSpec {
+  std::string name;
+  std::string overrides;  // the entry without its name, as flow YAML ("{model: {...}}")
+  CampaignSpec spec;
 };
 
 struct CampaignOverrides {
   std::optional<std::string> records_root;  // replaces records.root (folder of the files)
 };
+
+// The variant's campaign with stages.ida.also set to `also` (its config text too), for the
+// second round of a variants campaign: every variant's IDA runs the designs the others chose.
+Expected<CampaignSpec> WithAlsoDesigns(const VariantSpec& v,
+                                       const std::vector<std::pair<double, double>>& also,
+                                       const CampaignOverrides& overrides = {});
 
 Expected<CampaignSpec> LoadCampaign(const std::string& path,
                                     const CampaignOverrides& overrides = {});

@@ -35,7 +35,8 @@ void EstimateStageJobs(const StagesSpec& s, long records, JobEstimate* e) {
     e->direct = static_cast<long>(s.direct_grid[0]) * s.direct_grid[1] * s.direct_grid[2] * records;
   if (s.surrogate && s.refine) e->refinement = static_cast<long>(s.refine_budget) * records;
   if (s.ida) {
-    e->ida_designs = s.designs.empty() ? s.pick : static_cast<long>(s.designs.size());
+    e->ida_designs = (s.designs.empty() ? s.pick : static_cast<long>(s.designs.size())) +
+                     static_cast<long>(s.also_designs.size());
     e->ida_records = s.ida_records.empty() ? records : static_cast<long>(s.ida_records.size());
     e->ida_levels = s.hunt_fill ? s.hunt.budget : static_cast<long>(s.ida_sa.size());
     e->ida = e->ida_designs * e->ida_records * e->ida_levels;

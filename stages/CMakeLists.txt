@@ -11,6 +11,7 @@ add_library(vida_stages
   direct_front.cc
   ida.cc
   fragility.cc
+  robustness.cc
 )
 target_include_directories(vida_stages PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida_stages PUBLIC vida_scheduler vida_store vida_config vida_engine)
@@ -25,6 +26,7 @@ if(VIDA_BUILD_TESTS)
     validation_test.cc
     stage_plan_test.cc
     pipeline_test.cc
+    robustness_test.cc
   )
   target_link_libraries(vida_stages_tests PRIVATE vida_stages GTest::gtest_main)
   gtest_discover_tests(vida_stages_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -123,6 +123,12 @@ Expected<long> PlanIda(store::Store& st, const config::StagesSpec& s) {
   std::vector<store::IdaDesignRow> design_rows;
   for (size_t d = 0; d < designs.size(); ++d)
     design_rows.push_back({static_cast<long>(d), designs[d].first, designs[d].second, source});
+  // stages.ida.also: beside them, each one not among them already.
+  for (const Design& d : s.also_designs) {
+    if (std::find(designs.begin(), designs.end(), d) != designs.end()) continue;
+    design_rows.push_back({static_cast<long>(designs.size()), d.first, d.second, "also"});
+    designs.push_back(d);
+  }
   VIDA_RETURN_IF_ERROR(store::ReplaceIdaDesigns(st, design_rows));
   scheduler::JobInserter jobs(st);
   const std::string prefix = scheduler::JobIdPrefix(**camp);

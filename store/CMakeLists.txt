@@ -11,4 +11,4 @@ add_custom_target(schema_doc
   COMMAND vida_schema_doc ${CMAKE_SOURCE_DIR}/docs/schema.md
   COMMENT "Writing the results table of docs/schema.md")
 # The tables of `vida export` and the Python module (store/export.h).
-target_sources(vida_store PRIVATE export.cc)
+target_sources(vida_store PRIVATE export.cc variants.cc)

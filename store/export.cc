@@ -57,7 +57,9 @@ constexpr Unit kUnits[] = {
     {"rate_hi", "1/year", "per_year"},
 };
 
-ExportColumn Column(const std::string& view_name, const std::optional<std::string>& edp) {
+}  // namespace
+
+ExportColumn ExportColumnOf(const std::string& view_name, const std::optional<std::string>& edp) {
   // The thresholds are in the units of their EDP.
   const std::string key = view_name == "threshold" && edp ? *edp : view_name;
   std::string unit, suffix;
@@ -69,6 +71,8 @@ ExportColumn Column(const std::string& view_name, const std::optional<std::strin
   // The declared type is the caller's to set: it has the statement.
   return {suffix.empty() || has ? view_name : view_name + tail, unit, ""};
 }
+
+namespace {
 
 Expected<std::string> Sql(Store& st, ExportKind what) {
   auto need = [&](const char* table) -> Status {
@@ -170,7 +174,7 @@ Expected<ExportTable> ReadExport(Store& st, ExportKind what,
   if (!s) return Error{s.error()};
   ExportTable t;
   for (int c = 0; c < s->columns(); ++c) {
-    t.columns.push_back(Column(s->ColumnName(c), fragility_edp));
+    t.columns.push_back(ExportColumnOf(s->ColumnName(c), fragility_edp));
     t.columns.back().type = s->ColumnType(c);
   }
   for (;;) {

@@ -54,6 +54,10 @@ struct ExportTable {
   std::vector<std::vector<Cell>> rows;  // one Cell per column
 };
 
+// A column of a read named for an export: `view_name` with its unit's suffix ("gap" -> "gap_m",
+// unit "m"), the thresholds in the units of `edp` when given; its type left to the caller.
+ExportColumn ExportColumnOf(const std::string& view_name, const std::optional<std::string>& edp);
+
 // The table `what` of the database, in a stable order (stage, design point, record, ...).
 // `fragility_edp` names the EDP of the fragility thresholds (stages.fragility.edp, an
 // ida_curves column), when known: the threshold column then has its unit. A table that an

@@ -142,7 +142,7 @@ Expected<std::vector<RefinementRow>> RefinementRounds(Store& st);
 struct IdaDesignRow {
   long design = 0;
   double gap_m = 0, cor = 0;
-  std::string source;  // "config" | "pareto front"
+  std::string source;  // "config" | "pareto front" | "also" (stages.ida.also)
 };
 Status ReplaceIdaDesigns(Store& st, const std::vector<IdaDesignRow>& rows);
 // By design.

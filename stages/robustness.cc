@@ -1,0 +1,91 @@
+#include "stages/robustness.h"
+
+#include <algorithm>
+#include <map>
+#include <optional>
+#include <utility>
+
+namespace vida::stages {
+
+std::optional<double> Score(const store::DesignChoiceRow& d) {
+  return ScoreKind(d) == "risk" ? d.annual_rate : d.fitted_volume;
+}
+
+std::string ScoreKind(const store::DesignChoiceRow& d) {
+  return d.choose_by.value_or("volume") == "risk" ? "risk" : "volume";
+}
+
+std::vector<store::RobustnessRow> DecisionRobustness(const std::vector<VariantDecision>& variants) {
+  using Design = std::pair<double, double>;
+  std::map<Design, std::string> chosen_by;  // ordered by gap, then COR
+  for (const VariantDecision& v : variants)
+    for (const store::DesignChoiceRow& d : v.designs)
+      if (d.chosen) {
+        std::string& by = chosen_by[{d.gap_m, d.cor}];
+        by += (by.empty() ? "" : ", ") + v.variant;
+      }
+  std::map<Design, bool> candidates;
+  for (const auto& [d, by] : chosen_by) candidates[d] = true;
+  if (candidates.empty())
+    for (const VariantDecision& v : variants)
+      for (const store::DesignChoiceRow& d : v.designs)
+        if (Score(d)) candidates[{d.gap_m, d.cor}] = true;
+  std::vector<store::RobustnessRow> rows;
+  for (const auto& [design, unused] : candidates) {
+    (void)unused;
+    for (const VariantDecision& v : variants) {
+      store::RobustnessRow r;
+      r.gap_m = design.first;
+      r.cor = design.second;
+      r.variant = v.variant;
+      r.score_kind = v.designs.empty() ? "volume" : ScoreKind(v.designs.front());
+      // The best the variant allows among the candidates it scores, and this design's place.
+      std::optional<double> best;
+      for (const store::DesignChoiceRow& d : v.designs) {
+        const std::optional<double> s = Score(d);
+        if (s && candidates.count({d.gap_m, d.cor}) && (!best || *s < *best)) best = s;
+        if (d.gap_m == design.first && d.cor == design.second) r.score = s;
+      }
+      if (r.score) {
+        long better = 0;
+        for (const store::DesignChoiceRow& d : v.designs) {
+          const std::optional<double> s = Score(d);
+          if (s && candidates.count({d.gap_m, d.cor}) && *s < *r.score) ++better;
+        }
+        r.rank = better + 1;
+        if (*best > 0)
+          r.regret = (*r.score - *best) / *best;
+        else if (*r.score == *best)
+          r.regret = 0.0;  // both zero: no cost
+      }
+      if (auto it = chosen_by.find(design); it != chosen_by.end()) r.chosen_by = it->second;
+      rows.push_back(std::move(r));
+    }
+  }
+  // Worst case per design: unknown when some variant gives no regret for it.
+  std::map<Design, std::optional<double>> worst;
+  std::map<Design, bool> complete;
+  for (const store::RobustnessRow& r : rows) {
+    const Design d{r.gap_m, r.cor};
+    if (!complete.count(d)) complete[d] = true;
+    if (!r.regret) {
+      complete[d] = false;
+      continue;
+    }
+    if (!worst[d] || *r.regret > *worst[d]) worst[d] = r.regret;
+  }
+  std::optional<Design> robust;
+  std::optional<double> least;
+  for (const auto& [d, w] : worst) {
+    if (!complete[d] || !w) continue;
+    if (!least || *w < *least) least = w, robust = d;
+  }
+  for (store::RobustnessRow& r : rows) {
+    const Design d{r.gap_m, r.cor};
+    if (complete[d]) r.worst_regret = worst[d];
+    r.robust = robust && *robust == d;
+  }
+  return rows;
+}
+
+}  // namespace vida::stages

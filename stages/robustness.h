@@ -1,0 +1,38 @@
+// The decision's robustness across the variants of a campaign (docs/variants.md): each variant
+// ranks the candidate designs by what its fragility stage ranks by (the volume of Eq. 23, or the
+// annual rate at the site), and a design's regret under a variant is what choosing it costs if
+// that variant is the truth, as a share of the best the variant allows:
+//   regret_v(d) = (S_v(d) - min_d' S_v(d')) / min_d' S_v(d').
+// The share, not the difference: variants that count impacts differently (or rank by risk) score
+// on scales that do not compare, their shares do. A design's worst-case regret is its largest
+// over the variants (none when a variant does not score it), and the robust choice is the design
+// with the smallest worst-case regret (Savage's minimax regret).
+//
+// Pure: no store, no clock.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "store/stage_tables.h"
+#include "store/variants.h"
+
+namespace vida::stages {
+
+struct VariantDecision {
+  std::string variant;
+  std::vector<store::DesignChoiceRow> designs;  // its design_choice
+};
+
+// The candidates are the designs some variant chooses; when none chooses one, every design that
+// some variant scores. One row per candidate and variant, in the order of the candidates (by
+// gap, then COR) and of `variants`. Designs are matched by (gap, COR).
+std::vector<store::RobustnessRow> DecisionRobustness(const std::vector<VariantDecision>& variants);
+
+// What a design scores under its variant: the annual rate when the variant ranks by risk, else
+// the fitted volume; none without one.
+std::optional<double> Score(const store::DesignChoiceRow& d);
+// "risk" or "volume".
+std::string ScoreKind(const store::DesignChoiceRow& d);
+
+}  // namespace vida::stages

@@ -1,0 +1,97 @@
+#include "stages/robustness.h"
+
+#include <gtest/gtest.h>
+
+namespace vida::stages {
+namespace {
+
+store::DesignChoiceRow Design(double gap, double cor, std::optional<double> volume, bool chosen) {
+  store::DesignChoiceRow d;
+  d.gap_m = gap;
+  d.cor = cor;
+  d.fitted_volume = volume;
+  d.chosen = chosen;
+  d.choose_by = "volume";
+  return d;
+}
+
+const store::RobustnessRow& Row(const std::vector<store::RobustnessRow>& rows, double gap,
+                                const std::string& variant) {
+  for (const store::RobustnessRow& r : rows)
+    if (r.gap_m == gap && r.variant == variant) return r;
+  ADD_FAILURE() << "no row for gap " << gap << " under " << variant;
+  static const store::RobustnessRow none;
+  return none;
+}
+
+// Two variants that choose differently: A's choice (gap 0.06) costs 10 % under B, B's choice
+// (gap 0.08) costs 50 % under A, so A's is the robust one; the design nobody chose (0.04) is
+// not a candidate, and ranks count only the candidates.
+TEST(DecisionRobustness, TheRobustChoiceHasTheSmallestWorstCaseRegret) {
+  const std::vector<VariantDecision> v = {
+      {"A",
+       {Design(0.04, 0.5, 50, false), Design(0.06, 0.5, 100, true), Design(0.08, 0.5, 150, false)}},
+      {"B",
+       {Design(0.04, 0.5, 10, false), Design(0.06, 0.5, 220, false), Design(0.08, 0.5, 200, true)}},
+  };
+  const auto rows = DecisionRobustness(v);
+  ASSERT_EQ(rows.size(), 4u);  // 2 candidates x 2 variants
+  EXPECT_DOUBLE_EQ(*Row(rows, 0.06, "A").regret, 0.0);
+  EXPECT_DOUBLE_EQ(*Row(rows, 0.06, "B").regret, 0.1);
+  EXPECT_DOUBLE_EQ(*Row(rows, 0.08, "A").regret, 0.5);
+  EXPECT_DOUBLE_EQ(*Row(rows, 0.08, "B").regret, 0.0);
+  EXPECT_EQ(*Row(rows, 0.06, "B").rank, 2);
+  EXPECT_EQ(*Row(rows, 0.08, "A").rank, 2);
+  EXPECT_DOUBLE_EQ(*Row(rows, 0.06, "A").worst_regret, 0.1);
+  EXPECT_DOUBLE_EQ(*Row(rows, 0.08, "B").worst_regret, 0.5);
+  EXPECT_TRUE(Row(rows, 0.06, "A").robust);
+  EXPECT_TRUE(Row(rows, 0.06, "B").robust);
+  EXPECT_FALSE(Row(rows, 0.08, "A").robust);
+  EXPECT_EQ(*Row(rows, 0.06, "B").chosen_by, "A");
+  EXPECT_EQ(*Row(rows, 0.08, "A").chosen_by, "B");
+  EXPECT_DOUBLE_EQ(*Row(rows, 0.06, "B").score, 220);
+}
+
+// A design a variant did not score has no regret there, so no worst case: it cannot be the
+// robust choice, however good it is elsewhere.
+TEST(DecisionRobustness, ADesignUnscoredUnderAVariantHasNoWorstCase) {
+  const std::vector<VariantDecision> v = {
+      {"A", {Design(0.06, 0.5, 100, true), Design(0.08, 0.5, 101, false)}},
+      {"B", {Design(0.06, 0.5, std::nullopt, false), Design(0.08, 0.5, 300, true)}},
+  };
+  const auto rows = DecisionRobustness(v);
+  EXPECT_FALSE(Row(rows, 0.06, "B").score);
+  EXPECT_FALSE(Row(rows, 0.06, "A").worst_regret);
+  EXPECT_TRUE(Row(rows, 0.08, "A").robust);
+  EXPECT_NEAR(*Row(rows, 0.08, "A").worst_regret, 0.01, 1e-12);
+}
+
+// No variant chooses (every decision "none"): every design scored somewhere is a candidate, and
+// the one with the smallest worst case is still named.
+TEST(DecisionRobustness, WithoutAnyChoiceEveryScoredDesignIsACandidate) {
+  const std::vector<VariantDecision> v = {
+      {"A", {Design(0.06, 0.5, 100, false), Design(0.08, 0.5, 120, false)}},
+      {"B", {Design(0.06, 0.5, 130, false), Design(0.08, 0.5, 100, false)}},
+  };
+  const auto rows = DecisionRobustness(v);
+  ASSERT_EQ(rows.size(), 4u);
+  EXPECT_FALSE(Row(rows, 0.06, "A").chosen_by);
+  EXPECT_TRUE(Row(rows, 0.08, "A").robust);  // worst 0.2 against 0.3
+}
+
+// A variant that ranks by risk scores the annual rate, not the volume.
+TEST(DecisionRobustness, AVariantRankingByRiskScoresTheAnnualRate) {
+  store::DesignChoiceRow a = Design(0.06, 0.5, 100, true), b = Design(0.08, 0.5, 50, false);
+  a.choose_by = b.choose_by = "risk";
+  a.annual_rate = 1e-3;
+  b.annual_rate = 2e-3;
+  const auto rows = DecisionRobustness(
+      {{"R", {a, b}}, {"V", {Design(0.06, 0.5, 100, false), Design(0.08, 0.5, 50, true)}}});
+  EXPECT_EQ(Row(rows, 0.06, "R").score_kind, "risk");
+  EXPECT_DOUBLE_EQ(*Row(rows, 0.08, "R").regret, 1.0);
+  EXPECT_DOUBLE_EQ(*Row(rows, 0.06, "V").regret, 1.0);
+  EXPECT_DOUBLE_EQ(*Row(rows, 0.06, "R").worst_regret, 1.0);
+}
+
+}  // namespace
+}  // namespace vida::stages
