@@ -17,6 +17,7 @@ add_executable(vida
   cmd_chaos.cc
   cmd_report.cc
   status_server.cc
+  variants_run.cc
 )
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # Debian's libcpp-httplib-dev (a compiled library)

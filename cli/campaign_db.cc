@@ -60,25 +60,47 @@ std::unique_ptr<store::Store> OpenStore(const std::string& db) {
   return std::move(st).value();
 }
 
-// Loads and validates the config, records included (exit 2 on any fault).
-scheduler::PreparedCampaign Check(const std::string& config, const std::string& records_root) {
+config::CampaignOverrides Overrides(const std::string& records_root) {
   config::CampaignOverrides ov;
   if (!records_root.empty()) ov.records_root = records_root;
-  auto spec = config::LoadCampaign(config, ov);
+  return ov;
+}
+
+config::CampaignSpec LoadSpec(const std::string& config, const std::string& records_root) {
+  auto spec = config::LoadCampaign(config, Overrides(records_root));
   if (!spec) BadInput(spec.error());
-  auto prepared = scheduler::Prepare(*spec);
+  return std::move(spec).value();
+}
+
+scheduler::PreparedCampaign Check(const config::CampaignSpec& spec) {
+  auto prepared = scheduler::Prepare(spec);
   if (!prepared) BadInput(prepared.error());
   for (const std::string& w : prepared->spec.warnings) LogLine("config", "warning: " + w);
   return std::move(prepared).value();
 }
 
-// Loads and validates the config (before the database is touched), locks the database, opens
-// it and installs the campaign. A database holding a campaign whose results would differ is
-// refused with what differs, or, with `new_campaign`, kept whole under a new name while a
-// fresh one starts in its place.
+// Loads and validates the config, records included (exit 2 on any fault).
+scheduler::PreparedCampaign Check(const std::string& config, const std::string& records_root) {
+  const config::CampaignSpec spec = LoadSpec(config, records_root);
+  if (!spec.variants.empty())
+    BadInput(config + ": variants: a campaign of " + std::to_string(spec.variants.size()) +
+             " variants runs with `vida run " + config +
+             "` (each variant a campaign database of its own, docs/variants.md); this command "
+             "serves one campaign");
+  return Check(spec);
+}
+
 Opened Open(const std::string& config, const std::string& db, const std::string& records_root,
             const std::string& holder, bool new_campaign, bool allow_test_jobs, bool retry_failed) {
-  auto prepared = Check(config, records_root);
+  const config::CampaignSpec spec = LoadSpec(config, records_root);
+  if (!spec.variants.empty()) Check(config, records_root);  // refused, as Check says
+  return Open(spec, db, holder, new_campaign, allow_test_jobs, retry_failed);
+}
+
+Opened Open(const config::CampaignSpec& spec, const std::string& db, const std::string& holder,
+            bool new_campaign, bool allow_test_jobs, bool retry_failed) {
+  const std::string& config = spec.path;
+  auto prepared = Check(spec);
   // Benchmark jobs are test hooks (a sleep instead of a simulation): a campaign file cannot ask
   // for them on its own, the person starting the run must say so.
   if (prepared.benchmark && !allow_test_jobs)

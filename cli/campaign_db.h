@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 
+#include "config/campaign_config.h"
 #include "scheduler/campaign.h"
 #include "store/lock.h"
 #include "store/store.h"
@@ -25,8 +26,15 @@ std::unique_ptr<store::DatabaseLock> LockDatabase(const std::string& db, const s
 // `db` opened for writing.
 std::unique_ptr<store::Store> OpenStore(const std::string& db);
 
-// Loads and validates the config, records included (exit 2 on any fault).
+// --records as the config's overrides.
+config::CampaignOverrides Overrides(const std::string& records_root);
+// Loads and validates the config file, records not read (exit 2 on any fault).
+config::CampaignSpec LoadSpec(const std::string& config, const std::string& records_root);
+// Loads and validates the config, records included (exit 2 on any fault). A config with
+// `variants:` is refused: only `vida run` runs those (cli/variants_run.h).
 scheduler::PreparedCampaign Check(const std::string& config, const std::string& records_root);
+// The same for a config already loaded (a variant's among them).
+scheduler::PreparedCampaign Check(const config::CampaignSpec& spec);
 
 // Loads and validates the config (before the database is touched), locks the database, opens
 // it and installs the campaign. A database holding a campaign whose results would differ is
@@ -34,5 +42,8 @@ scheduler::PreparedCampaign Check(const std::string& config, const std::string& 
 // fresh one starts in its place.
 Opened Open(const std::string& config, const std::string& db, const std::string& records_root,
             const std::string& holder, bool new_campaign, bool allow_test_jobs, bool retry_failed);
+// The same for a config already loaded (a variant's among them).
+Opened Open(const config::CampaignSpec& spec, const std::string& db, const std::string& holder,
+            bool new_campaign, bool allow_test_jobs, bool retry_failed);
 
 }  // namespace vida::cli

@@ -14,8 +14,10 @@
 #include "cli/common.h"
 #include "cli/progress_view.h"
 #include "cli/status_server.h"
+#include "cli/variants_run.h"
 #include "engine/motion/intensity.h"
 #include "stages/pipeline.h"
+#include "store/variants.h"
 
 namespace vida::cli {
 
@@ -27,14 +29,12 @@ struct RunOptions {
   bool new_campaign = false, allow_test_jobs = false, retry_failed = false;
 };
 
-int Run(const RunOptions& o) {
-  const std::string db =
-      o.db.empty() ? std::filesystem::path(o.config).stem().string() + ".db" : o.db;
+// One campaign in `db`, embedded, to its end; its exit code.
+int RunOne(const RunOptions& o, const config::CampaignSpec& spec, const std::string& db) {
   // The status server first: a bad --http is bad input, before the database is touched.
   std::unique_ptr<StatusServer> http;
   if (!o.http.empty()) http = std::make_unique<StatusServer>(o.http, db);
-  Opened op =
-      Open(o.config, db, o.records, "vida run", o.new_campaign, o.allow_test_jobs, o.retry_failed);
+  Opened op = Open(spec, db, "vida run", o.new_campaign, o.allow_test_jobs, o.retry_failed);
   if (http) LogLine("run", "live status at " + http->url());
   zmq::context_t ctx(1);
   const std::string endpoint = "inproc://vida-run";
@@ -59,6 +59,21 @@ int Run(const RunOptions& o) {
   workers.Stop();
   if (!workers.error().empty()) RunFailed(workers.error());
   return Finish(*op.store, run, &op.campaign.spec.stages);
+}
+
+int Run(const RunOptions& o) {
+  const std::string db =
+      o.db.empty() ? std::filesystem::path(o.config).stem().string() + ".db" : o.db;
+  const config::CampaignSpec spec = LoadSpec(o.config, o.records);
+  if (spec.variants.empty()) return RunOne(o, spec, db);
+  if (!o.http.empty())
+    BadInput("--http: a variants campaign runs one campaign database after another; watch each "
+             "with vida status --db (the variants' databases are in " +
+             store::VariantsFolder(db) + ")");
+  return RunVariants(spec, db, Overrides(o.records),
+                     [&o](const config::CampaignSpec& s, const std::string& variant_db) {
+                       return RunOne(o, s, variant_db);
+                     });
 }
 
 }  // namespace
@@ -88,7 +103,20 @@ void AddCheckCommand(CLI::App& app, int& exit_code) {
   check->add_option("CONFIG", co->first, "campaign YAML file")->required();
   check->add_option("--records", co->second, "folder the config's record files are relative to");
   check->callback([co, &exit_code] {
-    const scheduler::PreparedCampaign c = Check(co->first, co->second);
+    const config::CampaignSpec spec = LoadSpec(co->first, co->second);
+    for (const config::VariantSpec& v : spec.variants) {
+      const scheduler::PreparedCampaign c = Check(v.spec);
+      std::printf("%s: variant '%s' (%s) is valid: %ld jobs, T1 = %.6g s\n", co->first.c_str(),
+                  v.name.c_str(), v.overrides.c_str(), c.job_count, c.row.t1_s);
+    }
+    if (!spec.variants.empty()) {
+      std::printf("%s: %zu variants; vida run %s runs each as a campaign of its own "
+                  "(docs/variants.md)\n",
+                  co->first.c_str(), spec.variants.size(), co->first.c_str());
+      exit_code = kOk;
+      return;
+    }
+    const scheduler::PreparedCampaign c = Check(spec);
     std::printf(
         "%s: campaign '%s' is valid: %ld jobs, %zu records, T1 = %.6g s, levels in %s, %s\n",
         co->first.c_str(), c.row.name.c_str(), c.job_count, c.records.size(), c.row.t1_s,

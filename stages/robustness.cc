@@ -7,7 +7,8 @@
 
 namespace vida::stages {
 
-std::optional<double> Score(const store::DesignChoiceRow& d) {
+std::optional<double> Score(const store::DesignChoiceRow& d, double min_coverage) {
+  if (d.coverage && *d.coverage < min_coverage) return std::nullopt;
   return ScoreKind(d) == "risk" ? d.annual_rate : d.fitted_volume;
 }
 
@@ -29,7 +30,7 @@ std::vector<store::RobustnessRow> DecisionRobustness(const std::vector<VariantDe
   if (candidates.empty())
     for (const VariantDecision& v : variants)
       for (const store::DesignChoiceRow& d : v.designs)
-        if (Score(d)) candidates[{d.gap_m, d.cor}] = true;
+        if (Score(d, v.min_coverage)) candidates[{d.gap_m, d.cor}] = true;
   std::vector<store::RobustnessRow> rows;
   for (const auto& [design, unused] : candidates) {
     (void)unused;
@@ -39,18 +40,18 @@ std::vector<store::RobustnessRow> DecisionRobustness(const std::vector<VariantDe
       r.cor = design.second;
       r.variant = v.variant;
       r.score_kind = v.designs.empty() ? "volume" : ScoreKind(v.designs.front());
-      // The best the variant allows among the candidates it scores, and this design's place.
+      // The best the variant allows among the designs it scores, and this design's place.
       std::optional<double> best;
       for (const store::DesignChoiceRow& d : v.designs) {
-        const std::optional<double> s = Score(d);
-        if (s && candidates.count({d.gap_m, d.cor}) && (!best || *s < *best)) best = s;
+        const std::optional<double> s = Score(d, v.min_coverage);
+        if (s && (!best || *s < *best)) best = s;
         if (d.gap_m == design.first && d.cor == design.second) r.score = s;
       }
       if (r.score) {
         long better = 0;
         for (const store::DesignChoiceRow& d : v.designs) {
-          const std::optional<double> s = Score(d);
-          if (s && candidates.count({d.gap_m, d.cor}) && *s < *r.score) ++better;
+          const std::optional<double> s = Score(d, v.min_coverage);
+          if (s && *s < *r.score) ++better;
         }
         r.rank = better + 1;
         if (*best > 0)

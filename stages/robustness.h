@@ -22,16 +22,20 @@ namespace vida::stages {
 struct VariantDecision {
   std::string variant;
   std::vector<store::DesignChoiceRow> designs;  // its design_choice
+  // stages.fragility.min_coverage: a design whose fitted cells cover less of its surface has no
+  // score (its volume is not comparable with the others', as the variant's own decision says).
+  double min_coverage = 0;
 };
 
 // The candidates are the designs some variant chooses; when none chooses one, every design that
 // some variant scores. One row per candidate and variant, in the order of the candidates (by
-// gap, then COR) and of `variants`. Designs are matched by (gap, COR).
+// gap, then COR) and of `variants`. The best a variant allows, and a candidate's rank, are over
+// every design it scores (its own picks and the candidates). Designs are matched by (gap, COR).
 std::vector<store::RobustnessRow> DecisionRobustness(const std::vector<VariantDecision>& variants);
 
 // What a design scores under its variant: the annual rate when the variant ranks by risk, else
-// the fitted volume; none without one.
-std::optional<double> Score(const store::DesignChoiceRow& d);
+// the fitted volume; none without one, or when its coverage is below `min_coverage`.
+std::optional<double> Score(const store::DesignChoiceRow& d, double min_coverage = 0);
 // "risk" or "volume".
 std::string ScoreKind(const store::DesignChoiceRow& d);
 

@@ -1,0 +1,228 @@
+#include "cli/variants_run.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+#include <set>
+#include <utility>
+#include <vector>
+
+#include "cli/campaign_db.h"
+#include "cli/common.h"
+#include "cli/progress_view.h"
+#include "proto/hash.h"
+#include "scheduler/campaign.h"
+#include "stages/robustness.h"
+#include "store/stage_tables.h"
+#include "store/variants.h"
+
+namespace vida::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+using Design = std::pair<double, double>;
+
+std::string Num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", v);
+  return b;
+}
+
+std::string DesignText(const Design& d) { return "gap " + Num(d.first) + " m, COR " + Num(d.second); }
+
+// A variant's decision and its IDA designs, read from its database.
+struct Decision {
+  std::vector<store::DesignChoiceRow> choices;
+  std::vector<Design> ida;
+};
+Decision ReadDecision(const std::string& db) {
+  auto st = store::Store::OpenReadOnly(db);
+  if (!st) RunFailed(st.error());
+  Decision d;
+  auto choices = store::DesignChoices(**st);
+  if (!choices) RunFailed(choices.error());
+  d.choices = std::move(choices).value();
+  auto ida = store::IdaDesigns(**st);
+  if (!ida) RunFailed(ida.error());
+  for (const store::IdaDesignRow& r : *ida) d.ida.emplace_back(r.gap_m, r.cor);
+  return d;
+}
+
+// The row's decision fields from the variant's design_choice.
+void SetDecision(store::VariantRow& row, const Decision& d, bool first) {
+  row.decision.reset();
+  row.reason.reset();
+  row.choose_by.reset();
+  row.chosen_gap.reset();
+  row.chosen_cor.reset();
+  for (const store::DesignChoiceRow& c : d.choices) {
+    row.choose_by = stages::ScoreKind(c);
+    if (c.decision && (!row.decision || c.chosen)) row.decision = c.decision, row.reason = c.reason;
+    if (c.chosen) row.chosen_gap = c.gap_m, row.chosen_cor = c.cor, row.decision = "chosen";
+  }
+  if (first) row.first_gap = row.chosen_gap, row.first_cor = row.chosen_cor;
+}
+
+void SetCounts(store::VariantRow& row, const std::string& db) {
+  auto st = store::Store::OpenReadOnly(db);
+  if (!st) RunFailed(st.error());
+  auto c = (*st)->Counts();
+  if (!c) RunFailed(c.error());
+  row.jobs = c->total;
+  row.done = c->done;
+  row.failed = c->failed;
+}
+
+const char* StateOf(int code) {
+  switch (code) {
+    case kOk:
+      return "done";
+    case kInterrupted:
+      return "stopped";
+    default:
+      return "failed";
+  }
+}
+
+// The table printed at the end: each variant's choice, then the robust one.
+void PrintRobustness(const std::vector<store::VariantRow>& rows,
+                     const std::vector<store::RobustnessRow>& robustness) {
+  std::printf("\nvariant                         chooses                      worst regret of its choice\n");
+  for (const store::VariantRow& v : rows) {
+    std::string choice = v.decision ? "none (its reason: variants.reason)" : "none (no decision)";
+    if (v.chosen_gap) choice = DesignText({*v.chosen_gap, *v.chosen_cor});
+    std::string worst = "-";
+    for (const store::RobustnessRow& r : robustness)
+      if (v.chosen_gap && r.gap_m == *v.chosen_gap && r.cor == *v.chosen_cor && r.worst_regret)
+        worst = "+" + Num(100 * *r.worst_regret) + " %";
+    std::printf("%-31s %-28s %s\n", v.name.c_str(), choice.c_str(), worst.c_str());
+  }
+  for (const store::RobustnessRow& r : robustness)
+    if (r.robust) {
+      std::printf("robust choice: %s (worst-case regret +%s %% over %zu variants)\n",
+                  DesignText({r.gap_m, r.cor}).c_str(), Num(100 * *r.worst_regret).c_str(),
+                  rows.size());
+      return;
+    }
+  std::printf("robust choice: none (no candidate design is scored under every variant)\n");
+}
+
+}  // namespace
+
+int RunVariants(const config::CampaignSpec& base, const std::string& parent_db,
+                const config::CampaignOverrides& overrides, const RunCampaign& run) {
+  // Every variant checked (records included) before anything is written.
+  std::vector<scheduler::PreparedCampaign> prepared;
+  for (const config::VariantSpec& v : base.variants) prepared.push_back(Check(v.spec));
+  auto lock = LockDatabase(parent_db, "vida run (variants)");
+  auto opened = store::VariantsStore::Open(parent_db);
+  if (!opened) BadInput(opened.error());
+  store::VariantsStore& vs = **opened;
+  const fs::path folder = store::VariantsFolder(parent_db);
+  std::error_code ec;
+  fs::create_directories(folder, ec);
+  if (ec) RunFailed(folder.string() + ": cannot be created: " + ec.message());
+  const fs::path parent_dir = fs::path(parent_db).parent_path();
+  auto stored = vs.Variants();
+  if (!stored) RunFailed(stored.error());
+  std::vector<store::VariantRow> rows;
+  for (size_t i = 0; i < base.variants.size(); ++i) {
+    const config::VariantSpec& v = base.variants[i];
+    store::VariantRow r;
+    for (const store::VariantRow& s : *stored)
+      if (s.name == v.name) r = s;
+    r.name = v.name;
+    r.position = static_cast<long>(i);
+    r.database = (folder.filename() / (v.name + ".db")).string();
+    r.overrides = v.overrides;
+    r.identity = proto::Sha256Hex(scheduler::Identity(prepared[i]).dump());
+    r.results_from.reset();
+    for (size_t j = 0; j < i; ++j)
+      if (rows[j].identity == r.identity) {
+        r.results_from = rows[j].name;
+        break;
+      }
+    rows.push_back(std::move(r));
+  }
+  if (Status s = vs.SetConfig(base.path, base.config_text); !s) RunFailed(s.error());
+  if (Status s = vs.ReplaceVariants(rows); !s) RunFailed(s.error());
+  auto db_of = [&](const store::VariantRow& r) { return (parent_dir / r.database).string(); };
+  auto store_row = [&](const store::VariantRow& r) {
+    if (Status s = vs.UpdateVariant(r); !s) RunFailed(s.error());
+  };
+  // Round 1: each variant on its own designs.
+  const size_t n = rows.size();
+  for (size_t i = 0; i < n; ++i) {
+    store::VariantRow& r = rows[i];
+    const std::string db = db_of(r);
+    if (r.results_from && !fs::exists(db)) {
+      const store::VariantRow& from =
+          *std::find_if(rows.begin(), rows.end(), [&](auto& o) { return o.name == *r.results_from; });
+      if (fs::exists(db_of(from))) {
+        if (Status c = store::CopyCampaignDatabase(db_of(from), db); !c) RunFailed(c.error());
+        LogLine("variants", "variant '" + r.name + "' starts from the results of '" + from.name +
+                                "' (the same model, integrator and records: only its stages differ)");
+      }
+    }
+    LogLine("variants", "variant " + std::to_string(i + 1) + "/" + std::to_string(n) + " '" +
+                            r.name + "' (" + r.overrides + ") in " + db);
+    const int code = run(base.variants[i].spec, db);
+    r.state = StateOf(code);
+    if (fs::exists(db)) SetCounts(r, db);
+    if (code != kOk) {
+      store_row(r);
+      return code;
+    }
+    SetDecision(r, ReadDecision(db), true);
+    store_row(r);
+    if (Status c = vs.CopyVariant(r.name, db); !c) RunFailed(c.error());
+  }
+  // Round 2: the designs the others chose, beside each variant's own (its fragility scores them).
+  const bool decides = std::all_of(base.variants.begin(), base.variants.end(), [](auto& v) {
+    return v.spec.stages.ida && v.spec.stages.fragility;
+  });
+  if (!decides) {
+    LogLine("variants", "not every variant has an IDA and fragility stage: no decision to compare");
+    return kOk;
+  }
+  std::set<Design> chosen;
+  for (const store::VariantRow& r : rows)
+    if (r.first_gap) chosen.insert({*r.first_gap, *r.first_cor});
+  for (size_t i = 0; i < n; ++i) {
+    store::VariantRow& r = rows[i];
+    const std::string db = db_of(r);
+    const Decision own = ReadDecision(db);
+    std::vector<Design> also;
+    for (const Design& d : chosen)
+      if (std::find(own.ida.begin(), own.ida.end(), d) == own.ida.end()) also.push_back(d);
+    if (also.empty()) continue;
+    auto spec = config::WithAlsoDesigns(base.variants[i], also, overrides);
+    if (!spec) RunFailed(spec.error());
+    LogLine("variants", "variant '" + r.name + "': the IDA of " + std::to_string(also.size()) +
+                            " design(s) the other variants chose, beside its own");
+    const int code = run(*spec, db);
+    r.state = StateOf(code);
+    SetCounts(r, db);
+    if (code != kOk) {
+      store_row(r);
+      return code;
+    }
+    SetDecision(r, ReadDecision(db), false);
+    store_row(r);
+    if (Status c = vs.CopyVariant(r.name, db); !c) RunFailed(c.error());
+  }
+  std::vector<stages::VariantDecision> decisions;
+  for (size_t i = 0; i < n; ++i)
+    decisions.push_back({rows[i].name, ReadDecision(db_of(rows[i])).choices,
+                         base.variants[i].spec.stages.min_coverage});
+  const std::vector<store::RobustnessRow> robustness = stages::DecisionRobustness(decisions);
+  if (Status s = vs.ReplaceRobustness(robustness); !s) RunFailed(s.error());
+  PrintRobustness(rows, robustness);
+  LogLine("variants", "decision_robustness and each variant's results in " + parent_db +
+                          "; each variant's campaign in " + folder.string() + "/");
+  return kOk;
+}
+
+}  // namespace vida::cli
