@@ -13,6 +13,7 @@
 #include "config/campaign_config.h"
 #include "store/export.h"
 #include "store/store.h"
+#include "store/variants.h"
 
 namespace vida::cli {
 
@@ -147,6 +148,13 @@ int Export(const ExportOptions& o) {
 }  // namespace
 
 store::ExportTable ExportTableOf(const std::string& db, const std::string& what) {
+  if (store::IsVariantsDatabase(db)) {
+    auto vs = store::VariantsStore::Open(db, /*read_only=*/true);
+    if (!vs) BadInput(vs.error());
+    auto table = (*vs)->Export(what);
+    if (!table) BadInput("--what: " + table.error());
+    return std::move(table).value();
+  }
   auto kind = store::ParseExportKind(what);
   if (!kind) BadInput("--what: " + kind.error());
   if (!std::filesystem::exists(db)) BadInput("--db: " + db + ": no such file");
@@ -170,7 +178,10 @@ void AddExportCommand(CLI::App& app, int& exit_code) {
       "export", "write a table of a campaign database as CSV or JSON (units in the column names)");
   auto o = std::make_shared<ExportOptions>();
   c->add_option("--db", o->db, "campaign database")->required();
-  c->add_option("--what", o->what, "the table: " + store::ExportKindList())->required();
+  c->add_option("--what", o->what,
+                "the table: " + store::ExportKindList() +
+                    "; of a variants campaign's database: " + store::VariantsExportList())
+      ->required();
   c->add_option("--format", o->format,
                 "csv; json (a list of row objects: pd.read_json(f, orient=\"records\")); "
                 "json-table (the columns with their units, then the rows); or pelicun (with "

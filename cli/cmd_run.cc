@@ -67,9 +67,10 @@ int Run(const RunOptions& o) {
   const config::CampaignSpec spec = LoadSpec(o.config, o.records);
   if (spec.variants.empty()) return RunOne(o, spec, db);
   if (!o.http.empty())
-    BadInput("--http: a variants campaign runs one campaign database after another; watch each "
-             "with vida status --db (the variants' databases are in " +
-             store::VariantsFolder(db) + ")");
+    BadInput(
+        "--http: a variants campaign runs one campaign database after another; watch each "
+        "with vida status --db (the variants' databases are in " +
+        store::VariantsFolder(db) + ")");
   return RunVariants(spec, db, Overrides(o.records),
                      [&o](const config::CampaignSpec& s, const std::string& variant_db) {
                        return RunOne(o, s, variant_db);
@@ -110,9 +111,10 @@ void AddCheckCommand(CLI::App& app, int& exit_code) {
                   v.name.c_str(), v.overrides.c_str(), c.job_count, c.row.t1_s);
     }
     if (!spec.variants.empty()) {
-      std::printf("%s: %zu variants; vida run %s runs each as a campaign of its own "
-                  "(docs/variants.md)\n",
-                  co->first.c_str(), spec.variants.size(), co->first.c_str());
+      std::printf(
+          "%s: %zu variants; vida run %s runs each as a campaign of its own "
+          "(docs/variants.md)\n",
+          co->first.c_str(), spec.variants.size(), co->first.c_str());
       exit_code = kOk;
       return;
     }

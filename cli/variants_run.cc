@@ -30,7 +30,9 @@ std::string Num(double v) {
   return b;
 }
 
-std::string DesignText(const Design& d) { return "gap " + Num(d.first) + " m, COR " + Num(d.second); }
+std::string DesignText(const Design& d) {
+  return "gap " + Num(d.first) + " m, COR " + Num(d.second);
+}
 
 // A variant's decision and its IDA designs, read from its database.
 struct Decision {
@@ -89,7 +91,9 @@ const char* StateOf(int code) {
 // The table printed at the end: each variant's choice, then the robust one.
 void PrintRobustness(const std::vector<store::VariantRow>& rows,
                      const std::vector<store::RobustnessRow>& robustness) {
-  std::printf("\nvariant                         chooses                      worst regret of its choice\n");
+  std::printf(
+      "\nvariant                         chooses                      worst regret of its "
+      "choice\n");
   for (const store::VariantRow& v : rows) {
     std::string choice = v.decision ? "none (its reason: variants.reason)" : "none (no decision)";
     if (v.chosen_gap) choice = DesignText({*v.chosen_gap, *v.chosen_cor});
@@ -158,12 +162,13 @@ int RunVariants(const config::CampaignSpec& base, const std::string& parent_db,
     store::VariantRow& r = rows[i];
     const std::string db = db_of(r);
     if (r.results_from && !fs::exists(db)) {
-      const store::VariantRow& from =
-          *std::find_if(rows.begin(), rows.end(), [&](auto& o) { return o.name == *r.results_from; });
+      const store::VariantRow& from = *std::find_if(
+          rows.begin(), rows.end(), [&](auto& o) { return o.name == *r.results_from; });
       if (fs::exists(db_of(from))) {
         if (Status c = store::CopyCampaignDatabase(db_of(from), db); !c) RunFailed(c.error());
-        LogLine("variants", "variant '" + r.name + "' starts from the results of '" + from.name +
-                                "' (the same model, integrator and records: only its stages differ)");
+        LogLine("variants",
+                "variant '" + r.name + "' starts from the results of '" + from.name +
+                    "' (the same model, integrator and records: only its stages differ)");
       }
     }
     LogLine("variants", "variant " + std::to_string(i + 1) + "/" + std::to_string(n) + " '" +

@@ -978,6 +978,13 @@ void Merge(YAML::Node into, const YAML::Node& over) {
       into.remove(key);
       continue;
     }
+    // A const look-up first: operator[] on a key that is absent leaves an undefined entry that a
+    // later look-up finds before the one inserted.
+    const YAML::Node& lookup = into;
+    if (!lookup[key].IsDefined()) {
+      into.force_insert(kv.first, kv.second);  // the key's own node: its line for errors
+      continue;
+    }
     YAML::Node have = into[key];
     if (have.IsMap() && kv.second.IsMap())
       Merge(have, kv.second);
@@ -1041,10 +1048,12 @@ std::vector<VariantSpec> ParseVariants(const MapReader& top, const std::string& 
       entry.Node(key);
       if (!kv.second.IsMap() && !kv.second.IsNull())
         entry.Fail(key, "must be a map of the keys it overrides");
-      YAML::Node section = fresh[key];
+      const YAML::Node& lookup = fresh;
       if (kv.second.IsNull()) {
         fresh.remove(key);
-      } else if (section.IsMap()) {
+      } else if (!lookup[key].IsDefined()) {
+        fresh.force_insert(kv.first, kv.second);
+      } else if (YAML::Node section = fresh[key]; section.IsMap()) {
         Merge(section, kv.second);
       } else {
         fresh[key] = kv.second;

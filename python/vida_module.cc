@@ -15,6 +15,7 @@
 #include "cli/api.h"
 #include "config/record_io.h"
 #include "store/store.h"
+#include "store/variants.h"
 
 namespace py = pybind11;
 namespace fs = std::filesystem;
@@ -245,12 +246,31 @@ py::dict CampaignInfo(const fs::path& db_path) {
   const std::string db = db_path.string();
   return Guard([&] {
     if (!std::filesystem::exists(db)) throw py::value_error(db + ": no such file");
+    if (vida::store::IsVariantsDatabase(db)) {
+      auto vs = vida::store::VariantsStore::Open(db, /*read_only=*/true);
+      if (!vs) throw py::value_error(vs.error());
+      auto rows = (*vs)->Variants();
+      if (!rows) throw std::runtime_error(rows.error());
+      py::dict d;
+      d["kind"] = "variants";
+      d["name"] = std::filesystem::path(db).stem().string();
+      py::list names, dbs;
+      const fs::path dir = fs::path(db).parent_path();
+      for (const auto& r : *rows) {
+        names.append(r.name);
+        dbs.append((dir / r.database).string());
+      }
+      d["variants"] = names;
+      d["databases"] = dbs;
+      return d;
+    }
     auto st = vida::store::Store::OpenReadOnly(db);
     if (!st) throw py::value_error(st.error());
     auto c = (*st)->Campaign();
     if (!c) throw std::runtime_error(c.error());
     if (!*c) throw py::value_error(db + ": holds no campaign");
     py::dict d;
+    d["kind"] = "campaign";
     d["name"] = (*c)->name;
     d["config_path"] = (*c)->config_path;
     d["config_hash"] = (*c)->config_hash;

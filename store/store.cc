@@ -268,8 +268,7 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
         "'table'");
     if (!t) return sqlite_fail(Error{t.error()});
     if ((*t)[0][0] != "0" && (*t)[0][1] == "0")
-      return fail(OpenFailure::kBadInput,
-                  Error{path + ": is an SQLite database, but not a vida campaign"});
+      return fail(OpenFailure::kBadInput, Error{NotACampaign(*s, path)});
   }
   for (const char* pragma :
        {"PRAGMA journal_mode=WAL", "PRAGMA synchronous=NORMAL", "PRAGMA foreign_keys=ON"}) {
@@ -395,6 +394,18 @@ std::uintmax_t FileSize(const std::string& path) {
 
 }  // namespace
 
+std::string Store::NotACampaign(Store& s, const std::string& path) {
+  auto v =
+      s.Query("SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'variants_meta'");
+  if (v && !v->empty() && (*v)[0][0] == "1")
+    return path +
+           ": is the database of a variants campaign (docs/variants.md), not a campaign: each "
+           "variant's campaign database is in " +
+           std::filesystem::path(path).replace_extension(".variants").string() +
+           "/; give one of those, or use vida status, export and report on this one";
+  return path + ": is an SQLite database, but not a vida campaign";
+}
+
 Expected<std::unique_ptr<Store>> Store::OpenReader(const std::string& path, bool immutable) {
   std::unique_ptr<Store> s(new Store());
   s->path_ = path;
@@ -406,7 +417,7 @@ Expected<std::unique_ptr<Store>> Store::OpenReader(const std::string& path, bool
   // The first read is where a WAL database needs its -shm.
   auto t = s->Query("SELECT count(*) FROM sqlite_master WHERE name = 'campaign'");
   if (!t) return Error{t.error()};
-  if ((*t)[0][0] != "1") return Error{path + ": not a vida campaign database"};
+  if ((*t)[0][0] != "1") return Error{NotACampaign(*s, path)};
   auto version = s->Query("SELECT value FROM meta WHERE key = 'schema_version'");
   if (!version) return Error{version.error()};
   if (!version->empty()) s->schema_version_ = std::stoi((*version)[0][0]);

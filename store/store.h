@@ -242,6 +242,8 @@ class Store {
   // Fault() of a write: the open transaction is then rolled back, not committed (Flush, ~Store).
   Error WriteFault(const std::string& what);
   OpenFailure Classify() const;
+  // Why the SQLite file at `path` that `s` has open is not a campaign database.
+  static std::string NotACampaign(Store& s, const std::string& path);
   Status CheckInPlace();
   static Expected<std::unique_ptr<Store>> OpenReader(const std::string& path, bool immutable);
 

@@ -126,6 +126,33 @@ std::string VariantsFolder(const std::string& parent_db) {
   return p.string();
 }
 
+Status CopyCampaignDatabase(const std::string& from, const std::string& to) {
+  std::error_code ec;
+  if (std::filesystem::exists(to, ec)) return Error{to + ": exists: not copied over"};
+  const std::string tmp = to + ".copying";
+  std::filesystem::remove(tmp, ec);
+  sqlite3* db = nullptr;
+  std::string error;
+  if (sqlite3_open_v2(from.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+    error = from + ": opening: " + (db ? sqlite3_errmsg(db) : "out of memory");
+  } else {
+    Stmt s(db, "VACUUM INTO ?");
+    if (s.ok()) s.Text(1, tmp);
+    if (!s.ok() || s.Step() != SQLITE_DONE)
+      error = from + ": copying to " + to + ": " + sqlite3_errmsg(db);
+  }
+  sqlite3_close(db);
+  if (error.empty()) {
+    std::filesystem::rename(tmp, to, ec);
+    if (ec) error = tmp + ": cannot be renamed to " + to + ": " + ec.message();
+  }
+  if (!error.empty()) {
+    std::filesystem::remove(tmp, ec);
+    return Error{error};
+  }
+  return Status::Ok();
+}
+
 Expected<std::unique_ptr<VariantsStore>> VariantsStore::Open(const std::string& path,
                                                              bool read_only) {
   std::unique_ptr<VariantsStore> v(new VariantsStore());

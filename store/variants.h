@@ -66,6 +66,11 @@ bool IsVariantsDatabase(const std::string& path);
 // "runs/paper-variants.db" -> "runs/paper-variants.variants" (any extension; none: + ".variants").
 std::string VariantsFolder(const std::string& parent_db);
 
+// A copy of the campaign database `from` at `to` (which must not exist): written to a temporary
+// name beside it, then renamed, so that `to` is either absent or whole. A variant whose results
+// are another's (the same identity) starts from such a copy, and only its stages run.
+Status CopyCampaignDatabase(const std::string& from, const std::string& to);
+
 class VariantsStore {
  public:
   // Opens (creating when absent, unless read-only) a variants database. A SQLite file that is

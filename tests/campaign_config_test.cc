@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -168,6 +169,123 @@ TEST(CampaignConfig, TheCountStepO2AndTheVolumesSaRange) {
   c = with(bumper, bumper + ", count_dt: 1.0e-9");
   ASSERT_FALSE(c);
   EXPECT_NE(c.error().find("count_dt: must be in [1e-7, 1] s"), std::string::npos) << c.error();
+}
+
+// The line of `text` (from 1) that holds `what`.
+int LineOf(const std::string& text, const std::string& what) {
+  const size_t at = text.find(what);
+  return at == std::string::npos
+             ? -1
+             : 1 + static_cast<int>(std::count(text.begin(), text.begin() + at, '\n'));
+}
+
+TEST(Variants, EachIsTheBaseWithItsOverridesDeepMerged) {
+  const std::string text = Read(Source("configs/demo.yaml")) + R"(
+variants:
+  - {name: base}
+  - name: modes-1-2
+    model: {damping: {rayleigh: {modes: [1, 2]}}}
+  - name: mass-only
+    model: {damping: {rayleigh: {modes: null, alpha: 1.1, beta: 0}}}
+    integrator: {impact_law: nodal_velocity}
+  - name: steps
+    stages: {surrogate: {o2: n_contact_steps}, fragility: {edp: n_contact_steps}}
+)";
+  auto c = ParseCampaign(text, Source("configs/demo.yaml"));
+  ASSERT_TRUE(c) << c.error();
+  ASSERT_EQ(c->variants.size(), 4u);
+  const CampaignSpec& base = c->variants[0].spec;
+  EXPECT_EQ(base.name, "demo.base");
+  EXPECT_EQ(base.model.damping.kind, c->model.damping.kind);
+  EXPECT_EQ(base.model.damping.mode_b, 3);
+  // A map merged key by key: the ratio stays, the modes change.
+  const CampaignSpec& m12 = c->variants[1].spec;
+  EXPECT_EQ(m12.model.damping.mode_a, 1);
+  EXPECT_EQ(m12.model.damping.mode_b, 2);
+  EXPECT_EQ(m12.model.damping.ratio, 0.02);
+  EXPECT_EQ(m12.model.pipe.span, c->model.pipe.span);  // the rest of the model is the base's
+  // null removes a key: without it the coefficients would clash with the base's modes.
+  const CampaignSpec& mass = c->variants[2].spec;
+  EXPECT_EQ(mass.model.damping.kind, model::DampingSpec::Kind::kCoefficients);
+  EXPECT_EQ(mass.model.damping.alpha, 1.1);
+  EXPECT_EQ(mass.model.damping.beta, 0);
+  EXPECT_EQ(mass.integrator.impact_law->name(), "nodal_velocity");
+  EXPECT_EQ(c->variants[1].spec.integrator.impact_law->name(), c->integrator.impact_law->name());
+  const CampaignSpec& steps = c->variants[3].spec;
+  EXPECT_EQ(steps.stages.o2, "n_contact_steps");
+  EXPECT_EQ(steps.stages.edp, "n_contact_steps");
+  EXPECT_EQ(steps.stages.thresholds, c->stages.thresholds);  // the base's fragility otherwise
+  EXPECT_EQ(c->variants[3].overrides,
+            "{stages: {surrogate: {o2: n_contact_steps}, fragility: {edp: n_contact_steps}}}");
+  // The stored text is the merged config, which parses to the same campaign.
+  auto again = ParseCampaign(mass.config_text, Source("configs/demo.yaml"));
+  ASSERT_TRUE(again) << again.error();
+  EXPECT_EQ(again->model.damping.alpha, 1.1);
+  EXPECT_TRUE(again->variants.empty());
+  // The same model and integrator: the same job ids; another damping: other ids.
+  auto a = scheduler::Prepare(base), b = scheduler::Prepare(steps), d = scheduler::Prepare(m12);
+  ASSERT_TRUE(a && b && d);
+  EXPECT_EQ(scheduler::Identity(*a), scheduler::Identity(*b));
+  EXPECT_NE(scheduler::Identity(*a), scheduler::Identity(*d));
+  // A campaign without variants is the campaign the base alone is.
+  auto plain = ParseCampaign(Read(Source("configs/demo.yaml")), Source("configs/demo.yaml"));
+  ASSERT_TRUE(plain);
+  EXPECT_TRUE(plain->variants.empty());
+  auto p = scheduler::Prepare(*plain), q = scheduler::Prepare(*c);
+  ASSERT_TRUE(p && q);
+  EXPECT_EQ(scheduler::Identity(*p), scheduler::Identity(*q));
+}
+
+TEST(Variants, FaultsNameTheVariantTheKeyAndTheLine) {
+  const std::string demo = Read(Source("configs/demo.yaml"));
+  const auto error = [&](const std::string& list) {
+    auto c = ParseCampaign(demo + "\nvariants:\n" + list, Source("configs/demo.yaml"));
+    return c ? std::string("(parsed)") : c.error();
+  };
+  // An unknown key inside an override: refused with its path, the variant and its own line.
+  const std::string typo =
+      "  - {name: a}\n  - name: b\n    model: {damping: {rayleigh: {mods: [1, 2]}}}\n";
+  std::string e = error(typo);
+  const int line = LineOf(demo + "\nvariants:\n" + typo, "mods:");
+  EXPECT_NE(e.find("demo.yaml:" + std::to_string(line) +
+                   ": variants[1] (b): model.damping.rayleigh.mods: unknown key"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(error("  - {name: a, design: {type: grid}}\n")
+                .find("variants[0].design: a variant may override model, integrator and stages"),
+            std::string::npos);
+  EXPECT_NE(
+      error("  - {name: a}\n  - {name: a}\n").find("variants[1].name: 'a' names two variants"),
+      std::string::npos);
+  EXPECT_NE(error("  - {name: ../x}\n").find("is not a variant name"), std::string::npos);
+  EXPECT_NE(error("  - {model: {}}\n").find("variants[0].name: is required"), std::string::npos)
+      << error("  - {model: {}}\n");
+  EXPECT_NE(error("  []\n").find("variants: must be a list"), std::string::npos) << error("  []\n");
+  // A value out of range in a variant: the engine's check, in the variant.
+  e = error("  - {name: a, model: {bumper: {count_dt: 5}}}\n");
+  EXPECT_NE(e.find("variants[0] (a): model.bumper.count_dt: must be in [1e-7, 1] s"),
+            std::string::npos)
+      << e;
+}
+
+TEST(Variants, TheOtherVariantsChoicesRunBesideItsDesigns) {
+  const std::string text = Read(Source("configs/demo.yaml")) + "\nvariants:\n  - {name: a}\n";
+  auto c = ParseCampaign(text, Source("configs/demo.yaml"));
+  ASSERT_TRUE(c) << c.error();
+  auto with = WithAlsoDesigns(c->variants[0], {{0.064, 0.49}, {0.1 + 0.2 - 0.3 + 0.05, 0.3}});
+  ASSERT_TRUE(with) << with.error();
+  ASSERT_EQ(with->stages.also_designs.size(), 2u);
+  EXPECT_EQ(with->stages.also_designs[0].first, 0.064);
+  EXPECT_EQ(with->stages.also_designs[1].first, 0.1 + 0.2 - 0.3 + 0.05);  // every bit kept
+  EXPECT_EQ(with->name, "demo.a");
+  EXPECT_NE(with->config_text.find("also:"), std::string::npos);
+  EXPECT_NE(with->config_text.find("[0.064, 0.49]"), std::string::npos) << with->config_text;
+  auto none = WithAlsoDesigns(c->variants[0], {});
+  ASSERT_TRUE(none);
+  EXPECT_TRUE(none->stages.also_designs.empty());
+  // stages.ida.also counts in the job bound's IDA designs.
+  const JobEstimate e0 = EstimateJobs(c->variants[0].spec), e2 = EstimateJobs(*with);
+  EXPECT_EQ(e2.ida_designs, e0.ida_designs + 2);
 }
 
 TEST(CampaignConfig, PaperConfigNamesTwelveRecords) {

@@ -11,10 +11,11 @@ ValueError for bad input (the command's exit code 2), RuntimeError for a failed 
 docs/python.md is the walk-through.
 """
 from ._vida import model_info, read_record, record_metadata, simulate
-from ._campaign import Campaign, open, run, vida_executable
+from ._campaign import Campaign, Variants, open, run, vida_executable
 
 __all__ = [
     "Campaign",
+    "Variants",
     "model_info",
     "open",
     "read_record",

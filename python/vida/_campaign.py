@@ -65,9 +65,67 @@ class Campaign:
         return self._table("fronts")
 
 
+class Variants(Campaign):
+    """The database of a variants campaign (docs/variants.md), read-only: every variant's
+    results, decision tables and the decision's robustness, each with a `variant` column;
+    variant(name) is that variant's own campaign database."""
+
+    def __repr__(self):
+        return f"vida.Variants({self.path!r}, variants={self.info['variants']!r})"
+
+    def results(self, stage=None, variant=None):
+        """One row per stored result of every variant (results_view), optionally of one stage
+        or one variant."""
+        df = self._table("results")
+        if stage is not None:
+            df = df[df["stage"] == stage]
+        if variant is not None:
+            df = df[df["variant"] == variant]
+        return df.reset_index(drop=True)
+
+    def design_choice(self):
+        """Each variant's design_choice (volume or risk of every IDA design, and its decision)."""
+        return self._table("design_choice")
+
+    def fragility(self):
+        """Each variant's fragility fits."""
+        return self._table("fragility")
+
+    def robustness(self):
+        """decision_robustness: every candidate design scored under every variant, its regret
+        there, its worst case, and the robust choice (robust = 1)."""
+        return self._table("robustness")
+
+    def variants(self):
+        """The variants: what each overrides, its state, and the design it chose."""
+        return self._table("variants")
+
+    def variant(self, name):
+        """The campaign database of the variant `name`."""
+        for n, db in zip(self.info["variants"], self.info["databases"]):
+            if n == name:
+                return Campaign(db)
+        raise KeyError(f"{self.path}: no variant {name!r} (variants: {self.info['variants']})")
+
+    def design_means(self, stage=None):
+        raise TypeError("a variants database has no design_means: use "
+                        "variants.variant(name).design_means()")
+
+    def ida_curves(self):
+        raise TypeError("a variants database has no ida_curves: use variants.variant(name).ida_curves()")
+
+    def fronts(self):
+        raise TypeError("a variants database has no fronts: use variants.variant(name).fronts()")
+
+
 def open(db):  # noqa: A001 - vida.open, as the issue names it
-    """The campaign database `db`, read-only."""
-    return Campaign(db)
+    """The campaign database `db`, read-only (a Variants for a variants campaign's)."""
+    c = Campaign(db)
+    if c.info.get("kind") == "variants":
+        v = Variants.__new__(Variants)
+        v.__dict__.update(c.__dict__)
+        return v
+    return c
 
 
 def vida_executable():
@@ -143,6 +201,6 @@ def run(config, db=None, workers=None, records=None, new_campaign=False, echo=Fa
                            f"run it again to resume)")
     if code != 0:
         raise RuntimeError(_error(log))
-    c = Campaign(db)
+    c = open(db)
     c.run_log = log
     return c
