@@ -24,6 +24,7 @@
 #include "proto/peer_text.h"
 #include "scheduler/status_summary.h"
 #include "store/store.h"
+#include "store/variants.h"
 #include "worker/worker.h"
 
 namespace vida::cli {
@@ -267,8 +268,66 @@ void PrintStatus(const nlohmann::json& j, const std::string& where) {
   }
 }
 
+// A variants campaign's database: each variant's state and decision, and the robust choice.
+int VariantsStatus(const std::string& db, bool json) {
+  auto vs = store::VariantsStore::Open(db, /*read_only=*/true);
+  if (!vs) BadInput(vs.error());
+  auto rows = (*vs)->Variants();
+  if (!rows) RunFailed(rows.error());
+  auto robustness = (*vs)->Robustness();
+  if (!robustness) RunFailed(robustness.error());
+  nlohmann::json out = {{"database", db}, {"variants", nlohmann::json::array()}};
+  const auto opt = [](const auto& v) { return v ? nlohmann::json(*v) : nlohmann::json(); };
+  for (const store::VariantRow& r : *rows)
+    out["variants"].push_back({{"name", r.name},
+                               {"database", r.database},
+                               {"overrides", r.overrides},
+                               {"state", r.state},
+                               {"jobs", opt(r.jobs)},
+                               {"done", opt(r.done)},
+                               {"failed", opt(r.failed)},
+                               {"results_from", opt(r.results_from)},
+                               {"decision", opt(r.decision)},
+                               {"chosen_gap_m", opt(r.chosen_gap)},
+                               {"chosen_cor", opt(r.chosen_cor)}});
+  out["robust_choice"] = nullptr;
+  for (const store::RobustnessRow& r : *robustness)
+    if (r.robust)
+      out["robust_choice"] = {
+          {"gap_m", r.gap_m}, {"cor", r.cor}, {"worst_regret", opt(r.worst_regret)}};
+  if (json) {
+    std::cout << out.dump(2) << "\n";
+    return kOk;
+  }
+  std::printf("%s: a variants campaign of %zu variants (docs/variants.md)\n", db.c_str(),
+              rows->size());
+  std::printf("  %-24s %-8s %-13s %s\n", "variant", "state", "jobs done", "decision");
+  for (const store::VariantRow& r : *rows) {
+    char jobs[40] = "-";
+    if (r.jobs) std::snprintf(jobs, sizeof jobs, "%ld/%ld", r.done.value_or(0), *r.jobs);
+    char decision[96] = "-";
+    if (r.chosen_gap)
+      std::snprintf(decision, sizeof decision, "gap %.4g m, COR %.4g", *r.chosen_gap,
+                    *r.chosen_cor);
+    else if (r.decision)
+      std::snprintf(decision, sizeof decision, "%s", r.decision->c_str());
+    std::printf("  %-24s %-8s %-13s %s\n", r.name.c_str(), r.state.c_str(), jobs, decision);
+  }
+  const nlohmann::json& robust = out["robust_choice"];
+  if (!robust.is_null())
+    std::printf("robust choice: gap %.4g m, COR %.4g (worst-case regret +%.3g %%)\n",
+                robust["gap_m"].get<double>(), robust["cor"].get<double>(),
+                100 * robust["worst_regret"].get<double>());
+  else if (!robustness->empty())
+    std::printf("robust choice: none (no candidate is scored under every variant)\n");
+  std::printf("each variant's campaign: vida status --db %s/NAME.db\n",
+              store::VariantsFolder(db).c_str());
+  return kOk;
+}
+
 int Status(const std::string& db, bool json) {
   if (!std::filesystem::exists(db)) BadInput(db + ": no such file");
+  if (store::IsVariantsDatabase(db)) return VariantsStatus(db, json);
   auto st = store::Store::OpenReadOnly(db);
   if (!st) BadInput(st.error());
   auto summary = scheduler::StatusSummary(**st);

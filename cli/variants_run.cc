@@ -88,20 +88,27 @@ const char* StateOf(int code) {
   }
 }
 
-// The table printed at the end: each variant's choice, then the robust one.
+// The table printed at the end: each variant's choice (or, when it chose none, the design it
+// ranks first), what that design costs at worst, then the robust choice.
 void PrintRobustness(const std::vector<store::VariantRow>& rows,
                      const std::vector<store::RobustnessRow>& robustness) {
-  std::printf(
-      "\nvariant                         chooses                      worst regret of its "
-      "choice\n");
+  std::printf("\n%-24s %-42s %s\n", "variant", "its decision", "worst-case regret");
   for (const store::VariantRow& v : rows) {
-    std::string choice = v.decision ? "none (its reason: variants.reason)" : "none (no decision)";
-    if (v.chosen_gap) choice = DesignText({*v.chosen_gap, *v.chosen_cor});
+    std::optional<Design> d;
+    std::string what = "none (no design comparable: variants.reason)";
+    if (v.chosen_gap) {
+      d = Design{*v.chosen_gap, *v.chosen_cor};
+      what = "chooses " + DesignText(*d);
+    } else {
+      for (const store::RobustnessRow& r : robustness)
+        if (r.variant == v.name && r.rank == 1) d = Design{r.gap_m, r.cor};
+      if (d) what = "none; ranks first " + DesignText(*d);
+    }
     std::string worst = "-";
     for (const store::RobustnessRow& r : robustness)
-      if (v.chosen_gap && r.gap_m == *v.chosen_gap && r.cor == *v.chosen_cor && r.worst_regret)
+      if (d && r.gap_m == d->first && r.cor == d->second && r.worst_regret)
         worst = "+" + Num(100 * *r.worst_regret) + " %";
-    std::printf("%-31s %-28s %s\n", v.name.c_str(), choice.c_str(), worst.c_str());
+    std::printf("%-24s %-42s %s\n", v.name.c_str(), what.c_str(), worst.c_str());
   }
   for (const store::RobustnessRow& r : robustness)
     if (r.robust) {
@@ -192,9 +199,14 @@ int RunVariants(const config::CampaignSpec& base, const std::string& parent_db,
     LogLine("variants", "not every variant has an IDA and fragility stage: no decision to compare");
     return kOk;
   }
+  // The candidates: each variant's choice, or its leader when it chose none.
   std::set<Design> chosen;
-  for (const store::VariantRow& r : rows)
-    if (r.first_gap) chosen.insert({*r.first_gap, *r.first_cor});
+  for (size_t i = 0; i < n; ++i) {
+    if (rows[i].first_gap) chosen.insert({*rows[i].first_gap, *rows[i].first_cor});
+    const stages::VariantDecision first{rows[i].name, ReadDecision(db_of(rows[i])).choices,
+                                        base.variants[i].spec.stages.min_coverage};
+    if (auto lead = stages::Leader(first)) chosen.insert(*lead);
+  }
   for (size_t i = 0; i < n; ++i) {
     store::VariantRow& r = rows[i];
     const std::string db = db_of(r);

@@ -16,6 +16,16 @@ std::string ScoreKind(const store::DesignChoiceRow& d) {
   return d.choose_by.value_or("volume") == "risk" ? "risk" : "volume";
 }
 
+std::optional<std::pair<double, double>> Leader(const VariantDecision& v) {
+  std::optional<std::pair<double, double>> best;
+  std::optional<double> least;
+  for (const store::DesignChoiceRow& d : v.designs) {
+    const std::optional<double> s = Score(d, v.min_coverage);
+    if (s && (!least || *s < *least)) least = s, best = std::pair{d.gap_m, d.cor};
+  }
+  return best;
+}
+
 std::vector<store::RobustnessRow> DecisionRobustness(const std::vector<VariantDecision>& variants) {
   using Design = std::pair<double, double>;
   std::map<Design, std::string> chosen_by;  // ordered by gap, then COR
@@ -27,6 +37,8 @@ std::vector<store::RobustnessRow> DecisionRobustness(const std::vector<VariantDe
       }
   std::map<Design, bool> candidates;
   for (const auto& [d, by] : chosen_by) candidates[d] = true;
+  for (const VariantDecision& v : variants)
+    if (auto lead = Leader(v)) candidates[*lead] = true;
   if (candidates.empty())
     for (const VariantDecision& v : variants)
       for (const store::DesignChoiceRow& d : v.designs)

@@ -11,7 +11,9 @@
 // Pure: no store, no clock.
 #pragma once
 
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "store/stage_tables.h"
@@ -27,11 +29,16 @@ struct VariantDecision {
   double min_coverage = 0;
 };
 
-// The candidates are the designs some variant chooses; when none chooses one, every design that
-// some variant scores. One row per candidate and variant, in the order of the candidates (by
-// gap, then COR) and of `variants`. The best a variant allows, and a candidate's rank, are over
-// every design it scores (its own picks and the candidates). Designs are matched by (gap, COR).
+// The candidates are the designs some variant chooses or ranks first (its leader: the least
+// score, chosen or not: a variant whose records do not separate its designs chooses none, and
+// still ranks them); when there are none, every design that some variant scores. One row per
+// candidate and variant, in the order of the candidates (by gap, then COR) and of `variants`. The
+// best a variant allows, and a candidate's rank, are over every design it scores (its own picks and
+// the candidates). Designs are matched by (gap, COR).
 std::vector<store::RobustnessRow> DecisionRobustness(const std::vector<VariantDecision>& variants);
+
+// The design with the least score under the variant (its rank 1), if it scores any.
+std::optional<std::pair<double, double>> Leader(const VariantDecision& v);
 
 // What a design scores under its variant: the annual rate when the variant ranks by risk, else
 // the fitted volume; none without one, or when its coverage is below `min_coverage`.

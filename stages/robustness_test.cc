@@ -25,30 +25,30 @@ const store::RobustnessRow& Row(const std::vector<store::RobustnessRow>& rows, d
 }
 
 // Two variants that choose differently: A's choice (gap 0.06) costs 10 % under B, B's choice
-// (gap 0.08) costs 2/3 under A, so A's is the robust one. The design nobody chose (0.04) is
-// not a candidate: it has no rows, but it counts in the best a variant allows and in the ranks
-// (under B it is scored below its coverage limit, so there it counts for nothing).
+// (gap 0.08) costs 50 % under A, so A's is the robust one. The design nobody chose or ranks
+// first (0.04) is not a candidate: it has no rows, but it counts in the ranks (under B it is
+// scored below its coverage limit, so there it counts for nothing).
 TEST(DecisionRobustness, TheRobustChoiceHasTheSmallestWorstCaseRegret) {
   store::DesignChoiceRow thin = Design(0.04, 0.5, 10, false);
   thin.coverage = 0.2;
   const std::vector<VariantDecision> v = {
       {"A",
-       {Design(0.04, 0.5, 90, false), Design(0.06, 0.5, 100, true),
+       {Design(0.04, 0.5, 110, false), Design(0.06, 0.5, 100, true),
         Design(0.08, 0.5, 150, false)}},
       {"B", {thin, Design(0.06, 0.5, 220, false), Design(0.08, 0.5, 200, true)}, 0.5},
   };
   const auto rows = DecisionRobustness(v);
   ASSERT_EQ(rows.size(), 4u);  // 2 candidates x 2 variants
-  EXPECT_DOUBLE_EQ(*Row(rows, 0.06, "A").regret, 10.0 / 90);
+  EXPECT_DOUBLE_EQ(*Row(rows, 0.06, "A").regret, 0.0);
   EXPECT_DOUBLE_EQ(*Row(rows, 0.06, "B").regret, 0.1);
-  EXPECT_DOUBLE_EQ(*Row(rows, 0.08, "A").regret, 60.0 / 90);
+  EXPECT_DOUBLE_EQ(*Row(rows, 0.08, "A").regret, 0.5);
   EXPECT_DOUBLE_EQ(*Row(rows, 0.08, "B").regret, 0.0);
-  EXPECT_EQ(*Row(rows, 0.06, "A").rank, 2);
+  EXPECT_EQ(*Row(rows, 0.06, "A").rank, 1);
   EXPECT_EQ(*Row(rows, 0.06, "B").rank, 2);
   EXPECT_EQ(*Row(rows, 0.08, "A").rank, 3);
   EXPECT_EQ(*Row(rows, 0.08, "B").rank, 1);
-  EXPECT_DOUBLE_EQ(*Row(rows, 0.06, "A").worst_regret, 10.0 / 90);
-  EXPECT_DOUBLE_EQ(*Row(rows, 0.08, "B").worst_regret, 60.0 / 90);
+  EXPECT_DOUBLE_EQ(*Row(rows, 0.06, "A").worst_regret, 0.1);
+  EXPECT_DOUBLE_EQ(*Row(rows, 0.08, "B").worst_regret, 0.5);
   EXPECT_TRUE(Row(rows, 0.06, "A").robust);
   EXPECT_TRUE(Row(rows, 0.06, "B").robust);
   EXPECT_FALSE(Row(rows, 0.08, "A").robust);
@@ -82,6 +82,23 @@ TEST(DecisionRobustness, WithoutAnyChoiceEveryScoredDesignIsACandidate) {
   ASSERT_EQ(rows.size(), 4u);
   EXPECT_FALSE(Row(rows, 0.06, "A").chosen_by);
   EXPECT_TRUE(Row(rows, 0.08, "A").robust);  // worst 0.2 against 0.3
+}
+
+// A variant that chooses none (its records do not separate its designs) still ranks them: its
+// leader is a candidate, scored under every variant.
+TEST(DecisionRobustness, AVariantsLeaderIsACandidateThoughItChoseNone) {
+  const std::vector<VariantDecision> v = {
+      {"A", {Design(0.06, 0.5, 100, true), Design(0.08, 0.5, 120, false)}},
+      {"B",
+       {Design(0.06, 0.5, 130, false), Design(0.08, 0.5, 100, false),
+        Design(0.04, 0.5, 101, false)}},
+  };
+  const auto rows = DecisionRobustness(v);
+  ASSERT_EQ(rows.size(), 4u);  // 0.06 (A's choice) and 0.08 (B's leader), not 0.04
+  EXPECT_FALSE(Row(rows, 0.08, "B").chosen_by);
+  EXPECT_EQ(*Row(rows, 0.08, "B").rank, 1);
+  EXPECT_TRUE(Row(rows, 0.08, "A").robust);  // worst 0.2 against 0.3
+  EXPECT_TRUE(Leader(v[1]) == std::pair(0.08, 0.5));
 }
 
 // A variant that ranks by risk scores the annual rate, not the volume.

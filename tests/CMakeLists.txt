@@ -185,7 +185,7 @@ if(VIDA_PYTHON_MODULE)
     "VIDA_EXE=$<TARGET_FILE:vida>"
     "VIDA_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
     "VIDA_SHARED_DIR=${VIDA_SHARED_DIR}")
-  foreach(t python_module python_docs figures)
+  foreach(t python_module python_docs figures variants)
     add_test(NAME ${t}
       COMMAND ${Python3_EXECUTABLE} -m pytest -q -rs -p no:cacheprovider
         ${CMAKE_CURRENT_SOURCE_DIR}/${t}_test.py)
