@@ -7,6 +7,8 @@
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "report/report_data.h"
+#include "report/variants_report.h"
+#include "store/variants.h"
 
 namespace vida::cli {
 
@@ -17,7 +19,25 @@ struct ReportCmd {
   bool no_waves = false, json = false;
 };
 
+// A variants campaign's database: its own page (report/variants_report.h).
+void VariantsReport(const ReportCmd& o) {
+  auto data = report::BuildVariantsReport(o.db);
+  if (!data) BadInput(data.error());
+  std::ofstream out(o.out, std::ios::binary);
+  if (!out) BadInput(o.out + ": cannot be opened for writing");
+  if (o.json)
+    out << data->dump(1) << "\n";
+  else
+    out << report::RenderVariantsHtml(*data);
+  out.close();
+  if (!out) BadInput(o.out + ": write failed");
+  std::printf("wrote %s: variants campaign '%s', %zu variants, %zu candidate designs\n",
+              o.out.c_str(), (*data)["name"].get<std::string>().c_str(), (*data)["variants"].size(),
+              (*data)["candidates"].size());
+}
+
 void Report(const ReportCmd& o) {
+  if (store::IsVariantsDatabase(o.db)) return VariantsReport(o);
   report::ReportOptions ro;
   ro.waves = !o.no_waves;
   auto data = report::BuildReport(o.db, ro);

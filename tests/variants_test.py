@@ -173,3 +173,20 @@ def test_the_dataframes_carry_the_variant(campaign):
     assert len(v.variant("steps").ida_curves()) > 0
     with pytest.raises(KeyError):
         v.variant("nope")
+
+
+def test_the_report_states_the_robust_choice_and_draws_the_regrets(campaign):
+    d, _ = campaign
+    r = run("report", "--db", "vt.db", "-o", "vt.html", cwd=d)
+    assert r.returncode == 0 and "3 variants" in r.stdout, r.stderr
+    j = run("report", "--db", "vt.db", "--json", "-o", "vt.json", cwd=d)
+    assert j.returncode == 0, j.stderr
+    data = json.loads((d / "vt.json").read_text())
+    assert data["kind"] == "variants" and [v["name"] for v in data["variants"]] == ["base", "nodal", "steps"]
+    assert sum(c["robust"] for c in data["candidates"]) == 1
+    if not (os.path.exists("/usr/bin/chromium") and os.path.exists("/usr/bin/node")):
+        pytest.skip("chromium or node is absent: the report's page is not checked in a browser")
+    shot = pathlib.Path(os.environ.get("VIDA_BUILD_DIR", str(d))) / "variants-report.png"
+    b = subprocess.run(["/usr/bin/node", str(SRC / "tests" / "variants_report_test.mjs"), str(d / "vt.html"), "3",
+                        "--shot", str(shot)], capture_output=True, text=True, timeout=120)
+    assert b.returncode == 0, b.stdout + b.stderr
