@@ -8,6 +8,7 @@
 #include <iterator>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -291,6 +292,10 @@ int VariantsStatus(const std::string& db, bool json) {
                                {"chosen_gap_m", opt(r.chosen_gap)},
                                {"chosen_cor", opt(r.chosen_cor)}});
   out["robust_choice"] = nullptr;
+  std::set<std::string> comparing;
+  for (const store::RobustnessRow& r : *robustness)
+    if (r.compares) comparing.insert(r.variant);
+  out["comparing"] = nlohmann::json(std::vector<std::string>(comparing.begin(), comparing.end()));
   for (const store::RobustnessRow& r : *robustness)
     if (r.robust)
       out["robust_choice"] = {
@@ -315,11 +320,13 @@ int VariantsStatus(const std::string& db, bool json) {
   }
   const nlohmann::json& robust = out["robust_choice"];
   if (!robust.is_null())
-    std::printf("robust choice: gap %.4g m, COR %.4g (worst-case regret +%.3g %%)\n",
-                robust["gap_m"].get<double>(), robust["cor"].get<double>(),
-                100 * robust["worst_regret"].get<double>());
+    std::printf(
+        "robust choice: gap %.4g m, COR %.4g (worst-case regret +%.3g %% over the %zu variants "
+        "that score every candidate)\n",
+        robust["gap_m"].get<double>(), robust["cor"].get<double>(),
+        100 * robust["worst_regret"].get<double>(), comparing.size());
   else if (!robustness->empty())
-    std::printf("robust choice: none (no candidate is scored under every variant)\n");
+    std::printf("robust choice: none (no variant scores every candidate)\n");
   std::printf("each variant's campaign: vida status --db %s/NAME.db\n",
               store::VariantsFolder(db).c_str());
   return kOk;

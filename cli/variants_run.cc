@@ -110,14 +110,19 @@ void PrintRobustness(const std::vector<store::VariantRow>& rows,
         worst = "+" + Num(100 * *r.worst_regret) + " %";
     std::printf("%-24s %-42s %s\n", v.name.c_str(), what.c_str(), worst.c_str());
   }
+  std::set<std::string> comparing;
+  for (const store::RobustnessRow& r : robustness)
+    if (r.compares) comparing.insert(r.variant);
   for (const store::RobustnessRow& r : robustness)
     if (r.robust) {
-      std::printf("robust choice: %s (worst-case regret +%s %% over %zu variants)\n",
-                  DesignText({r.gap_m, r.cor}).c_str(), Num(100 * *r.worst_regret).c_str(),
-                  rows.size());
+      std::printf(
+          "robust choice: %s (worst-case regret +%s %% over the %zu of %zu variants that score "
+          "every candidate)\n",
+          DesignText({r.gap_m, r.cor}).c_str(), Num(100 * *r.worst_regret).c_str(),
+          comparing.size(), rows.size());
       return;
     }
-  std::printf("robust choice: none (no candidate design is scored under every variant)\n");
+  std::printf("robust choice: none (no variant scores every candidate design)\n");
 }
 
 }  // namespace

@@ -47,15 +47,23 @@
     "best that variant allows, as a share of it. The robust choice has the smallest worst-case " +
     "regret over the variants.");
   const r = data.robust;
+  // The variants that score every candidate: the worst case is over them.
+  const comparing = variants.filter((v) => cands.length && cands.every((c) => c.cells.some((x) => x.variant === v.name && x.compares)));
   s.append(el("p", { class: "decision" }, r
-    ? `Robust choice: ${design(r)} — worst-case regret ${pct(r.worst_regret)} over ${variants.length} variants`
+    ? `Robust choice: ${design(r)} — worst-case regret ${pct(r.worst_regret)} over the ${comparing.length} of ${variants.length} variants that score every candidate`
     : cands.length
-      ? "Robust choice: none — no candidate design has a comparable score under every variant"
+      ? "Robust choice: none — no variant scores every candidate design"
       : "Robust choice: none yet — the variants have not all run (vida status --db " + data.database + ")"));
   const chose = variants.filter((v) => v.chosen_gap_m !== null);
   s.append(el("p", {}, `${chose.length} of ${variants.length} variants choose a design; the others ` +
     "choose none (their records do not separate their designs, or the fitted surface is too small " +
     "to compare) and are shown with the design they rank first."));
+  if (cands.length && comparing.length < variants.length)
+    s.append(el("p", {}, `${variants.length - comparing.length} variant(s) score only some candidates ` +
+      "(a design's fitted cells there cover less than stages.fragility.min_coverage of its surface: " +
+      "its thresholds are beyond what that count reaches): they cannot say what the others cost, " +
+      "and the worst case is taken without them: " +
+      variants.filter((v) => !comparing.includes(v)).map((v) => v.name).join(", ") + "."));
   const ul = el("ul");
   for (const v of variants) {
     let what;
@@ -74,12 +82,12 @@
     "Colour: the regret (0 % white: the best that variant allows). Grey: no comparable score there " +
     "(the design's fitted cells cover less than stages.fragility.min_coverage of its surface). " +
     "In each cell: the score and the design's rank under that variant. The last row is each " +
-    "design's worst case.");
+    "design's worst case over the variants that score every candidate.");
   if (!cands.length) {
     h.append(el("p", { class: "empty" }, "No candidates yet: decision_robustness is empty."));
   } else {
     const x = cands.map((c) => design(c) + (c.robust ? " ★ robust" : ""));
-    const y = variants.map((v) => v.name).concat(["worst case"]);
+    const y = variants.map((v) => (comparing.includes(v) ? v.name : v.name + " (scores some)")).concat(["worst case"]);
     const z = [], text = [];
     for (const v of variants) {
       z.push(cands.map((c) => {

@@ -85,7 +85,8 @@ Expected<nlohmann::json> BuildVariantsReport(const std::string& db_path) {
                           {"score_kind", r.score_kind},
                           {"score", Opt(r.score)},
                           {"rank", Opt(r.rank)},
-                          {"regret", Opt(r.regret)}});
+                          {"regret", Opt(r.regret)},
+                          {"compares", r.compares}});
     if (r.robust)
       d["robust"] = {{"gap_m", r.gap_m}, {"cor", r.cor}, {"worst_regret", Opt(r.worst_regret)}};
   }

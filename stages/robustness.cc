@@ -75,27 +75,27 @@ std::vector<store::RobustnessRow> DecisionRobustness(const std::vector<VariantDe
       rows.push_back(std::move(r));
     }
   }
-  // Worst case per design: unknown when some variant gives no regret for it.
-  std::map<Design, std::optional<double>> worst;
-  std::map<Design, bool> complete;
+  // The variants that compare: those that score every candidate. A variant that scores only
+  // some cannot say what the others cost; the worst case is over those that compare.
+  std::map<std::string, bool> compares;
   for (const store::RobustnessRow& r : rows) {
+    if (!compares.count(r.variant)) compares[r.variant] = true;
+    if (!r.regret) compares[r.variant] = false;
+  }
+  std::map<Design, std::optional<double>> worst;
+  for (store::RobustnessRow& r : rows) {
+    r.compares = compares[r.variant];
     const Design d{r.gap_m, r.cor};
-    if (!complete.count(d)) complete[d] = true;
-    if (!r.regret) {
-      complete[d] = false;
-      continue;
-    }
+    if (!r.compares) continue;
     if (!worst[d] || *r.regret > *worst[d]) worst[d] = r.regret;
   }
   std::optional<Design> robust;
   std::optional<double> least;
-  for (const auto& [d, w] : worst) {
-    if (!complete[d] || !w) continue;
-    if (!least || *w < *least) least = w, robust = d;
-  }
+  for (const auto& [d, w] : worst)
+    if (w && (!least || *w < *least)) least = w, robust = d;
   for (store::RobustnessRow& r : rows) {
     const Design d{r.gap_m, r.cor};
-    if (complete[d]) r.worst_regret = worst[d];
+    if (auto it = worst.find(d); it != worst.end()) r.worst_regret = it->second;
     r.robust = robust && *robust == d;
   }
   return rows;

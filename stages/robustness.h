@@ -4,9 +4,10 @@
 // that variant is the truth, as a share of the best the variant allows:
 //   regret_v(d) = (S_v(d) - min_d' S_v(d')) / min_d' S_v(d').
 // The share, not the difference: variants that count impacts differently (or rank by risk) score
-// on scales that do not compare, their shares do. A design's worst-case regret is its largest
-// over the variants (none when a variant does not score it), and the robust choice is the design
-// with the smallest worst-case regret (Savage's minimax regret).
+// on scales that do not compare, their shares do. A variant *compares* the candidates when it
+// scores every one of them; a design's worst-case regret is its largest over the variants that
+// compare (none when no variant does), and the robust choice is the design with the smallest
+// worst-case regret (Savage's minimax regret) over them.
 //
 // Pure: no store, no clock.
 #pragma once

@@ -57,18 +57,31 @@ TEST(DecisionRobustness, TheRobustChoiceHasTheSmallestWorstCaseRegret) {
   EXPECT_DOUBLE_EQ(*Row(rows, 0.06, "B").score, 220);
 }
 
-// A design a variant did not score has no regret there, so no worst case: it cannot be the
-// robust choice, however good it is elsewhere.
-TEST(DecisionRobustness, ADesignUnscoredUnderAVariantHasNoWorstCase) {
+// A variant that does not score every candidate does not compare them: the worst case is over
+// the variants that do, and the design that variant leaves unscored may still be the robust one.
+TEST(DecisionRobustness, AVariantThatScoresSomeCandidatesOnlyDoesNotDecide) {
   const std::vector<VariantDecision> v = {
       {"A", {Design(0.06, 0.5, 100, true), Design(0.08, 0.5, 101, false)}},
       {"B", {Design(0.06, 0.5, std::nullopt, false), Design(0.08, 0.5, 300, true)}},
+      {"C", {Design(0.06, 0.5, 120, false), Design(0.08, 0.5, 100, true)}},
   };
   const auto rows = DecisionRobustness(v);
   EXPECT_FALSE(Row(rows, 0.06, "B").score);
-  EXPECT_FALSE(Row(rows, 0.06, "A").worst_regret);
+  EXPECT_FALSE(Row(rows, 0.06, "B").compares);
+  EXPECT_FALSE(Row(rows, 0.08, "B").compares);  // a variant compares all or none
+  EXPECT_TRUE(Row(rows, 0.08, "A").compares);
+  EXPECT_DOUBLE_EQ(*Row(rows, 0.06, "A").worst_regret, 0.2);   // C's, not B's
+  EXPECT_DOUBLE_EQ(*Row(rows, 0.08, "C").worst_regret, 0.01);  // A's
   EXPECT_TRUE(Row(rows, 0.08, "A").robust);
-  EXPECT_NEAR(*Row(rows, 0.08, "A").worst_regret, 0.01, 1e-12);
+  // No variant compares: no worst case, no robust choice.
+  const auto none = DecisionRobustness(
+      {{"A", {Design(0.06, 0.5, 100, true), Design(0.08, 0.5, std::nullopt, false)}},
+       {"B", {Design(0.06, 0.5, std::nullopt, false), Design(0.08, 0.5, 100, true)}}});
+  ASSERT_EQ(none.size(), 4u);
+  for (const store::RobustnessRow& r : none) {
+    EXPECT_FALSE(r.worst_regret);
+    EXPECT_FALSE(r.robust);
+  }
 }
 
 // No variant chooses (every decision "none"): every design scored somewhere is a candidate, and

@@ -20,8 +20,8 @@ CREATE TABLE IF NOT EXISTS variants (
 );
 CREATE TABLE IF NOT EXISTS decision_robustness (
   gap REAL NOT NULL, cor REAL NOT NULL, variant TEXT NOT NULL, score_kind TEXT NOT NULL,
-  score REAL, rank INTEGER, regret REAL, chosen_by TEXT, worst_regret REAL,
-  robust INTEGER NOT NULL, PRIMARY KEY (gap, cor, variant)
+  score REAL, rank INTEGER, regret REAL, chosen_by TEXT, compares INTEGER NOT NULL,
+  worst_regret REAL, robust INTEGER NOT NULL, PRIMARY KEY (gap, cor, variant)
 );
 )SQL";
 
@@ -379,7 +379,7 @@ Status VariantsStore::ReplaceRobustness(const std::vector<RobustnessRow>& rows) 
   VIDA_RETURN_IF_ERROR(Exec("BEGIN IMMEDIATE; DELETE FROM decision_robustness"));
   Stmt s(db_,
          "INSERT INTO decision_robustness (gap, cor, variant, score_kind, score, rank, regret, "
-         "chosen_by, worst_regret, robust) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+         "chosen_by, compares, worst_regret, robust) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   if (!s.ok()) {
     (void)Exec("ROLLBACK");
     return Fault("storing decision_robustness");
@@ -394,8 +394,9 @@ Status VariantsStore::ReplaceRobustness(const std::vector<RobustnessRow>& rows) 
     s.Int(6, r.rank);
     s.Real(7, r.regret);
     s.Text(8, r.chosen_by);
-    s.Real(9, r.worst_regret);
-    s.Int(10, r.robust ? 1L : 0L);
+    s.Int(9, r.compares ? 1L : 0L);
+    s.Real(10, r.worst_regret);
+    s.Int(11, r.robust ? 1L : 0L);
     if (s.Step() != SQLITE_DONE) {
       const Error e = Fault("storing decision_robustness");
       (void)Exec("ROLLBACK");
@@ -408,8 +409,8 @@ Status VariantsStore::ReplaceRobustness(const std::vector<RobustnessRow>& rows) 
 Expected<std::vector<RobustnessRow>> VariantsStore::Robustness() {
   Stmt s(db_,
          "SELECT r.gap, r.cor, r.variant, r.score_kind, r.score, r.rank, r.regret, r.chosen_by, "
-         "r.worst_regret, r.robust FROM decision_robustness r LEFT JOIN variants v ON v.name = "
-         "r.variant ORDER BY r.gap, r.cor, v.position");
+         "r.compares, r.worst_regret, r.robust FROM decision_robustness r LEFT JOIN variants v ON "
+         "v.name = r.variant ORDER BY r.gap, r.cor, v.position");
   if (!s.ok()) return Fault("reading decision_robustness");
   std::vector<RobustnessRow> out;
   while (s.Step() == SQLITE_ROW) {
@@ -422,8 +423,9 @@ Expected<std::vector<RobustnessRow>> VariantsStore::Robustness() {
     r.rank = s.OptInt(5);
     r.regret = s.OptReal(6);
     r.chosen_by = s.OptText(7);
-    r.worst_regret = s.OptReal(8);
-    r.robust = s.OptInt(9).value_or(0) != 0;
+    r.compares = s.OptInt(8).value_or(0) != 0;
+    r.worst_regret = s.OptReal(9);
+    r.robust = s.OptInt(10).value_or(0) != 0;
     out.push_back(std::move(r));
   }
   return out;

@@ -55,7 +55,10 @@ struct RobustnessRow {
   // the truth, as a share of the best it allows.
   std::optional<double> regret;
   std::optional<std::string> chosen_by;  // the variants that choose it, in order, ", "-joined
-  // The largest regret over the variants; none when a variant does not score the design.
+  // Whether the variant scores every candidate (compares them): only those count in the worst
+  // case. A variant that scores some cannot say what the others cost.
+  bool compares = false;
+  // The largest regret over the variants that compare; none when no variant compares.
   std::optional<double> worst_regret;
   bool robust = false;  // the design with the smallest worst-case regret
 };
