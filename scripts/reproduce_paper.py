@@ -189,6 +189,18 @@ def cmd_configs(a):
         with open(path, "w") as f:
             f.write(text)
         print(f"{name}\t{path}\t{start or '-'}")
+    # The variants campaign (docs/variants.md): the paper's under 16 modelling choices; --quick:
+    # its first 4 variants (the two laws and counts of the Rayleigh fit at modes 1 and 3).
+    with open(os.path.join(a.top, "configs/paper-variants.yaml")) as f:
+        text = f.read()
+    if a.quick:
+        text = quick_text(text, "paper-variants-quick")
+        head, tail = text.split("\nvariants:\n")
+        text = head + "\nvariants:\n" + "".join(tail.splitlines(keepends=True)[:4])
+    path = os.path.join(a.scratch, "paper-variants.yaml")
+    with open(path, "w") as f:
+        f.write(text)
+    print(f"paper-variants\t{path}\t-")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1260,6 +1272,61 @@ def robustness_rows(page, camp):
 
 
 
+def variants_rows(page, scratch):
+    """Section 9d: the decision of every variant of configs/paper-variants.yaml and the one that
+    holds up under them (decision_robustness, docs/variants.md)."""
+    db = os.path.join(scratch, "paper-variants.db")
+    con = sqlite3.connect(db)
+    variants = con.execute("SELECT name, overrides, decision, chosen_gap, chosen_cor, reason FROM variants "
+                           "ORDER BY position").fetchall()
+    rob = con.execute("SELECT gap, cor, variant, score, rank, regret, chosen_by, compares, worst_regret, robust "
+                      "FROM decision_robustness").fetchall()
+    con.close()
+    mm = lambda g, c: f"{g * 1000:.0f} mm/{c:.2f}"
+    page.section("9d. The decision under every variant (configs/paper-variants.yaml)",
+                 f"vida run configs/paper-variants.yaml: the paper's campaign (the emulation's base) under "
+                 f"{len(variants)} variants — the damping fits, both laws, both counts — as one campaign "
+                 "(docs/variants.md). Every variant's choice (or, when it chooses none, the design it "
+                 "ranks first) is run under every other, and decision_robustness gives its regret there: "
+                 "the share of its volume above the best the variant allows.")
+    firsts = []
+    for name, _, decision, g, c, _ in variants:
+        if g is not None:
+            firsts.append(f"{name}: chooses {mm(g, c)}")
+            continue
+        lead = [r for r in rob if r[2] == name and r[4] == 1]
+        firsts.append(f"{name}: none, ranks first {mm(lead[0][0], lead[0][1])}" if lead else f"{name}: none, no score")
+    chose = sum(1 for v in variants if v[3] is not None)
+    page.row("D1", "the design each variant chooses (or ranks first)",
+             "#1 (64 mm/0.49) chosen, V1 < V2 < V3", "see the nodal_velocity column (both laws are variants)",
+             "; ".join(firsts), "not reproducible",
+             f"{chose} of {len(variants)} variants choose a design; the others' records do not separate "
+             "their designs (overlapping 95 % intervals) or fit too little of the surface. No variant "
+             "picks or chooses the paper's #1 from its own front")
+    comparing = sorted({r[2] for r in rob if r[7]})
+    robust = [r for r in rob if r[9]]
+    if robust:
+        g, c, w = robust[0][0], robust[0][1], robust[0][8]
+        cell = (f"{mm(g, c)}, worst-case regret +{w * 100:.1f} % over the {len(comparing)} variants that score "
+                f"every candidate ({', '.join(comparing)})")
+    else:
+        cell = "none: no variant scores every candidate"
+    cands = sorted({(r[0], r[1]) for r in rob})
+    worst = {d: next((r[8] for r in rob if (r[0], r[1]) == d), None) for d in cands}
+    page.row("D2", "the robust choice (smallest worst-case regret)", "not in the paper (one model only)",
+             "see the nodal_velocity column", cell, "no paper value",
+             f"{len(cands)} candidates: " + "; ".join(
+                 f"{mm(*d)} " + (f"+{worst[d] * 100:.1f} %" if worst[d] is not None else "no worst case")
+                 for d in cands) + ". The regret is relative: counts and damping fits score on scales "
+                 "that do not compare")
+    left = [v[0] for v in variants if v[0] not in comparing]
+    page.row("D3", "variants that cannot compare the candidates", "—", "see the nodal_velocity column",
+             ", ".join(left) if left else "none", "no paper value",
+             "a variant that scores only some candidates (a design's fitted cells covering less than "
+             "min_coverage of its surface: under n_imp most designs never reach the paper's thresholds "
+             "of 100–3000) cannot say what the others cost; it is left out of the worst case")
+
+
 def fragility_rows(page, s, camp):
     page.section("9. Fragility and the volumes V1–V3",
                  "Paper: Eqs. (20)–(23), Fig. 15. vida: fragility and design_choice (EDP n_imp, "
@@ -1523,6 +1590,7 @@ def cmd_build(a):
     fragility_rows(page, s, camp)
     damping_rows(page, s, camp)
     robustness_rows(page, camp)
+    variants_rows(page, a.scratch)
     lyapunov_rows(page, s)
     cpu_rows(page, s, camp)
     head, dirty = git_state(a.top, a.out)

@@ -178,6 +178,14 @@ Expected<std::unique_ptr<VariantsStore>> VariantsStore::Open(const std::string& 
   }
   if (read_only) return v;
   if (Status r = v->Exec("PRAGMA journal_mode=WAL"); !r) return r.as_error();
+  // decision_robustness is derived (computed anew by every run): one of an earlier layout is
+  // dropped and made again rather than migrated.
+  if (const auto cols = Columns(v->db_, "main", "decision_robustness"); !cols.empty()) {
+    bool has = false;
+    for (const auto& c : cols) has = has || c.first == "compares";
+    if (!has)
+      if (Status r = v->Exec("DROP TABLE decision_robustness"); !r) return r.as_error();
+  }
   if (Status r = v->Exec(kSchema); !r) return r.as_error();
   Stmt version(v->db_, "SELECT value FROM variants_meta WHERE key = 'schema_version'");
   if (version.ok() && version.Step() == SQLITE_ROW &&
@@ -381,8 +389,9 @@ Status VariantsStore::ReplaceRobustness(const std::vector<RobustnessRow>& rows) 
          "INSERT INTO decision_robustness (gap, cor, variant, score_kind, score, rank, regret, "
          "chosen_by, compares, worst_regret, robust) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   if (!s.ok()) {
+    const Error e = Fault("storing decision_robustness");
     (void)Exec("ROLLBACK");
-    return Fault("storing decision_robustness");
+    return e;
   }
   for (const RobustnessRow& r : rows) {
     sqlite3_reset(s.get());
