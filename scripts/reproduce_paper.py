@@ -1279,6 +1279,7 @@ def variants_rows(page, scratch):
     con = sqlite3.connect(db)
     variants = con.execute("SELECT name, overrides, decision, chosen_gap, chosen_cor, reason FROM variants "
                            "ORDER BY position").fetchall()
+    jobs, own = con.execute("SELECT sum(jobs), sum(CASE WHEN results_from IS NULL THEN jobs END) FROM variants").fetchone()
     rob = con.execute("SELECT gap, cor, variant, score, rank, regret, chosen_by, compares, worst_regret, robust "
                       "FROM decision_robustness").fetchall()
     con.close()
@@ -1288,7 +1289,9 @@ def variants_rows(page, scratch):
                  f"{len(variants)} variants — the damping fits, both laws, both counts — as one campaign "
                  "(docs/variants.md). Every variant's choice (or, when it chooses none, the design it "
                  "ranks first) is run under every other, and decision_robustness gives its regret there: "
-                 "the share of its volume above the best the variant allows.")
+                 "the share of its volume above the best the variant allows. "
+                 f"{jobs} jobs in the {len(variants)} variants' databases ({own} in those that do not "
+                 "start from another's results).")
     firsts = []
     for name, _, decision, g, c, _ in variants:
         if g is not None:
@@ -1297,7 +1300,7 @@ def variants_rows(page, scratch):
         lead = [r for r in rob if r[2] == name and r[4] == 1]
         firsts.append(f"{name}: none, ranks first {mm(lead[0][0], lead[0][1])}" if lead else f"{name}: none, no score")
     chose = sum(1 for v in variants if v[3] is not None)
-    page.row("D1", "the design each variant chooses (or ranks first)",
+    page.row("V3", "the design each variant chooses (or ranks first)",
              "#1 (64 mm/0.49) chosen, V1 < V2 < V3", "see the nodal_velocity column (both laws are variants)",
              "; ".join(firsts), "not reproducible",
              f"{chose} of {len(variants)} variants choose a design; the others' records do not separate "
@@ -1313,14 +1316,14 @@ def variants_rows(page, scratch):
         cell = "none: no variant scores every candidate"
     cands = sorted({(r[0], r[1]) for r in rob})
     worst = {d: next((r[8] for r in rob if (r[0], r[1]) == d), None) for d in cands}
-    page.row("D2", "the robust choice (smallest worst-case regret)", "not in the paper (one model only)",
+    page.row("V4", "the robust choice (smallest worst-case regret)", "not in the paper (one model only)",
              "see the nodal_velocity column", cell, "no paper value",
              f"{len(cands)} candidates: " + "; ".join(
                  f"{mm(*d)} " + (f"+{worst[d] * 100:.1f} %" if worst[d] is not None else "no worst case")
                  for d in cands) + ". The regret is relative: counts and damping fits score on scales "
                  "that do not compare")
     left = [v[0] for v in variants if v[0] not in comparing]
-    page.row("D3", "variants that cannot compare the candidates", "—", "see the nodal_velocity column",
+    page.row("V5", "variants that cannot compare the candidates", "—", "see the nodal_velocity column",
              ", ".join(left) if left else "none", "no paper value",
              "a variant that scores only some candidates (a design's fitted cells covering less than "
              "min_coverage of its surface: under n_imp most designs never reach the paper's thresholds "
