@@ -1057,6 +1057,9 @@ def ida_rows(page, s, camp):
                 extra = f"; n_imp_all {min(r['n_imp_all'] for r in top)}–{max(r['n_imp_all'] for r in top)}"
             else:
                 extra = "; n_imp_all n/a"
+            if "n_contact_steps" in cols and all(r.get("n_contact_steps") is not None for r in top):
+                extra += (f"; n_contact_steps {min(r['n_contact_steps'] for r in top)}–"
+                          f"{max(r['n_contact_steps'] for r in top)}")
             cells[law] = (f"n_imp {min(r['n_imp'] for r in top)}–{max(r['n_imp'] for r in top)}"
                           f"{extra}; max |x| {min(r['max_abs_disp_m'] for r in top) * 1000:.0f}–"
                           f"{max(r['max_abs_disp_m'] for r in top) * 1000:.0f} mm" if top else "n/a")
@@ -1064,9 +1067,13 @@ def ida_rows(page, s, camp):
                  f"Sa ({levels['mi'][-1]:g} g) over the records",
                  "record-to-record variability 'significant'; 3000 reached by all 8 records for #1 "
                  "(Fig. 14)" if d == 0 else "curves in Fig. 14b–c (no numbers)",
-                 cells["mi"], cells["nv"], "differs — cause open" if d == 0 else "no paper value",
-                 "max |x| = the gap while impacting: the bumper bounds the displacement; counting "
-                 "and records as in row I2")
+                 cells["mi"], cells["nv"],
+                 ("differs — explained" if explained else "differs — cause open") if d == 0
+                 else "no paper value",
+                 "max |x| = the gap while impacting: the bumper bounds the displacement; the count "
+                 "as in row I2: " + ("n_imp counts rebounds, the paper most likely a fixed-step "
+                                      "code's flips (n_contact_steps), which every record takes past "
+                                      "3000" if explained else "counting and records as in row I2"))
 
 def capacities(c, design, key, threshold=3000):
     """Per IDA record of `design` in campaign c: the Sa where the smoothed `key` reaches threshold."""
