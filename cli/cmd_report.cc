@@ -19,18 +19,26 @@ struct ReportCmd {
   bool no_waves = false, json = false;
 };
 
+// Writes `data` to o.out: as JSON with --json, else as the page `html` renders.
+void Write(const ReportCmd& o, const nlohmann::json& data,
+           std::string (*html)(const nlohmann::json&)) {
+  std::ofstream out(o.out, std::ios::binary);
+  if (!out) BadInput(o.out + ": cannot be opened for writing");
+  if (o.json)
+    out << data.dump(1) << "\n";
+  else
+    out << html(data);
+  out.close();
+  if (!out) BadInput(o.out + ": write failed");
+}
+
+std::string CampaignPage(const nlohmann::json& data) { return report::RenderHtml(data, false); }
+
 // A variants campaign's database: its own page (report/variants_report.h).
 void VariantsReport(const ReportCmd& o) {
   auto data = report::BuildVariantsReport(o.db);
   if (!data) BadInput(data.error());
-  std::ofstream out(o.out, std::ios::binary);
-  if (!out) BadInput(o.out + ": cannot be opened for writing");
-  if (o.json)
-    out << data->dump(1) << "\n";
-  else
-    out << report::RenderVariantsHtml(*data);
-  out.close();
-  if (!out) BadInput(o.out + ": write failed");
+  Write(o, *data, report::RenderVariantsHtml);
   std::printf("wrote %s: variants campaign '%s', %zu variants, %zu candidate designs\n",
               o.out.c_str(), (*data)["name"].get<std::string>().c_str(), (*data)["variants"].size(),
               (*data)["candidates"].size());
@@ -42,14 +50,7 @@ void Report(const ReportCmd& o) {
   ro.waves = !o.no_waves;
   auto data = report::BuildReport(o.db, ro);
   if (!data) BadInput(data.error());
-  std::ofstream out(o.out, std::ios::binary);
-  if (!out) BadInput(o.out + ": cannot be opened for writing");
-  if (o.json)
-    out << data->dump(1) << "\n";
-  else
-    out << report::RenderHtml(*data, false);
-  out.close();
-  if (!out) BadInput(o.out + ": write failed");
+  Write(o, *data, CampaignPage);
   const auto& j = (*data)["status"]["jobs"];
   std::printf("wrote %s: campaign '%s', %ld of %ld jobs done\n", o.out.c_str(),
               (*data)["campaign"]["name"].get<std::string>().c_str(), j.value("done", 0L),

@@ -168,6 +168,19 @@ int RunVariants(const config::CampaignSpec& base, const std::string& parent_db,
   auto store_row = [&](const store::VariantRow& r) {
     if (Status s = vs.UpdateVariant(r); !s) RunFailed(s.error());
   };
+  // Runs `spec` into the variant's database and stores its state, counts and decision (the
+  // first round's also as its first), and its copies; the run's exit code.
+  auto run_variant = [&](store::VariantRow& r, const config::CampaignSpec& spec, bool first) {
+    const std::string db = db_of(r);
+    const int code = run(spec, db);
+    r.state = StateOf(code);
+    if (fs::exists(db)) SetCounts(r, db);
+    if (code == kOk) SetDecision(r, ReadDecision(db), first);
+    store_row(r);
+    if (code == kOk)
+      if (Status c = vs.CopyVariant(r.name, db); !c) RunFailed(c.error());
+    return code;
+  };
   // Round 1: each variant on its own designs.
   const size_t n = rows.size();
   for (size_t i = 0; i < n; ++i) {
@@ -185,16 +198,7 @@ int RunVariants(const config::CampaignSpec& base, const std::string& parent_db,
     }
     LogLine("variants", "variant " + std::to_string(i + 1) + "/" + std::to_string(n) + " '" +
                             r.name + "' (" + r.overrides + ") in " + db);
-    const int code = run(base.variants[i].spec, db);
-    r.state = StateOf(code);
-    if (fs::exists(db)) SetCounts(r, db);
-    if (code != kOk) {
-      store_row(r);
-      return code;
-    }
-    SetDecision(r, ReadDecision(db), true);
-    store_row(r);
-    if (Status c = vs.CopyVariant(r.name, db); !c) RunFailed(c.error());
+    if (const int code = run_variant(r, base.variants[i].spec, true); code != kOk) return code;
   }
   // Round 2: the designs the others chose, beside each variant's own (its fragility scores them).
   const bool decides = std::all_of(base.variants.begin(), base.variants.end(), [](auto& v) {
@@ -224,16 +228,7 @@ int RunVariants(const config::CampaignSpec& base, const std::string& parent_db,
     if (!spec) RunFailed(spec.error());
     LogLine("variants", "variant '" + r.name + "': the IDA of " + std::to_string(also.size()) +
                             " design(s) the other variants chose, beside its own");
-    const int code = run(*spec, db);
-    r.state = StateOf(code);
-    SetCounts(r, db);
-    if (code != kOk) {
-      store_row(r);
-      return code;
-    }
-    SetDecision(r, ReadDecision(db), false);
-    store_row(r);
-    if (Status c = vs.CopyVariant(r.name, db); !c) RunFailed(c.error());
+    if (const int code = run_variant(r, *spec, false); code != kOk) return code;
   }
   std::vector<stages::VariantDecision> decisions;
   for (size_t i = 0; i < n; ++i)

@@ -11,19 +11,18 @@ extern const char vida_asset_report_css[], vida_asset_report_css_end[];
 
 namespace vida::report {
 
-namespace {
-
 std::string_view Asset(const char* begin, const char* end) {
   return {begin, static_cast<size_t>(end - begin)};
 }
 
-// JSON inside <script>: "</" would end the element, "<!--" open a comment.
 std::string ScriptSafe(std::string s) {
   for (size_t i = 0; (i = s.find("</", i)) != std::string::npos; i += 3) s.replace(i, 2, "<\\/");
   for (size_t i = 0; (i = s.find("<!--", i)) != std::string::npos; i += 5)
     s.replace(i, 4, "<\\!--");
   return s;
 }
+
+namespace {
 
 std::string Escape(const std::string& s) {
   std::string r;

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "engine/common/clock.h"
 #include "engine/common/expected.h"
@@ -35,5 +36,10 @@ Expected<nlohmann::json> BuildStatus(const std::string& db_path,
 // A self-contained HTML page: plotly.js, the renderer and `data` inlined; `live` makes it poll
 // /api/status and /api/report instead.
 std::string RenderHtml(const nlohmann::json& data, bool live);
+
+// What the pages share (report/html.cc): an embedded asset's bytes, and JSON text made safe
+// inside <script> ("</" would end the element, "<!--" open a comment).
+std::string_view Asset(const char* begin, const char* end);
+std::string ScriptSafe(std::string s);
 
 }  // namespace vida::report

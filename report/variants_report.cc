@@ -4,6 +4,7 @@
 #include <map>
 #include <utility>
 
+#include "report/report_data.h"
 #include "store/variants.h"
 
 extern "C" {
@@ -19,18 +20,6 @@ namespace {
 template <typename T>
 nlohmann::json Opt(const std::optional<T>& v) {
   return v ? nlohmann::json(*v) : nlohmann::json();
-}
-
-std::string_view Asset(const char* begin, const char* end) {
-  return {begin, static_cast<size_t>(end - begin)};
-}
-
-// JSON inside <script>: "</" would end the element, "<!--" open a comment.
-std::string ScriptSafe(std::string s) {
-  for (size_t i = 0; (i = s.find("</", i)) != std::string::npos; i += 3) s.replace(i, 2, "<\\/");
-  for (size_t i = 0; (i = s.find("<!--", i)) != std::string::npos; i += 5)
-    s.replace(i, 4, "<\\!--");
-  return s;
 }
 
 }  // namespace
