@@ -1098,14 +1098,18 @@ Expected<CampaignSpec> WithAlsoDesigns(const VariantSpec& v,
   try {
     YAML::Node root = LoadYamlText(v.spec.config_text, path);
     YAML::Node list(YAML::NodeType::Sequence);
-    for (const auto& [gap, cor] : also) {
+    // The variant's own stages.ida.also first, then those of `also` it lacks.
+    std::vector<std::pair<double, double>> all = v.spec.stages.also_designs;
+    for (const auto& d : also)
+      if (std::find(all.begin(), all.end(), d) == all.end()) all.push_back(d);
+    for (const auto& [gap, cor] : all) {
       YAML::Node pair(YAML::NodeType::Sequence);
       pair.SetStyle(YAML::EmitterStyle::Flow);
       pair.push_back(ShortestDecimal(gap));
       pair.push_back(ShortestDecimal(cor));
       list.push_back(pair);
     }
-    if (also.empty()) {
+    if (all.empty()) {
       if (root["stages"] && root["stages"]["ida"]) root["stages"]["ida"].remove("also");
     } else {
       root["stages"]["ida"]["also"] = list;

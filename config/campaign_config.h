@@ -231,8 +231,8 @@ struct CampaignOverrides {
   std::optional<std::string> records_root;  // replaces records.root (folder of the files)
 };
 
-// The variant's campaign with stages.ida.also set to `also` (its config text too), for the
-// second round of a variants campaign: every variant's IDA runs the designs the others chose.
+// The variant's campaign with `also` added to its stages.ida.also (its config text too), for
+// the second round of a variants campaign: every variant's IDA runs the designs the others chose.
 Expected<CampaignSpec> WithAlsoDesigns(const VariantSpec& v,
                                        const std::vector<std::pair<double, double>>& also,
                                        const CampaignOverrides& overrides = {});

@@ -72,6 +72,9 @@ stages:
     pick: 3                                                     # three designs from the front
     records: [RSN1084_NORTHR_SCS052.AT2, RSN125_FRIULI.A_A-TMZ000.AT2, RSN181_IMPVALL.H_H-E06140.AT2, 16833_H1.cor.acc, RSN879_LANDERS_LCN260.AT2, RSN171_IMPVALL.H_H-EMO000.AT2, 16837_H1.cor.acc, 16833_H2.cor.acc]  # the 8 marked * in Table 2
     sa: {from: 0.25, to: 7.5, count: 30}
+    # The paper's Optimal solutions #1-#3 (Fig. 14) run beside each variant's own picks: every
+    # variant scores them, so decision_robustness says what the paper's choice costs under each.
+    also: [[0.064, 0.49], [0.058, 0.52], [0.080, 0.39]]
   fragility:
     edp: n_contact_steps
     window: 3

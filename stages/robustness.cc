@@ -39,6 +39,13 @@ std::vector<store::RobustnessRow> DecisionRobustness(const std::vector<VariantDe
   for (const auto& [d, by] : chosen_by) candidates[d] = true;
   for (const VariantDecision& v : variants)
     if (auto lead = Leader(v)) candidates[*lead] = true;
+  // And every design that every variant ran (a variants campaign runs each variant's choice and
+  // leader under all the others): the minimax over more designs can only find a smaller worst case.
+  std::map<Design, size_t> ran;
+  for (const VariantDecision& v : variants)
+    for (const store::DesignChoiceRow& d : v.designs) ++ran[{d.gap_m, d.cor}];
+  for (const auto& [d, count] : ran)
+    if (count == variants.size()) candidates[d] = true;
   if (candidates.empty())
     for (const VariantDecision& v : variants)
       for (const store::DesignChoiceRow& d : v.designs)

@@ -25,11 +25,11 @@ const store::RobustnessRow& Row(const std::vector<store::RobustnessRow>& rows, d
 }
 
 // Two variants that choose differently: A's choice (gap 0.06) costs 10 % under B, B's choice
-// (gap 0.08) costs 50 % under A, so A's is the robust one. The design nobody chose or ranks
-// first (0.04) is not a candidate: it has no rows, but it counts in the ranks (under B it is
-// scored below its coverage limit, so there it counts for nothing).
+// (gap 0.08) costs 50 % under A, so A's is the robust one. A design that only A ran, and that
+// nobody chose or ranks first (0.04), is not a candidate: it has no rows, but it counts in A's
+// ranks. B's thin design (0.03, scored below its coverage limit) counts for nothing.
 TEST(DecisionRobustness, TheRobustChoiceHasTheSmallestWorstCaseRegret) {
-  store::DesignChoiceRow thin = Design(0.04, 0.5, 10, false);
+  store::DesignChoiceRow thin = Design(0.03, 0.5, 10, false);
   thin.coverage = 0.2;
   const std::vector<VariantDecision> v = {
       {"A",
@@ -112,6 +112,24 @@ TEST(DecisionRobustness, AVariantsLeaderIsACandidateThoughItChoseNone) {
   EXPECT_EQ(*Row(rows, 0.08, "B").rank, 1);
   EXPECT_TRUE(Row(rows, 0.08, "A").robust);  // worst 0.2 against 0.3
   EXPECT_TRUE(Leader(v[1]) == std::pair(0.08, 0.5));
+}
+
+// A design every variant ran is a candidate though none chose it or ranks it first: it may be
+// the one that costs least at worst.
+TEST(DecisionRobustness, ADesignEveryVariantRanIsACandidate) {
+  const std::vector<VariantDecision> v = {
+      {"A",
+       {Design(0.04, 0.5, 100, true), Design(0.06, 0.5, 105, false),
+        Design(0.08, 0.5, 200, false)}},
+      {"B",
+       {Design(0.04, 0.5, 200, false), Design(0.06, 0.5, 105, false),
+        Design(0.08, 0.5, 100, true)}},
+  };
+  const auto rows = DecisionRobustness(v);
+  ASSERT_EQ(rows.size(), 6u);
+  EXPECT_FALSE(Row(rows, 0.06, "A").chosen_by);
+  EXPECT_TRUE(Row(rows, 0.06, "A").robust);  // +5 % at worst, against +100 % for either choice
+  EXPECT_DOUBLE_EQ(*Row(rows, 0.06, "B").worst_regret, 0.05);
 }
 
 // A variant that ranks by risk scores the annual rate, not the volume.

@@ -280,6 +280,15 @@ TEST(Variants, TheOtherVariantsChoicesRunBesideItsDesigns) {
   EXPECT_EQ(with->name, "demo.a");
   EXPECT_NE(with->config_text.find("also:"), std::string::npos);
   EXPECT_NE(with->config_text.find("[0.064, 0.49]"), std::string::npos) << with->config_text;
+  // A variant's own stages.ida.also stays, the new ones after it.
+  auto own = ParseCampaign(Read(Source("configs/demo.yaml")) +
+                               "\nvariants:\n  - {name: a, stages: {ida: {also: [[0.05, 0.5]]}}}\n",
+                           Source("configs/demo.yaml"));
+  ASSERT_TRUE(own) << own.error();
+  auto both = WithAlsoDesigns(own->variants[0], {{0.064, 0.49}, {0.05, 0.5}});
+  ASSERT_TRUE(both) << both.error();
+  EXPECT_EQ(both->stages.also_designs,
+            (std::vector<std::pair<double, double>>{{0.05, 0.5}, {0.064, 0.49}}));
   auto none = WithAlsoDesigns(c->variants[0], {});
   ASSERT_TRUE(none);
   EXPECT_TRUE(none->stages.also_designs.empty());

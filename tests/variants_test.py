@@ -89,14 +89,21 @@ def test_each_variant_is_a_campaign_database_and_the_parent_copies_them(campaign
 def test_every_choice_is_scored_under_every_variant_and_the_robust_one_named(campaign):
     d, r = campaign
     parent = str(d / "vt.db")
-    choices = rows(parent, "SELECT name, chosen_gap, chosen_cor FROM variants WHERE chosen_gap IS NOT NULL")
+    choices = rows(parent, "SELECT name, chosen_gap, chosen_cor FROM variants WHERE chosen_gap IS NOT NULL ORDER BY position")
     assert len(choices) >= 2, rows(parent, "SELECT name, decision, reason FROM variants")
     chosen = {(g, c) for _, g, c in choices}
-    table = rows(parent, "SELECT gap, cor, variant, score, rank, regret, worst_regret, robust, chosen_by "
+    table = rows(parent, "SELECT gap, cor, variant, score, rank, regret, worst_regret, robust, chosen_by, compares "
                          "FROM decision_robustness")
-    assert {(g, c) for g, c, *_ in table} == chosen
-    assert len(table) == 3 * len(chosen)
-    for gap, cor, variant, score, rank, regret, worst, robust, chosen_by in table:
+    candidates = {(g, c) for g, c, *_ in table}
+    assert chosen <= candidates
+    assert len(table) == 3 * len(candidates)
+    # Each candidate is a variant's choice, or ranks first under one, or every variant ran it.
+    ran = [set(rows(str(d / "vt.variants" / f"{v}.db"), "SELECT gap, cor FROM design_choice"))
+           for v in ("base", "nodal", "steps")]
+    for g, c in candidates:
+        firsts = [r for r in table if (r[0], r[1]) == (g, c) and r[4] == 1]
+        assert (g, c) in chosen or firsts or all((g, c) in r for r in ran), (g, c)
+    for gap, cor, variant, score, rank, regret, worst, robust, chosen_by, compares in table:
         db = str(d / "vt.variants" / f"{variant}.db")
         # Its score is the variant's own volume of the design (the design was run there)...
         vols = rows(db, "SELECT gap, cor, volume FROM design_choice WHERE volume IS NOT NULL AND coverage >= 0.05")
@@ -106,13 +113,17 @@ def test_every_choice_is_scored_under_every_variant_and_the_robust_one_named(cam
         # ...its regret the share above the best the variant allows, its rank among them.
         assert math.isclose(regret, (score - best) / best, rel_tol=1e-12)
         assert rank == 1 + sum(v < score for _, _, v in vols)
-        worst_here = max(x for g, c, _, _, _, x, *_ in table if (g, c) == (gap, cor))
-        assert worst == worst_here
-        assert variant in [n for n, g, c in choices if (g, c) == (gap, cor)] or chosen_by
-    robust = {(g, c) for g, c, _, _, _, _, _, b, _ in table if b}
+        # A variant compares when it scores every candidate; the worst case is over those.
+        assert compares == all(r[3] is not None for r in table if r[2] == variant)
+        worst_here = [x for g, c, v, _, _, x, *_ in table if (g, c) == (gap, cor) and
+                      all(r[3] is not None for r in table if r[2] == v)]
+        assert worst == (max(worst_here) if worst_here else None)
+        by = [n for n, g, c in choices if (g, c) == (gap, cor)]
+        assert chosen_by == (", ".join(by) if by else None)
+    robust = {(g, c) for g, c, _, _, _, _, _, b, _, _ in table if b}
     assert len(robust) == 1
-    least = min(w for *_, w, _, _ in table)
-    assert [w for g, c, *_, w, b, _ in table if b][0] == least
+    least = min(w for *_, w, _, _, _ in table if w is not None)
+    assert [w for *_, w, b, _, _ in table if b][0] == least
     g, c = robust.pop()
     assert f"robust choice: gap {g:.4g} m, COR {c:.4g}" in r.stdout, r.stdout
 
