@@ -71,7 +71,7 @@ int Run(const RunOptions& o) {
         "--http: a variants campaign runs one campaign database after another; watch each "
         "with vida status --db (the variants' databases are in " +
         store::VariantsFolder(db) + ")");
-  return RunVariants(spec, db, Overrides(o.records),
+  return RunVariants(spec, db, Overrides(o.records), o.new_campaign,
                      [&o](const config::CampaignSpec& s, const std::string& variant_db) {
                        return RunOne(o, s, variant_db);
                      });

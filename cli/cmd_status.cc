@@ -327,6 +327,12 @@ int VariantsStatus(const std::string& db, bool json) {
         100 * robust["worst_regret"].get<double>(), comparing.size());
   else if (!robustness->empty())
     std::printf("robust choice: none (no variant scores every candidate)\n");
+  std::string left;
+  for (const store::VariantRow& r : *rows)
+    if (!robustness->empty() && !comparing.count(r.name))
+      left += (left.empty() ? "" : ", ") + r.name;
+  if (!left.empty())
+    std::printf("not in the worst case (they score only some candidates): %s\n", left.c_str());
   std::printf("each variant's campaign: vida status --db %s/NAME.db\n",
               store::VariantsFolder(db).c_str());
   return kOk;

@@ -128,15 +128,38 @@ void PrintRobustness(const std::vector<store::VariantRow>& rows,
 }  // namespace
 
 int RunVariants(const config::CampaignSpec& base, const std::string& parent_db,
-                const config::CampaignOverrides& overrides, const RunCampaign& run) {
-  // Every variant checked (records included) before anything is written.
+                const config::CampaignOverrides& overrides, bool new_campaign,
+                const RunCampaign& run) {
+  // The parent and the folder of its variants must be two names.
+  if (fs::path(parent_db).extension() == ".variants")
+    BadInput("--db " + parent_db +
+             ": a variants campaign keeps its variants' databases in the folder DB-stem.variants; "
+             "give the parent database another extension (.db)");
+  // Every variant checked (records included) before anything is written, and each database a
+  // variant has already checked against it: a variant whose inputs changed is refused here,
+  // before the parent's list says it was run with them.
   std::vector<scheduler::PreparedCampaign> prepared;
   for (const config::VariantSpec& v : base.variants) prepared.push_back(Check(v.spec));
+  const fs::path folder = store::VariantsFolder(parent_db);
+  for (size_t i = 0; i < prepared.size() && !new_campaign; ++i) {
+    const std::string db = (folder / (base.variants[i].name + ".db")).string();
+    if (!fs::is_regular_file(db)) continue;
+    auto st = store::Store::OpenReadOnly(db);
+    if (!st) BadInput(st.error());
+    auto differences = scheduler::DifferencesFromStored(**st, prepared[i]);
+    if (!differences) RunFailed(differences.error());
+    if (differences->empty()) continue;
+    std::string m = db + " holds variant '" + base.variants[i].name +
+                    "' computed with other inputs than " + base.path + " now gives it:";
+    for (const std::string& d : *differences) m += "\n  " + d;
+    BadInput(m +
+             "\nnothing was stored; run it with --new-campaign to keep the old database under a "
+             "new name and start that variant afresh");
+  }
   auto lock = LockDatabase(parent_db, "vida run (variants)");
   auto opened = store::VariantsStore::Open(parent_db);
   if (!opened) BadInput(opened.error());
   store::VariantsStore& vs = **opened;
-  const fs::path folder = store::VariantsFolder(parent_db);
   std::error_code ec;
   fs::create_directories(folder, ec);
   if (ec) RunFailed(folder.string() + ": cannot be created: " + ec.message());
@@ -153,17 +176,26 @@ int RunVariants(const config::CampaignSpec& base, const std::string& parent_db,
     r.position = static_cast<long>(i);
     r.database = (folder.filename() / (v.name + ".db")).string();
     r.overrides = v.overrides;
-    r.identity = proto::Sha256Hex(scheduler::Identity(prepared[i]).dump());
-    r.results_from.reset();
-    for (size_t j = 0; j < i; ++j)
-      if (rows[j].identity == r.identity) {
-        r.results_from = rows[j].name;
-        break;
-      }
+    const std::string identity = proto::Sha256Hex(scheduler::Identity(prepared[i]).dump());
+    // Whose results it starts from is decided once, when its database is made: kept while the
+    // database is there (a reordered list does not change what was copied).
+    const bool made = fs::exists(parent_dir / r.database) && r.identity == identity;
+    r.identity = identity;
+    if (!made) {
+      r.results_from.reset();
+      for (size_t j = 0; j < i; ++j)
+        if (rows[j].identity == r.identity) {
+          r.results_from = rows[j].name;
+          break;
+        }
+    }
     rows.push_back(std::move(r));
   }
   if (Status s = vs.SetConfig(base.path, base.config_text); !s) RunFailed(s.error());
   if (Status s = vs.ReplaceVariants(rows); !s) RunFailed(s.error());
+  // This run computes the robustness anew; until it has, there is none (an earlier run's would
+  // be of other variants, or of other results).
+  if (Status s = vs.ReplaceRobustness({}); !s) RunFailed(s.error());
   auto db_of = [&](const store::VariantRow& r) { return (parent_dir / r.database).string(); };
   auto store_row = [&](const store::VariantRow& r) {
     if (Status s = vs.UpdateVariant(r); !s) RunFailed(s.error());
@@ -172,7 +204,17 @@ int RunVariants(const config::CampaignSpec& base, const std::string& parent_db,
   // first round's also as its first), and its copies; the run's exit code.
   auto run_variant = [&](store::VariantRow& r, const config::CampaignSpec& spec, bool first) {
     const std::string db = db_of(r);
-    const int code = run(spec, db);
+    // "running" until it ends: a run killed outright leaves it so (the same command resumes it).
+    r.state = "running";
+    store_row(r);
+    int code = kRunFailed;
+    try {
+      code = run(spec, db);
+    } catch (const CommandError&) {
+      r.state = "failed";
+      store_row(r);
+      throw;
+    }
     r.state = StateOf(code);
     if (fs::exists(db)) SetCounts(r, db);
     if (code == kOk) SetDecision(r, ReadDecision(db), first);
@@ -190,7 +232,8 @@ int RunVariants(const config::CampaignSpec& base, const std::string& parent_db,
       const store::VariantRow& from = *std::find_if(
           rows.begin(), rows.end(), [&](auto& o) { return o.name == *r.results_from; });
       if (fs::exists(db_of(from))) {
-        if (Status c = store::CopyCampaignDatabase(db_of(from), db); !c) RunFailed(c.error());
+        if (Status c = store::CopyCampaignDatabase(db_of(from), db, base.variants[i].spec.name); !c)
+          RunFailed(c.error());
         LogLine("variants",
                 "variant '" + r.name + "' starts from the results of '" + from.name +
                     "' (the same model, integrator and records: only its stages differ)");

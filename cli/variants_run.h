@@ -19,7 +19,10 @@ using RunCampaign = std::function<int(const config::CampaignSpec& spec, const st
 // Runs the variants of `base` (base.variants non-empty) with `run`; `parent_db` is the variants
 // database. A variant that stops (interrupted, failed, bad input) stops the campaign with its
 // exit code: the next `vida run` resumes from there. Returns kOk when every variant is complete.
+// A variant whose database holds results of other inputs is refused before anything is
+// written, unless `new_campaign` (then its run keeps the old database under a new name).
 int RunVariants(const config::CampaignSpec& base, const std::string& parent_db,
-                const config::CampaignOverrides& overrides, const RunCampaign& run);
+                const config::CampaignOverrides& overrides, bool new_campaign,
+                const RunCampaign& run);
 
 }  // namespace vida::cli

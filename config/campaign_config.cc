@@ -1131,6 +1131,17 @@ Expected<CampaignSpec> ParseCampaign(const std::string& text, const std::string&
                                      const CampaignOverrides& ov) {
   try {
     YAML::Node root = LoadYamlText(text, path);
+    // Two `variants:` keys: the first would be taken out and the second refused as unknown.
+    if (root.IsMap()) {
+      std::vector<int> lines;
+      for (const auto& kv : root)
+        if (kv.first.IsScalar() && kv.first.Scalar() == "variants")
+          lines.push_back(kv.first.Mark().line + 1);
+      if (lines.size() > 1)
+        throw ConfigError(path + ":" + std::to_string(lines[1]) +
+                          ": variants: duplicate key (given at lines " + std::to_string(lines[0]) +
+                          " and " + std::to_string(lines[1]) + ")");
+    }
     const bool variants = root.IsMap() && root["variants"].IsDefined();
     YAML::Node list;
     if (variants) {

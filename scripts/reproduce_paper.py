@@ -1329,6 +1329,25 @@ def variants_rows(page, scratch):
                  f"{mm(*d)} " + (f"+{worst[d] * 100:.1f} %" if worst[d] is not None else "no worst case")
                  for d in cands) + ". The regret is relative: counts and damping fits score on scales "
                  "that do not compare")
+    # The paper's three designs (configs/paper-variants.yaml runs them under every variant).
+    near = lambda a, b: abs(a[0] - b[0]) < 1e-9 and abs(a[1] - b[1]) < 1e-9
+    paper = []
+    for k, d in enumerate(PAPER_DESIGNS):
+        mine = [r for r in rob if near((r[0], r[1]), d)]
+        if not mine:
+            paper.append(f"#{k + 1} {mm(*d)}: not run under every variant")
+            continue
+        firsts = sum(1 for r in mine if r[4] == 1)
+        w = mine[0][8]
+        paper.append(f"#{k + 1} {mm(*d)}: worst-case regret " + (f"+{w * 100:.1f} %" if w is not None else "unknown") +
+                     f", first under {firsts} of {len(variants)} variants")
+    best_paper = [r for r in rob if r[9] and any(near((r[0], r[1]), d) for d in PAPER_DESIGNS[:1])]
+    page.row("V6", "the paper's three designs under every variant", "#1 chosen (V1 < V2 < V3)",
+             "see the nodal_velocity column", "; ".join(paper),
+             "matches" if best_paper else "not reproducible",
+             "the paper's #1 is the robust choice" if best_paper else
+             "the paper's #1 is not the design that costs least at worst under the variants that "
+             "compare; its regret there is the cost of the paper's choice if that variant is right")
     left = [v[0] for v in variants if v[0] not in comparing]
     page.row("V5", "variants that cannot compare the candidates", "—", "see the nodal_velocity column",
              ", ".join(left) if left else "none", "no paper value",

@@ -39,12 +39,14 @@ std::vector<store::RobustnessRow> DecisionRobustness(const std::vector<VariantDe
   for (const auto& [d, by] : chosen_by) candidates[d] = true;
   for (const VariantDecision& v : variants)
     if (auto lead = Leader(v)) candidates[*lead] = true;
-  // And every design that every variant ran (a variants campaign runs each variant's choice and
-  // leader under all the others): the minimax over more designs can only find a smaller worst case.
-  std::map<Design, size_t> ran;
+  // And every design that every variant scores (a variants campaign runs each variant's choice
+  // and leader under all the others): it may cost less at worst than any choice, and it takes
+  // no variant out of the comparison.
+  std::map<Design, size_t> scored;
   for (const VariantDecision& v : variants)
-    for (const store::DesignChoiceRow& d : v.designs) ++ran[{d.gap_m, d.cor}];
-  for (const auto& [d, count] : ran)
+    for (const store::DesignChoiceRow& d : v.designs)
+      if (Score(d, v.min_coverage)) ++scored[{d.gap_m, d.cor}];
+  for (const auto& [d, count] : scored)
     if (count == variants.size()) candidates[d] = true;
   if (candidates.empty())
     for (const VariantDecision& v : variants)

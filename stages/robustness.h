@@ -32,8 +32,8 @@ struct VariantDecision {
 
 // The candidates are the designs some variant chooses or ranks first (its leader: the least
 // score, chosen or not: a variant whose records do not separate its designs chooses none, and
-// still ranks them), and every design that every variant ran; when there are none, every design
-// that some variant scores. One row per
+// still ranks them), and every design that every variant scores; when there are none, every
+// design that some variant scores. One row per
 // candidate and variant, in the order of the candidates (by gap, then COR) and of `variants`. The
 // best a variant allows, and a candidate's rank, are over every design it scores (its own picks and
 // the candidates). Designs are matched by (gap, COR).

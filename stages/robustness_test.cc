@@ -114,8 +114,9 @@ TEST(DecisionRobustness, AVariantsLeaderIsACandidateThoughItChoseNone) {
   EXPECT_TRUE(Leader(v[1]) == std::pair(0.08, 0.5));
 }
 
-// A design every variant ran is a candidate though none chose it or ranks it first: it may be
-// the one that costs least at worst.
+// A design every variant scores is a candidate though none chose it or ranks it first: it may be
+// the one that costs least at worst. One that a variant ran but cannot score is not: it would
+// take that variant out of the comparison.
 TEST(DecisionRobustness, ADesignEveryVariantRanIsACandidate) {
   const std::vector<VariantDecision> v = {
       {"A",
@@ -130,6 +131,16 @@ TEST(DecisionRobustness, ADesignEveryVariantRanIsACandidate) {
   EXPECT_FALSE(Row(rows, 0.06, "A").chosen_by);
   EXPECT_TRUE(Row(rows, 0.06, "A").robust);  // +5 % at worst, against +100 % for either choice
   EXPECT_DOUBLE_EQ(*Row(rows, 0.06, "B").worst_regret, 0.05);
+  std::vector<VariantDecision> w = v;
+  w[0].designs.push_back(Design(0.07, 0.5, 90, false));
+  w[0].designs.push_back(Design(0.05, 0.5, 300, false));
+  w[1].designs.push_back(Design(0.07, 0.5, 200, false));
+  w[1].designs.push_back(Design(0.05, 0.5, std::nullopt, false));
+  const auto more = DecisionRobustness(w);
+  EXPECT_EQ(more.size(), 8u);  // + 0.07, A's leader now; not 0.05, which B cannot score
+  EXPECT_DOUBLE_EQ(*Row(more, 0.07, "B").worst_regret, 1.0);
+  EXPECT_TRUE(Row(more, 0.06, "A").compares);
+  EXPECT_TRUE(Row(more, 0.06, "A").robust);
 }
 
 // A variant that ranks by risk scores the annual rate, not the volume.

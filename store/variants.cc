@@ -126,7 +126,8 @@ std::string VariantsFolder(const std::string& parent_db) {
   return p.string();
 }
 
-Status CopyCampaignDatabase(const std::string& from, const std::string& to) {
+Status CopyCampaignDatabase(const std::string& from, const std::string& to,
+                            const std::string& name) {
   std::error_code ec;
   if (std::filesystem::exists(to, ec)) return Error{to + ": exists: not copied over"};
   const std::string tmp = to + ".copying";
@@ -142,6 +143,18 @@ Status CopyCampaignDatabase(const std::string& from, const std::string& to) {
       error = from + ": copying to " + to + ": " + sqlite3_errmsg(db);
   }
   sqlite3_close(db);
+  db = nullptr;
+  if (error.empty()) {
+    if (sqlite3_open_v2(tmp.c_str(), &db, SQLITE_OPEN_READWRITE, nullptr) == SQLITE_OK) {
+      Stmt s(db, "UPDATE campaign SET name = ?");
+      if (s.ok()) s.Text(1, name);
+      if (!s.ok() || s.Step() != SQLITE_DONE)
+        error = tmp + ": naming its campaign: " + sqlite3_errmsg(db);
+    } else {
+      error = tmp + ": opening the copy: " + (db ? sqlite3_errmsg(db) : "out of memory");
+    }
+    sqlite3_close(db);
+  }
   if (error.empty()) {
     std::filesystem::rename(tmp, to, ec);
     if (ec) error = tmp + ": cannot be renamed to " + to + ": " + ec.message();

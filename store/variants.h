@@ -35,7 +35,8 @@ struct VariantRow {
   // The variant whose database this one's started as a copy of (the same identity): its jobs
   // were not run twice.
   std::optional<std::string> results_from;
-  std::string state = "planned";  // planned | done | stopped | failed
+  // planned | running (or killed outright while running) | done | stopped | failed
+  std::string state = "planned";
   std::optional<long> jobs, done, failed;
   // Its decision (design_choice): what it ranks by, chosen | none and why, and the design.
   std::optional<std::string> choose_by, decision, reason;
@@ -72,7 +73,9 @@ std::string VariantsFolder(const std::string& parent_db);
 // A copy of the campaign database `from` at `to` (which must not exist): written to a temporary
 // name beside it, then renamed, so that `to` is either absent or whole. A variant whose results
 // are another's (the same identity) starts from such a copy, and only its stages run.
-Status CopyCampaignDatabase(const std::string& from, const std::string& to);
+// The copy's campaign is renamed `name` (the variant's, not the one it was copied from).
+Status CopyCampaignDatabase(const std::string& from, const std::string& to,
+                            const std::string& name);
 
 class VariantsStore {
  public:

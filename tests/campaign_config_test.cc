@@ -261,6 +261,8 @@ TEST(Variants, FaultsNameTheVariantTheKeyAndTheLine) {
   EXPECT_NE(error("  - {model: {}}\n").find("variants[0].name: is required"), std::string::npos)
       << error("  - {model: {}}\n");
   EXPECT_NE(error("  []\n").find("variants: must be a list"), std::string::npos) << error("  []\n");
+  e = error("  - {name: a}\nvariants:\n  - {name: b}\n");
+  EXPECT_NE(e.find(": variants: duplicate key (given at lines "), std::string::npos) << e;
   // A value out of range in a variant: the engine's check, in the variant.
   e = error("  - {name: a, model: {bumper: {count_dt: 5}}}\n");
   EXPECT_NE(e.find("variants[0] (a): model.bumper.count_dt: must be in [1e-7, 1] s"),

@@ -80,6 +80,8 @@ class Variants(Campaign):
         if stage is not None:
             df = df[df["stage"] == stage]
         if variant is not None:
+            if variant not in self.info["variants"]:
+                raise KeyError(f"{self.path}: no variant {variant!r} (variants: {self.info['variants']})")
             df = df[df["variant"] == variant]
         return df.reset_index(drop=True)
 
