@@ -93,6 +93,13 @@ double LinearPeak::Max(const Vec& q, unsigned held, const std::vector<double>& x
   if (of_q.rows() == 0) return floor;
   double bound = 0;
   for (Index i = 0; i < q.size(); ++i) bound += bound_coef(i) * std::abs(q(i));
+  return MaxWithBound(q, bound, held, x, floor);
+}
+
+double LinearPeak::MaxWithBound(const Vec& q, double modal_bound, unsigned held,
+                                const std::vector<double>& x, double floor) const {
+  if (of_q.rows() == 0) return floor;
+  double bound = modal_bound;
   for (size_t b = 0; b < of_x.size(); ++b)
     if (held & (1u << b)) bound += of_x_max[b] * std::abs(x[b]);
   if (bound <= floor) return floor;

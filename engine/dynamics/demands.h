@@ -93,6 +93,10 @@ struct LinearPeak {
   // max_r |y_r|, or `floor` when the bound shows that it is not above it. `held` has bit b for
   // each held bumper, at displacement x[b].
   double Max(const Vec& q, unsigned held, const std::vector<double>& x, double floor) const;
+  // Max() with the modal part of its bound, sum_i bound_coef_i |q_i|, given (the steady step
+  // sums it with the step: modal_step.h).
+  double MaxWithBound(const Vec& q, double modal_bound, unsigned held, const std::vector<double>& x,
+                      double floor) const;
 };
 
 }  // namespace vida::dynamics

@@ -192,13 +192,10 @@ double EventLocator::FindFirst(const Probe& pr, double a, double b) {
 }
 
 double EventLocator::EndDisplacement(const FreeNode& node, double len) {
-  if (!arrays_) return Eval<1>({node.b, 1.0, 0, 0, node.gap}, len).f + node.gap;
+  if (!end_q_) return Eval<1>({node.b, 1.0, 0, 0, node.gap}, len).f + node.gap;
   const ProbeWeights& w = set_->probe[node.b];
-  const StepArrays& a = *arrays_;
-  const SegmentArrays& s = seg_;
   double g = 0;
-  for (const int i : w.modes)
-    g += w.w_q(i) * (a.t11[i] * s.u0[i] + a.t12[i] * s.v0[i] + s.c0[i] + s.c1[i] * len);
+  for (const int i : w.modes) g += w.w_q(i) * end_q_[i];
   return g;
 }
 
@@ -209,8 +206,12 @@ Event EventLocator::FirstImpact(const FreeNode& node, double len, const Vec& q, 
   Event ev{kNoEvent, b, 0};
   // B bounds |g''| over the segment; g0, v0: the node's displacement and velocity now.
   double b2 = 0;
-  for (const int i : w.modes)
-    b2 += std::abs(w.w_q(i)) * s.osc[i].SecondDerivativeBound(seg_.u0[i], seg_.v0[i]);
+  if (sdb_) {
+    for (const int i : w.modes) b2 += std::abs(w.w_q(i)) * sdb_[i];
+  } else {
+    for (const int i : w.modes)
+      b2 += std::abs(w.w_q(i)) * s.osc[i].SecondDerivativeBound(seg_.u0[i], seg_.v0[i]);
+  }
   const double g0 = w.w_q.dot(q);
   if (!node.fresh) {
     // Both sides at once: |g| <= max(|g(0)|, |g(len)|) + B len^2 / 8.

@@ -113,6 +113,7 @@ void ExactTrajectory::SetState(const Vec& q, const Vec& qd) {
   }
   r.q_ = q;
   r.qd_ = qd;
+  r.steady_end_ = nullptr;
   r.held_ = 0;
   r.fresh_ = 0;
 }

@@ -7,7 +7,8 @@ ExactRun::ExactRun(const ExactIntegrator& in, const SimulationOptions& o)
       o_(o),
       demands_(in.bumpers_, &res_),
       seg_(in.sets_[0].osc.size()),
-      locator_(in.sets_, seg_, in.bumpers_.size()) {
+      locator_(in.sets_, seg_, in.bumpers_.size()),
+      sdb_(in.sets_[0].osc.size(), 0.0) {
   const size_t nb = in_.bumpers_.dof.size();
   side_.assign(nb, 0);
   first_.resize(nb);
@@ -36,7 +37,7 @@ void ExactRun::Start(double h) {
 inline const StepArrays* ExactRun::StepFor(double tau) {
   if (tau != 0) return nullptr;
   StepArrays& a = step_[held_];
-  if (a.empty()) a.Fill(set().osc, h_);
+  if (a.empty()) a.Fill(set(), h_);
   return &a;
 }
 
@@ -51,6 +52,7 @@ template <ModalPath kPath>
 inline void ExactRun::StartSegment(double a0, double slope, double tau) {
   a0_ = a0;
   slope_ = slope;
+  steady_end_ = nullptr;
   const ModeSet& s = set();
   // p0 = -gamma a - lx, lx: the held nodes' displacements loading the moving modes (none in
   // the free span: the modal step writes p0 itself).
@@ -63,9 +65,20 @@ inline void ExactRun::StartSegment(double a0, double slope, double tau) {
       seg_.p0[i] = s.neg_gamma[i] * a0 - lx;
     }
   }
-  BeginSegment<kPath>(s, load, a0, slope, q_.data(), qd_.data(), seg_);
   seg_step_ = StepFor(tau);
-  locator_.BeginSegment(held_, seg_step_, h_, TablesFor());
+  if (!seg_step_) {
+    BeginSegment<kPath>(s, load, a0, slope, q_.data(), qd_.data(), seg_);
+    locator_.BeginSegment(held_, nullptr, h_, TablesFor(), nullptr, nullptr);
+    return;
+  }
+  // A whole step: its end state and energies now, kept in (q1_, qd1_) until no event is found.
+  if (q1_.size() != q_.size()) {
+    q1_.resize(q_.size());
+    qd1_.resize(q_.size());
+  }
+  step_sums_ = SteadyStep<kPath>(s, *seg_step_, load, h_, a0, slope, q_.data(), qd_.data(), seg_,
+                                 q1_.data(), qd1_.data(), sdb_.data());
+  locator_.BeginSegment(held_, seg_step_, h_, TablesFor(), q1_.data(), sdb_.data());
 }
 
 inline Event ExactRun::FirstEvent(double len) {
@@ -88,8 +101,11 @@ inline void ExactRun::AdvanceSegment(double len) {
     AdvanceTo(len);
     return;
   }
-  AdvanceRecordStep<kPath>(set(), *seg_step_, len, a0_, slope_, seg_, q_.data(), qd_.data(),
-                           res_.e_in, res_.e_dam);
+  q_.swap(q1_);
+  qd_.swap(qd1_);
+  res_.e_in += step_sums_.de_in;
+  res_.e_dam += step_sums_.de_dam;
+  steady_end_ = &step_sums_;
   if (tangent_) AdvanceTangents(len, seg_step_->tr.data());
 }
 

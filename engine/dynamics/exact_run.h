@@ -93,7 +93,7 @@ class ExactRun {
     TrackPeaks();
   }
   // The peak displacements, stress and support force at the current state (every step end
-  // and every event).
+  // and every event); the peak bounds from the steady step when it gave the state.
   void TrackPeaks() {
     for (size_t b = 0; b < bumpers(); ++b) {
       const double x = std::abs(Displacement(b));
@@ -102,6 +102,13 @@ class ExactRun {
       if (held(b)) x_held_[b] = xg(b);
     }
     const ModeSet& s = set();
+    if (steady_end_) {
+      demands_.Sample(s.stress.MaxWithBound(q_, steady_end_->stress_bound, held_, x_held_,
+                                            demands_.peak_stress()),
+                      s.support.MaxWithBound(q_, steady_end_->support_bound, held_, x_held_,
+                                             demands_.peak_force()));
+      return;
+    }
     demands_.Sample(s.stress.Max(q_, held_, x_held_, demands_.peak_stress()),
                     s.support.Max(q_, held_, x_held_, demands_.peak_force()));
   }
@@ -174,6 +181,11 @@ class ExactRun {
   double a_now_ = 0;                      // ground acceleration at the current instant
   double h_ = 0;                          // record step
   const StepArrays* seg_step_ = nullptr;  // T(h) of the current set, when the segment is h long
+  // When it is: the state at its end, the bounds of |q_h''| (SteadyStep) and its energy terms.
+  Vec q1_, qd1_;
+  ModeDoubles sdb_;
+  StepSums step_sums_;
+  const StepSums* steady_end_ = nullptr;  // &step_sums_ while q_ is that step's end state
   double t_ = 0, tau_ = 0;  // start of the current step, time into it (for the event log)
 };
 

@@ -1,26 +1,79 @@
 #include "engine/dynamics/modal_step.h"
 
+#include <cmath>
+
 namespace vida::dynamics {
 
 namespace ei = Eigen::internal;
 using Packet = ei::packet_traits<double>::type;
 constexpr size_t kLanes = static_cast<size_t>(ei::packet_traits<double>::size);
 
-void StepArrays::Fill(const std::vector<Oscillator>& osc, double h) {
+namespace {
+
+// int_0^h s T21(s) ds and int_0^h s T22(s) ds (= h T11(h) - J1(h) and h T12(h) - J2(h), by
+// parts). For rho h <= 1 (rho the spectral radius of the mode's system) from the Taylor series
+// of T12 (s'' = -2 sigma s' - w^2 s, as transition_table.h; T21 = -w^2 s, T22 = s'), whose
+// n-th coefficient is below rho^(n-1) / (n-1)!: 40 terms leave less than 1e-47 relative. The
+// closed forms' difference loses ~1 / (rho h)^2 of its digits there (1e-12 at rho h = 0.01);
+// above rho h = 1 it loses at most a few bits and is used.
+struct Moments {
+  double t21, t22;
+};
+Moments FirstMoments(const Oscillator& o, double h, const Transition& at_h) {
+  const double sigma = o.sigma(), w2 = o.omega() * o.omega(), kappa = o.kappa();
+  const double rho = kappa > 0 ? sigma + std::sqrt(kappa) : o.omega();
+  if (rho * h > 1.0) return {h * at_h.t11 - at_h.j1, h * at_h.t12 - at_h.j2};
+  constexpr int kTerms = 40;
+  double a[kTerms + 2] = {0.0, 1.0};
+  for (int n = 0; n + 2 <= kTerms + 1; ++n)
+    a[n + 2] = -(2.0 * sigma * (n + 1) * a[n + 1] + w2 * a[n]) / ((n + 1.0) * (n + 2.0));
+  // Summed from the smallest term up.
+  double m21 = 0, m22 = 0;
+  for (int n = kTerms - 1; n >= 0; --n) {
+    const double hn = std::pow(h, n + 2) / (n + 2);
+    m21 += -w2 * a[n] * hn;
+    m22 += (n + 1) * a[n + 1] * hn;
+  }
+  return {m21, m22};
+}
+
+}  // namespace
+
+void StepArrays::Fill(const ModeSet& set, double h) {
+  const size_t m = set.osc.size();
   tr.clear();
-  for (ModeDoubles* v : {&t11, &t12, &t21, &t22, &j1, &j2, &g11, &g12, &g22}) v->clear();
-  for (const Oscillator& o : osc) {
+  pairs.assign((m + kLanes - 1) / kLanes, Pair{});
+  for (size_t i = 0; i < m; ++i) {
+    const Oscillator& o = set.osc[i];
     const Transition x = o.AtWithIntegrals(h);
     tr.push_back(x);
-    t11.push_back(x.t11);
-    t12.push_back(x.t12);
-    t21.push_back(x.t21);
-    t22.push_back(x.t22);
-    j1.push_back(x.j1);
-    j2.push_back(x.j2);
-    g11.push_back(x.g11);
-    g12.push_back(x.g12);
-    g22.push_back(x.g22);
+    Pair& p = pairs[i / kLanes];
+    const size_t l = i % kLanes;
+    const double ng = set.neg_gamma[i], ts = set.two_sigma[i];
+    p.ng[l] = ng;
+    p.iw2[l] = set.inv_w2[i];
+    p.ts[l] = ts;
+    p.t11[l] = x.t11;
+    p.t12[l] = x.t12;
+    p.t21[l] = x.t21;
+    p.t22[l] = x.t22;
+    const Moments mom = FirstMoments(o, h, x);
+    p.in_u[l] = ng * mom.t21;
+    p.in_v[l] = ng * mom.t22;
+    p.in_c[l] = ng * (0.5 * h * h);
+    p.dam_uu[l] = ts * x.g11;
+    p.dam_uv[l] = 2.0 * ts * x.g12;
+    p.dam_vv[l] = ts * x.g22;
+    p.dam_c1[l] = 2.0 * ts;
+    p.dam_c2[l] = ts * h;
+    const Oscillator::SecondDerivativeForm f = o.SecondDerivativeCoefficients();
+    p.bound_a1[l] = f.a1;
+    p.bound_b1[l] = f.b1;
+    p.bound_a2[l] = f.a2;
+    p.bound_b2[l] = f.b2;
+    const Index r = static_cast<Index>(i);
+    p.peak_stress[l] = r < set.stress.bound_coef.size() ? set.stress.bound_coef(r) : 0.0;
+    p.peak_support[l] = r < set.support.bound_coef.size() ? set.support.bound_coef(r) : 0.0;
   }
 }
 
@@ -76,99 +129,117 @@ void BeginSegment(const ModeSet& s, bool p0_given, double a0, double slope, cons
   }
 }
 
-namespace {
-
-// AdvanceRecordStep's packet pass over the first modes (a multiple of kLanes); returns how many.
-size_t AdvancePackets(const ModeSet& s, const StepArrays& a, double t, double a0, double slope,
-                      const SegmentArrays& seg, double* qp, double* qdp, double& e_in_sum,
-                      double& e_dam_sum) {
-  const size_t m = s.osc.size();
-  const double* __restrict ng = s.neg_gamma.data();
-  const double* __restrict ts = s.two_sigma.data();
-  const double* __restrict u0 = seg.u0.data();
-  const double* __restrict v0 = seg.v0.data();
-  const double* __restrict c0 = seg.c0.data();
-  const double* __restrict c1 = seg.c1.data();
-  double* __restrict q = qp;
-  double* __restrict qd = qdp;
-  const double *t11 = a.t11.data(), *t12 = a.t12.data(), *t21 = a.t21.data(), *t22 = a.t22.data(),
-               *j1 = a.j1.data(), *j2 = a.j2.data(), *g11 = a.g11.data(), *g12 = a.g12.data(),
-               *g22 = a.g22.data();
-  // AdvanceMode's expressions on kLanes modes at a time, every array read once; the energy
-  // terms added lane by lane, in mode order.
-  const Packet pt = ei::pset1<Packet>(t), pa0 = ei::pset1<Packet>(a0),
-               psl = ei::pset1<Packet>(slope), half = ei::pset1<Packet>(0.5),
-               two = ei::pset1<Packet>(2.0);
-  double e_in = e_in_sum, e_dam = e_dam_sum;
-  double de_in[kLanes], de_dam[kLanes];
-  size_t i = 0;
-  for (; i + kLanes <= m; i += kLanes) {
-    const Packet U = ei::ploadu<Packet>(u0 + i), V = ei::ploadu<Packet>(v0 + i),
-                 C0 = ei::ploadu<Packet>(c0 + i), C1 = ei::ploadu<Packet>(c1 + i);
-    const Packet qh = ei::padd(ei::pmul(ei::ploadu<Packet>(t11 + i), U),
-                               ei::pmul(ei::ploadu<Packet>(t12 + i), V));
-    const Packet q1 = ei::padd(ei::padd(qh, C0), ei::pmul(C1, pt));
-    const Packet int_q = ei::padd(ei::padd(ei::padd(ei::pmul(ei::ploadu<Packet>(j1 + i), U),
-                                                    ei::pmul(ei::ploadu<Packet>(j2 + i), V)),
-                                           ei::pmul(C0, pt)),
-                                  ei::pmul(ei::pmul(ei::pmul(half, C1), pt), pt));
-    const Packet dq = ei::psub(q1, ei::ploadu<Packet>(q + i));
-    ei::pstoreu(de_in, ei::pmul(ei::ploadu<Packet>(ng + i),
-                                ei::padd(ei::pmul(pa0, dq),
-                                         ei::pmul(psl, ei::psub(ei::pmul(pt, q1), int_q)))));
-    const Packet g = ei::padd(
-        ei::padd(
-            ei::padd(ei::padd(ei::pmul(ei::pmul(ei::ploadu<Packet>(g11 + i), U), U),
-                              ei::pmul(ei::pmul(ei::pmul(two, ei::ploadu<Packet>(g12 + i)), U), V)),
-                     ei::pmul(ei::pmul(ei::ploadu<Packet>(g22 + i), V), V)),
-            ei::pmul(ei::pmul(two, C1), ei::psub(qh, U))),
-        ei::pmul(ei::pmul(C1, C1), pt));
-    ei::pstoreu(de_dam, ei::pmul(ei::ploadu<Packet>(ts + i), g));
-    ei::pstoreu(qd + i, ei::padd(ei::padd(ei::pmul(ei::ploadu<Packet>(t21 + i), U),
-                                          ei::pmul(ei::ploadu<Packet>(t22 + i), V)),
-                                 C1));
-    ei::pstoreu(q + i, q1);
-    for (size_t l = 0; l < kLanes; ++l) {
-      e_in += de_in[l];
-      e_dam += de_dam[l];
-    }
-  }
-  e_in_sum = e_in;
-  e_dam_sum = e_dam;
-  return i;
-}
-
-}  // namespace
-
 template <ModalPath kPath>
-void AdvanceRecordStep(const ModeSet& s, const StepArrays& a, double t, double a0, double slope,
-                       const SegmentArrays& seg, double* q, double* qd, double& e_in,
-                       double& e_dam) {
+StepSums SteadyStep(const ModeSet& s, const StepArrays& a, bool p0_given, double h, double a0,
+                    double slope, const double* qp, const double* qdp, SegmentArrays& seg,
+                    double* q1p, double* qd1p, double* sdbp) {
   const size_t m = s.osc.size();
+  const StepArrays::Pair* __restrict k = a.pairs.data();
+  const double* __restrict q = qp;
+  const double* __restrict qd = qdp;
+  double* __restrict p0 = seg.p0.data();
+  double* __restrict p1 = seg.p1.data();
+  double* __restrict c0 = seg.c0.data();
+  double* __restrict c1 = seg.c1.data();
+  double* __restrict u0 = seg.u0.data();
+  double* __restrict v0 = seg.v0.data();
+  double* __restrict q1 = q1p;
+  double* __restrict qd1 = qd1p;
+  double* __restrict sdb = sdbp;
+  // Per lane: the sums of ng (q1 - q), of the slope's term and of de_dam.
+  alignas(16) double sum_dq[kLanes] = {}, sum_sl[kLanes] = {}, sum_dam[kLanes] = {},
+                     sum_stress[kLanes] = {}, sum_support[kLanes] = {};
   size_t i = 0;
-  if constexpr (kPath == ModalPath::kPackets)
-    i = AdvancePackets(s, a, t, a0, slope, seg, q, qd, e_in, e_dam);
-  double in = e_in, dam = e_dam;
-  for (; i < m; ++i) {  // the scalar path, and the modes left by the packets
-    double de_in, de_dam;
-    AdvanceMode(a.At(i), seg.u0[i], seg.v0[i], seg.c0[i], seg.c1[i], t, a0, slope, s.neg_gamma[i],
-                s.two_sigma[i], q[i], qd[i], de_in, de_dam);
-    in += de_in;
-    dam += de_dam;
+  if constexpr (kPath == ModalPath::kPackets) {
+    // The scalar loop below on kLanes modes at a time: the same operations per mode.
+    const Packet pa0 = ei::pset1<Packet>(a0), psl = ei::pset1<Packet>(slope),
+                 ph = ei::pset1<Packet>(h);
+    Packet DQ = ei::pzero(pa0), SL = DQ, DAM = DQ, STRESS = DQ, SUPPORT = DQ;
+    for (; i + kLanes <= m; i += kLanes) {
+      const StepArrays::Pair& c = k[i / kLanes];
+      const auto ld = [](const double* x) { return ei::pload<Packet>(x); };
+      const Packet NG = ld(c.ng), IW2 = ld(c.iw2);
+      Packet P0;
+      if (p0_given) {
+        P0 = ld(p0 + i);
+      } else {
+        P0 = ei::pmul(NG, pa0);
+        ei::pstore(p0 + i, P0);
+      }
+      const Packet P1 = ei::pmul(NG, psl);
+      const Packet C1 = ei::pmul(P1, IW2);
+      const Packet C0 = ei::pmul(ei::psub(P0, ei::pmul(ld(c.ts), C1)), IW2);
+      const Packet Q = ld(q + i);
+      const Packet U = ei::psub(Q, C0), V = ei::psub(ld(qd + i), C1);
+      ei::pstore(p1 + i, P1);
+      ei::pstore(c1 + i, C1);
+      ei::pstore(c0 + i, C0);
+      ei::pstore(u0 + i, U);
+      ei::pstore(v0 + i, V);
+      const Packet QH = ei::padd(ei::pmul(ld(c.t11), U), ei::pmul(ld(c.t12), V));
+      const Packet Q1 = ei::padd(ei::padd(QH, C0), ei::pmul(C1, ph));
+      ei::pstore(q1 + i, Q1);
+      const Packet ABS_Q1 = ei::pabs(Q1);
+      STRESS = ei::padd(STRESS, ei::pmul(ld(c.peak_stress), ABS_Q1));
+      SUPPORT = ei::padd(SUPPORT, ei::pmul(ld(c.peak_support), ABS_Q1));
+      ei::pstore(qd1 + i, ei::padd(ei::padd(ei::pmul(ld(c.t21), U), ei::pmul(ld(c.t22), V)), C1));
+      DQ = ei::padd(DQ, ei::pmul(NG, ei::psub(Q1, Q)));
+      SL = ei::padd(SL, ei::padd(ei::padd(ei::pmul(ld(c.in_u), U), ei::pmul(ld(c.in_v), V)),
+                                 ei::pmul(ld(c.in_c), C1)));
+      const Packet QUAD =
+          ei::padd(ei::pmul(U, ei::padd(ei::pmul(ld(c.dam_uu), U), ei::pmul(ld(c.dam_uv), V))),
+                   ei::pmul(ei::pmul(ld(c.dam_vv), V), V));
+      const Packet LIN = ei::pmul(
+          C1, ei::padd(ei::pmul(ld(c.dam_c1), ei::psub(QH, U)), ei::pmul(ld(c.dam_c2), C1)));
+      DAM = ei::padd(DAM, ei::padd(QUAD, LIN));
+      ei::pstore(
+          sdb + i,
+          ei::padd(ei::pabs(ei::padd(ei::pmul(ld(c.bound_a1), U), ei::pmul(ld(c.bound_b1), V))),
+                   ei::pabs(ei::padd(ei::pmul(ld(c.bound_a2), U), ei::pmul(ld(c.bound_b2), V)))));
+    }
+    ei::pstore(sum_dq, DQ);
+    ei::pstore(sum_sl, SL);
+    ei::pstore(sum_dam, DAM);
+    ei::pstore(sum_stress, STRESS);
+    ei::pstore(sum_support, SUPPORT);
   }
-  e_in = in;
-  e_dam = dam;
+  for (; i < m; ++i) {  // the scalar path, and the odd mode left by the packets
+    const StepArrays::Pair& c = k[i / kLanes];
+    const size_t l = i % kLanes;
+    if (!p0_given) p0[i] = c.ng[l] * a0;
+    p1[i] = c.ng[l] * slope;
+    c1[i] = p1[i] * c.iw2[l];
+    c0[i] = (p0[i] - c.ts[l] * c1[i]) * c.iw2[l];
+    const double u = q[i] - c0[i], v = qd[i] - c1[i], cc = c1[i];
+    u0[i] = u;
+    v0[i] = v;
+    const double qh = c.t11[l] * u + c.t12[l] * v;
+    q1[i] = (qh + c0[i]) + cc * h;
+    qd1[i] = (c.t21[l] * u + c.t22[l] * v) + cc;
+    sum_stress[l] += c.peak_stress[l] * std::abs(q1[i]);
+    sum_support[l] += c.peak_support[l] * std::abs(q1[i]);
+    sum_dq[l] += c.ng[l] * (q1[i] - q[i]);
+    sum_sl[l] += (c.in_u[l] * u + c.in_v[l] * v) + c.in_c[l] * cc;
+    const double quad = u * (c.dam_uu[l] * u + c.dam_uv[l] * v) + (c.dam_vv[l] * v) * v;
+    const double lin = cc * (c.dam_c1[l] * (qh - u) + c.dam_c2[l] * cc);
+    sum_dam[l] += quad + lin;
+    sdb[i] = std::abs(c.bound_a1[l] * u + c.bound_b1[l] * v) +
+             std::abs(c.bound_a2[l] * u + c.bound_b2[l] * v);
+  }
+  static_assert(kLanes == 2);
+  return {a0 * (sum_dq[0] + sum_dq[1]) + slope * (sum_sl[0] + sum_sl[1]), sum_dam[0] + sum_dam[1],
+          sum_stress[0] + sum_stress[1], sum_support[0] + sum_support[1]};
 }
 
 template void BeginSegment<ModalPath::kPackets>(const ModeSet&, bool, double, double, const double*,
                                                 const double*, SegmentArrays&);
 template void BeginSegment<ModalPath::kScalar>(const ModeSet&, bool, double, double, const double*,
                                                const double*, SegmentArrays&);
-template void AdvanceRecordStep<ModalPath::kPackets>(const ModeSet&, const StepArrays&, double,
-                                                     double, double, const SegmentArrays&, double*,
-                                                     double*, double&, double&);
-template void AdvanceRecordStep<ModalPath::kScalar>(const ModeSet&, const StepArrays&, double,
-                                                    double, double, const SegmentArrays&, double*,
-                                                    double*, double&, double&);
+template StepSums SteadyStep<ModalPath::kPackets>(const ModeSet&, const StepArrays&, bool, double,
+                                                  double, double, const double*, const double*,
+                                                  SegmentArrays&, double*, double*, double*);
+template StepSums SteadyStep<ModalPath::kScalar>(const ModeSet&, const StepArrays&, bool, double,
+                                                 double, double, const double*, const double*,
+                                                 SegmentArrays&, double*, double*, double*);
 
 }  // namespace vida::dynamics

@@ -6,7 +6,9 @@
 // initial values (u0, v0) and the forcing p0 + p1 t of each mode, MakeSegment's expressions)
 // and advanced to a time t (AdvanceMode: the state at t and the energy terms, from T(t) and
 // its integrals). Most segments are a whole record step, for which T(h) is known per set
-// (StepArrays); those two per-step passes have two paths, chosen at compile time:
+// (StepArrays) and both happen in one pass (SteadyStep), which also gives what event location
+// reads of the step (the end state, the bounds of |q_h''|). BeginSegment and SteadyStep have
+// two paths, chosen at compile time:
 //   ModalPath::kPackets  every mode pair in one SSE2 packet (Eigen::internal), the production
 //                        path (GCC does not vectorise the plain loops: docs/performance.md);
 //   ModalPath::kScalar   the plain per-mode loop, the reference the packets are tested
@@ -28,20 +30,32 @@ namespace vida::dynamics {
 enum class ModalPath { kPackets, kScalar };
 
 // The transitions T(h) of every mode of one set over the record step h, with their
-// integrals: as Transitions and as one array per field.
+// integrals, and the coefficients of the steady step (SteadyStep).
 struct StepArrays {
   std::vector<Transition> tr;
-  ModeDoubles t11, t12, t21, t22, j1, j2, g11, g12, g22;
+  // SteadyStep's coefficients of modes 2k and 2k + 1 (one SSE2 packet per field; the second
+  // lane 0 after an odd last mode), all in one block so that the pass reads them from one
+  // pointer. The energy terms of AdvanceMode at t = h are linear and quadratic forms of the
+  // segment's (u0, v0, c1), per mode (ng = -gamma, ts = 2 sigma):
+  //   de_in  = a0 ng (q1 - q) + slope (in_u u0 + in_v v0 + in_c c1),
+  //            in_u = ng int_0^h s T21, in_v = ng int_0^h s T22, in_c = ng h^2 / 2
+  //            (h q1 - int_0^h q = int_0^h s qd(s) ds, by parts);
+  //   de_dam = u0 (dam_uu u0 + dam_uv v0) + dam_vv v0^2 + c1 (dam_c1 (qh - u0) + dam_c2 c1),
+  //            dam_uu = ts g11, dam_uv = 2 ts g12, dam_vv = ts g22, dam_c1 = 2 ts, dam_c2 = ts h.
+  // bound_*: Oscillator::SecondDerivativeCoefficients. peak_*: the set's LinearPeak::bound_coef
+  // of the stress and the support force.
+  struct alignas(16) Pair {
+    double ng[2], iw2[2], ts[2], t11[2], t12[2], t21[2], t22[2];
+    double in_u[2], in_v[2], in_c[2];
+    double dam_uu[2], dam_uv[2], dam_vv[2], dam_c1[2], dam_c2[2];
+    double bound_a1[2], bound_b1[2], bound_a2[2], bound_b2[2];
+    double peak_stress[2], peak_support[2];
+  };
+  std::vector<Pair, Eigen::aligned_allocator<Pair>> pairs;
   bool empty() const { return tr.empty(); }
   void Clear() { tr.clear(); }
-  // T(h) and its integrals for each oscillator (Oscillator::AtWithIntegrals).
-  void Fill(const std::vector<Oscillator>& osc, double h);
-  Transition At(size_t i) const {
-    Transition r;
-    r.t11 = t11[i], r.t12 = t12[i], r.t21 = t21[i], r.t22 = t22[i];
-    r.j1 = j1[i], r.j2 = j2[i], r.g11 = g11[i], r.g12 = g12[i], r.g22 = g22[i];
-    return r;
-  }
+  // T(h) and its integrals for each mode of `set` (Oscillator::AtWithIntegrals).
+  void Fill(const ModeSet& set, double h);
 };
 
 // The current segment, per mode (ModalSegment as arrays): particular solution c0 + c1 t,
@@ -79,12 +93,23 @@ inline void AdvanceMode(const Transition& tr, double u0, double v0, double c0, d
   qd = vh + c1;
 }
 
-// AdvanceMode for every mode of `set` over the whole record step, t = h, with T(h) from
-// `step` (the set's StepArrays); the energy terms are added to e_in and e_dam (J) mode by
-// mode in ascending order.
+// What a steady step sums over the modes: its energy terms (J) and, at its end state q1, the
+// modal parts of the peak bounds (LinearPeak::MaxWithBound) of the stress and the support force.
+struct StepSums {
+  double de_in = 0, de_dam = 0;
+  double stress_bound = 0, support_bound = 0;
+};
+
+// A whole record step of every mode of `set` in one pass (the steady step): BeginSegment's
+// segment into `seg` (p0 as BeginSegment), the state at t = h into (q1, qd1), per mode the
+// bound of |q_h''| over the step (Oscillator::SecondDerivativeBound) into `sdb`, and the energy
+// terms of AdvanceMode at t = h and the peak bounds at q1 summed over the modes (lane by lane:
+// mode i into sum i mod 2, then the two sums). The same quantities as BeginSegment and AdvanceMode,
+// by other but equally accurate expressions (StepArrays), so equal to rounding, not bit for bit.
+// `step`: the set's StepArrays for h. q1, qd1 and sdb hold at least the set's mode count.
 template <ModalPath kPath = ModalPath::kPackets>
-void AdvanceRecordStep(const ModeSet& set, const StepArrays& step, double t, double a0,
-                       double slope, const SegmentArrays& seg, double* q, double* qd, double& e_in,
-                       double& e_dam);
+StepSums SteadyStep(const ModeSet& set, const StepArrays& step, bool p0_given, double h, double a0,
+                    double slope, const double* q, const double* qd, SegmentArrays& seg, double* q1,
+                    double* qd1, double* sdb);
 
 }  // namespace vida::dynamics

@@ -6,9 +6,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <ostream>
 #include <random>
 #include <string>
@@ -63,16 +65,19 @@ TEST_P(ModalStepPaths, PacketsAndScalarLoopGiveTheSameBits) {
   const size_t m = set.osc.size();
   std::mt19937_64 rng(2023);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
+  double worst_in = 0, worst_dam = 0;
   for (const double h : {0.005, 0.01, 1e-3}) {
     StepArrays step;
-    step.Fill(set.osc, h);
+    step.Fill(set, h);
     for (int trial = 0; trial < 20; ++trial) {
       const State x = RandomState(m, rng);
       const double a0 = 5.0 * u(rng), slope = 200.0 * u(rng);
       const bool p0_given = trial % 2 == 1;  // a held load written by the caller
-      SegmentArrays pk(sets[0].osc.size()), sc(sets[0].osc.size());
+      const size_t n = sets[0].osc.size();
+      SegmentArrays pk(n), sc(n), st(n), ss(n);
       if (p0_given) {
-        for (size_t i = 0; i < m; ++i) pk.p0[i] = sc.p0[i] = set.neg_gamma[i] * a0 - 40.0 * u(rng);
+        for (size_t i = 0; i < m; ++i)
+          pk.p0[i] = sc.p0[i] = st.p0[i] = ss.p0[i] = set.neg_gamma[i] * a0 - 40.0 * u(rng);
       }
       BeginSegment<ModalPath::kPackets>(set, p0_given, a0, slope, x.q.data(), x.qd.data(), pk);
       BeginSegment<ModalPath::kScalar>(set, p0_given, a0, slope, x.q.data(), x.qd.data(), sc);
@@ -83,29 +88,61 @@ TEST_P(ModalStepPaths, PacketsAndScalarLoopGiveTheSameBits) {
       ExpectSameBits(pk.p0, sc.p0, "p0");
       ExpectSameBits(pk.p1, sc.p1, "p1");
 
+      // The steady step: the two paths the same bits, its segment BeginSegment's.
       State xp = x, xs = x, xm = x;
-      double in_p = 1.5, dam_p = 0.5, in_s = 1.5, dam_s = 0.5, in_m = 1.5, dam_m = 0.5;
-      AdvanceRecordStep<ModalPath::kPackets>(set, step, h, a0, slope, pk, xp.q.data(), xp.qd.data(),
-                                             in_p, dam_p);
-      AdvanceRecordStep<ModalPath::kScalar>(set, step, h, a0, slope, sc, xs.q.data(), xs.qd.data(),
-                                            in_s, dam_s);
-      // The advance to an event takes T(t) from the oscillator: at t = h, the same bits.
-      for (size_t i = 0; i < m; ++i) {
-        double de_in, de_dam;
-        AdvanceMode(set.osc[i].AtWithIntegrals(h), sc.u0[i], sc.v0[i], sc.c0[i], sc.c1[i], h, a0,
-                    slope, set.neg_gamma[i], set.two_sigma[i], xm.q[i], xm.qd[i], de_in, de_dam);
-        in_m += de_in;
-        dam_m += de_dam;
+      ModeDoubles sdb_p(m), sdb_s(m);
+      const StepSums ep =
+          SteadyStep<ModalPath::kPackets>(set, step, p0_given, h, a0, slope, x.q.data(),
+                                          x.qd.data(), st, xp.q.data(), xp.qd.data(), sdb_p.data());
+      const StepSums es =
+          SteadyStep<ModalPath::kScalar>(set, step, p0_given, h, a0, slope, x.q.data(), x.qd.data(),
+                                         ss, xs.q.data(), xs.qd.data(), sdb_s.data());
+      for (const SegmentArrays* g : {&st, &ss}) {
+        ExpectSameBits(g->c0, sc.c0, "steady c0");
+        ExpectSameBits(g->c1, sc.c1, "steady c1");
+        ExpectSameBits(g->u0, sc.u0, "steady u0");
+        ExpectSameBits(g->v0, sc.v0, "steady v0");
+        ExpectSameBits(g->p0, sc.p0, "steady p0");
+        ExpectSameBits(g->p1, sc.p1, "steady p1");
       }
       ExpectSameBits(xp.q, xs.q, "q");
       ExpectSameBits(xp.qd, xs.qd, "qd");
+      ExpectSameBits(sdb_p, sdb_s, "sdb");
+      EXPECT_EQ(Bits(ep.de_in), Bits(es.de_in));
+      EXPECT_EQ(Bits(ep.de_dam), Bits(es.de_dam));
+      // Against AdvanceMode with the oscillator's T(h), mode by mode: the same state bit for
+      // bit (the same expressions), the same bound of |q_h''|, and the energy terms (other
+      // expressions, summed in another order) equal to rounding on the scale of the operands
+      // of AdvanceMode's differences (q1 - q, h q1 - int q: it loses digits there, the steady
+      // step does not).
+      double in_m = 0, dam_m = 0, in_abs = 0, dam_abs = 0;
+      for (size_t i = 0; i < m; ++i) {
+        double de_in, de_dam;
+        const Transition tr = set.osc[i].AtWithIntegrals(h);
+        const double q0 = xm.q[i];
+        AdvanceMode(tr, sc.u0[i], sc.v0[i], sc.c0[i], sc.c1[i], h, a0, slope, set.neg_gamma[i],
+                    set.two_sigma[i], xm.q[i], xm.qd[i], de_in, de_dam);
+        const double int_q =
+            tr.j1 * sc.u0[i] + tr.j2 * sc.v0[i] + sc.c0[i] * h + 0.5 * sc.c1[i] * h * h;
+        in_m += de_in;
+        dam_m += de_dam;
+        in_abs += std::abs(set.neg_gamma[i]) *
+                  (std::abs(a0) * (std::abs(xm.q[i]) + std::abs(q0)) +
+                   std::abs(slope) * (h * std::abs(xm.q[i]) + std::abs(int_q)));
+        dam_abs += std::abs(de_dam);
+        EXPECT_EQ(Bits(sdb_p[i]), Bits(set.osc[i].SecondDerivativeBound(sc.u0[i], sc.v0[i])));
+      }
       ExpectSameBits(xp.q, xm.q, "q (AdvanceMode)");
-      EXPECT_EQ(Bits(in_p), Bits(in_s));
-      EXPECT_EQ(Bits(dam_p), Bits(dam_s));
-      EXPECT_EQ(Bits(in_p), Bits(in_m));
-      EXPECT_EQ(Bits(dam_p), Bits(dam_m));
+      ExpectSameBits(xp.qd, xm.qd, "qd (AdvanceMode)");
+      worst_in = std::max(worst_in, std::abs(ep.de_in - in_m) / in_abs);
+      worst_dam = std::max(worst_dam, std::abs(ep.de_dam - dam_m) / dam_abs);
     }
   }
+  std::printf("steady step against AdvanceMode: de_in %.2g, de_dam %.2g of the terms' sum\n",
+              worst_in, worst_dam);
+  // Measured: de_in 3.4e-14 (one held), de_dam 4.2e-16.
+  EXPECT_LT(worst_in, 1e-13);
+  EXPECT_LT(worst_dam, 1e-14);
 }
 
 // 18 modes (free span: pairs only) and 17 (one node held: the odd mode after the packets).
@@ -125,12 +162,13 @@ TEST(ModalStep, AdvanceMatchesTheUndampedClosedForm) {
   set.two_sigma = {0.0};
   set.w2 = {w * w};
   StepArrays step;
-  step.Fill(set.osc, t);
+  step.Fill(set, t);
   SegmentArrays seg(1);
   const double q0 = 0, qd0 = 0;
-  BeginSegment(set, false, -p0, 0.0, &q0, &qd0, seg);  // p = -gamma a = p0 for a = -p0
-  double q = 0, qd = 0, e_in = 0, e_dam = 0;
-  AdvanceRecordStep(set, step, t, -p0, 0.0, seg, &q, &qd, e_in, e_dam);
+  double q = 0, qd = 0, sdb = 0;
+  // p = -gamma a = p0 for a = -p0
+  const StepSums e = SteadyStep(set, step, false, t, -p0, 0.0, &q0, &qd0, seg, &q, &qd, &sdb);
+  const double e_in = e.de_in, e_dam = e.de_dam;
   // Measured: 0, 2.8e-17 and 1.4e-17 (q ~ 0.06 m, qd ~ 0.25 m/s, e_in ~ 0.12 J).
   EXPECT_NEAR(q, p0 / (w * w) * (1 - std::cos(w * t)), 3e-16);
   EXPECT_NEAR(qd, p0 / w * std::sin(w * t), 3e-16);

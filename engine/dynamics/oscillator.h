@@ -36,11 +36,28 @@ class Oscillator {
 
   double omega() const { return omega_; }
   double inv_omega2() const { return inv_w2_; }
-  // A cheap upper bound of |q_h''| for t >= 0 (no square root, no exponential).
-  double SecondDerivativeBound(double u0, double v0) const {
-    if (under_) return omega_ * omega_ * (std::abs(u0) + std::abs(v0 + sigma_ * u0) * inv_wd_);
+  // A cheap upper bound of |q_h''| for t >= 0 (no square root, no exponential), as the sum of
+  // the absolute values of two linear forms of the initial values (u0, v0):
+  //   |q_h''| <= |a1 u0 + b1 v0| + |a2 u0 + b2 v0|.
+  // Under-damped, q_h = R e^{-sigma t} cos(wd t - theta) with R <= |u0| + |v0 + sigma u0| / wd:
+  // (a1, b1) = (w^2, 0), (a2, b2) = (sigma, 1) w^2 / wd. Over-damped, q_h = A e^{l1 t} +
+  // B e^{l2 t}, A = (v0 - l2 u0) / d, B = (l1 u0 - v0) / d, d = l1 - l2 > 0:
+  // (a1, b1) = (-l2, 1) l1^2 / d, (a2, b2) = (l1, -1) l2^2 / d.
+  struct SecondDerivativeForm {
+    double a1, b1, a2, b2;
+  };
+  SecondDerivativeForm SecondDerivativeCoefficients() const {
+    if (under_) {
+      const double w2 = omega_ * omega_, p = w2 * inv_wd_;
+      return {w2, 0.0, sigma_ * p, p};
+    }
     const double l1 = -sigma_ + wr_, l2 = -sigma_ - wr_;
-    return (std::abs(v0 - l2 * u0) * l1 * l1 + std::abs(l1 * u0 - v0) * l2 * l2) * inv_d_;
+    const double p1 = l1 * l1 * inv_d_, p2 = l2 * l2 * inv_d_;
+    return {-l2 * p1, p1, l1 * p2, -p2};
+  }
+  double SecondDerivativeBound(double u0, double v0) const {
+    const SecondDerivativeForm f = SecondDerivativeCoefficients();
+    return std::abs(f.a1 * u0 + f.b1 * v0) + std::abs(f.a2 * u0 + f.b2 * v0);
   }
   double zeta() const { return zeta_; }    // possibly nudged off critical
   double sigma() const { return sigma_; }  // zeta * omega, 1/s
