@@ -192,11 +192,8 @@ double EventLocator::FindFirst(const Probe& pr, double a, double b) {
 }
 
 double EventLocator::EndDisplacement(const FreeNode& node, double len) {
-  if (!end_q_) return Eval<1>({node.b, 1.0, 0, 0, node.gap}, len).f + node.gap;
-  const ProbeWeights& w = set_->probe[node.b];
-  double g = 0;
-  for (const int i : w.modes) g += w.w_q(i) * end_q_[i];
-  return g;
+  if (sums_) return sums_->end_disp[node.b];
+  return Eval<1>({node.b, 1.0, 0, 0, node.gap}, len).f + node.gap;
 }
 
 Event EventLocator::FirstImpact(const FreeNode& node, double len, const Vec& q, const Vec& qd) {
@@ -206,13 +203,13 @@ Event EventLocator::FirstImpact(const FreeNode& node, double len, const Vec& q, 
   Event ev{kNoEvent, b, 0};
   // B bounds |g''| over the segment; g0, v0: the node's displacement and velocity now.
   double b2 = 0;
-  if (sdb_) {
-    for (const int i : w.modes) b2 += std::abs(w.w_q(i)) * sdb_[i];
+  if (sums_) {
+    b2 = sums_->b2[b];
   } else {
     for (const int i : w.modes)
       b2 += std::abs(w.w_q(i)) * s.osc[i].SecondDerivativeBound(seg_.u0[i], seg_.v0[i]);
   }
-  const double g0 = w.w_q.dot(q);
+  const double g0 = start_disp_ ? start_disp_[b] : w.w_q.dot(q);
   if (!node.fresh) {
     // Both sides at once: |g| <= max(|g(0)|, |g(len)|) + B len^2 / 8.
     const double g1 = EndDisplacement(node, len);

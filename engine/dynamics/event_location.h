@@ -65,18 +65,19 @@ class EventLocator {
   EventLocator(const std::vector<ModeSet>& sets, const SegmentArrays& seg, size_t bumpers);
 
   // A new segment in set `held` (its modes' segment in `seg`). When the segment is a whole
-  // record step of length h, `step` is T(h) of the set's modes, `end_q` the modal displacements
-  // at its end and `sdb` per mode the bound of |q_h''| over it (SteadyStep); all null
-  // otherwise. `tables`: the set's modes' transition tables over [0, h] (T(t) at the trial
-  // times).
+  // record step of length h, `step` is T(h) of the set's modes and `sums` the steady step's
+  // (the bumpers' end displacements and bounds of |g''|: SteadyStep); both null otherwise.
+  // `start_disp`: per bumper w_q . q at the start when known (the previous steady step's end
+  // displacements), else null. `tables`: the set's modes' transition tables over [0, h] (T(t) at
+  // the trial times).
   void BeginSegment(unsigned held, const StepArrays* step, double h, const TransitionTable* tables,
-                    const double* end_q, const double* sdb) {
+                    const StepSums* sums, const double* start_disp) {
     set_ = &sets_[held];
     held_ = held;
     tables_ = tables;
     step_ = step ? step->tr.data() : nullptr;
-    end_q_ = end_q;
-    sdb_ = sdb;
+    sums_ = sums;
+    start_disp_ = start_disp;
     h_ = h;
     terms_valid_ = 0;
     last_bound_.k = -1;
@@ -126,8 +127,8 @@ class EventLocator {
   const ModeSet* set_ = nullptr;
   unsigned held_ = 0;
   const Transition* step_ = nullptr;
-  const double* end_q_ = nullptr;  // the whole step's end state, when the segment is one
-  const double* sdb_ = nullptr;    // its bounds of |q_h''| per mode
+  const StepSums* sums_ = nullptr;      // the whole step's sums, when the segment is one
+  const double* start_disp_ = nullptr;  // per bumper w_q . q at the start, when known
   const TransitionTable* tables_ = nullptr;
   double h_ = 0;
   // Derivative-bound terms of the current segment, per bumper probe (bit b of terms_valid_).

@@ -7,8 +7,7 @@ ExactRun::ExactRun(const ExactIntegrator& in, const SimulationOptions& o)
       o_(o),
       demands_(in.bumpers_, &res_),
       seg_(in.sets_[0].osc.size()),
-      locator_(in.sets_, seg_, in.bumpers_.size()),
-      sdb_(in.sets_[0].osc.size(), 0.0) {
+      locator_(in.sets_, seg_, in.bumpers_.size()) {
   const size_t nb = in_.bumpers_.dof.size();
   side_.assign(nb, 0);
   first_.resize(nb);
@@ -52,6 +51,10 @@ template <ModalPath kPath>
 inline void ExactRun::StartSegment(double a0, double slope, double tau) {
   a0_ = a0;
   slope_ = slope;
+  // After a steady step the state is its end: its end displacements are this segment's start.
+  const bool start_known = steady_end_ != nullptr;
+  if (start_known)
+    std::copy(steady_end_->end_disp, steady_end_->end_disp + kMaxProbes, start_disp_);
   steady_end_ = nullptr;
   const ModeSet& s = set();
   // p0 = -gamma a - lx, lx: the held nodes' displacements loading the moving modes (none in
@@ -66,9 +69,10 @@ inline void ExactRun::StartSegment(double a0, double slope, double tau) {
     }
   }
   seg_step_ = StepFor(tau);
+  const double* start_disp = start_known ? start_disp_ : nullptr;
   if (!seg_step_) {
     BeginSegment<kPath>(s, load, a0, slope, q_.data(), qd_.data(), seg_);
-    locator_.BeginSegment(held_, nullptr, h_, TablesFor(), nullptr, nullptr);
+    locator_.BeginSegment(held_, nullptr, h_, TablesFor(), nullptr, start_disp);
     return;
   }
   // A whole step: its end state and energies now, kept in (q1_, qd1_) until no event is found.
@@ -77,8 +81,8 @@ inline void ExactRun::StartSegment(double a0, double slope, double tau) {
     qd1_.resize(q_.size());
   }
   step_sums_ = SteadyStep<kPath>(s, *seg_step_, load, h_, a0, slope, q_.data(), qd_.data(), seg_,
-                                 q1_.data(), qd1_.data(), sdb_.data());
-  locator_.BeginSegment(held_, seg_step_, h_, TablesFor(), q1_.data(), sdb_.data());
+                                 bumpers(), q1_.data(), qd1_.data());
+  locator_.BeginSegment(held_, seg_step_, h_, TablesFor(), &step_sums_, start_disp);
 }
 
 inline Event ExactRun::FirstEvent(double len) {

@@ -96,7 +96,8 @@ class ExactRun {
   // and every event); the peak bounds from the steady step when it gave the state.
   void TrackPeaks() {
     for (size_t b = 0; b < bumpers(); ++b) {
-      const double x = std::abs(Displacement(b));
+      const double x =
+          std::abs(steady_end_ && !held(b) ? steady_end_->end_disp[b] : Displacement(b));
       res_.max_abs_disp = std::max(res_.max_abs_disp, x);
       res_.bumpers[b].max_abs_disp = std::max(res_.bumpers[b].max_abs_disp, x);
       if (held(b)) x_held_[b] = xg(b);
@@ -181,11 +182,11 @@ class ExactRun {
   double a_now_ = 0;                      // ground acceleration at the current instant
   double h_ = 0;                          // record step
   const StepArrays* seg_step_ = nullptr;  // T(h) of the current set, when the segment is h long
-  // When it is: the state at its end, the bounds of |q_h''| (SteadyStep) and its energy terms.
+  // When it is: the state at its end and the step's sums (SteadyStep).
   Vec q1_, qd1_;
-  ModeDoubles sdb_;
   StepSums step_sums_;
   const StepSums* steady_end_ = nullptr;  // &step_sums_ while q_ is that step's end state
+  double start_disp_[kMaxProbes] = {};    // the segment's start displacements, after one
   double t_ = 0, tau_ = 0;  // start of the current step, time into it (for the event log)
 };
 

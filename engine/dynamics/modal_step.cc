@@ -43,6 +43,7 @@ void StepArrays::Fill(const ModeSet& set, double h) {
   const size_t m = set.osc.size();
   tr.clear();
   pairs.assign((m + kLanes - 1) / kLanes, Pair{});
+  in_c_sum = dam_c2_sum = 0;
   for (size_t i = 0; i < m; ++i) {
     const Oscillator& o = set.osc[i];
     const Transition x = o.AtWithIntegrals(h);
@@ -60,12 +61,13 @@ void StepArrays::Fill(const ModeSet& set, double h) {
     const Moments mom = FirstMoments(o, h, x);
     p.in_u[l] = ng * mom.t21;
     p.in_v[l] = ng * mom.t22;
-    p.in_c[l] = ng * (0.5 * h * h);
+    const double kappa = ng * set.inv_w2[i];
+    in_c_sum += ng * kappa * (0.5 * h * h);
     p.dam_uu[l] = ts * x.g11;
     p.dam_uv[l] = 2.0 * ts * x.g12;
     p.dam_vv[l] = ts * x.g22;
-    p.dam_c1[l] = 2.0 * ts;
-    p.dam_c2[l] = ts * h;
+    p.dam_c1[l] = 2.0 * ts * kappa;
+    dam_c2_sum += ts * kappa * kappa * h;
     const Oscillator::SecondDerivativeForm f = o.SecondDerivativeCoefficients();
     p.bound_a1[l] = f.a1;
     p.bound_b1[l] = f.b1;
@@ -74,6 +76,10 @@ void StepArrays::Fill(const ModeSet& set, double h) {
     const Index r = static_cast<Index>(i);
     p.peak_stress[l] = r < set.stress.bound_coef.size() ? set.stress.bound_coef(r) : 0.0;
     p.peak_support[l] = r < set.support.bound_coef.size() ? set.support.bound_coef(r) : 0.0;
+    for (size_t b = 0; b < set.probe.size() && b < kMaxProbes; ++b) {
+      p.wq[b][l] = set.probe[b].w_q(r);
+      p.awq[b][l] = std::abs(p.wq[b][l]);
+    }
   }
 }
 
@@ -129,10 +135,13 @@ void BeginSegment(const ModeSet& s, bool p0_given, double a0, double slope, cons
   }
 }
 
-template <ModalPath kPath>
-StepSums SteadyStep(const ModeSet& s, const StepArrays& a, bool p0_given, double h, double a0,
-                    double slope, const double* qp, const double* qdp, SegmentArrays& seg,
-                    double* q1p, double* qd1p, double* sdbp) {
+namespace {
+
+// SteadyStep for kProbes bumpers.
+template <ModalPath kPath, size_t kProbes>
+StepSums SteadyStepFor(const ModeSet& s, const StepArrays& a, bool p0_given, double h, double a0,
+                       double slope, const double* qp, const double* qdp, SegmentArrays& seg,
+                       double* q1p, double* qd1p) {
   const size_t m = s.osc.size();
   const StepArrays::Pair* __restrict k = a.pairs.data();
   const double* __restrict q = qp;
@@ -145,16 +154,19 @@ StepSums SteadyStep(const ModeSet& s, const StepArrays& a, bool p0_given, double
   double* __restrict v0 = seg.v0.data();
   double* __restrict q1 = q1p;
   double* __restrict qd1 = qd1p;
-  double* __restrict sdb = sdbp;
-  // Per lane: the sums of ng (q1 - q), of the slope's term and of de_dam.
+  // Per lane: the sums of ng (q1 - q), of the slope's term, of de_dam, of the peak bounds and
+  // per bumper of w_q q1 and |w_q| sdb.
   alignas(16) double sum_dq[kLanes] = {}, sum_sl[kLanes] = {}, sum_dam[kLanes] = {},
-                     sum_stress[kLanes] = {}, sum_support[kLanes] = {};
+                     sum_daml[kLanes] = {}, sum_stress[kLanes] = {}, sum_support[kLanes] = {};
+  alignas(16) double sum_g[kProbes][kLanes] = {}, sum_b2[kProbes][kLanes] = {};
   size_t i = 0;
   if constexpr (kPath == ModalPath::kPackets) {
     // The scalar loop below on kLanes modes at a time: the same operations per mode.
     const Packet pa0 = ei::pset1<Packet>(a0), psl = ei::pset1<Packet>(slope),
                  ph = ei::pset1<Packet>(h);
-    Packet DQ = ei::pzero(pa0), SL = DQ, DAM = DQ, STRESS = DQ, SUPPORT = DQ;
+    Packet DQ = ei::pzero(pa0), SL = DQ, DAM = DQ, DAML = DQ, STRESS = DQ, SUPPORT = DQ;
+    Packet G[kProbes], B2[kProbes];
+    for (size_t b = 0; b < kProbes; ++b) G[b] = B2[b] = DQ;
     for (; i + kLanes <= m; i += kLanes) {
       const StepArrays::Pair& c = k[i / kLanes];
       const auto ld = [](const double* x) { return ei::pload<Packet>(x); };
@@ -184,24 +196,29 @@ StepSums SteadyStep(const ModeSet& s, const StepArrays& a, bool p0_given, double
       SUPPORT = ei::padd(SUPPORT, ei::pmul(ld(c.peak_support), ABS_Q1));
       ei::pstore(qd1 + i, ei::padd(ei::padd(ei::pmul(ld(c.t21), U), ei::pmul(ld(c.t22), V)), C1));
       DQ = ei::padd(DQ, ei::pmul(NG, ei::psub(Q1, Q)));
-      SL = ei::padd(SL, ei::padd(ei::padd(ei::pmul(ld(c.in_u), U), ei::pmul(ld(c.in_v), V)),
-                                 ei::pmul(ld(c.in_c), C1)));
-      const Packet QUAD =
-          ei::padd(ei::pmul(U, ei::padd(ei::pmul(ld(c.dam_uu), U), ei::pmul(ld(c.dam_uv), V))),
-                   ei::pmul(ei::pmul(ld(c.dam_vv), V), V));
-      const Packet LIN = ei::pmul(
-          C1, ei::padd(ei::pmul(ld(c.dam_c1), ei::psub(QH, U)), ei::pmul(ld(c.dam_c2), C1)));
-      DAM = ei::padd(DAM, ei::padd(QUAD, LIN));
-      ei::pstore(
-          sdb + i,
+      SL = ei::padd(SL, ei::padd(ei::pmul(ld(c.in_u), U), ei::pmul(ld(c.in_v), V)));
+      DAM = ei::padd(
+          DAM, ei::padd(ei::pmul(U, ei::padd(ei::pmul(ld(c.dam_uu), U), ei::pmul(ld(c.dam_uv), V))),
+                        ei::pmul(ei::pmul(ld(c.dam_vv), V), V)));
+      DAML = ei::padd(DAML, ei::pmul(ld(c.dam_c1), ei::psub(QH, U)));
+      const Packet SDB =
           ei::padd(ei::pabs(ei::padd(ei::pmul(ld(c.bound_a1), U), ei::pmul(ld(c.bound_b1), V))),
-                   ei::pabs(ei::padd(ei::pmul(ld(c.bound_a2), U), ei::pmul(ld(c.bound_b2), V)))));
+                   ei::pabs(ei::padd(ei::pmul(ld(c.bound_a2), U), ei::pmul(ld(c.bound_b2), V))));
+      for (size_t b = 0; b < kProbes; ++b) {
+        G[b] = ei::padd(G[b], ei::pmul(ld(c.wq[b]), Q1));
+        B2[b] = ei::padd(B2[b], ei::pmul(ld(c.awq[b]), SDB));
+      }
     }
     ei::pstore(sum_dq, DQ);
     ei::pstore(sum_sl, SL);
     ei::pstore(sum_dam, DAM);
+    ei::pstore(sum_daml, DAML);
     ei::pstore(sum_stress, STRESS);
     ei::pstore(sum_support, SUPPORT);
+    for (size_t b = 0; b < kProbes; ++b) {
+      ei::pstore(sum_g[b], G[b]);
+      ei::pstore(sum_b2[b], B2[b]);
+    }
   }
   for (; i < m; ++i) {  // the scalar path, and the odd mode left by the packets
     const StepArrays::Pair& c = k[i / kLanes];
@@ -215,20 +232,51 @@ StepSums SteadyStep(const ModeSet& s, const StepArrays& a, bool p0_given, double
     v0[i] = v;
     const double qh = c.t11[l] * u + c.t12[l] * v;
     q1[i] = (qh + c0[i]) + cc * h;
-    qd1[i] = (c.t21[l] * u + c.t22[l] * v) + cc;
     sum_stress[l] += c.peak_stress[l] * std::abs(q1[i]);
     sum_support[l] += c.peak_support[l] * std::abs(q1[i]);
+    qd1[i] = (c.t21[l] * u + c.t22[l] * v) + cc;
     sum_dq[l] += c.ng[l] * (q1[i] - q[i]);
-    sum_sl[l] += (c.in_u[l] * u + c.in_v[l] * v) + c.in_c[l] * cc;
-    const double quad = u * (c.dam_uu[l] * u + c.dam_uv[l] * v) + (c.dam_vv[l] * v) * v;
-    const double lin = cc * (c.dam_c1[l] * (qh - u) + c.dam_c2[l] * cc);
-    sum_dam[l] += quad + lin;
-    sdb[i] = std::abs(c.bound_a1[l] * u + c.bound_b1[l] * v) +
-             std::abs(c.bound_a2[l] * u + c.bound_b2[l] * v);
+    sum_sl[l] += c.in_u[l] * u + c.in_v[l] * v;
+    sum_dam[l] += u * (c.dam_uu[l] * u + c.dam_uv[l] * v) + (c.dam_vv[l] * v) * v;
+    sum_daml[l] += c.dam_c1[l] * (qh - u);
+    const double sdb = std::abs(c.bound_a1[l] * u + c.bound_b1[l] * v) +
+                       std::abs(c.bound_a2[l] * u + c.bound_b2[l] * v);
+    for (size_t b = 0; b < kProbes; ++b) {
+      sum_g[b][l] += c.wq[b][l] * q1[i];
+      sum_b2[b][l] += c.awq[b][l] * sdb;
+    }
   }
   static_assert(kLanes == 2);
-  return {a0 * (sum_dq[0] + sum_dq[1]) + slope * (sum_sl[0] + sum_sl[1]), sum_dam[0] + sum_dam[1],
-          sum_stress[0] + sum_stress[1], sum_support[0] + sum_support[1]};
+  StepSums r;
+  r.de_in = a0 * (sum_dq[0] + sum_dq[1]) + slope * ((sum_sl[0] + sum_sl[1]) + slope * a.in_c_sum);
+  r.de_dam =
+      (sum_dam[0] + sum_dam[1]) + slope * ((sum_daml[0] + sum_daml[1]) + slope * a.dam_c2_sum);
+  r.stress_bound = sum_stress[0] + sum_stress[1];
+  r.support_bound = sum_support[0] + sum_support[1];
+  for (size_t b = 0; b < kProbes; ++b) {
+    r.end_disp[b] = sum_g[b][0] + sum_g[b][1];
+    r.b2[b] = sum_b2[b][0] + sum_b2[b][1];
+  }
+  return r;
+}
+
+}  // namespace
+
+template <ModalPath kPath>
+StepSums SteadyStep(const ModeSet& s, const StepArrays& a, bool p0_given, double h, double a0,
+                    double slope, const double* q, const double* qd, SegmentArrays& seg,
+                    size_t probes, double* q1, double* qd1) {
+  // The bumpers' sums in registers: one, two, three bumpers, or room for all.
+  switch (probes) {
+    case 1:
+      return SteadyStepFor<kPath, 1>(s, a, p0_given, h, a0, slope, q, qd, seg, q1, qd1);
+    case 2:
+      return SteadyStepFor<kPath, 2>(s, a, p0_given, h, a0, slope, q, qd, seg, q1, qd1);
+    case 3:
+      return SteadyStepFor<kPath, 3>(s, a, p0_given, h, a0, slope, q, qd, seg, q1, qd1);
+    default:
+      return SteadyStepFor<kPath, kMaxProbes>(s, a, p0_given, h, a0, slope, q, qd, seg, q1, qd1);
+  }
 }
 
 template void BeginSegment<ModalPath::kPackets>(const ModeSet&, bool, double, double, const double*,
@@ -237,9 +285,9 @@ template void BeginSegment<ModalPath::kScalar>(const ModeSet&, bool, double, dou
                                                const double*, SegmentArrays&);
 template StepSums SteadyStep<ModalPath::kPackets>(const ModeSet&, const StepArrays&, bool, double,
                                                   double, double, const double*, const double*,
-                                                  SegmentArrays&, double*, double*, double*);
+                                                  SegmentArrays&, size_t, double*, double*);
 template StepSums SteadyStep<ModalPath::kScalar>(const ModeSet&, const StepArrays&, bool, double,
                                                  double, double, const double*, const double*,
-                                                 SegmentArrays&, double*, double*, double*);
+                                                 SegmentArrays&, size_t, double*, double*);
 
 }  // namespace vida::dynamics

@@ -7,7 +7,7 @@
 // and advanced to a time t (AdvanceMode: the state at t and the energy terms, from T(t) and
 // its integrals). Most segments are a whole record step, for which T(h) is known per set
 // (StepArrays) and both happen in one pass (SteadyStep), which also gives what event location
-// reads of the step (the end state, the bounds of |q_h''|). BeginSegment and SteadyStep have
+// reads of the step (the end displacements, the bounds of |g''|). BeginSegment and SteadyStep have
 // two paths, chosen at compile time:
 //   ModalPath::kPackets  every mode pair in one SSE2 packet (Eigen::internal), the production
 //                        path (GCC does not vectorise the plain loops: docs/performance.md);
@@ -29,6 +29,9 @@ namespace vida::dynamics {
 
 enum class ModalPath { kPackets, kScalar };
 
+// The most bumpers of a span (model::kMaxBumpers), each with its probe.
+inline constexpr size_t kMaxProbes = 6;
+
 // The transitions T(h) of every mode of one set over the record step h, with their
 // integrals, and the coefficients of the steady step (SteadyStep).
 struct StepArrays {
@@ -36,22 +39,28 @@ struct StepArrays {
   // SteadyStep's coefficients of modes 2k and 2k + 1 (one SSE2 packet per field; the second
   // lane 0 after an odd last mode), all in one block so that the pass reads them from one
   // pointer. The energy terms of AdvanceMode at t = h are linear and quadratic forms of the
-  // segment's (u0, v0, c1), per mode (ng = -gamma, ts = 2 sigma):
-  //   de_in  = a0 ng (q1 - q) + slope (in_u u0 + in_v v0 + in_c c1),
-  //            in_u = ng int_0^h s T21, in_v = ng int_0^h s T22, in_c = ng h^2 / 2
+  // segment's (u0, v0) and of c1 = kappa slope (kappa = ng / w^2), per mode (ng = -gamma,
+  // ts = 2 sigma, qh = t11 u0 + t12 v0):
+  //   de_in  = a0 ng (q1 - q) + slope (in_u u0 + in_v v0) + slope^2 in_c,
+  //            in_u = ng int_0^h s T21, in_v = ng int_0^h s T22, in_c = ng kappa h^2 / 2
   //            (h q1 - int_0^h q = int_0^h s qd(s) ds, by parts);
-  //   de_dam = u0 (dam_uu u0 + dam_uv v0) + dam_vv v0^2 + c1 (dam_c1 (qh - u0) + dam_c2 c1),
-  //            dam_uu = ts g11, dam_uv = 2 ts g12, dam_vv = ts g22, dam_c1 = 2 ts, dam_c2 = ts h.
+  //   de_dam = u0 (dam_uu u0 + dam_uv v0) + dam_vv v0^2 + slope dam_c1 (qh - u0) +
+  //            slope^2 dam_c2, dam_uu = ts g11, dam_uv = 2 ts g12, dam_vv = ts g22,
+  //            dam_c1 = 2 ts kappa, dam_c2 = ts kappa^2 h.
+  // in_c and dam_c2 are summed over the set's modes (in_c_sum, dam_c2_sum).
   // bound_*: Oscillator::SecondDerivativeCoefficients. peak_*: the set's LinearPeak::bound_coef
-  // of the stress and the support force.
+  // of the stress and the support force. wq, awq: per bumper its probe's w_q and |w_q| (zero off
+  // ProbeWeights::modes).
   struct alignas(16) Pair {
     double ng[2], iw2[2], ts[2], t11[2], t12[2], t21[2], t22[2];
-    double in_u[2], in_v[2], in_c[2];
-    double dam_uu[2], dam_uv[2], dam_vv[2], dam_c1[2], dam_c2[2];
+    double in_u[2], in_v[2];
+    double dam_uu[2], dam_uv[2], dam_vv[2], dam_c1[2];
     double bound_a1[2], bound_b1[2], bound_a2[2], bound_b2[2];
     double peak_stress[2], peak_support[2];
+    double wq[kMaxProbes][2], awq[kMaxProbes][2];
   };
   std::vector<Pair, Eigen::aligned_allocator<Pair>> pairs;
+  double in_c_sum = 0, dam_c2_sum = 0;
   bool empty() const { return tr.empty(); }
   void Clear() { tr.clear(); }
   // T(h) and its integrals for each mode of `set` (Oscillator::AtWithIntegrals).
@@ -93,23 +102,27 @@ inline void AdvanceMode(const Transition& tr, double u0, double v0, double c0, d
   qd = vh + c1;
 }
 
-// What a steady step sums over the modes: its energy terms (J) and, at its end state q1, the
-// modal parts of the peak bounds (LinearPeak::MaxWithBound) of the stress and the support force.
+// What a steady step sums over the modes: its energy terms (J); at its end state q1, the modal
+// parts of the peak bounds (LinearPeak::MaxWithBound) of the stress and the support force; per
+// bumper b, its probe's w_q . q1 (the free node's end displacement, m) and the bound
+// sum_i |w_q,i| sdb_i of its |g''| over the step (m/s^2; sdb_i Oscillator::SecondDerivativeBound).
 struct StepSums {
   double de_in = 0, de_dam = 0;
   double stress_bound = 0, support_bound = 0;
+  double end_disp[kMaxProbes] = {}, b2[kMaxProbes] = {};
 };
 
 // A whole record step of every mode of `set` in one pass (the steady step): BeginSegment's
-// segment into `seg` (p0 as BeginSegment), the state at t = h into (q1, qd1), per mode the
-// bound of |q_h''| over the step (Oscillator::SecondDerivativeBound) into `sdb`, and the energy
-// terms of AdvanceMode at t = h and the peak bounds at q1 summed over the modes (lane by lane:
-// mode i into sum i mod 2, then the two sums). The same quantities as BeginSegment and AdvanceMode,
-// by other but equally accurate expressions (StepArrays), so equal to rounding, not bit for bit.
-// `step`: the set's StepArrays for h. q1, qd1 and sdb hold at least the set's mode count.
+// segment into `seg` (p0 as BeginSegment), the state at t = h into (q1, qd1), and the sums of
+// StepSums (lane by lane: mode i into sum i mod 2, then the two sums) for the first `probes`
+// bumpers. The same quantities as BeginSegment, AdvanceMode (at t = h) and the per-mode
+// bounds, the state by the same expressions (the same bits), the energy terms by other but
+// equally accurate ones (StepArrays). `step`: the set's StepArrays for h. REQUIRES: probes <=
+// kMaxProbes; q, qd, q1, qd1 16-byte aligned (Eigen's vectors, ModeDoubles) and q1, qd1 as
+// long as the set's mode count.
 template <ModalPath kPath = ModalPath::kPackets>
 StepSums SteadyStep(const ModeSet& set, const StepArrays& step, bool p0_given, double h, double a0,
-                    double slope, const double* q, const double* qd, SegmentArrays& seg, double* q1,
-                    double* qd1, double* sdb);
+                    double slope, const double* q, const double* qd, SegmentArrays& seg,
+                    size_t probes, double* q1, double* qd1);
 
 }  // namespace vida::dynamics

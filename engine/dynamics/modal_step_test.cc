@@ -90,13 +90,13 @@ TEST_P(ModalStepPaths, PacketsAndScalarLoopGiveTheSameBits) {
 
       // The steady step: the two paths the same bits, its segment BeginSegment's.
       State xp = x, xs = x, xm = x;
-      ModeDoubles sdb_p(m), sdb_s(m);
+      const size_t nb = set.probe.size();
       const StepSums ep =
           SteadyStep<ModalPath::kPackets>(set, step, p0_given, h, a0, slope, x.q.data(),
-                                          x.qd.data(), st, xp.q.data(), xp.qd.data(), sdb_p.data());
+                                          x.qd.data(), st, nb, xp.q.data(), xp.qd.data());
       const StepSums es =
           SteadyStep<ModalPath::kScalar>(set, step, p0_given, h, a0, slope, x.q.data(), x.qd.data(),
-                                         ss, xs.q.data(), xs.qd.data(), sdb_s.data());
+                                         ss, nb, xs.q.data(), xs.qd.data());
       for (const SegmentArrays* g : {&st, &ss}) {
         ExpectSameBits(g->c0, sc.c0, "steady c0");
         ExpectSameBits(g->c1, sc.c1, "steady c1");
@@ -107,9 +107,29 @@ TEST_P(ModalStepPaths, PacketsAndScalarLoopGiveTheSameBits) {
       }
       ExpectSameBits(xp.q, xs.q, "q");
       ExpectSameBits(xp.qd, xs.qd, "qd");
-      ExpectSameBits(sdb_p, sdb_s, "sdb");
       EXPECT_EQ(Bits(ep.de_in), Bits(es.de_in));
       EXPECT_EQ(Bits(ep.de_dam), Bits(es.de_dam));
+      EXPECT_EQ(Bits(ep.stress_bound), Bits(es.stress_bound));
+      EXPECT_EQ(Bits(ep.support_bound), Bits(es.support_bound));
+      for (size_t b = 0; b < nb; ++b) {
+        EXPECT_EQ(Bits(ep.end_disp[b]), Bits(es.end_disp[b])) << b;
+        EXPECT_EQ(Bits(ep.b2[b]), Bits(es.b2[b])) << b;
+        // What they sum: each probe's displacement at the end and its bound of |g''|.
+        double g = 0, g_abs = 0, b2 = 0, stress = 0, support = 0;
+        const ProbeWeights& w = set.probe[b];
+        for (size_t i = 0; i < m; ++i) {
+          const Index r = static_cast<Index>(i);
+          g += w.w_q(r) * xp.q[i];
+          g_abs += std::abs(w.w_q(r) * xp.q[i]);
+          b2 += std::abs(w.w_q(r)) * set.osc[i].SecondDerivativeBound(st.u0[i], st.v0[i]);
+          stress += set.stress.bound_coef(r) * std::abs(xp.q[i]);
+          support += set.support.bound_coef(r) * std::abs(xp.q[i]);
+        }
+        EXPECT_NEAR(ep.end_disp[b], g, 1e-15 * g_abs) << b;
+        EXPECT_NEAR(ep.b2[b], b2, 1e-15 * b2) << b;
+        EXPECT_NEAR(ep.stress_bound, stress, 1e-15 * stress);
+        EXPECT_NEAR(ep.support_bound, support, 1e-15 * support);
+      }
       // Against AdvanceMode with the oscillator's T(h), mode by mode: the same state bit for
       // bit (the same expressions), the same bound of |q_h''|, and the energy terms (other
       // expressions, summed in another order) equal to rounding on the scale of the operands
@@ -130,7 +150,6 @@ TEST_P(ModalStepPaths, PacketsAndScalarLoopGiveTheSameBits) {
                   (std::abs(a0) * (std::abs(xm.q[i]) + std::abs(q0)) +
                    std::abs(slope) * (h * std::abs(xm.q[i]) + std::abs(int_q)));
         dam_abs += std::abs(de_dam);
-        EXPECT_EQ(Bits(sdb_p[i]), Bits(set.osc[i].SecondDerivativeBound(sc.u0[i], sc.v0[i])));
       }
       ExpectSameBits(xp.q, xm.q, "q (AdvanceMode)");
       ExpectSameBits(xp.qd, xm.qd, "qd (AdvanceMode)");
@@ -165,9 +184,9 @@ TEST(ModalStep, AdvanceMatchesTheUndampedClosedForm) {
   step.Fill(set, t);
   SegmentArrays seg(1);
   const double q0 = 0, qd0 = 0;
-  double q = 0, qd = 0, sdb = 0;
+  double q = 0, qd = 0;
   // p = -gamma a = p0 for a = -p0
-  const StepSums e = SteadyStep(set, step, false, t, -p0, 0.0, &q0, &qd0, seg, &q, &qd, &sdb);
+  const StepSums e = SteadyStep(set, step, false, t, -p0, 0.0, &q0, &qd0, seg, 0, &q, &qd);
   const double e_in = e.de_in, e_dam = e.de_dam;
   // Measured: 0, 2.8e-17 and 1.4e-17 (q ~ 0.06 m, qd ~ 0.25 m/s, e_in ~ 0.12 J).
   EXPECT_NEAR(q, p0 / (w * w) * (1 - std::cos(w * t)), 3e-16);
