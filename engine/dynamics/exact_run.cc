@@ -51,10 +51,10 @@ template <ModalPath kPath>
 inline void ExactRun::StartSegment(double a0, double slope, double tau) {
   a0_ = a0;
   slope_ = slope;
-  // After a steady step the state is its end: its end displacements are this segment's start.
-  const bool start_known = steady_end_ != nullptr;
-  if (start_known)
-    std::copy(steady_end_->end_disp, steady_end_->end_disp + kMaxProbes, start_disp_);
+  // After a steady step the state is its end: its end displacements are this segment's start
+  // (and its sums stay as they are: the new ones go to the other slot).
+  const double* start_disp = steady_end_ ? steady_end_->end_disp : nullptr;
+  StepSums* sums = steady_end_ == &sums_[0] ? &sums_[1] : &sums_[0];
   steady_end_ = nullptr;
   const ModeSet& s = set();
   // p0 = -gamma a - lx, lx: the held nodes' displacements loading the moving modes (none in
@@ -69,7 +69,6 @@ inline void ExactRun::StartSegment(double a0, double slope, double tau) {
     }
   }
   seg_step_ = StepFor(tau);
-  const double* start_disp = start_known ? start_disp_ : nullptr;
   if (!seg_step_) {
     BeginSegment<kPath>(s, load, a0, slope, q_.data(), qd_.data(), seg_);
     locator_.BeginSegment(held_, nullptr, h_, TablesFor(), nullptr, start_disp);
@@ -80,9 +79,10 @@ inline void ExactRun::StartSegment(double a0, double slope, double tau) {
     q1_.resize(q_.size());
     qd1_.resize(q_.size());
   }
-  step_sums_ = SteadyStep<kPath>(s, *seg_step_, load, h_, a0, slope, q_.data(), qd_.data(), seg_,
-                                 bumpers(), q1_.data(), qd1_.data());
-  locator_.BeginSegment(held_, seg_step_, h_, TablesFor(), &step_sums_, start_disp);
+  SteadyStep<kPath>(s, *seg_step_, load, h_, a0, slope, q_.data(), qd_.data(), seg_, bumpers(),
+                    q1_.data(), qd1_.data(), sums);
+  seg_sums_ = sums;
+  locator_.BeginSegment(held_, seg_step_, h_, TablesFor(), sums, start_disp);
 }
 
 inline Event ExactRun::FirstEvent(double len) {
@@ -107,9 +107,9 @@ inline void ExactRun::AdvanceSegment(double len) {
   }
   q_.swap(q1_);
   qd_.swap(qd1_);
-  res_.e_in += step_sums_.de_in;
-  res_.e_dam += step_sums_.de_dam;
-  steady_end_ = &step_sums_;
+  res_.e_in += seg_sums_->de_in;
+  res_.e_dam += seg_sums_->de_dam;
+  steady_end_ = seg_sums_;
   if (tangent_) AdvanceTangents(len, seg_step_->tr.data());
 }
 

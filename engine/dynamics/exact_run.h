@@ -184,9 +184,9 @@ class ExactRun {
   const StepArrays* seg_step_ = nullptr;  // T(h) of the current set, when the segment is h long
   // When it is: the state at its end and the step's sums (SteadyStep).
   Vec q1_, qd1_;
-  StepSums step_sums_;
-  const StepSums* steady_end_ = nullptr;  // &step_sums_ while q_ is that step's end state
-  double start_disp_[kMaxProbes] = {};    // the segment's start displacements, after one
+  StepSums sums_[2];                      // the current step's and the previous one's
+  const StepSums* seg_sums_ = nullptr;    // the current segment's, when it is a whole step
+  const StepSums* steady_end_ = nullptr;  // the sums of the step whose end state q_ is
   double t_ = 0, tau_ = 0;  // start of the current step, time into it (for the event log)
 };
 

@@ -139,9 +139,9 @@ namespace {
 
 // SteadyStep for kProbes bumpers.
 template <ModalPath kPath, size_t kProbes>
-StepSums SteadyStepFor(const ModeSet& s, const StepArrays& a, bool p0_given, double h, double a0,
-                       double slope, const double* qp, const double* qdp, SegmentArrays& seg,
-                       double* q1p, double* qd1p) {
+void SteadyStepFor(const ModeSet& s, const StepArrays& a, bool p0_given, double h, double a0,
+                   double slope, const double* qp, const double* qdp, SegmentArrays& seg,
+                   double* q1p, double* qd1p, StepSums& r) {
   const size_t m = s.osc.size();
   const StepArrays::Pair* __restrict k = a.pairs.data();
   const double* __restrict q = qp;
@@ -247,7 +247,6 @@ StepSums SteadyStepFor(const ModeSet& s, const StepArrays& a, bool p0_given, dou
     }
   }
   static_assert(kLanes == 2);
-  StepSums r;
   r.de_in = a0 * (sum_dq[0] + sum_dq[1]) + slope * ((sum_sl[0] + sum_sl[1]) + slope * a.in_c_sum);
   r.de_dam =
       (sum_dam[0] + sum_dam[1]) + slope * ((sum_daml[0] + sum_daml[1]) + slope * a.dam_c2_sum);
@@ -257,25 +256,25 @@ StepSums SteadyStepFor(const ModeSet& s, const StepArrays& a, bool p0_given, dou
     r.end_disp[b] = sum_g[b][0] + sum_g[b][1];
     r.b2[b] = sum_b2[b][0] + sum_b2[b][1];
   }
-  return r;
 }
 
 }  // namespace
 
 template <ModalPath kPath>
-StepSums SteadyStep(const ModeSet& s, const StepArrays& a, bool p0_given, double h, double a0,
-                    double slope, const double* q, const double* qd, SegmentArrays& seg,
-                    size_t probes, double* q1, double* qd1) {
+void SteadyStep(const ModeSet& s, const StepArrays& a, bool p0_given, double h, double a0,
+                double slope, const double* q, const double* qd, SegmentArrays& seg, size_t probes,
+                double* q1, double* qd1, StepSums* sums) {
   // The bumpers' sums in registers: one, two, three bumpers, or room for all.
   switch (probes) {
     case 1:
-      return SteadyStepFor<kPath, 1>(s, a, p0_given, h, a0, slope, q, qd, seg, q1, qd1);
+      return SteadyStepFor<kPath, 1>(s, a, p0_given, h, a0, slope, q, qd, seg, q1, qd1, *sums);
     case 2:
-      return SteadyStepFor<kPath, 2>(s, a, p0_given, h, a0, slope, q, qd, seg, q1, qd1);
+      return SteadyStepFor<kPath, 2>(s, a, p0_given, h, a0, slope, q, qd, seg, q1, qd1, *sums);
     case 3:
-      return SteadyStepFor<kPath, 3>(s, a, p0_given, h, a0, slope, q, qd, seg, q1, qd1);
+      return SteadyStepFor<kPath, 3>(s, a, p0_given, h, a0, slope, q, qd, seg, q1, qd1, *sums);
     default:
-      return SteadyStepFor<kPath, kMaxProbes>(s, a, p0_given, h, a0, slope, q, qd, seg, q1, qd1);
+      return SteadyStepFor<kPath, kMaxProbes>(s, a, p0_given, h, a0, slope, q, qd, seg, q1, qd1,
+                                              *sums);
   }
 }
 
@@ -283,11 +282,11 @@ template void BeginSegment<ModalPath::kPackets>(const ModeSet&, bool, double, do
                                                 const double*, SegmentArrays&);
 template void BeginSegment<ModalPath::kScalar>(const ModeSet&, bool, double, double, const double*,
                                                const double*, SegmentArrays&);
-template StepSums SteadyStep<ModalPath::kPackets>(const ModeSet&, const StepArrays&, bool, double,
-                                                  double, double, const double*, const double*,
-                                                  SegmentArrays&, size_t, double*, double*);
-template StepSums SteadyStep<ModalPath::kScalar>(const ModeSet&, const StepArrays&, bool, double,
-                                                 double, double, const double*, const double*,
-                                                 SegmentArrays&, size_t, double*, double*);
+template void SteadyStep<ModalPath::kPackets>(const ModeSet&, const StepArrays&, bool, double,
+                                              double, double, const double*, const double*,
+                                              SegmentArrays&, size_t, double*, double*, StepSums*);
+template void SteadyStep<ModalPath::kScalar>(const ModeSet&, const StepArrays&, bool, double,
+                                             double, double, const double*, const double*,
+                                             SegmentArrays&, size_t, double*, double*, StepSums*);
 
 }  // namespace vida::dynamics

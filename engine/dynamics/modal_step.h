@@ -114,15 +114,15 @@ struct StepSums {
 
 // A whole record step of every mode of `set` in one pass (the steady step): BeginSegment's
 // segment into `seg` (p0 as BeginSegment), the state at t = h into (q1, qd1), and the sums of
-// StepSums (lane by lane: mode i into sum i mod 2, then the two sums) for the first `probes`
-// bumpers. The same quantities as BeginSegment, AdvanceMode (at t = h) and the per-mode
+// StepSums into *sums (lane by lane: mode i into sum i mod 2, then the two sums) for the first
+// `probes` bumpers. The same quantities as BeginSegment, AdvanceMode (at t = h) and the per-mode
 // bounds, the state by the same expressions (the same bits), the energy terms by other but
 // equally accurate ones (StepArrays). `step`: the set's StepArrays for h. REQUIRES: probes <=
 // kMaxProbes; q, qd, q1, qd1 16-byte aligned (Eigen's vectors, ModeDoubles) and q1, qd1 as
 // long as the set's mode count.
 template <ModalPath kPath = ModalPath::kPackets>
-StepSums SteadyStep(const ModeSet& set, const StepArrays& step, bool p0_given, double h, double a0,
-                    double slope, const double* q, const double* qd, SegmentArrays& seg,
-                    size_t probes, double* q1, double* qd1);
+void SteadyStep(const ModeSet& set, const StepArrays& step, bool p0_given, double h, double a0,
+                double slope, const double* q, const double* qd, SegmentArrays& seg, size_t probes,
+                double* q1, double* qd1, StepSums* sums);
 
 }  // namespace vida::dynamics

@@ -91,12 +91,11 @@ TEST_P(ModalStepPaths, PacketsAndScalarLoopGiveTheSameBits) {
       // The steady step: the two paths the same bits, its segment BeginSegment's.
       State xp = x, xs = x, xm = x;
       const size_t nb = set.probe.size();
-      const StepSums ep =
-          SteadyStep<ModalPath::kPackets>(set, step, p0_given, h, a0, slope, x.q.data(),
-                                          x.qd.data(), st, nb, xp.q.data(), xp.qd.data());
-      const StepSums es =
-          SteadyStep<ModalPath::kScalar>(set, step, p0_given, h, a0, slope, x.q.data(), x.qd.data(),
-                                         ss, nb, xs.q.data(), xs.qd.data());
+      StepSums ep, es;
+      SteadyStep<ModalPath::kPackets>(set, step, p0_given, h, a0, slope, x.q.data(), x.qd.data(),
+                                      st, nb, xp.q.data(), xp.qd.data(), &ep);
+      SteadyStep<ModalPath::kScalar>(set, step, p0_given, h, a0, slope, x.q.data(), x.qd.data(), ss,
+                                     nb, xs.q.data(), xs.qd.data(), &es);
       for (const SegmentArrays* g : {&st, &ss}) {
         ExpectSameBits(g->c0, sc.c0, "steady c0");
         ExpectSameBits(g->c1, sc.c1, "steady c1");
@@ -186,7 +185,8 @@ TEST(ModalStep, AdvanceMatchesTheUndampedClosedForm) {
   const double q0 = 0, qd0 = 0;
   double q = 0, qd = 0;
   // p = -gamma a = p0 for a = -p0
-  const StepSums e = SteadyStep(set, step, false, t, -p0, 0.0, &q0, &qd0, seg, 0, &q, &qd);
+  StepSums e;
+  SteadyStep(set, step, false, t, -p0, 0.0, &q0, &qd0, seg, 0, &q, &qd, &e);
   const double e_in = e.de_in, e_dam = e.de_dam;
   // Measured: 0, 2.8e-17 and 1.4e-17 (q ~ 0.06 m, qd ~ 0.25 m/s, e_in ~ 0.12 J).
   EXPECT_NEAR(q, p0 / (w * w) * (1 - std::cos(w * t)), 3e-16);

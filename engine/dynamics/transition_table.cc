@@ -18,7 +18,7 @@ TransitionTable::TransitionTable(const Oscillator& o, double h) {
 
   // Taylor coefficients of s = T12 (s(0) = 0, s'(0) = 1, s'' = -2 sigma s' - w^2 s) and of
   // c = s' + sigma s; T21 = -w^2 s, T22 = s'.
-  constexpr int kN = kGDegree + 1;
+  constexpr int kN = std::max(kGDegree, kDegree) + 1;
   std::array<double, kN + 1> a{}, b{}, r{}, p{};
   a[1] = 1.0;
   for (int n = 0; n + 2 <= kN; ++n)
@@ -29,7 +29,7 @@ TransitionTable::TransitionTable(const Oscillator& o, double h) {
     p[n] = (n + 1) * a[n + 1];
   }
   for (int n = 0; n <= kDegree; ++n) cs_coef_[n] = {{b[n], a[n]}};
-  for (int n = 1; n <= kDegree + 1; ++n) j_coef_[n] = {{b[n - 1] / n, a[n - 1] / n}};
+  for (int n = 1; n <= kJDegree; ++n) j_coef_[n] = {{b[n - 1] / n, a[n - 1] / n}};
   // G(d) = int_0^d [T21^2, T21 T22, T22^2]: the Cauchy products to degree kGDegree - 1,
   // integrated.
   for (int m = 0; m < kGDegree; ++m) {
@@ -59,7 +59,7 @@ Transition TransitionTable::AtWithIntegrals(double t) const {
   const NodeCs& a = cs_[k];
   const NodeIntegrals& in = ints_[k];
   double jc, js, ga, gb, gd, unused;
-  Poly2<kDegree + 1>(j_coef_.data(), d, &jc, &js);
+  Poly2<kJDegree>(j_coef_.data(), d, &jc, &js);
   Poly2<kGDegree>(g_coef_.data(), d, &ga, &gb);
   Poly2<kGDegree>(g22_coef_.data(), d, &gd, &unused);
   const double jct = in.jc + (a.c * jc + kappa_ * (a.s * js));

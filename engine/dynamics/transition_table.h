@@ -15,11 +15,14 @@
 // n-th Taylor coefficient of s is (l1^n - l2^n) / ((l1 - l2) n!), bounded by rho^{n-1} / (n-1)!,
 // and that of c = s' + sigma s by (2n + 1) rho^n / n!. The nodes are dx <= 1 / (2 rho) apart, so
 // |rho d| <= 1/4, and degree kDegree = 14 leaves remainders below |d| (1/4)^14 / 14! e^{1/4}
-// < 6e-20 |d| in s and 31 (1/4)^15 / 15! e^{1/4} < 3e-20 in c (|c| ~ 1 near d = 0). The products
-// in G have exponents up to 2 rho (|2 rho d| <= 1/2): degree kGDegree = 16 leaves less than
-// (n + 1)^2 (1/2)^17 / 17! e^{1/2} < 1.1e-17 relative (n = 16). All are far below one rounding
-// (1.1e-16): the table is as accurate as the closed forms (a few units in the last place), not
-// bit-identical to them.
+// < 6e-20 |d| in s and 31 (1/4)^15 / 15! e^{1/4} < 3e-20 in c (|c| ~ 1 near d = 0): far below
+// one rounding (1.1e-16), so T(t), which the motion and event location read, is as accurate as
+// the closed forms (a few units in the last place), not bit-identical to them. The integrals
+// J and G only enter the energies, and their degrees are lower: Jc's n-th coefficient is
+// below (2n - 1) rho^{n-1} / n!, so degree kJDegree = 12 leaves less than
+// 25 (1/4)^12 / 13! e^{1/4} |d| < 3.1e-16 |d|; the products in G have exponents up to 2 rho
+// (|2 rho d| <= 1/2), and degree kGDegree = 14 leaves less than (n + 1)^2 (1/2)^15 / 15!
+// e^{1/2} < 8.7e-15 relative (n = 14).
 //
 // A mode whose table would need more than kMaxNodes nodes (rho h > kMaxNodes / 2) is not
 // tabulated (tabulated() false) and its callers use the closed forms.
@@ -39,7 +42,8 @@ namespace vida::dynamics {
 class TransitionTable {
  public:
   static constexpr int kDegree = 14;   // c, s
-  static constexpr int kGDegree = 16;  // G (integrals of products)
+  static constexpr int kJDegree = 12;  // J (integrals of c, s)
+  static constexpr int kGDegree = 14;  // G (integrals of products)
   static constexpr int kMaxNodes = 1024;
 
   TransitionTable() = default;
@@ -112,9 +116,9 @@ class TransitionTable {
   double sigma_ = 0, w2_ = 1, kappa_ = 0;
   double dx_ = 0, inv_dx_ = 0;
   int n_ = 0;  // nodes 0..n_
-  // Taylor coefficients in pairs: {c, s}, {Jc, Js} (degree kDegree + 1), {g11, g12}, {g22, 0}.
+  // Taylor coefficients in pairs: {c, s}, {Jc, Js}, {g11, g12}, {g22, 0}.
   std::array<Pair, kDegree + 1> cs_coef_{};
-  std::array<Pair, kDegree + 2> j_coef_{};
+  std::array<Pair, kJDegree + 1> j_coef_{};
   std::array<Pair, kGDegree + 1> g_coef_{}, g22_coef_{};
   std::vector<NodeCs> cs_;
   std::vector<NodeIntegrals> ints_;
