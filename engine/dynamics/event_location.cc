@@ -9,6 +9,7 @@ EventLocator::EventLocator(const std::vector<ModeSet>& sets, const SegmentArrays
                            size_t bumpers)
     : sets_(sets), seg_(seg), set_(&sets[0]) {
   terms_.resize(bumpers);
+  total2_.assign(bumpers, 0.0);
 }
 
 template <int kOrder>
@@ -67,6 +68,34 @@ ProbeValue EventLocator::EvalWith(const Probe& pr, double t, At at) const {
   return {pr.side * f - pr.offset, pr.side * df, pr.side * d2f, pr.side * d3f};
 }
 
+namespace {
+
+// e^{-x} for x >= 0 (a decay factor of a bound). Below x = 1/8 its Taylor polynomial of degree
+// 12, which bounds it from above (the partial sums of an alternating series with decreasing
+// terms that end in a positive term lie above its sum) by less than x^13 / 13! < 1e-21, far
+// below one rounding: libm's exp within its own rounding, without its call.
+double Decay(double x) {
+  if (!(x < 0.125)) return std::exp(-x);
+  constexpr double kC[13] = {1.0,
+                             -1.0,
+                             1.0 / 2,
+                             -1.0 / 6,
+                             1.0 / 24,
+                             -1.0 / 120,
+                             1.0 / 720,
+                             -1.0 / 5040,
+                             1.0 / 40320,
+                             -1.0 / 362880,
+                             1.0 / 3628800,
+                             -1.0 / 39916800,
+                             1.0 / 479001600};
+  double p = kC[12];
+  for (int j = 11; j >= 0; --j) p = p * x + kC[j];
+  return p;
+}
+
+}  // namespace
+
 double EventLocator::Bound(const Probe& pr, int k, double a) {
   // |f^(k)| <= sum |w| |q_h^(k + order)|: the particular part is linear in t, so for k >= 2
   // only the homogeneous part contributes. Terms too small to matter are not decayed (an
@@ -76,17 +105,39 @@ double EventLocator::Bound(const Probe& pr, int k, double a) {
   if (!(terms_valid_ & (1u << pr.b))) {
     const ProbeWeights& w = s.probe[pr.b];
     terms.clear();
+    double total2 = 0;
     for (const int i : w.modes) {
       const Oscillator::BoundTerms bt = s.osc[i].Terms(seg_.u0[i], seg_.v0[i]);
-      for (int j = 0; j < bt.n; ++j)
-        terms.push_back({bt.amp[j], bt.base[j], bt.rate[j], std::abs(w.w_q(i)), std::abs(w.w_qd(i)),
-                         std::abs(w.w_qdd(i))});
+      for (int j = 0; j < bt.n; ++j) {
+        Term t{bt.amp[j],          bt.base[j],          bt.rate[j],
+               std::abs(w.w_q(i)), std::abs(w.w_qd(i)), std::abs(w.w_qdd(i))};
+        // BoundFromTerms' coefficient for k = 2, in its order of operations.
+        const double p = 1.0 * t.base * t.base;
+        t.coef2 = t.amp * p * (t.w0 + t.base * (t.w1 + t.base * t.w2));
+        total2 += t.coef2;
+        terms.push_back(t);
+      }
     }
+    total2_[pr.b] = total2;
     terms_valid_ |= 1u << pr.b;
   }
   LastBound& last = last_bound_;
   if (last.k == k && last.b == pr.b && last.a == a) return last.value;
-  last = {pr.b, k, a, BoundFromTerms(terms, k, a)};
+  double value;
+  if (k == 2) {  // BoundFromTerms(terms, 2, a) from the kept coefficients
+    const double total = total2_[pr.b];
+    if (a <= 0) {
+      value = total * (1.0 + 1e-12) + 1e-300;
+    } else {
+      double b = 0;
+      for (const Term& t : terms)
+        b += t.coef2 < 1e-6 * total ? t.coef2 : t.coef2 * Decay(t.rate * a);
+      value = b * (1.0 + 1e-12) + 1e-300;
+    }
+  } else {
+    value = BoundFromTerms(terms, k, a);
+  }
+  last = {pr.b, k, a, value};
   return last.value;
 }
 
@@ -100,7 +151,7 @@ double EventLocator::BoundFromTerms(std::vector<Term>& terms, int k, double a) {
   }
   if (a <= 0) return total * (1.0 + 1e-12) + 1e-300;
   double b = 0;
-  for (const Term& t : terms) b += t.coef < 1e-6 * total ? t.coef : t.coef * std::exp(-t.rate * a);
+  for (const Term& t : terms) b += t.coef < 1e-6 * total ? t.coef : t.coef * Decay(t.rate * a);
   return b * (1.0 + 1e-12) + 1e-300;
 }
 

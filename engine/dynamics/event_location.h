@@ -93,9 +93,10 @@ class EventLocator {
  private:
   // Bound terms of one probe's modes: |d^k (w q_h)| <= amp base^k e^{-rate t} per term, with
   // the weights w0, w1, w2 of q, qd and qdd.
+  // coef: BoundFromTerms' scratch; coef2 its value for k = 2 (FindFirst's order), kept.
   struct Term {
     double amp, base, rate, w0, w1, w2;
-    double coef = 0;
+    double coef = 0, coef2 = 0;
   };
   struct Interval {
     double a, fa, dfa, b, fb;
@@ -133,6 +134,7 @@ class EventLocator {
   double h_ = 0;
   // Derivative-bound terms of the current segment, per bumper probe (bit b of terms_valid_).
   std::vector<std::vector<Term>> terms_;
+  std::vector<double> total2_;  // per bumper probe: the sum of its terms' coef2
   unsigned terms_valid_ = 0;
   // Bound()'s last result: FindFirst asks again at the same start when it searches the left
   // part of a split interval, and the same terms, order and start give the same bound.
