@@ -170,11 +170,23 @@ double EventLocator::SafeStart(const Probe& pr, double len) {
   return std::min(0.5 * t, len);
 }
 
-double EventLocator::Refine(const Probe& pr, double a, double fa, double b, double fb) {
-  // Safeguarded Newton on f(a) < 0 <= f(b), started from the secant point, with bisection
-  // when a step leaves the bracket. Returns a time with f >= 0 within 1e-14 s of the root.
+double EventLocator::Refine(const Probe& pr, double a, double fa, double dfa, double d2fa, double b,
+                            double fb) {
+  // Safeguarded Newton on f(a) < 0 <= f(b), started from the root of the quadratic Taylor
+  // model at a (f(a), f'(a), f''(a): the search evaluated them), else from the secant point,
+  // with bisection when a step leaves the bracket. Returns a time with f >= 0 within 1e-14 s
+  // of the root.
   constexpr double kTol = 1e-14;
   double x = fb > fa ? a + (b - a) * (-fa) / (fb - fa) : 0.5 * (a + b);
+  // fa + dfa tau + d2fa tau^2 / 2 = 0: tau = -2 fa / (dfa + sqrt(dfa^2 - 2 d2fa fa)).
+  const double disc = dfa * dfa - 2.0 * d2fa * fa;
+  if (disc >= 0) {
+    const double den = dfa + std::sqrt(disc);
+    if (den > 0) {
+      const double xq = a + (-2.0 * fa) / den;
+      if (xq > a && xq < b) x = xq;
+    }
+  }
   if (!(x > a && x < b)) x = 0.5 * (a + b);
   for (int it = 0; it < 100 && b - a > kTol; ++it) {
     const ProbeValue v = Eval<1>(pr, x);
@@ -232,7 +244,8 @@ double EventLocator::FindFirst(const Probe& pr, double a, double b) {
     const double bound = Bound(pr, 2, iv.a);
     if (std::max(iv.fa, iv.fb) + bound * w * w / 8.0 < 0) continue;  // no crossing possible
     const bool monotone = std::abs(iv.dfa) > bound * w;
-    if (iv.fb >= 0 && (monotone || w < t_min)) return Refine(pr, iv.a, iv.fa, iv.b, iv.fb);
+    if (iv.fb >= 0 && (monotone || w < t_min))
+      return Refine(pr, iv.a, iv.fa, iv.dfa, iv.d2fa, iv.b, iv.fb);
     if (monotone || w < t_min) continue;  // monotone with both ends below, or below resolution
     const double m = SplitPoint(iv.a, iv.b, iv.fa, iv.dfa, 0.5 * iv.d2fa);
     const ProbeValue vm = Eval<2>(pr, m);

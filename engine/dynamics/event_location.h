@@ -119,7 +119,7 @@ class EventLocator {
   static double BoundFromTerms(std::vector<Term>& terms, int k, double a);
   double SafeStart(const Probe& pr, double len);
   double FindFirst(const Probe& pr, double a, double b);
-  double Refine(const Probe& pr, double a, double fa, double b, double fb);
+  double Refine(const Probe& pr, double a, double fa, double dfa, double d2fa, double b, double fb);
   // The free node's displacement at len (m).
   double EndDisplacement(const FreeNode& node, double len);
 
