@@ -120,10 +120,11 @@ void ExactRun::AdvanceTo(double t) {
   // The energies summed mode by mode in ascending order.
   double e_in = res_.e_in, e_dam = res_.e_dam;
   for (size_t i = 0; i < s.osc.size(); ++i) {
-    const Transition tr = TransitionAt(i, t);
+    const Transition tr = TransitionWithG(i, t);
     double de_in, de_dam;
-    AdvanceMode(tr, seg_.u0[i], seg_.v0[i], seg_.c0[i], seg_.c1[i], t, a0_, slope_, s.neg_gamma[i],
-                s.two_sigma[i], q[i], qd[i], de_in, de_dam);
+    AdvanceModeNoJ(tr, seg_.u0[i], seg_.v0[i], seg_.c0[i], seg_.c1[i], seg_.p0[i], seg_.p1[i], t,
+                   a0_, slope_, s.neg_gamma[i], s.two_sigma[i], s.inv_w2[i], q[i], qd[i], de_in,
+                   de_dam);
     e_in += de_in;
     e_dam += de_dam;
   }

@@ -102,6 +102,27 @@ inline void AdvanceMode(const Transition& tr, double u0, double v0, double c0, d
   qd = vh + c1;
 }
 
+// AdvanceMode without J: int_0^t q from the mode's equation integrated over [0, t],
+//   int_0^t q = (p0 t + p1 t^2 / 2 - (qd(t) - qd(0)) - ts (q(t) - q(0))) inv_w2,
+// exact like J's closed form and without its polynomials (ts = 2 sigma, inv_w2 = 1 / w^2; p0 +
+// p1 tau the mode's forcing over the segment). `tr` needs T(t) and g11, g12, g22 only.
+inline void AdvanceModeNoJ(const Transition& tr, double u0, double v0, double c0, double c1,
+                           double p0, double p1, double t, double a0, double slope,
+                           double neg_gamma, double two_sigma, double inv_w2, double& q, double& qd,
+                           double& de_in, double& de_dam) {
+  const double qh = tr.t11 * u0 + tr.t12 * v0;
+  const double vh = tr.t21 * u0 + tr.t22 * v0;
+  const double q1 = qh + c0 + c1 * t;
+  const double qd1 = vh + c1;
+  const double int_q = (p0 * t + 0.5 * p1 * t * t - (qd1 - qd) - two_sigma * (q1 - q)) * inv_w2;
+  const double int_qd2 =
+      tr.g11 * u0 * u0 + 2 * tr.g12 * u0 * v0 + tr.g22 * v0 * v0 + 2 * c1 * (qh - u0) + c1 * c1 * t;
+  de_in = neg_gamma * (a0 * (q1 - q) + slope * (t * q1 - int_q));
+  de_dam = two_sigma * int_qd2;
+  q = q1;
+  qd = qd1;
+}
+
 // What a steady step sums over the modes: its energy terms (J); at its end state q1, the modal
 // parts of the peak bounds (LinearPeak::MaxWithBound) of the stress and the support force; per
 // bumper b, its probe's w_q . q1 (the free node's end displacement, m) and the bound

@@ -65,7 +65,7 @@ TEST_P(ModalStepPaths, PacketsAndScalarLoopGiveTheSameBits) {
   const size_t m = set.osc.size();
   std::mt19937_64 rng(2023);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  double worst_in = 0, worst_dam = 0;
+  double worst_in = 0, worst_dam = 0, worst_no_j = 0;
   for (const double h : {0.005, 0.01, 1e-3}) {
     StepArrays step;
     step.Fill(set, h);
@@ -139,8 +139,21 @@ TEST_P(ModalStepPaths, PacketsAndScalarLoopGiveTheSameBits) {
         double de_in, de_dam;
         const Transition tr = set.osc[i].AtWithIntegrals(h);
         const double q0 = xm.q[i];
+        // AdvanceModeNoJ (the advance to an event): int q from the mode's equation instead of
+        // J, the same state bit for bit, the same damping term.
+        double qn = xm.q[i], qdn = xm.qd[i], de_in_n, de_dam_n;
+        AdvanceModeNoJ(tr, sc.u0[i], sc.v0[i], sc.c0[i], sc.c1[i], sc.p0[i], sc.p1[i], h, a0, slope,
+                       set.neg_gamma[i], set.two_sigma[i], set.inv_w2[i], qn, qdn, de_in_n,
+                       de_dam_n);
         AdvanceMode(tr, sc.u0[i], sc.v0[i], sc.c0[i], sc.c1[i], h, a0, slope, set.neg_gamma[i],
                     set.two_sigma[i], xm.q[i], xm.qd[i], de_in, de_dam);
+        EXPECT_EQ(Bits(qn), Bits(xm.q[i]));
+        EXPECT_EQ(Bits(qdn), Bits(xm.qd[i]));
+        EXPECT_EQ(Bits(de_dam_n), Bits(de_dam));
+        const double in_scale =
+            std::abs(set.neg_gamma[i]) *
+            (std::abs(a0) * (std::abs(qn) + std::abs(q0)) + std::abs(slope) * h * std::abs(qn));
+        worst_no_j = std::max(worst_no_j, std::abs(de_in_n - de_in) / in_scale);
         const double int_q =
             tr.j1 * sc.u0[i] + tr.j2 * sc.v0[i] + sc.c0[i] * h + 0.5 * sc.c1[i] * h * h;
         in_m += de_in;
@@ -158,9 +171,14 @@ TEST_P(ModalStepPaths, PacketsAndScalarLoopGiveTheSameBits) {
   }
   std::printf("steady step against AdvanceMode: de_in %.2g, de_dam %.2g of the terms' sum\n",
               worst_in, worst_dam);
+  std::printf("AdvanceModeNoJ against AdvanceMode: de_in %.2g of its operands\n", worst_no_j);
   // Measured: de_in 3.4e-14 (one held), de_dam 4.2e-16.
   EXPECT_LT(worst_in, 1e-13);
   EXPECT_LT(worst_dam, 1e-14);
+  // Measured 1.8e-12: on these random states (forcing up to ~20 times a low mode's elastic
+  // force) the equation's terms cancel by that much more than J's closed form does; on the ten
+  // golden runs E_in moved by less than 2e-14 with it (docs/performance.md, round 4).
+  EXPECT_LT(worst_no_j, 1e-11);
 }
 
 // 18 modes (free span: pairs only) and 17 (one node held: the odd mode after the packets).

@@ -52,20 +52,24 @@ TransitionTable::TransitionTable(const Oscillator& o, double h) {
   }
 }
 
-Transition TransitionTable::AtWithIntegrals(double t) const {
+template <bool kJ>
+Transition TransitionTable::WithIntegrals(double t) const {
   size_t k;
   double d;
   Transition r = Compose(t, &k, &d);
   const NodeCs& a = cs_[k];
   const NodeIntegrals& in = ints_[k];
-  double jc, js, ga, gb, gd, unused;
-  Poly2<kJDegree>(j_coef_.data(), d, &jc, &js);
+  if constexpr (kJ) {
+    double jc, js;
+    Poly2<kJDegree>(j_coef_.data(), d, &jc, &js);
+    const double jct = in.jc + (a.c * jc + kappa_ * (a.s * js));
+    const double jst = in.js + (a.c * js + a.s * jc);
+    r.j2 = jst;
+    r.j1 = jct + sigma_ * jst;
+  }
+  double ga, gb, gd, unused;
   Poly2<kGDegree>(g_coef_.data(), d, &ga, &gb);
   Poly2<kGDegree>(g22_coef_.data(), d, &gd, &unused);
-  const double jct = in.jc + (a.c * jc + kappa_ * (a.s * js));
-  const double jst = in.js + (a.c * js + a.s * jc);
-  r.j2 = jst;
-  r.j1 = jct + sigma_ * jst;
   // T(a)^T G(d) T(a) with T(a) the node's transition.
   const double k11 = a.c + sigma_ * a.s, k12 = a.s, k21 = -w2_ * a.s, k22 = a.c - sigma_ * a.s;
   const double m11 = ga * k11 + gb * k21, m12 = ga * k12 + gb * k22;
@@ -75,5 +79,8 @@ Transition TransitionTable::AtWithIntegrals(double t) const {
   r.g22 = in.g22 + (k12 * m12 + k22 * m22);
   return r;
 }
+
+template Transition TransitionTable::WithIntegrals<true>(double) const;
+template Transition TransitionTable::WithIntegrals<false>(double) const;
 
 }  // namespace vida::dynamics

@@ -54,7 +54,9 @@ class TransitionTable {
   // T(t) (t11, t12, t21, t22 only). REQUIRES: tabulated(), 0 <= t <= h.
   Transition At(double t) const;
   // T(t) and the energy integrals j1, j2, g11, g12, g22. REQUIRES: tabulated(), 0 <= t <= h.
-  Transition AtWithIntegrals(double t) const;
+  Transition AtWithIntegrals(double t) const { return WithIntegrals<true>(t); }
+  // T(t) and g11, g12, g22 only (j1 = j2 = 0). REQUIRES: tabulated(), 0 <= t <= h.
+  Transition AtWithG(double t) const { return WithIntegrals<false>(t); }
 
  private:
   struct alignas(16) Pair {
@@ -108,6 +110,8 @@ class TransitionTable {
     *first = out[0];
     *second = out[1];
   }
+  template <bool kJ>
+  Transition WithIntegrals(double t) const;
   // T(t) (t11..t22), the nearest node's index in *k and the offset from it in *d.
   Transition Compose(double t, size_t* k, double* d) const;
   // c(d), s(d).
