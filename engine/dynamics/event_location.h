@@ -13,6 +13,8 @@
 // Thread-safety: not thread-safe; one locator per run.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <limits>
 #include <vector>
@@ -86,6 +88,14 @@ class EventLocator {
   // The first impact of a free node within [0, len] on either side; t = 0 when a fresh node
   // heads into its bumper at once. (q, qd): the modal state at the segment's start.
   Event FirstImpact(const FreeNode& node, double len, const Vec& q, const Vec& qd);
+  // FirstImpact's first test, inline for the steady step with known start and end
+  // displacements: true when the node (free, not fresh) cannot reach its gap on either side in
+  // the step (FirstImpact would return no event).
+  bool ClearOfBumper(size_t b, double gap, double len) const {
+    if (!sums_ || !start_disp_) return false;
+    const double g = std::max(std::abs(start_disp_[b]), std::abs(sums_->end_disp[b]));
+    return g + sums_->b2[b] * len * len / 8.0 < gap;
+  }
   // The first t in [0, len] at which a held node's probe `pr` reaches 0 (its release): 0 when
   // it pulls already, kNoEvent when it does not within the segment.
   double FirstRelease(const Probe& pr, double len);

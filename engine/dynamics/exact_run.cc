@@ -40,11 +40,8 @@ inline const StepArrays* ExactRun::StepFor(double tau) {
   return &a;
 }
 
-const TransitionTable* ExactRun::TablesFor() {
-  std::vector<TransitionTable>& t = tables_[held_];
-  if (t.empty())
-    for (const Oscillator& o : set().osc) t.emplace_back(o, h_);
-  return t.data();
+void ExactRun::BuildTables(std::vector<TransitionTable>& t) const {
+  for (const Oscillator& o : set().osc) t.emplace_back(o, h_);
 }
 
 template <ModalPath kPath>
@@ -92,7 +89,12 @@ inline Event ExactRun::FirstEvent(double len) {
     if (held(b)) {
       mine = {locator_.FirstRelease(HeldProbe(b), len), b, side_[b]};
     } else {
-      mine = locator_.FirstImpact({b, gap_[b], side_[b], (fresh_ & (1u << b)) != 0}, len, q_, qd_);
+      const bool fresh = (fresh_ & (1u << b)) != 0;
+      if (!fresh && locator_.ClearOfBumper(b, gap_[b], len)) {
+        mine = {kNoEvent, b, 0};
+        continue;  // no earlier event than ev's
+      }
+      mine = locator_.FirstImpact({b, gap_[b], side_[b], fresh}, len, q_, qd_);
     }
     if (mine.t < ev.t) ev = mine;
   }

@@ -55,7 +55,12 @@ class ExactRun {
   // T(h) of the current set's modes when tau == 0 (filled on first use), else null.
   const StepArrays* StepFor(double tau);
   // The current set's transition tables over [0, h_] (built on first use).
-  const TransitionTable* TablesFor();
+  const TransitionTable* TablesFor() {
+    std::vector<TransitionTable>& t = tables_[held_];
+    if (t.empty()) BuildTables(t);
+    return t.data();
+  }
+  void BuildTables(std::vector<TransitionTable>& t) const;
   // T(t) and its integrals of mode i of the current set, 0 <= t <= h_.
   Transition TransitionAt(size_t i, double t) const {
     const TransitionTable& tab = tables_[held_][i];
@@ -109,10 +114,18 @@ class ExactRun {
     }
     const ModeSet& s = set();
     if (steady_end_) {
-      demands_.Sample(s.stress.MaxWithBound(q_, steady_end_->stress_bound, held_, x_held_,
-                                            demands_.peak_stress()),
-                      s.support.MaxWithBound(q_, steady_end_->support_bound, held_, x_held_,
-                                             demands_.peak_force()));
+      // In the free span the bounds are the modal sums alone: MaxWithBound returns the peak
+      // it is given while they do not exceed it, which is seen here without the call.
+      const double ps = demands_.peak_stress(), pf = demands_.peak_force();
+      const double stress =
+          !held_ && steady_end_->stress_bound <= ps
+              ? ps
+              : s.stress.MaxWithBound(q_, steady_end_->stress_bound, held_, x_held_, ps);
+      const double force =
+          !held_ && steady_end_->support_bound <= pf
+              ? pf
+              : s.support.MaxWithBound(q_, steady_end_->support_bound, held_, x_held_, pf);
+      demands_.Sample(stress, force);
       return;
     }
     demands_.Sample(s.stress.Max(q_, held_, x_held_, demands_.peak_stress()),
