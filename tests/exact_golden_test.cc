@@ -5,9 +5,11 @@
 // (issue 27's gate, the reference's own accuracy: docs/performance.md).
 //
 // The goldens were printed (%a) by this test at commit 2763712 (main before the speed-up) and
-// re-recorded once for issue 27 (transitions at trial times from tables, equal to the closed
-// forms to a few units in the last place): the re-recorded values differ from 2763712's by at
-// most 3.9e-10 relative (impulse sum), counts identical (docs/performance.md lists them).
+// re-recorded for issue 27: in its round 3 (transitions at trial times from tables, equal to the
+// closed forms to a few units in the last place; at most 3.9e-10 relative from 2763712's) and
+// its round 4 (Newton's start in event location, other forms of the energy terms): the values
+// differ from round 3's by at most 1.7e-10 and from 2763712's by at most 2.3e-10 relative
+// (impulse sum, irpinia), counts identical (docs/performance.md lists them).
 // Run it with VIDA_PRINT_GOLDEN=1 to print the current values in the same form.
 #include <gtest/gtest.h>
 
