@@ -14,6 +14,7 @@ EventLocator::EventLocator(const std::vector<ModeSet>& sets, const SegmentArrays
 
 template <int kOrder>
 ProbeValue EventLocator::Eval(const Probe& pr, double t) {
+  EnsureSegment();
   const ModeSet& s = *set_;
   if (t == 0) return EvalWith<kOrder>(pr, t, [](int) { return Transition{}; });
   if (step_ && t == h_) return EvalWith<kOrder>(pr, t, [&](int i) { return step_[i]; });
@@ -103,6 +104,7 @@ double EventLocator::Bound(const Probe& pr, int k, double a) {
   const ModeSet& s = *set_;
   std::vector<Term>& terms = terms_[pr.b];
   if (!(terms_valid_ & (1u << pr.b))) {
+    EnsureSegment();
     const ProbeWeights& w = s.probe[pr.b];
     terms.clear();
     double total2 = 0;

@@ -61,6 +61,13 @@ struct FreeNode {
   bool fresh = false;
 };
 
+// Writes the segment arrays that a steady step left unwritten (modal_step.h, SteadyStep), on
+// event location's first read of them: fill(context). Null fill: they are written.
+struct PendingSegment {
+  void (*fill)(void* context) = nullptr;
+  void* context = nullptr;
+};
+
 class EventLocator {
  public:
   // `sets` (the integrator's) and `seg` (the run's current segment) must outlive the locator.
@@ -71,9 +78,10 @@ class EventLocator {
   // (the bumpers' end displacements and bounds of |g''|: SteadyStep); both null otherwise.
   // `start_disp`: per bumper w_q . q at the start when known (the previous steady step's end
   // displacements), else null. `tables`: the set's modes' transition tables over [0, h] (T(t) at
-  // the trial times).
+  // the trial times). `pending`: how to write `seg` if it is not written yet.
   void BeginSegment(unsigned held, const StepArrays* step, double h, const TransitionTable* tables,
-                    const StepSums* sums, const double* start_disp) {
+                    const StepSums* sums, const double* start_disp, PendingSegment pending = {}) {
+    pending_ = pending;
     set_ = &sets_[held];
     held_ = held;
     tables_ = tables;
@@ -88,6 +96,12 @@ class EventLocator {
   // The first impact of a free node within [0, len] on either side; t = 0 when a fresh node
   // heads into its bumper at once. (q, qd): the modal state at the segment's start.
   Event FirstImpact(const FreeNode& node, double len, const Vec& q, const Vec& qd);
+  // Writes the segment arrays if the segment left them to this first read.
+  void EnsureSegment() {
+    if (!pending_.fill) return;
+    pending_.fill(pending_.context);
+    pending_.fill = nullptr;
+  }
   // FirstImpact's first test, inline for the steady step with known start and end
   // displacements: true when the node (free, not fresh) cannot reach its gap on either side in
   // the step (FirstImpact would return no event).
@@ -138,6 +152,7 @@ class EventLocator {
   const ModeSet* set_ = nullptr;
   unsigned held_ = 0;
   const Transition* step_ = nullptr;
+  PendingSegment pending_;
   const StepSums* sums_ = nullptr;      // the whole step's sums, when the segment is one
   const double* start_disp_ = nullptr;  // per bumper w_q . q at the start, when known
   const TransitionTable* tables_ = nullptr;

@@ -76,10 +76,19 @@ inline void ExactRun::StartSegment(double a0, double slope, double tau) {
     q1_.resize(q_.size());
     qd1_.resize(q_.size());
   }
+  // The segment arrays are written only if event location reads them (FillSegment).
   SteadyStep<kPath>(s, *seg_step_, load, h_, a0, slope, q_.data(), qd_.data(), seg_, bumpers(),
-                    q1_.data(), qd1_.data(), sums);
+                    q1_.data(), qd1_.data(), sums, /*write_segment=*/false);
   seg_sums_ = sums;
-  locator_.BeginSegment(held_, seg_step_, h_, TablesFor(), sums, start_disp);
+  locator_.BeginSegment(held_, seg_step_, h_, TablesFor(), sums, start_disp,
+                        {&ExactRun::FillSegment<kPath>, this});
+}
+
+template <ModalPath kPath>
+void ExactRun::FillSegment(void* run) {
+  ExactRun& r = *static_cast<ExactRun*>(run);
+  // The segment starts at q_ (the steady step's end is still in q1_); p0 is written when held.
+  BeginSegment<kPath>(r.set(), r.held_ != 0, r.a0_, r.slope_, r.q_.data(), r.qd_.data(), r.seg_);
 }
 
 inline Event ExactRun::FirstEvent(double len) {
@@ -116,6 +125,7 @@ inline void ExactRun::AdvanceSegment(double len) {
 }
 
 void ExactRun::AdvanceTo(double t) {
+  locator_.EnsureSegment();
   const ModeSet& s = set();
   double* q = q_.data();
   double* qd = qd_.data();

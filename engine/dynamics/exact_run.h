@@ -61,6 +61,9 @@ class ExactRun {
     return t.data();
   }
   void BuildTables(std::vector<TransitionTable>& t) const;
+  // Writes the steady segment's arrays (EventLocator's PendingSegment). `run`: the ExactRun.
+  template <ModalPath kPath>
+  static void FillSegment(void* run);
   // T(t) and its integrals of mode i of the current set, 0 <= t <= h_.
   Transition TransitionAt(size_t i, double t) const {
     const TransitionTable& tab = tables_[held_][i];

@@ -1,6 +1,7 @@
 #include "engine/dynamics/modal_step.h"
 
 #include <cmath>
+#include <type_traits>
 
 namespace vida::dynamics {
 
@@ -138,7 +139,7 @@ void BeginSegment(const ModeSet& s, bool p0_given, double a0, double slope, cons
 namespace {
 
 // SteadyStep for kProbes bumpers.
-template <ModalPath kPath, size_t kProbes>
+template <ModalPath kPath, size_t kProbes, bool kWrite>
 void SteadyStepFor(const ModeSet& s, const StepArrays& a, bool p0_given, double h, double a0,
                    double slope, const double* qp, const double* qdp, SegmentArrays& seg,
                    double* q1p, double* qd1p, StepSums& r) {
@@ -176,18 +177,20 @@ void SteadyStepFor(const ModeSet& s, const StepArrays& a, bool p0_given, double 
         P0 = ld(p0 + i);
       } else {
         P0 = ei::pmul(NG, pa0);
-        ei::pstore(p0 + i, P0);
+        if constexpr (kWrite) ei::pstore(p0 + i, P0);
       }
       const Packet P1 = ei::pmul(NG, psl);
       const Packet C1 = ei::pmul(P1, IW2);
       const Packet C0 = ei::pmul(ei::psub(P0, ei::pmul(ld(c.ts), C1)), IW2);
       const Packet Q = ld(q + i);
       const Packet U = ei::psub(Q, C0), V = ei::psub(ld(qd + i), C1);
-      ei::pstore(p1 + i, P1);
-      ei::pstore(c1 + i, C1);
-      ei::pstore(c0 + i, C0);
-      ei::pstore(u0 + i, U);
-      ei::pstore(v0 + i, V);
+      if constexpr (kWrite) {
+        ei::pstore(p1 + i, P1);
+        ei::pstore(c1 + i, C1);
+        ei::pstore(c0 + i, C0);
+        ei::pstore(u0 + i, U);
+        ei::pstore(v0 + i, V);
+      }
       const Packet QH = ei::padd(ei::pmul(ld(c.t11), U), ei::pmul(ld(c.t12), V));
       const Packet Q1 = ei::padd(ei::padd(QH, C0), ei::pmul(C1, ph));
       ei::pstore(q1 + i, Q1);
@@ -223,15 +226,21 @@ void SteadyStepFor(const ModeSet& s, const StepArrays& a, bool p0_given, double 
   for (; i < m; ++i) {  // the scalar path, and the odd mode left by the packets
     const StepArrays::Pair& c = k[i / kLanes];
     const size_t l = i % kLanes;
-    if (!p0_given) p0[i] = c.ng[l] * a0;
-    p1[i] = c.ng[l] * slope;
-    c1[i] = p1[i] * c.iw2[l];
-    c0[i] = (p0[i] - c.ts[l] * c1[i]) * c.iw2[l];
-    const double u = q[i] - c0[i], v = qd[i] - c1[i], cc = c1[i];
-    u0[i] = u;
-    v0[i] = v;
+    const double pp0 = p0_given ? p0[i] : c.ng[l] * a0;
+    const double pp1 = c.ng[l] * slope;
+    const double cc = pp1 * c.iw2[l];
+    const double cc0 = (pp0 - c.ts[l] * cc) * c.iw2[l];
+    const double u = q[i] - cc0, v = qd[i] - cc;
+    if constexpr (kWrite) {
+      if (!p0_given) p0[i] = pp0;
+      p1[i] = pp1;
+      c1[i] = cc;
+      c0[i] = cc0;
+      u0[i] = u;
+      v0[i] = v;
+    }
     const double qh = c.t11[l] * u + c.t12[l] * v;
-    q1[i] = (qh + c0[i]) + cc * h;
+    q1[i] = (qh + cc0) + cc * h;
     sum_stress[l] += c.peak_stress[l] * std::abs(q1[i]);
     sum_support[l] += c.peak_support[l] * std::abs(q1[i]);
     qd1[i] = (c.t21[l] * u + c.t22[l] * v) + cc;
@@ -263,18 +272,28 @@ void SteadyStepFor(const ModeSet& s, const StepArrays& a, bool p0_given, double 
 template <ModalPath kPath>
 void SteadyStep(const ModeSet& s, const StepArrays& a, bool p0_given, double h, double a0,
                 double slope, const double* q, const double* qd, SegmentArrays& seg, size_t probes,
-                double* q1, double* qd1, StepSums* sums) {
+                double* q1, double* qd1, StepSums* sums, bool write_segment) {
   // The bumpers' sums in registers: one, two, three bumpers, or room for all.
-  switch (probes) {
-    case 1:
-      return SteadyStepFor<kPath, 1>(s, a, p0_given, h, a0, slope, q, qd, seg, q1, qd1, *sums);
-    case 2:
-      return SteadyStepFor<kPath, 2>(s, a, p0_given, h, a0, slope, q, qd, seg, q1, qd1, *sums);
-    case 3:
-      return SteadyStepFor<kPath, 3>(s, a, p0_given, h, a0, slope, q, qd, seg, q1, qd1, *sums);
-    default:
-      return SteadyStepFor<kPath, kMaxProbes>(s, a, p0_given, h, a0, slope, q, qd, seg, q1, qd1,
-                                              *sums);
+  const auto run = [&](auto probes_c, auto write_c) {
+    SteadyStepFor<kPath, decltype(probes_c)::value, decltype(write_c)::value>(
+        s, a, p0_given, h, a0, slope, q, qd, seg, q1, qd1, *sums);
+  };
+  const auto with = [&](auto write_c) {
+    switch (probes) {
+      case 1:
+        return run(std::integral_constant<size_t, 1>{}, write_c);
+      case 2:
+        return run(std::integral_constant<size_t, 2>{}, write_c);
+      case 3:
+        return run(std::integral_constant<size_t, 3>{}, write_c);
+      default:
+        return run(std::integral_constant<size_t, kMaxProbes>{}, write_c);
+    }
+  };
+  if (write_segment) {
+    with(std::true_type{});
+  } else {
+    with(std::false_type{});
   }
 }
 
@@ -284,9 +303,11 @@ template void BeginSegment<ModalPath::kScalar>(const ModeSet&, bool, double, dou
                                                const double*, SegmentArrays&);
 template void SteadyStep<ModalPath::kPackets>(const ModeSet&, const StepArrays&, bool, double,
                                               double, double, const double*, const double*,
-                                              SegmentArrays&, size_t, double*, double*, StepSums*);
+                                              SegmentArrays&, size_t, double*, double*, StepSums*,
+                                              bool);
 template void SteadyStep<ModalPath::kScalar>(const ModeSet&, const StepArrays&, bool, double,
                                              double, double, const double*, const double*,
-                                             SegmentArrays&, size_t, double*, double*, StepSums*);
+                                             SegmentArrays&, size_t, double*, double*, StepSums*,
+                                             bool);
 
 }  // namespace vida::dynamics

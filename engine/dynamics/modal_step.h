@@ -141,9 +141,11 @@ struct StepSums {
 // equally accurate ones (StepArrays). `step`: the set's StepArrays for h. REQUIRES: probes <=
 // kMaxProbes; q, qd, q1, qd1 16-byte aligned (Eigen's vectors, ModeDoubles) and q1, qd1 as
 // long as the set's mode count.
+// With write_segment false the segment arrays are left as they are (BeginSegment writes the
+// same values when they are needed: ExactRun leaves them to event location's first read).
 template <ModalPath kPath = ModalPath::kPackets>
 void SteadyStep(const ModeSet& set, const StepArrays& step, bool p0_given, double h, double a0,
                 double slope, const double* q, const double* qd, SegmentArrays& seg, size_t probes,
-                double* q1, double* qd1, StepSums* sums);
+                double* q1, double* qd1, StepSums* sums, bool write_segment = true);
 
 }  // namespace vida::dynamics
