@@ -31,19 +31,24 @@ ProbeValue EventLocator::EvalWith(const Probe& pr, double t, At at) const {
   double f = pr.k0 + pr.k1 * t, df = pr.k1, d2f = 0, d3f = 0;
   if (!held(pr.b)) {
     // A free node's probe is its displacement: w_qd = w_qdd = 0, and leaving out their zero
-    // terms changes no value (at most the sign of a zero sum), so the same bits follow.
+    // terms changes no value (at most the sign of a zero sum), so the same bits follow. The
+    // arrays through local pointers: `at` may call libm (a mode without a table), after which
+    // the compiler would reload every member's data pointer.
+    const double *u0 = g.u0.data(), *v0 = g.v0.data(), *c0 = g.c0.data(), *c1 = g.c1.data(),
+                 *p0 = g.p0.data(), *p1 = g.p1.data(), *w2s = s.w2.data(),
+                 *tss = s.two_sigma.data(), *wqs = w.w_q.data();
     for (const int i : w.modes) {
       const Transition tr = at(i);
-      const double q = tr.t11 * g.u0[i] + tr.t12 * g.v0[i] + g.c0[i] + g.c1[i] * t;
-      const double qd = tr.t21 * g.u0[i] + tr.t22 * g.v0[i] + g.c1[i];
-      const double wq = w.w_q(i);
+      const double q = tr.t11 * u0[i] + tr.t12 * v0[i] + c0[i] + c1[i] * t;
+      const double qd = tr.t21 * u0[i] + tr.t22 * v0[i] + c1[i];
+      const double wq = wqs[i];
       f += wq * q;
       df += wq * qd;
       if constexpr (kOrder >= 2) {
-        const double w2 = s.w2[i], ts = s.two_sigma[i];
-        const double q2 = g.p0[i] + g.p1[i] * t - ts * qd - w2 * q;
+        const double w2 = w2s[i], ts = tss[i];
+        const double q2 = p0[i] + p1[i] * t - ts * qd - w2 * q;
         d2f += wq * q2;
-        if constexpr (kOrder >= 3) d3f += wq * (g.p1[i] - ts * q2 - w2 * qd);
+        if constexpr (kOrder >= 3) d3f += wq * (p1[i] - ts * q2 - w2 * qd);
       }
     }
     return {pr.side * f - pr.offset, pr.side * df, pr.side * d2f, pr.side * d3f};

@@ -129,14 +129,19 @@ void ExactRun::AdvanceTo(double t) {
   const ModeSet& s = set();
   double* q = q_.data();
   double* qd = qd_.data();
-  // The energies summed mode by mode in ascending order.
+  // The energies summed mode by mode in ascending order. The arrays through local pointers
+  // (a mode without a table calls libm, after which members would be reloaded).
+  const double *u0 = seg_.u0.data(), *v0 = seg_.v0.data(), *c0 = seg_.c0.data(),
+               *c1 = seg_.c1.data(), *p0 = seg_.p0.data(), *p1 = seg_.p1.data(),
+               *ng = s.neg_gamma.data(), *ts = s.two_sigma.data(), *iw2 = s.inv_w2.data();
+  const TransitionTable* tab = tables_[held_].data();
+  const double a0 = a0_, slope = slope_;
   double e_in = res_.e_in, e_dam = res_.e_dam;
   for (size_t i = 0; i < s.osc.size(); ++i) {
-    const Transition tr = TransitionWithG(i, t);
+    const Transition tr = tab[i].tabulated() ? tab[i].AtWithG(t) : s.osc[i].AtWithIntegrals(t);
     double de_in, de_dam;
-    AdvanceModeNoJ(tr, seg_.u0[i], seg_.v0[i], seg_.c0[i], seg_.c1[i], seg_.p0[i], seg_.p1[i], t,
-                   a0_, slope_, s.neg_gamma[i], s.two_sigma[i], s.inv_w2[i], q[i], qd[i], de_in,
-                   de_dam);
+    AdvanceModeNoJ(tr, u0[i], v0[i], c0[i], c1[i], p0[i], p1[i], t, a0, slope, ng[i], ts[i], iw2[i],
+                   q[i], qd[i], de_in, de_dam);
     e_in += de_in;
     e_dam += de_dam;
   }

@@ -69,11 +69,6 @@ class ExactRun {
     const TransitionTable& tab = tables_[held_][i];
     return tab.tabulated() ? tab.AtWithIntegrals(t) : set().osc[i].AtWithIntegrals(t);
   }
-  // T(t) and G(t) (AdvanceModeNoJ's) of mode i of the current set, 0 <= t <= h_.
-  Transition TransitionWithG(size_t i, double t) const {
-    const TransitionTable& tab = tables_[held_][i];
-    return tab.tabulated() ? tab.AtWithG(t) : set().osc[i].AtWithIntegrals(t);
-  }
   // The first event of every bumper in a segment of length len (first_), and the first of
   // all (the lowest bumper on a tie).
   Event FirstEvent(double len);
