@@ -53,21 +53,24 @@ ProbeValue EventLocator::EvalWith(const Probe& pr, double t, At at) const {
     }
     return {pr.side * f - pr.offset, pr.side * df, pr.side * d2f, pr.side * d3f};
   }
+  const double *u0 = g.u0.data(), *v0 = g.v0.data(), *c0 = g.c0.data(), *c1 = g.c1.data(),
+               *p0 = g.p0.data(), *p1 = g.p1.data(), *w2s = s.w2.data(), *tss = s.two_sigma.data(),
+               *wq = w.w_q.data(), *wqd = w.w_qd.data(), *wqdd = w.w_qdd.data();
   for (const int i : w.modes) {
     const Transition tr = at(i);
-    const double q = tr.t11 * g.u0[i] + tr.t12 * g.v0[i] + g.c0[i] + g.c1[i] * t;
-    const double qd = tr.t21 * g.u0[i] + tr.t22 * g.v0[i] + g.c1[i];
-    const double w2 = s.w2[i], ts = s.two_sigma[i];
-    const double q2 = g.p0[i] + g.p1[i] * t - ts * qd - w2 * q;
-    const double q3 = g.p1[i] - ts * q2 - w2 * qd;
-    f += w.w_q(i) * q + w.w_qd(i) * qd + w.w_qdd(i) * q2;
-    df += w.w_q(i) * qd + w.w_qd(i) * q2 + w.w_qdd(i) * q3;
+    const double q = tr.t11 * u0[i] + tr.t12 * v0[i] + c0[i] + c1[i] * t;
+    const double qd = tr.t21 * u0[i] + tr.t22 * v0[i] + c1[i];
+    const double w2 = w2s[i], ts = tss[i];
+    const double q2 = p0[i] + p1[i] * t - ts * qd - w2 * q;
+    const double q3 = p1[i] - ts * q2 - w2 * qd;
+    f += wq[i] * q + wqd[i] * qd + wqdd[i] * q2;
+    df += wq[i] * qd + wqd[i] * q2 + wqdd[i] * q3;
     if constexpr (kOrder >= 2) {
       const double q4 = -ts * q3 - w2 * q2;
-      d2f += w.w_q(i) * q2 + w.w_qd(i) * q3 + w.w_qdd(i) * q4;
+      d2f += wq[i] * q2 + wqd[i] * q3 + wqdd[i] * q4;
       if constexpr (kOrder >= 3) {
         const double q5 = -ts * q4 - w2 * q3;
-        d3f += w.w_q(i) * q3 + w.w_qd(i) * q4 + w.w_qdd(i) * q5;
+        d3f += wq[i] * q3 + wqd[i] * q4 + wqdd[i] * q5;
       }
     }
   }
