@@ -9,10 +9,12 @@ EventLocator::EventLocator(const std::vector<ModeSet>& sets, const SegmentArrays
                            size_t bumpers)
     : sets_(sets), seg_(seg), set_(&sets[0]) {
   terms_.resize(bumpers);
+  total2_.assign(bumpers, 0.0);
 }
 
 template <int kOrder>
 ProbeValue EventLocator::Eval(const Probe& pr, double t) {
+  EnsureSegment();
   const ModeSet& s = *set_;
   if (t == 0) return EvalWith<kOrder>(pr, t, [](int) { return Transition{}; });
   if (step_ && t == h_) return EvalWith<kOrder>(pr, t, [&](int i) { return step_[i]; });
@@ -29,43 +31,79 @@ ProbeValue EventLocator::EvalWith(const Probe& pr, double t, At at) const {
   double f = pr.k0 + pr.k1 * t, df = pr.k1, d2f = 0, d3f = 0;
   if (!held(pr.b)) {
     // A free node's probe is its displacement: w_qd = w_qdd = 0, and leaving out their zero
-    // terms changes no value (at most the sign of a zero sum), so the same bits follow.
+    // terms changes no value (at most the sign of a zero sum), so the same bits follow. The
+    // arrays through local pointers: `at` may call libm (a mode without a table), after which
+    // the compiler would reload every member's data pointer.
+    const double *u0 = g.u0.data(), *v0 = g.v0.data(), *c0 = g.c0.data(), *c1 = g.c1.data(),
+                 *p0 = g.p0.data(), *p1 = g.p1.data(), *w2s = s.w2.data(),
+                 *tss = s.two_sigma.data(), *wqs = w.w_q.data();
     for (const int i : w.modes) {
       const Transition tr = at(i);
-      const double q = tr.t11 * g.u0[i] + tr.t12 * g.v0[i] + g.c0[i] + g.c1[i] * t;
-      const double qd = tr.t21 * g.u0[i] + tr.t22 * g.v0[i] + g.c1[i];
-      const double wq = w.w_q(i);
+      const double q = tr.t11 * u0[i] + tr.t12 * v0[i] + c0[i] + c1[i] * t;
+      const double qd = tr.t21 * u0[i] + tr.t22 * v0[i] + c1[i];
+      const double wq = wqs[i];
       f += wq * q;
       df += wq * qd;
       if constexpr (kOrder >= 2) {
-        const double w2 = s.w2[i], ts = s.two_sigma[i];
-        const double q2 = g.p0[i] + g.p1[i] * t - ts * qd - w2 * q;
+        const double w2 = w2s[i], ts = tss[i];
+        const double q2 = p0[i] + p1[i] * t - ts * qd - w2 * q;
         d2f += wq * q2;
-        if constexpr (kOrder >= 3) d3f += wq * (g.p1[i] - ts * q2 - w2 * qd);
+        if constexpr (kOrder >= 3) d3f += wq * (p1[i] - ts * q2 - w2 * qd);
       }
     }
     return {pr.side * f - pr.offset, pr.side * df, pr.side * d2f, pr.side * d3f};
   }
+  const double *u0 = g.u0.data(), *v0 = g.v0.data(), *c0 = g.c0.data(), *c1 = g.c1.data(),
+               *p0 = g.p0.data(), *p1 = g.p1.data(), *w2s = s.w2.data(), *tss = s.two_sigma.data(),
+               *wq = w.w_q.data(), *wqd = w.w_qd.data(), *wqdd = w.w_qdd.data();
   for (const int i : w.modes) {
     const Transition tr = at(i);
-    const double q = tr.t11 * g.u0[i] + tr.t12 * g.v0[i] + g.c0[i] + g.c1[i] * t;
-    const double qd = tr.t21 * g.u0[i] + tr.t22 * g.v0[i] + g.c1[i];
-    const double w2 = s.w2[i], ts = s.two_sigma[i];
-    const double q2 = g.p0[i] + g.p1[i] * t - ts * qd - w2 * q;
-    const double q3 = g.p1[i] - ts * q2 - w2 * qd;
-    f += w.w_q(i) * q + w.w_qd(i) * qd + w.w_qdd(i) * q2;
-    df += w.w_q(i) * qd + w.w_qd(i) * q2 + w.w_qdd(i) * q3;
+    const double q = tr.t11 * u0[i] + tr.t12 * v0[i] + c0[i] + c1[i] * t;
+    const double qd = tr.t21 * u0[i] + tr.t22 * v0[i] + c1[i];
+    const double w2 = w2s[i], ts = tss[i];
+    const double q2 = p0[i] + p1[i] * t - ts * qd - w2 * q;
+    const double q3 = p1[i] - ts * q2 - w2 * qd;
+    f += wq[i] * q + wqd[i] * qd + wqdd[i] * q2;
+    df += wq[i] * qd + wqd[i] * q2 + wqdd[i] * q3;
     if constexpr (kOrder >= 2) {
       const double q4 = -ts * q3 - w2 * q2;
-      d2f += w.w_q(i) * q2 + w.w_qd(i) * q3 + w.w_qdd(i) * q4;
+      d2f += wq[i] * q2 + wqd[i] * q3 + wqdd[i] * q4;
       if constexpr (kOrder >= 3) {
         const double q5 = -ts * q4 - w2 * q3;
-        d3f += w.w_q(i) * q3 + w.w_qd(i) * q4 + w.w_qdd(i) * q5;
+        d3f += wq[i] * q3 + wqd[i] * q4 + wqdd[i] * q5;
       }
     }
   }
   return {pr.side * f - pr.offset, pr.side * df, pr.side * d2f, pr.side * d3f};
 }
+
+namespace {
+
+// e^{-x} for x >= 0 (a decay factor of a bound). Below x = 1/8 its Taylor polynomial of degree
+// 12, which bounds it from above (the partial sums of an alternating series with decreasing
+// terms that end in a positive term lie above its sum) by less than x^13 / 13! < 1e-21, far
+// below one rounding: libm's exp within its own rounding, without its call.
+double Decay(double x) {
+  if (!(x < 0.125)) return std::exp(-x);
+  constexpr double kC[13] = {1.0,
+                             -1.0,
+                             1.0 / 2,
+                             -1.0 / 6,
+                             1.0 / 24,
+                             -1.0 / 120,
+                             1.0 / 720,
+                             -1.0 / 5040,
+                             1.0 / 40320,
+                             -1.0 / 362880,
+                             1.0 / 3628800,
+                             -1.0 / 39916800,
+                             1.0 / 479001600};
+  double p = kC[12];
+  for (int j = 11; j >= 0; --j) p = p * x + kC[j];
+  return p;
+}
+
+}  // namespace
 
 double EventLocator::Bound(const Probe& pr, int k, double a) {
   // |f^(k)| <= sum |w| |q_h^(k + order)|: the particular part is linear in t, so for k >= 2
@@ -74,19 +112,42 @@ double EventLocator::Bound(const Probe& pr, int k, double a) {
   const ModeSet& s = *set_;
   std::vector<Term>& terms = terms_[pr.b];
   if (!(terms_valid_ & (1u << pr.b))) {
+    EnsureSegment();
     const ProbeWeights& w = s.probe[pr.b];
     terms.clear();
+    double total2 = 0;
     for (const int i : w.modes) {
       const Oscillator::BoundTerms bt = s.osc[i].Terms(seg_.u0[i], seg_.v0[i]);
-      for (int j = 0; j < bt.n; ++j)
-        terms.push_back({bt.amp[j], bt.base[j], bt.rate[j], std::abs(w.w_q(i)), std::abs(w.w_qd(i)),
-                         std::abs(w.w_qdd(i))});
+      for (int j = 0; j < bt.n; ++j) {
+        Term t{bt.amp[j],          bt.base[j],          bt.rate[j],
+               std::abs(w.w_q(i)), std::abs(w.w_qd(i)), std::abs(w.w_qdd(i))};
+        // BoundFromTerms' coefficient for k = 2, in its order of operations.
+        const double p = 1.0 * t.base * t.base;
+        t.coef2 = t.amp * p * (t.w0 + t.base * (t.w1 + t.base * t.w2));
+        total2 += t.coef2;
+        terms.push_back(t);
+      }
     }
+    total2_[pr.b] = total2;
     terms_valid_ |= 1u << pr.b;
   }
   LastBound& last = last_bound_;
   if (last.k == k && last.b == pr.b && last.a == a) return last.value;
-  last = {pr.b, k, a, BoundFromTerms(terms, k, a)};
+  double value;
+  if (k == 2) {  // BoundFromTerms(terms, 2, a) from the kept coefficients
+    const double total = total2_[pr.b];
+    if (a <= 0) {
+      value = total * (1.0 + 1e-12) + 1e-300;
+    } else {
+      double b = 0;
+      for (const Term& t : terms)
+        b += t.coef2 < 1e-6 * total ? t.coef2 : t.coef2 * Decay(t.rate * a);
+      value = b * (1.0 + 1e-12) + 1e-300;
+    }
+  } else {
+    value = BoundFromTerms(terms, k, a);
+  }
+  last = {pr.b, k, a, value};
   return last.value;
 }
 
@@ -100,7 +161,7 @@ double EventLocator::BoundFromTerms(std::vector<Term>& terms, int k, double a) {
   }
   if (a <= 0) return total * (1.0 + 1e-12) + 1e-300;
   double b = 0;
-  for (const Term& t : terms) b += t.coef < 1e-6 * total ? t.coef : t.coef * std::exp(-t.rate * a);
+  for (const Term& t : terms) b += t.coef < 1e-6 * total ? t.coef : t.coef * Decay(t.rate * a);
   return b * (1.0 + 1e-12) + 1e-300;
 }
 
@@ -119,11 +180,23 @@ double EventLocator::SafeStart(const Probe& pr, double len) {
   return std::min(0.5 * t, len);
 }
 
-double EventLocator::Refine(const Probe& pr, double a, double fa, double b, double fb) {
-  // Safeguarded Newton on f(a) < 0 <= f(b), started from the secant point, with bisection
-  // when a step leaves the bracket. Returns a time with f >= 0 within 1e-14 s of the root.
+double EventLocator::Refine(const Probe& pr, double a, double fa, double dfa, double d2fa, double b,
+                            double fb) {
+  // Safeguarded Newton on f(a) < 0 <= f(b), started from the root of the quadratic Taylor
+  // model at a (f(a), f'(a), f''(a): the search evaluated them), else from the secant point,
+  // with bisection when a step leaves the bracket. Returns a time with f >= 0 within 1e-14 s
+  // of the root.
   constexpr double kTol = 1e-14;
   double x = fb > fa ? a + (b - a) * (-fa) / (fb - fa) : 0.5 * (a + b);
+  // fa + dfa tau + d2fa tau^2 / 2 = 0: tau = -2 fa / (dfa + sqrt(dfa^2 - 2 d2fa fa)).
+  const double disc = dfa * dfa - 2.0 * d2fa * fa;
+  if (disc >= 0) {
+    const double den = dfa + std::sqrt(disc);
+    if (den > 0) {
+      const double xq = a + (-2.0 * fa) / den;
+      if (xq > a && xq < b) x = xq;
+    }
+  }
   if (!(x > a && x < b)) x = 0.5 * (a + b);
   for (int it = 0; it < 100 && b - a > kTol; ++it) {
     const ProbeValue v = Eval<1>(pr, x);
@@ -181,7 +254,8 @@ double EventLocator::FindFirst(const Probe& pr, double a, double b) {
     const double bound = Bound(pr, 2, iv.a);
     if (std::max(iv.fa, iv.fb) + bound * w * w / 8.0 < 0) continue;  // no crossing possible
     const bool monotone = std::abs(iv.dfa) > bound * w;
-    if (iv.fb >= 0 && (monotone || w < t_min)) return Refine(pr, iv.a, iv.fa, iv.b, iv.fb);
+    if (iv.fb >= 0 && (monotone || w < t_min))
+      return Refine(pr, iv.a, iv.fa, iv.dfa, iv.d2fa, iv.b, iv.fb);
     if (monotone || w < t_min) continue;  // monotone with both ends below, or below resolution
     const double m = SplitPoint(iv.a, iv.b, iv.fa, iv.dfa, 0.5 * iv.d2fa);
     const ProbeValue vm = Eval<2>(pr, m);
@@ -192,14 +266,8 @@ double EventLocator::FindFirst(const Probe& pr, double a, double b) {
 }
 
 double EventLocator::EndDisplacement(const FreeNode& node, double len) {
-  if (!arrays_) return Eval<1>({node.b, 1.0, 0, 0, node.gap}, len).f + node.gap;
-  const ProbeWeights& w = set_->probe[node.b];
-  const StepArrays& a = *arrays_;
-  const SegmentArrays& s = seg_;
-  double g = 0;
-  for (const int i : w.modes)
-    g += w.w_q(i) * (a.t11[i] * s.u0[i] + a.t12[i] * s.v0[i] + s.c0[i] + s.c1[i] * len);
-  return g;
+  if (sums_) return sums_->end_disp[node.b];
+  return Eval<1>({node.b, 1.0, 0, 0, node.gap}, len).f + node.gap;
 }
 
 Event EventLocator::FirstImpact(const FreeNode& node, double len, const Vec& q, const Vec& qd) {
@@ -209,9 +277,13 @@ Event EventLocator::FirstImpact(const FreeNode& node, double len, const Vec& q, 
   Event ev{kNoEvent, b, 0};
   // B bounds |g''| over the segment; g0, v0: the node's displacement and velocity now.
   double b2 = 0;
-  for (const int i : w.modes)
-    b2 += std::abs(w.w_q(i)) * s.osc[i].SecondDerivativeBound(seg_.u0[i], seg_.v0[i]);
-  const double g0 = w.w_q.dot(q);
+  if (sums_) {
+    b2 = sums_->b2[b];
+  } else {
+    for (const int i : w.modes)
+      b2 += std::abs(w.w_q(i)) * s.osc[i].SecondDerivativeBound(seg_.u0[i], seg_.v0[i]);
+  }
+  const double g0 = start_disp_ ? start_disp_[b] : w.w_q.dot(q);
   if (!node.fresh) {
     // Both sides at once: |g| <= max(|g(0)|, |g(len)|) + B len^2 / 8.
     const double g1 = EndDisplacement(node, len);

@@ -36,21 +36,23 @@ void ExactRun::Start(double h) {
 inline const StepArrays* ExactRun::StepFor(double tau) {
   if (tau != 0) return nullptr;
   StepArrays& a = step_[held_];
-  if (a.empty()) a.Fill(set().osc, h_);
+  if (a.empty()) a.Fill(set(), h_);
   return &a;
 }
 
-const TransitionTable* ExactRun::TablesFor() {
-  std::vector<TransitionTable>& t = tables_[held_];
-  if (t.empty())
-    for (const Oscillator& o : set().osc) t.emplace_back(o, h_);
-  return t.data();
+void ExactRun::BuildTables(std::vector<TransitionTable>& t) const {
+  for (const Oscillator& o : set().osc) t.emplace_back(o, h_);
 }
 
 template <ModalPath kPath>
 inline void ExactRun::StartSegment(double a0, double slope, double tau) {
   a0_ = a0;
   slope_ = slope;
+  // After a steady step the state is its end: its end displacements are this segment's start
+  // (and its sums stay as they are: the new ones go to the other slot).
+  const double* start_disp = steady_end_ ? steady_end_->end_disp : nullptr;
+  StepSums* sums = steady_end_ == &sums_[0] ? &sums_[1] : &sums_[0];
+  steady_end_ = nullptr;
   const ModeSet& s = set();
   // p0 = -gamma a - lx, lx: the held nodes' displacements loading the moving modes (none in
   // the free span: the modal step writes p0 itself).
@@ -63,9 +65,30 @@ inline void ExactRun::StartSegment(double a0, double slope, double tau) {
       seg_.p0[i] = s.neg_gamma[i] * a0 - lx;
     }
   }
-  BeginSegment<kPath>(s, load, a0, slope, q_.data(), qd_.data(), seg_);
   seg_step_ = StepFor(tau);
-  locator_.BeginSegment(held_, seg_step_, h_, TablesFor());
+  if (!seg_step_) {
+    BeginSegment<kPath>(s, load, a0, slope, q_.data(), qd_.data(), seg_);
+    locator_.BeginSegment(held_, nullptr, h_, TablesFor(), nullptr, start_disp);
+    return;
+  }
+  // A whole step: its end state and energies now, kept in (q1_, qd1_) until no event is found.
+  if (q1_.size() != q_.size()) {
+    q1_.resize(q_.size());
+    qd1_.resize(q_.size());
+  }
+  // The segment arrays are written only if event location reads them (FillSegment).
+  SteadyStep<kPath>(s, *seg_step_, load, h_, a0, slope, q_.data(), qd_.data(), seg_, bumpers(),
+                    q1_.data(), qd1_.data(), sums, /*write_segment=*/false);
+  seg_sums_ = sums;
+  locator_.BeginSegment(held_, seg_step_, h_, TablesFor(), sums, start_disp,
+                        {&ExactRun::FillSegment<kPath>, this});
+}
+
+template <ModalPath kPath>
+void ExactRun::FillSegment(void* run) {
+  ExactRun& r = *static_cast<ExactRun*>(run);
+  // The segment starts at q_ (the steady step's end is still in q1_); p0 is written when held.
+  BeginSegment<kPath>(r.set(), r.held_ != 0, r.a0_, r.slope_, r.q_.data(), r.qd_.data(), r.seg_);
 }
 
 inline Event ExactRun::FirstEvent(double len) {
@@ -75,7 +98,12 @@ inline Event ExactRun::FirstEvent(double len) {
     if (held(b)) {
       mine = {locator_.FirstRelease(HeldProbe(b), len), b, side_[b]};
     } else {
-      mine = locator_.FirstImpact({b, gap_[b], side_[b], (fresh_ & (1u << b)) != 0}, len, q_, qd_);
+      const bool fresh = (fresh_ & (1u << b)) != 0;
+      if (!fresh && locator_.ClearOfBumper(b, gap_[b], len)) {
+        mine = {kNoEvent, b, 0};
+        continue;  // no earlier event than ev's
+      }
+      mine = locator_.FirstImpact({b, gap_[b], side_[b], fresh}, len, q_, qd_);
     }
     if (mine.t < ev.t) ev = mine;
   }
@@ -88,22 +116,32 @@ inline void ExactRun::AdvanceSegment(double len) {
     AdvanceTo(len);
     return;
   }
-  AdvanceRecordStep<kPath>(set(), *seg_step_, len, a0_, slope_, seg_, q_.data(), qd_.data(),
-                           res_.e_in, res_.e_dam);
+  q_.swap(q1_);
+  qd_.swap(qd1_);
+  res_.e_in += seg_sums_->de_in;
+  res_.e_dam += seg_sums_->de_dam;
+  steady_end_ = seg_sums_;
   if (tangent_) AdvanceTangents(len, seg_step_->tr.data());
 }
 
 void ExactRun::AdvanceTo(double t) {
+  locator_.EnsureSegment();
   const ModeSet& s = set();
   double* q = q_.data();
   double* qd = qd_.data();
-  // The energies summed mode by mode in ascending order.
+  // The energies summed mode by mode in ascending order. The arrays through local pointers
+  // (a mode without a table calls libm, after which members would be reloaded).
+  const double *u0 = seg_.u0.data(), *v0 = seg_.v0.data(), *c0 = seg_.c0.data(),
+               *c1 = seg_.c1.data(), *p0 = seg_.p0.data(), *p1 = seg_.p1.data(),
+               *ng = s.neg_gamma.data(), *ts = s.two_sigma.data(), *iw2 = s.inv_w2.data();
+  const TransitionTable* tab = tables_[held_].data();
+  const double a0 = a0_, slope = slope_;
   double e_in = res_.e_in, e_dam = res_.e_dam;
   for (size_t i = 0; i < s.osc.size(); ++i) {
-    const Transition tr = TransitionAt(i, t);
+    const Transition tr = tab[i].tabulated() ? tab[i].AtWithG(t) : s.osc[i].AtWithIntegrals(t);
     double de_in, de_dam;
-    AdvanceMode(tr, seg_.u0[i], seg_.v0[i], seg_.c0[i], seg_.c1[i], t, a0_, slope_, s.neg_gamma[i],
-                s.two_sigma[i], q[i], qd[i], de_in, de_dam);
+    AdvanceModeNoJ(tr, u0[i], v0[i], c0[i], c1[i], p0[i], p1[i], t, a0, slope, ng[i], ts[i], iw2[i],
+                   q[i], qd[i], de_in, de_dam);
     e_in += de_in;
     e_dam += de_dam;
   }

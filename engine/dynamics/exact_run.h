@@ -55,7 +55,15 @@ class ExactRun {
   // T(h) of the current set's modes when tau == 0 (filled on first use), else null.
   const StepArrays* StepFor(double tau);
   // The current set's transition tables over [0, h_] (built on first use).
-  const TransitionTable* TablesFor();
+  const TransitionTable* TablesFor() {
+    std::vector<TransitionTable>& t = tables_[held_];
+    if (t.empty()) BuildTables(t);
+    return t.data();
+  }
+  void BuildTables(std::vector<TransitionTable>& t) const;
+  // Writes the steady segment's arrays (EventLocator's PendingSegment). `run`: the ExactRun.
+  template <ModalPath kPath>
+  static void FillSegment(void* run);
   // T(t) and its integrals of mode i of the current set, 0 <= t <= h_.
   Transition TransitionAt(size_t i, double t) const {
     const TransitionTable& tab = tables_[held_][i];
@@ -93,15 +101,31 @@ class ExactRun {
     TrackPeaks();
   }
   // The peak displacements, stress and support force at the current state (every step end
-  // and every event).
+  // and every event); the peak bounds from the steady step when it gave the state.
   void TrackPeaks() {
     for (size_t b = 0; b < bumpers(); ++b) {
-      const double x = std::abs(Displacement(b));
+      const double x =
+          std::abs(steady_end_ && !held(b) ? steady_end_->end_disp[b] : Displacement(b));
       res_.max_abs_disp = std::max(res_.max_abs_disp, x);
       res_.bumpers[b].max_abs_disp = std::max(res_.bumpers[b].max_abs_disp, x);
       if (held(b)) x_held_[b] = xg(b);
     }
     const ModeSet& s = set();
+    if (steady_end_) {
+      // In the free span the bounds are the modal sums alone: MaxWithBound returns the peak
+      // it is given while they do not exceed it, which is seen here without the call.
+      const double ps = demands_.peak_stress(), pf = demands_.peak_force();
+      const double stress =
+          !held_ && steady_end_->stress_bound <= ps
+              ? ps
+              : s.stress.MaxWithBound(q_, steady_end_->stress_bound, held_, x_held_, ps);
+      const double force =
+          !held_ && steady_end_->support_bound <= pf
+              ? pf
+              : s.support.MaxWithBound(q_, steady_end_->support_bound, held_, x_held_, pf);
+      demands_.Sample(stress, force);
+      return;
+    }
     demands_.Sample(s.stress.Max(q_, held_, x_held_, demands_.peak_stress()),
                     s.support.Max(q_, held_, x_held_, demands_.peak_force()));
   }
@@ -174,6 +198,11 @@ class ExactRun {
   double a_now_ = 0;                      // ground acceleration at the current instant
   double h_ = 0;                          // record step
   const StepArrays* seg_step_ = nullptr;  // T(h) of the current set, when the segment is h long
+  // When it is: the state at its end and the step's sums (SteadyStep).
+  Vec q1_, qd1_;
+  StepSums sums_[2];                      // the current step's and the previous one's
+  const StepSums* seg_sums_ = nullptr;    // the current segment's, when it is a whole step
+  const StepSums* steady_end_ = nullptr;  // the sums of the step whose end state q_ is
   double t_ = 0, tau_ = 0;  // start of the current step, time into it (for the event log)
 };
 

@@ -6,9 +6,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <ostream>
 #include <random>
 #include <string>
@@ -63,16 +65,19 @@ TEST_P(ModalStepPaths, PacketsAndScalarLoopGiveTheSameBits) {
   const size_t m = set.osc.size();
   std::mt19937_64 rng(2023);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
+  double worst_in = 0, worst_dam = 0, worst_no_j = 0;
   for (const double h : {0.005, 0.01, 1e-3}) {
     StepArrays step;
-    step.Fill(set.osc, h);
+    step.Fill(set, h);
     for (int trial = 0; trial < 20; ++trial) {
       const State x = RandomState(m, rng);
       const double a0 = 5.0 * u(rng), slope = 200.0 * u(rng);
       const bool p0_given = trial % 2 == 1;  // a held load written by the caller
-      SegmentArrays pk(sets[0].osc.size()), sc(sets[0].osc.size());
+      const size_t n = sets[0].osc.size();
+      SegmentArrays pk(n), sc(n), st(n), ss(n);
       if (p0_given) {
-        for (size_t i = 0; i < m; ++i) pk.p0[i] = sc.p0[i] = set.neg_gamma[i] * a0 - 40.0 * u(rng);
+        for (size_t i = 0; i < m; ++i)
+          pk.p0[i] = sc.p0[i] = st.p0[i] = ss.p0[i] = set.neg_gamma[i] * a0 - 40.0 * u(rng);
       }
       BeginSegment<ModalPath::kPackets>(set, p0_given, a0, slope, x.q.data(), x.qd.data(), pk);
       BeginSegment<ModalPath::kScalar>(set, p0_given, a0, slope, x.q.data(), x.qd.data(), sc);
@@ -83,29 +88,97 @@ TEST_P(ModalStepPaths, PacketsAndScalarLoopGiveTheSameBits) {
       ExpectSameBits(pk.p0, sc.p0, "p0");
       ExpectSameBits(pk.p1, sc.p1, "p1");
 
+      // The steady step: the two paths the same bits, its segment BeginSegment's.
       State xp = x, xs = x, xm = x;
-      double in_p = 1.5, dam_p = 0.5, in_s = 1.5, dam_s = 0.5, in_m = 1.5, dam_m = 0.5;
-      AdvanceRecordStep<ModalPath::kPackets>(set, step, h, a0, slope, pk, xp.q.data(), xp.qd.data(),
-                                             in_p, dam_p);
-      AdvanceRecordStep<ModalPath::kScalar>(set, step, h, a0, slope, sc, xs.q.data(), xs.qd.data(),
-                                            in_s, dam_s);
-      // The advance to an event takes T(t) from the oscillator: at t = h, the same bits.
-      for (size_t i = 0; i < m; ++i) {
-        double de_in, de_dam;
-        AdvanceMode(set.osc[i].AtWithIntegrals(h), sc.u0[i], sc.v0[i], sc.c0[i], sc.c1[i], h, a0,
-                    slope, set.neg_gamma[i], set.two_sigma[i], xm.q[i], xm.qd[i], de_in, de_dam);
-        in_m += de_in;
-        dam_m += de_dam;
+      const size_t nb = set.probe.size();
+      StepSums ep, es;
+      SteadyStep<ModalPath::kPackets>(set, step, p0_given, h, a0, slope, x.q.data(), x.qd.data(),
+                                      st, nb, xp.q.data(), xp.qd.data(), &ep);
+      SteadyStep<ModalPath::kScalar>(set, step, p0_given, h, a0, slope, x.q.data(), x.qd.data(), ss,
+                                     nb, xs.q.data(), xs.qd.data(), &es);
+      for (const SegmentArrays* g : {&st, &ss}) {
+        ExpectSameBits(g->c0, sc.c0, "steady c0");
+        ExpectSameBits(g->c1, sc.c1, "steady c1");
+        ExpectSameBits(g->u0, sc.u0, "steady u0");
+        ExpectSameBits(g->v0, sc.v0, "steady v0");
+        ExpectSameBits(g->p0, sc.p0, "steady p0");
+        ExpectSameBits(g->p1, sc.p1, "steady p1");
       }
       ExpectSameBits(xp.q, xs.q, "q");
       ExpectSameBits(xp.qd, xs.qd, "qd");
+      EXPECT_EQ(Bits(ep.de_in), Bits(es.de_in));
+      EXPECT_EQ(Bits(ep.de_dam), Bits(es.de_dam));
+      EXPECT_EQ(Bits(ep.stress_bound), Bits(es.stress_bound));
+      EXPECT_EQ(Bits(ep.support_bound), Bits(es.support_bound));
+      for (size_t b = 0; b < nb; ++b) {
+        EXPECT_EQ(Bits(ep.end_disp[b]), Bits(es.end_disp[b])) << b;
+        EXPECT_EQ(Bits(ep.b2[b]), Bits(es.b2[b])) << b;
+        // What they sum: each probe's displacement at the end and its bound of |g''|.
+        double g = 0, g_abs = 0, b2 = 0, stress = 0, support = 0;
+        const ProbeWeights& w = set.probe[b];
+        for (size_t i = 0; i < m; ++i) {
+          const Index r = static_cast<Index>(i);
+          g += w.w_q(r) * xp.q[i];
+          g_abs += std::abs(w.w_q(r) * xp.q[i]);
+          b2 += std::abs(w.w_q(r)) * set.osc[i].SecondDerivativeBound(st.u0[i], st.v0[i]);
+          stress += set.stress.bound_coef(r) * std::abs(xp.q[i]);
+          support += set.support.bound_coef(r) * std::abs(xp.q[i]);
+        }
+        EXPECT_NEAR(ep.end_disp[b], g, 1e-15 * g_abs) << b;
+        EXPECT_NEAR(ep.b2[b], b2, 1e-15 * b2) << b;
+        EXPECT_NEAR(ep.stress_bound, stress, 1e-15 * stress);
+        EXPECT_NEAR(ep.support_bound, support, 1e-15 * support);
+      }
+      // Against AdvanceMode with the oscillator's T(h), mode by mode: the same state bit for
+      // bit (the same expressions), the same bound of |q_h''|, and the energy terms (other
+      // expressions, summed in another order) equal to rounding on the scale of the operands
+      // of AdvanceMode's differences (q1 - q, h q1 - int q: it loses digits there, the steady
+      // step does not).
+      double in_m = 0, dam_m = 0, in_abs = 0, dam_abs = 0;
+      for (size_t i = 0; i < m; ++i) {
+        double de_in, de_dam;
+        const Transition tr = set.osc[i].AtWithIntegrals(h);
+        const double q0 = xm.q[i];
+        // AdvanceModeNoJ (the advance to an event): int q from the mode's equation instead of
+        // J, the same state bit for bit, the same damping term.
+        double qn = xm.q[i], qdn = xm.qd[i], de_in_n, de_dam_n;
+        AdvanceModeNoJ(tr, sc.u0[i], sc.v0[i], sc.c0[i], sc.c1[i], sc.p0[i], sc.p1[i], h, a0, slope,
+                       set.neg_gamma[i], set.two_sigma[i], set.inv_w2[i], qn, qdn, de_in_n,
+                       de_dam_n);
+        AdvanceMode(tr, sc.u0[i], sc.v0[i], sc.c0[i], sc.c1[i], h, a0, slope, set.neg_gamma[i],
+                    set.two_sigma[i], xm.q[i], xm.qd[i], de_in, de_dam);
+        EXPECT_EQ(Bits(qn), Bits(xm.q[i]));
+        EXPECT_EQ(Bits(qdn), Bits(xm.qd[i]));
+        EXPECT_EQ(Bits(de_dam_n), Bits(de_dam));
+        const double in_scale =
+            std::abs(set.neg_gamma[i]) *
+            (std::abs(a0) * (std::abs(qn) + std::abs(q0)) + std::abs(slope) * h * std::abs(qn));
+        worst_no_j = std::max(worst_no_j, std::abs(de_in_n - de_in) / in_scale);
+        const double int_q =
+            tr.j1 * sc.u0[i] + tr.j2 * sc.v0[i] + sc.c0[i] * h + 0.5 * sc.c1[i] * h * h;
+        in_m += de_in;
+        dam_m += de_dam;
+        in_abs += std::abs(set.neg_gamma[i]) *
+                  (std::abs(a0) * (std::abs(xm.q[i]) + std::abs(q0)) +
+                   std::abs(slope) * (h * std::abs(xm.q[i]) + std::abs(int_q)));
+        dam_abs += std::abs(de_dam);
+      }
       ExpectSameBits(xp.q, xm.q, "q (AdvanceMode)");
-      EXPECT_EQ(Bits(in_p), Bits(in_s));
-      EXPECT_EQ(Bits(dam_p), Bits(dam_s));
-      EXPECT_EQ(Bits(in_p), Bits(in_m));
-      EXPECT_EQ(Bits(dam_p), Bits(dam_m));
+      ExpectSameBits(xp.qd, xm.qd, "qd (AdvanceMode)");
+      worst_in = std::max(worst_in, std::abs(ep.de_in - in_m) / in_abs);
+      worst_dam = std::max(worst_dam, std::abs(ep.de_dam - dam_m) / dam_abs);
     }
   }
+  std::printf("steady step against AdvanceMode: de_in %.2g, de_dam %.2g of the terms' sum\n",
+              worst_in, worst_dam);
+  std::printf("AdvanceModeNoJ against AdvanceMode: de_in %.2g of its operands\n", worst_no_j);
+  // Measured: de_in 3.4e-14 (one held), de_dam 4.2e-16.
+  EXPECT_LT(worst_in, 1e-13);
+  EXPECT_LT(worst_dam, 1e-14);
+  // Measured 1.8e-12: on these random states (forcing up to ~20 times a low mode's elastic
+  // force) the equation's terms cancel by that much more than J's closed form does; on the ten
+  // golden runs E_in moved by less than 2e-14 with it (docs/performance.md, round 4).
+  EXPECT_LT(worst_no_j, 1e-11);
 }
 
 // 18 modes (free span: pairs only) and 17 (one node held: the odd mode after the packets).
@@ -125,12 +198,14 @@ TEST(ModalStep, AdvanceMatchesTheUndampedClosedForm) {
   set.two_sigma = {0.0};
   set.w2 = {w * w};
   StepArrays step;
-  step.Fill(set.osc, t);
+  step.Fill(set, t);
   SegmentArrays seg(1);
   const double q0 = 0, qd0 = 0;
-  BeginSegment(set, false, -p0, 0.0, &q0, &qd0, seg);  // p = -gamma a = p0 for a = -p0
-  double q = 0, qd = 0, e_in = 0, e_dam = 0;
-  AdvanceRecordStep(set, step, t, -p0, 0.0, seg, &q, &qd, e_in, e_dam);
+  double q = 0, qd = 0;
+  // p = -gamma a = p0 for a = -p0
+  StepSums e;
+  SteadyStep(set, step, false, t, -p0, 0.0, &q0, &qd0, seg, 0, &q, &qd, &e);
+  const double e_in = e.de_in, e_dam = e.de_dam;
   // Measured: 0, 2.8e-17 and 1.4e-17 (q ~ 0.06 m, qd ~ 0.25 m/s, e_in ~ 0.12 J).
   EXPECT_NEAR(q, p0 / (w * w) * (1 - std::cos(w * t)), 3e-16);
   EXPECT_NEAR(qd, p0 / w * std::sin(w * t), 3e-16);

@@ -18,7 +18,7 @@ TransitionTable::TransitionTable(const Oscillator& o, double h) {
 
   // Taylor coefficients of s = T12 (s(0) = 0, s'(0) = 1, s'' = -2 sigma s' - w^2 s) and of
   // c = s' + sigma s; T21 = -w^2 s, T22 = s'.
-  constexpr int kN = kGDegree + 1;
+  constexpr int kN = std::max(kGDegree, kDegree) + 1;
   std::array<double, kN + 1> a{}, b{}, r{}, p{};
   a[1] = 1.0;
   for (int n = 0; n + 2 <= kN; ++n)
@@ -29,7 +29,7 @@ TransitionTable::TransitionTable(const Oscillator& o, double h) {
     p[n] = (n + 1) * a[n + 1];
   }
   for (int n = 0; n <= kDegree; ++n) cs_coef_[n] = {{b[n], a[n]}};
-  for (int n = 1; n <= kDegree + 1; ++n) j_coef_[n] = {{b[n - 1] / n, a[n - 1] / n}};
+  for (int n = 1; n <= kJDegree; ++n) j_coef_[n] = {{b[n - 1] / n, a[n - 1] / n}};
   // G(d) = int_0^d [T21^2, T21 T22, T22^2]: the Cauchy products to degree kGDegree - 1,
   // integrated.
   for (int m = 0; m < kGDegree; ++m) {
@@ -52,20 +52,24 @@ TransitionTable::TransitionTable(const Oscillator& o, double h) {
   }
 }
 
-Transition TransitionTable::AtWithIntegrals(double t) const {
+template <bool kJ>
+Transition TransitionTable::WithIntegrals(double t) const {
   size_t k;
   double d;
   Transition r = Compose(t, &k, &d);
   const NodeCs& a = cs_[k];
   const NodeIntegrals& in = ints_[k];
-  double jc, js, ga, gb, gd, unused;
-  Poly2<kDegree + 1>(j_coef_.data(), d, &jc, &js);
+  if constexpr (kJ) {
+    double jc, js;
+    Poly2<kJDegree>(j_coef_.data(), d, &jc, &js);
+    const double jct = in.jc + (a.c * jc + kappa_ * (a.s * js));
+    const double jst = in.js + (a.c * js + a.s * jc);
+    r.j2 = jst;
+    r.j1 = jct + sigma_ * jst;
+  }
+  double ga, gb, gd, unused;
   Poly2<kGDegree>(g_coef_.data(), d, &ga, &gb);
   Poly2<kGDegree>(g22_coef_.data(), d, &gd, &unused);
-  const double jct = in.jc + (a.c * jc + kappa_ * (a.s * js));
-  const double jst = in.js + (a.c * js + a.s * jc);
-  r.j2 = jst;
-  r.j1 = jct + sigma_ * jst;
   // T(a)^T G(d) T(a) with T(a) the node's transition.
   const double k11 = a.c + sigma_ * a.s, k12 = a.s, k21 = -w2_ * a.s, k22 = a.c - sigma_ * a.s;
   const double m11 = ga * k11 + gb * k21, m12 = ga * k12 + gb * k22;
@@ -75,5 +79,8 @@ Transition TransitionTable::AtWithIntegrals(double t) const {
   r.g22 = in.g22 + (k12 * m12 + k22 * m22);
   return r;
 }
+
+template Transition TransitionTable::WithIntegrals<true>(double) const;
+template Transition TransitionTable::WithIntegrals<false>(double) const;
 
 }  // namespace vida::dynamics
