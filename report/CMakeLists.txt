@@ -8,7 +8,7 @@ endif()
 configure_file(assets.S.in ${CMAKE_CURRENT_BINARY_DIR}/assets.S @ONLY)
 set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/assets.S PROPERTIES
   OBJECT_DEPENDS "${VIDA_PLOTLY_JS};${CMAKE_CURRENT_SOURCE_DIR}/report.js;${CMAKE_CURRENT_SOURCE_DIR}/report.css")
-add_library(vida_report report_data.cc html.cc ${CMAKE_CURRENT_BINARY_DIR}/assets.S)
+add_library(vida_report report_data.cc record_label.cc time_history.cc html.cc ${CMAKE_CURRENT_BINARY_DIR}/assets.S)
 target_include_directories(vida_report PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(vida_report PUBLIC vida_scheduler vida_config vida_store vida_proto
   nlohmann_json::nlohmann_json)

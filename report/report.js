@@ -42,19 +42,34 @@
     return typeof x === "number" ? Number(x.toPrecision(d)).toString() : String(x);
   }
 
+  // Text with the config's keys in code style: `quoted` spans, and key paths such as
+  // stages.pareto.source, which the sentence around them explains in words.
+  const KEY = /`([^`]+)`|\b((?:model|records|intensity|design|integrator|execution|stages|checks|campaign|hazard|bumpers?)\.[A-Za-z_][A-Za-z0-9_.]*[A-Za-z0-9_])/g;
+  function prose(text) {
+    const out = [], t = String(text);
+    let at = 0;
+    for (const m of t.matchAll(KEY)) {
+      if (m.index > at) out.push(document.createTextNode(t.slice(at, m.index)));
+      out.push(el("code", {}, m[1] || m[2]));
+      at = m.index + m[0].length;
+    }
+    if (at < t.length) out.push(document.createTextNode(t.slice(at)));
+    return out;
+  }
+
   // Where a new section goes: on the page at once, so that Plotly measures the width it has
   // (a plot drawn detached takes Plotly's default 700 px).
   let PAGE = null;
 
   function section(id, title, what) {
     const s = el("section", { id: "sec-" + id }, el("h2", {}, title));
-    if (what) s.append(el("p", { class: "what" }, what));
+    if (what) s.append(el("p", { class: "what" }, ...prose(what)));
     if (PAGE) PAGE.append(s);
     return s;
   }
 
   function empty(sec, why) {
-    sec.append(el("p", { class: "empty" }, "Nothing to show: " + why + "."));
+    sec.append(el("p", { class: "empty" }, ...prose("Nothing to show: " + why + ".")));
   }
 
   // A title on lines of at most `n` characters (Plotly never wraps one, and clips it).
@@ -96,9 +111,11 @@
     const lay = Object.assign({}, BASE, layout);
     lay.margin = Object.assign({}, BASE.margin, layout.margin || {});
     lay.legend = Object.assign({}, LEGEND, layout.legend || {});
+    // The width the figure has: the section's, or its cell's in a grid of small multiples.
+    const width = Math.max(300, div.clientWidth || 1100);
     const title = layout.title && typeof layout.title === "object" ? layout.title.text : layout.title;
     if (title) {
-      const lines = wrap(title);
+      const lines = wrap(title, Math.max(30, Math.floor((width - 30) / 8.4)));
       lay.title = { text: lines.join("<br>"), x: 0, xanchor: "left", xref: "paper", font: { size: 14 } };
       lay.margin.t = Math.max(lay.margin.t, 22 + 20 * lines.length);
     }
@@ -112,7 +129,6 @@
       names.push(String(t.name));
     }
     if (lay.showlegend !== false && names.length > 1) {
-      const width = 1100;
       let rows = 1, used = 0;
       for (const n of names) {
         const w = 50 + 6.5 * n.length;
@@ -122,6 +138,10 @@
       lay.margin.b += 20 * rows + 10;
       lay.height = (layout.height || BASE.height) + 20 * rows + 10;
     }
+    // Axis titles clear of their tick labels: Plotly moves the margin to fit both.
+    for (const key of Object.keys(lay).filter((k) => /^[xy]axis\d*$/.test(k)))
+      lay[key] = Object.assign({ automargin: true }, lay[key], lay[key].title && typeof lay[key].title !== "object"
+        ? { title: { text: lay[key].title, standoff: 8 } } : {});
     for (const [key, data] of [["xaxis", "x"], ["yaxis", "y"]]) {
       const ax = lay[key];
       if (ax && ax.type === "log" && !ax.tickvals) {
@@ -136,7 +156,7 @@
   function table(head, rows) {
     const t = el("table", {}, el("thead", {}, el("tr", {}, ...head.map((h) => el("th", {}, h)))));
     const b = el("tbody");
-    for (const r of rows) b.append(el("tr", {}, ...r.map((c) => el("td", {}, c))));
+    for (const r of rows) b.append(el("tr", {}, ...r.map((c) => el("td", {}, ...(c instanceof Node ? [c] : prose(c))))));
     t.append(b);
     return t;
   }
@@ -214,9 +234,9 @@
   // The measures of docs/demands.md per design point of the campaign, across records.
   function demands(d) {
     const sec = section("demands", "Demands per design point",
-      "Per design point, across records: n_imp (rebounds approaching at ≥ count_speed) beside n_imp_all (every rebound: " +
-      "the difference is what the count cut-off removes), impact episodes, the largest bending stress and support force, " +
-      "and the largest approach speed (docs/demands.md).");
+      "Per design point, across records: `n_imp`, the rebounds that approach the bumper at the model's counting speed or faster " +
+      "(`bumper.count_speed`, 1 mm/s unless the model sets it), beside `n_imp_all`, every rebound (the difference is what that " +
+      "cut-off removes); impact episodes; the largest bending stress and support force; and the largest approach speed (docs/demands.md).");
     if (d.empty) return null;
     if (d.missing) sec.append(el("p", { class: "empty" }, "Partly missing: " + d.missing + "."));
     const p = d.points;
@@ -284,7 +304,7 @@
         yaxis: Object.assign({ title: shift ? "predicted + 1" : "predicted" }, axis) });
     };
     if (d.empty && !(d.loo || []).length) return null;
-    if (d.empty) sec.append(el("p", { class: "what" }, "No validation designs: " + d.empty + "; the leave-one-out check only."));
+    if (d.empty) sec.append(el("p", { class: "what" }, ...prose("No validation designs: " + d.empty + "; the leave-one-out check only.")));
     else {
       sec.append(table(["output", "points", "Q² (fitted space)", "Q² (output's units)", "RMSE", "95 % coverage"],
         d.outputs.map((o) => [label(o), String(o.points),
@@ -304,13 +324,15 @@
     const w = d && d.outputs ? d.outputs.filter((o) => o.warning) : [];
     if (!w.length) return null;
     return el("div", { id: "validation-warning", class: "banner" },
-      "Warning: " + w.map((o) => o.warning).join("; ") + ". Its predictions (surfaces, fronts, the designs picked from them) " +
-      "should not be trusted without the simulations that check them (see Surrogate validation).");
+      ...prose("Warning: " + w.map((o) => o.warning).join("; ") + ". Its predictions (surfaces, fronts, the designs picked from them) " +
+      "should not be trusted without the simulations that check them (see Surrogate validation)."));
   }
 
   function surfaces(d) {
     const sec = section("surfaces", "Response surfaces over (gap, COR)",
-      "Kriging means of O1 and n_imp at three Sa levels, with that level's Pareto points (max O1, min n_imp).");
+      "Kriging means of O1 and n_imp at three Sa levels over the (gap, COR) box of the Pareto grid, with that level's Pareto points " +
+      "(max O1, min n_imp) and the campaign's design points at that level (the surrogate's training data), and the Kriging " +
+      "standard deviation σ of each (dark: large).");
     if (d.empty) return null;
     const quality = (key) => {
       const q = d.quality && d.quality[key];
@@ -326,47 +348,62 @@
     const clip = (z) => z.map((row) => row.map((v) => { if (v < 0) { ++clipped; return 0; } return v; }));
     // The campaign's design points (the surrogate's training data) at each level.
     const training = (DESIGN_POINTS || []);
-    for (const lv of d.levels) {
-      const here = training.filter((q) => Math.abs(q.sa - lv.sa) <= 1e-9 * Math.max(1, lv.sa));
-      for (const [key, name] of [["o1", "O1"], ["o2", "n_imp"]]) {
+    // Small multiples: per output a row of its means at the levels, then a row of their Kriging
+    // standard deviations; each axis spans the grid's (gap, COR) box and nothing else.
+    for (const [key, name] of [["o1", "O1"], ["o2", "n_imp"]]) {
+      sec.append(el("h3", {}, `${name}: the Kriging mean at ${d.levels.length} ${IM.label} level(s), then its standard deviation`));
+      const means = grid(sec, d.levels.length), sds = d.levels.some((lv) => lv[key + "_sd"]) ? grid(sec, d.levels.length) : null;
+      for (const lv of d.levels) {
+        const here = training.filter((q) => Math.abs(q.sa - lv.sa) <= 1e-9 * Math.max(1, lv.sa));
+        const gaps = lv.gap.map((g) => g * 1e3);
+        const box = { xaxis: { title: "gap, mm", range: [Math.min(...gaps), Math.max(...gaps)] },
+          yaxis: { title: "COR", range: [Math.min(...lv.cor), Math.max(...lv.cor)] } };
+        const points = here.length ? [{ type: "scatter", mode: "markers", x: here.map((q) => q.gap * 1e3), y: here.map((q) => q.cor),
+          marker: { color: "white", size: 9, symbol: "circle-open", line: { color: "black", width: 2 } }, name: "training points (simulated)",
+          cliponaxis: false }] : [];
         const before = clipped;
-        const z = key === "o1" ? clip(lv[key]) : lv[key];
-        const traces = [{ type: "contour", x: lv.gap.map((g) => g * 1e3), y: lv.cor, z, colorscale: "Viridis",
-          colorbar: { title: name }, contours: { coloring: "heatmap", showlabels: true }, name, showlegend: false }];
-        if (here.length)
-          traces.push({ type: "scatter", mode: "markers", x: here.map((q) => q.gap * 1e3), y: here.map((q) => q.cor),
-            marker: { color: "white", size: 9, symbol: "circle-open", line: { color: "black", width: 2 } }, name: "training points (simulated)" });
+        // Counts span decades, most of a surface near its smallest: coloured by log10(1 + n_imp),
+        // the colour bar labelled in counts, so that the low region is not one flat colour.
+        const counts = key === "o2";
+        const z = counts ? lv[key].map((row) => row.map((v) => Math.log10(1 + Math.max(0, v)))) : clip(lv[key]);
+        const top = Math.max(...z.flat()), ticks = [0, 1, 3, 10, 30, 100, 300, 1000, 3000, 10000, 30000].filter((n) => Math.log10(1 + n) <= top * 1.02);
+        const traces = [{ type: "contour", x: gaps, y: lv.cor, z, colorscale: "Viridis", showlegend: false, name,
+          colorbar: Object.assign({ title: { text: counts ? `${name} (log scale)` : name, side: "right" }, thickness: 12, xpad: 4, tickfont: { size: 10 } },
+            counts ? { tickvals: ticks.map((n) => Math.log10(1 + n)), ticktext: ticks.map(String) } : {}),
+          contours: { coloring: "heatmap", showlabels: !counts }, text: lv[key].map((row) => row.map((v) => fmt(v, 3))),
+          hovertemplate: `gap %{x:.3g} mm, COR %{y:.3g}: ${name} %{text}<extra></extra>` }, ...points];
         if (lv.pareto.length)
           traces.push({ type: "scatter", mode: "markers", x: lv.pareto.map((q) => q[0] * 1e3), y: lv.pareto.map((q) => q[1]),
-            marker: { color: "red", size: 8, line: { color: "white", width: 1 } }, name: "Pareto points" });
+            marker: { color: "red", size: 7, line: { color: "white", width: 1 } }, name: "Pareto points", cliponaxis: false });
         const note = clipped > before ? ` (${clipped - before} predictions below 0 clipped to 0)` : "";
-        plot(sec, traces, { title: `${name} at ${IM.label} = ${fmt(lv.sa, 3)} ${IM.unit}${note}`, xaxis: { title: "gap, mm" }, yaxis: { title: "COR" } });
+        plot(means, traces, Object.assign({ title: `${name} at ${IM.label} = ${fmt(lv.sa, 3)} ${IM.unit}${note}`, height: 400,
+          margin: { r: 10, l: 60 } }, box));
         const sd = lv[key + "_sd"];
-        if (sd)
-          plot(sec, [{ type: "contour", x: lv.gap.map((g) => g * 1e3), y: lv.cor, z: sd, colorscale: "Greys",
-            colorbar: { title: "σ" }, contours: { coloring: "heatmap", showlabels: true }, name: name + " σ", showlegend: false },
-          ...(here.length ? [{ type: "scatter", mode: "markers", x: here.map((q) => q.gap * 1e3), y: here.map((q) => q.cor),
-            marker: { color: "#c0392b", size: 8 }, name: "training points (simulated)" }] : [])],
-          { title: `Kriging standard deviation of ${name} at ${IM.label} = ${fmt(lv.sa, 3)} ${IM.unit} (small near the training points)`,
-            xaxis: { title: "gap, mm" }, yaxis: { title: "COR" }, height: 400 });
+        if (sd && sds)
+          plot(sds, [{ type: "contour", x: gaps, y: lv.cor, z: sd, colorscale: "Greys", reversescale: true,
+            colorbar: { title: { text: "σ", side: "right" }, thickness: 12, xpad: 4, tickfont: { size: 10 } }, contours: { coloring: "heatmap", showlabels: true }, name: name + " σ", showlegend: false },
+          ...points.map((t) => Object.assign({}, t, { marker: { color: "#c0392b", size: 8 } }))],
+          Object.assign({ title: `Kriging σ of ${name} at ${IM.label} = ${fmt(lv.sa, 3)} ${IM.unit} (small near the training points)`,
+            height: 380, margin: { r: 10, l: 60 } }, box));
       }
     }
     if (clipped) {
       const flag = el("p", { class: "banner", id: "o1-clipped" }, `${clipped} Kriging predictions of O1 were below 0 and are drawn as 0: ` +
         "O1 = E_imp/E_tot cannot be negative, so the surrogate is extrapolating there (see Surrogate validation).");
-      sec.insertBefore(flag, sec.querySelector(".plot"));
+      sec.insertBefore(flag, sec.querySelector(":scope > h3"));
       WARNINGS.push(flag.textContent);
     }
     return sec;
   }
 
   // The IDA's designs (gap, COR), from its curves: marked wherever a design is drawn.
-  let IDA_DESIGNS = [];
+  let IDA_DESIGNS = [], IDA_RECORDS = new Set();
 
   function fronts(d) {
     const sec = section("fronts", "Pareto fronts", "Non-dominated designs (max O1, min n_imp): the global front over the " +
       "cloud of every prediction of the grid (grey), then the front at each Sa level; the surrogate's predictions (solid) and, " +
-      "when stages.pareto.source asks for them, the record means of a simulated grid (dashed). Stars: the designs the IDA ran.");
+      "when the config asks for the fronts of simulations too (`stages.pareto.source`: `simulations` or `both`), the record means " +
+      "of a simulated grid (dashed). Stars: the designs the IDA ran.");
     if (d.empty) return null;
     const name = (f) => (f.front === "global" ? "global front" : `${IM.label} = ${fmt(f.sa_level, 3)} ${IM.unit}`);
     const trace = (f, simulated, i) => ({
@@ -434,6 +471,9 @@
       `moving averages over ${d.window} levels (thick), the 16/50/84 % fractiles over the records (black), per design, and the ` +
       "fragility thresholds (dotted verticals).");
     if (d.empty) return null;
+    const nrec = SPECTRA_RECORDS || 0;
+    const names = [...new Set(d.curves.map((c) => c.label || c.record))];
+    sec.append(el("p", { class: "what", id: "ida-records" }, ...prose(`Records: ${idaRecordsWhy(d, nrec)}: ${names.join("; ")}.`)));
     const designs = [...new Set(d.curves.map((c) => c.design))];
     for (const des of designs) {
       const cs = d.curves.filter((c) => c.design === des);
@@ -453,10 +493,16 @@
         .filter((v) => v !== null && Number.isFinite(v)).sort((p, q) => p - q));
       const fractile = (v, p) => { const h = (v.length - 1) * p, i = Math.floor(h); return v[i] + (h - i) * ((v[i + 1] ?? v[i]) - v[i]); };
       const kept = levels.map((sa, i) => [sa, at[i]]).filter(([, v]) => v.length >= 3);
+      // 16 % dotted, 50 % solid, 84 % dashed, each named at its top end.
+      const labels = [];
       if (kept.length > 1)
-        for (const [p, dash] of [[0.16, "dash"], [0.5, "solid"], [0.84, "dash"]])
-          traces.push({ type: "scatter", mode: "lines", x: kept.map(([, v]) => fractile(v, p)), y: kept.map(([sa]) => sa),
-            name: `${Math.round(p * 100)} % fractile`, legendgroup: "fractiles", line: { width: 3, color: "#111", dash } });
+        for (const [p, dash, width] of [[0.16, "dot", 3], [0.5, "solid", 3.5], [0.84, "dash", 3]]) {
+          const x = kept.map(([, v]) => fractile(v, p)), y = kept.map(([sa]) => sa);
+          traces.push({ type: "scatter", mode: "lines", x, y, name: `${Math.round(p * 100)} % fractile`, legendgroup: "f" + p,
+            line: { width, color: "#111", dash } });
+          labels.push({ x: x[x.length - 1], y: y[y.length - 1], text: `<b>${Math.round(p * 100)} %</b>`, showarrow: false,
+            xanchor: p < 0.5 ? "right" : "left", yanchor: "bottom", font: { size: 12 }, bgcolor: "rgba(255,255,255,0.85)" });
+        }
       // The thresholds the fragility stage fitted for this design, within the curves' range.
       const xs = cs.flatMap((c) => c.edp || c.n_imp).filter(Number.isFinite);
       const scale = edp.scale || 1, top = Math.max(...xs);
@@ -464,7 +510,7 @@
         .map((f) => f.threshold * scale))].filter((t) => t <= 1.5 * top) : [];
       plot(sec, traces, { title: `IDA design ${des}: gap ${fmt(cs[0].gap * 1e3, 3)} mm, COR ${fmt(cs[0].cor, 3)}` +
           (thresholds.length ? ` (${thresholds.length} fragility thresholds dotted)` : ""),
-        xaxis: { title: axis }, yaxis: { title: imAxis() }, height: 520,
+        xaxis: { title: axis }, yaxis: { title: imAxis() }, height: 520, annotations: labels,
         shapes: thresholds.map((t) => ({ type: "line", x0: t, x1: t, yref: "paper", y0: 0, y1: 1,
           line: { dash: "dot", width: 1, color: "#c0392b" } })) });
     }
@@ -477,13 +523,32 @@
     return s * y;
   }
 
+  // Small multiples: `columns` figures side by side (each a cell of the section's width).
+  function grid(sec, columns) {
+    const g = el("div", { class: "grid", style: `grid-template-columns: repeat(${columns}, minmax(0, 1fr))` });
+    sec.append(g);
+    return g;
+  }
+
+  const lognormal = (sa, f) => 0.5 * (1 + erf(Math.log(sa / f.median_sa) / (f.beta * Math.SQRT2)));
+
+  // The fragility stage in small multiples: per design its curves beside its surface; a table of
+  // the medians and β with a column per design; the designs side by side at three thresholds; the
+  // volumes, the risk and the hazard in one row.
   function fragility(d) {
     const sec = section("fragility", "Fragility", `Lognormal fragility curves P[EDP ≥ threshold | ${IM.label}] with the records` + "' empirical " +
       "exceedance fractions (points), the fragility surface per design (blank where a threshold has no fit), and the volume " +
       "under its fitted cells (Eq. 23; the smallest is chosen) with its 95 % bootstrap interval and the share of the surface it covers.");
     if (d.empty) return null;
+    const edpName = d.edp ? d.edp.name : "EDP";
     const edp = d.edp ? (d.edp.unit ? `${d.edp.name}, ${d.edp.unit}` : d.edp.name) : "EDP";
     const designs = [...new Set(d.fits.map((f) => f.design))];
+    const where = (des) => {
+      const v = d.volumes.find((x) => x.design === des) || d.fits.find((f) => f.design === des && f.gap !== null);
+      return v && v.gap !== null && v.gap !== undefined ? `: ${fmt(v.gap * 1e3, 3)} mm, COR ${fmt(v.cor, 3)}` : "";
+    };
+    sec.append(el("h3", {}, "Each design: its fragility curves (left) and surface (right)"));
+    const cells = grid(sec, 2);
     for (const des of designs) {
       const fits = d.fits.filter((f) => f.design === des && f.median_sa !== null && f.beta > 0);
       const surf = d.surface.find((s) => s.design === des);
@@ -494,65 +559,81 @@
       const traces = [];
       pick.forEach((f, k) => {
         const color = PALETTE[k % PALETTE.length];
-        traces.push({ type: "scatter", mode: "lines", x: sas, line: { color },
-          y: sas.map((s) => 0.5 * (1 + erf(Math.log(s / f.median_sa) / (f.beta * Math.SQRT2)))),
-          name: `${d.edp ? d.edp.name : "EDP"} ≥ ${fmt(f.threshold, 4)} (Xm ${fmt(f.median_sa, 3)} g, β ${fmt(f.beta, 3)}; ` +
-            `${f.used} records reach it, ${f.censored} censored)`, legendgroup: "t" + k });
+        traces.push({ type: "scatter", mode: "lines", x: sas, line: { color }, y: sas.map((s) => lognormal(s, f)),
+          name: `≥ ${fmt(f.threshold, 4)}`, legendgroup: "t" + k,
+          hovertext: `${edpName} ≥ ${fmt(f.threshold, 4)}: Xm ${fmt(f.median_sa, 3)} ${IM.unit}, β ${fmt(f.beta, 3)}; ` +
+            `${f.used} records reach it, ${f.censored} censored`, hoverinfo: "text" });
         const row = surf ? surf.threshold.indexOf(f.threshold) : -1;
         if (row >= 0 && surf.observed)
-          traces.push({ type: "scatter", mode: "markers", x: surf.sa, y: surf.observed[row], marker: { color, size: 6 },
+          traces.push({ type: "scatter", mode: "markers", x: surf.sa, y: surf.observed[row], marker: { color, size: 5 },
             name: "observed", legendgroup: "t" + k, showlegend: false });
       });
       const nofit = d.fits.filter((f) => f.design === des && f.median_sa === null).length;
-      plot(sec, traces, { title: `Design ${des}: fragility curves (${fits.length ? fits[0].method : ""}; ${nofit} threshold(s) without a fit)`,
+      const div = plot(cells, traces, { title: `Design ${des}${where(des)}: fragility curves of ${edpName} (${fits.length ? fits[0].method : ""}; ` +
+          `${nofit} of ${nofit + fits.length} thresholds without a fit)`, height: 380, margin: { r: 16 },
         xaxis: { title: imAxis(), range: [lo, hi] }, yaxis: { title: "probability", range: [0, 1] } });
-      if (surf)
-        plot(sec, [{ type: "heatmap", x: surf.sa, y: surf.threshold, z: surf.p, colorscale: PROBABILITY, zmin: 0, zmax: 1,
-          colorbar: { title: "P" } }], { title: `Design ${des}: fragility surface (P = 1 dark; blank: no fit)`, xaxis: { title: imAxis() },
-          yaxis: { title: `threshold (${edp})` } });
+      // What the records show and how many reach each threshold: the table below, and each curve's hover.
+      div.dataset.counts = pick.map((f) => `${f.used}/${f.censored}`).join(" ");
+      if (surf) {
+        // Only the thresholds' band that has a fit, plus one row either side: the rest is blank.
+        const rows = surf.p.map((r, i) => (r.some((v) => v !== null) ? i : -1)).filter((i) => i >= 0);
+        const a = rows.length ? Math.max(0, rows[0] - 1) : 0, b = rows.length ? Math.min(surf.threshold.length - 1, rows[rows.length - 1] + 1) : surf.threshold.length - 1;
+        const cut = surf.threshold.length - (b - a + 1);
+        plot(cells, [{ type: "heatmap", x: surf.sa, y: surf.threshold.slice(a, b + 1), z: surf.p.slice(a, b + 1), colorscale: PROBABILITY,
+          zmin: 0, zmax: 1, colorbar: { title: "P", thickness: 14 }, hovertemplate: `${IM.label} %{x:.3g}, ${edpName} ≥ %{y:.4g}: P %{z:.3f}<extra></extra>` }],
+        { title: `Design ${des}: fragility surface (P = 1 dark; blank: no fit${cut ? `; ${cut} thresholds above or below without a fit left out` : ""})`,
+          height: 380, xaxis: { title: imAxis() }, yaxis: { title: `threshold (${edp})` } });
+      } else cells.append(el("p", { class: "empty" }, `Design ${des}: no surface.`));
     }
-    // The medians and dispersions with their 95 % bootstrap intervals, per design and threshold.
+    // The medians and dispersions with their 95 % bootstrap intervals: a row per threshold, a
+    // column per design; thresholds no design has a fit for are named, not listed.
     const iv = (v, lo, hi, dig) => (v === null ? "no fit" : fmt(v, dig) + (lo !== null && lo !== undefined && hi !== null && hi !== undefined
       ? ` (${fmt(lo, dig)}–${fmt(hi, dig)})` : ""));
-    const tab = table(["design", "gap, mm", "COR", `threshold (${edp})`, `median ${IM.label}, ${IM.unit} (95 %)`, "β (95 %)", "records reaching it / censored"],
-      d.fits.map((f) => [String(f.design), f.gap === null ? "–" : fmt(f.gap * 1e3, 3), f.cor === null ? "–" : fmt(f.cor, 3), fmt(f.threshold, 4),
-        iv(f.median_sa, f.median_lo, f.median_hi, 3), iv(f.beta, f.beta_lo, f.beta_hi, 3), `${f.used} / ${f.censored}`]));
+    const thresholds = [...new Set(d.fits.map((f) => f.threshold))].sort((p, q) => p - q);
+    const some = thresholds.filter((t) => d.fits.some((f) => f.threshold === t && f.median_sa !== null));
+    const none = thresholds.filter((t) => !some.includes(t));
+    const cell = (des, t) => {
+      const f = d.fits.find((x) => x.design === des && x.threshold === t);
+      if (!f) return "–";
+      if (f.median_sa === null) return `no fit (${f.used} reach it)`;
+      return `${iv(f.median_sa, f.median_lo, f.median_hi, 3)} ${IM.unit}; β ${iv(f.beta, f.beta_lo, f.beta_hi, 3)}; ${f.used} / ${f.censored}`;
+    };
+    const tab = table([`threshold (${edp})`, ...designs.map((des) => `design ${des}${where(des)}`)],
+      some.map((t) => [fmt(t, 4), ...designs.map((des) => cell(des, t))]));
     tab.id = "fragility-table";
-    sec.append(el("h3", {}, "Fragility medians and dispersions"), tab);
+    sec.append(el("h3", {}, "Fragility medians and dispersions"),
+      el("p", { class: "what" }, `Each cell: the median ${IM.label} (95 % interval); β, the logarithmic standard deviation (95 % interval); ` +
+        "the records that reach the threshold / those censored (never reaching it within the IDA's range)." +
+        (none.length ? ` ${none.length} threshold(s) have no fit for any design (${fmt(none[0], 4)}${none.length > 1 ? "–" + fmt(none[none.length - 1], 4) : ""}): ` +
+          "too few records reach them." : "")), tab);
     // The designs side by side at a few thresholds (the paper's Fig. 15 d–f): each design's curve.
     const fitted = [...new Set(d.fits.filter((f) => f.median_sa !== null && f.beta > 0).map((f) => f.threshold))].sort((p, q) => p - q);
     const at = fitted.length <= 3 ? fitted : [fitted[0], fitted[Math.floor(fitted.length / 2)], fitted[fitted.length - 1]];
     const allSa = d.surface.flatMap((x) => x.sa);
     const lo = allSa.length ? Math.min(...allSa) : 0.05, hi = allSa.length ? Math.max(...allSa) : 6;
     const sas = Array.from({ length: 80 }, (_, i) => lo + (hi - lo) * i / 79);
+    if (at.length) sec.append(el("h3", {}, "The designs side by side at three thresholds"));
+    const side = grid(sec, Math.max(1, at.length));
     for (const t of at) {
       const fs = d.fits.filter((f) => f.threshold === t && f.median_sa !== null && f.beta > 0);
-      plot(sec, fs.map((f, k) => ({ type: "scatter", mode: "lines", x: sas, line: { color: PALETTE[k % PALETTE.length], width: 3 },
-        y: sas.map((x) => 0.5 * (1 + erf(Math.log(x / f.median_sa) / (f.beta * Math.SQRT2)))),
-        name: `design ${f.design}: ${f.gap === null ? "" : fmt(f.gap * 1e3, 3) + " mm, COR " + fmt(f.cor, 3) + "; "}median ${fmt(f.median_sa, 3)} ${IM.unit}, β ${fmt(f.beta, 3)}` })),
-        { title: `The designs side by side: P[${d.edp ? d.edp.name : "EDP"} ≥ ${fmt(t, 4)} | ${IM.label}]`,
-          xaxis: { title: imAxis(), range: [lo, hi] }, yaxis: { title: "probability of exceedance", range: [0, 1] } });
+      plot(side, fs.map((f, k) => ({ type: "scatter", mode: "lines", x: sas, line: { color: PALETTE[k % PALETTE.length], width: 3 },
+        y: sas.map((x) => lognormal(x, f)), name: `design ${f.design}: median ${fmt(f.median_sa, 3)} ${IM.unit}, β ${fmt(f.beta, 3)}`,
+        hovertext: `design ${f.design}${where(f.design)}`, hoverinfo: "text+name" })),
+      { title: `The designs side by side: P[${edpName} ≥ ${fmt(t, 4)} | ${IM.label}]`, height: 360, margin: { r: 12 },
+        xaxis: { title: imAxis(), range: [lo, hi] }, yaxis: { title: "probability of exceedance", range: [0, 1] } });
     }
     const vols = d.volumes.filter((v) => v.volume !== null);
+    const risk = (d.risk || []).filter((r) => r.annual_rate !== null);
+    const last = grid(sec, (vols.length ? 1 : 0) + (risk.length ? 1 : 0) + ((d.hazard || []).length ? 1 : 0) || 1);
     if (vols.length) {
-      plot(sec, [{ type: "bar", x: vols.map((v) => `#${v.design}: ${fmt(v.gap * 1e3, 3)} mm, COR ${fmt(v.cor, 3)}`),
+      plot(last, [{ type: "bar", x: vols.map((v) => `#${v.design}: ${fmt(v.gap * 1e3, 3)} mm, COR ${fmt(v.cor, 3)}`),
         y: vols.map((v) => v.volume), marker: { color: vols.map((v) => (v.chosen ? "#c0392b" : "#1f3b73")) },
         text: vols.map((v) => (v.coverage === null ? "" : `${fmt(100 * v.coverage, 3)} % of the surface`)),
         error_y: { type: "data", symmetric: false, array: vols.map((v) => (v.volume_hi === null ? 0 : v.volume_hi - v.volume)),
           arrayminus: vols.map((v) => (v.volume_lo === null ? 0 : v.volume - v.volume_lo)) } }],
-        { title: "Volume under each fitted fragility surface, 95 % interval (red: chosen)", yaxis: { title: `volume, ${IM.unit} × ${edp}` } });
-      const chosen = vols.find((v) => v.chosen);
-      if (chosen && chosen.overlaps)
-        sec.append(el("p", { class: "banner", id: "choice-overlap" }, `The chosen design's volume interval overlaps another's: ` +
-          `with these records the choice is not decided (it is the smallest in ${chosen.smallest_share === null ? "n/a" : fmt(100 * chosen.smallest_share, 3) + " %"} of the resamples).`));
-      if (vols.some((v) => v.coverage !== null && v.coverage < 1))
-        sec.append(el("p", { class: "what" }, "A volume covers only the fitted part of its surface (the share is on its bar): " +
-          "volumes of different coverage compare different EDP ranges."));
+      { title: "Volume under each fitted fragility surface, 95 % interval (red: chosen)", height: 380,
+        yaxis: { title: `volume, ${IM.unit} × ${edp}` } });
     }
-    const none = d.volumes.find((v) => v.decision === "none");
-    if (none)
-      sec.append(el("p", { class: "banner", id: "no-decision" }, `No design is chosen: ${none.reason}`));
-    const risk = (d.risk || []).filter((r) => r.annual_rate !== null);
     if (risk.length) {
       // The loss-curve view: how often each threshold is exceeded at the site, per design.
       const traces = [...new Set(risk.map((r) => r.design))].map((des) => {
@@ -563,13 +644,25 @@
             arrayminus: rs.map((r) => (r.rate_lo === null ? 0 : r.annual_rate - r.rate_lo)) },
           name: v ? `#${des}: ${fmt(v.gap * 1e3, 3)} mm, COR ${fmt(v.cor, 3)}${v.decision === "chosen" ? " (chosen)" : ""}` : `#${des}` };
       });
-      plot(sec, traces, { title: "Annual rate of exceeding each threshold at the site (95 % interval)",
+      plot(last, traces, { title: "Annual rate of exceeding each threshold at the site (95 % interval)", height: 380,
         xaxis: { title: `threshold (${edp})` }, yaxis: { title: "annual rate, 1/year", type: "log" } });
     }
     if ((d.hazard || []).length)
-      plot(sec, [{ type: "scatter", mode: "lines+markers", x: d.hazard.map((h) => h.sa), y: d.hazard.map((h) => h.annual_rate),
-        name: "site hazard" }], { title: `The site's hazard curve of ${IM.label}`, xaxis: { title: imAxis(), type: "log" },
+      plot(last, [{ type: "scatter", mode: "lines+markers", x: d.hazard.map((h) => h.sa), y: d.hazard.map((h) => h.annual_rate),
+        name: "site hazard" }], { title: `The site's hazard curve of ${IM.label}`, height: 380, xaxis: { title: imAxis(), type: "log" },
         yaxis: { title: "annual rate of exceedance, 1/year", type: "log" } });
+    if (vols.length) {
+      const chosen = vols.find((v) => v.chosen);
+      if (chosen && chosen.overlaps)
+        sec.append(el("p", { class: "banner", id: "choice-overlap" }, `The chosen design's volume interval overlaps another's: ` +
+          `with these records the choice is not decided (it is the smallest in ${chosen.smallest_share === null ? "n/a" : fmt(100 * chosen.smallest_share, 3) + " %"} of the resamples).`));
+      if (vols.some((v) => v.coverage !== null && v.coverage < 1))
+        sec.append(el("p", { class: "what" }, "A volume covers only the fitted part of its surface (the share is on its bar): " +
+          "volumes of different coverage compare different EDP ranges."));
+    }
+    const nodecision = d.volumes.find((v) => v.decision === "none");
+    if (nodecision)
+      sec.append(el("p", { class: "banner", id: "no-decision" }, ...prose(`No design is chosen: ${nodecision.reason}`)));
     return sec;
   }
 
@@ -577,7 +670,7 @@
   // says so at its top, where the recommendation is read.
   function choiceBanner(d) {
     const none = d && d.volumes ? d.volumes.find((v) => v.decision === "none") : null;
-    if (none) return el("div", { id: "choice-warning", class: "banner" }, `No design is chosen: ${none.reason}`);
+    if (none) return el("div", { id: "choice-warning", class: "banner" }, ...prose(`No design is chosen: ${none.reason}`));
     const chosen = d && d.volumes ? d.volumes.find((v) => v.chosen && v.volume !== null) : null;
     if (!chosen || !chosen.overlaps) return null;
     return el("div", { id: "choice-warning", class: "banner" },
@@ -590,9 +683,16 @@
       "and ±1 logarithmic standard deviation (the statistics of a lognormal spectrum, which stay positive on the log axis), and the target when the campaign has one.");
     if (d.empty) return null;
     const n = d.records.length, traces = [];
-    for (const r of d.records)
-      traces.push({ type: "scatter", mode: "lines", x: d.periods, y: r.sa_g, name: r.name, line: { width: 1, color: "#9aa5b8" }, showlegend: false,
-        hovertemplate: `${r.name}<br>T %{x:.3f} s, Sa %{y:.3f} g<extra></extra>` });
+    // The records the IDA also ran, a shade darker (the campaign may run the IDA on some of them).
+    const inIda = d.records.filter((r) => IDA_RECORDS.has(r.name)).length;
+    const some = inIda > 0 && inIda < n;
+    d.records.forEach((r, k) => {
+      const ida = some && IDA_RECORDS.has(r.name);
+      traces.push({ type: "scatter", mode: "lines", x: d.periods, y: r.sa_g, name: some ? (ida ? `the ${inIda} records of the IDA` :
+        `the other ${n - inIda} records`) : "records", legendgroup: ida ? "ida" : "rec", line: { width: 1, color: ida ? "#5d6b85" : "#b4bccb" },
+        showlegend: some && (ida ? !d.records.slice(0, k).some((q) => IDA_RECORDS.has(q.name)) : !d.records.slice(0, k).some((q) => !IDA_RECORDS.has(q.name))),
+        hovertemplate: `${r.name}${ida ? " (IDA)" : ""}<br>T %{x:.3f} s, Sa %{y:.3f} g<extra></extra>` });
+    });
     // ln Sa of the records at each period (a zero ordinate has no logarithm and is left out).
     const logs = d.periods.map((_, k) => d.records.map((r) => r.sa_g[k]).filter((v) => v > 0).map(Math.log));
     const mu = logs.map((l) => (l.length ? l.reduce((s, v) => s + v, 0) / l.length : NaN));
@@ -601,13 +701,15 @@
     traces.push({ type: "scatter", mode: "lines", x: d.periods, y: mu.map((m, k) => Math.exp(m + beta[k])), name: "geometric mean ×/÷ exp(σ_ln)", line: { dash: "dash", color: "#1f3b73" } });
     traces.push({ type: "scatter", mode: "lines", x: d.periods, y: mu.map((m, k) => Math.exp(m - beta[k])), showlegend: false, line: { dash: "dash", color: "#1f3b73" } });
     if (d.target) traces.push({ type: "scatter", mode: "lines", x: d.periods, y: d.target.sa_g, name: d.target.name, line: { width: 3, color: "#c0392b" } });
-    plot(sec, traces, { title: `${n} records (T1 = ${fmt(d.t1, 4)} s)` + (d.target ? ` and ${d.target.name}` : ", no target spectrum in the config"),
+    plot(sec, traces, { title: `${n} records${some ? ` (${inIda} of them in the IDA)` : ""} (T1 = ${fmt(d.t1, 4)} s)` + (d.target ? ` and ${d.target.name}` : ", no target spectrum in the config"),
       xaxis: { title: "period, s", type: "log" }, yaxis: { title: "Sa, g", type: "log" }, height: 520,
       shapes: [{ type: "line", x0: d.t1, x1: d.t1, yref: "paper", y0: 0, y1: 1, line: { dash: "dot" } }],
       annotations: [{ x: Math.log10(d.t1), y: 1, yref: "paper", text: `T1 = ${fmt(d.t1, 3)} s`, showarrow: false,
         xanchor: "left", yanchor: "top", font: { size: 12 }, bgcolor: "rgba(255,255,255,0.8)" }] });
     return sec;
   }
+
+  const FRF_FLOOR = -300;  // dB: the FRF axis's lower end (the third passband's top shows at ζ = 0.01)
 
   function waves(d) {
     const sec = section("waves", "Dispersion and FRF of the periodic pipe", "Attenuation per span Re μ on rigid supports (PPR_r, Eq. 8) and rack supports (PPR_f, Eq. 5, both roots), undamped and with internal damping; the 40-span FRF (Eq. 9).");
@@ -631,9 +733,16 @@
     for (const [z, v] of Object.entries(d.ppr_f2)) tf.push({ type: "scatter", mode: "lines", x: d.f_hz, y: v, name: `PPR_f μ2 ζ=${z}`, line: { dash: "dot" } });
     plot(sec, tf, { title: "PPR_f: attenuation per span, rack supports (both roots" + (d.ppr_f_edges ? `; ${band(d.ppr_f_edges)})` : ")"),
       xaxis: { title: "frequency, Hz", range: [0, fmax] }, yaxis: { title: "Re μ" }, shapes: d.ppr_f_edges ? bands(d.ppr_f_edges) : [] });
+    // Eq. 9: the rotation at the far end over the rotation imposed at the near end. Deep in the stop
+    // bands it falls to hundreds of dB, which no reader needs: the axis stops at FRF_FLOOR.
+    const top = Math.max(0, ...d.frf.db.filter(Number.isFinite)), low = Math.min(...d.frf.db.filter(Number.isFinite));
+    const floor = Math.max(FRF_FLOOR, low);
     plot(sec, [{ type: "scatter", mode: "lines", x: d.frf.f_hz, y: d.frf.db, name: "FRF" }],
-      { title: `FRF of ${d.frf.spans} spans, rigid supports, ζ = ${d.frf.zeta} (the rigid supports' stop bands shaded)`,
-        xaxis: { title: "frequency, Hz", range: [0, fmax] }, yaxis: { title: "dB" }, shapes: bands(d.ppr_r_edges) });
+      { title: `FRF of ${d.frf.spans} spans on rigid supports, ζ = ${d.frf.zeta}: the rotation at the far end over the rotation ` +
+          `imposed at the near end (Eq. 9; the stop bands shaded` + (low < floor ? `; it falls to ${fmt(low, 3)} dB, below the axis)` : ")"),
+        xaxis: { title: "frequency, Hz", range: [0, fmax] },
+        yaxis: { title: "rotation transmissibility |φ_end/φ_start|, dB", range: [floor, top + 10] },
+        shapes: bands(d.ppr_r_edges) });
     return sec;
   }
 
@@ -655,6 +764,130 @@
     return sec;
   }
 
+  // A few IDA runs simulated again when the report was made (report/time_history.h): the bumper
+  // node's displacement with its gap and the counted impacts, and the energies, against time.
+  function histories(d) {
+    const sec = section("histories", "Time histories of representative IDA runs",
+      "For each IDA design, the record nearest the records' median demand at the middle level of the IDA's grid and the run " +
+      "with the most impacts, simulated again with the campaign's model and integrator when this report was made: " +
+      "the bumper node's displacement against its gap (dashed, ±gap), the impacts n_imp counts (×, at the stop they hit), " +
+      "and the input energy with where it went (damping, impacts, and what the span still holds).");
+    if (d.empty) return null;
+    for (const n of d.notes || []) sec.append(el("p", { class: "what" }, n));
+    // A row per design: its runs side by side.
+    const designs = [...new Set(d.runs.map((r) => r.design))];
+    const rows = new Map(designs.map((des) => [des, grid(sec, Math.max(...designs.map((x) => d.runs.filter((r) => r.design === x).length)))]));
+    for (const r of d.runs) {
+      const cell = el("div", { class: "cell" });
+      rows.get(r.design).append(cell);
+      const h = r.history, gap = r.bumper_gap * 1e3;
+      const same = r.n_imp === r.n_imp_stored ? `n_imp ${r.n_imp}, as stored` : `n_imp ${r.n_imp} here, ${r.n_imp_stored} stored`;
+      const who = `Design ${r.design} (gap ${fmt(r.gap * 1e3, 3)} mm, COR ${fmt(r.cor, 3)}): ${r.label} at ${IM.label} = ` +
+        `${fmt(r.sa, 3)} ${IM.unit} (record × ${fmt(r.scale_factor, 3)}); ${same}`;
+      const p = el("p", { class: "run" }, el("b", {}, who), ` — ${r.why}` +
+        (r.edp !== "n_imp" && r.edp_value !== null ? ` (${r.edp} ${fmt(r.edp_value, 4)})` : "") + ".");
+      cell.append(p);
+      const it = r.impacts.t, sides = r.impacts.side;
+      const traces = [
+        { type: "scatter", mode: "lines", x: h.t, y: h.disp.map((v) => v * 1e3), name: `node ${r.bumper_node} displacement`,
+          line: { width: 1, color: "#1f3b73" } },
+        { type: "scatter", mode: "markers", x: it, y: sides.map((s) => s * gap), name: `impacts counted (${r.impacts_counted})`,
+          marker: { symbol: "x-thin", size: 7, color: "#c0392b", line: { width: 1.5, color: "#c0392b" } } },
+        { type: "scatter", mode: "lines", x: h.t, y: h.e_in.map((v) => v / 1e3), name: "input", xaxis: "x2", yaxis: "y2",
+          line: { width: 2, color: "#111" } },
+        { type: "scatter", mode: "lines", x: h.t, y: h.e_dam.map((v) => v / 1e3), name: "damped", xaxis: "x2", yaxis: "y2",
+          line: { width: 2, color: "#2e8b57" } },
+        { type: "scatter", mode: "lines", x: h.t, y: h.e_imp.map((v) => v / 1e3), name: "dissipated by impacts", xaxis: "x2", yaxis: "y2",
+          line: { width: 2, color: "#c0392b" } },
+        { type: "scatter", mode: "lines", x: h.t, y: h.e_mech.map((v) => v / 1e3), name: "kinetic + strain (held)", xaxis: "x2", yaxis: "y2",
+          line: { width: 1, color: "#888", dash: "dot" } },
+      ];
+      const tmax = h.t.length ? h.t[h.t.length - 1] : 1;
+      const dmax = Math.max(gap, ...h.disp.map((v) => Math.abs(v) * 1e3)) * 1.08;
+      plot(cell, traces, {
+        title: `${r.record}, ${IM.label} = ${fmt(r.sa, 3)} ${IM.unit}, gap ${fmt(gap, 3)} mm, COR ${fmt(r.cor, 3)}`,
+        height: 560, grid: { rows: 2, columns: 1, pattern: "independent", roworder: "top to bottom" },
+        xaxis: { title: "", range: [0, tmax], anchor: "y", domain: [0, 1] },
+        yaxis: { title: "displacement, mm", domain: [0.52, 1], range: [-dmax, dmax] },
+        xaxis2: { title: "time, s", range: [0, tmax], anchor: "y2", matches: "x", domain: [0, 1] },
+        yaxis2: { title: "energy, kJ", domain: [0, 0.4], rangemode: "tozero" },
+        shapes: [1, -1].map((s) => ({ type: "line", xref: "x", yref: "y", x0: 0, x1: tmax, y0: s * gap, y1: s * gap,
+          line: { dash: "dash", color: "#c0392b", width: 1 } })).concat(r.duration < tmax ? [{ type: "line", xref: "x2",
+          yref: "y2 domain", x0: r.duration, x1: r.duration, y0: 0, y1: 1, line: { dash: "dot", color: "#888", width: 1 } }] : []),
+        annotations: [{ xref: "paper", yref: "y", x: 1, y: gap, text: `+gap ${fmt(gap, 3)} mm`, showarrow: false, xanchor: "right",
+          yanchor: "bottom", font: { size: 11, color: "#c0392b" } },
+        { xref: "paper", yref: "y", x: 1, y: -gap, text: `−gap`, showarrow: false, xanchor: "right", yanchor: "top",
+          font: { size: 11, color: "#c0392b" } }].concat(r.duration < tmax ? [{ xref: "x2", yref: "y2 domain", x: r.duration, y: 1,
+          text: "record ends; free decay", showarrow: false, xanchor: "left", yanchor: "top", font: { size: 11, color: "#555" } }] : []),
+      });
+    }
+    return sec;
+  }
+
+  // The paper's published numbers (Aloschi, Andreotti & Bursi, Sci. Rep. 2023; the page and
+  // figure of each), which a campaign on the paper's span is set beside.
+  const PAPER = {
+    gaps: [[0, 5.25], [11.94, 21.01], [32.79, 47.27], [64.30, 84.03]],  // Hz, PPR_r undamped (Fig. 7, Results)
+    designs: [{ n: 1, gap: 0.064, cor: 0.49, volume: 6698 }, { n: 2, gap: 0.058, cor: 0.52, volume: 7069 },
+      { n: 3, gap: 0.080, cor: 0.39, volume: 7270 }],  // Fig. 9 circles; V1-V3 in g x n_imp (Fig. 15a-c)
+    reach3000: [1, 1.6, 1.7, 2.4, 2.5, 5, 5.3, 7],  // g: design #1, Sa(T1) where each record reaches 3000 impacts (Fig. 14a)
+  };
+
+  // A short comparison with the paper, from this database, for a campaign on the paper's span.
+  function paper(data) {
+    const sec = section("paper", "This campaign beside the paper", "The campaign's model is the span of Aloschi, Andreotti & " +
+      "Bursi (2023), under real records: a few of the paper's published numbers (\"paper\") beside this database's (\"vida\"). docs/paper-comparison.md " +
+      "sets every number of the paper beside vida's, under both impact laws, with the reason for each difference.");
+    const rows = [];
+    const w = data.waves || {};
+    if (w.ppr_r_edges && w.ppr_r_edges.length >= 7) {
+      const e = [0, ...w.ppr_r_edges];
+      const vida = PAPER.gaps.map((_, i) => [e[2 * i], e[2 * i + 1]]);
+      const worst = Math.max(...PAPER.gaps.flatMap((g, i) => g.map((x, k) => (x > 0 ? Math.abs(vida[i][k] / x - 1) : 0))));
+      rows.push(["stop bands of the span on rigid supports (PPR_r, undamped)", PAPER.gaps.map((g) => `${g[0]}–${g[1]}`).join(", ") + " Hz (Fig. 7)",
+        vida.map((g) => `${fmt(g[0], 4)}–${fmt(g[1], 4)}`).join(", ") + " Hz", `edges within ${fmt(100 * worst, 2)} %`]);
+    }
+    const law = data.demands && data.demands.energy_gain ? data.demands.energy_gain.impact_law : null;
+    rows.push(["impact law", "the node's velocity reversed, v⁺ = −COR·v⁻ (Eq. 10, MATLAB)", law || "mass_impulse (the default)",
+      law === "nodal_velocity" ? "the paper's law" : "vida's energy-consistent law: the counts and volumes differ from the paper's (docs/impact-laws.md)"]);
+    const global = ((data.fronts || {}).fronts || []).find((f) => f.front === "global");
+    if (global)
+      rows.push(["CORs on the global Pareto front", "the whole range 0–1 (Fig. 9)", `${fmt(Math.min(...global.cor), 2)}–${fmt(Math.max(...global.cor), 2)}`,
+        `${global.cor.length} front points`]);
+    const curves = (data.ida || {}).curves || [];
+    const ida = [...new Map(curves.map((c) => [c.design, c])).values()];
+    if (ida.length) {
+      const same = (a, b) => Math.abs(a.gap - b.gap) < 1e-9 && Math.abs(a.cor - b.cor) < 1e-9;
+      rows.push(["the IDA's designs (gap, COR)", PAPER.designs.map((p) => `#${p.n} ${p.gap * 1e3} mm/${p.cor}`).join(", ") + " (Fig. 9)",
+        ida.map((c) => `${c.design}: ${fmt(c.gap * 1e3, 3)} mm/${fmt(c.cor, 3)}`).join(", "),
+        ida.some((c) => PAPER.designs.some((p) => same(p, c))) ? "the paper's designs" : "vida's own picks from its front (stages.ida.pick)"]);
+      const sas = curves.flatMap((c) => c.sa);
+      rows.push(["IDA records and levels", "the 8 records marked * in Table 2, Sa(T1) to ≈ 7 g (Fig. 14)",
+        `${new Set(curves.map((c) => c.record)).size} records, ${IM.label} ${fmt(Math.min(...sas), 3)}–${fmt(Math.max(...sas), 3)} ${IM.unit}`, ""]);
+      for (const c of ida) {
+        const cs = curves.filter((x) => x.design === c.design);
+        const reach = cs.map((x) => { const k = x.n_imp.findIndex((v) => v >= 3000); return k < 0 ? null : x.sa[k]; });
+        const got = reach.filter((v) => v !== null).sort((a, b) => a - b);
+        const top = Math.max(...cs.flatMap((x) => x.n_imp));
+        rows.push([`design ${c.design}: ${IM.label} where each record first reaches n_imp = 3000`,
+          `design #1: ${PAPER.reach3000.join(", ")} g (all 8)`, got.length ? `${got.map((v) => fmt(v, 3)).join(", ")} ${IM.unit} (${got.length} of ${cs.length})`
+            : `none of ${cs.length} within the grid (largest n_imp ${top})`, ""]);
+      }
+    }
+    const vols = ((data.fragility || {}).volumes || []).filter((v) => v.volume !== null);
+    if (vols.length) {
+      const same = (a, b) => Math.abs(a.gap - b.gap) < 1e-9 && Math.abs(a.cor - b.cor) < 1e-9;
+      rows.push(["fragility volumes", PAPER.designs.map((p) => `V${p.n} ${p.volume}`).join(", ") + " g (Fig. 15a–c); smallest #1",
+        vols.map((v) => `${v.design}: ${fmt(v.volume, 4)} (${v.coverage === null ? "–" : fmt(100 * v.coverage, 3) + " % of its surface"})`).join(", "),
+        vols.map((v) => { const p = PAPER.designs.find((q) => same(q, v)); return p ? `design ${v.design} is #${p.n}: ${fmt(100 * v.volume / p.volume, 3)} % of V${p.n}` : null; })
+          .filter((x) => x).join("; ") || "other designs than the paper's: volumes not comparable one to one"]);
+    }
+    const t = table(["quantity", "paper", "vida (this database)", "note"], rows);
+    t.id = "paper-table";
+    sec.append(t);
+    return sec;
+  }
+
   function campaign(c) {
     const sec = section("campaign", "Campaign configuration", `${c.config_path} — ${c.engine}; database ${c.database}`);
     sec.append(el("pre", { class: "config" }, c.config_text));
@@ -662,11 +895,19 @@
   }
 
   // Set by render before the sections are drawn: what one section shows of another's data.
-  let DESIGN_POINTS = [], WARNINGS = [];
+  let DESIGN_POINTS = [], WARNINGS = [], SPECTRA_RECORDS = 0;
 
   const TITLES = { design: "Design points", demands: "Demands", validation: "Surrogate validation", surfaces: "Response surfaces",
     fronts: "Pareto fronts", ida: "IDA curves", fragility: "Fragility", spectra: "Record spectra", waves: "Dispersion and FRF",
-    bifurcation: "Bifurcation diagram" };
+    bifurcation: "Bifurcation diagram", histories: "Time histories", paper: "This campaign beside the paper" };
+
+  // Which records the IDA ran and why: those `stages.ida.records` names, or every record.
+  function idaRecordsWhy(d, nrec) {
+    const used = new Set((d.curves || []).map((c) => c.record)).size;
+    if (d.records_named && d.records_named.length)
+      return `the ${used} record(s) the config names for it (stages.ida.records), of the campaign's ${nrec}`;
+    return `every record of the campaign (the config names none for it in stages.ida.records)`;
+  }
 
   // The first section: what was decided, the campaign in numbers, every warning, and what the
   // report leaves out and why; the figures follow.
@@ -683,15 +924,21 @@
         ` (chosen by ${chosen.choose_by || "volume"} among ${vols.length} IDA design(s)).`;
     else if (none) decision = `Decision: none. ${none.reason}`;
     else decision = "Decision: none yet (the fragility stage has not run in this campaign).";
-    sec.append(el("p", { class: "decision", id: "decision" }, decision));
+    sec.append(el("p", { class: "decision", id: "decision" }, ...prose(decision)));
     if (vols.length) {
       const t = table(["design", "gap, mm", "COR", `fragility volume, ${IM.unit} × ${edp}`, "share of its surface fitted",
-        "smallest in the resamples", "annual rate, 1/year", "decision"],
+        "smallest volume in what share of the resamples", "annual rate, 1/year", "decision"],
       vols.map((v) => [String(v.design), fmt(v.gap * 1e3, 3), fmt(v.cor, 3), iv(v.volume, v.volume_lo, v.volume_hi, 3),
         v.coverage === null ? "–" : `${fmt(100 * v.coverage, 3)} %`, v.smallest_share === null ? "–" : `${fmt(100 * v.smallest_share, 3)} %`,
         v.annual_rate === null || v.annual_rate === undefined ? "–" : fmt(v.annual_rate, 3), v.decision || (v.chosen ? "chosen" : "")]));
       t.id = "decision-table";
       sec.append(t);
+      sec.append(el("p", { class: "what", id: "decision-caption" }, ...prose("Fragility volume: the volume under the design's " +
+        "fitted fragility surface (Eq. 23; the smaller, the less likely the thresholds are exceeded), with its 95 % interval over " +
+        "bootstrap resamples of the records (`stages.fragility.bootstrap` of them). Share of its surface fitted: the (threshold, " +
+        "intensity) cells with a fit, which the volume covers. Smallest volume in what share of the resamples: how often, over " +
+        "those resamples, this design's volume was the smallest of all, i.e. how firmly the records decide the choice " +
+        "(100 %: every resample picks it).")));
     }
     const risk = (fr.risk || []).filter((r) => chosen && r.design === chosen.design && r.annual_rate !== null);
     if (risk.length) {
@@ -712,7 +959,8 @@
       ["design points of the campaign", String(DESIGN_POINTS.length)],
       ["jobs", `${j.done || 0} done, ${j.failed || 0} failed, ${(j.pending || 0) + (j.leased || 0)} not finished, of ${j.total || 0}`],
       ["first natural period T1", `${fmt(data.campaign.t1_s, 4)} s`],
-      ["IDA", curves.length ? `${idaDesigns} design(s) × ${idaRecords} record(s) × ${idaLevels} ${IM.label} level(s)` : "not run"],
+      ["IDA", curves.length ? `${idaDesigns} design(s) × ${idaRecords} record(s) × ${idaLevels} ${IM.label} level(s); ` +
+        idaRecordsWhy(data.ida, nrec) : "not run"],
       ["fragility fits", fits.length ? `${fitted} of ${fits.length} (design, threshold) pairs fitted` : "not run"],
       ["worker CPU", `${fmt(tm.worker_cpu_s, 3)} s for ${tm.results || 0} results`],
     ];
@@ -726,12 +974,12 @@
     for (const b of banners) sec.append(b);
     if (lines.length) {
       const ul = el("ul", { id: "warnings" });
-      for (const l of lines) ul.append(el("li", {}, l));
+      for (const l of lines) ul.append(el("li", {}, ...prose(l)));
       sec.append(ul);
     } else if (!banners.length) sec.append(el("p", { id: "warnings" }, "None."));
     if (skipped.length) {
       const ul = el("ul", { id: "not-shown" });
-      for (const [key, why] of skipped) ul.append(el("li", {}, `${TITLES[key] || key}: ${why}.`));
+      for (const [key, why] of skipped) ul.append(el("li", {}, ...prose(`${TITLES[key] || key}: ${why}.`)));
       sec.append(el("h3", {}, "Not in this report"), ul);
     }
     return sec;
@@ -746,11 +994,13 @@
     const seen = new Map();
     for (const c of (data.ida && data.ida.curves) || []) seen.set(`${c.gap}/${c.cor}`, { design: c.design, gap: c.gap, cor: c.cor });
     IDA_DESIGNS = [...seen.values()];
+    IDA_RECORDS = new Set(((data.ida && data.ida.curves) || []).map((c) => c.record));
     FRAGILITY = data.fragility || null;
+    SPECTRA_RECORDS = data.spectra && data.spectra.records ? data.spectra.records.length : 0;
     WARNINGS = [];
     const banners = [energyBanner(data.demands), validationBanner(data.validation), choiceBanner(data.fragility)].filter((b) => b);
-    const builders = [["design", design], ["demands", demands], ["validation", validation], ["surfaces", surfaces], ["fronts", fronts], ["ida", ida], ["fragility", fragility],
-      ["spectra", spectra], ["waves", waves], ["bifurcation", bifurcation]];
+    const builders = [...(data.campaign.paper ? [["paper", () => paper(data)]] : []), ["design", design], ["demands", demands], ["validation", validation], ["surfaces", surfaces], ["fronts", fronts], ["ida", ida], ["fragility", fragility],
+      ["histories", histories], ["spectra", spectra], ["waves", waves], ["bifurcation", bifurcation]];
     // The summary goes first but is written last: it lists what the figures warned about.
     const top = el("div");
     root.append(top);

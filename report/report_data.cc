@@ -16,6 +16,8 @@
 #include "engine/waves/frf.h"
 #include "proto/model_json.h"
 #include "proto/peer_text.h"
+#include "report/record_label.h"
+#include "report/time_history.h"
 #include "scheduler/sanity.h"
 #include "store/config_history.h"
 #include "store/reads.h"
@@ -453,18 +455,7 @@ Expected<json> Ida(store::Store& st, int window, const std::string& edp,
   auto recs = store::Records(st);
   if (!recs) return Error{recs.error()};
   std::map<std::string, std::string> label;
-  for (const store::RecordRow& r : *recs) {
-    std::string l;
-    if (r.event) l = *r.event;
-    if (r.event_year) l += (l.empty() ? "" : " ") + std::to_string(*r.event_year);
-    if (r.magnitude) {
-      char m[16];
-      std::snprintf(m, sizeof m, "M%.1f", *r.magnitude);
-      l += (l.empty() ? "" : " ") + std::string(m);
-    }
-    if (r.station) l += (l.empty() ? "" : ", ") + *r.station;
-    label[r.hash] = l.empty() ? r.name : l + " (" + r.name + ")";
-  }
+  for (const store::RecordRow& r : *recs) label[r.hash] = RecordLabel(r);
   std::map<std::pair<long, std::string>, json> curves;
   long missing = 0;
   for (const store::IdaPoint& r : *rows) {
@@ -702,6 +693,22 @@ Expected<json> Bifurcation(store::Store& st) {
   return out;
 }
 
+// Whether the stored model is the span of Aloschi, Andreotti & Bursi (2023) (configs/paper.yaml
+// and the paper's other campaigns): its pipe, its two rack units (springs, with or without the
+// half rack masses) and the bumper at mid-span. The report then compares with the paper.
+bool IsPaperSpan(const std::string& model_json) {
+  auto spec = proto::ModelFromJson(json::parse(model_json, nullptr, false));
+  if (!spec) return false;
+  const auto near = [](double a, double b) { return std::abs(a - b) <= 1e-6 * std::abs(b); };
+  const model::PipeSpec& p = spec->pipe;
+  bool racks = spec->supports.size() == 2;
+  for (const model::SupportSpec& s : spec->supports)
+    racks = racks && near(s.stiffness, 8.95e6) && (s.mass == 0 || near(s.mass, 11440));
+  return racks && near(p.span, 12.0) && near(p.outer_diameter, 0.2731) &&
+         near(p.inner_diameter, 0.2639) && near(p.youngs_modulus, 200.0e9) &&
+         near(p.density, 7800) && spec->bumpers.size() == 1 && spec->bumpers[0].node == 5;
+}
+
 }  // namespace
 
 Expected<nlohmann::json> BuildStatus(const std::string& db_path, const Clock& clock) {
@@ -719,10 +726,14 @@ Expected<nlohmann::json> BuildReport(const std::string& db_path, const ReportOpt
   if (!*camp) return Error{db_path + ": holds no campaign"};
   const store::CampaignRow& c = **camp;
   json r;
-  r["campaign"] = {
-      {"name", c.name},     {"config_path", c.config_path}, {"config_text", c.config_text},
-      {"t1_s", c.t1_s},     {"period_s", c.period_s},       {"engine", c.engine_version},
-      {"database", db_path}};
+  r["campaign"] = {{"name", c.name},
+                   {"config_path", c.config_path},
+                   {"config_text", c.config_text},
+                   {"t1_s", c.t1_s},
+                   {"period_s", c.period_s},
+                   {"engine", c.engine_version},
+                   {"database", db_path},
+                   {"paper", false}};
   // The intensity measure of the levels (docs/intensity.md): the axes' name and unit.
   auto im = store::CampaignIntensity(c);
   if (!im) return Error{db_path + ": " + im.error()};
@@ -732,11 +743,13 @@ Expected<nlohmann::json> BuildReport(const std::string& db_path, const ReportOpt
                          {"periods_s", im->periods}};
   int window = 3;
   std::string edp = "n_imp";
-  config::StagesSpec limits;  // the sanity limits (stages.checks), their defaults without
+  config::StagesSpec limits;   // the sanity limits (stages.checks), their defaults without
+  json ida_records = nullptr;  // the records stages.ida.records names; null: every record
   if (auto stages = config::StagesFromText(c.config_text, c.config_path); stages) {
     window = stages->window;
     if (stages->fragility) edp = stages->edp;
     limits = *stages;
+    if (!stages->ida_records.empty()) ida_records = stages->ida_records;
   }
   // Every warning the page states at its top: the sanity limits (scheduler/sanity.h) and the
   // unit warnings of the latest run's config (config/unit_sanity.h).
@@ -761,11 +774,23 @@ Expected<nlohmann::json> BuildReport(const std::string& db_path, const ReportOpt
       {"fragility", Fragility(st, edp)},
       {"spectra", Spectra(st, c.config_text, c.config_path, c.t1_s)},
       {"bifurcation", Bifurcation(st)},
+      {"histories",
+       o.histories ? TimeHistories(st, c, edp) : Expected<json>(json{{"empty", "not computed"}})},
   };
   for (const auto& [name, section] : sections) {
     if (!section) return Error{section.error()};
     r[name] = *section;
   }
+  r["ida"]["records_named"] = ida_records;
+  // The paper's campaign: its span under real records (the demo's synthesised ones stand for
+  // none of the paper's, so its numbers would not compare).
+  auto recs = store::Records(st);
+  if (!recs) return Error{recs.error()};
+  r["campaign"]["paper"] =
+      IsPaperSpan(c.model_json) && !recs->empty() &&
+      std::none_of(recs->begin(), recs->end(), [](const store::RecordRow& x) {
+        return x.metadata_source && *x.metadata_source == "generator";
+      });
   r["waves"] = o.waves_data ? *o.waves_data
                : o.waves    ? Waves(c.model_json)
                             : json{{"empty", "not computed"}};

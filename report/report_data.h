@@ -19,12 +19,14 @@ struct ReportOptions {
   bool waves = true;  // compute dispersion and the 40-span FRF from the campaign's model...
   std::optional<nlohmann::json>
       waves_data;  // ...or use these, computed before (they depend on the model only)
+  // Run a few IDA runs again for their time histories (report/time_history.h).
+  bool histories = true;
   // The time the report is made at (status.timing.now, s since the epoch: Wall()). Never null.
   const Clock* clock = &SystemClock::Default();
 };
 
 // The whole report: campaign, status, design, demands, surfaces, fronts, ida, fragility, spectra,
-// waves, bifurcation.
+// waves, bifurcation, histories.
 Expected<nlohmann::json> BuildReport(const std::string& db_path, const ReportOptions& o = {});
 
 // The live part only: job counts (one snapshot), workers, failures, throughput; timing.now is

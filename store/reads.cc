@@ -62,17 +62,29 @@ std::optional<double> PointResult::Count(const std::string& measure) const {
 }
 
 Expected<std::vector<RecordRow>> Records(Store& st) {
-  // records.im came with schema version 3: NULL in an older database opened read-only.
-  const std::string sql = std::string(
-                              "SELECT hash, name, source, description, dt_s, npts, duration_s,"
-                              " pga_g, sa_period_g, ") +
-                          (st.schema_version() >= 3 ? "im" : "NULL") +
-                          " FROM records ORDER BY name, hash";
+  // records.im came with schema version 3, the metadata columns later (added by Store::Open):
+  // NULL in an older database opened read-only.
+  auto columns = Statement::Read(
+      st, "SELECT count(*) FROM pragma_table_info('records') WHERE name = 'metadata_source'",
+      "reading the records' columns");
+  if (!columns) return Error{columns.error()};
+  auto has = FirstRow(columns.value(), [](Statement& r) { return r.Int(0); });
+  if (!has) return Error{has.error()};
+  const bool metadata = has->value_or(0) > 0;
+  const std::string sql =
+      std::string(
+          "SELECT hash, name, source, description, dt_s, npts, duration_s, pga_g, sa_period_g, ") +
+      (st.schema_version() >= 3 ? "im" : "NULL") +
+      (metadata ? ", event, event_date, event_year, station, component, magnitude, metadata_source"
+                : ", NULL, NULL, NULL, NULL, NULL, NULL, NULL") +
+      " FROM records ORDER BY name, hash";
   auto s = Statement::Read(st, sql.c_str(), "reading the records");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
-    return RecordRow{r.Text(0), r.Text(1), r.Text(2), r.Text(3), r.Real(4),
-                     r.Int(5),  r.Real(6), r.Real(7), r.Real(8), r.OptReal(9)};
+    return RecordRow{r.Text(0),     r.Text(1),     r.Text(2),    r.Text(3),     r.Real(4),
+                     r.Int(5),      r.Real(6),     r.Real(7),    r.Real(8),     r.OptReal(9),
+                     r.OptText(10), r.OptText(11), r.OptInt(12), r.OptText(13), r.OptText(14),
+                     r.OptReal(15), r.OptText(16)};
   });
 }
 
@@ -150,6 +162,17 @@ Expected<std::vector<IdaPoint>> IdaCurve(Store& st, double gap_m, double cor,
   if (!s) return Error{s.error()};
   s->Bind(gap_m, cor, record_hash);
   return AllRows(s.value(), ReadIdaPoint);
+}
+
+Expected<std::optional<double>> IdaScaleFactor(Store& st, double gap_m, double cor,
+                                               const std::string& record_hash, double sa_g) {
+  auto s = Statement::Read(st,
+                           "SELECT scale_factor FROM jobs WHERE stage = 'ida' AND gap_m = ? AND"
+                           " cor = ? AND record_hash = ? AND sa_g = ? LIMIT 1",
+                           "reading an IDA run's scale factor");
+  if (!s) return Error{s.error()};
+  s->Bind(gap_m, cor, record_hash, sa_g);
+  return FirstRow(s.value(), [](Statement& r) { return r.Real(0); });
 }
 
 Expected<long> OpenIdaJobs(Store& st, double gap_m, double cor, const std::string& record_hash) {

@@ -80,6 +80,10 @@ Expected<std::vector<IdaPoint>> IdaCurves(Store& st);
 // ida_designs.
 Expected<std::vector<IdaPoint>> IdaCurve(Store& st, double gap_m, double cor,
                                          const std::string& record_hash);
+// The scale factor the IDA run of the design (gap_m, cor) under one record at level sa_g was
+// run with (jobs.scale_factor; the values as ida_curves gives them); none without that job.
+Expected<std::optional<double>> IdaScaleFactor(Store& st, double gap_m, double cor,
+                                               const std::string& record_hash, double sa_g);
 // IDA jobs of the design (gap_m, cor) under one record still pending or leased.
 Expected<long> OpenIdaJobs(Store& st, double gap_m, double cor, const std::string& record_hash);
 

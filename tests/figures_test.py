@@ -49,7 +49,8 @@ def test_every_figure_of_a_full_campaign_one_file_each_a4_sized(full, tmp_path):
     stems = {n.rsplit(".", 1)[0] for n in names}
     # Both formats of each figure, and every figure group the campaign has data for.
     assert all(f"{s}.pdf" in names and f"{s}.svg" in names for s in stems), names
-    for want in ("design-points", "pareto-fronts", "ida-design-0", "ida-design-1", "spectra", "dispersion-rigid", "frf"):
+    for want in ("design-points", "pareto-fronts", "ida-design-0", "ida-design-1", "spectra", "dispersion-rigid", "frf",
+                 "history-design-0-0", "history-design-1-0"):
         assert want in stems, (want, sorted(stems))
     assert any(s.startswith("surface-o1-") for s in stems) and any(s.startswith("fragility-designs-") for s in stems)
     # Only the bifurcation is skipped, with its reason.
@@ -87,3 +88,39 @@ def test_not_a_vida_database_or_a_newer_schema_is_exit_2(full, tmp_path):
     assert p.returncode == 2 and "newer than this vida understands" in p.stderr, (p.returncode, p.stderr)
     p = figures("--db", tmp_path / "missing.db", "-o", tmp_path / "o3")
     assert p.returncode == 2 and "missing.db: no such file" in p.stderr, p.stderr
+
+
+def test_time_histories_are_the_stored_runs_run_again_and_their_energy_balances(full):
+    """The report's time histories (report/time_history.h): per IDA design the record nearest the
+    records' median EDP at the middle level and the run with the most impacts, simulated again:
+    the same n_imp as stored, the displacement within the rigid stops, the impacts at the stops,
+    and the input energy equal to what was damped, dissipated by impacts and is still held."""
+    from vida.figures import report_data
+
+    data = report_data(full)
+    runs = data["histories"]["runs"]
+    curves = data["ida"]["curves"]
+    assert {r["design"] for r in runs} == {c["design"] for c in curves}, runs
+    for design in {c["design"] for c in curves}:
+        cs = [c for c in curves if c["design"] == design]
+        mine = [r for r in runs if r["design"] == design]
+        levels = sorted({sa for c in cs for sa in c["sa"]})
+        mid = levels[(len(levels) - 1) // 2]
+        at = sorted(c["n_imp"][c["sa"].index(mid)] for c in cs if mid in c["sa"])
+        median = at[len(at) // 2] if len(at) % 2 else 0.5 * (at[len(at) // 2 - 1] + at[len(at) // 2])
+        first = mine[0]
+        assert first["sa"] == mid and "median" in first["why"], first["why"]
+        assert abs(first["n_imp_stored"] - median) == min(abs(v - median) for v in at)
+        most = max(v for c in cs for v in c["n_imp"])
+        assert any(r["n_imp_stored"] == most and "most impacts" in r["why"] for r in mine), (most, [r["why"] for r in mine])
+    for r in runs:
+        h = r["history"]
+        assert r["n_imp"] == r["n_imp_stored"] == r["impacts_counted"], r
+        assert len(r["impacts"]["t"]) == r["n_imp"] and all(s in (-1, 1) for s in r["impacts"]["side"])
+        assert 0 < len(h["t"]) <= 2000 and h["t"] == sorted(h["t"]) and h["t"][-1] >= r["duration"]
+        gap = r["bumper_gap"]
+        assert max(abs(v) for v in h["disp"]) <= gap * (1 + 1e-9), (max(abs(v) for v in h["disp"]), gap)
+        scale = r["e_in_end"]
+        for ein, edam, eimp, emech in zip(h["e_in"], h["e_dam"], h["e_imp"], h["e_mech"]):
+            assert abs(ein - edam - eimp - emech) <= 1e-9 * scale, (ein, edam, eimp, emech)
+        assert r["label"] and r["record"] and r["scale_factor"] > 0

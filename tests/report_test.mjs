@@ -38,6 +38,9 @@ for (let i = 0; i < args.length; ++i) {
   else if (args[i] === "--fractiles") next.fractiles = true;
   else if (args[i] === "--validation") next.validation = true;
   else if (args[i] === "--fragility-check") next.fragilityCheck = true;
+  else if (args[i] === "--histories") next.histories = true;
+  else if (args[i] === "--paper") next.paper = true;
+  else if (args[i] === "--ida-records") next.idaRecords = args[++i];
   else {
     files.push(args[i]);
     expect.set(args[i], next);
@@ -93,10 +96,10 @@ async function inspect(target, offline, label) {
   }));
   check(top.first === "sec-summary" && /^Decision: /.test(top.decision),
     `${label}: the first section is ${top.first}, decision '${top.decision}'`);
-  const titles = { design: "Design points", demands: "Demands", validation: "Surrogate validation", surfaces: "Response surfaces",
+  const titles = { histories: "Time histories", design: "Design points", demands: "Demands", validation: "Surrogate validation", surfaces: "Response surfaces",
     fronts: "Pareto fronts", ida: "IDA curves", fragility: "Fragility", spectra: "Record spectra", waves: "Dispersion and FRF",
     bifurcation: "Bifurcation diagram" };
-  const plotSections = ["design", "demands", "validation", "surfaces", "fronts", "ida", "fragility", "spectra", "waves", "bifurcation"];
+  const plotSections = ["design", "demands", "validation", "surfaces", "fronts", "ida", "fragility", "histories", "spectra", "waves", "bifurcation"];
   for (const id of plotSections) {
     const s = sections.find((x) => x.id === "sec-" + id);
     if (!s) {
@@ -110,8 +113,12 @@ async function inspect(target, offline, label) {
   // Every figure full width, with a plot area the legend leaves room for, its title and legend
   // inside it and uncovered (no mode bar), data on it, and log axes labelled with their decades.
   const figures = await page.evaluate(() => [...document.querySelectorAll("section .plot")].map((p) => {
-    const sec = p.closest("section"), box = p.getBoundingClientRect();
-    const inner = sec.clientWidth - parseFloat(getComputedStyle(sec).paddingLeft) - parseFloat(getComputedStyle(sec).paddingRight);
+    // Its width is its container's: the section's, or its cell's in a grid of small multiples.
+    const sec = p.closest("section"), box = p.getBoundingClientRect(), holder = p.parentElement.closest(".grid") || sec;
+    const cols = holder === sec ? 1 : getComputedStyle(holder).gridTemplateColumns.split(" ").length;
+    const gap = holder === sec ? 0 : parseFloat(getComputedStyle(holder).columnGap) || 0;
+    const inner = (holder.clientWidth - parseFloat(getComputedStyle(holder).paddingLeft) - parseFloat(getComputedStyle(holder).paddingRight) -
+      gap * (cols - 1)) / cols;
     const svg = p.querySelector(".main-svg"), sb = svg ? svg.getBoundingClientRect() : null;
     const drag = p.querySelector(".nsewdrag"), db = drag ? drag.getBoundingClientRect() : null;
     const within = (e) => { if (!e || !sb) return true; const b = e.getBoundingClientRect();
@@ -121,6 +128,13 @@ async function inspect(target, offline, label) {
     const hit = (e) => { const b = e.getBoundingClientRect();
       return b.width > 0 && lb && lb.width > 0 && b.left < lb.right && b.right > lb.left && b.top < lb.bottom && b.bottom > lb.top; };
     const overAxis = lb ? [...p.querySelectorAll(".xtick text, .g-xtitle text")].some(hit) : false;
+    // An axis title over its own tick labels.
+    const meets = (a, b) => { const x = a.getBoundingClientRect(), y = b.getBoundingClientRect();
+      return x.width > 0 && y.width > 0 && x.left < y.right && x.right > y.left && x.top < y.bottom && x.bottom > y.top; };
+    const titleOnTicks = [["x", ".g-xtitle text"], ["y", ".g-ytitle text"]].some(([a, sel]) => {
+      const t = p.querySelector(sel);
+      return t ? [...p.querySelectorAll(`.${a}tick text`)].some((k) => meets(t, k)) : false;
+    });
     const title = (p.layout.title && (p.layout.title.text || p.layout.title)) || "";
     const values = p.data.reduce((n, t) => n + ["x", "y", "z"].reduce((m, k) => m + (Array.isArray(t[k])
       ? t[k].flat().filter((v) => v !== null && (typeof v !== "number" || Number.isFinite(v))).length : 0), 0), 0);
@@ -130,7 +144,7 @@ async function inspect(target, offline, label) {
     });
     return { sec: sec.id, title: String(title).slice(0, 60), width: box.width, inner,
       plotArea: db ? [db.width / box.width, db.height] : [0, 0], titleIn: within(p.querySelector(".gtitle")),
-      legendIn: within(p.querySelector(".legend")), overAxis, modebar: !!p.querySelector(".modebar-container .modebar-group"),
+      legendIn: within(p.querySelector(".legend")), axisTitlesIn: [...p.querySelectorAll(".g-xtitle text, .g-ytitle text, .g-x2title text, .g-y2title text")].every(within), overAxis, titleOnTicks, modebar: !!p.querySelector(".modebar-container .modebar-group"),
       values, logs };
   }));
   for (const f of figures) {
@@ -138,7 +152,9 @@ async function inspect(target, offline, label) {
     check(f.width >= 0.97 * f.inner, `${what}: ${Math.round(f.width)} px wide of the section's ${Math.round(f.inner)}`);
     check(f.plotArea[0] >= 0.6 && f.plotArea[1] >= 180, `${what}: a plot area of ${JSON.stringify(f.plotArea)} (share of the width, px high)`);
     check(f.titleIn && f.legendIn, `${what}: the title or legend is clipped`);
+    check(f.axisTitlesIn, `${what}: an axis title is clipped`);
     check(!f.overAxis, `${what}: the legend covers the x axis's labels or title`);
+    check(!f.titleOnTicks, `${what}: an axis title over its tick labels`);
     check(!f.modebar, `${what}: a mode bar over the figure`);
     check(f.values > 0, `${what}: a blank figure (no values)`);
     check(f.logs.every((ok) => ok), `${what}: a log axis label without its decade`);
@@ -261,7 +277,7 @@ async function checkDemands(page, label, want) {
       return {
         curves: curves.length,
         observed: curves.map((p) => p.data.filter((t) => t.mode === "markers" && t.y.some((v) => v !== null)).length),
-        counted: curves.every((p) => p.data.filter((t) => t.mode === "lines").every((t) => / records reach it, \d+ censored/.test(t.name))),
+        counted: curves.every((p) => p.data.filter((t) => t.mode === "lines").every((t) => / records reach it, \d+ censored/.test(t.hovertext))),
         ranges: curves.map((p) => p.layout.xaxis.range),
         saRange: surfaces.map((p) => [Math.min(...p.data[0].x), Math.max(...p.data[0].x)]),
         intervals: bars.map((p) => !!(p.data[0].error_y && p.data[0].error_y.array.some((v) => v > 0))),
@@ -314,9 +330,151 @@ async function checkDemands(page, label, want) {
     `IDA axis ${JSON.stringify([...new Set(got.idaAxes)])}, banner ${got.banner ? "shown" : "none"}`);
 }
 
+// What a reader new to the report asked for (issue 26): the fragility stage in small multiples,
+// fractiles told apart, a named FRF axis within a sensible range, the config's keys in code with
+// words around them, the IDA's records explained, the decision table's columns explained, the
+// time histories of representative runs (--histories) and, on the paper's span, the paper's
+// numbers beside vida's (--paper).
+async function checkReader(page, label, want) {
+  const r = await page.evaluate(() => {
+    const out = {};
+    const frag = document.getElementById("sec-fragility");
+    if (frag) {
+      const plots = [...frag.querySelectorAll(".plot")];
+      const curves = plots.filter((p) => /fragility curves/.test(p.layout.title.text || p.layout.title));
+      const surfaces = plots.filter((p) => p.data.length && p.data[0].type === "heatmap");
+      const side = plots.filter((p) => /side by side/.test(p.layout.title.text || p.layout.title));
+      const top = (p) => Math.round(p.getBoundingClientRect().top);
+      out.fragility = {
+        height: frag.getBoundingClientRect().height, designs: curves.length,
+        // each design's curves beside its surface, and the side-by-side plots in one row
+        paired: curves.every((c, i) => surfaces[i] && top(surfaces[i]) === top(c)),
+        oneRow: new Set(side.map(top)).size <= 1,
+        // a surface's threshold axis spans the rows that have a fit, one more either side at most
+        blankRows: surfaces.map((p) => { const z = p.data[0].z; let a = 0, b = z.length - 1;
+          while (a < z.length && z[a].every((v) => v === null)) ++a; while (b >= 0 && z[b].every((v) => v === null)) --b;
+          return a + (z.length - 1 - b); }),
+      };
+    }
+    // Each response surface's axes span its data (the grid's box), and the levels of an output sit in one row.
+    const surf = document.getElementById("sec-surfaces");
+    if (surf) out.surfaces = [...surf.querySelectorAll(".plot")].map((p) => {
+      const c = p.data[0], xs = c.x, ys = c.y, xr = p.layout.xaxis.range, yr = p.layout.yaxis.range;
+      const area = p.querySelector(".nsewdrag").getBoundingClientRect(), box = p.getBoundingClientRect();
+      return { fits: xr[0] === Math.min(...xs) && xr[1] === Math.max(...xs) && yr[0] === Math.min(...ys) && yr[1] === Math.max(...ys),
+        top: Math.round(box.top), title: String(p.layout.title.text || p.layout.title).slice(0, 40),
+        // the plot area's aspect (width / height), and the share of its cells in the lowest 5 % of
+        // the colour scale (one flat colour: a surface that shows nothing there)
+        aspect: area.width / area.height,
+        flat: (() => { const z = c.z.flat().filter(Number.isFinite), lo = Math.min(...z), hi = Math.max(...z);
+          return hi > lo ? z.filter((v) => v - lo < 0.05 * (hi - lo)).length / z.length : 0; })() };
+    });
+    const ida = document.getElementById("sec-ida");
+    if (ida) out.fractiles = [...ida.querySelectorAll(".plot")].map((p) => ({
+      dashes: p.data.filter((t) => / % fractile$/.test(t.name)).map((t) => t.line.dash),
+      labels: (p.layout.annotations || []).map((a) => a.text.replace(/<[^>]+>/g, "")),
+    }));
+    out.idaRecords = (document.getElementById("ida-records") || {}).textContent || null;
+    const frf = [...document.querySelectorAll("#sec-waves .plot")].find((p) => /^FRF/.test(p.layout.title.text || p.layout.title));
+    if (frf) out.frf = { title: frf.layout.yaxis.title.text || frf.layout.yaxis.title, range: frf.layout.yaxis.range,
+      low: Math.min(...frf.data[0].y), high: Math.max(...frf.data[0].y) };
+    const dt = document.getElementById("decision-table");
+    if (dt) out.decision = { head: [...dt.querySelectorAll("th")].map((h) => h.textContent),
+      caption: (document.getElementById("decision-caption") || {}).textContent || "" };
+    // A config key in running text, outside code style (the config itself is code).
+    const key = /\b(?:model|records|intensity|design|integrator|execution|stages|checks|bumpers?)\.[a-z_]+/;
+    const walker = document.createTreeWalker(document.querySelector("main"), NodeFilter.SHOW_TEXT);
+    out.bareKeys = [];
+    for (let n = walker.nextNode(); n; n = walker.nextNode())
+      if (key.test(n.textContent) && !n.parentElement.closest("code, pre, .plot, script")) out.bareKeys.push(n.textContent.slice(0, 80));
+    const h = document.getElementById("sec-histories");
+    if (h) out.histories = [...h.querySelectorAll(".plot")].map((p) => {
+      const disp = p.data[0].y, yr = p.layout.yaxis.range, gaps = (p.layout.shapes || []).filter((s) => s.yref === "y").map((s) => s.y0);
+      const last = (name) => { const t = p.data.find((x) => x.name === name); return t ? t.y[t.y.length - 1] : null; };
+      const imp = p.data.find((t) => /^impacts counted/.test(t.name));
+      return { inRange: disp.every((v) => v >= yr[0] && v <= yr[1]), gaps, spread: Math.max(...disp) - Math.min(...disp),
+        impacts: imp ? imp.y : [], counted: imp ? Number(imp.name.match(/\((\d+)\)/)[1]) : -1,
+        energy: ["input", "damped", "dissipated by impacts", "kinetic + strain (held)"].map(last),
+        run: p.previousElementSibling && p.previousElementSibling.classList.contains("run") ? p.previousElementSibling.textContent : "" };
+    });
+    out.idaLegends = [...document.querySelectorAll("#sec-ida .plot")].flatMap((p) => p.data.filter((t) => t.showlegend !== false &&
+      !/fractile/.test(t.name)).map((t) => t.name));
+    out.historyRuns = [...document.querySelectorAll("#sec-histories p.run")].map((x) => x.textContent);
+    const pt = document.getElementById("paper-table");
+    if (pt) out.paper = { head: [...pt.querySelectorAll("th")].map((x) => x.textContent),
+      rows: [...pt.querySelectorAll("tbody tr")].map((tr) => [...tr.children].map((c) => c.textContent)) };
+    return out;
+  });
+  if (r.fragility) {
+    const f = r.fragility;
+    check(f.paired && f.oneRow, `${label}: fragility not in small multiples (curves beside surfaces ${f.paired}, side by side in a row ${f.oneRow})`);
+    check(f.height <= 480 * f.designs + 1900, `${label}: the fragility section is ${Math.round(f.height)} px tall for ${f.designs} design(s)`);
+    check(f.blankRows.every((n) => n <= 2), `${label}: fragility surfaces with blank threshold rows kept: ${f.blankRows}`);
+    console.log(`${label}: fragility ${Math.round(f.height)} px for ${f.designs} design(s)`);
+  }
+  if (r.surfaces) {
+    check(r.surfaces.every((x) => x.fits), `${label}: response surfaces whose axes do not span their data: ` +
+      JSON.stringify(r.surfaces.filter((x) => !x.fits).map((x) => x.title)));
+    check(r.surfaces.every((x) => x.aspect <= 2), `${label}: response surfaces squeezed into strips (plot area aspect ` +
+      JSON.stringify(r.surfaces.map((x) => Math.round(10 * x.aspect) / 10)) + ")");
+    // O1 clipped to 0 is a flat region that the page flags (o1-clipped): the counts are checked.
+    const countMeans = r.surfaces.filter((x) => /^n_imp at/.test(x.title));
+    check(countMeans.every((x) => x.flat <= 0.6), `${label}: count surfaces mostly one flat colour: ` +
+      JSON.stringify(countMeans.map((x) => Math.round(100 * x.flat))));
+    console.log(`${label}: surfaces flat ${JSON.stringify(r.surfaces.map((x) => Math.round(100 * x.flat)))} %`);
+    check(new Set(r.surfaces.map((x) => x.top)).size <= 4, `${label}: the response surfaces are not in rows of small multiples`);
+  }
+  for (const q of r.fractiles || [])
+    if (q.dashes.length)
+      check(new Set(q.dashes).size === q.dashes.length && ["16 %", "50 %", "84 %"].every((t) => q.labels.includes(t)),
+        `${label}: IDA fractiles not told apart: dashes ${q.dashes}, labels ${q.labels}`);
+  if (r.fractiles && r.fractiles.length) {
+    check(r.idaRecords && /record/.test(r.idaRecords), `${label}: the IDA does not say which records it ran: ${r.idaRecords}`);
+    if (want.idaRecords)
+      check((r.idaRecords || "").includes(`the ${want.idaRecords} record(s) the config names for it`), `${label}: IDA records: '${r.idaRecords}'`);
+  }
+  if (r.frf)
+    check(/transmissibility/.test(r.frf.title) && r.frf.range[0] >= -300 && r.frf.range[1] >= r.frf.high && r.frf.range[1] <= r.frf.high + 20,
+      `${label}: FRF axis '${r.frf.title}' ${JSON.stringify(r.frf.range)} for data ${r.frf.low}..${r.frf.high}`);
+  if (r.decision)
+    check(!r.decision.head.includes("smallest in the resamples") && /resamples/.test(r.decision.caption),
+      `${label}: the decision table's columns are not explained: ${JSON.stringify(r.decision)}`);
+  check(r.bareKeys.length === 0, `${label}: config keys as prose: ${JSON.stringify(r.bareKeys.slice(0, 5))}`);
+  if (want.histories) {
+    const hs = r.histories || [];
+    check(hs.length > 0, `${label}: no time histories`);
+    for (const [i, h] of hs.entries()) {
+      const what = `${label}: time history ${i} (${h.run.slice(0, 60)})`;
+      check(h.inRange && h.spread > 0, `${what}: displacement blank or clipped by its axis`);
+      check(h.gaps.length === 2 && h.gaps[0] === -h.gaps[1] && h.gaps[0] !== 0, `${what}: gap lines ${h.gaps}`);
+      // The impacts sit at the stops, and the rigid stops bound the displacement (1e-9 relative).
+      check(h.impacts.every((v) => Math.abs(Math.abs(v) - Math.abs(h.gaps[0])) < 1e-9 * Math.abs(h.gaps[0])),
+        `${what}: impacts off the stops`);
+      check(h.counted === h.impacts.length || h.impacts.length === 3000, `${what}: ${h.impacts.length} impacts marked of ${h.counted}`);
+      // The energy balance at the end of the run: input = damped + impacts + what the span holds.
+      const [ein, edam, eimp, emech] = h.energy;
+      check(ein > 0 && Math.abs(ein - edam - eimp - emech) <= 1e-6 * ein, `${what}: energies ${JSON.stringify(h.energy)} do not balance`);
+      check(/Design \d+ \(gap [\d.]+ mm, COR [\d.]+\): .+ at .+ = [\d.]+ .+; n_imp \d+, as stored/.test(h.run),
+        `${what}: the panel does not say which run it is, or the re-run's n_imp differs from the stored one`);
+    }
+    console.log(`${label}: ${hs.length} time histories`);
+  }
+  if (want.paper) {
+    const p = r.paper;
+    check(p && p.head.includes("paper") && p.head.some((x) => x.startsWith("vida")) && p.rows.length >= 5 &&
+      p.rows.every((row) => row[1] && row[2]), `${label}: the paper comparison: ${JSON.stringify(p)}`);
+    if (p) console.log(`${label}: paper comparison ${p.rows.length} rows`);
+    // Real records are named by their event and magnitude (records' metadata), in the IDA's
+    // legends and the time histories alike.
+    check(r.idaLegends.length > 0 && r.idaLegends.every((n) => / M\d\.\d/.test(n)), `${label}: IDA legends without event and magnitude: ${JSON.stringify(r.idaLegends.slice(0, 4))}`);
+    check(r.historyRuns.length > 0 && r.historyRuns.every((n) => / M\d\.\d/.test(n)), `${label}: time histories without event and magnitude`);
+  } else check(!r.paper, `${label}: a paper comparison on a campaign that is not the paper's span`);
+}
+
 for (const f of files) {
   const { page, context } = await inspect(url.pathToFileURL(path.resolve(f)).href, true, path.basename(f));
   await checkDemands(page, path.basename(f), expect.get(f));
+  await checkReader(page, path.basename(f), expect.get(f));
   if (shot && f === files[0]) {
     await page.screenshot({ path: shot, fullPage: false });
     console.log("screenshot: " + shot);

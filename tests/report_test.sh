@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The HTML report and the live status page in headless Chromium (tests/report_test.mjs): a
-# demo campaign with every stage, a bifurcation campaign, a nodal-velocity campaign whose impacts
+# demo campaign with every stage, a bifurcation campaign, the paper's (with ../shared), a nodal-velocity campaign whose impacts
 # add energy, the same as a schema-version-1 database, and a running campaign's live page.
 # Keeps a screenshot of the demo report as build/report-screenshot.png (the CI artifact).
 # Usage: report_test.sh VIDA_BINARY SOURCE_DIR BUILD_DIR
@@ -36,6 +36,23 @@ printf 'campaign: {name: pgv}\nmodel:%s\nrecords:\n  synthetic: {count: 3, seed:
 # The same campaign as vida-engine 0.1 stored it (schema version 1), read as it is.
 /usr/bin/python3 "$src/tests/v1_database.py" "$tmp/nodal.db" "$tmp/old.db"
 "$vida" report --db "$tmp/old.db" -o "$tmp/old.html"
+# The paper's campaign (configs/paper.yaml on the real records, its grids smaller): the report
+# sets the paper's numbers beside vida's. Skipped without the shared records (required in CI).
+shared=${VIDA_SHARED_DIR:-$src/../shared}
+paper=()
+if [ -d "$shared/records" ]; then
+  sed -e 's/validation: {points: 30, seed: 1}/validation: {points: 4, seed: 1}/' -e 's/grid: 41,/grid: 21,/' \
+    -e 's/sa: {from: 0.25, to: 7.5, count: 30}/sa: {from: 0.25, to: 7.5, count: 8}/' -e 's/count: 30}$/count: 12}/' \
+    "$src/configs/paper.yaml" > "$tmp/paper.yaml"
+  grep -q "count: 8}" "$tmp/paper.yaml"
+  "$vida" run "$tmp/paper.yaml" --db "$tmp/paper.db" --records "$shared/records" > /dev/null 2>&1
+  "$vida" report --db "$tmp/paper.db" -o "$tmp/paper.html"
+  paper=(--paper --histories --ida-records 8 --fractiles "$tmp/paper.html")
+elif [ -n "${CI:-}" ]; then
+  echo "FAIL: $shared/records is absent and CI is set: the paper's report not checked"; exit 1
+else
+  echo "SKIP: $shared/records is absent: the paper's report not checked"
+fi
 # A campaign that runs for a while, watched live.
 printf 'campaign: {name: live}\nmodel:%s\nrecords:\n  synthetic: {count: 1, duration: 2}\ndesign: {type: benchmark, jobs: 200, work_s: 0.15}\nexecution: {heartbeat_s: 0.2, liveness: 10}\n' \
   "$model" > "$tmp/live.yaml"
@@ -48,7 +65,7 @@ for _ in $(seq 100); do grep -q "listening on" "$tmp/live.log" && break; sleep 0
 "$vida" worker --allow-test-jobs --connect "tcp://127.0.0.1:$zport" --threads 1 --name live-1 > /dev/null 2>&1 &
 pids+=($!)
 node "$src/tests/report_test.mjs" --demands --ida-axis n_imp --im-axis "Sa(T1), g" --front-check --fractiles --validation --fragility-check \
-  "$tmp/demo.html" "$tmp/bif.html" \
+  --histories "$tmp/demo.html" "$tmp/bif.html" "${paper[@]}" \
   --demands --warn nodal_velocity --ida-axis "max_bending_stress, MPa" \
   --fragility-axis "threshold (max_bending_stress, Pa)" "$tmp/nodal.html" \
   --im-axis "PGV, m/s" "$tmp/pgv.html" \

@@ -140,6 +140,27 @@ TEST(StoreReads, RecordsByNameWithTheirMetadata) {
   EXPECT_EQ(a.pga_g, 0.2);
   EXPECT_EQ(a.sa_period_g, 0.4);
   EXPECT_EQ((*r)[1].name, "b.AT2");
+  // What is known of the earthquake comes back with it (the report's legends name the event and
+  // its magnitude), and none of it for a record that has none.
+  RecordRow m{"hm", "m.AT2", "m.txt", "third", 0.01, 3, 0.02, 0.3, 0.6};
+  m.event = "Northridge";
+  m.event_year = 1994;
+  m.station = "Sylmar";
+  m.magnitude = 6.69;
+  m.metadata_source = "AT2 header";
+  ASSERT_TRUE(s->PutRecord(m, {1, 2, 3}));
+  ASSERT_TRUE(s->Flush());
+  r = Records(*s);
+  ASSERT_TRUE(r) << r.error();
+  ASSERT_EQ(r->size(), 3u);
+  const RecordRow& got = (*r)[2];
+  EXPECT_EQ(got.event, std::optional<std::string>("Northridge"));
+  EXPECT_EQ(got.event_year, std::optional<long>(1994));
+  EXPECT_EQ(got.station, std::optional<std::string>("Sylmar"));
+  EXPECT_EQ(got.magnitude, std::optional<double>(6.69));
+  EXPECT_EQ(got.metadata_source, std::optional<std::string>("AT2 header"));
+  EXPECT_EQ((*r)[0].event, std::nullopt);
+  EXPECT_EQ((*r)[0].magnitude, std::nullopt);
 }
 
 TEST(StoreReads, IdaCurvesAndOpenJobs) {

@@ -24,6 +24,9 @@ PALETTE = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e
            "#fdae6b", "#74c476", "#f768a1", "#636363", "#8c6d31", "#6baed6", "#b5cf6b", "#000000"]
 
 
+FRF_FLOOR_DB = -300  # the FRF axis's lower end, as the report's
+
+
 class BadInput(Exception):
     """What `vida` refused (its exit code 2)."""
 
@@ -247,6 +250,44 @@ class Figures:
             self.legend(ax, len(fs))
             self.save(fig, f"fragility-designs-{_fmt(t, 4)}")
 
+    def histories(self):
+        """Each representative IDA run simulated again (report/time_history.h): the bumper node's
+        displacement with ±gap and the counted impacts over the energies, against time."""
+        if self.skip("histories", "time histories"):
+            return
+        unit = self.im_unit
+        im = self.im_axis.split(",")[0]
+        seen = {}
+        for r in self.data["histories"]["runs"]:
+            k = seen[r["design"]] = seen.get(r["design"], -1) + 1
+            h = r["history"]
+            gap = r["bumper_gap"] * 1e3
+            fig, (top, bottom) = self.plt.subplots(2, 1, figsize=(WIDTH_IN, HEIGHT_IN * 1.25), sharex=True,
+                                                   constrained_layout=True, gridspec_kw={"height_ratios": [3, 2]})
+            for ax in (top, bottom):
+                ax.grid(True, color="#e5e5e5", linewidth=0.6)
+            top.plot(h["t"], [v * 1e3 for v in h["disp"]], color="#1f3b73", linewidth=0.6,
+                     label=f"node {r['bumper_node']} displacement")
+            for side in (1, -1):
+                top.axhline(side * gap, color="#c0392b", linestyle="--", linewidth=0.8)
+            top.scatter(r["impacts"]["t"], [s * gap for s in r["impacts"]["side"]], marker="x", s=12, c="#c0392b",
+                        linewidths=0.8, label=f"impacts counted ({r['impacts_counted']})", zorder=3)
+            top.set(ylabel="displacement, mm")
+            top.legend(fontsize=7, loc="upper right")
+            for key, name, color, style in (("e_in", "input", "#111111", "-"), ("e_dam", "damped", "#2e8b57", "-"),
+                                            ("e_imp", "dissipated by impacts", "#c0392b", "-"),
+                                            ("e_mech", "kinetic + strain (held)", "#888888", ":")):
+                bottom.plot(h["t"], [v / 1e3 for v in h[key]], style, color=color, linewidth=1.5, label=name)
+            if h["t"] and r["duration"] < h["t"][-1]:
+                bottom.axvline(r["duration"], color="#888", linestyle=":", linewidth=0.8)
+            bottom.set(xlabel="time, s", ylabel="energy, kJ", xlim=(0, h["t"][-1] if h["t"] else 1))
+            bottom.set_ylim(bottom=0)
+            bottom.legend(fontsize=7, loc="lower right", ncol=2)
+            same = "as stored" if r["n_imp"] == r["n_imp_stored"] else f"{r['n_imp_stored']} stored"
+            top.set_title(f"Design {r['design']}: {r['label']}\n{im} = {_fmt(r['sa'])} {unit}, gap {_fmt(gap)} mm, "
+                          f"COR {_fmt(r['cor'])}; n_imp {r['n_imp']} ({same}); {r['why']}", fontsize=8, loc="left")
+            self.save(fig, f"history-design-{r['design']}-{k}")
+
     def spectra(self):
         if self.skip("spectra", "record spectra"):
             return
@@ -291,8 +332,14 @@ class Figures:
         fig, ax = self.figure()
         shade(ax)
         ax.plot(d["frf"]["f_hz"], d["frf"]["db"], color="#1f3b73")
-        ax.set(xlabel="frequency, Hz", ylabel="dB", xlim=(0, fmax),
-               title=f"FRF of {d['frf']['spans']} spans, rigid supports, ζ = {d['frf']['zeta']}")
+        # Eq. 9; deep in the stop bands it falls to hundreds of dB: the axis stops at FRF_FLOOR_DB.
+        values = [v for v in d["frf"]["db"] if v is not None and math.isfinite(v)]
+        low, top = min(values), max(0.0, max(values))
+        floor = max(FRF_FLOOR_DB, low)
+        ax.set_ylim(floor, top + 10)
+        below = f"; {_fmt(low)} dB in the stop bands, below the axis" if low < floor else ""
+        ax.set(xlabel="frequency, Hz", ylabel="rotation transmissibility |φ_end/φ_start|, dB", xlim=(0, fmax),
+               title=f"FRF of {d['frf']['spans']} spans, rigid supports, ζ = {d['frf']['zeta']}{below}")
         self.save(fig, "frf")
 
     def bifurcation(self):
@@ -312,7 +359,7 @@ class Figures:
         self.save(fig, "bifurcation")
 
     def all(self):
-        for f in (self.design, self.surfaces, self.fronts, self.ida, self.fragility, self.spectra, self.waves,
+        for f in (self.design, self.surfaces, self.fronts, self.ida, self.fragility, self.histories, self.spectra, self.waves,
                   self.bifurcation):
             f()
 
