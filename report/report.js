@@ -575,9 +575,9 @@
       // What the records show and how many reach each threshold: the table below, and each curve's hover.
       div.dataset.counts = pick.map((f) => `${f.used}/${f.censored}`).join(" ");
       if (surf) {
-        // Only the thresholds' band that has a fit, plus one row either side: the rest is blank.
+        // Only the band of thresholds that has a fit: the rows beyond it are blank.
         const rows = surf.p.map((r, i) => (r.some((v) => v !== null) ? i : -1)).filter((i) => i >= 0);
-        const a = rows.length ? Math.max(0, rows[0] - 1) : 0, b = rows.length ? Math.min(surf.threshold.length - 1, rows[rows.length - 1] + 1) : surf.threshold.length - 1;
+        const a = rows.length ? rows[0] : 0, b = rows.length ? rows[rows.length - 1] : surf.threshold.length - 1;
         const cut = surf.threshold.length - (b - a + 1);
         plot(cells, [{ type: "heatmap", x: surf.sa, y: surf.threshold.slice(a, b + 1), z: surf.p.slice(a, b + 1), colorscale: PROBABILITY,
           zmin: 0, zmax: 1, colorbar: { title: "P", thickness: 14 }, hovertemplate: `${IM.label} %{x:.3g}, ${edpName} ≥ %{y:.4g}: P %{z:.3f}<extra></extra>` }],

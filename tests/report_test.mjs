@@ -350,7 +350,7 @@ async function checkReader(page, label, want) {
         // each design's curves beside its surface, and the side-by-side plots in one row
         paired: curves.every((c, i) => surfaces[i] && top(surfaces[i]) === top(c)),
         oneRow: new Set(side.map(top)).size <= 1,
-        // a surface's threshold axis spans the rows that have a fit, one more either side at most
+        // a surface's threshold axis spans the rows that have a fit
         blankRows: surfaces.map((p) => { const z = p.data[0].z; let a = 0, b = z.length - 1;
           while (a < z.length && z[a].every((v) => v === null)) ++a; while (b >= 0 && z[b].every((v) => v === null)) --b;
           return a + (z.length - 1 - b); }),
@@ -409,7 +409,7 @@ async function checkReader(page, label, want) {
     const f = r.fragility;
     check(f.paired && f.oneRow, `${label}: fragility not in small multiples (curves beside surfaces ${f.paired}, side by side in a row ${f.oneRow})`);
     check(f.height <= 480 * f.designs + 1900, `${label}: the fragility section is ${Math.round(f.height)} px tall for ${f.designs} design(s)`);
-    check(f.blankRows.every((n) => n <= 2), `${label}: fragility surfaces with blank threshold rows kept: ${f.blankRows}`);
+    check(f.blankRows.every((n) => n === 0), `${label}: fragility surfaces with blank threshold rows kept: ${f.blankRows}`);
     console.log(`${label}: fragility ${Math.round(f.height)} px for ${f.designs} design(s)`);
   }
   if (r.surfaces) {

@@ -12,9 +12,11 @@ import json
 import math
 import os
 import pathlib
+import re
 import subprocess
 import sys
 import tempfile
+import textwrap
 
 # A4 is 210 mm wide: 180 mm leaves the margins of a calculation note; 3:2 for most figures.
 WIDTH_IN = 180 / 25.4
@@ -54,6 +56,17 @@ def report_data(db):
 
 def _fmt(x, digits=3):
     return "–" if x is None else f"{x:.{digits}g}"
+
+
+def _short_label(label, record):
+    """A record's legend entry: its event, year and magnitude and its file, without the station
+    (report/record_label.h's label is "EVENT YEAR Mx.x, STATION (FILE)")."""
+    head = label[:-len(f" ({record})")] if label.endswith(f" ({record})") else label
+    if head == record:
+        return record
+    event = head.rsplit(", ", 1)[0] if ", " in head else head
+    event = re.sub(r"\s*\([^)]*\)", "", event)  # "L'Aquila, Italy (mainshock 2009-04-06 ...) 2009 M6.3"
+    return f"{textwrap.shorten(event, 48, placeholder='…')} ({record})"
 
 
 def _cdf(sa, median, beta):
@@ -199,12 +212,16 @@ class Figures:
         fits = (self.data.get("fragility") or {}).get("fits") or []
         for des in sorted({c["design"] for c in d["curves"]}):
             cs = [c for c in d["curves"] if c["design"] == des]
-            fig, ax = self.figure(HEIGHT_IN * 1.15)
+            # The records' names below the axes, in an axes of their own: 8 of them would cover the curves.
+            fig, (ax, below) = self.plt.subplots(2, 1, figsize=(WIDTH_IN, HEIGHT_IN * 1.3), constrained_layout=True,
+                                                 gridspec_kw={"height_ratios": [4, 1]})
+            ax.grid(True, color="#e5e5e5", linewidth=0.6)
+            below.axis("off")
             for i, c in enumerate(cs):
                 x = c.get("edp") or c["n_imp"]
                 color = PALETTE[i % len(PALETTE)]
                 ax.plot(x, c["sa"], "-o", color=color, alpha=0.45, linewidth=0.8, markersize=2.5,
-                        label=c.get("label") or c["record"])
+                        label=_short_label(c.get("label") or c["record"], c["record"]))
                 ax.plot(_smooth(x, d["window"]), c["sa"], "-", color=color, linewidth=2)
             top = max(v for c in cs for v in (c.get("edp") or c["n_imp"]) if v is not None)
             scale = edp.get("scale", 1)
@@ -214,7 +231,7 @@ class Figures:
             ax.set(xlabel=axis, ylabel=self.im_axis,
                    title=f"IDA design {des}: gap {_fmt(cs[0]['gap'] * 1e3)} mm, COR {_fmt(cs[0]['cor'])} "
                          "(dotted: fragility thresholds)")
-            self.legend(ax, len(cs))
+            below.legend(*ax.get_legend_handles_labels(), fontsize=6, ncol=2, loc="center", frameon=False)
             self.save(fig, f"ida-design-{des}")
 
     def fragility(self):
@@ -284,8 +301,9 @@ class Figures:
             bottom.set_ylim(bottom=0)
             bottom.legend(fontsize=7, loc="lower right", ncol=2)
             same = "as stored" if r["n_imp"] == r["n_imp_stored"] else f"{r['n_imp_stored']} stored"
-            top.set_title(f"Design {r['design']}: {r['label']}\n{im} = {_fmt(r['sa'])} {unit}, gap {_fmt(gap)} mm, "
-                          f"COR {_fmt(r['cor'])}; n_imp {r['n_imp']} ({same}); {r['why']}", fontsize=8, loc="left")
+            title = (f"Design {r['design']}: {r['label']}; {im} = {_fmt(r['sa'])} {unit}, gap {_fmt(gap)} mm, "
+                     f"COR {_fmt(r['cor'])}; n_imp {r['n_imp']} ({same}); {r['why']}")
+            top.set_title(textwrap.fill(title, 120), fontsize=8, loc="left")
             self.save(fig, f"history-design-{r['design']}-{k}")
 
     def spectra(self):
