@@ -76,7 +76,9 @@ async function inspect(target, offline, label) {
   page.on("request", (r) => { if (!r.url().startsWith("file:") && !r.url().startsWith(target)) external.push(r.url()); });
   await page.goto(target, { waitUntil: "load" });
   await page.waitForSelector("#sec-status", { timeout: 30000 });
-  await page.waitForTimeout(1500);
+  // Every figure laid out by Plotly (its SVG drawn), rather than a pause that may be too short.
+  await page.waitForFunction(() => [...document.querySelectorAll(".plot")].every((p) => p._fullLayout && p.querySelector(".main-svg")),
+    null, { timeout: 30000 });
   const sections = await page.$$eval("section", (ss) => ss.map((s) => {
     const plots = [...s.querySelectorAll(".plot")];
     return {
@@ -171,7 +173,9 @@ for (const u of lives) {
   const { page, context } = await inspect(u, false, "live " + u);
   // The page refreshes itself: the progress line changes or the campaign is complete.
   const first = await page.textContent("p.counts");
-  await page.waitForTimeout(2500);
+  // Until the line changes (the page polls /api/status every second) or the campaign is done.
+  await page.waitForFunction((was) => { const now = document.querySelector("p.counts").textContent;
+    return now !== was || /0 running, 0 pending/.test(now); }, first, { timeout: 30000 }).catch(() => {});
   const later = await page.textContent("p.counts");
   check(first !== later || /0 running, 0 pending/.test(later), `live page did not refresh: '${first}'`);
   await context.close();
