@@ -464,6 +464,17 @@
   // The fragility thresholds of an IDA design, in the IDA plot's unit (data.ida.edp.scale).
   let FRAGILITY = null;
 
+  // A record in a legend: its event, year and magnitude and its file, without the station or the
+  // event's parenthesised details (the full label, report/record_label.h, is in the hover text and
+  // above the plots).
+  function shortLabel(c) {
+    const label = c.label || c.record, tail = ` (${c.record})`;
+    if (!label.endsWith(tail)) return label;
+    const head = label.slice(0, -tail.length), cut = head.lastIndexOf(", ");
+    const event = (cut > 0 ? head.slice(0, cut) : head).replace(/\s*\([^)]*\)/g, "");
+    return `${event.length > 48 ? event.slice(0, 47) + "…" : event}${tail}`;
+  }
+
   function ida(d) {
     const edp = d.edp || { name: "n_imp", unit: "" };
     const axis = edp.unit ? `${edp.name}, ${edp.unit}` : edp.name;
@@ -481,9 +492,10 @@
       cs.forEach((c, i) => {
         const color = PALETTE[i % PALETTE.length];
         const x = c.edp || c.n_imp;
-        traces.push({ type: "scatter", mode: "lines+markers", x, y: c.sa, name: c.label || c.record, legendgroup: c.record,
+        traces.push({ type: "scatter", mode: "lines+markers", x, y: c.sa, name: shortLabel(c), legendgroup: c.record,
+          hovertext: c.label || c.record, hoverinfo: "text+x+y",
           line: { width: 1, color }, marker: { size: 4, color }, opacity: 0.5 });
-        traces.push({ type: "scatter", mode: "lines", x: smooth(x, d.window), y: c.sa, name: (c.label || c.record) + " (smoothed)",
+        traces.push({ type: "scatter", mode: "lines", x: smooth(x, d.window), y: c.sa, name: shortLabel(c) + " (smoothed)",
           legendgroup: c.record, showlegend: false, line: { width: 3, color } });
       });
       // The 16, 50 and 84 % fractiles over the records of the EDP at each Sa level three or more
