@@ -796,8 +796,10 @@
       const same = r.n_imp === r.n_imp_stored ? `n_imp ${r.n_imp}, as stored` : `n_imp ${r.n_imp} here, ${r.n_imp_stored} stored`;
       const who = `Design ${r.design} (gap ${fmt(r.gap * 1e3, 3)} mm, COR ${fmt(r.cor, 3)}): ${r.label} at ${IM.label} = ` +
         `${fmt(r.sa, 3)} ${IM.unit} (record × ${fmt(r.scale_factor, 3)}); ${same}`;
+      const share = r.e_in_end > 0 ? ` The impacts dissipated ${fmt(r.e_imp_end / 1e3, 3)} kJ, ${fmt(100 * r.e_imp_end / r.e_in_end, 3)} % ` +
+        `of the input energy (${fmt(r.e_in_end / 1e3, 3)} kJ), damping ${fmt(100 * r.e_dam_end / r.e_in_end, 3)} %.` : "";
       const p = el("p", { class: "run" }, el("b", {}, who), ` — ${r.why}` +
-        (r.edp !== "n_imp" && r.edp_value !== null ? ` (${r.edp} ${fmt(r.edp_value, 4)})` : "") + ".");
+        (r.edp !== "n_imp" && r.edp_value !== null ? ` (${r.edp} ${fmt(r.edp_value, 4)})` : "") + "." + share);
       cell.append(p);
       const it = r.impacts.t, sides = r.impacts.side;
       const traces = [
@@ -830,7 +832,7 @@
           yanchor: "bottom", font: { size: 11, color: "#c0392b" } },
         { xref: "paper", yref: "y", x: 1, y: -gap, text: `−gap`, showarrow: false, xanchor: "right", yanchor: "top",
           font: { size: 11, color: "#c0392b" } }].concat(r.duration < tmax ? [{ xref: "x2", yref: "y2 domain", x: r.duration, y: 1,
-          text: "record ends; free decay", showarrow: false, xanchor: "left", yanchor: "top", font: { size: 11, color: "#555" } }] : []),
+          text: "end of the record; free decay →", showarrow: false, xanchor: "right", yanchor: "top", font: { size: 11, color: "#555" } }] : []),
       });
     }
     return sec;

@@ -146,7 +146,7 @@ async function inspect(target, offline, label) {
     });
     return { sec: sec.id, title: String(title).slice(0, 60), width: box.width, inner,
       plotArea: db ? [db.width / box.width, db.height] : [0, 0], titleIn: within(p.querySelector(".gtitle")),
-      legendIn: within(p.querySelector(".legend")), axisTitlesIn: [...p.querySelectorAll(".g-xtitle text, .g-ytitle text, .g-x2title text, .g-y2title text")].every(within), overAxis, titleOnTicks, modebar: !!p.querySelector(".modebar-container .modebar-group"),
+      legendIn: within(p.querySelector(".legend")), notesIn: [...p.querySelectorAll(".annotation-text")].every(within), axisTitlesIn: [...p.querySelectorAll(".g-xtitle text, .g-ytitle text, .g-x2title text, .g-y2title text")].every(within), overAxis, titleOnTicks, modebar: !!p.querySelector(".modebar-container .modebar-group"),
       values, logs };
   }));
   for (const f of figures) {
@@ -155,6 +155,7 @@ async function inspect(target, offline, label) {
     check(f.plotArea[0] >= 0.6 && f.plotArea[1] >= 180, `${what}: a plot area of ${JSON.stringify(f.plotArea)} (share of the width, px high)`);
     check(f.titleIn && f.legendIn, `${what}: the title or legend is clipped`);
     check(f.axisTitlesIn, `${what}: an axis title is clipped`);
+    check(f.notesIn, `${what}: a note on the figure is clipped`);
     check(!f.overAxis, `${what}: the legend covers the x axis's labels or title`);
     check(!f.titleOnTicks, `${what}: an axis title over its tick labels`);
     check(!f.modebar, `${what}: a mode bar over the figure`);
