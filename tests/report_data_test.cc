@@ -9,6 +9,8 @@
 #include <string>
 
 #include "engine/common/clock.h"
+#include "engine/testing/test_models.h"
+#include "proto/model_json.h"
 #include "store/store.h"
 #include "tests/raw_sql.h"
 #include "tests/test_rows.h"
@@ -76,6 +78,48 @@ TEST(ReportData, StatusIsMadeAtTheTimeOfItsClock) {
   auto report = BuildReport(db, o);
   ASSERT_TRUE(report) << report.error();
   EXPECT_EQ((*report)["status"]["timing"]["now"].get<double>(), 1.7e9);
+}
+
+// A campaign of `model` whose one record has the metadata source `source` ("generator" for a
+// synthesised record), with no IDA.
+std::string CampaignOf(const model::ModelSpec& model, const std::string& source) {
+  const std::string d = ::testing::TempDir() + "/report-paper";
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  const std::string p = d + "/c.db";
+  auto s = store::Store::Open(p);
+  EXPECT_TRUE(s) << s.error();
+  store::CampaignRow c = testing::SmallCampaignRow();
+  c.model_json = proto::ModelToJson(model).dump();
+  EXPECT_TRUE((*s)->CreateCampaign(c));
+  store::RecordRow r;
+  r.hash = "rec";
+  r.name = "r.AT2";
+  r.dt_s = 0.01;
+  r.npts = 3;
+  r.metadata_source = source;
+  EXPECT_TRUE((*s)->PutRecord(r, {1.0, 2.0, 3.0}));
+  EXPECT_TRUE((*s)->Flush());
+  return p;
+}
+
+// The paper comparison is for the paper's span under real records; the time histories need
+// the IDA, and say so without it.
+TEST(ReportData, ThePaperComparisonIsForThePapersSpanUnderRealRecords) {
+  ReportOptions o;
+  o.waves = false;
+  auto real = BuildReport(CampaignOf(testing::PaperModel(), "AT2 header"), o);
+  ASSERT_TRUE(real) << real.error();
+  EXPECT_TRUE((*real)["campaign"]["paper"].get<bool>());
+  EXPECT_EQ((*real)["histories"]["empty"], "no IDA results: the ida stage has not run");
+  auto synthetic = BuildReport(CampaignOf(testing::PaperModel(), "generator"), o);
+  ASSERT_TRUE(synthetic) << synthetic.error();
+  EXPECT_FALSE((*synthetic)["campaign"]["paper"].get<bool>());
+  model::ModelSpec longer = testing::PaperModel();
+  longer.pipe.span = 15.0;
+  auto other = BuildReport(CampaignOf(longer, "AT2 header"), o);
+  ASSERT_TRUE(other) << other.error();
+  EXPECT_FALSE((*other)["campaign"]["paper"].get<bool>());
 }
 
 }  // namespace
