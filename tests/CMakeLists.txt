@@ -94,10 +94,12 @@ add_test(NAME fault_injection
 set_tests_properties(fault_injection PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE
   ENVIRONMENT "VIDA_TEST_WORKER=$<TARGET_FILE:vida_test_worker>")
 
-# The report and the live page in headless Chromium (Debian's chromium, playwright-core from npm).
+# The report and the live page in headless Chromium (Debian's chromium, playwright-core from npm);
+# with ../shared it runs the paper's campaign too (smaller grids), hence the longer timeout.
 add_test(NAME report_in_chromium
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_test.sh $<TARGET_FILE:vida> ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
-set_tests_properties(report_in_chromium PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+set_tests_properties(report_in_chromium PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
+  ENVIRONMENT "VIDA_SHARED_DIR=${VIDA_SHARED_DIR}")
 
 # `cmake --install` into a temporary prefix; the installed vida on PATH (--help, a simulation).
 add_test(NAME install_tree
