@@ -786,11 +786,10 @@ Expected<nlohmann::json> BuildReport(const std::string& db_path, const ReportOpt
   // none of the paper's, so its numbers would not compare).
   auto recs = store::Records(st);
   if (!recs) return Error{recs.error()};
-  r["campaign"]["paper"] =
-      IsPaperSpan(c.model_json) && !recs->empty() &&
-      std::none_of(recs->begin(), recs->end(), [](const store::RecordRow& x) {
-        return x.metadata_source && *x.metadata_source == "generator";
-      });
+  r["campaign"]["paper"] = IsPaperSpan(c.model_json) && !recs->empty() &&
+                           std::none_of(recs->begin(), recs->end(), [](const store::RecordRow& x) {
+                             return x.metadata_source && *x.metadata_source == "generator";
+                           });
   r["waves"] = o.waves_data ? *o.waves_data
                : o.waves    ? Waves(c.model_json)
                             : json{{"empty", "not computed"}};
