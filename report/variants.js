@@ -13,8 +13,13 @@
     for (const c of children) e.append(c instanceof Node ? c : document.createTextNode(String(c)));
     return e;
   }
+  // d significant digits; trailing zeros after a decimal point dropped (never an integer's).
   function fmt(x, d = 4) {
-    return x === null || x === undefined ? "–" : Number(x).toPrecision(d).replace(/\.?0+(e|$)/, "$1");
+    if (x === null || x === undefined) return "–";
+    const t = Number(x).toPrecision(d);
+    const [m, e] = t.split("e");
+    const mant = m.includes(".") ? m.replace(/0+$/, "").replace(/\.$/, "") : m;
+    return e === undefined ? mant : `${mant}e${e}`;
   }
   function pct(x) {
     return x === null || x === undefined ? "–" : "+" + (100 * x).toFixed(1) + " %";
@@ -37,7 +42,8 @@
   document.getElementById("title").textContent = "vida — variants of " + data.name;
   const variants = data.variants;
   const cands = data.candidates;
-  const unit = (kind) => (kind === "risk" ? "1/year" : "g");
+  // A volume is in g times the variant's EDP (a count for n_imp or n_contact_steps).
+  const unit = (kind) => (kind === "risk" ? "1/year" : "g·EDP");
 
   // 1. The decision first.
   const s = section("summary", `Decision under ${variants.length} variants`,
@@ -49,8 +55,13 @@
   const r = data.robust;
   // The variants that score every candidate: the worst case is over them.
   const comparing = variants.filter((v) => cands.length && cands.every((c) => c.cells.some((x) => x.variant === v.name && x.compares)));
+  // The robust design's largest regret where the variants that do not compare score it.
+  const elsewhere = r ? Math.max(...cands.filter((c) => c.gap_m === r.gap_m && c.cor === r.cor)
+    .flatMap((c) => c.cells.filter((x) => !x.compares && x.regret !== null).map((x) => x.regret)), -1) : -1;
   s.append(el("p", { class: "decision" }, r
-    ? `Robust choice: ${design(r)} — worst-case regret ${pct(r.worst_regret)} over the ${comparing.length} of ${variants.length} variants that score every candidate`
+    ? `Robust choice: ${design(r)} — worst-case regret ${pct(r.worst_regret)} over the ${comparing.length} of ${variants.length} variants that score every candidate` +
+      (comparing.length < variants.length ? ` (the other ${variants.length - comparing.length} cannot compare the candidates` +
+        (elsewhere >= 0 ? `; where they score it, its regret reaches ${pct(elsewhere)})` : ")") : "")
     : cands.length
       ? "Robust choice: none — no variant scores every candidate design"
       : "Robust choice: none yet — the variants have not all run (vida status --db " + data.database + ")"));
@@ -81,12 +92,14 @@
   const h = section("regret", "Regret of each candidate design under each variant",
     "Colour: the regret (0 % white: the best that variant allows). Grey: no comparable score there " +
     "(the design's fitted cells cover less than stages.fragility.min_coverage of its surface). " +
-    "In each cell: the score and the design's rank under that variant. The last row is each " +
+    "In each cell: the score (a volume is in g times the variant's EDP: the counts of the two EDPs " +
+    "differ, so compare regrets, not volumes, across variants) and the design's rank among all the " +
+    "designs that variant ran (its own picks and every candidate). The last row is each " +
     "design's worst case over the variants that score every candidate.");
   if (!cands.length) {
     h.append(el("p", { class: "empty" }, "No candidates yet: decision_robustness is empty."));
   } else {
-    const x = cands.map((c) => design(c) + (c.robust ? " ★ robust" : ""));
+    const x = cands.map((c) => `gap ${fmt(1000 * c.gap_m, 3)} mm<br>COR ${fmt(c.cor, 3)}` + (c.robust ? "<br>★ robust" : ""));
     const y = variants.map((v) => (comparing.includes(v) ? v.name : v.name + " (scores some)")).concat(["worst case"]);
     const z = [], text = [];
     for (const v of variants) {
@@ -111,8 +124,8 @@
       colorscale: [[0, "#ffffff"], [0.25, "#fcbba1"], [0.6, "#ef3b2c"], [1, "#67000d"]], zmin: 0, zmax: top,
       colorbar: { title: { text: "regret (%)" } }, xgap: 2, ygap: 2, hoverongaps: false,
     }], {
-      margin: { l: 150, r: 30, t: 20, b: 110 }, yaxis: { autorange: "reversed", automargin: true },
-      xaxis: { automargin: true, tickangle: -20 }, plot_bgcolor: "#c8ccd2", font: { size: 12 },
+      margin: { l: 150, r: 30, t: 20, b: 90 }, yaxis: { autorange: "reversed", automargin: true },
+      xaxis: { automargin: true, tickangle: 0 }, plot_bgcolor: "#c8ccd2", font: { size: 12 },
     }, { responsive: true, displaylogo: false });
     const rows = variants.map((v) => [v.name].concat(cands.map((c) => {
       const cell = c.cells.find((e) => e.variant === v.name);
@@ -120,7 +133,7 @@
     })));
     rows.push(["chosen by"].concat(cands.map((c) => c.chosen_by || "none (a variant's first-ranked)")));
     rows.push(["worst case"].concat(cands.map((c) => pct(c.worst_regret))));
-    h.append(table(["variant"].concat(x), rows));
+    h.append(table(["variant"].concat(cands.map((c) => design(c) + (c.robust ? " ★ robust" : ""))), rows));
   }
 
   // 3. The variants, and where each one's own report comes from.
@@ -130,7 +143,11 @@
   t.append(table(["variant", "overrides", "state", "jobs done", "shares the results of", "decision", "why"],
     variants.map((v) => [v.name, v.overrides, v.state, v.jobs === null ? "–" : `${v.done}/${v.jobs}`,
       v.results_from || "–", v.chosen_gap_m !== null ? design({ gap_m: v.chosen_gap_m, cor: v.chosen_cor }) : (v.decision || "–"),
-      v.reason || "–"])));
+      v.reason || (v.chosen_gap_m !== null ? "chosen: its 95 % interval overlaps no other design's" : "–")])));
+  t.append(el("p", { class: "what" }, "shares the results of: a variant with the same model, integrator " +
+    "and records as an earlier one (it differs in its stages only) starts from a copy of that one's " +
+    "database, so its simulations are not run twice. Design numbers in the reasons are those of the " +
+    "variant's own design_choice table (vida report on its database)."));
   if (data.config_text) {
     const c = section("config", "Configuration", "The variants campaign's config file as run.");
     c.append(el("pre", { class: "config" }, data.config_text));

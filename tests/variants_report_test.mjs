@@ -47,6 +47,18 @@ const got = await page.evaluate(() => {
     cells: document.querySelectorAll("#sec-regret table tr").length,
     variantRows: document.querySelectorAll("#sec-variants table tr").length,
     title, widest,
+    // Each table cell's score against the data it was drawn from (relative difference).
+    worst: (() => {
+      const d = window.VIDA_DATA, trs = [...document.querySelectorAll("#sec-regret table tr")].slice(1);
+      let w = 0;
+      d.variants.forEach((v, i) => d.candidates.forEach((c, j) => {
+        const cell = c.cells.find((x) => x.variant === v.name);
+        if (!cell || cell.score === null) return;
+        const shown = parseFloat(trs[i].children[j + 1].textContent);
+        w = Math.max(w, Math.abs(shown - cell.score) / Math.abs(cell.score));
+      }));
+      return w;
+    })(),
   };
 });
 check(got.first === "sec-summary", `the first section is ${got.first}`);
@@ -58,6 +70,7 @@ check(got.x.length > 0 && got.x.some((x) => x.includes("★ robust")) === /: gap
   `a candidate is marked robust exactly when the decision names one: ${JSON.stringify(got.x)}`);
 check(got.cells === variants + 3, `the candidates' table has ${got.cells} rows, not ${variants + 3}`);
 check(got.variantRows === variants + 1, `the variants' table has ${got.variantRows} rows`);
+check(got.worst < 1e-3, `a table cell's score differs from its data by ${got.worst} (relative)`);
 check(got.widest <= 24, `a section is ${got.widest} px wider than the page`);
 check(errors.length === 0, "console errors: " + errors.join(" | "));
 if (flag === "--shot" && shot) await page.screenshot({ path: shot, fullPage: true });
