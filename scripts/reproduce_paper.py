@@ -1328,26 +1328,36 @@ def variants_rows(page, scratch):
              f"{len(cands)} candidates: " + "; ".join(
                  f"{mm(*d)} " + (f"+{worst[d] * 100:.1f} %" if worst[d] is not None else "no worst case")
                  for d in cands) + ". The regret is relative: counts and damping fits score on scales "
-                 "that do not compare")
-    # The paper's three designs (configs/paper-variants.yaml runs them under every variant).
+                 "that do not compare. Under n_contact_steps a nearly elastic bumper (COR 0.99) never "
+                 "rests on its stop, so its flips stay near its rebounds while a plastic one's run into "
+                 "thousands: the count, not the damping, makes COR 0.99 the robust choice")
+    # The paper's three designs (configs/paper-variants.yaml runs them under every variant): their
+    # regret under each variant from its design_choice (a volume counts over >= 50 % coverage).
+    con = sqlite3.connect(db)
+    choice = con.execute("SELECT variant, gap, cor, volume, coverage FROM variant_design_choice").fetchall()
+    con.close()
     near = lambda a, b: abs(a[0] - b[0]) < 1e-9 and abs(a[1] - b[1]) < 1e-9
+    score = lambda r: r[3] if r[3] is not None and (r[4] is None or r[4] >= 0.5) else None
+    best = {}
+    for r in choice:
+        if score(r) is not None and (r[0] not in best or score(r) < best[r[0]]):
+            best[r[0]] = score(r)
     paper = []
     for k, d in enumerate(PAPER_DESIGNS):
-        mine = [r for r in rob if near((r[0], r[1]), d)]
-        if not mine:
-            paper.append(f"#{k + 1} {mm(*d)}: not run under every variant")
-            continue
-        firsts = sum(1 for r in mine if r[4] == 1)
-        w = mine[0][8]
-        paper.append(f"#{k + 1} {mm(*d)}: worst-case regret " + (f"+{w * 100:.1f} %" if w is not None else "unknown") +
-                     f", first under {firsts} of {len(variants)} variants")
-    best_paper = [r for r in rob if r[9] and any(near((r[0], r[1]), d) for d in PAPER_DESIGNS[:1])]
+        regrets = {r[0]: (score(r) - best[r[0]]) / best[r[0]] for r in choice
+                   if near((r[1], r[2]), d) and score(r) is not None}
+        among = [regrets[v] for v in comparing if v in regrets]
+        paper.append(f"#{k + 1} {mm(*d)}: scored under {len(regrets)} of {len(variants)} variants, regret "
+                     + (f"+{min(regrets.values()) * 100:.0f} to +{max(regrets.values()) * 100:.0f} %" if regrets else "n/a")
+                     + (f" (worst over the {len(comparing)} that compare: +{max(among) * 100:.0f} %)" if among else ""))
+    best_paper = [r for r in rob if r[9] and near((r[0], r[1]), PAPER_DESIGNS[0])]
     page.row("V6", "the paper's three designs under every variant", "#1 chosen (V1 < V2 < V3)",
              "see the nodal_velocity column", "; ".join(paper),
              "matches" if best_paper else "not reproducible",
              "the paper's #1 is the robust choice" if best_paper else
-             "the paper's #1 is not the design that costs least at worst under the variants that "
-             "compare; its regret there is the cost of the paper's choice if that variant is right")
+             "the paper's #1 is not the design that costs least at worst; its regret under a variant is "
+             "the cost of the paper's choice if that variant is right (a design below 50 % coverage under "
+             "a variant has no score there)")
     left = [v[0] for v in variants if v[0] not in comparing]
     page.row("V5", "variants that cannot compare the candidates", "—", "see the nodal_velocity column",
              ", ".join(left) if left else "none", "no paper value",
