@@ -32,6 +32,10 @@ ap.add_argument("--baseline", help="another vida binary to alternate with (e.g. 
 ap.add_argument("--runs", type=int, default=2, help="runs of each binary with --baseline")
 ap.add_argument("--ten-million", action="store_true", help="also expand a 10^7-job campaign (minutes, ~1.5 GB)")
 ap.add_argument("--big-jobs", type=int, default=10_000_000, help="jobs of the --ten-million campaign")
+ap.add_argument("--big-run", action="store_true",
+                help="with --ten-million: then run its jobs through 2 workers to the end (the scheduler under "
+                     "/usr/bin/time -v: wall, CPU, peak RSS)")
+ap.add_argument("--big-db", help="with --ten-million: the database path (default: in the temporary folder; kept)")
 ap.add_argument("--simulated", type=int, default=500, help="simulated workers for load_test.py (0: skip)")
 ap.add_argument("--skip-workflows", action="store_true", help="skip the paper and demo workflows")
 args = ap.parse_args()
@@ -147,17 +151,40 @@ if args.ten_million:
     n = args.big_jobs
     big = os.path.join(tmp, "big.yaml")
     open(big, "w").write(open(cfg).read().replace(f"jobs: {jobs}", f"jobs: {n}"))
-    bdb = os.path.join(tmp, "big.db")
+    bdb = args.big_db or os.path.join(tmp, "big.db")
+    for p in (bdb, bdb + "-wal", bdb + "-shm"):
+        if os.path.exists(p):
+            os.remove(p)
     logpath = os.path.join(tmp, "big.log")
+    timepath = os.path.join(tmp, "big.time")
     s = socket.socket(); s.bind(("127.0.0.1", 0)); port = s.getsockname()[1]; s.close()
     t0 = time.time()
-    sched = subprocess.Popen([vida, "scheduler", "--allow-test-jobs", big, "--db", bdb, "--bind", f"tcp://127.0.0.1:{port}",
-                              "--quiet"], stdout=open(logpath, "w"), stderr=subprocess.STDOUT)
+    cmd = [vida, "scheduler", "--allow-test-jobs", big, "--db", bdb, "--bind", f"tcp://127.0.0.1:{port}", "--quiet"]
+    sched = subprocess.Popen(cmd, stdout=open(logpath, "w"), stderr=subprocess.STDOUT)
+    # The rows committed so far (max(seq): the table's last page), read once a second: the insert rate as the table
+    # grows. A fresh expansion builds the id index after its rows, so the last step is the sort, without rows.
+    poll = None
+    marks, last = [], (t0, 0)
     while "listening on" not in open(logpath).read():
         if sched.poll() is not None:
             sys.exit("scheduler failed: " + open(logpath).read())
         time.sleep(0.2)
+        try:
+            poll = poll or (sqlite3.connect(f"file:{bdb}?mode=ro", uri=True, timeout=1) if os.path.exists(bdb) else None)
+            rows = poll.execute("SELECT coalesce(max(seq), 0) FROM jobs").fetchone()[0] if poll else 0
+        except sqlite3.Error:
+            continue
+        if rows >= (len(marks) + 1) * n // 10:
+            now = time.time()
+            marks.append((rows, now - t0, (rows - last[1]) / max(now - last[0], 1e-9)))
+            last = (now, rows)
     expand_s = time.time() - t0
+    if poll:
+        poll.close()
+    for rows, at, rate in marks:
+        print(f"  {rows:>12,} rows committed at {at:7.1f} s: {rate:9,.0f} jobs/s since the previous line")
+    if marks:
+        print(f"  the last row to 'listening on' (the id index built, the commit): {expand_s - marks[-1][1]:.1f} s")
     hwm = [int(l.split()[1]) / 1024 for l in open(f"/proc/{sched.pid}/status") if l.startswith("VmHWM:")][0]
     t1 = time.time()
     r = subprocess.run([vida, "status", "--connect", f"tcp://127.0.0.1:{port}"], capture_output=True, text=True)
@@ -173,9 +200,43 @@ if args.ten_million:
     print(f"  vida status --db: {status_s:.2f} s (target < 1 s -> {'met' if status_s < 1 else 'NOT MET'}), exit {r2.returncode}: "
           f"{r2.stdout.splitlines()[1] if r2.returncode == 0 else r2.stderr.strip()}")
     print(f"  vida status --connect (the running scheduler): {connect_s:.2f} s, exit {r.returncode}")
-    for p in (bdb, bdb + "-wal", bdb + "-shm"):
-        if os.path.exists(p):
-            os.remove(p)
+    if args.big_run:
+        # The expanded campaign resumed (a restart re-expands into the full table: every id looked up, none
+        # inserted) and run to the end through 2 worker processes.
+        print(f"  load average {os.getloadavg()[0]:.1f}; running the {n:,} jobs through 2 workers", flush=True)
+        t1 = time.time()
+        sched = subprocess.Popen(["/usr/bin/time", "-v", "-o", timepath] + cmd, stdout=open(logpath, "w"),
+                                 stderr=subprocess.STDOUT)
+        while "listening on" not in open(logpath).read():
+            if sched.poll() is not None:
+                sys.exit("scheduler failed: " + open(logpath).read())
+            time.sleep(0.2)
+        resume_s = time.time() - t1
+        workers = [subprocess.Popen([vida, "worker", "--allow-test-jobs", "--connect", f"tcp://127.0.0.1:{port}",
+                                     "--threads", "1", "--name", f"big{i}"], stdout=subprocess.DEVNULL,
+                                    stderr=subprocess.DEVNULL) for i in range(2)]
+        sched.wait()
+        run_s = time.time() - t1
+        for w in workers:
+            w.wait()
+        c = sqlite3.connect(bdb)
+        done, first, last_at = c.execute("SELECT count(*), min(received_at), max(received_at) FROM results").fetchone()
+        c.close()
+        tv = {k.strip(): v.strip() for k, v in (l.split(": ", 1) for l in open(timepath) if ": " in l)}
+        size = sum(os.path.getsize(p) for p in (bdb, bdb + "-wal") if os.path.exists(p))
+        print(f"  resumed (re-expansion into the full table) in {resume_s:.1f} s; {done:,} results in {run_s:.1f} s "
+              f"wall from the restart, {(done - 1) / (last_at - first):,.0f} jobs/s first to last result")
+        print(f"  scheduler (/usr/bin/time -v): {tv.get('Elapsed (wall clock) time (h:mm:ss or m:ss)')} wall, "
+              f"{float(tv.get('User time (seconds)', 'nan')) + float(tv.get('System time (seconds)', 'nan')):.1f} s CPU, "
+              f"peak RSS {int(tv.get('Maximum resident set size (kbytes)', '0')) / 1024:.0f} MB; exit {sched.returncode}")
+        print(f"  database at the end: {size / 2**20:,.0f} MB, {size / n:.0f} bytes per job")
+        t1 = time.time()
+        r3 = subprocess.run([vida, "status", "--db", bdb], capture_output=True, text=True)
+        print(f"  vida status --db on {done:,} results: {time.time() - t1:.2f} s, exit {r3.returncode}")
+    if not args.big_db:
+        for p in (bdb, bdb + "-wal", bdb + "-shm"):
+            if os.path.exists(p):
+                os.remove(p)
 
 if args.skip_workflows:
     sys.exit(0)

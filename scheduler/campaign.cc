@@ -487,6 +487,12 @@ Expected<std::vector<std::string>> DifferencesFromStored(store::Store& st,
 }
 
 constexpr long kExpansionCacheKiB = 128 * 1024;
+// The page cache of a fresh expansion, which defers the id index: the rows append (a few pages
+// at the table's end), and SQLite's sorter, which builds the index, keeps runs of up to the
+// cache's size in memory besides the cache itself. 64 MiB makes at most 16 runs of the ids of
+// 10^7 jobs (~0.5 GB), which the sorter merges in one pass, and keeps the peak RSS near 200 MB
+// (128 MiB: 270 MB at 2 * 10^6 jobs).
+constexpr long kDeferredExpansionCacheKiB = 64 * 1024;
 
 Expected<long> Install(store::Store& st, const PreparedCampaign& c) {
   auto existing = st.Campaign();
@@ -518,12 +524,17 @@ Expected<long> Install(store::Store& st, const PreparedCampaign& c) {
   // SQLite's 2 MB page cache most inserts into a large campaign's index read and write a page
   // that is not cached. 128 MiB while expanding (released after) holds the index of a few
   // million jobs: 3 * 10^6 benchmark jobs expanded in 37.8 s instead of 63.8 s, 10^7 in 233 s
-  // instead of 1,040 s (docs/performance.md).
+  // instead of 1,040 s (docs/performance.md). A fresh campaign defers the index instead: its rows
+  // append in seq order and the index is built by one sort at the end (docs/performance.md,
+  // "Inserts that do not slow with the table").
   auto cache = st.CacheKiB();
   if (!cache) return Error{cache.error()};
-  VIDA_RETURN_IF_ERROR(st.SetCacheKiB(std::max(*cache, kExpansionCacheKiB)));
   auto decimal = st.DecimalDesignLevels();
   if (!decimal) return Error{decimal.error()};
+  auto deferred = st.DeferJobIdIndex();
+  if (!deferred) return Error{deferred.error()};
+  VIDA_RETURN_IF_ERROR(st.SetCacheKiB(
+      std::max(*cache, *deferred ? kDeferredExpansionCacheKiB : kExpansionCacheKiB)));
   ForEachJobChunk(
       c, 10000,
       [&](std::vector<store::JobRow>& jobs) {
@@ -538,6 +549,14 @@ Expected<long> Install(store::Store& st, const PreparedCampaign& c) {
           if (auto f = st.Flush(); !f) error = f.error();
       },
       LevelsOf(*decimal));
+  if (*deferred && error.empty()) {
+    // Interrupted before this commits, the index is built by the next Store::Open.
+    auto repeats = st.BuildJobIdIndex();
+    if (repeats)
+      added -= *repeats;
+    else
+      error = repeats.error();
+  }
   if (auto r = st.SetCacheKiB(*cache); !r && error.empty()) error = r.error();
   if (!error.empty()) return Error{error};
   VIDA_RETURN_IF_ERROR(st.Flush());

@@ -40,9 +40,13 @@ CREATE TABLE IF NOT EXISTS records (
   sa_period_g REAL NOT NULL,
   samples     BLOB NOT NULL
 );
+-- id's uniqueness is the index jobs_id, not a column constraint: Store::Open creates it where
+-- the table has neither it nor the UNIQUE of a database made before schema version 6
+-- (sqlite_autoindex_jobs_1), and a fresh campaign's expansion builds it after its rows
+-- (Store::DeferJobIdIndex, docs/performance.md).
 CREATE TABLE IF NOT EXISTS jobs (
   seq            INTEGER PRIMARY KEY,
-  id             TEXT NOT NULL UNIQUE,
+  id             TEXT NOT NULL,
   stage          TEXT NOT NULL,
   kind           TEXT NOT NULL,
   design_point   INTEGER NOT NULL,

@@ -292,6 +292,19 @@ Expected<std::unique_ptr<Store>> Store::Open(const std::string& path, OpenFailur
   const std::string schema = kSchemaSqlBeforeResults + ResultsTableSql() + kSchemaSqlAfterResults;
   if (auto r = s->Exec(schema); !r) return sqlite_fail(Error{r.error()});
   {
+    // The job ids' unique index (schema version 6): made on a new database's empty table, and
+    // again on a database whose fresh expansion was interrupted while it was deferred
+    // (DeferJobIdIndex). An older database's column UNIQUE counts as one.
+    auto indexed = s->HasJobIdIndex();
+    if (!indexed) return sqlite_fail(Error{indexed.error()});
+    if (!*indexed) {
+      auto removed = s->BuildJobIdIndex();
+      if (!removed) return sqlite_fail(Error{path + ": indexing the job ids: " + removed.error()});
+      if (auto f = s->Flush(); !f)
+        return sqlite_fail(Error{path + ": indexing the job ids: " + f.error()});
+    }
+  }
+  {
     auto info = s->Query("PRAGMA table_info(surrogate_models)");
     if (!info) return sqlite_fail(Error{info.error()});
     if (const std::string add = AddMissingSurrogateColumns(*info); !add.empty()) {
@@ -762,6 +775,53 @@ Expected<long> Store::InsertJobs(const std::vector<JobRow>& jobs) {
     }
   }
   return added;
+}
+
+Expected<bool> Store::HasJobIdIndex() {
+  // A unique index whose one column is id: jobs_id, or the sqlite_autoindex_jobs_1 of a column
+  // UNIQUE (schema versions 1-5).
+  auto rows = Query(
+      "SELECT count(*) FROM pragma_index_list('jobs') l WHERE l.\"unique\" = 1"
+      " AND (SELECT group_concat(name) FROM pragma_index_info(l.name)) = 'id'");
+  if (!rows) return Error{rows.error()};
+  return (*rows)[0][0] != "0";
+}
+
+Expected<bool> Store::DeferJobIdIndex() {
+  auto rows = Query(
+      "SELECT (SELECT count(*) FROM sqlite_master WHERE type = 'index' AND name = 'jobs_id'),"
+      " EXISTS (SELECT 1 FROM jobs)");
+  if (!rows) return Error{rows.error()};
+  if ((*rows)[0][0] == "0" || (*rows)[0][1] != "0") return false;
+  VIDA_RETURN_IF_ERROR(Begin());
+  if (auto r = Exec("DROP INDEX jobs_id"); !r) return WriteFault("deferring the job id index");
+  return true;
+}
+
+Expected<long> Store::BuildJobIdIndex() {
+  VIDA_RETURN_IF_ERROR(Begin());
+  constexpr const char* kCreate = "CREATE UNIQUE INDEX jobs_id ON jobs(id)";
+  // One sort of the ids, and nothing else, when they are all different (the usual case: a
+  // benchmark's or a grid's ids are); a failed CREATE is undone alone, in the transaction.
+  if (sqlite3_exec(db_, kCreate, nullptr, nullptr, nullptr) == SQLITE_OK) return 0L;
+  if (sqlite3_errcode(db_) != SQLITE_CONSTRAINT) return WriteFault("indexing the job ids");
+  // A design that names a job twice (a CCD's repeated centre point): the later rows go, in one
+  // more sort and one scan of the jobs.
+  for (const char* sql :
+       {"CREATE TEMP TABLE repeated_ids AS SELECT id, min(seq) AS first FROM jobs GROUP BY id"
+        " HAVING count(*) > 1",
+        "CREATE TEMP TABLE repeats AS SELECT j.seq FROM jobs j JOIN temp.repeated_ids r"
+        " ON r.id = j.id WHERE j.seq != r.first",
+        "DELETE FROM harmonic_jobs WHERE job_seq IN (SELECT seq FROM temp.repeats)"})
+    if (auto r = Exec(sql); !r) return WriteFault("removing the repeated jobs");
+  if (auto r = Exec("DELETE FROM jobs WHERE seq IN (SELECT seq FROM temp.repeats)"); !r)
+    return WriteFault("removing the repeated jobs");
+  const long removed = sqlite3_changes(db_);
+  if (auto r = Exec("DROP TABLE temp.repeats; DROP TABLE temp.repeated_ids"); !r)
+    return WriteFault("removing the repeated jobs");
+  if (sqlite3_exec(db_, kCreate, nullptr, nullptr, nullptr) != SQLITE_OK)
+    return WriteFault("indexing the job ids");
+  return removed;
 }
 
 Expected<long> Store::ResetLeases() {

@@ -28,7 +28,11 @@ namespace vida::store {
 // 4: result_totals (store/result_totals.h), which every writer keeps with the results: a vida
 // that does not know it must not write results beside it, and refuses a version-4 database.
 // 5: results.n_contact_steps (engine/dynamics/demands.h), NULL in the rows of an older engine.
-inline constexpr int kSchemaVersion = 5;
+// 6: the job ids' uniqueness is the index jobs_id, which a fresh campaign's expansion builds
+// after its rows (Store::DeferJobIdIndex); an older database keeps its column UNIQUE. A vida of
+// version 5 would not build the index again after an interrupted expansion, so it must not write
+// a version-6 database.
+inline constexpr int kSchemaVersion = 6;
 // The first version whose every writer keeps result_totals: the table of an older database is
 // not trusted (it is summed anew when a writer opens it).
 inline constexpr int kResultTotalsSchemaVersion = 4;
@@ -167,8 +171,23 @@ class Store {
   Expected<bool> RecordSamples(const std::string& hash, double* dt, std::vector<double>* samples,
                                std::string* name);
 
-  // Inserts the jobs that are not there yet (by id); returns how many were new.
+  // Inserts the jobs that are not there yet (by id); returns how many were new. While the id
+  // index is deferred (DeferJobIdIndex) every job is inserted, and BuildJobIdIndex removes the
+  // repeats.
   Expected<long> InsertJobs(const std::vector<JobRow>& jobs);
+  // For a fresh campaign's expansion (scheduler::Install): drops the unique index of the job
+  // ids, jobs_id, in the open transaction, when the jobs table is empty and the index is
+  // jobs_id; returns whether it did. The rows then append in seq order and BuildJobIdIndex sorts
+  // the ids once, instead of each id going to a random place of a growing index (at 10^7 jobs
+  // nearly every insert would read and write an index page that is not cached:
+  // docs/performance.md). False for a table with jobs, and for a database made before schema
+  // version 6, whose uniqueness is the column's own UNIQUE (sqlite_autoindex_jobs_1).
+  Expected<bool> DeferJobIdIndex();
+  // Creates jobs_id in the open transaction (committed by Flush), first removing every job whose
+  // id a job of lower seq has, with its harmonic_jobs row: the first one stays, as with
+  // InsertJobs' INSERT OR IGNORE. Returns how many it removed. Open() calls it (and commits) for a
+  // database whose expansion was interrupted while the index was deferred.
+  Expected<long> BuildJobIdIndex();
   // After a scheduler restart: leases held by the previous run are void.
   Expected<long> ResetLeases();
   // Up to `limit` pending jobs with seq > after, by seq.
@@ -239,6 +258,8 @@ class Store {
   Error Fault(const std::string& what) const;
   // Whether a trigger flagged a result edited by hand since result_totals was summed.
   Expected<bool> ResultTotalsStale();
+  // Whether the job ids have a unique index: jobs_id, or an older database's column UNIQUE.
+  Expected<bool> HasJobIdIndex();
   // Fault() of a write: the open transaction is then rolled back, not committed (Flush, ~Store).
   Error WriteFault(const std::string& what);
   OpenFailure Classify() const;

@@ -11,6 +11,7 @@ add_executable(vida_tests
   connections_test.cc
   store_test.cc
   store_reads_test.cc
+  job_id_index_test.cc
   config_history_test.cc
   campaign_config_test.cc
   intensity_campaign_test.cc

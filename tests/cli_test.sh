@@ -435,7 +435,7 @@ import json, sqlite3, sys
 db, text, js, mode = sys.argv[1:5]
 text, js = open(text).read(), json.load(open(js))
 c = sqlite3.connect(db)
-assert c.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0] == ("1" if mode == "read-only" else "5")
+assert c.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0] == ("1" if mode == "read-only" else "6")
 imp = c.execute("SELECT sum(n_imp) FROM results").fetchone()[0]
 old = "n/a — results of vida-engine 0.1.0"
 all_ = f"{imp} (every rebound)" if mode == "migrated" else old
