@@ -57,9 +57,8 @@ nlohmann::json ImpactLawOf(const store::CampaignRow& c) {
 // hunt-and-fill, refinement). The rate is the results so far over the time they took; the ETA
 // is null until two results arrived at different times, 0 once every job finished.
 Expected<nlohmann::json> StagesSummary(store::Store& st, const config::StagesSpec* spec,
-                                       const store::ResultTotals& totals) {
-  auto counts = store::StageCounts(st);
-  if (!counts) return Error{counts.error()};
+                                       const store::ResultTotals& totals,
+                                       const std::vector<store::StageCount>* counts) {
   auto recs = store::Records(st);
   if (!recs) return Error{recs.error()};
   config::JobEstimate e;
@@ -141,8 +140,21 @@ Expected<nlohmann::json> StatusSummary(store::Store& st) {
   auto camp = st.Campaign();
   if (!camp) return Error{camp.error()};
   if (!*camp) return Error{st.path() + ": holds no campaign"};
-  auto c = st.Counts();
-  if (!c) return Error{c.error()};
+  // The jobs by status are the sums of the stages' (one read of the jobs' indexes at 10^7 jobs,
+  // where Store::Counts would be a second: store::StageCounts).
+  auto counts = store::StageCounts(st);
+  if (!counts) return Error{counts.error()};
+  store::StatusCounts c;
+  for (const store::StageCount& s : *counts) {
+    c.total += s.total;
+    c.pending += s.pending;
+    c.leased += s.leased;
+    c.done += s.done;
+    c.failed += s.failed;
+  }
+  auto duplicates = store::DuplicateResults(st);
+  if (!duplicates) return Error{duplicates.error()};
+  c.duplicates = *duplicates;
   auto workers = store::Workers(st);
   if (!workers) return Error{workers.error()};
   auto failures = store::Failures(st, 20);
@@ -159,12 +171,12 @@ Expected<nlohmann::json> StatusSummary(store::Store& st) {
                       {"t1_s", (*camp)->t1_s},
                       {"engine_version", (*camp)->engine_version},
                       {"jobs",
-                       {{"total", c->total},
-                        {"pending", c->pending},
-                        {"leased", c->leased},
-                        {"done", c->done},
-                        {"failed", c->failed}}},
-                      {"duplicates", c->duplicates},
+                       {{"total", c.total},
+                        {"pending", c.pending},
+                        {"leased", c.leased},
+                        {"done", c.done},
+                        {"failed", c.failed}}},
+                      {"duplicates", c.duplicates},
                       {"totals",
                        {{"results", totals->results},
                         {"cpu_s", totals->cpu_s},
@@ -232,7 +244,7 @@ Expected<nlohmann::json> StatusSummary(store::Store& st) {
          {"sa_g", f.sa_g}});
   // The config's stages (a config this vida cannot read: no stages to come, default limits).
   auto spec = config::StagesFromText((*camp)->config_text, (*camp)->config_path);
-  auto stages = StagesSummary(st, spec ? &*spec : nullptr, *totals);
+  auto stages = StagesSummary(st, spec ? &*spec : nullptr, *totals, &*counts);
   if (!stages) return Error{stages.error()};
   for (const char* k : {"stages", "running", "pipeline"}) j[k] = (*stages)[k];
   auto sanity = SanityWarnings(st, spec ? *spec : config::StagesSpec{});

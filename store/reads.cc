@@ -212,15 +212,73 @@ Expected<std::vector<StageTotal>> StageTotals(Store& st) {
   });
 }
 
+namespace {
+
+// The jobs of each stage without a scan of the jobs table (which took 4.2 s at 10^7 jobs, warm),
+// nor a count of every job: the stages other than the campaign are read on their ranges of
+// jobs_point (stage, design_point); the open jobs (pending, leased, failed) are counted on
+// jobs_status, and the campaign's are those less the other stages'; the campaign's done jobs
+// are its results in result_totals (a job is done exactly when it has a result: Store::Counts).
+// The campaign's first job is found by seq from the start (+stage: not on jobs_point), only when
+// it has one. One statement: one snapshot of a database the scheduler is writing. The cost grows
+// with the jobs of the other stages and with the open jobs, not with the finished campaign's:
+// `vida status` on 10^7 results reads a few pages.
+constexpr const char* kStageCountsFromTotals = R"SQL(
+WITH others AS (
+  SELECT stage, count(*) AS total, sum(status = 'leased') AS leased, sum(status = 'done') AS done,
+         sum(status = 'failed') AS failed, min(seq) AS first
+  FROM jobs WHERE stage < 'campaign' GROUP BY stage
+  UNION ALL
+  SELECT stage, count(*), sum(status = 'leased'), sum(status = 'done'), sum(status = 'failed'),
+         min(seq)
+  FROM jobs WHERE stage > 'campaign' GROUP BY stage),
+open AS (
+  SELECT coalesce(sum(status = 'pending'), 0) AS pending,
+         coalesce(sum(status = 'leased'), 0) AS leased,
+         coalesce(sum(status = 'failed'), 0) AS failed
+  FROM jobs WHERE status = 'pending' OR status = 'leased' OR status = 'failed'),
+campaign AS (
+  SELECT (SELECT coalesce(sum(results), 0) FROM result_totals WHERE stage = 'campaign') AS done,
+         o.pending - (SELECT coalesce(sum(total - leased - done - failed), 0) FROM others)
+           AS pending,
+         o.leased - (SELECT coalesce(sum(leased), 0) FROM others) AS leased,
+         o.failed - (SELECT coalesce(sum(failed), 0) FROM others) AS failed
+  FROM open o),
+stages AS (
+  SELECT stage, total, leased, done, failed, first FROM others
+  UNION ALL
+  SELECT 'campaign', done + pending + leased + failed, leased, done, failed,
+         CASE WHEN done + pending + leased + failed > 0
+              THEN (SELECT seq FROM jobs WHERE +stage = 'campaign' ORDER BY seq LIMIT 1) END
+  FROM campaign)
+SELECT stage, total, leased, done, failed FROM stages WHERE total > 0 ORDER BY first)SQL";
+
+// A database without current result_totals (store/result_totals.h): a scan of the jobs.
+constexpr const char* kStageCountsByScan =
+    "SELECT stage, count(*), sum(status = 'leased'), sum(status = 'done'), sum(status = 'failed')"
+    " FROM jobs GROUP BY stage ORDER BY min(seq)";
+
+}  // namespace
+
+Expected<long> DuplicateResults(Store& st) {
+  auto s = Statement::Read(st, "SELECT coalesce(max(duplicates), 0) FROM campaign",
+                           "reading the duplicate results");
+  if (!s) return Error{s.error()};
+  auto n = FirstRow(s.value(), [](Statement& r) { return r.Int(0); });
+  if (!n) return Error{n.error()};
+  return n->value_or(0);
+}
+
 Expected<std::vector<StageCount>> StageCounts(Store& st) {
-  auto s = Statement::Read(
-      st,
-      "SELECT stage, count(*), sum(status = 'pending'), sum(status = 'leased'),"
-      " sum(status = 'done'), sum(status = 'failed') FROM jobs GROUP BY stage ORDER BY min(seq)",
-      "reading the jobs of each stage");
+  auto fast = st.ResultTotalsCurrent();
+  if (!fast) return Error{fast.error()};
+  auto s = Statement::Read(st, *fast ? kStageCountsFromTotals : kStageCountsByScan,
+                           "reading the jobs of each stage");
   if (!s) return Error{s.error()};
   return AllRows(s.value(), [](Statement& r) {
-    return StageCount{r.Text(0), r.Int(1), r.Int(2), r.Int(3), r.Int(4), r.Int(5)};
+    StageCount c{r.Text(0), r.Int(1), 0, r.Int(2), r.Int(3), r.Int(4)};
+    c.pending = c.total - c.leased - c.done - c.failed;
+    return c;
   });
 }
 
@@ -239,6 +297,20 @@ Expected<std::vector<Exceedance>> Above(Store& st, const char* sql, double limit
 
 Expected<std::vector<Exceedance>> StressAbove(Store& st, double limit_pa) {
   if (st.schema_version() < 2) return std::vector<Exceedance>{};
+  // The results are read only when some stage's largest stress, kept in result_totals, is above
+  // the limit (`vida status` on 10^7 results: the scan took seconds, to find nothing).
+  auto fast = st.ResultTotalsCurrent();
+  if (!fast) return Error{fast.error()};
+  if (*fast) {
+    auto any =
+        Statement::Read(st, "SELECT EXISTS (SELECT 1 FROM result_totals WHERE max_stress_pa > ?)",
+                        "reading the largest stresses");
+    if (!any) return Error{any.error()};
+    any->Bind(limit_pa);
+    auto above = FirstRow(any.value(), [](Statement& r) { return r.Int(0); });
+    if (!above) return Error{above.error()};
+    if (above->value_or(0) == 0) return std::vector<Exceedance>{};
+  }
   // The bare rec.name goes with the row of max(): SQLite's documented aggregate rule.
   return Above(st,
                "SELECT j.stage, count(*), max(r.max_bending_stress_pa), rec.name FROM results r"
@@ -248,12 +320,26 @@ Expected<std::vector<Exceedance>> StressAbove(Store& st, double limit_pa) {
 }
 
 Expected<std::vector<Exceedance>> ScaleAbove(Store& st, double limit) {
-  return Above(st,
-               "SELECT j.stage, count(*), max(j.scale_factor), rec.name FROM jobs j"
-               " LEFT JOIN records rec ON rec.hash = j.record_hash"
-               " WHERE j.kind = 'simulation' AND j.scale_factor > ? GROUP BY j.stage"
-               " ORDER BY min(j.seq)",
-               limit);
+  // The campaign stage's jobs are of the kind of its design: a benchmark or bifurcation
+  // campaign's (its first job's kind) are not scaled, and are not read (at 10^7 benchmark jobs a
+  // scan of them took seconds); the other stages' are found on their ranges of jobs_point.
+  auto first =
+      Statement::Read(st, "SELECT kind FROM jobs WHERE +stage = 'campaign' ORDER BY seq LIMIT 1",
+                      "reading the campaign's kind of job");
+  if (!first) return Error{first.error()};
+  auto kind = FirstRow(first.value(), [](Statement& r) { return r.Text(0); });
+  if (!kind) return Error{kind.error()};
+  constexpr const char* kScaled =
+      "SELECT j.seq, j.stage, j.scale_factor, rec.name AS record FROM jobs j"
+      " LEFT JOIN records rec ON rec.hash = j.record_hash"
+      " WHERE j.kind = 'simulation' AND j.scale_factor > ?1 AND j.stage ";
+  const std::string sql =
+      std::string("SELECT stage, count(*), max(scale_factor), record FROM (") + kScaled +
+      "< 'campaign' UNION ALL " + kScaled + "> 'campaign'" +
+      (kind->value_or("") == "simulation" ? std::string(" UNION ALL ") + kScaled + "= 'campaign'"
+                                          : std::string()) +
+      ") GROUP BY stage ORDER BY min(seq)";
+  return Above(st, sql.c_str(), limit);
 }
 
 Expected<std::vector<WorkerStatus>> Workers(Store& st) {

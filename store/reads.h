@@ -122,8 +122,11 @@ struct StageCount {
   std::string stage;
   long total = 0, pending = 0, leased = 0, done = 0, failed = 0;
 };
-// In the order each stage's first job was stored (a scan of the jobs table; its time at 10^7
-// jobs is not measured).
+// The results that arrived for a job already stored (campaign.duplicates; 0 without a campaign).
+Expected<long> DuplicateResults(Store& st);
+// In the order each stage's first job was stored. Without a scan of the jobs where
+// result_totals is current (store/reads.cc): its cost grows with the jobs of the stages other
+// than the campaign and with the leased and failed ones.
 Expected<std::vector<StageCount>> StageCounts(Store& st);
 
 // The runs (or jobs) of one stage whose value is above a limit: how many, the largest and the
@@ -137,7 +140,8 @@ struct Exceedance {
 // Per stage (in the order each began), the results whose max_bending_stress_pa is above
 // `limit_pa`; none in a database of schema version 1 (no stress recorded).
 Expected<std::vector<Exceedance>> StressAbove(Store& st, double limit_pa);
-// Per stage, the simulation jobs whose scale_factor is above `limit`.
+// Per stage, the simulation jobs whose scale_factor is above `limit`. A campaign stage whose
+// first job is not a simulation (a benchmark or bifurcation design) is not read.
 Expected<std::vector<Exceedance>> ScaleAbove(Store& st, double limit);
 
 // A worker with its throughput (the worker_throughput view).

@@ -360,5 +360,63 @@ TEST(ResultTotals, StoredOutputsAreComparedBitForBit) {
   EXPECT_FALSE(none->has_value());
 }
 
+// StageCounts (`vida status` per stage) reads result_totals and the indexes instead of the jobs
+// table: the same counts, in the same order, as a scan of the jobs, for stages named before and
+// after "campaign" (jobs_point's ranges), with jobs pending, leased, done and failed in each,
+// the campaign's jobs stored after another stage's, and again with the totals stale (the scan).
+TEST(ResultTotals, StageCountsEqualAScanOfTheJobs) {
+  const std::string p = File("stage_counts");
+  MakeCampaign(p);
+  const Rows scan = {{"direct", "4", "1", "1", "1", "1"},
+                     {"campaign", "5", "2", "1", "1", "1"},
+                     {"ida", "3", "0", "1", "1", "1"},
+                     {"validation", "1", "0", "0", "1", "0"}};
+  const auto counts = [](Store& st) {
+    Rows out;
+    auto c = StageCounts(st);
+    EXPECT_TRUE(c) << c.error();
+    if (c)
+      for (const StageCount& x : *c)
+        out.push_back({x.stage, std::to_string(x.total), std::to_string(x.pending),
+                       std::to_string(x.leased), std::to_string(x.done), std::to_string(x.failed)});
+    return out;
+  };
+  {
+    auto s = Store::Open(p);
+    ASSERT_TRUE(s) << s.error();
+    std::vector<JobRow> jobs;
+    for (const auto& [stage, n] : std::vector<std::pair<std::string, int>>{
+             {"direct", 4}, {"campaign", 5}, {"ida", 3}, {"validation", 1}})
+      for (int i = 0; i < n; ++i) {
+        JobRow j;
+        j.id = stage + std::to_string(i);
+        j.stage = stage;
+        j.kind = j.point_kind = "benchmark";
+        j.design_point = i;
+        jobs.push_back(j);
+      }
+    ASSERT_EQ(*(*s)->InsertJobs(jobs), 13);
+    // In each stage: job 0 done, job 1 leased, job 2 failed, the rest pending (validation: done).
+    for (const JobRow& j : jobs) {
+      const long seq = *(*s)->JobSeq(j.id);
+      if (j.design_point == 0) ASSERT_TRUE(*(*s)->Complete(Result(**s, j.id, "w", 1)));
+      if (j.design_point == 1) ASSERT_TRUE((*s)->Lease(seq, "w", 1e12, 1));
+      if (j.design_point == 2) ASSERT_TRUE((*s)->Fail(seq, 1, "no"));
+    }
+    ASSERT_TRUE((*s)->Flush());
+    EXPECT_EQ(counts(**s), scan);
+  }
+  EXPECT_EQ(Raw(p,
+                "SELECT stage, count(*), sum(status = 'pending'), sum(status = 'leased'),"
+                " sum(status = 'done'), sum(status = 'failed') FROM jobs GROUP BY stage"
+                " ORDER BY min(seq)"),
+            scan);
+  ASSERT_EQ(testing::RawSql(p, "UPDATE results SET n_imp = n_imp"), "");  // stale: the scan
+  auto ro = Store::OpenReadOnly(p);
+  ASSERT_TRUE(ro) << ro.error();
+  EXPECT_FALSE(*(*ro)->ResultTotalsCurrent());
+  EXPECT_EQ(counts(**ro), scan);
+}
+
 }  // namespace
 }  // namespace vida::store
