@@ -222,7 +222,8 @@ namespace {
 // The campaign's first job is found by seq from the start (+stage: not on jobs_point), only when
 // it has one. One statement: one snapshot of a database the scheduler is writing. The cost grows
 // with the jobs of the other stages and with the open jobs, not with the finished campaign's:
-// `vida status` on 10^7 results reads a few pages.
+// `vida status` on 10^7 results reads a few pages; on 10^7 pending jobs it counts them on
+// jobs_status (count(*) per status: 0.3 s there, 1.4 s for sum(status = ...) over the same range).
 constexpr const char* kStageCountsFromTotals = R"SQL(
 WITH others AS (
   SELECT stage, count(*) AS total, sum(status = 'leased') AS leased, sum(status = 'done') AS done,
@@ -233,10 +234,9 @@ WITH others AS (
          min(seq)
   FROM jobs WHERE stage > 'campaign' GROUP BY stage),
 open AS (
-  SELECT coalesce(sum(status = 'pending'), 0) AS pending,
-         coalesce(sum(status = 'leased'), 0) AS leased,
-         coalesce(sum(status = 'failed'), 0) AS failed
-  FROM jobs WHERE status = 'pending' OR status = 'leased' OR status = 'failed'),
+  SELECT (SELECT count(*) FROM jobs WHERE status = 'pending') AS pending,
+         (SELECT count(*) FROM jobs WHERE status = 'leased') AS leased,
+         (SELECT count(*) FROM jobs WHERE status = 'failed') AS failed),
 campaign AS (
   SELECT (SELECT coalesce(sum(results), 0) FROM result_totals WHERE stage = 'campaign') AS done,
          o.pending - (SELECT coalesce(sum(total - leased - done - failed), 0) FROM others)
