@@ -490,8 +490,8 @@ constexpr long kExpansionCacheKiB = 128 * 1024;
 // The page cache of a fresh expansion, which defers the id index: the rows append (a few pages
 // at the table's end), and SQLite's sorter, which builds the index, keeps runs of up to the
 // cache's size in memory besides the cache itself. 64 MiB makes at most 16 runs of the ids of
-// 10^7 jobs (~0.5 GB), which the sorter merges in one pass, and keeps the peak RSS near 200 MB
-// (128 MiB: 270 MB at 2 * 10^6 jobs).
+// 10^7 jobs (~0.5 GB), which the sorter merges in one pass, and a peak RSS of 155 MB at 10^7
+// jobs (128 MiB: 270 MB at 2 * 10^6 jobs).
 constexpr long kDeferredExpansionCacheKiB = 64 * 1024;
 
 Expected<long> Install(store::Store& st, const PreparedCampaign& c) {
