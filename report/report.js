@@ -216,11 +216,17 @@
       `The design (gap, COR, ${IM.label} in ${IM.unit}) and, per point, the records' O1 = E_imp/E_tot and impact counts.`);
     if (d.empty) return null;
     const p = d.points;
+    // The largest levels first, so that the smaller markers of the same (gap, COR) stay on top:
+    // the points of one design at several levels show as rings, not as one marker.
+    const byLevel = [...p].sort((a, b) => b.sa - a.sa);
+    const big = Math.max(...p.map((q) => q.sa)) || 1;
     plot(sec, [{
-      type: "scatter", mode: "markers", x: p.map((q) => q.gap * 1e3), y: p.map((q) => q.cor),
-      text: p.map((q) => `${q.kind}, ${IM.label} ${fmt(q.sa)} ${IM.unit}`), marker: { size: p.map((q) => 6 + 4 * q.sa), color: p.map((q) => q.sa),
+      type: "scatter", mode: "markers", x: byLevel.map((q) => q.gap * 1e3), y: byLevel.map((q) => q.cor),
+      text: byLevel.map((q) => `${q.kind}, ${IM.label} ${fmt(q.sa)} ${IM.unit}`),
+      marker: { size: byLevel.map((q) => 8 + 22 * q.sa / big), color: byLevel.map((q) => q.sa), line: { color: "white", width: 1 },
         colorscale: "Viridis", showscale: true, colorbar: { title: `${IM.label} ${IM.unit}` } }, name: "design points",
-    }], { title: `Design points (marker size and colour: ${IM.label})`, xaxis: { title: "gap, mm" }, yaxis: { title: "COR" } });
+    }], { title: `Design points (marker size and colour: ${IM.label}; one design at several levels shows as rings)`,
+      xaxis: { title: "gap, mm" }, yaxis: { title: "COR" } });
     const label = (q) => `#${q.point} ${fmt(q.gap * 1e3, 4)} mm, ${fmt(q.cor, 4)}, ${fmt(q.sa, 4)} ${IM.unit}`;
     plot(sec, p.map((q) => ({ type: "box", y: q.o1, name: label(q), boxpoints: "all", jitter: 0.4, pointpos: 0 })),
       { title: "O1 across records, per design point", showlegend: false, yaxis: { title: "O1" }, xaxis: { tickangle: -45 },
@@ -246,7 +252,9 @@
     // One box per point, of the values it has (an older engine's results have none).
     const boxes = (key, name, color) => p.map((q) => {
       const y = [], text = [];
-      q[key].forEach((v, i) => { if (v !== null) { y.push(v); text.push(q.records[i]); } });
+      // A run without an impact has no approach speed (its 0 is not a speed).
+      const none = (i) => key === "max_impact_speed_ms" && q.n_imp_all && q.n_imp_all[i] === 0;
+      q[key].forEach((v, i) => { if (v !== null && !none(i)) { y.push(v); text.push(q.records[i]); } });
       return { type: "box", x: y.map(() => label(q)), y, text, name, boxpoints: "all", jitter: 0.4, pointpos: 0,
         marker: { color }, legendgroup: name, showlegend: false };
     }).filter((t) => t.y.length);
@@ -260,10 +268,12 @@
       ["n_episodes", "Impact episodes across records", "n_episodes", "#2e8b57"],
       ["max_bending_stress_mpa", "Largest bending stress across records", "max_bending_stress, MPa", "#8c564b"],
       ["max_support_force_kn", "Largest support force across records", "max_support_force, kN", "#9467bd"],
-      ["max_impact_speed_ms", "Largest approach speed across records", "max_impact_speed, m/s", "#ff7f0e"]]) {
+      ["max_impact_speed_ms", "Largest approach speed across records (the runs with an impact)", "max_impact_speed, m/s", "#ff7f0e"]]) {
       const t = boxes(key, y, color);
       if (t.length && key === "n_episodes") plot(sec, t.map(countBox), Object.assign(layout(title, y), { yaxis: countAxis(y) }));
       else if (t.length) plot(sec, t, layout(title, y));
+      else if (key === "max_impact_speed_ms" && p.some((q) => (q[key] || []).some((v) => v !== null)))
+        sec.append(el("p", { class: "what" }, "No run has an impact, so none has an approach speed."));
       else sec.append(el("p", { class: "empty" }, `No ${y.split(",")[0]} in these results.`));
     }
     return sec;
@@ -643,7 +653,8 @@
         text: vols.map((v) => (v.coverage === null ? "" : `${fmt(100 * v.coverage, 3)} % of the surface`)),
         error_y: { type: "data", symmetric: false, array: vols.map((v) => (v.volume_hi === null ? 0 : v.volume_hi - v.volume)),
           arrayminus: vols.map((v) => (v.volume_lo === null ? 0 : v.volume - v.volume_lo)) } }],
-      { title: "Volume under each fitted fragility surface, 95 % interval (red: chosen)", height: 380,
+      { title: "Volume under each fitted fragility surface, 95 % interval " +
+          (vols.some((v) => v.chosen) ? "(red: chosen)" : "(no design chosen: see the decision above)"), height: 380,
         yaxis: { title: `volume, ${IM.unit} × ${edp}` } });
     }
     if (risk.length) {

@@ -162,6 +162,21 @@ async function inspect(target, offline, label) {
     check(f.values > 0, `${what}: a blank figure (no values)`);
     check(f.logs.every((ok) => ok), `${what}: a log axis label without its decade`);
   }
+  // A run without an impact has no approach speed (no 0 m/s among the boxes); the design points
+  // of one design at several levels are drawn largest first (rings, not one hidden marker).
+  const demandsCheck = await page.evaluate(() => {
+    const plots = [...document.querySelectorAll("section .plot")].filter((p) => p.layout && p.layout.title);
+    const title = (p) => (typeof p.layout.title === "string" ? p.layout.title : p.layout.title.text) || "";
+    const speed = plots.find((p) => /approach speed/.test(title(p)));
+    const zeros = speed ? speed.data.reduce((n, t) => n + t.y.filter((v) => v === 0).length, 0) : 0;
+    const design = plots.find((p) => /^Design points/.test(title(p)));
+    const sizes = design ? design.data[0].marker.size : [];
+    const ordered = sizes.every((v, i) => i === 0 || v <= sizes[i - 1]);
+    return { zeros, ordered };
+  });
+  check(demandsCheck.zeros === 0, `${label}: ${demandsCheck.zeros} approach speed(s) of 0 m/s (runs without an impact)`);
+  check(demandsCheck.ordered,
+    `${label}: design points not drawn largest first`);
   check(errors.length === 0, `${label}: console errors: ${errors.join(" | ")}`);
   if (offline) check(external.length === 0, `${label}: requests to the network: ${external.join(", ")}`);
   const drawn = sections.reduce((n, s) => n + s.drawn, 0);

@@ -355,7 +355,7 @@ class Figures:
         low, top = min(values), max(0.0, max(values))
         floor = max(FRF_FLOOR_DB, low)
         ax.set_ylim(floor, top + 10)
-        below = f"; {_fmt(low)} dB in the stop bands, below the axis" if low < floor else ""
+        below = f"\n{_fmt(low)} dB in the stop bands, below the axis" if low < floor else ""
         ax.set(xlabel="frequency, Hz", ylabel="rotation transmissibility |φ_end/φ_start|, dB", xlim=(0, fmax),
                title=f"FRF of {d['frf']['spans']} spans, rigid supports, ζ = {d['frf']['zeta']}{below}")
         self.save(fig, "frf")
