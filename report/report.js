@@ -889,13 +889,17 @@
       const sas = curves.flatMap((c) => c.sa);
       rows.push(["IDA records and levels", "the 8 records marked * in Table 2, Sa(T1) to ≈ 7 g (Fig. 14)",
         `${new Set(curves.map((c) => c.record)).size} records, ${IM.label} ${fmt(Math.min(...sas), 3)}–${fmt(Math.max(...sas), 3)} ${IM.unit}`, ""]);
-      for (const c of ida) {
+      for (const [n, c] of ida.entries()) {
         const cs = curves.filter((x) => x.design === c.design);
+        // The paper gives these for its design #1 only: beside vida's design of the same (gap,
+        // COR), or beside the first when none is the paper's #1.
+        const paperOne = PAPER.designs.length && same(PAPER.designs[0], c);
+        const beside = paperOne || (n === 0 && !ida.some((x) => PAPER.designs.length && same(PAPER.designs[0], x)));
         const reach = cs.map((x) => { const k = x.n_imp.findIndex((v) => v >= 3000); return k < 0 ? null : x.sa[k]; });
         const got = reach.filter((v) => v !== null).sort((a, b) => a - b);
         const top = Math.max(...cs.flatMap((x) => x.n_imp));
         rows.push([`design ${c.design}: ${IM.label} where each record first reaches n_imp = 3000`,
-          `design #1: ${PAPER.reach3000.join(", ")} g (all 8)`, got.length ? `${got.map((v) => fmt(v, 3)).join(", ")} ${IM.unit} (${got.length} of ${cs.length})`
+          beside ? `design #1: ${PAPER.reach3000.join(", ")} g (all 8)` : "— (given for the paper's design #1 only)", got.length ? `${got.map((v) => fmt(v, 3)).join(", ")} ${IM.unit} (${got.length} of ${cs.length})`
             : `none of ${cs.length} within the grid (largest n_imp ${top})`, ""]);
       }
     }
