@@ -746,7 +746,12 @@
           fillcolor: "rgba(31,59,115,0.10)", line: { width: 0 }, layer: "below" });
       return out;
     };
-    const band = (edges) => `${(edges || []).length ? Math.ceil(((edges || []).length + 1) / 2) : 0} stop band(s) shaded`;
+    // The bands that start below the axis's end: those the plot shows.
+    const band = (edges) => {
+      const e = [0, ...(edges || [])];
+      const shown = (edges || []).length ? e.filter((x, i) => i % 2 === 0 && x < fmax).length : 0;
+      return `${shown} stop band(s) shaded`;
+    };
     const traces = [];
     for (const [z, v] of Object.entries(d.ppr_r)) traces.push({ type: "scatter", mode: "lines", x: d.f_hz, y: v, name: `PPR_r ζ=${z}` });
     plot(sec, traces, { title: `PPR_r: attenuation per span, rigid supports (${band(d.ppr_r_edges)})`,
