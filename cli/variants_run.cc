@@ -141,8 +141,13 @@ int RunVariants(const config::CampaignSpec& base, const std::string& parent_db,
   std::vector<scheduler::PreparedCampaign> prepared;
   for (const config::VariantSpec& v : base.variants) prepared.push_back(Check(v.spec));
   const fs::path folder = store::VariantsFolder(parent_db);
+  const fs::path parent_dir = fs::path(parent_db).parent_path();
+  // A variant's database: its name in the variants table (relative to the parent's folder).
+  const auto relative = [&](const std::string& name) {
+    return (folder.filename() / (name + ".db")).string();
+  };
   for (size_t i = 0; i < prepared.size() && !new_campaign; ++i) {
-    const std::string db = (folder / (base.variants[i].name + ".db")).string();
+    const std::string db = (parent_dir / relative(base.variants[i].name)).string();
     if (!fs::is_regular_file(db)) continue;
     auto st = store::Store::OpenReadOnly(db);
     if (!st) BadInput(st.error());
@@ -163,7 +168,6 @@ int RunVariants(const config::CampaignSpec& base, const std::string& parent_db,
   std::error_code ec;
   fs::create_directories(folder, ec);
   if (ec) RunFailed(folder.string() + ": cannot be created: " + ec.message());
-  const fs::path parent_dir = fs::path(parent_db).parent_path();
   auto stored = vs.Variants();
   if (!stored) RunFailed(stored.error());
   std::vector<store::VariantRow> rows;
@@ -174,7 +178,7 @@ int RunVariants(const config::CampaignSpec& base, const std::string& parent_db,
       if (s.name == v.name) r = s;
     r.name = v.name;
     r.position = static_cast<long>(i);
-    r.database = (folder.filename() / (v.name + ".db")).string();
+    r.database = relative(v.name);
     r.overrides = v.overrides;
     const std::string identity = proto::Sha256Hex(scheduler::Identity(prepared[i]).dump());
     // Whose results it starts from is decided once, when its database is made: kept while the
@@ -200,9 +204,13 @@ int RunVariants(const config::CampaignSpec& base, const std::string& parent_db,
   auto store_row = [&](const store::VariantRow& r) {
     if (Status s = vs.UpdateVariant(r); !s) RunFailed(s.error());
   };
-  // Runs `spec` into the variant's database and stores its state, counts and decision (the
-  // first round's also as its first), and its copies; the run's exit code.
-  auto run_variant = [&](store::VariantRow& r, const config::CampaignSpec& spec, bool first) {
+  // Each variant's decision and IDA designs as its last complete run left them (read once a run).
+  const size_t n = rows.size();
+  std::vector<Decision> decided(n);
+  // Runs `spec` into variant i's database and stores its state, counts and decision (the first
+  // round's also as its first), and its copies; the run's exit code.
+  auto run_variant = [&](size_t i, const config::CampaignSpec& spec, bool first) {
+    store::VariantRow& r = rows[i];
     const std::string db = db_of(r);
     // "running" until it ends: a run killed outright leaves it so (the same command resumes it).
     r.state = "running";
@@ -217,14 +225,16 @@ int RunVariants(const config::CampaignSpec& base, const std::string& parent_db,
     }
     r.state = StateOf(code);
     if (fs::exists(db)) SetCounts(r, db);
-    if (code == kOk) SetDecision(r, ReadDecision(db), first);
+    if (code == kOk) {
+      decided[i] = ReadDecision(db);
+      SetDecision(r, decided[i], first);
+    }
     store_row(r);
     if (code == kOk)
       if (Status c = vs.CopyVariant(r.name, db); !c) RunFailed(c.error());
     return code;
   };
   // Round 1: each variant on its own designs.
-  const size_t n = rows.size();
   for (size_t i = 0; i < n; ++i) {
     store::VariantRow& r = rows[i];
     const std::string db = db_of(r);
@@ -241,7 +251,7 @@ int RunVariants(const config::CampaignSpec& base, const std::string& parent_db,
     }
     LogLine("variants", "variant " + std::to_string(i + 1) + "/" + std::to_string(n) + " '" +
                             r.name + "' (" + r.overrides + ") in " + db);
-    if (const int code = run_variant(r, base.variants[i].spec, true); code != kOk) return code;
+    if (const int code = run_variant(i, base.variants[i].spec, true); code != kOk) return code;
   }
   // Round 2: the designs the others chose, beside each variant's own (its fragility scores them).
   const bool decides = std::all_of(base.variants.begin(), base.variants.end(), [](auto& v) {
@@ -255,14 +265,13 @@ int RunVariants(const config::CampaignSpec& base, const std::string& parent_db,
   std::set<Design> chosen;
   for (size_t i = 0; i < n; ++i) {
     if (rows[i].first_gap) chosen.insert({*rows[i].first_gap, *rows[i].first_cor});
-    const stages::VariantDecision first{rows[i].name, ReadDecision(db_of(rows[i])).choices,
+    const stages::VariantDecision first{rows[i].name, decided[i].choices,
                                         base.variants[i].spec.stages.min_coverage};
     if (auto lead = stages::Leader(first)) chosen.insert(*lead);
   }
   for (size_t i = 0; i < n; ++i) {
-    store::VariantRow& r = rows[i];
-    const std::string db = db_of(r);
-    const Decision own = ReadDecision(db);
+    const store::VariantRow& r = rows[i];
+    const Decision& own = decided[i];
     std::vector<Design> also;
     for (const Design& d : chosen)
       if (std::find(own.ida.begin(), own.ida.end(), d) == own.ida.end()) also.push_back(d);
@@ -271,12 +280,12 @@ int RunVariants(const config::CampaignSpec& base, const std::string& parent_db,
     if (!spec) RunFailed(spec.error());
     LogLine("variants", "variant '" + r.name + "': the IDA of " + std::to_string(also.size()) +
                             " design(s) the other variants chose, beside its own");
-    if (const int code = run_variant(r, *spec, false); code != kOk) return code;
+    if (const int code = run_variant(i, *spec, false); code != kOk) return code;
   }
   std::vector<stages::VariantDecision> decisions;
   for (size_t i = 0; i < n; ++i)
-    decisions.push_back({rows[i].name, ReadDecision(db_of(rows[i])).choices,
-                         base.variants[i].spec.stages.min_coverage});
+    decisions.push_back(
+        {rows[i].name, decided[i].choices, base.variants[i].spec.stages.min_coverage});
   const std::vector<store::RobustnessRow> robustness = stages::DecisionRobustness(decisions);
   if (Status s = vs.ReplaceRobustness(robustness); !s) RunFailed(s.error());
   PrintRobustness(rows, robustness);
